@@ -28,9 +28,9 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::printf("\n== %s (%d stations) ==\n", name, sc.totalStations());
-    std::printf("%-6s %-12s %4s | %8s %8s | %6s %6s %6s %6s %6s | %6s | %8s %8s %6s\n", "seed",
-                "segment", "n", "rms_grid", "rms_jnt", "orig", "grid", "joint", "const",
-                "truth", "cov95", "t_grid", "t_joint", "ratio");
+    std::printf("%-6s %-12s %4s | %8s %8s | %6s %6s %6s %6s %6s | %6s | %8s %8s %8s %6s\n",
+                "seed", "segment", "n", "rms_grid", "rms_jnt", "orig", "grid", "joint", "const",
+                "truth", "cov95", "t_grid", "t_joint", "(t_cov)", "ratio");
     for (unsigned seed : seeds) {
       CruiseConfig c;
       c.simulate = true;
@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
         c.segments.push_back({comp.name, first, first + comp.stations - 1});
         first += comp.stations;
       }
+      // tridiagonal (default) or ceres: the covariance method of the joint fit
       if (const char* cov = std::getenv("COMPASSCAL_COVARIANCE")) c.joint.covariance = cov;
       RunOptions o;
       o.progress = false;
@@ -58,17 +59,19 @@ int main(int argc, char** argv) {
             (e.estimator == "grid" ? rg : rj) = e.rms_deg;
             n = e.n;
           }
-        std::printf("%-6u %-12s %4d | %8.2f %8.2f | %6.2f %6.2f %6.2f %6.2f %6.2f | %6.3f | %8.3f %8.3f %6.1f\n",
+        std::printf("%-6u %-12s %4d | %8.2f %8.2f | %6.2f %6.2f %6.2f %6.2f %6.2f | %6.3f | "
+                    "%8.4f %8.4f %8.4f %6.1f\n",
                     seed, seg.name.c_str(), n, rg, rj, mag(seg.name, FitModel::kOrig),
                     mag(seg.name, FitModel::kGrid), mag(seg.name, FitModel::kJoint),
                     mag(seg.name, FitModel::kConstant), mag(seg.name, FitModel::kTruth),
                     R.joint_coverage95, R.timings_s.at("grid"), R.timings_s.at("joint"),
-                    R.timings_s.at("grid") / R.timings_s.at("joint"));
+                    R.joint.seconds_covariance, R.timings_s.at("grid") / R.timings_s.at("joint"));
       }
     }
   }
   std::printf("\nrms_*: sqrt(mean((a-a_t)^2+(b-b_t)^2)) deg; orig..truth: Table 1 mean |LADCP-SADCP|,"
               " mean cast, cm/s;\ncov95: fraction of the cruise's stations whose truth lies in the joint"
-              " 95%% ellipse; t_*: wall seconds on the same reduced data.\n");
+              " 95%% ellipse; t_*: wall seconds on the same reduced data;\n(t_cov): the part of t_joint"
+              " spent on the covariance blocks (method: COMPASSCAL_COVARIANCE, default tridiagonal).\n");
   return 0;
 }

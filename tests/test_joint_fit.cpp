@@ -80,8 +80,12 @@ TEST(JointFit, EqualsKalmanRtsSmootherWhenLinearized) {
   }, [](int) { return 0; });
   JointFitSettings set = plainSettings(2.0);
   set.function_tolerance = 1e-14;  // the oracle comparison wants the exact optimum
-  const JointFitResult R = fitJointSinusoid(s.st, set);
+  const JointFitResult R = fitJointSinusoid(s.st, set);  // tridiagonal covariance
   ASSERT_TRUE(R.converged) << R.termination;
+  set.covariance = "ceres";
+  const JointFitResult Rc = fitJointSinusoid(s.st, set);
+  ASSERT_TRUE(Rc.converged) << Rc.termination;
+  EXPECT_NE(R.covariance_method, Rc.covariance_method);
 
   using V2 = Eigen::Vector2d;
   using M2 = Eigen::Matrix2d;
@@ -137,14 +141,16 @@ TEST(JointFit, EqualsKalmanRtsSmootherWhenLinearized) {
     Ps[k] = Pf[k] + G * (Ps[k + 1] - Pp[k + 1]) * G.transpose();
   }
   double worst_x = 0, worst_s = 0;
-  for (int k = 0; k < n; ++k) {
-    worst_x = std::max(worst_x, std::fabs(xs[k](0) - R.station[k].a_deg));
-    worst_x = std::max(worst_x, std::fabs(xs[k](1) - R.station[k].b_deg));
-    worst_s = std::max(worst_s, std::fabs(std::sqrt(Ps[k](0, 0)) / R.station[k].sa_deg - 1));
-    worst_s = std::max(worst_s, std::fabs(std::sqrt(Ps[k](1, 1)) / R.station[k].sb_deg - 1));
+  for (const JointFitResult* F : {&R, &Rc}) {
+    for (int k = 0; k < n; ++k) {
+      worst_x = std::max(worst_x, std::fabs(xs[k](0) - F->station[k].a_deg));
+      worst_x = std::max(worst_x, std::fabs(xs[k](1) - F->station[k].b_deg));
+      worst_s = std::max(worst_s, std::fabs(std::sqrt(Ps[k](0, 0)) / F->station[k].sa_deg - 1));
+      worst_s = std::max(worst_s, std::fabs(std::sqrt(Ps[k](1, 1)) / F->station[k].sb_deg - 1));
+    }
   }
   EXPECT_LT(worst_x, 1e-6) << "deg";
-  EXPECT_LT(worst_s, 1e-4) << "relative sigma";
+  EXPECT_LT(worst_s, 1e-4) << "relative sigma (tridiagonal and ceres::Covariance)";
 }
 
 // A station with no flow past the package carries no information: its

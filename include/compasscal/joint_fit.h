@@ -34,16 +34,15 @@ struct JointFitSettings {
   double function_tolerance = 1e-8;
   bool scale_by_noise = true;     ///< rescale sigma_v by the fitted noise level
   std::vector<double> q_candidates_deg{0.3, 1, 2, 4, 8, 16, 32};  ///< for auto
-  /// Marginal covariances: "ceres" (ceres::Covariance, SPARSE_QR; its cost
-  /// grows as n^2 on a chain), "tridiagonal" (the same blocks from the block-
-  /// tridiagonal Gauss-Newton Hessian in O(n)), or "auto": ceres up to
-  /// ceres_covariance_max_stations, tridiagonal beyond.
-  std::string covariance = "auto";
+  /// Marginal covariances: "tridiagonal" (default: the 2x2 blocks of the
+  /// inverse of the Gauss-Newton Hessian J^T J that Ceres evaluates, by the
+  /// block-tridiagonal recursion, O(n)) or "ceres" (ceres::Covariance,
+  /// SPARSE_QR: the same blocks, its cost growing as n^2 on a chain).
+  std::string covariance = "tridiagonal";
   /// Add each station's heading-oscillation evidence (DESIGN §3: the flow
   /// direction past a turning package oscillates by C(theta); LADCP only) as
   /// a residual block: r = L^T (x - x_osc), L L^T its information matrix.
   bool heading_oscillation = false;
-  std::size_t ceres_covariance_max_stations = 2000;
 };
 
 /// One station as the joint fit sees it.
@@ -83,7 +82,9 @@ struct JointFitResult {
   int data_residuals = 0;
   double q_deg = 0;               ///< the q used
   std::vector<double> q_curve_deg, gcv_curve;  ///< auto: candidates and GCV(q)
-  double seconds = 0;
+  double seconds = 0;             ///< the whole fit, wall s
+  double seconds_solve = 0;       ///< of which the final Ceres solve
+  double seconds_covariance = 0;  ///< and the final covariance blocks
 };
 
 /// Fit the heading-dependent sinusoid jointly.  Stations must be in time

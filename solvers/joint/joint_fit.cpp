@@ -134,8 +134,10 @@ double minSigma(const std::vector<const VirtualCast*>& casts) {
   return m;
 }
 
-/// One solve for a given q and noise scale; fills per-station values and the
-/// statistics needed for the noise scale and GCV.
+/// The Ceres problem of one prior strength q, built once: the noise scale
+/// enters through the data functors and the robust losses, which setNoise
+/// updates in place, so the noise-level statistics, the final solve and the
+/// covariances share one problem (no second construction).
 template <int N, typename Misfit>
 struct Problem {
   const std::vector<JointStation>& st;
@@ -143,61 +145,80 @@ struct Problem {
   std::vector<std::array<double, N>> x;
   ceres::Solver::Summary summary;
   double data_chi2 = 0;       // sum of squared data residuals (no loss)
-  double p_eff = 0;           // trace of the data hat matrix
+  double p_eff = 0;           // trace of the (loss-weighted) data hat matrix
   int m_data = 0;
-  std::vector<std::array<double, N * N>> cov;  // unscaled covariance blocks
+  std::vector<std::array<double, N * N>> cov;  // covariance blocks at the current noise
   std::vector<bool> cov_ok;
   std::string cov_note;
   std::string method;         // how the covariance was computed
+  double seconds_covariance = 0;
 
   Problem(const std::vector<JointStation>& stations, const JointFitSettings& settings)
       : st(stations), s(settings) {}
 
-  /// final_cov: the covariance that is reported (settings decide ceres or
-  /// tridiagonal); otherwise the O(n) tridiagonal one serves p_eff.
-  /// rough: a loose tolerance, for a solve that only estimates the noise
-  /// level or screens a q candidate.
-  /// iterate false: no Ceres iterations, only the statistics (chi^2, p_eff)
-  /// at the starting point.
-  void solve(double q, double noise, const std::vector<std::array<double, N>>& start,
-             bool want_cov, bool final_cov = false, bool rough = false, bool iterate = true) {
+  /// Build the problem for prior strength q at noise scale 1, starting at start.
+  void build(double q, const std::vector<std::array<double, N>>& start) {
     x = start;
     ceres::Problem::Options po;
-    ceres::Problem problem(po);
-    std::vector<ceres::ResidualBlockId> data_blocks(st.size());
+    problem = std::make_unique<ceres::Problem>(po);
+    misfits.assign(st.size(), nullptr);
+    losses.assign(st.size(), nullptr);
+    data_blocks.assign(st.size(), nullptr);
+    other_blocks.clear();
+    m_data = 0;
+    // one zero-prior cost function shared by every station (Ceres counts
+    // the references)
+    auto* zero = new ceres::AutoDiffCostFunction<ZeroPrior<N>, N, N>(
+        new ZeroPrior<N>{1.0 / s.zero_prior_deg});
     for (std::size_t k = 0; k < st.size(); ++k) {
       auto* f = new Misfit;
-      f->setup(st[k], noise);
+      f->setup(st[k], 1.0);
+      misfits[k] = f;
       const int nres = 2 * static_cast<int>(st[k].casts.size());
+      m_data += nres;
       auto* cost = new ceres::AutoDiffCostFunction<Misfit, ceres::DYNAMIC, N>(f, nres);
-      data_blocks[k] = problem.AddResidualBlock(
-          cost, makeLoss(s, noise * minSigma(st[k].casts)), x[k].data());
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<ZeroPrior<N>, N, N>(
-              new ZeroPrior<N>{1.0 / s.zero_prior_deg}),
-          nullptr, x[k].data());
+      if (s.loss != "none") {
+        losses[k] = new ceres::LossFunctionWrapper(makeLoss(s, minSigma(st[k].casts)),
+                                                   ceres::TAKE_OWNERSHIP);
+      }
+      data_blocks[k] = problem->AddResidualBlock(cost, losses[k], x[k].data());
+      other_blocks.push_back(problem->AddResidualBlock(zero, nullptr, x[k].data()));
       if (N == 2 && s.heading_oscillation && st[k].has_oscillation) {
         const double* I = st[k].osc_info;
         const double l11 = std::sqrt(I[0]);
         const double l21 = I[1] / l11;
         const double l22 = std::sqrt(std::max(I[2] - l21 * l21, 0.0));
         if (std::isfinite(l11) && l11 > 0 && std::isfinite(l22) && l22 > 0)
-          problem.AddResidualBlock(
+          other_blocks.push_back(problem->AddResidualBlock(
               new ceres::AutoDiffCostFunction<OscillationEvidence, 2, N>(new OscillationEvidence{
                   st[k].osc_a_deg, st[k].osc_b_deg, l11, l21, l22}),
               // robust: a station whose flow turned with the package
               // (kiting while turning) gives confident but wrong evidence
-              new ceres::CauchyLoss(2.0), x[k].data());
+              new ceres::CauchyLoss(2.0), x[k].data()));
       }
       if (k > 0 && st[k].segment == st[k - 1].segment) {
         const double dt = s.per_station ? 1.0
                                         : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
-        problem.AddResidualBlock(
+        other_blocks.push_back(problem->AddResidualBlock(
             new ceres::AutoDiffCostFunction<RandomWalkPrior<N>, N, N, N>(
                 new RandomWalkPrior<N>{1.0 / (q * std::sqrt(dt))}),
-            nullptr, x[k - 1].data(), x[k].data());
+            nullptr, x[k - 1].data(), x[k].data()));
       }
     }
+  }
+
+  /// Rescale every sigma_v by noise (and the robust losses with it).
+  void setNoise(double noise) {
+    for (std::size_t k = 0; k < st.size(); ++k) {
+      misfits[k]->noise_scale = noise;
+      if (losses[k])
+        losses[k]->Reset(makeLoss(s, noise * minSigma(st[k].casts)), ceres::TAKE_OWNERSHIP);
+    }
+  }
+
+  /// Minimise from the current x.  rough: a loose tolerance, for a solve
+  /// that only estimates the noise level.
+  void solve(bool rough = false) {
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     so.max_num_iterations = s.max_iterations;
@@ -206,37 +227,60 @@ struct Problem {
     so.parameter_tolerance = rough ? 1e-4 : 1e-2 * s.function_tolerance;
     so.num_threads = 1;
     so.logging_type = ceres::SILENT;
-    if (iterate) ceres::Solve(so, &problem, &summary);
+    ceres::Solve(so, problem.get(), &summary);
+  }
 
-    // data chi^2 without the loss, and the hat-matrix trace
+  /// At the current x: the data chi^2 (no loss), the covariance blocks and
+  /// p_eff.  final_cov: the reported covariance (settings decide ceres or
+  /// tridiagonal); otherwise the O(n) tridiagonal one serves p_eff.
+  void statistics(bool final_cov) {
     data_chi2 = 0;
-    m_data = 0;
+    std::vector<double> r;
     for (std::size_t k = 0; k < st.size(); ++k) {
-      Misfit f;
-      f.setup(st[k], noise);
-      std::vector<double> r(2 * st[k].casts.size());
-      f(x[k].data(), r.data());
+      r.resize(2 * st[k].casts.size());
+      (*misfits[k])(x[k].data(), r.data());
       for (double e : r) data_chi2 += e * e;
-      m_data += static_cast<int>(r.size());
     }
-    if (!want_cov) return;
+    const auto t0 = std::chrono::steady_clock::now();
     cov.assign(st.size(), {});
     cov_ok.assign(st.size(), false);
     cov_note.clear();
-    const bool use_ceres =
-        final_cov && (s.covariance == "ceres" ||
-                      (s.covariance == "auto" && st.size() <= s.ceres_covariance_max_stations));
-    if (use_ceres) {
-      covarianceByCeres(problem);
-    } else {
-      covarianceByTridiagonal(problem);
+    // the Jacobian with the loss applied (as ceres::Covariance uses it), data
+    // rows first
+    ceres::Problem::EvaluateOptions eo;
+    eo.apply_loss_function = true;
+    for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
+    eo.residual_blocks = data_blocks;
+    eo.residual_blocks.insert(eo.residual_blocks.end(), other_blocks.begin(), other_blocks.end());
+    ceres::CRSMatrix J;
+    problem->Evaluate(eo, nullptr, nullptr, nullptr, &J);
+    const bool use_ceres = final_cov && s.covariance == "ceres";
+    if (use_ceres) covarianceByCeres();
+    else covarianceByTridiagonal(J);
+    seconds_covariance =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // p_eff = trace(J_d C J_d^T) over the data rows
+    p_eff = 0;
+    for (int r = 0; r < m_data; ++r) {
+      const int p0 = J.rows[r], p1 = J.rows[r + 1];
+      if (p1 == p0) continue;
+      const int k = J.cols[p0] / N;
+      if (!cov_ok[k]) continue;
+      for (int p = p0; p < p1; ++p)
+        for (int q = p0; q < p1; ++q)
+          p_eff += J.values[p] * cov[k][(J.cols[p] % N) * N + J.cols[q] % N] * J.values[q];
     }
-    computeEffectiveParameters(noise);
   }
+
+ private:
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<Misfit*> misfits;                   // owned by their cost functions
+  std::vector<ceres::LossFunctionWrapper*> losses;  // owned by the problem
+  std::vector<ceres::ResidualBlockId> data_blocks, other_blocks;
 
   /// Marginal covariance blocks with ceres::Covariance (SPARSE_QR).  Its cost
   /// grows as n^2 for a chain (one back-substitution per parameter).
-  void covarianceByCeres(ceres::Problem& problem) {
+  void covarianceByCeres() {
     method = "ceres::Covariance (SPARSE_QR)";
     ceres::Covariance::Options co;
     co.algorithm_type = ceres::SPARSE_QR;
@@ -245,7 +289,7 @@ struct Problem {
     ceres::Covariance covariance(co);
     std::vector<std::pair<const double*, const double*>> blocks;
     for (auto& xi : x) blocks.emplace_back(xi.data(), xi.data());
-    if (!covariance.Compute(blocks, &problem)) {
+    if (!covariance.Compute(blocks, problem.get())) {
       cov_note = "ceres::Covariance failed (rank-deficient problem)";
       return;
     }
@@ -261,15 +305,10 @@ struct Problem {
   /// the loss applied, as ceres::Covariance does) is block tridiagonal, and
   /// the diagonal blocks of its inverse follow from a forward elimination and
   /// a backward sweep (the Rauch-Tung-Striebel recursion).
-  void covarianceByTridiagonal(ceres::Problem& problem) {
+  void covarianceByTridiagonal(const ceres::CRSMatrix& J) {
     method = "block-tridiagonal inverse of J^T J";
     using MN = Eigen::Matrix<double, N, N>;
     const std::size_t n = st.size();
-    ceres::Problem::EvaluateOptions eo;
-    eo.apply_loss_function = true;
-    for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
-    ceres::CRSMatrix J;
-    problem.Evaluate(eo, nullptr, nullptr, nullptr, &J);
     std::vector<MN> D(n, MN::Zero()), U(n, MN::Zero());  // U[k] = H_{k,k+1}
     for (int r = 0; r < J.num_rows; ++r) {
       for (int p = J.rows[r]; p < J.rows[r + 1]; ++p)
@@ -282,16 +321,16 @@ struct Problem {
         }
     }
     // forward: S_k = D_k - U_{k-1}^T S_{k-1}^{-1} U_{k-1}
-    std::vector<MN> S(n), Sinv(n);
+    std::vector<MN> Sinv(n);
     for (std::size_t k = 0; k < n; ++k) {
-      S[k] = D[k];
-      if (k > 0) S[k] -= U[k - 1].transpose() * Sinv[k - 1] * U[k - 1];
-      const double det = S[k].determinant();
+      MN S = D[k];
+      if (k > 0) S -= U[k - 1].transpose() * Sinv[k - 1] * U[k - 1];
+      const double det = S.determinant();
       if (!(std::isfinite(det) && det > 0)) {
         cov_note = "Hessian singular at station block " + std::to_string(k);
         return;
       }
-      Sinv[k] = S[k].inverse();  // closed form for 1x1 and 2x2
+      Sinv[k] = S.inverse();  // closed form for 1x1 and 2x2
     }
     // backward: Sigma_n = S_n^{-1};
     // Sigma_k = S_k^{-1} + S_k^{-1} U_k Sigma_{k+1} U_k^T S_k^{-1}
@@ -307,26 +346,6 @@ struct Problem {
           finite &= std::isfinite(sig(a, b));
         }
       cov_ok[kk] = finite;
-    }
-  }
-
-  /// p_eff = sum_k trace(J_k C_k J_k^T) over the data residual blocks.
-  void computeEffectiveParameters(double noise) {
-    p_eff = 0;
-    for (std::size_t k = 0; k < st.size(); ++k) {
-      if (!cov_ok[k]) continue;
-      // trace(J_k C_k J_k^T) with the data Jacobian of station k
-      Misfit* f = new Misfit;
-      f->setup(st[k], noise);
-      const int nres = 2 * static_cast<int>(st[k].casts.size());
-      ceres::AutoDiffCostFunction<Misfit, ceres::DYNAMIC, N> cf(f, nres);
-      std::vector<double> r(nres), J(nres * N);
-      const double* params[1] = {x[k].data()};
-      double* jac[1] = {J.data()};
-      cf.Evaluate(params, r.data(), jac);
-      for (int i = 0; i < nres; ++i)
-        for (int a = 0; a < N; ++a)
-          for (int b = 0; b < N; ++b) p_eff += J[i * N + a] * cov[k][a * N + b] * J[i * N + b];
     }
   }
 };
@@ -353,25 +372,17 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   // solve with sigma_v * s (the covariances are those of that problem).
   // Starting from the grid (near a minimum of the same misfits) the
   // statistics are taken at the start; from zero, after a rough solve.
-  auto solveWithNoise = [&](double q, bool want_cov, double* noise_out) {
-    double noise = 1.0;
-    std::vector<std::array<double, N>> from = start;
-    if (s.scale_by_noise) {
-      P.solve(q, noise, from, true, false, true,
-              /*iterate=*/!(s.start_from_grid && s.noise_from_start));
-      from = P.x;
-      const double dof = std::max(1.0, P.m_data - P.p_eff);
-      noise = std::sqrt(std::max(P.data_chi2 / dof, 1e-6));
-    }
-    P.solve(q, noise, from, want_cov, true);
-    *noise_out = noise;
+  auto noiseLevel = [&]() {
+    const double dof = std::max(1.0, P.m_data - P.p_eff);
+    return std::sqrt(std::max(P.data_chi2 / dof, 1e-6));
   };
-
   double q = s.q_deg, noise = 1;
   if (s.auto_q) {
     double best = INFINITY;
     for (double qc : s.q_candidates_deg) {
-      P.solve(qc, 1.0, start, true);
+      P.build(qc, start);
+      P.solve();
+      P.statistics(false);
       const double dof = P.m_data - P.p_eff;
       const double gcv = dof > 0 ? P.m_data * P.data_chi2 / (dof * dof) : INFINITY;
       R.q_curve_deg.push_back(qc);
@@ -382,7 +393,18 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
       }
     }
   }
-  solveWithNoise(q, true, &noise);
+  P.build(q, start);
+  if (s.scale_by_noise) {
+    if (!(s.start_from_grid && s.noise_from_start)) P.solve(/*rough=*/true);
+    P.statistics(false);
+    noise = noiseLevel();
+    P.setNoise(noise);
+  }
+  const auto t_solve = std::chrono::steady_clock::now();
+  P.solve();
+  R.seconds_solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
+  P.statistics(true);
+  R.seconds_covariance = P.seconds_covariance;
   R.q_deg = q;
   R.noise_scale = noise;
   R.iterations = static_cast<int>(P.summary.iterations.size());

@@ -310,8 +310,8 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
     js.scale_by_noise = j.boolean("scale_by_noise", js.scale_by_noise);
     js.heading_oscillation = j.boolean("heading_oscillation", js.heading_oscillation);
     js.covariance = j.text("covariance", js.covariance);
-    if (js.covariance != "auto" && js.covariance != "ceres" && js.covariance != "tridiagonal")
-      j.fail("covariance", "expected auto, ceres or tridiagonal");
+    if (js.covariance != "ceres" && js.covariance != "tridiagonal")
+      j.fail("covariance", "expected tridiagonal or ceres");
     j.finish();
     YamlMap h = m.map("hard_iron");
     c.hard_iron_enabled = h.boolean("enabled", true);
