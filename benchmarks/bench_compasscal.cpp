@@ -90,5 +90,7 @@ static void BM_JointFit(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * n);
 }
+// one fit per repetition, three repetitions: the median is the figure
 BENCHMARK(BM_JointFit)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)
-    ->Unit(benchmark::kMillisecond)->Iterations(1);
+    ->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(3)
+    ->ReportAggregatesOnly(true);

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <unordered_map>
 
 namespace compasscal {
 
@@ -27,12 +28,15 @@ double scalarPart(const ceres::Jet<T, N>& x) {
   return x.a;
 }
 
-/// What the data functors share: the station's casts and the noise scale.
+/// What the data functors share: the station's casts (the caller's list,
+/// which outlives the fit) and the noise scale.
 struct CastsMisfit {
-  std::vector<const VirtualCast*> casts;
+  const VirtualCast* const* casts = nullptr;
+  std::size_t n_casts = 0;
   double noise_scale = 1;
   void setup(const JointStation& s, double noise) {
-    casts = s.casts;
+    casts = s.casts.data();
+    n_casts = s.casts.size();
     noise_scale = noise;
   }
 };
@@ -46,7 +50,7 @@ struct StationMisfit : CastsMisfit {
     sinusoidSeriesLength(av * av + bv * bv, &order, &terms);
     SinusoidBasis<T> basis;  // shared by the station's virtual casts
     basis.build(a, b, order, terms);
-    for (std::size_t v = 0; v < casts.size(); ++v) {
+    for (std::size_t v = 0; v < n_casts; ++v) {
       const VirtualCast& c = *casts[v];
       T re, im;
       basis.apply(c.moments.data(), kMomentOrder, c.drift, &re, &im);
@@ -65,7 +69,7 @@ struct ConstantMisfit : CastsMisfit {
     using std::cos;
     using std::sin;
     const T c = x[0] * kDegToRad;
-    for (std::size_t v = 0; v < casts.size(); ++v) {
+    for (std::size_t v = 0; v < n_casts; ++v) {
       const VirtualCast& k = *casts[v];
       const Complex M = k.totalWeight();
       // exp(-ic) M = (cos c - i sin c)(Mr + i Mi)
@@ -170,6 +174,7 @@ struct Problem {
     // the references)
     auto* zero = new ceres::AutoDiffCostFunction<ZeroPrior<N>, N, N>(
         new ZeroPrior<N>{1.0 / s.zero_prior_deg});
+    std::unordered_map<double, ceres::CostFunction*> walks;
     for (std::size_t k = 0; k < st.size(); ++k) {
       auto* f = new Misfit;
       f->setup(st[k], 1.0);
@@ -199,10 +204,14 @@ struct Problem {
       if (k > 0 && st[k].segment == st[k - 1].segment) {
         const double dt = s.per_station ? 1.0
                                         : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
-        other_blocks.push_back(problem->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<RandomWalkPrior<N>, N, N, N>(
-                new RandomWalkPrior<N>{1.0 / (q * std::sqrt(dt))}),
-            nullptr, x[k - 1].data(), x[k].data()));
+        // pairs with the same weight share one cost function
+        const double w = 1.0 / (q * std::sqrt(dt));
+        ceres::CostFunction*& walk = walks[w];
+        if (!walk)
+          walk = new ceres::AutoDiffCostFunction<RandomWalkPrior<N>, N, N, N>(
+              new RandomWalkPrior<N>{w});
+        other_blocks.push_back(
+            problem->AddResidualBlock(walk, nullptr, x[k - 1].data(), x[k].data()));
       }
     }
   }
