@@ -4,8 +4,11 @@
 // magnitude for orig, grid, joint, constant and truth, 95% coverage of the
 // joint covariances, and wall time of grid and joint on the same data.
 //   build/grid_vs_joint [configs folder] [seeds...]
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -31,6 +34,14 @@ int main(int argc, char** argv) {
     std::printf("%-6s %-12s %4s | %8s %8s | %6s %6s %6s %6s %6s | %6s | %8s %8s %8s %6s\n",
                 "seed", "segment", "n", "rms_grid", "rms_jnt", "orig", "grid", "joint", "const",
                 "truth", "cov95", "t_grid", "t_joint", "(t_cov)", "ratio");
+    // pooled over the seeds, per segment: stations, station-weighted sums of
+    // rms_grid^2 and rms_joint^2, the worst joint / truth Table 1 ratio
+    struct Pool {
+      double n = 0, g2 = 0, j2 = 0, worst_t1 = 0;
+    };
+    std::map<std::string, Pool> pool;
+    std::vector<std::string> order;
+    double cov_in = 0, cov_n = 0, worst_ratio = INFINITY;
     for (unsigned seed : seeds) {
       CruiseConfig c;
       c.simulate = true;
@@ -51,6 +62,11 @@ int main(int argc, char** argv) {
           if (r.segment == seg && r.model == m && r.cast == CastWindow::kMean) return r.mean_mag;
         return static_cast<double>(NAN);
       };
+      int in_joint = 0;
+      for (const auto& st : R.stations) in_joint += st.in_joint && std::isfinite(st.joint.sa_deg);
+      cov_in += R.joint_coverage95 * in_joint;
+      cov_n += in_joint;
+      worst_ratio = std::min(worst_ratio, R.timings_s.at("grid") / R.timings_s.at("joint"));
       for (const auto& seg : c.segments) {
         double rg = NAN, rj = NAN;
         int n = 0;
@@ -66,8 +82,24 @@ int main(int argc, char** argv) {
                     mag(seg.name, FitModel::kConstant), mag(seg.name, FitModel::kTruth),
                     R.joint_coverage95, R.timings_s.at("grid"), R.timings_s.at("joint"),
                     R.joint.seconds_covariance, R.timings_s.at("grid") / R.timings_s.at("joint"));
+        if (!pool.count(seg.name)) order.push_back(seg.name);
+        Pool& P = pool[seg.name];
+        P.n += n;
+        P.g2 += n * rg * rg;
+        P.j2 += n * rj * rj;
+        P.worst_t1 = std::max(P.worst_t1,
+                              mag(seg.name, FitModel::kJoint) / mag(seg.name, FitModel::kTruth));
       }
     }
+    std::printf("pooled over %zu seeds:\n", seeds.size());
+    for (const auto& name : order) {
+      const Pool& P = pool[name];
+      std::printf("  %-12s rms_joint/rms_grid %.2f (sqrt of the station-weighted mean squares);"
+                  " worst joint/truth Table 1 %.2f\n",
+                  name.c_str(), std::sqrt(P.j2 / P.g2), P.worst_t1);
+    }
+    std::printf("  cov95 %.3f over %.0f stations; lowest t_grid/t_joint %.1f\n", cov_in / cov_n,
+                cov_n, worst_ratio);
   }
   std::printf("\nrms_*: sqrt(mean((a-a_t)^2+(b-b_t)^2)) deg; orig..truth: Table 1 mean |LADCP-SADCP|,"
               " mean cast, cm/s;\ncov95: fraction of the cruise's stations whose truth lies in the joint"

@@ -193,7 +193,8 @@ TEST(EndToEnd, CommandLineSimulateAndRun) {
   EXPECT_NE(t1.find("B,mean,heading_dependent_grid,3,"), std::string::npos);
   const std::string js = slurp(dir + "/out/summary.json");
   for (const char* k : {"\"timings_s\"", "\"read\"", "\"reduce\"", "\"constant\"", "\"grid\"",
-                        "\"software\"", "\"counts\""})
+                        "\"software\"", "\"counts\"", "\"seconds_covariance\"",
+                        "\"block-tridiagonal inverse of J^T J\""})
     EXPECT_NE(js.find(k), std::string::npos) << k;
   EXPECT_TRUE(std::ifstream(dir + "/out/corrected.nc").good());
   EXPECT_NE(slurp(dir + "/out/exports.csv").find("ldeo_hdg_offset_deg,ladcpproc_c,codas_angle_0_deg"),

@@ -316,7 +316,10 @@ void writeSummary(const CruiseResult& R, const std::string& path) {
     for (std::size_t i = 0; i < J.q_curve_deg.size(); ++i)
       o << (i ? ", " : "") << "{\"q_deg\": " << jsonNumber(J.q_curve_deg[i])
         << ", \"gcv\": " << jsonNumber(J.gcv_curve[i]) << "}";
-    o << "], \"seconds\": " << jsonNumber(J.seconds) << "},\n";
+    o << "], \"covariance_method\": " << jsonString(J.covariance_method)
+      << ", \"seconds\": " << jsonNumber(J.seconds) << ", \"seconds_solve\": "
+      << jsonNumber(J.seconds_solve) << ", \"seconds_covariance\": "
+      << jsonNumber(J.seconds_covariance) << "},\n";
   };
   o << "  \"hard_iron\": {\"done\": " << (R.hard_iron_done ? "true" : "false")
     << ", \"note\": " << jsonString(R.hard_iron_note) << ", \"converged\": "
