@@ -95,6 +95,9 @@ TEST(CruiseConfig, ErrorsNameTheKey) {
             std::string::npos);
   EXPECT_NE(errorOf(kInputs + "model: {joint: {q_deg: -3}}\n").find("model.joint.q_deg"),
             std::string::npos);
+  EXPECT_NE(errorOf(kInputs + "model: {joint: {function_tolerance: 0}}\n")
+                .find("model.joint.function_tolerance"),
+            std::string::npos);
   EXPECT_NE(errorOf(kInputs + "model: {joint: {covariance: exact}}\n").find("model.joint.covariance"),
             std::string::npos);
   EXPECT_NE(errorOf(kInputs + "magnetic: {model_path: /no/such/folder}\n").find("magnetic.model_path"),

@@ -30,8 +30,10 @@ struct JointFitSettings {
   bool noise_from_start = true;
   int max_iterations = 200;
   /// Ceres' function tolerance |d cost|/cost of the final solve (parameter
-  /// tolerance 1/100 of it); the Kalman/RTS oracle test uses 1e-14.
-  double function_tolerance = 1e-8;
+  /// tolerance 1/100 of it), in (0, 1).  At 1e-7 the estimates lie within
+  /// 0.01 sigma of the 1e-13 optimum on the simulated cruises
+  /// (benchmarks/RESULTS.md); the Kalman/RTS oracle test uses 1e-14.
+  double function_tolerance = 1e-7;
   bool scale_by_noise = true;     ///< rescale sigma_v by the fitted noise level
   std::vector<double> q_candidates_deg{0.3, 1, 2, 4, 8, 16, 32};  ///< for auto
   /// Marginal covariances: "tridiagonal" (default: the 2x2 blocks of the

@@ -41,7 +41,20 @@ struct CastsMisfit {
   }
 };
 
+/// f_m(s) = J_m(sqrt s)/sqrt(s)^m by its power series (as SinusoidBasis).
+double besselRatio(int m, double s, int terms) {
+  double inv_fact_m = 1.0;  // 1 / (2^m m!)
+  for (int i = 1; i <= m; ++i) inv_fact_m /= 2.0 * i;
+  double term = inv_fact_m, sum = term;
+  for (int k = 0; k < terms; ++k) {
+    term *= (-s / 4.0) / double((k + 1) * (m + k + 1));
+    sum += term;
+  }
+  return sum;
+}
+
 struct StationMisfit : CastsMisfit {
+  /// Residuals (any scalar type; the grid's own evaluation for doubles).
   template <typename T>
   bool operator()(const T* x, T* r) const {
     const T a = x[0] * kDegToRad, b = x[1] * kDegToRad;
@@ -57,6 +70,69 @@ struct StationMisfit : CastsMisfit {
       const double w = 1.0 / (noise_scale * c.sadcp_sigma);
       r[2 * v] = (re - c.sadcp.real()) * w;
       r[2 * v + 1] = (im - c.sadcp.imag()) * w;
+    }
+    return true;
+  }
+
+  /// Residuals and their derivatives (what Ceres' autodiff asks for): the
+  /// same sums as above with the derivatives written out, in plain complex
+  /// numbers.  With g_m = f_m(s) z^m (z = a + ib, s = |z|^2) the model is
+  ///   V = D + sum_m (-i)^m [conj(g_m) M_m + g_m M_-m]
+  /// and, from d f_m/ds = -f_{m+1}/2 (d[x^-m J_m(x)]/dx = -x^-m J_{m+1}),
+  ///   dg_m/da = -a f_{m+1} z^m + m f_m z^(m-1),
+  ///   dg_m/db = -b f_{m+1} z^m + i m f_m z^(m-1).
+  template <int N>
+  bool operator()(const ceres::Jet<double, N>* x, ceres::Jet<double, N>* r) const {
+    const double a = x[0].a * kDegToRad, b = x[1].a * kDegToRad;
+    int order, terms;
+    sinusoidSeriesLength(a * a + b * b, &order, &terms);
+    SinusoidBasis<double> d;
+    d.build(a, b, order, terms);
+    // g, dg/da, dg/db per order as (re, im) pairs (plain arithmetic: no
+    // complex-multiply library calls in the inner loop)
+    double g[kMomentOrder + 1][6];
+    const double s = a * a + b * b;
+    for (int m = 0; m <= order; ++m) {
+      const double f = d.f[m];
+      const double f_next = m < order ? d.f[m + 1] : besselRatio(order + 1, s, terms);
+      const double zr = d.zr[m], zi = d.zi[m];
+      const double pr = m > 0 ? m * f * d.zr[m - 1] : 0.0;  // m f z^(m-1)
+      const double pi = m > 0 ? m * f * d.zi[m - 1] : 0.0;
+      g[m][0] = f * zr;
+      g[m][1] = f * zi;
+      g[m][2] = -a * f_next * zr + pr;
+      g[m][3] = -a * f_next * zi + pi;
+      g[m][4] = -b * f_next * zr - pi;  // i (pr + i pi) = -pi + i pr
+      g[m][5] = -b * f_next * zi + pr;
+    }
+    // d(a, b)/dx: radians per degree times the parameters' own derivatives
+    const Eigen::Matrix<double, N, 1> da = x[0].v * kDegToRad, db = x[1].v * kDegToRad;
+    for (std::size_t v = 0; v < n_casts; ++v) {
+      const VirtualCast& c = *casts[v];
+      const Complex* M = c.moments.data() + kMomentOrder;  // M[n], n = -N..N
+      double out[6] = {c.drift.real(), c.drift.imag(), 0, 0, 0, 0};
+      for (int m = 0; m <= order; ++m) {
+        const double Pr = M[m].real(), Pi = M[m].imag();
+        const double Qr = m > 0 ? M[-m].real() : 0.0, Qi = m > 0 ? M[-m].imag() : 0.0;
+        // conj(g) P + g Q = gr (Pr + Qr) + gi (Pi - Qi) + i [gr (Pi + Qi) + gi (Qr - Pr)]
+        const double sr = Pr + Qr, di = Pi - Qi, si = Pi + Qi, dr = Qr - Pr;
+        for (int k = 0; k < 3; ++k) {
+          const double gr = g[m][2 * k], gi = g[m][2 * k + 1];
+          const double re = gr * sr + gi * di, im = gr * si + gi * dr;
+          switch (m % 4) {  // times (-i)^m
+            case 0: out[2 * k] += re; out[2 * k + 1] += im; break;
+            case 1: out[2 * k] += im; out[2 * k + 1] -= re; break;
+            case 2: out[2 * k] -= re; out[2 * k + 1] -= im; break;
+            default: out[2 * k] -= im; out[2 * k + 1] += re; break;
+          }
+        }
+      }
+      const Complex val(out[0], out[1]), dva(out[2], out[3]), dvb(out[4], out[5]);
+      const double w = 1.0 / (noise_scale * c.sadcp_sigma);
+      r[2 * v].a = (val.real() - c.sadcp.real()) * w;
+      r[2 * v].v = (dva.real() * da + dvb.real() * db) * w;
+      r[2 * v + 1].a = (val.imag() - c.sadcp.imag()) * w;
+      r[2 * v + 1].v = (dva.imag() * da + dvb.imag() * db) * w;
     }
     return true;
   }

@@ -307,6 +307,9 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
     js.start_from_grid = start == "grid";
     js.max_iterations = j.integer("max_iterations", js.max_iterations);
     if (js.max_iterations < 1) j.fail("max_iterations", "must be >= 1");
+    js.function_tolerance = j.number("function_tolerance", js.function_tolerance);
+    if (!(js.function_tolerance > 0 && js.function_tolerance < 1))
+      j.fail("function_tolerance", "must be in (0, 1)");
     js.scale_by_noise = j.boolean("scale_by_noise", js.scale_by_noise);
     js.heading_oscillation = j.boolean("heading_oscillation", js.heading_oscillation);
     js.covariance = j.text("covariance", js.covariance);
