@@ -31,13 +31,13 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::printf("\n== %s (%d stations) ==\n", name, sc.totalStations());
-    std::printf("%-6s %-12s %4s | %8s %8s | %6s %6s %6s %6s %6s | %6s | %8s %8s %8s %6s\n",
-                "seed", "segment", "n", "rms_grid", "rms_jnt", "orig", "grid", "joint", "const",
-                "truth", "cov95", "t_grid", "t_joint", "(t_cov)", "ratio");
+    std::printf("%-6s %-12s %4s | %8s %8s %8s | %6s %6s %6s %6s %6s | %6s | %8s %8s %8s %6s\n",
+                "seed", "segment", "n", "rms_grid", "rms_jnt", "rms_hi", "orig", "grid", "joint",
+                "const", "truth", "cov95", "t_grid", "t_joint", "(t_cov)", "ratio");
     // pooled over the seeds, per segment: stations, station-weighted sums of
     // rms_grid^2 and rms_joint^2, the worst joint / truth Table 1 ratio
     struct Pool {
-      double n = 0, g2 = 0, j2 = 0, worst_t1 = 0;
+      double n = 0, g2 = 0, j2 = 0, h2 = 0, worst_t1 = 0;
     };
     std::map<std::string, Pool> pool;
     std::vector<std::string> order;
@@ -68,16 +68,18 @@ int main(int argc, char** argv) {
       cov_n += in_joint;
       worst_ratio = std::min(worst_ratio, R.timings_s.at("grid") / R.timings_s.at("joint"));
       for (const auto& seg : c.segments) {
-        double rg = NAN, rj = NAN;
+        double rg = NAN, rj = NAN, rh = NAN;
         int n = 0;
         for (const auto& e : R.ab_errors)
           if (e.segment == seg.name) {
-            (e.estimator == "grid" ? rg : rj) = e.rms_deg;
+            if (e.estimator == "grid") rg = e.rms_deg;
+            if (e.estimator == "joint") rj = e.rms_deg;
+            if (e.estimator == "hard_iron") rh = e.rms_deg;
             n = e.n;
           }
-        std::printf("%-6u %-12s %4d | %8.2f %8.2f | %6.2f %6.2f %6.2f %6.2f %6.2f | %6.3f | "
+        std::printf("%-6u %-12s %4d | %8.2f %8.2f %8.2f | %6.2f %6.2f %6.2f %6.2f %6.2f | %6.3f | "
                     "%8.4f %8.4f %8.4f %6.1f\n",
-                    seed, seg.name.c_str(), n, rg, rj, mag(seg.name, FitModel::kOrig),
+                    seed, seg.name.c_str(), n, rg, rj, rh, mag(seg.name, FitModel::kOrig),
                     mag(seg.name, FitModel::kGrid), mag(seg.name, FitModel::kJoint),
                     mag(seg.name, FitModel::kConstant), mag(seg.name, FitModel::kTruth),
                     R.joint_coverage95, R.timings_s.at("grid"), R.timings_s.at("joint"),
@@ -87,6 +89,7 @@ int main(int argc, char** argv) {
         P.n += n;
         P.g2 += n * rg * rg;
         P.j2 += n * rj * rj;
+        P.h2 += n * rh * rh;
         P.worst_t1 = std::max(P.worst_t1,
                               mag(seg.name, FitModel::kJoint) / mag(seg.name, FitModel::kTruth));
       }
@@ -94,14 +97,15 @@ int main(int argc, char** argv) {
     std::printf("pooled over %zu seeds:\n", seeds.size());
     for (const auto& name : order) {
       const Pool& P = pool[name];
-      std::printf("  %-12s rms_joint/rms_grid %.2f (sqrt of the station-weighted mean squares);"
-                  " worst joint/truth Table 1 %.2f\n",
-                  name.c_str(), std::sqrt(P.j2 / P.g2), P.worst_t1);
+      std::printf("  %-12s rms_joint/rms_grid %.2f, rms_hi/rms_grid %.2f (sqrt of the station-"
+                  "weighted mean squares); worst joint/truth Table 1 %.2f\n",
+                  name.c_str(), std::sqrt(P.j2 / P.g2), std::sqrt(P.h2 / P.g2), P.worst_t1);
     }
     std::printf("  cov95 %.3f over %.0f stations; lowest t_grid/t_joint %.1f\n", cov_in / cov_n,
                 cov_n, worst_ratio);
   }
-  std::printf("\nrms_*: sqrt(mean((a-a_t)^2+(b-b_t)^2)) deg; orig..truth: Table 1 mean |LADCP-SADCP|,"
+  std::printf("\nrms_*: sqrt(mean((a-a_t)^2+(b-b_t)^2)) deg (rms_hi: first harmonic of the hard-iron"
+              " fit);\norig..truth: Table 1 mean |LADCP-SADCP|,"
               " mean cast, cm/s;\ncov95: fraction of the cruise's stations whose truth lies in the joint"
               " 95%% ellipse; t_*: wall seconds on the same reduced data;\n(t_cov): the part of t_joint"
               " spent on the covariance blocks (method: COMPASSCAL_COVARIANCE, default tridiagonal).\n");

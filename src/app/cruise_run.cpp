@@ -578,16 +578,29 @@ void computeTable1(CruiseResult* R) {
       }
     }
     if (R->has_truth) {
-      for (int est = 0; est < (c.joint_enabled ? 2 : 1); ++est) {
+      // grid, joint, and the physical fit's first harmonic (DESIGN §4)
+      for (int est = 0; est < 3; ++est) {
+        if (est == 1 && !c.joint_enabled) continue;
+        if (est == 2 && !R->hard_iron_done) continue;
         AbError e;
         e.segment = names[sgi];
-        e.estimator = est == 0 ? "grid" : "joint";
+        e.estimator = est == 0 ? "grid" : est == 1 ? "joint" : "hard_iron";
         double s = 0;
         for (const auto& st : R->stations) {
           if (st.skipped || st.segment_index != sgi || !st.has_truth) continue;
-          if (est == 1 && !st.in_joint) continue;
-          const double a = est == 0 ? st.grid_a_deg : st.joint.a_deg;
-          const double b = est == 0 ? st.grid_b_deg : st.joint.b_deg;
+          if (est >= 1 && !st.in_joint) continue;
+          double a = est == 0 ? st.grid_a_deg : st.joint.a_deg;
+          double b = est == 0 ? st.grid_b_deg : st.joint.b_deg;
+          if (est == 2) {
+            if (!(st.H_nT > 0) || sgi >= static_cast<int>(R->hard_iron.segment.size())) continue;
+            const HardIronSegmentFit& g = R->hard_iron.segment[sgi];
+            const HeadingModel m =
+                st.hard_iron_walk
+                    ? HeadingModel::hardIron(st.hard_iron_bf_nT, st.hard_iron_br_nT, st.H_nT)
+                    : HeadingModel::hardIron(g.bf_nT, g.br_nT, st.H_nT);
+            if (!m.valid()) continue;
+            firstHarmonic(m, &a, &b);
+          }
           ++e.n;
           s += std::pow(a - st.truth.a_deg, 2) + std::pow(b - st.truth.b_deg, 2);
         }
