@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
     };
     std::map<std::string, Pool> pool;
     std::vector<std::string> order;
-    double cov_in = 0, cov_n = 0, worst_ratio = INFINITY;
+    double cov_in = 0, cov_n = 0, hi_in = 0, hi_n = 0, worst_ratio = INFINITY;
     for (unsigned seed : seeds) {
       CruiseConfig c;
       c.simulate = true;
@@ -66,6 +66,13 @@ int main(int argc, char** argv) {
       for (const auto& st : R.stations) in_joint += st.in_joint && std::isfinite(st.joint.sa_deg);
       cov_in += R.joint_coverage95 * in_joint;
       cov_n += in_joint;
+      int walk = 0;  // stations whose hard-iron walk has sigmas
+      for (const auto& st : R.stations)
+        walk += st.hard_iron_walk && std::isfinite(st.hard_iron_bf_sd_nT) && st.truth.from_field;
+      if (std::isfinite(R.hard_iron_coverage95)) {
+        hi_in += R.hard_iron_coverage95 * walk;
+        hi_n += walk;
+      }
       worst_ratio = std::min(worst_ratio, R.timings_s.at("grid") / R.timings_s.at("joint"));
       for (const auto& seg : c.segments) {
         double rg = NAN, rj = NAN, rh = NAN;
@@ -103,6 +110,9 @@ int main(int argc, char** argv) {
     }
     std::printf("  cov95 %.3f over %.0f stations; lowest t_grid/t_joint %.1f\n", cov_in / cov_n,
                 cov_n, worst_ratio);
+    if (hi_n > 0)
+      std::printf("  hard-iron walk: true field inside its 95%% ellipse at %.3f of %.0f stations\n",
+                  hi_in / hi_n, hi_n);
   }
   std::printf("\nrms_*: sqrt(mean((a-a_t)^2+(b-b_t)^2)) deg (rms_hi: first harmonic of the hard-iron"
               " fit);\norig..truth: Table 1 mean |LADCP-SADCP|,"

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -128,6 +130,23 @@ TEST(EndToEnd, Kn9710GridTable1) {
   // truth's level (the joint here without the heading-oscillation evidence,
   // the default)
   ASSERT_TRUE(R.hard_iron_done) << R.hard_iron_note;
+  // the walk's coverage is reported (not calibrated yet: RESULTS.md); count it here
+  {
+    int n = 0, in = 0;
+    for (const auto& st : R.stations) {
+      if (!st.hard_iron_walk || !std::isfinite(st.hard_iron_bf_sd_nT)) continue;
+      const Eigen::Matrix2d C = (Eigen::Matrix2d() << std::pow(st.hard_iron_bf_sd_nT, 2),
+                                 st.hard_iron_rho * st.hard_iron_bf_sd_nT * st.hard_iron_br_sd_nT,
+                                 st.hard_iron_rho * st.hard_iron_bf_sd_nT * st.hard_iron_br_sd_nT,
+                                 std::pow(st.hard_iron_br_sd_nT, 2)).finished();
+      const Eigen::Vector2d d(st.truth.bf_nT - st.hard_iron_bf_nT, st.truth.br_nT - st.hard_iron_br_nT);
+      ++n;
+      in += d.dot(C.ldlt().solve(d)) <= 5.991464547;
+    }
+    ASSERT_EQ(n, 160);
+    EXPECT_NEAR(R.hard_iron_coverage95, static_cast<double>(in) / n, 1e-12);
+    std::cout << "[hard iron walk] true field inside the 95% ellipse: " << in << " of " << n << "\n";
+  }
   for (int g = 0; g < 3; ++g) {
     double e_hi = 0, e_j = 0;
     int n = 0;

@@ -101,6 +101,9 @@ struct CruiseResult {
   /// Fraction of stations whose truth lies inside the joint fit's 95% ellipse
   /// (NaN without truth).
   double joint_coverage95 = NAN;
+  /// The same for the hard-iron walk's field (b_f, b_r) against a simulated
+  /// spurious field (NaN without one, or without the walk).
+  double hard_iron_coverage95 = NAN;
   std::vector<std::string> warnings;
   bool has_truth = false;
   int skipped() const;

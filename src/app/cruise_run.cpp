@@ -522,21 +522,32 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
 
 void computeTable1(CruiseResult* R) {
   R->table1.clear();
-  // 95% coverage of the joint covariances: Mahalanobis distance^2 of the
-  // truth below the chi-square(2) 95% point 5.991
+  // 95% coverage: Mahalanobis distance^2 of the truth below the
+  // chi-square(2) 95% point 5.991, for the joint sinusoid's (a, b) and for
+  // the hard-iron walk's field (b_f, b_r) against a simulated spurious field
+  auto inside95 = [](double dx, double dy, double sx, double sy, double rho) {
+    const double sxx = sx * sx, syy = sy * sy, sxy = rho * sx * sy;
+    const double d2 = (syy * dx * dx - 2 * sxy * dx * dy + sxx * dy * dy) / (sxx * syy - sxy * sxy);
+    return d2 <= 5.991464547;
+  };
+  R->joint_coverage95 = R->hard_iron_coverage95 = kNaN;
   if (R->has_truth && R->config.joint_enabled) {
-    int n = 0, in = 0;
+    int n = 0, in = 0, nh = 0, inh = 0;
     for (const auto& st : R->stations) {
-      if (!st.in_joint || !st.has_truth || !std::isfinite(st.joint.sa_deg)) continue;
-      const double da = st.truth.a_deg - st.joint.a_deg, db = st.truth.b_deg - st.joint.b_deg;
-      const double saa = st.joint.sa_deg * st.joint.sa_deg, sbb = st.joint.sb_deg * st.joint.sb_deg;
-      const double sab = st.joint.rho * st.joint.sa_deg * st.joint.sb_deg;
-      const double det = saa * sbb - sab * sab;
-      const double d2 = (sbb * da * da - 2 * sab * da * db + saa * db * db) / det;
-      ++n;
-      in += d2 <= 5.991464547;
+      if (!st.in_joint || !st.has_truth) continue;
+      if (std::isfinite(st.joint.sa_deg)) {
+        ++n;
+        in += inside95(st.truth.a_deg - st.joint.a_deg, st.truth.b_deg - st.joint.b_deg,
+                       st.joint.sa_deg, st.joint.sb_deg, st.joint.rho);
+      }
+      if (st.hard_iron_walk && st.truth.from_field && std::isfinite(st.hard_iron_bf_sd_nT)) {
+        ++nh;
+        inh += inside95(st.truth.bf_nT - st.hard_iron_bf_nT, st.truth.br_nT - st.hard_iron_br_nT,
+                        st.hard_iron_bf_sd_nT, st.hard_iron_br_sd_nT, st.hard_iron_rho);
+      }
     }
-    R->joint_coverage95 = n ? static_cast<double>(in) / n : kNaN;
+    if (n) R->joint_coverage95 = static_cast<double>(in) / n;
+    if (nh) R->hard_iron_coverage95 = static_cast<double>(inh) / nh;
   }
   R->ab_errors.clear();
   const CruiseConfig& c = R->config;

@@ -347,6 +347,7 @@ void writeSummary(const CruiseResult& R, const std::string& path) {
     jointJson("joint", R.joint, "sinusoid");
     jointJson("joint_constant", R.joint_constant, "constant");
     o << "  \"joint_coverage95\": " << jsonNumber(R.joint_coverage95) << ",\n";
+    o << "  \"hard_iron_coverage95\": " << jsonNumber(R.hard_iron_coverage95) << ",\n";
   }
   o << "  \"warnings\": [";
   for (std::size_t i = 0; i < R.warnings.size(); ++i)
@@ -486,6 +487,12 @@ std::string formatTable1(const CruiseResult& R) {
     if (std::isfinite(R.joint_coverage95)) {
       std::snprintf(line, sizeof line, "Truth inside the joint 95%% ellipse: %.1f%% of stations\n",
                     100 * R.joint_coverage95);
+      o << line;
+    }
+    if (std::isfinite(R.hard_iron_coverage95)) {
+      std::snprintf(line, sizeof line,
+                    "True field inside the hard-iron walk's 95%% ellipse: %.1f%% of stations\n",
+                    100 * R.hard_iron_coverage95);
       o << line;
     }
   }
