@@ -130,7 +130,7 @@ TEST(EndToEnd, Kn9710GridTable1) {
   // truth's level (the joint here without the heading-oscillation evidence,
   // the default)
   ASSERT_TRUE(R.hard_iron_done) << R.hard_iron_note;
-  // the walk's coverage is reported (not calibrated yet: RESULTS.md); count it here
+  // the walk's coverage, counted here; with the drift term it is calibrated
   {
     int n = 0, in = 0;
     for (const auto& st : R.stations) {
@@ -145,7 +145,28 @@ TEST(EndToEnd, Kn9710GridTable1) {
     }
     ASSERT_EQ(n, 160);
     EXPECT_NEAR(R.hard_iron_coverage95, static_cast<double>(in) / n, 1e-12);
+    EXPECT_GE(R.hard_iron_coverage95, 0.90);
+    EXPECT_LE(R.hard_iron_coverage95, 0.98);
     std::cout << "[hard iron walk] true field inside the 95% ellipse: " << in << " of " << n << "\n";
+  }
+  // the drift of each segment's walk against the simulated field's steady
+  // change (the scenario ramps it linearly through the segment), within 3 sigma
+  ASSERT_EQ(R.hard_iron_walk.drift.size(), 3u);
+  for (const JointDrift& d : R.hard_iron_walk.drift) {
+    const StationResult *first = nullptr, *last = nullptr;
+    for (const auto& st : R.stations) {
+      if (st.segment_index != d.segment) continue;
+      if (!first) first = &st;
+      last = &st;
+    }
+    ASSERT_TRUE(first && last && last != first);
+    const double days = (last->truth.time - first->truth.time) / 86400.0;
+    const double rate_f = (last->truth.bf_nT - first->truth.bf_nT) / days;
+    const double rate_r = (last->truth.br_nT - first->truth.br_nT) / days;
+    EXPECT_NEAR(d.value[0], rate_f, 3 * d.sd[0]) << d.segment;
+    EXPECT_NEAR(d.value[1], rate_r, 3 * d.sd[1]) << d.segment;
+    std::cout << "[hard iron walk] drift " << d.value[0] << " +- " << d.sd[0] << ", " << d.value[1]
+              << " +- " << d.sd[1] << " nT/day (simulated " << rate_f << ", " << rate_r << ")\n";
   }
   for (int g = 0; g < 3; ++g) {
     double e_hi = 0, e_j = 0;

@@ -255,3 +255,49 @@ TEST(JointFit, TridiagonalCovarianceEqualsCeres) {
   EXPECT_LT(worst, 1e-8);
   EXPECT_NEAR(Ra.effective_parameters, Rb.effective_parameters, 1e-6);
 }
+
+// A random walk with a drift per segment (JointFitSettings::drift_prior):
+// the Hessian is the block tridiagonal bordered by the drift columns.  Its
+// bordered recursion must give ceres::Covariance's blocks, for the stations
+// and for the drifts; and the drift recovers the linear trend of the truth.
+TEST(JointFit, DriftingWalkCovarianceEqualsCeres) {
+  // truth: a = 2 + 1.5 t, b = -3 - 1.0 t (deg, t in days: 0.2 per station)
+  // in two segments
+  Synthetic s = synthetic(
+      90, 17, 0.01,
+      [](int k) { return std::array<double, 2>{2.0 + 1.5 * 0.2 * k, -3.0 - 1.0 * 0.2 * k}; },
+      [](int k) { return k < 50 ? 0 : 1; }, 0.5);
+  JointFitSettings a = plainSettings(0.5);
+  a.drift_prior = 10.0;  // deg per day
+  a.function_tolerance = 1e-14;
+  a.covariance = "ceres";
+  JointFitSettings b = a;
+  b.covariance = "tridiagonal";
+  const JointFitResult Ra = fitJointSinusoid(s.st, a), Rb = fitJointSinusoid(s.st, b);
+  ASSERT_TRUE(Ra.converged) << Ra.termination;
+  ASSERT_EQ(Ra.drift.size(), 2u);
+  ASSERT_EQ(Rb.drift.size(), 2u);
+  EXPECT_NE(Ra.covariance_method, Rb.covariance_method);
+  double worst = 0;
+  for (std::size_t k = 0; k < s.st.size(); ++k) {
+    ASSERT_TRUE(std::isfinite(Rb.station[k].sa_deg)) << Rb.station[k].covariance_note;
+    worst = std::max(worst, std::fabs(Ra.station[k].sa_deg / Rb.station[k].sa_deg - 1));
+    worst = std::max(worst, std::fabs(Ra.station[k].sb_deg / Rb.station[k].sb_deg - 1));
+    worst = std::max(worst, std::fabs(Ra.station[k].rho - Rb.station[k].rho));
+  }
+  for (int j = 0; j < 2; ++j) {
+    worst = std::max(worst, std::fabs(Ra.drift[j].sd[0] / Rb.drift[j].sd[0] - 1));
+    worst = std::max(worst, std::fabs(Ra.drift[j].sd[1] / Rb.drift[j].sd[1] - 1));
+    worst = std::max(worst, std::fabs(Ra.drift[j].rho - Rb.drift[j].rho));
+    // the trend, within 3 sigma
+    EXPECT_EQ(Rb.drift[j].segment, j);
+    EXPECT_NEAR(Rb.drift[j].value[0], 1.5, 3 * Rb.drift[j].sd[0]) << j;
+    EXPECT_NEAR(Rb.drift[j].value[1], -1.0, 3 * Rb.drift[j].sd[1]) << j;
+    EXPECT_LT(Rb.drift[j].sd[0], 0.5) << j;
+  }
+  EXPECT_LT(worst, 1e-8);
+  EXPECT_NEAR(Ra.effective_parameters, Rb.effective_parameters, 1e-6);
+  // no drift term: no drift reported, the chain alone
+  const JointFitResult R0 = fitJointSinusoid(s.st, plainSettings(0.5));
+  EXPECT_TRUE(R0.drift.empty());
+}

@@ -26,6 +26,10 @@ struct HardIronFitSettings {
   /// (config `walk_nT_per_sqrt_day: auto`).
   bool walk_auto = false;
   std::vector<double> walk_candidates_nT{100, 300, 1000, 3000};
+  /// > 0: the walk drifts, by a steady change of the field per segment
+  /// (nT per day) with a weak prior of this sigma; 0: no drift.  Config
+  /// `drift_nT_per_day`, default 1000.
+  double drift_nT_per_day = 1000;
 };
 
 /// One station as the physical fit sees it.

@@ -45,6 +45,11 @@ struct JointFitSettings {
   /// direction past a turning package oscillates by C(theta); LADCP only) as
   /// a residual block: r = L^T (x - x_osc), L L^T its information matrix.
   bool heading_oscillation = false;
+  /// > 0: the random walk gets a drift g per compass segment,
+  ///   r = (x_{k+1} - x_k - g dt_k)/(q sqrt(dt_k)),
+  /// with a weak prior g ~ N(0, drift_prior^2) (parameter units per day, or
+  /// per station); 0: no drift (the plain random walk).
+  double drift_prior = 0;
 };
 
 /// One station as the joint fit sees it.
@@ -71,8 +76,17 @@ struct JointStationFit {
   std::string covariance_note;  ///< why sigma is NaN, if it is
 };
 
+/// A segment's drift of the random walk (JointFitSettings::drift_prior).
+struct JointDrift {
+  int segment = 0;
+  double value[2] = {0, 0};      ///< per day (or per station), parameter units
+  double sd[2] = {NAN, NAN};     ///< its sigma (NaN if not computable)
+  double rho = NAN;              ///< correlation of the two components
+};
+
 /// The whole fit.
 struct JointFitResult {
+  std::vector<JointDrift> drift;  ///< per segment, when drift_prior > 0
   std::vector<JointStationFit> station;
   bool converged = false;
   std::string termination;        ///< Ceres' termination type and message

@@ -176,6 +176,17 @@ struct RandomWalkPrior {
   }
 };
 
+/// Random walk with a drift g per segment: r = (x_{k+1} - x_k - g dt)/(q sqrt(dt)).
+template <int N>
+struct DriftingWalkPrior {
+  double inv_sigma, dt;
+  template <typename T>
+  bool operator()(const T* x0, const T* x1, const T* g, T* r) const {
+    for (int i = 0; i < N; ++i) r[i] = (x1[i] - x0[i] - g[i] * dt) * inv_sigma;
+    return true;
+  }
+};
+
 /// The heading-oscillation evidence: r = L^T (x - x_osc) with L L^T = the
 /// information matrix (Cholesky), x in degrees.
 struct OscillationEvidence {
@@ -223,6 +234,10 @@ struct Problem {
   const std::vector<JointStation>& st;
   const JointFitSettings& s;
   std::vector<std::array<double, N>> x;
+  std::vector<std::array<double, N>> drift;   // per segment with a drift term
+  std::vector<int> drift_segment;             // its segment index
+  std::vector<std::array<double, N * N>> drift_cov;  // its covariance
+  std::vector<bool> drift_cov_ok;
   ceres::Solver::Summary summary;
   double data_chi2 = 0;       // sum of squared data residuals (no loss)
   double p_eff = 0;           // trace of the (loss-weighted) data hat matrix
@@ -245,6 +260,9 @@ struct Problem {
     losses.assign(st.size(), nullptr);
     data_blocks.assign(st.size(), nullptr);
     other_blocks.clear();
+    drift.clear();
+    drift_segment.clear();
+    drift.reserve(st.size());  // pointers into it stay valid
     m_data = 0;
     // one zero-prior cost function shared by every station (Ceres counts
     // the references)
@@ -277,7 +295,15 @@ struct Problem {
               // (kiting while turning) gives confident but wrong evidence
               new ceres::CauchyLoss(2.0), x[k].data()));
       }
-      if (k > 0 && st[k].segment == st[k - 1].segment) {
+      if (k > 0 && st[k].segment == st[k - 1].segment && s.drift_prior > 0) {
+        const double dt = s.per_station ? 1.0
+                                        : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
+        double* g = driftOf(st[k].segment);
+        other_blocks.push_back(problem->AddResidualBlock(
+            new ceres::AutoDiffCostFunction<DriftingWalkPrior<N>, N, N, N, N>(
+                new DriftingWalkPrior<N>{1.0 / (q * std::sqrt(dt)), dt}),
+            nullptr, x[k - 1].data(), x[k].data(), g));
+      } else if (k > 0 && st[k].segment == st[k - 1].segment) {
         const double dt = s.per_station ? 1.0
                                         : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
         // pairs with the same weight share one cost function
@@ -329,12 +355,15 @@ struct Problem {
     const auto t0 = std::chrono::steady_clock::now();
     cov.assign(st.size(), {});
     cov_ok.assign(st.size(), false);
+    drift_cov.assign(drift.size(), {});
+    drift_cov_ok.assign(drift.size(), false);
     cov_note.clear();
     // the Jacobian with the loss applied (as ceres::Covariance uses it), data
     // rows first
     ceres::Problem::EvaluateOptions eo;
     eo.apply_loss_function = true;
     for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
+    for (auto& g : drift) eo.parameter_blocks.push_back(g.data());  // columns after x
     eo.residual_blocks = data_blocks;
     eo.residual_blocks.insert(eo.residual_blocks.end(), other_blocks.begin(), other_blocks.end());
     ceres::CRSMatrix J;
@@ -363,6 +392,21 @@ struct Problem {
   std::vector<ceres::LossFunctionWrapper*> losses;  // owned by the problem
   std::vector<ceres::ResidualBlockId> data_blocks, other_blocks;
 
+  /// The drift block of a segment, created (at zero, with its weak prior) on
+  /// first use.
+  double* driftOf(int segment) {
+    for (std::size_t j = 0; j < drift_segment.size(); ++j)
+      if (drift_segment[j] == segment) return drift[j].data();
+    drift_segment.push_back(segment);
+    drift.emplace_back();
+    drift.back().fill(0.0);
+    other_blocks.push_back(problem->AddResidualBlock(
+        new ceres::AutoDiffCostFunction<ZeroPrior<N>, N, N>(
+            new ZeroPrior<N>{1.0 / s.drift_prior}),
+        nullptr, drift.back().data()));
+    return drift.back().data();
+  }
+
   /// Marginal covariance blocks with ceres::Covariance (SPARSE_QR).  Its cost
   /// grows as n^2 for a chain (one back-substitution per parameter).
   void covarianceByCeres() {
@@ -374,6 +418,7 @@ struct Problem {
     ceres::Covariance covariance(co);
     std::vector<std::pair<const double*, const double*>> blocks;
     for (auto& xi : x) blocks.emplace_back(xi.data(), xi.data());
+    for (auto& g : drift) blocks.emplace_back(g.data(), g.data());
     if (!covariance.Compute(blocks, problem.get())) {
       cov_note = "ceres::Covariance failed (rank-deficient problem)";
       return;
@@ -384,29 +429,54 @@ struct Problem {
       for (double c : cov[k]) finite &= std::isfinite(c);
       cov_ok[k] = finite;
     }
+    for (std::size_t j = 0; j < drift.size(); ++j) {
+      if (!covariance.GetCovarianceBlock(drift[j].data(), drift[j].data(), drift_cov[j].data()))
+        continue;
+      bool finite = true;
+      for (double c : drift_cov[j]) finite &= std::isfinite(c);
+      drift_cov_ok[j] = finite;
+    }
   }
 
   /// The same marginal blocks in O(n): the Gauss-Newton Hessian J^T J (with
   /// the loss applied, as ceres::Covariance does) is block tridiagonal, and
   /// the diagonal blocks of its inverse follow from a forward elimination and
-  /// a backward sweep (the Rauch-Tung-Striebel recursion).
+  /// a backward sweep (the Rauch-Tung-Striebel recursion).  With drift
+  /// blocks g (columns after the stations) the Hessian is that tridiagonal T
+  /// bordered by B = H_xg and G = H_gg: then cov(g) = (G - B^T T^-1 B)^-1 and
+  /// cov(x_k) = (T^-1)_kk + W_k cov(g) W_k^T with W = T^-1 B, solved by the
+  /// same elimination.  Still O(n) per drift column.
   void covarianceByTridiagonal(const ceres::CRSMatrix& J) {
-    method = "block-tridiagonal inverse of J^T J";
+    method = drift.empty() ? "block-tridiagonal inverse of J^T J"
+                           : "block-tridiagonal inverse of J^T J, bordered by the drifts";
     using MN = Eigen::Matrix<double, N, N>;
+    using Border = Eigen::Matrix<double, N, Eigen::Dynamic>;
     const std::size_t n = st.size();
+    const int nx = static_cast<int>(n) * N;
+    const int m = static_cast<int>(drift.size()) * N;  // border columns
     std::vector<MN> D(n, MN::Zero()), U(n, MN::Zero());  // U[k] = H_{k,k+1}
+    std::vector<Border> B(m > 0 ? n : 0, Border::Zero(N, m));  // H_{x_k, g}
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(m, m);
     for (int r = 0; r < J.num_rows; ++r) {
       for (int p = J.rows[r]; p < J.rows[r + 1]; ++p)
         for (int q = J.rows[r]; q < J.rows[r + 1]; ++q) {
           const int ci = J.cols[p], cj = J.cols[q];
-          const int ki = ci / N, kj = cj / N;
           const double v = J.values[p] * J.values[q];
-          if (ki == kj) D[ki](ci % N, cj % N) += v;
-          else if (kj == ki + 1) U[ki](ci % N, cj % N) += v;
+          if (ci < nx && cj < nx) {
+            const int ki = ci / N, kj = cj / N;
+            if (ki == kj) D[ki](ci % N, cj % N) += v;
+            else if (kj == ki + 1) U[ki](ci % N, cj % N) += v;
+          } else if (ci < nx) {
+            B[ci / N](ci % N, cj - nx) += v;
+          } else if (cj >= nx) {
+            G(ci - nx, cj - nx) += v;
+          }
         }
     }
-    // forward: S_k = D_k - U_{k-1}^T S_{k-1}^{-1} U_{k-1}
+    // forward: S_k = D_k - U_{k-1}^T S_{k-1}^{-1} U_{k-1}, and the border
+    // Y_k = B_k - U_{k-1}^T S_{k-1}^{-1} Y_{k-1}
     std::vector<MN> Sinv(n);
+    std::vector<Border> Y(m > 0 ? n : 0);
     for (std::size_t k = 0; k < n; ++k) {
       MN S = D[k];
       if (k > 0) S -= U[k - 1].transpose() * Sinv[k - 1] * U[k - 1];
@@ -416,14 +486,46 @@ struct Problem {
         return;
       }
       Sinv[k] = S.inverse();  // closed form for 1x1 and 2x2
+      if (m > 0) {
+        Y[k] = B[k];
+        if (k > 0) Y[k] -= U[k - 1].transpose() * (Sinv[k - 1] * Y[k - 1]);
+      }
+    }
+    // the border: W = T^-1 B backwards, then cov(g) = (G - B^T W)^-1
+    Eigen::MatrixXd cov_g;
+    std::vector<Border> W(m > 0 ? n : 0);
+    if (m > 0) {
+      for (std::size_t kk = n; kk-- > 0;) {
+        W[kk] = kk + 1 < n ? Border(Sinv[kk] * (Y[kk] - U[kk] * W[kk + 1]))
+                           : Border(Sinv[kk] * Y[kk]);
+      }
+      Eigen::MatrixXd Sg = G;
+      for (std::size_t k = 0; k < n; ++k) Sg -= B[k].transpose() * W[k];
+      Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (Sg + Sg.transpose()));
+      if (llt.info() != Eigen::Success) {
+        cov_note = "Hessian singular in the drift of the random walk";
+        return;
+      }
+      cov_g = llt.solve(Eigen::MatrixXd::Identity(m, m));
+      for (std::size_t j = 0; j < drift.size(); ++j) {
+        bool finite = true;
+        for (int a = 0; a < N; ++a)
+          for (int b = 0; b < N; ++b) {
+            drift_cov[j][a * N + b] = cov_g(j * N + a, j * N + b);
+            finite &= std::isfinite(cov_g(j * N + a, j * N + b));
+          }
+        drift_cov_ok[j] = finite;
+      }
     }
     // backward: Sigma_n = S_n^{-1};
     // Sigma_k = S_k^{-1} + S_k^{-1} U_k Sigma_{k+1} U_k^T S_k^{-1}
+    // (of T alone), then + W_k cov(g) W_k^T
     MN next = Sinv[n - 1];
     for (std::size_t kk = n; kk-- > 0;) {
       MN sig = Sinv[kk];
       if (kk + 1 < n) sig += Sinv[kk] * U[kk] * next * U[kk].transpose() * Sinv[kk];
       next = sig;
+      if (m > 0) sig += W[kk] * cov_g * W[kk].transpose();
       bool finite = true;
       for (int a = 0; a < N; ++a)
         for (int b = 0; b < N; ++b) {
@@ -499,6 +601,20 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   R.termination = std::string(ceres::TerminationTypeToString(P.summary.termination_type)) +
                   ": " + P.summary.message;
   R.effective_parameters = P.p_eff;
+  for (std::size_t j = 0; j < P.drift.size(); ++j) {
+    JointDrift d;
+    d.segment = P.drift_segment[j];
+    for (int a = 0; a < N && a < 2; ++a) d.value[a] = P.drift[j][a];
+    if (P.drift_cov_ok[j]) {
+      const auto& C = P.drift_cov[j];
+      d.sd[0] = std::sqrt(C[0]);
+      if (N > 1) {
+        d.sd[1] = std::sqrt(C[N * N - 1]);
+        d.rho = C[1] / (d.sd[0] * d.sd[1]);
+      }
+    }
+    R.drift.push_back(d);
+  }
   R.covariance_method = P.method;
   R.data_residuals = P.m_data;
   R.station.resize(st.size());

@@ -413,6 +413,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
         ws.q_candidates_deg = config.hard_iron.walk_candidates_nT;  // nT per sqrt(day)
         ws.q_deg = config.hard_iron.walk_nT_per_sqrt_day;           // nT per sqrt(day)
         ws.zero_prior_deg = 50000.0;                        // nT: a weak prior
+        ws.drift_prior = config.hard_iron.drift_nT_per_day; // nT per day (0: none)
         ws.start_from_grid = true;    // start_* = the segment's field ...
         ws.noise_from_start = false;  // ... which is not a per-station optimum
         R.hard_iron_walk = fitJointHardIron(js, ws);

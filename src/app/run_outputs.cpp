@@ -332,6 +332,19 @@ void writeSummary(const CruiseResult& R, const std::string& path) {
   for (std::size_t i = 0; i < R.hard_iron_walk.q_curve_deg.size(); ++i)
     o << (i ? ", " : "") << "{\"walk_nT\": " << jsonNumber(R.hard_iron_walk.q_curve_deg[i])
       << ", \"gcv\": " << jsonNumber(R.hard_iron_walk.gcv_curve[i]) << "}";
+  // the walk's drift per segment: a steady change of the field, nT per day
+  o << "], \"drift_prior_nT_per_day\": " << jsonNumber(c.hard_iron.drift_nT_per_day)
+    << ", \"walk_drift\": [";
+  for (std::size_t i = 0; i < R.hard_iron_walk.drift.size(); ++i) {
+    const JointDrift& d = R.hard_iron_walk.drift[i];
+    o << (i ? ", " : "") << "{\"segment\": "
+      << jsonString(c.segments.empty() ? std::string("all") : c.segments[d.segment].name)
+      << ", \"bf_nT_per_day\": " << jsonNumber(d.value[0])
+      << ", \"br_nT_per_day\": " << jsonNumber(d.value[1])
+      << ", \"bf_sd_nT_per_day\": " << jsonNumber(d.sd[0])
+      << ", \"br_sd_nT_per_day\": " << jsonNumber(d.sd[1]) << ", \"rho\": " << jsonNumber(d.rho)
+      << "}";
+  }
   o << "], \"segments\": [";
   for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
     const auto& h = R.hard_iron.segment[g];

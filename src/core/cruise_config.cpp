@@ -331,6 +331,9 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       if (!(c.hard_iron.walk_nT_per_sqrt_day >= 0))
         h.fail("walk_nT_per_sqrt_day", "must be >= 0 (0: one field per segment) or auto");
     }
+    c.hard_iron.drift_nT_per_day = h.number("drift_nT_per_day", c.hard_iron.drift_nT_per_day);
+    if (!(c.hard_iron.drift_nT_per_day >= 0))
+      h.fail("drift_nT_per_day", "must be >= 0 (0: a walk without drift)");
     h.finish();
     m.finish();
   }
