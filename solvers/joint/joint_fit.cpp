@@ -262,7 +262,7 @@ struct Problem {
     other_blocks.clear();
     drift.clear();
     drift_segment.clear();
-    drift.reserve(st.size());  // pointers into it stay valid
+    if (s.drift_prior > 0) drift.reserve(st.size());  // pointers into it stay valid
     m_data = 0;
     // one zero-prior cost function shared by every station (Ceres counts
     // the references)
