@@ -295,25 +295,24 @@ struct Problem {
               // (kiting while turning) gives confident but wrong evidence
               new ceres::CauchyLoss(2.0), x[k].data()));
       }
-      if (k > 0 && st[k].segment == st[k - 1].segment && s.drift_prior > 0) {
+      if (k > 0 && st[k].segment == st[k - 1].segment) {
         const double dt = s.per_station ? 1.0
                                         : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
-        double* g = driftOf(st[k].segment);
-        other_blocks.push_back(problem->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<DriftingWalkPrior<N>, N, N, N, N>(
-                new DriftingWalkPrior<N>{1.0 / (q * std::sqrt(dt)), dt}),
-            nullptr, x[k - 1].data(), x[k].data(), g));
-      } else if (k > 0 && st[k].segment == st[k - 1].segment) {
-        const double dt = s.per_station ? 1.0
-                                        : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
-        // pairs with the same weight share one cost function
         const double w = 1.0 / (q * std::sqrt(dt));
-        ceres::CostFunction*& walk = walks[w];
-        if (!walk)
-          walk = new ceres::AutoDiffCostFunction<RandomWalkPrior<N>, N, N, N>(
-              new RandomWalkPrior<N>{w});
-        other_blocks.push_back(
-            problem->AddResidualBlock(walk, nullptr, x[k - 1].data(), x[k].data()));
+        if (s.drift_prior > 0) {
+          other_blocks.push_back(problem->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<DriftingWalkPrior<N>, N, N, N, N>(
+                  new DriftingWalkPrior<N>{w, dt}),
+              nullptr, x[k - 1].data(), x[k].data(), driftOf(st[k].segment)));
+        } else {
+          // pairs with the same weight share one cost function
+          ceres::CostFunction*& walk = walks[w];
+          if (!walk)
+            walk = new ceres::AutoDiffCostFunction<RandomWalkPrior<N>, N, N, N>(
+                new RandomWalkPrior<N>{w});
+          other_blocks.push_back(
+              problem->AddResidualBlock(walk, nullptr, x[k - 1].data(), x[k].data()));
+        }
       }
     }
   }
