@@ -519,11 +519,21 @@ std::string formatTable1(const CruiseResult& R) {
                     h.stations, h.bf_nT, h.sbf_nT, h.br_nT, h.sbr_nT);
       o << line;
     }
+    if (!R.hard_iron_walk.drift.empty()) {
+      o << "Hard-iron walk, drift of the field per segment:\n";
+      for (const JointDrift& d : R.hard_iron_walk.drift) {
+        std::snprintf(line, sizeof line,
+                      "  %-20s forward %8.0f +- %5.0f nT/day, starboard %8.0f +- %5.0f nT/day\n",
+                      R.config.segments.empty() ? "all" : R.config.segments[d.segment].name.c_str(),
+                      d.value[0], d.sd[0], d.value[1], d.sd[1]);
+        o << line;
+      }
+    }
   }
   if (!R.ab_errors.empty()) {
     o << "\nRMS error of (a, b) against the truth, deg (sqrt(mean(da^2 + db^2))):\n";
     for (const auto& e : R.ab_errors) {
-      std::snprintf(line, sizeof line, "  %-20s %-6s n=%-4d %7.2f\n", e.segment.c_str(),
+      std::snprintf(line, sizeof line, "  %-20s %-9s n=%-4d %7.2f\n", e.segment.c_str(),
                     e.estimator.c_str(), e.n, e.rms_deg);
       o << line;
     }
