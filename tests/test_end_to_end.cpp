@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <netcdf>
 
 #include <cmath>
 #include <cstdio>
@@ -187,22 +188,51 @@ TEST(EndToEnd, Kn9710GridTable1) {
   }
   // the corrected profile averaged over the SADCP layer is the corrected
   // mean virtual cast (profile by direct reprocessing; cast by the operators)
+  // (and the same for the hard-iron-corrected profile and virtual cast)
+  auto layerMean = [](const std::vector<Complex>& p, double dz) {
+    Complex m(0, 0);
+    int n = 0;
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const double z = k * dz;
+      if (z < 30 || z > 300 || !std::isfinite(p[k].real())) continue;
+      m += p[k];
+      ++n;
+    }
+    return m / double(n);
+  };
   int checked = 0;
   for (const auto& st : R.stations) {
     if (!st.in_joint || st.profile_joint.empty()) continue;
-    Complex m(0, 0);
-    int n = 0;
-    for (std::size_t k = 0; k < st.profile_joint.size(); ++k) {
-      const double z = k * st.profile_dz;
-      if (z < 30 || z > 300 || !std::isfinite(st.profile_joint[k].real())) continue;
-      m += st.profile_joint[k];
-      ++n;
+    for (FitModel model : {FitModel::kJoint, FitModel::kHardIron}) {
+      const auto& p = model == FitModel::kJoint ? st.profile_joint : st.profile_hard_iron;
+      ASSERT_EQ(p.size(), st.profile_joint.size()) << st.number;
+      const Complex vc = st.misfit[int(model)][2] + st.reduction.cast[2].sadcp;
+      EXPECT_LT(std::abs(layerMean(p, st.profile_dz) - vc), 0.003) << st.number;
     }
-    const Complex vc = st.misfit[int(FitModel::kJoint)][2] + st.reduction.cast[2].sadcp;
-    EXPECT_LT(std::abs(m / double(n) - vc), 0.003) << st.number;
     ++checked;
   }
   EXPECT_EQ(checked, 160);
+  // corrected.nc carries them: the hard-iron profile read back equals the run's
+  {
+    const std::string path = compasscal_test::tempFolder("corrected") + "/corrected.nc";
+    writeCorrectedNetcdf(R, path);
+    netCDF::NcFile nc(path, netCDF::NcFile::read);
+    const netCDF::NcVar u = nc.getVar("u_hard_iron");
+    ASSERT_FALSE(u.isNull());
+    const std::size_t K = u.getDim(1).getSize();
+    std::vector<double> vals(u.getDim(0).getSize() * K);
+    u.getVar(vals.data());
+    const StationResult& s0 = R.stations[0];
+    ASSERT_TRUE(s0.in_joint);
+    int compared = 0;
+    for (std::size_t k = 0; k < s0.profile_hard_iron.size() && k < K; ++k) {
+      if (!std::isfinite(s0.profile_hard_iron[k].real())) continue;
+      EXPECT_EQ(vals[k], s0.profile_hard_iron[k].real()) << k;
+      ++compared;
+    }
+    EXPECT_GT(compared, 10);
+    EXPECT_FALSE(nc.getVar("ladcp_v_hard_iron").isNull());
+  }
 }
 
 // The command line: simulate into files, run on them, outputs are complete;
@@ -239,6 +269,14 @@ TEST(EndToEnd, CommandLineSimulateAndRun) {
                         "\"block-tridiagonal inverse of J^T J\""})
     EXPECT_NE(js.find(k), std::string::npos) << k;
   EXPECT_TRUE(std::ifstream(dir + "/out/corrected.nc").good());
+  {
+    // corrected.nc: the joint-corrected profiles and casts; no hard-iron
+    // variables, since these simulated files carry no magnetic model (no H)
+    netCDF::NcFile nc(dir + "/out/corrected.nc", netCDF::NcFile::read);
+    for (const char* v : {"u", "v", "u_orig", "v_orig", "ladcp_u", "sadcp_u", "a", "b", "a_sd"})
+      EXPECT_FALSE(nc.getVar(v).isNull()) << v;
+    EXPECT_TRUE(nc.getVar("u_hard_iron").isNull());
+  }
   EXPECT_NE(slurp(dir + "/out/exports.csv").find("ldeo_hdg_offset_deg,ladcpproc_c,codas_angle_0_deg"),
             std::string::npos);
   EXPECT_NE(slurp(dir + "/out/deviation_table.csv").find("measured_heading_deg,joint_correction_deg"),

@@ -47,8 +47,9 @@ struct StationResult {
   double hard_iron_bf_sd_nT = NAN, hard_iron_br_sd_nT = NAN; ///< and sigmas
   double hard_iron_rho = NAN;                                 ///< their correlation
   /// Absolute LADCP profile (m/s, true north) at depths k * profile_dz:
-  /// uncorrected and with the joint correction; NaN where not covered.
-  std::vector<Complex> profile_orig, profile_joint;
+  /// uncorrected, with the joint correction, and with the hard-iron model
+  /// (empty without one); NaN where not covered.
+  std::vector<Complex> profile_orig, profile_joint, profile_hard_iron;
   double profile_dz = 0;
   bool has_truth = false;
   TruthRow truth;

@@ -35,6 +35,9 @@ void writeCorrectedNetcdf(const CruiseResult& R, const std::string& path) {
     f.putAtt("software", "compasscal " COMPASSCAL_VERSION);
     f.putAtt("heading_correction",
              "C = a cos(theta_M) + b sin(theta_M); w_true = w_measured * exp(-i C)");
+    f.putAtt("hard_iron_correction",
+             "C = asin((b_r cos(theta_M) + b_f sin(theta_M)) / H), the hard-iron fit's field "
+             "(b_f, b_r) against the horizontal Earth field H (variables *_hard_iron)");
     f.putAtt("cast_names", "down up mean");
     auto put1 = [&](const char* name, NcType t, const std::vector<double>& v, const char* units,
                     const char* ln) {
@@ -75,46 +78,53 @@ void writeCorrectedNetcdf(const CruiseResult& R, const std::string& path) {
         for (int w = 0; w < 3; ++w) v.push_back(s->reduction.cast_ok[w] ? g(*s, w) : nan);
       if (n) x.putVar(v.data());
     };
-    const int jm = static_cast<int>(FitModel::kJoint), om = static_cast<int>(FitModel::kOrig);
     put2("sadcp_u", [](const StationResult& s, int w) { return s.reduction.cast[w].sadcp.real(); },
          "SADCP eastward velocity of the virtual cast");
     put2("sadcp_v", [](const StationResult& s, int w) { return s.reduction.cast[w].sadcp.imag(); },
          "SADCP northward velocity of the virtual cast");
-    put2("ladcp_u_orig", [&](const StationResult& s, int w) {
-      return (s.misfit[om][w] + s.reduction.cast[w].sadcp).real(); },
-         "LADCP eastward velocity of the virtual cast, uncorrected");
-    put2("ladcp_v_orig", [&](const StationResult& s, int w) {
-      return (s.misfit[om][w] + s.reduction.cast[w].sadcp).imag(); },
-         "LADCP northward velocity of the virtual cast, uncorrected");
-    put2("ladcp_u", [&](const StationResult& s, int w) {
-      return (s.misfit[jm][w] + s.reduction.cast[w].sadcp).real(); },
-         "LADCP eastward velocity of the virtual cast, joint-corrected");
-    put2("ladcp_v", [&](const StationResult& s, int w) {
-      return (s.misfit[jm][w] + s.reduction.cast[w].sadcp).imag(); },
-         "LADCP northward velocity of the virtual cast, joint-corrected");
+    // the LADCP virtual cast under a model: its misfit plus the SADCP
+    auto putLadcp = [&](const std::string& suffix, FitModel model, const char* how) {
+      const int mi = static_cast<int>(model);
+      put2(("ladcp_u" + suffix).c_str(), [&](const StationResult& s, int w) {
+        return (s.misfit[mi][w] + s.reduction.cast[w].sadcp).real(); },
+           (std::string("LADCP eastward velocity of the virtual cast, ") + how).c_str());
+      put2(("ladcp_v" + suffix).c_str(), [&](const StationResult& s, int w) {
+        return (s.misfit[mi][w] + s.reduction.cast[w].sadcp).imag(); },
+           (std::string("LADCP northward velocity of the virtual cast, ") + how).c_str());
+    };
+    putLadcp("_orig", FitModel::kOrig, "uncorrected");
+    putLadcp("", FitModel::kJoint, "joint-corrected");
+    if (R.hard_iron_done) putLadcp("_hard_iron", FitModel::kHardIron, "hard-iron-corrected");
     NcVar dv = f.addVar("depth", ncDouble, dd);
     dv.putAtt("units", "m");
     dv.putAtt("positive", "down");
     std::vector<double> depth(K);
     for (std::size_t k = 0; k < K; ++k) depth[k] = k * dz;
     if (K) dv.putVar(depth.data());
-    auto putProfile = [&](const char* name, bool joint, bool east, const char* ln) {
+    // which: 0 uncorrected, 1 joint, 2 hard iron
+    auto putProfile = [&](const char* name, int which, bool east, const char* ln) {
       NcVar x = f.addVar(name, ncDouble, {ds, dd});
       x.putAtt("units", "m s-1");
       x.putAtt("long_name", ln);
       x.setFill(true, nan);
       std::vector<double> v(n * K, nan);
       for (std::size_t i = 0; i < n; ++i) {
-        const auto& p = joint ? st[i]->profile_joint : st[i]->profile_orig;
+        const auto& p = which == 1   ? st[i]->profile_joint
+                        : which == 2 ? st[i]->profile_hard_iron
+                                     : st[i]->profile_orig;
         for (std::size_t k = 0; k < p.size() && k < K; ++k)
           v[i * K + k] = east ? p[k].real() : p[k].imag();
       }
       if (n && K) x.putVar(v.data());
     };
-    putProfile("u", true, true, "eastward ocean velocity, LADCP joint-corrected");
-    putProfile("v", true, false, "northward ocean velocity, LADCP joint-corrected");
-    putProfile("u_orig", false, true, "eastward ocean velocity, LADCP uncorrected");
-    putProfile("v_orig", false, false, "northward ocean velocity, LADCP uncorrected");
+    putProfile("u", 1, true, "eastward ocean velocity, LADCP joint-corrected");
+    putProfile("v", 1, false, "northward ocean velocity, LADCP joint-corrected");
+    putProfile("u_orig", 0, true, "eastward ocean velocity, LADCP uncorrected");
+    putProfile("v_orig", 0, false, "northward ocean velocity, LADCP uncorrected");
+    if (R.hard_iron_done) {
+      putProfile("u_hard_iron", 2, true, "eastward ocean velocity, LADCP hard-iron-corrected");
+      putProfile("v_hard_iron", 2, false, "northward ocean velocity, LADCP hard-iron-corrected");
+    }
   } catch (const exceptions::NcException& e) {
     std::remove(tmp.c_str());
     throw std::runtime_error(path + ": cannot write netCDF: " + e.what());

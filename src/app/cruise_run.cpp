@@ -462,7 +462,8 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
     }
   }
   // corrected upper-ocean profiles: reprocess each cast with the joint
-  // correction (and without any, for comparison)
+  // correction, with the hard-iron model, and without any, for comparison
+  t0 = Clock::now();
   if (config.joint_enabled) {
     const Navigation& nav = config.simulate ? sim.navigation : nav_file;
     std::size_t sim_index = 0;
@@ -496,13 +497,25 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       try {
         const CastPlan plan =
             planCast(*cast, config.navigation == "ctd" ? station_nav : nav, rs);
-        for (int which = 0; which < 2; ++which) {
-          const HeadingModel m = which == 0 ? HeadingModel::none()
-                                            : HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg);
+        // the station's hard-iron model (its own field, else its segment's)
+        HeadingModel hi = HeadingModel::none();
+        if (R.hard_iron_done && st.H_nT > 0 && st.segment_index >= 0) {
+          const HardIronSegmentFit& g = R.hard_iron.segment[st.segment_index];
+          hi = st.hard_iron_walk
+                   ? HeadingModel::hardIron(st.hard_iron_bf_nT, st.hard_iron_br_nT, st.H_nT)
+                   : HeadingModel::hardIron(g.bf_nT, g.br_nT, st.H_nT);
+        }
+        for (int which = 0; which < 3; ++which) {
+          if (which == 2 && !(R.hard_iron_done && hi.valid() && st.H_nT > 0)) continue;
+          const HeadingModel m = which == 0   ? HeadingModel::none()
+                                 : which == 1 ? HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg)
+                                              : hi;
           ShearProfile prof;
           Complex U0;
           processCast(*cast, st.declination_deg, m, plan, rs, &prof, &U0, second);
-          std::vector<Complex>& out = which == 0 ? st.profile_orig : st.profile_joint;
+          std::vector<Complex>& out = which == 0   ? st.profile_orig
+                                      : which == 1 ? st.profile_joint
+                                                   : st.profile_hard_iron;
           const int last = std::max(prof.last_node[0], prof.last_node[1]);
           const int first = std::min(prof.first_node[0], prof.first_node[1]);
           out.assign(std::max(0, last + 1), Complex(kNaN, kNaN));
@@ -517,6 +530,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       }
     }
   }
+  R.timings_s["profiles"] = since(t0);
   computeTable1(&R);
   return R;
 }
