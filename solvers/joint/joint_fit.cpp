@@ -75,8 +75,8 @@ struct StationMisfit : CastsMisfit {
   }
 
   /// Residuals and their derivatives (what Ceres' autodiff asks for): the
-  /// same sums as above with the derivatives written out, in plain complex
-  /// numbers.  With g_m = f_m(s) z^m (z = a + ib, s = |z|^2) the model is
+  /// same sums as above with the derivatives written out, in plain
+  /// arithmetic on (re, im) pairs.  With g_m = f_m(s) z^m (z = a + ib, s = |z|^2) the model is
   ///   V = D + sum_m (-i)^m [conj(g_m) M_m + g_m M_-m]
   /// and, from d f_m/ds = -f_{m+1}/2 (d[x^-m J_m(x)]/dx = -x^-m J_{m+1}),
   ///   dg_m/da = -a f_{m+1} z^m + m f_m z^(m-1),
