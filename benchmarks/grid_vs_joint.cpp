@@ -3,7 +3,9 @@
 // error of (a, b) against the truth for grid and joint, Table 1 mean
 // magnitude for orig, grid, joint, constant and truth, 95% coverage of the
 // joint covariances, and wall time of grid and joint on the same data.
-//   build/grid_vs_joint [configs folder] [seeds...]
+//   build/grid_vs_joint [configs folder] [scenario names...] [seeds...]
+// (default scenarios sim_kn9611, sim_kn9705, sim_kn9710; default seeds
+// 101 202 303; an argument of digits only is a seed)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -20,9 +22,18 @@ using namespace compasscal;
 int main(int argc, char** argv) {
   const std::string folder = argc > 1 ? argv[1] : "configs";
   std::vector<unsigned> seeds;
-  for (int i = 2; i < argc; ++i) seeds.push_back(static_cast<unsigned>(std::atoi(argv[i])));
+  std::vector<std::string> names;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (!a.empty() && a.find_first_not_of("0123456789") == std::string::npos)
+      seeds.push_back(static_cast<unsigned>(std::stoul(a)));
+    else
+      names.push_back(a);
+  }
   if (seeds.empty()) seeds = {101, 202, 303};
-  for (const char* name : {"sim_kn9611", "sim_kn9705", "sim_kn9710"}) {
+  if (names.empty()) names = {"sim_kn9611", "sim_kn9705", "sim_kn9710"};
+  for (const std::string& name_s : names) {
+    const char* name = name_s.c_str();
     Scenario sc;
     try {
       sc = readScenario(folder + "/" + name + ".yaml");

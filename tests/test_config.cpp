@@ -107,10 +107,13 @@ TEST(CruiseConfig, ErrorsNameTheKey) {
 TEST(CruiseConfig, ShippedConfigsParse) {
   REQUIRE_SHARED();
   EXPECT_NO_THROW(readCruiseConfig(compasscal_test::sourceDir() + "/configs/demo.yaml"));
-  for (const char* s : {"sim_kn9611", "sim_kn9705", "sim_kn9710"}) {
+  for (const char* s : {"sim_kn9611", "sim_kn9705", "sim_kn9710", "sim_kn9710_200"}) {
     const Scenario sc = readScenario(compasscal_test::sourceDir() + "/configs/" + s + ".yaml");
     EXPECT_GT(sc.totalStations(), 100) << s;
   }
+  EXPECT_EQ(readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710_200.yaml")
+                .totalStations(),
+            200);
   const Scenario k = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710.yaml");
   ASSERT_EQ(k.compasses.size(), 3u);
   EXPECT_EQ(k.compasses[0].stations, 74);
