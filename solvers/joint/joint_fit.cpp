@@ -86,18 +86,30 @@ struct StationMisfit : CastsMisfit {
     const double a = x[0].a * kDegToRad, b = x[1].a * kDegToRad;
     int order, terms;
     sinusoidSeriesLength(a * a + b * b, &order, &terms);
-    SinusoidBasis<double> d;
-    d.build(a, b, order, terms);
+    // f_m for m = 0..order+1: the two highest by their series, the rest by
+    // the downward recurrence J_{m-1} + J_{m+1} = (2m/x) J_m, i.e.
+    // f_{m-1} = 2m f_m - s f_{m+1} (stable downwards; equal to the series to
+    // 3e-14 relative up to 170 deg); z^m by multiplication
+    const double s = a * a + b * b;
+    double fm[kMomentOrder + 2], zr_[kMomentOrder + 1], zi_[kMomentOrder + 1];
+    fm[order + 1] = besselRatio(order + 1, s, terms);
+    fm[order] = besselRatio(order, s, terms);
+    for (int m = order; m >= 1; --m) fm[m - 1] = 2.0 * m * fm[m] - s * fm[m + 1];
+    zr_[0] = 1.0;
+    zi_[0] = 0.0;
+    for (int m = 1; m <= order; ++m) {
+      zr_[m] = zr_[m - 1] * a - zi_[m - 1] * b;
+      zi_[m] = zr_[m - 1] * b + zi_[m - 1] * a;
+    }
     // g, dg/da, dg/db per order as (re, im) pairs (plain arithmetic: no
     // complex-multiply library calls in the inner loop)
     double g[kMomentOrder + 1][6];
-    const double s = a * a + b * b;
     for (int m = 0; m <= order; ++m) {
-      const double f = d.f[m];
-      const double f_next = m < order ? d.f[m + 1] : besselRatio(order + 1, s, terms);
-      const double zr = d.zr[m], zi = d.zi[m];
-      const double pr = m > 0 ? m * f * d.zr[m - 1] : 0.0;  // m f z^(m-1)
-      const double pi = m > 0 ? m * f * d.zi[m - 1] : 0.0;
+      const double f = fm[m];
+      const double f_next = fm[m + 1];
+      const double zr = zr_[m], zi = zi_[m];
+      const double pr = m > 0 ? m * f * zr_[m - 1] : 0.0;  // m f z^(m-1)
+      const double pi = m > 0 ? m * f * zi_[m - 1] : 0.0;
       g[m][0] = f * zr;
       g[m][1] = f * zi;
       g[m][2] = -a * f_next * zr + pr;
@@ -167,22 +179,32 @@ struct HardIronStationMisfit : HardIronMisfitCore {
 
 /// Random-walk smoothness prior: r = (x_{k+1} - x_k) / (q sqrt(dt)).
 template <int N>
+/// With it, in the same residual block, the weak prior of x_{k+1} towards
+/// zero, r = x_{k+1}/sigma_0 (one block fewer per station: Ceres' cost per
+/// iteration is largely per block).
 struct RandomWalkPrior {
-  double inv_sigma;
+  double inv_sigma, inv_sigma0;
   template <typename T>
   bool operator()(const T* x0, const T* x1, T* r) const {
-    for (int i = 0; i < N; ++i) r[i] = (x1[i] - x0[i]) * inv_sigma;
+    for (int i = 0; i < N; ++i) {
+      r[i] = (x1[i] - x0[i]) * inv_sigma;
+      r[N + i] = x1[i] * inv_sigma0;
+    }
     return true;
   }
 };
 
 /// Random walk with a drift g per segment: r = (x_{k+1} - x_k - g dt)/(q sqrt(dt)).
 template <int N>
+/// (and the zero prior of x_{k+1}, as RandomWalkPrior)
 struct DriftingWalkPrior {
-  double inv_sigma, dt;
+  double inv_sigma, dt, inv_sigma0;
   template <typename T>
   bool operator()(const T* x0, const T* x1, const T* g, T* r) const {
-    for (int i = 0; i < N; ++i) r[i] = (x1[i] - x0[i] - g[i] * dt) * inv_sigma;
+    for (int i = 0; i < N; ++i) {
+      r[i] = (x1[i] - x0[i] - g[i] * dt) * inv_sigma;
+      r[N + i] = x1[i] * inv_sigma0;
+    }
     return true;
   }
 };
@@ -281,7 +303,10 @@ struct Problem {
                                                    ceres::TAKE_OWNERSHIP);
       }
       data_blocks[k] = problem->AddResidualBlock(cost, losses[k], x[k].data());
-      other_blocks.push_back(problem->AddResidualBlock(zero, nullptr, x[k].data()));
+      const bool chained = k > 0 && st[k].segment == st[k - 1].segment;
+      // the zero prior: in the walk's block when the station is chained to
+      // the previous one, else on its own
+      if (!chained) other_blocks.push_back(problem->AddResidualBlock(zero, nullptr, x[k].data()));
       if (N == 2 && s.heading_oscillation && st[k].has_oscillation) {
         const double* I = st[k].osc_info;
         const double l11 = std::sqrt(I[0]);
@@ -295,21 +320,21 @@ struct Problem {
               // (kiting while turning) gives confident but wrong evidence
               new ceres::CauchyLoss(2.0), x[k].data()));
       }
-      if (k > 0 && st[k].segment == st[k - 1].segment) {
+      if (chained) {
         const double dt = s.per_station ? 1.0
                                         : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
         const double w = 1.0 / (q * std::sqrt(dt));
         if (s.drift_prior > 0) {
           other_blocks.push_back(problem->AddResidualBlock(
-              new ceres::AutoDiffCostFunction<DriftingWalkPrior<N>, N, N, N, N>(
-                  new DriftingWalkPrior<N>{w, dt}),
+              new ceres::AutoDiffCostFunction<DriftingWalkPrior<N>, 2 * N, N, N, N>(
+                  new DriftingWalkPrior<N>{w, dt, 1.0 / s.zero_prior_deg}),
               nullptr, x[k - 1].data(), x[k].data(), driftOf(st[k].segment)));
         } else {
           // pairs with the same weight share one cost function
           ceres::CostFunction*& walk = walks[w];
           if (!walk)
-            walk = new ceres::AutoDiffCostFunction<RandomWalkPrior<N>, N, N, N>(
-                new RandomWalkPrior<N>{w});
+            walk = new ceres::AutoDiffCostFunction<RandomWalkPrior<N>, 2 * N, N, N>(
+                new RandomWalkPrior<N>{w, 1.0 / s.zero_prior_deg});
           other_blocks.push_back(
               problem->AddResidualBlock(walk, nullptr, x[k - 1].data(), x[k].data()));
         }
