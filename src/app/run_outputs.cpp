@@ -333,7 +333,9 @@ void writeSummary(const CruiseResult& R, const std::string& path) {
     o << (i ? ", " : "") << "{\"walk_nT\": " << jsonNumber(R.hard_iron_walk.q_curve_deg[i])
       << ", \"gcv\": " << jsonNumber(R.hard_iron_walk.gcv_curve[i]) << "}";
   // the walk's drift per segment: a steady change of the field, nT per day
+  // (with model.joint.step: station the walk and its drift count per station)
   o << "], \"drift_prior_nT_per_day\": " << jsonNumber(c.hard_iron.drift_nT_per_day)
+    << ", \"walk_time_step\": " << jsonString(c.joint.per_station ? "station" : "day")
     << ", \"walk_drift\": [";
   for (std::size_t i = 0; i < R.hard_iron_walk.drift.size(); ++i) {
     const JointDrift& d = R.hard_iron_walk.drift[i];
