@@ -73,16 +73,11 @@ int main(int argc, char** argv) {
           if (r.segment == seg && r.model == m && r.cast == CastWindow::kMean) return r.mean_mag;
         return static_cast<double>(NAN);
       };
-      int in_joint = 0;
-      for (const auto& st : R.stations) in_joint += st.in_joint && std::isfinite(st.joint.sa_deg);
-      cov_in += R.joint_coverage95 * in_joint;
-      cov_n += in_joint;
-      int walk = 0;  // stations whose hard-iron walk has sigmas
-      for (const auto& st : R.stations)
-        walk += st.hard_iron_walk && std::isfinite(st.hard_iron_bf_sd_nT) && st.truth.from_field;
-      if (std::isfinite(R.hard_iron_coverage95)) {
-        hi_in += R.hard_iron_coverage95 * walk;
-        hi_n += walk;
+      cov_in += R.joint_coverage95 * R.joint_coverage_stations;
+      cov_n += R.joint_coverage_stations;
+      if (R.hard_iron_coverage_stations > 0) {
+        hi_in += R.hard_iron_coverage95 * R.hard_iron_coverage_stations;
+        hi_n += R.hard_iron_coverage_stations;
       }
       worst_ratio = std::min(worst_ratio, R.timings_s.at("grid") / R.timings_s.at("joint"));
       for (const auto& seg : c.segments) {

@@ -105,10 +105,27 @@ struct CruiseResult {
   /// The same for the hard-iron walk's field (b_f, b_r) against a simulated
   /// spurious field (NaN without one, or without the walk).
   double hard_iron_coverage95 = NAN;
+  int joint_coverage_stations = 0;      ///< stations behind joint_coverage95
+  int hard_iron_coverage_stations = 0;  ///< stations behind hard_iron_coverage95
   std::vector<std::string> warnings;
   bool has_truth = false;
   int skipped() const;
 };
+
+/// A station's hard-iron field (nT, package forward and starboard, with its
+/// sigmas and their correlation): its own from the walk, else its
+/// segment's; NaN throughout where the hard-iron fit gave it none.
+struct StationHardIronField {
+  bool ok = false;
+  double bf_nT = NAN, br_nT = NAN, bf_sd_nT = NAN, br_sd_nT = NAN, rho = NAN;
+};
+StationHardIronField stationHardIronField(const CruiseResult& result, const StationResult& st);
+
+/// The station's hard-iron correction C = asin((b_r cos θ + b_f sin θ)/H)
+/// from that field and its H; false (and *model untouched) where there is no
+/// field, no H, or the field reaches H.
+bool stationHardIronModel(const CruiseResult& result, const StationResult& st,
+                          HeadingModel* model);
 
 /// Run the whole pipeline.  Throws std::runtime_error (naming the file) for
 /// unreadable inputs; a station that cannot be used is skipped with a reason.

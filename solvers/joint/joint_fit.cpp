@@ -18,16 +18,6 @@ namespace {
 
 // ---- cost functions: small templated functors ---------------------------
 
-/// Station misfit: for each virtual cast v,
-///   r_v = (V_v(a, b) - S_v) / (s * sigma_v)      (2 residuals: u, v)
-/// with V_v from the Fourier moments (no per-ensemble loop).  Parameters in
-/// degrees.
-inline double scalarPart(double x) { return x; }
-template <typename T, int N>
-double scalarPart(const ceres::Jet<T, N>& x) {
-  return x.a;
-}
-
 /// What the data functors share: the station's casts (the caller's list,
 /// which outlives the fit) and the noise scale.
 struct CastsMisfit {
@@ -53,19 +43,21 @@ double besselRatio(int m, double s, int terms) {
   return sum;
 }
 
+/// Station misfit: for each virtual cast v,
+///   r_v = (V_v(a, b) - S_v) / (s * sigma_v)      (2 residuals: u, v)
+/// with V_v from the Fourier moments (no per-ensemble loop).  Parameters in
+/// degrees.
 struct StationMisfit : CastsMisfit {
-  /// Residuals (any scalar type; the grid's own evaluation for doubles).
-  template <typename T>
-  bool operator()(const T* x, T* r) const {
-    const T a = x[0] * kDegToRad, b = x[1] * kDegToRad;
-    const double av = scalarPart(x[0]) * kDegToRad, bv = scalarPart(x[1]) * kDegToRad;
+  /// Residuals: the same evaluation as the grid's, one basis for all casts.
+  bool operator()(const double* x, double* r) const {
+    const double a = x[0] * kDegToRad, b = x[1] * kDegToRad;
     int order, terms;
-    sinusoidSeriesLength(av * av + bv * bv, &order, &terms);
-    SinusoidBasis<T> basis;  // shared by the station's virtual casts
+    sinusoidSeriesLength(a * a + b * b, &order, &terms);
+    SinusoidBasis<double> basis;  // shared by the station's virtual casts
     basis.build(a, b, order, terms);
     for (std::size_t v = 0; v < n_casts; ++v) {
       const VirtualCast& c = *casts[v];
-      T re, im;
+      double re, im;
       basis.apply(c.moments.data(), kMomentOrder, c.drift, &re, &im);
       const double w = 1.0 / (noise_scale * c.sadcp_sigma);
       r[2 * v] = (re - c.sadcp.real()) * w;

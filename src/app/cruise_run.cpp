@@ -94,6 +94,28 @@ void assignSegment(StationResult* st, const CruiseConfig& c) {
 
 }  // namespace
 
+StationHardIronField stationHardIronField(const CruiseResult& R, const StationResult& st) {
+  StationHardIronField f;
+  if (st.hard_iron_walk) {
+    f = {true, st.hard_iron_bf_nT, st.hard_iron_br_nT, st.hard_iron_bf_sd_nT,
+         st.hard_iron_br_sd_nT, st.hard_iron_rho};
+  } else if (R.hard_iron_done && st.in_joint && st.segment_index >= 0 &&
+             st.segment_index < static_cast<int>(R.hard_iron.segment.size())) {
+    const HardIronSegmentFit& g = R.hard_iron.segment[st.segment_index];
+    f = {true, g.bf_nT, g.br_nT, g.sbf_nT, g.sbr_nT, g.rho};
+  }
+  return f;
+}
+
+bool stationHardIronModel(const CruiseResult& R, const StationResult& st, HeadingModel* model) {
+  const StationHardIronField f = stationHardIronField(R, st);
+  if (!f.ok || !(st.H_nT > 0)) return false;
+  const HeadingModel m = HeadingModel::hardIron(f.bf_nT, f.br_nT, st.H_nT);
+  if (!m.valid()) return false;
+  *model = m;
+  return true;
+}
+
 CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   CruiseResult R;
   R.config = config;
@@ -451,13 +473,9 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       if (st.in_joint)
         st.misfit[int(FitModel::kJoint)][w] =
             vc.evaluateSinusoid(st.joint.a_deg, st.joint.b_deg) - vc.sadcp;
-      if (R.hard_iron_done && st.in_joint && st.H_nT > 0 && st.segment_index >= 0) {
-        const HardIronSegmentFit& g = R.hard_iron.segment[st.segment_index];
-        const HeadingModel m =
-            st.hard_iron_walk ? HeadingModel::hardIron(st.hard_iron_bf_nT, st.hard_iron_br_nT, st.H_nT)
-                              : HeadingModel::hardIron(g.bf_nT, g.br_nT, st.H_nT);
-        if (m.valid()) st.misfit[int(FitModel::kHardIron)][w] = vc.evaluate(m) - vc.sadcp;
-      }
+      HeadingModel hi;
+      if (st.in_joint && stationHardIronModel(R, st, &hi))
+        st.misfit[int(FitModel::kHardIron)][w] = vc.evaluate(hi) - vc.sadcp;
       if (st.has_truth) st.misfit[int(FitModel::kTruth)][w] = vc.evaluate(st.truth.model()) - vc.sadcp;
     }
   }
@@ -498,15 +516,10 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
         const CastPlan plan =
             planCast(*cast, config.navigation == "ctd" ? station_nav : nav, rs);
         // the station's hard-iron model (its own field, else its segment's)
-        HeadingModel hi = HeadingModel::none();
-        if (R.hard_iron_done && st.H_nT > 0 && st.segment_index >= 0) {
-          const HardIronSegmentFit& g = R.hard_iron.segment[st.segment_index];
-          hi = st.hard_iron_walk
-                   ? HeadingModel::hardIron(st.hard_iron_bf_nT, st.hard_iron_br_nT, st.H_nT)
-                   : HeadingModel::hardIron(g.bf_nT, g.br_nT, st.H_nT);
-        }
+        HeadingModel hi;
+        const bool has_hi = stationHardIronModel(R, st, &hi);
         for (int which = 0; which < 3; ++which) {
-          if (which == 2 && !(R.hard_iron_done && hi.valid() && st.H_nT > 0)) continue;
+          if (which == 2 && !has_hi) continue;
           const HeadingModel m = which == 0   ? HeadingModel::none()
                                  : which == 1 ? HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg)
                                               : hi;
@@ -546,6 +559,7 @@ void computeTable1(CruiseResult* R) {
     return d2 <= 5.991464547;
   };
   R->joint_coverage95 = R->hard_iron_coverage95 = kNaN;
+  R->joint_coverage_stations = R->hard_iron_coverage_stations = 0;
   if (R->has_truth && R->config.joint_enabled) {
     int n = 0, in = 0, nh = 0, inh = 0;
     for (const auto& st : R->stations) {
@@ -563,6 +577,8 @@ void computeTable1(CruiseResult* R) {
     }
     if (n) R->joint_coverage95 = static_cast<double>(in) / n;
     if (nh) R->hard_iron_coverage95 = static_cast<double>(inh) / nh;
+    R->joint_coverage_stations = n;
+    R->hard_iron_coverage_stations = nh;
   }
   R->ab_errors.clear();
   const CruiseConfig& c = R->config;
@@ -618,13 +634,8 @@ void computeTable1(CruiseResult* R) {
           double a = est == 0 ? st.grid_a_deg : st.joint.a_deg;
           double b = est == 0 ? st.grid_b_deg : st.joint.b_deg;
           if (est == 2) {
-            if (!(st.H_nT > 0) || sgi >= static_cast<int>(R->hard_iron.segment.size())) continue;
-            const HardIronSegmentFit& g = R->hard_iron.segment[sgi];
-            const HeadingModel m =
-                st.hard_iron_walk
-                    ? HeadingModel::hardIron(st.hard_iron_bf_nT, st.hard_iron_br_nT, st.H_nT)
-                    : HeadingModel::hardIron(g.bf_nT, g.br_nT, st.H_nT);
-            if (!m.valid()) continue;
+            HeadingModel m;
+            if (!stationHardIronModel(*R, st, &m)) continue;
             firstHarmonic(m, &a, &b);
           }
           ++e.n;

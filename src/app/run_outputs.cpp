@@ -112,19 +112,9 @@ void writeStations(const CruiseResult& R, const std::string& path) {
     o << ',' << note;
     {
       // the station's field: its own (random walk) or its segment's
-      double bf = st.hard_iron_bf_nT, br = st.hard_iron_br_nT;
-      double sbf = st.hard_iron_bf_sd_nT, sbr = st.hard_iron_br_sd_nT, rho = st.hard_iron_rho;
-      if (!st.hard_iron_walk && R.hard_iron_done && st.in_joint && st.segment_index >= 0 &&
-          st.segment_index < static_cast<int>(R.hard_iron.segment.size())) {
-        const auto& g = R.hard_iron.segment[st.segment_index];
-        bf = g.bf_nT;
-        br = g.br_nT;
-        sbf = g.sbf_nT;
-        sbr = g.sbr_nT;
-        rho = g.rho;
-      }
-      o << ',' << num(bf, 1) << ',' << num(br, 1) << ',' << num(sbf, 1) << ',' << num(sbr, 1)
-        << ',' << num(rho, 3);
+      const StationHardIronField g = stationHardIronField(R, st);
+      o << ',' << num(g.bf_nT, 1) << ',' << num(g.br_nT, 1) << ',' << num(g.bf_sd_nT, 1) << ','
+        << num(g.br_sd_nT, 1) << ',' << num(g.rho, 3);
     }
     if (R.has_truth)
       o << ',' << (st.has_truth ? num(st.truth.a_deg, 3) : "") << ','
@@ -199,16 +189,8 @@ void writeExports(const CruiseResult& R, const std::string& folder) {
   for (const auto& st : R.stations) {
     if (!st.in_joint) continue;
     const HeadingModel j = HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg);
-    HeadingModel h = HeadingModel::none();
-    bool has_h = false;
-    if (st.hard_iron_walk) {
-      h = HeadingModel::hardIron(st.hard_iron_bf_nT, st.hard_iron_br_nT, st.H_nT);
-      has_h = h.valid();
-    } else if (R.hard_iron_done && st.segment_index >= 0 && st.H_nT > 0) {
-      const auto& g = R.hard_iron.segment[st.segment_index];
-      h = HeadingModel::hardIron(g.bf_nT, g.br_nT, st.H_nT);
-      has_h = h.valid();
-    }
+    HeadingModel h;
+    const bool has_h = stationHardIronModel(R, st, &h);
     for (int k = 0; k < 36; ++k) {
       const double th = 10.0 * k;
       o << st.number << ',' << st.segment << ',' << th << ',' << num(j.correction(th), 3) << ','

@@ -249,35 +249,26 @@ CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
   const int c_lon = cast.columnIndex("longitude");
   const int c_dep = cast.columnIndex("depSM");
 
-  // ---- reference time
-  switch (reference) {
-    case CnvTimeReference::kAuto:
-      if (std::isfinite(cast.header_start_time)) {
-        cast.start_time = cast.header_start_time;
-        cast.start_time_source = "start_time";
-      } else if (std::isfinite(cast.system_utc)) {
-        cast.start_time = cast.system_utc;
-        cast.start_time_source = "System UTC";
-      } else if (std::isfinite(cast.nmea_utc)) {
-        cast.start_time = cast.nmea_utc;
-        cast.start_time_source = "NMEA UTC";
-      }
-      break;
-    case CnvTimeReference::kStartTime:
-      if (!std::isfinite(cast.header_start_time)) fail(path, 0, "header has no '# start_time' line");
-      cast.start_time = cast.header_start_time;
-      cast.start_time_source = "start_time";
-      break;
-    case CnvTimeReference::kSystemUtc:
-      if (!std::isfinite(cast.system_utc)) fail(path, 0, "header has no '* System UTC' line");
-      cast.start_time = cast.system_utc;
-      cast.start_time_source = "System UTC";
-      break;
-    case CnvTimeReference::kNmeaUtc:
-      if (!std::isfinite(cast.nmea_utc)) fail(path, 0, "header has no '* NMEA UTC (Time)' line");
-      cast.start_time = cast.nmea_utc;
-      cast.start_time_source = "NMEA UTC";
-      break;
+  // ---- reference time: the three header times, in the order auto tries them
+  struct TimeBase {
+    CnvTimeReference ref;
+    double value;
+    const char* name;     // start_time_source
+    const char* missing;  // the header line that must be there when asked for
+  };
+  const TimeBase bases[] = {
+      {CnvTimeReference::kStartTime, cast.header_start_time, "start_time", "'# start_time'"},
+      {CnvTimeReference::kSystemUtc, cast.system_utc, "System UTC", "'* System UTC'"},
+      {CnvTimeReference::kNmeaUtc, cast.nmea_utc, "NMEA UTC", "'* NMEA UTC (Time)'"}};
+  for (const TimeBase& b : bases) {
+    if (reference != CnvTimeReference::kAuto && reference != b.ref) continue;
+    if (!std::isfinite(b.value)) {
+      if (reference == CnvTimeReference::kAuto) continue;
+      fail(path, 0, std::string("header has no ") + b.missing + " line");
+    }
+    cast.start_time = b.value;
+    cast.start_time_source = b.name;
+    break;
   }
 
   // ---- data
