@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <memory>
 #include <unordered_map>
 
@@ -248,7 +249,7 @@ struct Problem {
   const std::vector<JointStation>& st;
   const JointFitSettings& s;
   std::vector<std::array<double, N>> x;
-  std::vector<std::array<double, N>> drift;   // per segment with a drift term
+  std::deque<std::array<double, N>> drift;    // per segment with a drift term (stable addresses)
   std::vector<int> drift_segment;             // its segment index
   std::vector<std::array<double, N * N>> drift_cov;  // its covariance
   std::vector<bool> drift_cov_ok;
@@ -276,7 +277,6 @@ struct Problem {
     other_blocks.clear();
     drift.clear();
     drift_segment.clear();
-    if (s.drift_prior > 0) drift.reserve(st.size());  // pointers into it stay valid
     m_data = 0;
     // one zero-prior cost function shared by every station (Ceres counts
     // the references)
