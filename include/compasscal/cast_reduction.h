@@ -76,7 +76,8 @@ struct ShearProfile {
 
 /// Full processing of a cast with a heading correction applied to every
 /// ensemble of every head (the reference implementation, ensemble by
-/// ensemble; second as in reduceStation): returns the
+/// ensemble; second as in reduceStation; second_correction, if given, is
+/// the second head's own correction instead of correction): returns the
 /// absolute LADCP velocity of each virtual cast averaged over the layer
 /// (indexed by CastWindow) and, if profile != nullptr, the relative profiles
 /// plus, in *barotropic, the whole-cast U_0 (m/s).
@@ -86,7 +87,8 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
                                    const ReductionSettings& settings,
                                    ShearProfile* profile = nullptr,
                                    Complex* barotropic = nullptr,
-                                   const LadcpCast* second = nullptr);
+                                   const LadcpCast* second = nullptr,
+                                   const HeadingModel* second_correction = nullptr);
 
 /// DESIGN §3's second source of information, from the LADCP alone: while the
 /// package turns in a slowly varying flow, the direction of the measured flow
@@ -110,6 +112,10 @@ struct StationReduction {
   std::array<VirtualCast, 3> cast;    ///< indexed by CastWindow
   std::array<bool, 3> cast_ok{{false, false, false}};
   std::array<std::string, 3> cast_reason;
+  /// The LADCP side of the window was computed (it covers the layer); with
+  /// SADCP there too, cast_ok.  A station is ok when its mean cast's LADCP
+  /// side is, SADCP or not (without it the LADCP-only evidence remains).
+  std::array<bool, 3> ladcp_ok{{false, false, false}};
   double t_start = 0, t_end = 0;      ///< UTC s
   double lat = 0, lon = 0;            ///< ship position at the cast start
   double max_depth_m = 0;
@@ -118,6 +124,9 @@ struct StationReduction {
   double package_turns = 0;           ///< net turns of the measured heading
   double flow_past_package_ms = 0;    ///< mean |reference-bin velocity|, m/s
   HeadingOscillation oscillation;     ///< the heading-oscillation evidence
+  HeadingOscillation second_oscillation;  ///< the second head's own (if any)
+  /// Does any virtual cast have SADCP?
+  bool hasSadcp() const { return cast_ok[0] || cast_ok[1] || cast_ok[2]; }
 };
 
 /// Reduce a station: plan, explicit linear operators, c_vj, moments, and the

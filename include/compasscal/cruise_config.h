@@ -45,10 +45,14 @@ struct CruiseConfig {
   std::string ladcp_pattern;             ///< as written in the config
   std::vector<RawStationSpec> raw_stations;  ///< format pd0: files per station
   RawStationOptions raw;                     ///< head, CTD lag
+  /// Use a shipboard ADCP: false when inputs.sadcp is absent (or `none`,
+  /// which also drops a simulated cruise's SADCP); the run then rests on the
+  /// LADCP-only evidence (docs/design.md §9).
+  bool use_sadcp = true;
   std::string sadcp_format = "codas_netcdf"; ///< codas_netcdf or codas_mat
   std::string sadcp_file;
   int sadcp_year = 0;                        ///< codas_mat: year of tday (0: from matdate)
-  std::string navigation = "sadcp";          ///< sadcp or csv
+  std::string navigation = "sadcp";          ///< sadcp, ctd, ctd_header or csv
   std::string navigation_file;               ///< csv: time,lat,lon
   // declination
   bool declination_from_model = true;

@@ -10,6 +10,7 @@
 
 #include "compasscal/ctd_cnv.h"
 #include "compasscal/ladcp_cast.h"
+#include "compasscal/reduce/compass_pairs.h"
 
 namespace compasscal {
 
@@ -21,11 +22,17 @@ struct RawStationSpec {
   std::string ctd;   ///< Sea-Bird .cnv time series of the cast
 };
 
+/// With head "both": whose compass the up head's data keep.
+enum class UpCompass {
+  kOwn,   ///< its own (heading and velocities as recorded; each head its own model)
+  kDown,  ///< referred to the down compass (one heading model for both heads)
+};
+
 struct RawStationOptions {
   /// Which head is processed: "down", "up", or "both" (shear from both
-  /// heads; the up head referred to the down head's compass, so that one
-  /// heading model of the down compass describes both).
+  /// heads; see up_compass).
   std::string head = "down";
+  UpCompass up_compass = UpCompass::kOwn;  ///< head "both" only
   bool lag_auto = true;             ///< estimate the LADCP-CTD clock lag
   double lag_s = 0;                 ///< t_ctd = t_ladcp + lag_s when not auto
   double max_lag_s = 60;            ///< lag search range, s (> 0)
@@ -64,6 +71,9 @@ struct RawStation {
   std::vector<HeadStatistics> heads;
   bool has_comparison = false;
   CompassComparison comparison;
+  /// The comparison as evidence for the per-head fit (both heads loaded):
+  /// pairs at one instant, binned by the down heading.
+  std::vector<CompassPairBin> pair_bins;
   double lag_s = 0;               ///< t_ctd = t_ladcp + lag_s
   double lag_correlation = 0;     ///< NaN when the lag was given
   double ctd_lat = 0, ctd_lon = 0;///< CTD header position (NaN if absent)
@@ -79,6 +89,11 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
 /// when it has none).
 struct Navigation;
 Navigation navigationFromCtd(const CtdCast& ctd);
+
+/// Navigation from a CTD file's header position (NMEA latitude/longitude)
+/// over its whole record: the ship taken as on station (no drift).  Empty
+/// when the header has no position or the record no time.
+Navigation navigationFromCtdHeader(const CtdCast& ctd);
 
 /// Heading statistics of a cast (pure function of its headings).
 HeadStatistics headStatistics(const LadcpCast& cast);

@@ -284,6 +284,9 @@ struct Problem {
         new ZeroPrior<N>{1.0 / s.zero_prior_deg});
     std::unordered_map<double, ceres::CostFunction*> walks;
     for (std::size_t k = 0; k < st.size(); ++k) {
+      // a station without SADCP has no data block (docs/design.md §9): its
+      // LADCP-only evidence and the prior carry it
+      if (!st[k].casts.empty()) {
       auto* f = new Misfit;
       f->setup(st[k], 1.0);
       misfits[k] = f;
@@ -295,6 +298,7 @@ struct Problem {
                                                    ceres::TAKE_OWNERSHIP);
       }
       data_blocks[k] = problem->AddResidualBlock(cost, losses[k], x[k].data());
+      }
       const bool chained = k > 0 && st[k].segment == st[k - 1].segment;
       // the zero prior: in the walk's block when the station is chained to
       // the previous one, else on its own
@@ -337,6 +341,7 @@ struct Problem {
   /// Rescale every sigma_v by noise (and the robust losses with it).
   void setNoise(double noise) {
     for (std::size_t k = 0; k < st.size(); ++k) {
+      if (!misfits[k]) continue;  // no SADCP (docs/design.md §9)
       misfits[k]->noise_scale = noise;
       if (losses[k])
         losses[k]->Reset(makeLoss(s, noise * minSigma(st[k].casts)), ceres::TAKE_OWNERSHIP);
@@ -364,6 +369,7 @@ struct Problem {
     data_chi2 = 0;
     std::vector<double> r;
     for (std::size_t k = 0; k < st.size(); ++k) {
+      if (!misfits[k]) continue;  // no SADCP (docs/design.md §9)
       r.resize(2 * st[k].casts.size());
       (*misfits[k])(x[k].data(), r.data());
       for (double e : r) data_chi2 += e * e;
@@ -380,7 +386,8 @@ struct Problem {
     eo.apply_loss_function = true;
     for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
     for (auto& g : drift) eo.parameter_blocks.push_back(g.data());  // columns after x
-    eo.residual_blocks = data_blocks;
+    for (auto id : data_blocks)
+      if (id) eo.residual_blocks.push_back(id);  // (none without SADCP, docs/design.md §9)
     eo.residual_blocks.insert(eo.residual_blocks.end(), other_blocks.begin(), other_blocks.end());
     ceres::CRSMatrix J;
     problem->Evaluate(eo, nullptr, nullptr, nullptr, &J);
@@ -576,6 +583,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   // Starting from the grid (near a minimum of the same misfits) the
   // statistics are taken at the start; from zero, after a rough solve.
   auto noiseLevel = [&]() {
+    if (P.m_data == 0) return 1.0;  // no SADCP residual to scale (docs/design.md §9)
     const double dof = std::max(1.0, P.m_data - P.p_eff);
     return std::sqrt(std::max(P.data_chi2 / dof, 1e-6));
   };
@@ -683,10 +691,8 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
 }  // namespace
 
 bool jointFitUsable(const JointStation& s, std::string* reason) {
-  if (s.casts.empty()) {
-    if (reason) *reason = "no usable virtual cast";
-    return false;
-  }
+  // a station without SADCP is usable: its LADCP-only evidence and the
+  // prior carry it (docs/design.md §9)
   for (const auto* c : s.casts) {
     const Complex v = c->evaluateSinusoid(s.start_a_deg, s.start_b_deg);
     if (!std::isfinite(v.real()) || !std::isfinite(v.imag()) || !std::isfinite(c->sadcp.real()) ||

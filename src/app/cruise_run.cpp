@@ -74,12 +74,20 @@ class Progress {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::vector<const VirtualCast*> fitCasts(const StationResult& s, const CruiseConfig& c) {
-  std::vector<const VirtualCast*> out;
-  for (CastWindow w : c.fit_casts) {
-    const int i = static_cast<int>(w);
-    if (s.reduction.cast_ok[i]) out.push_back(&s.reduction.cast[i]);
-  }
-  return out;
+  return stationFitCasts(s, c);
+}
+
+/// A station's navigation from its CTD file: per-scan positions (ctd), or
+/// the header position with the ship taken as on station (ctd_header; a
+/// warning, since the ship's drift is then missing from the absolute
+/// velocities).
+Navigation stationCtdNavigation(const CruiseConfig& c, const CtdCast& ctd,
+                                std::vector<std::string>* warnings) {
+  if (c.navigation == "ctd") return navigationFromCtd(ctd);
+  if (warnings)
+    warnings->push_back(ctd.source + ": navigation from the header position only: the ship is "
+                        "taken as on station (its drift is not in the absolute velocities)");
+  return navigationFromCtdHeader(ctd);
 }
 
 void assignSegment(StationResult* st, const CruiseConfig& c) {
@@ -93,6 +101,15 @@ void assignSegment(StationResult* st, const CruiseConfig& c) {
 }
 
 }  // namespace
+
+std::vector<const VirtualCast*> stationFitCasts(const StationResult& s, const CruiseConfig& c) {
+  std::vector<const VirtualCast*> out;
+  for (CastWindow w : c.fit_casts) {
+    const int i = static_cast<int>(w);
+    if (s.reduction.cast_ok[i]) out.push_back(&s.reduction.cast[i]);
+  }
+  return out;
+}
 
 StationHardIronField stationHardIronField(const CruiseResult& R, const StationResult& st) {
   StationHardIronField f;
@@ -152,7 +169,8 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
         else if (!c0.time.empty() && nav.positionAt(c0.time.front(), rs.nav_max_gap_s, &la, &lo))
           st.H_nT = sim_field->at(c0.time.front(), la, lo).horizontal_nT;
       }
-      st.reduction = reduceStation(sim.stations[k].cast, st.declination_deg, nav, sim.sadcp, rs);
+      st.reduction = reduceStation(sim.stations[k].cast, st.declination_deg, nav,
+                                   config.use_sadcp ? sim.sadcp : sadcp_file, rs);
       if (!st.reduction.ok) {
         st.skipped = true;
         st.skip_reason = st.reduction.reason;
@@ -164,14 +182,15 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
     t_reduce = since(t0);
   } else {
     auto t0 = Clock::now();
-    sadcp_file = config.sadcp_format == "codas_mat"
-                     ? readSadcpMat(config.sadcp_file, SadcpMatOptions{config.sadcp_year, "adp"})
-                     : readCodasNetcdf(config.sadcp_file);
+    if (config.use_sadcp)  // else none: LADCP-only evidence (docs/design.md §9)
+      sadcp_file = config.sadcp_format == "codas_mat"
+                       ? readSadcpMat(config.sadcp_file, SadcpMatOptions{config.sadcp_year, "adp"})
+                       : readCodasNetcdf(config.sadcp_file);
     const SadcpProfiles& sadcp = sadcp_file;
     if (config.navigation == "csv") {
       nav_file = readGpsCsv(config.navigation_file);
-    } else if (config.navigation == "ctd") {
-      // per station, from each CTD file's latitude/longitude columns (below)
+    } else if (config.navigation == "ctd" || config.navigation == "ctd_header") {
+      // per station, from each CTD file (below)
     } else {
       nav_file = navigationFromSadcp(sadcp);
       if (nav_file.fixes.empty())
@@ -205,11 +224,14 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
           st.has_comparison = rs_.has_comparison;
           st.comparison = rs_.comparison;
           st.warnings = rs_.warnings;
-          if (config.navigation == "ctd") {
-            ctd_nav = navigationFromCtd(rs_.ctd);
+          st.pair_bins = rs_.pair_bins;
+          if (config.navigation == "ctd" || config.navigation == "ctd_header") {
+            ctd_nav = stationCtdNavigation(config, rs_.ctd, &st.warnings);
             if (ctd_nav.fixes.empty())
-              throw std::runtime_error(spec.ctd + ": navigation ctd, but the file has no "
-                                       "latitude/longitude columns with valid values");
+              throw std::runtime_error(spec.ctd + ": navigation " + config.navigation +
+                                       ", but the file has no valid " +
+                                       (config.navigation == "ctd" ? "latitude/longitude columns"
+                                                                   : "NMEA header position"));
           }
           cast = std::move(rs_.cast);
           has_second = rs_.has_second;
@@ -232,7 +254,8 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       }
       t_read += since(tr);
       auto t1 = Clock::now();
-      const Navigation& snav = config.navigation == "ctd" ? ctd_nav : nav;
+      const bool per_ctd = config.navigation == "ctd" || config.navigation == "ctd_header";
+      const Navigation& snav = per_ctd ? ctd_nav : nav;
       // declination at the cast's start position
       st.declination_deg = config.declination_deg;
       if (field && cast.ensembles() > 0) {
@@ -290,6 +313,11 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   for (auto& st : R.stations) {
     if (st.skipped) continue;
     const auto casts = fitCasts(st, config);
+    if (casts.empty()) {  // no SADCP: no constant, no grid (docs/design.md §9)
+      st.constant.c_deg = st.constant_scan.c_deg = kNaN;
+      st.grid_a_deg = st.grid_b_deg = st.grid_station_a_deg = st.grid_station_b_deg = kNaN;
+      continue;
+    }
     st.constant = fitConstantOffset(casts);
     st.constant_scan = scanConstantOffset(casts, config.constant.scan_step_deg);
   }
@@ -302,7 +330,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
     Progress pg(options.progress, "grid", static_cast<int>(R.stations.size()));
     for (std::size_t k = 0; k < R.stations.size(); ++k) {
       StationResult& st = R.stations[k];
-      if (!st.skipped) {
+      if (!st.skipped && !fitCasts(st, config).empty()) {
         grids[k] = stationErrorGrid(fitCasts(st, config), config.grid.range_deg,
                                     config.grid.step_deg);
         gridMinimum(grids[k], &st.grid_station_a_deg, &st.grid_station_b_deg, nullptr);
@@ -314,7 +342,9 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
     for (int sgi = 0; sgi < nseg; ++sgi) {
       std::vector<std::size_t> idx;
       for (std::size_t k = 0; k < R.stations.size(); ++k)
-        if (!R.stations[k].skipped && R.stations[k].segment_index == sgi) idx.push_back(k);
+        if (!R.stations[k].skipped && R.stations[k].segment_index == sgi &&
+            !fitCasts(R.stations[k], config).empty())
+          idx.push_back(k);
       std::vector<const ErrorGrid*> seg;
       for (std::size_t k : idx) seg.push_back(&grids[k]);
       std::vector<double> a, b;
@@ -329,6 +359,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
 
   // the joint fit of the whole cruise
   t0 = Clock::now();
+  chooseEvidence(&R);  // LADCP-only evidence where SADCP is missing (docs/design.md §9)
   if (config.joint_enabled) {
     std::vector<JointStation> js;
     std::vector<std::size_t> idx;
@@ -339,9 +370,10 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       j.segment = st.segment_index;
       j.time_days = st.reduction.t_start / kSecondsPerDay;
       j.casts = fitCasts(st, config);
-      j.start_a_deg = st.grid_a_deg;
-      j.start_b_deg = st.grid_b_deg;
       const HeadingOscillation& osc = st.reduction.oscillation;
+      const bool grid = std::isfinite(st.grid_a_deg);  // (no grid without SADCP)
+      j.start_a_deg = grid ? st.grid_a_deg : osc.ok ? osc.a_deg : 0.0;
+      j.start_b_deg = grid ? st.grid_b_deg : osc.ok ? osc.b_deg : 0.0;
       if (osc.ok) {
         j.has_oscillation = true;
         j.osc_a_deg = osc.a_deg;
@@ -358,13 +390,14 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       js.push_back(j);
       idx.push_back(k);
     }
-    R.joint = fitJointSinusoid(js, config.joint);
+    R.joint = fitJointSinusoid(js, R.config.joint);
     std::vector<JointStation> jc = js;
     for (std::size_t m = 0; m < jc.size(); ++m) {
-      jc[m].start_a_deg = R.stations[idx[m]].constant.c_deg;
+      const double c0 = R.stations[idx[m]].constant.c_deg;
+      jc[m].start_a_deg = std::isfinite(c0) ? c0 : 0.0;
       jc[m].start_b_deg = 0;
     }
-    R.joint_constant = fitJointConstant(jc, config.joint);
+    R.joint_constant = fitJointConstant(jc, R.config.joint);
     for (std::size_t m = 0; m < idx.size(); ++m) {
       R.stations[idx[m]].joint = R.joint.station[m];
       R.stations[idx[m]].joint_constant = R.joint_constant.station[m];
@@ -372,14 +405,19 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
     }
     if (!R.joint.converged)
       R.warnings.push_back("joint fit did not converge: " + R.joint.termination);
+    if (fitsHeadsSeparately(config)) fitBothCompasses(&R);  // docs/design.md §9
+    describeEvidence(&R);
   }
   // the physical fit: one spurious field per segment against each station's H
-  if (config.hard_iron_enabled && config.joint_enabled) {
+  if (config.hard_iron_enabled && config.joint_enabled && fitsHeadsSeparately(config)) {
+    R.hard_iron_note = "the two heads' compasses are fitted separately; the hard-iron fit "
+                       "describes one compass and did not run";
+  } else if (config.hard_iron_enabled && config.joint_enabled) {
     const int nseg = config.segments.empty() ? 1 : static_cast<int>(config.segments.size());
     std::vector<HardIronStation> hs;
     std::vector<double> sbf(nseg, 0), sbr(nseg, 0), cnt(nseg, 0);
     for (const auto& st : R.stations) {
-      if (!st.in_joint || !(st.H_nT > 0)) continue;
+      if (!st.in_joint || !(st.H_nT > 0) || fitCasts(st, config).empty()) continue;
       HardIronStation h;
       h.segment = st.segment_index;
       h.H_nT = st.H_nT;
@@ -391,7 +429,8 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       ++cnt[h.segment];
     }
     if (hs.empty()) {
-      R.hard_iron_note = "no station has the Earth's horizontal field H (give a magnetic model)";
+      R.hard_iron_note = "no station has both SADCP and the Earth's horizontal field H "
+                         "(give a magnetic model)";
     } else {
       for (int g = 0; g < nseg; ++g)
         if (cnt[g] > 0) {
@@ -408,7 +447,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
         std::vector<JointStation> js;
         std::vector<StationResult*> who;
         for (auto& st : R.stations) {
-          if (!st.in_joint || !(st.H_nT > 0)) continue;
+          if (!st.in_joint || !(st.H_nT > 0) || fitCasts(st, config).empty()) continue;
           JointStation j;
           j.segment = st.segment_index;
           j.time_days = st.reduction.t_start / kSecondsPerDay;
@@ -472,11 +511,20 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       st.misfit[int(FitModel::kGrid)][w] = vc.evaluateSinusoid(st.grid_a_deg, st.grid_b_deg) - vc.sadcp;
       if (st.in_joint)
         st.misfit[int(FitModel::kJoint)][w] =
-            vc.evaluateSinusoid(st.joint.a_deg, st.joint.b_deg) - vc.sadcp;
+            (st.has_up_joint ? vc.evaluateHeads(HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg),
+                                                HeadingModel::sinusoid(st.up_joint.a_deg,
+                                                                       st.up_joint.b_deg))
+                             : vc.evaluateSinusoid(st.joint.a_deg, st.joint.b_deg)) -
+            vc.sadcp;
       HeadingModel hi;
       if (st.in_joint && stationHardIronModel(R, st, &hi))
         st.misfit[int(FitModel::kHardIron)][w] = vc.evaluate(hi) - vc.sadcp;
-      if (st.has_truth) st.misfit[int(FitModel::kTruth)][w] = vc.evaluate(st.truth.model()) - vc.sadcp;
+      if (st.has_truth)
+        st.misfit[int(FitModel::kTruth)][w] =
+            (st.has_up_joint && st.truth.has_up
+                 ? vc.evaluateHeads(st.truth.model(), st.truth.upModel())
+                 : vc.evaluate(st.truth.model())) -
+            vc.sadcp;
     }
   }
   // corrected upper-ocean profiles: reprocess each cast with the joint
@@ -502,7 +550,8 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
               if (spec.station == st.number) raw_again = loadRawStation(spec, config.raw);
             file.cast = std::move(raw_again.cast);
             if (raw_again.has_second) second = &raw_again.second;
-            if (config.navigation == "ctd") station_nav = navigationFromCtd(raw_again.ctd);
+            if (config.navigation == "ctd" || config.navigation == "ctd_header")
+              station_nav = stationCtdNavigation(config, raw_again.ctd, nullptr);
           } else {
             file = readLadcpNetcdf(st.source);
           }
@@ -514,7 +563,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       if (!st.in_joint || !cast) continue;
       try {
         const CastPlan plan =
-            planCast(*cast, config.navigation == "ctd" ? station_nav : nav, rs);
+            planCast(*cast, station_nav.fixes.empty() ? nav : station_nav, rs);
         // the station's hard-iron model (its own field, else its segment's)
         HeadingModel hi;
         const bool has_hi = stationHardIronModel(R, st, &hi);
@@ -525,7 +574,9 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
                                               : hi;
           ShearProfile prof;
           Complex U0;
-          processCast(*cast, st.declination_deg, m, plan, rs, &prof, &U0, second);
+          const HeadingModel up_m = HeadingModel::sinusoid(st.up_joint.a_deg, st.up_joint.b_deg);
+          processCast(*cast, st.declination_deg, m, plan, rs, &prof, &U0, second,
+                      which == 1 && st.has_up_joint ? &up_m : nullptr);
           std::vector<Complex>& out = which == 0   ? st.profile_orig
                                       : which == 1 ? st.profile_joint
                                                    : st.profile_hard_iron;
@@ -633,6 +684,7 @@ void computeTable1(CruiseResult* R) {
           if (est >= 1 && !st.in_joint) continue;
           double a = est == 0 ? st.grid_a_deg : st.joint.a_deg;
           double b = est == 0 ? st.grid_b_deg : st.joint.b_deg;
+          if (!std::isfinite(a)) continue;  // no grid without SADCP
           if (est == 2) {
             HeadingModel m;
             if (!stationHardIronModel(*R, st, &m)) continue;
@@ -644,6 +696,7 @@ void computeTable1(CruiseResult* R) {
         e.rms_deg = e.n ? std::sqrt(s / e.n) : kNaN;
         R->ab_errors.push_back(e);
       }
+      addUpHeadErrors(R, sgi, names[sgi]);  // dual-head (docs/design.md §9)
     }
   }
 }

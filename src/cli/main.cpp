@@ -29,6 +29,11 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   RunOptions opt;
   opt.truth_file = truth;
   opt.progress = !quiet;
+  if (!config.use_sadcp)
+    std::cout << "no shipboard ADCP (inputs.sadcp absent): the calibration rests on the "
+                 "LADCP-only evidence (heading oscillation of spinning casts"
+              << (fitsHeadsSeparately(config) ? ", the compass comparison of the two heads" : "")
+              << ") and the random-walk prior\n";
   CruiseResult R = runCruise(config, opt);
   writeRunOutputs(R, config.output_folder);
   std::cout << "cruise " << config.cruise << ": " << R.stations.size() << " stations, "
@@ -38,6 +43,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
       std::cout << "  skipped station " << st.number << " (" << st.source << "): "
                 << st.skip_reason << "\n";
   if (R.stations.size() <= 10) std::cout << "\n" << formatStationReport(R);
+  if (config.joint_enabled) std::cout << "\n" << formatEvidence(R);
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
             << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";

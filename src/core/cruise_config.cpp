@@ -21,6 +21,11 @@ int CruiseConfig::segmentOf(int station) const {
 
 namespace {
 
+/// inputs.sadcp given as the word none: no shipboard ADCP.
+bool sadcpNone(const YamlMap& in) {
+  return in.has("sadcp") && in.isScalar("sadcp") && in.text("sadcp", "") == "none";
+}
+
 bool fileExists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode);
@@ -58,8 +63,10 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       } else {
         c.scenario = scenarioFromYaml(in.node("simulate"), file, folder);
       }
-      if (in.has("ladcp") || in.has("sadcp"))
-        in.fail("simulate", "give either simulate or ladcp/sadcp files, not both");
+      if (in.has("ladcp") || (in.has("sadcp") && !sadcpNone(in)))
+        in.fail("simulate", "give either simulate or ladcp/sadcp files, not both "
+                            "(sadcp: none drops the simulated SADCP)");
+      if (in.has("sadcp")) c.use_sadcp = false;
     } else {
       YamlMap l = in.map("ladcp");
       c.ladcp_format = l.text("format", c.ladcp_format);
@@ -72,6 +79,13 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
         c.raw.head = l.text("head", "down");
         if (c.raw.head != "down" && c.raw.head != "up" && c.raw.head != "both")
           l.fail("head", "expected down, up or both");
+        if (l.has("up_compass")) {
+          const std::string uc = l.text("up_compass", "own");
+          if (c.raw.head != "both") l.fail("up_compass", "only with head: both");
+          if (uc == "own") c.raw.up_compass = UpCompass::kOwn;
+          else if (uc == "down") c.raw.up_compass = UpCompass::kDown;
+          else l.fail("up_compass", "expected own or down");
+        }
         auto checkFile = [&](const std::string& key, const std::string& p) {
           if (!p.empty() && !fileExists(p)) l.fail(key, "file not found: " + p);
         };
@@ -151,6 +165,9 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       else if (tr == "nmea_utc") c.raw.ctd_time = CnvTimeReference::kNmeaUtc;
       else ct.fail("time_reference", "expected auto, start_time, system_utc or nmea_utc");
       ct.finish();
+      if (!in.has("sadcp") || sadcpNone(in)) {
+        c.use_sadcp = false;  // LADCP-only evidence (docs/design.md §9)
+      } else {
       YamlMap s = in.map("sadcp");
       c.sadcp_format = s.text("format", c.sadcp_format);
       if (c.sadcp_format != "codas_netcdf" && c.sadcp_format != "codas_mat")
@@ -162,18 +179,23 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       if (c.sadcp_year != 0 && (c.sadcp_year < 1900 || c.sadcp_year > 2200))
         s.fail("year", "expected a year 1900..2200");
       s.finish();
+      }
     }
     c.navigation = in.text("navigation", c.navigation);
     if (c.navigation == "csv") {
       c.navigation_file = resolvePath(folder, in.requiredText("navigation_file"));
       if (!fileExists(c.navigation_file))
         in.fail("navigation_file", "file not found: " + c.navigation_file);
-    } else if (c.navigation == "ctd") {
+    } else if (c.navigation == "ctd" || c.navigation == "ctd_header") {
       if (c.ladcp_format != "pd0")
-        in.fail("navigation", "navigation ctd needs raw inputs (inputs.ladcp.format pd0 with CTD files)");
+        in.fail("navigation", "navigation " + c.navigation +
+                                  " needs raw inputs (inputs.ladcp.format pd0 with CTD files)");
     } else if (c.navigation != "sadcp") {
-      in.fail("navigation",
-              "unknown navigation source '" + c.navigation + "' (supported: sadcp, ctd, csv)");
+      in.fail("navigation", "unknown navigation source '" + c.navigation +
+                                "' (supported: sadcp, ctd, ctd_header, csv)");
+    } else if (!c.simulate && !c.use_sadcp) {
+      in.fail("navigation", "navigation sadcp (the default) needs inputs.sadcp; without a "
+                            "shipboard ADCP give navigation ctd, ctd_header or csv");
     }
     if (in.has("truth")) {
       c.truth_file = resolvePath(folder, in.text("truth", ""));

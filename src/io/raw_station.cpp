@@ -72,6 +72,23 @@ Navigation navigationFromCtd(const CtdCast& ctd) {
   return nav;
 }
 
+Navigation navigationFromCtdHeader(const CtdCast& ctd) {
+  Navigation nav;
+  nav.source = ctd.source + " (header position)";
+  if (!std::isfinite(ctd.lat) || !std::isfinite(ctd.lon)) return nav;
+  double t0 = INFINITY, t1 = -INFINITY;
+  for (double t : ctd.time)
+    if (std::isfinite(t)) {
+      t0 = std::min(t0, t);
+      t1 = std::max(t1, t);
+    }
+  if (!(t1 >= t0)) return nav;
+  // one fix a minute over the record (and 10 min beyond it): positionAt
+  // bridges no gap longer than the configured one
+  for (double t = t0 - 600.0; t <= t1 + 660.0; t += 60.0) nav.fixes.push_back({t, ctd.lat, ctd.lon});
+  return nav;
+}
+
 HeadStatistics headStatistics(const LadcpCast& c) {
   HeadStatistics s;
   s.head = c.head;
@@ -169,7 +186,12 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
     R.heads.push_back(headStatistics(o));
     R.has_comparison = true;
     R.comparison = opt.head == "up" ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);
-    if (both) {
+    R.pair_bins = opt.head == "up" ? compassPairBins(o, R.cast) : compassPairBins(R.cast, o);
+    if (both && opt.up_compass == UpCompass::kOwn) {
+      // the up head keeps its own compass: its own heading model
+      R.second = std::move(o);
+      R.has_second = true;
+    } else if (both) {
       // refer the up head to the down head's compass (as LDEO_IX can): its
       // heading becomes the down heading at the same time plus the mean
       // mounting azimuth, and its earth velocities turn by the change, so

@@ -356,7 +356,8 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
                                    const CastPlan& plan,
                                    const ReductionSettings& s,
                                    ShearProfile* profile_out,
-                                   Complex* barotropic, const LadcpCast* second) {
+                                   Complex* barotropic, const LadcpCast* second,
+                                   const HeadingModel* second_correction) {
   const std::size_t B = cast.bins();
   const std::size_t J = plan.ensemble.size();
   const HeadSet H = headSet(cast, plan, second);
@@ -365,9 +366,11 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
   std::vector<Complex> x(H.total, Complex(0, 0));
   for (const auto& h : H.heads) {
     const std::size_t Bh = h.cast->bins();
+    const HeadingModel& model =
+        second_correction && &h != &H.heads.front() ? *second_correction : correction;
     for (std::size_t pos = 0; pos < h.ens.size(); ++pos) {
       const std::size_t j = h.ens[pos];
-      const double c = correction.correction(h.cast->heading[j]) + declination_deg;
+      const double c = model.correction(h.cast->heading[j]) + declination_deg;
       for (std::size_t b = 0; b < Bh; ++b)
         if (finiteAt(*h.cast, j, b))
           x[h.offset + pos * Bh + b] = applyHeadingCorrection(velocityAt(*h.cast, j, b), c);
@@ -533,6 +536,14 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
   R.package_turns = turns;
   R.flow_past_package_ms = flow / J;
   R.oscillation = headingOscillation(cast, plan, s);
+  if (second) {
+    // the second head's own evidence, on its own ensembles and headings
+    try {
+      R.second_oscillation = headingOscillation(*second, planCast(*second, nav, s), s);
+    } catch (const std::exception& e) {
+      R.second_oscillation.reason = e.what();
+    }
+  }
 
   // ---- explicit linear operators of the shear method --------------------
   const HeadSet H = headSet(cast, plan, second);
@@ -642,6 +653,7 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     vc.drift = win.drift;
     vc.heading_deg.clear();
     vc.weight.clear();
+    vc.second_count = H.heads.size() > 1 ? H.heads[1].ens.size() : 0;
     for (const auto& h : H.heads) {
       const std::size_t Bh = h.cast->bins();
       for (std::size_t pos = 0; pos < h.ens.size(); ++pos) {
@@ -666,7 +678,10 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
       R.cast_reason[w] = "LADCP covers only " +
                          std::to_string(static_cast<int>(coverage * 100)) +
                          "% of the SADCP layer";
-    } else if (vc.sadcp_profiles == 0) {
+      continue;
+    }
+    R.ladcp_ok[w] = true;
+    if (vc.sadcp_profiles == 0) {
       R.cast_reason[w] = std::string("no SADCP profile in the ") + windowName(vc.window) +
                          " window " + isoTime(win.lo) + " - " + isoTime(win.hi) +
                          " within " + std::to_string(static_cast<int>(s.sadcp_max_distance_km)) +
@@ -675,8 +690,9 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
       R.cast_ok[w] = true;
     }
   }
+  // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §9)
   const int mean = static_cast<int>(CastWindow::kMean);
-  R.ok = R.cast_ok[mean];
+  R.ok = R.ladcp_ok[mean];
   if (!R.ok) R.reason = "mean cast unusable: " + R.cast_reason[mean];
   return R;
 }
