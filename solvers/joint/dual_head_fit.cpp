@@ -63,19 +63,30 @@ struct TwoHeadMisfit {
 /// θ1 = θ0 + mu + C_0 - C_1: the difference is of second order in C, and at
 /// first order the comparison then pins exactly x_0 - R(mu) x_1 (what it
 /// physically can) instead of lending second-order curvature (model error
-/// where the model is only a sinusoid) confidence about the rest.
+/// where the model is only a sinusoid) confidence about the rest.  The
+/// second-order term C_1(θ1) - C_1(θ0 + mu) enters as a known offset,
+/// evaluated at the previous solution (setOffset), so that it biases
+/// neither mu nor (a, b) and adds no information:
+///   r = (d - mu - C_0(θ0) + C_1(θ0 + mu) + offset) / (s_c σ)
 struct ComparisonBin {
-  double d, c0, s0, inv_sigma;
+  double d, c0, s0, c1_measured, s1_measured, inv_sigma;
   double inv_scale = 1;
+  double offset = 0;
   template <typename T>
   bool operator()(const T* down, const T* up, const T* mu, T* r) const {
     using std::cos;
     using std::sin;
     const T cm = cos(mu[0] * kDegToRad), sm = sin(mu[0] * kDegToRad);
     const T c1 = c0 * cm - s0 * sm, s1 = s0 * cm + c0 * sm;  // <cos/sin(θ0 + mu)>
-    r[0] = (d - mu[0] - (down[0] * c0 + down[1] * s0) + (up[0] * c1 + up[1] * s1)) *
+    r[0] = (d - mu[0] - (down[0] * c0 + down[1] * s0) + (up[0] * c1 + up[1] * s1) + offset) *
            (inv_sigma * inv_scale);
     return true;
+  }
+  /// offset = C_1(θ1) - C_1(θ0 + mu) at the up head's (a, b) and mu given.
+  void setOffset(const double* up, double mu) {
+    const double cm = std::cos(mu * kDegToRad), sm = std::sin(mu * kDegToRad);
+    const double c1 = c0 * cm - s0 * sm, s1 = s0 * cm + c0 * sm;
+    offset = up[0] * (c1_measured - c1) + up[1] * (s1_measured - s1);
   }
 };
 
@@ -165,6 +176,14 @@ class DualHeadProblem {
                                                 ceres::TAKE_OWNERSHIP);
     }
     for (auto* f : comparison_f_) f->inv_scale = 1.0 / comparison;
+  }
+
+  /// The comparison's second-order offsets at the current solution.
+  void updateOffsets() {
+    for (std::size_t i = 0; i < comparison_f_.size(); ++i) {
+      const std::size_t k = comparison_station_[i];
+      comparison_f_[i]->setOffset(x_[k][1].data(), mu_[st_[k].segment]);
+    }
   }
 
   void solve(ceres::Solver::Summary* summary) {
@@ -314,7 +333,8 @@ class DualHeadProblem {
       const double sigma = std::hypot(se, s_.comparison_floor_deg);
       // the bin's difference unwrapped to within 180° of the starting mount
       const double d = *mu + wrap180(b.diff_deg - *mu);
-      auto* f = new ComparisonBin{d, b.cos_down, b.sin_down, 1.0 / sigma};
+      auto* f = new ComparisonBin{d, b.cos_down, b.sin_down, b.cos_up, b.sin_up, 1.0 / sigma};
+      comparison_station_.push_back(k);
       comparison_blocks_.push_back(problem_->AddResidualBlock(
           new ceres::AutoDiffCostFunction<ComparisonBin, 1, 2, 2, 1>(f),
           new ceres::HuberLoss(s_.comparison_loss_sigmas), x_[k][0].data(), x_[k][1].data(), mu));
@@ -334,6 +354,7 @@ class DualHeadProblem {
   std::vector<ceres::LossFunctionWrapper*> sadcp_loss_;
   std::vector<double> sadcp_min_sigma_;
   std::vector<ComparisonBin*> comparison_f_;
+  std::vector<std::size_t> comparison_station_;   // station of each bin
 };
 
 /// s^2 = chi^2/(m - p_eff), 1 without rows or degrees of freedom.
@@ -360,6 +381,9 @@ DualHeadFitResult fitDualHead(const std::vector<DualHeadStation>& st, int segmen
   P.build();
   ceres::Solver::Summary summary;
   P.solve(&summary);
+  P.updateOffsets();  // the second-order term of the comparison, then again
+  P.solve(&summary);
+  P.updateOffsets();
   DualHeadProblem::Stats S = P.statistics();
   if (s.joint.scale_by_noise) {
     R.noise_scale = fittedScale(S.chi2[0], S.rows[0], S.p_eff[0]);

@@ -111,7 +111,9 @@ void chooseEvidence(CruiseResult* R) {
     R->evidence_notes.push_back(std::to_string(without) + " of " + std::to_string(usable) +
                                 " stations have no SADCP: those rest on the LADCP-only evidence; "
                                 "Table 1 counts only stations with SADCP");
-  if (without && !c.joint.heading_oscillation) {
+  if ((without || fitsHeadsSeparately(c)) && !c.joint.heading_oscillation) {
+    // every LADCP-only evidence: where SADCP is missing, and for the up head
+    // of a dual-head system (its own compass has no other absolute evidence)
     c.joint.heading_oscillation = true;
     R->evidence_notes.push_back("the heading-oscillation evidence (model.joint.heading_oscillation) "
                                 "is switched on");
