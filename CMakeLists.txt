@@ -29,43 +29,68 @@ find_package(CLI11 QUIET CONFIG)
 
 set(COMPASSCAL_WARNINGS -Wall -Wextra)
 
-# ---- the library without Ceres: conventions, readers, reduction, simulator,
-# reports, and the paper's estimators.  Globbed by folder so that each concept
-# lives in one .cpp; Ceres is confined to solvers/joint/.
-file(GLOB COMPASSCAL_CORE_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_SOURCE_DIR}/src/core/*.cpp
-  ${CMAKE_SOURCE_DIR}/src/io/*.cpp
-  ${CMAKE_SOURCE_DIR}/src/reduce/*.cpp
-  ${CMAKE_SOURCE_DIR}/src/simulate/*.cpp
-  ${CMAKE_SOURCE_DIR}/src/report/*.cpp
-  ${CMAKE_SOURCE_DIR}/solvers/*.cpp)
-add_library(compasscal_core STATIC ${COMPASSCAL_CORE_SOURCES})
-target_include_directories(compasscal_core PUBLIC ${CMAKE_SOURCE_DIR}/include
-  PRIVATE ${GeographicLib_INCLUDE_DIRS})
-target_compile_options(compasscal_core PRIVATE ${COMPASSCAL_WARNINGS})
-target_compile_definitions(compasscal_core PUBLIC
-  COMPASSCAL_VERSION="${PROJECT_VERSION}")
-target_link_libraries(compasscal_core PUBLIC Eigen3::Eigen
-  PRIVATE yaml-cpp PkgConfig::NETCDFCXX PkgConfig::NETCDFC PkgConfig::MATIO ZLIB::ZLIB
-  ${GeographicLib_LIBRARIES})
+# ---- the library: one static target per layer, each linking only the layers
+# below it (docs/design.md §7): core < io < reduce < solvers < simulate <
+# report < app < cli.  Each globs its own folder, so that each concept lives in
+# one .cpp; scripts/check-layers (a CTest test) refuses an include of a higher
+# layer.  Ceres is confined to solvers/joint/.
+set(COMPASSCAL_LAYERS core io reduce solvers simulate report app)
+function(compasscal_layer NAME)
+  cmake_parse_arguments(L "" "" "SOURCES;BELOW;PRIVATE_DEPS" ${ARGN})
+  add_library(compasscal_${NAME} STATIC ${L_SOURCES})
+  add_library(compasscal::${NAME} ALIAS compasscal_${NAME})
+  target_include_directories(compasscal_${NAME} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  target_compile_options(compasscal_${NAME} PRIVATE ${COMPASSCAL_WARNINGS})
+  target_compile_definitions(compasscal_${NAME} PRIVATE
+    COMPASSCAL_VERSION="${PROJECT_VERSION}")
+  foreach(below IN LISTS L_BELOW)
+    target_link_libraries(compasscal_${NAME} PUBLIC compasscal_${below})
+  endforeach()
+  if(L_PRIVATE_DEPS)
+    target_link_libraries(compasscal_${NAME} PRIVATE ${L_PRIVATE_DEPS})
+  endif()
+  set_target_properties(compasscal_${NAME} PROPERTIES EXPORT_NAME ${NAME})
+endfunction()
+macro(compasscal_sources VAR)
+  file(GLOB ${VAR} CONFIGURE_DEPENDS ${ARGN})
+endmacro()
 
-# ---- the Ceres translation units (the joint fit)
-file(GLOB COMPASSCAL_JOINT_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/solvers/joint/*.cpp)
-if(COMPASSCAL_JOINT_SOURCES)
-  add_library(compasscal_joint STATIC ${COMPASSCAL_JOINT_SOURCES})
-  target_compile_options(compasscal_joint PRIVATE ${COMPASSCAL_WARNINGS})
-  target_link_libraries(compasscal_joint PUBLIC compasscal_core PRIVATE Ceres::ceres)
-  set(COMPASSCAL_LIBS compasscal_joint compasscal_core)
-else()
-  set(COMPASSCAL_LIBS compasscal_core)
-endif()
+compasscal_sources(SRC_CORE ${CMAKE_SOURCE_DIR}/src/core/*.cpp)
+compasscal_layer(core SOURCES ${SRC_CORE})
+target_include_directories(compasscal_core PRIVATE ${GeographicLib_INCLUDE_DIRS})
+target_link_libraries(compasscal_core PRIVATE ${GeographicLib_LIBRARIES})
 
-# ---- the wiring of a run (readers -> reduction -> solvers -> reports)
-file(GLOB COMPASSCAL_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
-add_library(compasscal_app STATIC ${COMPASSCAL_APP_SOURCES})
-target_compile_options(compasscal_app PRIVATE ${COMPASSCAL_WARNINGS})
-target_link_libraries(compasscal_app PUBLIC ${COMPASSCAL_LIBS})
-set(COMPASSCAL_LIBS compasscal_app ${COMPASSCAL_LIBS})
+compasscal_sources(SRC_IO ${CMAKE_SOURCE_DIR}/src/io/*.cpp)
+compasscal_layer(io SOURCES ${SRC_IO} BELOW core PRIVATE_DEPS
+  yaml-cpp PkgConfig::NETCDFCXX PkgConfig::NETCDFC PkgConfig::MATIO ZLIB::ZLIB)
+target_include_directories(compasscal_io PRIVATE ${GeographicLib_INCLUDE_DIRS})
+target_link_libraries(compasscal_io PRIVATE ${GeographicLib_LIBRARIES})
+
+compasscal_sources(SRC_REDUCE ${CMAKE_SOURCE_DIR}/src/reduce/*.cpp)
+compasscal_layer(reduce SOURCES ${SRC_REDUCE} BELOW io PRIVATE_DEPS Eigen3::Eigen)
+
+compasscal_sources(SRC_SOLVERS ${CMAKE_SOURCE_DIR}/solvers/*.cpp ${CMAKE_SOURCE_DIR}/solvers/joint/*.cpp)
+compasscal_layer(solvers SOURCES ${SRC_SOLVERS} BELOW reduce PRIVATE_DEPS Eigen3::Eigen Ceres::ceres)
+
+compasscal_sources(SRC_SIMULATE ${CMAKE_SOURCE_DIR}/src/simulate/*.cpp)
+compasscal_layer(simulate SOURCES ${SRC_SIMULATE} BELOW solvers PRIVATE_DEPS yaml-cpp)
+target_include_directories(compasscal_simulate PRIVATE ${GeographicLib_INCLUDE_DIRS})
+target_link_libraries(compasscal_simulate PRIVATE ${GeographicLib_LIBRARIES})
+
+compasscal_sources(SRC_REPORT ${CMAKE_SOURCE_DIR}/src/report/*.cpp)
+compasscal_layer(report SOURCES ${SRC_REPORT} BELOW simulate)
+
+compasscal_sources(SRC_APP ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
+compasscal_layer(app SOURCES ${SRC_APP} BELOW report PRIVATE_DEPS
+  yaml-cpp PkgConfig::NETCDFCXX PkgConfig::NETCDFC)
+
+# The whole library as one name, for the tests, benchmarks and consumers.
+add_library(compasscal_library INTERFACE)
+target_link_libraries(compasscal_library INTERFACE compasscal_app)
+set_target_properties(compasscal_library PROPERTIES EXPORT_NAME compasscal)
+add_library(compasscal::compasscal ALIAS compasscal_library)
+set(COMPASSCAL_LIBS compasscal_library)
 
 # ---- the command-line program
 file(GLOB COMPASSCAL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
@@ -83,7 +108,7 @@ if(COMPASSCAL_BUILD_TESTS)
   file(GLOB COMPASSCAL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
   add_executable(compasscal_tests ${COMPASSCAL_TEST_SOURCES})
   target_compile_options(compasscal_tests PRIVATE ${COMPASSCAL_WARNINGS})
-  target_link_libraries(compasscal_tests PRIVATE ${COMPASSCAL_LIBS} GTest::gtest GTest::gtest_main
+  target_link_libraries(compasscal_tests PRIVATE ${COMPASSCAL_LIBS} Eigen3::Eigen GTest::gtest GTest::gtest_main
     yaml-cpp PkgConfig::NETCDFCXX PkgConfig::NETCDFC PkgConfig::MATIO ${GeographicLib_LIBRARIES})
   target_include_directories(compasscal_tests PRIVATE ${GeographicLib_INCLUDE_DIRS})
   target_compile_definitions(compasscal_tests PRIVATE
@@ -91,6 +116,8 @@ if(COMPASSCAL_BUILD_TESTS)
     COMPASSCAL_BINARY="$<TARGET_FILE:compasscal>")
   add_dependencies(compasscal_tests compasscal)
   include(GoogleTest)
+  add_test(NAME Layers.NoIncludeOfAHigherLayer
+    COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layers)
   gtest_discover_tests(compasscal_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
@@ -122,7 +149,7 @@ if(COMPASSCAL_BUILD_FUZZERS)
     ${CMAKE_SOURCE_DIR}/src/io/pd0_reader.cpp
     ${CMAKE_SOURCE_DIR}/src/io/rdi_transform.cpp
     ${CMAKE_SOURCE_DIR}/src/io/pd0_cast.cpp
-    ${CMAKE_SOURCE_DIR}/src/reduce/pressure_depth.cpp
+    ${CMAKE_SOURCE_DIR}/src/core/pressure_depth.cpp
     ${CMAKE_SOURCE_DIR}/src/core/conventions.cpp)
   target_include_directories(fuzz_pd0 PRIVATE ${CMAKE_SOURCE_DIR}/include)
   target_compile_options(fuzz_pd0 PRIVATE ${COMPASSCAL_WARNINGS} -g -O1

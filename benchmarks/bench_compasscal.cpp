@@ -7,12 +7,12 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "compasscal/cast_reduction.h"
-#include "compasscal/grid_search.h"
-#include "compasscal/joint_fit.h"
-#include "compasscal/navigation.h"
-#include "compasscal/scenario.h"
-#include "compasscal/simulator.h"
+#include "compasscal/reduce/cast_reduction.h"
+#include "compasscal/solvers/grid_search.h"
+#include "compasscal/solvers/joint_fit.h"
+#include "compasscal/core/navigation.h"
+#include "compasscal/simulate/scenario.h"
+#include "compasscal/simulate/simulator.h"
 
 using namespace compasscal;
 

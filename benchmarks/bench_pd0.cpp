@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/pd0_reader.h"
+#include "compasscal/io/pd0_reader.h"
 
 namespace {
 

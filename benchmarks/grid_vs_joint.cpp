@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/cruise_run.h"
-#include "compasscal/scenario.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/simulate/scenario.h"
 
 using namespace compasscal;
 

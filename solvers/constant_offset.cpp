@@ -1,4 +1,4 @@
-#include "compasscal/constant_offset.h"
+#include "compasscal/solvers/constant_offset.h"
 
 #include <cmath>
 

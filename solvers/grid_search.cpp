@@ -1,4 +1,4 @@
-#include "compasscal/grid_search.h"
+#include "compasscal/solvers/grid_search.h"
 
 #include <algorithm>
 #include <cmath>

@@ -8,8 +8,8 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "compasscal/scenario.h"
-#include "compasscal/yaml_fields.h"
+#include "compasscal/simulate/scenario.h"
+#include "compasscal/io/yaml_fields.h"
 
 namespace compasscal_test {
 

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <random>
 
-#include "compasscal/cast_reduction.h"
-#include "compasscal/navigation.h"
-#include "compasscal/simulator.h"
+#include "compasscal/reduce/cast_reduction.h"
+#include "compasscal/core/navigation.h"
+#include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
 using namespace compasscal;

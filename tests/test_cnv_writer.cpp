@@ -10,12 +10,12 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "compasscal/cnv_writer.h"
-#include "compasscal/conventions.h"
-#include "compasscal/ctd_cnv.h"
-#include "compasscal/pressure_depth.h"
-#include "compasscal/scenario.h"
-#include "compasscal/simulator.h"
+#include "compasscal/io/cnv_writer.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/ctd_cnv.h"
+#include "compasscal/core/pressure_depth.h"
+#include "compasscal/simulate/scenario.h"
+#include "compasscal/simulate/simulator.h"
 #include "pd0_test_util.h"
 
 using namespace compasscal;

@@ -2,8 +2,8 @@
 
 #include <fstream>
 
-#include "compasscal/cruise_config.h"
-#include "compasscal/yaml_fields.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/io/yaml_fields.h"
 #include "fixtures.h"
 
 using namespace compasscal;

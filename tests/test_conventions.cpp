@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 using namespace compasscal;
 

@@ -10,8 +10,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "compasscal/conventions.h"
-#include "compasscal/ctd_cnv.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/ctd_cnv.h"
 
 namespace compasscal {
 namespace {

@@ -3,10 +3,10 @@
 #include <cmath>
 #include <random>
 
-#include "compasscal/cast_reduction.h"
-#include "compasscal/constant_offset.h"
-#include "compasscal/grid_search.h"
-#include "compasscal/navigation.h"
+#include "compasscal/reduce/cast_reduction.h"
+#include "compasscal/solvers/constant_offset.h"
+#include "compasscal/solvers/grid_search.h"
+#include "compasscal/core/navigation.h"
 
 using namespace compasscal;
 

@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "compasscal/conventions.h"
-#include "compasscal/gps_csv.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/gps_csv.h"
 
 namespace compasscal {
 namespace {

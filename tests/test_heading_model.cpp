@@ -3,9 +3,9 @@
 #include <cmath>
 #include <random>
 
-#include "compasscal/conventions.h"
-#include "compasscal/heading_model.h"
-#include "compasscal/simulator.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/core/heading_model.h"
+#include "compasscal/simulate/simulator.h"
 
 using namespace compasscal;
 

@@ -3,12 +3,12 @@
 #include <cmath>
 #include <fstream>
 
-#include "compasscal/codas_netcdf.h"
-#include "compasscal/conventions.h"
-#include "compasscal/ladcp_netcdf.h"
-#include "compasscal/magnetic_field.h"
-#include "compasscal/simulator.h"
-#include "compasscal/truth_table.h"
+#include "compasscal/io/codas_netcdf.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/ladcp_netcdf.h"
+#include "compasscal/io/magnetic_field.h"
+#include "compasscal/simulate/simulator.h"
+#include "compasscal/io/truth_table.h"
 #include "fixtures.h"
 
 using namespace compasscal;

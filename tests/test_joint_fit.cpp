@@ -4,7 +4,7 @@
 #include <cmath>
 #include <random>
 
-#include "compasscal/joint_fit.h"
+#include "compasscal/solvers/joint_fit.h"
 
 using namespace compasscal;
 

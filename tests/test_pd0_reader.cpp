@@ -9,12 +9,12 @@
 #include <iostream>
 #include <string>
 
-#include "compasscal/conventions.h"
-#include "compasscal/pd0_cast.h"
-#include "compasscal/pressure_depth.h"
-#include "compasscal/pd0_netcdf.h"
-#include "compasscal/pd0_reader.h"
-#include "compasscal/rdi_transform.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/pd0_cast.h"
+#include "compasscal/core/pressure_depth.h"
+#include "compasscal/io/pd0_netcdf.h"
+#include "compasscal/io/pd0_reader.h"
+#include "compasscal/io/rdi_transform.h"
 #include "pd0_test_util.h"
 
 using namespace compasscal;

@@ -11,18 +11,18 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "compasscal/cast_reduction.h"
-#include "compasscal/cnv_writer.h"
-#include "compasscal/conventions.h"
-#include "compasscal/ctd_cnv.h"
-#include "compasscal/navigation.h"
-#include "compasscal/pd0_cast.h"
-#include "compasscal/pd0_reader.h"
-#include "compasscal/pd0_writer.h"
-#include "compasscal/pressure_depth.h"
-#include "compasscal/rdi_transform.h"
-#include "compasscal/scenario.h"
-#include "compasscal/simulator.h"
+#include "compasscal/reduce/cast_reduction.h"
+#include "compasscal/io/cnv_writer.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/ctd_cnv.h"
+#include "compasscal/core/navigation.h"
+#include "compasscal/io/pd0_cast.h"
+#include "compasscal/io/pd0_reader.h"
+#include "compasscal/io/pd0_writer.h"
+#include "compasscal/core/pressure_depth.h"
+#include "compasscal/io/rdi_transform.h"
+#include "compasscal/simulate/scenario.h"
+#include "compasscal/simulate/simulator.h"
 #include "pd0_test_util.h"
 
 using namespace compasscal;

@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "compasscal/ctd_cnv.h"
-#include "compasscal/pressure_depth.h"
+#include "compasscal/io/ctd_cnv.h"
+#include "compasscal/core/pressure_depth.h"
 
 namespace compasscal {
 namespace {

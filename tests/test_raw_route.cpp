@@ -5,10 +5,10 @@
 
 #include <cmath>
 
-#include "compasscal/cruise_config.h"
-#include "compasscal/cruise_run.h"
-#include "compasscal/simulation_files.h"
-#include "compasscal/simulator.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
 using namespace compasscal;

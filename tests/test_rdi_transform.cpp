@@ -5,9 +5,9 @@
 #include <cmath>
 #include <iostream>
 
-#include "compasscal/conventions.h"
-#include "compasscal/pd0_reader.h"
-#include "compasscal/rdi_transform.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/pd0_reader.h"
+#include "compasscal/io/rdi_transform.h"
 #include "pd0_test_util.h"
 
 using namespace compasscal;

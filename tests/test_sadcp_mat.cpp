@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/conventions.h"
-#include "compasscal/ctd_cnv.h"
-#include "compasscal/sadcp_mat.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/ctd_cnv.h"
+#include "compasscal/io/sadcp_mat.h"
 
 namespace compasscal {
 namespace {

@@ -4,7 +4,7 @@
 // the cruise unchanged, and the raw-file route (simulate --format pd0).
 #include <gtest/gtest.h>
 
-#include "compasscal/cruise_config.h"
+#include "compasscal/app/cruise_config.h"
 
 #include <sys/stat.h>
 
@@ -17,16 +17,16 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "compasscal/cnv_writer.h"
-#include "compasscal/conventions.h"
-#include "compasscal/ctd_cnv.h"
-#include "compasscal/pd0_cast.h"
-#include "compasscal/pd0_reader.h"
-#include "compasscal/pressure_depth.h"
-#include "compasscal/scenario.h"
-#include "compasscal/simulation_files.h"
-#include "compasscal/simulator.h"
-#include "compasscal/truth_table.h"
+#include "compasscal/io/cnv_writer.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/ctd_cnv.h"
+#include "compasscal/io/pd0_cast.h"
+#include "compasscal/io/pd0_reader.h"
+#include "compasscal/core/pressure_depth.h"
+#include "compasscal/simulate/scenario.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/simulate/simulator.h"
+#include "compasscal/io/truth_table.h"
 #include "fixtures.h"
 
 using namespace compasscal;

@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/conventions.h"
-#include "compasscal/ctd_cnv.h"
-#include "compasscal/ladcp_cast.h"
-#include "compasscal/pressure_depth.h"
-#include "compasscal/time_alignment.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/ctd_cnv.h"
+#include "compasscal/core/ladcp_cast.h"
+#include "compasscal/core/pressure_depth.h"
+#include "compasscal/reduce/time_alignment.h"
 
 namespace compasscal {
 namespace {

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "compasscal/heading_model.h"
-#include "compasscal/tool_exports.h"
+#include "compasscal/core/heading_model.h"
+#include "compasscal/report/tool_exports.h"
 
 using namespace compasscal;
 

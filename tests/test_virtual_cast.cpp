@@ -2,7 +2,7 @@
 
 #include <random>
 
-#include "compasscal/virtual_cast.h"
+#include "compasscal/reduce/virtual_cast.h"
 
 using namespace compasscal;
 

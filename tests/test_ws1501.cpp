@@ -6,14 +6,14 @@
 #include <cstdlib>
 #include <fstream>
 
-#include "compasscal/cast_reduction.h"
-#include "compasscal/cruise_config.h"
-#include "compasscal/cruise_run.h"
-#include "compasscal/magnetic_field.h"
-#include "compasscal/navigation.h"
-#include "compasscal/pressure_depth.h"
-#include "compasscal/raw_station.h"
-#include "compasscal/sadcp_mat.h"
+#include "compasscal/reduce/cast_reduction.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/io/magnetic_field.h"
+#include "compasscal/core/navigation.h"
+#include "compasscal/core/pressure_depth.h"
+#include "compasscal/app/raw_station.h"
+#include "compasscal/io/sadcp_mat.h"
 #include "fixtures.h"
 
 using namespace compasscal;

@@ -1,5 +1,5 @@
 // The physical (hard-iron) fit with Ceres.
-#include "compasscal/hard_iron_fit.h"
+#include "compasscal/solvers/hard_iron_fit.h"
 
 #include "hard_iron_rotation.h"
 

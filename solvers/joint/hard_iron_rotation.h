@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "compasscal/virtual_cast.h"
+#include "compasscal/reduce/virtual_cast.h"
 
 namespace compasscal {
 

@@ -1,5 +1,5 @@
 // The only translation unit of the joint fit that includes Ceres.
-#include "compasscal/joint_fit.h"
+#include "compasscal/solvers/joint_fit.h"
 
 #include "hard_iron_rotation.h"
 

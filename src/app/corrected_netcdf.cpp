@@ -4,8 +4,8 @@
 #include <netcdf>
 #include <stdexcept>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/cruise_run.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/app/cruise_run.h"
 
 namespace compasscal {
 

@@ -1,4 +1,4 @@
-#include "compasscal/cruise_run.h"
+#include "compasscal/app/cruise_run.h"
 
 #include <unistd.h>
 
@@ -9,15 +9,15 @@
 #include <memory>
 #include <stdexcept>
 
-#include "compasscal/codas_netcdf.h"
-#include "compasscal/grid_search.h"
-#include "compasscal/ladcp_netcdf.h"
-#include "compasscal/heading_model.h"
-#include "compasscal/magnetic_field.h"
-#include "compasscal/navigation.h"
-#include "compasscal/simulator.h"
-#include "compasscal/gps_csv.h"
-#include "compasscal/sadcp_mat.h"
+#include "compasscal/io/codas_netcdf.h"
+#include "compasscal/solvers/grid_search.h"
+#include "compasscal/io/ladcp_netcdf.h"
+#include "compasscal/core/heading_model.h"
+#include "compasscal/io/magnetic_field.h"
+#include "compasscal/core/navigation.h"
+#include "compasscal/simulate/simulator.h"
+#include "compasscal/io/gps_csv.h"
+#include "compasscal/io/sadcp_mat.h"
 
 namespace compasscal {
 

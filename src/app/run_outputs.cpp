@@ -2,9 +2,9 @@
 #include <cstdio>
 #include <sstream>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/cruise_run.h"
-#include "compasscal/tool_exports.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/report/tool_exports.h"
 
 namespace compasscal {
 

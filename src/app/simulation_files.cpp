@@ -1,11 +1,11 @@
-#include "compasscal/simulation_files.h"
+#include "compasscal/app/simulation_files.h"
 
 #include <cstdio>
 #include <filesystem>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/codas_netcdf.h"
-#include "compasscal/ladcp_netcdf.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/io/codas_netcdf.h"
+#include "compasscal/io/ladcp_netcdf.h"
 
 namespace compasscal {
 

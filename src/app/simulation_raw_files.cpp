@@ -4,12 +4,12 @@
 #include <cstdio>
 #include <string>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/cnv_writer.h"
-#include "compasscal/codas_netcdf.h"
-#include "compasscal/conventions.h"
-#include "compasscal/pd0_writer.h"
-#include "compasscal/simulation_files.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/io/cnv_writer.h"
+#include "compasscal/io/codas_netcdf.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/pd0_writer.h"
+#include "compasscal/app/simulation_files.h"
 
 namespace compasscal {
 

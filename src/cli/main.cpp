@@ -10,13 +10,13 @@
 #include <cstdio>
 #include <iostream>
 
-#include "compasscal/cruise_config.h"
-#include "compasscal/cruise_run.h"
-#include "compasscal/pd0_netcdf.h"
-#include "compasscal/pd0_reader.h"
-#include "compasscal/simulation_files.h"
-#include "compasscal/simulator.h"
-#include "compasscal/yaml_fields.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/io/pd0_netcdf.h"
+#include "compasscal/io/pd0_reader.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/simulate/simulator.h"
+#include "compasscal/io/yaml_fields.h"
 
 using namespace compasscal;
 

@@ -1,4 +1,4 @@
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 #include <cmath>
 #include <cstdio>

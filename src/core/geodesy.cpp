@@ -1,4 +1,4 @@
-#include "compasscal/geodesy.h"
+#include "compasscal/core/geodesy.h"
 
 #include <GeographicLib/Geodesic.hpp>
 #include <cmath>

@@ -1,10 +1,10 @@
-#include "compasscal/heading_model.h"
+#include "compasscal/core/heading_model.h"
 
 #include <cmath>
 #include <cstdio>
 #include <limits>
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

@@ -1,9 +1,9 @@
-#include "compasscal/navigation.h"
+#include "compasscal/core/navigation.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "compasscal/sadcp_profiles.h"
+#include "compasscal/core/sadcp_profiles.h"
 
 namespace compasscal {
 

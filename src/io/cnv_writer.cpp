@@ -1,5 +1,5 @@
 // compasscal: Sea-Bird .cnv writer (see include/compasscal/cnv_writer.h).
-#include "compasscal/cnv_writer.h"
+#include "compasscal/io/cnv_writer.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,9 +7,9 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/conventions.h"
-#include "compasscal/pressure_depth.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/core/pressure_depth.h"
 
 namespace compasscal {
 

@@ -1,4 +1,4 @@
-#include "compasscal/codas_netcdf.h"
+#include "compasscal/io/codas_netcdf.h"
 
 #include <cmath>
 #include <cstdio>
@@ -7,9 +7,9 @@
 #include <stdexcept>
 #include <tuple>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/conventions.h"
-#include "compasscal/geodesy.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/core/geodesy.h"
 
 namespace compasscal {
 

@@ -1,4 +1,4 @@
-#include "compasscal/ctd_cnv.h"
+#include "compasscal/io/ctd_cnv.h"
 
 #include <cctype>
 #include <cerrno>
@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

@@ -1,4 +1,4 @@
-#include "compasscal/gps_csv.h"
+#include "compasscal/io/gps_csv.h"
 
 #include <algorithm>
 #include <cctype>
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

@@ -1,11 +1,11 @@
-#include "compasscal/ladcp_netcdf.h"
+#include "compasscal/io/ladcp_netcdf.h"
 
 #include <cmath>
 #include <limits>
 #include <netcdf>
 #include <stdexcept>
 
-#include "compasscal/atomic_file.h"
+#include "compasscal/io/atomic_file.h"
 
 namespace compasscal {
 

@@ -1,12 +1,12 @@
 // compasscal: PD0 -> LadcpCast (see pd0_cast.h).
-#include "compasscal/pd0_cast.h"
+#include "compasscal/io/pd0_cast.h"
 
 #include <cmath>
 #include <limits>
 #include <sstream>
 
-#include "compasscal/conventions.h"
-#include "compasscal/pressure_depth.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/core/pressure_depth.h"
 
 namespace compasscal {
 

@@ -1,5 +1,5 @@
 // compasscal: PD0 -> netCDF-4 (see pd0_netcdf.h).
-#include "compasscal/pd0_netcdf.h"
+#include "compasscal/io/pd0_netcdf.h"
 
 #include <cstdio>
 #include <cstdint>
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/rdi_transform.h"
+#include "compasscal/io/rdi_transform.h"
 
 namespace compasscal {
 

@@ -1,5 +1,5 @@
 // compasscal: RDI PD0 decoder (see include/compasscal/pd0_reader.h).
-#include "compasscal/pd0_reader.h"
+#include "compasscal/io/pd0_reader.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -11,7 +11,7 @@
 #include <limits>
 #include <sstream>
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

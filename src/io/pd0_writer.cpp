@@ -1,5 +1,5 @@
 // compasscal: PD0 encoder (see include/compasscal/pd0_writer.h).
-#include "compasscal/pd0_writer.h"
+#include "compasscal/io/pd0_writer.h"
 
 #include <cmath>
 #include <cstdio>
@@ -7,10 +7,10 @@
 #include <limits>
 #include <stdexcept>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/cnv_writer.h"
-#include "compasscal/conventions.h"
-#include "compasscal/rdi_transform.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/io/cnv_writer.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/rdi_transform.h"
 
 namespace compasscal {
 

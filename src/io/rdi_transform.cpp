@@ -1,11 +1,11 @@
 // compasscal: RDI coordinate transformations (see rdi_transform.h).
-#include "compasscal/rdi_transform.h"
+#include "compasscal/io/rdi_transform.h"
 
 #include <cmath>
 #include <limits>
 #include <string>
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

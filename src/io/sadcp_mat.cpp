@@ -1,4 +1,4 @@
-#include "compasscal/sadcp_mat.h"
+#include "compasscal/io/sadcp_mat.h"
 
 #include <matio.h>
 #include <zlib.h>
@@ -14,7 +14,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

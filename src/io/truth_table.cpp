@@ -1,4 +1,4 @@
-#include "compasscal/truth_table.h"
+#include "compasscal/io/truth_table.h"
 
 #include <cmath>
 #include <fstream>
@@ -6,8 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/conventions.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

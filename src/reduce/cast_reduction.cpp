@@ -1,4 +1,4 @@
-#include "compasscal/cast_reduction.h"
+#include "compasscal/reduce/cast_reduction.h"
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
@@ -7,7 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "compasscal/geodesy.h"
+#include "compasscal/core/geodesy.h"
 
 namespace compasscal {
 

@@ -1,4 +1,4 @@
-#include "compasscal/time_alignment.h"
+#include "compasscal/reduce/time_alignment.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "compasscal/ladcp_cast.h"
+#include "compasscal/core/ladcp_cast.h"
 
 namespace compasscal {
 

@@ -1,4 +1,4 @@
-#include "compasscal/virtual_cast.h"
+#include "compasscal/reduce/virtual_cast.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "compasscal/tool_exports.h"
+#include "compasscal/report/tool_exports.h"
 
 #include <cmath>
 

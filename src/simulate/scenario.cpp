@@ -1,11 +1,11 @@
-#include "compasscal/scenario.h"
+#include "compasscal/simulate/scenario.h"
 
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 
-#include "compasscal/conventions.h"
-#include "compasscal/yaml_fields.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/yaml_fields.h"
 
 namespace compasscal {
 

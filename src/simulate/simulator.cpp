@@ -1,4 +1,4 @@
-#include "compasscal/simulator.h"
+#include "compasscal/simulate/simulator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,9 +9,9 @@
 
 #include <GeographicLib/Geodesic.hpp>
 
-#include "compasscal/conventions.h"
-#include "compasscal/magnetic_field.h"
-#include "compasscal/navigation.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/magnetic_field.h"
+#include "compasscal/core/navigation.h"
 
 namespace compasscal {
 

@@ -8,9 +8,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "compasscal/pd0_cast.h"
-#include "compasscal/pd0_reader.h"
-#include "compasscal/rdi_transform.h"
+#include "compasscal/io/pd0_cast.h"
+#include "compasscal/io/pd0_reader.h"
+#include "compasscal/io/rdi_transform.h"
 
 namespace {
 

@@ -1,0 +1,153 @@
+// compasscal: one run over a cruise — read, reduce, fit, report.  This is the
+// wiring the CLI calls; readers, reduction and solvers stay separate.
+#pragma once
+
+#include <array>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "compasscal/reduce/cast_reduction.h"
+#include "compasscal/solvers/constant_offset.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/solvers/hard_iron_fit.h"
+#include "compasscal/solvers/joint_fit.h"
+#include "compasscal/app/raw_station.h"
+#include "compasscal/io/truth_table.h"
+
+namespace compasscal {
+
+/// Models whose misfits are reported (Table 1 rows).
+enum class FitModel { kOrig = 0, kConstant, kGrid, kJoint, kHardIron, kTruth, kCount };
+const char* modelName(FitModel m);  ///< "orig", "heading_independent", ...
+
+/// One station's results.
+struct StationResult {
+  int number = 0;
+  std::string segment;
+  int segment_index = -1;
+  std::string source;               ///< file the cast came from
+  double declination_deg = 0;
+  double H_nT = NAN;                ///< Earth's horizontal field at the cast start
+  bool skipped = false;
+  std::string skip_reason;
+  StationReduction reduction;
+  ConstantFit constant;
+  ConstantFit constant_scan;
+  double grid_a_deg = 0, grid_b_deg = 0;         ///< after the running mean
+  double grid_station_a_deg = 0, grid_station_b_deg = 0;  ///< own grid only
+  double grid_contrast_ms = 0;
+  bool in_joint = false;            ///< entered the joint fit
+  std::string joint_note;           ///< why not, or a covariance note
+  JointStationFit joint;            ///< the joint sinusoid fit
+  JointStationFit joint_constant;   ///< the joint constant-offset fit
+  bool hard_iron_walk = false;      ///< the station's own field was fitted
+  double hard_iron_bf_nT = NAN, hard_iron_br_nT = NAN;       ///< its field
+  double hard_iron_bf_sd_nT = NAN, hard_iron_br_sd_nT = NAN; ///< and sigmas
+  double hard_iron_rho = NAN;                                 ///< their correlation
+  /// Absolute LADCP profile (m/s, true north) at depths k * profile_dz:
+  /// uncorrected, with the joint correction, and with the hard-iron model
+  /// (empty without one); NaN where not covered.
+  std::vector<Complex> profile_orig, profile_joint, profile_hard_iron;
+  double profile_dz = 0;
+  bool has_truth = false;
+  TruthRow truth;
+  // raw (PD0 + CTD) inputs
+  bool raw_loaded = false;
+  double lag_s = 0, lag_correlation = 0;  ///< t_ctd = t_ladcp + lag_s
+  std::vector<HeadStatistics> heads;
+  bool has_comparison = false;
+  CompassComparison comparison;
+  std::vector<std::string> warnings;
+  /// LADCP - SADCP (m/s) per model and virtual cast; NaN where not available.
+  std::array<std::array<Complex, 3>, static_cast<int>(FitModel::kCount)> misfit;
+};
+
+/// A Table 1 row: LADCP - SADCP statistics in cm/s.
+struct Table1Row {
+  std::string segment;
+  CastWindow cast = CastWindow::kMean;
+  FitModel model = FitModel::kOrig;
+  int n = 0;
+  double mean_u = 0, mean_v = 0, mean_mag = 0, rms_u = 0, rms_v = 0;
+};
+
+/// RMS error of fitted (a, b) against the truth per segment.
+struct AbError {
+  std::string segment;
+  std::string estimator;  ///< "grid" or "joint"
+  int n = 0;
+  double rms_deg = 0;     ///< sqrt(mean((a - a_t)^2 + (b - b_t)^2)), deg
+};
+
+struct RunOptions {
+  std::string truth_file;  ///< overrides the config's inputs.truth
+  bool progress = true;    ///< progress line on stderr
+};
+
+/// Everything a run produced.
+struct CruiseResult {
+  CruiseConfig config;
+  std::vector<StationResult> stations;
+  std::vector<Table1Row> table1;
+  std::vector<AbError> ab_errors;
+  std::map<std::string, double> timings_s;  ///< read, reduce, constant, grid, joint
+  JointFitResult joint;                     ///< the joint fit's summary
+  JointFitResult joint_constant;
+  bool hard_iron_done = false;
+  std::string hard_iron_note;               ///< why the physical fit did not run
+  HardIronFitResult hard_iron;              ///< one field per segment
+  JointFitResult hard_iron_walk;            ///< per-station fields (walk > 0)
+  /// Fraction of stations whose truth lies inside the joint fit's 95% ellipse
+  /// (NaN without truth).
+  double joint_coverage95 = NAN;
+  /// The same for the hard-iron walk's field (b_f, b_r) against a simulated
+  /// spurious field (NaN without one, or without the walk).
+  double hard_iron_coverage95 = NAN;
+  int joint_coverage_stations = 0;      ///< stations behind joint_coverage95
+  int hard_iron_coverage_stations = 0;  ///< stations behind hard_iron_coverage95
+  std::vector<std::string> warnings;
+  bool has_truth = false;
+  int skipped() const;
+};
+
+/// A station's hard-iron field (nT, package forward and starboard, with its
+/// sigmas and their correlation): its own from the walk, else its
+/// segment's; NaN throughout where the hard-iron fit gave it none.
+struct StationHardIronField {
+  bool ok = false;
+  double bf_nT = NAN, br_nT = NAN, bf_sd_nT = NAN, br_sd_nT = NAN, rho = NAN;
+};
+StationHardIronField stationHardIronField(const CruiseResult& result, const StationResult& st);
+
+/// The station's hard-iron correction C = asin((b_r cos θ + b_f sin θ)/H)
+/// from that field and its H; false (and *model untouched) where there is no
+/// field, no H, or the field reaches H.
+bool stationHardIronModel(const CruiseResult& result, const StationResult& st,
+                          HeadingModel* model);
+
+/// Run the whole pipeline.  Throws std::runtime_error (naming the file) for
+/// unreadable inputs; a station that cannot be used is skipped with a reason.
+CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options);
+
+/// Table 1 for a set of station results (fills result->table1, ab_errors).
+void computeTable1(CruiseResult* result);
+
+/// Write stations.csv, table1.csv and summary.json into folder (created);
+/// each written to a temporary name and renamed.
+void writeRunOutputs(const CruiseResult& result, const std::string& folder);
+
+/// corrected.nc: per station the virtual casts (SADCP, LADCP uncorrected and
+/// joint-corrected) and the corrected upper-ocean profile (CF-style netCDF,
+/// temporary file + rename).
+void writeCorrectedNetcdf(const CruiseResult& result, const std::string& path);
+
+/// Per-station text: virtual casts, SADCP and LADCP velocities, misfits of
+/// each model, fitted parameters with uncertainties (for small cruises).
+std::string formatStationReport(const CruiseResult& result);
+
+/// Table 1 as text (the paper's layout, mean cast; then down and up).
+std::string formatTable1(const CruiseResult& result);
+
+}  // namespace compasscal

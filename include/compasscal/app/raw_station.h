@@ -1,0 +1,89 @@
+// compasscal: one station from the field's raw files — RDI PD0 LADCP (one or
+// two heads) and a Sea-Bird .cnv CTD time series — to a LadcpCast whose
+// package depth comes from the CTD, aligned in time by the vertical velocity.
+// This is reader wiring: it produces plain structs, the reduction stays
+// format-free.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "compasscal/io/ctd_cnv.h"
+#include "compasscal/core/ladcp_cast.h"
+
+namespace compasscal {
+
+/// The files of one station.
+struct RawStationSpec {
+  int station = 0;
+  std::string down;  ///< PD0 of the down-looking head ("" if none)
+  std::string up;    ///< PD0 of the up-looking head ("" if none)
+  std::string ctd;   ///< Sea-Bird .cnv time series of the cast
+};
+
+struct RawStationOptions {
+  /// Which head is processed: "down", "up", or "both" (shear from both
+  /// heads; the up head referred to the down head's compass, so that one
+  /// heading model of the down compass describes both).
+  std::string head = "down";
+  bool lag_auto = true;             ///< estimate the LADCP-CTD clock lag
+  double lag_s = 0;                 ///< t_ctd = t_ladcp + lag_s when not auto
+  double max_lag_s = 60;            ///< lag search range, s (> 0)
+  CnvTimeReference ctd_time = CnvTimeReference::kAuto;
+  double max_depth_gap_s = 5;       ///< CTD gaps bridged when interpolating, s
+  int min_correlation = 64;         ///< beam correlation below this (counts): bad
+  double min_package_depth_m = 5;   ///< shallower ensembles are excluded, m
+};
+
+/// Heading statistics of one head during a cast.
+struct HeadStatistics {
+  std::string head;
+  int ensembles = 0;
+  double net_turns = 0;         ///< net rotation of the measured heading, turns
+  double total_turns = 0;       ///< sum of |heading changes| / 360
+  double coverage = 0;          ///< fraction of 10° heading bins sampled
+};
+
+/// LDEO_IX's compass comparison: up minus down heading (deg) in 10° bins of
+/// the down head's heading, from ensembles paired in time.
+struct CompassComparison {
+  std::vector<double> bin_center_deg;
+  std::vector<int> count;
+  std::vector<double> up_minus_down_deg;  ///< circular mean per bin
+  double mean_deg = 0;                    ///< circular mean over all pairs
+  double harmonic_amp_deg = 0;            ///< amplitude of its first harmonic
+                                          ///< in the down heading
+};
+
+/// A loaded station.
+struct RawStation {
+  int station = 0;
+  LadcpCast cast;                 ///< the processed head, depth from the CTD
+  bool has_second = false;        ///< head "both": the up head, referred to
+  LadcpCast second;               ///< the down compass, depth from the CTD
+  std::vector<HeadStatistics> heads;
+  bool has_comparison = false;
+  CompassComparison comparison;
+  double lag_s = 0;               ///< t_ctd = t_ladcp + lag_s
+  double lag_correlation = 0;     ///< NaN when the lag was given
+  double ctd_lat = 0, ctd_lon = 0;///< CTD header position (NaN if absent)
+  CtdCast ctd;                    ///< the CTD record (time, pressure, ...)
+  std::vector<std::string> warnings;  ///< decoder and alignment warnings
+};
+
+/// Load a station.  Throws std::runtime_error naming the file on unreadable
+/// input, a missing head, or a CTD that does not overlap the cast.
+RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& options);
+
+/// Navigation from a CTD file's per-scan latitude/longitude columns (empty
+/// when it has none).
+struct Navigation;
+Navigation navigationFromCtd(const CtdCast& ctd);
+
+/// Heading statistics of a cast (pure function of its headings).
+HeadStatistics headStatistics(const LadcpCast& cast);
+
+/// Compare two heads' compasses (ensembles paired by nearest time within 2 s).
+CompassComparison compareCompasses(const LadcpCast& down, const LadcpCast& up);
+
+}  // namespace compasscal

@@ -1,0 +1,38 @@
+// compasscal: write a simulated cruise as the files a real cruise would have.
+#pragma once
+
+#include <string>
+
+#include "compasscal/simulate/scenario.h"
+#include "compasscal/simulate/simulator.h"
+
+namespace compasscal {
+
+/// Write into folder (created): ladcp/sta_NNN.nc (our LADCP layout),
+/// sadcp.nc (CODAS short form, positions as navigation), truth.csv, and
+/// cruise.yaml, a ready config for `compasscal run` pointing at them.
+/// Every file goes through a temporary name and a rename.
+void writeSimulatedCruise(const SimulatedCruise& cruise, const Scenario& scenario,
+                          const std::string& folder);
+
+/// cruise.yaml for a simulated cruise in folder: ladcp_inputs is the YAML of
+/// inputs.ladcp (and inputs.ctd), two-space indented; the rest (SADCP,
+/// navigation, truth, magnetic field, segments, output) follows the scenario.
+void writeSimulatedCruiseYaml(const Scenario& scenario, const std::string& folder,
+                              const std::string& ladcp_inputs);
+
+/// The raw-file route: write into folder (created) what the instruments of a
+/// real dual-head LADCP cruise leave behind, per station NNN (3 digits):
+/// raw/STA_NNN_01m.000 (down head, RDI PD0, beam coordinates),
+/// raw/STA_NNN_01s.000 (up head, when simulated), raw/STA_NNN_time.cnv
+/// (Sea-Bird 1 Hz CTD time series of the package depth, its clock =
+/// LADCP clock + scenario.ctd_clock_offset_s), plus sadcp.nc (CODAS short
+/// form), truth.csv and raw/README.txt listing the files and conventions.
+/// No cruise.yaml (the raw-input config keys are defined elsewhere).  Every
+/// file goes through a temporary name and a rename.  Throws
+/// std::runtime_error on I/O failure, std::invalid_argument when a cast
+/// cannot be encoded (see encodePd0).
+void writeSimulatedCruiseRaw(const SimulatedCruise& cruise, const Scenario& scenario,
+                             const std::string& folder);
+
+}  // namespace compasscal

@@ -1,0 +1,40 @@
+// compasscal: the simulator's truth per station (truth.csv).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "compasscal/core/heading_model.h"
+
+namespace compasscal {
+
+/// What the simulator knows of one station.  Angles in degrees, fields nT.
+struct TruthRow {
+  int station = 0;
+  double time = 0;            ///< cast start, UTC s since 1970
+  double lat = 0, lon = 0;    ///< station position, deg
+  std::string segment;        ///< compass name
+  double H_nT = 0;            ///< Earth's horizontal field
+  bool from_field = true;     ///< error from a spurious field (else (a, b) walk)
+  double bf_nT = 0, br_nT = 0;///< spurious field (from_field only)
+  double a_deg = 0, b_deg = 0;///< first harmonic of the true C(theta_M)
+  double amp_deg = 0;         ///< hypot(a, b)
+  std::string package;        ///< "spin" or "kite"
+  double declination_deg = 0; ///< declination the simulator used
+  double drift_ms = 0;        ///< on-station ship drift speed
+  /// Up-looking head's compass (columns up_bf_nT, up_br_nT, up_a_deg,
+  /// up_b_deg, appended only when some row has an up head): spurious field
+  /// (nT, 0 = perfect compass) and first harmonic of its C(theta_M) (deg).
+  bool has_up = false;
+  double up_bf_nT = 0, up_br_nT = 0, up_a_deg = 0, up_b_deg = 0;
+
+  /// The exact true correction: hard iron from (bf, br, H), else the sinusoid.
+  HeadingModel model() const;
+};
+
+/// Write truth.csv (temporary file + rename).  Throws std::runtime_error.
+void writeTruthCsv(const std::vector<TruthRow>& rows, const std::string& path);
+/// Read truth.csv; errors name the file and line.
+std::vector<TruthRow> readTruthCsv(const std::string& path);
+
+}  // namespace compasscal

@@ -1,0 +1,156 @@
+// compasscal: from a cast's ensembles to its virtual casts (DESIGN §3).
+//
+// The shear method with the GPS constraint, built as explicit linear
+// operators so that each virtual cast becomes
+//     V_v(p) = D_v + sum_j exp(-i C(theta_j; p)) c_vj.
+// The reduction knows no file format: it takes plain structs.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "compasscal/core/heading_model.h"
+#include "compasscal/core/ladcp_cast.h"
+#include "compasscal/core/navigation.h"
+#include "compasscal/core/sadcp_profiles.h"
+#include "compasscal/reduce/virtual_cast.h"
+
+namespace compasscal {
+
+/// Settings of the reduction; defaults follow the paper (20-minute windows).
+struct ReductionSettings {
+  double depth_cell_m = 10.0;     ///< shear gridding cell, m, > 0
+  int reference_bin_first = 2;    ///< 1-based first bin of the barotropic reference
+  int reference_bin_last = 6;     ///< 1-based last bin (>= first)
+  double layer_top_m = 30.0;      ///< SADCP comparison layer, m, top < bottom
+  double layer_bottom_m = 300.0;
+  double down_window_s = 1200.0;  ///< "down-cast": first 20 minutes, s, > 0
+  double up_window_s = 1200.0;    ///< "up-cast": last 20 minutes, s, > 0
+  double sadcp_sigma_floor = 0.01;///< floor added in quadrature to sigma_v, m/s
+  double sadcp_time_slack_s = 0;  ///< SADCP profiles up to this far outside a
+                                  ///< window still count, s (>= 0)
+  double sadcp_max_distance_km = 20; ///< SADCP profiles farther from the
+                                     ///< station are not used, km (> 0)
+  double nav_max_gap_s = 900.0;   ///< largest navigation gap bridged, s
+  int min_ensembles = 20;         ///< fewer usable ensembles: station skipped
+  double min_layer_coverage = 0.5;///< fraction of the layer the LADCP must cover
+  double oscillation_window_s = 300;   ///< smoothing of the flow past the package, s
+  double oscillation_min_flow_ms = 0.1;///< weaker smoothed flow is not used, m/s
+};
+
+/// The time bookkeeping of a cast: usable ensembles, their time weights,
+/// down/up phase and the three windows.  Shared by both processing routes.
+struct CastPlan {
+  std::vector<std::size_t> ensemble;  ///< indices into LadcpCast of usable ones
+  std::vector<double> dt;             ///< time weight of each, s (sums to T)
+  std::vector<double> edge;           ///< interval edges, size ensemble+1, s
+  std::vector<int> phase;             ///< 0 = down, 1 = up, per usable ensemble
+  struct Window {
+    std::size_t first = 0, last = 0;  ///< positions in `ensemble`, inclusive
+    double lo = 0, hi = 0;            ///< time span, UTC s
+    Complex drift;                    ///< ship displacement / (hi - lo), m/s
+    bool ok = false;
+    std::string reason;
+  };
+  std::array<Window, 3> window;       ///< indexed by CastWindow
+  double bottom_time = 0;             ///< time of the deepest ensemble, UTC s
+};
+
+/// Build the plan; throws std::runtime_error with a reason when the cast
+/// cannot be used (too few ensembles, no navigation at its start or end).
+CastPlan planCast(const LadcpCast& cast, const Navigation& nav,
+                  const ReductionSettings& settings);
+
+/// A processed LADCP profile: velocity at depth nodes z_k = k * dz.
+struct ShearProfile {
+  double dz = 0;
+  std::array<std::vector<Complex>, 2> node;  ///< [down/up][k], m/s (zero mean
+                                             ///< over the covered nodes)
+  std::array<int, 2> first_node{{0, 0}};     ///< covered node range per phase
+  std::array<int, 2> last_node{{-1, -1}};
+  /// Velocity of phase p at depth z (m), linear, clamped to the covered range.
+  Complex at(int p, double z) const;
+};
+
+/// Full processing of a cast with a heading correction applied to every
+/// ensemble of every head (the reference implementation, ensemble by
+/// ensemble; second as in reduceStation): returns the
+/// absolute LADCP velocity of each virtual cast averaged over the layer
+/// (indexed by CastWindow) and, if profile != nullptr, the relative profiles
+/// plus, in *barotropic, the whole-cast U_0 (m/s).
+std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg,
+                                   const HeadingModel& correction,
+                                   const CastPlan& plan,
+                                   const ReductionSettings& settings,
+                                   ShearProfile* profile = nullptr,
+                                   Complex* barotropic = nullptr,
+                                   const LadcpCast* second = nullptr);
+
+/// DESIGN §3's second source of information, from the LADCP alone: while the
+/// package turns in a slowly varying flow, the direction of the measured flow
+/// past the package departs from its running mean by C(theta_j) minus the
+/// running mean of C.  For the sinusoid that is linear in (a, b):
+///   phi_j = a (cos theta_j - <cos>_j) + b (sin theta_j - <sin>_j) + noise,
+/// so the station's evidence is a 2x2 information matrix and its solution.
+struct HeadingOscillation {
+  bool ok = false;
+  std::string reason;        ///< why not ok
+  int ensembles = 0;         ///< ensembles used
+  double info[3] = {0, 0, 0};///< information matrix (aa, ab, bb), 1/deg^2
+  double a_deg = 0, b_deg = 0;  ///< this station's own estimate
+  double sigma_deg = 0;      ///< fitted direction noise for unit flow weight
+};
+
+/// The reduced station: its three virtual casts and diagnostics.
+struct StationReduction {
+  bool ok = false;
+  std::string reason;                 ///< why not ok
+  std::array<VirtualCast, 3> cast;    ///< indexed by CastWindow
+  std::array<bool, 3> cast_ok{{false, false, false}};
+  std::array<std::string, 3> cast_reason;
+  double t_start = 0, t_end = 0;      ///< UTC s
+  double lat = 0, lon = 0;            ///< ship position at the cast start
+  double max_depth_m = 0;
+  int ensembles_used = 0;
+  int ensembles_total = 0;
+  double package_turns = 0;           ///< net turns of the measured heading
+  double flow_past_package_ms = 0;    ///< mean |reference-bin velocity|, m/s
+  HeadingOscillation oscillation;     ///< the heading-oscillation evidence
+};
+
+/// Reduce a station: plan, explicit linear operators, c_vj, moments, and the
+/// SADCP side of each window.  Never throws for bad data: a station that
+/// cannot be used comes back with ok = false and a reason.
+///
+/// second: an optional second head (e.g. the up-looker of a dual-head
+/// LADCP) whose shear joins the primary head's in the profiles; the primary
+/// head alone carries the barotropic reference and the time windows.  Its
+/// ensembles enter every virtual cast with their own headings, so a heading
+/// model must describe both heads' compasses (see RawStationOptions::head =
+/// "both", which refers the second head to the primary's compass).
+StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
+                               const Navigation& nav, const SadcpProfiles& sadcp,
+                               const ReductionSettings& settings,
+                               const LadcpCast* second = nullptr);
+
+/// How SADCP profiles are matched to a cast (as LDEO_IX does): a time slack
+/// around each window and a largest distance from the station.
+struct SadcpMatch {
+  double time_slack_s = 0;      ///< s, >= 0
+  double max_distance_m = 0;    ///< m; <= 0: no position check
+  double lat = NAN, lon = NAN;  ///< station position, deg
+};
+
+/// SADCP mean over [t_lo - slack, t_hi + slack] and the layer: profiles whose
+/// time falls in the window and that lie within the distance (or the nearest
+/// such one when none does and it is within 5 min + slack), each averaged
+/// over its cells inside the layer, then averaged.  sigma is the standard
+/// error of the profile means (0 with one profile) combined in quadrature
+/// with floor.  Returns the number of profiles used (0: none).
+int sadcpWindowMean(const SadcpProfiles& sadcp, double t_lo, double t_hi,
+                    double layer_top_m, double layer_bottom_m, double floor,
+                    Complex* mean, double* sigma, const SadcpMatch& match = SadcpMatch());
+
+}  // namespace compasscal

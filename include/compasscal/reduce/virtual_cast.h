@@ -1,0 +1,124 @@
+// compasscal: a virtual cast reduced to a function of the heading correction.
+//
+// After the shear-method processing (cast_reduction.h), the LADCP velocity of
+// virtual cast v averaged over the SADCP layer is linear in the rotated data:
+//
+//     V_v(p) = D_v + sum_j exp(-i C(theta_j; p)) c_vj                 (DESIGN §3)
+//
+// D_v (m/s) does not depend on the heading; c_vj (m/s, complex) is ensemble
+// j's contribution.  The Fourier moments M_n = sum_j c_vj exp(i n theta_j)
+// evaluate the sinusoid model exactly (Jacobi-Anger) at a cost independent of
+// the number of ensembles.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "compasscal/core/conventions.h"
+#include "compasscal/core/heading_model.h"
+
+namespace compasscal {
+
+/// Highest Fourier order kept.  With the power series of J_n(A)/A^n used in
+/// evaluateSinusoid, the compressed evaluation is exact to better than 1e-12
+/// relative for amplitudes A = hypot(a, b) up to 170°.
+constexpr int kMomentOrder = 24;
+
+/// Which window of the cast (paper §3): first minutes, last minutes, whole.
+enum class CastWindow { kDown = 0, kUp = 1, kMean = 2 };
+const char* windowName(CastWindow w);
+/// "down", "up" or "mean" to CastWindow; throws std::invalid_argument.
+CastWindow windowFromName(const std::string& name);
+
+/// One virtual cast of one station: the reduced LADCP side and the SADCP side.
+struct VirtualCast {
+  CastWindow window = CastWindow::kMean;
+  double t_start = 0, t_end = 0;   ///< window, UTC s since 1970
+  Complex drift;                   ///< D_v = ship displacement / duration, m/s
+  std::vector<double> heading_deg; ///< measured heading theta_j of contributors
+  std::vector<Complex> weight;     ///< c_vj, m/s (declination folded in)
+  std::vector<Complex> moments;    ///< M_n, n = -N..N at index n + N
+
+  Complex sadcp;                   ///< S_v, m/s (true north)
+  double sadcp_sigma = 0;          ///< sigma_v, m/s: standard error + floor
+  int sadcp_profiles = 0;          ///< SADCP profiles averaged
+
+  /// Fill moments from heading_deg and weight.
+  void compress();
+  /// V_v for an arbitrary model by the direct sum over ensembles, m/s.
+  Complex evaluate(const HeadingModel& model) const;
+  /// V_v for C = a cos θ + b sin θ through the moments, m/s (a, b in degrees).
+  Complex evaluateSinusoid(double a_deg, double b_deg) const;
+  /// V_v for a constant correction c (degrees): D + exp(-ic) M_0, exact.
+  Complex evaluateConstant(double c_deg) const;
+  /// Sum of the weights, M_0 = sum_j c_vj (m/s).
+  Complex totalWeight() const;
+};
+
+/// How many Fourier orders and power-series terms the sinusoid evaluation
+/// needs for s = a^2 + b^2 (radians^2) to reach double precision; never more
+/// than kMomentOrder orders.  s in [0, (170 deg)^2].
+void sinusoidSeriesLength(double s, int* order, int* terms);
+
+/// The factors of the Jacobi-Anger evaluation of the sinusoid model:
+///   V = D + sum_{m>=0} (-i)^m f_m(s) [ conj(z)^m M_m + z^m M_-m ]
+/// with z = a + i b (radians), s = |z|^2 and f_m(s) = J_m(|z|)/|z|^m as a
+/// power series: smooth in (a, b), so Ceres' Jets can differentiate it.  Built
+/// once per (a, b) and applied to any number of virtual casts.
+template <typename T>
+struct SinusoidBasis {
+  int order = 0;
+  T f[kMomentOrder + 1];
+  T zr[kMomentOrder + 1], zi[kMomentOrder + 1];  // z^m
+
+  /// a_rad, b_rad in radians; order <= kMomentOrder, terms >= 1.
+  void build(const T& a_rad, const T& b_rad, int order_, int terms) {
+    order = order_;
+    const T s = a_rad * a_rad + b_rad * b_rad;
+    zr[0] = T(1.0);
+    zi[0] = T(0.0);
+    double inv_fact_m = 1.0;  // 1 / (2^m m!)
+    for (int m = 0; m <= order; ++m) {
+      if (m > 0) {
+        inv_fact_m /= (2.0 * m);
+        zr[m] = zr[m - 1] * a_rad - zi[m - 1] * b_rad;
+        zi[m] = zr[m - 1] * b_rad + zi[m - 1] * a_rad;
+      }
+      // f_m(s) = sum_k (-s/4)^k / (2^m k! (m+k)!)
+      T term = T(inv_fact_m);
+      T sum = term;
+      for (int k = 0; k < terms; ++k) {
+        term = term * (-s / 4.0) / double((k + 1) * (m + k + 1));
+        sum = sum + term;
+      }
+      f[m] = sum;
+    }
+  }
+
+  /// V = D + sum over the moments M[n + N], n = -N..N (N >= order).
+  void apply(const Complex* M, int N, const Complex& D, T* re, T* im) const {
+    T sum_re = T(D.real());
+    T sum_im = T(D.imag());
+    for (int m = 0; m <= order; ++m) {
+      const Complex& Mp = M[N + m];
+      const Complex& Mm = M[N - m];
+      // conj(z)^m * Mp
+      T cr = zr[m] * Mp.real() + zi[m] * Mp.imag();
+      T ci = zr[m] * Mp.imag() - zi[m] * Mp.real();
+      if (m > 0) {  // + z^m * Mm
+        cr = cr + zr[m] * Mm.real() - zi[m] * Mm.imag();
+        ci = ci + zr[m] * Mm.imag() + zi[m] * Mm.real();
+      }
+      switch (m % 4) {  // times (-i)^m
+        case 0: sum_re = sum_re + f[m] * cr; sum_im = sum_im + f[m] * ci; break;
+        case 1: sum_re = sum_re + f[m] * ci; sum_im = sum_im - f[m] * cr; break;
+        case 2: sum_re = sum_re - f[m] * cr; sum_im = sum_im - f[m] * ci; break;
+        default: sum_re = sum_re - f[m] * ci; sum_im = sum_im + f[m] * cr; break;
+      }
+    }
+    *re = sum_re;
+    *im = sum_im;
+  }
+};
+
+}  // namespace compasscal

@@ -1,0 +1,69 @@
+// compasscal: the physical fit (DESIGN §4): one spurious magnetic field
+// (b_f forward, b_r starboard, nT, package coordinates) per compass segment,
+// fitted jointly to every station of the segment with the Earth's horizontal
+// field H_k of each station from the magnetic model.  The heading error is
+// the exact hard-iron form C(theta) = asin((b_r cos theta + b_f sin theta)/H_k),
+// so corrections that grow towards the magnetic pole come from one field
+// (paper §5, Fig. 20).  This header knows no Ceres and no file format.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "compasscal/reduce/virtual_cast.h"
+
+namespace compasscal {
+
+struct HardIronFitSettings {
+  std::string loss = "huber";    ///< "none", "huber" or "cauchy"
+  double loss_scale_cm_s = 5.0;  ///< cm/s, > 0
+  int max_iterations = 100;
+  /// > 0: also fit a field of its own per station, a random walk of this
+  /// many nT per sqrt(day) within each segment (DESIGN §4's "slow random
+  /// walk in nT"); 0: one field per segment only.  Config default 300.
+  double walk_nT_per_sqrt_day = 300;
+  /// Choose the walk by generalized cross-validation among walk_candidates
+  /// (config `walk_nT_per_sqrt_day: auto`).
+  bool walk_auto = false;
+  std::vector<double> walk_candidates_nT{100, 300, 1000, 3000};
+  /// > 0: the walk drifts, by a steady change of the field per segment
+  /// (nT per day) with a weak prior of this sigma; 0: no drift.  Config
+  /// `drift_nT_per_day`, default 1000.
+  double drift_nT_per_day = 1000;
+};
+
+/// One station as the physical fit sees it.
+struct HardIronStation {
+  int segment = 0;                        ///< compass segment index, >= 0
+  double H_nT = 0;                        ///< Earth's horizontal field, > 0
+  std::vector<const VirtualCast*> casts;  ///< usable virtual casts (>= 1)
+};
+
+/// The fitted field of one segment; sigmas NaN (with a note) where the
+/// covariance could not be computed.
+struct HardIronSegmentFit {
+  int stations = 0;
+  double bf_nT = 0, br_nT = 0;
+  double sbf_nT = NAN, sbr_nT = NAN, rho = NAN;
+  std::string note;
+};
+
+struct HardIronFitResult {
+  std::vector<HardIronSegmentFit> segment;  ///< indexed by segment
+  bool converged = false;
+  std::string termination;
+  int iterations = 0;
+  double noise_scale = 1;  ///< sqrt(chi^2 / (m - 2 * segments)): covariances scaled by its square
+  double seconds = 0;
+};
+
+/// Fit one field per segment.  start_bf/start_br (per segment, nT) give the
+/// starting point, e.g. from the joint sinusoid (b = b_f/H, a = b_r/H in
+/// radians to first order).  A field that reaches |b| >= H at some station
+/// is rejected by the solver (the compass would not cover 360 deg).
+HardIronFitResult fitHardIron(const std::vector<HardIronStation>& stations, int segments,
+                              const std::vector<double>& start_bf_nT,
+                              const std::vector<double>& start_br_nT,
+                              const HardIronFitSettings& settings);
+
+}  // namespace compasscal

@@ -1,0 +1,129 @@
+// compasscal: the joint nonlinear least-squares fit of a whole cruise (DESIGN
+// §4, "the heart").  One parameter block x_k = (a_k, b_k) per station, a
+// residual block per station with its virtual casts' misfits
+// (V_v(x_k) - S_v)/sigma_v under a robust loss, a random-walk smoothness prior
+// (x_{k+1} - x_k)/(q sqrt(dt_k)) between consecutive stations of one compass
+// segment, and a weak prior x_k/sigma_0 towards zero.  Solved with Ceres
+// (sparse normal Cholesky: the normal equations are block tridiagonal).
+// This header knows no Ceres and no file format.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "compasscal/reduce/virtual_cast.h"
+
+namespace compasscal {
+
+/// Settings of the joint fit (config section model.joint).
+struct JointFitSettings {
+  std::string loss = "huber";     ///< "none", "huber" or "cauchy"
+  double loss_scale_cm_s = 5.0;   ///< robust-loss scale of a station's misfit, cm/s, > 0
+  bool auto_q = false;            ///< choose q by generalized cross-validation
+  double q_deg = 3.0;             ///< random-walk step, deg per sqrt(day) (or per station)
+  bool per_station = false;       ///< dt = 1 per station instead of days
+  double zero_prior_deg = 90.0;   ///< sigma of the weak prior towards zero, deg, > 0
+  bool start_from_grid = true;    ///< start at the grid's (a, b), else at zero
+  /// Estimate the noise level at the starting point (fine when that is the
+  /// grid's solution of the same misfits); false, or starting from zero:
+  /// after a rough solve.
+  bool noise_from_start = true;
+  int max_iterations = 200;
+  /// Ceres' function tolerance |d cost|/cost of the final solve (parameter
+  /// tolerance 1/100 of it), in (0, 1).  At 1e-7 the estimates lie within
+  /// 0.01 sigma of the 1e-13 optimum on the simulated cruises
+  /// (benchmarks/RESULTS.md); the Kalman/RTS oracle test uses 1e-14.
+  double function_tolerance = 1e-7;
+  bool scale_by_noise = true;     ///< rescale sigma_v by the fitted noise level
+  std::vector<double> q_candidates_deg{0.3, 1, 2, 4, 8, 16, 32};  ///< for auto
+  /// Marginal covariances: "tridiagonal" (default: the 2x2 blocks of the
+  /// inverse of the Gauss-Newton Hessian J^T J that Ceres evaluates, by the
+  /// block-tridiagonal recursion, O(n)) or "ceres" (ceres::Covariance,
+  /// SPARSE_QR: the same blocks, its cost growing as n^2 on a chain).
+  std::string covariance = "tridiagonal";
+  /// Add each station's heading-oscillation evidence (DESIGN §3: the flow
+  /// direction past a turning package oscillates by C(theta); LADCP only) as
+  /// a residual block: r = L^T (x - x_osc), L L^T its information matrix.
+  bool heading_oscillation = false;
+  /// > 0: the random walk gets a drift g per compass segment,
+  ///   r = (x_{k+1} - x_k - g dt_k)/(q sqrt(dt_k)),
+  /// with a weak prior g ~ N(0, drift_prior^2) (parameter units per day, or
+  /// per station); 0: no drift (the plain random walk).
+  double drift_prior = 0;
+};
+
+/// One station as the joint fit sees it.
+struct JointStation {
+  int segment = 0;                          ///< compass segment index
+  double time_days = 0;                     ///< cast start, days (any origin)
+  std::vector<const VirtualCast*> casts;    ///< usable virtual casts (>= 1)
+  double start_a_deg = 0, start_b_deg = 0;  ///< starting point
+  double H_nT = 0;                          ///< Earth's horizontal field (hard-iron fit)
+  /// The heading-oscillation evidence of the cast (cast_reduction.h), used
+  /// when JointFitSettings::heading_oscillation: an information matrix
+  /// (aa, ab, bb; 1/deg^2) about (osc_a_deg, osc_b_deg).
+  bool has_oscillation = false;
+  double osc_a_deg = 0, osc_b_deg = 0;
+  double osc_info[3] = {0, 0, 0};
+};
+
+/// Per-station result.  NaN (with a reason) where the covariance could not be
+/// computed; never a made-up number.
+struct JointStationFit {
+  double a_deg = 0, b_deg = 0;
+  double sa_deg = NAN, sb_deg = NAN, rho = NAN;
+  double amp_deg = 0, amp_sd_deg = NAN, phase_deg = 0, phase_sd_deg = NAN;
+  std::string covariance_note;  ///< why sigma is NaN, if it is
+};
+
+/// A segment's drift of the random walk (JointFitSettings::drift_prior).
+struct JointDrift {
+  int segment = 0;
+  double value[2] = {0, 0};      ///< per day (or per station), parameter units
+  double sd[2] = {NAN, NAN};     ///< its sigma (NaN if not computable)
+  double rho = NAN;              ///< correlation of the two components
+};
+
+/// The whole fit.
+struct JointFitResult {
+  std::vector<JointDrift> drift;  ///< per segment, when drift_prior > 0
+  std::vector<JointStationFit> station;
+  bool converged = false;
+  std::string termination;        ///< Ceres' termination type and message
+  int iterations = 0;
+  double initial_cost = 0, final_cost = 0;
+  double noise_scale = 1;         ///< s: sigma_v multiplied by this (fitted noise)
+  double effective_parameters = 0;///< trace of the data hat matrix
+  std::string covariance_method;  ///< how the covariances were computed
+  int data_residuals = 0;
+  double q_deg = 0;               ///< the q used
+  std::vector<double> q_curve_deg, gcv_curve;  ///< auto: candidates and GCV(q)
+  double seconds = 0;             ///< the whole fit, wall s
+  double seconds_solve = 0;       ///< of which the final Ceres solve
+  double seconds_covariance = 0;  ///< and the final covariance blocks
+};
+
+/// Fit the heading-dependent sinusoid jointly.  Stations must be in time
+/// order.  Never throws for bad numbers: a station with a non-finite misfit at
+/// the start must have been removed by the caller (see jointFitUsable).
+JointFitResult fitJointSinusoid(const std::vector<JointStation>& stations,
+                                const JointFitSettings& settings);
+
+/// The constant-offset model fitted jointly with the same prior (one
+/// parameter c_k per station, deg); results in a_deg (c) and sa_deg.
+JointFitResult fitJointConstant(const std::vector<JointStation>& stations,
+                                const JointFitSettings& settings);
+
+/// The hard-iron model with a field of its own per station (random walk in
+/// nT): parameters (b_f, b_r) in nT in the a_deg, b_deg slots (and their
+/// sigmas); settings.q_deg is the walk in nT per sqrt(day), zero_prior_deg
+/// the prior sigma in nT; JointStation::H_nT must be > 0; start_a_deg /
+/// start_b_deg hold the starting b_f / b_r in nT.  The amplitude/phase
+/// fields are not meaningful here.
+JointFitResult fitJointHardIron(const std::vector<JointStation>& stations,
+                                const JointFitSettings& settings);
+
+/// Is the station's misfit finite at its starting point?  (reason if not)
+bool jointFitUsable(const JointStation& station, std::string* reason);
+
+}  // namespace compasscal

@@ -1,0 +1,257 @@
+#include "compasscal/app/raw_station.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "compasscal/core/conventions.h"
+#include "compasscal/core/navigation.h"
+#include "compasscal/io/pd0_cast.h"
+#include "compasscal/io/pd0_reader.h"
+#include "compasscal/core/pressure_depth.h"
+#include "compasscal/reduce/time_alignment.h"
+
+namespace compasscal {
+
+namespace {
+
+std::string formatNumber(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", x);
+  return b;
+}
+
+LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions& opt,
+                   std::vector<std::string>* warnings) {
+  Pd0File f = readPd0File(path);
+  // screening as the instrument's WC threshold would: low-correlation beams bad
+  std::size_t screened = 0, total = 0;
+  for (auto& e : f.ensembles) {
+    if (!e.has_velocity || e.correlation.size() != e.velocity_mm_s.size()) continue;
+    for (std::size_t i = 0; i < e.velocity_mm_s.size(); ++i) {
+      if (std::isnan(e.velocity_mm_s[i])) continue;
+      ++total;
+      if (e.correlation[i] < opt.min_correlation) {
+        e.velocity_mm_s[i] = NAN;
+        ++screened;
+      }
+    }
+  }
+  if (screened)
+    warnings->push_back(path + ": " + std::to_string(screened) + " of " + std::to_string(total) +
+                        " beam velocities below correlation " +
+                        std::to_string(opt.min_correlation) + " set bad");
+  for (const auto& w : f.report.warnings) warnings->push_back(w);
+  if (f.report.checksum_failures)
+    warnings->push_back(path + ": " + std::to_string(f.report.checksum_failures) +
+                        " ensembles skipped (checksum)");
+  if (f.report.impossible_attitude)
+    warnings->push_back(path + ": " + std::to_string(f.report.impossible_attitude) +
+                        " ensembles with impossible attitude set bad");
+  Pd0CastOptions o;
+  o.latitude_deg = std::isfinite(lat) ? lat : 45.0;
+  return pd0ToLadcpCast(f, o, warnings);
+}
+
+}  // namespace
+
+Navigation navigationFromCtd(const CtdCast& ctd) {
+  Navigation nav;
+  nav.source = ctd.source;
+  if (ctd.scan_lat.size() != ctd.scans() || ctd.scan_lon.size() != ctd.scans()) return nav;
+  double last = -INFINITY;
+  for (std::size_t i = 0; i < ctd.scans(); ++i) {
+    const double t = ctd.time[i];
+    if (!std::isfinite(t) || !std::isfinite(ctd.scan_lat[i]) || !std::isfinite(ctd.scan_lon[i]) ||
+        t <= last)
+      continue;
+    nav.fixes.push_back({t, ctd.scan_lat[i], ctd.scan_lon[i]});
+    last = t;
+  }
+  return nav;
+}
+
+HeadStatistics headStatistics(const LadcpCast& c) {
+  HeadStatistics s;
+  s.head = c.head;
+  bool bins[36] = {};
+  double prev = NAN;
+  for (double h : c.heading) {
+    if (!std::isfinite(h)) continue;
+    ++s.ensembles;
+    bins[static_cast<int>(wrap360(h) / 10.0) % 36] = true;
+    if (std::isfinite(prev)) {
+      const double d = wrap180(h - prev);
+      s.net_turns += d / 360.0;
+      s.total_turns += std::fabs(d) / 360.0;
+    }
+    prev = h;
+  }
+  int n = 0;
+  for (bool b : bins) n += b;
+  s.coverage = n / 36.0;
+  return s;
+}
+
+CompassComparison compareCompasses(const LadcpCast& down, const LadcpCast& up) {
+  CompassComparison cc;
+  std::vector<Complex> sum(36, Complex(0, 0));
+  std::vector<int> cnt(36, 0);
+  Complex all(0, 0), h1(0, 0);
+  std::vector<std::pair<double, double>> pairs;  // (down heading, diff)
+  std::size_t k = 0;
+  for (std::size_t j = 0; j < down.ensembles(); ++j) {
+    const double t = down.time[j];
+    if (!std::isfinite(t) || !std::isfinite(down.heading[j])) continue;
+    while (k + 1 < up.ensembles() && std::fabs(up.time[k + 1] - t) <= std::fabs(up.time[k] - t)) ++k;
+    if (k >= up.ensembles() || std::fabs(up.time[k] - t) > 2.0 || !std::isfinite(up.heading[k]))
+      continue;
+    const double d = wrap180(up.heading[k] - down.heading[j]);
+    const int b = static_cast<int>(wrap360(down.heading[j]) / 10.0) % 36;
+    sum[b] += std::polar(1.0, d * kDegToRad);
+    ++cnt[b];
+    all += std::polar(1.0, d * kDegToRad);
+    pairs.emplace_back(down.heading[j], d);
+  }
+  cc.mean_deg = std::abs(all) > 0 ? std::arg(all) * kRadToDeg : NAN;
+  for (int b = 0; b < 36; ++b) {
+    cc.bin_center_deg.push_back(10.0 * b + 5.0);
+    cc.count.push_back(cnt[b]);
+    cc.up_minus_down_deg.push_back(cnt[b] ? std::arg(sum[b]) * kRadToDeg : NAN);
+  }
+  // first harmonic of the bin means around the overall mean (bins weighted
+  // equally, so that uneven sampling of headings does not bias it)
+  double sa = 0, sb = 0;
+  int nb = 0;
+  for (int b = 0; b < 36; ++b) {
+    if (!cnt[b]) continue;
+    const double th = cc.bin_center_deg[b] * kDegToRad;
+    const double dev = wrap180(cc.up_minus_down_deg[b] - cc.mean_deg);
+    sa += dev * std::cos(th);
+    sb += dev * std::sin(th);
+    ++nb;
+  }
+  cc.harmonic_amp_deg = nb >= 8 ? 2.0 * std::hypot(sa, sb) / nb : NAN;
+  return cc;
+}
+
+RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& opt) {
+  RawStation R;
+  R.station = spec.station;
+  if (opt.head != "down" && opt.head != "up" && opt.head != "both")
+    throw std::invalid_argument("head must be down, up or both, got '" + opt.head + "'");
+  const bool both = opt.head == "both";
+  if (both && (spec.down.empty() || spec.up.empty()))
+    throw std::runtime_error("station " + std::to_string(spec.station) +
+                             ": head both needs the down and the up PD0 file");
+  const std::string& main_file = opt.head == "up" ? spec.up : spec.down;
+  if (main_file.empty())
+    throw std::runtime_error("station " + std::to_string(spec.station) + ": no " + opt.head +
+                             "-looking PD0 file given");
+  // CTD first: its position serves the pressure -> depth conversion
+  R.ctd = readCtdCnv(spec.ctd, opt.ctd_time);
+  R.ctd_lat = R.ctd.lat;
+  R.ctd_lon = R.ctd.lon;
+  const double lat = std::isfinite(R.ctd.lat) ? R.ctd.lat : 45.0;
+  if (!std::isfinite(R.ctd.lat))
+    R.warnings.push_back(spec.ctd + ": no NMEA latitude in the header; depth computed at 45 deg");
+  std::vector<double> ctd_depth(R.ctd.scans());
+  for (std::size_t i = 0; i < R.ctd.scans(); ++i)
+    ctd_depth[i] = std::isfinite(R.ctd.pressure_dbar[i])
+                       ? depthFromPressureUnesco1983(R.ctd.pressure_dbar[i], lat)
+                       : NAN;
+  R.cast = loadHead(main_file, lat, opt, &R.warnings);
+  R.heads.push_back(headStatistics(R.cast));
+  const std::string& other = opt.head == "up" ? spec.down : spec.up;
+  if (!other.empty()) {
+    LadcpCast o = loadHead(other, lat, opt, &R.warnings);
+    R.heads.push_back(headStatistics(o));
+    R.has_comparison = true;
+    R.comparison = opt.head == "up" ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);
+    if (both) {
+      // refer the up head to the down head's compass (as LDEO_IX can): its
+      // heading becomes the down heading at the same time plus the mean
+      // mounting azimuth, and its earth velocities turn by the change, so
+      // one heading model C(theta_down) describes both heads' data
+      const double alpha = R.comparison.mean_deg;
+      std::size_t k = 0, unpaired = 0;
+      for (std::size_t j = 0; j < o.ensembles(); ++j) {
+        const double t = o.time[j];
+        while (k + 1 < R.cast.ensembles() &&
+               std::fabs(R.cast.time[k + 1] - t) <= std::fabs(R.cast.time[k] - t))
+          ++k;
+        const bool paired = std::isfinite(t) && R.cast.ensembles() > 0 &&
+                            std::fabs(R.cast.time[k] - t) <= 2.0 &&
+                            std::isfinite(R.cast.heading[k]) && std::isfinite(o.heading[j]);
+        if (!paired) {
+          o.heading[j] = NAN;
+          ++unpaired;
+          continue;
+        }
+        const double h_new = wrap360(R.cast.heading[k] + alpha);
+        const double turn = wrap180(h_new - o.heading[j]);
+        for (std::size_t b = 0; b < o.bins(); ++b) {
+          const std::size_t i = j * o.bins() + b;
+          const Complex w = applyHeadingCorrection(Complex(o.u[i], o.v[i]), turn);
+          o.u[i] = w.real();
+          o.v[i] = w.imag();
+        }
+        o.heading[j] = h_new;
+      }
+      if (unpaired)
+        R.warnings.push_back(other + ": " + std::to_string(unpaired) +
+                             " up ensembles without a down ensemble within 2 s: not used");
+      R.second = std::move(o);
+      R.has_second = true;
+    }
+  }
+  // time alignment by the package's vertical velocity
+  if (opt.lag_auto) {
+    LagSearchOptions lo;
+    lo.max_lag_s = opt.max_lag_s;
+    const LagEstimate e =
+        estimateLadcpCtdLag(R.cast.time, ladcpDescentRate(R.cast), R.ctd.time, ctd_depth, lo);
+    R.lag_s = e.lag_s;
+    R.lag_correlation = e.correlation;
+    if (e.at_edge)
+      R.warnings.push_back(spec.ctd + ": LADCP-CTD lag at the edge of the search (" +
+                           formatNumber(e.lag_s) + " s): widen ctd.max_lag_s");
+    if (!(e.correlation > 0.5))
+      R.warnings.push_back(spec.ctd + ": weak LADCP-CTD vertical-velocity correlation " +
+                           formatNumber(e.correlation));
+  } else {
+    R.lag_s = opt.lag_s;
+    R.lag_correlation = NAN;
+  }
+  R.cast.depth = packageDepthAtEnsembles(R.cast.time, R.ctd.time, ctd_depth, R.lag_s,
+                                         opt.max_depth_gap_s);
+  if (R.has_second) {
+    R.second.depth = packageDepthAtEnsembles(R.second.time, R.ctd.time, ctd_depth, R.lag_s,
+                                             opt.max_depth_gap_s);
+    for (double& z : R.second.depth)
+      if (std::isfinite(z) && z < opt.min_package_depth_m) z = NAN;
+  }
+  // the package at or above the surface (on deck, in the splash zone)
+  std::size_t shallow = 0;
+  for (double& z : R.cast.depth)
+    if (std::isfinite(z) && z < opt.min_package_depth_m) {
+      z = NAN;
+      ++shallow;
+    }
+  if (shallow)
+    R.warnings.push_back(main_file + ": " + std::to_string(shallow) +
+                         " ensembles shallower than " + formatNumber(opt.min_package_depth_m) +
+                         " m excluded");
+  std::size_t good = 0;
+  for (double z : R.cast.depth) good += std::isfinite(z);
+  if (good == 0)
+    throw std::runtime_error(spec.ctd + ": the CTD record does not overlap the LADCP cast " +
+                             main_file);
+  if (good < R.cast.ensembles())
+    R.warnings.push_back(main_file + ": " + std::to_string(R.cast.ensembles() - good) +
+                         " ensembles outside the CTD record (no depth)");
+  return R;
+}
+
+}  // namespace compasscal

@@ -1,0 +1,53 @@
+#include "compasscal/io/atomic_file.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+namespace compasscal {
+
+std::string temporaryPathFor(const std::string& path) {
+  return path + ".tmp." + std::to_string(::getpid());
+}
+
+void commitTemporary(const std::string& tmp, const std::string& path) {
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string err = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + err);
+  }
+}
+
+void makeFolders(const std::string& path) {
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec) throw std::runtime_error("cannot create folder " + path + ": " + ec.message());
+}
+
+AtomicTextFile::AtomicTextFile(const std::string& path)
+    : path_(path), tmp_(temporaryPathFor(path)) {
+  out_.open(tmp_);
+  if (!out_) throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
+  out_.precision(10);
+}
+
+AtomicTextFile::~AtomicTextFile() {
+  if (!done_) {
+    out_.close();
+    std::remove(tmp_.c_str());
+  }
+}
+
+void AtomicTextFile::commit() {
+  out_.flush();
+  if (!out_) throw std::runtime_error("error writing " + tmp_);
+  out_.close();
+  commitTemporary(tmp_, path_);
+  done_ = true;
+}
+
+}  // namespace compasscal
