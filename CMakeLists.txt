@@ -101,6 +101,30 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(compasscal PRIVATE CLI11::CLI11)
 endif()
 
+# ---- install: the layer libraries, the headers, a CMake package config
+# (find_package(compasscal) gives compasscal::compasscal) and the CLI.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+foreach(layer IN LISTS COMPASSCAL_LAYERS)
+  list(APPEND COMPASSCAL_INSTALL_TARGETS compasscal_${layer})
+endforeach()
+install(TARGETS ${COMPASSCAL_INSTALL_TARGETS} compasscal_library EXPORT compasscalTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS compasscal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/include/compasscal
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT compasscalTargets NAMESPACE compasscal::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/compasscal)
+configure_package_config_file(${CMAKE_SOURCE_DIR}/cmake/compasscalConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/compasscalConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/compasscal)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/compasscalConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/compasscalConfig.cmake
+  ${CMAKE_BINARY_DIR}/compasscalConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/compasscal)
+
 # ---- tests: one GoogleTest binary (one link on a 2-core machine)
 if(COMPASSCAL_BUILD_TESTS)
   enable_testing()
@@ -118,6 +142,8 @@ if(COMPASSCAL_BUILD_TESTS)
   include(GoogleTest)
   add_test(NAME Layers.NoIncludeOfAHigherLayer
     COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layers)
+  add_test(NAME Install.ConsumerBuildsAgainstInstalledTree
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/install_consumer.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
   gtest_discover_tests(compasscal_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
