@@ -180,7 +180,7 @@ TEST(CastReduction, SecondHeadOperatorsEqualReprocessing) {
   EXPECT_LT(worst, 1e-9);
 }
 
-// DESIGN §3's second source of information, from the LADCP alone: on
+// docs/design.md §3's second source of information, from the LADCP alone: on
 // spinning packages in a steady flow past them, the oscillation of the flow
 // direction with heading gives (a, b), phase included, without the SADCP.
 TEST(CastReduction, HeadingOscillationRecoversSinusoidOnSpinningCasts) {

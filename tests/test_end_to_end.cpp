@@ -75,7 +75,7 @@ TEST(EndToEnd, SignConventionByPhysics) {
 // The paper's three-compass cruise: the grid (with its running mean) brings
 // Table 1's mean magnitude to within 1.5x of the truth row in every segment,
 // and well below the original where that is large.  The grid's per-station
-// (a, b) are poorly determined on many stations (DESIGN §3): the test states
+// (a, b) are poorly determined on many stations (docs/design.md §3): the test states
 // how poorly rather than hiding it.
 TEST(EndToEnd, Kn9710GridTable1) {
   REQUIRE_SHARED();  // the scenario uses IGRF13 from ../shared/data/magnetic

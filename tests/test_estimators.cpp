@@ -153,7 +153,7 @@ TEST(GridSearch, RecoversIdentifiableStation) {
   }
 }
 
-// DESIGN §3: a package spinning in a steady flow only shrinks the cast mean by
+// docs/design.md §3: a package spinning in a steady flow only shrinks the cast mean by
 // J0(A): the error surface is flat in phase.  The grid is poorly determined
 // there, and we say so: its contrast is far below the kiting case.
 TEST(GridSearch, SpinningStationIsPoorlyDetermined) {

@@ -9,7 +9,7 @@
 
 using namespace compasscal;
 
-// The exact hard-iron form (DESIGN §2) against the compass physics of the
+// The exact hard-iron form (docs/design.md §2) against the compass physics of the
 // simulator (the field added in package axes, heading from atan2).
 TEST(HeadingModel, HardIronMatchesCompassPhysics) {
   std::mt19937 gen(3);
@@ -46,7 +46,7 @@ TEST(HeadingModel, SinusoidHarmonicIsItself) {
 }
 
 // To first order the hard-iron error is the sinusoid a = b_r/H, b = b_f/H
-// (radians); the sinusoid's error grows as q^3/6 (DESIGN §2).
+// (radians); the sinusoid's error grows as q^3/6 (docs/design.md §2).
 TEST(HeadingModel, HardIronFirstOrderIsPaperSinusoid) {
   const double H = 20000, bf = 400, br = -300;
   double a, b;

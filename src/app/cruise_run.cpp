@@ -620,7 +620,7 @@ void computeTable1(CruiseResult* R) {
       }
     }
     if (R->has_truth) {
-      // grid, joint, and the physical fit's first harmonic (DESIGN §4)
+      // grid, joint, and the physical fit's first harmonic (docs/design.md §4)
       for (int est = 0; est < 3; ++est) {
         if (est == 1 && !c.joint_enabled) continue;
         if (est == 2 && !R->hard_iron_done) continue;

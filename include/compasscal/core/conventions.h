@@ -1,4 +1,4 @@
-// compasscal: the sign conventions, written once (DESIGN §1).
+// compasscal: the sign conventions, written once (docs/design.md §1).
 //
 //  * Heading theta: degrees clockwise from (magnetic) north, as the compass
 //    reports it; any real number is accepted, wrap360() maps it to [0, 360).

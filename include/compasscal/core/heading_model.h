@@ -1,5 +1,5 @@
 // compasscal: heading-error models C(theta_M), all functions of the *measured*
-// heading (DESIGN §2).  C = theta_actual - theta_measured, degrees.
+// heading (docs/design.md §2).  C = theta_actual - theta_measured, degrees.
 #pragma once
 
 #include <string>

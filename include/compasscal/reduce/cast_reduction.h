@@ -1,4 +1,4 @@
-// compasscal: from a cast's ensembles to its virtual casts (DESIGN §3).
+// compasscal: from a cast's ensembles to its virtual casts (docs/design.md §3).
 //
 // The shear method with the GPS constraint, built as explicit linear
 // operators so that each virtual cast becomes
@@ -88,7 +88,7 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
                                    Complex* barotropic = nullptr,
                                    const LadcpCast* second = nullptr);
 
-/// DESIGN §3's second source of information, from the LADCP alone: while the
+/// docs/design.md §3's second source of information, from the LADCP alone: while the
 /// package turns in a slowly varying flow, the direction of the measured flow
 /// past the package departs from its running mean by C(theta_j) minus the
 /// running mean of C.  For the sinusoid that is linear in (a, b):

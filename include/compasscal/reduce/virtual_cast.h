@@ -3,7 +3,7 @@
 // After the shear-method processing (cast_reduction.h), the LADCP velocity of
 // virtual cast v averaged over the SADCP layer is linear in the rotated data:
 //
-//     V_v(p) = D_v + sum_j exp(-i C(theta_j; p)) c_vj                 (DESIGN §3)
+//     V_v(p) = D_v + sum_j exp(-i C(theta_j; p)) c_vj                 (docs/design.md §3)
 //
 // D_v (m/s) does not depend on the heading; c_vj (m/s, complex) is ensemble
 // j's contribution.  The Fourier moments M_n = sum_j c_vj exp(i n theta_j)

@@ -1,5 +1,5 @@
 // compasscal: the fitted corrections in the sign conventions of the tools
-// oceanographers already use (DESIGN §1).  Our convention: C = theta_actual
+// oceanographers already use (docs/design.md §1).  Our convention: C = theta_actual
 // - theta_measured, w_true = w_measured * exp(-iC) (a clockwise turn by C).
 //
 //  * LDEO_IX: p.hdg_offset (deg), a heading-independent rotation of the

@@ -1,4 +1,4 @@
-// compasscal: a simulation scenario (DESIGN §5), read from YAML.
+// compasscal: a simulation scenario (docs/design.md §5), read from YAML.
 #pragma once
 
 #include <cstdint>

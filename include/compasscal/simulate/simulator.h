@@ -1,4 +1,4 @@
-// compasscal: the physics simulator, the test oracle (DESIGN §5).
+// compasscal: the physics simulator, the test oracle (docs/design.md §5).
 //
 // Written independently of the reduction: it generates an ocean, a ship
 // drifting on station, a package that spins or kites under it, a compass that

@@ -1,4 +1,4 @@
-// compasscal: the physical fit (DESIGN §4): one spurious magnetic field
+// compasscal: the physical fit (docs/design.md §4): one spurious magnetic field
 // (b_f forward, b_r starboard, nT, package coordinates) per compass segment,
 // fitted jointly to every station of the segment with the Earth's horizontal
 // field H_k of each station from the magnetic model.  The heading error is
@@ -19,7 +19,7 @@ struct HardIronFitSettings {
   double loss_scale_cm_s = 5.0;  ///< cm/s, > 0
   int max_iterations = 100;
   /// > 0: also fit a field of its own per station, a random walk of this
-  /// many nT per sqrt(day) within each segment (DESIGN §4's "slow random
+  /// many nT per sqrt(day) within each segment (docs/design.md §4's "slow random
   /// walk in nT"); 0: one field per segment only.  Config default 300.
   double walk_nT_per_sqrt_day = 300;
   /// Choose the walk by generalized cross-validation among walk_candidates

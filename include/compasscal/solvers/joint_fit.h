@@ -1,4 +1,4 @@
-// compasscal: the joint nonlinear least-squares fit of a whole cruise (DESIGN
+// compasscal: the joint nonlinear least-squares fit of a whole cruise (docs/design.md
 // §4, "the heart").  One parameter block x_k = (a_k, b_k) per station, a
 // residual block per station with its virtual casts' misfits
 // (V_v(x_k) - S_v)/sigma_v under a robust loss, a random-walk smoothness prior
@@ -41,7 +41,7 @@ struct JointFitSettings {
   /// block-tridiagonal recursion, O(n)) or "ceres" (ceres::Covariance,
   /// SPARSE_QR: the same blocks, its cost growing as n^2 on a chain).
   std::string covariance = "tridiagonal";
-  /// Add each station's heading-oscillation evidence (DESIGN §3: the flow
+  /// Add each station's heading-oscillation evidence (docs/design.md §3: the flow
   /// direction past a turning package oscillates by C(theta); LADCP only) as
   /// a residual block: r = L^T (x - x_osc), L L^T its information matrix.
   bool heading_oscillation = false;
