@@ -4,7 +4,7 @@
 #include <cmath>
 #include <random>
 
-#include "compasscal/joint_fit.h"
+#include "compasscal/solvers/joint_fit.h"
 
 using namespace compasscal;
 
@@ -213,8 +213,10 @@ TEST(JointFit, BadNumbersAreExcludedWithReason) {
   EXPECT_NE(why.find("non-finite"), std::string::npos);
   s.casts[4].sadcp_sigma = 0;
   EXPECT_FALSE(jointFitUsable(s.st[2], &why));
+  // a station without SADCP is usable: its LADCP-only evidence and the
+  // prior carry it (docs/design.md §9)
   JointStation empty;
-  EXPECT_FALSE(jointFitUsable(empty, &why));
+  EXPECT_TRUE(jointFitUsable(empty, &why));
 }
 
 // Robust loss: one wild station does not drag its neighbours.

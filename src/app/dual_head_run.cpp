@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <sstream>
 
-#include "compasscal/cruise_run.h"
+#include "compasscal/app/cruise_run.h"
 
 namespace compasscal {
 

@@ -1,4 +1,4 @@
-#include "compasscal/cast_reduction.h"
+#include "compasscal/reduce/cast_reduction.h"
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
@@ -7,7 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "compasscal/geodesy.h"
+#include "compasscal/core/geodesy.h"
 
 namespace compasscal {
 
@@ -188,8 +188,14 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   HeadingOscillation H;
   const auto ref = referenceBins(cast, s);
   const std::size_t J = plan.ensemble.size();
+  // regressors: harmonics 1..3 of the measured heading (the 2nd and 3rd are
+  // nuisance parameters: a second harmonic of soft iron, and the 3rd
+  // harmonic of the exact hard-iron form and of the uneven sampling in
+  // measured heading, which would otherwise leak into (a, b))
+  constexpr int P = 6;
   std::vector<Complex> w(J);
-  std::vector<double> t(J), c(J), sn(J), unwrapped(J);
+  std::vector<double> t(J), unwrapped(J);
+  std::vector<std::array<double, P>> g(J);
   for (std::size_t pos = 0; pos < J; ++pos) {
     const std::size_t j = plan.ensemble[pos];
     unwrapped[pos] = pos == 0 ? cast.heading[j]
@@ -197,27 +203,31 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
                                     wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]);
     w[pos] = referenceMean(cast, j, ref);
     t[pos] = cast.time[j];
-    c[pos] = std::cos(cast.heading[j] * kDegToRad);
-    sn[pos] = std::sin(cast.heading[j] * kDegToRad);
+    const double th = cast.heading[j] * kDegToRad;
+    for (int h = 0; h < 3; ++h) {
+      g[pos][2 * h] = std::cos((h + 1) * th);
+      g[pos][2 * h + 1] = std::sin((h + 1) * th);
+    }
   }
   // running means over the window (two-pointer sums)
   const double half = 0.5 * s.oscillation_window_s;
   std::size_t lo = 0, hi = 0;
   Complex sw(0, 0);
-  double sc = 0, ss = 0;
-  double naa = 0, nab = 0, nbb = 0, ga = 0, gb = 0, gg = 0;
-  int used = 0;
+  std::array<double, P> sg{};
+  struct Row {
+    double t, wt, phi;
+    std::array<double, P> x;
+  };
+  std::vector<Row> rows;
   for (std::size_t pos = 0; pos < J; ++pos) {
     while (hi < J && t[hi] <= t[pos] + half) {
       sw += w[hi];
-      sc += c[hi];
-      ss += sn[hi];
+      for (int i = 0; i < P; ++i) sg[i] += g[hi][i];
       ++hi;
     }
     while (t[lo] < t[pos] - half) {
       sw -= w[lo];
-      sc -= c[lo];
-      ss -= sn[lo];
+      for (int i = 0; i < P; ++i) sg[i] -= g[lo][i];
       ++lo;
     }
     const double n = static_cast<double>(hi - lo);
@@ -234,37 +244,82 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     // direction of the measured flow relative to its running mean, degrees:
     // w_measured = w_true exp(+iC), so its angle (counterclockwise) is
     // larger by C than the true flow's
-    const double phi = std::arg(w[pos] / mean) * kRadToDeg;
-    const double x = c[pos] - sc / n, y = sn[pos] - ss / n;
-    const double wt = flow * flow;  // direction noise ~ sigma / |flow|
-    naa += wt * x * x;
-    nab += wt * x * y;
-    nbb += wt * y * y;
-    ga += wt * x * phi;
-    gb += wt * y * phi;
-    gg += wt * phi * phi;
-    ++used;
+    Row r;
+    r.t = t[pos];
+    r.wt = flow * flow;  // direction noise ~ sigma / |flow|
+    r.phi = std::arg(w[pos] / mean) * kRadToDeg;
+    for (int i = 0; i < P; ++i) r.x[i] = g[pos][i] - sg[i] / n;
+    rows.push_back(r);
   }
+  const int used = static_cast<int>(rows.size());
   H.ensembles = used;
-  const double det = naa * nbb - nab * nab;
-  if (used < 200 || !(det > 1e-9 * (naa + nbb) * (naa + nbb))) {
-    H.reason = used < 200 ? "fewer than 200 ensembles with flow past a spinning package"
-                         : "headings do not vary enough (the package does not turn)";
+  if (used < 200) {
+    H.reason = "fewer than 200 ensembles with flow past a spinning package";
     return H;
   }
-  H.a_deg = (nbb * ga - nab * gb) / det;
-  H.b_deg = (naa * gb - nab * ga) / det;
-  // residual variance for unit weight, then the information in 1/deg^2
-  const double rss = gg - (H.a_deg * ga + H.b_deg * gb);
-  const double s2 = std::max(rss, 0.0) / std::max(1, used - 2);
-  H.sigma_deg = std::sqrt(s2);
-  if (!(s2 > 0)) {
+  // weighted least squares for the six harmonic coefficients
+  Eigen::Matrix<double, P, P> N = Eigen::Matrix<double, P, P>::Zero();
+  Eigen::Matrix<double, P, 1> rhs = Eigen::Matrix<double, P, 1>::Zero();
+  for (const Row& r : rows) {
+    const Eigen::Map<const Eigen::Matrix<double, P, 1>> x(r.x.data());
+    N += r.wt * x * x.transpose();
+    rhs += r.wt * r.phi * x;
+  }
+  Eigen::LDLT<Eigen::Matrix<double, P, P>> ldlt(N);
+  const double scale = N.diagonal().maxCoeff();
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9 * scale)) {
+    H.reason = "headings do not vary enough (the package does not turn)";
+    return H;
+  }
+  const Eigen::Matrix<double, P, 1> beta = ldlt.solve(rhs);
+  H.a_deg = beta[0];
+  H.b_deg = beta[1];
+  // the covariance by the cluster-robust sandwich: the scores summed over
+  // blocks of twice the window, so that whatever correlation the direction
+  // noise has within a block (the flow's own slow changes, the package's
+  // pendulum swing) counts, and only its projection on the heading
+  // harmonics; a white-noise sigma misstates it (by a factor 2-3 on the
+  // simulated cruises, too large)
+  std::vector<Eigen::Matrix<double, P, 1>> score(used);
+  double rss = 0;
+  for (int k = 0; k < used; ++k) {
+    const Eigen::Map<const Eigen::Matrix<double, P, 1>> x(rows[k].x.data());
+    const double e = rows[k].phi - x.dot(beta);
+    score[k] = rows[k].wt * e * x;
+    rss += rows[k].wt * e * e;
+  }
+  H.sigma_deg = std::sqrt(rss / std::max(1, used - P));
+  if (!(rss > 0)) {
     H.reason = "no residual scatter";
     return H;
   }
-  H.info[0] = naa / s2;
-  H.info[1] = nab / s2;
-  H.info[2] = nbb / s2;
+  const double block_s = 2.0 * s.oscillation_window_s;
+  Eigen::Matrix<double, P, P> meat = Eigen::Matrix<double, P, P>::Zero();
+  int blocks = 0;
+  for (int k = 0; k < used;) {
+    Eigen::Matrix<double, P, 1> sum = Eigen::Matrix<double, P, 1>::Zero();
+    const double t0 = rows[k].t;
+    for (; k < used && rows[k].t - t0 < block_s; ++k) sum += score[k];
+    meat += sum * sum.transpose();
+    ++blocks;
+  }
+  if (blocks < 3) {
+    H.reason = "spinning for less than three blocks of twice the oscillation window";
+    return H;
+  }
+  meat *= static_cast<double>(blocks) / (blocks - 1);  // few clusters
+  const Eigen::Matrix<double, P, P> Ninv = ldlt.solve(Eigen::Matrix<double, P, P>::Identity());
+  const Eigen::Matrix<double, P, P> cov = Ninv * meat * Ninv;
+  const Eigen::Matrix2d cab = 0.5 * (cov.topLeftCorner<2, 2>() + cov.topLeftCorner<2, 2>().transpose());
+  const double det = cab.determinant();
+  if (!(det > 0) || !std::isfinite(det)) {
+    H.reason = "covariance of the oscillation evidence not positive definite";
+    return H;
+  }
+  const Eigen::Matrix2d info = cab.inverse();
+  H.info[0] = info(0, 0);
+  H.info[1] = info(0, 1);
+  H.info[2] = info(1, 1);
   H.ok = true;
   return H;
 }

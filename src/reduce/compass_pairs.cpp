@@ -3,7 +3,7 @@
 #include <cmath>
 #include <complex>
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

@@ -11,7 +11,7 @@
 
 #include <vector>
 
-#include "compasscal/ladcp_cast.h"
+#include "compasscal/core/ladcp_cast.h"
 
 namespace compasscal {
 

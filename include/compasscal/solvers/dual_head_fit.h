@@ -23,9 +23,9 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/joint_fit.h"
+#include "compasscal/solvers/joint_fit.h"
 #include "compasscal/reduce/compass_pairs.h"
-#include "compasscal/virtual_cast.h"
+#include "compasscal/reduce/virtual_cast.h"
 
 namespace compasscal {
 
