@@ -188,11 +188,11 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   HeadingOscillation H;
   const auto ref = referenceBins(cast, s);
   const std::size_t J = plan.ensemble.size();
-  // regressors: harmonics 1..3 of the measured heading (the 2nd and 3rd are
-  // nuisance parameters: a second harmonic of soft iron, and the 3rd
-  // harmonic of the exact hard-iron form and of the uneven sampling in
-  // measured heading, which would otherwise leak into (a, b))
-  constexpr int P = 6;
+  // regressors: the first harmonic of the measured heading (a, b).  (Fitting
+  // the 2nd and 3rd alongside as nuisance parameters made the estimates
+  // worse on the simulated cruises: 1.6-1.8 deg instead of 0.8-1.0 RMS on
+  // kn9710's spinning stations.)
+  constexpr int P = 2;
   std::vector<Complex> w(J);
   std::vector<double> t(J), unwrapped(J);
   std::vector<std::array<double, P>> g(J);
@@ -204,7 +204,7 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     w[pos] = referenceMean(cast, j, ref);
     t[pos] = cast.time[j];
     const double th = cast.heading[j] * kDegToRad;
-    for (int h = 0; h < 3; ++h) {
+    for (int h = 0; h < P / 2; ++h) {
       g[pos][2 * h] = std::cos((h + 1) * th);
       g[pos][2 * h + 1] = std::sin((h + 1) * th);
     }
@@ -257,7 +257,7 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     H.reason = "fewer than 200 ensembles with flow past a spinning package";
     return H;
   }
-  // weighted least squares for the six harmonic coefficients
+  // weighted least squares for the harmonic coefficients
   Eigen::Matrix<double, P, P> N = Eigen::Matrix<double, P, P>::Zero();
   Eigen::Matrix<double, P, 1> rhs = Eigen::Matrix<double, P, 1>::Zero();
   for (const Row& r : rows) {

@@ -96,10 +96,8 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
 /// running mean of C.  For the sinusoid that is linear in (a, b):
 ///   phi_j = a (cos theta_j - <cos>_j) + b (sin theta_j - <sin>_j) + noise,
 /// so the station's evidence is a 2x2 information matrix and its solution.
-/// The 2nd and 3rd harmonics of theta_j are fitted alongside as nuisance
-/// parameters (soft iron, the exact hard-iron form, uneven sampling in
-/// measured heading), and the information is the inverse of the (a, b)
-/// block of a cluster-robust sandwich covariance over blocks of twice the
+/// The information is the inverse of a cluster-robust sandwich covariance
+/// over blocks of twice the
 /// oscillation window (the direction noise is not white: the package's
 /// pendulum swing, the flow's own changes; docs/design.md §9).
 struct HeadingOscillation {
