@@ -87,11 +87,8 @@ void dualHead(const std::string& path, const Scenario& sc, const std::vector<uns
                             std::to_string(seed);
     writeSimulatedCruiseRaw(simulateCruise(s), s, dir);
     for (int w = 0; w < 2; ++w) {
-      CruiseConfig c = readCruiseConfig(dir + "/cruise.yaml");
-      if (w == 1) {
-        c.use_sadcp = false;
-        c.navigation = "ctd_header";
-      }
+      const CruiseConfig read = readCruiseConfig(dir + "/cruise.yaml");
+      const CruiseConfig c = w == 1 ? withoutSadcp(read) : read;
       const CruiseResult R = run(c);
       for (const auto& st : R.stations) {
         if (!st.has_up_joint || !st.has_truth || !st.truth.has_up) continue;

@@ -274,12 +274,9 @@ TEST(WithoutSadcp, DualHeadRawCruiseBothHeadsAgainstTruth) {
   const std::string dir = compasscal_test::tempFolder("dualhead");
   writeSimulatedCruiseRaw(simulateCruise(s), s, dir);
   for (int with_sadcp = 1; with_sadcp >= 0; --with_sadcp) {
-    CruiseConfig c = readCruiseConfig(dir + "/cruise.yaml");
-    ASSERT_TRUE(fitsHeadsSeparately(c));
-    if (!with_sadcp) {
-      c.use_sadcp = false;
-      c.navigation = "ctd_header";
-    }
+    const CruiseConfig read = readCruiseConfig(dir + "/cruise.yaml");
+    ASSERT_TRUE(fitsHeadsSeparately(read));
+    const CruiseConfig c = with_sadcp ? read : withoutSadcp(read);
     const CruiseResult R = runQuiet(c);
     ASSERT_TRUE(R.dual_head);
     EXPECT_TRUE(R.dual_head_fit.converged) << R.dual_head_fit.termination;
@@ -336,11 +333,8 @@ TEST(WithoutSadcp, DualHeadCoverageOnSeedsOfTheirOwn) {
     const std::string dir = compasscal_test::tempFolder("dualcov");
     writeSimulatedCruiseRaw(simulateCruise(s), s, dir);
     for (int w = 0; w < 2; ++w) {
-      CruiseConfig c = readCruiseConfig(dir + "/cruise.yaml");
-      if (w == 1) {
-        c.use_sadcp = false;
-        c.navigation = "ctd_header";
-      }
+      const CruiseConfig read = readCruiseConfig(dir + "/cruise.yaml");
+      const CruiseConfig c = w == 1 ? withoutSadcp(read) : read;
       const CruiseResult R = runQuiet(c);
       for (const auto& st : R.stations) {
         if (!st.has_up_joint) continue;
@@ -365,9 +359,7 @@ TEST(WithoutSadcp, DualHeadCoverageOnSeedsOfTheirOwn) {
 TEST(WithoutSadcp, RealDualHeadCasts) {
   REQUIRE_SHARED();
   CruiseConfig with = readCruiseConfig(compasscal_test::sourceDir() + "/configs/ws1501.yaml");
-  CruiseConfig without = with;
-  without.use_sadcp = false;
-  without.navigation = "ctd_header";
+  const CruiseConfig without = withoutSadcp(with);
   const CruiseResult A = runQuiet(with), B = runQuiet(without);
   ASSERT_TRUE(A.dual_head && B.dual_head);
   ASSERT_EQ(A.stations.size(), 1u);

@@ -370,6 +370,17 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
 
 }  // namespace
 
+CruiseConfig withoutSadcp(CruiseConfig c) {
+  c.use_sadcp = false;
+  if (!c.simulate && c.navigation == "sadcp") {
+    if (c.ladcp_format != "pd0")
+      throw ConfigError(c.file + ": inputs.navigation: the navigation came from the SADCP; "
+                        "without it give navigation csv");
+    c.navigation = "ctd_header";
+  }
+  return c;
+}
+
 CruiseConfig readCruiseConfig(const std::string& path) {
   return parse(loadYamlFile(path), path, folderOf(path));
 }

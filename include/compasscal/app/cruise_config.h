@@ -77,6 +77,12 @@ struct CruiseConfig {
   int segmentOf(int station) const;
 };
 
+/// The same cruise without its shipboard ADCP (docs/design.md §9): SADCP
+/// off; navigation from the SADCP becomes the CTD header's position (raw
+/// route).  Throws ConfigError when the navigation came from the SADCP and
+/// there are no CTD files to take it from.
+CruiseConfig withoutSadcp(CruiseConfig config);
+
 /// Read and validate a cruise config.  Throws ConfigError naming the file
 /// and the key (unknown keys, wrong types, impossible values, overlapping or
 /// empty segments, missing input files).
