@@ -18,6 +18,7 @@ option(COMPASSCAL_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3.9 REQUIRED)  # summary.json, the batch index
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(NETCDFCXX REQUIRED IMPORTED_TARGET netcdf-cxx4)
 pkg_check_modules(NETCDFC REQUIRED IMPORTED_TARGET netcdf)
@@ -64,7 +65,7 @@ endif()
 file(GLOB COMPASSCAL_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_library(compasscal_app STATIC ${COMPASSCAL_APP_SOURCES})
 target_compile_options(compasscal_app PRIVATE ${COMPASSCAL_WARNINGS})
-target_link_libraries(compasscal_app PUBLIC ${COMPASSCAL_LIBS})
+target_link_libraries(compasscal_app PUBLIC ${COMPASSCAL_LIBS} PRIVATE nlohmann_json::nlohmann_json)
 set(COMPASSCAL_LIBS compasscal_app ${COMPASSCAL_LIBS})
 
 # ---- the command-line program

@@ -66,7 +66,6 @@ int main(int argc, char** argv) {
       // tridiagonal (default) or ceres: the covariance method of the joint fit
       if (const char* cov = std::getenv("COMPASSCAL_COVARIANCE")) c.joint.covariance = cov;
       RunOptions o;
-      o.progress = false;
       const CruiseResult R = runCruise(c, o);
       auto mag = [&](const std::string& seg, FitModel m) {
         for (const auto& r : R.table1)

@@ -50,7 +50,6 @@ TEST(EndToEnd, SignConventionByPhysics) {
       10, 7000, 3000, 21, 0.03,
       "drift: {mean_m_s: 0.5, sd_m_s: 0.1}\npackage: {spin_probability_fast: 0, fast_drift_m_s: 0.2}\n");
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   double right = 0, wrong = 0, orig = 0;
   int n = 0;
@@ -84,7 +83,6 @@ TEST(EndToEnd, Kn9710GridTable1) {
   c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710.yaml");
   c.segments = {{"TCM2-orig", 1, 74}, {"TCM2-repl", 75, 124}, {"KVH-second", 125, 160}};
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   ASSERT_EQ(R.stations.size(), 160u);
   EXPECT_EQ(R.skipped(), 0);
@@ -327,7 +325,6 @@ TEST(EndToEnd, JointCovarianceCoverage) {
     c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/" + name + ".yaml");
     c.scenario.seed = seed;
     RunOptions o;
-    o.progress = false;
     const CruiseResult R = runCruise(c, o);
     ASSERT_TRUE(std::isfinite(R.joint_coverage95));
     int m = 0;
@@ -350,7 +347,6 @@ TEST(EndToEnd, HardIronFitRecoversTheField) {
       "drift: {mean_m_s: 0.45, sd_m_s: 0.15, group_stations: [3, 6]}\n"
       "package: {spin_probability_fast: 0.1, fast_drift_m_s: 0.25}\n");
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   ASSERT_TRUE(R.hard_iron_done) << R.hard_iron_note;
   ASSERT_TRUE(R.hard_iron.converged) << R.hard_iron.termination;
@@ -381,7 +377,6 @@ TEST(EndToEnd, HeadingOscillationSharpensTheJointFit) {
   c.segments = {{"TCM2-orig", 1, 74}, {"TCM2-repl", 75, 124}, {"KVH-second", 125, 160}};
   c.hard_iron_enabled = false;
   RunOptions o;
-  o.progress = false;
   const CruiseResult without = runCruise(c, o);
   c.joint.heading_oscillation = true;
   const CruiseResult with = runCruise(c, o);

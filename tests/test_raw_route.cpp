@@ -18,7 +18,6 @@ CruiseResult runConfig(const std::string& path, const std::string& head = "") {
   CruiseConfig c = readCruiseConfig(path);
   if (!head.empty()) c.raw.head = head;
   RunOptions o;
-  o.progress = false;
   return runCruise(c, o);
 }
 const Table1Row& row(const CruiseResult& R, const std::string& seg, FitModel m) {

@@ -138,7 +138,6 @@ TEST(Ws1501, ConfigRunsEndToEnd) {
   REQUIRE_SHARED();
   CruiseConfig c = readCruiseConfig(compasscal_test::sourceDir() + "/configs/ws1501.yaml");
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   ASSERT_EQ(R.stations.size(), 1u);
   const StationResult& st = R.stations[0];

@@ -81,9 +81,22 @@ struct AbError {
   double rms_deg = 0;     ///< sqrt(mean((a - a_t)^2 + (b - b_t)^2)), deg
 };
 
+/// Progress of a stage: `done` of `total` items (stations) finished.
+struct RunProgress {
+  std::string stage;  ///< "simulate", "reduce", "read+reduce", "grid"
+  int done = 0;
+  int total = 0;
+};
+/// Called as stages advance (from one thread at a time); the library itself
+/// prints nothing.
+using ProgressCallback = std::function<void(const RunProgress&)>;
+
 struct RunOptions {
-  std::string truth_file;  ///< overrides the config's inputs.truth
-  bool progress = true;    ///< progress line on stderr
+  std::string truth_file;     ///< overrides the config's inputs.truth
+  ProgressCallback progress;  ///< none: silent
+  /// Threads loading and reducing stations (0: the hardware's, 1: serial);
+  /// results do not depend on it.
+  int threads = 0;
 };
 
 /// Everything a run produced.
@@ -92,7 +105,9 @@ struct CruiseResult {
   std::vector<StationResult> stations;
   std::vector<Table1Row> table1;
   std::vector<AbError> ab_errors;
-  std::map<std::string, double> timings_s;  ///< read, reduce, constant, grid, joint
+  /// Wall time per stage, s (read and reduce: summed over stations and
+  /// threads; load_reduce: their wall time).
+  std::map<std::string, double> timings_s;
   JointFitResult joint;                     ///< the joint fit's summary
   JointFitResult joint_constant;
   bool hard_iron_done = false;

@@ -1,7 +1,11 @@
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
+#include "compasscal/app/station_columns.h"
 #include "compasscal/atomic_file.h"
 #include "compasscal/cruise_run.h"
 #include "compasscal/tool_exports.h"
@@ -10,182 +14,102 @@ namespace compasscal {
 
 namespace {
 
-std::string num(double x, int prec = 4) {
-  if (!std::isfinite(x)) return "";
-  if (std::fabs(x) < 0.5 * std::pow(10.0, -prec)) x = 0.0;  // no "-0.000"
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", prec, x);
-  return b;
-}
-
-std::string jsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\t': o += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char b[8];
-          std::snprintf(b, sizeof b, "\\u%04x", c);
-          o += b;
-        } else {
-          o += c;
-        }
-    }
-  }
-  return o + "\"";
-}
-
-std::string jsonNumber(double x) {
-  if (!std::isfinite(x)) return "null";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.10g", x);
-  return b;
-}
-
-const int kModels[] = {int(FitModel::kOrig), int(FitModel::kConstant), int(FitModel::kGrid),
-                       int(FitModel::kJoint), int(FitModel::kHardIron), int(FitModel::kTruth)};
-const char* kModelShort[] = {"orig", "const", "grid", "joint", "hard_iron", "truth"};
-constexpr int kNumModels = 6;
-
 void writeStations(const CruiseResult& R, const std::string& path) {
   AtomicTextFile f(path);
-  auto& o = f.out();
-  o << "station,time,lat,lon,segment,declination_deg,H_nT,ensembles,max_depth_m,package_turns,"
-       "flow_past_package_ms";
-  for (int w : {0, 1, 2}) {
-    o << ',' << windowName(CastWindow(w)) << "_sadcp_u_cm_s," << windowName(CastWindow(w))
-      << "_sadcp_v_cm_s," << windowName(CastWindow(w)) << "_sigma_cm_s";
-    for (int mi = 0; mi < kNumModels; ++mi) {
-      if (kModels[mi] == int(FitModel::kTruth) && !R.has_truth) continue;
-      for (const char* comp : {"du", "dv", "mag"})
-        o << ',' << windowName(CastWindow(w)) << '_' << kModelShort[mi] << '_' << comp << "_cm_s";
-    }
-  }
-  o << ",const_deg,const_scan_deg,grid_a_deg,grid_b_deg,grid_station_a_deg,grid_station_b_deg,"
-       "grid_contrast_cm_s,joint_a_deg,joint_b_deg,joint_sa_deg,joint_sb_deg,joint_rho,"
-       "joint_amp_deg,joint_amp_sd_deg,joint_phase_deg,joint_phase_sd_deg,joint_const_deg,"
-       "joint_const_sd_deg,joint_note,hard_iron_bf_nT,hard_iron_br_nT,hard_iron_bf_sd_nT,"
-       "hard_iron_br_sd_nT,hard_iron_rho";
-  if (R.has_truth) o << ",truth_a_deg,truth_b_deg";
-  o << ",ctd_lag_s,ctd_lag_correlation,up_minus_down_heading_deg,up_minus_down_harmonic_deg,"
-       "osc_a_deg,osc_b_deg,osc_sa_deg,osc_sb_deg,osc_ensembles,skipped\n";
-  for (const auto& st : R.stations) {
-    const auto& red = st.reduction;
-    o << st.number << ',' << (red.t_start > 0 ? isoTime(red.t_start) : "") << ','
-      << num(st.skipped && red.t_start == 0 ? NAN : red.lat, 5) << ','
-      << num(st.skipped && red.t_start == 0 ? NAN : red.lon, 5) << ',' << st.segment << ','
-      << num(st.declination_deg, 3) << ',' << num(st.H_nT, 1) << ',' << red.ensembles_used << ',' << num(red.max_depth_m, 1)
-      << ',' << num(red.package_turns, 2) << ',' << num(red.flow_past_package_ms, 4);
-    for (int w : {0, 1, 2}) {
-      const bool ok = !st.skipped && red.cast_ok[w];
-      const VirtualCast& vc = red.cast[w];
-      o << ',' << (ok ? num(vc.sadcp.real() * 100, 3) : "") << ','
-        << (ok ? num(vc.sadcp.imag() * 100, 3) : "") << ','
-        << (ok ? num(vc.sadcp_sigma * 100, 3) : "");
-      for (int mi = 0; mi < kNumModels; ++mi) {
-        if (kModels[mi] == int(FitModel::kTruth) && !R.has_truth) continue;
-        const Complex d = st.misfit[kModels[mi]][w] * 100.0;
-        o << ',' << num(d.real(), 3) << ',' << num(d.imag(), 3) << ','
-          << num(std::isfinite(d.real()) ? std::abs(d) : NAN, 3);
-      }
-    }
-    const bool fit = !st.skipped;
-    o << ',' << (fit ? num(st.constant.c_deg, 3) : "") << ','
-      << (fit ? num(st.constant_scan.c_deg, 3) : "") << ',' << (fit ? num(st.grid_a_deg, 2) : "")
-      << ',' << (fit ? num(st.grid_b_deg, 2) : "") << ','
-      << (fit ? num(st.grid_station_a_deg, 2) : "") << ','
-      << (fit ? num(st.grid_station_b_deg, 2) : "") << ','
-      << (fit ? num(st.grid_contrast_ms * 100, 3) : "");
-    const bool j = st.in_joint;
-    const auto& J = st.joint;
-    for (double x : {J.a_deg, J.b_deg, J.sa_deg, J.sb_deg, J.rho, J.amp_deg, J.amp_sd_deg,
-                     J.phase_deg, J.phase_sd_deg, st.joint_constant.a_deg,
-                     st.joint_constant.sa_deg})
-      o << ',' << (j ? num(x, 3) : "");
-    std::string note = st.joint_note;
-    for (char& ch : note)
-      if (ch == ',' || ch == '\n') ch = ';';
-    o << ',' << note;
-    {
-      // the station's field: its own (random walk) or its segment's
-      const StationHardIronField g = stationHardIronField(R, st);
-      o << ',' << num(g.bf_nT, 1) << ',' << num(g.br_nT, 1) << ',' << num(g.bf_sd_nT, 1) << ','
-        << num(g.br_sd_nT, 1) << ',' << num(g.rho, 3);
-    }
-    if (R.has_truth)
-      o << ',' << (st.has_truth ? num(st.truth.a_deg, 3) : "") << ','
-        << (st.has_truth ? num(st.truth.b_deg, 3) : "");
-    o << ',' << (st.raw_loaded ? num(st.lag_s, 3) : "") << ','
-      << (st.raw_loaded ? num(st.lag_correlation, 4) : "") << ','
-      << (st.has_comparison ? num(st.comparison.mean_deg, 2) : "") << ','
-      << (st.has_comparison ? num(st.comparison.harmonic_amp_deg, 2) : "");
-    {
-      const HeadingOscillation& h = st.reduction.oscillation;
-      const double det = h.info[0] * h.info[2] - h.info[1] * h.info[1];
-      const bool ok = h.ok && det > 0;
-      o << ',' << (ok ? num(h.a_deg, 3) : "") << ',' << (ok ? num(h.b_deg, 3) : "") << ','
-        << (ok ? num(std::sqrt(h.info[2] / det), 3) : "") << ','
-        << (ok ? num(std::sqrt(h.info[0] / det), 3) : "") << ',' << h.ensembles;
-    }
-    std::string reason = st.skip_reason;
-    for (char& c : reason)
-      if (c == ',' || c == '\n') c = ';';
-    o << ',' << (st.skipped ? reason : "") << '\n';
-  }
+  writeCsv(f.out(), stationColumns(R), R.stations);
   f.commit();
+}
+
+/// Write a table to path (temporary file + rename).
+template <class Row, class Rows>
+void writeCsvFile(const std::string& path, const std::vector<Column<Row>>& columns, const Rows& rows) {
+  AtomicTextFile f(path);
+  writeCsv(f.out(), columns, rows);
+  f.commit();
+}
+
+/// A row of a per-station table with several rows per station: the station
+/// and the index of the row within it.
+struct StationItem {
+  const StationResult* st;
+  std::size_t i;
+};
+
+Column<StationItem> stationNumberColumn() {
+  return integerColumn<StationItem>("station", "station number",
+                                    [](const StationItem& r) { return r.st->number; });
 }
 
 /// LDEO_IX's compass comparison of dual-head casts: up minus down heading in
 /// 10-degree bins of the down heading, one row per station and bin.
 void writeCompassComparison(const CruiseResult& R, const std::string& path) {
-  AtomicTextFile f(path);
-  auto& o = f.out();
-  o << "station,down_heading_deg,pairs,up_minus_down_deg\n";
-  for (const auto& st : R.stations) {
-    if (!st.has_comparison) continue;
-    const CompassComparison& c = st.comparison;
-    for (std::size_t b = 0; b < c.bin_center_deg.size(); ++b)
-      o << st.number << ',' << num(c.bin_center_deg[b], 1) << ',' << c.count[b] << ','
-        << num(c.up_minus_down_deg[b], 3) << '\n';
-  }
-  f.commit();
+  std::vector<StationItem> rows;
+  for (const auto& st : R.stations)
+    if (st.has_comparison)
+      for (std::size_t b = 0; b < st.comparison.bin_center_deg.size(); ++b) rows.push_back({&st, b});
+  using C = Column<StationItem>;
+  const std::vector<C> columns = {
+      stationNumberColumn(),
+      realColumn<StationItem>("down_heading_deg", "degree", "centre of the down heading bin", 1,
+                              [](const StationItem& r) { return r.st->comparison.bin_center_deg[r.i]; }),
+      integerColumn<StationItem>("pairs", "ensemble pairs in the bin",
+                                 [](const StationItem& r) { return r.st->comparison.count[r.i]; }),
+      realColumn<StationItem>("up_minus_down_deg", "degree", "up minus down heading, circular mean", 3,
+                              [](const StationItem& r) { return r.st->comparison.up_minus_down_deg[r.i]; })};
+  writeCsvFile(path, columns, rows);
 }
 
-/// The corrections in the tools' conventions, and a heading -> deviation
-/// table (the correction C at every 10 deg of measured heading).
-void writeExports(const CruiseResult& R, const std::string& folder) {
-  {
-    AtomicTextFile f(folder + "/exports.csv");
-    auto& o = f.out();
-    o << "station,segment,model,c_deg,a_deg,b_deg,ldeo_hdg_offset_deg,ladcpproc_c,"
-         "codas_angle_0_deg,codas_angle_cos_H_deg,codas_angle_sin_H_deg\n";
-    for (const auto& st : R.stations) {
-      if (st.skipped) continue;
-      struct M { const char* name; double c, a, b; bool ok; };
-      const M models[] = {{"heading_independent", st.constant.c_deg, 0, 0, true},
-                          {"heading_dependent_grid", 0, st.grid_a_deg, st.grid_b_deg, true},
-                          {"heading_dependent_joint", 0, st.joint.a_deg, st.joint.b_deg, st.in_joint}};
-      for (const M& m : models) {
-        if (!m.ok) continue;
-        const ToolExports e = toolExports(m.c, m.a, m.b);
-        char lp[96];
-        std::snprintf(lp, sizeof lp, "\"-c %s,%s,%s\"", num(e.ladcpproc_offset_deg, 3).c_str(),
-                      num(e.ladcpproc_cos_deg, 3).c_str(), num(e.ladcpproc_sin_deg, 3).c_str());
-        o << st.number << ',' << st.segment << ',' << m.name << ',' << num(m.c, 3) << ','
-          << num(m.a, 3) << ',' << num(m.b, 3) << ',' << num(e.ldeo_hdg_offset_deg, 3) << ','
-          << lp << ',' << num(e.codas_angle_0_deg, 3) << ',' << num(e.codas_angle_cos_H_deg, 3)
-          << ',' << num(e.codas_angle_sin_H_deg, 3) << '\n';
-      }
-    }
-    f.commit();
+/// One model's correction of one station in the tools' conventions.
+struct ExportRow {
+  const StationResult* st;
+  const char* model;
+  double c_deg, a_deg, b_deg;
+  ToolExports e;
+};
+
+/// The corrections in the tools' conventions.
+void writeToolExports(const CruiseResult& R, const std::string& path) {
+  std::vector<ExportRow> rows;
+  for (const auto& st : R.stations) {
+    if (st.skipped) continue;
+    rows.push_back({&st, "heading_independent", st.constant.c_deg, 0, 0, {}});
+    rows.push_back({&st, "heading_dependent_grid", 0, st.grid_a_deg, st.grid_b_deg, {}});
+    if (st.in_joint) rows.push_back({&st, "heading_dependent_joint", 0, st.joint.a_deg, st.joint.b_deg, {}});
   }
-  AtomicTextFile f(folder + "/deviation_table.csv");
-  auto& o = f.out();
-  o << "station,segment,measured_heading_deg,joint_correction_deg,hard_iron_correction_deg\n";
+  for (ExportRow& r : rows) r.e = toolExports(r.c_deg, r.a_deg, r.b_deg);
+  using Row = ExportRow;
+  auto deg = [](const char* name, const char* long_name, double (*get)(const Row&)) {
+    return realColumn<Row>(name, "degree", long_name, 3, get);
+  };
+  const std::vector<Column<Row>> columns = {
+      integerColumn<Row>("station", "station number", [](const Row& r) { return r.st->number; }),
+      textColumn<Row>("segment", "compass segment", [](const Row& r) { return r.st->segment; }),
+      textColumn<Row>("model", "heading model", [](const Row& r) { return std::string(r.model); }),
+      deg("c_deg", "constant offset c", [](const Row& r) { return r.c_deg; }),
+      deg("a_deg", "cosine coefficient a", [](const Row& r) { return r.a_deg; }),
+      deg("b_deg", "sine coefficient b", [](const Row& r) { return r.b_deg; }),
+      deg("ldeo_hdg_offset_deg", "LDEO_IX p.hdg_offset", [](const Row& r) { return r.e.ldeo_hdg_offset_deg; }),
+      textColumn<Row>("ladcpproc_c", "ladcpproc -c option", [](const Row& r) {
+        const auto n = [](double x) { return formatNumberCell(ColumnKind::kReal, 3, x); };
+        return "-c " + n(r.e.ladcpproc_offset_deg) + "," + n(r.e.ladcpproc_cos_deg) + "," +
+               n(r.e.ladcpproc_sin_deg);
+      }),
+      deg("codas_angle_0_deg", "CODAS rotation angle, constant", [](const Row& r) { return r.e.codas_angle_0_deg; }),
+      deg("codas_angle_cos_H_deg", "CODAS rotation angle, cos(heading) term", [](const Row& r) { return r.e.codas_angle_cos_H_deg; }),
+      deg("codas_angle_sin_H_deg", "CODAS rotation angle, sin(heading) term", [](const Row& r) { return r.e.codas_angle_sin_H_deg; })};
+  writeCsvFile(path, columns, rows);
+}
+
+/// A heading -> deviation table: the correction C at every 10 deg of
+/// measured heading, of the joint sinusoid and of the hard-iron model.
+struct DeviationRow {
+  const StationResult* st;
+  double heading_deg;
+  double joint_deg, hard_iron_deg;
+};
+
+void writeDeviationTable(const CruiseResult& R, const std::string& path) {
+  std::vector<DeviationRow> rows;
   for (const auto& st : R.stations) {
     if (!st.in_joint) continue;
     const HeadingModel j = HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg);
@@ -193,170 +117,229 @@ void writeExports(const CruiseResult& R, const std::string& folder) {
     const bool has_h = stationHardIronModel(R, st, &h);
     for (int k = 0; k < 36; ++k) {
       const double th = 10.0 * k;
-      o << st.number << ',' << st.segment << ',' << th << ',' << num(j.correction(th), 3) << ','
-        << (has_h ? num(h.correction(th), 3) : "") << '\n';
+      rows.push_back({&st, th, j.correction(th), has_h ? h.correction(th) : NAN});
     }
   }
-  f.commit();
+  using Row = DeviationRow;
+  const std::vector<Column<Row>> columns = {
+      integerColumn<Row>("station", "station number", [](const Row& r) { return r.st->number; }),
+      textColumn<Row>("segment", "compass segment", [](const Row& r) { return r.st->segment; }),
+      integerColumn<Row>("measured_heading_deg", "measured heading (degree)", [](const Row& r) { return r.heading_deg; }),
+      realColumn<Row>("joint_correction_deg", "degree", "joint sinusoid correction C", 3,
+                      [](const Row& r) { return r.joint_deg; }),
+      realColumn<Row>("hard_iron_correction_deg", "degree", "hard-iron correction C", 3,
+                      [](const Row& r) { return r.hard_iron_deg; })};
+  writeCsvFile(path, columns, rows);
 }
 
 /// Heading statistics of every head of every station.
 void writeHeads(const CruiseResult& R, const std::string& path) {
-  AtomicTextFile f(path);
-  auto& o = f.out();
-  o << "station,head,ensembles,net_turns,total_turns,heading_coverage\n";
+  std::vector<StationItem> rows;
   for (const auto& st : R.stations)
-    for (const auto& h : st.heads)
-      o << st.number << ',' << h.head << ',' << h.ensembles << ',' << num(h.net_turns, 2) << ','
-        << num(h.total_turns, 2) << ',' << num(h.coverage, 3) << '\n';
-  f.commit();
+    for (std::size_t h = 0; h < st.heads.size(); ++h) rows.push_back({&st, h});
+  using Row = StationItem;
+  auto head = [](const Row& r) -> const HeadStatistics& { return r.st->heads[r.i]; };
+  const std::vector<Column<Row>> columns = {
+      stationNumberColumn(),
+      textColumn<Row>("head", "head (down or up looking)", [head](const Row& r) { return head(r).head; }),
+      integerColumn<Row>("ensembles", "ensembles with a heading", [head](const Row& r) { return head(r).ensembles; }),
+      realColumn<Row>("net_turns", "1", "net rotation of the measured heading, turns", 2,
+                      [head](const Row& r) { return head(r).net_turns; }),
+      realColumn<Row>("total_turns", "1", "total rotation of the measured heading, turns", 2,
+                      [head](const Row& r) { return head(r).total_turns; }),
+      realColumn<Row>("heading_coverage", "1", "fraction of 10-degree heading bins sampled", 3,
+                      [head](const Row& r) { return head(r).coverage; })};
+  writeCsvFile(path, columns, rows);
 }
 
 void writeTable1(const CruiseResult& R, const std::string& path) {
-  AtomicTextFile f(path);
-  auto& o = f.out();
-  o << "segment,cast,model,n,mean_u,mean_v,mean_mag,rms_u,rms_v\n";
-  for (const auto& r : R.table1)
-    o << r.segment << ',' << windowName(r.cast) << ',' << modelName(r.model) << ',' << r.n << ','
-      << num(r.mean_u, 3) << ',' << num(r.mean_v, 3) << ',' << num(r.mean_mag, 3) << ','
-      << num(r.rms_u, 3) << ',' << num(r.rms_v, 3) << '\n';
-  f.commit();
+  using Row = Table1Row;
+  auto cm = [](const char* name, const char* long_name, double (*get)(const Row&)) {
+    return realColumn<Row>(name, "cm s-1", long_name, 3, get);
+  };
+  const std::vector<Column<Row>> columns = {
+      textColumn<Row>("segment", "compass segment", [](const Row& r) { return r.segment; }),
+      textColumn<Row>("cast", "virtual cast", [](const Row& r) { return std::string(windowName(r.cast)); }),
+      textColumn<Row>("model", "heading model", [](const Row& r) { return std::string(modelName(r.model)); }),
+      integerColumn<Row>("n", "stations", [](const Row& r) { return r.n; }),
+      cm("mean_u", "mean eastward LADCP - SADCP", [](const Row& r) { return r.mean_u; }),
+      cm("mean_v", "mean northward LADCP - SADCP", [](const Row& r) { return r.mean_v; }),
+      cm("mean_mag", "mean magnitude of LADCP - SADCP", [](const Row& r) { return r.mean_mag; }),
+      cm("rms_u", "rms eastward LADCP - SADCP", [](const Row& r) { return r.rms_u; }),
+      cm("rms_v", "rms northward LADCP - SADCP", [](const Row& r) { return r.rms_v; })};
+  writeCsvFile(path, columns, R.table1);
+}
+
+using Json = nlohmann::ordered_json;
+
+/// A number as summary.json has always carried it: 10 significant digits,
+/// null when not finite.
+Json jsonNumber(double x) {
+  if (!std::isfinite(x)) return nullptr;
+  char b[64];
+  std::snprintf(b, sizeof b, "%.10g", x);
+  return std::strtod(b, nullptr);
+}
+
+Json inputsJson(const CruiseResult& R) {
+  const CruiseConfig& c = R.config;
+  Json j;
+  if (c.simulate) {
+    j["simulate"] = c.scenario.name;
+    j["seed"] = c.scenario.seed;
+  } else {
+    j["ladcp"] = c.ladcp_pattern;
+    j["ladcp_files"] = c.ladcp_files.size();
+    j["sadcp"] = c.sadcp_file;
+  }
+  j["navigation"] = c.navigation;
+  j["truth"] = R.has_truth ? "yes" : "no";
+  return j;
+}
+
+Json settingsJson(const CruiseConfig& c) {
+  const ReductionSettings& r = c.reduction;
+  Json j;
+  j["down_minutes"] = jsonNumber(r.down_window_s / 60);
+  j["up_minutes"] = jsonNumber(r.up_window_s / 60);
+  j["sadcp_layer_m"] = {jsonNumber(r.layer_top_m), jsonNumber(r.layer_bottom_m)};
+  j["sadcp_sigma_floor_m_s"] = jsonNumber(r.sadcp_sigma_floor);
+  j["depth_cell_m"] = jsonNumber(r.depth_cell_m);
+  j["reference_bins"] = {r.reference_bin_first, r.reference_bin_last};
+  j["fit"] = Json::array();
+  for (CastWindow w : c.fit_casts) j["fit"].push_back(windowName(w));
+  j["grid"] = {{"step_deg", jsonNumber(c.grid.step_deg)},
+               {"range_deg", jsonNumber(c.grid.range_deg)},
+               {"running_mean", c.grid.running_mean}};
+  j["constant_scan_step_deg"] = jsonNumber(c.constant.scan_step_deg);
+  return j;
+}
+
+Json segmentsJson(const CruiseConfig& c) {
+  Json j = Json::array();
+  for (const SegmentSpec& s : c.segments)
+    j.push_back({{"name", s.name}, {"stations", {s.first_station, s.last_station}}});
+  return j;
+}
+
+Json skippedJson(const CruiseResult& R) {
+  Json j = Json::array();
+  for (const auto& st : R.stations)
+    if (st.skipped)
+      j.push_back({{"station", st.number}, {"source", st.source}, {"reason", st.skip_reason}});
+  return j;
+}
+
+Json abErrorsJson(const CruiseResult& R) {
+  Json j = Json::array();
+  for (const AbError& e : R.ab_errors)
+    j.push_back({{"segment", e.segment}, {"estimator", e.estimator}, {"n", e.n},
+                 {"rms_deg", jsonNumber(e.rms_deg)}});
+  return j;
+}
+
+Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model) {
+  const JointFitSettings& js = c.joint;
+  Json j;
+  j["model"] = model;
+  j["loss"] = js.loss;
+  j["loss_scale_cm_s"] = jsonNumber(js.loss_scale_cm_s);
+  j["q_deg"] = jsonNumber(J.q_deg);
+  j["q_mode"] = js.auto_q ? "auto (generalized cross-validation)" : "fixed";
+  j["step"] = js.per_station ? "per station" : "per sqrt(day)";
+  j["zero_prior_deg"] = jsonNumber(js.zero_prior_deg);
+  j["start"] = js.start_from_grid ? "grid" : "zero";
+  j["noise_scale"] = jsonNumber(J.noise_scale);
+  j["effective_parameters"] = jsonNumber(J.effective_parameters);
+  j["data_residuals"] = J.data_residuals;
+  j["ceres"] = {{"converged", J.converged}, {"termination", J.termination},
+                {"iterations", J.iterations}, {"initial_cost", jsonNumber(J.initial_cost)},
+                {"final_cost", jsonNumber(J.final_cost)}};
+  j["q_curve"] = Json::array();
+  for (std::size_t i = 0; i < J.q_curve_deg.size(); ++i)
+    j["q_curve"].push_back({{"q_deg", jsonNumber(J.q_curve_deg[i])}, {"gcv", jsonNumber(J.gcv_curve[i])}});
+  j["covariance_method"] = J.covariance_method;
+  j["seconds"] = jsonNumber(J.seconds);
+  j["seconds_solve"] = jsonNumber(J.seconds_solve);
+  j["seconds_covariance"] = jsonNumber(J.seconds_covariance);
+  return j;
+}
+
+/// The walk's drift per segment: a steady change of the field, nT per day
+/// (with model.joint.step: station the walk and its drift count per station).
+Json walkDriftJson(const CruiseResult& R) {
+  const CruiseConfig& c = R.config;
+  Json j = Json::array();
+  for (const JointDrift& d : R.hard_iron_walk.drift)
+    j.push_back({{"segment", c.segments.empty() ? std::string("all") : c.segments[d.segment].name},
+                 {"bf_nT_per_day", jsonNumber(d.value[0])},
+                 {"br_nT_per_day", jsonNumber(d.value[1])},
+                 {"bf_sd_nT_per_day", jsonNumber(d.sd[0])},
+                 {"br_sd_nT_per_day", jsonNumber(d.sd[1])},
+                 {"rho", jsonNumber(d.rho)}});
+  return j;
+}
+
+Json hardIronJson(const CruiseResult& R) {
+  const CruiseConfig& c = R.config;
+  Json j;
+  j["done"] = R.hard_iron_done;
+  j["note"] = R.hard_iron_note;
+  j["converged"] = R.hard_iron.converged;
+  j["termination"] = R.hard_iron.termination;
+  j["noise_scale"] = jsonNumber(R.hard_iron.noise_scale);
+  j["walk_nT_per_sqrt_day"] = jsonNumber(R.hard_iron_walk.q_deg);
+  j["walk_mode"] = c.hard_iron.walk_auto ? "auto (generalized cross-validation)" : "fixed";
+  j["walk_curve"] = Json::array();
+  for (std::size_t i = 0; i < R.hard_iron_walk.q_curve_deg.size(); ++i)
+    j["walk_curve"].push_back({{"walk_nT", jsonNumber(R.hard_iron_walk.q_curve_deg[i])},
+                               {"gcv", jsonNumber(R.hard_iron_walk.gcv_curve[i])}});
+  j["drift_prior_nT_per_day"] = jsonNumber(c.hard_iron.drift_nT_per_day);
+  j["walk_time_step"] = c.joint.per_station ? "station" : "day";
+  j["walk_drift"] = walkDriftJson(R);
+  j["segments"] = Json::array();
+  for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
+    const HardIronSegmentFit& h = R.hard_iron.segment[g];
+    j["segments"].push_back({{"segment", c.segments.empty() ? std::string("all") : c.segments[g].name},
+                             {"stations", h.stations}, {"bf_nT", jsonNumber(h.bf_nT)},
+                             {"br_nT", jsonNumber(h.br_nT)}, {"bf_sd_nT", jsonNumber(h.sbf_nT)},
+                             {"br_sd_nT", jsonNumber(h.sbr_nT)}, {"rho", jsonNumber(h.rho)},
+                             {"note", h.note}});
+  }
+  return j;
+}
+
+Json summaryJson(const CruiseResult& R) {
+  const CruiseConfig& c = R.config;
+  Json j;
+  j["software"] = "compasscal " COMPASSCAL_VERSION;
+  j["cruise"] = c.cruise;
+  j["config"] = c.file;
+  j["inputs"] = inputsJson(R);
+  j["declination"] = c.declination_from_model ? "model " + c.magnetic_model
+                                              : "fixed " + formatNumberCell(ColumnKind::kReal, 3, c.declination_deg) + " deg";
+  j["settings"] = settingsJson(c);
+  j["segments"] = segmentsJson(c);
+  j["counts"] = {{"stations", R.stations.size()}, {"used", R.stations.size() - R.skipped()},
+                 {"skipped", R.skipped()}};
+  j["skipped"] = skippedJson(R);
+  j["ab_rms_error_deg"] = abErrorsJson(R);
+  j["hard_iron"] = hardIronJson(R);
+  if (c.joint_enabled) {
+    j["joint"] = jointJson(c, R.joint, "sinusoid");
+    j["joint_constant"] = jointJson(c, R.joint_constant, "constant");
+    j["joint_coverage95"] = jsonNumber(R.joint_coverage95);
+    j["hard_iron_coverage95"] = jsonNumber(R.hard_iron_coverage95);
+  }
+  j["warnings"] = R.warnings;
+  j["timings_s"] = Json::object();
+  for (const auto& kv : R.timings_s) j["timings_s"][kv.first] = jsonNumber(kv.second);
+  return j;
 }
 
 void writeSummary(const CruiseResult& R, const std::string& path) {
-  const CruiseConfig& c = R.config;
   AtomicTextFile f(path);
-  auto& o = f.out();
-  o << "{\n";
-  o << "  \"software\": " << jsonString("compasscal " COMPASSCAL_VERSION) << ",\n";
-  o << "  \"cruise\": " << jsonString(c.cruise) << ",\n";
-  o << "  \"config\": " << jsonString(c.file) << ",\n";
-  o << "  \"inputs\": {";
-  if (c.simulate) {
-    o << "\"simulate\": " << jsonString(c.scenario.name) << ", \"seed\": " << c.scenario.seed;
-  } else {
-    o << "\"ladcp\": " << jsonString(c.ladcp_pattern) << ", \"ladcp_files\": "
-      << c.ladcp_files.size() << ", \"sadcp\": " << jsonString(c.sadcp_file);
-  }
-  o << ", \"navigation\": " << jsonString(c.navigation) << ", \"truth\": "
-    << jsonString(R.has_truth ? "yes" : "no") << "},\n";
-  o << "  \"declination\": "
-    << jsonString(c.declination_from_model ? "model " + c.magnetic_model
-                                           : "fixed " + num(c.declination_deg, 3) + " deg")
-    << ",\n";
-  const ReductionSettings& r = c.reduction;
-  o << "  \"settings\": {\"down_minutes\": " << jsonNumber(r.down_window_s / 60)
-    << ", \"up_minutes\": " << jsonNumber(r.up_window_s / 60) << ", \"sadcp_layer_m\": ["
-    << jsonNumber(r.layer_top_m) << ", " << jsonNumber(r.layer_bottom_m)
-    << "], \"sadcp_sigma_floor_m_s\": " << jsonNumber(r.sadcp_sigma_floor)
-    << ", \"depth_cell_m\": " << jsonNumber(r.depth_cell_m) << ", \"reference_bins\": ["
-    << r.reference_bin_first << ", " << r.reference_bin_last << "], \"fit\": [";
-  for (std::size_t i = 0; i < c.fit_casts.size(); ++i)
-    o << (i ? ", " : "") << jsonString(windowName(c.fit_casts[i]));
-  o << "], \"grid\": {\"step_deg\": " << jsonNumber(c.grid.step_deg)
-    << ", \"range_deg\": " << jsonNumber(c.grid.range_deg)
-    << ", \"running_mean\": " << c.grid.running_mean << "}, \"constant_scan_step_deg\": "
-    << jsonNumber(c.constant.scan_step_deg) << "},\n";
-  o << "  \"segments\": [";
-  for (std::size_t i = 0; i < c.segments.size(); ++i)
-    o << (i ? ", " : "") << "{\"name\": " << jsonString(c.segments[i].name)
-      << ", \"stations\": [" << c.segments[i].first_station << ", "
-      << c.segments[i].last_station << "]}";
-  o << "],\n";
-  o << "  \"counts\": {\"stations\": " << R.stations.size() << ", \"used\": "
-    << R.stations.size() - R.skipped() << ", \"skipped\": " << R.skipped() << "},\n";
-  o << "  \"skipped\": [";
-  bool first = true;
-  for (const auto& st : R.stations)
-    if (st.skipped) {
-      o << (first ? "" : ", ") << "{\"station\": " << st.number << ", \"source\": "
-        << jsonString(st.source) << ", \"reason\": " << jsonString(st.skip_reason) << "}";
-      first = false;
-    }
-  o << "],\n";
-  o << "  \"ab_rms_error_deg\": [";
-  for (std::size_t i = 0; i < R.ab_errors.size(); ++i)
-    o << (i ? ", " : "") << "{\"segment\": " << jsonString(R.ab_errors[i].segment)
-      << ", \"estimator\": " << jsonString(R.ab_errors[i].estimator) << ", \"n\": "
-      << R.ab_errors[i].n << ", \"rms_deg\": " << jsonNumber(R.ab_errors[i].rms_deg) << "}";
-  o << "],\n";
-  auto jointJson = [&](const char* key, const JointFitResult& J, const char* model) {
-    const JointFitSettings& js = c.joint;
-    o << "  \"" << key << "\": {\"model\": " << jsonString(model) << ", \"loss\": "
-      << jsonString(js.loss) << ", \"loss_scale_cm_s\": " << jsonNumber(js.loss_scale_cm_s)
-      << ", \"q_deg\": " << jsonNumber(J.q_deg) << ", \"q_mode\": "
-      << jsonString(js.auto_q ? "auto (generalized cross-validation)" : "fixed")
-      << ", \"step\": " << jsonString(js.per_station ? "per station" : "per sqrt(day)")
-      << ", \"zero_prior_deg\": " << jsonNumber(js.zero_prior_deg) << ", \"start\": "
-      << jsonString(js.start_from_grid ? "grid" : "zero") << ", \"noise_scale\": "
-      << jsonNumber(J.noise_scale) << ", \"effective_parameters\": "
-      << jsonNumber(J.effective_parameters) << ", \"data_residuals\": " << J.data_residuals
-      << ", \"ceres\": {\"converged\": " << (J.converged ? "true" : "false")
-      << ", \"termination\": " << jsonString(J.termination) << ", \"iterations\": "
-      << J.iterations << ", \"initial_cost\": " << jsonNumber(J.initial_cost)
-      << ", \"final_cost\": " << jsonNumber(J.final_cost) << "}, \"q_curve\": [";
-    for (std::size_t i = 0; i < J.q_curve_deg.size(); ++i)
-      o << (i ? ", " : "") << "{\"q_deg\": " << jsonNumber(J.q_curve_deg[i])
-        << ", \"gcv\": " << jsonNumber(J.gcv_curve[i]) << "}";
-    o << "], \"covariance_method\": " << jsonString(J.covariance_method)
-      << ", \"seconds\": " << jsonNumber(J.seconds) << ", \"seconds_solve\": "
-      << jsonNumber(J.seconds_solve) << ", \"seconds_covariance\": "
-      << jsonNumber(J.seconds_covariance) << "},\n";
-  };
-  o << "  \"hard_iron\": {\"done\": " << (R.hard_iron_done ? "true" : "false")
-    << ", \"note\": " << jsonString(R.hard_iron_note) << ", \"converged\": "
-    << (R.hard_iron.converged ? "true" : "false") << ", \"termination\": "
-    << jsonString(R.hard_iron.termination) << ", \"noise_scale\": "
-    << jsonNumber(R.hard_iron.noise_scale) << ", \"walk_nT_per_sqrt_day\": "
-    << jsonNumber(R.hard_iron_walk.q_deg) << ", \"walk_mode\": "
-    << jsonString(c.hard_iron.walk_auto ? "auto (generalized cross-validation)" : "fixed")
-    << ", \"walk_curve\": [";
-  for (std::size_t i = 0; i < R.hard_iron_walk.q_curve_deg.size(); ++i)
-    o << (i ? ", " : "") << "{\"walk_nT\": " << jsonNumber(R.hard_iron_walk.q_curve_deg[i])
-      << ", \"gcv\": " << jsonNumber(R.hard_iron_walk.gcv_curve[i]) << "}";
-  // the walk's drift per segment: a steady change of the field, nT per day
-  // (with model.joint.step: station the walk and its drift count per station)
-  o << "], \"drift_prior_nT_per_day\": " << jsonNumber(c.hard_iron.drift_nT_per_day)
-    << ", \"walk_time_step\": " << jsonString(c.joint.per_station ? "station" : "day")
-    << ", \"walk_drift\": [";
-  for (std::size_t i = 0; i < R.hard_iron_walk.drift.size(); ++i) {
-    const JointDrift& d = R.hard_iron_walk.drift[i];
-    o << (i ? ", " : "") << "{\"segment\": "
-      << jsonString(c.segments.empty() ? std::string("all") : c.segments[d.segment].name)
-      << ", \"bf_nT_per_day\": " << jsonNumber(d.value[0])
-      << ", \"br_nT_per_day\": " << jsonNumber(d.value[1])
-      << ", \"bf_sd_nT_per_day\": " << jsonNumber(d.sd[0])
-      << ", \"br_sd_nT_per_day\": " << jsonNumber(d.sd[1]) << ", \"rho\": " << jsonNumber(d.rho)
-      << "}";
-  }
-  o << "], \"segments\": [";
-  for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
-    const auto& h = R.hard_iron.segment[g];
-    o << (g ? ", " : "") << "{\"segment\": "
-      << jsonString(c.segments.empty() ? std::string("all") : c.segments[g].name)
-      << ", \"stations\": " << h.stations << ", \"bf_nT\": " << jsonNumber(h.bf_nT)
-      << ", \"br_nT\": " << jsonNumber(h.br_nT) << ", \"bf_sd_nT\": " << jsonNumber(h.sbf_nT)
-      << ", \"br_sd_nT\": " << jsonNumber(h.sbr_nT) << ", \"rho\": " << jsonNumber(h.rho)
-      << ", \"note\": " << jsonString(h.note) << "}";
-  }
-  o << "]},\n";
-  if (c.joint_enabled) {
-    jointJson("joint", R.joint, "sinusoid");
-    jointJson("joint_constant", R.joint_constant, "constant");
-    o << "  \"joint_coverage95\": " << jsonNumber(R.joint_coverage95) << ",\n";
-    o << "  \"hard_iron_coverage95\": " << jsonNumber(R.hard_iron_coverage95) << ",\n";
-  }
-  o << "  \"warnings\": [";
-  for (std::size_t i = 0; i < R.warnings.size(); ++i)
-    o << (i ? ", " : "") << jsonString(R.warnings[i]);
-  o << "],\n";
-  o << "  \"timings_s\": {";
-  first = true;
-  for (const auto& kv : R.timings_s) {
-    o << (first ? "" : ", ") << jsonString(kv.first) << ": " << jsonNumber(kv.second);
-    first = false;
-  }
-  o << "}\n}\n";
+  f.out() << summaryJson(R).dump(2) << '\n';
   f.commit();
 }
 
@@ -374,7 +357,8 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
   }
   if (raw) writeHeads(R, folder + "/heads.csv");
   if (dual) writeCompassComparison(R, folder + "/compass_comparison.csv");
-  writeExports(R, folder);
+  writeToolExports(R, folder + "/exports.csv");
+  writeDeviationTable(R, folder + "/deviation_table.csv");
   if (R.config.joint_enabled) writeCorrectedNetcdf(R, folder + "/corrected.nc");
 }
 

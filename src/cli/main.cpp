@@ -6,6 +6,8 @@
 //
 // Exit codes: 0 success, 1 failure while working, 2 bad config or arguments,
 // 3 outputs written but the joint fit did not converge.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
@@ -22,13 +24,39 @@ using namespace compasscal;
 
 namespace {
 
+/// The run's progress on stderr: rewritten in place on a terminal, every 25%
+/// of a stage as separate lines otherwise.
+class ProgressPrinter {
+ public:
+  void operator()(const RunProgress& p) {
+    if (p.total <= 0) return;
+    const int pct = 100 * p.done / p.total;
+    if (p.stage != stage_) {
+      stage_ = p.stage;
+      last_ = -1;
+    }
+    if (tty_) {
+      std::fprintf(stderr, "\r%s: %d/%d stations (%d%%)", p.stage.c_str(), p.done, p.total, pct);
+      if (p.done == p.total) std::fprintf(stderr, "\n");
+    } else if (pct / 25 != last_ / 25 || p.done == p.total) {
+      std::fprintf(stderr, "%s: %d/%d stations (%d%%)\n", p.stage.c_str(), p.done, p.total, pct);
+    }
+    last_ = pct;
+  }
+
+ private:
+  std::string stage_;
+  int last_ = -1;
+  bool tty_ = ::isatty(2);
+};
+
 int cmdRun(const std::string& config_path, const std::string& out, const std::string& truth,
            bool quiet) {
   CruiseConfig config = readCruiseConfig(config_path);
   if (!out.empty()) config.output_folder = out;
   RunOptions opt;
   opt.truth_file = truth;
-  opt.progress = !quiet;
+  if (!quiet) opt.progress = ProgressPrinter();
   CruiseResult R = runCruise(config, opt);
   writeRunOutputs(R, config.output_folder);
   std::cout << "cruise " << config.cruise << ": " << R.stations.size() << " stations, "

@@ -1,0 +1,219 @@
+#include "compasscal/app/station_columns.h"
+
+#include <cmath>
+#include <functional>
+#include <string>
+
+namespace compasscal {
+
+namespace {
+
+using Getter = std::function<double(const StationResult&)>;
+
+StationColumn real(std::string name, std::string units, std::string long_name, int decimals,
+                   Getter get) {
+  return realColumn<StationResult>(std::move(name), std::move(units), std::move(long_name),
+                                   decimals, std::move(get));
+}
+
+StationColumn integer(std::string name, std::string long_name, Getter get) {
+  return integerColumn<StationResult>(std::move(name), std::move(long_name), std::move(get));
+}
+
+StationColumn text(std::string name, std::string long_name,
+                   std::function<std::string(const StationResult&)> get) {
+  return textColumn<StationResult>(std::move(name), std::move(long_name), std::move(get));
+}
+
+/// value where the station was fitted (not skipped), else NaN
+Getter ifFitted(std::function<double(const StationResult&)> get) {
+  return [get](const StationResult& s) { return s.skipped ? NAN : get(s); };
+}
+
+/// value where the station entered the joint fit, else NaN
+Getter ifJoint(std::function<double(const StationResult&)> get) {
+  return [get](const StationResult& s) { return s.in_joint ? get(s) : NAN; };
+}
+
+void addPositionColumns(std::vector<StationColumn>* t) {
+  t->push_back(integer("station", "station number", [](const StationResult& s) { return s.number; }));
+  StationColumn time = real("time", "seconds since 1970-01-01 00:00:00 UTC", "cast start (UTC)", 0,
+                            [](const StationResult& s) { return s.reduction.t_start; });
+  time.kind = ColumnKind::kTime;
+  t->push_back(time);
+  // a station skipped before its reduction has no position
+  auto unplaced = [](const StationResult& s) { return s.skipped && s.reduction.t_start == 0; };
+  t->push_back(real("lat", "degrees_north", "ship latitude at the cast start", 5,
+                    [unplaced](const StationResult& s) { return unplaced(s) ? NAN : s.reduction.lat; }));
+  t->push_back(real("lon", "degrees_east", "ship longitude at the cast start", 5,
+                    [unplaced](const StationResult& s) { return unplaced(s) ? NAN : s.reduction.lon; }));
+  t->push_back(text("segment", "compass segment", [](const StationResult& s) { return s.segment; }));
+  t->push_back(real("declination_deg", "degree", "magnetic declination applied (east positive)", 3,
+                    [](const StationResult& s) { return s.declination_deg; }));
+  t->push_back(real("H_nT", "nT", "horizontal intensity of the Earth's field at the cast start", 1,
+                    [](const StationResult& s) { return s.H_nT; }));
+  t->push_back(integer("ensembles", "ensembles used by the reduction",
+                       [](const StationResult& s) { return s.reduction.ensembles_used; }));
+  t->push_back(real("max_depth_m", "m", "deepest package depth", 1,
+                    [](const StationResult& s) { return s.reduction.max_depth_m; }));
+  t->push_back(real("package_turns", "1", "net turns of the measured heading", 2,
+                    [](const StationResult& s) { return s.reduction.package_turns; }));
+  t->push_back(real("flow_past_package_ms", "m s-1", "mean speed of the flow past the package", 4,
+                    [](const StationResult& s) { return s.reduction.flow_past_package_ms; }));
+}
+
+/// The models whose misfits stations.csv carries, with their short names.
+struct MisfitModel {
+  FitModel model;
+  const char* short_name;
+};
+const MisfitModel kMisfitModels[] = {{FitModel::kOrig, "orig"},      {FitModel::kConstant, "const"},
+                                     {FitModel::kGrid, "grid"},      {FitModel::kJoint, "joint"},
+                                     {FitModel::kHardIron, "hard_iron"}, {FitModel::kTruth, "truth"}};
+
+void addVirtualCastColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
+  for (int w : {0, 1, 2}) {
+    const std::string win = windowName(CastWindow(w));
+    auto usable = [w](const StationResult& s) { return !s.skipped && s.reduction.cast_ok[w]; };
+    auto sadcp = [w, usable](std::function<double(const VirtualCast&)> get) -> Getter {
+      return [w, usable, get](const StationResult& s) {
+        return usable(s) ? get(s.reduction.cast[w]) : NAN;
+      };
+    };
+    t->push_back(real(win + "_sadcp_u_cm_s", "cm s-1", "SADCP eastward velocity, " + win + " cast", 3,
+                      sadcp([](const VirtualCast& v) { return 100 * v.sadcp.real(); })));
+    t->push_back(real(win + "_sadcp_v_cm_s", "cm s-1", "SADCP northward velocity, " + win + " cast", 3,
+                      sadcp([](const VirtualCast& v) { return 100 * v.sadcp.imag(); })));
+    t->push_back(real(win + "_sigma_cm_s", "cm s-1", "SADCP velocity uncertainty, " + win + " cast", 3,
+                      sadcp([](const VirtualCast& v) { return 100 * v.sadcp_sigma; })));
+    for (const MisfitModel& m : kMisfitModels) {
+      if (m.model == FitModel::kTruth && !R.has_truth) continue;
+      const int mi = static_cast<int>(m.model);
+      const std::string pre = win + "_" + m.short_name + "_";
+      const std::string what = std::string("LADCP - SADCP, ") + modelName(m.model) + ", " + win + " cast";
+      t->push_back(real(pre + "du_cm_s", "cm s-1", "eastward " + what, 3,
+                        [mi, w](const StationResult& s) { return 100 * s.misfit[mi][w].real(); }));
+      t->push_back(real(pre + "dv_cm_s", "cm s-1", "northward " + what, 3,
+                        [mi, w](const StationResult& s) { return 100 * s.misfit[mi][w].imag(); }));
+      t->push_back(real(pre + "mag_cm_s", "cm s-1", "magnitude of " + what, 3,
+                        [mi, w](const StationResult& s) {
+                          const Complex d = s.misfit[mi][w] * 100.0;
+                          return std::isfinite(d.real()) ? std::abs(d) : NAN;
+                        }));
+    }
+  }
+}
+
+void addStationFitColumns(std::vector<StationColumn>* t) {
+  t->push_back(real("const_deg", "degree", "heading-independent offset, least squares", 3,
+                    ifFitted([](const StationResult& s) { return s.constant.c_deg; })));
+  t->push_back(real("const_scan_deg", "degree", "heading-independent offset, scan", 3,
+                    ifFitted([](const StationResult& s) { return s.constant_scan.c_deg; })));
+  t->push_back(real("grid_a_deg", "degree", "grid search cosine coefficient a (running mean)", 2,
+                    ifFitted([](const StationResult& s) { return s.grid_a_deg; })));
+  t->push_back(real("grid_b_deg", "degree", "grid search sine coefficient b (running mean)", 2,
+                    ifFitted([](const StationResult& s) { return s.grid_b_deg; })));
+  t->push_back(real("grid_station_a_deg", "degree", "grid search a of the station's own grid", 2,
+                    ifFitted([](const StationResult& s) { return s.grid_station_a_deg; })));
+  t->push_back(real("grid_station_b_deg", "degree", "grid search b of the station's own grid", 2,
+                    ifFitted([](const StationResult& s) { return s.grid_station_b_deg; })));
+  t->push_back(real("grid_contrast_cm_s", "cm s-1", "contrast of the station's error grid", 3,
+                    ifFitted([](const StationResult& s) { return 100 * s.grid_contrast_ms; })));
+}
+
+void addJointColumns(std::vector<StationColumn>* t) {
+  struct J {
+    const char* name;
+    const char* units;
+    const char* long_name;
+    double (*get)(const StationResult&);
+  };
+  const J joint[] = {
+      {"joint_a_deg", "degree", "joint fit cosine coefficient a", [](const StationResult& s) { return s.joint.a_deg; }},
+      {"joint_b_deg", "degree", "joint fit sine coefficient b", [](const StationResult& s) { return s.joint.b_deg; }},
+      {"joint_sa_deg", "degree", "standard deviation of joint a", [](const StationResult& s) { return s.joint.sa_deg; }},
+      {"joint_sb_deg", "degree", "standard deviation of joint b", [](const StationResult& s) { return s.joint.sb_deg; }},
+      {"joint_rho", "1", "correlation of joint a and b", [](const StationResult& s) { return s.joint.rho; }},
+      {"joint_amp_deg", "degree", "joint fit amplitude sqrt(a^2 + b^2)", [](const StationResult& s) { return s.joint.amp_deg; }},
+      {"joint_amp_sd_deg", "degree", "standard deviation of the joint amplitude", [](const StationResult& s) { return s.joint.amp_sd_deg; }},
+      {"joint_phase_deg", "degree", "joint fit phase atan2(b, a)", [](const StationResult& s) { return s.joint.phase_deg; }},
+      {"joint_phase_sd_deg", "degree", "standard deviation of the joint phase", [](const StationResult& s) { return s.joint.phase_sd_deg; }},
+      {"joint_const_deg", "degree", "joint constant-offset fit c", [](const StationResult& s) { return s.joint_constant.a_deg; }},
+      {"joint_const_sd_deg", "degree", "standard deviation of joint c", [](const StationResult& s) { return s.joint_constant.sa_deg; }},
+  };
+  for (const J& j : joint) t->push_back(real(j.name, j.units, j.long_name, 3, ifJoint(j.get)));
+  t->push_back(text("joint_note", "why the station is not in the joint fit, or a covariance note",
+                    [](const StationResult& s) { return oneLineNote(s.joint_note); }));
+}
+
+void addHardIronColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
+  // the station's field: its own (random walk) or its segment's
+  auto field = [&R](double StationHardIronField::*member) -> Getter {
+    return [&R, member](const StationResult& s) { return stationHardIronField(R, s).*member; };
+  };
+  t->push_back(real("hard_iron_bf_nT", "nT", "spurious field, package forward", 1, field(&StationHardIronField::bf_nT)));
+  t->push_back(real("hard_iron_br_nT", "nT", "spurious field, package starboard", 1, field(&StationHardIronField::br_nT)));
+  t->push_back(real("hard_iron_bf_sd_nT", "nT", "standard deviation of hard_iron_bf_nT", 1, field(&StationHardIronField::bf_sd_nT)));
+  t->push_back(real("hard_iron_br_sd_nT", "nT", "standard deviation of hard_iron_br_nT", 1, field(&StationHardIronField::br_sd_nT)));
+  t->push_back(real("hard_iron_rho", "1", "correlation of the field's components", 3, field(&StationHardIronField::rho)));
+}
+
+void addTruthColumns(std::vector<StationColumn>* t) {
+  t->push_back(real("truth_a_deg", "degree", "true cosine coefficient a (simulation)", 3,
+                    [](const StationResult& s) { return s.has_truth ? s.truth.a_deg : NAN; }));
+  t->push_back(real("truth_b_deg", "degree", "true sine coefficient b (simulation)", 3,
+                    [](const StationResult& s) { return s.has_truth ? s.truth.b_deg : NAN; }));
+}
+
+void addRawColumns(std::vector<StationColumn>* t) {
+  t->push_back(real("ctd_lag_s", "s", "LADCP-CTD clock lag, t_ctd = t_ladcp + lag", 3,
+                    [](const StationResult& s) { return s.raw_loaded ? s.lag_s : NAN; }));
+  t->push_back(real("ctd_lag_correlation", "1", "vertical-velocity correlation at the lag", 4,
+                    [](const StationResult& s) { return s.raw_loaded ? s.lag_correlation : NAN; }));
+  t->push_back(real("up_minus_down_heading_deg", "degree", "up minus down head heading, circular mean", 2,
+                    [](const StationResult& s) { return s.has_comparison ? s.comparison.mean_deg : NAN; }));
+  t->push_back(real("up_minus_down_harmonic_deg", "degree", "first-harmonic amplitude of up minus down heading", 2,
+                    [](const StationResult& s) { return s.has_comparison ? s.comparison.harmonic_amp_deg : NAN; }));
+}
+
+/// The heading-oscillation evidence: its solution and sigmas where its
+/// information matrix is positive definite.
+void addOscillationColumns(std::vector<StationColumn>* t) {
+  auto osc = [](double (*get)(const HeadingOscillation&, double det)) -> Getter {
+    return [get](const StationResult& s) {
+      const HeadingOscillation& h = s.reduction.oscillation;
+      const double det = h.info[0] * h.info[2] - h.info[1] * h.info[1];
+      return h.ok && det > 0 ? get(h, det) : NAN;
+    };
+  };
+  t->push_back(real("osc_a_deg", "degree", "heading-oscillation estimate of a", 3,
+                    osc([](const HeadingOscillation& h, double) { return h.a_deg; })));
+  t->push_back(real("osc_b_deg", "degree", "heading-oscillation estimate of b", 3,
+                    osc([](const HeadingOscillation& h, double) { return h.b_deg; })));
+  t->push_back(real("osc_sa_deg", "degree", "standard deviation of osc_a_deg", 3,
+                    osc([](const HeadingOscillation& h, double det) { return std::sqrt(h.info[2] / det); })));
+  t->push_back(real("osc_sb_deg", "degree", "standard deviation of osc_b_deg", 3,
+                    osc([](const HeadingOscillation& h, double det) { return std::sqrt(h.info[0] / det); })));
+  t->push_back(integer("osc_ensembles", "ensembles behind the heading-oscillation estimate",
+                       [](const StationResult& s) { return s.reduction.oscillation.ensembles; }));
+}
+
+}  // namespace
+
+std::vector<StationColumn> stationColumns(const CruiseResult& R) {
+  std::vector<StationColumn> t;
+  addPositionColumns(&t);
+  addVirtualCastColumns(R, &t);
+  addStationFitColumns(&t);
+  addJointColumns(&t);
+  addHardIronColumns(R, &t);
+  if (R.has_truth) addTruthColumns(&t);
+  addRawColumns(&t);
+  addOscillationColumns(&t);
+  t.push_back(text("skipped", "why the station was skipped (empty: used)", [](const StationResult& s) {
+    return s.skipped ? oneLineNote(s.skip_reason) : std::string();
+  }));
+  return t;
+}
+
+}  // namespace compasscal

@@ -1,0 +1,251 @@
+#include "compasscal/app/station_source.h"
+
+#include <chrono>
+#include <mutex>
+#include <stdexcept>
+
+#include "compasscal/codas_netcdf.h"
+#include "compasscal/core/parallel_for.h"
+#include "compasscal/gps_csv.h"
+#include "compasscal/ladcp_netcdf.h"
+#include "compasscal/magnetic_field.h"
+#include "compasscal/sadcp_mat.h"
+#include "compasscal/simulator.h"
+
+namespace compasscal {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void skip(StationResult* st, const std::string& reason) {
+  st->skipped = true;
+  st->skip_reason = reason;
+}
+
+/// The station's compass segment (skipped when it is in none).
+void assignSegment(StationResult* st, const CruiseConfig& c) {
+  st->segment_index = c.segmentOf(st->number);
+  if (c.segments.empty()) st->segment = "all";
+  else if (st->segment_index >= 0) st->segment = c.segments[st->segment_index].name;
+  if (st->segment_index < 0 && !st->skipped) {
+    st->skipped = true;
+    st->skip_reason = "station " + std::to_string(st->number) + " is in no compass segment";
+  }
+}
+
+/// The simulator's cruise, in memory.
+class SimulatedSource : public StationSource {
+ public:
+  SimulatedSource(const CruiseConfig& config, const ProgressCallback& progress)
+      : config_(config) {
+    const int n = config.scenario.totalStations();
+    sim_ = simulateCruise(config.scenario, [&](int done, int) {
+      if (progress) progress({"simulate", done, n});
+    });
+    if (!(config.scenario.fixed_H_nT > 0))
+      field_ = std::make_unique<MagneticField>(config.scenario.magnetic_model,
+                                               config.scenario.magnetic_path);
+  }
+  std::size_t size() const override { return sim_.stations.size(); }
+  bool concurrentReads() const override { return true; }
+  void read(std::size_t i, LoadedStation* s) override {
+    s->result.number = sim_.stations[i].number;
+    s->result.source = "simulated";
+    s->result.declination_deg = sim_.truth[i].declination_deg;
+    s->input.cast = std::move(sim_.stations[i].cast);
+  }
+  void orient(LoadedStation* s) const override {
+    const LadcpCast& c = s->input.cast;
+    double lat, lon;
+    if (config_.scenario.fixed_H_nT > 0) {
+      s->result.H_nT = config_.scenario.fixed_H_nT;
+    } else if (!c.time.empty() &&
+               sim_.navigation.positionAt(c.time.front(), config_.reduction.nav_max_gap_s, &lat, &lon)) {
+      std::lock_guard<std::mutex> lock(field_mutex_);
+      s->result.H_nT = field_->at(c.time.front(), lat, lon).horizontal_nT;
+    }
+  }
+  const SadcpProfiles& sadcp() const override { return sim_.sadcp; }
+  const Navigation& navigation() const override { return sim_.navigation; }
+  std::vector<TruthRow> truth() const override { return sim_.truth; }
+
+ private:
+  const CruiseConfig& config_;
+  SimulatedCruise sim_;
+  std::unique_ptr<MagneticField> field_;
+  mutable std::mutex field_mutex_;
+};
+
+/// What the file routes share: the SADCP record, the cruise navigation and
+/// the magnetic model for the declination at each cast start.
+class FileSource : public StationSource {
+ public:
+  explicit FileSource(const CruiseConfig& config) : config_(config) {
+    sadcp_ = config.sadcp_format == "codas_mat"
+                 ? readSadcpMat(config.sadcp_file, SadcpMatOptions{config.sadcp_year, "adp"})
+                 : readCodasNetcdf(config.sadcp_file);
+    if (config.navigation == "csv") {
+      navigation_ = readGpsCsv(config.navigation_file);
+    } else if (config.navigation != "ctd") {  // ctd: per station, from its CTD file
+      navigation_ = navigationFromSadcp(sadcp_);
+      if (navigation_.fixes.empty())
+        throw std::runtime_error(config.sadcp_file + ": no valid positions for navigation");
+    }
+    if (config.declination_from_model)
+      field_ = std::make_unique<MagneticField>(config.magnetic_model, config.magnetic_path);
+  }
+  void orient(LoadedStation* s) const override {
+    StationResult& st = s->result;
+    const LadcpCast& cast = s->input.cast;
+    st.declination_deg = config_.declination_deg;
+    if (!field_ || cast.ensembles() == 0) return;
+    const Navigation& nav = s->input.has_own_navigation ? s->input.navigation : navigation_;
+    double lat, lon;
+    const double t_start = cast.time.front();
+    if (!nav.positionAt(t_start, config_.reduction.nav_max_gap_s, &lat, &lon)) {
+      skip(&st, "no navigation at the cast start " + isoTime(t_start) + " (declination unknown)");
+      return;
+    }
+    try {
+      std::lock_guard<std::mutex> lock(field_mutex_);
+      const MagneticElements me = field_->at(t_start, lat, lon);
+      st.declination_deg = me.declination_deg;
+      st.H_nT = me.horizontal_nT;
+    } catch (const std::exception& e) {
+      skip(&st, e.what());
+    }
+  }
+  const SadcpProfiles& sadcp() const override { return sadcp_; }
+  const Navigation& navigation() const override { return navigation_; }
+
+ protected:
+  const CruiseConfig& config_;
+
+ private:
+  SadcpProfiles sadcp_;
+  Navigation navigation_;
+  std::unique_ptr<MagneticField> field_;
+  mutable std::mutex field_mutex_;
+};
+
+/// Our netCDF layout: one file per station.
+class NetcdfLayoutSource : public FileSource {
+ public:
+  using FileSource::FileSource;
+  std::size_t size() const override { return config_.ladcp_files.size(); }
+  bool concurrentReads() const override { return false; }
+  void read(std::size_t i, LoadedStation* s) override {
+    s->result.source = config_.ladcp_files[i];
+    s->result.number = -1;  // until the file says
+    LadcpStationFile file = readLadcpNetcdf(s->result.source);
+    s->result.number = file.station;
+    s->input.cast = std::move(file.cast);
+  }
+};
+
+/// The raw files: PD0 per head and a CTD time series per station.
+class RawSource : public FileSource {
+ public:
+  using FileSource::FileSource;
+  std::size_t size() const override { return config_.raw_stations.size(); }
+  bool concurrentReads() const override { return true; }
+  void read(std::size_t i, LoadedStation* s) override {
+    const RawStationSpec& spec = config_.raw_stations[i];
+    StationResult& st = s->result;
+    st.number = spec.station;
+    st.source = config_.raw.head == "up" ? spec.up : spec.down;
+    RawStation raw = loadRawStation(spec, config_.raw);
+    st.raw_loaded = true;
+    st.lag_s = raw.lag_s;
+    st.lag_correlation = raw.lag_correlation;
+    st.heads = std::move(raw.heads);
+    st.has_comparison = raw.has_comparison;
+    st.comparison = std::move(raw.comparison);
+    st.warnings = std::move(raw.warnings);
+    if (config_.navigation == "ctd") {
+      s->input.has_own_navigation = true;
+      s->input.navigation = navigationFromCtd(raw.ctd);
+      if (s->input.navigation.fixes.empty())
+        throw std::runtime_error(spec.ctd + ": navigation ctd, but the file has no "
+                                 "latitude/longitude columns with valid values");
+    }
+    s->input.cast = std::move(raw.cast);
+    s->input.has_second = raw.has_second;
+    if (raw.has_second) s->input.second = std::move(raw.second);
+  }
+};
+
+/// Read, orient and reduce one station; never throws for a station's own
+/// files (it comes back skipped with the reason).
+LoadedStation loadOne(StationSource* source, std::size_t i, const CruiseConfig& config,
+                      std::mutex* read_mutex) {
+  LoadedStation s;
+  StationResult& st = s.result;
+  const auto t0 = Clock::now();
+  try {
+    std::unique_lock<std::mutex> lock(*read_mutex, std::defer_lock);
+    if (!source->concurrentReads()) lock.lock();
+    source->read(i, &s);
+  } catch (const std::exception& e) {
+    skip(&st, e.what());
+    s.unreadable = true;
+    s.input = StationInput();
+    s.read_s = since(t0);
+    return s;
+  }
+  s.read_s = since(t0);
+  const auto t1 = Clock::now();
+  source->orient(&s);
+  if (!st.skipped) {
+    const StationInput& in = s.input;
+    st.reduction = reduceStation(in.cast, st.declination_deg,
+                                 in.has_own_navigation ? in.navigation : source->navigation(),
+                                 source->sadcp(), config.reduction,
+                                 in.has_second ? &in.second : nullptr);
+    if (!st.reduction.ok) skip(&st, st.reduction.reason);
+  }
+  assignSegment(&st, config);
+  s.reduce_s = since(t1);
+  return s;
+}
+
+}  // namespace
+
+std::unique_ptr<StationSource> openStationSource(const CruiseConfig& config,
+                                                 const ProgressCallback& progress) {
+  if (config.simulate) return std::make_unique<SimulatedSource>(config, progress);
+  if (config.ladcp_format == "pd0") return std::make_unique<RawSource>(config);
+  return std::make_unique<NetcdfLayoutSource>(config);
+}
+
+LoadedCruise loadStations(StationSource* source, const CruiseConfig& config, int threads,
+                          bool keep_inputs, const ProgressCallback& progress) {
+  const auto t0 = Clock::now();
+  LoadedCruise L;
+  const std::size_t n = source->size();
+  L.stations.resize(n);
+  std::mutex read_mutex, progress_mutex;
+  int done = 0;
+  const std::string stage = config.simulate ? "reduce" : "read+reduce";
+  parallelFor(n, threads, [&](std::size_t i) {
+    L.stations[i] = loadOne(source, i, config, &read_mutex);
+    if (!keep_inputs || L.stations[i].result.skipped) L.stations[i].input = StationInput();
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    ++done;
+    if (progress) progress({stage, done, static_cast<int>(n)});
+  });
+  for (const LoadedStation& s : L.stations) {
+    L.read_s += s.read_s;
+    L.reduce_s += s.reduce_s;
+    if (s.unreadable)
+      L.warnings.push_back("skipped " + s.result.source + ": " + s.result.skip_reason);
+  }
+  L.wall_s = since(t0);
+  return L;
+}
+
+}  // namespace compasscal

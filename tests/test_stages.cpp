@@ -1,0 +1,131 @@
+// The run as stages: the thread pool, the column table, the station source
+// loaded in parallel (equal to serial), progress through a callback.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "compasscal/app/station_columns.h"
+#include "compasscal/core/parallel_for.h"
+#include "compasscal/cruise_config.h"
+#include "compasscal/cruise_run.h"
+#include "compasscal/report/column_table.h"
+#include "compasscal/simulation_files.h"
+#include "compasscal/simulator.h"
+#include "fixtures.h"
+
+using namespace compasscal;
+
+namespace {
+std::string slurp(const std::string& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+}  // namespace
+
+TEST(ParallelFor, EveryIndexOnceAndTheLowestFailureRethrown) {
+  std::vector<std::atomic<int>> hits(1000);
+  parallelFor(hits.size(), 4, [&](std::size_t i) { ++hits[i]; });
+  for (const auto& h : hits) EXPECT_EQ(h.load(), 1);
+  try {
+    parallelFor(100, 3, [](std::size_t i) {
+      if (i == 17 || i == 60) throw std::runtime_error("task " + std::to_string(i));
+    });
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "task 17");
+  }
+  parallelFor(0, 4, [](std::size_t) { FAIL(); });
+  EXPECT_GE(resolveThreads(0), 1);
+  EXPECT_EQ(resolveThreads(3), 3);
+}
+
+TEST(ColumnTable, CsvCellsAndQuoting) {
+  EXPECT_EQ(formatNumberCell(ColumnKind::kReal, 3, -0.0004), "0.000");
+  EXPECT_EQ(formatNumberCell(ColumnKind::kReal, 2, 1.005e3), "1005.00");
+  EXPECT_EQ(formatNumberCell(ColumnKind::kReal, 2, NAN), "");
+  EXPECT_EQ(formatNumberCell(ColumnKind::kInteger, 0, -12), "-12");
+  EXPECT_EQ(formatNumberCell(ColumnKind::kTime, 0, 0), "");
+  EXPECT_EQ(formatNumberCell(ColumnKind::kTime, 0, 86400), "1970-01-02T00:00:00Z");
+  EXPECT_EQ(csvField("plain"), "plain");
+  EXPECT_EQ(csvField("-c 1,2,3"), "\"-c 1,2,3\"");
+  EXPECT_EQ(csvField("say \"hi\""), "\"say \"\"hi\"\"\"");
+  EXPECT_EQ(oneLineNote("a, b\nc"), "a; b;c");
+  struct Row {
+    int id;
+    double x;
+    std::string s;
+  };
+  const std::vector<Column<Row>> cols = {
+      integerColumn<Row>("id", "identifier", [](const Row& r) { return r.id; }),
+      realColumn<Row>("x_m", "m", "distance", 1, [](const Row& r) { return r.x; }),
+      textColumn<Row>("note", "note", [](const Row& r) { return r.s; })};
+  std::ostringstream o;
+  writeCsv(o, cols, std::vector<Row>{{1, 2.25, "a"}, {2, NAN, "b,c"}});
+  EXPECT_EQ(o.str(), "id,x_m,note\n1,2.2,a\n2,,\"b,c\"\n");
+}
+
+TEST(Stages, StationColumnsHaveNamesUnitsAndLongNames) {
+  CruiseResult R;
+  R.stations.resize(1);
+  const auto without = stationColumns(R);
+  R.has_truth = true;
+  const auto with = stationColumns(R);
+  EXPECT_EQ(with.size(), without.size() + 3 * 3 + 2);  // truth misfits per cast, truth a, b
+  for (const StationColumn& c : with) {
+    EXPECT_FALSE(c.name.empty());
+    EXPECT_FALSE(c.long_name.empty()) << c.name;
+    if (c.kind == ColumnKind::kText) {
+      EXPECT_TRUE(bool(c.text)) << c.name;
+    } else {
+      EXPECT_FALSE(c.units.empty()) << c.name;
+      EXPECT_TRUE(bool(c.number)) << c.name;
+    }
+  }
+  EXPECT_EQ(with.front().name, "station");
+  EXPECT_EQ(with.back().name, "skipped");
+}
+
+TEST(Stages, ParallelLoadingEqualsSerialAndTheLibraryPrintsNothing) {
+  REQUIRE_SHARED();
+  const Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  const SimulatedCruise sim = simulateCruise(s);
+  const std::string dir = compasscal_test::tempFolder("stages");
+  writeSimulatedCruiseRaw(sim, s, dir + "/raw");
+  CruiseConfig c = readCruiseConfig(dir + "/raw/cruise.yaml");
+  std::vector<std::string> outputs;
+  for (int threads : {1, 3}) {
+    RunOptions o;
+    o.threads = threads;
+    std::vector<RunProgress> events;
+    o.progress = [&](const RunProgress& p) { events.push_back(p); };
+    testing::internal::CaptureStderr();
+    testing::internal::CaptureStdout();
+    const CruiseResult R = runCruise(c, o);
+    const std::string out = dir + "/out" + std::to_string(threads);
+    writeRunOutputs(R, out);
+    EXPECT_EQ(testing::internal::GetCapturedStdout(), "");
+    EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+    // every station reported once, in the read+reduce stage, ending at the total
+    int reduce_events = 0;
+    for (const RunProgress& p : events)
+      if (p.stage == "read+reduce") {
+        ++reduce_events;
+        EXPECT_EQ(p.total, static_cast<int>(R.stations.size()));
+        EXPECT_EQ(p.done, reduce_events);
+      }
+    EXPECT_EQ(reduce_events, static_cast<int>(R.stations.size()));
+    EXPECT_EQ(R.skipped(), 0);
+    for (const auto& st : R.stations) EXPECT_FALSE(st.profile_joint.empty()) << st.number;
+    std::string all;
+    for (const char* f : {"stations.csv", "table1.csv", "exports.csv", "heads.csv",
+                          "deviation_table.csv", "compass_comparison.csv", "corrected.nc"})
+      all += slurp(out + "/" + f);
+    outputs.push_back(all);
+  }
+  EXPECT_TRUE(outputs[0] == outputs[1]) << "outputs differ between 1 and 3 threads";
+}
