@@ -9,11 +9,11 @@
 
 #include "compasscal/app/station_columns.h"
 #include "compasscal/core/parallel_for.h"
-#include "compasscal/cruise_config.h"
-#include "compasscal/cruise_run.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
 #include "compasscal/report/column_table.h"
-#include "compasscal/simulation_files.h"
-#include "compasscal/simulator.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
 using namespace compasscal;

@@ -1,4 +1,4 @@
-#include "compasscal/cruise_run.h"
+#include "compasscal/app/cruise_run.h"
 
 #include <chrono>
 #include <cmath>
@@ -8,9 +8,9 @@
 #include <stdexcept>
 
 #include "compasscal/app/station_source.h"
+#include "compasscal/core/heading_model.h"
 #include "compasscal/core/parallel_for.h"
-#include "compasscal/grid_search.h"
-#include "compasscal/heading_model.h"
+#include "compasscal/solvers/grid_search.h"
 
 namespace compasscal {
 

@@ -5,10 +5,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "compasscal/app/cruise_run.h"
 #include "compasscal/app/station_columns.h"
-#include "compasscal/atomic_file.h"
-#include "compasscal/cruise_run.h"
-#include "compasscal/tool_exports.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/report/tool_exports.h"
 
 namespace compasscal {
 

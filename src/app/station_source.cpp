@@ -4,13 +4,13 @@
 #include <mutex>
 #include <stdexcept>
 
-#include "compasscal/codas_netcdf.h"
+#include "compasscal/io/codas_netcdf.h"
 #include "compasscal/core/parallel_for.h"
-#include "compasscal/gps_csv.h"
-#include "compasscal/ladcp_netcdf.h"
-#include "compasscal/magnetic_field.h"
-#include "compasscal/sadcp_mat.h"
-#include "compasscal/simulator.h"
+#include "compasscal/io/gps_csv.h"
+#include "compasscal/io/ladcp_netcdf.h"
+#include "compasscal/io/magnetic_field.h"
+#include "compasscal/io/sadcp_mat.h"
+#include "compasscal/simulate/simulator.h"
 
 namespace compasscal {
 

@@ -5,7 +5,7 @@
 
 #include <vector>
 
-#include "compasscal/cruise_run.h"
+#include "compasscal/app/cruise_run.h"
 #include "compasscal/report/column_table.h"
 
 namespace compasscal {

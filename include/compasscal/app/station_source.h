@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/cruise_run.h"
+#include "compasscal/app/cruise_run.h"
 
 namespace compasscal {
 
