@@ -39,6 +39,25 @@ double interpolate(const std::vector<double>& t, const std::vector<double>& y, d
   return y[a] + f * (y[b] - y[a]);  // NaN propagates
 }
 
+constexpr std::size_t kNoBracket = static_cast<std::size_t>(-1);
+
+// The same at x, for x that never decreases between calls with one *at
+// (kNoBracket at first): the bracket search continues from the previous
+// call's, so that a sweep over increasing x costs O(1) a step.
+double interpolateForward(const std::vector<double>& t, const std::vector<double>& y, double x,
+                          double max_gap, std::size_t* at) {
+  if (t.empty() || !(x >= t.front()) || !(x <= t.back())) return kNaN;
+  std::size_t b = *at;
+  if (b == kNoBracket) b = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), x) - t.begin());
+  while (t[b] < x) ++b;  // ends at the first t[b] >= x, as lower_bound would
+  *at = b;
+  if (t[b] == x) return y[b];
+  const std::size_t a = b - 1;
+  if (t[b] - t[a] > max_gap) return kNaN;
+  const double f = (x - t[a]) / (t[b] - t[a]);
+  return y[a] + f * (y[b] - y[a]);  // NaN propagates
+}
+
 double medianInterval(const std::vector<double>& t) {
   std::vector<double> d;
   d.reserve(t.size());
@@ -139,13 +158,16 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
   LagEstimate est;
   long best = -1;
   double best_r = -2.0;
+  // per LADCP ensemble, where its time plus the lag falls in the CTD record:
+  // the lags increase, so each search continues from the last
+  std::vector<std::size_t> at(ladcp_time.size(), kNoBracket);
   for (long k = -nhalf; k <= nhalf; ++k) {
     const double lag = static_cast<double>(k) * step;
     double n = 0, sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
     for (std::size_t j = 0; j < ladcp_time.size(); ++j) {
       const double a = ladcp_w[j];
       if (!std::isfinite(a) || !std::isfinite(ladcp_time[j])) continue;
-      const double b = interpolate(ctd_time, ctd_w, ladcp_time[j] + lag, gap);
+      const double b = interpolateForward(ctd_time, ctd_w, ladcp_time[j] + lag, gap, &at[j]);
       if (!std::isfinite(b)) continue;
       n += 1;
       sa += a;
