@@ -82,7 +82,7 @@ static void BM_JointFit(benchmark::State& state) {
     st[k].casts.push_back(&casts[2 * k + 1]);
   }
   JointFitSettings s;
-  s.start_from_grid = false;
+  s.start = JointStart::kZero;
   for (auto _ : state) {
     auto r = fitJointSinusoid(st, s);
     benchmark::DoNotOptimize(r.final_cost);

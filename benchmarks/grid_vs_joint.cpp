@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <stdexcept>
 #include <map>
 #include <string>
 #include <vector>
@@ -64,7 +65,10 @@ int main(int argc, char** argv) {
         first += comp.stations;
       }
       // tridiagonal (default) or ceres: the covariance method of the joint fit
-      if (const char* cov = std::getenv("COMPASSCAL_COVARIANCE")) c.joint.covariance = cov;
+      if (const char* cov = std::getenv("COMPASSCAL_COVARIANCE"))
+        if (!parseEnum(cov, &c.joint.covariance))
+          throw std::invalid_argument(std::string("COMPASSCAL_COVARIANCE must be ") +
+                                      enumChoices<CovarianceMethod>());
       RunOptions o;
       const CruiseResult R = runCruise(c, o);
       auto mag = [&](const std::string& seg, FitModel m) {

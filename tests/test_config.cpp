@@ -56,10 +56,10 @@ TEST(CruiseConfig, AutoSettings) {
       kInputs + "model: {joint: {q_deg: auto}, hard_iron: {walk_nT_per_sqrt_day: auto}}\n",
       "test.yaml", folder());
   EXPECT_TRUE(c.joint.auto_q);
-  EXPECT_TRUE(c.hard_iron.walk_auto);
+  EXPECT_TRUE(c.hard_iron_walk.walk_auto);
   const CruiseConfig d = cruiseConfigFromText(kInputs, "test.yaml", folder());
   EXPECT_FALSE(d.joint.auto_q);
-  EXPECT_DOUBLE_EQ(d.hard_iron.walk_nT_per_sqrt_day, 300);
+  EXPECT_DOUBLE_EQ(d.hard_iron_walk.walk_nT_per_sqrt_day, 300);
 }
 
 TEST(CruiseConfig, ErrorsNameTheKey) {

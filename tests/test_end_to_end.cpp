@@ -151,7 +151,7 @@ TEST(EndToEnd, Kn9710GridTable1) {
   // the drift of each segment's walk against the simulated field's steady
   // change (the scenario ramps it linearly through the segment), within 3 sigma
   ASSERT_EQ(R.hard_iron_walk.drift.size(), 3u);
-  for (const JointDrift& d : R.hard_iron_walk.drift) {
+  for (const HardIronWalkDrift& d : R.hard_iron_walk.drift) {
     const StationResult *first = nullptr, *last = nullptr;
     for (const auto& st : R.stations) {
       if (st.segment_index != d.segment) continue;
@@ -162,10 +162,10 @@ TEST(EndToEnd, Kn9710GridTable1) {
     const double days = (last->truth.time - first->truth.time) / 86400.0;
     const double rate_f = (last->truth.bf_nT - first->truth.bf_nT) / days;
     const double rate_r = (last->truth.br_nT - first->truth.br_nT) / days;
-    EXPECT_NEAR(d.value[0], rate_f, 3 * d.sd[0]) << d.segment;
-    EXPECT_NEAR(d.value[1], rate_r, 3 * d.sd[1]) << d.segment;
-    std::cout << "[hard iron walk] drift " << d.value[0] << " +- " << d.sd[0] << ", " << d.value[1]
-              << " +- " << d.sd[1] << " nT/day (simulated " << rate_f << ", " << rate_r << ")\n";
+    EXPECT_NEAR(d.bf_nT_per_day, rate_f, 3 * d.bf_sd_nT_per_day) << d.segment;
+    EXPECT_NEAR(d.br_nT_per_day, rate_r, 3 * d.br_sd_nT_per_day) << d.segment;
+    std::cout << "[hard iron walk] drift " << d.bf_nT_per_day << " +- " << d.bf_sd_nT_per_day << ", "
+              << d.br_nT_per_day << " +- " << d.br_sd_nT_per_day << " nT/day (simulated " << rate_f << ", " << rate_r << ")\n";
   }
   for (int g = 0; g < 3; ++g) {
     double e_hi = 0, e_j = 0;

@@ -59,10 +59,10 @@ Synthetic synthetic(int n, unsigned seed, double noise_ms,
 
 JointFitSettings plainSettings(double q) {
   JointFitSettings s;
-  s.loss = "none";
+  s.loss = RobustLoss::kNone;
   s.q_deg = q;
   s.scale_by_noise = false;
-  s.start_from_grid = false;
+  s.start = JointStart::kZero;
   return s;
 }
 
@@ -82,7 +82,7 @@ TEST(JointFit, EqualsKalmanRtsSmootherWhenLinearized) {
   set.function_tolerance = 1e-14;  // the oracle comparison wants the exact optimum
   const JointFitResult R = fitJointSinusoid(s.st, set);  // tridiagonal covariance
   ASSERT_TRUE(R.converged) << R.termination;
-  set.covariance = "ceres";
+  set.covariance = CovarianceMethod::kCeres;
   const JointFitResult Rc = fitJointSinusoid(s.st, set);
   ASSERT_TRUE(Rc.converged) << Rc.termination;
   EXPECT_NE(R.covariance_method, Rc.covariance_method);
@@ -224,7 +224,7 @@ TEST(JointFit, RobustLossProtectsNeighbours) {
   s.casts[20].sadcp += Complex(0.5, -0.4);  // station 10 is wild
   s.casts[21].sadcp += Complex(0.5, -0.4);
   JointFitSettings robust = plainSettings(0.5);
-  robust.loss = "cauchy";
+  robust.loss = RobustLoss::kCauchy;
   robust.loss_scale_cm_s = 3;
   const JointFitResult Rr = fitJointSinusoid(s.st, robust);
   const JointFitResult Rn = fitJointSinusoid(s.st, plainSettings(0.5));
@@ -239,11 +239,11 @@ TEST(JointFit, TridiagonalCovarianceEqualsCeres) {
     return std::array<double, 2>{5.0 + 0.2 * k, -3.0};
   }, [](int k) { return k < 70 ? 0 : 1; }, 0.5, 40);
   JointFitSettings a = plainSettings(2.0);
-  a.loss = "huber";
+  a.loss = RobustLoss::kHuber;
   a.loss_scale_cm_s = 1.0;
-  a.covariance = "ceres";
+  a.covariance = CovarianceMethod::kCeres;
   JointFitSettings b = a;
-  b.covariance = "tridiagonal";
+  b.covariance = CovarianceMethod::kTridiagonal;
   const JointFitResult Ra = fitJointSinusoid(s.st, a), Rb = fitJointSinusoid(s.st, b);
   EXPECT_NE(Ra.covariance_method, Rb.covariance_method);
   double worst = 0;
@@ -270,9 +270,9 @@ TEST(JointFit, DriftingWalkCovarianceEqualsCeres) {
   JointFitSettings a = plainSettings(0.5);
   a.drift_prior = 10.0;  // deg per day
   a.function_tolerance = 1e-14;
-  a.covariance = "ceres";
+  a.covariance = CovarianceMethod::kCeres;
   JointFitSettings b = a;
-  b.covariance = "tridiagonal";
+  b.covariance = CovarianceMethod::kTridiagonal;
   const JointFitResult Ra = fitJointSinusoid(s.st, a), Rb = fitJointSinusoid(s.st, b);
   ASSERT_TRUE(Ra.converged) << Ra.termination;
   ASSERT_EQ(Ra.drift.size(), 2u);

@@ -16,7 +16,7 @@ using namespace compasscal;
 namespace {
 CruiseResult runConfig(const std::string& path, const std::string& head = "") {
   CruiseConfig c = readCruiseConfig(path);
-  if (!head.empty()) c.raw.head = head;
+  if (!head.empty()) EXPECT_TRUE(parseEnum(head, &c.raw.head)) << head;
   RunOptions o;
   return runCruise(c, o);
 }

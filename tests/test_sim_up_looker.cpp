@@ -307,7 +307,7 @@ TEST(SimUpLooker, RawRouteWritesInstrumentFiles) {
   struct stat sb;
   // a ready raw-route config: PD0 heads and CNV files by station pattern
   const CruiseConfig cfg = readCruiseConfig(out + "/cruise.yaml");
-  EXPECT_EQ(cfg.ladcp_format, "pd0");
+  EXPECT_EQ(cfg.ladcp_format, LadcpFormat::kPd0);
   ASSERT_EQ(cfg.raw_stations.size(), 2u);
   EXPECT_EQ(cfg.raw_stations[1].down, out + "/raw/STA_002_01m.000");
   EXPECT_EQ(cfg.raw_stations[1].ctd, out + "/raw/STA_002_time.cnv");

@@ -108,7 +108,7 @@ TEST(Ws1501, MeanCastAgreesWithSadcpAndWrongInputsHurt) {
 TEST(Ws1501, BothHeads) {
   REQUIRE_SHARED();
   RawStationOptions o;
-  o.head = "both";
+  o.head = LadcpHead::kBoth;
   const RawStation r = loadRawStation(spec(), o);
   ASSERT_TRUE(r.has_second);
   static const SadcpProfiles sadcp =
@@ -212,7 +212,7 @@ TEST(RawStation, NavigationFromCtdColumns) {
 TEST(RawStation, Ab1502DualHeadCast) {
   REQUIRE_SHARED();
   RawStationOptions o;
-  o.head = "both";
+  o.head = LadcpHead::kBoth;
   const RawStation r = loadRawStation(
       {53, ladcp("AB1502_053_01m.000"), ladcp("AB1502_053_01s.000"), ladcp("AB1502_time_053.cnv")}, o);
   ASSERT_TRUE(r.has_second);

@@ -1,6 +1,7 @@
 // The physical (hard-iron) fit with Ceres.
 #include "compasscal/solvers/hard_iron_fit.h"
 
+#include "ceres_loss.h"
 #include "hard_iron_rotation.h"
 
 #include <ceres/ceres.h>
@@ -8,24 +9,17 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 namespace compasscal {
 
-namespace {
-
-ceres::LossFunction* makeLoss(const HardIronFitSettings& s, double sigma_ms) {
-  const double a = (s.loss_scale_cm_s / 100.0) / sigma_ms;
-  if (s.loss == "huber") return new ceres::HuberLoss(a);
-  if (s.loss == "cauchy") return new ceres::CauchyLoss(a);
-  return nullptr;
-}
-
-}  // namespace
 
 HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segments,
                               const std::vector<double>& start_bf,
                               const std::vector<double>& start_br,
                               const HardIronFitSettings& s) {
+  std::string invalid;
+  if (!s.IsValid(&invalid)) throw std::invalid_argument("HardIronFitSettings: " + invalid);
   const auto t0 = std::chrono::steady_clock::now();
   HardIronFitResult R;
   R.segment.resize(segments);
@@ -45,7 +39,7 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
     for (const auto* c : k.casts) sig = std::min(sig, c->sadcp_sigma);
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<HardIronMisfitCore, ceres::DYNAMIC, 2>(
                                  f, 2 * static_cast<int>(k.casts.size())),
-                             makeLoss(s, sig), x[k.segment].data());
+                             makeCeresLoss(s.loss, s.loss_scale_cm_s, sig), x[k.segment].data());
     ++R.segment[k.segment].stations;
   }
   for (int g = 0; g < segments; ++g)

@@ -1,6 +1,9 @@
 // The only translation unit of the joint fit that includes Ceres.
 #include "compasscal/solvers/joint_fit.h"
 
+#include "compasscal/solvers/hard_iron_walk.h"
+
+#include "ceres_loss.h"
 #include "hard_iron_rotation.h"
 
 #include <ceres/ceres.h>
@@ -11,6 +14,7 @@
 #include <cmath>
 #include <deque>
 #include <memory>
+#include <stdexcept>
 #include <unordered_map>
 
 namespace compasscal {
@@ -227,11 +231,7 @@ struct ZeroPrior {
 };
 
 ceres::LossFunction* makeLoss(const JointFitSettings& s, double sigma_ms) {
-  // the scale is a misfit in cm/s; residuals are in units of sigma
-  const double a = (s.loss_scale_cm_s / 100.0) / sigma_ms;
-  if (s.loss == "huber") return new ceres::HuberLoss(a);
-  if (s.loss == "cauchy") return new ceres::CauchyLoss(a);
-  return nullptr;
+  return makeCeresLoss(s.loss, s.loss_scale_cm_s, sigma_ms);
 }
 
 double minSigma(const std::vector<const VirtualCast*>& casts) {
@@ -290,7 +290,7 @@ struct Problem {
       const int nres = 2 * static_cast<int>(st[k].casts.size());
       m_data += nres;
       auto* cost = new ceres::AutoDiffCostFunction<Misfit, ceres::DYNAMIC, N>(f, nres);
-      if (s.loss != "none") {
+      if (s.loss != RobustLoss::kNone) {
         losses[k] = new ceres::LossFunctionWrapper(makeLoss(s, minSigma(st[k].casts)),
                                                    ceres::TAKE_OWNERSHIP);
       }
@@ -313,7 +313,7 @@ struct Problem {
               new ceres::CauchyLoss(2.0), x[k].data()));
       }
       if (chained) {
-        const double dt = s.per_station ? 1.0
+        const double dt = s.step == WalkStep::kStation ? 1.0
                                         : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
         const double w = 1.0 / (q * std::sqrt(dt));
         if (s.drift_prior > 0) {
@@ -384,7 +384,7 @@ struct Problem {
     eo.residual_blocks.insert(eo.residual_blocks.end(), other_blocks.begin(), other_blocks.end());
     ceres::CRSMatrix J;
     problem->Evaluate(eo, nullptr, nullptr, nullptr, &J);
-    const bool use_ceres = final_cov && s.covariance == "ceres";
+    const bool use_ceres = final_cov && s.covariance == CovarianceMethod::kCeres;
     if (use_ceres) covarianceByCeres();
     else covarianceByTridiagonal(J);
     seconds_covariance =
@@ -555,12 +555,14 @@ struct Problem {
 
 template <int N, typename Misfit>
 JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSettings& s) {
+  std::string invalid;
+  if (!s.IsValid(&invalid)) throw std::invalid_argument("JointFitSettings: " + invalid);
   const auto t0 = std::chrono::steady_clock::now();
   JointFitResult R;
   std::vector<std::array<double, N>> start(st.size());
   for (std::size_t k = 0; k < st.size(); ++k) {
     start[k].fill(0.0);
-    if (s.start_from_grid) {
+    if (s.start == JointStart::kGrid) {
       start[k][0] = st[k].start_a_deg;
       if (N > 1) start[k][N - 1] = st[k].start_b_deg;
     }
@@ -598,7 +600,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   }
   P.build(q, start);
   if (s.scale_by_noise) {
-    if (!(s.start_from_grid && s.noise_from_start)) P.solve(/*rough=*/true);
+    if (!(s.start == JointStart::kGrid && s.noise_from_start)) P.solve(/*rough=*/true);
     P.statistics(false);
     noise = noiseLevel();
     P.setNoise(noise);
@@ -710,9 +712,54 @@ JointFitResult fitJointConstant(const std::vector<JointStation>& stations,
   return fitJoint<1, ConstantMisfit>(stations, settings);
 }
 
-JointFitResult fitJointHardIron(const std::vector<JointStation>& stations,
-                                const JointFitSettings& settings) {
-  return fitJoint<2, HardIronStationMisfit>(stations, settings);
+HardIronWalkResult fitHardIronWalk(const std::vector<HardIronWalkStation>& stations,
+                                   const HardIronWalkSettings& w) {
+  std::string invalid;
+  if (!w.IsValid(&invalid)) throw std::invalid_argument("HardIronWalkSettings: " + invalid);
+  // the joint fit's machinery with the field (b_f, b_r) in its (a, b) slots
+  JointFitSettings s;
+  s.loss = w.loss;
+  s.loss_scale_cm_s = w.loss_scale_cm_s;
+  s.auto_q = w.walk_auto;
+  s.q_deg = w.walk_auto ? w.walk_candidates_nT.front() : w.walk_nT_per_sqrt_day;
+  s.q_candidates_deg = w.walk_candidates_nT;
+  s.step = w.step;
+  s.zero_prior_deg = w.zero_prior_nT;
+  s.start = JointStart::kGrid;  // the stations' start fields ...
+  s.noise_from_start = false;   // ... which are not per-station optima
+  s.max_iterations = w.max_iterations;
+  s.function_tolerance = w.function_tolerance;
+  s.scale_by_noise = w.scale_by_noise;
+  s.covariance = w.covariance;
+  s.heading_oscillation = false;  // its evidence is in degrees of (a, b)
+  s.drift_prior = w.drift_nT_per_day;
+  std::vector<JointStation> js(stations.size());
+  for (std::size_t k = 0; k < stations.size(); ++k) {
+    const HardIronWalkStation& h = stations[k];
+    if (!(h.H_nT > 0))
+      throw std::invalid_argument("fitHardIronWalk: station " + std::to_string(k) + " has no H");
+    js[k].segment = h.segment;
+    js[k].time_days = h.time_days;
+    js[k].casts = h.casts;
+    js[k].H_nT = h.H_nT;
+    js[k].start_a_deg = h.start_bf_nT;
+    js[k].start_b_deg = h.start_br_nT;
+  }
+  const JointFitResult J = fitJoint<2, HardIronStationMisfit>(js, s);
+  HardIronWalkResult R;
+  for (const JointStationFit& f : J.station)
+    R.station.push_back({f.a_deg, f.b_deg, f.sa_deg, f.sb_deg, f.rho, f.covariance_note});
+  for (const JointDrift& d : J.drift)
+    R.drift.push_back({d.segment, d.value[0], d.value[1], d.sd[0], d.sd[1], d.rho});
+  R.converged = J.converged;
+  R.termination = J.termination;
+  R.iterations = J.iterations;
+  R.noise_scale = J.noise_scale;
+  R.walk_nT_per_sqrt_day = J.q_deg;
+  R.walk_curve_nT = J.q_curve_deg;
+  R.gcv_curve = J.gcv_curve;
+  R.seconds = J.seconds;
+  return R;
 }
 
 }  // namespace compasscal

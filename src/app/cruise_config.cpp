@@ -11,6 +11,37 @@
 
 namespace compasscal {
 
+const std::vector<EnumName<LadcpFormat>>& enumNames(LadcpFormat) {
+  static const std::vector<EnumName<LadcpFormat>> t = {{LadcpFormat::kNetcdf, "netcdf"},
+                                                       {LadcpFormat::kPd0, "pd0"}};
+  return t;
+}
+
+const std::vector<EnumName<SadcpFormat>>& enumNames(SadcpFormat) {
+  static const std::vector<EnumName<SadcpFormat>> t = {{SadcpFormat::kCodasNetcdf, "codas_netcdf"},
+                                                       {SadcpFormat::kCodasMat, "codas_mat"}};
+  return t;
+}
+
+const std::vector<EnumName<NavigationSource>>& enumNames(NavigationSource) {
+  static const std::vector<EnumName<NavigationSource>> t = {
+      {NavigationSource::kSadcp, "sadcp"}, {NavigationSource::kCtd, "ctd"}, {NavigationSource::kCsv, "csv"}};
+  return t;
+}
+
+int CruiseConfig::segmentCount() const {
+  return segments.empty() ? 1 : static_cast<int>(segments.size());
+}
+
+const std::string& CruiseConfig::segmentName(int index) const {
+  static const std::string all = "all";
+  return segments.empty() ? all : segments.at(index).name;
+}
+
+bool CruiseConfig::hardIronWalkEnabled() const {
+  return hard_iron_walk.walk_auto || hard_iron_walk.walk_nT_per_sqrt_day > 0;
+}
+
 int CruiseConfig::segmentOf(int station) const {
   if (segments.empty()) return 0;
   for (std::size_t i = 0; i < segments.size(); ++i)
@@ -20,6 +51,16 @@ int CruiseConfig::segmentOf(int station) const {
 }
 
 namespace {
+
+/// An option's value by its name (enum_names.h); the fallback when absent.
+template <class E>
+E option(const YamlMap& m, const std::string& key, E fallback) {
+  if (!m.has(key)) return fallback;
+  const std::string name = m.text(key, "");
+  E value = fallback;
+  if (!parseEnum(name, &value)) m.fail(key, "expected " + enumChoices<E>() + ", got '" + name + "'");
+  return value;
+}
 
 bool fileExists(const std::string& p) {
   struct stat st;
@@ -62,16 +103,14 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
         in.fail("simulate", "give either simulate or ladcp/sadcp files, not both");
     } else {
       YamlMap l = in.map("ladcp");
-      c.ladcp_format = l.text("format", c.ladcp_format);
-      if (c.ladcp_format == "netcdf") {
+      c.ladcp_format = option(l, "format", c.ladcp_format);
+      if (c.ladcp_format == LadcpFormat::kNetcdf) {
         c.ladcp_pattern = l.requiredText("files");
         c.ladcp_files = expandGlob(resolvePath(folder, c.ladcp_pattern));
         if (c.ladcp_files.empty())
           l.fail("files", "no file matches '" + resolvePath(folder, c.ladcp_pattern) + "'");
-      } else if (c.ladcp_format == "pd0") {
-        c.raw.head = l.text("head", "down");
-        if (c.raw.head != "down" && c.raw.head != "up" && c.raw.head != "both")
-          l.fail("head", "expected down, up or both");
+      } else {
+        c.raw.head = option(l, "head", LadcpHead::kDown);
         auto checkFile = [&](const std::string& key, const std::string& p) {
           if (!p.empty() && !fileExists(p)) l.fail(key, "file not found: " + p);
         };
@@ -119,9 +158,11 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
             if (sm.has("up")) r.up = resolvePath(folder, sm.text("up", ""));
             r.ctd = resolvePath(folder, sm.requiredText("ctd"));
             if (r.down.empty() && r.up.empty()) sm.fail("down", "give the down and/or up PD0 file");
-            if ((c.raw.head != "up" && r.down.empty()) || (c.raw.head != "down" && r.up.empty()))
-              sm.fail(c.raw.head == "up" ? "up" : "down",
-                      "inputs.ladcp.head is " + c.raw.head + " but this station lacks a file for it");
+            if ((c.raw.head != LadcpHead::kUp && r.down.empty()) ||
+                (c.raw.head != LadcpHead::kDown && r.up.empty()))
+              sm.fail(c.raw.head == LadcpHead::kUp ? "up" : "down",
+                      std::string("inputs.ladcp.head is ") + enumName(c.raw.head) +
+                          " but this station lacks a file for it");
             sm.finish();
             checkFile("stations", r.down);
             checkFile("stations", r.up);
@@ -131,8 +172,6 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
         }
         if (c.raw_stations.empty()) l.fail("stations", "no stations listed (stations or pattern)");
         c.ladcp_pattern = l.has("pattern") ? "pattern" : "stations";
-      } else {
-        l.fail("format", "unknown LADCP format '" + c.ladcp_format + "' (supported: netcdf, pd0)");
       }
       l.finish();
       YamlMap ct = in.map("ctd");
@@ -152,10 +191,7 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       else ct.fail("time_reference", "expected auto, start_time, system_utc or nmea_utc");
       ct.finish();
       YamlMap s = in.map("sadcp");
-      c.sadcp_format = s.text("format", c.sadcp_format);
-      if (c.sadcp_format != "codas_netcdf" && c.sadcp_format != "codas_mat")
-        s.fail("format", "unknown SADCP format '" + c.sadcp_format +
-                             "' (supported: codas_netcdf, codas_mat)");
+      c.sadcp_format = option(s, "format", c.sadcp_format);
       c.sadcp_file = resolvePath(folder, s.requiredText("file"));
       if (!fileExists(c.sadcp_file)) s.fail("file", "file not found: " + c.sadcp_file);
       c.sadcp_year = s.integer("year", 0);
@@ -163,17 +199,13 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
         s.fail("year", "expected a year 1900..2200");
       s.finish();
     }
-    c.navigation = in.text("navigation", c.navigation);
-    if (c.navigation == "csv") {
+    c.navigation = option(in, "navigation", c.navigation);
+    if (c.navigation == NavigationSource::kCsv) {
       c.navigation_file = resolvePath(folder, in.requiredText("navigation_file"));
       if (!fileExists(c.navigation_file))
         in.fail("navigation_file", "file not found: " + c.navigation_file);
-    } else if (c.navigation == "ctd") {
-      if (c.ladcp_format != "pd0")
-        in.fail("navigation", "navigation ctd needs raw inputs (inputs.ladcp.format pd0 with CTD files)");
-    } else if (c.navigation != "sadcp") {
-      in.fail("navigation",
-              "unknown navigation source '" + c.navigation + "' (supported: sadcp, ctd, csv)");
+    } else if (c.navigation == NavigationSource::kCtd && c.ladcp_format != LadcpFormat::kPd0) {
+      in.fail("navigation", "navigation ctd needs raw inputs (inputs.ladcp.format pd0 with CTD files)");
     }
     if (in.has("truth")) {
       c.truth_file = resolvePath(folder, in.text("truth", ""));
@@ -286,9 +318,7 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
     YamlMap j = m.map("joint");
     JointFitSettings& js = c.joint;
     c.joint_enabled = j.boolean("enabled", true);
-    js.loss = j.text("loss", js.loss);
-    if (js.loss != "none" && js.loss != "huber" && js.loss != "cauchy")
-      j.fail("loss", "expected none, huber or cauchy");
+    js.loss = option(j, "loss", js.loss);
     js.loss_scale_cm_s = j.number("loss_scale_cm_s", js.loss_scale_cm_s);
     if (!(js.loss_scale_cm_s > 0)) j.fail("loss_scale_cm_s", "must be > 0");
     if (j.isScalar("q_deg") && j.text("q_deg", "") == "auto") {
@@ -297,14 +327,10 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       js.q_deg = j.number("q_deg", js.q_deg);
       if (!(js.q_deg > 0)) j.fail("q_deg", "must be > 0 or auto");
     }
-    const std::string step = j.text("step", "day");
-    if (step != "day" && step != "station") j.fail("step", "expected day or station");
-    js.per_station = step == "station";
+    js.step = option(j, "step", js.step);
     js.zero_prior_deg = j.number("zero_prior_deg", js.zero_prior_deg);
     if (!(js.zero_prior_deg > 0)) j.fail("zero_prior_deg", "must be > 0");
-    const std::string start = j.text("start", "grid");
-    if (start != "grid" && start != "zero") j.fail("start", "expected grid or zero");
-    js.start_from_grid = start == "grid";
+    js.start = option(j, "start", js.start);
     js.max_iterations = j.integer("max_iterations", js.max_iterations);
     if (js.max_iterations < 1) j.fail("max_iterations", "must be >= 1");
     js.function_tolerance = j.number("function_tolerance", js.function_tolerance);
@@ -312,28 +338,31 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       j.fail("function_tolerance", "must be in (0, 1)");
     js.scale_by_noise = j.boolean("scale_by_noise", js.scale_by_noise);
     js.heading_oscillation = j.boolean("heading_oscillation", js.heading_oscillation);
-    js.covariance = j.text("covariance", js.covariance);
-    if (js.covariance != "ceres" && js.covariance != "tridiagonal")
-      j.fail("covariance", "expected tridiagonal or ceres");
+    js.covariance = option(j, "covariance", js.covariance);
     j.finish();
     YamlMap h = m.map("hard_iron");
     c.hard_iron_enabled = h.boolean("enabled", true);
-    c.hard_iron.loss = h.text("loss", c.hard_iron.loss);
-    if (c.hard_iron.loss != "none" && c.hard_iron.loss != "huber" && c.hard_iron.loss != "cauchy")
-      h.fail("loss", "expected none, huber or cauchy");
+    HardIronWalkSettings& hw = c.hard_iron_walk;
+    c.hard_iron.loss = hw.loss = option(h, "loss", c.hard_iron.loss);
     c.hard_iron.loss_scale_cm_s = h.number("loss_scale_cm_s", c.hard_iron.loss_scale_cm_s);
     if (!(c.hard_iron.loss_scale_cm_s > 0)) h.fail("loss_scale_cm_s", "must be > 0");
+    hw.loss_scale_cm_s = c.hard_iron.loss_scale_cm_s;
     if (h.isScalar("walk_nT_per_sqrt_day") && h.text("walk_nT_per_sqrt_day", "") == "auto") {
-      c.hard_iron.walk_auto = true;
+      hw.walk_auto = true;
     } else {
-      c.hard_iron.walk_nT_per_sqrt_day =
-          h.number("walk_nT_per_sqrt_day", c.hard_iron.walk_nT_per_sqrt_day);
-      if (!(c.hard_iron.walk_nT_per_sqrt_day >= 0))
+      hw.walk_nT_per_sqrt_day = h.number("walk_nT_per_sqrt_day", hw.walk_nT_per_sqrt_day);
+      if (!(hw.walk_nT_per_sqrt_day >= 0))
         h.fail("walk_nT_per_sqrt_day", "must be >= 0 (0: one field per segment) or auto");
     }
-    c.hard_iron.drift_nT_per_day = h.number("drift_nT_per_day", c.hard_iron.drift_nT_per_day);
-    if (!(c.hard_iron.drift_nT_per_day >= 0))
+    hw.drift_nT_per_day = h.number("drift_nT_per_day", hw.drift_nT_per_day);
+    if (!(hw.drift_nT_per_day >= 0))
       h.fail("drift_nT_per_day", "must be >= 0 (0: a walk without drift)");
+    // the walk's step and solver follow the joint fit's
+    hw.step = js.step;
+    hw.max_iterations = js.max_iterations;
+    hw.function_tolerance = js.function_tolerance;
+    hw.scale_by_noise = js.scale_by_noise;
+    hw.covariance = js.covariance;
     h.finish();
     m.finish();
   }

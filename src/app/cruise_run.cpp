@@ -72,10 +72,6 @@ std::vector<const VirtualCast*> fitCasts(const StationResult& s, const CruiseCon
   return out;
 }
 
-int segmentCount(const CruiseConfig& c) {
-  return c.segments.empty() ? 1 : static_cast<int>(c.segments.size());
-}
-
 /// Stage 1: every station loaded and reduced once; their inputs kept (in
 /// station order) for the corrected profiles.
 std::vector<StationInput> loadAndReduce(CruiseResult* R, const RunOptions& options,
@@ -143,7 +139,7 @@ void fitGrid(CruiseResult* R, const RunOptions& options) {
     }
     if (options.progress) options.progress({"grid", k + 1, n});
   }
-  for (int g = 0; g < segmentCount(config); ++g) {
+  for (int g = 0; g < config.segmentCount(); ++g) {
     std::vector<std::size_t> idx;
     std::vector<const ErrorGrid*> seg;
     for (std::size_t k = 0; k < R->stations.size(); ++k)
@@ -219,7 +215,7 @@ void fitJointModels(CruiseResult* R) {
 /// radians).  False when no station has H.
 bool fitHardIronSegments(CruiseResult* R) {
   const CruiseConfig& config = R->config;
-  const int nseg = segmentCount(config);
+  const int nseg = config.segmentCount();
   std::vector<HardIronStation> hs;
   std::vector<double> sbf(nseg, 0), sbr(nseg, 0), cnt(nseg, 0);
   for (const auto& st : R->stations) {
@@ -245,58 +241,37 @@ bool fitHardIronSegments(CruiseResult* R) {
   return true;
 }
 
-/// The walk's settings in the joint fit's slots: nT, nT per sqrt(day), nT
-/// per day (fitJointHardIron).
-JointFitSettings hardIronWalkSettings(const CruiseConfig& config) {
-  JointFitSettings ws = config.joint;
-  ws.heading_oscillation = false;  // its evidence is in degrees of (a, b)
-  ws.loss = config.hard_iron.loss;
-  ws.loss_scale_cm_s = config.hard_iron.loss_scale_cm_s;
-  ws.auto_q = config.hard_iron.walk_auto;
-  ws.q_candidates_deg = config.hard_iron.walk_candidates_nT;  // nT per sqrt(day)
-  ws.q_deg = config.hard_iron.walk_nT_per_sqrt_day;           // nT per sqrt(day)
-  ws.zero_prior_deg = 50000.0;                                // nT: a weak prior
-  ws.drift_prior = config.hard_iron.drift_nT_per_day;         // nT per day (0: none)
-  ws.start_from_grid = true;    // start_* = the segment's field ...
-  ws.noise_from_start = false;  // ... which is not a per-station optimum
-  return ws;
-}
-
 /// Stage 6b: a field of its own per station, a random walk in nT started
 /// at its segment's field.
 void fitHardIronWalk(CruiseResult* R) {
   const CruiseConfig& config = R->config;
-  std::vector<JointStation> js;
+  std::vector<HardIronWalkStation> hs;
   std::vector<StationResult*> who;
   for (auto& st : R->stations) {
     if (!st.in_joint || !(st.H_nT > 0)) continue;
-    JointStation j;
-    j.segment = st.segment_index;
-    j.time_days = st.reduction.t_start / kSecondsPerDay;
-    j.casts = fitCasts(st, config);
-    j.H_nT = st.H_nT;
+    HardIronWalkStation h;
+    h.segment = st.segment_index;
+    h.time_days = st.reduction.t_start / kSecondsPerDay;
+    h.casts = fitCasts(st, config);
+    h.H_nT = st.H_nT;
     // the segment's field, kept inside |b| < 0.9 H so that the first
     // evaluation is valid at every station
-    double bf = R->hard_iron.segment[j.segment].bf_nT, br = R->hard_iron.segment[j.segment].br_nT;
-    const double q = std::hypot(bf, br) / (0.9 * st.H_nT);
-    if (q > 1) {
-      bf /= q;
-      br /= q;
-    }
-    j.start_a_deg = bf;
-    j.start_b_deg = br;
-    js.push_back(j);
+    const HardIronSegmentFit& g = R->hard_iron.segment[h.segment];
+    const double q = std::hypot(g.bf_nT, g.br_nT) / (0.9 * st.H_nT);
+    h.start_bf_nT = q > 1 ? g.bf_nT / q : g.bf_nT;
+    h.start_br_nT = q > 1 ? g.br_nT / q : g.br_nT;
+    hs.push_back(h);
     who.push_back(&st);
   }
-  R->hard_iron_walk = fitJointHardIron(js, hardIronWalkSettings(config));
+  R->hard_iron_walk = fitHardIronWalk(hs, config.hard_iron_walk);
   for (std::size_t m = 0; m < who.size(); ++m) {
     StationResult& st = *who[m];
-    const JointStationFit& f = R->hard_iron_walk.station[m];
+    const HardIronWalkStationFit& f = R->hard_iron_walk.station[m];
     st.hard_iron_walk = true;
-    st.hard_iron_bf_nT = f.a_deg;
-    st.hard_iron_br_nT = f.b_deg;
-    st.hard_iron_bf_sd_nT = f.sa_deg;
-    st.hard_iron_br_sd_nT = f.sb_deg;
+    st.hard_iron_bf_nT = f.bf_nT;
+    st.hard_iron_br_nT = f.br_nT;
+    st.hard_iron_bf_sd_nT = f.bf_sd_nT;
+    st.hard_iron_br_sd_nT = f.br_sd_nT;
     st.hard_iron_rho = f.rho;
   }
   if (!R->hard_iron_walk.converged)
@@ -310,7 +285,7 @@ void fitCruiseModels(CruiseResult* R) {
   const CruiseConfig& config = R->config;
   if (config.joint_enabled) fitJointModels(R);
   if (config.hard_iron_enabled && config.joint_enabled && fitHardIronSegments(R) &&
-      (config.hard_iron.walk_nT_per_sqrt_day > 0 || config.hard_iron.walk_auto))
+      config.hardIronWalkEnabled())
     fitHardIronWalk(R);
   R->timings_s["hard_iron"] = R->hard_iron.seconds + R->hard_iron_walk.seconds;
   R->timings_s["joint"] = R->joint.seconds;  // the sinusoid fit
@@ -447,17 +422,14 @@ void computeTable1(CruiseResult* R) {
   }
   R->ab_errors.clear();
   const CruiseConfig& c = R->config;
-  std::vector<std::string> names;
-  if (c.segments.empty()) names.push_back("all");
-  for (const auto& s : c.segments) names.push_back(s.name);
-  for (int sgi = 0; sgi < static_cast<int>(names.size()); ++sgi) {
+  for (int sgi = 0; sgi < c.segmentCount(); ++sgi) {
     for (int w : {2, 0, 1}) {
       for (int m = 0; m < static_cast<int>(FitModel::kCount); ++m) {
         if (m == int(FitModel::kTruth) && !R->has_truth) continue;
         if (m == int(FitModel::kJoint) && !c.joint_enabled) continue;
         if (m == int(FitModel::kHardIron) && !R->hard_iron_done) continue;
         Table1Row row;
-        row.segment = names[sgi];
+        row.segment = c.segmentName(sgi);
         row.cast = static_cast<CastWindow>(w);
         row.model = static_cast<FitModel>(m);
         double su = 0, sv = 0, sm = 0, qu = 0, qv = 0;
@@ -490,7 +462,7 @@ void computeTable1(CruiseResult* R) {
         if (est == 1 && !c.joint_enabled) continue;
         if (est == 2 && !R->hard_iron_done) continue;
         AbError e;
-        e.segment = names[sgi];
+        e.segment = c.segmentName(sgi);
         e.estimator = est == 0 ? "grid" : est == 1 ? "joint" : "hard_iron";
         double s = 0;
         for (const auto& st : R->stations) {

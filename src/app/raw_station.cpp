@@ -136,19 +136,40 @@ CompassComparison compareCompasses(const LadcpCast& down, const LadcpCast& up) {
   return cc;
 }
 
+const std::vector<EnumName<LadcpHead>>& enumNames(LadcpHead) {
+  static const std::vector<EnumName<LadcpHead>> t = {
+      {LadcpHead::kDown, "down"}, {LadcpHead::kUp, "up"}, {LadcpHead::kBoth, "both"}};
+  return t;
+}
+
+bool RawStationOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (!enumValid(head)) return fail("head must be " + enumChoices<LadcpHead>());
+  if (!(max_lag_s > 0 && std::isfinite(max_lag_s))) return fail("max_lag_s must be > 0");
+  if (!lag_auto && !std::isfinite(lag_s)) return fail("lag_s must be finite");
+  if (!(max_depth_gap_s >= 0)) return fail("max_depth_gap_s must be >= 0");
+  if (min_correlation < 0 || min_correlation > 255) return fail("min_correlation must be in [0, 255]");
+  if (!(min_package_depth_m >= 0)) return fail("min_package_depth_m must be >= 0");
+  return true;
+}
+
 RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& opt) {
   RawStation R;
   R.station = spec.station;
-  if (opt.head != "down" && opt.head != "up" && opt.head != "both")
-    throw std::invalid_argument("head must be down, up or both, got '" + opt.head + "'");
-  const bool both = opt.head == "both";
+  std::string invalid;
+  if (!opt.IsValid(&invalid)) throw std::invalid_argument("RawStationOptions: " + invalid);
+  const bool both = opt.head == LadcpHead::kBoth;
+  const bool up = opt.head == LadcpHead::kUp;
   if (both && (spec.down.empty() || spec.up.empty()))
     throw std::runtime_error("station " + std::to_string(spec.station) +
                              ": head both needs the down and the up PD0 file");
-  const std::string& main_file = opt.head == "up" ? spec.up : spec.down;
+  const std::string& main_file = up ? spec.up : spec.down;
   if (main_file.empty())
-    throw std::runtime_error("station " + std::to_string(spec.station) + ": no " + opt.head +
-                             "-looking PD0 file given");
+    throw std::runtime_error("station " + std::to_string(spec.station) + ": no " +
+                             enumName(opt.head) + "-looking PD0 file given");
   // CTD first: its position serves the pressure -> depth conversion
   R.ctd = readCtdCnv(spec.ctd, opt.ctd_time);
   R.ctd_lat = R.ctd.lat;
@@ -163,12 +184,12 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
                        : NAN;
   R.cast = loadHead(main_file, lat, opt, &R.warnings);
   R.heads.push_back(headStatistics(R.cast));
-  const std::string& other = opt.head == "up" ? spec.down : spec.up;
+  const std::string& other = up ? spec.down : spec.up;
   if (!other.empty()) {
     LadcpCast o = loadHead(other, lat, opt, &R.warnings);
     R.heads.push_back(headStatistics(o));
     R.has_comparison = true;
-    R.comparison = opt.head == "up" ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);
+    R.comparison = up ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);
     if (both) {
       // refer the up head to the down head's compass (as LDEO_IX can): its
       // heading becomes the down heading at the same time plus the mean

@@ -192,7 +192,7 @@ Json inputsJson(const CruiseResult& R) {
     j["ladcp_files"] = c.ladcp_files.size();
     j["sadcp"] = c.sadcp_file;
   }
-  j["navigation"] = c.navigation;
+  j["navigation"] = enumName(c.navigation);
   j["truth"] = R.has_truth ? "yes" : "no";
   return j;
 }
@@ -242,13 +242,13 @@ Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model
   const JointFitSettings& js = c.joint;
   Json j;
   j["model"] = model;
-  j["loss"] = js.loss;
+  j["loss"] = enumName(js.loss);
   j["loss_scale_cm_s"] = jsonNumber(js.loss_scale_cm_s);
   j["q_deg"] = jsonNumber(J.q_deg);
   j["q_mode"] = js.auto_q ? "auto (generalized cross-validation)" : "fixed";
-  j["step"] = js.per_station ? "per station" : "per sqrt(day)";
+  j["step"] = js.step == WalkStep::kStation ? "per station" : "per sqrt(day)";
   j["zero_prior_deg"] = jsonNumber(js.zero_prior_deg);
-  j["start"] = js.start_from_grid ? "grid" : "zero";
+  j["start"] = enumName(js.start);
   j["noise_scale"] = jsonNumber(J.noise_scale);
   j["effective_parameters"] = jsonNumber(J.effective_parameters);
   j["data_residuals"] = J.data_residuals;
@@ -270,12 +270,12 @@ Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model
 Json walkDriftJson(const CruiseResult& R) {
   const CruiseConfig& c = R.config;
   Json j = Json::array();
-  for (const JointDrift& d : R.hard_iron_walk.drift)
-    j.push_back({{"segment", c.segments.empty() ? std::string("all") : c.segments[d.segment].name},
-                 {"bf_nT_per_day", jsonNumber(d.value[0])},
-                 {"br_nT_per_day", jsonNumber(d.value[1])},
-                 {"bf_sd_nT_per_day", jsonNumber(d.sd[0])},
-                 {"br_sd_nT_per_day", jsonNumber(d.sd[1])},
+  for (const HardIronWalkDrift& d : R.hard_iron_walk.drift)
+    j.push_back({{"segment", c.segmentName(d.segment)},
+                 {"bf_nT_per_day", jsonNumber(d.bf_nT_per_day)},
+                 {"br_nT_per_day", jsonNumber(d.br_nT_per_day)},
+                 {"bf_sd_nT_per_day", jsonNumber(d.bf_sd_nT_per_day)},
+                 {"br_sd_nT_per_day", jsonNumber(d.br_sd_nT_per_day)},
                  {"rho", jsonNumber(d.rho)}});
   return j;
 }
@@ -288,19 +288,19 @@ Json hardIronJson(const CruiseResult& R) {
   j["converged"] = R.hard_iron.converged;
   j["termination"] = R.hard_iron.termination;
   j["noise_scale"] = jsonNumber(R.hard_iron.noise_scale);
-  j["walk_nT_per_sqrt_day"] = jsonNumber(R.hard_iron_walk.q_deg);
-  j["walk_mode"] = c.hard_iron.walk_auto ? "auto (generalized cross-validation)" : "fixed";
+  j["walk_nT_per_sqrt_day"] = jsonNumber(R.hard_iron_walk.walk_nT_per_sqrt_day);
+  j["walk_mode"] = c.hard_iron_walk.walk_auto ? "auto (generalized cross-validation)" : "fixed";
   j["walk_curve"] = Json::array();
-  for (std::size_t i = 0; i < R.hard_iron_walk.q_curve_deg.size(); ++i)
-    j["walk_curve"].push_back({{"walk_nT", jsonNumber(R.hard_iron_walk.q_curve_deg[i])},
+  for (std::size_t i = 0; i < R.hard_iron_walk.walk_curve_nT.size(); ++i)
+    j["walk_curve"].push_back({{"walk_nT", jsonNumber(R.hard_iron_walk.walk_curve_nT[i])},
                                {"gcv", jsonNumber(R.hard_iron_walk.gcv_curve[i])}});
-  j["drift_prior_nT_per_day"] = jsonNumber(c.hard_iron.drift_nT_per_day);
-  j["walk_time_step"] = c.joint.per_station ? "station" : "day";
+  j["drift_prior_nT_per_day"] = jsonNumber(c.hard_iron_walk.drift_nT_per_day);
+  j["walk_time_step"] = enumName(c.hard_iron_walk.step);
   j["walk_drift"] = walkDriftJson(R);
   j["segments"] = Json::array();
   for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
     const HardIronSegmentFit& h = R.hard_iron.segment[g];
-    j["segments"].push_back({{"segment", c.segments.empty() ? std::string("all") : c.segments[g].name},
+    j["segments"].push_back({{"segment", c.segmentName(static_cast<int>(g))},
                              {"stations", h.stations}, {"bf_nT", jsonNumber(h.bf_nT)},
                              {"br_nT", jsonNumber(h.br_nT)}, {"bf_sd_nT", jsonNumber(h.sbf_nT)},
                              {"br_sd_nT", jsonNumber(h.sbr_nT)}, {"rho", jsonNumber(h.rho)},
@@ -483,17 +483,17 @@ std::string formatTable1(const CruiseResult& R) {
       const auto& h = R.hard_iron.segment[g];
       std::snprintf(line, sizeof line,
                     "  %-20s n=%-4d forward %8.0f +- %5.0f nT, starboard %8.0f +- %5.0f nT\n",
-                    R.config.segments.empty() ? "all" : R.config.segments[g].name.c_str(),
+                    R.config.segmentName(static_cast<int>(g)).c_str(),
                     h.stations, h.bf_nT, h.sbf_nT, h.br_nT, h.sbr_nT);
       o << line;
     }
     if (!R.hard_iron_walk.drift.empty()) {
       o << "Hard-iron walk, drift of the field per segment:\n";
-      for (const JointDrift& d : R.hard_iron_walk.drift) {
+      for (const HardIronWalkDrift& d : R.hard_iron_walk.drift) {
         std::snprintf(line, sizeof line,
                       "  %-20s forward %8.0f +- %5.0f nT/day, starboard %8.0f +- %5.0f nT/day\n",
-                      R.config.segments.empty() ? "all" : R.config.segments[d.segment].name.c_str(),
-                      d.value[0], d.sd[0], d.value[1], d.sd[1]);
+                      R.config.segmentName(d.segment).c_str(), d.bf_nT_per_day,
+                      d.bf_sd_nT_per_day, d.br_nT_per_day, d.br_sd_nT_per_day);
         o << line;
       }
     }

@@ -29,8 +29,7 @@ void skip(StationResult* st, const std::string& reason) {
 /// The station's compass segment (skipped when it is in none).
 void assignSegment(StationResult* st, const CruiseConfig& c) {
   st->segment_index = c.segmentOf(st->number);
-  if (c.segments.empty()) st->segment = "all";
-  else if (st->segment_index >= 0) st->segment = c.segments[st->segment_index].name;
+  if (st->segment_index >= 0) st->segment = c.segmentName(st->segment_index);
   if (st->segment_index < 0 && !st->skipped) {
     st->skipped = true;
     st->skip_reason = "station " + std::to_string(st->number) + " is in no compass segment";
@@ -85,12 +84,12 @@ class SimulatedSource : public StationSource {
 class FileSource : public StationSource {
  public:
   explicit FileSource(const CruiseConfig& config) : config_(config) {
-    sadcp_ = config.sadcp_format == "codas_mat"
+    sadcp_ = config.sadcp_format == SadcpFormat::kCodasMat
                  ? readSadcpMat(config.sadcp_file, SadcpMatOptions{config.sadcp_year, "adp"})
                  : readCodasNetcdf(config.sadcp_file);
-    if (config.navigation == "csv") {
+    if (config.navigation == NavigationSource::kCsv) {
       navigation_ = readGpsCsv(config.navigation_file);
-    } else if (config.navigation != "ctd") {  // ctd: per station, from its CTD file
+    } else if (config.navigation != NavigationSource::kCtd) {  // ctd: per station, from its CTD file
       navigation_ = navigationFromSadcp(sadcp_);
       if (navigation_.fixes.empty())
         throw std::runtime_error(config.sadcp_file + ": no valid positions for navigation");
@@ -157,7 +156,7 @@ class RawSource : public FileSource {
     const RawStationSpec& spec = config_.raw_stations[i];
     StationResult& st = s->result;
     st.number = spec.station;
-    st.source = config_.raw.head == "up" ? spec.up : spec.down;
+    st.source = config_.raw.head == LadcpHead::kUp ? spec.up : spec.down;
     RawStation raw = loadRawStation(spec, config_.raw);
     st.raw_loaded = true;
     st.lag_s = raw.lag_s;
@@ -166,7 +165,7 @@ class RawSource : public FileSource {
     st.has_comparison = raw.has_comparison;
     st.comparison = std::move(raw.comparison);
     st.warnings = std::move(raw.warnings);
-    if (config_.navigation == "ctd") {
+    if (config_.navigation == NavigationSource::kCtd) {
       s->input.has_own_navigation = true;
       s->input.navigation = navigationFromCtd(raw.ctd);
       if (s->input.navigation.fixes.empty())
@@ -218,7 +217,7 @@ LoadedStation loadOne(StationSource* source, std::size_t i, const CruiseConfig& 
 std::unique_ptr<StationSource> openStationSource(const CruiseConfig& config,
                                                  const ProgressCallback& progress) {
   if (config.simulate) return std::make_unique<SimulatedSource>(config, progress);
-  if (config.ladcp_format == "pd0") return std::make_unique<RawSource>(config);
+  if (config.ladcp_format == LadcpFormat::kPd0) return std::make_unique<RawSource>(config);
   return std::make_unique<NetcdfLayoutSource>(config);
 }
 

@@ -5,7 +5,9 @@
 #include <vector>
 
 #include "compasscal/reduce/cast_reduction.h"
+#include "compasscal/core/enum_names.h"
 #include "compasscal/solvers/hard_iron_fit.h"
+#include "compasscal/solvers/hard_iron_walk.h"
 #include "compasscal/solvers/joint_fit.h"
 #include "compasscal/app/raw_station.h"
 #include "compasscal/simulate/scenario.h"
@@ -32,6 +34,23 @@ struct ConstantSettings {
   double scan_step_deg = 1.0;  ///< cross-check scan step, deg, > 0
 };
 
+/// LADCP input: our netCDF layout (one file per station) or raw RDI PD0
+/// files with a CTD time series per station.  Config inputs.ladcp.format:
+/// "netcdf", "pd0".
+enum class LadcpFormat { kNetcdf, kPd0 };
+const std::vector<EnumName<LadcpFormat>>& enumNames(LadcpFormat);
+
+/// SADCP input: a CODAS netCDF or a CODAS MATLAB file.  Config
+/// inputs.sadcp.format: "codas_netcdf", "codas_mat".
+enum class SadcpFormat { kCodasNetcdf, kCodasMat };
+const std::vector<EnumName<SadcpFormat>>& enumNames(SadcpFormat);
+
+/// Where the ship's positions come from: the SADCP file, each station's CTD
+/// file (raw inputs), or a GPS CSV file.  Config inputs.navigation:
+/// "sadcp", "ctd", "csv".
+enum class NavigationSource { kSadcp, kCtd, kCsv };
+const std::vector<EnumName<NavigationSource>>& enumNames(NavigationSource);
+
 /// Everything one run needs, validated before any work starts.
 struct CruiseConfig {
   std::string file;                 ///< the YAML file ("" for in-memory)
@@ -40,15 +59,15 @@ struct CruiseConfig {
   // inputs: files, or a scenario simulated in memory
   bool simulate = false;
   Scenario scenario;
-  std::string ladcp_format = "netcdf";
+  LadcpFormat ladcp_format = LadcpFormat::kNetcdf;
   std::vector<std::string> ladcp_files;  ///< expanded, sorted
   std::string ladcp_pattern;             ///< as written in the config
   std::vector<RawStationSpec> raw_stations;  ///< format pd0: files per station
   RawStationOptions raw;                     ///< head, CTD lag
-  std::string sadcp_format = "codas_netcdf"; ///< codas_netcdf or codas_mat
+  SadcpFormat sadcp_format = SadcpFormat::kCodasNetcdf;
   std::string sadcp_file;
   int sadcp_year = 0;                        ///< codas_mat: year of tday (0: from matdate)
-  std::string navigation = "sadcp";          ///< sadcp or csv
+  NavigationSource navigation = NavigationSource::kSadcp;
   std::string navigation_file;               ///< csv: time,lat,lon
   // declination
   bool declination_from_model = true;
@@ -65,12 +84,21 @@ struct CruiseConfig {
   bool joint_enabled = true;             ///< run the joint fit
   JointFitSettings joint;
   bool hard_iron_enabled = true;         ///< run the physical (hard-iron) fit
-  HardIronFitSettings hard_iron;
+  HardIronFitSettings hard_iron;         ///< one field per segment
+  /// The field's random walk (run when walk_auto or walk_nT_per_sqrt_day >
+  /// 0; its step and solver settings follow model.joint).
+  HardIronWalkSettings hard_iron_walk;
   std::string output_folder = "out";
   std::string truth_file;                ///< optional truth.csv
 
   /// Segment index of a station number, -1 if it is in none.
   int segmentOf(int station) const;
+  /// Compass segments: those given, or the one implicit segment "all".
+  int segmentCount() const;
+  /// A segment's name (0 <= index < segmentCount()): "all" for the implicit one.
+  const std::string& segmentName(int index) const;
+  /// Is the hard-iron walk to be fitted?
+  bool hardIronWalkEnabled() const;
 };
 
 /// Read and validate a cruise config.  Throws ConfigError naming the file

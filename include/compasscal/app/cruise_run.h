@@ -12,6 +12,7 @@
 #include "compasscal/solvers/constant_offset.h"
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/solvers/hard_iron_fit.h"
+#include "compasscal/solvers/hard_iron_walk.h"
 #include "compasscal/solvers/joint_fit.h"
 #include "compasscal/app/raw_station.h"
 #include "compasscal/io/truth_table.h"
@@ -113,7 +114,7 @@ struct CruiseResult {
   bool hard_iron_done = false;
   std::string hard_iron_note;               ///< why the physical fit did not run
   HardIronFitResult hard_iron;              ///< one field per segment
-  JointFitResult hard_iron_walk;            ///< per-station fields (walk > 0)
+  HardIronWalkResult hard_iron_walk;        ///< per-station fields (the walk)
   /// Fraction of stations whose truth lies inside the joint fit's 95% ellipse
   /// (NaN without truth).
   double joint_coverage95 = NAN;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "compasscal/io/ctd_cnv.h"
+#include "compasscal/core/enum_names.h"
 #include "compasscal/core/ladcp_cast.h"
 
 namespace compasscal {
@@ -21,11 +22,15 @@ struct RawStationSpec {
   std::string ctd;   ///< Sea-Bird .cnv time series of the cast
 };
 
+/// Which head of the LADCP is processed: the down- or up-looking one, or
+/// both (shear from both heads; the up head referred to the down head's
+/// compass, so that one heading model of the down compass describes both).
+/// Config inputs.ladcp.head: "down", "up", "both".
+enum class LadcpHead { kDown, kUp, kBoth };
+const std::vector<EnumName<LadcpHead>>& enumNames(LadcpHead);
+
 struct RawStationOptions {
-  /// Which head is processed: "down", "up", or "both" (shear from both
-  /// heads; the up head referred to the down head's compass, so that one
-  /// heading model of the down compass describes both).
-  std::string head = "down";
+  LadcpHead head = LadcpHead::kDown;
   bool lag_auto = true;             ///< estimate the LADCP-CTD clock lag
   double lag_s = 0;                 ///< t_ctd = t_ladcp + lag_s when not auto
   double max_lag_s = 60;            ///< lag search range, s (> 0)
@@ -33,6 +38,9 @@ struct RawStationOptions {
   double max_depth_gap_s = 5;       ///< CTD gaps bridged when interpolating, s
   int min_correlation = 64;         ///< beam correlation below this (counts): bad
   double min_package_depth_m = 5;   ///< shallower ensembles are excluded, m
+
+  /// Every value in its range: false, with the reason in *error, if not.
+  bool IsValid(std::string* error) const;
 };
 
 /// Heading statistics of one head during a cast.

@@ -11,25 +11,18 @@
 #include <vector>
 
 #include "compasscal/reduce/virtual_cast.h"
+#include "compasscal/solvers/robust_loss.h"
 
 namespace compasscal {
 
+/// Settings of the one-field-per-segment fit (config model.hard_iron).
 struct HardIronFitSettings {
-  std::string loss = "huber";    ///< "none", "huber" or "cauchy"
+  RobustLoss loss = RobustLoss::kHuber;
   double loss_scale_cm_s = 5.0;  ///< cm/s, > 0
-  int max_iterations = 100;
-  /// > 0: also fit a field of its own per station, a random walk of this
-  /// many nT per sqrt(day) within each segment (DESIGN §4's "slow random
-  /// walk in nT"); 0: one field per segment only.  Config default 300.
-  double walk_nT_per_sqrt_day = 300;
-  /// Choose the walk by generalized cross-validation among walk_candidates
-  /// (config `walk_nT_per_sqrt_day: auto`).
-  bool walk_auto = false;
-  std::vector<double> walk_candidates_nT{100, 300, 1000, 3000};
-  /// > 0: the walk drifts, by a steady change of the field per segment
-  /// (nT per day) with a weak prior of this sigma; 0: no drift.  Config
-  /// `drift_nT_per_day`, default 1000.
-  double drift_nT_per_day = 1000;
+  int max_iterations = 100;      ///< >= 1
+
+  /// Every value in its range: false, with the reason in *error, if not.
+  bool IsValid(std::string* error) const;
 };
 
 /// One station as the physical fit sees it.

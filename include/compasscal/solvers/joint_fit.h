@@ -11,19 +11,40 @@
 #include <string>
 #include <vector>
 
+#include "compasscal/core/enum_names.h"
 #include "compasscal/reduce/virtual_cast.h"
+#include "compasscal/solvers/robust_loss.h"
 
 namespace compasscal {
 
+/// The random walk's time step: per sqrt(day) of the cast start times, or
+/// one unit per station (config model.joint.step: "day", "station").
+enum class WalkStep { kDay, kStation };
+const std::vector<EnumName<WalkStep>>& enumNames(WalkStep);
+
+/// Where the joint fit starts: at each JointStation's start_a_deg /
+/// start_b_deg (in a run the grid search's solution: "grid") or at zero
+/// ("zero").
+enum class JointStart { kGrid, kZero };
+const std::vector<EnumName<JointStart>>& enumNames(JointStart);
+
+/// How the marginal covariances are computed: "tridiagonal" (the 2x2
+/// blocks of the inverse of the Gauss-Newton Hessian J^T J that Ceres
+/// evaluates, by the block-tridiagonal recursion, O(n)) or "ceres"
+/// (ceres::Covariance, SPARSE_QR: the same blocks, its cost growing as n^2
+/// on a chain).
+enum class CovarianceMethod { kTridiagonal, kCeres };
+const std::vector<EnumName<CovarianceMethod>>& enumNames(CovarianceMethod);
+
 /// Settings of the joint fit (config section model.joint).
 struct JointFitSettings {
-  std::string loss = "huber";     ///< "none", "huber" or "cauchy"
+  RobustLoss loss = RobustLoss::kHuber;
   double loss_scale_cm_s = 5.0;   ///< robust-loss scale of a station's misfit, cm/s, > 0
   bool auto_q = false;            ///< choose q by generalized cross-validation
   double q_deg = 3.0;             ///< random-walk step, deg per sqrt(day) (or per station)
-  bool per_station = false;       ///< dt = 1 per station instead of days
+  WalkStep step = WalkStep::kDay; ///< the walk's time step
   double zero_prior_deg = 90.0;   ///< sigma of the weak prior towards zero, deg, > 0
-  bool start_from_grid = true;    ///< start at the grid's (a, b), else at zero
+  JointStart start = JointStart::kGrid;
   /// Estimate the noise level at the starting point (fine when that is the
   /// grid's solution of the same misfits); false, or starting from zero:
   /// after a rough solve.
@@ -36,11 +57,7 @@ struct JointFitSettings {
   double function_tolerance = 1e-7;
   bool scale_by_noise = true;     ///< rescale sigma_v by the fitted noise level
   std::vector<double> q_candidates_deg{0.3, 1, 2, 4, 8, 16, 32};  ///< for auto
-  /// Marginal covariances: "tridiagonal" (default: the 2x2 blocks of the
-  /// inverse of the Gauss-Newton Hessian J^T J that Ceres evaluates, by the
-  /// block-tridiagonal recursion, O(n)) or "ceres" (ceres::Covariance,
-  /// SPARSE_QR: the same blocks, its cost growing as n^2 on a chain).
-  std::string covariance = "tridiagonal";
+  CovarianceMethod covariance = CovarianceMethod::kTridiagonal;
   /// Add each station's heading-oscillation evidence (DESIGN §3: the flow
   /// direction past a turning package oscillates by C(theta); LADCP only) as
   /// a residual block: r = L^T (x - x_osc), L L^T its information matrix.
@@ -50,6 +67,10 @@ struct JointFitSettings {
   /// with a weak prior g ~ N(0, drift_prior^2) (parameter units per day, or
   /// per station); 0: no drift (the plain random walk).
   double drift_prior = 0;
+
+  /// Every value in its range and every option one of its enum's (Ceres'
+  /// Solver::Options::IsValid): false, with the reason in *error, if not.
+  bool IsValid(std::string* error) const;
 };
 
 /// One station as the joint fit sees it.
@@ -58,7 +79,7 @@ struct JointStation {
   double time_days = 0;                     ///< cast start, days (any origin)
   std::vector<const VirtualCast*> casts;    ///< usable virtual casts (>= 1)
   double start_a_deg = 0, start_b_deg = 0;  ///< starting point
-  double H_nT = 0;                          ///< Earth's horizontal field (hard-iron fit)
+  double H_nT = 0;                          ///< Earth's horizontal field, nT (the hard-iron walk's)
   /// The heading-oscillation evidence of the cast (cast_reduction.h), used
   /// when JointFitSettings::heading_oscillation: an information matrix
   /// (aa, ab, bb; 1/deg^2) about (osc_a_deg, osc_b_deg).
@@ -112,15 +133,6 @@ JointFitResult fitJointSinusoid(const std::vector<JointStation>& stations,
 /// The constant-offset model fitted jointly with the same prior (one
 /// parameter c_k per station, deg); results in a_deg (c) and sa_deg.
 JointFitResult fitJointConstant(const std::vector<JointStation>& stations,
-                                const JointFitSettings& settings);
-
-/// The hard-iron model with a field of its own per station (random walk in
-/// nT): parameters (b_f, b_r) in nT in the a_deg, b_deg slots (and their
-/// sigmas); settings.q_deg is the walk in nT per sqrt(day), zero_prior_deg
-/// the prior sigma in nT; JointStation::H_nT must be > 0; start_a_deg /
-/// start_b_deg hold the starting b_f / b_r in nT.  The amplitude/phase
-/// fields are not meaningful here.
-JointFitResult fitJointHardIron(const std::vector<JointStation>& stations,
                                 const JointFitSettings& settings);
 
 /// Is the station's misfit finite at its starting point?  (reason if not)
