@@ -1,4 +1,4 @@
-// compasscal: the physical fit (DESIGN §4): one spurious magnetic field
+// compasscal: the physical fit (docs/design.md §4): one spurious magnetic field
 // (b_f forward, b_r starboard, nT, package coordinates) per compass segment,
 // fitted jointly to every station of the segment with the Earth's horizontal
 // field H_k of each station from the magnetic model.  The heading error is
