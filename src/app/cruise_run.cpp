@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 
 #include "compasscal/app/station_source.h"
@@ -130,15 +131,19 @@ void fitGrid(CruiseResult* R, const RunOptions& options) {
   const CruiseConfig& config = R->config;
   std::vector<ErrorGrid> grids(R->stations.size());
   const int n = static_cast<int>(R->stations.size());
-  for (int k = 0; k < n; ++k) {
+  std::mutex progress_mutex;
+  int done = 0;
+  parallelFor(R->stations.size(), options.threads, [&](std::size_t k) {
     StationResult& st = R->stations[k];
     if (!st.skipped) {
       grids[k] = stationErrorGrid(fitCasts(st, config), config.grid.range_deg, config.grid.step_deg);
       gridMinimum(grids[k], &st.grid_station_a_deg, &st.grid_station_b_deg, nullptr);
       st.grid_contrast_ms = gridContrast(grids[k]);
     }
-    if (options.progress) options.progress({"grid", k + 1, n});
-  }
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    ++done;
+    if (options.progress) options.progress({"grid", done, n});
+  });
   for (int g = 0; g < config.segmentCount(); ++g) {
     std::vector<std::size_t> idx;
     std::vector<const ErrorGrid*> seg;

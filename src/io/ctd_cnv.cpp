@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -45,13 +46,14 @@ std::string valueAfterEquals(const std::string& line) {
   return eq == std::string::npos ? std::string() : trim(line.substr(eq + 1));
 }
 
-// Parse a whole token as a finite or infinite double; false on garbage.
+// Parse a whole token as a finite double; false on garbage.  std::from_chars
+// rounds as strtod does (correctly), without a copy of the token or the
+// locale; a leading '+' is allowed as strtod allows it.
 bool parseDouble(const char* b, const char* e, double* out) {
-  std::string tok(b, e);
-  char* end = nullptr;
-  errno = 0;
-  const double v = std::strtod(tok.c_str(), &end);
-  if (end == tok.c_str() || *end != '\0') return false;
+  if (b != e && *b == '+' && e - b > 1 && b[1] != '-' && b[1] != '+') ++b;
+  double v = 0;
+  const auto r = std::from_chars(b, e, v, std::chars_format::general);
+  if (r.ec != std::errc() || r.ptr != e || b == e) return false;
   if (!std::isfinite(v)) return false;  // Sea-Bird writes the bad flag, never nan/inf
   *out = v;
   return true;
