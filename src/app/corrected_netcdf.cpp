@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "compasscal/io/atomic_file.h"
+#include "compasscal/io/netcdf_lock.h"
 #include "compasscal/app/cruise_run.h"
 
 namespace compasscal {
@@ -23,6 +24,7 @@ void writeCorrectedNetcdf(const CruiseResult& R, const std::string& path) {
     }
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::string tmp = temporaryPathFor(path);
+  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
   try {
     NcFile f(tmp, NcFile::replace, NcFile::nc4);
     const std::size_t n = st.size();

@@ -1,17 +1,21 @@
 // compasscal: the command-line program, a thin shell over the library.
 //
-//   compasscal run CRUISE.yaml [--out DIR] [--truth truth.csv] [--quiet]
+//   compasscal run CRUISE.yaml [--out DIR] [--truth truth.csv] [--quiet] [--jobs N]
+//   compasscal run A.yaml B.yaml ... --out DIR [--jobs N]   (a batch: DIR/<cruise>/, DIR/index.csv)
 //   compasscal simulate SCENARIO.yaml --out DIR [--seed N] [--format netcdf|pd0]
 //   compasscal pd0 FILE.000 --out FILE.nc
 //
-// Exit codes: 0 success, 1 failure while working, 2 bad config or arguments,
-// 3 outputs written but the joint fit did not converge.
+// Exit codes: 0 success, 1 failure while working (a batch: some cruise
+// failed), 2 bad config or arguments, 3 outputs written but the joint fit did
+// not converge (a batch: for some cruise).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 
+#include "compasscal/app/cruise_batch.h"
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/io/pd0_netcdf.h"
@@ -51,11 +55,12 @@ class ProgressPrinter {
 };
 
 int cmdRun(const std::string& config_path, const std::string& out, const std::string& truth,
-           bool quiet) {
+           bool quiet, int jobs) {
   CruiseConfig config = readCruiseConfig(config_path);
   if (!out.empty()) config.output_folder = out;
   RunOptions opt;
   opt.truth_file = truth;
+  opt.threads = jobs;
   if (!quiet) opt.progress = ProgressPrinter();
   CruiseResult R = runCruise(config, opt);
   writeRunOutputs(R, config.output_folder);
@@ -75,6 +80,37 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
     return 3;
   }
   return 0;
+}
+
+int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bool quiet,
+             int jobs) {
+  BatchOptions opt;
+  opt.output_root = out;
+  opt.jobs = jobs;
+  opt.on_done = [quiet](const BatchCruise& b, int done, int total) {
+    if (quiet && b.ok) return;
+    std::fprintf(stderr, "[%d/%d] %s: %s", done, total, b.config.c_str(),
+                 b.ok ? (b.joint_converged ? "ok" : "ok, joint fit not converged") : "FAILED");
+    if (b.ok)
+      std::fprintf(stderr, " (%d stations, %d skipped, %.1f s)\n", b.stations, b.skipped, b.seconds);
+    else
+      std::fprintf(stderr, ": %s\n", b.error.c_str());
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<BatchCruise> cruises = runBatch(configs, opt);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  writeBatchIndex(cruises, out);
+  int failed = 0, unconverged = 0;
+  for (const BatchCruise& b : cruises) {
+    failed += !b.ok;
+    unconverged += b.ok && !b.joint_converged;
+  }
+  std::cout << "batch: " << cruises.size() << " cruises in " << seconds << " s, "
+            << cruises.size() - failed << " written (" << unconverged
+            << " with a joint fit that did not converge), " << failed
+            << " failed; index: " << out << "/index.csv, " << out << "/index.json\n";
+  return failed ? 1 : unconverged ? 3 : 0;
 }
 
 int cmdSimulate(const std::string& scenario_path, const std::string& out, long seed,
@@ -127,13 +163,21 @@ int cmdPd0(const std::string& file, const std::string& out) {
 int main(int argc, char** argv) {
   CLI::App app{"compasscal: post-cruise LADCP compass calibration against shipboard ADCP"};
   app.require_subcommand(1);
-  std::string config, out, truth, scenario, format = "netcdf";
+  std::string out, truth, scenario, format = "netcdf";
+  std::vector<std::string> configs;
   bool quiet = false;
   long seed = -1;
-  auto* run = app.add_subcommand("run", "reduce, fit and report a cruise");
-  run->add_option("config", config, "cruise YAML config")->required();
-  run->add_option("--out", out, "output folder (overrides output.folder)");
-  run->add_option("--truth", truth, "truth.csv of a simulated cruise");
+  int jobs = 0;
+  auto* run = app.add_subcommand("run", "reduce, fit and report a cruise (or several: a batch)");
+  run->add_option("config", configs, "cruise YAML config(s)")->required();
+  run->add_option("--out", out,
+                  "output folder (overrides output.folder); with several configs the batch "
+                  "folder: one subfolder per cruise, index.csv and index.json");
+  run->add_option("--truth", truth, "truth.csv of a simulated cruise (one config only)");
+  run->add_option("--jobs", jobs,
+                  "threads over stations (one config) or cruises at once (several); "
+                  "0 = the machine's cores")
+      ->check(CLI::NonNegativeNumber);
   run->add_flag("--quiet", quiet, "no progress line");
   auto* sim = app.add_subcommand("simulate", "simulate a cruise into files");
   sim->add_option("scenario", scenario, "scenario YAML")->required();
@@ -152,7 +196,14 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
   try {
-    if (*run) return cmdRun(config, out, truth, quiet);
+    if (*run && configs.size() > 1) {
+      if (out.empty() || !truth.empty()) {
+        std::cerr << "compasscal: several configs (a batch) need --out DIR and take no --truth\n";
+        return 2;
+      }
+      return cmdBatch(configs, out, quiet, jobs);
+    }
+    if (*run) return cmdRun(configs.front(), out, truth, quiet, jobs);
     if (*sim) return cmdSimulate(scenario, out, seed, format);
     if (*pd0) return cmdPd0(pd0_file, out);
   } catch (const ConfigError& e) {

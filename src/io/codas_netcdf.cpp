@@ -1,4 +1,5 @@
 #include "compasscal/io/codas_netcdf.h"
+#include "compasscal/io/netcdf_lock.h"
 
 #include <cmath>
 #include <cstdio>
@@ -52,6 +53,7 @@ SadcpProfiles readCodasNetcdf(const std::string& path) {
   SadcpProfiles s;
   s.source = path;
   std::string where = "opening";
+  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
   try {
     NcFile f(path, NcFile::read);
     where = "dimension time";
@@ -109,6 +111,7 @@ SadcpProfiles readCodasNetcdf(const std::string& path) {
 void writeCodasNetcdf(const SadcpProfiles& s, const std::string& cruise_id,
                       const std::string& path) {
   const std::string tmp = temporaryPathFor(path);
+  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
   try {
     NcFile f(tmp, NcFile::replace, NcFile::nc4);
     const std::size_t T = s.profiles(), C = s.cells;

@@ -1,4 +1,5 @@
 #include "compasscal/io/ladcp_netcdf.h"
+#include "compasscal/io/netcdf_lock.h"
 
 #include <cmath>
 #include <limits>
@@ -14,6 +15,7 @@ using namespace netCDF;
 void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path) {
   const LadcpCast& c = data.cast;
   const std::string tmp = temporaryPathFor(path);
+  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
   try {
     NcFile f(tmp, NcFile::replace, NcFile::nc4);
     const NcDim dt = f.addDim("time", c.ensembles());
@@ -67,6 +69,7 @@ void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path) {
 LadcpStationFile readLadcpNetcdf(const std::string& path) {
   LadcpStationFile out;
   std::string where = "opening";
+  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
   try {
     NcFile f(path, NcFile::read);
     LadcpCast& c = out.cast;

@@ -1,5 +1,6 @@
 // compasscal: PD0 -> netCDF-4 (see pd0_netcdf.h).
 #include "compasscal/io/pd0_netcdf.h"
+#include "compasscal/io/netcdf_lock.h"
 
 #include <cstdio>
 #include <cstdint>
@@ -222,6 +223,7 @@ void writeContents(const Pd0File& f, NcFile& nc) {
 
 void writePd0Netcdf(const Pd0File& file, const std::string& path) {
   const std::string tmp = path + ".partial";
+  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
   try {
     {
       NcFile nc(tmp, NcFile::replace, NcFile::nc4);

@@ -1,0 +1,44 @@
+// compasscal: many cruises in one go — each read, run and written on its
+// own (one output folder per cruise), a number of them at once, a failed
+// cruise reported in the index without stopping the others.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace compasscal {
+
+/// How one cruise of a batch went.
+struct BatchCruise {
+  std::string config;         ///< the YAML file as given
+  std::string cruise;         ///< its cruise name ("" if the config was unreadable)
+  std::string output_folder;  ///< where its outputs went
+  bool ok = false;            ///< outputs written
+  bool joint_converged = false;
+  std::string error;          ///< why not ok (the config or run error)
+  int stations = 0, skipped = 0;
+  double seconds = 0;         ///< wall time of its run and outputs, s
+};
+
+struct BatchOptions {
+  /// Outputs under this folder, one subfolder per cruise named after its
+  /// cruise (repeated names get _2, _3 ... in config order); "" = each
+  /// config's own output.folder.
+  std::string output_root;
+  int jobs = 1;  ///< cruises at once (each cruise's stations then serial); 0: the hardware's
+  /// Called as each cruise finishes (from one thread at a time): the cruise,
+  /// and how many of how many are done.
+  std::function<void(const BatchCruise&, int done, int total)> on_done;
+};
+
+/// Run every config.  Never throws for a cruise's own problems (bad config,
+/// unreadable inputs): they come back with ok false and the error.
+std::vector<BatchCruise> runBatch(const std::vector<std::string>& configs,
+                                  const BatchOptions& options);
+
+/// index.csv and index.json in folder (created): one row per cruise, in
+/// config order.
+void writeBatchIndex(const std::vector<BatchCruise>& cruises, const std::string& folder);
+
+}  // namespace compasscal
