@@ -18,6 +18,7 @@ option(COMPASSCAL_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3.9 REQUIRED)  # summary.json, the batch index (header-only)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(NETCDFCXX REQUIRED IMPORTED_TARGET netcdf-cxx4)
 pkg_check_modules(NETCDFC REQUIRED IMPORTED_TARGET netcdf)
@@ -83,7 +84,8 @@ compasscal_layer(report SOURCES ${SRC_REPORT} BELOW simulate)
 
 compasscal_sources(SRC_APP ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 compasscal_layer(app SOURCES ${SRC_APP} BELOW report PRIVATE_DEPS
-  yaml-cpp PkgConfig::NETCDFCXX PkgConfig::NETCDFC)
+  yaml-cpp PkgConfig::NETCDFCXX PkgConfig::NETCDFC
+  $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 # The whole library as one name, for the tests, benchmarks and consumers.
 add_library(compasscal_library INTERFACE)

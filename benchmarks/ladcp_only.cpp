@@ -46,7 +46,6 @@ struct Pool {
 
 CruiseResult run(CruiseConfig c) {
   RunOptions o;
-  o.progress = false;
   return runCruise(c, o);
 }
 

@@ -34,7 +34,6 @@ std::string configError(const std::string& text, const std::string& folder) {
 
 CruiseResult runQuiet(const CruiseConfig& c) {
   RunOptions o;
-  o.progress = false;
   return runCruise(c, o);
 }
 
@@ -71,7 +70,7 @@ TEST(WithoutSadcp, ConfigAcceptsNoSadcpAndKeepsRefusals) {
       "ctd: c.cnv}]}\n";
   const CruiseConfig c = cruiseConfigFromText(raw + "  navigation: ctd_header\n", "t.yaml", dir);
   EXPECT_FALSE(c.use_sadcp);
-  EXPECT_EQ(c.navigation, "ctd_header");
+  EXPECT_EQ(c.navigation, NavigationSource::kCtdHeader);
   EXPECT_EQ(c.raw.up_compass, UpCompass::kOwn);
   // the default navigation comes from the SADCP: refused without one
   EXPECT_NE(configError(raw, dir).find("inputs.navigation"), std::string::npos);
@@ -177,8 +176,8 @@ TEST(WithoutSadcp, DualHeadSolverRecoversBothHeads) {
   }
   DualHeadSettings set;
   set.joint.q_deg = 1;
-  set.joint.per_station = true;
-  set.joint.start_from_grid = false;
+  set.joint.step = WalkStep::kStation;
+  set.joint.start = JointStart::kZero;
   const DualHeadFitResult R = fitDualHead(st, 1, set);
   ASSERT_TRUE(R.converged) << R.termination;
   ASSERT_TRUE(R.mounting[0].fitted);
@@ -213,7 +212,7 @@ TEST(WithoutSadcp, JointFitOnOscillationEvidenceAlone) {
   }
   JointFitSettings s;
   s.heading_oscillation = true;
-  s.start_from_grid = false;
+  s.start = JointStart::kZero;
   s.q_deg = 1;
   const JointFitResult R = fitJointSinusoid(st, s);
   ASSERT_TRUE(R.converged) << R.termination;

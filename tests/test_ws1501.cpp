@@ -104,12 +104,12 @@ TEST(Ws1501, MeanCastAgreesWithSadcpAndWrongInputsHurt) {
 }
 
 // Both heads: shear from the down and the up head (the up head referred to
-// the down compass, up_compass: down).  Still within 10 cm/s of the SADCP.
+// the down compass).  Still within 10 cm/s of the SADCP.
 TEST(Ws1501, BothHeads) {
   REQUIRE_SHARED();
   RawStationOptions o;
-  o.head = "both";
-  o.up_compass = UpCompass::kDown;
+  o.head = LadcpHead::kBoth;
+  o.up_compass = UpCompass::kDown;  // the referral to the down compass
   const RawStation r = loadRawStation(spec(), o);
   ASSERT_TRUE(r.has_second);
   static const SadcpProfiles sadcp =
@@ -139,7 +139,6 @@ TEST(Ws1501, ConfigRunsEndToEnd) {
   REQUIRE_SHARED();
   CruiseConfig c = readCruiseConfig(compasscal_test::sourceDir() + "/configs/ws1501.yaml");
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   ASSERT_EQ(R.stations.size(), 1u);
   const StationResult& st = R.stations[0];
@@ -214,7 +213,7 @@ TEST(RawStation, NavigationFromCtdColumns) {
 TEST(RawStation, Ab1502DualHeadCast) {
   REQUIRE_SHARED();
   RawStationOptions o;
-  o.head = "both";
+  o.head = LadcpHead::kBoth;
   const RawStation r = loadRawStation(
       {53, ladcp("AB1502_053_01m.000"), ladcp("AB1502_053_01s.000"), ladcp("AB1502_time_053.cnv")}, o);
   ASSERT_TRUE(r.has_second);

@@ -128,8 +128,8 @@ struct HeadZero {
 
 ceres::LossFunction* sadcpLoss(const JointFitSettings& s, double sigma_ms) {
   const double a = (s.loss_scale_cm_s / 100.0) / sigma_ms;
-  if (s.loss == "huber") return new ceres::HuberLoss(a);
-  if (s.loss == "cauchy") return new ceres::CauchyLoss(a);
+  if (s.loss == RobustLoss::kHuber) return new ceres::HuberLoss(a);
+  if (s.loss == RobustLoss::kCauchy) return new ceres::CauchyLoss(a);
   return nullptr;
 }
 
@@ -146,8 +146,8 @@ class DualHeadProblem {
     for (std::size_t k = 0; k < st_.size(); ++k) {
       const DualHeadStation& S = st_[k];
       for (int h = 0; h < 2; ++h) {
-        x_[k][h][0] = j.start_from_grid ? S.start_deg[h][0] : 0.0;
-        x_[k][h][1] = j.start_from_grid ? S.start_deg[h][1] : 0.0;
+        x_[k][h][0] = j.start == JointStart::kGrid ? S.start_deg[h][0] : 0.0;
+        x_[k][h][1] = j.start == JointStart::kGrid ? S.start_deg[h][1] : 0.0;
       }
       addSadcp(k);
       for (int h = 0; h < 2; ++h) addOscillation(k, h);
@@ -155,7 +155,7 @@ class DualHeadProblem {
       const bool chained = k > 0 && S.segment == st_[k - 1].segment;
       for (int h = 0; h < 2; ++h) {
         if (chained) {
-          const double dt = j.per_station ? 1.0 : std::max(1e-3, S.time_days - st_[k - 1].time_days);
+          const double dt = j.step == WalkStep::kStation ? 1.0 : std::max(1e-3, S.time_days - st_[k - 1].time_days);
           problem_->AddResidualBlock(
               new ceres::AutoDiffCostFunction<HeadWalk, 4, 2, 2>(
                   new HeadWalk{1.0 / (j.q_deg * std::sqrt(dt)), 1.0 / j.zero_prior_deg}),
@@ -299,7 +299,7 @@ class DualHeadProblem {
     }
     const int nres = 2 * static_cast<int>(S.casts.size());
     ceres::LossFunctionWrapper* loss = nullptr;
-    if (s_.joint.loss != "none")
+    if (s_.joint.loss != RobustLoss::kNone)
       loss = new ceres::LossFunctionWrapper(sadcpLoss(s_.joint, min_sigma), ceres::TAKE_OWNERSHIP);
     sadcp_blocks_.push_back(problem_->AddResidualBlock(
         new ceres::AutoDiffCostFunction<TwoHeadMisfit, ceres::DYNAMIC, 2, 2>(f, nres), loss,

@@ -40,7 +40,7 @@ void appendNote(std::string* note, const std::string& text) {
 }  // namespace
 
 bool fitsHeadsSeparately(const CruiseConfig& c) {
-  return !c.simulate && c.ladcp_format == "pd0" && c.raw.head == "both" &&
+  return !c.simulate && c.ladcp_format == LadcpFormat::kPd0 && c.raw.head == LadcpHead::kBoth &&
          c.raw.up_compass == UpCompass::kOwn;
 }
 
@@ -70,9 +70,8 @@ void fitBothCompasses(CruiseResult* R) {
   }
   DualHeadSettings s;
   s.joint = c.joint;
-  s.joint.start_from_grid = true;  // the starts above
-  const int nseg = c.segments.empty() ? 1 : static_cast<int>(c.segments.size());
-  R->dual_head_fit = fitDualHead(ds, nseg, s);
+  s.joint.start = JointStart::kGrid;  // the starts above
+  R->dual_head_fit = fitDualHead(ds, c.segmentCount(), s);
   R->dual_head = true;
   for (std::size_t m = 0; m < who.size(); ++m) {
     StationResult& st = *who[m];
@@ -207,7 +206,7 @@ std::string formatEvidence(const CruiseResult& R) {
     << " iterations, SADCP noise scale " << fmt("%.2f", R.dual_head_fit.noise_scale)
     << ", comparison scale " << fmt("%.2f", R.dual_head_fit.comparison_scale) << ")\n";
   for (const auto& m : R.dual_head_fit.mounting) {
-    const std::string name = c.segments.empty() ? "all" : c.segments[m.segment].name;
+    const std::string& name = c.segmentName(m.segment);
     if (m.fitted)
       o << "  mounting azimuth (up - down heading), " << name << ": " << fmt("%.2f", m.deg)
         << " ± " << fmt("%.2f", m.sd_deg) << "°\n";

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "compasscal/io/ctd_cnv.h"
+#include "compasscal/core/enum_names.h"
 #include "compasscal/core/ladcp_cast.h"
 #include "compasscal/reduce/compass_pairs.h"
 
@@ -22,17 +23,22 @@ struct RawStationSpec {
   std::string ctd;   ///< Sea-Bird .cnv time series of the cast
 };
 
-/// With head "both": whose compass the up head's data keep.
-enum class UpCompass {
-  kOwn,   ///< its own (heading and velocities as recorded; each head its own model)
-  kDown,  ///< referred to the down compass (one heading model for both heads)
-};
+/// Which head of the LADCP is processed: the down- or up-looking one, or
+/// both (shear from both heads; see UpCompass).
+/// Config inputs.ladcp.head: "down", "up", "both".
+enum class LadcpHead { kDown, kUp, kBoth };
+const std::vector<EnumName<LadcpHead>>& enumNames(LadcpHead);
+
+/// With both heads: whose compass the up head's data keep.  Config
+/// inputs.ladcp.up_compass: "own" (default: heading and velocities as
+/// recorded, each head its own heading model, docs/design.md §9), "down"
+/// (referred to the down compass: one heading model for both heads).
+enum class UpCompass { kOwn, kDown };
+const std::vector<EnumName<UpCompass>>& enumNames(UpCompass);
 
 struct RawStationOptions {
-  /// Which head is processed: "down", "up", or "both" (shear from both
-  /// heads; see up_compass).
-  std::string head = "down";
-  UpCompass up_compass = UpCompass::kOwn;  ///< head "both" only
+  LadcpHead head = LadcpHead::kDown;
+  UpCompass up_compass = UpCompass::kOwn;  ///< head both only
   bool lag_auto = true;             ///< estimate the LADCP-CTD clock lag
   double lag_s = 0;                 ///< t_ctd = t_ladcp + lag_s when not auto
   double max_lag_s = 60;            ///< lag search range, s (> 0)
@@ -40,6 +46,9 @@ struct RawStationOptions {
   double max_depth_gap_s = 5;       ///< CTD gaps bridged when interpolating, s
   int min_correlation = 64;         ///< beam correlation below this (counts): bad
   double min_package_depth_m = 5;   ///< shallower ensembles are excluded, m
+
+  /// Every value in its range: false, with the reason in *error, if not.
+  bool IsValid(std::string* error) const;
 };
 
 /// Heading statistics of one head during a cast.
