@@ -399,3 +399,55 @@ TEST(WithoutSadcp, RealDualHeadCasts) {
                           "up_joint_rho", "evidence"})
     EXPECT_NE(header.find(col), std::string::npos) << col;
 }
+
+// A cruise whose SADCP covers only its first half: the SADCP is used where
+// it is, the second half rests on the LADCP-only evidence (said so), and
+// Table 1 counts only the stations with SADCP.
+TEST(WithoutSadcp, PartialSadcpCoverage) {
+  const Scenario s = compasscal_test::smallScenario(16, 3000, -2000, 99);
+  SimulatedCruise sim = simulateCruise(s);
+  const double cut = 0.5 * (sim.truth[7].time + sim.truth[8].time);
+  SadcpProfiles& p = sim.sadcp;
+  std::size_t keep = 0;
+  while (keep < p.profiles() && p.time[keep] < cut) ++keep;
+  p.time.resize(keep);
+  p.lat.resize(keep);
+  p.lon.resize(keep);
+  p.depth.resize(keep * p.cells);
+  p.u.resize(keep * p.cells);
+  p.v.resize(keep * p.cells);
+  const std::string dir = compasscal_test::tempFolder("partial");
+  writeSimulatedCruise(sim, s, dir);
+  // the ship's GPS, as the SADCP's positions no longer cover the cruise
+  {
+    std::ofstream gps(dir + "/gps.csv");
+    gps << "time,lat,lon\n";
+    gps.precision(12);
+    for (const NavFix& f : sim.navigation.fixes) gps << f.time << ',' << f.lat << ',' << f.lon << '\n';
+  }
+  CruiseConfig c = readCruiseConfig(dir + "/cruise.yaml");
+  c.navigation = NavigationSource::kCsv;
+  c.navigation_file = dir + "/gps.csv";
+  const CruiseResult R = runQuiet(c);
+  ASSERT_EQ(R.stations.size(), 16u);
+  int with = 0;
+  for (const auto& st : R.stations) {
+    ASSERT_FALSE(st.skipped) << st.number << ": " << st.skip_reason;
+    const bool has = st.evidence.find("sadcp") != std::string::npos;
+    EXPECT_EQ(has, st.truth.time < cut) << st.number;
+    with += has;
+    if (!has) {
+      EXPECT_NE(st.reduction.cast_reason[2].find("no SADCP profile"), std::string::npos);
+    }
+  }
+  EXPECT_EQ(with, 8);
+  EXPECT_TRUE(R.config.joint.heading_oscillation);
+  ASSERT_FALSE(R.evidence_notes.empty());
+  EXPECT_NE(R.evidence_notes[0].find("8 of 16 stations have no SADCP"), std::string::npos)
+      << R.evidence_notes[0];
+  for (const auto& row : R.table1) {
+    if (row.model == FitModel::kOrig && row.cast == CastWindow::kMean) {
+      EXPECT_EQ(row.n, 8);
+    }
+  }
+}
