@@ -22,6 +22,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(NETCDFCXX REQUIRED IMPORTED_TARGET netcdf-cxx4)
 pkg_check_modules(NETCDFC REQUIRED IMPORTED_TARGET netcdf)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+# figures (src/report/figures_plplot.cpp, the only PLplot translation unit);
+# the PNG/SVG output needs the cairo driver (plplot-driver-cairo) at run time
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 find_package(ZLIB REQUIRED)  # (a matio dependency) to verify compressed MAT data
 list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
 find_package(GeographicLib REQUIRED)
@@ -47,7 +50,7 @@ target_compile_definitions(compasscal_core PUBLIC
   COMPASSCAL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(compasscal_core PUBLIC Eigen3::Eigen
   PRIVATE yaml-cpp PkgConfig::NETCDFCXX PkgConfig::NETCDFC PkgConfig::MATIO ZLIB::ZLIB
-  ${GeographicLib_LIBRARIES})
+  PkgConfig::PLPLOT ${GeographicLib_LIBRARIES})
 
 # ---- the Ceres translation units (the joint fit)
 file(GLOB COMPASSCAL_JOINT_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/solvers/joint/*.cpp)

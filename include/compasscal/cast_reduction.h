@@ -117,6 +117,9 @@ struct StationReduction {
   int ensembles_total = 0;
   double package_turns = 0;           ///< net turns of the measured heading
   double flow_past_package_ms = 0;    ///< mean |reference-bin velocity|, m/s
+  /// Ensembles used per 10-degree bin of measured heading (bin k covers
+  /// [10k, 10k + 10) deg): which headings the package sampled.
+  std::array<int, 36> heading_histogram{};
   HeadingOscillation oscillation;     ///< the heading-oscillation evidence
 };
 

@@ -212,6 +212,20 @@ void writeHeads(const CruiseResult& R, const std::string& path) {
   f.commit();
 }
 
+/// Which headings each station's package sampled: ensembles used per 10-deg
+/// bin of measured heading (the figures' spinning-vs-kiting panel).
+void writeHeadingHistogram(const CruiseResult& R, const std::string& path) {
+  AtomicTextFile f(path);
+  auto& o = f.out();
+  o << "station,heading_bin_deg,ensembles\n";
+  for (const auto& st : R.stations) {
+    if (st.skipped && st.reduction.ensembles_used == 0) continue;
+    for (int k = 0; k < 36; ++k)
+      o << st.number << ',' << 10 * k << ',' << st.reduction.heading_histogram[k] << '\n';
+  }
+  f.commit();
+}
+
 void writeTable1(const CruiseResult& R, const std::string& path) {
   AtomicTextFile f(path);
   auto& o = f.out();
@@ -367,6 +381,7 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
   writeStations(R, folder + "/stations.csv");
   writeTable1(R, folder + "/table1.csv");
   writeSummary(R, folder + "/summary.json");
+  writeHeadingHistogram(R, folder + "/headings.csv");
   bool raw = false, dual = false;
   for (const auto& st : R.stations) {
     raw |= st.raw_loaded;

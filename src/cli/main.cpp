@@ -3,6 +3,8 @@
 //   compasscal run CRUISE.yaml [--out DIR] [--truth truth.csv] [--quiet]
 //   compasscal simulate SCENARIO.yaml --out DIR [--seed N] [--format netcdf|pd0]
 //   compasscal pd0 FILE.000 --out FILE.nc
+//   compasscal report OUT
+//   compasscal apply CRUISE.yaml --from OUT --out DIR [--model NAME]
 //
 // Exit codes: 0 success, 1 failure while working, 2 bad config or arguments,
 // 3 outputs written but the joint fit did not converge.
@@ -14,6 +16,7 @@
 #include "compasscal/cruise_run.h"
 #include "compasscal/pd0_netcdf.h"
 #include "compasscal/pd0_reader.h"
+#include "compasscal/report/cruise_report.h"
 #include "compasscal/simulation_files.h"
 #include "compasscal/simulator.h"
 #include "compasscal/yaml_fields.h"
@@ -21,6 +24,14 @@
 using namespace compasscal;
 
 namespace {
+
+/// figures/, stations.nc and report.html of an output folder.
+void printReport(const std::string& folder) {
+  const CruiseReportFiles files = writeCruiseReport(folder);
+  std::cout << "report: " << folder << "/" << files.html << ", " << folder << "/"
+            << files.stations_netcdf << ", " << files.figures.size() << " figures in " << folder
+            << "/figures/ (PNG + SVG)\n";
+}
 
 int cmdRun(const std::string& config_path, const std::string& out, const std::string& truth,
            bool quiet) {
@@ -41,6 +52,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
             << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";
+  printReport(config.output_folder);
   if (config.joint_enabled && !R.joint.converged) {
     std::cerr << "compasscal: the joint fit did not converge (" << R.joint.termination
               << "); outputs written, exit code 3\n";
@@ -117,6 +129,9 @@ int main(int argc, char** argv) {
   auto* pd0 = app.add_subcommand("pd0", "decode an RDI PD0 file into netCDF (dolfyn names)");
   pd0->add_option("file", pd0_file, "PD0 file")->required();
   pd0->add_option("--out", out, "netCDF file to write")->required();
+  std::string report_folder;
+  auto* report = app.add_subcommand("report", "figures, stations.nc and report.html of an output folder");
+  report->add_option("folder", report_folder, "output folder of a run")->required();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -127,6 +142,10 @@ int main(int argc, char** argv) {
     if (*run) return cmdRun(config, out, truth, quiet);
     if (*sim) return cmdSimulate(scenario, out, seed, format);
     if (*pd0) return cmdPd0(pd0_file, out);
+    if (*report) {
+      printReport(report_folder);
+      return 0;
+    }
   } catch (const ConfigError& e) {
     std::cerr << "compasscal: config error: " << e.what() << "\n";
     return 2;

@@ -529,6 +529,8 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     if (pos > 0)
       turns += wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]) / 360.0;
     flow += std::abs(referenceMean(cast, j, ref));
+    if (std::isfinite(cast.heading[j]))
+      ++R.heading_histogram[static_cast<std::size_t>(wrap360(cast.heading[j]) / 10.0) % 36];
   }
   R.package_turns = turns;
   R.flow_past_package_ms = flow / J;

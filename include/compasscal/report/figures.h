@@ -1,0 +1,39 @@
+// compasscal: the figures an oceanographer judges a compass calibration by
+// (after Hummon & Firing 2000, Figs. 5-7, 10-18, 20), drawn with PLplot from
+// a run's output files into OUT/figures/ as PNG and SVG (docs/design.md §10).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "compasscal/report/output_tables.h"
+
+namespace compasscal {
+
+/// One figure written.
+struct FigureFile {
+  std::string name;     ///< file stem, e.g. "misfit_orig"
+  std::string png;      ///< path relative to the output folder ("figures/NAME.png")
+  std::string svg;      ///< the same as SVG ("" when not written)
+  std::string title;    ///< one line
+  std::string caption;  ///< what it shows, units included
+  int width_px = 0, height_px = 0;
+};
+
+struct FigureOptions {
+  int width_px = 1200;   ///< PNG width, pixels (>= 400)
+  int height_px = 760;   ///< PNG height, pixels (>= 300)
+  bool svg = true;       ///< also write each figure as SVG
+};
+
+/// Draw every figure the run's files support into run.folder/figures/
+/// (created): LADCP - SADCP per station for each model present, the fitted
+/// a and b per station, the constant offset, the correction amplitude
+/// against H, the headings sampled and the flow past the package, the
+/// dual-head compass comparison (when compass_comparison.csv has data) and
+/// the GCV curves (when summary.json has them).  Each file is written under
+/// a temporary name and renamed.  Throws std::runtime_error naming the file
+/// when PLplot cannot write it (e.g. its cairo driver is not installed).
+std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOptions& options = {});
+
+}  // namespace compasscal

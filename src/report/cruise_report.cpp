@@ -1,0 +1,230 @@
+// compasscal: report.html and the report of a cruise from its output folder
+// (see cruise_report.h).
+#include "compasscal/report/cruise_report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "compasscal/atomic_file.h"
+#include "compasscal/report/stations_netcdf.h"
+
+namespace compasscal {
+
+namespace {
+
+std::string esc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += c;
+    }
+  }
+  return o;
+}
+
+const char* kStyle =
+    "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:1250px;margin:1.5em auto;"
+    "padding:0 1em;color:#111;line-height:1.4}"
+    "h1{font-size:1.6em;margin-bottom:0.2em}h2{font-size:1.25em;margin-top:1.8em;"
+    "border-bottom:1px solid #ccc}"
+    "table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}"
+    "th,td{border:1px solid #ccc;padding:2px 6px;text-align:right}"
+    "th{background:#eef2f7}td.t,th.t{text-align:left}"
+    "tr.best td{background:#e6f4ea;font-weight:bold}"
+    "figure{margin:1.2em 0}figure img{width:100%;max-width:1200px;border:1px solid #ddd}"
+    "figcaption{font-size:0.9em;color:#333}"
+    ".scroll{overflow-x:auto}.warn{color:#8a4b00}.small{font-size:0.85em;color:#444}"
+    "nav a{margin-right:1em}";
+
+/// Table 1 rows of one cast, grouped by segment; the best heading-dependent
+/// row (lowest RMS) of each segment highlighted.
+void table1Html(std::ostream& o, const CsvTable& t, const std::string& cast) {
+  o << "<table><tr><th class=t>segment</th><th class=t>model</th><th>n</th><th>mean u</th>"
+       "<th>mean v</th><th>mean |d|</th><th>rms u</th><th>rms v</th></tr>\n";
+  std::map<std::string, std::size_t> best;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    if (t.text(i, "cast") != cast) continue;
+    const std::string& m = t.text(i, "model");
+    if (m == "orig" || m == "truth") continue;
+    const double r = std::hypot(t.number(i, "rms_u"), t.number(i, "rms_v"));
+    const std::string& g = t.text(i, "segment");
+    if (!std::isfinite(r)) continue;
+    auto it = best.find(g);
+    if (it == best.end() ||
+        r < std::hypot(t.number(it->second, "rms_u"), t.number(it->second, "rms_v")))
+      best[g] = i;
+  }
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    if (t.text(i, "cast") != cast) continue;
+    const bool b = best.count(t.text(i, "segment")) && best[t.text(i, "segment")] == i;
+    o << "<tr" << (b ? " class=best" : "") << "><td class=t>" << esc(t.text(i, "segment"))
+      << "</td><td class=t>" << esc(t.text(i, "model")) << "</td>";
+    for (const char* c : {"n", "mean_u", "mean_v", "mean_mag", "rms_u", "rms_v"})
+      o << "<td>" << esc(t.text(i, c)) << "</td>";
+    o << "</tr>\n";
+  }
+  o << "</table>\n";
+}
+
+/// The per-station table: the columns a reader looks at first.
+void stationsHtml(std::ostream& o, const RunOutputFolder& run, CorrectionModel rec) {
+  const CsvTable& t = run.stations;
+  const std::string rec_key = rec == CorrectionModel::kConstant ? "const"
+                              : rec == CorrectionModel::kGrid   ? "grid"
+                              : rec == CorrectionModel::kJoint  ? "joint"
+                                                                : "hard_iron";
+  struct Col { std::string name, head; };
+  std::vector<Col> cols = {{"station", "station"},
+                           {"time", "cast start (UTC)"},
+                           {"lat", "lat"},
+                           {"lon", "lon"},
+                           {"segment", "segment"},
+                           {"H_nT", "H (nT)"},
+                           {"ensembles", "ens."},
+                           {"package_turns", "net turns"},
+                           {"mean_orig_mag_cm_s", "|Δ| orig (cm/s)"},
+                           {"mean_" + rec_key + "_mag_cm_s", "|Δ| " + rec_key + " (cm/s)"},
+                           {"const_deg", "c (deg)"},
+                           {"joint_a_deg", "a joint (deg)"},
+                           {"joint_sa_deg", "σa"},
+                           {"joint_b_deg", "b joint (deg)"},
+                           {"joint_sb_deg", "σb"},
+                           {"hard_iron_bf_nT", "b_f (nT)"},
+                           {"hard_iron_br_nT", "b_r (nT)"},
+                           {"truth_a_deg", "a truth"},
+                           {"truth_b_deg", "b truth"},
+                           {"skipped", "skipped: reason"}};
+  o << "<div class=scroll><table><tr>";
+  for (const Col& c : cols)
+    if (t.has(c.name)) o << "<th" << (c.name == "skipped" || c.name == "segment" ? " class=t" : "")
+                         << ">" << esc(c.head) << "</th>";
+  o << "</tr>\n";
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    o << "<tr>";
+    for (const Col& c : cols) {
+      if (!t.has(c.name)) continue;
+      const bool text = c.name == "skipped" || c.name == "segment";
+      o << "<td" << (text ? " class=t" : "") << ">" << esc(t.text(i, c.name)) << "</td>";
+    }
+    o << "</tr>\n";
+  }
+  o << "</table></div>\n";
+}
+
+std::string recommendationText(const RunOutputFolder& run, CorrectionModel rec) {
+  if (run.stations.has("best_model"))
+    return "the model most stations' <code>best_model</code> column names in stations.csv";
+  switch (rec) {
+    case CorrectionModel::kHardIron:
+      return "the hard-iron (physical) fit, which ran: one spurious field per station against "
+             "Earth's horizontal field, exact asin model";
+    case CorrectionModel::kJoint:
+      return "the joint sinusoid fit (the hard-iron fit did not run)";
+    default:
+      return "the grid search (neither the joint nor the hard-iron fit ran)";
+  }
+}
+
+}  // namespace
+
+void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& figures,
+                     const std::string& path) {
+  const RunSummary& s = run.summary;
+  const CorrectionModel rec = recommendedModel(run);
+  AtomicTextFile f(path);
+  auto& o = f.out();
+  o << "<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8>\n<title>compasscal: "
+    << esc(s.cruise) << "</title>\n<style>" << kStyle << "</style></head><body>\n";
+  o << "<h1>Compass calibration of cruise " << esc(s.cruise) << "</h1>\n";
+  o << "<p class=small>" << esc(s.software) << "; config <code>" << esc(s.config)
+    << "</code>; LADCP − SADCP after Hummon &amp; Firing (2000).</p>\n";
+  o << "<nav><a href=\"#summary\">summary</a><a href=\"#table1\">Table 1</a><a href=\"#model\">"
+       "model</a><a href=\"#figures\">figures</a><a href=\"#stations\">stations</a><a "
+       "href=\"#warnings\">warnings</a><a href=\"#settings\">settings</a></nav>\n";
+  o << "<h2 id=summary>Summary</h2>\n<table>";
+  auto row = [&](const std::string& k, const std::string& v) {
+    o << "<tr><th class=t>" << esc(k) << "</th><td class=t>" << esc(v) << "</td></tr>\n";
+  };
+  row("cruise", s.cruise);
+  row("stations", std::to_string(s.stations) + " (" + std::to_string(s.used) + " used, " +
+                      std::to_string(s.skipped) + " skipped)");
+  {
+    std::set<std::string> segs;
+    std::string order;
+    for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
+      const std::string& g = run.stations.text(i, "segment");
+      if (!g.empty() && segs.insert(g).second) order += (order.empty() ? "" : ", ") + g;
+    }
+    row("compass segments", order);
+  }
+  row("declination", s.declination);
+  row("recommended model", correctionModelName(rec));
+  row("outputs", "stations.csv, stations.nc, table1.csv, summary.json, exports.csv, "
+                 "deviation_table.csv, corrected.nc, figures/");
+  o << "</table>\n";
+
+  o << "<h2 id=table1>Table 1: LADCP − SADCP (cm/s)</h2>\n<p>Per compass segment and model; "
+       "the heading-dependent or -independent model with the lowest RMS is highlighted.</p>\n";
+  for (const char* cast : {"mean", "down", "up"}) {
+    o << "<h3>" << cast << " cast</h3>\n";
+    table1Html(o, run.table1, cast);
+  }
+
+  o << "<h2 id=model>Model choice</h2>\n<p>Recommended: <b>" << correctionModelName(rec)
+    << "</b> — " << recommendationText(run, rec)
+    << ".  <code>compasscal apply CRUISE.yaml --from " << esc(run.folder)
+    << " --out DIR</code> writes PD0 files corrected with it (<code>--model NAME</code> for "
+       "another).</p>\n";
+
+  o << "<h2 id=figures>Figures</h2>\n";
+  for (const FigureFile& g : figures) {
+    o << "<figure id=\"fig-" << esc(g.name) << "\"><img src=\"" << esc(g.png) << "\" width="
+      << g.width_px << " height=" << g.height_px << " alt=\"" << esc(g.title) << "\">\n"
+      << "<figcaption><b>" << esc(g.title) << ".</b> " << esc(g.caption);
+    if (!g.svg.empty()) o << " <a href=\"" << esc(g.svg) << "\">SVG</a>";
+    o << "</figcaption></figure>\n";
+  }
+
+  o << "<h2 id=stations>Stations</h2>\n<p>Every column is in stations.csv (and stations.nc); "
+       "|Δ| is the mean cast's LADCP − SADCP magnitude.</p>\n";
+  stationsHtml(o, run, rec);
+
+  o << "<h2 id=warnings>Warnings and skipped stations</h2>\n";
+  if (s.skipped_stations.empty()) o << "<p>No station was skipped.</p>\n";
+  else {
+    o << "<table><tr><th>station</th><th class=t>source</th><th class=t>reason</th></tr>\n";
+    for (const auto& k : s.skipped_stations)
+      o << "<tr><td>" << k.station << "</td><td class=t>" << esc(k.source) << "</td><td class=t>"
+        << esc(k.reason) << "</td></tr>\n";
+    o << "</table>\n";
+  }
+  if (s.warnings.empty()) o << "<p>No warnings.</p>\n";
+  else {
+    o << "<ul class=warn>\n";
+    for (const auto& w : s.warnings) o << "<li>" << esc(w) << "</li>\n";
+    o << "</ul>\n";
+  }
+
+  o << "<h2 id=settings>Settings</h2>\n<div class=scroll><table>\n";
+  for (const auto& kv : s.settings) row(kv.first, kv.second);
+  o << "</table></div>\n</body></html>\n";
+  f.commit();
+}
+
+CruiseReportFiles writeCruiseReport(const std::string& folder, const FigureOptions& options) {
+  const RunOutputFolder run = readRunOutputFolder(folder);
+  CruiseReportFiles files;
+  files.figures = writeFigures(run, options);
+  writeStationsNetcdf(run.stations, run.summary.cruise, folder + "/" + files.stations_netcdf);
+  writeReportHtml(run, files.figures, folder + "/" + files.html);
+  return files;
+}
+
+}  // namespace compasscal

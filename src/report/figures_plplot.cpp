@@ -1,0 +1,855 @@
+// compasscal: the run's figures drawn with PLplot (its cairo driver: pngcairo
+// and svgcairo).  The only translation unit that includes PLplot.  Every
+// figure is built from the output folder's tables (output_tables.h), so
+// `compasscal run` and `compasscal report OUT` draw the same figures
+// (docs/design.md §10).
+#include <plplot/plplot.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <limits>
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "compasscal/atomic_file.h"
+#include "compasscal/heading_model.h"
+#include "compasscal/report/figures.h"
+
+namespace compasscal {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// Character height relative to PLplot's default (3.5 mm; at the cairo
+/// driver's 90 dpi that is ~12 px, readable at 100% on a laptop screen).
+constexpr double kCharScale = 0.72;
+
+// ---- colours of cmap0 (Okabe-Ito, readable by colour-blind readers)
+enum Colour : PLINT {
+  kWhite = 0, kBlack = 1, kBlue = 2, kOrange = 3, kGreen = 4, kVermillion = 5,
+  kPurple = 6, kSky = 7, kGrey = 8, kShade = 9, kBand = 10, kYellow = 11,
+};
+
+void setPalette() {
+  plscmap0n(16);
+  plscol0(kWhite, 255, 255, 255);
+  plscol0(kBlack, 0, 0, 0);
+  plscol0(kBlue, 0, 114, 178);
+  plscol0(kOrange, 230, 159, 0);
+  plscol0(kGreen, 0, 158, 115);
+  plscol0(kVermillion, 213, 94, 0);
+  plscol0(kPurple, 204, 121, 167);
+  plscol0(kSky, 86, 180, 233);
+  plscol0(kGrey, 110, 110, 110);
+  plscol0a(kShade, 0, 0, 0, 0.07);
+  plscol0a(kBand, 86, 180, 233, 0.35);
+  plscol0(kYellow, 240, 228, 66);
+}
+
+bool deviceAvailable(const char* name) {
+  // plgDevs fills caller-owned arrays of at most n entries
+  std::vector<const char*> menu_v(256), devs_v(256);
+  const char** menu = menu_v.data();
+  const char** devs = devs_v.data();
+  int n = 256;
+  plgDevs(&menu, &devs, &n);
+  for (int i = 0; i < n; ++i)
+    if (std::string(devs[i]) == name) return true;
+  return false;
+}
+
+/// One PLplot stream drawing one page into one file.
+void renderPage(const char* device, const std::string& path, int w, int h,
+                const std::function<void()>& draw) {
+  if (!deviceAvailable(device))
+    throw std::runtime_error(path + ": the PLplot driver '" + device +
+                             "' is not installed (Debian package plplot-driver-cairo)");
+  const std::string tmp = temporaryPathFor(path);
+  PLINT stream = 0;
+  plmkstrm(&stream);
+  if (stream < 0) throw std::runtime_error(path + ": no free PLplot stream");
+  plsdev(device);
+  plsfnam(tmp.c_str());
+  char geometry[64];
+  std::snprintf(geometry, sizeof geometry, "%dx%d", w, h);
+  plsetopt("geometry", geometry);
+  plscolbg(255, 255, 255);
+  plinit();
+  setPalette();
+  pladv(0);
+  plschr(0, kCharScale);
+  draw();
+  plend1();
+  commitTemporary(tmp, path);
+}
+
+// ---- data helpers -------------------------------------------------------
+bool finite(double x) { return std::isfinite(x); }
+
+/// Runs of consecutive finite points (a line is broken where data are missing).
+void forEachRun(const std::vector<double>& x, const std::vector<double>& y,
+                const std::function<void(std::vector<PLFLT>&, std::vector<PLFLT>&)>& f) {
+  std::vector<PLFLT> rx, ry;
+  for (std::size_t i = 0; i <= x.size(); ++i) {
+    const bool ok = i < x.size() && finite(x[i]) && finite(y[i]);
+    if (ok) {
+      rx.push_back(x[i]);
+      ry.push_back(y[i]);
+    } else if (!rx.empty()) {
+      f(rx, ry);
+      rx.clear();
+      ry.clear();
+    }
+  }
+}
+
+void drawLine(const std::vector<double>& x, const std::vector<double>& y, PLINT colour,
+              double width = 2.0, PLINT style = 1) {
+  plcol0(colour);
+  plwidth(width);
+  pllsty(style);
+  forEachRun(x, y, [](std::vector<PLFLT>& rx, std::vector<PLFLT>& ry) {
+    if (rx.size() == 1)
+      plstring(1, rx.data(), ry.data(), "•");
+    else
+      plline(static_cast<PLINT>(rx.size()), rx.data(), ry.data());
+  });
+  pllsty(1);
+  plwidth(1.0);
+}
+
+void drawPoints(const std::vector<double>& x, const std::vector<double>& y, PLINT colour,
+                const char* glyph = "•", double scale = 1.0) {
+  plcol0(colour);
+  std::vector<PLFLT> px, py;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (finite(x[i]) && finite(y[i])) {
+      px.push_back(x[i]);
+      py.push_back(y[i]);
+    }
+  if (px.empty()) return;
+  PLFLT def = 0, cur = 0;
+  plgchr(&def, &cur);
+  plschr(0, kCharScale * scale);
+  plstring(static_cast<PLINT>(px.size()), px.data(), py.data(), glyph);
+  plschr(0, kCharScale);
+}
+
+/// Filled band between lo and hi (broken where missing).
+void drawBand(const std::vector<double>& x, const std::vector<double>& lo,
+              const std::vector<double>& hi, PLINT colour) {
+  plcol0(colour);
+  std::vector<double> xs, l, h;
+  auto flush = [&]() {
+    if (xs.size() >= 2) {
+      std::vector<PLFLT> px(xs.begin(), xs.end()), py(l.begin(), l.end());
+      for (std::size_t i = xs.size(); i-- > 0;) {
+        px.push_back(xs[i]);
+        py.push_back(h[i]);
+      }
+      plfill(static_cast<PLINT>(px.size()), px.data(), py.data());
+    }
+    xs.clear();
+    l.clear();
+    h.clear();
+  };
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (finite(x[i]) && finite(lo[i]) && finite(hi[i])) {
+      xs.push_back(x[i]);
+      l.push_back(lo[i]);
+      h.push_back(hi[i]);
+    } else {
+      flush();
+    }
+  }
+  flush();
+}
+
+void drawErrorBars(const std::vector<double>& x, const std::vector<double>& y,
+                   const std::vector<double>& half, PLINT colour) {
+  plcol0(colour);
+  std::vector<PLFLT> px, lo, hi;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (finite(x[i]) && finite(y[i]) && finite(half[i])) {
+      px.push_back(x[i]);
+      lo.push_back(y[i] - half[i]);
+      hi.push_back(y[i] + half[i]);
+    }
+  if (!px.empty()) plerry(static_cast<PLINT>(px.size()), px.data(), lo.data(), hi.data());
+}
+
+struct Range {
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -std::numeric_limits<double>::infinity();
+  void add(double v) {
+    if (!finite(v)) return;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  void add(const std::vector<double>& v) {
+    for (double x : v) add(x);
+  }
+  bool ok() const { return lo <= hi; }
+  /// Padded by a fraction; a degenerate or empty range becomes +-1 around it.
+  Range padded(double frac = 0.06) const {
+    Range r = *this;
+    if (!ok()) return Range{-1, 1};
+    double d = hi - lo;
+    if (d <= 0) d = std::max(1.0, std::fabs(hi));
+    r.lo -= frac * d;
+    r.hi += frac * d;
+    return r;
+  }
+};
+
+/// Symmetric range covering the 99th percentile of |v| (outliers clipped).
+Range symmetricRange(const std::vector<double>& v) {
+  std::vector<double> a;
+  for (double x : v)
+    if (finite(x)) a.push_back(std::fabs(x));
+  if (a.empty()) return Range{-1, 1};
+  std::sort(a.begin(), a.end());
+  const double m = std::max(1.0, 1.1 * a[static_cast<std::size_t>(0.99 * (a.size() - 1))]);
+  return Range{-m, m};
+}
+
+// ---- the station axis: numbers and segments ------------------------------
+struct SegmentSpan {
+  std::string name;
+  double first = 0, last = 0;  // station numbers
+};
+
+struct StationAxis {
+  std::vector<double> station;
+  std::vector<SegmentSpan> segments;
+  double lo = 0, hi = 1;
+};
+
+StationAxis stationAxis(const CsvTable& t) {
+  StationAxis a;
+  a.station = t.numbers("station");
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const std::string& g = t.text(i, "segment");
+    const double s = a.station[i];
+    if (a.segments.empty() || a.segments.back().name != g)
+      a.segments.push_back({g, s, s});
+    else
+      a.segments.back().last = s;
+  }
+  Range r;
+  r.add(a.station);
+  a.lo = r.ok() ? r.lo - 0.8 : 0;
+  a.hi = r.ok() ? r.hi + 0.8 : 1;
+  if (a.hi - a.lo < 4) {
+    a.lo -= 2;
+    a.hi += 2;
+  }
+  return a;
+}
+
+struct Viewport {
+  double x0, x1, y0, y1;  // normalized subpage coordinates
+};
+
+/// Axes of one panel: viewport, world window, box with ticks, labels.
+void axes(const Viewport& vp, double xlo, double xhi, double ylo, double yhi, const char* xlabel,
+          const char* ylabel, const char* xopt = "bcnst", const char* yopt = "bcnstv") {
+  plvpor(vp.x0, vp.x1, vp.y0, vp.y1);
+  plwind(xlo, xhi, ylo, yhi);
+  plcol0(kBlack);
+  plwidth(1.0);
+  plbox(xopt, 0, 0, yopt, 0, 0);
+  if (xlabel && *xlabel) plmtex("b", 3.0, 0.5, 0.5, xlabel);
+  if (ylabel && *ylabel) plmtex("l", 4.2, 0.5, 0.5, ylabel);
+}
+
+/// Compass segments shaded (every other one) and named at the top.
+void shadeSegments(const StationAxis& a, double ylo, double yhi) {
+  if (a.segments.size() < 2) return;
+  for (std::size_t g = 0; g < a.segments.size(); ++g) {
+    const SegmentSpan& s = a.segments[g];
+    if (g % 2 == 0) {
+      plcol0(kShade);
+      PLFLT x[4] = {s.first - 0.5, s.last + 0.5, s.last + 0.5, s.first - 0.5};
+      PLFLT y[4] = {ylo, ylo, yhi, yhi};
+      plfill(4, x, y);
+    }
+    plcol0(kGrey);
+    plschr(0, 0.8 * kCharScale);
+    plptex(0.5 * (s.first + s.last), yhi - 0.06 * (yhi - ylo), 1, 0, 0.5, s.name.c_str());
+    plschr(0, kCharScale);
+  }
+}
+
+void zeroLine(double xlo, double xhi) {
+  plcol0(kGrey);
+  pllsty(2);
+  pljoin(xlo, 0, xhi, 0);
+  pllsty(1);
+}
+
+/// A legend entry: a line, a glyph, or both.
+struct Key {
+  std::string text;
+  PLINT colour;
+  bool line;
+  std::string glyph;  // "" for none
+  double width = 2.0;
+  PLINT style = 1;
+};
+
+/// Legend outside the current viewport, on its right.
+void legend(const std::vector<Key>& keys) {
+  if (keys.empty()) return;
+  const PLINT n = static_cast<PLINT>(keys.size());
+  std::vector<PLINT> opt(n), text_col(n, kBlack), line_col(n), line_sty(n), sym_col(n), sym_num(n, 1);
+  std::vector<PLFLT> line_w(n), sym_scale(n, 0.6);
+  std::vector<const char*> text(n), sym(n);
+  for (PLINT i = 0; i < n; ++i) {
+    const Key& k = keys[i];
+    opt[i] = (k.line ? PL_LEGEND_LINE : 0) | (k.glyph.empty() ? 0 : PL_LEGEND_SYMBOL);
+    if (opt[i] == 0) opt[i] = PL_LEGEND_NONE;
+    line_col[i] = k.colour;
+    sym_col[i] = k.colour;
+    line_sty[i] = k.style;
+    line_w[i] = k.width;
+    text[i] = k.text.c_str();
+    sym[i] = k.glyph.empty() ? "" : k.glyph.c_str();
+  }
+  PLFLT w = 0, h = 0;
+  pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+           PL_POSITION_OUTSIDE | PL_POSITION_RIGHT, 0.015, 0.0, 0.05, kWhite,
+           kBlack, 1, 0, 0, n, opt.data(), 0.6, 0.62, 2.0, 0.0, text_col.data(), text.data(),
+           nullptr, nullptr, nullptr, nullptr, line_col.data(), line_sty.data(), line_w.data(),
+           sym_col.data(), sym_scale.data(), sym_num.data(), sym.data());
+}
+
+void title(const std::string& t) {
+  plvpor(0.0, 1.0, 0.0, 1.0);
+  plwind(0, 1, 0, 1);
+  plcol0(kBlack);
+  plschr(0, 1.1 * kCharScale);
+  plptex(0.5, 0.965, 1, 0, 0.5, t.c_str());
+  plschr(0, kCharScale);
+}
+
+std::string fmt(const char* f, double x) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, x);
+  return b;
+}
+
+double rms(const std::vector<double>& v) {
+  double s = 0;
+  int n = 0;
+  for (double x : v)
+    if (finite(x)) {
+      s += x * x;
+      ++n;
+    }
+  return n ? std::sqrt(s / n) : kNaN;
+}
+
+// The left/right layout shared by every figure: room for the y label on the
+// left and the legend on the right.
+constexpr double kLeft = 0.075, kRight = 0.75;
+
+struct ModelColumns {
+  const char* key;     // stations.csv infix
+  const char* label;   // for titles
+};
+const ModelColumns kMisfitModels[] = {
+    {"orig", "no correction"},
+    {"const", "heading-independent offset"},
+    {"grid", "heading-dependent sinusoid (grid search)"},
+    {"joint", "heading-dependent sinusoid (joint fit)"},
+    {"hard_iron", "hard-iron (physical) model"},
+    {"truth", "true correction (simulated)"},
+};
+
+// ---- the figures -----------------------------------------------------------
+
+/// LADCP - SADCP u and v of each virtual cast per station, for one model.
+void drawMisfit(const RunOutputFolder& run, const ModelColumns& m, const Range& yr) {
+  const CsvTable& t = run.stations;
+  const StationAxis ax = stationAxis(t);
+  struct Cast { const char* name; PLINT colour; const char* glyph; };
+  const Cast casts[] = {{"down", kBlue, "▼"}, {"up", kOrange, "▲"}, {"mean", kBlack, "•"}};
+  const char* comps[] = {"du", "dv"};
+  const char* ylabels[] = {"LADCP − SADCP u (cm/s)", "LADCP − SADCP v (cm/s)"};
+  const Viewport vps[] = {{kLeft, kRight, 0.53, 0.90}, {kLeft, kRight, 0.10, 0.47}};
+  std::string rms_text;
+  for (int c = 0; c < 2; ++c) {
+    axes(vps[c], ax.lo, ax.hi, yr.lo, yr.hi, c == 1 ? "station" : "", ylabels[c],
+         c == 1 ? "bcnst" : "bcst");
+    shadeSegments(ax, yr.lo, yr.hi);
+    zeroLine(ax.lo, ax.hi);
+    for (const Cast& k : casts) {
+      const std::vector<double> y =
+          t.numbers(std::string(k.name) + "_" + m.key + "_" + comps[c] + "_cm_s");
+      if (std::string(k.name) == "mean") drawLine(ax.station, y, kGrey, 1.0);
+      drawPoints(ax.station, y, k.colour, k.glyph, std::string(k.name) == "mean" ? 1.0 : 0.8);
+      if (std::string(k.name) == "mean")
+        rms_text += std::string(c == 0 ? "u " : ", v ") + fmt("%.1f", rms(y));
+    }
+    plcol0(kBlack);
+    plbox("bcst", 0, 0, "bcstv", 0, 0);
+    if (c == 0)
+      legend({{"down-cast (first 20 min)", kBlue, false, "▼"},
+              {"up-cast (last 20 min)", kOrange, false, "▲"},
+              {"mean cast (whole cast)", kBlack, true, "•", 1.0}});
+  }
+  title(std::string("LADCP − SADCP after ") + m.label + "   (RMS of the mean cast: " + rms_text +
+        " cm/s)");
+}
+
+/// The recommended model's (a, b) per station: its first harmonic (deg).
+void recommendedAb(const RunOutputFolder& run, CorrectionModel m, std::vector<double>* a,
+                   std::vector<double>* b) {
+  const CsvTable& t = run.stations;
+  a->assign(t.rows.size(), kNaN);
+  b->assign(t.rows.size(), kNaN);
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    HeadingModel h;
+    if (!stationCorrection(t, i, m, &h)) continue;
+    firstHarmonic(h, &(*a)[i], &(*b)[i]);
+  }
+}
+
+/// a and b per station: joint with +-2 sigma, the grid as points, the
+/// recommended model's line, the truth when given.
+void drawAb(const RunOutputFolder& run) {
+  const CsvTable& t = run.stations;
+  const StationAxis ax = stationAxis(t);
+  const CorrectionModel rec = recommendedModel(run);
+  std::vector<double> rec_ab[2];
+  recommendedAb(run, rec, &rec_ab[0], &rec_ab[1]);
+  const char* comp[] = {"a", "b"};
+  const char* ylabels[] = {"a: cosine coefficient (deg)", "b: sine coefficient (deg)"};
+  const Viewport vps[] = {{kLeft, kRight, 0.53, 0.90}, {kLeft, kRight, 0.10, 0.47}};
+  for (int c = 0; c < 2; ++c) {
+    const std::string p = comp[c];
+    const std::vector<double> joint = t.numbers("joint_" + p + "_deg");
+    const std::vector<double> sd = t.numbers("joint_s" + p + "_deg");
+    const std::vector<double> grid = t.numbers("grid_" + p + "_deg");
+    const std::vector<double> truth = t.numbers("truth_" + p + "_deg");
+    std::vector<double> lo(joint.size()), hi(joint.size());
+    for (std::size_t i = 0; i < joint.size(); ++i) {
+      lo[i] = joint[i] - 2 * sd[i];
+      hi[i] = joint[i] + 2 * sd[i];
+    }
+    Range r;
+    r.add(joint);
+    r.add(grid);
+    r.add(truth);
+    r.add(rec_ab[c]);
+    for (std::size_t i = 0; i < lo.size(); ++i)
+      if (finite(sd[i]) && sd[i] < 45) {
+        r.add(lo[i]);
+        r.add(hi[i]);
+      }
+    r = r.padded(0.12);
+    axes(vps[c], ax.lo, ax.hi, r.lo, r.hi, c == 1 ? "station" : "", ylabels[c],
+         c == 1 ? "bcnst" : "bcst");
+    shadeSegments(ax, r.lo, r.hi);
+    zeroLine(ax.lo, ax.hi);
+    drawBand(ax.station, lo, hi, kBand);
+    drawLine(ax.station, joint, kBlue, 2.0);
+    drawPoints(ax.station, grid, kOrange, "•", 0.9);
+    if (rec != CorrectionModel::kJoint) drawLine(ax.station, rec_ab[c], kGreen, 2.5);
+    if (run.has_truth()) drawLine(ax.station, truth, kVermillion, 2.0, 2);
+    plcol0(kBlack);
+    plbox("bcst", 0, 0, "bcstv", 0, 0);
+    if (c == 0) {
+      std::vector<Key> keys = {{"joint fit", kBlue, true, ""},
+                               {"joint ±2σ", kBand, false, "■"},
+                               {"grid search (running mean)", kOrange, false, "•"}};
+      if (rec == CorrectionModel::kJoint)
+        keys[0].text = "joint fit (recommended)";
+      else
+        keys.push_back({std::string(correctionModelName(rec)) + " (recommended)", kGreen, true, "",
+                        2.5});
+      if (run.has_truth()) keys.push_back({"truth (simulated)", kVermillion, true, "", 2.0, 2});
+      legend(keys);
+    }
+  }
+  title("Heading-dependent correction C = a cos θ + b sin θ per station");
+}
+
+/// The heading-independent offset per station, with its sigma.
+void drawConstant(const RunOutputFolder& run) {
+  const CsvTable& t = run.stations;
+  const StationAxis ax = stationAxis(t);
+  const std::vector<double> c = t.numbers("const_deg");
+  const std::vector<double> jc = t.numbers("joint_const_deg");
+  const std::vector<double> js = t.numbers("joint_const_sd_deg");
+  Range r;
+  r.add(c);
+  r.add(jc);
+  for (std::size_t i = 0; i < jc.size(); ++i)
+    if (finite(js[i]) && js[i] < 45) {
+      r.add(jc[i] - js[i]);
+      r.add(jc[i] + js[i]);
+    }
+  r = r.padded(0.12);
+  axes({kLeft, kRight, 0.12, 0.88}, ax.lo, ax.hi, r.lo, r.hi, "station",
+       "heading-independent offset c (deg)");
+  shadeSegments(ax, r.lo, r.hi);
+  zeroLine(ax.lo, ax.hi);
+  drawErrorBars(ax.station, jc, js, kSky);
+  drawLine(ax.station, jc, kBlue, 1.5);
+  drawPoints(ax.station, jc, kBlue, "•", 0.9);
+  drawPoints(ax.station, c, kOrange, "◆", 0.7);
+  plcol0(kBlack);
+  plbox("bcst", 0, 0, "bcstv", 0, 0);
+  legend({{"joint fit ±1σ", kBlue, true, "•", 1.5},
+          {"per station (closed form)", kOrange, false, "◆"}});
+  title("Heading-independent offset per station (velocities turned clockwise by c)");
+}
+
+/// Correction amplitude against the horizontal field H, with the physical
+/// model's prediction per segment.
+void drawAmplitudeVsH(const RunOutputFolder& run) {
+  const CsvTable& t = run.stations;
+  const std::vector<double> H = t.numbers("H_nT");
+  std::vector<double> Hk(H.size());
+  for (std::size_t i = 0; i < H.size(); ++i) Hk[i] = H[i] / 1000.0;  // µT
+  const std::vector<double> amp = t.numbers("joint_amp_deg");
+  const std::vector<double> amp_sd = t.numbers("joint_amp_sd_deg");
+  std::vector<double> hi_amp(t.rows.size(), kNaN), truth_amp(t.rows.size(), kNaN);
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    HeadingModel h;
+    if (stationCorrection(t, i, CorrectionModel::kHardIron, &h)) {
+      double a = 0, b = 0, ph = 0;
+      firstHarmonic(h, &a, &b);
+      amplitudePhase(a, b, &hi_amp[i], &ph);
+    }
+    double ph = 0;
+    if (run.has_truth())
+      amplitudePhase(t.number(i, "truth_a_deg"), t.number(i, "truth_b_deg"), &truth_amp[i], &ph);
+  }
+  Range x, y;
+  x.add(Hk);
+  y.add(amp);
+  y.add(hi_amp);
+  y.add(truth_amp);
+  for (std::size_t i = 0; i < amp.size(); ++i)
+    if (finite(amp_sd[i]) && amp_sd[i] < 30) y.add(amp[i] + 2 * amp_sd[i]);
+  x = x.padded(0.08);
+  y.lo = 0;
+  y = y.padded(0.05);
+  y.lo = 0;
+  axes({kLeft, kRight, 0.12, 0.88}, x.lo, x.hi, y.lo, y.hi,
+       "Earth's horizontal field H (µT)", "amplitude of the correction (deg)");
+  std::vector<double> two_sd(amp_sd.size());
+  for (std::size_t i = 0; i < amp_sd.size(); ++i) two_sd[i] = 2 * amp_sd[i];
+  drawErrorBars(Hk, amp, two_sd, kSky);
+  drawPoints(Hk, amp, kBlue, "•", 0.9);
+  drawPoints(Hk, hi_amp, kGreen, "◆", 0.7);
+  if (run.has_truth()) drawPoints(Hk, truth_amp, kVermillion, "×", 0.9);
+  std::vector<Key> keys = {{"joint fit ±2σ", kBlue, false, "•"},
+                           {"hard-iron fit, per station", kGreen, false, "◆"}};
+  if (run.has_truth()) keys.push_back({"truth (simulated)", kVermillion, false, "×"});
+  // the physical model: a field |b| of the segment gives amplitude(H)
+  const PLINT seg_colours[] = {kBlack, kPurple, kOrange, kGrey, kSky};
+  int g = 0;
+  for (const auto& s : run.summary.hard_iron_segments) {
+    const double bmag = std::hypot(s.bf_nT, s.br_nT);
+    if (!finite(bmag) || bmag <= 0) continue;
+    std::vector<double> hx, hy;
+    for (int k = 0; k <= 200; ++k) {
+      const double h_nT = 1000.0 * (x.lo + (x.hi - x.lo) * k / 200.0);
+      double a = NAN, b = NAN, am = NAN, ph = 0;
+      if (h_nT > bmag * 1.0001) {
+        firstHarmonic(HeadingModel::hardIron(bmag, 0, h_nT), &a, &b);
+        amplitudePhase(a, b, &am, &ph);
+      }
+      hx.push_back(h_nT / 1000.0);
+      hy.push_back(am <= y.hi ? am : NAN);
+    }
+    const PLINT col = seg_colours[g % 5];
+    drawLine(hx, hy, col, 2.0, 3);
+    keys.push_back({"field of " + s.segment + ": |b| = " + fmt("%.0f", bmag) + " nT", col, true,
+                    "", 2.0, 3});
+    ++g;
+  }
+  plcol0(kBlack);
+  plbox("bcst", 0, 0, "bcstv", 0, 0);
+  legend(keys);
+  title("Correction amplitude against H: a hard-iron field b gives asin(|b|/H)");
+}
+
+/// Headings the package sampled per station, its net turns and the flow
+/// past it.
+void drawHeadings(const RunOutputFolder& run) {
+  const CsvTable& t = run.stations;
+  const StationAxis ax = stationAxis(t);
+  // histogram image: station x heading bin, shade = fraction of ensembles
+  const Viewport top{kLeft, kRight, 0.50, 0.90};
+  axes(top, ax.lo, ax.hi, 0, 360, "", "measured heading (deg)", "bcst", "bcnstv");
+  plscmap1n(64);
+  {
+    PLFLT pos[2] = {0, 1}, r[2] = {0.92, 0.0}, gr[2] = {0.95, 0.30}, b[2] = {1.0, 0.55};
+    plscmap1l(1, 2, pos, r, gr, b, nullptr);
+  }
+  if (run.has_headings) {
+    const CsvTable& h = run.headings;
+    std::map<int, int> total;
+    for (std::size_t i = 0; i < h.rows.size(); ++i)
+      total[static_cast<int>(h.number(i, "station"))] += static_cast<int>(h.number(i, "ensembles"));
+    for (std::size_t i = 0; i < h.rows.size(); ++i) {
+      const int st = static_cast<int>(h.number(i, "station"));
+      const double n = h.number(i, "ensembles");
+      if (!(n > 0) || total[st] <= 0) continue;
+      const double f = std::min(1.0, (n / total[st]) / (4.0 / 36.0));  // 4x uniform = full
+      const double b0 = h.number(i, "heading_bin_deg");
+      plcol1(0.15 + 0.85 * f);
+      PLFLT x[4] = {st - 0.45, st + 0.45, st + 0.45, st - 0.45};
+      PLFLT y[4] = {b0, b0, b0 + 10, b0 + 10};
+      plfill(4, x, y);
+    }
+  }
+  plcol0(kBlack);
+  plbox("bcst", 90, 3, "bcstv", 90, 3);
+  legend({{"shade: share of the cast's", kBlack, false, ""},
+          {"ensembles in each 10° bin", kBlack, false, ""},
+          {"(darkest: 4× uniform)", kBlack, false, ""}});
+  // net turns
+  const std::vector<double> turns = t.numbers("package_turns");
+  Range r;
+  r.add(turns);
+  r.add(2);
+  r.add(-2);
+  r = r.padded(0.1);
+  axes({kLeft, kRight, 0.30, 0.46}, ax.lo, ax.hi, r.lo, r.hi, "", "net turns", "bcst", "bcnstv");
+  shadeSegments(ax, r.lo, r.hi);
+  zeroLine(ax.lo, ax.hi);
+  plcol0(kGrey);
+  pllsty(3);
+  pljoin(ax.lo, 1.5, ax.hi, 1.5);
+  pljoin(ax.lo, -1.5, ax.hi, -1.5);
+  pllsty(1);
+  drawPoints(ax.station, turns, kPurple, "•", 0.9);
+  legend({{"net turns of the heading", kPurple, false, "•"},
+          {"±1.5 turns: spinning", kGrey, true, "", 1.0, 3}});
+  // flow past the package
+  std::vector<double> flow = t.numbers("flow_past_package_ms");
+  for (double& f : flow) f *= 100.0;
+  Range q;
+  q.add(flow);
+  q.add(0);
+  q = q.padded(0.1);
+  q.lo = 0;
+  axes({kLeft, kRight, 0.08, 0.26}, ax.lo, ax.hi, q.lo, q.hi, "station", "flow (cm/s)");
+  shadeSegments(ax, q.lo, q.hi);
+  drawLine(ax.station, flow, kGreen, 1.5);
+  drawPoints(ax.station, flow, kGreen, "•", 0.7);
+  legend({{"mean flow past the package", kGreen, true, "•", 1.5}});
+  title("Headings sampled (spinning or kiting) and the flow past the package");
+}
+
+/// Up - down heading against the down heading, with c0 + a cos + b sin fitted.
+void drawCompassComparison(const RunOutputFolder& run) {
+  const CsvTable& c = run.comparison;
+  const std::vector<double> th = c.numbers("down_heading_deg");
+  const std::vector<double> d = c.numbers("up_minus_down_deg");
+  const std::vector<double> w = c.numbers("pairs");
+  // circular offsets: unwrap around the weighted circular mean
+  double sx = 0, sy = 0;
+  for (std::size_t i = 0; i < d.size(); ++i)
+    if (finite(d[i]) && w[i] > 0) {
+      sx += w[i] * std::cos(d[i] * M_PI / 180);
+      sy += w[i] * std::sin(d[i] * M_PI / 180);
+    }
+  const double mean = std::atan2(sy, sx) * 180 / M_PI;
+  std::vector<double> y(d.size(), kNaN);
+  for (std::size_t i = 0; i < d.size(); ++i)
+    if (finite(d[i])) y[i] = mean + std::remainder(d[i] - mean, 360.0);
+  // weighted least squares of y = c0 + a cos + b sin (3x3 normal equations)
+  double N[3][3] = {{0}}, r[3] = {0};
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    if (!finite(y[i]) || !(w[i] > 0)) continue;
+    const double f[3] = {1, std::cos(th[i] * M_PI / 180), std::sin(th[i] * M_PI / 180)};
+    for (int p = 0; p < 3; ++p) {
+      r[p] += w[i] * f[p] * y[i];
+      for (int q = 0; q < 3; ++q) N[p][q] += w[i] * f[p] * f[q];
+    }
+  }
+  double coef[3] = {kNaN, kNaN, kNaN};
+  {  // Cramer's rule
+    auto det3 = [](double m[3][3]) {
+      return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+             m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+             m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    };
+    const double D = det3(N);
+    if (std::fabs(D) > 1e-12)
+      for (int k = 0; k < 3; ++k) {
+        double M[3][3];
+        for (int p = 0; p < 3; ++p)
+          for (int q = 0; q < 3; ++q) M[p][q] = q == k ? r[p] : N[p][q];
+        coef[k] = det3(M) / D;
+      }
+  }
+  Range yr;
+  yr.add(y);
+  yr = yr.padded(0.1);
+  axes({kLeft, kRight, 0.12, 0.88}, 0, 360, yr.lo, yr.hi, "down-head heading (deg)",
+       "up − down heading (deg)", "bcnst", "bcnstv");
+  plcol0(kBlack);
+  plbox("", 45, 3, "", 0, 0);
+  drawPoints(th, y, kBlue, "•", 0.8);
+  std::vector<double> cx, cy;
+  for (int k = 0; k <= 360; k += 2) {
+    cx.push_back(k);
+    cy.push_back(coef[0] + coef[1] * std::cos(k * M_PI / 180) + coef[2] * std::sin(k * M_PI / 180));
+  }
+  drawLine(cx, cy, kVermillion, 2.5);
+  double amp = 0, ph = 0;
+  amplitudePhase(coef[1], coef[2], &amp, &ph);
+  legend({{"10° bin mean of one station", kBlue, false, "•"},
+          {"fit: " + fmt("%.1f", coef[0]) + " + " + fmt("%.1f", amp) + " cos(θ − " + fmt("%.0f", ph) +
+               "°)", kVermillion, true, "", 2.5}});
+  title("Dual-head compass comparison: up − down heading against heading");
+}
+
+/// GCV curves of the joint fit's q and of the hard-iron walk.
+void drawGcv(const RunOutputFolder& run) {
+  const RunSummary& s = run.summary;
+  struct Curve {
+    const std::vector<double>* x;
+    const std::vector<double>* y;
+    double chosen;
+    const char* xlabel;
+  };
+  std::vector<Curve> curves;
+  if (s.joint_q_deg.size() >= 2)
+    curves.push_back({&s.joint_q_deg, &s.joint_gcv, s.joint_q_chosen_deg,
+                      "joint fit: random-walk step q (deg per √day), log scale"});
+  if (s.walk_nT.size() >= 2)
+    curves.push_back({&s.walk_nT, &s.walk_gcv, s.walk_chosen_nT,
+                      "hard-iron walk: step (nT per √day), log scale"});
+  const double h = 0.76 / curves.size();
+  for (std::size_t k = 0; k < curves.size(); ++k) {
+    const Curve& c = curves[k];
+    std::vector<double> lx(c.x->size());
+    for (std::size_t i = 0; i < lx.size(); ++i) lx[i] = std::log10((*c.x)[i]);
+    Range xr, yr;
+    xr.add(lx);
+    yr.add(*c.y);
+    xr = xr.padded(0.05);
+    yr = yr.padded(0.1);
+    const double top = 0.90 - k * h;
+    axes({kLeft, kRight, top - h + 0.08, top}, xr.lo, xr.hi, yr.lo, yr.hi, c.xlabel, "GCV",
+         "bclnst", "bcnstv");
+    drawLine(lx, *c.y, kBlue, 2.0);
+    drawPoints(lx, *c.y, kBlue, "•", 1.0);
+    if (finite(c.chosen) && c.chosen > 0) {
+      plcol0(kVermillion);
+      pllsty(2);
+      pljoin(std::log10(c.chosen), yr.lo, std::log10(c.chosen), yr.hi);
+      pllsty(1);
+    }
+    legend({{"GCV", kBlue, true, "•"}, {"chosen: " + fmt("%g", c.chosen), kVermillion, true, "", 1.0, 2}});
+  }
+  title("Generalized cross-validation of the smoothness");
+}
+
+bool anyFinite(const std::vector<double>& v) {
+  return std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+}  // namespace
+
+std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOptions& opt) {
+  if (opt.width_px < 400 || opt.height_px < 300)
+    throw std::invalid_argument("figure size must be at least 400 x 300 pixels");
+  const std::string dir = run.folder + "/figures";
+  makeFolders(dir);
+  std::vector<FigureFile> out;
+  auto emit = [&](const std::string& name, const std::string& title_text,
+                  const std::string& caption, const std::function<void()>& draw) {
+    FigureFile f;
+    f.name = name;
+    f.title = title_text;
+    f.caption = caption;
+    f.width_px = opt.width_px;
+    f.height_px = opt.height_px;
+    f.png = "figures/" + name + ".png";
+    renderPage("pngcairo", run.folder + "/" + f.png, opt.width_px, opt.height_px, draw);
+    if (opt.svg) {
+      f.svg = "figures/" + name + ".svg";
+      renderPage("svgcairo", run.folder + "/" + f.svg, opt.width_px, opt.height_px, draw);
+    }
+    out.push_back(f);
+  };
+  const CsvTable& t = run.stations;
+  // one y range for every model, so that before and after compare by eye
+  std::vector<double> all;
+  for (const ModelColumns& m : kMisfitModels)
+    for (const char* cast : {"down", "up", "mean"})
+      for (const char* comp : {"du", "dv"}) {
+        const auto v = t.numbers(std::string(cast) + "_" + m.key + "_" + comp + "_cm_s");
+        all.insert(all.end(), v.begin(), v.end());
+      }
+  // the 99th percentile of every model, or the uncorrected maximum when
+  // larger (up to 3 times that): corrected and uncorrected on one scale
+  Range yr = symmetricRange(all);
+  {
+    double orig = 0;
+    for (const char* cast : {"down", "up", "mean"})
+      for (const char* comp : {"du", "dv"})
+        for (double v : t.numbers(std::string(cast) + "_orig_" + comp + "_cm_s"))
+          if (finite(v)) orig = std::max(orig, 1.05 * std::fabs(v));
+    const double m = std::min(std::max(yr.hi, orig), 3 * yr.hi);
+    yr = Range{-m, m};
+  }
+  for (const ModelColumns& m : kMisfitModels) {
+    if (!anyFinite(t.numbers(std::string("mean_") + m.key + "_du_cm_s"))) continue;
+    emit(std::string("misfit_") + m.key, std::string("LADCP − SADCP after ") + m.label,
+         "LADCP minus SADCP velocity (cm/s; u east, v north) of the three virtual casts per "
+         "station after the " + std::string(m.label) +
+             "; compass segments shaded.  Same axes for every model.",
+         [&] { drawMisfit(run, m, yr); });
+  }
+  if (anyFinite(t.numbers("joint_a_deg")) || anyFinite(t.numbers("grid_a_deg")))
+    emit("heading_dependent_ab", "Heading-dependent correction per station",
+         "C = a cos θ + b sin θ (deg) per station: the joint fit with its ±2σ band, the grid "
+         "search (after the running mean) as points, the recommended model's first harmonic" +
+             std::string(run.has_truth() ? ", and the simulated truth." : "."),
+         [&] { drawAb(run); });
+  if (anyFinite(t.numbers("const_deg")))
+    emit("constant_offset", "Heading-independent offset per station",
+         "The constant offset c (deg) per station: the closed form of each station alone and "
+         "the joint fit with ±1σ.",
+         [&] { drawConstant(run); });
+  if (anyFinite(t.numbers("H_nT")) && anyFinite(t.numbers("joint_amp_deg")))
+    emit("amplitude_vs_H", "Correction amplitude against the horizontal field",
+         "Amplitude of the heading-dependent correction (deg) against Earth's horizontal field "
+         "H (µT) from IGRF: the joint fit per station (±2σ), the hard-iron fit per station, and "
+         "the physical model's prediction for each segment's fitted field.",
+         [&] { drawAmplitudeVsH(run); });
+  emit("headings_and_flow", "Headings sampled and the flow past the package",
+       "Per station: the share of the cast's ensembles in each 10° bin of measured heading "
+       "(spinning packages fill the column, kiting ones a band), the net turns of the heading, "
+       "and the mean flow past the package (cm/s).",
+       [&] { drawHeadings(run); });
+  if (run.has_comparison)
+    emit("compass_comparison", "Dual-head compass comparison",
+         "Up-head minus down-head heading (deg) in 10° bins of the down head's heading, every "
+         "station, with the fitted constant + first harmonic.",
+         [&] { drawCompassComparison(run); });
+  if (run.summary.joint_q_deg.size() >= 2 || run.summary.walk_nT.size() >= 2)
+    emit("gcv", "Generalized cross-validation",
+         "GCV against the random-walk step of the joint fit and/or the hard-iron walk; the "
+         "chosen value dashed.",
+         [&] { drawGcv(run); });
+  return out;
+}
+
+}  // namespace compasscal
