@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "compasscal/ladcp_cast.h"
+#include "compasscal/pd0_reader.h"
 
 namespace compasscal {
 
@@ -43,6 +44,10 @@ struct Pd0WriteOptions {
   bool convex = true;            ///< convex transducer
   bool mark_simulated = true;    ///< set the fixed leader's "simulated data"
                                  ///< flag (byte 7) -- the data are simulated
+  /// Beam (default) or Earth: in earth coordinates (EX = 0x1C, tilts used)
+  /// the cast's u, v, w are written directly in whole mm/s (rounded) with
+  /// error velocity 0, as an instrument set to EX11100 records them.
+  Pd0Coordinates coordinates = Pd0Coordinates::Beam;
   bool bottom_track_block = true;  ///< write an (empty) bottom-track block, as
                                    ///< LADCP set-ups with BT enabled do
   /// Record the package depth as pressure (dbar, 0.001 dbar resolution, by

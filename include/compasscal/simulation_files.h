@@ -4,6 +4,7 @@
 #include <string>
 
 #include "compasscal/scenario.h"
+#include "compasscal/pd0_reader.h"
 #include "compasscal/simulator.h"
 
 namespace compasscal {
@@ -28,11 +29,14 @@ void writeSimulatedCruiseYaml(const Scenario& scenario, const std::string& folde
 /// (Sea-Bird 1 Hz CTD time series of the package depth, its clock =
 /// LADCP clock + scenario.ctd_clock_offset_s), plus sadcp.nc (CODAS short
 /// form), truth.csv and raw/README.txt listing the files and conventions.
+/// coordinates: the PD0 files' coordinate system (beam, or earth as an
+/// instrument set to EX11100 records them).
 /// No cruise.yaml (the raw-input config keys are defined elsewhere).  Every
 /// file goes through a temporary name and a rename.  Throws
 /// std::runtime_error on I/O failure, std::invalid_argument when a cast
 /// cannot be encoded (see encodePd0).
 void writeSimulatedCruiseRaw(const SimulatedCruise& cruise, const Scenario& scenario,
-                             const std::string& folder);
+                             const std::string& folder,
+                             Pd0Coordinates coordinates = Pd0Coordinates::Beam);
 
 }  // namespace compasscal

@@ -22,7 +22,7 @@ std::string stationFile(int number, const char* suffix) {
 }  // namespace
 
 void writeSimulatedCruiseRaw(const SimulatedCruise& cruise, const Scenario& s,
-                             const std::string& folder) {
+                             const std::string& folder, Pd0Coordinates coordinates) {
   makeFolders(folder + "/raw");
   bool any_up = false;
   for (std::size_t i = 0; i < cruise.stations.size(); ++i) {
@@ -32,6 +32,7 @@ void writeSimulatedCruiseRaw(const SimulatedCruise& cruise, const Scenario& s,
     Pd0WriteOptions opt;
     opt.latitude_deg = lat;
     opt.serial_number = 10000;
+    opt.coordinates = coordinates;
     writePd0File(st.cast, folder + stationFile(st.number, "_01m.000"), opt);
     if (st.has_up) {
       any_up = true;
@@ -66,7 +67,9 @@ void writeSimulatedCruiseRaw(const SimulatedCruise& cruise, const Scenario& s,
     << " stations.  Simulated data, not a real instrument record.\n\n"
     << "Per station NNN:\n"
     << "  raw/STA_NNN_01m.000   down-looking LADCP head, RDI PD0 (Workhorse 300 kHz,\n"
-    << "                        convex 20 deg, 4 beams, BEAM coordinates, EB = 0: headings\n"
+    << "                        convex 20 deg, 4 beams, "
+    << (coordinates == Pd0Coordinates::Earth ? "EARTH" : "BEAM")
+    << " coordinates, EB = 0: headings\n"
     << "                        refer to magnetic north), one ensemble every "
     << s.ensemble_s << " s,\n"
     << "                        " << s.bins << " cells of " << s.bin_m << " m, first at "

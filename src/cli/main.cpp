@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "compasscal/app/apply_correction.h"
 #include "compasscal/cruise_config.h"
 #include "compasscal/cruise_run.h"
 #include "compasscal/pd0_netcdf.h"
@@ -61,8 +62,38 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   return 0;
 }
 
+int cmdApply(const std::string& config_path, const std::string& from, const std::string& out,
+             const std::string& model) {
+  const CruiseConfig config = readCruiseConfig(config_path);
+  ApplyOptions opt;
+  opt.from_folder = from;
+  opt.out_folder = out;
+  if (!model.empty()) {
+    if (!parseCorrectionModel(model, &opt.model))
+      throw ConfigError("apply: unknown --model '" + model +
+                        "' (heading_independent, heading_dependent_grid, heading_dependent_joint, "
+                        "hard_iron)");
+    opt.model_given = true;
+  }
+  const ApplyReport r = applyCorrection(config, opt);
+  std::cout << "applied " << r.model << (model.empty() ? " (the run's recommended model)" : "")
+            << " to " << r.files.size() << " PD0 files:\n";
+  for (const AppliedFile& f : r.files) {
+    std::printf("  station %3d %-4s %s -> %s: %zu of %zu ensembles, mean |C| %.2f deg", f.station,
+                f.head.c_str(), f.input.c_str(), f.output.c_str(), f.patched, f.ensembles,
+                f.mean_abs_correction_deg);
+    if (f.velocity_pairs_turned) std::printf(", %zu earth velocities turned", f.velocity_pairs_turned);
+    if (f.bottom_track_turned) std::printf(", %zu bottom-track turned", f.bottom_track_turned);
+    std::printf("\n");
+  }
+  for (const auto& w : r.warnings) std::cout << "  warning: " << w << "\n";
+  std::cout << "run them: compasscal run " << r.cruise_yaml << "\n"
+            << "LDEO_IX / LADCPproc terms: " << r.corrections_csv << "\n";
+  return 0;
+}
+
 int cmdSimulate(const std::string& scenario_path, const std::string& out, long seed,
-                const std::string& format) {
+                const std::string& format, const std::string& coordinates) {
   Scenario s = readScenario(scenario_path);
   if (seed >= 0) s.seed = static_cast<std::uint64_t>(seed);
   const int N = s.totalStations();
@@ -70,7 +101,8 @@ int cmdSimulate(const std::string& scenario_path, const std::string& out, long s
     if (d == n || d % 10 == 0) std::fprintf(stderr, "simulate: %d/%d stations\n", d, n);
   });
   if (format == "pd0") {
-    writeSimulatedCruiseRaw(sim, s, out);
+    writeSimulatedCruiseRaw(sim, s, out,
+                            coordinates == "earth" ? Pd0Coordinates::Earth : Pd0Coordinates::Beam);
     std::cout << "simulated " << N << " stations of '" << s.name << "' (seed " << s.seed
               << ") into " << out << "/ (cruise.yaml, raw/*.000, raw/*.cnv, raw/README.txt, sadcp.nc, truth.csv)\n";
     return 0;
@@ -125,6 +157,9 @@ int main(int argc, char** argv) {
   sim->add_option("--seed", seed, "random seed (overrides the scenario's)");
   sim->add_option("--format", format, "netcdf (our layout + cruise.yaml) or pd0 (raw PD0 + CNV files)")
       ->check(CLI::IsMember({"netcdf", "pd0"}));
+  std::string coordinates = "beam";
+  sim->add_option("--coordinates", coordinates, "pd0: beam (default) or earth coordinates")
+      ->check(CLI::IsMember({"beam", "earth"}));
   std::string pd0_file;
   auto* pd0 = app.add_subcommand("pd0", "decode an RDI PD0 file into netCDF (dolfyn names)");
   pd0->add_option("file", pd0_file, "PD0 file")->required();
@@ -132,6 +167,14 @@ int main(int argc, char** argv) {
   std::string report_folder;
   auto* report = app.add_subcommand("report", "figures, stations.nc and report.html of an output folder");
   report->add_option("folder", report_folder, "output folder of a run")->required();
+  std::string from, model;
+  auto* apply = app.add_subcommand("apply", "write PD0 copies with the fitted correction applied");
+  apply->add_option("config", config, "cruise YAML config (raw PD0 inputs)")->required();
+  apply->add_option("--from", from, "output folder of the run whose correction is applied")->required();
+  apply->add_option("--out", out, "folder for the corrected files (not an input folder)")->required();
+  apply->add_option("--model", model,
+                    "heading_independent | heading_dependent_grid | heading_dependent_joint | "
+                    "hard_iron (default: the run's recommended model)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -140,8 +183,9 @@ int main(int argc, char** argv) {
   }
   try {
     if (*run) return cmdRun(config, out, truth, quiet);
-    if (*sim) return cmdSimulate(scenario, out, seed, format);
+    if (*sim) return cmdSimulate(scenario, out, seed, format, coordinates);
     if (*pd0) return cmdPd0(pd0_file, out);
+    if (*apply) return cmdApply(config, from, out, model);
     if (*report) {
       printReport(report_folder);
       return 0;

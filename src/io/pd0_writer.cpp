@@ -118,6 +118,8 @@ std::vector<std::uint8_t> encodePd0(const LadcpCast& cast, const Pd0WriteOptions
     if (std::fabs(cast.bin_distance[c] - (bin1 + c * cell)) > 1e-6)
       fail("bin distances are not equally spaced (bin " + std::to_string(c) + ")");
   if (opt.first_ensemble < 1) fail("first_ensemble must be >= 1");
+  if (opt.coordinates != Pd0Coordinates::Beam && opt.coordinates != Pd0Coordinates::Earth)
+    fail("coordinates must be beam or earth");
   if (!(opt.salinity_ppt >= 0 && opt.salinity_ppt <= 40)) fail("salinity outside 0..40 ppt");
   if (!(opt.temperature_c >= -5 && opt.temperature_c <= 40)) fail("temperature outside -5..40 C");
   if (!(opt.sound_speed_m_s >= 1400 && opt.sound_speed_m_s <= 1600))
@@ -169,7 +171,8 @@ std::vector<std::uint8_t> encodePd0(const LadcpCast& cast, const Pd0WriteOptions
       e[f + 19] = 0;                       // WG percent good minimum
       put16(e, f + 20, 2000);              // WE error velocity max, mm/s
       // f+22..24: time between pings (0)
-      e[f + 25] = 0x04;                    // EX00100: beam coordinates
+      // EX00100: beam coordinates; EX11100: earth coordinates, tilts used
+      e[f + 25] = opt.coordinates == Pd0Coordinates::Earth ? 0x1C : 0x04;
       put16(e, f + 26, 0);                 // EA
       put16(e, f + 28, 0);                 // EB: magnetic north
       e[f + 30] = sensors;                 // EZ sensor source
@@ -273,6 +276,19 @@ std::vector<std::uint8_t> encodePd0(const LadcpCast& cast, const Pd0WriteOptions
         continue;
       }
       const double earth[3] = {uu * 1000.0, vv * 1000.0, ww * 1000.0};  // mm/s
+      if (opt.coordinates == Pd0Coordinates::Earth) {
+        for (int k = 0; k < 3; ++k)
+          if (!(std::fabs(earth[k]) < 32767.0))
+            fail("ensemble " + std::to_string(j) + " bin " + std::to_string(c) +
+                 ": velocity beyond +-32.767 m/s");
+        for (int k = 0; k < 4; ++k) {
+          const long q = k < 3 ? std::lround(earth[k]) : 0;
+          put16(e, vo + 2 * (4 * c + k), static_cast<std::uint16_t>(static_cast<std::int16_t>(q)));
+          e[co + 4 * c + k] = static_cast<std::uint8_t>(std::max(70, 130 - static_cast<int>(3 * c)));
+          e[po + 4 * c + k] = 100;
+        }
+        continue;
+      }
       // instrument = M^T earth (M is a rotation), error velocity 0
       double inst[4] = {0, 0, 0, 0};
       for (int i = 0; i < 3; ++i)

@@ -1,0 +1,295 @@
+// compasscal: `compasscal apply` (see apply_correction.h).
+#include "compasscal/app/apply_correction.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include "compasscal/atomic_file.h"
+#include "compasscal/conventions.h"
+#include "compasscal/io/pd0_heading_patch.h"
+#include "compasscal/pd0_reader.h"
+#include "compasscal/tool_exports.h"
+#include "compasscal/yaml_fields.h"
+
+namespace compasscal {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<std::uint8_t> readBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot be read");
+  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
+}
+
+void writeBytes(const std::vector<std::uint8_t>& b, const std::string& path) {
+  const std::string tmp = temporaryPathFor(path);
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error(path + ": cannot create " + tmp);
+    f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+    f.close();
+    if (!f) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": write failed");
+    }
+  }
+  commitTemporary(tmp, path);
+}
+
+std::string absolute(const std::string& p) {
+  return p.empty() ? p : fs::weakly_canonical(fs::absolute(p)).string();
+}
+
+/// Magnetic measured heading of an ensemble (deg): recorded minus EB, as
+/// the reader's casts carry it (pd0_cast.h, remove_heading_bias).
+double magneticHeading(const Pd0File& f, std::size_t k) {
+  return wrap360(f.ensembles[k].heading_deg - f.config.heading_bias_deg);
+}
+
+/// The processed head: new recorded headings theta + C(theta).
+std::vector<double> correctedMain(const Pd0File& f, const HeadingModel& m) {
+  std::vector<double> h(f.ensembles.size(), NAN);
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    if (!f.ensembles[k].attitude_ok) continue;
+    const double c = m.correction(magneticHeading(f, k));
+    if (std::isfinite(c)) h[k] = f.ensembles[k].heading_deg + c;
+  }
+  return h;
+}
+
+/// The other head: the processed head's corrected magnetic heading at the
+/// nearest time (within 2 s) plus the mean mounting azimuth of the pair.
+std::vector<double> correctedOther(const Pd0File& main, const std::vector<double>& main_new,
+                                   const Pd0File& other, std::size_t* unpaired) {
+  const std::size_t n = other.ensembles.size();
+  std::vector<std::size_t> partner(n, main.ensembles.size());
+  std::size_t k = 0;
+  double sx = 0, sy = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    const double t = other.ensembles[j].time;
+    while (k + 1 < main.ensembles.size() &&
+           std::fabs(main.ensembles[k + 1].time - t) <= std::fabs(main.ensembles[k].time - t))
+      ++k;
+    if (main.ensembles.empty() || !std::isfinite(t) || !other.ensembles[j].attitude_ok ||
+        std::fabs(main.ensembles[k].time - t) > 2.0 || !std::isfinite(main_new[k]))
+      continue;
+    partner[j] = k;
+    const double d = (magneticHeading(other, j) - magneticHeading(main, k)) * kDegToRad;
+    sx += std::cos(d);
+    sy += std::sin(d);
+  }
+  const double mount_deg = std::atan2(sy, sx) * kRadToDeg;
+  std::vector<double> h(n, NAN);
+  *unpaired = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (partner[j] >= main.ensembles.size()) {
+      ++*unpaired;
+      continue;
+    }
+    const std::size_t p = partner[j];
+    const double main_mag_new = main_new[p] - main.config.heading_bias_deg;
+    h[j] = main_mag_new + mount_deg + other.config.heading_bias_deg;
+  }
+  return h;
+}
+
+AppliedFile patchFile(int station, const std::string& head, const std::string& in,
+                      const std::string& out, const std::string& model,
+                      std::vector<std::uint8_t>* bytes, const Pd0File& f,
+                      const std::vector<double>& new_heading) {
+  AppliedFile a;
+  a.station = station;
+  a.head = head;
+  a.input = in;
+  a.output = out;
+  a.model = model;
+  a.ensembles = f.ensembles.size();
+  const Pd0HeadingPatchReport r = patchPd0Headings(bytes, f, new_heading);
+  a.patched = r.ensembles_patched;
+  a.velocity_pairs_turned = r.velocity_pairs_turned;
+  a.bottom_track_turned = r.bottom_track_turned;
+  double s = 0;
+  for (std::size_t k = 0; k < new_heading.size(); ++k)
+    if (std::isfinite(new_heading[k]))
+      s += std::fabs(wrap180(new_heading[k] - f.ensembles[k].heading_deg));
+  a.mean_abs_correction_deg = a.patched ? s / a.patched : 0;
+  writeBytes(*bytes, out);
+  return a;
+}
+
+/// The folder must be none of the inputs' folders (nor the config's).
+void checkOutFolder(const CruiseConfig& c, const std::string& out) {
+  const fs::path o = fs::weakly_canonical(fs::absolute(out));
+  std::set<fs::path> inputs;
+  if (!c.file.empty()) inputs.insert(fs::weakly_canonical(fs::absolute(c.file)).parent_path());
+  for (const RawStationSpec& s : c.raw_stations)
+    for (const std::string* p : {&s.down, &s.up, &s.ctd})
+      if (!p->empty()) inputs.insert(fs::weakly_canonical(fs::absolute(*p)).parent_path());
+  for (const fs::path& p : inputs)
+    if (o == p || fs::weakly_canonical(o / "ladcp") == p)
+      throw ConfigError("apply: --out " + out + " is the folder of input files (" + p.string() +
+                        "); choose a new folder, the originals are never overwritten");
+}
+
+/// The cruise's YAML with the corrected files, absolute paths to the rest.
+void writeAppliedConfig(const CruiseConfig& c, const std::vector<RawStationSpec>& specs,
+                        const std::string& out_folder, const std::string& path) {
+  YAML::Node root = c.file.empty() ? YAML::Node(YAML::NodeType::Map) : loadYamlFile(c.file);
+  root["cruise"] = c.cruise + "_corrected";
+  YAML::Node in = root["inputs"];
+  YAML::Node ladcp(YAML::NodeType::Map);
+  ladcp["format"] = "pd0";
+  ladcp["head"] = c.raw.head;
+  YAML::Node list(YAML::NodeType::Sequence);
+  const std::string base = absolute(out_folder);
+  for (const RawStationSpec& s : specs) {
+    YAML::Node e(YAML::NodeType::Map);
+    e.SetStyle(YAML::EmitterStyle::Flow);
+    e["station"] = s.station;
+    if (!s.down.empty()) e["down"] = fs::relative(absolute(s.down), base).string();
+    if (!s.up.empty()) e["up"] = fs::relative(absolute(s.up), base).string();
+    e["ctd"] = absolute(s.ctd);
+    list.push_back(e);
+  }
+  ladcp["stations"] = list;
+  in["ladcp"] = ladcp;
+  if (in["sadcp"] && in["sadcp"]["file"]) in["sadcp"]["file"] = absolute(c.sadcp_file);
+  if (in["navigation_file"]) in["navigation_file"] = absolute(c.navigation_file);
+  // the simulated truth describes the original compass, not the corrected files
+  if (in["truth"]) in.remove("truth");
+  if (root["magnetic"] && root["magnetic"]["model_path"])
+    root["magnetic"]["model_path"] = absolute(c.magnetic_path);
+  root["output"]["folder"] = "out";
+  AtomicTextFile f(path);
+  f.out() << "# Written by `compasscal apply`: the cruise " << c.cruise
+          << " with its PD0 files corrected\n# (ladcp/), every other input unchanged (absolute "
+             "paths).  Run: compasscal run "
+          << path << "\n"
+          << YAML::Dump(root) << "\n";
+  f.commit();
+}
+
+void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<CorrectionModel>& models,
+                         const std::string& path) {
+  AtomicTextFile f(path);
+  auto& o = f.out();
+  o << "# correction per station in the conventions of the tools (see README, exports.csv):\n"
+       "# C = c + a cos(theta) + b sin(theta), theta the measured magnetic heading;\n"
+       "# LDEO_IX p.hdg_offset = c (its only heading correction: heading-dependent models\n"
+       "# are not expressible there, the column is then empty); LADCPproc -c offset,cos,sin\n"
+       "# with bias = -C; for the hard-iron model a, b are its first harmonic\n";
+  o << "station,segment,model,c_deg,a_deg,b_deg,ldeo_hdg_offset_deg,ladcpproc_c\n";
+  const CsvTable& t = run.stations;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    HeadingModel h;
+    if (!stationCorrection(t, i, models[i], &h)) continue;
+    double c = 0, a = 0, b = 0;
+    if (h.kind == HeadingModelKind::kConstant) c = h.constant_deg;
+    else if (h.kind == HeadingModelKind::kSinusoid) {
+      a = h.a_deg;
+      b = h.b_deg;
+    } else {
+      firstHarmonic(h, &a, &b);
+    }
+    const ToolExports e = toolExports(c, a, b);
+    char line[320];
+    std::snprintf(line, sizeof line, "%s,%s,%s,%.3f,%.3f,%.3f,%s,\"-c %.3f,%.3f,%.3f\"\n",
+                  t.text(i, "station").c_str(), t.text(i, "segment").c_str(),
+                  correctionModelName(models[i]), c, a, b,
+                  h.kind == HeadingModelKind::kConstant
+                      ? std::to_string(e.ldeo_hdg_offset_deg).c_str()
+                      : "",
+                  e.ladcpproc_offset_deg, e.ladcpproc_cos_deg, e.ladcpproc_sin_deg);
+    o << line;
+  }
+  f.commit();
+}
+
+}  // namespace
+
+ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
+  if (c.ladcp_format != "pd0" || c.raw_stations.empty())
+    throw ConfigError("apply: " + (c.file.empty() ? std::string("the config") : c.file) +
+                      " has no raw PD0 inputs (inputs.ladcp.format pd0): nothing to correct");
+  if (opt.out_folder.empty()) throw ConfigError("apply: --out is required");
+  checkOutFolder(c, opt.out_folder);
+  const RunOutputFolder run = readRunOutputFolder(opt.from_folder);
+  ApplyReport rep;
+  const CorrectionModel cruise_model = opt.model_given ? opt.model : recommendedModel(run);
+  rep.model = correctionModelName(cruise_model);
+  // per station: its own best_model where the run gives one and no --model
+  std::vector<CorrectionModel> models(run.stations.rows.size(), cruise_model);
+  std::map<int, std::size_t> row_of;
+  for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
+    row_of[static_cast<int>(run.stations.number(i, "station"))] = i;
+    CorrectionModel m;
+    if (!opt.model_given && parseCorrectionModel(run.stations.text(i, "best_model"), &m))
+      models[i] = m;
+  }
+  makeFolders(opt.out_folder + "/ladcp");
+  std::set<std::string> names;
+  std::vector<RawStationSpec> specs;
+  const bool up_main = c.raw.head == "up";
+  for (const RawStationSpec& s : c.raw_stations) {
+    RawStationSpec o = s;
+    const std::string& main_in = up_main ? s.up : s.down;
+    const std::string& other_in = up_main ? s.down : s.up;
+    auto outName = [&](const std::string& in) {
+      const std::string name = fs::path(in).filename().string();
+      if (!names.insert(name).second)
+        throw ConfigError("apply: two inputs named " + name + ": cannot be copied into one folder");
+      return opt.out_folder + "/ladcp/" + name;
+    };
+    const std::string main_out = outName(main_in);
+    const std::string other_out = other_in.empty() ? "" : outName(other_in);
+    (up_main ? o.up : o.down) = main_out;
+    if (!other_in.empty()) (up_main ? o.down : o.up) = other_out;
+    specs.push_back(o);
+
+    HeadingModel model;
+    const auto row = row_of.find(s.station);
+    const bool fitted = row != row_of.end() &&
+                        stationCorrection(run.stations, row->second, models[row->second], &model);
+    std::vector<std::uint8_t> main_bytes = readBytes(main_in);
+    const Pd0File main_f = decodePd0(main_bytes.data(), main_bytes.size(), main_in);
+    std::vector<double> main_new(main_f.ensembles.size(), NAN);
+    std::string model_name = "none";
+    if (fitted) {
+      main_new = correctedMain(main_f, model);
+      model_name = correctionModelName(models[row->second]);
+    } else {
+      rep.warnings.push_back("station " + std::to_string(s.station) +
+                             ": no fitted correction in " + opt.from_folder +
+                             "/stations.csv (skipped or absent): files copied unchanged");
+    }
+    rep.files.push_back(patchFile(s.station, up_main ? "up" : "down", main_in, main_out,
+                                  model_name, &main_bytes, main_f, main_new));
+    if (other_in.empty()) continue;
+    std::vector<std::uint8_t> other_bytes = readBytes(other_in);
+    const Pd0File other_f = decodePd0(other_bytes.data(), other_bytes.size(), other_in);
+    std::size_t unpaired = 0;
+    std::vector<double> other_new(other_f.ensembles.size(), NAN);
+    if (fitted) other_new = correctedOther(main_f, main_new, other_f, &unpaired);
+    if (unpaired)
+      rep.warnings.push_back(other_in + ": " + std::to_string(unpaired) +
+                             " ensembles without a partner of the other head within 2 s: left "
+                             "as recorded");
+    rep.files.push_back(patchFile(s.station, up_main ? "down" : "up", other_in, other_out,
+                                  model_name, &other_bytes, other_f, other_new));
+  }
+  rep.cruise_yaml = opt.out_folder + "/cruise.yaml";
+  writeAppliedConfig(c, specs, opt.out_folder, rep.cruise_yaml);
+  rep.corrections_csv = opt.out_folder + "/corrections.csv";
+  writeCorrectionsCsv(run, models, rep.corrections_csv);
+  return rep;
+}
+
+}  // namespace compasscal
