@@ -127,7 +127,8 @@ AppliedFile patchFile(int station, const std::string& head, const std::string& i
 
 /// The folder must be none of the inputs' folders (nor the config's).
 void checkOutFolder(const CruiseConfig& c, const std::string& out) {
-  const fs::path o = fs::weakly_canonical(fs::absolute(out));
+  fs::path o = fs::weakly_canonical(fs::absolute(out));
+  if (o.filename().empty()) o = o.parent_path();  // "DIR/"
   std::set<fs::path> inputs;
   if (!c.file.empty()) inputs.insert(fs::weakly_canonical(fs::absolute(c.file)).parent_path());
   for (const RawStationSpec& s : c.raw_stations)

@@ -1,0 +1,439 @@
+// Figures, report.html, stations.nc and `compasscal apply` on small simulated
+// raw cruises: the report shows data and refers only to files that exist;
+// the correction applied to the PD0 files removes what the run found
+// (round trip), and the corrected files differ from the originals only in
+// the bytes the correction must change.
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <map>
+#include <netcdf>
+#include <regex>
+#include <set>
+#include <sys/stat.h>
+
+#include "compasscal/app/apply_correction.h"
+#include "compasscal/conventions.h"
+#include "compasscal/cruise_config.h"
+#include "compasscal/cruise_run.h"
+#include "compasscal/io/pd0_heading_patch.h"
+#include "compasscal/pd0_reader.h"
+#include "compasscal/pd0_writer.h"
+#include "compasscal/report/cruise_report.h"
+#include "compasscal/report/stations_netcdf.h"
+#include "compasscal/simulation_files.h"
+#include "compasscal/simulator.h"
+#include "fixtures.h"
+
+using namespace compasscal;
+
+namespace {
+
+std::vector<std::uint8_t> fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
+}
+
+bool exists(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+/// A decoded PNG (8-bit RGB or RGBA, non-interlaced: what cairo writes).
+struct Image {
+  int w = 0, h = 0, channels = 0;
+  std::vector<std::uint8_t> px;  // h rows of w * channels
+  bool ok = false;
+};
+
+unsigned be32(const std::uint8_t* p) {
+  return (unsigned(p[0]) << 24) | (unsigned(p[1]) << 16) | (unsigned(p[2]) << 8) | p[3];
+}
+
+Image decodePng(const std::vector<std::uint8_t>& b) {
+  Image im;
+  static const std::uint8_t sig[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  if (b.size() < 33 || !std::equal(sig, sig + 8, b.begin())) return im;
+  std::vector<std::uint8_t> idat;
+  int depth = 0, type = 0, interlace = 0;
+  for (std::size_t p = 8; p + 12 <= b.size();) {
+    const unsigned len = be32(&b[p]);
+    const std::string kind(b.begin() + p + 4, b.begin() + p + 8);
+    if (p + 12 + len > b.size()) return im;
+    const std::uint8_t* d = &b[p + 8];
+    // every chunk's CRC must hold
+    if (crc32(crc32(0, &b[p + 4], 4), d, len) != be32(d + len)) return im;
+    if (kind == "IHDR") {
+      im.w = static_cast<int>(be32(d));
+      im.h = static_cast<int>(be32(d + 4));
+      depth = d[8];
+      type = d[9];
+      interlace = d[12];
+    } else if (kind == "IDAT") {
+      idat.insert(idat.end(), d, d + len);
+    }
+    p += 12 + len;
+  }
+  if (depth != 8 || (type != 2 && type != 6) || interlace != 0) return im;
+  im.channels = type == 2 ? 3 : 4;
+  const std::size_t stride = static_cast<std::size_t>(im.w) * im.channels;
+  std::vector<std::uint8_t> raw((stride + 1) * im.h);
+  uLongf n = raw.size();
+  if (uncompress(raw.data(), &n, idat.data(), idat.size()) != Z_OK || n != raw.size()) return im;
+  im.px.assign(stride * im.h, 0);
+  const int bpp = im.channels;
+  for (int y = 0; y < im.h; ++y) {
+    const std::uint8_t f = raw[y * (stride + 1)];
+    const std::uint8_t* src = &raw[y * (stride + 1) + 1];
+    std::uint8_t* row = &im.px[y * stride];
+    const std::uint8_t* up = y ? &im.px[(y - 1) * stride] : nullptr;
+    for (std::size_t x = 0; x < stride; ++x) {
+      const int a = x >= std::size_t(bpp) ? row[x - bpp] : 0;
+      const int bb = up ? up[x] : 0;
+      const int c = up && x >= std::size_t(bpp) ? up[x - bpp] : 0;
+      int v = src[x];
+      switch (f) {
+        case 0: break;
+        case 1: v += a; break;
+        case 2: v += bb; break;
+        case 3: v += (a + bb) / 2; break;
+        case 4: {
+          const int p = a + bb - c, pa = std::abs(p - a), pb = std::abs(p - bb), pc = std::abs(p - c);
+          v += pa <= pb && pa <= pc ? a : (pb <= pc ? bb : c);
+          break;
+        }
+        default: return im;
+      }
+      row[x] = static_cast<std::uint8_t>(v);
+    }
+  }
+  im.ok = true;
+  return im;
+}
+
+/// Pixels of a clearly coloured (not grey, not white) hue inside the plot
+/// area: the data, since axes, text and segment shading are black or grey.
+int colouredPixels(const Image& im) {
+  int n = 0;
+  for (int y = im.h / 10; y < im.h * 9 / 10; ++y)
+    for (int x = im.w * 8 / 100; x < im.w * 75 / 100; ++x) {
+      const std::uint8_t* p = &im.px[(static_cast<std::size_t>(y) * im.w + x) * im.channels];
+      const int hi = std::max({p[0], p[1], p[2]}), lo = std::min({p[0], p[1], p[2]});
+      if (hi - lo > 60) ++n;
+    }
+  return n;
+}
+
+/// A small dual-head (or single-head) raw cruise: sim_dualhead_raw with
+/// 6 + 4 stations.
+std::string simulateRaw(const std::string& tag, Pd0Coordinates coords, bool up_head) {
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  s.compasses[0].stations = 6;
+  s.compasses[1].stations = 4;
+  s.up_looker = up_head;
+  const SimulatedCruise sim = simulateCruise(s);
+  const std::string dir = compasscal_test::tempFolder(tag);
+  writeSimulatedCruiseRaw(sim, s, dir, coords);
+  return dir;
+}
+
+/// run as the CLI does: fit, write the outputs, then the report.
+CruiseReportFiles runInto(const std::string& config, const std::string& out) {
+  CruiseConfig c = readCruiseConfig(config);
+  RunOptions o;
+  o.progress = false;
+  const CruiseResult R = runCruise(c, o);
+  writeRunOutputs(R, out);
+  return writeCruiseReport(out);
+}
+
+/// RMS over stations of the first-harmonic amplitude (deg) of model m.
+double rmsAmplitude(const RunOutputFolder& run, CorrectionModel m) {
+  double s = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
+    HeadingModel h;
+    if (!stationCorrection(run.stations, i, m, &h)) continue;
+    double a = 0, b = 0, amp = 0, ph = 0;
+    firstHarmonic(h, &a, &b);
+    amplitudePhase(a, b, &amp, &ph);
+    s += amp * amp;
+    ++n;
+  }
+  return n ? std::sqrt(s / n) : NAN;
+}
+
+/// RMS over used stations of |LADCP - SADCP| of the mean cast (cm/s).
+double rmsMisfit(const RunOutputFolder& run, const std::string& key) {
+  double s = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
+    const double du = run.stations.number(i, "mean_" + key + "_du_cm_s");
+    const double dv = run.stations.number(i, "mean_" + key + "_dv_cm_s");
+    if (!std::isfinite(du) || !std::isfinite(dv)) continue;
+    s += du * du + dv * dv;
+    ++n;
+  }
+  return n ? std::sqrt(s / n) : NAN;
+}
+
+void expectReportShowsData(const std::string& out, const CruiseReportFiles& files,
+                           bool dual_head) {
+  ASSERT_GE(files.figures.size(), 6u);
+  std::set<std::string> names;
+  for (const FigureFile& f : files.figures) {
+    names.insert(f.name);
+    const Image im = decodePng(fileBytes(out + "/" + f.png));
+    ASSERT_TRUE(im.ok) << f.png << " is not a valid PNG";
+    EXPECT_EQ(im.w, f.width_px) << f.png;
+    EXPECT_EQ(im.h, f.height_px) << f.png;
+    EXPECT_GT(colouredPixels(im), 300) << f.png << ": no data drawn in the plot area";
+    EXPECT_TRUE(exists(out + "/" + f.svg)) << f.svg;
+  }
+  for (const char* n : {"misfit_orig", "misfit_joint", "misfit_hard_iron", "heading_dependent_ab",
+                        "constant_offset", "amplitude_vs_H", "headings_and_flow"})
+    EXPECT_TRUE(names.count(n)) << n;
+  EXPECT_EQ(names.count("compass_comparison"), dual_head ? 1u : 0u);
+  // report.html: every local reference exists, nothing from the network, no script
+  std::ifstream in(out + "/report.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_EQ(html.find("http://"), std::string::npos);
+  EXPECT_EQ(html.find("https://"), std::string::npos);
+  const std::regex ref("(src|href)=\"([^\"#][^\"]*)\"");
+  int refs = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), ref); it != std::sregex_iterator();
+       ++it) {
+    ++refs;
+    EXPECT_TRUE(exists(out + "/" + (*it)[2].str())) << "report.html refers to " << (*it)[2];
+  }
+  EXPECT_GE(refs, static_cast<int>(2 * files.figures.size()));
+}
+
+/// Which bytes of each ensemble the correction may change: the heading (2
+/// bytes), the checksum (2), and in earth coordinates E and N of every cell
+/// and of the bottom track.
+std::set<std::size_t> allowedBytes(const Pd0File& f, const std::vector<std::uint8_t>& b) {
+  std::set<std::size_t> ok;
+  auto u16 = [&](std::size_t p) { return unsigned(b[p]) | (unsigned(b[p + 1]) << 8); };
+  const bool earth = f.config.coordinates == Pd0Coordinates::Earth;
+  for (const Pd0Ensemble& e : f.ensembles) {
+    const std::size_t p = e.byte_offset, nbytes = u16(p + 2), nt = b[p + 5];
+    ok.insert({p + nbytes, p + nbytes + 1});
+    for (std::size_t t = 0; t < nt; ++t) {
+      const std::size_t off = p + u16(p + 6 + 2 * t);
+      const unsigned id = u16(off);
+      if (id == 0x0080) ok.insert({off + 18, off + 19});
+      if (earth && id == 0x0100)
+        for (int c = 0; c < f.config.cells; ++c)
+          for (int k = 0; k < 4; ++k) ok.insert(off + 2 + 8 * c + k);
+      if (earth && id == 0x0600)
+        for (int k = 0; k < 4; ++k) ok.insert(off + 24 + k);
+    }
+  }
+  return ok;
+}
+
+void expectOnlyAllowedBytesDiffer(const std::string& original, const std::string& corrected) {
+  const auto a = fileBytes(original), b = fileBytes(corrected);
+  ASSERT_EQ(a.size(), b.size()) << corrected;
+  const Pd0File f = decodePd0(a.data(), a.size(), original);
+  const std::set<std::size_t> ok = allowedBytes(f, a);
+  std::size_t diff = 0, heading_changed = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i] != b[i]) {
+      ++diff;
+      ASSERT_TRUE(ok.count(i)) << corrected << ": byte " << i << " changed";
+    }
+  const Pd0File g = decodePd0(b.data(), b.size(), corrected);
+  ASSERT_EQ(g.ensembles.size(), f.ensembles.size());
+  EXPECT_EQ(g.report.checksum_failures, 0u);
+  for (std::size_t k = 0; k < f.ensembles.size(); ++k)
+    heading_changed += f.ensembles[k].heading_deg != g.ensembles[k].heading_deg;
+  EXPECT_GT(heading_changed, f.ensembles.size() / 2) << corrected;
+  EXPECT_GT(diff, 0u);
+}
+
+/// The whole round trip on one raw cruise.
+void roundTrip(const std::string& dir, bool dual_head) {
+  const std::string out1 = dir + "/out1";
+  const CruiseReportFiles rep1 = runInto(dir + "/cruise.yaml", out1);
+  expectReportShowsData(out1, rep1, dual_head);
+
+  const CruiseConfig config = readCruiseConfig(dir + "/cruise.yaml");
+  ApplyOptions opt;
+  opt.from_folder = out1;
+  opt.out_folder = dir + "/applied";
+  const ApplyReport ap = applyCorrection(config, opt);
+  EXPECT_EQ(ap.model, "hard_iron");  // the best model that ran (no best_model column yet)
+  ASSERT_EQ(ap.files.size(), config.raw_stations.size() * (dual_head ? 2 : 1));
+  for (const AppliedFile& f : ap.files) expectOnlyAllowedBytesDiffer(f.input, f.output);
+  EXPECT_TRUE(exists(ap.corrections_csv));
+
+  const std::string out2 = dir + "/out2";
+  runInto(ap.cruise_yaml, out2);
+  const RunOutputFolder r1 = readRunOutputFolder(out1), r2 = readRunOutputFolder(out2);
+  const CorrectionModel m = recommendedModel(r1);
+  const double amp1 = rmsAmplitude(r1, m), amp2 = rmsAmplitude(r2, m);
+  EXPECT_GT(amp1, 2.0) << "the simulated compass error should be visible";
+  EXPECT_LE(amp2, 0.3 * amp1) << "heading-dependent amplitude left after apply";
+  double best = INFINITY;
+  for (const char* key : {"grid", "joint", "hard_iron"}) best = std::min(best, rmsMisfit(r1, key));
+  EXPECT_LE(rmsMisfit(r2, "orig"), 1.25 * best)
+      << "uncorrected misfit of the applied files against the first run's best heading-dependent";
+}
+
+}  // namespace
+
+TEST(ApplyCorrection, RoundTripBeamCoordinatesDualHead) {
+  REQUIRE_SHARED();
+  roundTrip(simulateRaw("apply_beam", Pd0Coordinates::Beam, true), true);
+}
+
+TEST(ApplyCorrection, RoundTripEarthCoordinates) {
+  REQUIRE_SHARED();
+  roundTrip(simulateRaw("apply_earth", Pd0Coordinates::Earth, false), false);
+}
+
+TEST(ApplyCorrection, RefusesToWriteIntoAnInputFolder) {
+  REQUIRE_SHARED();
+  const std::string dir = simulateRaw("apply_refuse", Pd0Coordinates::Beam, false);
+  const CruiseConfig config = readCruiseConfig(dir + "/cruise.yaml");
+  ApplyOptions opt;
+  opt.from_folder = dir + "/out";
+  for (const std::string& bad : {dir, dir + "/raw", dir + "/raw/../raw/"}) {
+    opt.out_folder = bad;
+    EXPECT_THROW(applyCorrection(config, opt), ConfigError) << bad;
+  }
+}
+
+// The patcher against a closed form: a +30 deg heading change turns earth
+// velocities and bottom track clockwise by 30 deg, nothing else moves.
+TEST(Pd0HeadingPatch, TurnsEarthVelocitiesAndBottomTrackByTheHeadingChange) {
+  LadcpCast c;
+  const int J = 5, B = 3;
+  c.bin_distance = {4, 8, 12};
+  for (int j = 0; j < J; ++j) {
+    c.time.push_back(1.6e9 + j);
+    c.heading.push_back(40.0 * j);
+    c.pitch.push_back(1.5);
+    c.roll.push_back(-2);
+    c.depth.push_back(100);
+    for (int b = 0; b < B; ++b) {
+      c.u.push_back(0.3 + 0.1 * b);
+      c.v.push_back(-0.2 + 0.05 * j);
+      c.w.push_back(-0.8);
+    }
+  }
+  Pd0WriteOptions wo;
+  wo.coordinates = Pd0Coordinates::Earth;
+  std::vector<std::uint8_t> bytes = encodePd0(c, wo);
+  // put a bottom-track velocity (E 250, N -120 mm/s) into every ensemble
+  Pd0File f = decodePd0(bytes.data(), bytes.size(), "<patch>");
+  ASSERT_EQ(f.config.coordinates, Pd0Coordinates::Earth);
+  for (const Pd0Ensemble& e : f.ensembles) {
+    const std::size_t p = e.byte_offset;
+    const std::size_t nbytes = bytes[p + 2] | (bytes[p + 3] << 8);
+    const std::size_t nt = bytes[p + 5];
+    const std::size_t bt = bytes[p + 6 + 2 * (nt - 1)] | (bytes[p + 7 + 2 * (nt - 1)] << 8);
+    ASSERT_EQ(bytes[p + bt], 0x00);
+    ASSERT_EQ(bytes[p + bt + 1], 0x06);
+    const std::int16_t vals[2] = {250, -120};
+    for (int k = 0; k < 2; ++k) {
+      bytes[p + bt + 24 + 2 * k] = static_cast<std::uint8_t>(vals[k] & 0xFF);
+      bytes[p + bt + 25 + 2 * k] = static_cast<std::uint8_t>((vals[k] >> 8) & 0xFF);
+    }
+    unsigned sum = 0;
+    for (std::size_t i = 0; i < nbytes; ++i) sum += bytes[p + i];
+    bytes[p + nbytes] = sum & 0xFF;
+    bytes[p + nbytes + 1] = (sum >> 8) & 0xFF;
+  }
+  f = decodePd0(bytes.data(), bytes.size(), "<patch>");
+  std::vector<double> h;
+  for (const auto& e : f.ensembles) h.push_back(e.heading_deg + 30.0);
+  h[2] = NAN;  // left as recorded
+  std::vector<std::uint8_t> patched = bytes;
+  const Pd0HeadingPatchReport r = patchPd0Headings(&patched, f, h);
+  EXPECT_EQ(r.ensembles_patched, 4u);
+  EXPECT_EQ(r.ensembles_left, 1u);
+  EXPECT_EQ(r.velocity_pairs_turned, 4u * B);
+  EXPECT_EQ(r.bottom_track_turned, 4u);
+  const Pd0File g = decodePd0(patched.data(), patched.size(), "<patched>");
+  ASSERT_EQ(g.ensembles.size(), f.ensembles.size());
+  EXPECT_EQ(g.report.checksum_failures, 0u);
+  const double cc = std::cos(30 * kDegToRad), sc = std::sin(30 * kDegToRad);
+  for (std::size_t k = 0; k < f.ensembles.size(); ++k) {
+    const Pd0Ensemble &a = f.ensembles[k], &b = g.ensembles[k];
+    const bool turned = k != 2;
+    EXPECT_NEAR(b.heading_deg, wrap360(a.heading_deg + (turned ? 30 : 0)), 0.006);
+    for (int cell = 0; cell < B; ++cell) {
+      const double E = a.velocity_mm_s[cell * 4], N = a.velocity_mm_s[cell * 4 + 1];
+      const double e2 = turned ? E * cc + N * sc : E, n2 = turned ? -E * sc + N * cc : N;
+      EXPECT_NEAR(b.velocity_mm_s[cell * 4], e2, 0.51);
+      EXPECT_NEAR(b.velocity_mm_s[cell * 4 + 1], n2, 0.51);
+      EXPECT_EQ(b.velocity_mm_s[cell * 4 + 2], a.velocity_mm_s[cell * 4 + 2]);  // vertical
+      EXPECT_EQ(b.velocity_mm_s[cell * 4 + 3], a.velocity_mm_s[cell * 4 + 3]);  // error
+    }
+    EXPECT_NEAR(b.bt_velocity_mm_s[0], turned ? 250 * cc - 120 * sc : 250, 0.51);
+    EXPECT_NEAR(b.bt_velocity_mm_s[1], turned ? -250 * sc - 120 * cc : -120, 0.51);
+  }
+}
+
+TEST(OutputTables, RecommendedModelFollowsBestModelColumnElseTheBestFitThatRan) {
+  const std::string dir = compasscal_test::tempFolder("recommended");
+  auto write = [&](const std::string& text) {
+    std::ofstream(dir + "/stations.csv") << text;
+    RunOutputFolder r;
+    r.stations = readCsvTable(dir + "/stations.csv");
+    return recommendedModel(r);
+  };
+  EXPECT_EQ(write("station,segment,joint_a_deg,hard_iron_bf_nT,skipped\n1,A,3,,\n2,A,4,,\n"),
+            CorrectionModel::kJoint);
+  EXPECT_EQ(write("station,segment,joint_a_deg,hard_iron_bf_nT,skipped\n1,A,3,500,\n"),
+            CorrectionModel::kHardIron);
+  EXPECT_EQ(write("station,segment,joint_a_deg,hard_iron_bf_nT,skipped\n1,A,,,\n"),
+            CorrectionModel::kGrid);
+  EXPECT_EQ(write("station,segment,joint_a_deg,hard_iron_bf_nT,best_model,skipped\n"
+                  "1,A,3,500,heading_dependent_joint,\n2,A,3,500,heading_dependent_joint,\n"
+                  "3,A,3,500,hard_iron,\n"),
+            CorrectionModel::kJoint);
+}
+
+TEST(StationsNetcdf, SameColumnsAsStationsCsvWithUnitsAndTime) {
+  const std::string dir = compasscal_test::tempFolder("stationsnc");
+  std::ofstream(dir + "/stations.csv")
+      << "station,time,lat,lon,segment,H_nT,mean_orig_du_cm_s,joint_a_deg,joint_note,skipped\n"
+         "3,2015-01-12T04:00:00Z,27.1,-79.6,A,24000.5,1.25,3.5,,\n"
+         "4,,,,A,,,,no data,too few ensembles\n";
+  const CsvTable t = readCsvTable(dir + "/stations.csv");
+  writeStationsNetcdf(t, "c", dir + "/stations.nc");
+  netCDF::NcFile f(dir + "/stations.nc", netCDF::NcFile::read);
+  std::string conv;
+  f.getAtt("Conventions").getValues(conv);
+  EXPECT_EQ(conv, "CF-1.8");
+  for (const std::string& c : t.columns) EXPECT_FALSE(f.getVar(c).isNull()) << c;
+  double time[2];
+  f.getVar("time").getVar(time);
+  EXPECT_DOUBLE_EQ(time[0], parseIsoTime("2015-01-12T04:00:00Z"));
+  EXPECT_TRUE(std::isnan(time[1]));
+  std::string units;
+  f.getVar("time").getAtt("units").getValues(units);
+  EXPECT_EQ(units, "seconds since 1970-01-01T00:00:00Z");
+  f.getVar("mean_orig_du_cm_s").getAtt("units").getValues(units);
+  EXPECT_EQ(units, "cm s-1");
+  f.getVar("H_nT").getAtt("units").getValues(units);
+  EXPECT_EQ(units, "nT");
+  double du[2];
+  f.getVar("mean_orig_du_cm_s").getVar(du);
+  EXPECT_DOUBLE_EQ(du[0], 1.25);
+  int st[2];
+  f.getVar("station").getVar(st);
+  EXPECT_EQ(st[1], 4);
+  char* reason[2];
+  f.getVar("skipped").getVar(reason);
+  EXPECT_STREQ(reason[1], "too few ensembles");
+  EXPECT_STREQ(reason[0], "");
+}
