@@ -10,10 +10,10 @@
 #include <iostream>
 #include <sstream>
 
-#include "compasscal/cruise_config.h"
-#include "compasscal/cruise_run.h"
-#include "compasscal/simulation_files.h"
-#include "compasscal/simulator.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
 using namespace compasscal;
@@ -75,7 +75,7 @@ TEST(EndToEnd, SignConventionByPhysics) {
 // The paper's three-compass cruise: the grid (with its running mean) brings
 // Table 1's mean magnitude to within 1.5x of the truth row in every segment,
 // and well below the original where that is large.  The grid's per-station
-// (a, b) are poorly determined on many stations (DESIGN §3): the test states
+// (a, b) are poorly determined on many stations (docs/design.md §3): the test states
 // how poorly rather than hiding it.
 TEST(EndToEnd, Kn9710GridTable1) {
   REQUIRE_SHARED();  // the scenario uses IGRF13 from ../shared/data/magnetic

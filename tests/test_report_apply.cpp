@@ -16,16 +16,16 @@
 #include <sys/stat.h>
 
 #include "compasscal/app/apply_correction.h"
-#include "compasscal/conventions.h"
-#include "compasscal/cruise_config.h"
-#include "compasscal/cruise_run.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
 #include "compasscal/io/pd0_heading_patch.h"
-#include "compasscal/pd0_reader.h"
-#include "compasscal/pd0_writer.h"
+#include "compasscal/io/pd0_reader.h"
+#include "compasscal/io/pd0_writer.h"
 #include "compasscal/report/cruise_report.h"
 #include "compasscal/report/stations_netcdf.h"
-#include "compasscal/simulation_files.h"
-#include "compasscal/simulator.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
 using namespace compasscal;

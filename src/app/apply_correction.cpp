@@ -10,12 +10,12 @@
 #include <map>
 #include <set>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/conventions.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/core/conventions.h"
 #include "compasscal/io/pd0_heading_patch.h"
-#include "compasscal/pd0_reader.h"
-#include "compasscal/tool_exports.h"
-#include "compasscal/yaml_fields.h"
+#include "compasscal/io/pd0_reader.h"
+#include "compasscal/report/tool_exports.h"
+#include "compasscal/io/yaml_fields.h"
 
 namespace compasscal {
 

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

@@ -8,7 +8,7 @@
 #include <set>
 #include <sstream>
 
-#include "compasscal/atomic_file.h"
+#include "compasscal/io/atomic_file.h"
 #include "compasscal/report/stations_netcdf.h"
 
 namespace compasscal {

@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/heading_model.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/core/heading_model.h"
 #include "compasscal/report/figures.h"
 
 namespace compasscal {

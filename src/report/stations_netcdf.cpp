@@ -9,8 +9,8 @@
 #include <netcdf>
 #include <stdexcept>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/conventions.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

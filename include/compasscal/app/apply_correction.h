@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/cruise_config.h"
+#include "compasscal/app/cruise_config.h"
 #include "compasscal/report/output_tables.h"
 
 namespace compasscal {

@@ -19,7 +19,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "compasscal/pd0_reader.h"
+#include "compasscal/io/pd0_reader.h"
 
 namespace compasscal {
 

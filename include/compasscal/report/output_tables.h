@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/heading_model.h"
+#include "compasscal/core/heading_model.h"
 
 namespace compasscal {
 
