@@ -226,6 +226,7 @@ struct SegmentSpan {
 
 struct StationAxis {
   std::vector<double> station;
+  std::vector<int> segment_of_row;  // index into segments
   std::vector<SegmentSpan> segments;
   double lo = 0, hi = 1;
 };
@@ -240,6 +241,7 @@ StationAxis stationAxis(const CsvTable& t) {
       a.segments.push_back({g, s, s});
     else
       a.segments.back().last = s;
+    a.segment_of_row.push_back(static_cast<int>(a.segments.size()) - 1);
   }
   Range r;
   r.add(a.station);
@@ -250,6 +252,29 @@ StationAxis stationAxis(const CsvTable& t) {
     a.hi += 2;
   }
   return a;
+}
+
+/// x (stations) and y with a gap (NaN) at every change of compass segment,
+/// so that lines and bands are not drawn across an instrument change.
+struct Broken {
+  std::vector<double> x, y;
+};
+Broken broken(const StationAxis& a, const std::vector<double>& y) {
+  Broken b;
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    if (i > 0 && a.segment_of_row[i] != a.segment_of_row[i - 1]) {
+      b.x.push_back(kNaN);
+      b.y.push_back(kNaN);
+    }
+    b.x.push_back(a.station[i]);
+    b.y.push_back(y[i]);
+  }
+  return b;
+}
+void drawSegmentLine(const StationAxis& a, const std::vector<double>& y, PLINT colour,
+                     double width = 2.0, PLINT style = 1) {
+  const Broken b = broken(a, y);
+  drawLine(b.x, b.y, colour, width, style);
 }
 
 struct Viewport {
@@ -357,7 +382,7 @@ double rms(const std::vector<double>& v) {
 
 // The left/right layout shared by every figure: room for the y label on the
 // left and the legend on the right.
-constexpr double kLeft = 0.075, kRight = 0.75;
+constexpr double kLeft = 0.075, kRight = 0.72;
 
 struct ModelColumns {
   const char* key;     // stations.csv infix
@@ -392,7 +417,7 @@ void drawMisfit(const RunOutputFolder& run, const ModelColumns& m, const Range& 
     for (const Cast& k : casts) {
       const std::vector<double> y =
           t.numbers(std::string(k.name) + "_" + m.key + "_" + comps[c] + "_cm_s");
-      if (std::string(k.name) == "mean") drawLine(ax.station, y, kGrey, 1.0);
+      if (std::string(k.name) == "mean") drawSegmentLine(ax, y, kGrey, 1.0);
       drawPoints(ax.station, y, k.colour, k.glyph, std::string(k.name) == "mean" ? 1.0 : 0.8);
       if (std::string(k.name) == "mean")
         rms_text += std::string(c == 0 ? "u " : ", v ") + fmt("%.1f", rms(y));
@@ -400,8 +425,8 @@ void drawMisfit(const RunOutputFolder& run, const ModelColumns& m, const Range& 
     plcol0(kBlack);
     plbox("bcst", 0, 0, "bcstv", 0, 0);
     if (c == 0)
-      legend({{"down-cast (first 20 min)", kBlue, false, "▼"},
-              {"up-cast (last 20 min)", kOrange, false, "▲"},
+      legend({{"down-cast (first " + fmt("%g", run.summary.down_minutes) + " min)", kBlue, false, "▼"},
+              {"up-cast (last " + fmt("%g", run.summary.up_minutes) + " min)", kOrange, false, "▲"},
               {"mean cast (whole cast)", kBlack, true, "•", 1.0}});
   }
   title(std::string("LADCP − SADCP after ") + m.label + "   (RMS of the mean cast: " + rms_text +
@@ -458,11 +483,14 @@ void drawAb(const RunOutputFolder& run) {
          c == 1 ? "bcnst" : "bcst");
     shadeSegments(ax, r.lo, r.hi);
     zeroLine(ax.lo, ax.hi);
-    drawBand(ax.station, lo, hi, kBand);
-    drawLine(ax.station, joint, kBlue, 2.0);
+    {
+      const Broken l = broken(ax, lo), h = broken(ax, hi);
+      drawBand(l.x, l.y, h.y, kBand);
+    }
+    drawSegmentLine(ax, joint, kBlue, 2.0);
     drawPoints(ax.station, grid, kOrange, "•", 0.9);
-    if (rec != CorrectionModel::kJoint) drawLine(ax.station, rec_ab[c], kGreen, 2.5);
-    if (run.has_truth()) drawLine(ax.station, truth, kVermillion, 2.0, 2);
+    if (rec != CorrectionModel::kJoint) drawSegmentLine(ax, rec_ab[c], kGreen, 2.5);
+    if (run.has_truth()) drawSegmentLine(ax, truth, kVermillion, 2.0, 2);
     plcol0(kBlack);
     plbox("bcst", 0, 0, "bcstv", 0, 0);
     if (c == 0) {
@@ -502,7 +530,7 @@ void drawConstant(const RunOutputFolder& run) {
   shadeSegments(ax, r.lo, r.hi);
   zeroLine(ax.lo, ax.hi);
   drawErrorBars(ax.station, jc, js, kSky);
-  drawLine(ax.station, jc, kBlue, 1.5);
+  drawSegmentLine(ax, jc, kBlue, 1.5);
   drawPoints(ax.station, jc, kBlue, "•", 0.9);
   drawPoints(ax.station, c, kOrange, "◆", 0.7);
   plcol0(kBlack);
@@ -574,7 +602,7 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
     }
     const PLINT col = seg_colours[g % 5];
     drawLine(hx, hy, col, 2.0, 3);
-    keys.push_back({"field of " + s.segment + ": |b| = " + fmt("%.0f", bmag) + " nT", col, true,
+    keys.push_back({s.segment + ": |b| = " + fmt("%.0f", bmag) + " nT", col, true,
                     "", 2.0, 3});
     ++g;
   }
@@ -647,9 +675,9 @@ void drawHeadings(const RunOutputFolder& run) {
   q.lo = 0;
   axes({kLeft, kRight, 0.08, 0.26}, ax.lo, ax.hi, q.lo, q.hi, "station", "flow (cm/s)");
   shadeSegments(ax, q.lo, q.hi);
-  drawLine(ax.station, flow, kGreen, 1.5);
+  drawSegmentLine(ax, flow, kGreen, 1.5);
   drawPoints(ax.station, flow, kGreen, "•", 0.7);
-  legend({{"mean flow past the package", kGreen, true, "•", 1.5}});
+  legend({{"flow past the package", kGreen, true, "•", 1.5}});
   title("Headings sampled (spinning or kiting) and the flow past the package");
 }
 
@@ -712,9 +740,9 @@ void drawCompassComparison(const RunOutputFolder& run) {
   drawLine(cx, cy, kVermillion, 2.5);
   double amp = 0, ph = 0;
   amplitudePhase(coef[1], coef[2], &amp, &ph);
-  legend({{"10° bin mean of one station", kBlue, false, "•"},
-          {"fit: " + fmt("%.1f", coef[0]) + " + " + fmt("%.1f", amp) + " cos(θ − " + fmt("%.0f", ph) +
-               "°)", kVermillion, true, "", 2.5}});
+  legend({{"one station's 10° bin", kBlue, false, "•"},
+          {fmt("%.1f", coef[0]) + "° + " + fmt("%.1f", amp) + "° cos(θ − " + fmt("%.0f", ph) + "°)",
+           kVermillion, true, "", 2.5}});
   title("Dual-head compass comparison: up − down heading against heading");
 }
 

@@ -161,6 +161,10 @@ RunSummary readRunSummary(const std::string& path) {
     for (const auto& w : j["warnings"]) s.warnings.push_back(w.as<std::string>());
   for (const char* key : {"inputs", "settings", "joint", "joint_constant", "hard_iron"})
     if (j[key]) flatten(j[key], key, &s.settings);
+  if (j["settings"]) {
+    s.down_minutes = toNumber(j["settings"]["down_minutes"]);
+    s.up_minutes = toNumber(j["settings"]["up_minutes"]);
+  }
   if (j["joint"]) {
     curve(j["joint"]["q_curve"], "q_deg", &s.joint_q_deg, &s.joint_gcv);
     s.joint_q_chosen_deg = toNumber(j["joint"]["q_deg"]);

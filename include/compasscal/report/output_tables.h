@@ -4,6 +4,7 @@
 // takes the same path as `compasscal run` (docs/design.md §10).
 #pragma once
 
+#include <cmath>
 #include <map>
 #include <string>
 #include <vector>
@@ -47,6 +48,7 @@ struct RunSummary {
   /// GCV curves: joint q (deg) and the hard-iron walk (nT per sqrt(day)).
   std::vector<double> joint_q_deg, joint_gcv, walk_nT, walk_gcv;
   double joint_q_chosen_deg = 0, walk_chosen_nT = 0;
+  double down_minutes = NAN, up_minutes = NAN;  ///< the virtual casts' windows, min
   bool hard_iron_done = false;
   /// The hard-iron fit's field per segment (nT, forward and starboard).
   struct SegmentField { std::string segment; double bf_nT = 0, br_nT = 0; };
