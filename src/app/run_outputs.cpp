@@ -364,6 +364,16 @@ void writeSummary(const CruiseResult& R, const std::string& path) {
   for (std::size_t i = 0; i < R.warnings.size(); ++i)
     o << (i ? ", " : "") << jsonString(R.warnings[i]);
   o << "],\n";
+  // each station's own warnings (decoder, CTD alignment, ...), for report.html
+  o << "  \"station_warnings\": [";
+  first = true;
+  for (const auto& st : R.stations)
+    for (const auto& w : st.warnings) {
+      o << (first ? "" : ", ") << "{\"station\": " << st.number
+        << ", \"warning\": " << jsonString(w) << "}";
+      first = false;
+    }
+  o << "],\n";
   o << "  \"timings_s\": {";
   first = true;
   for (const auto& kv : R.timings_s) {

@@ -205,11 +205,17 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
         << esc(k.reason) << "</td></tr>\n";
     o << "</table>\n";
   }
-  if (s.warnings.empty()) o << "<p>No warnings.</p>\n";
-  else {
-    o << "<ul class=warn>\n";
+  if (s.warnings.empty() && s.station_warnings.empty()) o << "<p>No warnings.</p>\n";
+  if (!s.warnings.empty()) {
+    o << "<p>The run:</p><ul class=warn>\n";
     for (const auto& w : s.warnings) o << "<li>" << esc(w) << "</li>\n";
     o << "</ul>\n";
+  }
+  if (!s.station_warnings.empty()) {
+    o << "<table><tr><th>station</th><th class=t>warning</th></tr>\n";
+    for (const auto& w : s.station_warnings)
+      o << "<tr><td>" << w.station << "</td><td class=\"t warn\">" << esc(w.text) << "</td></tr>\n";
+    o << "</table>\n";
   }
 
   o << "<h2 id=settings>Settings</h2>\n<div class=scroll><table>\n";

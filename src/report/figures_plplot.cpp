@@ -2,7 +2,7 @@
 // and svgcairo).  The only translation unit that includes PLplot.  Every
 // figure is built from the output folder's tables (output_tables.h), so
 // `compasscal run` and `compasscal report OUT` draw the same figures
-// (docs/design.md §10).
+// (docs/design.md §9).
 #include <plplot/plplot.h>
 
 #include <algorithm>

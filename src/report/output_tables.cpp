@@ -159,6 +159,10 @@ RunSummary readRunSummary(const std::string& path) {
                                     k["reason"] ? k["reason"].as<std::string>() : ""});
   if (j["warnings"] && j["warnings"].IsSequence())
     for (const auto& w : j["warnings"]) s.warnings.push_back(w.as<std::string>());
+  if (j["station_warnings"] && j["station_warnings"].IsSequence())
+    for (const auto& w : j["station_warnings"])
+      s.station_warnings.push_back({static_cast<int>(toNumber(w["station"])),
+                                    w["warning"] ? w["warning"].as<std::string>() : ""});
   for (const char* key : {"inputs", "settings", "joint", "joint_constant", "hard_iron"})
     if (j[key]) flatten(j[key], key, &s.settings);
   if (j["settings"]) {

@@ -1,7 +1,7 @@
 // compasscal: `compasscal apply` -- a run's correction written back into
 // the cruise's raw PD0 files: corrected copies, a cruise.yaml that runs
 // them, and the correction in LDEO_IX's and LADCPproc's terms
-// (docs/design.md §10).
+// (docs/design.md §9).
 #pragma once
 
 #include <string>

@@ -1,6 +1,6 @@
 // compasscal: rewrite the heading of a PD0 file's ensembles in place (the
 // bytes of the file), the way a corrected compass would have recorded them
-// (docs/design.md §10).
+// (docs/design.md §9).
 //
 // Per ensemble: the variable leader's heading EH (bytes 18..19, 0.01 deg)
 // becomes the new heading; in files recorded in earth coordinates (EX bits

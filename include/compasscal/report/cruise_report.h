@@ -1,6 +1,6 @@
 // compasscal: the report of one cruise built from its output folder:
 // figures/ (PLplot), stations.nc (CF netCDF of stations.csv) and
-// report.html, one self-contained page (docs/design.md §10).
+// report.html, one self-contained page (docs/design.md §9).
 #pragma once
 
 #include <string>

@@ -1,6 +1,6 @@
 // compasscal: the figures an oceanographer judges a compass calibration by
 // (after Hummon & Firing 2000, Figs. 5-7, 10-18, 20), drawn with PLplot from
-// a run's output files into OUT/figures/ as PNG and SVG (docs/design.md §10).
+// a run's output files into OUT/figures/ as PNG and SVG (docs/design.md §9).
 #pragma once
 
 #include <string>

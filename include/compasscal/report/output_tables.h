@@ -1,7 +1,7 @@
 // compasscal: the files of a run's output folder read back as plain tables,
 // so that everything drawn or reported from a run (figures, report.html,
 // stations.nc) is built from what the run wrote and `compasscal report OUT`
-// takes the same path as `compasscal run` (docs/design.md §10).
+// takes the same path as `compasscal run` (docs/design.md §9).
 #pragma once
 
 #include <cmath>
@@ -41,7 +41,9 @@ struct RunSummary {
   int stations = 0, used = 0, skipped = 0;
   struct Skipped { int station = 0; std::string source, reason; };
   std::vector<Skipped> skipped_stations;
-  std::vector<std::string> warnings;
+  std::vector<std::string> warnings;            ///< the run's own
+  struct StationWarning { int station = 0; std::string text; };
+  std::vector<StationWarning> station_warnings; ///< each station's
   /// Flattened "key: value" lines of the settings, joint and hard-iron
   /// summaries (for the report's settings table).
   std::vector<std::pair<std::string, std::string>> settings;

@@ -1,5 +1,5 @@
 // compasscal: stations.csv as a CF-1.8 netCDF file (stations.nc), so that
-// MATLAB and Python read the station table in one call (docs/design.md §10).
+// MATLAB and Python read the station table in one call (docs/design.md §9).
 #pragma once
 
 #include <string>
