@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 
 #include "compasscal/app/apply_correction.h"
+#include "compasscal/app/station_columns.h"
 #include "compasscal/core/conventions.h"
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
@@ -144,10 +145,9 @@ std::string simulateRaw(const std::string& tag, Pd0Coordinates coords, bool up_h
 CruiseReportFiles runInto(const std::string& config, const std::string& out) {
   CruiseConfig c = readCruiseConfig(config);
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   writeRunOutputs(R, out);
-  return writeCruiseReport(out);
+  return writeCruiseReport(out, stationColumnAttributes());
 }
 
 /// RMS over stations of the first-harmonic amplitude (deg) of model m.
@@ -211,6 +211,41 @@ void expectReportShowsData(const std::string& out, const CruiseReportFiles& file
     EXPECT_TRUE(exists(out + "/" + (*it)[2].str())) << "report.html refers to " << (*it)[2];
   }
   EXPECT_GE(refs, static_cast<int>(2 * files.figures.size()));
+  // stations.nc: every column of stations.csv, values and the column table's units
+  {
+    const CsvTable csv = readCsvTable(out + "/stations.csv");
+    netCDF::NcFile nc(out + "/stations.nc", netCDF::NcFile::read);
+    std::map<std::string, ColumnAttributes> attr;
+    for (const ColumnAttributes& a : stationColumnAttributes()) attr[a.name] = a;
+    for (const std::string& c : csv.columns) {
+      const netCDF::NcVar v = nc.getVar(c);
+      ASSERT_FALSE(v.isNull()) << "stations.nc lacks " << c;
+      ASSERT_TRUE(attr.count(c)) << c << " is not in the column table";
+      if (attr[c].kind != ColumnKind::kReal) continue;
+      std::string units;
+      v.getAtt("units").getValues(units);
+      EXPECT_EQ(units, attr[c].units) << c;
+      std::vector<double> x(csv.rows.size());
+      v.getVar(x.data());
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        const double want = csv.number(i, c);
+        if (std::isnan(want)) EXPECT_TRUE(std::isnan(x[i])) << c << " row " << i;
+        else EXPECT_DOUBLE_EQ(x[i], want) << c << " row " << i;
+      }
+    }
+  }
+  // every skipped station and every warning of summary.json is in the page
+  const RunSummary sum = readRunSummary(out + "/summary.json");
+  auto escaped = [](std::string t) {
+    std::string o;
+    for (char c : t) o += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : c == '"' ? "&quot;" : std::string(1, c);
+    return o;
+  };
+  for (const auto& k : sum.skipped_stations)
+    EXPECT_NE(html.find(escaped(k.reason)), std::string::npos) << k.reason;
+  for (const auto& w : sum.warnings) EXPECT_NE(html.find(escaped(w)), std::string::npos) << w;
+  for (const auto& w : sum.station_warnings)
+    EXPECT_NE(html.find(escaped(w.text)), std::string::npos) << w.text;
 }
 
 /// Which bytes of each ensemble the correction may change: the heading (2
@@ -409,7 +444,7 @@ TEST(StationsNetcdf, SameColumnsAsStationsCsvWithUnitsAndTime) {
          "3,2015-01-12T04:00:00Z,27.1,-79.6,A,24000.5,1.25,3.5,,\n"
          "4,,,,A,,,,no data,too few ensembles\n";
   const CsvTable t = readCsvTable(dir + "/stations.csv");
-  writeStationsNetcdf(t, "c", dir + "/stations.nc");
+  writeStationsNetcdf(t, stationColumnAttributes(), "c", dir + "/stations.nc");
   netCDF::NcFile f(dir + "/stations.nc", netCDF::NcFile::read);
   std::string conv;
   f.getAtt("Conventions").getValues(conv);
@@ -421,7 +456,7 @@ TEST(StationsNetcdf, SameColumnsAsStationsCsvWithUnitsAndTime) {
   EXPECT_TRUE(std::isnan(time[1]));
   std::string units;
   f.getVar("time").getAtt("units").getValues(units);
-  EXPECT_EQ(units, "seconds since 1970-01-01T00:00:00Z");
+  EXPECT_EQ(units, "seconds since 1970-01-01 00:00:00 UTC");
   f.getVar("mean_orig_du_cm_s").getAtt("units").getValues(units);
   EXPECT_EQ(units, "cm s-1");
   f.getVar("H_nT").getAtt("units").getValues(units);

@@ -224,11 +224,14 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
   f.commit();
 }
 
-CruiseReportFiles writeCruiseReport(const std::string& folder, const FigureOptions& options) {
+CruiseReportFiles writeCruiseReport(const std::string& folder,
+                                    const std::vector<ColumnAttributes>& station_columns,
+                                    const FigureOptions& options) {
   const RunOutputFolder run = readRunOutputFolder(folder);
   CruiseReportFiles files;
   files.figures = writeFigures(run, options);
-  writeStationsNetcdf(run.stations, run.summary.cruise, folder + "/" + files.stations_netcdf);
+  writeStationsNetcdf(run.stations, station_columns, run.summary.cruise,
+                     folder + "/" + files.stations_netcdf);
   writeReportHtml(run, files.figures, folder + "/" + files.html);
   return files;
 }

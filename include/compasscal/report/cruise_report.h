@@ -8,6 +8,7 @@
 
 #include "compasscal/report/figures.h"
 #include "compasscal/report/output_tables.h"
+#include "compasscal/report/stations_netcdf.h"
 
 namespace compasscal {
 
@@ -26,9 +27,12 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
                      const std::string& path);
 
 /// Everything above for the output folder `folder` (which holds a run's
-/// stations.csv, table1.csv and summary.json).  Throws std::runtime_error
-/// naming a missing or unreadable file.
+/// stations.csv, table1.csv and summary.json); station_columns: the units
+/// and long_names of stations.csv's columns (app/station_columns.h) for
+/// stations.nc.  Throws std::runtime_error naming a missing or unreadable
+/// file.
 CruiseReportFiles writeCruiseReport(const std::string& folder,
+                                    const std::vector<ColumnAttributes>& station_columns,
                                     const FigureOptions& options = {});
 
 }  // namespace compasscal
