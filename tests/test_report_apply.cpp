@@ -129,12 +129,15 @@ int colouredPixels(const Image& im) {
 }
 
 /// A small dual-head (or single-head) raw cruise: sim_dualhead_raw with
-/// 6 + 4 stations.
+/// 6 + 4 stations, without the scenario's 4 fresh-wire (spinning) stations
+/// (6 stations of which 5 spin leave a and b to the prior: a round trip
+/// then measures the estimator's noise, not the correction).
 std::string simulateRaw(const std::string& tag, Pd0Coordinates coords, bool up_head) {
   Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
   s.compasses[0].stations = 6;
   s.compasses[1].stations = 4;
   s.up_looker = up_head;
+  s.fresh_wire_stations = 0;
   const SimulatedCruise sim = simulateCruise(s);
   const std::string dir = compasscal_test::tempFolder(tag);
   writeSimulatedCruiseRaw(sim, s, dir, coords);

@@ -121,15 +121,16 @@ TEST(Ws1501, BothHeads) {
   EXPECT_GT(vb.weight.size(), down.cast[2].weight.size() + 1000);
   const double misfit = std::abs(vb.evaluateConstant(0) - vb.sadcp);
   EXPECT_LT(misfit, 0.10);
-  // the referral to the down compass: the up head's headings are now the
-  // down head's plus the mounting azimuth
+  // the referral to the down compass: the up head's heading is now the down
+  // head's at the same time (the argument of the down compass's error C; its
+  // velocities were turned to that heading plus the mounting azimuth)
   std::size_t k = 0;
   for (std::size_t j = 0; j < r.second.ensembles(); j += 97) {
     if (!std::isfinite(r.second.heading[j])) continue;
     while (k + 1 < r.cast.ensembles() &&
            std::fabs(r.cast.time[k + 1] - r.second.time[j]) <= std::fabs(r.cast.time[k] - r.second.time[j]))
       ++k;
-    EXPECT_NEAR(wrap180(r.second.heading[j] - r.cast.heading[k] - r.comparison.mean_deg), 0, 1e-9);
+    EXPECT_NEAR(wrap180(r.second.heading[j] - r.cast.heading[k]), 0, 1e-9);
   }
 }
 

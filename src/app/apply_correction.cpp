@@ -66,9 +66,14 @@ std::vector<double> correctedMain(const Pd0File& f, const HeadingModel& m) {
 }
 
 /// The other head: the processed head's corrected magnetic heading at the
-/// nearest time (within 2 s) plus the mean mounting azimuth of the pair.
+/// nearest time (within 2 s) plus the mounting azimuth (other minus
+/// processed head, deg): the one the run referred the up head with
+/// (stations.csv up_minus_down_heading_deg, LDEO_IX's compass comparison,
+/// a mean over 10-degree heading bins); NaN: the circular mean over the
+/// pairs found here.
 std::vector<double> correctedOther(const Pd0File& main, const std::vector<double>& main_new,
-                                   const Pd0File& other, std::size_t* unpaired) {
+                                   const Pd0File& other, double mount_deg,
+                                   std::size_t* unpaired) {
   const std::size_t n = other.ensembles.size();
   std::vector<std::size_t> partner(n, main.ensembles.size());
   std::size_t k = 0;
@@ -86,7 +91,7 @@ std::vector<double> correctedOther(const Pd0File& main, const std::vector<double
     sx += std::cos(d);
     sy += std::sin(d);
   }
-  const double mount_deg = std::atan2(sy, sx) * kRadToDeg;
+  if (!std::isfinite(mount_deg)) mount_deg = std::atan2(sy, sx) * kRadToDeg;
   std::vector<double> h(n, NAN);
   *unpaired = 0;
   for (std::size_t j = 0; j < n; ++j) {
@@ -278,7 +283,12 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
     const Pd0File other_f = decodePd0(other_bytes.data(), other_bytes.size(), other_in);
     std::size_t unpaired = 0;
     std::vector<double> other_new(other_f.ensembles.size(), NAN);
-    if (fitted) other_new = correctedOther(main_f, main_new, other_f, &unpaired);
+    // up minus down as the run measured it; other minus processed head
+    double mount = row != row_of.end()
+                       ? run.stations.number(row->second, "up_minus_down_heading_deg")
+                       : NAN;
+    if (up_main) mount = -mount;
+    if (fitted) other_new = correctedOther(main_f, main_new, other_f, mount, &unpaired);
     if (unpaired)
       rep.warnings.push_back(other_in + ": " + std::to_string(unpaired) +
                              " ensembles without a partner of the other head within 2 s: left "

@@ -171,9 +171,10 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
     R.comparison = opt.head == "up" ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);
     if (both) {
       // refer the up head to the down head's compass (as LDEO_IX can): its
-      // heading becomes the down heading at the same time plus the mean
-      // mounting azimuth, and its earth velocities turn by the change, so
-      // one heading model C(theta_down) describes both heads' data
+      // earth velocities turn to the down heading at the same time plus the
+      // mean mounting azimuth, and its heading becomes that down heading, so
+      // one heading model C(theta_down), evaluated at the down compass's
+      // heading, describes both heads' data
       const double alpha = R.comparison.mean_deg;
       std::size_t k = 0, unpaired = 0;
       for (std::size_t j = 0; j < o.ensembles(); ++j) {
@@ -197,7 +198,9 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
           o.u[i] = w.real();
           o.v[i] = w.imag();
         }
-        o.heading[j] = h_new;
+        // the heading a correction C is a function of: the down compass's
+        // measured heading (C is that compass's error), not h_new = it + alpha
+        o.heading[j] = R.cast.heading[k];
       }
       if (unpaired)
         R.warnings.push_back(other + ": " + std::to_string(unpaired) +

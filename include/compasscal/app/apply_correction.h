@@ -45,10 +45,11 @@ struct ApplyReport {
 /// theta' = theta + C(theta) from its station's model, theta the measured
 /// magnetic heading (recorded minus EB); the other head of a dual-head
 /// station gets the corrected heading of the processed head at the same time
-/// (nearest ensemble within 2 s) plus the mean mounting azimuth of the two
-/// compasses (their circular mean difference), i.e. its own correction, the
-/// one the run's compass comparison implies; its ensembles without a partner
-/// are left as recorded.  Files are patched by patchPd0Headings.  Writes
+/// (nearest ensemble within 2 s) plus the mounting azimuth of the two
+/// compasses as the run measured it (stations.csv up_minus_down_heading_deg,
+/// the compass comparison's mean over 10-degree bins; the circular mean of
+/// the pairs when absent), i.e. its own correction, the one the run referred
+/// the up head with; its ensembles without a partner are left as recorded.  Files are patched by patchPd0Headings.  Writes
 /// out_folder/ladcp/<file name>, out_folder/cruise.yaml (the same config
 /// with these files, absolute paths to the unchanged inputs, no truth, output
 /// folder out_folder/out) and out_folder/corrections.csv.  Throws

@@ -60,7 +60,10 @@ struct RawStation {
   int station = 0;
   LadcpCast cast;                 ///< the processed head, depth from the CTD
   bool has_second = false;        ///< head "both": the up head, referred to
-  LadcpCast second;               ///< the down compass, depth from the CTD
+  LadcpCast second;               ///< the down compass, depth from the CTD:
+                                  ///< velocities turned to the down heading +
+                                  ///< the mounting azimuth, `heading` the down
+                                  ///< head's (the argument of its error C)
   std::vector<HeadStatistics> heads;
   bool has_comparison = false;
   CompassComparison comparison;
