@@ -12,6 +12,7 @@
 
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/core/conventions.h"
+#include "compasscal/core/enum_names.h"
 #include "compasscal/io/pd0_heading_patch.h"
 #include "compasscal/io/pd0_reader.h"
 #include "compasscal/report/tool_exports.h"
@@ -153,7 +154,7 @@ void writeAppliedConfig(const CruiseConfig& c, const std::vector<RawStationSpec>
   YAML::Node in = root["inputs"];
   YAML::Node ladcp(YAML::NodeType::Map);
   ladcp["format"] = "pd0";
-  ladcp["head"] = c.raw.head;
+  ladcp["head"] = std::string(enumName(c.raw.head));
   YAML::Node list(YAML::NodeType::Sequence);
   const std::string base = absolute(out_folder);
   for (const RawStationSpec& s : specs) {
@@ -222,7 +223,7 @@ void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<Correctio
 }  // namespace
 
 ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
-  if (c.ladcp_format != "pd0" || c.raw_stations.empty())
+  if (c.ladcp_format != LadcpFormat::kPd0 || c.raw_stations.empty())
     throw ConfigError("apply: " + (c.file.empty() ? std::string("the config") : c.file) +
                       " has no raw PD0 inputs (inputs.ladcp.format pd0): nothing to correct");
   if (opt.out_folder.empty()) throw ConfigError("apply: --out is required");
@@ -243,7 +244,7 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
   makeFolders(opt.out_folder + "/ladcp");
   std::set<std::string> names;
   std::vector<RawStationSpec> specs;
-  const bool up_main = c.raw.head == "up";
+  const bool up_main = c.raw.head == LadcpHead::kUp;
   for (const RawStationSpec& s : c.raw_stations) {
     RawStationSpec o = s;
     const std::string& main_in = up_main ? s.up : s.down;

@@ -11,6 +11,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -797,6 +798,9 @@ bool anyFinite(const std::vector<double>& v) {
 std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOptions& opt) {
   if (opt.width_px < 400 || opt.height_px < 300)
     throw std::invalid_argument("figure size must be at least 400 x 300 pixels");
+  // PLplot keeps its streams in global state: one figure set at a time
+  static std::mutex plplot;
+  std::lock_guard<std::mutex> lock(plplot);
   const std::string dir = run.folder + "/figures";
   makeFolders(dir);
   std::vector<FigureFile> out;

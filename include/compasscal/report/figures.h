@@ -34,6 +34,7 @@ struct FigureOptions {
 /// the GCV curves (when summary.json has them).  Each file is written under
 /// a temporary name and renamed.  Throws std::runtime_error naming the file
 /// when PLplot cannot write it (e.g. its cairo driver is not installed).
+/// Calls from several threads are serialized (PLplot's state is global).
 std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOptions& options = {});
 
 }  // namespace compasscal
