@@ -488,6 +488,17 @@ void drawAb(const RunOutputFolder& run) {
       const Broken l = broken(ax, lo), h = broken(ax, hi);
       drawBand(l.x, l.y, h.y, kBand);
     }
+    {  // a station alone in its segment has no band to draw: an error bar
+      std::vector<double> two_sd(sd.size());
+      for (std::size_t i = 0; i < sd.size(); ++i) {
+        const bool alone = (i == 0 || ax.segment_of_row[i - 1] != ax.segment_of_row[i] ||
+                            !finite(joint[i - 1])) &&
+                           (i + 1 == sd.size() || ax.segment_of_row[i + 1] != ax.segment_of_row[i] ||
+                            !finite(joint[i + 1]));
+        two_sd[i] = alone ? 2 * sd[i] : kNaN;
+      }
+      drawErrorBars(ax.station, joint, two_sd, kSky);
+    }
     drawSegmentLine(ax, joint, kBlue, 2.0);
     drawPoints(ax.station, grid, kOrange, "•", 0.9);
     if (rec != CorrectionModel::kJoint) drawSegmentLine(ax, rec_ab[c], kGreen, 2.5);
