@@ -23,6 +23,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(NETCDFCXX REQUIRED IMPORTED_TARGET netcdf-cxx4)
 pkg_check_modules(NETCDFC REQUIRED IMPORTED_TARGET netcdf)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)  # (beneath netCDF) its per-thread error printing
 find_package(ZLIB REQUIRED)  # (a matio dependency) to verify compressed MAT data
 list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
 find_package(GeographicLib REQUIRED)
@@ -64,7 +65,7 @@ target_link_libraries(compasscal_core PRIVATE ${GeographicLib_LIBRARIES})
 
 compasscal_sources(SRC_IO ${CMAKE_SOURCE_DIR}/src/io/*.cpp)
 compasscal_layer(io SOURCES ${SRC_IO} BELOW core PRIVATE_DEPS
-  yaml-cpp PkgConfig::NETCDFCXX PkgConfig::NETCDFC PkgConfig::MATIO ZLIB::ZLIB)
+  yaml-cpp PkgConfig::NETCDFCXX PkgConfig::NETCDFC PkgConfig::MATIO ZLIB::ZLIB PkgConfig::HDF5)
 target_include_directories(compasscal_io PRIVATE ${GeographicLib_INCLUDE_DIRS})
 target_link_libraries(compasscal_io PRIVATE ${GeographicLib_LIBRARIES})
 

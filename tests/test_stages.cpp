@@ -7,12 +7,12 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "compasscal/app/station_columns.h"
-#include "compasscal/core/parallel_for.h"
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
-#include "compasscal/report/column_table.h"
 #include "compasscal/app/simulation_files.h"
+#include "compasscal/app/station_columns.h"
+#include "compasscal/core/parallel_for.h"
+#include "compasscal/report/column_table.h"
 #include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
@@ -96,36 +96,43 @@ TEST(Stages, ParallelLoadingEqualsSerialAndTheLibraryPrintsNothing) {
   const SimulatedCruise sim = simulateCruise(s);
   const std::string dir = compasscal_test::tempFolder("stages");
   writeSimulatedCruiseRaw(sim, s, dir + "/raw");
-  CruiseConfig c = readCruiseConfig(dir + "/raw/cruise.yaml");
-  std::vector<std::string> outputs;
-  for (int threads : {1, 3}) {
-    RunOptions o;
-    o.threads = threads;
-    std::vector<RunProgress> events;
-    o.progress = [&](const RunProgress& p) { events.push_back(p); };
-    testing::internal::CaptureStderr();
-    testing::internal::CaptureStdout();
-    const CruiseResult R = runCruise(c, o);
-    const std::string out = dir + "/out" + std::to_string(threads);
-    writeRunOutputs(R, out);
-    EXPECT_EQ(testing::internal::GetCapturedStdout(), "");
-    EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
-    // every station reported once, in the read+reduce stage, ending at the total
-    int reduce_events = 0;
-    for (const RunProgress& p : events)
-      if (p.stage == "read+reduce") {
-        ++reduce_events;
-        EXPECT_EQ(p.total, static_cast<int>(R.stations.size()));
-        EXPECT_EQ(p.done, reduce_events);
-      }
-    EXPECT_EQ(reduce_events, static_cast<int>(R.stations.size()));
-    EXPECT_EQ(R.skipped(), 0);
-    for (const auto& st : R.stations) EXPECT_FALSE(st.profile_joint.empty()) << st.number;
-    std::string all;
-    for (const char* f : {"stations.csv", "table1.csv", "exports.csv", "heads.csv",
-                          "deviation_table.csv", "compass_comparison.csv", "corrected.nc"})
-      all += slurp(out + "/" + f);
-    outputs.push_back(all);
+  writeSimulatedCruise(sim, s, dir + "/nc");
+  for (const char* route : {"raw", "nc"}) {
+    const CruiseConfig c = readCruiseConfig(dir + "/" + route + "/cruise.yaml");
+    const bool raw = std::string(route) == "raw";
+    std::vector<std::string> outputs;
+    for (int threads : {1, 3}) {
+      RunOptions o;
+      o.threads = threads;
+      std::vector<RunProgress> events;
+      o.progress = [&](const RunProgress& p) { events.push_back(p); };
+      testing::internal::CaptureStderr();
+      testing::internal::CaptureStdout();
+      const CruiseResult R = runCruise(c, o);
+      const std::string out = dir + "/out_" + route + std::to_string(threads);
+      writeRunOutputs(R, out);
+      EXPECT_EQ(testing::internal::GetCapturedStdout(), "");
+      EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+      // (netCDF-C below worker threads prints nothing either: io/netcdf_lock.h)
+      // every station reported once, in the read+reduce stage, ending at the total
+      int reduce_events = 0;
+      for (const RunProgress& p : events)
+        if (p.stage == "read+reduce") {
+          ++reduce_events;
+          EXPECT_EQ(p.total, static_cast<int>(R.stations.size()));
+          EXPECT_EQ(p.done, reduce_events);
+        }
+      EXPECT_EQ(reduce_events, static_cast<int>(R.stations.size()));
+      EXPECT_EQ(R.skipped(), 0);
+      for (const auto& st : R.stations) EXPECT_FALSE(st.profile_joint.empty()) << st.number;
+      std::string all;
+      for (const char* f :
+           {"stations.csv", "table1.csv", "exports.csv", "deviation_table.csv", "corrected.nc"})
+        all += slurp(out + "/" + f);
+      if (raw)
+        for (const char* f : {"heads.csv", "compass_comparison.csv"}) all += slurp(out + "/" + f);
+      outputs.push_back(all);
+    }
+    EXPECT_TRUE(outputs[0] == outputs[1]) << route << ": outputs differ between 1 and 3 threads";
   }
-  EXPECT_TRUE(outputs[0] == outputs[1]) << "outputs differ between 1 and 3 threads";
 }

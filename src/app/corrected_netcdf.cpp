@@ -24,7 +24,7 @@ void writeCorrectedNetcdf(const CruiseResult& R, const std::string& path) {
     }
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::string tmp = temporaryPathFor(path);
-  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
+  const NetcdfLock netcdf_lock;
   try {
     NcFile f(tmp, NcFile::replace, NcFile::nc4);
     const std::size_t n = st.size();

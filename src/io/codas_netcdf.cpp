@@ -53,7 +53,7 @@ SadcpProfiles readCodasNetcdf(const std::string& path) {
   SadcpProfiles s;
   s.source = path;
   std::string where = "opening";
-  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
+  const NetcdfLock netcdf_lock;
   try {
     NcFile f(path, NcFile::read);
     where = "dimension time";
@@ -111,7 +111,7 @@ SadcpProfiles readCodasNetcdf(const std::string& path) {
 void writeCodasNetcdf(const SadcpProfiles& s, const std::string& cruise_id,
                       const std::string& path) {
   const std::string tmp = temporaryPathFor(path);
-  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
+  const NetcdfLock netcdf_lock;
   try {
     NcFile f(tmp, NcFile::replace, NcFile::nc4);
     const std::size_t T = s.profiles(), C = s.cells;

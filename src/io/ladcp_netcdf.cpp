@@ -15,7 +15,7 @@ using namespace netCDF;
 void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path) {
   const LadcpCast& c = data.cast;
   const std::string tmp = temporaryPathFor(path);
-  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
+  const NetcdfLock netcdf_lock;
   try {
     NcFile f(tmp, NcFile::replace, NcFile::nc4);
     const NcDim dt = f.addDim("time", c.ensembles());
@@ -69,7 +69,7 @@ void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path) {
 LadcpStationFile readLadcpNetcdf(const std::string& path) {
   LadcpStationFile out;
   std::string where = "opening";
-  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
+  const NetcdfLock netcdf_lock;
   try {
     NcFile f(path, NcFile::read);
     LadcpCast& c = out.cast;

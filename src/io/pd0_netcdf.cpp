@@ -223,7 +223,7 @@ void writeContents(const Pd0File& f, NcFile& nc) {
 
 void writePd0Netcdf(const Pd0File& file, const std::string& path) {
   const std::string tmp = path + ".partial";
-  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
+  const NetcdfLock netcdf_lock;
   try {
     {
       NcFile nc(tmp, NcFile::replace, NcFile::nc4);

@@ -220,7 +220,7 @@ SadcpProfiles readSadcpMat(const std::string& path, const SadcpMatOptions& optio
   if (options.year != 0 && (options.year < 1900 || options.year > 2200))
     throw std::invalid_argument(path + ": year " + std::to_string(options.year) + " is not in 1900..2200");
   checkMat5Structure(path);
-  const std::lock_guard<std::mutex> matio_lock(netcdfLibraryMutex());
+  const NetcdfLock matio_lock;
   std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) fail(path, "cannot open as a MATLAB file (missing, unreadable or not a MAT file)");
   const std::string& sname = options.struct_name;
