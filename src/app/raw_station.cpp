@@ -211,10 +211,10 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
           continue;
         }
         const double h_new = wrap360(R.cast.heading[k] + alpha);
-        const double turn = wrap180(h_new - o.heading[j]);
+        const Complex turn = headingCorrectionFactor(wrap180(h_new - o.heading[j]));
         for (std::size_t b = 0; b < o.bins(); ++b) {
           const std::size_t i = j * o.bins() + b;
-          const Complex w = applyHeadingCorrection(Complex(o.u[i], o.v[i]), turn);
+          const Complex w = Complex(o.u[i], o.v[i]) * turn;
           o.u[i] = w.real();
           o.v[i] = w.imag();
         }

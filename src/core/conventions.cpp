@@ -18,8 +18,12 @@ double wrap180(double deg) {
   return r;
 }
 
+Complex headingCorrectionFactor(double correction_deg) {
+  return std::polar(1.0, -correction_deg * kDegToRad);
+}
+
 Complex applyHeadingCorrection(Complex w_measured, double correction_deg) {
-  return w_measured * std::polar(1.0, -correction_deg * kDegToRad);
+  return w_measured * headingCorrectionFactor(correction_deg);
 }
 
 Complex applyHeadingError(Complex w_true, double correction_deg) {

@@ -367,10 +367,10 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
     const std::size_t Bh = h.cast->bins();
     for (std::size_t pos = 0; pos < h.ens.size(); ++pos) {
       const std::size_t j = h.ens[pos];
-      const double c = correction.correction(h.cast->heading[j]) + declination_deg;
+      const Complex turn =
+          headingCorrectionFactor(correction.correction(h.cast->heading[j]) + declination_deg);
       for (std::size_t b = 0; b < Bh; ++b)
-        if (finiteAt(*h.cast, j, b))
-          x[h.offset + pos * Bh + b] = applyHeadingCorrection(velocityAt(*h.cast, j, b), c);
+        if (finiteAt(*h.cast, j, b)) x[h.offset + pos * Bh + b] = velocityAt(*h.cast, j, b) * turn;
     }
   }
   // 2. shear samples, gridded per phase

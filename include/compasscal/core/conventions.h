@@ -36,6 +36,9 @@ double wrap180(double deg);
 /// Apply a heading correction C (degrees) to an earth-referenced vector that
 /// was computed with the measured heading: returns w * exp(-i C).
 Complex applyHeadingCorrection(Complex w_measured, double correction_deg);
+/// The factor exp(-i C) itself, for many vectors of one ensemble:
+/// applyHeadingCorrection(w, C) == w * headingCorrectionFactor(C) exactly.
+Complex headingCorrectionFactor(double correction_deg);
 
 /// The inverse: what a compass wrong by C (degrees) makes of a true vector,
 /// w_true * exp(+i C).
