@@ -16,6 +16,15 @@ namespace compasscal {
 
 namespace {
 
+constexpr double kPairMaxS = 2.0;  ///< ensembles of two heads pair within this, s
+
+/// Advance k (from its last value: t increases between calls) to the
+/// ensemble of `time` nearest to t; true when that one is within kPairMaxS.
+bool pairInTime(const std::vector<double>& time, double t, std::size_t* k) {
+  while (*k + 1 < time.size() && std::fabs(time[*k + 1] - t) <= std::fabs(time[*k] - t)) ++*k;
+  return *k < time.size() && std::fabs(time[*k] - t) <= kPairMaxS;
+}
+
 std::string formatNumber(double x) {
   char b[32];
   std::snprintf(b, sizeof b, "%g", x);
@@ -104,9 +113,7 @@ CompassComparison compareCompasses(const LadcpCast& down, const LadcpCast& up) {
   for (std::size_t j = 0; j < down.ensembles(); ++j) {
     const double t = down.time[j];
     if (!std::isfinite(t) || !std::isfinite(down.heading[j])) continue;
-    while (k + 1 < up.ensembles() && std::fabs(up.time[k + 1] - t) <= std::fabs(up.time[k] - t)) ++k;
-    if (k >= up.ensembles() || std::fabs(up.time[k] - t) > 2.0 || !std::isfinite(up.heading[k]))
-      continue;
+    if (!pairInTime(up.time, t, &k) || !std::isfinite(up.heading[k])) continue;
     const double d = wrap180(up.heading[k] - down.heading[j]);
     const int b = static_cast<int>(wrap360(down.heading[j]) / 10.0) % 36;
     sum[b] += std::polar(1.0, d * kDegToRad);
@@ -199,11 +206,7 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
       std::size_t k = 0, unpaired = 0;
       for (std::size_t j = 0; j < o.ensembles(); ++j) {
         const double t = o.time[j];
-        while (k + 1 < R.cast.ensembles() &&
-               std::fabs(R.cast.time[k + 1] - t) <= std::fabs(R.cast.time[k] - t))
-          ++k;
-        const bool paired = std::isfinite(t) && R.cast.ensembles() > 0 &&
-                            std::fabs(R.cast.time[k] - t) <= 2.0 &&
+        const bool paired = std::isfinite(t) && pairInTime(R.cast.time, t, &k) &&
                             std::isfinite(R.cast.heading[k]) && std::isfinite(o.heading[j]);
         if (!paired) {
           o.heading[j] = NAN;
