@@ -1,5 +1,5 @@
 // The calibration without a shipboard ADCP, beside the SADCP-based one
-// (docs/design.md §9), on seeds no test uses:
+// (docs/design.md §11), on seeds no test uses:
 //   - single-head scenarios (in memory): per scenario, pooled over the seeds,
 //     the joint (a, b) error per component (RMS over stations whose package
 //     spun, and over all) and the 95% coverage, with SADCP and without;

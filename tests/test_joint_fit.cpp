@@ -214,7 +214,7 @@ TEST(JointFit, BadNumbersAreExcludedWithReason) {
   s.casts[4].sadcp_sigma = 0;
   EXPECT_FALSE(jointFitUsable(s.st[2], &why));
   // a station without SADCP is usable: its LADCP-only evidence and the
-  // prior carry it (docs/design.md §9)
+  // prior carry it (docs/design.md §11)
   JointStation empty;
   EXPECT_TRUE(jointFitUsable(empty, &why));
 }

@@ -1,4 +1,4 @@
-// The dual-head fit (docs/design.md §9): one Ceres translation unit.
+// The dual-head fit (docs/design.md §11): one Ceres translation unit.
 #include "compasscal/solvers/dual_head_fit.h"
 
 #include <ceres/ceres.h>

@@ -284,7 +284,7 @@ struct Problem {
         new ZeroPrior<N>{1.0 / s.zero_prior_deg});
     std::unordered_map<double, ceres::CostFunction*> walks;
     for (std::size_t k = 0; k < st.size(); ++k) {
-      // a station without SADCP has no data block (docs/design.md §9): its
+      // a station without SADCP has no data block (docs/design.md §11): its
       // LADCP-only evidence and the prior carry it
       if (!st[k].casts.empty()) {
       auto* f = new Misfit;
@@ -341,7 +341,7 @@ struct Problem {
   /// Rescale every sigma_v by noise (and the robust losses with it).
   void setNoise(double noise) {
     for (std::size_t k = 0; k < st.size(); ++k) {
-      if (!misfits[k]) continue;  // no SADCP (docs/design.md §9)
+      if (!misfits[k]) continue;  // no SADCP (docs/design.md §11)
       misfits[k]->noise_scale = noise;
       if (losses[k])
         losses[k]->Reset(makeLoss(s, noise * minSigma(st[k].casts)), ceres::TAKE_OWNERSHIP);
@@ -369,7 +369,7 @@ struct Problem {
     data_chi2 = 0;
     std::vector<double> r;
     for (std::size_t k = 0; k < st.size(); ++k) {
-      if (!misfits[k]) continue;  // no SADCP (docs/design.md §9)
+      if (!misfits[k]) continue;  // no SADCP (docs/design.md §11)
       r.resize(2 * st[k].casts.size());
       (*misfits[k])(x[k].data(), r.data());
       for (double e : r) data_chi2 += e * e;
@@ -387,7 +387,7 @@ struct Problem {
     for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
     for (auto& g : drift) eo.parameter_blocks.push_back(g.data());  // columns after x
     for (auto id : data_blocks)
-      if (id) eo.residual_blocks.push_back(id);  // (none without SADCP, docs/design.md §9)
+      if (id) eo.residual_blocks.push_back(id);  // (none without SADCP, docs/design.md §11)
     eo.residual_blocks.insert(eo.residual_blocks.end(), other_blocks.begin(), other_blocks.end());
     ceres::CRSMatrix J;
     problem->Evaluate(eo, nullptr, nullptr, nullptr, &J);
@@ -585,7 +585,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   // Starting from the grid (near a minimum of the same misfits) the
   // statistics are taken at the start; from zero, after a rough solve.
   auto noiseLevel = [&]() {
-    if (P.m_data == 0) return 1.0;  // no SADCP residual to scale (docs/design.md §9)
+    if (P.m_data == 0) return 1.0;  // no SADCP residual to scale (docs/design.md §11)
     const double dof = std::max(1.0, P.m_data - P.p_eff);
     return std::sqrt(std::max(P.data_chi2 / dof, 1e-6));
   };
@@ -694,7 +694,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
 
 bool jointFitUsable(const JointStation& s, std::string* reason) {
   // a station without SADCP is usable: its LADCP-only evidence and the
-  // prior carry it (docs/design.md §9)
+  // prior carry it (docs/design.md §11)
   for (const auto* c : s.casts) {
     const Complex v = c->evaluateSinusoid(s.start_a_deg, s.start_b_deg);
     if (!std::isfinite(v.real()) || !std::isfinite(v.imag()) || !std::isfinite(c->sadcp.real()) ||

@@ -202,7 +202,7 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       else ct.fail("time_reference", "expected auto, start_time, system_utc or nmea_utc");
       ct.finish();
       if (!in.has("sadcp") || sadcpNone(in)) {
-        c.use_sadcp = false;  // LADCP-only evidence (docs/design.md §9)
+        c.use_sadcp = false;  // LADCP-only evidence (docs/design.md §11)
       } else {
         YamlMap s = in.map("sadcp");
         c.sadcp_format = option(s, "format", c.sadcp_format);

@@ -122,7 +122,7 @@ void fitConstantOffsets(CruiseResult* R) {
   for (auto& st : R->stations) {
     if (st.skipped) continue;
     const auto casts = fitCasts(st, R->config);
-    if (casts.empty()) {  // no SADCP: no constant, no grid (docs/design.md §9)
+    if (casts.empty()) {  // no SADCP: no constant, no grid (docs/design.md §11)
       st.constant.c_deg = st.constant_scan.c_deg = kNaN;
       st.grid_a_deg = st.grid_b_deg = st.grid_station_a_deg = st.grid_station_b_deg = kNaN;
       continue;
@@ -225,7 +225,7 @@ void fitJointModels(CruiseResult* R) {
     st.joint_note = R->joint.station[m].covariance_note;
   }
   if (!R->joint.converged) R->warnings.push_back("joint fit did not converge: " + R->joint.termination);
-  if (fitsHeadsSeparately(config)) fitBothCompasses(R);  // docs/design.md §9
+  if (fitsHeadsSeparately(config)) fitBothCompasses(R);  // docs/design.md §11
   describeEvidence(R);
 }
 
@@ -302,7 +302,7 @@ void fitHardIronWalk(CruiseResult* R) {
 /// Stages 5 and 6: the cruise-wide fits.
 void fitCruiseModels(CruiseResult* R) {
   const auto t0 = Clock::now();
-  chooseEvidence(R);  // LADCP-only evidence where SADCP is missing (docs/design.md §9)
+  chooseEvidence(R);  // LADCP-only evidence where SADCP is missing (docs/design.md §11)
   const CruiseConfig& config = R->config;
   if (config.joint_enabled) fitJointModels(R);
   if (config.hard_iron_enabled && config.joint_enabled && fitsHeadsSeparately(config))
@@ -519,7 +519,7 @@ void computeTable1(CruiseResult* R) {
         e.rms_deg = e.n ? std::sqrt(s / e.n) : kNaN;
         R->ab_errors.push_back(e);
       }
-      addUpHeadErrors(R, sgi, c.segmentName(sgi));  // dual-head (docs/design.md §9)
+      addUpHeadErrors(R, sgi, c.segmentName(sgi));  // dual-head (docs/design.md §11)
     }
   }
 }

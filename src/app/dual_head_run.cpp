@@ -1,5 +1,5 @@
 // The run's steps for the two compasses of a dual-head LADCP and for the
-// evidence behind each station (docs/design.md §9).
+// evidence behind each station (docs/design.md §11).
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -171,7 +171,7 @@ void describeEvidence(CruiseResult* R) {
       ++R->evidence_counts[p];
       st.evidence += (st.evidence.empty() ? "" : "+") + p;
     }
-    // identifiability (docs/design.md §9): without SADCP and oscillation a
+    // identifiability (docs/design.md §11): without SADCP and oscillation a
     // head's (a, b) is what the walk from its neighbours and (dual-head) the
     // compass comparison with the other head give; its sigma is theirs
     const std::string rest = comparison ? "the random-walk prior and the compass comparison"

@@ -158,6 +158,23 @@ void writeHeads(const CruiseResult& R, const std::string& path) {
   writeCsvFile(path, columns, rows);
 }
 
+/// Which headings each station's package sampled: ensembles used per 10-deg
+/// bin of measured heading (the figures' spinning-vs-kiting panel).
+void writeHeadingHistogram(const CruiseResult& R, const std::string& path) {
+  std::vector<StationItem> rows;
+  for (const auto& st : R.stations)
+    if (st.reduction.ensembles_used > 0)
+      for (std::size_t k = 0; k < 36; ++k) rows.push_back({&st, k});
+  using Row = StationItem;
+  const std::vector<Column<Row>> columns = {
+      stationNumberColumn(),
+      integerColumn<Row>("heading_bin_deg", "lower edge of the 10-degree bin of measured heading (degree)",
+                         [](const Row& r) { return 10.0 * r.i; }),
+      integerColumn<Row>("ensembles", "ensembles used with a measured heading in the bin",
+                         [](const Row& r) { return r.st->reduction.heading_histogram[r.i]; })};
+  writeCsvFile(path, columns, rows);
+}
+
 void writeTable1(const CruiseResult& R, const std::string& path) {
   using Row = Table1Row;
   auto cm = [](const char* name, const char* long_name, double (*get)(const Row&)) {
@@ -374,6 +391,11 @@ Json summaryJson(const CruiseResult& R) {
     if (R.dual_head) j["dual_head"] = dualHeadJson(R);
   }
   j["warnings"] = R.warnings;
+  // each station's own warnings (decoder, screening, CTD alignment), for report.html
+  j["station_warnings"] = Json::array();
+  for (const auto& st : R.stations)
+    for (const auto& w : st.warnings)
+      j["station_warnings"].push_back({{"station", st.number}, {"warning", w}});
   j["timings_s"] = Json::object();
   for (const auto& kv : R.timings_s) j["timings_s"][kv.first] = jsonNumber(kv.second);
   return j;
@@ -392,6 +414,7 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
   writeStations(R, folder + "/stations.csv");
   writeTable1(R, folder + "/table1.csv");
   writeSummary(R, folder + "/summary.json");
+  writeHeadingHistogram(R, folder + "/headings.csv");
   bool raw = false, dual = false;
   for (const auto& st : R.stations) {
     raw |= st.raw_loaded;

@@ -199,7 +199,7 @@ void addOscillationColumns(std::vector<StationColumn>* t) {
 }
 
 /// What fixed the station and why its SADCP columns are empty
-/// (docs/design.md §9).
+/// (docs/design.md §11).
 void addEvidenceColumns(std::vector<StationColumn>* t) {
   t->push_back(text("evidence", "what fixed the station's (a, b): sadcp, oscillation, "
                                 "up_oscillation, compass_comparison (joined by +) or prior",
@@ -212,7 +212,7 @@ void addEvidenceColumns(std::vector<StationColumn>* t) {
                     }));
 }
 
-/// The up head's own compass model of a dual-head LADCP (docs/design.md §9),
+/// The up head's own compass model of a dual-head LADCP (docs/design.md §11),
 /// beside the down head's joint_* columns, and its segment's mounting.
 void addUpHeadColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
   auto up = [](double JointStationFit::*member) -> Getter {
@@ -262,6 +262,12 @@ std::vector<StationColumn> stationColumns(const CruiseResult& R) {
     return s.skipped ? oneLineNote(s.skip_reason) : std::string();
   }));
   return t;
+}
+
+std::vector<ColumnAttributes> stationColumnAttributes() {
+  CruiseResult every;  // the getters are not called: only the list is read
+  every.has_truth = true;
+  return columnAttributes(stationColumns(every));
 }
 
 }  // namespace compasscal

@@ -69,7 +69,7 @@ class SimulatedSource : public StationSource {
     }
   }
   const SadcpProfiles& sadcp() const override {
-    return config_.use_sadcp ? sim_.sadcp : no_sadcp_;  // sadcp: none (docs/design.md §9)
+    return config_.use_sadcp ? sim_.sadcp : no_sadcp_;  // sadcp: none (docs/design.md §11)
   }
   const Navigation& navigation() const override { return sim_.navigation; }
   std::vector<TruthRow> truth() const override { return sim_.truth; }
@@ -87,7 +87,7 @@ class SimulatedSource : public StationSource {
 class FileSource : public StationSource {
  public:
   explicit FileSource(const CruiseConfig& config) : config_(config) {
-    if (config.use_sadcp)  // else none: the LADCP-only evidence (docs/design.md §9)
+    if (config.use_sadcp)  // else none: the LADCP-only evidence (docs/design.md §11)
       sadcp_ = config.sadcp_format == SadcpFormat::kCodasMat
                    ? readSadcpMat(config.sadcp_file, SadcpMatOptions{config.sadcp_year, "adp"})
                    : readCodasNetcdf(config.sadcp_file);

@@ -425,10 +425,10 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
         second_correction && &h != &H.heads.front() ? *second_correction : correction;
     for (std::size_t pos = 0; pos < h.ens.size(); ++pos) {
       const std::size_t j = h.ens[pos];
-      const double c = model.correction(h.cast->heading[j]) + declination_deg;
+      const Complex turn =
+          headingCorrectionFactor(model.correction(h.cast->heading[j]) + declination_deg);
       for (std::size_t b = 0; b < Bh; ++b)
-        if (finiteAt(*h.cast, j, b))
-          x[h.offset + pos * Bh + b] = applyHeadingCorrection(velocityAt(*h.cast, j, b), c);
+        if (finiteAt(*h.cast, j, b)) x[h.offset + pos * Bh + b] = velocityAt(*h.cast, j, b) * turn;
     }
   }
   // 2. shear samples, gridded per phase
@@ -587,6 +587,8 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     if (pos > 0)
       turns += wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]) / 360.0;
     flow += std::abs(referenceMean(cast, j, ref));
+    if (std::isfinite(cast.heading[j]))
+      ++R.heading_histogram[static_cast<std::size_t>(wrap360(cast.heading[j]) / 10.0) % 36];
   }
   R.package_turns = turns;
   R.flow_past_package_ms = flow / J;
@@ -745,7 +747,7 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
       R.cast_ok[w] = true;
     }
   }
-  // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §9)
+  // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §11)
   const int mean = static_cast<int>(CastWindow::kMean);
   R.ok = R.ladcp_ok[mean];
   if (!R.ok) R.reason = "mean cast unusable: " + R.cast_reason[mean];

@@ -67,7 +67,7 @@ struct CruiseConfig {
   RawStationOptions raw;                     ///< head, CTD lag
   /// Use a shipboard ADCP: false when inputs.sadcp is absent (or `none`,
   /// which also drops a simulated cruise's SADCP); the run then rests on the
-  /// LADCP-only evidence (docs/design.md §9).
+  /// LADCP-only evidence (docs/design.md §11).
   bool use_sadcp = true;
   SadcpFormat sadcp_format = SadcpFormat::kCodasNetcdf;
   std::string sadcp_file;
@@ -106,7 +106,7 @@ struct CruiseConfig {
   bool hardIronWalkEnabled() const;
 };
 
-/// The same cruise without its shipboard ADCP (docs/design.md §9): SADCP
+/// The same cruise without its shipboard ADCP (docs/design.md §11): SADCP
 /// off; navigation from the SADCP becomes the CTD header's position (raw
 /// route).  Throws ConfigError when the navigation came from the SADCP and
 /// there are no CTD files to take it from.

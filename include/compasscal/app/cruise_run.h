@@ -62,7 +62,7 @@ struct StationResult {
   bool has_comparison = false;
   CompassComparison comparison;
   std::vector<CompassPairBin> pair_bins;  ///< the comparison as evidence (both heads)
-  // the up head's own compass (head both, up_compass own; docs/design.md §9)
+  // the up head's own compass (head both, up_compass own; docs/design.md §11)
   bool has_up_joint = false;
   JointStationFit up_joint;         ///< its sinusoid, beside the down head's `joint`
   /// What fixed the station's (a, b): "sadcp", "oscillation" (down head),
@@ -170,7 +170,7 @@ std::vector<const VirtualCast*> stationFitCasts(const StationResult& st, const C
 /// Does the config fit each head's compass separately (head both, up_compass own)?
 bool fitsHeadsSeparately(const CruiseConfig& config);
 
-/// The dual-head fit (docs/design.md §9) of the stations in the joint fit:
+/// The dual-head fit (docs/design.md §11) of the stations in the joint fit:
 /// replaces their `joint` by the down head's own result, fills `up_joint`,
 /// result->dual_head_fit and the warnings.
 void fitBothCompasses(CruiseResult* result);

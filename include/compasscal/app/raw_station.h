@@ -31,7 +31,7 @@ const std::vector<EnumName<LadcpHead>>& enumNames(LadcpHead);
 
 /// With both heads: whose compass the up head's data keep.  Config
 /// inputs.ladcp.up_compass: "own" (default: heading and velocities as
-/// recorded, each head its own heading model, docs/design.md §9), "down"
+/// recorded, each head its own heading model, docs/design.md §11), "down"
 /// (referred to the down compass: one heading model for both heads).
 enum class UpCompass { kOwn, kDown };
 const std::vector<EnumName<UpCompass>>& enumNames(UpCompass);
@@ -76,7 +76,10 @@ struct RawStation {
   int station = 0;
   LadcpCast cast;                 ///< the processed head, depth from the CTD
   bool has_second = false;        ///< head "both": the up head, referred to
-  LadcpCast second;               ///< the down compass, depth from the CTD
+  LadcpCast second;               ///< the down compass, depth from the CTD:
+                                  ///< velocities turned to the down heading +
+                                  ///< the mounting azimuth, `heading` the down
+                                  ///< head's (the argument of its error C)
   std::vector<HeadStatistics> heads;
   bool has_comparison = false;
   CompassComparison comparison;

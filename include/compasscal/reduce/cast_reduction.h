@@ -99,7 +99,7 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
 /// The information is the inverse of a cluster-robust sandwich covariance
 /// over blocks of twice the
 /// oscillation window (the direction noise is not white: the package's
-/// pendulum swing, the flow's own changes; docs/design.md §9).
+/// pendulum swing, the flow's own changes; docs/design.md §11).
 struct HeadingOscillation {
   bool ok = false;
   std::string reason;        ///< why not ok
@@ -127,6 +127,9 @@ struct StationReduction {
   int ensembles_total = 0;
   double package_turns = 0;           ///< net turns of the measured heading
   double flow_past_package_ms = 0;    ///< mean |reference-bin velocity|, m/s
+  /// Ensembles used per 10-degree bin of measured heading (bin k covers
+  /// [10k, 10k + 10) deg): which headings the package sampled.
+  std::array<int, 36> heading_histogram{};
   HeadingOscillation oscillation;     ///< the heading-oscillation evidence
   HeadingOscillation second_oscillation;  ///< the second head's own (if any)
   /// Does any virtual cast have SADCP?

@@ -1,5 +1,5 @@
 // compasscal: the compass comparison of a dual-head LADCP as evidence
-// (docs/design.md §9).  At simultaneous ensembles the two heads' measured
+// (docs/design.md §11).  At simultaneous ensembles the two heads' measured
 // headings differ by
 //     theta_up - theta_down = mu + C_down(theta_down) - C_up(theta_up),
 // mu the mounting azimuth between the heads and C each head's own heading
