@@ -16,6 +16,7 @@
 
 #include "compasscal/cruise_run.h"
 #include "compasscal/scenario.h"
+#include "simulated_cruise.h"
 
 using namespace compasscal;
 
@@ -54,15 +55,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> order;
     double cov_in = 0, cov_n = 0, hi_in = 0, hi_n = 0, worst_ratio = INFINITY;
     for (unsigned seed : seeds) {
-      CruiseConfig c;
-      c.simulate = true;
-      c.scenario = sc;
-      c.scenario.seed = seed;
-      int first = 1;
-      for (const auto& comp : sc.compasses) {
-        c.segments.push_back({comp.name, first, first + comp.stations - 1});
-        first += comp.stations;
-      }
+      CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
       // tridiagonal (default) or ceres: the covariance method of the joint fit
       if (const char* cov = std::getenv("COMPASSCAL_COVARIANCE")) c.joint.covariance = cov;
       RunOptions o;

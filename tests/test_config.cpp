@@ -57,9 +57,20 @@ TEST(CruiseConfig, AutoSettings) {
       "test.yaml", folder());
   EXPECT_TRUE(c.joint.auto_q);
   EXPECT_TRUE(c.hard_iron.walk_auto);
+  // the defaults: both chosen by their evidence
   const CruiseConfig d = cruiseConfigFromText(kInputs, "test.yaml", folder());
-  EXPECT_FALSE(d.joint.auto_q);
-  EXPECT_DOUBLE_EQ(d.hard_iron.walk_nT_per_sqrt_day, 300);
+  EXPECT_TRUE(d.joint.auto_q);
+  EXPECT_TRUE(d.hard_iron.walk_auto);
+  EXPECT_TRUE(d.joint.heading_oscillation);
+  EXPECT_DOUBLE_EQ(d.joint.drift_prior, 20);
+  // a number fixes the step
+  const CruiseConfig f = cruiseConfigFromText(
+      kInputs + "model: {joint: {q_deg: 3}, hard_iron: {walk_nT_per_sqrt_day: 300}}\n",
+      "test.yaml", folder());
+  EXPECT_FALSE(f.joint.auto_q);
+  EXPECT_DOUBLE_EQ(f.joint.q_deg, 3);
+  EXPECT_FALSE(f.hard_iron.walk_auto);
+  EXPECT_DOUBLE_EQ(f.hard_iron.walk_nT_per_sqrt_day, 300);
 }
 
 TEST(CruiseConfig, ErrorsNameTheKey) {

@@ -63,6 +63,9 @@ JointFitSettings plainSettings(double q) {
   s.q_deg = q;
   s.scale_by_noise = false;
   s.start_from_grid = false;
+  s.auto_q = false;
+  s.drift_prior = 0;
+  s.heading_oscillation = false;
   return s;
 }
 

@@ -84,6 +84,9 @@ struct AbError {
 struct RunOptions {
   std::string truth_file;  ///< overrides the config's inputs.truth
   bool progress = true;    ///< progress line on stderr
+  /// Reprocess every cast for the corrected profiles (corrected.nc); false
+  /// skips that stage (studies that need only the fits).
+  bool profiles = true;
 };
 
 /// Everything a run produced.

@@ -22,10 +22,11 @@ struct HardIronFitSettings {
   /// many nT per sqrt(day) within each segment (DESIGN §4's "slow random
   /// walk in nT"); 0: one field per segment only.  Config default 300.
   double walk_nT_per_sqrt_day = 300;
-  /// Choose the walk by generalized cross-validation among walk_candidates
-  /// (config `walk_nT_per_sqrt_day: auto`).
-  bool walk_auto = false;
-  std::vector<double> walk_candidates_nT{100, 300, 1000, 3000};
+  /// Choose the walk per segment by its evidence among walk_candidates and
+  /// marginalise over it (config `walk_nT_per_sqrt_day: auto`, the default;
+  /// JointFitSettings::auto_q); false: walk_nT_per_sqrt_day.
+  bool walk_auto = true;
+  std::vector<double> walk_candidates_nT{30, 100, 300, 1000, 3000, 10000};
   /// > 0: the walk drifts, by a steady change of the field per segment
   /// (nT per day) with a weak prior of this sigma; 0: no drift.  Config
   /// `drift_nT_per_day`, default 1000.

@@ -19,8 +19,11 @@ namespace compasscal {
 struct JointFitSettings {
   std::string loss = "huber";     ///< "none", "huber" or "cauchy"
   double loss_scale_cm_s = 5.0;   ///< robust-loss scale of a station's misfit, cm/s, > 0
-  bool auto_q = false;            ///< choose q by generalized cross-validation
-  double q_deg = 3.0;             ///< random-walk step, deg per sqrt(day) (or per station)
+  /// Choose the random-walk step per segment by its evidence (the marginal
+  /// likelihood of the linearised fit) among q_candidates_deg, and
+  /// marginalise the covariances over it (docs/design.md §4.3); false: q_deg.
+  bool auto_q = true;
+  double q_deg = 3.0;             ///< fixed random-walk step, deg per sqrt(day) (or per station)
   bool per_station = false;       ///< dt = 1 per station instead of days
   double zero_prior_deg = 90.0;   ///< sigma of the weak prior towards zero, deg, > 0
   bool start_from_grid = true;    ///< start at the grid's (a, b), else at zero
@@ -35,7 +38,8 @@ struct JointFitSettings {
   /// (benchmarks/RESULTS.md); the Kalman/RTS oracle test uses 1e-14.
   double function_tolerance = 1e-7;
   bool scale_by_noise = true;     ///< rescale sigma_v by the fitted noise level
-  std::vector<double> q_candidates_deg{0.3, 1, 2, 4, 8, 16, 32};  ///< for auto
+  /// Candidates for auto_q (log-spaced: the evidence's prior is uniform over them).
+  std::vector<double> q_candidates_deg{0.5, 1, 2, 4, 8, 16, 32, 64};
   /// Marginal covariances: "tridiagonal" (default: the 2x2 blocks of the
   /// inverse of the Gauss-Newton Hessian J^T J that Ceres evaluates, by the
   /// block-tridiagonal recursion, O(n)) or "ceres" (ceres::Covariance,
@@ -44,12 +48,14 @@ struct JointFitSettings {
   /// Add each station's heading-oscillation evidence (DESIGN §3: the flow
   /// direction past a turning package oscillates by C(theta); LADCP only) as
   /// a residual block: r = L^T (x - x_osc), L L^T its information matrix.
-  bool heading_oscillation = false;
+  bool heading_oscillation = true;
   /// > 0: the random walk gets a drift g per compass segment,
   ///   r = (x_{k+1} - x_k - g dt_k)/(q sqrt(dt_k)),
   /// with a weak prior g ~ N(0, drift_prior^2) (parameter units per day, or
-  /// per station); 0: no drift (the plain random walk).
-  double drift_prior = 0;
+  /// per station); 0: no drift (the plain random walk).  Config
+  /// model.joint.drift_deg_per_day, default 20: a steady change of (a, b)
+  /// through a segment, as a spurious field against a changing H gives.
+  double drift_prior = 20;
 };
 
 /// One station as the joint fit sees it.
@@ -84,8 +90,19 @@ struct JointDrift {
   double rho = NAN;              ///< correlation of the two components
 };
 
+/// The random-walk step of one run of chained stations (a compass segment).
+struct JointSegmentStep {
+  int segment = 0;
+  int stations = 0;
+  double q = 0;  ///< the step used (the most probable candidate with auto_q)
+  /// With auto_q, per candidate of JointFitResult::q_curve_deg:
+  /// -2 log p(data | q) up to a constant, and the posterior probability.
+  std::vector<double> m2_log_evidence, weight;
+};
+
 /// The whole fit.
 struct JointFitResult {
+  std::vector<JointSegmentStep> segment_step;  ///< per run of chained stations
   std::vector<JointDrift> drift;  ///< per segment, when drift_prior > 0
   std::vector<JointStationFit> station;
   bool converged = false;
@@ -96,8 +113,8 @@ struct JointFitResult {
   double effective_parameters = 0;///< trace of the data hat matrix
   std::string covariance_method;  ///< how the covariances were computed
   int data_residuals = 0;
-  double q_deg = 0;               ///< the q used
-  std::vector<double> q_curve_deg, gcv_curve;  ///< auto: candidates and GCV(q)
+  double q_deg = 0;               ///< the q used (of the largest segment: see segment_step)
+  std::vector<double> q_curve_deg;///< auto: the candidates
   double seconds = 0;             ///< the whole fit, wall s
   double seconds_solve = 0;       ///< of which the final Ceres solve
   double seconds_covariance = 0;  ///< and the final covariance blocks

@@ -72,4 +72,43 @@ struct HardIronMisfitCore {
   }
 };
 
+/// g(k^2) = c_1(k) / k, the first-harmonic amplitude of the exact hard-iron
+/// error asin(k sin x) over its small-field value k (k = |b|/H < 1):
+///   g = sum_n [(2n)! / (4^n (n!)^2 (2n+1))] [C(2n+1, n) / 4^n] k^(2n)
+///     = 1 + k^2/8 + ...
+/// (the Taylor series of asin times the first harmonic of sin^(2n+1)), by
+/// Horner's rule in k^2; 80 terms: to 1e-6 relative up to k = 0.95.
+template <typename T>
+T firstHarmonicGain(const T& k2) {
+  constexpr int kTerms = 80;
+  static const std::vector<double> coef = [] {
+    std::vector<double> c(kTerms);
+    double asin_c = 1.0, sin_c = 1.0;  // n = 0
+    for (int n = 0; n < kTerms; ++n) {
+      if (n > 0) {
+        // (2n)!/(4^n (n!)^2) and C(2n+1, n)/4^n, each from its predecessor
+        asin_c *= (2.0 * n - 1) / (2.0 * n);
+        sin_c *= (2.0 * n + 1) * (2.0 * n) / (4.0 * n * (n + 1));
+      }
+      c[n] = asin_c / (2.0 * n + 1) * sin_c;
+    }
+    return c;
+  }();
+  T g = T(coef[kTerms - 1]);
+  for (int n = kTerms - 2; n >= 0; --n) g = g * k2 + coef[n];
+  return g;
+}
+
+/// The first harmonic (a, b) in degrees of the hard-iron error of a field
+/// (b_f, b_r) nT against H nT: a = g b_r/H, b = g b_f/H (radians), g as
+/// above; how the hard-iron fit uses evidence about (a, b), such as the
+/// heading-oscillation evidence.
+template <typename T>
+void hardIronFirstHarmonic(const T& bf_nT, const T& br_nT, double H_nT, T* a_deg, T* b_deg) {
+  const T bf = bf_nT / H_nT, br = br_nT / H_nT;
+  const T g = firstHarmonicGain(bf * bf + br * br) * kRadToDeg;
+  *a_deg = g * br;
+  *b_deg = g * bf;
+}
+
 }  // namespace compasscal

@@ -12,6 +12,7 @@
 #include <deque>
 #include <memory>
 #include <unordered_map>
+#include <utility>
 
 namespace compasscal {
 
@@ -44,11 +45,30 @@ double besselRatio(int m, double s, int terms) {
   return sum;
 }
 
+/// A model's first harmonic (a, b), deg, from its parameters: the sinusoid's
+/// own, and the exact hard-iron one of a field in nT (hard_iron_rotation.h).
+struct FirstHarmonicOfSinusoid {
+  template <typename T>
+  void operator()(const T* x, T* a, T* b) const {
+    *a = x[0];
+    *b = x[1];
+  }
+};
+
+struct FirstHarmonicOfField {
+  double H_nT = 1;
+  template <typename T>
+  void operator()(const T* x, T* a, T* b) const {
+    hardIronFirstHarmonic(x[0], x[1], H_nT, a, b);
+  }
+};
+
 /// Station misfit: for each virtual cast v,
 ///   r_v = (V_v(a, b) - S_v) / (s * sigma_v)      (2 residuals: u, v)
 /// with V_v from the Fourier moments (no per-ensemble loop).  Parameters in
 /// degrees.
 struct StationMisfit : CastsMisfit {
+  static FirstHarmonicOfSinusoid firstHarmonic(const JointStation&) { return {}; }
   /// Residuals: the same evaluation as the grid's, one basis for all casts.
   bool operator()(const double* x, double* r) const {
     const double a = x[0] * kDegToRad, b = x[1] * kDegToRad;
@@ -145,6 +165,7 @@ struct StationMisfit : CastsMisfit {
 
 /// Constant-offset misfit: r_v = (D + exp(-ic) M_0 - S_v) / (s sigma_v).
 struct ConstantMisfit : CastsMisfit {
+  static FirstHarmonicOfSinusoid firstHarmonic(const JointStation&) { return {}; }  // unused (N = 1)
   template <typename T>
   bool operator()(const T* x, T* r) const {
     using std::cos;
@@ -164,10 +185,32 @@ struct ConstantMisfit : CastsMisfit {
   }
 };
 
+/// The heading-oscillation evidence about the first harmonic (a, b) in
+/// degrees: r = L^T ((a, b)(x) - x_osc), L L^T its information matrix
+/// (Cholesky), with (a, b)(x) the model's first harmonic: x itself for the
+/// sinusoid (FirstHarmonicOfSinusoid), the exact hard-iron one for a field
+/// in nT (FirstHarmonicOfField).  A model with other parameters (the full
+/// deviation card) supplies its own map.
+template <typename FirstHarmonic>
+struct OscillationEvidence {
+  double xa, xb, l11, l21, l22;
+  FirstHarmonic map;
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    T a, b;
+    map(x, &a, &b);
+    const T da = a - xa, db = b - xb;
+    r[0] = l11 * da + l21 * db;
+    r[1] = l22 * db;
+    return true;
+  }
+};
+
 /// Hard-iron misfit with the station's own field (b_f, b_r) in nT, every
 /// contributing ensemble rotated exactly (hard_iron_rotation.h).
 struct HardIronStationMisfit : HardIronMisfitCore {
   void setup(const JointStation& s, double noise) { init(s.casts, s.H_nT, noise); }
+  static FirstHarmonicOfField firstHarmonic(const JointStation& s) { return {s.H_nT}; }
 };
 
 /// Random-walk smoothness prior: r = (x_{k+1} - x_k) / (q sqrt(dt)).
@@ -202,19 +245,6 @@ struct DriftingWalkPrior {
   }
 };
 
-/// The heading-oscillation evidence: r = L^T (x - x_osc) with L L^T = the
-/// information matrix (Cholesky), x in degrees.
-struct OscillationEvidence {
-  double xa, xb, l11, l21, l22;
-  template <typename T>
-  bool operator()(const T* x, T* r) const {
-    const T da = x[0] - xa, db = x[1] - xb;
-    r[0] = l11 * da + l21 * db;
-    r[1] = l22 * db;
-    return true;
-  }
-};
-
 /// Weak prior towards zero: r = x / sigma_0.
 template <int N>
 struct ZeroPrior {
@@ -240,12 +270,125 @@ double minSigma(const std::vector<const VirtualCast*>& casts) {
   return m;
 }
 
+/// The Gauss-Newton Hessian of one run of chained stations: block
+/// tridiagonal in the stations (D_k = H_kk, U_k = H_{k,k+1}), bordered by the
+/// run's drift g when it has one (B_k = H_{x_k,g}, G = H_gg).  Factored by
+/// forward elimination S_k = D_k - U_{k-1}^T S_{k-1}^-1 U_{k-1} (the
+/// Rauch-Tung-Striebel recursion), which gives, in O(n): log det H, solves
+/// H dx = r, and the diagonal blocks of H^-1 (cov(g) = (G - B^T T^-1 B)^-1,
+/// cov(x_k) = (T^-1)_kk + W_k cov(g) W_k^T with W = T^-1 B).
+template <int N>
+struct BlockChain {
+  using M = Eigen::Matrix<double, N, N>;
+  using V = Eigen::Matrix<double, N, 1>;
+  std::vector<M> D, U, B;  // U[k] couples k and k+1 (the last unused); B if bordered
+  M G = M::Zero();
+  bool border = false;
+  double logdet = 0;       // log det H after factor()
+  M cov_g = M::Zero();     // cov(g) after factor() (bordered)
+
+  void reset(std::size_t n, bool bordered) {
+    border = bordered;
+    D.assign(n, M::Zero());
+    U.assign(n, M::Zero());
+    B.assign(bordered ? n : 0, M::Zero());
+    G.setZero();
+  }
+
+  /// false (block index in *bad, -1: the drift) where H is not positive definite.
+  bool factor(int* bad) {
+    const std::size_t n = D.size();
+    Sinv.resize(n);
+    Y.resize(border ? n : 0);
+    W.resize(border ? n : 0);
+    logdet = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      M S = D[k];
+      if (k > 0) S -= U[k - 1].transpose() * Sinv[k - 1] * U[k - 1];
+      const double det = S.determinant();
+      if (!(std::isfinite(det) && det > 0)) {
+        *bad = static_cast<int>(k);
+        return false;
+      }
+      logdet += std::log(det);
+      Sinv[k] = S.inverse();  // closed form for 1x1 and 2x2
+      if (border) {
+        Y[k] = B[k];
+        if (k > 0) Y[k] -= U[k - 1].transpose() * (Sinv[k - 1] * Y[k - 1]);
+      }
+    }
+    if (border) {
+      for (std::size_t kk = n; kk-- > 0;)
+        W[kk] = kk + 1 < n ? M(Sinv[kk] * (Y[kk] - U[kk] * W[kk + 1])) : M(Sinv[kk] * Y[kk]);
+      M Sg = G;
+      for (std::size_t k = 0; k < n; ++k) Sg -= B[k].transpose() * W[k];
+      Sg = 0.5 * (Sg + Sg.transpose());
+      const double det = Sg.determinant();
+      if (!(std::isfinite(det) && det > 0)) {
+        *bad = -1;
+        return false;
+      }
+      logdet += std::log(det);
+      cov_g = Sg.inverse();
+    }
+    return true;
+  }
+
+  /// Solve H (dx, dg) = (rx, rg) with the factorization.
+  void solve(const std::vector<V>& rx, const V& rg, std::vector<V>* dx, V* dg) const {
+    const std::size_t n = D.size();
+    std::vector<V> y(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      y[k] = rx[k];
+      if (k > 0) y[k] -= U[k - 1].transpose() * (Sinv[k - 1] * y[k - 1]);
+    }
+    dx->resize(n);
+    for (std::size_t kk = n; kk-- > 0;)
+      (*dx)[kk] = kk + 1 < n ? V(Sinv[kk] * (y[kk] - U[kk] * (*dx)[kk + 1])) : V(Sinv[kk] * y[kk]);
+    dg->setZero();
+    if (!border) return;
+    V r = rg;
+    for (std::size_t k = 0; k < n; ++k) r -= B[k].transpose() * (*dx)[k];
+    *dg = cov_g * r;
+    for (std::size_t k = 0; k < n; ++k) (*dx)[k] -= W[k] * *dg;
+  }
+
+  /// The diagonal blocks of H^-1, by the backward sweep
+  /// Sigma_k = S_k^-1 + S_k^-1 U_k Sigma_{k+1} U_k^T S_k^-1 (of T alone),
+  /// then + W_k cov(g) W_k^T.
+  void marginals(std::vector<M>* cov) const {
+    const std::size_t n = D.size();
+    cov->resize(n);
+    M next = Sinv[n - 1];
+    for (std::size_t kk = n; kk-- > 0;) {
+      M sig = Sinv[kk];
+      if (kk + 1 < n) sig += Sinv[kk] * U[kk] * next * U[kk].transpose() * Sinv[kk];
+      next = sig;
+      if (border) sig += W[kk] * cov_g * W[kk].transpose();
+      (*cov)[kk] = sig;
+    }
+  }
+
+ private:
+  std::vector<M> Sinv, Y, W;
+};
+
+/// A maximal run of stations chained by the random walk (one compass
+/// segment, stations consecutive in time).
+struct ChainRun {
+  std::size_t first = 0, last = 0;  // station indices, inclusive
+  int segment = 0;
+  int drift = -1;                   // index of its drift block, -1: none
+};
+
 /// The Ceres problem of one prior strength q, built once: the noise scale
 /// enters through the data functors and the robust losses, which setNoise
 /// updates in place, so the noise-level statistics, the final solve and the
 /// covariances share one problem (no second construction).
 template <int N, typename Misfit>
 struct Problem {
+  // the model's first harmonic, for the heading-oscillation evidence (N = 2)
+  using Harmonic = decltype(Misfit::firstHarmonic(std::declval<JointStation>()));
   const std::vector<JointStation>& st;
   const JointFitSettings& s;
   std::vector<std::array<double, N>> x;
@@ -262,12 +405,29 @@ struct Problem {
   std::string cov_note;
   std::string method;         // how the covariance was computed
   double seconds_covariance = 0;
+  double studentised = 1;     // factor on the covariance blocks (studentise)
+
+  std::vector<ChainRun> runs;  // the chains of the random walk
+  std::vector<int> run_of;     // station -> its run
 
   Problem(const std::vector<JointStation>& stations, const JointFitSettings& settings)
-      : st(stations), s(settings) {}
+      : st(stations), s(settings) {
+    run_of.assign(st.size(), 0);
+    for (std::size_t k = 0; k < st.size(); ++k) {
+      if (k == 0 || !chainedToPrevious(k)) runs.push_back({k, k, st[k].segment, -1});
+      runs.back().last = k;
+      run_of[k] = static_cast<int>(runs.size()) - 1;
+    }
+  }
 
-  /// Build the problem for prior strength q at noise scale 1, starting at start.
-  void build(double q, const std::vector<std::array<double, N>>& start) {
+  bool chainedToPrevious(std::size_t k) const { return k > 0 && st[k].segment == st[k - 1].segment; }
+  double dtBefore(std::size_t k) const {
+    return s.per_station ? 1.0 : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
+  }
+
+  /// Build the problem with the random-walk step q_run[r] in run r, at noise
+  /// scale 1, starting at start.
+  void build(const std::vector<double>& q_run, const std::vector<std::array<double, N>>& start) {
     x = start;
     ceres::Problem::Options po;
     problem = std::make_unique<ceres::Problem>(po);
@@ -275,8 +435,10 @@ struct Problem {
     losses.assign(st.size(), nullptr);
     data_blocks.assign(st.size(), nullptr);
     other_blocks.clear();
+    osc_blocks.clear();
     drift.clear();
     drift_segment.clear();
+    for (ChainRun& r : runs) r.drift = -1;
     m_data = 0;
     // one zero-prior cost function shared by every station (Ceres counts
     // the references)
@@ -295,7 +457,7 @@ struct Problem {
                                                    ceres::TAKE_OWNERSHIP);
       }
       data_blocks[k] = problem->AddResidualBlock(cost, losses[k], x[k].data());
-      const bool chained = k > 0 && st[k].segment == st[k - 1].segment;
+      const bool chained = chainedToPrevious(k);
       // the zero prior: in the walk's block when the station is chained to
       // the previous one, else on its own
       if (!chained) other_blocks.push_back(problem->AddResidualBlock(zero, nullptr, x[k].data()));
@@ -305,22 +467,22 @@ struct Problem {
         const double l21 = I[1] / l11;
         const double l22 = std::sqrt(std::max(I[2] - l21 * l21, 0.0));
         if (std::isfinite(l11) && l11 > 0 && std::isfinite(l22) && l22 > 0)
-          other_blocks.push_back(problem->AddResidualBlock(
-              new ceres::AutoDiffCostFunction<OscillationEvidence, 2, N>(new OscillationEvidence{
-                  st[k].osc_a_deg, st[k].osc_b_deg, l11, l21, l22}),
+          osc_blocks.push_back(problem->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<OscillationEvidence<Harmonic>, 2, N>(
+                  new OscillationEvidence<Harmonic>{st[k].osc_a_deg, st[k].osc_b_deg, l11, l21,
+                                                    l22, Misfit::firstHarmonic(st[k])}),
               // robust: a station whose flow turned with the package
               // (kiting while turning) gives confident but wrong evidence
               new ceres::CauchyLoss(2.0), x[k].data()));
       }
       if (chained) {
-        const double dt = s.per_station ? 1.0
-                                        : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
-        const double w = 1.0 / (q * std::sqrt(dt));
+        const double dt = dtBefore(k);
+        const double w = 1.0 / (q_run[run_of[k]] * std::sqrt(dt));
         if (s.drift_prior > 0) {
           other_blocks.push_back(problem->AddResidualBlock(
               new ceres::AutoDiffCostFunction<DriftingWalkPrior<N>, 2 * N, N, N, N>(
                   new DriftingWalkPrior<N>{w, dt, 1.0 / s.zero_prior_deg}),
-              nullptr, x[k - 1].data(), x[k].data(), driftOf(st[k].segment)));
+              nullptr, x[k - 1].data(), x[k].data(), driftOf(k)));
         } else {
           // pairs with the same weight share one cost function
           ceres::CostFunction*& walk = walks[w];
@@ -332,6 +494,144 @@ struct Problem {
         }
       }
     }
+  }
+
+  /// The evidence for the random-walk step, per run (docs/design.md §4.3).
+  /// About the current x the fit is linearised: the data and the
+  /// heading-oscillation evidence by their Jacobian J (robust loss applied,
+  /// at the current noise scale), the prior exactly (it is linear): precision
+  /// P(q), H(q) = J^T J + P(q).  For each candidate q, per run,
+  ///   -2 log p(y | q) = min_x [|r + J dx|^2 + x^T P x] + log det H - log det P
+  /// (up to a constant), with the minimiser's means and covariance blocks:
+  /// the Gaussian posterior of x given q, for marginalising over q.
+  struct Evidence {
+    std::vector<std::vector<double>> m2logp, weight;  // [run][candidate]
+    std::vector<int> best;                            // [run] candidate index
+    std::vector<std::vector<std::array<double, N>>> mean;      // [candidate][station]
+    std::vector<std::vector<std::array<double, N * N>>> cov;   // [candidate][station]
+    double chi2 = 0, p_eff = 0;  // the data's (SADCP) at each run's best q
+  };
+
+  Evidence evidence(const std::vector<double>& candidates) {
+    using M = typename BlockChain<N>::M;
+    using V = typename BlockChain<N>::V;
+    const std::size_t n = st.size(), nq = candidates.size();
+    ceres::Problem::EvaluateOptions eo;
+    eo.apply_loss_function = true;
+    for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
+    eo.residual_blocks = data_blocks;
+    eo.residual_blocks.insert(eo.residual_blocks.end(), osc_blocks.begin(), osc_blocks.end());
+    std::vector<double> r;
+    ceres::CRSMatrix J;
+    problem->Evaluate(eo, nullptr, &r, nullptr, &J);
+    // per station: J^T J and J^T r of all its rows, and of its SADCP rows (d)
+    std::vector<M> A(n, M::Zero()), Ad(n, M::Zero());
+    std::vector<V> b(n, V::Zero()), bd(n, V::Zero());
+    std::vector<double> c(n, 0.0), cd(n, 0.0);
+    for (int row = 0; row < J.num_rows; ++row) {
+      const int p0 = J.rows[row], p1 = J.rows[row + 1];
+      if (p1 == p0) continue;
+      const std::size_t k = J.cols[p0] / N;
+      const bool data = row < m_data;
+      for (int p = p0; p < p1; ++p) {
+        const int a = J.cols[p] % N;
+        b[k](a) += J.values[p] * r[row];
+        if (data) bd[k](a) += J.values[p] * r[row];
+        for (int q = p0; q < p1; ++q) {
+          A[k](a, J.cols[q] % N) += J.values[p] * J.values[q];
+          if (data) Ad[k](a, J.cols[q] % N) += J.values[p] * J.values[q];
+        }
+      }
+      c[k] += r[row] * r[row];
+      if (data) cd[k] += r[row] * r[row];
+    }
+    Evidence E;
+    E.m2logp.assign(runs.size(), std::vector<double>(nq, INFINITY));
+    E.weight.assign(runs.size(), std::vector<double>(nq, 0.0));
+    E.best.assign(runs.size(), -1);
+    E.mean.assign(nq, std::vector<std::array<double, N>>(n));
+    E.cov.assign(nq, std::vector<std::array<double, N * N>>(n));
+    const double iz = 1.0 / (s.zero_prior_deg * s.zero_prior_deg);
+    const double ig = s.drift_prior > 0 ? 1.0 / (s.drift_prior * s.drift_prior) : 0.0;
+    std::vector<std::vector<double>> chi2(runs.size(), std::vector<double>(nq)),
+        peff(runs.size(), std::vector<double>(nq));
+    for (std::size_t ri = 0; ri < runs.size(); ++ri) {
+      const ChainRun& run = runs[ri];
+      const std::size_t m = run.last - run.first + 1;
+      const bool border = run.drift >= 0;
+      const V g0 = border ? V(Eigen::Map<const V>(drift[run.drift].data())) : V(V::Zero());
+      for (std::size_t ci = 0; ci < nq; ++ci) {
+        const double q = candidates[ci];
+        BlockChain<N> H, Pr;
+        Pr.reset(m, border);
+        std::vector<V> grad(m);
+        V grad_g = g0 * ig;
+        double f0 = g0.squaredNorm() * ig;
+        for (std::size_t i = 0; i < m; ++i) {
+          const std::size_t k = run.first + i;
+          const V xk = Eigen::Map<const V>(x[k].data());
+          Pr.D[i] += iz * M::Identity();
+          grad[i] = b[k] + iz * xk;
+          f0 += c[k] + iz * xk.squaredNorm();
+          if (i == 0) continue;
+          const double dt = dtBefore(k), w2 = 1.0 / (q * q * dt);
+          const V e = xk - V(Eigen::Map<const V>(x[k - 1].data())) - g0 * dt;
+          Pr.D[i - 1] += w2 * M::Identity();
+          Pr.D[i] += w2 * M::Identity();
+          Pr.U[i - 1] -= w2 * M::Identity();
+          grad[i] += w2 * e;
+          grad[i - 1] -= w2 * e;
+          f0 += w2 * e.squaredNorm();
+          if (border) {
+            Pr.B[i - 1] += w2 * dt * M::Identity();
+            Pr.B[i] -= w2 * dt * M::Identity();
+            Pr.G += w2 * dt * dt * M::Identity();
+            grad_g -= w2 * dt * e;
+          }
+        }
+        if (border) Pr.G += ig * M::Identity();
+        H = Pr;
+        for (std::size_t i = 0; i < m; ++i) H.D[i] += A[run.first + i];
+        int bad = 0;
+        if (!Pr.factor(&bad) || !H.factor(&bad)) continue;
+        std::vector<V> rhs(m), dx;
+        for (std::size_t i = 0; i < m; ++i) rhs[i] = -grad[i];
+        V dg;
+        H.solve(rhs, -grad_g, &dx, &dg);
+        double fmin = f0 + grad_g.dot(dg);
+        std::vector<M> sig;
+        H.marginals(&sig);
+        double x2 = 0, pe = 0;
+        for (std::size_t i = 0; i < m; ++i) {
+          const std::size_t k = run.first + i;
+          fmin += grad[i].dot(dx[i]);
+          x2 += cd[k] + 2 * bd[k].dot(dx[i]) + dx[i].dot(Ad[k] * dx[i]);
+          pe += (Ad[k] * sig[i]).trace();
+          for (int a = 0; a < N; ++a) {
+            E.mean[ci][k][a] = x[k][a] + dx[i](a);
+            for (int bb = 0; bb < N; ++bb) E.cov[ci][k][a * N + bb] = sig[i](a, bb);
+          }
+        }
+        E.m2logp[ri][ci] = fmin + H.logdet - Pr.logdet;
+        chi2[ri][ci] = x2;
+        peff[ri][ci] = pe;
+      }
+      // posterior over the candidates (uniform on the log-spaced list)
+      double lo = INFINITY;
+      for (std::size_t ci = 0; ci < nq; ++ci)
+        if (E.m2logp[ri][ci] < lo) {
+          lo = E.m2logp[ri][ci];
+          E.best[ri] = static_cast<int>(ci);
+        }
+      if (E.best[ri] < 0) continue;
+      double sum = 0;
+      for (std::size_t ci = 0; ci < nq; ++ci)
+        sum += E.weight[ri][ci] = std::exp(-0.5 * (E.m2logp[ri][ci] - lo));
+      for (double& w : E.weight[ri]) w /= sum;
+      E.chi2 += chi2[ri][E.best[ri]];
+      E.p_eff += peff[ri][E.best[ri]];
+    }
+    return E;
   }
 
   /// Rescale every sigma_v by noise (and the robust losses with it).
@@ -381,6 +681,7 @@ struct Problem {
     for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
     for (auto& g : drift) eo.parameter_blocks.push_back(g.data());  // columns after x
     eo.residual_blocks = data_blocks;
+    eo.residual_blocks.insert(eo.residual_blocks.end(), osc_blocks.begin(), osc_blocks.end());
     eo.residual_blocks.insert(eo.residual_blocks.end(), other_blocks.begin(), other_blocks.end());
     ceres::CRSMatrix J;
     problem->Evaluate(eo, nullptr, nullptr, nullptr, &J);
@@ -406,14 +707,15 @@ struct Problem {
   std::unique_ptr<ceres::Problem> problem;
   std::vector<Misfit*> misfits;                   // owned by their cost functions
   std::vector<ceres::LossFunctionWrapper*> losses;  // owned by the problem
-  std::vector<ceres::ResidualBlockId> data_blocks, other_blocks;
+  std::vector<ceres::ResidualBlockId> data_blocks, osc_blocks, other_blocks;
 
-  /// The drift block of a segment, created (at zero, with its weak prior) on
-  /// first use.
-  double* driftOf(int segment) {
-    for (std::size_t j = 0; j < drift_segment.size(); ++j)
-      if (drift_segment[j] == segment) return drift[j].data();
-    drift_segment.push_back(segment);
+  /// The drift block of station k's run, created (at zero, with its weak
+  /// prior) on first use.
+  double* driftOf(std::size_t k) {
+    ChainRun& run = runs[run_of[k]];
+    if (run.drift >= 0) return drift[run.drift].data();
+    run.drift = static_cast<int>(drift.size());
+    drift_segment.push_back(run.segment);
     drift.emplace_back();
     drift.back().fill(0.0);
     other_blocks.push_back(problem->AddResidualBlock(
@@ -455,103 +757,140 @@ struct Problem {
   }
 
   /// The same marginal blocks in O(n): the Gauss-Newton Hessian J^T J (with
-  /// the loss applied, as ceres::Covariance does) is block tridiagonal, and
-  /// the diagonal blocks of its inverse follow from a forward elimination and
-  /// a backward sweep (the Rauch-Tung-Striebel recursion).  With drift
-  /// blocks g (columns after the stations) the Hessian is that tridiagonal T
-  /// bordered by B = H_xg and G = H_gg: then cov(g) = (G - B^T T^-1 B)^-1 and
-  /// cov(x_k) = (T^-1)_kk + W_k cov(g) W_k^T with W = T^-1 B, solved by the
-  /// same elimination.  Still O(n) per drift column.
+  /// the loss applied, as ceres::Covariance does) is block tridiagonal within
+  /// each run of chained stations, bordered by the run's drift (BlockChain).
   void covarianceByTridiagonal(const ceres::CRSMatrix& J) {
     method = drift.empty() ? "block-tridiagonal inverse of J^T J"
                            : "block-tridiagonal inverse of J^T J, bordered by the drifts";
-    using MN = Eigen::Matrix<double, N, N>;
-    using Border = Eigen::Matrix<double, N, Eigen::Dynamic>;
-    const std::size_t n = st.size();
-    const int nx = static_cast<int>(n) * N;
-    const int m = static_cast<int>(drift.size()) * N;  // border columns
-    std::vector<MN> D(n, MN::Zero()), U(n, MN::Zero());  // U[k] = H_{k,k+1}
-    std::vector<Border> B(m > 0 ? n : 0, Border::Zero(N, m));  // H_{x_k, g}
-    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(m, m);
-    for (int r = 0; r < J.num_rows; ++r) {
+    const int nx = static_cast<int>(st.size()) * N;
+    std::vector<BlockChain<N>> chains(runs.size());
+    std::vector<int> run_of_drift(drift.size(), -1);
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      chains[r].reset(runs[r].last - runs[r].first + 1, runs[r].drift >= 0);
+      if (runs[r].drift >= 0) run_of_drift[runs[r].drift] = static_cast<int>(r);
+    }
+    // a column's run and its block within the run (-1: the drift)
+    auto locate = [&](int col, int* run, int* block) {
+      if (col < nx) {
+        *run = run_of[col / N];
+        *block = col / N - static_cast<int>(runs[*run].first);
+      } else {
+        *run = run_of_drift[(col - nx) / N];
+        *block = -1;
+      }
+    };
+    for (int r = 0; r < J.num_rows; ++r)
       for (int p = J.rows[r]; p < J.rows[r + 1]; ++p)
         for (int q = J.rows[r]; q < J.rows[r + 1]; ++q) {
           const int ci = J.cols[p], cj = J.cols[q];
+          int ri, bi, rj, bj;
+          locate(ci, &ri, &bi);
+          locate(cj, &rj, &bj);
+          if (ri != rj || ri < 0) continue;
           const double v = J.values[p] * J.values[q];
-          if (ci < nx && cj < nx) {
-            const int ki = ci / N, kj = cj / N;
-            if (ki == kj) D[ki](ci % N, cj % N) += v;
-            else if (kj == ki + 1) U[ki](ci % N, cj % N) += v;
-          } else if (ci < nx) {
-            B[ci / N](ci % N, cj - nx) += v;
-          } else if (cj >= nx) {
-            G(ci - nx, cj - nx) += v;
+          BlockChain<N>& c = chains[ri];
+          const int a = ci % N, b = cj % N;
+          if (bi >= 0 && bj >= 0) {
+            if (bi == bj) c.D[bi](a, b) += v;
+            else if (bj == bi + 1) c.U[bi](a, b) += v;
+          } else if (bi >= 0) {
+            c.B[bi](a, b) += v;
+          } else if (bj < 0) {
+            c.G(a, b) += v;
           }
         }
-    }
-    // forward: S_k = D_k - U_{k-1}^T S_{k-1}^{-1} U_{k-1}, and the border
-    // Y_k = B_k - U_{k-1}^T S_{k-1}^{-1} Y_{k-1}
-    std::vector<MN> Sinv(n);
-    std::vector<Border> Y(m > 0 ? n : 0);
-    for (std::size_t k = 0; k < n; ++k) {
-      MN S = D[k];
-      if (k > 0) S -= U[k - 1].transpose() * Sinv[k - 1] * U[k - 1];
-      const double det = S.determinant();
-      if (!(std::isfinite(det) && det > 0)) {
-        cov_note = "Hessian singular at station block " + std::to_string(k);
-        return;
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      int bad = 0;
+      if (!chains[r].factor(&bad)) {
+        cov_note = bad < 0 ? "Hessian singular in the drift of the random walk"
+                           : "Hessian singular at station block " +
+                                 std::to_string(runs[r].first + bad);
+        continue;
       }
-      Sinv[k] = S.inverse();  // closed form for 1x1 and 2x2
-      if (m > 0) {
-        Y[k] = B[k];
-        if (k > 0) Y[k] -= U[k - 1].transpose() * (Sinv[k - 1] * Y[k - 1]);
-      }
-    }
-    // the border: W = T^-1 B backwards, then cov(g) = (G - B^T W)^-1
-    Eigen::MatrixXd cov_g;
-    std::vector<Border> W(m > 0 ? n : 0);
-    if (m > 0) {
-      for (std::size_t kk = n; kk-- > 0;) {
-        W[kk] = kk + 1 < n ? Border(Sinv[kk] * (Y[kk] - U[kk] * W[kk + 1]))
-                           : Border(Sinv[kk] * Y[kk]);
-      }
-      Eigen::MatrixXd Sg = G;
-      for (std::size_t k = 0; k < n; ++k) Sg -= B[k].transpose() * W[k];
-      Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (Sg + Sg.transpose()));
-      if (llt.info() != Eigen::Success) {
-        cov_note = "Hessian singular in the drift of the random walk";
-        return;
-      }
-      cov_g = llt.solve(Eigen::MatrixXd::Identity(m, m));
-      for (std::size_t j = 0; j < drift.size(); ++j) {
+      std::vector<typename BlockChain<N>::M> sig;
+      chains[r].marginals(&sig);
+      for (std::size_t i = 0; i < sig.size(); ++i) {
+        const std::size_t k = runs[r].first + i;
         bool finite = true;
         for (int a = 0; a < N; ++a)
           for (int b = 0; b < N; ++b) {
-            drift_cov[j][a * N + b] = cov_g(j * N + a, j * N + b);
-            finite &= std::isfinite(cov_g(j * N + a, j * N + b));
+            cov[k][a * N + b] = sig[i](a, b);
+            finite &= std::isfinite(sig[i](a, b));
+          }
+        cov_ok[k] = finite;
+      }
+      if (runs[r].drift >= 0) {
+        const int j = runs[r].drift;
+        bool finite = true;
+        for (int a = 0; a < N; ++a)
+          for (int b = 0; b < N; ++b) {
+            drift_cov[j][a * N + b] = chains[r].cov_g(a, b);
+            finite &= std::isfinite(chains[r].cov_g(a, b));
           }
         drift_cov_ok[j] = finite;
       }
     }
-    // backward: Sigma_n = S_n^{-1};
-    // Sigma_k = S_k^{-1} + S_k^{-1} U_k Sigma_{k+1} U_k^T S_k^{-1}
-    // (of T alone), then + W_k cov(g) W_k^T
-    MN next = Sinv[n - 1];
-    for (std::size_t kk = n; kk-- > 0;) {
-      MN sig = Sinv[kk];
-      if (kk + 1 < n) sig += Sinv[kk] * U[kk] * next * U[kk].transpose() * Sinv[kk];
-      next = sig;
-      if (m > 0) sig += W[kk] * cov_g * W[kk].transpose();
-      bool finite = true;
-      for (int a = 0; a < N; ++a)
-        for (int b = 0; b < N; ++b) {
-          cov[kk][a * N + b] = sig(a, b);
-          finite &= std::isfinite(sig(a, b));
-        }
-      cov_ok[kk] = finite;
-    }
   }
 };
+
+/// Marginalise the covariance blocks over q (docs/design.md §4.3): the
+/// posterior of x is the mixture over the candidates of the Gaussian
+/// posteriors given q, weighted by the evidence.  Its covariance adds to the
+/// final solve's (at the chosen q) the spread of the means, sum_c w_c d_c
+/// d_c^T with d_c = mean_c - mean_best, and the change of the covariance,
+/// sum_c w_c (C_c - C_best), both from the linear model; where the second
+/// would leave the block indefinite it is left out.
+template <int N, typename Misfit>
+void marginaliseOverQ(const typename Problem<N, Misfit>::Evidence& ev, Problem<N, Misfit>* P,
+                      JointFitResult* R) {
+  for (std::size_t k = 0; k < P->st.size(); ++k) {
+    const int r = P->run_of[k], b = ev.best[r];
+    if (b < 0 || !P->cov_ok[k]) continue;
+    std::array<double, N * N> spread{}, change{};
+    for (std::size_t c = 0; c < ev.weight[r].size(); ++c) {
+      const double w = ev.weight[r][c];
+      if (!(w > 1e-12)) continue;
+      for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j) {
+          spread[i * N + j] += w * (ev.mean[c][k][i] - ev.mean[b][k][i]) *
+                               (ev.mean[c][k][j] - ev.mean[b][k][j]);
+          change[i * N + j] += w * (ev.cov[c][k][i * N + j] - ev.cov[b][k][i * N + j]);
+        }
+    }
+    std::array<double, N * N> with = P->cov[k];
+    for (int i = 0; i < N * N; ++i) with[i] += spread[i] + change[i];
+    const bool pd = N == 1 ? with[0] > 0
+                           : with[0] > 0 && with[N * N - 1] > 0 &&
+                                 with[0] * with[N * N - 1] - with[1] * with[N] > 0;
+    for (int i = 0; i < N * N; ++i) P->cov[k][i] += spread[i] + (pd ? change[i] : 0.0);
+  }
+  R->covariance_method = "marginalised over q";
+}
+
+/// With the noise level fitted from nu = m - p_eff degrees of freedom, the
+/// 95% region of (a, b) is the F(N, nu) one, not the chi-square(N) one:
+/// the covariance blocks are scaled by N F_{N,nu}(0.95) / chi2_N(0.95), so
+/// that the chi-square ellipse of the reported covariance is that region
+/// (a factor 1.045 at nu = 70, 1.0045 at nu = 700).
+template <int N, typename Misfit>
+void studentise(Problem<N, Misfit>* P) {
+  const double nu = P->m_data - P->p_eff;
+  double f;
+  if (N == 2) {
+    // F_{2,nu}(0.95) = (nu/2)(0.05^(-2/nu) - 1); chi2_2(0.95) = 2 ln 20
+    f = nu > 0 ? nu * (std::pow(0.05, -2.0 / nu) - 1.0) / (2.0 * std::log(20.0)) : INFINITY;
+  } else {
+    // t_nu(0.975)^2 / 1.96^2 by the Cornish-Fisher expansion (to 1e-3 for nu >= 3)
+    const double z = 1.959963985, z3 = z * z * z, z5 = z3 * z * z;
+    const double t = z + (z3 + z) / (4 * nu) + (5 * z5 + 16 * z3 + 3 * z) / (96 * nu * nu);
+    f = nu > 0 ? (t / z) * (t / z) : INFINITY;
+  }
+  P->studentised = f;
+  for (auto& c : P->cov)
+    for (double& v : c) v *= f;
+  for (auto& c : P->drift_cov)
+    for (double& v : c) v *= f;
+}
 
 template <int N, typename Misfit>
 JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSettings& s) {
@@ -579,36 +918,53 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
     const double dof = std::max(1.0, P.m_data - P.p_eff);
     return std::sqrt(std::max(P.data_chi2 / dof, 1e-6));
   };
-  double q = s.q_deg, noise = 1;
-  if (s.auto_q) {
-    double best = INFINITY;
-    for (double qc : s.q_candidates_deg) {
-      P.build(qc, start);
-      P.solve();
-      P.statistics(false);
-      const double dof = P.m_data - P.p_eff;
-      const double gcv = dof > 0 ? P.m_data * P.data_chi2 / (dof * dof) : INFINITY;
-      R.q_curve_deg.push_back(qc);
-      R.gcv_curve.push_back(gcv);
-      if (gcv < best) {
-        best = gcv;
-        q = qc;
-      }
-    }
-  }
-  P.build(q, start);
+  double noise = 1;
+  std::vector<double> q_run(P.runs.size(), s.q_deg);
+  P.build(q_run, start);
   if (s.scale_by_noise) {
     if (!(s.start_from_grid && s.noise_from_start)) P.solve(/*rough=*/true);
     P.statistics(false);
     noise = noiseLevel();
     P.setNoise(noise);
   }
+  // q by its evidence per run, at the noise level; then the noise level at
+  // that q (from the same linear model) and the evidence again at it
+  typename Problem<N, Misfit>::Evidence ev;
+  if (s.auto_q && !s.q_candidates_deg.empty()) {
+    for (int pass = 0; pass < 2; ++pass) {
+      ev = P.evidence(s.q_candidates_deg);
+      for (std::size_t r = 0; r < P.runs.size(); ++r)
+        if (ev.best[r] >= 0) q_run[r] = s.q_candidates_deg[ev.best[r]];
+      if (pass == 0 && s.scale_by_noise) {
+        noise *= std::sqrt(std::max(ev.chi2 / std::max(1.0, P.m_data - ev.p_eff), 1e-6));
+        P.setNoise(noise);
+      }
+    }
+    const std::vector<std::array<double, N>> here = P.x;
+    P.build(q_run, here);
+    P.setNoise(noise);
+  }
   const auto t_solve = std::chrono::steady_clock::now();
   P.solve();
   R.seconds_solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
   P.statistics(true);
+  if (s.auto_q && !ev.best.empty()) marginaliseOverQ(ev, &P, &R);
+  if (s.scale_by_noise) studentise(&P);
   R.seconds_covariance = P.seconds_covariance;
-  R.q_deg = q;
+  R.q_deg = q_run.empty() ? s.q_deg : q_run[0];
+  for (std::size_t r = 0; r < P.runs.size(); ++r) {
+    JointSegmentStep g;
+    g.segment = P.runs[r].segment;
+    g.stations = static_cast<int>(P.runs[r].last - P.runs[r].first + 1);
+    g.q = q_run[r];
+    if (!ev.best.empty()) {
+      g.m2_log_evidence = ev.m2logp[r];
+      g.weight = ev.weight[r];
+    }
+    if (r == 0 || g.stations > R.segment_step[0].stations) R.q_deg = g.q;
+    R.segment_step.push_back(g);
+  }
+  if (s.auto_q) R.q_curve_deg = s.q_candidates_deg;
   R.noise_scale = noise;
   R.iterations = static_cast<int>(P.summary.iterations.size());
   R.initial_cost = P.summary.initial_cost;
@@ -631,7 +987,10 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
     }
     R.drift.push_back(d);
   }
-  R.covariance_method = P.method;
+  R.covariance_method = P.method + (R.covariance_method.empty() ? "" : ", " + R.covariance_method);
+  if (P.studentised != 1)
+    R.covariance_method += ", x " + std::to_string(P.studentised).substr(0, 6) +
+                           " for the fitted noise level (F quantile)";
   R.data_residuals = P.m_data;
   R.station.resize(st.size());
   for (std::size_t k = 0; k < st.size(); ++k) {

@@ -92,6 +92,16 @@ void assignSegment(StationResult* st, const CruiseConfig& c) {
   }
 }
 
+/// The station's heading-oscillation evidence, for the fits that use it.
+void addOscillation(const StationResult& st, JointStation* j) {
+  const HeadingOscillation& osc = st.reduction.oscillation;
+  if (!osc.ok) return;
+  j->has_oscillation = true;
+  j->osc_a_deg = osc.a_deg;
+  j->osc_b_deg = osc.b_deg;
+  for (int i = 0; i < 3; ++i) j->osc_info[i] = osc.info[i];
+}
+
 }  // namespace
 
 StationHardIronField stationHardIronField(const CruiseResult& R, const StationResult& st) {
@@ -341,13 +351,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       j.casts = fitCasts(st, config);
       j.start_a_deg = st.grid_a_deg;
       j.start_b_deg = st.grid_b_deg;
-      const HeadingOscillation& osc = st.reduction.oscillation;
-      if (osc.ok) {
-        j.has_oscillation = true;
-        j.osc_a_deg = osc.a_deg;
-        j.osc_b_deg = osc.b_deg;
-        for (int i = 0; i < 3; ++i) j.osc_info[i] = osc.info[i];
-      }
+      addOscillation(st, &j);
       std::string why;
       if (!jointFitUsable(j, &why)) {
         st.skipped = true;
@@ -414,6 +418,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
           j.time_days = st.reduction.t_start / kSecondsPerDay;
           j.casts = fitCasts(st, config);
           j.H_nT = st.H_nT;
+          addOscillation(st, &j);
           // start at the segment's field, kept inside |b| < 0.9 H so that the
           // first evaluation is valid at every station
           double bf = R.hard_iron.segment[j.segment].bf_nT, br = R.hard_iron.segment[j.segment].br_nT;
@@ -428,7 +433,6 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
           who.push_back(&st);
         }
         JointFitSettings ws = config.joint;
-        ws.heading_oscillation = false;  // its evidence is in degrees of (a, b)
         ws.loss = config.hard_iron.loss;
         ws.loss_scale_cm_s = config.hard_iron.loss_scale_cm_s;
         ws.auto_q = config.hard_iron.walk_auto;
@@ -482,7 +486,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   // corrected upper-ocean profiles: reprocess each cast with the joint
   // correction, with the hard-iron model, and without any, for comparison
   t0 = Clock::now();
-  if (config.joint_enabled) {
+  if (config.joint_enabled && options.profiles) {
     const Navigation& nav = config.simulate ? sim.navigation : nav_file;
     std::size_t sim_index = 0;
     for (auto& st : R.stations) {

@@ -46,6 +46,23 @@ std::string jsonNumber(double x) {
   return b;
 }
 
+/// A fit's random-walk step per segment: [{"segment": i, "stations": n,
+/// "<key>": q, "candidates": [{"<key>": q_c, "m2_log_evidence": .., "weight": ..}]}]
+void stepsJson(std::ostream& o, const JointFitResult& J, const char* key) {
+  o << "[";
+  for (std::size_t r = 0; r < J.segment_step.size(); ++r) {
+    const JointSegmentStep& g = J.segment_step[r];
+    o << (r ? ", " : "") << "{\"segment\": " << g.segment << ", \"stations\": " << g.stations
+      << ", \"" << key << "\": " << jsonNumber(g.q) << ", \"candidates\": [";
+    for (std::size_t i = 0; i < g.weight.size() && i < J.q_curve_deg.size(); ++i)
+      o << (i ? ", " : "") << "{\"" << key << "\": " << jsonNumber(J.q_curve_deg[i])
+        << ", \"m2_log_evidence\": " << jsonNumber(g.m2_log_evidence[i])
+        << ", \"weight\": " << jsonNumber(g.weight[i]) << "}";
+    o << "]}";
+  }
+  o << "]";
+}
+
 const int kModels[] = {int(FitModel::kOrig), int(FitModel::kConstant), int(FitModel::kGrid),
                        int(FitModel::kJoint), int(FitModel::kHardIron), int(FitModel::kTruth)};
 const char* kModelShort[] = {"orig", "const", "grid", "joint", "hard_iron", "truth"};
@@ -285,7 +302,7 @@ void writeSummary(const CruiseResult& R, const std::string& path) {
     o << "  \"" << key << "\": {\"model\": " << jsonString(model) << ", \"loss\": "
       << jsonString(js.loss) << ", \"loss_scale_cm_s\": " << jsonNumber(js.loss_scale_cm_s)
       << ", \"q_deg\": " << jsonNumber(J.q_deg) << ", \"q_mode\": "
-      << jsonString(js.auto_q ? "auto (generalized cross-validation)" : "fixed")
+      << jsonString(js.auto_q ? "auto (evidence per segment, marginalised)" : "fixed")
       << ", \"step\": " << jsonString(js.per_station ? "per station" : "per sqrt(day)")
       << ", \"zero_prior_deg\": " << jsonNumber(js.zero_prior_deg) << ", \"start\": "
       << jsonString(js.start_from_grid ? "grid" : "zero") << ", \"noise_scale\": "
@@ -294,11 +311,9 @@ void writeSummary(const CruiseResult& R, const std::string& path) {
       << ", \"ceres\": {\"converged\": " << (J.converged ? "true" : "false")
       << ", \"termination\": " << jsonString(J.termination) << ", \"iterations\": "
       << J.iterations << ", \"initial_cost\": " << jsonNumber(J.initial_cost)
-      << ", \"final_cost\": " << jsonNumber(J.final_cost) << "}, \"q_curve\": [";
-    for (std::size_t i = 0; i < J.q_curve_deg.size(); ++i)
-      o << (i ? ", " : "") << "{\"q_deg\": " << jsonNumber(J.q_curve_deg[i])
-        << ", \"gcv\": " << jsonNumber(J.gcv_curve[i]) << "}";
-    o << "], \"covariance_method\": " << jsonString(J.covariance_method)
+      << ", \"final_cost\": " << jsonNumber(J.final_cost) << "}, \"q_by_segment\": ";
+    stepsJson(o, J, "q_deg");
+    o << ", \"covariance_method\": " << jsonString(J.covariance_method)
       << ", \"seconds\": " << jsonNumber(J.seconds) << ", \"seconds_solve\": "
       << jsonNumber(J.seconds_solve) << ", \"seconds_covariance\": "
       << jsonNumber(J.seconds_covariance) << "},\n";
@@ -309,14 +324,12 @@ void writeSummary(const CruiseResult& R, const std::string& path) {
     << jsonString(R.hard_iron.termination) << ", \"noise_scale\": "
     << jsonNumber(R.hard_iron.noise_scale) << ", \"walk_nT_per_sqrt_day\": "
     << jsonNumber(R.hard_iron_walk.q_deg) << ", \"walk_mode\": "
-    << jsonString(c.hard_iron.walk_auto ? "auto (generalized cross-validation)" : "fixed")
-    << ", \"walk_curve\": [";
-  for (std::size_t i = 0; i < R.hard_iron_walk.q_curve_deg.size(); ++i)
-    o << (i ? ", " : "") << "{\"walk_nT\": " << jsonNumber(R.hard_iron_walk.q_curve_deg[i])
-      << ", \"gcv\": " << jsonNumber(R.hard_iron_walk.gcv_curve[i]) << "}";
+    << jsonString(c.hard_iron.walk_auto ? "auto (evidence per segment, marginalised)" : "fixed")
+    << ", \"walk_by_segment\": ";
+  stepsJson(o, R.hard_iron_walk, "walk_nT");
   // the walk's drift per segment: a steady change of the field, nT per day
   // (with model.joint.step: station the walk and its drift count per station)
-  o << "], \"drift_prior_nT_per_day\": " << jsonNumber(c.hard_iron.drift_nT_per_day)
+  o << ", \"drift_prior_nT_per_day\": " << jsonNumber(c.hard_iron.drift_nT_per_day)
     << ", \"walk_time_step\": " << jsonString(c.joint.per_station ? "station" : "day")
     << ", \"walk_drift\": [";
   for (std::size_t i = 0; i < R.hard_iron_walk.drift.size(); ++i) {

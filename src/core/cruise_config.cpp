@@ -293,7 +293,8 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
     if (!(js.loss_scale_cm_s > 0)) j.fail("loss_scale_cm_s", "must be > 0");
     if (j.isScalar("q_deg") && j.text("q_deg", "") == "auto") {
       js.auto_q = true;
-    } else {
+    } else if (j.has("q_deg")) {
+      js.auto_q = false;  // a fixed step
       js.q_deg = j.number("q_deg", js.q_deg);
       if (!(js.q_deg > 0)) j.fail("q_deg", "must be > 0 or auto");
     }
@@ -312,6 +313,8 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       j.fail("function_tolerance", "must be in (0, 1)");
     js.scale_by_noise = j.boolean("scale_by_noise", js.scale_by_noise);
     js.heading_oscillation = j.boolean("heading_oscillation", js.heading_oscillation);
+    js.drift_prior = j.number("drift_deg_per_day", js.drift_prior);
+    if (!(js.drift_prior >= 0)) j.fail("drift_deg_per_day", "must be >= 0 (0: a walk without drift)");
     js.covariance = j.text("covariance", js.covariance);
     if (js.covariance != "ceres" && js.covariance != "tridiagonal")
       j.fail("covariance", "expected tridiagonal or ceres");
@@ -325,7 +328,8 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
     if (!(c.hard_iron.loss_scale_cm_s > 0)) h.fail("loss_scale_cm_s", "must be > 0");
     if (h.isScalar("walk_nT_per_sqrt_day") && h.text("walk_nT_per_sqrt_day", "") == "auto") {
       c.hard_iron.walk_auto = true;
-    } else {
+    } else if (h.has("walk_nT_per_sqrt_day")) {
+      c.hard_iron.walk_auto = false;  // a fixed walk
       c.hard_iron.walk_nT_per_sqrt_day =
           h.number("walk_nT_per_sqrt_day", c.hard_iron.walk_nT_per_sqrt_day);
       if (!(c.hard_iron.walk_nT_per_sqrt_day >= 0))

@@ -1,0 +1,150 @@
+// The coverage study (issue 8, item 6): for each scenario (cruise size) and
+// model, over seeds no test uses, how often the truth lies inside the 95%
+// ellipse, pooled over all stations and on the worst cruise, and the (a, b)
+// RMS error against the truth as a ratio to the grid's.  Models: the joint
+// sinusoid ((a, b) against the truth's first harmonic) and the hard-iron walk
+// (its field (b_f, b_r) against the simulated spurious field; its first
+// harmonic for the error ratio).  Runs with the defaults of the library
+// (model.joint / model.hard_iron) unless told otherwise.
+//   build/coverage_study [configs folder] [scenario names...] [seeds...]
+//                        [--oscillation on|off]
+// (default scenarios sim_kn9710_18, sim_kn9710_40, sim_kn9710,
+// sim_kn9710_200; default seeds 1001..1010; an argument of digits only is a
+// seed)
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "compasscal/cruise_run.h"
+#include "compasscal/scenario.h"
+#include "simulated_cruise.h"
+
+using namespace compasscal;
+
+namespace {
+
+/// Coverage of one model pooled over cruises, and its worst cruise.
+struct CoveragePool {
+  double inside = 0, stations = 0, worst = INFINITY;
+  unsigned worst_seed = 0;
+  int cruises_without = 0;  ///< cruises where the model gave no ellipse
+  void add(double coverage, int n, unsigned seed) {
+    if (n <= 0 || !std::isfinite(coverage)) {
+      ++cruises_without;
+      return;
+    }
+    inside += coverage * n;
+    stations += n;
+    if (coverage < worst) {
+      worst = coverage;
+      worst_seed = seed;
+    }
+  }
+  double pooled() const { return stations > 0 ? inside / stations : NAN; }
+};
+
+/// Station-weighted mean squares of the (a, b) errors per segment.
+struct ErrorPool {
+  double n = 0, grid2 = 0, joint2 = 0, hi2 = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string folder = "configs";
+  std::vector<unsigned> seeds;
+  std::vector<std::string> names;
+  int oscillation = -1;  // -1: the default
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--oscillation" && i + 1 < argc) {
+      oscillation = std::strcmp(argv[++i], "on") == 0;
+    } else if (i == 1) {
+      folder = a;
+    } else if (!a.empty() && a.find_first_not_of("0123456789") == std::string::npos) {
+      seeds.push_back(static_cast<unsigned>(std::stoul(a)));
+    } else {
+      names.push_back(a);
+    }
+  }
+  if (seeds.empty())
+    for (unsigned s = 1001; s <= 1010; ++s) seeds.push_back(s);
+  if (names.empty()) names = {"sim_kn9710_18", "sim_kn9710_40", "sim_kn9710", "sim_kn9710_200"};
+  std::printf("%-16s %4s %6s | %7s %7s %5s | %7s %7s %5s | %-26s | %6s\n", "scenario", "n",
+              "seeds", "joint", "worst", "seed", "hi", "worst", "seed",
+              "rms joint/grid, hi/grid", "t_g/t_j");
+  for (const std::string& name : names) {
+    Scenario sc;
+    try {
+      sc = readScenario(folder + "/" + name + ".yaml");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "coverage_study: %s\n", e.what());
+      return 1;
+    }
+    CoveragePool joint, hard_iron;
+    std::map<std::string, ErrorPool> errors;
+    std::vector<std::string> order;
+    double lowest_speedup = INFINITY;
+    int not_converged = 0;
+    for (unsigned seed : seeds) {
+      CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
+      if (oscillation >= 0) c.joint.heading_oscillation = oscillation == 1;
+      RunOptions o;
+      o.progress = false;
+      o.profiles = false;
+      CruiseResult R;
+      try {
+        R = runCruise(c, o);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "coverage_study: %s seed %u: %s\n", name.c_str(), seed, e.what());
+        return 1;
+      }
+      not_converged += !R.joint.converged;
+      joint.add(R.joint_coverage95, R.joint_coverage_stations, seed);
+      hard_iron.add(R.hard_iron_coverage95, R.hard_iron_coverage_stations, seed);
+      lowest_speedup = std::min(lowest_speedup, R.timings_s.at("grid") / R.timings_s.at("joint"));
+      for (const auto& e : R.ab_errors) {
+        if (!errors.count(e.segment)) order.push_back(e.segment);
+        ErrorPool& P = errors[e.segment];
+        const double s2 = e.n * e.rms_deg * e.rms_deg;
+        if (!std::isfinite(s2)) continue;
+        if (e.estimator == "grid") {
+          P.n += e.n;
+          P.grid2 += s2;
+        } else if (e.estimator == "joint") {
+          P.joint2 += s2;
+        } else if (e.estimator == "hard_iron") {
+          P.hi2 += s2;
+        }
+      }
+    }
+    std::string ratios;
+    for (const auto& seg : order) {
+      const ErrorPool& P = errors[seg];
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%s%.2f/%.2f", ratios.empty() ? "" : " ",
+                    std::sqrt(P.joint2 / P.grid2), std::sqrt(P.hi2 / P.grid2));
+      ratios += buf;
+    }
+    std::printf("%-16s %4d %6zu | %7.3f %7.3f %5u | %7.3f %7.3f %5u | %-26s | %6.1f\n",
+                name.c_str(), sc.totalStations(), seeds.size(), joint.pooled(), joint.worst,
+                joint.worst_seed, hard_iron.pooled(), hard_iron.worst, hard_iron.worst_seed,
+                ratios.c_str(), lowest_speedup);
+    if (joint.cruises_without || hard_iron.cruises_without || not_converged)
+      std::printf("  cruises without ellipses: joint %d, hard-iron walk %d; joint fit not "
+                  "converged on %d\n",
+                  joint.cruises_without, hard_iron.cruises_without, not_converged);
+  }
+  std::printf(
+      "\njoint: fraction of stations whose true (a, b) (the first harmonic of the true C) lies\n"
+      "inside the joint sinusoid's 95%% ellipse, pooled over the seeds; worst: the lowest cruise\n"
+      "(seed); hi: the same for the hard-iron walk's field (b_f, b_r) against the simulated\n"
+      "spurious field; rms: sqrt of the station-weighted mean square (a, b) error per segment\n"
+      "as a ratio to the grid's (hi: the hard-iron fit's first harmonic); t_g/t_j: lowest\n"
+      "grid / joint sinusoid wall time over the seeds.\n");
+  return 0;
+}
