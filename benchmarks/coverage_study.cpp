@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/cruise_run.h"
-#include "compasscal/scenario.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/simulate/scenario.h"
 #include "simulated_cruise.h"
 
 using namespace compasscal;
@@ -94,7 +94,6 @@ int main(int argc, char** argv) {
       CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
       if (oscillation >= 0) c.joint.heading_oscillation = oscillation == 1;
       RunOptions o;
-      o.progress = false;
       o.profiles = false;
       CruiseResult R;
       try {

@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "compasscal/cruise_run.h"
-#include "compasscal/scenario.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/simulate/scenario.h"
 #include "simulated_cruise.h"
 
 using namespace compasscal;
@@ -59,7 +59,6 @@ int main(int argc, char** argv) {
       // tridiagonal (default) or ceres: the covariance method of the joint fit
       if (const char* cov = std::getenv("COMPASSCAL_COVARIANCE")) c.joint.covariance = cov;
       RunOptions o;
-      o.progress = false;
       const CruiseResult R = runCruise(c, o);
       auto mag = [&](const std::string& seg, FitModel m) {
         for (const auto& r : R.table1)

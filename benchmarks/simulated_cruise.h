@@ -2,8 +2,8 @@
 // per simulated compass, in station order.
 #pragma once
 
-#include "compasscal/cruise_config.h"
-#include "compasscal/scenario.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/simulate/scenario.h"
 
 namespace compasscal_bench {
 

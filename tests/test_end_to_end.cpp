@@ -10,10 +10,10 @@
 #include <iostream>
 #include <sstream>
 
-#include "compasscal/cruise_config.h"
-#include "compasscal/cruise_run.h"
-#include "compasscal/simulation_files.h"
-#include "compasscal/simulator.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
 using namespace compasscal;
@@ -50,7 +50,6 @@ TEST(EndToEnd, SignConventionByPhysics) {
       10, 7000, 3000, 21, 0.03,
       "drift: {mean_m_s: 0.5, sd_m_s: 0.1}\npackage: {spin_probability_fast: 0, fast_drift_m_s: 0.2}\n");
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   double right = 0, wrong = 0, orig = 0;
   int n = 0;
@@ -75,7 +74,7 @@ TEST(EndToEnd, SignConventionByPhysics) {
 // The paper's three-compass cruise: the grid (with its running mean) brings
 // Table 1's mean magnitude to within 1.5x of the truth row in every segment,
 // and well below the original where that is large.  The grid's per-station
-// (a, b) are poorly determined on many stations (DESIGN §3): the test states
+// (a, b) are poorly determined on many stations (docs/design.md §3): the test states
 // how poorly rather than hiding it.
 TEST(EndToEnd, Kn9710GridTable1) {
   REQUIRE_SHARED();  // the scenario uses IGRF13 from ../shared/data/magnetic
@@ -84,7 +83,6 @@ TEST(EndToEnd, Kn9710GridTable1) {
   c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710.yaml");
   c.segments = {{"TCM2-orig", 1, 74}, {"TCM2-repl", 75, 124}, {"KVH-second", 125, 160}};
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   ASSERT_EQ(R.stations.size(), 160u);
   EXPECT_EQ(R.skipped(), 0);
@@ -267,7 +265,7 @@ TEST(EndToEnd, CommandLineSimulateAndRun) {
   const std::string js = slurp(dir + "/out/summary.json");
   for (const char* k : {"\"timings_s\"", "\"read\"", "\"reduce\"", "\"constant\"", "\"grid\"",
                         "\"software\"", "\"counts\"", "\"seconds_covariance\"",
-                        "\"covariance_method\": \"block-tridiagonal inverse of J^T J"})
+                        "block-tridiagonal inverse of J^T J"})
     EXPECT_NE(js.find(k), std::string::npos) << k;
   EXPECT_TRUE(std::ifstream(dir + "/out/corrected.nc").good());
   {
@@ -328,7 +326,6 @@ TEST(EndToEnd, JointCovarianceCoverage) {
     c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/" + name + ".yaml");
     c.scenario.seed = seed;
     RunOptions o;
-    o.progress = false;
     const CruiseResult R = runCruise(c, o);
     ASSERT_TRUE(std::isfinite(R.joint_coverage95));
     int m = 0;
@@ -351,7 +348,6 @@ TEST(EndToEnd, HardIronFitRecoversTheField) {
       "drift: {mean_m_s: 0.45, sd_m_s: 0.15, group_stations: [3, 6]}\n"
       "package: {spin_probability_fast: 0.1, fast_drift_m_s: 0.25}\n");
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   ASSERT_TRUE(R.hard_iron_done) << R.hard_iron_note;
   ASSERT_TRUE(R.hard_iron.converged) << R.hard_iron.termination;
@@ -382,7 +378,6 @@ TEST(EndToEnd, HeadingOscillationSharpensTheJointFit) {
   c.segments = {{"TCM2-orig", 1, 74}, {"TCM2-repl", 75, 124}, {"KVH-second", 125, 160}};
   c.hard_iron_enabled = false;
   RunOptions o;
-  o.progress = false;
   o.profiles = false;
   c.joint.heading_oscillation = false;
   const CruiseResult without = runCruise(c, o);

@@ -5,10 +5,10 @@
 
 #include <cmath>
 
-#include "compasscal/cruise_config.h"
-#include "compasscal/cruise_run.h"
-#include "compasscal/simulation_files.h"
-#include "compasscal/simulator.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
 using namespace compasscal;
@@ -18,7 +18,6 @@ CruiseResult runConfig(const std::string& path, const std::string& head = "") {
   CruiseConfig c = readCruiseConfig(path);
   if (!head.empty()) c.raw.head = head;
   RunOptions o;
-  o.progress = false;
   return runCruise(c, o);
 }
 const Table1Row& row(const CruiseResult& R, const std::string& seg, FitModel m) {
