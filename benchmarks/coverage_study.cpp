@@ -7,7 +7,9 @@
 // harmonic for the error ratio).  Runs with the defaults of the library
 // (model.joint / model.hard_iron) unless told otherwise.
 //   build/coverage_study [configs folder] [scenario names...] [seeds...]
-//                        [--oscillation on|off]
+//                        [--oscillation on|off] [--turn DEG_PER_HOUR]
+// (--turn: the sd of the rate at which the flow past the package turns
+// during a cast, the scenario's drift.turn_deg_per_hour)
 // (default scenarios sim_kn9710_18, sim_kn9710_40, sim_kn9710,
 // sim_kn9710_200; default seeds 1001..1010; an argument of digits only is a
 // seed)
@@ -59,10 +61,13 @@ int main(int argc, char** argv) {
   std::vector<unsigned> seeds;
   std::vector<std::string> names;
   int oscillation = -1;  // -1: the default
+  double turn_deg_per_hour = -1;  // -1: the scenario's
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--oscillation" && i + 1 < argc) {
       oscillation = std::strcmp(argv[++i], "on") == 0;
+    } else if (a == "--turn" && i + 1 < argc) {
+      turn_deg_per_hour = std::stod(argv[++i]);
     } else if (i == 1) {
       folder = a;
     } else if (!a.empty() && a.find_first_not_of("0123456789") == std::string::npos) {
@@ -93,6 +98,7 @@ int main(int argc, char** argv) {
     for (unsigned seed : seeds) {
       CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
       if (oscillation >= 0) c.joint.heading_oscillation = oscillation == 1;
+      if (turn_deg_per_hour >= 0) c.scenario.drift_turn_deg_per_hour = turn_deg_per_hour;
       RunOptions o;
       o.profiles = false;
       CruiseResult R;

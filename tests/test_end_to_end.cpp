@@ -393,3 +393,42 @@ TEST(EndToEnd, HeadingOscillationSharpensTheJointFit) {
   for (const auto& st : with.stations) used += st.reduction.oscillation.ok;
   EXPECT_GT(used, 20);
 }
+
+// Coverage on small cruises (issue 8; docs/design.md §4.3): the 18-station
+// kn9710 (8 + 6 + 4 stations, errors ramping 15 -> 60 deg within a day), six
+// seeds of this test's own.  With the defaults (the walk's step by its
+// evidence and marginalised, a drift per segment, the heading-oscillation
+// evidence on) the hard-iron walk's 95% ellipses hold the true field at
+// 0.90-0.98 of the stations pooled; the joint sinusoid's hold the truth's
+// first harmonic at 0.84 (issue target 0.90: not met, benchmarks/RESULTS.md
+// "Coverage study"); asserted here is what holds, so that it cannot fall
+// back to the 0.49 of a fixed step.
+TEST(EndToEnd, CoverageOnSmallCruises) {
+  REQUIRE_SHARED();
+  const Scenario sc = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710_18.yaml");
+  double joint_in = 0, joint_n = 0, hi_in = 0, hi_n = 0;
+  for (unsigned seed : {61u, 62u, 63u, 64u, 65u, 66u}) {
+    CruiseConfig c;
+    c.simulate = true;
+    c.scenario = sc;
+    c.scenario.seed = seed;
+    c.segments = {{"TCM2-orig", 1, 8}, {"TCM2-repl", 9, 14}, {"KVH-second", 15, 18}};
+    RunOptions o;
+    o.profiles = false;
+    const CruiseResult R = runCruise(c, o);
+    EXPECT_TRUE(R.joint.converged) << R.joint.termination;
+    ASSERT_EQ(R.joint_coverage_stations, 18) << "every station has its ellipse";
+    ASSERT_EQ(R.hard_iron_coverage_stations, 18);
+    joint_in += R.joint_coverage95 * R.joint_coverage_stations;
+    joint_n += R.joint_coverage_stations;
+    hi_in += R.hard_iron_coverage95 * R.hard_iron_coverage_stations;
+    hi_n += R.hard_iron_coverage_stations;
+    for (const auto& w : R.warnings) EXPECT_EQ(w.find("not identifiable"), std::string::npos) << w;
+  }
+  std::cout << "[coverage, 18 stations x 6] joint " << joint_in / joint_n << ", hard-iron walk "
+            << hi_in / hi_n << "\n";
+  EXPECT_GE(hi_in / hi_n, 0.90);
+  EXPECT_LE(hi_in / hi_n, 0.98);
+  EXPECT_GE(joint_in / joint_n, 0.80);
+  EXPECT_LE(joint_in / joint_n, 0.98);
+}

@@ -169,11 +169,23 @@ TEST(JointFit, SilentStationGetsPriorCovariance) {
   EXPECT_GT(silent.sa_deg, 3 * R.station[3].sa_deg);
   EXPECT_GT(silent.sa_deg, 2.0);
   EXPECT_LT(silent.sa_deg, set.zero_prior_deg);
-  // all stations silent: the prior alone, sigma = zero_prior_deg
-  Synthetic all = synthetic(3, 6, 0.01, [](int) { return std::array<double, 2>{0, 0}; },
-                            [](int k) { return k; }, 0.0);
-  const JointFitResult R0 = fitJointSinusoid(all.st, set);
-  for (const auto& f : R0.station) EXPECT_NEAR(f.sa_deg, set.zero_prior_deg, 1e-6);
+  // all stations silent, or one station per segment: not identifiable, said
+  // with the reason (stations, heading coverage), no numbers
+  for (bool silent_all : {true, false}) {
+    Synthetic all = synthetic(3, 6, 0.01, [](int) { return std::array<double, 2>{0, 0}; },
+                              [&](int k) { return silent_all ? 0 : k; }, silent_all ? 0.0 : 0.5);
+    const JointFitResult R0 = fitJointSinusoid(all.st, set);
+    ASSERT_EQ(R0.segment_step.size(), silent_all ? 1u : 3u);
+    for (const auto& g : R0.segment_step) {
+      EXPECT_NE(g.not_identifiable.find("not identifiable"), std::string::npos);
+      EXPECT_NE(g.not_identifiable.find(silent_all ? "headings cover 0 deg" : "1 station,"),
+                std::string::npos) << g.not_identifiable;
+    }
+    for (const auto& f : R0.station) {
+      EXPECT_TRUE(std::isnan(f.a_deg) && std::isnan(f.sa_deg));
+      EXPECT_NE(f.covariance_note.find("not identifiable"), std::string::npos);
+    }
+  }
 }
 
 // An instrument change is a break in the chain: the jump in (a, b) is
@@ -303,4 +315,72 @@ TEST(JointFit, DriftingWalkCovarianceEqualsCeres) {
   // no drift term: no drift reported, the chain alone
   const JointFitResult R0 = fitJointSinusoid(s.st, plainSettings(0.5));
   EXPECT_TRUE(R0.drift.empty());
+}
+
+// The evidence for the random-walk step (docs/design.md §4.3), against a
+// dense computation written here: linearised at the start x0 = 0 the data are
+// z = J x + e with z = (S - V(0))/sigma, x ~ N(0, P(q)^-1), so
+//   -2 log p(z | q) = z^T (I + J P^-1 J^T)^-1 z + log det(I + J P^-1 J^T)
+// (+ m log 2 pi).  The fit's per-candidate values must differ by the same
+// amounts, and the most probable candidate is the one the fit uses.
+TEST(JointFit, EvidenceForTheStepEqualsDenseMarginalLikelihood) {
+  const int n = 12;
+  Synthetic s = synthetic(n, 5, 0.02, [](int k) {
+    return std::array<double, 2>{3.0 + 0.8 * k, -2.0 + 0.5 * k};
+  }, [](int) { return 0; });
+  JointFitSettings set = plainSettings(1.0);
+  set.auto_q = true;
+  set.q_candidates_deg = {0.5, 2.0, 8.0, 32.0};
+  const JointFitResult R = fitJointSinusoid(s.st, set);
+  ASSERT_EQ(R.segment_step.size(), 1u);
+  const JointSegmentStep& g = R.segment_step[0];
+  ASSERT_EQ(g.m2_log_evidence.size(), set.q_candidates_deg.size());
+  // dense J and z at x0 = 0
+  int m = 0;
+  for (const auto& st : s.st) m += 2 * static_cast<int>(st.casts.size());
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, 2 * n);
+  Eigen::VectorXd z(m);
+  int row = 0;
+  for (int k = 0; k < n; ++k)
+    for (const VirtualCast* c : s.st[k].casts) {
+      const double w = 1.0 / c->sadcp_sigma, h = 1e-5;
+      const Complex f0 = c->evaluateSinusoid(0, 0);
+      const Complex da = (c->evaluateSinusoid(h, 0) - c->evaluateSinusoid(-h, 0)) / (2 * h);
+      const Complex db = (c->evaluateSinusoid(0, h) - c->evaluateSinusoid(0, -h)) / (2 * h);
+      J(row, 2 * k) = da.real() * w;
+      J(row, 2 * k + 1) = db.real() * w;
+      J(row + 1, 2 * k) = da.imag() * w;
+      J(row + 1, 2 * k + 1) = db.imag() * w;
+      z(row) = (c->sadcp - f0).real() * w;
+      z(row + 1) = (c->sadcp - f0).imag() * w;
+      row += 2;
+    }
+  std::vector<double> dense;
+  for (double q : set.q_candidates_deg) {
+    Eigen::MatrixXd P = Eigen::MatrixXd::Identity(2 * n, 2 * n) / std::pow(set.zero_prior_deg, 2);
+    for (int k = 1; k < n; ++k) {
+      const double w2 = 1.0 / (q * q * (s.st[k].time_days - s.st[k - 1].time_days));
+      for (int a = 0; a < 2; ++a) {
+        P(2 * k + a, 2 * k + a) += w2;
+        P(2 * (k - 1) + a, 2 * (k - 1) + a) += w2;
+        P(2 * k + a, 2 * (k - 1) + a) -= w2;
+        P(2 * (k - 1) + a, 2 * k + a) -= w2;
+      }
+    }
+    const Eigen::MatrixXd Cz = Eigen::MatrixXd::Identity(m, m) + J * P.inverse() * J.transpose();
+    const Eigen::LLT<Eigen::MatrixXd> llt(Cz);
+    double logdet = 0;
+    for (int i = 0; i < m; ++i) logdet += 2 * std::log(llt.matrixL()(i, i));
+    dense.push_back(z.dot(llt.solve(z)) + logdet);
+  }
+  int best = 0;
+  for (std::size_t c = 0; c < dense.size(); ++c) {
+    EXPECT_NEAR(g.m2_log_evidence[c] - g.m2_log_evidence[0], dense[c] - dense[0], 1e-5 * m)
+        << "q = " << set.q_candidates_deg[c];
+    if (dense[c] < dense[best]) best = static_cast<int>(c);
+  }
+  EXPECT_DOUBLE_EQ(g.q, set.q_candidates_deg[best]);
+  double sum = 0;
+  for (double w : g.weight) sum += w;
+  EXPECT_NEAR(sum, 1.0, 1e-12);
 }

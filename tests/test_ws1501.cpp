@@ -148,9 +148,13 @@ TEST(Ws1501, ConfigRunsEndToEnd) {
   EXPECT_LT(std::abs(orig), 0.10);
   // the SADCP sees the Florida Current: strong and northward
   EXPECT_GT(st.reduction.cast[2].sadcp.imag(), 1.0);
-  // one spinning-little station: the joint sinusoid is poorly determined and
-  // its covariance says so (wide, set by the prior), not a made-up tight one
-  EXPECT_GT(st.joint.sb_deg, 10.0);
+  // one station: the joint sinusoid is not identifiable, and the run says so
+  // (with the station count and heading coverage) instead of printing numbers
+  EXPECT_TRUE(std::isnan(st.joint.a_deg) && std::isnan(st.joint.sb_deg));
+  EXPECT_NE(st.joint_note.find("not identifiable: 1 station,"), std::string::npos) << st.joint_note;
+  bool warned = false;
+  for (const auto& w : R.warnings) warned |= w.find("joint sinusoid not identifiable") != std::string::npos;
+  EXPECT_TRUE(warned);
   const std::string dir = compasscal_test::tempFolder("ws1501");
   const std::string cmd = std::string(COMPASSCAL_BINARY) + " run " + compasscal_test::sourceDir() +
                           "/configs/ws1501.yaml --out " + dir + " --quiet > " + dir + "/log.txt 2>&1";

@@ -1,6 +1,7 @@
 // The physical (hard-iron) fit with Ceres.
 #include "compasscal/solvers/hard_iron_fit.h"
 
+#include "fit_diagnostics.h"
 #include "hard_iron_rotation.h"
 
 #include <ceres/ceres.h>
@@ -8,6 +9,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 namespace compasscal {
 
@@ -26,18 +28,41 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
                               const std::vector<double>& start_bf,
                               const std::vector<double>& start_br,
                               const HardIronFitSettings& s) {
+  silenceCeresLogging();
   const auto t0 = std::chrono::steady_clock::now();
   HardIronFitResult R;
   R.segment.resize(segments);
+  // per segment: the weakest H and which stations identify the field
+  std::vector<double> min_H(segments, INFINITY);
+  std::vector<std::vector<const std::vector<const VirtualCast*>*>> seg_casts(segments);
+  for (const auto& k : st) {
+    if (k.segment < 0 || k.segment >= segments || !(k.H_nT > 0) || k.casts.empty()) continue;
+    min_H[k.segment] = std::min(min_H[k.segment], k.H_nT);
+    seg_casts[k.segment].push_back(&k.casts);
+  }
   std::vector<std::array<double, 2>> x(segments);
+  std::vector<bool> fitted(segments, false);
   for (int g = 0; g < segments; ++g) {
     x[g] = {g < static_cast<int>(start_bf.size()) ? start_bf[g] : 0.0,
             g < static_cast<int>(start_br.size()) ? start_br[g] : 0.0};
+    // start inside |b| < 0.9 H at every station: the exact model is
+    // undefined at |b| >= H, where Ceres' first evaluation would fail
+    const double over = std::hypot(x[g][0], x[g][1]) / (0.9 * min_H[g]);
+    if (over > 1) x[g] = {x[g][0] / over, x[g][1] / over};
+    const int n = static_cast<int>(seg_casts[g].size());
+    R.segment[g].note = n == 0 ? "no station in this segment"
+                               : notIdentifiable(n, headingCoverageDeg(seg_casts[g]));
+    fitted[g] = n > 0 && R.segment[g].note.empty();
+    if (!fitted[g]) {
+      R.segment[g].bf_nT = R.segment[g].br_nT = NAN;
+      R.segment[g].stations = n;
+    }
   }
   ceres::Problem problem;
   std::vector<HardIronMisfitCore*> functors;
   for (const auto& k : st) {
     if (k.segment < 0 || k.segment >= segments || !(k.H_nT > 0) || k.casts.empty()) continue;
+    if (!fitted[k.segment]) continue;
     auto* f = new HardIronMisfitCore;
     f->init(k.casts, k.H_nT, 1.0);
     functors.push_back(f);
@@ -48,10 +73,8 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
                              makeLoss(s, sig), x[k.segment].data());
     ++R.segment[k.segment].stations;
   }
-  for (int g = 0; g < segments; ++g)
-    if (R.segment[g].stations == 0) R.segment[g].note = "no station in this segment";
   if (problem.NumResidualBlocks() == 0) {
-    R.termination = "no stations";
+    R.termination = "no segment with an identifiable field";
     return R;
   }
   ceres::Solver::Options so;
@@ -70,7 +93,7 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
   double chi2 = 0;
   int m = 0, p = 0;
   for (const auto* f : functors) m += 2 * static_cast<int>(f->casts.size());
-  for (int g = 0; g < segments; ++g) p += R.segment[g].stations > 0 ? 2 : 0;
+  for (int g = 0; g < segments; ++g) p += fitted[g] ? 2 : 0;
   {
     ceres::Problem::EvaluateOptions eo;
     eo.apply_loss_function = false;
@@ -81,17 +104,23 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
   R.noise_scale = std::sqrt(std::max(chi2 / std::max(1, m - p), 1e-12));
   ceres::Covariance::Options co;
   co.apply_loss_function = true;
+  co.algorithm_type = ceres::DENSE_SVD;  // 2 parameters per segment
+  co.null_space_rank = 0;
   ceres::Covariance cov(co);
   std::vector<std::pair<const double*, const double*>> blocks;
   for (int g = 0; g < segments; ++g)
-    if (R.segment[g].stations > 0) blocks.emplace_back(x[g].data(), x[g].data());
+    if (fitted[g]) blocks.emplace_back(x[g].data(), x[g].data());
   const bool cov_ok = cov.Compute(blocks, &problem);
   for (int g = 0; g < segments; ++g) {
     HardIronSegmentFit& f = R.segment[g];
+    if (!fitted[g]) continue;
     f.bf_nT = x[g][0];
     f.br_nT = x[g][1];
-    if (f.stations == 0) continue;
     double C[4];
+    if (!R.converged) {
+      f.note = "not converged: " + R.termination;
+      continue;
+    }
     if (!cov_ok || !cov.GetCovarianceBlock(x[g].data(), x[g].data(), C)) {
       f.note = "covariance not computable (field poorly determined)";
       continue;

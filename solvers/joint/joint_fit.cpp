@@ -1,6 +1,7 @@
 // The only translation unit of the joint fit that includes Ceres.
 #include "compasscal/solvers/joint_fit.h"
 
+#include "fit_diagnostics.h"
 #include "hard_iron_rotation.h"
 
 #include <ceres/ceres.h>
@@ -11,7 +12,7 @@
 #include <cmath>
 #include <deque>
 #include <memory>
-#include <unordered_map>
+#include <map>
 #include <utility>
 
 namespace compasscal {
@@ -444,7 +445,9 @@ struct Problem {
     // the references)
     auto* zero = new ceres::AutoDiffCostFunction<ZeroPrior<N>, N, N>(
         new ZeroPrior<N>{1.0 / s.zero_prior_deg});
-    std::unordered_map<double, ceres::CostFunction*> walks;
+    std::map<std::pair<int, double>, ceres::CostFunction*> walks;  // by (run, dt)
+    walk_plain.clear();
+    walk_drifting.clear();
     for (std::size_t k = 0; k < st.size(); ++k) {
       auto* f = new Misfit;
       f->setup(st[k], 1.0);
@@ -479,16 +482,19 @@ struct Problem {
         const double dt = dtBefore(k);
         const double w = 1.0 / (q_run[run_of[k]] * std::sqrt(dt));
         if (s.drift_prior > 0) {
+          auto* f = new DriftingWalkPrior<N>{w, dt, 1.0 / s.zero_prior_deg};
+          walk_drifting.push_back({f, run_of[k], dt});
           other_blocks.push_back(problem->AddResidualBlock(
-              new ceres::AutoDiffCostFunction<DriftingWalkPrior<N>, 2 * N, N, N, N>(
-                  new DriftingWalkPrior<N>{w, dt, 1.0 / s.zero_prior_deg}),
-              nullptr, x[k - 1].data(), x[k].data(), driftOf(k)));
+              new ceres::AutoDiffCostFunction<DriftingWalkPrior<N>, 2 * N, N, N, N>(f), nullptr,
+              x[k - 1].data(), x[k].data(), driftOf(k)));
         } else {
-          // pairs with the same weight share one cost function
-          ceres::CostFunction*& walk = walks[w];
-          if (!walk)
-            walk = new ceres::AutoDiffCostFunction<RandomWalkPrior<N>, 2 * N, N, N>(
-                new RandomWalkPrior<N>{w, 1.0 / s.zero_prior_deg});
+          // pairs of one run with the same time step share one cost function
+          ceres::CostFunction*& walk = walks[{run_of[k], dt}];
+          if (!walk) {
+            auto* f = new RandomWalkPrior<N>{w, 1.0 / s.zero_prior_deg};
+            walk_plain.push_back({f, run_of[k], dt});
+            walk = new ceres::AutoDiffCostFunction<RandomWalkPrior<N>, 2 * N, N, N>(f);
+          }
           other_blocks.push_back(
               problem->AddResidualBlock(walk, nullptr, x[k - 1].data(), x[k].data()));
         }
@@ -634,6 +640,13 @@ struct Problem {
     return E;
   }
 
+  /// Set the random-walk step of each run in place (the walk functors'
+  /// weights 1/(q sqrt(dt))): the same problem, another prior.
+  void setSteps(const std::vector<double>& q_run) {
+    for (auto& r : walk_plain) r.f->inv_sigma = 1.0 / (q_run[r.run] * std::sqrt(r.dt));
+    for (auto& r : walk_drifting) r.f->inv_sigma = 1.0 / (q_run[r.run] * std::sqrt(r.dt));
+  }
+
   /// Rescale every sigma_v by noise (and the robust losses with it).
   void setNoise(double noise) {
     for (std::size_t k = 0; k < st.size(); ++k) {
@@ -708,6 +721,14 @@ struct Problem {
   std::vector<Misfit*> misfits;                   // owned by their cost functions
   std::vector<ceres::LossFunctionWrapper*> losses;  // owned by the problem
   std::vector<ceres::ResidualBlockId> data_blocks, osc_blocks, other_blocks;
+  template <typename F>
+  struct WalkRef {
+    F* f;      // owned by its cost function
+    int run;
+    double dt;
+  };
+  std::vector<WalkRef<RandomWalkPrior<N>>> walk_plain;
+  std::vector<WalkRef<DriftingWalkPrior<N>>> walk_drifting;
 
   /// The drift block of station k's run, created (at zero, with its weak
   /// prior) on first use.
@@ -894,6 +915,7 @@ void studentise(Problem<N, Misfit>* P) {
 
 template <int N, typename Misfit>
 JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSettings& s) {
+  silenceCeresLogging();
   const auto t0 = std::chrono::steady_clock::now();
   JointFitResult R;
   std::vector<std::array<double, N>> start(st.size());
@@ -940,9 +962,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
         P.setNoise(noise);
       }
     }
-    const std::vector<std::array<double, N>> here = P.x;
-    P.build(q_run, here);
-    P.setNoise(noise);
+    P.setSteps(q_run);
   }
   const auto t_solve = std::chrono::steady_clock::now();
   P.solve();
@@ -962,6 +982,12 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
       g.weight = ev.weight[r];
     }
     if (r == 0 || g.stations > R.segment_step[0].stations) R.q_deg = g.q;
+    if (N == 2) {  // a heading-dependent model: said, not printed, where the data cannot identify it
+      std::vector<const std::vector<const VirtualCast*>*> casts;
+      for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k) casts.push_back(&st[k].casts);
+      g.heading_coverage_deg = headingCoverageDeg(casts);
+      g.not_identifiable = notIdentifiable(g.stations, g.heading_coverage_deg);
+    }
     R.segment_step.push_back(g);
   }
   if (s.auto_q) R.q_curve_deg = s.q_candidates_deg;
@@ -1034,6 +1060,14 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
       f.amp_deg = std::fabs(f.a_deg);
       f.amp_sd_deg = f.sa_deg;
     }
+  }
+  for (std::size_t k = 0; k < st.size(); ++k) {
+    const std::string& why = R.segment_step[P.run_of[k]].not_identifiable;
+    if (why.empty()) continue;
+    JointStationFit& f = R.station[k];
+    f = JointStationFit();
+    f.a_deg = f.b_deg = f.amp_deg = f.phase_deg = NAN;
+    f.covariance_note = why;
   }
   R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return R;

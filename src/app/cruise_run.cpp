@@ -72,6 +72,12 @@ std::vector<const VirtualCast*> fitCasts(const StationResult& s, const CruiseCon
   return out;
 }
 
+std::string segmentName(const CruiseConfig& c, int segment) {
+  return c.segments.empty() || segment < 0 || segment >= static_cast<int>(c.segments.size())
+             ? std::string("all")
+             : c.segments[segment].name;
+}
+
 int segmentCount(const CruiseConfig& c) {
   return c.segments.empty() ? 1 : static_cast<int>(c.segments.size());
 }
@@ -212,6 +218,10 @@ void fitJointModels(CruiseResult* R) {
     st.joint_note = R->joint.station[m].covariance_note;
   }
   if (!R->joint.converged) R->warnings.push_back("joint fit did not converge: " + R->joint.termination);
+  for (const JointSegmentStep& g : R->joint.segment_step)
+    if (!g.not_identifiable.empty())
+      R->warnings.push_back("segment " + segmentName(config, g.segment) + ": joint sinusoid " +
+                            g.not_identifiable);
 }
 
 /// Stage 6a: one spurious field per segment against each station's H,
@@ -240,6 +250,10 @@ bool fitHardIronSegments(CruiseResult* R) {
     }
   R->hard_iron = fitHardIron(hs, nseg, sbf, sbr, config.hard_iron);
   R->hard_iron_done = true;
+  for (int g = 0; g < nseg; ++g)
+    if (R->hard_iron.segment[g].note.rfind("not identifiable", 0) == 0)
+      R->warnings.push_back("segment " + segmentName(config, g) + ": hard-iron field " +
+                            R->hard_iron.segment[g].note);
   if (!R->hard_iron.converged)
     R->warnings.push_back("hard-iron fit did not converge: " + R->hard_iron.termination);
   return true;
@@ -274,6 +288,7 @@ void fitHardIronWalk(CruiseResult* R) {
     // the segment's field, kept inside |b| < 0.9 H so that the first
     // evaluation is valid at every station
     double bf = R->hard_iron.segment[j.segment].bf_nT, br = R->hard_iron.segment[j.segment].br_nT;
+    if (!std::isfinite(bf) || !std::isfinite(br)) bf = br = 0;  // its segment's not identified
     const double q = std::hypot(bf, br) / (0.9 * st.H_nT);
     if (q > 1) {
       bf /= q;

@@ -474,11 +474,19 @@ std::string formatTable1(const CruiseResult& R) {
     if (w == 2) o << "\n(down and up virtual casts follow)\n";
   }
   if (R.config.joint_enabled) {
-    std::snprintf(line, sizeof line,
-                  "\nJoint fit: %s, %d iterations, q = %.3g deg, noise scale %.2f\n",
-                  R.joint.termination.c_str(), R.joint.iterations, R.joint.q_deg,
-                  R.joint.noise_scale);
+    std::snprintf(line, sizeof line, "\nJoint fit: %s, %d iterations, noise scale %.2f\n",
+                  R.joint.termination.c_str(), R.joint.iterations, R.joint.noise_scale);
     o << line;
+    for (const JointSegmentStep& g : R.joint.segment_step) {
+      const char* name = R.config.segments.empty() ? "all" : R.config.segments[g.segment].name.c_str();
+      if (!g.not_identifiable.empty())
+        std::snprintf(line, sizeof line, "  %-20s %s\n", name, g.not_identifiable.c_str());
+      else
+        std::snprintf(line, sizeof line, "  %-20s q = %.3g deg per %s%s\n", name, g.q,
+                      R.config.joint.per_station ? "station" : "sqrt(day)",
+                      R.config.joint.auto_q ? " (by its evidence; sigmas marginalised over q)" : "");
+      o << line;
+    }
     if (std::isfinite(R.joint_coverage95)) {
       std::snprintf(line, sizeof line, "Truth inside the joint 95%% ellipse: %.1f%% of stations\n",
                     100 * R.joint_coverage95);
@@ -495,10 +503,14 @@ std::string formatTable1(const CruiseResult& R) {
     o << "\nHard-iron fit (one spurious field per segment, package coordinates):\n";
     for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
       const auto& h = R.hard_iron.segment[g];
-      std::snprintf(line, sizeof line,
-                    "  %-20s n=%-4d forward %8.0f +- %5.0f nT, starboard %8.0f +- %5.0f nT\n",
-                    R.config.segments.empty() ? "all" : R.config.segments[g].name.c_str(),
-                    h.stations, h.bf_nT, h.sbf_nT, h.br_nT, h.sbr_nT);
+      const char* name = R.config.segments.empty() ? "all" : R.config.segments[g].name.c_str();
+      if (!std::isfinite(h.bf_nT) || !std::isfinite(h.sbf_nT)) {  // said, not printed as numbers
+        std::snprintf(line, sizeof line, "  %-20s n=%-4d %s\n", name, h.stations, h.note.c_str());
+      } else {
+        std::snprintf(line, sizeof line,
+                      "  %-20s n=%-4d forward %8.0f +- %5.0f nT, starboard %8.0f +- %5.0f nT\n",
+                      name, h.stations, h.bf_nT, h.sbf_nT, h.br_nT, h.sbr_nT);
+      }
       o << line;
     }
     if (!R.hard_iron_walk.drift.empty()) {

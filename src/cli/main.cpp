@@ -65,10 +65,13 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
     if (st.skipped)
       std::cout << "  skipped station " << st.number << " (" << st.source << "): "
                 << st.skip_reason << "\n";
+  for (const auto& w : R.warnings) std::cout << "  warning: " << w << "\n";
   if (R.stations.size() <= 10) std::cout << "\n" << formatStationReport(R);
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
             << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";
+  // exit 3 only when the recommended model failed to converge (the joint
+  // sinusoid is the recommended one); other fits' failures are warnings
   if (config.joint_enabled && !R.joint.converged) {
     std::cerr << "compasscal: the joint fit did not converge (" << R.joint.termination
               << "); outputs written, exit code 3\n";

@@ -207,6 +207,10 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   double sc = 0, ss = 0;
   double naa = 0, nab = 0, nbb = 0, ga = 0, gb = 0, gg = 0;
   int used = 0;
+  struct Sample {
+    double t, wt, x, y, phi;
+  };
+  std::vector<Sample> samples;  // for the serially correlated noise (below)
   for (std::size_t pos = 0; pos < J; ++pos) {
     while (hi < J && t[hi] <= t[pos] + half) {
       sw += w[hi];
@@ -243,6 +247,7 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     ga += wt * x * phi;
     gb += wt * y * phi;
     gg += wt * phi * phi;
+    samples.push_back({t[pos], wt, x, y, phi});
     ++used;
   }
   H.ensembles = used;
@@ -262,9 +267,51 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     H.reason = "no residual scatter";
     return H;
   }
-  H.info[0] = naa / s2;
-  H.info[1] = nab / s2;
-  H.info[2] = nbb / s2;
+  // The direction noise is not white: the package swings (pendulum, heave:
+  // periods of tens of seconds, many ensembles) and the running mean is
+  // shared by neighbouring ensembles.  The covariance of (a, b) is therefore
+  // the heteroskedasticity-and-autocorrelation-consistent sandwich
+  // N^-1 S N^-1 (Newey-West: S = sum over pairs |t_i - t_j| < L of
+  // (1 - |t_i - t_j|/L) g_i g_j^T, g_j = w_j (x_j, y_j) e_j, L the
+  // smoothing window), never smaller than the white-noise s^2 N^-1.
+  const double L = s.oscillation_window_s;
+  double saa = 0, sab = 0, sbb = 0;
+  std::vector<double> g1(samples.size()), g2(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const Sample& q = samples[i];
+    const double e = q.phi - H.a_deg * q.x - H.b_deg * q.y;
+    g1[i] = q.wt * q.x * e;
+    g2[i] = q.wt * q.y * e;
+  }
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    saa += g1[i] * g1[i];
+    sab += g1[i] * g2[i];
+    sbb += g2[i] * g2[i];
+    for (std::size_t j = i + 1; j < samples.size() && samples[j].t - samples[i].t < L; ++j) {
+      const double k = 1.0 - (samples[j].t - samples[i].t) / L;
+      saa += 2 * k * g1[i] * g1[j];
+      sab += k * (g1[i] * g2[j] + g2[i] * g1[j]);
+      sbb += 2 * k * g2[i] * g2[j];
+    }
+  }
+  // cov = N^-1 S N^-1 (2x2), N = [naa nab; nab nbb]
+  const double ia = nbb / det, ib = -nab / det, ic = naa / det;  // N^-1
+  const double m11 = ia * saa + ib * sab, m12 = ia * sab + ib * sbb;
+  const double m21 = ib * saa + ic * sab, m22 = ib * sab + ic * sbb;
+  double caa = m11 * ia + m12 * ib, cab = m11 * ib + m12 * ic, cbb = m21 * ib + m22 * ic;
+  // not below the white-noise covariance s^2 N^-1 (in the sense of its diagonal)
+  const double inflate = std::max({1.0, s2 * ia / std::max(caa, 1e-300), s2 * ic / std::max(cbb, 1e-300)});
+  caa *= inflate;
+  cab *= inflate;
+  cbb *= inflate;
+  const double cdet = caa * cbb - cab * cab;
+  if (!(cdet > 0) || !std::isfinite(cdet)) {
+    H.reason = "covariance of the heading-oscillation estimate not positive definite";
+    return H;
+  }
+  H.info[0] = cbb / cdet;
+  H.info[1] = -cab / cdet;
+  H.info[2] = caa / cdet;
   H.ok = true;
   return H;
 }

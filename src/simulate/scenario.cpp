@@ -163,6 +163,8 @@ Scenario scenarioFromYaml(const YAML::Node& node, const std::string& file,
       d.fail("group_stations", "expected [min, max] with 1 <= min <= max");
     s.drift_direction_sd_deg = d.number("direction_sd_deg", s.drift_direction_sd_deg);
     s.ship_oscillation_ms = d.number("oscillation_m_s", s.ship_oscillation_ms);
+    s.drift_turn_deg_per_hour = d.number("turn_deg_per_hour", s.drift_turn_deg_per_hour);
+    nonNegative(d, "turn_deg_per_hour", s.drift_turn_deg_per_hour);
     d.finish();
   }
   {

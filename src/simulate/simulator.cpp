@@ -87,21 +87,36 @@ struct Ocean {
   }
 };
 
+/// Components of the package's swing (Motion::swing).
+constexpr int kSwingComponents = 4;
+
 /// Ship and package kinematics relative to the station origin (metres).
 struct Motion {
   C drift;                 // mean ship velocity over ground, m/s
   C osc;                   // ship oscillation amplitude, m/s
   double osc_period = 900; // s
+  double turn_rad_s = 0;   // the drift's direction turns at this rate (rad/s)
   C lag;                   // package offset amplitude, m
-  C pend;                  // pendulum amplitude, m
-  double pend_period = 40;
+  /// The package's swing under the ship: a sum of components (amplitude m,
+  /// period s, phase rad), broadband rather than one pendulum period.
+  struct Swing {
+    C amp;
+    double period = 40, phase = 0;
+  };
+  std::vector<Swing> swing;
   double T = 1;            // cast duration, s
+  /// exp(i turn t): the drift's turn by time t (complex east + i north; a
+  /// positive rate turns it counterclockwise)
+  C turned(double t) const { return std::polar(1.0, turn_rad_s * t); }
   C shipPosition(double t) const {
     const double w = kTwoPi / osc_period;
-    return drift * t + osc * ((1.0 - std::cos(w * t)) / w);
+    const C along = std::fabs(turn_rad_s) > 1e-12
+                        ? (turned(t) - 1.0) / C(0, turn_rad_s)  // integral of exp(i turn t)
+                        : C(t, 0);
+    return drift * along + osc * ((1.0 - std::cos(w * t)) / w);
   }
   C shipVelocity(double t) const {
-    return drift + osc * std::sin(kTwoPi * t / osc_period);
+    return drift * turned(t) + osc * std::sin(kTwoPi * t / osc_period);
   }
   /// Package offset from the ship: zero at the start and end of the cast.
   C offsetVelocity(double t) const {
@@ -110,9 +125,13 @@ struct Motion {
       return {0, 0};
     }
     const double s = std::sin(kPi * t / T), c = std::cos(kPi * t / T);
-    const double wp = kTwoPi / pend_period;
-    const C shape = lag + pend * std::sin(wp * t);
-    return (kPi / T) * c * shape + s * pend * (wp * std::cos(wp * t));
+    C shape = lag, rate(0, 0);
+    for (const Swing& w : swing) {
+      const double wp = kTwoPi / w.period;
+      shape += w.amp * std::sin(wp * t + w.phase);
+      rate += w.amp * (wp * std::cos(wp * t + w.phase));
+    }
+    return (kPi / T) * c * shape + s * rate;
   }
   C packageVelocity(double t) const { return shipVelocity(t) + offsetVelocity(t); }
 };
@@ -311,8 +330,31 @@ SimulatedCruise simulateCruise(const Scenario& s, const ProgressFn& progress) {
       mo.T = 2 * t_down + t_bottom;
       mo.lag = s.package_lag_m * rng.uniform(0.5, 1.5) *
                (std::abs(mo.drift) > 0 ? -mo.drift / std::abs(mo.drift) : C(1, 0));
-      mo.pend = s.pendulum_m * alongBearing(rng.uniform(0, 360));
-      mo.pend_period = s.pendulum_period_s * rng.uniform(0.8, 1.2);
+      rng.uniform(0, 360);  // the draws of the former one-period pendulum, kept so
+      rng.uniform(0.8, 1.2);  // that every other draw of a seed is as before
+      // the swing: kSwingComponents periods log-uniform over [0.5, 2] x
+      // pendulum_period_s, random directions and phases, their amplitudes
+      // sharing pendulum_m^2 (random shares); from a stream of its own so
+      // that the rest of the cruise is the same for any swing
+      {
+        Rng sw(s.seed * 0x2545F4914F6CDD1DULL + static_cast<std::uint64_t>(number) * 7919ULL);
+        std::vector<double> share(kSwingComponents);
+        double total = 0;
+        for (double& x : share) total += x = sw.uniform(0.2, 1.0);
+        mo.swing.clear();
+        for (int i = 0; i < kSwingComponents; ++i) {
+          Motion::Swing w;
+          w.amp = s.pendulum_m * std::sqrt(share[i] / total) * alongBearing(sw.uniform(0, 360));
+          w.period = s.pendulum_period_s * std::exp(sw.uniform(std::log(0.5), std::log(2.0)));
+          w.phase = sw.uniform(0, kTwoPi);
+          mo.swing.push_back(w);
+        }
+        // the flow that turns during the cast: a rate per station, normal
+        // with sd drift.turn_deg_per_hour
+        mo.turn_rad_s = s.drift_turn_deg_per_hour > 0
+                            ? sw.normal(s.drift_turn_deg_per_hour) * kDegToRad / 3600.0
+                            : 0.0;
+      }
 
       // --- ocean (AR(1) across stations)
       bt = 0.8 * bt + std::sqrt(1 - 0.64) * rng.complexNormal(s.barotropic_sd_ms);

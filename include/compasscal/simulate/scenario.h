@@ -55,6 +55,9 @@ struct Scenario {
   double ping_noise_ms = 0.03;      ///< per ensemble and bin, per component
   double dropout = 0.02;            ///< probability a bin is bad
   double package_lag_m = 20.0;      ///< package offset from the ship mid-cast
+  /// The package's swing under the ship: RMS-like amplitude (m) shared by
+  /// four components with periods log-uniform in [0.5, 2] x pendulum_period_s
+  /// and random directions and phases (broadband, not one sinusoid).
   double pendulum_m = 3.0, pendulum_period_s = 40.0;
   // optional up-looking head (cast.up_looker, cast.up_heading_offset_deg)
   bool up_looker = false;           ///< simulate an up-looking head too
@@ -72,6 +75,9 @@ struct Scenario {
   int group_min = 4, group_max = 12;
   double drift_direction_sd_deg = 20.0;
   double ship_oscillation_ms = 0.03;
+  /// sd of the rate at which the ship's drift (the flow past the package)
+  /// turns during a cast, deg per hour (drift.turn_deg_per_hour; 0: steady)
+  double drift_turn_deg_per_hour = 0;
   // ocean
   double barotropic_sd_ms = 0.05, surface_sd_ms = 0.15, surface_decay_m = 400.0;
   double tide_ms = 0.03;

@@ -98,6 +98,12 @@ struct JointSegmentStep {
   /// With auto_q, per candidate of JointFitResult::q_curve_deg:
   /// -2 log p(data | q) up to a constant, and the posterior probability.
   std::vector<double> m2_log_evidence, weight;
+  /// Heading-dependent models: the headings the run's casts sample (deg of
+  /// the circle, 10-degree bins) and, where too few stations or too narrow
+  /// a coverage leave the model unidentified, the reason: its stations then
+  /// carry NaN with that reason as their covariance_note, not numbers.
+  double heading_coverage_deg = NAN;
+  std::string not_identifiable;
 };
 
 /// The whole fit.

@@ -1,0 +1,61 @@
+// Internal to solvers/joint: what the Ceres fits share besides their cost
+// functions: Ceres' (glog's) own logging kept off the user's terminal, and
+// whether a heading-dependent model is identifiable from a set of stations.
+#pragma once
+
+#include <glog/logging.h>
+
+#include <cmath>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "compasscal/reduce/virtual_cast.h"
+
+namespace compasscal {
+
+/// Ceres reports through glog (its trust-region and covariance code log
+/// failures at ERROR level to stderr before the caller sees them); the
+/// library prints nothing, so only FATAL passes.  The failures come back
+/// to the caller as termination messages and covariance notes.
+inline void silenceCeresLogging() {
+  static std::once_flag once;
+  std::call_once(once, [] { FLAGS_minloglevel = google::GLOG_FATAL; });
+}
+
+/// The headings sampled by the contributing ensembles (nonzero weight) of a set of stations'
+/// virtual casts, in degrees of the circle: 10 x the number of 10-degree
+/// bins with at least one ensemble, in [0, 360].
+inline double headingCoverageDeg(const std::vector<const std::vector<const VirtualCast*>*>& stations) {
+  bool bin[36] = {};
+  for (const auto* casts : stations)
+    for (const VirtualCast* c : *casts)
+      for (std::size_t j = 0; j < c->heading_deg.size(); ++j) {
+        const double h = c->heading_deg[j];
+        if (!std::isfinite(h) || (j < c->weight.size() && std::abs(c->weight[j]) == 0)) continue;
+        const int b = static_cast<int>(std::floor(wrap360(h) / 10.0)) % 36;
+        bin[b] = true;
+      }
+  int n = 0;
+  for (bool b : bin) n += b;
+  return 10.0 * n;
+}
+
+/// A heading-dependent model (first harmonic or more) needs this many
+/// stations and this much of the circle (docs/design.md §4.5).
+constexpr int kMinStationsHeadingModel = 3;
+constexpr double kMinHeadingCoverageDeg = 90.0;
+
+/// Empty when identifiable, else the reason (stations and heading coverage).
+inline std::string notIdentifiable(int stations, double coverage_deg) {
+  if (stations >= kMinStationsHeadingModel && coverage_deg >= kMinHeadingCoverageDeg) return "";
+  char b[200];
+  std::snprintf(b, sizeof b,
+                "not identifiable: %d station%s, headings cover %.0f deg of the circle (a "
+                "heading-dependent model needs >= %d stations and >= %.0f deg)",
+                stations, stations == 1 ? "" : "s", coverage_deg, kMinStationsHeadingModel,
+                kMinHeadingCoverageDeg);
+  return b;
+}
+
+}  // namespace compasscal
