@@ -1,6 +1,9 @@
 // The only translation unit of the joint fit that includes Ceres.
 #include "compasscal/solvers/joint_fit.h"
 
+#include "compasscal/solvers/hard_iron_walk.h"
+
+#include "ceres_loss.h"
 #include "fit_diagnostics.h"
 #include "hard_iron_rotation.h"
 
@@ -13,6 +16,7 @@
 #include <deque>
 #include <memory>
 #include <map>
+#include <stdexcept>
 #include <utility>
 
 namespace compasscal {
@@ -258,11 +262,7 @@ struct ZeroPrior {
 };
 
 ceres::LossFunction* makeLoss(const JointFitSettings& s, double sigma_ms) {
-  // the scale is a misfit in cm/s; residuals are in units of sigma
-  const double a = (s.loss_scale_cm_s / 100.0) / sigma_ms;
-  if (s.loss == "huber") return new ceres::HuberLoss(a);
-  if (s.loss == "cauchy") return new ceres::CauchyLoss(a);
-  return nullptr;
+  return makeCeresLoss(s.loss, s.loss_scale_cm_s, sigma_ms);
 }
 
 double minSigma(const std::vector<const VirtualCast*>& casts) {
@@ -407,6 +407,9 @@ struct Problem {
   std::string method;         // how the covariance was computed
   double seconds_covariance = 0;
   double studentised = 1;     // factor on the covariance blocks (studentise)
+  ceres::CRSMatrix stat_J;    // the last statistics()' Jacobian (loss applied) ...
+  std::vector<double> stat_r; // ... and residuals, rows: data, oscillation, priors
+  bool stat_valid = false;
 
   std::vector<ChainRun> runs;  // the chains of the random walk
   std::vector<int> run_of;     // station -> its run
@@ -423,13 +426,15 @@ struct Problem {
 
   bool chainedToPrevious(std::size_t k) const { return k > 0 && st[k].segment == st[k - 1].segment; }
   double dtBefore(std::size_t k) const {
-    return s.per_station ? 1.0 : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
+    return s.step == WalkStep::kStation ? 1.0
+                                        : std::max(1e-3, st[k].time_days - st[k - 1].time_days);
   }
 
   /// Build the problem with the random-walk step q_run[r] in run r, at noise
   /// scale 1, starting at start.
   void build(const std::vector<double>& q_run, const std::vector<std::array<double, N>>& start) {
     x = start;
+    stat_valid = false;
     ceres::Problem::Options po;
     problem = std::make_unique<ceres::Problem>(po);
     misfits.assign(st.size(), nullptr);
@@ -455,7 +460,7 @@ struct Problem {
       const int nres = 2 * static_cast<int>(st[k].casts.size());
       m_data += nres;
       auto* cost = new ceres::AutoDiffCostFunction<Misfit, ceres::DYNAMIC, N>(f, nres);
-      if (s.loss != "none") {
+      if (s.loss != RobustLoss::kNone) {
         losses[k] = new ceres::LossFunctionWrapper(makeLoss(s, minSigma(st[k].casts)),
                                                    ceres::TAKE_OWNERSHIP);
       }
@@ -518,38 +523,49 @@ struct Problem {
     double chi2 = 0, p_eff = 0;  // the data's (SADCP) at each run's best q
   };
 
-  Evidence evidence(const std::vector<double>& candidates) {
+  /// data_scale: the data rows of the Jacobian and residuals (evaluated by
+  /// the last statistics(), or here if there was none) times this, for a
+  /// noise scale other than theirs (the robust loss's own dependence on it
+  /// is left out: a linearisation).
+  Evidence evidence(const std::vector<double>& candidates, double data_scale) {
     using M = typename BlockChain<N>::M;
     using V = typename BlockChain<N>::V;
     const std::size_t n = st.size(), nq = candidates.size();
-    ceres::Problem::EvaluateOptions eo;
-    eo.apply_loss_function = true;
-    for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
-    eo.residual_blocks = data_blocks;
-    eo.residual_blocks.insert(eo.residual_blocks.end(), osc_blocks.begin(), osc_blocks.end());
-    std::vector<double> r;
-    ceres::CRSMatrix J;
-    problem->Evaluate(eo, nullptr, &r, nullptr, &J);
-    // per station: J^T J and J^T r of all its rows, and of its SADCP rows (d)
+    if (!stat_valid) {
+      ceres::Problem::EvaluateOptions eo;
+      eo.apply_loss_function = true;
+      for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
+      eo.residual_blocks = data_blocks;
+      eo.residual_blocks.insert(eo.residual_blocks.end(), osc_blocks.begin(), osc_blocks.end());
+      problem->Evaluate(eo, nullptr, &stat_r, nullptr, &stat_J);
+      stat_valid = true;
+    }
+    const ceres::CRSMatrix& J = stat_J;
+    const std::vector<double>& r = stat_r;
+    const int nx = static_cast<int>(n) * N;
+    // per station: J^T J and J^T r of its data and oscillation rows, and of
+    // its SADCP rows (d)
     std::vector<M> A(n, M::Zero()), Ad(n, M::Zero());
     std::vector<V> b(n, V::Zero()), bd(n, V::Zero());
     std::vector<double> c(n, 0.0), cd(n, 0.0);
-    for (int row = 0; row < J.num_rows; ++row) {
+    const int rows = std::min(J.num_rows, m_data + 2 * static_cast<int>(osc_blocks.size()));
+    for (int row = 0; row < rows; ++row) {
       const int p0 = J.rows[row], p1 = J.rows[row + 1];
-      if (p1 == p0) continue;
+      if (p1 == p0 || J.cols[p0] >= nx) continue;
       const std::size_t k = J.cols[p0] / N;
       const bool data = row < m_data;
+      const double f = data ? data_scale : 1.0, f2 = f * f, rr = r[row];
       for (int p = p0; p < p1; ++p) {
         const int a = J.cols[p] % N;
-        b[k](a) += J.values[p] * r[row];
-        if (data) bd[k](a) += J.values[p] * r[row];
+        b[k](a) += f2 * J.values[p] * rr;
+        if (data) bd[k](a) += f2 * J.values[p] * rr;
         for (int q = p0; q < p1; ++q) {
-          A[k](a, J.cols[q] % N) += J.values[p] * J.values[q];
-          if (data) Ad[k](a, J.cols[q] % N) += J.values[p] * J.values[q];
+          A[k](a, J.cols[q] % N) += f2 * J.values[p] * J.values[q];
+          if (data) Ad[k](a, J.cols[q] % N) += f2 * J.values[p] * J.values[q];
         }
       }
-      c[k] += r[row] * r[row];
-      if (data) cd[k] += r[row] * r[row];
+      c[k] += f2 * rr * rr;
+      if (data) cd[k] += f2 * rr * rr;
     }
     Evidence E;
     E.m2logp.assign(runs.size(), std::vector<double>(nq, INFINITY));
@@ -696,9 +712,10 @@ struct Problem {
     eo.residual_blocks = data_blocks;
     eo.residual_blocks.insert(eo.residual_blocks.end(), osc_blocks.begin(), osc_blocks.end());
     eo.residual_blocks.insert(eo.residual_blocks.end(), other_blocks.begin(), other_blocks.end());
-    ceres::CRSMatrix J;
-    problem->Evaluate(eo, nullptr, nullptr, nullptr, &J);
-    const bool use_ceres = final_cov && s.covariance == "ceres";
+    ceres::CRSMatrix& J = stat_J;
+    problem->Evaluate(eo, nullptr, &stat_r, nullptr, &J);
+    stat_valid = true;  // at the current x and noise: for evidence()
+    const bool use_ceres = final_cov && s.covariance == CovarianceMethod::kCeres;
     if (use_ceres) covarianceByCeres();
     else covarianceByTridiagonal(J);
     seconds_covariance =
@@ -916,12 +933,14 @@ void studentise(Problem<N, Misfit>* P) {
 template <int N, typename Misfit>
 JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSettings& s) {
   silenceCeresLogging();
+  std::string invalid;
+  if (!s.IsValid(&invalid)) throw std::invalid_argument("JointFitSettings: " + invalid);
   const auto t0 = std::chrono::steady_clock::now();
   JointFitResult R;
   std::vector<std::array<double, N>> start(st.size());
   for (std::size_t k = 0; k < st.size(); ++k) {
     start[k].fill(0.0);
-    if (s.start_from_grid) {
+    if (s.start == JointStart::kGrid) {
       start[k][0] = st[k].start_a_deg;
       if (N > 1) start[k][N - 1] = st[k].start_b_deg;
     }
@@ -944,7 +963,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   std::vector<double> q_run(P.runs.size(), s.q_deg);
   P.build(q_run, start);
   if (s.scale_by_noise) {
-    if (!(s.start_from_grid && s.noise_from_start)) P.solve(/*rough=*/true);
+    if (!(s.start == JointStart::kGrid && s.noise_from_start)) P.solve(/*rough=*/true);
     P.statistics(false);
     noise = noiseLevel();
     P.setNoise(noise);
@@ -953,8 +972,10 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   // that q (from the same linear model) and the evidence again at it
   typename Problem<N, Misfit>::Evidence ev;
   if (s.auto_q && !s.q_candidates_deg.empty()) {
+    // the Jacobian of statistics() was at noise 1: its data rows / noise
+    const double noise_stat = P.stat_valid ? 1.0 : noise;
     for (int pass = 0; pass < 2; ++pass) {
-      ev = P.evidence(s.q_candidates_deg);
+      ev = P.evidence(s.q_candidates_deg, noise_stat / noise);
       for (std::size_t r = 0; r < P.runs.size(); ++r)
         if (ev.best[r] >= 0) q_run[r] = s.q_candidates_deg[ev.best[r]];
       if (pass == 0 && s.scale_by_noise) {
@@ -1103,9 +1124,58 @@ JointFitResult fitJointConstant(const std::vector<JointStation>& stations,
   return fitJoint<1, ConstantMisfit>(stations, settings);
 }
 
-JointFitResult fitJointHardIron(const std::vector<JointStation>& stations,
-                                const JointFitSettings& settings) {
-  return fitJoint<2, HardIronStationMisfit>(stations, settings);
+HardIronWalkResult fitHardIronWalk(const std::vector<HardIronWalkStation>& stations,
+                                   const HardIronWalkSettings& w) {
+  std::string invalid;
+  if (!w.IsValid(&invalid)) throw std::invalid_argument("HardIronWalkSettings: " + invalid);
+  // the joint fit's machinery with the field (b_f, b_r) in its (a, b) slots
+  JointFitSettings s;
+  s.loss = w.loss;
+  s.loss_scale_cm_s = w.loss_scale_cm_s;
+  s.auto_q = w.walk_auto;
+  s.q_deg = w.walk_auto ? w.walk_candidates_nT.front() : w.walk_nT_per_sqrt_day;
+  s.q_candidates_deg = w.walk_candidates_nT;
+  s.step = w.step;
+  s.zero_prior_deg = w.zero_prior_nT;
+  s.start = JointStart::kGrid;  // the stations' start fields ...
+  s.noise_from_start = false;   // ... which are not per-station optima
+  s.max_iterations = w.max_iterations;
+  s.function_tolerance = w.function_tolerance;
+  s.scale_by_noise = w.scale_by_noise;
+  s.covariance = w.covariance;
+  s.heading_oscillation = w.heading_oscillation;  // through the field's first harmonic
+  s.drift_prior = w.drift_nT_per_day;
+  std::vector<JointStation> js(stations.size());
+  for (std::size_t k = 0; k < stations.size(); ++k) {
+    const HardIronWalkStation& h = stations[k];
+    if (!(h.H_nT > 0))
+      throw std::invalid_argument("fitHardIronWalk: station " + std::to_string(k) + " has no H");
+    js[k].segment = h.segment;
+    js[k].time_days = h.time_days;
+    js[k].casts = h.casts;
+    js[k].H_nT = h.H_nT;
+    js[k].start_a_deg = h.start_bf_nT;
+    js[k].start_b_deg = h.start_br_nT;
+    js[k].has_oscillation = h.has_oscillation;
+    js[k].osc_a_deg = h.osc_a_deg;
+    js[k].osc_b_deg = h.osc_b_deg;
+    for (int i = 0; i < 3; ++i) js[k].osc_info[i] = h.osc_info[i];
+  }
+  const JointFitResult J = fitJoint<2, HardIronStationMisfit>(js, s);
+  HardIronWalkResult R;
+  for (const JointStationFit& f : J.station)
+    R.station.push_back({f.a_deg, f.b_deg, f.sa_deg, f.sb_deg, f.rho, f.covariance_note});
+  for (const JointDrift& d : J.drift)
+    R.drift.push_back({d.segment, d.value[0], d.value[1], d.sd[0], d.sd[1], d.rho});
+  R.converged = J.converged;
+  R.termination = J.termination;
+  R.iterations = J.iterations;
+  R.noise_scale = J.noise_scale;
+  R.walk_nT_per_sqrt_day = J.q_deg;
+  R.walk_curve_nT = J.q_curve_deg;
+  R.segment_step = J.segment_step;
+  R.seconds = J.seconds;
+  return R;
 }
 
 }  // namespace compasscal

@@ -16,6 +16,15 @@ namespace compasscal {
 
 namespace {
 
+constexpr double kPairMaxS = 2.0;  ///< ensembles of two heads pair within this, s
+
+/// Advance k (from its last value: t increases between calls) to the
+/// ensemble of `time` nearest to t; true when that one is within kPairMaxS.
+bool pairInTime(const std::vector<double>& time, double t, std::size_t* k) {
+  while (*k + 1 < time.size() && std::fabs(time[*k + 1] - t) <= std::fabs(time[*k] - t)) ++*k;
+  return *k < time.size() && std::fabs(time[*k] - t) <= kPairMaxS;
+}
+
 std::string formatNumber(double x) {
   char b[32];
   std::snprintf(b, sizeof b, "%g", x);
@@ -104,9 +113,7 @@ CompassComparison compareCompasses(const LadcpCast& down, const LadcpCast& up) {
   for (std::size_t j = 0; j < down.ensembles(); ++j) {
     const double t = down.time[j];
     if (!std::isfinite(t) || !std::isfinite(down.heading[j])) continue;
-    while (k + 1 < up.ensembles() && std::fabs(up.time[k + 1] - t) <= std::fabs(up.time[k] - t)) ++k;
-    if (k >= up.ensembles() || std::fabs(up.time[k] - t) > 2.0 || !std::isfinite(up.heading[k]))
-      continue;
+    if (!pairInTime(up.time, t, &k) || !std::isfinite(up.heading[k])) continue;
     const double d = wrap180(up.heading[k] - down.heading[j]);
     const int b = static_cast<int>(wrap360(down.heading[j]) / 10.0) % 36;
     sum[b] += std::polar(1.0, d * kDegToRad);
@@ -136,19 +143,40 @@ CompassComparison compareCompasses(const LadcpCast& down, const LadcpCast& up) {
   return cc;
 }
 
+const std::vector<EnumName<LadcpHead>>& enumNames(LadcpHead) {
+  static const std::vector<EnumName<LadcpHead>> t = {
+      {LadcpHead::kDown, "down"}, {LadcpHead::kUp, "up"}, {LadcpHead::kBoth, "both"}};
+  return t;
+}
+
+bool RawStationOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (!enumValid(head)) return fail("head must be " + enumChoices<LadcpHead>());
+  if (!(max_lag_s > 0 && std::isfinite(max_lag_s))) return fail("max_lag_s must be > 0");
+  if (!lag_auto && !std::isfinite(lag_s)) return fail("lag_s must be finite");
+  if (!(max_depth_gap_s >= 0)) return fail("max_depth_gap_s must be >= 0");
+  if (min_correlation < 0 || min_correlation > 255) return fail("min_correlation must be in [0, 255]");
+  if (!(min_package_depth_m >= 0)) return fail("min_package_depth_m must be >= 0");
+  return true;
+}
+
 RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& opt) {
   RawStation R;
   R.station = spec.station;
-  if (opt.head != "down" && opt.head != "up" && opt.head != "both")
-    throw std::invalid_argument("head must be down, up or both, got '" + opt.head + "'");
-  const bool both = opt.head == "both";
+  std::string invalid;
+  if (!opt.IsValid(&invalid)) throw std::invalid_argument("RawStationOptions: " + invalid);
+  const bool both = opt.head == LadcpHead::kBoth;
+  const bool up = opt.head == LadcpHead::kUp;
   if (both && (spec.down.empty() || spec.up.empty()))
     throw std::runtime_error("station " + std::to_string(spec.station) +
                              ": head both needs the down and the up PD0 file");
-  const std::string& main_file = opt.head == "up" ? spec.up : spec.down;
+  const std::string& main_file = up ? spec.up : spec.down;
   if (main_file.empty())
-    throw std::runtime_error("station " + std::to_string(spec.station) + ": no " + opt.head +
-                             "-looking PD0 file given");
+    throw std::runtime_error("station " + std::to_string(spec.station) + ": no " +
+                             enumName(opt.head) + "-looking PD0 file given");
   // CTD first: its position serves the pressure -> depth conversion
   R.ctd = readCtdCnv(spec.ctd, opt.ctd_time);
   R.ctd_lat = R.ctd.lat;
@@ -163,26 +191,23 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
                        : NAN;
   R.cast = loadHead(main_file, lat, opt, &R.warnings);
   R.heads.push_back(headStatistics(R.cast));
-  const std::string& other = opt.head == "up" ? spec.down : spec.up;
+  const std::string& other = up ? spec.down : spec.up;
   if (!other.empty()) {
     LadcpCast o = loadHead(other, lat, opt, &R.warnings);
     R.heads.push_back(headStatistics(o));
     R.has_comparison = true;
-    R.comparison = opt.head == "up" ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);
+    R.comparison = up ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);
     if (both) {
       // refer the up head to the down head's compass (as LDEO_IX can): its
-      // heading becomes the down heading at the same time plus the mean
-      // mounting azimuth, and its earth velocities turn by the change, so
-      // one heading model C(theta_down) describes both heads' data
+      // earth velocities turn to the down heading at the same time plus the
+      // mean mounting azimuth, and its heading becomes that down heading, so
+      // one heading model C(theta_down), evaluated at the down compass's
+      // heading, describes both heads' data
       const double alpha = R.comparison.mean_deg;
       std::size_t k = 0, unpaired = 0;
       for (std::size_t j = 0; j < o.ensembles(); ++j) {
         const double t = o.time[j];
-        while (k + 1 < R.cast.ensembles() &&
-               std::fabs(R.cast.time[k + 1] - t) <= std::fabs(R.cast.time[k] - t))
-          ++k;
-        const bool paired = std::isfinite(t) && R.cast.ensembles() > 0 &&
-                            std::fabs(R.cast.time[k] - t) <= 2.0 &&
+        const bool paired = std::isfinite(t) && pairInTime(R.cast.time, t, &k) &&
                             std::isfinite(R.cast.heading[k]) && std::isfinite(o.heading[j]);
         if (!paired) {
           o.heading[j] = NAN;
@@ -190,14 +215,16 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
           continue;
         }
         const double h_new = wrap360(R.cast.heading[k] + alpha);
-        const double turn = wrap180(h_new - o.heading[j]);
+        const Complex turn = headingCorrectionFactor(wrap180(h_new - o.heading[j]));
         for (std::size_t b = 0; b < o.bins(); ++b) {
           const std::size_t i = j * o.bins() + b;
-          const Complex w = applyHeadingCorrection(Complex(o.u[i], o.v[i]), turn);
+          const Complex w = Complex(o.u[i], o.v[i]) * turn;
           o.u[i] = w.real();
           o.v[i] = w.imag();
         }
-        o.heading[j] = h_new;
+        // the heading a correction C is a function of: the down compass's
+        // measured heading (C is that compass's error), not h_new = it + alpha
+        o.heading[j] = R.cast.heading[k];
       }
       if (unpaired)
         R.warnings.push_back(other + ": " + std::to_string(unpaired) +

@@ -152,6 +152,23 @@ void writeHeads(const CruiseResult& R, const std::string& path) {
   writeCsvFile(path, columns, rows);
 }
 
+/// Which headings each station's package sampled: ensembles used per 10-deg
+/// bin of measured heading (the figures' spinning-vs-kiting panel).
+void writeHeadingHistogram(const CruiseResult& R, const std::string& path) {
+  std::vector<StationItem> rows;
+  for (const auto& st : R.stations)
+    if (st.reduction.ensembles_used > 0)
+      for (std::size_t k = 0; k < 36; ++k) rows.push_back({&st, k});
+  using Row = StationItem;
+  const std::vector<Column<Row>> columns = {
+      stationNumberColumn(),
+      integerColumn<Row>("heading_bin_deg", "lower edge of the 10-degree bin of measured heading (degree)",
+                         [](const Row& r) { return 10.0 * r.i; }),
+      integerColumn<Row>("ensembles", "ensembles used with a measured heading in the bin",
+                         [](const Row& r) { return r.st->reduction.heading_histogram[r.i]; })};
+  writeCsvFile(path, columns, rows);
+}
+
 void writeTable1(const CruiseResult& R, const std::string& path) {
   using Row = Table1Row;
   auto cm = [](const char* name, const char* long_name, double (*get)(const Row&)) {
@@ -192,7 +209,7 @@ Json inputsJson(const CruiseResult& R) {
     j["ladcp_files"] = c.ladcp_files.size();
     j["sadcp"] = c.sadcp_file;
   }
-  j["navigation"] = c.navigation;
+  j["navigation"] = enumName(c.navigation);
   j["truth"] = R.has_truth ? "yes" : "no";
   return j;
 }
@@ -240,16 +257,17 @@ Json abErrorsJson(const CruiseResult& R) {
 
 /// A fit's random-walk step per segment, with each candidate's evidence
 /// (-2 log p(data | q) up to a constant) and posterior weight.
-Json stepsJson(const CruiseConfig& c, const JointFitResult& J, const char* key) {
+Json stepsJson(const CruiseConfig& c, const std::vector<JointSegmentStep>& steps,
+               const std::vector<double>& candidates, const char* key) {
   Json out = Json::array();
-  for (const JointSegmentStep& g : J.segment_step) {
+  for (const JointSegmentStep& g : steps) {
     Json e;
-    e["segment"] = c.segments.empty() ? std::string("all") : c.segments[g.segment].name;
+    e["segment"] = c.segmentName(g.segment);
     e["stations"] = g.stations;
     e[key] = jsonNumber(g.q);
     e["candidates"] = Json::array();
-    for (std::size_t i = 0; i < g.weight.size() && i < J.q_curve_deg.size(); ++i)
-      e["candidates"].push_back({{key, jsonNumber(J.q_curve_deg[i])},
+    for (std::size_t i = 0; i < g.weight.size() && i < candidates.size(); ++i)
+      e["candidates"].push_back({{key, jsonNumber(candidates[i])},
                                  {"m2_log_evidence", jsonNumber(g.m2_log_evidence[i])},
                                  {"weight", jsonNumber(g.weight[i])}});
     out.push_back(e);
@@ -261,20 +279,20 @@ Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model
   const JointFitSettings& js = c.joint;
   Json j;
   j["model"] = model;
-  j["loss"] = js.loss;
+  j["loss"] = enumName(js.loss);
   j["loss_scale_cm_s"] = jsonNumber(js.loss_scale_cm_s);
   j["q_deg"] = jsonNumber(J.q_deg);
   j["q_mode"] = js.auto_q ? "auto (evidence per segment, marginalised)" : "fixed";
-  j["step"] = js.per_station ? "per station" : "per sqrt(day)";
+  j["step"] = js.step == WalkStep::kStation ? "per station" : "per sqrt(day)";
   j["zero_prior_deg"] = jsonNumber(js.zero_prior_deg);
-  j["start"] = js.start_from_grid ? "grid" : "zero";
+  j["start"] = enumName(js.start);
   j["noise_scale"] = jsonNumber(J.noise_scale);
   j["effective_parameters"] = jsonNumber(J.effective_parameters);
   j["data_residuals"] = J.data_residuals;
   j["ceres"] = {{"converged", J.converged}, {"termination", J.termination},
                 {"iterations", J.iterations}, {"initial_cost", jsonNumber(J.initial_cost)},
                 {"final_cost", jsonNumber(J.final_cost)}};
-  j["q_by_segment"] = stepsJson(c, J, "q_deg");
+  j["q_by_segment"] = stepsJson(c, J.segment_step, J.q_curve_deg, "q_deg");
   j["covariance_method"] = J.covariance_method;
   j["seconds"] = jsonNumber(J.seconds);
   j["seconds_solve"] = jsonNumber(J.seconds_solve);
@@ -287,12 +305,12 @@ Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model
 Json walkDriftJson(const CruiseResult& R) {
   const CruiseConfig& c = R.config;
   Json j = Json::array();
-  for (const JointDrift& d : R.hard_iron_walk.drift)
-    j.push_back({{"segment", c.segments.empty() ? std::string("all") : c.segments[d.segment].name},
-                 {"bf_nT_per_day", jsonNumber(d.value[0])},
-                 {"br_nT_per_day", jsonNumber(d.value[1])},
-                 {"bf_sd_nT_per_day", jsonNumber(d.sd[0])},
-                 {"br_sd_nT_per_day", jsonNumber(d.sd[1])},
+  for (const HardIronWalkDrift& d : R.hard_iron_walk.drift)
+    j.push_back({{"segment", c.segmentName(d.segment)},
+                 {"bf_nT_per_day", jsonNumber(d.bf_nT_per_day)},
+                 {"br_nT_per_day", jsonNumber(d.br_nT_per_day)},
+                 {"bf_sd_nT_per_day", jsonNumber(d.bf_sd_nT_per_day)},
+                 {"br_sd_nT_per_day", jsonNumber(d.br_sd_nT_per_day)},
                  {"rho", jsonNumber(d.rho)}});
   return j;
 }
@@ -305,16 +323,16 @@ Json hardIronJson(const CruiseResult& R) {
   j["converged"] = R.hard_iron.converged;
   j["termination"] = R.hard_iron.termination;
   j["noise_scale"] = jsonNumber(R.hard_iron.noise_scale);
-  j["walk_nT_per_sqrt_day"] = jsonNumber(R.hard_iron_walk.q_deg);
-  j["walk_mode"] = c.hard_iron.walk_auto ? "auto (evidence per segment, marginalised)" : "fixed";
-  j["walk_by_segment"] = stepsJson(c, R.hard_iron_walk, "walk_nT");
-  j["drift_prior_nT_per_day"] = jsonNumber(c.hard_iron.drift_nT_per_day);
-  j["walk_time_step"] = c.joint.per_station ? "station" : "day";
+  j["walk_nT_per_sqrt_day"] = jsonNumber(R.hard_iron_walk.walk_nT_per_sqrt_day);
+  j["walk_mode"] = c.hard_iron_walk.walk_auto ? "auto (evidence per segment, marginalised)" : "fixed";
+  j["walk_by_segment"] = stepsJson(c, R.hard_iron_walk.segment_step, R.hard_iron_walk.walk_curve_nT, "walk_nT");
+  j["drift_prior_nT_per_day"] = jsonNumber(c.hard_iron_walk.drift_nT_per_day);
+  j["walk_time_step"] = enumName(c.hard_iron_walk.step);
   j["walk_drift"] = walkDriftJson(R);
   j["segments"] = Json::array();
   for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
     const HardIronSegmentFit& h = R.hard_iron.segment[g];
-    j["segments"].push_back({{"segment", c.segments.empty() ? std::string("all") : c.segments[g].name},
+    j["segments"].push_back({{"segment", c.segmentName(static_cast<int>(g))},
                              {"stations", h.stations}, {"bf_nT", jsonNumber(h.bf_nT)},
                              {"br_nT", jsonNumber(h.br_nT)}, {"bf_sd_nT", jsonNumber(h.sbf_nT)},
                              {"br_sd_nT", jsonNumber(h.sbr_nT)}, {"rho", jsonNumber(h.rho)},
@@ -346,6 +364,11 @@ Json summaryJson(const CruiseResult& R) {
     j["hard_iron_coverage95"] = jsonNumber(R.hard_iron_coverage95);
   }
   j["warnings"] = R.warnings;
+  // each station's own warnings (decoder, screening, CTD alignment), for report.html
+  j["station_warnings"] = Json::array();
+  for (const auto& st : R.stations)
+    for (const auto& w : st.warnings)
+      j["station_warnings"].push_back({{"station", st.number}, {"warning", w}});
   j["timings_s"] = Json::object();
   for (const auto& kv : R.timings_s) j["timings_s"][kv.first] = jsonNumber(kv.second);
   return j;
@@ -364,6 +387,7 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
   writeStations(R, folder + "/stations.csv");
   writeTable1(R, folder + "/table1.csv");
   writeSummary(R, folder + "/summary.json");
+  writeHeadingHistogram(R, folder + "/headings.csv");
   bool raw = false, dual = false;
   for (const auto& st : R.stations) {
     raw |= st.raw_loaded;
@@ -483,7 +507,7 @@ std::string formatTable1(const CruiseResult& R) {
         std::snprintf(line, sizeof line, "  %-20s %s\n", name, g.not_identifiable.c_str());
       else
         std::snprintf(line, sizeof line, "  %-20s q = %.3g deg per %s%s\n", name, g.q,
-                      R.config.joint.per_station ? "station" : "sqrt(day)",
+                      R.config.joint.step == WalkStep::kStation ? "station" : "sqrt(day)",
                       R.config.joint.auto_q ? " (by its evidence; sigmas marginalised over q)" : "");
       o << line;
     }
@@ -503,7 +527,7 @@ std::string formatTable1(const CruiseResult& R) {
     o << "\nHard-iron fit (one spurious field per segment, package coordinates):\n";
     for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
       const auto& h = R.hard_iron.segment[g];
-      const char* name = R.config.segments.empty() ? "all" : R.config.segments[g].name.c_str();
+      const char* name = R.config.segmentName(static_cast<int>(g)).c_str();
       if (!std::isfinite(h.bf_nT) || !std::isfinite(h.sbf_nT)) {  // said, not printed as numbers
         std::snprintf(line, sizeof line, "  %-20s n=%-4d %s\n", name, h.stations, h.note.c_str());
       } else {
@@ -515,11 +539,11 @@ std::string formatTable1(const CruiseResult& R) {
     }
     if (!R.hard_iron_walk.drift.empty()) {
       o << "Hard-iron walk, drift of the field per segment:\n";
-      for (const JointDrift& d : R.hard_iron_walk.drift) {
+      for (const HardIronWalkDrift& d : R.hard_iron_walk.drift) {
         std::snprintf(line, sizeof line,
                       "  %-20s forward %8.0f +- %5.0f nT/day, starboard %8.0f +- %5.0f nT/day\n",
-                      R.config.segments.empty() ? "all" : R.config.segments[d.segment].name.c_str(),
-                      d.value[0], d.sd[0], d.value[1], d.sd[1]);
+                      R.config.segmentName(d.segment).c_str(), d.bf_nT_per_day,
+                      d.bf_sd_nT_per_day, d.br_nT_per_day, d.br_sd_nT_per_day);
         o << line;
       }
     }

@@ -216,4 +216,10 @@ std::vector<StationColumn> stationColumns(const CruiseResult& R) {
   return t;
 }
 
+std::vector<ColumnAttributes> stationColumnAttributes() {
+  CruiseResult every;  // the getters are not called: only the list is read
+  every.has_truth = true;
+  return columnAttributes(stationColumns(every));
+}
+
 }  // namespace compasscal

@@ -1,17 +1,24 @@
 // compasscal: the command-line program, a thin shell over the library.
 //
-//   compasscal run CRUISE.yaml [--out DIR] [--truth truth.csv] [--quiet]
+//   compasscal run CRUISE.yaml [--out DIR] [--truth truth.csv] [--quiet] [--jobs N]
+//   compasscal run A.yaml B.yaml ... --out DIR [--jobs N]   (a batch: DIR/<cruise>/, DIR/index.csv)
 //   compasscal simulate SCENARIO.yaml --out DIR [--seed N] [--format netcdf|pd0]
 //   compasscal pd0 FILE.000 --out FILE.nc
+//   compasscal report OUT
+//   compasscal apply CRUISE.yaml --from OUT --out DIR [--model NAME]
 //
-// Exit codes: 0 success, 1 failure while working, 2 bad config or arguments,
-// 3 outputs written but the joint fit did not converge.
+// Exit codes: 0 success, 1 failure while working (a batch: some cruise
+// failed), 2 bad config or arguments, 3 outputs written but the joint fit did
+// not converge (a batch: for some cruise).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 
+#include "compasscal/app/apply_correction.h"
+#include "compasscal/app/cruise_batch.h"
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/io/pd0_netcdf.h"
@@ -19,10 +26,20 @@
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/simulate/simulator.h"
 #include "compasscal/io/yaml_fields.h"
+#include "compasscal/app/station_columns.h"
+#include "compasscal/report/cruise_report.h"
 
 using namespace compasscal;
 
 namespace {
+
+/// figures/, stations.nc and report.html of an output folder.
+void printReport(const std::string& folder) {
+  const CruiseReportFiles files = writeCruiseReport(folder, stationColumnAttributes());
+  std::cout << "report: " << folder << "/" << files.html << ", " << folder << "/"
+            << files.stations_netcdf << ", " << files.figures.size() << " figures in " << folder
+            << "/figures/ (PNG + SVG)\n";
+}
 
 /// The run's progress on stderr: rewritten in place on a terminal, every 25%
 /// of a stage as separate lines otherwise.
@@ -51,11 +68,12 @@ class ProgressPrinter {
 };
 
 int cmdRun(const std::string& config_path, const std::string& out, const std::string& truth,
-           bool quiet) {
+           bool quiet, int jobs) {
   CruiseConfig config = readCruiseConfig(config_path);
   if (!out.empty()) config.output_folder = out;
   RunOptions opt;
   opt.truth_file = truth;
+  opt.threads = jobs;
   if (!quiet) opt.progress = ProgressPrinter();
   CruiseResult R = runCruise(config, opt);
   writeRunOutputs(R, config.output_folder);
@@ -70,6 +88,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
             << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";
+  printReport(config.output_folder);
   // exit 3 only when the recommended model failed to converge (the joint
   // sinusoid is the recommended one); other fits' failures are warnings
   if (config.joint_enabled && !R.joint.converged) {
@@ -80,8 +99,72 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   return 0;
 }
 
+int cmdApply(const std::string& config_path, const std::string& from, const std::string& out,
+             const std::string& model) {
+  const CruiseConfig config = readCruiseConfig(config_path);
+  ApplyOptions opt;
+  opt.from_folder = from;
+  opt.out_folder = out;
+  if (!model.empty()) {
+    if (!parseCorrectionModel(model, &opt.model))
+      throw ConfigError("apply: unknown --model '" + model +
+                        "' (heading_independent, heading_dependent_grid, heading_dependent_joint, "
+                        "hard_iron)");
+    opt.model_given = true;
+  }
+  const ApplyReport r = applyCorrection(config, opt);
+  std::cout << "applied " << r.model << (model.empty() ? " (the run's recommended model)" : "")
+            << " to " << r.files.size() << " PD0 files:\n";
+  for (const AppliedFile& f : r.files) {
+    std::printf("  station %3d %-4s %s -> %s: %zu of %zu ensembles, mean |C| %.2f deg", f.station,
+                f.head.c_str(), f.input.c_str(), f.output.c_str(), f.patched, f.ensembles,
+                f.mean_abs_correction_deg);
+    if (f.velocity_pairs_turned) std::printf(", %zu earth velocities turned", f.velocity_pairs_turned);
+    if (f.bottom_track_turned) std::printf(", %zu bottom-track turned", f.bottom_track_turned);
+    std::printf("\n");
+  }
+  for (const auto& w : r.warnings) std::cout << "  warning: " << w << "\n";
+  std::cout << "run them: compasscal run " << r.cruise_yaml << "\n"
+            << "LDEO_IX / LADCPproc terms: " << r.corrections_csv << "\n";
+  return 0;
+}
+
+int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bool quiet,
+             int jobs) {
+  BatchOptions opt;
+  opt.output_root = out;
+  opt.jobs = jobs;
+  opt.on_done = [quiet](const BatchCruise& b, int done, int total) {
+    if (quiet && b.ok) return;
+    std::fprintf(stderr, "[%d/%d] %s: %s", done, total, b.config.c_str(),
+                 b.ok ? (b.joint_converged ? "ok" : "ok, joint fit not converged") : "FAILED");
+    if (b.ok)
+      std::fprintf(stderr, " (%d stations, %d skipped, %.1f s)\n", b.stations, b.skipped, b.seconds);
+    else
+      std::fprintf(stderr, ": %s\n", b.error.c_str());
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<BatchCruise> cruises = runBatch(configs, opt);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  writeBatchIndex(cruises, out);
+  // the reports one after the other (PLplot keeps global state)
+  for (const BatchCruise& b : cruises)
+    if (b.ok) printReport(b.output_folder);
+  int failed = 0, unconverged = 0;
+  for (const BatchCruise& b : cruises) {
+    failed += !b.ok;
+    unconverged += b.ok && !b.joint_converged;
+  }
+  std::cout << "batch: " << cruises.size() << " cruises in " << seconds << " s, "
+            << cruises.size() - failed << " written (" << unconverged
+            << " with a joint fit that did not converge), " << failed
+            << " failed; index: " << out << "/index.csv, " << out << "/index.json\n";
+  return failed ? 1 : unconverged ? 3 : 0;
+}
+
 int cmdSimulate(const std::string& scenario_path, const std::string& out, long seed,
-                const std::string& format) {
+                const std::string& format, const std::string& coordinates) {
   Scenario s = readScenario(scenario_path);
   if (seed >= 0) s.seed = static_cast<std::uint64_t>(seed);
   const int N = s.totalStations();
@@ -89,7 +172,8 @@ int cmdSimulate(const std::string& scenario_path, const std::string& out, long s
     if (d == n || d % 10 == 0) std::fprintf(stderr, "simulate: %d/%d stations\n", d, n);
   });
   if (format == "pd0") {
-    writeSimulatedCruiseRaw(sim, s, out);
+    writeSimulatedCruiseRaw(sim, s, out,
+                            coordinates == "earth" ? Pd0Coordinates::Earth : Pd0Coordinates::Beam);
     std::cout << "simulated " << N << " stations of '" << s.name << "' (seed " << s.seed
               << ") into " << out << "/ (cruise.yaml, raw/*.000, raw/*.cnv, raw/README.txt, sadcp.nc, truth.csv)\n";
     return 0;
@@ -130,13 +214,21 @@ int cmdPd0(const std::string& file, const std::string& out) {
 int main(int argc, char** argv) {
   CLI::App app{"compasscal: post-cruise LADCP compass calibration against shipboard ADCP"};
   app.require_subcommand(1);
-  std::string config, out, truth, scenario, format = "netcdf";
+  std::string out, truth, scenario, format = "netcdf";
+  std::vector<std::string> configs;
   bool quiet = false;
   long seed = -1;
-  auto* run = app.add_subcommand("run", "reduce, fit and report a cruise");
-  run->add_option("config", config, "cruise YAML config")->required();
-  run->add_option("--out", out, "output folder (overrides output.folder)");
-  run->add_option("--truth", truth, "truth.csv of a simulated cruise");
+  int jobs = 0;
+  auto* run = app.add_subcommand("run", "reduce, fit and report a cruise (or several: a batch)");
+  run->add_option("config", configs, "cruise YAML config(s)")->required();
+  run->add_option("--out", out,
+                  "output folder (overrides output.folder); with several configs the batch "
+                  "folder: one subfolder per cruise, index.csv and index.json");
+  run->add_option("--truth", truth, "truth.csv of a simulated cruise (one config only)");
+  run->add_option("--jobs", jobs,
+                  "threads over stations (one config) or cruises at once (several); "
+                  "0 = the machine's cores")
+      ->check(CLI::NonNegativeNumber);
   run->add_flag("--quiet", quiet, "no progress line");
   auto* sim = app.add_subcommand("simulate", "simulate a cruise into files");
   sim->add_option("scenario", scenario, "scenario YAML")->required();
@@ -144,10 +236,25 @@ int main(int argc, char** argv) {
   sim->add_option("--seed", seed, "random seed (overrides the scenario's)");
   sim->add_option("--format", format, "netcdf (our layout + cruise.yaml) or pd0 (raw PD0 + CNV files)")
       ->check(CLI::IsMember({"netcdf", "pd0"}));
+  std::string coordinates = "beam";
+  sim->add_option("--coordinates", coordinates, "pd0: beam (default) or earth coordinates")
+      ->check(CLI::IsMember({"beam", "earth"}));
   std::string pd0_file;
   auto* pd0 = app.add_subcommand("pd0", "decode an RDI PD0 file into netCDF (dolfyn names)");
   pd0->add_option("file", pd0_file, "PD0 file")->required();
   pd0->add_option("--out", out, "netCDF file to write")->required();
+  std::string report_folder;
+  auto* report = app.add_subcommand("report", "figures, stations.nc and report.html of an output folder");
+  report->add_option("folder", report_folder, "output folder of a run")->required();
+  std::string from, model;
+  auto* apply = app.add_subcommand("apply", "write PD0 copies with the fitted correction applied");
+  std::string apply_config;
+  apply->add_option("config", apply_config, "cruise YAML config (raw PD0 inputs)")->required();
+  apply->add_option("--from", from, "output folder of the run whose correction is applied")->required();
+  apply->add_option("--out", out, "folder for the corrected files (not an input folder)")->required();
+  apply->add_option("--model", model,
+                    "heading_independent | heading_dependent_grid | heading_dependent_joint | "
+                    "hard_iron (default: the run's recommended model)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -155,9 +262,21 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
   try {
-    if (*run) return cmdRun(config, out, truth, quiet);
-    if (*sim) return cmdSimulate(scenario, out, seed, format);
+    if (*run && configs.size() > 1) {
+      if (out.empty() || !truth.empty()) {
+        std::cerr << "compasscal: several configs (a batch) need --out DIR and take no --truth\n";
+        return 2;
+      }
+      return cmdBatch(configs, out, quiet, jobs);
+    }
+    if (*run) return cmdRun(configs.front(), out, truth, quiet, jobs);
+    if (*sim) return cmdSimulate(scenario, out, seed, format, coordinates);
     if (*pd0) return cmdPd0(pd0_file, out);
+    if (*apply) return cmdApply(apply_config, from, out, model);
+    if (*report) {
+      printReport(report_folder);
+      return 0;
+    }
   } catch (const ConfigError& e) {
     std::cerr << "compasscal: config error: " << e.what() << "\n";
     return 2;
