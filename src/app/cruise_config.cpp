@@ -25,7 +25,9 @@ const std::vector<EnumName<SadcpFormat>>& enumNames(SadcpFormat) {
 
 const std::vector<EnumName<NavigationSource>>& enumNames(NavigationSource) {
   static const std::vector<EnumName<NavigationSource>> t = {
-      {NavigationSource::kSadcp, "sadcp"}, {NavigationSource::kCtd, "ctd"}, {NavigationSource::kCsv, "csv"}};
+      {NavigationSource::kSadcp, "sadcp"},
+      {NavigationSource::kCtd, "ctd"},
+      {NavigationSource::kCsv, "csv"}};
   return t;
 }
 
@@ -58,7 +60,8 @@ E option(const YamlMap& m, const std::string& key, E fallback) {
   if (!m.has(key)) return fallback;
   const std::string name = m.text(key, "");
   E value = fallback;
-  if (!parseEnum(name, &value)) m.fail(key, "expected " + enumChoices<E>() + ", got '" + name + "'");
+  if (!parseEnum(name, &value))
+    m.fail(key, "expected " + enumChoices<E>() + ", got '" + name + "'");
   return value;
 }
 
@@ -81,6 +84,319 @@ std::vector<std::string> expandGlob(const std::string& pattern) {
   return out;
 }
 
+/// inputs.ladcp with format pd0: the head and the files of each station.
+void parseRawStations(const YamlMap& l, const std::string& file, const std::string& folder,
+                      CruiseConfig* out) {
+  CruiseConfig& c = *out;
+  c.raw.head = option(l, "head", LadcpHead::kDown);
+  auto checkFile = [&](const std::string& key, const std::string& p) {
+    if (!p.empty() && !fileExists(p)) l.fail(key, "file not found: " + p);
+  };
+  if (l.has("stations") && !l.node("stations").IsSequence()) {
+    l.fail("stations", "expected a list of {station, down, up, ctd}");
+  }
+  if (l.has("pattern")) {
+    // pattern: {down: "raw/STA_{station:03d}_01m.000", up: ..., ctd: ...}
+    YamlMap pm = l.map("pattern");
+    const std::string pd = pm.text("down", ""), pu = pm.text("up", ""),
+                      pc = pm.requiredText("ctd");
+    const auto range = pm.numbers("stations", 2, {});
+    if (range.empty() || range[1] < range[0])
+      pm.fail("stations", "expected [first, last] station numbers");
+    pm.finish();
+    auto fill = [](const std::string& pat, int n) {
+      std::string out = pat;
+      for (const char* tok : {"{station:03d}", "{station:02d}", "{station}"}) {
+        const auto p = out.find(tok);
+        if (p == std::string::npos) continue;
+        char buf[16];
+        const std::string t = tok;
+        std::snprintf(buf, sizeof buf, t == "{station:03d}" ? "%03d"
+                                       : t == "{station:02d}" ? "%02d" : "%d", n);
+        out.replace(p, t.size(), buf);
+      }
+      return out;
+    };
+    for (int n = static_cast<int>(range[0]); n <= static_cast<int>(range[1]); ++n) {
+      RawStationSpec r;
+      r.station = n;
+      if (!pd.empty()) r.down = resolvePath(folder, fill(pd, n));
+      if (!pu.empty()) r.up = resolvePath(folder, fill(pu, n));
+      r.ctd = resolvePath(folder, fill(pc, n));
+      c.raw_stations.push_back(r);  // missing files: that station is skipped
+    }
+  } else {
+    int k = 0;
+    for (const YAML::Node* sn : l.list("stations")) {
+      YamlMap sm(*sn, file, "inputs.ladcp.stations[" + std::to_string(k++) + "]");
+      RawStationSpec r;
+      r.station = sm.integer("station", 0);
+      if (r.station <= 0) sm.fail("station", "required station number > 0");
+      if (sm.has("down")) r.down = resolvePath(folder, sm.text("down", ""));
+      if (sm.has("up")) r.up = resolvePath(folder, sm.text("up", ""));
+      r.ctd = resolvePath(folder, sm.requiredText("ctd"));
+      if (r.down.empty() && r.up.empty()) sm.fail("down", "give the down and/or up PD0 file");
+      if ((c.raw.head != LadcpHead::kUp && r.down.empty()) ||
+          (c.raw.head != LadcpHead::kDown && r.up.empty()))
+        sm.fail(c.raw.head == LadcpHead::kUp ? "up" : "down",
+                std::string("inputs.ladcp.head is ") + enumName(c.raw.head) +
+                    " but this station lacks a file for it");
+      sm.finish();
+      checkFile("stations", r.down);
+      checkFile("stations", r.up);
+      checkFile("stations", r.ctd);
+      c.raw_stations.push_back(r);
+    }
+  }
+  if (c.raw_stations.empty()) l.fail("stations", "no stations listed (stations or pattern)");
+  c.ladcp_pattern = l.has("pattern") ? "pattern" : "stations";
+}
+
+/// The config's `inputs` section.
+void parseInputs(const YamlMap& top, const std::string& file, const std::string& folder,
+                 CruiseConfig* out) {
+  CruiseConfig& c = *out;
+  YamlMap in = top.map("inputs");
+  if (in.has("simulate")) {
+    c.simulate = true;
+    if (in.isScalar("simulate")) {
+      const std::string sp = resolvePath(folder, in.text("simulate", ""));
+      if (!fileExists(sp)) in.fail("simulate", "scenario file not found: " + sp);
+      c.scenario = readScenario(sp);
+    } else {
+      c.scenario = scenarioFromYaml(in.node("simulate"), file, folder);
+    }
+    if (in.has("ladcp") || in.has("sadcp"))
+      in.fail("simulate", "give either simulate or ladcp/sadcp files, not both");
+  } else {
+    YamlMap l = in.map("ladcp");
+    c.ladcp_format = option(l, "format", c.ladcp_format);
+    if (c.ladcp_format == LadcpFormat::kNetcdf) {
+      c.ladcp_pattern = l.requiredText("files");
+      c.ladcp_files = expandGlob(resolvePath(folder, c.ladcp_pattern));
+      if (c.ladcp_files.empty())
+        l.fail("files", "no file matches '" + resolvePath(folder, c.ladcp_pattern) + "'");
+    } else {
+      parseRawStations(l, file, folder, &c);
+    }
+    l.finish();
+    YamlMap ct = in.map("ctd");
+    if (ct.isScalar("lag_s") && ct.text("lag_s", "") == "auto") {
+      c.raw.lag_auto = true;
+    } else if (ct.has("lag_s")) {
+      c.raw.lag_auto = false;
+      c.raw.lag_s = ct.number("lag_s", 0);
+    }
+    c.raw.max_lag_s = ct.number("max_lag_s", c.raw.max_lag_s);
+    if (!(c.raw.max_lag_s > 0)) ct.fail("max_lag_s", "must be > 0");
+    const std::string tr = ct.text("time_reference", "auto");
+    if (tr == "auto") c.raw.ctd_time = CnvTimeReference::kAuto;
+    else if (tr == "start_time") c.raw.ctd_time = CnvTimeReference::kStartTime;
+    else if (tr == "system_utc") c.raw.ctd_time = CnvTimeReference::kSystemUtc;
+    else if (tr == "nmea_utc") c.raw.ctd_time = CnvTimeReference::kNmeaUtc;
+    else ct.fail("time_reference", "expected auto, start_time, system_utc or nmea_utc");
+    ct.finish();
+    YamlMap s = in.map("sadcp");
+    c.sadcp_format = option(s, "format", c.sadcp_format);
+    c.sadcp_file = resolvePath(folder, s.requiredText("file"));
+    if (!fileExists(c.sadcp_file)) s.fail("file", "file not found: " + c.sadcp_file);
+    c.sadcp_year = s.integer("year", 0);
+    if (c.sadcp_year != 0 && (c.sadcp_year < 1900 || c.sadcp_year > 2200))
+      s.fail("year", "expected a year 1900..2200");
+    s.finish();
+  }
+  c.navigation = option(in, "navigation", c.navigation);
+  if (c.navigation == NavigationSource::kCsv) {
+    c.navigation_file = resolvePath(folder, in.requiredText("navigation_file"));
+    if (!fileExists(c.navigation_file))
+      in.fail("navigation_file", "file not found: " + c.navigation_file);
+  } else if (c.navigation == NavigationSource::kCtd && c.ladcp_format != LadcpFormat::kPd0) {
+    in.fail("navigation",
+            "navigation ctd needs raw inputs (inputs.ladcp.format pd0 with CTD files)");
+  }
+  if (in.has("truth")) {
+    c.truth_file = resolvePath(folder, in.text("truth", ""));
+    if (!fileExists(c.truth_file)) in.fail("truth", "file not found: " + c.truth_file);
+  }
+  in.finish();
+}
+
+/// The config's `magnetic` section.
+void parseMagnetic(const YamlMap& top, const std::string& folder, CruiseConfig* out) {
+  CruiseConfig& c = *out;
+  YamlMap m = top.map("magnetic");
+  if (m.has("declination_deg")) {
+    c.declination_from_model = false;
+    c.declination_deg = m.number("declination_deg", 0);
+    if (c.declination_deg < -180 || c.declination_deg > 180)
+      m.fail("declination_deg", "must be in [-180, 180]");
+  }
+  c.magnetic_model = m.text("model", c.magnetic_model);
+  if (m.has("model_path")) {
+    c.magnetic_path = resolvePath(folder, m.text("model_path", ""));
+    if (!folderExists(c.magnetic_path))
+      m.fail("model_path", "folder not found: " + c.magnetic_path);
+  }
+  m.finish();
+}
+
+/// The config's `virtual_casts` section.
+void parseVirtualCasts(const YamlMap& top, CruiseConfig* out) {
+  CruiseConfig& c = *out;
+  YamlMap v = top.map("virtual_casts");
+  ReductionSettings& r = c.reduction;
+  r.down_window_s = 60.0 * v.number("down_minutes", r.down_window_s / 60.0);
+  if (!(r.down_window_s > 0)) v.fail("down_minutes", "must be > 0");
+  r.up_window_s = 60.0 * v.number("up_minutes", r.up_window_s / 60.0);
+  if (!(r.up_window_s > 0)) v.fail("up_minutes", "must be > 0");
+  const auto layer = v.numbers("sadcp_layer_m", 2, {r.layer_top_m, r.layer_bottom_m});
+  if (!(layer[0] >= 0 && layer[1] > layer[0]))
+    v.fail("sadcp_layer_m", "expected [top, bottom] with 0 <= top < bottom");
+  r.layer_top_m = layer[0];
+  r.layer_bottom_m = layer[1];
+  r.sadcp_sigma_floor = v.number("sadcp_sigma_floor_m_s", r.sadcp_sigma_floor);
+  if (!(r.sadcp_sigma_floor > 0)) v.fail("sadcp_sigma_floor_m_s", "must be > 0");
+  r.sadcp_time_slack_s = v.number("sadcp_time_slack_s", r.sadcp_time_slack_s);
+  if (!(r.sadcp_time_slack_s >= 0)) v.fail("sadcp_time_slack_s", "must be >= 0");
+  r.sadcp_max_distance_km = v.number("sadcp_max_distance_km", r.sadcp_max_distance_km);
+  if (!(r.sadcp_max_distance_km > 0)) v.fail("sadcp_max_distance_km", "must be > 0");
+  c.fit_casts.clear();
+  for (const auto& name : v.texts("fit", {"down", "up", "mean"})) {
+    try {
+      c.fit_casts.push_back(windowFromName(name));
+    } catch (const std::exception& e) {
+      v.fail("fit", e.what());
+    }
+  }
+  if (c.fit_casts.empty()) v.fail("fit", "at least one virtual cast is needed");
+  v.finish();
+}
+
+/// The config's `reduction` section.
+void parseReduction(const YamlMap& top, CruiseConfig* out) {
+  CruiseConfig& c = *out;
+  YamlMap r = top.map("reduction");
+  ReductionSettings& s = c.reduction;
+  s.depth_cell_m = r.number("depth_cell_m", s.depth_cell_m);
+  if (!(s.depth_cell_m > 0)) r.fail("depth_cell_m", "must be > 0");
+  const auto ref = r.numbers("reference_bins", 2,
+                             {double(s.reference_bin_first), double(s.reference_bin_last)});
+  if (!(ref[0] >= 1 && ref[1] >= ref[0]))
+    r.fail("reference_bins", "expected [first, last] 1-based bins with 1 <= first <= last");
+  s.reference_bin_first = static_cast<int>(ref[0]);
+  s.reference_bin_last = static_cast<int>(ref[1]);
+  s.nav_max_gap_s = r.number("navigation_max_gap_s", s.nav_max_gap_s);
+  if (!(s.nav_max_gap_s > 0)) r.fail("navigation_max_gap_s", "must be > 0");
+  s.min_ensembles = r.integer("min_ensembles", s.min_ensembles);
+  if (s.min_ensembles < 2) r.fail("min_ensembles", "must be >= 2");
+  r.finish();
+}
+
+/// The config's `segments` section.
+void parseSegments(const YamlMap& top, const std::string& file, CruiseConfig* out) {
+  CruiseConfig& c = *out;
+  int k = 0;
+  for (const YAML::Node* sn : top.list("segments")) {
+    YamlMap s(*sn, file, "segments[" + std::to_string(k++) + "]");
+    SegmentSpec seg;
+    seg.name = s.requiredText("name");
+    const auto st = s.numbers("stations", 2, {});
+    if (st.empty()) s.fail("stations", "required [first, last] station numbers");
+    seg.first_station = static_cast<int>(st[0]);
+    seg.last_station = static_cast<int>(st[1]);
+    if (seg.last_station < seg.first_station)
+      s.fail("stations", "empty segment: last station " + std::to_string(seg.last_station) +
+                             " is before first " + std::to_string(seg.first_station));
+    s.finish();
+    for (const auto& o : c.segments)
+      if (seg.first_station <= o.last_station && o.first_station <= seg.last_station)
+        s.fail("stations", "segment '" + seg.name + "' overlaps segment '" + o.name + "'");
+      else if (o.name == seg.name)
+        s.fail("name", "segment name '" + seg.name + "' is used twice");
+    c.segments.push_back(seg);
+  }
+}
+
+/// The config's `model` section.
+void parseModel(const YamlMap& top, CruiseConfig* out) {
+  CruiseConfig& c = *out;
+  YamlMap m = top.map("model");
+  YamlMap g = m.map("grid");
+  c.grid.step_deg = g.number("step_deg", c.grid.step_deg);
+  if (!(c.grid.step_deg > 0)) g.fail("step_deg", "must be > 0");
+  c.grid.range_deg = g.number("range_deg", c.grid.range_deg);
+  if (!(c.grid.range_deg > 0 && c.grid.range_deg <= 170))
+    g.fail("range_deg", "must be in (0, 170]");
+  if (c.grid.range_deg / c.grid.step_deg > 200)
+    g.fail("step_deg", "more than 401 x 401 grid points: use a larger step");
+  c.grid.running_mean = g.integer("running_mean", c.grid.running_mean);
+  if (c.grid.running_mean < 1) g.fail("running_mean", "must be a whole number >= 1");
+  g.finish();
+  YamlMap k = m.map("constant");
+  c.constant.scan_step_deg = k.number("scan_step_deg", c.constant.scan_step_deg);
+  if (!(c.constant.scan_step_deg > 0 && c.constant.scan_step_deg <= 45))
+    k.fail("scan_step_deg", "must be in (0, 45]");
+  k.finish();
+  YamlMap j = m.map("joint");
+  JointFitSettings& js = c.joint;
+  c.joint_enabled = j.boolean("enabled", true);
+  js.loss = option(j, "loss", js.loss);
+  js.loss_scale_cm_s = j.number("loss_scale_cm_s", js.loss_scale_cm_s);
+  if (!(js.loss_scale_cm_s > 0)) j.fail("loss_scale_cm_s", "must be > 0");
+  if (j.isScalar("q_deg") && j.text("q_deg", "") == "auto") {
+    js.auto_q = true;
+  } else {
+    js.q_deg = j.number("q_deg", js.q_deg);
+    if (!(js.q_deg > 0)) j.fail("q_deg", "must be > 0 or auto");
+  }
+  js.step = option(j, "step", js.step);
+  js.zero_prior_deg = j.number("zero_prior_deg", js.zero_prior_deg);
+  if (!(js.zero_prior_deg > 0)) j.fail("zero_prior_deg", "must be > 0");
+  js.start = option(j, "start", js.start);
+  js.max_iterations = j.integer("max_iterations", js.max_iterations);
+  if (js.max_iterations < 1) j.fail("max_iterations", "must be >= 1");
+  js.function_tolerance = j.number("function_tolerance", js.function_tolerance);
+  if (!(js.function_tolerance > 0 && js.function_tolerance < 1))
+    j.fail("function_tolerance", "must be in (0, 1)");
+  js.scale_by_noise = j.boolean("scale_by_noise", js.scale_by_noise);
+  js.heading_oscillation = j.boolean("heading_oscillation", js.heading_oscillation);
+  js.covariance = option(j, "covariance", js.covariance);
+  j.finish();
+  YamlMap h = m.map("hard_iron");
+  c.hard_iron_enabled = h.boolean("enabled", true);
+  HardIronWalkSettings& hw = c.hard_iron_walk;
+  c.hard_iron.loss = hw.loss = option(h, "loss", c.hard_iron.loss);
+  c.hard_iron.loss_scale_cm_s = h.number("loss_scale_cm_s", c.hard_iron.loss_scale_cm_s);
+  if (!(c.hard_iron.loss_scale_cm_s > 0)) h.fail("loss_scale_cm_s", "must be > 0");
+  hw.loss_scale_cm_s = c.hard_iron.loss_scale_cm_s;
+  if (h.isScalar("walk_nT_per_sqrt_day") && h.text("walk_nT_per_sqrt_day", "") == "auto") {
+    hw.walk_auto = true;
+  } else {
+    hw.walk_nT_per_sqrt_day = h.number("walk_nT_per_sqrt_day", hw.walk_nT_per_sqrt_day);
+    if (!(hw.walk_nT_per_sqrt_day >= 0))
+      h.fail("walk_nT_per_sqrt_day", "must be >= 0 (0: one field per segment) or auto");
+  }
+  hw.drift_nT_per_day = h.number("drift_nT_per_day", hw.drift_nT_per_day);
+  if (!(hw.drift_nT_per_day >= 0))
+    h.fail("drift_nT_per_day", "must be >= 0 (0: a walk without drift)");
+  // the walk's step and solver follow the joint fit's
+  hw.step = js.step;
+  hw.max_iterations = js.max_iterations;
+  hw.function_tolerance = js.function_tolerance;
+  hw.scale_by_noise = js.scale_by_noise;
+  hw.covariance = js.covariance;
+  h.finish();
+  m.finish();
+}
+
+/// The config's `output` section.
+void parseOutput(const YamlMap& top, const std::string& folder, CruiseConfig* out) {
+  CruiseConfig& c = *out;
+  YamlMap o = top.map("output");
+  c.output_folder = resolvePath(folder, o.text("folder", "out/" + c.cruise));
+  o.finish();
+}
+
 CruiseConfig parse(const YAML::Node& root, const std::string& file,
                    const std::string& folder) {
   CruiseConfig c;
@@ -88,289 +404,13 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
   c.folder = folder;
   YamlMap top(root, file, "");
   c.cruise = top.text("cruise", c.cruise);
-  {
-    YamlMap in = top.map("inputs");
-    if (in.has("simulate")) {
-      c.simulate = true;
-      if (in.isScalar("simulate")) {
-        const std::string sp = resolvePath(folder, in.text("simulate", ""));
-        if (!fileExists(sp)) in.fail("simulate", "scenario file not found: " + sp);
-        c.scenario = readScenario(sp);
-      } else {
-        c.scenario = scenarioFromYaml(in.node("simulate"), file, folder);
-      }
-      if (in.has("ladcp") || in.has("sadcp"))
-        in.fail("simulate", "give either simulate or ladcp/sadcp files, not both");
-    } else {
-      YamlMap l = in.map("ladcp");
-      c.ladcp_format = option(l, "format", c.ladcp_format);
-      if (c.ladcp_format == LadcpFormat::kNetcdf) {
-        c.ladcp_pattern = l.requiredText("files");
-        c.ladcp_files = expandGlob(resolvePath(folder, c.ladcp_pattern));
-        if (c.ladcp_files.empty())
-          l.fail("files", "no file matches '" + resolvePath(folder, c.ladcp_pattern) + "'");
-      } else {
-        c.raw.head = option(l, "head", LadcpHead::kDown);
-        auto checkFile = [&](const std::string& key, const std::string& p) {
-          if (!p.empty() && !fileExists(p)) l.fail(key, "file not found: " + p);
-        };
-        if (l.has("stations") && !l.node("stations").IsSequence()) {
-          l.fail("stations", "expected a list of {station, down, up, ctd}");
-        }
-        if (l.has("pattern")) {
-          // pattern: {down: "raw/STA_{station:03d}_01m.000", up: ..., ctd: ...}
-          YamlMap pm = l.map("pattern");
-          const std::string pd = pm.text("down", ""), pu = pm.text("up", ""),
-                            pc = pm.requiredText("ctd");
-          const auto range = pm.numbers("stations", 2, {});
-          if (range.empty() || range[1] < range[0])
-            pm.fail("stations", "expected [first, last] station numbers");
-          pm.finish();
-          auto fill = [](const std::string& pat, int n) {
-            std::string out = pat;
-            for (const char* tok : {"{station:03d}", "{station:02d}", "{station}"}) {
-              const auto p = out.find(tok);
-              if (p == std::string::npos) continue;
-              char buf[16];
-              const std::string t = tok;
-              std::snprintf(buf, sizeof buf, t == "{station:03d}" ? "%03d"
-                                             : t == "{station:02d}" ? "%02d" : "%d", n);
-              out.replace(p, t.size(), buf);
-            }
-            return out;
-          };
-          for (int n = static_cast<int>(range[0]); n <= static_cast<int>(range[1]); ++n) {
-            RawStationSpec r;
-            r.station = n;
-            if (!pd.empty()) r.down = resolvePath(folder, fill(pd, n));
-            if (!pu.empty()) r.up = resolvePath(folder, fill(pu, n));
-            r.ctd = resolvePath(folder, fill(pc, n));
-            c.raw_stations.push_back(r);  // missing files: that station is skipped
-          }
-        } else {
-          int k = 0;
-          for (const YAML::Node* sn : l.list("stations")) {
-            YamlMap sm(*sn, file, "inputs.ladcp.stations[" + std::to_string(k++) + "]");
-            RawStationSpec r;
-            r.station = sm.integer("station", 0);
-            if (r.station <= 0) sm.fail("station", "required station number > 0");
-            if (sm.has("down")) r.down = resolvePath(folder, sm.text("down", ""));
-            if (sm.has("up")) r.up = resolvePath(folder, sm.text("up", ""));
-            r.ctd = resolvePath(folder, sm.requiredText("ctd"));
-            if (r.down.empty() && r.up.empty()) sm.fail("down", "give the down and/or up PD0 file");
-            if ((c.raw.head != LadcpHead::kUp && r.down.empty()) ||
-                (c.raw.head != LadcpHead::kDown && r.up.empty()))
-              sm.fail(c.raw.head == LadcpHead::kUp ? "up" : "down",
-                      std::string("inputs.ladcp.head is ") + enumName(c.raw.head) +
-                          " but this station lacks a file for it");
-            sm.finish();
-            checkFile("stations", r.down);
-            checkFile("stations", r.up);
-            checkFile("stations", r.ctd);
-            c.raw_stations.push_back(r);
-          }
-        }
-        if (c.raw_stations.empty()) l.fail("stations", "no stations listed (stations or pattern)");
-        c.ladcp_pattern = l.has("pattern") ? "pattern" : "stations";
-      }
-      l.finish();
-      YamlMap ct = in.map("ctd");
-      if (ct.isScalar("lag_s") && ct.text("lag_s", "") == "auto") {
-        c.raw.lag_auto = true;
-      } else if (ct.has("lag_s")) {
-        c.raw.lag_auto = false;
-        c.raw.lag_s = ct.number("lag_s", 0);
-      }
-      c.raw.max_lag_s = ct.number("max_lag_s", c.raw.max_lag_s);
-      if (!(c.raw.max_lag_s > 0)) ct.fail("max_lag_s", "must be > 0");
-      const std::string tr = ct.text("time_reference", "auto");
-      if (tr == "auto") c.raw.ctd_time = CnvTimeReference::kAuto;
-      else if (tr == "start_time") c.raw.ctd_time = CnvTimeReference::kStartTime;
-      else if (tr == "system_utc") c.raw.ctd_time = CnvTimeReference::kSystemUtc;
-      else if (tr == "nmea_utc") c.raw.ctd_time = CnvTimeReference::kNmeaUtc;
-      else ct.fail("time_reference", "expected auto, start_time, system_utc or nmea_utc");
-      ct.finish();
-      YamlMap s = in.map("sadcp");
-      c.sadcp_format = option(s, "format", c.sadcp_format);
-      c.sadcp_file = resolvePath(folder, s.requiredText("file"));
-      if (!fileExists(c.sadcp_file)) s.fail("file", "file not found: " + c.sadcp_file);
-      c.sadcp_year = s.integer("year", 0);
-      if (c.sadcp_year != 0 && (c.sadcp_year < 1900 || c.sadcp_year > 2200))
-        s.fail("year", "expected a year 1900..2200");
-      s.finish();
-    }
-    c.navigation = option(in, "navigation", c.navigation);
-    if (c.navigation == NavigationSource::kCsv) {
-      c.navigation_file = resolvePath(folder, in.requiredText("navigation_file"));
-      if (!fileExists(c.navigation_file))
-        in.fail("navigation_file", "file not found: " + c.navigation_file);
-    } else if (c.navigation == NavigationSource::kCtd && c.ladcp_format != LadcpFormat::kPd0) {
-      in.fail("navigation", "navigation ctd needs raw inputs (inputs.ladcp.format pd0 with CTD files)");
-    }
-    if (in.has("truth")) {
-      c.truth_file = resolvePath(folder, in.text("truth", ""));
-      if (!fileExists(c.truth_file)) in.fail("truth", "file not found: " + c.truth_file);
-    }
-    in.finish();
-  }
-  {
-    YamlMap m = top.map("magnetic");
-    if (m.has("declination_deg")) {
-      c.declination_from_model = false;
-      c.declination_deg = m.number("declination_deg", 0);
-      if (c.declination_deg < -180 || c.declination_deg > 180)
-        m.fail("declination_deg", "must be in [-180, 180]");
-    }
-    c.magnetic_model = m.text("model", c.magnetic_model);
-    if (m.has("model_path")) {
-      c.magnetic_path = resolvePath(folder, m.text("model_path", ""));
-      if (!folderExists(c.magnetic_path))
-        m.fail("model_path", "folder not found: " + c.magnetic_path);
-    }
-    m.finish();
-  }
-  {
-    YamlMap v = top.map("virtual_casts");
-    ReductionSettings& r = c.reduction;
-    r.down_window_s = 60.0 * v.number("down_minutes", r.down_window_s / 60.0);
-    if (!(r.down_window_s > 0)) v.fail("down_minutes", "must be > 0");
-    r.up_window_s = 60.0 * v.number("up_minutes", r.up_window_s / 60.0);
-    if (!(r.up_window_s > 0)) v.fail("up_minutes", "must be > 0");
-    const auto layer = v.numbers("sadcp_layer_m", 2, {r.layer_top_m, r.layer_bottom_m});
-    if (!(layer[0] >= 0 && layer[1] > layer[0]))
-      v.fail("sadcp_layer_m", "expected [top, bottom] with 0 <= top < bottom");
-    r.layer_top_m = layer[0];
-    r.layer_bottom_m = layer[1];
-    r.sadcp_sigma_floor = v.number("sadcp_sigma_floor_m_s", r.sadcp_sigma_floor);
-    if (!(r.sadcp_sigma_floor > 0)) v.fail("sadcp_sigma_floor_m_s", "must be > 0");
-    r.sadcp_time_slack_s = v.number("sadcp_time_slack_s", r.sadcp_time_slack_s);
-    if (!(r.sadcp_time_slack_s >= 0)) v.fail("sadcp_time_slack_s", "must be >= 0");
-    r.sadcp_max_distance_km = v.number("sadcp_max_distance_km", r.sadcp_max_distance_km);
-    if (!(r.sadcp_max_distance_km > 0)) v.fail("sadcp_max_distance_km", "must be > 0");
-    c.fit_casts.clear();
-    for (const auto& name : v.texts("fit", {"down", "up", "mean"})) {
-      try {
-        c.fit_casts.push_back(windowFromName(name));
-      } catch (const std::exception& e) {
-        v.fail("fit", e.what());
-      }
-    }
-    if (c.fit_casts.empty()) v.fail("fit", "at least one virtual cast is needed");
-    v.finish();
-  }
-  {
-    YamlMap r = top.map("reduction");
-    ReductionSettings& s = c.reduction;
-    s.depth_cell_m = r.number("depth_cell_m", s.depth_cell_m);
-    if (!(s.depth_cell_m > 0)) r.fail("depth_cell_m", "must be > 0");
-    const auto ref = r.numbers("reference_bins", 2,
-                               {double(s.reference_bin_first), double(s.reference_bin_last)});
-    if (!(ref[0] >= 1 && ref[1] >= ref[0]))
-      r.fail("reference_bins", "expected [first, last] 1-based bins with 1 <= first <= last");
-    s.reference_bin_first = static_cast<int>(ref[0]);
-    s.reference_bin_last = static_cast<int>(ref[1]);
-    s.nav_max_gap_s = r.number("navigation_max_gap_s", s.nav_max_gap_s);
-    if (!(s.nav_max_gap_s > 0)) r.fail("navigation_max_gap_s", "must be > 0");
-    s.min_ensembles = r.integer("min_ensembles", s.min_ensembles);
-    if (s.min_ensembles < 2) r.fail("min_ensembles", "must be >= 2");
-    r.finish();
-  }
-  {
-    int k = 0;
-    for (const YAML::Node* sn : top.list("segments")) {
-      YamlMap s(*sn, file, "segments[" + std::to_string(k++) + "]");
-      SegmentSpec seg;
-      seg.name = s.requiredText("name");
-      const auto st = s.numbers("stations", 2, {});
-      if (st.empty()) s.fail("stations", "required [first, last] station numbers");
-      seg.first_station = static_cast<int>(st[0]);
-      seg.last_station = static_cast<int>(st[1]);
-      if (seg.last_station < seg.first_station)
-        s.fail("stations", "empty segment: last station " + std::to_string(seg.last_station) +
-                               " is before first " + std::to_string(seg.first_station));
-      s.finish();
-      for (const auto& o : c.segments)
-        if (seg.first_station <= o.last_station && o.first_station <= seg.last_station)
-          s.fail("stations", "segment '" + seg.name + "' overlaps segment '" + o.name + "'");
-        else if (o.name == seg.name)
-          s.fail("name", "segment name '" + seg.name + "' is used twice");
-      c.segments.push_back(seg);
-    }
-  }
-  {
-    YamlMap m = top.map("model");
-    YamlMap g = m.map("grid");
-    c.grid.step_deg = g.number("step_deg", c.grid.step_deg);
-    if (!(c.grid.step_deg > 0)) g.fail("step_deg", "must be > 0");
-    c.grid.range_deg = g.number("range_deg", c.grid.range_deg);
-    if (!(c.grid.range_deg > 0 && c.grid.range_deg <= 170))
-      g.fail("range_deg", "must be in (0, 170]");
-    if (c.grid.range_deg / c.grid.step_deg > 200)
-      g.fail("step_deg", "more than 401 x 401 grid points: use a larger step");
-    c.grid.running_mean = g.integer("running_mean", c.grid.running_mean);
-    if (c.grid.running_mean < 1) g.fail("running_mean", "must be a whole number >= 1");
-    g.finish();
-    YamlMap k = m.map("constant");
-    c.constant.scan_step_deg = k.number("scan_step_deg", c.constant.scan_step_deg);
-    if (!(c.constant.scan_step_deg > 0 && c.constant.scan_step_deg <= 45))
-      k.fail("scan_step_deg", "must be in (0, 45]");
-    k.finish();
-    YamlMap j = m.map("joint");
-    JointFitSettings& js = c.joint;
-    c.joint_enabled = j.boolean("enabled", true);
-    js.loss = option(j, "loss", js.loss);
-    js.loss_scale_cm_s = j.number("loss_scale_cm_s", js.loss_scale_cm_s);
-    if (!(js.loss_scale_cm_s > 0)) j.fail("loss_scale_cm_s", "must be > 0");
-    if (j.isScalar("q_deg") && j.text("q_deg", "") == "auto") {
-      js.auto_q = true;
-    } else {
-      js.q_deg = j.number("q_deg", js.q_deg);
-      if (!(js.q_deg > 0)) j.fail("q_deg", "must be > 0 or auto");
-    }
-    js.step = option(j, "step", js.step);
-    js.zero_prior_deg = j.number("zero_prior_deg", js.zero_prior_deg);
-    if (!(js.zero_prior_deg > 0)) j.fail("zero_prior_deg", "must be > 0");
-    js.start = option(j, "start", js.start);
-    js.max_iterations = j.integer("max_iterations", js.max_iterations);
-    if (js.max_iterations < 1) j.fail("max_iterations", "must be >= 1");
-    js.function_tolerance = j.number("function_tolerance", js.function_tolerance);
-    if (!(js.function_tolerance > 0 && js.function_tolerance < 1))
-      j.fail("function_tolerance", "must be in (0, 1)");
-    js.scale_by_noise = j.boolean("scale_by_noise", js.scale_by_noise);
-    js.heading_oscillation = j.boolean("heading_oscillation", js.heading_oscillation);
-    js.covariance = option(j, "covariance", js.covariance);
-    j.finish();
-    YamlMap h = m.map("hard_iron");
-    c.hard_iron_enabled = h.boolean("enabled", true);
-    HardIronWalkSettings& hw = c.hard_iron_walk;
-    c.hard_iron.loss = hw.loss = option(h, "loss", c.hard_iron.loss);
-    c.hard_iron.loss_scale_cm_s = h.number("loss_scale_cm_s", c.hard_iron.loss_scale_cm_s);
-    if (!(c.hard_iron.loss_scale_cm_s > 0)) h.fail("loss_scale_cm_s", "must be > 0");
-    hw.loss_scale_cm_s = c.hard_iron.loss_scale_cm_s;
-    if (h.isScalar("walk_nT_per_sqrt_day") && h.text("walk_nT_per_sqrt_day", "") == "auto") {
-      hw.walk_auto = true;
-    } else {
-      hw.walk_nT_per_sqrt_day = h.number("walk_nT_per_sqrt_day", hw.walk_nT_per_sqrt_day);
-      if (!(hw.walk_nT_per_sqrt_day >= 0))
-        h.fail("walk_nT_per_sqrt_day", "must be >= 0 (0: one field per segment) or auto");
-    }
-    hw.drift_nT_per_day = h.number("drift_nT_per_day", hw.drift_nT_per_day);
-    if (!(hw.drift_nT_per_day >= 0))
-      h.fail("drift_nT_per_day", "must be >= 0 (0: a walk without drift)");
-    // the walk's step and solver follow the joint fit's
-    hw.step = js.step;
-    hw.max_iterations = js.max_iterations;
-    hw.function_tolerance = js.function_tolerance;
-    hw.scale_by_noise = js.scale_by_noise;
-    hw.covariance = js.covariance;
-    h.finish();
-    m.finish();
-  }
-  {
-    YamlMap o = top.map("output");
-    c.output_folder = resolvePath(folder, o.text("folder", "out/" + c.cruise));
-    o.finish();
-  }
+  parseInputs(top, file, folder, &c);
+  parseMagnetic(top, folder, &c);
+  parseVirtualCasts(top, &c);
+  parseReduction(top, &c);
+  parseSegments(top, file, &c);
+  parseModel(top, &c);
+  parseOutput(top, folder, &c);
   top.finish();
   return c;
 }
