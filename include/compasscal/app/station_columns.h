@@ -7,6 +7,7 @@
 
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/report/column_table.h"
+#include "compasscal/report/stations_netcdf.h"
 
 namespace compasscal {
 
@@ -18,5 +19,9 @@ using StationColumn = Column<StationResult>;
 /// parameters of every estimator; the raw-file diagnostics; the skip reason.
 /// The getters refer to `result`, which must outlive the columns.
 std::vector<StationColumn> stationColumns(const CruiseResult& result);
+
+/// Name, units, long_name and kind of every column stationColumns can give
+/// (the truth's included), for writing stations.nc from a stations.csv.
+std::vector<ColumnAttributes> stationColumnAttributes();
 
 }  // namespace compasscal
