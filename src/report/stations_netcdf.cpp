@@ -45,7 +45,7 @@ void writeStationsNetcdf(const CsvTable& t, const std::vector<ColumnAttributes>&
   const std::size_t n = t.rows.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::string tmp = temporaryPathFor(path);
-  std::lock_guard<std::mutex> lock(netcdfLibraryMutex());
+  const NetcdfLock netcdf_lock;
   try {
     NcFile f(tmp, NcFile::replace, NcFile::nc4);
     const NcDim ds = f.addDim("station", n);
