@@ -2,6 +2,8 @@
 
 #include <random>
 
+#include "compasscal/conventions.h"
+
 #include "compasscal/virtual_cast.h"
 
 using namespace compasscal;
@@ -53,4 +55,32 @@ TEST(VirtualCast, WindowNames) {
   EXPECT_EQ(windowFromName("down"), CastWindow::kDown);
   EXPECT_STREQ(windowName(CastWindow::kUp), "up");
   EXPECT_THROW(windowFromName("sideways"), std::invalid_argument);
+}
+
+// The five-term card through the moments (two Jacobi-Anger series
+// convolved) equals the ensemble-by-ensemble sum, up to large first
+// harmonics; beyond the moments' reach the evaluation falls back to the
+// direct sum (equal by construction, still checked).
+TEST(DeviationCard, FiveTermMomentsMatchDirectSum) {
+  const VirtualCast vc = randomCast(23, 2500);
+  std::mt19937 gen(9);
+  std::uniform_real_distribution<double> U(-1, 1);
+  double worst = 0;
+  int through_moments = 0;
+  for (int k = 0; k < 300; ++k) {
+    const double c = 30 * U(gen), a = 45 * U(gen), b = 45 * U(gen);
+    const double a2 = 8 * U(gen), b2 = 8 * U(gen);
+    const Complex d = vc.evaluate(HeadingModel::fiveTerm(c, a, b, a2, b2));
+    const Complex m = vc.evaluateFiveTerm(c, a, b, a2, b2);
+    worst = std::max(worst, std::abs(d - m));
+    FiveTermBasis<double> basis;
+    through_moments += basis.build(c * kDegToRad, a * kDegToRad, b * kDegToRad,
+                                   a2 * kDegToRad, b2 * kDegToRad);
+  }
+  EXPECT_LT(worst, 1e-12);       // m/s
+  EXPECT_GT(through_moments, 200);  // most of them by the moments
+  // pure first harmonic: the sinusoid's evaluation; pure constant: exact
+  EXPECT_NEAR(std::abs(vc.evaluateFiveTerm(0, 20, -10, 0, 0) - vc.evaluateSinusoid(20, -10)), 0,
+              1e-13);
+  EXPECT_NEAR(std::abs(vc.evaluateFiveTerm(7, 0, 0, 0, 0) - vc.evaluateConstant(7)), 0, 1e-13);
 }

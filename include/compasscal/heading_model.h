@@ -12,6 +12,14 @@ enum class HeadingModelKind {
   kConstant,   ///< C = c
   kSinusoid,   ///< C = a cos(theta_M) + b sin(theta_M)         (paper §3.2)
   kHardIron,   ///< C = asin((b_r cos theta_M + b_f sin theta_M) / H)
+  /// The full deviation card as physics (deviation_card.h): constant c plus
+  /// the exact error of hard iron (b_f, b_r) nT and symmetric trace-free soft
+  /// iron (soft_diag, soft_off) against H.
+  kDeviationCard,
+  /// The empirical five-term card
+  /// C = c + a cos theta_M + b sin theta_M + a2 cos 2theta_M + b2 sin 2theta_M
+  /// (the classic A + C cos + B sin + E cos 2 + D sin 2).
+  kFiveTerm,
 };
 
 /// A heading correction as a function of measured heading.
@@ -28,14 +36,24 @@ struct HeadingModel {
   double b_deg = 0.0;         ///< kSinusoid: sine coefficient
   double bf_nT = 0.0;         ///< kHardIron: forward component
   double br_nT = 0.0;         ///< kHardIron: starboard component
-  double H_nT = 0.0;          ///< kHardIron: Earth's horizontal field, > 0
+  double H_nT = 0.0;          ///< kHardIron, kDeviationCard: Earth's horizontal field, > 0
+  double soft_diag = 0.0;     ///< kDeviationCard: (S_ff - S_ss)/2, dimensionless
+  double soft_off = 0.0;      ///< kDeviationCard: (S_fs + S_sf)/2, dimensionless
+  double a2_deg = 0.0;        ///< kFiveTerm: cos 2theta_M coefficient
+  double b2_deg = 0.0;        ///< kFiveTerm: sin 2theta_M coefficient
 
   static HeadingModel none() { return {}; }
   static HeadingModel constant(double c_deg);
   static HeadingModel sinusoid(double a_deg, double b_deg);
   static HeadingModel hardIron(double bf_nT, double br_nT, double H_nT);
+  /// constant_deg c, hard iron (b_f, b_r) nT, soft iron (sd, so), H nT.
+  static HeadingModel deviationCard(double c_deg, double bf_nT, double br_nT, double soft_diag,
+                                    double soft_off, double H_nT);
+  static HeadingModel fiveTerm(double c_deg, double a_deg, double b_deg, double a2_deg,
+                               double b2_deg);
 
-  /// false for a hard-iron field at least as strong as H.
+  /// false for a hard-iron field at least as strong as H (kHardIron), or a
+  /// card whose field cannot give every reading (kDeviationCard).
   bool valid() const;
   /// C(theta_M) in degrees for a measured heading in degrees (any value).
   double correction(double measured_heading_deg) const;

@@ -8,6 +8,7 @@
 // This header knows no Ceres and no file format.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,13 @@ struct JointStation {
   bool has_oscillation = false;
   double osc_a_deg = 0, osc_b_deg = 0;
   double osc_info[3] = {0, 0, 0};
+  /// Fits with more than two parameters (the deviation cards,
+  /// deviation_card_fit.h): every starting value (overrides start_a/b_deg
+  /// when of that length), which card, and the physical units of one fitted
+  /// unit of each parameter (the walk and the priors act on fitted units).
+  std::vector<double> start;
+  bool card_five_term = false;
+  std::array<double, 5> card_scale{{1, 1, 1, 1, 1}};
 };
 
 /// Per-station result.  NaN (with a reason) where the covariance could not be
@@ -74,6 +82,9 @@ struct JointStationFit {
   double sa_deg = NAN, sb_deg = NAN, rho = NAN;
   double amp_deg = 0, amp_sd_deg = NAN, phase_deg = 0, phase_sd_deg = NAN;
   std::string covariance_note;  ///< why sigma is NaN, if it is
+  /// Every parameter and the full covariance block (row-major), in fitted
+  /// units (empty covariance where not computable).
+  std::vector<double> x, cov;
 };
 
 /// A segment's drift of the random walk (JointFitSettings::drift_prior).
@@ -122,6 +133,13 @@ JointFitResult fitJointConstant(const std::vector<JointStation>& stations,
 /// fields are not meaningful here.
 JointFitResult fitJointHardIron(const std::vector<JointStation>& stations,
                                 const JointFitSettings& settings);
+
+/// The deviation card with its own parameters per station (random walk,
+/// deviation_card_fit.h, which converts to physical units): 5 parameters
+/// per station in fitted units; JointStation::card_* say which card and
+/// its scales.
+JointFitResult fitJointDeviationCard(const std::vector<JointStation>& stations,
+                                     const JointFitSettings& settings);
 
 /// Is the station's misfit finite at its starting point?  (reason if not)
 bool jointFitUsable(const JointStation& station, std::string* reason);

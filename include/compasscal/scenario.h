@@ -1,6 +1,7 @@
 // compasscal: a simulation scenario (DESIGN §5), read from YAML.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -20,6 +21,13 @@ struct CompassSpec {
   bool from_field = true;           ///< spurious field (true) or (a, b) walk
   double bf_start_nT = 0, bf_end_nT = 0;  ///< forward field, linear over segment
   double br_start_nT = 0, br_end_nT = 0;  ///< starboard field
+  /// Soft iron S (scenario key soft_iron: {start, end}), row-major
+  /// {S_ff, S_fs, S_sf, S_ss} in forward/starboard axes, dimensionless,
+  /// linear over the segment: the compass sees M = (I + S) h + b.
+  std::array<double, 4> soft_iron_start{{0, 0, 0, 0}}, soft_iron_end{{0, 0, 0, 0}};
+  /// The package (ADCP beams) points this far clockwise of the compass's
+  /// forward axis, deg (scenario key mounting_deg): a constant correction.
+  double mounting_deg = 0;
   double a_start_deg = 0, a_end_deg = 0;  ///< (a, b) walk: linear trend ...
   double b_start_deg = 0, b_end_deg = 0;
   double walk_sd_deg = 0;           ///< ... plus a random walk, per station

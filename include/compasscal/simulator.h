@@ -44,6 +44,13 @@ SimulatedCruise simulateCruise(const Scenario& scenario,
 ///     theta_M = atan2(H sin theta_A - b_r, H cos theta_A + b_f).
 double compassReading(double actual_deg, double bf_nT, double br_nT, double H_nT);
 
+/// The same with soft iron S (row-major {S_ff, S_fs, S_sf, S_ss}, forward/
+/// starboard axes, dimensionless) and a mounting offset: the package points
+/// mounting_deg clockwise of the compass, so the compass's own heading is
+/// package_deg - mounting_deg and it sees M = (I + S) h + b (deviation_card.h).
+double cardCompassReading(double package_deg, const double soft_iron[4], double bf_nT,
+                          double br_nT, double H_nT, double mounting_deg);
+
 /// The measured heading of a compass whose error is the sinusoid
 /// C(theta_M) = a cos theta_M + b sin theta_M: solves theta_M + C(theta_M) =
 /// theta_A.  Requires hypot(a, b) < 57° (otherwise theta_M is not unique);

@@ -19,6 +19,15 @@ struct TruthRow {
   double bf_nT = 0, br_nT = 0;///< spurious field (from_field only)
   double a_deg = 0, b_deg = 0;///< first harmonic of the true C(theta_M)
   double amp_deg = 0;         ///< hypot(a, b)
+  /// The full deviation card (from_field with soft iron or a mounting
+  /// offset; columns mounting_deg, S_ff, S_fs, S_sf, S_ss, c0_deg, a2_deg,
+  /// b2_deg, appended when some row has one): soft iron S row-major in
+  /// forward/starboard axes, the mounting offset (deg), and the mean and
+  /// second harmonic of the true C(theta_M) (deg).
+  bool has_card = false;
+  double soft_iron[4] = {0, 0, 0, 0};
+  double mounting_deg = 0;
+  double c0_deg = 0, a2_deg = 0, b2_deg = 0;
   std::string package;        ///< "spin" or "kite"
   double declination_deg = 0; ///< declination the simulator used
   double drift_ms = 0;        ///< on-station ship drift speed
@@ -28,7 +37,8 @@ struct TruthRow {
   bool has_up = false;
   double up_bf_nT = 0, up_br_nT = 0, up_a_deg = 0, up_b_deg = 0;
 
-  /// The exact true correction: hard iron from (bf, br, H), else the sinusoid.
+  /// The exact true correction: the deviation card (has_card), else hard
+  /// iron from (bf, br, H), else the sinusoid.
   HeadingModel model() const;
 };
 

@@ -11,7 +11,9 @@
 // the number of ensembles.
 #pragma once
 
+#include <cmath>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "compasscal/conventions.h"
@@ -21,8 +23,10 @@ namespace compasscal {
 
 /// Highest Fourier order kept.  With the power series of J_n(A)/A^n used in
 /// evaluateSinusoid, the compressed evaluation is exact to better than 1e-12
-/// relative for amplitudes A = hypot(a, b) up to 170°.
-constexpr int kMomentOrder = 24;
+/// relative for amplitudes A = hypot(a, b) up to 170°; the five-term card
+/// (evaluateFiveTerm) needs the first harmonic's orders plus twice the
+/// second's (40: a 60° first and an 8° second harmonic).
+constexpr int kMomentOrder = 40;
 
 /// Which window of the cast (paper §3): first minutes, last minutes, whole.
 enum class CastWindow { kDown = 0, kUp = 1, kMean = 2 };
@@ -49,6 +53,11 @@ struct VirtualCast {
   Complex evaluate(const HeadingModel& model) const;
   /// V_v for C = a cos θ + b sin θ through the moments, m/s (a, b in degrees).
   Complex evaluateSinusoid(double a_deg, double b_deg) const;
+  /// V_v for the five-term card C = c + a cos θ + b sin θ + a2 cos 2θ +
+  /// b2 sin 2θ (degrees) through the moments (FiveTermBasis); by the direct
+  /// sum where the moments do not reach the orders it needs.  m/s.
+  Complex evaluateFiveTerm(double c_deg, double a_deg, double b_deg, double a2_deg,
+                           double b2_deg) const;
   /// V_v for a constant correction c (degrees): D + exp(-ic) M_0, exact.
   Complex evaluateConstant(double c_deg) const;
   /// Sum of the weights, M_0 = sum_j c_vj (m/s).
@@ -118,6 +127,88 @@ struct SinusoidBasis {
     }
     *re = sum_re;
     *im = sum_im;
+  }
+};
+
+/// The five-term card through the moments: exp(-iC(θ)) with
+/// C = c + a cos θ + b sin θ + a2 cos 2θ + b2 sin 2θ is
+///   exp(-ic) sum_k gamma_k e^{ikθ},  gamma_k = sum_{m + 2n = k} alpha_m beta_n,
+/// where alpha_m are the Jacobi-Anger coefficients of exp(-i(a cos θ + b sin θ))
+/// (SinusoidBasis: alpha_m = (-i)^|m| f_|m| conj(z)^m for m >= 0, z^|m| for
+/// m < 0) and beta_n those of the second harmonic in 2θ; then
+///   V = D + exp(-ic) sum_k gamma_k M_k.
+/// Smooth in the parameters (Ceres' Jets differentiate it).
+template <typename T>
+struct FiveTermBasis {
+  T gr[2 * kMomentOrder + 1], gi[2 * kMomentOrder + 1];  // gamma_k at k + kMomentOrder
+  int order = 0;                                        // |k| <= order
+  T cos_c, sin_c;
+
+  /// Radians.  false when the orders needed exceed kMomentOrder (then use
+  /// the direct sum over ensembles).
+  bool build(const T& c, const T& a, const T& b, const T& a2, const T& b2) {
+    using std::cos;
+    using std::sin;
+    auto value = [](const T& x) { return toDouble(x); };
+    const double s1 = value(a) * value(a) + value(b) * value(b);
+    const double s2 = value(a2) * value(a2) + value(b2) * value(b2);
+    int o1, t1, o2, t2;
+    sinusoidSeriesLength(s1, &o1, &t1);
+    sinusoidSeriesLength(s2, &o2, &t2);
+    if (o1 + 2 * o2 > kMomentOrder) return false;
+    order = o1 + 2 * o2;
+    SinusoidBasis<T> B1, B2;
+    B1.build(a, b, o1, t1);
+    B2.build(a2, b2, o2, t2);
+    for (int k = 0; k <= 2 * kMomentOrder; ++k) gr[k] = gi[k] = T(0.0);
+    for (int m = -o1; m <= o1; ++m) {
+      T ar, ai;
+      coefficient(B1, m, &ar, &ai);
+      for (int n = -o2; n <= o2; ++n) {
+        T br, bi;
+        coefficient(B2, n, &br, &bi);
+        const int k = m + 2 * n + kMomentOrder;
+        gr[k] = gr[k] + ar * br - ai * bi;
+        gi[k] = gi[k] + ar * bi + ai * br;
+      }
+    }
+    cos_c = cos(c);
+    sin_c = sin(c);
+    return true;
+  }
+
+  /// V = D + exp(-ic) sum_k gamma_k M_k over the moments M[n + N], n = -N..N.
+  void apply(const Complex* M, int N, const Complex& D, T* re, T* im) const {
+    T sr = T(0.0), si = T(0.0);
+    for (int k = -order; k <= order; ++k) {
+      const Complex& Mk = M[N + k];
+      const T& g_r = gr[k + kMomentOrder];
+      const T& g_i = gi[k + kMomentOrder];
+      sr = sr + g_r * Mk.real() - g_i * Mk.imag();
+      si = si + g_r * Mk.imag() + g_i * Mk.real();
+    }
+    // exp(-ic) (sr + i si)
+    *re = D.real() + cos_c * sr + sin_c * si;
+    *im = D.imag() + cos_c * si - sin_c * sr;
+  }
+
+ private:
+  template <typename U>
+  static double toDouble(const U& x) {
+    if constexpr (std::is_arithmetic<U>::value) return static_cast<double>(x);
+    else return x.a;  // a Ceres Jet's value
+  }
+  /// alpha_m of a SinusoidBasis: (-i)^|m| f_|m| (conj(z)^m for m >= 0, z^|m| for m < 0).
+  static void coefficient(const SinusoidBasis<T>& B, int m, T* re, T* im) {
+    const int k = m < 0 ? -m : m;
+    const T r = B.f[k] * B.zr[k];
+    const T i = m >= 0 ? T(-(B.f[k] * B.zi[k])) : T(B.f[k] * B.zi[k]);
+    switch (k % 4) {  // times (-i)^k
+      case 0: *re = r; *im = i; break;
+      case 1: *re = i; *im = -r; break;
+      case 2: *re = -r; *im = -i; break;
+      default: *re = -i; *im = r; break;
+    }
   }
 };
 

@@ -1,6 +1,7 @@
 // The only translation unit of the joint fit that includes Ceres.
 #include "compasscal/joint_fit.h"
 
+#include "deviation_card_misfit.h"
 #include "hard_iron_rotation.h"
 
 #include <ceres/ceres.h>
@@ -168,6 +169,13 @@ struct ConstantMisfit : CastsMisfit {
 /// contributing ensemble rotated exactly (hard_iron_rotation.h).
 struct HardIronStationMisfit : HardIronMisfitCore {
   void setup(const JointStation& s, double noise) { init(s.casts, s.H_nT, noise); }
+};
+
+/// The deviation cards (deviation_card_misfit.h) with the station's own parameters.
+struct DeviationCardStationMisfit : DeviationCardMisfitCore {
+  void setup(const JointStation& s, double noise) {
+    init(s.casts, s.H_nT, noise, s.card_five_term, s.card_scale);
+  }
 };
 
 /// Random-walk smoothness prior: r = (x_{k+1} - x_k) / (q sqrt(dt)).
@@ -560,7 +568,9 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   std::vector<std::array<double, N>> start(st.size());
   for (std::size_t k = 0; k < st.size(); ++k) {
     start[k].fill(0.0);
-    if (s.start_from_grid) {
+    if (s.start_from_grid && st[k].start.size() == static_cast<std::size_t>(N)) {
+      for (int i = 0; i < N; ++i) start[k][i] = st[k].start[i];
+    } else if (s.start_from_grid) {
       start[k][0] = st[k].start_a_deg;
       if (N > 1) start[k][N - 1] = st[k].start_b_deg;
     }
@@ -638,14 +648,19 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
     JointStationFit& f = R.station[k];
     f.a_deg = P.x[k][0];
     f.b_deg = N > 1 ? P.x[k][N - 1] : 0.0;
+    f.x.assign(P.x[k].begin(), P.x[k].end());
     const bool ok = !P.cov_ok.empty() && P.cov_ok[k];
     if (!ok) {
       f.covariance_note = P.cov_note.empty() ? "covariance block not computable" : P.cov_note;
       continue;
     }
     const auto& C = P.cov[k];
+    f.cov.assign(C.begin(), C.end());
     f.sa_deg = std::sqrt(C[0]);
-    if (N > 1) {
+    if (N > 2) {
+      f.sb_deg = std::sqrt(C[N * N - 1]);
+      f.rho = C[N - 1] / (f.sa_deg * f.sb_deg);
+    } else if (N == 2) {
       f.sb_deg = std::sqrt(C[3]);
       f.rho = C[1] / (f.sa_deg * f.sb_deg);
       // amplitude and phase by linear propagation
@@ -713,6 +728,11 @@ JointFitResult fitJointConstant(const std::vector<JointStation>& stations,
 JointFitResult fitJointHardIron(const std::vector<JointStation>& stations,
                                 const JointFitSettings& settings) {
   return fitJoint<2, HardIronStationMisfit>(stations, settings);
+}
+
+JointFitResult fitJointDeviationCard(const std::vector<JointStation>& stations,
+                                     const JointFitSettings& settings) {
+  return fitJoint<5, DeviationCardStationMisfit>(stations, settings);
 }
 
 }  // namespace compasscal

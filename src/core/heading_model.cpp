@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "compasscal/conventions.h"
+#include "compasscal/deviation_card.h"
 
 namespace compasscal {
 
@@ -32,7 +33,37 @@ HeadingModel HeadingModel::hardIron(double bf_nT, double br_nT, double H_nT) {
   return m;
 }
 
+HeadingModel HeadingModel::deviationCard(double c_deg, double bf_nT, double br_nT,
+                                         double soft_diag, double soft_off, double H_nT) {
+  HeadingModel m;
+  m.kind = HeadingModelKind::kDeviationCard;
+  m.constant_deg = c_deg;
+  m.bf_nT = bf_nT;
+  m.br_nT = br_nT;
+  m.soft_diag = soft_diag;
+  m.soft_off = soft_off;
+  m.H_nT = H_nT;
+  return m;
+}
+
+HeadingModel HeadingModel::fiveTerm(double c_deg, double a_deg, double b_deg, double a2_deg,
+                                    double b2_deg) {
+  HeadingModel m;
+  m.kind = HeadingModelKind::kFiveTerm;
+  m.constant_deg = c_deg;
+  m.a_deg = a_deg;
+  m.b_deg = b_deg;
+  m.a2_deg = a2_deg;
+  m.b2_deg = b2_deg;
+  return m;
+}
+
 bool HeadingModel::valid() const {
+  if (kind == HeadingModelKind::kDeviationCard) {
+    double c, s;
+    return H_nT > 0 && deviationCardRotation(1.0, 0.0, bf_nT / H_nT, br_nT / H_nT, soft_diag,
+                                             soft_off, &c, &s);
+  }
   if (kind != HeadingModelKind::kHardIron) return true;
   return H_nT > 0 && std::hypot(bf_nT, br_nT) < H_nT;
 }
@@ -51,6 +82,16 @@ double HeadingModel::correction(double theta_deg) const {
       const double s = (br_nT * std::cos(th) + bf_nT * std::sin(th)) / H_nT;
       return std::asin(s) * kRadToDeg;
     }
+    case HeadingModelKind::kDeviationCard: {
+      double c, s;
+      if (!(H_nT > 0) || !deviationCardRotation(std::cos(th), std::sin(th), bf_nT / H_nT,
+                                                br_nT / H_nT, soft_diag, soft_off, &c, &s))
+        return std::numeric_limits<double>::quiet_NaN();
+      return constant_deg + std::atan2(s, c) * kRadToDeg;
+    }
+    case HeadingModelKind::kFiveTerm:
+      return constant_deg + a_deg * std::cos(th) + b_deg * std::sin(th) +
+             a2_deg * std::cos(2 * th) + b2_deg * std::sin(2 * th);
   }
   return 0.0;
 }
@@ -69,6 +110,15 @@ std::string HeadingModel::describe() const {
     case HeadingModelKind::kHardIron:
       std::snprintf(buf, sizeof buf, "hard iron bf=%.1f br=%.1f nT H=%.1f nT",
                     bf_nT, br_nT, H_nT);
+      return buf;
+    case HeadingModelKind::kDeviationCard:
+      std::snprintf(buf, sizeof buf,
+                    "deviation card c=%.3f deg bf=%.1f br=%.1f nT sd=%.4f so=%.4f H=%.1f nT",
+                    constant_deg, bf_nT, br_nT, soft_diag, soft_off, H_nT);
+      return buf;
+    case HeadingModelKind::kFiveTerm:
+      std::snprintf(buf, sizeof buf, "five-term card c=%.3f a=%.3f b=%.3f a2=%.3f b2=%.3f deg",
+                    constant_deg, a_deg, b_deg, a2_deg, b2_deg);
       return buf;
   }
   return "?";

@@ -8,10 +8,16 @@
 
 #include "compasscal/atomic_file.h"
 #include "compasscal/conventions.h"
+#include "compasscal/deviation_card.h"
 
 namespace compasscal {
 
 HeadingModel TruthRow::model() const {
+  if (from_field && has_card) {
+    const DeviationCard c = deviationCardFromPhysics(soft_iron, bf_nT, br_nT, mounting_deg);
+    return HeadingModel::deviationCard(c.constant_deg, c.bf_nT, c.br_nT, c.soft_diag, c.soft_off,
+                                       H_nT);
+  }
   if (from_field) return HeadingModel::hardIron(bf_nT, br_nT, H_nT);
   return HeadingModel::sinusoid(a_deg, b_deg);
 }
@@ -23,7 +29,10 @@ void writeTruthCsv(const std::vector<TruthRow>& rows, const std::string& path) {
        "declination_deg,drift_m_s";
   bool any_up = false;
   for (const auto& r : rows) any_up = any_up || r.has_up;
-  o << (any_up ? ",up_bf_nT,up_br_nT,up_a_deg,up_b_deg\n" : "\n");
+  bool any_card = false;
+  for (const auto& r : rows) any_card = any_card || r.has_card;
+  o << (any_up ? ",up_bf_nT,up_br_nT,up_a_deg,up_b_deg" : "");
+  o << (any_card ? ",mounting_deg,S_ff,S_fs,S_sf,S_ss,c0_deg,a2_deg,b2_deg\n" : "\n");
   for (const auto& r : rows) {
     o << r.station << ',' << isoTime(r.time) << ',' << r.lat << ',' << r.lon << ','
       << r.segment << ',' << r.H_nT << ',';
@@ -35,6 +44,13 @@ void writeTruthCsv(const std::vector<TruthRow>& rows, const std::string& path) {
       o << ',' << r.up_bf_nT << ',' << r.up_br_nT << ',' << r.up_a_deg << ',' << r.up_b_deg;
     else if (any_up)
       o << ",,,,";
+    if (any_card && r.has_card) {
+      o << ',' << r.mounting_deg;
+      for (double e : r.soft_iron) o << ',' << e;
+      o << ',' << r.c0_deg << ',' << r.a2_deg << ',' << r.b2_deg;
+    } else if (any_card) {
+      o << ",,,,,,,,";
+    }
     o << '\n';
   }
   f.commit();
@@ -120,6 +136,18 @@ std::vector<TruthRow> readTruthCsv(const std::string& path) {
       r.up_br_nT = num("up_br_nT");
       r.up_a_deg = num("up_a_deg");
       r.up_b_deg = num("up_b_deg");
+    }
+    if (col.count("mounting_deg") && !get("mounting_deg").empty()) {
+      if (!r.from_field)
+        throw std::runtime_error(path + ": line " + std::to_string(lineno) +
+                                 ": a deviation card (mounting_deg) needs bf_nT, br_nT");
+      r.has_card = true;
+      r.mounting_deg = num("mounting_deg");
+      const char* S[4] = {"S_ff", "S_fs", "S_sf", "S_ss"};
+      for (int i = 0; i < 4; ++i) r.soft_iron[i] = num(S[i]);
+      r.c0_deg = num("c0_deg");
+      r.a2_deg = num("a2_deg");
+      r.b2_deg = num("b2_deg");
     }
     rows.push_back(r);
   }

@@ -81,6 +81,19 @@ void sinusoidSeriesLength(double s, int* order, int* terms) {
   *terms = k + 1;
 }
 
+Complex VirtualCast::evaluateFiveTerm(double c_deg, double a_deg, double b_deg, double a2_deg,
+                                      double b2_deg) const {
+  if (moments.size() != 2 * kMomentOrder + 1)
+    throw std::logic_error("VirtualCast::evaluateFiveTerm before compress()");
+  FiveTermBasis<double> basis;
+  if (!basis.build(c_deg * kDegToRad, a_deg * kDegToRad, b_deg * kDegToRad, a2_deg * kDegToRad,
+                   b2_deg * kDegToRad))
+    return evaluate(HeadingModel::fiveTerm(c_deg, a_deg, b_deg, a2_deg, b2_deg));
+  double re, im;
+  basis.apply(moments.data(), kMomentOrder, drift, &re, &im);
+  return {re, im};
+}
+
 Complex VirtualCast::evaluateConstant(double c_deg) const {
   return drift + applyHeadingCorrection(totalWeight(), c_deg);
 }

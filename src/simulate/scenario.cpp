@@ -87,6 +87,25 @@ Scenario scenarioFromYaml(const YAML::Node& node, const std::string& file,
       nonNegative(w, "walk_sd_deg", spec.walk_sd_deg);
       w.finish();
     }
+    if (c.has("soft_iron")) {  // row-major [S_ff, S_fs, S_sf, S_ss], linear over the segment
+      if (!field) c.fail("soft_iron", "needs spurious_field_nT (soft iron acts on the field)");
+      YamlMap si = c.map("soft_iron");
+      const std::vector<double> a = si.numbers("start", 4, {0, 0, 0, 0});
+      const std::vector<double> b = si.has("end") ? si.numbers("end", 4, a) : a;
+      for (int i = 0; i < 4; ++i) {
+        spec.soft_iron_start[i] = a[i];
+        spec.soft_iron_end[i] = b[i];
+      }
+      for (const auto* m : {&spec.soft_iron_start, &spec.soft_iron_end}) {
+        const double det = (1 + (*m)[0]) * (1 + (*m)[3]) - (*m)[1] * (*m)[2];
+        if (!(det > 0.25) || std::fabs((*m)[0]) >= 0.5 || std::fabs((*m)[1]) >= 0.5 ||
+            std::fabs((*m)[2]) >= 0.5 || std::fabs((*m)[3]) >= 0.5)
+          si.fail("start", "soft-iron entries must lie within (-0.5, 0.5) (det(I + S) > 0.25)");
+      }
+      si.finish();
+    }
+    spec.mounting_deg = c.number("mounting_deg", 0);
+    if (!(std::fabs(spec.mounting_deg) <= 180)) c.fail("mounting_deg", "must lie within [-180, 180] deg");
     if (c.has("up_spurious_field_nT")) {
       YamlMap f = c.map("up_spurious_field_nT");
       spec.up_from_field = true;

@@ -10,6 +10,7 @@
 #include <GeographicLib/Geodesic.hpp>
 
 #include "compasscal/conventions.h"
+#include "compasscal/deviation_card.h"
 #include "compasscal/magnetic_field.h"
 #include "compasscal/navigation.h"
 
@@ -161,45 +162,64 @@ void measureEnsemble(LadcpCast& cast, const Ocean& oc, C wpkg, double t, double 
   }
 }
 
-/// First harmonic (a, b), deg, of C(theta_M) = theta_A - theta_M of a
-/// compass with spurious field (bf, br) nT in Earth's horizontal field H nT,
-/// computed from the compass physics itself (not from a model formula):
-/// compassReading sampled over actual headings, integrated over theta_M.
-void fieldHarmonic(double bf, double br, double H, double* a_deg, double* b_deg) {
+/// Harmonics of C(theta_M) = theta_A - theta_M of a compass whose reading
+/// at actual heading theta_A is reading(theta_A), computed from the compass
+/// physics itself (not from a model formula): the reading sampled over
+/// actual headings, C integrated over theta_M by the trapezoid rule.
+/// Returns the mean c0 and the first and second harmonics (deg).
+struct ErrorHarmonics {
+  double c0 = 0, a = 0, b = 0, a2 = 0, b2 = 0;
+};
+template <typename Reading>
+ErrorHarmonics errorHarmonics(const Reading& reading) {
   const int M = 3600;
   std::vector<std::pair<double, double>> pairs;  // (measured, correction)
   pairs.reserve(M);
   for (int m = 0; m < M; ++m) {
     const double act = 360.0 * m / M;
-    const double me = compassReading(act, bf, br, H);
+    const double me = reading(act);
     double c = act - me;
     c = std::fmod(c + 540.0, 360.0) - 180.0;
     pairs.emplace_back(me, c);
   }
   std::sort(pairs.begin(), pairs.end());
-  // integrate C(theta_M) cos/sin over theta_M by the trapezoid rule
-  double sa = 0, sb = 0;
+  double s[5] = {0, 0, 0, 0, 0};  // integrals of C times 1, cos, sin, cos 2, sin 2
   for (std::size_t m = 0; m < pairs.size(); ++m) {
     const auto& p0 = pairs[m];
     const auto& p1 = pairs[(m + 1) % pairs.size()];
     double d = p1.first - p0.first;
     if (d < 0) d += 360.0;
     const double th0 = p0.first * kDegToRad, th1 = (p0.first + d) * kDegToRad;
-    sa += 0.5 * d * (p0.second * std::cos(th0) + p1.second * std::cos(th1));
-    sb += 0.5 * d * (p0.second * std::sin(th0) + p1.second * std::sin(th1));
+    const double f0[5] = {1, std::cos(th0), std::sin(th0), std::cos(2 * th0), std::sin(2 * th0)};
+    const double f1[5] = {1, std::cos(th1), std::sin(th1), std::cos(2 * th1), std::sin(2 * th1)};
+    for (int i = 0; i < 5; ++i) s[i] += 0.5 * d * (p0.second * f0[i] + p1.second * f1[i]);
   }
-  *a_deg = sa / 180.0;
-  *b_deg = sb / 180.0;
+  return {s[0] / 360.0, s[1] / 180.0, s[2] / 180.0, s[3] / 180.0, s[4] / 180.0};
+}
+
+void fieldHarmonic(double bf, double br, double H, double* a_deg, double* b_deg) {
+  const ErrorHarmonics e =
+      errorHarmonics([&](double act) { return compassReading(act, bf, br, H); });
+  *a_deg = e.a;
+  *b_deg = e.b;
 }
 
 }  // namespace
 
 double compassReading(double actual_deg, double bf, double br, double H) {
-  const double ta = actual_deg * kDegToRad;
-  // Field seen in package axes (forward, starboard): Earth's H cos, -H sin,
-  // plus the spurious field; the compass takes atan2(-starboard, forward).
-  const double forward = H * std::cos(ta) + bf;
-  const double starboard = -H * std::sin(ta) + br;
+  const double no_soft_iron[4] = {0, 0, 0, 0};
+  return cardCompassReading(actual_deg, no_soft_iron, bf, br, H, 0.0);
+}
+
+double cardCompassReading(double package_deg, const double S[4], double bf, double br, double H,
+                          double mounting_deg) {
+  const double ta = (package_deg - mounting_deg) * kDegToRad;  // the compass's own heading
+  // Earth's field in the compass's axes (forward, starboard): H cos, -H sin;
+  // soft iron S acts on it, the hard-iron field adds; the compass takes
+  // atan2(-starboard, forward).
+  const double hf = H * std::cos(ta), hs = -H * std::sin(ta);
+  const double forward = (1 + S[0]) * hf + S[1] * hs + bf;
+  const double starboard = S[2] * hf + (1 + S[3]) * hs + br;
   double m = std::atan2(-starboard, forward) * kRadToDeg;
   return m < 0 ? m + 360.0 : m;
 }
@@ -286,8 +306,22 @@ SimulatedCruise simulateCruise(const Scenario& s, const ProgressFn& progress) {
                                  std::to_string(number + 1) + ": up-head spurious field " +
                                  std::to_string(std::hypot(up_bf, up_br)) + " nT >= H " +
                                  std::to_string(H) + " nT: the compass cannot cover 360 deg");
+      double S[4];
+      for (int i = 0; i < 4; ++i)
+        S[i] = comp.soft_iron_start[i] + f * (comp.soft_iron_end[i] - comp.soft_iron_start[i]);
+      const bool card = comp.from_field && (S[0] != 0 || S[1] != 0 || S[2] != 0 || S[3] != 0 ||
+                                            comp.mounting_deg != 0);
+      if (card) {
+        const DeviationCard dc = deviationCardFromPhysics(S, bf, br, comp.mounting_deg);
+        if (!HeadingModel::deviationCard(dc.constant_deg, dc.bf_nT, dc.br_nT, dc.soft_diag,
+                                         dc.soft_off, H).valid())
+          throw std::runtime_error("scenario " + s.name + ": compass " + comp.name + " station " +
+                                   std::to_string(number + 1) +
+                                   ": soft and hard iron too strong for H " + std::to_string(H) +
+                                   " nT: the compass cannot cover 360 deg");
+      }
       auto measured = [&](double actual_mag_deg) {
-        return comp.from_field ? compassReading(actual_mag_deg, bf, br, H)
+        return comp.from_field ? cardCompassReading(actual_mag_deg, S, bf, br, H, comp.mounting_deg)
                                : sinusoidCompassReading(actual_mag_deg, a_walk, b_walk);
       };
 
@@ -444,7 +478,17 @@ SimulatedCruise simulateCruise(const Scenario& s, const ProgressFn& progress) {
       tr.bf_nT = comp.from_field ? bf : 0;
       tr.br_nT = comp.from_field ? br : 0;
       if (comp.from_field) {
-        fieldHarmonic(bf, br, H, &tr.a_deg, &tr.b_deg);
+        const ErrorHarmonics e = errorHarmonics([&](double act) {
+          return cardCompassReading(act, S, bf, br, H, comp.mounting_deg);
+        });
+        tr.a_deg = e.a;
+        tr.b_deg = e.b;
+        tr.c0_deg = e.c0;
+        tr.a2_deg = e.a2;
+        tr.b2_deg = e.b2;
+        tr.has_card = card;
+        for (int i = 0; i < 4; ++i) tr.soft_iron[i] = S[i];
+        tr.mounting_deg = comp.mounting_deg;
       } else {
         tr.a_deg = a_walk;
         tr.b_deg = b_walk;

@@ -1,0 +1,100 @@
+// compasscal: the deviation card fitted to the virtual casts (docs/design.md
+// §9).  Two cards, each first with one parameter vector per compass segment
+// and then with a vector of its own per station (the joint fit's random
+// walk, joint_fit.h):
+//
+//   physical: p = (c deg, b_f nT, b_r nT, sd, so), the exact error of
+//             M = (I + S) h + b against each station's H (deviation_card.h),
+//             only what the headings identify;
+//   five-term: p = (c, a, b, a2, b2) deg,
+//             C = c + a cos θ + b sin θ + a2 cos 2θ + b2 sin 2θ, where no
+//             magnetic model gives H.
+//
+// This header knows no Ceres and no file format.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "compasscal/heading_model.h"
+#include "compasscal/joint_fit.h"
+
+namespace compasscal {
+
+enum class CardKind { kPhysical, kFiveTerm };
+/// "deviation_card" or "five_term".
+const char* cardKindName(CardKind kind);
+/// Name and unit of parameter i (0..4), e.g. "bf_nT", "a2_deg".
+const char* cardParameterName(CardKind kind, int i);
+
+/// Settings (config section model.card).  The walk steps are per
+/// sqrt(day) (or per station with model.joint.step: station).
+struct DeviationCardSettings {
+  bool enabled = true;
+  std::string loss = "huber";    ///< "none", "huber" or "cauchy"
+  double loss_scale_cm_s = 5.0;  ///< cm/s, > 0
+  int max_iterations = 100;
+  bool walk = true;              ///< then a card of its own per station
+  double walk_const_deg = 0.3;           ///< c (both cards), deg
+  double walk_hard_iron_nT = 300;        ///< b_f, b_r (physical), nT
+  double walk_soft_iron = 0.002;         ///< sd, so (physical), dimensionless
+  double walk_first_harmonic_deg = 3;    ///< a, b (five-term), deg
+  double walk_second_harmonic_deg = 0.3; ///< a2, b2 (five-term), deg
+  /// The walk's drift prior (a steady change per segment), in walk steps
+  /// per day: sigma_g,i = drift_steps_per_day * walk_i; 0: no drift.
+  double drift_steps_per_day = 3.3;
+  /// The weak prior towards zero, in walk steps: sigma_0,i = zero_steps * walk_i.
+  double zero_steps = 300;
+};
+
+/// Parameters with covariance in physical units; NaN covariance (with a
+/// note) where it could not be computed.
+struct CardEstimate {
+  std::array<double, 5> p{{0, 0, 0, 0, 0}};
+  std::array<double, 25> cov;  ///< row-major, NaN when not computable
+  bool cov_ok = false;
+  CardEstimate() { cov.fill(NAN); }
+  double sd(int i) const { return cov_ok ? std::sqrt(cov[i * 5 + i]) : NAN; }
+};
+
+struct CardSegmentFit {
+  int stations = 0;
+  CardEstimate estimate;
+  std::string note;
+};
+
+struct DeviationCardFit {
+  CardKind kind = CardKind::kPhysical;
+  std::vector<CardSegmentFit> segment;  ///< per segment
+  bool converged = false;               ///< the per-segment solve
+  std::string termination;
+  double noise_scale = 1;  ///< sqrt(chi^2 / (m - 5 * segments)); covariances scaled by its square
+  int iterations = 0;
+  bool walk_done = false;
+  JointFitResult walk;                 ///< the random walk (fitted units)
+  std::vector<CardEstimate> station;   ///< per input station: its own (walk) or its segment's
+  double seconds = 0;
+};
+
+/// Fit the card.  stations as for the joint fit (time order; H_nT > 0 for
+/// the physical card), start one vector per segment in physical units
+/// (e.g. c = 0, the hard-iron field, no soft iron).  walk_base gives the
+/// joint fit's settings that the walk shares (step, tolerance, covariance
+/// method); its q, priors and loss are replaced by the card's.
+DeviationCardFit fitDeviationCard(const std::vector<JointStation>& stations, int segments,
+                                  CardKind kind, const std::vector<std::array<double, 5>>& start,
+                                  const DeviationCardSettings& settings,
+                                  const JointFitSettings& walk_base);
+
+/// The heading model of physical parameters p (H_nT for the physical card).
+HeadingModel cardModel(CardKind kind, const std::array<double, 5>& p, double H_nT);
+
+/// The first harmonic (a, b) of a card's exact C(θ) (firstHarmonic) with
+/// its covariance by linear propagation (numerical derivatives);
+/// cov_ab NaN without a covariance.
+void cardFirstHarmonic(CardKind kind, const CardEstimate& e, double H_nT, double* a_deg,
+                       double* b_deg, double cov_ab[4]);
+
+}  // namespace compasscal

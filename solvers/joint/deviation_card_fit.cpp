@@ -1,0 +1,225 @@
+// The deviation cards with Ceres: one card per segment (this file), then a
+// card per station through the joint fit's random walk (joint_fit.cpp).
+#include "compasscal/deviation_card_fit.h"
+
+#include "deviation_card_misfit.h"
+
+#include <ceres/ceres.h>
+
+#include <chrono>
+#include <cmath>
+
+namespace compasscal {
+
+const char* cardKindName(CardKind kind) {
+  return kind == CardKind::kPhysical ? "deviation_card" : "five_term";
+}
+
+const char* cardParameterName(CardKind kind, int i) {
+  static const char* physical[5] = {"const_deg", "bf_nT", "br_nT", "soft_diag", "soft_off"};
+  static const char* five[5] = {"const_deg", "a_deg", "b_deg", "a2_deg", "b2_deg"};
+  if (i < 0 || i > 4) return "?";
+  return kind == CardKind::kPhysical ? physical[i] : five[i];
+}
+
+HeadingModel cardModel(CardKind kind, const std::array<double, 5>& p, double H_nT) {
+  if (kind == CardKind::kPhysical)
+    return HeadingModel::deviationCard(p[0], p[1], p[2], p[3], p[4], H_nT);
+  return HeadingModel::fiveTerm(p[0], p[1], p[2], p[3], p[4]);
+}
+
+void cardFirstHarmonic(CardKind kind, const CardEstimate& e, double H_nT, double* a_deg,
+                       double* b_deg, double cov_ab[4]) {
+  firstHarmonic(cardModel(kind, e.p, H_nT), a_deg, b_deg);
+  for (int i = 0; i < 4; ++i) cov_ab[i] = NAN;
+  if (!e.cov_ok) return;
+  // G = d(a, b)/dp by central differences (steps well inside the scales)
+  double G[2][5];
+  for (int i = 0; i < 5; ++i) {
+    const double sd = std::sqrt(e.cov[i * 5 + i]);
+    const double h = std::max(1e-3 * sd, kind == CardKind::kPhysical && i > 2 ? 1e-7 : 1e-5);
+    std::array<double, 5> up = e.p, dn = e.p;
+    up[i] += h;
+    dn[i] -= h;
+    double au, bu, ad, bd;
+    firstHarmonic(cardModel(kind, up, H_nT), &au, &bu);
+    firstHarmonic(cardModel(kind, dn, H_nT), &ad, &bd);
+    G[0][i] = (au - ad) / (2 * h);
+    G[1][i] = (bu - bd) / (2 * h);
+  }
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 2; ++c) {
+      double s = 0;
+      for (int i = 0; i < 5; ++i)
+        for (int j = 0; j < 5; ++j) s += G[r][i] * e.cov[i * 5 + j] * G[c][j];
+      cov_ab[r * 2 + c] = s;
+    }
+}
+
+namespace {
+
+/// Physical units per fitted unit: the walk step of each parameter.
+std::array<double, 5> walkScale(CardKind kind, const DeviationCardSettings& s) {
+  if (kind == CardKind::kPhysical)
+    return {s.walk_const_deg, s.walk_hard_iron_nT, s.walk_hard_iron_nT, s.walk_soft_iron,
+            s.walk_soft_iron};
+  return {s.walk_const_deg, s.walk_first_harmonic_deg, s.walk_first_harmonic_deg,
+          s.walk_second_harmonic_deg, s.walk_second_harmonic_deg};
+}
+
+ceres::LossFunction* makeLoss(const DeviationCardSettings& s, double sigma_ms) {
+  const double a = (s.loss_scale_cm_s / 100.0) / sigma_ms;
+  if (s.loss == "huber") return new ceres::HuberLoss(a);
+  if (s.loss == "cauchy") return new ceres::CauchyLoss(a);
+  return nullptr;
+}
+
+/// Physical estimate from fitted units (x, row-major cov) and the scales.
+CardEstimate toPhysical(const double* x, const double* cov, bool cov_ok,
+                        const std::array<double, 5>& scale) {
+  CardEstimate e;
+  for (int i = 0; i < 5; ++i) e.p[i] = x[i] * scale[i];
+  e.cov_ok = cov_ok;
+  if (cov_ok)
+    for (int i = 0; i < 5; ++i)
+      for (int j = 0; j < 5; ++j) {
+        e.cov[i * 5 + j] = cov[i * 5 + j] * scale[i] * scale[j];
+        e.cov_ok = e.cov_ok && std::isfinite(e.cov[i * 5 + j]);
+      }
+  if (!e.cov_ok) e.cov.fill(NAN);
+  return e;
+}
+
+/// One card per segment: the misfits of all its stations, DENSE_QR.
+void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind kind,
+                   const std::vector<std::array<double, 5>>& start,
+                   const DeviationCardSettings& s, const std::array<double, 5>& scale,
+                   DeviationCardFit* R) {
+  R->segment.assign(segments, {});
+  std::vector<std::array<double, 5>> x(segments);
+  for (int g = 0; g < segments; ++g)
+    for (int i = 0; i < 5; ++i)
+      x[g][i] = (g < static_cast<int>(start.size()) ? start[g][i] : 0.0) / scale[i];
+  ceres::Problem problem;
+  int m = 0;
+  for (const auto& k : st) {
+    if (k.segment < 0 || k.segment >= segments || k.casts.empty()) continue;
+    if (kind == CardKind::kPhysical && !(k.H_nT > 0)) continue;
+    auto* f = new DeviationCardMisfitCore;
+    f->init(k.casts, k.H_nT, 1.0, kind == CardKind::kFiveTerm, scale);
+    const int nres = 2 * static_cast<int>(k.casts.size());
+    m += nres;
+    double sig = INFINITY;
+    for (const auto* c : k.casts) sig = std::min(sig, c->sadcp_sigma);
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<DeviationCardMisfitCore, ceres::DYNAMIC, 5>(f, nres),
+        makeLoss(s, sig), x[k.segment].data());
+    ++R->segment[k.segment].stations;
+  }
+  int p = 0;
+  for (int g = 0; g < segments; ++g) {
+    if (R->segment[g].stations == 0) R->segment[g].note = "no station in this segment";
+    else p += 5;
+  }
+  if (problem.NumResidualBlocks() == 0) {
+    R->termination = "no stations";
+    return;
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = s.max_iterations;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-10;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  R->converged = summary.termination_type == ceres::CONVERGENCE;
+  R->termination = std::string(ceres::TerminationTypeToString(summary.termination_type)) + ": " +
+                   summary.message;
+  R->iterations = static_cast<int>(summary.iterations.size());
+  ceres::Problem::EvaluateOptions eo;
+  eo.apply_loss_function = false;
+  double cost = 0;
+  problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr);
+  R->noise_scale = std::sqrt(std::max(2 * cost / std::max(1, m - p), 1e-12));
+  ceres::Covariance::Options co;
+  co.apply_loss_function = true;
+  co.null_space_rank = 0;
+  ceres::Covariance cov(co);
+  std::vector<std::pair<const double*, const double*>> blocks;
+  for (int g = 0; g < segments; ++g)
+    if (R->segment[g].stations > 0) blocks.emplace_back(x[g].data(), x[g].data());
+  const bool cov_ok = cov.Compute(blocks, &problem);
+  const double s2 = R->noise_scale * R->noise_scale;
+  for (int g = 0; g < segments; ++g) {
+    CardSegmentFit& f = R->segment[g];
+    double C[25];
+    bool ok = f.stations > 0 && cov_ok && cov.GetCovarianceBlock(x[g].data(), x[g].data(), C);
+    for (double& c : C) c *= s2;
+    f.estimate = toPhysical(x[g].data(), C, ok, scale);
+    if (f.stations > 0 && !f.estimate.cov_ok)
+      f.note = "covariance not computable (card poorly determined: too few stations or "
+               "too narrow a heading coverage)";
+  }
+}
+
+}  // namespace
+
+DeviationCardFit fitDeviationCard(const std::vector<JointStation>& stations, int segments,
+                                  CardKind kind, const std::vector<std::array<double, 5>>& start,
+                                  const DeviationCardSettings& s,
+                                  const JointFitSettings& walk_base) {
+  const auto t0 = std::chrono::steady_clock::now();
+  DeviationCardFit R;
+  R.kind = kind;
+  const std::array<double, 5> scale = walkScale(kind, s);
+  fitPerSegment(stations, segments, kind, start, s, scale, &R);
+  R.station.resize(stations.size());
+  for (std::size_t k = 0; k < stations.size(); ++k) {
+    const int g = stations[k].segment;
+    if (g >= 0 && g < segments) R.station[k] = R.segment[g].estimate;
+  }
+  if (s.walk && !stations.empty()) {
+    // the walk: fitted units are walk steps, so q = 1 and the priors are
+    // counted in steps
+    std::vector<JointStation> js = stations;
+    for (auto& j : js) {
+      j.card_five_term = kind == CardKind::kFiveTerm;
+      j.card_scale = scale;
+      const int g = j.segment;
+      j.start.assign(5, 0.0);
+      if (g >= 0 && g < segments)
+        for (int i = 0; i < 5; ++i) j.start[i] = R.segment[g].estimate.p[i] / scale[i];
+      if (kind == CardKind::kPhysical && j.H_nT > 0) {
+        // keep the start inside the card's domain at this station's H
+        const double b = std::hypot(j.start[1], j.start[2]) * scale[1] / (0.8 * j.H_nT);
+        if (b > 1) {
+          j.start[1] /= b;
+          j.start[2] /= b;
+        }
+      }
+    }
+    JointFitSettings ws = walk_base;
+    ws.heading_oscillation = false;
+    ws.loss = s.loss;
+    ws.loss_scale_cm_s = s.loss_scale_cm_s;
+    ws.auto_q = false;
+    ws.q_deg = 1.0;
+    ws.zero_prior_deg = s.zero_steps;
+    ws.drift_prior = s.drift_steps_per_day;
+    ws.start_from_grid = true;
+    ws.noise_from_start = false;
+    R.walk = fitJointDeviationCard(js, ws);
+    R.walk_done = true;
+    for (std::size_t k = 0; k < stations.size(); ++k) {
+      const JointStationFit& f = R.walk.station[k];
+      if (f.x.size() != 5) continue;
+      R.station[k] = toPhysical(f.x.data(), f.cov.size() == 25 ? f.cov.data() : f.x.data(),
+                                f.cov.size() == 25, scale);
+    }
+  }
+  R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return R;
+}
+
+}  // namespace compasscal
