@@ -1,4 +1,4 @@
-#include "compasscal/model_comparison.h"
+#include "compasscal/solvers/model_comparison.h"
 
 #include <algorithm>
 #include <cmath>

@@ -2,9 +2,8 @@
 
 #include <random>
 
-#include "compasscal/conventions.h"
-
-#include "compasscal/virtual_cast.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/reduce/virtual_cast.h"
 
 using namespace compasscal;
 

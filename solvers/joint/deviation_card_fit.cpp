@@ -1,6 +1,6 @@
 // The deviation cards with Ceres: one card per segment (this file), then a
 // card per station through the joint fit's random walk (joint_fit.cpp).
-#include "compasscal/deviation_card_fit.h"
+#include "compasscal/solvers/deviation_card_fit.h"
 
 #include "deviation_card_misfit.h"
 
@@ -28,32 +28,51 @@ HeadingModel cardModel(CardKind kind, const std::array<double, 5>& p, double H_n
   return HeadingModel::fiveTerm(p[0], p[1], p[2], p[3], p[4]);
 }
 
-void cardFirstHarmonic(CardKind kind, const CardEstimate& e, double H_nT, double* a_deg,
-                       double* b_deg, double cov_ab[4]) {
-  firstHarmonic(cardModel(kind, e.p, H_nT), a_deg, b_deg);
-  for (int i = 0; i < 4; ++i) cov_ab[i] = NAN;
-  if (!e.cov_ok) return;
-  // G = d(a, b)/dp by central differences (steps well inside the scales)
-  double G[2][5];
+namespace {
+/// c0, a, b, a2, b2 of a correction sampled at 720 headings.
+std::array<double, 5> harmonicsOf(const HeadingModel& m) {
+  const int n = 720;
+  std::array<double, 5> h{{0, 0, 0, 0, 0}};
+  for (int k = 0; k < n; ++k) {
+    const double th = 2 * kPi * k / n;
+    const double c = m.correction(th * kRadToDeg);
+    h[0] += c / n;
+    h[1] += 2 * c * std::cos(th) / n;
+    h[2] += 2 * c * std::sin(th) / n;
+    h[3] += 2 * c * std::cos(2 * th) / n;
+    h[4] += 2 * c * std::sin(2 * th) / n;
+  }
+  return h;
+}
+}  // namespace
+
+CorrectionHarmonics correctionHarmonics(
+    const std::function<HeadingModel(const std::array<double, 5>&)>& model,
+    const CardEstimate& e) {
+  CorrectionHarmonics out;
+  out.h = harmonicsOf(model(e.p));
+  if (!e.cov_ok) return out;
+  // G = dh/dp by central differences, steps of 1% of each sigma
+  double G[5][5];
   for (int i = 0; i < 5; ++i) {
     const double sd = std::sqrt(e.cov[i * 5 + i]);
-    const double h = std::max(1e-3 * sd, kind == CardKind::kPhysical && i > 2 ? 1e-7 : 1e-5);
+    const double h = sd > 0 ? 1e-2 * sd : 1e-9;
     std::array<double, 5> up = e.p, dn = e.p;
     up[i] += h;
     dn[i] -= h;
-    double au, bu, ad, bd;
-    firstHarmonic(cardModel(kind, up, H_nT), &au, &bu);
-    firstHarmonic(cardModel(kind, dn, H_nT), &ad, &bd);
-    G[0][i] = (au - ad) / (2 * h);
-    G[1][i] = (bu - bd) / (2 * h);
+    const auto hu = harmonicsOf(model(up)), hd = harmonicsOf(model(dn));
+    for (int r = 0; r < 5; ++r) G[r][i] = sd > 0 ? (hu[r] - hd[r]) / (2 * h) : 0.0;
   }
-  for (int r = 0; r < 2; ++r)
-    for (int c = 0; c < 2; ++c) {
+  out.cov_ok = true;
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c) {
       double s = 0;
       for (int i = 0; i < 5; ++i)
         for (int j = 0; j < 5; ++j) s += G[r][i] * e.cov[i * 5 + j] * G[c][j];
-      cov_ab[r * 2 + c] = s;
+      out.cov[r * 5 + c] = s;
+      out.cov_ok = out.cov_ok && std::isfinite(s);
     }
+  return out;
 }
 
 namespace {
@@ -163,6 +182,51 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
   }
 }
 
+/// The walk from a card per station (physical units).
+void walkFrom(const std::vector<JointStation>& stations, CardKind kind,
+              const std::vector<std::array<double, 5>>& station_start,
+              const DeviationCardSettings& s, const JointFitSettings& walk_base,
+              DeviationCardFit* out) {
+  DeviationCardFit& R = *out;
+  const std::array<double, 5> scale = walkScale(kind, s);
+  // fitted units are walk steps, so q = 1 and the priors are counted in steps
+  std::vector<JointStation> js = stations;
+  for (std::size_t k = 0; k < js.size(); ++k) {
+    JointStation& j = js[k];
+    j.card_five_term = kind == CardKind::kFiveTerm;
+    j.card_scale = scale;
+    j.start.assign(5, 0.0);
+    for (int i = 0; i < 5; ++i) j.start[i] = station_start[k][i] / scale[i];
+    if (kind == CardKind::kPhysical && j.H_nT > 0) {
+      // keep the start inside the card's domain at this station's H
+      const double b = std::hypot(j.start[1], j.start[2]) * scale[1] / (0.8 * j.H_nT);
+      if (b > 1) {
+        j.start[1] /= b;
+        j.start[2] /= b;
+      }
+    }
+  }
+  JointFitSettings ws = walk_base;
+  ws.heading_oscillation = false;
+  ws.loss = s.loss;
+  ws.loss_scale_cm_s = s.loss_scale_cm_s;
+  ws.auto_q = false;
+  ws.q_deg = 1.0;
+  ws.zero_prior_deg = s.zero_steps;
+  ws.drift_prior = s.drift_steps_per_day;
+  ws.start_from_grid = true;
+  ws.noise_from_start = false;
+  R.walk = fitJointDeviationCard(js, ws);
+  R.walk_done = true;
+  R.station.resize(stations.size());
+  for (std::size_t k = 0; k < stations.size(); ++k) {
+    const JointStationFit& f = R.walk.station[k];
+    if (f.x.size() != 5) continue;
+    R.station[k] = toPhysical(f.x.data(), f.cov.size() == 25 ? f.cov.data() : f.x.data(),
+                              f.cov.size() == 25, scale);
+  }
+}
+
 }  // namespace
 
 DeviationCardFit fitDeviationCard(const std::vector<JointStation>& stations, int segments,
@@ -180,44 +244,24 @@ DeviationCardFit fitDeviationCard(const std::vector<JointStation>& stations, int
     if (g >= 0 && g < segments) R.station[k] = R.segment[g].estimate;
   }
   if (s.walk && !stations.empty()) {
-    // the walk: fitted units are walk steps, so q = 1 and the priors are
-    // counted in steps
-    std::vector<JointStation> js = stations;
-    for (auto& j : js) {
-      j.card_five_term = kind == CardKind::kFiveTerm;
-      j.card_scale = scale;
-      const int g = j.segment;
-      j.start.assign(5, 0.0);
-      if (g >= 0 && g < segments)
-        for (int i = 0; i < 5; ++i) j.start[i] = R.segment[g].estimate.p[i] / scale[i];
-      if (kind == CardKind::kPhysical && j.H_nT > 0) {
-        // keep the start inside the card's domain at this station's H
-        const double b = std::hypot(j.start[1], j.start[2]) * scale[1] / (0.8 * j.H_nT);
-        if (b > 1) {
-          j.start[1] /= b;
-          j.start[2] /= b;
-        }
-      }
-    }
-    JointFitSettings ws = walk_base;
-    ws.heading_oscillation = false;
-    ws.loss = s.loss;
-    ws.loss_scale_cm_s = s.loss_scale_cm_s;
-    ws.auto_q = false;
-    ws.q_deg = 1.0;
-    ws.zero_prior_deg = s.zero_steps;
-    ws.drift_prior = s.drift_steps_per_day;
-    ws.start_from_grid = true;
-    ws.noise_from_start = false;
-    R.walk = fitJointDeviationCard(js, ws);
-    R.walk_done = true;
-    for (std::size_t k = 0; k < stations.size(); ++k) {
-      const JointStationFit& f = R.walk.station[k];
-      if (f.x.size() != 5) continue;
-      R.station[k] = toPhysical(f.x.data(), f.cov.size() == 25 ? f.cov.data() : f.x.data(),
-                                f.cov.size() == 25, scale);
-    }
+    std::vector<std::array<double, 5>> station_start(stations.size(), {{0, 0, 0, 0, 0}});
+    for (std::size_t k = 0; k < stations.size(); ++k) station_start[k] = R.station[k].p;
+    walkFrom(stations, kind, station_start, s, walk_base, &R);
   }
+  R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return R;
+}
+
+DeviationCardFit fitDeviationCardWalk(const std::vector<JointStation>& stations, CardKind kind,
+                                      const std::vector<std::array<double, 5>>& station_start,
+                                      const DeviationCardSettings& settings,
+                                      const JointFitSettings& walk_base) {
+  const auto t0 = std::chrono::steady_clock::now();
+  DeviationCardFit R;
+  R.kind = kind;
+  R.converged = true;  // no per-segment solve
+  if (!stations.empty() && station_start.size() == stations.size())
+    walkFrom(stations, kind, station_start, settings, walk_base, &R);
   R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return R;
 }

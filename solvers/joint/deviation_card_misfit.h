@@ -15,8 +15,8 @@
 #include <cmath>
 #include <vector>
 
-#include "compasscal/deviation_card.h"
-#include "compasscal/virtual_cast.h"
+#include "compasscal/core/deviation_card.h"
+#include "compasscal/reduce/virtual_cast.h"
 #include "hard_iron_rotation.h"
 
 namespace compasscal {

@@ -1,4 +1,4 @@
-#include "compasscal/cruise_run.h"
+#include "compasscal/app/cruise_run.h"
 
 #include <unistd.h>
 
@@ -9,15 +9,15 @@
 #include <memory>
 #include <stdexcept>
 
-#include "compasscal/codas_netcdf.h"
-#include "compasscal/grid_search.h"
-#include "compasscal/ladcp_netcdf.h"
-#include "compasscal/heading_model.h"
-#include "compasscal/magnetic_field.h"
-#include "compasscal/navigation.h"
-#include "compasscal/simulator.h"
-#include "compasscal/gps_csv.h"
-#include "compasscal/sadcp_mat.h"
+#include "compasscal/io/codas_netcdf.h"
+#include "compasscal/solvers/grid_search.h"
+#include "compasscal/io/ladcp_netcdf.h"
+#include "compasscal/core/heading_model.h"
+#include "compasscal/io/magnetic_field.h"
+#include "compasscal/core/navigation.h"
+#include "compasscal/simulate/simulator.h"
+#include "compasscal/io/gps_csv.h"
+#include "compasscal/io/sadcp_mat.h"
 
 namespace compasscal {
 
@@ -28,6 +28,7 @@ const char* modelName(FitModel m) {
     case FitModel::kGrid: return "heading_dependent_grid";
     case FitModel::kJoint: return "heading_dependent_joint";
     case FitModel::kHardIron: return "hard_iron";
+    case FitModel::kRecommended: return "recommended";
     case FitModel::kTruth: return "truth";
     default: return "?";
   }
@@ -105,6 +106,21 @@ StationHardIronField stationHardIronField(const CruiseResult& R, const StationRe
     f = {true, g.bf_nT, g.br_nT, g.sbf_nT, g.sbr_nT, g.rho};
   }
   return f;
+}
+
+JointFitSettings hardIronWalkSettings(const CruiseConfig& config) {
+  JointFitSettings ws = config.joint;
+  ws.heading_oscillation = false;  // its evidence is in degrees of (a, b)
+  ws.loss = config.hard_iron.loss;
+  ws.loss_scale_cm_s = config.hard_iron.loss_scale_cm_s;
+  ws.auto_q = config.hard_iron.walk_auto;
+  ws.q_candidates_deg = config.hard_iron.walk_candidates_nT;  // nT per sqrt(day)
+  ws.q_deg = config.hard_iron.walk_nT_per_sqrt_day;           // nT per sqrt(day)
+  ws.zero_prior_deg = 50000.0;                        // nT: a weak prior
+  ws.drift_prior = config.hard_iron.drift_nT_per_day; // nT per day (0: none)
+  ws.start_from_grid = true;    // start_* = the segment's field ...
+  ws.noise_from_start = false;  // ... which is not a per-station optimum
+  return ws;
 }
 
 bool stationHardIronModel(const CruiseResult& R, const StationResult& st, HeadingModel* model) {
@@ -427,18 +443,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
           js.push_back(j);
           who.push_back(&st);
         }
-        JointFitSettings ws = config.joint;
-        ws.heading_oscillation = false;  // its evidence is in degrees of (a, b)
-        ws.loss = config.hard_iron.loss;
-        ws.loss_scale_cm_s = config.hard_iron.loss_scale_cm_s;
-        ws.auto_q = config.hard_iron.walk_auto;
-        ws.q_candidates_deg = config.hard_iron.walk_candidates_nT;  // nT per sqrt(day)
-        ws.q_deg = config.hard_iron.walk_nT_per_sqrt_day;           // nT per sqrt(day)
-        ws.zero_prior_deg = 50000.0;                        // nT: a weak prior
-        ws.drift_prior = config.hard_iron.drift_nT_per_day; // nT per day (0: none)
-        ws.start_from_grid = true;    // start_* = the segment's field ...
-        ws.noise_from_start = false;  // ... which is not a per-station optimum
-        R.hard_iron_walk = fitJointHardIron(js, ws);
+        R.hard_iron_walk = fitJointHardIron(js, hardIronWalkSettings(config));
         for (std::size_t m = 0; m < who.size(); ++m) {
           StationResult& st = *who[m];
           const JointStationFit& f = R.hard_iron_walk.station[m];
@@ -456,6 +461,12 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
     }
   }
   R.timings_s["hard_iron"] = R.hard_iron.seconds + R.hard_iron_walk.seconds;
+  // ---- the deviation cards and the model choice (model_choice.h)
+  chooseModels(config, &R);
+  R.timings_s["model_choice"] = R.choice.seconds;  // of which the two cards on all stations:
+  R.timings_s["deviation_card"] = R.choice.card.seconds;
+  R.timings_s["five_term"] = R.choice.five_term.seconds;
+  // ----
   R.timings_s["joint"] = R.joint.seconds;            // the sinusoid fit
   R.timings_s["joint_constant"] = R.joint_constant.seconds;
   R.timings_s["joint_total"] = since(t0);
@@ -476,6 +487,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
       HeadingModel hi;
       if (st.in_joint && stationHardIronModel(R, st, &hi))
         st.misfit[int(FitModel::kHardIron)][w] = vc.evaluate(hi) - vc.sadcp;
+      if (st.best.ok) st.misfit[int(FitModel::kRecommended)][w] = vc.evaluate(st.best.heading) - vc.sadcp;
       if (st.has_truth) st.misfit[int(FitModel::kTruth)][w] = vc.evaluate(st.truth.model()) - vc.sadcp;
     }
   }
@@ -591,6 +603,7 @@ void computeTable1(CruiseResult* R) {
         if (m == int(FitModel::kTruth) && !R->has_truth) continue;
         if (m == int(FitModel::kJoint) && !c.joint_enabled) continue;
         if (m == int(FitModel::kHardIron) && !R->hard_iron_done) continue;
+        if (m == int(FitModel::kRecommended) && !R->choice.done) continue;
         Table1Row row;
         row.segment = names[sgi];
         row.cast = static_cast<CastWindow>(w);
@@ -620,13 +633,15 @@ void computeTable1(CruiseResult* R) {
       }
     }
     if (R->has_truth) {
-      // grid, joint, and the physical fit's first harmonic (DESIGN §4)
-      for (int est = 0; est < 3; ++est) {
+      // grid, joint, and the physical fit's first harmonic (docs/design.md §4)
+      // (and the recommended model's, est 3)
+      for (int est = 0; est < 4; ++est) {
         if (est == 1 && !c.joint_enabled) continue;
         if (est == 2 && !R->hard_iron_done) continue;
+        if (est == 3 && !R->choice.done) continue;
         AbError e;
         e.segment = names[sgi];
-        e.estimator = est == 0 ? "grid" : est == 1 ? "joint" : "hard_iron";
+        e.estimator = est == 0 ? "grid" : est == 1 ? "joint" : est == 2 ? "hard_iron" : "recommended";
         double s = 0;
         for (const auto& st : R->stations) {
           if (st.skipped || st.segment_index != sgi || !st.has_truth) continue;
@@ -637,6 +652,11 @@ void computeTable1(CruiseResult* R) {
             HeadingModel m;
             if (!stationHardIronModel(*R, st, &m)) continue;
             firstHarmonic(m, &a, &b);
+          }
+          if (est == 3) {
+            if (!st.best.ok) continue;
+            a = st.best.a_deg;
+            b = st.best.b_deg;
           }
           ++e.n;
           s += std::pow(a - st.truth.a_deg, 2) + std::pow(b - st.truth.b_deg, 2);

@@ -2,9 +2,9 @@
 #include <cstdio>
 #include <sstream>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/cruise_run.h"
-#include "compasscal/tool_exports.h"
+#include "compasscal/io/atomic_file.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/report/tool_exports.h"
 
 namespace compasscal {
 
@@ -46,10 +46,35 @@ std::string jsonNumber(double x) {
   return b;
 }
 
-const int kModels[] = {int(FitModel::kOrig), int(FitModel::kConstant), int(FitModel::kGrid),
-                       int(FitModel::kJoint), int(FitModel::kHardIron), int(FitModel::kTruth)};
-const char* kModelShort[] = {"orig", "const", "grid", "joint", "hard_iron", "truth"};
-constexpr int kNumModels = 6;
+const int kModels[] = {int(FitModel::kOrig),     int(FitModel::kConstant),
+                       int(FitModel::kGrid),     int(FitModel::kJoint),
+                       int(FitModel::kHardIron), int(FitModel::kRecommended),
+                       int(FitModel::kTruth)};
+const char* kModelShort[] = {"orig", "const", "grid", "joint", "hard_iron", "recommended", "truth"};
+constexpr int kNumModels = 7;
+
+// ---- the model choice's columns of stations.csv (model_choice.h)
+const char* const kBestColumns =
+    ",best_model,best_const_deg,best_const_sd_deg,best_a_deg,best_b_deg,best_sa_deg,best_sb_deg,"
+    "best_rho,best_a2_deg,best_b2_deg,best_a2_sd_deg,best_b2_sd_deg,card_const_deg,"
+    "card_const_sd_deg,card_bf_nT,card_br_nT,card_bf_sd_nT,card_br_sd_nT,card_soft_diag,"
+    "card_soft_off,card_soft_diag_sd,card_soft_off_sd";
+void writeBestColumns(const CruiseResult& R, const StationResult& st, std::ostream& o) {
+  const ModelCorrection& b = st.best;
+  o << ',' << (b.ok ? b.model : "");
+  for (double x : {b.const_deg, b.const_sd_deg, b.a_deg, b.b_deg, b.sa_deg, b.sb_deg, b.rho,
+                   b.a2_deg, b.b2_deg, b.a2_sd_deg, b.b2_sd_deg})
+    o << ',' << (b.ok ? num(x, 4) : "");
+  const bool card = st.card_index >= 0 && st.card_index < int(R.choice.card.station.size());
+  const CardEstimate e = card ? R.choice.card.station[st.card_index] : CardEstimate();
+  const int digits[5] = {4, 1, 1, 6, 6};
+  for (int i : {0}) o << ',' << (card ? num(e.p[i], digits[i]) : "") << ',' << (card ? num(e.sd(i), digits[i]) : "");
+  for (int i : {1, 2}) o << ',' << (card ? num(e.p[i], digits[i]) : "");
+  for (int i : {1, 2}) o << ',' << (card ? num(e.sd(i), digits[i]) : "");
+  for (int i : {3, 4}) o << ',' << (card ? num(e.p[i], digits[i]) : "");
+  for (int i : {3, 4}) o << ',' << (card ? num(e.sd(i), digits[i]) : "");
+}
+// ----
 
 void writeStations(const CruiseResult& R, const std::string& path) {
   AtomicTextFile f(path);
@@ -71,6 +96,7 @@ void writeStations(const CruiseResult& R, const std::string& path) {
        "joint_const_sd_deg,joint_note,hard_iron_bf_nT,hard_iron_br_nT,hard_iron_bf_sd_nT,"
        "hard_iron_br_sd_nT,hard_iron_rho";
   if (R.has_truth) o << ",truth_a_deg,truth_b_deg";
+  o << kBestColumns;
   o << ",ctd_lag_s,ctd_lag_correlation,up_minus_down_heading_deg,up_minus_down_harmonic_deg,"
        "osc_a_deg,osc_b_deg,osc_sa_deg,osc_sb_deg,osc_ensembles,skipped\n";
   for (const auto& st : R.stations) {
@@ -119,6 +145,7 @@ void writeStations(const CruiseResult& R, const std::string& path) {
     if (R.has_truth)
       o << ',' << (st.has_truth ? num(st.truth.a_deg, 3) : "") << ','
         << (st.has_truth ? num(st.truth.b_deg, 3) : "");
+    writeBestColumns(R, st, o);
     o << ',' << (st.raw_loaded ? num(st.lag_s, 3) : "") << ','
       << (st.raw_loaded ? num(st.lag_correlation, 4) : "") << ','
       << (st.has_comparison ? num(st.comparison.mean_deg, 2) : "") << ','
@@ -169,7 +196,18 @@ void writeExports(const CruiseResult& R, const std::string& folder) {
       const M models[] = {{"heading_independent", st.constant.c_deg, 0, 0, true},
                           {"heading_dependent_grid", 0, st.grid_a_deg, st.grid_b_deg, true},
                           {"heading_dependent_joint", 0, st.joint.a_deg, st.joint.b_deg, st.in_joint}};
-      for (const M& m : models) {
+      // the recommended model and the others by name, as their constant and
+      // first harmonic (what the tools' conventions can carry; the exact
+      // model is in deviation_table.csv)
+      std::vector<M> more;
+      if (st.best.ok) more.push_back({"recommended", st.best.const_deg, st.best.a_deg, st.best.b_deg, true});
+      for (const char* name : {"hard_iron", "deviation_card", "five_term"}) {
+        const ModelCorrection c = stationCorrection(R, st, name);
+        if (c.ok) more.push_back({name, c.const_deg, c.a_deg, c.b_deg, true});
+      }
+      std::vector<M> all(std::begin(models), std::end(models));
+      all.insert(all.end(), more.begin(), more.end());
+      for (const M& m : all) {
         if (!m.ok) continue;
         const ToolExports e = toolExports(m.c, m.a, m.b);
         char lp[96];
@@ -185,16 +223,24 @@ void writeExports(const CruiseResult& R, const std::string& folder) {
   }
   AtomicTextFile f(folder + "/deviation_table.csv");
   auto& o = f.out();
-  o << "station,segment,measured_heading_deg,joint_correction_deg,hard_iron_correction_deg\n";
+  o << "station,segment,measured_heading_deg,joint_correction_deg,hard_iron_correction_deg,"
+       "deviation_card_correction_deg,five_term_correction_deg,recommended_correction_deg,"
+       "recommended_model\n";
   for (const auto& st : R.stations) {
     if (!st.in_joint) continue;
     const HeadingModel j = HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg);
     HeadingModel h;
     const bool has_h = stationHardIronModel(R, st, &h);
+    const ModelCorrection card = stationCorrection(R, st, "deviation_card");
+    const ModelCorrection five = stationCorrection(R, st, "five_term");
     for (int k = 0; k < 36; ++k) {
       const double th = 10.0 * k;
       o << st.number << ',' << st.segment << ',' << th << ',' << num(j.correction(th), 3) << ','
-        << (has_h ? num(h.correction(th), 3) : "") << '\n';
+        << (has_h ? num(h.correction(th), 3) : "") << ','
+        << (card.ok ? num(card.heading.correction(th), 3) : "") << ','
+        << (five.ok ? num(five.heading.correction(th), 3) : "") << ','
+        << (st.best.ok ? num(st.best.heading.correction(th), 3) : "") << ','
+        << (st.best.ok ? st.best.model : "") << '\n';
     }
   }
   f.commit();
@@ -221,6 +267,44 @@ void writeTable1(const CruiseResult& R, const std::string& path) {
       << num(r.mean_u, 3) << ',' << num(r.mean_v, 3) << ',' << num(r.mean_mag, 3) << ','
       << num(r.rms_u, 3) << ',' << num(r.rms_v, 3) << '\n';
   f.commit();
+}
+
+/// summary.json's model_choice: the cards per segment, the comparison, the
+/// recommendation.
+void writeModelChoiceJson(const CruiseResult& R, std::ostream& o) {
+  const ModelChoice& C = R.choice;
+  auto segName = [&](int g) { return R.config.segments.empty() ? std::string("all") : R.config.segments[g].name; };
+  o << "  \"model_choice\": {\"done\": " << (C.done ? "true" : "false")
+    << ", \"note\": " << jsonString(C.note) << ", \"folds\": " << R.config.compare.folds
+    << ", \"recommended_converged\": " << (C.recommended_converged ? "true" : "false")
+    << ", \"seconds\": " << jsonNumber(C.seconds) << ",\n    \"segments\": [";
+  for (std::size_t g = 0; g < C.comparison.size(); ++g) {
+    const SegmentComparison& sc = C.comparison[g];
+    o << (g ? ",\n      " : "\n      ") << "{\"segment\": " << jsonString(segName(int(g)))
+      << ", \"recommended\": " << jsonString(C.recommended[g]) << ", \"scores\": [";
+    for (std::size_t m = 0; m < sc.score.size(); ++m) {
+      const ModelScore& s = sc.score[m];
+      o << (m ? ", " : "") << "{\"model\": " << jsonString(s.model) << ", \"cv\": " << jsonNumber(s.cv)
+        << ", \"delta\": " << jsonNumber(s.delta) << ", \"delta_se\": " << jsonNumber(s.delta_se)
+        << ", \"stations\": " << s.stations << ", \"note\": " << jsonString(s.note) << "}";
+    }
+    o << "]";
+    for (const DeviationCardFit* f : {&C.card, &C.five_term}) {
+      if (f->segment.size() <= g) continue;
+      const CardSegmentFit& sf = f->segment[g];
+      o << ", " << jsonString(std::string(cardKindName(f->kind)) + "_segment") << ": {";
+      for (int i = 0; i < 5; ++i)
+        o << (i ? ", " : "") << jsonString(cardParameterName(f->kind, i)) << ": ["
+          << jsonNumber(sf.estimate.p[i]) << ", " << jsonNumber(sf.estimate.sd(i)) << "]";
+      o << ", \"stations\": " << sf.stations << ", \"note\": " << jsonString(sf.note) << "}";
+    }
+    o << "}";
+  }
+  o << "],\n    \"card_converged\": " << (C.card.converged ? "true" : "false")
+    << ", \"card_walk_converged\": " << (C.card.walk.converged ? "true" : "false")
+    << ", \"five_term_converged\": " << (C.five_term.converged ? "true" : "false")
+    << ", \"five_term_walk_converged\": " << (C.five_term.walk.converged ? "true" : "false")
+    << "},\n";
 }
 
 void writeSummary(const CruiseResult& R, const std::string& path) {
@@ -346,6 +430,7 @@ void writeSummary(const CruiseResult& R, const std::string& path) {
     o << "  \"joint_coverage95\": " << jsonNumber(R.joint_coverage95) << ",\n";
     o << "  \"hard_iron_coverage95\": " << jsonNumber(R.hard_iron_coverage95) << ",\n";
   }
+  writeModelChoiceJson(R, o);
   o << "  \"warnings\": [";
   for (std::size_t i = 0; i < R.warnings.size(); ++i)
     o << (i ? ", " : "") << jsonString(R.warnings[i]);
@@ -514,6 +599,7 @@ std::string formatTable1(const CruiseResult& R) {
       }
     }
   }
+  o << "\n" << formatModelComparison(R);
   if (!R.ab_errors.empty()) {
     o << "\nRMS error of (a, b) against the truth, deg (sqrt(mean(da^2 + db^2))):\n";
     for (const auto& e : R.ab_errors) {

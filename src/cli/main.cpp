@@ -10,13 +10,13 @@
 #include <cstdio>
 #include <iostream>
 
-#include "compasscal/cruise_config.h"
-#include "compasscal/cruise_run.h"
-#include "compasscal/pd0_netcdf.h"
-#include "compasscal/pd0_reader.h"
-#include "compasscal/simulation_files.h"
-#include "compasscal/simulator.h"
-#include "compasscal/yaml_fields.h"
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/io/pd0_netcdf.h"
+#include "compasscal/io/pd0_reader.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/simulate/simulator.h"
+#include "compasscal/io/yaml_fields.h"
 
 using namespace compasscal;
 
@@ -41,7 +41,14 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
             << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";
-  if (config.joint_enabled && !R.joint.converged) {
+  // exit code 3 only when a recommended model did not converge (the others
+  // are warnings in the outputs)
+  if (R.choice.done && !R.choice.recommended_converged) {
+    std::cerr << "compasscal: the recommended model of some segment did not converge (see "
+                 "summary.json model_choice); outputs written, exit code 3\n";
+    return 3;
+  }
+  if (!R.choice.done && config.joint_enabled && !R.joint.converged) {
     std::cerr << "compasscal: the joint fit did not converge (" << R.joint.termination
               << "); outputs written, exit code 3\n";
     return 3;

@@ -1,6 +1,6 @@
-#include "compasscal/deviation_card.h"
+#include "compasscal/core/deviation_card.h"
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 
 namespace compasscal {
 

@@ -1,11 +1,11 @@
-#include "compasscal/heading_model.h"
+#include "compasscal/core/heading_model.h"
 
 #include <cmath>
 #include <cstdio>
 #include <limits>
 
-#include "compasscal/conventions.h"
-#include "compasscal/deviation_card.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/core/deviation_card.h"
 
 namespace compasscal {
 

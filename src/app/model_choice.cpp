@@ -1,0 +1,334 @@
+#include "compasscal/app/model_choice.h"
+
+#include <chrono>
+#include <map>
+#include <cstdio>
+#include <sstream>
+
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/core/conventions.h"
+
+namespace compasscal {
+
+namespace {
+
+const char* const kConstant = "constant";
+const char* const kSinusoid = "sinusoid";
+const char* const kHardIron = "hard_iron";
+
+/// A correction from harmonics (with their covariance).
+ModelCorrection fromHarmonics(const std::string& name, const HeadingModel& m,
+                              const CorrectionHarmonics& h) {
+  ModelCorrection c;
+  c.ok = m.valid();
+  c.model = name;
+  c.heading = m;
+  c.const_deg = h.h[0];
+  c.a_deg = h.h[1];
+  c.b_deg = h.h[2];
+  c.a2_deg = h.h[3];
+  c.b2_deg = h.h[4];
+  c.const_sd_deg = h.sd(0);
+  c.sa_deg = h.sd(1);
+  c.sb_deg = h.sd(2);
+  c.a2_sd_deg = h.sd(3);
+  c.b2_sd_deg = h.sd(4);
+  if (h.cov_ok) c.rho = h.cov[1 * 5 + 2] / (c.sa_deg * c.sb_deg);
+  return c;
+}
+
+/// Is the named model's fit of this run converged?
+bool converged(const CruiseResult& R, const std::string& name) {
+  if (name == kConstant) return R.joint_constant.converged;
+  if (name == kSinusoid) return R.joint.converged;
+  if (name == kHardIron)
+    return R.hard_iron.converged && (R.hard_iron_walk.station.empty() || R.hard_iron_walk.converged);
+  const DeviationCardFit& f =
+      name == cardKindName(CardKind::kPhysical) ? R.choice.card : R.choice.five_term;
+  return f.converged && (!f.walk_done || f.walk.converged);
+}
+
+/// Per-segment starting cards: physical (c = 0, the hard-iron field, no
+/// soft iron); five-term (c = 0, the segment's mean joint sinusoid).
+std::vector<std::array<double, 5>> cardStart(const CruiseResult& R, CardKind kind, int nseg) {
+  std::vector<std::array<double, 5>> start(nseg, {{0, 0, 0, 0, 0}});
+  std::vector<int> n(nseg, 0);
+  for (const auto& st : R.stations) {
+    if (!st.in_joint || st.segment_index < 0 || st.segment_index >= nseg) continue;
+    auto& s = start[st.segment_index];
+    if (kind == CardKind::kPhysical) {
+      const StationHardIronField f = stationHardIronField(R, st);
+      if (f.ok) {
+        s[1] += f.bf_nT;
+        s[2] += f.br_nT;
+      }
+    } else {
+      s[1] += st.joint.a_deg;
+      s[2] += st.joint.b_deg;
+    }
+    ++n[st.segment_index];
+  }
+  for (int g = 0; g < nseg; ++g)
+    if (n[g] > 0) {
+      start[g][1] /= n[g];
+      start[g][2] /= n[g];
+    }
+  return start;
+}
+
+CandidateFit paramsOf(const JointFitResult& f, std::size_t n, int np) {
+  CandidateFit c;
+  c.ok = f.station.size() == n;
+  if (!c.ok) c.note = f.termination;
+  for (const auto& s : f.station) {
+    std::vector<double> p{s.a_deg};
+    if (np == 2) p.push_back(s.b_deg);
+    c.params.push_back(p);
+  }
+  return c;
+}
+
+}  // namespace
+
+ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st,
+                                  const std::string& name) {
+  ModelCorrection c;
+  c.model = name;
+  if (!st.in_joint) return c;
+  if (name == kConstant) {
+    const JointStationFit& f = st.joint_constant;
+    c.ok = true;
+    c.heading = HeadingModel::constant(f.a_deg);
+    c.const_deg = f.a_deg;
+    c.const_sd_deg = f.sa_deg;
+    c.a_deg = c.b_deg = c.a2_deg = c.b2_deg = 0;  // the model has no harmonics
+    c.sa_deg = c.sb_deg = c.a2_sd_deg = c.b2_sd_deg = 0;
+    return c;
+  }
+  if (name == kSinusoid) {
+    const JointStationFit& f = st.joint;
+    c.ok = true;
+    c.heading = HeadingModel::sinusoid(f.a_deg, f.b_deg);
+    c.const_deg = c.a2_deg = c.b2_deg = 0;
+    c.const_sd_deg = c.a2_sd_deg = c.b2_sd_deg = 0;
+    c.a_deg = f.a_deg;
+    c.b_deg = f.b_deg;
+    c.sa_deg = f.sa_deg;
+    c.sb_deg = f.sb_deg;
+    c.rho = f.rho;
+    return c;
+  }
+  if (!(st.H_nT > 0) && name != cardKindName(CardKind::kFiveTerm)) return c;
+  const double H = st.H_nT;
+  if (name == kHardIron) {
+    const StationHardIronField f = stationHardIronField(R, st);
+    if (!f.ok) return c;
+    CardEstimate e;
+    e.p = {0, f.bf_nT, f.br_nT, 0, 0};
+    e.cov.fill(0);
+    e.cov_ok = std::isfinite(f.bf_sd_nT) && std::isfinite(f.br_sd_nT) && std::isfinite(f.rho);
+    e.cov[6] = f.bf_sd_nT * f.bf_sd_nT;
+    e.cov[12] = f.br_sd_nT * f.br_sd_nT;
+    e.cov[7] = e.cov[11] = f.rho * f.bf_sd_nT * f.br_sd_nT;
+    auto model = [&](const std::array<double, 5>& p) {
+      return HeadingModel::hardIron(p[1], p[2], H);
+    };
+    if (!model(e.p).valid()) return c;
+    return fromHarmonics(name, model(e.p), correctionHarmonics(model, e));
+  }
+  for (CardKind kind : {CardKind::kPhysical, CardKind::kFiveTerm}) {
+    if (name != cardKindName(kind)) continue;
+    const bool physical = kind == CardKind::kPhysical;
+    const int k = physical ? st.card_index : st.five_term_index;
+    const DeviationCardFit& f = physical ? R.choice.card : R.choice.five_term;
+    if (k < 0 || k >= static_cast<int>(f.station.size())) return c;
+    auto model = [&](const std::array<double, 5>& p) { return cardModel(kind, p, H); };
+    const CardEstimate& e = f.station[k];
+    if (!model(e.p).valid()) return c;
+    return fromHarmonics(name, model(e.p), correctionHarmonics(model, e));
+  }
+  return c;
+}
+
+void chooseModels(const CruiseConfig& config, CruiseResult* result) {
+  CruiseResult& R = *result;
+  ModelChoice& C = R.choice;
+  if (!config.joint_enabled) {
+    C.note = "the model choice needs the joint fit (model.joint.enabled)";
+    return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const int nseg = config.segments.empty() ? 1 : static_cast<int>(config.segments.size());
+  // the stations as the joint fit saw them
+  std::vector<JointStation> js;
+  std::vector<StationResult*> who;
+  bool all_H = true;
+  for (auto& st : R.stations) {
+    if (!st.in_joint) continue;
+    JointStation j;
+    j.segment = st.segment_index;
+    j.time_days = st.reduction.t_start / kSecondsPerDay;
+    for (CastWindow w : config.fit_casts)
+      if (st.reduction.cast_ok[int(w)]) j.casts.push_back(&st.reduction.cast[int(w)]);
+    j.start_a_deg = st.grid_a_deg;
+    j.start_b_deg = st.grid_b_deg;
+    j.H_nT = st.H_nT > 0 ? st.H_nT : 0.0;
+    all_H = all_H && st.H_nT > 0;
+    js.push_back(j);
+    who.push_back(&st);
+  }
+  if (js.empty()) {
+    C.note = "no station entered the joint fit";
+    return;
+  }
+  // the cards on all stations
+  const bool physical = config.card.enabled && R.hard_iron_done && all_H;
+  if (physical) {
+    C.card = fitDeviationCard(js, nseg, CardKind::kPhysical,
+                              cardStart(R, CardKind::kPhysical, nseg), config.card, config.joint);
+    C.card_done = true;
+    for (std::size_t m = 0; m < who.size(); ++m) who[m]->card_index = static_cast<int>(m);
+  }
+  if (config.card.enabled) {
+    C.five_term = fitDeviationCard(js, nseg, CardKind::kFiveTerm,
+                                   cardStart(R, CardKind::kFiveTerm, nseg), config.card,
+                                   config.joint);
+    C.five_term_done = true;
+    for (std::size_t m = 0; m < who.size(); ++m) who[m]->five_term_index = static_cast<int>(m);
+  }
+  if (config.card.enabled && !physical)
+    C.note = "the physical card needs H at every station (a magnetic model) and the hard-iron fit";
+  // the candidates, each refitted without one fold at a time
+  std::vector<ModelCandidate> cand;
+  cand.push_back({kConstant,
+                  [&](const std::vector<JointStation>& train) {
+                    JointFitSettings s = config.joint;
+                    s.start_from_grid = false;
+                    s.heading_oscillation = false;
+                    return paramsOf(fitJointConstant(train, s), train.size(), 1);
+                  },
+                  [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); }});
+  cand.push_back({kSinusoid,
+                  [&](const std::vector<JointStation>& train) {
+                    return paramsOf(fitJointSinusoid(train, config.joint), train.size(), 2);
+                  },
+                  [](const std::vector<double>& p, double) {
+                    return HeadingModel::sinusoid(p[0], p[1]);
+                  }});
+  if (R.hard_iron_done && all_H) {
+    cand.push_back({kHardIron,
+                    [&](const std::vector<JointStation>& train) {
+                      std::vector<JointStation> t = train;
+                      for (auto& j : t) {
+                        double bf = R.hard_iron.segment[j.segment].bf_nT;
+                        double br = R.hard_iron.segment[j.segment].br_nT;
+                        const double q = std::hypot(bf, br) / (0.9 * j.H_nT);
+                        if (q > 1) {
+                          bf /= q;
+                          br /= q;
+                        }
+                        j.start_a_deg = bf;
+                        j.start_b_deg = br;
+                      }
+                      if (!R.hard_iron_walk.station.empty())
+                        return paramsOf(fitJointHardIron(t, hardIronWalkSettings(config)),
+                                        t.size(), 2);
+                      // one field per segment
+                      CandidateFit c;
+                      std::vector<HardIronStation> hs;
+                      for (const auto& j : t) hs.push_back({j.segment, j.H_nT, j.casts});
+                      std::vector<double> sbf(nseg), sbr(nseg);
+                      for (int g = 0; g < nseg; ++g) {
+                        sbf[g] = R.hard_iron.segment[g].bf_nT;
+                        sbr[g] = R.hard_iron.segment[g].br_nT;
+                      }
+                      const HardIronFitResult f = fitHardIron(hs, nseg, sbf, sbr, config.hard_iron);
+                      c.ok = true;
+                      for (const auto& j : t)
+                        c.params.push_back({f.segment[j.segment].bf_nT, f.segment[j.segment].br_nT});
+                      return c;
+                    },
+                    [](const std::vector<double>& p, double H) {
+                      return HeadingModel::hardIron(p[0], p[1], H);
+                    }});
+  }
+  // refits of subsets start at the full fit's station values (the station
+  // found by its cast time)
+  std::map<double, std::size_t> by_time;
+  for (std::size_t m = 0; m < js.size(); ++m) by_time[js[m].time_days] = m;
+  for (CardKind kind : {CardKind::kPhysical, CardKind::kFiveTerm}) {
+    if (kind == CardKind::kPhysical ? !C.card_done : !C.five_term_done) continue;
+    const DeviationCardFit& full = kind == CardKind::kPhysical ? C.card : C.five_term;
+    cand.push_back({cardKindName(kind),
+                    [&, kind](const std::vector<JointStation>& train) {
+                      std::vector<std::array<double, 5>> start;
+                      for (const auto& j : train) start.push_back(full.station[by_time.at(j.time_days)].p);
+                      const DeviationCardFit f =
+                          fitDeviationCardWalk(train, kind, start, config.card, config.joint);
+                      CandidateFit c;
+                      c.ok = f.station.size() == train.size();
+                      for (const auto& e : f.station) c.params.emplace_back(e.p.begin(), e.p.end());
+                      return c;
+                    },
+                    [kind](const std::vector<double>& p, double H) {
+                      return cardModel(kind, {p[0], p[1], p[2], p[3], p[4]}, H);
+                    }});
+  }
+  for (const auto& c : cand) C.candidates.push_back(c.name);
+  if (config.compare.enabled) {
+    C.comparison = compareModels(js, nseg, cand, config.compare);
+  } else {
+    // without the comparison: the sinusoid, as before
+    C.comparison.resize(nseg);
+    for (int g = 0; g < nseg; ++g) {
+      C.comparison[g].segment = g;
+      C.comparison[g].best = 1;
+    }
+  }
+  C.recommended.assign(nseg, "");
+  for (int g = 0; g < nseg; ++g)
+    if (C.comparison[g].best >= 0) C.recommended[g] = cand[C.comparison[g].best].name;
+  for (auto* st : who) {
+    const std::string& name = C.recommended[st->segment_index];
+    if (name.empty()) continue;
+    st->best = stationCorrection(R, *st, name);
+    if (!st->best.ok) st->best = stationCorrection(R, *st, kSinusoid);  // a station it cannot serve
+  }
+  for (int g = 0; g < nseg; ++g)
+    if (!C.recommended[g].empty() && !converged(R, C.recommended[g]))
+      C.recommended_converged = false;
+  C.done = true;
+  C.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string formatModelComparison(const CruiseResult& R) {
+  const ModelChoice& C = R.choice;
+  std::ostringstream o;
+  if (!C.done) {
+    o << "model choice: not made (" << C.note << ")\n";
+    return o.str();
+  }
+  o << "Model choice (" << R.config.compare.folds
+    << "-fold cross-validation over stations of the virtual-cast misfit, Huber "
+    << R.config.compare.loss_scale_cm_s << " cm/s; lower is better)\n";
+  char buf[200];
+  for (const auto& sc : C.comparison) {
+    const std::string seg = R.config.segments.empty() ? "all" : R.config.segments[sc.segment].name;
+    o << "  segment " << seg << ":\n";
+    for (const auto& m : sc.score) {
+      if (!m.ok) {
+        std::snprintf(buf, sizeof buf, "    %-15s not compared: %s\n", m.model.c_str(),
+                      m.note.c_str());
+      } else {
+        std::snprintf(buf, sizeof buf, "    %-15s cv %10.1f  delta %8.1f +- %6.1f  (%d stations)%s\n",
+                      m.model.c_str(), m.cv, m.delta, m.delta_se, m.stations,
+                      &m == &sc.score[sc.best] ? "  <- recommended" : "");
+      }
+      o << buf;
+    }
+  }
+  if (!C.note.empty()) o << "  note: " << C.note << "\n";
+  return o.str();
+}
+
+}  // namespace compasscal
