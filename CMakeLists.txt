@@ -162,6 +162,11 @@ if(COMPASSCAL_BUILD_BENCHMARKS)
     target_compile_options(grid_vs_joint PRIVATE ${COMPASSCAL_WARNINGS})
     target_link_libraries(grid_vs_joint PRIVATE ${COMPASSCAL_LIBS})
   endif()
+  if(EXISTS ${CMAKE_SOURCE_DIR}/benchmarks/card_study.cpp)
+    add_executable(card_study ${CMAKE_SOURCE_DIR}/benchmarks/card_study.cpp)
+    target_compile_options(card_study PRIVATE ${COMPASSCAL_WARNINGS})
+    target_link_libraries(card_study PRIVATE ${COMPASSCAL_LIBS})
+  endif()
 endif()
 
 # ---- libFuzzer targets (clang only; scripts/fuzz-pd0 configures build-fuzz/).

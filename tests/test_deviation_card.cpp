@@ -4,8 +4,17 @@
 // moments: test_virtual_cast.cpp.)
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
+#include <iostream>
 #include <random>
+
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/io/truth_table.h"
+#include "compasscal/simulate/scenario.h"
+#include "fixtures.h"
 
 #include "compasscal/core/conventions.h"
 #include "compasscal/core/deviation_card.h"
@@ -62,3 +71,90 @@ TEST(DeviationCard, ReducesToHardIronAndToTheClassicCard) {
   EXPECT_TRUE(HeadingModel::deviationCard(0, 0.99 * H, 0, 0.05, 0, H).valid());
 }
 
+
+namespace {
+/// A short cruise of two compasses with soft iron and mounting offsets
+/// (fields constant within a compass), fixed H: fast, and the per-segment
+/// card is the true model.
+Scenario softIronScenario(unsigned seed) {
+  const std::string text =
+      "scenario: softiron-small\n"
+      "seed: " + std::to_string(seed) + "\n"
+      "start_time: 2003-03-01T00:00:00Z\n"
+      "station_interval_h: 3\n"
+      "track: [[50, -30], [54, -36]]\n"
+      "magnetic: {horizontal_field_nT: 17000, declination_deg: -14}\n"
+      "compasses:\n"
+      "  - {name: A, stations: 30, spurious_field_nT: {forward: [5000, 5000], starboard: "
+      "[-2500, -2500]}, soft_iron: {start: [0.07, 0.03, -0.01, -0.06]}, mounting_deg: 3}\n"
+      "  - {name: B, stations: 24, spurious_field_nT: {forward: [-1500, -1500], starboard: "
+      "[2500, 2500]}, soft_iron: {start: [-0.05, 0.06, 0.02, 0.04]}, mounting_deg: -2.5}\n"
+      "cast: {depth_m: [600, 1200], ensemble_s: 2.0, noise_m_s: 0.03, dropout: 0.02}\n"
+      "package: {fresh_wire_stations: 20}\n"
+      "sadcp: {noise_m_s: 0.01}\n";
+  return scenarioFromYaml(YAML::Load(text), "softiron-small", ".");
+}
+}  // namespace
+
+// The truth file carries the card: a round trip gives the same correction.
+TEST(DeviationCard, TruthCsvRoundTrip) {
+  const SimulatedCruise sim = simulateCruise(softIronScenario(8101));
+  const std::string path = compasscal_test::tempFolder("card_truth") + "/truth.csv";
+  writeTruthCsv(sim.truth, path);
+  const std::vector<TruthRow> back = readTruthCsv(path);
+  ASSERT_EQ(back.size(), sim.truth.size());
+  for (std::size_t k = 0; k < back.size(); k += 7) {
+    ASSERT_TRUE(back[k].has_card);
+    EXPECT_EQ(back[k].model().kind, HeadingModelKind::kDeviationCard);
+    for (double t = 0; t < 360; t += 45)
+      EXPECT_NEAR(back[k].model().correction(t), sim.truth[k].model().correction(t), 1e-5);
+  }
+}
+
+// On a soft-iron cruise (seeds of its own) the data choose a card, the
+// recommended first harmonic beats the grid's by at least 2 in every
+// segment, and the per-segment physical card holds its identifiable truth
+// within its 99.9% regions.
+TEST(DeviationCard, SoftIronCruiseChoosesTheCard) {
+  for (unsigned seed : {8102u, 8103u}) {
+    CruiseConfig c;
+    c.simulate = true;
+    c.scenario = softIronScenario(seed);
+    c.segments = {{"A", 1, 30}, {"B", 31, 54}};
+    RunOptions o;
+    o.progress = false;
+    const CruiseResult R = runCruise(c, o);
+    ASSERT_TRUE(R.choice.done) << R.choice.note;
+    ASSERT_TRUE(R.choice.card_done);
+    for (int g = 0; g < 2; ++g) {
+      const std::string& rec = R.choice.recommended[g];
+      EXPECT_TRUE(rec == "deviation_card" || rec == "five_term") << seed << " " << rec;
+      double grid = NAN, best = NAN;
+      for (const auto& e : R.ab_errors) {
+        if (e.segment != c.segments[g].name) continue;
+        if (e.estimator == "grid") grid = e.rms_deg;
+        if (e.estimator == "recommended") best = e.rms_deg;
+      }
+      EXPECT_LT(best, 0.5 * grid) << seed << " segment " << g;
+      const CompassSpec& comp = c.scenario.compasses[g];
+      const DeviationCard t = deviationCardFromPhysics(comp.soft_iron_start.data(), comp.bf_start_nT,
+                                                       comp.br_start_nT, comp.mounting_deg);
+      const CardEstimate& e = R.choice.card.segment[g].estimate;
+      ASSERT_TRUE(e.cov_ok);
+      auto chi2 = [&](int i, int j, double di, double dj) {
+        const Eigen::Matrix2d C =
+            (Eigen::Matrix2d() << e.cov[i * 5 + i], e.cov[i * 5 + j], e.cov[j * 5 + i],
+             e.cov[j * 5 + j]).finished();
+        const Eigen::Vector2d d(di, dj);
+        return d.dot(C.ldlt().solve(d));
+      };
+      EXPECT_LT(chi2(1, 2, e.p[1] - t.bf_nT, e.p[2] - t.br_nT), 13.8) << seed << " b, segment " << g;
+      EXPECT_LT(chi2(3, 4, e.p[3] - t.soft_diag, e.p[4] - t.soft_off), 13.8)
+          << seed << " soft iron, segment " << g;
+      EXPECT_LT(std::fabs(e.p[0] - t.constant_deg), 3.3 * e.sd(0)) << seed << " c, segment " << g;
+      std::cout << "[card] seed " << seed << " segment " << g << ": " << rec << ", first harmonic "
+                << best << " deg against the grid's " << grid << "; c " << e.p[0] << " +- "
+                << e.sd(0) << " (true " << t.constant_deg << ")\n";
+    }
+  }
+}

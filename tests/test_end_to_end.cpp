@@ -111,14 +111,15 @@ TEST(EndToEnd, Kn9710GridTable1) {
   }
   EXPECT_GT(far_own, 20) << "per-station grids are poorly determined on many stations";
   EXPECT_LT(far_rm, far_own);
-  ASSERT_EQ(R.ab_errors.size(), 9u);  // grid, joint and hard_iron per segment
+  ASSERT_EQ(R.ab_errors.size(), 12u);  // grid, joint, hard_iron and recommended per segment
   for (const auto& e : R.ab_errors) EXPECT_GT(e.rms_deg, 0.5);
   // the joint fit beats the grid against the truth in every segment, and its
   // Table 1 is at the truth's level
-  for (std::size_t i = 0; i < R.ab_errors.size(); i += 3) {
+  for (std::size_t i = 0; i < R.ab_errors.size(); i += 4) {
     EXPECT_EQ(R.ab_errors[i].estimator, "grid");
     EXPECT_EQ(R.ab_errors[i + 1].estimator, "joint");
     EXPECT_EQ(R.ab_errors[i + 2].estimator, "hard_iron");
+    EXPECT_EQ(R.ab_errors[i + 3].estimator, "recommended");
     EXPECT_LT(R.ab_errors[i + 1].rms_deg, R.ab_errors[i].rms_deg) << R.ab_errors[i].segment;
   }
   for (const auto& seg : c.segments)
@@ -182,7 +183,7 @@ TEST(EndToEnd, Kn9710GridTable1) {
     }
     ASSERT_EQ(n, c.segments[g].last_station - c.segments[g].first_station + 1);
     EXPECT_LT(e_hi, e_j) << c.segments[g].name;
-    EXPECT_NEAR(R.ab_errors[3 * g + 2].rms_deg, std::sqrt(e_hi / n), 1e-9);  // the reported row
+    EXPECT_NEAR(R.ab_errors[4 * g + 2].rms_deg, std::sqrt(e_hi / n), 1e-9);  // the reported row
     EXPECT_LT(row(R, c.segments[g].name, FitModel::kHardIron).mean_mag,
               1.15 * row(R, c.segments[g].name, FitModel::kTruth).mean_mag);
   }

@@ -296,7 +296,9 @@ void writeModelChoiceJson(const CruiseResult& R, std::ostream& o) {
       for (int i = 0; i < 5; ++i)
         o << (i ? ", " : "") << jsonString(cardParameterName(f->kind, i)) << ": ["
           << jsonNumber(sf.estimate.p[i]) << ", " << jsonNumber(sf.estimate.sd(i)) << "]";
-      o << ", \"stations\": " << sf.stations << ", \"note\": " << jsonString(sf.note) << "}";
+      o << ", \"cov\": [";
+      for (int i = 0; i < 25; ++i) o << (i ? ", " : "") << jsonNumber(sf.estimate.cov[i]);
+      o << "], \"stations\": " << sf.stations << ", \"note\": " << jsonString(sf.note) << "}";
     }
     o << "}";
   }

@@ -45,7 +45,7 @@ struct DeviationCardSettings {
   double walk_second_harmonic_deg = 0.3; ///< a2, b2 (five-term), deg
   /// The walk's drift prior (a steady change per segment), in walk steps
   /// per day: sigma_g,i = drift_steps_per_day * walk_i; 0: no drift.
-  double drift_steps_per_day = 3.3;
+  double drift_steps_per_day = 0;
   /// The weak prior towards zero, in walk steps: sigma_0,i = zero_steps * walk_i.
   double zero_steps = 300;
 };
