@@ -68,8 +68,7 @@ int main(int argc, char** argv) {
         first += comp.stations;
       }
       RunOptions o;
-      o.progress = false;
-      const CruiseResult R = runCruise(c, o);
+        const CruiseResult R = runCruise(c, o);
       for (std::size_t g = 0; g < c.segments.size(); ++g) {
         const std::string& seg = c.segments[g].name;
         auto rms = [&](const char* est) {

@@ -122,7 +122,6 @@ TEST(DeviationCard, SoftIronCruiseChoosesTheCard) {
     c.scenario = softIronScenario(seed);
     c.segments = {{"A", 1, 30}, {"B", 31, 54}};
     RunOptions o;
-    o.progress = false;
     const CruiseResult R = runCruise(c, o);
     ASSERT_TRUE(R.choice.done) << R.choice.note;
     ASSERT_TRUE(R.choice.card_done);

@@ -50,7 +50,6 @@ TEST(EndToEnd, SignConventionByPhysics) {
       10, 7000, 3000, 21, 0.03,
       "drift: {mean_m_s: 0.5, sd_m_s: 0.1}\npackage: {spin_probability_fast: 0, fast_drift_m_s: 0.2}\n");
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   double right = 0, wrong = 0, orig = 0;
   int n = 0;
@@ -84,7 +83,6 @@ TEST(EndToEnd, Kn9710GridTable1) {
   c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710.yaml");
   c.segments = {{"TCM2-orig", 1, 74}, {"TCM2-repl", 75, 124}, {"KVH-second", 125, 160}};
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   ASSERT_EQ(R.stations.size(), 160u);
   EXPECT_EQ(R.skipped(), 0);
@@ -154,7 +152,7 @@ TEST(EndToEnd, Kn9710GridTable1) {
   // the drift of each segment's walk against the simulated field's steady
   // change (the scenario ramps it linearly through the segment), within 3 sigma
   ASSERT_EQ(R.hard_iron_walk.drift.size(), 3u);
-  for (const JointDrift& d : R.hard_iron_walk.drift) {
+  for (const HardIronWalkDrift& d : R.hard_iron_walk.drift) {
     const StationResult *first = nullptr, *last = nullptr;
     for (const auto& st : R.stations) {
       if (st.segment_index != d.segment) continue;
@@ -165,10 +163,10 @@ TEST(EndToEnd, Kn9710GridTable1) {
     const double days = (last->truth.time - first->truth.time) / 86400.0;
     const double rate_f = (last->truth.bf_nT - first->truth.bf_nT) / days;
     const double rate_r = (last->truth.br_nT - first->truth.br_nT) / days;
-    EXPECT_NEAR(d.value[0], rate_f, 3 * d.sd[0]) << d.segment;
-    EXPECT_NEAR(d.value[1], rate_r, 3 * d.sd[1]) << d.segment;
-    std::cout << "[hard iron walk] drift " << d.value[0] << " +- " << d.sd[0] << ", " << d.value[1]
-              << " +- " << d.sd[1] << " nT/day (simulated " << rate_f << ", " << rate_r << ")\n";
+    EXPECT_NEAR(d.bf_nT_per_day, rate_f, 3 * d.bf_sd_nT_per_day) << d.segment;
+    EXPECT_NEAR(d.br_nT_per_day, rate_r, 3 * d.br_sd_nT_per_day) << d.segment;
+    std::cout << "[hard iron walk] drift " << d.bf_nT_per_day << " +- " << d.bf_sd_nT_per_day << ", "
+              << d.br_nT_per_day << " +- " << d.br_sd_nT_per_day << " nT/day (simulated " << rate_f << ", " << rate_r << ")\n";
   }
   for (int g = 0; g < 3; ++g) {
     double e_hi = 0, e_j = 0;
@@ -328,7 +326,6 @@ TEST(EndToEnd, JointCovarianceCoverage) {
     c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/" + name + ".yaml");
     c.scenario.seed = seed;
     RunOptions o;
-    o.progress = false;
     const CruiseResult R = runCruise(c, o);
     ASSERT_TRUE(std::isfinite(R.joint_coverage95));
     int m = 0;
@@ -351,7 +348,6 @@ TEST(EndToEnd, HardIronFitRecoversTheField) {
       "drift: {mean_m_s: 0.45, sd_m_s: 0.15, group_stations: [3, 6]}\n"
       "package: {spin_probability_fast: 0.1, fast_drift_m_s: 0.25}\n");
   RunOptions o;
-  o.progress = false;
   const CruiseResult R = runCruise(c, o);
   ASSERT_TRUE(R.hard_iron_done) << R.hard_iron_note;
   ASSERT_TRUE(R.hard_iron.converged) << R.hard_iron.termination;
@@ -382,7 +378,6 @@ TEST(EndToEnd, HeadingOscillationSharpensTheJointFit) {
   c.segments = {{"TCM2-orig", 1, 74}, {"TCM2-repl", 75, 124}, {"KVH-second", 125, 160}};
   c.hard_iron_enabled = false;
   RunOptions o;
-  o.progress = false;
   const CruiseResult without = runCruise(c, o);
   c.joint.heading_oscillation = true;
   const CruiseResult with = runCruise(c, o);

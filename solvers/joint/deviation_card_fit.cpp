@@ -2,6 +2,7 @@
 // card per station through the joint fit's random walk (joint_fit.cpp).
 #include "compasscal/solvers/deviation_card_fit.h"
 
+#include "ceres_loss.h"
 #include "deviation_card_misfit.h"
 
 #include <ceres/ceres.h>
@@ -10,6 +11,21 @@
 #include <cmath>
 
 namespace compasscal {
+
+bool DeviationCardSettings::IsValid(std::string* error) const {
+  auto fail = [&](const char* what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (!(loss_scale_cm_s > 0)) return fail("loss_scale_cm_s must be > 0");
+  if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  for (double w : {walk_const_deg, walk_hard_iron_nT, walk_soft_iron, walk_first_harmonic_deg,
+                   walk_second_harmonic_deg})
+    if (!(w > 0)) return fail("every walk step must be > 0");
+  if (!(drift_steps_per_day >= 0)) return fail("drift_steps_per_day must be >= 0");
+  if (!(zero_steps > 0)) return fail("zero_steps must be > 0");
+  return true;
+}
 
 const char* cardKindName(CardKind kind) {
   return kind == CardKind::kPhysical ? "deviation_card" : "five_term";
@@ -86,12 +102,6 @@ std::array<double, 5> walkScale(CardKind kind, const DeviationCardSettings& s) {
           s.walk_second_harmonic_deg, s.walk_second_harmonic_deg};
 }
 
-ceres::LossFunction* makeLoss(const DeviationCardSettings& s, double sigma_ms) {
-  const double a = (s.loss_scale_cm_s / 100.0) / sigma_ms;
-  if (s.loss == "huber") return new ceres::HuberLoss(a);
-  if (s.loss == "cauchy") return new ceres::CauchyLoss(a);
-  return nullptr;
-}
 
 /// Physical estimate from fitted units (x, row-major cov) and the scales.
 CardEstimate toPhysical(const double* x, const double* cov, bool cov_ok,
@@ -132,7 +142,7 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
     for (const auto* c : k.casts) sig = std::min(sig, c->sadcp_sigma);
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<DeviationCardMisfitCore, ceres::DYNAMIC, 5>(f, nres),
-        makeLoss(s, sig), x[k.segment].data());
+        makeCeresLoss(s.loss, s.loss_scale_cm_s, sig), x[k.segment].data());
     ++R->segment[k.segment].stations;
   }
   int p = 0;
@@ -214,7 +224,7 @@ void walkFrom(const std::vector<JointStation>& stations, CardKind kind,
   ws.q_deg = 1.0;
   ws.zero_prior_deg = s.zero_steps;
   ws.drift_prior = s.drift_steps_per_day;
-  ws.start_from_grid = true;
+  ws.start = JointStart::kGrid;
   ws.noise_from_start = false;
   R.walk = fitJointDeviationCard(js, ws);
   R.walk_done = true;
@@ -236,6 +246,8 @@ DeviationCardFit fitDeviationCard(const std::vector<JointStation>& stations, int
   const auto t0 = std::chrono::steady_clock::now();
   DeviationCardFit R;
   R.kind = kind;
+  std::string why;
+  if (!s.IsValid(&why)) throw std::invalid_argument("fitDeviationCard: " + why);
   const std::array<double, 5> scale = walkScale(kind, s);
   fitPerSegment(stations, segments, kind, start, s, scale, &R);
   R.station.resize(stations.size());

@@ -198,12 +198,16 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result) {
   }
   if (config.card.enabled && !physical)
     C.note = "the physical card needs H at every station (a magnetic model) and the hard-iron fit";
+  // refits of subsets start at the full fit's station values (the station
+  // found by its cast time)
+  std::map<double, std::size_t> by_time;
+  for (std::size_t m = 0; m < js.size(); ++m) by_time[js[m].time_days] = m;
   // the candidates, each refitted without one fold at a time
   std::vector<ModelCandidate> cand;
   cand.push_back({kConstant,
                   [&](const std::vector<JointStation>& train) {
                     JointFitSettings s = config.joint;
-                    s.start_from_grid = false;
+                    s.start = JointStart::kZero;
                     s.heading_oscillation = false;
                     return paramsOf(fitJointConstant(train, s), train.size(), 1);
                   },
@@ -219,20 +223,21 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result) {
     cand.push_back({kHardIron,
                     [&](const std::vector<JointStation>& train) {
                       std::vector<JointStation> t = train;
-                      for (auto& j : t) {
-                        double bf = R.hard_iron.segment[j.segment].bf_nT;
-                        double br = R.hard_iron.segment[j.segment].br_nT;
-                        const double q = std::hypot(bf, br) / (0.9 * j.H_nT);
-                        if (q > 1) {
-                          bf /= q;
-                          br /= q;
+                      if (config.hardIronWalkEnabled()) {
+                        // the walk, started at the full fit's station fields
+                        std::vector<HardIronWalkStation> hs;
+                        for (const auto& j : t) {
+                          const StationResult& st = *who[by_time.at(j.time_days)];
+                          hs.push_back({j.segment, j.time_days, j.casts, j.H_nT,
+                                        st.hard_iron_bf_nT, st.hard_iron_br_nT});
                         }
-                        j.start_a_deg = bf;
-                        j.start_b_deg = br;
+                        const HardIronWalkResult f = fitHardIronWalk(hs, config.hard_iron_walk);
+                        CandidateFit c;
+                        c.ok = f.station.size() == t.size();
+                        if (!c.ok) c.note = f.termination;
+                        for (const auto& w : f.station) c.params.push_back({w.bf_nT, w.br_nT});
+                        return c;
                       }
-                      if (!R.hard_iron_walk.station.empty())
-                        return paramsOf(fitJointHardIron(t, hardIronWalkSettings(config)),
-                                        t.size(), 2);
                       // one field per segment
                       CandidateFit c;
                       std::vector<HardIronStation> hs;
@@ -252,10 +257,6 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result) {
                       return HeadingModel::hardIron(p[0], p[1], H);
                     }});
   }
-  // refits of subsets start at the full fit's station values (the station
-  // found by its cast time)
-  std::map<double, std::size_t> by_time;
-  for (std::size_t m = 0; m < js.size(); ++m) by_time[js[m].time_days] = m;
   for (CardKind kind : {CardKind::kPhysical, CardKind::kFiveTerm}) {
     if (kind == CardKind::kPhysical ? !C.card_done : !C.five_term_done) continue;
     const DeviationCardFit& full = kind == CardKind::kPhysical ? C.card : C.five_term;

@@ -13,6 +13,7 @@
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/model_choice.h"
 #include "compasscal/solvers/hard_iron_fit.h"
+#include "compasscal/solvers/hard_iron_walk.h"
 #include "compasscal/solvers/joint_fit.h"
 #include "compasscal/app/raw_station.h"
 #include "compasscal/io/truth_table.h"
@@ -87,9 +88,22 @@ struct AbError {
   double rms_deg = 0;     ///< sqrt(mean((a - a_t)^2 + (b - b_t)^2)), deg
 };
 
+/// Progress of a stage: `done` of `total` items (stations) finished.
+struct RunProgress {
+  std::string stage;  ///< "simulate", "reduce", "read+reduce", "grid"
+  int done = 0;
+  int total = 0;
+};
+/// Called as stages advance (from one thread at a time); the library itself
+/// prints nothing.
+using ProgressCallback = std::function<void(const RunProgress&)>;
+
 struct RunOptions {
-  std::string truth_file;  ///< overrides the config's inputs.truth
-  bool progress = true;    ///< progress line on stderr
+  std::string truth_file;     ///< overrides the config's inputs.truth
+  ProgressCallback progress;  ///< none: silent
+  /// Threads loading and reducing stations (0: the hardware's, 1: serial);
+  /// results do not depend on it.
+  int threads = 0;
 };
 
 /// Everything a run produced.
@@ -98,13 +112,15 @@ struct CruiseResult {
   std::vector<StationResult> stations;
   std::vector<Table1Row> table1;
   std::vector<AbError> ab_errors;
-  std::map<std::string, double> timings_s;  ///< read, reduce, constant, grid, joint
+  /// Wall time per stage, s (read and reduce: summed over stations and
+  /// threads; load_reduce: their wall time).
+  std::map<std::string, double> timings_s;
   JointFitResult joint;                     ///< the joint fit's summary
   JointFitResult joint_constant;
   bool hard_iron_done = false;
   std::string hard_iron_note;               ///< why the physical fit did not run
   HardIronFitResult hard_iron;              ///< one field per segment
-  JointFitResult hard_iron_walk;            ///< per-station fields (walk > 0)
+  HardIronWalkResult hard_iron_walk;        ///< per-station fields (the walk)
   ModelChoice choice;                       ///< the cards and the model choice
   /// Fraction of stations whose truth lies inside the joint fit's 95% ellipse
   /// (NaN without truth).
@@ -133,10 +149,6 @@ StationHardIronField stationHardIronField(const CruiseResult& result, const Stat
 /// field, no H, or the field reaches H.
 bool stationHardIronModel(const CruiseResult& result, const StationResult& st,
                           HeadingModel* model);
-
-/// The hard-iron walk's settings (the joint fit's, with model.hard_iron's
-/// walk, priors and loss).
-JointFitSettings hardIronWalkSettings(const CruiseConfig& config);
 
 /// Run the whole pipeline.  Throws std::runtime_error (naming the file) for
 /// unreadable inputs; a station that cannot be used is skipped with a reason.

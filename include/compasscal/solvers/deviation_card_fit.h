@@ -21,6 +21,7 @@
 
 #include "compasscal/core/heading_model.h"
 #include "compasscal/solvers/joint_fit.h"
+#include "compasscal/solvers/robust_loss.h"
 
 namespace compasscal {
 
@@ -34,7 +35,7 @@ const char* cardParameterName(CardKind kind, int i);
 /// sqrt(day) (or per station with model.joint.step: station).
 struct DeviationCardSettings {
   bool enabled = true;
-  std::string loss = "huber";    ///< "none", "huber" or "cauchy"
+  RobustLoss loss = RobustLoss::kHuber;
   double loss_scale_cm_s = 5.0;  ///< cm/s, > 0
   int max_iterations = 100;
   bool walk = true;              ///< then a card of its own per station
@@ -48,6 +49,9 @@ struct DeviationCardSettings {
   double drift_steps_per_day = 0;
   /// The weak prior towards zero, in walk steps: sigma_0,i = zero_steps * walk_i.
   double zero_steps = 300;
+
+  /// Every value in its range: false, with the reason in *error, if not.
+  bool IsValid(std::string* error) const;
 };
 
 /// Parameters with covariance in physical units; NaN covariance (with a
