@@ -8,6 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "compasscal/app/cruise_config.h"
 #include "compasscal/simulate/scenario.h"
 #include "compasscal/io/yaml_fields.h"
 
@@ -51,6 +52,14 @@ inline compasscal::Scenario smallScenario(int stations, double bf_nT, double br_
       ", dropout: 0.02}\n"
       "sadcp: {noise_m_s: " + std::to_string(noise / 3) + "}\n" + extra;
   return compasscal::scenarioFromYaml(YAML::Load(text), "small-scenario", ".");
+}
+
+/// A run without the deviation cards and the model choice (the recommended
+/// model is then the joint sinusoid): for tests of other stages, which the
+/// cards' cross-validation would only slow down.
+inline void withoutModelChoice(compasscal::CruiseConfig* c) {
+  c->card.enabled = false;
+  c->compare.enabled = false;
 }
 
 }  // namespace compasscal_test

@@ -324,6 +324,7 @@ TEST(EndToEnd, JointCovarianceCoverage) {
     CruiseConfig c;
     c.simulate = true;
     c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/" + name + ".yaml");
+    compasscal_test::withoutModelChoice(&c);  // the joint fit's coverage only (saves the cards)
     c.scenario.seed = seed;
     RunOptions o;
     const CruiseResult R = runCruise(c, o);
@@ -374,6 +375,7 @@ TEST(EndToEnd, HeadingOscillationSharpensTheJointFit) {
   CruiseConfig c;
   c.simulate = true;
   c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710.yaml");
+  compasscal_test::withoutModelChoice(&c);  // the joint sinusoid only
   c.scenario.seed = 21;
   c.segments = {{"TCM2-orig", 1, 74}, {"TCM2-repl", 75, 124}, {"KVH-second", 125, 160}};
   c.hard_iron_enabled = false;

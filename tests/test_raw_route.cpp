@@ -16,6 +16,7 @@ using namespace compasscal;
 namespace {
 CruiseResult runConfig(const std::string& path, const std::string& head = "") {
   CruiseConfig c = readCruiseConfig(path);
+  compasscal_test::withoutModelChoice(&c);  // the routes' agreement, not the cards
   if (!head.empty()) {
     EXPECT_TRUE(parseEnum(head, &c.raw.head)) << head;
   }

@@ -97,6 +97,7 @@ TEST(Stages, ParallelLoadingEqualsSerialAndTheLibraryPrintsNothing) {
   const std::string dir = compasscal_test::tempFolder("stages");
   writeSimulatedCruiseRaw(sim, s, dir + "/raw");
   CruiseConfig c = readCruiseConfig(dir + "/raw/cruise.yaml");
+  compasscal_test::withoutModelChoice(&c);  // loading and reduction only
   std::vector<std::string> outputs;
   for (int threads : {1, 3}) {
     RunOptions o;

@@ -97,13 +97,16 @@ void writeCorrectedNetcdf(const CruiseResult& R, const std::string& path) {
     putLadcp("_orig", FitModel::kOrig, "uncorrected");
     putLadcp("", FitModel::kJoint, "joint-corrected");
     if (R.hard_iron_done) putLadcp("_hard_iron", FitModel::kHardIron, "hard-iron-corrected");
+    if (R.choice.done)
+      putLadcp("_recommended", FitModel::kRecommended,
+               "corrected by the recommended model (stations.csv best_model)");
     NcVar dv = f.addVar("depth", ncDouble, dd);
     dv.putAtt("units", "m");
     dv.putAtt("positive", "down");
     std::vector<double> depth(K);
     for (std::size_t k = 0; k < K; ++k) depth[k] = k * dz;
     if (K) dv.putVar(depth.data());
-    // which: 0 uncorrected, 1 joint, 2 hard iron
+    // which: 0 uncorrected, 1 joint, 2 hard iron, 3 the recommended model
     auto putProfile = [&](const char* name, int which, bool east, const char* ln) {
       NcVar x = f.addVar(name, ncDouble, {ds, dd});
       x.putAtt("units", "m s-1");
@@ -113,6 +116,7 @@ void writeCorrectedNetcdf(const CruiseResult& R, const std::string& path) {
       for (std::size_t i = 0; i < n; ++i) {
         const auto& p = which == 1   ? st[i]->profile_joint
                         : which == 2 ? st[i]->profile_hard_iron
+                        : which == 3 ? st[i]->profile_recommended
                                      : st[i]->profile_orig;
         for (std::size_t k = 0; k < p.size() && k < K; ++k)
           v[i * K + k] = east ? p[k].real() : p[k].imag();
@@ -126,6 +130,10 @@ void writeCorrectedNetcdf(const CruiseResult& R, const std::string& path) {
     if (R.hard_iron_done) {
       putProfile("u_hard_iron", 2, true, "eastward ocean velocity, LADCP hard-iron-corrected");
       putProfile("v_hard_iron", 2, false, "northward ocean velocity, LADCP hard-iron-corrected");
+    }
+    if (R.choice.done) {
+      putProfile("u_recommended", 3, true, "eastward ocean velocity, LADCP corrected by the recommended model");
+      putProfile("v_recommended", 3, false, "northward ocean velocity, LADCP corrected by the recommended model");
     }
   } catch (const exceptions::NcException& e) {
     std::remove(tmp.c_str());

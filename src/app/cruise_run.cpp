@@ -346,18 +346,21 @@ void stationProfiles(const CruiseResult& R, const StationInput& in, const Naviga
   const CastPlan plan = planCast(in.cast, in.has_own_navigation ? in.navigation : nav, rs);
   HeadingModel hi;
   const bool has_hi = stationHardIronModel(R, *st, &hi);
-  for (int which = 0; which < 3; ++which) {
+  for (int which = 0; which < 4; ++which) {
     if (which == 2 && !has_hi) continue;
+    if (which == 3 && !st->best.ok) continue;
     const HeadingModel m = which == 0   ? HeadingModel::none()
                            : which == 1 ? HeadingModel::sinusoid(st->joint.a_deg, st->joint.b_deg)
-                                        : hi;
+                           : which == 2 ? hi
+                                        : st->best.heading;
     ShearProfile prof;
     Complex U0;
     processCast(in.cast, st->declination_deg, m, plan, rs, &prof, &U0,
                 in.has_second ? &in.second : nullptr);
     std::vector<Complex>& out = which == 0   ? st->profile_orig
                                 : which == 1 ? st->profile_joint
-                                             : st->profile_hard_iron;
+                                : which == 2 ? st->profile_hard_iron
+                                             : st->profile_recommended;
     out = absoluteProfile(prof, U0);
     st->profile_dz = prof.dz;
   }
@@ -478,7 +481,7 @@ void computeTable1(CruiseResult* R) {
         if (est == 3 && !R->choice.done) continue;
         AbError e;
         e.segment = c.segmentName(sgi);
-        e.estimator = est == 0 ? "grid" : est == 1 ? "joint" : "hard_iron";
+        e.estimator = est == 0 ? "grid" : est == 1 ? "joint" : est == 2 ? "hard_iron" : "recommended";
         double s = 0;
         for (const auto& st : R->stations) {
           if (st.skipped || st.segment_index != sgi || !st.has_truth) continue;

@@ -57,6 +57,7 @@ struct StationResult {
   /// uncorrected, with the joint correction, and with the hard-iron model
   /// (empty without one); NaN where not covered.
   std::vector<Complex> profile_orig, profile_joint, profile_hard_iron;
+  std::vector<Complex> profile_recommended;  ///< with the recommended model (empty without)
   double profile_dz = 0;
   bool has_truth = false;
   TruthRow truth;
