@@ -241,9 +241,11 @@ void addModelChoiceColumns(const CruiseResult& R, std::vector<StationColumn>* t)
                          "soft iron (S_fs + S_sf)/2 (symmetric trace-free part)"};
   const int decimals[5] = {4, 1, 1, 6, 6};
   const char* names[5] = {"card_const_deg", "card_bf_nT", "card_br_nT", "card_soft_diag", "card_soft_off"};
+  const char* sd_names[5] = {"card_const_sd_deg", "card_bf_sd_nT", "card_br_sd_nT",
+                             "card_soft_diag_sd", "card_soft_off_sd"};
   for (int i = 0; i < 5; ++i) {
     t->push_back(real(names[i], units[i], std::string("deviation card: ") + what[i], decimals[i], card(i, false)));
-    t->push_back(real(std::string(names[i]) + (i == 0 ? "_sd" : "_sd"), units[i],
+    t->push_back(real(sd_names[i], units[i],
                       std::string("standard deviation of ") + names[i], decimals[i], card(i, true)));
   }
 }
