@@ -1,6 +1,6 @@
 // Internal to solvers/joint: the misfit of one station's virtual casts under
 // a deviation card, shared by the per-segment and the per-station (random
-// walk) card fits (docs/design.md §9).
+// walk) card fits (docs/design.md §11).
 //
 // Parameters in fitted units x_i; physical p_i = scale_i x_i:
 //   physical card:  p = (c deg, b_f nT, b_r nT, sd, so), every contributing

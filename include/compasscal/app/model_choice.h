@@ -1,5 +1,5 @@
 // compasscal: the deviation cards of a run and the model the data choose
-// (docs/design.md §10).  After the joint and the hard-iron fits, the
+// (docs/design.md §12).  After the joint and the hard-iron fits, the
 // physical card (where H is known) and the five-term card are fitted, every
 // model is cross-validated over stations (model_comparison.h), and each
 // segment's stations get the correction of the model with the lowest

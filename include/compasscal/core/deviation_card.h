@@ -1,5 +1,5 @@
 // compasscal: the deviation card of a magnetic compass as physics
-// (docs/design.md §9).
+// (docs/design.md §11).
 //
 // The compass measures the horizontal field in its own axes (forward f,
 // starboard s):

@@ -1,5 +1,5 @@
 // compasscal: the deviation card fitted to the virtual casts (docs/design.md
-// §9).  Two cards, each first with one parameter vector per compass segment
+// §11).  Two cards, each first with one parameter vector per compass segment
 // and then with a vector of its own per station (the joint fit's random
 // walk, joint_fit.h):
 //

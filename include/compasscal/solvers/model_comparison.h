@@ -1,4 +1,4 @@
-// compasscal: model choice by the data (docs/design.md §10).  Each candidate
+// compasscal: model choice by the data (docs/design.md §12).  Each candidate
 // heading model is refitted K times, each time without one fold of stations
 // (station k of a segment in fold k mod K); a held-out station's parameters
 // are the linear interpolation in time between its nearest fitted
