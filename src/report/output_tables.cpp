@@ -220,6 +220,8 @@ bool parseCorrectionModel(const std::string& name, CorrectionModel* m) {
   struct A { const char* name; CorrectionModel m; };
   static const A kNames[] = {{"heading_independent", CorrectionModel::kConstant},
                              {"const", CorrectionModel::kConstant},
+                             {"constant", CorrectionModel::kConstant},  // best_model's names
+                             {"sinusoid", CorrectionModel::kJoint},
                              {"heading_dependent_grid", CorrectionModel::kGrid},
                              {"grid", CorrectionModel::kGrid},
                              {"heading_dependent_joint", CorrectionModel::kJoint},
