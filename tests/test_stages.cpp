@@ -98,7 +98,8 @@ TEST(Stages, ParallelLoadingEqualsSerialAndTheLibraryPrintsNothing) {
   writeSimulatedCruiseRaw(sim, s, dir + "/raw");
   writeSimulatedCruise(sim, s, dir + "/nc");
   for (const char* route : {"raw", "nc"}) {
-    const CruiseConfig c = readCruiseConfig(dir + "/" + route + "/cruise.yaml");
+    CruiseConfig c = readCruiseConfig(dir + "/" + route + "/cruise.yaml");
+    compasscal_test::withoutModelChoice(&c);  // loading and reduction only
     const bool raw = std::string(route) == "raw";
     std::vector<std::string> outputs;
     for (int threads : {1, 3}) {

@@ -84,6 +84,42 @@ std::vector<std::string> expandGlob(const std::string& pattern) {
   return out;
 }
 
+/// model.card (the deviation cards) and model.compare (the model choice).
+void readCardSettings(const YamlMap& m, CruiseConfig* c) {
+  YamlMap k = m.map("card");
+  DeviationCardSettings& d = c->card;
+  d.enabled = k.boolean("enabled", d.enabled);
+  d.loss = option(k, "loss", c->hard_iron.loss);
+  d.loss_scale_cm_s = k.number("loss_scale_cm_s", c->hard_iron.loss_scale_cm_s);
+  if (!(d.loss_scale_cm_s > 0)) k.fail("loss_scale_cm_s", "must be > 0");
+  d.walk = k.boolean("walk", d.walk);
+  d.walk_hard_iron_nT = c->hard_iron_walk.walk_nT_per_sqrt_day > 0
+                            ? c->hard_iron_walk.walk_nT_per_sqrt_day
+                            : d.walk_hard_iron_nT;
+  d.walk_first_harmonic_deg = c->joint.auto_q ? d.walk_first_harmonic_deg : c->joint.q_deg;
+  struct Walk {
+    const char* key;
+    double* value;
+  };
+  for (const Walk& w : {Walk{"walk_const_deg", &d.walk_const_deg},
+                        Walk{"walk_hard_iron_nT", &d.walk_hard_iron_nT},
+                        Walk{"walk_soft_iron", &d.walk_soft_iron},
+                        Walk{"walk_first_harmonic_deg", &d.walk_first_harmonic_deg},
+                        Walk{"walk_second_harmonic_deg", &d.walk_second_harmonic_deg}}) {
+    *w.value = k.number(w.key, *w.value);
+    if (!(*w.value > 0)) k.fail(w.key, "must be > 0 (per sqrt(day), or per station)");
+  }
+  d.drift_steps_per_day = k.number("drift_steps_per_day", d.drift_steps_per_day);
+  if (!(d.drift_steps_per_day >= 0)) k.fail("drift_steps_per_day", "must be >= 0 (0: no drift)");
+  k.finish();
+  YamlMap q = m.map("compare");
+  c->compare.enabled = q.boolean("enabled", c->compare.enabled);
+  c->compare.folds = q.integer("folds", c->compare.folds);
+  if (c->compare.folds < 2) q.fail("folds", "must be >= 2");
+  c->compare.loss_scale_cm_s = c->joint.loss_scale_cm_s;
+  q.finish();
+}
+
 /// inputs.ladcp with format pd0: the head and the files of each station.
 void parseRawStations(const YamlMap& l, const std::string& file, const std::string& folder,
                       CruiseConfig* out) {
@@ -391,6 +427,7 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
   hw.covariance = js.covariance;
   hw.heading_oscillation = js.heading_oscillation;
   h.finish();
+  readCardSettings(m, &c);
   m.finish();
 }
 

@@ -22,6 +22,7 @@ const char* modelName(FitModel m) {
     case FitModel::kGrid: return "heading_dependent_grid";
     case FitModel::kJoint: return "heading_dependent_joint";
     case FitModel::kHardIron: return "hard_iron";
+    case FitModel::kRecommended: return "recommended";
     case FitModel::kTruth: return "truth";
     default: return "?";
   }
@@ -309,6 +310,11 @@ void fitCruiseModels(CruiseResult* R) {
       config.hardIronWalkEnabled())
     fitHardIronWalk(R);
   R->timings_s["hard_iron"] = R->hard_iron.seconds + R->hard_iron_walk.seconds;
+  // the deviation cards and the model choice (model_choice.h)
+  chooseModels(config, R);
+  R->timings_s["model_choice"] = R->choice.seconds;  // of which the two cards on all stations:
+  R->timings_s["deviation_card"] = R->choice.card.seconds;
+  R->timings_s["five_term"] = R->choice.five_term.seconds;
   R->timings_s["joint"] = R->joint.seconds;  // the sinusoid fit
   R->timings_s["joint_constant"] = R->joint_constant.seconds;
   R->timings_s["joint_total"] = since(t0);
@@ -331,6 +337,7 @@ void computeMisfits(CruiseResult* R) {
       if (st.in_joint)
         m[int(FitModel::kJoint)][w] = vc.evaluateSinusoid(st.joint.a_deg, st.joint.b_deg) - vc.sadcp;
       if (has_hi) m[int(FitModel::kHardIron)][w] = vc.evaluate(hi) - vc.sadcp;
+      if (st.best.ok) m[int(FitModel::kRecommended)][w] = vc.evaluate(st.best.heading) - vc.sadcp;
       if (st.has_truth) m[int(FitModel::kTruth)][w] = vc.evaluate(st.truth.model()) - vc.sadcp;
     }
   }
@@ -355,18 +362,21 @@ void stationProfiles(const CruiseResult& R, const StationInput& in, const Naviga
   const CastPlan plan = planCast(in.cast, in.has_own_navigation ? in.navigation : nav, rs);
   HeadingModel hi;
   const bool has_hi = stationHardIronModel(R, *st, &hi);
-  for (int which = 0; which < 3; ++which) {
+  for (int which = 0; which < 4; ++which) {
     if (which == 2 && !has_hi) continue;
+    if (which == 3 && !st->best.ok) continue;
     const HeadingModel m = which == 0   ? HeadingModel::none()
                            : which == 1 ? HeadingModel::sinusoid(st->joint.a_deg, st->joint.b_deg)
-                                        : hi;
+                           : which == 2 ? hi
+                                        : st->best.heading;
     ShearProfile prof;
     Complex U0;
     processCast(in.cast, st->declination_deg, m, plan, rs, &prof, &U0,
                 in.has_second ? &in.second : nullptr);
     std::vector<Complex>& out = which == 0   ? st->profile_orig
                                 : which == 1 ? st->profile_joint
-                                             : st->profile_hard_iron;
+                                : which == 2 ? st->profile_hard_iron
+                                             : st->profile_recommended;
     out = absoluteProfile(prof, U0);
     st->profile_dz = prof.dz;
   }
@@ -449,6 +459,7 @@ void computeTable1(CruiseResult* R) {
         if (m == int(FitModel::kTruth) && !R->has_truth) continue;
         if (m == int(FitModel::kJoint) && !c.joint_enabled) continue;
         if (m == int(FitModel::kHardIron) && !R->hard_iron_done) continue;
+        if (m == int(FitModel::kRecommended) && !R->choice.done) continue;
         Table1Row row;
         row.segment = c.segmentName(sgi);
         row.cast = static_cast<CastWindow>(w);
@@ -479,12 +490,14 @@ void computeTable1(CruiseResult* R) {
     }
     if (R->has_truth) {
       // grid, joint, and the physical fit's first harmonic (docs/design.md §4)
-      for (int est = 0; est < 3; ++est) {
+      // (and the recommended model's, est 3)
+      for (int est = 0; est < 4; ++est) {
         if (est == 1 && !c.joint_enabled) continue;
         if (est == 2 && !R->hard_iron_done) continue;
+        if (est == 3 && !R->choice.done) continue;
         AbError e;
         e.segment = c.segmentName(sgi);
-        e.estimator = est == 0 ? "grid" : est == 1 ? "joint" : "hard_iron";
+        e.estimator = est == 0 ? "grid" : est == 1 ? "joint" : est == 2 ? "hard_iron" : "recommended";
         double s = 0;
         for (const auto& st : R->stations) {
           if (st.skipped || st.segment_index != sgi || !st.has_truth) continue;
@@ -495,6 +508,11 @@ void computeTable1(CruiseResult* R) {
             HeadingModel m;
             if (!stationHardIronModel(*R, st, &m)) continue;
             firstHarmonic(m, &a, &b);
+          }
+          if (est == 3) {
+            if (!st.best.ok) continue;
+            a = st.best.a_deg;
+            b = st.best.b_deg;
           }
           ++e.n;
           s += std::pow(a - st.truth.a_deg, 2) + std::pow(b - st.truth.b_deg, 2);

@@ -115,6 +115,8 @@ void writeDeviationTable(const CruiseResult& R, const std::string& path) {
     const HeadingModel j = HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg);
     HeadingModel h;
     const bool has_h = stationHardIronModel(R, st, &h);
+    const ModelCorrection card = stationCorrection(R, st, "deviation_card");
+    const ModelCorrection five = stationCorrection(R, st, "five_term");
     for (int k = 0; k < 36; ++k) {
       const double th = 10.0 * k;
       rows.push_back({&st, th, j.correction(th), has_h ? h.correction(th) : NAN});
@@ -341,6 +343,48 @@ Json hardIronJson(const CruiseResult& R) {
   return j;
 }
 
+/// summary.json's model_choice: the cards per segment (parameters with
+/// sigma, full covariance), the comparison, the recommendation.
+Json modelChoiceJson(const CruiseResult& R) {
+  const ModelChoice& C = R.choice;
+  Json j;
+  j["done"] = C.done;
+  j["note"] = C.note;
+  j["folds"] = R.config.compare.folds;
+  j["recommended_converged"] = C.recommended_converged;
+  j["seconds"] = jsonNumber(C.seconds);
+  j["segments"] = Json::array();
+  for (std::size_t g = 0; g < C.comparison.size(); ++g) {
+    const SegmentComparison& sc = C.comparison[g];
+    Json seg;
+    seg["segment"] = R.config.segmentName(static_cast<int>(g));
+    seg["recommended"] = C.recommended[g];
+    seg["scores"] = Json::array();
+    for (const ModelScore& m : sc.score)
+      seg["scores"].push_back({{"model", m.model}, {"cv", jsonNumber(m.cv)},
+                               {"delta", jsonNumber(m.delta)}, {"delta_se", jsonNumber(m.delta_se)},
+                               {"stations", m.stations}, {"note", m.note}});
+    for (const DeviationCardFit* f : {&C.card, &C.five_term}) {
+      if (f->segment.size() <= g) continue;
+      const CardSegmentFit& sf = f->segment[g];
+      Json card;
+      for (int i = 0; i < 5; ++i)
+        card[cardParameterName(f->kind, i)] = {jsonNumber(sf.estimate.p[i]), jsonNumber(sf.estimate.sd(i))};
+      card["cov"] = Json::array();
+      for (double c : sf.estimate.cov) card["cov"].push_back(jsonNumber(c));
+      card["stations"] = sf.stations;
+      card["note"] = sf.note;
+      seg[std::string(cardKindName(f->kind)) + "_segment"] = card;
+    }
+    j["segments"].push_back(seg);
+  }
+  j["card_converged"] = C.card.converged;
+  j["card_walk_converged"] = C.card.walk.converged;
+  j["five_term_converged"] = C.five_term.converged;
+  j["five_term_walk_converged"] = C.five_term.walk.converged;
+  return j;
+}
+
 Json summaryJson(const CruiseResult& R) {
   const CruiseConfig& c = R.config;
   Json j;
@@ -363,6 +407,7 @@ Json summaryJson(const CruiseResult& R) {
     j["joint_coverage95"] = jsonNumber(R.joint_coverage95);
     j["hard_iron_coverage95"] = jsonNumber(R.hard_iron_coverage95);
   }
+  j["model_choice"] = modelChoiceJson(R);
   j["warnings"] = R.warnings;
   // each station's own warnings (decoder, screening, CTD alignment), for report.html
   j["station_warnings"] = Json::array();
@@ -373,6 +418,7 @@ Json summaryJson(const CruiseResult& R) {
   for (const auto& kv : R.timings_s) j["timings_s"][kv.first] = jsonNumber(kv.second);
   return j;
 }
+
 
 void writeSummary(const CruiseResult& R, const std::string& path) {
   AtomicTextFile f(path);
@@ -548,6 +594,7 @@ std::string formatTable1(const CruiseResult& R) {
       }
     }
   }
+  o << "\n" << formatModelComparison(R);
   if (!R.ab_errors.empty()) {
     o << "\nRMS error of (a, b) against the truth, deg (sqrt(mean(da^2 + db^2))):\n";
     for (const auto& e : R.ab_errors) {

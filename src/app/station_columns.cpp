@@ -69,7 +69,8 @@ struct MisfitModel {
 };
 const MisfitModel kMisfitModels[] = {{FitModel::kOrig, "orig"},      {FitModel::kConstant, "const"},
                                      {FitModel::kGrid, "grid"},      {FitModel::kJoint, "joint"},
-                                     {FitModel::kHardIron, "hard_iron"}, {FitModel::kTruth, "truth"}};
+                                     {FitModel::kHardIron, "hard_iron"}, {FitModel::kRecommended, "recommended"},
+                                     {FitModel::kTruth, "truth"}};
 
 void addVirtualCastColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
   for (int w : {0, 1, 2}) {
@@ -198,6 +199,58 @@ void addOscillationColumns(std::vector<StationColumn>* t) {
                        [](const StationResult& s) { return s.reduction.oscillation.ensembles; }));
 }
 
+// ---- the model choice (model_choice.h): the recommended correction's
+// harmonics, and the physical card's identifiable parameters
+void addModelChoiceColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
+  t->push_back(text("best_model", "the model recommended for the station's segment",
+                    [](const StationResult& s) { return s.best.ok ? s.best.model : std::string(); }));
+  using D = double ModelCorrection::*;
+  auto best = [](D m) {
+    return [m](const StationResult& s) { return s.best.ok ? s.best.*m : NAN; };
+  };
+  struct B {
+    const char* name;
+    const char* long_name;
+    D member;
+  };
+  for (const B& b : {B{"best_const_deg", "recommended correction: mean over headings", &ModelCorrection::const_deg},
+                     B{"best_const_sd_deg", "standard deviation of best_const_deg", &ModelCorrection::const_sd_deg},
+                     B{"best_a_deg", "recommended correction: cos(theta) coefficient", &ModelCorrection::a_deg},
+                     B{"best_b_deg", "recommended correction: sin(theta) coefficient", &ModelCorrection::b_deg},
+                     B{"best_sa_deg", "standard deviation of best_a_deg", &ModelCorrection::sa_deg},
+                     B{"best_sb_deg", "standard deviation of best_b_deg", &ModelCorrection::sb_deg},
+                     B{"best_a2_deg", "recommended correction: cos(2 theta) coefficient", &ModelCorrection::a2_deg},
+                     B{"best_b2_deg", "recommended correction: sin(2 theta) coefficient", &ModelCorrection::b2_deg},
+                     B{"best_a2_sd_deg", "standard deviation of best_a2_deg", &ModelCorrection::a2_sd_deg},
+                     B{"best_b2_sd_deg", "standard deviation of best_b2_deg", &ModelCorrection::b2_sd_deg}})
+    t->push_back(real(b.name, "degree", b.long_name, 4, best(b.member)));
+  t->push_back(real("best_rho", "1", "correlation of best_a_deg and best_b_deg", 3,
+                    best(&ModelCorrection::rho)));
+  auto card = [&R](int i, bool sd) {
+    return [&R, i, sd](const StationResult& s) {
+      if (s.card_index < 0 || s.card_index >= static_cast<int>(R.choice.card.station.size()))
+        return static_cast<double>(NAN);
+      const CardEstimate& e = R.choice.card.station[s.card_index];
+      return sd ? e.sd(i) : e.p[i];
+    };
+  };
+  const char* units[5] = {"degree", "nT", "nT", "1", "1"};
+  const char* what[5] = {"total constant (mounting + antisymmetric soft iron)",
+                         "hard iron b*_f, package forward", "hard iron b*_s, package starboard",
+                         "soft iron (S_ff - S_ss)/2 (symmetric trace-free part)",
+                         "soft iron (S_fs + S_sf)/2 (symmetric trace-free part)"};
+  const int decimals[5] = {4, 1, 1, 6, 6};
+  const char* names[5] = {"card_const_deg", "card_bf_nT", "card_br_nT", "card_soft_diag", "card_soft_off"};
+  const char* sd_names[5] = {"card_const_sd_deg", "card_bf_sd_nT", "card_br_sd_nT",
+                             "card_soft_diag_sd", "card_soft_off_sd"};
+  for (int i = 0; i < 5; ++i) {
+    t->push_back(real(names[i], units[i], std::string("deviation card: ") + what[i], decimals[i], card(i, false)));
+    t->push_back(real(sd_names[i], units[i],
+                      std::string("standard deviation of ") + names[i], decimals[i], card(i, true)));
+  }
+}
+// ----
+
 }  // namespace
 
 std::vector<StationColumn> stationColumns(const CruiseResult& R) {
@@ -207,6 +260,7 @@ std::vector<StationColumn> stationColumns(const CruiseResult& R) {
   addStationFitColumns(&t);
   addJointColumns(&t);
   addHardIronColumns(R, &t);
+  addModelChoiceColumns(R, &t);
   if (R.has_truth) addTruthColumns(&t);
   addRawColumns(&t);
   addOscillationColumns(&t);

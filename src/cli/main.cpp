@@ -89,9 +89,14 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   std::cout << "outputs: " << config.output_folder
             << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";
   printReport(config.output_folder);
-  // exit 3 only when the recommended model failed to converge (the joint
-  // sinusoid is the recommended one); other fits' failures are warnings
-  if (config.joint_enabled && !R.joint.converged) {
+  // exit code 3 only when a recommended model did not converge (the others
+  // are warnings in the outputs)
+  if (R.choice.done && !R.choice.recommended_converged) {
+    std::cerr << "compasscal: the recommended model of some segment did not converge (see "
+                 "summary.json model_choice); outputs written, exit code 3\n";
+    return 3;
+  }
+  if (!R.choice.done && config.joint_enabled && !R.joint.converged) {
     std::cerr << "compasscal: the joint fit did not converge (" << R.joint.termination
               << "); outputs written, exit code 3\n";
     return 3;

@@ -7,7 +7,9 @@
 #include "compasscal/reduce/cast_reduction.h"
 #include "compasscal/core/enum_names.h"
 #include "compasscal/solvers/hard_iron_fit.h"
+#include "compasscal/solvers/deviation_card_fit.h"
 #include "compasscal/solvers/hard_iron_walk.h"
+#include "compasscal/solvers/model_comparison.h"
 #include "compasscal/solvers/joint_fit.h"
 #include "compasscal/app/raw_station.h"
 #include "compasscal/simulate/scenario.h"
@@ -88,6 +90,8 @@ struct CruiseConfig {
   /// The field's random walk (run when walk_auto or walk_nT_per_sqrt_day >
   /// 0; its step and solver settings follow model.joint).
   HardIronWalkSettings hard_iron_walk;
+  DeviationCardSettings card;            ///< model.card: the deviation cards
+  ComparisonSettings compare;            ///< model.compare: the model choice
   std::string output_folder = "out";
   std::string truth_file;                ///< optional truth.csv
 

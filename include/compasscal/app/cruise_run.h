@@ -11,6 +11,7 @@
 #include "compasscal/reduce/cast_reduction.h"
 #include "compasscal/solvers/constant_offset.h"
 #include "compasscal/app/cruise_config.h"
+#include "compasscal/app/model_choice.h"
 #include "compasscal/solvers/hard_iron_fit.h"
 #include "compasscal/solvers/hard_iron_walk.h"
 #include "compasscal/solvers/joint_fit.h"
@@ -20,7 +21,7 @@
 namespace compasscal {
 
 /// Models whose misfits are reported (Table 1 rows).
-enum class FitModel { kOrig = 0, kConstant, kGrid, kJoint, kHardIron, kTruth, kCount };
+enum class FitModel { kOrig = 0, kConstant, kGrid, kJoint, kHardIron, kRecommended, kTruth, kCount };
 const char* modelName(FitModel m);  ///< "orig", "heading_independent", ...
 
 /// One station's results.
@@ -47,10 +48,16 @@ struct StationResult {
   double hard_iron_bf_nT = NAN, hard_iron_br_nT = NAN;       ///< its field
   double hard_iron_bf_sd_nT = NAN, hard_iron_br_sd_nT = NAN; ///< and sigmas
   double hard_iron_rho = NAN;                                 ///< their correlation
+  /// The deviation cards (indices into CruiseResult::choice.card/five_term
+  /// station estimates, -1 without) and the recommended model's correction
+  /// (model_choice.h).
+  int card_index = -1, five_term_index = -1;
+  ModelCorrection best;
   /// Absolute LADCP profile (m/s, true north) at depths k * profile_dz:
   /// uncorrected, with the joint correction, and with the hard-iron model
   /// (empty without one); NaN where not covered.
   std::vector<Complex> profile_orig, profile_joint, profile_hard_iron;
+  std::vector<Complex> profile_recommended;  ///< with the recommended model (empty without)
   double profile_dz = 0;
   bool has_truth = false;
   TruthRow truth;
@@ -118,6 +125,7 @@ struct CruiseResult {
   std::string hard_iron_note;               ///< why the physical fit did not run
   HardIronFitResult hard_iron;              ///< one field per segment
   HardIronWalkResult hard_iron_walk;        ///< per-station fields (the walk)
+  ModelChoice choice;                       ///< the cards and the model choice
   /// Fraction of stations whose truth lies inside the joint fit's 95% ellipse
   /// (NaN without truth).
   double joint_coverage95 = NAN;

@@ -1,0 +1,60 @@
+// compasscal: the deviation cards of a run and the model the data choose
+// (docs/design.md §12).  After the joint and the hard-iron fits, the
+// physical card (where H is known) and the five-term card are fitted, every
+// model is cross-validated over stations (model_comparison.h), and each
+// segment's stations get the correction of the model with the lowest
+// held-out misfit.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "compasscal/core/heading_model.h"
+#include "compasscal/solvers/deviation_card_fit.h"
+#include "compasscal/solvers/model_comparison.h"
+
+namespace compasscal {
+
+struct CruiseConfig;
+struct CruiseResult;
+struct StationResult;
+
+/// A station's correction by one model, as harmonics of C(θ) with their
+/// sigmas (deg; NaN where not computable): c0 the mean, (a, b) the first
+/// harmonic (correlation rho), (a2, b2) the second.
+struct ModelCorrection {
+  bool ok = false;
+  std::string model;     ///< candidate name
+  HeadingModel heading;  ///< the exact correction
+  double const_deg = NAN, const_sd_deg = NAN;
+  double a_deg = NAN, b_deg = NAN, sa_deg = NAN, sb_deg = NAN, rho = NAN;
+  double a2_deg = NAN, b2_deg = NAN, a2_sd_deg = NAN, b2_sd_deg = NAN;
+};
+
+/// What the model choice produced for a run.
+struct ModelChoice {
+  bool done = false;
+  std::string note;                         ///< why not, or what was left out
+  bool card_done = false, five_term_done = false;
+  DeviationCardFit card, five_term;         ///< station estimates in input order
+  std::vector<std::string> candidates;      ///< names, in comparison order
+  std::vector<SegmentComparison> comparison;  ///< per segment
+  std::vector<std::string> recommended;     ///< per segment ("" when none)
+  bool recommended_converged = true;        ///< every recommended model's solve converged
+  double seconds = 0;
+};
+
+/// Fit the cards, compare the models, set every station's recommended
+/// correction (StationResult::best) and result->choice.
+void chooseModels(const CruiseConfig& config, CruiseResult* result);
+
+/// The station's correction by the named model ("constant", "sinusoid",
+/// "hard_iron", "deviation_card", "five_term"); ok false where that model
+/// gave the station none.
+ModelCorrection stationCorrection(const CruiseResult& result, const StationResult& station,
+                                  const std::string& model);
+
+/// The model comparison as text (one block per segment).
+std::string formatModelComparison(const CruiseResult& result);
+
+}  // namespace compasscal

@@ -1,0 +1,281 @@
+// The deviation cards with Ceres: one card per segment (this file), then a
+// card per station through the joint fit's random walk (joint_fit.cpp).
+#include "compasscal/solvers/deviation_card_fit.h"
+
+#include "ceres_loss.h"
+#include "deviation_card_misfit.h"
+
+#include <ceres/ceres.h>
+
+#include <chrono>
+#include <cmath>
+
+namespace compasscal {
+
+bool DeviationCardSettings::IsValid(std::string* error) const {
+  auto fail = [&](const char* what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (!(loss_scale_cm_s > 0)) return fail("loss_scale_cm_s must be > 0");
+  if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  for (double w : {walk_const_deg, walk_hard_iron_nT, walk_soft_iron, walk_first_harmonic_deg,
+                   walk_second_harmonic_deg})
+    if (!(w > 0)) return fail("every walk step must be > 0");
+  if (!(drift_steps_per_day >= 0)) return fail("drift_steps_per_day must be >= 0");
+  if (!(zero_steps > 0)) return fail("zero_steps must be > 0");
+  return true;
+}
+
+const char* cardKindName(CardKind kind) {
+  return kind == CardKind::kPhysical ? "deviation_card" : "five_term";
+}
+
+const char* cardParameterName(CardKind kind, int i) {
+  static const char* physical[5] = {"const_deg", "bf_nT", "br_nT", "soft_diag", "soft_off"};
+  static const char* five[5] = {"const_deg", "a_deg", "b_deg", "a2_deg", "b2_deg"};
+  if (i < 0 || i > 4) return "?";
+  return kind == CardKind::kPhysical ? physical[i] : five[i];
+}
+
+HeadingModel cardModel(CardKind kind, const std::array<double, 5>& p, double H_nT) {
+  if (kind == CardKind::kPhysical)
+    return HeadingModel::deviationCard(p[0], p[1], p[2], p[3], p[4], H_nT);
+  return HeadingModel::fiveTerm(p[0], p[1], p[2], p[3], p[4]);
+}
+
+namespace {
+/// c0, a, b, a2, b2 of a correction sampled at 720 headings.
+std::array<double, 5> harmonicsOf(const HeadingModel& m) {
+  const int n = 720;
+  std::array<double, 5> h{{0, 0, 0, 0, 0}};
+  for (int k = 0; k < n; ++k) {
+    const double th = 2 * kPi * k / n;
+    const double c = m.correction(th * kRadToDeg);
+    h[0] += c / n;
+    h[1] += 2 * c * std::cos(th) / n;
+    h[2] += 2 * c * std::sin(th) / n;
+    h[3] += 2 * c * std::cos(2 * th) / n;
+    h[4] += 2 * c * std::sin(2 * th) / n;
+  }
+  return h;
+}
+}  // namespace
+
+CorrectionHarmonics correctionHarmonics(
+    const std::function<HeadingModel(const std::array<double, 5>&)>& model,
+    const CardEstimate& e) {
+  CorrectionHarmonics out;
+  out.h = harmonicsOf(model(e.p));
+  if (!e.cov_ok) return out;
+  // G = dh/dp by central differences, steps of 1% of each sigma
+  double G[5][5];
+  for (int i = 0; i < 5; ++i) {
+    const double sd = std::sqrt(e.cov[i * 5 + i]);
+    const double h = sd > 0 ? 1e-2 * sd : 1e-9;
+    std::array<double, 5> up = e.p, dn = e.p;
+    up[i] += h;
+    dn[i] -= h;
+    const auto hu = harmonicsOf(model(up)), hd = harmonicsOf(model(dn));
+    for (int r = 0; r < 5; ++r) G[r][i] = sd > 0 ? (hu[r] - hd[r]) / (2 * h) : 0.0;
+  }
+  out.cov_ok = true;
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c) {
+      double s = 0;
+      for (int i = 0; i < 5; ++i)
+        for (int j = 0; j < 5; ++j) s += G[r][i] * e.cov[i * 5 + j] * G[c][j];
+      out.cov[r * 5 + c] = s;
+      out.cov_ok = out.cov_ok && std::isfinite(s);
+    }
+  return out;
+}
+
+namespace {
+
+/// Physical units per fitted unit: the walk step of each parameter.
+std::array<double, 5> walkScale(CardKind kind, const DeviationCardSettings& s) {
+  if (kind == CardKind::kPhysical)
+    return {s.walk_const_deg, s.walk_hard_iron_nT, s.walk_hard_iron_nT, s.walk_soft_iron,
+            s.walk_soft_iron};
+  return {s.walk_const_deg, s.walk_first_harmonic_deg, s.walk_first_harmonic_deg,
+          s.walk_second_harmonic_deg, s.walk_second_harmonic_deg};
+}
+
+
+/// Physical estimate from fitted units (x, row-major cov) and the scales.
+CardEstimate toPhysical(const double* x, const double* cov, bool cov_ok,
+                        const std::array<double, 5>& scale) {
+  CardEstimate e;
+  for (int i = 0; i < 5; ++i) e.p[i] = x[i] * scale[i];
+  e.cov_ok = cov_ok;
+  if (cov_ok)
+    for (int i = 0; i < 5; ++i)
+      for (int j = 0; j < 5; ++j) {
+        e.cov[i * 5 + j] = cov[i * 5 + j] * scale[i] * scale[j];
+        e.cov_ok = e.cov_ok && std::isfinite(e.cov[i * 5 + j]);
+      }
+  if (!e.cov_ok) e.cov.fill(NAN);
+  return e;
+}
+
+/// One card per segment: the misfits of all its stations, DENSE_QR.
+void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind kind,
+                   const std::vector<std::array<double, 5>>& start,
+                   const DeviationCardSettings& s, const std::array<double, 5>& scale,
+                   DeviationCardFit* R) {
+  R->segment.assign(segments, {});
+  std::vector<std::array<double, 5>> x(segments);
+  for (int g = 0; g < segments; ++g)
+    for (int i = 0; i < 5; ++i)
+      x[g][i] = (g < static_cast<int>(start.size()) ? start[g][i] : 0.0) / scale[i];
+  ceres::Problem problem;
+  int m = 0;
+  for (const auto& k : st) {
+    if (k.segment < 0 || k.segment >= segments || k.casts.empty()) continue;
+    if (kind == CardKind::kPhysical && !(k.H_nT > 0)) continue;
+    auto* f = new DeviationCardMisfitCore;
+    f->init(k.casts, k.H_nT, 1.0, kind == CardKind::kFiveTerm, scale);
+    const int nres = 2 * static_cast<int>(k.casts.size());
+    m += nres;
+    double sig = INFINITY;
+    for (const auto* c : k.casts) sig = std::min(sig, c->sadcp_sigma);
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<DeviationCardMisfitCore, ceres::DYNAMIC, 5>(f, nres),
+        makeCeresLoss(s.loss, s.loss_scale_cm_s, sig), x[k.segment].data());
+    ++R->segment[k.segment].stations;
+  }
+  int p = 0;
+  for (int g = 0; g < segments; ++g) {
+    if (R->segment[g].stations == 0) R->segment[g].note = "no station in this segment";
+    else p += 5;
+  }
+  if (problem.NumResidualBlocks() == 0) {
+    R->termination = "no stations";
+    return;
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = s.max_iterations;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-10;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  R->converged = summary.termination_type == ceres::CONVERGENCE;
+  R->termination = std::string(ceres::TerminationTypeToString(summary.termination_type)) + ": " +
+                   summary.message;
+  R->iterations = static_cast<int>(summary.iterations.size());
+  ceres::Problem::EvaluateOptions eo;
+  eo.apply_loss_function = false;
+  double cost = 0;
+  problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr);
+  R->noise_scale = std::sqrt(std::max(2 * cost / std::max(1, m - p), 1e-12));
+  ceres::Covariance::Options co;
+  co.apply_loss_function = true;
+  co.null_space_rank = 0;
+  ceres::Covariance cov(co);
+  std::vector<std::pair<const double*, const double*>> blocks;
+  for (int g = 0; g < segments; ++g)
+    if (R->segment[g].stations > 0) blocks.emplace_back(x[g].data(), x[g].data());
+  const bool cov_ok = cov.Compute(blocks, &problem);
+  const double s2 = R->noise_scale * R->noise_scale;
+  for (int g = 0; g < segments; ++g) {
+    CardSegmentFit& f = R->segment[g];
+    double C[25];
+    bool ok = f.stations > 0 && cov_ok && cov.GetCovarianceBlock(x[g].data(), x[g].data(), C);
+    for (double& c : C) c *= s2;
+    f.estimate = toPhysical(x[g].data(), C, ok, scale);
+    if (f.stations > 0 && !f.estimate.cov_ok)
+      f.note = "covariance not computable (card poorly determined: too few stations or "
+               "too narrow a heading coverage)";
+  }
+}
+
+/// The walk from a card per station (physical units).
+void walkFrom(const std::vector<JointStation>& stations, CardKind kind,
+              const std::vector<std::array<double, 5>>& station_start,
+              const DeviationCardSettings& s, const JointFitSettings& walk_base,
+              DeviationCardFit* out) {
+  DeviationCardFit& R = *out;
+  const std::array<double, 5> scale = walkScale(kind, s);
+  // fitted units are walk steps, so q = 1 and the priors are counted in steps
+  std::vector<JointStation> js = stations;
+  for (std::size_t k = 0; k < js.size(); ++k) {
+    JointStation& j = js[k];
+    j.card_five_term = kind == CardKind::kFiveTerm;
+    j.card_scale = scale;
+    j.start.assign(5, 0.0);
+    for (int i = 0; i < 5; ++i) j.start[i] = station_start[k][i] / scale[i];
+    if (kind == CardKind::kPhysical && j.H_nT > 0) {
+      // keep the start inside the card's domain at this station's H
+      const double b = std::hypot(j.start[1], j.start[2]) * scale[1] / (0.8 * j.H_nT);
+      if (b > 1) {
+        j.start[1] /= b;
+        j.start[2] /= b;
+      }
+    }
+  }
+  JointFitSettings ws = walk_base;
+  ws.heading_oscillation = false;
+  ws.loss = s.loss;
+  ws.loss_scale_cm_s = s.loss_scale_cm_s;
+  ws.auto_q = false;
+  ws.q_deg = 1.0;
+  ws.zero_prior_deg = s.zero_steps;
+  ws.drift_prior = s.drift_steps_per_day;
+  ws.start = JointStart::kGrid;
+  ws.noise_from_start = false;
+  R.walk = fitJointDeviationCard(js, ws);
+  R.walk_done = true;
+  R.station.resize(stations.size());
+  for (std::size_t k = 0; k < stations.size(); ++k) {
+    const JointStationFit& f = R.walk.station[k];
+    if (f.x.size() != 5) continue;
+    R.station[k] = toPhysical(f.x.data(), f.cov.size() == 25 ? f.cov.data() : f.x.data(),
+                              f.cov.size() == 25, scale);
+  }
+}
+
+}  // namespace
+
+DeviationCardFit fitDeviationCard(const std::vector<JointStation>& stations, int segments,
+                                  CardKind kind, const std::vector<std::array<double, 5>>& start,
+                                  const DeviationCardSettings& s,
+                                  const JointFitSettings& walk_base) {
+  const auto t0 = std::chrono::steady_clock::now();
+  DeviationCardFit R;
+  R.kind = kind;
+  std::string why;
+  if (!s.IsValid(&why)) throw std::invalid_argument("fitDeviationCard: " + why);
+  const std::array<double, 5> scale = walkScale(kind, s);
+  fitPerSegment(stations, segments, kind, start, s, scale, &R);
+  R.station.resize(stations.size());
+  for (std::size_t k = 0; k < stations.size(); ++k) {
+    const int g = stations[k].segment;
+    if (g >= 0 && g < segments) R.station[k] = R.segment[g].estimate;
+  }
+  if (s.walk && !stations.empty()) {
+    std::vector<std::array<double, 5>> station_start(stations.size(), {{0, 0, 0, 0, 0}});
+    for (std::size_t k = 0; k < stations.size(); ++k) station_start[k] = R.station[k].p;
+    walkFrom(stations, kind, station_start, s, walk_base, &R);
+  }
+  R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return R;
+}
+
+DeviationCardFit fitDeviationCardWalk(const std::vector<JointStation>& stations, CardKind kind,
+                                      const std::vector<std::array<double, 5>>& station_start,
+                                      const DeviationCardSettings& settings,
+                                      const JointFitSettings& walk_base) {
+  const auto t0 = std::chrono::steady_clock::now();
+  DeviationCardFit R;
+  R.kind = kind;
+  R.converged = true;  // no per-segment solve
+  if (!stations.empty() && station_start.size() == stations.size())
+    walkFrom(stations, kind, station_start, settings, walk_base, &R);
+  R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return R;
+}
+
+}  // namespace compasscal
