@@ -2,6 +2,7 @@
 #include "compasscal/io/pd0_reader.h"
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +13,7 @@
 #include <sstream>
 
 #include "compasscal/core/conventions.h"
+#include "compasscal/io/pd0_layout.h"
 
 namespace compasscal {
 
@@ -21,32 +23,9 @@ constexpr std::size_t kNpos = std::numeric_limits<std::size_t>::max();
 constexpr std::size_t kMaxWarnings = 200;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Data-type ids of the blocks decoded here.
-constexpr std::uint16_t kFixedLeader = 0x0000;
-constexpr std::uint16_t kVariableLeader = 0x0080;
-constexpr std::uint16_t kVelocity = 0x0100;
-constexpr std::uint16_t kCorrelation = 0x0200;
-constexpr std::uint16_t kEchoIntensity = 0x0300;
-constexpr std::uint16_t kPercentGood = 0x0400;
-constexpr std::uint16_t kBottomTrack = 0x0600;
-
-// Minimum block lengths (bytes, id included) for the fields we read.
-constexpr std::size_t kFixedMin = 42;      // through transmit lag distance
-constexpr std::size_t kVariableMin = 34;   // through roll standard deviation
-constexpr std::size_t kBottomMin = 44;     // through BT percent good
-
-inline std::uint16_t u16(const std::uint8_t* p) {
-  return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
-}
-inline std::int16_t s16(const std::uint8_t* p) {
-  return static_cast<std::int16_t>(u16(p));
-}
-inline std::uint32_t u32(const std::uint8_t* p) {
-  return static_cast<std::uint32_t>(p[0]) |
-         (static_cast<std::uint32_t>(p[1]) << 8) |
-         (static_cast<std::uint32_t>(p[2]) << 16) |
-         (static_cast<std::uint32_t>(p[3]) << 24);
-}
+using pd0::s16;
+using pd0::u16;
+using pd0::u32;
 
 std::string hex16(unsigned v) {
   char buf[16];
@@ -71,8 +50,28 @@ class Decoder {
   std::size_t findValidEnsemble(std::size_t from);
   // Decode the checksum-verified ensemble at p; false if unusable.
   bool decodeEnsemble(std::size_t p, std::size_t nbytes, Pd0Ensemble* e);
+  struct Block {
+    std::size_t off, len;  ///< from the ensemble start; to the next block
+    std::uint16_t id;
+  };
+  struct BlockList {
+    std::array<Block, pd0::Header::kMaxDataTypes> blocks;
+    std::size_t count = 0;
+    const Block* fixed = nullptr;     ///< first fixed leader
+    const Block* variable = nullptr;  ///< first variable leader
+  };
+  // The data types of the ensemble at p with their lengths; false (and a
+  // warning) if an offset is out of range or a leader is missing.
+  bool locateBlocks(std::size_t p, std::size_t nbytes, BlockList* list);
   bool decodeFixed(const std::uint8_t* b, std::size_t len, std::size_t p,
                    Pd0Config* c);
+  // Keeps the first ensemble's configuration; false if cfg differs from it.
+  bool acceptConfig(std::size_t p, const Pd0Config& cfg);
+  // Seconds since 1970 UTC of the leader's clock, NaN (and a warning) if invalid.
+  double decodeClock(const std::uint8_t* v, std::size_t vlen, std::size_t p);
+  bool decodeVariable(const Block& var, std::size_t p, Pd0Ensemble* e);
+  void decodeProfiles(const BlockList& list, std::size_t p, Pd0Ensemble* e);
+  void decodeBottomTrack(const Block& b, std::size_t p, Pd0Ensemble* e);
   void warn(const std::string& msg);
   std::string at(std::size_t p) const;
 
@@ -102,20 +101,18 @@ std::string Decoder::at(std::size_t p) const {
 }
 
 bool Decoder::plausibleHeader(std::size_t p, std::size_t* nbytes) const {
-  if (p + 6 > n_ || d_[p] != 0x7F || d_[p + 1] != 0x7F) return false;
-  const std::size_t nb = u16(d_ + p + 2);
-  const std::size_t ntypes = d_[p + 5];
-  if (ntypes < 1 || ntypes > 64) return false;
-  if (nb < 6 + 2 * ntypes + 2) return false;
+  using H = pd0::Header;
+  if (p + H::kMinBytes > n_ || d_[p] != H::kIdByte || d_[p + 1] != H::kIdByte) return false;
+  const std::size_t nb = u16(d_ + p + H::kByteCount);
+  const std::size_t ntypes = d_[p + H::kDataTypes];
+  if (ntypes < 1 || ntypes > H::kMaxDataTypes) return false;
+  if (nb < H::bytes(ntypes) + 2) return false;
   *nbytes = nb;
   return true;
 }
 
 bool Decoder::checksumOk(std::size_t p, std::size_t nbytes) const {
-  unsigned sum = 0;
-  const std::uint8_t* b = d_ + p;
-  for (std::size_t i = 0; i < nbytes; ++i) sum += b[i];
-  return (sum & 0xFFFFu) == u16(b + nbytes);
+  return pd0::checksum(d_ + p, nbytes) == u16(d_ + p + nbytes);
 }
 
 std::size_t Decoder::findValidEnsemble(std::size_t from) {
@@ -131,8 +128,8 @@ std::size_t Decoder::findValidEnsemble(std::size_t from) {
       prefix_[i + 1] = s;
     }
   }
-  for (std::size_t q = from; q + 6 <= n_; ++q) {
-    if (d_[q] != 0x7F || d_[q + 1] != 0x7F) continue;
+  for (std::size_t q = from; q + pd0::Header::kMinBytes <= n_; ++q) {
+    if (d_[q] != pd0::Header::kIdByte || d_[q + 1] != pd0::Header::kIdByte) continue;
     std::size_t nb = 0;
     if (!plausibleHeader(q, &nb)) continue;
     if (q + nb + 2 > n_) continue;
@@ -162,8 +159,7 @@ void Decoder::run() {
       ++rep_.checksum_failures;
       {
         const unsigned stored = u16(d_ + p + nbytes);
-        unsigned sum = 0;
-        for (std::size_t i = 0; i < nbytes; ++i) sum += d_[p + i];
+        const unsigned sum = pd0::checksum(d_ + p, nbytes);
         std::ostringstream s;
         s << at(p) << "checksum mismatch (stored " << hex16(stored)
           << ", computed " << hex16(sum) << " over " << nbytes
@@ -237,51 +233,53 @@ void Decoder::run() {
 
 bool Decoder::decodeFixed(const std::uint8_t* b, std::size_t len, std::size_t p,
                           Pd0Config* c) {
-  if (len < kFixedMin) {
+  using F = pd0::FixedLeader;
+  if (len < F::kMinBytes) {
     std::ostringstream s;
-    s << at(p) << "fixed leader has " << len << " bytes, needs at least " << kFixedMin;
+    s << at(p) << "fixed leader has " << len << " bytes, needs at least " << F::kMinBytes;
     warn(s.str());
     return false;
   }
-  c->firmware_version = b[2];
-  c->firmware_revision = b[3];
-  c->system_config = u16(b + 4);
-  const unsigned lsb = b[4], msb = b[5];
+  c->firmware_version = b[F::kFirmwareVersion];
+  c->firmware_revision = b[F::kFirmwareRevision];
+  c->system_config = u16(b + F::kSystemConfig);
+  const unsigned lsb = b[F::kSystemConfig], msb = b[F::kSystemConfig + 1];
   static const double kFreq[8] = {75, 150, 300, 600, 1200, 2400, 0, 0};
   c->frequency_khz = kFreq[lsb & 0x07];
   c->convex = (lsb & 0x08) != 0;
   c->looks_up = (lsb & 0x80) != 0;
   static const double kAngle[4] = {15, 20, 30, 0};
   c->beam_angle_deg = kAngle[msb & 0x03];
-  if ((msb & 0x03) == 3 && len >= 59) c->beam_angle_deg = b[58];
-  c->real_data = b[6] == 0;
-  c->beams = b[8];
-  c->cells = b[9];
-  c->pings_per_ensemble = u16(b + 10);
-  c->cell_size_m = u16(b + 12) * 0.01;
-  c->blank_m = u16(b + 14) * 0.01;
-  c->profiling_mode = b[16];
-  c->low_corr_threshold = b[17];
-  c->code_repetitions = b[18];
-  c->percent_good_min = b[19];
-  c->error_velocity_max_m_s = u16(b + 20) * 0.001;
-  c->coord_transform = b[25];
-  c->coordinates = static_cast<Pd0Coordinates>((b[25] >> 3) & 0x03);
-  c->tilts_used = (b[25] & 0x04) != 0;
-  c->three_beam_used = (b[25] & 0x02) != 0;
-  c->bin_mapping = (b[25] & 0x01) != 0;
-  c->heading_alignment_deg = s16(b + 26) * 0.01;
-  c->heading_bias_deg = s16(b + 28) * 0.01;
-  c->sensor_source = b[30];
-  c->sensors_available = b[31];
-  c->bin1_distance_m = u16(b + 32) * 0.01;
-  c->transmit_pulse_m = u16(b + 34) * 0.01;
-  c->transmit_lag_m = u16(b + 40) * 0.01;
-  if (len >= 53) {
-    c->bandwidth = u16(b + 50);
-    c->system_power = b[52];
+  if ((msb & 0x03) == 3 && len >= F::kBytes) c->beam_angle_deg = b[F::kBeamAngle];
+  c->real_data = b[F::kRealSimFlag] == 0;
+  c->beams = b[F::kBeams];
+  c->cells = b[F::kCells];
+  c->pings_per_ensemble = u16(b + F::kPingsPerEnsemble);
+  c->cell_size_m = u16(b + F::kCellSize) * F::kCmToM;
+  c->blank_m = u16(b + F::kBlank) * F::kCmToM;
+  c->profiling_mode = b[F::kProfilingMode];
+  c->low_corr_threshold = b[F::kLowCorrThreshold];
+  c->code_repetitions = b[F::kCodeRepetitions];
+  c->percent_good_min = b[F::kPercentGoodMin];
+  c->error_velocity_max_m_s = u16(b + F::kErrorVelocityMax) * F::kMmSToMS;
+  const std::uint8_t ex = b[F::kCoordTransform];
+  c->coord_transform = ex;
+  c->coordinates = static_cast<Pd0Coordinates>((ex >> 3) & 0x03);
+  c->tilts_used = (ex & 0x04) != 0;
+  c->three_beam_used = (ex & 0x02) != 0;
+  c->bin_mapping = (ex & 0x01) != 0;
+  c->heading_alignment_deg = s16(b + F::kHeadingAlignment) * F::kCentiDegToDeg;
+  c->heading_bias_deg = s16(b + F::kHeadingBias) * F::kCentiDegToDeg;
+  c->sensor_source = b[F::kSensorSource];
+  c->sensors_available = b[F::kSensorsAvailable];
+  c->bin1_distance_m = u16(b + F::kBin1Distance) * F::kCmToM;
+  c->transmit_pulse_m = u16(b + F::kTransmitPulse) * F::kCmToM;
+  c->transmit_lag_m = u16(b + F::kTransmitLag) * F::kCmToM;
+  if (len >= F::kBytesWithPower) {
+    c->bandwidth = u16(b + F::kBandwidth);
+    c->system_power = b[F::kSystemPower];
   }
-  if (len >= 58) c->serial_number = u32(b + 54);
+  if (len >= F::kBytesWithSerial) c->serial_number = u32(b + F::kSerialNumber);
   if (c->beams < 1 || c->beams > 8 || c->cells < 1) {
     std::ostringstream s;
     s << at(p) << "fixed leader gives " << c->beams << " beams and " << c->cells
@@ -292,17 +290,13 @@ bool Decoder::decodeFixed(const std::uint8_t* b, std::size_t len, std::size_t p,
   return true;
 }
 
-bool Decoder::decodeEnsemble(std::size_t p, std::size_t nbytes, Pd0Ensemble* e) {
+bool Decoder::locateBlocks(std::size_t p, std::size_t nbytes, BlockList* list) {
   const std::uint8_t* ens = d_ + p;
-  const std::size_t ntypes = ens[5];
-  const std::size_t first = 6 + 2 * ntypes;
-  struct Block {
-    std::size_t off, len;
-    std::uint16_t id;
-  };
-  std::vector<std::size_t> offs(ntypes);
+  const std::size_t ntypes = ens[pd0::Header::kDataTypes];
+  const std::size_t first = pd0::Header::bytes(ntypes);
+  std::array<std::size_t, pd0::Header::kMaxDataTypes> offs{}, sorted{};
   for (std::size_t i = 0; i < ntypes; ++i) {
-    offs[i] = u16(ens + 6 + 2 * i);
+    offs[i] = u16(ens + pd0::Header::kOffsets + 2 * i);
     if (offs[i] < first || offs[i] + 2 > nbytes) {
       std::ostringstream s;
       s << at(p) << "data type " << (i + 1) << " has offset " << offs[i]
@@ -311,109 +305,113 @@ bool Decoder::decodeEnsemble(std::size_t p, std::size_t nbytes, Pd0Ensemble* e) 
       return false;
     }
   }
-  std::vector<std::size_t> sorted = offs;
-  std::sort(sorted.begin(), sorted.end());
-  std::vector<Block> blocks;
-  blocks.reserve(ntypes);
+  std::copy(offs.begin(), offs.begin() + ntypes, sorted.begin());
+  std::sort(sorted.begin(), sorted.begin() + ntypes);
+  list->count = ntypes;
+  list->fixed = list->variable = nullptr;
   for (std::size_t i = 0; i < ntypes; ++i) {
-    auto it = std::upper_bound(sorted.begin(), sorted.end(), offs[i]);
-    const std::size_t end = it == sorted.end() ? nbytes : *it;
-    blocks.push_back({offs[i], end - offs[i], u16(ens + offs[i])});
+    auto it = std::upper_bound(sorted.begin(), sorted.begin() + ntypes, offs[i]);
+    const std::size_t end = it == sorted.begin() + ntypes ? nbytes : *it;
+    list->blocks[i] = {offs[i], end - offs[i], u16(ens + offs[i])};
   }
-  const Block* fixed = nullptr;
-  const Block* var = nullptr;
-  for (const Block& b : blocks) {
-    if (b.id == kFixedLeader && !fixed) fixed = &b;
-    if (b.id == kVariableLeader && !var) var = &b;
+  for (std::size_t i = 0; i < ntypes; ++i) {
+    const Block& b = list->blocks[i];
+    if (b.id == pd0::kFixedLeaderId && !list->fixed) list->fixed = &b;
+    if (b.id == pd0::kVariableLeaderId && !list->variable) list->variable = &b;
   }
-  if (!fixed || !var) {
-    warn(at(p) + std::string("no ") + (!fixed ? "fixed" : "variable") +
+  if (!list->fixed || !list->variable) {
+    warn(at(p) + std::string("no ") + (!list->fixed ? "fixed" : "variable") +
          " leader; ensemble skipped");
     return false;
   }
-  Pd0Config cfg;
-  if (!decodeFixed(ens + fixed->off, fixed->len, p, &cfg)) return false;
+  return true;
+}
+
+bool Decoder::acceptConfig(std::size_t p, const Pd0Config& cfg) {
   if (!have_config_) {
     out_.config = cfg;
     have_config_ = true;
-  } else {
-    const Pd0Config& c0 = out_.config;
-    if (cfg.beams != c0.beams || cfg.cells != c0.cells ||
-        cfg.coord_transform != c0.coord_transform ||
-        (cfg.system_config & 0xFF7Fu) != (c0.system_config & 0xFF7Fu) ||
-        cfg.cell_size_m != c0.cell_size_m) {
-      std::ostringstream s;
-      s << at(p) << "configuration changed (" << cfg.beams << " beams, " << cfg.cells
-        << " cells, EX " << unsigned(cfg.coord_transform) << ", system config "
-        << hex16(cfg.system_config) << "; first ensemble: " << c0.beams << ", "
-        << c0.cells << ", EX " << unsigned(c0.coord_transform) << ", "
-        << hex16(c0.system_config) << "); ensemble skipped";
-      warn(s.str());
-      return false;
-    }
+    return true;
   }
-  const std::size_t nb = static_cast<std::size_t>(cfg.beams);
-  const std::size_t nc = static_cast<std::size_t>(cfg.cells);
-  const std::size_t ncb = nb * nc;
-
-  e->byte_offset = p;
-  e->looks_up = cfg.looks_up;
-  // ---- variable leader
-  const std::uint8_t* v = ens + var->off;
-  const std::size_t vlen = var->len;
-  if (vlen < kVariableMin) {
+  const Pd0Config& c0 = out_.config;
+  if (cfg.beams != c0.beams || cfg.cells != c0.cells ||
+      cfg.coord_transform != c0.coord_transform ||
+      (cfg.system_config & 0xFF7Fu) != (c0.system_config & 0xFF7Fu) ||
+      cfg.cell_size_m != c0.cell_size_m) {
     std::ostringstream s;
-    s << at(p) << "variable leader has " << vlen << " bytes, needs at least "
-      << kVariableMin << "; ensemble skipped";
+    s << at(p) << "configuration changed (" << cfg.beams << " beams, " << cfg.cells
+      << " cells, EX " << unsigned(cfg.coord_transform) << ", system config "
+      << hex16(cfg.system_config) << "; first ensemble: " << c0.beams << ", "
+      << c0.cells << ", EX " << unsigned(c0.coord_transform) << ", "
+      << hex16(c0.system_config) << "); ensemble skipped";
     warn(s.str());
     return false;
   }
-  e->number = u16(v + 2) | (static_cast<std::uint32_t>(v[11]) << 16);
-  {
-    int year = -1;
-    int month = v[5], day = v[6], hour = v[7], minute = v[8], sec = v[9], hund = v[10];
-    if (vlen >= 65 && v[57] >= 19 && v[57] <= 21) {
-      year = v[57] * 100 + v[58];
-      month = v[59];
-      day = v[60];
-      hour = v[61];
-      minute = v[62];
-      sec = v[63];
-      hund = v[64];
-    } else {
-      const int yy = v[4];
-      year = yy < 80 ? 2000 + yy : 1900 + yy;  // RDI 2-digit year, pivot 1980
-    }
-    static const int kDays[12] = {31, 29, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
-    if (year > 2200 || month < 1 || month > 12 || day < 1 || day > kDays[month - 1] ||
-        hour > 23 || minute > 59 || sec > 59 || hund > 99) {
-      e->time = kNaN;
-      std::ostringstream s;
-      s << at(p) << "real-time clock " << year << "-" << month << "-" << day << " "
-        << hour << ":" << minute << ":" << sec << "." << hund
-        << " is not a valid date; time set to NaN";
-      warn(s.str());
-    } else {
-      e->time = utcSeconds(year, month, day, hour, minute, sec + hund * 0.01);
-    }
+  return true;
+}
+
+double Decoder::decodeClock(const std::uint8_t* v, std::size_t vlen, std::size_t p) {
+  using V = pd0::VariableLeader;
+  const std::uint8_t* rtc = v + V::kRtc;
+  int year = -1;
+  int month = rtc[1], day = rtc[2], hour = rtc[3], minute = rtc[4], sec = rtc[5],
+      hund = rtc[6];
+  const std::uint8_t* y2k = v + V::kRtcY2k;
+  if (vlen >= V::kBytes && y2k[0] >= 19 && y2k[0] <= 21) {
+    year = y2k[0] * 100 + y2k[1];
+    month = y2k[2];
+    day = y2k[3];
+    hour = y2k[4];
+    minute = y2k[5];
+    sec = y2k[6];
+    hund = y2k[7];
+  } else {
+    const int yy = rtc[0];
+    year = yy < 80 ? 2000 + yy : 1900 + yy;  // RDI 2-digit year, pivot 1980
   }
-  e->bit_result = u16(v + 12);
-  e->sound_speed_m_s = u16(v + 14);
-  e->depth_m = u16(v + 16) * 0.1;
-  e->heading_deg = u16(v + 18) * 0.01;
-  e->pitch_deg = s16(v + 20) * 0.01;
-  e->roll_deg = s16(v + 22) * 0.01;
-  e->salinity_ppt = u16(v + 24);
-  e->temperature_c = s16(v + 26) * 0.01;
-  e->heading_std_deg = v[31];
-  e->pitch_std_deg = v[32] * 0.1;
-  e->roll_std_deg = v[33] * 0.1;
-  e->error_status = vlen >= 46 ? u32(v + 42) : 0;
-  if (vlen >= 56) {
+  static const int kDays[12] = {31, 29, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+  if (year > 2200 || month < 1 || month > 12 || day < 1 || day > kDays[month - 1] ||
+      hour > 23 || minute > 59 || sec > 59 || hund > 99) {
+    std::ostringstream s;
+    s << at(p) << "real-time clock " << year << "-" << month << "-" << day << " " << hour
+      << ":" << minute << ":" << sec << "." << hund << " is not a valid date; time set to NaN";
+    warn(s.str());
+    return kNaN;
+  }
+  return utcSeconds(year, month, day, hour, minute, sec + hund * 0.01);
+}
+
+bool Decoder::decodeVariable(const Block& var, std::size_t p, Pd0Ensemble* e) {
+  using V = pd0::VariableLeader;
+  const std::uint8_t* v = d_ + p + var.off;
+  const std::size_t vlen = var.len;
+  if (vlen < V::kMinBytes) {
+    std::ostringstream s;
+    s << at(p) << "variable leader has " << vlen << " bytes, needs at least " << V::kMinBytes
+      << "; ensemble skipped";
+    warn(s.str());
+    return false;
+  }
+  e->number = u16(v + V::kNumber) | (static_cast<std::uint32_t>(v[V::kNumberMsb]) << 16);
+  e->time = decodeClock(v, vlen, p);
+  e->bit_result = u16(v + V::kBitResult);
+  e->sound_speed_m_s = u16(v + V::kSoundSpeed);
+  e->depth_m = u16(v + V::kDepth) * V::kDmToM;
+  e->heading_deg = u16(v + V::kHeading) * V::kCentiDegToDeg;
+  e->pitch_deg = s16(v + V::kPitch) * V::kCentiDegToDeg;
+  e->roll_deg = s16(v + V::kRoll) * V::kCentiDegToDeg;
+  e->salinity_ppt = u16(v + V::kSalinity);
+  e->temperature_c = s16(v + V::kTemperature) * V::kCentiDegToDeg;
+  e->heading_std_deg = v[V::kHeadingStd];
+  e->pitch_std_deg = v[V::kPitchStd] * V::kDeciDegToDeg;
+  e->roll_std_deg = v[V::kRollStd] * V::kDeciDegToDeg;
+  e->error_status = vlen >= V::kBytesWithErrorStatus ? u32(v + V::kErrorStatus) : 0;
+  if (vlen >= V::kBytesWithPressure) {
     // RDI documents an unsigned count of decapascals, but instruments record
     // small negative offsets near the surface as two's complement: signed.
-    e->pressure_dbar = static_cast<std::int32_t>(u32(v + 48)) * 0.001;  // daPa -> dbar
-    e->pressure_variance_dbar = static_cast<std::int32_t>(u32(v + 52)) * 0.001;
+    e->pressure_dbar = static_cast<std::int32_t>(u32(v + V::kPressure)) * V::kDaPaToDbar;
+    e->pressure_variance_dbar =
+        static_cast<std::int32_t>(u32(v + V::kPressureVariance)) * V::kDaPaToDbar;
   } else {
     e->pressure_dbar = kNaN;
     e->pressure_variance_dbar = kNaN;
@@ -428,8 +426,37 @@ bool Decoder::decodeEnsemble(std::size_t p, std::size_t nbytes, Pd0Ensemble* e) 
       << " deg; flagged";
     warn(s.str());
   }
+  return true;
+}
 
-  // ---- profile arrays (present or not, always sized cells x beams)
+void Decoder::decodeBottomTrack(const Block& b, std::size_t p, Pd0Ensemble* e) {
+  using B = pd0::BottomTrack;
+  if (b.len < B::kMinBytes) {
+    std::ostringstream s;
+    s << at(p) << "bottom-track block has " << b.len << " bytes, needs " << B::kMinBytes
+      << "; block ignored";
+    warn(s.str());
+    return;
+  }
+  const std::uint8_t* t = d_ + p + b.off;
+  for (int k = 0; k < 4; ++k) {
+    double range_cm = u16(t + B::kRange + 2 * k);
+    if (b.len >= B::kBytesWithRangeMsb) range_cm += 65536.0 * t[B::kRangeMsb + k];
+    e->bt_range_m[k] = range_cm * B::kCmToM;
+    const std::int16_t raw = s16(t + B::kVelocity + 2 * k);
+    e->bt_velocity_mm_s[k] = raw == pd0::kBadVelocity ? kNaN : static_cast<double>(raw);
+    e->bt_correlation[k] = t[B::kCorrelation + k];
+    e->bt_amplitude[k] = t[B::kAmplitude + k];
+    e->bt_percent_good[k] = t[B::kPercentGood + k];
+  }
+  e->has_bottom_track = true;
+}
+
+void Decoder::decodeProfiles(const BlockList& list, std::size_t p, Pd0Ensemble* e) {
+  const std::size_t nb = static_cast<std::size_t>(out_.config.beams);
+  const std::size_t nc = static_cast<std::size_t>(out_.config.cells);
+  const std::size_t ncb = nb * nc;
+  // present or not, always sized cells x beams
   e->velocity_mm_s.assign(ncb, std::numeric_limits<float>::quiet_NaN());
   e->correlation.assign(ncb, 0);
   e->echo_intensity.assign(ncb, 0);
@@ -438,67 +465,66 @@ bool Decoder::decodeEnsemble(std::size_t p, std::size_t nbytes, Pd0Ensemble* e) 
   e->bt_velocity_mm_s.fill(kNaN);
   auto shortBlock = [&](const char* what, std::size_t have, std::size_t need) {
     std::ostringstream s;
-    s << at(p) << what << " block has " << have << " bytes, needs " << need
-      << " for " << nc << " cells x " << nb << " beams; block ignored";
+    s << at(p) << what << " block has " << have << " bytes, needs " << need << " for " << nc
+      << " cells x " << nb << " beams; block ignored";
     warn(s.str());
   };
-  for (const Block& b : blocks) {
-    const std::uint8_t* q = ens + b.off + 2;
+  for (std::size_t i = 0; i < list.count; ++i) {
+    const Block& b = list.blocks[i];
+    const std::uint8_t* q = d_ + p + b.off + pd0::Profile::kData;
     switch (b.id) {
-      case kVelocity:
-        if (b.len < 2 + 2 * ncb) {
-          shortBlock("velocity", b.len, 2 + 2 * ncb);
+      case pd0::kVelocityId: {
+        const std::size_t need = pd0::Profile::velocityBytes(ncb);
+        if (b.len < need) {
+          shortBlock("velocity", b.len, need);
           break;
         }
-        for (std::size_t i = 0; i < ncb; ++i) {
-          const std::int16_t raw = s16(q + 2 * i);
-          e->velocity_mm_s[i] = raw == -32768 ? std::numeric_limits<float>::quiet_NaN()
-                                              : static_cast<float>(raw);
+        for (std::size_t k = 0; k < ncb; ++k) {
+          const std::int16_t raw = s16(q + 2 * k);
+          e->velocity_mm_s[k] = raw == pd0::kBadVelocity
+                                    ? std::numeric_limits<float>::quiet_NaN()
+                                    : static_cast<float>(raw);
         }
         e->has_velocity = true;
         break;
-      case kCorrelation:
-      case kEchoIntensity:
-      case kPercentGood: {
-        const char* what = b.id == kCorrelation     ? "correlation"
-                           : b.id == kEchoIntensity ? "echo intensity"
-                                                    : "percent good";
-        if (b.len < 2 + ncb) {
-          shortBlock(what, b.len, 2 + ncb);
+      }
+      case pd0::kCorrelationId:
+      case pd0::kEchoIntensityId:
+      case pd0::kPercentGoodId: {
+        const char* what = b.id == pd0::kCorrelationId     ? "correlation"
+                           : b.id == pd0::kEchoIntensityId ? "echo intensity"
+                                                           : "percent good";
+        const std::size_t need = pd0::Profile::byteBlockBytes(ncb);
+        if (b.len < need) {
+          shortBlock(what, b.len, need);
           break;
         }
-        std::vector<std::uint8_t>& dst = b.id == kCorrelation     ? e->correlation
-                                         : b.id == kEchoIntensity ? e->echo_intensity
-                                                                  : e->percent_good;
+        std::vector<std::uint8_t>& dst = b.id == pd0::kCorrelationId ? e->correlation
+                                         : b.id == pd0::kEchoIntensityId
+                                             ? e->echo_intensity
+                                             : e->percent_good;
         std::copy(q, q + ncb, dst.begin());
         break;
       }
-      case kBottomTrack: {
-        if (b.len < kBottomMin) {
-          std::ostringstream s;
-          s << at(p) << "bottom-track block has " << b.len << " bytes, needs "
-            << kBottomMin << "; block ignored";
-          warn(s.str());
-          break;
-        }
-        const std::uint8_t* t = ens + b.off;
-        for (int k = 0; k < 4; ++k) {
-          double range_cm = u16(t + 16 + 2 * k);
-          if (b.len >= 81) range_cm += 65536.0 * t[77 + k];
-          e->bt_range_m[k] = range_cm * 0.01;
-          const std::int16_t raw = s16(t + 24 + 2 * k);
-          e->bt_velocity_mm_s[k] = raw == -32768 ? kNaN : static_cast<double>(raw);
-          e->bt_correlation[k] = t[32 + k];
-          e->bt_amplitude[k] = t[36 + k];
-          e->bt_percent_good[k] = t[40 + k];
-        }
-        e->has_bottom_track = true;
+      case pd0::kBottomTrackId:
+        decodeBottomTrack(b, p, e);
         break;
-      }
       default:
         break;
     }
   }
+}
+
+bool Decoder::decodeEnsemble(std::size_t p, std::size_t nbytes, Pd0Ensemble* e) {
+  BlockList list;
+  if (!locateBlocks(p, nbytes, &list)) return false;
+  Pd0Config cfg;
+  if (!decodeFixed(d_ + p + list.fixed->off, list.fixed->len, p, &cfg)) return false;
+  if (!acceptConfig(p, cfg)) return false;
+  e->byte_offset = p;
+  e->looks_up = cfg.looks_up;
+  if (!decodeVariable(*list.variable, p, e)) return false;
+  decodeProfiles(list, p, e);
   return true;
 }
 
@@ -529,7 +555,7 @@ Pd0File decodePd0(const std::uint8_t* data, std::size_t size, const std::string&
   dec.run();
   if (out.ensembles.empty()) {
     std::size_t first = 0;
-    while (first + 1 < size && !(data[first] == 0x7F && data[first + 1] == 0x7F)) ++first;
+    while (first + 1 < size && !(data[first] == pd0::Header::kIdByte && data[first + 1] == pd0::Header::kIdByte)) ++first;
     std::ostringstream s;
     if (first + 1 >= size) {
       s << "not a PD0 file: no ensemble header id 0x7F7F in " << size << " bytes";
