@@ -502,6 +502,176 @@ int sadcpWindowMean(const SadcpProfiles& sadcp, double t_lo, double t_hi,
   return static_cast<int>(means.size());
 }
 
+namespace {
+
+/// Station-wide numbers of the planned ensembles: depth, turns, flow past
+/// the package, heading histogram, oscillation.
+void summariseStation(const LadcpCast& cast, const CastPlan& plan,
+                      const std::pair<std::size_t, std::size_t>& ref,
+                      const ReductionSettings& s, StationReduction* R) {
+  const std::size_t J = plan.ensemble.size();
+  double turns = 0, flow = 0;
+  for (std::size_t pos = 0; pos < J; ++pos) {
+    const std::size_t j = plan.ensemble[pos];
+    R->max_depth_m = std::max(R->max_depth_m, cast.depth[j]);
+    if (pos > 0)
+      turns += wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]) / 360.0;
+    flow += std::abs(referenceMean(cast, j, ref));
+    if (std::isfinite(cast.heading[j]))
+      ++R->heading_histogram[static_cast<std::size_t>(wrap360(cast.heading[j]) / 10.0) % 36];
+  }
+  R->package_turns = turns;
+  R->flow_past_package_ms = flow / J;
+  R->oscillation = headingOscillation(cast, plan, s);
+}
+
+/// The explicit linear operators of the shear method (docs/design.md).
+struct ShearOperators {
+  /// Shear: samples x data, +-1/(z_{b+1}-z_b).
+  Eigen::SparseMatrix<double, Eigen::RowMajor> shear;
+  /// Grid: (2K) x samples, 1/count of the cell.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> grid;
+  /// Integrate + demean: per phase (K+1) x K, dense.
+  std::array<Eigen::MatrixXd, 2> integ;
+};
+
+ShearOperators shearOperators(const ShearLayout& L, Eigen::Index Nw) {
+  const int K = L.cells;
+  const Eigen::Index Ns = static_cast<Eigen::Index>(L.samples.size());
+  ShearOperators op;
+  op.shear.resize(Ns, Nw);
+  op.grid.resize(2 * K, Ns);
+  {
+    std::vector<Eigen::Triplet<double>> ts, tg;
+    ts.reserve(2 * Ns);
+    tg.reserve(Ns);
+    for (Eigen::Index i = 0; i < Ns; ++i) {
+      const auto& smp = L.samples[i];
+      const Eigen::Index col = static_cast<Eigen::Index>(smp.index);
+      ts.emplace_back(i, col + 1, smp.inv_dz);
+      ts.emplace_back(i, col, -smp.inv_dz);
+      tg.emplace_back(smp.phase * K + smp.cell, i, 1.0 / L.count[smp.phase][smp.cell]);
+    }
+    op.shear.setFromTriplets(ts.begin(), ts.end());
+    op.grid.setFromTriplets(tg.begin(), tg.end());
+  }
+  for (int p = 0; p < 2; ++p) {
+    op.integ[p] = Eigen::MatrixXd::Zero(K + 1, K);
+    const int f = L.first_node[p], l = L.last_node[p];
+    Eigen::RowVectorXd c = Eigen::RowVectorXd::Zero(K);
+    if (l >= f) {
+      for (int k = 0; k < K; ++k) {
+        int cnt = 0;
+        for (int n = f; n <= l; ++n) cnt += (k < n);
+        c[k] = static_cast<double>(cnt) / (l - f + 1);
+      }
+    }
+    for (int n = 0; n <= K; ++n)
+      for (int k = 0; k < K; ++k) op.integ[p](n, k) = L.dz * ((k < n ? 1.0 : 0.0) - c[k]);
+  }
+  return op;
+}
+
+/// The row of window w's virtual-cast operator over all data (E_v *
+/// Integrate * Grid * Shear + the direct reference term) and the window's
+/// coverage of the SADCP layer (fraction).
+Eigen::VectorXd windowRow(const LadcpCast& cast, const CastPlan& plan, int w,
+                          const std::pair<std::size_t, std::size_t>& ref,
+                          const ShearLayout& L, const ShearOperators& op, Eigen::Index Nw,
+                          const std::vector<double>& pts, double* coverage) {
+  const CastPlan::Window& win = plan.window[w];
+  const int K = L.cells;
+  const std::size_t B = cast.bins();
+  // the profile each phase uses
+  auto used = [&](int p) { return L.profile_of[p]; };
+  // node-space row per (profile) phase: E_v
+  std::array<Eigen::RowVectorXd, 2> E{Eigen::RowVectorXd::Zero(K + 1),
+                                      Eigen::RowVectorXd::Zero(K + 1)};
+  Eigen::VectorXd direct = Eigen::VectorXd::Zero(Nw);
+  double T = 0;
+  for (std::size_t pos = win.first; pos <= win.last; ++pos) T += plan.dt[pos];
+  for (std::size_t pos = win.first; pos <= win.last; ++pos) {
+    const std::size_t j = plan.ensemble[pos];
+    const int q = used(plan.phase[pos]);
+    int n = 0;
+    for (std::size_t b = ref.first; b <= ref.second; ++b) n += finiteAt(cast, j, b);
+    const double wt = plan.dt[pos] / T / n;
+    for (std::size_t b = ref.first; b <= ref.second; ++b) {
+      if (!finiteAt(cast, j, b)) continue;
+      direct[static_cast<Eigen::Index>(pos * B + b)] += wt;
+      addInterp(cast.binDepth(j, b), L.dz, L.first_node[q], L.last_node[q], -wt, E[q].data());
+    }
+  }
+  auto addLayer = [&](int p, double factor) {
+    const int q = used(p);
+    for (double z : pts)
+      addInterp(z, L.dz, L.first_node[q], L.last_node[q], factor / pts.size(), E[q].data());
+  };
+  if (w == static_cast<int>(CastWindow::kDown)) {
+    addLayer(0, 1.0);
+    *coverage = layerCoverage(pts, L.dz, L.first_node[used(0)], L.last_node[used(0)]);
+  } else if (w == static_cast<int>(CastWindow::kUp)) {
+    addLayer(1, 1.0);
+    *coverage = layerCoverage(pts, L.dz, L.first_node[used(1)], L.last_node[used(1)]);
+  } else {
+    addLayer(0, 0.5);
+    addLayer(1, 0.5);
+    *coverage =
+        std::min(layerCoverage(pts, L.dz, L.first_node[used(0)], L.last_node[used(0)]),
+                 layerCoverage(pts, L.dz, L.first_node[used(1)], L.last_node[used(1)]));
+  }
+  // E_v * Integrate * Grid * Shear, composed right to left as row vectors
+  Eigen::RowVectorXd cells(2 * K);
+  for (int p = 0; p < 2; ++p) cells.segment(p * K, K) = E[p] * op.integ[p];
+  const Eigen::VectorXd per_sample = op.grid.transpose() * cells.transpose();
+  return op.shear.transpose() * per_sample + direct;
+}
+
+/// c_vj = sum_b row[j,b] * exp(-iD) w_jb for every ensemble of every head.
+void applyRow(const HeadSet& H, const Eigen::VectorXd& row, const Complex& decl,
+              VirtualCast* vc) {
+  vc->heading_deg.clear();
+  vc->weight.clear();
+  for (const auto& h : H.heads) {
+    const std::size_t Bh = h.cast->bins();
+    for (std::size_t pos = 0; pos < h.ens.size(); ++pos) {
+      const std::size_t j = h.ens[pos];
+      Complex c(0, 0);
+      for (std::size_t b = 0; b < Bh; ++b) {
+        const double r = row[static_cast<Eigen::Index>(h.offset + pos * Bh + b)];
+        if (r != 0.0) c += r * velocityAt(*h.cast, j, b);
+      }
+      vc->heading_deg.push_back(h.cast->heading[j]);
+      vc->weight.push_back(c * decl);
+    }
+  }
+  vc->compress();
+}
+
+/// The SADCP side of window w and whether the window's virtual cast is usable.
+void matchSadcp(const SadcpProfiles& sadcp, const ReductionSettings& s,
+                const CastPlan::Window& win, int w, double coverage, StationReduction* R) {
+  VirtualCast& vc = R->cast[w];
+  vc.sadcp_profiles =
+      sadcpWindowMean(sadcp, win.lo, win.hi, s.layer_top_m, s.layer_bottom_m,
+                      s.sadcp_sigma_floor, &vc.sadcp, &vc.sadcp_sigma,
+                      SadcpMatch{s.sadcp_time_slack_s, s.sadcp_max_distance_km * 1000.0,
+                                 R->lat, R->lon});
+  if (coverage < s.min_layer_coverage) {
+    R->cast_reason[w] = "LADCP covers only " + std::to_string(static_cast<int>(coverage * 100)) +
+                        "% of the SADCP layer";
+  } else if (vc.sadcp_profiles == 0) {
+    R->cast_reason[w] = std::string("no SADCP profile in the ") + windowName(vc.window) +
+                        " window " + isoTime(win.lo) + " - " + isoTime(win.hi) + " within " +
+                        std::to_string(static_cast<int>(s.sadcp_max_distance_km)) +
+                        " km of the station";
+  } else {
+    R->cast_ok[w] = true;
+  }
+}
+
+}  // namespace
+
 StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
                                const Navigation& nav, const SadcpProfiles& sadcp,
                                const ReductionSettings& s, const LadcpCast* second) {
@@ -515,77 +685,23 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     R.reason = e.what();
     return R;
   }
-  const std::size_t B = cast.bins();
-  const std::size_t J = plan.ensemble.size();
-  R.ensembles_used = static_cast<int>(J);
+  R.ensembles_used = static_cast<int>(plan.ensemble.size());
   R.t_start = plan.edge.front();
   R.t_end = plan.edge.back();
   nav.positionAt(R.t_start, s.nav_max_gap_s, &R.lat, &R.lon);
   const auto ref = referenceBins(cast, s);
-  double turns = 0, flow = 0;
-  for (std::size_t pos = 0; pos < J; ++pos) {
-    const std::size_t j = plan.ensemble[pos];
-    R.max_depth_m = std::max(R.max_depth_m, cast.depth[j]);
-    if (pos > 0)
-      turns += wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]) / 360.0;
-    flow += std::abs(referenceMean(cast, j, ref));
-    if (std::isfinite(cast.heading[j]))
-      ++R.heading_histogram[static_cast<std::size_t>(wrap360(cast.heading[j]) / 10.0) % 36];
-  }
-  R.package_turns = turns;
-  R.flow_past_package_ms = flow / J;
-  R.oscillation = headingOscillation(cast, plan, s);
+  summariseStation(cast, plan, ref, s, &R);
 
-  // ---- explicit linear operators of the shear method --------------------
   const HeadSet H = headSet(cast, plan, second);
   const ShearLayout L = layoutShear(H, s);
-  const int K = L.cells;
-  if (K <= 0 || L.samples.empty()) {
+  if (L.cells <= 0 || L.samples.empty()) {
     R.reason = "no shear data (no two adjacent good bins)";
     return R;
   }
   const Eigen::Index Nw = static_cast<Eigen::Index>(H.total);
-  const Eigen::Index Ns = static_cast<Eigen::Index>(L.samples.size());
-  // Shear: samples x data, +-1/(z_{b+1}-z_b)
-  Eigen::SparseMatrix<double, Eigen::RowMajor> shear_op(Ns, Nw);
-  // Grid: (2K) x samples, 1/count of the cell
-  Eigen::SparseMatrix<double, Eigen::RowMajor> grid_op(2 * K, Ns);
-  {
-    std::vector<Eigen::Triplet<double>> ts, tg;
-    ts.reserve(2 * Ns);
-    tg.reserve(Ns);
-    for (Eigen::Index i = 0; i < Ns; ++i) {
-      const auto& smp = L.samples[i];
-      const Eigen::Index col = static_cast<Eigen::Index>(smp.index);
-      ts.emplace_back(i, col + 1, smp.inv_dz);
-      ts.emplace_back(i, col, -smp.inv_dz);
-      tg.emplace_back(smp.phase * K + smp.cell, i,
-                      1.0 / L.count[smp.phase][smp.cell]);
-    }
-    shear_op.setFromTriplets(ts.begin(), ts.end());
-    grid_op.setFromTriplets(tg.begin(), tg.end());
-  }
-  // Integrate + demean: per phase (K+1) x K, dense
-  std::array<Eigen::MatrixXd, 2> integ;
-  for (int p = 0; p < 2; ++p) {
-    integ[p] = Eigen::MatrixXd::Zero(K + 1, K);
-    const int f = L.first_node[p], l = L.last_node[p];
-    Eigen::RowVectorXd c = Eigen::RowVectorXd::Zero(K);
-    if (l >= f) {
-      for (int k = 0; k < K; ++k) {
-        int cnt = 0;
-        for (int n = f; n <= l; ++n) cnt += (k < n);
-        c[k] = static_cast<double>(cnt) / (l - f + 1);
-      }
-    }
-    for (int n = 0; n <= K; ++n)
-      for (int k = 0; k < K; ++k) integ[p](n, k) = L.dz * ((k < n ? 1.0 : 0.0) - c[k]);
-  }
-  // the profile each phase uses
-  auto used = [&](int p) { return L.profile_of[p]; };
+  const ShearOperators op = shearOperators(L, Nw);
   const std::vector<double> pts = layerPoints(s);
   const Complex decl = std::polar(1.0, -declination_deg * kDegToRad);
-
   for (int w = 0; w < 3; ++w) {
     const CastPlan::Window& win = plan.window[w];
     VirtualCast& vc = R.cast[w];
@@ -596,86 +712,11 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
       R.cast_reason[w] = win.reason;
       continue;
     }
-    // node-space row per (profile) phase: E_v
-    std::array<Eigen::RowVectorXd, 2> E{Eigen::RowVectorXd::Zero(K + 1),
-                                        Eigen::RowVectorXd::Zero(K + 1)};
-    Eigen::VectorXd direct = Eigen::VectorXd::Zero(Nw);
-    double T = 0;
-    for (std::size_t pos = win.first; pos <= win.last; ++pos) T += plan.dt[pos];
-    for (std::size_t pos = win.first; pos <= win.last; ++pos) {
-      const std::size_t j = plan.ensemble[pos];
-      const int q = used(plan.phase[pos]);
-      int n = 0;
-      for (std::size_t b = ref.first; b <= ref.second; ++b) n += finiteAt(cast, j, b);
-      const double wt = plan.dt[pos] / T / n;
-      for (std::size_t b = ref.first; b <= ref.second; ++b) {
-        if (!finiteAt(cast, j, b)) continue;
-        direct[static_cast<Eigen::Index>(pos * B + b)] += wt;
-        addInterp(cast.binDepth(j, b), L.dz, L.first_node[q], L.last_node[q], -wt,
-                  E[q].data());
-      }
-    }
-    auto addLayer = [&](int p, double factor) {
-      const int q = used(p);
-      for (double z : pts)
-        addInterp(z, L.dz, L.first_node[q], L.last_node[q], factor / pts.size(),
-                  E[q].data());
-    };
-    double coverage;
-    if (w == static_cast<int>(CastWindow::kDown)) {
-      addLayer(0, 1.0);
-      coverage = layerCoverage(pts, L.dz, L.first_node[used(0)], L.last_node[used(0)]);
-    } else if (w == static_cast<int>(CastWindow::kUp)) {
-      addLayer(1, 1.0);
-      coverage = layerCoverage(pts, L.dz, L.first_node[used(1)], L.last_node[used(1)]);
-    } else {
-      addLayer(0, 0.5);
-      addLayer(1, 0.5);
-      coverage = std::min(
-          layerCoverage(pts, L.dz, L.first_node[used(0)], L.last_node[used(0)]),
-          layerCoverage(pts, L.dz, L.first_node[used(1)], L.last_node[used(1)]));
-    }
-    // E_v * Integrate * Grid * Shear, composed right to left as row vectors
-    Eigen::RowVectorXd cells(2 * K);
-    for (int p = 0; p < 2; ++p) cells.segment(p * K, K) = E[p] * integ[p];
-    const Eigen::VectorXd per_sample = grid_op.transpose() * cells.transpose();
-    const Eigen::VectorXd row = shear_op.transpose() * per_sample + direct;
-    // c_vj = sum_b row[j,b] * exp(-iD) w_jb
+    double coverage = 0;
+    const Eigen::VectorXd row = windowRow(cast, plan, w, ref, L, op, Nw, pts, &coverage);
     vc.drift = win.drift;
-    vc.heading_deg.clear();
-    vc.weight.clear();
-    for (const auto& h : H.heads) {
-      const std::size_t Bh = h.cast->bins();
-      for (std::size_t pos = 0; pos < h.ens.size(); ++pos) {
-        const std::size_t j = h.ens[pos];
-        Complex c(0, 0);
-        for (std::size_t b = 0; b < Bh; ++b) {
-          const double r = row[static_cast<Eigen::Index>(h.offset + pos * Bh + b)];
-          if (r != 0.0) c += r * velocityAt(*h.cast, j, b);
-        }
-        vc.heading_deg.push_back(h.cast->heading[j]);
-        vc.weight.push_back(c * decl);
-      }
-    }
-    vc.compress();
-    // SADCP side
-    vc.sadcp_profiles =
-        sadcpWindowMean(sadcp, win.lo, win.hi, s.layer_top_m, s.layer_bottom_m,
-                        s.sadcp_sigma_floor, &vc.sadcp, &vc.sadcp_sigma,
-                        SadcpMatch{s.sadcp_time_slack_s, s.sadcp_max_distance_km * 1000.0,
-                                   R.lat, R.lon});
-    if (coverage < s.min_layer_coverage) {
-      R.cast_reason[w] = "LADCP covers only " +
-                         std::to_string(static_cast<int>(coverage * 100)) +
-                         "% of the SADCP layer";
-    } else if (vc.sadcp_profiles == 0) {
-      R.cast_reason[w] = std::string("no SADCP profile in the ") + windowName(vc.window) +
-                         " window " + isoTime(win.lo) + " - " + isoTime(win.hi) +
-                         " within " + std::to_string(static_cast<int>(s.sadcp_max_distance_km)) +
-                         " km of the station";
-    } else {
-      R.cast_ok[w] = true;
-    }
+    applyRow(H, row, decl, &vc);
+    matchSadcp(sadcp, s, win, w, coverage, &R);
   }
   const int mean = static_cast<int>(CastWindow::kMean);
   R.ok = R.cast_ok[mean];
