@@ -57,6 +57,7 @@ TEST(Settings, JointFitSettingsValidatedByTheLibrary) {
   // the fit refuses it instead of silently fitting plain least squares
   EXPECT_THROW(fitJointSinusoid({}, s), std::invalid_argument);
   s = JointFitSettings();
+  s.auto_q = false;  // a fixed step (the default chooses it by its evidence)
   s.q_deg = 0;
   EXPECT_FALSE(s.IsValid(&why));
   EXPECT_EQ(why, "q_deg must be > 0");

@@ -213,6 +213,10 @@ void fitJointModels(CruiseResult* R) {
     st.joint_note = R->joint.station[m].covariance_note;
   }
   if (!R->joint.converged) R->warnings.push_back("joint fit did not converge: " + R->joint.termination);
+  for (const JointSegmentStep& g : R->joint.segment_step)
+    if (!g.not_identifiable.empty())
+      R->warnings.push_back("segment " + config.segmentName(g.segment) + ": joint sinusoid " +
+                            g.not_identifiable);
 }
 
 /// Stage 6a: one spurious field per segment against each station's H,
@@ -241,6 +245,10 @@ bool fitHardIronSegments(CruiseResult* R) {
     }
   R->hard_iron = fitHardIron(hs, nseg, sbf, sbr, config.hard_iron);
   R->hard_iron_done = true;
+  for (int g = 0; g < nseg; ++g)
+    if (R->hard_iron.segment[g].note.rfind("not identifiable", 0) == 0)
+      R->warnings.push_back("segment " + config.segmentName(g) + ": hard-iron field " +
+                            R->hard_iron.segment[g].note);
   if (!R->hard_iron.converged)
     R->warnings.push_back("hard-iron fit did not converge: " + R->hard_iron.termination);
   return true;
@@ -259,12 +267,20 @@ void fitHardIronWalk(CruiseResult* R) {
     h.time_days = st.reduction.t_start / kSecondsPerDay;
     h.casts = fitCasts(st, config);
     h.H_nT = st.H_nT;
+    const JointStation j = jointStation(st, config);  // its heading-oscillation evidence
+    h.has_oscillation = j.has_oscillation;
+    h.osc_a_deg = j.osc_a_deg;
+    h.osc_b_deg = j.osc_b_deg;
+    for (int i = 0; i < 3; ++i) h.osc_info[i] = j.osc_info[i];
     // the segment's field, kept inside |b| < 0.9 H so that the first
-    // evaluation is valid at every station
+    // evaluation is valid at every station (zero where the segment's field
+    // was not identifiable)
     const HardIronSegmentFit& g = R->hard_iron.segment[h.segment];
-    const double q = std::hypot(g.bf_nT, g.br_nT) / (0.9 * st.H_nT);
-    h.start_bf_nT = q > 1 ? g.bf_nT / q : g.bf_nT;
-    h.start_br_nT = q > 1 ? g.br_nT / q : g.br_nT;
+    const bool known = std::isfinite(g.bf_nT) && std::isfinite(g.br_nT);
+    const double bf = known ? g.bf_nT : 0.0, br = known ? g.br_nT : 0.0;
+    const double q = std::hypot(bf, br) / (0.9 * st.H_nT);
+    h.start_bf_nT = q > 1 ? bf / q : bf;
+    h.start_br_nT = q > 1 ? br / q : br;
     hs.push_back(h);
     who.push_back(&st);
   }
@@ -388,7 +404,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   fitGrid(&R, options);
   fitCruiseModels(&R);
   computeMisfits(&R);
-  computeProfiles(&R, inputs, navigation, options.threads);
+  if (options.profiles) computeProfiles(&R, inputs, navigation, options.threads);
   computeTable1(&R);
   return R;
 }

@@ -98,6 +98,9 @@ struct RunOptions {
   /// Threads loading and reducing stations (0: the hardware's, 1: serial);
   /// results do not depend on it.
   int threads = 0;
+  /// Reprocess every cast for the corrected profiles (corrected.nc); false
+  /// skips that stage (studies that need only the fits).
+  bool profiles = true;
 };
 
 /// Everything a run produced.
