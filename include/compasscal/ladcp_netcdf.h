@@ -14,6 +14,7 @@
 //   source, Conventions, compasscal_layout = "ladcp-ensembles-1".
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 #include "compasscal/ladcp_cast.h"
@@ -29,7 +30,15 @@ struct LadcpStationFile {
 /// Write (temporary file + rename).  Throws std::runtime_error naming the path.
 void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path);
 /// Read; throws std::runtime_error naming the file and the variable or
-/// attribute that is missing or malformed.
+/// attribute that is missing or malformed: every variable must have the
+/// dimensions above (u, v, w stored (bin, time) are transposed); velocity
+/// units attributes m/s, cm/s or mm/s are honoured (absent: m/s); time must
+/// increase strictly; depths beyond 12 000 m, headings beyond 360 deg, bin
+/// distances outside (0, 1000) m, velocities beyond 20 m/s or a median
+/// horizontal speed above 2.5 m/s are refused (wrong units or fill values).
 LadcpStationFile readLadcpNetcdf(const std::string& path);
+/// The same from size bytes in memory (name is used in messages).
+LadcpStationFile readLadcpNetcdfMemory(const std::string& name, const void* data,
+                                       std::size_t size);
 
 }  // namespace compasscal

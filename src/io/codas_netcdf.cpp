@@ -1,5 +1,6 @@
 #include "compasscal/codas_netcdf.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -10,6 +11,7 @@
 #include "compasscal/atomic_file.h"
 #include "compasscal/conventions.h"
 #include "compasscal/geodesy.h"
+#include "compasscal/io/netcdf_input.h"
 
 namespace compasscal {
 
@@ -18,92 +20,108 @@ using namespace netCDF;
 namespace {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+/// Bounds of plausible SADCP data (docs/design.md, "Hostile inputs").
+constexpr double kMaxMedianSpeedMs = 2.5;   ///< faster than any ocean current
+constexpr double kMinMedianSpeedMs = 0.005; ///< slower than any: m/s read as cm/s
+constexpr double kMaxVelocityMs = 20;       ///< beyond any ADCP's ambiguity velocity
+constexpr double kMaxDepthM = 12000;
+
+std::string number(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
+}
+
 /// Seconds since 1970 of the origin in "days since YYYY-MM-DD[ hh:mm:ss]".
-double timeOrigin(const std::string& units, const std::string& path) {
+double timeOrigin(const NetcdfInput& f) {
+  const std::string units = f.textAttribute("time", "units");
   const std::string key = "days since ";
   if (units.compare(0, key.size(), key) != 0)
-    throw std::runtime_error(path + ": variable time: units '" + units +
-                             "' are not 'days since ...'");
-  return parseIsoTime(units.substr(key.size()));
-}
-
-double missingOf(const NcVar& v, double fallback) {
-  for (const char* n : {"missing_value", "_FillValue"}) {
-    try {
-      NcVarAtt a = v.getAtt(n);
-      if (!a.isNull()) {
-        double x;
-        a.getValues(&x);
-        return x;
-      }
-    } catch (const exceptions::NcException&) {
-    }
+    f.fail("variable 'time': units '" + units.substr(0, 60) + "' are not 'days since ...'");
+  try {
+    return parseIsoTime(units.substr(key.size()));
+  } catch (const std::invalid_argument& e) {
+    f.fail(std::string("variable 'time': ") + e.what());
   }
-  return fallback;
 }
 
-void clean(std::vector<double>* v, double missing) {
+/// Values equal to missing_value or _FillValue, or beyond 1e37, become NaN.
+void clean(const NetcdfInput& f, const char* var, std::vector<double>* v) {
+  double missing = 1e38, fill = 1e38;
+  f.numberAttribute(var, "missing_value", &missing);
+  f.numberAttribute(var, "_FillValue", &fill);
   for (double& x : *v)
-    if (!std::isfinite(x) || x == missing || std::fabs(x) > 1e37) x = kNaN;
+    if (!std::isfinite(x) || x == missing || x == fill || std::fabs(x) > 1e37) x = kNaN;
+}
+
+void checkProfiles(const NetcdfInput& f, const SadcpProfiles& s) {
+  for (std::size_t k = 0; k < s.time.size(); ++k) {
+    if (!std::isfinite(s.time[k]))
+      f.fail("variable 'time': profile " + std::to_string(k) + " has no time");
+    if (k > 0 && !(s.time[k] > s.time[k - 1]))
+      f.fail("variable 'time': profile " + std::to_string(k) + " (" + isoTime(s.time[k]) +
+             ") is not after profile " + std::to_string(k - 1) + " (" + isoTime(s.time[k - 1]) +
+             "): profiles must be in time order");
+  }
+  for (std::size_t k = 0; k < s.lat.size(); ++k)
+    if ((std::isfinite(s.lat[k]) && std::fabs(s.lat[k]) > 90) ||
+        (std::isfinite(s.lon[k]) && std::fabs(s.lon[k]) > 360))
+      f.fail("variables lat, lon: profile " + std::to_string(k) + " at (" + number(s.lat[k]) +
+             ", " + number(s.lon[k]) + ") is not a position in degrees");
+  for (std::size_t i = 0; i < s.depth.size(); ++i)
+    if (std::isfinite(s.depth[i]) && (s.depth[i] < -10 || s.depth[i] > kMaxDepthM))
+      f.fail("variable 'depth': profile " + std::to_string(i / std::max<std::size_t>(s.cells, 1)) +
+             ", cell " + std::to_string(i % std::max<std::size_t>(s.cells, 1)) + " is " +
+             number(s.depth[i]) + " m, not a depth in metres");
+  checkVelocityMagnitudes(s.u, s.v, f.name() + ": variables u, v", kMaxMedianSpeedMs,
+                          kMaxVelocityMs, kMinMedianSpeedMs);
+}
+
+SadcpProfiles readCodas(const NetcdfInput& f) {
+  SadcpProfiles s;
+  s.source = f.name();
+  if (!f.hasDimension("time")) f.fail("no dimension 'time' (not CODAS short form)");
+  if (!f.hasDimension("depth_cell")) f.fail("no dimension 'depth_cell' (not CODAS short form)");
+  s.cells = f.dimension("depth_cell");
+  const double origin = timeOrigin(f);
+  s.time = f.read("time", {"time"});
+  for (double& t : s.time) t = origin + t * kSecondsPerDay;
+  for (auto [name, dst] : {std::pair<const char*, std::vector<double>*>{"lon", &s.lon},
+                           {"lat", &s.lat}}) {
+    *dst = f.read(name, {"time"});
+    clean(f, name, dst);
+  }
+  for (auto [name, dst] : {std::pair<const char*, std::vector<double>*>{"depth", &s.depth},
+                           {"u", &s.u}, {"v", &s.v}}) {
+    *dst = f.read(name, {"time", "depth_cell"});
+    clean(f, name, dst);
+  }
+  for (auto [name, dst] : {std::pair<const char*, std::vector<double>*>{"u", &s.u},
+                           {"v", &s.v}}) {
+    double scale = 1;
+    try {
+      scale = velocityUnitsToMetersPerSecond(f.textAttribute(name, "units"), 1.0);
+    } catch (const std::invalid_argument& e) {
+      f.fail(std::string("variable '") + name + "': " + e.what());
+    }
+    for (double& x : *dst) x *= scale;
+  }
+  if (f.hasVariable("pflag")) {
+    const std::vector<double> flags = f.read("pflag", {"time", "depth_cell"});
+    for (std::size_t i = 0; i < flags.size(); ++i)
+      if (flags[i] != 0) s.u[i] = s.v[i] = kNaN;
+  }
+  checkProfiles(f, s);
+  return s;
 }
 }  // namespace
 
 SadcpProfiles readCodasNetcdf(const std::string& path) {
-  SadcpProfiles s;
-  s.source = path;
-  std::string where = "opening";
-  try {
-    NcFile f(path, NcFile::read);
-    where = "dimension time";
-    NcDim dt = f.getDim("time");
-    if (dt.isNull()) throw std::runtime_error(path + ": no dimension 'time' (not CODAS short form)");
-    where = "dimension depth_cell";
-    NcDim dc = f.getDim("depth_cell");
-    if (dc.isNull()) throw std::runtime_error(path + ": no dimension 'depth_cell' (not CODAS short form)");
-    const std::size_t T = dt.getSize(), C = dc.getSize();
-    s.cells = C;
-    auto need = [&](const char* name) {
-      where = std::string("variable ") + name;
-      NcVar v = f.getVar(name);
-      if (v.isNull()) throw std::runtime_error(path + ": missing variable '" + std::string(name) + "'");
-      return v;
-    };
-    NcVar tv = need("time");
-    std::string units;
-    tv.getAtt("units").getValues(units);
-    const double origin = timeOrigin(units, path);
-    s.time.resize(T);
-    if (T) tv.getVar(s.time.data());
-    for (double& t : s.time) t = origin + t * kSecondsPerDay;
-    for (auto [name, dst] : {std::pair<const char*, std::vector<double>*>{"lon", &s.lon},
-                             {"lat", &s.lat}}) {
-      NcVar v = need(name);
-      dst->resize(T);
-      if (T) v.getVar(dst->data());
-      clean(dst, missingOf(v, 1e38));
-    }
-    for (auto [name, dst] : {std::pair<const char*, std::vector<double>*>{"depth", &s.depth},
-                             {"u", &s.u}, {"v", &s.v}}) {
-      NcVar v = need(name);
-      if (v.getDimCount() != 2)
-        throw std::runtime_error(path + ": variable '" + std::string(name) +
-                                 "' is not (time, depth_cell)");
-      dst->resize(T * C);
-      if (T && C) v.getVar(dst->data());
-      clean(dst, missingOf(v, 1e38));
-    }
-    NcVar pf = f.getVar("pflag");
-    if (!pf.isNull()) {
-      where = "variable pflag";
-      std::vector<signed char> flags(T * C);
-      if (T && C) pf.getVar(flags.data());
-      for (std::size_t i = 0; i < T * C; ++i)
-        if (flags[i] != 0) s.u[i] = s.v[i] = kNaN;
-    }
-  } catch (const exceptions::NcException& e) {
-    throw std::runtime_error(path + ": cannot read CODAS netCDF (" + where + "): " + e.what());
-  }
-  return s;
+  return readCodas(NetcdfInput::open(path));
+}
+
+SadcpProfiles readCodasNetcdfMemory(const std::string& name, const void* data, std::size_t size) {
+  return readCodas(NetcdfInput::fromMemory(name, data, size));
 }
 
 void writeCodasNetcdf(const SadcpProfiles& s, const std::string& cruise_id,

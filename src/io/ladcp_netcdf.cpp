@@ -1,11 +1,15 @@
 #include "compasscal/ladcp_netcdf.h"
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <limits>
 #include <netcdf>
 #include <stdexcept>
 
 #include "compasscal/atomic_file.h"
+#include "compasscal/conventions.h"
+#include "compasscal/io/netcdf_input.h"
 
 namespace compasscal {
 
@@ -64,54 +68,130 @@ void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path) {
   commitTemporary(tmp, path);
 }
 
-LadcpStationFile readLadcpNetcdf(const std::string& path) {
-  LadcpStationFile out;
-  std::string where = "opening";
-  try {
-    NcFile f(path, NcFile::read);
-    LadcpCast& c = out.cast;
-    where = "dimension time";
-    const std::size_t J = f.getDim("time").getSize();
-    where = "dimension bin";
-    const std::size_t B = f.getDim("bin").getSize();
-    auto need = [&](const char* name) {
-      NcVar v = f.getVar(name);
-      if (v.isNull()) throw std::runtime_error(path + ": missing variable '" + std::string(name) + "'");
-      return v;
-    };
-    auto read1 = [&](const char* name, std::size_t n, std::vector<double>* dst) {
-      where = std::string("variable ") + name;
-      dst->resize(n);
-      if (n) need(name).getVar(dst->data());
-    };
-    read1("time", J, &c.time);
-    read1("depth", J, &c.depth);
-    read1("heading", J, &c.heading);
-    read1("pitch", J, &c.pitch);
-    read1("roll", J, &c.roll);
-    read1("bin_distance", B, &c.bin_distance);
-    for (auto [name, dst] : {std::pair<const char*, std::vector<double>*>{"u", &c.u},
-                             {"v", &c.v}, {"w", &c.w}}) {
-      where = std::string("variable ") + name;
-      std::vector<float> fv(J * B);
-      if (J && B) need(name).getVar(fv.data());
-      dst->assign(fv.begin(), fv.end());
+namespace {
+
+/// Bounds of a plausible cast (docs/design.md, "Hostile inputs").
+constexpr double kMaxPackageDepthM = 12000;  ///< deeper than any ocean
+constexpr double kMaxBinDistanceM = 1000;    ///< farther than any ADCP reaches
+constexpr double kMaxMedianSpeedMs = 2.5;    ///< relative to the package
+constexpr double kMaxVelocityMs = 20;        ///< beyond any ADCP's ambiguity velocity
+
+std::string number(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
+}
+
+/// Refuse a length whose units are not metres.
+void requireMetres(const NetcdfInput& f, const char* var) {
+  const std::string u = f.textAttribute(var, "units");
+  if (!u.empty() && u != "m" && u != "meter" && u != "meters" && u != "metre" && u != "metres")
+    f.fail(std::string("variable '") + var + "': units '" + u + "', expected m");
+}
+
+/// Seconds since 1970 of time(j): the units attribute may give another
+/// origin ("seconds since ..." or "days since ..."); absent means ours.
+void convertTime(const NetcdfInput& f, std::vector<double>* t) {
+  const std::string u = f.textAttribute("time", "units");
+  if (u.empty()) return;
+  double scale = 0;
+  std::string origin;
+  for (auto [prefix, s] : {std::pair<const char*, double>{"seconds since ", 1.0},
+                           {"days since ", kSecondsPerDay}})
+    if (u.compare(0, std::strlen(prefix), prefix) == 0) {
+      scale = s;
+      origin = u.substr(std::strlen(prefix));
     }
-    where = "attribute station";
-    NcGroupAtt st = f.getAtt("station");
-    if (st.isNull()) throw std::runtime_error(path + ": missing global attribute 'station'");
-    st.getValues(&out.station);
-    NcGroupAtt hd = f.getAtt("head");
-    if (!hd.isNull()) hd.getValues(c.head);
-    NcGroupAtt ld = f.getAtt("looks_down");
-    int looks = 1;
-    if (!ld.isNull()) ld.getValues(&looks);
-    c.looks_down = looks != 0;
-    c.source = path;
-  } catch (const exceptions::NcException& e) {
-    throw std::runtime_error(path + ": cannot read LADCP netCDF (" + where + "): " + e.what());
+  if (scale == 0) f.fail("variable 'time': units '" + u + "' are not 'seconds since ...'");
+  double t0 = 0;
+  try {
+    t0 = parseIsoTime(origin);
+  } catch (const std::invalid_argument& e) {
+    f.fail(std::string("variable 'time': units '") + u + "': " + e.what());
   }
+  for (double& x : *t) x = t0 + x * scale;
+}
+
+void checkCast(const NetcdfInput& f, const LadcpCast& c) {
+  for (std::size_t j = 0; j < c.time.size(); ++j) {
+    if (!std::isfinite(c.time[j]))
+      f.fail("variable 'time': ensemble " + std::to_string(j) + " has no time");
+    if (j > 0 && !(c.time[j] > c.time[j - 1]))
+      f.fail("variable 'time': ensemble " + std::to_string(j) + " (" + number(c.time[j]) +
+             " s) is not after ensemble " + std::to_string(j - 1) + " (" +
+             number(c.time[j - 1]) + " s): ensembles must be in time order");
+  }
+  for (std::size_t j = 0; j < c.depth.size(); ++j)
+    if (std::isfinite(c.depth[j]) && std::fabs(c.depth[j]) > kMaxPackageDepthM)
+      f.fail("variable 'depth': ensemble " + std::to_string(j) + " is " + number(c.depth[j]) +
+             " m deep, beyond any ocean (" + number(kMaxPackageDepthM) + " m)");
+  for (std::size_t j = 0; j < c.heading.size(); ++j)
+    if (std::isfinite(c.heading[j]) && std::fabs(c.heading[j]) > 360)
+      f.fail("variable 'heading': ensemble " + std::to_string(j) + " is " +
+             number(c.heading[j]) + ", not a heading in degrees");
+  for (std::size_t b = 0; b < c.bin_distance.size(); ++b)
+    if (!(c.bin_distance[b] > 0 && c.bin_distance[b] < kMaxBinDistanceM))
+      f.fail("variable 'bin_distance': bin " + std::to_string(b) + " is " +
+             number(c.bin_distance[b]) + " m, expected 0 < distance < " +
+             number(kMaxBinDistanceM) + " m");
+  checkVelocityMagnitudes(c.u, c.v, f.name() + ": variables u, v", kMaxMedianSpeedMs,
+                          kMaxVelocityMs, 0);
+  checkVelocityMagnitudes(c.w, c.w, f.name() + ": variable w", kMaxVelocityMs, kMaxVelocityMs, 0);
+}
+
+LadcpStationFile readLadcp(const NetcdfInput& f) {
+  LadcpStationFile out;
+  LadcpCast& c = out.cast;
+  f.dimension("time");
+  f.dimension("bin");
+  c.time = f.read("time", {"time"});
+  convertTime(f, &c.time);
+  c.depth = f.read("depth", {"time"});
+  requireMetres(f, "depth");
+  c.heading = f.read("heading", {"time"});
+  c.pitch = f.read("pitch", {"time"});
+  c.roll = f.read("roll", {"time"});
+  c.bin_distance = f.read("bin_distance", {"bin"});
+  requireMetres(f, "bin_distance");
+  for (auto [name, dst] : {std::pair<const char*, std::vector<double>*>{"u", &c.u},
+                           {"v", &c.v}, {"w", &c.w}}) {
+    *dst = f.read(name, {"time", "bin"});
+    double scale = 1;
+    try {
+      scale = velocityUnitsToMetersPerSecond(f.textAttribute(name, "units"), 1.0);
+    } catch (const std::invalid_argument& e) {
+      f.fail(std::string("variable '") + name + "': " + e.what());
+    }
+    for (double& x : *dst) x *= scale;
+  }
+  checkCast(f, c);
+  double station = 0;
+  if (!f.numberAttribute("", "station", &station))
+    f.fail("missing global attribute 'station'");
+  if (!(station >= 0 && station <= 1e9 && station == std::floor(station)))
+    f.fail("global attribute 'station' is " + number(station) + ", not a station number");
+  out.station = static_cast<int>(station);
+  const std::string head = f.textAttribute("", "head");
+  if (!head.empty()) {
+    if (head != "down" && head != "up")
+      f.fail("global attribute 'head' is '" + head.substr(0, 40) + "', expected down or up");
+    c.head = head;
+  }
+  double looks = 1;
+  if (f.numberAttribute("", "looks_down", &looks)) c.looks_down = looks != 0;
+  c.source = f.name();
   return out;
+}
+
+}  // namespace
+
+LadcpStationFile readLadcpNetcdf(const std::string& path) {
+  return readLadcp(NetcdfInput::open(path));
+}
+
+LadcpStationFile readLadcpNetcdfMemory(const std::string& name, const void* data,
+                                       std::size_t size) {
+  return readLadcp(NetcdfInput::fromMemory(name, data, size));
 }
 
 }  // namespace compasscal
