@@ -213,14 +213,15 @@ void checkVelocityMagnitudes(const std::vector<double>& u, const std::vector<dou
     std::snprintf(b, sizeof b, "%.4g", x);
     return std::string(b);
   };
+  std::size_t worst = 0;
+  double worst_abs = -1;
   for (std::size_t i = 0; i < u.size() && i < v.size(); ++i) {
     if (!std::isfinite(u[i]) || !std::isfinite(v[i])) continue;
     const double big = std::max(std::fabs(u[i]), std::fabs(v[i]));
-    if (big > max_abs_m_s)
-      throw std::runtime_error(what + ": velocity " + number(std::fabs(u[i]) >= std::fabs(v[i]) ? u[i] : v[i]) +
-                               " m/s at value " + std::to_string(i) + " is beyond " +
-                               number(max_abs_m_s) +
-                               " m/s (an undeclared fill value, or the wrong units attribute?)");
+    if (big > worst_abs) {
+      worst_abs = big;
+      worst = i;
+    }
     speed.push_back(std::hypot(u[i], v[i]));
   }
   if (speed.empty()) return;
@@ -231,6 +232,12 @@ void checkVelocityMagnitudes(const std::vector<double>& u, const std::vector<dou
     throw std::runtime_error(what + ": median speed " + number(median) + " m/s is above " +
                              number(max_median_m_s) +
                              " m/s, more than any ocean current (cm/s labelled as m/s?)");
+  if (worst_abs > max_abs_m_s)
+    throw std::runtime_error(what + ": velocity " +
+                             number(std::fabs(u[worst]) >= std::fabs(v[worst]) ? u[worst] : v[worst]) +
+                             " m/s at value " + std::to_string(worst) + " is beyond " +
+                             number(max_abs_m_s) +
+                             " m/s (an undeclared fill value, or the wrong units attribute?)");
   if (min_median_m_s > 0 && speed.size() >= 20 && median < min_median_m_s)
     throw std::runtime_error(what + ": median speed " + number(median) + " m/s is below " +
                              number(min_median_m_s) +
