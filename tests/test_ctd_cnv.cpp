@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -305,6 +306,81 @@ TEST(CtdCnvBadInput, RequestedReferenceMissing) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("System UTC"), std::string::npos);
   }
+}
+
+// Issue 12: pressure x 1000 (87 km deep casts) was accepted.
+TEST(CtdCnv, PressureDeeperThanAnyOceanIsRefusedNamingTheLine) {
+  const std::string text = std::string(kMiniHeader) +
+                           "0.000 1.000 20.0\r\n"
+                           "0.500 87000.000 20.0\r\n";
+  expectError(writeTemp("kpa.cnv", text),
+              {"compasscal_cnv_kpa.cnv:15:", "pressure 87000 dbar (prDM)", "deeper than any ocean"});
+}
+
+// Issue 12: a binary file given as the .cnv copied raw bytes into messages
+// (and from there into summary.json).
+TEST(CtdCnv, BinaryFileGivesAPrintableMessage) {
+  std::string bytes = "\x7f\x7f\x0a\x02\xff\xfe\xc3\x28garbage";
+  bytes += std::string("\x80\x81\n", 3);
+  const std::string path = writeTemp("binary.cnv", bytes);
+  try {
+    readCtdCnv(path);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(path + ":1: header line does not start with '*' or '#'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("\\x7f\\x7f"), std::string::npos) << msg;
+    for (char c : msg) EXPECT_TRUE(static_cast<unsigned char>(c) >= 0x20 && static_cast<unsigned char>(c) < 0x7f) << msg;
+  }
+}
+
+TEST(CtdCnv, RealPd0FileGivenAsCnvIsRefusedPrintably) {
+  const std::string path = kData + "WS1501_004_01m.000";
+  if (!exists(path)) GTEST_SKIP() << "real data not found: " << path;
+  try {
+    readCtdCnv(path);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(path + ":1: "), std::string::npos) << msg;
+    for (char c : msg) EXPECT_TRUE(static_cast<unsigned char>(c) >= 0x20 && static_cast<unsigned char>(c) < 0x7f) << msg;
+  }
+}
+
+// Issue 12: the pressure-binned profile .cnv given instead of the time
+// series gave "covers 0%".
+TEST(CtdCnv, ProfileInsteadOfTimeSeriesIsNamed) {
+  const std::string path = kData + "WS1501_profile_004.cnv";
+  if (!exists(path)) GTEST_SKIP() << "real data not found: " << path;
+  const CtdCast c = readCtdCnv(path);
+  try {
+    requireCtdTimeSeries(c);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(path + ": a profile binned by decibars"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("not the CTD time series"), std::string::npos) << msg;
+  }
+  EXPECT_NO_THROW(requireCtdTimeSeries(readCtdCnv(kData + "WS1501_time_004.cnv")));
+  // scans out of time order
+  const std::string text = std::string(kMiniHeader) + "0.500 1.000 20.0\r\n0.000 2.000 20.0\r\n";
+  try {
+    requireCtdTimeSeries(readCtdCnv(writeTemp("order.cnv", text)));
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("scan 1 ("), std::string::npos) << e.what();
+  }
+}
+
+TEST(CtdCnv, ReadsFromAStreamAsFromTheFile) {
+  const std::string text = std::string(kMiniHeader) + "0.000 1.000 20.0\r\n0.500 2.000 20.5\r\n";
+  std::istringstream in(text);
+  const CtdCast a = readCtdCnv(in, "memory.cnv");
+  const CtdCast b = readCtdCnv(writeTemp("stream.cnv", text));
+  ASSERT_EQ(a.scans(), 2u);
+  EXPECT_EQ(a.source, "memory.cnv");
+  EXPECT_EQ(a.values, b.values);
+  EXPECT_EQ(a.time, b.time);
 }
 
 }  // namespace

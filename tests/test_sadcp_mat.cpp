@@ -241,10 +241,13 @@ TEST(SadcpMat, SyntheticLayoutUnitsAndTday) {
 }
 
 TEST(SadcpMat, SyntheticYearFromNotesAndMetresPerSecond) {
+  auto f = smallFields();
+  for (int i : {0, 1})
+    for (double& x : f[i].data) x /= 100;  // the same currents in m/s
   const SadcpProfiles s = readSadcpMat(
-      writeMat("notes.mat", smallFields(),
+      writeMat("notes.mat", f,
                {{"velocity_units", {}, 0, 0, "m/s"}, {"tday_info", {}, 0, 0, "2015 decimal year day"}}));
-  EXPECT_DOUBLE_EQ(s.u[1 * 2 + 0], 100.0);  // m/s: no scaling
+  EXPECT_DOUBLE_EQ(s.u[1 * 2 + 0], 1.0);  // m/s: no scaling
   EXPECT_DOUBLE_EQ(s.time[2], utcSeconds(2015, 2, 1, 6));
 }
 
@@ -331,11 +334,36 @@ TEST(SadcpMatBadInput, InconsistentDimensionsAndUnits) {
   auto h = smallFields();
   h[3] = {"tday", {1, 2}, 1, 2, ""};
   expectError(writeMat("tdims.mat", h), o, {"tdims.mat", "adp.tday", "one value per profile"});
-  expectError(writeMat("units.mat", smallFields(), {{"velocity_units", {}, 0, 0, "mm/s"}}), o,
-              {"units.mat", "velocity_units", "mm/s"});
+  expectError(writeMat("units.mat", smallFields(), {{"velocity_units", {}, 0, 0, "knots"}}), o,
+              {"units.mat", "velocity_units", "knots"});
   auto k = smallFields();
   k[0] = {"u", {}, 0, 0, "abcdef"};
   expectError(writeMat("charu.mat", k), o, {"charu.mat", "adp.u", "not a numeric array"});
+}
+
+// Issue 12: a .mat in m/s without notes.velocity_units was read as cm/s
+// (offsets of -125 deg, exit 0): the magnitudes give it away.
+TEST(SadcpMatBadInput, MetresPerSecondReadAsCentimetresIsRefused) {
+  std::vector<double> u, v, tday;
+  for (int k = 0; k < 12; ++k) {
+    tday.push_back(0.01 * k);
+    for (int c = 0; c < 2; ++c) {
+      u.push_back(0.2 + 0.01 * k);  // m/s, as a current is
+      v.push_back(-0.1);
+    }
+  }
+  std::vector<Field> f = {{"u", u, 2, 12, ""}, {"v", v, 2, 12, ""}, {"depth", {20, 30}, 2, 1, ""},
+                          {"tday", tday, 1, 12, ""}};
+  SadcpMatOptions o;
+  o.year = 2015;
+  expectError(writeMat("ms.mat", f), o,
+              {"ms.mat", "'adp.u', 'adp.v' in cm/s (no notes.velocity_units)", "m/s read as cm/s?"});
+  const SadcpProfiles s = readSadcpMat(writeMat("ms_noted.mat", f, {{"velocity_units", {}, 0, 0, "m/s"}}), o);
+  EXPECT_DOUBLE_EQ(s.u[0], 0.2);
+  for (double& x : f[0].data) x *= 1e4;  // cm/s labelled m/s
+  for (double& x : f[1].data) x *= 1e4;
+  expectError(writeMat("cm_as_m.mat", f, {{"velocity_units", {}, 0, 0, "m/s"}}), o,
+              {"cm_as_m.mat", "cm/s labelled as m/s?"});
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstddef>
+#include <istream>
 #include <limits>
 #include <string>
 #include <vector>
@@ -97,8 +98,21 @@ struct CtdCast {
 /// differs from "# nvalues" (when given: a file truncated at a line end), a
 /// header time or NMEA position cannot be parsed, or there are no data lines.  The chosen time reference
 /// must exist unless it is kAuto.
+/// Pressures outside -100..12 000 dbar (deeper than any ocean: kPa or Pa
+/// instead of dbar) are refused naming the line.  Text quoted from the file
+/// in messages is printable ASCII (other bytes as \xNN), so a binary file
+/// given by mistake cannot put raw bytes into our outputs.
 CtdCast readCtdCnv(const std::string& path,
                    CnvTimeReference reference = CnvTimeReference::kAuto);
+/// The same from a stream (name is used in messages).
+CtdCast readCtdCnv(std::istream& in, const std::string& name,
+                   CnvTimeReference reference = CnvTimeReference::kAuto);
+
+/// Throw std::runtime_error naming the file unless the cast is a time
+/// series: not binned in another unit than seconds (a pressure-binned
+/// profile .cnv given instead of the time series), a time for every scan,
+/// strictly increasing.
+void requireCtdTimeSeries(const CtdCast& cast);
 
 /// Parse a Sea-Bird header time "Jan 13 2015 06:07:54" (month name, day,
 /// year, hh:mm:ss; extra spaces and a trailing "[...]" allowed) to UTC

@@ -12,6 +12,7 @@
 #include "compasscal/conventions.h"
 #include "compasscal/geodesy.h"
 #include "compasscal/io/netcdf_input.h"
+#include "compasscal/io/velocity_units.h"
 
 namespace compasscal {
 

@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -10,6 +11,7 @@
 #include <stdexcept>
 
 #include "compasscal/conventions.h"
+#include "compasscal/core/printable_text.h"
 
 namespace compasscal {
 
@@ -18,6 +20,16 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Sea-Bird's timeQ counts seconds from 2000-01-01T00:00:00Z.
 constexpr double kEpoch2000 = 946684800.0;
+// The deepest ocean is 11 000 m (about 11 200 dbar); a CTD on deck reads a
+// few dbar below zero.
+constexpr double kMaxPressureDbar = 12000;
+constexpr double kMinPressureDbar = -100;
+
+std::string formatValue(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", x);
+  return b;
+}
 
 std::string trim(const std::string& s) {
   std::size_t b = 0, e = s.size();
@@ -136,6 +148,10 @@ std::vector<double> CtdCast::column(const std::string& name) const {
 CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, 0, std::string("cannot open file: ") + std::strerror(errno));
+  return readCtdCnv(in, path, reference);
+}
+
+CtdCast readCtdCnv(std::istream& in, const std::string& path, CnvTimeReference reference) {
 
   CtdCast cast;
   cast.source = path;
@@ -159,7 +175,7 @@ CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
     if (line.empty()) continue;
     if (line[0] != '*' && line[0] != '#')
       fail(path, line_no, "header line does not start with '*' or '#' before *END*: '" +
-                              line.substr(0, 60) + "'");
+                              printableExcerpt(line, 60) + "'");
     try {
       if (startsWith(line, "* NMEA Latitude")) {
         cast.lat = parseNmeaPosition(valueAfterEquals(line));
@@ -176,29 +192,29 @@ CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
         char* end = nullptr;
         nquan = std::strtol(v.c_str(), &end, 10);
         if (v.empty() || *end != '\0' || nquan <= 0 || nquan > 10000)
-          fail(path, line_no, "bad '# nquan' value '" + v + "'");
+          fail(path, line_no, "bad '# nquan' value '" + printableExcerpt(v, 40) + "'");
       } else if (startsWith(line, "# nvalues")) {
         const std::string v = valueAfterEquals(line);
         char* end = nullptr;
         nvalues = std::strtol(v.c_str(), &end, 10);
         if (v.empty() || *end != '\0' || nvalues < 0)
-          fail(path, line_no, "bad '# nvalues' value '" + v + "'");
+          fail(path, line_no, "bad '# nvalues' value '" + printableExcerpt(v, 40) + "'");
       } else if (startsWith(line, "# bad_flag")) {
         const std::string v = valueAfterEquals(line);
         double f;
         if (!parseDouble(v.data(), v.data() + v.size(), &f))
-          fail(path, line_no, "bad '# bad_flag' value '" + v + "'");
+          fail(path, line_no, "bad '# bad_flag' value '" + printableExcerpt(v, 40) + "'");
         cast.bad_flag = f;
       } else if (startsWith(line, "# interval")) {
         // "# interval = seconds: 1" or "# interval = decibars: 1"
         const std::string v = valueAfterEquals(line);
         const auto colon = v.find(':');
-        if (colon == std::string::npos) fail(path, line_no, "bad '# interval' line '" + v + "'");
+        if (colon == std::string::npos) fail(path, line_no, "bad '# interval' line '" + printableExcerpt(v, 40) + "'");
         cast.interval_unit = trim(v.substr(0, colon));
         const std::string num = trim(v.substr(colon + 1));
         double x;
         if (!parseDouble(num.data(), num.data() + num.size(), &x) || !(x > 0))
-          fail(path, line_no, "bad '# interval' value '" + num + "'");
+          fail(path, line_no, "bad '# interval' value '" + printableExcerpt(num, 40) + "'");
         if (cast.interval_unit == "seconds") cast.interval_s = x;
       } else if (startsWith(line, "# name ")) {
         // "# name 1 = prDM: Pressure, Digiquartz [db]"
@@ -208,9 +224,9 @@ CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
         char* end = nullptr;
         const long idx = std::strtol(idx_text.c_str(), &end, 10);
         if (idx_text.empty() || *end != '\0')
-          fail(path, line_no, "bad column index '" + idx_text + "' in '# name' line");
+          fail(path, line_no, "bad column index '" + printableExcerpt(idx_text, 40) + "' in '# name' line");
         if (idx != static_cast<long>(cast.column_names.size()))
-          fail(path, line_no, "'# name " + idx_text + "' out of order (expected " +
+          fail(path, line_no, "'# name " + printableExcerpt(idx_text, 40) + "' out of order (expected " +
                                   std::to_string(cast.column_names.size()) + ")");
         const std::string rest = trim(line.substr(eq + 1));
         const auto colon = rest.find(':');
@@ -221,7 +237,7 @@ CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
                                                                        : trim(rest.substr(colon + 1)));
       }
     } catch (const std::invalid_argument& e) {
-      fail(path, line_no, e.what());
+      fail(path, line_no, printableExcerpt(e.what(), 200));
     }
   }
   if (!seen_end)
@@ -289,7 +305,7 @@ CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
       double v;
       if (!parseDouble(p, q, &v))
         fail(path, line_no, "column " + std::to_string(c) + " (" + cast.column_names[c] +
-                                "): not a number: '" + std::string(p, q).substr(0, 40) + "'");
+                                "): not a number: '" + printableExcerpt(std::string(p, q), 40) + "'");
       row[c++] = isBad(v, cast.bad_flag) ? kNaN : v;
       p = q;
     }
@@ -297,6 +313,12 @@ CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
     if (c != nc)
       fail(path, line_no, "data line has " + std::to_string(c) + " values, header names " +
                               std::to_string(nc) + " (truncated line?)");
+    const double p_dbar = row[static_cast<std::size_t>(c_pr)];
+    if (std::isfinite(p_dbar) && (p_dbar > kMaxPressureDbar || p_dbar < kMinPressureDbar))
+      fail(path, line_no, "pressure " + formatValue(p_dbar) + " dbar (" + cast.pressure_column +
+                              ") is outside " + formatValue(kMinPressureDbar) + ".." +
+                              formatValue(kMaxPressureDbar) +
+                              " dbar, deeper than any ocean (kPa or Pa instead of dbar?)");
     cast.values.insert(cast.values.end(), row.begin(), row.end());
   }
   const std::size_t ns = cast.values.size() / nc;
@@ -338,6 +360,29 @@ CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
     for (std::size_t i = 0; i < ns; ++i) cast.time[i] = cast.start_time + cast.elapsed_s[i];
   }
   return cast;
+}
+
+void requireCtdTimeSeries(const CtdCast& cast) {
+  if (!cast.interval_unit.empty() && cast.interval_unit != "seconds")
+    throw std::runtime_error(cast.source + ": a profile binned by " + printableExcerpt(cast.interval_unit, 20) +
+                             " ('# interval = " + printableExcerpt(cast.interval_unit, 20) +
+                             ": ...'), not the CTD time series: give the .cnv of every scan in "
+                             "time order (timeS, timeJ or timeQ; '# interval = seconds: ...')");
+  std::size_t timed = 0;
+  for (double t : cast.time) timed += std::isfinite(t);
+  if (timed == 0)
+    throw std::runtime_error(cast.source + ": no time per scan (a timeQ column, or timeS or timeJ "
+                             "with a '# start_time', '* System UTC' or '* NMEA UTC' header line)");
+  double last = -INFINITY;
+  for (std::size_t i = 0; i < cast.time.size(); ++i) {
+    const double t = cast.time[i];
+    if (!std::isfinite(t))
+      throw std::runtime_error(cast.source + ": scan " + std::to_string(i) + " has no time");
+    if (!(t > last))
+      throw std::runtime_error(cast.source + ": scan " + std::to_string(i) + " (" + isoTime(t) +
+                               ") is not after the scan before it: not a time series in time order");
+    last = t;
+  }
 }
 
 }  // namespace compasscal

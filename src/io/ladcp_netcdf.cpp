@@ -10,6 +10,7 @@
 #include "compasscal/atomic_file.h"
 #include "compasscal/conventions.h"
 #include "compasscal/io/netcdf_input.h"
+#include "compasscal/io/velocity_units.h"
 
 namespace compasscal {
 

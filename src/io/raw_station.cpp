@@ -151,6 +151,7 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
                              "-looking PD0 file given");
   // CTD first: its position serves the pressure -> depth conversion
   R.ctd = readCtdCnv(spec.ctd, opt.ctd_time);
+  requireCtdTimeSeries(R.ctd);
   R.ctd_lat = R.ctd.lat;
   R.ctd_lon = R.ctd.lon;
   const double lat = std::isfinite(R.ctd.lat) ? R.ctd.lat : 45.0;
@@ -210,8 +211,13 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
   if (opt.lag_auto) {
     LagSearchOptions lo;
     lo.max_lag_s = opt.max_lag_s;
-    const LagEstimate e =
-        estimateLadcpCtdLag(R.cast.time, ladcpDescentRate(R.cast), R.ctd.time, ctd_depth, lo);
+    LagEstimate e;
+    try {
+      e = estimateLadcpCtdLag(R.cast.time, ladcpDescentRate(R.cast), R.ctd.time, ctd_depth, lo);
+    } catch (const std::exception& x) {
+      throw std::runtime_error(spec.ctd + " and " + main_file +
+                               ": cannot align the CTD and LADCP clocks: " + x.what());
+    }
     R.lag_s = e.lag_s;
     R.lag_correlation = e.correlation;
     if (e.at_edge)

@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "compasscal/conventions.h"
+#include "compasscal/core/printable_text.h"
+#include "compasscal/io/velocity_units.h"
 
 namespace compasscal {
 
@@ -22,6 +24,11 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kDatenum1970 = 719529.0;  // MATLAB datenum of 1970-01-01
+// Plausible SADCP velocities (docs/design.md, "Hostile inputs"): the same
+// bounds as the CODAS netCDF reader's.
+constexpr double kMaxMedianSpeedMs = 2.5;
+constexpr double kMinMedianSpeedMs = 0.005;
+constexpr double kMaxVelocityMs = 20;
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw std::runtime_error(path + ": " + what);
@@ -265,10 +272,11 @@ SadcpProfiles readSadcpMat(const std::string& path, const SadcpMatOptions& optio
   // ---- velocity units
   double scale = 0.01;  // CODAS/LDEO convention: cm/s
   const std::string units = charField(notes, "velocity_units");
-  if (!units.empty()) {
-    if (units == "cm/s") scale = 0.01;
-    else if (units == "m/s") scale = 1.0;
-    else fail(path, "'" + sname + ".notes.velocity_units' is '" + units + "', expected 'cm/s' or 'm/s'");
+  try {
+    scale = velocityUnitsToMetersPerSecond(units, 0.01);
+  } catch (const std::invalid_argument&) {
+    fail(path, "'" + sname + ".notes.velocity_units' is '" + printableExcerpt(units, 40) +
+                   "', expected 'cm/s', 'mm/s' or 'm/s'");
   }
 
   // ---- times
@@ -312,6 +320,18 @@ SadcpProfiles readSadcpMat(const std::string& path, const SadcpMatOptions& optio
       out.depth[dst] = depth_per_profile ? depth[src] : depth[c];
     }
   }
+  double last = -INFINITY;
+  for (std::size_t k = 0; k < np; ++k) {
+    if (!std::isfinite(out.time[k])) continue;
+    if (!(out.time[k] > last))
+      fail(path, "profile " + std::to_string(k) + " (" + isoTime(out.time[k]) +
+                     ") is not after the profile before it: profiles must be in time order");
+    last = out.time[k];
+  }
+  checkVelocityMagnitudes(out.u, out.v,
+                          path + ": '" + sname + ".u', '" + sname + ".v' in " +
+                              (units.empty() ? "cm/s (no notes.velocity_units)" : printableExcerpt(units, 20)),
+                          kMaxMedianSpeedMs, kMaxVelocityMs, kMinMedianSpeedMs);
   return out;
 }
 

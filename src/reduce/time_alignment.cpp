@@ -168,7 +168,7 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
     }
   }
   if (best < 0)
-    throw std::runtime_error("estimateLadcpCtdLag: no lag in +-" + std::to_string(options.max_lag_s) +
+    throw std::runtime_error("no lag in +-" + std::to_string(options.max_lag_s) +
                              " s gives " + std::to_string(options.min_overlap) +
                              " overlapping LADCP/CTD values (do the clocks overlap at all?)");
   const std::size_t ib = static_cast<std::size_t>(best);

@@ -1,0 +1,87 @@
+#include "compasscal/io/velocity_units.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace compasscal {
+
+namespace {
+
+std::string trimmedLower(const std::string& s) {
+  std::string out;
+  for (char c : s)
+    if (!std::isspace(static_cast<unsigned char>(c)) || (!out.empty() && out.back() != ' '))
+      out += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
+}  // namespace
+
+double velocityUnitsToMetersPerSecond(const std::string& units, double fallback) {
+  const std::string u = trimmedLower(units);
+  if (u.empty()) return fallback;
+  struct Prefix {
+    const char* short_name;
+    const char* long_name;
+    double factor;
+  };
+  static const Prefix prefixes[] = {{"m", "meter", 1.0}, {"cm", "centimeter", 0.01},
+                                    {"mm", "millimeter", 0.001}};
+  for (const Prefix& p : prefixes) {
+    const std::string s = p.short_name, l = p.long_name;
+    for (const std::string& form :
+         {s + "/s", s + " s-1", s + " s^-1", s + "/sec", s + "s-1", l + " second-1",
+          l + "s second-1", l + "/second", l + "s/second", l + "s per second",
+          l + " per second"})
+      if (u == form) return p.factor;
+  }
+  throw std::invalid_argument("velocity units '" + units +
+                              "' are not m/s, cm/s or mm/s (e.g. 'm s-1', 'cm/s')");
+}
+
+void checkVelocityMagnitudes(const std::vector<double>& u, const std::vector<double>& v,
+                             const std::string& what, double max_median_m_s,
+                             double max_abs_m_s, double min_median_m_s) {
+  std::vector<double> speed;
+  speed.reserve(u.size());
+  auto number = [](double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.4g", x);
+    return std::string(b);
+  };
+  std::size_t worst = 0;
+  double worst_abs = -1;
+  for (std::size_t i = 0; i < u.size() && i < v.size(); ++i) {
+    if (!std::isfinite(u[i]) || !std::isfinite(v[i])) continue;
+    const double big = std::max(std::fabs(u[i]), std::fabs(v[i]));
+    if (big > worst_abs) {
+      worst_abs = big;
+      worst = i;
+    }
+    speed.push_back(std::hypot(u[i], v[i]));
+  }
+  if (speed.empty()) return;
+  auto mid = speed.begin() + static_cast<std::ptrdiff_t>(speed.size() / 2);
+  std::nth_element(speed.begin(), mid, speed.end());
+  const double median = *mid;
+  if (median > max_median_m_s)
+    throw std::runtime_error(what + ": median speed " + number(median) + " m/s is above " +
+                             number(max_median_m_s) +
+                             " m/s, more than any ocean current (cm/s labelled as m/s?)");
+  if (worst_abs > max_abs_m_s)
+    throw std::runtime_error(what + ": velocity " +
+                             number(std::fabs(u[worst]) >= std::fabs(v[worst]) ? u[worst] : v[worst]) +
+                             " m/s at value " + std::to_string(worst) + " is beyond " +
+                             number(max_abs_m_s) +
+                             " m/s (an undeclared fill value, or the wrong units attribute?)");
+  if (min_median_m_s > 0 && speed.size() >= 20 && median < min_median_m_s)
+    throw std::runtime_error(what + ": median speed " + number(median) + " m/s is below " +
+                             number(min_median_m_s) +
+                             " m/s, less than any ocean current (m/s read as cm/s?)");
+}
+
+}  // namespace compasscal
