@@ -9,10 +9,10 @@
 #include <iterator>
 #include <map>
 
-#include "compasscal/codas_netcdf.h"
-#include "compasscal/conventions.h"
-#include "compasscal/ladcp_netcdf.h"
-#include "compasscal/simulator.h"
+#include "compasscal/io/codas_netcdf.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/ladcp_netcdf.h"
+#include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
 using namespace compasscal;

@@ -1,4 +1,4 @@
-#include "compasscal/ctd_cnv.h"
+#include "compasscal/io/ctd_cnv.h"
 
 #include <cctype>
 #include <cerrno>
@@ -10,7 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
 #include "compasscal/core/printable_text.h"
 
 namespace compasscal {

@@ -1,4 +1,4 @@
-#include "compasscal/ladcp_netcdf.h"
+#include "compasscal/io/ladcp_netcdf.h"
 
 #include <cmath>
 #include <cstdio>
@@ -7,8 +7,8 @@
 #include <netcdf>
 #include <stdexcept>
 
-#include "compasscal/atomic_file.h"
-#include "compasscal/conventions.h"
+#include "compasscal/core/conventions.h"
+#include "compasscal/io/atomic_file.h"
 #include "compasscal/io/netcdf_input.h"
 #include "compasscal/io/velocity_units.h"
 
