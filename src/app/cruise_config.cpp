@@ -5,7 +5,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "compasscal/io/yaml_fields.h"
 
@@ -29,12 +31,56 @@ bool folderExists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
 }
+/// Do two paths name the same file (device and inode)?
+bool sameFile(const std::string& a, const std::string& b) {
+  struct stat sa, sb;
+  return ::stat(a.c_str(), &sa) == 0 && ::stat(b.c_str(), &sb) == 0 && sa.st_dev == sb.st_dev &&
+         sa.st_ino == sb.st_ino;
+}
+std::string formatNumber(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", x);
+  return b;
+}
+
+// Bounds of the config's counts and lengths (README "Limits"), so that no
+// value can make a run allocate or loop without bound.
+constexpr double kMaxStationNumber = 999999999;  ///< station numbers are int
+constexpr double kMaxPatternStations = 100000;   ///< stations in one pattern
+constexpr double kMinDepthCellM = 0.5, kMaxDepthCellM = 100;
+constexpr double kMaxReferenceBin = 255;         ///< PD0 has at most 255 cells
+constexpr double kMinScanStepDeg = 0.01;         ///< 36 000 steps per turn
+constexpr double kMaxLayerDepthM = 12000;        ///< deeper than any ocean
+constexpr double kMaxLagS = 3600;
+constexpr int kMaxIterations = 100000;
+
+/// [first, last] station numbers: whole numbers 0..kMaxStationNumber,
+/// first <= last; what names the list in the message.
+std::pair<int, int> stationRange(const YamlMap& m, const std::string& key, const char* what) {
+  const auto st = m.numbers(key, 2, {});
+  if (st.empty()) m.fail(key, std::string("required [first, last] ") + what);
+  for (double x : st)
+    if (!(x >= 0 && x <= kMaxStationNumber && x == std::floor(x)))
+      m.fail(key, "station numbers are whole numbers from 0 to 999999999, got " +
+                      formatNumber(x));
+  if (st[1] < st[0])
+    m.fail(key, std::string("empty ") + what + ": last station " + formatNumber(st[1]) +
+                    " is before first " + formatNumber(st[0]));
+  return {static_cast<int>(st[0]), static_cast<int>(st[1])};
+}
+
+bool hasStationPlaceholder(const std::string& pattern) {
+  for (const char* tok : {"{station:03d}", "{station:02d}", "{station}"})
+    if (pattern.find(tok) != std::string::npos) return true;
+  return false;
+}
 
 std::vector<std::string> expandGlob(const std::string& pattern) {
   glob_t g;
   std::vector<std::string> out;
   if (::glob(pattern.c_str(), 0, nullptr, &g) == 0)
-    for (std::size_t i = 0; i < g.gl_pathc; ++i) out.push_back(g.gl_pathv[i]);
+    for (std::size_t i = 0; i < g.gl_pathc; ++i)
+      if (fileExists(g.gl_pathv[i])) out.push_back(g.gl_pathv[i]);
   ::globfree(&g);
   std::sort(out.begin(), out.end());
   return out;
@@ -83,9 +129,16 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
           YamlMap pm = l.map("pattern");
           const std::string pd = pm.text("down", ""), pu = pm.text("up", ""),
                             pc = pm.requiredText("ctd");
-          const auto range = pm.numbers("stations", 2, {});
-          if (range.empty() || range[1] < range[0])
-            pm.fail("stations", "expected [first, last] station numbers");
+          const auto range = stationRange(pm, "stations", "station numbers");
+          if (range.second - double(range.first) + 1 > kMaxPatternStations)
+            pm.fail("stations", "more than 100000 stations in one pattern");
+          if (range.second > range.first)
+            for (const auto& [key, pat] : {std::pair<const char*, std::string>{"down", pd},
+                                           {"up", pu}, {"ctd", pc}})
+              if (!pat.empty() && !hasStationPlaceholder(pat))
+                pm.fail(key, "'" + pat + "' has no {station}, {station:02d} or {station:03d}: "
+                             "every station would read the same file");
+          if (!pd.empty() && pd == pu) pm.fail("up", "the same file pattern as down");
           pm.finish();
           auto fill = [](const std::string& pat, int n) {
             std::string out = pat;
@@ -100,7 +153,7 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
             }
             return out;
           };
-          for (int n = static_cast<int>(range[0]); n <= static_cast<int>(range[1]); ++n) {
+          for (int n = range.first; n <= range.second; ++n) {
             RawStationSpec r;
             r.station = n;
             if (!pd.empty()) r.down = resolvePath(folder, fill(pd, n));
@@ -113,8 +166,13 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
           for (const YAML::Node* sn : l.list("stations")) {
             YamlMap sm(*sn, file, "inputs.ladcp.stations[" + std::to_string(k++) + "]");
             RawStationSpec r;
-            r.station = sm.integer("station", 0);
-            if (r.station <= 0) sm.fail("station", "required station number > 0");
+            const double number = sm.number("station", 0);
+            if (!(number > 0 && number <= kMaxStationNumber && number == std::floor(number)))
+              sm.fail("station", "required station number, a whole number from 1 to 999999999");
+            r.station = static_cast<int>(number);
+            for (const auto& o : c.raw_stations)
+              if (o.station == r.station)
+                sm.fail("station", "station " + std::to_string(r.station) + " is listed twice");
             if (sm.has("down")) r.down = resolvePath(folder, sm.text("down", ""));
             if (sm.has("up")) r.up = resolvePath(folder, sm.text("up", ""));
             r.ctd = resolvePath(folder, sm.requiredText("ctd"));
@@ -123,6 +181,8 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
               sm.fail(c.raw.head == "up" ? "up" : "down",
                       "inputs.ladcp.head is " + c.raw.head + " but this station lacks a file for it");
             sm.finish();
+            if (!r.down.empty() && (r.down == r.up || sameFile(r.down, r.up)))
+              sm.fail("up", "the same file as down (" + r.down + ")");
             checkFile("stations", r.down);
             checkFile("stations", r.up);
             checkFile("stations", r.ctd);
@@ -143,7 +203,8 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
         c.raw.lag_s = ct.number("lag_s", 0);
       }
       c.raw.max_lag_s = ct.number("max_lag_s", c.raw.max_lag_s);
-      if (!(c.raw.max_lag_s > 0)) ct.fail("max_lag_s", "must be > 0");
+      if (!(c.raw.max_lag_s > 0 && c.raw.max_lag_s <= kMaxLagS))
+        ct.fail("max_lag_s", "must be in (0, 3600] s");
       const std::string tr = ct.text("time_reference", "auto");
       if (tr == "auto") c.raw.ctd_time = CnvTimeReference::kAuto;
       else if (tr == "start_time") c.raw.ctd_time = CnvTimeReference::kStartTime;
@@ -158,6 +219,10 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
                              "' (supported: codas_netcdf, codas_mat)");
       c.sadcp_file = resolvePath(folder, s.requiredText("file"));
       if (!fileExists(c.sadcp_file)) s.fail("file", "file not found: " + c.sadcp_file);
+      for (const std::string& f : c.ladcp_files)
+        if (sameFile(f, c.sadcp_file))
+          l.fail("files", "'" + c.ladcp_pattern + "' matches the SADCP file " + c.sadcp_file +
+                              ": narrow the pattern to the LADCP casts");
       c.sadcp_year = s.integer("year", 0);
       if (c.sadcp_year != 0 && (c.sadcp_year < 1900 || c.sadcp_year > 2200))
         s.fail("year", "expected a year 1900..2200");
@@ -189,6 +254,9 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       if (c.declination_deg < -180 || c.declination_deg > 180)
         m.fail("declination_deg", "must be in [-180, 180]");
     }
+    if (m.has("declination_deg") && (m.has("model") || m.has("model_path")))
+      m.fail("declination_deg",
+             "give either magnetic.model (and model_path) or magnetic.declination_deg, not both");
     c.magnetic_model = m.text("model", c.magnetic_model);
     if (m.has("model_path")) {
       c.magnetic_path = resolvePath(folder, m.text("model_path", ""));
@@ -205,8 +273,8 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
     r.up_window_s = 60.0 * v.number("up_minutes", r.up_window_s / 60.0);
     if (!(r.up_window_s > 0)) v.fail("up_minutes", "must be > 0");
     const auto layer = v.numbers("sadcp_layer_m", 2, {r.layer_top_m, r.layer_bottom_m});
-    if (!(layer[0] >= 0 && layer[1] > layer[0]))
-      v.fail("sadcp_layer_m", "expected [top, bottom] with 0 <= top < bottom");
+    if (!(layer[0] >= 0 && layer[1] > layer[0] && layer[1] <= kMaxLayerDepthM))
+      v.fail("sadcp_layer_m", "expected [top, bottom] with 0 <= top < bottom <= 12000 m");
     r.layer_top_m = layer[0];
     r.layer_bottom_m = layer[1];
     r.sadcp_sigma_floor = v.number("sadcp_sigma_floor_m_s", r.sadcp_sigma_floor);
@@ -222,6 +290,8 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       } catch (const std::exception& e) {
         v.fail("fit", e.what());
       }
+      if (std::count(c.fit_casts.begin(), c.fit_casts.end(), c.fit_casts.back()) > 1)
+        v.fail("fit", "'" + name + "' is listed twice (each virtual cast enters the fits once)");
     }
     if (c.fit_casts.empty()) v.fail("fit", "at least one virtual cast is needed");
     v.finish();
@@ -230,11 +300,14 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
     YamlMap r = top.map("reduction");
     ReductionSettings& s = c.reduction;
     s.depth_cell_m = r.number("depth_cell_m", s.depth_cell_m);
-    if (!(s.depth_cell_m > 0)) r.fail("depth_cell_m", "must be > 0");
+    if (!(s.depth_cell_m >= kMinDepthCellM && s.depth_cell_m <= kMaxDepthCellM))
+      r.fail("depth_cell_m", "must be in [0.5, 100] m");
     const auto ref = r.numbers("reference_bins", 2,
                                {double(s.reference_bin_first), double(s.reference_bin_last)});
-    if (!(ref[0] >= 1 && ref[1] >= ref[0]))
-      r.fail("reference_bins", "expected [first, last] 1-based bins with 1 <= first <= last");
+    if (!(ref[0] >= 1 && ref[1] >= ref[0] && ref[1] <= kMaxReferenceBin &&
+          ref[0] == std::floor(ref[0]) && ref[1] == std::floor(ref[1])))
+      r.fail("reference_bins",
+             "expected [first, last] 1-based bins, whole numbers with 1 <= first <= last <= 255");
     s.reference_bin_first = static_cast<int>(ref[0]);
     s.reference_bin_last = static_cast<int>(ref[1]);
     s.nav_max_gap_s = r.number("navigation_max_gap_s", s.nav_max_gap_s);
@@ -249,13 +322,9 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
       YamlMap s(*sn, file, "segments[" + std::to_string(k++) + "]");
       SegmentSpec seg;
       seg.name = s.requiredText("name");
-      const auto st = s.numbers("stations", 2, {});
-      if (st.empty()) s.fail("stations", "required [first, last] station numbers");
-      seg.first_station = static_cast<int>(st[0]);
-      seg.last_station = static_cast<int>(st[1]);
-      if (seg.last_station < seg.first_station)
-        s.fail("stations", "empty segment: last station " + std::to_string(seg.last_station) +
-                               " is before first " + std::to_string(seg.first_station));
+      const auto st = stationRange(s, "stations", "segment");
+      seg.first_station = st.first;
+      seg.last_station = st.second;
       s.finish();
       for (const auto& o : c.segments)
         if (seg.first_station <= o.last_station && o.first_station <= seg.last_station)
@@ -280,8 +349,8 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
     g.finish();
     YamlMap k = m.map("constant");
     c.constant.scan_step_deg = k.number("scan_step_deg", c.constant.scan_step_deg);
-    if (!(c.constant.scan_step_deg > 0 && c.constant.scan_step_deg <= 45))
-      k.fail("scan_step_deg", "must be in (0, 45]");
+    if (!(c.constant.scan_step_deg >= kMinScanStepDeg && c.constant.scan_step_deg <= 45))
+      k.fail("scan_step_deg", "must be in [0.01, 45] deg");
     k.finish();
     YamlMap j = m.map("joint");
     JointFitSettings& js = c.joint;
@@ -306,7 +375,8 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
     if (start != "grid" && start != "zero") j.fail("start", "expected grid or zero");
     js.start_from_grid = start == "grid";
     js.max_iterations = j.integer("max_iterations", js.max_iterations);
-    if (js.max_iterations < 1) j.fail("max_iterations", "must be >= 1");
+    if (js.max_iterations < 1 || js.max_iterations > kMaxIterations)
+      j.fail("max_iterations", "must be in 1..100000");
     js.function_tolerance = j.number("function_tolerance", js.function_tolerance);
     if (!(js.function_tolerance > 0 && js.function_tolerance < 1))
       j.fail("function_tolerance", "must be in (0, 1)");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <stdexcept>
 
@@ -23,8 +24,9 @@ std::string formatNumber(double x) {
 }
 
 LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions& opt,
-                   std::vector<std::string>* warnings) {
+                   std::vector<std::string>* warnings, std::uint32_t* serial_number) {
   Pd0File f = readPd0File(path);
+  *serial_number = f.config.serial_number;
   // screening as the instrument's WC threshold would: low-correlation beams bad
   std::size_t screened = 0, total = 0;
   for (auto& e : f.ensembles) {
@@ -52,6 +54,18 @@ LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions&
   Pd0CastOptions o;
   o.latitude_deg = std::isfinite(lat) ? lat : 45.0;
   return pd0ToLadcpCast(f, o, warnings);
+}
+
+/// Refuse a head whose PD0 header says it looks the other way (heads
+/// swapped in the config, or one head's file given for both).
+void requireLooking(const LadcpCast& cast, const std::string& given_as, const std::string& path,
+                    int station) {
+  const bool want_down = given_as == "down";
+  if (cast.looks_down == want_down) return;
+  throw std::runtime_error("station " + std::to_string(station) + ": " + path + " is given as the " +
+                           given_as + " head but its PD0 header says it looks " +
+                           (cast.looks_down ? "down" : "up") +
+                           " (system configuration, beam facing): heads swapped?");
 }
 
 }  // namespace
@@ -162,11 +176,19 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
     ctd_depth[i] = std::isfinite(R.ctd.pressure_dbar[i])
                        ? depthFromPressureUnesco1983(R.ctd.pressure_dbar[i], lat)
                        : NAN;
-  R.cast = loadHead(main_file, lat, opt, &R.warnings);
+  std::uint32_t main_serial = 0, other_serial = 0;
+  R.cast = loadHead(main_file, lat, opt, &R.warnings, &main_serial);
+  requireLooking(R.cast, opt.head == "up" ? "up" : "down", main_file, spec.station);
   R.heads.push_back(headStatistics(R.cast));
   const std::string& other = opt.head == "up" ? spec.down : spec.up;
   if (!other.empty()) {
-    LadcpCast o = loadHead(other, lat, opt, &R.warnings);
+    LadcpCast o = loadHead(other, lat, opt, &R.warnings, &other_serial);
+    requireLooking(o, opt.head == "up" ? "down" : "up", other, spec.station);
+    if (main_serial != 0 && main_serial == other_serial)
+      throw std::runtime_error("station " + std::to_string(spec.station) + ": " + main_file +
+                               " and " + other + " come from the same instrument (serial " +
+                               std::to_string(main_serial) +
+                               " in both PD0 headers): give each head's own file");
     R.heads.push_back(headStatistics(o));
     R.has_comparison = true;
     R.comparison = opt.head == "up" ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);

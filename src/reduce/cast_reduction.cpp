@@ -507,6 +507,13 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
                                const ReductionSettings& s, const LadcpCast* second) {
   StationReduction R;
   R.ensembles_total = static_cast<int>(cast.ensembles());
+  if (s.reference_bin_first < 1 || static_cast<std::size_t>(s.reference_bin_last) > cast.bins()) {
+    R.ok = false;
+    R.reason = "reduction.reference_bins [" + std::to_string(s.reference_bin_first) + ", " +
+               std::to_string(s.reference_bin_last) + "] reach beyond the cast's " +
+               std::to_string(cast.bins()) + " bins";
+    return R;
+  }
   CastPlan plan;
   try {
     plan = planCast(cast, nav, s);

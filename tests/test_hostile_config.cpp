@@ -1,0 +1,178 @@
+// Hostile and mistaken configs (issue 12): bounds on lengths, counts and
+// steps, duplicates, contradictions, patterns that cannot name a station's
+// files — each refused with the file and the key named.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/raw_station.h"
+#include "compasscal/io/yaml_fields.h"
+#include "fixtures.h"
+
+using namespace compasscal;
+
+namespace {
+
+std::string folder() {
+  static std::string d = [] {
+    std::string f = compasscal_test::tempFolder("hcfg");
+    for (const char* name : {"sadcp.nc", "sta_001.nc", "a.000", "b.000", "c.cnv"})
+      std::ofstream(f + "/" + name) << "x";
+    return f;
+  }();
+  return d;
+}
+const std::string kInputs = "inputs: {ladcp: {files: \"sta_*.nc\"}, sadcp: {file: sadcp.nc}}\n";
+
+std::string errorOf(const std::string& text) {
+  try {
+    cruiseConfigFromText(text, "test.yaml", folder());
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+#define EXPECT_HAS(text, part) EXPECT_NE(std::string(text).find(part), std::string::npos) << (text)
+
+std::string rawInputs(const std::string& ladcp) {
+  return "inputs: {ladcp: {format: pd0, " + ladcp + "}, sadcp: {file: sadcp.nc}}\n";
+}
+
+}  // namespace
+
+// Issue 12: depth_cell_m 1e-6 ran until killed (5 GB); 1e6 and 1e300 gave
+// misfits of 3271 and 3e62 cm/s with exit 0.
+TEST(HostileConfig, DepthCellOutsideHalfAMetreToHundredMetres) {
+  for (const char* v : {"1e-6", "0.4", "100.5", "1e6", "1e300"})
+    EXPECT_HAS(errorOf(kInputs + "reduction: {depth_cell_m: " + v + "}\n"),
+               "test.yaml: key 'reduction.depth_cell_m': must be in [0.5, 100] m");
+  EXPECT_EQ(errorOf(kInputs + "reduction: {depth_cell_m: 0.5}\n"), "(accepted)");
+}
+
+// Issue 12: stations: [4, 2000000000] ran until killed (2.9 GB).
+TEST(HostileConfig, PatternOfMoreThanAHundredThousandStations) {
+  const std::string pattern = "pattern: {down: \"raw/{station:03d}.000\", ctd: \"ctd/{station:03d}.cnv\", ";
+  EXPECT_HAS(errorOf(rawInputs(pattern + "stations: [4, 2000000000]}")),
+             "key 'inputs.ladcp.pattern.stations': station numbers are whole numbers from 0 to "
+             "999999999, got 2000000000");
+  EXPECT_HAS(errorOf(rawInputs(pattern + "stations: [4, 100004]}")),
+             "key 'inputs.ladcp.pattern.stations': more than 100000 stations in one pattern");
+  EXPECT_HAS(errorOf(rawInputs(pattern + "stations: [1, 1e12]}")), "got 1e+12");
+  EXPECT_HAS(errorOf(rawInputs(pattern + "stations: [1, 2.5]}")), "got 2.5");
+}
+
+// Issue 12: a segment [1, 2^31 + 5] printed a negative number.
+TEST(HostileConfig, SegmentNumbersBeyondInt) {
+  const std::string e = errorOf(kInputs + "segments:\n  - {name: a, stations: [1, 2147483653]}\n");
+  EXPECT_HAS(e, "key 'segments[0].stations': station numbers are whole numbers from 0 to 999999999, got 2147483653");
+  EXPECT_EQ(e.find('-'), std::string::npos) << e;
+}
+
+// Issue 12: scan_step_deg 1e-7 overflowed an int and skipped the scan.
+TEST(HostileConfig, ScanStepBelowAHundredthOfADegree) {
+  EXPECT_HAS(errorOf(kInputs + "model: {constant: {scan_step_deg: 1e-7}}\n"),
+             "key 'model.constant.scan_step_deg': must be in [0.01, 45] deg");
+}
+
+TEST(HostileConfig, ReferenceBinsBeyondAnyAdcp) {
+  EXPECT_HAS(errorOf(kInputs + "reduction: {reference_bins: [2, 100000]}\n"),
+             "key 'reduction.reference_bins': expected [first, last] 1-based bins, whole numbers "
+             "with 1 <= first <= last <= 255");
+  EXPECT_HAS(errorOf(kInputs + "reduction: {reference_bins: [1.5, 3]}\n"), "whole numbers");
+}
+
+TEST(HostileConfig, SadcpLayerDeeperThanTheOcean) {
+  EXPECT_HAS(errorOf(kInputs + "virtual_casts: {sadcp_layer_m: [0, 1e300]}\n"),
+             "key 'virtual_casts.sadcp_layer_m': expected [top, bottom] with 0 <= top < bottom <= 12000 m");
+}
+
+TEST(HostileConfig, FitListingACastTwice) {
+  EXPECT_HAS(errorOf(kInputs + "virtual_casts: {fit: [mean, mean, mean]}\n"),
+             "key 'virtual_casts.fit': 'mean' is listed twice");
+}
+
+// Issue 12: duplicate keys were accepted, the first one winning.
+TEST(HostileConfig, DuplicateKeysAnywhere) {
+  EXPECT_HAS(errorOf(kInputs + "cruise: a\ncruise: b\n"),
+             "test.yaml: line 3: key 'cruise' is given twice (first at line 2)");
+  EXPECT_HAS(errorOf(kInputs + "reduction:\n  depth_cell_m: 5\n  depth_cell_m: 8\n"),
+             "test.yaml: line 4: key 'reduction.depth_cell_m' is given twice (first at line 3)");
+}
+
+// Issue 12: with both, the declination silently won.
+TEST(HostileConfig, MagneticModelTogetherWithDeclination) {
+  EXPECT_HAS(errorOf(kInputs + "magnetic: {model: igrf13, declination_deg: -12}\n"),
+             "key 'magnetic.declination_deg': give either magnetic.model (and model_path) or "
+             "magnetic.declination_deg, not both");
+  EXPECT_EQ(errorOf(kInputs + "magnetic: {declination_deg: -12}\n"), "(accepted)");
+}
+
+// Issue 12: a pattern without a placeholder, or one resolving to the same
+// file for every station, was accepted.
+TEST(HostileConfig, PatternThatNamesTheSameFileForEveryStation) {
+  EXPECT_HAS(errorOf(rawInputs("pattern: {down: a.000, ctd: \"{station}.cnv\", stations: [1, 3]}")),
+             "key 'inputs.ladcp.pattern.down': 'a.000' has no {station}, {station:02d} or "
+             "{station:03d}: every station would read the same file");
+  EXPECT_HAS(errorOf(rawInputs("pattern: {down: \"{station}m.000\", ctd: c.cnv, stations: [1, 3]}")),
+             "key 'inputs.ladcp.pattern.ctd': 'c.cnv' has no {station}");
+  // one station: a fixed name is what it is
+  EXPECT_EQ(errorOf(rawInputs("pattern: {down: a.000, ctd: c.cnv, stations: [4, 4]}")), "(accepted)");
+}
+
+// Issue 12: the same file for both heads was not noticed.
+TEST(HostileConfig, SameFileForBothHeads) {
+  EXPECT_HAS(errorOf(rawInputs("head: both, stations: [{station: 4, down: a.000, up: a.000, ctd: c.cnv}]")),
+             "key 'inputs.ladcp.stations[0].up': the same file as down");
+  EXPECT_HAS(errorOf(rawInputs("head: both, pattern: {down: \"{station}.000\", up: \"{station}.000\", "
+                               "ctd: \"{station}.cnv\", stations: [1, 3]}")),
+             "key 'inputs.ladcp.pattern.up': the same file pattern as down");
+  EXPECT_HAS(errorOf(rawInputs("stations: [{station: 4, down: a.000, ctd: c.cnv}, "
+                               "{station: 4, down: b.000, ctd: c.cnv}]")),
+             "key 'inputs.ladcp.stations[1].station': station 4 is listed twice");
+}
+
+// Issue 12: a LADCP glob matching the SADCP file crashed the run.
+TEST(HostileConfig, LadcpGlobMatchingTheSadcpFile) {
+  EXPECT_HAS(errorOf("inputs: {ladcp: {files: \"*.nc\"}, sadcp: {file: sadcp.nc}}\n"),
+             "key 'inputs.ladcp.files': '*.nc' matches the SADCP file " + folder() +
+                 "/sadcp.nc: narrow the pattern to the LADCP casts");
+}
+
+TEST(HostileConfig, LagSearchAndIterationsBounded) {
+  EXPECT_HAS(errorOf(rawInputs("stations: [{station: 4, down: a.000, ctd: c.cnv}]}, ctd: {max_lag_s: 1e9")),
+             "key 'inputs.ctd.max_lag_s': must be in (0, 3600] s");
+  EXPECT_HAS(errorOf(kInputs + "model: {joint: {max_iterations: 1000000000}}\n"),
+             "key 'model.joint.max_iterations': must be in 1..100000");
+}
+
+// Issue 12: heads swapped (the up-looker's file given as down) went
+// unnoticed although the PD0 header says which way each head looks.
+TEST(HostileRawStation, HeadsSwappedAreRefusedFromThePd0Header) {
+  REQUIRE_SHARED();
+  const std::string d = compasscal_test::sharedData() + "/ladcp/";
+  RawStationSpec spec;
+  spec.station = 4;
+  spec.down = d + "WS1501_004_01s.000";  // the up-looker
+  spec.up = d + "WS1501_004_01m.000";
+  spec.ctd = d + "WS1501_time_004.cnv";
+  RawStationOptions opt;
+  opt.head = "both";
+  try {
+    loadRawStation(spec, opt);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_HAS(e.what(), "station 4: " + spec.down +
+                             " is given as the down head but its PD0 header says it looks up");
+    EXPECT_HAS(e.what(), "heads swapped?");
+  }
+  spec.down = spec.up;  // one file for both heads, by another path
+  spec.up = d + "../ladcp/WS1501_004_01m.000";
+  try {
+    loadRawStation(spec, opt);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_HAS(e.what(), "is given as the up head but its PD0 header says it looks down");
+  }
+}
