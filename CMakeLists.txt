@@ -100,6 +100,16 @@ target_link_libraries(compasscal PRIVATE ${COMPASSCAL_LIBS})
 if(TARGET CLI11::CLI11)
   target_link_libraries(compasscal PRIVATE CLI11::CLI11)
 endif()
+# compasscal --version: the project version and the git commit at configure
+# time ("unknown" outside a git checkout).
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE COMPASSCAL_GIT_COMMIT
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE COMPASSCAL_GIT_RC)
+if(NOT COMPASSCAL_GIT_RC EQUAL 0 OR NOT COMPASSCAL_GIT_COMMIT)
+  set(COMPASSCAL_GIT_COMMIT unknown)
+endif()
+target_compile_definitions(compasscal PRIVATE
+  COMPASSCAL_VERSION="${PROJECT_VERSION}" COMPASSCAL_GIT_COMMIT="${COMPASSCAL_GIT_COMMIT}")
 
 # ---- install: the layer libraries, the headers, a CMake package config
 # (find_package(compasscal) gives compasscal::compasscal) and the CLI.
@@ -112,6 +122,7 @@ install(TARGETS ${COMPASSCAL_INSTALL_TARGETS} compasscal_library EXPORT compassc
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS compasscal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${CMAKE_SOURCE_DIR}/docs/compasscal.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/include/compasscal
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT compasscalTargets NAMESPACE compasscal::

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <utility>
 
+#include "compasscal/io/magnetic_field.h"
 #include "compasscal/io/yaml_fields.h"
 
 namespace compasscal {
@@ -419,7 +420,18 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
 }  // namespace
 
 CruiseConfig readCruiseConfig(const std::string& path) {
-  return parse(loadYamlFile(path), path, folderOf(path));
+  CruiseConfig c = parse(loadYamlFile(path), path, folderOf(path));
+  requireMagneticModel(c);
+  return c;
+}
+
+void requireMagneticModel(const CruiseConfig& c) {
+  if (c.simulate || !c.declination_from_model) return;
+  try {
+    MagneticField probe(c.magnetic_model, c.magnetic_path);
+  } catch (const std::exception& e) {
+    throw ConfigError(c.file + ": key 'magnetic.model': " + e.what());
+  }
 }
 
 CruiseConfig cruiseConfigFromText(const std::string& text, const std::string& file,

@@ -249,8 +249,8 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
           }
         } else {
           st.skipped = true;
-          st.skip_reason = "no navigation at the cast start " + isoTime(t_start) +
-                           " (declination unknown)";
+          st.skip_reason = "no position at the cast start (declination unknown): " +
+                           snav.whyNoPosition(t_start, rs.nav_max_gap_s);
         }
       }
       if (!st.skipped) {
@@ -278,6 +278,14 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   }
   for (auto& st : R.stations) {
     auto it = truth.find(st.number);
+    // a truth table of another cruise must not lend its rows: the cast
+    // start must agree with the truth's to an hour
+    if (it != truth.end() && !truth_file.empty() && !st.skipped && st.reduction.ok &&
+        !(std::fabs(it->second.time - st.reduction.t_start) < 3600))
+      throw std::runtime_error(truth_file + ": station " + std::to_string(st.number) +
+                               " starts at " + isoTime(it->second.time) + " in the truth table but " +
+                               isoTime(st.reduction.t_start) +
+                               " in the cruise: a truth table of another cruise?");
     if (it != truth.end()) {
       st.has_truth = true;
       st.truth = it->second;

@@ -4,11 +4,17 @@
 //   compasscal simulate SCENARIO.yaml --out DIR [--seed N] [--format netcdf|pd0]
 //   compasscal pd0 FILE.000 --out FILE.nc
 //
-// Exit codes: 0 success, 1 failure while working, 2 bad config or arguments,
-// 3 outputs written but the joint fit did not converge.
+//   compasscal --version
+//
+// Exit codes (README "Exit codes"): 0 success, 1 a data file is unreadable
+// or wrong, 2 bad config or arguments, 3 outputs written but the joint fit
+// did not converge, 4 outputs written but no station was usable.
+#include <sys/stat.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
+#include <set>
 
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
@@ -20,7 +26,41 @@
 
 using namespace compasscal;
 
+#ifndef COMPASSCAL_GIT_COMMIT
+#define COMPASSCAL_GIT_COMMIT "unknown"
+#endif
+
 namespace {
+
+constexpr int kExitDataError = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitNotConverged = 3;
+constexpr int kExitNothingUsable = 4;
+
+/// A problem with the command's arguments (exit 2).
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+bool isFolder(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+/// The folder an output file goes into must exist, and the file must not be
+/// the input (pd0 X --out X would overwrite the raw data).
+void checkOutputFile(const std::string& out, const std::string& input) {
+  const auto slash = out.find_last_of('/');
+  const std::string folder = slash == std::string::npos ? "." : slash == 0 ? "/" : out.substr(0, slash);
+  if (!isFolder(folder))
+    throw UsageError("--out " + out + ": the folder " + folder + " does not exist");
+  if (isFolder(out)) throw UsageError("--out " + out + ": is a folder; give the netCDF file to write");
+  struct stat a, b;
+  if (out == input || (::stat(out.c_str(), &a) == 0 && ::stat(input.c_str(), &b) == 0 &&
+                       a.st_dev == b.st_dev && a.st_ino == b.st_ino))
+    throw UsageError("--out " + out + " is the input file: it would be overwritten");
+}
 
 int cmdRun(const std::string& config_path, const std::string& out, const std::string& truth,
            bool quiet) {
@@ -41,10 +81,16 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
             << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";
+  if (!R.stations.empty() && R.skipped() == static_cast<int>(R.stations.size())) {
+    std::cerr << "compasscal: no usable station: all " << R.stations.size()
+              << " were skipped (reasons above and in stations.csv); outputs written, exit code "
+              << kExitNothingUsable << "\n";
+    return kExitNothingUsable;
+  }
   if (config.joint_enabled && !R.joint.converged) {
     std::cerr << "compasscal: the joint fit did not converge (" << R.joint.termination
-              << "); outputs written, exit code 3\n";
-    return 3;
+              << "); outputs written, exit code " << kExitNotConverged << "\n";
+    return kExitNotConverged;
   }
   return 0;
 }
@@ -70,6 +116,7 @@ int cmdSimulate(const std::string& scenario_path, const std::string& out, long s
 }
 
 int cmdPd0(const std::string& file, const std::string& out) {
+  checkOutputFile(out, file);
   const Pd0File f = readPd0File(file);
   writePd0Netcdf(f, out);
   const Pd0DecodeReport& r = f.report;
@@ -99,6 +146,8 @@ int cmdPd0(const std::string& file, const std::string& out) {
 int main(int argc, char** argv) {
   CLI::App app{"compasscal: post-cruise LADCP compass calibration against shipboard ADCP"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("compasscal ") + COMPASSCAL_VERSION + " (git " +
+                                        COMPASSCAL_GIT_COMMIT + ")");
   std::string config, out, truth, scenario, format = "netcdf";
   bool quiet = false;
   long seed = -1;
@@ -117,11 +166,22 @@ int main(int argc, char** argv) {
   auto* pd0 = app.add_subcommand("pd0", "decode an RDI PD0 file into netCDF (dolfyn names)");
   pd0->add_option("file", pd0_file, "PD0 file")->required();
   pd0->add_option("--out", out, "netCDF file to write")->required();
+  // CLI11 reports an unknown subcommand as "A subcommand is required" or as
+  // an unexpected argument: name it
+  if (argc > 1 && argv[1][0] != '-') {
+    std::set<std::string> known;
+    for (const CLI::App* sub : app.get_subcommands({})) known.insert(sub->get_name());
+    if (!known.count(argv[1])) {
+      std::cerr << "compasscal: unknown subcommand '" << argv[1]
+                << "' (subcommands: run, simulate, pd0; see compasscal --help)\n";
+      return kExitUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    return rc == 0 ? 0 : kExitUsage;
   }
   try {
     if (*run) return cmdRun(config, out, truth, quiet);
@@ -129,10 +189,13 @@ int main(int argc, char** argv) {
     if (*pd0) return cmdPd0(pd0_file, out);
   } catch (const ConfigError& e) {
     std::cerr << "compasscal: config error: " << e.what() << "\n";
-    return 2;
+    return kExitUsage;
+  } catch (const UsageError& e) {
+    std::cerr << "compasscal: " << e.what() << "\n";
+    return kExitUsage;
   } catch (const std::exception& e) {
     std::cerr << "compasscal: error: " << e.what() << "\n";
-    return 1;
+    return kExitDataError;
   }
-  return 2;
+  return kExitUsage;
 }

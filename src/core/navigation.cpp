@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "compasscal/core/conventions.h"
 #include "compasscal/core/sadcp_profiles.h"
 
 namespace compasscal {
@@ -51,6 +52,16 @@ Navigation navigationFromSadcp(const SadcpProfiles& sadcp) {
   std::sort(nav.fixes.begin(), nav.fixes.end(),
             [](const NavFix& a, const NavFix& b) { return a.time < b.time; });
   return nav;
+}
+
+std::string Navigation::whyNoPosition(double t, double max_gap_s) const {
+  const std::string src = source.empty() ? "the navigation" : source;
+  if (fixes.empty()) return "no navigation fixes in " + src;
+  const double t0 = fixes.front().time, t1 = fixes.back().time;
+  if (t < t0 - max_gap_s || t > t1 + max_gap_s)
+    return isoTime(t) + " is outside the navigation of " + src + " (" + isoTime(t0) + " to " +
+           isoTime(t1) + "): the files do not overlap in time (another cruise, year or clock?)";
+  return "no fix within reduction.navigation_max_gap_s of " + isoTime(t) + " in " + src;
 }
 
 }  // namespace compasscal

@@ -188,10 +188,15 @@ void YamlMap::finish() const {
 }
 
 YAML::Node loadYamlFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(path + ": is a folder, not a YAML file (give the config file itself)");
   std::ifstream in(path);
   if (!in) throw ConfigError(path + ": cannot open file");
   try {
     return YAML::Load(in);
+  } catch (const std::ios_base::failure& e) {
+    throw ConfigError(path + ": cannot read file: " + e.what());
   } catch (const YAML::Exception& e) {
     throw ConfigError(path + ": YAML error at line " + std::to_string(e.mark.line + 1) +
                       ", column " + std::to_string(e.mark.column + 1) + ": " + e.msg);

@@ -4,6 +4,7 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -326,12 +327,12 @@ CastPlan planCast(const LadcpCast& cast, const Navigation& nav,
     w.lo = plan.edge[first];
     w.hi = plan.edge[last + 1];
     double la0, lo0, la1, lo1;
-    if (!nav.positionAt(w.lo, s.nav_max_gap_s, &la0, &lo0) ||
-        !nav.positionAt(w.hi, s.nav_max_gap_s, &la1, &lo1)) {
+    const bool at_start = nav.positionAt(w.lo, s.nav_max_gap_s, &la0, &lo0);
+    if (!at_start || !nav.positionAt(w.hi, s.nav_max_gap_s, &la1, &lo1)) {
       w.ok = false;
       w.reason = std::string("no navigation at the ") + windowName(which) +
-                 " window's start or end (" + isoTime(w.lo) + " - " +
-                 isoTime(w.hi) + ")";
+                 " window's start or end (" + isoTime(w.lo) + " - " + isoTime(w.hi) +
+                 "): " + nav.whyNoPosition(at_start ? w.hi : w.lo, s.nav_max_gap_s);
       return;
     }
     w.drift = geodesicDisplacement(la0, lo0, la1, lo1) / (w.hi - w.lo);
@@ -670,9 +671,17 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
                         SadcpMatch{s.sadcp_time_slack_s, s.sadcp_max_distance_km * 1000.0,
                                    R.lat, R.lon});
     if (coverage < s.min_layer_coverage) {
+      const int q0 = used(w == static_cast<int>(CastWindow::kUp) ? 1 : 0);
+      const int q1 = used(w == static_cast<int>(CastWindow::kDown) ? 0 : 1);
+      char span[160];
+      std::snprintf(span, sizeof span,
+                    " %.0f-%.0f m (the %s window's shear profile spans %.0f-%.0f m)",
+                    s.layer_top_m, s.layer_bottom_m, windowName(vc.window),
+                    L.dz * std::min(L.first_node[q0], L.first_node[q1]),
+                    L.dz * std::max(L.last_node[q0], L.last_node[q1]));
       R.cast_reason[w] = "LADCP covers only " +
                          std::to_string(static_cast<int>(coverage * 100)) +
-                         "% of the SADCP layer";
+                         "% of the SADCP layer" + span;
     } else if (vc.sadcp_profiles == 0) {
       R.cast_reason[w] = std::string("no SADCP profile in the ") + windowName(vc.window) +
                          " window " + isoTime(win.lo) + " - " + isoTime(win.hi) +

@@ -76,7 +76,12 @@ struct CruiseConfig {
 /// Read and validate a cruise config.  Throws ConfigError naming the file
 /// and the key (unknown keys, wrong types, impossible values, overlapping or
 /// empty segments, missing input files).
+/// The magnetic model must load (when the declination comes from it).
 CruiseConfig readCruiseConfig(const std::string& path);
+/// Throw ConfigError naming the key magnetic.model when the declination is
+/// to come from a model that cannot be loaded (not installed, wrong
+/// model_path): a config problem, found before any work starts.
+void requireMagneticModel(const CruiseConfig& config);
 /// The same from YAML text (for tests); file names it in errors.
 CruiseConfig cruiseConfigFromText(const std::string& text, const std::string& file,
                                   const std::string& folder);

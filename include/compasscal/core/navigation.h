@@ -23,6 +23,10 @@ struct Navigation {
   /// outside the fixes by more than max_gap_s or the nearest fixes are more
   /// than max_gap_s apart.
   bool positionAt(double t, double max_gap_s, double* lat, double* lon) const;
+  /// Why positionAt(t, max_gap_s) fails, in words for the user: no fixes,
+  /// t outside the fixes' time span (the files do not overlap in time), or
+  /// a gap in the fixes longer than max_gap_s (s).
+  std::string whyNoPosition(double t, double max_gap_s) const;
 };
 
 /// Navigation from SADCP per-profile positions (drops NaN positions, sorts).

@@ -1,0 +1,175 @@
+// The command line facing mistakes (issue 12): each case's message and exit
+// code.  Exit codes: 0 success, 1 data file, 2 config or arguments, 3 not
+// converged, 4 nothing usable.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <fstream>
+#include <iterator>
+#include <regex>
+#include <sstream>
+
+#include "fixtures.h"
+
+namespace {
+
+struct CliResult {
+  int rc = -1;
+  std::string out;  ///< stdout and stderr together
+};
+
+CliResult cli(const std::string& args) {
+  static int n = 0;
+  const std::string log = "/tmp/compasscal_hcli_" + std::to_string(::getpid()) + "_" +
+                          std::to_string(n++) + ".log";
+  const std::string cmd = std::string(COMPASSCAL_BINARY) + " " + args + " >" + log + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(log);
+  r.out.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  std::remove(log.c_str());
+  return r;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+/// A three-station simulated cruise (netCDF layout), made once; start is
+/// the scenario's start time.
+std::string simulated(const std::string& tag, const std::string& start) {
+  const std::string dir = compasscal_test::tempFolder("hcli_" + tag);
+  std::ofstream(dir + "/scn.yaml")
+      << "scenario: " << tag << "\nseed: 3\nstart_time: " << start << "\n"
+      << "track: [[50, -30], [51, -31]]\n"
+         "magnetic: {horizontal_field_nT: 18000, declination_deg: -10}\n"
+         "compasses:\n  - {name: A, stations: 3, spurious_field_nT: {forward: [3000, 3000], "
+         "starboard: [0, 0]}}\n"
+         "cast: {depth_m: [500, 700], ensemble_s: 3}\n";
+  const CliResult r = cli("simulate " + dir + "/scn.yaml --out " + dir + "/sim");
+  EXPECT_EQ(r.rc, 0) << r.out;
+  return dir + "/sim";
+}
+const std::string& cruise() {
+  static const std::string d = simulated("a", "2001-05-01T00:00:00Z");
+  return d;
+}
+
+#define EXPECT_HAS(text, part) EXPECT_NE(std::string(text).find(part), std::string::npos) << (text)
+
+}  // namespace
+
+TEST(HostileCli, VersionFromCMakeAndGit) {
+  const CliResult r = cli("--version");
+  EXPECT_EQ(r.rc, 0);
+  EXPECT_TRUE(std::regex_search(r.out, std::regex("^compasscal [0-9]+\\.[0-9]+\\.[0-9]+ \\(git ([0-9a-f]{7,}|unknown)\\)")))
+      << r.out;
+}
+
+// Issue 12: "A subcommand is required" for an unknown subcommand.
+TEST(HostileCli, UnknownSubcommandIsNamed) {
+  const CliResult r = cli("calibrate x.yaml");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_HAS(r.out, "compasscal: unknown subcommand 'calibrate' (subcommands: run, simulate, pd0");
+}
+
+// Issue 12: `run` given a folder said basic_filebuf::underflow.
+TEST(HostileCli, RunGivenAFolder) {
+  const CliResult r = cli("run " + cruise());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_HAS(r.out, cruise() + ": is a folder, not a YAML file");
+}
+
+// Issue 12: pd0 --out into a missing folder said "Permission denied";
+// pd0 X --out X overwrote the raw file.
+TEST(HostileCli, Pd0OutputIntoAMissingFolderOrOntoTheInput) {
+  REQUIRE_SHARED();
+  const std::string dir = compasscal_test::tempFolder("hcli_pd0");
+  const std::string raw = dir + "/x.000";
+  {
+    std::ofstream(raw, std::ios::binary) << slurp(compasscal_test::sharedData() + "/pd0/RDI_test01.000");
+  }
+  const std::string before = slurp(raw);
+  CliResult r = cli("pd0 " + raw + " --out " + dir + "/no/such/x.nc");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_HAS(r.out, "--out " + dir + "/no/such/x.nc: the folder " + dir + "/no/such does not exist");
+  r = cli("pd0 " + raw + " --out " + raw);
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_HAS(r.out, "is the input file: it would be overwritten");
+  r = cli("pd0 " + raw + " --out " + dir + "/./x.000");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_EQ(slurp(raw), before);
+  EXPECT_EQ(cli("pd0 " + raw + " --out " + dir + "/x.nc").rc, 0);
+}
+
+// Issue 12: a missing magnetic model was exit 1 (it is a config problem).
+TEST(HostileCli, MissingMagneticModelIsAConfigError) {
+  const std::string cfg = cruise() + "/nomodel.yaml";
+  std::string text = slurp(cruise() + "/cruise.yaml");
+  text.replace(text.find("magnetic: {declination_deg: -10}"), std::string("magnetic: {declination_deg: -10}").size(),
+               "magnetic: {model: nosuchmodel, model_path: ladcp}");
+  std::ofstream(cfg) << text;
+  const CliResult r = cli("run " + cfg + " --quiet");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_HAS(r.out, "key 'magnetic.model': cannot load magnetic model 'nosuchmodel'");
+}
+
+// Issue 12: every station skipped was exit 0.
+TEST(HostileCli, NothingUsableIsExitFour) {
+  const std::string cfg = cruise() + "/noneusable.yaml";
+  std::ofstream(cfg) << slurp(cruise() + "/cruise.yaml") << "reduction: {min_ensembles: 1000000}\n";
+  const std::string out = cruise() + "/../out_none";
+  const CliResult r = cli("run " + cfg + " --quiet --out " + out);
+  EXPECT_EQ(r.rc, 4) << r.out;
+  EXPECT_HAS(r.out, "compasscal: no usable station: all 3 were skipped");
+  const std::string stations = slurp(out + "/stations.csv");
+  EXPECT_HAS(stations, "usable ensembles");  // each row's reason
+}
+
+// Issue 12: an SADCP that does not overlap the casts said "no navigation
+// at the cast start".
+TEST(HostileCli, SadcpOfAnotherTimeIsNamedAsSuch) {
+  static const std::string other = simulated("b", "2003-07-01T00:00:00Z");
+  const std::string cfg = cruise() + "/othersadcp.yaml";
+  std::string text = slurp(cruise() + "/cruise.yaml");
+  text.replace(text.find("file: sadcp.nc"), 14, "file: " + other + "/sadcp.nc");
+  std::ofstream(cfg) << text;
+  const CliResult r = cli("run " + cfg + " --quiet --out " + cruise() + "/../out_other");
+  EXPECT_EQ(r.rc, 4) << r.out;
+  EXPECT_HAS(r.out, "outside the navigation of " + other + "/sadcp.nc");
+  EXPECT_HAS(r.out, "the files do not overlap in time");
+}
+
+// Issue 12: --truth from another cruise invented a truth row.
+TEST(HostileCli, TruthOfAnotherCruiseIsRefused) {
+  static const std::string other = simulated("c", "2002-02-01T00:00:00Z");
+  const CliResult r = cli("run " + cruise() + "/cruise.yaml --quiet --truth " + other +
+                          "/truth.csv --out " + cruise() + "/../out_truth");
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_HAS(r.out, other + "/truth.csv: station 1 starts at 2002-02-01");
+  EXPECT_HAS(r.out, "a truth table of another cruise?");
+}
+
+// The hand-written man page documents every subcommand and option the
+// program has.
+TEST(HostileCli, ManPageCoversEveryOption) {
+  const std::string man = slurp(compasscal_test::sourceDir() + "/docs/compasscal.1");
+  ASSERT_FALSE(man.empty());
+  for (const char* sub : {"", "run", "simulate", "pd0"}) {
+    const CliResult r = cli(std::string(sub) + " --help");
+    ASSERT_EQ(r.rc, 0) << sub;
+    std::smatch m;
+    std::string rest = r.out;
+    while (std::regex_search(rest, m, std::regex("--([a-z]+)"))) {
+      EXPECT_HAS(man, "\\-\\-" + m[1].str());
+      rest = m.suffix();
+    }
+    if (*sub) {
+      EXPECT_HAS(man, std::string(".B ") + sub);
+    }
+  }
+  for (const char* code : {".B 0", ".B 1", ".B 2", ".B 3", ".B 4"}) EXPECT_HAS(man, code);
+}
