@@ -158,7 +158,7 @@ TEST(HostileRawStation, HeadsSwappedAreRefusedFromThePd0Header) {
   spec.up = d + "WS1501_004_01m.000";
   spec.ctd = d + "WS1501_time_004.cnv";
   RawStationOptions opt;
-  opt.head = "both";
+  opt.head = LadcpHead::kBoth;
   try {
     loadRawStation(spec, opt);
     FAIL() << "no error";

@@ -1,21 +1,26 @@
 // compasscal: the command-line program, a thin shell over the library.
 //
-//   compasscal run CRUISE.yaml [--out DIR] [--truth truth.csv] [--quiet]
+//   compasscal run CRUISE.yaml [--out DIR] [--truth truth.csv] [--quiet] [--jobs N]
+//   compasscal run A.yaml B.yaml ... --out DIR [--jobs N]   (a batch: DIR/<cruise>/, DIR/index.csv)
 //   compasscal simulate SCENARIO.yaml --out DIR [--seed N] [--format netcdf|pd0]
 //   compasscal pd0 FILE.000 --out FILE.nc
 //
 //   compasscal --version
 //
 // Exit codes (README "Exit codes"): 0 success, 1 a data file is unreadable
-// or wrong, 2 bad config or arguments, 3 outputs written but the joint fit
-// did not converge, 4 outputs written but no station was usable.
+// or wrong (a batch: some cruise failed), 2 bad config or arguments, 3
+// outputs written but the joint fit did not converge (a batch: for some
+// cruise), 4 outputs written but no station was usable.
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <set>
 
+#include "compasscal/app/cruise_batch.h"
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/io/pd0_netcdf.h"
@@ -62,13 +67,40 @@ void checkOutputFile(const std::string& out, const std::string& input) {
     throw UsageError("--out " + out + " is the input file: it would be overwritten");
 }
 
+/// The run's progress on stderr: rewritten in place on a terminal, every 25%
+/// of a stage as separate lines otherwise.
+class ProgressPrinter {
+ public:
+  void operator()(const RunProgress& p) {
+    if (p.total <= 0) return;
+    const int pct = 100 * p.done / p.total;
+    if (p.stage != stage_) {
+      stage_ = p.stage;
+      last_ = -1;
+    }
+    if (tty_) {
+      std::fprintf(stderr, "\r%s: %d/%d stations (%d%%)", p.stage.c_str(), p.done, p.total, pct);
+      if (p.done == p.total) std::fprintf(stderr, "\n");
+    } else if (pct / 25 != last_ / 25 || p.done == p.total) {
+      std::fprintf(stderr, "%s: %d/%d stations (%d%%)\n", p.stage.c_str(), p.done, p.total, pct);
+    }
+    last_ = pct;
+  }
+
+ private:
+  std::string stage_;
+  int last_ = -1;
+  bool tty_ = ::isatty(2);
+};
+
 int cmdRun(const std::string& config_path, const std::string& out, const std::string& truth,
-           bool quiet) {
+           bool quiet, int jobs) {
   CruiseConfig config = readCruiseConfig(config_path);
   if (!out.empty()) config.output_folder = out;
   RunOptions opt;
   opt.truth_file = truth;
-  opt.progress = !quiet;
+  opt.threads = jobs;
+  if (!quiet) opt.progress = ProgressPrinter();
   CruiseResult R = runCruise(config, opt);
   writeRunOutputs(R, config.output_folder);
   std::cout << "cruise " << config.cruise << ": " << R.stations.size() << " stations, "
@@ -93,6 +125,37 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
     return kExitNotConverged;
   }
   return 0;
+}
+
+int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bool quiet,
+             int jobs) {
+  BatchOptions opt;
+  opt.output_root = out;
+  opt.jobs = jobs;
+  opt.on_done = [quiet](const BatchCruise& b, int done, int total) {
+    if (quiet && b.ok) return;
+    std::fprintf(stderr, "[%d/%d] %s: %s", done, total, b.config.c_str(),
+                 b.ok ? (b.joint_converged ? "ok" : "ok, joint fit not converged") : "FAILED");
+    if (b.ok)
+      std::fprintf(stderr, " (%d stations, %d skipped, %.1f s)\n", b.stations, b.skipped, b.seconds);
+    else
+      std::fprintf(stderr, ": %s\n", b.error.c_str());
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<BatchCruise> cruises = runBatch(configs, opt);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  writeBatchIndex(cruises, out);
+  int failed = 0, unconverged = 0;
+  for (const BatchCruise& b : cruises) {
+    failed += !b.ok;
+    unconverged += b.ok && !b.joint_converged;
+  }
+  std::cout << "batch: " << cruises.size() << " cruises in " << seconds << " s, "
+            << cruises.size() - failed << " written (" << unconverged
+            << " with a joint fit that did not converge), " << failed
+            << " failed; index: " << out << "/index.csv, " << out << "/index.json\n";
+  return failed ? kExitDataError : unconverged ? kExitNotConverged : 0;
 }
 
 int cmdSimulate(const std::string& scenario_path, const std::string& out, long seed,
@@ -148,13 +211,21 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("compasscal ") + COMPASSCAL_VERSION + " (git " +
                                         COMPASSCAL_GIT_COMMIT + ")");
-  std::string config, out, truth, scenario, format = "netcdf";
+  std::string out, truth, scenario, format = "netcdf";
+  std::vector<std::string> configs;
   bool quiet = false;
   long seed = -1;
-  auto* run = app.add_subcommand("run", "reduce, fit and report a cruise");
-  run->add_option("config", config, "cruise YAML config")->required();
-  run->add_option("--out", out, "output folder (overrides output.folder)");
-  run->add_option("--truth", truth, "truth.csv of a simulated cruise");
+  int jobs = 0;
+  auto* run = app.add_subcommand("run", "reduce, fit and report a cruise (or several: a batch)");
+  run->add_option("config", configs, "cruise YAML config(s)")->required();
+  run->add_option("--out", out,
+                  "output folder (overrides output.folder); with several configs the batch "
+                  "folder: one subfolder per cruise, index.csv and index.json");
+  run->add_option("--truth", truth, "truth.csv of a simulated cruise (one config only)");
+  run->add_option("--jobs", jobs,
+                  "threads over stations (one config) or cruises at once (several); "
+                  "0 = the machine's cores")
+      ->check(CLI::NonNegativeNumber);
   run->add_flag("--quiet", quiet, "no progress line");
   auto* sim = app.add_subcommand("simulate", "simulate a cruise into files");
   sim->add_option("scenario", scenario, "scenario YAML")->required();
@@ -184,7 +255,14 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : kExitUsage;
   }
   try {
-    if (*run) return cmdRun(config, out, truth, quiet);
+    if (*run && configs.size() > 1) {
+      if (out.empty() || !truth.empty()) {
+        std::cerr << "compasscal: several configs (a batch) need --out DIR and take no --truth\n";
+        return kExitUsage;
+      }
+      return cmdBatch(configs, out, quiet, jobs);
+    }
+    if (*run) return cmdRun(configs.front(), out, truth, quiet, jobs);
     if (*sim) return cmdSimulate(scenario, out, seed, format);
     if (*pd0) return cmdPd0(pd0_file, out);
   } catch (const ConfigError& e) {

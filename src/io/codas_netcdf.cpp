@@ -1,4 +1,5 @@
 #include "compasscal/io/codas_netcdf.h"
+#include "compasscal/io/netcdf_lock.h"
 
 #include <algorithm>
 #include <cmath>
@@ -128,6 +129,7 @@ SadcpProfiles readCodasNetcdfMemory(const std::string& name, const void* data, s
 void writeCodasNetcdf(const SadcpProfiles& s, const std::string& cruise_id,
                       const std::string& path) {
   const std::string tmp = temporaryPathFor(path);
+  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
   try {
     NcFile f(tmp, NcFile::replace, NcFile::nc4);
     const std::size_t T = s.profiles(), C = s.cells;

@@ -1,4 +1,5 @@
 #include "compasscal/io/ladcp_netcdf.h"
+#include "compasscal/io/netcdf_lock.h"
 
 #include <cmath>
 #include <cstdio>
@@ -19,6 +20,7 @@ using namespace netCDF;
 void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path) {
   const LadcpCast& c = data.cast;
   const std::string tmp = temporaryPathFor(path);
+  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
   try {
     NcFile f(tmp, NcFile::replace, NcFile::nc4);
     const NcDim dt = f.addDim("time", c.ensembles());

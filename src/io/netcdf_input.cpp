@@ -4,11 +4,10 @@
 #include <netcdf_mem.h>
 
 #include <algorithm>
-#include <cctype>
-#include <cmath>
-#include <cstdio>
 #include <limits>
 #include <stdexcept>
+
+#include "compasscal/io/netcdf_lock.h"
 
 namespace compasscal {
 
@@ -26,11 +25,13 @@ std::string joined(const std::vector<std::string>& names) {
 
 }  // namespace
 
-NetcdfInput::NetcdfInput(int ncid, std::string name, std::size_t max_values)
-    : ncid_(ncid), name_(std::move(name)), max_values_(max_values) {}
+NetcdfInput::NetcdfInput(std::unique_lock<std::mutex> lock, int ncid, std::string name,
+                         std::size_t max_values)
+    : lock_(std::move(lock)), ncid_(ncid), name_(std::move(name)), max_values_(max_values) {}
 
 NetcdfInput::NetcdfInput(NetcdfInput&& o) noexcept
-    : ncid_(o.ncid_), name_(std::move(o.name_)), max_values_(o.max_values_) {
+    : lock_(std::move(o.lock_)), ncid_(o.ncid_), name_(std::move(o.name_)),
+      max_values_(o.max_values_) {
   o.ncid_ = -1;
 }
 
@@ -39,14 +40,16 @@ NetcdfInput::~NetcdfInput() {
 }
 
 NetcdfInput NetcdfInput::open(const std::string& path) {
+  std::unique_lock<std::mutex> lock(netcdfLibraryMutex());
   int id = -1;
   const int rc = nc_open(path.c_str(), NC_NOWRITE, &id);
   if (rc != NC_NOERR)
     throw std::runtime_error(path + ": cannot open as netCDF: " + nc_strerror(rc));
-  return NetcdfInput(id, path, kMaxValuesOnDisk);
+  return NetcdfInput(std::move(lock), id, path, kMaxValuesOnDisk);
 }
 
 NetcdfInput NetcdfInput::fromMemory(const std::string& name, const void* data, std::size_t size) {
+  std::unique_lock<std::mutex> lock(netcdfLibraryMutex());
   int id = -1;
   // NC_NOWRITE: the library reads the bytes and never writes them.
   const int rc = nc_open_mem(name.c_str(), NC_NOWRITE, size, const_cast<void*>(data), &id);
@@ -55,7 +58,7 @@ NetcdfInput NetcdfInput::fromMemory(const std::string& name, const void* data, s
   const std::size_t bound = std::max<std::size_t>(std::size_t(1) << 20,
                                                   size > kMaxValuesOnDisk / 64 ? kMaxValuesOnDisk
                                                                                : 64 * size);
-  return NetcdfInput(id, name, bound);
+  return NetcdfInput(std::move(lock), id, name, bound);
 }
 
 void NetcdfInput::fail(const std::string& what) const { throw std::runtime_error(name_ + ": " + what); }

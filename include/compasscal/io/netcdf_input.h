@@ -3,11 +3,13 @@
 // dimensions by name, its type, its units attribute, and a bound on its size,
 // so that no file can make a reader index past a buffer or allocate without
 // bound.  Files come from a path or from bytes in memory (nc_open_mem; the
-// fuzz targets use that).  Errors are std::runtime_error "FILE: variable 'x':
+// fuzz targets use that).  An open file holds the process-wide netCDF lock
+// (io/netcdf_lock.h) until it is destroyed.  Errors are std::runtime_error "FILE: variable 'x':
 // problem".
 #pragma once
 
 #include <cstddef>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -54,8 +56,10 @@ class NetcdfInput {
   [[noreturn]] void fail(const std::string& what) const;
 
  private:
-  NetcdfInput(int ncid, std::string name, std::size_t max_values);
+  NetcdfInput(std::unique_lock<std::mutex> lock, int ncid, std::string name,
+              std::size_t max_values);
   int varId(const std::string& var) const;
+  std::unique_lock<std::mutex> lock_;
   int ncid_ = -1;
   std::string name_;
   std::size_t max_values_;
