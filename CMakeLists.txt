@@ -13,6 +13,20 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(COMPASSCAL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(COMPASSCAL_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(COMPASSCAL_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+option(COMPASSCAL_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+# ---- the sanitizer build (scripts/sanitize: build-asan/ with clang): every
+# target instrumented; with the fuzzers, the library also carries libFuzzer's
+# coverage instrumentation (fuzzer-no-link), so one build serves the whole
+# test suite under ASan + UBSan and every fuzz target.
+if(COMPASSCAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+  if(COMPASSCAL_BUILD_FUZZERS)
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  endif()
+endif()
 
 # ---- dependencies: all from Debian's packages (scripts/bootstrap installs them)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -177,21 +191,24 @@ if(COMPASSCAL_BUILD_BENCHMARKS)
   endif()
 endif()
 
-# ---- libFuzzer targets (clang only; scripts/fuzz-pd0 configures build-fuzz/).
-# Built from the PD0 and transform sources only, so no other library is linked.
+# ---- libFuzzer targets (clang only; scripts/sanitize builds them in
+# build-asan/ beside the sanitized test suite and runs each for a while).
+# Each reads one input format from memory through the library's own reader.
 if(COMPASSCAL_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "COMPASSCAL_BUILD_FUZZERS needs clang (-DCMAKE_CXX_COMPILER=clang++)")
   endif()
-  add_executable(fuzz_pd0
-    ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_pd0.cpp
-    ${CMAKE_SOURCE_DIR}/src/io/pd0_reader.cpp
-    ${CMAKE_SOURCE_DIR}/src/io/rdi_transform.cpp
-    ${CMAKE_SOURCE_DIR}/src/io/pd0_cast.cpp
-    ${CMAKE_SOURCE_DIR}/src/core/pressure_depth.cpp
-    ${CMAKE_SOURCE_DIR}/src/core/conventions.cpp)
-  target_include_directories(fuzz_pd0 PRIVATE ${CMAKE_SOURCE_DIR}/include)
-  target_compile_options(fuzz_pd0 PRIVATE ${COMPASSCAL_WARNINGS} -g -O1
-    -fno-omit-frame-pointer -fsanitize=fuzzer,address)
-  target_link_options(fuzz_pd0 PRIVATE -fsanitize=fuzzer,address)
+  if(NOT COMPASSCAL_SANITIZE)
+    message(FATAL_ERROR "COMPASSCAL_BUILD_FUZZERS needs COMPASSCAL_SANITIZE=ON (scripts/sanitize)")
+  endif()
+  foreach(target pd0 cnv config ladcp_netcdf codas_netcdf)
+    add_executable(fuzz_${target} ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${target}.cpp)
+    target_compile_options(fuzz_${target} PRIVATE ${COMPASSCAL_WARNINGS})
+    target_link_libraries(fuzz_${target} PRIVATE ${COMPASSCAL_LIBS})
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+  # classic-format seeds derived from the shared data at run time
+  add_executable(fuzz_seeds ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_seeds.cpp)
+  target_compile_options(fuzz_seeds PRIVATE ${COMPASSCAL_WARNINGS})
+  target_link_libraries(fuzz_seeds PRIVATE ${COMPASSCAL_LIBS})
 endif()

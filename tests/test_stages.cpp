@@ -87,7 +87,8 @@ TEST(Stages, StationColumnsHaveNamesUnitsAndLongNames) {
     }
   }
   EXPECT_EQ(with.front().name, "station");
-  EXPECT_EQ(with.back().name, "skipped");
+  EXPECT_EQ(with.back().name, "warnings");
+  EXPECT_EQ(with[with.size() - 2].name, "skipped");
 }
 
 TEST(Stages, ParallelLoadingEqualsSerialAndTheLibraryPrintsNothing) {

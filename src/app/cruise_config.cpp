@@ -135,6 +135,13 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
   c.folder = folder;
   YamlMap top(root, file, "");
   c.cruise = top.text("cruise", c.cruise);
+  // the name becomes a folder name (out/<cruise>, a batch's DIR/<cruise>)
+  if (c.cruise.empty() || c.cruise == "." || c.cruise == ".." ||
+      c.cruise.find_first_of("/\\") != std::string::npos ||
+      std::any_of(c.cruise.begin(), c.cruise.end(),
+                  [](char ch) { return static_cast<unsigned char>(ch) < 0x20; }))
+    top.fail("cruise", "'" + c.cruise + "' is used as a folder name: no '/', '\\', control "
+                       "characters, '.' or '..'");
   {
     YamlMap in = top.map("inputs");
     if (in.has("simulate")) {

@@ -263,9 +263,12 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
     }
     R.lag_s = e.lag_s;
     R.lag_correlation = e.correlation;
-    if (e.at_edge)
-      R.warnings.push_back(spec.ctd + ": LADCP-CTD lag at the edge of the search (" +
-                           formatNumber(e.lag_s) + " s): widen ctd.max_lag_s");
+    if (e.at_edge)  // the true lag lies beyond the search: depths would be wrong
+      throw std::runtime_error(spec.ctd + ": LADCP-CTD lag at the edge of the search (" +
+                               formatNumber(e.lag_s) + " s, correlation " +
+                               formatNumber(e.correlation) +
+                               "): the clocks differ by more than inputs.ctd.max_lag_s; widen it "
+                               "or give inputs.ctd.lag_s");
     if (!(e.correlation > 0.5))
       R.warnings.push_back(spec.ctd + ": weak LADCP-CTD vertical-velocity correlation " +
                            formatNumber(e.correlation));

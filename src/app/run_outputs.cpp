@@ -1,13 +1,16 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/app/station_columns.h"
+#include "compasscal/app/station_warnings.h"
 #include "compasscal/io/atomic_file.h"
+#include "compasscal/io/yaml_fields.h"
 #include "compasscal/report/tool_exports.h"
 
 namespace compasscal {
@@ -332,6 +335,12 @@ Json summaryJson(const CruiseResult& R) {
     j["hard_iron_coverage95"] = jsonNumber(R.hard_iron_coverage95);
   }
   j["warnings"] = R.warnings;
+  j["warning_counts"] = warningCounts(R);
+  Json per_station = Json::array();
+  for (const auto& st : R.stations)
+    if (!st.warnings.empty())
+      per_station.push_back({{"station", st.number}, {"source", st.source}, {"warnings", st.warnings}});
+  j["station_warnings"] = per_station;
   j["timings_s"] = Json::object();
   for (const auto& kv : R.timings_s) j["timings_s"][kv.first] = jsonNumber(kv.second);
   return j;
@@ -339,14 +348,22 @@ Json summaryJson(const CruiseResult& R) {
 
 void writeSummary(const CruiseResult& R, const std::string& path) {
   AtomicTextFile f(path);
-  f.out() << summaryJson(R).dump(2) << '\n';
+  // text from the inputs is not always valid UTF-8 (a binary file given by
+  // mistake): replaced by U+FFFD rather than failing the run
+  f.out() << summaryJson(R).dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
   f.commit();
 }
 
 }  // namespace
 
-void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
-  makeFolders(folder);
+namespace {
+
+/// Every file a run may write into its output folder.
+const char* const kOutputNames[] = {"stations.csv", "table1.csv", "summary.json",
+                                    "heads.csv", "compass_comparison.csv", "exports.csv",
+                                    "deviation_table.csv", "corrected.nc"};
+
+void writeOutputFiles(const CruiseResult& R, const std::string& folder) {
   writeStations(R, folder + "/stations.csv");
   writeTable1(R, folder + "/table1.csv");
   writeSummary(R, folder + "/summary.json");
@@ -360,6 +377,90 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
   writeToolExports(R, folder + "/exports.csv");
   writeDeviationTable(R, folder + "/deviation_table.csv");
   if (R.config.joint_enabled) writeCorrectedNetcdf(R, folder + "/corrected.nc");
+}
+
+
+/// Is path inside folder (both made absolute and normalised)?
+bool isInside(const std::string& path, const std::string& folder) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const std::string p = fs::weakly_canonical(fs::absolute(path, ec), ec).string();
+  const std::string f = fs::weakly_canonical(fs::absolute(folder, ec), ec).string();
+  return !f.empty() && (p == f || p.compare(0, f.size() + 1, f + "/") == 0);
+}
+
+}  // namespace
+
+void checkOutputFolder(const CruiseConfig& c, const std::string& folder) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> inputs = c.ladcp_files;
+  for (const RawStationSpec& r : c.raw_stations)
+    for (const std::string* f : {&r.down, &r.up, &r.ctd}) inputs.push_back(*f);
+  for (const std::string* f : {&c.file, &c.sadcp_file, &c.navigation_file, &c.truth_file})
+    inputs.push_back(*f);
+  for (const std::string& f : inputs)
+    if (!f.empty() && isInside(f, folder))
+      throw ConfigError("output folder " + folder + " holds the run's input " + f +
+                        ": choose an output folder outside the inputs");
+  std::error_code ec;
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec))
+    throw ConfigError("output folder " + folder + " is a file");
+}
+
+namespace {
+
+/// Names in folder that a run does not write (a user's files beside the
+/// outputs): they are carried over into the new set.
+std::vector<std::string> foreignEntries(const std::string& folder) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(folder, ec)) {
+    const std::string name = e.path().filename().string();
+    bool ours = false;
+    for (const char* o : kOutputNames) ours |= name == o;
+    if (!ours) out.push_back(name);
+  }
+  return out;
+}
+
+/// Rename each name from one folder into another; false (and those moved
+/// so far moved back) when one fails.
+bool moveEntries(const std::vector<std::string>& names, const std::string& from,
+                 const std::string& to) {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (std::rename((from + "/" + names[i]).c_str(), (to + "/" + names[i]).c_str()) != 0) {
+      for (std::size_t k = 0; k < i; ++k)
+        std::rename((to + "/" + names[k]).c_str(), (from + "/" + names[k]).c_str());
+      return false;
+    }
+  return true;
+}
+
+}  // namespace
+
+void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
+  checkOutputFolder(R.config, folder);
+  const std::string staging = makeStagingFolder(folder);
+  std::error_code ec;
+  try {
+    writeOutputFiles(R, staging);
+  } catch (...) {
+    std::filesystem::remove_all(staging, ec);
+    throw;
+  }
+  const std::vector<std::string> foreign = foreignEntries(folder);
+  if (!moveEntries(foreign, folder, staging)) {
+    std::filesystem::remove_all(staging, ec);
+    throw std::runtime_error("cannot carry the other files of " + folder +
+                             " over into the new outputs: old outputs left in place");
+  }
+  try {
+    swapFolderIn(staging, folder);
+  } catch (...) {
+    moveEntries(foreign, staging, folder);
+    std::filesystem::remove_all(staging, ec);
+    throw;
+  }
 }
 
 std::string formatStationReport(const CruiseResult& R) {

@@ -213,6 +213,12 @@ std::vector<StationColumn> stationColumns(const CruiseResult& R) {
   t.push_back(text("skipped", "why the station was skipped (empty: used)", [](const StationResult& s) {
     return s.skipped ? oneLineNote(s.skip_reason) : std::string();
   }));
+  t.push_back(text("warnings", "the station's warnings, separated by ' | ' (README \"Warnings\")",
+                   [](const StationResult& s) {
+                     std::string all;
+                     for (const std::string& w : s.warnings) all += (all.empty() ? "" : " | ") + w;
+                     return oneLineNote(all);
+                   }));
   return t;
 }
 

@@ -26,6 +26,7 @@
 #include "compasscal/io/pd0_netcdf.h"
 #include "compasscal/io/pd0_reader.h"
 #include "compasscal/app/simulation_files.h"
+#include "compasscal/app/station_warnings.h"
 #include "compasscal/simulate/simulator.h"
 #include "compasscal/io/yaml_fields.h"
 
@@ -97,6 +98,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
            bool quiet, int jobs) {
   CruiseConfig config = readCruiseConfig(config_path);
   if (!out.empty()) config.output_folder = out;
+  checkOutputFolder(config, config.output_folder);
   RunOptions opt;
   opt.truth_file = truth;
   opt.threads = jobs;
@@ -109,6 +111,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
     if (st.skipped)
       std::cout << "  skipped station " << st.number << " (" << st.source << "): "
                 << st.skip_reason << "\n";
+  std::cout << formatWarningCounts(R) << "\n";
   if (R.stations.size() <= 10) std::cout << "\n" << formatStationReport(R);
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder

@@ -4,6 +4,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
@@ -48,6 +49,39 @@ void AtomicTextFile::commit() {
   out_.close();
   commitTemporary(tmp_, path_);
   done_ = true;
+}
+
+namespace {
+std::string uniqueSibling(const std::string& folder, const char* tag) {
+  std::string t = folder + tag + "XXXXXX";
+  if (!::mkdtemp(&t[0]))
+    throw std::runtime_error("cannot create folder " + t + ": " + std::strerror(errno));
+  return t;
+}
+}  // namespace
+
+std::string makeStagingFolder(const std::string& folder) {
+  const std::filesystem::path parent = std::filesystem::path(folder).parent_path();
+  if (!parent.empty()) makeFolders(parent.string());
+  return uniqueSibling(folder, ".partial-");
+}
+
+void swapFolderIn(const std::string& staging, const std::string& folder) {
+  std::error_code ec;
+  const bool had_old = std::filesystem::exists(folder, ec);
+  std::string old;
+  if (had_old) {
+    old = uniqueSibling(folder, ".old-");  // an empty folder: rename() may replace it
+    if (std::rename(folder.c_str(), old.c_str()) != 0)
+      throw std::runtime_error("cannot move the old outputs " + folder + " aside: " +
+                               std::strerror(errno));
+  }
+  if (std::rename(staging.c_str(), folder.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    if (had_old) std::rename(old.c_str(), folder.c_str());
+    throw std::runtime_error("cannot move the new outputs " + staging + " to " + folder + ": " + why);
+  }
+  if (had_old) std::filesystem::remove_all(old, ec);
 }
 
 }  // namespace compasscal

@@ -127,11 +127,12 @@ SadcpProfiles readCodasNetcdfMemory(const std::string& name, const void* data, s
 }
 
 void writeCodasNetcdf(const SadcpProfiles& s, const std::string& cruise_id,
-                      const std::string& path) {
+                      const std::string& path, NetcdfFormat format) {
   const std::string tmp = temporaryPathFor(path);
   const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
   try {
-    NcFile f(tmp, NcFile::replace, NcFile::nc4);
+    NcFile f(tmp, NcFile::replace,
+             format == NetcdfFormat::kClassic ? NcFile::classic64 : NcFile::nc4);
     const std::size_t T = s.profiles(), C = s.cells;
     const NcDim dt = f.addDim("time", T);
     const NcDim dc = f.addDim("depth_cell", C);

@@ -17,12 +17,14 @@ namespace compasscal {
 
 using namespace netCDF;
 
-void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path) {
+void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path,
+                      NetcdfFormat format) {
   const LadcpCast& c = data.cast;
   const std::string tmp = temporaryPathFor(path);
   const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
   try {
-    NcFile f(tmp, NcFile::replace, NcFile::nc4);
+    NcFile f(tmp, NcFile::replace,
+             format == NetcdfFormat::kClassic ? NcFile::classic64 : NcFile::nc4);
     const NcDim dt = f.addDim("time", c.ensembles());
     const NcDim db = f.addDim("bin", c.bins());
     f.putAtt("Conventions", "CF-1.8");

@@ -150,9 +150,17 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options);
 /// Table 1 for a set of station results (fills result->table1, ab_errors).
 void computeTable1(CruiseResult* result);
 
-/// Write stations.csv, table1.csv and summary.json into folder (created);
-/// each written to a temporary name and renamed.
+/// Write the outputs (stations.csv, table1.csv, summary.json, ...) as a set:
+/// into a staging folder beside `folder`, then swapped into its place, so a
+/// failed run leaves an earlier run's outputs intact (never a mix).  Other
+/// files in the folder (not outputs of a run) are carried over.
 void writeRunOutputs(const CruiseResult& result, const std::string& folder);
+
+/// Throw ConfigError unless folder may receive a run's outputs: it must not
+/// hold any of the run's inputs (a second run would read its own outputs)
+/// and must not be a file.  writeRunOutputs checks it; the CLI also checks
+/// it before any work starts.
+void checkOutputFolder(const CruiseConfig& config, const std::string& folder);
 
 /// corrected.nc: per station the virtual casts (SADCP, LADCP uncorrected and
 /// joint-corrected) and the corrected upper-ocean profile (CF-style netCDF,

@@ -33,4 +33,15 @@ void commitTemporary(const std::string& tmp, const std::string& path);
 /// Create a folder and its parents; throws std::runtime_error.
 void makeFolders(const std::string& path);
 
+/// A new empty folder beside `folder` (its parents created), named
+/// "<folder>.partial-XXXXXX", to write a set of outputs into before
+/// swapFolderIn.  Throws std::runtime_error.
+std::string makeStagingFolder(const std::string& folder);
+/// Put the staging folder in the place of `folder` (which need not exist):
+/// the old folder is renamed aside, the staging folder renamed into place,
+/// then the old one removed, so that `folder` holds either the old set or
+/// the new one, never a mix.  Throws std::runtime_error (the old folder
+/// restored) when a rename fails.
+void swapFolderIn(const std::string& staging, const std::string& folder);
+
 }  // namespace compasscal

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "compasscal/core/sadcp_profiles.h"
+#include "compasscal/io/netcdf_format.h"
 
 namespace compasscal {
 
@@ -30,6 +31,6 @@ SadcpProfiles readCodasNetcdfMemory(const std::string& name, const void* data, s
 /// cruise_id and sonar as global attributes); temporary file + rename.
 /// The time origin is Jan 1 of the year of the first profile.
 void writeCodasNetcdf(const SadcpProfiles& sadcp, const std::string& cruise_id,
-                      const std::string& path);
+                      const std::string& path, NetcdfFormat format = NetcdfFormat::kNetcdf4);
 
 }  // namespace compasscal

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "compasscal/core/ladcp_cast.h"
+#include "compasscal/io/netcdf_format.h"
 
 namespace compasscal {
 
@@ -28,7 +29,8 @@ struct LadcpStationFile {
 };
 
 /// Write (temporary file + rename).  Throws std::runtime_error naming the path.
-void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path);
+void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path,
+                      NetcdfFormat format = NetcdfFormat::kNetcdf4);
 /// Read; throws std::runtime_error naming the file and the variable or
 /// attribute that is missing or malformed: every variable must have the
 /// dimensions above (u, v, w stored (bin, time) are transposed); velocity

@@ -1,0 +1,56 @@
+#include "compasscal/app/station_warnings.h"
+
+#include "compasscal/app/cruise_run.h"
+
+namespace compasscal {
+
+namespace {
+struct Kind {
+  const char* fragment;  ///< what the producer's message says
+  const char* name;
+};
+// The producers: io/pd0_reader.cpp (checksum, resync, decoder),
+// io/pd0_cast.cpp (heading_bias, heading_alignment), app/raw_station.cpp.
+const Kind kKinds[] = {
+    {"ensembles skipped (checksum)", "checksum"},
+    {"bytes skipped", "resync"},
+    {"further warnings suppressed", "decoder"},
+    {"impossible attitude", "impossible_attitude"},
+    {"below correlation", "low_correlation"},
+    {"heading bias EB", "heading_bias"},
+    {"heading alignment EA", "heading_alignment"},
+    {"no NMEA latitude", "no_ctd_latitude"},
+    {"without a down ensemble", "unpaired_up_ensembles"},
+    {"weak LADCP-CTD", "weak_lag_correlation"},
+    {"shallower than", "shallow_ensembles"},
+    {"outside the CTD record", "outside_ctd_record"},
+};
+}  // namespace
+
+std::string warningKind(const std::string& message) {
+  for (const Kind& k : kKinds)
+    if (message.find(k.fragment) != std::string::npos) return k.name;
+  return "other";
+}
+
+std::map<std::string, int> warningCounts(const CruiseResult& R) {
+  std::map<std::string, int> counts;
+  for (const StationResult& st : R.stations)
+    for (const std::string& w : st.warnings) ++counts[warningKind(w)];
+  return counts;
+}
+
+std::string formatWarningCounts(const CruiseResult& R) {
+  const std::map<std::string, int> counts = warningCounts(R);
+  int total = 0;
+  std::string parts;
+  for (const auto& [kind, n] : counts) {
+    total += n;
+    parts += (parts.empty() ? "" : ", ") + std::to_string(n) + " " + kind;
+  }
+  if (total == 0) return "no warnings";
+  return std::to_string(total) + (total == 1 ? " warning: " : " warnings: ") + parts +
+         " (each station's in stations.csv, column warnings, and summary.json)";
+}
+
+}  // namespace compasscal
