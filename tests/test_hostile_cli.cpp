@@ -173,3 +173,59 @@ TEST(HostileCli, ManPageCoversEveryOption) {
   }
   for (const char* code : {".B 0", ".B 1", ".B 2", ".B 3", ".B 4"}) EXPECT_HAS(man, code);
 }
+
+// Issue 12: --out set to the input folder made a second run read its own
+// corrected.nc as a station.
+TEST(HostileCli, OutputFolderHoldingTheInputsIsRefused) {
+  const std::string cfg = cruise() + "/allnc.yaml";
+  std::string text = slurp(cruise() + "/cruise.yaml");
+  text.replace(text.find("ladcp/sta_*.nc"), 14, "ladcp/*.nc");
+  std::ofstream(cfg) << text;
+  const CliResult r = cli("run " + cfg + " --quiet --out " + cruise() + "/ladcp");
+  EXPECT_EQ(r.rc, 2) << r.out;
+  EXPECT_HAS(r.out, "output folder " + cruise() + "/ladcp holds the run's input " + cruise() +
+                        "/ladcp/sta_001.nc");
+  EXPECT_FALSE(std::ifstream(cruise() + "/ladcp/corrected.nc").good());
+}
+
+// Issue 12: cruise: "../../../x" without output.folder wrote outside the
+// output tree.
+TEST(HostileCli, CruiseNameCannotLeaveTheOutputTree) {
+  const std::string cfg = cruise() + "/escape.yaml";
+  std::string text = slurp(cruise() + "/cruise.yaml");
+  text.replace(text.find("cruise: a"), 9, "cruise: \"../../../x\"");
+  text.replace(text.find("output: {folder: out}"), 21, "");
+  std::ofstream(cfg) << text;
+  const CliResult r = cli("run " + cfg + " --quiet");
+  EXPECT_EQ(r.rc, 2) << r.out;
+  EXPECT_HAS(r.out, "key 'cruise': '../../../x' is used as a folder name");
+}
+
+// Issue 12: a failed rerun into an existing folder left a mix of new and old
+// outputs.  Now the set is replaced whole, or not at all; a user's own file
+// beside the outputs survives.
+TEST(HostileCli, FailedRerunLeavesTheOldOutputsIntact) {
+  const std::string out = cruise() + "/../out_set";
+  ASSERT_EQ(cli("run " + cruise() + "/cruise.yaml --quiet --out " + out).rc, 0);
+  std::ofstream(out + "/notes.txt") << "mine";
+  const std::string stations = slurp(out + "/stations.csv");
+  const std::string summary = slurp(out + "/summary.json");
+  // a rerun that fails while working: the SADCP file is now corrupt
+  const std::string dir = compasscal_test::tempFolder("hcli_rerun");
+  std::ofstream(dir + "/sadcp.nc") << "not netCDF";
+  std::string text = slurp(cruise() + "/cruise.yaml");
+  text.replace(text.find("file: sadcp.nc"), 14, "file: " + dir + "/sadcp.nc");
+  text.replace(text.find("ladcp/sta_*.nc"), 14, cruise() + "/ladcp/sta_*.nc");
+  text.replace(text.find("truth: truth.csv"), 16, "truth: " + cruise() + "/truth.csv");
+  std::ofstream(dir + "/cruise.yaml") << text;
+  const CliResult r = cli("run " + dir + "/cruise.yaml --quiet --out " + out);
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_EQ(slurp(out + "/stations.csv"), stations);
+  EXPECT_EQ(slurp(out + "/summary.json"), summary);
+  EXPECT_EQ(slurp(out + "/notes.txt"), "mine");
+  // a successful rerun replaces the set and keeps the user's file
+  ASSERT_EQ(cli("run " + cruise() + "/cruise.yaml --quiet --out " + out).rc, 0);
+  EXPECT_EQ(slurp(out + "/notes.txt"), "mine");
+  EXPECT_EQ(std::system(("ls -d " + out + ".partial-* " + out + ".old-* >/dev/null 2>&1").c_str()) == 0,
+            false);
+}

@@ -1,0 +1,93 @@
+// Warnings reach the user on every cruise (issue 12): each station's in
+// stations.csv (column warnings) and summary.json, a count by kind in the
+// run's text; a lag at the edge of the search skips the station.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <fstream>
+#include <iterator>
+
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/app/raw_station.h"
+#include "compasscal/app/station_warnings.h"
+#include "fixtures.h"
+
+using namespace compasscal;
+
+namespace {
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+#define EXPECT_HAS(text, part) EXPECT_NE(std::string(text).find(part), std::string::npos) << (text)
+}  // namespace
+
+TEST(HostileWarnings, EachProducersMessageHasItsKind) {
+  EXPECT_EQ(warningKind("x.000: 12 of 900 beam velocities below correlation 64 set bad"), "low_correlation");
+  EXPECT_EQ(warningKind("x.000: 3 ensembles skipped (checksum)"), "checksum");
+  EXPECT_EQ(warningKind("x.000: 40 ensembles shallower than 5 m excluded"), "shallow_ensembles");
+  EXPECT_EQ(warningKind("x.cnv: weak LADCP-CTD vertical-velocity correlation 0.3"), "weak_lag_correlation");
+  EXPECT_EQ(warningKind("x.000: 7 ensembles outside the CTD record (no depth)"), "outside_ctd_record");
+  EXPECT_EQ(warningKind("something new"), "other");
+}
+
+// The real WS1501 cast (one station: the size at which warnings used to be
+// printed at all) and the same written for a large cruise: the warnings are
+// in the outputs either way.
+TEST(HostileWarnings, StationWarningsInStationsCsvSummaryAndCounts) {
+  REQUIRE_SHARED();
+  const CruiseConfig config = readCruiseConfig(compasscal_test::sourceDir() + "/configs/ws1501.yaml");
+  RunOptions opt;
+  CruiseResult R = runCruise(config, opt);
+  ASSERT_EQ(R.stations.size(), 1u);
+  ASSERT_FALSE(R.stations[0].warnings.empty());
+  // the same station many times: a cruise of 30, where the per-station
+  // report is not printed
+  const StationResult st = R.stations[0];
+  for (int k = 1; k < 30; ++k) {
+    R.stations.push_back(st);
+    R.stations.back().number = st.number + k;
+  }
+  const std::string dir = compasscal_test::tempFolder("hwarn");
+  writeRunOutputs(R, dir + "/out");
+  const std::string csv = slurp(dir + "/out/stations.csv");
+  const std::string header = csv.substr(0, csv.find('\n'));
+  EXPECT_HAS(header, ",skipped,warnings");
+  EXPECT_HAS(csv, st.warnings.front().substr(0, 40));
+  const std::string js = slurp(dir + "/out/summary.json");
+  EXPECT_HAS(js, "\"station_warnings\"");
+  EXPECT_HAS(js, "\"warning_counts\"");
+  const auto counts = warningCounts(R);
+  int total = 0;
+  for (const auto& [kind, n] : counts) total += n;
+  EXPECT_EQ(total, 30 * static_cast<int>(st.warnings.size()));
+  const std::string text = formatWarningCounts(R);
+  EXPECT_HAS(text, std::to_string(total) + " warnings: ");
+  EXPECT_HAS(text, "column warnings");
+}
+
+// Issue 12: CTD clock 90 s off with max_lag_s 60: the lag was pinned at the
+// edge and the station used.  A simulated raw cruise with that clock offset:
+// every station is skipped with the reason, and the run says nothing usable.
+TEST(HostileWarnings, LagPinnedAtTheEdgeSkipsTheStationWithTheReason) {
+  const std::string dir = compasscal_test::tempFolder("hlag");
+  std::ofstream(dir + "/scn.yaml")
+      << "scenario: lag\nseed: 5\nstart_time: 2001-05-01T00:00:00Z\n"
+         "track: [[50, -30], [51, -31]]\n"
+         "magnetic: {horizontal_field_nT: 18000, declination_deg: -10}\n"
+         "compasses:\n  - {name: A, stations: 2, spurious_field_nT: {forward: [2000, 2000], "
+         "starboard: [0, 0]}}\n"
+         "cast: {depth_m: [500, 600], ensemble_s: 2, ctd_clock_offset_s: 90}\n";
+  const std::string bin = COMPASSCAL_BINARY;
+  ASSERT_EQ(std::system((bin + " simulate " + dir + "/scn.yaml --out " + dir +
+                         "/sim --format pd0 >/dev/null 2>&1").c_str()), 0);
+  const int status = std::system((bin + " run " + dir + "/sim/cruise.yaml --quiet --out " + dir +
+                                  "/out > " + dir + "/log.txt 2>&1").c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 4);
+  const std::string log = slurp(dir + "/log.txt");
+  EXPECT_HAS(log, "LADCP-CTD lag at the edge of the search (");
+  EXPECT_HAS(log, "the clocks differ by more than inputs.ctd.max_lag_s");
+  EXPECT_HAS(slurp(dir + "/out/stations.csv"), "LADCP-CTD lag at the edge of the search");
+}
