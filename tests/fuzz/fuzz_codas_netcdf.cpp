@@ -3,6 +3,7 @@
 // std::runtime_error naming the file; a successful read must have every
 // array the size of its dimensions and plausible velocities.
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "compasscal/io/codas_netcdf.h"

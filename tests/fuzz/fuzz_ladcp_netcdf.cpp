@@ -3,6 +3,7 @@
 // std::runtime_error naming the file; a successful read must have every
 // array the size of its dimensions.  A crash or sanitizer report is a bug.
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "compasscal/io/ladcp_netcdf.h"

@@ -2,7 +2,7 @@
 // of the decode (transforms, LadcpCast conversion).  Pd0Error is the only
 // exception allowed; anything else, a crash, a sanitizer report or a hang is
 // a bug.  Built by the COMPASSCAL_BUILD_FUZZERS block of CMakeLists.txt; run
-// with scripts/fuzz-pd0 SECONDS.
+// with scripts/fuzz pd0 SECONDS.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
