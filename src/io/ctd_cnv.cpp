@@ -306,7 +306,7 @@ CtdCast readCtdCnv(std::istream& in, const std::string& path, CnvTimeReference r
         fail(path, line_no, "data line has more than the " + std::to_string(nc) + " values of the header");
       double v;
       if (!parseDouble(p, q, &v))
-        fail(path, line_no, "column " + std::to_string(c) + " (" + cast.column_names[c] +
+        fail(path, line_no, "column " + std::to_string(c) + " (" + printableExcerpt(cast.column_names[c], 40) +
                                 "): not a number: '" + printableExcerpt(std::string(p, q), 40) + "'");
       row[c++] = isBad(v, cast.bad_flag) ? kNaN : v;
       p = q;
