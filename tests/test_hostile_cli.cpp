@@ -73,7 +73,8 @@ TEST(HostileCli, VersionFromCMakeAndGit) {
 TEST(HostileCli, UnknownSubcommandIsNamed) {
   const CliResult r = cli("calibrate x.yaml");
   EXPECT_EQ(r.rc, 2);
-  EXPECT_HAS(r.out, "compasscal: unknown subcommand 'calibrate' (subcommands: run, simulate, pd0");
+  EXPECT_HAS(r.out, "compasscal: unknown subcommand 'calibrate' (subcommands: ");
+  EXPECT_HAS(r.out, "run, simulate");
 }
 
 // Issue 12: `run` given a folder said basic_filebuf::underflow.
@@ -158,7 +159,7 @@ TEST(HostileCli, TruthOfAnotherCruiseIsRefused) {
 TEST(HostileCli, ManPageCoversEveryOption) {
   const std::string man = slurp(compasscal_test::sourceDir() + "/docs/compasscal.1");
   ASSERT_FALSE(man.empty());
-  for (const char* sub : {"", "run", "simulate", "pd0"}) {
+  for (const char* sub : {"", "run", "simulate", "pd0", "report", "apply"}) {
     const CliResult r = cli(std::string(sub) + " --help");
     ASSERT_EQ(r.rc, 0) << sub;
     std::smatch m;

@@ -155,6 +155,23 @@ void writeHeads(const CruiseResult& R, const std::string& path) {
   writeCsvFile(path, columns, rows);
 }
 
+/// Which headings each station's package sampled: ensembles used per 10-deg
+/// bin of measured heading (the figures' spinning-vs-kiting panel).
+void writeHeadingHistogram(const CruiseResult& R, const std::string& path) {
+  std::vector<StationItem> rows;
+  for (const auto& st : R.stations)
+    if (st.reduction.ensembles_used > 0)
+      for (std::size_t k = 0; k < 36; ++k) rows.push_back({&st, k});
+  using Row = StationItem;
+  const std::vector<Column<Row>> columns = {
+      stationNumberColumn(),
+      integerColumn<Row>("heading_bin_deg", "lower edge of the 10-degree bin of measured heading (degree)",
+                         [](const Row& r) { return 10.0 * r.i; }),
+      integerColumn<Row>("ensembles", "ensembles used with a measured heading in the bin",
+                         [](const Row& r) { return r.st->reduction.heading_histogram[r.i]; })};
+  writeCsvFile(path, columns, rows);
+}
+
 void writeTable1(const CruiseResult& R, const std::string& path) {
   using Row = Table1Row;
   auto cm = [](const char* name, const char* long_name, double (*get)(const Row&)) {
@@ -335,12 +352,12 @@ Json summaryJson(const CruiseResult& R) {
     j["hard_iron_coverage95"] = jsonNumber(R.hard_iron_coverage95);
   }
   j["warnings"] = R.warnings;
-  j["warning_counts"] = warningCounts(R);
-  Json per_station = Json::array();
+  // each station's own warnings (decoder, screening, CTD alignment), for report.html
+  j["station_warnings"] = Json::array();
   for (const auto& st : R.stations)
-    if (!st.warnings.empty())
-      per_station.push_back({{"station", st.number}, {"source", st.source}, {"warnings", st.warnings}});
-  j["station_warnings"] = per_station;
+    for (const auto& w : st.warnings)
+      j["station_warnings"].push_back({{"station", st.number}, {"warning", w}});
+  j["warning_counts"] = warningCounts(R);
   j["timings_s"] = Json::object();
   for (const auto& kv : R.timings_s) j["timings_s"][kv.first] = jsonNumber(kv.second);
   return j;
@@ -361,12 +378,15 @@ namespace {
 /// Every file a run may write into its output folder.
 const char* const kOutputNames[] = {"stations.csv", "table1.csv", "summary.json",
                                     "heads.csv", "compass_comparison.csv", "exports.csv",
-                                    "deviation_table.csv", "corrected.nc"};
+                                    "deviation_table.csv", "corrected.nc",
+                                    // written after the run by the report (app/cruise_report.h)
+                                    "stations.nc", "report.html", "figures"};
 
 void writeOutputFiles(const CruiseResult& R, const std::string& folder) {
   writeStations(R, folder + "/stations.csv");
   writeTable1(R, folder + "/table1.csv");
   writeSummary(R, folder + "/summary.json");
+  writeHeadingHistogram(R, folder + "/headings.csv");
   bool raw = false, dual = false;
   for (const auto& st : R.stations) {
     raw |= st.raw_loaded;

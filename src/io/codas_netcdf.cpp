@@ -22,7 +22,7 @@ using namespace netCDF;
 namespace {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-/// Bounds of plausible SADCP data (docs/design.md §9).
+/// Bounds of plausible SADCP data (docs/design.md §11).
 constexpr double kMaxMedianSpeedMs = 2.5;   ///< faster than any ocean current
 constexpr double kMinMedianSpeedMs = 0.005; ///< slower than any: m/s read as cm/s
 constexpr double kMaxVelocityMs = 20;       ///< beyond any ADCP's ambiguity velocity
@@ -129,7 +129,7 @@ SadcpProfiles readCodasNetcdfMemory(const std::string& name, const void* data, s
 void writeCodasNetcdf(const SadcpProfiles& s, const std::string& cruise_id,
                       const std::string& path, NetcdfFormat format) {
   const std::string tmp = temporaryPathFor(path);
-  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
+  const NetcdfLock netcdf_lock;
   try {
     NcFile f(tmp, NcFile::replace,
              format == NetcdfFormat::kClassic ? NcFile::classic64 : NcFile::nc4);

@@ -21,7 +21,7 @@ void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path,
                       NetcdfFormat format) {
   const LadcpCast& c = data.cast;
   const std::string tmp = temporaryPathFor(path);
-  const std::lock_guard<std::mutex> netcdf_lock(netcdfLibraryMutex());
+  const NetcdfLock netcdf_lock;
   try {
     NcFile f(tmp, NcFile::replace,
              format == NetcdfFormat::kClassic ? NcFile::classic64 : NcFile::nc4);
@@ -75,7 +75,7 @@ void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path,
 
 namespace {
 
-/// Bounds of a plausible cast (docs/design.md §9).
+/// Bounds of a plausible cast (docs/design.md §11).
 constexpr double kMaxPackageDepthM = 12000;  ///< deeper than any ocean
 constexpr double kMaxBinDistanceM = 1000;    ///< farther than any ADCP reaches
 constexpr double kMaxMedianSpeedMs = 2.5;    ///< relative to the package

@@ -25,7 +25,7 @@ std::string joined(const std::vector<std::string>& names) {
 
 }  // namespace
 
-NetcdfInput::NetcdfInput(std::unique_lock<std::mutex> lock, int ncid, std::string name,
+NetcdfInput::NetcdfInput(std::unique_ptr<NetcdfLock> lock, int ncid, std::string name,
                          std::size_t max_values)
     : lock_(std::move(lock)), ncid_(ncid), name_(std::move(name)), max_values_(max_values) {}
 
@@ -40,7 +40,7 @@ NetcdfInput::~NetcdfInput() {
 }
 
 NetcdfInput NetcdfInput::open(const std::string& path) {
-  std::unique_lock<std::mutex> lock(netcdfLibraryMutex());
+  auto lock = std::make_unique<NetcdfLock>();
   int id = -1;
   const int rc = nc_open(path.c_str(), NC_NOWRITE, &id);
   if (rc != NC_NOERR)
@@ -49,7 +49,7 @@ NetcdfInput NetcdfInput::open(const std::string& path) {
 }
 
 NetcdfInput NetcdfInput::fromMemory(const std::string& name, const void* data, std::size_t size) {
-  std::unique_lock<std::mutex> lock(netcdfLibraryMutex());
+  auto lock = std::make_unique<NetcdfLock>();
   int id = -1;
   // NC_NOWRITE: the library reads the bytes and never writes them.
   const int rc = nc_open_mem(name.c_str(), NC_NOWRITE, size, const_cast<void*>(data), &id);

@@ -1,5 +1,5 @@
 // compasscal: a netCDF file opened for reading, with the checks every reader
-// of ours needs (docs/design.md §9): each variable's
+// of ours needs (docs/design.md §11): each variable's
 // dimensions by name, its type, its units attribute, and a bound on its size,
 // so that no file can make a reader index past a buffer or allocate without
 // bound.  Files come from a path or from bytes in memory (nc_open_mem; the
@@ -9,11 +9,13 @@
 #pragma once
 
 #include <cstddef>
-#include <mutex>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace compasscal {
+
+class NetcdfLock;
 
 class NetcdfInput {
  public:
@@ -56,10 +58,10 @@ class NetcdfInput {
   [[noreturn]] void fail(const std::string& what) const;
 
  private:
-  NetcdfInput(std::unique_lock<std::mutex> lock, int ncid, std::string name,
+  NetcdfInput(std::unique_ptr<NetcdfLock> lock, int ncid, std::string name,
               std::size_t max_values);
   int varId(const std::string& var) const;
-  std::unique_lock<std::mutex> lock_;
+  std::unique_ptr<NetcdfLock> lock_;  ///< held while the file is open
   int ncid_ = -1;
   std::string name_;
   std::size_t max_values_;
