@@ -19,22 +19,27 @@ struct YamlMap::Impl {
 
 YamlMap::YamlMap(const YAML::Node& node, std::string file, std::string path)
     : impl_(new Impl), file_(std::move(file)), path_(std::move(path)) {
-  impl_->node = node;
-  if (node && !node.IsNull() && !node.IsMap())
-    throw ConfigError(file_ + ": '" + (path_.empty() ? "(top)" : path_) +
-                      "' must be a mapping of keys to values");
-  // yaml-cpp keeps a repeated key and looks up the first: refuse it
-  if (node && node.IsMap()) {
-    std::map<std::string, int> line_of;
-    for (const auto& kv : node) {
-      const std::string k = kv.first.Scalar();
-      const int line = kv.first.Mark().line + 1;
-      const auto it = line_of.find(k);
-      if (it != line_of.end())
-        throw ConfigError(file_ + ": line " + std::to_string(line) + ": key '" + dotted(k) +
-                          "' is given twice (first at line " + std::to_string(it->second) + ")");
-      line_of[k] = line;
+  try {  // a refusal must not leak impl_ (the destructor does not run)
+    impl_->node = node;
+    if (node && !node.IsNull() && !node.IsMap())
+      throw ConfigError(file_ + ": '" + (path_.empty() ? "(top)" : path_) +
+                        "' must be a mapping of keys to values");
+    // yaml-cpp keeps a repeated key and looks up the first: refuse it
+    if (node && node.IsMap()) {
+      std::map<std::string, int> line_of;
+      for (const auto& kv : node) {
+        const std::string k = kv.first.Scalar();
+        const int line = kv.first.Mark().line + 1;
+        const auto it = line_of.find(k);
+        if (it != line_of.end())
+          throw ConfigError(file_ + ": line " + std::to_string(line) + ": key '" + dotted(k) +
+                            "' is given twice (first at line " + std::to_string(it->second) + ")");
+        line_of[k] = line;
+      }
     }
+  } catch (...) {
+    delete impl_;
+    throw;
   }
 }
 
