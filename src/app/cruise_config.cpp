@@ -417,7 +417,8 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
   if (!(js.loss_scale_cm_s > 0)) j.fail("loss_scale_cm_s", "must be > 0");
   if (j.isScalar("q_deg") && j.text("q_deg", "") == "auto") {
     js.auto_q = true;
-  } else {
+  } else if (j.has("q_deg")) {
+    js.auto_q = false;  // a fixed step
     js.q_deg = j.number("q_deg", js.q_deg);
     if (!(js.q_deg > 0)) j.fail("q_deg", "must be > 0 or auto");
   }
@@ -433,6 +434,8 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
     j.fail("function_tolerance", "must be in (0, 1)");
   js.scale_by_noise = j.boolean("scale_by_noise", js.scale_by_noise);
   js.heading_oscillation = j.boolean("heading_oscillation", js.heading_oscillation);
+  js.drift_prior = j.number("drift_deg_per_day", js.drift_prior);
+  if (!(js.drift_prior >= 0)) j.fail("drift_deg_per_day", "must be >= 0 (0: a walk without drift)");
   js.covariance = option(j, "covariance", js.covariance);
   j.finish();
   YamlMap h = m.map("hard_iron");
@@ -444,7 +447,8 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
   hw.loss_scale_cm_s = c.hard_iron.loss_scale_cm_s;
   if (h.isScalar("walk_nT_per_sqrt_day") && h.text("walk_nT_per_sqrt_day", "") == "auto") {
     hw.walk_auto = true;
-  } else {
+  } else if (h.has("walk_nT_per_sqrt_day")) {
+    hw.walk_auto = false;  // a fixed walk
     hw.walk_nT_per_sqrt_day = h.number("walk_nT_per_sqrt_day", hw.walk_nT_per_sqrt_day);
     if (!(hw.walk_nT_per_sqrt_day >= 0))
       h.fail("walk_nT_per_sqrt_day", "must be >= 0 (0: one field per segment) or auto");
@@ -458,6 +462,7 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
   hw.function_tolerance = js.function_tolerance;
   hw.scale_by_noise = js.scale_by_noise;
   hw.covariance = js.covariance;
+  hw.heading_oscillation = js.heading_oscillation;
   h.finish();
   m.finish();
 }

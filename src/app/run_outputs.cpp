@@ -258,6 +258,26 @@ Json abErrorsJson(const CruiseResult& R) {
   return j;
 }
 
+/// A fit's random-walk step per segment, with each candidate's evidence
+/// (-2 log p(data | q) up to a constant) and posterior weight.
+Json stepsJson(const CruiseConfig& c, const std::vector<JointSegmentStep>& steps,
+               const std::vector<double>& candidates, const char* key) {
+  Json out = Json::array();
+  for (const JointSegmentStep& g : steps) {
+    Json e;
+    e["segment"] = c.segmentName(g.segment);
+    e["stations"] = g.stations;
+    e[key] = jsonNumber(g.q);
+    e["candidates"] = Json::array();
+    for (std::size_t i = 0; i < g.weight.size() && i < candidates.size(); ++i)
+      e["candidates"].push_back({{key, jsonNumber(candidates[i])},
+                                 {"m2_log_evidence", jsonNumber(g.m2_log_evidence[i])},
+                                 {"weight", jsonNumber(g.weight[i])}});
+    out.push_back(e);
+  }
+  return out;
+}
+
 Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model) {
   const JointFitSettings& js = c.joint;
   Json j;
@@ -265,7 +285,7 @@ Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model
   j["loss"] = enumName(js.loss);
   j["loss_scale_cm_s"] = jsonNumber(js.loss_scale_cm_s);
   j["q_deg"] = jsonNumber(J.q_deg);
-  j["q_mode"] = js.auto_q ? "auto (generalized cross-validation)" : "fixed";
+  j["q_mode"] = js.auto_q ? "auto (evidence per segment, marginalised)" : "fixed";
   j["step"] = js.step == WalkStep::kStation ? "per station" : "per sqrt(day)";
   j["zero_prior_deg"] = jsonNumber(js.zero_prior_deg);
   j["start"] = enumName(js.start);
@@ -275,9 +295,7 @@ Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model
   j["ceres"] = {{"converged", J.converged}, {"termination", J.termination},
                 {"iterations", J.iterations}, {"initial_cost", jsonNumber(J.initial_cost)},
                 {"final_cost", jsonNumber(J.final_cost)}};
-  j["q_curve"] = Json::array();
-  for (std::size_t i = 0; i < J.q_curve_deg.size(); ++i)
-    j["q_curve"].push_back({{"q_deg", jsonNumber(J.q_curve_deg[i])}, {"gcv", jsonNumber(J.gcv_curve[i])}});
+  j["q_by_segment"] = stepsJson(c, J.segment_step, J.q_curve_deg, "q_deg");
   j["covariance_method"] = J.covariance_method;
   j["seconds"] = jsonNumber(J.seconds);
   j["seconds_solve"] = jsonNumber(J.seconds_solve);
@@ -309,11 +327,8 @@ Json hardIronJson(const CruiseResult& R) {
   j["termination"] = R.hard_iron.termination;
   j["noise_scale"] = jsonNumber(R.hard_iron.noise_scale);
   j["walk_nT_per_sqrt_day"] = jsonNumber(R.hard_iron_walk.walk_nT_per_sqrt_day);
-  j["walk_mode"] = c.hard_iron_walk.walk_auto ? "auto (generalized cross-validation)" : "fixed";
-  j["walk_curve"] = Json::array();
-  for (std::size_t i = 0; i < R.hard_iron_walk.walk_curve_nT.size(); ++i)
-    j["walk_curve"].push_back({{"walk_nT", jsonNumber(R.hard_iron_walk.walk_curve_nT[i])},
-                               {"gcv", jsonNumber(R.hard_iron_walk.gcv_curve[i])}});
+  j["walk_mode"] = c.hard_iron_walk.walk_auto ? "auto (evidence per segment, marginalised)" : "fixed";
+  j["walk_by_segment"] = stepsJson(c, R.hard_iron_walk.segment_step, R.hard_iron_walk.walk_curve_nT, "walk_nT");
   j["drift_prior_nT_per_day"] = jsonNumber(c.hard_iron_walk.drift_nT_per_day);
   j["walk_time_step"] = enumName(c.hard_iron_walk.step);
   j["walk_drift"] = walkDriftJson(R);
@@ -581,11 +596,19 @@ std::string formatTable1(const CruiseResult& R) {
     if (w == 2) o << "\n(down and up virtual casts follow)\n";
   }
   if (R.config.joint_enabled) {
-    std::snprintf(line, sizeof line,
-                  "\nJoint fit: %s, %d iterations, q = %.3g deg, noise scale %.2f\n",
-                  R.joint.termination.c_str(), R.joint.iterations, R.joint.q_deg,
-                  R.joint.noise_scale);
+    std::snprintf(line, sizeof line, "\nJoint fit: %s, %d iterations, noise scale %.2f\n",
+                  R.joint.termination.c_str(), R.joint.iterations, R.joint.noise_scale);
     o << line;
+    for (const JointSegmentStep& g : R.joint.segment_step) {
+      const char* name = R.config.segments.empty() ? "all" : R.config.segments[g.segment].name.c_str();
+      if (!g.not_identifiable.empty())
+        std::snprintf(line, sizeof line, "  %-20s %s\n", name, g.not_identifiable.c_str());
+      else
+        std::snprintf(line, sizeof line, "  %-20s q = %.3g deg per %s%s\n", name, g.q,
+                      R.config.joint.step == WalkStep::kStation ? "station" : "sqrt(day)",
+                      R.config.joint.auto_q ? " (by its evidence; sigmas marginalised over q)" : "");
+      o << line;
+    }
     if (std::isfinite(R.joint_coverage95)) {
       std::snprintf(line, sizeof line, "Truth inside the joint 95%% ellipse: %.1f%% of stations\n",
                     100 * R.joint_coverage95);
@@ -602,10 +625,14 @@ std::string formatTable1(const CruiseResult& R) {
     o << "\nHard-iron fit (one spurious field per segment, package coordinates):\n";
     for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
       const auto& h = R.hard_iron.segment[g];
-      std::snprintf(line, sizeof line,
-                    "  %-20s n=%-4d forward %8.0f +- %5.0f nT, starboard %8.0f +- %5.0f nT\n",
-                    R.config.segmentName(static_cast<int>(g)).c_str(),
-                    h.stations, h.bf_nT, h.sbf_nT, h.br_nT, h.sbr_nT);
+      const char* name = R.config.segmentName(static_cast<int>(g)).c_str();
+      if (!std::isfinite(h.bf_nT) || !std::isfinite(h.sbf_nT)) {  // said, not printed as numbers
+        std::snprintf(line, sizeof line, "  %-20s n=%-4d %s\n", name, h.stations, h.note.c_str());
+      } else {
+        std::snprintf(line, sizeof line,
+                      "  %-20s n=%-4d forward %8.0f +- %5.0f nT, starboard %8.0f +- %5.0f nT\n",
+                      name, h.stations, h.bf_nT, h.sbf_nT, h.br_nT, h.sbr_nT);
+      }
       o << line;
     }
     if (!R.hard_iron_walk.drift.empty()) {

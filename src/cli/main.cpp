@@ -124,6 +124,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
     if (st.skipped)
       std::cout << "  skipped station " << st.number << " (" << st.source << "): "
                 << st.skip_reason << "\n";
+  for (const auto& w : R.warnings) std::cout << "  warning: " << w << "\n";
   std::cout << formatWarningCounts(R) << "\n";
   if (R.stations.size() <= 10) std::cout << "\n" << formatStationReport(R);
   std::cout << "\n" << formatTable1(R) << "\n";
@@ -136,6 +137,8 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
               << kExitNothingUsable << "\n";
     return kExitNothingUsable;
   }
+  // exit 3 only when the recommended model failed to converge (the joint
+  // sinusoid is the recommended one); other fits' failures are warnings
   if (config.joint_enabled && !R.joint.converged) {
     std::cerr << "compasscal: the joint fit did not converge (" << R.joint.termination
               << "); outputs written, exit code " << kExitNotConverged << "\n";

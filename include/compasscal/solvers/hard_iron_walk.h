@@ -26,10 +26,14 @@ struct HardIronWalkSettings {
   /// Random-walk step, nT per sqrt(day) (per station with step kStation),
   /// > 0 unless walk_auto.  Config `walk_nT_per_sqrt_day`, default 300.
   double walk_nT_per_sqrt_day = 300;
-  /// Choose the walk by generalized cross-validation among the candidates
-  /// (config `walk_nT_per_sqrt_day: auto`).
-  bool walk_auto = false;
-  std::vector<double> walk_candidates_nT{100, 300, 1000, 3000};  ///< each > 0
+  /// Choose the walk per segment by its evidence among the candidates and
+  /// marginalise the covariances over it (config `walk_nT_per_sqrt_day:
+  /// auto`, the default; JointFitSettings::auto_q, docs/design.md §4.3).
+  bool walk_auto = true;
+  std::vector<double> walk_candidates_nT{30, 100, 300, 1000, 3000, 10000};  ///< each > 0, log-spaced
+  /// Use each station's heading-oscillation evidence, through the exact first
+  /// harmonic of its field (config model.joint.heading_oscillation).
+  bool heading_oscillation = true;
   WalkStep step = WalkStep::kDay;
   double zero_prior_nT = 50000;           ///< sigma of the weak prior towards zero, nT, > 0
   /// > 0: the walk drifts by a steady change of the field per segment, with
@@ -53,6 +57,11 @@ struct HardIronWalkStation {
   double H_nT = 0;                        ///< Earth's horizontal field, nT, > 0
   /// Starting field, nT (e.g. the segment's fit), with |b| < H.
   double start_bf_nT = 0, start_br_nT = 0;
+  /// The heading-oscillation evidence about the first harmonic (a, b), deg
+  /// (JointStation's fields of the same names).
+  bool has_oscillation = false;
+  double osc_a_deg = 0, osc_b_deg = 0;
+  double osc_info[3] = {0, 0, 0};
 };
 
 /// A station's field; sigmas NaN (with a note) where the covariance could
@@ -77,8 +86,11 @@ struct HardIronWalkResult {
   std::string termination;                      ///< Ceres' termination type and message
   int iterations = 0;
   double noise_scale = 1;                       ///< sigma_v multiplied by this
-  double walk_nT_per_sqrt_day = 0;              ///< the walk used
-  std::vector<double> walk_curve_nT, gcv_curve; ///< walk_auto: candidates and GCV
+  double walk_nT_per_sqrt_day = 0;              ///< the walk used (of the largest segment)
+  std::vector<double> walk_curve_nT;            ///< walk_auto: the candidates
+  /// Per run of chained stations: the walk used, each candidate's evidence
+  /// and weight, and whether the field is identifiable there.
+  std::vector<JointSegmentStep> segment_step;
   double seconds = 0;                           ///< wall s
 };
 

@@ -40,8 +40,11 @@ const std::vector<EnumName<CovarianceMethod>>& enumNames(CovarianceMethod);
 struct JointFitSettings {
   RobustLoss loss = RobustLoss::kHuber;
   double loss_scale_cm_s = 5.0;   ///< robust-loss scale of a station's misfit, cm/s, > 0
-  bool auto_q = false;            ///< choose q by generalized cross-validation
-  double q_deg = 3.0;             ///< random-walk step, deg per sqrt(day) (or per station)
+  /// Choose the random-walk step per segment by its evidence (the marginal
+  /// likelihood of the linearised fit) among q_candidates_deg, and
+  /// marginalise the covariances over it (docs/design.md §4.3); false: q_deg.
+  bool auto_q = true;
+  double q_deg = 3.0;             ///< fixed random-walk step, deg per sqrt(day) (or per station)
   WalkStep step = WalkStep::kDay; ///< the walk's time step
   double zero_prior_deg = 90.0;   ///< sigma of the weak prior towards zero, deg, > 0
   JointStart start = JointStart::kGrid;
@@ -56,17 +59,20 @@ struct JointFitSettings {
   /// (benchmarks/RESULTS.md); the Kalman/RTS oracle test uses 1e-14.
   double function_tolerance = 1e-7;
   bool scale_by_noise = true;     ///< rescale sigma_v by the fitted noise level
-  std::vector<double> q_candidates_deg{0.3, 1, 2, 4, 8, 16, 32};  ///< for auto
+  /// Candidates for auto_q (log-spaced: the evidence's prior is uniform over them).
+  std::vector<double> q_candidates_deg{0.5, 1, 2, 4, 8, 16, 32, 64};
   CovarianceMethod covariance = CovarianceMethod::kTridiagonal;
   /// Add each station's heading-oscillation evidence (docs/design.md §3: the flow
   /// direction past a turning package oscillates by C(theta); LADCP only) as
   /// a residual block: r = L^T (x - x_osc), L L^T its information matrix.
-  bool heading_oscillation = false;
+  bool heading_oscillation = true;
   /// > 0: the random walk gets a drift g per compass segment,
   ///   r = (x_{k+1} - x_k - g dt_k)/(q sqrt(dt_k)),
   /// with a weak prior g ~ N(0, drift_prior^2) (parameter units per day, or
-  /// per station); 0: no drift (the plain random walk).
-  double drift_prior = 0;
+  /// per station); 0: no drift (the plain random walk).  Config
+  /// model.joint.drift_deg_per_day, default 20: a steady change of (a, b)
+  /// through a segment, as a spurious field against a changing H gives.
+  double drift_prior = 20;
 
   /// Every value in its range and every option one of its enum's (Ceres'
   /// Solver::Options::IsValid): false, with the reason in *error, if not.
@@ -105,8 +111,25 @@ struct JointDrift {
   double rho = NAN;              ///< correlation of the two components
 };
 
+/// The random-walk step of one run of chained stations (a compass segment).
+struct JointSegmentStep {
+  int segment = 0;
+  int stations = 0;
+  double q = 0;  ///< the step used (the most probable candidate with auto_q)
+  /// With auto_q, per candidate of JointFitResult::q_curve_deg:
+  /// -2 log p(data | q) up to a constant, and the posterior probability.
+  std::vector<double> m2_log_evidence, weight;
+  /// Heading-dependent models: the headings the run's casts sample (deg of
+  /// the circle, 10-degree bins) and, where too few stations or too narrow
+  /// a coverage leave the model unidentified, the reason: its stations then
+  /// carry NaN with that reason as their covariance_note, not numbers.
+  double heading_coverage_deg = NAN;
+  std::string not_identifiable;
+};
+
 /// The whole fit.
 struct JointFitResult {
+  std::vector<JointSegmentStep> segment_step;  ///< per run of chained stations
   std::vector<JointDrift> drift;  ///< per segment, when drift_prior > 0
   std::vector<JointStationFit> station;
   bool converged = false;
@@ -117,8 +140,8 @@ struct JointFitResult {
   double effective_parameters = 0;///< trace of the data hat matrix
   std::string covariance_method;  ///< how the covariances were computed
   int data_residuals = 0;
-  double q_deg = 0;               ///< the q used
-  std::vector<double> q_curve_deg, gcv_curve;  ///< auto: candidates and GCV(q)
+  double q_deg = 0;               ///< the q used (of the largest segment: see segment_step)
+  std::vector<double> q_curve_deg;///< auto: the candidates
   double seconds = 0;             ///< the whole fit, wall s
   double seconds_solve = 0;       ///< of which the final Ceres solve
   double seconds_covariance = 0;  ///< and the final covariance blocks
