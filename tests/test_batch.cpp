@@ -46,7 +46,8 @@ TEST(Batch, FailedCruiseReportedOthersWrittenAsSingleRuns) {
   std::ofstream(dir + "/junk.nc") << "not a netCDF file";
   std::ofstream(dir + "/sta_001.nc") << "not a netCDF file either";
   std::ofstream(dir + "/broken.yaml") << "cruise: broken\ninputs: {ladcp: {files: \"sta_*.nc\"}, "
-                                         "sadcp: {file: junk.nc}}\n";
+                                         "sadcp: {file: junk.nc}}\n"
+                                         "magnetic: {declination_deg: 0}\n";
   const std::vector<std::string> configs = {dir + "/a.yaml", dir + "/bad.yaml", dir + "/b.yaml",
                                             dir + "/broken.yaml", dir + "/b2.yaml"};
   BatchOptions o;

@@ -107,6 +107,14 @@ void attachTruth(CruiseResult* R, const RunOptions& options, const std::vector<T
   for (auto& st : R->stations) {
     auto it = truth.find(st.number);
     if (it == truth.end()) continue;
+    // a truth table of another cruise must not lend its rows: the cast
+    // start must agree with the truth's to an hour
+    if (!file.empty() && !st.skipped && st.reduction.ok &&
+        !(std::fabs(it->second.time - st.reduction.t_start) < 3600))
+      throw std::runtime_error(file + ": station " + std::to_string(st.number) + " starts at " +
+                               isoTime(it->second.time) + " in the truth table but " +
+                               isoTime(st.reduction.t_start) +
+                               " in the cruise: a truth table of another cruise?");
     st.has_truth = true;
     st.truth = it->second;
     R->has_truth = true;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <stdexcept>
 
@@ -32,8 +33,9 @@ std::string formatNumber(double x) {
 }
 
 LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions& opt,
-                   std::vector<std::string>* warnings) {
+                   std::vector<std::string>* warnings, std::uint32_t* serial_number) {
   Pd0File f = readPd0File(path);
+  *serial_number = f.config.serial_number;
   // screening as the instrument's WC threshold would: low-correlation beams bad
   std::size_t screened = 0, total = 0;
   for (auto& e : f.ensembles) {
@@ -61,6 +63,18 @@ LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions&
   Pd0CastOptions o;
   o.latitude_deg = std::isfinite(lat) ? lat : 45.0;
   return pd0ToLadcpCast(f, o, warnings);
+}
+
+/// Refuse a head whose PD0 header says it looks the other way (heads
+/// swapped in the config, or one head's file given for both).
+void requireLooking(const LadcpCast& cast, const std::string& given_as, const std::string& path,
+                    int station) {
+  const bool want_down = given_as == "down";
+  if (cast.looks_down == want_down) return;
+  throw std::runtime_error("station " + std::to_string(station) + ": " + path + " is given as the " +
+                           given_as + " head but its PD0 header says it looks " +
+                           (cast.looks_down ? "down" : "up") +
+                           " (system configuration, beam facing): heads swapped?");
 }
 
 }  // namespace
@@ -179,6 +193,7 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
                              enumName(opt.head) + "-looking PD0 file given");
   // CTD first: its position serves the pressure -> depth conversion
   R.ctd = readCtdCnv(spec.ctd, opt.ctd_time);
+  requireCtdTimeSeries(R.ctd);
   R.ctd_lat = R.ctd.lat;
   R.ctd_lon = R.ctd.lon;
   const double lat = std::isfinite(R.ctd.lat) ? R.ctd.lat : 45.0;
@@ -189,11 +204,19 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
     ctd_depth[i] = std::isfinite(R.ctd.pressure_dbar[i])
                        ? depthFromPressureUnesco1983(R.ctd.pressure_dbar[i], lat)
                        : NAN;
-  R.cast = loadHead(main_file, lat, opt, &R.warnings);
+  std::uint32_t main_serial = 0, other_serial = 0;
+  R.cast = loadHead(main_file, lat, opt, &R.warnings, &main_serial);
+  requireLooking(R.cast, up ? "up" : "down", main_file, spec.station);
   R.heads.push_back(headStatistics(R.cast));
   const std::string& other = up ? spec.down : spec.up;
   if (!other.empty()) {
-    LadcpCast o = loadHead(other, lat, opt, &R.warnings);
+    LadcpCast o = loadHead(other, lat, opt, &R.warnings, &other_serial);
+    requireLooking(o, up ? "down" : "up", other, spec.station);
+    if (main_serial != 0 && main_serial == other_serial)
+      throw std::runtime_error("station " + std::to_string(spec.station) + ": " + main_file +
+                               " and " + other + " come from the same instrument (serial " +
+                               std::to_string(main_serial) +
+                               " in both PD0 headers): give each head's own file");
     R.heads.push_back(headStatistics(o));
     R.has_comparison = true;
     R.comparison = up ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);
@@ -237,13 +260,21 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
   if (opt.lag_auto) {
     LagSearchOptions lo;
     lo.max_lag_s = opt.max_lag_s;
-    const LagEstimate e =
-        estimateLadcpCtdLag(R.cast.time, ladcpDescentRate(R.cast), R.ctd.time, ctd_depth, lo);
+    LagEstimate e;
+    try {
+      e = estimateLadcpCtdLag(R.cast.time, ladcpDescentRate(R.cast), R.ctd.time, ctd_depth, lo);
+    } catch (const std::exception& x) {
+      throw std::runtime_error(spec.ctd + " and " + main_file +
+                               ": cannot align the CTD and LADCP clocks: " + x.what());
+    }
     R.lag_s = e.lag_s;
     R.lag_correlation = e.correlation;
-    if (e.at_edge)
-      R.warnings.push_back(spec.ctd + ": LADCP-CTD lag at the edge of the search (" +
-                           formatNumber(e.lag_s) + " s): widen ctd.max_lag_s");
+    if (e.at_edge)  // the true lag lies beyond the search: depths would be wrong
+      throw std::runtime_error(spec.ctd + ": LADCP-CTD lag at the edge of the search (" +
+                               formatNumber(e.lag_s) + " s, correlation " +
+                               formatNumber(e.correlation) +
+                               "): the clocks differ by more than inputs.ctd.max_lag_s; widen it "
+                               "or give inputs.ctd.lag_s");
     if (!(e.correlation > 0.5))
       R.warnings.push_back(spec.ctd + ": weak LADCP-CTD vertical-velocity correlation " +
                            formatNumber(e.correlation));

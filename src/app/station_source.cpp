@@ -106,7 +106,8 @@ class FileSource : public StationSource {
     double lat, lon;
     const double t_start = cast.time.front();
     if (!nav.positionAt(t_start, config_.reduction.nav_max_gap_s, &lat, &lon)) {
-      skip(&st, "no navigation at the cast start " + isoTime(t_start) + " (declination unknown)");
+      skip(&st, "no position at the cast start (declination unknown): " +
+                    nav.whyNoPosition(t_start, config_.reduction.nav_max_gap_s));
       return;
     }
     try {

@@ -7,15 +7,20 @@
 //   compasscal report OUT
 //   compasscal apply CRUISE.yaml --from OUT --out DIR [--model NAME]
 //
-// Exit codes: 0 success, 1 failure while working (a batch: some cruise
-// failed), 2 bad config or arguments, 3 outputs written but the joint fit did
-// not converge (a batch: for some cruise).
+//   compasscal --version
+//
+// Exit codes (README "Exit codes"): 0 success, 1 a data file is unreadable
+// or wrong (a batch: some cruise failed), 2 bad config or arguments, 3
+// outputs written but the joint fit did not converge (a batch: for some
+// cruise), 4 outputs written but no station was usable.
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <set>
 
 #include "compasscal/app/apply_correction.h"
 #include "compasscal/app/cruise_batch.h"
@@ -24,6 +29,7 @@
 #include "compasscal/io/pd0_netcdf.h"
 #include "compasscal/io/pd0_reader.h"
 #include "compasscal/app/simulation_files.h"
+#include "compasscal/app/station_warnings.h"
 #include "compasscal/simulate/simulator.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/app/station_columns.h"
@@ -31,7 +37,41 @@
 
 using namespace compasscal;
 
+#ifndef COMPASSCAL_GIT_COMMIT
+#define COMPASSCAL_GIT_COMMIT "unknown"
+#endif
+
 namespace {
+
+constexpr int kExitDataError = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitNotConverged = 3;
+constexpr int kExitNothingUsable = 4;
+
+/// A problem with the command's arguments (exit 2).
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+bool isFolder(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+/// The folder an output file goes into must exist, and the file must not be
+/// the input (pd0 X --out X would overwrite the raw data).
+void checkOutputFile(const std::string& out, const std::string& input) {
+  const auto slash = out.find_last_of('/');
+  const std::string folder = slash == std::string::npos ? "." : slash == 0 ? "/" : out.substr(0, slash);
+  if (!isFolder(folder))
+    throw UsageError("--out " + out + ": the folder " + folder + " does not exist");
+  if (isFolder(out)) throw UsageError("--out " + out + ": is a folder; give the netCDF file to write");
+  struct stat a, b;
+  if (out == input || (::stat(out.c_str(), &a) == 0 && ::stat(input.c_str(), &b) == 0 &&
+                       a.st_dev == b.st_dev && a.st_ino == b.st_ino))
+    throw UsageError("--out " + out + " is the input file: it would be overwritten");
+}
 
 /// figures/, stations.nc and report.html of an output folder.
 void printReport(const std::string& folder) {
@@ -71,6 +111,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
            bool quiet, int jobs) {
   CruiseConfig config = readCruiseConfig(config_path);
   if (!out.empty()) config.output_folder = out;
+  checkOutputFolder(config, config.output_folder);
   RunOptions opt;
   opt.truth_file = truth;
   opt.threads = jobs;
@@ -84,11 +125,18 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
       std::cout << "  skipped station " << st.number << " (" << st.source << "): "
                 << st.skip_reason << "\n";
   for (const auto& w : R.warnings) std::cout << "  warning: " << w << "\n";
+  std::cout << formatWarningCounts(R) << "\n";
   if (R.stations.size() <= 10) std::cout << "\n" << formatStationReport(R);
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
             << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";
   printReport(config.output_folder);
+  if (!R.stations.empty() && R.skipped() == static_cast<int>(R.stations.size())) {
+    std::cerr << "compasscal: no usable station: all " << R.stations.size()
+              << " were skipped (reasons above and in stations.csv); outputs written, exit code "
+              << kExitNothingUsable << "\n";
+    return kExitNothingUsable;
+  }
   // exit code 3 only when a recommended model did not converge (the others
   // are warnings in the outputs)
   if (R.choice.done && !R.choice.recommended_converged) {
@@ -98,8 +146,8 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   }
   if (!R.choice.done && config.joint_enabled && !R.joint.converged) {
     std::cerr << "compasscal: the joint fit did not converge (" << R.joint.termination
-              << "); outputs written, exit code 3\n";
-    return 3;
+              << "); outputs written, exit code " << kExitNotConverged << "\n";
+    return kExitNotConverged;
   }
   return 0;
 }
@@ -165,7 +213,7 @@ int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bo
             << cruises.size() - failed << " written (" << unconverged
             << " with a joint fit that did not converge), " << failed
             << " failed; index: " << out << "/index.csv, " << out << "/index.json\n";
-  return failed ? 1 : unconverged ? 3 : 0;
+  return failed ? kExitDataError : unconverged ? kExitNotConverged : 0;
 }
 
 int cmdSimulate(const std::string& scenario_path, const std::string& out, long seed,
@@ -190,6 +238,7 @@ int cmdSimulate(const std::string& scenario_path, const std::string& out, long s
 }
 
 int cmdPd0(const std::string& file, const std::string& out) {
+  checkOutputFile(out, file);
   const Pd0File f = readPd0File(file);
   writePd0Netcdf(f, out);
   const Pd0DecodeReport& r = f.report;
@@ -219,6 +268,8 @@ int cmdPd0(const std::string& file, const std::string& out) {
 int main(int argc, char** argv) {
   CLI::App app{"compasscal: post-cruise LADCP compass calibration against shipboard ADCP"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("compasscal ") + COMPASSCAL_VERSION + " (git " +
+                                        COMPASSCAL_GIT_COMMIT + ")");
   std::string out, truth, scenario, format = "netcdf";
   std::vector<std::string> configs;
   bool quiet = false;
@@ -260,17 +311,30 @@ int main(int argc, char** argv) {
   apply->add_option("--model", model,
                     "heading_independent | heading_dependent_grid | heading_dependent_joint | "
                     "hard_iron (default: the run's recommended model)");
+  // CLI11 reports an unknown subcommand as "A subcommand is required" or as
+  // an unexpected argument: name it
+  if (argc > 1 && argv[1][0] != '-') {
+    std::set<std::string> known;
+    for (const CLI::App* sub : app.get_subcommands({})) known.insert(sub->get_name());
+    if (!known.count(argv[1])) {
+      std::string names;
+      for (const std::string& k : known) names += (names.empty() ? "" : ", ") + k;
+      std::cerr << "compasscal: unknown subcommand '" << argv[1] << "' (subcommands: " << names
+                << "; see compasscal --help)\n";
+      return kExitUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    return rc == 0 ? 0 : kExitUsage;
   }
   try {
     if (*run && configs.size() > 1) {
       if (out.empty() || !truth.empty()) {
         std::cerr << "compasscal: several configs (a batch) need --out DIR and take no --truth\n";
-        return 2;
+        return kExitUsage;
       }
       return cmdBatch(configs, out, quiet, jobs);
     }
@@ -284,10 +348,13 @@ int main(int argc, char** argv) {
     }
   } catch (const ConfigError& e) {
     std::cerr << "compasscal: config error: " << e.what() << "\n";
-    return 2;
+    return kExitUsage;
+  } catch (const UsageError& e) {
+    std::cerr << "compasscal: " << e.what() << "\n";
+    return kExitUsage;
   } catch (const std::exception& e) {
     std::cerr << "compasscal: error: " << e.what() << "\n";
-    return 1;
+    return kExitDataError;
   }
-  return 2;
+  return kExitUsage;
 }

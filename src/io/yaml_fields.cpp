@@ -6,6 +6,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 
 namespace compasscal {
@@ -18,10 +19,28 @@ struct YamlMap::Impl {
 
 YamlMap::YamlMap(const YAML::Node& node, std::string file, std::string path)
     : impl_(new Impl), file_(std::move(file)), path_(std::move(path)) {
-  impl_->node = node;
-  if (node && !node.IsNull() && !node.IsMap())
-    throw ConfigError(file_ + ": '" + (path_.empty() ? "(top)" : path_) +
-                      "' must be a mapping of keys to values");
+  try {  // a refusal must not leak impl_ (the destructor does not run)
+    impl_->node = node;
+    if (node && !node.IsNull() && !node.IsMap())
+      throw ConfigError(file_ + ": '" + (path_.empty() ? "(top)" : path_) +
+                        "' must be a mapping of keys to values");
+    // yaml-cpp keeps a repeated key and looks up the first: refuse it
+    if (node && node.IsMap()) {
+      std::map<std::string, int> line_of;
+      for (const auto& kv : node) {
+        const std::string k = kv.first.Scalar();
+        const int line = kv.first.Mark().line + 1;
+        const auto it = line_of.find(k);
+        if (it != line_of.end())
+          throw ConfigError(file_ + ": line " + std::to_string(line) + ": key '" + dotted(k) +
+                            "' is given twice (first at line " + std::to_string(it->second) + ")");
+        line_of[k] = line;
+      }
+    }
+  } catch (...) {
+    delete impl_;
+    throw;
+  }
 }
 
 YamlMap::~YamlMap() { delete impl_; }
@@ -174,10 +193,15 @@ void YamlMap::finish() const {
 }
 
 YAML::Node loadYamlFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(path + ": is a folder, not a YAML file (give the config file itself)");
   std::ifstream in(path);
   if (!in) throw ConfigError(path + ": cannot open file");
   try {
     return YAML::Load(in);
+  } catch (const std::ios_base::failure& e) {
+    throw ConfigError(path + ": cannot read file: " + e.what());
   } catch (const YAML::Exception& e) {
     throw ConfigError(path + ": YAML error at line " + std::to_string(e.mark.line + 1) +
                       ", column " + std::to_string(e.mark.column + 1) + ": " + e.msg);

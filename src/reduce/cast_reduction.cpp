@@ -4,6 +4,7 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -373,12 +374,12 @@ CastPlan planCast(const LadcpCast& cast, const Navigation& nav,
     w.lo = plan.edge[first];
     w.hi = plan.edge[last + 1];
     double la0, lo0, la1, lo1;
-    if (!nav.positionAt(w.lo, s.nav_max_gap_s, &la0, &lo0) ||
-        !nav.positionAt(w.hi, s.nav_max_gap_s, &la1, &lo1)) {
+    const bool at_start = nav.positionAt(w.lo, s.nav_max_gap_s, &la0, &lo0);
+    if (!at_start || !nav.positionAt(w.hi, s.nav_max_gap_s, &la1, &lo1)) {
       w.ok = false;
       w.reason = std::string("no navigation at the ") + windowName(which) +
-                 " window's start or end (" + isoTime(w.lo) + " - " +
-                 isoTime(w.hi) + ")";
+                 " window's start or end (" + isoTime(w.lo) + " - " + isoTime(w.hi) +
+                 "): " + nav.whyNoPosition(at_start ? w.hi : w.lo, s.nav_max_gap_s);
       return;
     }
     w.drift = geodesicDisplacement(la0, lo0, la1, lo1) / (w.hi - w.lo);
@@ -695,9 +696,23 @@ void applyRow(const HeadSet& H, const Eigen::VectorXd& row, const Complex& decl,
   vc->compress();
 }
 
+/// The depths (m) the shear profile of window w spans, for the coverage
+/// message: "the down window's shear profile spans 40-1200 m".
+std::string profileSpan(const ShearLayout& L, const ReductionSettings& s, int w) {
+  const int q0 = L.profile_of[w == static_cast<int>(CastWindow::kUp) ? 1 : 0];
+  const int q1 = L.profile_of[w == static_cast<int>(CastWindow::kDown) ? 0 : 1];
+  char span[160];
+  std::snprintf(span, sizeof span, " %.0f-%.0f m (the %s window's shear profile spans %.0f-%.0f m)",
+                s.layer_top_m, s.layer_bottom_m, windowName(static_cast<CastWindow>(w)),
+                L.dz * std::min(L.first_node[q0], L.first_node[q1]),
+                L.dz * std::max(L.last_node[q0], L.last_node[q1]));
+  return span;
+}
+
 /// The SADCP side of window w and whether the window's virtual cast is usable.
 void matchSadcp(const SadcpProfiles& sadcp, const ReductionSettings& s,
-                const CastPlan::Window& win, int w, double coverage, StationReduction* R) {
+                const CastPlan::Window& win, int w, double coverage, const std::string& span,
+                StationReduction* R) {
   VirtualCast& vc = R->cast[w];
   vc.sadcp_profiles =
       sadcpWindowMean(sadcp, win.lo, win.hi, s.layer_top_m, s.layer_bottom_m,
@@ -706,7 +721,7 @@ void matchSadcp(const SadcpProfiles& sadcp, const ReductionSettings& s,
                                  R->lat, R->lon});
   if (coverage < s.min_layer_coverage) {
     R->cast_reason[w] = "LADCP covers only " + std::to_string(static_cast<int>(coverage * 100)) +
-                        "% of the SADCP layer";
+                        "% of the SADCP layer" + span;
   } else if (vc.sadcp_profiles == 0) {
     R->cast_reason[w] = std::string("no SADCP profile in the ") + windowName(vc.window) +
                         " window " + isoTime(win.lo) + " - " + isoTime(win.hi) + " within " +
@@ -724,6 +739,13 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
                                const ReductionSettings& s, const LadcpCast* second) {
   StationReduction R;
   R.ensembles_total = static_cast<int>(cast.ensembles());
+  if (s.reference_bin_first < 1 || static_cast<std::size_t>(s.reference_bin_last) > cast.bins()) {
+    R.ok = false;
+    R.reason = "reduction.reference_bins [" + std::to_string(s.reference_bin_first) + ", " +
+               std::to_string(s.reference_bin_last) + "] reach beyond the cast's " +
+               std::to_string(cast.bins()) + " bins";
+    return R;
+  }
   CastPlan plan;
   try {
     plan = planCast(cast, nav, s);
@@ -763,7 +785,7 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     const Eigen::VectorXd row = windowRow(cast, plan, w, ref, L, op, Nw, pts, &coverage);
     vc.drift = win.drift;
     applyRow(H, row, decl, &vc);
-    matchSadcp(sadcp, s, win, w, coverage, &R);
+    matchSadcp(sadcp, s, win, w, coverage, profileSpan(L, s, w), &R);
   }
   const int mean = static_cast<int>(CastWindow::kMean);
   R.ok = R.cast_ok[mean];
