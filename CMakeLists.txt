@@ -175,8 +175,10 @@ if(COMPASSCAL_BUILD_TESTS)
   include(GoogleTest)
   add_test(NAME Layers.NoIncludeOfAHigherLayer
     COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layers)
-  add_test(NAME Install.ConsumerBuildsAgainstInstalledTree
-    COMMAND ${CMAKE_SOURCE_DIR}/tests/install_consumer.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  if(NOT COMPASSCAL_SANITIZE)  # the consumer is built without the sanitizers
+    add_test(NAME Install.ConsumerBuildsAgainstInstalledTree
+      COMMAND ${CMAKE_SOURCE_DIR}/tests/install_consumer.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  endif()
   gtest_discover_tests(compasscal_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
