@@ -321,7 +321,8 @@ void roundTrip(const std::string& dir, bool dual_head) {
   opt.from_folder = out1;
   opt.out_folder = dir + "/applied";
   const ApplyReport ap = applyCorrection(config, opt);
-  EXPECT_EQ(ap.model, "hard_iron");  // the best model that ran (no best_model column yet)
+  // the run's recommended model (its best_model column)
+  EXPECT_EQ(ap.model, correctionModelName(recommendedModel(readRunOutputFolder(out1))));
   ASSERT_EQ(ap.files.size(), config.raw_stations.size() * (dual_head ? 2 : 1));
   for (const AppliedFile& f : ap.files) expectOnlyAllowedBytesDiffer(f.input, f.output);
   EXPECT_TRUE(exists(ap.corrections_csv));

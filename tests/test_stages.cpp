@@ -87,7 +87,8 @@ TEST(Stages, StationColumnsHaveNamesUnitsAndLongNames) {
     }
   }
   EXPECT_EQ(with.front().name, "station");
-  EXPECT_EQ(with.back().name, "skipped");
+  EXPECT_EQ(with.back().name, "warnings");
+  EXPECT_EQ(with[with.size() - 2].name, "skipped");
 }
 
 TEST(Stages, ParallelLoadingEqualsSerialAndTheLibraryPrintsNothing) {
@@ -98,7 +99,8 @@ TEST(Stages, ParallelLoadingEqualsSerialAndTheLibraryPrintsNothing) {
   writeSimulatedCruiseRaw(sim, s, dir + "/raw");
   writeSimulatedCruise(sim, s, dir + "/nc");
   for (const char* route : {"raw", "nc"}) {
-    const CruiseConfig c = readCruiseConfig(dir + "/" + route + "/cruise.yaml");
+    CruiseConfig c = readCruiseConfig(dir + "/" + route + "/cruise.yaml");
+    compasscal_test::withoutModelChoice(&c);  // loading and reduction only
     const bool raw = std::string(route) == "raw";
     std::vector<std::string> outputs;
     for (int threads : {1, 3}) {

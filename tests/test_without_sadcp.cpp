@@ -1,5 +1,5 @@
 // The calibration without a shipboard ADCP and the two compasses of a
-// dual-head LADCP (docs/design.md §11): the config, the compass comparison's
+// dual-head LADCP (docs/design.md §14): the config, the compass comparison's
 // bins, the dual-head solver on designed evidence, and whole simulated and
 // real cruises against their truth.
 #include <gtest/gtest.h>

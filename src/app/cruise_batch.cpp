@@ -52,7 +52,9 @@ void runOne(const CruiseConfig& config, BatchCruise* b) {
     b->ok = true;
     b->stations = static_cast<int>(R.stations.size());
     b->skipped = R.skipped();
-    b->joint_converged = !config.joint_enabled || R.joint.converged;
+    // the recommended model (model_choice.h), or the joint fit without a model choice
+    b->joint_converged = R.choice.done ? R.choice.recommended_converged
+                                       : !config.joint_enabled || R.joint.converged;
   } catch (const std::exception& e) {
     b->error = e.what();
   }

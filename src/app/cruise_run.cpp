@@ -22,6 +22,7 @@ const char* modelName(FitModel m) {
     case FitModel::kGrid: return "heading_dependent_grid";
     case FitModel::kJoint: return "heading_dependent_joint";
     case FitModel::kHardIron: return "hard_iron";
+    case FitModel::kRecommended: return "recommended";
     case FitModel::kTruth: return "truth";
     default: return "?";
   }
@@ -110,6 +111,14 @@ void attachTruth(CruiseResult* R, const RunOptions& options, const std::vector<T
   for (auto& st : R->stations) {
     auto it = truth.find(st.number);
     if (it == truth.end()) continue;
+    // a truth table of another cruise must not lend its rows: the cast
+    // start must agree with the truth's to an hour
+    if (!file.empty() && !st.skipped && st.reduction.ok &&
+        !(std::fabs(it->second.time - st.reduction.t_start) < 3600))
+      throw std::runtime_error(file + ": station " + std::to_string(st.number) + " starts at " +
+                               isoTime(it->second.time) + " in the truth table but " +
+                               isoTime(st.reduction.t_start) +
+                               " in the cruise: a truth table of another cruise?");
     st.has_truth = true;
     st.truth = it->second;
     R->has_truth = true;
@@ -122,7 +131,7 @@ void fitConstantOffsets(CruiseResult* R) {
   for (auto& st : R->stations) {
     if (st.skipped) continue;
     const auto casts = fitCasts(st, R->config);
-    if (casts.empty()) {  // no SADCP: no constant, no grid (docs/design.md §11)
+    if (casts.empty()) {  // no SADCP: no constant, no grid (docs/design.md §14)
       st.constant.c_deg = st.constant_scan.c_deg = kNaN;
       st.grid_a_deg = st.grid_b_deg = st.grid_station_a_deg = st.grid_station_b_deg = kNaN;
       continue;
@@ -225,8 +234,12 @@ void fitJointModels(CruiseResult* R) {
     st.joint_note = R->joint.station[m].covariance_note;
   }
   if (!R->joint.converged) R->warnings.push_back("joint fit did not converge: " + R->joint.termination);
-  if (fitsHeadsSeparately(config)) fitBothCompasses(R);  // docs/design.md §11
+  if (fitsHeadsSeparately(config)) fitBothCompasses(R);  // docs/design.md §14
   describeEvidence(R);
+  for (const JointSegmentStep& g : R->joint.segment_step)
+    if (!g.not_identifiable.empty())
+      R->warnings.push_back("segment " + config.segmentName(g.segment) + ": joint sinusoid " +
+                            g.not_identifiable);
 }
 
 /// Stage 6a: one spurious field per segment against each station's H,
@@ -256,6 +269,10 @@ bool fitHardIronSegments(CruiseResult* R) {
     }
   R->hard_iron = fitHardIron(hs, nseg, sbf, sbr, config.hard_iron);
   R->hard_iron_done = true;
+  for (int g = 0; g < nseg; ++g)
+    if (R->hard_iron.segment[g].note.rfind("not identifiable", 0) == 0)
+      R->warnings.push_back("segment " + config.segmentName(g) + ": hard-iron field " +
+                            R->hard_iron.segment[g].note);
   if (!R->hard_iron.converged)
     R->warnings.push_back("hard-iron fit did not converge: " + R->hard_iron.termination);
   return true;
@@ -274,12 +291,20 @@ void fitHardIronWalk(CruiseResult* R) {
     h.time_days = st.reduction.t_start / kSecondsPerDay;
     h.casts = fitCasts(st, config);
     h.H_nT = st.H_nT;
+    const JointStation j = jointStation(st, config);  // its heading-oscillation evidence
+    h.has_oscillation = j.has_oscillation;
+    h.osc_a_deg = j.osc_a_deg;
+    h.osc_b_deg = j.osc_b_deg;
+    for (int i = 0; i < 3; ++i) h.osc_info[i] = j.osc_info[i];
     // the segment's field, kept inside |b| < 0.9 H so that the first
-    // evaluation is valid at every station
+    // evaluation is valid at every station (zero where the segment's field
+    // was not identifiable)
     const HardIronSegmentFit& g = R->hard_iron.segment[h.segment];
-    const double q = std::hypot(g.bf_nT, g.br_nT) / (0.9 * st.H_nT);
-    h.start_bf_nT = q > 1 ? g.bf_nT / q : g.bf_nT;
-    h.start_br_nT = q > 1 ? g.br_nT / q : g.br_nT;
+    const bool known = std::isfinite(g.bf_nT) && std::isfinite(g.br_nT);
+    const double bf = known ? g.bf_nT : 0.0, br = known ? g.br_nT : 0.0;
+    const double q = std::hypot(bf, br) / (0.9 * st.H_nT);
+    h.start_bf_nT = q > 1 ? bf / q : bf;
+    h.start_br_nT = q > 1 ? br / q : br;
     hs.push_back(h);
     who.push_back(&st);
   }
@@ -302,7 +327,7 @@ void fitHardIronWalk(CruiseResult* R) {
 /// Stages 5 and 6: the cruise-wide fits.
 void fitCruiseModels(CruiseResult* R) {
   const auto t0 = Clock::now();
-  chooseEvidence(R);  // LADCP-only evidence where SADCP is missing (docs/design.md §11)
+  chooseEvidence(R);  // LADCP-only evidence where SADCP is missing (docs/design.md §14)
   const CruiseConfig& config = R->config;
   if (config.joint_enabled) fitJointModels(R);
   if (config.hard_iron_enabled && config.joint_enabled && fitsHeadsSeparately(config))
@@ -312,6 +337,11 @@ void fitCruiseModels(CruiseResult* R) {
            config.hardIronWalkEnabled())
     fitHardIronWalk(R);
   R->timings_s["hard_iron"] = R->hard_iron.seconds + R->hard_iron_walk.seconds;
+  // the deviation cards and the model choice (model_choice.h)
+  chooseModels(config, R);
+  R->timings_s["model_choice"] = R->choice.seconds;  // of which the two cards on all stations:
+  R->timings_s["deviation_card"] = R->choice.card.seconds;
+  R->timings_s["five_term"] = R->choice.five_term.seconds;
   R->timings_s["joint"] = R->joint.seconds;  // the sinusoid fit
   R->timings_s["joint_constant"] = R->joint_constant.seconds;
   R->timings_s["joint_total"] = since(t0);
@@ -340,6 +370,7 @@ void computeMisfits(CruiseResult* R) {
                              : vc.evaluateSinusoid(st.joint.a_deg, st.joint.b_deg)) -
             vc.sadcp;
       if (has_hi) m[int(FitModel::kHardIron)][w] = vc.evaluate(hi) - vc.sadcp;
+      if (st.best.ok) m[int(FitModel::kRecommended)][w] = vc.evaluate(st.best.heading) - vc.sadcp;
       if (st.has_truth)
         m[int(FitModel::kTruth)][w] =
             (st.has_up_joint && st.truth.has_up
@@ -369,11 +400,13 @@ void stationProfiles(const CruiseResult& R, const StationInput& in, const Naviga
   const CastPlan plan = planCast(in.cast, in.has_own_navigation ? in.navigation : nav, rs);
   HeadingModel hi;
   const bool has_hi = stationHardIronModel(R, *st, &hi);
-  for (int which = 0; which < 3; ++which) {
+  for (int which = 0; which < 4; ++which) {
     if (which == 2 && !has_hi) continue;
+    if (which == 3 && !st->best.ok) continue;
     const HeadingModel m = which == 0   ? HeadingModel::none()
                            : which == 1 ? HeadingModel::sinusoid(st->joint.a_deg, st->joint.b_deg)
-                                        : hi;
+                           : which == 2 ? hi
+                                        : st->best.heading;
     ShearProfile prof;
     Complex U0;
     const HeadingModel up_m = HeadingModel::sinusoid(st->up_joint.a_deg, st->up_joint.b_deg);
@@ -382,7 +415,8 @@ void stationProfiles(const CruiseResult& R, const StationInput& in, const Naviga
                 which == 1 && st->has_up_joint ? &up_m : nullptr);
     std::vector<Complex>& out = which == 0   ? st->profile_orig
                                 : which == 1 ? st->profile_joint
-                                             : st->profile_hard_iron;
+                                : which == 2 ? st->profile_hard_iron
+                                             : st->profile_recommended;
     out = absoluteProfile(prof, U0);
     st->profile_dz = prof.dz;
   }
@@ -420,7 +454,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   fitGrid(&R, options);
   fitCruiseModels(&R);
   computeMisfits(&R);
-  computeProfiles(&R, inputs, navigation, options.threads);
+  if (options.profiles) computeProfiles(&R, inputs, navigation, options.threads);
   computeTable1(&R);
   return R;
 }
@@ -465,6 +499,7 @@ void computeTable1(CruiseResult* R) {
         if (m == int(FitModel::kTruth) && !R->has_truth) continue;
         if (m == int(FitModel::kJoint) && !c.joint_enabled) continue;
         if (m == int(FitModel::kHardIron) && !R->hard_iron_done) continue;
+        if (m == int(FitModel::kRecommended) && !R->choice.done) continue;
         Table1Row row;
         row.segment = c.segmentName(sgi);
         row.cast = static_cast<CastWindow>(w);
@@ -495,12 +530,14 @@ void computeTable1(CruiseResult* R) {
     }
     if (R->has_truth) {
       // grid, joint, and the physical fit's first harmonic (docs/design.md §4)
-      for (int est = 0; est < 3; ++est) {
+      // (and the recommended model's, est 3)
+      for (int est = 0; est < 4; ++est) {
         if (est == 1 && !c.joint_enabled) continue;
         if (est == 2 && !R->hard_iron_done) continue;
+        if (est == 3 && !R->choice.done) continue;
         AbError e;
         e.segment = c.segmentName(sgi);
-        e.estimator = est == 0 ? "grid" : est == 1 ? "joint" : "hard_iron";
+        e.estimator = est == 0 ? "grid" : est == 1 ? "joint" : est == 2 ? "hard_iron" : "recommended";
         double s = 0;
         for (const auto& st : R->stations) {
           if (st.skipped || st.segment_index != sgi || !st.has_truth) continue;
@@ -513,13 +550,18 @@ void computeTable1(CruiseResult* R) {
             if (!stationHardIronModel(*R, st, &m)) continue;
             firstHarmonic(m, &a, &b);
           }
+          if (est == 3) {
+            if (!st.best.ok) continue;
+            a = st.best.a_deg;
+            b = st.best.b_deg;
+          }
           ++e.n;
           s += std::pow(a - st.truth.a_deg, 2) + std::pow(b - st.truth.b_deg, 2);
         }
         e.rms_deg = e.n ? std::sqrt(s / e.n) : kNaN;
         R->ab_errors.push_back(e);
       }
-      addUpHeadErrors(R, sgi, c.segmentName(sgi));  // dual-head (docs/design.md §11)
+      addUpHeadErrors(R, sgi, c.segmentName(sgi));  // dual-head (docs/design.md §14)
     }
   }
 }

@@ -1,5 +1,5 @@
 // The run's steps for the two compasses of a dual-head LADCP and for the
-// evidence behind each station (docs/design.md §11).
+// evidence behind each station (docs/design.md §14).
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -59,8 +59,9 @@ void fitBothCompasses(CruiseResult* R) {
     d.comparison = st.pair_bins;
     // start: the down head at the single-model fit, the up head at its own
     // oscillation evidence where it has one
-    d.start_deg[0][0] = st.joint.a_deg;
-    d.start_deg[0][1] = st.joint.b_deg;
+    // (zero where the joint fit marked the segment not identifiable)
+    d.start_deg[0][0] = std::isfinite(st.joint.a_deg) ? st.joint.a_deg : 0.0;
+    d.start_deg[0][1] = std::isfinite(st.joint.b_deg) ? st.joint.b_deg : 0.0;
     if (d.oscillation[1].ok) {
       d.start_deg[1][0] = d.oscillation[1].a_deg;
       d.start_deg[1][1] = d.oscillation[1].b_deg;
@@ -171,7 +172,7 @@ void describeEvidence(CruiseResult* R) {
       ++R->evidence_counts[p];
       st.evidence += (st.evidence.empty() ? "" : "+") + p;
     }
-    // identifiability (docs/design.md §11): without SADCP and oscillation a
+    // identifiability (docs/design.md §14): without SADCP and oscillation a
     // head's (a, b) is what the walk from its neighbours and (dual-head) the
     // compass comparison with the other head give; its sigma is theirs
     const std::string rest = comparison ? "the random-walk prior and the compass comparison"

@@ -1,13 +1,16 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/app/station_columns.h"
+#include "compasscal/app/station_warnings.h"
 #include "compasscal/io/atomic_file.h"
+#include "compasscal/io/yaml_fields.h"
 #include "compasscal/report/tool_exports.h"
 
 namespace compasscal {
@@ -121,6 +124,8 @@ void writeDeviationTable(const CruiseResult& R, const std::string& path) {
     const HeadingModel j = HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg);
     HeadingModel h;
     const bool has_h = stationHardIronModel(R, st, &h);
+    const ModelCorrection card = stationCorrection(R, st, "deviation_card");
+    const ModelCorrection five = stationCorrection(R, st, "five_term");
     for (int k = 0; k < 36; ++k) {
       const double th = 10.0 * k;
       rows.push_back({&st, th, j.correction(th), has_h ? h.correction(th) : NAN});
@@ -261,6 +266,26 @@ Json abErrorsJson(const CruiseResult& R) {
   return j;
 }
 
+/// A fit's random-walk step per segment, with each candidate's evidence
+/// (-2 log p(data | q) up to a constant) and posterior weight.
+Json stepsJson(const CruiseConfig& c, const std::vector<JointSegmentStep>& steps,
+               const std::vector<double>& candidates, const char* key) {
+  Json out = Json::array();
+  for (const JointSegmentStep& g : steps) {
+    Json e;
+    e["segment"] = c.segmentName(g.segment);
+    e["stations"] = g.stations;
+    e[key] = jsonNumber(g.q);
+    e["candidates"] = Json::array();
+    for (std::size_t i = 0; i < g.weight.size() && i < candidates.size(); ++i)
+      e["candidates"].push_back({{key, jsonNumber(candidates[i])},
+                                 {"m2_log_evidence", jsonNumber(g.m2_log_evidence[i])},
+                                 {"weight", jsonNumber(g.weight[i])}});
+    out.push_back(e);
+  }
+  return out;
+}
+
 Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model) {
   const JointFitSettings& js = c.joint;
   Json j;
@@ -268,7 +293,7 @@ Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model
   j["loss"] = enumName(js.loss);
   j["loss_scale_cm_s"] = jsonNumber(js.loss_scale_cm_s);
   j["q_deg"] = jsonNumber(J.q_deg);
-  j["q_mode"] = js.auto_q ? "auto (generalized cross-validation)" : "fixed";
+  j["q_mode"] = js.auto_q ? "auto (evidence per segment, marginalised)" : "fixed";
   j["step"] = js.step == WalkStep::kStation ? "per station" : "per sqrt(day)";
   j["zero_prior_deg"] = jsonNumber(js.zero_prior_deg);
   j["start"] = enumName(js.start);
@@ -278,9 +303,7 @@ Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model
   j["ceres"] = {{"converged", J.converged}, {"termination", J.termination},
                 {"iterations", J.iterations}, {"initial_cost", jsonNumber(J.initial_cost)},
                 {"final_cost", jsonNumber(J.final_cost)}};
-  j["q_curve"] = Json::array();
-  for (std::size_t i = 0; i < J.q_curve_deg.size(); ++i)
-    j["q_curve"].push_back({{"q_deg", jsonNumber(J.q_curve_deg[i])}, {"gcv", jsonNumber(J.gcv_curve[i])}});
+  j["q_by_segment"] = stepsJson(c, J.segment_step, J.q_curve_deg, "q_deg");
   j["covariance_method"] = J.covariance_method;
   j["seconds"] = jsonNumber(J.seconds);
   j["seconds_solve"] = jsonNumber(J.seconds_solve);
@@ -312,11 +335,8 @@ Json hardIronJson(const CruiseResult& R) {
   j["termination"] = R.hard_iron.termination;
   j["noise_scale"] = jsonNumber(R.hard_iron.noise_scale);
   j["walk_nT_per_sqrt_day"] = jsonNumber(R.hard_iron_walk.walk_nT_per_sqrt_day);
-  j["walk_mode"] = c.hard_iron_walk.walk_auto ? "auto (generalized cross-validation)" : "fixed";
-  j["walk_curve"] = Json::array();
-  for (std::size_t i = 0; i < R.hard_iron_walk.walk_curve_nT.size(); ++i)
-    j["walk_curve"].push_back({{"walk_nT", jsonNumber(R.hard_iron_walk.walk_curve_nT[i])},
-                               {"gcv", jsonNumber(R.hard_iron_walk.gcv_curve[i])}});
+  j["walk_mode"] = c.hard_iron_walk.walk_auto ? "auto (evidence per segment, marginalised)" : "fixed";
+  j["walk_by_segment"] = stepsJson(c, R.hard_iron_walk.segment_step, R.hard_iron_walk.walk_curve_nT, "walk_nT");
   j["drift_prior_nT_per_day"] = jsonNumber(c.hard_iron_walk.drift_nT_per_day);
   j["walk_time_step"] = enumName(c.hard_iron_walk.step);
   j["walk_drift"] = walkDriftJson(R);
@@ -366,6 +386,48 @@ Json dualHeadJson(const CruiseResult& R) {
   return j;
 }
 
+/// summary.json's model_choice: the cards per segment (parameters with
+/// sigma, full covariance), the comparison, the recommendation.
+Json modelChoiceJson(const CruiseResult& R) {
+  const ModelChoice& C = R.choice;
+  Json j;
+  j["done"] = C.done;
+  j["note"] = C.note;
+  j["folds"] = R.config.compare.folds;
+  j["recommended_converged"] = C.recommended_converged;
+  j["seconds"] = jsonNumber(C.seconds);
+  j["segments"] = Json::array();
+  for (std::size_t g = 0; g < C.comparison.size(); ++g) {
+    const SegmentComparison& sc = C.comparison[g];
+    Json seg;
+    seg["segment"] = R.config.segmentName(static_cast<int>(g));
+    seg["recommended"] = C.recommended[g];
+    seg["scores"] = Json::array();
+    for (const ModelScore& m : sc.score)
+      seg["scores"].push_back({{"model", m.model}, {"cv", jsonNumber(m.cv)},
+                               {"delta", jsonNumber(m.delta)}, {"delta_se", jsonNumber(m.delta_se)},
+                               {"stations", m.stations}, {"note", m.note}});
+    for (const DeviationCardFit* f : {&C.card, &C.five_term}) {
+      if (f->segment.size() <= g) continue;
+      const CardSegmentFit& sf = f->segment[g];
+      Json card;
+      for (int i = 0; i < 5; ++i)
+        card[cardParameterName(f->kind, i)] = {jsonNumber(sf.estimate.p[i]), jsonNumber(sf.estimate.sd(i))};
+      card["cov"] = Json::array();
+      for (double c : sf.estimate.cov) card["cov"].push_back(jsonNumber(c));
+      card["stations"] = sf.stations;
+      card["note"] = sf.note;
+      seg[std::string(cardKindName(f->kind)) + "_segment"] = card;
+    }
+    j["segments"].push_back(seg);
+  }
+  j["card_converged"] = C.card.converged;
+  j["card_walk_converged"] = C.card.walk.converged;
+  j["five_term_converged"] = C.five_term.converged;
+  j["five_term_walk_converged"] = C.five_term.walk.converged;
+  return j;
+}
+
 Json summaryJson(const CruiseResult& R) {
   const CruiseConfig& c = R.config;
   Json j;
@@ -390,27 +452,40 @@ Json summaryJson(const CruiseResult& R) {
     j["evidence"] = evidenceJson(R);
     if (R.dual_head) j["dual_head"] = dualHeadJson(R);
   }
+  j["model_choice"] = modelChoiceJson(R);
   j["warnings"] = R.warnings;
   // each station's own warnings (decoder, screening, CTD alignment), for report.html
   j["station_warnings"] = Json::array();
   for (const auto& st : R.stations)
     for (const auto& w : st.warnings)
       j["station_warnings"].push_back({{"station", st.number}, {"warning", w}});
+  j["warning_counts"] = warningCounts(R);
   j["timings_s"] = Json::object();
   for (const auto& kv : R.timings_s) j["timings_s"][kv.first] = jsonNumber(kv.second);
   return j;
 }
 
+
 void writeSummary(const CruiseResult& R, const std::string& path) {
   AtomicTextFile f(path);
-  f.out() << summaryJson(R).dump(2) << '\n';
+  // text from the inputs is not always valid UTF-8 (a binary file given by
+  // mistake): replaced by U+FFFD rather than failing the run
+  f.out() << summaryJson(R).dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
   f.commit();
 }
 
 }  // namespace
 
-void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
-  makeFolders(folder);
+namespace {
+
+/// Every file a run may write into its output folder.
+const char* const kOutputNames[] = {"stations.csv", "table1.csv", "summary.json",
+                                    "heads.csv", "compass_comparison.csv", "exports.csv",
+                                    "deviation_table.csv", "corrected.nc",
+                                    // written after the run by the report (app/cruise_report.h)
+                                    "stations.nc", "report.html", "figures"};
+
+void writeOutputFiles(const CruiseResult& R, const std::string& folder) {
   writeStations(R, folder + "/stations.csv");
   writeTable1(R, folder + "/table1.csv");
   writeSummary(R, folder + "/summary.json");
@@ -425,6 +500,90 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
   writeToolExports(R, folder + "/exports.csv");
   writeDeviationTable(R, folder + "/deviation_table.csv");
   if (R.config.joint_enabled) writeCorrectedNetcdf(R, folder + "/corrected.nc");
+}
+
+
+/// Is path inside folder (both made absolute and normalised)?
+bool isInside(const std::string& path, const std::string& folder) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const std::string p = fs::weakly_canonical(fs::absolute(path, ec), ec).string();
+  const std::string f = fs::weakly_canonical(fs::absolute(folder, ec), ec).string();
+  return !f.empty() && (p == f || p.compare(0, f.size() + 1, f + "/") == 0);
+}
+
+}  // namespace
+
+void checkOutputFolder(const CruiseConfig& c, const std::string& folder) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> inputs = c.ladcp_files;
+  for (const RawStationSpec& r : c.raw_stations)
+    for (const std::string* f : {&r.down, &r.up, &r.ctd}) inputs.push_back(*f);
+  for (const std::string* f : {&c.file, &c.sadcp_file, &c.navigation_file, &c.truth_file})
+    inputs.push_back(*f);
+  for (const std::string& f : inputs)
+    if (!f.empty() && isInside(f, folder))
+      throw ConfigError("output folder " + folder + " holds the run's input " + f +
+                        ": choose an output folder outside the inputs");
+  std::error_code ec;
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec))
+    throw ConfigError("output folder " + folder + " is a file");
+}
+
+namespace {
+
+/// Names in folder that a run does not write (a user's files beside the
+/// outputs): they are carried over into the new set.
+std::vector<std::string> foreignEntries(const std::string& folder) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(folder, ec)) {
+    const std::string name = e.path().filename().string();
+    bool ours = false;
+    for (const char* o : kOutputNames) ours |= name == o;
+    if (!ours) out.push_back(name);
+  }
+  return out;
+}
+
+/// Rename each name from one folder into another; false (and those moved
+/// so far moved back) when one fails.
+bool moveEntries(const std::vector<std::string>& names, const std::string& from,
+                 const std::string& to) {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (std::rename((from + "/" + names[i]).c_str(), (to + "/" + names[i]).c_str()) != 0) {
+      for (std::size_t k = 0; k < i; ++k)
+        std::rename((to + "/" + names[k]).c_str(), (from + "/" + names[k]).c_str());
+      return false;
+    }
+  return true;
+}
+
+}  // namespace
+
+void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
+  checkOutputFolder(R.config, folder);
+  const std::string staging = makeStagingFolder(folder);
+  std::error_code ec;
+  try {
+    writeOutputFiles(R, staging);
+  } catch (...) {
+    std::filesystem::remove_all(staging, ec);
+    throw;
+  }
+  const std::vector<std::string> foreign = foreignEntries(folder);
+  if (!moveEntries(foreign, folder, staging)) {
+    std::filesystem::remove_all(staging, ec);
+    throw std::runtime_error("cannot carry the other files of " + folder +
+                             " over into the new outputs: old outputs left in place");
+  }
+  try {
+    swapFolderIn(staging, folder);
+  } catch (...) {
+    moveEntries(foreign, staging, folder);
+    std::filesystem::remove_all(staging, ec);
+    throw;
+  }
 }
 
 std::string formatStationReport(const CruiseResult& R) {
@@ -525,11 +684,19 @@ std::string formatTable1(const CruiseResult& R) {
     if (w == 2) o << "\n(down and up virtual casts follow)\n";
   }
   if (R.config.joint_enabled) {
-    std::snprintf(line, sizeof line,
-                  "\nJoint fit: %s, %d iterations, q = %.3g deg, noise scale %.2f\n",
-                  R.joint.termination.c_str(), R.joint.iterations, R.joint.q_deg,
-                  R.joint.noise_scale);
+    std::snprintf(line, sizeof line, "\nJoint fit: %s, %d iterations, noise scale %.2f\n",
+                  R.joint.termination.c_str(), R.joint.iterations, R.joint.noise_scale);
     o << line;
+    for (const JointSegmentStep& g : R.joint.segment_step) {
+      const char* name = R.config.segments.empty() ? "all" : R.config.segments[g.segment].name.c_str();
+      if (!g.not_identifiable.empty())
+        std::snprintf(line, sizeof line, "  %-20s %s\n", name, g.not_identifiable.c_str());
+      else
+        std::snprintf(line, sizeof line, "  %-20s q = %.3g deg per %s%s\n", name, g.q,
+                      R.config.joint.step == WalkStep::kStation ? "station" : "sqrt(day)",
+                      R.config.joint.auto_q ? " (by its evidence; sigmas marginalised over q)" : "");
+      o << line;
+    }
     if (std::isfinite(R.joint_coverage95)) {
       std::snprintf(line, sizeof line, "Truth inside the joint 95%% ellipse: %.1f%% of stations\n",
                     100 * R.joint_coverage95);
@@ -546,10 +713,14 @@ std::string formatTable1(const CruiseResult& R) {
     o << "\nHard-iron fit (one spurious field per segment, package coordinates):\n";
     for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
       const auto& h = R.hard_iron.segment[g];
-      std::snprintf(line, sizeof line,
-                    "  %-20s n=%-4d forward %8.0f +- %5.0f nT, starboard %8.0f +- %5.0f nT\n",
-                    R.config.segmentName(static_cast<int>(g)).c_str(),
-                    h.stations, h.bf_nT, h.sbf_nT, h.br_nT, h.sbr_nT);
+      const char* name = R.config.segmentName(static_cast<int>(g)).c_str();
+      if (!std::isfinite(h.bf_nT) || !std::isfinite(h.sbf_nT)) {  // said, not printed as numbers
+        std::snprintf(line, sizeof line, "  %-20s n=%-4d %s\n", name, h.stations, h.note.c_str());
+      } else {
+        std::snprintf(line, sizeof line,
+                      "  %-20s n=%-4d forward %8.0f +- %5.0f nT, starboard %8.0f +- %5.0f nT\n",
+                      name, h.stations, h.bf_nT, h.sbf_nT, h.br_nT, h.sbr_nT);
+      }
       o << line;
     }
     if (!R.hard_iron_walk.drift.empty()) {
@@ -563,6 +734,7 @@ std::string formatTable1(const CruiseResult& R) {
       }
     }
   }
+  o << "\n" << formatModelComparison(R);
   if (!R.ab_errors.empty()) {
     o << "\nRMS error of (a, b) against the truth, deg (sqrt(mean(da^2 + db^2))):\n";
     for (const auto& e : R.ab_errors) {

@@ -4,6 +4,7 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -188,14 +189,8 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   HeadingOscillation H;
   const auto ref = referenceBins(cast, s);
   const std::size_t J = plan.ensemble.size();
-  // regressors: the first harmonic of the measured heading (a, b).  (Fitting
-  // the 2nd and 3rd alongside as nuisance parameters made the estimates
-  // worse on the simulated cruises: 1.6-1.8 deg instead of 0.8-1.0 RMS on
-  // kn9710's spinning stations.)
-  constexpr int P = 2;
   std::vector<Complex> w(J);
-  std::vector<double> t(J), unwrapped(J);
-  std::vector<std::array<double, P>> g(J);
+  std::vector<double> t(J), c(J), sn(J), unwrapped(J);
   for (std::size_t pos = 0; pos < J; ++pos) {
     const std::size_t j = plan.ensemble[pos];
     unwrapped[pos] = pos == 0 ? cast.heading[j]
@@ -203,31 +198,31 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
                                     wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]);
     w[pos] = referenceMean(cast, j, ref);
     t[pos] = cast.time[j];
-    const double th = cast.heading[j] * kDegToRad;
-    for (int h = 0; h < P / 2; ++h) {
-      g[pos][2 * h] = std::cos((h + 1) * th);
-      g[pos][2 * h + 1] = std::sin((h + 1) * th);
-    }
+    c[pos] = std::cos(cast.heading[j] * kDegToRad);
+    sn[pos] = std::sin(cast.heading[j] * kDegToRad);
   }
   // running means over the window (two-pointer sums)
   const double half = 0.5 * s.oscillation_window_s;
   std::size_t lo = 0, hi = 0;
   Complex sw(0, 0);
-  std::array<double, P> sg{};
-  struct Row {
-    double t, wt, phi;
-    std::array<double, P> x;
+  double sc = 0, ss = 0;
+  double naa = 0, nab = 0, nbb = 0, ga = 0, gb = 0, gg = 0;
+  int used = 0;
+  struct Sample {
+    double t, wt, x, y, phi;
   };
-  std::vector<Row> rows;
+  std::vector<Sample> samples;  // for the serially correlated noise (below)
   for (std::size_t pos = 0; pos < J; ++pos) {
     while (hi < J && t[hi] <= t[pos] + half) {
       sw += w[hi];
-      for (int i = 0; i < P; ++i) sg[i] += g[hi][i];
+      sc += c[hi];
+      ss += sn[hi];
       ++hi;
     }
     while (t[lo] < t[pos] - half) {
       sw -= w[lo];
-      for (int i = 0; i < P; ++i) sg[i] -= g[lo][i];
+      sc -= c[lo];
+      ss -= sn[lo];
       ++lo;
     }
     const double n = static_cast<double>(hi - lo);
@@ -244,82 +239,80 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     // direction of the measured flow relative to its running mean, degrees:
     // w_measured = w_true exp(+iC), so its angle (counterclockwise) is
     // larger by C than the true flow's
-    Row r;
-    r.t = t[pos];
-    r.wt = flow * flow;  // direction noise ~ sigma / |flow|
-    r.phi = std::arg(w[pos] / mean) * kRadToDeg;
-    for (int i = 0; i < P; ++i) r.x[i] = g[pos][i] - sg[i] / n;
-    rows.push_back(r);
+    const double phi = std::arg(w[pos] / mean) * kRadToDeg;
+    const double x = c[pos] - sc / n, y = sn[pos] - ss / n;
+    const double wt = flow * flow;  // direction noise ~ sigma / |flow|
+    naa += wt * x * x;
+    nab += wt * x * y;
+    nbb += wt * y * y;
+    ga += wt * x * phi;
+    gb += wt * y * phi;
+    gg += wt * phi * phi;
+    samples.push_back({t[pos], wt, x, y, phi});
+    ++used;
   }
-  const int used = static_cast<int>(rows.size());
   H.ensembles = used;
-  if (used < 200) {
-    H.reason = "fewer than 200 ensembles with flow past a spinning package";
+  const double det = naa * nbb - nab * nab;
+  if (used < 200 || !(det > 1e-9 * (naa + nbb) * (naa + nbb))) {
+    H.reason = used < 200 ? "fewer than 200 ensembles with flow past a spinning package"
+                         : "headings do not vary enough (the package does not turn)";
     return H;
   }
-  // weighted least squares for the harmonic coefficients
-  Eigen::Matrix<double, P, P> N = Eigen::Matrix<double, P, P>::Zero();
-  Eigen::Matrix<double, P, 1> rhs = Eigen::Matrix<double, P, 1>::Zero();
-  for (const Row& r : rows) {
-    const Eigen::Map<const Eigen::Matrix<double, P, 1>> x(r.x.data());
-    N += r.wt * x * x.transpose();
-    rhs += r.wt * r.phi * x;
-  }
-  Eigen::LDLT<Eigen::Matrix<double, P, P>> ldlt(N);
-  const double scale = N.diagonal().maxCoeff();
-  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9 * scale)) {
-    H.reason = "headings do not vary enough (the package does not turn)";
-    return H;
-  }
-  const Eigen::Matrix<double, P, 1> beta = ldlt.solve(rhs);
-  H.a_deg = beta[0];
-  H.b_deg = beta[1];
-  // the covariance by the cluster-robust sandwich: the scores summed over
-  // blocks of twice the window, so that whatever correlation the direction
-  // noise has within a block (the flow's own slow changes, the package's
-  // pendulum swing) counts, and only its projection on the heading
-  // harmonics; a white-noise sigma misstates it (by a factor 2-3 on the
-  // simulated cruises, too large)
-  std::vector<Eigen::Matrix<double, P, 1>> score(used);
-  double rss = 0;
-  for (int k = 0; k < used; ++k) {
-    const Eigen::Map<const Eigen::Matrix<double, P, 1>> x(rows[k].x.data());
-    const double e = rows[k].phi - x.dot(beta);
-    score[k] = rows[k].wt * e * x;
-    rss += rows[k].wt * e * e;
-  }
-  H.sigma_deg = std::sqrt(rss / std::max(1, used - P));
-  if (!(rss > 0)) {
+  H.a_deg = (nbb * ga - nab * gb) / det;
+  H.b_deg = (naa * gb - nab * ga) / det;
+  // residual variance for unit weight, then the information in 1/deg^2
+  const double rss = gg - (H.a_deg * ga + H.b_deg * gb);
+  const double s2 = std::max(rss, 0.0) / std::max(1, used - 2);
+  H.sigma_deg = std::sqrt(s2);
+  if (!(s2 > 0)) {
     H.reason = "no residual scatter";
     return H;
   }
-  const double block_s = 2.0 * s.oscillation_window_s;
-  Eigen::Matrix<double, P, P> meat = Eigen::Matrix<double, P, P>::Zero();
-  int blocks = 0;
-  for (int k = 0; k < used;) {
-    Eigen::Matrix<double, P, 1> sum = Eigen::Matrix<double, P, 1>::Zero();
-    const double t0 = rows[k].t;
-    for (; k < used && rows[k].t - t0 < block_s; ++k) sum += score[k];
-    meat += sum * sum.transpose();
-    ++blocks;
+  // The direction noise is not white: the package swings (pendulum, heave:
+  // periods of tens of seconds, many ensembles) and the running mean is
+  // shared by neighbouring ensembles.  The covariance of (a, b) is therefore
+  // the heteroskedasticity-and-autocorrelation-consistent sandwich
+  // N^-1 S N^-1 (Newey-West: S = sum over pairs |t_i - t_j| < L of
+  // (1 - |t_i - t_j|/L) g_i g_j^T, g_j = w_j (x_j, y_j) e_j, L the
+  // smoothing window), never smaller than the white-noise s^2 N^-1.
+  const double L = s.oscillation_window_s;
+  double saa = 0, sab = 0, sbb = 0;
+  std::vector<double> g1(samples.size()), g2(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const Sample& q = samples[i];
+    const double e = q.phi - H.a_deg * q.x - H.b_deg * q.y;
+    g1[i] = q.wt * q.x * e;
+    g2[i] = q.wt * q.y * e;
   }
-  if (blocks < 3) {
-    H.reason = "spinning for less than three blocks of twice the oscillation window";
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    saa += g1[i] * g1[i];
+    sab += g1[i] * g2[i];
+    sbb += g2[i] * g2[i];
+    for (std::size_t j = i + 1; j < samples.size() && samples[j].t - samples[i].t < L; ++j) {
+      const double k = 1.0 - (samples[j].t - samples[i].t) / L;
+      saa += 2 * k * g1[i] * g1[j];
+      sab += k * (g1[i] * g2[j] + g2[i] * g1[j]);
+      sbb += 2 * k * g2[i] * g2[j];
+    }
+  }
+  // cov = N^-1 S N^-1 (2x2), N = [naa nab; nab nbb]
+  const double ia = nbb / det, ib = -nab / det, ic = naa / det;  // N^-1
+  const double m11 = ia * saa + ib * sab, m12 = ia * sab + ib * sbb;
+  const double m21 = ib * saa + ic * sab, m22 = ib * sab + ic * sbb;
+  double caa = m11 * ia + m12 * ib, cab = m11 * ib + m12 * ic, cbb = m21 * ib + m22 * ic;
+  // not below the white-noise covariance s^2 N^-1 (in the sense of its diagonal)
+  const double inflate = std::max({1.0, s2 * ia / std::max(caa, 1e-300), s2 * ic / std::max(cbb, 1e-300)});
+  caa *= inflate;
+  cab *= inflate;
+  cbb *= inflate;
+  const double cdet = caa * cbb - cab * cab;
+  if (!(cdet > 0) || !std::isfinite(cdet)) {
+    H.reason = "covariance of the heading-oscillation estimate not positive definite";
     return H;
   }
-  meat *= static_cast<double>(blocks) / (blocks - 1);  // few clusters
-  const Eigen::Matrix<double, P, P> Ninv = ldlt.solve(Eigen::Matrix<double, P, P>::Identity());
-  const Eigen::Matrix<double, P, P> cov = Ninv * meat * Ninv;
-  const Eigen::Matrix2d cab = 0.5 * (cov.topLeftCorner<2, 2>() + cov.topLeftCorner<2, 2>().transpose());
-  const double det = cab.determinant();
-  if (!(det > 0) || !std::isfinite(det)) {
-    H.reason = "covariance of the oscillation evidence not positive definite";
-    return H;
-  }
-  const Eigen::Matrix2d info = cab.inverse();
-  H.info[0] = info(0, 0);
-  H.info[1] = info(0, 1);
-  H.info[2] = info(1, 1);
+  H.info[0] = cbb / cdet;
+  H.info[1] = -cab / cdet;
+  H.info[2] = caa / cdet;
   H.ok = true;
   return H;
 }
@@ -381,12 +374,12 @@ CastPlan planCast(const LadcpCast& cast, const Navigation& nav,
     w.lo = plan.edge[first];
     w.hi = plan.edge[last + 1];
     double la0, lo0, la1, lo1;
-    if (!nav.positionAt(w.lo, s.nav_max_gap_s, &la0, &lo0) ||
-        !nav.positionAt(w.hi, s.nav_max_gap_s, &la1, &lo1)) {
+    const bool at_start = nav.positionAt(w.lo, s.nav_max_gap_s, &la0, &lo0);
+    if (!at_start || !nav.positionAt(w.hi, s.nav_max_gap_s, &la1, &lo1)) {
       w.ok = false;
       w.reason = std::string("no navigation at the ") + windowName(which) +
-                 " window's start or end (" + isoTime(w.lo) + " - " +
-                 isoTime(w.hi) + ")";
+                 " window's start or end (" + isoTime(w.lo) + " - " + isoTime(w.hi) +
+                 "): " + nav.whyNoPosition(at_start ? w.hi : w.lo, s.nav_max_gap_s);
       return;
     }
     w.drift = geodesicDisplacement(la0, lo0, la1, lo1) / (w.hi - w.lo);
@@ -560,62 +553,45 @@ int sadcpWindowMean(const SadcpProfiles& sadcp, double t_lo, double t_hi,
   return static_cast<int>(means.size());
 }
 
-StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
-                               const Navigation& nav, const SadcpProfiles& sadcp,
-                               const ReductionSettings& s, const LadcpCast* second) {
-  StationReduction R;
-  R.ensembles_total = static_cast<int>(cast.ensembles());
-  CastPlan plan;
-  try {
-    plan = planCast(cast, nav, s);
-  } catch (const std::exception& e) {
-    R.ok = false;
-    R.reason = e.what();
-    return R;
-  }
-  const std::size_t B = cast.bins();
+namespace {
+
+/// Station-wide numbers of the planned ensembles: depth, turns, flow past
+/// the package, heading histogram, oscillation.
+void summariseStation(const LadcpCast& cast, const CastPlan& plan,
+                      const std::pair<std::size_t, std::size_t>& ref,
+                      const ReductionSettings& s, StationReduction* R) {
   const std::size_t J = plan.ensemble.size();
-  R.ensembles_used = static_cast<int>(J);
-  R.t_start = plan.edge.front();
-  R.t_end = plan.edge.back();
-  nav.positionAt(R.t_start, s.nav_max_gap_s, &R.lat, &R.lon);
-  const auto ref = referenceBins(cast, s);
   double turns = 0, flow = 0;
   for (std::size_t pos = 0; pos < J; ++pos) {
     const std::size_t j = plan.ensemble[pos];
-    R.max_depth_m = std::max(R.max_depth_m, cast.depth[j]);
+    R->max_depth_m = std::max(R->max_depth_m, cast.depth[j]);
     if (pos > 0)
       turns += wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]) / 360.0;
     flow += std::abs(referenceMean(cast, j, ref));
     if (std::isfinite(cast.heading[j]))
-      ++R.heading_histogram[static_cast<std::size_t>(wrap360(cast.heading[j]) / 10.0) % 36];
+      ++R->heading_histogram[static_cast<std::size_t>(wrap360(cast.heading[j]) / 10.0) % 36];
   }
-  R.package_turns = turns;
-  R.flow_past_package_ms = flow / J;
-  R.oscillation = headingOscillation(cast, plan, s);
-  if (second) {
-    // the second head's own evidence, on its own ensembles and headings
-    try {
-      R.second_oscillation = headingOscillation(*second, planCast(*second, nav, s), s);
-    } catch (const std::exception& e) {
-      R.second_oscillation.reason = e.what();
-    }
-  }
+  R->package_turns = turns;
+  R->flow_past_package_ms = flow / J;
+  R->oscillation = headingOscillation(cast, plan, s);
+}
 
-  // ---- explicit linear operators of the shear method --------------------
-  const HeadSet H = headSet(cast, plan, second);
-  const ShearLayout L = layoutShear(H, s);
+/// The explicit linear operators of the shear method (docs/design.md).
+struct ShearOperators {
+  /// Shear: samples x data, +-1/(z_{b+1}-z_b).
+  Eigen::SparseMatrix<double, Eigen::RowMajor> shear;
+  /// Grid: (2K) x samples, 1/count of the cell.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> grid;
+  /// Integrate + demean: per phase (K+1) x K, dense.
+  std::array<Eigen::MatrixXd, 2> integ;
+};
+
+ShearOperators shearOperators(const ShearLayout& L, Eigen::Index Nw) {
   const int K = L.cells;
-  if (K <= 0 || L.samples.empty()) {
-    R.reason = "no shear data (no two adjacent good bins)";
-    return R;
-  }
-  const Eigen::Index Nw = static_cast<Eigen::Index>(H.total);
   const Eigen::Index Ns = static_cast<Eigen::Index>(L.samples.size());
-  // Shear: samples x data, +-1/(z_{b+1}-z_b)
-  Eigen::SparseMatrix<double, Eigen::RowMajor> shear_op(Ns, Nw);
-  // Grid: (2K) x samples, 1/count of the cell
-  Eigen::SparseMatrix<double, Eigen::RowMajor> grid_op(2 * K, Ns);
+  ShearOperators op;
+  op.shear.resize(Ns, Nw);
+  op.grid.resize(2 * K, Ns);
   {
     std::vector<Eigen::Triplet<double>> ts, tg;
     ts.reserve(2 * Ns);
@@ -625,16 +601,13 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
       const Eigen::Index col = static_cast<Eigen::Index>(smp.index);
       ts.emplace_back(i, col + 1, smp.inv_dz);
       ts.emplace_back(i, col, -smp.inv_dz);
-      tg.emplace_back(smp.phase * K + smp.cell, i,
-                      1.0 / L.count[smp.phase][smp.cell]);
+      tg.emplace_back(smp.phase * K + smp.cell, i, 1.0 / L.count[smp.phase][smp.cell]);
     }
-    shear_op.setFromTriplets(ts.begin(), ts.end());
-    grid_op.setFromTriplets(tg.begin(), tg.end());
+    op.shear.setFromTriplets(ts.begin(), ts.end());
+    op.grid.setFromTriplets(tg.begin(), tg.end());
   }
-  // Integrate + demean: per phase (K+1) x K, dense
-  std::array<Eigen::MatrixXd, 2> integ;
   for (int p = 0; p < 2; ++p) {
-    integ[p] = Eigen::MatrixXd::Zero(K + 1, K);
+    op.integ[p] = Eigen::MatrixXd::Zero(K + 1, K);
     const int f = L.first_node[p], l = L.last_node[p];
     Eigen::RowVectorXd c = Eigen::RowVectorXd::Zero(K);
     if (l >= f) {
@@ -645,13 +618,174 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
       }
     }
     for (int n = 0; n <= K; ++n)
-      for (int k = 0; k < K; ++k) integ[p](n, k) = L.dz * ((k < n ? 1.0 : 0.0) - c[k]);
+      for (int k = 0; k < K; ++k) op.integ[p](n, k) = L.dz * ((k < n ? 1.0 : 0.0) - c[k]);
   }
+  return op;
+}
+
+/// The row of window w's virtual-cast operator over all data (E_v *
+/// Integrate * Grid * Shear + the direct reference term) and the window's
+/// coverage of the SADCP layer (fraction).
+Eigen::VectorXd windowRow(const LadcpCast& cast, const CastPlan& plan, int w,
+                          const std::pair<std::size_t, std::size_t>& ref,
+                          const ShearLayout& L, const ShearOperators& op, Eigen::Index Nw,
+                          const std::vector<double>& pts, double* coverage) {
+  const CastPlan::Window& win = plan.window[w];
+  const int K = L.cells;
+  const std::size_t B = cast.bins();
   // the profile each phase uses
   auto used = [&](int p) { return L.profile_of[p]; };
+  // node-space row per (profile) phase: E_v
+  std::array<Eigen::RowVectorXd, 2> E{Eigen::RowVectorXd::Zero(K + 1),
+                                      Eigen::RowVectorXd::Zero(K + 1)};
+  Eigen::VectorXd direct = Eigen::VectorXd::Zero(Nw);
+  double T = 0;
+  for (std::size_t pos = win.first; pos <= win.last; ++pos) T += plan.dt[pos];
+  for (std::size_t pos = win.first; pos <= win.last; ++pos) {
+    const std::size_t j = plan.ensemble[pos];
+    const int q = used(plan.phase[pos]);
+    int n = 0;
+    for (std::size_t b = ref.first; b <= ref.second; ++b) n += finiteAt(cast, j, b);
+    const double wt = plan.dt[pos] / T / n;
+    for (std::size_t b = ref.first; b <= ref.second; ++b) {
+      if (!finiteAt(cast, j, b)) continue;
+      direct[static_cast<Eigen::Index>(pos * B + b)] += wt;
+      addInterp(cast.binDepth(j, b), L.dz, L.first_node[q], L.last_node[q], -wt, E[q].data());
+    }
+  }
+  auto addLayer = [&](int p, double factor) {
+    const int q = used(p);
+    for (double z : pts)
+      addInterp(z, L.dz, L.first_node[q], L.last_node[q], factor / pts.size(), E[q].data());
+  };
+  if (w == static_cast<int>(CastWindow::kDown)) {
+    addLayer(0, 1.0);
+    *coverage = layerCoverage(pts, L.dz, L.first_node[used(0)], L.last_node[used(0)]);
+  } else if (w == static_cast<int>(CastWindow::kUp)) {
+    addLayer(1, 1.0);
+    *coverage = layerCoverage(pts, L.dz, L.first_node[used(1)], L.last_node[used(1)]);
+  } else {
+    addLayer(0, 0.5);
+    addLayer(1, 0.5);
+    *coverage =
+        std::min(layerCoverage(pts, L.dz, L.first_node[used(0)], L.last_node[used(0)]),
+                 layerCoverage(pts, L.dz, L.first_node[used(1)], L.last_node[used(1)]));
+  }
+  // E_v * Integrate * Grid * Shear, composed right to left as row vectors
+  Eigen::RowVectorXd cells(2 * K);
+  for (int p = 0; p < 2; ++p) cells.segment(p * K, K) = E[p] * op.integ[p];
+  const Eigen::VectorXd per_sample = op.grid.transpose() * cells.transpose();
+  return op.shear.transpose() * per_sample + direct;
+}
+
+/// c_vj = sum_b row[j,b] * exp(-iD) w_jb for every ensemble of every head.
+void applyRow(const HeadSet& H, const Eigen::VectorXd& row, const Complex& decl,
+              VirtualCast* vc) {
+  vc->heading_deg.clear();
+  vc->second_count = H.heads.size() > 1 ? H.heads[1].ens.size() : 0;
+  vc->weight.clear();
+  for (const auto& h : H.heads) {
+    const std::size_t Bh = h.cast->bins();
+    for (std::size_t pos = 0; pos < h.ens.size(); ++pos) {
+      const std::size_t j = h.ens[pos];
+      Complex c(0, 0);
+      for (std::size_t b = 0; b < Bh; ++b) {
+        const double r = row[static_cast<Eigen::Index>(h.offset + pos * Bh + b)];
+        if (r != 0.0) c += r * velocityAt(*h.cast, j, b);
+      }
+      vc->heading_deg.push_back(h.cast->heading[j]);
+      vc->weight.push_back(c * decl);
+    }
+  }
+  vc->compress();
+}
+
+/// The depths (m) the shear profile of window w spans, for the coverage
+/// message: "the down window's shear profile spans 40-1200 m".
+std::string profileSpan(const ShearLayout& L, const ReductionSettings& s, int w) {
+  const int q0 = L.profile_of[w == static_cast<int>(CastWindow::kUp) ? 1 : 0];
+  const int q1 = L.profile_of[w == static_cast<int>(CastWindow::kDown) ? 0 : 1];
+  char span[160];
+  std::snprintf(span, sizeof span, " %.0f-%.0f m (the %s window's shear profile spans %.0f-%.0f m)",
+                s.layer_top_m, s.layer_bottom_m, windowName(static_cast<CastWindow>(w)),
+                L.dz * std::min(L.first_node[q0], L.first_node[q1]),
+                L.dz * std::max(L.last_node[q0], L.last_node[q1]));
+  return span;
+}
+
+/// The SADCP side of window w and whether the window's virtual cast is usable.
+void matchSadcp(const SadcpProfiles& sadcp, const ReductionSettings& s,
+                const CastPlan::Window& win, int w, double coverage, const std::string& span,
+                StationReduction* R) {
+  VirtualCast& vc = R->cast[w];
+  vc.sadcp_profiles =
+      sadcpWindowMean(sadcp, win.lo, win.hi, s.layer_top_m, s.layer_bottom_m,
+                      s.sadcp_sigma_floor, &vc.sadcp, &vc.sadcp_sigma,
+                      SadcpMatch{s.sadcp_time_slack_s, s.sadcp_max_distance_km * 1000.0,
+                                 R->lat, R->lon});
+  if (coverage < s.min_layer_coverage) {
+    R->cast_reason[w] = "LADCP covers only " + std::to_string(static_cast<int>(coverage * 100)) +
+                        "% of the SADCP layer" + span;
+    return;
+  }
+  R->ladcp_ok[w] = true;
+  if (vc.sadcp_profiles == 0) {
+    R->cast_reason[w] = std::string("no SADCP profile in the ") + windowName(vc.window) +
+                        " window " + isoTime(win.lo) + " - " + isoTime(win.hi) + " within " +
+                        std::to_string(static_cast<int>(s.sadcp_max_distance_km)) +
+                        " km of the station";
+  } else {
+    R->cast_ok[w] = true;
+  }
+}
+
+}  // namespace
+
+StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
+                               const Navigation& nav, const SadcpProfiles& sadcp,
+                               const ReductionSettings& s, const LadcpCast* second) {
+  StationReduction R;
+  R.ensembles_total = static_cast<int>(cast.ensembles());
+  if (s.reference_bin_first < 1 || static_cast<std::size_t>(s.reference_bin_last) > cast.bins()) {
+    R.ok = false;
+    R.reason = "reduction.reference_bins [" + std::to_string(s.reference_bin_first) + ", " +
+               std::to_string(s.reference_bin_last) + "] reach beyond the cast's " +
+               std::to_string(cast.bins()) + " bins";
+    return R;
+  }
+  CastPlan plan;
+  try {
+    plan = planCast(cast, nav, s);
+  } catch (const std::exception& e) {
+    R.ok = false;
+    R.reason = e.what();
+    return R;
+  }
+  R.ensembles_used = static_cast<int>(plan.ensemble.size());
+  R.t_start = plan.edge.front();
+  R.t_end = plan.edge.back();
+  nav.positionAt(R.t_start, s.nav_max_gap_s, &R.lat, &R.lon);
+  const auto ref = referenceBins(cast, s);
+  summariseStation(cast, plan, ref, s, &R);
+  if (second) {
+    // the second head's own evidence, on its own ensembles and headings
+    try {
+      R.second_oscillation = headingOscillation(*second, planCast(*second, nav, s), s);
+    } catch (const std::exception& e) {
+      R.second_oscillation.reason = e.what();
+    }
+  }
+
+  const HeadSet H = headSet(cast, plan, second);
+  const ShearLayout L = layoutShear(H, s);
+  if (L.cells <= 0 || L.samples.empty()) {
+    R.reason = "no shear data (no two adjacent good bins)";
+    return R;
+  }
+  const Eigen::Index Nw = static_cast<Eigen::Index>(H.total);
+  const ShearOperators op = shearOperators(L, Nw);
   const std::vector<double> pts = layerPoints(s);
   const Complex decl = std::polar(1.0, -declination_deg * kDegToRad);
-
   for (int w = 0; w < 3; ++w) {
     const CastPlan::Window& win = plan.window[w];
     VirtualCast& vc = R.cast[w];
@@ -662,93 +796,14 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
       R.cast_reason[w] = win.reason;
       continue;
     }
-    // node-space row per (profile) phase: E_v
-    std::array<Eigen::RowVectorXd, 2> E{Eigen::RowVectorXd::Zero(K + 1),
-                                        Eigen::RowVectorXd::Zero(K + 1)};
-    Eigen::VectorXd direct = Eigen::VectorXd::Zero(Nw);
-    double T = 0;
-    for (std::size_t pos = win.first; pos <= win.last; ++pos) T += plan.dt[pos];
-    for (std::size_t pos = win.first; pos <= win.last; ++pos) {
-      const std::size_t j = plan.ensemble[pos];
-      const int q = used(plan.phase[pos]);
-      int n = 0;
-      for (std::size_t b = ref.first; b <= ref.second; ++b) n += finiteAt(cast, j, b);
-      const double wt = plan.dt[pos] / T / n;
-      for (std::size_t b = ref.first; b <= ref.second; ++b) {
-        if (!finiteAt(cast, j, b)) continue;
-        direct[static_cast<Eigen::Index>(pos * B + b)] += wt;
-        addInterp(cast.binDepth(j, b), L.dz, L.first_node[q], L.last_node[q], -wt,
-                  E[q].data());
-      }
-    }
-    auto addLayer = [&](int p, double factor) {
-      const int q = used(p);
-      for (double z : pts)
-        addInterp(z, L.dz, L.first_node[q], L.last_node[q], factor / pts.size(),
-                  E[q].data());
-    };
-    double coverage;
-    if (w == static_cast<int>(CastWindow::kDown)) {
-      addLayer(0, 1.0);
-      coverage = layerCoverage(pts, L.dz, L.first_node[used(0)], L.last_node[used(0)]);
-    } else if (w == static_cast<int>(CastWindow::kUp)) {
-      addLayer(1, 1.0);
-      coverage = layerCoverage(pts, L.dz, L.first_node[used(1)], L.last_node[used(1)]);
-    } else {
-      addLayer(0, 0.5);
-      addLayer(1, 0.5);
-      coverage = std::min(
-          layerCoverage(pts, L.dz, L.first_node[used(0)], L.last_node[used(0)]),
-          layerCoverage(pts, L.dz, L.first_node[used(1)], L.last_node[used(1)]));
-    }
-    // E_v * Integrate * Grid * Shear, composed right to left as row vectors
-    Eigen::RowVectorXd cells(2 * K);
-    for (int p = 0; p < 2; ++p) cells.segment(p * K, K) = E[p] * integ[p];
-    const Eigen::VectorXd per_sample = grid_op.transpose() * cells.transpose();
-    const Eigen::VectorXd row = shear_op.transpose() * per_sample + direct;
-    // c_vj = sum_b row[j,b] * exp(-iD) w_jb
+    double coverage = 0;
+    const Eigen::VectorXd row = windowRow(cast, plan, w, ref, L, op, Nw, pts, &coverage);
     vc.drift = win.drift;
-    vc.heading_deg.clear();
-    vc.weight.clear();
-    vc.second_count = H.heads.size() > 1 ? H.heads[1].ens.size() : 0;
-    for (const auto& h : H.heads) {
-      const std::size_t Bh = h.cast->bins();
-      for (std::size_t pos = 0; pos < h.ens.size(); ++pos) {
-        const std::size_t j = h.ens[pos];
-        Complex c(0, 0);
-        for (std::size_t b = 0; b < Bh; ++b) {
-          const double r = row[static_cast<Eigen::Index>(h.offset + pos * Bh + b)];
-          if (r != 0.0) c += r * velocityAt(*h.cast, j, b);
-        }
-        vc.heading_deg.push_back(h.cast->heading[j]);
-        vc.weight.push_back(c * decl);
-      }
-    }
-    vc.compress();
-    // SADCP side
-    vc.sadcp_profiles =
-        sadcpWindowMean(sadcp, win.lo, win.hi, s.layer_top_m, s.layer_bottom_m,
-                        s.sadcp_sigma_floor, &vc.sadcp, &vc.sadcp_sigma,
-                        SadcpMatch{s.sadcp_time_slack_s, s.sadcp_max_distance_km * 1000.0,
-                                   R.lat, R.lon});
-    if (coverage < s.min_layer_coverage) {
-      R.cast_reason[w] = "LADCP covers only " +
-                         std::to_string(static_cast<int>(coverage * 100)) +
-                         "% of the SADCP layer";
-      continue;
-    }
-    R.ladcp_ok[w] = true;
-    if (vc.sadcp_profiles == 0) {
-      R.cast_reason[w] = std::string("no SADCP profile in the ") + windowName(vc.window) +
-                         " window " + isoTime(win.lo) + " - " + isoTime(win.hi) +
-                         " within " + std::to_string(static_cast<int>(s.sadcp_max_distance_km)) +
-                         " km of the station";
-    } else {
-      R.cast_ok[w] = true;
-    }
+    applyRow(H, row, decl, &vc);
+    matchSadcp(sadcp, s, win, w, coverage, profileSpan(L, s, w), &R);
   }
-  // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §11)
   const int mean = static_cast<int>(CastWindow::kMean);
+  // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §14)
   R.ok = R.ladcp_ok[mean];
   if (!R.ok) R.reason = "mean cast unusable: " + R.cast_reason[mean];
   return R;

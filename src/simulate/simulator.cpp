@@ -12,6 +12,7 @@
 #include "compasscal/core/conventions.h"
 #include "compasscal/io/magnetic_field.h"
 #include "compasscal/core/navigation.h"
+#include "compasscal/core/deviation_card.h"
 
 namespace compasscal {
 
@@ -87,21 +88,36 @@ struct Ocean {
   }
 };
 
+/// Components of the package's swing (Motion::swing).
+constexpr int kSwingComponents = 4;
+
 /// Ship and package kinematics relative to the station origin (metres).
 struct Motion {
   C drift;                 // mean ship velocity over ground, m/s
   C osc;                   // ship oscillation amplitude, m/s
   double osc_period = 900; // s
+  double turn_rad_s = 0;   // the drift's direction turns at this rate (rad/s)
   C lag;                   // package offset amplitude, m
-  C pend;                  // pendulum amplitude, m
-  double pend_period = 40;
+  /// The package's swing under the ship: a sum of components (amplitude m,
+  /// period s, phase rad), broadband rather than one pendulum period.
+  struct Swing {
+    C amp;
+    double period = 40, phase = 0;
+  };
+  std::vector<Swing> swing;
   double T = 1;            // cast duration, s
+  /// exp(i turn t): the drift's turn by time t (complex east + i north; a
+  /// positive rate turns it counterclockwise)
+  C turned(double t) const { return std::polar(1.0, turn_rad_s * t); }
   C shipPosition(double t) const {
     const double w = kTwoPi / osc_period;
-    return drift * t + osc * ((1.0 - std::cos(w * t)) / w);
+    const C along = std::fabs(turn_rad_s) > 1e-12
+                        ? (turned(t) - 1.0) / C(0, turn_rad_s)  // integral of exp(i turn t)
+                        : C(t, 0);
+    return drift * along + osc * ((1.0 - std::cos(w * t)) / w);
   }
   C shipVelocity(double t) const {
-    return drift + osc * std::sin(kTwoPi * t / osc_period);
+    return drift * turned(t) + osc * std::sin(kTwoPi * t / osc_period);
   }
   /// Package offset from the ship: zero at the start and end of the cast.
   C offsetVelocity(double t) const {
@@ -110,9 +126,13 @@ struct Motion {
       return {0, 0};
     }
     const double s = std::sin(kPi * t / T), c = std::cos(kPi * t / T);
-    const double wp = kTwoPi / pend_period;
-    const C shape = lag + pend * std::sin(wp * t);
-    return (kPi / T) * c * shape + s * pend * (wp * std::cos(wp * t));
+    C shape = lag, rate(0, 0);
+    for (const Swing& w : swing) {
+      const double wp = kTwoPi / w.period;
+      shape += w.amp * std::sin(wp * t + w.phase);
+      rate += w.amp * (wp * std::cos(wp * t + w.phase));
+    }
+    return (kPi / T) * c * shape + s * rate;
   }
   C packageVelocity(double t) const { return shipVelocity(t) + offsetVelocity(t); }
 };
@@ -161,45 +181,64 @@ void measureEnsemble(LadcpCast& cast, const Ocean& oc, C wpkg, double t, double 
   }
 }
 
-/// First harmonic (a, b), deg, of C(theta_M) = theta_A - theta_M of a
-/// compass with spurious field (bf, br) nT in Earth's horizontal field H nT,
-/// computed from the compass physics itself (not from a model formula):
-/// compassReading sampled over actual headings, integrated over theta_M.
-void fieldHarmonic(double bf, double br, double H, double* a_deg, double* b_deg) {
+/// Harmonics of C(theta_M) = theta_A - theta_M of a compass whose reading
+/// at actual heading theta_A is reading(theta_A), computed from the compass
+/// physics itself (not from a model formula): the reading sampled over
+/// actual headings, C integrated over theta_M by the trapezoid rule.
+/// Returns the mean c0 and the first and second harmonics (deg).
+struct ErrorHarmonics {
+  double c0 = 0, a = 0, b = 0, a2 = 0, b2 = 0;
+};
+template <typename Reading>
+ErrorHarmonics errorHarmonics(const Reading& reading) {
   const int M = 3600;
   std::vector<std::pair<double, double>> pairs;  // (measured, correction)
   pairs.reserve(M);
   for (int m = 0; m < M; ++m) {
     const double act = 360.0 * m / M;
-    const double me = compassReading(act, bf, br, H);
+    const double me = reading(act);
     double c = act - me;
     c = std::fmod(c + 540.0, 360.0) - 180.0;
     pairs.emplace_back(me, c);
   }
   std::sort(pairs.begin(), pairs.end());
-  // integrate C(theta_M) cos/sin over theta_M by the trapezoid rule
-  double sa = 0, sb = 0;
+  double s[5] = {0, 0, 0, 0, 0};  // integrals of C times 1, cos, sin, cos 2, sin 2
   for (std::size_t m = 0; m < pairs.size(); ++m) {
     const auto& p0 = pairs[m];
     const auto& p1 = pairs[(m + 1) % pairs.size()];
     double d = p1.first - p0.first;
     if (d < 0) d += 360.0;
     const double th0 = p0.first * kDegToRad, th1 = (p0.first + d) * kDegToRad;
-    sa += 0.5 * d * (p0.second * std::cos(th0) + p1.second * std::cos(th1));
-    sb += 0.5 * d * (p0.second * std::sin(th0) + p1.second * std::sin(th1));
+    const double f0[5] = {1, std::cos(th0), std::sin(th0), std::cos(2 * th0), std::sin(2 * th0)};
+    const double f1[5] = {1, std::cos(th1), std::sin(th1), std::cos(2 * th1), std::sin(2 * th1)};
+    for (int i = 0; i < 5; ++i) s[i] += 0.5 * d * (p0.second * f0[i] + p1.second * f1[i]);
   }
-  *a_deg = sa / 180.0;
-  *b_deg = sb / 180.0;
+  return {s[0] / 360.0, s[1] / 180.0, s[2] / 180.0, s[3] / 180.0, s[4] / 180.0};
+}
+
+void fieldHarmonic(double bf, double br, double H, double* a_deg, double* b_deg) {
+  const ErrorHarmonics e =
+      errorHarmonics([&](double act) { return compassReading(act, bf, br, H); });
+  *a_deg = e.a;
+  *b_deg = e.b;
 }
 
 }  // namespace
 
 double compassReading(double actual_deg, double bf, double br, double H) {
-  const double ta = actual_deg * kDegToRad;
-  // Field seen in package axes (forward, starboard): Earth's H cos, -H sin,
-  // plus the spurious field; the compass takes atan2(-starboard, forward).
-  const double forward = H * std::cos(ta) + bf;
-  const double starboard = -H * std::sin(ta) + br;
+  const double no_soft_iron[4] = {0, 0, 0, 0};
+  return cardCompassReading(actual_deg, no_soft_iron, bf, br, H, 0.0);
+}
+
+double cardCompassReading(double package_deg, const double S[4], double bf, double br, double H,
+                          double mounting_deg) {
+  const double ta = (package_deg - mounting_deg) * kDegToRad;  // the compass's own heading
+  // Earth's field in the compass's axes (forward, starboard): H cos, -H sin;
+  // soft iron S acts on it, the hard-iron field adds; the compass takes
+  // atan2(-starboard, forward).
+  const double hf = H * std::cos(ta), hs = -H * std::sin(ta);
+  const double forward = (1 + S[0]) * hf + S[1] * hs + bf;
+  const double starboard = S[2] * hf + (1 + S[3]) * hs + br;
   double m = std::atan2(-starboard, forward) * kRadToDeg;
   return m < 0 ? m + 360.0 : m;
 }
@@ -286,8 +325,22 @@ SimulatedCruise simulateCruise(const Scenario& s, const ProgressFn& progress) {
                                  std::to_string(number + 1) + ": up-head spurious field " +
                                  std::to_string(std::hypot(up_bf, up_br)) + " nT >= H " +
                                  std::to_string(H) + " nT: the compass cannot cover 360 deg");
+      double S[4];
+      for (int i = 0; i < 4; ++i)
+        S[i] = comp.soft_iron_start[i] + f * (comp.soft_iron_end[i] - comp.soft_iron_start[i]);
+      const bool card = comp.from_field && (S[0] != 0 || S[1] != 0 || S[2] != 0 || S[3] != 0 ||
+                                            comp.mounting_deg != 0);
+      if (card) {
+        const DeviationCard dc = deviationCardFromPhysics(S, bf, br, comp.mounting_deg);
+        if (!HeadingModel::deviationCard(dc.constant_deg, dc.bf_nT, dc.br_nT, dc.soft_diag,
+                                         dc.soft_off, H).valid())
+          throw std::runtime_error("scenario " + s.name + ": compass " + comp.name + " station " +
+                                   std::to_string(number + 1) +
+                                   ": soft and hard iron too strong for H " + std::to_string(H) +
+                                   " nT: the compass cannot cover 360 deg");
+      }
       auto measured = [&](double actual_mag_deg) {
-        return comp.from_field ? compassReading(actual_mag_deg, bf, br, H)
+        return comp.from_field ? cardCompassReading(actual_mag_deg, S, bf, br, H, comp.mounting_deg)
                                : sinusoidCompassReading(actual_mag_deg, a_walk, b_walk);
       };
 
@@ -311,8 +364,31 @@ SimulatedCruise simulateCruise(const Scenario& s, const ProgressFn& progress) {
       mo.T = 2 * t_down + t_bottom;
       mo.lag = s.package_lag_m * rng.uniform(0.5, 1.5) *
                (std::abs(mo.drift) > 0 ? -mo.drift / std::abs(mo.drift) : C(1, 0));
-      mo.pend = s.pendulum_m * alongBearing(rng.uniform(0, 360));
-      mo.pend_period = s.pendulum_period_s * rng.uniform(0.8, 1.2);
+      rng.uniform(0, 360);  // the draws of the former one-period pendulum, kept so
+      rng.uniform(0.8, 1.2);  // that every other draw of a seed is as before
+      // the swing: kSwingComponents periods log-uniform over [0.5, 2] x
+      // pendulum_period_s, random directions and phases, their amplitudes
+      // sharing pendulum_m^2 (random shares); from a stream of its own so
+      // that the rest of the cruise is the same for any swing
+      {
+        Rng sw(s.seed * 0x2545F4914F6CDD1DULL + static_cast<std::uint64_t>(number) * 7919ULL);
+        std::vector<double> share(kSwingComponents);
+        double total = 0;
+        for (double& x : share) total += x = sw.uniform(0.2, 1.0);
+        mo.swing.clear();
+        for (int i = 0; i < kSwingComponents; ++i) {
+          Motion::Swing w;
+          w.amp = s.pendulum_m * std::sqrt(share[i] / total) * alongBearing(sw.uniform(0, 360));
+          w.period = s.pendulum_period_s * std::exp(sw.uniform(std::log(0.5), std::log(2.0)));
+          w.phase = sw.uniform(0, kTwoPi);
+          mo.swing.push_back(w);
+        }
+        // the flow that turns during the cast: a rate per station, normal
+        // with sd drift.turn_deg_per_hour
+        mo.turn_rad_s = s.drift_turn_deg_per_hour > 0
+                            ? sw.normal(s.drift_turn_deg_per_hour) * kDegToRad / 3600.0
+                            : 0.0;
+      }
 
       // --- ocean (AR(1) across stations)
       bt = 0.8 * bt + std::sqrt(1 - 0.64) * rng.complexNormal(s.barotropic_sd_ms);
@@ -444,7 +520,17 @@ SimulatedCruise simulateCruise(const Scenario& s, const ProgressFn& progress) {
       tr.bf_nT = comp.from_field ? bf : 0;
       tr.br_nT = comp.from_field ? br : 0;
       if (comp.from_field) {
-        fieldHarmonic(bf, br, H, &tr.a_deg, &tr.b_deg);
+        const ErrorHarmonics e = errorHarmonics([&](double act) {
+          return cardCompassReading(act, S, bf, br, H, comp.mounting_deg);
+        });
+        tr.a_deg = e.a;
+        tr.b_deg = e.b;
+        tr.c0_deg = e.c0;
+        tr.a2_deg = e.a2;
+        tr.b2_deg = e.b2;
+        tr.has_card = card;
+        for (int i = 0; i < 4; ++i) tr.soft_iron[i] = S[i];
+        tr.mounting_deg = comp.mounting_deg;
       } else {
         tr.a_deg = a_walk;
         tr.b_deg = b_walk;

@@ -7,7 +7,9 @@
 #include "compasscal/reduce/cast_reduction.h"
 #include "compasscal/core/enum_names.h"
 #include "compasscal/solvers/hard_iron_fit.h"
+#include "compasscal/solvers/deviation_card_fit.h"
 #include "compasscal/solvers/hard_iron_walk.h"
+#include "compasscal/solvers/model_comparison.h"
 #include "compasscal/solvers/joint_fit.h"
 #include "compasscal/app/raw_station.h"
 #include "compasscal/simulate/scenario.h"
@@ -67,7 +69,7 @@ struct CruiseConfig {
   RawStationOptions raw;                     ///< head, CTD lag
   /// Use a shipboard ADCP: false when inputs.sadcp is absent (or `none`,
   /// which also drops a simulated cruise's SADCP); the run then rests on the
-  /// LADCP-only evidence (docs/design.md §11).
+  /// LADCP-only evidence (docs/design.md §14).
   bool use_sadcp = true;
   SadcpFormat sadcp_format = SadcpFormat::kCodasNetcdf;
   std::string sadcp_file;
@@ -93,6 +95,8 @@ struct CruiseConfig {
   /// The field's random walk (run when walk_auto or walk_nT_per_sqrt_day >
   /// 0; its step and solver settings follow model.joint).
   HardIronWalkSettings hard_iron_walk;
+  DeviationCardSettings card;            ///< model.card: the deviation cards
+  ComparisonSettings compare;            ///< model.compare: the model choice
   std::string output_folder = "out";
   std::string truth_file;                ///< optional truth.csv
 
@@ -106,7 +110,7 @@ struct CruiseConfig {
   bool hardIronWalkEnabled() const;
 };
 
-/// The same cruise without its shipboard ADCP (docs/design.md §11): SADCP
+/// The same cruise without its shipboard ADCP (docs/design.md §14): SADCP
 /// off; navigation from the SADCP becomes the CTD header's position (raw
 /// route).  Throws ConfigError when the navigation came from the SADCP and
 /// there are no CTD files to take it from.
@@ -115,7 +119,12 @@ CruiseConfig withoutSadcp(CruiseConfig config);
 /// Read and validate a cruise config.  Throws ConfigError naming the file
 /// and the key (unknown keys, wrong types, impossible values, overlapping or
 /// empty segments, missing input files).
+/// The magnetic model must load (when the declination comes from it).
 CruiseConfig readCruiseConfig(const std::string& path);
+/// Throw ConfigError naming the key magnetic.model when the declination is
+/// to come from a model that cannot be loaded (not installed, wrong
+/// model_path): a config problem, found before any work starts.
+void requireMagneticModel(const CruiseConfig& config);
 /// The same from YAML text (for tests); file names it in errors.
 CruiseConfig cruiseConfigFromText(const std::string& text, const std::string& file,
                                   const std::string& folder);

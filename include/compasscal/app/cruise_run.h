@@ -11,6 +11,7 @@
 #include "compasscal/reduce/cast_reduction.h"
 #include "compasscal/solvers/constant_offset.h"
 #include "compasscal/app/cruise_config.h"
+#include "compasscal/app/model_choice.h"
 #include "compasscal/solvers/hard_iron_fit.h"
 #include "compasscal/solvers/hard_iron_walk.h"
 #include "compasscal/solvers/joint_fit.h"
@@ -21,7 +22,7 @@
 namespace compasscal {
 
 /// Models whose misfits are reported (Table 1 rows).
-enum class FitModel { kOrig = 0, kConstant, kGrid, kJoint, kHardIron, kTruth, kCount };
+enum class FitModel { kOrig = 0, kConstant, kGrid, kJoint, kHardIron, kRecommended, kTruth, kCount };
 const char* modelName(FitModel m);  ///< "orig", "heading_independent", ...
 
 /// One station's results.
@@ -48,10 +49,16 @@ struct StationResult {
   double hard_iron_bf_nT = NAN, hard_iron_br_nT = NAN;       ///< its field
   double hard_iron_bf_sd_nT = NAN, hard_iron_br_sd_nT = NAN; ///< and sigmas
   double hard_iron_rho = NAN;                                 ///< their correlation
+  /// The deviation cards (indices into CruiseResult::choice.card/five_term
+  /// station estimates, -1 without) and the recommended model's correction
+  /// (model_choice.h).
+  int card_index = -1, five_term_index = -1;
+  ModelCorrection best;
   /// Absolute LADCP profile (m/s, true north) at depths k * profile_dz:
   /// uncorrected, with the joint correction, and with the hard-iron model
   /// (empty without one); NaN where not covered.
   std::vector<Complex> profile_orig, profile_joint, profile_hard_iron;
+  std::vector<Complex> profile_recommended;  ///< with the recommended model (empty without)
   double profile_dz = 0;
   bool has_truth = false;
   TruthRow truth;
@@ -62,7 +69,7 @@ struct StationResult {
   bool has_comparison = false;
   CompassComparison comparison;
   std::vector<CompassPairBin> pair_bins;  ///< the comparison as evidence (both heads)
-  // the up head's own compass (head both, up_compass own; docs/design.md §11)
+  // the up head's own compass (head both, up_compass own; docs/design.md §14)
   bool has_up_joint = false;
   JointStationFit up_joint;         ///< its sinusoid, beside the down head's `joint`
   /// What fixed the station's (a, b): "sadcp", "oscillation" (down head),
@@ -107,6 +114,9 @@ struct RunOptions {
   /// Threads loading and reducing stations (0: the hardware's, 1: serial);
   /// results do not depend on it.
   int threads = 0;
+  /// Reprocess every cast for the corrected profiles (corrected.nc); false
+  /// skips that stage (studies that need only the fits).
+  bool profiles = true;
 };
 
 /// Everything a run produced.
@@ -124,6 +134,7 @@ struct CruiseResult {
   std::string hard_iron_note;               ///< why the physical fit did not run
   HardIronFitResult hard_iron;              ///< one field per segment
   HardIronWalkResult hard_iron_walk;        ///< per-station fields (the walk)
+  ModelChoice choice;                       ///< the cards and the model choice
   /// Fraction of stations whose truth lies inside the joint fit's 95% ellipse
   /// (NaN without truth).
   double joint_coverage95 = NAN;
@@ -170,7 +181,7 @@ std::vector<const VirtualCast*> stationFitCasts(const StationResult& st, const C
 /// Does the config fit each head's compass separately (head both, up_compass own)?
 bool fitsHeadsSeparately(const CruiseConfig& config);
 
-/// The dual-head fit (docs/design.md §11) of the stations in the joint fit:
+/// The dual-head fit (docs/design.md §14) of the stations in the joint fit:
 /// replaces their `joint` by the down head's own result, fills `up_joint`,
 /// result->dual_head_fit and the warnings.
 void fitBothCompasses(CruiseResult* result);
@@ -203,9 +214,17 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options);
 /// Table 1 for a set of station results (fills result->table1, ab_errors).
 void computeTable1(CruiseResult* result);
 
-/// Write stations.csv, table1.csv and summary.json into folder (created);
-/// each written to a temporary name and renamed.
+/// Write the outputs (stations.csv, table1.csv, summary.json, ...) as a set:
+/// into a staging folder beside `folder`, then swapped into its place, so a
+/// failed run leaves an earlier run's outputs intact (never a mix).  Other
+/// files in the folder (not outputs of a run) are carried over.
 void writeRunOutputs(const CruiseResult& result, const std::string& folder);
+
+/// Throw ConfigError unless folder may receive a run's outputs: it must not
+/// hold any of the run's inputs (a second run would read its own outputs)
+/// and must not be a file.  writeRunOutputs checks it; the CLI also checks
+/// it before any work starts.
+void checkOutputFolder(const CruiseConfig& config, const std::string& folder);
 
 /// corrected.nc: per station the virtual casts (SADCP, LADCP uncorrected and
 /// joint-corrected) and the corrected upper-ocean profile (CF-style netCDF,

@@ -31,7 +31,7 @@ const std::vector<EnumName<LadcpHead>>& enumNames(LadcpHead);
 
 /// With both heads: whose compass the up head's data keep.  Config
 /// inputs.ladcp.up_compass: "own" (default: heading and velocities as
-/// recorded, each head its own heading model, docs/design.md §11), "down"
+/// recorded, each head its own heading model, docs/design.md §14), "down"
 /// (referred to the down compass: one heading model for both heads).
 enum class UpCompass { kOwn, kDown };
 const std::vector<EnumName<UpCompass>>& enumNames(UpCompass);

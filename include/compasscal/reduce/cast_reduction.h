@@ -96,10 +96,10 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
 /// running mean of C.  For the sinusoid that is linear in (a, b):
 ///   phi_j = a (cos theta_j - <cos>_j) + b (sin theta_j - <sin>_j) + noise,
 /// so the station's evidence is a 2x2 information matrix and its solution.
-/// The information is the inverse of a cluster-robust sandwich covariance
-/// over blocks of twice the
-/// oscillation window (the direction noise is not white: the package's
-/// pendulum swing, the flow's own changes; docs/design.md §11).
+/// The information is the inverse of a Newey-West sandwich covariance over
+/// the oscillation window, never below the white-noise one (the direction
+/// noise is not white: the package's pendulum swing, the flow's own changes;
+/// docs/design.md §4.3).
 struct HeadingOscillation {
   bool ok = false;
   std::string reason;        ///< why not ok

@@ -1,6 +1,7 @@
 // compasscal: a simulation scenario (docs/design.md §5), read from YAML.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -20,6 +21,13 @@ struct CompassSpec {
   bool from_field = true;           ///< spurious field (true) or (a, b) walk
   double bf_start_nT = 0, bf_end_nT = 0;  ///< forward field, linear over segment
   double br_start_nT = 0, br_end_nT = 0;  ///< starboard field
+  /// Soft iron S (scenario key soft_iron: {start, end}), row-major
+  /// {S_ff, S_fs, S_sf, S_ss} in forward/starboard axes, dimensionless,
+  /// linear over the segment: the compass sees M = (I + S) h + b.
+  std::array<double, 4> soft_iron_start{{0, 0, 0, 0}}, soft_iron_end{{0, 0, 0, 0}};
+  /// The package (ADCP beams) points this far clockwise of the compass's
+  /// forward axis, deg (scenario key mounting_deg): a constant correction.
+  double mounting_deg = 0;
   double a_start_deg = 0, a_end_deg = 0;  ///< (a, b) walk: linear trend ...
   double b_start_deg = 0, b_end_deg = 0;
   double walk_sd_deg = 0;           ///< ... plus a random walk, per station
@@ -55,6 +63,9 @@ struct Scenario {
   double ping_noise_ms = 0.03;      ///< per ensemble and bin, per component
   double dropout = 0.02;            ///< probability a bin is bad
   double package_lag_m = 20.0;      ///< package offset from the ship mid-cast
+  /// The package's swing under the ship: RMS-like amplitude (m) shared by
+  /// four components with periods log-uniform in [0.5, 2] x pendulum_period_s
+  /// and random directions and phases (broadband, not one sinusoid).
   double pendulum_m = 3.0, pendulum_period_s = 40.0;
   // optional up-looking head (cast.up_looker, cast.up_heading_offset_deg)
   bool up_looker = false;           ///< simulate an up-looking head too
@@ -72,6 +83,9 @@ struct Scenario {
   int group_min = 4, group_max = 12;
   double drift_direction_sd_deg = 20.0;
   double ship_oscillation_ms = 0.03;
+  /// sd of the rate at which the ship's drift (the flow past the package)
+  /// turns during a cast, deg per hour (drift.turn_deg_per_hour; 0: steady)
+  double drift_turn_deg_per_hour = 0;
   // ocean
   double barotropic_sd_ms = 0.05, surface_sd_ms = 0.15, surface_decay_m = 400.0;
   double tide_ms = 0.03;

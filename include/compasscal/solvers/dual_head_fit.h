@@ -1,5 +1,5 @@
 // compasscal: the joint fit of a dual-head LADCP's two compasses
-// (docs/design.md §11).  Each head h (0 = down, 1 = up) of station k has its
+// (docs/design.md §14).  Each head h (0 = down, 1 = up) of station k has its
 // own sinusoid x_kh = (a_kh, b_kh) in degrees, C_h(θ) = a cos θ + b sin θ at
 // that head's own measured heading; the mounting azimuth mu_g between the
 // heads is fitted per compass segment.  Residual blocks:
