@@ -56,27 +56,34 @@ void checkVelocityMagnitudes(const std::vector<double>& u, const std::vector<dou
   std::size_t worst = 0;
   double worst_abs = -1;
   for (std::size_t i = 0; i < u.size() && i < v.size(); ++i) {
-    if (!std::isfinite(u[i]) || !std::isfinite(v[i])) continue;
-    const double big = std::max(std::fabs(u[i]), std::fabs(v[i]));
+    // each component on its own for the bound (a value whose partner is
+    // missing is still a value the fits would use); both for the speed
+    const bool fu = std::isfinite(u[i]), fv = std::isfinite(v[i]);
+    if (!fu && !fv) continue;
+    const double big = std::max(fu ? std::fabs(u[i]) : 0.0, fv ? std::fabs(v[i]) : 0.0);
     if (big > worst_abs) {
       worst_abs = big;
       worst = i;
     }
-    speed.push_back(std::hypot(u[i], v[i]));
+    if (fu && fv) speed.push_back(std::hypot(u[i], v[i]));
   }
-  if (speed.empty()) return;
-  auto mid = speed.begin() + static_cast<std::ptrdiff_t>(speed.size() / 2);
-  std::nth_element(speed.begin(), mid, speed.end());
-  const double median = *mid;
-  if (median > max_median_m_s)
-    throw std::runtime_error(what + ": median speed " + number(median) + " m/s is above " +
-                             number(max_median_m_s) +
-                             " m/s, more than any ocean current (cm/s labelled as m/s?)");
+  auto value = [&](std::size_t i) {
+    const double a = std::isfinite(u[i]) ? u[i] : 0.0, b = std::isfinite(v[i]) ? v[i] : 0.0;
+    return std::fabs(a) >= std::fabs(b) ? a : b;
+  };
+  double median = 0;
+  if (!speed.empty()) {
+    auto mid = speed.begin() + static_cast<std::ptrdiff_t>(speed.size() / 2);
+    std::nth_element(speed.begin(), mid, speed.end());
+    median = *mid;
+    if (median > max_median_m_s)
+      throw std::runtime_error(what + ": median speed " + number(median) + " m/s is above " +
+                               number(max_median_m_s) +
+                               " m/s, more than any ocean current (cm/s labelled as m/s?)");
+  }
   if (worst_abs > max_abs_m_s)
-    throw std::runtime_error(what + ": velocity " +
-                             number(std::fabs(u[worst]) >= std::fabs(v[worst]) ? u[worst] : v[worst]) +
-                             " m/s at value " + std::to_string(worst) + " is beyond " +
-                             number(max_abs_m_s) +
+    throw std::runtime_error(what + ": velocity " + number(value(worst)) + " m/s at value " +
+                             std::to_string(worst) + " is beyond " + number(max_abs_m_s) +
                              " m/s (an undeclared fill value, or the wrong units attribute?)");
   if (min_median_m_s > 0 && speed.size() >= 20 && median < min_median_m_s)
     throw std::runtime_error(what + ": median speed " + number(median) + " m/s is below " +
