@@ -15,8 +15,10 @@
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/core/deviation_card.h"
 #include "compasscal/simulate/scenario.h"
+#include "simulated_cruise.h"
 
 using namespace compasscal;
+
 
 namespace {
 
@@ -58,17 +60,9 @@ int main(int argc, char** argv) {
     int seg_n = 0, b_in = 0, e_in = 0, c_in = 0, card_segments = 0;
     double worst_ratio = 0;
     for (unsigned seed : seeds) {
-      CruiseConfig c;
-      c.simulate = true;
-      c.scenario = sc;
-      c.scenario.seed = seed;
-      int first = 1;
-      for (const auto& comp : sc.compasses) {
-        c.segments.push_back({comp.name, first, first + comp.stations - 1});
-        first += comp.stations;
-      }
+      const CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
       RunOptions o;
-        const CruiseResult R = runCruise(c, o);
+      const CruiseResult R = runCruise(c, o);
       for (std::size_t g = 0; g < c.segments.size(); ++g) {
         const std::string& seg = c.segments[g].name;
         auto rms = [&](const char* est) {
