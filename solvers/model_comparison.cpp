@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "compasscal/core/parallel_for.h"
+
 namespace compasscal {
 
 namespace {
@@ -47,102 +49,160 @@ bool interpolate(const std::vector<JointStation>& st, const std::vector<int>& fi
   return true;
 }
 
+/// Fold of each station: its position within its segment, mod K.
+std::vector<int> foldsOf(const std::vector<JointStation>& st, int segments, int K) {
+  std::vector<int> fold(st.size(), 0), position(segments, 0);
+  for (std::size_t k = 0; k < st.size(); ++k)
+    if (st[k].segment >= 0 && st[k].segment < segments) fold[k] = position[st[k].segment]++ % K;
+  return fold;
+}
+
+/// One candidate refitted without one fold: the held-out stations' scores.
+struct FoldScore {
+  bool fitted = false;  ///< the fold held stations out and was fitted
+  bool ok = true;       ///< false: the candidate fails (note says why)
+  std::string note;
+  std::vector<double> score;  ///< per station of the fold (NaN: not scored)
+};
+
+FoldScore scoreFold(const std::vector<JointStation>& st, const std::vector<int>& fold, int f,
+                    const ModelCandidate& candidate, const ComparisonSettings& s) {
+  const std::size_t n = st.size();
+  FoldScore out;
+  std::vector<JointStation> train;
+  std::vector<int> fitted_index(n, -1);
+  bool any_held = false;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (fold[k] == f) {
+      any_held = true;
+      continue;
+    }
+    fitted_index[k] = static_cast<int>(train.size());
+    train.push_back(st[k]);
+  }
+  if (!any_held) return out;
+  out.fitted = true;
+  if (train.empty()) {
+    out.ok = false;
+    out.note = "too few stations for cross-validation";
+    return out;
+  }
+  const CandidateFit fit = candidate.fit(train);
+  if (!fit.ok || fit.params.size() != train.size()) {
+    out.ok = false;
+    out.note = fit.note.empty() ? "fit failed in a cross-validation fold" : fit.note;
+    return out;
+  }
+  out.score.assign(n, NAN);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (fold[k] != f) continue;
+    std::vector<double> p;
+    if (!interpolate(st, fitted_index, fit.params, k, &p)) continue;
+    const HeadingModel m = candidate.model(p, st[k].H_nT);
+    double sum = 0;
+    for (const auto* v : st[k].casts) sum += castScore(*v, m, s.loss_scale_cm_s / 100.0);
+    out.score[k] = sum;
+  }
+  return out;
+}
+
+/// Per candidate and station, the held-out scores of all folds.
+struct HeldOutScores {
+  std::vector<std::vector<double>> score;  ///< [candidate][station], NaN: not scored
+  std::vector<std::string> note;           ///< why a candidate failed
+  std::vector<bool> ok;
+};
+
+/// Every (candidate, fold) fit on the pool of threads; a candidate fails
+/// with the note of its first failing fold, as a serial loop that stops
+/// there would say.
+HeldOutScores scoreAllFolds(const std::vector<JointStation>& st, const std::vector<int>& fold,
+                            int K, const std::vector<ModelCandidate>& candidates,
+                            const ComparisonSettings& s) {
+  const std::size_t n = st.size(), nc = candidates.size();
+  std::vector<FoldScore> task(nc * K);
+  parallelFor(task.size(), s.threads, [&](std::size_t i) {
+    task[i] = scoreFold(st, fold, static_cast<int>(i % K), candidates[i / K], s);
+  });
+  HeldOutScores out;
+  out.score.assign(nc, std::vector<double>(n, NAN));
+  out.note.resize(nc);
+  out.ok.assign(nc, true);
+  for (std::size_t c = 0; c < nc; ++c)
+    for (int f = 0; f < K && out.ok[c]; ++f) {
+      const FoldScore& t = task[c * K + f];
+      if (!t.fitted) continue;
+      if (!t.ok) {
+        out.ok[c] = false;
+        out.note[c] = t.note;
+        break;
+      }
+      for (std::size_t k = 0; k < n; ++k)
+        if (fold[k] == f) out.score[c][k] = t.score[k];
+    }
+  return out;
+}
+
+/// One segment's sums over the stations every working candidate scored.
+SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
+                                 const std::vector<ModelCandidate>& candidates,
+                                 const HeldOutScores& h) {
+  const std::size_t n = st.size(), nc = candidates.size();
+  SegmentComparison sc;
+  sc.segment = g;
+  // stations scored by every candidate that is ok, so that sums compare
+  std::vector<std::size_t> common;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (st[k].segment != g) continue;
+    bool all = true;
+    for (std::size_t c = 0; c < nc; ++c) all = all && (!h.ok[c] || std::isfinite(h.score[c][k]));
+    if (all) common.push_back(k);
+  }
+  sc.score.resize(nc);
+  double best = INFINITY;
+  for (std::size_t c = 0; c < nc; ++c) {
+    ModelScore& m = sc.score[c];
+    m.model = candidates[c].name;
+    m.ok = h.ok[c] && !common.empty();
+    m.note = h.ok[c] ? (common.empty() ? "no station could be scored" : "") : h.note[c];
+    if (!m.ok) continue;
+    m.cv = 0;
+    for (std::size_t k : common) m.cv += h.score[c][k];
+    m.stations = static_cast<int>(common.size());
+    if (m.cv < best) {
+      best = m.cv;
+      sc.best = static_cast<int>(c);
+    }
+  }
+  if (sc.best < 0) return sc;
+  for (std::size_t c = 0; c < nc; ++c) {
+    ModelScore& m = sc.score[c];
+    if (!m.ok) continue;
+    m.delta = m.cv - best;
+    // standard error of the summed difference over the stations
+    const double nk = static_cast<double>(common.size());
+    double mean = 0, var = 0;
+    for (std::size_t k : common) mean += h.score[c][k] - h.score[sc.best][k];
+    mean /= nk;
+    for (std::size_t k : common) {
+      const double d = h.score[c][k] - h.score[sc.best][k] - mean;
+      var += d * d;
+    }
+    m.delta_se = nk > 1 ? std::sqrt(nk * var / (nk - 1)) : NAN;
+  }
+  return sc;
+}
+
 }  // namespace
 
 std::vector<SegmentComparison> compareModels(const std::vector<JointStation>& st, int segments,
                                              const std::vector<ModelCandidate>& candidates,
                                              const ComparisonSettings& s) {
-  const std::size_t n = st.size(), nc = candidates.size();
   const int K = std::max(2, s.folds);
-  // fold of each station: its position within its segment, mod K
-  std::vector<int> fold(n, 0), position(segments, 0);
-  for (std::size_t k = 0; k < n; ++k)
-    if (st[k].segment >= 0 && st[k].segment < segments) fold[k] = position[st[k].segment]++ % K;
-  // per candidate and station: the held-out score (NaN: not scored)
-  std::vector<std::vector<double>> score(nc, std::vector<double>(n, NAN));
-  std::vector<std::string> note(nc);
-  std::vector<bool> ok(nc, true);
-  for (std::size_t c = 0; c < nc; ++c) {
-    for (int f = 0; f < K && ok[c]; ++f) {
-      std::vector<JointStation> train;
-      std::vector<int> fitted_index(n, -1);
-      bool any_held = false;
-      for (std::size_t k = 0; k < n; ++k) {
-        if (fold[k] == f) {
-          any_held = true;
-          continue;
-        }
-        fitted_index[k] = static_cast<int>(train.size());
-        train.push_back(st[k]);
-      }
-      if (!any_held) continue;
-      if (train.empty()) {
-        ok[c] = false;
-        note[c] = "too few stations for cross-validation";
-        break;
-      }
-      const CandidateFit fit = candidates[c].fit(train);
-      if (!fit.ok || fit.params.size() != train.size()) {
-        ok[c] = false;
-        note[c] = fit.note.empty() ? "fit failed in a cross-validation fold" : fit.note;
-        break;
-      }
-      for (std::size_t k = 0; k < n; ++k) {
-        if (fold[k] != f) continue;
-        std::vector<double> p;
-        if (!interpolate(st, fitted_index, fit.params, k, &p)) continue;
-        const HeadingModel m = candidates[c].model(p, st[k].H_nT);
-        double sum = 0;
-        for (const auto* v : st[k].casts) sum += castScore(*v, m, s.loss_scale_cm_s / 100.0);
-        score[c][k] = sum;
-      }
-    }
-  }
-  std::vector<SegmentComparison> out(segments);
-  for (int g = 0; g < segments; ++g) {
-    SegmentComparison& sc = out[g];
-    sc.segment = g;
-    // stations scored by every candidate that is ok, so that sums compare
-    std::vector<std::size_t> common;
-    for (std::size_t k = 0; k < n; ++k) {
-      if (st[k].segment != g) continue;
-      bool all = true;
-      for (std::size_t c = 0; c < nc; ++c) all = all && (!ok[c] || std::isfinite(score[c][k]));
-      if (all) common.push_back(k);
-    }
-    sc.score.resize(nc);
-    double best = INFINITY;
-    for (std::size_t c = 0; c < nc; ++c) {
-      ModelScore& m = sc.score[c];
-      m.model = candidates[c].name;
-      m.ok = ok[c] && !common.empty();
-      m.note = ok[c] ? (common.empty() ? "no station could be scored" : "") : note[c];
-      if (!m.ok) continue;
-      m.cv = 0;
-      for (std::size_t k : common) m.cv += score[c][k];
-      m.stations = static_cast<int>(common.size());
-      if (m.cv < best) {
-        best = m.cv;
-        sc.best = static_cast<int>(c);
-      }
-    }
-    if (sc.best < 0) continue;
-    for (std::size_t c = 0; c < nc; ++c) {
-      ModelScore& m = sc.score[c];
-      if (!m.ok) continue;
-      m.delta = m.cv - best;
-      // standard error of the summed difference over the stations
-      const double nk = static_cast<double>(common.size());
-      double mean = 0, var = 0;
-      for (std::size_t k : common) mean += score[c][k] - score[sc.best][k];
-      mean /= nk;
-      for (std::size_t k : common) {
-        const double d = score[c][k] - score[sc.best][k] - mean;
-        var += d * d;
-      }
-      m.delta_se = nk > 1 ? std::sqrt(nk * var / (nk - 1)) : NAN;
-    }
-  }
+  const std::vector<int> fold = foldsOf(st, segments, K);
+  const HeldOutScores held_out = scoreAllFolds(st, fold, K, candidates, s);
+  std::vector<SegmentComparison> out;
+  for (int g = 0; g < segments; ++g) out.push_back(compareSegment(st, g, candidates, held_out));
   return out;
 }
 

@@ -52,6 +52,8 @@ struct DeviationCardMisfitCore {
         five_term && basis.build(c, p[1] * kDegToRad, p[2] * kDegToRad, p[3] * kDegToRad,
                                  p[4] * kDegToRad);
     const T cos_c = cos(c), sin_c = sin(c);
+    // the physical card's field terms, once for all readings
+    const DeviationCardField<T> field(p[1] / H, p[2] / H, p[3], p[4]);
     for (std::size_t v = 0; v < casts.size(); ++v) {
       const VirtualCast& cast = *casts[v];
       T re, im;
@@ -69,8 +71,9 @@ struct DeviationCardMisfitCore {
             const T e = (p[1] * c1 + p[2] * s1 + p[3] * c2 + p[4] * s2) * kDegToRad;
             cj = cos(e);
             sj = sin(e);
-          } else if (!deviationCardRotation(t.cos_t[j], t.sin_t[j], p[1] / H, p[2] / H, p[3],
-                                            p[4], &cj, &sj)) {
+          } else if (field.valid) {
+            field.rotation(t.cos_t[j], t.sin_t[j], &cj, &sj);
+          } else {
             return false;  // the card cannot give this reading
           }
           const Complex& w = cast.weight[j];

@@ -47,7 +47,9 @@ void runOne(const CruiseConfig& config, BatchCruise* b) {
   try {
     RunOptions o;
     o.threads = 1;  // the batch runs cruises in parallel
-    const CruiseResult R = runCruise(config, o);
+    CruiseConfig one = config;
+    one.compare.threads = 1;  // the model choice's fold refits too
+    const CruiseResult R = runCruise(one, o);
     writeRunOutputs(R, config.output_folder);
     b->ok = true;
     b->stations = static_cast<int>(R.stations.size());

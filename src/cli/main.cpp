@@ -115,6 +115,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   RunOptions opt;
   opt.truth_file = truth;
   opt.threads = jobs;
+  config.compare.threads = jobs;  // the model choice's fold refits too
   if (!quiet) opt.progress = ProgressPrinter();
   CruiseResult R = runCruise(config, opt);
   writeRunOutputs(R, config.output_folder);

@@ -48,33 +48,59 @@ struct DeviationCard {
 DeviationCard deviationCardFromPhysics(const double soft_iron[4], double bf_nT, double br_nT,
                                        double mounting_deg);
 
+/// The parts of deviationCardRotation that depend on the card alone (not on
+/// the reading): computed once per card, used for every reading.  bf, br in
+/// units of H (b*/H); sd, so dimensionless.
+template <typename T>
+struct DeviationCardField {
+  T sd, so;
+  T wf, ws;   ///< w = (I - E) b/H
+  T kappa;    ///< (I + E)(I - E) = kappa I
+  T ww;       ///< |w|^2
+  bool valid; ///< false where the compass would not cover 360 deg
+
+  DeviationCardField(const T& bf, const T& br, const T& sd_in, const T& so_in)
+      : sd(sd_in),
+        so(so_in),
+        wf(bf - sd_in * bf - so_in * br),
+        ws(br - so_in * bf + sd_in * br),
+        kappa(T(1.0) - sd_in * sd_in - so_in * so_in),
+        ww(wf * wf + ws * ws),
+        valid((kappa > T(0.0)) && (ww < kappa * kappa)) {}
+
+  /// cos and sin of C_card at the measured heading theta_M (its cosine and
+  /// sine); requires valid.
+  void rotation(double cos_m, double sin_m, T* cos_c, T* sin_c) const {
+    using std::sqrt;
+    // u: the unit reading in (f, s); v = (I - E) u
+    const double uf = cos_m, us = -sin_m;
+    const T vf = uf - sd * uf - so * us, vs = us - so * uf + sd * us;
+    // h/H = (lambda v - w)/kappa with |h| = H: lambda > 0 solves
+    // lambda^2 |v|^2 - 2 lambda v.w + |w|^2 - kappa^2 = 0
+    const T vv = vf * vf + vs * vs, vw = vf * wf + vs * ws;
+    const T lambda = (vw + sqrt(vw * vw - vv * (ww - kappa * kappa))) / vv;
+    const T gf = lambda * vf - wf, gs = lambda * vs - ws;  // along h
+    const T g = sqrt(gf * gf + gs * gs);
+    // e^{i theta} = (g_f - i g_s)/|g|, e^{iC} = e^{i theta} e^{-i theta_M}
+    *cos_c = (gf * cos_m - gs * sin_m) / g;
+    *sin_c = (-gf * sin_m - gs * cos_m) / g;
+  }
+};
+
 /// The card's heading error without its constant: cos and sin of
 /// C_card = theta - theta_M at the measured heading theta_M (given by its
 /// cosine and sine), exactly (no harmonic expansion).  bf, br in units of H
 /// (b*/H); sd, so dimensionless.  Returns false where the field model
 /// cannot give this reading (|(I - E) b/H| >= 1 - sd^2 - so^2: the compass
 /// would not cover 360 deg).  Templated so that Ceres' Jets differentiate
-/// it.
+/// it.  For many readings of one card, DeviationCardField once and its
+/// rotation per reading give the same numbers.
 template <typename T>
 bool deviationCardRotation(double cos_m, double sin_m, const T& bf, const T& br, const T& sd,
                            const T& so, T* cos_c, T* sin_c) {
-  using std::sqrt;
-  // u: the unit reading in (f, s); v = (I - E) u, w = (I - E) b/H
-  const double uf = cos_m, us = -sin_m;
-  const T vf = uf - sd * uf - so * us, vs = us - so * uf + sd * us;
-  const T wf = bf - sd * bf - so * br, ws = br - so * bf + sd * br;
-  const T kappa = T(1.0) - sd * sd - so * so;  // (I + E)(I - E) = kappa I
-  const T ww = wf * wf + ws * ws;
-  if (!(kappa > T(0.0)) || !(ww < kappa * kappa)) return false;
-  // h/H = (lambda v - w)/kappa with |h| = H: lambda > 0 solves
-  // lambda^2 |v|^2 - 2 lambda v.w + |w|^2 - kappa^2 = 0
-  const T vv = vf * vf + vs * vs, vw = vf * wf + vs * ws;
-  const T lambda = (vw + sqrt(vw * vw - vv * (ww - kappa * kappa))) / vv;
-  const T gf = lambda * vf - wf, gs = lambda * vs - ws;  // along h
-  const T g = sqrt(gf * gf + gs * gs);
-  // e^{i theta} = (g_f - i g_s)/|g|, e^{iC} = e^{i theta} e^{-i theta_M}
-  *cos_c = (gf * cos_m - gs * sin_m) / g;
-  *sin_c = (-gf * sin_m - gs * cos_m) / g;
+  const DeviationCardField<T> field(bf, br, sd, so);
+  if (!field.valid) return false;
+  field.rotation(cos_m, sin_m, cos_c, sin_c);
   return true;
 }
 

@@ -56,10 +56,14 @@ struct ComparisonSettings {
   bool enabled = true;
   int folds = 5;                 ///< K >= 2 (fewer stations: leave one out)
   double loss_scale_cm_s = 5.0;  ///< Huber scale of the score, cm/s, > 0
+  /// Threads for the candidates' fold refits (0: the hardware's, 1: serial,
+  /// in order); the scores do not depend on it (each refit is independent).
+  int threads = 0;
 };
 
 /// Compare the candidates on the stations (time order; their segment
-/// indices in [0, segments)).
+/// indices in [0, segments)).  The candidates' fit functions are called
+/// concurrently (settings.threads) and must not share mutable state.
 std::vector<SegmentComparison> compareModels(const std::vector<JointStation>& stations,
                                              int segments,
                                              const std::vector<ModelCandidate>& candidates,
