@@ -32,34 +32,20 @@ double chi2Pair(const CardEstimate& e, int i, int j, double di, double dj) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string folder = argc > 1 ? argv[1] : "configs";
-  std::vector<unsigned> seeds;
-  std::vector<std::string> names;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (!a.empty() && a.find_first_not_of("0123456789") == std::string::npos)
-      seeds.push_back(static_cast<unsigned>(std::stoul(a)));
-    else
-      names.push_back(a);
-  }
-  if (seeds.empty())
-    for (unsigned s = 601; s <= 610; ++s) seeds.push_back(s);
-  if (names.empty()) names = {"sim_softiron"};
-  for (const std::string& name : names) {
+  std::vector<unsigned> default_seeds;
+  for (unsigned s = 601; s <= 610; ++s) default_seeds.push_back(s);
+  const compasscal_bench::StudyArguments args =
+      compasscal_bench::studyArguments(argc, argv, {"sim_softiron"}, default_seeds);
+  for (const std::string& name : args.names) {
     Scenario sc;
-    try {
-      sc = readScenario(folder + "/" + name + ".yaml");
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "card_study: %s\n", e.what());
-      return 1;
-    }
+    if (!compasscal_bench::readStudyScenario("card_study", args.folder, name, &sc)) return 1;
     std::printf("\n== %s (%d stations) ==\n", name.c_str(), sc.totalStations());
     std::printf("%-6s %-12s %4s %-15s | %8s %8s %8s %8s | %6s | %5s %5s %5s\n", "seed", "segment",
                 "n", "recommended", "rms_grid", "rms_jnt", "rms_hi", "rms_rec", "ratio", "b_in",
                 "E_in", "c_in");
     int seg_n = 0, b_in = 0, e_in = 0, c_in = 0, card_segments = 0;
     double worst_ratio = 0;
-    for (unsigned seed : seeds) {
+    for (unsigned seed : args.seeds) {
       const CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
       RunOptions o;
       const CruiseResult R = runCruise(c, o);

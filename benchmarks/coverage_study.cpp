@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
       turn_deg_per_hour = std::stod(argv[++i]);
     } else if (i == 1) {
       folder = a;
-    } else if (!a.empty() && a.find_first_not_of("0123456789") == std::string::npos) {
+    } else if (compasscal_bench::isSeed(a)) {
       seeds.push_back(static_cast<unsigned>(std::stoul(a)));
     } else {
       names.push_back(a);
@@ -84,12 +84,7 @@ int main(int argc, char** argv) {
               "rms joint/grid, hi/grid", "t_g/t_j");
   for (const std::string& name : names) {
     Scenario sc;
-    try {
-      sc = readScenario(folder + "/" + name + ".yaml");
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "coverage_study: %s\n", e.what());
-      return 1;
-    }
+    if (!compasscal_bench::readStudyScenario("coverage_study", folder, name, &sc)) return 1;
     CoveragePool joint, hard_iron;
     std::map<std::string, ErrorPool> errors;
     std::vector<std::string> order;

@@ -22,27 +22,12 @@
 using namespace compasscal;
 
 int main(int argc, char** argv) {
-  const std::string folder = argc > 1 ? argv[1] : "configs";
-  std::vector<unsigned> seeds;
-  std::vector<std::string> names;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (!a.empty() && a.find_first_not_of("0123456789") == std::string::npos)
-      seeds.push_back(static_cast<unsigned>(std::stoul(a)));
-    else
-      names.push_back(a);
-  }
-  if (seeds.empty()) seeds = {101, 202, 303};
-  if (names.empty()) names = {"sim_kn9611", "sim_kn9705", "sim_kn9710"};
-  for (const std::string& name_s : names) {
+  const compasscal_bench::StudyArguments args = compasscal_bench::studyArguments(
+      argc, argv, {"sim_kn9611", "sim_kn9705", "sim_kn9710"}, {101, 202, 303});
+  for (const std::string& name_s : args.names) {
     const char* name = name_s.c_str();
     Scenario sc;
-    try {
-      sc = readScenario(folder + "/" + name + ".yaml");
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "grid_vs_joint: %s\n", e.what());
-      return 1;
-    }
+    if (!compasscal_bench::readStudyScenario("grid_vs_joint", args.folder, name_s, &sc)) return 1;
     std::printf("\n== %s (%d stations) ==\n", name, sc.totalStations());
     std::printf("%-6s %-12s %4s | %8s %8s %8s | %6s %6s %6s %6s %6s | %6s | %8s %8s %8s %6s\n",
                 "seed", "segment", "n", "rms_grid", "rms_jnt", "rms_hi", "orig", "grid", "joint",
@@ -55,7 +40,7 @@ int main(int argc, char** argv) {
     std::map<std::string, Pool> pool;
     std::vector<std::string> order;
     double cov_in = 0, cov_n = 0, hi_in = 0, hi_n = 0, worst_ratio = INFINITY;
-    for (unsigned seed : seeds) {
+    for (unsigned seed : args.seeds) {
       CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
       // tridiagonal (default) or ceres: the covariance method of the joint fit
       if (const char* cov = std::getenv("COMPASSCAL_COVARIANCE"))
@@ -103,7 +88,7 @@ int main(int argc, char** argv) {
                               mag(seg.name, FitModel::kJoint) / mag(seg.name, FitModel::kTruth));
       }
     }
-    std::printf("pooled over %zu seeds:\n", seeds.size());
+    std::printf("pooled over %zu seeds:\n", args.seeds.size());
     for (const auto& name : order) {
       const Pool& P = pool[name];
       std::printf("  %-12s rms_joint/rms_grid %.2f, rms_hi/rms_grid %.2f (sqrt of the station-"

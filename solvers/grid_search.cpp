@@ -5,6 +5,19 @@
 
 namespace compasscal {
 
+bool GridSettings::IsValid(std::string* error) const {
+  auto fail = [&](const char* what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (!(step_deg > 0)) return fail("step_deg must be > 0");
+  if (!(range_deg > 0 && range_deg <= 170)) return fail("range_deg must be in (0, 170]");
+  if (range_deg / step_deg > 200)
+    return fail("step_deg too small: more than 401 x 401 grid points (range_deg / step_deg > 200)");
+  if (running_mean < 1) return fail("running_mean must be >= 1");
+  return true;
+}
+
 ErrorGrid stationErrorGrid(const std::vector<const VirtualCast*>& casts,
                            double range_deg, double step_deg) {
   ErrorGrid g;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "compasscal/core/parallel_for.h"
 
@@ -195,10 +196,23 @@ SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
 
 }  // namespace
 
+bool ComparisonSettings::IsValid(std::string* error) const {
+  auto fail = [&](const char* what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (folds < 2) return fail("folds must be >= 2");
+  if (!(loss_scale_cm_s > 0)) return fail("loss_scale_cm_s must be > 0");
+  if (threads < 0) return fail("threads must be >= 0");
+  return true;
+}
+
 std::vector<SegmentComparison> compareModels(const std::vector<JointStation>& st, int segments,
                                              const std::vector<ModelCandidate>& candidates,
                                              const ComparisonSettings& s) {
-  const int K = std::max(2, s.folds);
+  std::string invalid;
+  if (!s.IsValid(&invalid)) throw std::invalid_argument("ComparisonSettings: " + invalid);
+  const int K = s.folds;
   const std::vector<int> fold = foldsOf(st, segments, K);
   const HeldOutScores held_out = scoreAllFolds(st, fold, K, candidates, s);
   std::vector<SegmentComparison> out;

@@ -77,6 +77,17 @@ TEST(HostileCli, UnknownSubcommandIsNamed) {
   EXPECT_HAS(r.out, "run, simulate");
 }
 
+// Issue 11: simulate --format is an enum the library names; an unknown
+// value is refused before any work, naming the valid ones.
+TEST(HostileCli, SimulateRefusesAnUnknownFormatNamingTheValidOnes) {
+  CliResult r = cli("simulate no_such.yaml --out /tmp/never_written --format nc");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_HAS(r.out, "unknown value 'nc' (valid: netcdf or pd0)");
+  r = cli("simulate no_such.yaml --out /tmp/never_written --format pd0 --coordinates ship");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_HAS(r.out, "unknown value 'ship' (valid: beam or earth)");
+}
+
 // Issue 12: `run` given a folder said basic_filebuf::underflow.
 TEST(HostileCli, RunGivenAFolder) {
   const CliResult r = cli("run " + cruise());

@@ -2,15 +2,20 @@
 // library itself (IsValid), not only by the YAML parser.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <functional>
 #include <stdexcept>
 
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/raw_station.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/app/station_source.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/solvers/hard_iron_fit.h"
 #include "compasscal/solvers/hard_iron_walk.h"
 #include "compasscal/solvers/joint_fit.h"
+#include "compasscal/solvers/model_comparison.h"
 #include "fixtures.h"
 
 using namespace compasscal;
@@ -135,4 +140,114 @@ TEST(Settings, ConfigNamesAreTheTablesAndTheImplicitSegmentIsAll) {
     EXPECT_NE(m.find("none, huber or cauchy"), std::string::npos) << m;
     EXPECT_NE(m.find("'Huber'"), std::string::npos) << m;
   }
+}
+
+namespace {
+/// Each case: one field set to a bad value; IsValid refuses it naming the
+/// field, and a default object is valid.
+template <class S>
+void expectEachRefused(const std::vector<std::pair<std::function<void(S*)>, std::string>>& cases) {
+  std::string why;
+  EXPECT_TRUE(S().IsValid(&why)) << why;
+  for (const auto& c : cases) {
+    S s;
+    c.first(&s);
+    EXPECT_FALSE(s.IsValid(&why)) << c.second;
+    EXPECT_NE(why.find(c.second), std::string::npos) << "'" << why << "' should name " << c.second;
+    EXPECT_FALSE(s.IsValid(nullptr));  // no reason asked for
+  }
+}
+}  // namespace
+
+TEST(Settings, GridSettingsValidatedByTheLibrary) {
+  using G = GridSettings;
+  expectEachRefused<G>({
+      {[](G* g) { g->step_deg = 0; }, "step_deg"},
+      {[](G* g) { g->step_deg = -4; }, "step_deg"},
+      {[](G* g) { g->step_deg = NAN; }, "step_deg"},
+      {[](G* g) { g->range_deg = 0; }, "range_deg"},
+      {[](G* g) { g->range_deg = 171; }, "range_deg"},
+      {[](G* g) { g->range_deg = NAN; }, "range_deg"},
+      {[](G* g) { g->step_deg = 0.3; }, "401 x 401"},  // 80 / 0.3 > 200
+      {[](G* g) { g->running_mean = 0; }, "running_mean"},
+  });
+  G edge;  // the limits themselves are allowed
+  edge.range_deg = 170;
+  edge.step_deg = 0.85;
+  edge.running_mean = 1;
+  EXPECT_TRUE(edge.IsValid(nullptr));
+}
+
+TEST(Settings, ReductionSettingsValidatedByTheLibrary) {
+  using R = ReductionSettings;
+  expectEachRefused<R>({
+      {[](R* r) { r->depth_cell_m = 0.4; }, "depth_cell_m"},
+      {[](R* r) { r->depth_cell_m = 101; }, "depth_cell_m"},
+      {[](R* r) { r->depth_cell_m = NAN; }, "depth_cell_m"},
+      {[](R* r) { r->reference_bin_first = 0; }, "reference bins"},
+      {[](R* r) { r->reference_bin_last = 1; }, "reference bins"},  // last < first (2)
+      {[](R* r) { r->reference_bin_last = 256; }, "reference bins"},
+      {[](R* r) { r->layer_top_m = -1; }, "layer"},
+      {[](R* r) { r->layer_bottom_m = 30; }, "layer"},  // bottom = top
+      {[](R* r) { r->layer_bottom_m = 12001; }, "layer"},
+      {[](R* r) { r->down_window_s = 0; }, "down_window_s"},
+      {[](R* r) { r->up_window_s = -1; }, "up_window_s"},
+      {[](R* r) { r->sadcp_sigma_floor = 0; }, "sadcp_sigma_floor"},
+      {[](R* r) { r->sadcp_time_slack_s = -1; }, "sadcp_time_slack_s"},
+      {[](R* r) { r->sadcp_max_distance_km = 0; }, "sadcp_max_distance_km"},
+      {[](R* r) { r->nav_max_gap_s = 0; }, "nav_max_gap_s"},
+      {[](R* r) { r->min_ensembles = 1; }, "min_ensembles"},
+      {[](R* r) { r->min_layer_coverage = 0; }, "min_layer_coverage"},
+      {[](R* r) { r->min_layer_coverage = 1.5; }, "min_layer_coverage"},
+      {[](R* r) { r->oscillation_window_s = 0; }, "oscillation_window_s"},
+      {[](R* r) { r->oscillation_min_flow_ms = -0.1; }, "oscillation_min_flow_ms"},
+  });
+}
+
+TEST(Settings, ComparisonSettingsValidatedByTheLibrary) {
+  using C = ComparisonSettings;
+  expectEachRefused<C>({
+      {[](C* c) { c->folds = 1; }, "folds"},
+      {[](C* c) { c->loss_scale_cm_s = 0; }, "loss_scale_cm_s"},
+      {[](C* c) { c->threads = -1; }, "threads"},
+  });
+  C c;
+  c.folds = 1;
+  EXPECT_THROW(compareModels({}, 1, {}, c), std::invalid_argument);
+}
+
+// The stages refuse bad settings set in code, before any station is read.
+TEST(Settings, StagesRefuseInvalidSettingsBeforeReading) {
+  CruiseConfig c;
+  EXPECT_NO_THROW(requireValidStageSettings(c));
+  c.grid.step_deg = 0;
+  try {
+    requireValidStageSettings(c);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "GridSettings: step_deg must be > 0");
+  }
+  c = CruiseConfig();
+  c.reduction.min_ensembles = 0;
+  EXPECT_THROW(requireValidStageSettings(c), std::invalid_argument);
+  c = CruiseConfig();
+  c.compare.loss_scale_cm_s = -5;
+  EXPECT_THROW(requireValidStageSettings(c), std::invalid_argument);
+}
+
+TEST(Settings, SimulationOutputIsTyped) {
+  expectRoundTrip<SimulationFormat>({"netcdf", "pd0"});
+  expectRoundTrip<SimulatedPd0Frame>({"beam", "earth"});
+  std::string why;
+  EXPECT_TRUE(SimulationOutput().IsValid(&why)) << why;
+  SimulationOutput o;
+  o.format = static_cast<SimulationFormat>(5);
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "format must be netcdf or pd0");
+  EXPECT_THROW(writeSimulation(SimulatedCruise(), Scenario(), "/nonexistent/never", o),
+               std::invalid_argument);
+  o = SimulationOutput();
+  o.frame = static_cast<SimulatedPd0Frame>(2);
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "coordinates must be beam or earth");
 }

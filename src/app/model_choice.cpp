@@ -166,19 +166,20 @@ void recommendSinusoid(CruiseResult& R, int nseg, const std::vector<StationResul
 
 }  // namespace
 
-void chooseModels(const CruiseConfig& config, CruiseResult* result) {
-  CruiseResult& R = *result;
-  ModelChoice& C = R.choice;
-  if (!config.joint_enabled) {
-    C.note = "the model choice needs the joint fit (model.joint.enabled)";
-    return;
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  const int nseg = config.segments.empty() ? 1 : static_cast<int>(config.segments.size());
-  // the stations as the joint fit saw them
+namespace {
+
+/// The stations as the joint fit saw them, and their results.
+struct JointStations {
   std::vector<JointStation> js;
   std::vector<StationResult*> who;
-  bool all_H = true;
+  bool all_H = true;  ///< every station has the Earth's field
+  /// a station's index by its cast time: refits of subsets start at the
+  /// full fit's station values
+  std::map<double, std::size_t> by_time;
+};
+
+JointStations jointStations(const CruiseConfig& config, CruiseResult& R) {
+  JointStations J;
   for (auto& st : R.stations) {
     if (!st.in_joint) continue;
     JointStation j;
@@ -189,132 +190,137 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result) {
     j.start_a_deg = st.grid_a_deg;
     j.start_b_deg = st.grid_b_deg;
     j.H_nT = st.H_nT > 0 ? st.H_nT : 0.0;
-    all_H = all_H && st.H_nT > 0;
-    js.push_back(j);
-    who.push_back(&st);
+    J.all_H = J.all_H && st.H_nT > 0;
+    J.js.push_back(j);
+    J.who.push_back(&st);
   }
-  if (js.empty()) {
-    C.note = "no station entered the joint fit";
-    return;
-  }
-  // Too few stations for five card parameters per segment and a k-fold
-  // cross-validation over stations: the joint sinusoid is recommended, said
-  // in the note (docs/design.md §12).
-  const std::size_t min_stations = std::max<std::size_t>(
-      kMinStationsForModelChoice, 2 * static_cast<std::size_t>(config.compare.folds));
-  if (js.size() < min_stations) {
-    C.note = "too few stations for the card fits and the cross-validated model choice (" +
-             std::to_string(js.size()) + " in the joint fit, at least " +
-             std::to_string(min_stations) + " needed): the joint sinusoid is recommended";
-    recommendSinusoid(R, nseg, who);
-    C.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return;
-  }
-  // the cards on all stations
-  const bool physical = config.card.enabled && R.hard_iron_done && all_H;
+  for (std::size_t m = 0; m < J.js.size(); ++m) J.by_time[J.js[m].time_days] = m;
+  return J;
+}
+
+/// The physical and the five-term cards on all stations.
+void fitFullCards(const CruiseConfig& config, const JointStations& J, int nseg, CruiseResult& R) {
+  ModelChoice& C = R.choice;
+  const bool physical = config.card.enabled && R.hard_iron_done && J.all_H;
   if (physical) {
-    C.card = fitDeviationCard(js, nseg, CardKind::kPhysical,
+    C.card = fitDeviationCard(J.js, nseg, CardKind::kPhysical,
                               cardStart(R, CardKind::kPhysical, nseg), config.card, config.joint);
     C.card_done = true;
-    for (std::size_t m = 0; m < who.size(); ++m) who[m]->card_index = static_cast<int>(m);
+    for (std::size_t m = 0; m < J.who.size(); ++m) J.who[m]->card_index = static_cast<int>(m);
   }
   if (config.card.enabled) {
-    C.five_term = fitDeviationCard(js, nseg, CardKind::kFiveTerm,
+    C.five_term = fitDeviationCard(J.js, nseg, CardKind::kFiveTerm,
                                    cardStart(R, CardKind::kFiveTerm, nseg), config.card,
                                    config.joint);
     C.five_term_done = true;
-    for (std::size_t m = 0; m < who.size(); ++m) who[m]->five_term_index = static_cast<int>(m);
+    for (std::size_t m = 0; m < J.who.size(); ++m) J.who[m]->five_term_index = static_cast<int>(m);
   }
   if (config.card.enabled && !physical)
     C.note = "the physical card needs H at every station (a magnetic model) and the hard-iron fit";
-  // refits of subsets start at the full fit's station values (the station
-  // found by its cast time)
-  std::map<double, std::size_t> by_time;
-  for (std::size_t m = 0; m < js.size(); ++m) by_time[js[m].time_days] = m;
-  // the candidates, each refitted without one fold at a time
+}
+
+ModelCandidate constantCandidate(const CruiseConfig& config) {
+  return {kConstant,
+          [&config](const std::vector<JointStation>& train) {
+            JointFitSettings s = config.joint;
+            s.start = JointStart::kZero;
+            s.heading_oscillation = false;
+            return paramsOf(fitJointConstant(train, s), train.size(), 1);
+          },
+          [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); }};
+}
+
+ModelCandidate sinusoidCandidate(const CruiseConfig& config) {
+  return {kSinusoid,
+          [&config](const std::vector<JointStation>& train) {
+            return paramsOf(fitJointSinusoid(train, config.joint), train.size(), 2);
+          },
+          [](const std::vector<double>& p, double) { return HeadingModel::sinusoid(p[0], p[1]); }};
+}
+
+/// The hard-iron walk on a subset, started at the full fit's station fields.
+CandidateFit hardIronWalkRefit(const CruiseConfig& config, const JointStations& J,
+                               const std::vector<JointStation>& train) {
+  std::vector<HardIronWalkStation> hs;
+  for (const auto& j : train) {
+    const StationResult& st = *J.who[J.by_time.at(j.time_days)];
+    hs.push_back({j.segment, j.time_days, j.casts, j.H_nT, st.hard_iron_bf_nT, st.hard_iron_br_nT});
+  }
+  const HardIronWalkResult f = fitHardIronWalk(hs, config.hard_iron_walk);
+  CandidateFit c;
+  c.ok = f.station.size() == train.size();
+  if (!c.ok) c.note = f.termination;
+  for (const auto& w : f.station) c.params.push_back({w.bf_nT, w.br_nT});
+  return c;
+}
+
+/// One hard-iron field per segment on a subset, started at the full fit's.
+CandidateFit hardIronSegmentRefit(const CruiseConfig& config, const CruiseResult& R, int nseg,
+                                  const std::vector<JointStation>& train) {
+  CandidateFit c;
+  std::vector<HardIronStation> hs;
+  for (const auto& j : train) hs.push_back({j.segment, j.H_nT, j.casts});
+  std::vector<double> sbf(nseg), sbr(nseg);
+  for (int g = 0; g < nseg; ++g) {
+    sbf[g] = R.hard_iron.segment[g].bf_nT;
+    sbr[g] = R.hard_iron.segment[g].br_nT;
+  }
+  const HardIronFitResult f = fitHardIron(hs, nseg, sbf, sbr, config.hard_iron);
+  c.ok = true;
+  for (const auto& j : train)
+    c.params.push_back({f.segment[j.segment].bf_nT, f.segment[j.segment].br_nT});
+  return c;
+}
+
+ModelCandidate hardIronCandidate(const CruiseConfig& config, const CruiseResult& R,
+                                 const JointStations& J, int nseg) {
+  return {kHardIron,
+          [&config, &R, &J, nseg](const std::vector<JointStation>& train) {
+            return config.hardIronWalkEnabled() ? hardIronWalkRefit(config, J, train)
+                                                : hardIronSegmentRefit(config, R, nseg, train);
+          },
+          [](const std::vector<double>& p, double H) {
+            return HeadingModel::hardIron(p[0], p[1], H);
+          }};
+}
+
+/// A card's walk on a subset, started at the full fit's station cards.
+ModelCandidate cardCandidate(const CruiseConfig& config, const JointStations& J, CardKind kind,
+                             const DeviationCardFit& full) {
+  return {cardKindName(kind),
+          [&config, &J, &full, kind](const std::vector<JointStation>& train) {
+            std::vector<std::array<double, 5>> start;
+            for (const auto& j : train) start.push_back(full.station[J.by_time.at(j.time_days)].p);
+            const DeviationCardFit f =
+                fitDeviationCardWalk(train, kind, start, config.card, config.joint);
+            CandidateFit c;
+            c.ok = f.station.size() == train.size();
+            for (const auto& e : f.station) c.params.emplace_back(e.p.begin(), e.p.end());
+            return c;
+          },
+          [kind](const std::vector<double>& p, double H) {
+            return cardModel(kind, {p[0], p[1], p[2], p[3], p[4]}, H);
+          }};
+}
+
+/// The candidates, each to be refitted without one fold at a time.
+std::vector<ModelCandidate> modelCandidates(const CruiseConfig& config, const CruiseResult& R,
+                                            const JointStations& J, int nseg) {
+  const ModelChoice& C = R.choice;
   std::vector<ModelCandidate> cand;
-  cand.push_back({kConstant,
-                  [&](const std::vector<JointStation>& train) {
-                    JointFitSettings s = config.joint;
-                    s.start = JointStart::kZero;
-                    s.heading_oscillation = false;
-                    return paramsOf(fitJointConstant(train, s), train.size(), 1);
-                  },
-                  [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); }});
-  cand.push_back({kSinusoid,
-                  [&](const std::vector<JointStation>& train) {
-                    return paramsOf(fitJointSinusoid(train, config.joint), train.size(), 2);
-                  },
-                  [](const std::vector<double>& p, double) {
-                    return HeadingModel::sinusoid(p[0], p[1]);
-                  }});
-  if (R.hard_iron_done && all_H) {
-    cand.push_back({kHardIron,
-                    [&](const std::vector<JointStation>& train) {
-                      std::vector<JointStation> t = train;
-                      if (config.hardIronWalkEnabled()) {
-                        // the walk, started at the full fit's station fields
-                        std::vector<HardIronWalkStation> hs;
-                        for (const auto& j : t) {
-                          const StationResult& st = *who[by_time.at(j.time_days)];
-                          hs.push_back({j.segment, j.time_days, j.casts, j.H_nT,
-                                        st.hard_iron_bf_nT, st.hard_iron_br_nT});
-                        }
-                        const HardIronWalkResult f = fitHardIronWalk(hs, config.hard_iron_walk);
-                        CandidateFit c;
-                        c.ok = f.station.size() == t.size();
-                        if (!c.ok) c.note = f.termination;
-                        for (const auto& w : f.station) c.params.push_back({w.bf_nT, w.br_nT});
-                        return c;
-                      }
-                      // one field per segment
-                      CandidateFit c;
-                      std::vector<HardIronStation> hs;
-                      for (const auto& j : t) hs.push_back({j.segment, j.H_nT, j.casts});
-                      std::vector<double> sbf(nseg), sbr(nseg);
-                      for (int g = 0; g < nseg; ++g) {
-                        sbf[g] = R.hard_iron.segment[g].bf_nT;
-                        sbr[g] = R.hard_iron.segment[g].br_nT;
-                      }
-                      const HardIronFitResult f = fitHardIron(hs, nseg, sbf, sbr, config.hard_iron);
-                      c.ok = true;
-                      for (const auto& j : t)
-                        c.params.push_back({f.segment[j.segment].bf_nT, f.segment[j.segment].br_nT});
-                      return c;
-                    },
-                    [](const std::vector<double>& p, double H) {
-                      return HeadingModel::hardIron(p[0], p[1], H);
-                    }});
-  }
-  for (CardKind kind : {CardKind::kPhysical, CardKind::kFiveTerm}) {
-    if (kind == CardKind::kPhysical ? !C.card_done : !C.five_term_done) continue;
-    const DeviationCardFit& full = kind == CardKind::kPhysical ? C.card : C.five_term;
-    cand.push_back({cardKindName(kind),
-                    [&, kind](const std::vector<JointStation>& train) {
-                      std::vector<std::array<double, 5>> start;
-                      for (const auto& j : train) start.push_back(full.station[by_time.at(j.time_days)].p);
-                      const DeviationCardFit f =
-                          fitDeviationCardWalk(train, kind, start, config.card, config.joint);
-                      CandidateFit c;
-                      c.ok = f.station.size() == train.size();
-                      for (const auto& e : f.station) c.params.emplace_back(e.p.begin(), e.p.end());
-                      return c;
-                    },
-                    [kind](const std::vector<double>& p, double H) {
-                      return cardModel(kind, {p[0], p[1], p[2], p[3], p[4]}, H);
-                    }});
-  }
-  for (const auto& c : cand) C.candidates.push_back(c.name);
-  if (config.compare.enabled) {
-    C.comparison = compareModels(js, nseg, cand, config.compare);
-  } else {
-    // without the comparison: the sinusoid, as before
-    C.comparison.resize(nseg);
-    for (int g = 0; g < nseg; ++g) {
-      C.comparison[g].segment = g;
-      C.comparison[g].best = 1;
-    }
-  }
+  cand.push_back(constantCandidate(config));
+  cand.push_back(sinusoidCandidate(config));
+  if (R.hard_iron_done && J.all_H) cand.push_back(hardIronCandidate(config, R, J, nseg));
+  if (C.card_done) cand.push_back(cardCandidate(config, J, CardKind::kPhysical, C.card));
+  if (C.five_term_done) cand.push_back(cardCandidate(config, J, CardKind::kFiveTerm, C.five_term));
+  return cand;
+}
+
+/// Each segment's recommendation from the comparison, and each station's
+/// correction under it.
+void recommend(const std::vector<ModelCandidate>& cand, int nseg, const JointStations& J,
+               CruiseResult& R) {
+  ModelChoice& C = R.choice;
   C.recommended.assign(nseg, "");
   for (int g = 0; g < nseg; ++g) {
     if (C.comparison[g].best < 0) continue;
@@ -327,7 +333,7 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result) {
       C.recommended[g] = kSinusoid;
     }
   }
-  for (auto* st : who) {
+  for (auto* st : J.who) {
     const std::string& name = C.recommended[st->segment_index];
     if (name.empty()) continue;
     st->best = stationCorrection(R, *st, name);
@@ -336,8 +342,56 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result) {
   for (int g = 0; g < nseg; ++g)
     if (!C.recommended[g].empty() && !converged(R, C.recommended[g]))
       C.recommended_converged = false;
+}
+
+}  // namespace
+
+void chooseModels(const CruiseConfig& config, CruiseResult* result) {
+  CruiseResult& R = *result;
+  ModelChoice& C = R.choice;
+  if (!config.joint_enabled) {
+    C.note = "the model choice needs the joint fit (model.joint.enabled)";
+    return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto seconds = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const int nseg = config.segments.empty() ? 1 : static_cast<int>(config.segments.size());
+  const JointStations J = jointStations(config, R);
+  if (J.js.empty()) {
+    C.note = "no station entered the joint fit";
+    return;
+  }
+  // Too few stations for five card parameters per segment and a k-fold
+  // cross-validation over stations: the joint sinusoid is recommended, said
+  // in the note (docs/design.md §12).
+  const std::size_t min_stations = std::max<std::size_t>(
+      kMinStationsForModelChoice, 2 * static_cast<std::size_t>(config.compare.folds));
+  if (J.js.size() < min_stations) {
+    C.note = "too few stations for the card fits and the cross-validated model choice (" +
+             std::to_string(J.js.size()) + " in the joint fit, at least " +
+             std::to_string(min_stations) + " needed): the joint sinusoid is recommended";
+    recommendSinusoid(R, nseg, J.who);
+    C.seconds = seconds();
+    return;
+  }
+  fitFullCards(config, J, nseg, R);
+  const std::vector<ModelCandidate> cand = modelCandidates(config, R, J, nseg);
+  for (const auto& c : cand) C.candidates.push_back(c.name);
+  if (config.compare.enabled) {
+    C.comparison = compareModels(J.js, nseg, cand, config.compare);
+  } else {
+    // without the comparison: the sinusoid, as before
+    C.comparison.resize(nseg);
+    for (int g = 0; g < nseg; ++g) {
+      C.comparison[g].segment = g;
+      C.comparison[g].best = 1;
+    }
+  }
+  recommend(cand, nseg, J, R);
   C.done = true;
-  C.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  C.seconds = seconds();
 }
 
 std::string formatModelComparison(const CruiseResult& R) {

@@ -177,6 +177,153 @@ bool RawStationOptions::IsValid(std::string* error) const {
   return true;
 }
 
+namespace {
+
+/// The CTD cast and its depth per scan (UNESCO 1983 at the cast's latitude,
+/// 45 deg without one); *lat: that latitude.
+std::vector<double> loadCtd(const RawStationSpec& spec, const RawStationOptions& opt,
+                            RawStation* R, double* lat) {
+  R->ctd = readCtdCnv(spec.ctd, opt.ctd_time);
+  requireCtdTimeSeries(R->ctd);
+  R->ctd_lat = R->ctd.lat;
+  R->ctd_lon = R->ctd.lon;
+  *lat = std::isfinite(R->ctd.lat) ? R->ctd.lat : 45.0;
+  if (!std::isfinite(R->ctd.lat))
+    R->warnings.push_back(spec.ctd + ": no NMEA latitude in the header; depth computed at 45 deg");
+  std::vector<double> ctd_depth(R->ctd.scans());
+  for (std::size_t i = 0; i < R->ctd.scans(); ++i)
+    ctd_depth[i] = std::isfinite(R->ctd.pressure_dbar[i])
+                       ? depthFromPressureUnesco1983(R->ctd.pressure_dbar[i], *lat)
+                       : NAN;
+  return ctd_depth;
+}
+
+/// Refer the up head to the down head's compass (as LDEO_IX can): its earth
+/// velocities turn to the down heading at the same time plus the mean
+/// mounting azimuth alpha_deg, and its heading becomes that down heading, so
+/// one heading model C(theta_down), evaluated at the down compass's heading,
+/// describes both heads' data.  Returns the up ensembles without a down one.
+std::size_t referUpToDownCompass(const LadcpCast& down, double alpha_deg, LadcpCast* up) {
+  LadcpCast& o = *up;
+  std::size_t k = 0, unpaired = 0;
+  for (std::size_t j = 0; j < o.ensembles(); ++j) {
+    const double t = o.time[j];
+    const bool paired = std::isfinite(t) && pairInTime(down.time, t, &k) &&
+                        std::isfinite(down.heading[k]) && std::isfinite(o.heading[j]);
+    if (!paired) {
+      o.heading[j] = NAN;
+      ++unpaired;
+      continue;
+    }
+    const double h_new = wrap360(down.heading[k] + alpha_deg);
+    const Complex turn = headingCorrectionFactor(wrap180(h_new - o.heading[j]));
+    for (std::size_t b = 0; b < o.bins(); ++b) {
+      const std::size_t i = j * o.bins() + b;
+      const Complex w = Complex(o.u[i], o.v[i]) * turn;
+      o.u[i] = w.real();
+      o.v[i] = w.imag();
+    }
+    // the heading a correction C is a function of: the down compass's
+    // measured heading (C is that compass's error), not h_new = it + alpha
+    o.heading[j] = down.heading[k];
+  }
+  return unpaired;
+}
+
+/// The other head's file (if given): its statistics, the compass comparison
+/// and, for head both, the second cast referred to the main compass.
+void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, double lat,
+                   std::uint32_t main_serial, RawStation* R) {
+  const bool up = opt.head == LadcpHead::kUp;
+  const std::string& main_file = up ? spec.up : spec.down;
+  const std::string& other = up ? spec.down : spec.up;
+  if (other.empty()) return;
+  std::uint32_t other_serial = 0;
+  LadcpCast o = loadHead(other, lat, opt, &R->warnings, &other_serial);
+  requireLooking(o, up ? "down" : "up", other, spec.station);
+  if (main_serial != 0 && main_serial == other_serial)
+    throw std::runtime_error("station " + std::to_string(spec.station) + ": " + main_file +
+                             " and " + other + " come from the same instrument (serial " +
+                             std::to_string(main_serial) +
+                             " in both PD0 headers): give each head's own file");
+  R->heads.push_back(headStatistics(o));
+  R->has_comparison = true;
+  R->comparison = up ? compareCompasses(o, R->cast) : compareCompasses(R->cast, o);
+  if (opt.head != LadcpHead::kBoth) return;
+  const std::size_t unpaired = referUpToDownCompass(R->cast, R->comparison.mean_deg, &o);
+  if (unpaired)
+    R->warnings.push_back(other + ": " + std::to_string(unpaired) +
+                          " up ensembles without a down ensemble within 2 s: not used");
+  R->second = std::move(o);
+  R->has_second = true;
+}
+
+/// The LADCP-CTD clock lag: by the package's vertical velocity, or as given.
+void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
+                 const std::string& main_file, const std::vector<double>& ctd_depth,
+                 RawStation* R) {
+  if (!opt.lag_auto) {
+    R->lag_s = opt.lag_s;
+    R->lag_correlation = NAN;
+    return;
+  }
+  LagSearchOptions lo;
+  lo.max_lag_s = opt.max_lag_s;
+  LagEstimate e;
+  try {
+    e = estimateLadcpCtdLag(R->cast.time, ladcpDescentRate(R->cast), R->ctd.time, ctd_depth, lo);
+  } catch (const std::exception& x) {
+    throw std::runtime_error(spec.ctd + " and " + main_file +
+                             ": cannot align the CTD and LADCP clocks: " + x.what());
+  }
+  R->lag_s = e.lag_s;
+  R->lag_correlation = e.correlation;
+  if (e.at_edge)  // the true lag lies beyond the search: depths would be wrong
+    throw std::runtime_error(spec.ctd + ": LADCP-CTD lag at the edge of the search (" +
+                             formatNumber(e.lag_s) + " s, correlation " +
+                             formatNumber(e.correlation) +
+                             "): the clocks differ by more than inputs.ctd.max_lag_s; widen it "
+                             "or give inputs.ctd.lag_s");
+  if (!(e.correlation > 0.5))
+    R->warnings.push_back(spec.ctd + ": weak LADCP-CTD vertical-velocity correlation " +
+                          formatNumber(e.correlation));
+}
+
+/// Each ensemble's package depth from the CTD at the lag; none for the
+/// package at or above the surface (on deck, in the splash zone).
+void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
+                   const std::string& main_file, const std::vector<double>& ctd_depth,
+                   RawStation* R) {
+  R->cast.depth = packageDepthAtEnsembles(R->cast.time, R->ctd.time, ctd_depth, R->lag_s,
+                                          opt.max_depth_gap_s);
+  if (R->has_second) {
+    R->second.depth = packageDepthAtEnsembles(R->second.time, R->ctd.time, ctd_depth, R->lag_s,
+                                              opt.max_depth_gap_s);
+    for (double& z : R->second.depth)
+      if (std::isfinite(z) && z < opt.min_package_depth_m) z = NAN;
+  }
+  std::size_t shallow = 0;
+  for (double& z : R->cast.depth)
+    if (std::isfinite(z) && z < opt.min_package_depth_m) {
+      z = NAN;
+      ++shallow;
+    }
+  if (shallow)
+    R->warnings.push_back(main_file + ": " + std::to_string(shallow) +
+                          " ensembles shallower than " + formatNumber(opt.min_package_depth_m) +
+                          " m excluded");
+  std::size_t good = 0;
+  for (double z : R->cast.depth) good += std::isfinite(z);
+  if (good == 0)
+    throw std::runtime_error(spec.ctd + ": the CTD record does not overlap the LADCP cast " +
+                             main_file);
+  if (good < R->cast.ensembles())
+    R->warnings.push_back(main_file + ": " + std::to_string(R->cast.ensembles() - good) +
+                          " ensembles outside the CTD record (no depth)");
+}
+
+}  // namespace
+
 RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& opt) {
   RawStation R;
   R.station = spec.station;
@@ -192,123 +339,15 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
     throw std::runtime_error("station " + std::to_string(spec.station) + ": no " +
                              enumName(opt.head) + "-looking PD0 file given");
   // CTD first: its position serves the pressure -> depth conversion
-  R.ctd = readCtdCnv(spec.ctd, opt.ctd_time);
-  requireCtdTimeSeries(R.ctd);
-  R.ctd_lat = R.ctd.lat;
-  R.ctd_lon = R.ctd.lon;
-  const double lat = std::isfinite(R.ctd.lat) ? R.ctd.lat : 45.0;
-  if (!std::isfinite(R.ctd.lat))
-    R.warnings.push_back(spec.ctd + ": no NMEA latitude in the header; depth computed at 45 deg");
-  std::vector<double> ctd_depth(R.ctd.scans());
-  for (std::size_t i = 0; i < R.ctd.scans(); ++i)
-    ctd_depth[i] = std::isfinite(R.ctd.pressure_dbar[i])
-                       ? depthFromPressureUnesco1983(R.ctd.pressure_dbar[i], lat)
-                       : NAN;
-  std::uint32_t main_serial = 0, other_serial = 0;
+  double lat = 45.0;
+  const std::vector<double> ctd_depth = loadCtd(spec, opt, &R, &lat);
+  std::uint32_t main_serial = 0;
   R.cast = loadHead(main_file, lat, opt, &R.warnings, &main_serial);
   requireLooking(R.cast, up ? "up" : "down", main_file, spec.station);
   R.heads.push_back(headStatistics(R.cast));
-  const std::string& other = up ? spec.down : spec.up;
-  if (!other.empty()) {
-    LadcpCast o = loadHead(other, lat, opt, &R.warnings, &other_serial);
-    requireLooking(o, up ? "down" : "up", other, spec.station);
-    if (main_serial != 0 && main_serial == other_serial)
-      throw std::runtime_error("station " + std::to_string(spec.station) + ": " + main_file +
-                               " and " + other + " come from the same instrument (serial " +
-                               std::to_string(main_serial) +
-                               " in both PD0 headers): give each head's own file");
-    R.heads.push_back(headStatistics(o));
-    R.has_comparison = true;
-    R.comparison = up ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);
-    if (both) {
-      // refer the up head to the down head's compass (as LDEO_IX can): its
-      // earth velocities turn to the down heading at the same time plus the
-      // mean mounting azimuth, and its heading becomes that down heading, so
-      // one heading model C(theta_down), evaluated at the down compass's
-      // heading, describes both heads' data
-      const double alpha = R.comparison.mean_deg;
-      std::size_t k = 0, unpaired = 0;
-      for (std::size_t j = 0; j < o.ensembles(); ++j) {
-        const double t = o.time[j];
-        const bool paired = std::isfinite(t) && pairInTime(R.cast.time, t, &k) &&
-                            std::isfinite(R.cast.heading[k]) && std::isfinite(o.heading[j]);
-        if (!paired) {
-          o.heading[j] = NAN;
-          ++unpaired;
-          continue;
-        }
-        const double h_new = wrap360(R.cast.heading[k] + alpha);
-        const Complex turn = headingCorrectionFactor(wrap180(h_new - o.heading[j]));
-        for (std::size_t b = 0; b < o.bins(); ++b) {
-          const std::size_t i = j * o.bins() + b;
-          const Complex w = Complex(o.u[i], o.v[i]) * turn;
-          o.u[i] = w.real();
-          o.v[i] = w.imag();
-        }
-        // the heading a correction C is a function of: the down compass's
-        // measured heading (C is that compass's error), not h_new = it + alpha
-        o.heading[j] = R.cast.heading[k];
-      }
-      if (unpaired)
-        R.warnings.push_back(other + ": " + std::to_string(unpaired) +
-                             " up ensembles without a down ensemble within 2 s: not used");
-      R.second = std::move(o);
-      R.has_second = true;
-    }
-  }
-  // time alignment by the package's vertical velocity
-  if (opt.lag_auto) {
-    LagSearchOptions lo;
-    lo.max_lag_s = opt.max_lag_s;
-    LagEstimate e;
-    try {
-      e = estimateLadcpCtdLag(R.cast.time, ladcpDescentRate(R.cast), R.ctd.time, ctd_depth, lo);
-    } catch (const std::exception& x) {
-      throw std::runtime_error(spec.ctd + " and " + main_file +
-                               ": cannot align the CTD and LADCP clocks: " + x.what());
-    }
-    R.lag_s = e.lag_s;
-    R.lag_correlation = e.correlation;
-    if (e.at_edge)  // the true lag lies beyond the search: depths would be wrong
-      throw std::runtime_error(spec.ctd + ": LADCP-CTD lag at the edge of the search (" +
-                               formatNumber(e.lag_s) + " s, correlation " +
-                               formatNumber(e.correlation) +
-                               "): the clocks differ by more than inputs.ctd.max_lag_s; widen it "
-                               "or give inputs.ctd.lag_s");
-    if (!(e.correlation > 0.5))
-      R.warnings.push_back(spec.ctd + ": weak LADCP-CTD vertical-velocity correlation " +
-                           formatNumber(e.correlation));
-  } else {
-    R.lag_s = opt.lag_s;
-    R.lag_correlation = NAN;
-  }
-  R.cast.depth = packageDepthAtEnsembles(R.cast.time, R.ctd.time, ctd_depth, R.lag_s,
-                                         opt.max_depth_gap_s);
-  if (R.has_second) {
-    R.second.depth = packageDepthAtEnsembles(R.second.time, R.ctd.time, ctd_depth, R.lag_s,
-                                             opt.max_depth_gap_s);
-    for (double& z : R.second.depth)
-      if (std::isfinite(z) && z < opt.min_package_depth_m) z = NAN;
-  }
-  // the package at or above the surface (on deck, in the splash zone)
-  std::size_t shallow = 0;
-  for (double& z : R.cast.depth)
-    if (std::isfinite(z) && z < opt.min_package_depth_m) {
-      z = NAN;
-      ++shallow;
-    }
-  if (shallow)
-    R.warnings.push_back(main_file + ": " + std::to_string(shallow) +
-                         " ensembles shallower than " + formatNumber(opt.min_package_depth_m) +
-                         " m excluded");
-  std::size_t good = 0;
-  for (double z : R.cast.depth) good += std::isfinite(z);
-  if (good == 0)
-    throw std::runtime_error(spec.ctd + ": the CTD record does not overlap the LADCP cast " +
-                             main_file);
-  if (good < R.cast.ensembles())
-    R.warnings.push_back(main_file + ": " + std::to_string(R.cast.ensembles() - good) +
-                         " ensembles outside the CTD record (no depth)");
+  loadOtherHead(spec, opt, lat, main_serial, &R);
+  alignClocks(spec, opt, main_file, ctd_depth, &R);
+  packageDepths(spec, opt, main_file, ctd_depth, &R);
   return R;
 }
 

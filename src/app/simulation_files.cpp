@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/io/codas_netcdf.h"
@@ -53,6 +54,41 @@ void writeSimulatedCruise(const SimulatedCruise& cruise, const Scenario& s,
   writeTruthCsv(cruise.truth, folder + "/truth.csv");
   writeSimulatedCruiseYaml(s, folder,
                            "  ladcp: {format: netcdf, files: \"ladcp/sta_*.nc\"}\n");
+}
+
+const std::vector<EnumName<SimulationFormat>>& enumNames(SimulationFormat) {
+  static const std::vector<EnumName<SimulationFormat>> t = {{SimulationFormat::kNetcdf, "netcdf"},
+                                                            {SimulationFormat::kPd0, "pd0"}};
+  return t;
+}
+
+const std::vector<EnumName<SimulatedPd0Frame>>& enumNames(SimulatedPd0Frame) {
+  static const std::vector<EnumName<SimulatedPd0Frame>> t = {{SimulatedPd0Frame::kBeam, "beam"},
+                                                             {SimulatedPd0Frame::kEarth, "earth"}};
+  return t;
+}
+
+bool SimulationOutput::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (!enumValid(format)) return fail("format must be " + enumChoices<SimulationFormat>());
+  if (!enumValid(frame)) return fail("coordinates must be " + enumChoices<SimulatedPd0Frame>());
+  return true;
+}
+
+void writeSimulation(const SimulatedCruise& cruise, const Scenario& scenario,
+                     const std::string& folder, const SimulationOutput& output) {
+  std::string invalid;
+  if (!output.IsValid(&invalid)) throw std::invalid_argument("SimulationOutput: " + invalid);
+  if (output.format == SimulationFormat::kNetcdf) {
+    writeSimulatedCruise(cruise, scenario, folder);
+    return;
+  }
+  writeSimulatedCruiseRaw(cruise, scenario, folder,
+                          output.frame == SimulatedPd0Frame::kEarth ? Pd0Coordinates::Earth
+                                                                    : Pd0Coordinates::Beam);
 }
 
 }  // namespace compasscal

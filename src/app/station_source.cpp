@@ -222,8 +222,16 @@ std::unique_ptr<StationSource> openStationSource(const CruiseConfig& config,
   return std::make_unique<NetcdfLayoutSource>(config);
 }
 
+void requireValidStageSettings(const CruiseConfig& config) {
+  std::string why;
+  if (!config.reduction.IsValid(&why)) throw std::invalid_argument("ReductionSettings: " + why);
+  if (!config.grid.IsValid(&why)) throw std::invalid_argument("GridSettings: " + why);
+  if (!config.compare.IsValid(&why)) throw std::invalid_argument("ComparisonSettings: " + why);
+}
+
 LoadedCruise loadStations(StationSource* source, const CruiseConfig& config, int threads,
                           bool keep_inputs, const ProgressCallback& progress) {
+  requireValidStageSettings(config);
   const auto t0 = Clock::now();
   LoadedCruise L;
   const std::size_t n = source->size();

@@ -218,24 +218,32 @@ int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bo
 }
 
 int cmdSimulate(const std::string& scenario_path, const std::string& out, long seed,
-                const std::string& format, const std::string& coordinates) {
+                const SimulationOutput& output) {
   Scenario s = readScenario(scenario_path);
   if (seed >= 0) s.seed = static_cast<std::uint64_t>(seed);
   const int N = s.totalStations();
   SimulatedCruise sim = simulateCruise(s, [&](int d, int n) {
     if (d == n || d % 10 == 0) std::fprintf(stderr, "simulate: %d/%d stations\n", d, n);
   });
-  if (format == "pd0") {
-    writeSimulatedCruiseRaw(sim, s, out,
-                            coordinates == "earth" ? Pd0Coordinates::Earth : Pd0Coordinates::Beam);
-    std::cout << "simulated " << N << " stations of '" << s.name << "' (seed " << s.seed
-              << ") into " << out << "/ (cruise.yaml, raw/*.000, raw/*.cnv, raw/README.txt, sadcp.nc, truth.csv)\n";
-    return 0;
-  }
-  writeSimulatedCruise(sim, s, out);
+  writeSimulation(sim, s, out, output);
   std::cout << "simulated " << N << " stations of '" << s.name << "' (seed " << s.seed
-            << ") into " << out << "/ (cruise.yaml, sadcp.nc, ladcp/, truth.csv)\n";
+            << ") into " << out << "/ ("
+            << (output.format == SimulationFormat::kPd0
+                    ? "cruise.yaml, raw/*.000, raw/*.cnv, raw/README.txt, sadcp.nc, truth.csv"
+                    : "cruise.yaml, sadcp.nc, ladcp/, truth.csv")
+            << ")\n";
   return 0;
+}
+
+/// A CLI11 check that the text names a value of E ("" if so), else the
+/// message naming the valid ones.
+template <class E>
+std::function<std::string(const std::string&)> enumCheck() {
+  return [](const std::string& text) {
+    E v{};
+    return parseEnum(text, &v) ? std::string()
+                               : "unknown value '" + text + "' (valid: " + enumChoices<E>() + ")";
+  };
 }
 
 int cmdPd0(const std::string& file, const std::string& out) {
@@ -292,10 +300,10 @@ int main(int argc, char** argv) {
   sim->add_option("--out", out, "output folder")->required();
   sim->add_option("--seed", seed, "random seed (overrides the scenario's)");
   sim->add_option("--format", format, "netcdf (our layout + cruise.yaml) or pd0 (raw PD0 + CNV files)")
-      ->check(CLI::IsMember({"netcdf", "pd0"}));
+      ->check(enumCheck<SimulationFormat>());
   std::string coordinates = "beam";
   sim->add_option("--coordinates", coordinates, "pd0: beam (default) or earth coordinates")
-      ->check(CLI::IsMember({"beam", "earth"}));
+      ->check(enumCheck<SimulatedPd0Frame>());
   std::string pd0_file;
   auto* pd0 = app.add_subcommand("pd0", "decode an RDI PD0 file into netCDF (dolfyn names)");
   pd0->add_option("file", pd0_file, "PD0 file")->required();
@@ -340,7 +348,12 @@ int main(int argc, char** argv) {
       return cmdBatch(configs, out, quiet, jobs);
     }
     if (*run) return cmdRun(configs.front(), out, truth, quiet, jobs);
-    if (*sim) return cmdSimulate(scenario, out, seed, format, coordinates);
+    if (*sim) {
+      SimulationOutput output;  // the names were checked above
+      parseEnum(format, &output.format);
+      parseEnum(coordinates, &output.frame);
+      return cmdSimulate(scenario, out, seed, output);
+    }
     if (*pd0) return cmdPd0(pd0_file, out);
     if (*apply) return cmdApply(apply_config, from, out, model);
     if (*report) {

@@ -9,24 +9,29 @@
 
 namespace compasscal {
 
-HeadingModel HeadingModel::constant(double c_deg) {
+namespace {
+/// A model of the kind with its constant term (deg); the other terms zero.
+HeadingModel ofKind(HeadingModelKind kind, double c_deg = 0) {
   HeadingModel m;
-  m.kind = HeadingModelKind::kConstant;
+  m.kind = kind;
   m.constant_deg = c_deg;
   return m;
 }
+}  // namespace
+
+HeadingModel HeadingModel::constant(double c_deg) {
+  return ofKind(HeadingModelKind::kConstant, c_deg);
+}
 
 HeadingModel HeadingModel::sinusoid(double a_deg, double b_deg) {
-  HeadingModel m;
-  m.kind = HeadingModelKind::kSinusoid;
+  HeadingModel m = ofKind(HeadingModelKind::kSinusoid);
   m.a_deg = a_deg;
   m.b_deg = b_deg;
   return m;
 }
 
 HeadingModel HeadingModel::hardIron(double bf_nT, double br_nT, double H_nT) {
-  HeadingModel m;
-  m.kind = HeadingModelKind::kHardIron;
+  HeadingModel m = ofKind(HeadingModelKind::kHardIron);
   m.bf_nT = bf_nT;
   m.br_nT = br_nT;
   m.H_nT = H_nT;
@@ -35,24 +40,19 @@ HeadingModel HeadingModel::hardIron(double bf_nT, double br_nT, double H_nT) {
 
 HeadingModel HeadingModel::deviationCard(double c_deg, double bf_nT, double br_nT,
                                          double soft_diag, double soft_off, double H_nT) {
-  HeadingModel m;
+  HeadingModel m = hardIron(bf_nT, br_nT, H_nT);
   m.kind = HeadingModelKind::kDeviationCard;
   m.constant_deg = c_deg;
-  m.bf_nT = bf_nT;
-  m.br_nT = br_nT;
   m.soft_diag = soft_diag;
   m.soft_off = soft_off;
-  m.H_nT = H_nT;
   return m;
 }
 
 HeadingModel HeadingModel::fiveTerm(double c_deg, double a_deg, double b_deg, double a2_deg,
                                     double b2_deg) {
-  HeadingModel m;
+  HeadingModel m = sinusoid(a_deg, b_deg);
   m.kind = HeadingModelKind::kFiveTerm;
   m.constant_deg = c_deg;
-  m.a_deg = a_deg;
-  m.b_deg = b_deg;
   m.a2_deg = a2_deg;
   m.b2_deg = b2_deg;
   return m;

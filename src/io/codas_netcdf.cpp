@@ -98,16 +98,8 @@ SadcpProfiles readCodas(const NetcdfInput& f) {
     *dst = f.read(name, {"time", "depth_cell"});
     clean(f, name, dst);
   }
-  for (auto [name, dst] : {std::pair<const char*, std::vector<double>*>{"u", &s.u},
-                           {"v", &s.v}}) {
-    double scale = 1;
-    try {
-      scale = velocityUnitsToMetersPerSecond(f.textAttribute(name, "units"), 1.0);
-    } catch (const std::invalid_argument& e) {
-      f.fail(std::string("variable '") + name + "': " + e.what());
-    }
-    for (double& x : *dst) x *= scale;
-  }
+  scaleVelocityToMetersPerSecond(f, "u", &s.u);
+  scaleVelocityToMetersPerSecond(f, "v", &s.v);
   if (f.hasVariable("pflag")) {
     const std::vector<double> flags = f.read("pflag", {"time", "depth_cell"});
     for (std::size_t i = 0; i < flags.size(); ++i)

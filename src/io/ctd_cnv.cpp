@@ -153,121 +153,159 @@ CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
   return readCtdCnv(in, path, reference);
 }
 
-CtdCast readCtdCnv(std::istream& in, const std::string& path, CnvTimeReference reference) {
+namespace {
 
-  CtdCast cast;
-  cast.source = path;
-  long nquan = -1;
-  long nvalues = -1;
+/// Where the reader is in the file, and what the header promised.
+struct CnvReadState {
+  const std::string& path;
   std::size_t line_no = 0;
+  long nquan = -1;    ///< '# nquan', -1: absent
+  long nvalues = -1;  ///< '# nvalues', -1: absent
+};
+
+/// The next line without its '\r' (and a UTF-8 byte-order mark on line 1).
+bool nextLine(std::istream& in, CnvReadState* st, std::string* line) {
+  if (!std::getline(in, *line)) return false;
+  ++st->line_no;
+  if (!line->empty() && line->back() == '\r') line->pop_back();
+  if (st->line_no == 1 && line->size() >= 3 && static_cast<unsigned char>((*line)[0]) == 0xEF &&
+      static_cast<unsigned char>((*line)[1]) == 0xBB &&
+      static_cast<unsigned char>((*line)[2]) == 0xBF)
+    line->erase(0, 3);
+  return true;
+}
+
+long headerCount(const std::string& line, const CnvReadState& st, const char* key, long max) {
+  const std::string v = valueAfterEquals(line);
+  char* end = nullptr;
+  const long n = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || n < (max > 0 ? 1 : 0) || (max > 0 && n > max))
+    fail(st.path, st.line_no,
+         std::string("bad '") + key + "' value '" + printableExcerpt(v, 40) + "'");
+  return n;
+}
+
+/// "# interval = seconds: 1" or "# interval = decibars: 1"
+void parseInterval(const std::string& line, const CnvReadState& st, CtdCast* cast) {
+  const std::string v = valueAfterEquals(line);
+  const auto colon = v.find(':');
+  if (colon == std::string::npos)
+    fail(st.path, st.line_no, "bad '# interval' line '" + printableExcerpt(v, 40) + "'");
+  cast->interval_unit = trim(v.substr(0, colon));
+  const std::string num = trim(v.substr(colon + 1));
+  double x;
+  if (!parseDouble(num.data(), num.data() + num.size(), &x) || !(x > 0))
+    fail(st.path, st.line_no, "bad '# interval' value '" + printableExcerpt(num, 40) + "'");
+  if (cast->interval_unit == "seconds") cast->interval_s = x;
+}
+
+/// "# name 1 = prDM: Pressure, Digiquartz [db]"
+void parseColumnName(const std::string& line, const CnvReadState& st, CtdCast* cast) {
+  const auto eq = line.find('=');
+  if (eq == std::string::npos) fail(st.path, st.line_no, "'# name' line without '='");
+  const std::string idx_text = trim(line.substr(7, eq - 7));
+  char* end = nullptr;
+  const long idx = std::strtol(idx_text.c_str(), &end, 10);
+  if (idx_text.empty() || *end != '\0')
+    fail(st.path, st.line_no,
+         "bad column index '" + printableExcerpt(idx_text, 40) + "' in '# name' line");
+  if (idx != static_cast<long>(cast->column_names.size()))
+    fail(st.path, st.line_no,
+         "'# name " + printableExcerpt(idx_text, 40) + "' out of order (expected " +
+             std::to_string(cast->column_names.size()) + ")");
+  const std::string rest = trim(line.substr(eq + 1));
+  const auto colon = rest.find(':');
+  std::string shortname = trim(rest.substr(0, colon));
+  if (shortname.empty()) fail(st.path, st.line_no, "empty column name in '# name' line");
+  cast->column_names.push_back(shortname);
+  cast->column_descriptions.push_back(colon == std::string::npos ? std::string()
+                                                                 : trim(rest.substr(colon + 1)));
+}
+
+/// One '*' or '#' header line: the keys the reader knows, the rest ignored.
+void parseHeaderLine(const std::string& line, CnvReadState* st, CtdCast* cast) {
+  if (startsWith(line, "* NMEA Latitude")) {
+    cast->lat = parseNmeaPosition(valueAfterEquals(line));
+  } else if (startsWith(line, "* NMEA Longitude")) {
+    cast->lon = parseNmeaPosition(valueAfterEquals(line));
+  } else if (startsWith(line, "* NMEA UTC")) {
+    cast->nmea_utc = parseSeabirdTime(valueAfterEquals(line));
+  } else if (startsWith(line, "* System UTC")) {
+    cast->system_utc = parseSeabirdTime(valueAfterEquals(line));
+  } else if (startsWith(line, "# start_time")) {
+    cast->header_start_time = parseSeabirdTime(valueAfterEquals(line));
+  } else if (startsWith(line, "# nquan")) {
+    st->nquan = headerCount(line, *st, "# nquan", 10000);
+  } else if (startsWith(line, "# nvalues")) {
+    st->nvalues = headerCount(line, *st, "# nvalues", 0);
+  } else if (startsWith(line, "# bad_flag")) {
+    const std::string v = valueAfterEquals(line);
+    double f;
+    if (!parseDouble(v.data(), v.data() + v.size(), &f))
+      fail(st->path, st->line_no, "bad '# bad_flag' value '" + printableExcerpt(v, 40) + "'");
+    cast->bad_flag = f;
+  } else if (startsWith(line, "# interval")) {
+    parseInterval(line, *st, cast);
+  } else if (startsWith(line, "# name ")) {
+    parseColumnName(line, *st, cast);
+  }
+}
+
+/// The header up to and including '*END*'.
+void readHeader(std::istream& in, CnvReadState* st, CtdCast* cast) {
   std::string line;
   bool seen_end = false;
-
-  // ---- header
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line_no == 1 && line.size() >= 3 && static_cast<unsigned char>(line[0]) == 0xEF &&
-        static_cast<unsigned char>(line[1]) == 0xBB && static_cast<unsigned char>(line[2]) == 0xBF)
-      line.erase(0, 3);
+  while (nextLine(in, st, &line)) {
     if (startsWith(line, "*END*")) {
       seen_end = true;
       break;
     }
     if (line.empty()) continue;
     if (line[0] != '*' && line[0] != '#')
-      fail(path, line_no, "header line does not start with '*' or '#' before *END*: '" +
-                              printableExcerpt(line, 60) + "'");
+      fail(st->path, st->line_no, "header line does not start with '*' or '#' before *END*: '" +
+                                      printableExcerpt(line, 60) + "'");
     try {
-      if (startsWith(line, "* NMEA Latitude")) {
-        cast.lat = parseNmeaPosition(valueAfterEquals(line));
-      } else if (startsWith(line, "* NMEA Longitude")) {
-        cast.lon = parseNmeaPosition(valueAfterEquals(line));
-      } else if (startsWith(line, "* NMEA UTC")) {
-        cast.nmea_utc = parseSeabirdTime(valueAfterEquals(line));
-      } else if (startsWith(line, "* System UTC")) {
-        cast.system_utc = parseSeabirdTime(valueAfterEquals(line));
-      } else if (startsWith(line, "# start_time")) {
-        cast.header_start_time = parseSeabirdTime(valueAfterEquals(line));
-      } else if (startsWith(line, "# nquan")) {
-        const std::string v = valueAfterEquals(line);
-        char* end = nullptr;
-        nquan = std::strtol(v.c_str(), &end, 10);
-        if (v.empty() || *end != '\0' || nquan <= 0 || nquan > 10000)
-          fail(path, line_no, "bad '# nquan' value '" + printableExcerpt(v, 40) + "'");
-      } else if (startsWith(line, "# nvalues")) {
-        const std::string v = valueAfterEquals(line);
-        char* end = nullptr;
-        nvalues = std::strtol(v.c_str(), &end, 10);
-        if (v.empty() || *end != '\0' || nvalues < 0)
-          fail(path, line_no, "bad '# nvalues' value '" + printableExcerpt(v, 40) + "'");
-      } else if (startsWith(line, "# bad_flag")) {
-        const std::string v = valueAfterEquals(line);
-        double f;
-        if (!parseDouble(v.data(), v.data() + v.size(), &f))
-          fail(path, line_no, "bad '# bad_flag' value '" + printableExcerpt(v, 40) + "'");
-        cast.bad_flag = f;
-      } else if (startsWith(line, "# interval")) {
-        // "# interval = seconds: 1" or "# interval = decibars: 1"
-        const std::string v = valueAfterEquals(line);
-        const auto colon = v.find(':');
-        if (colon == std::string::npos) fail(path, line_no, "bad '# interval' line '" + printableExcerpt(v, 40) + "'");
-        cast.interval_unit = trim(v.substr(0, colon));
-        const std::string num = trim(v.substr(colon + 1));
-        double x;
-        if (!parseDouble(num.data(), num.data() + num.size(), &x) || !(x > 0))
-          fail(path, line_no, "bad '# interval' value '" + printableExcerpt(num, 40) + "'");
-        if (cast.interval_unit == "seconds") cast.interval_s = x;
-      } else if (startsWith(line, "# name ")) {
-        // "# name 1 = prDM: Pressure, Digiquartz [db]"
-        const auto eq = line.find('=');
-        if (eq == std::string::npos) fail(path, line_no, "'# name' line without '='");
-        const std::string idx_text = trim(line.substr(7, eq - 7));
-        char* end = nullptr;
-        const long idx = std::strtol(idx_text.c_str(), &end, 10);
-        if (idx_text.empty() || *end != '\0')
-          fail(path, line_no, "bad column index '" + printableExcerpt(idx_text, 40) + "' in '# name' line");
-        if (idx != static_cast<long>(cast.column_names.size()))
-          fail(path, line_no, "'# name " + printableExcerpt(idx_text, 40) + "' out of order (expected " +
-                                  std::to_string(cast.column_names.size()) + ")");
-        const std::string rest = trim(line.substr(eq + 1));
-        const auto colon = rest.find(':');
-        std::string shortname = trim(rest.substr(0, colon));
-        if (shortname.empty()) fail(path, line_no, "empty column name in '# name' line");
-        cast.column_names.push_back(shortname);
-        cast.column_descriptions.push_back(colon == std::string::npos ? std::string()
-                                                                       : trim(rest.substr(colon + 1)));
-      }
+      parseHeaderLine(line, st, cast);
     } catch (const std::invalid_argument& e) {
-      fail(path, line_no, printableExcerpt(e.what(), 200));
+      fail(st->path, st->line_no, printableExcerpt(e.what(), 200));
     }
   }
   if (!seen_end)
-    fail(path, line_no, "no '*END*' line: header truncated or not a Sea-Bird .cnv file");
-  const std::size_t nc = cast.column_names.size();
-  if (nc == 0) fail(path, line_no, "header has no '# name' column lines");
-  if (nquan >= 0 && static_cast<std::size_t>(nquan) != nc)
-    fail(path, line_no, "'# nquan = " + std::to_string(nquan) + "' but " + std::to_string(nc) +
-                            " '# name' lines");
+    fail(st->path, st->line_no, "no '*END*' line: header truncated or not a Sea-Bird .cnv file");
+  const std::size_t nc = cast->column_names.size();
+  if (nc == 0) fail(st->path, st->line_no, "header has no '# name' column lines");
+  if (st->nquan >= 0 && static_cast<std::size_t>(st->nquan) != nc)
+    fail(st->path, st->line_no, "'# nquan = " + std::to_string(st->nquan) + "' but " +
+                                    std::to_string(nc) + " '# name' lines");
+}
 
-  // ---- which columns
-  const int c_time_s = cast.columnIndex("timeS");
-  const int c_time_j = cast.columnIndex("timeJ");
-  const int c_time_q = cast.columnIndex("timeQ");
-  int c_pr = -1;
+/// The columns the reader uses (-1: absent).
+struct CnvColumns {
+  int time_s = -1, time_j = -1, time_q = -1, pressure = -1, lat = -1, lon = -1, depth = -1;
+};
+
+CnvColumns findColumns(const CnvReadState& st, CtdCast* cast) {
+  CnvColumns c;
+  c.time_s = cast->columnIndex("timeS");
+  c.time_j = cast->columnIndex("timeJ");
+  c.time_q = cast->columnIndex("timeQ");
   for (const char* name : {"prDM", "prdM", "prSM"}) {
-    c_pr = cast.columnIndex(name);
-    if (c_pr >= 0) {
-      cast.pressure_column = name;
+    c.pressure = cast->columnIndex(name);
+    if (c.pressure >= 0) {
+      cast->pressure_column = name;
       break;
     }
   }
-  if (c_pr < 0) fail(path, line_no, "no pressure column (prDM, prdM or prSM) in the header");
-  const int c_lat = cast.columnIndex("latitude");
-  const int c_lon = cast.columnIndex("longitude");
-  const int c_dep = cast.columnIndex("depSM");
+  if (c.pressure < 0)
+    fail(st.path, st.line_no, "no pressure column (prDM, prdM or prSM) in the header");
+  c.lat = cast->columnIndex("latitude");
+  c.lon = cast->columnIndex("longitude");
+  c.depth = cast->columnIndex("depSM");
+  return c;
+}
 
-  // ---- reference time: the three header times, in the order auto tries them
+/// The reference time: the three header times, in the order auto tries them.
+void chooseStartTime(CnvTimeReference reference, const std::string& path, CtdCast* cast) {
   struct TimeBase {
     CnvTimeReference ref;
     double value;
@@ -275,92 +313,124 @@ CtdCast readCtdCnv(std::istream& in, const std::string& path, CnvTimeReference r
     const char* missing;  // the header line that must be there when asked for
   };
   const TimeBase bases[] = {
-      {CnvTimeReference::kStartTime, cast.header_start_time, "start_time", "'# start_time'"},
-      {CnvTimeReference::kSystemUtc, cast.system_utc, "System UTC", "'* System UTC'"},
-      {CnvTimeReference::kNmeaUtc, cast.nmea_utc, "NMEA UTC", "'* NMEA UTC (Time)'"}};
+      {CnvTimeReference::kStartTime, cast->header_start_time, "start_time", "'# start_time'"},
+      {CnvTimeReference::kSystemUtc, cast->system_utc, "System UTC", "'* System UTC'"},
+      {CnvTimeReference::kNmeaUtc, cast->nmea_utc, "NMEA UTC", "'* NMEA UTC (Time)'"}};
   for (const TimeBase& b : bases) {
     if (reference != CnvTimeReference::kAuto && reference != b.ref) continue;
     if (!std::isfinite(b.value)) {
       if (reference == CnvTimeReference::kAuto) continue;
       fail(path, 0, std::string("header has no ") + b.missing + " line");
     }
-    cast.start_time = b.value;
-    cast.start_time_source = b.name;
+    cast->start_time = b.value;
+    cast->start_time_source = b.name;
     break;
   }
+}
 
-  // ---- data
+/// One data line's values into row (bad flags as NaN); the number read.
+std::size_t parseDataLine(const std::string& line, const CnvReadState& st, const CtdCast& cast,
+                          std::vector<double>* row) {
+  const std::size_t nc = cast.column_names.size();
+  const char* p = line.c_str();
+  const char* end = p + line.size();
+  std::size_t c = 0;
+  while (true) {
+    while (p < end && std::isspace(static_cast<unsigned char>(*p))) ++p;
+    if (p >= end) break;
+    const char* q = p;
+    while (q < end && !std::isspace(static_cast<unsigned char>(*q))) ++q;
+    if (c >= nc)
+      fail(st.path, st.line_no,
+           "data line has more than the " + std::to_string(nc) + " values of the header");
+    double v;
+    if (!parseDouble(p, q, &v))
+      fail(st.path, st.line_no,
+           "column " + std::to_string(c) + " (" + printableExcerpt(cast.column_names[c], 40) +
+               "): not a number: '" + printableExcerpt(std::string(p, q), 40) + "'");
+    (*row)[c++] = isBad(v, cast.bad_flag) ? kNaN : v;
+    p = q;
+  }
+  return c;
+}
+
+/// The data lines after '*END*' into cast.values (row-major).
+void readData(std::istream& in, CnvReadState* st, int pressure_column, CtdCast* cast) {
+  const std::size_t nc = cast->column_names.size();
   std::vector<double> row(nc);
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const char* p = line.c_str();
-    const char* end = p + line.size();
-    std::size_t c = 0;
-    while (true) {
-      while (p < end && std::isspace(static_cast<unsigned char>(*p))) ++p;
-      if (p >= end) break;
-      const char* q = p;
-      while (q < end && !std::isspace(static_cast<unsigned char>(*q))) ++q;
-      if (c >= nc)
-        fail(path, line_no, "data line has more than the " + std::to_string(nc) + " values of the header");
-      double v;
-      if (!parseDouble(p, q, &v))
-        fail(path, line_no, "column " + std::to_string(c) + " (" + printableExcerpt(cast.column_names[c], 40) +
-                                "): not a number: '" + printableExcerpt(std::string(p, q), 40) + "'");
-      row[c++] = isBad(v, cast.bad_flag) ? kNaN : v;
-      p = q;
-    }
+  std::string line;
+  while (nextLine(in, st, &line)) {
+    const std::size_t c = parseDataLine(line, *st, *cast, &row);
     if (c == 0) continue;  // blank line
     if (c != nc)
-      fail(path, line_no, "data line has " + std::to_string(c) + " values, header names " +
-                              std::to_string(nc) + " (truncated line?)");
-    const double p_dbar = row[static_cast<std::size_t>(c_pr)];
+      fail(st->path, st->line_no, "data line has " + std::to_string(c) + " values, header names " +
+                                      std::to_string(nc) + " (truncated line?)");
+    const double p_dbar = row[static_cast<std::size_t>(pressure_column)];
     if (std::isfinite(p_dbar) && (p_dbar > kMaxPressureDbar || p_dbar < kMinPressureDbar))
-      fail(path, line_no, "pressure " + formatValue(p_dbar) + " dbar (" + cast.pressure_column +
-                              ") is outside " + formatValue(kMinPressureDbar) + ".." +
-                              formatValue(kMaxPressureDbar) +
-                              " dbar, deeper than any ocean (kPa or Pa instead of dbar?)");
-    cast.values.insert(cast.values.end(), row.begin(), row.end());
+      fail(st->path, st->line_no,
+           "pressure " + formatValue(p_dbar) + " dbar (" + cast->pressure_column +
+               ") is outside " + formatValue(kMinPressureDbar) + ".." +
+               formatValue(kMaxPressureDbar) +
+               " dbar, deeper than any ocean (kPa or Pa instead of dbar?)");
+    cast->values.insert(cast->values.end(), row.begin(), row.end());
   }
-  const std::size_t ns = cast.values.size() / nc;
-  if (ns == 0) fail(path, line_no, "no data lines after '*END*'");
-  if (nvalues >= 0 && static_cast<std::size_t>(nvalues) != ns)
-    fail(path, line_no, "the file has " + std::to_string(ns) + " data lines but the header says '# nvalues = " +
-                            std::to_string(nvalues) + "' (truncated file?)");
+  const std::size_t ns = cast->values.size() / nc;
+  if (ns == 0) fail(st->path, st->line_no, "no data lines after '*END*'");
+  if (st->nvalues >= 0 && static_cast<std::size_t>(st->nvalues) != ns)
+    fail(st->path, st->line_no,
+         "the file has " + std::to_string(ns) + " data lines but the header says '# nvalues = " +
+             std::to_string(st->nvalues) + "' (truncated file?)");
+}
 
-  auto col = [&](int ci, std::vector<double>* out) {
-    if (ci < 0) return;
-    out->resize(ns);
-    for (std::size_t i = 0; i < ns; ++i) (*out)[i] = cast.values[i * nc + static_cast<std::size_t>(ci)];
-  };
-  col(c_pr, &cast.pressure_dbar);
-  col(c_time_s, &cast.elapsed_s);
-  col(c_dep, &cast.depth_m);
-  col(c_lat, &cast.scan_lat);
-  col(c_lon, &cast.scan_lon);
+/// Column ci of the values (nothing if absent).
+void copyColumn(const CtdCast& cast, int ci, std::vector<double>* out) {
+  if (ci < 0) return;
+  const std::size_t nc = cast.column_names.size(), ns = cast.values.size() / nc;
+  out->resize(ns);
+  for (std::size_t i = 0; i < ns; ++i) (*out)[i] = cast.values[i * nc + static_cast<std::size_t>(ci)];
+}
 
-  // ---- time per scan
-  cast.time.assign(ns, kNaN);
-  if (c_time_q >= 0) {
+/// UTC per scan from timeQ, else timeJ or timeS against the start time.
+void scanTimes(const CnvColumns& col, CtdCast* cast) {
+  const std::size_t nc = cast->column_names.size(), ns = cast->values.size() / nc;
+  cast->time.assign(ns, kNaN);
+  if (col.time_q >= 0) {
     for (std::size_t i = 0; i < ns; ++i)
-      cast.time[i] = kEpoch2000 + cast.values[i * nc + static_cast<std::size_t>(c_time_q)];
-  } else if (c_time_j >= 0 && std::isfinite(cast.start_time)) {
+      cast->time[i] = kEpoch2000 + cast->values[i * nc + static_cast<std::size_t>(col.time_q)];
+  } else if (col.time_j >= 0 && std::isfinite(cast->start_time)) {
     // timeJ is the 1-based day of the year (Jan 1 00:00 = 1.0) of the
     // reference time's year; a value far below the reference's day means the
     // cast crossed into the next year.
     int year;
-    utcCivil(cast.start_time, &year, nullptr, nullptr, nullptr, nullptr, nullptr);
+    utcCivil(cast->start_time, &year, nullptr, nullptr, nullptr, nullptr, nullptr);
     const double jan1 = utcSeconds(year, 1, 1);
-    const double ref_day = (cast.start_time - jan1) / kSecondsPerDay + 1.0;
+    const double ref_day = (cast->start_time - jan1) / kSecondsPerDay + 1.0;
     const double next_jan1 = utcSeconds(year + 1, 1, 1);
     for (std::size_t i = 0; i < ns; ++i) {
-      const double j = cast.values[i * nc + static_cast<std::size_t>(c_time_j)];
-      cast.time[i] = (j < ref_day - 300.0 ? next_jan1 : jan1) + (j - 1.0) * kSecondsPerDay;
+      const double j = cast->values[i * nc + static_cast<std::size_t>(col.time_j)];
+      cast->time[i] = (j < ref_day - 300.0 ? next_jan1 : jan1) + (j - 1.0) * kSecondsPerDay;
     }
-  } else if (c_time_s >= 0 && std::isfinite(cast.start_time)) {
-    for (std::size_t i = 0; i < ns; ++i) cast.time[i] = cast.start_time + cast.elapsed_s[i];
+  } else if (col.time_s >= 0 && std::isfinite(cast->start_time)) {
+    for (std::size_t i = 0; i < ns; ++i) cast->time[i] = cast->start_time + cast->elapsed_s[i];
   }
+}
+
+}  // namespace
+
+CtdCast readCtdCnv(std::istream& in, const std::string& path, CnvTimeReference reference) {
+  CtdCast cast;
+  cast.source = path;
+  CnvReadState st{path};
+  readHeader(in, &st, &cast);
+  const CnvColumns col = findColumns(st, &cast);
+  chooseStartTime(reference, path, &cast);
+  readData(in, &st, col.pressure, &cast);
+  copyColumn(cast, col.pressure, &cast.pressure_dbar);
+  copyColumn(cast, col.time_s, &cast.elapsed_s);
+  copyColumn(cast, col.depth, &cast.depth_m);
+  copyColumn(cast, col.lat, &cast.scan_lat);
+  copyColumn(cast, col.lon, &cast.scan_lon);
+  scanTimes(col, &cast);
   return cast;
 }
 

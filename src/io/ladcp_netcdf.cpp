@@ -161,13 +161,7 @@ LadcpStationFile readLadcp(const NetcdfInput& f) {
   for (auto [name, dst] : {std::pair<const char*, std::vector<double>*>{"u", &c.u},
                            {"v", &c.v}, {"w", &c.w}}) {
     *dst = f.read(name, {"time", "bin"});
-    double scale = 1;
-    try {
-      scale = velocityUnitsToMetersPerSecond(f.textAttribute(name, "units"), 1.0);
-    } catch (const std::invalid_argument& e) {
-      f.fail(std::string("variable '") + name + "': " + e.what());
-    }
-    for (double& x : *dst) x *= scale;
+    scaleVelocityToMetersPerSecond(f, name, dst);
   }
   checkCast(f, c);
   double station = 0;

@@ -1,5 +1,7 @@
 #include "compasscal/io/netcdf_input.h"
 
+#include "compasscal/io/velocity_units.h"
+
 #include <netcdf.h>
 #include <netcdf_mem.h>
 
@@ -173,6 +175,17 @@ bool NetcdfInput::numberAttribute(const std::string& var, const std::string& att
     fail(where + ": cannot read");
   *value = vals[0];
   return true;
+}
+
+void scaleVelocityToMetersPerSecond(const NetcdfInput& f, const std::string& var,
+                                    std::vector<double>* values) {
+  double scale = 1;
+  try {
+    scale = velocityUnitsToMetersPerSecond(f.textAttribute(var, "units"), 1.0);
+  } catch (const std::invalid_argument& e) {
+    f.fail("variable '" + var + "': " + e.what());
+  }
+  for (double& x : *values) x *= scale;
 }
 
 }  // namespace compasscal

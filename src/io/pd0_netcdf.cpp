@@ -68,76 +68,113 @@ std::vector<float> dirTime(const Pd0Velocities& v) {
   return out;
 }
 
-void writeContents(const Pd0File& f, NcFile& nc) {
+struct Pd0Dims {
+  NcDim time, range, beam, dir;
+};
+
+/// The coordinate variables: time, range, beam.
+void writeAxes(const Pd0File& f, NcFile& nc, const Pd0Dims& d) {
   const Pd0Config& cfg = f.config;
+  std::vector<double> t;
+  for (const Pd0Ensemble& e : f.ensembles) t.push_back(e.time);
+  NcVar tv = nc.addVar("time", netCDF::ncDouble, d.time);
+  tv.setFill(true, std::numeric_limits<double>::quiet_NaN());
+  tv.putAtt("units", "seconds since 1970-01-01");
+  tv.putAtt("calendar", "proleptic_gregorian");
+  tv.putAtt("standard_name", "time");
+  tv.putVar(t.data());
+  std::vector<float> r;
+  for (int c = 0; c < cfg.cells; ++c) r.push_back(static_cast<float>(cfg.cellDistance(c)));
+  NcVar rv = addFloat(nc, "range", {d.range}, r, "m", "Profile Range");
+  rv.putAtt("description", "Distance to the center of each depth bin");
+  std::vector<int> b;
+  for (int k = 0; k < cfg.beams; ++k) b.push_back(k + 1);
+  NcVar bv = nc.addVar("beam", netCDF::ncInt, d.beam);
+  bv.putVar(b.data());
+}
+
+/// Ensemble number, attitude flag and the per-ensemble sensors.
+void writeEnsembleScalars(const Pd0File& f, NcFile& nc, const NcDim& dt) {
+  std::vector<unsigned> num;
+  std::vector<signed char> ok;
+  for (const Pd0Ensemble& e : f.ensembles) {
+    num.push_back(e.number);
+    ok.push_back(e.attitude_ok ? 1 : 0);
+  }
+  NcVar v = nc.addVar("number", netCDF::ncUint, dt);
+  v.putAtt("long_name", "Ensemble Number");
+  v.putVar(num.data());
+  NcVar a = nc.addVar("attitude_ok", netCDF::ncByte, dt);
+  a.putAtt("long_name", "1 = |pitch|, |roll| <= 90 deg and heading in [0, 360]");
+  a.putVar(ok.data());
+  struct Sensor {
+    const char* name;
+    double Pd0Ensemble::*field;
+    const char* units;
+    const char* long_name;
+  };
+  const Sensor sensors[] = {
+      {"heading", &Pd0Ensemble::heading_deg, "degree", "Heading"},
+      {"pitch", &Pd0Ensemble::pitch_deg, "degree", "Pitch"},
+      {"roll", &Pd0Ensemble::roll_deg, "degree", "Roll"},
+      {"temp", &Pd0Ensemble::temperature_c, "degree_C", "Temperature"},
+      {"salinity", &Pd0Ensemble::salinity_ppt, "psu", "Salinity"},
+      {"c_sound", &Pd0Ensemble::sound_speed_m_s, "m s-1", "Speed of Sound"},
+      {"depth", &Pd0Ensemble::depth_m, "m", "Depth"},
+      {"pressure", &Pd0Ensemble::pressure_dbar, "dbar", "Pressure"}};
+  for (const Sensor& s : sensors)
+    addFloat(nc, s.name, {dt}, perEnsemble(f, [&](const Pd0Ensemble& e) { return e.*s.field; }),
+             s.units, s.long_name);
+}
+
+/// Echo intensity, correlation and percent good: (beam, range, time) bytes.
+void writeBeamBytes(const Pd0File& f, NcFile& nc, const Pd0Dims& d) {
   const std::size_t nj = f.ensembles.size();
-  const std::size_t nc_cells = static_cast<std::size_t>(cfg.cells);
-  const std::size_t nb = static_cast<std::size_t>(cfg.beams);
-  NcDim dt = nc.addDim("time", nj);
-  NcDim dr = nc.addDim("range", nc_cells);
-  NcDim db = nc.addDim("beam", nb);
-  NcDim dd = nc.addDim("dir", 4);
-
-  {
-    std::vector<double> t;
-    for (const Pd0Ensemble& e : f.ensembles) t.push_back(e.time);
-    NcVar v = nc.addVar("time", netCDF::ncDouble, dt);
-    v.setFill(true, std::numeric_limits<double>::quiet_NaN());
-    v.putAtt("units", "seconds since 1970-01-01");
-    v.putAtt("calendar", "proleptic_gregorian");
-    v.putAtt("standard_name", "time");
-    v.putVar(t.data());
-  }
-  {
-    std::vector<float> r;
-    for (std::size_t c = 0; c < nc_cells; ++c) r.push_back(static_cast<float>(cfg.cellDistance(static_cast<int>(c))));
-    NcVar v = addFloat(nc, "range", {dr}, r, "m", "Profile Range");
-    v.putAtt("description", "Distance to the center of each depth bin");
-  }
-  {
-    std::vector<int> b;
-    for (std::size_t k = 0; k < nb; ++k) b.push_back(static_cast<int>(k + 1));
-    NcVar v = nc.addVar("beam", netCDF::ncInt, db);
-    v.putVar(b.data());
-  }
-  {
-    std::vector<unsigned> num;
-    std::vector<signed char> ok;
-    for (const Pd0Ensemble& e : f.ensembles) {
-      num.push_back(e.number);
-      ok.push_back(e.attitude_ok ? 1 : 0);
+  const std::size_t ncells = static_cast<std::size_t>(f.config.cells);
+  const std::size_t nb = static_cast<std::size_t>(f.config.beams);
+  for (int which = 0; which < 3; ++which) {
+    const char* name = which == 0 ? "amp" : which == 1 ? "corr" : "prcnt_gd";
+    std::vector<std::uint8_t> out(nb * ncells * nj);
+    for (std::size_t j = 0; j < nj; ++j) {
+      const Pd0Ensemble& e = f.ensembles[j];
+      const std::vector<std::uint8_t>& src =
+          which == 0 ? e.echo_intensity : which == 1 ? e.correlation : e.percent_good;
+      for (std::size_t c = 0; c < ncells; ++c)
+        for (std::size_t k = 0; k < nb; ++k) out[(k * ncells + c) * nj + j] = src[c * nb + k];
     }
-    NcVar v = nc.addVar("number", netCDF::ncUint, dt);
-    v.putAtt("long_name", "Ensemble Number");
-    v.putVar(num.data());
-    NcVar a = nc.addVar("attitude_ok", netCDF::ncByte, dt);
-    a.putAtt("long_name", "1 = |pitch|, |roll| <= 90 deg and heading in [0, 360]");
-    a.putVar(ok.data());
+    NcVar v = nc.addVar(name, netCDF::ncUbyte, {d.beam, d.range, d.time});
+    v.putAtt("units", which == 2 ? "%" : "1");
+    v.putVar(out.data());
   }
-  addFloat(nc, "heading", {dt}, perEnsemble(f, [](const Pd0Ensemble& e) { return e.heading_deg; }),
-           "degree", "Heading");
-  addFloat(nc, "pitch", {dt}, perEnsemble(f, [](const Pd0Ensemble& e) { return e.pitch_deg; }),
-           "degree", "Pitch");
-  addFloat(nc, "roll", {dt}, perEnsemble(f, [](const Pd0Ensemble& e) { return e.roll_deg; }),
-           "degree", "Roll");
-  addFloat(nc, "temp", {dt}, perEnsemble(f, [](const Pd0Ensemble& e) { return e.temperature_c; }),
-           "degree_C", "Temperature");
-  addFloat(nc, "salinity", {dt},
-           perEnsemble(f, [](const Pd0Ensemble& e) { return e.salinity_ppt; }), "psu", "Salinity");
-  addFloat(nc, "c_sound", {dt},
-           perEnsemble(f, [](const Pd0Ensemble& e) { return e.sound_speed_m_s; }), "m s-1",
-           "Speed of Sound");
-  addFloat(nc, "depth", {dt}, perEnsemble(f, [](const Pd0Ensemble& e) { return e.depth_m; }), "m",
-           "Depth");
-  addFloat(nc, "pressure", {dt},
-           perEnsemble(f, [](const Pd0Ensemble& e) { return e.pressure_dbar; }), "dbar",
-           "Pressure");
+}
 
+/// Bottom-track range and velocities (recorded frame, and earth if known).
+void writeBottomTrack(const Pd0File& f, NcFile& nc, const Pd0Dims& d, const Pd0Velocities& rec,
+                      const Pd0Velocities* earth) {
+  const std::size_t nj = f.ensembles.size();
+  std::vector<float> dist(4 * nj);
+  for (std::size_t k = 0; k < 4; ++k)
+    for (std::size_t j = 0; j < nj; ++j)
+      dist[k * nj + j] = f.ensembles[j].has_bottom_track
+                             ? static_cast<float>(f.ensembles[j].bt_range_m[k])
+                             : std::numeric_limits<float>::quiet_NaN();
+  NcDim d4 = f.config.beams == 4 ? d.beam : nc.addDim("bt_beam", 4);
+  addFloat(nc, "dist_bt", {d4, d.time}, dist, "m", "Bottom Track Measured Depth");
+  NcVar v = addFloat(nc, "vel_bt", {d.dir, d.time}, dirTime(rec), "m s-1",
+                     "Platform Velocity from Bottom Track");
+  v.putAtt("ref_frame", coordinatesName(f.config.coordinates));
+  if (earth)
+    addFloat(nc, "vel_bt_earth", {d.dir, d.time}, dirTime(*earth), "m s-1",
+             "Bottom Track Velocity, earth frame (east, north, up, error)");
+}
+
+/// Water velocities (recorded frame, earth if the transform applies), the
+/// beam bytes and the bottom track.
+void writeProfiles(const Pd0File& f, NcFile& nc, const Pd0Dims& d) {
   const Pd0Velocities rec = recordedVelocities(f);
-  {
-    NcVar v = addFloat(nc, "vel", {dd, dr, dt}, dirRangeTime(rec), "m s-1", "Water Velocity");
-    v.putAtt("ref_frame", coordinatesName(cfg.coordinates));
-  }
+  NcVar v = addFloat(nc, "vel", {d.dir, d.range, d.time}, dirRangeTime(rec), "m s-1",
+                     "Water Velocity");
+  v.putAtt("ref_frame", coordinatesName(f.config.coordinates));
   bool any_bt = false;
   for (const Pd0Ensemble& e : f.ensembles) any_bt = any_bt || e.has_bottom_track;
   bool have_earth = false;
@@ -149,41 +186,17 @@ void writeContents(const Pd0File& f, NcFile& nc) {
     have_earth = false;  // e.g. fewer than 4 beams: recorded frame only
   }
   if (have_earth) {
-    NcVar v = addFloat(nc, "vel_earth", {dd, dr, dt}, dirRangeTime(earth), "m s-1",
+    NcVar e = addFloat(nc, "vel_earth", {d.dir, d.range, d.time}, dirRangeTime(earth), "m s-1",
                        "Water Velocity, earth frame (east, north, up, error)");
-    v.putAtt("ref_frame", "earth");
+    e.putAtt("ref_frame", "earth");
   }
-  for (int which = 0; which < 3; ++which) {
-    const char* name = which == 0 ? "amp" : which == 1 ? "corr" : "prcnt_gd";
-    std::vector<std::uint8_t> out(nb * nc_cells * nj);
-    for (std::size_t j = 0; j < nj; ++j) {
-      const Pd0Ensemble& e = f.ensembles[j];
-      const std::vector<std::uint8_t>& src =
-          which == 0 ? e.echo_intensity : which == 1 ? e.correlation : e.percent_good;
-      for (std::size_t c = 0; c < nc_cells; ++c)
-        for (std::size_t k = 0; k < nb; ++k) out[(k * nc_cells + c) * nj + j] = src[c * nb + k];
-    }
-    NcVar v = nc.addVar(name, netCDF::ncUbyte, {db, dr, dt});
-    v.putAtt("units", which == 2 ? "%" : "1");
-    v.putVar(out.data());
-  }
-  if (any_bt) {
-    std::vector<float> dist(4 * nj);
-    for (std::size_t k = 0; k < 4; ++k)
-      for (std::size_t j = 0; j < nj; ++j)
-        dist[k * nj + j] = f.ensembles[j].has_bottom_track
-                               ? static_cast<float>(f.ensembles[j].bt_range_m[k])
-                               : std::numeric_limits<float>::quiet_NaN();
-    NcDim d4 = nb == 4 ? db : nc.addDim("bt_beam", 4);
-    addFloat(nc, "dist_bt", {d4, dt}, dist, "m", "Bottom Track Measured Depth");
-    NcVar v = addFloat(nc, "vel_bt", {dd, dt}, dirTime(rec), "m s-1", "Platform Velocity from Bottom Track");
-    v.putAtt("ref_frame", coordinatesName(cfg.coordinates));
-    if (have_earth) {
-      addFloat(nc, "vel_bt_earth", {dd, dt}, dirTime(earth), "m s-1",
-               "Bottom Track Velocity, earth frame (east, north, up, error)");
-    }
-  }
+  writeBeamBytes(f, nc, d);
+  if (any_bt) writeBottomTrack(f, nc, d, rec, have_earth ? &earth : nullptr);
+}
 
+/// The instrument's configuration and the decoder's report.
+void writeGlobalAttributes(const Pd0File& f, NcFile& nc) {
+  const Pd0Config& cfg = f.config;
   nc.putAtt("inst_make", "TRDI");
   nc.putAtt("inst_type", "ADCP");
   nc.putAtt("source_file", f.source);
@@ -208,15 +221,25 @@ void writeContents(const Pd0File& f, NcFile& nc) {
   nc.putAtt("sensors_src", bits8(cfg.sensor_source));
   nc.putAtt("sensors_avail", bits8(cfg.sensors_available));
   nc.putAtt("serialnum", netCDF::ncUint, cfg.serial_number);
-  nc.putAtt("decode_checksum_failures", netCDF::ncUint64,
-            static_cast<unsigned long long>(f.report.checksum_failures));
-  nc.putAtt("decode_resyncs", netCDF::ncUint64, static_cast<unsigned long long>(f.report.resyncs));
+  const auto count = [](std::size_t n) { return static_cast<unsigned long long>(n); };
+  nc.putAtt("decode_checksum_failures", netCDF::ncUint64, count(f.report.checksum_failures));
+  nc.putAtt("decode_resyncs", netCDF::ncUint64, count(f.report.resyncs));
   nc.putAtt("decode_truncated_trailing_bytes", netCDF::ncUint64,
-            static_cast<unsigned long long>(f.report.truncated_trailing_bytes));
-  nc.putAtt("decode_impossible_attitude", netCDF::ncUint64,
-            static_cast<unsigned long long>(f.report.impossible_attitude));
-  nc.putAtt("decode_malformed_ensembles", netCDF::ncUint64,
-            static_cast<unsigned long long>(f.report.malformed_ensembles));
+            count(f.report.truncated_trailing_bytes));
+  nc.putAtt("decode_impossible_attitude", netCDF::ncUint64, count(f.report.impossible_attitude));
+  nc.putAtt("decode_malformed_ensembles", netCDF::ncUint64, count(f.report.malformed_ensembles));
+}
+
+void writeContents(const Pd0File& f, NcFile& nc) {
+  Pd0Dims d;
+  d.time = nc.addDim("time", f.ensembles.size());
+  d.range = nc.addDim("range", static_cast<std::size_t>(f.config.cells));
+  d.beam = nc.addDim("beam", static_cast<std::size_t>(f.config.beams));
+  d.dir = nc.addDim("dir", 4);
+  writeAxes(f, nc, d);
+  writeEnsembleScalars(f, nc, d.time);
+  writeProfiles(f, nc, d);
+  writeGlobalAttributes(f, nc);
 }
 
 }  // namespace

@@ -27,6 +27,180 @@ void positive(const YamlMap& m, const std::string& key, double v) {
 void nonNegative(const YamlMap& m, const std::string& key, double v) {
   if (!(v >= 0)) m.fail(key, "must be >= 0");
 }
+/// *v from key (kept when absent), which must be > 0.
+void readPositive(const YamlMap& m, const std::string& key, double* v) {
+  *v = m.number(key, *v);
+  positive(m, key, *v);
+}
+/// *v from key (kept when absent), which must be >= 0.
+void readNonNegative(const YamlMap& m, const std::string& key, double* v) {
+  *v = m.number(key, *v);
+  nonNegative(m, key, *v);
+}
+
+/// track: a list of [lat, lon] (deg), or the default line.
+void readTrack(const YamlMap& top, Scenario* s) {
+  if (!top.has("track")) {
+    s->track = {{40.0, -40.0}, {50.0, -30.0}};
+    return;
+  }
+  const YAML::Node& t = top.node("track");
+  if (!t.IsSequence() || t.size() < 1) top.fail("track", "expected a list of [lat, lon]");
+  for (const auto& p : t) {
+    if (!p.IsSequence() || p.size() != 2) top.fail("track", "each point is [lat, lon]");
+    const double la = p[0].as<double>(), lo = p[1].as<double>();
+    if (la < -90 || la > 90) top.fail("track", "latitude outside [-90, 90]");
+    s->track.emplace_back(la, lo);
+  }
+}
+
+void readMagnetic(YamlMap mag, const std::string& base, Scenario* s) {
+  s->magnetic_model = mag.text("model", s->magnetic_model);
+  if (mag.has("path")) s->magnetic_path = resolvePath(base, mag.text("path", ""));
+  s->fixed_H_nT = mag.number("horizontal_field_nT", 0);
+  nonNegative(mag, "horizontal_field_nT", s->fixed_H_nT);
+  s->fixed_declination_deg = mag.number("declination_deg", 0);
+  mag.finish();
+}
+
+/// The compass's error: a spurious field (nT) or a walk of (a, b) (deg).
+void readCompassError(const YamlMap& c, CompassSpec* spec) {
+  const bool field = c.has("spurious_field_nT");
+  const bool walk = c.has("ab_deg");
+  if (field == walk) c.fail("spurious_field_nT", "give exactly one of spurious_field_nT or ab_deg");
+  spec->from_field = field;
+  if (field) {
+    YamlMap f = c.map("spurious_field_nT");
+    range(f, "forward", &spec->bf_start_nT, &spec->bf_end_nT);
+    range(f, "starboard", &spec->br_start_nT, &spec->br_end_nT);
+    f.finish();
+  } else {
+    YamlMap w = c.map("ab_deg");
+    range(w, "a", &spec->a_start_deg, &spec->a_end_deg);
+    range(w, "b", &spec->b_start_deg, &spec->b_end_deg);
+    spec->walk_sd_deg = w.number("walk_sd_deg", 0);
+    nonNegative(w, "walk_sd_deg", spec->walk_sd_deg);
+    w.finish();
+  }
+}
+
+/// soft_iron: row-major [S_ff, S_fs, S_sf, S_ss], linear over the segment.
+void readSoftIron(const YamlMap& c, CompassSpec* spec) {
+  if (!spec->from_field) c.fail("soft_iron", "needs spurious_field_nT (soft iron acts on the field)");
+  YamlMap si = c.map("soft_iron");
+  const std::vector<double> a = si.numbers("start", 4, {0, 0, 0, 0});
+  const std::vector<double> b = si.has("end") ? si.numbers("end", 4, a) : a;
+  for (int i = 0; i < 4; ++i) {
+    spec->soft_iron_start[i] = a[i];
+    spec->soft_iron_end[i] = b[i];
+  }
+  for (const auto* m : {&spec->soft_iron_start, &spec->soft_iron_end}) {
+    const double det = (1 + (*m)[0]) * (1 + (*m)[3]) - (*m)[1] * (*m)[2];
+    if (!(det > 0.25) || std::fabs((*m)[0]) >= 0.5 || std::fabs((*m)[1]) >= 0.5 ||
+        std::fabs((*m)[2]) >= 0.5 || std::fabs((*m)[3]) >= 0.5)
+      si.fail("start", "soft-iron entries must lie within (-0.5, 0.5) (det(I + S) > 0.25)");
+  }
+  si.finish();
+}
+
+CompassSpec readCompass(YamlMap c) {
+  CompassSpec spec;
+  spec.name = c.requiredText("name");
+  spec.stations = c.integer("stations", 0);
+  if (spec.stations <= 0) c.fail("stations", "must be a whole number > 0");
+  readCompassError(c, &spec);
+  if (c.has("soft_iron")) readSoftIron(c, &spec);
+  spec.mounting_deg = c.number("mounting_deg", 0);
+  if (!(std::fabs(spec.mounting_deg) <= 180)) c.fail("mounting_deg", "must lie within [-180, 180] deg");
+  if (c.has("up_spurious_field_nT")) {
+    YamlMap f = c.map("up_spurious_field_nT");
+    spec.up_from_field = true;
+    range(f, "forward", &spec.up_bf_start_nT, &spec.up_bf_end_nT);
+    range(f, "starboard", &spec.up_br_start_nT, &spec.up_br_end_nT);
+    f.finish();
+  }
+  c.finish();
+  return spec;
+}
+
+/// cast: the casts' depths, winch, ensembles, bins, noise and package.
+void readCast(YamlMap c, Scenario* s) {
+  range(c, "depth_m", &s->depth_min_m, &s->depth_max_m);
+  if (!(s->depth_min_m >= 50 && s->depth_max_m >= s->depth_min_m))
+    c.fail("depth_m", "expected [min, max] with 50 <= min <= max");
+  readPositive(c, "winch_rate_m_s", &s->winch_rate_ms);
+  readPositive(c, "ensemble_s", &s->ensemble_s);
+  s->bins = c.integer("bins", s->bins);
+  if (s->bins < 4) c.fail("bins", "must be >= 4");
+  readPositive(c, "bin_m", &s->bin_m);
+  readPositive(c, "first_bin_m", &s->first_bin_m);
+  readNonNegative(c, "noise_m_s", &s->ping_noise_ms);
+  s->dropout = c.number("dropout", s->dropout);
+  if (!(s->dropout >= 0 && s->dropout < 0.9)) c.fail("dropout", "must be in [0, 0.9)");
+  readNonNegative(c, "package_lag_m", &s->package_lag_m);
+  readNonNegative(c, "pendulum_m", &s->pendulum_m);
+  readPositive(c, "pendulum_period_s", &s->pendulum_period_s);
+  s->up_looker = c.boolean("up_looker", s->up_looker);
+  s->up_heading_offset_deg = c.number("up_heading_offset_deg", s->up_heading_offset_deg);
+  if (!(std::fabs(s->up_heading_offset_deg) <= 360))
+    c.fail("up_heading_offset_deg", "must be in [-360, 360] deg");
+  s->ctd_clock_offset_s = c.number("ctd_clock_offset_s", s->ctd_clock_offset_s);
+  if (!(std::fabs(s->ctd_clock_offset_s) <= 3600))
+    c.fail("ctd_clock_offset_s", "must be in [-3600, 3600] s");
+  c.finish();
+}
+
+/// package: how the package turns (spin, kite).
+void readPackage(YamlMap p, Scenario* s) {
+  s->spin_probability_slow = p.number("spin_probability_slow", s->spin_probability_slow);
+  s->spin_probability_fast = p.number("spin_probability_fast", s->spin_probability_fast);
+  for (const char* k : {"spin_probability_slow", "spin_probability_fast"}) {
+    const double v = p.number(k, 0.5);
+    if (v < 0 || v > 1) p.fail(k, "must be a probability in [0, 1]");
+  }
+  s->fast_drift_ms = p.number("fast_drift_m_s", s->fast_drift_ms);
+  range(p, "turn_period_min", &s->turn_period_min_min, &s->turn_period_max_min);
+  if (!(s->turn_period_min_min > 0 && s->turn_period_max_min >= s->turn_period_min_min))
+    p.fail("turn_period_min", "expected [min, max] minutes with 0 < min <= max");
+  readNonNegative(p, "kite_wobble_deg", &s->kite_wobble_deg);
+  s->fresh_wire_stations = p.integer("fresh_wire_stations", 0);
+  p.finish();
+}
+
+/// drift: the ship's drift during each cast.
+void readDrift(YamlMap d, Scenario* s) {
+  readNonNegative(d, "mean_m_s", &s->drift_mean_ms);
+  readNonNegative(d, "sd_m_s", &s->drift_sd_ms);
+  double gmin = s->group_min, gmax = s->group_max;
+  range(d, "group_stations", &gmin, &gmax);
+  s->group_min = static_cast<int>(gmin);
+  s->group_max = static_cast<int>(gmax);
+  if (s->group_min < 1 || s->group_max < s->group_min)
+    d.fail("group_stations", "expected [min, max] with 1 <= min <= max");
+  s->drift_direction_sd_deg = d.number("direction_sd_deg", s->drift_direction_sd_deg);
+  s->ship_oscillation_ms = d.number("oscillation_m_s", s->ship_oscillation_ms);
+  readNonNegative(d, "turn_deg_per_hour", &s->drift_turn_deg_per_hour);
+  d.finish();
+}
+
+void readOcean(YamlMap o, Scenario* s) {
+  s->barotropic_sd_ms = o.number("barotropic_sd_m_s", s->barotropic_sd_ms);
+  s->surface_sd_ms = o.number("surface_sd_m_s", s->surface_sd_ms);
+  readPositive(o, "surface_decay_m", &s->surface_decay_m);
+  s->tide_ms = o.number("tide_m_s", s->tide_ms);
+  o.finish();
+}
+
+void readSadcp(YamlMap a, Scenario* s) {
+  readPositive(a, "interval_s", &s->sadcp_interval_s);
+  range(a, "depth_m", &s->sadcp_top_m, &s->sadcp_bottom_m);
+  if (!(s->sadcp_top_m > 0 && s->sadcp_bottom_m > s->sadcp_top_m))
+    a.fail("depth_m", "expected [top, bottom] with 0 < top < bottom");
+  readPositive(a, "cell_m", &s->sadcp_cell_m);
+  readNonNegative(a, "noise_m_s", &s->sadcp_noise_ms);
+  a.finish();
+}
+
 }  // namespace
 
 Scenario scenarioFromYaml(const YAML::Node& node, const std::string& file,
@@ -41,173 +215,18 @@ Scenario scenarioFromYaml(const YAML::Node& node, const std::string& file,
   } catch (const std::exception& e) {
     top.fail("start_time", e.what());
   }
-  s.station_interval_h = top.number("station_interval_h", s.station_interval_h);
-  positive(top, "station_interval_h", s.station_interval_h);
-  if (top.has("track")) {
-    const YAML::Node& t = top.node("track");
-    if (!t.IsSequence() || t.size() < 1) top.fail("track", "expected a list of [lat, lon]");
-    for (const auto& p : t) {
-      if (!p.IsSequence() || p.size() != 2) top.fail("track", "each point is [lat, lon]");
-      const double la = p[0].as<double>(), lo = p[1].as<double>();
-      if (la < -90 || la > 90) top.fail("track", "latitude outside [-90, 90]");
-      s.track.emplace_back(la, lo);
-    }
-  } else {
-    s.track = {{40.0, -40.0}, {50.0, -30.0}};
-  }
-  {
-    YamlMap mag = top.map("magnetic");
-    s.magnetic_model = mag.text("model", s.magnetic_model);
-    if (mag.has("path")) s.magnetic_path = resolvePath(base, mag.text("path", ""));
-    s.fixed_H_nT = mag.number("horizontal_field_nT", 0);
-    nonNegative(mag, "horizontal_field_nT", s.fixed_H_nT);
-    s.fixed_declination_deg = mag.number("declination_deg", 0);
-    mag.finish();
-  }
-  for (const YAML::Node* cn : top.list("compasses")) {
-    YamlMap c(*cn, file, "compasses[" + std::to_string(s.compasses.size()) + "]");
-    CompassSpec spec;
-    spec.name = c.requiredText("name");
-    spec.stations = c.integer("stations", 0);
-    if (spec.stations <= 0) c.fail("stations", "must be a whole number > 0");
-    const bool field = c.has("spurious_field_nT");
-    const bool walk = c.has("ab_deg");
-    if (field == walk) c.fail("spurious_field_nT", "give exactly one of spurious_field_nT or ab_deg");
-    spec.from_field = field;
-    if (field) {
-      YamlMap f = c.map("spurious_field_nT");
-      range(f, "forward", &spec.bf_start_nT, &spec.bf_end_nT);
-      range(f, "starboard", &spec.br_start_nT, &spec.br_end_nT);
-      f.finish();
-    } else {
-      YamlMap w = c.map("ab_deg");
-      range(w, "a", &spec.a_start_deg, &spec.a_end_deg);
-      range(w, "b", &spec.b_start_deg, &spec.b_end_deg);
-      spec.walk_sd_deg = w.number("walk_sd_deg", 0);
-      nonNegative(w, "walk_sd_deg", spec.walk_sd_deg);
-      w.finish();
-    }
-    if (c.has("soft_iron")) {  // row-major [S_ff, S_fs, S_sf, S_ss], linear over the segment
-      if (!field) c.fail("soft_iron", "needs spurious_field_nT (soft iron acts on the field)");
-      YamlMap si = c.map("soft_iron");
-      const std::vector<double> a = si.numbers("start", 4, {0, 0, 0, 0});
-      const std::vector<double> b = si.has("end") ? si.numbers("end", 4, a) : a;
-      for (int i = 0; i < 4; ++i) {
-        spec.soft_iron_start[i] = a[i];
-        spec.soft_iron_end[i] = b[i];
-      }
-      for (const auto* m : {&spec.soft_iron_start, &spec.soft_iron_end}) {
-        const double det = (1 + (*m)[0]) * (1 + (*m)[3]) - (*m)[1] * (*m)[2];
-        if (!(det > 0.25) || std::fabs((*m)[0]) >= 0.5 || std::fabs((*m)[1]) >= 0.5 ||
-            std::fabs((*m)[2]) >= 0.5 || std::fabs((*m)[3]) >= 0.5)
-          si.fail("start", "soft-iron entries must lie within (-0.5, 0.5) (det(I + S) > 0.25)");
-      }
-      si.finish();
-    }
-    spec.mounting_deg = c.number("mounting_deg", 0);
-    if (!(std::fabs(spec.mounting_deg) <= 180)) c.fail("mounting_deg", "must lie within [-180, 180] deg");
-    if (c.has("up_spurious_field_nT")) {
-      YamlMap f = c.map("up_spurious_field_nT");
-      spec.up_from_field = true;
-      range(f, "forward", &spec.up_bf_start_nT, &spec.up_bf_end_nT);
-      range(f, "starboard", &spec.up_br_start_nT, &spec.up_br_end_nT);
-      f.finish();
-    }
-    c.finish();
-    s.compasses.push_back(spec);
-  }
+  readPositive(top, "station_interval_h", &s.station_interval_h);
+  readTrack(top, &s);
+  readMagnetic(top.map("magnetic"), base, &s);
+  for (const YAML::Node* cn : top.list("compasses"))
+    s.compasses.push_back(
+        readCompass(YamlMap(*cn, file, "compasses[" + std::to_string(s.compasses.size()) + "]")));
   if (s.compasses.empty()) top.fail("compasses", "at least one compass is required");
-  {
-    YamlMap c = top.map("cast");
-    range(c, "depth_m", &s.depth_min_m, &s.depth_max_m);
-    if (!(s.depth_min_m >= 50 && s.depth_max_m >= s.depth_min_m))
-      c.fail("depth_m", "expected [min, max] with 50 <= min <= max");
-    s.winch_rate_ms = c.number("winch_rate_m_s", s.winch_rate_ms);
-    positive(c, "winch_rate_m_s", s.winch_rate_ms);
-    s.ensemble_s = c.number("ensemble_s", s.ensemble_s);
-    positive(c, "ensemble_s", s.ensemble_s);
-    s.bins = c.integer("bins", s.bins);
-    if (s.bins < 4) c.fail("bins", "must be >= 4");
-    s.bin_m = c.number("bin_m", s.bin_m);
-    positive(c, "bin_m", s.bin_m);
-    s.first_bin_m = c.number("first_bin_m", s.first_bin_m);
-    positive(c, "first_bin_m", s.first_bin_m);
-    s.ping_noise_ms = c.number("noise_m_s", s.ping_noise_ms);
-    nonNegative(c, "noise_m_s", s.ping_noise_ms);
-    s.dropout = c.number("dropout", s.dropout);
-    if (!(s.dropout >= 0 && s.dropout < 0.9)) c.fail("dropout", "must be in [0, 0.9)");
-    s.package_lag_m = c.number("package_lag_m", s.package_lag_m);
-    nonNegative(c, "package_lag_m", s.package_lag_m);
-    s.pendulum_m = c.number("pendulum_m", s.pendulum_m);
-    nonNegative(c, "pendulum_m", s.pendulum_m);
-    s.pendulum_period_s = c.number("pendulum_period_s", s.pendulum_period_s);
-    positive(c, "pendulum_period_s", s.pendulum_period_s);
-    s.up_looker = c.boolean("up_looker", s.up_looker);
-    s.up_heading_offset_deg = c.number("up_heading_offset_deg", s.up_heading_offset_deg);
-    if (!(std::fabs(s.up_heading_offset_deg) <= 360))
-      c.fail("up_heading_offset_deg", "must be in [-360, 360] deg");
-    s.ctd_clock_offset_s = c.number("ctd_clock_offset_s", s.ctd_clock_offset_s);
-    if (!(std::fabs(s.ctd_clock_offset_s) <= 3600))
-      c.fail("ctd_clock_offset_s", "must be in [-3600, 3600] s");
-    c.finish();
-  }
-  {
-    YamlMap p = top.map("package");
-    s.spin_probability_slow = p.number("spin_probability_slow", s.spin_probability_slow);
-    s.spin_probability_fast = p.number("spin_probability_fast", s.spin_probability_fast);
-    for (const char* k : {"spin_probability_slow", "spin_probability_fast"}) {
-      const double v = p.number(k, 0.5);
-      if (v < 0 || v > 1) p.fail(k, "must be a probability in [0, 1]");
-    }
-    s.fast_drift_ms = p.number("fast_drift_m_s", s.fast_drift_ms);
-    range(p, "turn_period_min", &s.turn_period_min_min, &s.turn_period_max_min);
-    if (!(s.turn_period_min_min > 0 && s.turn_period_max_min >= s.turn_period_min_min))
-      p.fail("turn_period_min", "expected [min, max] minutes with 0 < min <= max");
-    s.kite_wobble_deg = p.number("kite_wobble_deg", s.kite_wobble_deg);
-    nonNegative(p, "kite_wobble_deg", s.kite_wobble_deg);
-    s.fresh_wire_stations = p.integer("fresh_wire_stations", 0);
-    p.finish();
-  }
-  {
-    YamlMap d = top.map("drift");
-    s.drift_mean_ms = d.number("mean_m_s", s.drift_mean_ms);
-    nonNegative(d, "mean_m_s", s.drift_mean_ms);
-    s.drift_sd_ms = d.number("sd_m_s", s.drift_sd_ms);
-    nonNegative(d, "sd_m_s", s.drift_sd_ms);
-    double gmin = s.group_min, gmax = s.group_max;
-    range(d, "group_stations", &gmin, &gmax);
-    s.group_min = static_cast<int>(gmin);
-    s.group_max = static_cast<int>(gmax);
-    if (s.group_min < 1 || s.group_max < s.group_min)
-      d.fail("group_stations", "expected [min, max] with 1 <= min <= max");
-    s.drift_direction_sd_deg = d.number("direction_sd_deg", s.drift_direction_sd_deg);
-    s.ship_oscillation_ms = d.number("oscillation_m_s", s.ship_oscillation_ms);
-    s.drift_turn_deg_per_hour = d.number("turn_deg_per_hour", s.drift_turn_deg_per_hour);
-    nonNegative(d, "turn_deg_per_hour", s.drift_turn_deg_per_hour);
-    d.finish();
-  }
-  {
-    YamlMap o = top.map("ocean");
-    s.barotropic_sd_ms = o.number("barotropic_sd_m_s", s.barotropic_sd_ms);
-    s.surface_sd_ms = o.number("surface_sd_m_s", s.surface_sd_ms);
-    s.surface_decay_m = o.number("surface_decay_m", s.surface_decay_m);
-    positive(o, "surface_decay_m", s.surface_decay_m);
-    s.tide_ms = o.number("tide_m_s", s.tide_ms);
-    o.finish();
-  }
-  {
-    YamlMap a = top.map("sadcp");
-    s.sadcp_interval_s = a.number("interval_s", s.sadcp_interval_s);
-    positive(a, "interval_s", s.sadcp_interval_s);
-    range(a, "depth_m", &s.sadcp_top_m, &s.sadcp_bottom_m);
-    if (!(s.sadcp_top_m > 0 && s.sadcp_bottom_m > s.sadcp_top_m))
-      a.fail("depth_m", "expected [top, bottom] with 0 < top < bottom");
-    s.sadcp_cell_m = a.number("cell_m", s.sadcp_cell_m);
-    positive(a, "cell_m", s.sadcp_cell_m);
-    s.sadcp_noise_ms = a.number("noise_m_s", s.sadcp_noise_ms);
-    nonNegative(a, "noise_m_s", s.sadcp_noise_ms);
-    a.finish();
-  }
+  readCast(top.map("cast"), &s);
+  readPackage(top.map("package"), &s);
+  readDrift(top.map("drift"), &s);
+  readOcean(top.map("ocean"), &s);
+  readSadcp(top.map("sadcp"), &s);
   top.finish();
   return s;
 }

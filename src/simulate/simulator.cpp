@@ -260,295 +260,400 @@ double sinusoidCompassReading(double actual_deg, double a_deg, double b_deg) {
   return m < 0 ? m + 360.0 : m;
 }
 
+namespace {
+
+/// The compass of one station: the field there and the compass's error.
+struct StationCompass {
+  double H = 0, D = 0;         ///< horizontal field (nT), declination (deg)
+  double bf = 0, br = 0;       ///< spurious field, nT (from_field)
+  double a_walk = 0, b_walk = 0;  ///< sinusoid error, deg (not from_field)
+  double up_bf = 0, up_br = 0;    ///< the up head's spurious field, nT
+  double S[4] = {0, 0, 0, 0};     ///< soft iron, row-major
+  bool card = false;              ///< soft iron or a mounting offset
+};
+
+[[noreturn]] void cannotCover(const Scenario& s, const CompassSpec& comp, int number,
+                              const std::string& what) {
+  throw std::runtime_error("scenario " + s.name + ": compass " + comp.name + " station " +
+                           std::to_string(number + 1) + ": " + what +
+                           ": the compass cannot cover 360 deg");
+}
+
+/// The field at the station and the compass's error at fraction f of its
+/// segment (walk: the compass's random walk so far, advanced unless i = 0).
+StationCompass stationCompass(const Scenario& s, const CompassSpec& comp, int i, double f,
+                              int number, const MagneticField* field, double t, double lat,
+                              double lon, Rng& rng, double walk[2]) {
+  StationCompass k;
+  k.H = s.fixed_H_nT;
+  k.D = s.fixed_declination_deg;
+  if (field) {
+    const MagneticElements e = field->at(t, lat, lon);
+    k.H = e.horizontal_nT;
+    k.D = e.declination_deg;
+  }
+  k.bf = comp.bf_start_nT + f * (comp.bf_end_nT - comp.bf_start_nT);
+  k.br = comp.br_start_nT + f * (comp.br_end_nT - comp.br_start_nT);
+  if (i > 0) {
+    walk[0] += rng.normal(comp.walk_sd_deg);
+    walk[1] += rng.normal(comp.walk_sd_deg);
+  }
+  k.a_walk = comp.a_start_deg + f * (comp.a_end_deg - comp.a_start_deg) + walk[0];
+  k.b_walk = comp.b_start_deg + f * (comp.b_end_deg - comp.b_start_deg) + walk[1];
+  if (comp.from_field && std::hypot(k.bf, k.br) >= k.H)
+    cannotCover(s, comp, number,
+                "spurious field " + std::to_string(std::hypot(k.bf, k.br)) + " nT >= H " +
+                    std::to_string(k.H) + " nT");
+  k.up_bf = comp.up_bf_start_nT + f * (comp.up_bf_end_nT - comp.up_bf_start_nT);
+  k.up_br = comp.up_br_start_nT + f * (comp.up_br_end_nT - comp.up_br_start_nT);
+  if (s.up_looker && comp.up_from_field && std::hypot(k.up_bf, k.up_br) >= k.H)
+    cannotCover(s, comp, number,
+                "up-head spurious field " + std::to_string(std::hypot(k.up_bf, k.up_br)) +
+                    " nT >= H " + std::to_string(k.H) + " nT");
+  for (int n = 0; n < 4; ++n)
+    k.S[n] = comp.soft_iron_start[n] + f * (comp.soft_iron_end[n] - comp.soft_iron_start[n]);
+  k.card = comp.from_field && (k.S[0] != 0 || k.S[1] != 0 || k.S[2] != 0 || k.S[3] != 0 ||
+                               comp.mounting_deg != 0);
+  if (k.card) {
+    const DeviationCard dc = deviationCardFromPhysics(k.S, k.bf, k.br, comp.mounting_deg);
+    if (!HeadingModel::deviationCard(dc.constant_deg, dc.bf_nT, dc.br_nT, dc.soft_diag,
+                                     dc.soft_off, k.H).valid())
+      cannotCover(s, comp, number, "soft and hard iron too strong for H " + std::to_string(k.H) +
+                                       " nT");
+  }
+  return k;
+}
+
+/// The ship's drift: stations come in weather groups of one drift.
+struct DriftGroup {
+  int left = 0;
+  double dir = 0, speed = 0;
+};
+
+/// The cast's depths and durations.
+struct CastProfile {
+  double zmax = 0, z0 = 5.0, t_down = 0, t_bottom = 120.0;
+  double depthAt(double t, double winch_rate_ms) const {
+    if (t < t_down) return z0 + winch_rate_ms * t;
+    if (t < t_down + t_bottom) return zmax;
+    return zmax - winch_rate_ms * (t - t_down - t_bottom);
+  }
+};
+
+/// kSwingComponents periods log-uniform over [0.5, 2] x pendulum_period_s,
+/// random directions and phases, their amplitudes sharing pendulum_m^2
+/// (random shares); from a stream of its own so that the rest of the cruise
+/// is the same for any swing.  Also the flow's turn during the cast: a rate
+/// per station, normal with sd drift.turn_deg_per_hour.
+void drawSwing(const Scenario& s, int number, Motion* mo) {
+  Rng sw(s.seed * 0x2545F4914F6CDD1DULL + static_cast<std::uint64_t>(number) * 7919ULL);
+  std::vector<double> share(kSwingComponents);
+  double total = 0;
+  for (double& x : share) total += x = sw.uniform(0.2, 1.0);
+  mo->swing.clear();
+  for (int i = 0; i < kSwingComponents; ++i) {
+    Motion::Swing w;
+    w.amp = s.pendulum_m * std::sqrt(share[i] / total) * alongBearing(sw.uniform(0, 360));
+    w.period = s.pendulum_period_s * std::exp(sw.uniform(std::log(0.5), std::log(2.0)));
+    w.phase = sw.uniform(0, kTwoPi);
+    mo->swing.push_back(w);
+  }
+  mo->turn_rad_s = s.drift_turn_deg_per_hour > 0
+                       ? sw.normal(s.drift_turn_deg_per_hour) * kDegToRad / 3600.0
+                       : 0.0;
+}
+
+/// The ship's and the package's motion during one cast; *speed: the drift, m/s.
+Motion drawMotion(const Scenario& s, int number, Rng& rng, DriftGroup* group, CastProfile* prof,
+                  double* speed) {
+  if (group->left <= 0) {
+    group->left = rng.integer(s.group_min, s.group_max);
+    group->dir = rng.uniform(0, 360);
+    group->speed = std::max(0.02, s.drift_mean_ms + rng.normal(s.drift_sd_ms));
+  }
+  --group->left;
+  *speed = std::max(0.0, group->speed * (1.0 + 0.2 * rng.normal()));
+  const double dir = group->dir + rng.normal(s.drift_direction_sd_deg);
+  Motion mo;
+  mo.drift = *speed * alongBearing(dir);
+  mo.osc = s.ship_oscillation_ms * alongBearing(rng.uniform(0, 360));
+  mo.osc_period = rng.uniform(600, 1200);
+  prof->zmax = rng.uniform(s.depth_min_m, s.depth_max_m);
+  prof->t_down = (prof->zmax - prof->z0) / s.winch_rate_ms;
+  mo.T = 2 * prof->t_down + prof->t_bottom;
+  mo.lag = s.package_lag_m * rng.uniform(0.5, 1.5) *
+           (std::abs(mo.drift) > 0 ? -mo.drift / std::abs(mo.drift) : C(1, 0));
+  rng.uniform(0, 360);    // the draws of the former one-period pendulum, kept so
+  rng.uniform(0.8, 1.2);  // that every other draw of a seed is as before
+  drawSwing(s, number, &mo);
+  return mo;
+}
+
+/// The ocean at the station (AR(1) across stations in *bt and *surf).
+Ocean drawOcean(const Scenario& s, double t_station, Rng& rng, C* bt, C* surf) {
+  *bt = 0.8 * *bt + std::sqrt(1 - 0.64) * rng.complexNormal(s.barotropic_sd_ms);
+  *surf = 0.9 * *surf + std::sqrt(1 - 0.81) * rng.complexNormal(s.surface_sd_ms);
+  Ocean oc;
+  oc.barotropic = *bt;
+  oc.surface = *surf;
+  oc.decay_m = s.surface_decay_m;
+  oc.tide_amp = s.tide_ms;
+  oc.tide_dir = alongBearing(rng.uniform(0, 360));
+  oc.tide_phase = rng.uniform(0, kTwoPi);
+  oc.t0 = t_station;
+  return oc;
+}
+
+/// How the package turns during the cast: spinning or kiting in the flow.
+struct PackageTurning {
+  bool spin = false;
+  double turn_period = 0, spin_sign = 1, heading0 = 0, kite_offset = 0;
+};
+
+PackageTurning drawTurning(const Scenario& s, int number, double speed, double kite_bias,
+                           Rng& rng) {
+  PackageTurning p;
+  const bool fast = speed > s.fast_drift_ms;
+  const bool fresh = number < s.fresh_wire_stations;
+  p.spin = fresh || rng.chance(fast ? s.spin_probability_fast : s.spin_probability_slow);
+  p.turn_period = 60.0 * rng.uniform(s.turn_period_min_min, s.turn_period_max_min);
+  p.spin_sign = rng.chance(0.5) ? 1.0 : -1.0;
+  p.heading0 = rng.uniform(0, 360);
+  p.kite_offset = kite_bias + rng.normal(30.0);
+  return p;
+}
+
+/// An empty cast of the scenario's bins, looking down or up.
+LadcpCast emptyCast(const Scenario& s, bool down) {
+  LadcpCast cast;
+  cast.source = "simulated:" + s.name;
+  cast.head = down ? "down" : "up";
+  cast.looks_down = down;
+  for (int b = 0; b < s.bins; ++b) cast.bin_distance.push_back(s.first_bin_m + b * s.bin_m);
+  return cast;
+}
+
+/// Everything one station's ensembles depend on.
+struct StationDraws {
+  const CompassSpec* comp;
+  StationCompass compass;
+  Motion motion;
+  CastProfile profile;
+  Ocean ocean;
+  PackageTurning turning;
+  double t_station = 0;
+};
+
+/// The down (and up) head's ensembles of the cast.
+void simulateEnsembles(const Scenario& s, const StationDraws& d, Rng& rng, Rng& up_rng,
+                       SimulatedStation* st) {
+  const CompassSpec& comp = *d.comp;
+  const StationCompass& k = d.compass;
+  const Motion& mo = d.motion;
+  const PackageTurning& pt = d.turning;
+  auto measured = [&](double actual_mag_deg) {
+    return comp.from_field ? cardCompassReading(actual_mag_deg, k.S, k.bf, k.br, k.H,
+                                                comp.mounting_deg)
+                           : sinusoidCompassReading(actual_mag_deg, k.a_walk, k.b_walk);
+  };
+  LadcpCast& cast = st->cast;
+  const int J = static_cast<int>(std::floor(mo.T / s.ensemble_s)) + 1;
+  const std::size_t B = s.bins;
+  cast.time.reserve(J);
+  cast.u.reserve(J * B);
+  cast.v.reserve(J * B);
+  cast.w.reserve(J * B);
+  double wobble = 0;
+  const double wobble_rho = std::exp(-s.ensemble_s / 30.0);
+  const CastProfile& prof = d.profile;
+  for (int j = 0; j < J; ++j) {
+    const double tr = std::min(j * s.ensemble_s, mo.T);
+    const double t = d.t_station + tr;
+    const double z = prof.depthAt(tr, s.winch_rate_ms);
+    const C wpkg = mo.packageVelocity(tr);
+    const C flow = d.ocean.at(z, t) - wpkg;  // water past the package, true frame
+    // actual magnetic heading of the package
+    double actual;
+    if (pt.spin) {
+      actual = pt.heading0 + pt.spin_sign * 360.0 * tr / pt.turn_period +
+               20.0 * std::sin(kTwoPi * tr / 300.0);
+    } else {
+      wobble = wobble_rho * wobble +
+               std::sqrt(1 - wobble_rho * wobble_rho) * rng.normal(s.kite_wobble_deg);
+      // the package's vane faces upstream: the flow comes from bearing(-flow)
+      actual = bearingOf(-flow) - k.D + pt.kite_offset + wobble;
+    }
+    actual = std::fmod(actual, 360.0);
+    if (actual < 0) actual += 360.0;
+    const double meas = measured(actual);
+    const double pitch = 2.0 * std::sin(kTwoPi * tr / 13.0) + rng.normal(0.3);
+    const double roll = 2.0 * std::cos(kTwoPi * tr / 11.0) + rng.normal(0.3);
+    const double dzdt = tr < prof.t_down                  ? s.winch_rate_ms
+                        : tr < prof.t_down + prof.t_bottom ? 0.0
+                                                          : -s.winch_rate_ms;
+    measureEnsemble(cast, d.ocean, wpkg, t, z, dzdt, actual, meas, pitch, roll, k.D, s, rng);
+    if (st->has_up) {
+      // the up head: same package, its compass turned by the mounting
+      // azimuth; the package tilt seen in its axes (tilt vector rotated
+      // by the azimuth); its own random stream.
+      const double phi = s.up_heading_offset_deg * kDegToRad;
+      double actual_up = std::fmod(actual + s.up_heading_offset_deg, 360.0);
+      if (actual_up < 0) actual_up += 360.0;
+      const double meas_up =
+          comp.up_from_field ? compassReading(actual_up, k.up_bf, k.up_br, k.H) : actual_up;
+      measureEnsemble(st->up, d.ocean, wpkg, t, z, dzdt, actual_up, meas_up,
+                      pitch * std::cos(phi) + roll * std::sin(phi),
+                      -pitch * std::sin(phi) + roll * std::cos(phi), k.D, s, up_rng);
+    }
+  }
+}
+
+/// The SADCP's 5-minute profiles from 30 min before to 30 min after the
+/// cast, and the ship's positions.
+void simulateSadcp(const Scenario& s, const StationDraws& d, double lat0, double lon0,
+                   const std::vector<double>& cell_depth, Rng& rng, SadcpProfiles* sadcp) {
+  const Motion& mo = d.motion;
+  const double t_station = d.t_station;
+  const double sadcp_lo = t_station - 1800.0, sadcp_hi = t_station + mo.T + 1800.0;
+  const auto& g = GeographicLib::Geodesic::WGS84();
+  for (double tk = std::ceil(sadcp_lo / s.sadcp_interval_s) * s.sadcp_interval_s;
+       tk <= sadcp_hi; tk += s.sadcp_interval_s) {
+    const double tr = tk - t_station;
+    C X = mo.shipPosition(std::max(0.0, std::min(tr, mo.T)));
+    if (tr < 0) X += mo.shipVelocity(0) * tr;
+    if (tr > mo.T) X += mo.shipVelocity(mo.T) * (tr - mo.T);
+    double la = lat0, lo = lon0;
+    if (std::abs(X) > 0) g.Direct(lat0, lon0, bearingOf(X), std::abs(X), la, lo);
+    sadcp->time.push_back(tk);
+    sadcp->lat.push_back(la);
+    sadcp->lon.push_back(lo);
+    for (double zc : cell_depth) {
+      C mean(0, 0);
+      const int M = 11;
+      for (int m = 0; m < M; ++m)
+        mean += d.ocean.at(zc, tk - 0.5 * s.sadcp_interval_s + s.sadcp_interval_s * (m + 0.5) / M);
+      mean /= static_cast<double>(M);
+      mean += rng.complexNormal(s.sadcp_noise_ms);
+      sadcp->depth.push_back(zc);
+      sadcp->u.push_back(mean.real());
+      sadcp->v.push_back(mean.imag());
+    }
+  }
+}
+
+/// What the simulator knows of the station: its compass's true error.
+TruthRow truthRow(const StationDraws& d, int number, double lat0, double lon0, double speed,
+                  bool has_up) {
+  const CompassSpec& comp = *d.comp;
+  const StationCompass& k = d.compass;
+  TruthRow tr;
+  tr.station = number + 1;
+  tr.time = d.t_station;
+  tr.lat = lat0;
+  tr.lon = lon0;
+  tr.segment = comp.name;
+  tr.H_nT = k.H;
+  tr.from_field = comp.from_field;
+  tr.bf_nT = comp.from_field ? k.bf : 0;
+  tr.br_nT = comp.from_field ? k.br : 0;
+  if (comp.from_field) {
+    const ErrorHarmonics e = errorHarmonics([&](double act) {
+      return cardCompassReading(act, k.S, k.bf, k.br, k.H, comp.mounting_deg);
+    });
+    tr.a_deg = e.a;
+    tr.b_deg = e.b;
+    tr.c0_deg = e.c0;
+    tr.a2_deg = e.a2;
+    tr.b2_deg = e.b2;
+    tr.has_card = k.card;
+    for (int i = 0; i < 4; ++i) tr.soft_iron[i] = k.S[i];
+    tr.mounting_deg = comp.mounting_deg;
+  } else {
+    tr.a_deg = k.a_walk;
+    tr.b_deg = k.b_walk;
+  }
+  tr.amp_deg = std::hypot(tr.a_deg, tr.b_deg);
+  tr.package = d.turning.spin ? "spin" : "kite";
+  tr.declination_deg = k.D;
+  tr.drift_ms = speed;
+  if (has_up) {
+    tr.has_up = true;
+    tr.up_bf_nT = comp.up_from_field ? k.up_bf : 0;
+    tr.up_br_nT = comp.up_from_field ? k.up_br : 0;
+    if (comp.up_from_field) fieldHarmonic(k.up_bf, k.up_br, k.H, &tr.up_a_deg, &tr.up_b_deg);
+  }
+  return tr;
+}
+
+/// The state carried from one station to the next.
+struct CruiseState {
+  /// The up head draws from its own stream, so that adding it leaves the
+  /// rest of the cruise (down head, ocean, ship, SADCP) unchanged.
+  explicit CruiseState(std::uint64_t seed) : rng(seed), up_rng(seed ^ 0x9E3779B97F4A7C15ULL) {}
+  Rng rng, up_rng;
+  C bt, surf;          ///< barotropic and surface flow, AR(1) across stations
+  DriftGroup group;
+  double kite_bias = 0;
+  double walk[2] = {0, 0};  ///< the compass's (a, b) walk, deg
+  double t_station = 0;
+  int number = 0;
+};
+
+/// One station (number st.number) of compass comp at fraction f of its segment.
+void simulateStation(const Scenario& s, const CompassSpec& comp, int i, double f,
+                     const std::pair<double, double>& position, const MagneticField* field,
+                     const std::vector<double>& cell_depth, CruiseState* cs,
+                     SimulatedCruise* out) {
+  const double lat0 = position.first, lon0 = position.second;
+  StationDraws d;
+  d.comp = &comp;
+  d.t_station = cs->t_station;
+  d.compass = stationCompass(s, comp, i, f, cs->number, field, cs->t_station, lat0, lon0,
+                             cs->rng, cs->walk);
+  double speed = 0;
+  d.motion = drawMotion(s, cs->number, cs->rng, &cs->group, &d.profile, &speed);
+  d.ocean = drawOcean(s, cs->t_station, cs->rng, &cs->bt, &cs->surf);
+  d.turning = drawTurning(s, cs->number, speed, cs->kite_bias, cs->rng);
+  SimulatedStation st;
+  st.number = cs->number + 1;
+  st.segment = comp.name;
+  st.cast = emptyCast(s, true);
+  st.has_up = s.up_looker;
+  if (st.has_up) st.up = emptyCast(s, false);
+  simulateEnsembles(s, d, cs->rng, cs->up_rng, &st);
+  simulateSadcp(s, d, lat0, lon0, cell_depth, cs->rng, &out->sadcp);
+  out->truth.push_back(truthRow(d, cs->number, lat0, lon0, speed, st.has_up));
+  out->stations.push_back(std::move(st));
+  cs->t_station +=
+      d.motion.T + std::max(0.5, s.station_interval_h + cs->rng.normal(0.5)) * 3600.0;
+}
+
+}  // namespace
+
 SimulatedCruise simulateCruise(const Scenario& s, const ProgressFn& progress) {
   SimulatedCruise out;
   out.name = s.name;
-  Rng rng(s.seed);
-  // The up head draws from its own stream, so that adding it leaves the rest
-  // of the cruise (down head, ocean, ship, SADCP) unchanged.
-  Rng up_rng(s.seed ^ 0x9E3779B97F4A7C15ULL);
+  CruiseState cs(s.seed);
   const int N = s.totalStations();
   const auto positions = stationPositions(s, N);
   std::unique_ptr<MagneticField> field;
   if (!(s.fixed_H_nT > 0)) field = std::make_unique<MagneticField>(s.magnetic_model, s.magnetic_path);
-
-  // SADCP cells
-  std::vector<double> cell_depth;
+  std::vector<double> cell_depth;  // SADCP cells
   for (double z = s.sadcp_top_m; z <= s.sadcp_bottom_m + 1e-9; z += s.sadcp_cell_m)
     cell_depth.push_back(z);
   out.sadcp.source = "simulated";
   out.sadcp.cells = cell_depth.size();
-
   // slowly varying states across stations
-  C bt = rng.complexNormal(s.barotropic_sd_ms);
-  C surf = rng.complexNormal(s.surface_sd_ms);
-  int group_left = 0;
-  double group_dir = 0, group_speed = 0;
-  const double kite_bias = rng.uniform(0, 360);
-  double walk_a = 0, walk_b = 0;
-
-  double t_station = s.start_time;
-  int number = 0;
-  for (std::size_t ci = 0; ci < s.compasses.size(); ++ci) {
-    const CompassSpec& comp = s.compasses[ci];
-    walk_a = walk_b = 0;
-    for (int i = 0; i < comp.stations; ++i, ++number) {
+  cs.bt = cs.rng.complexNormal(s.barotropic_sd_ms);
+  cs.surf = cs.rng.complexNormal(s.surface_sd_ms);
+  cs.kite_bias = cs.rng.uniform(0, 360);
+  cs.t_station = s.start_time;
+  for (const CompassSpec& comp : s.compasses) {
+    cs.walk[0] = cs.walk[1] = 0;
+    for (int i = 0; i < comp.stations; ++i, ++cs.number) {
       const double f = comp.stations > 1 ? static_cast<double>(i) / (comp.stations - 1) : 0.0;
-      const double lat0 = positions[number].first, lon0 = positions[number].second;
-      // --- magnetic field at the station
-      double H = s.fixed_H_nT, D = s.fixed_declination_deg;
-      if (field) {
-        const MagneticElements e = field->at(t_station, lat0, lon0);
-        H = e.horizontal_nT;
-        D = e.declination_deg;
-      }
-      // --- compass error
-      const double bf = comp.bf_start_nT + f * (comp.bf_end_nT - comp.bf_start_nT);
-      const double br = comp.br_start_nT + f * (comp.br_end_nT - comp.br_start_nT);
-      if (i > 0) {
-        walk_a += rng.normal(comp.walk_sd_deg);
-        walk_b += rng.normal(comp.walk_sd_deg);
-      }
-      const double a_walk = comp.a_start_deg + f * (comp.a_end_deg - comp.a_start_deg) + walk_a;
-      const double b_walk = comp.b_start_deg + f * (comp.b_end_deg - comp.b_start_deg) + walk_b;
-      if (comp.from_field && std::hypot(bf, br) >= H)
-        throw std::runtime_error("scenario " + s.name + ": compass " + comp.name + " station " +
-                                 std::to_string(number + 1) + ": spurious field " +
-                                 std::to_string(std::hypot(bf, br)) + " nT >= H " +
-                                 std::to_string(H) + " nT: the compass cannot cover 360 deg");
-      const double up_bf =
-          comp.up_bf_start_nT + f * (comp.up_bf_end_nT - comp.up_bf_start_nT);
-      const double up_br =
-          comp.up_br_start_nT + f * (comp.up_br_end_nT - comp.up_br_start_nT);
-      if (s.up_looker && comp.up_from_field && std::hypot(up_bf, up_br) >= H)
-        throw std::runtime_error("scenario " + s.name + ": compass " + comp.name + " station " +
-                                 std::to_string(number + 1) + ": up-head spurious field " +
-                                 std::to_string(std::hypot(up_bf, up_br)) + " nT >= H " +
-                                 std::to_string(H) + " nT: the compass cannot cover 360 deg");
-      double S[4];
-      for (int i = 0; i < 4; ++i)
-        S[i] = comp.soft_iron_start[i] + f * (comp.soft_iron_end[i] - comp.soft_iron_start[i]);
-      const bool card = comp.from_field && (S[0] != 0 || S[1] != 0 || S[2] != 0 || S[3] != 0 ||
-                                            comp.mounting_deg != 0);
-      if (card) {
-        const DeviationCard dc = deviationCardFromPhysics(S, bf, br, comp.mounting_deg);
-        if (!HeadingModel::deviationCard(dc.constant_deg, dc.bf_nT, dc.br_nT, dc.soft_diag,
-                                         dc.soft_off, H).valid())
-          throw std::runtime_error("scenario " + s.name + ": compass " + comp.name + " station " +
-                                   std::to_string(number + 1) +
-                                   ": soft and hard iron too strong for H " + std::to_string(H) +
-                                   " nT: the compass cannot cover 360 deg");
-      }
-      auto measured = [&](double actual_mag_deg) {
-        return comp.from_field ? cardCompassReading(actual_mag_deg, S, bf, br, H, comp.mounting_deg)
-                               : sinusoidCompassReading(actual_mag_deg, a_walk, b_walk);
-      };
-
-      // --- weather group and ship drift
-      if (group_left <= 0) {
-        group_left = rng.integer(s.group_min, s.group_max);
-        group_dir = rng.uniform(0, 360);
-        group_speed = std::max(0.02, s.drift_mean_ms + rng.normal(s.drift_sd_ms));
-      }
-      --group_left;
-      const double speed = std::max(0.0, group_speed * (1.0 + 0.2 * rng.normal()));
-      const double dir = group_dir + rng.normal(s.drift_direction_sd_deg);
-      Motion mo;
-      mo.drift = speed * alongBearing(dir);
-      mo.osc = s.ship_oscillation_ms * alongBearing(rng.uniform(0, 360));
-      mo.osc_period = rng.uniform(600, 1200);
-      const double zmax = rng.uniform(s.depth_min_m, s.depth_max_m);
-      const double z0 = 5.0;
-      const double t_down = (zmax - z0) / s.winch_rate_ms;
-      const double t_bottom = 120.0;
-      mo.T = 2 * t_down + t_bottom;
-      mo.lag = s.package_lag_m * rng.uniform(0.5, 1.5) *
-               (std::abs(mo.drift) > 0 ? -mo.drift / std::abs(mo.drift) : C(1, 0));
-      rng.uniform(0, 360);  // the draws of the former one-period pendulum, kept so
-      rng.uniform(0.8, 1.2);  // that every other draw of a seed is as before
-      // the swing: kSwingComponents periods log-uniform over [0.5, 2] x
-      // pendulum_period_s, random directions and phases, their amplitudes
-      // sharing pendulum_m^2 (random shares); from a stream of its own so
-      // that the rest of the cruise is the same for any swing
-      {
-        Rng sw(s.seed * 0x2545F4914F6CDD1DULL + static_cast<std::uint64_t>(number) * 7919ULL);
-        std::vector<double> share(kSwingComponents);
-        double total = 0;
-        for (double& x : share) total += x = sw.uniform(0.2, 1.0);
-        mo.swing.clear();
-        for (int i = 0; i < kSwingComponents; ++i) {
-          Motion::Swing w;
-          w.amp = s.pendulum_m * std::sqrt(share[i] / total) * alongBearing(sw.uniform(0, 360));
-          w.period = s.pendulum_period_s * std::exp(sw.uniform(std::log(0.5), std::log(2.0)));
-          w.phase = sw.uniform(0, kTwoPi);
-          mo.swing.push_back(w);
-        }
-        // the flow that turns during the cast: a rate per station, normal
-        // with sd drift.turn_deg_per_hour
-        mo.turn_rad_s = s.drift_turn_deg_per_hour > 0
-                            ? sw.normal(s.drift_turn_deg_per_hour) * kDegToRad / 3600.0
-                            : 0.0;
-      }
-
-      // --- ocean (AR(1) across stations)
-      bt = 0.8 * bt + std::sqrt(1 - 0.64) * rng.complexNormal(s.barotropic_sd_ms);
-      surf = 0.9 * surf + std::sqrt(1 - 0.81) * rng.complexNormal(s.surface_sd_ms);
-      Ocean oc;
-      oc.barotropic = bt;
-      oc.surface = surf;
-      oc.decay_m = s.surface_decay_m;
-      oc.tide_amp = s.tide_ms;
-      oc.tide_dir = alongBearing(rng.uniform(0, 360));
-      oc.tide_phase = rng.uniform(0, kTwoPi);
-      oc.t0 = t_station;
-
-      // --- package heading behaviour
-      const bool fast = speed > s.fast_drift_ms;
-      const bool fresh = number < s.fresh_wire_stations;
-      const bool spin =
-          fresh || rng.chance(fast ? s.spin_probability_fast : s.spin_probability_slow);
-      const double turn_period =
-          60.0 * rng.uniform(s.turn_period_min_min, s.turn_period_max_min);
-      const double spin_sign = rng.chance(0.5) ? 1.0 : -1.0;
-      const double heading0 = rng.uniform(0, 360);
-      const double kite_offset = kite_bias + rng.normal(30.0);
-      double wobble = 0;
-      const double wobble_rho = std::exp(-s.ensemble_s / 30.0);
-
-      auto depthAt = [&](double t) {
-        if (t < t_down) return z0 + s.winch_rate_ms * t;
-        if (t < t_down + t_bottom) return zmax;
-        return zmax - s.winch_rate_ms * (t - t_down - t_bottom);
-      };
-
-      SimulatedStation st;
-      st.number = number + 1;
-      st.segment = comp.name;
-      LadcpCast& cast = st.cast;
-      cast.source = "simulated:" + s.name;
-      cast.head = "down";
-      cast.looks_down = true;
-      for (int b = 0; b < s.bins; ++b) cast.bin_distance.push_back(s.first_bin_m + b * s.bin_m);
-      const int J = static_cast<int>(std::floor(mo.T / s.ensemble_s)) + 1;
-      const std::size_t B = s.bins;
-      cast.time.reserve(J);
-      cast.u.reserve(J * B);
-      cast.v.reserve(J * B);
-      cast.w.reserve(J * B);
-      st.has_up = s.up_looker;
-      if (st.has_up) {
-        st.up.source = cast.source;
-        st.up.head = "up";
-        st.up.looks_down = false;
-        st.up.bin_distance = cast.bin_distance;
-      }
-      for (int j = 0; j < J; ++j) {
-        const double tr = std::min(j * s.ensemble_s, mo.T);
-        const double t = t_station + tr;
-        const double z = depthAt(tr);
-        const C wpkg = mo.packageVelocity(tr);
-        const C flow = oc.at(z, t) - wpkg;  // water past the package, true frame
-        // actual magnetic heading of the package
-        double actual;
-        if (spin) {
-          actual = heading0 + spin_sign * 360.0 * tr / turn_period +
-                   20.0 * std::sin(kTwoPi * tr / 300.0);
-        } else {
-          wobble = wobble_rho * wobble +
-                   std::sqrt(1 - wobble_rho * wobble_rho) * rng.normal(s.kite_wobble_deg);
-          // the package's vane faces upstream: the flow comes from bearing(-flow)
-          actual = bearingOf(-flow) - D + kite_offset + wobble;
-        }
-        actual = std::fmod(actual, 360.0);
-        if (actual < 0) actual += 360.0;
-        const double meas = measured(actual);
-        const double pitch = 2.0 * std::sin(kTwoPi * tr / 13.0) + rng.normal(0.3);
-        const double roll = 2.0 * std::cos(kTwoPi * tr / 11.0) + rng.normal(0.3);
-        const double dzdt = tr < t_down ? s.winch_rate_ms
-                            : tr < t_down + t_bottom ? 0.0 : -s.winch_rate_ms;
-        measureEnsemble(cast, oc, wpkg, t, z, dzdt, actual, meas, pitch, roll, D, s, rng);
-        if (st.has_up) {
-          // the up head: same package, its compass turned by the mounting
-          // azimuth; the package tilt seen in its axes (tilt vector rotated
-          // by the azimuth); its own random stream.
-          const double phi = s.up_heading_offset_deg * kDegToRad;
-          double actual_up = std::fmod(actual + s.up_heading_offset_deg, 360.0);
-          if (actual_up < 0) actual_up += 360.0;
-          const double meas_up =
-              comp.up_from_field ? compassReading(actual_up, up_bf, up_br, H) : actual_up;
-          measureEnsemble(st.up, oc, wpkg, t, z, dzdt, actual_up, meas_up,
-                          pitch * std::cos(phi) + roll * std::sin(phi),
-                          -pitch * std::sin(phi) + roll * std::cos(phi), D, s, up_rng);
-        }
-      }
-      // --- SADCP 5-minute profiles around the cast, ship positions
-      const double sadcp_lo = t_station - 1800.0, sadcp_hi = t_station + mo.T + 1800.0;
-      const auto& g = GeographicLib::Geodesic::WGS84();
-      for (double tk = std::ceil(sadcp_lo / s.sadcp_interval_s) * s.sadcp_interval_s;
-           tk <= sadcp_hi; tk += s.sadcp_interval_s) {
-        const double tr = tk - t_station;
-        C X = mo.shipPosition(std::max(0.0, std::min(tr, mo.T)));
-        if (tr < 0) X += mo.shipVelocity(0) * tr;
-        if (tr > mo.T) X += mo.shipVelocity(mo.T) * (tr - mo.T);
-        double la = lat0, lo = lon0;
-        if (std::abs(X) > 0)
-          g.Direct(lat0, lon0, bearingOf(X), std::abs(X), la, lo);
-        out.sadcp.time.push_back(tk);
-        out.sadcp.lat.push_back(la);
-        out.sadcp.lon.push_back(lo);
-        for (double zc : cell_depth) {
-          C mean(0, 0);
-          const int M = 11;
-          for (int m = 0; m < M; ++m)
-            mean += oc.at(zc, tk - 0.5 * s.sadcp_interval_s + s.sadcp_interval_s * (m + 0.5) / M);
-          mean /= static_cast<double>(M);
-          mean += rng.complexNormal(s.sadcp_noise_ms);
-          out.sadcp.depth.push_back(zc);
-          out.sadcp.u.push_back(mean.real());
-          out.sadcp.v.push_back(mean.imag());
-        }
-      }
-      // --- truth
-      TruthRow tr;
-      tr.station = number + 1;
-      tr.time = t_station;
-      tr.lat = lat0;
-      tr.lon = lon0;
-      tr.segment = comp.name;
-      tr.H_nT = H;
-      tr.from_field = comp.from_field;
-      tr.bf_nT = comp.from_field ? bf : 0;
-      tr.br_nT = comp.from_field ? br : 0;
-      if (comp.from_field) {
-        const ErrorHarmonics e = errorHarmonics([&](double act) {
-          return cardCompassReading(act, S, bf, br, H, comp.mounting_deg);
-        });
-        tr.a_deg = e.a;
-        tr.b_deg = e.b;
-        tr.c0_deg = e.c0;
-        tr.a2_deg = e.a2;
-        tr.b2_deg = e.b2;
-        tr.has_card = card;
-        for (int i = 0; i < 4; ++i) tr.soft_iron[i] = S[i];
-        tr.mounting_deg = comp.mounting_deg;
-      } else {
-        tr.a_deg = a_walk;
-        tr.b_deg = b_walk;
-      }
-      tr.amp_deg = std::hypot(tr.a_deg, tr.b_deg);
-      tr.package = spin ? "spin" : "kite";
-      tr.declination_deg = D;
-      tr.drift_ms = speed;
-      if (st.has_up) {
-        tr.has_up = true;
-        tr.up_bf_nT = comp.up_from_field ? up_bf : 0;
-        tr.up_br_nT = comp.up_from_field ? up_br : 0;
-        if (comp.up_from_field) fieldHarmonic(up_bf, up_br, H, &tr.up_a_deg, &tr.up_b_deg);
-      }
-      out.truth.push_back(tr);
-      out.stations.push_back(std::move(st));
-      if (progress) progress(number + 1, N);
-      t_station += mo.T + std::max(0.5, s.station_interval_h + rng.normal(0.5)) * 3600.0;
+      simulateStation(s, comp, i, f, positions[cs.number], field.get(), cell_depth, &cs, &out);
+      if (progress) progress(cs.number + 1, N);
     }
   }
   out.navigation = navigationFromSadcp(out.sadcp);

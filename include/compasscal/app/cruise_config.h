@@ -6,6 +6,7 @@
 
 #include "compasscal/reduce/cast_reduction.h"
 #include "compasscal/core/enum_names.h"
+#include "compasscal/solvers/grid_search.h"
 #include "compasscal/solvers/hard_iron_fit.h"
 #include "compasscal/solvers/deviation_card_fit.h"
 #include "compasscal/solvers/hard_iron_walk.h"
@@ -22,13 +23,6 @@ struct SegmentSpec {
   std::string name;
   int first_station = 0;  ///< inclusive, station numbers as in the files
   int last_station = 0;   ///< inclusive, >= first_station
-};
-
-/// The paper's grid search (solvers/grid_search.h).
-struct GridSettings {
-  double step_deg = 4.0;    ///< grid step, deg, > 0
-  double range_deg = 80.0;  ///< a and b in [-range, range], deg, > 0
-  int running_mean = 5;     ///< stations in the running mean (odd >= 1)
 };
 
 /// The heading-independent constant offset (solvers/constant_offset.h).

@@ -2,7 +2,9 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
+#include "compasscal/core/enum_names.h"
 #include "compasscal/io/pd0_reader.h"
 #include "compasscal/simulate/scenario.h"
 #include "compasscal/simulate/simulator.h"
@@ -38,5 +40,31 @@ void writeSimulatedCruiseYaml(const Scenario& scenario, const std::string& folde
 void writeSimulatedCruiseRaw(const SimulatedCruise& cruise, const Scenario& scenario,
                              const std::string& folder,
                              Pd0Coordinates coordinates = Pd0Coordinates::Beam);
+
+/// The files a simulated cruise is written as (CLI `simulate --format`):
+/// "netcdf" our LADCP layout with cruise.yaml (writeSimulatedCruise), "pd0"
+/// the raw PD0 + CNV files (writeSimulatedCruiseRaw).
+enum class SimulationFormat { kNetcdf, kPd0 };
+const std::vector<EnumName<SimulationFormat>>& enumNames(SimulationFormat);
+
+/// The coordinates of simulated PD0 files (CLI `simulate --coordinates`):
+/// "beam", or "earth" as an instrument set to EX11100 records them.
+enum class SimulatedPd0Frame { kBeam, kEarth };
+const std::vector<EnumName<SimulatedPd0Frame>>& enumNames(SimulatedPd0Frame);
+
+/// How a simulated cruise is written.
+struct SimulationOutput {
+  SimulationFormat format = SimulationFormat::kNetcdf;
+  SimulatedPd0Frame frame = SimulatedPd0Frame::kBeam;  ///< pd0 only
+
+  /// Are the values of the enums known? false, with the reason in *error
+  /// (may be null), if not.
+  bool IsValid(std::string* error) const;
+};
+
+/// Write the cruise in the chosen format into folder (created); throws
+/// std::invalid_argument for invalid settings, and as the writers do.
+void writeSimulation(const SimulatedCruise& cruise, const Scenario& scenario,
+                     const std::string& folder, const SimulationOutput& output);
 
 }  // namespace compasscal

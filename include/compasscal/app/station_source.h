@@ -72,8 +72,14 @@ struct LoadedCruise {
   double wall_s = 0;                  ///< wall time of the loading and reducing, s
 };
 
+/// The settings of the stages (reduction, grid, model comparison) checked by
+/// their IsValid; throws std::invalid_argument naming the settings and the
+/// reason.  The fits' settings are checked by the fits themselves.
+void requireValidStageSettings(const CruiseConfig& config);
+
 /// Load and reduce every station of `source` on `threads` threads (0: the
 /// hardware's); the result does not depend on the number of threads.
+/// Checks the stage settings first (requireValidStageSettings).
 /// keep_inputs false: inputs are dropped once reduced (no profiles wanted).
 LoadedCruise loadStations(StationSource* source, const CruiseConfig& config, int threads,
                           bool keep_inputs, const ProgressCallback& progress);

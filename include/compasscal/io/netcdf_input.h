@@ -67,4 +67,10 @@ class NetcdfInput {
   std::size_t max_values_;
 };
 
+/// values (of variable var of f, as read()) into m/s by the variable's
+/// units attribute (velocity_units.h; no attribute: m/s); fails naming the
+/// variable when the units are not a velocity.
+void scaleVelocityToMetersPerSecond(const NetcdfInput& f, const std::string& var,
+                                    std::vector<double>* values);
+
 }  // namespace compasscal

@@ -38,6 +38,16 @@ struct ReductionSettings {
   double min_layer_coverage = 0.5;///< fraction of the layer the LADCP must cover
   double oscillation_window_s = 300;   ///< smoothing of the flow past the package, s
   double oscillation_min_flow_ms = 0.1;///< weaker smoothed flow is not used, m/s
+
+  /// Are the settings usable (as Ceres' Solver::Options::IsValid)? false,
+  /// with the reason in *error (may be null), if not.  The ranges:
+  /// depth_cell_m in [0.5, 100]; 1 <= reference_bin_first <=
+  /// reference_bin_last <= 255; 0 <= layer_top_m < layer_bottom_m <= 12000;
+  /// windows, sadcp_sigma_floor, sadcp_max_distance_km, nav_max_gap_s and
+  /// oscillation_window_s > 0; sadcp_time_slack_s and
+  /// oscillation_min_flow_ms >= 0; min_ensembles >= 2; min_layer_coverage
+  /// in (0, 1].  (reduction_settings.cpp)
+  bool IsValid(std::string* error) const;
 };
 
 /// The time bookkeeping of a cast: usable ensembles, their time weights,

@@ -2,11 +2,24 @@
 // running mean of the error grids (paper §3.2), kept as a cross-check.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "compasscal/reduce/virtual_cast.h"
 
 namespace compasscal {
+
+/// The grid search's settings (config model.grid).
+struct GridSettings {
+  double step_deg = 4.0;    ///< grid step, deg, > 0
+  double range_deg = 80.0;  ///< a and b in [-range, range], deg, in (0, 170]
+                            ///< (range / step <= 200: at most 401 x 401 points)
+  int running_mean = 5;     ///< stations in the running mean, >= 1
+
+  /// Are the settings usable (as Ceres' Solver::Options::IsValid)? false,
+  /// with the reason in *error (may be null), if not.
+  bool IsValid(std::string* error) const;
+};
 
 /// A square grid of (a, b) values: a_i = -range + i*step, b_k likewise.
 struct ErrorGrid {

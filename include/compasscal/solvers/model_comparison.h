@@ -59,11 +59,16 @@ struct ComparisonSettings {
   /// Threads for the candidates' fold refits (0: the hardware's, 1: serial,
   /// in order); the scores do not depend on it (each refit is independent).
   int threads = 0;
+
+  /// Are the settings usable? false, with the reason in *error (may be
+  /// null), if not: folds >= 2, loss_scale_cm_s > 0, threads >= 0.
+  bool IsValid(std::string* error) const;
 };
 
 /// Compare the candidates on the stations (time order; their segment
 /// indices in [0, segments)).  The candidates' fit functions are called
 /// concurrently (settings.threads) and must not share mutable state.
+/// Throws std::invalid_argument for invalid settings.
 std::vector<SegmentComparison> compareModels(const std::vector<JointStation>& stations,
                                              int segments,
                                              const std::vector<ModelCandidate>& candidates,

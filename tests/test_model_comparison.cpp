@@ -1,0 +1,140 @@
+// The cross-validated model comparison (solvers/model_comparison.h): the
+// fold refits on the thread pool give the serial loop's scores exactly, and
+// a failing candidate carries the note of its first failing fold.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <stdexcept>
+
+#include "compasscal/core/conventions.h"
+#include "compasscal/solvers/model_comparison.h"
+
+using namespace compasscal;
+
+namespace {
+
+/// n stations of one segment, each one virtual cast whose SADCP velocity is
+/// its LADCP velocity under a constant heading error of true_c_deg.
+struct Stations {
+  std::vector<VirtualCast> casts;
+  std::vector<JointStation> js;
+  Stations(int n, double true_c_deg) {
+    casts.resize(n);
+    for (int k = 0; k < n; ++k) {
+      VirtualCast& v = casts[k];
+      v.drift = Complex(0.01 * k, -0.02);
+      for (int j = 0; j < 36; ++j) {
+        v.heading_deg.push_back(10.0 * j + k);
+        v.weight.push_back(std::polar(0.01, 0.3 * j));
+      }
+      v.sadcp = v.evaluate(HeadingModel::constant(true_c_deg));
+      v.sadcp_sigma = 0.01;
+    }
+    for (int k = 0; k < n; ++k) {
+      JointStation j;
+      j.segment = 0;
+      j.time_days = k;
+      j.casts = {&casts[k]};
+      js.push_back(j);
+    }
+  }
+};
+
+/// A constant candidate whose value depends on the training set (its mean
+/// station time), so that every fold's refit differs.
+ModelCandidate drifting(const std::string& name, double c_deg) {
+  return {name,
+          [c_deg](const std::vector<JointStation>& train) {
+            CandidateFit f;
+            f.ok = true;
+            double t = 0;
+            for (const auto& j : train) t += j.time_days;
+            for (std::size_t i = 0; i < train.size(); ++i)
+              f.params.push_back({c_deg + 0.01 * t / train.size()});
+            return f;
+          },
+          [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); }};
+}
+
+/// Fails in every fold from `first_bad` on, saying which.
+ModelCandidate failingFrom(int first_bad, int folds) {
+  return {"failing",
+          [first_bad, folds](const std::vector<JointStation>& train) {
+            std::set<double> in;
+            for (const auto& j : train) in.insert(j.time_days);
+            int fold = 0;  // the held-out fold: station k (time k) of fold k mod K
+            while (in.count(fold)) ++fold;
+            fold %= folds;
+            CandidateFit f;
+            f.ok = fold < first_bad;
+            if (!f.ok) f.note = "fold " + std::to_string(fold) + " failed";
+            for (std::size_t i = 0; f.ok && i < train.size(); ++i) f.params.push_back({0.0});
+            return f;
+          },
+          [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); }};
+}
+
+}  // namespace
+
+TEST(ModelComparison, ThreadsGiveTheSerialScoresExactly) {
+  const Stations S(23, 3.0);
+  const std::vector<ModelCandidate> cand = {drifting("near", 3.0), drifting("far", 9.0),
+                                            failingFrom(2, 5)};
+  ComparisonSettings serial;
+  serial.threads = 1;
+  ComparisonSettings pooled = serial;
+  pooled.threads = 3;
+  const auto a = compareModels(S.js, 1, cand, serial);
+  const auto b = compareModels(S.js, 1, cand, pooled);
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_EQ(a[0].best, 0);  // the candidate near the truth
+  EXPECT_EQ(b[0].best, 0);
+  for (std::size_t c = 0; c < cand.size(); ++c) {
+    const ModelScore &x = a[0].score[c], &y = b[0].score[c];
+    EXPECT_EQ(x.ok, y.ok);
+    EXPECT_EQ(x.note, y.note);
+    EXPECT_EQ(x.stations, y.stations);
+    if (x.ok) {
+      EXPECT_EQ(x.cv, y.cv);  // bit for bit
+      EXPECT_EQ(x.delta, y.delta);
+      EXPECT_EQ(x.delta_se, y.delta_se);
+    }
+  }
+  EXPECT_EQ(a[0].score[0].stations, 23);
+  EXPECT_GT(a[0].score[1].cv, a[0].score[0].cv);
+  // the failing candidate: the note of its first failing fold (2), as a
+  // serial loop that stops there says, not of a later one
+  EXPECT_FALSE(b[0].score[2].ok);
+  EXPECT_EQ(b[0].score[2].note, "fold 2 failed");
+}
+
+TEST(ModelComparison, HeldOutScoreIsTheRobustMisfitOfTheInterpolatedFit) {
+  // a candidate exactly at the truth scores zero; one 1 deg off scores the
+  // squared misfit in sigma units (all inside the Huber scale)
+  const Stations S(10, 2.0);
+  ComparisonSettings s;
+  s.threads = 2;
+  s.loss_scale_cm_s = 1e6;  // plain squares
+  auto exact = [](double c) {
+    return ModelCandidate{"c",
+                          [c](const std::vector<JointStation>& train) {
+                            CandidateFit f;
+                            f.ok = true;
+                            f.params.assign(train.size(), {c});
+                            return f;
+                          },
+                          [](const std::vector<double>& p, double) {
+                            return HeadingModel::constant(p[0]);
+                          }};
+  };
+  const auto r = compareModels(S.js, 1, {exact(2.0), exact(3.0)}, s);
+  EXPECT_NEAR(r[0].score[0].cv, 0.0, 1e-18);
+  double expected = 0;
+  for (const auto& v : S.casts)
+    expected += std::norm(v.evaluate(HeadingModel::constant(3.0)) - v.sadcp) /
+                (v.sadcp_sigma * v.sadcp_sigma);
+  EXPECT_NEAR(r[0].score[1].cv, expected, 1e-9 * expected);
+  EXPECT_EQ(r[0].best, 0);
+}
