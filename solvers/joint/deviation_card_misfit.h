@@ -13,8 +13,6 @@
 
 #include <array>
 #include <cmath>
-#include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 #include "compasscal/core/deviation_card.h"
@@ -30,13 +28,7 @@ struct DeviationCardMisfitCore {
   bool five_term = false;
   std::array<double, 5> scale{{1, 1, 1, 1, 1}};
   std::vector<HeadingTable> tables;
-  /// The physical card's rotation depends on the reading alone, and the
-  /// station's virtual casts share their ensembles (the mean cast holds the
-  /// down and up casts' ones): each distinct heading is rotated once per
-  /// evaluation.  unique_cos/sin: the distinct readings; reading[v][j]: the
-  /// index of cast v's contributor j among them.
-  std::vector<double> unique_cos, unique_sin;
-  std::vector<std::vector<std::uint32_t>> reading;
+  DistinctReadings readings;  ///< each rotated once per evaluation
 
   void init(const std::vector<const VirtualCast*>& c, double H_nT, double noise, bool five,
             const std::array<double, 5>& parameter_scale) {
@@ -47,25 +39,7 @@ struct DeviationCardMisfitCore {
     scale = parameter_scale;
     tables.clear();
     for (const auto* v : casts) tables.emplace_back(*v);
-    indexReadings();
-  }
-
-  void indexReadings() {
-    unique_cos.clear();
-    unique_sin.clear();
-    reading.assign(casts.size(), {});
-    std::unordered_map<double, std::uint32_t> seen;
-    for (std::size_t v = 0; v < casts.size(); ++v) {
-      const std::vector<double>& heading = casts[v]->heading_deg;
-      for (std::size_t j = 0; j < casts[v]->weight.size(); ++j) {
-        const auto ins = seen.emplace(heading[j], static_cast<std::uint32_t>(unique_cos.size()));
-        if (ins.second) {
-          unique_cos.push_back(tables[v].cos_t[j]);
-          unique_sin.push_back(tables[v].sin_t[j]);
-        }
-        reading[v].push_back(ins.first->second);
-      }
-    }
+    readings.build(casts, tables);
   }
 
   template <typename T>
@@ -85,11 +59,12 @@ struct DeviationCardMisfitCore {
     const DeviationCardField<T> field(p[1] / H, p[2] / H, p[3], p[4]);
     std::vector<T> rot_c, rot_s;
     if (!five_term) {
-      if (!unique_cos.empty() && !field.valid) return false;  // the card cannot give the readings
-      rot_c.resize(unique_cos.size());
-      rot_s.resize(unique_cos.size());
-      for (std::size_t u = 0; u < unique_cos.size(); ++u)
-        field.rotation(unique_cos[u], unique_sin[u], &rot_c[u], &rot_s[u]);
+      const std::size_t U = readings.cos_t.size();
+      if (U > 0 && !field.valid) return false;  // the card cannot give the readings
+      rot_c.resize(U);
+      rot_s.resize(U);
+      for (std::size_t u = 0; u < U; ++u)
+        field.rotation(readings.cos_t[u], readings.sin_t[u], &rot_c[u], &rot_s[u]);
     }
     for (std::size_t v = 0; v < casts.size(); ++v) {
       const VirtualCast& cast = *casts[v];
@@ -109,8 +84,8 @@ struct DeviationCardMisfitCore {
             cj = cos(e);
             sj = sin(e);
           } else {
-            cj = rot_c[reading[v][j]];
-            sj = rot_s[reading[v][j]];
+            cj = rot_c[readings.index[v][j]];
+            sj = rot_s[readings.index[v][j]];
           }
           const Complex& w = cast.weight[j];
           sr = sr + w.real() * cj + w.imag() * sj;

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <unordered_map>
 #include <vector>
 
 #include "compasscal/reduce/virtual_cast.h"
@@ -16,6 +18,36 @@ struct HeadingTable {
     for (double h : c.heading_deg) {
       cos_t.push_back(std::cos(h * kDegToRad));
       sin_t.push_back(std::sin(h * kDegToRad));
+    }
+  }
+};
+
+/// The distinct readings of a station's virtual casts: the casts share
+/// ensembles (the mean cast holds the down and up casts' ones), and a
+/// heading model's rotation depends on the reading alone, so the functors
+/// below evaluate it once per distinct reading.  cos_t/sin_t: the distinct
+/// readings; index[v][j]: cast v's contributor j among them.
+struct DistinctReadings {
+  std::vector<double> cos_t, sin_t;
+  std::vector<std::vector<std::uint32_t>> index;
+
+  void build(const std::vector<const VirtualCast*>& casts,
+             const std::vector<HeadingTable>& tables) {
+    cos_t.clear();
+    sin_t.clear();
+    index.assign(casts.size(), {});
+    std::unordered_map<double, std::uint32_t> seen;
+    for (std::size_t v = 0; v < casts.size(); ++v) {
+      const std::vector<double>& heading = casts[v]->heading_deg;
+      index[v].reserve(casts[v]->weight.size());
+      for (std::size_t j = 0; j < casts[v]->weight.size(); ++j) {
+        const auto ins = seen.emplace(heading[j], static_cast<std::uint32_t>(cos_t.size()));
+        if (ins.second) {
+          cos_t.push_back(tables[v].cos_t[j]);
+          sin_t.push_back(tables[v].sin_t[j]);
+        }
+        index[v].push_back(ins.first->second);
+      }
     }
   }
 };
@@ -50,20 +82,39 @@ struct HardIronMisfitCore {
   double noise_scale = 1;
   double H = 1;  ///< Earth's horizontal field, nT
   std::vector<HeadingTable> tables;
+  DistinctReadings readings;
   void init(const std::vector<const VirtualCast*>& c, double H_nT, double noise) {
     casts = c;
     H = H_nT;
     noise_scale = noise;
     tables.clear();
     for (const auto* v : casts) tables.emplace_back(*v);
+    readings.build(casts, tables);
   }
   template <typename T>
   bool operator()(const T* x, T* r) const {
+    using std::sqrt;
     const T bf = x[0] / H, br = x[1] / H;
+    // sin C and cos C of each distinct reading, as hardIronCast computes them
+    const std::size_t U = readings.cos_t.size();
+    std::vector<T> sin_c(U), cos_c(U);
+    for (std::size_t u = 0; u < U; ++u) {
+      sin_c[u] = br * readings.cos_t[u] + bf * readings.sin_t[u];
+      const T one_minus = T(1.0) - sin_c[u] * sin_c[u];
+      if (!(one_minus > T(0.0))) return false;  // the compass would not cover 360 deg
+      cos_c[u] = sqrt(one_minus);
+    }
     for (std::size_t v = 0; v < casts.size(); ++v) {
       const VirtualCast& c = *casts[v];
-      T re, im;
-      if (!hardIronCast(c, tables[v], bf, br, &re, &im)) return false;
+      const std::vector<std::uint32_t>& index = readings.index[v];
+      T re = T(c.drift.real()), im = T(c.drift.imag());
+      for (std::size_t j = 0; j < c.weight.size(); ++j) {
+        const T& s = sin_c[index[j]];
+        const T& cc = cos_c[index[j]];
+        const Complex& wj = c.weight[j];
+        re = re + wj.real() * cc + wj.imag() * s;
+        im = im + wj.imag() * cc - wj.real() * s;
+      }
       const double w = 1.0 / (noise_scale * c.sadcp_sigma);
       r[2 * v] = (re - c.sadcp.real()) * w;
       r[2 * v + 1] = (im - c.sadcp.imag()) * w;
