@@ -3,8 +3,9 @@
 #pragma once
 
 #include <cmath>
+#include <algorithm>
 #include <cstdint>
-#include <unordered_map>
+#include <cstring>
 #include <vector>
 
 #include "compasscal/reduce/virtual_cast.h"
@@ -33,21 +34,42 @@ struct DistinctReadings {
 
   void build(const std::vector<const VirtualCast*>& casts,
              const std::vector<HeadingTable>& tables) {
+    // every contributor's heading with its place, sorted by heading: equal
+    // headings side by side (cheaper than a hash map of doubles)
+    struct Place {
+      double heading;
+      std::uint32_t cast, j;
+    };
+    std::vector<Place> all;
+    index.assign(casts.size(), {});
+    for (std::size_t v = 0; v < casts.size(); ++v) {
+      const std::size_t n = casts[v]->weight.size();
+      index[v].resize(n);
+      for (std::size_t j = 0; j < n; ++j)
+        all.push_back({casts[v]->heading_deg[j], static_cast<std::uint32_t>(v),
+                       static_cast<std::uint32_t>(j)});
+    }
     cos_t.clear();
     sin_t.clear();
-    index.assign(casts.size(), {});
-    std::unordered_map<double, std::uint32_t> seen;
-    for (std::size_t v = 0; v < casts.size(); ++v) {
-      const std::vector<double>& heading = casts[v]->heading_deg;
-      index[v].reserve(casts[v]->weight.size());
-      for (std::size_t j = 0; j < casts[v]->weight.size(); ++j) {
-        const auto ins = seen.emplace(heading[j], static_cast<std::uint32_t>(cos_t.size()));
-        if (ins.second) {
-          cos_t.push_back(tables[v].cos_t[j]);
-          sin_t.push_back(tables[v].sin_t[j]);
-        }
-        index[v].push_back(ins.first->second);
+    // a NaN heading (none is expected) is a reading of its own, kept out of the sort
+    const auto nan_begin = std::partition(all.begin(), all.end(),
+                                          [](const Place& p) { return p.heading == p.heading; });
+    for (auto it = nan_begin; it != all.end(); ++it) {
+      cos_t.push_back(tables[it->cast].cos_t[it->j]);
+      sin_t.push_back(tables[it->cast].sin_t[it->j]);
+      index[it->cast][it->j] = static_cast<std::uint32_t>(cos_t.size() - 1);
+    }
+    all.erase(nan_begin, all.end());
+    std::sort(all.begin(), all.end(),
+              [](const Place& a, const Place& b) { return a.heading < b.heading; });
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      const Place& p = all[k];
+      // bit for bit equal (0 and -0 compare equal but their sines differ in sign)
+      if (k == 0 || std::memcmp(&all[k - 1].heading, &p.heading, sizeof(double)) != 0) {
+        cos_t.push_back(tables[p.cast].cos_t[p.j]);
+        sin_t.push_back(tables[p.cast].sin_t[p.j]);
       }
+      index[p.cast][p.j] = static_cast<std::uint32_t>(cos_t.size() - 1);
     }
   }
 };
