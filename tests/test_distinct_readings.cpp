@@ -15,11 +15,11 @@ using namespace compasscal;
 namespace {
 
 /// Three casts of one station: down and up windows of the mean cast, with
-/// headings repeated (quantised to 0.5 deg), 0 and -0.
+/// headings repeated (every 10 deg), 0 and -0.
 std::vector<VirtualCast> stationCasts() {
   std::vector<VirtualCast> c(3);
   for (int j = 0; j < 300; ++j) {
-    const double h = j == 7 ? -0.0 : std::fmod(0.5 * std::round(2 * 37.3 * j), 360.0);
+    const double h = j == 7 ? -0.0 : std::fmod(10.0 * j, 360.0);  // 36 headings, and -0
     const Complex w = std::polar(0.01 + 1e-4 * j, 0.21 * j);
     auto add = [&](VirtualCast& v) {
       v.heading_deg.push_back(h);
@@ -48,7 +48,7 @@ TEST(DistinctReadings, SharedHeadingsOnceEveryContributorMapped) {
   for (const auto* v : casts) tables.emplace_back(*v);
   DistinctReadings d;
   d.build(casts, tables);
-  EXPECT_LT(d.cos_t.size(), c[2].heading_deg.size());  // the mean cast holds all readings
+  EXPECT_LE(d.cos_t.size(), 38u);  // 36 headings and -0 (0 and -0 may not merge), not 500 contributors
   for (std::size_t v = 0; v < 3; ++v) {
     ASSERT_EQ(d.index[v].size(), c[v].weight.size());
     for (std::size_t j = 0; j < c[v].weight.size(); ++j) {
