@@ -228,8 +228,10 @@ TEST(JointFit, BadNumbersAreExcludedWithReason) {
   EXPECT_NE(why.find("non-finite"), std::string::npos);
   s.casts[4].sadcp_sigma = 0;
   EXPECT_FALSE(jointFitUsable(s.st[2], &why));
+  // a station without SADCP is usable: its LADCP-only evidence and the
+  // prior carry it (docs/design.md §14)
   JointStation empty;
-  EXPECT_FALSE(jointFitUsable(empty, &why));
+  EXPECT_TRUE(jointFitUsable(empty, &why));
 }
 
 // Robust loss: one wild station does not drag its neighbours.

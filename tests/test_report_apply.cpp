@@ -4,6 +4,9 @@
 // (round trip), and the corrected files differ from the originals only in
 // the bytes the correction must change.
 #include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
 #include <zlib.h>
 
 #include <cmath>
@@ -141,6 +144,18 @@ std::string simulateRaw(const std::string& tag, Pd0Coordinates coords, bool up_h
   const SimulatedCruise sim = simulateCruise(s);
   const std::string dir = compasscal_test::tempFolder(tag);
   writeSimulatedCruiseRaw(sim, s, dir, coords);
+  if (up_head) {
+    // apply corrects the other head through the down compass (the referral,
+    // up_compass: down); the per-head fit does not run the hard-iron model
+    std::ifstream in(dir + "/cruise.yaml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string yaml = text.str();
+    const std::string key = "head: both\n";
+    const auto at = yaml.find(key);
+    if (at != std::string::npos) yaml.insert(at + key.size(), "    up_compass: down\n");
+    std::ofstream(dir + "/cruise.yaml") << yaml;
+  }
   return dir;
 }
 
@@ -330,6 +345,51 @@ void roundTrip(const std::string& dir, bool dual_head) {
 TEST(ApplyCorrection, RoundTripBeamCoordinatesDualHead) {
   REQUIRE_SHARED();
   roundTrip(simulateRaw("apply_beam", Pd0Coordinates::Beam, true), true);
+}
+
+// Each head with its own compass (up_compass: own, the default): the up
+// head's files get the up head's own fitted sinusoid; a second run on the
+// applied files finds the up head's error gone.
+TEST(ApplyCorrection, RoundTripDualHeadEachHeadItsOwnCompass) {
+  REQUIRE_SHARED();
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  s.compasses[0].stations = 8;
+  s.compasses[1].stations = 6;
+  s.seed = 4711;
+  const std::string dir = compasscal_test::tempFolder("apply_own");
+  writeSimulatedCruiseRaw(simulateCruise(s), s, dir, Pd0Coordinates::Beam);
+  const CruiseConfig config = readCruiseConfig(dir + "/cruise.yaml");
+  ASSERT_EQ(config.raw.up_compass, UpCompass::kOwn);
+  runInto(dir + "/cruise.yaml", dir + "/out1");
+  ApplyOptions opt;
+  opt.from_folder = dir + "/out1";
+  opt.out_folder = dir + "/applied";
+  const ApplyReport ap = applyCorrection(config, opt);
+  int up_files = 0;
+  for (const AppliedFile& f : ap.files)
+    if (f.head == "up") {
+      ++up_files;
+      EXPECT_EQ(f.model, "up_joint") << f.input;
+    }
+  EXPECT_EQ(up_files, static_cast<int>(config.raw_stations.size()));
+  runInto(ap.cruise_yaml, dir + "/out2");
+  auto upAmplitude = [](const RunOutputFolder& run) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
+      const double a = run.stations.number(i, "up_joint_a_deg");
+      const double b = run.stations.number(i, "up_joint_b_deg");
+      if (!std::isfinite(a) || !std::isfinite(b)) continue;
+      sum += a * a + b * b;
+      ++n;
+    }
+    return n ? std::sqrt(sum / n) : NAN;
+  };
+  const double before = upAmplitude(readRunOutputFolder(dir + "/out1"));
+  const double after = upAmplitude(readRunOutputFolder(dir + "/out2"));
+  std::printf("[apply own compass] up head amplitude %.2f deg before, %.2f after\n", before, after);
+  EXPECT_GT(before, 2.0);
+  EXPECT_LE(after, 0.3 * before);
 }
 
 TEST(ApplyCorrection, RoundTripEarthCoordinates) {

@@ -42,7 +42,8 @@ TEST(Settings, EveryOptionHasANameTable) {
   expectRoundTrip<LadcpHead>({"down", "up", "both"});
   expectRoundTrip<LadcpFormat>({"netcdf", "pd0"});
   expectRoundTrip<SadcpFormat>({"codas_netcdf", "codas_mat"});
-  expectRoundTrip<NavigationSource>({"sadcp", "ctd", "csv"});
+  expectRoundTrip<NavigationSource>({"sadcp", "ctd", "ctd_header", "csv"});
+  expectRoundTrip<UpCompass>({"own", "down"});
   EXPECT_EQ(enumChoices<RobustLoss>(), "none, huber or cauchy");
   EXPECT_EQ(enumChoices<WalkStep>(), "day or station");
 }

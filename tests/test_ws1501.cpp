@@ -109,6 +109,7 @@ TEST(Ws1501, BothHeads) {
   REQUIRE_SHARED();
   RawStationOptions o;
   o.head = LadcpHead::kBoth;
+  o.up_compass = UpCompass::kDown;  // the referral to the down compass
   const RawStation r = loadRawStation(spec(), o);
   ASSERT_TRUE(r.has_second);
   static const SadcpProfiles sadcp =

@@ -42,7 +42,7 @@ inline double headingCoverageDeg(const std::vector<const std::vector<const Virtu
 }
 
 /// A heading-dependent model (first harmonic or more) needs this many
-/// stations and this much of the circle (docs/design.md §4.5).
+/// stations and this much of the circle (docs/design.md §4.3).
 constexpr int kMinStationsHeadingModel = 3;
 constexpr double kMinHeadingCoverageDeg = 90.0;
 

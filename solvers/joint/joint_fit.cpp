@@ -201,13 +201,14 @@ template <typename FirstHarmonic>
 struct OscillationEvidence {
   double xa, xb, l11, l21, l22;
   FirstHarmonic map;
+  double inv_noise = 1;  ///< 1 / the fitted noise scale, where it is the fit's noise (no SADCP)
   template <typename T>
   bool operator()(const T* x, T* r) const {
     T a, b;
     map(x, &a, &b);
     const T da = a - xa, db = b - xb;
-    r[0] = l11 * da + l21 * db;
-    r[1] = l22 * db;
+    r[0] = inv_noise * (l11 * da + l21 * db);
+    r[1] = inv_noise * l22 * db;
     return true;
   }
 };
@@ -412,6 +413,11 @@ struct Problem {
   double data_chi2 = 0;       // sum of squared data residuals (no loss)
   double p_eff = 0;           // trace of the (loss-weighted) data hat matrix
   int m_data = 0;
+  /// The rows whose noise level is fitted: the SADCP misfits, or without
+  /// any (docs/design.md §14) the heading-oscillation evidence, whose
+  /// covariance (a Newey-West sandwich) is a model of its own and is scaled
+  /// by the cruise's scatter about the walk as the SADCP's sigma_v is.
+  int m_noise = 0;
   std::vector<std::array<double, N * N>> cov;  // covariance blocks at the current noise
   std::vector<bool> cov_ok;
   std::string cov_note;
@@ -424,6 +430,7 @@ struct Problem {
 
   std::vector<ChainRun> runs;  // the chains of the random walk
   std::vector<int> run_of;     // station -> its run
+  std::vector<bool> oscillation_used;  // station -> its heading-oscillation evidence is a block
 
   Problem(const std::vector<JointStation>& stations, const JointFitSettings& settings)
       : st(stations), s(settings) {
@@ -453,6 +460,8 @@ struct Problem {
     data_blocks.assign(st.size(), nullptr);
     other_blocks.clear();
     osc_blocks.clear();
+    osc_functors.clear();
+    oscillation_used.assign(st.size(), false);
     drift.clear();
     drift_segment.clear();
     for (ChainRun& r : runs) r.drift = -1;
@@ -465,6 +474,9 @@ struct Problem {
     walk_plain.clear();
     walk_drifting.clear();
     for (std::size_t k = 0; k < st.size(); ++k) {
+      // a station without SADCP has no data block (docs/design.md §14): its
+      // LADCP-only evidence and the prior carry it
+      if (!st[k].casts.empty()) {
       auto* f = new Misfit;
       f->setup(st[k], 1.0);
       misfits[k] = f;
@@ -476,23 +488,27 @@ struct Problem {
                                                    ceres::TAKE_OWNERSHIP);
       }
       data_blocks[k] = problem->AddResidualBlock(cost, losses[k], x[k].data());
+      }
       const bool chained = chainedToPrevious(k);
       // the zero prior: in the walk's block when the station is chained to
       // the previous one, else on its own
       if (!chained) other_blocks.push_back(problem->AddResidualBlock(zero, nullptr, x[k].data()));
       if (N == 2 && s.heading_oscillation && st[k].has_oscillation) {
+        using Evidence = OscillationEvidence<Harmonic>;
         const double* I = st[k].osc_info;
         const double l11 = std::sqrt(I[0]);
         const double l21 = I[1] / l11;
         const double l22 = std::sqrt(std::max(I[2] - l21 * l21, 0.0));
-        if (std::isfinite(l11) && l11 > 0 && std::isfinite(l22) && l22 > 0)
+        oscillation_used[k] = std::isfinite(l11) && l11 > 0 && std::isfinite(l22) && l22 > 0;
+        if (oscillation_used[k]) {
+          osc_functors.push_back(new Evidence{st[k].osc_a_deg, st[k].osc_b_deg, l11, l21, l22,
+                                              Misfit::firstHarmonic(st[k])});
           osc_blocks.push_back(problem->AddResidualBlock(
-              new ceres::AutoDiffCostFunction<OscillationEvidence<Harmonic>, 2, N>(
-                  new OscillationEvidence<Harmonic>{st[k].osc_a_deg, st[k].osc_b_deg, l11, l21,
-                                                    l22, Misfit::firstHarmonic(st[k])}),
+              new ceres::AutoDiffCostFunction<Evidence, 2, N>(osc_functors.back()),
               // robust: a station whose flow turned with the package
               // (kiting while turning) gives confident but wrong evidence
               new ceres::CauchyLoss(2.0), x[k].data()));
+        }
       }
       if (chained) {
         const double dt = dtBefore(k);
@@ -516,7 +532,11 @@ struct Problem {
         }
       }
     }
+    m_noise = noiseOnOscillation() ? 2 * static_cast<int>(osc_blocks.size()) : m_data;
   }
+
+  /// Is the fitted noise level the heading-oscillation evidence's (no SADCP rows)?
+  bool noiseOnOscillation() const { return m_data == 0 && !osc_blocks.empty(); }
 
   /// The evidence for the random-walk step, per run (docs/design.md §4.3).
   /// About the current x the fit is linearised: the data and the
@@ -546,9 +566,10 @@ struct Problem {
       ceres::Problem::EvaluateOptions eo;
       eo.apply_loss_function = true;
       for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
-      eo.residual_blocks = data_blocks;
+      for (auto id : data_blocks)
+        if (id) eo.residual_blocks.push_back(id);  // (none without SADCP)
       eo.residual_blocks.insert(eo.residual_blocks.end(), osc_blocks.begin(), osc_blocks.end());
-      problem->Evaluate(eo, nullptr, &stat_r, nullptr, &stat_J);
+      if (!problem->Evaluate(eo, nullptr, &stat_r, nullptr, &stat_J)) return Evidence{};
       stat_valid = true;
     }
     const ceres::CRSMatrix& J = stat_J;
@@ -564,7 +585,7 @@ struct Problem {
       const int p0 = J.rows[row], p1 = J.rows[row + 1];
       if (p1 == p0 || J.cols[p0] >= nx) continue;
       const std::size_t k = J.cols[p0] / N;
-      const bool data = row < m_data;
+      const bool data = row < m_noise;  // the rows of the fitted noise level
       const double f = data ? data_scale : 1.0, f2 = f * f, rr = r[row];
       for (int p = p0; p < p1; ++p) {
         const int a = J.cols[p] % N;
@@ -676,7 +697,13 @@ struct Problem {
 
   /// Rescale every sigma_v by noise (and the robust losses with it).
   void setNoise(double noise) {
+    if (noiseOnOscillation()) {
+      // (the statistics' Jacobian stays at its noise: evidence() rescales it)
+      for (auto* f : osc_functors) f->inv_noise = 1.0 / noise;
+      return;
+    }
     for (std::size_t k = 0; k < st.size(); ++k) {
+      if (!misfits[k]) continue;  // no SADCP (docs/design.md §14)
       misfits[k]->noise_scale = noise;
       if (losses[k])
         losses[k]->Reset(makeLoss(s, noise * minSigma(st[k].casts)), ceres::TAKE_OWNERSHIP);
@@ -704,9 +731,17 @@ struct Problem {
     data_chi2 = 0;
     std::vector<double> r;
     for (std::size_t k = 0; k < st.size(); ++k) {
+      if (!misfits[k]) continue;  // no SADCP (docs/design.md §14)
       r.resize(2 * st[k].casts.size());
       (*misfits[k])(x[k].data(), r.data());
       for (double e : r) data_chi2 += e * e;
+    }
+    std::size_t osc_k = 0;  // without SADCP: the oscillation rows' chi^2
+    for (std::size_t k = 0; k < st.size() && noiseOnOscillation(); ++k) {
+      if (!oscillation_used[k]) continue;
+      double e[2];
+      (*osc_functors[osc_k++])(x[k].data(), e);
+      data_chi2 += e[0] * e[0] + e[1] * e[1];
     }
     const auto t0 = std::chrono::steady_clock::now();
     cov.assign(st.size(), {});
@@ -720,11 +755,17 @@ struct Problem {
     eo.apply_loss_function = true;
     for (auto& xi : x) eo.parameter_blocks.push_back(xi.data());
     for (auto& g : drift) eo.parameter_blocks.push_back(g.data());  // columns after x
-    eo.residual_blocks = data_blocks;
+    for (auto id : data_blocks)
+      if (id) eo.residual_blocks.push_back(id);  // (none without SADCP, docs/design.md §14)
     eo.residual_blocks.insert(eo.residual_blocks.end(), osc_blocks.begin(), osc_blocks.end());
     eo.residual_blocks.insert(eo.residual_blocks.end(), other_blocks.begin(), other_blocks.end());
     ceres::CRSMatrix& J = stat_J;
-    problem->Evaluate(eo, nullptr, &stat_r, nullptr, &J);
+    p_eff = 0;
+    if (!problem->Evaluate(eo, nullptr, &stat_r, nullptr, &J)) {
+      cov_note = "the residuals could not be evaluated at the solution";
+      stat_valid = false;
+      return;
+    }
     stat_valid = true;  // at the current x and noise: for evidence()
     const bool use_ceres = final_cov && s.covariance == CovarianceMethod::kCeres;
     if (use_ceres) covarianceByCeres();
@@ -733,7 +774,7 @@ struct Problem {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // p_eff = trace(J_d C J_d^T) over the data rows
     p_eff = 0;
-    for (int r = 0; r < m_data; ++r) {
+    for (int r = 0; r < m_noise; ++r) {
       const int p0 = J.rows[r], p1 = J.rows[r + 1];
       if (p1 == p0) continue;
       const int k = J.cols[p0] / N;
@@ -749,6 +790,7 @@ struct Problem {
   std::vector<Misfit*> misfits;                   // owned by their cost functions
   std::vector<ceres::LossFunctionWrapper*> losses;  // owned by the problem
   std::vector<ceres::ResidualBlockId> data_blocks, osc_blocks, other_blocks;
+  std::vector<OscillationEvidence<Harmonic>*> osc_functors;  // owned by their cost functions
   template <typename F>
   struct WalkRef {
     F* f;      // owned by its cost function
@@ -923,7 +965,7 @@ void marginaliseOverQ(const typename Problem<N, Misfit>::Evidence& ev, Problem<N
 /// (a factor 1.045 at nu = 70, 1.0045 at nu = 700).
 template <int N, typename Misfit>
 void studentise(Problem<N, Misfit>* P) {
-  const double nu = P->m_data - P->p_eff;
+  const double nu = P->m_noise - P->p_eff;
   double f;
   if (N == 2) {
     // F_{2,nu}(0.95) = (nu/2)(0.05^(-2/nu) - 1); chi2_2(0.95) = 2 ln 20
@@ -941,6 +983,10 @@ void studentise(Problem<N, Misfit>* P) {
     for (double& v : c) v *= f;
 }
 
+/// Degrees of freedom of the heading-oscillation evidence's scatter about
+/// the walk needed to fit its noise level (about ten stations' worth).
+constexpr double kMinDofOscillationNoise = 20;
+
 template <int N, typename Misfit>
 JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSettings& s) {
   silenceCeresLogging();
@@ -957,6 +1003,19 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
       start[k][0] = st[k].start_a_deg;
       if (N > 1) start[k][N - 1] = st[k].start_b_deg;
     }
+    // no grid start (a station without SADCP, docs/design.md §14): the
+    // station's own oscillation estimate where it is in the sinusoid's
+    // terms, else zero
+    bool finite = true;
+    for (double v : start[k]) finite = finite && std::isfinite(v);
+    if (!finite) {
+      start[k].fill(0.0);
+      if (N == 2 && st[k].has_oscillation && std::isfinite(st[k].osc_a_deg) &&
+          std::isfinite(st[k].osc_b_deg) && std::is_same<Misfit, StationMisfit>::value) {
+        start[k][0] = st[k].osc_a_deg;
+        start[k][1] = st[k].osc_b_deg;
+      }
+    }
   }
   Problem<N, Misfit> P(st, s);
   if (st.empty()) {
@@ -969,15 +1028,22 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   // Starting from the grid (near a minimum of the same misfits) the
   // statistics are taken at the start; from zero, after a rough solve.
   auto noiseLevel = [&]() {
-    const double dof = std::max(1.0, P.m_data - P.p_eff);
+    if (P.m_noise == 0) return 1.0;  // nothing to scale
+    const double dof = std::max(1.0, P.m_noise - P.p_eff);
     return std::sqrt(std::max(P.data_chi2 / dof, 1e-6));
   };
   double noise = 1;
   std::vector<double> q_run(P.runs.size(), s.q_deg);
   P.build(q_run, start);
   if (s.scale_by_noise) {
-    if (!(s.start == JointStart::kGrid && s.noise_from_start)) P.solve(/*rough=*/true);
+    // (without SADCP the start is each station's own oscillation estimate:
+    // no scatter about the walk there yet)
+    if (!(s.start == JointStart::kGrid && s.noise_from_start) || P.noiseOnOscillation())
+      P.solve(/*rough=*/true);
     P.statistics(false);
+    // the oscillation evidence's scale only from enough scatter about the
+    // walk; below that its own (sandwich) covariance stands unscaled
+    if (P.noiseOnOscillation() && P.m_noise - P.p_eff < kMinDofOscillationNoise) P.m_noise = 0;
     noise = noiseLevel();
     P.setNoise(noise);
   }
@@ -989,10 +1055,13 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
     const double noise_stat = P.stat_valid ? 1.0 : noise;
     for (int pass = 0; pass < 2; ++pass) {
       ev = P.evidence(s.q_candidates_deg, noise_stat / noise);
+      if (ev.best.empty()) break;  // not evaluable: the fixed step stands
       for (std::size_t r = 0; r < P.runs.size(); ++r)
         if (ev.best[r] >= 0) q_run[r] = s.q_candidates_deg[ev.best[r]];
-      if (pass == 0 && s.scale_by_noise) {
-        noise *= std::sqrt(std::max(ev.chi2 / std::max(1.0, P.m_data - ev.p_eff), 1e-6));
+      // (the rows of the fitted noise level: the SADCP's, or without any the
+      // oscillation evidence's, docs/design.md §14)
+      if (pass == 0 && s.scale_by_noise && P.m_noise > 0) {
+        noise *= std::sqrt(std::max(ev.chi2 / std::max(1.0, P.m_noise - ev.p_eff), 1e-6));
         P.setNoise(noise);
       }
     }
@@ -1003,7 +1072,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   R.seconds_solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
   P.statistics(true);
   if (s.auto_q && !ev.best.empty()) marginaliseOverQ(ev, &P, &R);
-  if (s.scale_by_noise) studentise(&P);
+  if (s.scale_by_noise && P.m_noise > 0) studentise(&P);
   R.seconds_covariance = P.seconds_covariance;
   R.q_deg = q_run.empty() ? s.q_deg : q_run[0];
   for (std::size_t r = 0; r < P.runs.size(); ++r) {
@@ -1020,7 +1089,12 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
       std::vector<const std::vector<const VirtualCast*>*> casts;
       for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k) casts.push_back(&st[k].casts);
       g.heading_coverage_deg = headingCoverageDeg(casts);
-      g.not_identifiable = notIdentifiable(g.stations, g.heading_coverage_deg);
+      // a spinning station's heading-oscillation evidence identifies (a, b)
+      // by itself (docs/design.md §14), the walk carries it to the rest
+      bool by_oscillation = false;
+      for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k)
+        by_oscillation = by_oscillation || P.oscillation_used[k];
+      if (!by_oscillation) g.not_identifiable = notIdentifiable(g.stations, g.heading_coverage_deg);
     }
     R.segment_step.push_back(g);
   }
@@ -1115,10 +1189,8 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
 }  // namespace
 
 bool jointFitUsable(const JointStation& s, std::string* reason) {
-  if (s.casts.empty()) {
-    if (reason) *reason = "no usable virtual cast";
-    return false;
-  }
+  // a station without SADCP is usable: its LADCP-only evidence and the
+  // prior carry it (docs/design.md §14)
   for (const auto* c : s.casts) {
     const Complex v = c->evaluateSinusoid(s.start_a_deg, s.start_b_deg);
     if (!std::isfinite(v.real()) || !std::isfinite(v.imag()) || !std::isfinite(c->sadcp.real()) ||

@@ -155,6 +155,7 @@ void writeAppliedConfig(const CruiseConfig& c, const std::vector<RawStationSpec>
   YAML::Node ladcp(YAML::NodeType::Map);
   ladcp["format"] = "pd0";
   ladcp["head"] = std::string(enumName(c.raw.head));
+  if (c.raw.head == LadcpHead::kBoth) ladcp["up_compass"] = std::string(enumName(c.raw.up_compass));
   YAML::Node list(YAML::NodeType::Sequence);
   const std::string base = absolute(out_folder);
   for (const RawStationSpec& s : specs) {
@@ -289,13 +290,27 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
                        ? run.stations.number(row->second, "up_minus_down_heading_deg")
                        : NAN;
     if (up_main) mount = -mount;
-    if (fitted) other_new = correctedOther(main_f, main_new, other_f, mount, &unpaired);
+    // the up head's own compass, fitted separately (docs/design.md §14):
+    // its own sinusoid at its own headings, no referral
+    HeadingModel own;
+    const bool own_fit =
+        !up_main && c.raw.up_compass == UpCompass::kOwn && row != row_of.end() &&
+        std::isfinite(run.stations.number(row->second, "up_joint_a_deg")) &&
+        std::isfinite(run.stations.number(row->second, "up_joint_b_deg"));
+    if (own_fit) {
+      own = HeadingModel::sinusoid(run.stations.number(row->second, "up_joint_a_deg"),
+                                   run.stations.number(row->second, "up_joint_b_deg"));
+      other_new = correctedMain(other_f, own);
+    } else if (fitted) {
+      other_new = correctedOther(main_f, main_new, other_f, mount, &unpaired);
+    }
     if (unpaired)
       rep.warnings.push_back(other_in + ": " + std::to_string(unpaired) +
                              " ensembles without a partner of the other head within 2 s: left "
                              "as recorded");
     rep.files.push_back(patchFile(s.station, up_main ? "down" : "up", other_in, other_out,
-                                  model_name, &other_bytes, other_f, other_new));
+                                  own_fit ? "up_joint" : model_name, &other_bytes, other_f,
+                                  other_new));
   }
   rep.cruise_yaml = opt.out_folder + "/cruise.yaml";
   writeAppliedConfig(c, specs, opt.out_folder, rep.cruise_yaml);

@@ -30,6 +30,7 @@ const std::vector<EnumName<NavigationSource>>& enumNames(NavigationSource) {
   static const std::vector<EnumName<NavigationSource>> t = {
       {NavigationSource::kSadcp, "sadcp"},
       {NavigationSource::kCtd, "ctd"},
+      {NavigationSource::kCtdHeader, "ctd_header"},
       {NavigationSource::kCsv, "csv"}};
   return t;
 }
@@ -56,6 +57,11 @@ int CruiseConfig::segmentOf(int station) const {
 }
 
 namespace {
+
+/// inputs.sadcp given as the word none: no shipboard ADCP.
+bool sadcpNone(const YamlMap& in) {
+  return in.has("sadcp") && in.isScalar("sadcp") && in.text("sadcp", "") == "none";
+}
 
 /// An option's value by its name (enum_names.h); the fallback when absent.
 template <class E>
@@ -173,6 +179,9 @@ void parseRawStations(const YamlMap& l, const std::string& file, const std::stri
                       CruiseConfig* out) {
   CruiseConfig& c = *out;
   c.raw.head = option(l, "head", LadcpHead::kDown);
+  if (l.has("up_compass") && c.raw.head != LadcpHead::kBoth)
+    l.fail("up_compass", "only with head: both");
+  c.raw.up_compass = option(l, "up_compass", c.raw.up_compass);
   auto checkFile = [&](const std::string& key, const std::string& p) {
     if (!p.empty() && !fileExists(p)) l.fail(key, "file not found: " + p);
   };
@@ -264,8 +273,10 @@ void parseInputs(const YamlMap& top, const std::string& file, const std::string&
     } else {
       c.scenario = scenarioFromYaml(in.node("simulate"), file, folder);
     }
-    if (in.has("ladcp") || in.has("sadcp"))
-      in.fail("simulate", "give either simulate or ladcp/sadcp files, not both");
+    if (in.has("ladcp") || (in.has("sadcp") && !sadcpNone(in)))
+      in.fail("simulate", "give either simulate or ladcp/sadcp files, not both "
+                          "(sadcp: none drops the simulated SADCP)");
+    if (in.has("sadcp")) c.use_sadcp = false;
   } else {
     YamlMap l = in.map("ladcp");
     c.ladcp_format = option(l, "format", c.ladcp_format);
@@ -295,6 +306,9 @@ void parseInputs(const YamlMap& top, const std::string& file, const std::string&
     else if (tr == "nmea_utc") c.raw.ctd_time = CnvTimeReference::kNmeaUtc;
     else ct.fail("time_reference", "expected auto, start_time, system_utc or nmea_utc");
     ct.finish();
+    if (!in.has("sadcp") || sadcpNone(in)) {
+      c.use_sadcp = false;  // LADCP-only evidence (docs/design.md §14)
+    } else {
     YamlMap s = in.map("sadcp");
     c.sadcp_format = option(s, "format", c.sadcp_format);
     c.sadcp_file = resolvePath(folder, s.requiredText("file"));
@@ -308,15 +322,21 @@ void parseInputs(const YamlMap& top, const std::string& file, const std::string&
     if (c.sadcp_year != 0 && (c.sadcp_year < 1900 || c.sadcp_year > 2200))
       s.fail("year", "expected a year 1900..2200");
     s.finish();
+    }
   }
   c.navigation = option(in, "navigation", c.navigation);
   if (c.navigation == NavigationSource::kCsv) {
     c.navigation_file = resolvePath(folder, in.requiredText("navigation_file"));
     if (!fileExists(c.navigation_file))
       in.fail("navigation_file", "file not found: " + c.navigation_file);
-  } else if (c.navigation == NavigationSource::kCtd && c.ladcp_format != LadcpFormat::kPd0) {
-    in.fail("navigation",
-            "navigation ctd needs raw inputs (inputs.ladcp.format pd0 with CTD files)");
+  } else if ((c.navigation == NavigationSource::kCtd ||
+              c.navigation == NavigationSource::kCtdHeader) &&
+             !c.simulate && c.ladcp_format != LadcpFormat::kPd0) {
+    in.fail("navigation", std::string("navigation ") + enumName(c.navigation) +
+                              " needs raw inputs (inputs.ladcp.format pd0 with CTD files)");
+  } else if (c.navigation == NavigationSource::kSadcp && !c.simulate && !c.use_sadcp) {
+    in.fail("navigation", "navigation sadcp (the default) needs inputs.sadcp; without a "
+                          "shipboard ADCP give navigation ctd, ctd_header or csv");
   }
   if (in.has("truth")) {
     c.truth_file = resolvePath(folder, in.text("truth", ""));
@@ -538,6 +558,17 @@ CruiseConfig parse(const YAML::Node& root, const std::string& file,
 }
 
 }  // namespace
+
+CruiseConfig withoutSadcp(CruiseConfig c) {
+  c.use_sadcp = false;
+  if (!c.simulate && c.navigation == NavigationSource::kSadcp) {
+    if (c.ladcp_format != LadcpFormat::kPd0)
+      throw ConfigError(c.file + ": inputs.navigation: the navigation came from the SADCP; "
+                        "without it give navigation csv");
+    c.navigation = NavigationSource::kCtdHeader;
+  }
+  return c;
+}
 
 CruiseConfig readCruiseConfig(const std::string& path) {
   CruiseConfig c = parse(loadYamlFile(path), path, folderOf(path));

@@ -56,6 +56,15 @@ bool stationHardIronModel(const CruiseResult& R, const StationResult& st, Headin
   return true;
 }
 
+std::vector<const VirtualCast*> stationFitCasts(const StationResult& s, const CruiseConfig& c) {
+  std::vector<const VirtualCast*> out;
+  for (CastWindow w : c.fit_casts) {
+    const int i = static_cast<int>(w);
+    if (s.reduction.cast_ok[i]) out.push_back(&s.reduction.cast[i]);
+  }
+  return out;
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -66,12 +75,7 @@ double since(Clock::time_point t0) {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::vector<const VirtualCast*> fitCasts(const StationResult& s, const CruiseConfig& c) {
-  std::vector<const VirtualCast*> out;
-  for (CastWindow w : c.fit_casts) {
-    const int i = static_cast<int>(w);
-    if (s.reduction.cast_ok[i]) out.push_back(&s.reduction.cast[i]);
-  }
-  return out;
+  return stationFitCasts(s, c);
 }
 
 /// Stage 1: every station loaded and reduced once; their inputs kept (in
@@ -127,6 +131,11 @@ void fitConstantOffsets(CruiseResult* R) {
   for (auto& st : R->stations) {
     if (st.skipped) continue;
     const auto casts = fitCasts(st, R->config);
+    if (casts.empty()) {  // no SADCP: no constant, no grid (docs/design.md §14)
+      st.constant.c_deg = st.constant_scan.c_deg = kNaN;
+      st.grid_a_deg = st.grid_b_deg = st.grid_station_a_deg = st.grid_station_b_deg = kNaN;
+      continue;
+    }
     st.constant = fitConstantOffset(casts);
     st.constant_scan = scanConstantOffset(casts, R->config.constant.scan_step_deg);
   }
@@ -144,7 +153,7 @@ void fitGrid(CruiseResult* R, const RunOptions& options) {
   int done = 0;
   parallelFor(R->stations.size(), options.threads, [&](std::size_t k) {
     StationResult& st = R->stations[k];
-    if (!st.skipped) {
+    if (!st.skipped && !fitCasts(st, config).empty()) {
       grids[k] = stationErrorGrid(fitCasts(st, config), config.grid.range_deg, config.grid.step_deg);
       gridMinimum(grids[k], &st.grid_station_a_deg, &st.grid_station_b_deg, nullptr);
       st.grid_contrast_ms = gridContrast(grids[k]);
@@ -157,7 +166,8 @@ void fitGrid(CruiseResult* R, const RunOptions& options) {
     std::vector<std::size_t> idx;
     std::vector<const ErrorGrid*> seg;
     for (std::size_t k = 0; k < R->stations.size(); ++k)
-      if (!R->stations[k].skipped && R->stations[k].segment_index == g) {
+      if (!R->stations[k].skipped && R->stations[k].segment_index == g &&
+          !fitCasts(R->stations[k], config).empty()) {
         idx.push_back(k);
         seg.push_back(&grids[k]);
       }
@@ -177,9 +187,10 @@ JointStation jointStation(const StationResult& st, const CruiseConfig& config) {
   j.segment = st.segment_index;
   j.time_days = st.reduction.t_start / kSecondsPerDay;
   j.casts = fitCasts(st, config);
-  j.start_a_deg = st.grid_a_deg;
-  j.start_b_deg = st.grid_b_deg;
   const HeadingOscillation& osc = st.reduction.oscillation;
+  const bool grid = std::isfinite(st.grid_a_deg);  // (no grid without SADCP)
+  j.start_a_deg = grid ? st.grid_a_deg : osc.ok ? osc.a_deg : 0.0;
+  j.start_b_deg = grid ? st.grid_b_deg : osc.ok ? osc.b_deg : 0.0;
   if (osc.ok) {
     j.has_oscillation = true;
     j.osc_a_deg = osc.a_deg;
@@ -211,7 +222,8 @@ void fitJointModels(CruiseResult* R) {
   }
   R->joint = fitJointSinusoid(js, config.joint);
   for (std::size_t m = 0; m < js.size(); ++m) {
-    js[m].start_a_deg = R->stations[idx[m]].constant.c_deg;
+    const double c0 = R->stations[idx[m]].constant.c_deg;
+    js[m].start_a_deg = std::isfinite(c0) ? c0 : 0.0;
     js[m].start_b_deg = 0;
   }
   R->joint_constant = fitJointConstant(js, config.joint);
@@ -222,6 +234,8 @@ void fitJointModels(CruiseResult* R) {
     st.joint_note = R->joint.station[m].covariance_note;
   }
   if (!R->joint.converged) R->warnings.push_back("joint fit did not converge: " + R->joint.termination);
+  if (fitsHeadsSeparately(config)) fitBothCompasses(R);  // docs/design.md §14
+  describeEvidence(R);
   for (const JointSegmentStep& g : R->joint.segment_step)
     if (!g.not_identifiable.empty())
       R->warnings.push_back("segment " + config.segmentName(g.segment) + ": joint sinusoid " +
@@ -237,14 +251,15 @@ bool fitHardIronSegments(CruiseResult* R) {
   std::vector<HardIronStation> hs;
   std::vector<double> sbf(nseg, 0), sbr(nseg, 0), cnt(nseg, 0);
   for (const auto& st : R->stations) {
-    if (!st.in_joint || !(st.H_nT > 0)) continue;
+    if (!st.in_joint || !(st.H_nT > 0) || fitCasts(st, config).empty()) continue;
     hs.push_back({st.segment_index, st.H_nT, fitCasts(st, config)});
     sbf[st.segment_index] += st.joint.b_deg * kDegToRad * st.H_nT;
     sbr[st.segment_index] += st.joint.a_deg * kDegToRad * st.H_nT;
     ++cnt[st.segment_index];
   }
   if (hs.empty()) {
-    R->hard_iron_note = "no station has the Earth's horizontal field H (give a magnetic model)";
+    R->hard_iron_note = "no station has both SADCP and the Earth's horizontal field H "
+                        "(give a magnetic model)";
     return false;
   }
   for (int g = 0; g < nseg; ++g)
@@ -270,7 +285,7 @@ void fitHardIronWalk(CruiseResult* R) {
   std::vector<HardIronWalkStation> hs;
   std::vector<StationResult*> who;
   for (auto& st : R->stations) {
-    if (!st.in_joint || !(st.H_nT > 0)) continue;
+    if (!st.in_joint || !(st.H_nT > 0) || fitCasts(st, config).empty()) continue;
     HardIronWalkStation h;
     h.segment = st.segment_index;
     h.time_days = st.reduction.t_start / kSecondsPerDay;
@@ -312,10 +327,14 @@ void fitHardIronWalk(CruiseResult* R) {
 /// Stages 5 and 6: the cruise-wide fits.
 void fitCruiseModels(CruiseResult* R) {
   const auto t0 = Clock::now();
+  chooseEvidence(R);  // LADCP-only evidence where SADCP is missing (docs/design.md §14)
   const CruiseConfig& config = R->config;
   if (config.joint_enabled) fitJointModels(R);
-  if (config.hard_iron_enabled && config.joint_enabled && fitHardIronSegments(R) &&
-      config.hardIronWalkEnabled())
+  if (config.hard_iron_enabled && config.joint_enabled && fitsHeadsSeparately(config))
+    R->hard_iron_note = "the two heads' compasses are fitted separately; the hard-iron fit "
+                        "describes one compass and did not run";
+  else if (config.hard_iron_enabled && config.joint_enabled && fitHardIronSegments(R) &&
+           config.hardIronWalkEnabled())
     fitHardIronWalk(R);
   R->timings_s["hard_iron"] = R->hard_iron.seconds + R->hard_iron_walk.seconds;
   // the deviation cards and the model choice (model_choice.h)
@@ -342,11 +361,22 @@ void computeMisfits(CruiseResult* R) {
       m[int(FitModel::kOrig)][w] = vc.evaluateConstant(0.0) - vc.sadcp;
       m[int(FitModel::kConstant)][w] = vc.evaluateConstant(st.constant.c_deg) - vc.sadcp;
       m[int(FitModel::kGrid)][w] = vc.evaluateSinusoid(st.grid_a_deg, st.grid_b_deg) - vc.sadcp;
+      // (dual-head: each head's contributions turned by its own model)
       if (st.in_joint)
-        m[int(FitModel::kJoint)][w] = vc.evaluateSinusoid(st.joint.a_deg, st.joint.b_deg) - vc.sadcp;
+        m[int(FitModel::kJoint)][w] =
+            (st.has_up_joint ? vc.evaluateHeads(HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg),
+                                                HeadingModel::sinusoid(st.up_joint.a_deg,
+                                                                       st.up_joint.b_deg))
+                             : vc.evaluateSinusoid(st.joint.a_deg, st.joint.b_deg)) -
+            vc.sadcp;
       if (has_hi) m[int(FitModel::kHardIron)][w] = vc.evaluate(hi) - vc.sadcp;
       if (st.best.ok) m[int(FitModel::kRecommended)][w] = vc.evaluate(st.best.heading) - vc.sadcp;
-      if (st.has_truth) m[int(FitModel::kTruth)][w] = vc.evaluate(st.truth.model()) - vc.sadcp;
+      if (st.has_truth)
+        m[int(FitModel::kTruth)][w] =
+            (st.has_up_joint && st.truth.has_up
+                 ? vc.evaluateHeads(st.truth.model(), st.truth.upModel())
+                 : vc.evaluate(st.truth.model())) -
+            vc.sadcp;
     }
   }
 }
@@ -379,8 +409,10 @@ void stationProfiles(const CruiseResult& R, const StationInput& in, const Naviga
                                         : st->best.heading;
     ShearProfile prof;
     Complex U0;
+    const HeadingModel up_m = HeadingModel::sinusoid(st->up_joint.a_deg, st->up_joint.b_deg);
     processCast(in.cast, st->declination_deg, m, plan, rs, &prof, &U0,
-                in.has_second ? &in.second : nullptr);
+                in.has_second ? &in.second : nullptr,
+                which == 1 && st->has_up_joint ? &up_m : nullptr);
     std::vector<Complex>& out = which == 0   ? st->profile_orig
                                 : which == 1 ? st->profile_joint
                                 : which == 2 ? st->profile_hard_iron
@@ -512,6 +544,7 @@ void computeTable1(CruiseResult* R) {
           if (est >= 1 && !st.in_joint) continue;
           double a = est == 0 ? st.grid_a_deg : st.joint.a_deg;
           double b = est == 0 ? st.grid_b_deg : st.joint.b_deg;
+          if (!std::isfinite(a)) continue;  // no grid without SADCP
           if (est == 2) {
             HeadingModel m;
             if (!stationHardIronModel(*R, st, &m)) continue;
@@ -528,6 +561,7 @@ void computeTable1(CruiseResult* R) {
         e.rms_deg = e.n ? std::sqrt(s / e.n) : kNaN;
         R->ab_errors.push_back(e);
       }
+      addUpHeadErrors(R, sgi, c.segmentName(sgi));  // dual-head (docs/design.md §14)
     }
   }
 }

@@ -95,6 +95,23 @@ Navigation navigationFromCtd(const CtdCast& ctd) {
   return nav;
 }
 
+Navigation navigationFromCtdHeader(const CtdCast& ctd) {
+  Navigation nav;
+  nav.source = ctd.source + " (header position)";
+  if (!std::isfinite(ctd.lat) || !std::isfinite(ctd.lon)) return nav;
+  double t0 = INFINITY, t1 = -INFINITY;
+  for (double t : ctd.time)
+    if (std::isfinite(t)) {
+      t0 = std::min(t0, t);
+      t1 = std::max(t1, t);
+    }
+  if (!(t1 >= t0)) return nav;
+  // one fix a minute over the record (and 10 min beyond it): positionAt
+  // bridges no gap longer than the configured one
+  for (double t = t0 - 600.0; t <= t1 + 660.0; t += 60.0) nav.fixes.push_back({t, ctd.lat, ctd.lon});
+  return nav;
+}
+
 HeadStatistics headStatistics(const LadcpCast& c) {
   HeadStatistics s;
   s.head = c.head;
@@ -163,12 +180,19 @@ const std::vector<EnumName<LadcpHead>>& enumNames(LadcpHead) {
   return t;
 }
 
+const std::vector<EnumName<UpCompass>>& enumNames(UpCompass) {
+  static const std::vector<EnumName<UpCompass>> t = {{UpCompass::kOwn, "own"},
+                                                     {UpCompass::kDown, "down"}};
+  return t;
+}
+
 bool RawStationOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& what) {
     if (error) *error = what;
     return false;
   };
   if (!enumValid(head)) return fail("head must be " + enumChoices<LadcpHead>());
+  if (!enumValid(up_compass)) return fail("up_compass must be " + enumChoices<UpCompass>());
   if (!(max_lag_s > 0 && std::isfinite(max_lag_s))) return fail("max_lag_s must be > 0");
   if (!lag_auto && !std::isfinite(lag_s)) return fail("lag_s must be finite");
   if (!(max_depth_gap_s >= 0)) return fail("max_depth_gap_s must be >= 0");
@@ -220,7 +244,12 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
     R.heads.push_back(headStatistics(o));
     R.has_comparison = true;
     R.comparison = up ? compareCompasses(o, R.cast) : compareCompasses(R.cast, o);
-    if (both) {
+    R.pair_bins = up ? compassPairBins(o, R.cast) : compassPairBins(R.cast, o);
+    if (both && opt.up_compass == UpCompass::kOwn) {
+      // the up head keeps its own compass: its own heading model
+      R.second = std::move(o);
+      R.has_second = true;
+    } else if (both) {
       // refer the up head to the down head's compass (as LDEO_IX can): its
       // earth velocities turn to the down heading at the same time plus the
       // mean mounting azimuth, and its heading becomes that down heading, so

@@ -75,9 +75,15 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
   std::vector<ExportRow> rows;
   for (const auto& st : R.stations) {
     if (st.skipped) continue;
-    rows.push_back({&st, "heading_independent", st.constant.c_deg, 0, 0, {}});
-    rows.push_back({&st, "heading_dependent_grid", 0, st.grid_a_deg, st.grid_b_deg, {}});
+    // (no constant and no grid where there is no SADCP)
+    if (std::isfinite(st.constant.c_deg))
+      rows.push_back({&st, "heading_independent", st.constant.c_deg, 0, 0, {}});
+    if (std::isfinite(st.grid_a_deg))
+      rows.push_back({&st, "heading_dependent_grid", 0, st.grid_a_deg, st.grid_b_deg, {}});
     if (st.in_joint) rows.push_back({&st, "heading_dependent_joint", 0, st.joint.a_deg, st.joint.b_deg, {}});
+    // a dual-head LADCP's up head has its own model (LDEO_IX treats the heads separately)
+    if (st.has_up_joint)
+      rows.push_back({&st, "heading_dependent_joint_up_head", 0, st.up_joint.a_deg, st.up_joint.b_deg, {}});
   }
   for (ExportRow& r : rows) r.e = toolExports(r.c_deg, r.a_deg, r.b_deg);
   using Row = ExportRow;
@@ -346,6 +352,40 @@ Json hardIronJson(const CruiseResult& R) {
   return j;
 }
 
+/// Which evidence the run used, and how many stations each source pinned.
+Json evidenceJson(const CruiseResult& R) {
+  Json j;
+  j["use_sadcp"] = R.config.use_sadcp;
+  j["heading_oscillation"] = R.config.joint.heading_oscillation;
+  j["notes"] = R.evidence_notes;
+  j["stations_pinned"] = Json::object();
+  for (const auto& kv : R.evidence_counts) j["stations_pinned"][kv.first] = kv.second;
+  return j;
+}
+
+/// The dual-head fit: mounting azimuth per segment, scales, the up head's coverage.
+Json dualHeadJson(const CruiseResult& R) {
+  const DualHeadFitResult& D = R.dual_head_fit;
+  Json j;
+  j["converged"] = D.converged;
+  j["termination"] = D.termination;
+  j["iterations"] = D.iterations;
+  j["sadcp_noise_scale"] = jsonNumber(D.noise_scale);
+  j["comparison_scale"] = jsonNumber(D.comparison_scale);
+  j["sadcp_residuals"] = D.sadcp_residuals;
+  j["comparison_residuals"] = D.comparison_residuals;
+  j["mounting_deg"] = Json::array();
+  for (const MountingFit& m : D.mounting)
+    j["mounting_deg"].push_back({{"segment", R.config.segmentName(m.segment)},
+                                 {"fitted", m.fitted},
+                                 {"deg", jsonNumber(m.fitted ? m.deg : NAN)},
+                                 {"sd_deg", jsonNumber(m.sd_deg)}});
+  j["up_joint_coverage95"] = jsonNumber(R.up_joint_coverage95);
+  j["up_joint_coverage_stations"] = R.up_joint_coverage_stations;
+  j["seconds"] = jsonNumber(D.seconds);
+  return j;
+}
+
 /// summary.json's model_choice: the cards per segment (parameters with
 /// sigma, full covariance), the comparison, the recommendation.
 Json modelChoiceJson(const CruiseResult& R) {
@@ -409,6 +449,8 @@ Json summaryJson(const CruiseResult& R) {
     j["joint_constant"] = jointJson(c, R.joint_constant, "constant");
     j["joint_coverage95"] = jsonNumber(R.joint_coverage95);
     j["hard_iron_coverage95"] = jsonNumber(R.hard_iron_coverage95);
+    j["evidence"] = evidenceJson(R);
+    if (R.dual_head) j["dual_head"] = dualHeadJson(R);
   }
   j["model_choice"] = modelChoiceJson(R);
   j["warnings"] = R.warnings;

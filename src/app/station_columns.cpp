@@ -199,6 +199,52 @@ void addOscillationColumns(std::vector<StationColumn>* t) {
                        [](const StationResult& s) { return s.reduction.oscillation.ensembles; }));
 }
 
+/// What fixed the station and why its SADCP columns are empty
+/// (docs/design.md §14).
+void addEvidenceColumns(std::vector<StationColumn>* t) {
+  t->push_back(text("evidence", "what fixed the station's (a, b): sadcp, oscillation, "
+                                "up_oscillation, compass_comparison (joined by +) or prior",
+                    [](const StationResult& s) { return s.evidence; }));
+  t->push_back(text("sadcp_note", "why the virtual-cast SADCP and misfit columns are empty",
+                    [](const StationResult& s) {
+                      const auto& r = s.reduction;
+                      if (s.skipped || r.cast_ok[0] || r.cast_ok[1] || r.cast_ok[2]) return std::string();
+                      return oneLineNote(r.cast_reason[static_cast<int>(CastWindow::kMean)]);
+                    }));
+}
+
+/// The up head's own compass model of a dual-head LADCP (docs/design.md §14),
+/// beside the down head's joint_* columns, and its segment's mounting.
+void addUpHeadColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
+  auto up = [](double JointStationFit::*member) -> Getter {
+    return [member](const StationResult& s) { return s.has_up_joint ? s.up_joint.*member : NAN; };
+  };
+  t->push_back(real("up_joint_a_deg", "degree", "up head's own cosine coefficient a", 3, up(&JointStationFit::a_deg)));
+  t->push_back(real("up_joint_b_deg", "degree", "up head's own sine coefficient b", 3, up(&JointStationFit::b_deg)));
+  t->push_back(real("up_joint_sa_deg", "degree", "standard deviation of up_joint_a_deg", 3, up(&JointStationFit::sa_deg)));
+  t->push_back(real("up_joint_sb_deg", "degree", "standard deviation of up_joint_b_deg", 3, up(&JointStationFit::sb_deg)));
+  t->push_back(real("up_joint_rho", "1", "correlation of up_joint a and b", 3, up(&JointStationFit::rho)));
+  t->push_back(text("up_joint_note", "a covariance or identifiability note on the up head",
+                    [](const StationResult& s) { return oneLineNote(s.up_joint.covariance_note); }));
+  auto mounting = [&R](bool sd) -> Getter {
+    return [&R, sd](const StationResult& s) {
+      const auto& m = R.dual_head_fit.mounting;
+      if (!s.has_up_joint || s.segment_index < 0 || s.segment_index >= static_cast<int>(m.size()) ||
+          !m[s.segment_index].fitted)
+        return static_cast<double>(NAN);
+      return sd ? m[s.segment_index].sd_deg : m[s.segment_index].deg;
+    };
+  };
+  t->push_back(real("mounting_deg", "degree", "fitted mounting azimuth (up minus down heading) of the segment", 3, mounting(false)));
+  t->push_back(real("mounting_sd_deg", "degree", "standard deviation of mounting_deg", 3, mounting(true)));
+  if (R.has_truth) {
+    t->push_back(real("truth_up_a_deg", "degree", "true cosine coefficient a of the up head (simulation)", 3,
+                      [](const StationResult& s) { return s.has_truth && s.truth.has_up ? s.truth.up_a_deg : NAN; }));
+    t->push_back(real("truth_up_b_deg", "degree", "true sine coefficient b of the up head (simulation)", 3,
+                      [](const StationResult& s) { return s.has_truth && s.truth.has_up ? s.truth.up_b_deg : NAN; }));
+  }
+}
+
 // ---- the model choice (model_choice.h): the recommended correction's
 // harmonics, and the physical card's identifiable parameters
 void addModelChoiceColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
@@ -259,6 +305,8 @@ std::vector<StationColumn> stationColumns(const CruiseResult& R) {
   addVirtualCastColumns(R, &t);
   addStationFitColumns(&t);
   addJointColumns(&t);
+  if (R.dual_head) addUpHeadColumns(R, &t);
+  addEvidenceColumns(&t);
   addHardIronColumns(R, &t);
   addModelChoiceColumns(R, &t);
   if (R.has_truth) addTruthColumns(&t);

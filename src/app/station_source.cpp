@@ -68,13 +68,16 @@ class SimulatedSource : public StationSource {
       s->result.H_nT = field_->at(c.time.front(), lat, lon).horizontal_nT;
     }
   }
-  const SadcpProfiles& sadcp() const override { return sim_.sadcp; }
+  const SadcpProfiles& sadcp() const override {
+    return config_.use_sadcp ? sim_.sadcp : no_sadcp_;  // sadcp: none (docs/design.md §14)
+  }
   const Navigation& navigation() const override { return sim_.navigation; }
   std::vector<TruthRow> truth() const override { return sim_.truth; }
 
  private:
   const CruiseConfig& config_;
   SimulatedCruise sim_;
+  SadcpProfiles no_sadcp_;
   std::unique_ptr<MagneticField> field_;
   mutable std::mutex field_mutex_;
 };
@@ -84,12 +87,13 @@ class SimulatedSource : public StationSource {
 class FileSource : public StationSource {
  public:
   explicit FileSource(const CruiseConfig& config) : config_(config) {
-    sadcp_ = config.sadcp_format == SadcpFormat::kCodasMat
-                 ? readSadcpMat(config.sadcp_file, SadcpMatOptions{config.sadcp_year, "adp"})
-                 : readCodasNetcdf(config.sadcp_file);
+    if (config.use_sadcp)  // else none: the LADCP-only evidence (docs/design.md §14)
+      sadcp_ = config.sadcp_format == SadcpFormat::kCodasMat
+                   ? readSadcpMat(config.sadcp_file, SadcpMatOptions{config.sadcp_year, "adp"})
+                   : readCodasNetcdf(config.sadcp_file);
     if (config.navigation == NavigationSource::kCsv) {
       navigation_ = readGpsCsv(config.navigation_file);
-    } else if (config.navigation != NavigationSource::kCtd) {  // ctd: per station, from its CTD file
+    } else if (config.navigation == NavigationSource::kSadcp) {  // ctd*: per station, from its CTD file
       navigation_ = navigationFromSadcp(sadcp_);
       if (navigation_.fixes.empty())
         throw std::runtime_error(config.sadcp_file + ": no valid positions for navigation");
@@ -165,6 +169,7 @@ class RawSource : public FileSource {
     st.heads = std::move(raw.heads);
     st.has_comparison = raw.has_comparison;
     st.comparison = std::move(raw.comparison);
+    st.pair_bins = std::move(raw.pair_bins);
     st.warnings = std::move(raw.warnings);
     if (config_.navigation == NavigationSource::kCtd) {
       s->input.has_own_navigation = true;
@@ -172,6 +177,14 @@ class RawSource : public FileSource {
       if (s->input.navigation.fixes.empty())
         throw std::runtime_error(spec.ctd + ": navigation ctd, but the file has no "
                                  "latitude/longitude columns with valid values");
+    } else if (config_.navigation == NavigationSource::kCtdHeader) {
+      s->input.has_own_navigation = true;
+      s->input.navigation = navigationFromCtdHeader(raw.ctd);
+      if (s->input.navigation.fixes.empty())
+        throw std::runtime_error(spec.ctd + ": navigation ctd_header, but the file's header has "
+                                 "no NMEA latitude/longitude");
+      st.warnings.push_back(spec.ctd + ": navigation from the header position only: the ship is "
+                            "taken as on station (its drift is not in the absolute velocities)");
     }
     s->input.cast = std::move(raw.cast);
     s->input.has_second = raw.has_second;

@@ -116,6 +116,11 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   opt.truth_file = truth;
   opt.threads = jobs;
   if (!quiet) opt.progress = ProgressPrinter();
+  if (!config.use_sadcp)
+    std::cout << "no shipboard ADCP (inputs.sadcp absent): the calibration rests on the "
+                 "LADCP-only evidence (heading oscillation of spinning casts"
+              << (fitsHeadsSeparately(config) ? ", the compass comparison of the two heads" : "")
+              << ") and the random-walk prior\n";
   CruiseResult R = runCruise(config, opt);
   writeRunOutputs(R, config.output_folder);
   std::cout << "cruise " << config.cruise << ": " << R.stations.size() << " stations, "
@@ -127,6 +132,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   for (const auto& w : R.warnings) std::cout << "  warning: " << w << "\n";
   std::cout << formatWarningCounts(R) << "\n";
   if (R.stations.size() <= 10) std::cout << "\n" << formatStationReport(R);
+  if (config.joint_enabled) std::cout << "\n" << formatEvidence(R);
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
             << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";

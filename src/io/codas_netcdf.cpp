@@ -22,7 +22,7 @@ using namespace netCDF;
 namespace {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-/// Bounds of plausible SADCP data (docs/design.md §11).
+/// Bounds of plausible SADCP data (docs/design.md §13).
 constexpr double kMaxMedianSpeedMs = 2.5;   ///< faster than any ocean current
 constexpr double kMinMedianSpeedMs = 0.005; ///< slower than any: m/s read as cm/s
 constexpr double kMaxVelocityMs = 20;       ///< beyond any ADCP's ambiguity velocity

@@ -75,7 +75,7 @@ void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path,
 
 namespace {
 
-/// Bounds of a plausible cast (docs/design.md §11).
+/// Bounds of a plausible cast (docs/design.md §13).
 constexpr double kMaxPackageDepthM = 12000;  ///< deeper than any ocean
 constexpr double kMaxBinDistanceM = 1000;    ///< farther than any ADCP reaches
 constexpr double kMaxMedianSpeedMs = 2.5;    ///< relative to the package

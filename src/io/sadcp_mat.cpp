@@ -25,7 +25,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kDatenum1970 = 719529.0;  // MATLAB datenum of 1970-01-01
-// Plausible SADCP velocities (docs/design.md §11): the same
+// Plausible SADCP velocities (docs/design.md §13): the same
 // bounds as the CODAS netCDF reader's.
 constexpr double kMaxMedianSpeedMs = 2.5;
 constexpr double kMinMedianSpeedMs = 0.005;

@@ -22,6 +22,10 @@ HeadingModel TruthRow::model() const {
   return HeadingModel::sinusoid(a_deg, b_deg);
 }
 
+HeadingModel TruthRow::upModel() const {
+  return HeadingModel::hardIron(up_bf_nT, up_br_nT, H_nT);
+}
+
 void writeTruthCsv(const std::vector<TruthRow>& rows, const std::string& path) {
   AtomicTextFile f(path);
   auto& o = f.out();

@@ -201,11 +201,52 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     c[pos] = std::cos(cast.heading[j] * kDegToRad);
     sn[pos] = std::sin(cast.heading[j] * kDegToRad);
   }
-  // running means over the window (two-pointer sums)
+  // running means over the window (two-pointer sums), and each window's span
   const double half = 0.5 * s.oscillation_window_s;
-  std::size_t lo = 0, hi = 0;
-  Complex sw(0, 0);
-  double sc = 0, ss = 0;
+  std::vector<Complex> mean_w(J);
+  std::vector<double> mean_c(J), mean_s(J);
+  std::vector<std::size_t> first(J), past(J);
+  {
+    std::size_t lo = 0, hi = 0;
+    Complex sw(0, 0);
+    double sc = 0, ss = 0;
+    for (std::size_t pos = 0; pos < J; ++pos) {
+      for (; hi < J && t[hi] <= t[pos] + half; ++hi) {
+        sw += w[hi];
+        sc += c[hi];
+        ss += sn[hi];
+      }
+      for (; t[lo] < t[pos] - half; ++lo) {
+        sw -= w[lo];
+        sc -= c[lo];
+        ss -= sn[lo];
+      }
+      const double n = static_cast<double>(hi - lo);
+      first[pos] = lo;
+      past[pos] = hi;
+      mean_w[pos] = sw / n;
+      mean_c[pos] = sc / n;
+      mean_s[pos] = ss / n;
+    }
+  }
+  // the package's heading relative to the flow past it, unwrapped: the
+  // compass error shows only where the package turns relative to the flow.
+  // A kiting package's heading follows the flow; where the flow itself
+  // turns (or is weak and veers), its heading turns with it, and the flow's
+  // change of direction would be taken for a compass error (docs/design.md
+  // §14).
+  // Only ensembles with flow enough to give it a direction count: a weak
+  // flow's direction is noise and would unwrap into turns of its own.
+  std::vector<double> relative(J, NAN);
+  double last = NAN;
+  for (std::size_t pos = 0; pos < J; ++pos) {
+    if (std::abs(w[pos]) >= s.oscillation_min_flow_ms) {
+      // heading (clockwise from north) minus the flow's bearing, 90 - arg(w)
+      const double r = unwrapped[pos] + std::arg(w[pos]) * kRadToDeg;
+      last = std::isfinite(last) ? last + wrap180(r - last) : r;
+    }
+    relative[pos] = last;
+  }
   double naa = 0, nab = 0, nbb = 0, ga = 0, gb = 0, gg = 0;
   int used = 0;
   struct Sample {
@@ -213,25 +254,13 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   };
   std::vector<Sample> samples;  // for the serially correlated noise (below)
   for (std::size_t pos = 0; pos < J; ++pos) {
-    while (hi < J && t[hi] <= t[pos] + half) {
-      sw += w[hi];
-      sc += c[hi];
-      ss += sn[hi];
-      ++hi;
-    }
-    while (t[lo] < t[pos] - half) {
-      sw -= w[lo];
-      sc -= c[lo];
-      ss -= sn[lo];
-      ++lo;
-    }
-    const double n = static_cast<double>(hi - lo);
-    if (n < 10) continue;
-    // only while the package spins (1.5 net turns in the window):
-    // a kiting package's heading follows the flow, and the flow's own changes
-    // of direction would be taken for a compass error
-    if (std::fabs(unwrapped[hi - 1] - unwrapped[lo]) < 540.0) continue;  // 1.5 turns
-    const Complex mean = sw / n;
+    const std::size_t lo = first[pos], hi = past[pos];
+    if (hi - lo < 10) continue;
+    // only while the package spins (1.5 net turns in the window), both in
+    // heading and relative to the flow past it
+    if (std::fabs(unwrapped[hi - 1] - unwrapped[lo]) < 540.0) continue;
+    if (!(std::fabs(relative[hi - 1] - relative[lo]) >= 540.0)) continue;
+    const Complex mean = mean_w[pos];
     const double flow = std::abs(mean);
     // skip ensembles whose flow is much weaker than its running mean: their
     // direction is dominated by the package's own swinging, not the compass
@@ -240,7 +269,7 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     // w_measured = w_true exp(+iC), so its angle (counterclockwise) is
     // larger by C than the true flow's
     const double phi = std::arg(w[pos] / mean) * kRadToDeg;
-    const double x = c[pos] - sc / n, y = sn[pos] - ss / n;
+    const double x = c[pos] - mean_c[pos], y = sn[pos] - mean_s[pos];
     const double wt = flow * flow;  // direction noise ~ sigma / |flow|
     naa += wt * x * x;
     nab += wt * x * y;
@@ -404,7 +433,8 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
                                    const CastPlan& plan,
                                    const ReductionSettings& s,
                                    ShearProfile* profile_out,
-                                   Complex* barotropic, const LadcpCast* second) {
+                                   Complex* barotropic, const LadcpCast* second,
+                                   const HeadingModel* second_correction) {
   const std::size_t B = cast.bins();
   const std::size_t J = plan.ensemble.size();
   const HeadSet H = headSet(cast, plan, second);
@@ -413,10 +443,12 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
   std::vector<Complex> x(H.total, Complex(0, 0));
   for (const auto& h : H.heads) {
     const std::size_t Bh = h.cast->bins();
+    const HeadingModel& model =
+        second_correction && &h != &H.heads.front() ? *second_correction : correction;
     for (std::size_t pos = 0; pos < h.ens.size(); ++pos) {
       const std::size_t j = h.ens[pos];
       const Complex turn =
-          headingCorrectionFactor(correction.correction(h.cast->heading[j]) + declination_deg);
+          headingCorrectionFactor(model.correction(h.cast->heading[j]) + declination_deg);
       for (std::size_t b = 0; b < Bh; ++b)
         if (finiteAt(*h.cast, j, b)) x[h.offset + pos * Bh + b] = velocityAt(*h.cast, j, b) * turn;
     }
@@ -679,6 +711,7 @@ Eigen::VectorXd windowRow(const LadcpCast& cast, const CastPlan& plan, int w,
 void applyRow(const HeadSet& H, const Eigen::VectorXd& row, const Complex& decl,
               VirtualCast* vc) {
   vc->heading_deg.clear();
+  vc->second_count = H.heads.size() > 1 ? H.heads[1].ens.size() : 0;
   vc->weight.clear();
   for (const auto& h : H.heads) {
     const std::size_t Bh = h.cast->bins();
@@ -722,7 +755,10 @@ void matchSadcp(const SadcpProfiles& sadcp, const ReductionSettings& s,
   if (coverage < s.min_layer_coverage) {
     R->cast_reason[w] = "LADCP covers only " + std::to_string(static_cast<int>(coverage * 100)) +
                         "% of the SADCP layer" + span;
-  } else if (vc.sadcp_profiles == 0) {
+    return;
+  }
+  R->ladcp_ok[w] = true;
+  if (vc.sadcp_profiles == 0) {
     R->cast_reason[w] = std::string("no SADCP profile in the ") + windowName(vc.window) +
                         " window " + isoTime(win.lo) + " - " + isoTime(win.hi) + " within " +
                         std::to_string(static_cast<int>(s.sadcp_max_distance_km)) +
@@ -760,6 +796,14 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
   nav.positionAt(R.t_start, s.nav_max_gap_s, &R.lat, &R.lon);
   const auto ref = referenceBins(cast, s);
   summariseStation(cast, plan, ref, s, &R);
+  if (second) {
+    // the second head's own evidence, on its own ensembles and headings
+    try {
+      R.second_oscillation = headingOscillation(*second, planCast(*second, nav, s), s);
+    } catch (const std::exception& e) {
+      R.second_oscillation.reason = e.what();
+    }
+  }
 
   const HeadSet H = headSet(cast, plan, second);
   const ShearLayout L = layoutShear(H, s);
@@ -788,7 +832,8 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     matchSadcp(sadcp, s, win, w, coverage, profileSpan(L, s, w), &R);
   }
   const int mean = static_cast<int>(CastWindow::kMean);
-  R.ok = R.cast_ok[mean];
+  // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §14)
+  R.ok = R.ladcp_ok[mean];
   if (!R.ok) R.reason = "mean cast unusable: " + R.cast_reason[mean];
   return R;
 }

@@ -48,6 +48,28 @@ Complex VirtualCast::evaluate(const HeadingModel& model) const {
   return v;
 }
 
+Complex VirtualCast::evaluateHeads(const HeadingModel& primary,
+                                   const HeadingModel& second) const {
+  const std::size_t first_second = weight.size() - std::min(second_count, weight.size());
+  Complex v = drift;
+  for (std::size_t j = 0; j < weight.size(); ++j) {
+    const HeadingModel& m = j < first_second ? primary : second;
+    v += applyHeadingCorrection(weight[j], m.correction(heading_deg[j]));
+  }
+  return v;
+}
+
+std::vector<Complex> VirtualCast::headMoments(int head) const {
+  const std::size_t first_second = weight.size() - std::min(second_count, weight.size());
+  VirtualCast part;
+  const std::size_t lo = head == 0 ? 0 : first_second;
+  const std::size_t hi = head == 0 ? first_second : weight.size();
+  part.heading_deg.assign(heading_deg.begin() + lo, heading_deg.begin() + hi);
+  part.weight.assign(weight.begin() + lo, weight.begin() + hi);
+  part.compress();
+  return part.moments;
+}
+
 Complex VirtualCast::evaluateSinusoid(double a_deg, double b_deg) const {
   if (moments.size() != 2 * kMomentOrder + 1)
     throw std::logic_error("VirtualCast::evaluateSinusoid before compress()");

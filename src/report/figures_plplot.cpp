@@ -285,6 +285,14 @@ struct Viewport {
 /// Axes of one panel: viewport, world window, box with ticks, labels.
 void axes(const Viewport& vp, double xlo, double xhi, double ylo, double yhi, const char* xlabel,
           const char* ylabel, const char* xopt = "bcnst", const char* yopt = "bcnstv") {
+  // a range without data (NaN: e.g. no SADCP, so no misfits) or of no width
+  // would make PLplot draw ticks without end
+  auto sane = [](double* lo, double* hi) {
+    if (!std::isfinite(*lo) || !std::isfinite(*hi)) *lo = 0, *hi = 1;
+    if (!(*hi - *lo > 1e-9 * std::max(1.0, std::fabs(*lo)))) *lo -= 0.5, *hi += 0.5;
+  };
+  sane(&xlo, &xhi);
+  sane(&ylo, &yhi);
   plvpor(vp.x0, vp.x1, vp.y0, vp.y1);
   plwind(xlo, xhi, ylo, yhi);
   plcol0(kBlack);

@@ -48,9 +48,10 @@ enum class SadcpFormat { kCodasNetcdf, kCodasMat };
 const std::vector<EnumName<SadcpFormat>>& enumNames(SadcpFormat);
 
 /// Where the ship's positions come from: the SADCP file, each station's CTD
-/// file (raw inputs), or a GPS CSV file.  Config inputs.navigation:
-/// "sadcp", "ctd", "csv".
-enum class NavigationSource { kSadcp, kCtd, kCsv };
+/// file (raw inputs), its CTD file's header position with the ship taken
+/// as on station (raw inputs without SADCP or GPS), or a GPS CSV file.
+/// Config inputs.navigation: "sadcp", "ctd", "ctd_header", "csv".
+enum class NavigationSource { kSadcp, kCtd, kCsv, kCtdHeader };
 const std::vector<EnumName<NavigationSource>>& enumNames(NavigationSource);
 
 /// Everything one run needs, validated before any work starts.
@@ -66,6 +67,10 @@ struct CruiseConfig {
   std::string ladcp_pattern;             ///< as written in the config
   std::vector<RawStationSpec> raw_stations;  ///< format pd0: files per station
   RawStationOptions raw;                     ///< head, CTD lag
+  /// Use a shipboard ADCP: false when inputs.sadcp is absent (or `none`,
+  /// which also drops a simulated cruise's SADCP); the run then rests on the
+  /// LADCP-only evidence (docs/design.md §14).
+  bool use_sadcp = true;
   SadcpFormat sadcp_format = SadcpFormat::kCodasNetcdf;
   std::string sadcp_file;
   int sadcp_year = 0;                        ///< codas_mat: year of tday (0: from matdate)
@@ -104,6 +109,12 @@ struct CruiseConfig {
   /// Is the hard-iron walk to be fitted?
   bool hardIronWalkEnabled() const;
 };
+
+/// The same cruise without its shipboard ADCP (docs/design.md §14): SADCP
+/// off; navigation from the SADCP becomes the CTD header's position (raw
+/// route).  Throws ConfigError when the navigation came from the SADCP and
+/// there are no CTD files to take it from.
+CruiseConfig withoutSadcp(CruiseConfig config);
 
 /// Read and validate a cruise config.  Throws ConfigError naming the file
 /// and the key (unknown keys, wrong types, impossible values, overlapping or

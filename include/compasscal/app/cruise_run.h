@@ -17,6 +17,7 @@
 #include "compasscal/solvers/joint_fit.h"
 #include "compasscal/app/raw_station.h"
 #include "compasscal/io/truth_table.h"
+#include "compasscal/solvers/dual_head_fit.h"
 
 namespace compasscal {
 
@@ -67,6 +68,14 @@ struct StationResult {
   std::vector<HeadStatistics> heads;
   bool has_comparison = false;
   CompassComparison comparison;
+  std::vector<CompassPairBin> pair_bins;  ///< the comparison as evidence (both heads)
+  // the up head's own compass (head both, up_compass own; docs/design.md §14)
+  bool has_up_joint = false;
+  JointStationFit up_joint;         ///< its sinusoid, beside the down head's `joint`
+  /// What fixed the station's (a, b): "sadcp", "oscillation" (down head),
+  /// "up_oscillation", "compass_comparison", joined by '+'; "prior" alone
+  /// when none did (the random walk from its neighbours).
+  std::string evidence;
   std::vector<std::string> warnings;
   /// LADCP - SADCP (m/s) per model and virtual cast; NaN where not available.
   std::array<std::array<Complex, 3>, static_cast<int>(FitModel::kCount)> misfit;
@@ -136,6 +145,17 @@ struct CruiseResult {
   int hard_iron_coverage_stations = 0;  ///< stations behind hard_iron_coverage95
   std::vector<std::string> warnings;
   bool has_truth = false;
+  /// Which evidence the run uses (said at its start), e.g. that there is no
+  /// SADCP and the heading-oscillation evidence was switched on.
+  std::vector<std::string> evidence_notes;
+  /// Stations fitted that each source pinned (keys as StationResult::evidence).
+  std::map<std::string, int> evidence_counts;
+  bool dual_head = false;           ///< the two heads' compasses fitted separately
+  DualHeadFitResult dual_head_fit;  ///< their fit (mounting azimuth per segment)
+  /// Fraction of stations whose up head's true (a, b) lies inside its 95%
+  /// ellipse (NaN without an up head's truth), and how many stations.
+  double up_joint_coverage95 = NAN;
+  int up_joint_coverage_stations = 0;
   int skipped() const;
 };
 
@@ -153,6 +173,39 @@ StationHardIronField stationHardIronField(const CruiseResult& result, const Stat
 /// field, no H, or the field reaches H.
 bool stationHardIronModel(const CruiseResult& result, const StationResult& st,
                           HeadingModel* model);
+
+/// The station's virtual casts that enter the fits (the config's fit list,
+/// those with SADCP; empty without SADCP).
+std::vector<const VirtualCast*> stationFitCasts(const StationResult& st, const CruiseConfig& config);
+
+/// Does the config fit each head's compass separately (head both, up_compass own)?
+bool fitsHeadsSeparately(const CruiseConfig& config);
+
+/// The dual-head fit (docs/design.md §14) of the stations in the joint fit:
+/// replaces their `joint` by the down head's own result, fills `up_joint`,
+/// result->dual_head_fit and the warnings.
+void fitBothCompasses(CruiseResult* result);
+
+/// Before the fits: where SADCP is missing, switch on the heading-oscillation
+/// evidence (result->config.joint) and say so in result->evidence_notes.
+void chooseEvidence(CruiseResult* result);
+
+/// Table 1's companions for the up head of a dual-head run with truth: the
+/// RMS error of its own (a, b) ("up_joint") and of the down head's taken for
+/// it ("up_as_down"), appended to result->ab_errors for one segment.
+void addUpHeadErrors(CruiseResult* result, int segment, const std::string& name);
+
+/// Is the truth offset (dx, dy) inside the fit's 95% ellipse?  (false when
+/// its covariance is not positive definite)
+bool inside95(double dx, double dy, const JointStationFit& fit);
+
+/// Each fitted station's `evidence` (and a note on a station that only the
+/// prior carries), and result->evidence_counts.
+void describeEvidence(CruiseResult* result);
+
+/// The run's text on the evidence: the notes, the counts per source, and
+/// (dual-head) the mounting azimuths and each head's correction with sigma.
+std::string formatEvidence(const CruiseResult& result);
 
 /// Run the whole pipeline.  Throws std::runtime_error (naming the file) for
 /// unreadable inputs; a station that cannot be used is skipped with a reason.

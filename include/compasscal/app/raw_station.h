@@ -11,6 +11,7 @@
 #include "compasscal/io/ctd_cnv.h"
 #include "compasscal/core/enum_names.h"
 #include "compasscal/core/ladcp_cast.h"
+#include "compasscal/reduce/compass_pairs.h"
 
 namespace compasscal {
 
@@ -23,14 +24,21 @@ struct RawStationSpec {
 };
 
 /// Which head of the LADCP is processed: the down- or up-looking one, or
-/// both (shear from both heads; the up head referred to the down head's
-/// compass, so that one heading model of the down compass describes both).
+/// both (shear from both heads; see UpCompass).
 /// Config inputs.ladcp.head: "down", "up", "both".
 enum class LadcpHead { kDown, kUp, kBoth };
 const std::vector<EnumName<LadcpHead>>& enumNames(LadcpHead);
 
+/// With both heads: whose compass the up head's data keep.  Config
+/// inputs.ladcp.up_compass: "own" (default: heading and velocities as
+/// recorded, each head its own heading model, docs/design.md §14), "down"
+/// (referred to the down compass: one heading model for both heads).
+enum class UpCompass { kOwn, kDown };
+const std::vector<EnumName<UpCompass>>& enumNames(UpCompass);
+
 struct RawStationOptions {
   LadcpHead head = LadcpHead::kDown;
+  UpCompass up_compass = UpCompass::kOwn;  ///< head both only
   bool lag_auto = true;             ///< estimate the LADCP-CTD clock lag
   double lag_s = 0;                 ///< t_ctd = t_ladcp + lag_s when not auto
   double max_lag_s = 60;            ///< lag search range, s (> 0)
@@ -75,6 +83,9 @@ struct RawStation {
   std::vector<HeadStatistics> heads;
   bool has_comparison = false;
   CompassComparison comparison;
+  /// The comparison as evidence for the per-head fit (both heads loaded):
+  /// pairs at one instant, binned by the down heading.
+  std::vector<CompassPairBin> pair_bins;
   double lag_s = 0;               ///< t_ctd = t_ladcp + lag_s
   double lag_correlation = 0;     ///< NaN when the lag was given
   double ctd_lat = 0, ctd_lon = 0;///< CTD header position (NaN if absent)
@@ -90,6 +101,11 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
 /// when it has none).
 struct Navigation;
 Navigation navigationFromCtd(const CtdCast& ctd);
+
+/// Navigation from a CTD file's header position (NMEA latitude/longitude)
+/// over its whole record: the ship taken as on station (no drift).  Empty
+/// when the header has no position or the record no time.
+Navigation navigationFromCtdHeader(const CtdCast& ctd);
 
 /// Heading statistics of a cast (pure function of its headings).
 HeadStatistics headStatistics(const LadcpCast& cast);

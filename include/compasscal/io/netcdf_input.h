@@ -1,5 +1,5 @@
 // compasscal: a netCDF file opened for reading, with the checks every reader
-// of ours needs (docs/design.md §11): each variable's
+// of ours needs (docs/design.md §13): each variable's
 // dimensions by name, its type, its units attribute, and a bound on its size,
 // so that no file can make a reader index past a buffer or allocate without
 // bound.  Files come from a path or from bytes in memory (nc_open_mem; the

@@ -40,6 +40,8 @@ struct TruthRow {
   /// The exact true correction: the deviation card (has_card), else hard
   /// iron from (bf, br, H), else the sinusoid.
   HeadingModel model() const;
+  /// The up head's exact true correction (hard iron from up_bf, up_br, H).
+  HeadingModel upModel() const;
 };
 
 /// Write truth.csv (temporary file + rename).  Throws std::runtime_error.

@@ -76,7 +76,8 @@ struct ShearProfile {
 
 /// Full processing of a cast with a heading correction applied to every
 /// ensemble of every head (the reference implementation, ensemble by
-/// ensemble; second as in reduceStation): returns the
+/// ensemble; second as in reduceStation; second_correction, if given, is
+/// the second head's own correction instead of correction): returns the
 /// absolute LADCP velocity of each virtual cast averaged over the layer
 /// (indexed by CastWindow) and, if profile != nullptr, the relative profiles
 /// plus, in *barotropic, the whole-cast U_0 (m/s).
@@ -86,7 +87,8 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
                                    const ReductionSettings& settings,
                                    ShearProfile* profile = nullptr,
                                    Complex* barotropic = nullptr,
-                                   const LadcpCast* second = nullptr);
+                                   const LadcpCast* second = nullptr,
+                                   const HeadingModel* second_correction = nullptr);
 
 /// docs/design.md §3's second source of information, from the LADCP alone: while the
 /// package turns in a slowly varying flow, the direction of the measured flow
@@ -94,6 +96,10 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
 /// running mean of C.  For the sinusoid that is linear in (a, b):
 ///   phi_j = a (cos theta_j - <cos>_j) + b (sin theta_j - <sin>_j) + noise,
 /// so the station's evidence is a 2x2 information matrix and its solution.
+/// The information is the inverse of a Newey-West sandwich covariance over
+/// the oscillation window, never below the white-noise one (the direction
+/// noise is not white: the package's pendulum swing, the flow's own changes;
+/// docs/design.md §4.3).
 struct HeadingOscillation {
   bool ok = false;
   std::string reason;        ///< why not ok
@@ -110,6 +116,10 @@ struct StationReduction {
   std::array<VirtualCast, 3> cast;    ///< indexed by CastWindow
   std::array<bool, 3> cast_ok{{false, false, false}};
   std::array<std::string, 3> cast_reason;
+  /// The LADCP side of the window was computed (it covers the layer); with
+  /// SADCP there too, cast_ok.  A station is ok when its mean cast's LADCP
+  /// side is, SADCP or not (without it the LADCP-only evidence remains).
+  std::array<bool, 3> ladcp_ok{{false, false, false}};
   double t_start = 0, t_end = 0;      ///< UTC s
   double lat = 0, lon = 0;            ///< ship position at the cast start
   double max_depth_m = 0;
@@ -121,6 +131,9 @@ struct StationReduction {
   /// [10k, 10k + 10) deg): which headings the package sampled.
   std::array<int, 36> heading_histogram{};
   HeadingOscillation oscillation;     ///< the heading-oscillation evidence
+  HeadingOscillation second_oscillation;  ///< the second head's own (if any)
+  /// Does any virtual cast have SADCP?
+  bool hasSadcp() const { return cast_ok[0] || cast_ok[1] || cast_ok[2]; }
 };
 
 /// Reduce a station: plan, explicit linear operators, c_vj, moments, and the

@@ -42,6 +42,10 @@ struct VirtualCast {
   std::vector<double> heading_deg; ///< measured heading theta_j of contributors
   std::vector<Complex> weight;     ///< c_vj, m/s (declination folded in)
   std::vector<Complex> moments;    ///< M_n, n = -N..N at index n + N
+  /// The last second_count contributors come from a second head of a
+  /// dual-head LADCP (each at its own measured heading), the others from
+  /// the primary (down) head; 0 for one head.
+  std::size_t second_count = 0;
 
   Complex sadcp;                   ///< S_v, m/s (true north)
   double sadcp_sigma = 0;          ///< sigma_v, m/s: standard error + floor
@@ -51,6 +55,12 @@ struct VirtualCast {
   void compress();
   /// V_v for an arbitrary model by the direct sum over ensembles, m/s.
   Complex evaluate(const HeadingModel& model) const;
+  /// V_v with the primary head's contributors turned by primary and the
+  /// second head's by second (per-head compass models), direct sum, m/s.
+  Complex evaluateHeads(const HeadingModel& primary, const HeadingModel& second) const;
+  /// The Fourier moments of one head's contributors only (head 0: primary,
+  /// 1: second), n = -N..N at index n + N, as `moments`.
+  std::vector<Complex> headMoments(int head) const;
   /// V_v for C = a cos θ + b sin θ through the moments, m/s (a, b in degrees).
   Complex evaluateSinusoid(double a_deg, double b_deg) const;
   /// V_v for the five-term card C = c + a cos θ + b sin θ + a2 cos 2θ +

@@ -84,7 +84,7 @@ struct JointFitSettings {
 struct JointStation {
   int segment = 0;                          ///< compass segment index
   double time_days = 0;                     ///< cast start, days (any origin)
-  std::vector<const VirtualCast*> casts;    ///< usable virtual casts (>= 1)
+  std::vector<const VirtualCast*> casts;    ///< virtual casts with SADCP (empty: none, docs/design.md §14)
   double start_a_deg = 0, start_b_deg = 0;  ///< starting point
   double H_nT = 0;                          ///< Earth's horizontal field, nT (the hard-iron walk's)
   /// The heading-oscillation evidence of the cast (cast_reduction.h), used

@@ -1,0 +1,502 @@
+// The calibration without a shipboard ADCP and the two compasses of a
+// dual-head LADCP (docs/design.md §14): the config, the compass comparison's
+// bins, the dual-head solver on designed evidence, and whole simulated and
+// real cruises against their truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/app/simulation_files.h"
+#include "compasscal/io/yaml_fields.h"
+#include "compasscal/reduce/compass_pairs.h"
+#include "compasscal/simulate/simulator.h"
+#include "compasscal/solvers/dual_head_fit.h"
+#include "fixtures.h"
+
+using namespace compasscal;
+
+namespace {
+
+std::string configError(const std::string& text, const std::string& folder) {
+  try {
+    cruiseConfigFromText(text, "test.yaml", folder);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+CruiseResult runQuiet(const CruiseConfig& c) {
+  RunOptions o;
+  return runCruise(c, o);
+}
+
+/// RMS over stations of the error of (a, b) per component.
+struct Errors {
+  double n = 0, aa = 0, bb = 0, in = 0, nc = 0;
+  void add(const JointStationFit& f, double a, double b) {
+    ++n;
+    aa += std::pow(f.a_deg - a, 2);
+    bb += std::pow(f.b_deg - b, 2);
+    if (std::isfinite(f.sa_deg)) {
+      ++nc;
+      in += inside95(a - f.a_deg, b - f.b_deg, f);
+    }
+  }
+  double rmsA() const { return std::sqrt(aa / n); }
+  double rmsB() const { return std::sqrt(bb / n); }
+  double rms() const { return std::sqrt((aa + bb) / n); }
+  double coverage() const { return in / nc; }
+};
+
+}  // namespace
+
+// Without inputs.sadcp the config is accepted with a navigation of its own;
+// every refusal of a bad config stays.
+TEST(WithoutSadcp, ConfigAcceptsNoSadcpAndKeepsRefusals) {
+  const std::string dir = compasscal_test::tempFolder("nosadcp_cfg");
+  std::ofstream(dir + "/d.000") << "x";
+  std::ofstream(dir + "/u.000") << "x";
+  std::ofstream(dir + "/c.cnv") << "x";
+  std::ofstream(dir + "/sta_001.nc") << "x";
+  const std::string raw =
+      "inputs:\n  ladcp: {format: pd0, head: both, stations: [{station: 1, down: d.000, up: u.000, "
+      "ctd: c.cnv}]}\n";
+  const CruiseConfig c = cruiseConfigFromText(raw + "  navigation: ctd_header\n", "t.yaml", dir);
+  EXPECT_FALSE(c.use_sadcp);
+  EXPECT_EQ(c.navigation, NavigationSource::kCtdHeader);
+  EXPECT_EQ(c.raw.up_compass, UpCompass::kOwn);
+  // the default navigation comes from the SADCP: refused without one
+  EXPECT_NE(configError(raw, dir).find("inputs.navigation"), std::string::npos);
+  EXPECT_NE(configError(raw, dir).find("needs inputs.sadcp"), std::string::npos);
+  // a SADCP given but missing is still refused
+  EXPECT_NE(configError(raw + "  sadcp: {file: nothere.nc}\n", dir).find("file not found"),
+            std::string::npos);
+  // header navigation needs the raw route's CTD files
+  EXPECT_NE(configError("inputs: {ladcp: {files: \"sta_*.nc\"}, navigation: ctd_header}\n", dir)
+                .find("needs raw inputs"),
+            std::string::npos);
+  // up_compass only with both heads, and only own or down
+  EXPECT_NE(configError("inputs:\n  ladcp: {format: pd0, head: down, up_compass: own, stations: "
+                        "[{station: 1, down: d.000, ctd: c.cnv}]}\n  navigation: ctd\n",
+                        dir)
+                .find("only with head: both"),
+            std::string::npos);
+  EXPECT_NE(configError("inputs:\n  ladcp: {format: pd0, head: both, up_compass: mine, stations: "
+                        "[{station: 1, down: d.000, up: u.000, ctd: c.cnv}]}\n  navigation: ctd\n",
+                        dir)
+                .find("expected own or down"),
+            std::string::npos);
+  // a simulated cruise drops its SADCP with sadcp: none, and refuses a file
+  const std::string sim = "inputs: {simulate: {scenario: s, compasses: [{name: a, stations: 3, "
+                          "ab_deg: {a: [1, 1], b: [2, 2]}}], magnetic: {horizontal_field_nT: "
+                          "25000, declination_deg: 0}}, ";
+  EXPECT_FALSE(cruiseConfigFromText(sim + "sadcp: none}\n", "t.yaml", dir).use_sadcp);
+  EXPECT_NE(configError(sim + "sadcp: {file: x.nc}}\n", dir).find("not both"), std::string::npos);
+}
+
+// The bins of the compass comparison equal the designed relation
+// theta_up - theta_down = mu + C_down(theta_down) - C_up(theta_up) exactly
+// when the two heads ping at the same instants.
+TEST(WithoutSadcp, CompassPairBinsHoldTheDesignedRelation) {
+  const double mu = -96, ad = 4, bd = -3, au = -2, bu = 5;
+  LadcpCast down, up;
+  for (int j = 0; j < 3600; ++j) {
+    const double actual = wrap360(0.25 * j);  // one turn per 1440 s
+    // measured headings: the actual one minus each head's error at its own
+    // measured heading (solved by fixed-point iteration)
+    double md = actual, mu_m = wrap360(actual + mu);
+    for (int it = 0; it < 50; ++it) {
+      md = wrap360(actual - (ad * std::cos(md * kDegToRad) + bd * std::sin(md * kDegToRad)));
+      mu_m = wrap360(actual + mu - (au * std::cos(mu_m * kDegToRad) + bu * std::sin(mu_m * kDegToRad)));
+    }
+    down.time.push_back(j);
+    down.heading.push_back(md);
+    up.time.push_back(j);
+    up.heading.push_back(mu_m);
+  }
+  const std::vector<CompassPairBin> bins = compassPairBins(down, up);
+  ASSERT_EQ(bins.size(), 36u);
+  for (const auto& b : bins) {
+    // the bin means of the model with the pairs' own headings
+    const double model = mu + ad * b.cos_down + bd * b.sin_down - (au * b.cos_up + bu * b.sin_up);
+    EXPECT_NEAR(b.diff_deg, model, 1e-9) << b.center_deg;
+    EXPECT_GT(b.pairs, 50);
+  }
+}
+
+// The dual-head solver on designed evidence (no SADCP): both heads'
+// oscillation evidence on spinning stations, the comparison everywhere; the
+// kiting stations in between have only the comparison and the walk.  Both
+// heads and the mounting come back within their sigmas, and the kiting
+// stations' sigmas are the walk's, not the comparison's.
+TEST(WithoutSadcp, DualHeadSolverRecoversBothHeads) {
+  const int K = 24;
+  const double mu = -96;
+  std::mt19937 rng(2024);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::vector<DualHeadStation> st(K);
+  std::vector<std::array<double, 4>> truth(K);
+  const double osc_sd = 0.4;  // deg, per component
+  for (int k = 0; k < K; ++k) {
+    DualHeadStation& s = st[k];
+    s.segment = 0;
+    s.time_days = 0.2 * k;
+    truth[k] = {5 + 0.1 * k, -3 + 0.05 * k, -4 - 0.1 * k, 6 - 0.02 * k};
+    const bool spins = k % 3 != 1;
+    for (int h = 0; h < 2 && spins; ++h) {
+      s.oscillation[h].ok = true;
+      s.oscillation[h].a_deg = truth[k][2 * h] + osc_sd * gauss(rng);
+      s.oscillation[h].b_deg = truth[k][2 * h + 1] + osc_sd * gauss(rng);
+      s.oscillation[h].info[0] = s.oscillation[h].info[2] = 1 / (osc_sd * osc_sd);
+    }
+    // comparison bins: spinning stations cover all headings, kiting ones 30°
+    for (int b = 0; b < 36; ++b) {
+      if (!spins && (b < 10 || b > 12)) continue;
+      CompassPairBin bin;
+      const double th = (10.0 * b + 5) * kDegToRad;
+      bin.center_deg = 10.0 * b + 5;
+      bin.pairs = 40;
+      bin.cos_down = std::cos(th);
+      bin.sin_down = std::sin(th);
+      const double thu = th + mu * kDegToRad;
+      bin.cos_up = std::cos(thu);
+      bin.sin_up = std::sin(thu);
+      bin.diff_deg = mu + truth[k][0] * bin.cos_down + truth[k][1] * bin.sin_down -
+                     (truth[k][2] * bin.cos_up + truth[k][3] * bin.sin_up) + 0.3 * gauss(rng);
+      bin.diff_sd_deg = 0.3 * std::sqrt(40.0);
+      s.comparison.push_back(bin);
+    }
+  }
+  DualHeadSettings set;
+  set.joint.q_deg = 1;
+  set.joint.step = WalkStep::kStation;
+  set.joint.start = JointStart::kZero;
+  const DualHeadFitResult R = fitDualHead(st, 1, set);
+  ASSERT_TRUE(R.converged) << R.termination;
+  ASSERT_TRUE(R.mounting[0].fitted);
+  EXPECT_NEAR(R.mounting[0].deg, mu, 4 * R.mounting[0].sd_deg);
+  EXPECT_LT(R.mounting[0].sd_deg, 0.1);
+  double worst_z = 0, spin_sd = 0, kite_sd = 0;
+  for (int k = 0; k < K; ++k)
+    for (int h = 0; h < 2; ++h) {
+      const JointStationFit& f = R.head[h][k];
+      ASSERT_TRUE(std::isfinite(f.sa_deg)) << f.covariance_note;
+      worst_z = std::max({worst_z, std::fabs(f.a_deg - truth[k][2 * h]) / f.sa_deg,
+                          std::fabs(f.b_deg - truth[k][2 * h + 1]) / f.sb_deg});
+      (k % 3 != 1 ? spin_sd : kite_sd) = std::max(k % 3 != 1 ? spin_sd : kite_sd, f.sa_deg);
+    }
+  EXPECT_LT(worst_z, 4.0);
+  EXPECT_LT(spin_sd, osc_sd);       // the evidence of both heads and the comparison combined
+  EXPECT_GT(kite_sd, 0.5 * osc_sd);  // the walk bridges the kiting stations: wider
+}
+
+// One head's joint fit without SADCP: stations carry only their oscillation
+// evidence; a station without any evidence is bridged by the walk, with a
+// sigma that says so.
+TEST(WithoutSadcp, JointFitOnOscillationEvidenceAlone) {
+  std::vector<JointStation> st(5);
+  for (int k = 0; k < 5; ++k) {
+    st[k].time_days = k;
+    if (k == 2) continue;  // kiting: nothing
+    st[k].has_oscillation = true;
+    st[k].osc_a_deg = 10;
+    st[k].osc_b_deg = -4;
+    st[k].osc_info[0] = st[k].osc_info[2] = 4;  // sigma 0.5 deg
+  }
+  JointFitSettings s;
+  s.heading_oscillation = true;
+  s.start = JointStart::kZero;
+  s.q_deg = 1;
+  const JointFitResult R = fitJointSinusoid(st, s);
+  ASSERT_TRUE(R.converged) << R.termination;
+  EXPECT_EQ(R.noise_scale, 1.0);  // too few stations to scale the oscillation evidence by
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_NEAR(R.station[k].a_deg, 10, 0.05) << k;
+    EXPECT_NEAR(R.station[k].b_deg, -4, 0.05) << k;
+  }
+  EXPECT_LT(R.station[0].sa_deg, 0.5);
+  EXPECT_GT(R.station[2].sa_deg, R.station[1].sa_deg);  // bridged by the walk
+}
+
+// Without SADCP, on enough stations the oscillation evidence's noise level
+// is fitted from its scatter about the walk: evidence scattered by 0.5 deg
+// whose information claims 1 deg gives a noise scale of about 0.5, and the
+// ellipses follow the scatter.
+TEST(WithoutSadcp, OscillationEvidenceNoiseLevelFromItsScatter) {
+  const int n = 120;
+  std::vector<JointStation> st(n);
+  std::mt19937 rng(4242);
+  std::normal_distribution<double> noise(0.0, 0.5), walk(0.0, std::sqrt(0.125));
+  std::vector<double> ta(n), tb(n);
+  for (int k = 0; k < n; ++k) {
+    st[k].time_days = 0.125 * k;
+    // a random walk of 1 deg per sqrt(day), as the prior assumes
+    ta[k] = k ? ta[k - 1] + walk(rng) : 3;
+    tb[k] = k ? tb[k - 1] + walk(rng) : -2;
+    st[k].has_oscillation = true;
+    st[k].osc_a_deg = ta[k] + noise(rng);
+    st[k].osc_b_deg = tb[k] + noise(rng);
+    st[k].osc_info[0] = st[k].osc_info[2] = 1;  // claims sigma 1 deg
+  }
+  JointFitSettings s;
+  s.heading_oscillation = true;
+  s.start = JointStart::kZero;
+  const JointFitResult R = fitJointSinusoid(st, s);
+  ASSERT_TRUE(R.converged) << R.termination;
+  EXPECT_NEAR(R.noise_scale, 0.5, 0.1);
+  int in = 0;
+  double e2 = 0;
+  for (int k = 0; k < n; ++k) {
+    const JointStationFit& f = R.station[k];
+    ASSERT_TRUE(std::isfinite(f.sa_deg)) << f.covariance_note;
+    e2 += std::pow(f.a_deg - ta[k], 2) + std::pow(f.b_deg - tb[k], 2);
+    in += inside95(ta[k] - f.a_deg, tb[k] - f.b_deg, f);
+  }
+  EXPECT_LT(std::sqrt(e2 / (2 * n)), 0.45);  // the walk averages neighbours (each alone: 0.5)
+  EXPECT_GE(in, 0.85 * n);
+  EXPECT_LE(in, 0.995 * n);
+}
+
+// A simulated single-head cruise without SADCP (a seed of its own): the
+// joint (a, b) of the spinning stations from the LADCP alone.
+TEST(WithoutSadcp, SimulatedCruiseFromTheLadcpAlone) {
+  REQUIRE_SHARED();
+  CruiseConfig c;
+  c.simulate = true;
+  c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9705.yaml");
+  c.scenario.seed = 97051;
+  c.use_sadcp = false;
+  const CruiseResult R = runQuiet(c);
+  ASSERT_FALSE(R.evidence_notes.empty());
+  EXPECT_NE(R.evidence_notes[0].find("no shipboard ADCP"), std::string::npos);
+  EXPECT_TRUE(R.config.joint.heading_oscillation);  // switched on
+  Errors spin, all;
+  int prior_only = 0;
+  for (const auto& st : R.stations) {
+    ASSERT_FALSE(st.skipped) << st.skip_reason;
+    EXPECT_FALSE(std::isfinite(st.misfit[int(FitModel::kOrig)][2].real()));  // no SADCP
+    all.add(st.joint, st.truth.a_deg, st.truth.b_deg);
+    if (st.truth.package == "spin") spin.add(st.joint, st.truth.a_deg, st.truth.b_deg);
+    if (st.evidence == "prior") {
+      ++prior_only;
+      EXPECT_NE(st.joint_note.find("random-walk prior"), std::string::npos);
+    }
+  }
+  std::printf("[ladcp only] kn9705 seed 97051: spinning n=%.0f rms a %.2f b %.2f cov95 %.3f; "
+              "all rms a %.2f b %.2f cov95 %.3f; prior only %d\n",
+              spin.n, spin.rmsA(), spin.rmsB(), spin.coverage(), all.rmsA(), all.rmsB(),
+              all.coverage(), prior_only);
+  EXPECT_LT(spin.rmsA(), 0.75);
+  EXPECT_LT(spin.rmsB(), 0.75);
+  EXPECT_GE(spin.coverage(), 0.85);
+  EXPECT_GE(all.coverage(), 0.85);
+  EXPECT_EQ(R.evidence_counts.at("sadcp"), 0);
+  EXPECT_EQ(R.evidence_counts.at("prior"), prior_only);
+  EXPECT_GT(R.evidence_counts.at("oscillation"), 40);
+  for (const auto& row : R.table1) EXPECT_EQ(row.n, 0);  // no Table 1 without SADCP
+}
+
+// The simulated dual-head raw cruise (PD0 + CNV files): each head against
+// its own truth, with SADCP and without; the up head's own correction beats
+// taking the down head's for it by far, and the down head beats the grid.
+TEST(WithoutSadcp, DualHeadRawCruiseBothHeadsAgainstTruth) {
+  REQUIRE_SHARED();
+  const Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  const std::string dir = compasscal_test::tempFolder("dualhead");
+  writeSimulatedCruiseRaw(simulateCruise(s), s, dir);
+  for (int with_sadcp = 1; with_sadcp >= 0; --with_sadcp) {
+    const CruiseConfig read = readCruiseConfig(dir + "/cruise.yaml");
+    ASSERT_TRUE(fitsHeadsSeparately(read));
+    const CruiseConfig c = with_sadcp ? read : withoutSadcp(read);
+    const CruiseResult R = runQuiet(c);
+    ASSERT_TRUE(R.dual_head);
+    EXPECT_TRUE(R.dual_head_fit.converged) << R.dual_head_fit.termination;
+    Errors up, up_as_down, down, grid;
+    for (const auto& st : R.stations) {
+      ASSERT_TRUE(st.has_up_joint) << st.number << " " << st.skip_reason;
+      ASSERT_TRUE(st.truth.has_up);
+      up.add(st.up_joint, st.truth.up_a_deg, st.truth.up_b_deg);
+      up_as_down.add(st.joint, st.truth.up_a_deg, st.truth.up_b_deg);
+      down.add(st.joint, st.truth.a_deg, st.truth.b_deg);
+      if (with_sadcp) {
+        JointStationFit g;
+        g.a_deg = st.grid_a_deg;
+        g.b_deg = st.grid_b_deg;
+        grid.add(g, st.truth.a_deg, st.truth.b_deg);
+      }
+    }
+    std::printf("[dual head] %s SADCP: up %.2f, up as down %.2f, down %.2f, grid %.2f deg RMS; "
+                "cov95 up %.3f down %.3f\n",
+                with_sadcp ? "with" : "without", up.rms(), up_as_down.rms(), down.rms(),
+                with_sadcp ? grid.rms() : NAN, up.coverage(), down.coverage());
+    EXPECT_LE(up.rms(), 0.5 * up_as_down.rms());
+    EXPECT_LT(up.rms(), 1.5);
+    EXPECT_LT(down.rms(), 1.5);
+    if (with_sadcp) {
+      EXPECT_LT(down.rms(), grid.rms());
+    }
+    for (const auto& m : R.dual_head_fit.mounting) {
+      ASSERT_TRUE(m.fitted);
+      EXPECT_NEAR(m.deg, s.up_heading_offset_deg, std::max(4 * m.sd_deg, 0.05));
+    }
+    EXPECT_EQ(R.evidence_counts.at("compass_comparison"), static_cast<int>(R.stations.size()));
+    EXPECT_EQ(R.evidence_counts.at("sadcp"), with_sadcp ? static_cast<int>(R.stations.size()) : 0);
+    // Table 1: the truth of both heads explains the data, the joint as well
+    for (const auto& row : R.table1) {
+      if (!with_sadcp || row.cast != CastWindow::kMean || row.model != FitModel::kJoint) continue;
+      for (const auto& t : R.table1) {
+        if (t.cast == row.cast && t.segment == row.segment && t.model == FitModel::kTruth) {
+          EXPECT_LT(row.mean_mag, 1.5 * t.mean_mag + 0.3) << row.segment;
+        }
+      }
+    }
+  }
+}
+
+// Coverage of both heads' 95% ellipses on seeds of their own (no SADCP and
+// with it), pooled: neither too small nor grossly too large.
+TEST(WithoutSadcp, DualHeadCoverageOnSeedsOfTheirOwn) {
+  REQUIRE_SHARED();
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  Errors up[2], down[2];
+  for (unsigned seed : {71u, 72u, 73u}) {
+    s.seed = seed;
+    const std::string dir = compasscal_test::tempFolder("dualcov");
+    writeSimulatedCruiseRaw(simulateCruise(s), s, dir);
+    for (int w = 0; w < 2; ++w) {
+      const CruiseConfig read = readCruiseConfig(dir + "/cruise.yaml");
+      const CruiseConfig c = w == 1 ? withoutSadcp(read) : read;
+      const CruiseResult R = runQuiet(c);
+      for (const auto& st : R.stations) {
+        if (!st.has_up_joint) continue;
+        up[w].add(st.up_joint, st.truth.up_a_deg, st.truth.up_b_deg);
+        down[w].add(st.joint, st.truth.a_deg, st.truth.b_deg);
+      }
+    }
+  }
+  for (int w = 0; w < 2; ++w) {
+    std::printf("[dual head coverage] %s SADCP: up %.3f of %.0f, down %.3f of %.0f\n",
+                w == 0 ? "with" : "without", up[w].coverage(), up[w].nc, down[w].coverage(),
+                down[w].nc);
+    EXPECT_GE(up[w].nc, 50);
+    EXPECT_GE(up[w].coverage(), 0.85);
+    EXPECT_GE(down[w].coverage(), 0.85);
+  }
+}
+
+// The real casts: WS1501 gives the same answer for both heads with its SADCP
+// and without (within the sigma of the run without), AB1502 (no SADCP at
+// all) runs end to end through the command line and prints each head.
+TEST(WithoutSadcp, RealDualHeadCasts) {
+  REQUIRE_SHARED();
+  CruiseConfig with = readCruiseConfig(compasscal_test::sourceDir() + "/configs/ws1501.yaml");
+  const CruiseConfig without = withoutSadcp(with);
+  const CruiseResult A = runQuiet(with), B = runQuiet(without);
+  ASSERT_TRUE(A.dual_head && B.dual_head);
+  ASSERT_EQ(A.stations.size(), 1u);
+  const StationResult &a = A.stations[0], &b = B.stations[0];
+  ASSERT_TRUE(a.has_up_joint && b.has_up_joint);
+  EXPECT_EQ(a.evidence.find("sadcp"), 0u);
+  EXPECT_EQ(b.evidence.find("sadcp"), std::string::npos);
+  // one station whose package hardly turned (0.44 turns: no oscillation
+  // evidence): with its SADCP or without, neither head's heading dependence
+  // is identifiable (docs/design.md §4.5), and both runs say so for both
+  // heads instead of printing the prior's numbers
+  for (int h = 0; h < 2; ++h) {
+    for (const StationResult* st : {&a, &b}) {
+      const JointStationFit& f = h ? st->up_joint : st->joint;
+      EXPECT_TRUE(std::isnan(f.a_deg) && std::isnan(f.sa_deg)) << h << " " << f.a_deg;
+      EXPECT_EQ(f.covariance_note.rfind("not identifiable: 1 station", 0), 0u) << f.covariance_note;
+    }
+  }
+  // what the compass comparison does identify, the mounting azimuth, agrees
+  ASSERT_TRUE(std::isfinite(B.dual_head_fit.mounting[0].sd_deg));
+  EXPECT_LT(std::fabs(A.dual_head_fit.mounting[0].deg - B.dual_head_fit.mounting[0].deg),
+            B.dual_head_fit.mounting[0].sd_deg);
+  // the mounting azimuth is LDEO_IX's -96° within a degree either way
+  EXPECT_NEAR(A.dual_head_fit.mounting[0].deg, -96, 1.5);
+  EXPECT_NEAR(B.dual_head_fit.mounting[0].deg, -96, 1.5);
+
+  const std::string out = compasscal_test::tempFolder("ab1502");
+  const std::string cmd = std::string(COMPASSCAL_BINARY) + " run " +
+                          compasscal_test::sourceDir() + "/configs/ab1502.yaml --out " + out +
+                          " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string text;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) text += buf;
+  EXPECT_EQ(::pclose(p), 0) << text;
+  EXPECT_NE(text.find("no shipboard ADCP"), std::string::npos) << text;
+  // one cast, no SADCP, no spinning: only the heads' difference is known
+  EXPECT_NE(text.find("down head: no (a, b): not identifiable"), std::string::npos) << text;
+  EXPECT_NE(text.find("up head:   no (a, b): not identifiable"), std::string::npos) << text;
+  EXPECT_NE(text.find("note (down): not identifiable: 1 station"), std::string::npos) << text;
+  EXPECT_NE(text.find("mounting azimuth"), std::string::npos) << text;
+  EXPECT_NE(text.find("compass comparison: up - down"), std::string::npos) << text;
+  std::ifstream csv(out + "/stations.csv");
+  std::string header;
+  std::getline(csv, header);
+  for (const char* col : {"up_joint_a_deg", "up_joint_b_deg", "up_joint_sa_deg", "up_joint_sb_deg",
+                          "up_joint_rho", "evidence"})
+    EXPECT_NE(header.find(col), std::string::npos) << col;
+}
+
+// A cruise whose SADCP covers only its first half: the SADCP is used where
+// it is, the second half rests on the LADCP-only evidence (said so), and
+// Table 1 counts only the stations with SADCP.
+TEST(WithoutSadcp, PartialSadcpCoverage) {
+  const Scenario s = compasscal_test::smallScenario(16, 3000, -2000, 99);
+  SimulatedCruise sim = simulateCruise(s);
+  const double cut = 0.5 * (sim.truth[7].time + sim.truth[8].time);
+  SadcpProfiles& p = sim.sadcp;
+  std::size_t keep = 0;
+  while (keep < p.profiles() && p.time[keep] < cut) ++keep;
+  p.time.resize(keep);
+  p.lat.resize(keep);
+  p.lon.resize(keep);
+  p.depth.resize(keep * p.cells);
+  p.u.resize(keep * p.cells);
+  p.v.resize(keep * p.cells);
+  const std::string dir = compasscal_test::tempFolder("partial");
+  writeSimulatedCruise(sim, s, dir);
+  // the ship's GPS, as the SADCP's positions no longer cover the cruise
+  {
+    std::ofstream gps(dir + "/gps.csv");
+    gps << "time,lat,lon\n";
+    gps.precision(12);
+    for (const NavFix& f : sim.navigation.fixes) gps << f.time << ',' << f.lat << ',' << f.lon << '\n';
+  }
+  CruiseConfig c = readCruiseConfig(dir + "/cruise.yaml");
+  c.navigation = NavigationSource::kCsv;
+  c.navigation_file = dir + "/gps.csv";
+  const CruiseResult R = runQuiet(c);
+  ASSERT_EQ(R.stations.size(), 16u);
+  int with = 0;
+  for (const auto& st : R.stations) {
+    ASSERT_FALSE(st.skipped) << st.number << ": " << st.skip_reason;
+    const bool has = st.evidence.find("sadcp") != std::string::npos;
+    EXPECT_EQ(has, st.truth.time < cut) << st.number;
+    with += has;
+    if (!has) {
+      EXPECT_NE(st.reduction.cast_reason[2].find("no SADCP profile"), std::string::npos);
+    }
+  }
+  EXPECT_EQ(with, 8);
+  EXPECT_TRUE(R.config.joint.heading_oscillation);
+  ASSERT_FALSE(R.evidence_notes.empty());
+  EXPECT_NE(R.evidence_notes[0].find("8 of 16 stations have no SADCP"), std::string::npos)
+      << R.evidence_notes[0];
+  for (const auto& row : R.table1) {
+    if (row.model == FitModel::kOrig && row.cast == CastWindow::kMean) {
+      EXPECT_EQ(row.n, 8);
+    }
+  }
+}
