@@ -157,3 +157,37 @@ TEST(DeviationCard, SoftIronCruiseChoosesTheCard) {
     }
   }
 }
+
+// A segment too small for a card (one station, two stations: fewer than
+// kMinStationsCard) gets no card: NaN with the reason, in the per-segment
+// fit and in the walk, and the rest of the cruise's card still converges
+// (before, the walk spent its 200 iterations on the five free parameters of
+// the small segments and the card was not recommended anywhere).
+TEST(DeviationCard, SegmentTooSmallForACardIsSaidNotFitted) {
+  CruiseConfig c;
+  c.simulate = true;
+  c.scenario = softIronScenario(8104);
+  c.segments = {{"A", 1, 30}, {"B", 31, 31}, {"C", 32, 33}};
+  RunOptions o;
+  const CruiseResult R = runCruise(c, o);
+  ASSERT_TRUE(R.choice.card_done) << R.choice.note;
+  const DeviationCardFit& f = R.choice.card;
+  EXPECT_TRUE(f.converged) << f.termination;
+  EXPECT_TRUE(f.walk.converged) << f.walk.termination;
+  EXPECT_TRUE(f.segment[0].estimate.cov_ok) << f.segment[0].note;
+  for (int g = 1; g < 3; ++g) {
+    EXPECT_TRUE(std::isnan(f.segment[g].estimate.p[1])) << g;
+    EXPECT_EQ(f.segment[g].note.rfind("not identifiable: ", 0), 0u) << f.segment[g].note;
+    EXPECT_NE(f.segment[g].note.find("a deviation card needs >= 5 stations"), std::string::npos)
+        << f.segment[g].note;
+  }
+  std::size_t m = 0;  // f.station is per station of the joint fit, in order
+  for (const StationResult& st : R.stations) {
+    if (!st.in_joint) continue;
+    ASSERT_LT(m, f.station.size());
+    if (st.segment_index > 0) EXPECT_TRUE(std::isnan(f.station[m].p[1])) << st.number;
+    else EXPECT_TRUE(std::isfinite(f.station[m].p[1])) << st.number;
+    ++m;
+  }
+  EXPECT_EQ(R.choice.note.find("did not converge"), std::string::npos) << R.choice.note;
+}

@@ -4,10 +4,13 @@
 
 #include "ceres_loss.h"
 #include "deviation_card_misfit.h"
+#include "fit_diagnostics.h"
 
 #include <ceres/ceres.h>
 
 #include <chrono>
+#include <map>
+#include <set>
 #include <cmath>
 
 namespace compasscal {
@@ -129,11 +132,28 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
   for (int g = 0; g < segments; ++g)
     for (int i = 0; i < 5; ++i)
       x[g][i] = (g < static_cast<int>(start.size()) ? start[g][i] : 0.0) / scale[i];
+  // a segment the data cannot identify a card in gets none (its note says why)
+  std::vector<std::vector<const std::vector<const VirtualCast*>*>> seg_casts(segments);
+  std::vector<int> seg_stations(segments, 0);
+  auto usable = [&](const JointStation& k) {
+    return k.segment >= 0 && k.segment < segments && !k.casts.empty() &&
+           (kind != CardKind::kPhysical || k.H_nT > 0);
+  };
+  for (const auto& k : st)
+    if (usable(k)) {
+      seg_casts[k.segment].push_back(&k.casts);
+      ++seg_stations[k.segment];
+    }
+  std::vector<bool> identifiable(segments, false);
+  for (int g = 0; g < segments; ++g) {
+    if (seg_stations[g] == 0) continue;
+    R->segment[g].note = cardNotIdentifiable(seg_stations[g], headingCoverageDeg(seg_casts[g]));
+    identifiable[g] = R->segment[g].note.empty();
+  }
   ceres::Problem problem;
   int m = 0;
   for (const auto& k : st) {
-    if (k.segment < 0 || k.segment >= segments || k.casts.empty()) continue;
-    if (kind == CardKind::kPhysical && !(k.H_nT > 0)) continue;
+    if (!usable(k) || !identifiable[k.segment]) continue;
     auto* f = new DeviationCardMisfitCore;
     f->init(k.casts, k.H_nT, 1.0, kind == CardKind::kFiveTerm, scale);
     const int nres = 2 * static_cast<int>(k.casts.size());
@@ -147,8 +167,8 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
   }
   int p = 0;
   for (int g = 0; g < segments; ++g) {
-    if (R->segment[g].stations == 0) R->segment[g].note = "no station in this segment";
-    else p += 5;
+    if (R->segment[g].stations > 0) p += 5;
+    else if (seg_stations[g] == 0) R->segment[g].note = "no station in this segment";
   }
   if (problem.NumResidualBlocks() == 0) {
     R->termination = "no stations";
@@ -186,10 +206,32 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
     bool ok = f.stations > 0 && cov_ok && cov.GetCovarianceBlock(x[g].data(), x[g].data(), C);
     for (double& c : C) c *= s2;
     f.estimate = toPhysical(x[g].data(), C, ok, scale);
+    if (!identifiable[g]) {  // no card: NaN, the note says why
+      f.stations = seg_stations[g];
+      f.estimate.p.fill(NAN);
+      continue;
+    }
     if (f.stations > 0 && !f.estimate.cov_ok)
       f.note = "covariance not computable (card poorly determined: too few stations or "
                "too narrow a heading coverage)";
   }
+}
+
+/// The stations of a segment in which the data cannot identify a card
+/// (cardNotIdentifiable) keep no data in the walk: the walk does not
+/// converge on five parameters that one or two stations leave free, and
+/// the fit marks those stations not identifiable (NaN, with the reason).
+void dropUnidentifiableSegments(CardKind kind, std::vector<JointStation>* js) {
+  std::map<int, std::vector<const std::vector<const VirtualCast*>*>> casts;
+  for (const JointStation& j : *js)
+    if (!j.casts.empty() && (kind != CardKind::kPhysical || j.H_nT > 0))
+      casts[j.segment].push_back(&j.casts);
+  std::set<int> drop;
+  for (const auto& [segment, c] : casts)
+    if (!cardNotIdentifiable(static_cast<int>(c.size()), headingCoverageDeg(c)).empty())
+      drop.insert(segment);
+  for (JointStation& j : *js)
+    if (drop.count(j.segment)) j.casts.clear();
 }
 
 /// The walk from a card per station (physical units).
@@ -216,6 +258,7 @@ void walkFrom(const std::vector<JointStation>& stations, CardKind kind,
       }
     }
   }
+  dropUnidentifiableSegments(kind, &js);
   JointFitSettings ws = walk_base;
   ws.heading_oscillation = false;
   ws.loss = s.loss;
@@ -231,7 +274,10 @@ void walkFrom(const std::vector<JointStation>& stations, CardKind kind,
   R.station.resize(stations.size());
   for (std::size_t k = 0; k < stations.size(); ++k) {
     const JointStationFit& f = R.walk.station[k];
-    if (f.x.size() != 5) continue;
+    if (f.x.size() != 5) {  // not identifiable there (f.covariance_note says why)
+      R.station[k].p.fill(NAN);
+      continue;
+    }
     R.station[k] = toPhysical(f.x.data(), f.cov.size() == 25 ? f.cov.data() : f.x.data(),
                               f.cov.size() == 25, scale);
   }

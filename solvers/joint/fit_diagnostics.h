@@ -46,16 +46,33 @@ inline double headingCoverageDeg(const std::vector<const std::vector<const Virtu
 constexpr int kMinStationsHeadingModel = 3;
 constexpr double kMinHeadingCoverageDeg = 90.0;
 
+/// A deviation card (five parameters, a second harmonic among them) needs
+/// this many stations and headings over this much of the circle: a second
+/// harmonic (period 180 deg) is told from the first and the constant only
+/// over at least half the circle (docs/design.md §11).
+constexpr int kMinStationsCard = 5;
+constexpr double kMinHeadingCoverageCardDeg = 180.0;
+
 /// Empty when identifiable, else the reason (stations and heading coverage).
-inline std::string notIdentifiable(int stations, double coverage_deg) {
-  if (stations >= kMinStationsHeadingModel && coverage_deg >= kMinHeadingCoverageDeg) return "";
-  char b[200];
+/// model: what needs them, e.g. "a heading-dependent model".
+inline std::string notIdentifiable(int stations, double coverage_deg,
+                                   int min_stations = kMinStationsHeadingModel,
+                                   double min_coverage_deg = kMinHeadingCoverageDeg,
+                                   const char* model = "a heading-dependent model") {
+  if (stations >= min_stations && coverage_deg >= min_coverage_deg) return "";
+  char b[240];
   std::snprintf(b, sizeof b,
-                "not identifiable: %d station%s, headings cover %.0f deg of the circle (a "
-                "heading-dependent model needs >= %d stations and >= %.0f deg)",
-                stations, stations == 1 ? "" : "s", coverage_deg, kMinStationsHeadingModel,
-                kMinHeadingCoverageDeg);
+                "not identifiable: %d station%s, headings cover %.0f deg of the circle (%s "
+                "needs >= %d stations and >= %.0f deg)",
+                stations, stations == 1 ? "" : "s", coverage_deg, model, min_stations,
+                min_coverage_deg);
   return b;
+}
+
+/// The same for a deviation card.
+inline std::string cardNotIdentifiable(int stations, double coverage_deg) {
+  return notIdentifiable(stations, coverage_deg, kMinStationsCard, kMinHeadingCoverageCardDeg,
+                         "a deviation card");
 }
 
 }  // namespace compasscal

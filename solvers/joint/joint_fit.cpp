@@ -1085,7 +1085,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
       g.weight = ev.weight[r];
     }
     if (r == 0 || g.stations > R.segment_step[0].stations) R.q_deg = g.q;
-    if (N == 2) {  // a heading-dependent model: said, not printed, where the data cannot identify it
+    if (N >= 2) {  // a heading-dependent model: said, not printed, where the data cannot identify it
       std::vector<const std::vector<const VirtualCast*>*> casts;
       for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k) casts.push_back(&st[k].casts);
       g.heading_coverage_deg = headingCoverageDeg(casts);
@@ -1094,7 +1094,10 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
       bool by_oscillation = false;
       for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k)
         by_oscillation = by_oscillation || P.oscillation_used[k];
-      if (!by_oscillation) g.not_identifiable = notIdentifiable(g.stations, g.heading_coverage_deg);
+      if (N == 5)  // a card: its second harmonic needs more (the oscillation evidence is first-harmonic)
+        g.not_identifiable = cardNotIdentifiable(g.stations, g.heading_coverage_deg);
+      else if (!by_oscillation)
+        g.not_identifiable = notIdentifiable(g.stations, g.heading_coverage_deg);
     }
     R.segment_step.push_back(g);
   }
