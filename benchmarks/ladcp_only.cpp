@@ -53,15 +53,7 @@ CruiseResult run(CruiseConfig c) {
 void singleHead(const Scenario& sc, const std::vector<unsigned>& seeds) {
   Pool spin[2], all[2];  // [with SADCP, without]
   for (unsigned seed : seeds) {
-    CruiseConfig c;
-    c.simulate = true;
-    c.scenario = sc;
-    c.scenario.seed = seed;
-    int first = 1;
-    for (const auto& comp : sc.compasses) {
-      c.segments.push_back({comp.name, first, first + comp.stations - 1});
-      first += comp.stations;
-    }
+    CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
     for (int w = 0; w < 2; ++w) {
       c.use_sadcp = w == 0;
       const CruiseResult R = run(c);
