@@ -47,18 +47,8 @@ HeadingModel cardModel(CardKind kind, const std::array<double, 5>& p, double H_n
 namespace {
 /// c0, a, b, a2, b2 of a correction sampled at 720 headings.
 std::array<double, 5> harmonicsOf(const HeadingModel& m) {
-  const int n = 720;
-  std::array<double, 5> h{{0, 0, 0, 0, 0}};
-  for (int k = 0; k < n; ++k) {
-    const double th = 2 * kPi * k / n;
-    const double c = m.correction(th * kRadToDeg);
-    h[0] += c / n;
-    h[1] += 2 * c * std::cos(th) / n;
-    h[2] += 2 * c * std::sin(th) / n;
-    h[3] += 2 * c * std::cos(2 * th) / n;
-    h[4] += 2 * c * std::sin(2 * th) / n;
-  }
-  return h;
+  const FourierTerms f = fourierTerms(m, 720);
+  return {{f.c0_deg, f.a_deg, f.b_deg, f.a2_deg, f.b2_deg}};
 }
 }  // namespace
 

@@ -189,28 +189,24 @@ void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<Correctio
   AtomicTextFile f(path);
   auto& o = f.out();
   o << "# correction per station in the conventions of the tools (see README, exports.csv):\n"
-       "# C = c + a cos(theta) + b sin(theta), theta the measured magnetic heading;\n"
-       "# LDEO_IX p.hdg_offset = c (its only heading correction: heading-dependent models\n"
-       "# are not expressible there, the column is then empty); LADCPproc -c offset,cos,sin\n"
-       "# with bias = -C; for the hard-iron model a, b are its first harmonic\n";
-  o << "station,segment,model,c_deg,a_deg,b_deg,ldeo_hdg_offset_deg,ladcpproc_c\n";
+       "# C = c + a cos(theta) + b sin(theta) [+ a2 cos(2 theta) + b2 sin(2 theta)], theta the\n"
+       "# measured magnetic heading; c, a, b, a2, b2 the model's mean and first two harmonics\n"
+       "# (exact for the constant, sinusoid and five-term models; hard iron and the deviation\n"
+       "# card have higher harmonics, which the corrected PD0 files carry and these columns\n"
+       "# do not).  LDEO_IX p.hdg_offset = c (its only heading correction: empty for a\n"
+       "# heading-dependent model); LADCPproc -c offset,cos,sin with bias = -C (no second\n"
+       "# harmonic: a2, b2 are not in it)\n";
+  o << "station,segment,model,c_deg,a_deg,b_deg,a2_deg,b2_deg,ldeo_hdg_offset_deg,ladcpproc_c\n";
   const CsvTable& t = run.stations;
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     HeadingModel h;
     if (!stationCorrection(t, i, models[i], &h)) continue;
-    double c = 0, a = 0, b = 0;
-    if (h.kind == HeadingModelKind::kConstant) c = h.constant_deg;
-    else if (h.kind == HeadingModelKind::kSinusoid) {
-      a = h.a_deg;
-      b = h.b_deg;
-    } else {
-      firstHarmonic(h, &a, &b);
-    }
-    const ToolExports e = toolExports(c, a, b);
-    char line[320];
-    std::snprintf(line, sizeof line, "%s,%s,%s,%.3f,%.3f,%.3f,%s,\"-c %.3f,%.3f,%.3f\"\n",
+    const FourierTerms k = fourierTerms(h);
+    const ToolExports e = toolExports(k.c0_deg, k.a_deg, k.b_deg);
+    char line[400];
+    std::snprintf(line, sizeof line, "%s,%s,%s,%.3f,%.3f,%.3f,%.3f,%.3f,%s,\"-c %.3f,%.3f,%.3f\"\n",
                   t.text(i, "station").c_str(), t.text(i, "segment").c_str(),
-                  correctionModelName(models[i]), c, a, b,
+                  correctionModelName(models[i]), k.c0_deg, k.a_deg, k.b_deg, k.a2_deg, k.b2_deg,
                   h.kind == HeadingModelKind::kConstant
                       ? std::to_string(e.ldeo_hdg_offset_deg).c_str()
                       : "",
@@ -221,6 +217,18 @@ void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<Correctio
 }
 
 }  // namespace
+
+void ApplyOptions::setModel(const std::string& name) {
+  if (name == "recommended") {
+    model_given = false;
+    return;
+  }
+  if (!parseCorrectionModel(name, &model))
+    throw ConfigError("apply: unknown --model '" + name +
+                      "'; the models are: recommended (the default: each segment's model "
+                      "choice); " + correctionModelChoices());
+  model_given = true;
+}
 
 ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
   if (c.ladcp_format != LadcpFormat::kPd0 || c.raw_stations.empty())
@@ -237,9 +245,7 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
   std::map<int, std::size_t> row_of;
   for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
     row_of[static_cast<int>(run.stations.number(i, "station"))] = i;
-    CorrectionModel m;
-    if (!opt.model_given && parseCorrectionModel(run.stations.text(i, "best_model"), &m))
-      models[i] = m;
+    if (!opt.model_given) models[i] = stationRecommendedModel(run, i);
   }
   makeFolders(opt.out_folder + "/ladcp");
   std::set<std::string> names;

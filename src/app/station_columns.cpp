@@ -226,14 +226,17 @@ void addModelChoiceColumns(const CruiseResult& R, std::vector<StationColumn>* t)
     t->push_back(real(b.name, "degree", b.long_name, 4, best(b.member)));
   t->push_back(real("best_rho", "1", "correlation of best_a_deg and best_b_deg", 3,
                     best(&ModelCorrection::rho)));
-  auto card = [&R](int i, bool sd) {
-    return [&R, i, sd](const StationResult& s) {
-      if (s.card_index < 0 || s.card_index >= static_cast<int>(R.choice.card.station.size()))
-        return static_cast<double>(NAN);
-      const CardEstimate& e = R.choice.card.station[s.card_index];
+  // a card's parameter i (or its sigma) of the station, NaN where not fitted
+  auto cardParam = [&R](bool physical, int i, bool sd) {
+    return [&R, physical, i, sd](const StationResult& s) {
+      const DeviationCardFit& f = physical ? R.choice.card : R.choice.five_term;
+      const int k = physical ? s.card_index : s.five_term_index;
+      if (k < 0 || k >= static_cast<int>(f.station.size())) return static_cast<double>(NAN);
+      const CardEstimate& e = f.station[k];
       return sd ? e.sd(i) : e.p[i];
     };
   };
+  auto card = [&cardParam](int i, bool sd) { return cardParam(true, i, sd); };
   const char* units[5] = {"degree", "nT", "nT", "1", "1"};
   const char* what[5] = {"total constant (mounting + antisymmetric soft iron)",
                          "hard iron b*_f, package forward", "hard iron b*_s, package starboard",
@@ -247,6 +250,18 @@ void addModelChoiceColumns(const CruiseResult& R, std::vector<StationColumn>* t)
     t->push_back(real(names[i], units[i], std::string("deviation card: ") + what[i], decimals[i], card(i, false)));
     t->push_back(real(sd_names[i], units[i],
                       std::string("standard deviation of ") + names[i], decimals[i], card(i, true)));
+  }
+  // the five-term card, so that `compasscal apply --model five_term` has it
+  const char* five_what[5] = {"constant c", "cos(theta) coefficient a", "sin(theta) coefficient b",
+                              "cos(2 theta) coefficient a2", "sin(2 theta) coefficient b2"};
+  for (int i = 0; i < 5; ++i) {
+    const std::string name = std::string("five_term_") + cardParameterName(CardKind::kFiveTerm, i);
+    const std::string sd_name =
+        name.substr(0, name.size() - 4) + "_sd_deg";  // five_term_a_deg -> five_term_a_sd_deg
+    t->push_back(real(name, "degree", std::string("five-term card: ") + five_what[i], 4,
+                      cardParam(false, i, false)));
+    t->push_back(real(sd_name, "degree", "standard deviation of " + name, 4,
+                      cardParam(false, i, true)));
   }
 }
 // ----

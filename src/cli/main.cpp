@@ -154,19 +154,13 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
 
 int cmdApply(const std::string& config_path, const std::string& from, const std::string& out,
              const std::string& model) {
-  const CruiseConfig config = readCruiseConfig(config_path);
   ApplyOptions opt;
   opt.from_folder = from;
   opt.out_folder = out;
-  if (!model.empty()) {
-    if (!parseCorrectionModel(model, &opt.model))
-      throw ConfigError("apply: unknown --model '" + model +
-                        "' (heading_independent, heading_dependent_grid, heading_dependent_joint, "
-                        "hard_iron)");
-    opt.model_given = true;
-  }
+  if (!model.empty()) opt.setModel(model);  // before the config: a wrong name is said first
+  const CruiseConfig config = readCruiseConfig(config_path);
   const ApplyReport r = applyCorrection(config, opt);
-  std::cout << "applied " << r.model << (model.empty() ? " (the run's recommended model)" : "")
+  std::cout << "applied " << r.model << (opt.model_given ? "" : " (the run's recommended model per segment)")
             << " to " << r.files.size() << " PD0 files:\n";
   for (const AppliedFile& f : r.files) {
     std::printf("  station %3d %-4s %s -> %s: %zu of %zu ensembles, mean |C| %.2f deg", f.station,
@@ -309,8 +303,8 @@ int main(int argc, char** argv) {
   apply->add_option("--from", from, "output folder of the run whose correction is applied")->required();
   apply->add_option("--out", out, "folder for the corrected files (not an input folder)")->required();
   apply->add_option("--model", model,
-                    "heading_independent | heading_dependent_grid | heading_dependent_joint | "
-                    "hard_iron (default: the run's recommended model)");
+                    "recommended (default) | heading_independent | heading_dependent_grid | "
+                    "heading_dependent_joint | hard_iron | constant | deviation_card | five_term");
   // CLI11 reports an unknown subcommand as "A subcommand is required" or as
   // an unexpected argument: name it
   if (argc > 1 && argv[1][0] != '-') {

@@ -138,6 +138,21 @@ void firstHarmonic(const HeadingModel& model, double* a_deg, double* b_deg,
   *b_deg = 2.0 * sb / samples;
 }
 
+FourierTerms fourierTerms(const HeadingModel& model, int samples) {
+  if (samples < 16) samples = 16;
+  FourierTerms f;
+  for (int k = 0; k < samples; ++k) {
+    const double th = 360.0 * k / samples, r = th * kDegToRad;
+    const double c = model.correction(th);
+    f.c0_deg += c / samples;
+    f.a_deg += 2 * c * std::cos(r) / samples;
+    f.b_deg += 2 * c * std::sin(r) / samples;
+    f.a2_deg += 2 * c * std::cos(2 * r) / samples;
+    f.b2_deg += 2 * c * std::sin(2 * r) / samples;
+  }
+  return f;
+}
+
 void amplitudePhase(double a_deg, double b_deg, double* amp_deg,
                     double* phase_deg) {
   *amp_deg = std::hypot(a_deg, b_deg);

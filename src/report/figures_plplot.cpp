@@ -758,46 +758,202 @@ void drawCompassComparison(const RunOutputFolder& run) {
   title("Dual-head compass comparison: up − down heading against heading");
 }
 
-/// GCV curves of the joint fit's q and of the hard-iron walk.
-void drawGcv(const RunOutputFolder& run) {
-  const RunSummary& s = run.summary;
-  struct Curve {
-    const std::vector<double>* x;
-    const std::vector<double>* y;
-    double chosen;
-    const char* xlabel;
+// ---- the walks' steps by their evidence and the model choice ---------------
+
+const PLINT kSegmentColours[] = {kBlue, kVermillion, kGreen, kPurple, kOrange, kSky};
+PLINT segmentColour(std::size_t g) { return kSegmentColours[g % 6]; }
+
+/// The curves of one fit's step evidence worth drawing (more than one candidate).
+bool hasCurve(const RunSummary::StepEvidence& e) { return e.step.size() >= 2; }
+
+/// Segment names in first-seen order (colour index).
+std::vector<std::string> segmentNames(const RunSummary& s) {
+  std::vector<std::string> names;
+  auto add = [&](const std::string& g) {
+    if (std::find(names.begin(), names.end(), g) == names.end()) names.push_back(g);
   };
-  std::vector<Curve> curves;
-  if (s.joint_q_deg.size() >= 2)
-    curves.push_back({&s.joint_q_deg, &s.joint_gcv, s.joint_q_chosen_deg,
-                      "joint fit: random-walk step q (deg per √day), log scale"});
-  if (s.walk_nT.size() >= 2)
-    curves.push_back({&s.walk_nT, &s.walk_gcv, s.walk_chosen_nT,
-                      "hard-iron walk: step (nT per √day), log scale"});
-  const double h = 0.76 / curves.size();
-  for (std::size_t k = 0; k < curves.size(); ++k) {
-    const Curve& c = curves[k];
-    std::vector<double> lx(c.x->size());
-    for (std::size_t i = 0; i < lx.size(); ++i) lx[i] = std::log10((*c.x)[i]);
-    Range xr, yr;
-    xr.add(lx);
-    yr.add(*c.y);
-    xr = xr.padded(0.05);
-    yr = yr.padded(0.1);
-    const double top = 0.90 - k * h;
-    axes({kLeft, kRight, top - h + 0.08, top}, xr.lo, xr.hi, yr.lo, yr.hi, c.xlabel, "GCV",
-         "bclnst", "bcnstv");
-    drawLine(lx, *c.y, kBlue, 2.0);
-    drawPoints(lx, *c.y, kBlue, "•", 1.0);
-    if (finite(c.chosen) && c.chosen > 0) {
-      plcol0(kVermillion);
-      pllsty(2);
-      pljoin(std::log10(c.chosen), yr.lo, std::log10(c.chosen), yr.hi);
-      pllsty(1);
+  for (const auto& e : s.step_evidence)
+    if (hasCurve(e)) add(e.segment);
+  for (const auto& c : s.model_choice) add(c.segment);
+  return names;
+}
+
+std::size_t indexOf(const std::vector<std::string>& v, const std::string& x) {
+  return static_cast<std::size_t>(std::find(v.begin(), v.end(), x) - v.begin());
+}
+
+/// One panel: -2 log evidence above its minimum against the step (log x),
+/// one curve per segment and fit, the chosen step marked.
+/// Δ(−2 log evidence) beyond which the curves run off the top: the region
+/// that decides (a difference of 2 is a factor e in probability) stays readable.
+constexpr double kEvidenceCap = 40;
+
+void drawEvidencePanel(const std::vector<std::string>& segs,
+                       const std::vector<const RunSummary::StepEvidence*>& curves,
+                       const Viewport& vp, const std::string& xlabel, bool ylabel,
+                       const std::string& panel_title) {
+  Range xr, yr;
+  yr.add(0.0);
+  double top = 0;
+  for (const auto* e : curves) {
+    double lo = INFINITY;
+    for (double v : e->m2_log_evidence)
+      if (finite(v)) lo = std::min(lo, v);
+    for (std::size_t i = 0; i < e->step.size(); ++i) {
+      if (e->step[i] > 0) xr.add(std::log10(e->step[i]));
+      if (finite(e->m2_log_evidence[i])) top = std::max(top, e->m2_log_evidence[i] - lo);
     }
-    legend({{"GCV", kBlue, true, "•"}, {"chosen: " + fmt("%g", c.chosen), kVermillion, true, "", 1.0, 2}});
   }
-  title("Generalized cross-validation of the smoothness");
+  yr.add(std::min(std::max(top, 4.0), kEvidenceCap));
+  xr = xr.padded(0.05);
+  yr = yr.padded(0.04);
+  yr.lo = -0.04 * yr.hi;  // the chosen steps' marks at 0 stay visible
+  axes(vp, xr.lo, xr.hi, yr.lo, yr.hi, xlabel.c_str(), ylabel ? "Δ(−2 log evidence)" : "",
+       "bclnst", "bcnstv");
+  plmtex("t", 0.8, 0.5, 0.5, panel_title.c_str());
+  for (const auto* e : curves) {
+    double lo = INFINITY;
+    for (double v : e->m2_log_evidence)
+      if (finite(v)) lo = std::min(lo, v);
+    std::vector<double> x, y;
+    double cx = kNaN, cy = kNaN;
+    for (std::size_t i = 0; i < e->step.size(); ++i) {
+      x.push_back(e->step[i] > 0 ? std::log10(e->step[i]) : kNaN);
+      y.push_back(e->m2_log_evidence[i] - lo);
+      if (e->step[i] == e->chosen) {
+        cx = x.back();
+        cy = y.back();
+      }
+    }
+    const PLINT col = segmentColour(indexOf(segs, e->segment));
+    drawLine(x, y, col, 2.0, e->fit == "constant" ? 2 : 1);
+    drawPoints(x, y, col, "•", 0.7);
+    if (finite(cx) && finite(cy)) drawPoints({cx}, {cy}, col, "◆", 1.6);
+  }
+  plcol0(kBlack);
+  plbox("bcst", 0, 0, "bcstv", 0, 0);
+}
+
+/// sign(x) log10(1 + |x|): differences from 0.1 to thousands on one axis.
+double symLog(double x) { return (x < 0 ? -1 : 1) * std::log10(1 + std::fabs(x)); }
+
+/// The model choice: each model's held-out score above the segment's best,
+/// with its standard error, the recommended model marked.
+void drawModelChoicePanel(const RunSummary& s, const std::vector<std::string>& segs,
+                          const Viewport& vp) {
+  std::vector<std::string> models;
+  for (const auto& c : s.model_choice)
+    for (const auto& m : c.scores)
+      if (finite(m.cv) && std::find(models.begin(), models.end(), m.model) == models.end())
+        models.push_back(m.model);
+  Range yr;
+  yr.add(0.0);
+  yr.add(symLog(1.0));
+  for (const auto& c : s.model_choice)
+    for (const auto& m : c.scores)
+      if (finite(m.delta)) yr.add(symLog(m.delta + (finite(m.delta_se) ? m.delta_se : 0)));
+  yr = yr.padded(0.08);
+  yr.lo = std::min(yr.lo, -0.08);
+  const double xlo = -0.6, xhi = models.size() - 0.4;
+  axes(vp, xlo, xhi, yr.lo, yr.hi, "", "score − segment best (σ²)", "bc", "bc");
+  // y ticks at 0, 1, 3, 10, 30, ... (labels outside the window: plmtex)
+  for (double v : {0.0, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0, 1e4, 3e4, 1e5}) {
+    const double y = symLog(v);
+    if (y > yr.hi) break;
+    plcol0(kGrey);
+    pllsty(v == 0 ? 1 : 3);
+    pljoin(xlo, y, xhi, y);
+    pllsty(1);
+    plcol0(kBlack);
+    plmtex("lv", 0.6, (y - yr.lo) / (yr.hi - yr.lo), 1.0, fmt("%g", v).c_str());
+  }
+  // model names under the axis
+  for (std::size_t k = 0; k < models.size(); ++k)
+    plmtex("b", 1.6, (k - xlo) / (xhi - xlo), 0.5, models[k].c_str());
+  plmtex("b", 3.2, 0.5, 0.5, "model (cross-validated over stations)");
+  const double n = std::max<std::size_t>(1, s.model_choice.size());
+  for (std::size_t g = 0; g < s.model_choice.size(); ++g) {
+    const auto& c = s.model_choice[g];
+    const PLINT col = segmentColour(indexOf(segs, c.segment));
+    const double dx = n > 1 ? 0.5 * (g / (n - 1) - 0.5) : 0.0;
+    for (const auto& m : c.scores) {
+      if (!finite(m.delta)) continue;
+      const double x = indexOf(models, m.model) + dx;
+      if (finite(m.delta_se) && m.delta_se > 0) {
+        plcol0(col);
+        pljoin(x, symLog(std::max(0.0, m.delta - m.delta_se)), x, symLog(m.delta + m.delta_se));
+      }
+      const bool rec = m.model == c.recommended;
+      drawPoints({x}, {symLog(m.delta)}, col, rec ? "★" : "•", rec ? 1.8 : 1.1);
+    }
+  }
+  plcol0(kBlack);
+  plbox("bc", 0, 0, "bc", 0, 0);
+}
+
+/// "deg per sqrt(day)" -> "deg per √day"
+std::string displayUnit(std::string u) {
+  const std::string k = "sqrt(day)";
+  const auto p = u.find(k);
+  if (p != std::string::npos) u.replace(p, k.size(), "√day");
+  return u;
+}
+
+/// The random walks' steps by their evidence per segment, and the
+/// cross-validated model choice (docs/design.md §4.3, §12).
+void drawModelChoice(const RunOutputFolder& run) {
+  const RunSummary& s = run.summary;
+  const std::vector<std::string> segs = segmentNames(s);
+  std::vector<const RunSummary::StepEvidence*> deg, nT;
+  for (const auto& e : s.step_evidence)
+    if (hasCurve(e)) (e.fit == "hard_iron" ? nT : deg).push_back(&e);
+  const bool top = !deg.empty() || !nT.empty(), bottom = !s.model_choice.empty();
+  const double split = top && bottom ? 0.52 : 0.10;
+  if (top) {
+    const Viewport all{kLeft, kRight, split + 0.06, 0.90};
+    const bool both = !deg.empty() && !nT.empty();
+    const double mid = 0.5 * (kLeft + kRight);
+    if (!deg.empty())
+      drawEvidencePanel(segs, deg, both ? Viewport{kLeft, mid - 0.03, all.y0, all.y1} : all,
+                        "step (" + displayUnit(deg[0]->unit) + ")", true,
+                        "walk of the sinusoid (and the constant)");
+    if (!nT.empty())
+      drawEvidencePanel(segs, nT, both ? Viewport{mid + 0.04, kRight, all.y0, all.y1} : all,
+                        "step (" + displayUnit(nT[0]->unit) + ")", !both,
+                        "walk of the hard-iron field");
+    std::vector<Key> keys;
+    for (std::size_t g = 0; g < segs.size(); ++g)
+      keys.push_back({"segment " + segs[g], segmentColour(g), true, ""});
+    if (!deg.empty()) {
+      keys.push_back({"sinusoid (a, b)", kBlack, true, "", 2.0, 1});
+      if (std::any_of(deg.begin(), deg.end(), [](const auto* e) { return e->fit == "constant"; }))
+        keys.push_back({"constant c", kBlack, true, "", 2.0, 2});
+    }
+    keys.push_back({"step used (most probable)", kBlack, false, "◆"});
+    legend(keys);
+  }
+  if (bottom) {
+    drawModelChoicePanel(s, segs, {kLeft, kRight, 0.12, top ? split - 0.06 : 0.88});
+    std::vector<Key> keys;
+    for (std::size_t g = 0; g < s.model_choice.size(); ++g)
+      keys.push_back({"segment " + s.model_choice[g].segment,
+                      segmentColour(indexOf(segs, s.model_choice[g].segment)), true, "•"});
+    keys.push_back({"recommended", kBlack, false, "★"});
+    keys.push_back({"bar: ±1 standard error", kBlack, false, ""});
+    legend(keys);
+  }
+  std::string t = "Random-walk steps by their evidence";
+  if (bottom)
+    t = top ? t + ", and the model choice (" + std::to_string(s.model_choice_folds) +
+                  "-fold cross-validation)"
+            : "Model choice (" + std::to_string(s.model_choice_folds) + "-fold cross-validation)";
+  title(t);
+}
+
+/// Whether the run computed anything drawModelChoice shows.
+bool hasModelChoiceFigure(const RunSummary& s) {
+  return !s.model_choice.empty() ||
+         std::any_of(s.step_evidence.begin(), s.step_evidence.end(), hasCurve);
 }
 
 bool anyFinite(const std::vector<double>& v) {
@@ -887,11 +1043,17 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
          "Up-head minus down-head heading (deg) in 10° bins of the down head's heading, every "
          "station, with the fitted constant + first harmonic.",
          [&] { drawCompassComparison(run); });
-  if (run.summary.joint_q_deg.size() >= 2 || run.summary.walk_nT.size() >= 2)
-    emit("gcv", "Generalized cross-validation",
-         "GCV against the random-walk step of the joint fit and/or the hard-iron walk; the "
-         "chosen value dashed.",
-         [&] { drawGcv(run); });
+  if (hasModelChoiceFigure(run.summary))
+    emit("model_choice", "Random-walk steps and the model choice",
+         "Top: for each fit with a random walk, −2 log of its evidence (marginal likelihood) "
+         "against the walk's step, above its minimum (clipped at 40), per compass segment (log "
+         "step axis); the "
+         "step used, the most probable, marked ◆; the σ of every station are marginalised over "
+         "the steps by these weights.  Bottom: each model's K-fold cross-validated score (the "
+         "summed held-out Huber misfit of the virtual casts, in units of σ²) above the "
+         "segment's lowest, with ±1 standard error of that difference over the stations "
+         "(axis in sign·log10(1 + x)); the recommended model ★.",
+         [&] { drawModelChoice(run); });
   return out;
 }
 

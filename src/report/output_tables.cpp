@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 #include <stdexcept>
 
@@ -57,7 +58,8 @@ void flatten(const YAML::Node& n, const std::string& prefix,
   if (n.IsMap()) {
     for (const auto& kv : n) {
       const std::string key = kv.first.as<std::string>();
-      if (key == "q_curve" || key == "walk_curve" || key == "segments" || key == "walk_drift")
+      if (key == "q_by_segment" || key == "walk_by_segment" || key == "segments" ||
+          key == "walk_drift")
         continue;  // shown as figures / tables of their own
       flatten(kv.second, prefix.empty() ? key : prefix + "." + key, out);
     }
@@ -75,12 +77,47 @@ double toNumber(const YAML::Node& n) {
   return end != s.c_str() && *end == '\0' ? x : NAN;
 }
 
-void curve(const YAML::Node& seq, const char* x_key, std::vector<double>* x,
-           std::vector<double>* y) {
+std::string textOf(const YAML::Node& n) {
+  return n && n.IsScalar() ? n.as<std::string>() : std::string();
+}
+
+/// One fit's steps per segment (a stepsJson array of run_outputs.cpp).
+void stepEvidence(const YAML::Node& seq, const char* fit, const char* key, const std::string& unit,
+                  std::vector<RunSummary::StepEvidence>* out) {
   if (!seq || !seq.IsSequence()) return;
-  for (const auto& p : seq) {
-    x->push_back(toNumber(p[x_key]));
-    y->push_back(toNumber(p["gcv"]));
+  for (const auto& g : seq) {
+    RunSummary::StepEvidence e;
+    e.fit = fit;
+    e.unit = unit;
+    e.segment = textOf(g["segment"]);
+    e.stations = static_cast<int>(toNumber(g["stations"]));
+    e.chosen = toNumber(g[key]);
+    if (g["candidates"] && g["candidates"].IsSequence())
+      for (const auto& c : g["candidates"]) {
+        e.step.push_back(toNumber(c[key]));
+        e.m2_log_evidence.push_back(toNumber(c["m2_log_evidence"]));
+        e.weight.push_back(toNumber(c["weight"]));
+      }
+    out->push_back(std::move(e));
+  }
+}
+
+void modelChoice(const YAML::Node& j, RunSummary* s) {
+  if (!j || !j.IsMap()) return;
+  s->model_choice_done = j["done"] && j["done"].IsScalar() && j["done"].as<std::string>() == "true";
+  s->model_choice_note = textOf(j["note"]);
+  s->model_choice_folds = static_cast<int>(toNumber(j["folds"]));
+  if (!j["segments"] || !j["segments"].IsSequence()) return;
+  for (const auto& g : j["segments"]) {
+    RunSummary::SegmentChoice c;
+    c.segment = textOf(g["segment"]);
+    c.recommended = textOf(g["recommended"]);
+    if (g["scores"] && g["scores"].IsSequence())
+      for (const auto& m : g["scores"])
+        c.scores.push_back({textOf(m["model"]), textOf(m["note"]), toNumber(m["cv"]),
+                            toNumber(m["delta"]), toNumber(m["delta_se"]),
+                            static_cast<int>(toNumber(m["stations"]))});
+    s->model_choice.push_back(std::move(c));
   }
 }
 
@@ -169,13 +206,18 @@ RunSummary readRunSummary(const std::string& path) {
     s.down_minutes = toNumber(j["settings"]["down_minutes"]);
     s.up_minutes = toNumber(j["settings"]["up_minutes"]);
   }
-  if (j["joint"]) {
-    curve(j["joint"]["q_curve"], "q_deg", &s.joint_q_deg, &s.joint_gcv);
-    s.joint_q_chosen_deg = toNumber(j["joint"]["q_deg"]);
-  }
+  // the walks' time step: per sqrt(day), or per station (model.joint.step)
+  const bool per_station = j["joint"] && textOf(j["joint"]["step"]) == "per station";
+  const std::string deg = per_station ? "deg per station" : "deg per sqrt(day)";
+  if (j["joint"])
+    stepEvidence(j["joint"]["q_by_segment"], "sinusoid", "q_deg", deg, &s.step_evidence);
+  if (j["joint_constant"])
+    stepEvidence(j["joint_constant"]["q_by_segment"], "constant", "q_deg", deg, &s.step_evidence);
+  modelChoice(j["model_choice"], &s);
   if (j["hard_iron"]) {
-    curve(j["hard_iron"]["walk_curve"], "walk_nT", &s.walk_nT, &s.walk_gcv);
-    s.walk_chosen_nT = toNumber(j["hard_iron"]["walk_nT_per_sqrt_day"]);
+    const bool hi_station = textOf(j["hard_iron"]["walk_time_step"]) == "station";
+    stepEvidence(j["hard_iron"]["walk_by_segment"], "hard_iron", "walk_nT",
+                 hi_station ? "nT per station" : "nT per sqrt(day)", &s.step_evidence);
     s.hard_iron_done = j["hard_iron"]["done"] && j["hard_iron"]["done"].as<bool>();
     const YAML::Node segs = j["hard_iron"]["segments"];
     if (segs && segs.IsSequence())
@@ -206,30 +248,71 @@ RunOutputFolder readRunOutputFolder(const std::string& folder) {
   return r;
 }
 
+namespace {
+
+struct ModelName {
+  CorrectionModel model;
+  const char* name;   ///< canonical (table1.csv, stations.csv, --model)
+  const char* alias;  ///< also accepted ("" for none)
+  const char* alias2;
+  const char* what;
+};
+const ModelName kModelNames[] = {
+    {CorrectionModel::kConstant, "heading_independent", "const", "",
+     "offset per station, closed form (Table 1)"},
+    {CorrectionModel::kGrid, "heading_dependent_grid", "grid", "",
+     "sinusoid of the grid search (Table 1)"},
+    {CorrectionModel::kJoint, "heading_dependent_joint", "joint", "sinusoid",
+     "sinusoid of the joint fit"},
+    {CorrectionModel::kHardIron, "hard_iron", "", "", "exact hard iron against H"},
+    {CorrectionModel::kJointConstant, "constant", "joint_constant", "",
+     "offset of the joint fit (the model choice's constant)"},
+    {CorrectionModel::kDeviationCard, "deviation_card", "card", "",
+     "constant + hard and soft iron against H"},
+    {CorrectionModel::kFiveTerm, "five_term", "", "",
+     "c + a cos + b sin + a2 cos 2 + b2 sin 2"},
+};
+
+bool allFinite(std::initializer_list<double> v) {
+  for (double x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+}  // namespace
+
+const std::vector<CorrectionModel>& correctionModels() {
+  static const std::vector<CorrectionModel> all = [] {
+    std::vector<CorrectionModel> v;
+    for (const ModelName& n : kModelNames) v.push_back(n.model);
+    return v;
+  }();
+  return all;
+}
+
 const char* correctionModelName(CorrectionModel m) {
-  switch (m) {
-    case CorrectionModel::kConstant: return "heading_independent";
-    case CorrectionModel::kGrid: return "heading_dependent_grid";
-    case CorrectionModel::kJoint: return "heading_dependent_joint";
-    case CorrectionModel::kHardIron: return "hard_iron";
-  }
+  for (const ModelName& n : kModelNames)
+    if (n.model == m) return n.name;
   return "?";
 }
 
+std::string correctionModelChoices() {
+  std::string s;
+  for (const ModelName& n : kModelNames) {
+    s += s.empty() ? "" : "; ";
+    s += n.name;
+    std::string aliases = n.alias;
+    if (*n.alias2) aliases += std::string(aliases.empty() ? "" : ", ") + n.alias2;
+    if (!aliases.empty()) s += " (" + aliases + ")";
+    s += std::string(": ") + n.what;
+  }
+  return s;
+}
+
 bool parseCorrectionModel(const std::string& name, CorrectionModel* m) {
-  struct A { const char* name; CorrectionModel m; };
-  static const A kNames[] = {{"heading_independent", CorrectionModel::kConstant},
-                             {"const", CorrectionModel::kConstant},
-                             {"constant", CorrectionModel::kConstant},  // best_model's names
-                             {"sinusoid", CorrectionModel::kJoint},
-                             {"heading_dependent_grid", CorrectionModel::kGrid},
-                             {"grid", CorrectionModel::kGrid},
-                             {"heading_dependent_joint", CorrectionModel::kJoint},
-                             {"joint", CorrectionModel::kJoint},
-                             {"hard_iron", CorrectionModel::kHardIron}};
-  for (const A& a : kNames)
-    if (name == a.name) {
-      *m = a.m;
+  for (const ModelName& n : kModelNames)
+    if (!name.empty() && (name == n.name || name == n.alias || name == n.alias2)) {
+      *m = n.model;
       return true;
     }
   return false;
@@ -258,29 +341,51 @@ CorrectionModel recommendedModel(const RunOutputFolder& run) {
   return CorrectionModel::kGrid;
 }
 
+CorrectionModel stationRecommendedModel(const RunOutputFolder& run, std::size_t row) {
+  CorrectionModel m;
+  if (parseCorrectionModel(run.stations.text(row, "best_model"), &m)) return m;
+  return recommendedModel(run);
+}
+
 bool stationCorrection(const CsvTable& t, std::size_t row, CorrectionModel m,
                        HeadingModel* model) {
   if (!t.text(row, "skipped").empty()) return false;
+  auto c = [&](const std::string& name) { return t.number(row, name); };  // NaN when absent
   HeadingModel h;
   switch (m) {
     case CorrectionModel::kConstant:
-      h = HeadingModel::constant(t.number(row, "const_deg"));
-      if (!std::isfinite(h.constant_deg)) return false;
+    case CorrectionModel::kJointConstant: {
+      const double v = c(m == CorrectionModel::kConstant ? "const_deg" : "joint_const_deg");
+      if (!std::isfinite(v)) return false;
+      h = HeadingModel::constant(v);
       break;
+    }
     case CorrectionModel::kGrid:
     case CorrectionModel::kJoint: {
       const std::string p = m == CorrectionModel::kGrid ? "grid" : "joint";
-      h = HeadingModel::sinusoid(t.number(row, p + "_a_deg"), t.number(row, p + "_b_deg"));
-      if (!std::isfinite(h.a_deg) || !std::isfinite(h.b_deg)) return false;
+      h = HeadingModel::sinusoid(c(p + "_a_deg"), c(p + "_b_deg"));
+      if (!allFinite({h.a_deg, h.b_deg})) return false;
       break;
     }
     case CorrectionModel::kHardIron:
-      h = HeadingModel::hardIron(t.number(row, "hard_iron_bf_nT"), t.number(row, "hard_iron_br_nT"),
-                                 t.number(row, "H_nT"));
-      if (!std::isfinite(h.bf_nT) || !std::isfinite(h.br_nT) || !(h.H_nT > 0) || !h.valid())
+      h = HeadingModel::hardIron(c("hard_iron_bf_nT"), c("hard_iron_br_nT"), c("H_nT"));
+      if (!allFinite({h.bf_nT, h.br_nT}) || !(h.H_nT > 0)) return false;
+      break;
+    case CorrectionModel::kDeviationCard:
+      h = HeadingModel::deviationCard(c("card_const_deg"), c("card_bf_nT"), c("card_br_nT"),
+                                      c("card_soft_diag"), c("card_soft_off"), c("H_nT"));
+      if (!allFinite({h.constant_deg, h.bf_nT, h.br_nT, h.soft_diag, h.soft_off}) ||
+          !(h.H_nT > 0))
         return false;
       break;
+    case CorrectionModel::kFiveTerm:
+      h = HeadingModel::fiveTerm(c("five_term_const_deg"), c("five_term_a_deg"),
+                                 c("five_term_b_deg"), c("five_term_a2_deg"),
+                                 c("five_term_b2_deg"));
+      if (!allFinite({h.constant_deg, h.a_deg, h.b_deg, h.a2_deg, h.b2_deg})) return false;
+      break;
   }
+  if (!h.valid()) return false;
   *model = h;
   return true;
 }

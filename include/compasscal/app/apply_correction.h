@@ -20,6 +20,11 @@ struct ApplyOptions {
                              ///< (recommendedModel; per station its
                              ///< best_model where stations.csv has one)
   CorrectionModel model = CorrectionModel::kHardIron;
+
+  /// Set the model by name: "recommended" (model_given false) or any name
+  /// parseCorrectionModel accepts.  Throws ConfigError naming every valid
+  /// name when it is none of them.
+  void setModel(const std::string& name);
 };
 
 /// One corrected PD0 file.

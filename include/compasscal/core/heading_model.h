@@ -67,6 +67,15 @@ struct HeadingModel {
 void firstHarmonic(const HeadingModel& model, double* a_deg, double* b_deg,
                    int samples = 720);
 
+/// The mean and the first two Fourier harmonics of a model's C over
+/// uniformly sampled measured headings, deg: C ~ c0 + a cos θ + b sin θ +
+/// a2 cos 2θ + b2 sin 2θ + higher orders (exact for the constant, the
+/// sinusoid and the five-term card).  samples >= 16.
+struct FourierTerms {
+  double c0_deg = 0, a_deg = 0, b_deg = 0, a2_deg = 0, b2_deg = 0;
+};
+FourierTerms fourierTerms(const HeadingModel& model, int samples = 720);
+
 /// Amplitude (deg, >= 0) and phase (deg, [0, 360)) of a sinusoid:
 /// a cos θ + b sin θ = amp cos(θ - phase).
 void amplitudePhase(double a_deg, double b_deg, double* amp_deg,

@@ -47,9 +47,34 @@ struct RunSummary {
   /// Flattened "key: value" lines of the settings, joint and hard-iron
   /// summaries (for the report's settings table).
   std::vector<std::pair<std::string, std::string>> settings;
-  /// GCV curves: joint q (deg) and the hard-iron walk (nT per sqrt(day)).
-  std::vector<double> joint_q_deg, joint_gcv, walk_nT, walk_gcv;
-  double joint_q_chosen_deg = 0, walk_chosen_nT = 0;
+  /// A random walk's step chosen by its evidence in one segment
+  /// (summary.json joint.q_by_segment, joint_constant.q_by_segment,
+  /// hard_iron.walk_by_segment; docs/design.md §4.3).
+  struct StepEvidence {
+    std::string fit;      ///< "sinusoid", "constant" or "hard_iron"
+    std::string unit;     ///< of the step: "deg per sqrt(day)" or "nT per sqrt(day)"
+    std::string segment;
+    int stations = 0;
+    double chosen = NAN;  ///< the step used
+    /// per candidate step: -2 log p(data | step) up to a constant, and the
+    /// posterior weight; empty when the step was fixed
+    std::vector<double> step, m2_log_evidence, weight;
+  };
+  std::vector<StepEvidence> step_evidence;
+  /// The model choice (summary.json model_choice; docs/design.md §12).
+  bool model_choice_done = false;
+  std::string model_choice_note;
+  int model_choice_folds = 0;
+  struct ModelScore {
+    std::string model, note;  ///< note: why not compared
+    double cv = NAN, delta = NAN, delta_se = NAN;  ///< held-out Huber score; its excess over the best, with its standard error
+    int stations = 0;
+  };
+  struct SegmentChoice {
+    std::string segment, recommended;
+    std::vector<ModelScore> scores;
+  };
+  std::vector<SegmentChoice> model_choice;
   double down_minutes = NAN, up_minutes = NAN;  ///< the virtual casts' windows, min
   bool hard_iron_done = false;
   /// The hard-iron fit's field per segment (nT, forward and starboard).
@@ -78,13 +103,29 @@ struct RunOutputFolder {
 /// unreadable file.
 RunOutputFolder readRunOutputFolder(const std::string& folder);
 
-/// Names of the correction models as table1.csv and stations.csv use them.
-enum class CorrectionModel { kConstant, kGrid, kJoint, kHardIron };
-/// "heading_independent", "heading_dependent_grid", "heading_dependent_joint",
-/// "hard_iron".
+/// The correction models a run fits, each appliable (`compasscal apply
+/// --model NAME`) and drawn: the per-station ones of Table 1 and the
+/// candidates of the model choice (docs/design.md §12).
+enum class CorrectionModel {
+  kConstant,       ///< heading-independent offset per station, closed form (const_deg)
+  kGrid,           ///< sinusoid of the grid search, running mean (grid_a/b_deg)
+  kJoint,          ///< sinusoid of the joint fit (joint_a/b_deg); "sinusoid" of the choice
+  kHardIron,       ///< exact hard iron against H (hard_iron_bf/br_nT, H_nT)
+  kJointConstant,  ///< constant of the joint fit (joint_const_deg); "constant" of the choice
+  kDeviationCard,  ///< physical card: c, hard and soft iron against H (card_*, H_nT)
+  kFiveTerm,       ///< c + a cos + b sin + a2 cos 2 + b2 sin 2 (five_term_*)
+};
+/// Every model, in the order above.
+const std::vector<CorrectionModel>& correctionModels();
+/// The name table1.csv, stations.csv and `--model` use: "heading_independent",
+/// "heading_dependent_grid", "heading_dependent_joint", "hard_iron",
+/// "constant", "deviation_card", "five_term".
 const char* correctionModelName(CorrectionModel m);
-/// Parse one of those names (or the short "const", "grid", "joint",
-/// "hard_iron"); false when unknown.
+/// One line per model: "NAME (also ALIAS): what it is", for help and errors.
+std::string correctionModelChoices();
+/// Parse a name of correctionModelName, an alias ("const", "grid", "joint",
+/// "sinusoid", "joint_constant") or a best_model value of stations.csv;
+/// false when unknown.
 bool parseCorrectionModel(const std::string& name, CorrectionModel* m);
 
 /// The model a run recommends: the `best_model` column of stations.csv where
@@ -95,9 +136,14 @@ bool parseCorrectionModel(const std::string& name, CorrectionModel* m);
 CorrectionModel recommendedModel(const RunOutputFolder& run);
 
 /// Station `row`'s correction C(theta_M) under model m from its stations.csv
-/// columns (const_deg; grid_a/b_deg; joint_a/b_deg; hard_iron_bf/br_nT with
-/// H_nT).  False (model untouched) when the station has no such fit.
+/// columns (see CorrectionModel), exactly the model the fit evaluated per
+/// ensemble.  False (model untouched) when the station has no such fit.
 bool stationCorrection(const CsvTable& stations, std::size_t row, CorrectionModel m,
                        HeadingModel* model);
+
+/// Station `row`'s recommended model: its own best_model where stations.csv
+/// has one (the model choice per segment, or the sinusoid where that model
+/// could not serve the station), else recommendedModel(run).
+CorrectionModel stationRecommendedModel(const RunOutputFolder& run, std::size_t row);
 
 }  // namespace compasscal
