@@ -230,3 +230,17 @@ TEST(HostileCli, FailedRerunLeavesTheOldOutputsIntact) {
   EXPECT_EQ(std::system(("ls -d " + out + ".partial-* " + out + ".old-* >/dev/null 2>&1").c_str()) == 0,
             false);
 }
+
+// `apply --model` with a name that is no model: refused before anything is
+// read, naming every model it accepts.
+TEST(HostileCli, ApplyUnknownModelIsRefusedNamingTheValidOnes) {
+  const CliResult r = cli("apply " + cruise() + "/cruise.yaml --from " + cruise() +
+                          "/out --out " + cruise() + "/../applied --model hardiron");
+  EXPECT_EQ(r.rc, 2) << r.out;
+  EXPECT_HAS(r.out, "unknown --model 'hardiron'");
+  for (const char* m : {"recommended", "heading_independent", "heading_dependent_grid",
+                        "heading_dependent_joint", "hard_iron", "constant", "deviation_card",
+                        "five_term"})
+    EXPECT_HAS(r.out, m);
+  EXPECT_FALSE(std::ifstream(cruise() + "/../applied/cruise.yaml").good());
+}

@@ -8,6 +8,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <functional>
 #include <fstream>
 #include <map>
 #include <netcdf>
@@ -475,4 +477,234 @@ TEST(StationsNetcdf, SameColumnsAsStationsCsvWithUnitsAndTime) {
   f.getVar("skipped").getVar(reason);
   EXPECT_STREQ(reason[1], "too few ensembles");
   EXPECT_STREQ(reason[0], "");
+}
+
+// ---- every model the run can recommend, applied (docs/design.md §9, §12) ----
+namespace {
+
+/// A raw single-head cruise whose compasses have hard iron, soft iron and a
+/// mounting offset (the full deviation card), 9 + 7 stations: enough for
+/// the card fits and the cross-validated model choice (>= 10 stations).
+struct CardCruise {
+  std::string dir, out;  ///< the raw cruise, the first run's output folder
+  SimulatedCruise sim;
+};
+
+const CardCruise& cardCruise() {
+  static const CardCruise c = [] {
+    Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+    s.seed = 2718;
+    s.up_looker = false;
+    s.fresh_wire_stations = 0;
+    s.compasses[0].stations = 9;
+    s.compasses[0].bf_start_nT = s.compasses[0].bf_end_nT = 5000;
+    s.compasses[0].br_start_nT = s.compasses[0].br_end_nT = -3000;
+    s.compasses[0].soft_iron_start = s.compasses[0].soft_iron_end = {{0.05, 0.03, -0.01, -0.04}};
+    s.compasses[0].mounting_deg = 3.0;
+    s.compasses[1].stations = 7;
+    s.compasses[1].bf_start_nT = s.compasses[1].bf_end_nT = -2500;
+    s.compasses[1].br_start_nT = s.compasses[1].br_end_nT = 3500;
+    s.compasses[1].soft_iron_start = s.compasses[1].soft_iron_end = {{-0.03, 0.04, 0.02, 0.03}};
+    s.compasses[1].mounting_deg = -2.0;
+    CardCruise c;
+    c.sim = simulateCruise(s);
+    c.dir = compasscal_test::tempFolder("apply_models");
+    writeSimulatedCruiseRaw(c.sim, s, c.dir, Pd0Coordinates::Beam);
+    c.out = c.dir + "/out1";
+    runInto(c.dir + "/cruise.yaml", c.out);
+    return c;
+  }();
+  return c;
+}
+
+/// The true package heading (deg, magnetic) behind a measured one: the
+/// simulator's compass physics (cardCompassReading) inverted by fixed-point
+/// iteration, independent of HeadingModel.
+double trueHeading(const TruthRow& t, double measured_deg) {
+  double x = measured_deg;
+  for (int it = 0; it < 200; ++it) {
+    const double r = cardCompassReading(x, t.soft_iron, t.bf_nT, t.br_nT, t.H_nT, t.mounting_deg);
+    const double d = wrap180(r - measured_deg);
+    x -= d;
+    if (std::fabs(d) < 1e-10) break;
+  }
+  return wrap360(x);
+}
+
+/// Least-squares amplitude (RMS over the samples) of e's part in the span
+/// of basis functions of theta.
+double representedRms(const std::vector<double>& theta, const std::vector<double>& e,
+                      const std::vector<std::function<double(double)>>& basis) {
+  const std::size_t p = basis.size();
+  std::vector<double> N(p * p, 0), r(p, 0);
+  for (std::size_t k = 0; k < e.size(); ++k)
+    for (std::size_t i = 0; i < p; ++i) {
+      const double fi = basis[i](theta[k]);
+      r[i] += fi * e[k];
+      for (std::size_t j = 0; j < p; ++j) N[i * p + j] += fi * basis[j](theta[k]);
+    }
+  // Gauss-Jordan (p <= 5, well conditioned for headings around the circle)
+  for (std::size_t c = 0; c < p; ++c) {
+    const double piv = N[c * p + c];
+    for (std::size_t j = 0; j < p; ++j) N[c * p + j] /= piv;
+    r[c] /= piv;
+    for (std::size_t i = 0; i < p; ++i) {
+      if (i == c) continue;
+      const double f = N[i * p + c];
+      for (std::size_t j = 0; j < p; ++j) N[i * p + j] -= f * N[c * p + j];
+      r[i] -= f * r[c];
+    }
+  }
+  double s = 0;
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    double fit = 0;
+    for (std::size_t i = 0; i < p; ++i) fit += r[i] * basis[i](theta[k]);
+    s += fit * fit;
+  }
+  return std::sqrt(s / e.size());
+}
+
+double rmsOf(const std::vector<double>& e) {
+  double s = 0;
+  for (double x : e) s += x * x;
+  return std::sqrt(s / e.size());
+}
+
+class ApplyEveryModel : public ::testing::TestWithParam<std::string> {};
+
+}  // namespace
+
+// Each model applied to the raw cruise: the corrected heading of every
+// ensemble against the simulator's true heading.  The part of the true error
+// that the model can represent (the mean for the constants, the first
+// harmonic for the sinusoids and hard iron, mean + two harmonics for the
+// cards), fitted over each segment's ensembles, must be mostly gone, and
+// the whole error smaller than before.
+TEST_P(ApplyEveryModel, CorrectedHeadingAgainstTheSimulatorsTruth) {
+  REQUIRE_SHARED();
+  const std::string name = GetParam();
+  const CardCruise& cc = cardCruise();
+  const CruiseConfig config = readCruiseConfig(cc.dir + "/cruise.yaml");
+  ApplyOptions opt;
+  opt.from_folder = cc.out;
+  opt.out_folder = cc.dir + "/applied_" + name;
+  opt.setModel(name);
+  const ApplyReport ap = applyCorrection(config, opt);
+  if (name != "recommended") {
+    EXPECT_EQ(ap.model, name);
+  }
+  std::map<int, const TruthRow*> truth;
+  for (const TruthRow& t : cc.sim.truth) truth[t.station] = &t;
+  // per segment: measured heading, error before, error after
+  std::map<std::string, std::vector<double>> theta, before, after;
+  std::map<std::string, std::string> model_of;  // the model applied in each segment
+  // the per-station means of the errors, per ensemble (what a constant per
+  // station represents)
+  std::map<std::string, std::vector<double>> station_mean_before, station_mean_after;
+  ASSERT_EQ(ap.files.size(), config.raw_stations.size());
+  for (const AppliedFile& f : ap.files) {
+    ASSERT_NE(f.model, "none") << "station " << f.station << " has no " << name << " correction";
+    if (name != "recommended") {
+      EXPECT_EQ(f.model, name);
+    }
+    const auto a = fileBytes(f.input), b = fileBytes(f.output);
+    const Pd0File fa = decodePd0(a.data(), a.size(), f.input), fb = decodePd0(b.data(), b.size(), f.output);
+    ASSERT_EQ(fa.ensembles.size(), fb.ensembles.size());
+    const TruthRow& t = *truth.at(f.station);
+    model_of[t.segment] = f.model;
+    std::vector<double> th, eb, ea;
+    for (std::size_t k = 0; k < fa.ensembles.size(); ++k) {
+      if (!fa.ensembles[k].attitude_ok) continue;
+      const double m = fa.ensembles[k].heading_deg, corrected = fb.ensembles[k].heading_deg;
+      const double truth_deg = trueHeading(t, m);
+      th.push_back(m);
+      eb.push_back(wrap180(m - truth_deg));
+      ea.push_back(wrap180(corrected - truth_deg));
+    }
+    ASSERT_FALSE(th.empty());
+    double mb = 0, ma = 0;
+    for (std::size_t k = 0; k < th.size(); ++k) {
+      mb += eb[k] / th.size();
+      ma += ea[k] / th.size();
+    }
+    const std::string& g = t.segment;
+    theta[g].insert(theta[g].end(), th.begin(), th.end());
+    before[g].insert(before[g].end(), eb.begin(), eb.end());
+    after[g].insert(after[g].end(), ea.begin(), ea.end());
+    station_mean_before[g].insert(station_mean_before[g].end(), th.size(), mb);
+    station_mean_after[g].insert(station_mean_after[g].end(), th.size(), ma);
+  }
+  using B = std::function<double(double)>;
+  const B one = [](double) { return 1.0; };
+  const B c1 = [](double x) { return std::cos(x * kDegToRad); };
+  const B s1 = [](double x) { return std::sin(x * kDegToRad); };
+  const B c2 = [](double x) { return std::cos(2 * x * kDegToRad); };
+  const B s2 = [](double x) { return std::sin(2 * x * kDegToRad); };
+  for (const auto& kv : theta) {
+    const std::string& g = kv.first;
+    CorrectionModel m;
+    ASSERT_TRUE(parseCorrectionModel(model_of[g], &m)) << model_of[g];
+    std::vector<B> basis;
+    switch (m) {
+      case CorrectionModel::kConstant:
+      case CorrectionModel::kJointConstant: basis = {one}; break;  // per station, below
+      case CorrectionModel::kGrid:
+      case CorrectionModel::kJoint:
+      case CorrectionModel::kHardIron: basis = {c1, s1}; break;
+      case CorrectionModel::kDeviationCard:
+      case CorrectionModel::kFiveTerm: basis = {one, c1, s1, c2, s2}; break;
+    }
+    // a constant per station represents each station's mean error; the
+    // others their harmonics over the segment's ensembles
+    const bool constant = basis.size() == 1;
+    const double rep_before = constant ? rmsOf(station_mean_before[g])
+                                       : representedRms(kv.second, before[g], basis);
+    const double rep_after = constant ? rmsOf(station_mean_after[g])
+                                      : representedRms(kv.second, after[g], basis);
+    std::printf("[ %s ] segment %s (%s): true error RMS %.2f -> %.2f deg; the model's part "
+                "%.2f -> %.2f deg\n",
+                name.c_str(), g.c_str(), model_of[g].c_str(), rmsOf(before[g]), rmsOf(after[g]), rep_before, rep_after);
+    // A constant is what the velocities of the virtual casts see (their
+    // windows and reference weights), not the plain mean over the cast's
+    // ensembles: on kiting casts that wobble and on spinning casts it leaves
+    // about half of the ensemble mean (ratios measured 0.33-0.65 on seeds
+    // 2718, 2719 and 2720; the other models' at most 0.23).
+    const double allowed = constant ? 0.7 : 0.3;
+    EXPECT_GT(rep_before, 2.0) << g << ": the simulated error should have this part";
+    EXPECT_LE(rep_after, allowed * rep_before) << g << ": " << name << " left its own part";
+    EXPECT_LT(rmsOf(after[g]), rmsOf(before[g])) << g;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, ApplyEveryModel,
+                         ::testing::Values("recommended", "heading_independent",
+                                           "heading_dependent_grid", "heading_dependent_joint",
+                                           "hard_iron", "constant", "deviation_card", "five_term"),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+TEST(ApplyCorrection, UnknownModelIsRefusedNamingTheValidOnes) {
+  ApplyOptions opt;
+  try {
+    opt.setModel("cardd");
+    FAIL() << "accepted an unknown model";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("'cardd'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("recommended"), std::string::npos) << msg;
+    for (CorrectionModel m : correctionModels())
+      EXPECT_NE(msg.find(correctionModelName(m)), std::string::npos) << msg;
+  }
+  // every name and alias the message offers is accepted
+  for (CorrectionModel m : correctionModels()) {
+    opt.setModel(correctionModelName(m));
+    EXPECT_TRUE(opt.model_given);
+    EXPECT_EQ(opt.model, m);
+  }
+  opt.setModel("recommended");
+  EXPECT_FALSE(opt.model_given);
+  // stations.csv's best_model values are the model choice's names
+  for (const char* best : {"constant", "sinusoid", "hard_iron", "deviation_card", "five_term"}) {
+    CorrectionModel m;
+    EXPECT_TRUE(parseCorrectionModel(best, &m)) << best;
+  }
 }

@@ -76,10 +76,12 @@ void table1Html(std::ostream& o, const CsvTable& t, const std::string& cast) {
 /// The per-station table: the columns a reader looks at first.
 void stationsHtml(std::ostream& o, const RunOutputFolder& run, CorrectionModel rec) {
   const CsvTable& t = run.stations;
-  const std::string rec_key = rec == CorrectionModel::kConstant ? "const"
-                              : rec == CorrectionModel::kGrid   ? "grid"
-                              : rec == CorrectionModel::kJoint  ? "joint"
-                                                                : "hard_iron";
+  // the recommended model's own misfit column where the run wrote one
+  const std::string rec_key = t.has("mean_recommended_mag_cm_s") ? "recommended"
+                              : rec == CorrectionModel::kConstant ? "const"
+                              : rec == CorrectionModel::kGrid     ? "grid"
+                              : rec == CorrectionModel::kJoint    ? "joint"
+                                                                  : "hard_iron";
   struct Col { std::string name, head; };
   std::vector<Col> cols = {{"station", "station"},
                            {"time", "cast start (UTC)"},
@@ -91,6 +93,7 @@ void stationsHtml(std::ostream& o, const RunOutputFolder& run, CorrectionModel r
                            {"package_turns", "net turns"},
                            {"mean_orig_mag_cm_s", "|Δ| orig (cm/s)"},
                            {"mean_" + rec_key + "_mag_cm_s", "|Δ| " + rec_key + " (cm/s)"},
+                           {"best_model", "recommended"},
                            {"const_deg", "c (deg)"},
                            {"joint_a_deg", "a joint (deg)"},
                            {"joint_sa_deg", "σa"},
@@ -103,14 +106,14 @@ void stationsHtml(std::ostream& o, const RunOutputFolder& run, CorrectionModel r
                            {"skipped", "skipped: reason"}};
   o << "<div class=scroll><table><tr>";
   for (const Col& c : cols)
-    if (t.has(c.name)) o << "<th" << (c.name == "skipped" || c.name == "segment" ? " class=t" : "")
+    if (t.has(c.name)) o << "<th" << (c.name == "skipped" || c.name == "segment" || c.name == "best_model" ? " class=t" : "")
                          << ">" << esc(c.head) << "</th>";
   o << "</tr>\n";
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     o << "<tr>";
     for (const Col& c : cols) {
       if (!t.has(c.name)) continue;
-      const bool text = c.name == "skipped" || c.name == "segment";
+      const bool text = c.name == "skipped" || c.name == "segment" || c.name == "best_model";
       o << "<td" << (text ? " class=t" : "") << ">" << esc(t.text(i, c.name)) << "</td>";
     }
     o << "</tr>\n";
@@ -120,7 +123,9 @@ void stationsHtml(std::ostream& o, const RunOutputFolder& run, CorrectionModel r
 
 std::string recommendationText(const RunOutputFolder& run, CorrectionModel rec) {
   if (run.stations.has("best_model"))
-    return "the model most stations' <code>best_model</code> column names in stations.csv";
+    return "per compass segment the model with the lowest cross-validated misfit (the "
+           "<code>best_model</code> column of stations.csv; a station that model cannot serve "
+           "gets the joint sinusoid); named here is the model of most stations";
   switch (rec) {
     case CorrectionModel::kHardIron:
       return "the hard-iron (physical) fit, which ran: one spurious field per station against "
@@ -130,6 +135,48 @@ std::string recommendationText(const RunOutputFolder& run, CorrectionModel rec) 
     default:
       return "the grid search (neither the joint nor the hard-iron fit ran)";
   }
+}
+
+std::string number(double x, const char* f = "%.1f") {
+  if (!std::isfinite(x)) return "";
+  char b[64];
+  std::snprintf(b, sizeof b, f, x);
+  return b;
+}
+
+/// The model choice per segment (summary.json model_choice), and what was
+/// not computed.
+void modelChoiceHtml(std::ostream& o, const RunSummary& s, bool has_figure) {
+  if (s.model_choice.empty()) {
+    o << "<p>No cross-validated model choice in this run"
+      << (s.model_choice_note.empty() ? "" : ": " + esc(s.model_choice_note)) << ".</p>\n";
+  } else {
+    o << "<p>" << s.model_choice_folds
+      << "-fold cross-validation over the stations of each segment: the summed held-out "
+         "Huber misfit of the virtual casts (σ² units; lower is better), its excess over the "
+         "segment's best with the standard error of that difference over the stations.</p>\n"
+         "<table><tr><th class=t>segment</th><th class=t>model</th><th>cv score</th>"
+         "<th>− best</th><th>± s.e.</th><th>stations</th><th class=t>note</th></tr>\n";
+    for (const auto& g : s.model_choice)
+      for (const auto& m : g.scores)
+        o << "<tr" << (m.model == g.recommended ? " class=best" : "") << "><td class=t>"
+          << esc(g.segment) << "</td><td class=t>" << esc(m.model)
+          << (m.model == g.recommended ? " (recommended)" : "") << "</td><td>" << number(m.cv)
+          << "</td><td>" << number(m.delta) << "</td><td>" << number(m.delta_se) << "</td><td>"
+          << m.stations << "</td><td class=t>" << esc(m.note) << "</td></tr>\n";
+    o << "</table>\n";
+    if (!s.model_choice_note.empty())
+      o << "<p class=small>Note: " << esc(s.model_choice_note) << "</p>\n";
+  }
+  bool evidence = false;
+  for (const auto& e : s.step_evidence) evidence |= e.step.size() >= 2;
+  if (!evidence)
+    o << "<p>No random-walk step was chosen by its evidence in this run (the steps were fixed "
+         "in the config, or no walk was fitted).</p>\n";
+  if (!has_figure)
+    o << "<p>Neither was computed, so there is no model-choice figure.</p>\n";
+  else
+    o << "<p>See the figure <a href=\"#fig-model_choice\">model choice</a>.</p>\n";
 }
 
 }  // namespace
@@ -181,7 +228,12 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
     << "</b> — " << recommendationText(run, rec)
     << ".  <code>compasscal apply CRUISE.yaml --from " << esc(run.folder)
     << " --out DIR</code> writes PD0 files corrected with it (<code>--model NAME</code> for "
-       "another).</p>\n";
+       "another: " << esc(correctionModelChoices()) << ").</p>\n";
+  {
+    bool has_figure = false;
+    for (const FigureFile& g : figures) has_figure |= g.name == "model_choice";
+    modelChoiceHtml(o, s, has_figure);
+  }
 
   o << "<h2 id=figures>Figures</h2>\n";
   for (const FigureFile& g : figures) {

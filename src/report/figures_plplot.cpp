@@ -434,17 +434,31 @@ void drawMisfit(const RunOutputFolder& run, const ModelColumns& m, const Range& 
         " cm/s)");
 }
 
-/// The recommended model's (a, b) per station: its first harmonic (deg).
-void recommendedAb(const RunOutputFolder& run, CorrectionModel m, std::vector<double>* a,
-                   std::vector<double>* b) {
+/// The recommended model's (a, b) per station: the first harmonic (deg) of
+/// each station's own recommended model (stationRecommendedModel).
+void recommendedAb(const RunOutputFolder& run, std::vector<double>* a, std::vector<double>* b) {
   const CsvTable& t = run.stations;
   a->assign(t.rows.size(), kNaN);
   b->assign(t.rows.size(), kNaN);
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     HeadingModel h;
-    if (!stationCorrection(t, i, m, &h)) continue;
+    if (!stationCorrection(t, i, stationRecommendedModel(run, i), &h)) continue;
     firstHarmonic(h, &(*a)[i], &(*b)[i]);
   }
+}
+
+/// The distinct recommended models of the used stations, e.g. "hard_iron"
+/// or "deviation_card, sinusoid".
+std::set<CorrectionModel> recommendedModels(const RunOutputFolder& run) {
+  std::set<CorrectionModel> m;
+  for (std::size_t i = 0; i < run.stations.rows.size(); ++i)
+    if (run.stations.text(i, "skipped").empty()) m.insert(stationRecommendedModel(run, i));
+  return m;
+}
+std::string modelList(const std::set<CorrectionModel>& models) {
+  std::string s;
+  for (CorrectionModel m : models) s += (s.empty() ? "" : ", ") + std::string(correctionModelName(m));
+  return s;
 }
 
 /// a and b per station: joint with +-2 sigma, the grid as points, the
@@ -452,9 +466,10 @@ void recommendedAb(const RunOutputFolder& run, CorrectionModel m, std::vector<do
 void drawAb(const RunOutputFolder& run) {
   const CsvTable& t = run.stations;
   const StationAxis ax = stationAxis(t);
-  const CorrectionModel rec = recommendedModel(run);
+  const std::set<CorrectionModel> recs = recommendedModels(run);
+  const bool rec_joint = recs == std::set<CorrectionModel>{CorrectionModel::kJoint};
   std::vector<double> rec_ab[2];
-  recommendedAb(run, rec, &rec_ab[0], &rec_ab[1]);
+  recommendedAb(run, &rec_ab[0], &rec_ab[1]);
   const char* comp[] = {"a", "b"};
   const char* ylabels[] = {"a: cosine coefficient (deg)", "b: sine coefficient (deg)"};
   const Viewport vps[] = {{kLeft, kRight, 0.53, 0.90}, {kLeft, kRight, 0.10, 0.47}};
@@ -501,7 +516,7 @@ void drawAb(const RunOutputFolder& run) {
     }
     drawSegmentLine(ax, joint, kBlue, 2.0);
     drawPoints(ax.station, grid, kOrange, "•", 0.9);
-    if (rec != CorrectionModel::kJoint) drawSegmentLine(ax, rec_ab[c], kGreen, 2.5);
+    if (!rec_joint) drawSegmentLine(ax, rec_ab[c], kGreen, 2.5);
     if (run.has_truth()) drawSegmentLine(ax, truth, kVermillion, 2.0, 2);
     plcol0(kBlack);
     plbox("bcst", 0, 0, "bcstv", 0, 0);
@@ -509,16 +524,58 @@ void drawAb(const RunOutputFolder& run) {
       std::vector<Key> keys = {{"joint fit", kBlue, true, ""},
                                {"joint ±2σ", kBand, false, "■"},
                                {"grid search (running mean)", kOrange, false, "•"}};
-      if (rec == CorrectionModel::kJoint)
+      if (rec_joint)
         keys[0].text = "joint fit (recommended)";
       else
-        keys.push_back({std::string(correctionModelName(rec)) + " (recommended)", kGreen, true, "",
-                        2.5});
+        keys.push_back({"recommended: " + modelList(recs), kGreen, true, "", 2.5});
       if (run.has_truth()) keys.push_back({"truth (simulated)", kVermillion, true, "", 2.0, 2});
       legend(keys);
     }
   }
   title("Heading-dependent correction C = a cos θ + b sin θ per station");
+}
+
+/// The recommended correction's mean and second harmonic per station (the
+/// deviation cards' terms beyond the sinusoid), each with ±2σ.
+void drawRecommendedTerms(const RunOutputFolder& run) {
+  const CsvTable& t = run.stations;
+  const StationAxis ax = stationAxis(t);
+  struct Term { const char* col; const char* sd; const char* label; PLINT colour; };
+  const Term terms[] = {{"best_const_deg", "best_const_sd_deg", "mean c0 (deg)", kBlue},
+                        {"best_a2_deg", "best_a2_sd_deg", "a2: cos 2θ (deg)", kGreen},
+                        {"best_b2_deg", "best_b2_sd_deg", "b2: sin 2θ (deg)", kPurple}};
+  const Viewport vps[] = {{kLeft, kRight, 0.64, 0.90}, {kLeft, kRight, 0.37, 0.61},
+                          {kLeft, kRight, 0.10, 0.34}};
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<double> y = t.numbers(terms[k].col), sd = t.numbers(terms[k].sd);
+    std::vector<double> lo(y.size()), hi(y.size());
+    Range r;
+    r.add(y);
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      lo[i] = y[i] - 2 * sd[i];
+      hi[i] = y[i] + 2 * sd[i];
+      if (finite(sd[i]) && sd[i] < 20) {
+        r.add(lo[i]);
+        r.add(hi[i]);
+      }
+    }
+    r.add(0.0);
+    r = r.padded(0.12);
+    axes(vps[k], ax.lo, ax.hi, r.lo, r.hi, k == 2 ? "station" : "", terms[k].label,
+         k == 2 ? "bcnst" : "bcst");
+    shadeSegments(ax, r.lo, r.hi);
+    zeroLine(ax.lo, ax.hi);
+    const Broken l = broken(ax, lo), h = broken(ax, hi);
+    drawBand(l.x, l.y, h.y, kBand);
+    drawSegmentLine(ax, y, terms[k].colour, 2.0);
+    drawPoints(ax.station, y, terms[k].colour, "•", 0.8);
+    plcol0(kBlack);
+    plbox("bcst", 0, 0, "bcstv", 0, 0);
+    if (k == 0)
+      legend({{"recommended model", kBlue, true, "•"}, {"±2σ", kBand, false, "■"}});
+  }
+  title("Recommended correction beyond the sinusoid: C ≈ c0 + a cos θ + b sin θ + a2 cos 2θ + "
+        "b2 sin 2θ (" + modelList(recommendedModels(run)) + ")");
 }
 
 /// The heading-independent offset per station, with its sigma.
@@ -1008,7 +1065,17 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
     const double m = std::min(std::max(yr.hi, orig), 3 * yr.hi);
     yr = Range{-m, m};
   }
-  for (const ModelColumns& m : kMisfitModels) {
+  // the recommended model's misfits get a figure of their own when some
+  // station's model has none (the model choice's constant or a card)
+  const std::set<CorrectionModel> recs = recommendedModels(run);
+  const std::string rec_label = "recommended model (" + modelList(recs) + ")";
+  std::vector<ModelColumns> misfit_models(std::begin(kMisfitModels), std::end(kMisfitModels));
+  if (std::any_of(recs.begin(), recs.end(), [](CorrectionModel m) {
+        return m != CorrectionModel::kJoint && m != CorrectionModel::kHardIron &&
+               m != CorrectionModel::kGrid && m != CorrectionModel::kConstant;
+      }))
+    misfit_models.insert(misfit_models.end() - 1, ModelColumns{"recommended", rec_label.c_str()});
+  for (const ModelColumns& m : misfit_models) {
     if (!anyFinite(t.numbers(std::string("mean_") + m.key + "_du_cm_s"))) continue;
     emit(std::string("misfit_") + m.key, std::string("LADCP − SADCP after ") + m.label,
          "LADCP minus SADCP velocity (cm/s; u east, v north) of the three virtual casts per "
@@ -1022,6 +1089,18 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
          "search (after the running mean) as points, the recommended model's first harmonic" +
              std::string(run.has_truth() ? ", and the simulated truth." : "."),
          [&] { drawAb(run); });
+  {  // the card's terms, when the recommended correction has them
+    bool beyond = false;
+    for (const char* col : {"best_const_deg", "best_a2_deg", "best_b2_deg"})
+      for (double v : t.numbers(col)) beyond |= finite(v) && v != 0;
+    if (beyond)
+      emit("recommended_terms", "Recommended correction beyond the sinusoid",
+           "The mean c0 and the second harmonic (a2, b2) of the recommended model's correction "
+           "C(θ) per station (deg; harmonics over uniformly sampled headings, σ propagated from "
+           "the fit's covariance) with ±2σ bands; the first harmonic is in the heading-dependent "
+           "figure.  Models: " + modelList(recs) + ".",
+           [&] { drawRecommendedTerms(run); });
+  }
   if (anyFinite(t.numbers("const_deg")))
     emit("constant_offset", "Heading-independent offset per station",
          "The constant offset c (deg) per station: the closed form of each station alone and "
