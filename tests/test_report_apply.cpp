@@ -185,8 +185,13 @@ double rmsMisfit(const RunOutputFolder& run, const std::string& key) {
   return n ? std::sqrt(s / n) : NAN;
 }
 
+const std::vector<std::string> kSimulatedFigures = {
+    "misfit_orig",     "misfit_joint",   "misfit_hard_iron", "heading_dependent_ab",
+    "constant_offset", "amplitude_vs_H", "headings_and_flow"};
+
 void expectReportShowsData(const std::string& out, const CruiseReportFiles& files,
-                           bool dual_head) {
+                           bool dual_head,
+                           const std::vector<std::string>& required = kSimulatedFigures) {
   ASSERT_GE(files.figures.size(), 6u);
   std::set<std::string> names;
   for (const FigureFile& f : files.figures) {
@@ -198,9 +203,7 @@ void expectReportShowsData(const std::string& out, const CruiseReportFiles& file
     EXPECT_GT(colouredPixels(im), 300) << f.png << ": no data drawn in the plot area";
     EXPECT_TRUE(exists(out + "/" + f.svg)) << f.svg;
   }
-  for (const char* n : {"misfit_orig", "misfit_joint", "misfit_hard_iron", "heading_dependent_ab",
-                        "constant_offset", "amplitude_vs_H", "headings_and_flow"})
-    EXPECT_TRUE(names.count(n)) << n;
+  for (const std::string& n : required) EXPECT_TRUE(names.count(n)) << n;
   EXPECT_EQ(names.count("compass_comparison"), dual_head ? 1u : 0u);
   // report.html: every local reference exists, nothing from the network, no script
   std::ifstream in(out + "/report.html");
@@ -337,6 +340,25 @@ TEST(ApplyCorrection, RoundTripBeamCoordinatesDualHead) {
 TEST(ApplyCorrection, RoundTripEarthCoordinates) {
   REQUIRE_SHARED();
   roundTrip(simulateRaw("apply_earth", Pd0Coordinates::Earth, false), false);
+}
+
+// The real dual-head cast: report.html and at least six figures with data
+// (one station: no joint sinusoid, no hard-iron walk step to choose, no
+// model choice; the report says so).
+TEST(CruiseReport, Ws1501LeavesTheReportAndSixFiguresWithData) {
+  REQUIRE_SHARED();
+  const std::string out = compasscal_test::tempFolder("ws1501_report");
+  const CruiseReportFiles files =
+      runInto(compasscal_test::sourceDir() + "/configs/ws1501.yaml", out);
+  expectReportShowsData(out, files, true,
+                        {"misfit_orig", "misfit_const", "misfit_grid", "heading_dependent_ab",
+                         "constant_offset", "headings_and_flow", "compass_comparison"});
+  for (const FigureFile& f : files.figures) EXPECT_NE(f.name, "model_choice") << "nothing to show";
+  std::ifstream in(out + "/report.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(html.find("No cross-validated model choice in this run: too few stations"),
+            std::string::npos);
+  EXPECT_NE(html.find("no model-choice figure"), std::string::npos);
 }
 
 TEST(ApplyCorrection, RefusesToWriteIntoAnInputFolder) {
@@ -707,4 +729,29 @@ TEST(ApplyCorrection, UnknownModelIsRefusedNamingTheValidOnes) {
     CorrectionModel m;
     EXPECT_TRUE(parseCorrectionModel(best, &m)) << best;
   }
+}
+
+// A simulated cruise large enough for the model choice draws it, and the
+// report's model-choice table names every candidate of summary.json.
+TEST(CruiseReport, ModelChoiceFigureAndTable) {
+  REQUIRE_SHARED();
+  const CardCruise& cc = cardCruise();
+  const RunOutputFolder run = readRunOutputFolder(cc.out);
+  ASSERT_FALSE(run.summary.model_choice.empty());
+  bool evidence = false;
+  for (const auto& e : run.summary.step_evidence) evidence |= stepIdentified(e);
+  EXPECT_TRUE(evidence) << "the walks' steps are chosen by their evidence by default";
+  const Image im = decodePng(fileBytes(cc.out + "/figures/model_choice.png"));
+  ASSERT_TRUE(im.ok);
+  EXPECT_GT(colouredPixels(im), 300);
+  std::ifstream in(cc.out + "/report.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), {});
+  for (const auto& g : run.summary.model_choice) {
+    ASSERT_GE(g.scores.size(), 5u) << g.segment;
+    for (const auto& m : g.scores) EXPECT_NE(html.find("<td class=t>" + m.model), std::string::npos) << m.model;
+    EXPECT_NE(html.find(g.recommended + " (recommended)"), std::string::npos) << g.segment;
+  }
+  // a card recommended: its misfits and its terms are drawn
+  EXPECT_TRUE(exists(cc.out + "/figures/misfit_recommended.png"));
+  EXPECT_TRUE(exists(cc.out + "/figures/recommended_terms.png"));
 }

@@ -169,10 +169,11 @@ void modelChoiceHtml(std::ostream& o, const RunSummary& s, bool has_figure) {
       o << "<p class=small>Note: " << esc(s.model_choice_note) << "</p>\n";
   }
   bool evidence = false;
-  for (const auto& e : s.step_evidence) evidence |= e.step.size() >= 2;
+  for (const auto& e : s.step_evidence) evidence |= stepIdentified(e);
   if (!evidence)
     o << "<p>No random-walk step was chosen by its evidence in this run (the steps were fixed "
-         "in the config, or no walk was fitted).</p>\n";
+         "in the config, no walk was fitted, or no segment has two stations for a walk to "
+         "step between).</p>\n";
   if (!has_figure)
     o << "<p>Neither was computed, so there is no model-choice figure.</p>\n";
   else

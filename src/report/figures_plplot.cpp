@@ -92,6 +92,10 @@ void renderPage(const char* device, const std::string& path, int w, int h,
 // ---- data helpers -------------------------------------------------------
 bool finite(double x) { return std::isfinite(x); }
 
+bool anyFinite(const std::vector<double>& v) {
+  return std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
 /// Runs of consecutive finite points (a line is broken where data are missing).
 void forEachRun(const std::vector<double>& x, const std::vector<double>& y,
                 const std::function<void(std::vector<PLFLT>&, std::vector<PLFLT>&)>& f) {
@@ -468,6 +472,7 @@ void drawAb(const RunOutputFolder& run) {
   const StationAxis ax = stationAxis(t);
   const std::set<CorrectionModel> recs = recommendedModels(run);
   const bool rec_joint = recs == std::set<CorrectionModel>{CorrectionModel::kJoint};
+  const bool few = t.rows.size() <= 3;  // lone points drawn larger
   std::vector<double> rec_ab[2];
   recommendedAb(run, &rec_ab[0], &rec_ab[1]);
   const char* comp[] = {"a", "b"};
@@ -515,18 +520,22 @@ void drawAb(const RunOutputFolder& run) {
       drawErrorBars(ax.station, joint, two_sd, kSky);
     }
     drawSegmentLine(ax, joint, kBlue, 2.0);
-    drawPoints(ax.station, grid, kOrange, "•", 0.9);
+    drawPoints(ax.station, grid, kOrange, "•", few ? 2.5 : 1.2);
     if (!rec_joint) drawSegmentLine(ax, rec_ab[c], kGreen, 2.5);
     if (run.has_truth()) drawSegmentLine(ax, truth, kVermillion, 2.0, 2);
     plcol0(kBlack);
     plbox("bcst", 0, 0, "bcstv", 0, 0);
     if (c == 0) {
-      std::vector<Key> keys = {{"joint fit", kBlue, true, ""},
-                               {"joint ±2σ", kBand, false, "■"},
-                               {"grid search (running mean)", kOrange, false, "•"}};
-      if (rec_joint)
-        keys[0].text = "joint fit (recommended)";
-      else
+      // only what has data; a fit that gave no station a value says so
+      std::vector<Key> keys;
+      if (anyFinite(joint)) {
+        keys.push_back({rec_joint ? "joint fit (recommended)" : "joint fit", kBlue, true, ""});
+        keys.push_back({"joint ±2σ", kBand, false, "■"});
+      } else {
+        keys.push_back({"joint fit: none (see joint_note)", kBlue, false, ""});
+      }
+      if (anyFinite(grid)) keys.push_back({"grid search (running mean)", kOrange, false, "•"});
+      if (!rec_joint && anyFinite(rec_ab[0]))
         keys.push_back({"recommended: " + modelList(recs), kGreen, true, "", 2.5});
       if (run.has_truth()) keys.push_back({"truth (simulated)", kVermillion, true, "", 2.0, 2});
       legend(keys);
@@ -632,6 +641,7 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
   }
   Range x, y;
   x.add(Hk);
+  const bool one_H = x.ok() && x.hi - x.lo < 1e-6;
   y.add(amp);
   y.add(hi_amp);
   y.add(truth_amp);
@@ -678,7 +688,9 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
   plcol0(kBlack);
   plbox("bcst", 0, 0, "bcstv", 0, 0);
   legend(keys);
-  title("Correction amplitude against H: a hard-iron field b gives asin(|b|/H)");
+  title(one_H ? "Correction amplitude against H (" + fmt("%.1f", x.lo + 0.5 * (x.hi - x.lo)) +
+                    " µT at every station here: no dependence on H to see)"
+              : std::string("Correction amplitude against H: a hard-iron field b gives asin(|b|/H)"));
 }
 
 /// Headings the package sampled per station, its net turns and the flow
@@ -820,8 +832,10 @@ void drawCompassComparison(const RunOutputFolder& run) {
 const PLINT kSegmentColours[] = {kBlue, kVermillion, kGreen, kPurple, kOrange, kSky};
 PLINT segmentColour(std::size_t g) { return kSegmentColours[g % 6]; }
 
-/// The curves of one fit's step evidence worth drawing (more than one candidate).
-bool hasCurve(const RunSummary::StepEvidence& e) { return e.step.size() >= 2; }
+/// The curves of one fit's step evidence worth drawing: more than one
+/// candidate, and evidence that depends on the step (a segment of one
+/// station has no step to choose: its evidence is flat).
+bool hasCurve(const RunSummary::StepEvidence& e) { return stepIdentified(e); }
 
 /// Segment names in first-seen order (colour index).
 std::vector<std::string> segmentNames(const RunSummary& s) {
@@ -1011,10 +1025,6 @@ void drawModelChoice(const RunOutputFolder& run) {
 bool hasModelChoiceFigure(const RunSummary& s) {
   return !s.model_choice.empty() ||
          std::any_of(s.step_evidence.begin(), s.step_evidence.end(), hasCurve);
-}
-
-bool anyFinite(const std::vector<double>& v) {
-  return std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
 }
 
 }  // namespace

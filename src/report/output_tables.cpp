@@ -3,6 +3,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -169,6 +170,17 @@ CsvTable readCsvTable(const std::string& path) {
     t.rows.push_back(std::move(cells));
   }
   return t;
+}
+
+bool stepIdentified(const RunSummary::StepEvidence& e) {
+  if (e.step.size() < 2 || e.stations < 2) return false;
+  double lo = INFINITY, hi = -INFINITY;
+  for (double v : e.m2_log_evidence)
+    if (std::isfinite(v)) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  return hi - lo > 1e-6;
 }
 
 RunSummary readRunSummary(const std::string& path) {

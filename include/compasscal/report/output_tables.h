@@ -82,6 +82,11 @@ struct RunSummary {
   std::vector<SegmentField> hard_iron_segments;
 };
 
+/// Whether a fit's step evidence says anything about the step: two or more
+/// candidates whose evidence differs (a segment of one station has no step
+/// to choose and a flat evidence).
+bool stepIdentified(const RunSummary::StepEvidence& e);
+
 /// Parse summary.json.  Throws std::runtime_error naming the file when it
 /// is not valid JSON.
 RunSummary readRunSummary(const std::string& path);
