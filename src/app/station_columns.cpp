@@ -164,6 +164,17 @@ void addTruthColumns(std::vector<StationColumn>* t) {
                     [](const StationResult& s) { return s.has_truth ? s.truth.a_deg : NAN; }));
   t->push_back(real("truth_b_deg", "degree", "true sine coefficient b (simulation)", 3,
                     [](const StationResult& s) { return s.has_truth ? s.truth.b_deg : NAN; }));
+  // the true correction's mean and second harmonic (its exact model's)
+  using T = double FourierTerms::*;
+  auto term = [](T m) {
+    return [m](const StationResult& s) { return s.has_truth ? fourierTerms(s.truth.model()).*m : NAN; };
+  };
+  t->push_back(real("truth_c0_deg", "degree", "true correction: mean over headings (simulation)", 3,
+                    term(&FourierTerms::c0_deg)));
+  t->push_back(real("truth_a2_deg", "degree", "true correction: cos(2 theta) coefficient (simulation)", 3,
+                    term(&FourierTerms::a2_deg)));
+  t->push_back(real("truth_b2_deg", "degree", "true correction: sin(2 theta) coefficient (simulation)", 3,
+                    term(&FourierTerms::b2_deg)));
 }
 
 void addRawColumns(std::vector<StationColumn>* t) {

@@ -213,7 +213,16 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
     row("compass segments", order);
   }
   row("declination", s.declination);
-  row("recommended model", correctionModelName(rec));
+  // stations with a correction under their recommended model
+  int served = 0, used = 0;
+  for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
+    if (!run.stations.text(i, "skipped").empty()) continue;
+    ++used;
+    HeadingModel h;
+    served += stationCorrection(run.stations, i, stationRecommendedModel(run, i), &h);
+  }
+  row("recommended model", std::string(correctionModelName(rec)) +
+                               (served == 0 ? " (no station has a correction under it)" : ""));
   row("outputs", "stations.csv, stations.nc, table1.csv, summary.json, exports.csv, "
                  "deviation_table.csv, corrected.nc, figures/");
   o << "</table>\n";
@@ -226,7 +235,15 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
   }
 
   o << "<h2 id=model>Model choice</h2>\n<p>Recommended: <b>" << correctionModelName(rec)
-    << "</b> — " << recommendationText(run, rec)
+    << "</b> — " << recommendationText(run, rec);
+  if (served == 0)
+    o << ".  <b class=warn>No station has a correction under it</b> (the fit was not "
+         "identifiable here: see <code>joint_note</code> in stations.csv and the warnings); "
+         "<code>apply</code> copies the files unchanged";
+  else if (served < used)
+    o << ".  " << served << " of the " << used << " used stations have a correction under "
+      << "it; <code>apply</code> copies the others unchanged";
+  o
     << ".  <code>compasscal apply CRUISE.yaml --from " << esc(run.folder)
     << " --out DIR</code> writes PD0 files corrected with it (<code>--model NAME</code> for "
        "another: " << esc(correctionModelChoices()) << ").</p>\n";

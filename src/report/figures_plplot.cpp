@@ -549,17 +549,20 @@ void drawAb(const RunOutputFolder& run) {
 void drawRecommendedTerms(const RunOutputFolder& run) {
   const CsvTable& t = run.stations;
   const StationAxis ax = stationAxis(t);
-  struct Term { const char* col; const char* sd; const char* label; PLINT colour; };
-  const Term terms[] = {{"best_const_deg", "best_const_sd_deg", "mean c0 (deg)", kBlue},
-                        {"best_a2_deg", "best_a2_sd_deg", "a2: cos 2θ (deg)", kGreen},
-                        {"best_b2_deg", "best_b2_sd_deg", "b2: sin 2θ (deg)", kPurple}};
+  struct Term { const char* col; const char* sd; const char* truth; const char* label; PLINT colour; };
+  const Term terms[] = {
+      {"best_const_deg", "best_const_sd_deg", "truth_c0_deg", "mean c0 (deg)", kBlue},
+      {"best_a2_deg", "best_a2_sd_deg", "truth_a2_deg", "a2: cos 2θ (deg)", kGreen},
+      {"best_b2_deg", "best_b2_sd_deg", "truth_b2_deg", "b2: sin 2θ (deg)", kPurple}};
   const Viewport vps[] = {{kLeft, kRight, 0.64, 0.90}, {kLeft, kRight, 0.37, 0.61},
                           {kLeft, kRight, 0.10, 0.34}};
   for (int k = 0; k < 3; ++k) {
     const std::vector<double> y = t.numbers(terms[k].col), sd = t.numbers(terms[k].sd);
+    const std::vector<double> truth = t.numbers(terms[k].truth);
     std::vector<double> lo(y.size()), hi(y.size());
     Range r;
     r.add(y);
+    r.add(truth);
     for (std::size_t i = 0; i < y.size(); ++i) {
       lo[i] = y[i] - 2 * sd[i];
       hi[i] = y[i] + 2 * sd[i];
@@ -578,13 +581,17 @@ void drawRecommendedTerms(const RunOutputFolder& run) {
     drawBand(l.x, l.y, h.y, kBand);
     drawSegmentLine(ax, y, terms[k].colour, 2.0);
     drawPoints(ax.station, y, terms[k].colour, "•", 0.8);
+    if (run.has_truth()) drawSegmentLine(ax, truth, kVermillion, 2.0, 2);
     plcol0(kBlack);
     plbox("bcst", 0, 0, "bcstv", 0, 0);
-    if (k == 0)
-      legend({{"recommended model", kBlue, true, "•"}, {"±2σ", kBand, false, "■"}});
+    std::vector<Key> keys = {{"recommended model", terms[k].colour, true, "•"},
+                             {"±2σ", kBand, false, "■"}};
+    if (run.has_truth() && anyFinite(truth))
+      keys.push_back({"truth (simulated)", kVermillion, true, "", 2.0, 2});
+    legend(keys);
   }
-  title("Recommended correction beyond the sinusoid: C ≈ c0 + a cos θ + b sin θ + a2 cos 2θ + "
-        "b2 sin 2θ (" + modelList(recommendedModels(run)) + ")");
+  title("Recommended correction (" + modelList(recommendedModels(run)) +
+        "): its mean c0 and second harmonic a2 cos 2θ + b2 sin 2θ");
 }
 
 /// The heading-independent offset per station, with its sigma.
@@ -926,7 +933,8 @@ void drawModelChoicePanel(const RunSummary& s, const std::vector<std::string>& s
   yr = yr.padded(0.08);
   yr.lo = std::min(yr.lo, -0.08);
   const double xlo = -0.6, xhi = models.size() - 0.4;
-  axes(vp, xlo, xhi, yr.lo, yr.hi, "", "score − segment best (σ²)", "bc", "bc");
+  axes(vp, xlo, xhi, yr.lo, yr.hi, "", "", "bc", "bc");
+  plmtex("l", 5.0, 0.5, 0.5, "score − segment best (σ²)");  // clear of the tick labels
   // y ticks at 0, 1, 3, 10, 30, ... (labels outside the window: plmtex)
   for (double v : {0.0, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0, 1e4, 3e4, 1e5}) {
     const double y = symLog(v);
