@@ -635,13 +635,22 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
   const std::vector<double> amp = t.numbers("joint_amp_deg");
   const std::vector<double> amp_sd = t.numbers("joint_amp_sd_deg");
   std::vector<double> hi_amp(t.rows.size(), kNaN), truth_amp(t.rows.size(), kNaN);
-  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+  // the recommended model's, when it is neither of the two drawn anyway
+  std::vector<double> rec_amp(t.rows.size(), kNaN);
+  const std::set<CorrectionModel> recs = recommendedModels(run);
+  const bool rec_own = std::any_of(recs.begin(), recs.end(), [](CorrectionModel m) {
+    return m != CorrectionModel::kJoint && m != CorrectionModel::kHardIron;
+  });
+  auto amplitude = [&](std::size_t i, CorrectionModel m, double* out) {
     HeadingModel h;
-    if (stationCorrection(t, i, CorrectionModel::kHardIron, &h)) {
-      double a = 0, b = 0, ph = 0;
-      firstHarmonic(h, &a, &b);
-      amplitudePhase(a, b, &hi_amp[i], &ph);
-    }
+    if (!stationCorrection(t, i, m, &h)) return;
+    double a = 0, b = 0, ph = 0;
+    firstHarmonic(h, &a, &b);
+    amplitudePhase(a, b, out, &ph);
+  };
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    amplitude(i, CorrectionModel::kHardIron, &hi_amp[i]);
+    if (rec_own) amplitude(i, stationRecommendedModel(run, i), &rec_amp[i]);
     double ph = 0;
     if (run.has_truth())
       amplitudePhase(t.number(i, "truth_a_deg"), t.number(i, "truth_b_deg"), &truth_amp[i], &ph);
@@ -652,6 +661,7 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
   y.add(amp);
   y.add(hi_amp);
   y.add(truth_amp);
+  y.add(rec_amp);
   for (std::size_t i = 0; i < amp.size(); ++i)
     if (finite(amp_sd[i]) && amp_sd[i] < 30) y.add(amp[i] + 2 * amp_sd[i]);
   x = x.padded(0.08);
@@ -665,9 +675,11 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
   drawErrorBars(Hk, amp, two_sd, kSky);
   drawPoints(Hk, amp, kBlue, "•", 0.9);
   drawPoints(Hk, hi_amp, kGreen, "◆", 0.7);
+  if (rec_own) drawPoints(Hk, rec_amp, kGrey, "▲", 0.7);
   if (run.has_truth()) drawPoints(Hk, truth_amp, kVermillion, "×", 0.9);
   std::vector<Key> keys = {{"joint fit ±2σ", kBlue, false, "•"},
                            {"hard-iron fit, per station", kGreen, false, "◆"}};
+  if (rec_own) keys.push_back({"recommended model", kGrey, false, "▲"});
   if (run.has_truth()) keys.push_back({"truth (simulated)", kVermillion, false, "×"});
   // the physical model: a field |b| of the segment gives amplitude(H)
   const PLINT seg_colours[] = {kBlack, kPurple, kOrange, kGrey, kSky};
@@ -934,7 +946,7 @@ void drawModelChoicePanel(const RunSummary& s, const std::vector<std::string>& s
   yr.lo = std::min(yr.lo, -0.08);
   const double xlo = -0.6, xhi = models.size() - 0.4;
   axes(vp, xlo, xhi, yr.lo, yr.hi, "", "", "bc", "bc");
-  plmtex("l", 5.0, 0.5, 0.5, "score − segment best (σ²)");  // clear of the tick labels
+  plmtex("l", 4.6, 0.5, 0.5, "score − segment best (σ²)");  // clear of the tick labels
   // y ticks at 0, 1, 3, 10, 30, ... (labels outside the window: plmtex)
   for (double v : {0.0, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0, 1e4, 3e4, 1e5}) {
     const double y = symLog(v);
@@ -944,7 +956,8 @@ void drawModelChoicePanel(const RunSummary& s, const std::vector<std::string>& s
     pljoin(xlo, y, xhi, y);
     pllsty(1);
     plcol0(kBlack);
-    plmtex("lv", 0.6, (y - yr.lo) / (yr.hi - yr.lo), 1.0, fmt("%g", v).c_str());
+    const std::string label = v >= 1000 ? fmt("%gk", v / 1000) : fmt("%g", v);  // short: clear of the axis label
+    plmtex("lv", 0.6, (y - yr.lo) / (yr.hi - yr.lo), 1.0, label.c_str());
   }
   // model names under the axis
   for (std::size_t k = 0; k < models.size(); ++k)
@@ -1127,7 +1140,8 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
   if (anyFinite(t.numbers("H_nT")) && anyFinite(t.numbers("joint_amp_deg")))
     emit("amplitude_vs_H", "Correction amplitude against the horizontal field",
          "Amplitude of the heading-dependent correction (deg) against Earth's horizontal field "
-         "H (µT) from IGRF: the joint fit per station (±2σ), the hard-iron fit per station, and "
+         "H (µT) from IGRF: the joint fit per station (±2σ), the hard-iron fit per station, the "
+         "recommended model's first harmonic when it is another (" + modelList(recs) + "), and "
          "the physical model's prediction for each segment's fitted field.",
          [&] { drawAmplitudeVsH(run); });
   emit("headings_and_flow", "Headings sampled and the flow past the package",
