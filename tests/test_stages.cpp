@@ -75,7 +75,8 @@ TEST(Stages, StationColumnsHaveNamesUnitsAndLongNames) {
   const auto without = stationColumns(R);
   R.has_truth = true;
   const auto with = stationColumns(R);
-  EXPECT_EQ(with.size(), without.size() + 3 * 3 + 2);  // truth misfits per cast, truth a, b
+  // truth misfits per cast; truth a, b; the true mean and second harmonic
+  EXPECT_EQ(with.size(), without.size() + 3 * 3 + 2 + 3);
   for (const StationColumn& c : with) {
     EXPECT_FALSE(c.name.empty());
     EXPECT_FALSE(c.long_name.empty()) << c.name;
