@@ -122,6 +122,9 @@ void stationsHtml(std::ostream& o, const RunOutputFolder& run, CorrectionModel r
 }
 
 std::string recommendationText(const RunOutputFolder& run, CorrectionModel rec) {
+  if (run.stations.has("best_model") && run.summary.model_choice.empty())
+    return "the model choice's default where it could not cross-validate (below): the "
+           "<code>best_model</code> column of stations.csv";
   if (run.stations.has("best_model"))
     return "per compass segment the model with the lowest cross-validated misfit (the "
            "<code>best_model</code> column of stations.csv; a station that model cannot serve "
@@ -243,10 +246,16 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
   else if (served < used)
     o << ".  " << served << " of the " << used << " used stations have a correction under "
       << "it; <code>apply</code> copies the others unchanged";
-  o
-    << ".  <code>compasscal apply CRUISE.yaml --from " << esc(run.folder)
-    << " --out DIR</code> writes PD0 files corrected with it (<code>--model NAME</code> for "
-       "another: " << esc(correctionModelChoices()) << ").</p>\n";
+  o << ".</p>\n<p><code>compasscal apply CRUISE.yaml --from " << esc(run.folder)
+    << " --out DIR</code> writes PD0 files corrected with it; <code>--model NAME</code> "
+       "applies another:</p>\n<ul class=small>\n";
+  for (CorrectionModel m : correctionModels()) {
+    const std::string aliases = correctionModelAliases(m);
+    o << "<li><code>" << correctionModelName(m) << "</code>"
+      << (aliases.empty() ? "" : " (" + esc(aliases) + ")") << ": "
+      << esc(correctionModelDescription(m)) << "</li>\n";
+  }
+  o << "</ul>\n";
   {
     bool has_figure = false;
     for (const FigureFile& g : figures) has_figure |= g.name == "model_choice";

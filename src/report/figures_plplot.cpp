@@ -393,6 +393,10 @@ struct ModelColumns {
   const char* key;     // stations.csv infix
   const char* label;   // for titles
 };
+/// "after the joint fit", "before any correction"
+std::string afterModel(const ModelColumns& m) {
+  return std::string(m.key) == "orig" ? "before any correction" : std::string("after the ") + m.label;
+}
 const ModelColumns kMisfitModels[] = {
     {"orig", "no correction"},
     {"const", "heading-independent offset"},
@@ -434,7 +438,7 @@ void drawMisfit(const RunOutputFolder& run, const ModelColumns& m, const Range& 
               {"up-cast (last " + fmt("%g", run.summary.up_minutes) + " min)", kOrange, false, "▲"},
               {"mean cast (whole cast)", kBlack, true, "•", 1.0}});
   }
-  title(std::string("LADCP − SADCP after ") + m.label + "   (RMS of the mean cast: " + rms_text +
+  title("LADCP − SADCP " + afterModel(m) + "   (RMS of the mean cast: " + rms_text +
         " cm/s)");
 }
 
@@ -1108,9 +1112,9 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
     misfit_models.insert(misfit_models.end() - 1, ModelColumns{"recommended", rec_label.c_str()});
   for (const ModelColumns& m : misfit_models) {
     if (!anyFinite(t.numbers(std::string("mean_") + m.key + "_du_cm_s"))) continue;
-    emit(std::string("misfit_") + m.key, std::string("LADCP − SADCP after ") + m.label,
+    emit(std::string("misfit_") + m.key, "LADCP − SADCP " + afterModel(m),
          "LADCP minus SADCP velocity (cm/s; u east, v north) of the three virtual casts per "
-         "station after the " + std::string(m.label) +
+         "station " + afterModel(m) +
              "; compass segments shaded.  Same axes for every model.",
          [&] { drawMisfit(run, m, yr); });
   }

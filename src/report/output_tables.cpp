@@ -308,15 +308,30 @@ const char* correctionModelName(CorrectionModel m) {
   return "?";
 }
 
+const char* correctionModelDescription(CorrectionModel m) {
+  for (const ModelName& n : kModelNames)
+    if (n.model == m) return n.what;
+  return "?";
+}
+
+std::string correctionModelAliases(CorrectionModel m) {
+  for (const ModelName& n : kModelNames)
+    if (n.model == m) {
+      std::string a = n.alias;
+      if (*n.alias2) a += std::string(a.empty() ? "" : ", ") + n.alias2;
+      return a;
+    }
+  return "";
+}
+
 std::string correctionModelChoices() {
   std::string s;
-  for (const ModelName& n : kModelNames) {
+  for (CorrectionModel m : correctionModels()) {
     s += s.empty() ? "" : "; ";
-    s += n.name;
-    std::string aliases = n.alias;
-    if (*n.alias2) aliases += std::string(aliases.empty() ? "" : ", ") + n.alias2;
+    s += correctionModelName(m);
+    const std::string aliases = correctionModelAliases(m);
     if (!aliases.empty()) s += " (" + aliases + ")";
-    s += std::string(": ") + n.what;
+    s += std::string(": ") + correctionModelDescription(m);
   }
   return s;
 }

@@ -126,7 +126,12 @@ const std::vector<CorrectionModel>& correctionModels();
 /// "heading_dependent_grid", "heading_dependent_joint", "hard_iron",
 /// "constant", "deviation_card", "five_term".
 const char* correctionModelName(CorrectionModel m);
-/// One line per model: "NAME (also ALIAS): what it is", for help and errors.
+/// What the model is, one short phrase (e.g. "exact hard iron against H").
+const char* correctionModelDescription(CorrectionModel m);
+/// Its other accepted names, ", "-separated ("" for none).
+std::string correctionModelAliases(CorrectionModel m);
+/// Every model as "NAME (ALIASES): what it is", "; "-separated, for help
+/// and errors.
 std::string correctionModelChoices();
 /// Parse a name of correctionModelName, an alias ("const", "grid", "joint",
 /// "sinusoid", "joint_constant") or a best_model value of stations.csv;
