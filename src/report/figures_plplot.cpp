@@ -298,8 +298,8 @@ void axes(const Viewport& vp, double xlo, double xhi, double ylo, double yhi, co
   if (ylabel && *ylabel) plmtex("l", 4.2, 0.5, 0.5, ylabel);
 }
 
-/// Compass segments shaded (every other one) and named at the top.
-void shadeSegments(const StationAxis& a, double ylo, double yhi) {
+/// Compass segments shaded (every other one) and, with label, named at the top.
+void shadeSegments(const StationAxis& a, double ylo, double yhi, bool label = true) {
   if (a.segments.size() < 2) return;
   for (std::size_t g = 0; g < a.segments.size(); ++g) {
     const SegmentSpan& s = a.segments[g];
@@ -309,11 +309,31 @@ void shadeSegments(const StationAxis& a, double ylo, double yhi) {
       PLFLT y[4] = {ylo, ylo, yhi, yhi};
       plfill(4, x, y);
     }
+    if (!label) continue;
     plcol0(kGrey);
     plschr(0, 0.8 * kCharScale);
     plptex(0.5 * (s.first + s.last), yhi - 0.06 * (yhi - ylo), 1, 0, 0.5, s.name.c_str());
     plschr(0, kCharScale);
   }
+}
+
+/// Segment names above the current panel (for panels too full to name them inside).
+void nameSegmentsAbove(const StationAxis& a) {
+  if (a.segments.size() < 2) return;
+  plcol0(kGrey);
+  plschr(0, 0.8 * kCharScale);
+  for (const SegmentSpan& s : a.segments)
+    plmtex("t", 0.9, (0.5 * (s.first + s.last) - a.lo) / (a.hi - a.lo), 0.5, s.name.c_str());
+  plschr(0, kCharScale);
+}
+
+/// A vertical line at every change of compass segment, y from ylo to yhi.
+void segmentBoundaries(const StationAxis& a, double ylo, double yhi) {
+  plcol0(kGrey);
+  plwidth(1.5);
+  for (std::size_t g = 1; g < a.segments.size(); ++g)
+    pljoin(a.segments[g].first - 0.5, ylo, a.segments[g].first - 0.5, yhi);
+  plwidth(1.0);
 }
 
 void zeroLine(double xlo, double xhi) {
@@ -724,6 +744,7 @@ void drawHeadings(const RunOutputFolder& run) {
   // histogram image: station x heading bin, shade = fraction of ensembles
   const Viewport top{kLeft, kRight, 0.50, 0.90};
   axes(top, ax.lo, ax.hi, 0, 360, "", "measured heading (deg)", "bcst", "bcnstv");
+  nameSegmentsAbove(ax);
   plscmap1n(64);
   {
     PLFLT pos[2] = {0, 1}, r[2] = {0.92, 0.0}, gr[2] = {0.95, 0.30}, b[2] = {1.0, 0.55};
@@ -746,6 +767,7 @@ void drawHeadings(const RunOutputFolder& run) {
       plfill(4, x, y);
     }
   }
+  segmentBoundaries(ax, 0, 360);
   plcol0(kBlack);
   plbox("bcst", 90, 3, "bcstv", 90, 3);
   legend({{"shade: share of the cast's", kBlack, false, ""},
@@ -759,7 +781,7 @@ void drawHeadings(const RunOutputFolder& run) {
   r.add(-2);
   r = r.padded(0.1);
   axes({kLeft, kRight, 0.30, 0.46}, ax.lo, ax.hi, r.lo, r.hi, "", "net turns", "bcst", "bcnstv");
-  shadeSegments(ax, r.lo, r.hi);
+  shadeSegments(ax, r.lo, r.hi, false);
   zeroLine(ax.lo, ax.hi);
   plcol0(kGrey);
   pllsty(3);
@@ -778,7 +800,7 @@ void drawHeadings(const RunOutputFolder& run) {
   q = q.padded(0.1);
   q.lo = 0;
   axes({kLeft, kRight, 0.08, 0.26}, ax.lo, ax.hi, q.lo, q.hi, "station", "flow (cm/s)");
-  shadeSegments(ax, q.lo, q.hi);
+  shadeSegments(ax, q.lo, q.hi, false);
   drawSegmentLine(ax, flow, kGreen, 1.5);
   drawPoints(ax.station, flow, kGreen, "•", 0.7);
   legend({{"flow past the package", kGreen, true, "•", 1.5}});
