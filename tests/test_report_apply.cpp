@@ -359,6 +359,15 @@ TEST(CruiseReport, Ws1501LeavesTheReportAndSixFiguresWithData) {
   EXPECT_NE(html.find("No cross-validated model choice in this run: too few stations"),
             std::string::npos);
   EXPECT_NE(html.find("no model-choice figure"), std::string::npos);
+  // `compasscal report` again over an older run's figures: ours that the
+  // data no longer support are removed, nothing else
+  for (const char* f : {"gcv.png", "model_choice.png", "model_choice.svg", "notes.txt"})
+    std::ofstream(out + "/figures/" + f) << "old";
+  writeCruiseReport(out, stationColumnAttributes());
+  for (const char* f : {"gcv.png", "model_choice.png", "model_choice.svg"})
+    EXPECT_FALSE(exists(out + "/figures/" + f)) << f;
+  EXPECT_TRUE(exists(out + "/figures/notes.txt"));
+  EXPECT_TRUE(exists(out + "/figures/misfit_orig.png"));
 }
 
 TEST(ApplyCorrection, RefusesToWriteIntoAnInputFolder) {

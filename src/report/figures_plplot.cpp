@@ -1074,6 +1074,26 @@ bool hasModelChoiceFigure(const RunSummary& s) {
          std::any_of(s.step_evidence.begin(), s.step_evidence.end(), hasCurve);
 }
 
+/// Every figure name this file can write, and the one earlier versions
+/// wrote (gcv).
+const char* const kFigureNames[] = {
+    "misfit_orig", "misfit_const", "misfit_grid", "misfit_joint", "misfit_hard_iron",
+    "misfit_recommended", "misfit_truth", "heading_dependent_ab", "recommended_terms",
+    "constant_offset", "amplitude_vs_H", "headings_and_flow", "compass_comparison",
+    "model_choice", "gcv"};
+
+/// A figure of ours that this drawing did not write is an older run's (e.g.
+/// `compasscal report` on a folder whose data no longer support it): removed,
+/// so that figures/ never shows what the report does not.
+void removeStaleFigures(const std::string& dir, const std::vector<FigureFile>& written) {
+  for (const char* name : kFigureNames) {
+    if (std::any_of(written.begin(), written.end(),
+                    [&](const FigureFile& f) { return f.name == name; }))
+      continue;
+    for (const char* ext : {".png", ".svg"}) std::remove((dir + "/" + name + ext).c_str());
+  }
+}
+
 }  // namespace
 
 std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOptions& opt) {
@@ -1191,6 +1211,7 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
          "segment's lowest, with ±1 standard error of that difference over the stations "
          "(axis in sign·log10(1 + x)); the recommended model ★.",
          [&] { drawModelChoice(run); });
+  removeStaleFigures(dir, out);
   return out;
 }
 

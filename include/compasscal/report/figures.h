@@ -31,8 +31,10 @@ struct FigureOptions {
 /// a and b per station, the constant offset, the correction amplitude
 /// against H, the headings sampled and the flow past the package, the
 /// dual-head compass comparison (when compass_comparison.csv has data) and
-/// the GCV curves (when summary.json has them).  Each file is written under
-/// a temporary name and renamed.  Throws std::runtime_error naming the file
+/// the walks' steps by their evidence and the model choice (when
+/// summary.json has them).  Each file is written under a temporary name and
+/// renamed; a figure of these names that this call did not draw (an older
+/// run's) is removed, no other file.  Throws std::runtime_error naming the file
 /// when PLplot cannot write it (e.g. its cairo driver is not installed).
 /// Calls from several threads are serialized (PLplot's state is global).
 std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOptions& options = {});
