@@ -353,6 +353,7 @@ std::vector<StationColumn> stationColumns(const CruiseResult& R) {
 std::vector<ColumnAttributes> stationColumnAttributes() {
   CruiseResult every;  // the getters are not called: only the list is read
   every.has_truth = true;
+  every.dual_head = true;  // the up head's columns too
   return columnAttributes(stationColumns(every));
 }
 
