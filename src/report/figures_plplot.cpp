@@ -92,6 +92,10 @@ void renderPage(const char* device, const std::string& path, int w, int h,
 // ---- data helpers -------------------------------------------------------
 bool finite(double x) { return std::isfinite(x); }
 
+bool anyFinite(const std::vector<double>& v) {
+  return std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
 /// Runs of consecutive finite points (a line is broken where data are missing).
 void forEachRun(const std::vector<double>& x, const std::vector<double>& y,
                 const std::function<void(std::vector<PLFLT>&, std::vector<PLFLT>&)>& f) {
@@ -302,8 +306,8 @@ void axes(const Viewport& vp, double xlo, double xhi, double ylo, double yhi, co
   if (ylabel && *ylabel) plmtex("l", 4.2, 0.5, 0.5, ylabel);
 }
 
-/// Compass segments shaded (every other one) and named at the top.
-void shadeSegments(const StationAxis& a, double ylo, double yhi) {
+/// Compass segments shaded (every other one) and, with label, named at the top.
+void shadeSegments(const StationAxis& a, double ylo, double yhi, bool label = true) {
   if (a.segments.size() < 2) return;
   for (std::size_t g = 0; g < a.segments.size(); ++g) {
     const SegmentSpan& s = a.segments[g];
@@ -313,11 +317,31 @@ void shadeSegments(const StationAxis& a, double ylo, double yhi) {
       PLFLT y[4] = {ylo, ylo, yhi, yhi};
       plfill(4, x, y);
     }
+    if (!label) continue;
     plcol0(kGrey);
     plschr(0, 0.8 * kCharScale);
     plptex(0.5 * (s.first + s.last), yhi - 0.06 * (yhi - ylo), 1, 0, 0.5, s.name.c_str());
     plschr(0, kCharScale);
   }
+}
+
+/// Segment names above the current panel (for panels too full to name them inside).
+void nameSegmentsAbove(const StationAxis& a) {
+  if (a.segments.size() < 2) return;
+  plcol0(kGrey);
+  plschr(0, 0.8 * kCharScale);
+  for (const SegmentSpan& s : a.segments)
+    plmtex("t", 0.9, (0.5 * (s.first + s.last) - a.lo) / (a.hi - a.lo), 0.5, s.name.c_str());
+  plschr(0, kCharScale);
+}
+
+/// A vertical line at every change of compass segment, y from ylo to yhi.
+void segmentBoundaries(const StationAxis& a, double ylo, double yhi) {
+  plcol0(kGrey);
+  plwidth(1.5);
+  for (std::size_t g = 1; g < a.segments.size(); ++g)
+    pljoin(a.segments[g].first - 0.5, ylo, a.segments[g].first - 0.5, yhi);
+  plwidth(1.0);
 }
 
 void zeroLine(double xlo, double xhi) {
@@ -397,6 +421,10 @@ struct ModelColumns {
   const char* key;     // stations.csv infix
   const char* label;   // for titles
 };
+/// "after the joint fit", "before any correction"
+std::string afterModel(const ModelColumns& m) {
+  return std::string(m.key) == "orig" ? "before any correction" : std::string("after the ") + m.label;
+}
 const ModelColumns kMisfitModels[] = {
     {"orig", "no correction"},
     {"const", "heading-independent offset"},
@@ -438,21 +466,35 @@ void drawMisfit(const RunOutputFolder& run, const ModelColumns& m, const Range& 
               {"up-cast (last " + fmt("%g", run.summary.up_minutes) + " min)", kOrange, false, "▲"},
               {"mean cast (whole cast)", kBlack, true, "•", 1.0}});
   }
-  title(std::string("LADCP − SADCP after ") + m.label + "   (RMS of the mean cast: " + rms_text +
+  title("LADCP − SADCP " + afterModel(m) + "   (RMS of the mean cast: " + rms_text +
         " cm/s)");
 }
 
-/// The recommended model's (a, b) per station: its first harmonic (deg).
-void recommendedAb(const RunOutputFolder& run, CorrectionModel m, std::vector<double>* a,
-                   std::vector<double>* b) {
+/// The recommended model's (a, b) per station: the first harmonic (deg) of
+/// each station's own recommended model (stationRecommendedModel).
+void recommendedAb(const RunOutputFolder& run, std::vector<double>* a, std::vector<double>* b) {
   const CsvTable& t = run.stations;
   a->assign(t.rows.size(), kNaN);
   b->assign(t.rows.size(), kNaN);
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     HeadingModel h;
-    if (!stationCorrection(t, i, m, &h)) continue;
+    if (!stationCorrection(t, i, stationRecommendedModel(run, i), &h)) continue;
     firstHarmonic(h, &(*a)[i], &(*b)[i]);
   }
+}
+
+/// The distinct recommended models of the used stations, e.g. "hard_iron"
+/// or "deviation_card, sinusoid".
+std::set<CorrectionModel> recommendedModels(const RunOutputFolder& run) {
+  std::set<CorrectionModel> m;
+  for (std::size_t i = 0; i < run.stations.rows.size(); ++i)
+    if (run.stations.text(i, "skipped").empty()) m.insert(stationRecommendedModel(run, i));
+  return m;
+}
+std::string modelList(const std::set<CorrectionModel>& models) {
+  std::string s;
+  for (CorrectionModel m : models) s += (s.empty() ? "" : ", ") + std::string(correctionModelName(m));
+  return s;
 }
 
 /// a and b per station: joint with +-2 sigma, the grid as points, the
@@ -460,9 +502,11 @@ void recommendedAb(const RunOutputFolder& run, CorrectionModel m, std::vector<do
 void drawAb(const RunOutputFolder& run) {
   const CsvTable& t = run.stations;
   const StationAxis ax = stationAxis(t);
-  const CorrectionModel rec = recommendedModel(run);
+  const std::set<CorrectionModel> recs = recommendedModels(run);
+  const bool rec_joint = recs == std::set<CorrectionModel>{CorrectionModel::kJoint};
+  const bool few = t.rows.size() <= 3;  // lone points drawn larger
   std::vector<double> rec_ab[2];
-  recommendedAb(run, rec, &rec_ab[0], &rec_ab[1]);
+  recommendedAb(run, &rec_ab[0], &rec_ab[1]);
   const char* comp[] = {"a", "b"};
   const char* ylabels[] = {"a: cosine coefficient (deg)", "b: sine coefficient (deg)"};
   const Viewport vps[] = {{kLeft, kRight, 0.53, 0.90}, {kLeft, kRight, 0.10, 0.47}};
@@ -508,25 +552,78 @@ void drawAb(const RunOutputFolder& run) {
       drawErrorBars(ax.station, joint, two_sd, kSky);
     }
     drawSegmentLine(ax, joint, kBlue, 2.0);
-    drawPoints(ax.station, grid, kOrange, "•", 0.9);
-    if (rec != CorrectionModel::kJoint) drawSegmentLine(ax, rec_ab[c], kGreen, 2.5);
+    drawPoints(ax.station, grid, kOrange, "•", few ? 2.5 : 1.2);
+    if (!rec_joint) drawSegmentLine(ax, rec_ab[c], kGreen, 2.5);
     if (run.has_truth()) drawSegmentLine(ax, truth, kVermillion, 2.0, 2);
     plcol0(kBlack);
     plbox("bcst", 0, 0, "bcstv", 0, 0);
     if (c == 0) {
-      std::vector<Key> keys = {{"joint fit", kBlue, true, ""},
-                               {"joint ±2σ", kBand, false, "■"},
-                               {"grid search (running mean)", kOrange, false, "•"}};
-      if (rec == CorrectionModel::kJoint)
-        keys[0].text = "joint fit (recommended)";
-      else
-        keys.push_back({std::string(correctionModelName(rec)) + " (recommended)", kGreen, true, "",
-                        2.5});
+      // only what has data; a fit that gave no station a value says so
+      std::vector<Key> keys;
+      if (anyFinite(joint)) {
+        keys.push_back({rec_joint ? "joint fit (recommended)" : "joint fit", kBlue, true, ""});
+        keys.push_back({"joint ±2σ", kBand, false, "■"});
+      } else {
+        keys.push_back({"joint fit: none (see joint_note)", kBlue, false, ""});
+      }
+      if (anyFinite(grid)) keys.push_back({"grid search (running mean)", kOrange, false, "•"});
+      if (!rec_joint && anyFinite(rec_ab[0]))
+        keys.push_back({"recommended: " + modelList(recs), kGreen, true, "", 2.5});
       if (run.has_truth()) keys.push_back({"truth (simulated)", kVermillion, true, "", 2.0, 2});
       legend(keys);
     }
   }
   title("Heading-dependent correction C = a cos θ + b sin θ per station");
+}
+
+/// The recommended correction's mean and second harmonic per station (the
+/// deviation cards' terms beyond the sinusoid), each with ±2σ.
+void drawRecommendedTerms(const RunOutputFolder& run) {
+  const CsvTable& t = run.stations;
+  const StationAxis ax = stationAxis(t);
+  struct Term { const char* col; const char* sd; const char* truth; const char* label; PLINT colour; };
+  const Term terms[] = {
+      {"best_const_deg", "best_const_sd_deg", "truth_c0_deg", "mean c0 (deg)", kBlue},
+      {"best_a2_deg", "best_a2_sd_deg", "truth_a2_deg", "a2: cos 2θ (deg)", kGreen},
+      {"best_b2_deg", "best_b2_sd_deg", "truth_b2_deg", "b2: sin 2θ (deg)", kPurple}};
+  const Viewport vps[] = {{kLeft, kRight, 0.64, 0.90}, {kLeft, kRight, 0.37, 0.61},
+                          {kLeft, kRight, 0.10, 0.34}};
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<double> y = t.numbers(terms[k].col), sd = t.numbers(terms[k].sd);
+    const std::vector<double> truth = t.numbers(terms[k].truth);
+    std::vector<double> lo(y.size()), hi(y.size());
+    Range r;
+    r.add(y);
+    r.add(truth);
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      lo[i] = y[i] - 2 * sd[i];
+      hi[i] = y[i] + 2 * sd[i];
+      if (finite(sd[i]) && sd[i] < 20) {
+        r.add(lo[i]);
+        r.add(hi[i]);
+      }
+    }
+    r.add(0.0);
+    r = r.padded(0.12);
+    axes(vps[k], ax.lo, ax.hi, r.lo, r.hi, k == 2 ? "station" : "", terms[k].label,
+         k == 2 ? "bcnst" : "bcst");
+    shadeSegments(ax, r.lo, r.hi);
+    zeroLine(ax.lo, ax.hi);
+    const Broken l = broken(ax, lo), h = broken(ax, hi);
+    drawBand(l.x, l.y, h.y, kBand);
+    drawSegmentLine(ax, y, terms[k].colour, 2.0);
+    drawPoints(ax.station, y, terms[k].colour, "•", 0.8);
+    if (run.has_truth()) drawSegmentLine(ax, truth, kVermillion, 2.0, 2);
+    plcol0(kBlack);
+    plbox("bcst", 0, 0, "bcstv", 0, 0);
+    std::vector<Key> keys = {{"recommended model", terms[k].colour, true, "•"},
+                             {"±2σ", kBand, false, "■"}};
+    if (run.has_truth() && anyFinite(truth))
+      keys.push_back({"truth (simulated)", kVermillion, true, "", 2.0, 2});
+    legend(keys);
+  }
+  title("Recommended correction (" + modelList(recommendedModels(run)) +
+        "): its mean c0 and second harmonic a2 cos 2θ + b2 sin 2θ");
 }
 
 /// The heading-independent offset per station, with its sigma.
@@ -570,22 +667,33 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
   const std::vector<double> amp = t.numbers("joint_amp_deg");
   const std::vector<double> amp_sd = t.numbers("joint_amp_sd_deg");
   std::vector<double> hi_amp(t.rows.size(), kNaN), truth_amp(t.rows.size(), kNaN);
-  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+  // the recommended model's, when it is neither of the two drawn anyway
+  std::vector<double> rec_amp(t.rows.size(), kNaN);
+  const std::set<CorrectionModel> recs = recommendedModels(run);
+  const bool rec_own = std::any_of(recs.begin(), recs.end(), [](CorrectionModel m) {
+    return m != CorrectionModel::kJoint && m != CorrectionModel::kHardIron;
+  });
+  auto amplitude = [&](std::size_t i, CorrectionModel m, double* out) {
     HeadingModel h;
-    if (stationCorrection(t, i, CorrectionModel::kHardIron, &h)) {
-      double a = 0, b = 0, ph = 0;
-      firstHarmonic(h, &a, &b);
-      amplitudePhase(a, b, &hi_amp[i], &ph);
-    }
+    if (!stationCorrection(t, i, m, &h)) return;
+    double a = 0, b = 0, ph = 0;
+    firstHarmonic(h, &a, &b);
+    amplitudePhase(a, b, out, &ph);
+  };
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    amplitude(i, CorrectionModel::kHardIron, &hi_amp[i]);
+    if (rec_own) amplitude(i, stationRecommendedModel(run, i), &rec_amp[i]);
     double ph = 0;
     if (run.has_truth())
       amplitudePhase(t.number(i, "truth_a_deg"), t.number(i, "truth_b_deg"), &truth_amp[i], &ph);
   }
   Range x, y;
   x.add(Hk);
+  const bool one_H = x.ok() && x.hi - x.lo < 1e-6;
   y.add(amp);
   y.add(hi_amp);
   y.add(truth_amp);
+  y.add(rec_amp);
   for (std::size_t i = 0; i < amp.size(); ++i)
     if (finite(amp_sd[i]) && amp_sd[i] < 30) y.add(amp[i] + 2 * amp_sd[i]);
   x = x.padded(0.08);
@@ -599,9 +707,11 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
   drawErrorBars(Hk, amp, two_sd, kSky);
   drawPoints(Hk, amp, kBlue, "•", 0.9);
   drawPoints(Hk, hi_amp, kGreen, "◆", 0.7);
+  if (rec_own) drawPoints(Hk, rec_amp, kGrey, "▲", 0.7);
   if (run.has_truth()) drawPoints(Hk, truth_amp, kVermillion, "×", 0.9);
   std::vector<Key> keys = {{"joint fit ±2σ", kBlue, false, "•"},
                            {"hard-iron fit, per station", kGreen, false, "◆"}};
+  if (rec_own) keys.push_back({"recommended model", kGrey, false, "▲"});
   if (run.has_truth()) keys.push_back({"truth (simulated)", kVermillion, false, "×"});
   // the physical model: a field |b| of the segment gives amplitude(H)
   const PLINT seg_colours[] = {kBlack, kPurple, kOrange, kGrey, kSky};
@@ -629,7 +739,9 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
   plcol0(kBlack);
   plbox("bcst", 0, 0, "bcstv", 0, 0);
   legend(keys);
-  title("Correction amplitude against H: a hard-iron field b gives asin(|b|/H)");
+  title(one_H ? "Correction amplitude against H (" + fmt("%.1f", x.lo + 0.5 * (x.hi - x.lo)) +
+                    " µT at every station here: no dependence on H to see)"
+              : std::string("Correction amplitude against H: a hard-iron field b gives asin(|b|/H)"));
 }
 
 /// Headings the package sampled per station, its net turns and the flow
@@ -640,6 +752,7 @@ void drawHeadings(const RunOutputFolder& run) {
   // histogram image: station x heading bin, shade = fraction of ensembles
   const Viewport top{kLeft, kRight, 0.50, 0.90};
   axes(top, ax.lo, ax.hi, 0, 360, "", "measured heading (deg)", "bcst", "bcnstv");
+  nameSegmentsAbove(ax);
   plscmap1n(64);
   {
     PLFLT pos[2] = {0, 1}, r[2] = {0.92, 0.0}, gr[2] = {0.95, 0.30}, b[2] = {1.0, 0.55};
@@ -662,6 +775,7 @@ void drawHeadings(const RunOutputFolder& run) {
       plfill(4, x, y);
     }
   }
+  segmentBoundaries(ax, 0, 360);
   plcol0(kBlack);
   plbox("bcst", 90, 3, "bcstv", 90, 3);
   legend({{"shade: share of the cast's", kBlack, false, ""},
@@ -675,7 +789,7 @@ void drawHeadings(const RunOutputFolder& run) {
   r.add(-2);
   r = r.padded(0.1);
   axes({kLeft, kRight, 0.30, 0.46}, ax.lo, ax.hi, r.lo, r.hi, "", "net turns", "bcst", "bcnstv");
-  shadeSegments(ax, r.lo, r.hi);
+  shadeSegments(ax, r.lo, r.hi, false);
   zeroLine(ax.lo, ax.hi);
   plcol0(kGrey);
   pllsty(3);
@@ -694,7 +808,7 @@ void drawHeadings(const RunOutputFolder& run) {
   q = q.padded(0.1);
   q.lo = 0;
   axes({kLeft, kRight, 0.08, 0.26}, ax.lo, ax.hi, q.lo, q.hi, "station", "flow (cm/s)");
-  shadeSegments(ax, q.lo, q.hi);
+  shadeSegments(ax, q.lo, q.hi, false);
   drawSegmentLine(ax, flow, kGreen, 1.5);
   drawPoints(ax.station, flow, kGreen, "•", 0.7);
   legend({{"flow past the package", kGreen, true, "•", 1.5}});
@@ -766,50 +880,226 @@ void drawCompassComparison(const RunOutputFolder& run) {
   title("Dual-head compass comparison: up − down heading against heading");
 }
 
-/// GCV curves of the joint fit's q and of the hard-iron walk.
-void drawGcv(const RunOutputFolder& run) {
-  const RunSummary& s = run.summary;
-  struct Curve {
-    const std::vector<double>* x;
-    const std::vector<double>* y;
-    double chosen;
-    const char* xlabel;
+// ---- the walks' steps by their evidence and the model choice ---------------
+
+const PLINT kSegmentColours[] = {kBlue, kVermillion, kGreen, kPurple, kOrange, kSky};
+PLINT segmentColour(std::size_t g) { return kSegmentColours[g % 6]; }
+
+/// The curves of one fit's step evidence worth drawing: more than one
+/// candidate, and evidence that depends on the step (a segment of one
+/// station has no step to choose: its evidence is flat).
+bool hasCurve(const RunSummary::StepEvidence& e) { return stepIdentified(e); }
+
+/// Segment names in first-seen order (colour index).
+std::vector<std::string> segmentNames(const RunSummary& s) {
+  std::vector<std::string> names;
+  auto add = [&](const std::string& g) {
+    if (std::find(names.begin(), names.end(), g) == names.end()) names.push_back(g);
   };
-  std::vector<Curve> curves;
-  if (s.joint_q_deg.size() >= 2)
-    curves.push_back({&s.joint_q_deg, &s.joint_gcv, s.joint_q_chosen_deg,
-                      "joint fit: random-walk step q (deg per √day), log scale"});
-  if (s.walk_nT.size() >= 2)
-    curves.push_back({&s.walk_nT, &s.walk_gcv, s.walk_chosen_nT,
-                      "hard-iron walk: step (nT per √day), log scale"});
-  const double h = 0.76 / curves.size();
-  for (std::size_t k = 0; k < curves.size(); ++k) {
-    const Curve& c = curves[k];
-    std::vector<double> lx(c.x->size());
-    for (std::size_t i = 0; i < lx.size(); ++i) lx[i] = std::log10((*c.x)[i]);
-    Range xr, yr;
-    xr.add(lx);
-    yr.add(*c.y);
-    xr = xr.padded(0.05);
-    yr = yr.padded(0.1);
-    const double top = 0.90 - k * h;
-    axes({kLeft, kRight, top - h + 0.08, top}, xr.lo, xr.hi, yr.lo, yr.hi, c.xlabel, "GCV",
-         "bclnst", "bcnstv");
-    drawLine(lx, *c.y, kBlue, 2.0);
-    drawPoints(lx, *c.y, kBlue, "•", 1.0);
-    if (finite(c.chosen) && c.chosen > 0) {
-      plcol0(kVermillion);
-      pllsty(2);
-      pljoin(std::log10(c.chosen), yr.lo, std::log10(c.chosen), yr.hi);
-      pllsty(1);
-    }
-    legend({{"GCV", kBlue, true, "•"}, {"chosen: " + fmt("%g", c.chosen), kVermillion, true, "", 1.0, 2}});
-  }
-  title("Generalized cross-validation of the smoothness");
+  for (const auto& e : s.step_evidence)
+    if (hasCurve(e)) add(e.segment);
+  for (const auto& c : s.model_choice) add(c.segment);
+  return names;
 }
 
-bool anyFinite(const std::vector<double>& v) {
-  return std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+std::size_t indexOf(const std::vector<std::string>& v, const std::string& x) {
+  return static_cast<std::size_t>(std::find(v.begin(), v.end(), x) - v.begin());
+}
+
+/// One panel: -2 log evidence above its minimum against the step (log x),
+/// one curve per segment and fit, the chosen step marked.
+/// Δ(−2 log evidence) beyond which the curves run off the top: the region
+/// that decides (a difference of 2 is a factor e in probability) stays readable.
+constexpr double kEvidenceCap = 40;
+
+void drawEvidencePanel(const std::vector<std::string>& segs,
+                       const std::vector<const RunSummary::StepEvidence*>& curves,
+                       const Viewport& vp, const std::string& xlabel, bool ylabel,
+                       const std::string& panel_title) {
+  Range xr, yr;
+  yr.add(0.0);
+  double top = 0;
+  for (const auto* e : curves) {
+    double lo = INFINITY;
+    for (double v : e->m2_log_evidence)
+      if (finite(v)) lo = std::min(lo, v);
+    for (std::size_t i = 0; i < e->step.size(); ++i) {
+      if (e->step[i] > 0) xr.add(std::log10(e->step[i]));
+      if (finite(e->m2_log_evidence[i])) top = std::max(top, e->m2_log_evidence[i] - lo);
+    }
+  }
+  yr.add(std::min(std::max(top, 4.0), kEvidenceCap));
+  xr = xr.padded(0.05);
+  yr = yr.padded(0.04);
+  yr.lo = -0.04 * yr.hi;  // the chosen steps' marks at 0 stay visible
+  axes(vp, xr.lo, xr.hi, yr.lo, yr.hi, xlabel.c_str(), ylabel ? "Δ(−2 log evidence)" : "",
+       "bclnst", "bcnstv");
+  plmtex("t", 0.8, 0.5, 0.5, panel_title.c_str());
+  for (const auto* e : curves) {
+    double lo = INFINITY;
+    for (double v : e->m2_log_evidence)
+      if (finite(v)) lo = std::min(lo, v);
+    std::vector<double> x, y;
+    double cx = kNaN, cy = kNaN;
+    for (std::size_t i = 0; i < e->step.size(); ++i) {
+      x.push_back(e->step[i] > 0 ? std::log10(e->step[i]) : kNaN);
+      y.push_back(e->m2_log_evidence[i] - lo);
+      if (e->step[i] == e->chosen) {
+        cx = x.back();
+        cy = y.back();
+      }
+    }
+    const PLINT col = segmentColour(indexOf(segs, e->segment));
+    drawLine(x, y, col, 2.0, e->fit == "constant" ? 2 : 1);
+    drawPoints(x, y, col, "•", 0.7);
+    if (finite(cx) && finite(cy)) drawPoints({cx}, {cy}, col, "◆", 1.6);
+  }
+  plcol0(kBlack);
+  plbox("bcst", 0, 0, "bcstv", 0, 0);
+}
+
+/// sign(x) log10(1 + |x|): differences from 0.1 to thousands on one axis.
+double symLog(double x) { return (x < 0 ? -1 : 1) * std::log10(1 + std::fabs(x)); }
+
+/// The model choice: each model's held-out score above the segment's best,
+/// with its standard error, the recommended model marked.
+void drawModelChoicePanel(const RunSummary& s, const std::vector<std::string>& segs,
+                          const Viewport& vp) {
+  std::vector<std::string> models;
+  for (const auto& c : s.model_choice)
+    for (const auto& m : c.scores)
+      if (finite(m.cv) && std::find(models.begin(), models.end(), m.model) == models.end())
+        models.push_back(m.model);
+  Range yr;
+  yr.add(0.0);
+  yr.add(symLog(1.0));
+  for (const auto& c : s.model_choice)
+    for (const auto& m : c.scores)
+      if (finite(m.delta)) yr.add(symLog(m.delta + (finite(m.delta_se) ? m.delta_se : 0)));
+  yr = yr.padded(0.08);
+  yr.lo = std::min(yr.lo, -0.08);
+  const double xlo = -0.6, xhi = models.size() - 0.4;
+  axes(vp, xlo, xhi, yr.lo, yr.hi, "", "", "bc", "bc");
+  plmtex("l", 4.6, 0.5, 0.5, "score − segment best (σ²)");  // clear of the tick labels
+  // y ticks at 0, 1, 3, 10, 30, ... (labels outside the window: plmtex)
+  for (double v : {0.0, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0, 1e4, 3e4, 1e5}) {
+    const double y = symLog(v);
+    if (y > yr.hi) break;
+    plcol0(kGrey);
+    pllsty(v == 0 ? 1 : 3);
+    pljoin(xlo, y, xhi, y);
+    pllsty(1);
+    plcol0(kBlack);
+    const std::string label = v >= 1000 ? fmt("%gk", v / 1000) : fmt("%g", v);  // short: clear of the axis label
+    plmtex("lv", 0.6, (y - yr.lo) / (yr.hi - yr.lo), 1.0, label.c_str());
+  }
+  // model names under the axis
+  for (std::size_t k = 0; k < models.size(); ++k)
+    plmtex("b", 1.6, (k - xlo) / (xhi - xlo), 0.5, models[k].c_str());
+  plmtex("b", 3.2, 0.5, 0.5, "model (cross-validated over stations)");
+  const double n = std::max<std::size_t>(1, s.model_choice.size());
+  for (std::size_t g = 0; g < s.model_choice.size(); ++g) {
+    const auto& c = s.model_choice[g];
+    const PLINT col = segmentColour(indexOf(segs, c.segment));
+    const double dx = n > 1 ? 0.5 * (g / (n - 1) - 0.5) : 0.0;
+    for (const auto& m : c.scores) {
+      if (!finite(m.delta)) continue;
+      const double x = indexOf(models, m.model) + dx;
+      if (finite(m.delta_se) && m.delta_se > 0) {
+        plcol0(col);
+        pljoin(x, symLog(std::max(0.0, m.delta - m.delta_se)), x, symLog(m.delta + m.delta_se));
+      }
+      const bool rec = m.model == c.recommended;
+      drawPoints({x}, {symLog(m.delta)}, col, rec ? "★" : "•", rec ? 1.8 : 1.1);
+    }
+  }
+  plcol0(kBlack);
+  plbox("bc", 0, 0, "bc", 0, 0);
+}
+
+/// "deg per sqrt(day)" -> "deg per √day"
+std::string displayUnit(std::string u) {
+  const std::string k = "sqrt(day)";
+  const auto p = u.find(k);
+  if (p != std::string::npos) u.replace(p, k.size(), "√day");
+  return u;
+}
+
+/// The random walks' steps by their evidence per segment, and the
+/// cross-validated model choice (docs/design.md §4.3, §12).
+void drawModelChoice(const RunOutputFolder& run) {
+  const RunSummary& s = run.summary;
+  const std::vector<std::string> segs = segmentNames(s);
+  std::vector<const RunSummary::StepEvidence*> deg, nT;
+  for (const auto& e : s.step_evidence)
+    if (hasCurve(e)) (e.fit == "hard_iron" ? nT : deg).push_back(&e);
+  const bool top = !deg.empty() || !nT.empty(), bottom = !s.model_choice.empty();
+  const double split = top && bottom ? 0.52 : 0.10;
+  if (top) {
+    const Viewport all{kLeft, kRight, split + 0.06, 0.90};
+    const bool both = !deg.empty() && !nT.empty();
+    const double mid = 0.5 * (kLeft + kRight);
+    if (!deg.empty())
+      drawEvidencePanel(segs, deg, both ? Viewport{kLeft, mid - 0.03, all.y0, all.y1} : all,
+                        "step (" + displayUnit(deg[0]->unit) + ")", true,
+                        "walk of the sinusoid (and the constant)");
+    if (!nT.empty())
+      drawEvidencePanel(segs, nT, both ? Viewport{mid + 0.04, kRight, all.y0, all.y1} : all,
+                        "step (" + displayUnit(nT[0]->unit) + ")", !both,
+                        "walk of the hard-iron field");
+    std::vector<Key> keys;
+    for (std::size_t g = 0; g < segs.size(); ++g)
+      keys.push_back({"segment " + segs[g], segmentColour(g), true, ""});
+    if (!deg.empty()) {
+      keys.push_back({"sinusoid (a, b)", kBlack, true, "", 2.0, 1});
+      if (std::any_of(deg.begin(), deg.end(), [](const auto* e) { return e->fit == "constant"; }))
+        keys.push_back({"constant c", kBlack, true, "", 2.0, 2});
+    }
+    keys.push_back({"step used (most probable)", kBlack, false, "◆"});
+    legend(keys);
+  }
+  if (bottom) {
+    drawModelChoicePanel(s, segs, {kLeft, kRight, 0.12, top ? split - 0.06 : 0.88});
+    std::vector<Key> keys;
+    for (std::size_t g = 0; g < s.model_choice.size(); ++g)
+      keys.push_back({"segment " + s.model_choice[g].segment,
+                      segmentColour(indexOf(segs, s.model_choice[g].segment)), true, "•"});
+    keys.push_back({"recommended", kBlack, false, "★"});
+    keys.push_back({"bar: ±1 standard error", kBlack, false, ""});
+    legend(keys);
+  }
+  std::string t = "Random-walk steps by their evidence";
+  if (bottom)
+    t = top ? t + ", and the model choice (" + std::to_string(s.model_choice_folds) +
+                  "-fold cross-validation)"
+            : "Model choice (" + std::to_string(s.model_choice_folds) + "-fold cross-validation)";
+  title(t);
+}
+
+/// Whether the run computed anything drawModelChoice shows.
+bool hasModelChoiceFigure(const RunSummary& s) {
+  return !s.model_choice.empty() ||
+         std::any_of(s.step_evidence.begin(), s.step_evidence.end(), hasCurve);
+}
+
+/// Every figure name this file can write, and the one earlier versions
+/// wrote (gcv).
+const char* const kFigureNames[] = {
+    "misfit_orig", "misfit_const", "misfit_grid", "misfit_joint", "misfit_hard_iron",
+    "misfit_recommended", "misfit_truth", "heading_dependent_ab", "recommended_terms",
+    "constant_offset", "amplitude_vs_H", "headings_and_flow", "compass_comparison",
+    "model_choice", "gcv"};
+
+/// A figure of ours that this drawing did not write is an older run's (e.g.
+/// `compasscal report` on a folder whose data no longer support it): removed,
+/// so that figures/ never shows what the report does not.
+void removeStaleFigures(const std::string& dir, const std::vector<FigureFile>& written) {
+  for (const char* name : kFigureNames) {
+    if (std::any_of(written.begin(), written.end(),
+                    [&](const FigureFile& f) { return f.name == name; }))
+      continue;
+    for (const char* ext : {".png", ".svg"}) std::remove((dir + "/" + name + ext).c_str());
+  }
 }
 
 }  // namespace
@@ -860,11 +1150,21 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
     const double m = std::min(std::max(yr.hi, orig), 3 * yr.hi);
     yr = Range{-m, m};
   }
-  for (const ModelColumns& m : kMisfitModels) {
+  // the recommended model's misfits get a figure of their own when some
+  // station's model has none (the model choice's constant or a card)
+  const std::set<CorrectionModel> recs = recommendedModels(run);
+  const std::string rec_label = "recommended model (" + modelList(recs) + ")";
+  std::vector<ModelColumns> misfit_models(std::begin(kMisfitModels), std::end(kMisfitModels));
+  if (std::any_of(recs.begin(), recs.end(), [](CorrectionModel m) {
+        return m != CorrectionModel::kJoint && m != CorrectionModel::kHardIron &&
+               m != CorrectionModel::kGrid && m != CorrectionModel::kConstant;
+      }))
+    misfit_models.insert(misfit_models.end() - 1, ModelColumns{"recommended", rec_label.c_str()});
+  for (const ModelColumns& m : misfit_models) {
     if (!anyFinite(t.numbers(std::string("mean_") + m.key + "_du_cm_s"))) continue;
-    emit(std::string("misfit_") + m.key, std::string("LADCP − SADCP after ") + m.label,
+    emit(std::string("misfit_") + m.key, "LADCP − SADCP " + afterModel(m),
          "LADCP minus SADCP velocity (cm/s; u east, v north) of the three virtual casts per "
-         "station after the " + std::string(m.label) +
+         "station " + afterModel(m) +
              "; compass segments shaded.  Same axes for every model.",
          [&] { drawMisfit(run, m, yr); });
   }
@@ -874,6 +1174,18 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
          "search (after the running mean) as points, the recommended model's first harmonic" +
              std::string(run.has_truth() ? ", and the simulated truth." : "."),
          [&] { drawAb(run); });
+  {  // the card's terms, when the recommended correction has them
+    bool beyond = false;
+    for (const char* col : {"best_const_deg", "best_a2_deg", "best_b2_deg"})
+      for (double v : t.numbers(col)) beyond |= finite(v) && v != 0;
+    if (beyond)
+      emit("recommended_terms", "Recommended correction beyond the sinusoid",
+           "The mean c0 and the second harmonic (a2, b2) of the recommended model's correction "
+           "C(θ) per station (deg; harmonics over uniformly sampled headings, σ propagated from "
+           "the fit's covariance) with ±2σ bands; the first harmonic is in the heading-dependent "
+           "figure.  Models: " + modelList(recs) + ".",
+           [&] { drawRecommendedTerms(run); });
+  }
   if (anyFinite(t.numbers("const_deg")))
     emit("constant_offset", "Heading-independent offset per station",
          "The constant offset c (deg) per station: the closed form of each station alone and "
@@ -882,7 +1194,8 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
   if (anyFinite(t.numbers("H_nT")) && anyFinite(t.numbers("joint_amp_deg")))
     emit("amplitude_vs_H", "Correction amplitude against the horizontal field",
          "Amplitude of the heading-dependent correction (deg) against Earth's horizontal field "
-         "H (µT) from IGRF: the joint fit per station (±2σ), the hard-iron fit per station, and "
+         "H (µT) from IGRF: the joint fit per station (±2σ), the hard-iron fit per station, the "
+         "recommended model's first harmonic when it is another (" + modelList(recs) + "), and "
          "the physical model's prediction for each segment's fitted field.",
          [&] { drawAmplitudeVsH(run); });
   emit("headings_and_flow", "Headings sampled and the flow past the package",
@@ -895,11 +1208,18 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
          "Up-head minus down-head heading (deg) in 10° bins of the down head's heading, every "
          "station, with the fitted constant + first harmonic.",
          [&] { drawCompassComparison(run); });
-  if (run.summary.joint_q_deg.size() >= 2 || run.summary.walk_nT.size() >= 2)
-    emit("gcv", "Generalized cross-validation",
-         "GCV against the random-walk step of the joint fit and/or the hard-iron walk; the "
-         "chosen value dashed.",
-         [&] { drawGcv(run); });
+  if (hasModelChoiceFigure(run.summary))
+    emit("model_choice", "Random-walk steps and the model choice",
+         "Top: for each fit with a random walk, −2 log of its evidence (marginal likelihood) "
+         "against the walk's step, above its minimum (clipped at 40), per compass segment (log "
+         "step axis); the "
+         "step used, the most probable, marked ◆; the σ of every station are marginalised over "
+         "the steps by these weights.  Bottom: each model's K-fold cross-validated score (the "
+         "summed held-out Huber misfit of the virtual casts, in units of σ²) above the "
+         "segment's lowest, with ±1 standard error of that difference over the stations "
+         "(axis in sign·log10(1 + x)); the recommended model ★.",
+         [&] { drawModelChoice(run); });
+  removeStaleFigures(dir, out);
   return out;
 }
 
