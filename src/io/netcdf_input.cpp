@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "compasscal/io/netcdf_header_check.h"
 #include "compasscal/io/netcdf_lock.h"
 
 namespace compasscal {
@@ -40,6 +41,7 @@ NetcdfInput::~NetcdfInput() {
 }
 
 NetcdfInput NetcdfInput::open(const std::string& path) {
+  checkNetcdfFileHeader(path);  // before netCDF-C trusts the header's sizes
   auto lock = std::make_unique<NetcdfLock>();
   int id = -1;
   const int rc = nc_open(path.c_str(), NC_NOWRITE, &id);
@@ -49,6 +51,7 @@ NetcdfInput NetcdfInput::open(const std::string& path) {
 }
 
 NetcdfInput NetcdfInput::fromMemory(const std::string& name, const void* data, std::size_t size) {
+  checkNetcdfHeader(name, static_cast<const std::uint8_t*>(data), size);
   auto lock = std::make_unique<NetcdfLock>();
   int id = -1;
   // NC_NOWRITE: the library reads the bytes and never writes them.
