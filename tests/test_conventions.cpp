@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 
 #include "compasscal/core/conventions.h"
 
@@ -41,4 +42,27 @@ TEST(Conventions, TimeRoundTrip) {
   EXPECT_DOUBLE_EQ(parseIsoTime("2017-01-01 00:00:00"), 1483228800.0);
   EXPECT_THROW(parseIsoTime("yesterday"), std::invalid_argument);
   EXPECT_NEAR(decimalYear(utcSeconds(1997, 7, 2, 12)), 1997.5, 1e-3);
+}
+
+// Issue 12: isoTime of a time beyond the calendar (from a corrupt file) was
+// undefined behaviour (a double out of range converted to long); now it is
+// an explicit text, and utcCivil refuses.
+TEST(Conventions, TimesBeyondTheCalendarHaveAnExplicitText) {
+  EXPECT_DOUBLE_EQ(kCalendarStartS, utcSeconds(0, 1, 1));
+  EXPECT_DOUBLE_EQ(kCalendarEndS, utcSeconds(10000, 1, 1));
+  EXPECT_EQ(isoTime(kCalendarStartS), "0000-01-01T00:00:00Z");
+  EXPECT_EQ(isoTime(kCalendarEndS - 1), "9999-12-31T23:59:59Z");
+  EXPECT_EQ(isoTime(1e300), "(1e+300 s since 1970: not a time in the years 0000-9999)");
+  EXPECT_EQ(isoTime(-1e300), "(-1e+300 s since 1970: not a time in the years 0000-9999)");
+  EXPECT_EQ(isoTime(std::nan("")), "(nan s since 1970: not a time in the years 0000-9999)");
+  EXPECT_EQ(isoTime(INFINITY), "(inf s since 1970: not a time in the years 0000-9999)");
+  EXPECT_EQ(isoTime(kCalendarEndS), "(2.53402e+11 s since 1970: not a time in the years 0000-9999)");
+  EXPECT_THROW(utcCivil(1e300, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr),
+               std::out_of_range);
+  EXPECT_THROW(decimalYear(std::nan("")), std::out_of_range);
+  EXPECT_TRUE(isPlausibleMeasurementTime(utcSeconds(1900, 1, 1)));
+  EXPECT_TRUE(isPlausibleMeasurementTime(parseIsoTime("2015-01-13T06:07:00Z")));
+  EXPECT_FALSE(isPlausibleMeasurementTime(utcSeconds(1900, 1, 1) - 1));
+  EXPECT_FALSE(isPlausibleMeasurementTime(utcSeconds(2200, 1, 1)));
+  EXPECT_FALSE(isPlausibleMeasurementTime(std::nan("")));
 }

@@ -372,6 +372,25 @@ TEST(CtdCnv, ProfileInsteadOfTimeSeriesIsNamed) {
   }
 }
 
+// Issue 12 (found by fuzz_cnv's reach into isoTime): a scan time beyond the
+// calendar or implausible is refused naming the file and the scan.
+TEST(CtdCnv, TimesBeyondTheCalendarAreRefusedNamingTheScan) {
+  const std::string head =
+      "# name 0 = timeQ: Time, Elapsed [seconds since Jan 1, 2000]\n"
+      "# name 1 = prSM: Pressure, Strain Gauge [db]\n*END*\n474444474.5 3.0\n";
+  for (const char* t : {"1e300", "-1e300", "1e13", "-4e9"}) {
+    const std::string path = writeTemp("far.cnv", head + t + " 3.5\n");
+    try {
+      requireCtdTimeSeries(readCtdCnv(path));
+      ADD_FAILURE() << "no error for " << t;
+    } catch (const std::runtime_error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(path + ": scan 1 is at "), std::string::npos) << msg;
+      EXPECT_NE(msg.find("not a measurement time (1900 to 2200"), std::string::npos) << msg;
+    }
+  }
+}
+
 TEST(CtdCnv, ReadsFromAStreamAsFromTheFile) {
   const std::string text = std::string(kMiniHeader) + "0.000 1.000 20.0\r\n0.500 2.000 20.5\r\n";
   std::istringstream in(text);

@@ -92,6 +92,14 @@ TEST(GpsCsvBadInput, GarbageLinesNameTheLine) {
   expectError(writeCsv("g9.csv", head + "inf,1,2\n"), {"g9.csv:3:", "not finite"});
   expectError(writeCsv("g10.csv", head + "10,,2\n"), {"g10.csv:3:", "latitude ''"});
   expectError(writeCsv("g11.csv", head + "10 ,1.5x,2\n"), {"g11.csv:3:", "1.5x"});
+  // issue 12: a time beyond the calendar, or not a measurement time
+  expectError(writeCsv("g12.csv", head + "1e300,1,2\n"),
+              {"g12.csv:3:", "time '1e300' is at (1e+300 s since 1970: not a time in the years "
+                             "0000-9999), not a measurement time (1900 to 2200"});
+  expectError(writeCsv("g13.csv", head + "-3e9,1,2\n"),
+              {"g13.csv:3:", "time '-3e9' is at 1874-12-07T18:40:00Z, not a measurement time"});
+  expectError(writeCsv("g14.csv", head + "2201-01-01T00:00:00Z,1,2\n"),
+              {"g14.csv:3:", "is at 2201-01-01T00:00:00Z, not a measurement time"});
 }
 
 }  // namespace

@@ -329,3 +329,34 @@ TEST(HostileCodasNetcdf, ReadsFromMemoryAsFromTheFile) {
     }
   EXPECT_HAS(errorOf([&] { readCodasNetcdfMemory("junk", bytes.data(), 100); }), "junk: ");
 }
+
+// Issue 12 (found by fuzz_codas_netcdf): a time beyond the calendar reached
+// isoTime's undefined behaviour.  Each reader now refuses a time that is not
+// a plausible measurement time (1900 to 2200), naming the file and record.
+TEST(HostileCodasNetcdf, TimesBeyondTheCalendarOrImplausibleAreRefusedNamingTheProfile) {
+  const std::string dir = compasscal_test::tempFolder("hcodas");
+  for (double days : {1e300, -1e300, 1e15, 80000.0 /* 2220 */, -40000.0 /* 1891 */}) {
+    CodasLayout L = codasLayout();
+    L.var("time").values[5] = days;
+    for (std::size_t k = 6; k < L.var("time").values.size(); ++k)
+      L.var("time").values[k] = days + static_cast<double>(k);  // still in time order
+    writeTestFile(dir + "/t.nc", L.dims, L.vars, {});
+    const std::string e = errorOf([&] { readCodasNetcdf(dir + "/t.nc"); });
+    EXPECT_HAS(e, dir + "/t.nc: variable 'time': profile 5 is at ");
+    EXPECT_HAS(e, "not a measurement time (1900 to 2200: wrong units or origin?)");
+    if (std::fabs(days) > 1e10) {
+      EXPECT_HAS(e, "s since 1970: not a time in the years 0000-9999)");
+    }
+  }
+}
+
+TEST(HostileLadcpNetcdf, TimesBeyondTheCalendarAreRefusedNamingTheEnsemble) {
+  const std::string dir = compasscal_test::tempFolder("hnc");
+  LadcpLayout L = ladcpLayout();
+  std::vector<double>& t = L.var("time").values;
+  for (std::size_t j = 0; j < t.size(); ++j) t[j] = 1e300 * (1.0 + 1e-3 * static_cast<double>(j));
+  writeTestFile(dir + "/t.nc", L.dims, L.vars, L.globals);
+  EXPECT_HAS(errorOf([&] { readLadcpNetcdf(dir + "/t.nc"); }),
+             dir + "/t.nc: variable 'time': ensemble 0 is at (1e+300 s since 1970: not a time in "
+                   "the years 0000-9999), not a measurement time (1900 to 2200");
+}

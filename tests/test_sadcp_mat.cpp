@@ -251,6 +251,19 @@ TEST(SadcpMat, SyntheticYearFromNotesAndMetresPerSecond) {
   EXPECT_DOUBLE_EQ(s.time[2], utcSeconds(2015, 2, 1, 6));
 }
 
+// Issue 12: a profile time beyond the calendar or implausible is refused
+// naming the file and the profile.
+TEST(SadcpMatBadInput, TimesBeyondTheCalendarAreRefusedNamingTheProfile) {
+  for (double day : {1e300, 1e14, -50000.0 /* 1879 */}) {
+    auto f = smallFields();
+    f[3].data = {0.0, day, day + 1};  // tday
+    SadcpMatOptions o;
+    o.year = 2016;
+    expectError(writeMat("far.mat", f), o,
+                {"far.mat: ", "profile 1 is at ", "not a measurement time (1900 to 2200"});
+  }
+}
+
 TEST(SadcpMat, SyntheticMatdateAndPerProfileDepth) {
   auto f = smallFields();
   f.erase(f.begin() + 3);  // no tday

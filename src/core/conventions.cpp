@@ -74,8 +74,28 @@ double utcSeconds(int year, int month, int day, int hour, int minute,
          hour * 3600.0 + minute * 60.0 + second;
 }
 
+bool inCalendar(double t) { return t >= kCalendarStartS && t < kCalendarEndS; }
+
+bool isPlausibleMeasurementTime(double t) {
+  static const double first = utcSeconds(1900, 1, 1), end = utcSeconds(2200, 1, 1);
+  return t >= first && t < end;
+}
+
+std::string implausibleTimeText(double t) {
+  return "is at " + isoTime(t) + ", not a measurement time (1900 to 2200: wrong units or origin?)";
+}
+
+namespace {
+std::string outsideCalendar(double t) {
+  char buf[80];
+  std::snprintf(buf, sizeof buf, "(%.6g s since 1970: not a time in the years 0000-9999)", t);
+  return buf;
+}
+}  // namespace
+
 void utcCivil(double t, int* year, int* month, int* day, int* hour,
               int* minute, double* second) {
+  if (!inCalendar(t)) throw std::out_of_range("utcCivil: " + outsideCalendar(t));
   const double days = std::floor(t / kSecondsPerDay);
   double rem = t - days * kSecondsPerDay;
   long y;
@@ -95,6 +115,7 @@ void utcCivil(double t, int* year, int* month, int* day, int* hour,
 
 std::string isoTime(double t) {
   const double rounded = std::round(t);
+  if (!inCalendar(rounded)) return outsideCalendar(t);
   int y, mo, d, h, mi;
   double s;
   utcCivil(rounded, &y, &mo, &d, &h, &mi, &s);

@@ -60,6 +60,8 @@ void checkProfiles(const NetcdfInput& f, const SadcpProfiles& s) {
   for (std::size_t k = 0; k < s.time.size(); ++k) {
     if (!std::isfinite(s.time[k]))
       f.fail("variable 'time': profile " + std::to_string(k) + " has no time");
+    if (!isPlausibleMeasurementTime(s.time[k]))
+      f.fail("variable 'time': profile " + std::to_string(k) + " " + implausibleTimeText(s.time[k]));
     if (k > 0 && !(s.time[k] > s.time[k - 1]))
       f.fail("variable 'time': profile " + std::to_string(k) + " (" + isoTime(s.time[k]) +
              ") is not after profile " + std::to_string(k - 1) + " (" + isoTime(s.time[k - 1]) +

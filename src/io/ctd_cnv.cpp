@@ -380,6 +380,9 @@ void requireCtdTimeSeries(const CtdCast& cast) {
     const double t = cast.time[i];
     if (!std::isfinite(t))
       throw std::runtime_error(cast.source + ": scan " + std::to_string(i) + " has no time");
+    if (!isPlausibleMeasurementTime(t))
+      throw std::runtime_error(cast.source + ": scan " + std::to_string(i) + " " +
+                               implausibleTimeText(t));
     if (!(t > last))
       throw std::runtime_error(cast.source + ": scan " + std::to_string(i) + " (" + isoTime(t) +
                                ") is not after the scan before it: not a time series in time order");

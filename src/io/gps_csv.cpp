@@ -127,6 +127,9 @@ Navigation readGpsCsv(const std::string& path) {
     NavFix fix{};
     fix.time = parseTimeField(f[static_cast<std::size_t>(it)], &why);
     if (!why.empty()) fail(path, line_no, why);
+    if (!isPlausibleMeasurementTime(fix.time))
+      fail(path, line_no, "time '" + f[static_cast<std::size_t>(it)].substr(0, 40) + "' " +
+                              implausibleTimeText(fix.time));
     if (!parseNumber(f[static_cast<std::size_t>(ilat)], &fix.lat) || !std::isfinite(fix.lat) ||
         fix.lat < -90.0 || fix.lat > 90.0)
       fail(path, line_no, "latitude '" + f[static_cast<std::size_t>(ilat)] + "' is not a number in [-90, 90]");

@@ -121,6 +121,8 @@ void checkCast(const NetcdfInput& f, const LadcpCast& c) {
   for (std::size_t j = 0; j < c.time.size(); ++j) {
     if (!std::isfinite(c.time[j]))
       f.fail("variable 'time': ensemble " + std::to_string(j) + " has no time");
+    if (!isPlausibleMeasurementTime(c.time[j]))
+      f.fail("variable 'time': ensemble " + std::to_string(j) + " " + implausibleTimeText(c.time[j]));
     if (j > 0 && !(c.time[j] > c.time[j - 1]))
       f.fail("variable 'time': ensemble " + std::to_string(j) + " (" + number(c.time[j]) +
              " s) is not after ensemble " + std::to_string(j - 1) + " (" +

@@ -325,6 +325,8 @@ SadcpProfiles readSadcpMat(const std::string& path, const SadcpMatOptions& optio
   double last = -INFINITY;
   for (std::size_t k = 0; k < np; ++k) {
     if (!std::isfinite(out.time[k])) continue;
+    if (!isPlausibleMeasurementTime(out.time[k]))
+      fail(path, "profile " + std::to_string(k) + " " + implausibleTimeText(out.time[k]));
     if (!(out.time[k] > last))
       fail(path, "profile " + std::to_string(k) + " (" + isoTime(out.time[k]) +
                      ") is not after the profile before it: profiles must be in time order");

@@ -57,10 +57,27 @@ Complex unitAlongBearing(double bearing_deg);
 /// year 1900..2200, month 1..12, day 1..31, hour/min 0.., sec [0, 60].
 double utcSeconds(int year, int month, int day, int hour = 0, int minute = 0,
                   double second = 0.0);
+/// The calendar these functions cover: the years 0000 to 9999, i.e.
+/// t (seconds since 1970) in [kCalendarStartS, kCalendarEndS).
+constexpr double kCalendarStartS = -62167219200.0;  ///< 0000-01-01T00:00:00Z
+constexpr double kCalendarEndS = 253402300800.0;    ///< 10000-01-01T00:00:00Z
+/// t is finite and within the calendar.
+bool inCalendar(double t);
+/// A plausible time of an oceanographic measurement: between 1900-01-01 and
+/// 2200-01-01.  Readers refuse data times outside it (a time in the wrong
+/// unit or origin, a corrupt value) naming the file and record.
+bool isPlausibleMeasurementTime(double t);
+/// "is at <isoTime(t)>, not a measurement time (1900 to 2200: wrong units or
+/// origin?)", for readers' messages about a time that is not plausible.
+std::string implausibleTimeText(double t);
 /// The civil UTC date of t (seconds since 1970); any fields may be nullptr.
+/// Throws std::out_of_range when t is not inCalendar().
 void utcCivil(double t, int* year, int* month, int* day, int* hour,
               int* minute, double* second);
-/// ISO 8601 text "YYYY-MM-DDThh:mm:ssZ" of t (seconds since 1970).
+/// ISO 8601 text "YYYY-MM-DDThh:mm:ssZ" of t (seconds since 1970).  A t
+/// outside the calendar (or NaN) gives "(1e+300 s since 1970: not a time in
+/// the years 0000-9999)": defined for every double, so that a message can
+/// show whatever a file held.
 std::string isoTime(double t);
 /// Parse "YYYY-MM-DD[Thh:mm[:ss[.fff]]][Z]" (also with a space for T).
 /// Throws std::invalid_argument naming the text when it is not such a time.
