@@ -5,11 +5,13 @@
 
 #include <sys/wait.h>
 
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <regex>
 #include <sstream>
 
+#include "compasscal/io/codas_netcdf.h"
 #include "fixtures.h"
 
 namespace {
@@ -128,6 +130,45 @@ TEST(HostileCli, NothingUsableIsExitFour) {
   EXPECT_HAS(r.out, "compasscal: no usable station: all 3 were skipped");
   const std::string stations = slurp(out + "/stations.csv");
   EXPECT_HAS(stations, "usable ensembles");  // each row's reason
+}
+
+// Issue 12: every station skipped was exit 0, for each of its causes: no
+// station in any segment, a pattern whose files are all missing (4: nothing
+// usable), an all-fill SADCP (1: the file is refused, naming it).
+TEST(HostileCli, NothingUsableForEachCause) {
+  std::string text = slurp(cruise() + "/cruise.yaml");
+  const std::string seg = "stations: [1, 3]";
+  ASSERT_NE(text.find(seg), std::string::npos) << text;
+  std::ofstream(cruise() + "/noseg.yaml") << text.replace(text.find(seg), seg.size(),
+                                                          "stations: [100, 200]");
+  CliResult r = cli("run " + cruise() + "/noseg.yaml --quiet --out " + cruise() + "/../out_noseg");
+  EXPECT_EQ(r.rc, 4) << r.out;
+  EXPECT_HAS(r.out, "station 1 is in no compass segment");
+  EXPECT_HAS(r.out, "compasscal: no usable station: all 3 were skipped");
+
+  std::ofstream(cruise() + "/pattern.yaml")
+      << "cruise: pattern\ninputs:\n  ladcp:\n    format: pd0\n    head: down\n"
+         "    pattern: {down: \"raw/{station:03d}_01m.000\", ctd: \"ctd/{station:03d}.cnv\", "
+         "stations: [1, 3]}\n"
+         "  sadcp: {format: codas_netcdf, file: sadcp.nc}\n  navigation: sadcp\n"
+         "magnetic: {declination_deg: -10}\nsegments:\n  - {name: A, stations: [1, 3]}\n";
+  r = cli("run " + cruise() + "/pattern.yaml --quiet --out " + cruise() + "/../out_pattern");
+  EXPECT_EQ(r.rc, 4) << r.out;
+  EXPECT_HAS(r.out, "skipped station 1 (" + cruise() + "/raw/001_01m.000)");
+  EXPECT_HAS(r.out, "No such file or directory");
+  EXPECT_HAS(r.out, "compasscal: no usable station: all 3 were skipped");
+
+  compasscal::SadcpProfiles s = compasscal::readCodasNetcdf(cruise() + "/sadcp.nc");
+  s.u.assign(s.u.size(), NAN);
+  s.v.assign(s.v.size(), NAN);
+  const std::string fill = compasscal_test::tempFolder("hcli_fill");
+  compasscal::writeCodasNetcdf(s, "x", fill + "/sadcp.nc");
+  text = slurp(cruise() + "/cruise.yaml");
+  text.replace(text.find("file: sadcp.nc"), 14, "file: " + fill + "/sadcp.nc");
+  std::ofstream(cruise() + "/fill.yaml") << text;
+  r = cli("run " + cruise() + "/fill.yaml --quiet --out " + cruise() + "/../out_fill");
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_HAS(r.out, fill + "/sadcp.nc: variables u, v: no valid velocity");
 }
 
 // Issue 12: an SADCP that does not overlap the casts said "no navigation

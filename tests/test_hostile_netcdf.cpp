@@ -360,3 +360,15 @@ TEST(HostileLadcpNetcdf, TimesBeyondTheCalendarAreRefusedNamingTheEnsemble) {
              dir + "/t.nc: variable 'time': ensemble 0 is at (1e+300 s since 1970: not a time in "
                    "the years 0000-9999), not a measurement time (1900 to 2200");
 }
+
+// Issue 12: an all-fill SADCP left every station "without an SADCP
+// profile" (exit 0 then); the reader now says what is wrong with the file.
+TEST(HostileCodasNetcdf, AllFillVelocitiesAreRefused) {
+  const std::string dir = compasscal_test::tempFolder("hcodas");
+  CodasLayout L = codasLayout();
+  for (const char* name : {"u", "v"}) L.var(name).values.assign(L.var(name).values.size(), 1e38);
+  writeTestFile(dir + "/fill.nc", L.dims, L.vars, {});
+  EXPECT_HAS(errorOf([&] { readCodasNetcdf(dir + "/fill.nc"); }),
+             dir + "/fill.nc: variables u, v: no valid velocity: all " +
+                 std::to_string(L.sadcp.u.size()) + " values are missing or fill values");
+}

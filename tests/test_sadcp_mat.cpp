@@ -264,6 +264,16 @@ TEST(SadcpMatBadInput, TimesBeyondTheCalendarAreRefusedNamingTheProfile) {
   }
 }
 
+TEST(SadcpMatBadInput, AllMissingVelocitiesAreRefused) {
+  auto f = smallFields();
+  const double nan = std::nan("");
+  f[0].data.assign(6, nan);
+  SadcpMatOptions o;
+  o.year = 2016;
+  expectError(writeMat("nan.mat", f), o,
+              {"nan.mat: 'adp.u', 'adp.v': no valid velocity: all 6 values are missing"});
+}
+
 TEST(SadcpMat, SyntheticMatdateAndPerProfileDepth) {
   auto f = smallFields();
   f.erase(f.begin() + 3);  // no tday

@@ -77,6 +77,7 @@ void checkProfiles(const NetcdfInput& f, const SadcpProfiles& s) {
       f.fail("variable 'depth': profile " + std::to_string(i / std::max<std::size_t>(s.cells, 1)) +
              ", cell " + std::to_string(i % std::max<std::size_t>(s.cells, 1)) + " is " +
              number(s.depth[i]) + " m, not a depth in metres");
+  requireSomeVelocity(s.u, s.v, f.name() + ": variables u, v");
   checkVelocityMagnitudes(s.u, s.v, f.name() + ": variables u, v", kMaxMedianSpeedMs,
                           kMaxVelocityMs, kMinMedianSpeedMs);
 }

@@ -332,6 +332,7 @@ SadcpProfiles readSadcpMat(const std::string& path, const SadcpMatOptions& optio
                      ") is not after the profile before it: profiles must be in time order");
     last = out.time[k];
   }
+  requireSomeVelocity(out.u, out.v, path + ": '" + sname + ".u', '" + sname + ".v'");
   checkVelocityMagnitudes(out.u, out.v,
                           path + ": '" + sname + ".u', '" + sname + ".v' in " +
                               (units.empty() ? "cm/s (no notes.velocity_units)" : printableExcerpt(units, 20)),

@@ -43,6 +43,14 @@ double velocityUnitsToMetersPerSecond(const std::string& units, double fallback)
                               "' are not m/s, cm/s or mm/s (e.g. 'm s-1', 'cm/s')");
 }
 
+void requireSomeVelocity(const std::vector<double>& u, const std::vector<double>& v,
+                         const std::string& what) {
+  for (std::size_t i = 0; i < u.size() && i < v.size(); ++i)
+    if (std::isfinite(u[i]) && std::isfinite(v[i])) return;
+  throw std::runtime_error(what + ": no valid velocity: all " + std::to_string(u.size()) +
+                           " values are missing or fill values");
+}
+
 void checkVelocityMagnitudes(const std::vector<double>& u, const std::vector<double>& v,
                              const std::string& what, double max_median_m_s,
                              double max_abs_m_s, double min_median_m_s) {

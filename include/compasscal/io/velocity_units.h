@@ -14,6 +14,13 @@ namespace compasscal {
 /// is empty; throws std::invalid_argument naming the units otherwise.
 double velocityUnitsToMetersPerSecond(const std::string& units, double fallback);
 
+/// Refuse a file without a single velocity: throws std::runtime_error
+/// "WHAT: no valid velocity: ..." when no u(i) and v(i) are both finite
+/// (every value missing or a fill value).  An SADCP file of nothing but
+/// fill otherwise leaves every station "without an SADCP profile".
+void requireSomeVelocity(const std::vector<double>& u, const std::vector<double>& v,
+                         const std::string& what);
+
 /// Refuse velocities whose magnitudes no ocean current or ADCP has: throws
 /// std::runtime_error "WHAT: ..." when the median speed sqrt(u^2 + v^2) over
 /// the finite pairs exceeds max_median_m_s, or any |u|, |v| exceeds
