@@ -391,6 +391,19 @@ TEST(CtdCnv, TimesBeyondTheCalendarAreRefusedNamingTheScan) {
   }
 }
 
+// Issue 12: a scan without a time reached the alignment, whose message named
+// an internal function ("ctdDescentRate: time[0] is not finite") and no file.
+TEST(CtdCnv, ScanWithoutATimeIsRefusedNamingTheFileAndScan) {
+  const std::string path =
+      writeTemp("notime.cnv", std::string(kMiniHeader) + "-9.990e-29 1.5 20.0\r\n0.5 1.6 20.1\r\n");
+  try {
+    requireCtdTimeSeries(readCtdCnv(path));
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": scan 0 has no time");
+  }
+}
+
 TEST(CtdCnv, ReadsFromAStreamAsFromTheFile) {
   const std::string text = std::string(kMiniHeader) + "0.000 1.000 20.0\r\n0.500 2.000 20.5\r\n";
   std::istringstream in(text);

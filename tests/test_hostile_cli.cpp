@@ -171,6 +171,22 @@ TEST(HostileCli, NothingUsableForEachCause) {
   EXPECT_HAS(r.out, fill + "/sadcp.nc: variables u, v: no valid velocity");
 }
 
+// Issue 12: "covers 0%" was said for several unrelated causes; the causes
+// that are file mistakes are refused on reading (a profile .cnv, pressure
+// x1000: tests/test_ctd_cnv.cpp), and a layer the casts do not reach says
+// which depths each side spans.
+TEST(HostileCli, LayerBeyondTheCastsSaysWhatEachSideSpans) {
+  std::ofstream(cruise() + "/deep.yaml") << slurp(cruise() + "/cruise.yaml")
+                                         << "virtual_casts: {sadcp_layer_m: [2000, 3000]}\n";
+  const CliResult r = cli("run " + cruise() + "/deep.yaml --quiet --out " + cruise() + "/../out_deep");
+  EXPECT_EQ(r.rc, 4) << r.out;
+  EXPECT_TRUE(std::regex_search(
+      r.out, std::regex("skipped station 1 \\(.*sta_001.nc\\): mean cast unusable: LADCP covers "
+                        "only 0% of the SADCP layer 2000-3000 m \\(the mean window's shear "
+                        "profile spans [0-9]+-[0-9]+ m\\)")))
+      << r.out;
+}
+
 // Issue 12: an SADCP that does not overlap the casts said "no navigation
 // at the cast start".
 TEST(HostileCli, SadcpOfAnotherTimeIsNamedAsSuch) {
