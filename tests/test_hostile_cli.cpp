@@ -187,6 +187,46 @@ TEST(HostileCli, LayerBeyondTheCastsSaysWhatEachSideSpans) {
       << r.out;
 }
 
+namespace {
+/// Whether text is well-formed UTF-8 (RFC 3629: no overlong forms, no
+/// surrogates, nothing above U+10FFFF).
+bool validUtf8(const std::string& text) {
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const auto* end = p + text.size();
+  while (p < end) {
+    const unsigned c = *p++;
+    int more = c < 0x80 ? 0 : (c >> 5) == 6 ? 1 : (c >> 4) == 14 ? 2 : (c >> 3) == 30 ? 3 : -1;
+    if (more < 0 || end - p < more) return false;
+    unsigned cp = more == 0 ? c : more == 1 ? (c & 0x1f) : more == 2 ? (c & 0x0f) : (c & 0x07);
+    for (int k = 0; k < more; ++k) {
+      if ((*p >> 6) != 2) return false;
+      cp = cp << 6 | (*p++ & 0x3f);
+    }
+    const unsigned least[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < least[more] || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return false;
+  }
+  return true;
+}
+}  // namespace
+
+// Issue 12: a binary file copied raw bytes into summary.json (invalid
+// UTF-8).  A station file with a non-UTF-8 name and binary content: the run
+// goes on without it and summary.json stays valid UTF-8.
+TEST(HostileCli, BinaryBytesKeepSummaryJsonValidUtf8) {
+  EXPECT_TRUE(validUtf8("plain \xc3\xa9 \xe2\x82\xac \xf0\x9f\x8c\x8a"));
+  EXPECT_FALSE(validUtf8("sta_\xff\xfe"));
+  EXPECT_FALSE(validUtf8("\xc0\xaf"));  // overlong '/'
+  const std::string dir = compasscal_test::tempFolder("hcli_utf8");
+  ASSERT_EQ(std::system(("cp -r " + cruise() + "/. " + dir).c_str()), 0);
+  std::ofstream(dir + "/ladcp/sta_\xff\xfe.nc", std::ios::binary) << "\x7f" "ELF\xff\xfe\x80 binary";
+  const CliResult r = cli("run " + dir + "/cruise.yaml --quiet --out " + dir + "/out");
+  EXPECT_EQ(r.rc, 0) << r.out;
+  EXPECT_HAS(r.out, "not a netCDF file");
+  const std::string js = slurp(dir + "/out/summary.json");
+  EXPECT_HAS(js, "not a netCDF file");
+  EXPECT_TRUE(validUtf8(js)) << js;
+}
+
 // Issue 12: an SADCP that does not overlap the casts said "no navigation
 // at the cast start".
 TEST(HostileCli, SadcpOfAnotherTimeIsNamedAsSuch) {
