@@ -231,6 +231,8 @@ TEST(NetcdfHeaderCheck, VariableDataOutsideTheFileIsRefused) {
   s = ClassicSpec();
   s.vsize = 2000000000;
   EXPECT_HAS(refusal(classicFile(s)), "variable 'time' vsize 2000000000 exceeds the file's");
+  s.vsize = 0xFFFFFFFF;  // what a variable over 4 GiB has: not negative, but beyond this file
+  EXPECT_HAS(refusal(classicFile(s)), "variable 'time' vsize 4294967295 exceeds the file's");
   s = ClassicSpec();
   s.var_type = 9;  // NC_UINT: CDF-5 only
   EXPECT_HAS(refusal(classicFile(s)), "variable 'time' has type code 9, not a type of netCDF "

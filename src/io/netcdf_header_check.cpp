@@ -268,7 +268,8 @@ std::vector<Variable> readVariables(HeaderCursor& c, const std::vector<Dimension
     }
     skipAttributes(c, printable(v.name));
     v.type = readType(c, what);
-    v.vsize = c.count(what + " vsize");
+    // unsigned: a CDF-1/2 variable over 4 GiB has vsize 2^32 - 1
+    v.vsize = c.unsignedField(c.countBytes(), what + " vsize");
     v.begin = c.nonNegative(c.offsetBytes(), what + " begin offset");
     vars.push_back(v);
   }
