@@ -5,11 +5,13 @@
 
 #include <sys/wait.h>
 
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <regex>
 #include <sstream>
 
+#include "compasscal/io/codas_netcdf.h"
 #include "fixtures.h"
 
 namespace {
@@ -139,6 +141,101 @@ TEST(HostileCli, NothingUsableIsExitFour) {
   EXPECT_HAS(r.out, "compasscal: no usable station: all 3 were skipped");
   const std::string stations = slurp(out + "/stations.csv");
   EXPECT_HAS(stations, "usable ensembles");  // each row's reason
+}
+
+// Issue 12: every station skipped was exit 0, for each of its causes: no
+// station in any segment, a pattern whose files are all missing (4: nothing
+// usable), an all-fill SADCP (1: the file is refused, naming it).
+TEST(HostileCli, NothingUsableForEachCause) {
+  std::string text = slurp(cruise() + "/cruise.yaml");
+  const std::string seg = "stations: [1, 3]";
+  ASSERT_NE(text.find(seg), std::string::npos) << text;
+  std::ofstream(cruise() + "/noseg.yaml") << text.replace(text.find(seg), seg.size(),
+                                                          "stations: [100, 200]");
+  CliResult r = cli("run " + cruise() + "/noseg.yaml --quiet --out " + cruise() + "/../out_noseg");
+  EXPECT_EQ(r.rc, 4) << r.out;
+  EXPECT_HAS(r.out, "station 1 is in no compass segment");
+  EXPECT_HAS(r.out, "compasscal: no usable station: all 3 were skipped");
+
+  std::ofstream(cruise() + "/pattern.yaml")
+      << "cruise: pattern\ninputs:\n  ladcp:\n    format: pd0\n    head: down\n"
+         "    pattern: {down: \"raw/{station:03d}_01m.000\", ctd: \"ctd/{station:03d}.cnv\", "
+         "stations: [1, 3]}\n"
+         "  sadcp: {format: codas_netcdf, file: sadcp.nc}\n  navigation: sadcp\n"
+         "magnetic: {declination_deg: -10}\nsegments:\n  - {name: A, stations: [1, 3]}\n";
+  r = cli("run " + cruise() + "/pattern.yaml --quiet --out " + cruise() + "/../out_pattern");
+  EXPECT_EQ(r.rc, 4) << r.out;
+  EXPECT_HAS(r.out, "skipped station 1 (" + cruise() + "/raw/001_01m.000)");
+  EXPECT_HAS(r.out, "No such file or directory");
+  EXPECT_HAS(r.out, "compasscal: no usable station: all 3 were skipped");
+
+  compasscal::SadcpProfiles s = compasscal::readCodasNetcdf(cruise() + "/sadcp.nc");
+  s.u.assign(s.u.size(), NAN);
+  s.v.assign(s.v.size(), NAN);
+  const std::string fill = compasscal_test::tempFolder("hcli_fill");
+  compasscal::writeCodasNetcdf(s, "x", fill + "/sadcp.nc");
+  text = slurp(cruise() + "/cruise.yaml");
+  text.replace(text.find("file: sadcp.nc"), 14, "file: " + fill + "/sadcp.nc");
+  std::ofstream(cruise() + "/fill.yaml") << text;
+  r = cli("run " + cruise() + "/fill.yaml --quiet --out " + cruise() + "/../out_fill");
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_HAS(r.out, fill + "/sadcp.nc: variables u, v: no valid velocity");
+}
+
+// Issue 12: "covers 0%" was said for several unrelated causes; the causes
+// that are file mistakes are refused on reading (a profile .cnv, pressure
+// x1000: tests/test_ctd_cnv.cpp), and a layer the casts do not reach says
+// which depths each side spans.
+TEST(HostileCli, LayerBeyondTheCastsSaysWhatEachSideSpans) {
+  std::ofstream(cruise() + "/deep.yaml") << slurp(cruise() + "/cruise.yaml")
+                                         << "virtual_casts: {sadcp_layer_m: [2000, 3000]}\n";
+  const CliResult r = cli("run " + cruise() + "/deep.yaml --quiet --out " + cruise() + "/../out_deep");
+  EXPECT_EQ(r.rc, 4) << r.out;
+  EXPECT_TRUE(std::regex_search(
+      r.out, std::regex("skipped station 1 \\(.*sta_001.nc\\): mean cast unusable: LADCP covers "
+                        "only 0% of the SADCP layer 2000-3000 m \\(the mean window's shear "
+                        "profile spans [0-9]+-[0-9]+ m\\)")))
+      << r.out;
+}
+
+namespace {
+/// Whether text is well-formed UTF-8 (RFC 3629: no overlong forms, no
+/// surrogates, nothing above U+10FFFF).
+bool validUtf8(const std::string& text) {
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const auto* end = p + text.size();
+  while (p < end) {
+    const unsigned c = *p++;
+    int more = c < 0x80 ? 0 : (c >> 5) == 6 ? 1 : (c >> 4) == 14 ? 2 : (c >> 3) == 30 ? 3 : -1;
+    if (more < 0 || end - p < more) return false;
+    unsigned cp = more == 0 ? c : more == 1 ? (c & 0x1f) : more == 2 ? (c & 0x0f) : (c & 0x07);
+    for (int k = 0; k < more; ++k) {
+      if ((*p >> 6) != 2) return false;
+      cp = cp << 6 | (*p++ & 0x3f);
+    }
+    const unsigned least[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < least[more] || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return false;
+  }
+  return true;
+}
+}  // namespace
+
+// Issue 12: a binary file copied raw bytes into summary.json (invalid
+// UTF-8).  A station file with a non-UTF-8 name and binary content: the run
+// goes on without it and summary.json stays valid UTF-8.
+TEST(HostileCli, BinaryBytesKeepSummaryJsonValidUtf8) {
+  EXPECT_TRUE(validUtf8("plain \xc3\xa9 \xe2\x82\xac \xf0\x9f\x8c\x8a"));
+  EXPECT_FALSE(validUtf8("sta_\xff\xfe"));
+  EXPECT_FALSE(validUtf8("\xc0\xaf"));  // overlong '/'
+  const std::string dir = compasscal_test::tempFolder("hcli_utf8");
+  ASSERT_EQ(std::system(("cp -r " + cruise() + "/. " + dir).c_str()), 0);
+  std::ofstream(dir + "/ladcp/sta_\xff\xfe.nc", std::ios::binary) << "\x7f" "ELF\xff\xfe\x80 binary";
+  const CliResult r = cli("run " + dir + "/cruise.yaml --quiet --out " + dir + "/out");
+  EXPECT_EQ(r.rc, 0) << r.out;
+  EXPECT_HAS(r.out, "not a netCDF file");
+  const std::string js = slurp(dir + "/out/summary.json");
+  EXPECT_HAS(js, "not a netCDF file");
+  EXPECT_TRUE(validUtf8(js)) << js;
 }
 
 // Issue 12: an SADCP that does not overlap the casts said "no navigation

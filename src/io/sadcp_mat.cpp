@@ -325,11 +325,14 @@ SadcpProfiles readSadcpMat(const std::string& path, const SadcpMatOptions& optio
   double last = -INFINITY;
   for (std::size_t k = 0; k < np; ++k) {
     if (!std::isfinite(out.time[k])) continue;
+    if (!isPlausibleMeasurementTime(out.time[k]))
+      fail(path, "profile " + std::to_string(k) + " " + implausibleTimeText(out.time[k]));
     if (!(out.time[k] > last))
       fail(path, "profile " + std::to_string(k) + " (" + isoTime(out.time[k]) +
                      ") is not after the profile before it: profiles must be in time order");
     last = out.time[k];
   }
+  requireSomeVelocity(out.u, out.v, path + ": '" + sname + ".u', '" + sname + ".v'");
   checkVelocityMagnitudes(out.u, out.v,
                           path + ": '" + sname + ".u', '" + sname + ".v' in " +
                               (units.empty() ? "cm/s (no notes.velocity_units)" : printableExcerpt(units, 20)),
