@@ -176,3 +176,22 @@ TEST(HostileRawStation, HeadsSwappedAreRefusedFromThePd0Header) {
     EXPECT_HAS(e.what(), "is given as the up head but its PD0 header says it looks down");
   }
 }
+
+// A station whose PD0 and CNV are both missing names both (it named only
+// the CNV, read first), and a present file is not listed.
+TEST(HostileRawStation, EveryMissingFileIsNamed) {
+  REQUIRE_SHARED();
+  const std::string dir = compasscal_test::tempFolder("missing_files");
+  RawStationSpec spec{7, dir + "/007_dn.000",
+                      compasscal_test::sharedData() + "/ladcp/WS1501_004_01s.000", dir + "/007.cnv"};
+  RawStationOptions opt;
+  opt.head = LadcpHead::kBoth;
+  std::string error;
+  try {
+    loadRawStation(spec, opt);
+  } catch (const std::runtime_error& e) {
+    error = e.what();
+  }
+  EXPECT_HAS(error, "station 7: missing file(s): " + spec.down + ", " + spec.ctd);
+  EXPECT_EQ(error.find("WS1501"), std::string::npos) << error;
+}

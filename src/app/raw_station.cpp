@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
 
 #include "compasscal/core/conventions.h"
@@ -353,6 +354,20 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
                           " ensembles outside the CTD record (no depth)");
 }
 
+/// Every file of the station that is given but absent, named at once (a
+/// pattern's station whose PD0 and CNV are both missing said only the CNV).
+void requireFilesPresent(const RawStationSpec& spec) {
+  std::string missing;
+  for (const std::string* f : {&spec.down, &spec.up, &spec.ctd}) {
+    std::error_code ec;
+    if (f->empty() || std::filesystem::exists(*f, ec)) continue;
+    missing += (missing.empty() ? "" : ", ") + *f;
+  }
+  if (!missing.empty())
+    throw std::runtime_error("station " + std::to_string(spec.station) +
+                             ": missing file(s): " + missing);
+}
+
 }  // namespace
 
 RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& opt) {
@@ -369,6 +384,7 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
   if (main_file.empty())
     throw std::runtime_error("station " + std::to_string(spec.station) + ": no " +
                              enumName(opt.head) + "-looking PD0 file given");
+  requireFilesPresent(spec);
   // CTD first: its position serves the pressure -> depth conversion
   double lat = 45.0;
   const std::vector<double> ctd_depth = loadCtd(spec, opt, &R, &lat);
