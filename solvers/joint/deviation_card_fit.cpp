@@ -10,7 +10,6 @@
 
 #include <chrono>
 #include <map>
-#include <set>
 #include <cmath>
 
 namespace compasscal {
@@ -112,6 +111,32 @@ CardEstimate toPhysical(const double* x, const double* cov, bool cov_ok,
   return e;
 }
 
+/// Does station k give the card data (casts; H for the physical card)?
+bool usableForCard(const JointStation& k, CardKind kind) {
+  return !k.casts.empty() && (kind != CardKind::kPhysical || k.H_nT > 0);
+}
+
+/// Per segment (index >= 0) with usable stations where the data cannot
+/// identify a card: the reason (cardNotIdentifiable).  stations (if given):
+/// the usable stations per segment index.
+std::map<int, std::string> cardNotIdentifiableSegments(const std::vector<JointStation>& st,
+                                                       CardKind kind, std::vector<int>* stations) {
+  std::map<int, std::vector<const std::vector<const VirtualCast*>*>> casts;
+  for (const JointStation& k : st)
+    if (k.segment >= 0 && usableForCard(k, kind)) casts[k.segment].push_back(&k.casts);
+  std::map<int, std::string> why;
+  for (const auto& [segment, c] : casts) {
+    const int n = static_cast<int>(c.size());
+    if (stations) {
+      if (static_cast<int>(stations->size()) <= segment) stations->resize(segment + 1, 0);
+      (*stations)[segment] = n;
+    }
+    const std::string reason = cardNotIdentifiable(n, headingCoverageDeg(c));
+    if (!reason.empty()) why[segment] = reason;
+  }
+  return why;
+}
+
 /// One card per segment: the misfits of all its stations, DENSE_QR.
 void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind kind,
                    const std::vector<std::array<double, 5>>& start,
@@ -123,23 +148,18 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
     for (int i = 0; i < 5; ++i)
       x[g][i] = (g < static_cast<int>(start.size()) ? start[g][i] : 0.0) / scale[i];
   // a segment the data cannot identify a card in gets none (its note says why)
-  std::vector<std::vector<const std::vector<const VirtualCast*>*>> seg_casts(segments);
-  std::vector<int> seg_stations(segments, 0);
-  auto usable = [&](const JointStation& k) {
-    return k.segment >= 0 && k.segment < segments && !k.casts.empty() &&
-           (kind != CardKind::kPhysical || k.H_nT > 0);
-  };
-  for (const auto& k : st)
-    if (usable(k)) {
-      seg_casts[k.segment].push_back(&k.casts);
-      ++seg_stations[k.segment];
-    }
+  std::vector<int> seg_stations;
+  const std::map<int, std::string> why = cardNotIdentifiableSegments(st, kind, &seg_stations);
+  seg_stations.resize(segments, 0);
   std::vector<bool> identifiable(segments, false);
   for (int g = 0; g < segments; ++g) {
-    if (seg_stations[g] == 0) continue;
-    R->segment[g].note = cardNotIdentifiable(seg_stations[g], headingCoverageDeg(seg_casts[g]));
-    identifiable[g] = R->segment[g].note.empty();
+    const auto it = why.find(g);
+    if (it != why.end()) R->segment[g].note = it->second;
+    identifiable[g] = seg_stations[g] > 0 && it == why.end();
   }
+  auto usable = [&](const JointStation& k) {
+    return k.segment >= 0 && k.segment < segments && usableForCard(k, kind);
+  };
   ceres::Problem problem;
   int m = 0;
   for (const auto& k : st) {
@@ -208,20 +228,13 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
 }
 
 /// The stations of a segment in which the data cannot identify a card
-/// (cardNotIdentifiable) keep no data in the walk: the walk does not
-/// converge on five parameters that one or two stations leave free, and
+/// (cardNotIdentifiableSegments) keep no data in the walk: the walk does
+/// not converge on five parameters that one or two stations leave free, and
 /// the fit marks those stations not identifiable (NaN, with the reason).
 void dropUnidentifiableSegments(CardKind kind, std::vector<JointStation>* js) {
-  std::map<int, std::vector<const std::vector<const VirtualCast*>*>> casts;
-  for (const JointStation& j : *js)
-    if (!j.casts.empty() && (kind != CardKind::kPhysical || j.H_nT > 0))
-      casts[j.segment].push_back(&j.casts);
-  std::set<int> drop;
-  for (const auto& [segment, c] : casts)
-    if (!cardNotIdentifiable(static_cast<int>(c.size()), headingCoverageDeg(c)).empty())
-      drop.insert(segment);
+  const std::map<int, std::string> why = cardNotIdentifiableSegments(*js, kind, nullptr);
   for (JointStation& j : *js)
-    if (drop.count(j.segment)) j.casts.clear();
+    if (why.count(j.segment)) j.casts.clear();
 }
 
 /// The walk from a card per station (physical units).

@@ -183,6 +183,44 @@ double layerCoverage(const std::vector<double>& pts, double dz, int f, int l) {
   return static_cast<double>(in) / pts.size();
 }
 
+/// Running means over a window of +-half seconds about each ensemble
+/// (two-pointer sums): of the flow w and of cos, sin of the heading, and
+/// each window's span [first, past).
+struct RunningWindows {
+  std::vector<Complex> mean_w;
+  std::vector<double> mean_c, mean_s;
+  std::vector<std::size_t> first, past;
+};
+RunningWindows runningWindows(const std::vector<double>& t, const std::vector<Complex>& w,
+                              const std::vector<double>& c, const std::vector<double>& sn,
+                              double half) {
+  const std::size_t J = t.size();
+  RunningWindows R{std::vector<Complex>(J), std::vector<double>(J), std::vector<double>(J),
+                   std::vector<std::size_t>(J), std::vector<std::size_t>(J)};
+  std::size_t lo = 0, hi = 0;
+  Complex sw(0, 0);
+  double sc = 0, ss = 0;
+  for (std::size_t pos = 0; pos < J; ++pos) {
+    for (; hi < J && t[hi] <= t[pos] + half; ++hi) {
+      sw += w[hi];
+      sc += c[hi];
+      ss += sn[hi];
+    }
+    for (; t[lo] < t[pos] - half; ++lo) {
+      sw -= w[lo];
+      sc -= c[lo];
+      ss -= sn[lo];
+    }
+    const double n = static_cast<double>(hi - lo);
+    R.first[pos] = lo;
+    R.past[pos] = hi;
+    R.mean_w[pos] = sw / n;
+    R.mean_c[pos] = sc / n;
+    R.mean_s[pos] = ss / n;
+  }
+  return R;
+}
+
 /// The heading-oscillation evidence of a cast (see HeadingOscillation).
 HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& plan,
                                       const ReductionSettings& s) {
@@ -201,34 +239,7 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     c[pos] = std::cos(cast.heading[j] * kDegToRad);
     sn[pos] = std::sin(cast.heading[j] * kDegToRad);
   }
-  // running means over the window (two-pointer sums), and each window's span
-  const double half = 0.5 * s.oscillation_window_s;
-  std::vector<Complex> mean_w(J);
-  std::vector<double> mean_c(J), mean_s(J);
-  std::vector<std::size_t> first(J), past(J);
-  {
-    std::size_t lo = 0, hi = 0;
-    Complex sw(0, 0);
-    double sc = 0, ss = 0;
-    for (std::size_t pos = 0; pos < J; ++pos) {
-      for (; hi < J && t[hi] <= t[pos] + half; ++hi) {
-        sw += w[hi];
-        sc += c[hi];
-        ss += sn[hi];
-      }
-      for (; t[lo] < t[pos] - half; ++lo) {
-        sw -= w[lo];
-        sc -= c[lo];
-        ss -= sn[lo];
-      }
-      const double n = static_cast<double>(hi - lo);
-      first[pos] = lo;
-      past[pos] = hi;
-      mean_w[pos] = sw / n;
-      mean_c[pos] = sc / n;
-      mean_s[pos] = ss / n;
-    }
-  }
+  const RunningWindows win = runningWindows(t, w, c, sn, 0.5 * s.oscillation_window_s);
   // the package's heading relative to the flow past it, unwrapped: the
   // compass error shows only where the package turns relative to the flow.
   // A kiting package's heading follows the flow; where the flow itself
@@ -254,13 +265,13 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   };
   std::vector<Sample> samples;  // for the serially correlated noise (below)
   for (std::size_t pos = 0; pos < J; ++pos) {
-    const std::size_t lo = first[pos], hi = past[pos];
+    const std::size_t lo = win.first[pos], hi = win.past[pos];
     if (hi - lo < 10) continue;
     // only while the package spins (1.5 net turns in the window), both in
     // heading and relative to the flow past it
     if (std::fabs(unwrapped[hi - 1] - unwrapped[lo]) < 540.0) continue;
     if (!(std::fabs(relative[hi - 1] - relative[lo]) >= 540.0)) continue;
-    const Complex mean = mean_w[pos];
+    const Complex mean = win.mean_w[pos];
     const double flow = std::abs(mean);
     // skip ensembles whose flow is much weaker than its running mean: their
     // direction is dominated by the package's own swinging, not the compass
@@ -269,7 +280,7 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     // w_measured = w_true exp(+iC), so its angle (counterclockwise) is
     // larger by C than the true flow's
     const double phi = std::arg(w[pos] / mean) * kRadToDeg;
-    const double x = c[pos] - mean_c[pos], y = sn[pos] - mean_s[pos];
+    const double x = c[pos] - win.mean_c[pos], y = sn[pos] - win.mean_s[pos];
     const double wt = flow * flow;  // direction noise ~ sigma / |flow|
     naa += wt * x * x;
     nab += wt * x * y;
