@@ -7,7 +7,9 @@
 // harmonic for the error ratio).  Runs with the defaults of the library
 // (model.joint / model.hard_iron) unless told otherwise.
 //   build/coverage_study [configs folder] [scenario names...] [seeds...]
-//                        [--oscillation on|off] [--turn DEG_PER_HOUR]
+//                        [--oscillation on|off] [--turn DEG_PER_HOUR] [--misses]
+// (--misses: list every station whose truth is outside the joint sinusoid's
+// or the recommended model's ellipse, with its Mahalanobis d^2)
 // (--turn: the sd of the rate at which the flow past the package turns
 // during a cast, the scenario's drift.turn_deg_per_hour)
 // (default scenarios sim_kn9710_18, sim_kn9710_40, sim_kn9710,
@@ -54,6 +56,39 @@ struct ErrorPool {
   double n = 0, grid2 = 0, joint2 = 0, hi2 = 0;
 };
 
+/// Mahalanobis d^2 of (dx, dy) under sigmas (sx, sy) and correlation rho.
+double mahalanobis2(double dx, double dy, double sx, double sy, double rho) {
+  const double sxx = sx * sx, syy = sy * sy, sxy = rho * sx * sy;
+  return (syy * dx * dx - 2 * sxy * dx * dy + sxx * dy * dy) / (sxx * syy - sxy * sxy);
+}
+
+/// One line per station outside the joint or the recommended 95% ellipse.
+void printMisses(const std::string& name, unsigned seed, const CruiseResult& R) {
+  for (const auto& st : R.stations) {
+    if (!st.in_joint || !st.has_truth) continue;
+    const auto& t = st.truth;
+    const double dj = mahalanobis2(t.a_deg - st.joint.a_deg, t.b_deg - st.joint.b_deg,
+                                   st.joint.sa_deg, st.joint.sb_deg, st.joint.rho);
+    const double dr = st.best.ok ? mahalanobis2(t.a_deg - st.best.a_deg, t.b_deg - st.best.b_deg,
+                                                st.best.sa_deg, st.best.sb_deg, st.best.rho)
+                                 : NAN;
+    const double dh = st.hard_iron_walk && t.from_field
+                          ? mahalanobis2(t.bf_nT - st.hard_iron_bf_nT, t.br_nT - st.hard_iron_br_nT,
+                                         st.hard_iron_bf_sd_nT, st.hard_iron_br_sd_nT,
+                                         st.hard_iron_rho)
+                          : NAN;
+    if (!(dj > 5.991) && !(dr > 5.991) && !(dh > 5.991)) continue;
+    std::printf("  miss %s %u %-12s st %3d %-4s truth (%6.1f, %6.1f) joint (%6.1f, %6.1f) "
+                "sd (%4.1f, %4.1f) d2 %6.1f | %-10s (%6.1f, %6.1f) sd (%4.1f, %4.1f) d2 %6.1f "
+                "| hi d2 %6.1f k %.2f | %s\n",
+                name.c_str(), seed, st.segment.c_str(), st.number, t.package.c_str(), t.a_deg,
+                t.b_deg, st.joint.a_deg, st.joint.b_deg, st.joint.sa_deg, st.joint.sb_deg, dj,
+                st.best.model.c_str(), st.best.a_deg, st.best.b_deg, st.best.sa_deg,
+                st.best.sb_deg, dr, dh, std::hypot(t.bf_nT, t.br_nT) / t.H_nT,
+                st.evidence.c_str());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -62,9 +97,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> names;
   int oscillation = -1;  // -1: the default
   double turn_deg_per_hour = -1;  // -1: the scenario's
+  bool misses = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--oscillation" && i + 1 < argc) {
+    if (a == "--misses") {
+      misses = true;
+    } else if (a == "--oscillation" && i + 1 < argc) {
       oscillation = std::strcmp(argv[++i], "on") == 0;
     } else if (a == "--turn" && i + 1 < argc) {
       turn_deg_per_hour = std::stod(argv[++i]);
@@ -79,13 +117,13 @@ int main(int argc, char** argv) {
   if (seeds.empty())
     for (unsigned s = 1001; s <= 1010; ++s) seeds.push_back(s);
   if (names.empty()) names = {"sim_kn9710_18", "sim_kn9710_40", "sim_kn9710", "sim_kn9710_200"};
-  std::printf("%-16s %4s %6s | %7s %7s %5s | %7s %7s %5s | %-26s | %6s\n", "scenario", "n",
-              "seeds", "joint", "worst", "seed", "hi", "worst", "seed",
-              "rms joint/grid, hi/grid", "t_g/t_j");
+  std::printf("%-16s %4s %6s | %7s %7s %5s | %7s %7s %5s | %7s %7s %5s | %-26s | %6s\n",
+              "scenario", "n", "seeds", "joint", "worst", "seed", "hi", "worst", "seed", "rec",
+              "worst", "seed", "rms joint/grid, hi/grid", "t_g/t_j");
   for (const std::string& name : names) {
     Scenario sc;
     if (!compasscal_bench::readStudyScenario("coverage_study", folder, name, &sc)) return 1;
-    CoveragePool joint, hard_iron;
+    CoveragePool joint, hard_iron, recommended;
     std::map<std::string, ErrorPool> errors;
     std::vector<std::string> order;
     double lowest_speedup = INFINITY;
@@ -106,6 +144,8 @@ int main(int argc, char** argv) {
       not_converged += !R.joint.converged;
       joint.add(R.joint_coverage95, R.joint_coverage_stations, seed);
       hard_iron.add(R.hard_iron_coverage95, R.hard_iron_coverage_stations, seed);
+      recommended.add(R.recommended_coverage95, R.recommended_coverage_stations, seed);
+      if (misses) printMisses(name, seed, R);
       lowest_speedup = std::min(lowest_speedup, R.timings_s.at("grid") / R.timings_s.at("joint"));
       for (const auto& e : R.ab_errors) {
         if (!errors.count(e.segment)) order.push_back(e.segment);
@@ -130,20 +170,24 @@ int main(int argc, char** argv) {
                     std::sqrt(P.joint2 / P.grid2), std::sqrt(P.hi2 / P.grid2));
       ratios += buf;
     }
-    std::printf("%-16s %4d %6zu | %7.3f %7.3f %5u | %7.3f %7.3f %5u | %-26s | %6.1f\n",
-                name.c_str(), sc.totalStations(), seeds.size(), joint.pooled(), joint.worst,
-                joint.worst_seed, hard_iron.pooled(), hard_iron.worst, hard_iron.worst_seed,
-                ratios.c_str(), lowest_speedup);
-    if (joint.cruises_without || hard_iron.cruises_without || not_converged)
-      std::printf("  cruises without ellipses: joint %d, hard-iron walk %d; joint fit not "
-                  "converged on %d\n",
-                  joint.cruises_without, hard_iron.cruises_without, not_converged);
+    std::printf(
+        "%-16s %4d %6zu | %7.3f %7.3f %5u | %7.3f %7.3f %5u | %7.3f %7.3f %5u | %-26s | %6.1f\n",
+        name.c_str(), sc.totalStations(), seeds.size(), joint.pooled(), joint.worst,
+        joint.worst_seed, hard_iron.pooled(), hard_iron.worst, hard_iron.worst_seed,
+        recommended.pooled(), recommended.worst, recommended.worst_seed, ratios.c_str(),
+        lowest_speedup);
+    if (joint.cruises_without || hard_iron.cruises_without || recommended.cruises_without ||
+        not_converged)
+      std::printf("  cruises without ellipses: joint %d, hard-iron walk %d, recommended %d; "
+                  "joint fit not converged on %d\n",
+                  joint.cruises_without, hard_iron.cruises_without, recommended.cruises_without,
+                  not_converged);
   }
   std::printf(
       "\njoint: fraction of stations whose true (a, b) (the first harmonic of the true C) lies\n"
       "inside the joint sinusoid's 95%% ellipse, pooled over the seeds; worst: the lowest cruise\n"
       "(seed); hi: the same for the hard-iron walk's field (b_f, b_r) against the simulated\n"
-      "spurious field; rms: sqrt of the station-weighted mean square (a, b) error per segment\n"
+      "spurious field; rec: the recommended model's first harmonic (best_a/b); rms: sqrt of the station-weighted mean square (a, b) error per segment\n"
       "as a ratio to the grid's (hi: the hard-iron fit's first harmonic); t_g/t_j: lowest\n"
       "grid / joint sinusoid wall time over the seeds.\n");
   return 0;

@@ -145,9 +145,28 @@ HeldOutScores scoreAllFolds(const std::vector<JointStation>& st, const std::vect
 }
 
 /// One segment's sums over the stations every working candidate scored.
+/// The one-standard-error rule: the candidate with the fewest parameters per
+/// station (among equals the lower score) whose score is within one standard
+/// error of the lowest (delta <= delta_se; the lowest itself always is).  A
+/// candidate of one parameter per station (no heading dependence, whose
+/// first harmonic is zero by construction, with no sigma) only where it has
+/// the lowest score.
+int simplestWithinOneSe(const SegmentComparison& sc, const std::vector<ModelCandidate>& candidates) {
+  int pick = sc.lowest;
+  for (std::size_t c = 0; c < sc.score.size(); ++c) {
+    const ModelScore& m = sc.score[c];
+    if (!m.ok || !(m.delta <= (std::isfinite(m.delta_se) ? m.delta_se : 0.0))) continue;
+    const int pc = candidates[c].parameters_per_station;
+    if (pc < 2) continue;  // no heading dependence: only as the lowest
+    const int pp = candidates[pick].parameters_per_station;
+    if (pc < pp || (pc == pp && m.cv < sc.score[pick].cv)) pick = static_cast<int>(c);
+  }
+  return pick;
+}
+
 SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
                                  const std::vector<ModelCandidate>& candidates,
-                                 const HeldOutScores& h) {
+                                 const HeldOutScores& h, ChoiceRule rule) {
   const std::size_t n = st.size(), nc = candidates.size();
   SegmentComparison sc;
   sc.segment = g;
@@ -191,10 +210,18 @@ SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
     }
     m.delta_se = nk > 1 ? std::sqrt(nk * var / (nk - 1)) : NAN;
   }
+  sc.lowest = sc.best;
+  if (rule == ChoiceRule::kOneStandardError) sc.best = simplestWithinOneSe(sc, candidates);
   return sc;
 }
 
 }  // namespace
+
+const std::vector<EnumName<ChoiceRule>>& enumNames(ChoiceRule) {
+  static const std::vector<EnumName<ChoiceRule>> t = {{ChoiceRule::kLowest, "lowest"},
+                                                      {ChoiceRule::kOneStandardError, "one_se"}};
+  return t;
+}
 
 bool ComparisonSettings::IsValid(std::string* error) const {
   auto fail = [&](const char* what) {
@@ -216,7 +243,7 @@ std::vector<SegmentComparison> compareModels(const std::vector<JointStation>& st
   const std::vector<int> fold = foldsOf(st, segments, K);
   const HeldOutScores held_out = scoreAllFolds(st, fold, K, candidates, s);
   std::vector<SegmentComparison> out;
-  for (int g = 0; g < segments; ++g) out.push_back(compareSegment(st, g, candidates, held_out));
+  for (int g = 0; g < segments; ++g) out.push_back(compareSegment(st, g, candidates, held_out, s.rule));
   return out;
 }
 

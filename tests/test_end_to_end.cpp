@@ -402,14 +402,15 @@ TEST(EndToEnd, HeadingOscillationSharpensTheJointFit) {
 // seeds of this test's own.  With the defaults (the walk's step by its
 // evidence and marginalised, a drift per segment, the heading-oscillation
 // evidence on) the hard-iron walk's 95% ellipses hold the true field at
-// 0.90-0.98 of the stations pooled; the joint sinusoid's hold the truth's
-// first harmonic at 0.84 (issue target 0.90: not met, benchmarks/RESULTS.md
-// "Coverage study"); asserted here is what holds, so that it cannot fall
-// back to the 0.49 of a fixed step.
+// 0.90-0.98 of the stations pooled; the joint sinusoid's, with the model
+// error seen from the models the cross-validation does not reject
+// (docs/design.md §12), hold the truth's first harmonic at 0.90-0.98 (0.84
+// without the model error); the recommended model's at what is asserted
+// below (benchmarks/RESULTS.md "Coverage study").
 TEST(EndToEnd, CoverageOnSmallCruises) {
   REQUIRE_SHARED();
   const Scenario sc = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710_18.yaml");
-  double joint_in = 0, joint_n = 0, hi_in = 0, hi_n = 0;
+  double joint_in = 0, joint_n = 0, hi_in = 0, hi_n = 0, rec_in = 0, rec_n = 0;
   for (unsigned seed : {61u, 62u, 63u, 64u, 65u, 66u}) {
     CruiseConfig c;
     c.simulate = true;
@@ -426,12 +427,16 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
     joint_n += R.joint_coverage_stations;
     hi_in += R.hard_iron_coverage95 * R.hard_iron_coverage_stations;
     hi_n += R.hard_iron_coverage_stations;
+    rec_in += R.recommended_coverage95 * R.recommended_coverage_stations;
+    rec_n += R.recommended_coverage_stations;
     for (const auto& w : R.warnings) EXPECT_EQ(w.find("not identifiable"), std::string::npos) << w;
   }
   std::cout << "[coverage, 18 stations x 6] joint " << joint_in / joint_n << ", hard-iron walk "
-            << hi_in / hi_n << "\n";
+            << hi_in / hi_n << ", recommended " << rec_in / rec_n << " of " << rec_n << "\n";
   EXPECT_GE(hi_in / hi_n, 0.90);
   EXPECT_LE(hi_in / hi_n, 0.98);
-  EXPECT_GE(joint_in / joint_n, 0.80);
+  EXPECT_GE(joint_in / joint_n, 0.90);
   EXPECT_LE(joint_in / joint_n, 0.98);
+  EXPECT_GE(rec_in / rec_n, 0.85);
+  EXPECT_LE(rec_in / rec_n, 0.98);
 }

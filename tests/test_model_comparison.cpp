@@ -138,3 +138,45 @@ TEST(ModelComparison, HeldOutScoreIsTheRobustMisfitOfTheInterpolatedFit) {
   EXPECT_NEAR(r[0].score[1].cv, expected, 1e-9 * expected);
   EXPECT_EQ(r[0].best, 0);
 }
+
+TEST(ModelComparison, OneStandardErrorRulePrefersTheSimplerOfTiedModels) {
+  // two candidates exactly at the truth (equal scores, the richer listed
+  // first): the rule recommends the one of fewer parameters per station;
+  // "lowest" keeps the first of the lowest.  A simpler one far off the
+  // truth (excess far beyond its standard error) is not recommended.
+  const Stations S(10, 2.0);
+  ComparisonSettings s;
+  s.threads = 1;
+  s.loss_scale_cm_s = 1e6;  // plain squares
+  auto at = [](double c, int parameters) {
+    ModelCandidate m{"c",
+                     [c](const std::vector<JointStation>& train) {
+                       CandidateFit f;
+                       f.ok = true;
+                       f.params.assign(train.size(), {c + 0.05 * train.size()});
+                       return f;
+                     },
+                     [](const std::vector<double>& p, double) {
+                       return HeadingModel::constant(p[0]);
+                     }};
+    m.parameters_per_station = parameters;
+    return m;
+  };
+  // fold refits of 8 stations: both at 2.4; the scores are equal
+  const auto tied = compareModels(S.js, 1, {at(2.0, 5), at(2.0, 2)}, s);
+  EXPECT_EQ(tied[0].lowest, 0);
+  EXPECT_EQ(tied[0].best, 1);
+  s.rule = ChoiceRule::kLowest;
+  EXPECT_EQ(compareModels(S.js, 1, {at(2.0, 5), at(2.0, 2)}, s)[0].best, 0);
+  s.rule = ChoiceRule::kOneStandardError;
+  // the simpler one 3 deg further off: its excess is many standard errors
+  const auto apart = compareModels(S.js, 1, {at(1.6, 5), at(4.6, 2)}, s);
+  ASSERT_TRUE(std::isfinite(apart[0].score[1].delta_se));
+  EXPECT_GT(apart[0].score[1].delta, apart[0].score[1].delta_se);
+  EXPECT_EQ(apart[0].best, 0);
+  // one parameter per station (no heading dependence) is not preferred by
+  // the rule, only where it is the lowest
+  const auto flat = compareModels(S.js, 1, {at(2.0, 5), at(2.0, 1)}, s);
+  EXPECT_EQ(flat[0].best, 0);
+  EXPECT_EQ(compareModels(S.js, 1, {at(2.0, 1), at(2.0, 5)}, s)[0].best, 0);
+}

@@ -170,6 +170,7 @@ void readCardSettings(const YamlMap& m, CruiseConfig* c) {
   c->compare.enabled = q.boolean("enabled", c->compare.enabled);
   c->compare.folds = q.integer("folds", c->compare.folds);
   if (c->compare.folds < 2) q.fail("folds", "must be >= 2");
+  c->compare.rule = option(q, "rule", c->compare.rule);
   c->compare.loss_scale_cm_s = c->joint.loss_scale_cm_s;
   q.finish();
 }

@@ -469,12 +469,18 @@ void computeTable1(CruiseResult* R) {
     const double d2 = (syy * dx * dx - 2 * sxy * dx * dy + sxx * dy * dy) / (sxx * syy - sxy * sxy);
     return d2 <= 5.991464547;
   };
-  R->joint_coverage95 = R->hard_iron_coverage95 = kNaN;
+  R->joint_coverage95 = R->hard_iron_coverage95 = R->recommended_coverage95 = kNaN;
   R->joint_coverage_stations = R->hard_iron_coverage_stations = 0;
+  R->recommended_coverage_stations = 0;
   if (R->has_truth && R->config.joint_enabled) {
-    int n = 0, in = 0, nh = 0, inh = 0;
+    int n = 0, in = 0, nh = 0, inh = 0, nr = 0, inr = 0;
     for (const auto& st : R->stations) {
       if (!st.in_joint || !st.has_truth) continue;
+      if (st.best.ok && std::isfinite(st.best.sa_deg) && std::isfinite(st.best.sb_deg)) {
+        ++nr;
+        inr += inside95(st.truth.a_deg - st.best.a_deg, st.truth.b_deg - st.best.b_deg,
+                        st.best.sa_deg, st.best.sb_deg, st.best.rho);
+      }
       if (std::isfinite(st.joint.sa_deg)) {
         ++n;
         in += inside95(st.truth.a_deg - st.joint.a_deg, st.truth.b_deg - st.joint.b_deg,
@@ -488,8 +494,10 @@ void computeTable1(CruiseResult* R) {
     }
     if (n) R->joint_coverage95 = static_cast<double>(in) / n;
     if (nh) R->hard_iron_coverage95 = static_cast<double>(inh) / nh;
+    if (nr) R->recommended_coverage95 = static_cast<double>(inr) / nr;
     R->joint_coverage_stations = n;
     R->hard_iron_coverage_stations = nh;
+    R->recommended_coverage_stations = nr;
   }
   R->ab_errors.clear();
   const CruiseConfig& c = R->config;

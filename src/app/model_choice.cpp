@@ -1,6 +1,9 @@
 #include "compasscal/app/model_choice.h"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <cstdio>
 #include <sstream>
@@ -227,7 +230,8 @@ ModelCandidate constantCandidate(const CruiseConfig& config) {
             s.heading_oscillation = false;
             return paramsOf(fitJointConstant(train, s), train.size(), 1);
           },
-          [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); }};
+          [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); },
+          1};
 }
 
 ModelCandidate sinusoidCandidate(const CruiseConfig& config) {
@@ -300,7 +304,8 @@ ModelCandidate cardCandidate(const CruiseConfig& config, const JointStations& J,
           },
           [kind](const std::vector<double>& p, double H) {
             return cardModel(kind, {p[0], p[1], p[2], p[3], p[4]}, H);
-          }};
+          },
+          5};
 }
 
 /// The candidates, each to be refitted without one fold at a time.
@@ -316,10 +321,176 @@ std::vector<ModelCandidate> modelCandidates(const CruiseConfig& config, const Cr
   return cand;
 }
 
+/// A first harmonic (a, b) with its covariance [saa, sab, sbb] (deg, deg^2).
+struct Harmonic1 {
+  double a = NAN, b = NAN, c[3] = {NAN, NAN, NAN};
+  bool finite() const {
+    return std::isfinite(a) && std::isfinite(b) && std::isfinite(c[0]) && std::isfinite(c[1]) &&
+           std::isfinite(c[2]);
+  }
+};
+
+Harmonic1 harmonicOf(const ModelCorrection& m) {
+  Harmonic1 h;
+  if (!m.ok) return h;
+  h.a = m.a_deg;
+  h.b = m.b_deg;
+  const double r = std::isfinite(m.rho) ? m.rho : 0.0;
+  h.c[0] = m.sa_deg * m.sa_deg;
+  h.c[1] = r * m.sa_deg * m.sb_deg;
+  h.c[2] = m.sb_deg * m.sb_deg;
+  return h;
+}
+
+/// The model error of estimate x seen from another model's estimate y of the
+/// same first harmonic (docs/design.md §12): the positive part of
+/// d d^T - C_y, d = y - x (what of the disagreement y's own scatter does not
+/// explain), as [saa, sab, sbb].
+std::array<double, 3> modelErrorFrom(const Harmonic1& x, const Harmonic1& y) {
+  const double da = y.a - x.a, db = y.b - x.b;
+  const double m00 = da * da - y.c[0], m01 = da * db - y.c[1], m11 = db * db - y.c[2];
+  // eigen-decomposition of the symmetric 2x2, negative eigenvalues dropped
+  const double tr = 0.5 * (m00 + m11), det = m00 * m11 - m01 * m01;
+  const double disc = std::sqrt(std::max(0.0, tr * tr - det));
+  std::array<double, 3> out{0, 0, 0};
+  for (double l : {tr + disc, tr - disc}) {
+    if (!(l > 0)) continue;
+    // eigenvector of l
+    double vx = m01, vy = l - m00;
+    if (std::hypot(vx, vy) < 1e-12 * (std::fabs(l) + 1)) {
+      vx = l - m11;
+      vy = m01;
+    }
+    const double nrm = std::hypot(vx, vy);
+    if (!(nrm > 0)) {  // m is l times the identity
+      out[0] += l;
+      out[2] += l;
+      continue;
+    }
+    vx /= nrm;
+    vy /= nrm;
+    out[0] += l * vx * vx;
+    out[1] += l * vx * vy;
+    out[2] += l * vy * vy;
+  }
+  return out;
+}
+
+/// Widen a first harmonic's sigmas by the model error E = [saa, sab, sbb].
+void widen(const std::array<double, 3>& E, double* a_sd, double* b_sd, double* rho) {
+  const double r = std::isfinite(*rho) ? *rho : 0.0;
+  const double c00 = *a_sd * *a_sd + E[0], c11 = *b_sd * *b_sd + E[2];
+  const double c01 = r * *a_sd * *b_sd + E[1];
+  *a_sd = std::sqrt(c00);
+  *b_sd = std::sqrt(c11);
+  *rho = c01 / (*a_sd * *b_sd);
+}
+
+/// The same for the joint sinusoid's station fit: its covariance, sigmas,
+/// and amplitude and phase sigmas (linear propagation, as the fit gives them).
+void widenJoint(const std::array<double, 3>& E, JointStationFit* f) {
+  if (E[0] == 0 && E[1] == 0 && E[2] == 0) return;
+  widen(E, &f->sa_deg, &f->sb_deg, &f->rho);
+  const double c00 = f->sa_deg * f->sa_deg, c11 = f->sb_deg * f->sb_deg;
+  const double c01 = f->rho * f->sa_deg * f->sb_deg;
+  if (f->cov.size() == 4) f->cov = {c00, c01, c01, c11};
+  const double A = std::hypot(f->a_deg, f->b_deg);
+  if (!(A > 0)) return;
+  auto quad = [&](double ga, double gb) { return ga * ga * c00 + 2 * ga * gb * c01 + gb * gb * c11; };
+  f->amp_sd_deg = std::sqrt(quad(f->a_deg / A, f->b_deg / A));
+  f->phase_sd_deg = f->amp_sd_deg < A ? std::sqrt(quad(-f->b_deg / (A * A), f->a_deg / (A * A))) * kRadToDeg
+                                      : NAN;
+}
+
+/// The models the cross-validation does not reject in a segment: the
+/// heading-dependent candidates whose score is within one standard error of
+/// the lowest.
+std::vector<std::string> notRejected(const SegmentComparison& sc) {
+  std::vector<std::string> out;
+  for (const ModelScore& m : sc.score) {
+    if (!m.ok || m.model == kConstant) continue;
+    if (m.delta <= (std::isfinite(m.delta_se) ? m.delta_se : 0.0)) out.push_back(m.model);
+  }
+  return out;
+}
+
+/// A station's model errors [saa, sab, sbb] (deg^2) of the joint sinusoid's
+/// and of the recommended model's first harmonic, seen from the other
+/// models the data do not reject (the mean of modelErrorFrom over them).
+struct StationModelError {
+  std::array<double, 3> joint{0, 0, 0}, recommended{0, 0, 0};
+};
+
+StationModelError stationModelError(const CruiseResult& R, const SegmentComparison& sc,
+                                    const StationResult& st) {
+  const std::vector<std::string> others = notRejected(sc);
+  auto errorOf = [&](const Harmonic1& x, const std::string& own) {
+    std::array<double, 3> E{0, 0, 0};
+    int n = 0;
+    for (const std::string& name : others) {
+      if (name == own) continue;
+      const Harmonic1 y = harmonicOf(stationCorrection(R, st, name));
+      if (!y.finite()) continue;
+      const auto e = modelErrorFrom(x, y);
+      for (int i = 0; i < 3; ++i) E[i] += e[i];
+      ++n;
+    }
+    if (n > 0)
+      for (double& v : E) v /= n;
+    return E;
+  };
+  StationModelError out;
+  const Harmonic1 joint = harmonicOf(stationCorrection(R, st, kSinusoid));
+  if (joint.finite()) out.joint = errorOf(joint, kSinusoid);
+  const Harmonic1 rec = harmonicOf(st.best);
+  if (st.best.ok && st.best.model != kConstant && rec.finite())
+    out.recommended = errorOf(rec, st.best.model);
+  return out;
+}
+
+/// The model error of the joint sinusoid's and the recommended model's first
+/// harmonic (docs/design.md §12): per segment the mean over its stations of
+/// stationModelError (a variance of the model error, not each station's own
+/// realised disagreement, which would put every station inside by
+/// construction), added to each station's covariance.
+void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who,
+                   const std::vector<SegmentComparison>& comparison) {
+  std::vector<StationModelError> sum(comparison.size());
+  std::vector<int> n(comparison.size(), 0);
+  std::vector<StationModelError> each(who.size());
+  for (std::size_t i = 0; i < who.size(); ++i) {
+    const int g = who[i]->segment_index;
+    if (g < 0 || g >= static_cast<int>(comparison.size()) || !who[i]->best.ok) continue;
+    each[i] = stationModelError(R, comparison[g], *who[i]);
+    for (int j = 0; j < 3; ++j) {
+      sum[g].joint[j] += each[i].joint[j];
+      sum[g].recommended[j] += each[i].recommended[j];
+    }
+    ++n[g];
+  }
+  for (StationResult* st : who) {
+    const int g = st->segment_index;
+    if (g < 0 || g >= static_cast<int>(comparison.size()) || n[g] == 0 || !st->best.ok) continue;
+    std::array<double, 3> ej, er;
+    for (int j = 0; j < 3; ++j) {
+      ej[j] = sum[g].joint[j] / n[g];
+      er[j] = sum[g].recommended[j] / n[g];
+    }
+    if (std::isfinite(st->joint.sa_deg)) widenJoint(ej, &st->joint);
+    if (st->best.model == kSinusoid) {
+      st->best.sa_deg = st->joint.sa_deg;
+      st->best.sb_deg = st->joint.sb_deg;
+      st->best.rho = st->joint.rho;
+    } else if (st->best.model != kConstant && std::isfinite(st->best.sa_deg)) {
+      widen(er, &st->best.sa_deg, &st->best.sb_deg, &st->best.rho);
+    }
+  }
+}
+
 /// Each segment's recommendation from the comparison, and each station's
 /// correction under it.
-void recommend(const std::vector<ModelCandidate>& cand, int nseg, const JointStations& J,
-               CruiseResult& R) {
+void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& cand, int nseg,
+               const JointStations& J, CruiseResult& R) {
   ModelChoice& C = R.choice;
   C.recommended.assign(nseg, "");
   for (int g = 0; g < nseg; ++g) {
@@ -339,6 +510,7 @@ void recommend(const std::vector<ModelCandidate>& cand, int nseg, const JointSta
     st->best = stationCorrection(R, *st, name);
     if (!st->best.ok) st->best = stationCorrection(R, *st, kSinusoid);  // a station it cannot serve
   }
+  if (config.compare.enabled) addModelError(R, J.who, C.comparison);
   for (int g = 0; g < nseg; ++g)
     if (!C.recommended[g].empty() && !converged(R, C.recommended[g]))
       C.recommended_converged = false;
@@ -389,7 +561,7 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result) {
       C.comparison[g].best = 1;
     }
   }
-  recommend(cand, nseg, J, R);
+  recommend(config, cand, nseg, J, R);
   C.done = true;
   C.seconds = seconds();
 }
@@ -407,7 +579,11 @@ std::string formatModelComparison(const CruiseResult& R) {
   }
   o << "Model choice (" << R.config.compare.folds
     << "-fold cross-validation over stations of the virtual-cast misfit, Huber "
-    << R.config.compare.loss_scale_cm_s << " cm/s; lower is better)\n";
+    << R.config.compare.loss_scale_cm_s << " cm/s; lower is better; "
+    << (R.config.compare.rule == ChoiceRule::kOneStandardError
+            ? "recommended: the simplest model within one standard error of the lowest"
+            : "recommended: the lowest")
+    << ")\n";
   char buf[200];
   for (const auto& sc : C.comparison) {
     const std::string seg = R.config.segments.empty() ? "all" : R.config.segments[sc.segment].name;
@@ -419,7 +595,9 @@ std::string formatModelComparison(const CruiseResult& R) {
       } else {
         std::snprintf(buf, sizeof buf, "    %-15s cv %10.1f  delta %8.1f +- %6.1f  (%d stations)%s\n",
                       m.model.c_str(), m.cv, m.delta, m.delta_se, m.stations,
-                      &m == &sc.score[sc.best] ? "  <- recommended" : "");
+                      &m == &sc.score[sc.best]     ? "  <- recommended"
+                      : &m == &sc.score[sc.lowest] ? "  (lowest)"
+                                                   : "");
       }
       o << buf;
     }

@@ -394,6 +394,7 @@ Json modelChoiceJson(const CruiseResult& R) {
   j["done"] = C.done;
   j["note"] = C.note;
   j["folds"] = R.config.compare.folds;
+  j["rule"] = enumName(R.config.compare.rule);
   j["recommended_converged"] = C.recommended_converged;
   j["seconds"] = jsonNumber(C.seconds);
   j["segments"] = Json::array();
@@ -402,6 +403,7 @@ Json modelChoiceJson(const CruiseResult& R) {
     Json seg;
     seg["segment"] = R.config.segmentName(static_cast<int>(g));
     seg["recommended"] = C.recommended[g];
+    seg["lowest"] = sc.lowest >= 0 ? sc.score[sc.lowest].model : std::string();
     seg["scores"] = Json::array();
     for (const ModelScore& m : sc.score)
       seg["scores"].push_back({{"model", m.model}, {"cv", jsonNumber(m.cv)},
@@ -449,6 +451,7 @@ Json summaryJson(const CruiseResult& R) {
     j["joint_constant"] = jointJson(c, R.joint_constant, "constant");
     j["joint_coverage95"] = jsonNumber(R.joint_coverage95);
     j["hard_iron_coverage95"] = jsonNumber(R.hard_iron_coverage95);
+    j["recommended_coverage95"] = jsonNumber(R.recommended_coverage95);
     j["evidence"] = evidenceJson(R);
     if (R.dual_head) j["dual_head"] = dualHeadJson(R);
   }
@@ -706,6 +709,12 @@ std::string formatTable1(const CruiseResult& R) {
       std::snprintf(line, sizeof line,
                     "True field inside the hard-iron walk's 95%% ellipse: %.1f%% of stations\n",
                     100 * R.hard_iron_coverage95);
+      o << line;
+    }
+    if (std::isfinite(R.recommended_coverage95)) {
+      std::snprintf(line, sizeof line,
+                    "Truth inside the recommended model's 95%% ellipse: %.1f%% of stations\n",
+                    100 * R.recommended_coverage95);
       o << line;
     }
   }

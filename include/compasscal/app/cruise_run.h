@@ -141,8 +141,12 @@ struct CruiseResult {
   /// The same for the hard-iron walk's field (b_f, b_r) against a simulated
   /// spurious field (NaN without one, or without the walk).
   double hard_iron_coverage95 = NAN;
+  /// The same for the recommended model's first harmonic (best_a/b against
+  /// the truth's first harmonic; NaN without a model choice).
+  double recommended_coverage95 = NAN;
   int joint_coverage_stations = 0;      ///< stations behind joint_coverage95
   int hard_iron_coverage_stations = 0;  ///< stations behind hard_iron_coverage95
+  int recommended_coverage_stations = 0;  ///< stations behind recommended_coverage95
   std::vector<std::string> warnings;
   bool has_truth = false;
   /// Which evidence the run uses (said at its start), e.g. that there is no

@@ -5,16 +5,18 @@
 // neighbours of the same segment (the posterior mean of a random walk, or
 // of one that drifts, between two of its points; the nearest neighbour at a
 // segment's end); its virtual-cast misfits under that model are scored with
-// the fits' robust loss.  The model with the lowest summed score of a
-// segment is recommended for it: the cross-validated misfit penalises a
-// model's complexity by what it costs in prediction, without counting
-// parameters.  This header knows no Ceres.
+// the fits' robust loss.  By default the simplest model within one standard
+// error of the lowest summed score of a segment is recommended for it
+// (ChoiceRule): the cross-validated misfit penalises a model's complexity by
+// what it costs in prediction, and the rule keeps a richer model from
+// winning by the cross-validation's own scatter.  This header knows no Ceres.
 #pragma once
 
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "compasscal/core/enum_names.h"
 #include "compasscal/core/heading_model.h"
 #include "compasscal/solvers/joint_fit.h"
 
@@ -34,6 +36,9 @@ struct ModelCandidate {
   std::string name;  ///< e.g. "constant", "sinusoid", "hard_iron", "deviation_card", "five_term"
   std::function<CandidateFit(const std::vector<JointStation>& train)> fit;
   std::function<HeadingModel(const std::vector<double>& params, double H_nT)> model;
+  /// Its parameters per station (constant 1, sinusoid and hard iron 2,
+  /// cards 5): the complexity order of the one-standard-error rule.
+  int parameters_per_station = 2;
 };
 
 struct ModelScore {
@@ -50,12 +55,25 @@ struct SegmentComparison {
   int segment = 0;
   std::vector<ModelScore> score;  ///< in candidate order
   int best = -1;                  ///< index of the recommended candidate (-1: none)
+  int lowest = -1;                ///< index of the lowest cross-validated score (-1: none)
 };
+
+/// How the recommended model is chosen from the cross-validated scores
+/// (docs/design.md §12): "lowest" the lowest summed score; "one_se" the
+/// simplest candidate (fewest parameters per station; among equals the
+/// lower score) whose score exceeds the lowest by at most one standard
+/// error of the difference (Breiman's one-standard-error rule: a richer
+/// model must beat the simpler one by more than the cross-validation's
+/// own scatter); a model of one parameter per station (no heading
+/// dependence) only where its score is the lowest.
+enum class ChoiceRule { kLowest, kOneStandardError };
+const std::vector<EnumName<ChoiceRule>>& enumNames(ChoiceRule);
 
 struct ComparisonSettings {
   bool enabled = true;
   int folds = 5;                 ///< K >= 2 (fewer stations: leave one out)
   double loss_scale_cm_s = 5.0;  ///< Huber scale of the score, cm/s, > 0
+  ChoiceRule rule = ChoiceRule::kOneStandardError;
   /// Threads for the candidates' fold refits (0: the hardware's, 1: serial,
   /// in order); the scores do not depend on it (each refit is independent).
   int threads = 0;
