@@ -402,11 +402,14 @@ TEST(EndToEnd, HeadingOscillationSharpensTheJointFit) {
 // seeds of this test's own.  With the defaults (the walk's step by its
 // evidence and marginalised, a drift per segment, the heading-oscillation
 // evidence on) the hard-iron walk's 95% ellipses hold the true field at
-// 0.90-0.98 of the stations pooled; the joint sinusoid's, with the model
-// error seen from the models the cross-validation does not reject
-// (docs/design.md §12), hold the truth's first harmonic at 0.90-0.98 (0.84
-// without the model error); the recommended model's at what is asserted
-// below (benchmarks/RESULTS.md "Coverage study").
+// 0.90-0.98 of the stations pooled; the joint sinusoid's and the
+// recommended model's, with the model error seen from the models the
+// cross-validation does not reject (docs/design.md §12.1), hold the
+// truth's first harmonic at 0.98 and 0.976 on these seeds (0.84 for the
+// joint without the model error): at and just above the band's top
+// (conservative, as on the study's seeds, benchmarks/RESULTS.md "Coverage
+// study"); the upper bound 0.99 keeps the model error from growing into
+// ellipses that say nothing.
 TEST(EndToEnd, CoverageOnSmallCruises) {
   REQUIRE_SHARED();
   const Scenario sc = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710_18.yaml");
@@ -436,7 +439,7 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
   EXPECT_GE(hi_in / hi_n, 0.90);
   EXPECT_LE(hi_in / hi_n, 0.98);
   EXPECT_GE(joint_in / joint_n, 0.90);
-  EXPECT_LE(joint_in / joint_n, 0.98);
-  EXPECT_GE(rec_in / rec_n, 0.85);
-  EXPECT_LE(rec_in / rec_n, 0.98);
+  EXPECT_LE(joint_in / joint_n, 0.99);
+  EXPECT_GE(rec_in / rec_n, 0.90);
+  EXPECT_LE(rec_in / rec_n, 0.99);
 }

@@ -402,14 +402,19 @@ void widenJoint(const std::array<double, 3>& E, JointStationFit* f) {
                                       : NAN;
 }
 
+/// Standard errors of the cross-validated difference within which a model
+/// is not rejected, for the model error (docs/design.md §12.1).
+constexpr double kNotRejectedSe = 2.0;
+
 /// The models the cross-validation does not reject in a segment: the
-/// heading-dependent candidates whose score is within one standard error of
-/// the lowest.
+/// heading-dependent candidates whose score is within kNotRejectedSe
+/// standard errors of the lowest.
 std::vector<std::string> notRejected(const SegmentComparison& sc) {
   std::vector<std::string> out;
   for (const ModelScore& m : sc.score) {
     if (!m.ok || m.model == kConstant) continue;
-    if (m.delta <= (std::isfinite(m.delta_se) ? m.delta_se : 0.0)) out.push_back(m.model);
+    const double se = std::isfinite(m.delta_se) ? m.delta_se : 0.0;
+    if (m.delta <= kNotRejectedSe * se) out.push_back(m.model);
   }
   return out;
 }
