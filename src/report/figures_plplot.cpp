@@ -980,7 +980,7 @@ void drawModelChoicePanel(const RunSummary& s, const std::vector<std::string>& s
   yr.lo = std::min(yr.lo, -0.08);
   const double xlo = -0.6, xhi = models.size() - 0.4;
   axes(vp, xlo, xhi, yr.lo, yr.hi, "", "", "bc", "bc");
-  plmtex("l", 4.6, 0.5, 0.5, "score − segment best (σ²)");  // clear of the tick labels
+  plmtex("l", 4.6, 0.5, 0.5, "score − segment's lowest (σ²)");  // clear of the tick labels
   // y ticks at 0, 1, 3, 10, 30, ... (labels outside the window: plmtex)
   for (double v : {0.0, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0, 1e4, 3e4, 1e5}) {
     const double y = symLog(v);
@@ -1066,6 +1066,7 @@ void drawModelChoice(const RunOutputFolder& run) {
                       segmentColour(indexOf(segs, s.model_choice[g].segment)), true, "•"});
     keys.push_back({"recommended", kBlack, false, "★"});
     keys.push_back({"bar: ±1 standard error", kBlack, false, ""});
+    keys.push_back({"★: simplest within 1 s.e.", kBlack, false, ""});
     legend(keys);
   }
   std::string t = "Random-walk steps by their evidence";
