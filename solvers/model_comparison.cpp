@@ -170,12 +170,18 @@ SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
   const std::size_t n = st.size(), nc = candidates.size();
   SegmentComparison sc;
   sc.segment = g;
-  // stations scored by every candidate that is ok, so that sums compare
+  // a candidate that scored no station of the segment (not fitted there,
+  // e.g. a card on too few stations) is left out of its comparison
+  std::vector<bool> here(nc, false);
+  for (std::size_t c = 0; c < nc; ++c)
+    for (std::size_t k = 0; k < n && h.ok[c] && !here[c]; ++k)
+      here[c] = st[k].segment == g && std::isfinite(h.score[c][k]);
+  // stations scored by every candidate that is compared, so that sums compare
   std::vector<std::size_t> common;
   for (std::size_t k = 0; k < n; ++k) {
     if (st[k].segment != g) continue;
     bool all = true;
-    for (std::size_t c = 0; c < nc; ++c) all = all && (!h.ok[c] || std::isfinite(h.score[c][k]));
+    for (std::size_t c = 0; c < nc; ++c) all = all && (!here[c] || std::isfinite(h.score[c][k]));
     if (all) common.push_back(k);
   }
   sc.score.resize(nc);
@@ -183,8 +189,11 @@ SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
   for (std::size_t c = 0; c < nc; ++c) {
     ModelScore& m = sc.score[c];
     m.model = candidates[c].name;
-    m.ok = h.ok[c] && !common.empty();
-    m.note = h.ok[c] ? (common.empty() ? "no station could be scored" : "") : h.note[c];
+    m.ok = here[c] && !common.empty();
+    m.note = !h.ok[c]  ? h.note[c]
+             : !here[c] ? "no station of the segment scored (the model is not fitted there)"
+             : common.empty() ? "no station could be scored"
+                              : "";
     if (!m.ok) continue;
     m.cv = 0;
     for (std::size_t k : common) m.cv += h.score[c][k];

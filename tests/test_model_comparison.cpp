@@ -180,3 +180,31 @@ TEST(ModelComparison, OneStandardErrorRulePrefersTheSimplerOfTiedModels) {
   EXPECT_EQ(flat[0].best, 0);
   EXPECT_EQ(compareModels(S.js, 1, {at(2.0, 1), at(2.0, 5)}, s)[0].best, 0);
 }
+
+TEST(ModelComparison, CandidateNotFittedInTheSegmentIsLeftOutNotBlocking) {
+  // a candidate that scores no station of the segment (a card on too few
+  // stations gives NaN there) is left out with the reason; the others are
+  // compared on every station, not on none
+  const Stations S(6, 2.0);
+  ComparisonSettings s;
+  s.threads = 1;
+  auto at = [](double c) {
+    return ModelCandidate{"c",
+                          [c](const std::vector<JointStation>& train) {
+                            CandidateFit f;
+                            f.ok = true;
+                            f.params.assign(train.size(), {c});
+                            return f;
+                          },
+                          [](const std::vector<double>& p, double) {
+                            return HeadingModel::constant(p[0]);
+                          }};
+  };
+  const auto r = compareModels(S.js, 1, {at(2.0), at(NAN), at(3.0)}, s);
+  EXPECT_TRUE(r[0].score[0].ok);
+  EXPECT_FALSE(r[0].score[1].ok);
+  EXPECT_NE(r[0].score[1].note.find("not fitted there"), std::string::npos) << r[0].score[1].note;
+  EXPECT_TRUE(r[0].score[2].ok);
+  EXPECT_EQ(r[0].score[0].stations, 6);
+  EXPECT_EQ(r[0].best, 0);
+}

@@ -448,8 +448,9 @@ StationModelError stationModelError(const CruiseResult& R, const SegmentComparis
   const Harmonic1 joint = harmonicOf(stationCorrection(R, st, kSinusoid));
   if (joint.finite()) out.joint = errorOf(joint, kSinusoid);
   const Harmonic1 rec = harmonicOf(st.best);
-  if (st.best.ok && st.best.model != kConstant && rec.finite())
-    out.recommended = errorOf(rec, st.best.model);
+  // (the constant's first harmonic is zero by construction: its model
+  // error is what the others say of the first harmonic)
+  if (st.best.ok && rec.finite()) out.recommended = errorOf(rec, st.best.model);
   return out;
 }
 
@@ -486,7 +487,7 @@ void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who
       st->best.sa_deg = st->joint.sa_deg;
       st->best.sb_deg = st->joint.sb_deg;
       st->best.rho = st->joint.rho;
-    } else if (st->best.model != kConstant && std::isfinite(st->best.sa_deg)) {
+    } else if (std::isfinite(st->best.sa_deg)) {
       widen(er, &st->best.sa_deg, &st->best.sb_deg, &st->best.rho);
     }
   }
@@ -499,7 +500,16 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
   ModelChoice& C = R.choice;
   C.recommended.assign(nseg, "");
   for (int g = 0; g < nseg; ++g) {
-    if (C.comparison[g].best < 0) continue;
+    if (C.comparison[g].best < 0) {
+      // no station of the segment could be cross-validated (too few, or
+      // none with neighbours to interpolate from): the sinusoid, said
+      if (!converged(R, kSinusoid)) continue;
+      C.recommended[g] = kSinusoid;
+      C.note += (C.note.empty() ? "" : "; ") + std::string("no station of segment ") +
+                R.config.segmentName(g) +
+                " could be cross-validated: the joint sinusoid is recommended there";
+      continue;
+    }
     C.recommended[g] = cand[C.comparison[g].best].name;
     // a model whose full fit did not converge is not recommended when the
     // sinusoid's did: the run says so instead of failing

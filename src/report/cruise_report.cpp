@@ -126,7 +126,8 @@ std::string recommendationText(const RunOutputFolder& run, CorrectionModel rec) 
     return "the model choice's default where it could not cross-validate (below): the "
            "<code>best_model</code> column of stations.csv";
   if (run.stations.has("best_model"))
-    return "per compass segment the model with the lowest cross-validated misfit (the "
+    return "per compass segment the simplest model whose cross-validated misfit is within one "
+           "standard error of the lowest (the "
            "<code>best_model</code> column of stations.csv; a station that model cannot serve "
            "gets the joint sinusoid); named here is the model of most stations";
   switch (rec) {
