@@ -57,6 +57,18 @@ ModelCandidate drifting(const std::string& name, double c_deg) {
           [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); }};
 }
 
+/// A candidate whose every station sits at c_deg (a constant heading error).
+ModelCandidate fixedAt(double c_deg) {
+  return {"c",
+          [c_deg](const std::vector<JointStation>& train) {
+            CandidateFit f;
+            f.ok = true;
+            f.params.assign(train.size(), {c_deg});
+            return f;
+          },
+          [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); }};
+}
+
 /// Fails in every fold from `first_bad` on, saying which.
 ModelCandidate failingFrom(int first_bad, int folds) {
   return {"failing",
@@ -117,19 +129,7 @@ TEST(ModelComparison, HeldOutScoreIsTheRobustMisfitOfTheInterpolatedFit) {
   ComparisonSettings s;
   s.threads = 2;
   s.loss_scale_cm_s = 1e6;  // plain squares
-  auto exact = [](double c) {
-    return ModelCandidate{"c",
-                          [c](const std::vector<JointStation>& train) {
-                            CandidateFit f;
-                            f.ok = true;
-                            f.params.assign(train.size(), {c});
-                            return f;
-                          },
-                          [](const std::vector<double>& p, double) {
-                            return HeadingModel::constant(p[0]);
-                          }};
-  };
-  const auto r = compareModels(S.js, 1, {exact(2.0), exact(3.0)}, s);
+  const auto r = compareModels(S.js, 1, {fixedAt(2.0), fixedAt(3.0)}, s);
   EXPECT_NEAR(r[0].score[0].cv, 0.0, 1e-18);
   double expected = 0;
   for (const auto& v : S.casts)
@@ -188,19 +188,7 @@ TEST(ModelComparison, CandidateNotFittedInTheSegmentIsLeftOutNotBlocking) {
   const Stations S(6, 2.0);
   ComparisonSettings s;
   s.threads = 1;
-  auto at = [](double c) {
-    return ModelCandidate{"c",
-                          [c](const std::vector<JointStation>& train) {
-                            CandidateFit f;
-                            f.ok = true;
-                            f.params.assign(train.size(), {c});
-                            return f;
-                          },
-                          [](const std::vector<double>& p, double) {
-                            return HeadingModel::constant(p[0]);
-                          }};
-  };
-  const auto r = compareModels(S.js, 1, {at(2.0), at(NAN), at(3.0)}, s);
+  const auto r = compareModels(S.js, 1, {fixedAt(2.0), fixedAt(NAN), fixedAt(3.0)}, s);
   EXPECT_TRUE(r[0].score[0].ok);
   EXPECT_FALSE(r[0].score[1].ok);
   EXPECT_NE(r[0].score[1].note.find("not fitted there"), std::string::npos) << r[0].score[1].note;
