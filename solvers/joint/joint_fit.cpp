@@ -538,6 +538,55 @@ struct Problem {
   /// Is the fitted noise level the heading-oscillation evidence's (no SADCP rows)?
   bool noiseOnOscillation() const { return m_data == 0 && !osc_blocks.empty(); }
 
+  /// Per station the normal equations of its data and oscillation rows
+  /// (A = J^T J, b = J^T r, c = r^T r) and of its SADCP rows alone (Ad, bd,
+  /// cd): the data rows times data_scale (see evidence()).
+  struct StationNormals {
+    std::vector<typename BlockChain<N>::M> A, Ad;
+    std::vector<typename BlockChain<N>::V> b, bd;
+    std::vector<double> c, cd;
+  };
+  StationNormals stationNormals(const ceres::CRSMatrix& J, const std::vector<double>& r,
+                                double data_scale) const {
+    using M = typename BlockChain<N>::M;
+    using V = typename BlockChain<N>::V;
+    const std::size_t n = st.size();
+    const int nx = static_cast<int>(n) * N;
+    StationNormals out;
+    auto& A = out.A;
+    auto& Ad = out.Ad;
+    auto& b = out.b;
+    auto& bd = out.bd;
+    auto& c = out.c;
+    auto& cd = out.cd;
+    A.assign(n, M::Zero());
+    Ad.assign(n, M::Zero());
+    b.assign(n, V::Zero());
+    bd.assign(n, V::Zero());
+    c.assign(n, 0.0);
+    cd.assign(n, 0.0);
+    const int rows = std::min(J.num_rows, m_data + 2 * static_cast<int>(osc_blocks.size()));
+    for (int row = 0; row < rows; ++row) {
+      const int p0 = J.rows[row], p1 = J.rows[row + 1];
+      if (p1 == p0 || J.cols[p0] >= nx) continue;
+      const std::size_t k = J.cols[p0] / N;
+      const bool data = row < m_noise;  // the rows of the fitted noise level
+      const double f = data ? data_scale : 1.0, f2 = f * f, rr = r[row];
+      for (int p = p0; p < p1; ++p) {
+        const int a = J.cols[p] % N;
+        b[k](a) += f2 * J.values[p] * rr;
+        if (data) bd[k](a) += f2 * J.values[p] * rr;
+        for (int q = p0; q < p1; ++q) {
+          A[k](a, J.cols[q] % N) += f2 * J.values[p] * J.values[q];
+          if (data) Ad[k](a, J.cols[q] % N) += f2 * J.values[p] * J.values[q];
+        }
+      }
+      c[k] += f2 * rr * rr;
+      if (data) cd[k] += f2 * rr * rr;
+    }
+    return out;
+  }
+
   /// The evidence for the random-walk step, per run (docs/design.md §4.3).
   /// About the current x the fit is linearised: the data and the
   /// heading-oscillation evidence by their Jacobian J (robust loss applied,
@@ -574,31 +623,10 @@ struct Problem {
     }
     const ceres::CRSMatrix& J = stat_J;
     const std::vector<double>& r = stat_r;
-    const int nx = static_cast<int>(n) * N;
-    // per station: J^T J and J^T r of its data and oscillation rows, and of
-    // its SADCP rows (d)
-    std::vector<M> A(n, M::Zero()), Ad(n, M::Zero());
-    std::vector<V> b(n, V::Zero()), bd(n, V::Zero());
-    std::vector<double> c(n, 0.0), cd(n, 0.0);
-    const int rows = std::min(J.num_rows, m_data + 2 * static_cast<int>(osc_blocks.size()));
-    for (int row = 0; row < rows; ++row) {
-      const int p0 = J.rows[row], p1 = J.rows[row + 1];
-      if (p1 == p0 || J.cols[p0] >= nx) continue;
-      const std::size_t k = J.cols[p0] / N;
-      const bool data = row < m_noise;  // the rows of the fitted noise level
-      const double f = data ? data_scale : 1.0, f2 = f * f, rr = r[row];
-      for (int p = p0; p < p1; ++p) {
-        const int a = J.cols[p] % N;
-        b[k](a) += f2 * J.values[p] * rr;
-        if (data) bd[k](a) += f2 * J.values[p] * rr;
-        for (int q = p0; q < p1; ++q) {
-          A[k](a, J.cols[q] % N) += f2 * J.values[p] * J.values[q];
-          if (data) Ad[k](a, J.cols[q] % N) += f2 * J.values[p] * J.values[q];
-        }
-      }
-      c[k] += f2 * rr * rr;
-      if (data) cd[k] += f2 * rr * rr;
-    }
+    const StationNormals normals = stationNormals(J, r, data_scale);
+    const auto &A = normals.A, &Ad = normals.Ad;
+    const auto &b = normals.b, &bd = normals.bd;
+    const auto &c = normals.c, &cd = normals.cd;
     Evidence E;
     E.m2logp.assign(runs.size(), std::vector<double>(nq, INFINITY));
     E.weight.assign(runs.size(), std::vector<double>(nq, 0.0));
@@ -987,13 +1015,13 @@ void studentise(Problem<N, Misfit>* P) {
 /// the walk needed to fit its noise level (about ten stations' worth).
 constexpr double kMinDofOscillationNoise = 20;
 
+/// Each station's starting point: the grid's solution (start or
+/// start_a/b_deg) or zero; where it is not finite (a station without SADCP,
+/// docs/design.md §14) the station's own oscillation estimate in the
+/// sinusoid's terms, else zero.
 template <int N, typename Misfit>
-JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSettings& s) {
-  silenceCeresLogging();
-  std::string invalid;
-  if (!s.IsValid(&invalid)) throw std::invalid_argument("JointFitSettings: " + invalid);
-  const auto t0 = std::chrono::steady_clock::now();
-  JointFitResult R;
+std::vector<std::array<double, N>> startingPoint(const std::vector<JointStation>& st,
+                                                 const JointFitSettings& s) {
   std::vector<std::array<double, N>> start(st.size());
   for (std::size_t k = 0; k < st.size(); ++k) {
     start[k].fill(0.0);
@@ -1017,64 +1045,66 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
       }
     }
   }
-  Problem<N, Misfit> P(st, s);
-  if (st.empty()) {
-    R.converged = true;
-    R.termination = "no stations";
-    return R;
-  }
-  // noise scale s^2 = chi2/(m - p_eff) with sigma_v as given, then the final
-  // solve with sigma_v * s (the covariances are those of that problem).
-  // Starting from the grid (near a minimum of the same misfits) the
-  // statistics are taken at the start; from zero, after a rough solve.
+  return start;
+}
+
+/// The noise scale s of the built problem (s^2 = chi2/(m - p_eff) with
+/// sigma_v as given), set in it: the final solve uses sigma_v * s and the
+/// covariances are those of that problem.  Starting from the grid (near a
+/// minimum of the same misfits) the statistics are taken at the start; from
+/// zero, after a rough solve.
+template <int N, typename Misfit>
+double initialNoiseLevel(Problem<N, Misfit>* P, const JointFitSettings& s) {
   auto noiseLevel = [&]() {
-    if (P.m_noise == 0) return 1.0;  // nothing to scale
-    const double dof = std::max(1.0, P.m_noise - P.p_eff);
-    return std::sqrt(std::max(P.data_chi2 / dof, 1e-6));
+    if (P->m_noise == 0) return 1.0;  // nothing to scale
+    const double dof = std::max(1.0, P->m_noise - P->p_eff);
+    return std::sqrt(std::max(P->data_chi2 / dof, 1e-6));
   };
-  double noise = 1;
-  std::vector<double> q_run(P.runs.size(), s.q_deg);
-  P.build(q_run, start);
-  if (s.scale_by_noise) {
-    // (without SADCP the start is each station's own oscillation estimate:
-    // no scatter about the walk there yet)
-    if (!(s.start == JointStart::kGrid && s.noise_from_start) || P.noiseOnOscillation())
-      P.solve(/*rough=*/true);
-    P.statistics(false);
-    // the oscillation evidence's scale only from enough scatter about the
-    // walk; below that its own (sandwich) covariance stands unscaled
-    if (P.noiseOnOscillation() && P.m_noise - P.p_eff < kMinDofOscillationNoise) P.m_noise = 0;
-    noise = noiseLevel();
-    P.setNoise(noise);
-  }
-  // q by its evidence per run, at the noise level; then the noise level at
-  // that q (from the same linear model) and the evidence again at it
+  // (without SADCP the start is each station's own oscillation estimate:
+  // no scatter about the walk there yet)
+  if (!(s.start == JointStart::kGrid && s.noise_from_start) || P->noiseOnOscillation())
+    P->solve(/*rough=*/true);
+  P->statistics(false);
+  // the oscillation evidence's scale only from enough scatter about the
+  // walk; below that its own (sandwich) covariance stands unscaled
+  if (P->noiseOnOscillation() && P->m_noise - P->p_eff < kMinDofOscillationNoise) P->m_noise = 0;
+  const double noise = noiseLevel();
+  P->setNoise(noise);
+  return noise;
+}
+
+/// The walk's step per run by its evidence at the noise level, then the
+/// noise level at that step (from the same linear model) and the evidence
+/// again at it (docs/design.md §4.3); sets both in the problem.
+template <int N, typename Misfit>
+typename Problem<N, Misfit>::Evidence stepsByEvidence(Problem<N, Misfit>* P,
+                                                      const JointFitSettings& s, double* noise,
+                                                      std::vector<double>* q_run) {
+  // the Jacobian of statistics() was at noise 1: its data rows / noise
+  const double noise_stat = P->stat_valid ? 1.0 : *noise;
   typename Problem<N, Misfit>::Evidence ev;
-  if (s.auto_q && !s.q_candidates_deg.empty()) {
-    // the Jacobian of statistics() was at noise 1: its data rows / noise
-    const double noise_stat = P.stat_valid ? 1.0 : noise;
-    for (int pass = 0; pass < 2; ++pass) {
-      ev = P.evidence(s.q_candidates_deg, noise_stat / noise);
-      if (ev.best.empty()) break;  // not evaluable: the fixed step stands
-      for (std::size_t r = 0; r < P.runs.size(); ++r)
-        if (ev.best[r] >= 0) q_run[r] = s.q_candidates_deg[ev.best[r]];
-      // (the rows of the fitted noise level: the SADCP's, or without any the
-      // oscillation evidence's, docs/design.md §14)
-      if (pass == 0 && s.scale_by_noise && P.m_noise > 0) {
-        noise *= std::sqrt(std::max(ev.chi2 / std::max(1.0, P.m_noise - ev.p_eff), 1e-6));
-        P.setNoise(noise);
-      }
+  for (int pass = 0; pass < 2; ++pass) {
+    ev = P->evidence(s.q_candidates_deg, noise_stat / *noise);
+    if (ev.best.empty()) break;  // not evaluable: the fixed step stands
+    for (std::size_t r = 0; r < P->runs.size(); ++r)
+      if (ev.best[r] >= 0) (*q_run)[r] = s.q_candidates_deg[ev.best[r]];
+    // (the rows of the fitted noise level: the SADCP's, or without any the
+    // oscillation evidence's, docs/design.md §14)
+    if (pass == 0 && s.scale_by_noise && P->m_noise > 0) {
+      *noise *= std::sqrt(std::max(ev.chi2 / std::max(1.0, P->m_noise - ev.p_eff), 1e-6));
+      P->setNoise(*noise);
     }
-    P.setSteps(q_run);
   }
-  const auto t_solve = std::chrono::steady_clock::now();
-  P.solve();
-  R.seconds_solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
-  P.statistics(true);
-  if (s.auto_q && !ev.best.empty()) marginaliseOverQ(ev, &P, &R);
-  if (s.scale_by_noise && P.m_noise > 0) studentise(&P);
-  R.seconds_covariance = P.seconds_covariance;
-  R.q_deg = q_run.empty() ? s.q_deg : q_run[0];
+  P->setSteps(*q_run);
+  return ev;
+}
+
+/// Each run's step, evidence and identifiability (a heading-dependent
+/// model is said, not printed, where the data cannot identify it).
+template <int N, typename Misfit>
+void segmentSteps(const Problem<N, Misfit>& P, const std::vector<JointStation>& st,
+                  const std::vector<double>& q_run,
+                  const typename Problem<N, Misfit>::Evidence& ev, JointFitResult* R) {
   for (std::size_t r = 0; r < P.runs.size(); ++r) {
     JointSegmentStep g;
     g.segment = P.runs[r].segment;
@@ -1084,7 +1114,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
       g.m2_log_evidence = ev.m2logp[r];
       g.weight = ev.weight[r];
     }
-    if (r == 0 || g.stations > R.segment_step[0].stations) R.q_deg = g.q;
+    if (r == 0 || g.stations > R->segment_step[0].stations) R->q_deg = g.q;
     if (N >= 2) {  // a heading-dependent model: said, not printed, where the data cannot identify it
       std::vector<const std::vector<const VirtualCast*>*> casts;
       for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k) casts.push_back(&st[k].casts);
@@ -1099,17 +1129,13 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
       else if (!by_oscillation)
         g.not_identifiable = notIdentifiable(g.stations, g.heading_coverage_deg);
     }
-    R.segment_step.push_back(g);
+    R->segment_step.push_back(g);
   }
-  if (s.auto_q) R.q_curve_deg = s.q_candidates_deg;
-  R.noise_scale = noise;
-  R.iterations = static_cast<int>(P.summary.iterations.size());
-  R.initial_cost = P.summary.initial_cost;
-  R.final_cost = P.summary.final_cost;
-  R.converged = P.summary.termination_type == ceres::CONVERGENCE;
-  R.termination = std::string(ceres::TerminationTypeToString(P.summary.termination_type)) +
-                  ": " + P.summary.message;
-  R.effective_parameters = P.p_eff;
+}
+
+/// The runs' drifts with their sigmas.
+template <int N, typename Misfit>
+void driftResults(const Problem<N, Misfit>& P, JointFitResult* R) {
   for (std::size_t j = 0; j < P.drift.size(); ++j) {
     JointDrift d;
     d.segment = P.drift_segment[j];
@@ -1122,16 +1148,19 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
         d.rho = C[1] / (d.sd[0] * d.sd[1]);
       }
     }
-    R.drift.push_back(d);
+    R->drift.push_back(d);
   }
-  R.covariance_method = P.method + (R.covariance_method.empty() ? "" : ", " + R.covariance_method);
-  if (P.studentised != 1)
-    R.covariance_method += ", x " + std::to_string(P.studentised).substr(0, 6) +
-                           " for the fitted noise level (F quantile)";
-  R.data_residuals = P.m_data;
-  R.station.resize(st.size());
+}
+
+/// Each station's estimate, covariance block, amplitude and phase (by
+/// linear propagation); NaN with the reason where the segment is not
+/// identifiable or the block not computable.
+template <int N, typename Misfit>
+void stationResults(const Problem<N, Misfit>& P, const std::vector<JointStation>& st,
+                    JointFitResult* R) {
+  R->station.resize(st.size());
   for (std::size_t k = 0; k < st.size(); ++k) {
-    JointStationFit& f = R.station[k];
+    JointStationFit& f = R->station[k];
     f.a_deg = P.x[k][0];
     f.b_deg = N > 1 ? P.x[k][N - 1] : 0.0;
     f.x.assign(P.x[k].begin(), P.x[k].end());
@@ -1178,13 +1207,59 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
     }
   }
   for (std::size_t k = 0; k < st.size(); ++k) {
-    const std::string& why = R.segment_step[P.run_of[k]].not_identifiable;
+    const std::string& why = R->segment_step[P.run_of[k]].not_identifiable;
     if (why.empty()) continue;
-    JointStationFit& f = R.station[k];
+    JointStationFit& f = R->station[k];
     f = JointStationFit();
     f.a_deg = f.b_deg = f.amp_deg = f.phase_deg = NAN;
     f.covariance_note = why;
   }
+}
+
+template <int N, typename Misfit>
+JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSettings& s) {
+  silenceCeresLogging();
+  std::string invalid;
+  if (!s.IsValid(&invalid)) throw std::invalid_argument("JointFitSettings: " + invalid);
+  const auto t0 = std::chrono::steady_clock::now();
+  JointFitResult R;
+  const std::vector<std::array<double, N>> start = startingPoint<N, Misfit>(st, s);
+  Problem<N, Misfit> P(st, s);
+  if (st.empty()) {
+    R.converged = true;
+    R.termination = "no stations";
+    return R;
+  }
+  std::vector<double> q_run(P.runs.size(), s.q_deg);
+  P.build(q_run, start);
+  double noise = s.scale_by_noise ? initialNoiseLevel(&P, s) : 1.0;
+  typename Problem<N, Misfit>::Evidence ev;
+  if (s.auto_q && !s.q_candidates_deg.empty()) ev = stepsByEvidence(&P, s, &noise, &q_run);
+  const auto t_solve = std::chrono::steady_clock::now();
+  P.solve();
+  R.seconds_solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
+  P.statistics(true);
+  if (s.auto_q && !ev.best.empty()) marginaliseOverQ(ev, &P, &R);
+  if (s.scale_by_noise && P.m_noise > 0) studentise(&P);
+  R.seconds_covariance = P.seconds_covariance;
+  R.q_deg = q_run.empty() ? s.q_deg : q_run[0];
+  segmentSteps(P, st, q_run, ev, &R);
+  if (s.auto_q) R.q_curve_deg = s.q_candidates_deg;
+  R.noise_scale = noise;
+  R.iterations = static_cast<int>(P.summary.iterations.size());
+  R.initial_cost = P.summary.initial_cost;
+  R.final_cost = P.summary.final_cost;
+  R.converged = P.summary.termination_type == ceres::CONVERGENCE;
+  R.termination = std::string(ceres::TerminationTypeToString(P.summary.termination_type)) +
+                  ": " + P.summary.message;
+  R.effective_parameters = P.p_eff;
+  driftResults(P, &R);
+  R.covariance_method = P.method + (R.covariance_method.empty() ? "" : ", " + R.covariance_method);
+  if (P.studentised != 1)
+    R.covariance_method += ", x " + std::to_string(P.studentised).substr(0, 6) +
+                           " for the fitted noise level (F quantile)";
+  R.data_residuals = P.m_data;
+  stationResults(P, st, &R);
   R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return R;
 }
