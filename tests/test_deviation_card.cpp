@@ -191,3 +191,30 @@ TEST(DeviationCard, SegmentTooSmallForACardIsSaidNotFitted) {
   }
   EXPECT_EQ(R.choice.note.find("did not converge"), std::string::npos) << R.choice.note;
 }
+
+TEST(DeviationCard, FirstHarmonicByQuadratureIsTheHeadingModelsHarmonic) {
+  // the card's first harmonic as its walk's heading-oscillation evidence
+  // sees it (72 points of the exact rotation) against the heading model's
+  // own Fourier harmonic (720 samples of C, a second implementation); with
+  // no soft iron against the closed form of the hard-iron harmonic's
+  // leading term, (b_r, b_f)/H in degrees for a small field
+  const double H = 20000;
+  struct Case {
+    double bf, br, sd, so;
+  };
+  for (const Case& k : {Case{3000, -5000, 0.04, -0.03}, Case{-9000, 7000, -0.06, 0.05},
+                        Case{12000, 2000, 0.0, 0.0}}) {
+    double a = 0, b = 0;
+    ASSERT_TRUE(deviationCardFirstHarmonic(k.bf / H, k.br / H, k.sd, k.so, &a, &b));
+    double ea = 0, eb = 0;
+    firstHarmonic(HeadingModel::deviationCard(2.0, k.bf, k.br, k.sd, k.so, H), &ea, &eb);
+    EXPECT_NEAR(a, ea, 1e-6 * (1 + std::fabs(ea))) << k.bf << " " << k.br;
+    EXPECT_NEAR(b, eb, 1e-6 * (1 + std::fabs(eb))) << k.bf << " " << k.br;
+  }
+  double a = 0, b = 0;
+  ASSERT_TRUE(deviationCardFirstHarmonic(100.0 / H, -200.0 / H, 0.0, 0.0, &a, &b));
+  EXPECT_NEAR(a, -200.0 / H * kRadToDeg, 1e-4);
+  EXPECT_NEAR(b, 100.0 / H * kRadToDeg, 1e-4);
+  // a card that cannot give every reading: said, not a number
+  EXPECT_FALSE(deviationCardFirstHarmonic(1.2, 0.0, 0.0, 0.0, &a, &b));
+}

@@ -263,7 +263,9 @@ void walkFrom(const std::vector<JointStation>& stations, CardKind kind,
   }
   dropUnidentifiableSegments(kind, &js);
   JointFitSettings ws = walk_base;
-  ws.heading_oscillation = false;
+  // the LADCP's own evidence through the card's first harmonic, as in the
+  // sinusoid's and the hard-iron walk (docs/design.md §11)
+  ws.heading_oscillation = walk_base.heading_oscillation;
   ws.loss = s.loss;
   ws.loss_scale_cm_s = s.loss_scale_cm_s;
   ws.auto_q = false;

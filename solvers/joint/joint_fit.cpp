@@ -55,17 +55,40 @@ double besselRatio(int m, double s, int terms) {
 /// own, and the exact hard-iron one of a field in nT (hard_iron_rotation.h).
 struct FirstHarmonicOfSinusoid {
   template <typename T>
-  void operator()(const T* x, T* a, T* b) const {
+  bool operator()(const T* x, T* a, T* b) const {
     *a = x[0];
     *b = x[1];
+    return true;
+  }
+};
+
+/// The first harmonic (a, b), deg, of a deviation card in its walk's fitted
+/// units x (p_i = scale_i x_i, deviation_card_misfit.h): the five-term
+/// card's own (a, b); the physical card's by quadrature of its exact
+/// rotation (deviationCardFirstHarmonic).  False where the card cannot give
+/// every reading.
+struct FirstHarmonicOfCard {
+  bool five_term = false;
+  double H_nT = 1;
+  std::array<double, 5> scale{{1, 1, 1, 1, 1}};
+  template <typename T>
+  bool operator()(const T* x, T* a, T* b) const {
+    if (five_term) {
+      *a = x[1] * scale[1];
+      *b = x[2] * scale[2];
+      return true;
+    }
+    return deviationCardFirstHarmonic(T(x[1] * scale[1] / H_nT), T(x[2] * scale[2] / H_nT),
+                                      T(x[3] * scale[3]), T(x[4] * scale[4]), a, b);
   }
 };
 
 struct FirstHarmonicOfField {
   double H_nT = 1;
   template <typename T>
-  void operator()(const T* x, T* a, T* b) const {
+  bool operator()(const T* x, T* a, T* b) const {
     hardIronFirstHarmonic(x[0], x[1], H_nT, a, b);
+    return true;
   }
 };
 
@@ -205,7 +228,7 @@ struct OscillationEvidence {
   template <typename T>
   bool operator()(const T* x, T* r) const {
     T a, b;
-    map(x, &a, &b);
+    if (!map(x, &a, &b)) return false;
     const T da = a - xa, db = b - xb;
     r[0] = inv_noise * (l11 * da + l21 * db);
     r[1] = inv_noise * l22 * db;
@@ -222,9 +245,9 @@ struct HardIronStationMisfit : HardIronMisfitCore {
 
 /// The deviation cards (deviation_card_misfit.h) with the station's own parameters.
 struct DeviationCardStationMisfit : DeviationCardMisfitCore {
-  // unused: the cards take no heading-oscillation evidence (its block is
-  // added for N = 2 only)
-  static FirstHarmonicOfSinusoid firstHarmonic(const JointStation&) { return {}; }
+  static FirstHarmonicOfCard firstHarmonic(const JointStation& s) {
+    return {s.card_five_term, s.H_nT > 0 ? s.H_nT : 1.0, s.card_scale};
+  }
   void setup(const JointStation& s, double noise) {
     init(s.casts, s.H_nT, noise, s.card_five_term, s.card_scale);
   }
@@ -493,7 +516,7 @@ struct Problem {
       // the zero prior: in the walk's block when the station is chained to
       // the previous one, else on its own
       if (!chained) other_blocks.push_back(problem->AddResidualBlock(zero, nullptr, x[k].data()));
-      if (N == 2 && s.heading_oscillation && st[k].has_oscillation) {
+      if (N >= 2 && s.heading_oscillation && st[k].has_oscillation) {
         using Evidence = OscillationEvidence<Harmonic>;
         const double* I = st[k].osc_info;
         const double l11 = std::sqrt(I[0]);
@@ -767,9 +790,8 @@ struct Problem {
     std::size_t osc_k = 0;  // without SADCP: the oscillation rows' chi^2
     for (std::size_t k = 0; k < st.size() && noiseOnOscillation(); ++k) {
       if (!oscillation_used[k]) continue;
-      double e[2];
-      (*osc_functors[osc_k++])(x[k].data(), e);
-      data_chi2 += e[0] * e[0] + e[1] * e[1];
+      double e[2] = {0, 0};
+      if ((*osc_functors[osc_k++])(x[k].data(), e)) data_chi2 += e[0] * e[0] + e[1] * e[1];
     }
     const auto t0 = std::chrono::steady_clock::now();
     cov.assign(st.size(), {});

@@ -443,6 +443,10 @@ void computeProfiles(CruiseResult* R, const std::vector<StationInput>& inputs,
 
 }  // namespace
 
+JointStation stationJointStation(const StationResult& s, const CruiseConfig& c) {
+  return jointStation(s, c);
+}
+
 CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   CruiseResult R;
   R.config = config;

@@ -185,13 +185,9 @@ JointStations jointStations(const CruiseConfig& config, CruiseResult& R) {
   JointStations J;
   for (auto& st : R.stations) {
     if (!st.in_joint) continue;
-    JointStation j;
-    j.segment = st.segment_index;
-    j.time_days = st.reduction.t_start / kSecondsPerDay;
-    for (CastWindow w : config.fit_casts)
-      if (st.reduction.cast_ok[int(w)]) j.casts.push_back(&st.reduction.cast[int(w)]);
-    j.start_a_deg = st.grid_a_deg;
-    j.start_b_deg = st.grid_b_deg;
+    // the full fits' view, with its heading-oscillation evidence: the
+    // refits see what the fits they stand for saw
+    JointStation j = stationJointStation(st, config);
     j.H_nT = st.H_nT > 0 ? st.H_nT : 0.0;
     J.all_H = J.all_H && st.H_nT > 0;
     J.js.push_back(j);
@@ -248,7 +244,13 @@ CandidateFit hardIronWalkRefit(const CruiseConfig& config, const JointStations& 
   std::vector<HardIronWalkStation> hs;
   for (const auto& j : train) {
     const StationResult& st = *J.who[J.by_time.at(j.time_days)];
-    hs.push_back({j.segment, j.time_days, j.casts, j.H_nT, st.hard_iron_bf_nT, st.hard_iron_br_nT});
+    HardIronWalkStation h{j.segment, j.time_days, j.casts, j.H_nT, st.hard_iron_bf_nT,
+                          st.hard_iron_br_nT};
+    h.has_oscillation = j.has_oscillation;
+    h.osc_a_deg = j.osc_a_deg;
+    h.osc_b_deg = j.osc_b_deg;
+    for (int i = 0; i < 3; ++i) h.osc_info[i] = j.osc_info[i];
+    hs.push_back(h);
   }
   const HardIronWalkResult f = fitHardIronWalk(hs, config.hard_iron_walk);
   CandidateFit c;

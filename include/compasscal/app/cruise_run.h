@@ -178,6 +178,11 @@ StationHardIronField stationHardIronField(const CruiseResult& result, const Stat
 bool stationHardIronModel(const CruiseResult& result, const StationResult& st,
                           HeadingModel* model);
 
+/// The joint fits' view of a station: its fitted casts, the grid's start
+/// (or its oscillation estimate without one) and its heading-oscillation
+/// evidence; the model choice's refits use the same (docs/design.md §12).
+JointStation stationJointStation(const StationResult& s, const CruiseConfig& c);
+
 /// The station's virtual casts that enter the fits (the config's fit list,
 /// those with SADCP; empty without SADCP).
 std::vector<const VirtualCast*> stationFitCasts(const StationResult& st, const CruiseConfig& config);

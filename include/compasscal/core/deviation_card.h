@@ -104,4 +104,32 @@ bool deviationCardRotation(double cos_m, double sin_m, const T& bf, const T& br,
   return true;
 }
 
+/// The first harmonic (a, b), deg, of the card's C_card(theta_M) =
+/// a cos theta_M + b sin theta_M + ... by a `points`-point quadrature of the
+/// exact rotation over the measured heading (a = (1/pi) int C cos,
+/// b = (1/pi) int C sin; the constant c adds none).  bf, br in units of H;
+/// sd, so dimensionless.  False where the card cannot give every reading.
+/// Templated for Ceres' Jets (the heading-oscillation evidence of the card's
+/// walk, docs/design.md §11).
+template <typename T>
+bool deviationCardFirstHarmonic(const T& bf, const T& br, const T& sd, const T& so, T* a_deg,
+                                T* b_deg, int points = 72) {
+  using std::atan2;
+  const DeviationCardField<T> field(bf, br, sd, so);
+  if (!field.valid) return false;
+  T sa = T(0.0), sb = T(0.0);
+  for (int i = 0; i < points; ++i) {
+    const double th = 2 * 3.14159265358979323846 * i / points;
+    const double cm = std::cos(th), sm = std::sin(th);
+    T cc, sc;
+    field.rotation(cm, sm, &cc, &sc);
+    const T c = atan2(sc, cc) * (180.0 / 3.14159265358979323846);
+    sa += c * cm;
+    sb += c * sm;
+  }
+  *a_deg = sa * (2.0 / points);
+  *b_deg = sb * (2.0 / points);
+  return true;
+}
+
 }  // namespace compasscal
