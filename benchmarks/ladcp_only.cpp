@@ -7,7 +7,10 @@
 //     the up head's own (a, b) error against its truth, the error of taking
 //     the down head's correction for it, the down head's and the grid's,
 //     and both heads' coverage, with SADCP and without.
-//   build/ladcp_only [configs folder] [scenario names...] [seeds...]
+//   build/ladcp_only [configs folder] [scenario names...] [seeds...] [--stations=FILE]
+// (--stations=FILE: one CSV row per single-head station and fit, to see which
+// stations carry the error: truth, the station's own oscillation estimate
+// and its sigmas, the joint result and its sigmas)
 // (defaults: sim_kn9611 sim_kn9705 sim_kn9710 sim_dualhead_raw; seeds 404 505 606)
 #include <unistd.h>
 
@@ -45,12 +48,30 @@ struct Pool {
   }
 };
 
+std::FILE* g_stations = nullptr;  // --stations=FILE
+
+void dumpStation(const std::string& scenario, unsigned seed, bool with_sadcp,
+                 const StationResult& st) {
+  if (!g_stations) return;
+  const HeadingOscillation& o = st.reduction.oscillation;
+  const double det = o.info[0] * o.info[2] - o.info[1] * o.info[1];
+  const double osa = o.ok && det > 0 ? std::sqrt(o.info[2] / det) : NAN;
+  const double osb = o.ok && det > 0 ? std::sqrt(o.info[0] / det) : NAN;
+  std::fprintf(g_stations,
+               "%s,%u,%d,%d,%s,%s,%.3f,%.3f,%.2f,%.3f,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n",
+               scenario.c_str(), seed, with_sadcp ? 1 : 0, st.number, st.segment.c_str(),
+               st.truth.package.c_str(), st.truth.a_deg, st.truth.b_deg,
+               st.reduction.package_turns, st.reduction.flow_past_package_ms, o.ok ? 1 : 0,
+               o.ok ? o.a_deg : NAN, o.ok ? o.b_deg : NAN, osa, osb, st.joint.a_deg,
+               st.joint.b_deg, st.joint.sa_deg, st.joint.sb_deg, st.joint.rho);
+}
+
 CruiseResult run(CruiseConfig c) {
   RunOptions o;
   return runCruise(c, o);
 }
 
-void singleHead(const Scenario& sc, const std::vector<unsigned>& seeds) {
+void singleHead(const std::string& name, const Scenario& sc, const std::vector<unsigned>& seeds) {
   Pool spin[2], all[2];  // [with SADCP, without]
   for (unsigned seed : seeds) {
     CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
@@ -59,6 +80,7 @@ void singleHead(const Scenario& sc, const std::vector<unsigned>& seeds) {
       const CruiseResult R = run(c);
       for (const auto& st : R.stations) {
         if (!st.in_joint || !st.has_truth) continue;
+        dumpStation(name, seed, w == 0, st);
         all[w].add(st.joint, st.truth.a_deg, st.truth.b_deg);
         if (st.truth.package == "spin") spin[w].add(st.joint, st.truth.a_deg, st.truth.b_deg);
       }
@@ -111,8 +133,24 @@ void dualHead(const std::string& path, const Scenario& sc, const std::vector<uns
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::vector<char*> plain;
+  for (int i = 0; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a.rfind("--stations=", 0) != 0) {
+      plain.push_back(argv[i]);
+      continue;
+    }
+    g_stations = std::fopen(a.substr(11).c_str(), "w");
+    if (!g_stations) {
+      std::fprintf(stderr, "ladcp_only: cannot write %s\n", a.substr(11).c_str());
+      return 1;
+    }
+    std::fprintf(g_stations,
+                 "scenario,seed,with_sadcp,station,segment,package,a_true,b_true,turns,flow_ms,"
+                 "osc_ok,osc_a,osc_b,osc_sa,osc_sb,a,b,sa,sb,rho\n");
+  }
   const compasscal_bench::StudyArguments args = compasscal_bench::studyArguments(
-      argc, argv, {"sim_kn9611", "sim_kn9705", "sim_kn9710", "sim_dualhead_raw"}, {404, 505, 606});
+      static_cast<int>(plain.size()), plain.data(), {"sim_kn9611", "sim_kn9705", "sim_kn9710", "sim_dualhead_raw"}, {404, 505, 606});
   const std::vector<unsigned>& seeds = args.seeds;
   for (const auto& name : args.names) {
     const std::string path = args.folder + "/" + name + ".yaml";
@@ -121,9 +159,10 @@ int main(int argc, char** argv) {
     std::printf("\n== %s (%d stations, %zu seeds) ==\n", name.c_str(), sc.totalStations(),
                 seeds.size());
     if (sc.up_looker) dualHead(path, sc, seeds);
-    else singleHead(sc, seeds);
+    else singleHead(name, sc, seeds);
   }
   std::printf("\nrms_a, rms_b: RMS error per component against the truth, deg; cov95: fraction of"
               " stations whose truth lies in the 95%% ellipse (stations with a sigma).\n");
+  if (g_stations) std::fclose(g_stations);
   return 0;
 }

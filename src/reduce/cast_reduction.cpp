@@ -221,6 +221,10 @@ RunningWindows runningWindows(const std::vector<double>& t, const std::vector<Co
   return R;
 }
 
+/// Passes of the heading-oscillation regression at most (each turns the flow
+/// by the estimate so far; it stops once a pass changes (a, b) by < 1e-4 deg).
+constexpr int kOscillationPasses = 8;
+
 /// The heading-oscillation evidence of a cast (see HeadingOscillation).
 HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& plan,
                                       const ReductionSettings& s) {
@@ -258,12 +262,13 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     }
     relative[pos] = last;
   }
-  double naa = 0, nab = 0, nbb = 0, ga = 0, gb = 0, gg = 0;
-  int used = 0;
+  // the ensembles that count, their centred regressors and weights
   struct Sample {
-    double t, wt, x, y, phi;
+    std::size_t pos;
+    double t, wt, x, y;
   };
-  std::vector<Sample> samples;  // for the serially correlated noise (below)
+  std::vector<Sample> samples;
+  double naa = 0, nab = 0, nbb = 0;
   for (std::size_t pos = 0; pos < J; ++pos) {
     const std::size_t lo = win.first[pos], hi = win.past[pos];
     if (hi - lo < 10) continue;
@@ -271,26 +276,18 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
     // heading and relative to the flow past it
     if (std::fabs(unwrapped[hi - 1] - unwrapped[lo]) < 540.0) continue;
     if (!(std::fabs(relative[hi - 1] - relative[lo]) >= 540.0)) continue;
-    const Complex mean = win.mean_w[pos];
-    const double flow = std::abs(mean);
+    const double flow = std::abs(win.mean_w[pos]);
     // skip ensembles whose flow is much weaker than its running mean: their
     // direction is dominated by the package's own swinging, not the compass
     if (!(flow >= s.oscillation_min_flow_ms) || std::abs(w[pos]) < 0.5 * flow) continue;
-    // direction of the measured flow relative to its running mean, degrees:
-    // w_measured = w_true exp(+iC), so its angle (counterclockwise) is
-    // larger by C than the true flow's
-    const double phi = std::arg(w[pos] / mean) * kRadToDeg;
     const double x = c[pos] - win.mean_c[pos], y = sn[pos] - win.mean_s[pos];
     const double wt = flow * flow;  // direction noise ~ sigma / |flow|
     naa += wt * x * x;
     nab += wt * x * y;
     nbb += wt * y * y;
-    ga += wt * x * phi;
-    gb += wt * y * phi;
-    gg += wt * phi * phi;
-    samples.push_back({t[pos], wt, x, y, phi});
-    ++used;
+    samples.push_back({pos, t[pos], wt, x, y});
   }
+  const int used = static_cast<int>(samples.size());
   H.ensembles = used;
   const double det = naa * nbb - nab * nab;
   if (used < 200 || !(det > 1e-9 * (naa + nbb) * (naa + nbb))) {
@@ -298,10 +295,42 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
                          : "headings do not vary enough (the package does not turn)";
     return H;
   }
-  H.a_deg = (nbb * ga - nab * gb) / det;
-  H.b_deg = (naa * gb - nab * ga) / det;
+  // The direction of the measured flow relative to its running mean,
+  // degrees: w_measured = w_true exp(+iC), so its angle (counterclockwise)
+  // is larger by C than the true flow's.  That angle is known only modulo
+  // 360 deg: where the ping noise or the package's swing is comparable to
+  // the flow, wrapping it into (-180, 180] pulls the large values of
+  // C - <C> towards zero and the estimate shrinks (on the simulated cruises
+  // by 10% at a station sigma of 2-3 deg, 30% beyond 5 deg; docs/design.md
+  // §14).  So the regression is iterated: each pass turns the flow back by
+  // the current estimate, so that what is wrapped is the residual (centred
+  // on zero, its wrapping symmetric), and adds the regression of that
+  // residual angle.  At the fixed point the turned flow's direction no
+  // longer varies with heading: exact also where C is large.
+  std::vector<double> e(samples.size());  // residual angle of each sample, deg
+  std::vector<Complex> turned(J);
+  double rss = 0;
+  for (int pass = 0; pass < kOscillationPasses; ++pass) {
+    for (std::size_t pos = 0; pos < J; ++pos)
+      turned[pos] = w[pos] * std::polar(1.0, -(H.a_deg * c[pos] + H.b_deg * sn[pos]) * kDegToRad);
+    const RunningWindows tw = runningWindows(t, turned, c, sn, 0.5 * s.oscillation_window_s);
+    double ga = 0, gb = 0, gg = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const Sample& q = samples[i];
+      e[i] = std::arg(turned[q.pos] / tw.mean_w[q.pos]) * kRadToDeg;
+      ga += q.wt * q.x * e[i];
+      gb += q.wt * q.y * e[i];
+      gg += q.wt * e[i] * e[i];
+    }
+    const double da = (nbb * ga - nab * gb) / det, db = (naa * gb - nab * ga) / det;
+    H.a_deg += da;
+    H.b_deg += db;
+    rss = gg - (da * ga + db * gb);  // about the updated estimate, to first order
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      e[i] -= da * samples[i].x + db * samples[i].y;
+    if (std::hypot(da, db) < 1e-4) break;
+  }
   // residual variance for unit weight, then the information in 1/deg^2
-  const double rss = gg - (H.a_deg * ga + H.b_deg * gb);
   const double s2 = std::max(rss, 0.0) / std::max(1, used - 2);
   H.sigma_deg = std::sqrt(s2);
   if (!(s2 > 0)) {
@@ -320,9 +349,8 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   std::vector<double> g1(samples.size()), g2(samples.size());
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& q = samples[i];
-    const double e = q.phi - H.a_deg * q.x - H.b_deg * q.y;
-    g1[i] = q.wt * q.x * e;
-    g2[i] = q.wt * q.y * e;
+    g1[i] = q.wt * q.x * e[i];
+    g2[i] = q.wt * q.y * e[i];
   }
   for (std::size_t i = 0; i < samples.size(); ++i) {
     saa += g1[i] * g1[i];
