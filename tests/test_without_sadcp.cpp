@@ -360,6 +360,69 @@ TEST(WithoutSadcp, DualHeadRawCruiseBothHeadsAgainstTruth) {
   }
 }
 
+// The physical model per head (docs/design.md §14): on the simulated
+// dual-head raw cruise (a seed of its own), with SADCP and without, each
+// head's hard-iron field per segment against the simulator's per-head
+// truth: where the true field is constant (segment B: the down head's
+// (300, 200) nT, the up head's zero) it lies inside 4 sigma; where it drifts
+// along the segment (A) the fitted field's first harmonic errs little
+// against each station's truth, and the up head's own field beats taking
+// the down head's for it by far.
+TEST(WithoutSadcp, DualHeadRawCruiseEachHeadsField) {
+  REQUIRE_SHARED();
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  s.seed = 74;
+  const std::string dir = compasscal_test::tempFolder("dualfield");
+  writeSimulatedCruiseRaw(simulateCruise(s), s, dir);
+  for (int with_sadcp = 1; with_sadcp >= 0; --with_sadcp) {
+    const CruiseConfig read = readCruiseConfig(dir + "/cruise.yaml");
+    const CruiseConfig c = with_sadcp ? read : withoutSadcp(read);
+    const CruiseResult R = runQuiet(c);
+    ASSERT_TRUE(R.dual_hard_iron_done) << R.hard_iron_note;
+    EXPECT_TRUE(R.dual_hard_iron.head[0].converged) << R.dual_hard_iron.head[0].termination;
+    EXPECT_EQ(R.dual_hard_iron.sadcp_residuals > 0, with_sadcp == 1);
+    double e_up = 0, e_up_as_down = 0, e_down = 0;
+    int n = 0;
+    for (const auto& st : R.stations) {
+      ASSERT_TRUE(st.has_up_joint && st.truth.has_up);
+      const StationHardIronField f[2] = {stationHardIronField(R, st), stationUpHardIronField(R, st)};
+      const double truth[2][2] = {{st.truth.bf_nT, st.truth.br_nT},
+                                  {st.truth.up_bf_nT, st.truth.up_br_nT}};
+      for (int h = 0; h < 2; ++h) {
+        ASSERT_TRUE(f[h].ok && std::isfinite(f[h].bf_sd_nT)) << st.number << " head " << h;
+        if (st.segment == "WH-pair-B") {
+          EXPECT_NEAR(f[h].bf_nT, truth[h][0], 4 * f[h].bf_sd_nT) << st.number << " head " << h;
+          EXPECT_NEAR(f[h].br_nT, truth[h][1], 4 * f[h].br_sd_nT) << st.number << " head " << h;
+        }
+      }
+      HeadingModel down_m, up_m;
+      ASSERT_TRUE(stationHardIronModel(R, st, &down_m));
+      ASSERT_TRUE(stationUpHardIronModel(R, st, &up_m));
+      double a0, b0, a1, b1;
+      firstHarmonic(down_m, &a0, &b0);
+      firstHarmonic(up_m, &a1, &b1);
+      e_down += std::pow(a0 - st.truth.a_deg, 2) + std::pow(b0 - st.truth.b_deg, 2);
+      e_up += std::pow(a1 - st.truth.up_a_deg, 2) + std::pow(b1 - st.truth.up_b_deg, 2);
+      e_up_as_down += std::pow(a0 - st.truth.up_a_deg, 2) + std::pow(b0 - st.truth.up_b_deg, 2);
+      ++n;
+    }
+    ASSERT_GT(n, 0);
+    e_up = std::sqrt(e_up / n);
+    e_down = std::sqrt(e_down / n);
+    e_up_as_down = std::sqrt(e_up_as_down / n);
+    std::printf("[dual head field] %s SADCP: first harmonic RMS error up %.2f, up as down %.2f, "
+                "down %.2f deg\n",
+                with_sadcp ? "with" : "without", e_up, e_up_as_down, e_down);
+    EXPECT_LE(e_up, 0.5 * e_up_as_down);
+    EXPECT_LT(e_up, 1.5);
+    EXPECT_LT(e_down, 1.5);
+    // the up head's own hard-iron correction in Table 1's error rows
+    bool listed = false;
+    for (const auto& e : R.ab_errors) listed = listed || e.estimator == "up_hard_iron";
+    EXPECT_TRUE(listed);
+  }
+}
+
 // Coverage of both heads' 95% ellipses on seeds of their own (no SADCP and
 // with it), pooled: neither too small nor grossly too large.
 TEST(WithoutSadcp, DualHeadCoverageOnSeedsOfTheirOwn) {

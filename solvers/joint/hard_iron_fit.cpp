@@ -16,6 +16,54 @@
 namespace compasscal {
 
 
+namespace {
+
+/// The solver options of both per-segment fits (a few parameters per segment).
+ceres::Solver::Options segmentSolverOptions(int max_iterations) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = max_iterations;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-10;
+  so.logging_type = ceres::SILENT;
+  return so;
+}
+
+/// "TYPE: message" of a solve.
+std::string terminationText(const ceres::Solver::Summary& summary) {
+  return std::string(ceres::TerminationTypeToString(summary.termination_type)) + ": " +
+         summary.message;
+}
+
+/// A segment's field x (nT) and its sigmas from the covariance block,
+/// scaled by s2; the note where it did not converge or has no covariance.
+void setSegmentFit(const double* x, bool converged, const std::string& termination, bool cov_ok,
+                   const ceres::Covariance& cov, double s2, HardIronSegmentFit* f) {
+  f->bf_nT = x[0];
+  f->br_nT = x[1];
+  double C[4];
+  if (!converged) {
+    f->note = "not converged: " + termination;
+  } else if (!cov_ok || !cov.GetCovarianceBlock(x, x, C)) {
+    f->note = "covariance not computable (field poorly determined)";
+  } else {
+    f->sbf_nT = std::sqrt(C[0] * s2);
+    f->sbr_nT = std::sqrt(C[3] * s2);
+    f->rho = C[1] / std::sqrt(C[0] * C[3]);
+  }
+}
+
+/// The covariance of the few parameters of the per-segment fits, loss applied.
+ceres::Covariance::Options segmentCovarianceOptions() {
+  ceres::Covariance::Options co;
+  co.apply_loss_function = true;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = 0;
+  return co;
+}
+
+}  // namespace
+
 HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segments,
                               const std::vector<double>& start_bf,
                               const std::vector<double>& start_br,
@@ -71,17 +119,10 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
     R.termination = "no segment with an identifiable field";
     return R;
   }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;  // 2 parameters per segment
-  so.max_num_iterations = s.max_iterations;
-  so.function_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-10;
-  so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  ceres::Solve(segmentSolverOptions(s.max_iterations), &problem, &summary);
   R.converged = summary.termination_type == ceres::CONVERGENCE;
-  R.termination = std::string(ceres::TerminationTypeToString(summary.termination_type)) + ": " +
-                  summary.message;
+  R.termination = terminationText(summary);
   R.iterations = static_cast<int>(summary.iterations.size());
   // noise level from the data chi^2 (no loss) and 2 parameters per segment
   double chi2 = 0;
@@ -96,35 +137,235 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
     chi2 = 2 * cost;
   }
   R.noise_scale = std::sqrt(std::max(chi2 / std::max(1, m - p), 1e-12));
-  ceres::Covariance::Options co;
-  co.apply_loss_function = true;
-  co.algorithm_type = ceres::DENSE_SVD;  // 2 parameters per segment
-  co.null_space_rank = 0;
-  ceres::Covariance cov(co);
+  ceres::Covariance cov(segmentCovarianceOptions());
   std::vector<std::pair<const double*, const double*>> blocks;
   for (int g = 0; g < segments; ++g)
     if (fitted[g]) blocks.emplace_back(x[g].data(), x[g].data());
   const bool cov_ok = cov.Compute(blocks, &problem);
-  for (int g = 0; g < segments; ++g) {
-    HardIronSegmentFit& f = R.segment[g];
-    if (!fitted[g]) continue;
-    f.bf_nT = x[g][0];
-    f.br_nT = x[g][1];
-    double C[4];
-    if (!R.converged) {
-      f.note = "not converged: " + R.termination;
-      continue;
-    }
-    if (!cov_ok || !cov.GetCovarianceBlock(x[g].data(), x[g].data(), C)) {
-      f.note = "covariance not computable (field poorly determined)";
-      continue;
-    }
-    const double s2 = R.noise_scale * R.noise_scale;
-    f.sbf_nT = std::sqrt(C[0] * s2);
-    f.sbr_nT = std::sqrt(C[3] * s2);
-    f.rho = C[1] / std::sqrt(C[0] * C[3]);
-  }
+  for (int g = 0; g < segments; ++g)
+    if (fitted[g])
+      setSegmentFit(x[g].data(), R.converged, R.termination, cov_ok, cov,
+                    R.noise_scale * R.noise_scale, &R.segment[g]);
   R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return R;
+}
+
+namespace {
+
+/// The SADCP misfit of a dual-head station under each head's field
+/// x_h = (b_f, b_r) in nT: every contributor turned exactly by its own
+/// head's field (the last second_count of each cast are the up head's),
+/// r_v = (V_v - S_v) / (noise * sigma_v).
+struct TwoHeadHardIronMisfit {
+  std::vector<const VirtualCast*> casts;
+  std::vector<HeadingTable> tables;
+  double H = 1, noise_scale = 1;
+  TwoHeadHardIronMisfit(const std::vector<const VirtualCast*>& c, double H_nT) : casts(c), H(H_nT) {
+    for (const auto* v : casts) tables.emplace_back(*v);
+  }
+  template <typename T>
+  bool operator()(const T* down, const T* up, T* r) const {
+    for (std::size_t v = 0; v < casts.size(); ++v) {
+      const VirtualCast& c = *casts[v];
+      T re, im;
+      if (!hardIronCastHeads(c, tables[v], down[0] / H, down[1] / H, up[0] / H, up[1] / H, &re, &im))
+        return false;  // the compass would not cover 360 deg
+      const double wt = 1.0 / (noise_scale * c.sadcp_sigma);
+      r[2 * v] = (re - c.sadcp.real()) * wt;
+      r[2 * v + 1] = (im - c.sadcp.imag()) * wt;
+    }
+    return true;
+  }
+};
+
+/// One head's heading-oscillation evidence about the first harmonic of its
+/// field: r = L^T ((a, b)(x) - x_osc) / noise, L L^T its information.
+struct FieldOscillationEvidence {
+  double xa, xb, l11, l21, l22, H;
+  double noise_scale = 1;
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    T a, b;
+    hardIronFirstHarmonic(x[0], x[1], H, &a, &b);
+    const T da = a - xa, db = b - xb;
+    r[0] = (l11 * da + l21 * db) / noise_scale;
+    r[1] = l22 * db / noise_scale;
+    return true;
+  }
+};
+
+/// The heading coverage (deg, in 10-degree bins) of one head's contributors
+/// (head 0: the first, 1: the last second_count of each cast).
+double headCoverageDeg(const std::vector<const std::vector<const VirtualCast*>*>& stations, int head) {
+  bool bin[36] = {};
+  for (const auto* casts : stations)
+    for (const VirtualCast* c : *casts) {
+      const std::size_t n = c->heading_deg.size();
+      const std::size_t first_up = n - std::min(c->second_count, n);
+      for (std::size_t j = head == 0 ? 0 : first_up; j < (head == 0 ? first_up : n); ++j) {
+        const double h = c->heading_deg[j];
+        if (!std::isfinite(h) || (j < c->weight.size() && std::abs(c->weight[j]) == 0)) continue;
+        bin[static_cast<int>(std::floor(wrap360(h) / 10.0)) % 36] = true;
+      }
+    }
+  int n = 0;
+  for (bool b : bin) n += b;
+  return 10.0 * n;
+}
+
+}  // namespace
+
+DualHeadHardIronResult fitDualHeadHardIron(const std::vector<DualHeadHardIronStation>& st,
+                                           int segments,
+                                           const std::vector<double> start_bf[2],
+                                           const std::vector<double> start_br[2],
+                                           const HardIronFitSettings& s) {
+  silenceCeresLogging();
+  std::string invalid;
+  if (!s.IsValid(&invalid)) throw std::invalid_argument("HardIronFitSettings: " + invalid);
+  const auto t0 = std::chrono::steady_clock::now();
+  DualHeadHardIronResult R;
+  auto usable = [&](const DualHeadHardIronStation& k) {
+    return k.segment >= 0 && k.segment < segments && k.H_nT > 0;
+  };
+  // per segment: the weakest H, the stations with SADCP, and per head
+  // whether some station has oscillation evidence
+  std::vector<double> min_H(segments, INFINITY);
+  std::vector<std::vector<const std::vector<const VirtualCast*>*>> seg_casts(segments);
+  std::vector<std::array<int, 2>> osc(segments, {{0, 0}});
+  for (const auto& k : st) {
+    if (!usable(k)) continue;
+    min_H[k.segment] = std::min(min_H[k.segment], k.H_nT);
+    if (!k.casts.empty()) seg_casts[k.segment].push_back(&k.casts);
+    for (int h = 0; h < 2; ++h) osc[k.segment][h] += k.oscillation[h].ok;
+  }
+  std::vector<std::array<std::array<double, 2>, 2>> x(segments);
+  std::vector<std::array<bool, 2>> fitted(segments, {{false, false}});
+  for (int h = 0; h < 2; ++h) {
+    R.head[h].segment.resize(segments);
+    for (int g = 0; g < segments; ++g) {
+      HardIronSegmentFit& f = R.head[h].segment[g];
+      x[g][h] = {g < static_cast<int>(start_bf[h].size()) ? start_bf[h][g] : 0.0,
+                 g < static_cast<int>(start_br[h].size()) ? start_br[h][g] : 0.0};
+      // start inside |b| < 0.9 H at every station (the exact model is
+      // undefined at |b| >= H)
+      const double over = std::hypot(x[g][h][0], x[g][h][1]) / (0.9 * min_H[g]);
+      if (over > 1) x[g][h] = {x[g][h][0] / over, x[g][h][1] / over};
+      const int n = static_cast<int>(seg_casts[g].size());
+      const std::string by_sadcp =
+          notIdentifiable(n, headCoverageDeg(seg_casts[g], h), kMinStationsHeadingModel,
+                          kMinHeadingCoverageDeg, "a field from the SADCP alone");
+      fitted[g][h] = std::isfinite(min_H[g]) && (by_sadcp.empty() || osc[g][h] > 0);
+      if (!std::isfinite(min_H[g])) f.note = "no station in this segment";
+      else if (!fitted[g][h]) f.note = by_sadcp + ", and no station has this head's oscillation evidence";
+      if (!fitted[g][h]) f.bf_nT = f.br_nT = NAN;
+    }
+  }
+  ceres::Problem problem;
+  std::vector<TwoHeadHardIronMisfit*> sadcp;
+  std::vector<FieldOscillationEvidence*> evidence;
+  for (const auto& k : st) {
+    if (!usable(k)) continue;
+    const int g = k.segment;
+    if (!k.casts.empty() && (fitted[g][0] || fitted[g][1])) {
+      auto* f = new TwoHeadHardIronMisfit(k.casts, k.H_nT);
+      sadcp.push_back(f);
+      double sig = INFINITY;
+      for (const auto* c : k.casts) sig = std::min(sig, c->sadcp_sigma);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<TwoHeadHardIronMisfit, ceres::DYNAMIC, 2, 2>(
+              f, 2 * static_cast<int>(k.casts.size())),
+          makeCeresLoss(s.loss, s.loss_scale_cm_s, sig), x[g][0].data(), x[g][1].data());
+      R.sadcp_residuals += 2 * static_cast<int>(k.casts.size());
+    }
+    for (int h = 0; h < 2; ++h) {
+      const HeadEvidence& e = k.oscillation[h];
+      if (!e.ok || !fitted[g][h]) continue;
+      const double l11 = std::sqrt(e.info[0]);
+      const double l21 = e.info[1] / l11;
+      const double l22 = std::sqrt(std::max(e.info[2] - l21 * l21, 0.0));
+      if (!(std::isfinite(l11) && l11 > 0 && std::isfinite(l22) && l22 > 0)) continue;
+      auto* f = new FieldOscillationEvidence{e.a_deg, e.b_deg, l11, l21, l22, k.H_nT};
+      evidence.push_back(f);
+      // robust: a station whose flow turned with the package gives
+      // confident but wrong evidence (as in the joint fit)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FieldOscillationEvidence, 2, 2>(f),
+                               new ceres::CauchyLoss(2.0), x[g][h].data());
+      R.oscillation_residuals += 2;
+    }
+    for (int h = 0; h < 2; ++h) R.head[h].segment[g].stations += fitted[g][h] ? 1 : 0;
+  }
+  // a head not fitted in a segment where the other is: its field stays at
+  // the start (the SADCP rows need some value for its contributors)
+  for (int g = 0; g < segments; ++g)
+    for (int h = 0; h < 2; ++h)
+      if (!fitted[g][h] && problem.HasParameterBlock(x[g][h].data()))
+        problem.SetParameterBlockConstant(x[g][h].data());
+  if (problem.NumResidualBlocks() == 0) {
+    for (int h = 0; h < 2; ++h) R.head[h].termination = "no segment with an identifiable field";
+    return R;
+  }
+  const ceres::Solver::Options so = segmentSolverOptions(s.max_iterations);
+  int p = 0;
+  for (int g = 0; g < segments; ++g) p += 2 * (fitted[g][0] + fitted[g][1]);
+  // the noise level of the rows it is fitted on (SADCP, else the
+  // oscillation evidence with >= 20 degrees of freedom), chi^2/(m - p)
+  // after a first solve, applied to those rows for the second
+  const bool on_sadcp = R.sadcp_residuals > 0;
+  const int m = on_sadcp ? R.sadcp_residuals : R.oscillation_residuals;
+  double noise = 1;
+  ceres::Solver::Summary summary;
+  for (int pass = 0; pass < 2; ++pass) {
+    ceres::Solve(so, &problem, &summary);
+    if (pass == 1 || (!on_sadcp && m - p < 20)) break;
+    double chi2 = 0;
+    ceres::Problem::EvaluateOptions eo;
+    eo.apply_loss_function = false;
+    std::vector<double> res;
+    problem.Evaluate(eo, nullptr, &res, nullptr, nullptr);
+    // residuals in the order the blocks were added: walk them by kind
+    std::size_t at = 0;
+    for (const auto& k : st) {
+      if (!usable(k)) continue;
+      const int g = k.segment;
+      if (!k.casts.empty() && (fitted[g][0] || fitted[g][1])) {
+        const std::size_t n = 2 * k.casts.size();
+        if (on_sadcp)
+          for (std::size_t i = 0; i < n; ++i) chi2 += res[at + i] * res[at + i];
+        at += n;
+      }
+      for (int h = 0; h < 2; ++h) {
+        const HeadEvidence& e = k.oscillation[h];
+        if (!e.ok || !fitted[g][h]) continue;
+        if (!on_sadcp) chi2 += res[at] * res[at] + res[at + 1] * res[at + 1];
+        at += 2;
+      }
+    }
+    noise = std::sqrt(std::max(chi2 / std::max(1, m - p), 1e-12));
+    for (auto* f : sadcp) f->noise_scale = on_sadcp ? noise : 1.0;
+    for (auto* f : evidence) f->noise_scale = on_sadcp ? 1.0 : noise;
+  }
+  const bool converged = summary.termination_type == ceres::CONVERGENCE;
+  const std::string termination = terminationText(summary);
+  ceres::Covariance cov(segmentCovarianceOptions());
+  std::vector<std::pair<const double*, const double*>> blocks;
+  for (int g = 0; g < segments; ++g)
+    for (int h = 0; h < 2; ++h)
+      if (fitted[g][h]) blocks.emplace_back(x[g][h].data(), x[g][h].data());
+  const bool cov_ok = cov.Compute(blocks, &problem);
+  for (int h = 0; h < 2; ++h) {
+    HardIronFitResult& out = R.head[h];
+    out.converged = converged;
+    out.termination = termination;
+    out.iterations = static_cast<int>(summary.iterations.size());
+    out.noise_scale = noise;
+    // (the noise level is already in the rows it was fitted on)
+    for (int g = 0; g < segments; ++g)
+      if (fitted[g][h])
+        setSegmentFit(x[g][h].data(), converged, termination, cov_ok, cov, 1.0, &out.segment[g]);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  R.head[0].seconds = R.head[1].seconds = seconds;
   return R;
 }
 

@@ -75,15 +75,20 @@ struct DistinctReadings {
 };
 
 /// V = D + sum_j c_j exp(-i C_j) with sin C_j = s_j = (b_r cos t_j + b_f sin t_j)
-/// and cos C_j = sqrt(1 - s_j^2); bf, br in units of H (b / H).  Returns false
-/// when |s_j| >= 1 (the compass would not cover 360 deg there).
+/// and cos C_j = sqrt(1 - s_j^2); bf, br in units of H (b / H), (bf0, br0)
+/// for the primary head's contributors and (bf1, br1) for the second head's
+/// (the last c.second_count; docs/design.md §14).  Returns false when
+/// |s_j| >= 1 (the compass would not cover 360 deg there).
 template <typename T>
-bool hardIronCast(const VirtualCast& c, const HeadingTable& t, const T& bf, const T& br, T* re,
-                  T* im) {
+bool hardIronCastHeads(const VirtualCast& c, const HeadingTable& t, const T& bf0, const T& br0,
+                       const T& bf1, const T& br1, T* re, T* im) {
   using std::sqrt;
+  const std::size_t n = c.weight.size();
+  const std::size_t first_second = n - std::min(c.second_count, n);
   T sr = T(c.drift.real()), si = T(c.drift.imag());
-  for (std::size_t j = 0; j < c.weight.size(); ++j) {
-    const T s = br * t.cos_t[j] + bf * t.sin_t[j];
+  for (std::size_t j = 0; j < n; ++j) {
+    const bool second = j >= first_second;
+    const T s = (second ? br1 : br0) * t.cos_t[j] + (second ? bf1 : bf0) * t.sin_t[j];
     const T one_minus = T(1.0) - s * s;
     if (!(one_minus > T(0.0))) return false;
     const T cc = sqrt(one_minus);
@@ -94,6 +99,13 @@ bool hardIronCast(const VirtualCast& c, const HeadingTable& t, const T& bf, cons
   *re = sr;
   *im = si;
   return true;
+}
+
+/// The same with one field for every contributor.
+template <typename T>
+bool hardIronCast(const VirtualCast& c, const HeadingTable& t, const T& bf, const T& br, T* re,
+                  T* im) {
+  return hardIronCastHeads(c, t, bf, br, bf, br, re, im);
 }
 
 /// The misfit of one station's virtual casts under a hard-iron field

@@ -297,15 +297,23 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
                        : NAN;
     if (up_main) mount = -mount;
     // the up head's own compass, fitted separately (docs/design.md §14):
-    // its own sinusoid at its own headings, no referral
+    // its own sinusoid at its own headings, no referral; with --model
+    // hard_iron its own field where the run fitted one
     HeadingModel own;
-    const bool own_fit =
-        !up_main && c.raw.up_compass == UpCompass::kOwn && row != row_of.end() &&
-        std::isfinite(run.stations.number(row->second, "up_joint_a_deg")) &&
-        std::isfinite(run.stations.number(row->second, "up_joint_b_deg"));
+    const bool own_compass = !up_main && c.raw.up_compass == UpCompass::kOwn && row != row_of.end();
+    auto column = [&](const char* name) { return run.stations.number(row->second, name); };
+    const bool own_field =
+        own_compass && model_name == "hard_iron" && std::isfinite(column("up_hard_iron_bf_nT")) &&
+        std::isfinite(column("up_hard_iron_br_nT")) && column("H_nT") > 0 &&
+        HeadingModel::hardIron(column("up_hard_iron_bf_nT"), column("up_hard_iron_br_nT"),
+                               column("H_nT"))
+            .valid();
+    const bool own_fit = own_field || (own_compass && std::isfinite(column("up_joint_a_deg")) &&
+                                       std::isfinite(column("up_joint_b_deg")));
     if (own_fit) {
-      own = HeadingModel::sinusoid(run.stations.number(row->second, "up_joint_a_deg"),
-                                   run.stations.number(row->second, "up_joint_b_deg"));
+      own = own_field ? HeadingModel::hardIron(column("up_hard_iron_bf_nT"),
+                                               column("up_hard_iron_br_nT"), column("H_nT"))
+                      : HeadingModel::sinusoid(column("up_joint_a_deg"), column("up_joint_b_deg"));
       other_new = correctedMain(other_f, own);
     } else if (fitted) {
       other_new = correctedOther(main_f, main_new, other_f, mount, &unpaired);
@@ -315,7 +323,8 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
                              " ensembles without a partner of the other head within 2 s: left "
                              "as recorded");
     rep.files.push_back(patchFile(s.station, up_main ? "down" : "up", other_in, other_out,
-                                  own_fit ? "up_joint" : model_name, &other_bytes, other_f,
+                                  own_field ? "up_hard_iron" : own_fit ? "up_joint" : model_name,
+                                  &other_bytes, other_f,
                                   other_new));
   }
   rep.cruise_yaml = opt.out_folder + "/cruise.yaml";

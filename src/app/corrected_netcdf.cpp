@@ -48,7 +48,8 @@ struct CorrectedFile {
              "C = a cos(theta_M) + b sin(theta_M); w_true = w_measured * exp(-i C)");
     f.putAtt("hard_iron_correction",
              "C = asin((b_r cos(theta_M) + b_f sin(theta_M)) / H), the hard-iron fit's field "
-             "(b_f, b_r) against the horizontal Earth field H (variables *_hard_iron)");
+             "(b_f, b_r) against the horizontal Earth field H (variables *_hard_iron; a dual-head "
+             "run turns each head's data by its own head's field)");
     f.putAtt("cast_names", "down up mean");
   }
 
@@ -115,7 +116,7 @@ struct CorrectedFile {
                "SADCP northward velocity of the virtual cast");
     putLadcp("_orig", FitModel::kOrig, "uncorrected");
     putLadcp("", FitModel::kJoint, "joint-corrected");
-    if (R.hard_iron_done) putLadcp("_hard_iron", FitModel::kHardIron, "hard-iron-corrected");
+    if (R.hasHardIron()) putLadcp("_hard_iron", FitModel::kHardIron, "hard-iron-corrected");
     if (R.choice.done)
       putLadcp("_recommended", FitModel::kRecommended,
                "corrected by the recommended model (stations.csv best_model)");
@@ -150,7 +151,7 @@ struct CorrectedFile {
     putProfile("v", &SR::profile_joint, false, "northward ocean velocity, LADCP joint-corrected");
     putProfile("u_orig", &SR::profile_orig, true, "eastward ocean velocity, LADCP uncorrected");
     putProfile("v_orig", &SR::profile_orig, false, "northward ocean velocity, LADCP uncorrected");
-    if (R.hard_iron_done) {
+    if (R.hasHardIron()) {
       putProfile("u_hard_iron", &SR::profile_hard_iron, true,
                  "eastward ocean velocity, LADCP hard-iron-corrected");
       putProfile("v_hard_iron", &SR::profile_hard_iron, false,

@@ -34,6 +34,28 @@ int CruiseResult::skipped() const {
   return n;
 }
 
+namespace {
+
+/// Head h's segment field of a dual-head run's two-head physical fit.
+StationHardIronField headField(const CruiseResult& R, const StationResult& st, int h) {
+  const std::vector<HardIronSegmentFit>& seg = R.dual_hard_iron.head[h].segment;
+  if (!st.in_joint || st.segment_index < 0 || st.segment_index >= static_cast<int>(seg.size()))
+    return {};
+  const HardIronSegmentFit& g = seg[st.segment_index];
+  return {true, g.bf_nT, g.br_nT, g.sbf_nT, g.sbr_nT, g.rho};
+}
+
+/// The exact hard-iron model of a field at H; false where there is none.
+bool fieldModel(const StationHardIronField& f, double H_nT, HeadingModel* model) {
+  if (!f.ok || !(H_nT > 0)) return false;
+  const HeadingModel m = HeadingModel::hardIron(f.bf_nT, f.br_nT, H_nT);
+  if (!m.valid()) return false;
+  *model = m;
+  return true;
+}
+
+}  // namespace
+
 StationHardIronField stationHardIronField(const CruiseResult& R, const StationResult& st) {
   StationHardIronField f;
   if (st.hard_iron_walk) {
@@ -43,17 +65,22 @@ StationHardIronField stationHardIronField(const CruiseResult& R, const StationRe
              st.segment_index < static_cast<int>(R.hard_iron.segment.size())) {
     const HardIronSegmentFit& g = R.hard_iron.segment[st.segment_index];
     f = {true, g.bf_nT, g.br_nT, g.sbf_nT, g.sbr_nT, g.rho};
+  } else if (R.dual_hard_iron_done) {
+    f = headField(R, st, 0);
   }
   return f;
 }
 
+StationHardIronField stationUpHardIronField(const CruiseResult& R, const StationResult& st) {
+  return R.dual_hard_iron_done && st.has_up_joint ? headField(R, st, 1) : StationHardIronField{};
+}
+
 bool stationHardIronModel(const CruiseResult& R, const StationResult& st, HeadingModel* model) {
-  const StationHardIronField f = stationHardIronField(R, st);
-  if (!f.ok || !(st.H_nT > 0)) return false;
-  const HeadingModel m = HeadingModel::hardIron(f.bf_nT, f.br_nT, st.H_nT);
-  if (!m.valid()) return false;
-  *model = m;
-  return true;
+  return fieldModel(stationHardIronField(R, st), st.H_nT, model);
+}
+
+bool stationUpHardIronModel(const CruiseResult& R, const StationResult& st, HeadingModel* model) {
+  return fieldModel(stationUpHardIronField(R, st), st.H_nT, model);
 }
 
 std::vector<const VirtualCast*> stationFitCasts(const StationResult& s, const CruiseConfig& c) {
@@ -331,8 +358,7 @@ void fitCruiseModels(CruiseResult* R) {
   const CruiseConfig& config = R->config;
   if (config.joint_enabled) fitJointModels(R);
   if (config.hard_iron_enabled && config.joint_enabled && fitsHeadsSeparately(config))
-    R->hard_iron_note = "the two heads' compasses are fitted separately; the hard-iron fit "
-                        "describes one compass and did not run";
+    fitBothHardIron(R);  // a field per head and segment (docs/design.md §14)
   else if (config.hard_iron_enabled && config.joint_enabled && fitHardIronSegments(R) &&
            config.hardIronWalkEnabled())
     fitHardIronWalk(R);
@@ -352,8 +378,10 @@ void computeMisfits(CruiseResult* R) {
   for (auto& st : R->stations) {
     for (auto& row : st.misfit) row.fill(Complex(kNaN, kNaN));
     if (st.skipped) continue;
-    HeadingModel hi;
-    const bool has_hi = st.in_joint && stationHardIronModel(*R, st, &hi);
+    HeadingModel hi, up_hi;
+    // (dual-head: both heads' fields, each turning its own head's ensembles)
+    const bool has_hi = st.in_joint && stationHardIronModel(*R, st, &hi) &&
+                        (!st.has_up_joint || stationUpHardIronModel(*R, st, &up_hi));
     for (int w = 0; w < 3; ++w) {
       if (!st.reduction.cast_ok[w]) continue;
       const VirtualCast& vc = st.reduction.cast[w];
@@ -369,7 +397,9 @@ void computeMisfits(CruiseResult* R) {
                                                                        st.up_joint.b_deg))
                              : vc.evaluateSinusoid(st.joint.a_deg, st.joint.b_deg)) -
             vc.sadcp;
-      if (has_hi) m[int(FitModel::kHardIron)][w] = vc.evaluate(hi) - vc.sadcp;
+      if (has_hi)
+        m[int(FitModel::kHardIron)][w] =
+            (st.has_up_joint ? vc.evaluateHeads(hi, up_hi) : vc.evaluate(hi)) - vc.sadcp;
       if (st.best.ok) m[int(FitModel::kRecommended)][w] = vc.evaluate(st.best.heading) - vc.sadcp;
       if (st.has_truth)
         m[int(FitModel::kTruth)][w] =
@@ -398,8 +428,9 @@ void stationProfiles(const CruiseResult& R, const StationInput& in, const Naviga
                      StationResult* st) {
   const ReductionSettings& rs = R.config.reduction;
   const CastPlan plan = planCast(in.cast, in.has_own_navigation ? in.navigation : nav, rs);
-  HeadingModel hi;
-  const bool has_hi = stationHardIronModel(R, *st, &hi);
+  HeadingModel hi, up_hi;
+  const bool has_hi = stationHardIronModel(R, *st, &hi) &&
+                      (!st->has_up_joint || stationUpHardIronModel(R, *st, &up_hi));
   for (int which = 0; which < 4; ++which) {
     if (which == 2 && !has_hi) continue;
     if (which == 3 && !st->best.ok) continue;
@@ -412,7 +443,10 @@ void stationProfiles(const CruiseResult& R, const StationInput& in, const Naviga
     const HeadingModel up_m = HeadingModel::sinusoid(st->up_joint.a_deg, st->up_joint.b_deg);
     processCast(in.cast, st->declination_deg, m, plan, rs, &prof, &U0,
                 in.has_second ? &in.second : nullptr,
-                which == 1 && st->has_up_joint ? &up_m : nullptr);
+                !st->has_up_joint ? nullptr
+                : which == 1      ? &up_m
+                : which == 2      ? &up_hi
+                                  : nullptr);
     std::vector<Complex>& out = which == 0   ? st->profile_orig
                                 : which == 1 ? st->profile_joint
                                 : which == 2 ? st->profile_hard_iron
@@ -498,7 +532,7 @@ void computeTable1(CruiseResult* R) {
       for (int m = 0; m < static_cast<int>(FitModel::kCount); ++m) {
         if (m == int(FitModel::kTruth) && !R->has_truth) continue;
         if (m == int(FitModel::kJoint) && !c.joint_enabled) continue;
-        if (m == int(FitModel::kHardIron) && !R->hard_iron_done) continue;
+        if (m == int(FitModel::kHardIron) && !R->hasHardIron()) continue;
         if (m == int(FitModel::kRecommended) && !R->choice.done) continue;
         Table1Row row;
         row.segment = c.segmentName(sgi);
@@ -533,7 +567,7 @@ void computeTable1(CruiseResult* R) {
       // (and the recommended model's, est 3)
       for (int est = 0; est < 4; ++est) {
         if (est == 1 && !c.joint_enabled) continue;
-        if (est == 2 && !R->hard_iron_done) continue;
+        if (est == 2 && !R->hasHardIron()) continue;
         if (est == 3 && !R->choice.done) continue;
         AbError e;
         e.segment = c.segmentName(sgi);

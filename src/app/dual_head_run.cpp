@@ -141,9 +141,65 @@ void chooseEvidence(CruiseResult* R) {
                                 "per segment");
 }
 
+void fitBothHardIron(CruiseResult* R) {
+  const CruiseConfig& c = R->config;
+  const int nseg = c.segmentCount();
+  std::vector<DualHeadHardIronStation> hs;
+  // the start: each head's mean first-order field of its sinusoids
+  // (b = b_f/H, a = b_r/H in radians)
+  std::vector<double> start_bf[2], start_br[2], count(nseg, 0);
+  for (int h = 0; h < 2; ++h) start_bf[h] = start_br[h] = std::vector<double>(nseg, 0);
+  for (const auto& st : R->stations) {
+    if (!st.in_joint || !st.has_up_joint || !(st.H_nT > 0)) continue;
+    if (st.segment_index < 0 || st.segment_index >= nseg) continue;
+    DualHeadHardIronStation d;
+    d.segment = st.segment_index;
+    d.H_nT = st.H_nT;
+    d.casts = stationFitCasts(st, c);
+    d.oscillation[0] = headEvidence(st.reduction.oscillation, c.joint.heading_oscillation);
+    d.oscillation[1] = headEvidence(st.reduction.second_oscillation, c.joint.heading_oscillation);
+    hs.push_back(std::move(d));
+    const JointStationFit* f[2] = {&st.joint, &st.up_joint};
+    bool finite = true;
+    for (const JointStationFit* x : f) finite = finite && std::isfinite(x->a_deg) && std::isfinite(x->b_deg);
+    if (!finite) continue;
+    for (int h = 0; h < 2; ++h) {
+      start_bf[h][st.segment_index] += f[h]->b_deg * kDegToRad * st.H_nT;
+      start_br[h][st.segment_index] += f[h]->a_deg * kDegToRad * st.H_nT;
+    }
+    ++count[st.segment_index];
+  }
+  if (hs.empty()) {
+    R->hard_iron_note = "no station of the dual-head fit has the Earth's horizontal field H "
+                        "(give a magnetic model)";
+    return;
+  }
+  for (int h = 0; h < 2; ++h)
+    for (int g = 0; g < nseg; ++g)
+      if (count[g] > 0) {
+        start_bf[h][g] /= count[g];
+        start_br[h][g] /= count[g];
+      }
+  R->dual_hard_iron = fitDualHeadHardIron(hs, nseg, start_bf, start_br, c.hard_iron);
+  R->dual_hard_iron_done = true;
+  R->hard_iron_note = "the two heads' compasses are fitted separately: one hard-iron field per "
+                      "head and segment, on each head's own evidence (no per-station walk)";
+  const char* head_name[2] = {"down", "up"};
+  for (int h = 0; h < 2; ++h)
+    for (int g = 0; g < nseg; ++g) {
+      const std::string& note = R->dual_hard_iron.head[h].segment[g].note;
+      if (note.rfind("not identifiable", 0) == 0)
+        R->warnings.push_back("segment " + c.segmentName(g) + ": " + head_name[h] +
+                              " head's hard-iron field " + note);
+    }
+  if (!R->dual_hard_iron.head[0].converged)
+    R->warnings.push_back("two-head hard-iron fit did not converge: " +
+                          R->dual_hard_iron.head[0].termination);
+}
+
 void addUpHeadErrors(CruiseResult* R, int segment, const std::string& name) {
-  double s_own = 0, s_down = 0;
-  int n = 0;
+  double s_own = 0, s_down = 0, s_field = 0;
+  int n = 0, n_field = 0;
   for (const auto& st : R->stations) {
     if (!st.has_up_joint || !st.has_truth || !st.truth.has_up || st.segment_index != segment)
       continue;
@@ -152,10 +208,17 @@ void addUpHeadErrors(CruiseResult* R, int segment, const std::string& name) {
              std::pow(st.up_joint.b_deg - st.truth.up_b_deg, 2);
     s_down += std::pow(st.joint.a_deg - st.truth.up_a_deg, 2) +
               std::pow(st.joint.b_deg - st.truth.up_b_deg, 2);
+    HeadingModel m;  // the up head's own field, through its first harmonic
+    double a, b;
+    if (!stationUpHardIronModel(*R, st, &m)) continue;
+    firstHarmonic(m, &a, &b);
+    ++n_field;
+    s_field += std::pow(a - st.truth.up_a_deg, 2) + std::pow(b - st.truth.up_b_deg, 2);
   }
   if (n == 0) return;
   R->ab_errors.push_back({name, "up_joint", n, std::sqrt(s_own / n)});
   R->ab_errors.push_back({name, "up_as_down", n, std::sqrt(s_down / n)});
+  if (n_field > 0) R->ab_errors.push_back({name, "up_hard_iron", n_field, std::sqrt(s_field / n_field)});
 }
 
 bool inside95(double dx, double dy, const JointStationFit& f) {

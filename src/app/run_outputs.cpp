@@ -84,6 +84,15 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
     // a dual-head LADCP's up head has its own model (LDEO_IX treats the heads separately)
     if (st.has_up_joint)
       rows.push_back({&st, "heading_dependent_joint_up_head", 0, st.up_joint.a_deg, st.up_joint.b_deg, {}});
+    // the physical fit (each head's of a dual-head run) as its mean and
+    // first harmonic: the tools carry a sinusoid; corrected.nc applies the
+    // exact shape
+    HeadingModel m;
+    for (int h = 0; h < (R.dual_hard_iron_done ? 2 : 1); ++h)
+      if (h == 0 ? stationHardIronModel(R, st, &m) : stationUpHardIronModel(R, st, &m)) {
+        const FourierTerms f = fourierTerms(m);
+        rows.push_back({&st, h == 0 ? "hard_iron" : "hard_iron_up_head", f.c0_deg, f.a_deg, f.b_deg, {}});
+      }
   }
   for (ExportRow& r : rows) r.e = toolExports(r.c_deg, r.a_deg, r.b_deg);
   using Row = ExportRow;
@@ -329,26 +338,34 @@ Json walkDriftJson(const CruiseResult& R) {
 Json hardIronJson(const CruiseResult& R) {
   const CruiseConfig& c = R.config;
   Json j;
-  j["done"] = R.hard_iron_done;
+  // a dual-head run: the down head's fit in the fields of the one-compass
+  // fit, the up head's in up_head_segments
+  const HardIronFitResult& fit = R.dual_hard_iron_done ? R.dual_hard_iron.head[0] : R.hard_iron;
+  j["done"] = R.hasHardIron();
   j["note"] = R.hard_iron_note;
-  j["converged"] = R.hard_iron.converged;
-  j["termination"] = R.hard_iron.termination;
-  j["noise_scale"] = jsonNumber(R.hard_iron.noise_scale);
+  j["converged"] = fit.converged;
+  j["termination"] = fit.termination;
+  j["noise_scale"] = jsonNumber(fit.noise_scale);
   j["walk_nT_per_sqrt_day"] = jsonNumber(R.hard_iron_walk.walk_nT_per_sqrt_day);
   j["walk_mode"] = c.hard_iron_walk.walk_auto ? "auto (evidence per segment, marginalised)" : "fixed";
   j["walk_by_segment"] = stepsJson(c, R.hard_iron_walk.segment_step, R.hard_iron_walk.walk_curve_nT, "walk_nT");
   j["drift_prior_nT_per_day"] = jsonNumber(c.hard_iron_walk.drift_nT_per_day);
   j["walk_time_step"] = enumName(c.hard_iron_walk.step);
   j["walk_drift"] = walkDriftJson(R);
-  j["segments"] = Json::array();
-  for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
-    const HardIronSegmentFit& h = R.hard_iron.segment[g];
-    j["segments"].push_back({{"segment", c.segmentName(static_cast<int>(g))},
-                             {"stations", h.stations}, {"bf_nT", jsonNumber(h.bf_nT)},
-                             {"br_nT", jsonNumber(h.br_nT)}, {"bf_sd_nT", jsonNumber(h.sbf_nT)},
-                             {"br_sd_nT", jsonNumber(h.sbr_nT)}, {"rho", jsonNumber(h.rho)},
-                             {"note", h.note}});
-  }
+  auto segments = [&c](const HardIronFitResult& f) {
+    Json list = Json::array();
+    for (std::size_t g = 0; g < f.segment.size(); ++g) {
+      const HardIronSegmentFit& h = f.segment[g];
+      list.push_back({{"segment", c.segmentName(static_cast<int>(g))},
+                      {"stations", h.stations}, {"bf_nT", jsonNumber(h.bf_nT)},
+                      {"br_nT", jsonNumber(h.br_nT)}, {"bf_sd_nT", jsonNumber(h.sbf_nT)},
+                      {"br_sd_nT", jsonNumber(h.sbr_nT)}, {"rho", jsonNumber(h.rho)},
+                      {"note", h.note}});
+    }
+    return list;
+  };
+  j["segments"] = segments(fit);
+  if (R.dual_hard_iron_done) j["up_head_segments"] = segments(R.dual_hard_iron.head[1]);
   return j;
 }
 
@@ -709,10 +726,9 @@ std::string formatTable1(const CruiseResult& R) {
       o << line;
     }
   }
-  if (R.hard_iron_done) {
-    o << "\nHard-iron fit (one spurious field per segment, package coordinates):\n";
-    for (std::size_t g = 0; g < R.hard_iron.segment.size(); ++g) {
-      const auto& h = R.hard_iron.segment[g];
+  auto fieldLines = [&](const HardIronFitResult& fit) {
+    for (std::size_t g = 0; g < fit.segment.size(); ++g) {
+      const auto& h = fit.segment[g];
       const char* name = R.config.segmentName(static_cast<int>(g)).c_str();
       if (!std::isfinite(h.bf_nT) || !std::isfinite(h.sbf_nT)) {  // said, not printed as numbers
         std::snprintf(line, sizeof line, "  %-20s n=%-4d %s\n", name, h.stations, h.note.c_str());
@@ -723,6 +739,17 @@ std::string formatTable1(const CruiseResult& R) {
       }
       o << line;
     }
+  };
+  if (R.dual_hard_iron_done) {
+    o << "\nHard-iron fit per head (one spurious field per head and segment, package coordinates,"
+         " each head's own evidence):\n down head:\n";
+    fieldLines(R.dual_hard_iron.head[0]);
+    o << " up head:\n";
+    fieldLines(R.dual_hard_iron.head[1]);
+  }
+  if (R.hard_iron_done) {
+    o << "\nHard-iron fit (one spurious field per segment, package coordinates):\n";
+    fieldLines(R.hard_iron);
     if (!R.hard_iron_walk.drift.empty()) {
       o << "Hard-iron walk, drift of the field per segment:\n";
       for (const HardIronWalkDrift& d : R.hard_iron_walk.drift) {

@@ -147,16 +147,27 @@ void addJointColumns(std::vector<StationColumn>* t) {
                     [](const StationResult& s) { return oneLineNote(s.joint_note); }));
 }
 
-void addHardIronColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
-  // the station's field: its own (random walk) or its segment's
-  auto field = [&R](double StationHardIronField::*member) -> Getter {
-    return [&R, member](const StationResult& s) { return stationHardIronField(R, s).*member; };
+/// The five columns of one field (prefix "hard_iron_" or "up_hard_iron_";
+/// whose: "" or "up head's ").
+void addFieldColumns(const std::string& prefix, const std::string& whose,
+                     const std::function<StationHardIronField(const StationResult&)>& field,
+                     std::vector<StationColumn>* t) {
+  auto get = [field](double StationHardIronField::*member) -> Getter {
+    return [field, member](const StationResult& s) { return field(s).*member; };
   };
-  t->push_back(real("hard_iron_bf_nT", "nT", "spurious field, package forward", 1, field(&StationHardIronField::bf_nT)));
-  t->push_back(real("hard_iron_br_nT", "nT", "spurious field, package starboard", 1, field(&StationHardIronField::br_nT)));
-  t->push_back(real("hard_iron_bf_sd_nT", "nT", "standard deviation of hard_iron_bf_nT", 1, field(&StationHardIronField::bf_sd_nT)));
-  t->push_back(real("hard_iron_br_sd_nT", "nT", "standard deviation of hard_iron_br_nT", 1, field(&StationHardIronField::br_sd_nT)));
-  t->push_back(real("hard_iron_rho", "1", "correlation of the field's components", 3, field(&StationHardIronField::rho)));
+  t->push_back(real(prefix + "bf_nT", "nT", whose + "spurious field, package forward", 1, get(&StationHardIronField::bf_nT)));
+  t->push_back(real(prefix + "br_nT", "nT", whose + "spurious field, package starboard", 1, get(&StationHardIronField::br_nT)));
+  t->push_back(real(prefix + "bf_sd_nT", "nT", "standard deviation of " + prefix + "bf_nT", 1, get(&StationHardIronField::bf_sd_nT)));
+  t->push_back(real(prefix + "br_sd_nT", "nT", "standard deviation of " + prefix + "br_nT", 1, get(&StationHardIronField::br_sd_nT)));
+  t->push_back(real(prefix + "rho", "1", "correlation of the " + whose + "field's components", 3, get(&StationHardIronField::rho)));
+}
+
+void addHardIronColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
+  // the station's field: its own (random walk) or its segment's; with two
+  // heads, each head's segment field (docs/design.md §14)
+  addFieldColumns("hard_iron_", "", [&R](const StationResult& s) { return stationHardIronField(R, s); }, t);
+  addFieldColumns("up_hard_iron_", "up head's ",
+                  [&R](const StationResult& s) { return stationUpHardIronField(R, s); }, t);
 }
 
 void addTruthColumns(std::vector<StationColumn>* t) {

@@ -152,11 +152,18 @@ struct CruiseResult {
   std::map<std::string, int> evidence_counts;
   bool dual_head = false;           ///< the two heads' compasses fitted separately
   DualHeadFitResult dual_head_fit;  ///< their fit (mounting azimuth per segment)
+  /// Dual-head runs: each head's hard-iron field per segment, fitted on its
+  /// own evidence (fitDualHeadHardIron, docs/design.md §14); the down
+  /// head's is then also the `hard_iron_*` of its stations.
+  bool dual_hard_iron_done = false;
+  DualHeadHardIronResult dual_hard_iron;
   /// Fraction of stations whose up head's true (a, b) lies inside its 95%
   /// ellipse (NaN without an up head's truth), and how many stations.
   double up_joint_coverage95 = NAN;
   int up_joint_coverage_stations = 0;
   int skipped() const;
+  /// Some hard-iron field was fitted (one compass, or each head's of a dual-head run).
+  bool hasHardIron() const { return hard_iron_done || dual_hard_iron_done; }
 };
 
 /// A station's hard-iron field (nT, package forward and starboard, with its
@@ -167,12 +174,18 @@ struct StationHardIronField {
   double bf_nT = NAN, br_nT = NAN, bf_sd_nT = NAN, br_sd_nT = NAN, rho = NAN;
 };
 StationHardIronField stationHardIronField(const CruiseResult& result, const StationResult& st);
+/// The same for the up head of a dual-head run (its segment's field from
+/// the two-head physical fit; NaN throughout without one).
+StationHardIronField stationUpHardIronField(const CruiseResult& result, const StationResult& st);
 
 /// The station's hard-iron correction C = asin((b_r cos θ + b_f sin θ)/H)
 /// from that field and its H; false (and *model untouched) where there is no
 /// field, no H, or the field reaches H.
 bool stationHardIronModel(const CruiseResult& result, const StationResult& st,
                           HeadingModel* model);
+/// The up head's hard-iron correction from stationUpHardIronField, likewise.
+bool stationUpHardIronModel(const CruiseResult& result, const StationResult& st,
+                            HeadingModel* model);
 
 /// The station's virtual casts that enter the fits (the config's fit list,
 /// those with SADCP; empty without SADCP).
@@ -185,6 +198,12 @@ bool fitsHeadsSeparately(const CruiseConfig& config);
 /// replaces their `joint` by the down head's own result, fills `up_joint`,
 /// result->dual_head_fit and the warnings.
 void fitBothCompasses(CruiseResult* result);
+
+/// The physical model per head of a dual-head run (docs/design.md §14):
+/// each head's hard-iron field per segment (fitDualHeadHardIron) from the
+/// stations in the joint fit that have H; fills result->dual_hard_iron and
+/// the warnings, or says in result->hard_iron_note why it did not run.
+void fitBothHardIron(CruiseResult* result);
 
 /// Before the fits: where SADCP is missing, switch on the heading-oscillation
 /// evidence (result->config.joint) and say so in result->evidence_notes.

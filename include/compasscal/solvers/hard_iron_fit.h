@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "compasscal/reduce/virtual_cast.h"
+#include "compasscal/solvers/dual_head_fit.h"
 #include "compasscal/solvers/robust_loss.h"
 
 namespace compasscal {
@@ -58,5 +59,44 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& stations, int 
                               const std::vector<double>& start_bf_nT,
                               const std::vector<double>& start_br_nT,
                               const HardIronFitSettings& settings);
+
+/// One station of a dual-head LADCP as the two-head physical fit sees it.
+struct DualHeadHardIronStation {
+  int segment = 0;                        ///< compass segment index, >= 0
+  double H_nT = 0;                        ///< Earth's horizontal field, > 0
+  /// Virtual casts with SADCP (may be empty); the last second_count
+  /// contributors of each are the up head's, each at its own measured heading.
+  std::vector<const VirtualCast*> casts;
+  HeadEvidence oscillation[2];            ///< each head's heading-oscillation evidence
+};
+
+/// Each head's field per segment (head[0] down, head[1] up; the shared
+/// convergence, termination, iterations and seconds are in both).
+/// noise_scale: the SADCP rows' fitted s, or without SADCP the oscillation
+/// rows' (1 with too few of them), applied to those rows before the
+/// covariance (so the sigmas need no further scaling).
+struct DualHeadHardIronResult {
+  HardIronFitResult head[2];
+  int sadcp_residuals = 0, oscillation_residuals = 0;
+};
+
+/// The physical model per head of a dual-head LADCP (docs/design.md §14):
+/// a spurious field (b_f, b_r) in nT per segment and head, C_h(θ) =
+/// asin((b_r cos θ + b_f sin θ)/H_k) at that head's own measured heading,
+/// fitted to each head's own evidence: the SADCP comparison where present
+/// (each contributing ensemble turned exactly by its own head's field, so
+/// the heads are fitted together there) and each head's heading-oscillation
+/// evidence through the field's exact first harmonic.  The compass
+/// comparison is not used (it fixes only the difference of the two heads'
+/// errors, which the per-head sinusoid fit uses).  A head is fitted in a
+/// segment where the SADCP identifies it (notIdentifiable: >= 3 stations,
+/// >= 90 deg of headings) or some station has its oscillation evidence;
+/// elsewhere its field is NaN with the reason.  start_bf/start_br[h][g]:
+/// the start, nT (e.g. from the per-head sinusoids).
+DualHeadHardIronResult fitDualHeadHardIron(const std::vector<DualHeadHardIronStation>& stations,
+                                           int segments,
+                                           const std::vector<double> start_bf_nT[2],
+                                           const std::vector<double> start_br_nT[2],
+                                           const HardIronFitSettings& settings);
 
 }  // namespace compasscal
