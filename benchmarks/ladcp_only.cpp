@@ -6,7 +6,8 @@
 //   - the dual-head raw scenario (PD0 + CNV files in a temporary folder):
 //     the up head's own (a, b) error against its truth, the error of taking
 //     the down head's correction for it, the down head's and the grid's,
-//     and both heads' coverage, with SADCP and without.
+//     and both heads' coverage, with SADCP and without; each head's
+//     hard-iron field per segment (its first harmonic) against its truth.
 //   build/ladcp_only [configs folder] [scenario names...] [seeds...] [--stations=FILE]
 // (--stations=FILE: one CSV row per single-head station and fit, to see which
 // stations carry the error: truth, the station's own oscillation estimate
@@ -93,7 +94,7 @@ void singleHead(const std::string& name, const Scenario& sc, const std::vector<u
 }
 
 void dualHead(const std::string& path, const Scenario& sc, const std::vector<unsigned>& seeds) {
-  Pool up[2], up_as_down[2], down[2], grid;
+  Pool up[2], up_as_down[2], down[2], grid, up_field[2], down_field[2];
   for (unsigned seed : seeds) {
     Scenario s = sc;
     s.seed = seed;
@@ -109,6 +110,18 @@ void dualHead(const std::string& path, const Scenario& sc, const std::vector<uns
         up[w].add(st.up_joint, st.truth.up_a_deg, st.truth.up_b_deg);
         up_as_down[w].add(st.joint, st.truth.up_a_deg, st.truth.up_b_deg);
         down[w].add(st.joint, st.truth.a_deg, st.truth.b_deg);
+        // each head's hard-iron field per segment, through its first harmonic
+        HeadingModel m;
+        JointStationFit h;  // (no sigma: the coverage column stays empty)
+        h.sa_deg = NAN;
+        if (stationUpHardIronModel(R, st, &m)) {
+          firstHarmonic(m, &h.a_deg, &h.b_deg);
+          up_field[w].add(h, st.truth.up_a_deg, st.truth.up_b_deg);
+        }
+        if (stationHardIronModel(R, st, &m)) {
+          firstHarmonic(m, &h.a_deg, &h.b_deg);
+          down_field[w].add(h, st.truth.a_deg, st.truth.b_deg);
+        }
         if (w == 0 && std::isfinite(st.grid_a_deg)) {
           JointStationFit g;
           g.a_deg = st.grid_a_deg;
@@ -126,6 +139,8 @@ void dualHead(const std::string& path, const Scenario& sc, const std::vector<uns
     up[w].print("up head, its own correction");
     up_as_down[w].print("up head, the down head's taken");
     down[w].print("down head");
+    up_field[w].print("up head, its own hard-iron field");
+    down_field[w].print("down head, its hard-iron field");
   }
   grid.print("down head, grid (with SADCP)");
 }

@@ -352,16 +352,18 @@ TEST(ApplyCorrection, RoundTripBeamCoordinatesDualHead) {
   roundTrip(simulateRaw("apply_beam", Pd0Coordinates::Beam, true), true);
 }
 
-// Each head with its own compass (up_compass: own, the default): the up
-// head's files get the up head's own fitted sinusoid; a second run on the
-// applied files finds the up head's error gone.
-TEST(ApplyCorrection, RoundTripDualHeadEachHeadItsOwnCompass) {
-  REQUIRE_SHARED();
+namespace {
+
+/// Each head with its own compass (up_compass: own, the default): applying
+/// `model` ("" for the recommended one) gives every up file `up_model`; a
+/// second run on the applied files finds the up head's error gone.
+void ownCompassRoundTrip(const std::string& folder, const std::string& model,
+                         const std::string& up_model) {
   Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
   s.compasses[0].stations = 8;
   s.compasses[1].stations = 6;
   s.seed = 4711;
-  const std::string dir = compasscal_test::tempFolder("apply_own");
+  const std::string dir = compasscal_test::tempFolder(folder);
   writeSimulatedCruiseRaw(simulateCruise(s), s, dir, Pd0Coordinates::Beam);
   const CruiseConfig config = readCruiseConfig(dir + "/cruise.yaml");
   ASSERT_EQ(config.raw.up_compass, UpCompass::kOwn);
@@ -369,12 +371,13 @@ TEST(ApplyCorrection, RoundTripDualHeadEachHeadItsOwnCompass) {
   ApplyOptions opt;
   opt.from_folder = dir + "/out1";
   opt.out_folder = dir + "/applied";
+  if (!model.empty()) opt.setModel(model);
   const ApplyReport ap = applyCorrection(config, opt);
   int up_files = 0;
   for (const AppliedFile& f : ap.files)
     if (f.head == "up") {
       ++up_files;
-      EXPECT_EQ(f.model, "up_joint") << f.input;
+      EXPECT_EQ(f.model, up_model) << f.input;
     }
   EXPECT_EQ(up_files, static_cast<int>(config.raw_stations.size()));
   runInto(ap.cruise_yaml, dir + "/out2");
@@ -392,9 +395,25 @@ TEST(ApplyCorrection, RoundTripDualHeadEachHeadItsOwnCompass) {
   };
   const double before = upAmplitude(readRunOutputFolder(dir + "/out1"));
   const double after = upAmplitude(readRunOutputFolder(dir + "/out2"));
-  std::printf("[apply own compass] up head amplitude %.2f deg before, %.2f after\n", before, after);
+  std::printf("[apply own compass, %s] up head amplitude %.2f deg before, %.2f after\n",
+              up_model.c_str(), before, after);
   EXPECT_GT(before, 2.0);
   EXPECT_LE(after, 0.3 * before);
+}
+
+}  // namespace
+
+// The recommended model: the up head's files get its own fitted sinusoid.
+TEST(ApplyCorrection, RoundTripDualHeadEachHeadItsOwnCompass) {
+  REQUIRE_SHARED();
+  ownCompassRoundTrip("apply_own", "", "up_joint");
+}
+
+// --model hard_iron: the up head's files get its own hard-iron field
+// (docs/design.md §14), the down head's the down head's.
+TEST(ApplyCorrection, RoundTripDualHeadEachHeadItsOwnField) {
+  REQUIRE_SHARED();
+  ownCompassRoundTrip("apply_own_field", "hard_iron", "up_hard_iron");
 }
 
 TEST(ApplyCorrection, RoundTripEarthCoordinates) {
