@@ -223,7 +223,7 @@ RunningWindows runningWindows(const std::vector<double>& t, const std::vector<Co
 
 /// Passes of the heading-oscillation regression at most (each turns the flow
 /// by the estimate so far; it stops once a pass changes (a, b) by < 1e-4 deg).
-constexpr int kOscillationPasses = 8;
+constexpr int kOscillationPasses = 12;
 
 /// The heading-oscillation evidence of a cast (see HeadingOscillation).
 HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& plan,
@@ -300,38 +300,51 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   // is larger by C than the true flow's.  That angle is known only modulo
   // 360 deg: where the ping noise or the package's swing is comparable to
   // the flow, wrapping it into (-180, 180] pulls the large values of
-  // C - <C> towards zero and the estimate shrinks (on the simulated cruises
-  // by 10% at a station sigma of 2-3 deg, 30% beyond 5 deg; docs/design.md
-  // §14).  So the regression is iterated: each pass turns the flow back by
-  // the current estimate, so that what is wrapped is the residual (centred
-  // on zero, its wrapping symmetric), and adds the regression of that
-  // residual angle.  At the fixed point the turned flow's direction no
-  // longer varies with heading: exact also where C is large.
+  // C - <C> towards zero, the estimate shrinks (on the simulated cruises by
+  // 10% at a station sigma of 2-3 deg, 30% beyond 5 deg) and its slope is
+  // less than one, so its sigma too small (docs/design.md §14).  So the
+  // regression is a circular M-estimate, iterated: each pass turns the flow
+  // back by the current estimate and takes the residual angle e_j of the
+  // turned flow to its running mean; the response is sin e_j (bounded, no
+  // wrap) and the slope of its expectation cos e_j, so each pass's step is
+  //   (sum w cos e (x, y)(x, y)^T)^-1 sum w sin e (x, y)
+  // (the ordinary regression where the noise is small).  At the fixed point
+  // the turned flow's direction no longer varies with heading: exact also
+  // where C is large.
   std::vector<double> e(samples.size());  // residual angle of each sample, deg
   std::vector<Complex> turned(J);
-  double rss = 0;
+  double A[3] = {naa, nab, nbb};  // sum w cos e (x, y)(x, y)^T at the last pass
   for (int pass = 0; pass < kOscillationPasses; ++pass) {
     for (std::size_t pos = 0; pos < J; ++pos)
       turned[pos] = w[pos] * std::polar(1.0, -(H.a_deg * c[pos] + H.b_deg * sn[pos]) * kDegToRad);
     const RunningWindows tw = runningWindows(t, turned, c, sn, 0.5 * s.oscillation_window_s);
-    double ga = 0, gb = 0, gg = 0;
+    double ga = 0, gb = 0;
+    A[0] = A[1] = A[2] = 0;
     for (std::size_t i = 0; i < samples.size(); ++i) {
       const Sample& q = samples[i];
-      e[i] = std::arg(turned[q.pos] / tw.mean_w[q.pos]) * kRadToDeg;
+      const double r = std::arg(turned[q.pos] / tw.mean_w[q.pos]);
+      e[i] = std::sin(r) * kRadToDeg;  // the response, deg for small angles
+      const double k = q.wt * std::cos(r);
+      A[0] += k * q.x * q.x;
+      A[1] += k * q.x * q.y;
+      A[2] += k * q.y * q.y;
       ga += q.wt * q.x * e[i];
       gb += q.wt * q.y * e[i];
-      gg += q.wt * e[i] * e[i];
     }
-    const double da = (nbb * ga - nab * gb) / det, db = (naa * gb - nab * ga) / det;
+    const double dA = A[0] * A[2] - A[1] * A[1];
+    if (!(A[0] > 0 && dA > 1e-9 * (A[0] + A[2]) * (A[0] + A[2]))) {
+      H.reason = "the flow's direction is too noisy for the heading-oscillation regression";
+      return H;
+    }
+    const double da = (A[2] * ga - A[1] * gb) / dA, db = (A[0] * gb - A[1] * ga) / dA;
     H.a_deg += da;
     H.b_deg += db;
-    rss = gg - (da * ga + db * gb);  // about the updated estimate, to first order
-    for (std::size_t i = 0; i < samples.size(); ++i)
-      e[i] -= da * samples[i].x + db * samples[i].y;
     if (std::hypot(da, db) < 1e-4) break;
   }
-  // residual variance for unit weight, then the information in 1/deg^2
-  const double s2 = std::max(rss, 0.0) / std::max(1, used - 2);
+  // residual variance for unit weight (of the response sin e)
+  double rss = 0;
+  for (std::size_t i = 0; i < samples.size(); ++i) rss += samples[i].wt * e[i] * e[i];
+  const double s2 = rss / std::max(1, used - 2);
   H.sigma_deg = std::sqrt(s2);
   if (!(s2 > 0)) {
     H.reason = "no residual scatter";
@@ -341,9 +354,9 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   // periods of tens of seconds, many ensembles) and the running mean is
   // shared by neighbouring ensembles.  The covariance of (a, b) is therefore
   // the heteroskedasticity-and-autocorrelation-consistent sandwich
-  // N^-1 S N^-1 (Newey-West: S = sum over pairs |t_i - t_j| < L of
-  // (1 - |t_i - t_j|/L) g_i g_j^T, g_j = w_j (x_j, y_j) e_j, L the
-  // smoothing window), never smaller than the white-noise s^2 N^-1.
+  // A^-1 S A^-1 (Newey-West: S = sum over pairs |t_i - t_j| < L of
+  // (1 - |t_i - t_j|/L) g_i g_j^T, g_j = w_j (x_j, y_j) sin e_j, L the
+  // smoothing window), never smaller than the white-noise s^2 A^-1 N A^-1.
   const double L = s.oscillation_window_s;
   double saa = 0, sab = 0, sbb = 0;
   std::vector<double> g1(samples.size()), g2(samples.size());
@@ -363,16 +376,22 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
       sbb += 2 * k * g2[i] * g2[j];
     }
   }
-  // cov = N^-1 S N^-1 (2x2), N = [naa nab; nab nbb]
-  const double ia = nbb / det, ib = -nab / det, ic = naa / det;  // N^-1
-  const double m11 = ia * saa + ib * sab, m12 = ia * sab + ib * sbb;
-  const double m21 = ib * saa + ic * sab, m22 = ib * sab + ic * sbb;
-  double caa = m11 * ia + m12 * ib, cab = m11 * ib + m12 * ic, cbb = m21 * ib + m22 * ic;
-  // not below the white-noise covariance s^2 N^-1 (in the sense of its diagonal)
-  const double inflate = std::max({1.0, s2 * ia / std::max(caa, 1e-300), s2 * ic / std::max(cbb, 1e-300)});
-  caa *= inflate;
-  cab *= inflate;
-  cbb *= inflate;
+  // M^-1 X M^-1 of symmetric 2x2 matrices (aa, ab, bb)
+  auto sandwich = [](const double* M, double xaa, double xab, double xbb, double* out) {
+    const double d = M[0] * M[2] - M[1] * M[1];
+    const double ia = M[2] / d, ib = -M[1] / d, ic = M[0] / d;  // M^-1
+    const double m11 = ia * xaa + ib * xab, m12 = ia * xab + ib * xbb;
+    const double m21 = ib * xaa + ic * xab, m22 = ib * xab + ic * xbb;
+    out[0] = m11 * ia + m12 * ib;
+    out[1] = m11 * ib + m12 * ic;
+    out[2] = m21 * ib + m22 * ic;
+  };
+  double C[3], W[3];
+  sandwich(A, saa, sab, sbb, C);
+  sandwich(A, s2 * naa, s2 * nab, s2 * nbb, W);
+  // not below the white-noise covariance (in the sense of its diagonal)
+  const double inflate = std::max({1.0, W[0] / std::max(C[0], 1e-300), W[2] / std::max(C[2], 1e-300)});
+  const double caa = C[0] * inflate, cab = C[1] * inflate, cbb = C[2] * inflate;
   const double cdet = caa * cbb - cab * cab;
   if (!(cdet > 0) || !std::isfinite(cdet)) {
     H.reason = "covariance of the heading-oscillation estimate not positive definite";
