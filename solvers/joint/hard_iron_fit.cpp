@@ -257,7 +257,9 @@ DualHeadHardIronResult fitDualHeadHardIron(const std::vector<DualHeadHardIronSta
                           kMinHeadingCoverageDeg, "a field from the SADCP alone");
       fitted[g][h] = std::isfinite(min_H[g]) && (by_sadcp.empty() || osc[g][h] > 0);
       if (!std::isfinite(min_H[g])) f.note = "no station in this segment";
-      else if (!fitted[g][h]) f.note = by_sadcp + ", and no station has this head's oscillation evidence";
+      else if (!fitted[g][h])
+        f.note = (n == 0 ? std::string("not identifiable: no station with SADCP") : by_sadcp) +
+                 ", and no station has this head's oscillation evidence";
       if (!fitted[g][h]) f.bf_nT = f.br_nT = NAN;
     }
   }
@@ -293,7 +295,7 @@ DualHeadHardIronResult fitDualHeadHardIron(const std::vector<DualHeadHardIronSta
                                new ceres::CauchyLoss(2.0), x[g][h].data());
       R.oscillation_residuals += 2;
     }
-    for (int h = 0; h < 2; ++h) R.head[h].segment[g].stations += fitted[g][h] ? 1 : 0;
+    for (int h = 0; h < 2; ++h) ++R.head[h].segment[g].stations;
   }
   // a head not fitted in a segment where the other is: its field stays at
   // the start (the SADCP rows need some value for its contributors)

@@ -192,7 +192,8 @@ void fitBothHardIron(CruiseResult* R) {
         R->warnings.push_back("segment " + c.segmentName(g) + ": " + head_name[h] +
                               " head's hard-iron field " + note);
     }
-  if (!R->dual_hard_iron.head[0].converged)
+  const bool any_rows = R->dual_hard_iron.sadcp_residuals + R->dual_hard_iron.oscillation_residuals > 0;
+  if (any_rows && !R->dual_hard_iron.head[0].converged)
     R->warnings.push_back("two-head hard-iron fit did not converge: " +
                           R->dual_hard_iron.head[0].termination);
 }

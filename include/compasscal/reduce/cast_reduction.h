@@ -106,10 +106,14 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
 /// running mean of C.  For the sinusoid that is linear in (a, b):
 ///   phi_j = a (cos theta_j - <cos>_j) + b (sin theta_j - <sin>_j) + noise,
 /// so the station's evidence is a 2x2 information matrix and its solution.
-/// The information is the inverse of a Newey-West sandwich covariance over
-/// the oscillation window, never below the white-noise one (the direction
-/// noise is not white: the package's pendulum swing, the flow's own changes;
-/// docs/design.md §4.3).
+/// The angle is known modulo 360 deg, so the fit is a circular M-estimate,
+/// iterated: each pass turns the flow back by the estimate so far and
+/// regresses sin of the residual angle with slope cos (docs/design.md §14).
+/// The information is the inverse of that estimate's Newey-West sandwich
+/// covariance over the oscillation window, never below the white-noise one
+/// (the direction noise is not white: the package's pendulum swing, the
+/// flow's own changes; docs/design.md §4.3).  sigma_deg is then the RMS of
+/// sin(residual) in degrees for unit flow weight.
 struct HeadingOscillation {
   bool ok = false;
   std::string reason;        ///< why not ok
