@@ -165,7 +165,7 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
   for (const auto& k : st) {
     if (!usable(k) || !identifiable[k.segment]) continue;
     auto* f = new DeviationCardMisfitCore;
-    f->init(k.casts, k.H_nT, 1.0, kind == CardKind::kFiveTerm, scale);
+    f->init(k.casts, k.H_nT, 1.0, kind == CardKind::kFiveTerm, scale, k.headings);
     const int nres = 2 * static_cast<int>(k.casts.size());
     m += nres;
     double sig = INFINITY;

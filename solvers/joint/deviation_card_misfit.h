@@ -21,29 +21,125 @@
 
 namespace compasscal {
 
+/// The physical card's rotation at one reading and its derivatives by hand:
+/// dC/dq for q = (b_f/H, b_r/H, sd, so), the arguments of
+/// DeviationCardField.  With e^{i theta} = (g_f - i g_s)/|g| (as
+/// DeviationCardField::rotation), dC = (g_s dg_f - g_f dg_s)/|g|^2,
+/// g = lambda v - w, and lambda's derivative from its quadratic
+/// F = |v|^2 lambda^2 - 2 (v.w) lambda + |w|^2 - kappa^2 = 0:
+/// dlambda = -dF / (2 sqrt(disc)).  Checked against Ceres' Jets
+/// (tests/test_distinct_readings.cpp).
+struct CardRotationDerivative {
+  double bf, br, sd, so;
+  DeviationCardField<double> field;
+  CardRotationDerivative(double bf_H, double br_H, double sd_in, double so_in)
+      : bf(bf_H), br(br_H), sd(sd_in), so(so_in), field(bf_H, br_H, sd_in, so_in) {}
+
+  /// cos C, sin C and dC/dq[4] at the reading (cos, sin of theta_M);
+  /// requires field.valid.
+  void rotation(double cos_m, double sin_m, double* cos_c, double* sin_c, double* dC) const {
+    const double wf = field.wf, ws = field.ws, kappa = field.kappa, ww = field.ww;
+    const double uf = cos_m, us = -sin_m;
+    const double vf = uf - sd * uf - so * us, vs = us - so * uf + sd * us;
+    const double vv = vf * vf + vs * vs, vw = vf * wf + vs * ws;
+    const double root = std::sqrt(vw * vw - vv * (ww - kappa * kappa));
+    const double lambda = (vw + root) / vv;
+    const double gf = lambda * vf - wf, gs = lambda * vs - ws;
+    const double g2 = gf * gf + gs * gs, g = std::sqrt(g2);
+    *cos_c = (gf * cos_m - gs * sin_m) / g;
+    *sin_c = (-gf * sin_m - gs * cos_m) / g;
+    // d/dq of v, w, kappa for q = (bf, br, sd, so)
+    const double dvf[4] = {0, 0, -uf, -us}, dvs[4] = {0, 0, us, -uf};
+    const double dwf[4] = {1 - sd, -so, -bf, -br}, dws[4] = {-so, 1 + sd, br, -bf};
+    const double dkappa[4] = {0, 0, -2 * sd, -2 * so};
+    for (int k = 0; k < 4; ++k) {
+      const double dvv = 2 * (vf * dvf[k] + vs * dvs[k]);
+      const double dvw = dvf[k] * wf + vf * dwf[k] + dvs[k] * ws + vs * dws[k];
+      const double dww = 2 * (wf * dwf[k] + ws * dws[k]);
+      const double dF = dvv * lambda * lambda - 2 * dvw * lambda + dww - 2 * kappa * dkappa[k];
+      const double dlambda = -dF / (2 * root);
+      const double dgf = dlambda * vf + lambda * dvf[k] - dwf[k];
+      const double dgs = dlambda * vs + lambda * dvs[k] - dws[k];
+      dC[k] = (gs * dgf - gf * dgs) / g2;
+    }
+  }
+};
+
 struct DeviationCardMisfitCore {
   std::vector<const VirtualCast*> casts;
   double noise_scale = 1;
   double H = 1;  ///< Earth's horizontal field, nT (physical card)
   bool five_term = false;
   std::array<double, 5> scale{{1, 1, 1, 1, 1}};
-  std::vector<HeadingTable> tables;
-  DistinctReadings readings;  ///< each rotated once per evaluation
+  /// the contributors' cosines and sines, each distinct reading rotated
+  /// once per evaluation (the five-term card's direct sum uses the former)
+  std::shared_ptr<const StationHeadings> headings;
+  const DistinctReadings* distinct = nullptr;  ///< headings->readings
 
+  /// prepared: the station's headings if already prepared (null: here)
   void init(const std::vector<const VirtualCast*>& c, double H_nT, double noise, bool five,
-            const std::array<double, 5>& parameter_scale) {
+            const std::array<double, 5>& parameter_scale,
+            const std::shared_ptr<const StationHeadings>& prepared = nullptr) {
     casts = c;
     H = H_nT > 0 ? H_nT : 1.0;
     noise_scale = noise;
     five_term = five;
     scale = parameter_scale;
-    tables.clear();
-    for (const auto* v : casts) tables.emplace_back(*v);
-    readings.build(casts, tables);
+    headings = headingsOf(casts, prepared);
+    distinct = &headings->readings;
   }
 
   template <typename T>
   bool operator()(const T* x, T* r) const {
+    return evaluate(x, r);
+  }
+
+  /// Ceres' Jets: the physical card's Jacobian analytically
+  /// (CardRotationDerivative, rotatedSum); the five-term card by its Jets.
+  template <int N>
+  bool operator()(const ceres::Jet<double, N>* x, ceres::Jet<double, N>* r) const {
+    if (five_term) return evaluate(x, r);
+    double p[5];
+    for (int i = 0; i < 5; ++i) p[i] = x[i].a * scale[i];
+    const double c = p[0] * kDegToRad;
+    const double cos_c = std::cos(c), sin_c = std::sin(c);
+    const CardRotationDerivative card(p[1] / H, p[2] / H, p[3], p[4]);
+    const std::size_t U = distinct->cos_t.size();
+    if (U > 0 && !card.field.valid) return false;  // the card cannot give the readings
+    // dq/dx: q = (p1/H, p2/H, p3, p4), p = scale x
+    const double dq[4] = {scale[1] / H, scale[2] / H, scale[3], scale[4]};
+    std::vector<double> rot_c(U), rot_s(U), g(4 * U);
+    for (std::size_t u = 0; u < U; ++u) {
+      double* gu = &g[4 * u];
+      card.rotation(distinct->cos_t[u], distinct->sin_t[u], &rot_c[u], &rot_s[u], gu);
+      for (int k = 0; k < 4; ++k) gu[k] *= dq[k];
+    }
+    const double dc = scale[0] * kDegToRad;
+    for (std::size_t v = 0; v < casts.size(); ++v) {
+      const VirtualCast& cast = *casts[v];
+      double sr = 0, si = 0, dsr[4] = {0, 0, 0, 0}, dsi[4] = {0, 0, 0, 0};
+      rotatedSum<4>(cast, distinct->index[v], rot_c.data(), rot_s.data(), g.data(), &sr, &si, dsr,
+                    dsi);
+      const double re = cast.drift.real() + cos_c * sr + sin_c * si;
+      const double im = cast.drift.imag() + cos_c * si - sin_c * sr;
+      const double w = 1.0 / (noise_scale * cast.sadcp_sigma);
+      double dre[5], dim[5];
+      dre[0] = (-sin_c * sr + cos_c * si) * dc * w;
+      dim[0] = (-cos_c * sr - sin_c * si) * dc * w;
+      for (int k = 0; k < 4; ++k) {
+        dre[k + 1] = (cos_c * dsr[k] + sin_c * dsi[k]) * w;
+        dim[k + 1] = (cos_c * dsi[k] - sin_c * dsr[k]) * w;
+      }
+      setJet<N, 5>((re - cast.sadcp.real()) * w, dre, x, &r[2 * v]);
+      setJet<N, 5>((im - cast.sadcp.imag()) * w, dim, x, &r[2 * v + 1]);
+    }
+    return true;
+  }
+
+  /// The residuals in any scalar type (the Jets: automatic derivatives, the
+  /// check of the analytic ones).
+  template <typename T>
+  bool evaluate(const T* x, T* r) const {
     using std::cos;
     using std::sin;
     T p[5];
@@ -59,12 +155,12 @@ struct DeviationCardMisfitCore {
     const DeviationCardField<T> field(p[1] / H, p[2] / H, p[3], p[4]);
     std::vector<T> rot_c, rot_s;
     if (!five_term) {
-      const std::size_t U = readings.cos_t.size();
+      const std::size_t U = distinct->cos_t.size();
       if (U > 0 && !field.valid) return false;  // the card cannot give the readings
       rot_c.resize(U);
       rot_s.resize(U);
       for (std::size_t u = 0; u < U; ++u)
-        field.rotation(readings.cos_t[u], readings.sin_t[u], &rot_c[u], &rot_s[u]);
+        field.rotation(distinct->cos_t[u], distinct->sin_t[u], &rot_c[u], &rot_s[u]);
     }
     for (std::size_t v = 0; v < casts.size(); ++v) {
       const VirtualCast& cast = *casts[v];
@@ -73,7 +169,7 @@ struct DeviationCardMisfitCore {
         basis.apply(cast.moments.data(), kMomentOrder, cast.drift, &re, &im);
       } else {
         // sum_j w_j exp(-i C_card,j), then exp(-ic) and the drift
-        const HeadingTable& t = tables[v];
+        const HeadingTable& t = headings->tables[v];
         T sr = T(0.0), si = T(0.0);
         for (std::size_t j = 0; j < cast.weight.size(); ++j) {
           T cj, sj;
@@ -84,8 +180,8 @@ struct DeviationCardMisfitCore {
             cj = cos(e);
             sj = sin(e);
           } else {
-            cj = rot_c[readings.index[v][j]];
-            sj = rot_s[readings.index[v][j]];
+            cj = rot_c[distinct->index[v][j]];
+            sj = rot_s[distinct->index[v][j]];
           }
           const Complex& w = cast.weight[j];
           sr = sr + w.real() * cj + w.imag() * sj;

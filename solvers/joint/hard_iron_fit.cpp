@@ -15,6 +15,10 @@
 
 namespace compasscal {
 
+std::shared_ptr<const StationHeadings> prepareStationHeadings(
+    const std::vector<const VirtualCast*>& casts) {
+  return std::make_shared<const StationHeadings>(casts);
+}
 
 HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segments,
                               const std::vector<double>& start_bf,
@@ -58,7 +62,7 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
     if (k.segment < 0 || k.segment >= segments || !(k.H_nT > 0) || k.casts.empty()) continue;
     if (!fitted[k.segment]) continue;
     auto* f = new HardIronMisfitCore;
-    f->init(k.casts, k.H_nT, 1.0);
+    f->init(k.casts, k.H_nT, 1.0, k.headings);
     functors.push_back(f);
     double sig = INFINITY;
     for (const auto* c : k.casts) sig = std::min(sig, c->sadcp_sigma);

@@ -6,9 +6,13 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <vector>
 
+#include <ceres/jet.h>
+
 #include "compasscal/reduce/virtual_cast.h"
+#include "compasscal/solvers/station_headings.h"
 
 namespace compasscal {
 
@@ -74,6 +78,28 @@ struct DistinctReadings {
   }
 };
 
+/// One station's headings prepared for the physical misfits
+/// (station_headings.h): per cast its contributors' cosines and sines, and
+/// the station's distinct readings.
+struct StationHeadings {
+  std::vector<const VirtualCast*> casts;  ///< the casts prepared
+  std::vector<HeadingTable> tables;
+  DistinctReadings readings;
+  explicit StationHeadings(const std::vector<const VirtualCast*>& c) : casts(c) {
+    tables.reserve(c.size());
+    for (const auto* v : c) tables.emplace_back(*v);
+    readings.build(casts, tables);
+  }
+};
+
+/// The given preparation where it is of these casts, else a new one.
+inline std::shared_ptr<const StationHeadings> headingsOf(
+    const std::vector<const VirtualCast*>& casts,
+    const std::shared_ptr<const StationHeadings>& given) {
+  if (given && given->casts == casts) return given;
+  return std::make_shared<const StationHeadings>(casts);
+}
+
 /// V = D + sum_j c_j exp(-i C_j) with sin C_j = s_j = (b_r cos t_j + b_f sin t_j)
 /// and cos C_j = sqrt(1 - s_j^2); bf, br in units of H (b / H).  Returns false
 /// when |s_j| >= 1 (the compass would not cover 360 deg there).
@@ -96,6 +122,49 @@ bool hardIronCast(const VirtualCast& c, const HeadingTable& t, const T& bf, cons
   return true;
 }
 
+/// The sum over a cast's contributors S = sum_j w_j exp(-i C_j) added to
+/// (*sr, *si), with its derivatives by K parameters x added to dsr[k], dsi[k]:
+/// from each distinct reading's cos C_u, sin C_u and dC_u/dx_k (g[u K + k]),
+/// d exp(-iC)/dx = -i exp(-iC) dC/dx.  The value is summed in the order of
+/// the functors' direct evaluation (sr + w_r cos C + w_i sin C), so it is
+/// bit for bit theirs.  The analytic Jacobians of the physical misfits.
+template <int K>
+void rotatedSum(const VirtualCast& c, const std::vector<std::uint32_t>& index,
+                const double* cos_c, const double* sin_c, const double* g, double* sr,
+                double* si, double* dsr, double* dsi) {
+  double re = *sr, im = *si;
+  double dre[K] = {}, dim[K] = {};
+  for (std::size_t j = 0; j < c.weight.size(); ++j) {
+    const std::uint32_t u = index[j];
+    const double cj = cos_c[u], sj = sin_c[u];
+    const double wr = c.weight[j].real(), wi = c.weight[j].imag();
+    re = re + wr * cj + wi * sj;
+    im = im + wi * cj - wr * sj;
+    const double tr = wr * cj + wi * sj, ti = wi * cj - wr * sj;
+    const double* gu = g + static_cast<std::size_t>(u) * K;
+    for (int k = 0; k < K; ++k) {
+      dre[k] += gu[k] * ti;
+      dim[k] -= gu[k] * tr;
+    }
+  }
+  *sr = re;
+  *si = im;
+  for (int k = 0; k < K; ++k) {
+    dsr[k] += dre[k];
+    dsi[k] += dim[k];
+  }
+}
+
+/// A residual Jet from its value and its derivatives by the K parameters:
+/// r.v = sum_k dr/dx_k x_k.v (the chain rule for any seeding of x).
+template <int N, int K>
+void setJet(double value, const double* d, const ceres::Jet<double, N>* x,
+            ceres::Jet<double, N>* r) {
+  r->a = value;
+  r->v.setZero();
+  for (int k = 0; k < K; ++k) r->v += d[k] * x[k].v;
+}
+
 /// The misfit of one station's virtual casts under a hard-iron field
 /// x = (b_f, b_r) in nT: r_v = (V_v - S_v) / (noise * sigma_v), (u, v) per
 /// cast.  The Ceres functor of both physical fits.
@@ -103,32 +172,67 @@ struct HardIronMisfitCore {
   std::vector<const VirtualCast*> casts;
   double noise_scale = 1;
   double H = 1;  ///< Earth's horizontal field, nT
-  std::vector<HeadingTable> tables;
-  DistinctReadings readings;
-  void init(const std::vector<const VirtualCast*>& c, double H_nT, double noise) {
+  std::shared_ptr<const StationHeadings> headings;
+  const DistinctReadings* distinct = nullptr;  ///< headings->readings
+  /// prepared: the station's headings if already prepared (null: here)
+  void init(const std::vector<const VirtualCast*>& c, double H_nT, double noise,
+            const std::shared_ptr<const StationHeadings>& prepared = nullptr) {
     casts = c;
     H = H_nT;
     noise_scale = noise;
-    tables.clear();
-    for (const auto* v : casts) tables.emplace_back(*v);
-    readings.build(casts, tables);
+    headings = headingsOf(casts, prepared);
+    distinct = &headings->readings;
   }
   template <typename T>
   bool operator()(const T* x, T* r) const {
+    return evaluate(x, r);
+  }
+  /// Ceres' Jets: the Jacobian analytically (rotatedSum), the same residuals.
+  template <int N>
+  bool operator()(const ceres::Jet<double, N>* x, ceres::Jet<double, N>* r) const {
+    const double bf = x[0].a / H, br = x[1].a / H;
+    const std::size_t U = distinct->cos_t.size();
+    // per distinct reading: sin C, cos C and dC/dx = (sin t, cos t) / (H cos C)
+    std::vector<double> sin_c(U), cos_c(U), g(2 * U);
+    for (std::size_t u = 0; u < U; ++u) {
+      sin_c[u] = br * distinct->cos_t[u] + bf * distinct->sin_t[u];
+      const double one_minus = 1.0 - sin_c[u] * sin_c[u];
+      if (!(one_minus > 0.0)) return false;  // the compass would not cover 360 deg
+      cos_c[u] = std::sqrt(one_minus);
+      g[2 * u] = distinct->sin_t[u] / (H * cos_c[u]);
+      g[2 * u + 1] = distinct->cos_t[u] / (H * cos_c[u]);
+    }
+    for (std::size_t v = 0; v < casts.size(); ++v) {
+      const VirtualCast& c = *casts[v];
+      double re = c.drift.real(), im = c.drift.imag();
+      double dre[2] = {0, 0}, dim[2] = {0, 0};
+      rotatedSum<2>(c, distinct->index[v], cos_c.data(), sin_c.data(), g.data(), &re, &im, dre,
+                    dim);
+      const double w = 1.0 / (noise_scale * c.sadcp_sigma);
+      const double dr[2] = {dre[0] * w, dre[1] * w}, di[2] = {dim[0] * w, dim[1] * w};
+      setJet<N, 2>((re - c.sadcp.real()) * w, dr, x, &r[2 * v]);
+      setJet<N, 2>((im - c.sadcp.imag()) * w, di, x, &r[2 * v + 1]);
+    }
+    return true;
+  }
+  /// The residuals in any scalar type (the Jets: automatic derivatives, the
+  /// check of the analytic ones).
+  template <typename T>
+  bool evaluate(const T* x, T* r) const {
     using std::sqrt;
     const T bf = x[0] / H, br = x[1] / H;
     // sin C and cos C of each distinct reading, as hardIronCast computes them
-    const std::size_t U = readings.cos_t.size();
+    const std::size_t U = distinct->cos_t.size();
     std::vector<T> sin_c(U), cos_c(U);
     for (std::size_t u = 0; u < U; ++u) {
-      sin_c[u] = br * readings.cos_t[u] + bf * readings.sin_t[u];
+      sin_c[u] = br * distinct->cos_t[u] + bf * distinct->sin_t[u];
       const T one_minus = T(1.0) - sin_c[u] * sin_c[u];
       if (!(one_minus > T(0.0))) return false;  // the compass would not cover 360 deg
       cos_c[u] = sqrt(one_minus);
     }
     for (std::size_t v = 0; v < casts.size(); ++v) {
       const VirtualCast& c = *casts[v];
-      const std::vector<std::uint32_t>& index = readings.index[v];
+      const std::vector<std::uint32_t>& index = distinct->index[v];
       T re = T(c.drift.real()), im = T(c.drift.imag());
       for (std::size_t j = 0; j < c.weight.size(); ++j) {
         const T& s = sin_c[index[j]];

@@ -216,7 +216,7 @@ struct OscillationEvidence {
 /// Hard-iron misfit with the station's own field (b_f, b_r) in nT, every
 /// contributing ensemble rotated exactly (hard_iron_rotation.h).
 struct HardIronStationMisfit : HardIronMisfitCore {
-  void setup(const JointStation& s, double noise) { init(s.casts, s.H_nT, noise); }
+  void setup(const JointStation& s, double noise) { init(s.casts, s.H_nT, noise, s.headings); }
   static FirstHarmonicOfField firstHarmonic(const JointStation& s) { return {s.H_nT}; }
 };
 
@@ -226,7 +226,7 @@ struct DeviationCardStationMisfit : DeviationCardMisfitCore {
   // added for N = 2 only)
   static FirstHarmonicOfSinusoid firstHarmonic(const JointStation&) { return {}; }
   void setup(const JointStation& s, double noise) {
-    init(s.casts, s.H_nT, noise, s.card_five_term, s.card_scale);
+    init(s.casts, s.H_nT, noise, s.card_five_term, s.card_scale, s.headings);
   }
 };
 
@@ -1246,6 +1246,7 @@ HardIronWalkResult fitHardIronWalk(const std::vector<HardIronWalkStation>& stati
     js[k].segment = h.segment;
     js[k].time_days = h.time_days;
     js[k].casts = h.casts;
+    js[k].headings = h.headings;
     js[k].H_nT = h.H_nT;
     js[k].start_a_deg = h.start_bf_nT;
     js[k].start_b_deg = h.start_br_nT;

@@ -187,6 +187,7 @@ JointStation jointStation(const StationResult& st, const CruiseConfig& config) {
   j.segment = st.segment_index;
   j.time_days = st.reduction.t_start / kSecondsPerDay;
   j.casts = fitCasts(st, config);
+  j.headings = st.headings;
   const HeadingOscillation& osc = st.reduction.oscillation;
   const bool grid = std::isfinite(st.grid_a_deg);  // (no grid without SADCP)
   j.start_a_deg = grid ? st.grid_a_deg : osc.ok ? osc.a_deg : 0.0;
@@ -209,7 +210,7 @@ void fitJointModels(CruiseResult* R) {
   for (std::size_t k = 0; k < R->stations.size(); ++k) {
     StationResult& st = R->stations[k];
     if (st.skipped) continue;
-    const JointStation j = jointStation(st, config);
+    JointStation j = jointStation(st, config);
     std::string why;
     if (!jointFitUsable(j, &why)) {
       st.skipped = true;
@@ -217,6 +218,7 @@ void fitJointModels(CruiseResult* R) {
       continue;
     }
     st.in_joint = true;
+    st.headings = j.headings = prepareStationHeadings(j.casts);
     js.push_back(j);
     idx.push_back(k);
   }
@@ -252,7 +254,7 @@ bool fitHardIronSegments(CruiseResult* R) {
   std::vector<double> sbf(nseg, 0), sbr(nseg, 0), cnt(nseg, 0);
   for (const auto& st : R->stations) {
     if (!st.in_joint || !(st.H_nT > 0) || fitCasts(st, config).empty()) continue;
-    hs.push_back({st.segment_index, st.H_nT, fitCasts(st, config)});
+    hs.push_back({st.segment_index, st.H_nT, fitCasts(st, config), st.headings});
     sbf[st.segment_index] += st.joint.b_deg * kDegToRad * st.H_nT;
     sbr[st.segment_index] += st.joint.a_deg * kDegToRad * st.H_nT;
     ++cnt[st.segment_index];
@@ -290,6 +292,7 @@ void fitHardIronWalk(CruiseResult* R) {
     h.segment = st.segment_index;
     h.time_days = st.reduction.t_start / kSecondsPerDay;
     h.casts = fitCasts(st, config);
+    h.headings = st.headings;
     h.H_nT = st.H_nT;
     const JointStation j = jointStation(st, config);  // its heading-oscillation evidence
     h.has_oscillation = j.has_oscillation;

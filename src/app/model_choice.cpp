@@ -190,6 +190,7 @@ JointStations jointStations(const CruiseConfig& config, CruiseResult& R) {
     j.start_a_deg = st.grid_a_deg;
     j.start_b_deg = st.grid_b_deg;
     j.H_nT = st.H_nT > 0 ? st.H_nT : 0.0;
+    j.headings = st.headings;
     J.all_H = J.all_H && st.H_nT > 0;
     J.js.push_back(j);
     J.who.push_back(&st);
@@ -245,6 +246,7 @@ CandidateFit hardIronWalkRefit(const CruiseConfig& config, const JointStations& 
   for (const auto& j : train) {
     const StationResult& st = *J.who[J.by_time.at(j.time_days)];
     hs.push_back({j.segment, j.time_days, j.casts, j.H_nT, st.hard_iron_bf_nT, st.hard_iron_br_nT});
+    hs.back().headings = j.headings;
   }
   const HardIronWalkResult f = fitHardIronWalk(hs, config.hard_iron_walk);
   CandidateFit c;
@@ -259,7 +261,7 @@ CandidateFit hardIronSegmentRefit(const CruiseConfig& config, const CruiseResult
                                   const std::vector<JointStation>& train) {
   CandidateFit c;
   std::vector<HardIronStation> hs;
-  for (const auto& j : train) hs.push_back({j.segment, j.H_nT, j.casts});
+  for (const auto& j : train) hs.push_back({j.segment, j.H_nT, j.casts, j.headings});
   std::vector<double> sbf(nseg), sbr(nseg);
   for (int g = 0; g < nseg; ++g) {
     sbf[g] = R.hard_iron.segment[g].bf_nT;

@@ -5,6 +5,7 @@
 #include <array>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "compasscal/solvers/hard_iron_fit.h"
 #include "compasscal/solvers/hard_iron_walk.h"
 #include "compasscal/solvers/joint_fit.h"
+#include "compasscal/solvers/station_headings.h"
 #include "compasscal/app/raw_station.h"
 #include "compasscal/io/truth_table.h"
 #include "compasscal/solvers/dual_head_fit.h"
@@ -36,6 +38,9 @@ struct StationResult {
   bool skipped = false;
   std::string skip_reason;
   StationReduction reduction;
+  /// the fitted casts' headings prepared once for every physical fit of
+  /// the station (set with in_joint; station_headings.h)
+  std::shared_ptr<const StationHeadings> headings;
   ConstantFit constant;
   ConstantFit constant_scan;
   double grid_a_deg = 0, grid_b_deg = 0;         ///< after the running mean

@@ -12,6 +12,7 @@
 
 #include "compasscal/reduce/virtual_cast.h"
 #include "compasscal/solvers/robust_loss.h"
+#include "compasscal/solvers/station_headings.h"
 
 namespace compasscal {
 
@@ -30,6 +31,8 @@ struct HardIronStation {
   int segment = 0;                        ///< compass segment index, >= 0
   double H_nT = 0;                        ///< Earth's horizontal field, > 0
   std::vector<const VirtualCast*> casts;  ///< usable virtual casts (>= 1)
+  /// casts' headings prepared once (null: the fit prepares them)
+  std::shared_ptr<const StationHeadings> headings = nullptr;
 };
 
 /// The fitted field of one segment; sigmas NaN (with a note) where the

@@ -62,6 +62,8 @@ struct HardIronWalkStation {
   bool has_oscillation = false;
   double osc_a_deg = 0, osc_b_deg = 0;
   double osc_info[3] = {0, 0, 0};
+  /// casts' headings prepared once (null: the fit prepares them)
+  std::shared_ptr<const StationHeadings> headings = nullptr;
 };
 
 /// A station's field; sigmas NaN (with a note) where the covariance could

@@ -15,6 +15,7 @@
 #include "compasscal/core/enum_names.h"
 #include "compasscal/reduce/virtual_cast.h"
 #include "compasscal/solvers/robust_loss.h"
+#include "compasscal/solvers/station_headings.h"
 
 namespace compasscal {
 
@@ -100,6 +101,9 @@ struct JointStation {
   std::vector<double> start;
   bool card_five_term = false;
   std::array<double, 5> card_scale{{1, 1, 1, 1, 1}};
+  /// casts' headings prepared once (prepareStationHeadings), for the
+  /// physical misfits; null: each fit prepares its own.
+  std::shared_ptr<const StationHeadings> headings;
 };
 
 /// Per-station result.  NaN (with a reason) where the covariance could not be
