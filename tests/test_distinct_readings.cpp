@@ -1,7 +1,9 @@
 // The physical misfits rotate each distinct reading of a station once
-// (solvers/joint/hard_iron_rotation.h DistinctReadings): their residuals are
-// those of rotating every contributor of every cast, bit for bit, also with
-// headings shared between casts, 0 against -0 and a NaN heading.
+// (solvers/joint/hard_iron_rotation.h DistinctReadings), with the weights of
+// a cast's contributors at one reading summed first (ReadingTerm): their
+// residuals are those of rotating every contributor of every cast, to
+// rounding, also with headings shared between casts, 0 against -0 and a NaN
+// heading.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -71,8 +73,9 @@ TEST(DistinctReadings, HardIronResidualsAsEveryContributorRotated) {
     double re, im;
     ASSERT_TRUE(hardIronCast(c[v], f.headings->tables[v], x[0] / 20000, x[1] / 20000, &re, &im));
     const double w = 1.0 / (1.3 * c[v].sadcp_sigma);
-    EXPECT_TRUE(sameBits(r[2 * v], (re - c[v].sadcp.real()) * w)) << v;
-    EXPECT_TRUE(sameBits(r[2 * v + 1], (im - c[v].sadcp.imag()) * w)) << v;
+    // the summed weights per reading: the same sum in another order
+    EXPECT_NEAR(r[2 * v], (re - c[v].sadcp.real()) * w, 1e-13 * w) << v;
+    EXPECT_NEAR(r[2 * v + 1], (im - c[v].sadcp.imag()) * w, 1e-13 * w) << v;
   }
   const double too_strong[2] = {30000, 0};  // |b| >= H: no reading possible
   EXPECT_FALSE(f(too_strong, r));
@@ -101,8 +104,9 @@ TEST(DistinctReadings, CardResidualsAsEveryContributorRotated) {
     const double re = c[v].drift.real() + std::cos(c0) * sr + std::sin(c0) * si;
     const double im = c[v].drift.imag() + std::cos(c0) * si - std::sin(c0) * sr;
     const double w = 1.0 / c[v].sadcp_sigma;
-    EXPECT_TRUE(sameBits(r[2 * v], (re - c[v].sadcp.real()) * w)) << v;
-    EXPECT_TRUE(sameBits(r[2 * v + 1], (im - c[v].sadcp.imag()) * w)) << v;
+    // the summed weights per reading: the same sum in another order
+    EXPECT_NEAR(r[2 * v], (re - c[v].sadcp.real()) * w, 1e-13 * w) << v;
+    EXPECT_NEAR(r[2 * v + 1], (im - c[v].sadcp.imag()) * w, 1e-13 * w) << v;
   }
 }
 

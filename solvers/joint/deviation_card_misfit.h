@@ -118,8 +118,7 @@ struct DeviationCardMisfitCore {
     for (std::size_t v = 0; v < casts.size(); ++v) {
       const VirtualCast& cast = *casts[v];
       double sr = 0, si = 0, dsr[4] = {0, 0, 0, 0}, dsi[4] = {0, 0, 0, 0};
-      rotatedSum<4>(cast, distinct->index[v], rot_c.data(), rot_s.data(), g.data(), &sr, &si, dsr,
-                    dsi);
+      rotatedSum<4>(headings->terms[v], rot_c.data(), rot_s.data(), g.data(), &sr, &si, dsr, dsi);
       const double re = cast.drift.real() + cos_c * sr + sin_c * si;
       const double im = cast.drift.imag() + cos_c * si - sin_c * sr;
       const double w = 1.0 / (noise_scale * cast.sadcp_sigma);
@@ -169,23 +168,22 @@ struct DeviationCardMisfitCore {
         basis.apply(cast.moments.data(), kMomentOrder, cast.drift, &re, &im);
       } else {
         // sum_j w_j exp(-i C_card,j), then exp(-ic) and the drift
+        // (the physical card: per distinct reading of the cast, ReadingTerm)
         const HeadingTable& t = headings->tables[v];
         T sr = T(0.0), si = T(0.0);
-        for (std::size_t j = 0; j < cast.weight.size(); ++j) {
-          T cj, sj;
-          if (five_term) {
+        auto add = [&](const Complex& w, const T& cj, const T& sj) {
+          sr = sr + w.real() * cj + w.imag() * sj;
+          si = si + w.imag() * cj - w.real() * sj;
+        };
+        if (five_term) {
+          for (std::size_t j = 0; j < cast.weight.size(); ++j) {
             const double c1 = t.cos_t[j], s1 = t.sin_t[j];
             const double c2 = c1 * c1 - s1 * s1, s2 = 2 * s1 * c1;
             const T e = (p[1] * c1 + p[2] * s1 + p[3] * c2 + p[4] * s2) * kDegToRad;
-            cj = cos(e);
-            sj = sin(e);
-          } else {
-            cj = rot_c[distinct->index[v][j]];
-            sj = rot_s[distinct->index[v][j]];
+            add(cast.weight[j], cos(e), sin(e));
           }
-          const Complex& w = cast.weight[j];
-          sr = sr + w.real() * cj + w.imag() * sj;
-          si = si + w.imag() * cj - w.real() * sj;
+        } else {
+          for (const ReadingTerm& e : headings->terms[v]) add(e.w, rot_c[e.u], rot_s[e.u]);
         }
         re = cast.drift.real() + cos_c * sr + sin_c * si;
         im = cast.drift.imag() + cos_c * si - sin_c * sr;

@@ -78,17 +78,42 @@ struct DistinctReadings {
   }
 };
 
+/// One distinct reading u of a cast with the summed weight W of the cast's
+/// contributors at that reading: a heading model turns them alike, so
+/// sum_j w_j exp(-i C(theta_j)) = sum_u W_u exp(-i C(theta_u)).
+struct ReadingTerm {
+  std::uint32_t u;
+  Complex w;
+};
+
 /// One station's headings prepared for the physical misfits
-/// (station_headings.h): per cast its contributors' cosines and sines, and
-/// the station's distinct readings.
+/// (station_headings.h): per cast its contributors' cosines and sines, the
+/// station's distinct readings, and per cast its terms (ReadingTerm, in the
+/// order of their first contributor; PD0 headings are quantised to 0.01
+/// deg, so a cast holds fewer distinct readings than contributors).
 struct StationHeadings {
   std::vector<const VirtualCast*> casts;  ///< the casts prepared
   std::vector<HeadingTable> tables;
   DistinctReadings readings;
+  std::vector<std::vector<ReadingTerm>> terms;  ///< per cast
   explicit StationHeadings(const std::vector<const VirtualCast*>& c) : casts(c) {
     tables.reserve(c.size());
     for (const auto* v : c) tables.emplace_back(*v);
     readings.build(casts, tables);
+    std::vector<std::int64_t> slot(readings.cos_t.size(), -1);
+    terms.resize(casts.size());
+    for (std::size_t v = 0; v < casts.size(); ++v) {
+      std::vector<ReadingTerm>& t = terms[v];
+      for (std::size_t j = 0; j < casts[v]->weight.size(); ++j) {
+        const std::uint32_t u = readings.index[v][j];
+        if (slot[u] < 0) {
+          slot[u] = static_cast<std::int64_t>(t.size());
+          t.push_back({u, Complex(0, 0)});
+        }
+        t[slot[u]].w += casts[v]->weight[j];
+      }
+      for (const ReadingTerm& e : t) slot[e.u] = -1;
+    }
   }
 };
 
@@ -122,22 +147,21 @@ bool hardIronCast(const VirtualCast& c, const HeadingTable& t, const T& bf, cons
   return true;
 }
 
-/// The sum over a cast's contributors S = sum_j w_j exp(-i C_j) added to
+/// The sum over a cast's terms S = sum_u W_u exp(-i C_u) added to
 /// (*sr, *si), with its derivatives by K parameters x added to dsr[k], dsi[k]:
 /// from each distinct reading's cos C_u, sin C_u and dC_u/dx_k (g[u K + k]),
 /// d exp(-iC)/dx = -i exp(-iC) dC/dx.  The value is summed in the order of
-/// the functors' direct evaluation (sr + w_r cos C + w_i sin C), so it is
-/// bit for bit theirs.  The analytic Jacobians of the physical misfits.
+/// the functors' evaluate (sr + W_r cos C + W_i sin C), so it is bit for
+/// bit theirs.  The analytic Jacobians of the physical misfits.
 template <int K>
-void rotatedSum(const VirtualCast& c, const std::vector<std::uint32_t>& index,
-                const double* cos_c, const double* sin_c, const double* g, double* sr,
-                double* si, double* dsr, double* dsi) {
+void rotatedSum(const std::vector<ReadingTerm>& terms, const double* cos_c, const double* sin_c,
+                const double* g, double* sr, double* si, double* dsr, double* dsi) {
   double re = *sr, im = *si;
   double dre[K] = {}, dim[K] = {};
-  for (std::size_t j = 0; j < c.weight.size(); ++j) {
-    const std::uint32_t u = index[j];
+  for (const ReadingTerm& t : terms) {
+    const std::uint32_t u = t.u;
     const double cj = cos_c[u], sj = sin_c[u];
-    const double wr = c.weight[j].real(), wi = c.weight[j].imag();
+    const double wr = t.w.real(), wi = t.w.imag();
     re = re + wr * cj + wi * sj;
     im = im + wi * cj - wr * sj;
     const double tr = wr * cj + wi * sj, ti = wi * cj - wr * sj;
@@ -206,8 +230,7 @@ struct HardIronMisfitCore {
       const VirtualCast& c = *casts[v];
       double re = c.drift.real(), im = c.drift.imag();
       double dre[2] = {0, 0}, dim[2] = {0, 0};
-      rotatedSum<2>(c, distinct->index[v], cos_c.data(), sin_c.data(), g.data(), &re, &im, dre,
-                    dim);
+      rotatedSum<2>(headings->terms[v], cos_c.data(), sin_c.data(), g.data(), &re, &im, dre, dim);
       const double w = 1.0 / (noise_scale * c.sadcp_sigma);
       const double dr[2] = {dre[0] * w, dre[1] * w}, di[2] = {dim[0] * w, dim[1] * w};
       setJet<N, 2>((re - c.sadcp.real()) * w, dr, x, &r[2 * v]);
@@ -232,12 +255,11 @@ struct HardIronMisfitCore {
     }
     for (std::size_t v = 0; v < casts.size(); ++v) {
       const VirtualCast& c = *casts[v];
-      const std::vector<std::uint32_t>& index = distinct->index[v];
       T re = T(c.drift.real()), im = T(c.drift.imag());
-      for (std::size_t j = 0; j < c.weight.size(); ++j) {
-        const T& s = sin_c[index[j]];
-        const T& cc = cos_c[index[j]];
-        const Complex& wj = c.weight[j];
+      for (const ReadingTerm& t : headings->terms[v]) {
+        const T& s = sin_c[t.u];
+        const T& cc = cos_c[t.u];
+        const Complex& wj = t.w;
         re = re + wj.real() * cc + wj.imag() * s;
         im = im + wj.imag() * cc - wj.real() * s;
       }
