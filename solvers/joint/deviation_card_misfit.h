@@ -48,20 +48,29 @@ struct CardRotationDerivative {
     const double g2 = gf * gf + gs * gs, g = std::sqrt(g2);
     *cos_c = (gf * cos_m - gs * sin_m) / g;
     *sin_c = (-gf * sin_m - gs * cos_m) / g;
-    // d/dq of v, w, kappa for q = (bf, br, sd, so)
-    const double dvf[4] = {0, 0, -uf, -us}, dvs[4] = {0, 0, us, -uf};
+    // d/dq of v, w, kappa for q = (bf, br, sd, so); v and kappa do not
+    // depend on the hard iron (the zero terms left out)
     const double dwf[4] = {1 - sd, -so, -bf, -br}, dws[4] = {-so, 1 + sd, br, -bf};
-    const double dkappa[4] = {0, 0, -2 * sd, -2 * so};
-    for (int k = 0; k < 4; ++k) {
-      const double dvv = 2 * (vf * dvf[k] + vs * dvs[k]);
-      const double dvw = dvf[k] * wf + vf * dwf[k] + dvs[k] * ws + vs * dws[k];
+    const double l2 = lambda * lambda, inv_2root = 0.5 / root, inv_g2 = 1.0 / g2;
+    auto dC_of = [&](double dvf, double dvs, double dwf_k, double dws_k, double dkappa) {
+      const double dvv = 2 * (vf * dvf + vs * dvs);
+      const double dvw = dvf * wf + vf * dwf_k + dvs * ws + vs * dws_k;
+      const double dww = 2 * (wf * dwf_k + ws * dws_k);
+      const double dF = dvv * l2 - 2 * dvw * lambda + dww - 2 * kappa * dkappa;
+      const double dlambda = -dF * inv_2root;
+      const double dgf = dlambda * vf + lambda * dvf - dwf_k;
+      const double dgs = dlambda * vs + lambda * dvs - dws_k;
+      return (gs * dgf - gf * dgs) * inv_g2;
+    };
+    for (int k = 0; k < 2; ++k) {  // b_f, b_r: only w moves
+      const double dvw = vf * dwf[k] + vs * dws[k];
       const double dww = 2 * (wf * dwf[k] + ws * dws[k]);
-      const double dF = dvv * lambda * lambda - 2 * dvw * lambda + dww - 2 * kappa * dkappa[k];
-      const double dlambda = -dF / (2 * root);
-      const double dgf = dlambda * vf + lambda * dvf[k] - dwf[k];
-      const double dgs = dlambda * vs + lambda * dvs[k] - dws[k];
-      dC[k] = (gs * dgf - gf * dgs) / g2;
+      const double dlambda = (2 * dvw * lambda - dww) * inv_2root;
+      const double dgf = dlambda * vf - dwf[k], dgs = dlambda * vs - dws[k];
+      dC[k] = (gs * dgf - gf * dgs) * inv_g2;
     }
+    dC[2] = dC_of(-uf, us, dwf[2], dws[2], -2 * sd);
+    dC[3] = dC_of(-us, -uf, dwf[3], dws[3], -2 * so);
   }
 };
 

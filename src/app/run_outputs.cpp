@@ -124,8 +124,6 @@ void writeDeviationTable(const CruiseResult& R, const std::string& path) {
     const HeadingModel j = HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg);
     HeadingModel h;
     const bool has_h = stationHardIronModel(R, st, &h);
-    const ModelCorrection card = stationCorrection(R, st, "deviation_card");
-    const ModelCorrection five = stationCorrection(R, st, "five_term");
     for (int k = 0; k < 36; ++k) {
       const double th = 10.0 * k;
       rows.push_back({&st, th, j.correction(th), has_h ? h.correction(th) : NAN});
