@@ -117,7 +117,9 @@ struct DeviationCardMisfitCore {
     if (U > 0 && !card.field.valid) return false;  // the card cannot give the readings
     // dq/dx: q = (p1/H, p2/H, p3, p4), p = scale x
     const double dq[4] = {scale[1] / H, scale[2] / H, scale[3], scale[4]};
-    std::vector<double> rot_c(U), rot_s(U), g(4 * U);
+    double* rot_c = misfitScratch(0, U);
+    double* rot_s = misfitScratch(1, U);
+    double* g = misfitScratch(2, 4 * U);
     for (std::size_t u = 0; u < U; ++u) {
       double* gu = &g[4 * u];
       card.rotation(distinct->cos_t[u], distinct->sin_t[u], &rot_c[u], &rot_s[u], gu);
@@ -127,7 +129,7 @@ struct DeviationCardMisfitCore {
     for (std::size_t v = 0; v < casts.size(); ++v) {
       const VirtualCast& cast = *casts[v];
       double sr = 0, si = 0, dsr[4] = {0, 0, 0, 0}, dsi[4] = {0, 0, 0, 0};
-      rotatedSum<4>(headings->terms[v], rot_c.data(), rot_s.data(), g.data(), &sr, &si, dsr, dsi);
+      rotatedSum<4>(headings->terms[v], rot_c, rot_s, g, &sr, &si, dsr, dsi);
       const double re = cast.drift.real() + cos_c * sr + sin_c * si;
       const double im = cast.drift.imag() + cos_c * si - sin_c * sr;
       const double w = 1.0 / (noise_scale * cast.sadcp_sigma);

@@ -179,6 +179,14 @@ void rotatedSum(const std::vector<ReadingTerm>& terms, const double* cos_c, cons
   }
 }
 
+/// Per-thread scratch of the analytic misfits (no allocation per
+/// evaluation): n doubles, the k-th of a few buffers of this thread.
+inline double* misfitScratch(int k, std::size_t n) {
+  thread_local std::vector<double> buffer[3];
+  if (buffer[k].size() < n) buffer[k].resize(n);
+  return buffer[k].data();
+}
+
 /// A residual Jet from its value and its derivatives by the K parameters:
 /// r.v = sum_k dr/dx_k x_k.v (the chain rule for any seeding of x).
 template <int N, int K>
@@ -217,7 +225,9 @@ struct HardIronMisfitCore {
     const double bf = x[0].a / H, br = x[1].a / H;
     const std::size_t U = distinct->cos_t.size();
     // per distinct reading: sin C, cos C and dC/dx = (sin t, cos t) / (H cos C)
-    std::vector<double> sin_c(U), cos_c(U), g(2 * U);
+    double* sin_c = misfitScratch(0, U);
+    double* cos_c = misfitScratch(1, U);
+    double* g = misfitScratch(2, 2 * U);
     for (std::size_t u = 0; u < U; ++u) {
       sin_c[u] = br * distinct->cos_t[u] + bf * distinct->sin_t[u];
       const double one_minus = 1.0 - sin_c[u] * sin_c[u];
@@ -230,7 +240,7 @@ struct HardIronMisfitCore {
       const VirtualCast& c = *casts[v];
       double re = c.drift.real(), im = c.drift.imag();
       double dre[2] = {0, 0}, dim[2] = {0, 0};
-      rotatedSum<2>(headings->terms[v], cos_c.data(), sin_c.data(), g.data(), &re, &im, dre, dim);
+      rotatedSum<2>(headings->terms[v], cos_c, sin_c, g, &re, &im, dre, dim);
       const double w = 1.0 / (noise_scale * c.sadcp_sigma);
       const double dr[2] = {dre[0] * w, dre[1] * w}, di[2] = {dim[0] * w, dim[1] * w};
       setJet<N, 2>((re - c.sadcp.real()) * w, dr, x, &r[2 * v]);
