@@ -6,6 +6,7 @@
 // model choice's refits of every fold); preparing its headings once per
 // station instead of once per fit is the saving.  The preparation is
 // opaque here (its layout is the solvers' own) and knows no Ceres.
+// Results equal those of preparing per fit to rounding (the summed weights).
 #pragma once
 
 #include <memory>
@@ -19,7 +20,8 @@ namespace compasscal {
 struct StationHeadings;
 
 /// Prepare the headings of casts (each VirtualCast must outlive the result
-/// and keep its heading_deg).  A fit given a preparation of other casts
+/// and keep its heading_deg and weight: the preparation holds the weights
+/// summed per distinct reading).  A fit given a preparation of other casts
 /// than its own prepares its own instead: never a wrong rotation.
 std::shared_ptr<const StationHeadings> prepareStationHeadings(
     const std::vector<const VirtualCast*>& casts);
