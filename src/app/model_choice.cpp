@@ -189,6 +189,7 @@ JointStations jointStations(const CruiseConfig& config, CruiseResult& R) {
     // refits see what the fits they stand for saw
     JointStation j = stationJointStation(st, config);
     j.H_nT = st.H_nT > 0 ? st.H_nT : 0.0;
+    j.headings = st.headings;
     J.all_H = J.all_H && st.H_nT > 0;
     J.js.push_back(j);
     J.who.push_back(&st);
@@ -250,6 +251,7 @@ CandidateFit hardIronWalkRefit(const CruiseConfig& config, const JointStations& 
     h.osc_a_deg = j.osc_a_deg;
     h.osc_b_deg = j.osc_b_deg;
     for (int i = 0; i < 3; ++i) h.osc_info[i] = j.osc_info[i];
+    h.headings = j.headings;
     hs.push_back(h);
   }
   const HardIronWalkResult f = fitHardIronWalk(hs, config.hard_iron_walk);
@@ -265,7 +267,7 @@ CandidateFit hardIronSegmentRefit(const CruiseConfig& config, const CruiseResult
                                   const std::vector<JointStation>& train) {
   CandidateFit c;
   std::vector<HardIronStation> hs;
-  for (const auto& j : train) hs.push_back({j.segment, j.H_nT, j.casts});
+  for (const auto& j : train) hs.push_back({j.segment, j.H_nT, j.casts, j.headings});
   std::vector<double> sbf(nseg), sbr(nseg);
   for (int g = 0; g < nseg; ++g) {
     sbf[g] = R.hard_iron.segment[g].bf_nT;
