@@ -397,24 +397,22 @@ TEST(EndToEnd, HeadingOscillationSharpensTheJointFit) {
   EXPECT_GT(used, 20);
 }
 
-// Coverage on small cruises (issue 8; docs/design.md §4.3): the 18-station
-// kn9710 (8 + 6 + 4 stations, errors ramping 15 -> 60 deg within a day), six
-// seeds of this test's own.  With the defaults (the walk's step by its
-// evidence and marginalised, a drift per segment, the heading-oscillation
-// evidence on) the hard-iron walk's 95% ellipses hold the true field at
-// 0.90-0.98 of the stations pooled; the joint sinusoid's and the
-// recommended model's, with the model error seen from the models the
-// cross-validation does not reject (docs/design.md §12.1), hold the
-// truth's first harmonic at 0.98 and 0.976 on these seeds (0.84 for the
-// joint without the model error): at and just above the band's top
-// (conservative, as on the study's seeds, benchmarks/RESULTS.md "Coverage
-// study"); the upper bound 0.99 keeps the model error from growing into
-// ellipses that say nothing.
+// Coverage on small cruises (issue 8; docs/design.md §4.3, §12.1): the
+// 18-station kn9710 (8 + 6 + 4 stations, errors ramping 15 -> 60 deg within
+// a day), twelve seeds of this test's own.  With the defaults (the walk's
+// step by its evidence and marginalised, a drift per segment, the
+// heading-oscillation evidence on, the model error seen from the models the
+// cross-validation does not reject) the hard-iron walk's 95% ellipses hold
+// the true field, and the joint sinusoid's and the recommended model's the
+// truth's first harmonic, at 0.90-0.98 of the stations pooled (measured
+// 0.949, 0.963 and 0.958; the joint's was 0.84 without the model error,
+// benchmarks/RESULTS.md "Coverage study").  Six seeds were too few: the
+// misses come in blocks, and 6 x 18 stations gave 108 of 108 once.
 TEST(EndToEnd, CoverageOnSmallCruises) {
   REQUIRE_SHARED();
   const Scenario sc = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710_18.yaml");
   double joint_in = 0, joint_n = 0, hi_in = 0, hi_n = 0, rec_in = 0, rec_n = 0;
-  for (unsigned seed : {61u, 62u, 63u, 64u, 65u, 66u}) {
+  for (unsigned seed : {61u, 62u, 63u, 64u, 65u, 66u, 67u, 68u, 69u, 70u, 71u, 72u}) {
     CruiseConfig c;
     c.simulate = true;
     c.scenario = sc;
@@ -434,12 +432,12 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
     rec_n += R.recommended_coverage_stations;
     for (const auto& w : R.warnings) EXPECT_EQ(w.find("not identifiable"), std::string::npos) << w;
   }
-  std::cout << "[coverage, 18 stations x 6] joint " << joint_in / joint_n << ", hard-iron walk "
+  std::cout << "[coverage, 18 stations x 12] joint " << joint_in / joint_n << ", hard-iron walk "
             << hi_in / hi_n << ", recommended " << rec_in / rec_n << " of " << rec_n << "\n";
   EXPECT_GE(hi_in / hi_n, 0.90);
   EXPECT_LE(hi_in / hi_n, 0.98);
   EXPECT_GE(joint_in / joint_n, 0.90);
-  EXPECT_LE(joint_in / joint_n, 0.99);
+  EXPECT_LE(joint_in / joint_n, 0.98);
   EXPECT_GE(rec_in / rec_n, 0.90);
-  EXPECT_LE(rec_in / rec_n, 0.99);
+  EXPECT_LE(rec_in / rec_n, 0.98);
 }
