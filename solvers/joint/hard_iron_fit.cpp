@@ -217,38 +217,52 @@ double headCoverageDeg(const std::vector<const std::vector<const VirtualCast*>*>
   return 10.0 * n;
 }
 
-}  // namespace
+/// A station the two-head fit can use: its segment in range and H > 0.
+bool usableDualHead(const DualHeadHardIronStation& k, int segments) {
+  return k.segment >= 0 && k.segment < segments && k.H_nT > 0;
+}
 
-DualHeadHardIronResult fitDualHeadHardIron(const std::vector<DualHeadHardIronStation>& st,
-                                           int segments,
-                                           const std::vector<double> start_bf[2],
-                                           const std::vector<double> start_br[2],
-                                           const HardIronFitSettings& s) {
-  silenceCeresLogging();
-  std::string invalid;
-  if (!s.IsValid(&invalid)) throw std::invalid_argument("HardIronFitSettings: " + invalid);
-  const auto t0 = std::chrono::steady_clock::now();
-  DualHeadHardIronResult R;
-  auto usable = [&](const DualHeadHardIronStation& k) {
-    return k.segment >= 0 && k.segment < segments && k.H_nT > 0;
-  };
+/// The Cholesky factor (l11, l21, l22) of a head's oscillation information;
+/// false where it is not positive definite (no block is added for it).
+bool oscillationFactor(const HeadEvidence& e, double* l11, double* l21, double* l22) {
+  *l11 = std::sqrt(e.info[0]);
+  *l21 = e.info[1] / *l11;
+  *l22 = std::sqrt(std::max(e.info[2] - *l21 * *l21, 0.0));
+  return std::isfinite(*l11) && *l11 > 0 && std::isfinite(*l22) && *l22 > 0;
+}
+
+/// Per segment and head of the two-head fit: the start (inside |b| < 0.9 H
+/// at every station) and whether the field is fitted (identifiable by the
+/// SADCP or by the head's oscillation evidence); the reason in R's segment
+/// note where not.
+struct DualHeadStarts {
+  std::vector<std::array<std::array<double, 2>, 2>> x;
+  std::vector<std::array<bool, 2>> fitted;
+};
+
+DualHeadStarts dualHeadStarts(const std::vector<DualHeadHardIronStation>& st, int segments,
+                              const std::vector<double> start_bf[2],
+                              const std::vector<double> start_br[2], DualHeadHardIronResult* R) {
   // per segment: the weakest H, the stations with SADCP, and per head
   // whether some station has oscillation evidence
   std::vector<double> min_H(segments, INFINITY);
   std::vector<std::vector<const std::vector<const VirtualCast*>*>> seg_casts(segments);
   std::vector<std::array<int, 2>> osc(segments, {{0, 0}});
   for (const auto& k : st) {
-    if (!usable(k)) continue;
+    if (!usableDualHead(k, segments)) continue;
     min_H[k.segment] = std::min(min_H[k.segment], k.H_nT);
     if (!k.casts.empty()) seg_casts[k.segment].push_back(&k.casts);
     for (int h = 0; h < 2; ++h) osc[k.segment][h] += k.oscillation[h].ok;
   }
-  std::vector<std::array<std::array<double, 2>, 2>> x(segments);
-  std::vector<std::array<bool, 2>> fitted(segments, {{false, false}});
+  DualHeadStarts out;
+  auto& x = out.x;
+  auto& fitted = out.fitted;
+  x.resize(segments);
+  fitted.assign(segments, {{false, false}});
   for (int h = 0; h < 2; ++h) {
-    R.head[h].segment.resize(segments);
+    R->head[h].segment.resize(segments);
     for (int g = 0; g < segments; ++g) {
-      HardIronSegmentFit& f = R.head[h].segment[g];
+      HardIronSegmentFit& f = R->head[h].segment[g];
       x[g][h] = {g < static_cast<int>(start_bf[h].size()) ? start_bf[h][g] : 0.0,
                  g < static_cast<int>(start_br[h].size()) ? start_br[h][g] : 0.0};
       // start inside |b| < 0.9 H at every station (the exact model is
@@ -267,11 +281,57 @@ DualHeadHardIronResult fitDualHeadHardIron(const std::vector<DualHeadHardIronSta
       if (!fitted[g][h]) f.bf_nT = f.br_nT = NAN;
     }
   }
+  return out;
+}
+
+/// The chi^2 of the rows the noise level is fitted on (the SADCP's, or
+/// without any the oscillation evidence's), walking the residuals in the
+/// order the blocks were added.
+double dualHeadChi2(const std::vector<DualHeadHardIronStation>& st, int segments,
+                    const std::vector<std::array<bool, 2>>& fitted, const std::vector<double>& res,
+                    bool on_sadcp) {
+  double chi2 = 0;
+  std::size_t at = 0;
+  for (const auto& k : st) {
+    if (!usableDualHead(k, segments)) continue;
+    const int g = k.segment;
+    if (!k.casts.empty() && (fitted[g][0] || fitted[g][1])) {
+      const std::size_t n = 2 * k.casts.size();
+      if (on_sadcp)
+        for (std::size_t i = 0; i < n; ++i) chi2 += res[at + i] * res[at + i];
+      at += n;
+    }
+    for (int h = 0; h < 2; ++h) {
+      const HeadEvidence& e = k.oscillation[h];
+      double l11, l21, l22;
+      if (!e.ok || !fitted[g][h] || !oscillationFactor(e, &l11, &l21, &l22)) continue;
+      if (!on_sadcp) chi2 += res[at] * res[at] + res[at + 1] * res[at + 1];
+      at += 2;
+    }
+  }
+  return chi2;
+}
+
+}  // namespace
+
+DualHeadHardIronResult fitDualHeadHardIron(const std::vector<DualHeadHardIronStation>& st,
+                                           int segments,
+                                           const std::vector<double> start_bf[2],
+                                           const std::vector<double> start_br[2],
+                                           const HardIronFitSettings& s) {
+  silenceCeresLogging();
+  std::string invalid;
+  if (!s.IsValid(&invalid)) throw std::invalid_argument("HardIronFitSettings: " + invalid);
+  const auto t0 = std::chrono::steady_clock::now();
+  DualHeadHardIronResult R;
+  DualHeadStarts starts = dualHeadStarts(st, segments, start_bf, start_br, &R);
+  auto& x = starts.x;
+  const auto& fitted = starts.fitted;
   ceres::Problem problem;
   std::vector<TwoHeadHardIronMisfit*> sadcp;
   std::vector<FieldOscillationEvidence*> evidence;
   for (const auto& k : st) {
-    if (!usable(k)) continue;
+    if (!usableDualHead(k, segments)) continue;
     const int g = k.segment;
     if (!k.casts.empty() && (fitted[g][0] || fitted[g][1])) {
       auto* f = new TwoHeadHardIronMisfit(k.casts, k.H_nT);
@@ -286,11 +346,8 @@ DualHeadHardIronResult fitDualHeadHardIron(const std::vector<DualHeadHardIronSta
     }
     for (int h = 0; h < 2; ++h) {
       const HeadEvidence& e = k.oscillation[h];
-      if (!e.ok || !fitted[g][h]) continue;
-      const double l11 = std::sqrt(e.info[0]);
-      const double l21 = e.info[1] / l11;
-      const double l22 = std::sqrt(std::max(e.info[2] - l21 * l21, 0.0));
-      if (!(std::isfinite(l11) && l11 > 0 && std::isfinite(l22) && l22 > 0)) continue;
+      double l11, l21, l22;
+      if (!e.ok || !fitted[g][h] || !oscillationFactor(e, &l11, &l21, &l22)) continue;
       auto* f = new FieldOscillationEvidence{e.a_deg, e.b_deg, l11, l21, l22, k.H_nT};
       evidence.push_back(f);
       // robust: a station whose flow turned with the package gives
@@ -324,29 +381,11 @@ DualHeadHardIronResult fitDualHeadHardIron(const std::vector<DualHeadHardIronSta
   for (int pass = 0; pass < 2; ++pass) {
     ceres::Solve(so, &problem, &summary);
     if (pass == 1 || (!on_sadcp && m - p < 20)) break;
-    double chi2 = 0;
     ceres::Problem::EvaluateOptions eo;
     eo.apply_loss_function = false;
     std::vector<double> res;
     problem.Evaluate(eo, nullptr, &res, nullptr, nullptr);
-    // residuals in the order the blocks were added: walk them by kind
-    std::size_t at = 0;
-    for (const auto& k : st) {
-      if (!usable(k)) continue;
-      const int g = k.segment;
-      if (!k.casts.empty() && (fitted[g][0] || fitted[g][1])) {
-        const std::size_t n = 2 * k.casts.size();
-        if (on_sadcp)
-          for (std::size_t i = 0; i < n; ++i) chi2 += res[at + i] * res[at + i];
-        at += n;
-      }
-      for (int h = 0; h < 2; ++h) {
-        const HeadEvidence& e = k.oscillation[h];
-        if (!e.ok || !fitted[g][h]) continue;
-        if (!on_sadcp) chi2 += res[at] * res[at] + res[at + 1] * res[at + 1];
-        at += 2;
-      }
-    }
+    const double chi2 = dualHeadChi2(st, segments, fitted, res, on_sadcp);
     noise = std::sqrt(std::max(chi2 / std::max(1, m - p), 1e-12));
     for (auto* f : sadcp) f->noise_scale = on_sadcp ? noise : 1.0;
     for (auto* f : evidence) f->noise_scale = on_sadcp ? 1.0 : noise;

@@ -225,25 +225,36 @@ RunningWindows runningWindows(const std::vector<double>& t, const std::vector<Co
 /// by the estimate so far; it stops once a pass changes (a, b) by < 1e-4 deg).
 constexpr int kOscillationPasses = 12;
 
-/// The heading-oscillation evidence of a cast (see HeadingOscillation).
-HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& plan,
-                                      const ReductionSettings& s) {
-  HeadingOscillation H;
+/// A cast's ensembles as the heading-oscillation evidence sees them (in
+/// plan order): the flow past the package w (reference-layer mean, m/s), time
+/// (s), cos and sin of the heading, the heading unwrapped (deg), and the
+/// heading relative to the flow past it, unwrapped (deg; NaN before the
+/// first ensemble with flow enough to give it a direction).
+struct OscillationInputs {
+  std::vector<Complex> w;
+  std::vector<double> t, c, sn, unwrapped, relative;
+};
+
+OscillationInputs oscillationInputs(const LadcpCast& cast, const CastPlan& plan,
+                                    const ReductionSettings& s) {
+  OscillationInputs in;
   const auto ref = referenceBins(cast, s);
   const std::size_t J = plan.ensemble.size();
-  std::vector<Complex> w(J);
-  std::vector<double> t(J), c(J), sn(J), unwrapped(J);
+  in.w.resize(J);
+  in.t.resize(J);
+  in.c.resize(J);
+  in.sn.resize(J);
+  in.unwrapped.resize(J);
   for (std::size_t pos = 0; pos < J; ++pos) {
     const std::size_t j = plan.ensemble[pos];
-    unwrapped[pos] = pos == 0 ? cast.heading[j]
-                              : unwrapped[pos - 1] +
-                                    wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]);
-    w[pos] = referenceMean(cast, j, ref);
-    t[pos] = cast.time[j];
-    c[pos] = std::cos(cast.heading[j] * kDegToRad);
-    sn[pos] = std::sin(cast.heading[j] * kDegToRad);
+    in.unwrapped[pos] = pos == 0 ? cast.heading[j]
+                                 : in.unwrapped[pos - 1] +
+                                       wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]);
+    in.w[pos] = referenceMean(cast, j, ref);
+    in.t[pos] = cast.time[j];
+    in.c[pos] = std::cos(cast.heading[j] * kDegToRad);
+    in.sn[pos] = std::sin(cast.heading[j] * kDegToRad);
   }
-  const RunningWindows win = runningWindows(t, w, c, sn, 0.5 * s.oscillation_window_s);
   // the package's heading relative to the flow past it, unwrapped: the
   // compass error shows only where the package turns relative to the flow.
   // A kiting package's heading follows the flow; where the flow itself
@@ -252,119 +263,134 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   // §14).
   // Only ensembles with flow enough to give it a direction count: a weak
   // flow's direction is noise and would unwrap into turns of its own.
-  std::vector<double> relative(J, NAN);
+  in.relative.assign(J, NAN);
   double last = NAN;
   for (std::size_t pos = 0; pos < J; ++pos) {
-    if (std::abs(w[pos]) >= s.oscillation_min_flow_ms) {
+    if (std::abs(in.w[pos]) >= s.oscillation_min_flow_ms) {
       // heading (clockwise from north) minus the flow's bearing, 90 - arg(w)
-      const double r = unwrapped[pos] + std::arg(w[pos]) * kRadToDeg;
+      const double r = in.unwrapped[pos] + std::arg(in.w[pos]) * kRadToDeg;
       last = std::isfinite(last) ? last + wrap180(r - last) : r;
     }
-    relative[pos] = last;
+    in.relative[pos] = last;
   }
-  // the ensembles that count, their centred regressors and weights
-  struct Sample {
-    std::size_t pos;
-    double t, wt, x, y;
-  };
-  std::vector<Sample> samples;
-  double naa = 0, nab = 0, nbb = 0;
-  for (std::size_t pos = 0; pos < J; ++pos) {
+  return in;
+}
+
+/// An ensemble that counts: its position, time (s), weight (|flow|^2) and
+/// centred regressors (cos, sin of the heading minus their running means).
+struct OscillationSample {
+  std::size_t pos;
+  double t, wt, x, y;
+};
+
+/// The ensembles that count, with the weighted normal matrix N of their
+/// regressors (aa, ab, bb): only while the package spins (1.5 net turns in
+/// the window, in heading and relative to the flow past it), with flow
+/// enough and not much weaker than its running mean.
+std::vector<OscillationSample> spinningSamples(const OscillationInputs& in,
+                                               const RunningWindows& win,
+                                               const ReductionSettings& s, double N[3]) {
+  std::vector<OscillationSample> samples;
+  N[0] = N[1] = N[2] = 0;
+  for (std::size_t pos = 0; pos < in.w.size(); ++pos) {
     const std::size_t lo = win.first[pos], hi = win.past[pos];
     if (hi - lo < 10) continue;
-    // only while the package spins (1.5 net turns in the window), both in
-    // heading and relative to the flow past it
-    if (std::fabs(unwrapped[hi - 1] - unwrapped[lo]) < 540.0) continue;
-    if (!(std::fabs(relative[hi - 1] - relative[lo]) >= 540.0)) continue;
+    if (std::fabs(in.unwrapped[hi - 1] - in.unwrapped[lo]) < 540.0) continue;
+    if (!(std::fabs(in.relative[hi - 1] - in.relative[lo]) >= 540.0)) continue;
     const double flow = std::abs(win.mean_w[pos]);
     // skip ensembles whose flow is much weaker than its running mean: their
     // direction is dominated by the package's own swinging, not the compass
-    if (!(flow >= s.oscillation_min_flow_ms) || std::abs(w[pos]) < 0.5 * flow) continue;
-    const double x = c[pos] - win.mean_c[pos], y = sn[pos] - win.mean_s[pos];
+    if (!(flow >= s.oscillation_min_flow_ms) || std::abs(in.w[pos]) < 0.5 * flow) continue;
+    const double x = in.c[pos] - win.mean_c[pos], y = in.sn[pos] - win.mean_s[pos];
     const double wt = flow * flow;  // direction noise ~ sigma / |flow|
-    naa += wt * x * x;
-    nab += wt * x * y;
-    nbb += wt * y * y;
-    samples.push_back({pos, t[pos], wt, x, y});
+    N[0] += wt * x * x;
+    N[1] += wt * x * y;
+    N[2] += wt * y * y;
+    samples.push_back({pos, in.t[pos], wt, x, y});
   }
-  const int used = static_cast<int>(samples.size());
-  H.ensembles = used;
-  const double det = naa * nbb - nab * nab;
-  if (used < 200 || !(det > 1e-9 * (naa + nbb) * (naa + nbb))) {
-    H.reason = used < 200 ? "fewer than 200 ensembles with flow past a spinning package"
-                         : "headings do not vary enough (the package does not turn)";
-    return H;
-  }
-  // The direction of the measured flow relative to its running mean,
-  // degrees: w_measured = w_true exp(+iC), so its angle (counterclockwise)
-  // is larger by C than the true flow's.  That angle is known only modulo
-  // 360 deg: where the ping noise or the package's swing is comparable to
-  // the flow, wrapping it into (-180, 180] pulls the large values of
-  // C - <C> towards zero, the estimate shrinks (on the simulated cruises by
-  // 10% at a station sigma of 2-3 deg, 30% beyond 5 deg) and its slope is
-  // less than one, so its sigma too small (docs/design.md §14).  So the
-  // regression is a circular M-estimate, iterated: each pass turns the flow
-  // back by the current estimate and takes the residual angle e_j of the
-  // turned flow to its running mean; the response is sin e_j (bounded, no
-  // wrap) and the slope of its expectation cos e_j, so each pass's step is
-  //   (sum w cos e (x, y)(x, y)^T)^-1 sum w sin e (x, y)
-  // (the ordinary regression where the noise is small).  At the fixed point
-  // the turned flow's direction no longer varies with heading: exact also
-  // where C is large.
-  std::vector<double> e(samples.size());  // residual angle of each sample, deg
+  return samples;
+}
+
+/// The circular M-estimate of (a, b) into H (docs/design.md §14).  The
+/// direction of the measured flow relative to its running mean, degrees:
+/// w_measured = w_true exp(+iC), so its angle (counterclockwise) is larger
+/// by C than the true flow's.  That angle is known only modulo 360 deg:
+/// where the ping noise or the package's swing is comparable to the flow,
+/// wrapping it into (-180, 180] pulls the large values of C - <C> towards
+/// zero, the estimate shrinks (on the simulated cruises by 10% at a station
+/// sigma of 2-3 deg, 30% beyond 5 deg) and its slope is less than one, so
+/// its sigma too small.  So the regression is iterated: each pass turns the
+/// flow back by the current estimate and takes the residual angle e_j of
+/// the turned flow to its running mean; the response is sin e_j (bounded,
+/// no wrap) and the slope of its expectation cos e_j, so each pass's step is
+///   (sum w cos e (x, y)(x, y)^T)^-1 sum w sin e (x, y)
+/// (the ordinary regression where the noise is small).  At the fixed point
+/// the turned flow's direction no longer varies with heading: exact also
+/// where C is large.  *e: each sample's response (deg); A: the last pass's
+/// sum w cos e (x, y)(x, y)^T.  False, with H's reason, if a pass is
+/// singular.
+bool circularRegression(const OscillationInputs& in, const std::vector<OscillationSample>& samples,
+                        const ReductionSettings& s, HeadingOscillation* H, std::vector<double>* e,
+                        double A[3]) {
+  const std::size_t J = in.w.size();
+  e->assign(samples.size(), 0.0);
   std::vector<Complex> turned(J);
-  double A[3] = {naa, nab, nbb};  // sum w cos e (x, y)(x, y)^T at the last pass
   for (int pass = 0; pass < kOscillationPasses; ++pass) {
     for (std::size_t pos = 0; pos < J; ++pos)
-      turned[pos] = w[pos] * std::polar(1.0, -(H.a_deg * c[pos] + H.b_deg * sn[pos]) * kDegToRad);
-    const RunningWindows tw = runningWindows(t, turned, c, sn, 0.5 * s.oscillation_window_s);
+      turned[pos] =
+          in.w[pos] * std::polar(1.0, -(H->a_deg * in.c[pos] + H->b_deg * in.sn[pos]) * kDegToRad);
+    const RunningWindows tw = runningWindows(in.t, turned, in.c, in.sn, 0.5 * s.oscillation_window_s);
     double ga = 0, gb = 0;
     A[0] = A[1] = A[2] = 0;
     for (std::size_t i = 0; i < samples.size(); ++i) {
-      const Sample& q = samples[i];
+      const OscillationSample& q = samples[i];
       const double r = std::arg(turned[q.pos] / tw.mean_w[q.pos]);
-      e[i] = std::sin(r) * kRadToDeg;  // the response, deg for small angles
+      (*e)[i] = std::sin(r) * kRadToDeg;  // the response, deg for small angles
       const double k = q.wt * std::cos(r);
       A[0] += k * q.x * q.x;
       A[1] += k * q.x * q.y;
       A[2] += k * q.y * q.y;
-      ga += q.wt * q.x * e[i];
-      gb += q.wt * q.y * e[i];
+      ga += q.wt * q.x * (*e)[i];
+      gb += q.wt * q.y * (*e)[i];
     }
     const double dA = A[0] * A[2] - A[1] * A[1];
     if (!(A[0] > 0 && dA > 1e-9 * (A[0] + A[2]) * (A[0] + A[2]))) {
-      H.reason = "the flow's direction is too noisy for the heading-oscillation regression";
-      return H;
+      H->reason = "the flow's direction is too noisy for the heading-oscillation regression";
+      return false;
     }
     const double da = (A[2] * ga - A[1] * gb) / dA, db = (A[0] * gb - A[1] * ga) / dA;
-    H.a_deg += da;
-    H.b_deg += db;
+    H->a_deg += da;
+    H->b_deg += db;
     if (std::hypot(da, db) < 1e-4) break;
   }
-  // residual variance for unit weight (of the response sin e)
-  double rss = 0;
-  for (std::size_t i = 0; i < samples.size(); ++i) rss += samples[i].wt * e[i] * e[i];
-  const double s2 = rss / std::max(1, used - 2);
-  H.sigma_deg = std::sqrt(s2);
-  if (!(s2 > 0)) {
-    H.reason = "no residual scatter";
-    return H;
-  }
-  // The direction noise is not white: the package swings (pendulum, heave:
-  // periods of tens of seconds, many ensembles) and the running mean is
-  // shared by neighbouring ensembles.  The covariance of (a, b) is therefore
-  // the heteroskedasticity-and-autocorrelation-consistent sandwich
-  // A^-1 S A^-1 (Newey-West: S = sum over pairs |t_i - t_j| < L of
-  // (1 - |t_i - t_j|/L) g_i g_j^T, g_j = w_j (x_j, y_j) sin e_j, L the
-  // smoothing window), never smaller than the white-noise s^2 A^-1 N A^-1.
-  const double L = s.oscillation_window_s;
-  double saa = 0, sab = 0, sbb = 0;
+  return true;
+}
+
+/// M^-1 X M^-1 of symmetric 2x2 matrices (aa, ab, bb).
+void sandwich(const double* M, double xaa, double xab, double xbb, double* out) {
+  const double d = M[0] * M[2] - M[1] * M[1];
+  const double ia = M[2] / d, ib = -M[1] / d, ic = M[0] / d;  // M^-1
+  const double m11 = ia * xaa + ib * xab, m12 = ia * xab + ib * xbb;
+  const double m21 = ib * xaa + ic * xab, m22 = ib * xab + ic * xbb;
+  out[0] = m11 * ia + m12 * ib;
+  out[1] = m11 * ib + m12 * ic;
+  out[2] = m21 * ib + m22 * ic;
+}
+
+/// The Newey-West "meat" S (aa, ab, bb) of the estimate: the direction
+/// noise is not white (the package swings, pendulum and heave, with periods
+/// of tens of seconds, many ensembles; neighbouring ensembles share the
+/// running mean), so S = sum over pairs |t_i - t_j| < L of
+/// (1 - |t_i - t_j|/L) g_i g_j^T, g_j = w_j (x_j, y_j) sin e_j, L the
+/// smoothing window (s).
+void neweyWestMeat(const std::vector<OscillationSample>& samples, const std::vector<double>& e,
+                   double L, double S[3]) {
   std::vector<double> g1(samples.size()), g2(samples.size());
   for (std::size_t i = 0; i < samples.size(); ++i) {
-    const Sample& q = samples[i];
-    g1[i] = q.wt * q.x * e[i];
-    g2[i] = q.wt * q.y * e[i];
+    g1[i] = samples[i].wt * samples[i].x * e[i];
+    g2[i] = samples[i].wt * samples[i].y * e[i];
   }
+  double saa = 0, sab = 0, sbb = 0;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     saa += g1[i] * g1[i];
     sab += g1[i] * g2[i];
@@ -376,20 +402,45 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
       sbb += 2 * k * g2[i] * g2[j];
     }
   }
-  // M^-1 X M^-1 of symmetric 2x2 matrices (aa, ab, bb)
-  auto sandwich = [](const double* M, double xaa, double xab, double xbb, double* out) {
-    const double d = M[0] * M[2] - M[1] * M[1];
-    const double ia = M[2] / d, ib = -M[1] / d, ic = M[0] / d;  // M^-1
-    const double m11 = ia * xaa + ib * xab, m12 = ia * xab + ib * xbb;
-    const double m21 = ib * xaa + ic * xab, m22 = ib * xab + ic * xbb;
-    out[0] = m11 * ia + m12 * ib;
-    out[1] = m11 * ib + m12 * ic;
-    out[2] = m21 * ib + m22 * ic;
-  };
-  double C[3], W[3];
-  sandwich(A, saa, sab, sbb, C);
-  sandwich(A, s2 * naa, s2 * nab, s2 * nbb, W);
-  // not below the white-noise covariance (in the sense of its diagonal)
+  S[0] = saa;
+  S[1] = sab;
+  S[2] = sbb;
+}
+
+/// The heading-oscillation evidence of a cast (see HeadingOscillation).
+HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& plan,
+                                      const ReductionSettings& s) {
+  HeadingOscillation H;
+  const OscillationInputs in = oscillationInputs(cast, plan, s);
+  const RunningWindows win = runningWindows(in.t, in.w, in.c, in.sn, 0.5 * s.oscillation_window_s);
+  double N[3];
+  const std::vector<OscillationSample> samples = spinningSamples(in, win, s, N);
+  const int used = static_cast<int>(samples.size());
+  H.ensembles = used;
+  const double det = N[0] * N[2] - N[1] * N[1];
+  if (used < 200 || !(det > 1e-9 * (N[0] + N[2]) * (N[0] + N[2]))) {
+    H.reason = used < 200 ? "fewer than 200 ensembles with flow past a spinning package"
+                         : "headings do not vary enough (the package does not turn)";
+    return H;
+  }
+  std::vector<double> e;
+  double A[3] = {N[0], N[1], N[2]};
+  if (!circularRegression(in, samples, s, &H, &e, A)) return H;
+  // residual variance for unit weight (of the response sin e)
+  double rss = 0;
+  for (std::size_t i = 0; i < samples.size(); ++i) rss += samples[i].wt * e[i] * e[i];
+  const double s2 = rss / std::max(1, used - 2);
+  H.sigma_deg = std::sqrt(s2);
+  if (!(s2 > 0)) {
+    H.reason = "no residual scatter";
+    return H;
+  }
+  // the HAC sandwich A^-1 S A^-1, never smaller (in the sense of its
+  // diagonal) than the white-noise s^2 A^-1 N A^-1
+  double S[3], C[3], W[3];
+  neweyWestMeat(samples, e, s.oscillation_window_s, S);
+  sandwich(A, S[0], S[1], S[2], C);
+  sandwich(A, s2 * N[0], s2 * N[1], s2 * N[2], W);
   const double inflate = std::max({1.0, W[0] / std::max(C[0], 1e-300), W[2] / std::max(C[2], 1e-300)});
   const double caa = C[0] * inflate, cab = C[1] * inflate, cbb = C[2] * inflate;
   const double cdet = caa * cbb - cab * cab;
