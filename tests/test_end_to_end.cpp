@@ -3,11 +3,13 @@
 #include <Eigen/Dense>
 #include <netcdf>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "compasscal/app/cruise_config.h"
@@ -306,6 +308,62 @@ TEST(EndToEnd, CommandLineSimulateAndRun) {
   ASSERT_EQ(runCli("run " + dir + "/sim/cruise.yaml --out " + dir + "/out2 --quiet"), 0);
   const std::string st2 = slurp(dir + "/out2/stations.csv");
   EXPECT_NE(st2.find("sta_999.nc"), std::string::npos) << "skipped file listed with its reason";
+}
+
+// exports.csv carries the recommended model (each station's best_*) and the
+// deviation cards by name, beside the other models (issue 8 item 2; the
+// README's exports description): a run on the 18-station kn9710, which has
+// a magnetic model, so the physical card is fitted too.
+TEST(EndToEnd, ExportsCarryTheRecommendedModelAndTheCards) {
+  REQUIRE_SHARED();
+  const std::string dir = compasscal_test::tempFolder("exports");
+  ASSERT_EQ(runCli("simulate " + compasscal_test::sourceDir() +
+                   "/configs/sim_kn9710_18.yaml --seed 77 --out " + dir + "/sim"),
+            0);
+  ASSERT_EQ(runCli("run " + dir + "/sim/cruise.yaml --out " + dir + "/out --quiet"), 0);
+  // stations.csv: station -> best_a_deg of stations with a recommended model
+  std::map<std::string, double> best_a;
+  {
+    std::ifstream in(dir + "/out/stations.csv");
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> head;
+    std::stringstream hs(line);
+    for (std::string f; std::getline(hs, f, ',');) head.push_back(f);
+    const auto col = [&](const char* name) {
+      return static_cast<std::size_t>(std::find(head.begin(), head.end(), name) - head.begin());
+    };
+    const std::size_t ks = col("station"), km = col("best_model"), ka = col("best_a_deg");
+    ASSERT_LT(ka, head.size());
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      std::stringstream ls(line);
+      for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+      if (f.size() > ka && !f[km].empty()) best_a[f[ks]] = std::stod(f[ka]);
+    }
+  }
+  ASSERT_FALSE(best_a.empty());
+  std::map<std::string, double> rec_a;
+  int cards = 0;
+  {
+    std::ifstream in(dir + "/out/exports.csv");
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      std::stringstream ls(line);
+      for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+      ASSERT_GE(f.size(), 6u) << line;
+      if (f[2] == "recommended") rec_a[f[0]] = std::stod(f[4]);
+      cards += f[2] == "deviation_card" || f[2] == "five_term";
+    }
+  }
+  EXPECT_EQ(rec_a.size(), best_a.size());
+  for (const auto& [station, a] : best_a) {
+    ASSERT_TRUE(rec_a.count(station)) << "station " << station;
+    EXPECT_NEAR(rec_a[station], a, 1e-3) << "station " << station;
+  }
+  EXPECT_GT(cards, 0);
 }
 
 // Covariance calibration: over several simulated cruises (seeds the other

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "compasscal/app/cruise_run.h"
+#include "compasscal/app/model_choice.h"
 #include "compasscal/app/station_columns.h"
 #include "compasscal/app/station_warnings.h"
 #include "compasscal/io/atomic_file.h"
@@ -93,6 +94,17 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
         const FourierTerms f = fourierTerms(m);
         rows.push_back({&st, h == 0 ? "hard_iron" : "hard_iron_up_head", f.c0_deg, f.a_deg, f.b_deg, {}});
       }
+    // the model choice's recommended model and the cards by name, as their
+    // mean and first harmonic (their second harmonic and exact shape:
+    // deviation_table.csv, corrected.nc)
+    if (st.best.ok && std::isfinite(st.best.a_deg))
+      rows.push_back({&st, "recommended", std::isfinite(st.best.const_deg) ? st.best.const_deg : 0.0,
+                      st.best.a_deg, st.best.b_deg, {}});
+    for (CardKind kind : {CardKind::kPhysical, CardKind::kFiveTerm}) {
+      const ModelCorrection c = stationCorrection(R, st, cardKindName(kind));
+      if (c.ok && std::isfinite(c.a_deg))
+        rows.push_back({&st, cardKindName(kind), c.const_deg, c.a_deg, c.b_deg, {}});
+    }
   }
   for (ExportRow& r : rows) r.e = toolExports(r.c_deg, r.a_deg, r.b_deg);
   using Row = ExportRow;
