@@ -94,7 +94,7 @@ CandidateFit paramsOf(const JointFitResult& f, std::size_t n, int np) {
 }  // namespace
 
 ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st,
-                                  const std::string& name) {
+                                  const std::string& name, bool with_sigmas) {
   ModelCorrection c;
   c.model = name;
   if (!st.in_joint) return c;
@@ -129,7 +129,8 @@ ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st
     CardEstimate e;
     e.p = {0, f.bf_nT, f.br_nT, 0, 0};
     e.cov.fill(0);
-    e.cov_ok = std::isfinite(f.bf_sd_nT) && std::isfinite(f.br_sd_nT) && std::isfinite(f.rho);
+    e.cov_ok = with_sigmas && std::isfinite(f.bf_sd_nT) && std::isfinite(f.br_sd_nT) &&
+               std::isfinite(f.rho);
     e.cov[6] = f.bf_sd_nT * f.bf_sd_nT;
     e.cov[12] = f.br_sd_nT * f.br_sd_nT;
     e.cov[7] = e.cov[11] = f.rho * f.bf_sd_nT * f.br_sd_nT;
@@ -146,7 +147,8 @@ ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st
     const DeviationCardFit& f = physical ? R.choice.card : R.choice.five_term;
     if (k < 0 || k >= static_cast<int>(f.station.size())) return c;
     auto model = [&](const std::array<double, 5>& p) { return cardModel(kind, p, H); };
-    const CardEstimate& e = f.station[k];
+    CardEstimate e = f.station[k];
+    e.cov_ok = e.cov_ok && with_sigmas;
     if (!model(e.p).valid()) return c;
     return fromHarmonics(name, model(e.p), correctionHarmonics(model, e));
   }

@@ -101,7 +101,7 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
       rows.push_back({&st, "recommended", std::isfinite(st.best.const_deg) ? st.best.const_deg : 0.0,
                       st.best.a_deg, st.best.b_deg, {}});
     for (CardKind kind : {CardKind::kPhysical, CardKind::kFiveTerm}) {
-      const ModelCorrection c = stationCorrection(R, st, cardKindName(kind));
+      const ModelCorrection c = stationCorrection(R, st, cardKindName(kind), /*with_sigmas=*/false);
       if (c.ok && std::isfinite(c.a_deg))
         rows.push_back({&st, cardKindName(kind), c.const_deg, c.a_deg, c.b_deg, {}});
     }

@@ -50,9 +50,11 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result);
 
 /// The station's correction by the named model ("constant", "sinusoid",
 /// "hard_iron", "deviation_card", "five_term"); ok false where that model
-/// gave the station none.
+/// gave the station none.  with_sigmas false: the harmonics only (sigmas
+/// NaN for the physical models and the cards, whose propagation costs ten
+/// more evaluations of the exact shape).
 ModelCorrection stationCorrection(const CruiseResult& result, const StationResult& station,
-                                  const std::string& model);
+                                  const std::string& model, bool with_sigmas = true);
 
 /// The model comparison as text (one block per segment).
 std::string formatModelComparison(const CruiseResult& result);
