@@ -8,10 +8,13 @@
 // (model.joint / model.hard_iron) unless told otherwise.
 //   build/coverage_study [configs folder] [scenario names...] [seeds...]
 //                        [--oscillation on|off] [--turn DEG_PER_HOUR] [--misses]
+//                        [--drift DEG_PER_DAY NT_PER_DAY]
 // (--misses: list every station whose truth is outside the joint sinusoid's
 // or the recommended model's ellipse, with its Mahalanobis d^2)
 // (--turn: the sd of the rate at which the flow past the package turns
 // during a cast, the scenario's drift.turn_deg_per_hour)
+// (--drift: the walks' drift priors, model.joint.drift_deg_per_day and
+// model.hard_iron.drift_nT_per_day, instead of the defaults)
 // (default scenarios sim_kn9710_18, sim_kn9710_40, sim_kn9710,
 // sim_kn9710_200; default seeds 1001..1010; an argument of digits only is a
 // seed)
@@ -36,11 +39,13 @@ struct CoveragePool {
   double inside = 0, stations = 0, worst = INFINITY;
   unsigned worst_seed = 0;
   int cruises_without = 0;  ///< cruises where the model gave no ellipse
+  int cruises_below = 0;    ///< cruises below the target of every cruise (0.85)
   void add(double coverage, int n, unsigned seed) {
     if (n <= 0 || !std::isfinite(coverage)) {
       ++cruises_without;
       return;
     }
+    cruises_below += coverage < 0.85;
     inside += coverage * n;
     stations += n;
     if (coverage < worst) {
@@ -98,12 +103,16 @@ int main(int argc, char** argv) {
   int oscillation = -1;  // -1: the default
   double turn_deg_per_hour = -1;  // -1: the scenario's
   bool misses = false;
+  double drift_deg_per_day = -1, drift_nT_per_day = -1;  // -1: the defaults
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--misses") {
       misses = true;
     } else if (a == "--oscillation" && i + 1 < argc) {
       oscillation = std::strcmp(argv[++i], "on") == 0;
+    } else if (a == "--drift" && i + 2 < argc) {
+      drift_deg_per_day = std::stod(argv[++i]);
+      drift_nT_per_day = std::stod(argv[++i]);
     } else if (a == "--turn" && i + 1 < argc) {
       turn_deg_per_hour = std::stod(argv[++i]);
     } else if (i == 1) {
@@ -117,9 +126,9 @@ int main(int argc, char** argv) {
   if (seeds.empty())
     for (unsigned s = 1001; s <= 1010; ++s) seeds.push_back(s);
   if (names.empty()) names = {"sim_kn9710_18", "sim_kn9710_40", "sim_kn9710", "sim_kn9710_200"};
-  std::printf("%-16s %4s %6s | %7s %7s %5s | %7s %7s %5s | %7s %7s %5s | %-26s | %6s\n",
+  std::printf("%-16s %4s %6s | %7s %7s %5s | %7s %7s %5s | %7s %7s %5s | %-26s | %6s | %s\n",
               "scenario", "n", "seeds", "joint", "worst", "seed", "hi", "worst", "seed", "rec",
-              "worst", "seed", "rms joint/grid, hi/grid", "t_g/t_j");
+              "worst", "seed", "rms joint/grid, hi/grid", "t_g/t_j", "<0.85 j/hi/rec");
   for (const std::string& name : names) {
     Scenario sc;
     if (!compasscal_bench::readStudyScenario("coverage_study", folder, name, &sc)) return 1;
@@ -132,6 +141,8 @@ int main(int argc, char** argv) {
       CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
       if (oscillation >= 0) c.joint.heading_oscillation = oscillation == 1;
       if (turn_deg_per_hour >= 0) c.scenario.drift_turn_deg_per_hour = turn_deg_per_hour;
+      if (drift_deg_per_day >= 0) c.joint.drift_prior = drift_deg_per_day;
+      if (drift_nT_per_day >= 0) c.hard_iron_walk.drift_nT_per_day = drift_nT_per_day;
       RunOptions o;
       o.profiles = false;
       CruiseResult R;
@@ -171,11 +182,12 @@ int main(int argc, char** argv) {
       ratios += buf;
     }
     std::printf(
-        "%-16s %4d %6zu | %7.3f %7.3f %5u | %7.3f %7.3f %5u | %7.3f %7.3f %5u | %-26s | %6.1f\n",
+        "%-16s %4d %6zu | %7.3f %7.3f %5u | %7.3f %7.3f %5u | %7.3f %7.3f %5u | %-26s | %6.1f | "
+        "%d/%d/%d\n",
         name.c_str(), sc.totalStations(), seeds.size(), joint.pooled(), joint.worst,
         joint.worst_seed, hard_iron.pooled(), hard_iron.worst, hard_iron.worst_seed,
         recommended.pooled(), recommended.worst, recommended.worst_seed, ratios.c_str(),
-        lowest_speedup);
+        lowest_speedup, joint.cruises_below, hard_iron.cruises_below, recommended.cruises_below);
     if (joint.cruises_without || hard_iron.cruises_without || recommended.cruises_without ||
         not_converged)
       std::printf("  cruises without ellipses: joint %d, hard-iron walk %d, recommended %d; "
@@ -189,6 +201,7 @@ int main(int argc, char** argv) {
       "(seed); hi: the same for the hard-iron walk's field (b_f, b_r) against the simulated\n"
       "spurious field; rec: the recommended model's first harmonic (best_a/b); rms: sqrt of the station-weighted mean square (a, b) error per segment\n"
       "as a ratio to the grid's (hi: the hard-iron fit's first harmonic); t_g/t_j: lowest\n"
-      "grid / joint sinusoid wall time over the seeds.\n");
+      "grid / joint sinusoid wall time over the seeds; <0.85: the number of cruises below\n"
+      "0.85 (joint/hi/rec).\n");
   return 0;
 }

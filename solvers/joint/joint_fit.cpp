@@ -214,6 +214,22 @@ struct ConstantMisfit : CastsMisfit {
   }
 };
 
+/// The robust loss of a station's heading-oscillation evidence, in its own
+/// sigmas (docs/design.md §4.2); it is robust because a station whose flow
+/// turned with the package (kiting while turning) gives confident but wrong
+/// evidence.  Beside the station's SADCP comparison: Huber at 3, a bounded
+/// pull that keeps the evidence in play where the two disagree.  A Cauchy
+/// loss there (until 2026-12-15) all but dropped the evidence of spinning
+/// stations whose SADCP comparison in weak flow was 30-40 degrees off
+/// (kn9710 at 18 stations, seed 1032), so the SADCP's noise decided
+/// (benchmarks/RESULTS.md, "Coverage study").  Where it is the station's
+/// only data (no SADCP, §14): Cauchy at 2, which rejects a confidently
+/// wrong station where nothing else speaks.
+inline ceres::LossFunction* oscillationLoss(bool beside_sadcp) {
+  if (beside_sadcp) return new ceres::HuberLoss(3.0);
+  return new ceres::CauchyLoss(2.0);
+}
+
 /// The heading-oscillation evidence about the first harmonic (a, b) in
 /// degrees: r = L^T ((a, b)(x) - x_osc), L L^T its information matrix
 /// (Cholesky), with (a, b)(x) the model's first harmonic: x itself for the
@@ -528,9 +544,7 @@ struct Problem {
                                               Misfit::firstHarmonic(st[k])});
           osc_blocks.push_back(problem->AddResidualBlock(
               new ceres::AutoDiffCostFunction<Evidence, 2, N>(osc_functors.back()),
-              // robust: a station whose flow turned with the package
-              // (kiting while turning) gives confident but wrong evidence
-              new ceres::CauchyLoss(2.0), x[k].data()));
+              oscillationLoss(!st[k].casts.empty()), x[k].data()));
         }
       }
       if (chained) {

@@ -348,13 +348,21 @@ Harmonic1 harmonicOf(const ModelCorrection& m) {
   return h;
 }
 
-/// The model error of estimate x seen from another model's estimate y of the
-/// same first harmonic (docs/design.md §12): the positive part of
+/// A sample of the model error of estimate x seen from another model's
+/// estimate y of the same first harmonic (docs/design.md §12.1):
 /// d d^T - C_y, d = y - x (what of the disagreement y's own scatter does not
-/// explain), as [saa, sab, sbb].
+/// explain), as [saa, sab, sbb]; signed, so that where the two differ by
+/// noise alone the samples of a segment average out (positivePart of the
+/// mean, addModelError).
 std::array<double, 3> modelErrorFrom(const Harmonic1& x, const Harmonic1& y) {
   const double da = y.a - x.a, db = y.b - x.b;
-  const double m00 = da * da - y.c[0], m01 = da * db - y.c[1], m11 = db * db - y.c[2];
+  return {da * da - y.c[0], da * db - y.c[1], db * db - y.c[2]};
+}
+
+/// The positive part of a symmetric 2x2 [m00, m01, m11]: its negative
+/// eigenvalues dropped.
+std::array<double, 3> positivePart(const std::array<double, 3>& m) {
+  const double m00 = m[0], m01 = m[1], m11 = m[2];
   // eigen-decomposition of the symmetric 2x2, negative eigenvalues dropped
   const double tr = 0.5 * (m00 + m11), det = m00 * m11 - m01 * m01;
   const double disc = std::sqrt(std::max(0.0, tr * tr - det));
@@ -380,6 +388,16 @@ std::array<double, 3> modelErrorFrom(const Harmonic1& x, const Harmonic1& y) {
     out[2] += l * vy * vy;
   }
   return out;
+}
+
+/// The second moment of another model's estimate y about x, d d^T + C_y
+/// (d = y - x), as [saa, sab, sbb]: the model error of an x with no
+/// covariance of its own (the constant's first harmonic, zero by
+/// construction), whose truth is known only as y knows it (docs/design.md
+/// §12.1).
+std::array<double, 3> secondMomentAbout(const Harmonic1& x, const Harmonic1& y) {
+  const double da = y.a - x.a, db = y.b - x.b;
+  return {da * da + y.c[0], da * db + y.c[1], db * db + y.c[2]};
 }
 
 /// Widen a first harmonic's sigmas by the model error E = [saa, sab, sbb].
@@ -442,7 +460,7 @@ StationModelError stationModelError(const CruiseResult& R, const SegmentComparis
       if (name == own) continue;
       const Harmonic1 y = harmonicOf(stationCorrection(R, st, name));
       if (!y.finite()) continue;
-      const auto e = modelErrorFrom(x, y);
+      const auto e = own == kConstant ? secondMomentAbout(x, y) : modelErrorFrom(x, y);
       for (int i = 0; i < 3; ++i) E[i] += e[i];
       ++n;
     }
@@ -454,17 +472,20 @@ StationModelError stationModelError(const CruiseResult& R, const SegmentComparis
   const Harmonic1 joint = harmonicOf(stationCorrection(R, st, kSinusoid));
   if (joint.finite()) out.joint = errorOf(joint, kSinusoid);
   const Harmonic1 rec = harmonicOf(st.best);
-  // (the constant's first harmonic is zero by construction: its model
-  // error is what the others say of the first harmonic)
+  // (the constant's first harmonic is zero by construction, with no
+  // covariance of its own: its model error is what the others know of the
+  // first harmonic, their second moment about zero, secondMomentAbout)
   if (st.best.ok && rec.finite()) out.recommended = errorOf(rec, st.best.model);
   return out;
 }
 
 /// The model error of the joint sinusoid's and the recommended model's first
-/// harmonic (docs/design.md §12): per segment the mean over its stations of
-/// stationModelError (a variance of the model error, not each station's own
-/// realised disagreement, which would put every station inside by
-/// construction), added to each station's covariance.
+/// harmonic (docs/design.md §12.1): per segment the positive part of the mean
+/// over its stations of stationModelError (a variance of the model error,
+/// not each station's own realised disagreement, which would put every
+/// station inside by construction; the positive part of the mean, not the
+/// mean of positive parts, which grows with the noise alone), added to each
+/// station's covariance.
 void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who,
                    const std::vector<SegmentComparison>& comparison) {
   std::vector<StationModelError> sum(comparison.size());
@@ -488,6 +509,8 @@ void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who
       ej[j] = sum[g].joint[j] / n[g];
       er[j] = sum[g].recommended[j] / n[g];
     }
+    ej = positivePart(ej);
+    er = positivePart(er);
     if (std::isfinite(st->joint.sa_deg)) widenJoint(ej, &st->joint);
     if (st->best.model == kSinusoid) {
       st->best.sa_deg = st->joint.sa_deg;
