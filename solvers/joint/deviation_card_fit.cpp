@@ -137,6 +137,71 @@ std::map<int, std::string> cardNotIdentifiableSegments(const std::vector<JointSt
   return why;
 }
 
+/// A segment's own noise scale, sqrt(chi^2 / (m - 5)) over its residual
+/// blocks (loss not applied); NaN without a residual.  Per segment, not per
+/// cruise: segments of one cruise fit their cards unequally well (a soft
+/// iron or a field that the constant card follows less well in one
+/// compass), and one scale for all left the worse segment's ellipses too
+/// small (docs/design.md §11).
+double segmentNoiseScale(ceres::Problem* problem, const std::vector<ceres::ResidualBlockId>& blocks,
+                         int m) {
+  if (blocks.empty()) return NAN;
+  ceres::Problem::EvaluateOptions eo;
+  eo.apply_loss_function = false;
+  eo.residual_blocks = blocks;
+  double cost = 0;
+  problem->Evaluate(eo, &cost, nullptr, nullptr, nullptr);
+  return std::sqrt(std::max(2 * cost / std::max(1, m - 5), 1e-12));
+}
+
+/// The station-clustered sandwich covariance of one segment's card (fitted
+/// units, row-major 5x5): H^-1 (sum_k g_k g_k^T) H^-1 n/(n - 5), with
+/// g_k = J_k^T r_k and H = sum_k J_k^T J_k over station k's residuals (loss
+/// applied), n stations.  It holds where the model-based covariance does
+/// not: a station's residuals that share an error (the ocean under its
+/// casts) or a card that misfits (docs/design.md §11).  False with fewer
+/// than ten stations or a singular H.
+bool clusteredSandwich(ceres::Problem* problem, const std::vector<ceres::ResidualBlockId>& blocks,
+                       double* x, double out[25]) {
+  using M5 = Eigen::Matrix<double, 5, 5>;
+  const int n = static_cast<int>(blocks.size());
+  if (n < 10) return false;
+  M5 H = M5::Zero(), G = M5::Zero();
+  ceres::Problem::EvaluateOptions eo;
+  eo.apply_loss_function = true;
+  eo.parameter_blocks = {x};
+  for (ceres::ResidualBlockId b : blocks) {
+    eo.residual_blocks = {b};
+    std::vector<double> r;
+    ceres::CRSMatrix J;
+    if (!problem->Evaluate(eo, nullptr, &r, nullptr, &J)) return false;
+    Eigen::MatrixXd Jd = Eigen::MatrixXd::Zero(J.num_rows, 5);
+    for (int i = 0; i < J.num_rows; ++i)
+      for (int e = J.rows[i]; e < J.rows[i + 1]; ++e) Jd(i, J.cols[e]) = J.values[e];
+    const Eigen::Matrix<double, 5, 1> g = Jd.transpose() * Eigen::Map<Eigen::VectorXd>(r.data(), r.size());
+    H += Jd.transpose() * Jd;
+    G += g * g.transpose();
+  }
+  Eigen::LDLT<M5> ldlt(H);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return false;
+  const M5 Hi = ldlt.solve(M5::Identity());
+  const M5 C = Hi * G * Hi * (static_cast<double>(n) / (n - 5));
+  Eigen::Map<Eigen::Matrix<double, 5, 5, Eigen::RowMajor>> cov_out(out);
+  cov_out = C;
+  return C.allFinite();
+}
+
+/// The envelope of two covariances: M plus the positive part of S - M (at
+/// least M, and S where S is larger), row-major 5x5, in place in M.
+void covarianceEnvelope(double M[25], const double S[25]) {
+  using M5 = Eigen::Matrix<double, 5, 5, Eigen::RowMajor>;
+  Eigen::Map<M5> m(M);
+  const M5 d = Eigen::Map<const M5>(S) - m;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> es(0.5 * (d + d.transpose()));
+  const Eigen::Matrix<double, 5, 1> l = es.eigenvalues().cwiseMax(0.0);
+  m += es.eigenvectors() * l.asDiagonal() * es.eigenvectors().transpose();
+}
+
 /// One card per segment: the misfits of all its stations, DENSE_QR.
 void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind kind,
                    const std::vector<std::array<double, 5>>& start,
@@ -162,6 +227,8 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
   };
   ceres::Problem problem;
   int m = 0;
+  std::vector<std::vector<ceres::ResidualBlockId>> blocks_of(segments);
+  std::vector<int> m_of(segments, 0);
   for (const auto& k : st) {
     if (!usable(k) || !identifiable[k.segment]) continue;
     auto* f = new DeviationCardMisfitCore;
@@ -170,9 +237,10 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
     m += nres;
     double sig = INFINITY;
     for (const auto* c : k.casts) sig = std::min(sig, c->sadcp_sigma);
-    problem.AddResidualBlock(
+    blocks_of[k.segment].push_back(problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<DeviationCardMisfitCore, ceres::DYNAMIC, 5>(f, nres),
-        makeCeresLoss(s.loss, s.loss_scale_cm_s, sig), x[k.segment].data());
+        makeCeresLoss(s.loss, s.loss_scale_cm_s, sig), x[k.segment].data()));
+    m_of[k.segment] += nres;
     ++R->segment[k.segment].stations;
   }
   int p = 0;
@@ -209,12 +277,15 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
   for (int g = 0; g < segments; ++g)
     if (R->segment[g].stations > 0) blocks.emplace_back(x[g].data(), x[g].data());
   const bool cov_ok = cov.Compute(blocks, &problem);
-  const double s2 = R->noise_scale * R->noise_scale;
   for (int g = 0; g < segments; ++g) {
     CardSegmentFit& f = R->segment[g];
+    f.noise_scale = segmentNoiseScale(&problem, blocks_of[g], m_of[g]);
+    const double s2 = f.noise_scale * f.noise_scale;
     double C[25];
     bool ok = f.stations > 0 && cov_ok && cov.GetCovarianceBlock(x[g].data(), x[g].data(), C);
     for (double& c : C) c *= s2;
+    double S[25];
+    if (ok && clusteredSandwich(&problem, blocks_of[g], x[g].data(), S)) covarianceEnvelope(C, S);
     f.estimate = toPhysical(x[g].data(), C, ok, scale);
     if (!identifiable[g]) {  // no card: NaN, the note says why
       f.stations = seg_stations[g];

@@ -66,6 +66,7 @@ struct CardEstimate {
 
 struct CardSegmentFit {
   int stations = 0;
+  double noise_scale = NAN;  ///< sqrt(chi^2 / (m - 5)) of the segment's misfits; its covariance scaled by its square
   CardEstimate estimate;
   std::string note;
 };
@@ -75,7 +76,7 @@ struct DeviationCardFit {
   std::vector<CardSegmentFit> segment;  ///< per segment
   bool converged = false;               ///< the per-segment solve
   std::string termination;
-  double noise_scale = 1;  ///< sqrt(chi^2 / (m - 5 * segments)); covariances scaled by its square
+  double noise_scale = 1;  ///< sqrt(chi^2 / (m - 5 * segments)) over the cruise (each segment's covariance is scaled by its own, CardSegmentFit)
   int iterations = 0;
   bool walk_done = false;
   JointFitResult walk;                 ///< the random walk (fitted units)
