@@ -38,8 +38,10 @@ struct HardIronWalkSettings {
   double zero_prior_nT = 50000;           ///< sigma of the weak prior towards zero, nT, > 0
   /// > 0: the walk drifts by a steady change of the field per segment, with
   /// a weak prior of this sigma, nT per day (per station with kStation);
-  /// 0: no drift.  Config `drift_nT_per_day`, default 1000.
-  double drift_nT_per_day = 1000;
+  /// 0: no drift.  Config `drift_nT_per_day`, default 10000 (1000 until
+  /// 2026-12-15 held the 18-station kn9710's true 6400 nT/day at 6 sigma:
+  /// docs/design.md §4).
+  double drift_nT_per_day = 10000;
   int max_iterations = 200;               ///< >= 1
   double function_tolerance = 1e-7;       ///< in (0, 1)
   bool scale_by_noise = true;             ///< rescale sigma_v by the fitted noise level
