@@ -493,7 +493,11 @@ std::set<CorrectionModel> recommendedModels(const RunOutputFolder& run) {
 }
 std::string modelList(const std::set<CorrectionModel>& models) {
   std::string s;
-  for (CorrectionModel m : models) s += (s.empty() ? "" : ", ") + std::string(correctionModelName(m));
+  for (CorrectionModel m : models) {
+    // the model choice's short names (best_model), which fit a legend
+    const char* name = m == CorrectionModel::kJoint ? "sinusoid" : correctionModelName(m);
+    s += (s.empty() ? "" : ", ") + std::string(name);
+  }
   return s;
 }
 
@@ -568,7 +572,11 @@ void drawAb(const RunOutputFolder& run) {
       }
       if (anyFinite(grid)) keys.push_back({"grid search (running mean)", kOrange, false, "•"});
       if (!rec_joint && anyFinite(rec_ab[0]))
-        keys.push_back({"recommended: " + modelList(recs), kGreen, true, "", 2.5});
+        // (several models, one per segment, are too long for the key; the
+        // report's caption names them)
+        keys.push_back({recs.size() == 1 ? "recommended: " + modelList(recs)
+                                         : std::string("recommended (per segment)"),
+                        kGreen, true, "", 2.5});
       if (run.has_truth()) keys.push_back({"truth (simulated)", kVermillion, true, "", 2.0, 2});
       legend(keys);
     }
