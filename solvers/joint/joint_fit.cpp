@@ -990,34 +990,52 @@ struct Problem {
 
 /// Marginalise the covariance blocks over q (docs/design.md §4.3): the
 /// posterior of x is the mixture over the candidates of the Gaussian
-/// posteriors given q, weighted by the evidence.  Its covariance adds to the
-/// final solve's (at the chosen q) the spread of the means, sum_c w_c d_c
-/// d_c^T with d_c = mean_c - mean_best, and the change of the covariance,
-/// sum_c w_c (C_c - C_best), both from the linear model; where the second
-/// would leave the block indefinite it is left out.
+/// posteriors given q, weighted by the evidence.  In the linear model of
+/// the evidence its covariance is X = C_best + sum_c w_c d_c d_c^T +
+/// sum_c w_c (C_c - C_best), d_c = mean_c - mean_best.  That linear model
+/// is taken where the statistics were (the grid start, docs/design.md §4),
+/// whose robust weights can differ from the final solve's: its C_best was
+/// up to 4x the final covariance P (kn9710 at 18 stations, a spinning
+/// station far from the grid's answer), and adding X - C_best to P then
+/// left P nearly singular (a 0.1 deg minor axis, the truth at d^2 48).  So
+/// the mixture is carried over as a change relative to C_best:
+/// P <- T X T^T with T = L_P L_best^-1 (Cholesky factors), which is P
+/// where X = C_best and X itself where P = C_best.
 template <int N, typename Misfit>
 void marginaliseOverQ(const typename Problem<N, Misfit>::Evidence& ev, Problem<N, Misfit>* P,
                       JointFitResult* R) {
+  using M = Eigen::Matrix<double, N, N, Eigen::RowMajor>;
   for (std::size_t k = 0; k < P->st.size(); ++k) {
     const int r = P->run_of[k], b = ev.best[r];
     if (b < 0 || !P->cov_ok[k]) continue;
-    std::array<double, N * N> spread{}, change{};
+    const M Cb = Eigen::Map<const M>(ev.cov[b][k].data());
+    M X = Cb;
     for (std::size_t c = 0; c < ev.weight[r].size(); ++c) {
       const double w = ev.weight[r][c];
       if (!(w > 1e-12)) continue;
-      for (int i = 0; i < N; ++i)
-        for (int j = 0; j < N; ++j) {
-          spread[i * N + j] += w * (ev.mean[c][k][i] - ev.mean[b][k][i]) *
-                               (ev.mean[c][k][j] - ev.mean[b][k][j]);
-          change[i * N + j] += w * (ev.cov[c][k][i * N + j] - ev.cov[b][k][i * N + j]);
-        }
+      const Eigen::Matrix<double, N, 1> d =
+          Eigen::Map<const Eigen::Matrix<double, N, 1>>(ev.mean[c][k].data()) -
+          Eigen::Map<const Eigen::Matrix<double, N, 1>>(ev.mean[b][k].data());
+      X += w * (d * d.transpose() + Eigen::Map<const M>(ev.cov[c][k].data()) - Cb);
     }
-    std::array<double, N * N> with = P->cov[k];
-    for (int i = 0; i < N * N; ++i) with[i] += spread[i] + change[i];
-    const bool pd = N == 1 ? with[0] > 0
-                           : with[0] > 0 && with[N * N - 1] > 0 &&
-                                 with[0] * with[N * N - 1] - with[1] * with[N] > 0;
-    for (int i = 0; i < N * N; ++i) P->cov[k][i] += spread[i] + (pd ? change[i] : 0.0);
+    Eigen::Map<M> Pk(P->cov[k].data());
+    const Eigen::LLT<M> lp(Pk), lb(Cb), lx(X);
+    if (lp.info() != Eigen::Success || lb.info() != Eigen::Success) continue;
+    // where the mixture's change of the covariance would leave it
+    // indefinite, only its spread of the means is carried over
+    M Xs = X;
+    if (lx.info() != Eigen::Success) {
+      Xs = Cb;
+      for (std::size_t c = 0; c < ev.weight[r].size(); ++c) {
+        const Eigen::Matrix<double, N, 1> d =
+            Eigen::Map<const Eigen::Matrix<double, N, 1>>(ev.mean[c][k].data()) -
+            Eigen::Map<const Eigen::Matrix<double, N, 1>>(ev.mean[b][k].data());
+        Xs += ev.weight[r][c] * d * d.transpose();
+      }
+    }
+    const M T = lb.matrixU().solve(M(lp.matrixU())).transpose();  // (L_b^-T L_P^T)^T = L_P L_b^-1
+    const M out = T * Xs * T.transpose();
+    Pk = 0.5 * (out + out.transpose());
   }
   R->covariance_method = "marginalised over q";
 }
