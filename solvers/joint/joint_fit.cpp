@@ -215,7 +215,7 @@ struct ConstantMisfit : CastsMisfit {
 };
 
 /// The robust loss of a station's heading-oscillation evidence, in its own
-/// sigmas (docs/design.md §4.2); it is robust because a station whose flow
+/// sigmas (docs/design.md §4, "Joint fit"); it is robust because a station whose flow
 /// turned with the package (kiting while turning) gives confident but wrong
 /// evidence.  Beside the station's SADCP comparison: Huber at 3, a bounded
 /// pull that keeps the evidence in play where the two disagree.  A Cauchy
