@@ -386,3 +386,28 @@ TEST(JointFit, EvidenceForTheStepEqualsDenseMarginalLikelihood) {
   for (double w : g.weight) sum += w;
   EXPECT_NEAR(sum, 1.0, 1e-12);
 }
+
+// Amplitude and phase of a first harmonic with their sigmas, against the
+// closed form for an isotropic covariance s^2 I: sigma_A = s and
+// sigma_phase = s / A (rad); and the amplitude within its sigma says so.
+TEST(JointFit, AmplitudeAndPhaseByLinearPropagation) {
+  JointStationFit f;
+  f.a_deg = 3.0;
+  f.b_deg = 4.0;
+  const double s = 0.5, C[4] = {s * s, 0, 0, s * s};
+  setAmplitudeAndPhase(C, &f);
+  EXPECT_NEAR(f.amp_deg, 5.0, 1e-12);
+  EXPECT_NEAR(f.phase_deg, std::atan2(4.0, 3.0) * 180 / M_PI, 1e-12);
+  EXPECT_NEAR(f.amp_sd_deg, s, 1e-12);
+  EXPECT_NEAR(f.phase_sd_deg, s / 5.0 * 180 / M_PI, 1e-10);
+  EXPECT_TRUE(f.covariance_note.empty());
+  // along the harmonic the amplitude's variance is C projected on (a, b)/A
+  const double Ca[4] = {1.0, 0.0, 0.0, 4.0};
+  setAmplitudeAndPhase(Ca, &f);
+  EXPECT_NEAR(f.amp_sd_deg, std::sqrt(0.36 * 1.0 + 0.64 * 4.0), 1e-12);
+  // an amplitude within its own sigma: no phase sigma, and the reason
+  const double wide[4] = {36.0, 0, 0, 36.0};
+  setAmplitudeAndPhase(wide, &f);
+  EXPECT_TRUE(std::isnan(f.phase_sd_deg));
+  EXPECT_NE(f.covariance_note.find("phase undetermined"), std::string::npos);
+}

@@ -1232,29 +1232,7 @@ void stationResults(const Problem<N, Misfit>& P, const std::vector<JointStation>
     } else if (N == 2) {
       f.sb_deg = std::sqrt(C[3]);
       f.rho = C[1] / (f.sa_deg * f.sb_deg);
-      // amplitude and phase by linear propagation
-      const double A = std::hypot(f.a_deg, f.b_deg);
-      f.amp_deg = A;
-      f.phase_deg = wrap360(std::atan2(f.b_deg, f.a_deg) * kRadToDeg);
-      if (A > 0) {
-        const double ga[2] = {f.a_deg / A, f.b_deg / A};
-        const double gp[2] = {-f.b_deg / (A * A), f.a_deg / (A * A)};
-        auto quad = [&](const double* g) {
-          return g[0] * g[0] * C[0] + 2 * g[0] * g[1] * C[1] + g[1] * g[1] * C[3];
-        };
-        f.amp_sd_deg = std::sqrt(quad(ga));
-        f.phase_sd_deg = std::sqrt(quad(gp)) * kRadToDeg;
-        if (!(f.amp_sd_deg < A)) {
-          // linear propagation is meaningless when the amplitude is within
-          // its own uncertainty: the phase is undetermined
-          f.phase_sd_deg = NAN;
-          f.covariance_note = "amplitude within its uncertainty: phase undetermined";
-        }
-      } else {
-        f.amp_sd_deg = std::sqrt(0.5 * (C[0] + C[3]));
-        f.phase_sd_deg = NAN;
-        f.covariance_note = "amplitude zero: phase undefined";
-      }
+      setAmplitudeAndPhase(C.data(), &f);
     } else {
       f.amp_deg = std::fabs(f.a_deg);
       f.amp_sd_deg = f.sa_deg;
@@ -1334,6 +1312,31 @@ bool jointFitUsable(const JointStation& s, std::string* reason) {
     }
   }
   return true;
+}
+
+void setAmplitudeAndPhase(const double C[4], JointStationFit* f) {
+  const double A = std::hypot(f->a_deg, f->b_deg);
+  f->amp_deg = A;
+  f->phase_deg = wrap360(std::atan2(f->b_deg, f->a_deg) * kRadToDeg);
+  if (!(A > 0)) {
+    f->amp_sd_deg = std::sqrt(0.5 * (C[0] + C[3]));
+    f->phase_sd_deg = NAN;
+    f->covariance_note = "amplitude zero: phase undefined";
+    return;
+  }
+  const double ga[2] = {f->a_deg / A, f->b_deg / A};
+  const double gp[2] = {-f->b_deg / (A * A), f->a_deg / (A * A)};
+  auto quad = [&](const double* g) {
+    return g[0] * g[0] * C[0] + 2 * g[0] * g[1] * C[1] + g[1] * g[1] * C[3];
+  };
+  f->amp_sd_deg = std::sqrt(quad(ga));
+  f->phase_sd_deg = std::sqrt(quad(gp)) * kRadToDeg;
+  if (!(f->amp_sd_deg < A)) {
+    // linear propagation is meaningless when the amplitude is within its
+    // own uncertainty: the phase is undetermined
+    f->phase_sd_deg = NAN;
+    f->covariance_note = "amplitude within its uncertainty: phase undetermined";
+  }
 }
 
 JointFitResult fitJointSinusoid(const std::vector<JointStation>& stations,

@@ -411,19 +411,20 @@ void widen(const std::array<double, 3>& E, double* a_sd, double* b_sd, double* r
 }
 
 /// The same for the joint sinusoid's station fit: its covariance, sigmas,
-/// and amplitude and phase sigmas (linear propagation, as the fit gives them).
-void widenJoint(const std::array<double, 3>& E, JointStationFit* f) {
+/// and amplitude and phase sigmas (setAmplitudeAndPhase, as the fit gives
+/// them); *note (the station's joint_note) gets the fit's note where the
+/// widened amplitude is within its uncertainty.
+void widenJoint(const std::array<double, 3>& E, JointStationFit* f, std::string* note) {
   if (E[0] == 0 && E[1] == 0 && E[2] == 0) return;
   widen(E, &f->sa_deg, &f->sb_deg, &f->rho);
   const double c00 = f->sa_deg * f->sa_deg, c11 = f->sb_deg * f->sb_deg;
   const double c01 = f->rho * f->sa_deg * f->sb_deg;
   if (f->cov.size() == 4) f->cov = {c00, c01, c01, c11};
-  const double A = std::hypot(f->a_deg, f->b_deg);
-  if (!(A > 0)) return;
-  auto quad = [&](double ga, double gb) { return ga * ga * c00 + 2 * ga * gb * c01 + gb * gb * c11; };
-  f->amp_sd_deg = std::sqrt(quad(f->a_deg / A, f->b_deg / A));
-  f->phase_sd_deg = f->amp_sd_deg < A ? std::sqrt(quad(-f->b_deg / (A * A), f->a_deg / (A * A))) * kRadToDeg
-                                      : NAN;
+  const double C[4] = {c00, c01, c01, c11};
+  const std::string before = f->covariance_note;
+  setAmplitudeAndPhase(C, f);
+  if (f->covariance_note != before && note->empty())
+    *note = f->covariance_note + " (with the model error)";
 }
 
 /// Standard errors of the cross-validated difference within which a model
@@ -511,7 +512,7 @@ void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who
     }
     ej = positivePart(ej);
     er = positivePart(er);
-    if (std::isfinite(st->joint.sa_deg)) widenJoint(ej, &st->joint);
+    if (std::isfinite(st->joint.sa_deg)) widenJoint(ej, &st->joint, &st->joint_note);
     if (st->best.model == kSinusoid) {
       st->best.sa_deg = st->joint.sa_deg;
       st->best.sb_deg = st->joint.sb_deg;

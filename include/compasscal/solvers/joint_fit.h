@@ -118,6 +118,13 @@ struct JointStationFit {
   std::vector<double> x, cov;
 };
 
+/// The amplitude and phase of f's first harmonic (a, b) in deg, with their
+/// sigmas by linear propagation from the 2x2 covariance C (row-major,
+/// deg^2): amp_deg, phase_deg (of amp cos(θ − phase), 0..360), amp_sd_deg,
+/// phase_sd_deg.  Where the amplitude is within its own sigma the phase is
+/// undetermined: phase_sd_deg NaN and the reason in covariance_note.
+void setAmplitudeAndPhase(const double C[4], JointStationFit* f);
+
 /// A segment's drift of the random walk (JointFitSettings::drift_prior).
 struct JointDrift {
   int segment = 0;
