@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <map>
+#include <numeric>
 #include <cmath>
 
 namespace compasscal {
@@ -226,7 +227,6 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
     return k.segment >= 0 && k.segment < segments && usableForCard(k, kind);
   };
   ceres::Problem problem;
-  int m = 0;
   std::vector<std::vector<ceres::ResidualBlockId>> blocks_of(segments);
   std::vector<int> m_of(segments, 0);
   for (const auto& k : st) {
@@ -234,7 +234,6 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
     auto* f = new DeviationCardMisfitCore;
     f->init(k.casts, k.H_nT, 1.0, kind == CardKind::kFiveTerm, scale, k.headings);
     const int nres = 2 * static_cast<int>(k.casts.size());
-    m += nres;
     double sig = INFINITY;
     for (const auto* c : k.casts) sig = std::min(sig, c->sadcp_sigma);
     blocks_of[k.segment].push_back(problem.AddResidualBlock(
@@ -268,6 +267,7 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
   eo.apply_loss_function = false;
   double cost = 0;
   problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr);
+  const int m = std::accumulate(m_of.begin(), m_of.end(), 0);
   R->noise_scale = std::sqrt(std::max(2 * cost / std::max(1, m - p), 1e-12));
   ceres::Covariance::Options co;
   co.apply_loss_function = true;

@@ -1009,32 +1009,25 @@ void marginaliseOverQ(const typename Problem<N, Misfit>::Evidence& ev, Problem<N
     const int r = P->run_of[k], b = ev.best[r];
     if (b < 0 || !P->cov_ok[k]) continue;
     const M Cb = Eigen::Map<const M>(ev.cov[b][k].data());
-    M X = Cb;
+    M spread = M::Zero(), change = M::Zero();
     for (std::size_t c = 0; c < ev.weight[r].size(); ++c) {
       const double w = ev.weight[r][c];
       if (!(w > 1e-12)) continue;
       const Eigen::Matrix<double, N, 1> d =
           Eigen::Map<const Eigen::Matrix<double, N, 1>>(ev.mean[c][k].data()) -
           Eigen::Map<const Eigen::Matrix<double, N, 1>>(ev.mean[b][k].data());
-      X += w * (d * d.transpose() + Eigen::Map<const M>(ev.cov[c][k].data()) - Cb);
+      spread += w * d * d.transpose();
+      change += w * (Eigen::Map<const M>(ev.cov[c][k].data()) - Cb);
     }
     Eigen::Map<M> Pk(P->cov[k].data());
-    const Eigen::LLT<M> lp(Pk), lb(Cb), lx(X);
+    const Eigen::LLT<M> lp(Pk), lb(Cb);
     if (lp.info() != Eigen::Success || lb.info() != Eigen::Success) continue;
     // where the mixture's change of the covariance would leave it
     // indefinite, only its spread of the means is carried over
-    M Xs = X;
-    if (lx.info() != Eigen::Success) {
-      Xs = Cb;
-      for (std::size_t c = 0; c < ev.weight[r].size(); ++c) {
-        const Eigen::Matrix<double, N, 1> d =
-            Eigen::Map<const Eigen::Matrix<double, N, 1>>(ev.mean[c][k].data()) -
-            Eigen::Map<const Eigen::Matrix<double, N, 1>>(ev.mean[b][k].data());
-        Xs += ev.weight[r][c] * d * d.transpose();
-      }
-    }
+    M X = Cb + spread + change;
+    if (Eigen::LLT<M>(X).info() != Eigen::Success) X = Cb + spread;
     const M T = lb.matrixU().solve(M(lp.matrixU())).transpose();  // (L_b^-T L_P^T)^T = L_P L_b^-1
-    const M out = T * Xs * T.transpose();
+    const M out = T * X * T.transpose();
     Pk = 0.5 * (out + out.transpose());
   }
   R->covariance_method = "marginalised over q";
