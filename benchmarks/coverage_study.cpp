@@ -5,14 +5,20 @@
 // sinusoid ((a, b) against the truth's first harmonic) and the hard-iron walk
 // (its field (b_f, b_r) against the simulated spurious field; its first
 // harmonic for the error ratio).  Runs with the defaults of the library
-// (model.joint / model.hard_iron) unless told otherwise.
+// (model.joint / model.hard_iron) unless told otherwise.  Per scenario it
+// also prints how many cruises calibrated 95% ellipses would put below 0.85
+// (their stations missing independently, or whole segments at once), to
+// set against the observed count.
 //   build/coverage_study [configs folder] [scenario names...] [seeds...]
 //                        [--oscillation on|off] [--turn DEG_PER_HOUR] [--misses]
-//                        [--drift DEG_PER_DAY NT_PER_DAY]
+//                        [--drift DEG_PER_DAY NT_PER_DAY] [--by-segment]
 // (--misses: list every station whose truth is outside the joint sinusoid's
 // or the recommended model's ellipse, with its Mahalanobis d^2)
 // (--turn: the sd of the rate at which the flow past the package turns
 // during a cast, the scenario's drift.turn_deg_per_hour)
+// (--by-segment: per segment and model, the pooled coverage and the median
+// Mahalanobis d^2 over the median of chi^2_2 (1.386): the factor by which the
+// ellipses' variances are too small (> 1) or too large (< 1).)
 // (--drift: the walks' drift priors, model.joint.drift_deg_per_day and
 // model.hard_iron.drift_nT_per_day, instead of the defaults)
 // (default scenarios sim_kn9710_18, sim_kn9710_40, sim_kn9710,
@@ -56,6 +62,52 @@ struct CoveragePool {
   double pooled() const { return stations > 0 ? inside / stations : NAN; }
 };
 
+/// The chance that a cruise falls below 0.85 although its 95% ellipses are
+/// calibrated (each station's truth outside with probability 0.05), for
+/// the cruise's segment sizes: with the stations' misses independent
+/// (binomial), and with each segment missing as a whole (a stiff walk:
+/// one error shared by its stations).
+struct CalibratedBelow {
+  double independent = 0, by_segment = 0;
+};
+
+CalibratedBelow calibratedBelow(const std::vector<int>& segment_sizes) {
+  int n = 0;
+  for (int m : segment_sizes) n += m;
+  CalibratedBelow c;
+  if (n <= 0) return c;
+  const double p = 0.05;
+  double inside = 0;  // P(misses <= 0.15 n)
+  double term = std::pow(1 - p, n);  // P(k = 0)
+  for (int k = 0; k <= n && k <= 0.15 * n + 1e-9; ++k) {
+    inside += term;
+    term *= (n - k) / (k + 1.0) * p / (1 - p);
+  }
+  c.independent = 1 - inside;
+  const std::size_t S = segment_sizes.size();
+  for (unsigned mask = 0; mask < (1u << S); ++mask) {
+    int missed = 0, count = 0;
+    for (std::size_t g = 0; g < S; ++g)
+      if (mask & (1u << g)) {
+        missed += segment_sizes[g];
+        ++count;
+      }
+    if (missed > 0.15 * n + 1e-9)
+      c.by_segment += std::pow(p, count) * std::pow(1 - p, static_cast<double>(S - count));
+  }
+  return c;
+}
+
+/// The segment sizes of a cruise's stations in the joint fit (with a truth).
+std::vector<int> segmentSizes(const CruiseResult& R) {
+  std::map<std::string, int> size;
+  for (const auto& st : R.stations)
+    if (st.in_joint && st.has_truth) ++size[st.segment];
+  std::vector<int> out;
+  for (const auto& [name, m] : size) out.push_back(m);
+  return out;
+}
+
 /// Station-weighted mean squares of the (a, b) errors per segment.
 struct ErrorPool {
   double n = 0, grid2 = 0, joint2 = 0, hi2 = 0;
@@ -65,6 +117,59 @@ struct ErrorPool {
 double mahalanobis2(double dx, double dy, double sx, double sy, double rho) {
   const double sxx = sx * sx, syy = sy * sy, sxy = rho * sx * sy;
   return (syy * dx * dx - 2 * sxy * dx * dy + sxx * dy * dy) / (sxx * syy - sxy * sxy);
+}
+
+/// Per segment and model, every station's Mahalanobis d^2 of its truth.
+struct SegmentD2 {
+  std::vector<double> joint, best, hard_iron;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double insideFraction(const std::vector<double>& v) {
+  if (v.empty()) return NAN;
+  return static_cast<double>(std::count_if(v.begin(), v.end(), [](double d) { return d <= 5.991; })) /
+         v.size();
+}
+
+/// Adds each station's d^2 of its truth under the joint, recommended and
+/// hard-iron walk ellipses to its segment's lists (finite values only).
+void collectD2(const CruiseResult& R, std::map<std::string, SegmentD2>* by_segment) {
+  for (const auto& st : R.stations) {
+    if (!st.in_joint || !st.has_truth) continue;
+    const auto& t = st.truth;
+    SegmentD2& S = (*by_segment)[st.segment];
+    const double dj = mahalanobis2(t.a_deg - st.joint.a_deg, t.b_deg - st.joint.b_deg,
+                                   st.joint.sa_deg, st.joint.sb_deg, st.joint.rho);
+    if (std::isfinite(dj)) S.joint.push_back(dj);
+    if (st.best.ok) {
+      const double dr = mahalanobis2(t.a_deg - st.best.a_deg, t.b_deg - st.best.b_deg,
+                                     st.best.sa_deg, st.best.sb_deg, st.best.rho);
+      if (std::isfinite(dr)) S.best.push_back(dr);
+    }
+    if (st.hard_iron_walk && t.from_field) {
+      const double dh = mahalanobis2(t.bf_nT - st.hard_iron_bf_nT, t.br_nT - st.hard_iron_br_nT,
+                                     st.hard_iron_bf_sd_nT, st.hard_iron_br_sd_nT,
+                                     st.hard_iron_rho);
+      if (std::isfinite(dh)) S.hard_iron.push_back(dh);
+    }
+  }
+}
+
+void printD2(const std::string& name, const std::map<std::string, SegmentD2>& by_segment) {
+  const double chi2_median = 1.3863;  // median of chi^2 with 2 degrees of freedom
+  for (const auto& [segment, S] : by_segment)
+    std::printf("  %-16s %-12s n %4zu | joint %5.3f d2/med %5.2f | rec %5.3f d2/med %5.2f | "
+                "hi %5.3f d2/med %5.2f\n",
+                name.c_str(), segment.c_str(), S.joint.size(), insideFraction(S.joint),
+                median(S.joint) / chi2_median, insideFraction(S.best),
+                median(S.best) / chi2_median, insideFraction(S.hard_iron),
+                median(S.hard_iron) / chi2_median);
 }
 
 /// One line per station outside the joint or the recommended 95% ellipse.
@@ -102,12 +207,14 @@ int main(int argc, char** argv) {
   std::vector<std::string> names;
   int oscillation = -1;  // -1: the default
   double turn_deg_per_hour = -1;  // -1: the scenario's
-  bool misses = false;
+  bool misses = false, by_segment = false;
   double drift_deg_per_day = -1, drift_nT_per_day = -1;  // -1: the defaults
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--misses") {
       misses = true;
+    } else if (a == "--by-segment") {
+      by_segment = true;
     } else if (a == "--oscillation" && i + 1 < argc) {
       oscillation = std::strcmp(argv[++i], "on") == 0;
     } else if (a == "--drift" && i + 2 < argc) {
@@ -134,12 +241,15 @@ int main(int argc, char** argv) {
     if (!compasscal_bench::readStudyScenario("coverage_study", folder, name, &sc)) return 1;
     CoveragePool joint, hard_iron, recommended;
     std::map<std::string, ErrorPool> errors;
+    std::map<std::string, SegmentD2> d2_by_segment;
     std::vector<std::string> order;
     double lowest_speedup = INFINITY;
+    CalibratedBelow expected;  // summed over the cruises
     int not_converged = 0;
     for (unsigned seed : seeds) {
       CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
-      if (oscillation >= 0) c.joint.heading_oscillation = oscillation == 1;
+      if (oscillation >= 0)
+        c.joint.heading_oscillation = c.hard_iron_walk.heading_oscillation = oscillation == 1;
       if (turn_deg_per_hour >= 0) c.scenario.drift_turn_deg_per_hour = turn_deg_per_hour;
       if (drift_deg_per_day >= 0) c.joint.drift_prior = drift_deg_per_day;
       if (drift_nT_per_day >= 0) c.hard_iron_walk.drift_nT_per_day = drift_nT_per_day;
@@ -157,6 +267,10 @@ int main(int argc, char** argv) {
       hard_iron.add(R.hard_iron_coverage95, R.hard_iron_coverage_stations, seed);
       recommended.add(R.recommended_coverage95, R.recommended_coverage_stations, seed);
       if (misses) printMisses(name, seed, R);
+      if (by_segment) collectD2(R, &d2_by_segment);
+      const CalibratedBelow cb = calibratedBelow(segmentSizes(R));
+      expected.independent += cb.independent;
+      expected.by_segment += cb.by_segment;
       lowest_speedup = std::min(lowest_speedup, R.timings_s.at("grid") / R.timings_s.at("joint"));
       for (const auto& e : R.ab_errors) {
         if (!errors.count(e.segment)) order.push_back(e.segment);
@@ -188,6 +302,10 @@ int main(int argc, char** argv) {
         joint.worst_seed, hard_iron.pooled(), hard_iron.worst, hard_iron.worst_seed,
         recommended.pooled(), recommended.worst, recommended.worst_seed, ratios.c_str(),
         lowest_speedup, joint.cruises_below, hard_iron.cruises_below, recommended.cruises_below);
+    std::printf("  %-16s cruises below 0.85 that calibrated 95%% ellipses give: %.2f of %zu with "
+                "independent stations, %.2f with whole segments missing\n",
+                name.c_str(), expected.independent, seeds.size(), expected.by_segment);
+    if (by_segment) printD2(name, d2_by_segment);
     if (joint.cruises_without || hard_iron.cruises_without || recommended.cruises_without ||
         not_converged)
       std::printf("  cruises without ellipses: joint %d, hard-iron walk %d, recommended %d; "
