@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 
@@ -348,6 +349,27 @@ TEST(WithoutSadcp, DualHeadRawCruiseBothHeadsAgainstTruth) {
     }
     EXPECT_EQ(R.evidence_counts.at("compass_comparison"), static_cast<int>(R.stations.size()));
     EXPECT_EQ(R.evidence_counts.at("sadcp"), with_sadcp ? static_cast<int>(R.stations.size()) : 0);
+    // the recommended model turns each head by its own fit where it has one
+    // per head (the sinusoid here): its LADCP - SADCP misfits are the
+    // truth's within noise (turning both heads by the down head's sinusoid
+    // left 0.62 cm/s RMS in WH-pair-A, against 0.19)
+    if (with_sadcp) {
+      std::map<int, std::pair<double, int>> dev;  // segment -> sum of squares, count
+      for (const auto& st : R.stations) {
+        if (!st.best.ok) continue;
+        EXPECT_EQ(st.best.per_head, st.best.model == "sinusoid") << st.number;
+        for (int w = 0; w < 3; ++w) {
+          const Complex d = st.misfit[int(FitModel::kRecommended)][w] -
+                            st.misfit[int(FitModel::kTruth)][w];
+          if (!std::isfinite(std::abs(d))) continue;
+          dev[st.segment_index].first += std::norm(d);
+          ++dev[st.segment_index].second;
+        }
+      }
+      ASSERT_FALSE(dev.empty());
+      for (const auto& [g, sum] : dev)
+        EXPECT_LT(100 * std::sqrt(sum.first / sum.second), 0.35) << "segment " << g;  // cm/s
+    }
     // Table 1: the truth of both heads explains the data, the joint as well
     for (const auto& row : R.table1) {
       if (!with_sadcp || row.cast != CastWindow::kMean || row.model != FitModel::kJoint) continue;

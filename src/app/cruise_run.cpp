@@ -403,7 +403,11 @@ void computeMisfits(CruiseResult* R) {
       if (has_hi)
         m[int(FitModel::kHardIron)][w] =
             (st.has_up_joint ? vc.evaluateHeads(hi, up_hi) : vc.evaluate(hi)) - vc.sadcp;
-      if (st.best.ok) m[int(FitModel::kRecommended)][w] = vc.evaluate(st.best.heading) - vc.sadcp;
+      if (st.best.ok)
+        m[int(FitModel::kRecommended)][w] =
+            (st.best.per_head ? vc.evaluateHeads(st.best.heading, st.best.up_heading)
+                              : vc.evaluate(st.best.heading)) -
+            vc.sadcp;
       if (st.has_truth)
         m[int(FitModel::kTruth)][w] =
             (st.has_up_joint && st.truth.has_up
@@ -449,7 +453,8 @@ void stationProfiles(const CruiseResult& R, const StationInput& in, const Naviga
                 !st->has_up_joint ? nullptr
                 : which == 1      ? &up_m
                 : which == 2      ? &up_hi
-                                  : nullptr);
+                : st->best.per_head ? &st->best.up_heading
+                                    : nullptr);
     std::vector<Complex>& out = which == 0   ? st->profile_orig
                                 : which == 1 ? st->profile_joint
                                 : which == 2 ? st->profile_hard_iron

@@ -119,6 +119,10 @@ ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st
     c.sa_deg = f.sa_deg;
     c.sb_deg = f.sb_deg;
     c.rho = f.rho;
+    if (st.has_up_joint && std::isfinite(st.up_joint.a_deg) && std::isfinite(st.up_joint.b_deg)) {
+      c.per_head = true;  // each head by its own sinusoid, as the joint row turns them
+      c.up_heading = HeadingModel::sinusoid(st.up_joint.a_deg, st.up_joint.b_deg);
+    }
     return c;
   }
   if (!(st.H_nT > 0) && name != cardKindName(CardKind::kFiveTerm)) return c;
@@ -523,6 +527,22 @@ void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who
   }
 }
 
+/// A dual-head run whose heads are fitted separately: a segment whose
+/// recommended model has no fit per head (the constant, the cards) turns
+/// both heads by one correction; said as a warning.
+void warnSharedCorrection(const std::vector<StationResult*>& who, CruiseResult& R) {
+  std::vector<bool> said(R.choice.recommended.size(), false);
+  for (const auto* st : who) {
+    const int g = st->segment_index;
+    if (!st->has_up_joint || !st->best.ok || st->best.per_head || said[g]) continue;
+    said[g] = true;
+    R.warnings.push_back("segment " + R.config.segmentName(g) + ": the recommended model " +
+                         R.choice.recommended[g] +
+                         " has no fit per head; its correction turns both heads' headings "
+                         "(the joint sinusoid, joint_*/up_joint_*, turns each by its own)");
+  }
+}
+
 /// Each segment's recommendation from the comparison, and each station's
 /// correction under it.
 void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& cand, int nseg,
@@ -555,6 +575,7 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
     st->best = stationCorrection(R, *st, name);
     if (!st->best.ok) st->best = stationCorrection(R, *st, kSinusoid);  // a station it cannot serve
   }
+  warnSharedCorrection(J.who, R);
   if (config.compare.enabled) addModelError(R, J.who, C.comparison);
   for (int g = 0; g < nseg; ++g)
     if (!C.recommended[g].empty() && !converged(R, C.recommended[g]))

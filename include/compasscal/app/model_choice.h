@@ -25,7 +25,13 @@ struct StationResult;
 struct ModelCorrection {
   bool ok = false;
   std::string model;     ///< candidate name
-  HeadingModel heading;  ///< the exact correction
+  HeadingModel heading;  ///< the exact correction (of the down head, in a dual-head run)
+  /// A dual-head run whose heads are fitted separately: the up head's own
+  /// correction by the same model (the sinusoid's up_joint); per_head false
+  /// where the model has no fit per head (the constant, the cards), and
+  /// then `heading` turns both heads.
+  bool per_head = false;
+  HeadingModel up_heading;
   double const_deg = NAN, const_sd_deg = NAN;
   double a_deg = NAN, b_deg = NAN, sa_deg = NAN, sb_deg = NAN, rho = NAN;
   double a2_deg = NAN, b2_deg = NAN, a2_sd_deg = NAN, b2_sd_deg = NAN;
