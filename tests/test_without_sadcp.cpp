@@ -369,6 +369,18 @@ TEST(WithoutSadcp, DualHeadRawCruiseBothHeadsAgainstTruth) {
       ASSERT_FALSE(dev.empty());
       for (const auto& [g, sum] : dev)
         EXPECT_LT(100 * std::sqrt(sum.first / sum.second), 0.35) << "segment " << g;  // cm/s
+      // exports.csv: the up head's own recommended correction, per station
+      const std::string out = compasscal_test::tempFolder("dualhead_out");
+      writeRunOutputs(R, out);
+      std::ifstream in(out + "/exports.csv");
+      std::string line;
+      int up_rows = 0;
+      while (std::getline(in, line))
+        if (line.find(",recommended_up_head,") != std::string::npos) ++up_rows;
+      int per_head = 0;
+      for (const auto& st : R.stations) per_head += st.best.ok && st.best.per_head;
+      EXPECT_GT(per_head, 0);
+      EXPECT_EQ(up_rows, per_head);
     }
     // Table 1: the truth of both heads explains the data, the joint as well
     for (const auto& row : R.table1) {

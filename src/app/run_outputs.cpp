@@ -100,6 +100,10 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
     if (st.best.ok && std::isfinite(st.best.a_deg))
       rows.push_back({&st, "recommended", std::isfinite(st.best.const_deg) ? st.best.const_deg : 0.0,
                       st.best.a_deg, st.best.b_deg, {}});
+    if (st.best.ok && st.best.per_head) {  // a dual-head run: the up head's own (docs/design.md §14)
+      const FourierTerms f = fourierTerms(st.best.up_heading);
+      rows.push_back({&st, "recommended_up_head", f.c0_deg, f.a_deg, f.b_deg, {}});
+    }
     for (CardKind kind : {CardKind::kPhysical, CardKind::kFiveTerm}) {
       const ModelCorrection c = stationCorrection(R, st, cardKindName(kind), /*with_sigmas=*/false);
       if (c.ok && std::isfinite(c.a_deg))
