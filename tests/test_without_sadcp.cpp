@@ -13,6 +13,7 @@
 
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
+#include "compasscal/app/model_choice.h"
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/reduce/compass_pairs.h"
@@ -356,6 +357,13 @@ TEST(WithoutSadcp, DualHeadRawCruiseBothHeadsAgainstTruth) {
     if (with_sadcp) {
       std::map<int, std::pair<double, int>> dev;  // segment -> sum of squares, count
       for (const auto& st : R.stations) {
+        // a model with a fit per head carries the up head's own; the others do not
+        const ModelCorrection sin = stationCorrection(R, st, "sinusoid");
+        ASSERT_TRUE(sin.ok && sin.per_head) << st.number;
+        EXPECT_NEAR(sin.up_heading.correction(0.0), st.up_joint.a_deg, 1e-9);  // C = a cos + b sin
+        EXPECT_NEAR(sin.up_heading.correction(90.0), st.up_joint.b_deg, 1e-9);
+        EXPECT_FALSE(stationCorrection(R, st, "constant").per_head);
+        EXPECT_FALSE(stationCorrection(R, st, "five_term").per_head);
         if (!st.best.ok) continue;
         EXPECT_EQ(st.best.per_head, st.best.model == "sinusoid") << st.number;
         for (int w = 0; w < 3; ++w) {
