@@ -365,7 +365,10 @@ TEST(WithoutSadcp, DualHeadRawCruiseBothHeadsAgainstTruth) {
         EXPECT_FALSE(stationCorrection(R, st, "constant").per_head);
         EXPECT_FALSE(stationCorrection(R, st, "five_term").per_head);
         if (!st.best.ok) continue;
-        EXPECT_EQ(st.best.per_head, st.best.model == "sinusoid") << st.number;
+        // the recommended correction: each head its own (the up head its own
+        // sinusoid where the recommended model has no fit per head)
+        EXPECT_TRUE(st.best.per_head) << st.number;
+        EXPECT_NEAR(st.best.up_heading.correction(90.0), st.up_joint.b_deg, 1e-9) << st.number;
         for (int w = 0; w < 3; ++w) {
           const Complex d = st.misfit[int(FitModel::kRecommended)][w] -
                             st.misfit[int(FitModel::kTruth)][w];

@@ -527,19 +527,24 @@ void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who
   }
 }
 
-/// A dual-head run whose heads are fitted separately: a segment whose
-/// recommended model has no fit per head (the constant, the cards) turns
-/// both heads by one correction; said as a warning.
-void warnSharedCorrection(const std::vector<StationResult*>& who, CruiseResult& R) {
+/// A dual-head run whose heads are fitted separately: where the
+/// recommended model has no fit per head (the constant, the cards: fitted
+/// to both heads as one compass), the up head is turned by its own sinusoid
+/// (up_joint), as `compasscal apply` does; said as a warning per segment.
+void upHeadOwnSinusoid(const std::vector<StationResult*>& who, CruiseResult& R) {
   std::vector<bool> said(R.choice.recommended.size(), false);
-  for (const auto* st : who) {
+  for (auto* st : who) {
     const int g = st->segment_index;
-    if (!st->has_up_joint || !st->best.ok || st->best.per_head || said[g]) continue;
+    if (!st->has_up_joint || !st->best.ok || st->best.per_head) continue;
+    if (!std::isfinite(st->up_joint.a_deg) || !std::isfinite(st->up_joint.b_deg)) continue;
+    st->best.per_head = true;
+    st->best.up_heading = HeadingModel::sinusoid(st->up_joint.a_deg, st->up_joint.b_deg);
+    if (said[g]) continue;
     said[g] = true;
     R.warnings.push_back("segment " + R.config.segmentName(g) + ": the recommended model " +
                          R.choice.recommended[g] +
-                         " has no fit per head; its correction turns both heads' headings "
-                         "(the joint sinusoid, joint_*/up_joint_*, turns each by its own)");
+                         " has no fit per head; it turns the down head, and the up head is "
+                         "turned by its own sinusoid (up_joint_*), as compasscal apply does");
   }
 }
 
@@ -575,7 +580,7 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
     st->best = stationCorrection(R, *st, name);
     if (!st->best.ok) st->best = stationCorrection(R, *st, kSinusoid);  // a station it cannot serve
   }
-  warnSharedCorrection(J.who, R);
+  upHeadOwnSinusoid(J.who, R);
   if (config.compare.enabled) addModelError(R, J.who, C.comparison);
   for (int g = 0; g < nseg; ++g)
     if (!C.recommended[g].empty() && !converged(R, C.recommended[g]))

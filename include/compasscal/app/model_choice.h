@@ -27,9 +27,11 @@ struct ModelCorrection {
   std::string model;     ///< candidate name
   HeadingModel heading;  ///< the exact correction (of the down head, in a dual-head run)
   /// A dual-head run whose heads are fitted separately: the up head's own
-  /// correction by the same model (the sinusoid's up_joint); per_head false
-  /// where the model has no fit per head (the constant, the cards), and
-  /// then `heading` turns both heads.
+  /// correction (the sinusoid's up_joint).  stationCorrection sets it for
+  /// the sinusoid only (the constant and the cards have no fit per head:
+  /// per_head false, `heading` would turn both heads); the recommended
+  /// correction (StationResult::best) of such a run always has it, the up
+  /// head's own sinusoid where its model has none.
   bool per_head = false;
   HeadingModel up_heading;
   double const_deg = NAN, const_sd_deg = NAN;
