@@ -119,6 +119,26 @@ double mahalanobis2(double dx, double dy, double sx, double sy, double rho) {
   return (syy * dx * dx - 2 * sxy * dx * dy + sxx * dy * dy) / (sxx * syy - sxy * sxy);
 }
 
+/// A station's Mahalanobis d^2 of its truth under the joint, the
+/// recommended and the hard-iron walk's ellipses (NaN where it has none).
+struct StationD2 {
+  double joint = NAN, best = NAN, hard_iron = NAN;
+};
+
+StationD2 stationD2(const StationResult& st) {
+  const auto& t = st.truth;
+  StationD2 d;
+  d.joint = mahalanobis2(t.a_deg - st.joint.a_deg, t.b_deg - st.joint.b_deg, st.joint.sa_deg,
+                         st.joint.sb_deg, st.joint.rho);
+  if (st.best.ok)
+    d.best = mahalanobis2(t.a_deg - st.best.a_deg, t.b_deg - st.best.b_deg, st.best.sa_deg,
+                          st.best.sb_deg, st.best.rho);
+  if (st.hard_iron_walk && t.from_field)
+    d.hard_iron = mahalanobis2(t.bf_nT - st.hard_iron_bf_nT, t.br_nT - st.hard_iron_br_nT,
+                               st.hard_iron_bf_sd_nT, st.hard_iron_br_sd_nT, st.hard_iron_rho);
+  return d;
+}
+
 /// Per segment and model, every station's Mahalanobis d^2 of its truth.
 struct SegmentD2 {
   std::vector<double> joint, best, hard_iron;
@@ -142,22 +162,11 @@ double insideFraction(const std::vector<double>& v) {
 void collectD2(const CruiseResult& R, std::map<std::string, SegmentD2>* by_segment) {
   for (const auto& st : R.stations) {
     if (!st.in_joint || !st.has_truth) continue;
-    const auto& t = st.truth;
     SegmentD2& S = (*by_segment)[st.segment];
-    const double dj = mahalanobis2(t.a_deg - st.joint.a_deg, t.b_deg - st.joint.b_deg,
-                                   st.joint.sa_deg, st.joint.sb_deg, st.joint.rho);
-    if (std::isfinite(dj)) S.joint.push_back(dj);
-    if (st.best.ok) {
-      const double dr = mahalanobis2(t.a_deg - st.best.a_deg, t.b_deg - st.best.b_deg,
-                                     st.best.sa_deg, st.best.sb_deg, st.best.rho);
-      if (std::isfinite(dr)) S.best.push_back(dr);
-    }
-    if (st.hard_iron_walk && t.from_field) {
-      const double dh = mahalanobis2(t.bf_nT - st.hard_iron_bf_nT, t.br_nT - st.hard_iron_br_nT,
-                                     st.hard_iron_bf_sd_nT, st.hard_iron_br_sd_nT,
-                                     st.hard_iron_rho);
-      if (std::isfinite(dh)) S.hard_iron.push_back(dh);
-    }
+    const StationD2 d = stationD2(st);
+    if (std::isfinite(d.joint)) S.joint.push_back(d.joint);
+    if (std::isfinite(d.best)) S.best.push_back(d.best);
+    if (std::isfinite(d.hard_iron)) S.hard_iron.push_back(d.hard_iron);
   }
 }
 
@@ -177,16 +186,8 @@ void printMisses(const std::string& name, unsigned seed, const CruiseResult& R) 
   for (const auto& st : R.stations) {
     if (!st.in_joint || !st.has_truth) continue;
     const auto& t = st.truth;
-    const double dj = mahalanobis2(t.a_deg - st.joint.a_deg, t.b_deg - st.joint.b_deg,
-                                   st.joint.sa_deg, st.joint.sb_deg, st.joint.rho);
-    const double dr = st.best.ok ? mahalanobis2(t.a_deg - st.best.a_deg, t.b_deg - st.best.b_deg,
-                                                st.best.sa_deg, st.best.sb_deg, st.best.rho)
-                                 : NAN;
-    const double dh = st.hard_iron_walk && t.from_field
-                          ? mahalanobis2(t.bf_nT - st.hard_iron_bf_nT, t.br_nT - st.hard_iron_br_nT,
-                                         st.hard_iron_bf_sd_nT, st.hard_iron_br_sd_nT,
-                                         st.hard_iron_rho)
-                          : NAN;
+    const StationD2 d = stationD2(st);
+    const double dj = d.joint, dr = d.best, dh = d.hard_iron;
     if (!(dj > 5.991) && !(dr > 5.991) && !(dh > 5.991)) continue;
     std::printf("  miss %s %u %-12s st %3d %-4s truth (%6.1f, %6.1f) joint (%6.1f, %6.1f) "
                 "sd (%4.1f, %4.1f) d2 %6.1f | %-10s (%6.1f, %6.1f) sd (%4.1f, %4.1f) d2 %6.1f "

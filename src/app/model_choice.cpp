@@ -91,6 +91,15 @@ CandidateFit paramsOf(const JointFitResult& f, std::size_t n, int np) {
   return c;
 }
 
+/// A dual-head station's up head's own sinusoid (up_joint); false where it
+/// has none.
+bool upHeadSinusoid(const StationResult& st, HeadingModel* model) {
+  if (!st.has_up_joint || !std::isfinite(st.up_joint.a_deg) || !std::isfinite(st.up_joint.b_deg))
+    return false;
+  *model = HeadingModel::sinusoid(st.up_joint.a_deg, st.up_joint.b_deg);
+  return true;
+}
+
 }  // namespace
 
 ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st,
@@ -119,10 +128,8 @@ ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st
     c.sa_deg = f.sa_deg;
     c.sb_deg = f.sb_deg;
     c.rho = f.rho;
-    if (st.has_up_joint && std::isfinite(st.up_joint.a_deg) && std::isfinite(st.up_joint.b_deg)) {
-      c.per_head = true;  // each head by its own sinusoid, as the joint row turns them
-      c.up_heading = HeadingModel::sinusoid(st.up_joint.a_deg, st.up_joint.b_deg);
-    }
+    // each head by its own sinusoid, as the joint row turns them
+    c.per_head = upHeadSinusoid(st, &c.up_heading);
     return c;
   }
   if (!(st.H_nT > 0) && name != cardKindName(CardKind::kFiveTerm)) return c;
@@ -535,10 +542,8 @@ void upHeadOwnSinusoid(const std::vector<StationResult*>& who, CruiseResult& R) 
   std::vector<bool> said(R.choice.recommended.size(), false);
   for (auto* st : who) {
     const int g = st->segment_index;
-    if (!st->has_up_joint || !st->best.ok || st->best.per_head) continue;
-    if (!std::isfinite(st->up_joint.a_deg) || !std::isfinite(st->up_joint.b_deg)) continue;
+    if (!st->best.ok || st->best.per_head || !upHeadSinusoid(*st, &st->best.up_heading)) continue;
     st->best.per_head = true;
-    st->best.up_heading = HeadingModel::sinusoid(st->up_joint.a_deg, st->up_joint.b_deg);
     if (said[g]) continue;
     said[g] = true;
     R.warnings.push_back("segment " + R.config.segmentName(g) + ": the recommended model " +
