@@ -12,6 +12,7 @@
 //   build/coverage_study [configs folder] [scenario names...] [seeds...]
 //                        [--oscillation on|off] [--turn DEG_PER_HOUR] [--misses]
 //                        [--drift DEG_PER_DAY NT_PER_DAY] [--by-segment]
+//                        [--oscillation-sigma-factors F1,F2,...]
 // (--misses: list every station whose truth is outside the joint sinusoid's
 // or the recommended model's ellipse, with its Mahalanobis d^2)
 // (--turn: the sd of the rate at which the flow past the package turns
@@ -21,6 +22,9 @@
 // ellipses' variances are too small (> 1) or too large (< 1).)
 // (--drift: the walks' drift priors, model.joint.drift_deg_per_day and
 // model.hard_iron.drift_nT_per_day, instead of the defaults)
+// (--oscillation-sigma-factors: model.joint.oscillation_sigma_factors, the
+// candidate factors on the oscillation evidence's sigmas, e.g.
+// 0.354,0.5,0.707,1,1.41,2; default 1)
 // (default scenarios sim_kn9710_18, sim_kn9710_40, sim_kn9710,
 // sim_kn9710_200; default seeds 1001..1010; an argument of digits only is a
 // seed)
@@ -210,6 +214,7 @@ int main(int argc, char** argv) {
   double turn_deg_per_hour = -1;  // -1: the scenario's
   bool misses = false, by_segment = false;
   double drift_deg_per_day = -1, drift_nT_per_day = -1;  // -1: the defaults
+  std::vector<double> sigma_factors;  // empty: the default
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--misses") {
@@ -221,6 +226,12 @@ int main(int argc, char** argv) {
     } else if (a == "--drift" && i + 2 < argc) {
       drift_deg_per_day = std::stod(argv[++i]);
       drift_nT_per_day = std::stod(argv[++i]);
+    } else if (a == "--oscillation-sigma-factors" && i + 1 < argc) {
+      for (std::string t = argv[++i]; !t.empty();) {
+        const std::size_t comma = t.find(',');
+        sigma_factors.push_back(std::stod(t.substr(0, comma)));
+        t = comma == std::string::npos ? "" : t.substr(comma + 1);
+      }
     } else if (a == "--turn" && i + 1 < argc) {
       turn_deg_per_hour = std::stod(argv[++i]);
     } else if (i == 1) {
@@ -254,6 +265,8 @@ int main(int argc, char** argv) {
       if (turn_deg_per_hour >= 0) c.scenario.drift_turn_deg_per_hour = turn_deg_per_hour;
       if (drift_deg_per_day >= 0) c.joint.drift_prior = drift_deg_per_day;
       if (drift_nT_per_day >= 0) c.hard_iron_walk.drift_nT_per_day = drift_nT_per_day;
+      if (!sigma_factors.empty())
+        c.joint.oscillation_sigma_factors = c.hard_iron_walk.oscillation_sigma_factors = sigma_factors;
       RunOptions o;
       o.profiles = false;
       CruiseResult R;

@@ -83,6 +83,7 @@ bool JointFitSettings::IsValid(std::string* error) const {
   c.option(start, "start");
   c.check(auto_q || positive(q_deg), "q_deg must be > 0");
   checkCandidates(&c, auto_q, q_candidates_deg, "q_candidates_deg");
+  checkCandidates(&c, auto_q, oscillation_sigma_factors, "oscillation_sigma_factors");
   c.check(positive(zero_prior_deg), "zero_prior_deg must be > 0");
   c.check(drift_prior >= 0 && std::isfinite(drift_prior), "drift_prior must be >= 0");
   return c.valid();
@@ -101,6 +102,7 @@ bool HardIronWalkSettings::IsValid(std::string* error) const {
   checkSolve(&c, loss, loss_scale_cm_s, step, covariance, max_iterations, function_tolerance);
   c.check(walk_auto || positive(walk_nT_per_sqrt_day), "walk_nT_per_sqrt_day must be > 0");
   checkCandidates(&c, walk_auto, walk_candidates_nT, "walk_candidates_nT");
+  checkCandidates(&c, walk_auto, oscillation_sigma_factors, "oscillation_sigma_factors");
   c.check(positive(zero_prior_nT), "zero_prior_nT must be > 0");
   c.check(drift_nT_per_day >= 0 && std::isfinite(drift_nT_per_day), "drift_nT_per_day must be >= 0");
   return c.valid();

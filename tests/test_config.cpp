@@ -64,6 +64,13 @@ TEST(CruiseConfig, AutoSettings) {
   EXPECT_TRUE(d.joint.heading_oscillation);
   EXPECT_TRUE(d.hard_iron_walk.heading_oscillation);
   EXPECT_DOUBLE_EQ(d.joint.drift_prior, 20);
+  // the oscillation evidence's sigmas as stated, unless candidate factors are given
+  EXPECT_EQ(d.joint.oscillation_sigma_factors, std::vector<double>{1.0});
+  const CruiseConfig o = cruiseConfigFromText(
+      kInputs + "model: {joint: {oscillation_sigma_factors: [0.5, 0.71, 1]}}\n", "test.yaml",
+      folder());
+  EXPECT_EQ(o.joint.oscillation_sigma_factors, (std::vector<double>{0.5, 0.71, 1}));
+  EXPECT_EQ(o.hard_iron_walk.oscillation_sigma_factors, o.joint.oscillation_sigma_factors);
   // a number fixes the step
   const CruiseConfig f = cruiseConfigFromText(
       kInputs + "model: {joint: {q_deg: 3}, hard_iron: {walk_nT_per_sqrt_day: 300}}\n",
@@ -106,6 +113,12 @@ TEST(CruiseConfig, ErrorsNameTheKey) {
   EXPECT_NE(errorOf(kInputs + "model: {joint: {loss: square}}\n").find("model.joint.loss"),
             std::string::npos);
   EXPECT_NE(errorOf(kInputs + "model: {joint: {q_deg: -3}}\n").find("model.joint.q_deg"),
+            std::string::npos);
+  EXPECT_NE(errorOf(kInputs + "model: {joint: {oscillation_sigma_factors: [0.5, 0]}}\n")
+                .find("model.joint.oscillation_sigma_factors"),
+            std::string::npos);
+  EXPECT_NE(errorOf(kInputs + "model: {joint: {oscillation_sigma_factors: []}}\n")
+                .find("model.joint.oscillation_sigma_factors"),
             std::string::npos);
   EXPECT_NE(errorOf(kInputs + "model: {joint: {function_tolerance: 0}}\n")
                 .find("model.joint.function_tolerance"),

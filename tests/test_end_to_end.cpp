@@ -455,6 +455,44 @@ TEST(EndToEnd, HeadingOscillationSharpensTheJointFit) {
   EXPECT_GT(used, 20);
 }
 
+// The oscillation evidence's own level by the evidence
+// (model.joint.oscillation_sigma_factors, docs/design.md §4.3): on kn9705
+// the spinning stations' estimates scatter about the simulator's truth by
+// less than their stated (Newey-West) sigmas; the factor the evidence picks
+// for the joint sinusoid lies within one step of the ladder (x sqrt 2) of
+// that scatter's own, sqrt(chi^2 / 2n) against the truth.
+TEST(EndToEnd, OscillationSigmaFactorMatchesTheScatterAboutTheTruth) {
+  REQUIRE_SHARED();
+  CruiseConfig c;
+  c.simulate = true;
+  c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9705.yaml");
+  compasscal_test::withoutModelChoice(&c);
+  c.scenario.seed = 31;
+  c.hard_iron_enabled = false;
+  c.joint.oscillation_sigma_factors = {0.354, 0.5, 0.707, 1, 1.41, 2};
+  RunOptions o;
+  o.profiles = false;
+  const CruiseResult R = runCruise(c, o);
+  double chi2 = 0;
+  int n = 0;
+  for (const auto& st : R.stations) {
+    const HeadingOscillation& h = st.reduction.oscillation;
+    if (!st.in_joint || !h.ok) continue;
+    const double da = h.a_deg - st.truth.a_deg, db = h.b_deg - st.truth.b_deg;
+    chi2 += h.info[0] * da * da + 2 * h.info[1] * da * db + h.info[2] * db * db;
+    ++n;
+  }
+  ASSERT_GT(n, 30);
+  const double scatter = std::sqrt(chi2 / (2 * n));
+  ASSERT_EQ(R.joint.segment_step.size(), 1u);
+  const double f = R.joint.segment_step[0].oscillation_sigma_factor;
+  std::cout << "[oscillation sigmas] " << n << " stations: scatter about the truth x " << scatter
+            << " of the stated sigmas, the evidence's factor " << f << "\n";
+  EXPECT_LT(scatter, 0.9);  // the stated sigmas are conservative here ...
+  EXPECT_GT(f / scatter, 1 / std::sqrt(2.0) - 1e-9);  // ... and the evidence sees it
+  EXPECT_LT(f / scatter, std::sqrt(2.0) + 1e-9);
+}
+
 // Coverage on small cruises (issue 8; docs/design.md §4.3, §12.1): the
 // 18-station kn9710 (8 + 6 + 4 stations, errors ramping 15 -> 60 deg within
 // a day), twelve seeds of this test's own.  With the defaults (the walk's

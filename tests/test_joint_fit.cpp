@@ -319,6 +319,68 @@ TEST(JointFit, DriftingWalkCovarianceEqualsCeres) {
   EXPECT_TRUE(R0.drift.empty());
 }
 
+namespace {
+
+/// The SADCP rows linearised at x0 = 0, whitened: J (top rows) and
+/// z = (S - V(0))/sigma, by central differences; extra_rows zero rows below.
+void denseSadcpRows(const Synthetic& s, int extra_rows, Eigen::MatrixXd* J, Eigen::VectorXd* z) {
+  const int n = static_cast<int>(s.st.size());
+  int m = 0;
+  for (const auto& st : s.st) m += 2 * static_cast<int>(st.casts.size());
+  *J = Eigen::MatrixXd::Zero(m + extra_rows, 2 * n);
+  *z = Eigen::VectorXd::Zero(m + extra_rows);
+  int row = 0;
+  for (int k = 0; k < n; ++k)
+    for (const VirtualCast* c : s.st[k].casts) {
+      const double w = 1.0 / c->sadcp_sigma, h = 1e-5;
+      const Complex f0 = c->evaluateSinusoid(0, 0);
+      const Complex da = (c->evaluateSinusoid(h, 0) - c->evaluateSinusoid(-h, 0)) / (2 * h);
+      const Complex db = (c->evaluateSinusoid(0, h) - c->evaluateSinusoid(0, -h)) / (2 * h);
+      (*J)(row, 2 * k) = da.real() * w;
+      (*J)(row, 2 * k + 1) = db.real() * w;
+      (*J)(row + 1, 2 * k) = da.imag() * w;
+      (*J)(row + 1, 2 * k + 1) = db.imag() * w;
+      (*z)(row) = (c->sadcp - f0).real() * w;
+      (*z)(row + 1) = (c->sadcp - f0).imag() * w;
+      row += 2;
+    }
+}
+
+/// The prior's precision: the weak zero prior plus the walk of step q per sqrt(day).
+Eigen::MatrixXd denseWalkPrecision(const Synthetic& s, double q, double zero_prior_deg) {
+  const int n = static_cast<int>(s.st.size());
+  Eigen::MatrixXd P = Eigen::MatrixXd::Identity(2 * n, 2 * n) / std::pow(zero_prior_deg, 2);
+  for (int k = 1; k < n; ++k) {
+    const double w2 = 1.0 / (q * q * (s.st[k].time_days - s.st[k - 1].time_days));
+    for (int a = 0; a < 2; ++a) {
+      P(2 * k + a, 2 * k + a) += w2;
+      P(2 * (k - 1) + a, 2 * (k - 1) + a) += w2;
+      P(2 * k + a, 2 * (k - 1) + a) -= w2;
+      P(2 * (k - 1) + a, 2 * k + a) -= w2;
+    }
+  }
+  return P;
+}
+
+/// z^T (I + J P^-1 J^T)^-1 z + log det(I + J P^-1 J^T).
+double denseM2LogEvidence(const Eigen::MatrixXd& J, const Eigen::VectorXd& z, const Eigen::MatrixXd& P) {
+  const Eigen::Index m = J.rows();
+  const Eigen::MatrixXd Cz = Eigen::MatrixXd::Identity(m, m) + J * P.inverse() * J.transpose();
+  const Eigen::LLT<Eigen::MatrixXd> llt(Cz);
+  double logdet = 0;
+  for (Eigen::Index i = 0; i < m; ++i) logdet += 2 * std::log(llt.matrixL()(i, i));
+  return z.dot(llt.solve(z)) + logdet;
+}
+
+/// The fit's step of its one segment (empty, and a failure, if not one).
+JointSegmentStep fittedStep(const Synthetic& s, const JointFitSettings& set) {
+  const JointFitResult R = fitJointSinusoid(s.st, set);
+  EXPECT_EQ(R.segment_step.size(), 1u);
+  return R.segment_step.size() == 1 ? R.segment_step[0] : JointSegmentStep();
+}
+
+}  // namespace
+
 // The evidence for the random-walk step (docs/design.md §4.3), against a
 // dense computation written here: linearised at the start x0 = 0 the data are
 // z = J x + e with z = (S - V(0))/sigma, x ~ N(0, P(q)^-1), so
@@ -333,48 +395,16 @@ TEST(JointFit, EvidenceForTheStepEqualsDenseMarginalLikelihood) {
   JointFitSettings set = plainSettings(1.0);
   set.auto_q = true;
   set.q_candidates_deg = {0.5, 2.0, 8.0, 32.0};
-  const JointFitResult R = fitJointSinusoid(s.st, set);
-  ASSERT_EQ(R.segment_step.size(), 1u);
-  const JointSegmentStep& g = R.segment_step[0];
+  const JointSegmentStep g = fittedStep(s, set);
   ASSERT_EQ(g.m2_log_evidence.size(), set.q_candidates_deg.size());
   // dense J and z at x0 = 0
-  int m = 0;
-  for (const auto& st : s.st) m += 2 * static_cast<int>(st.casts.size());
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, 2 * n);
-  Eigen::VectorXd z(m);
-  int row = 0;
-  for (int k = 0; k < n; ++k)
-    for (const VirtualCast* c : s.st[k].casts) {
-      const double w = 1.0 / c->sadcp_sigma, h = 1e-5;
-      const Complex f0 = c->evaluateSinusoid(0, 0);
-      const Complex da = (c->evaluateSinusoid(h, 0) - c->evaluateSinusoid(-h, 0)) / (2 * h);
-      const Complex db = (c->evaluateSinusoid(0, h) - c->evaluateSinusoid(0, -h)) / (2 * h);
-      J(row, 2 * k) = da.real() * w;
-      J(row, 2 * k + 1) = db.real() * w;
-      J(row + 1, 2 * k) = da.imag() * w;
-      J(row + 1, 2 * k + 1) = db.imag() * w;
-      z(row) = (c->sadcp - f0).real() * w;
-      z(row + 1) = (c->sadcp - f0).imag() * w;
-      row += 2;
-    }
+  Eigen::MatrixXd J;
+  Eigen::VectorXd z;
+  denseSadcpRows(s, 0, &J, &z);
+  const double m = static_cast<double>(J.rows());
   std::vector<double> dense;
-  for (double q : set.q_candidates_deg) {
-    Eigen::MatrixXd P = Eigen::MatrixXd::Identity(2 * n, 2 * n) / std::pow(set.zero_prior_deg, 2);
-    for (int k = 1; k < n; ++k) {
-      const double w2 = 1.0 / (q * q * (s.st[k].time_days - s.st[k - 1].time_days));
-      for (int a = 0; a < 2; ++a) {
-        P(2 * k + a, 2 * k + a) += w2;
-        P(2 * (k - 1) + a, 2 * (k - 1) + a) += w2;
-        P(2 * k + a, 2 * (k - 1) + a) -= w2;
-        P(2 * (k - 1) + a, 2 * k + a) -= w2;
-      }
-    }
-    const Eigen::MatrixXd Cz = Eigen::MatrixXd::Identity(m, m) + J * P.inverse() * J.transpose();
-    const Eigen::LLT<Eigen::MatrixXd> llt(Cz);
-    double logdet = 0;
-    for (int i = 0; i < m; ++i) logdet += 2 * std::log(llt.matrixL()(i, i));
-    dense.push_back(z.dot(llt.solve(z)) + logdet);
-  }
+  for (double q : set.q_candidates_deg)
+    dense.push_back(denseM2LogEvidence(J, z, denseWalkPrecision(s, q, set.zero_prior_deg)));
   int best = 0;
   for (std::size_t c = 0; c < dense.size(); ++c) {
     EXPECT_NEAR(g.m2_log_evidence[c] - g.m2_log_evidence[0], dense[c] - dense[0], 1e-5 * m)
@@ -382,6 +412,77 @@ TEST(JointFit, EvidenceForTheStepEqualsDenseMarginalLikelihood) {
     if (dense[c] < dense[best]) best = static_cast<int>(c);
   }
   EXPECT_DOUBLE_EQ(g.q, set.q_candidates_deg[best]);
+  double sum = 0;
+  for (double w : g.weight) sum += w;
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+}
+
+// The same with four stations' heading-oscillation evidence and candidate
+// factors s on its sigmas (JointFitSettings::oscillation_sigma_factors): the
+// pairs (q, s) are candidates of one evidence, whose dense form has the
+// oscillation rows divided by s and 2 m_osc log s added (the rows'
+// normalisation); the fit's m2_log_evidence per q is its marginal over s,
+// and the pair it uses the most probable one.
+TEST(JointFit, EvidenceOverStepAndOscillationSigmaFactorEqualsDenseMarginalLikelihood) {
+  const int n = 12, n_osc = 4;
+  Synthetic s = synthetic(n, 5, 0.02, [](int k) {
+    return std::array<double, 2>{3.0 + 0.8 * k, -2.0 + 0.5 * k};
+  }, [](int) { return 0; });
+  const double osc_sd = 4.0;  // deg: every row within the Huber loss's quadratic part at x = 0
+  for (int k = 0; k < n_osc; ++k) {
+    JointStation& j = s.st[k];
+    j.has_oscillation = true;
+    j.osc_a_deg = s.truth[k][0] + 0.3 * std::sin(k);
+    j.osc_b_deg = s.truth[k][1] - 0.2 * std::cos(k);
+    j.osc_info[0] = j.osc_info[2] = 1.0 / (osc_sd * osc_sd);
+    j.osc_info[1] = 0;
+  }
+  JointFitSettings set = plainSettings(1.0);
+  set.auto_q = true;
+  set.heading_oscillation = true;
+  set.q_candidates_deg = {0.5, 2.0, 8.0};
+  set.oscillation_sigma_factors = {0.5, 1.0, 2.0};
+  const JointSegmentStep g = fittedStep(s, set);
+  ASSERT_EQ(g.m2_log_evidence.size(), set.q_candidates_deg.size());
+  // dense J and z at x0 = 0, the oscillation rows (at factor 1) below the SADCP's
+  Eigen::MatrixXd J;
+  Eigen::VectorXd z;
+  denseSadcpRows(s, 2 * n_osc, &J, &z);
+  const Eigen::Index m = J.rows();
+  for (int k = 0; k < n_osc; ++k) {
+    const Eigen::Index row = m - 2 * n_osc + 2 * k;
+    J(row, 2 * k) = J(row + 1, 2 * k + 1) = 1.0 / osc_sd;
+    z(row) = s.st[k].osc_a_deg / osc_sd;
+    z(row + 1) = s.st[k].osc_b_deg / osc_sd;
+  }
+  auto dense = [&](double q, double f) {
+    Eigen::MatrixXd Js = J;
+    Eigen::VectorXd zs = z;
+    Js.bottomRows(2 * n_osc) /= f;
+    zs.tail(2 * n_osc) /= f;
+    return denseM2LogEvidence(Js, zs, denseWalkPrecision(s, q, set.zero_prior_deg)) +
+           2.0 * (2 * n_osc) * std::log(f);
+  };
+  std::vector<double> marginal;
+  double best = INFINITY, best_q = 0, best_f = 0;
+  for (double q : set.q_candidates_deg) {
+    double sum = 0;
+    for (double f : set.oscillation_sigma_factors) {
+      const double d = dense(q, f);
+      sum += std::exp(-0.5 * (d - dense(set.q_candidates_deg[0], 1.0)));
+      if (d < best) {
+        best = d;
+        best_q = q;
+        best_f = f;
+      }
+    }
+    marginal.push_back(-2.0 * std::log(sum));
+  }
+  for (std::size_t c = 0; c < marginal.size(); ++c)
+    EXPECT_NEAR(g.m2_log_evidence[c] - g.m2_log_evidence[0], marginal[c] - marginal[0], 1e-5 * m)
+        << "q = " << set.q_candidates_deg[c];
+  EXPECT_DOUBLE_EQ(g.q, best_q);
+  EXPECT_DOUBLE_EQ(g.oscillation_sigma_factor, best_f);
   double sum = 0;
   for (double w : g.weight) sum += w;
   EXPECT_NEAR(sum, 1.0, 1e-12);

@@ -72,6 +72,10 @@ TEST(Settings, JointFitSettingsValidatedByTheLibrary) {
   s.q_candidates_deg.clear();  // ... but there must be some
   EXPECT_FALSE(s.IsValid(&why));
   s = JointFitSettings();
+  s.oscillation_sigma_factors = {0.5, 0.0};  // a factor on sigmas must be > 0
+  EXPECT_FALSE(s.IsValid(&why));
+  EXPECT_EQ(why, "oscillation_sigma_factors: candidates must be > 0");
+  s = JointFitSettings();
   s.function_tolerance = 1;
   EXPECT_FALSE(s.IsValid(nullptr));
   s = JointFitSettings();

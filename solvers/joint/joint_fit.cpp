@@ -576,12 +576,14 @@ struct Problem {
   bool noiseOnOscillation() const { return m_data == 0 && !osc_blocks.empty(); }
 
   /// Per station the normal equations of its data and oscillation rows
-  /// (A = J^T J, b = J^T r, c = r^T r) and of its SADCP rows alone (Ad, bd,
-  /// cd): the data rows times data_scale (see evidence()).
+  /// (A = J^T J, b = J^T r, c = r^T r), of its SADCP rows alone (Ad, bd,
+  /// cd) and of its oscillation rows alone where they are not the rows of
+  /// the fitted noise level (Ao, bo, co): the data rows times data_scale
+  /// (see evidence()).
   struct StationNormals {
-    std::vector<typename BlockChain<N>::M> A, Ad;
-    std::vector<typename BlockChain<N>::V> b, bd;
-    std::vector<double> c, cd;
+    std::vector<typename BlockChain<N>::M> A, Ad, Ao;
+    std::vector<typename BlockChain<N>::V> b, bd, bo;
+    std::vector<double> c, cd, co;
   };
   StationNormals stationNormals(const ceres::CRSMatrix& J, const std::vector<double>& r,
                                 double data_scale) const {
@@ -598,28 +600,35 @@ struct Problem {
     auto& cd = out.cd;
     A.assign(n, M::Zero());
     Ad.assign(n, M::Zero());
+    out.Ao.assign(n, M::Zero());
     b.assign(n, V::Zero());
     bd.assign(n, V::Zero());
+    out.bo.assign(n, V::Zero());
     c.assign(n, 0.0);
     cd.assign(n, 0.0);
+    out.co.assign(n, 0.0);
     const int rows = std::min(J.num_rows, m_data + 2 * static_cast<int>(osc_blocks.size()));
     for (int row = 0; row < rows; ++row) {
       const int p0 = J.rows[row], p1 = J.rows[row + 1];
       if (p1 == p0 || J.cols[p0] >= nx) continue;
       const std::size_t k = J.cols[p0] / N;
       const bool data = row < m_noise;  // the rows of the fitted noise level
+      const bool osc = !data && row >= m_data;  // oscillation rows of their own scale
       const double f = data ? data_scale : 1.0, f2 = f * f, rr = r[row];
       for (int p = p0; p < p1; ++p) {
         const int a = J.cols[p] % N;
         b[k](a) += f2 * J.values[p] * rr;
         if (data) bd[k](a) += f2 * J.values[p] * rr;
+        if (osc) out.bo[k](a) += J.values[p] * rr;
         for (int q = p0; q < p1; ++q) {
           A[k](a, J.cols[q] % N) += f2 * J.values[p] * J.values[q];
           if (data) Ad[k](a, J.cols[q] % N) += f2 * J.values[p] * J.values[q];
+          if (osc) out.Ao[k](a, J.cols[q] % N) += J.values[p] * J.values[q];
         }
       }
       c[k] += f2 * rr * rr;
       if (data) cd[k] += f2 * rr * rr;
+      if (osc) out.co[k] += rr * rr;
     }
     return out;
   }
@@ -632,22 +641,30 @@ struct Problem {
   ///   -2 log p(y | q) = min_x [|r + J dx|^2 + x^T P x] + log det H - log det P
   /// (up to a constant), with the minimiser's means and covariance blocks:
   /// the Gaussian posterior of x given q, for marginalising over q.
+  /// Beside SADCP the oscillation rows' sigmas are scaled by a second
+  /// candidate s (their stated Newey-West sigmas can be 2x too large or too
+  /// small, §4.3): their rows divided by s, and 2 m_osc log s added, each
+  /// pair (q, s) a candidate of the same evidence.
   struct Evidence {
-    std::vector<std::vector<double>> m2logp, weight;  // [run][candidate]
-    std::vector<int> best;                            // [run] candidate index
-    std::vector<std::vector<std::array<double, N>>> mean;      // [candidate][station]
-    std::vector<std::vector<std::array<double, N * N>>> cov;   // [candidate][station]
-    double chi2 = 0, p_eff = 0;  // the data's (SADCP) at each run's best q
+    std::vector<std::vector<double>> m2logp, weight;  // [run][q]: marginal over s
+    std::vector<std::vector<double>> m2logp_qs, weight_qs;  // [run][q * n_scales + s]
+    std::vector<int> best;                            // [run] q index of the best pair
+    std::vector<int> best_pair;                       // [run] its pair index
+    std::vector<int> best_scale;                      // [run] its oscillation-scale index
+    std::vector<std::vector<std::array<double, N>>> mean;      // [pair][station]
+    std::vector<std::vector<std::array<double, N * N>>> cov;   // [pair][station]
+    double chi2 = 0, p_eff = 0;  // the data's (SADCP) at each run's best pair
   };
 
   /// data_scale: the data rows of the Jacobian and residuals (evaluated by
   /// the last statistics(), or here if there was none) times this, for a
   /// noise scale other than theirs (the robust loss's own dependence on it
-  /// is left out: a linearisation).
-  Evidence evidence(const std::vector<double>& candidates, double data_scale) {
-    using M = typename BlockChain<N>::M;
-    using V = typename BlockChain<N>::V;
-    const std::size_t n = st.size(), nq = candidates.size();
+  /// is left out: a linearisation).  scales: the oscillation rows' candidate
+  /// scales ({1}: their stated sigmas; only beside SADCP).
+  Evidence evidence(const std::vector<double>& candidates, double data_scale,
+                    std::vector<double> scales) {
+    if (noiseOnOscillation() || osc_blocks.empty() || scales.empty()) scales = {1.0};
+    const std::size_t n = st.size(), nq = candidates.size(), ns = scales.size();
     if (!stat_valid) {
       ceres::Problem::EvaluateOptions eo;
       eo.apply_loss_function = true;
@@ -658,99 +675,128 @@ struct Problem {
       if (!problem->Evaluate(eo, nullptr, &stat_r, nullptr, &stat_J)) return Evidence{};
       stat_valid = true;
     }
-    const ceres::CRSMatrix& J = stat_J;
-    const std::vector<double>& r = stat_r;
-    const StationNormals normals = stationNormals(J, r, data_scale);
-    const auto &A = normals.A, &Ad = normals.Ad;
-    const auto &b = normals.b, &bd = normals.bd;
-    const auto &c = normals.c, &cd = normals.cd;
+    const StationNormals normals = stationNormals(stat_J, stat_r, data_scale);
     Evidence E;
     E.m2logp.assign(runs.size(), std::vector<double>(nq, INFINITY));
     E.weight.assign(runs.size(), std::vector<double>(nq, 0.0));
+    E.m2logp_qs.assign(runs.size(), std::vector<double>(nq * ns, INFINITY));
+    E.weight_qs.assign(runs.size(), std::vector<double>(nq * ns, 0.0));
     E.best.assign(runs.size(), -1);
-    E.mean.assign(nq, std::vector<std::array<double, N>>(n));
-    E.cov.assign(nq, std::vector<std::array<double, N * N>>(n));
-    const double iz = 1.0 / (s.zero_prior_deg * s.zero_prior_deg);
-    const double ig = s.drift_prior > 0 ? 1.0 / (s.drift_prior * s.drift_prior) : 0.0;
-    std::vector<std::vector<double>> chi2(runs.size(), std::vector<double>(nq)),
-        peff(runs.size(), std::vector<double>(nq));
+    E.best_pair.assign(runs.size(), -1);
+    E.best_scale.assign(runs.size(), -1);
+    E.mean.assign(nq * ns, std::vector<std::array<double, N>>(n));
+    E.cov.assign(nq * ns, std::vector<std::array<double, N * N>>(n));
+    std::vector<double> chi2(nq * ns), peff(nq * ns);
     for (std::size_t ri = 0; ri < runs.size(); ++ri) {
-      const ChainRun& run = runs[ri];
-      const std::size_t m = run.last - run.first + 1;
-      const bool border = run.drift >= 0;
-      const V g0 = border ? V(Eigen::Map<const V>(drift[run.drift].data())) : V(V::Zero());
-      for (std::size_t ci = 0; ci < nq; ++ci) {
-        const double q = candidates[ci];
-        BlockChain<N> H, Pr;
-        Pr.reset(m, border);
-        std::vector<V> grad(m);
-        V grad_g = g0 * ig;
-        double f0 = g0.squaredNorm() * ig;
-        for (std::size_t i = 0; i < m; ++i) {
-          const std::size_t k = run.first + i;
-          const V xk = Eigen::Map<const V>(x[k].data());
-          Pr.D[i] += iz * M::Identity();
-          grad[i] = b[k] + iz * xk;
-          f0 += c[k] + iz * xk.squaredNorm();
-          if (i == 0) continue;
-          const double dt = dtBefore(k), w2 = 1.0 / (q * q * dt);
-          const V e = xk - V(Eigen::Map<const V>(x[k - 1].data())) - g0 * dt;
-          Pr.D[i - 1] += w2 * M::Identity();
-          Pr.D[i] += w2 * M::Identity();
-          Pr.U[i - 1] -= w2 * M::Identity();
-          grad[i] += w2 * e;
-          grad[i - 1] -= w2 * e;
-          f0 += w2 * e.squaredNorm();
-          if (border) {
-            Pr.B[i - 1] += w2 * dt * M::Identity();
-            Pr.B[i] -= w2 * dt * M::Identity();
-            Pr.G += w2 * dt * dt * M::Identity();
-            grad_g -= w2 * dt * e;
-          }
-        }
-        if (border) Pr.G += ig * M::Identity();
-        H = Pr;
-        for (std::size_t i = 0; i < m; ++i) H.D[i] += A[run.first + i];
-        int bad = 0;
-        if (!Pr.factor(&bad) || !H.factor(&bad)) continue;
-        std::vector<V> rhs(m), dx;
-        for (std::size_t i = 0; i < m; ++i) rhs[i] = -grad[i];
-        V dg;
-        H.solve(rhs, -grad_g, &dx, &dg);
-        double fmin = f0 + grad_g.dot(dg);
-        std::vector<M> sig;
-        H.marginals(&sig);
-        double x2 = 0, pe = 0;
-        for (std::size_t i = 0; i < m; ++i) {
-          const std::size_t k = run.first + i;
-          fmin += grad[i].dot(dx[i]);
-          x2 += cd[k] + 2 * bd[k].dot(dx[i]) + dx[i].dot(Ad[k] * dx[i]);
-          pe += (Ad[k] * sig[i]).trace();
-          for (int a = 0; a < N; ++a) {
-            E.mean[ci][k][a] = x[k][a] + dx[i](a);
-            for (int bb = 0; bb < N; ++bb) E.cov[ci][k][a * N + bb] = sig[i](a, bb);
-          }
-        }
-        E.m2logp[ri][ci] = fmin + H.logdet - Pr.logdet;
-        chi2[ri][ci] = x2;
-        peff[ri][ci] = pe;
-      }
-      // posterior over the candidates (uniform on the log-spaced list)
-      double lo = INFINITY;
       for (std::size_t ci = 0; ci < nq; ++ci)
-        if (E.m2logp[ri][ci] < lo) {
-          lo = E.m2logp[ri][ci];
-          E.best[ri] = static_cast<int>(ci);
+        for (std::size_t si = 0; si < ns; ++si) {
+          const std::size_t pi = ci * ns + si;
+          E.m2logp_qs[ri][pi] = runEvidence(ri, candidates[ci], scales[si], normals, pi, &E,
+                                            &chi2[pi], &peff[pi]);
         }
-      if (E.best[ri] < 0) continue;
-      double sum = 0;
-      for (std::size_t ci = 0; ci < nq; ++ci)
-        sum += E.weight[ri][ci] = std::exp(-0.5 * (E.m2logp[ri][ci] - lo));
-      for (double& w : E.weight[ri]) w /= sum;
-      E.chi2 += chi2[ri][E.best[ri]];
-      E.p_eff += peff[ri][E.best[ri]];
+      weighPairs(ri, nq, ns, &E);
+      if (E.best_pair[ri] < 0) continue;
+      E.chi2 += chi2[E.best_pair[ri]];
+      E.p_eff += peff[E.best_pair[ri]];
     }
     return E;
+  }
+
+  /// -2 log p(y | q, s) of run ri (INFINITY where not factorable), its
+  /// posterior means and covariance blocks into E's pair pi, and the data's
+  /// chi^2 and p_eff there.
+  double runEvidence(std::size_t ri, double q, double scale, const StationNormals& nm,
+                     std::size_t pi, Evidence* E, double* chi2, double* peff) const {
+    using M = typename BlockChain<N>::M;
+    using V = typename BlockChain<N>::V;
+    const double iz = 1.0 / (s.zero_prior_deg * s.zero_prior_deg);
+    const double ig = s.drift_prior > 0 ? 1.0 / (s.drift_prior * s.drift_prior) : 0.0;
+    const double so = 1.0 / (scale * scale) - 1.0;  // the oscillation rows' change
+    const ChainRun& run = runs[ri];
+    const std::size_t m = run.last - run.first + 1;
+    const bool border = run.drift >= 0;
+    const V g0 = border ? V(Eigen::Map<const V>(drift[run.drift].data())) : V(V::Zero());
+    BlockChain<N> H, Pr;
+    Pr.reset(m, border);
+    std::vector<V> grad(m);
+    V grad_g = g0 * ig;
+    double f0 = g0.squaredNorm() * ig;
+    int m_osc = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const std::size_t k = run.first + i;
+      const V xk = Eigen::Map<const V>(x[k].data());
+      Pr.D[i] += iz * M::Identity();
+      grad[i] = nm.b[k] + so * nm.bo[k] + iz * xk;
+      f0 += nm.c[k] + so * nm.co[k] + iz * xk.squaredNorm();
+      if (oscillation_used[k]) m_osc += 2;
+      if (i == 0) continue;
+      const double dt = dtBefore(k), w2 = 1.0 / (q * q * dt);
+      const V e = xk - V(Eigen::Map<const V>(x[k - 1].data())) - g0 * dt;
+      Pr.D[i - 1] += w2 * M::Identity();
+      Pr.D[i] += w2 * M::Identity();
+      Pr.U[i - 1] -= w2 * M::Identity();
+      grad[i] += w2 * e;
+      grad[i - 1] -= w2 * e;
+      f0 += w2 * e.squaredNorm();
+      if (border) {
+        Pr.B[i - 1] += w2 * dt * M::Identity();
+        Pr.B[i] -= w2 * dt * M::Identity();
+        Pr.G += w2 * dt * dt * M::Identity();
+        grad_g -= w2 * dt * e;
+      }
+    }
+    if (border) Pr.G += ig * M::Identity();
+    H = Pr;
+    for (std::size_t i = 0; i < m; ++i)
+      H.D[i] += nm.A[run.first + i] + so * nm.Ao[run.first + i];
+    int bad = 0;
+    if (!Pr.factor(&bad) || !H.factor(&bad)) return INFINITY;
+    std::vector<V> rhs(m), dx;
+    for (std::size_t i = 0; i < m; ++i) rhs[i] = -grad[i];
+    V dg;
+    H.solve(rhs, -grad_g, &dx, &dg);
+    double fmin = f0 + grad_g.dot(dg);
+    std::vector<M> sig;
+    H.marginals(&sig);
+    double x2 = 0, pe = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const std::size_t k = run.first + i;
+      fmin += grad[i].dot(dx[i]);
+      x2 += nm.cd[k] + 2 * nm.bd[k].dot(dx[i]) + dx[i].dot(nm.Ad[k] * dx[i]);
+      pe += (nm.Ad[k] * sig[i]).trace();
+      for (int a = 0; a < N; ++a) {
+        E->mean[pi][k][a] = x[k][a] + dx[i](a);
+        for (int bb = 0; bb < N; ++bb) E->cov[pi][k][a * N + bb] = sig[i](a, bb);
+      }
+    }
+    *chi2 = x2;
+    *peff = pe;
+    return fmin + H.logdet - Pr.logdet + 2.0 * m_osc * std::log(scale);
+  }
+
+  /// Posterior over run ri's pairs (uniform on the log-spaced lists), the
+  /// best pair, and the marginals over q.
+  static void weighPairs(std::size_t ri, std::size_t nq, std::size_t ns, Evidence* E) {
+    const std::vector<double>& v = E->m2logp_qs[ri];
+    double lo = INFINITY;
+    for (std::size_t p = 0; p < v.size(); ++p)
+      if (v[p] < lo) {
+        lo = v[p];
+        E->best_pair[ri] = static_cast<int>(p);
+      }
+    if (E->best_pair[ri] < 0) return;
+    E->best[ri] = E->best_pair[ri] / static_cast<int>(ns);
+    E->best_scale[ri] = E->best_pair[ri] % static_cast<int>(ns);
+    double sum = 0;
+    for (std::size_t p = 0; p < v.size(); ++p) sum += E->weight_qs[ri][p] = std::exp(-0.5 * (v[p] - lo));
+    for (double& w : E->weight_qs[ri]) w /= sum;
+    for (std::size_t ci = 0; ci < nq; ++ci) {
+      double wq = 0;
+      for (std::size_t si = 0; si < ns; ++si) wq += E->weight_qs[ri][ci * ns + si];
+      E->weight[ri][ci] = wq;
+      // -2 log of the marginal over s, on the best pair's level
+      E->m2logp[ri][ci] = ns == 1 ? v[ci] : wq > 0 ? lo - 2.0 * std::log(wq * sum) : INFINITY;
+    }
   }
 
   /// Set the random-walk step of each run in place (the walk functors'
@@ -758,6 +804,15 @@ struct Problem {
   void setSteps(const std::vector<double>& q_run) {
     for (auto& r : walk_plain) r.f->inv_sigma = 1.0 / (q_run[r.run] * std::sqrt(r.dt));
     for (auto& r : walk_drifting) r.f->inv_sigma = 1.0 / (q_run[r.run] * std::sqrt(r.dt));
+  }
+
+  /// The heading-oscillation rows' sigmas of each run times scale_run[r]
+  /// (beside SADCP: their own level, chosen by the evidence).
+  void setOscillationScales(const std::vector<double>& scale_run) {
+    if (noiseOnOscillation()) return;  // there the fitted noise level is theirs
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < st.size(); ++k)
+      if (oscillation_used[k]) osc_functors[j++]->inv_noise = 1.0 / scale_run[run_of[k]];
   }
 
   /// Rescale every sigma_v by noise (and the robust losses with it).
@@ -1006,12 +1061,12 @@ void marginaliseOverQ(const typename Problem<N, Misfit>::Evidence& ev, Problem<N
                       JointFitResult* R) {
   using M = Eigen::Matrix<double, N, N, Eigen::RowMajor>;
   for (std::size_t k = 0; k < P->st.size(); ++k) {
-    const int r = P->run_of[k], b = ev.best[r];
+    const int r = P->run_of[k], b = ev.best_pair[r];
     if (b < 0 || !P->cov_ok[k]) continue;
     const M Cb = Eigen::Map<const M>(ev.cov[b][k].data());
     M spread = M::Zero(), change = M::Zero();
-    for (std::size_t c = 0; c < ev.weight[r].size(); ++c) {
-      const double w = ev.weight[r][c];
+    for (std::size_t c = 0; c < ev.weight_qs[r].size(); ++c) {
+      const double w = ev.weight_qs[r][c];
       if (!(w > 1e-12)) continue;
       const Eigen::Matrix<double, N, 1> d =
           Eigen::Map<const Eigen::Matrix<double, N, 1>>(ev.mean[c][k].data()) -
@@ -1126,15 +1181,21 @@ double initialNoiseLevel(Problem<N, Misfit>* P, const JointFitSettings& s) {
 template <int N, typename Misfit>
 typename Problem<N, Misfit>::Evidence stepsByEvidence(Problem<N, Misfit>* P,
                                                       const JointFitSettings& s, double* noise,
-                                                      std::vector<double>* q_run) {
+                                                      std::vector<double>* q_run,
+                                                      std::vector<double>* scales) {
   // the Jacobian of statistics() was at noise 1: its data rows / noise
   const double noise_stat = P->stat_valid ? 1.0 : *noise;
   typename Problem<N, Misfit>::Evidence ev;
+  std::vector<double> scale_run(P->runs.size(), 1.0);
   for (int pass = 0; pass < 2; ++pass) {
-    ev = P->evidence(s.q_candidates_deg, noise_stat / *noise);
+    ev = P->evidence(s.q_candidates_deg, noise_stat / *noise, s.oscillation_sigma_factors);
     if (ev.best.empty()) break;  // not evaluable: the fixed step stands
-    for (std::size_t r = 0; r < P->runs.size(); ++r)
+    const std::size_t ns = ev.m2logp_qs.empty() ? 1 : ev.m2logp_qs[0].size() / s.q_candidates_deg.size();
+    for (std::size_t r = 0; r < P->runs.size(); ++r) {
       if (ev.best[r] >= 0) (*q_run)[r] = s.q_candidates_deg[ev.best[r]];
+      if (ns > 1 && ev.best_scale[r] >= 0)
+        scale_run[r] = s.oscillation_sigma_factors[ev.best_scale[r]];
+    }
     // (the rows of the fitted noise level: the SADCP's, or without any the
     // oscillation evidence's, docs/design.md §14)
     if (pass == 0 && s.scale_by_noise && P->m_noise > 0) {
@@ -1143,6 +1204,8 @@ typename Problem<N, Misfit>::Evidence stepsByEvidence(Problem<N, Misfit>* P,
     }
   }
   P->setSteps(*q_run);
+  P->setOscillationScales(scale_run);
+  if (scales) *scales = scale_run;
   return ev;
 }
 
@@ -1150,13 +1213,14 @@ typename Problem<N, Misfit>::Evidence stepsByEvidence(Problem<N, Misfit>* P,
 /// model is said, not printed, where the data cannot identify it).
 template <int N, typename Misfit>
 void segmentSteps(const Problem<N, Misfit>& P, const std::vector<JointStation>& st,
-                  const std::vector<double>& q_run,
+                  const std::vector<double>& q_run, const std::vector<double>& osc_scale,
                   const typename Problem<N, Misfit>::Evidence& ev, JointFitResult* R) {
   for (std::size_t r = 0; r < P.runs.size(); ++r) {
     JointSegmentStep g;
     g.segment = P.runs[r].segment;
     g.stations = static_cast<int>(P.runs[r].last - P.runs[r].first + 1);
     g.q = q_run[r];
+    g.oscillation_sigma_factor = osc_scale[r];
     if (!ev.best.empty()) {
       g.m2_log_evidence = ev.m2logp[r];
       g.weight = ev.weight[r];
@@ -1259,7 +1323,9 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   P.build(q_run, start);
   double noise = s.scale_by_noise ? initialNoiseLevel(&P, s) : 1.0;
   typename Problem<N, Misfit>::Evidence ev;
-  if (s.auto_q && !s.q_candidates_deg.empty()) ev = stepsByEvidence(&P, s, &noise, &q_run);
+  std::vector<double> osc_scale(P.runs.size(), 1.0);
+  if (s.auto_q && !s.q_candidates_deg.empty())
+    ev = stepsByEvidence(&P, s, &noise, &q_run, &osc_scale);
   const auto t_solve = std::chrono::steady_clock::now();
   P.solve();
   R.seconds_solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
@@ -1268,7 +1334,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   if (s.scale_by_noise && P.m_noise > 0) studentise(&P);
   R.seconds_covariance = P.seconds_covariance;
   R.q_deg = q_run.empty() ? s.q_deg : q_run[0];
-  segmentSteps(P, st, q_run, ev, &R);
+  segmentSteps(P, st, q_run, osc_scale, ev, &R);
   if (s.auto_q) R.q_curve_deg = s.q_candidates_deg;
   R.noise_scale = noise;
   R.iterations = static_cast<int>(P.summary.iterations.size());
@@ -1362,6 +1428,7 @@ HardIronWalkResult fitHardIronWalk(const std::vector<HardIronWalkStation>& stati
   s.scale_by_noise = w.scale_by_noise;
   s.covariance = w.covariance;
   s.heading_oscillation = w.heading_oscillation;  // through the field's first harmonic
+  s.oscillation_sigma_factors = w.oscillation_sigma_factors;
   s.drift_prior = w.drift_nT_per_day;
   std::vector<JointStation> js(stations.size());
   for (std::size_t k = 0; k < stations.size(); ++k) {

@@ -447,6 +447,18 @@ void parseSegments(const YamlMap& top, const std::string& file, CruiseConfig* ou
 }
 
 /// The config's `model` section.
+/// model.joint.oscillation_sigma_factors: 1 to 12 factors, each in
+/// [0.1, 10], on the heading-oscillation evidence's stated sigmas (the
+/// evidence chooses among them with the walk's step); default [1].
+std::vector<double> sigmaFactors(const YamlMap& j) {
+  const std::vector<double> f = j.numbers("oscillation_sigma_factors", -1, {1.0});
+  if (f.empty() || f.size() > 12)
+    j.fail("oscillation_sigma_factors", "give 1 to 12 factors");
+  for (double x : f)
+    if (!(x >= 0.1 && x <= 10)) j.fail("oscillation_sigma_factors", "each factor must be in [0.1, 10]");
+  return f;
+}
+
 void parseModel(const YamlMap& top, CruiseConfig* out) {
   CruiseConfig& c = *out;
   YamlMap m = top.map("model");
@@ -491,6 +503,7 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
     j.fail("function_tolerance", "must be in (0, 1)");
   js.scale_by_noise = j.boolean("scale_by_noise", js.scale_by_noise);
   js.heading_oscillation = j.boolean("heading_oscillation", js.heading_oscillation);
+  js.oscillation_sigma_factors = sigmaFactors(j);
   js.drift_prior = j.number("drift_deg_per_day", js.drift_prior);
   if (!(js.drift_prior >= 0)) j.fail("drift_deg_per_day", "must be >= 0 (0: a walk without drift)");
   js.covariance = option(j, "covariance", js.covariance);
@@ -520,6 +533,7 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
   hw.scale_by_noise = js.scale_by_noise;
   hw.covariance = js.covariance;
   hw.heading_oscillation = js.heading_oscillation;
+  hw.oscillation_sigma_factors = js.oscillation_sigma_factors;
   h.finish();
   readCardSettings(m, &c);
   m.finish();

@@ -291,6 +291,14 @@ Json abErrorsJson(const CruiseResult& R) {
 
 /// A fit's random-walk step per segment, with each candidate's evidence
 /// (-2 log p(data | q) up to a constant) and posterior weight.
+/// ", oscillation sigmas x f" where the evidence scaled them (f != 1).
+std::string oscillationFactorText(const JointSegmentStep& g) {
+  if (g.oscillation_sigma_factor == 1) return "";
+  char t[64];
+  std::snprintf(t, sizeof t, ", oscillation sigmas x %.2g", g.oscillation_sigma_factor);
+  return t;
+}
+
 Json stepsJson(const CruiseConfig& c, const std::vector<JointSegmentStep>& steps,
                const std::vector<double>& candidates, const char* key) {
   Json out = Json::array();
@@ -299,6 +307,7 @@ Json stepsJson(const CruiseConfig& c, const std::vector<JointSegmentStep>& steps
     e["segment"] = c.segmentName(g.segment);
     e["stations"] = g.stations;
     e[key] = jsonNumber(g.q);
+    e["oscillation_sigma_factor"] = jsonNumber(g.oscillation_sigma_factor);
     e["candidates"] = Json::array();
     for (std::size_t i = 0; i < g.weight.size() && i < candidates.size(); ++i)
       e["candidates"].push_back({{key, jsonNumber(candidates[i])},
@@ -729,9 +738,10 @@ std::string formatTable1(const CruiseResult& R) {
       if (!g.not_identifiable.empty())
         std::snprintf(line, sizeof line, "  %-20s %s\n", name, g.not_identifiable.c_str());
       else
-        std::snprintf(line, sizeof line, "  %-20s q = %.3g deg per %s%s\n", name, g.q,
+        std::snprintf(line, sizeof line, "  %-20s q = %.3g deg per %s%s%s\n", name, g.q,
                       R.config.joint.step == WalkStep::kStation ? "station" : "sqrt(day)",
-                      R.config.joint.auto_q ? " (by its evidence; sigmas marginalised over q)" : "");
+                      R.config.joint.auto_q ? " (by its evidence; sigmas marginalised over q)" : "",
+                      oscillationFactorText(g).c_str());
       o << line;
     }
     if (std::isfinite(R.joint_coverage95)) {

@@ -34,6 +34,9 @@ struct HardIronWalkSettings {
   /// Use each station's heading-oscillation evidence, through the exact first
   /// harmonic of its field (config model.joint.heading_oscillation).
   bool heading_oscillation = true;
+  /// Candidates for a factor on that evidence's stated sigmas, chosen with
+  /// the walk's step (JointFitSettings::oscillation_sigma_factors); {1}: as stated.
+  std::vector<double> oscillation_sigma_factors{1.0};
   WalkStep step = WalkStep::kDay;
   double zero_prior_nT = 50000;           ///< sigma of the weak prior towards zero, nT, > 0
   /// > 0: the walk drifts by a steady change of the field per segment, with

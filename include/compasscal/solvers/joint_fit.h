@@ -63,6 +63,12 @@ struct JointFitSettings {
   bool scale_by_noise = true;     ///< rescale sigma_v by the fitted noise level
   /// Candidates for auto_q (log-spaced: the evidence's prior is uniform over them).
   std::vector<double> q_candidates_deg{0.5, 1, 2, 4, 8, 16, 32, 64};
+  /// With auto_q and beside SADCP: candidates for a factor on the
+  /// heading-oscillation evidence's stated sigmas, chosen per segment by the
+  /// evidence together with the step and marginalised with it
+  /// (docs/design.md §4.3).  Log-spaced, each > 0; {1} (the default): the
+  /// stated sigmas.  Config model.joint.oscillation_sigma_factors.
+  std::vector<double> oscillation_sigma_factors{1.0};
   CovarianceMethod covariance = CovarianceMethod::kTridiagonal;
   /// Add each station's heading-oscillation evidence (docs/design.md §3: the flow
   /// direction past a turning package oscillates by C(theta); LADCP only) as
@@ -138,6 +144,9 @@ struct JointSegmentStep {
   int segment = 0;
   int stations = 0;
   double q = 0;  ///< the step used (the most probable candidate with auto_q)
+  /// The factor on the heading-oscillation evidence's stated sigmas used
+  /// (the most probable candidate with auto_q beside SADCP; else 1).
+  double oscillation_sigma_factor = 1;
   /// With auto_q, per candidate of JointFitResult::q_curve_deg:
   /// -2 log p(data | q) up to a constant, and the posterior probability.
   std::vector<double> m2_log_evidence, weight;
