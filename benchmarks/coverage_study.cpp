@@ -12,7 +12,7 @@
 //   build/coverage_study [configs folder] [scenario names...] [seeds...]
 //                        [--oscillation on|off] [--turn DEG_PER_HOUR] [--misses]
 //                        [--drift DEG_PER_DAY NT_PER_DAY] [--by-segment]
-//                        [--oscillation-sigma-factors F1,F2,...]
+//                        [--oscillation-sigma-factors F1,F2,...] [--step day|station]
 // (--misses: list every station whose truth is outside the joint sinusoid's
 // or the recommended model's ellipse, with its Mahalanobis d^2)
 // (--turn: the sd of the rate at which the flow past the package turns
@@ -25,6 +25,8 @@
 // (--oscillation-sigma-factors: model.joint.oscillation_sigma_factors, the
 // candidate factors on the oscillation evidence's sigmas, e.g.
 // 0.354,0.5,0.707,1,1.41,2; default 1)
+// (--step: the walks' time step, model.joint.step: a step per sqrt(day), the
+// default, or per station)
 // (default scenarios sim_kn9710_18, sim_kn9710_40, sim_kn9710,
 // sim_kn9710_200; default seeds 1001..1010; an argument of digits only is a
 // seed)
@@ -215,6 +217,7 @@ int main(int argc, char** argv) {
   bool misses = false, by_segment = false;
   double drift_deg_per_day = -1, drift_nT_per_day = -1;  // -1: the defaults
   std::vector<double> sigma_factors;  // empty: the default
+  int step = -1;                      // -1: the default; 0 day, 1 station
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--misses") {
@@ -232,6 +235,8 @@ int main(int argc, char** argv) {
         sigma_factors.push_back(std::stod(t.substr(0, comma)));
         t = comma == std::string::npos ? "" : t.substr(comma + 1);
       }
+    } else if (a == "--step" && i + 1 < argc) {
+      step = std::strcmp(argv[++i], "station") == 0;
     } else if (a == "--turn" && i + 1 < argc) {
       turn_deg_per_hour = std::stod(argv[++i]);
     } else if (i == 1) {
@@ -265,6 +270,8 @@ int main(int argc, char** argv) {
       if (turn_deg_per_hour >= 0) c.scenario.drift_turn_deg_per_hour = turn_deg_per_hour;
       if (drift_deg_per_day >= 0) c.joint.drift_prior = drift_deg_per_day;
       if (drift_nT_per_day >= 0) c.hard_iron_walk.drift_nT_per_day = drift_nT_per_day;
+      if (step >= 0)
+        c.joint.step = c.hard_iron_walk.step = step == 1 ? WalkStep::kStation : WalkStep::kDay;
       if (!sigma_factors.empty())
         c.joint.oscillation_sigma_factors = c.hard_iron_walk.oscillation_sigma_factors = sigma_factors;
       RunOptions o;
