@@ -608,3 +608,42 @@ TEST(WithoutSadcp, PartialSadcpCoverage) {
     }
   }
 }
+
+// The dual-head run where the recommended model has no fit per head
+// (docs/design.md §14): segment WH-pair-B's down head given only a mounting
+// offset (no field, so its error is a constant) and a perfect up head; the
+// model choice then recommends the constant there, which turns the down
+// head only.  The up head keeps its own sinusoid in the recommended
+// correction, and the run says so once, as a warning naming the segment.
+TEST(WithoutSadcp, DualHeadConstantRecommendedUpHeadKeepsItsOwnSinusoid) {
+  REQUIRE_SHARED();
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  s.seed = 77;
+  ASSERT_EQ(s.compasses.size(), 2u);
+  CompassSpec& b = s.compasses[1];
+  b.bf_start_nT = b.bf_end_nT = b.br_start_nT = b.br_end_nT = 0;
+  b.mounting_deg = 4.0;
+  const std::string dir = compasscal_test::tempFolder("dualconst");
+  writeSimulatedCruiseRaw(simulateCruise(s), s, dir);
+  const CruiseResult R = runQuiet(readCruiseConfig(dir + "/cruise.yaml"));
+  ASSERT_TRUE(R.dual_head);
+  ASSERT_EQ(R.choice.recommended.size(), 2u);
+  ASSERT_EQ(R.choice.recommended[1], "constant") << "segment WH-pair-B";
+  int warned = 0;
+  for (const std::string& w : R.warnings)
+    warned += w.find("segment WH-pair-B: the recommended model constant has no fit per head") == 0;
+  EXPECT_EQ(warned, 1);
+  int in_b = 0;
+  for (const auto& st : R.stations) {
+    if (st.segment != "WH-pair-B" || !st.best.ok) continue;
+    ++in_b;
+    ASSERT_TRUE(st.has_up_joint) << st.number;
+    EXPECT_TRUE(st.best.per_head) << st.number;
+    EXPECT_NEAR(st.best.up_heading.correction(0.0), st.up_joint.a_deg, 1e-9) << st.number;
+    EXPECT_NEAR(st.best.up_heading.correction(90.0), st.up_joint.b_deg, 1e-9) << st.number;
+    // the down head by the constant: the simulated mounting offset, within its sigma
+    EXPECT_NEAR(st.best.heading.correction(37.0), st.best.heading.correction(217.0), 1e-9);
+    EXPECT_NEAR(st.best.heading.correction(0.0), s.compasses[1].mounting_deg, 1.0) << st.number;
+  }
+  EXPECT_EQ(in_b, s.compasses[1].stations);
+}
