@@ -647,7 +647,8 @@ struct Problem {
   /// pair (q, s) a candidate of the same evidence.
   struct Evidence {
     std::vector<std::vector<double>> m2logp, weight;  // [run][q]: marginal over s
-    std::vector<std::vector<double>> m2logp_qs, weight_qs;  // [run][q * n_scales + s]
+    std::vector<std::vector<double>> m2logp_pairs, weight_pairs;  // [run][q * n_scales + s]
+    std::size_t n_scales = 1;
     std::vector<int> best;                            // [run] q index of the best pair
     std::vector<int> best_pair;                       // [run] its pair index
     std::vector<int> best_scale;                      // [run] its oscillation-scale index
@@ -660,7 +661,7 @@ struct Problem {
   /// the last statistics(), or here if there was none) times this, for a
   /// noise scale other than theirs (the robust loss's own dependence on it
   /// is left out: a linearisation).  scales: the oscillation rows' candidate
-  /// scales ({1}: their stated sigmas; only beside SADCP).
+  /// factors on their sigmas ({1}: as stated; only beside SADCP).
   Evidence evidence(const std::vector<double>& candidates, double data_scale,
                     std::vector<double> scales) {
     if (noiseOnOscillation() || osc_blocks.empty() || scales.empty()) scales = {1.0};
@@ -677,10 +678,11 @@ struct Problem {
     }
     const StationNormals normals = stationNormals(stat_J, stat_r, data_scale);
     Evidence E;
+    E.n_scales = ns;
     E.m2logp.assign(runs.size(), std::vector<double>(nq, INFINITY));
     E.weight.assign(runs.size(), std::vector<double>(nq, 0.0));
-    E.m2logp_qs.assign(runs.size(), std::vector<double>(nq * ns, INFINITY));
-    E.weight_qs.assign(runs.size(), std::vector<double>(nq * ns, 0.0));
+    E.m2logp_pairs.assign(runs.size(), std::vector<double>(nq * ns, INFINITY));
+    E.weight_pairs.assign(runs.size(), std::vector<double>(nq * ns, 0.0));
     E.best.assign(runs.size(), -1);
     E.best_pair.assign(runs.size(), -1);
     E.best_scale.assign(runs.size(), -1);
@@ -691,7 +693,7 @@ struct Problem {
       for (std::size_t ci = 0; ci < nq; ++ci)
         for (std::size_t si = 0; si < ns; ++si) {
           const std::size_t pi = ci * ns + si;
-          E.m2logp_qs[ri][pi] = runEvidence(ri, candidates[ci], scales[si], normals, pi, &E,
+          E.m2logp_pairs[ri][pi] = runEvidence(ri, candidates[ci], scales[si], normals, pi, &E,
                                             &chi2[pi], &peff[pi]);
         }
       weighPairs(ri, nq, ns, &E);
@@ -777,7 +779,7 @@ struct Problem {
   /// Posterior over run ri's pairs (uniform on the log-spaced lists), the
   /// best pair, and the marginals over q.
   static void weighPairs(std::size_t ri, std::size_t nq, std::size_t ns, Evidence* E) {
-    const std::vector<double>& v = E->m2logp_qs[ri];
+    const std::vector<double>& v = E->m2logp_pairs[ri];
     double lo = INFINITY;
     for (std::size_t p = 0; p < v.size(); ++p)
       if (v[p] < lo) {
@@ -788,11 +790,11 @@ struct Problem {
     E->best[ri] = E->best_pair[ri] / static_cast<int>(ns);
     E->best_scale[ri] = E->best_pair[ri] % static_cast<int>(ns);
     double sum = 0;
-    for (std::size_t p = 0; p < v.size(); ++p) sum += E->weight_qs[ri][p] = std::exp(-0.5 * (v[p] - lo));
-    for (double& w : E->weight_qs[ri]) w /= sum;
+    for (std::size_t p = 0; p < v.size(); ++p) sum += E->weight_pairs[ri][p] = std::exp(-0.5 * (v[p] - lo));
+    for (double& w : E->weight_pairs[ri]) w /= sum;
     for (std::size_t ci = 0; ci < nq; ++ci) {
       double wq = 0;
-      for (std::size_t si = 0; si < ns; ++si) wq += E->weight_qs[ri][ci * ns + si];
+      for (std::size_t si = 0; si < ns; ++si) wq += E->weight_pairs[ri][ci * ns + si];
       E->weight[ri][ci] = wq;
       // -2 log of the marginal over s, on the best pair's level
       E->m2logp[ri][ci] = ns == 1 ? v[ci] : wq > 0 ? lo - 2.0 * std::log(wq * sum) : INFINITY;
@@ -1065,8 +1067,8 @@ void marginaliseOverQ(const typename Problem<N, Misfit>::Evidence& ev, Problem<N
     if (b < 0 || !P->cov_ok[k]) continue;
     const M Cb = Eigen::Map<const M>(ev.cov[b][k].data());
     M spread = M::Zero(), change = M::Zero();
-    for (std::size_t c = 0; c < ev.weight_qs[r].size(); ++c) {
-      const double w = ev.weight_qs[r][c];
+    for (std::size_t c = 0; c < ev.weight_pairs[r].size(); ++c) {
+      const double w = ev.weight_pairs[r][c];
       if (!(w > 1e-12)) continue;
       const Eigen::Matrix<double, N, 1> d =
           Eigen::Map<const Eigen::Matrix<double, N, 1>>(ev.mean[c][k].data()) -
@@ -1190,10 +1192,9 @@ typename Problem<N, Misfit>::Evidence stepsByEvidence(Problem<N, Misfit>* P,
   for (int pass = 0; pass < 2; ++pass) {
     ev = P->evidence(s.q_candidates_deg, noise_stat / *noise, s.oscillation_sigma_factors);
     if (ev.best.empty()) break;  // not evaluable: the fixed step stands
-    const std::size_t ns = ev.m2logp_qs.empty() ? 1 : ev.m2logp_qs[0].size() / s.q_candidates_deg.size();
     for (std::size_t r = 0; r < P->runs.size(); ++r) {
       if (ev.best[r] >= 0) (*q_run)[r] = s.q_candidates_deg[ev.best[r]];
-      if (ns > 1 && ev.best_scale[r] >= 0)
+      if (ev.n_scales > 1 && ev.best_scale[r] >= 0)
         scale_run[r] = s.oscillation_sigma_factors[ev.best_scale[r]];
     }
     // (the rows of the fitted noise level: the SADCP's, or without any the
