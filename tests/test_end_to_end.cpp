@@ -38,6 +38,27 @@ int runCli(const std::string& args) {
   const int rc = std::system(cmd.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
+/// Each segment's hard-iron walk drift (nT/day) against the simulated
+/// field's steady change (a linear ramp through the segment), within 3 sigma.
+void expectDriftsAtSimulatedRates(const CruiseResult& R, const char* tag) {
+  for (const HardIronWalkDrift& d : R.hard_iron_walk.drift) {
+    const StationResult *first = nullptr, *last = nullptr;
+    for (const auto& st : R.stations) {
+      if (st.segment_index != d.segment) continue;
+      if (!first) first = &st;
+      last = &st;
+    }
+    ASSERT_TRUE(first && last && last != first);
+    const double days = (last->truth.time - first->truth.time) / 86400.0;
+    const double rate_f = (last->truth.bf_nT - first->truth.bf_nT) / days;
+    const double rate_r = (last->truth.br_nT - first->truth.br_nT) / days;
+    EXPECT_NEAR(d.bf_nT_per_day, rate_f, 3 * d.bf_sd_nT_per_day) << d.segment;
+    EXPECT_NEAR(d.br_nT_per_day, rate_r, 3 * d.br_sd_nT_per_day) << d.segment;
+    std::cout << tag << " drift " << d.bf_nT_per_day << " +- " << d.bf_sd_nT_per_day << ", "
+              << d.br_nT_per_day << " +- " << d.br_sd_nT_per_day << " nT/day (simulated "
+              << rate_f << ", " << rate_r << ")\n";
+  }
+}
 }  // namespace
 
 // The sign convention by physics: a spurious field in package coordinates
@@ -155,22 +176,7 @@ TEST(EndToEnd, Kn9710GridTable1) {
   // the drift of each segment's walk against the simulated field's steady
   // change (the scenario ramps it linearly through the segment), within 3 sigma
   ASSERT_EQ(R.hard_iron_walk.drift.size(), 3u);
-  for (const HardIronWalkDrift& d : R.hard_iron_walk.drift) {
-    const StationResult *first = nullptr, *last = nullptr;
-    for (const auto& st : R.stations) {
-      if (st.segment_index != d.segment) continue;
-      if (!first) first = &st;
-      last = &st;
-    }
-    ASSERT_TRUE(first && last && last != first);
-    const double days = (last->truth.time - first->truth.time) / 86400.0;
-    const double rate_f = (last->truth.bf_nT - first->truth.bf_nT) / days;
-    const double rate_r = (last->truth.br_nT - first->truth.br_nT) / days;
-    EXPECT_NEAR(d.bf_nT_per_day, rate_f, 3 * d.bf_sd_nT_per_day) << d.segment;
-    EXPECT_NEAR(d.br_nT_per_day, rate_r, 3 * d.br_sd_nT_per_day) << d.segment;
-    std::cout << "[hard iron walk] drift " << d.bf_nT_per_day << " +- " << d.bf_sd_nT_per_day << ", "
-              << d.br_nT_per_day << " +- " << d.br_sd_nT_per_day << " nT/day (simulated " << rate_f << ", " << rate_r << ")\n";
-  }
+  expectDriftsAtSimulatedRates(R, "[hard iron walk]");
   for (int g = 0; g < 3; ++g) {
     double e_hi = 0, e_j = 0;
     int n = 0;
@@ -396,6 +402,28 @@ TEST(EndToEnd, JointCovarianceCoverage) {
   const double coverage = inside / n;
   EXPECT_GE(coverage, 0.90) << n << " stations";
   EXPECT_LE(coverage, 0.98) << n << " stations";
+}
+
+// With the walk per station (model.joint.step: station) the walks' drifts
+// still read per day: the per-station drift times the segment's stations
+// per day.  On sim_kn9710, whose fields the simulator ramps linearly in
+// station number, the hard-iron walk's drift of each segment lies within
+// 3 sigma of the simulated field's change per day (as with the walk per
+// sqrt(day), EndToEnd.Kn9710GridTable1); left per station, it was 5-6
+// times too small under a per-day name.
+TEST(EndToEnd, WalkPerStationDriftReadsPerDay) {
+  REQUIRE_SHARED();
+  CruiseConfig c;
+  c.simulate = true;
+  c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710.yaml");
+  c.segments = {{"TCM2-orig", 1, 74}, {"TCM2-repl", 75, 124}, {"KVH-second", 125, 160}};
+  compasscal_test::withoutModelChoice(&c);
+  c.joint.step = c.hard_iron_walk.step = WalkStep::kStation;
+  RunOptions o;
+  o.profiles = false;
+  const CruiseResult R = runCruise(c, o);
+  ASSERT_EQ(R.hard_iron_walk.drift.size(), 3u);
+  expectDriftsAtSimulatedRates(R, "[walk per station]");
 }
 
 // The physical fit recovers the spurious field (nT) that made the compass

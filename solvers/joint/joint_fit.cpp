@@ -1245,18 +1245,33 @@ void segmentSteps(const Problem<N, Misfit>& P, const std::vector<JointStation>& 
   }
 }
 
-/// The runs' drifts with their sigmas.
+/// Drift j's factor to per day: 1 for a walk per sqrt(day); for a walk per
+/// station its run's stations per day (their number less one over the days
+/// from its first station to its last), so that the drift reads per day.
+template <int N, typename Misfit>
+double driftPerDay(const Problem<N, Misfit>& P, std::size_t j) {
+  if (P.s.step != WalkStep::kStation) return 1.0;
+  for (const ChainRun& run : P.runs) {
+    if (run.drift != static_cast<int>(j)) continue;
+    const double days = P.st[run.last].time_days - P.st[run.first].time_days;
+    return days > 0 ? static_cast<double>(run.last - run.first) / days : 1.0;
+  }
+  return 1.0;
+}
+
+/// The runs' drifts with their sigmas, per day.
 template <int N, typename Misfit>
 void driftResults(const Problem<N, Misfit>& P, JointFitResult* R) {
   for (std::size_t j = 0; j < P.drift.size(); ++j) {
     JointDrift d;
     d.segment = P.drift_segment[j];
-    for (int a = 0; a < N && a < 2; ++a) d.value[a] = P.drift[j][a];
+    const double per_day = driftPerDay(P, j);
+    for (int a = 0; a < N && a < 2; ++a) d.value[a] = P.drift[j][a] * per_day;
     if (P.drift_cov_ok[j]) {
       const auto& C = P.drift_cov[j];
-      d.sd[0] = std::sqrt(C[0]);
+      d.sd[0] = std::sqrt(C[0]) * per_day;
       if (N > 1) {
-        d.sd[1] = std::sqrt(C[N * N - 1]);
+        d.sd[1] = std::sqrt(C[N * N - 1]) * per_day;
         d.rho = C[1] / (d.sd[0] * d.sd[1]);
       }
     }

@@ -79,7 +79,8 @@ struct HardIronWalkStationFit {
   std::string note;
 };
 
-/// A segment's drift of the field, nT per day (per station with kStation).
+/// A segment's drift of the field, nT per day (with step kStation the
+/// walk's drift per station times the segment's stations per day).
 struct HardIronWalkDrift {
   int segment = 0;
   double bf_nT_per_day = 0, br_nT_per_day = 0;

@@ -134,7 +134,10 @@ void setAmplitudeAndPhase(const double C[4], JointStationFit* f);
 /// A segment's drift of the random walk (JointFitSettings::drift_prior).
 struct JointDrift {
   int segment = 0;
-  double value[2] = {0, 0};      ///< per day (or per station), parameter units
+  /// Per day, parameter units; with step kStation the walk's drift per
+  /// station times the segment's stations per day (until 2026-12-22 it was
+  /// left per station, under names that said per day).
+  double value[2] = {0, 0};
   double sd[2] = {NAN, NAN};     ///< its sigma (NaN if not computable)
   double rho = NAN;              ///< correlation of the two components
 };
