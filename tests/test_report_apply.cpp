@@ -839,6 +839,19 @@ TEST(CruiseReport, ModelChoiceFigureAndTable) {
     for (const auto& m : g.scores) EXPECT_NE(html.find("<td class=t>" + m.model), std::string::npos) << m.model;
     EXPECT_NE(html.find(g.recommended + " (recommended)"), std::string::npos) << g.segment;
   }
+  // the summary's recommended model per segment where the segments differ
+  std::set<std::string> recommended;
+  for (const auto& g : run.summary.model_choice) recommended.insert(g.recommended);
+  const std::size_t row = html.find("<th class=t>recommended model</th><td class=t>");
+  ASSERT_NE(row, std::string::npos);
+  const std::string cell = html.substr(row, html.find("</td>", row) - row);
+  std::printf("[report] %s\n", cell.c_str());
+  for (const auto& g : run.summary.model_choice) {
+    if (recommended.size() > 1)
+      EXPECT_NE(cell.find(g.segment + ": " + g.recommended), std::string::npos) << cell;
+    else
+      EXPECT_EQ(cell.find(": "), std::string::npos) << cell;
+  }
   // a card recommended: its misfits and its terms are drawn
   EXPECT_TRUE(exists(cc.out + "/figures/misfit_recommended.png"));
   EXPECT_TRUE(exists(cc.out + "/figures/recommended_terms.png"));
