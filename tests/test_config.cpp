@@ -120,6 +120,9 @@ TEST(CruiseConfig, ErrorsNameTheKey) {
   EXPECT_NE(errorOf(kInputs + "model: {joint: {oscillation_sigma_factors: []}}\n")
                 .find("model.joint.oscillation_sigma_factors"),
             std::string::npos);
+  EXPECT_NE(errorOf(kInputs + "model: {joint: {q_deg: 2, oscillation_sigma_factors: [0.5, 1]}}\n")
+                .find("needs q_deg: auto"),
+            std::string::npos);
   EXPECT_NE(errorOf(kInputs + "model: {joint: {function_tolerance: 0}}\n")
                 .find("model.joint.function_tolerance"),
             std::string::npos);

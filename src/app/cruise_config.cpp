@@ -504,6 +504,9 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
   js.scale_by_noise = j.boolean("scale_by_noise", js.scale_by_noise);
   js.heading_oscillation = j.boolean("heading_oscillation", js.heading_oscillation);
   js.oscillation_sigma_factors = sigmaFactors(j);
+  if (!js.auto_q && js.oscillation_sigma_factors != std::vector<double>{1.0})
+    j.fail("oscillation_sigma_factors",
+           "needs q_deg: auto (the factors are chosen with the step by its evidence)");
   js.drift_prior = j.number("drift_deg_per_day", js.drift_prior);
   if (!(js.drift_prior >= 0)) j.fail("drift_deg_per_day", "must be >= 0 (0: a walk without drift)");
   js.covariance = option(j, "covariance", js.covariance);
