@@ -519,6 +519,10 @@ TEST(EndToEnd, OscillationSigmaFactorMatchesTheScatterAboutTheTruth) {
   EXPECT_LT(scatter, 0.9);  // the stated sigmas are conservative here ...
   EXPECT_GT(f / scatter, 1 / std::sqrt(2.0) - 1e-9);  // ... and the evidence sees it
   EXPECT_LT(f / scatter, std::sqrt(2.0) + 1e-9);
+  // and the run's printed summary says the factor used
+  char said[64];
+  std::snprintf(said, sizeof said, "oscillation sigmas x %.2g", f);
+  EXPECT_NE(formatTable1(R).find(said), std::string::npos) << said;
 }
 
 // Coverage on small cruises (issue 8; docs/design.md §4.3, §12.1): the
