@@ -446,7 +446,6 @@ void parseSegments(const YamlMap& top, const std::string& file, CruiseConfig* ou
   }
 }
 
-/// The config's `model` section.
 /// model.joint.oscillation_sigma_factors: 1 to 12 factors, each in
 /// [0.1, 10], on the heading-oscillation evidence's stated sigmas (the
 /// evidence chooses among them with the walk's step); default [1].
@@ -459,6 +458,7 @@ std::vector<double> sigmaFactors(const YamlMap& j) {
   return f;
 }
 
+/// The config's `model` section.
 void parseModel(const YamlMap& top, CruiseConfig* out) {
   CruiseConfig& c = *out;
   YamlMap m = top.map("model");

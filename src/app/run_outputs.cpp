@@ -289,8 +289,6 @@ Json abErrorsJson(const CruiseResult& R) {
   return j;
 }
 
-/// A fit's random-walk step per segment, with each candidate's evidence
-/// (-2 log p(data | q) up to a constant) and posterior weight.
 /// ", oscillation sigmas x f" where the evidence scaled them (f != 1).
 std::string oscillationFactorText(const JointSegmentStep& g) {
   if (g.oscillation_sigma_factor == 1) return "";
@@ -299,6 +297,8 @@ std::string oscillationFactorText(const JointSegmentStep& g) {
   return t;
 }
 
+/// A fit's random-walk step per segment, with each candidate's evidence
+/// (-2 log p(data | q) up to a constant) and posterior weight.
 Json stepsJson(const CruiseConfig& c, const std::vector<JointSegmentStep>& steps,
                const std::vector<double>& candidates, const char* key) {
   Json out = Json::array();

@@ -2,7 +2,6 @@
 // (see cruise_report.h).
 #include "compasscal/report/cruise_report.h"
 
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -186,32 +185,17 @@ void modelChoiceHtml(std::ostream& o, const RunSummary& s, bool has_figure) {
 }
 
 /// The recommended model per compass segment, "TCM2: hard_iron; KVH:
-/// sinusoid" (each segment's most frequent best_model among its used
-/// stations), or the run's one model when every segment has the same or
-/// stations.csv has no model choice.
-std::string recommendedBySegment(const RunOutputFolder& run, CorrectionModel overall) {
-  const CsvTable& t = run.stations;
-  if (!t.has("best_model") || !t.has("segment")) return correctionModelName(overall);
-  std::vector<std::string> order;
-  std::map<std::string, std::map<std::string, int>> votes;
-  for (std::size_t i = 0; i < t.rows.size(); ++i) {
-    if (!t.text(i, "skipped").empty() || t.text(i, "best_model").empty()) continue;
-    const std::string& g = t.text(i, "segment");
-    if (!votes.count(g)) order.push_back(g);
-    ++votes[g][t.text(i, "best_model")];
-  }
+/// sinusoid" (summary.json model_choice), or the run's one model when every
+/// segment has the same or the run made no model choice.
+std::string recommendedBySegment(const RunSummary& s, CorrectionModel overall) {
   std::set<std::string> models;
   std::string out;
-  for (const std::string& g : order) {
-    const auto& v = votes[g];
-    const auto best = std::max_element(v.begin(), v.end(), [](const auto& a, const auto& b) {
-      return a.second < b.second;
-    });
-    models.insert(best->first);
-    out += (out.empty() ? "" : "; ") + g + ": " + best->first;
+  for (const auto& g : s.model_choice) {
+    if (g.recommended.empty()) continue;
+    models.insert(g.recommended);
+    out += (out.empty() ? "" : "; ") + g.segment + ": " + g.recommended;
   }
-  if (models.size() <= 1) return correctionModelName(overall);
-  return out;
+  return models.size() > 1 ? out : correctionModelName(overall);
 }
 
 }  // namespace
@@ -255,7 +239,7 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
     HeadingModel h;
     served += stationCorrection(run.stations, i, stationRecommendedModel(run, i), &h);
   }
-  row("recommended model", recommendedBySegment(run, rec) +
+  row("recommended model", recommendedBySegment(s, rec) +
                                (served == 0 ? " (no station has a correction under it)" : ""));
   row("outputs", "stations.csv, stations.nc, table1.csv, summary.json, exports.csv, "
                  "deviation_table.csv, corrected.nc, figures/");
