@@ -801,7 +801,7 @@ std::string formatTable1(const CruiseResult& R) {
   if (!R.ab_errors.empty()) {
     o << "\nRMS error of (a, b) against the truth, deg (sqrt(mean(da^2 + db^2))):\n";
     for (const auto& e : R.ab_errors) {
-      std::snprintf(line, sizeof line, "  %-20s %-9s n=%-4d %7.2f\n", e.segment.c_str(),
+      std::snprintf(line, sizeof line, "  %-20s %-11s n=%-4d %7.2f\n", e.segment.c_str(),
                     e.estimator.c_str(), e.n, e.rms_deg);
       o << line;
     }
