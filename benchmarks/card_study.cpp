@@ -4,9 +4,12 @@
 // simulated card is constant within the segment, whether the per-segment
 // physical card's identifiable parameters (hard iron b*, symmetric
 // trace-free soft iron E*, total constant c) lie inside their 95% regions
-// (chi^2 with 2, 2 and 1 degrees of freedom).
+// (chi^2 with 2, 2 and 1 degrees of freedom), with each Mahalanobis d^2
+// and, per scenario, the median d^2 over chi^2's median (the factor by which
+// the regions' variances are too small, > 1, or too large, < 1).
 //   build/card_study [configs folder] [scenario names...] [seeds...]
 // (default scenario sim_softiron; default seeds 601..610)
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -29,6 +32,13 @@ double chi2Pair(const CardEstimate& e, int i, int j, double di, double dj) {
   return (d * di * di - 2 * b * di * dj + a * dj * dj) / det;
 }
 
+/// The median of v over the median of chi^2 with k degrees of freedom.
+double medianRatio(std::vector<double> v, double chi2_median) {
+  if (v.empty()) return NAN;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2] / chi2_median;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -40,9 +50,10 @@ int main(int argc, char** argv) {
     Scenario sc;
     if (!compasscal_bench::readStudyScenario("card_study", args.folder, name, &sc)) return 1;
     std::printf("\n== %s (%d stations) ==\n", name.c_str(), sc.totalStations());
-    std::printf("%-6s %-12s %4s %-15s | %8s %8s %8s %8s | %6s | %5s %5s %5s\n", "seed", "segment",
-                "n", "recommended", "rms_grid", "rms_jnt", "rms_hi", "rms_rec", "ratio", "b_in",
-                "E_in", "c_in");
+    std::printf("%-6s %-12s %4s %-15s | %8s %8s %8s %8s | %6s | %5s %5s %5s | %6s %6s %6s\n",
+                "seed", "segment", "n", "recommended", "rms_grid", "rms_jnt", "rms_hi", "rms_rec",
+                "ratio", "b_in", "E_in", "c_in", "b_d2", "E_d2", "c_d2");
+    std::vector<double> b_d2s, e_d2s, c_d2s;
     int seg_n = 0, b_in = 0, e_in = 0, c_in = 0, card_segments = 0;
     double worst_ratio = 0;
     for (unsigned seed : args.seeds) {
@@ -65,15 +76,20 @@ int main(int argc, char** argv) {
                               comp.br_start_nT == comp.br_end_nT &&
                               comp.soft_iron_start == comp.soft_iron_end;
         std::string in[3] = {"-", "-", "-"};
+        double d2[3] = {NAN, NAN, NAN};
         if (constant && R.choice.card_done && g < R.choice.card.segment.size() &&
             R.choice.card.segment[g].estimate.cov_ok) {
           const DeviationCard t = deviationCardFromPhysics(comp.soft_iron_start.data(),
                                                            comp.bf_start_nT, comp.br_start_nT,
                                                            comp.mounting_deg);
           const CardEstimate& e = R.choice.card.segment[g].estimate;
-          const bool bi = chi2Pair(e, 1, 2, e.p[1] - t.bf_nT, e.p[2] - t.br_nT) < 5.991;
-          const bool ei = chi2Pair(e, 3, 4, e.p[3] - t.soft_diag, e.p[4] - t.soft_off) < 5.991;
-          const bool ci = std::fabs(e.p[0] - t.constant_deg) < 1.96 * e.sd(0);
+          d2[0] = chi2Pair(e, 1, 2, e.p[1] - t.bf_nT, e.p[2] - t.br_nT);
+          d2[1] = chi2Pair(e, 3, 4, e.p[3] - t.soft_diag, e.p[4] - t.soft_off);
+          d2[2] = std::pow((e.p[0] - t.constant_deg) / e.sd(0), 2);
+          const bool bi = d2[0] < 5.991, ei = d2[1] < 5.991, ci = d2[2] < 1.96 * 1.96;
+          b_d2s.push_back(d2[0]);
+          e_d2s.push_back(d2[1]);
+          c_d2s.push_back(d2[2]);
           ++card_segments;
           b_in += bi;
           e_in += ei;
@@ -82,11 +98,12 @@ int main(int argc, char** argv) {
           in[1] = ei ? "yes" : "NO";
           in[2] = ci ? "yes" : "NO";
         }
-        std::printf("%-6u %-12s %4d %-15s | %8.2f %8.2f %8.2f %8.2f | %6.3f | %5s %5s %5s\n", seed,
-                    seg.c_str(), c.segments[g].last_station - c.segments[g].first_station + 1,
-                    R.choice.recommended.size() > g ? R.choice.recommended[g].c_str() : "",
-                    rms("grid"), rms("joint"), rms("hard_iron"), rms("recommended"), ratio,
-                    in[0].c_str(), in[1].c_str(), in[2].c_str());
+        std::printf(
+            "%-6u %-12s %4d %-15s | %8.2f %8.2f %8.2f %8.2f | %6.3f | %5s %5s %5s | %6.1f %6.1f %6.1f\n",
+            seed, seg.c_str(), c.segments[g].last_station - c.segments[g].first_station + 1,
+            R.choice.recommended.size() > g ? R.choice.recommended[g].c_str() : "", rms("grid"),
+            rms("joint"), rms("hard_iron"), rms("recommended"), ratio, in[0].c_str(),
+            in[1].c_str(), in[2].c_str(), d2[0], d2[1], d2[2]);
       }
       std::fflush(stdout);
     }
@@ -95,6 +112,9 @@ int main(int argc, char** argv) {
       std::printf("; card inside its 95%% region in %d segments: b %.3f, E %.3f, c %.3f",
                   card_segments, double(b_in) / card_segments, double(e_in) / card_segments,
                   double(c_in) / card_segments);
+    if (card_segments > 0)
+      std::printf("; median d^2 / chi^2 median: b %.2f, E %.2f, c %.2f",
+                  medianRatio(b_d2s, 1.386), medianRatio(e_d2s, 1.386), medianRatio(c_d2s, 0.455));
     std::printf("\n");
   }
   return 0;

@@ -20,6 +20,7 @@
 #include "compasscal/core/deviation_card.h"
 #include "compasscal/core/heading_model.h"
 #include "compasscal/simulate/simulator.h"
+#include "compasscal/solvers/deviation_card_fit.h"
 
 using namespace compasscal;
 
@@ -190,6 +191,62 @@ TEST(DeviationCard, SegmentTooSmallForACardIsSaidNotFitted) {
     ++m;
   }
   EXPECT_EQ(R.choice.note.find("did not converge"), std::string::npos) << R.choice.note;
+}
+
+// The per-segment card's covariance holds the spread of its
+// leave-one-station-out refits (an explicit jackknife, each refit a full
+// solve): along each principal axis of that spread it is at least 0.8 of
+// it (docs/design.md §11).  The plain station-clustered sandwich that the
+// envelope used until 2026-12-22 fell short on the soft iron, where a few
+// stations carry it: E* inside its 95% region at 0.861 of the soft-iron
+// segments of seeds 637-672.
+TEST(DeviationCard, PerSegmentCovarianceHoldsTheLeaveOneStationOutSpread) {
+  using V5 = Eigen::Matrix<double, 5, 1>;
+  using M5 = Eigen::Matrix<double, 5, 5>;
+  CruiseConfig c;
+  c.simulate = true;
+  c.scenario = softIronScenario(8105);
+  c.segments = {{"A", 1, 30}, {"B", 31, 54}};
+  c.card.walk = false;
+  RunOptions o;
+  o.profiles = false;
+  const CruiseResult R = runCruise(c, o);
+  ASSERT_TRUE(R.choice.card_done) << R.choice.note;
+  std::vector<JointStation> js;
+  for (const StationResult& st : R.stations) {
+    if (!st.in_joint) continue;
+    js.push_back(stationJointStation(st, c));
+    js.back().H_nT = st.H_nT;  // as the model choice's stations (app/model_choice.cpp)
+  }
+  std::vector<std::array<double, 5>> start;
+  for (const CardSegmentFit& g : R.choice.card.segment) start.push_back(g.estimate.p);
+  const DeviationCardFit full = fitDeviationCard(js, 2, CardKind::kPhysical, start, c.card, c.joint);
+  for (int g = 0; g < 2; ++g) {
+    std::vector<V5> p;
+    for (std::size_t k = 0; k < js.size(); ++k) {
+      if (js[k].segment != g) continue;
+      std::vector<JointStation> sub = js;
+      sub.erase(sub.begin() + static_cast<std::ptrdiff_t>(k));
+      const DeviationCardFit f =
+          fitDeviationCard(sub, 2, CardKind::kPhysical, start, c.card, c.joint);
+      ASSERT_TRUE(f.converged) << f.termination;
+      p.push_back(Eigen::Map<const V5>(f.segment[g].estimate.p.data()));
+    }
+    const double n = static_cast<double>(p.size());
+    V5 mean = V5::Zero();
+    for (const V5& v : p) mean += v / n;
+    M5 V = M5::Zero();
+    for (const V5& v : p) V += (v - mean) * (v - mean).transpose() * ((n - 1) / n);
+    const CardEstimate& e = full.segment[g].estimate;
+    ASSERT_TRUE(e.cov_ok);
+    const M5 C = Eigen::Map<const Eigen::Matrix<double, 5, 5, Eigen::RowMajor>>(e.cov.data());
+    Eigen::SelfAdjointEigenSolver<M5> es(V);
+    for (int i = 0; i < 5; ++i) {
+      const V5 u = es.eigenvectors().col(i);
+      EXPECT_GE(u.dot(C * u), 0.8 * es.eigenvalues()(i))
+          << "segment " << g << ", axis " << i << " (" << u.transpose() << ")";
+    }
+  }
 }
 
 TEST(DeviationCard, FirstHarmonicByQuadratureIsTheHeadingModelsHarmonic) {

@@ -155,38 +155,51 @@ double segmentNoiseScale(ceres::Problem* problem, const std::vector<ceres::Resid
   return std::sqrt(std::max(2 * cost / std::max(1, m - 5), 1e-12));
 }
 
-/// The station-clustered sandwich covariance of one segment's card (fitted
-/// units, row-major 5x5): H^-1 (sum_k g_k g_k^T) H^-1 n/(n - 5), with
-/// g_k = J_k^T r_k and H = sum_k J_k^T J_k over station k's residuals (loss
-/// applied), n stations.  It holds where the model-based covariance does
-/// not: a station's residuals that share an error (the ocean under its
-/// casts) or a card that misfits (docs/design.md §11).  False with fewer
-/// than ten stations or a singular H.
-bool clusteredSandwich(ceres::Problem* problem, const std::vector<ceres::ResidualBlockId>& blocks,
-                       double* x, double out[25]) {
+/// The leave-one-station-out jackknife covariance of one segment's card
+/// (fitted units, row-major 5x5), each refit by one Newton step:
+/// d_k = (H - H_k)^-1 g_k, V = (n - 1)/n sum_k (d_k - mean d)(d_k - mean d)^T,
+/// with g_k = J_k^T r_k and H_k = J_k^T J_k over station k's residuals (loss
+/// applied), H = sum_k H_k, n stations.  A station-clustered sandwich
+/// (CR3): it holds where the model-based covariance does not (a station's
+/// residuals that share an error, the ocean under its casts; a card that
+/// misfits), and, unlike the plain sandwich H^-1 (sum g g^T) H^-1, it does
+/// not shrink where a few stations carry a term (docs/design.md §11).
+/// False with fewer than ten stations or a singular H or H - H_k.
+bool stationJackknife(ceres::Problem* problem, const std::vector<ceres::ResidualBlockId>& blocks,
+                      double* x, double out[25]) {
   using M5 = Eigen::Matrix<double, 5, 5>;
+  using V5 = Eigen::Matrix<double, 5, 1>;
   const int n = static_cast<int>(blocks.size());
   if (n < 10) return false;
-  M5 H = M5::Zero(), G = M5::Zero();
+  std::vector<M5> Hk(n);
+  std::vector<V5> gk(n);
+  M5 H = M5::Zero();
   ceres::Problem::EvaluateOptions eo;
   eo.apply_loss_function = true;
   eo.parameter_blocks = {x};
-  for (ceres::ResidualBlockId b : blocks) {
-    eo.residual_blocks = {b};
+  for (int k = 0; k < n; ++k) {
+    eo.residual_blocks = {blocks[k]};
     std::vector<double> r;
     ceres::CRSMatrix J;
     if (!problem->Evaluate(eo, nullptr, &r, nullptr, &J)) return false;
     Eigen::MatrixXd Jd = Eigen::MatrixXd::Zero(J.num_rows, 5);
     for (int i = 0; i < J.num_rows; ++i)
       for (int e = J.rows[i]; e < J.rows[i + 1]; ++e) Jd(i, J.cols[e]) = J.values[e];
-    const Eigen::Matrix<double, 5, 1> g = Jd.transpose() * Eigen::Map<Eigen::VectorXd>(r.data(), r.size());
-    H += Jd.transpose() * Jd;
-    G += g * g.transpose();
+    gk[k] = Jd.transpose() * Eigen::Map<Eigen::VectorXd>(r.data(), r.size());
+    Hk[k] = Jd.transpose() * Jd;
+    H += Hk[k];
   }
-  Eigen::LDLT<M5> ldlt(H);
-  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return false;
-  const M5 Hi = ldlt.solve(M5::Identity());
-  const M5 C = Hi * G * Hi * (static_cast<double>(n) / (n - 5));
+  std::vector<V5> d(n);
+  V5 mean = V5::Zero();
+  for (int k = 0; k < n; ++k) {
+    Eigen::LDLT<M5> ldlt(H - Hk[k]);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return false;
+    d[k] = ldlt.solve(gk[k]);
+    mean += d[k] / n;
+  }
+  M5 C = M5::Zero();
+  for (int k = 0; k < n; ++k) C += (d[k] - mean) * (d[k] - mean).transpose();
+  C *= static_cast<double>(n - 1) / n;
   Eigen::Map<Eigen::Matrix<double, 5, 5, Eigen::RowMajor>> cov_out(out);
   cov_out = C;
   return C.allFinite();
@@ -285,7 +298,7 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
     bool ok = f.stations > 0 && cov_ok && cov.GetCovarianceBlock(x[g].data(), x[g].data(), C);
     for (double& c : C) c *= s2;
     double S[25];
-    if (ok && clusteredSandwich(&problem, blocks_of[g], x[g].data(), S)) covarianceEnvelope(C, S);
+    if (ok && stationJackknife(&problem, blocks_of[g], x[g].data(), S)) covarianceEnvelope(C, S);
     f.estimate = toPhysical(x[g].data(), C, ok, scale);
     if (!identifiable[g]) {  // no card: NaN, the note says why
       f.stations = seg_stations[g];

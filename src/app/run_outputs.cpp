@@ -459,7 +459,7 @@ Json modelChoiceJson(const CruiseResult& R) {
       for (double c : sf.estimate.cov) card["cov"].push_back(jsonNumber(c));
       card["stations"] = sf.stations;
       // the segment's own noise level; the covariance is the envelope of
-      // the model-based one at it and the station-clustered sandwich
+      // the model-based one at it and the leave-one-station-out jackknife
       card["noise_scale"] = jsonNumber(sf.noise_scale);
       card["note"] = sf.note;
       seg[std::string(cardKindName(f->kind)) + "_segment"] = card;
