@@ -15,6 +15,7 @@
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/app/simulation_files.h"
+#include "compasscal/app/station_warnings.h"
 #include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
@@ -568,4 +569,49 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
   EXPECT_LE(joint_in / joint_n, 0.98);
   EXPECT_GE(rec_in / rec_n, 0.90);
   EXPECT_LE(rec_in / rec_n, 0.98);
+}
+
+// A recommended model without an uncertainty at a station is not printed as
+// one.  On the 18-station kn9710 (seed 1049, a study's) the hard-iron
+// walk's field at one station sits at the edge of the model's domain
+// (|b| -> H), where the correction's derivatives do not exist, and on
+// seed 2061 the physical card's at one station likewise: best_* had sigma
+// NaN there, silently, and the station dropped out of the recommended
+// coverage.  Now that station's recommended correction is the joint
+// sinusoid, with its sigmas and a warning in the station's outputs and the
+// run's (docs/design.md §12); every station has a recommended ellipse.
+TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {
+  REQUIRE_SHARED();
+  CruiseConfig c;
+  c.simulate = true;
+  c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710_18.yaml");
+  c.scenario.seed = 2061;
+  c.segments = {{"TCM2-orig", 1, 8}, {"TCM2-repl", 9, 14}, {"KVH-second", 15, 18}};
+  RunOptions o;
+  o.profiles = false;
+  const CruiseResult R = runCruise(c, o);
+  ASSERT_TRUE(R.choice.done) << R.choice.note;
+  int instead = 0;
+  for (const StationResult& st : R.stations) {
+    if (!st.in_joint) continue;
+    EXPECT_TRUE(std::isfinite(st.best.sa_deg) && std::isfinite(st.best.sb_deg)) << st.number;
+    const std::string& rec = R.choice.recommended[st.segment_index];
+    if (rec == "sinusoid" || st.best.model != "sinusoid") continue;
+    ++instead;
+    EXPECT_EQ(st.best.a_deg, st.joint.a_deg) << st.number;
+    EXPECT_EQ(st.best.b_deg, st.joint.b_deg) << st.number;
+    // the model's own correction there is finite, its sigma is not
+    const ModelCorrection own = stationCorrection(R, st, rec);
+    EXPECT_TRUE(own.ok && std::isfinite(own.a_deg)) << st.number;
+    EXPECT_FALSE(std::isfinite(own.sa_deg)) << st.number;
+    bool said = false;
+    for (const std::string& w : st.warnings)
+      said = said || warningKind(w) == "recommended_without_sigma";
+    EXPECT_TRUE(said) << st.number;
+  }
+  EXPECT_GE(instead, 1);
+  EXPECT_EQ(R.recommended_coverage_stations, 18);
+  int run_said = 0;
+  for (const std::string& w : R.warnings) run_said += w.find("has no uncertainty") != std::string::npos;
+  EXPECT_EQ(run_said, instead);
 }

@@ -553,6 +553,31 @@ void upHeadOwnSinusoid(const std::vector<StationResult*>& who, CruiseResult& R) 
   }
 }
 
+/// A station where the recommended model has a correction but no
+/// uncertainty (a hard-iron field at the edge of its domain, |b| -> H, where
+/// the harmonics' derivatives do not exist): the joint sinusoid is its
+/// correction instead (best_model says so), with a warning in the station's
+/// outputs and the run's, rather than a best_* row with sigma NaN.
+void sinusoidWhereNoSigma(CruiseResult& R, StationResult* st) {
+  std::string why = "its uncertainty is not computable there";
+  if (st->best.model == kHardIron) {
+    const StationHardIronField f = stationHardIronField(R, *st);
+    if (f.ok && st->H_nT > 0) {
+      char ratio[32];
+      std::snprintf(ratio, sizeof ratio, "%.5f", std::hypot(f.bf_nT, f.br_nT) / st->H_nT);
+      why = std::string("its field is ") + ratio +
+            " of the horizontal field there, at the edge of the model's domain |b| < H, where "
+            "its uncertainty is not computable";
+    }
+  }
+  const std::string text = "station " + std::to_string(st->number) + ": the recommended " +
+                           st->best.model + " has no uncertainty (" + why +
+                           "): the joint sinusoid is the station's recommended correction";
+  st->warnings.push_back(text);
+  R.warnings.push_back(text);
+  st->best = stationCorrection(R, *st, kSinusoid);
+}
+
 /// Each segment's recommendation from the comparison, and each station's
 /// correction under it.
 void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& cand, int nseg,
@@ -584,6 +609,8 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
     if (name.empty()) continue;
     st->best = stationCorrection(R, *st, name);
     if (!st->best.ok) st->best = stationCorrection(R, *st, kSinusoid);  // a station it cannot serve
+    else if (!std::isfinite(st->best.sa_deg) && name != kSinusoid)
+      sinusoidWhereNoSigma(R, st);
   }
   upHeadOwnSinusoid(J.who, R);
   if (config.compare.enabled) addModelError(R, J.who, C.comparison);

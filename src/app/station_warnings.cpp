@@ -10,7 +10,8 @@ struct Kind {
   const char* name;
 };
 // The producers: io/pd0_reader.cpp (checksum, resync, decoder),
-// io/pd0_cast.cpp (heading_bias, heading_alignment), app/raw_station.cpp.
+// io/pd0_cast.cpp (heading_bias, heading_alignment), app/raw_station.cpp,
+// app/model_choice.cpp (recommended_without_sigma).
 const Kind kKinds[] = {
     {"ensembles skipped (checksum)", "checksum"},
     {"bytes skipped", "resync"},
@@ -24,6 +25,7 @@ const Kind kKinds[] = {
     {"weak LADCP-CTD", "weak_lag_correlation"},
     {"shallower than", "shallow_ensembles"},
     {"outside the CTD record", "outside_ctd_record"},
+    {"has no uncertainty", "recommended_without_sigma"},
 };
 }  // namespace
 

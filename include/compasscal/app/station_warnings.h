@@ -12,8 +12,8 @@ struct CruiseResult;
 /// The kind of a station warning, from the fragment each producer's message
 /// carries: checksum, resync, decoder, impossible_attitude, low_correlation,
 /// heading_bias, heading_alignment, no_ctd_latitude, unpaired_up_ensembles,
-/// weak_lag_correlation, shallow_ensembles, outside_ctd_record; "other" for
-/// anything else.
+/// weak_lag_correlation, shallow_ensembles, outside_ctd_record,
+/// recommended_without_sigma; "other" for anything else.
 std::string warningKind(const std::string& message);
 
 /// Number of station warnings of each kind over the cruise (skipped
