@@ -526,6 +526,19 @@ TEST(EndToEnd, OscillationSigmaFactorMatchesTheScatterAboutTheTruth) {
   EXPECT_NE(formatTable1(R).find(said), std::string::npos) << said;
 }
 
+namespace {
+/// The 18-station kn9710 (configs/sim_kn9710_18.yaml) at a seed, simulated
+/// in memory, its three compass segments as in the config.
+CruiseConfig kn9710Stations18(unsigned seed) {
+  CruiseConfig c;
+  c.simulate = true;
+  c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710_18.yaml");
+  c.scenario.seed = seed;
+  c.segments = {{"TCM2-orig", 1, 8}, {"TCM2-repl", 9, 14}, {"KVH-second", 15, 18}};
+  return c;
+}
+}  // namespace
+
 // Coverage on small cruises (issue 8; docs/design.md §4.3, §12.1): the
 // 18-station kn9710 (8 + 6 + 4 stations, errors ramping 15 -> 60 deg within
 // a day), twelve seeds of this test's own.  With the defaults (the walk's
@@ -539,14 +552,9 @@ TEST(EndToEnd, OscillationSigmaFactorMatchesTheScatterAboutTheTruth) {
 // misses come in blocks, and 6 x 18 stations gave 108 of 108 once.
 TEST(EndToEnd, CoverageOnSmallCruises) {
   REQUIRE_SHARED();
-  const Scenario sc = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710_18.yaml");
   double joint_in = 0, joint_n = 0, hi_in = 0, hi_n = 0, rec_in = 0, rec_n = 0;
   for (unsigned seed : {61u, 62u, 63u, 64u, 65u, 66u, 67u, 68u, 69u, 70u, 71u, 72u}) {
-    CruiseConfig c;
-    c.simulate = true;
-    c.scenario = sc;
-    c.scenario.seed = seed;
-    c.segments = {{"TCM2-orig", 1, 8}, {"TCM2-repl", 9, 14}, {"KVH-second", 15, 18}};
+    const CruiseConfig c = kn9710Stations18(seed);
     RunOptions o;
     o.profiles = false;
     const CruiseResult R = runCruise(c, o);
@@ -582,11 +590,7 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
 // run's (docs/design.md §12); every station has a recommended ellipse.
 TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {
   REQUIRE_SHARED();
-  CruiseConfig c;
-  c.simulate = true;
-  c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710_18.yaml");
-  c.scenario.seed = 2061;
-  c.segments = {{"TCM2-orig", 1, 8}, {"TCM2-repl", 9, 14}, {"KVH-second", 15, 18}};
+  const CruiseConfig c = kn9710Stations18(2061);
   RunOptions o;
   o.profiles = false;
   const CruiseResult R = runCruise(c, o);
