@@ -155,54 +155,86 @@ double segmentNoiseScale(ceres::Problem* problem, const std::vector<ceres::Resid
   return std::sqrt(std::max(2 * cost / std::max(1, m - 5), 1e-12));
 }
 
-/// The leave-one-station-out jackknife covariance of one segment's card
-/// (fitted units, row-major 5x5), each refit by one Newton step:
-/// d_k = (H - H_k)^-1 g_k, V = (n - 1)/n sum_k (d_k - mean d)(d_k - mean d)^T,
-/// with g_k = J_k^T r_k and H_k = J_k^T J_k over station k's residuals (loss
-/// applied), H = sum_k H_k, n stations.  A station-clustered sandwich
-/// (CR3): it holds where the model-based covariance does not (a station's
-/// residuals that share an error, the ocean under its casts; a card that
-/// misfits), and, unlike the plain sandwich H^-1 (sum g g^T) H^-1, it does
-/// not shrink where a few stations carry a term (docs/design.md §11).
-/// False with fewer than ten stations or a singular H or H - H_k.
-bool stationJackknife(ceres::Problem* problem, const std::vector<ceres::ResidualBlockId>& blocks,
-                      double* x, double out[25]) {
-  using M5 = Eigen::Matrix<double, 5, 5>;
-  using V5 = Eigen::Matrix<double, 5, 1>;
-  const int n = static_cast<int>(blocks.size());
-  if (n < 10) return false;
-  std::vector<M5> Hk(n);
-  std::vector<V5> gk(n);
-  M5 H = M5::Zero();
+/// Each station's score g_k = J_k^T r_k and information H_k = J_k^T J_k
+/// over its residuals (loss applied) at x, for one segment's card in fitted
+/// units, and their sum H.
+struct StationScores {
+  std::vector<Eigen::Matrix<double, 5, 5>> Hk;
+  std::vector<Eigen::Matrix<double, 5, 1>> gk;
+  Eigen::Matrix<double, 5, 5> H = Eigen::Matrix<double, 5, 5>::Zero();
+};
+
+bool stationScores(ceres::Problem* problem, const std::vector<ceres::ResidualBlockId>& blocks,
+                   double* x, StationScores* S) {
   ceres::Problem::EvaluateOptions eo;
   eo.apply_loss_function = true;
   eo.parameter_blocks = {x};
-  for (int k = 0; k < n; ++k) {
-    eo.residual_blocks = {blocks[k]};
+  for (ceres::ResidualBlockId b : blocks) {
+    eo.residual_blocks = {b};
     std::vector<double> r;
     ceres::CRSMatrix J;
     if (!problem->Evaluate(eo, nullptr, &r, nullptr, &J)) return false;
     Eigen::MatrixXd Jd = Eigen::MatrixXd::Zero(J.num_rows, 5);
     for (int i = 0; i < J.num_rows; ++i)
       for (int e = J.rows[i]; e < J.rows[i + 1]; ++e) Jd(i, J.cols[e]) = J.values[e];
-    gk[k] = Jd.transpose() * Eigen::Map<Eigen::VectorXd>(r.data(), r.size());
-    Hk[k] = Jd.transpose() * Jd;
-    H += Hk[k];
+    S->gk.push_back(Jd.transpose() * Eigen::Map<Eigen::VectorXd>(r.data(), r.size()));
+    S->Hk.push_back(Jd.transpose() * Jd);
+    S->H += S->Hk.back();
   }
+  return true;
+}
+
+/// The leave-one-station-out jackknife, each refit by one Newton step:
+/// d_k = (H - H_k)^-1 g_k, V = (n - 1)/n sum_k (d_k - mean d)(d_k - mean d)^T.
+/// False where one station alone carries a direction (H - H_k singular).
+bool jackknifeCovariance(const StationScores& S, Eigen::Matrix<double, 5, 5>* V) {
+  using V5 = Eigen::Matrix<double, 5, 1>;
+  const int n = static_cast<int>(S.gk.size());
   std::vector<V5> d(n);
   V5 mean = V5::Zero();
   for (int k = 0; k < n; ++k) {
-    Eigen::LDLT<M5> ldlt(H - Hk[k]);
+    Eigen::LDLT<Eigen::Matrix<double, 5, 5>> ldlt(S.H - S.Hk[k]);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return false;
-    d[k] = ldlt.solve(gk[k]);
+    d[k] = ldlt.solve(S.gk[k]);
     mean += d[k] / n;
   }
-  M5 C = M5::Zero();
-  for (int k = 0; k < n; ++k) C += (d[k] - mean) * (d[k] - mean).transpose();
-  C *= static_cast<double>(n - 1) / n;
+  V->setZero();
+  for (int k = 0; k < n; ++k) *V += (d[k] - mean) * (d[k] - mean).transpose();
+  *V *= static_cast<double>(n - 1) / n;
+  return true;
+}
+
+/// The plain station-clustered sandwich H^-1 (sum_k g_k g_k^T) H^-1 n/(n - 5).
+bool sandwichCovariance(const StationScores& S, Eigen::Matrix<double, 5, 5>* V) {
+  using M5 = Eigen::Matrix<double, 5, 5>;
+  const int n = static_cast<int>(S.gk.size());
+  Eigen::LDLT<M5> ldlt(S.H);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return false;
+  const M5 Hi = ldlt.solve(M5::Identity());
+  M5 G = M5::Zero();
+  for (const auto& g : S.gk) G += g * g.transpose();
+  *V = Hi * G * Hi * (static_cast<double>(n) / (n - 5));
+  return true;
+}
+
+/// The station-clustered covariance of one segment's card (fitted units,
+/// row-major 5x5): the leave-one-station-out jackknife (CR3), or the plain
+/// sandwich where one station alone carries a direction.  It holds where
+/// the model-based covariance does not (a station's residuals that share
+/// an error, the ocean under its casts; a card that misfits), and the
+/// jackknife, unlike the sandwich, does not shrink where a few stations
+/// carry a term (docs/design.md §11).  False with fewer than ten stations
+/// or a singular H.
+bool stationJackknife(ceres::Problem* problem, const std::vector<ceres::ResidualBlockId>& blocks,
+                      double* x, double out[25]) {
+  if (blocks.size() < 10) return false;
+  StationScores S;
+  if (!stationScores(problem, blocks, x, &S)) return false;
+  Eigen::Matrix<double, 5, 5> V;
+  if (!jackknifeCovariance(S, &V) && !sandwichCovariance(S, &V)) return false;
   Eigen::Map<Eigen::Matrix<double, 5, 5, Eigen::RowMajor>> cov_out(out);
-  cov_out = C;
-  return C.allFinite();
+  cov_out = V;
+  return V.allFinite();
 }
 
 /// The envelope of two covariances: M plus the positive part of S - M (at
