@@ -4,7 +4,9 @@
 // simulated card is constant within the segment, whether the per-segment
 // physical card's identifiable parameters (hard iron b*, symmetric
 // trace-free soft iron E*, total constant c) lie inside their 95% regions
-// (chi^2 with 2, 2 and 1 degrees of freedom), with each Mahalanobis d^2
+// (chi^2 with 2, 2 and 1 degrees of freedom), with each Mahalanobis d^2,
+// the physical card walk's own first-harmonic error whether recommended or
+// not (rms_card),
 // and, per scenario, the median d^2 over chi^2's median (the factor by which
 // the regions' variances are too small, > 1, or too large, < 1).
 //   build/card_study [configs folder] [scenario names...] [seeds...]
@@ -16,6 +18,7 @@
 #include <vector>
 
 #include "compasscal/app/cruise_run.h"
+#include "compasscal/app/model_choice.h"
 #include "compasscal/core/deviation_card.h"
 #include "compasscal/simulate/scenario.h"
 #include "simulated_cruise.h"
@@ -30,6 +33,21 @@ double chi2Pair(const CardEstimate& e, int i, int j, double di, double dj) {
   const double a = e.cov[i * 5 + i], b = e.cov[i * 5 + j], d = e.cov[j * 5 + j];
   const double det = a * d - b * b;
   return (d * di * di - 2 * b * di * dj + a * dj * dj) / det;
+}
+
+/// RMS (a, b) error against the truth of the named model's first harmonic
+/// over a segment's stations (deg), NaN where it serves none.
+double modelRmsDeg(const CruiseResult& R, int segment, const std::string& model) {
+  double s = 0;
+  int n = 0;
+  for (const StationResult& st : R.stations) {
+    if (st.segment_index != segment || !st.in_joint || !st.has_truth) continue;
+    const ModelCorrection m = stationCorrection(R, st, model, false);
+    if (!m.ok || !std::isfinite(m.a_deg)) continue;
+    s += std::pow(m.a_deg - st.truth.a_deg, 2) + std::pow(m.b_deg - st.truth.b_deg, 2);
+    ++n;
+  }
+  return n ? std::sqrt(s / n) : NAN;
 }
 
 /// The median of v over the median of chi^2 with k degrees of freedom.
@@ -50,8 +68,9 @@ int main(int argc, char** argv) {
     Scenario sc;
     if (!compasscal_bench::readStudyScenario("card_study", args.folder, name, &sc)) return 1;
     std::printf("\n== %s (%d stations) ==\n", name.c_str(), sc.totalStations());
-    std::printf("%-6s %-12s %4s %-15s | %8s %8s %8s %8s | %6s | %5s %5s %5s | %6s %6s %6s\n",
-                "seed", "segment", "n", "recommended", "rms_grid", "rms_jnt", "rms_hi", "rms_rec",
+    std::printf("%-6s %-12s %4s %-15s | %8s %8s %8s %8s %8s | %6s | %5s %5s %5s | %6s %6s %6s\n",
+                "seed", "segment", "n", "recommended", "rms_grid", "rms_jnt", "rms_hi", "rms_card",
+                "rms_rec",
                 "ratio", "b_in", "E_in", "c_in", "b_d2", "E_d2", "c_d2");
     std::vector<double> b_d2s, e_d2s, c_d2s;
     int seg_n = 0, b_in = 0, e_in = 0, c_in = 0, card_segments = 0;
@@ -99,10 +118,13 @@ int main(int argc, char** argv) {
           in[2] = ci ? "yes" : "NO";
         }
         std::printf(
-            "%-6u %-12s %4d %-15s | %8.2f %8.2f %8.2f %8.2f | %6.3f | %5s %5s %5s | %6.1f %6.1f %6.1f\n",
+            "%-6u %-12s %4d %-15s | %8.2f %8.2f %8.2f %8.2f %8.2f | %6.3f | %5s %5s %5s | %6.1f %6.1f "
+            "%6.1f\n",
             seed, seg.c_str(), c.segments[g].last_station - c.segments[g].first_station + 1,
             R.choice.recommended.size() > g ? R.choice.recommended[g].c_str() : "", rms("grid"),
-            rms("joint"), rms("hard_iron"), rms("recommended"), ratio, in[0].c_str(),
+            rms("joint"), rms("hard_iron"),
+            R.choice.card_done ? modelRmsDeg(R, static_cast<int>(g), "deviation_card") : NAN,
+            rms("recommended"), ratio, in[0].c_str(),
             in[1].c_str(), in[2].c_str(), d2[0], d2[1], d2[2]);
       }
       std::fflush(stdout);
