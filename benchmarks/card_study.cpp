@@ -10,7 +10,8 @@
 // and, per scenario, the median d^2 over chi^2's median (the factor by which
 // the regions' variances are too small, > 1, or too large, < 1).
 //   build/card_study [configs folder] [scenario names...] [seeds...]
-// (default scenario sim_softiron; default seeds 601..610)
+// (default scenario sim_softiron; default seeds 601..610; --lowest:
+// model.compare.rule lowest instead of one_se)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -62,8 +63,14 @@ double medianRatio(std::vector<double> v, double chi2_median) {
 int main(int argc, char** argv) {
   std::vector<unsigned> default_seeds;
   for (unsigned s = 601; s <= 610; ++s) default_seeds.push_back(s);
-  const compasscal_bench::StudyArguments args =
-      compasscal_bench::studyArguments(argc, argv, {"sim_softiron"}, default_seeds);
+  std::vector<char*> rest;
+  bool lowest = false;
+  for (int i = 0; i < argc; ++i) {
+    if (std::string(argv[i]) == "--lowest") lowest = true;
+    else rest.push_back(argv[i]);
+  }
+  const compasscal_bench::StudyArguments args = compasscal_bench::studyArguments(
+      static_cast<int>(rest.size()), rest.data(), {"sim_softiron"}, default_seeds);
   for (const std::string& name : args.names) {
     Scenario sc;
     if (!compasscal_bench::readStudyScenario("card_study", args.folder, name, &sc)) return 1;
@@ -76,7 +83,8 @@ int main(int argc, char** argv) {
     int seg_n = 0, b_in = 0, e_in = 0, c_in = 0, card_segments = 0;
     double worst_ratio = 0;
     for (unsigned seed : args.seeds) {
-      const CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
+      CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
+      if (lowest) c.compare.rule = ChoiceRule::kLowest;
       RunOptions o;
       const CruiseResult R = runCruise(c, o);
       for (std::size_t g = 0; g < c.segments.size(); ++g) {

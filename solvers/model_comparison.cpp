@@ -144,26 +144,65 @@ HeldOutScores scoreAllFolds(const std::vector<JointStation>& st, const std::vect
   return out;
 }
 
-/// One segment's sums over the stations every working candidate scored.
-/// The one-standard-error rule: the candidate with the fewest parameters per
-/// station (among equals the lower score) whose score is within one standard
-/// error of the lowest (delta <= delta_se; the lowest itself always is).  A
-/// candidate of one parameter per station (no heading dependence, whose
-/// first harmonic is zero by construction, with no sigma) only where it has
-/// the lowest score.
-int simplestWithinOneSe(const SegmentComparison& sc, const std::vector<ModelCandidate>& candidates) {
-  int pick = sc.lowest;
+/// May a candidate be recommended on a segment of n stations?  Only with
+/// at least two stations per parameter of a station (a card's five: ten),
+/// so that the cross-validation that chooses it rests on more stations
+/// than the model has free parameters at each; below that it is still
+/// scored, printed and seen by the model error (docs/design.md §12).
+bool recommendable(const ModelCandidate& c, int n) { return n >= 2 * c.parameters_per_station; }
+
+/// The summed score difference of candidate c to candidate base over the
+/// common stations, and its standard error (as compareSegment's deltas to
+/// the lowest).
+void differenceTo(const std::vector<std::size_t>& common, const HeldOutScores& h, std::size_t c,
+                  std::size_t base, double* delta, double* se) {
+  const double nk = static_cast<double>(common.size());
+  double sum = 0, var = 0;
+  for (std::size_t k : common) sum += h.score[c][k] - h.score[base][k];
+  const double mean = sum / nk;
+  for (std::size_t k : common) {
+    const double d = h.score[c][k] - h.score[base][k] - mean;
+    var += d * d;
+  }
+  *delta = sum;
+  *se = nk > 1 ? std::sqrt(nk * var / (nk - 1)) : NAN;
+}
+
+/// The recommended candidate: among those that may be recommended on the
+/// segment, the lowest score (rule lowest), or the simplest (fewest
+/// parameters per station; among equals the lower score) whose score
+/// exceeds that lowest by at most one standard error of the difference
+/// (one_se).  A candidate of one parameter per station (no heading
+/// dependence, whose first harmonic is zero by construction, with no
+/// sigma) only where it has the lowest score.  Where the overall lowest may
+/// be recommended, this is the rule applied to all candidates.
+int chooseCandidate(const std::vector<std::size_t>& common, const HeldOutScores& h,
+                    const SegmentComparison& sc, const std::vector<ModelCandidate>& candidates,
+                    int n, ChoiceRule rule) {
+  int base = -1;
+  for (std::size_t c = 0; c < sc.score.size(); ++c)
+    if (sc.score[c].ok && recommendable(candidates[c], n) &&
+        (base < 0 || sc.score[c].cv < sc.score[base].cv))
+      base = static_cast<int>(c);
+  if (base < 0) return sc.lowest;  // none may: the lowest, as before
+  if (rule == ChoiceRule::kLowest) return base;
+  int pick = base;
   for (std::size_t c = 0; c < sc.score.size(); ++c) {
-    const ModelScore& m = sc.score[c];
-    if (!m.ok || !(m.delta <= (std::isfinite(m.delta_se) ? m.delta_se : 0.0))) continue;
+    if (!sc.score[c].ok || !recommendable(candidates[c], n)) continue;
+    double delta = sc.score[c].delta, se = sc.score[c].delta_se;  // to the lowest
+    if (base != sc.lowest) differenceTo(common, h, c, static_cast<std::size_t>(base), &delta, &se);
+    if (!(delta <= (std::isfinite(se) ? se : 0.0))) continue;
     const int pc = candidates[c].parameters_per_station;
     if (pc < 2) continue;  // no heading dependence: only as the lowest
     const int pp = candidates[pick].parameters_per_station;
-    if (pc < pp || (pc == pp && m.cv < sc.score[pick].cv)) pick = static_cast<int>(c);
+    if (pc < pp || (pc == pp && sc.score[c].cv < sc.score[pick].cv)) pick = static_cast<int>(c);
   }
   return pick;
 }
 
+/// One segment's sums over the stations every working candidate scored,
+/// each candidate's difference to the lowest with its standard error, and
+/// the recommended candidate (chooseCandidate).
 SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
                                  const std::vector<ModelCandidate>& candidates,
                                  const HeldOutScores& h, ChoiceRule rule) {
@@ -220,7 +259,14 @@ SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
     m.delta_se = nk > 1 ? std::sqrt(nk * var / (nk - 1)) : NAN;
   }
   sc.lowest = sc.best;
-  if (rule == ChoiceRule::kOneStandardError) sc.best = simplestWithinOneSe(sc, candidates);
+  int n_seg = 0;
+  for (const JointStation& k : st) n_seg += k.segment == g;
+  for (std::size_t c = 0; c < nc; ++c)
+    if (sc.score[c].ok && !recommendable(candidates[c], n_seg))
+      sc.score[c].note = "not recommendable on " + std::to_string(n_seg) +
+                         " stations (needs 2 per parameter: " +
+                         std::to_string(2 * candidates[c].parameters_per_station) + ")";
+  sc.best = chooseCandidate(common, h, sc, candidates, n_seg, rule);
   return sc;
 }
 

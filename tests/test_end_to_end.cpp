@@ -580,17 +580,17 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
 }
 
 // A recommended model without an uncertainty at a station is not printed as
-// one.  On the 18-station kn9710 (seed 1049, a study's) the hard-iron
-// walk's field at one station sits at the edge of the model's domain
-// (|b| -> H), where the correction's derivatives do not exist, and on
-// seed 2061 the physical card's at one station likewise: best_* had sigma
-// NaN there, silently, and the station dropped out of the recommended
-// coverage.  Now that station's recommended correction is the joint
-// sinusoid, with its sigmas and a warning in the station's outputs and the
-// run's (docs/design.md §12); every station has a recommended ellipse.
+// one.  On the 18-station kn9710 (seed 1049, a study's; seed 3070, this
+// test's own) the hard-iron walk's field at one station sits at the edge of
+// the model's domain (|b| -> H), where the correction's derivatives do not
+// exist: best_* had sigma NaN there, silently, and the station dropped out
+// of the recommended coverage.  Now that station's recommended correction
+// is the joint sinusoid, with its sigmas and a warning in the station's
+// outputs and the run's (docs/design.md §12); every station has a
+// recommended ellipse.
 TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {
   REQUIRE_SHARED();
-  const CruiseConfig c = kn9710Stations18(2061);
+  const CruiseConfig c = kn9710Stations18(3070);
   RunOptions o;
   o.profiles = false;
   const CruiseResult R = runCruise(c, o);

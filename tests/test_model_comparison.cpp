@@ -87,6 +87,22 @@ ModelCandidate failingFrom(int first_bad, int folds) {
           [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); }};
 }
 
+/// A candidate of the given parameters per station whose every station
+/// sits at c_deg + 0.05 deg per training station (so that fold refits of
+/// equal size agree).
+ModelCandidate constantCandidate(double c_deg, int parameters) {
+  ModelCandidate m{"c",
+                   [c_deg](const std::vector<JointStation>& train) {
+                     CandidateFit f;
+                     f.ok = true;
+                     f.params.assign(train.size(), {c_deg + 0.05 * train.size()});
+                     return f;
+                   },
+                   [](const std::vector<double>& p, double) { return HeadingModel::constant(p[0]); }};
+  m.parameters_per_station = parameters;
+  return m;
+}
+
 }  // namespace
 
 TEST(ModelComparison, ThreadsGiveTheSerialScoresExactly) {
@@ -148,20 +164,7 @@ TEST(ModelComparison, OneStandardErrorRulePrefersTheSimplerOfTiedModels) {
   ComparisonSettings s;
   s.threads = 1;
   s.loss_scale_cm_s = 1e6;  // plain squares
-  auto at = [](double c, int parameters) {
-    ModelCandidate m{"c",
-                     [c](const std::vector<JointStation>& train) {
-                       CandidateFit f;
-                       f.ok = true;
-                       f.params.assign(train.size(), {c + 0.05 * train.size()});
-                       return f;
-                     },
-                     [](const std::vector<double>& p, double) {
-                       return HeadingModel::constant(p[0]);
-                     }};
-    m.parameters_per_station = parameters;
-    return m;
-  };
+  const auto at = constantCandidate;
   // fold refits of 8 stations: both at 2.4; the scores are equal
   const auto tied = compareModels(S.js, 1, {at(2.0, 5), at(2.0, 2)}, s);
   EXPECT_EQ(tied[0].lowest, 0);
@@ -195,4 +198,29 @@ TEST(ModelComparison, CandidateNotFittedInTheSegmentIsLeftOutNotBlocking) {
   EXPECT_TRUE(r[0].score[2].ok);
   EXPECT_EQ(r[0].score[0].stations, 6);
   EXPECT_EQ(r[0].best, 0);
+}
+
+// A model is recommended only on a segment of at least two stations per
+// parameter of a station (a card's five: ten; docs/design.md §12).  On
+// eight stations the five-parameter candidate at the truth has the lowest
+// score but the two-parameter one, 1 deg off, is recommended (under either
+// rule); on ten stations the five-parameter one is.  The scores and the
+// lowest are the same either way.
+TEST(ModelComparison, FiveParametersPerStationNeedTenStationsToBeRecommended) {
+  ComparisonSettings s;
+  s.threads = 1;
+  s.loss_scale_cm_s = 1e6;  // plain squares
+  const std::vector<ModelCandidate> cand = {constantCandidate(2.0, 5), constantCandidate(3.0, 2)};
+  for (ChoiceRule rule : {ChoiceRule::kOneStandardError, ChoiceRule::kLowest}) {
+    s.rule = rule;
+    const Stations few(8, 2.4);
+    const auto r8 = compareModels(few.js, 1, cand, s);
+    EXPECT_EQ(r8[0].lowest, 0);
+    EXPECT_EQ(r8[0].best, 1);
+    EXPECT_LT(r8[0].score[0].cv, r8[0].score[1].cv);
+    const Stations enough(10, 2.4);
+    const auto r10 = compareModels(enough.js, 1, cand, s);
+    EXPECT_EQ(r10[0].lowest, 0);
+    EXPECT_EQ(r10[0].best, 0);
+  }
 }

@@ -606,12 +606,12 @@ const CardCruise& cardCruise() {
     s.seed = 2718;
     s.up_looker = false;
     s.fresh_wire_stations = 0;
-    s.compasses[0].stations = 9;
+    s.compasses[0].stations = 12;
     s.compasses[0].bf_start_nT = s.compasses[0].bf_end_nT = 5000;
     s.compasses[0].br_start_nT = s.compasses[0].br_end_nT = -3000;
     s.compasses[0].soft_iron_start = s.compasses[0].soft_iron_end = {{0.05, 0.03, -0.01, -0.04}};
     s.compasses[0].mounting_deg = 3.0;
-    s.compasses[1].stations = 7;
+    s.compasses[1].stations = 10;
     s.compasses[1].bf_start_nT = s.compasses[1].bf_end_nT = -2500;
     s.compasses[1].br_start_nT = s.compasses[1].br_end_nT = 3500;
     s.compasses[1].soft_iron_start = s.compasses[1].soft_iron_end = {{-0.03, 0.04, 0.02, 0.03}};

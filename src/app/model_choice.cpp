@@ -687,7 +687,7 @@ std::string formatModelComparison(const CruiseResult& R) {
             ? "recommended: the simplest model within one standard error of the lowest"
             : "recommended: the lowest")
     << ")\n";
-  char buf[200];
+  char buf[320];
   for (const auto& sc : C.comparison) {
     const std::string seg = R.config.segments.empty() ? "all" : R.config.segments[sc.segment].name;
     o << "  segment " << seg << ":\n";
@@ -696,11 +696,12 @@ std::string formatModelComparison(const CruiseResult& R) {
         std::snprintf(buf, sizeof buf, "    %-15s not compared: %s\n", m.model.c_str(),
                       m.note.c_str());
       } else {
-        std::snprintf(buf, sizeof buf, "    %-15s cv %10.1f  delta %8.1f +- %6.1f  (%d stations)%s\n",
+        std::snprintf(buf, sizeof buf, "    %-15s cv %10.1f  delta %8.1f +- %6.1f  (%d stations)%s%s%s\n",
                       m.model.c_str(), m.cv, m.delta, m.delta_se, m.stations,
                       &m == &sc.score[sc.best]     ? "  <- recommended"
                       : &m == &sc.score[sc.lowest] ? "  (lowest)"
-                                                   : "");
+                                                   : "",
+                      m.note.empty() ? "" : "  ", m.note.c_str());
       }
       o << buf;
     }
