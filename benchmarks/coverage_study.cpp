@@ -236,7 +236,12 @@ int main(int argc, char** argv) {
         t = comma == std::string::npos ? "" : t.substr(comma + 1);
       }
     } else if (a == "--step" && i + 1 < argc) {
-      step = std::strcmp(argv[++i], "station") == 0;
+      const std::string v = argv[++i];
+      if (v != "day" && v != "station") {
+        std::fprintf(stderr, "coverage_study: --step %s: give day or station\n", v.c_str());
+        return 2;
+      }
+      step = v == "station";
     } else if (a == "--turn" && i + 1 < argc) {
       turn_deg_per_hour = std::stod(argv[++i]);
     } else if (i == 1) {

@@ -151,21 +151,19 @@ HeldOutScores scoreAllFolds(const std::vector<JointStation>& st, const std::vect
 /// scored, printed and seen by the model error (docs/design.md §12).
 bool recommendable(const ModelCandidate& c, int n) { return n >= 2 * c.parameters_per_station; }
 
-/// The summed score difference of candidate c to candidate base over the
-/// common stations, and its standard error (as compareSegment's deltas to
-/// the lowest).
-void differenceTo(const std::vector<std::size_t>& common, const HeldOutScores& h, std::size_t c,
-                  std::size_t base, double* delta, double* se) {
+/// The standard error of the summed score difference of candidate c to
+/// candidate base over the common stations (their paired differences).
+double seOfDifference(const std::vector<std::size_t>& common, const HeldOutScores& h,
+                      std::size_t c, std::size_t base) {
   const double nk = static_cast<double>(common.size());
-  double sum = 0, var = 0;
-  for (std::size_t k : common) sum += h.score[c][k] - h.score[base][k];
-  const double mean = sum / nk;
+  double mean = 0, var = 0;
+  for (std::size_t k : common) mean += h.score[c][k] - h.score[base][k];
+  mean /= nk;
   for (std::size_t k : common) {
     const double d = h.score[c][k] - h.score[base][k] - mean;
     var += d * d;
   }
-  *delta = sum;
-  *se = nk > 1 ? std::sqrt(nk * var / (nk - 1)) : NAN;
+  return nk > 1 ? std::sqrt(nk * var / (nk - 1)) : NAN;
 }
 
 /// The recommended candidate: among those that may be recommended on the
@@ -189,8 +187,8 @@ int chooseCandidate(const std::vector<std::size_t>& common, const HeldOutScores&
   int pick = base;
   for (std::size_t c = 0; c < sc.score.size(); ++c) {
     if (!sc.score[c].ok || !recommendable(candidates[c], n)) continue;
-    double delta = sc.score[c].delta, se = sc.score[c].delta_se;  // to the lowest
-    if (base != sc.lowest) differenceTo(common, h, c, static_cast<std::size_t>(base), &delta, &se);
+    const double delta = sc.score[c].cv - sc.score[base].cv;
+    const double se = seOfDifference(common, h, c, static_cast<std::size_t>(base));
     if (!(delta <= (std::isfinite(se) ? se : 0.0))) continue;
     const int pc = candidates[c].parameters_per_station;
     if (pc < 2) continue;  // no heading dependence: only as the lowest
@@ -247,16 +245,7 @@ SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
     ModelScore& m = sc.score[c];
     if (!m.ok) continue;
     m.delta = m.cv - best;
-    // standard error of the summed difference over the stations
-    const double nk = static_cast<double>(common.size());
-    double mean = 0, var = 0;
-    for (std::size_t k : common) mean += h.score[c][k] - h.score[sc.best][k];
-    mean /= nk;
-    for (std::size_t k : common) {
-      const double d = h.score[c][k] - h.score[sc.best][k] - mean;
-      var += d * d;
-    }
-    m.delta_se = nk > 1 ? std::sqrt(nk * var / (nk - 1)) : NAN;
+    m.delta_se = seOfDifference(common, h, c, static_cast<std::size_t>(sc.best));
   }
   sc.lowest = sc.best;
   int n_seg = 0;

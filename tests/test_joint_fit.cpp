@@ -465,11 +465,12 @@ TEST(JointFit, EvidenceOverStepAndOscillationSigmaFactorEqualsDenseMarginalLikel
   };
   std::vector<double> marginal;
   double best = INFINITY, best_q = 0, best_f = 0;
+  const double reference = dense(set.q_candidates_deg[0], 1.0);
   for (double q : set.q_candidates_deg) {
     double sum = 0;
     for (double f : set.oscillation_sigma_factors) {
       const double d = dense(q, f);
-      sum += std::exp(-0.5 * (d - dense(set.q_candidates_deg[0], 1.0)));
+      sum += std::exp(-0.5 * (d - reference));
       if (d < best) {
         best = d;
         best_q = q;

@@ -647,14 +647,20 @@ struct Problem {
   /// pair (q, s) a candidate of the same evidence.
   struct Evidence {
     std::vector<std::vector<double>> m2logp, weight;  // [run][q]: marginal over s
-    std::vector<std::vector<double>> m2logp_pairs, weight_pairs;  // [run][q * n_scales + s]
-    std::size_t n_scales = 1;
-    std::vector<int> best;                            // [run] q index of the best pair
-    std::vector<int> best_pair;                       // [run] its pair index
-    std::vector<int> best_scale;                      // [run] its oscillation-scale index
+    std::vector<std::vector<double>> m2logp_pairs, weight_pairs;  // [run][q * scales.size() + s]
+    std::vector<double> scales{1.0};  // the oscillation sigmas' factors compared
+    std::vector<int> best_pair;       // [run] the most probable pair (-1: none); empty: not evaluated
     std::vector<std::vector<std::array<double, N>>> mean;      // [pair][station]
     std::vector<std::vector<std::array<double, N * N>>> cov;   // [pair][station]
     double chi2 = 0, p_eff = 0;  // the data's (SADCP) at each run's best pair
+    bool evaluated() const { return !best_pair.empty(); }
+    /// Run r's best step (index into the q candidates) and factor; -1 / 1 without one.
+    int bestQ(std::size_t r) const {
+      return best_pair[r] < 0 ? -1 : best_pair[r] / static_cast<int>(scales.size());
+    }
+    double bestScale(std::size_t r) const {
+      return best_pair[r] < 0 ? 1.0 : scales[best_pair[r] % static_cast<int>(scales.size())];
+    }
   };
 
   /// data_scale: the data rows of the Jacobian and residuals (evaluated by
@@ -678,14 +684,12 @@ struct Problem {
     }
     const StationNormals normals = stationNormals(stat_J, stat_r, data_scale);
     Evidence E;
-    E.n_scales = ns;
+    E.scales = scales;
     E.m2logp.assign(runs.size(), std::vector<double>(nq, INFINITY));
     E.weight.assign(runs.size(), std::vector<double>(nq, 0.0));
     E.m2logp_pairs.assign(runs.size(), std::vector<double>(nq * ns, INFINITY));
     E.weight_pairs.assign(runs.size(), std::vector<double>(nq * ns, 0.0));
-    E.best.assign(runs.size(), -1);
     E.best_pair.assign(runs.size(), -1);
-    E.best_scale.assign(runs.size(), -1);
     E.mean.assign(nq * ns, std::vector<std::array<double, N>>(n));
     E.cov.assign(nq * ns, std::vector<std::array<double, N * N>>(n));
     std::vector<double> chi2(nq * ns), peff(nq * ns);
@@ -787,8 +791,6 @@ struct Problem {
         E->best_pair[ri] = static_cast<int>(p);
       }
     if (E->best_pair[ri] < 0) return;
-    E->best[ri] = E->best_pair[ri] / static_cast<int>(ns);
-    E->best_scale[ri] = E->best_pair[ri] % static_cast<int>(ns);
     double sum = 0;
     for (std::size_t p = 0; p < v.size(); ++p) sum += E->weight_pairs[ri][p] = std::exp(-0.5 * (v[p] - lo));
     for (double& w : E->weight_pairs[ri]) w /= sum;
@@ -1191,11 +1193,11 @@ typename Problem<N, Misfit>::Evidence stepsByEvidence(Problem<N, Misfit>* P,
   std::vector<double> scale_run(P->runs.size(), 1.0);
   for (int pass = 0; pass < 2; ++pass) {
     ev = P->evidence(s.q_candidates_deg, noise_stat / *noise, s.oscillation_sigma_factors);
-    if (ev.best.empty()) break;  // not evaluable: the fixed step stands
+    if (!ev.evaluated()) break;  // not evaluable: the fixed step stands
     for (std::size_t r = 0; r < P->runs.size(); ++r) {
-      if (ev.best[r] >= 0) (*q_run)[r] = s.q_candidates_deg[ev.best[r]];
-      if (ev.n_scales > 1 && ev.best_scale[r] >= 0)
-        scale_run[r] = s.oscillation_sigma_factors[ev.best_scale[r]];
+      if (ev.bestQ(r) < 0) continue;  // not factorable: the step (and factor) so far
+      (*q_run)[r] = s.q_candidates_deg[ev.bestQ(r)];
+      scale_run[r] = ev.bestScale(r);
     }
     // (the rows of the fitted noise level: the SADCP's, or without any the
     // oscillation evidence's, docs/design.md §14)
@@ -1222,7 +1224,7 @@ void segmentSteps(const Problem<N, Misfit>& P, const std::vector<JointStation>& 
     g.stations = static_cast<int>(P.runs[r].last - P.runs[r].first + 1);
     g.q = q_run[r];
     g.oscillation_sigma_factor = osc_scale[r];
-    if (!ev.best.empty()) {
+    if (ev.evaluated()) {
       g.m2_log_evidence = ev.m2logp[r];
       g.weight = ev.weight[r];
     }
@@ -1346,7 +1348,7 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   P.solve();
   R.seconds_solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
   P.statistics(true);
-  if (s.auto_q && !ev.best.empty()) marginaliseOverQ(ev, &P, &R);
+  if (s.auto_q && ev.evaluated()) marginaliseOverQ(ev, &P, &R);
   if (s.scale_by_noise && P.m_noise > 0) studentise(&P);
   R.seconds_covariance = P.seconds_covariance;
   R.q_deg = q_run.empty() ? s.q_deg : q_run[0];
