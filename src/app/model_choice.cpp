@@ -686,6 +686,7 @@ std::string formatModelComparison(const CruiseResult& R) {
     << (R.config.compare.rule == ChoiceRule::kOneStandardError
             ? "recommended: the simplest model within one standard error of the lowest"
             : "recommended: the lowest")
+    << ", among the models with >= 2 stations per parameter"
     << ")\n";
   char buf[320];
   for (const auto& sc : C.comparison) {

@@ -127,7 +127,8 @@ std::string recommendationText(const RunOutputFolder& run, CorrectionModel rec) 
            "<code>best_model</code> column of stations.csv";
   if (run.stations.has("best_model"))
     return "per compass segment the simplest model whose cross-validated misfit is within one "
-           "standard error of the lowest (the "
+           "standard error of the lowest, among the models with at least two stations per "
+           "parameter there (the "
            "<code>best_model</code> column of stations.csv; a station that model cannot serve "
            "gets the joint sinusoid); named here is the model of most stations";
   switch (rec) {
