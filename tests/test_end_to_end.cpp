@@ -588,6 +588,51 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
 // is the joint sinusoid, with its sigmas and a warning in the station's
 // outputs and the run's (docs/design.md §12); every station has a
 // recommended ellipse.
+// A deviation card whose per-segment fit ends outside the card's domain
+// (its field too strong for H at a station; the 18-station kn9710, seed
+// 1045, TCM2-repl) is no card, said in its note, and leaves the other
+// segments' covariances; the library prints nothing.  Before, the one
+// sparse-QR covariance over all segments failed with CHOLMOD's text on
+// stdout and took every segment's covariance with it; a dense SVD of the
+// same Jacobian crashed on its NaN.
+TEST(EndToEnd, CardOutsideItsDomainIsSaidAndTheLibraryPrintsNothing) {
+  REQUIRE_SHARED();
+  const CruiseConfig c = kn9710Stations18(1045);
+  RunOptions o;
+  o.profiles = false;
+  testing::internal::CaptureStdout();
+  testing::internal::CaptureStderr();
+  const CruiseResult R = runCruise(c, o);
+  const std::string out = testing::internal::GetCapturedStdout();
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(out, "");
+  EXPECT_EQ(err, "");
+  ASSERT_TRUE(R.choice.done) << R.choice.note;
+  const auto& seg = R.choice.card.segment;
+  ASSERT_EQ(seg.size(), 3u);
+  // TCM2-orig: a card with its covariance
+  EXPECT_TRUE(seg[0].estimate.cov_ok) << seg[0].note;
+  EXPECT_TRUE(std::isfinite(seg[0].estimate.sd(1))) << seg[0].note;
+  // TCM2-repl: no card, and why
+  EXPECT_NE(seg[1].note.find("outside the card's domain"), std::string::npos) << seg[1].note;
+  for (double p : seg[1].estimate.p) EXPECT_FALSE(std::isfinite(p));
+  EXPECT_FALSE(std::isfinite(seg[1].noise_scale));
+  // KVH-second: 4 stations, not identifiable
+  EXPECT_EQ(seg[2].note.rfind("not identifiable", 0), 0u) << seg[2].note;
+  // the hard-iron walk, the rule's choice, did not converge: the sinusoid
+  // stands in, and the comparison's arrow points at it
+  const std::string text = formatModelComparison(R);
+  for (std::size_t g = 0; g < R.choice.recommended.size(); ++g) {
+    if (R.choice.recommended[g] != "sinusoid") continue;
+    EXPECT_NE(R.choice.note.find("did not converge in segment " + c.segments[g].name),
+              std::string::npos)
+        << R.choice.note;
+  }
+  EXPECT_NE(text.find("sinusoid        cv"), std::string::npos) << text;
+  EXPECT_NE(text.find("<- recommended (see the note)"), std::string::npos) << text;
+  EXPECT_NE(text.find("<- the rule's choice, not converged"), std::string::npos) << text;
+}
+
 TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {
   REQUIRE_SHARED();
   const CruiseConfig c = kn9710Stations18(3070);

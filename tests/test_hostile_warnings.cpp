@@ -67,7 +67,7 @@ TEST(HostileWarnings, StationWarningsInStationsCsvSummaryAndCounts) {
   for (const auto& [kind, n] : counts) total += n;
   EXPECT_EQ(total, 30 * static_cast<int>(st.warnings.size()));
   const std::string text = formatWarningCounts(R);
-  EXPECT_HAS(text, std::to_string(total) + " warnings: ");
+  EXPECT_HAS(text, std::to_string(total) + " station warnings: ");
   EXPECT_HAS(text, "column warnings");
 }
 

@@ -2,6 +2,7 @@
 // loaded in parallel (equal to serial), progress through a callback.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <fstream>
 #include <sstream>
@@ -90,6 +91,14 @@ TEST(Stages, StationColumnsHaveNamesUnitsAndLongNames) {
   EXPECT_EQ(with.front().name, "station");
   EXPECT_EQ(with.back().name, "warnings");
   EXPECT_EQ(with[with.size() - 2].name, "skipped");
+  // osc_note: why a station gave no heading-oscillation evidence, on one line
+  R.stations[0].reduction.oscillation.reason = "12 ensembles, fewer than 200\nsee there";
+  const auto note = std::find_if(with.begin(), with.end(),
+                                 [](const StationColumn& c) { return c.name == "osc_note"; });
+  ASSERT_NE(note, with.end());
+  EXPECT_EQ(note->text(R.stations[0]), "12 ensembles; fewer than 200;see there");
+  R.stations[0].reduction.oscillation.ok = true;
+  EXPECT_EQ(note->text(R.stations[0]), "");
 }
 
 TEST(Stages, ParallelLoadingEqualsSerialAndTheLibraryPrintsNothing) {

@@ -151,7 +151,7 @@ double segmentNoiseScale(ceres::Problem* problem, const std::vector<ceres::Resid
   eo.apply_loss_function = false;
   eo.residual_blocks = blocks;
   double cost = 0;
-  problem->Evaluate(eo, &cost, nullptr, nullptr, nullptr);
+  if (!problem->Evaluate(eo, &cost, nullptr, nullptr, nullptr)) return NAN;  // outside the domain
   return std::sqrt(std::max(2 * cost / std::max(1, m - 5), 1e-12));
 }
 
@@ -225,16 +225,32 @@ bool sandwichCovariance(const StationScores& S, Eigen::Matrix<double, 5, 5>* V) 
 /// jackknife, unlike the sandwich, does not shrink where a few stations
 /// carry a term (docs/design.md §11).  False with fewer than ten stations
 /// or a singular H.
-bool stationJackknife(ceres::Problem* problem, const std::vector<ceres::ResidualBlockId>& blocks,
-                      double* x, double out[25]) {
-  if (blocks.size() < 10) return false;
-  StationScores S;
-  if (!stationScores(problem, blocks, x, &S)) return false;
+bool stationJackknife(const StationScores& S, double out[25]) {
+  if (S.gk.size() < 10) return false;
   Eigen::Matrix<double, 5, 5> V;
   if (!jackknifeCovariance(S, &V) && !sandwichCovariance(S, &V)) return false;
   Eigen::Map<Eigen::Matrix<double, 5, 5, Eigen::RowMajor>> cov_out(out);
   cov_out = V;
   return V.allFinite();
+}
+
+/// The model-based covariance of one segment's card, H^-1 (fitted units,
+/// unit noise, row-major 5x5), as ceres::Covariance gives it with the loss
+/// applied, but from the stations' scores: no sparse QR, which prints its
+/// failures (CHOLMOD) where the library must print nothing, and no SVD of a
+/// Jacobian with a NaN, which crashed (the 18-station kn9710, seed 1045,
+/// whose cards there did not converge).  False where H is not finite or not
+/// positive definite (reciprocal condition below 1e-14).
+bool modelCovariance(const StationScores& S, double out[25]) {
+  using M5 = Eigen::Matrix<double, 5, 5>;
+  if (S.gk.empty() || !S.H.allFinite()) return false;
+  Eigen::SelfAdjointEigenSolver<M5> es(S.H);
+  if (es.info() != Eigen::Success) return false;
+  const auto& l = es.eigenvalues();  // ascending
+  if (!(l(0) > 1e-14 * l(4))) return false;
+  Eigen::Map<Eigen::Matrix<double, 5, 5, Eigen::RowMajor>> cov_out(out);
+  cov_out = es.eigenvectors() * l.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+  return cov_out.allFinite();
 }
 
 /// The envelope of two covariances: M plus the positive part of S - M (at
@@ -249,10 +265,14 @@ void covarianceEnvelope(double M[25], const double S[25]) {
 }
 
 /// One card per segment: the misfits of all its stations, DENSE_QR.
+/// *ended: per segment where the solve ended (physical units), also where
+/// it ended outside the card's domain and the reported card is NaN: the
+/// walk's start (the walk moves it inside); NaN where not identifiable.
 void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind kind,
                    const std::vector<std::array<double, 5>>& start,
                    const DeviationCardSettings& s, const std::array<double, 5>& scale,
-                   DeviationCardFit* R) {
+                   DeviationCardFit* R, std::vector<std::array<double, 5>>* ended) {
+  ended->assign(segments, {{0, 0, 0, 0, 0}});
   R->segment.assign(segments, {});
   std::vector<std::array<double, 5>> x(segments);
   for (int g = 0; g < segments; ++g)
@@ -314,25 +334,23 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
   problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr);
   const int m = std::accumulate(m_of.begin(), m_of.end(), 0);
   R->noise_scale = std::sqrt(std::max(2 * cost / std::max(1, m - p), 1e-12));
-  ceres::Covariance::Options co;
-  co.apply_loss_function = true;
-  co.null_space_rank = 0;
-  ceres::Covariance cov(co);
-  std::vector<std::pair<const double*, const double*>> blocks;
-  for (int g = 0; g < segments; ++g)
-    if (R->segment[g].stations > 0) blocks.emplace_back(x[g].data(), x[g].data());
-  const bool cov_ok = cov.Compute(blocks, &problem);
   for (int g = 0; g < segments; ++g) {
     CardSegmentFit& f = R->segment[g];
     f.noise_scale = segmentNoiseScale(&problem, blocks_of[g], m_of[g]);
     const double s2 = f.noise_scale * f.noise_scale;
+    StationScores scores;
     double C[25];
-    bool ok = f.stations > 0 && cov_ok && cov.GetCovarianceBlock(x[g].data(), x[g].data(), C);
+    const bool scored = f.stations > 0 && stationScores(&problem, blocks_of[g], x[g].data(), &scores);
+    const bool ok = scored && modelCovariance(scores, C);
     for (double& c : C) c *= s2;
     double S[25];
-    if (ok && stationJackknife(&problem, blocks_of[g], x[g].data(), S)) covarianceEnvelope(C, S);
+    if (ok && stationJackknife(scores, S)) covarianceEnvelope(C, S);
     f.estimate = toPhysical(x[g].data(), C, ok, scale);
-    if (!identifiable[g]) {  // no card: NaN, the note says why
+    (*ended)[g] = identifiable[g] ? f.estimate.p : std::array<double, 5>{{NAN, NAN, NAN, NAN, NAN}};
+    if (identifiable[g] && f.stations > 0 && !scored)
+      f.note = "no card: the fit ended outside the card's domain (its field or soft iron too "
+               "strong for H at a station: the compass would not cover 360 deg)";
+    if (!identifiable[g] || (f.stations > 0 && !scored)) {  // no card: NaN, the note says why
       f.stations = seg_stations[g];
       f.estimate.p.fill(NAN);
       continue;
@@ -410,23 +428,24 @@ DeviationCardFit fitDeviationCard(const std::vector<JointStation>& stations, int
                                   CardKind kind, const std::vector<std::array<double, 5>>& start,
                                   const DeviationCardSettings& s,
                                   const JointFitSettings& walk_base) {
+  silenceCeresLogging();
   const auto t0 = std::chrono::steady_clock::now();
   DeviationCardFit R;
   R.kind = kind;
   std::string why;
   if (!s.IsValid(&why)) throw std::invalid_argument("fitDeviationCard: " + why);
   const std::array<double, 5> scale = walkScale(kind, s);
-  fitPerSegment(stations, segments, kind, start, s, scale, &R);
+  std::vector<std::array<double, 5>> ended;
+  fitPerSegment(stations, segments, kind, start, s, scale, &R, &ended);
   R.station.resize(stations.size());
+  std::vector<std::array<double, 5>> station_start(stations.size(), {{0, 0, 0, 0, 0}});
   for (std::size_t k = 0; k < stations.size(); ++k) {
     const int g = stations[k].segment;
-    if (g >= 0 && g < segments) R.station[k] = R.segment[g].estimate;
+    if (g < 0 || g >= segments) continue;
+    R.station[k] = R.segment[g].estimate;
+    station_start[k] = ended[g];
   }
-  if (s.walk && !stations.empty()) {
-    std::vector<std::array<double, 5>> station_start(stations.size(), {{0, 0, 0, 0, 0}});
-    for (std::size_t k = 0; k < stations.size(); ++k) station_start[k] = R.station[k].p;
-    walkFrom(stations, kind, station_start, s, walk_base, &R);
-  }
+  if (s.walk && !stations.empty()) walkFrom(stations, kind, station_start, s, walk_base, &R);
   R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return R;
 }

@@ -1,6 +1,8 @@
 // The dual-head fit (docs/design.md §14): one Ceres translation unit.
 #include "compasscal/solvers/dual_head_fit.h"
 
+#include "fit_diagnostics.h"
+
 #include <ceres/ceres.h>
 
 #include <Eigen/Dense>
@@ -368,6 +370,7 @@ double fittedScale(double chi2, int rows, double p_eff) {
 
 DualHeadFitResult fitDualHead(const std::vector<DualHeadStation>& st, int segments,
                               const DualHeadSettings& s) {
+  silenceCeresLogging();
   const auto t0 = std::chrono::steady_clock::now();
   DualHeadFitResult R;
   R.mounting.resize(std::max(segments, 0));

@@ -3,7 +3,10 @@
 // whether a heading-dependent model is identifiable from a set of stations.
 #pragma once
 
+#include <ceres/covariance.h>
+#include <dlfcn.h>
 #include <glog/logging.h>
+#include <suitesparse/SuiteSparse_config.h>
 
 #include <cmath>
 #include <mutex>
@@ -16,11 +19,30 @@ namespace compasscal {
 
 /// Ceres reports through glog (its trust-region and covariance code log
 /// failures at ERROR level to stderr before the caller sees them); the
-/// library prints nothing, so only FATAL passes.  The failures come back
-/// to the caller as termination messages and covariance notes.
+/// library prints nothing, so only FATAL passes.  SuiteSparse (CHOLMOD,
+/// SPQR: Ceres' sparse Cholesky and QR) prints its warnings and errors to
+/// stdout through SuiteSparse_config.printf_func; that pointer is cleared
+/// (looked up at run time, so no link of our own to SuiteSparse).  The
+/// failures come back to the caller as termination messages and
+/// covariance notes.
 inline void silenceCeresLogging() {
   static std::once_flag once;
-  std::call_once(once, [] { FLAGS_minloglevel = google::GLOG_FATAL; });
+  std::call_once(once, [] {
+    FLAGS_minloglevel = google::GLOG_FATAL;
+    if (void* config = dlsym(RTLD_DEFAULT, "SuiteSparse_config"))
+      static_cast<SuiteSparse_config_struct*>(config)->printf_func = nullptr;
+  });
+}
+
+/// The covariance of the few parameters of a per-segment fit, loss applied,
+/// by dense SVD: never SuiteSparse's QR, which prints its failures to
+/// stdout (CHOLMOD) where the library must print nothing.
+inline ceres::Covariance::Options segmentCovarianceOptions() {
+  ceres::Covariance::Options co;
+  co.apply_loss_function = true;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = 0;
+  return co;
 }
 
 /// The headings sampled by the contributing ensembles (nonzero weight) of a set of stations'

@@ -57,15 +57,6 @@ void setSegmentFit(const double* x, bool converged, const std::string& terminati
   }
 }
 
-/// The covariance of the few parameters of the per-segment fits, loss applied.
-ceres::Covariance::Options segmentCovarianceOptions() {
-  ceres::Covariance::Options co;
-  co.apply_loss_function = true;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = 0;
-  return co;
-}
-
 }  // namespace
 
 HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segments,

@@ -600,7 +600,7 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
     // sinusoid's did: the run says so instead of failing
     if (!converged(R, C.recommended[g]) && C.recommended[g] != kSinusoid && converged(R, kSinusoid)) {
       C.note += (C.note.empty() ? "" : "; ") + C.recommended[g] + " did not converge in segment " +
-                std::to_string(g) + ": the joint sinusoid is recommended there";
+                R.config.segmentName(g) + ": the joint sinusoid is recommended there";
       C.recommended[g] = kSinusoid;
     }
   }
@@ -692,16 +692,22 @@ std::string formatModelComparison(const CruiseResult& R) {
   for (const auto& sc : C.comparison) {
     const std::string seg = R.config.segments.empty() ? "all" : R.config.segments[sc.segment].name;
     o << "  segment " << seg << ":\n";
+    const std::string& rec =
+        sc.segment < static_cast<int>(C.recommended.size()) ? C.recommended[sc.segment] : "";
     for (const auto& m : sc.score) {
+      // the rule's choice gives way to the sinusoid where its fit did not
+      // converge (the note says so): the arrow points at what is recommended
+      const bool rule = sc.best >= 0 && &m == &sc.score[sc.best];
+      const char* mark = m.model == rec ? (rule ? "  <- recommended" : "  <- recommended (see the note)")
+                         : rule         ? "  <- the rule's choice, not converged (see the note)"
+                         : sc.lowest >= 0 && &m == &sc.score[sc.lowest] ? "  (lowest)"
+                                                      : "";
       if (!m.ok) {
         std::snprintf(buf, sizeof buf, "    %-15s not compared: %s\n", m.model.c_str(),
                       m.note.c_str());
       } else {
         std::snprintf(buf, sizeof buf, "    %-15s cv %10.1f  delta %8.1f +- %6.1f  (%d stations)%s%s%s\n",
-                      m.model.c_str(), m.cv, m.delta, m.delta_se, m.stations,
-                      &m == &sc.score[sc.best]     ? "  <- recommended"
-                      : &m == &sc.score[sc.lowest] ? "  (lowest)"
-                                                   : "",
+                      m.model.c_str(), m.cv, m.delta, m.delta_se, m.stations, mark,
                       m.note.empty() ? "" : "  ", m.note.c_str());
       }
       o << buf;

@@ -219,6 +219,11 @@ void addOscillationColumns(std::vector<StationColumn>* t) {
                     osc([](const HeadingOscillation& h, double det) { return std::sqrt(h.info[0] / det); })));
   t->push_back(integer("osc_ensembles", "ensembles behind the heading-oscillation estimate",
                        [](const StationResult& s) { return s.reduction.oscillation.ensembles; }));
+  t->push_back(text("osc_note", "why the station gave no heading-oscillation evidence",
+                    [](const StationResult& s) {
+                      const HeadingOscillation& h = s.reduction.oscillation;
+                      return s.skipped || h.ok ? std::string() : oneLineNote(h.reason);
+                    }));
 }
 
 /// What fixed the station and why its SADCP columns are empty

@@ -50,8 +50,8 @@ std::string formatWarningCounts(const CruiseResult& R) {
     total += n;
     parts += (parts.empty() ? "" : ", ") + std::to_string(n) + " " + kind;
   }
-  if (total == 0) return "no warnings";
-  return std::to_string(total) + (total == 1 ? " warning: " : " warnings: ") + parts +
+  if (total == 0) return "no station warnings";
+  return std::to_string(total) + (total == 1 ? " station warning: " : " station warnings: ") + parts +
          " (each station's in stations.csv, column warnings, and summary.json)";
 }
 

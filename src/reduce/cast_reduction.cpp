@@ -419,8 +419,11 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
   H.ensembles = used;
   const double det = N[0] * N[2] - N[1] * N[1];
   if (used < 200 || !(det > 1e-9 * (N[0] + N[2]) * (N[0] + N[2]))) {
-    H.reason = used < 200 ? "fewer than 200 ensembles with flow past a spinning package"
-                         : "headings do not vary enough (the package does not turn)";
+    H.reason = used < 200 ? std::to_string(used) +
+                                " ensembles with flow past a spinning package (1.5 turns in " +
+                                std::to_string(static_cast<int>(s.oscillation_window_s)) +
+                                " s and relative to the flow) of the 200 needed"
+                          : "headings do not vary enough (the package does not turn)";
     return H;
   }
   std::vector<double> e;
