@@ -4,6 +4,7 @@
 #include <netcdf>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -15,6 +16,7 @@
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/app/simulation_files.h"
+#include "compasscal/app/station_columns.h"
 #include "compasscal/app/station_warnings.h"
 #include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
@@ -631,6 +633,36 @@ TEST(EndToEnd, CardOutsideItsDomainIsSaidAndTheLibraryPrintsNothing) {
   EXPECT_NE(text.find("sinusoid        cv"), std::string::npos) << text;
   EXPECT_NE(text.find("<- recommended (see the note)"), std::string::npos) << text;
   EXPECT_NE(text.find("<- the rule's choice, not converged"), std::string::npos) << text;
+}
+
+// A segment of one station (no heading-dependent model is identifiable
+// there): the run text says so instead of printing nan, and the station has
+// no recommended model (best_model empty, not "sinusoid" with no numbers).
+TEST(EndToEnd, OneStationSegmentIsSaidNotPrintedAsNan) {
+  REQUIRE_SHARED();
+  CruiseConfig c = kn9710Stations18(2001);
+  c.segments = {{"TCM2-orig", 1, 8}, {"TCM2-repl", 9, 14}, {"KVH-a", 15, 17}, {"KVH-b", 18, 18}};
+  RunOptions o;
+  o.profiles = false;
+  const CruiseResult R = runCruise(c, o);
+  auto lower = [](std::string t) {
+    for (char& ch : t) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    return t;
+  };
+  const std::string stations = formatStationReport(R), table = formatTable1(R);
+  EXPECT_EQ(lower(stations).find("nan"), std::string::npos) << stations;
+  EXPECT_EQ(lower(table).find("nan"), std::string::npos) << table;
+  EXPECT_NE(stations.find("joint: not identifiable: 1 station"), std::string::npos);
+  const StationResult& last = R.stations.back();
+  ASSERT_EQ(last.number, 18);
+  EXPECT_FALSE(std::isfinite(last.joint.a_deg));
+  EXPECT_FALSE(last.best.ok) << last.best.model;
+  const auto cols = stationColumns(R);
+  for (const StationColumn& col : cols)
+    if (col.name == "best_model") EXPECT_EQ(col.text(last), "");
+  // the other segments keep their recommended models
+  for (const StationResult& st : R.stations)
+    if (st.number <= 17 && st.in_joint) EXPECT_TRUE(st.best.ok) << st.number;
 }
 
 TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {

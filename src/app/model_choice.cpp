@@ -109,7 +109,7 @@ ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st
   if (!st.in_joint) return c;
   if (name == kConstant) {
     const JointStationFit& f = st.joint_constant;
-    c.ok = true;
+    c.ok = std::isfinite(f.a_deg);  // NaN: not identifiable there (its note says why)
     c.heading = HeadingModel::constant(f.a_deg);
     c.const_deg = f.a_deg;
     c.const_sd_deg = f.sa_deg;
@@ -119,7 +119,7 @@ ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st
   }
   if (name == kSinusoid) {
     const JointStationFit& f = st.joint;
-    c.ok = true;
+    c.ok = std::isfinite(f.a_deg) && std::isfinite(f.b_deg);  // NaN: not identifiable there
     c.heading = HeadingModel::sinusoid(f.a_deg, f.b_deg);
     c.const_deg = c.a2_deg = c.b2_deg = 0;
     c.const_sd_deg = c.a2_sd_deg = c.b2_sd_deg = 0;

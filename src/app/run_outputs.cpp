@@ -632,6 +632,40 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
   }
 }
 
+namespace {
+
+/// The station's sinusoid line of the station report: the grid's and the
+/// joint fit's (a, b) with sigmas, or why the joint has none; the phase
+/// undetermined where the amplitude is within its sigma.
+std::string stationSinusoidLine(const StationResult& st) {
+  const JointStationFit& j = st.joint;
+  char line[320];
+  int n = std::snprintf(line, sizeof line, "  sinusoid: grid a = %.0f, b = %.0f deg; ",
+                        st.grid_a_deg, st.grid_b_deg);
+  const auto left = [&] { return sizeof line - std::min<std::size_t>(n, sizeof line); };
+  if (!std::isfinite(j.a_deg) || !std::isfinite(j.b_deg)) {
+    std::snprintf(line + n, left(), "joint: %s\n",
+                  st.joint_note.empty() ? "not fitted" : oneLineNote(st.joint_note).c_str());
+    return line;
+  }
+  if (!std::isfinite(j.sa_deg) || !std::isfinite(j.sb_deg)) {
+    std::snprintf(line + n, left(), "joint a = %.2f, b = %.2f deg (no sigma: %s)\n", j.a_deg,
+                  j.b_deg, st.joint_note.empty() ? "covariance not computable" : oneLineNote(st.joint_note).c_str());
+    return line;
+  }
+  n += std::snprintf(line + n, left(),
+                     "joint a = %.2f +- %.2f, b = %.2f +- %.2f deg (rho %.2f), amplitude %.2f +- "
+                     "%.2f deg, ",
+                     j.a_deg, j.sa_deg, j.b_deg, j.sb_deg, j.rho, j.amp_deg, j.amp_sd_deg);
+  if (std::isfinite(j.phase_sd_deg))
+    std::snprintf(line + n, left(), "phase %.1f +- %.1f deg\n", j.phase_deg, j.phase_sd_deg);
+  else  // the amplitude within its uncertainty: any phase fits
+    std::snprintf(line + n, left(), "phase undetermined\n");
+  return line;
+}
+
+}  // namespace
+
 std::string formatStationReport(const CruiseResult& R) {
   std::ostringstream o;
   char line[320];
@@ -678,13 +712,17 @@ std::string formatStationReport(const CruiseResult& R) {
       const VirtualCast& vc = red.cast[w];
       const Complex L = st.misfit[int(FitModel::kOrig)][w] + vc.sadcp;
       auto mag = [&](FitModel m) { return 100 * std::abs(st.misfit[int(m)][w]); };
+      const double joint = st.in_joint ? mag(FitModel::kJoint) : NAN;
+      char joint_text[16];
+      if (std::isfinite(joint)) std::snprintf(joint_text, sizeof joint_text, "%7.1f", joint);
+      else std::snprintf(joint_text, sizeof joint_text, "%7s", "--");  // no joint fit there
       std::snprintf(line, sizeof line,
-                    "  %-5s  %s-%s  %7.1f %7.1f +- %4.1f (%d)   %7.1f %7.1f   %7.1f %7.1f %7.1f %7.1f\n",
+                    "  %-5s  %s-%s  %7.1f %7.1f +- %4.1f (%d)   %7.1f %7.1f   %7.1f %7.1f %7.1f %s\n",
                     windowName(CastWindow(w)), isoTime(vc.t_start).substr(11, 8).c_str(),
                     isoTime(vc.t_end).substr(11, 8).c_str(), 100 * vc.sadcp.real(),
                     100 * vc.sadcp.imag(), 100 * vc.sadcp_sigma, vc.sadcp_profiles, 100 * L.real(),
                     100 * L.imag(), mag(FitModel::kOrig), mag(FitModel::kConstant),
-                    mag(FitModel::kGrid), st.in_joint ? mag(FitModel::kJoint) : NAN);
+                    mag(FitModel::kGrid), joint_text);
       o << line;
     }
     std::snprintf(line, sizeof line,
@@ -692,13 +730,7 @@ std::string formatStationReport(const CruiseResult& R) {
                   st.constant.c_deg, st.constant_scan.c_deg, st.joint_constant.a_deg,
                   st.joint_constant.sa_deg);
     o << line;
-    std::snprintf(line, sizeof line,
-                  "  sinusoid: grid a = %.0f, b = %.0f deg; joint a = %.2f +- %.2f, b = %.2f +- %.2f deg "
-                  "(rho %.2f), amplitude %.2f +- %.2f deg, phase %.1f +- %.1f deg\n\n",
-                  st.grid_a_deg, st.grid_b_deg, st.joint.a_deg, st.joint.sa_deg, st.joint.b_deg,
-                  st.joint.sb_deg, st.joint.rho, st.joint.amp_deg, st.joint.amp_sd_deg,
-                  st.joint.phase_deg, st.joint.phase_sd_deg);
-    o << line;
+    o << stationSinusoidLine(st) << "\n";
   }
   return o.str();
 }
@@ -801,8 +833,12 @@ std::string formatTable1(const CruiseResult& R) {
   if (!R.ab_errors.empty()) {
     o << "\nRMS error of (a, b) against the truth, deg (sqrt(mean(da^2 + db^2))):\n";
     for (const auto& e : R.ab_errors) {
-      std::snprintf(line, sizeof line, "  %-20s %-11s n=%-4d %7.2f\n", e.segment.c_str(),
-                    e.estimator.c_str(), e.n, e.rms_deg);
+      if (e.n > 0 && std::isfinite(e.rms_deg))
+        std::snprintf(line, sizeof line, "  %-20s %-11s n=%-4d %7.2f\n", e.segment.c_str(),
+                      e.estimator.c_str(), e.n, e.rms_deg);
+      else  // the estimator gave no station of the segment an estimate
+        std::snprintf(line, sizeof line, "  %-20s %-11s n=%-4d      --\n", e.segment.c_str(),
+                      e.estimator.c_str(), e.n);
       o << line;
     }
   }
