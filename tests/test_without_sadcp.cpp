@@ -549,6 +549,12 @@ TEST(WithoutSadcp, RealDualHeadCasts) {
   EXPECT_NE(text.find("note (down): not identifiable: 1 station"), std::string::npos) << text;
   EXPECT_NE(text.find("mounting azimuth"), std::string::npos) << text;
   EXPECT_NE(text.find("compass comparison: up - down"), std::string::npos) << text;
+  // what it lacks is said, not printed as nan (the closed-form constant and
+  // the grid need the SADCP)
+  EXPECT_NE(text.find("constant offset: none (no SADCP comparison)"), std::string::npos) << text;
+  EXPECT_NE(text.find("sinusoid: grid: none; joint: not identifiable"), std::string::npos) << text;
+  for (const char* nan : {" nan", "-nan", "(nan", "=nan"})
+    EXPECT_EQ(text.find(nan), std::string::npos) << nan << "\n" << text;
   std::ifstream csv(out + "/stations.csv");
   std::string header;
   std::getline(csv, header);

@@ -634,34 +634,51 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
 
 namespace {
 
+/// printf into a std::string (no truncation).
+template <class... Args>
+std::string formatted(const char* fmt, Args... args) {
+  const int n = std::snprintf(nullptr, 0, fmt, args...);
+  std::string out(n > 0 ? n : 0, '\0');
+  if (n > 0) std::snprintf(out.data(), out.size() + 1, fmt, args...);
+  return out;
+}
+
+/// The station report's constant line: the closed form and its scan, the
+/// joint constant; "none" without a SADCP comparison.
+std::string stationConstantLine(const StationResult& st) {
+  const std::string own = std::isfinite(st.constant.c_deg)
+                              ? formatted("%.2f deg (scan %.1f)", st.constant.c_deg,
+                                          st.constant_scan.c_deg)
+                              : std::string("none (no SADCP comparison)");
+  const JointStationFit& j = st.joint_constant;
+  const std::string joint = std::isfinite(j.a_deg) && std::isfinite(j.sa_deg)
+                                ? formatted("%.2f +- %.2f deg", j.a_deg, j.sa_deg)
+                                : std::string("none");
+  return "  constant offset: " + own + ", joint " + joint + "\n";
+}
+
 /// The station's sinusoid line of the station report: the grid's and the
 /// joint fit's (a, b) with sigmas, or why the joint has none; the phase
 /// undetermined where the amplitude is within its sigma.
 std::string stationSinusoidLine(const StationResult& st) {
   const JointStationFit& j = st.joint;
-  char line[320];
-  int n = std::snprintf(line, sizeof line, "  sinusoid: grid a = %.0f, b = %.0f deg; ",
-                        st.grid_a_deg, st.grid_b_deg);
-  const auto left = [&] { return sizeof line - std::min<std::size_t>(n, sizeof line); };
-  if (!std::isfinite(j.a_deg) || !std::isfinite(j.b_deg)) {
-    std::snprintf(line + n, left(), "joint: %s\n",
-                  st.joint_note.empty() ? "not fitted" : oneLineNote(st.joint_note).c_str());
-    return line;
-  }
-  if (!std::isfinite(j.sa_deg) || !std::isfinite(j.sb_deg)) {
-    std::snprintf(line + n, left(), "joint a = %.2f, b = %.2f deg (no sigma: %s)\n", j.a_deg,
-                  j.b_deg, st.joint_note.empty() ? "covariance not computable" : oneLineNote(st.joint_note).c_str());
-    return line;
-  }
-  n += std::snprintf(line + n, left(),
-                     "joint a = %.2f +- %.2f, b = %.2f +- %.2f deg (rho %.2f), amplitude %.2f +- "
-                     "%.2f deg, ",
-                     j.a_deg, j.sa_deg, j.b_deg, j.sb_deg, j.rho, j.amp_deg, j.amp_sd_deg);
+  std::string line = "  sinusoid: " +
+                     (std::isfinite(st.grid_a_deg) && std::isfinite(st.grid_b_deg)
+                          ? formatted("grid a = %.0f, b = %.0f deg; ", st.grid_a_deg, st.grid_b_deg)
+                          : std::string("grid: none; "));
+  std::string note = st.joint_note;  // on one line (the text keeps its commas)
+  for (char& ch : note)
+    if (ch == '\n' || ch == '\r') ch = ' ';
+  if (!std::isfinite(j.a_deg) || !std::isfinite(j.b_deg))
+    return line + "joint: " + (note.empty() ? "not fitted" : note) + "\n";
+  if (!std::isfinite(j.sa_deg) || !std::isfinite(j.sb_deg))
+    return line + formatted("joint a = %.2f, b = %.2f deg (no sigma: %s)\n", j.a_deg, j.b_deg,
+                            note.empty() ? "covariance not computable" : note.c_str());
+  line += formatted("joint a = %.2f +- %.2f, b = %.2f +- %.2f deg (rho %.2f), amplitude %.2f +- %.2f deg, ",
+                    j.a_deg, j.sa_deg, j.b_deg, j.sb_deg, j.rho, j.amp_deg, j.amp_sd_deg);
   if (std::isfinite(j.phase_sd_deg))
-    std::snprintf(line + n, left(), "phase %.1f +- %.1f deg\n", j.phase_deg, j.phase_sd_deg);
-  else  // the amplitude within its uncertainty: any phase fits
-    std::snprintf(line + n, left(), "phase undetermined\n");
-  return line;
+    return line + formatted("phase %.1f +- %.1f deg\n", j.phase_deg, j.phase_sd_deg);
+  return line + "phase undetermined\n";  // the amplitude within its sigma: any phase fits
 }
 
 }  // namespace
@@ -725,12 +742,7 @@ std::string formatStationReport(const CruiseResult& R) {
                     mag(FitModel::kGrid), joint_text);
       o << line;
     }
-    std::snprintf(line, sizeof line,
-                  "  constant offset: %.2f deg (scan %.1f), joint %.2f +- %.2f deg\n",
-                  st.constant.c_deg, st.constant_scan.c_deg, st.joint_constant.a_deg,
-                  st.joint_constant.sa_deg);
-    o << line;
-    o << stationSinusoidLine(st) << "\n";
+    o << stationConstantLine(st) << stationSinusoidLine(st) << "\n";
   }
   return o.str();
 }
