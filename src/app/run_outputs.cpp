@@ -651,9 +651,9 @@ std::string stationConstantLine(const StationResult& st) {
                                           st.constant_scan.c_deg)
                               : std::string("none (no SADCP comparison)");
   const JointStationFit& j = st.joint_constant;
-  const std::string joint = std::isfinite(j.a_deg) && std::isfinite(j.sa_deg)
-                                ? formatted("%.2f +- %.2f deg", j.a_deg, j.sa_deg)
-                                : std::string("none");
+  const std::string joint = !std::isfinite(j.a_deg)   ? std::string("none")
+                            : std::isfinite(j.sa_deg) ? formatted("%.2f +- %.2f deg", j.a_deg, j.sa_deg)
+                                                      : formatted("%.2f deg (no sigma)", j.a_deg);
   return "  constant offset: " + own + ", joint " + joint + "\n";
 }
 
