@@ -221,11 +221,12 @@ TEST(CastReduction, HeadingOscillationRecoversSinusoidOnSpinningCasts) {
                                              kite.navigation, kite.sadcp, ReductionSettings());
     EXPECT_FALSE(r.oscillation.ok) << r.oscillation.reason;
     // the reason says how many ensembles counted (stations.csv osc_note)
-    if (r.oscillation.ensembles < 200)
+    if (r.oscillation.ensembles < 200) {
       EXPECT_EQ(r.oscillation.reason.rfind(std::to_string(r.oscillation.ensembles) +
                                                " ensembles with flow past a spinning package",
                                            0),
                 0u)
           << r.oscillation.reason;
+    }
   }
 }

@@ -539,6 +539,13 @@ CruiseConfig kn9710Stations18(unsigned seed) {
   c.segments = {{"TCM2-orig", 1, 8}, {"TCM2-repl", 9, 14}, {"KVH-second", 15, 18}};
   return c;
 }
+
+/// That cruise run without the corrected profiles.
+CruiseResult runKn9710Stations18(unsigned seed) {
+  RunOptions o;
+  o.profiles = false;
+  return runCruise(kn9710Stations18(seed), o);
+}
 }  // namespace
 
 // Coverage on small cruises (issue 8; docs/design.md §4.3, §12.1): the
@@ -658,19 +665,49 @@ TEST(EndToEnd, OneStationSegmentIsSaidNotPrintedAsNan) {
   EXPECT_FALSE(std::isfinite(last.joint.a_deg));
   EXPECT_FALSE(last.best.ok) << last.best.model;
   const auto cols = stationColumns(R);
-  for (const StationColumn& col : cols)
-    if (col.name == "best_model") EXPECT_EQ(col.text(last), "");
+  for (const StationColumn& col : cols) {
+    if (col.name == "best_model") {
+      EXPECT_EQ(col.text(last), "");
+    }
+  }
   // the other segments keep their recommended models
-  for (const StationResult& st : R.stations)
-    if (st.number <= 17 && st.in_joint) EXPECT_TRUE(st.best.ok) << st.number;
+  for (const StationResult& st : R.stations) {
+    if (st.number <= 17 && st.in_joint) {
+      EXPECT_TRUE(st.best.ok) << st.number;
+    }
+  }
+}
+
+// A segment whose stations all spun and gave no heading-oscillation
+// evidence (the 18-station kn9710, seed 1057, KVH-second): the SADCP
+// comparison sees the first harmonic only through the casts' amplitude
+// (first-order sigma about 22 deg against 1-5 deg elsewhere), the joint's
+// ellipse there missed the truth at all four stations (d2 10-18), and the
+// run says so in a warning; its other segments, with kiting stations, not.
+TEST(EndToEnd, SegmentSeenOnlyToSecondOrderIsWarned) {
+  REQUIRE_SHARED();
+  const CruiseResult R = runKn9710Stations18(1057);
+  const CruiseConfig& c = R.config;
+  ASSERT_EQ(R.joint.segment_step.size(), 3u);
+  for (const JointSegmentStep& g : R.joint.segment_step) {
+    const bool kvh = c.segmentName(g.segment) == "KVH-second";
+    EXPECT_EQ(g.first_order_sigma_deg > 10, kvh) << g.segment << " " << g.first_order_sigma_deg;
+    if (kvh) {
+      EXPECT_FALSE(g.oscillation);
+    } else {
+      EXPECT_LT(g.first_order_sigma_deg, 5);
+    }
+  }
+  int said = 0;
+  for (const std::string& w : R.warnings)
+    said += w.find("segment KVH-second: the SADCP comparison sees the heading dependence only to "
+                   "second order") == 0;
+  EXPECT_EQ(said, 1);
 }
 
 TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {
   REQUIRE_SHARED();
-  const CruiseConfig c = kn9710Stations18(3070);
-  RunOptions o;
-  o.profiles = false;
-  const CruiseResult R = runCruise(c, o);
+  const CruiseResult R = runKn9710Stations18(3070);
   ASSERT_TRUE(R.choice.done) << R.choice.note;
   int instead = 0;
   for (const StationResult& st : R.stations) {

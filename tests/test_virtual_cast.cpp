@@ -50,6 +50,45 @@ TEST(VirtualCast, ConstantIsExact) {
   EXPECT_NEAR(std::abs(vc.evaluateSinusoid(0, 0) - vc.evaluateConstant(0)), 0, 1e-14);
 }
 
+// The first-order information about (a, b) at zero against its closed
+// form: a kiting cast (every ensemble at one heading) pins one direction
+// only; two kiting casts at 0 and 90 deg pin both with sigma_v / |w| rad; a
+// uniform spin pins nothing (its mean sees (a, b) only through J_0).
+TEST(VirtualCast, FirstOrderInformationClosedForm) {
+  auto kite = [](double heading_deg, Complex w, double sigma) {
+    VirtualCast c;
+    c.heading_deg = {heading_deg, heading_deg};
+    c.weight = {0.5 * w, 0.5 * w};
+    c.sadcp_sigma = sigma;
+    return c;
+  };
+  double F[3] = {0, 0, 0};
+  addFirstOrderInformation(kite(30, Complex(0.3, 0.4), 0.02), F);
+  EXPECT_TRUE(std::isinf(firstOrderSigmaDeg(F)));
+  // along the kite heading's direction (cos 30, sin 30): |w|^2 / sigma^2 per rad^2
+  const double c = std::cos(30 * kDegToRad), sn = std::sin(30 * kDegToRad);
+  const double along = F[0] * c * c + 2 * F[1] * c * sn + F[2] * sn * sn;
+  EXPECT_NEAR(along, 0.25 / 0.0004 * kDegToRad * kDegToRad, 1e-9);
+  double G[3] = {0, 0, 0};
+  addFirstOrderInformation(kite(0, Complex(0.5, 0), 0.02), G);
+  addFirstOrderInformation(kite(90, Complex(0, -0.5), 0.02), G);
+  EXPECT_NEAR(firstOrderSigmaDeg(G), 0.02 / 0.5 * kRadToDeg, 1e-9);
+  VirtualCast spin;
+  spin.sadcp_sigma = 0.02;
+  for (int k = 0; k < 360; ++k) {
+    spin.heading_deg.push_back(k);
+    spin.weight.push_back(Complex(0.4, 0.1) / 360.0);
+  }
+  double S[3] = {0, 0, 0};
+  addFirstOrderInformation(spin, S);
+  EXPECT_GT(firstOrderSigmaDeg(S), 1e4);
+  // a cast without SADCP adds nothing
+  VirtualCast none = kite(0, Complex(1, 0), 0);
+  double Z[3] = {0, 0, 0};
+  addFirstOrderInformation(none, Z);
+  EXPECT_EQ(Z[0] + Z[1] + Z[2], 0.0);
+}
+
 TEST(VirtualCast, WindowNames) {
   EXPECT_EQ(windowFromName("down"), CastWindow::kDown);
   EXPECT_STREQ(windowName(CastWindow::kUp), "up");

@@ -1238,6 +1238,13 @@ void segmentSteps(const Problem<N, Misfit>& P, const std::vector<JointStation>& 
       bool by_oscillation = false;
       for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k)
         by_oscillation = by_oscillation || P.oscillation_used[k];
+      g.oscillation = by_oscillation;
+      if (N == 2) {
+        double F[3] = {0, 0, 0};
+        for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k)
+          for (const VirtualCast* c : st[k].casts) addFirstOrderInformation(*c, F);
+        g.first_order_sigma_deg = firstOrderSigmaDeg(F) * R->noise_scale;
+      }
       if (N == 5)  // a card: its second harmonic needs more (the oscillation evidence is first-harmonic)
         g.not_identifiable = cardNotIdentifiable(g.stations, g.heading_coverage_deg);
       else if (!by_oscillation)
@@ -1352,9 +1359,9 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   if (s.scale_by_noise && P.m_noise > 0) studentise(&P);
   R.seconds_covariance = P.seconds_covariance;
   R.q_deg = q_run.empty() ? s.q_deg : q_run[0];
+  R.noise_scale = noise;  // before segmentSteps: the first-order sigma scales by it
   segmentSteps(P, st, q_run, osc_scale, ev, &R);
   if (s.auto_q) R.q_curve_deg = s.q_candidates_deg;
-  R.noise_scale = noise;
   R.iterations = static_cast<int>(P.summary.iterations.size());
   R.initial_cost = P.summary.initial_cost;
   R.final_cost = P.summary.final_cost;

@@ -308,6 +308,11 @@ Json stepsJson(const CruiseConfig& c, const std::vector<JointSegmentStep>& steps
     e["stations"] = g.stations;
     e[key] = jsonNumber(g.q);
     e["oscillation_sigma_factor"] = jsonNumber(g.oscillation_sigma_factor);
+    if (!std::isnan(g.first_order_sigma_deg)) {  // the heading-dependent walks
+      // the SADCP comparison's first-order sigma of (a, b), deg (null: none)
+      e["first_order_sigma_deg"] = jsonNumber(g.first_order_sigma_deg);
+      e["oscillation_evidence"] = g.oscillation;
+    }
     e["candidates"] = Json::array();
     for (std::size_t i = 0; i < g.weight.size() && i < candidates.size(); ++i)
       e["candidates"].push_back({{key, jsonNumber(candidates[i])},

@@ -127,4 +127,25 @@ Complex VirtualCast::totalWeight() const {
   return s;
 }
 
+void addFirstOrderInformation(const VirtualCast& cast, double F[3]) {
+  if (!(cast.sadcp_sigma > 0)) return;
+  Complex da(0, 0), db(0, 0);  // -i times these: dV/da, dV/db per radian
+  const std::size_t n = std::min(cast.heading_deg.size(), cast.weight.size());
+  for (std::size_t j = 0; j < n; ++j) {
+    const double th = cast.heading_deg[j] * kDegToRad;
+    da += cast.weight[j] * std::cos(th);
+    db += cast.weight[j] * std::sin(th);
+  }
+  const double w = kDegToRad * kDegToRad / (cast.sadcp_sigma * cast.sadcp_sigma);
+  F[0] += std::norm(da) * w;
+  F[1] += (da.real() * db.real() + da.imag() * db.imag()) * w;
+  F[2] += std::norm(db) * w;
+}
+
+double firstOrderSigmaDeg(const double F[3]) {
+  const double tr = F[0] + F[2], det = F[0] * F[2] - F[1] * F[1];
+  const double lmin = 0.5 * (tr - std::sqrt(std::max(0.0, tr * tr - 4 * det)));
+  return lmin > 1e-12 * std::max(tr, 1e-300) ? 1.0 / std::sqrt(lmin) : INFINITY;
+}
+
 }  // namespace compasscal

@@ -74,6 +74,21 @@ struct VirtualCast {
   Complex totalWeight() const;
 };
 
+/// The SADCP comparison's first-order information about the sinusoid's
+/// (a, b) at a = b = 0 from one virtual cast, added to F (aa, ab, bb; per
+/// deg^2, unit noise: sigma_v as stated): Re(J^H J) / sigma_v^2 with
+/// J = dV/d(a, b) = -i (sum_j c_vj cos theta_j, sum_j c_vj sin theta_j) per
+/// radian.  A kiting cast gives one direction; a cast spinning uniformly
+/// gives almost nothing, since its mean sees the first harmonic only
+/// through J_0(A), the amplitude to second order (docs/design.md §3).
+/// Casts without SADCP (sigma_v <= 0) add nothing.
+void addFirstOrderInformation(const VirtualCast& cast, double F[3]);
+
+/// 1 / sqrt of the smallest eigenvalue of F (aa, ab, bb; per deg^2), in
+/// deg: the first-order sigma along the worst-determined direction;
+/// INFINITY where F is singular.
+double firstOrderSigmaDeg(const double F[3]);
+
 /// How many Fourier orders and power-series terms the sinusoid evaluation
 /// needs for s = a^2 + b^2 (radians^2) to reach double precision; never more
 /// than kMomentOrder orders.  s in [0, (170 deg)^2].

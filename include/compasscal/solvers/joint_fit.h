@@ -159,6 +159,12 @@ struct JointSegmentStep {
   /// carry NaN with that reason as their covariance_note, not numbers.
   double heading_coverage_deg = NAN;
   std::string not_identifiable;
+  /// The sinusoid: the first-order sigma of (a, b) from the run's SADCP
+  /// comparison alone (addFirstOrderInformation at a = b = 0, deg, times
+  /// the fit's noise scale; INFINITY without one), and whether some
+  /// station's heading-oscillation evidence entered the fit.
+  double first_order_sigma_deg = NAN;
+  bool oscillation = false;
 };
 
 /// The whole fit.
