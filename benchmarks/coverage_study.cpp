@@ -206,131 +206,143 @@ void printMisses(const std::string& name, unsigned seed, const CruiseResult& R) 
   }
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+/// The study's command line (defaults: the library's settings).
+struct StudyOptions {
   std::string folder = "configs";
   std::vector<unsigned> seeds;
   std::vector<std::string> names;
-  int oscillation = -1;  // -1: the default
+  int oscillation = -1;           // -1: the default
   double turn_deg_per_hour = -1;  // -1: the scenario's
   bool misses = false, by_segment = false;
   double drift_deg_per_day = -1, drift_nT_per_day = -1;  // -1: the defaults
   std::vector<double> sigma_factors;  // empty: the default
   int step = -1;                      // -1: the default; 0 day, 1 station
+};
+
+std::vector<double> commaList(std::string t) {
+  std::vector<double> out;
+  while (!t.empty()) {
+    const std::size_t comma = t.find(',');
+    out.push_back(std::stod(t.substr(0, comma)));
+    t = comma == std::string::npos ? "" : t.substr(comma + 1);
+  }
+  return out;
+}
+
+/// False (with the message printed) on a value it refuses.
+bool parseOptions(int argc, char** argv, StudyOptions* o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--misses") {
-      misses = true;
+      o->misses = true;
     } else if (a == "--by-segment") {
-      by_segment = true;
+      o->by_segment = true;
     } else if (a == "--oscillation" && i + 1 < argc) {
-      oscillation = std::strcmp(argv[++i], "on") == 0;
+      o->oscillation = std::strcmp(argv[++i], "on") == 0;
     } else if (a == "--drift" && i + 2 < argc) {
-      drift_deg_per_day = std::stod(argv[++i]);
-      drift_nT_per_day = std::stod(argv[++i]);
+      o->drift_deg_per_day = std::stod(argv[++i]);
+      o->drift_nT_per_day = std::stod(argv[++i]);
     } else if (a == "--oscillation-sigma-factors" && i + 1 < argc) {
-      for (std::string t = argv[++i]; !t.empty();) {
-        const std::size_t comma = t.find(',');
-        sigma_factors.push_back(std::stod(t.substr(0, comma)));
-        t = comma == std::string::npos ? "" : t.substr(comma + 1);
-      }
+      o->sigma_factors = commaList(argv[++i]);
     } else if (a == "--step" && i + 1 < argc) {
       const std::string v = argv[++i];
       if (v != "day" && v != "station") {
         std::fprintf(stderr, "coverage_study: --step %s: give day or station\n", v.c_str());
-        return 2;
+        return false;
       }
-      step = v == "station";
+      o->step = v == "station";
     } else if (a == "--turn" && i + 1 < argc) {
-      turn_deg_per_hour = std::stod(argv[++i]);
+      o->turn_deg_per_hour = std::stod(argv[++i]);
     } else if (i == 1) {
-      folder = a;
+      o->folder = a;
     } else if (compasscal_bench::isSeed(a)) {
-      seeds.push_back(static_cast<unsigned>(std::stoul(a)));
+      o->seeds.push_back(static_cast<unsigned>(std::stoul(a)));
     } else {
-      names.push_back(a);
+      o->names.push_back(a);
     }
   }
-  if (seeds.empty())
-    for (unsigned s = 1001; s <= 1010; ++s) seeds.push_back(s);
-  if (names.empty()) names = {"sim_kn9710_18", "sim_kn9710_40", "sim_kn9710", "sim_kn9710_200"};
-  std::printf("%-16s %4s %6s | %7s %7s %5s | %7s %7s %5s | %7s %7s %5s | %-26s | %6s | %s\n",
-              "scenario", "n", "seeds", "joint", "worst", "seed", "hi", "worst", "seed", "rec",
-              "worst", "seed", "rms joint/grid, hi/grid", "t_g/t_j", "<0.85 j/hi/rec");
-  for (const std::string& name : names) {
-    Scenario sc;
-    if (!compasscal_bench::readStudyScenario("coverage_study", folder, name, &sc)) return 1;
-    CoveragePool joint, hard_iron, recommended;
-    std::map<std::string, ErrorPool> errors;
-    std::map<std::string, SegmentD2> d2_by_segment;
-    std::vector<std::string> order;
-    double lowest_speedup = INFINITY;
-    CalibratedBelow expected;  // summed over the cruises
-    int not_converged = 0;
-    for (unsigned seed : seeds) {
-      CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
-      if (oscillation >= 0)
-        c.joint.heading_oscillation = c.hard_iron_walk.heading_oscillation = oscillation == 1;
-      if (turn_deg_per_hour >= 0) c.scenario.drift_turn_deg_per_hour = turn_deg_per_hour;
-      if (drift_deg_per_day >= 0) c.joint.drift_prior = drift_deg_per_day;
-      if (drift_nT_per_day >= 0) c.hard_iron_walk.drift_nT_per_day = drift_nT_per_day;
-      if (step >= 0)
-        c.joint.step = c.hard_iron_walk.step = step == 1 ? WalkStep::kStation : WalkStep::kDay;
-      if (!sigma_factors.empty())
-        c.joint.oscillation_sigma_factors = c.hard_iron_walk.oscillation_sigma_factors = sigma_factors;
-      RunOptions o;
-      o.profiles = false;
-      CruiseResult R;
-      try {
-        R = runCruise(c, o);
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "coverage_study: %s seed %u: %s\n", name.c_str(), seed, e.what());
-        return 1;
-      }
-      not_converged += !R.joint.converged;
-      joint.add(R.joint_coverage95, R.joint_coverage_stations, seed);
-      hard_iron.add(R.hard_iron_coverage95, R.hard_iron_coverage_stations, seed);
-      recommended.add(R.recommended_coverage95, R.recommended_coverage_stations, seed);
-      if (misses) printMisses(name, seed, R);
-      if (by_segment) collectD2(R, &d2_by_segment);
-      const CalibratedBelow cb = calibratedBelow(segmentSizes(R));
-      expected.independent += cb.independent;
-      expected.by_segment += cb.by_segment;
-      lowest_speedup = std::min(lowest_speedup, R.timings_s.at("grid") / R.timings_s.at("joint"));
-      for (const auto& e : R.ab_errors) {
-        if (!errors.count(e.segment)) order.push_back(e.segment);
-        ErrorPool& P = errors[e.segment];
-        const double s2 = e.n * e.rms_deg * e.rms_deg;
-        if (!std::isfinite(s2)) continue;
-        if (e.estimator == "grid") {
-          P.n += e.n;
-          P.grid2 += s2;
-        } else if (e.estimator == "joint") {
-          P.joint2 += s2;
-        } else if (e.estimator == "hard_iron") {
-          P.hi2 += s2;
-        }
-      }
+  if (o->seeds.empty())
+    for (unsigned s = 1001; s <= 1010; ++s) o->seeds.push_back(s);
+  if (o->names.empty()) o->names = {"sim_kn9710_18", "sim_kn9710_40", "sim_kn9710", "sim_kn9710_200"};
+  return true;
+}
+
+/// The cruise of scenario sc at a seed, with the study's settings.
+CruiseConfig studyCruise(const Scenario& sc, unsigned seed, const StudyOptions& o) {
+  CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
+  if (o.oscillation >= 0)
+    c.joint.heading_oscillation = c.hard_iron_walk.heading_oscillation = o.oscillation == 1;
+  if (o.turn_deg_per_hour >= 0) c.scenario.drift_turn_deg_per_hour = o.turn_deg_per_hour;
+  if (o.drift_deg_per_day >= 0) c.joint.drift_prior = o.drift_deg_per_day;
+  if (o.drift_nT_per_day >= 0) c.hard_iron_walk.drift_nT_per_day = o.drift_nT_per_day;
+  if (o.step >= 0)
+    c.joint.step = c.hard_iron_walk.step = o.step == 1 ? WalkStep::kStation : WalkStep::kDay;
+  if (!o.sigma_factors.empty())
+    c.joint.oscillation_sigma_factors = c.hard_iron_walk.oscillation_sigma_factors = o.sigma_factors;
+  return c;
+}
+
+/// One scenario's cruises, pooled.
+struct ScenarioPool {
+  CoveragePool joint, hard_iron, recommended;
+  std::map<std::string, ErrorPool> errors;
+  std::map<std::string, SegmentD2> d2_by_segment;
+  std::vector<std::string> order;
+  double lowest_speedup = INFINITY;
+  CalibratedBelow expected;  // summed over the cruises
+  int not_converged = 0;
+
+  void add(const CruiseResult& R, unsigned seed, bool by_segment) {
+    not_converged += !R.joint.converged;
+    joint.add(R.joint_coverage95, R.joint_coverage_stations, seed);
+    hard_iron.add(R.hard_iron_coverage95, R.hard_iron_coverage_stations, seed);
+    recommended.add(R.recommended_coverage95, R.recommended_coverage_stations, seed);
+    if (by_segment) collectD2(R, &d2_by_segment);
+    const CalibratedBelow cb = calibratedBelow(segmentSizes(R));
+    expected.independent += cb.independent;
+    expected.by_segment += cb.by_segment;
+    lowest_speedup = std::min(lowest_speedup, R.timings_s.at("grid") / R.timings_s.at("joint"));
+    for (const auto& e : R.ab_errors) addError(e);
+  }
+
+  void addError(const AbError& e) {
+    if (!errors.count(e.segment)) order.push_back(e.segment);
+    ErrorPool& P = errors[e.segment];
+    const double s2 = e.n * e.rms_deg * e.rms_deg;
+    if (!std::isfinite(s2)) return;
+    if (e.estimator == "grid") {
+      P.n += e.n;
+      P.grid2 += s2;
+    } else if (e.estimator == "joint") {
+      P.joint2 += s2;
+    } else if (e.estimator == "hard_iron") {
+      P.hi2 += s2;
     }
-    std::string ratios;
+  }
+
+  std::string ratios() const {
+    std::string out;
     for (const auto& seg : order) {
-      const ErrorPool& P = errors[seg];
+      const ErrorPool& P = errors.at(seg);
       char buf[64];
-      std::snprintf(buf, sizeof buf, "%s%.2f/%.2f", ratios.empty() ? "" : " ",
+      std::snprintf(buf, sizeof buf, "%s%.2f/%.2f", out.empty() ? "" : " ",
                     std::sqrt(P.joint2 / P.grid2), std::sqrt(P.hi2 / P.grid2));
-      ratios += buf;
+      out += buf;
     }
+    return out;
+  }
+
+  void print(const std::string& name, int stations, std::size_t seeds, bool by_segment) const {
     std::printf(
         "%-16s %4d %6zu | %7.3f %7.3f %5u | %7.3f %7.3f %5u | %7.3f %7.3f %5u | %-26s | %6.1f | "
         "%d/%d/%d\n",
-        name.c_str(), sc.totalStations(), seeds.size(), joint.pooled(), joint.worst,
-        joint.worst_seed, hard_iron.pooled(), hard_iron.worst, hard_iron.worst_seed,
-        recommended.pooled(), recommended.worst, recommended.worst_seed, ratios.c_str(),
-        lowest_speedup, joint.cruises_below, hard_iron.cruises_below, recommended.cruises_below);
+        name.c_str(), stations, seeds, joint.pooled(), joint.worst, joint.worst_seed,
+        hard_iron.pooled(), hard_iron.worst, hard_iron.worst_seed, recommended.pooled(),
+        recommended.worst, recommended.worst_seed, ratios().c_str(), lowest_speedup,
+        joint.cruises_below, hard_iron.cruises_below, recommended.cruises_below);
     std::printf("  %-16s cruises below 0.85 that calibrated 95%% ellipses give: %.2f of %zu with "
                 "independent stations, %.2f with whole segments missing\n",
-                name.c_str(), expected.independent, seeds.size(), expected.by_segment);
+                name.c_str(), expected.independent, seeds, expected.by_segment);
     if (by_segment) printD2(name, d2_by_segment);
     if (joint.cruises_without || hard_iron.cruises_without || recommended.cruises_without ||
         not_converged)
@@ -339,6 +351,40 @@ int main(int argc, char** argv) {
                   joint.cruises_without, hard_iron.cruises_without, recommended.cruises_without,
                   not_converged);
   }
+};
+
+/// One scenario over the seeds; false (printed) on a failure.
+bool studyScenario(const std::string& name, const StudyOptions& o) {
+  Scenario sc;
+  if (!compasscal_bench::readStudyScenario("coverage_study", o.folder, name, &sc)) return false;
+  ScenarioPool pool;
+  for (unsigned seed : o.seeds) {
+    RunOptions ro;
+    ro.profiles = false;
+    CruiseResult R;
+    try {
+      R = runCruise(studyCruise(sc, seed, o), ro);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "coverage_study: %s seed %u: %s\n", name.c_str(), seed, e.what());
+      return false;
+    }
+    if (o.misses) printMisses(name, seed, R);
+    pool.add(R, seed, o.by_segment);
+  }
+  pool.print(name, sc.totalStations(), o.seeds.size(), o.by_segment);
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  StudyOptions o;
+  if (!parseOptions(argc, argv, &o)) return 2;
+  std::printf("%-16s %4s %6s | %7s %7s %5s | %7s %7s %5s | %7s %7s %5s | %-26s | %6s | %s\n",
+              "scenario", "n", "seeds", "joint", "worst", "seed", "hi", "worst", "seed", "rec",
+              "worst", "seed", "rms joint/grid, hi/grid", "t_g/t_j", "<0.85 j/hi/rec");
+  for (const std::string& name : o.names)
+    if (!studyScenario(name, o)) return 1;
   std::printf(
       "\njoint: fraction of stations whose true (a, b) (the first harmonic of the true C) lies\n"
       "inside the joint sinusoid's 95%% ellipse, pooled over the seeds; worst: the lowest cruise\n"
