@@ -449,6 +449,31 @@ TEST(CruiseReport, Ws1501LeavesTheReportAndSixFiguresWithData) {
   EXPECT_TRUE(exists(out + "/figures/misfit_orig.png"));
 }
 
+// A model that gives a station no correction: the files are copied
+// unchanged and the warning says which model and why (the real WS1501
+// cast: one station, the joint sinusoid not identifiable there).
+TEST(ApplyCorrection, StationWithoutTheModelsCorrectionIsCopiedAndSaysWhy) {
+  REQUIRE_SHARED();
+  const std::string out = compasscal_test::tempFolder("ws1501_apply_joint");
+  runInto(compasscal_test::sourceDir() + "/configs/ws1501.yaml", out + "/run");
+  const CruiseConfig config = readCruiseConfig(compasscal_test::sourceDir() + "/configs/ws1501.yaml");
+  ApplyOptions opt;
+  opt.from_folder = out + "/run";
+  opt.out_folder = out + "/applied";
+  opt.setModel("heading_dependent_joint");
+  const ApplyReport ap = applyCorrection(config, opt);
+  ASSERT_EQ(ap.warnings.size(), 1u);
+  const std::string& w = ap.warnings[0];
+  EXPECT_NE(w.find("no heading_dependent_joint correction there"), std::string::npos) << w;
+  EXPECT_NE(w.find("not identifiable: 1 station"), std::string::npos) << w;
+  EXPECT_NE(w.find("files copied unchanged"), std::string::npos) << w;
+  for (const AppliedFile& f : ap.files) {
+    std::ifstream a(f.input, std::ios::binary), b(f.output, std::ios::binary);
+    const std::string x((std::istreambuf_iterator<char>(a)), {}), y((std::istreambuf_iterator<char>(b)), {});
+    EXPECT_TRUE(!x.empty() && x == y) << f.output;
+  }
+}
+
 TEST(ApplyCorrection, RefusesToWriteIntoAnInputFolder) {
   REQUIRE_SHARED();
   const std::string dir = simulateRaw("apply_refuse", Pd0Coordinates::Beam, false);

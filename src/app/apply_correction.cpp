@@ -279,10 +279,20 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
     if (fitted) {
       main_new = correctedMain(main_f, model);
       model_name = correctionModelName(models[row->second]);
-    } else {
-      rep.warnings.push_back("station " + std::to_string(s.station) +
-                             ": no fitted correction in " + opt.from_folder +
+    } else if (row == row_of.end()) {
+      rep.warnings.push_back("station " + std::to_string(s.station) + ": not in " +
+                             opt.from_folder +
                              "/stations.csv (skipped or absent): files copied unchanged");
+    } else {  // the model gave this station no correction
+      // the joint sinusoid's note says why it is missing (the others' are per segment)
+      const std::string note = models[row->second] == CorrectionModel::kJoint
+                                   ? run.stations.text(row->second, "joint_note")
+                                   : std::string();
+      rep.warnings.push_back(
+          "station " + std::to_string(s.station) + ": no " +
+          correctionModelName(models[row->second]) + " correction there in " + opt.from_folder +
+          "/stations.csv (not fitted or not identifiable at this station" +
+          (note.empty() ? std::string("") : ": " + note) + "): files copied unchanged");
     }
     rep.files.push_back(patchFile(s.station, up_main ? "up" : "down", main_in, main_out,
                                   model_name, &main_bytes, main_f, main_new));
