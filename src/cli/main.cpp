@@ -210,7 +210,9 @@ int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bo
     failed += !b.ok;
     unconverged += b.ok && !b.joint_converged;
   }
-  std::cout << "batch: " << cruises.size() << " cruises in " << seconds << " s, "
+  char took[32];
+  std::snprintf(took, sizeof took, "%.1f", seconds);
+  std::cout << "batch: " << cruises.size() << " cruises in " << took << " s (the reports after), "
             << cruises.size() - failed << " written (" << unconverged
             << " with a joint fit that did not converge), " << failed
             << " failed; index: " << out << "/index.csv, " << out << "/index.json\n";
