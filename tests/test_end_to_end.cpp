@@ -681,10 +681,12 @@ TEST(EndToEnd, OneStationSegmentIsSaidNotPrintedAsNan) {
 // A segment whose stations all spun and gave no heading-oscillation
 // evidence (the 18-station kn9710, seed 1057, KVH-second): the SADCP
 // comparison sees the first harmonic only through the casts' amplitude
-// (first-order sigma about 22 deg against 1-5 deg elsewhere), the joint's
-// ellipse there missed the truth at all four stations (d2 10-18), and the
-// run says so in a warning; its other segments, with kiting stations, not.
-TEST(EndToEnd, SegmentSeenOnlyToSecondOrderIsWarned) {
+// (first-order sigma about 22 deg against 1-5 deg elsewhere; the joint's
+// ellipse there missed the truth at all four stations, d2 10-18).  Its
+// heading-dependent models are not identifiable, said; the constant is
+// recommended there with its first harmonic unknown (NaN), not 0 +- 0; its
+// other segments, with kiting stations, are fitted as before.
+TEST(EndToEnd, SegmentSeenOnlyToSecondOrderIsNotIdentifiable) {
   REQUIRE_SHARED();
   const CruiseResult R = runKn9710Stations18(1057);
   const CruiseConfig& c = R.config;
@@ -694,14 +696,34 @@ TEST(EndToEnd, SegmentSeenOnlyToSecondOrderIsWarned) {
     EXPECT_EQ(g.first_order_sigma_deg > 10, kvh) << g.segment << " " << g.first_order_sigma_deg;
     if (kvh) {
       EXPECT_FALSE(g.oscillation);
+      EXPECT_NE(g.not_identifiable.find("only to second order"), std::string::npos)
+          << g.not_identifiable;
     } else {
       EXPECT_LT(g.first_order_sigma_deg, 5);
+      EXPECT_EQ(g.not_identifiable, "");
     }
   }
+  int kvh_stations = 0;
+  for (const StationResult& st : R.stations) {
+    if (!st.in_joint) continue;
+    if (st.segment != "KVH-second") {
+      EXPECT_TRUE(std::isfinite(st.joint.a_deg) && std::isfinite(st.best.sa_deg)) << st.number;
+      continue;
+    }
+    ++kvh_stations;
+    EXPECT_FALSE(std::isfinite(st.joint.a_deg)) << st.number;
+    EXPECT_NE(st.joint_note.find("only to second order"), std::string::npos) << st.joint_note;
+    EXPECT_FALSE(std::isfinite(st.hard_iron_bf_nT)) << st.number;
+    ASSERT_TRUE(st.best.ok) << st.number;
+    EXPECT_EQ(st.best.model, "constant");
+    EXPECT_TRUE(std::isfinite(st.best.const_deg) && std::isfinite(st.best.const_sd_deg));
+    EXPECT_FALSE(std::isfinite(st.best.a_deg) || std::isfinite(st.best.sa_deg)) << st.number;
+  }
+  EXPECT_EQ(kvh_stations, 4);
+  EXPECT_EQ(R.recommended_coverage_stations, 14);
   int said = 0;
   for (const std::string& w : R.warnings)
-    said += w.find("segment KVH-second: the SADCP comparison sees the heading dependence only to "
-                   "second order") == 0;
+    said += w.find("segment KVH-second: joint sinusoid not identifiable: no station kited") == 0;
   EXPECT_EQ(said, 1);
 }
 

@@ -4,11 +4,14 @@
 #pragma once
 
 #include <ceres/covariance.h>
+#include <ceres/crs_matrix.h>
+#include <ceres/problem.h>
 #include <dlfcn.h>
 #include <glog/logging.h>
 #include <suitesparse/SuiteSparse_config.h>
 
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -32,6 +35,25 @@ inline void silenceCeresLogging() {
     if (void* config = dlsym(RTLD_DEFAULT, "SuiteSparse_config"))
       static_cast<SuiteSparse_config_struct*>(config)->printf_func = nullptr;
   });
+}
+
+/// ceres::Covariance::Compute, but false without calling it where the
+/// Jacobian (loss applied) or the residuals are not finite: its dense SVD
+/// crashed on a NaN (a fit started at or ending outside its model's
+/// domain), and a covariance there means nothing.
+inline bool computeCovarianceIfFinite(
+    ceres::Covariance* cov, const std::vector<std::pair<const double*, const double*>>& blocks,
+    ceres::Problem* problem) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.apply_loss_function = true;
+  std::vector<double> r;
+  ceres::CRSMatrix J;
+  if (!problem->Evaluate(eo, nullptr, &r, nullptr, &J)) return false;
+  for (double v : r)
+    if (!std::isfinite(v)) return false;
+  for (double v : J.values)
+    if (!std::isfinite(v)) return false;
+  return cov->Compute(blocks, problem);
 }
 
 /// The covariance of the few parameters of a per-segment fit, loss applied,
@@ -88,6 +110,33 @@ inline std::string notIdentifiable(int stations, double coverage_deg,
                 "needs >= %d stations and >= %.0f deg)",
                 stations, stations == 1 ? "" : "s", coverage_deg, model, min_stations,
                 min_coverage_deg);
+  return b;
+}
+
+/// A first-order sigma of (a, b) above this (deg, the fit's noise scale
+/// applied) from the SADCP comparison, with no heading-oscillation
+/// evidence: the comparison sees the heading dependence only to second
+/// order.  Measured (the 18-station kn9710, seeds 1042-1057): 1-5 deg where
+/// some station kited or gave the evidence, 22 deg in a segment whose four
+/// stations all spun without it (docs/design.md §3).
+constexpr double kSecondOrderOnlySigmaDeg = 10.0;
+
+/// Empty, or the reason a heading-dependent model is not identifiable where
+/// the SADCP comparison's first-order sigma is sigma_deg and no station gives
+/// oscillation evidence: a spinning cast's mean sees the first harmonic only
+/// through J_0 of its amplitude, never its phase (a ring-shaped likelihood
+/// that no ellipse describes).
+inline std::string seenOnlyToSecondOrder(double sigma_deg) {
+  if (!(sigma_deg > kSecondOrderOnlySigmaDeg)) return "";
+  char b[320];
+  if (std::isfinite(sigma_deg))
+    std::snprintf(b, sizeof b, "not identifiable: no station kited and none gave heading-oscillation "
+                  "evidence, so the SADCP comparison sees the heading dependence only to second order "
+                  "(first-order sigma %.0f deg, > %.0f)", sigma_deg, kSecondOrderOnlySigmaDeg);
+  else
+    std::snprintf(b, sizeof b, "not identifiable: no station kited and none gave heading-oscillation "
+                  "evidence, so the SADCP comparison sees the heading dependence only to second order "
+                  "(no first-order information)");
   return b;
 }
 

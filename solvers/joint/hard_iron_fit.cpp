@@ -136,7 +136,7 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
   std::vector<std::pair<const double*, const double*>> blocks;
   for (int g = 0; g < segments; ++g)
     if (fitted[g]) blocks.emplace_back(x[g].data(), x[g].data());
-  const bool cov_ok = cov.Compute(blocks, &problem);
+  const bool cov_ok = computeCovarianceIfFinite(&cov, blocks, &problem);
   for (int g = 0; g < segments; ++g)
     if (fitted[g])
       setSegmentFit(x[g].data(), R.converged, R.termination, cov_ok, cov,
@@ -388,7 +388,7 @@ DualHeadHardIronResult fitDualHeadHardIron(const std::vector<DualHeadHardIronSta
   for (int g = 0; g < segments; ++g)
     for (int h = 0; h < 2; ++h)
       if (fitted[g][h]) blocks.emplace_back(x[g][h].data(), x[g][h].data());
-  const bool cov_ok = cov.Compute(blocks, &problem);
+  const bool cov_ok = computeCovarianceIfFinite(&cov, blocks, &problem);
   for (int h = 0; h < 2; ++h) {
     HardIronFitResult& out = R.head[h];
     out.converged = converged;

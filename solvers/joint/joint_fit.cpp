@@ -951,7 +951,7 @@ struct Problem {
     std::vector<std::pair<const double*, const double*>> blocks;
     for (auto& xi : x) blocks.emplace_back(xi.data(), xi.data());
     for (auto& g : drift) blocks.emplace_back(g.data(), g.data());
-    if (!covariance.Compute(blocks, problem.get())) {
+    if (!computeCovarianceIfFinite(&covariance, blocks, problem.get())) {
       cov_note = "ceres::Covariance failed (rank-deficient problem)";
       return;
     }
@@ -1239,16 +1239,16 @@ void segmentSteps(const Problem<N, Misfit>& P, const std::vector<JointStation>& 
       for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k)
         by_oscillation = by_oscillation || P.oscillation_used[k];
       g.oscillation = by_oscillation;
-      if (N == 2) {
-        double F[3] = {0, 0, 0};
-        for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k)
-          for (const VirtualCast* c : st[k].casts) addFirstOrderInformation(*c, F);
-        g.first_order_sigma_deg = firstOrderSigmaDeg(F) * R->noise_scale;
-      }
+      double F[3] = {0, 0, 0};
+      for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k)
+        for (const VirtualCast* c : st[k].casts) addFirstOrderInformation(*c, F);
+      g.first_order_sigma_deg = firstOrderSigmaDeg(F) * R->noise_scale;
       if (N == 5)  // a card: its second harmonic needs more (the oscillation evidence is first-harmonic)
         g.not_identifiable = cardNotIdentifiable(g.stations, g.heading_coverage_deg);
       else if (!by_oscillation)
         g.not_identifiable = notIdentifiable(g.stations, g.heading_coverage_deg);
+      if (g.not_identifiable.empty() && !by_oscillation)
+        g.not_identifiable = seenOnlyToSecondOrder(g.first_order_sigma_deg);
     }
     R->segment_step.push_back(g);
   }

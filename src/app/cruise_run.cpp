@@ -228,34 +228,6 @@ JointStation jointStation(const StationResult& st, const CruiseConfig& config) {
   return j;
 }
 
-/// A first-order sigma above this (deg, noise scale applied) in a run with
-/// no heading-oscillation evidence: the SADCP comparison sees the heading
-/// dependence only to second order.  Measured (the 18-station kn9710, seeds
-/// 1042-1057): 1-5 deg where some station kited or gave oscillation
-/// evidence, 22 deg in a segment whose four stations all spun without it
-/// (benchmarks/RESULTS.md, "Where the SADCP comparison sees only the
-/// amplitude").
-constexpr double kSecondOrderOnlySigmaDeg = 10.0;
-
-bool secondOrderOnly(const JointSegmentStep& g) {
-  return !g.oscillation && g.first_order_sigma_deg > kSecondOrderOnlySigmaDeg;
-}
-
-/// The run's warning for such a segment: its (a, b) and ellipses rest on the
-/// casts' amplitude alone (a ring-shaped likelihood that a Gaussian ellipse
-/// does not describe).
-std::string secondOrderOnlyWarning(const std::string& segment, const JointSegmentStep& g) {
-  char sigma[32];
-  if (std::isfinite(g.first_order_sigma_deg))
-    std::snprintf(sigma, sizeof sigma, "%.0f deg", g.first_order_sigma_deg);
-  else
-    std::snprintf(sigma, sizeof sigma, "infinite");
-  return "segment " + segment + ": the SADCP comparison sees the heading dependence only to "
-         "second order (no station kited, none gave heading-oscillation evidence; first-order "
-         "sigma " + sigma + "): its (a, b) and their ellipses rest on the casts' amplitude alone "
-         "and may miss the truth";
-}
-
 /// Stage 5: the joint fits of the whole cruise, the sinusoid and the
 /// constant offset; marks the stations that entered them (in_joint).
 void fitJointModels(CruiseResult* R) {
@@ -293,13 +265,10 @@ void fitJointModels(CruiseResult* R) {
   if (!R->joint.converged) R->warnings.push_back("joint fit did not converge: " + R->joint.termination);
   if (fitsHeadsSeparately(config)) fitBothCompasses(R);  // docs/design.md §14
   describeEvidence(R);
-  for (const JointSegmentStep& g : R->joint.segment_step) {
+  for (const JointSegmentStep& g : R->joint.segment_step)
     if (!g.not_identifiable.empty())
       R->warnings.push_back("segment " + config.segmentName(g.segment) + ": joint sinusoid " +
                             g.not_identifiable);
-    else if (secondOrderOnly(g))
-      R->warnings.push_back(secondOrderOnlyWarning(config.segmentName(g.segment), g));
-  }
 }
 
 /// Stage 6a: one spurious field per segment against each station's H,
@@ -313,6 +282,7 @@ bool fitHardIronSegments(CruiseResult* R) {
   for (const auto& st : R->stations) {
     if (!st.in_joint || !(st.H_nT > 0) || fitCasts(st, config).empty()) continue;
     hs.push_back({st.segment_index, st.H_nT, fitCasts(st, config), st.headings});
+    if (!std::isfinite(st.joint.a_deg) || !std::isfinite(st.joint.b_deg)) continue;  // not identifiable: no start from it
     sbf[st.segment_index] += st.joint.b_deg * kDegToRad * st.H_nT;
     sbr[st.segment_index] += st.joint.a_deg * kDegToRad * st.H_nT;
     ++cnt[st.segment_index];

@@ -553,6 +553,16 @@ void upHeadOwnSinusoid(const std::vector<StationResult*>& who, CruiseResult& R) 
   }
 }
 
+/// A recommended constant where no heading-dependent model is identifiable
+/// (the joint sinusoid not identifiable at the station, its note says why):
+/// its first harmonic is unknown, not zero with no uncertainty, since no
+/// model there tells it (best_a/b_deg and their sigmas NaN; the constant and
+/// its sigma stay).
+void firstHarmonicUnknown(ModelCorrection* best) {
+  best->a_deg = best->b_deg = best->sa_deg = best->sb_deg = best->rho = NAN;
+  best->a2_deg = best->b2_deg = best->a2_sd_deg = best->b2_sd_deg = NAN;
+}
+
 /// A station where the recommended model has a correction but no
 /// uncertainty (a hard-iron field at the edge of its domain, |b| -> H, where
 /// the harmonics' derivatives do not exist): the joint sinusoid is its
@@ -609,6 +619,8 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
     if (name.empty()) continue;
     st->best = stationCorrection(R, *st, name);
     if (!st->best.ok) st->best = stationCorrection(R, *st, kSinusoid);  // a station it cannot serve
+    else if (name == kConstant && !std::isfinite(st->joint.a_deg))
+      firstHarmonicUnknown(&st->best);
     else if (!std::isfinite(st->best.sa_deg) && name != kSinusoid)
       sinusoidWhereNoSigma(R, st);
   }
