@@ -684,8 +684,9 @@ TEST(EndToEnd, OneStationSegmentIsSaidNotPrintedAsNan) {
 // (first-order sigma about 22 deg against 1-5 deg elsewhere; the joint's
 // ellipse there missed the truth at all four stations, d2 10-18).  Its
 // heading-dependent models are not identifiable, said; the constant is
-// recommended there with its first harmonic unknown (NaN), not 0 +- 0; its
-// other segments, with kiting stations, are fitted as before.
+// recommended there, its first harmonic 0 with sigma unknown (NaN), not
+// 0 +- 0; exports.csv has no joint row there; its other segments, with
+// kiting stations, are fitted as before.
 TEST(EndToEnd, SegmentSeenOnlyToSecondOrderIsNotIdentifiable) {
   REQUIRE_SHARED();
   const CruiseResult R = runKn9710Stations18(1057);
@@ -717,7 +718,11 @@ TEST(EndToEnd, SegmentSeenOnlyToSecondOrderIsNotIdentifiable) {
     ASSERT_TRUE(st.best.ok) << st.number;
     EXPECT_EQ(st.best.model, "constant");
     EXPECT_TRUE(std::isfinite(st.best.const_deg) && std::isfinite(st.best.const_sd_deg));
-    EXPECT_FALSE(std::isfinite(st.best.a_deg) || std::isfinite(st.best.sa_deg)) << st.number;
+    // the constant's correction has no first harmonic; how far the
+    // compass's is from zero, nothing there tells
+    EXPECT_EQ(st.best.a_deg, 0.0);
+    EXPECT_EQ(st.best.b_deg, 0.0);
+    EXPECT_FALSE(std::isfinite(st.best.sa_deg) || std::isfinite(st.best.sb_deg)) << st.number;
   }
   EXPECT_EQ(kvh_stations, 4);
   EXPECT_EQ(R.recommended_coverage_stations, 14);
@@ -725,6 +730,22 @@ TEST(EndToEnd, SegmentSeenOnlyToSecondOrderIsNotIdentifiable) {
   for (const std::string& w : R.warnings)
     said += w.find("segment KVH-second: joint sinusoid not identifiable: no station kited") == 0;
   EXPECT_EQ(said, 1);
+  // exports.csv: no joint row where it has no estimate; the recommended
+  // constant's row is its offset alone
+  const std::string dir = compasscal_test::tempFolder("second_order_exports");
+  writeRunOutputs(R, dir);
+  std::ifstream in(dir + "/exports.csv");
+  int joint_rows = 0, recommended_rows = 0;
+  for (std::string line; std::getline(in, line);) {
+    EXPECT_EQ(line.find(",,"), std::string::npos) << line;
+    if (line.find(",KVH-second,heading_dependent_joint,") != std::string::npos) ++joint_rows;
+    if (line.find(",KVH-second,recommended,") != std::string::npos) {
+      ++recommended_rows;
+      EXPECT_NE(line.find(",0.000,0.000,"), std::string::npos) << line;
+    }
+  }
+  EXPECT_EQ(joint_rows, 0);
+  EXPECT_EQ(recommended_rows, 4);
 }
 
 TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {

@@ -555,12 +555,12 @@ void upHeadOwnSinusoid(const std::vector<StationResult*>& who, CruiseResult& R) 
 
 /// A recommended constant where no heading-dependent model is identifiable
 /// (the joint sinusoid not identifiable at the station, its note says why):
-/// its first harmonic is unknown, not zero with no uncertainty, since no
-/// model there tells it (best_a/b_deg and their sigmas NaN; the constant and
-/// its sigma stay).
+/// the correction has no first harmonic (best_a/b_deg 0, as the exports and
+/// `apply` turn it), but how far the compass's own is from that no model
+/// there tells: its sigmas are unknown (NaN), not 0.
 void firstHarmonicUnknown(ModelCorrection* best) {
-  best->a_deg = best->b_deg = best->sa_deg = best->sb_deg = best->rho = NAN;
-  best->a2_deg = best->b2_deg = best->a2_sd_deg = best->b2_sd_deg = NAN;
+  best->sa_deg = best->sb_deg = best->rho = NAN;
+  best->a2_sd_deg = best->b2_sd_deg = NAN;
 }
 
 /// A station where the recommended model has a correction but no

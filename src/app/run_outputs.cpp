@@ -81,9 +81,11 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
       rows.push_back({&st, "heading_independent", st.constant.c_deg, 0, 0, {}});
     if (std::isfinite(st.grid_a_deg))
       rows.push_back({&st, "heading_dependent_grid", 0, st.grid_a_deg, st.grid_b_deg, {}});
-    if (st.in_joint) rows.push_back({&st, "heading_dependent_joint", 0, st.joint.a_deg, st.joint.b_deg, {}});
+    // (none where the joint sinusoid is not identifiable: its note says why)
+    if (st.in_joint && std::isfinite(st.joint.a_deg) && std::isfinite(st.joint.b_deg))
+      rows.push_back({&st, "heading_dependent_joint", 0, st.joint.a_deg, st.joint.b_deg, {}});
     // a dual-head LADCP's up head has its own model (LDEO_IX treats the heads separately)
-    if (st.has_up_joint)
+    if (st.has_up_joint && std::isfinite(st.up_joint.a_deg) && std::isfinite(st.up_joint.b_deg))
       rows.push_back({&st, "heading_dependent_joint_up_head", 0, st.up_joint.a_deg, st.up_joint.b_deg, {}});
     // the physical fit (each head's of a dual-head run) as its mean and
     // first harmonic: the tools carry a sinusoid; corrected.nc applies the
