@@ -643,8 +643,9 @@ TEST(EndToEnd, CardOutsideItsDomainIsSaidAndTheLibraryPrintsNothing) {
 }
 
 // A segment of one station (no heading-dependent model is identifiable
-// there): the run text says so instead of printing nan, and the station has
-// no recommended model (best_model empty, not "sinusoid" with no numbers).
+// there): the run text says so instead of printing nan, and the station's
+// recommended model is the joint constant (its offset with its sigma; no
+// first harmonic, whose sigma is unknown), not "sinusoid" with no numbers.
 TEST(EndToEnd, OneStationSegmentIsSaidNotPrintedAsNan) {
   REQUIRE_SHARED();
   CruiseConfig c = kn9710Stations18(2001);
@@ -663,11 +664,20 @@ TEST(EndToEnd, OneStationSegmentIsSaidNotPrintedAsNan) {
   const StationResult& last = R.stations.back();
   ASSERT_EQ(last.number, 18);
   EXPECT_FALSE(std::isfinite(last.joint.a_deg));
-  EXPECT_FALSE(last.best.ok) << last.best.model;
+  ASSERT_TRUE(last.best.ok);
+  EXPECT_EQ(last.best.model, "constant");
+  EXPECT_TRUE(std::isfinite(last.best.const_deg) && std::isfinite(last.best.const_sd_deg));
+  EXPECT_EQ(last.best.const_deg, last.joint_constant.a_deg);
+  EXPECT_EQ(last.best.a_deg, 0.0);
+  EXPECT_FALSE(std::isfinite(last.best.sa_deg));
+  EXPECT_NE(R.choice.note.find("no station of segment KVH-b could be cross-validated: the joint "
+                               "sinusoid is not identifiable there, the joint constant is recommended"),
+            std::string::npos)
+      << R.choice.note;
   const auto cols = stationColumns(R);
   for (const StationColumn& col : cols) {
     if (col.name == "best_model") {
-      EXPECT_EQ(col.text(last), "");
+      EXPECT_EQ(col.text(last), "constant");
     }
   }
   // the other segments keep their recommended models

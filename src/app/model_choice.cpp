@@ -51,6 +51,23 @@ bool converged(const CruiseResult& R, const std::string& name) {
   return f.converged && (!f.walk_done || f.walk.converged);
 }
 
+/// Is the joint sinusoid not identifiable in segment g (its note says why)?
+bool sinusoidNotIdentifiable(const CruiseResult& R, int g) {
+  for (const JointSegmentStep& s : R.joint.segment_step)
+    if (s.segment == g && !s.not_identifiable.empty()) return true;
+  return false;
+}
+
+/// A recommended constant where no heading-dependent model is identifiable
+/// (the joint sinusoid not identifiable at the station, its note says why):
+/// the correction has no first harmonic (best_a/b_deg 0, as the exports and
+/// `apply` turn it), but how far the compass's own is from that no model
+/// there tells: its sigmas are unknown (NaN), not 0.
+void firstHarmonicUnknown(ModelCorrection* best) {
+  best->sa_deg = best->sb_deg = best->rho = NAN;
+  best->a2_sd_deg = best->b2_sd_deg = NAN;
+}
+
 /// Per-segment starting cards: physical (c = 0, the hard-iron field, no
 /// soft iron); five-term (c = 0, the segment's mean joint sinusoid).
 std::vector<std::array<double, 5>> cardStart(const CruiseResult& R, CardKind kind, int nseg) {
@@ -175,8 +192,20 @@ constexpr std::size_t kMinStationsForModelChoice = 10;
 void recommendSinusoid(CruiseResult& R, int nseg, const std::vector<StationResult*>& who) {
   ModelChoice& C = R.choice;
   C.recommended.assign(nseg, kSinusoid);
-  for (auto* st : who) st->best = stationCorrection(R, *st, kSinusoid);
   C.recommended_converged = converged(R, kSinusoid);
+  // the joint constant where the sinusoid is not identifiable (said)
+  for (int g = 0; g < nseg; ++g) {
+    if (!sinusoidNotIdentifiable(R, g) || !converged(R, kConstant)) continue;
+    C.recommended[g] = kConstant;
+    C.note += "; segment " + R.config.segmentName(g) +
+              ": the joint sinusoid is not identifiable there, the joint constant is recommended";
+  }
+  for (auto* st : who) {
+    const int g = st->segment_index;
+    const std::string& name = g >= 0 && g < nseg ? C.recommended[g] : kSinusoid;
+    st->best = stationCorrection(R, *st, name);
+    if (name == kConstant && st->best.ok) firstHarmonicUnknown(&st->best);
+  }
   C.done = true;
 }
 
@@ -553,16 +582,6 @@ void upHeadOwnSinusoid(const std::vector<StationResult*>& who, CruiseResult& R) 
   }
 }
 
-/// A recommended constant where no heading-dependent model is identifiable
-/// (the joint sinusoid not identifiable at the station, its note says why):
-/// the correction has no first harmonic (best_a/b_deg 0, as the exports and
-/// `apply` turn it), but how far the compass's own is from that no model
-/// there tells: its sigmas are unknown (NaN), not 0.
-void firstHarmonicUnknown(ModelCorrection* best) {
-  best->sa_deg = best->sb_deg = best->rho = NAN;
-  best->a2_sd_deg = best->b2_sd_deg = NAN;
-}
-
 /// A station where the recommended model has a correction but no
 /// uncertainty (a hard-iron field at the edge of its domain, |b| -> H, where
 /// the harmonics' derivatives do not exist): the joint sinusoid is its
@@ -597,12 +616,17 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
   for (int g = 0; g < nseg; ++g) {
     if (C.comparison[g].best < 0) {
       // no station of the segment could be cross-validated (too few, or
-      // none with neighbours to interpolate from): the sinusoid, said
-      if (!converged(R, kSinusoid)) continue;
-      C.recommended[g] = kSinusoid;
+      // none with neighbours to interpolate from): the sinusoid, said; the
+      // constant where the sinusoid is not identifiable there
+      const bool sinusoid = !sinusoidNotIdentifiable(R, g);
+      const std::string name = sinusoid ? kSinusoid : kConstant;
+      if (!converged(R, name)) continue;
+      C.recommended[g] = name;
       C.note += (C.note.empty() ? "" : "; ") + std::string("no station of segment ") +
-                R.config.segmentName(g) +
-                " could be cross-validated: the joint sinusoid is recommended there";
+                R.config.segmentName(g) + " could be cross-validated: " +
+                (sinusoid ? "the joint sinusoid is recommended there"
+                          : "the joint sinusoid is not identifiable there, the joint constant "
+                            "is recommended");
       continue;
     }
     C.recommended[g] = cand[C.comparison[g].best].name;

@@ -276,6 +276,21 @@ Broken broken(const StationAxis& a, const std::vector<double>& y) {
   }
   return b;
 }
+/// A station alone in its segment (no finite neighbour there) has no band
+/// to draw: its ±2σ as an error bar instead.
+void drawLoneErrorBars(const StationAxis& ax, const std::vector<double>& y,
+                       const std::vector<double>& sd, PLINT colour) {
+  std::vector<double> two_sd(sd.size());
+  for (std::size_t i = 0; i < sd.size(); ++i) {
+    const bool alone = (i == 0 || ax.segment_of_row[i - 1] != ax.segment_of_row[i] ||
+                        !finite(y[i - 1])) &&
+                       (i + 1 == sd.size() || ax.segment_of_row[i + 1] != ax.segment_of_row[i] ||
+                        !finite(y[i + 1]));
+    two_sd[i] = alone ? 2 * sd[i] : kNaN;
+  }
+  drawErrorBars(ax.station, y, two_sd, colour);
+}
+
 void drawSegmentLine(const StationAxis& a, const std::vector<double>& y, PLINT colour,
                      double width = 2.0, PLINT style = 1) {
   const Broken b = broken(a, y);
@@ -544,17 +559,7 @@ void drawAb(const RunOutputFolder& run) {
       const Broken l = broken(ax, lo), h = broken(ax, hi);
       drawBand(l.x, l.y, h.y, kBand);
     }
-    {  // a station alone in its segment has no band to draw: an error bar
-      std::vector<double> two_sd(sd.size());
-      for (std::size_t i = 0; i < sd.size(); ++i) {
-        const bool alone = (i == 0 || ax.segment_of_row[i - 1] != ax.segment_of_row[i] ||
-                            !finite(joint[i - 1])) &&
-                           (i + 1 == sd.size() || ax.segment_of_row[i + 1] != ax.segment_of_row[i] ||
-                            !finite(joint[i + 1]));
-        two_sd[i] = alone ? 2 * sd[i] : kNaN;
-      }
-      drawErrorBars(ax.station, joint, two_sd, kSky);
-    }
+    drawLoneErrorBars(ax, joint, sd, kSky);
     drawSegmentLine(ax, joint, kBlue, 2.0);
     drawPoints(ax.station, grid, kOrange, "•", few ? 2.5 : 1.2);
     if (!rec_joint) drawSegmentLine(ax, rec_ab[c], kGreen, 2.5);
@@ -619,6 +624,7 @@ void drawRecommendedTerms(const RunOutputFolder& run) {
     zeroLine(ax.lo, ax.hi);
     const Broken l = broken(ax, lo), h = broken(ax, hi);
     drawBand(l.x, l.y, h.y, kBand);
+    drawLoneErrorBars(ax, y, sd, kSky);
     drawSegmentLine(ax, y, terms[k].colour, 2.0);
     drawPoints(ax.station, y, terms[k].colour, "•", 0.8);
     if (run.has_truth()) drawSegmentLine(ax, truth, kVermillion, 2.0, 2);
