@@ -73,6 +73,12 @@ TEST(VirtualCast, FirstOrderInformationClosedForm) {
   addFirstOrderInformation(kite(0, Complex(0.5, 0), 0.02), G);
   addFirstOrderInformation(kite(90, Complex(0, -0.5), 0.02), G);
   EXPECT_NEAR(firstOrderSigmaDeg(G), 0.02 / 0.5 * kRadToDeg, 1e-9);
+  // a compressed cast gives the same through its first moments
+  VirtualCast k = kite(30, Complex(0.3, 0.4), 0.02);
+  k.compress();
+  double K[3] = {0, 0, 0};
+  addFirstOrderInformation(k, K);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(K[i], F[i], 1e-9 * (F[0] + F[2]));
   VirtualCast spin;
   spin.sadcp_sigma = 0.02;
   for (int k = 0; k < 360; ++k) {

@@ -128,16 +128,13 @@ constexpr double kSecondOrderOnlySigmaDeg = 10.0;
 /// that no ellipse describes).
 inline std::string seenOnlyToSecondOrder(double sigma_deg) {
   if (!(sigma_deg > kSecondOrderOnlySigmaDeg)) return "";
-  char b[320];
+  char why[64] = "no first-order information";
   if (std::isfinite(sigma_deg))
-    std::snprintf(b, sizeof b, "not identifiable: no station kited and none gave heading-oscillation "
-                  "evidence, so the SADCP comparison sees the heading dependence only to second order "
-                  "(first-order sigma %.0f deg, > %.0f)", sigma_deg, kSecondOrderOnlySigmaDeg);
-  else
-    std::snprintf(b, sizeof b, "not identifiable: no station kited and none gave heading-oscillation "
-                  "evidence, so the SADCP comparison sees the heading dependence only to second order "
-                  "(no first-order information)");
-  return b;
+    std::snprintf(why, sizeof why, "first-order sigma %.0f deg, > %.0f", sigma_deg,
+                  kSecondOrderOnlySigmaDeg);
+  return std::string("not identifiable: no station kited and none gave heading-oscillation "
+                     "evidence, so the SADCP comparison sees the heading dependence only to "
+                     "second order (") + why + ")";
 }
 
 /// The same for a deviation card.

@@ -58,16 +58,6 @@ bool sinusoidNotIdentifiable(const CruiseResult& R, int g) {
   return false;
 }
 
-/// A recommended constant where no heading-dependent model is identifiable
-/// (the joint sinusoid not identifiable at the station, its note says why):
-/// the correction has no first harmonic (best_a/b_deg 0, as the exports and
-/// `apply` turn it), but how far the compass's own is from that no model
-/// there tells: its sigmas are unknown (NaN), not 0.
-void firstHarmonicUnknown(ModelCorrection* best) {
-  best->sa_deg = best->sb_deg = best->rho = NAN;
-  best->a2_sd_deg = best->b2_sd_deg = NAN;
-}
-
 /// Per-segment starting cards: physical (c = 0, the hard-iron field, no
 /// soft iron); five-term (c = 0, the segment's mean joint sinusoid).
 std::vector<std::array<double, 5>> cardStart(const CruiseResult& R, CardKind kind, int nseg) {
@@ -131,7 +121,12 @@ ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st
     c.const_deg = f.a_deg;
     c.const_sd_deg = f.sa_deg;
     c.a_deg = c.b_deg = c.a2_deg = c.b2_deg = 0;  // the model has no harmonics
-    c.sa_deg = c.sb_deg = c.a2_sd_deg = c.b2_sd_deg = 0;
+    // how far the compass's own are from zero: 0 +- 0 of the model's own,
+    // widened by the model error of the others (addModelError); unknown
+    // (NaN) where no heading-dependent model is identifiable at the station
+    // (the joint sinusoid's note says why), not 0
+    const double own = std::isfinite(st.joint.a_deg) ? 0.0 : NAN;
+    c.sa_deg = c.sb_deg = c.a2_sd_deg = c.b2_sd_deg = own;
     return c;
   }
   if (name == kSinusoid) {
@@ -204,7 +199,6 @@ void recommendSinusoid(CruiseResult& R, int nseg, const std::vector<StationResul
     const int g = st->segment_index;
     const std::string& name = g >= 0 && g < nseg ? C.recommended[g] : kSinusoid;
     st->best = stationCorrection(R, *st, name);
-    if (name == kConstant && st->best.ok) firstHarmonicUnknown(&st->best);
   }
   C.done = true;
 }
@@ -643,10 +637,8 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
     if (name.empty()) continue;
     st->best = stationCorrection(R, *st, name);
     if (!st->best.ok) st->best = stationCorrection(R, *st, kSinusoid);  // a station it cannot serve
-    else if (name == kConstant && !std::isfinite(st->joint.a_deg))
-      firstHarmonicUnknown(&st->best);
-    else if (!std::isfinite(st->best.sa_deg) && name != kSinusoid)
-      sinusoidWhereNoSigma(R, st);
+    else if (!std::isfinite(st->best.sa_deg) && name != kSinusoid && name != kConstant)
+      sinusoidWhereNoSigma(R, st);  // (a constant's is NaN only where nothing tells it)
   }
   upHeadOwnSinusoid(J.who, R);
   if (config.compare.enabled) addModelError(R, J.who, C.comparison);

@@ -130,11 +130,19 @@ Complex VirtualCast::totalWeight() const {
 void addFirstOrderInformation(const VirtualCast& cast, double F[3]) {
   if (!(cast.sadcp_sigma > 0)) return;
   Complex da(0, 0), db(0, 0);  // -i times these: dV/da, dV/db per radian
-  const std::size_t n = std::min(cast.heading_deg.size(), cast.weight.size());
-  for (std::size_t j = 0; j < n; ++j) {
-    const double th = cast.heading_deg[j] * kDegToRad;
-    da += cast.weight[j] * std::cos(th);
-    db += cast.weight[j] * std::sin(th);
+  if (cast.moments.size() == 2 * kMomentOrder + 1) {
+    // from the first moments M_{+-1} = sum_j c_vj e^{+-i theta_j} (compress)
+    const Complex& mp = cast.moments[kMomentOrder + 1];
+    const Complex& mm = cast.moments[kMomentOrder - 1];
+    da = 0.5 * (mp + mm);
+    db = (mp - mm) / Complex(0, 2);
+  } else {
+    const std::size_t n = std::min(cast.heading_deg.size(), cast.weight.size());
+    for (std::size_t j = 0; j < n; ++j) {
+      const double th = cast.heading_deg[j] * kDegToRad;
+      da += cast.weight[j] * std::cos(th);
+      db += cast.weight[j] * std::sin(th);
+    }
   }
   const double w = kDegToRad * kDegToRad / (cast.sadcp_sigma * cast.sadcp_sigma);
   F[0] += std::norm(da) * w;
