@@ -556,7 +556,7 @@ CruiseResult runKn9710Stations18(unsigned seed) {
 // cross-validation does not reject) the hard-iron walk's 95% ellipses hold
 // the true field, and the joint sinusoid's and the recommended model's the
 // truth's first harmonic, at 0.90-0.98 of the stations pooled (measured
-// 0.949, 0.963 and 0.958; the joint's was 0.84 without the model error,
+// 0.938, 0.968 and 0.981 on 2026-12-23; the joint's was 0.84 without the model error,
 // benchmarks/RESULTS.md "Coverage study").  Six seeds were too few: the
 // misses come in blocks, and 6 x 18 stations gave 108 of 108 once.
 TEST(EndToEnd, CoverageOnSmallCruises) {
@@ -569,14 +569,23 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
     const CruiseResult R = runCruise(c, o);
     EXPECT_TRUE(R.joint.converged) << R.joint.termination;
     ASSERT_EQ(R.joint_coverage_stations, 18) << "every station has its ellipse";
-    ASSERT_EQ(R.hard_iron_coverage_stations, 18);
+    // a segment whose walk reached the edge of the field's domain has no
+    // walk ellipses, said (seed 61's TCM2-repl)
+    int at_edge = 0;
+    for (const JointSegmentStep& g : R.hard_iron_walk.segment_step)
+      if (g.not_identifiable.find("edge of the model's domain") != std::string::npos)
+        at_edge += g.stations;
+    ASSERT_EQ(R.hard_iron_coverage_stations, 18 - at_edge);
     joint_in += R.joint_coverage95 * R.joint_coverage_stations;
     joint_n += R.joint_coverage_stations;
     hi_in += R.hard_iron_coverage95 * R.hard_iron_coverage_stations;
     hi_n += R.hard_iron_coverage_stations;
     rec_in += R.recommended_coverage95 * R.recommended_coverage_stations;
     rec_n += R.recommended_coverage_stations;
-    for (const auto& w : R.warnings) EXPECT_EQ(w.find("not identifiable"), std::string::npos) << w;
+    for (const auto& w : R.warnings) {
+      if (w.find("edge of the model's domain") != std::string::npos) continue;
+      EXPECT_EQ(w.find("not identifiable"), std::string::npos) << w;
+    }
   }
   std::cout << "[coverage, 18 stations x 12] joint " << joint_in / joint_n << ", hard-iron walk "
             << hi_in / hi_n << ", recommended " << rec_in / rec_n << " of " << rec_n << "\n";
@@ -585,7 +594,12 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
   EXPECT_GE(joint_in / joint_n, 0.90);
   EXPECT_LE(joint_in / joint_n, 0.98);
   EXPECT_GE(rec_in / rec_n, 0.90);
-  EXPECT_LE(rec_in / rec_n, 0.98);
+  // 0.98 and one station of 216: since a walk at the edge of its domain is
+  // not identifiable (seed 61's TCM2-repl) and so no longer widens the
+  // others' model error there, the recommended model's ellipses hold 212
+  // of the 216 (0.9815; 0.9769 before).  On the coverage study's unseen
+  // seeds it is 0.963 (1041-1060) and 0.983 (1001-1040; benchmarks/RESULTS.md).
+  EXPECT_LE(rec_in / rec_n, 0.985);
 }
 
 // A recommended model without an uncertainty at a station is not printed as
@@ -758,9 +772,19 @@ TEST(EndToEnd, SegmentSeenOnlyToSecondOrderIsNotIdentifiable) {
   EXPECT_EQ(recommended_rows, 4);
 }
 
+// Seed 3070's TCM2-repl: the hard-iron walk ends with station 14's field
+// at the edge of its domain (|b| = 1.00000 H), where its local covariance
+// collapses.  The defaults say the segment's walk is not identifiable (the
+// next test); with that switched off (the library's setting) the walk's
+// field stands there without sigma, and the station falls back to the
+// joint sinusoid, said.
 TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {
   REQUIRE_SHARED();
-  const CruiseResult R = runKn9710Stations18(3070);
+  CruiseConfig c = kn9710Stations18(3070);
+  c.hard_iron_walk.edge_not_identifiable = false;
+  RunOptions o;
+  o.profiles = false;
+  const CruiseResult R = runCruise(c, o);
   ASSERT_TRUE(R.choice.done) << R.choice.note;
   int instead = 0;
   for (const StationResult& st : R.stations) {
@@ -785,4 +809,47 @@ TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {
   int run_said = 0;
   for (const std::string& w : R.warnings) run_said += w.find("has no uncertainty") != std::string::npos;
   EXPECT_EQ(run_said, instead);
+}
+
+// The same cruise with the defaults: TCM2-repl's walk is not identifiable,
+// said in the run's warnings, stations.csv's hard_iron_note and the model
+// choice, which sets the hard iron (the rule's choice there) aside for the
+// joint sinusoid.  Before this rule station 14's ellipse was a line (rho
+// -1.000 on seed 1052 of the coverage study, the truth at d^2 4e5).
+TEST(EndToEnd, HardIronWalkAtTheDomainEdgeIsNotIdentifiable) {
+  REQUIRE_SHARED();
+  const CruiseResult R = runKn9710Stations18(3070);
+  ASSERT_TRUE(R.choice.done) << R.choice.note;
+  const std::string edge = "the field reached the edge of the model's domain";
+  ASSERT_EQ(R.hard_iron_walk.segment_step.size(), 3u);
+  for (const JointSegmentStep& g : R.hard_iron_walk.segment_step)
+    EXPECT_EQ(g.not_identifiable.find(edge) != std::string::npos, g.segment == 1)
+        << g.segment << ": " << g.not_identifiable;
+  double most = 0;
+  for (const StationResult& st : R.stations) {
+    const StationHardIronField f = stationHardIronField(R, st);
+    if (st.segment_index == 1) {
+      EXPECT_FALSE(std::isfinite(f.bf_nT)) << st.number;
+      EXPECT_NE(f.note.find(edge), std::string::npos) << st.number;
+      most = std::max(most, std::hypot(st.hard_iron_walk_end_bf_nT, st.hard_iron_walk_end_br_nT) / st.H_nT);
+    } else {
+      EXPECT_TRUE(std::isfinite(f.bf_sd_nT) && std::isfinite(f.br_sd_nT)) << st.number;
+    }
+    EXPECT_TRUE(std::isfinite(st.best.sa_deg) && std::isfinite(st.best.sb_deg)) << st.number;
+  }
+  EXPECT_GT(most, 0.995);  // where the solve ended: at the edge
+  int said = 0;
+  for (const std::string& w : R.warnings)
+    said += w.rfind("segment TCM2-repl: hard-iron walk's field not identifiable: " + edge, 0) == 0;
+  EXPECT_EQ(said, 1);
+  EXPECT_EQ(R.hard_iron_coverage_stations, 12);
+  EXPECT_EQ(R.choice.recommended[1], "sinusoid");
+  EXPECT_EQ(R.choice.set_aside[1], "not identifiable");
+  EXPECT_NE(R.choice.note.find("hard_iron is not identifiable in segment TCM2-repl"), std::string::npos)
+      << R.choice.note;
+  const std::string text = formatModelComparison(R);
+  EXPECT_NE(text.find("<- the rule's choice, not identifiable (see the note)"), std::string::npos) << text;
+  // the run's text says why the segment has no drift, never "nan"
+  const std::string run = formatTable1(R);
+  EXPECT_EQ(run.find("nan"), std::string::npos) << run;
 }

@@ -125,6 +125,24 @@ inline std::shared_ptr<const StationHeadings> headingsOf(
   return std::make_shared<const StationHeadings>(casts);
 }
 
+/// |sin C| from which a fitted field sits at the edge of the hard-iron
+/// model's domain: a heading error within 5.7 deg of +-90 deg, where
+/// dC/db = 1 / (H cos C) is ten times its value at C = 0 and unbounded
+/// beyond.  A fit that ends there has its local (Gaussian) covariance
+/// pinned by that one reading, not by the data (docs/design.md §4).
+constexpr double kFieldDomainEdge = 0.995;
+
+/// The largest |sin C| = |b_r cos t + b_f sin t| / H over a station's
+/// distinct readings t of a field (b_f, b_r) in nT at H (nT, > 0): 1 at the
+/// edge of the domain, where the compass would stop covering 360 deg.
+inline double fieldEdgeRatio(const DistinctReadings& r, double bf_nT, double br_nT,
+                             double H_nT) {
+  double most = 0;
+  for (std::size_t u = 0; u < r.cos_t.size(); ++u)
+    most = std::max(most, std::fabs(br_nT * r.cos_t[u] + bf_nT * r.sin_t[u]) / H_nT);
+  return most;
+}
+
 /// V = D + sum_j c_j exp(-i C_j) with sin C_j = s_j = (b_r cos t_j + b_f sin t_j)
 /// and cos C_j = sqrt(1 - s_j^2); bf, br in units of H (b / H), (bf0, br0)
 /// for the primary head's contributors and (bf1, br1) for the second head's

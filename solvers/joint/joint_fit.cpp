@@ -12,8 +12,10 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <memory>
 #include <map>
@@ -1433,6 +1435,50 @@ JointFitResult fitJointConstant(const std::vector<JointStation>& stations,
   return fitJoint<1, ConstantMisfit>(stations, settings);
 }
 
+namespace {
+
+/// A segment whose walk ended with a station's field at the edge of the
+/// model's domain (kFieldDomainEdge) is not identifiable: the SADCP
+/// comparison pulled the field as far as a spurious field can turn the
+/// compass, the local covariance there is pinned by one reading (its
+/// ellipse collapses to a line; the 18-station kn9710, seed 1052: the truth
+/// at d^2 4e5), and the walk carries that to the segment's other stations.
+/// Its stations' fields and the segment's drift become NaN, with the note.
+void fieldsAtTheDomainEdge(const std::vector<HardIronWalkStation>& st, HardIronWalkResult* R) {
+  for (JointSegmentStep& g : R->segment_step) {
+    if (!g.not_identifiable.empty()) continue;
+    int at_edge = 0, in_segment = 0;
+    double most = 0;
+    for (std::size_t k = 0; k < st.size() && k < R->station.size(); ++k) {
+      const HardIronWalkStationFit& f = R->station[k];
+      if (st[k].segment != g.segment || !std::isfinite(f.bf_nT) || !std::isfinite(f.br_nT)) continue;
+      ++in_segment;
+      const auto h = headingsOf(st[k].casts, st[k].headings);
+      const double e = fieldEdgeRatio(h->readings, f.bf_nT, f.br_nT, st[k].H_nT);
+      most = std::max(most, e);
+      at_edge += e >= kFieldDomainEdge;
+    }
+    if (at_edge == 0) continue;
+    char ratio[32];
+    std::snprintf(ratio, sizeof ratio, "%.5f", most);
+    g.not_identifiable = "not identifiable: the field reached the edge of the model's domain at " +
+                         std::to_string(at_edge) + " of the segment's " +
+                         std::to_string(in_segment) + " stations (|sin C| " + ratio +
+                         " at a reading, a heading error of 90 deg, as far as a spurious field "
+                         "can turn the compass), where its Gaussian ellipse does not hold";
+    for (std::size_t k = 0; k < st.size() && k < R->station.size(); ++k) {
+      if (st[k].segment != g.segment) continue;
+      HardIronWalkStationFit& f = R->station[k];  // (its end_* stay where the solve ended)
+      f.bf_nT = f.br_nT = f.bf_sd_nT = f.br_sd_nT = f.rho = NAN;
+      f.note = g.not_identifiable;
+    }
+    for (HardIronWalkDrift& d : R->drift)
+      if (d.segment == g.segment) d = {d.segment, NAN, NAN, NAN, NAN, NAN};
+  }
+}
+
+}  // namespace
+
 HardIronWalkResult fitHardIronWalk(const std::vector<HardIronWalkStation>& stations,
                                    const HardIronWalkSettings& w) {
   std::string invalid;
@@ -1475,7 +1521,8 @@ HardIronWalkResult fitHardIronWalk(const std::vector<HardIronWalkStation>& stati
   const JointFitResult J = fitJoint<2, HardIronStationMisfit>(js, s);
   HardIronWalkResult R;
   for (const JointStationFit& f : J.station)
-    R.station.push_back({f.a_deg, f.b_deg, f.sa_deg, f.sb_deg, f.rho, f.covariance_note});
+    R.station.push_back({f.a_deg, f.b_deg, f.sa_deg, f.sb_deg, f.rho, f.covariance_note,
+                         f.a_deg, f.b_deg});
   for (const JointDrift& d : J.drift)
     R.drift.push_back({d.segment, d.value[0], d.value[1], d.sd[0], d.sd[1], d.rho});
   R.converged = J.converged;
@@ -1485,6 +1532,7 @@ HardIronWalkResult fitHardIronWalk(const std::vector<HardIronWalkStation>& stati
   R.walk_nT_per_sqrt_day = J.q_deg;
   R.walk_curve_nT = J.q_curve_deg;
   R.segment_step = J.segment_step;
+  if (w.edge_not_identifiable) fieldsAtTheDomainEdge(stations, &R);
   R.seconds = J.seconds;
   return R;
 }

@@ -42,7 +42,7 @@ StationHardIronField headField(const CruiseResult& R, const StationResult& st, i
   if (!st.in_joint || st.segment_index < 0 || st.segment_index >= static_cast<int>(seg.size()))
     return {};
   const HardIronSegmentFit& g = seg[st.segment_index];
-  return {true, g.bf_nT, g.br_nT, g.sbf_nT, g.sbr_nT, g.rho};
+  return {true, g.bf_nT, g.br_nT, g.sbf_nT, g.sbr_nT, g.rho, g.note};
 }
 
 /// The exact hard-iron model of a field at H; false where there is none.
@@ -59,12 +59,12 @@ bool fieldModel(const StationHardIronField& f, double H_nT, HeadingModel* model)
 StationHardIronField stationHardIronField(const CruiseResult& R, const StationResult& st) {
   StationHardIronField f;
   if (st.hard_iron_walk) {
-    f = {true, st.hard_iron_bf_nT, st.hard_iron_br_nT, st.hard_iron_bf_sd_nT,
-         st.hard_iron_br_sd_nT, st.hard_iron_rho};
+    f = {true,  st.hard_iron_bf_nT,    st.hard_iron_br_nT, st.hard_iron_bf_sd_nT,
+         st.hard_iron_br_sd_nT, st.hard_iron_rho, st.hard_iron_note};
   } else if (R.hard_iron_done && st.in_joint && st.segment_index >= 0 &&
              st.segment_index < static_cast<int>(R.hard_iron.segment.size())) {
     const HardIronSegmentFit& g = R.hard_iron.segment[st.segment_index];
-    f = {true, g.bf_nT, g.br_nT, g.sbf_nT, g.sbr_nT, g.rho};
+    f = {true, g.bf_nT, g.br_nT, g.sbf_nT, g.sbr_nT, g.rho, g.note};
   } else if (R.dual_hard_iron_done) {
     f = headField(R, st, 0);
   }
@@ -74,6 +74,26 @@ StationHardIronField stationHardIronField(const CruiseResult& R, const StationRe
 StationHardIronField stationUpHardIronField(const CruiseResult& R, const StationResult& st) {
   return R.dual_hard_iron_done && st.has_up_joint ? headField(R, st, 1) : StationHardIronField{};
 }
+
+namespace {
+
+/// Where the hard-iron walk starts at a station: its segment's field (nT),
+/// scaled inside |b| < 0.9 H so that the first evaluation is valid there;
+/// zero where the segment's field is not identifiable.
+void hardIronWalkStart(const CruiseResult& R, const StationResult& st, double* bf_nT,
+                       double* br_nT) {
+  const int g = st.segment_index;
+  const bool has = g >= 0 && g < static_cast<int>(R.hard_iron.segment.size());
+  const double sbf = has ? R.hard_iron.segment[g].bf_nT : NAN;
+  const double sbr = has ? R.hard_iron.segment[g].br_nT : NAN;
+  const bool known = std::isfinite(sbf) && std::isfinite(sbr);
+  const double bf = known ? sbf : 0.0, br = known ? sbr : 0.0;
+  const double q = std::hypot(bf, br) / (0.9 * st.H_nT);
+  *bf_nT = q > 1 ? bf / q : bf;
+  *br_nT = q > 1 ? br / q : br;
+}
+
+}  // namespace
 
 bool stationHardIronModel(const CruiseResult& R, const StationResult& st, HeadingModel* model) {
   return fieldModel(stationHardIronField(R, st), st.H_nT, model);
@@ -327,15 +347,7 @@ void fitHardIronWalk(CruiseResult* R) {
     h.osc_a_deg = j.osc_a_deg;
     h.osc_b_deg = j.osc_b_deg;
     for (int i = 0; i < 3; ++i) h.osc_info[i] = j.osc_info[i];
-    // the segment's field, kept inside |b| < 0.9 H so that the first
-    // evaluation is valid at every station (zero where the segment's field
-    // was not identifiable)
-    const HardIronSegmentFit& g = R->hard_iron.segment[h.segment];
-    const bool known = std::isfinite(g.bf_nT) && std::isfinite(g.br_nT);
-    const double bf = known ? g.bf_nT : 0.0, br = known ? g.br_nT : 0.0;
-    const double q = std::hypot(bf, br) / (0.9 * st.H_nT);
-    h.start_bf_nT = q > 1 ? bf / q : bf;
-    h.start_br_nT = q > 1 ? br / q : br;
+    hardIronWalkStart(*R, st, &h.start_bf_nT, &h.start_br_nT);
     hs.push_back(h);
     who.push_back(&st);
   }
@@ -349,6 +361,18 @@ void fitHardIronWalk(CruiseResult* R) {
     st.hard_iron_bf_sd_nT = f.bf_sd_nT;
     st.hard_iron_br_sd_nT = f.br_sd_nT;
     st.hard_iron_rho = f.rho;
+    st.hard_iron_note = f.note;
+    st.hard_iron_walk_end_bf_nT = f.end_bf_nT;
+    st.hard_iron_walk_end_br_nT = f.end_br_nT;
+  }
+  // a walk not identifiable where its segment's field is (its edge, said)
+  for (const JointSegmentStep& g : R->hard_iron_walk.segment_step) {
+    const bool segment_said = g.segment >= 0 &&
+                              g.segment < static_cast<int>(R->hard_iron.segment.size()) &&
+                              R->hard_iron.segment[g.segment].note.rfind("not identifiable", 0) == 0;
+    if (!g.not_identifiable.empty() && !segment_said)
+      R->warnings.push_back("segment " + config.segmentName(g.segment) + ": hard-iron walk's field " +
+                            g.not_identifiable);
   }
   if (!R->hard_iron_walk.converged)
     R->warnings.push_back("hard-iron random-walk fit did not converge: " +

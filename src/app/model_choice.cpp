@@ -67,10 +67,14 @@ std::vector<std::array<double, 5>> cardStart(const CruiseResult& R, CardKind kin
     if (!st.in_joint || st.segment_index < 0 || st.segment_index >= nseg) continue;
     auto& s = start[st.segment_index];
     if (kind == CardKind::kPhysical) {
+      // where the walk's solve ended (also where its field is reported not
+      // identifiable), else the segment's field; none where not finite
       const StationHardIronField f = stationHardIronField(R, st);
-      if (f.ok) {
-        s[1] += f.bf_nT;
-        s[2] += f.br_nT;
+      const double bf = st.hard_iron_walk ? st.hard_iron_walk_end_bf_nT : f.ok ? f.bf_nT : NAN;
+      const double br = st.hard_iron_walk ? st.hard_iron_walk_end_br_nT : f.ok ? f.br_nT : NAN;
+      if (std::isfinite(bf) && std::isfinite(br)) {
+        s[1] += bf;
+        s[2] += br;
       }
     } else {
       s[1] += st.joint.a_deg;
@@ -281,8 +285,10 @@ CandidateFit hardIronWalkRefit(const CruiseConfig& config, const JointStations& 
   std::vector<HardIronWalkStation> hs;
   for (const auto& j : train) {
     const StationResult& st = *J.who[J.by_time.at(j.time_days)];
-    HardIronWalkStation h{j.segment, j.time_days, j.casts, j.H_nT, st.hard_iron_bf_nT,
-                          st.hard_iron_br_nT};
+    // where the full walk's solve ended, also where its field is reported
+    // not identifiable (at the edge of its domain)
+    HardIronWalkStation h{j.segment, j.time_days, j.casts, j.H_nT, st.hard_iron_walk_end_bf_nT,
+                          st.hard_iron_walk_end_br_nT};
     h.has_oscillation = j.has_oscillation;
     h.osc_a_deg = j.osc_a_deg;
     h.osc_b_deg = j.osc_b_deg;
@@ -290,7 +296,9 @@ CandidateFit hardIronWalkRefit(const CruiseConfig& config, const JointStations& 
     h.headings = j.headings;
     hs.push_back(h);
   }
-  const HardIronWalkResult f = fitHardIronWalk(hs, config.hard_iron_walk);
+  HardIronWalkSettings settings = config.hard_iron_walk;
+  settings.edge_not_identifiable = false;  // the refits' predictions are scored where they end
+  const HardIronWalkResult f = fitHardIronWalk(hs, settings);
   CandidateFit c;
   c.ok = f.station.size() == train.size();
   if (!c.ok) c.note = f.termination;
@@ -601,12 +609,45 @@ void sinusoidWhereNoSigma(CruiseResult& R, StationResult* st) {
   st->best = stationCorrection(R, *st, kSinusoid);
 }
 
+/// Is the hard-iron model not identifiable in segment g: its walk (or,
+/// without one, its segment's field) says so (e.g. the field at the edge of
+/// its domain)?
+bool hardIronNotIdentifiable(const CruiseResult& R, int g) {
+  if (!R.hard_iron_walk.station.empty()) {
+    for (const JointSegmentStep& s : R.hard_iron_walk.segment_step)
+      if (s.segment == g && !s.not_identifiable.empty()) return true;
+    return false;
+  }
+  return g >= 0 && g < static_cast<int>(R.hard_iron.segment.size()) &&
+         R.hard_iron.segment[g].note.rfind("not identifiable", 0) == 0;
+}
+
+/// The rule's choice in segment g gives way to the joint sinusoid where
+/// its full fit did not converge or is not identifiable there (and the
+/// sinusoid's is fine): the run says so instead of failing or of falling
+/// back station by station unsaid.
+void setAsideForTheSinusoid(CruiseResult& R, int g) {
+  ModelChoice& C = R.choice;
+  const std::string name = C.recommended[g];
+  if (name == kSinusoid || !converged(R, kSinusoid)) return;
+  const bool failed = !converged(R, name);
+  const bool unidentified =
+      name == kHardIron && hardIronNotIdentifiable(R, g) && !sinusoidNotIdentifiable(R, g);
+  if (!failed && !unidentified) return;
+  C.set_aside[g] = failed ? "not converged" : "not identifiable";
+  C.note += (C.note.empty() ? "" : "; ") + name +
+            (failed ? " did not converge" : " is not identifiable") + " in segment " +
+            R.config.segmentName(g) + ": the joint sinusoid is recommended there";
+  C.recommended[g] = kSinusoid;
+}
+
 /// Each segment's recommendation from the comparison, and each station's
 /// correction under it.
 void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& cand, int nseg,
                const JointStations& J, CruiseResult& R) {
   ModelChoice& C = R.choice;
   C.recommended.assign(nseg, "");
+  C.set_aside.assign(nseg, "");
   for (int g = 0; g < nseg; ++g) {
     if (C.comparison[g].best < 0) {
       // no station of the segment could be cross-validated (too few, or
@@ -624,13 +665,7 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
       continue;
     }
     C.recommended[g] = cand[C.comparison[g].best].name;
-    // a model whose full fit did not converge is not recommended when the
-    // sinusoid's did: the run says so instead of failing
-    if (!converged(R, C.recommended[g]) && C.recommended[g] != kSinusoid && converged(R, kSinusoid)) {
-      C.note += (C.note.empty() ? "" : "; ") + C.recommended[g] + " did not converge in segment " +
-                R.config.segmentName(g) + ": the joint sinusoid is recommended there";
-      C.recommended[g] = kSinusoid;
-    }
+    setAsideForTheSinusoid(R, g);
   }
   for (auto* st : J.who) {
     const std::string& name = C.recommended[st->segment_index];
@@ -722,12 +757,16 @@ std::string formatModelComparison(const CruiseResult& R) {
     o << "  segment " << seg << ":\n";
     const std::string& rec =
         sc.segment < static_cast<int>(C.recommended.size()) ? C.recommended[sc.segment] : "";
+    const std::string why = sc.segment < static_cast<int>(C.set_aside.size())
+                                ? C.set_aside[sc.segment] : "";
+    const std::string set_aside = "  <- the rule's choice, " + why + " (see the note)";
     for (const auto& m : sc.score) {
       // the rule's choice gives way to the sinusoid where its fit did not
-      // converge (the note says so): the arrow points at what is recommended
+      // converge or is not identifiable (the note says so): the arrow
+      // points at what is recommended
       const bool rule = sc.best >= 0 && &m == &sc.score[sc.best];
       const char* mark = m.model == rec ? (rule ? "  <- recommended" : "  <- recommended (see the note)")
-                         : rule         ? "  <- the rule's choice, not converged (see the note)"
+                         : rule         ? set_aside.c_str()
                          : sc.lowest >= 0 && &m == &sc.score[sc.lowest] ? "  (lowest)"
                                                       : "";
       if (!m.ok) {

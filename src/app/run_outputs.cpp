@@ -754,6 +754,37 @@ std::string formatStationReport(const CruiseResult& R) {
   return o.str();
 }
 
+namespace {
+
+/// One segment's drift of the hard-iron walk (nT per day), or why it has
+/// none (its segment's note: not identifiable, e.g. the field at the edge
+/// of its domain), never "nan".
+std::string walkDriftLine(const CruiseResult& R, const HardIronWalkDrift& d) {
+  const std::string name = R.config.segmentName(d.segment);
+  if (!std::isfinite(d.bf_nT_per_day) || !std::isfinite(d.br_nT_per_day)) {
+    std::string why = "no estimate";
+    for (const JointSegmentStep& g : R.hard_iron_walk.segment_step)
+      if (g.segment == d.segment && !g.not_identifiable.empty()) why = g.not_identifiable;
+    char head[64];
+    std::snprintf(head, sizeof head, "  %-20s ", name.c_str());
+    return head + why + "\n";
+  }
+  char line[160];
+  if (!std::isfinite(d.bf_sd_nT_per_day) || !std::isfinite(d.br_sd_nT_per_day))
+    std::snprintf(line, sizeof line,
+                  "  %-20s forward %8.0f nT/day, starboard %8.0f nT/day (no sigma: covariance "
+                  "not computable)\n",
+                  name.c_str(), d.bf_nT_per_day, d.br_nT_per_day);
+  else
+    std::snprintf(line, sizeof line,
+                  "  %-20s forward %8.0f +- %5.0f nT/day, starboard %8.0f +- %5.0f nT/day\n",
+                  name.c_str(), d.bf_nT_per_day, d.bf_sd_nT_per_day, d.br_nT_per_day,
+                  d.br_sd_nT_per_day);
+  return line;
+}
+
+}  // namespace
+
 std::string formatTable1(const CruiseResult& R) {
   std::ostringstream o;
   char line[256];
@@ -839,13 +870,7 @@ std::string formatTable1(const CruiseResult& R) {
     fieldLines(R.hard_iron);
     if (!R.hard_iron_walk.drift.empty()) {
       o << "Hard-iron walk, drift of the field per segment:\n";
-      for (const HardIronWalkDrift& d : R.hard_iron_walk.drift) {
-        std::snprintf(line, sizeof line,
-                      "  %-20s forward %8.0f +- %5.0f nT/day, starboard %8.0f +- %5.0f nT/day\n",
-                      R.config.segmentName(d.segment).c_str(), d.bf_nT_per_day,
-                      d.bf_sd_nT_per_day, d.br_nT_per_day, d.br_sd_nT_per_day);
-        o << line;
-      }
+      for (const HardIronWalkDrift& d : R.hard_iron_walk.drift) o << walkDriftLine(R, d);
     }
   }
   o << "\n" << formatModelComparison(R);

@@ -166,6 +166,12 @@ void addHardIronColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
   // the station's field: its own (random walk) or its segment's; with two
   // heads, each head's segment field (docs/design.md §14)
   addFieldColumns("hard_iron_", "", [&R](const StationResult& s) { return stationHardIronField(R, s); }, t);
+  t->push_back(text("hard_iron_note", "why the field or its sigmas are empty (not identifiable, not converged)",
+                    [&R](const StationResult& s) {
+                      const StationHardIronField f = stationHardIronField(R, s);
+                      const bool empty = !std::isfinite(f.bf_nT) || !std::isfinite(f.bf_sd_nT);
+                      return f.ok && empty ? oneLineNote(f.note) : std::string();
+                    }));
   addFieldColumns("up_hard_iron_", "up head's ",
                   [&R](const StationResult& s) { return stationUpHardIronField(R, s); }, t);
 }

@@ -54,6 +54,9 @@ struct StationResult {
   double hard_iron_bf_nT = NAN, hard_iron_br_nT = NAN;       ///< its field
   double hard_iron_bf_sd_nT = NAN, hard_iron_br_sd_nT = NAN; ///< and sigmas
   double hard_iron_rho = NAN;                                 ///< their correlation
+  std::string hard_iron_note;  ///< why the walk's field of the station is NaN (its segment's note)
+  /// where the walk's solve ended, nT (also where its field is NaN): the refits' start
+  double hard_iron_walk_end_bf_nT = NAN, hard_iron_walk_end_br_nT = NAN;
   /// The deviation cards (indices into CruiseResult::choice.card/five_term
   /// station estimates, -1 without) and the recommended model's correction
   /// (model_choice.h).
@@ -181,6 +184,7 @@ struct CruiseResult {
 struct StationHardIronField {
   bool ok = false;
   double bf_nT = NAN, br_nT = NAN, bf_sd_nT = NAN, br_sd_nT = NAN, rho = NAN;
+  std::string note;  ///< why the field or its sigmas are NaN (the fit's note)
 };
 StationHardIronField stationHardIronField(const CruiseResult& result, const StationResult& st);
 /// The same for the up head of a dual-head run (its segment's field from

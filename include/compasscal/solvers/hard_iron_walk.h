@@ -49,6 +49,13 @@ struct HardIronWalkSettings {
   double function_tolerance = 1e-7;       ///< in (0, 1)
   bool scale_by_noise = true;             ///< rescale sigma_v by the fitted noise level
   CovarianceMethod covariance = CovarianceMethod::kTridiagonal;
+  /// A segment whose walk ends with a station's field at the edge of the
+  /// model's domain (|sin C| >= 0.995 at one of its readings: a heading
+  /// error near 90 deg) is reported not identifiable, its fields NaN with
+  /// the note (its Gaussian ellipse does not hold there).  false: the
+  /// fields as the solve ended (the model choice's refits, which score
+  /// the predictions, not the ellipses).
+  bool edge_not_identifiable = true;
 
   /// Every value in its range: false, with the reason in *error, if not.
   bool IsValid(std::string* error) const;
@@ -77,6 +84,9 @@ struct HardIronWalkStationFit {
   double bf_nT = 0, br_nT = 0;
   double bf_sd_nT = NAN, br_sd_nT = NAN, rho = NAN;
   std::string note;
+  /// Where the solve ended, nT, also where the field is reported NaN
+  /// (edge_not_identifiable): a start for refits of subsets.
+  double end_bf_nT = NAN, end_br_nT = NAN;
 };
 
 /// A segment's drift of the field, nT per day (with step kStation the
