@@ -556,7 +556,7 @@ CruiseResult runKn9710Stations18(unsigned seed) {
 // cross-validation does not reject) the hard-iron walk's 95% ellipses hold
 // the true field, and the joint sinusoid's and the recommended model's the
 // truth's first harmonic, at 0.90-0.98 of the stations pooled (measured
-// 0.938, 0.968 and 0.981 on 2026-12-23; the joint's was 0.84 without the model error,
+// 0.938, 0.972 and 0.986 on 2026-12-23; the joint's was 0.84 without the model error,
 // benchmarks/RESULTS.md "Coverage study").  Six seeds were too few: the
 // misses come in blocks, and 6 x 18 stations gave 108 of 108 once.
 TEST(EndToEnd, CoverageOnSmallCruises) {
@@ -594,12 +594,13 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
   EXPECT_GE(joint_in / joint_n, 0.90);
   EXPECT_LE(joint_in / joint_n, 0.98);
   EXPECT_GE(rec_in / rec_n, 0.90);
-  // 0.98 and one station of 216: since a walk at the edge of its domain is
-  // not identifiable (seed 61's TCM2-repl) and so no longer widens the
-  // others' model error there, the recommended model's ellipses hold 212
-  // of the 216 (0.9815; 0.9769 before).  On the coverage study's unseen
-  // seeds it is 0.963 (1041-1060) and 0.983 (1001-1040; benchmarks/RESULTS.md).
-  EXPECT_LE(rec_in / rec_n, 0.985);
+  // Not the band's 0.98: on small cruises the recommended model's ellipses
+  // are slightly conservative since a 4-8 station segment rejects a model
+  // by Student t, not by 2 SE (a recommended constant had 0 +- 0 before):
+  // here 213 of 216 (0.986; 0.977 before), on the coverage study's unseen
+  // seeds 0.986 (1041-1060), 0.983 (1001-1040) and 0.991 (40 stations),
+  // benchmarks/RESULTS.md.  This bound guards against a gross excess.
+  EXPECT_LE(rec_in / rec_n, 0.99);
 }
 
 // A recommended model without an uncertainty at a station is not printed as
@@ -809,6 +810,33 @@ TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {
   int run_said = 0;
   for (const std::string& w : R.warnings) run_said += w.find("has no uncertainty") != std::string::npos;
   EXPECT_EQ(run_said, instead);
+}
+
+// A 4-station segment's cross-validated differences rest on 4 values: the
+// models within t_3(0.975) = 3.18 of their standard errors are not rejected
+// (docs/design.md §12.1), not within 2.  Seed 3146's KVH-second: the
+// sinusoid at 2.6 SE and the hard iron at 2.9 SE were rejected, and the
+// recommended constant's first harmonic was 0 +- 0 at every station, the
+// truth (-2.5, 2.2) deg outside its zero-size ellipse; now it is 0 +- 4.8,
+// 3.8 deg (the others' model error) and the truth inside.
+TEST(EndToEnd, SmallSegmentsRejectModelsByStudentT) {
+  REQUIRE_SHARED();
+  const CruiseResult R = runKn9710Stations18(3146);
+  ASSERT_TRUE(R.choice.done) << R.choice.note;
+  ASSERT_EQ(R.choice.recommended[2], "constant");
+  int n = 0;
+  for (const StationResult& st : R.stations) {
+    if (st.segment_index != 2) continue;
+    ++n;
+    ASSERT_TRUE(st.best.ok) << st.number;
+    EXPECT_GT(st.best.sa_deg, 1.0) << st.number;
+    EXPECT_GT(st.best.sb_deg, 1.0) << st.number;
+    const double sa = st.best.sa_deg, sb = st.best.sb_deg, c = st.best.rho * sa * sb;
+    const double da = st.truth.a_deg - st.best.a_deg, db = st.truth.b_deg - st.best.b_deg;
+    const double d2 = (sb * sb * da * da - 2 * c * da * db + sa * sa * db * db) / (sa * sa * sb * sb - c * c);
+    EXPECT_LT(d2, 5.991) << st.number;
+  }
+  EXPECT_EQ(n, 4);
 }
 
 // The same cruise with the defaults: TCM2-repl's walk is not identifiable,

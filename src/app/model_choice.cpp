@@ -10,6 +10,7 @@
 
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/core/conventions.h"
+#include "compasscal/core/student_t.h"
 
 namespace compasscal {
 
@@ -470,18 +471,24 @@ void widenJoint(const std::array<double, 3>& E, JointStationFit* f, std::string*
 }
 
 /// Standard errors of the cross-validated difference within which a model
-/// is not rejected, for the model error (docs/design.md §12.1).
+/// is not rejected, for the model error (docs/design.md §12.1), on a large
+/// segment; on a small one the Student t point of its stations.
 constexpr double kNotRejectedSe = 2.0;
 
 /// The models the cross-validation does not reject in a segment: the
 /// heading-dependent candidates whose score is within kNotRejectedSe
-/// standard errors of the lowest.
+/// standard errors of the lowest, or t_{n-1}(0.975) of them where the
+/// standard error rests on n < 60 stations' differences (3.18 at n = 4:
+/// with 2, a 4-station KVH segment rejected both heading-dependent models
+/// at 3 SE and its recommended constant claimed a first harmonic of
+/// 0 +- 0, the truth 3 deg off; 18-station kn9710, seed 1042).
 std::vector<std::string> notRejected(const SegmentComparison& sc) {
   std::vector<std::string> out;
   for (const ModelScore& m : sc.score) {
     if (!m.ok || m.model == kConstant) continue;
     const double se = std::isfinite(m.delta_se) ? m.delta_se : 0.0;
-    if (m.delta <= kNotRejectedSe * se) out.push_back(m.model);
+    const double limit = std::max(kNotRejectedSe, studentT975(m.stations - 1));
+    if (m.delta <= limit * se) out.push_back(m.model);
   }
   return out;
 }
