@@ -59,7 +59,7 @@ bool fieldModel(const StationHardIronField& f, double H_nT, HeadingModel* model)
 StationHardIronField stationHardIronField(const CruiseResult& R, const StationResult& st) {
   StationHardIronField f;
   if (st.hard_iron_walk) {
-    f = {true,  st.hard_iron_bf_nT,    st.hard_iron_br_nT, st.hard_iron_bf_sd_nT,
+    f = {true, st.hard_iron_bf_nT, st.hard_iron_br_nT, st.hard_iron_bf_sd_nT,
          st.hard_iron_br_sd_nT, st.hard_iron_rho, st.hard_iron_note};
   } else if (R.hard_iron_done && st.in_joint && st.segment_index >= 0 &&
              st.segment_index < static_cast<int>(R.hard_iron.segment.size())) {
