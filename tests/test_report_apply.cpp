@@ -472,6 +472,13 @@ TEST(ApplyCorrection, StationWithoutTheModelsCorrectionIsCopiedAndSaysWhy) {
     const std::string x((std::istreambuf_iterator<char>(a)), {}), y((std::istreambuf_iterator<char>(b)), {});
     EXPECT_TRUE(!x.empty() && x == y) << f.output;
   }
+  // the hard iron likewise, with its field's note (stations.csv hard_iron_note)
+  opt.out_folder = out + "/applied_hard_iron";
+  opt.setModel("hard_iron");
+  const ApplyReport hi = applyCorrection(config, opt);
+  ASSERT_EQ(hi.warnings.size(), 1u);
+  EXPECT_NE(hi.warnings[0].find("no hard_iron correction there"), std::string::npos) << hi.warnings[0];
+  EXPECT_NE(hi.warnings[0].find("not identifiable: 1 station"), std::string::npos) << hi.warnings[0];
 }
 
 TEST(ApplyCorrection, RefusesToWriteIntoAnInputFolder) {

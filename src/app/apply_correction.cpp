@@ -284,9 +284,12 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
                              opt.from_folder +
                              "/stations.csv (skipped or absent): files copied unchanged");
     } else {  // the model gave this station no correction
-      // the joint sinusoid's note says why it is missing (the others' are per segment)
-      const std::string note = models[row->second] == CorrectionModel::kJoint
-                                   ? run.stations.text(row->second, "joint_note")
+      // the joint sinusoid's and the hard-iron field's notes say why it is
+      // missing (the others' are per segment)
+      const CorrectionModel m = models[row->second];
+      const std::string note = m == CorrectionModel::kJoint ? run.stations.text(row->second, "joint_note")
+                               : m == CorrectionModel::kHardIron
+                                   ? run.stations.text(row->second, "hard_iron_note")
                                    : std::string();
       rep.warnings.push_back(
           "station " + std::to_string(s.station) + ": no " +
