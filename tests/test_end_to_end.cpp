@@ -812,6 +812,27 @@ TEST(EndToEnd, RecommendedModelWithoutSigmaIsTheSinusoidAtThatStation) {
   EXPECT_EQ(run_said, instead);
 }
 
+// The per-segment field ends at the edge too (seed 3125's TCM2-repl,
+// |sin C| = 1.00016 at a reading): no ellipse, said; the field stays (the
+// walk starts from it, inside 0.9 H) and the walk, which did not reach the
+// edge, keeps all its stations.
+TEST(EndToEnd, SegmentFieldAtTheDomainEdgeHasNoEllipse) {
+  REQUIRE_SHARED();
+  const CruiseResult R = runKn9710Stations18(3125);
+  ASSERT_EQ(R.hard_iron.segment.size(), 3u);
+  const std::string edge = "not identifiable: the field reached the edge of the model's domain";
+  for (int g = 0; g < 3; ++g) {
+    const HardIronSegmentFit& f = R.hard_iron.segment[g];
+    EXPECT_TRUE(std::isfinite(f.bf_nT) && std::isfinite(f.br_nT)) << g;
+    EXPECT_EQ(f.note.rfind(edge, 0) == 0, g == 1) << g << ": " << f.note;
+    EXPECT_EQ(std::isfinite(f.sbf_nT), g != 1) << g;
+  }
+  int said = 0;
+  for (const std::string& w : R.warnings) said += w.rfind("segment TCM2-repl: hard-iron field " + edge, 0) == 0;
+  EXPECT_EQ(said, 1);
+  EXPECT_EQ(R.hard_iron_coverage_stations, 18);
+}
+
 // A 4-station segment's cross-validated differences rest on 4 values: the
 // models within t_3(0.975) = 3.18 of their standard errors are not rejected
 // (docs/design.md §12.1), not within 2.  Seed 3146's KVH-second: the

@@ -57,6 +57,30 @@ void setSegmentFit(const double* x, bool converged, const std::string& terminati
   }
 }
 
+/// A segment's field that ends at the edge of the model's domain at one of
+/// its stations (kFieldDomainEdge) has no ellipse there, as the walk's
+/// (joint_fit.cpp, docs/design.md §4): its sigmas NaN with the note, the
+/// field itself kept (the walk starts from it, inside 0.9 H).
+void fieldAtTheDomainEdge(const std::vector<HardIronMisfitCore*>& functors,
+                          const std::vector<int>& segment_of, HardIronFitResult* R) {
+  for (std::size_t g = 0; g < R->segment.size(); ++g) {
+    HardIronSegmentFit& f = R->segment[g];
+    if (!std::isfinite(f.sbf_nT)) continue;
+    int at_edge = 0, in_segment = 0;
+    double most = 0;
+    for (std::size_t i = 0; i < functors.size(); ++i) {
+      if (segment_of[i] != static_cast<int>(g)) continue;
+      ++in_segment;
+      const double e = fieldEdgeRatio(*functors[i]->distinct, f.bf_nT, f.br_nT, functors[i]->H);
+      most = std::max(most, e);
+      at_edge += e >= kFieldDomainEdge;
+    }
+    if (at_edge == 0) continue;
+    f.sbf_nT = f.sbr_nT = f.rho = NAN;
+    f.note = fieldAtTheEdgeNote(at_edge, in_segment, most);
+  }
+}
+
 }  // namespace
 
 HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segments,
@@ -97,12 +121,14 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
   }
   ceres::Problem problem;
   std::vector<HardIronMisfitCore*> functors;
+  std::vector<int> segment_of;  // each functor's segment
   for (const auto& k : st) {
     if (k.segment < 0 || k.segment >= segments || !(k.H_nT > 0) || k.casts.empty()) continue;
     if (!fitted[k.segment]) continue;
     auto* f = new HardIronMisfitCore;
     f->init(k.casts, k.H_nT, 1.0, k.headings);
     functors.push_back(f);
+    segment_of.push_back(k.segment);
     double sig = INFINITY;
     for (const auto* c : k.casts) sig = std::min(sig, c->sadcp_sigma);
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<HardIronMisfitCore, ceres::DYNAMIC, 2>(
@@ -141,6 +167,7 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
     if (fitted[g])
       setSegmentFit(x[g].data(), R.converged, R.termination, cov_ok, cov,
                     R.noise_scale * R.noise_scale, &R.segment[g]);
+  fieldAtTheDomainEdge(functors, segment_of, &R);
   R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return R;
 }

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <ceres/jet.h>
@@ -141,6 +143,18 @@ inline double fieldEdgeRatio(const DistinctReadings& r, double bf_nT, double br_
   for (std::size_t u = 0; u < r.cos_t.size(); ++u)
     most = std::max(most, std::fabs(br_nT * r.cos_t[u] + bf_nT * r.sin_t[u]) / H_nT);
   return most;
+}
+
+/// Why a field at the edge of its domain has no ellipse: at_edge of the
+/// segment's stations reached it, most the largest |sin C| there.
+inline std::string fieldAtTheEdgeNote(int at_edge, int stations, double most) {
+  char ratio[32];
+  std::snprintf(ratio, sizeof ratio, "%.5f", most);
+  return "not identifiable: the field reached the edge of the model's domain at " +
+         std::to_string(at_edge) + " of the segment's " + std::to_string(stations) +
+         " stations (|sin C| " + ratio +
+         " at a reading, a heading error of 90 deg, as far as a spurious field can turn the "
+         "compass), where its Gaussian ellipse does not hold";
 }
 
 /// V = D + sum_j c_j exp(-i C_j) with sin C_j = s_j = (b_r cos t_j + b_f sin t_j)

@@ -1459,13 +1459,7 @@ void fieldsAtTheDomainEdge(const std::vector<HardIronWalkStation>& st, HardIronW
       at_edge += e >= kFieldDomainEdge;
     }
     if (at_edge == 0) continue;
-    char ratio[32];
-    std::snprintf(ratio, sizeof ratio, "%.5f", most);
-    g.not_identifiable = "not identifiable: the field reached the edge of the model's domain at " +
-                         std::to_string(at_edge) + " of the segment's " +
-                         std::to_string(in_segment) + " stations (|sin C| " + ratio +
-                         " at a reading, a heading error of 90 deg, as far as a spurious field "
-                         "can turn the compass), where its Gaussian ellipse does not hold";
+    g.not_identifiable = fieldAtTheEdgeNote(at_edge, in_segment, most);
     for (std::size_t k = 0; k < st.size() && k < R->station.size(); ++k) {
       if (st[k].segment != g.segment) continue;
       HardIronWalkStationFit& f = R->station[k];  // (its end_* stay where the solve ended)

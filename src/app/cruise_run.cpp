@@ -365,11 +365,12 @@ void fitHardIronWalk(CruiseResult* R) {
     st.hard_iron_walk_end_bf_nT = f.end_bf_nT;
     st.hard_iron_walk_end_br_nT = f.end_br_nT;
   }
-  // a walk not identifiable where its segment's field is (its edge, said)
+  // a walk not identifiable, said unless its segment's field said the same
+  // (too few stations): its edge is its own
   for (const JointSegmentStep& g : R->hard_iron_walk.segment_step) {
     const bool segment_said = g.segment >= 0 &&
                               g.segment < static_cast<int>(R->hard_iron.segment.size()) &&
-                              R->hard_iron.segment[g.segment].note.rfind("not identifiable", 0) == 0;
+                              R->hard_iron.segment[g.segment].note == g.not_identifiable;
     if (!g.not_identifiable.empty() && !segment_said)
       R->warnings.push_back("segment " + config.segmentName(g.segment) + ": hard-iron walk's field " +
                             g.not_identifiable);
