@@ -18,6 +18,7 @@
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_columns.h"
 #include "compasscal/app/station_warnings.h"
+#include "compasscal/report/output_tables.h"
 #include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
@@ -901,4 +902,11 @@ TEST(EndToEnd, HardIronWalkAtTheDomainEdgeIsNotIdentifiable) {
   // the run's text says why the segment has no drift, never "nan"
   const std::string run = formatTable1(R);
   EXPECT_EQ(run.find("nan"), std::string::npos) << run;
+  // summary.json carries why, for the report's model-choice figure
+  const std::string dir = compasscal_test::tempFolder("edge_summary");
+  writeRunOutputs(R, dir);
+  const RunSummary S = readRunSummary(dir + "/summary.json");
+  ASSERT_EQ(S.model_choice.size(), 3u);
+  EXPECT_EQ(S.model_choice[1].set_aside, "not identifiable");
+  EXPECT_EQ(S.model_choice[0].set_aside, "");
 }

@@ -451,6 +451,8 @@ Json modelChoiceJson(const CruiseResult& R) {
     seg["segment"] = R.config.segmentName(static_cast<int>(g));
     seg["recommended"] = C.recommended[g];
     seg["lowest"] = sc.lowest >= 0 ? sc.score[sc.lowest].model : std::string();
+    // why the rule's choice gave way to the sinusoid ("" where it stands)
+    seg["set_aside"] = g < C.set_aside.size() ? C.set_aside[g] : std::string();
     seg["scores"] = Json::array();
     for (const ModelScore& m : sc.score)
       seg["scores"].push_back({{"model", m.model}, {"cv", jsonNumber(m.cv)},

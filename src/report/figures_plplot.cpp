@@ -1080,7 +1080,11 @@ void drawModelChoice(const RunOutputFolder& run) {
                       segmentColour(indexOf(segs, s.model_choice[g].segment)), true, "•"});
     keys.push_back({"recommended", kBlack, false, "★"});
     keys.push_back({"bar: ±1 standard error", kBlack, false, ""});
-    keys.push_back({"★: simplest within 1 s.e.", kBlack, false, ""});
+    const bool set_aside = std::any_of(s.model_choice.begin(), s.model_choice.end(),
+                                       [](const auto& c) { return !c.set_aside.empty(); });
+    keys.push_back({set_aside ? "★: simplest within 1 s.e., or the" : "★: simplest within 1 s.e.",
+                    kBlack, false, ""});
+    if (set_aside) keys.push_back({"sinusoid in its place (note)", kBlack, false, ""});
     legend(keys);
   }
   std::string t = "Random-walk steps by their evidence";

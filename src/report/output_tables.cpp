@@ -113,6 +113,7 @@ void modelChoice(const YAML::Node& j, RunSummary* s) {
     RunSummary::SegmentChoice c;
     c.segment = textOf(g["segment"]);
     c.recommended = textOf(g["recommended"]);
+    c.set_aside = textOf(g["set_aside"]);
     if (g["scores"] && g["scores"].IsSequence())
       for (const auto& m : g["scores"])
         c.scores.push_back({textOf(m["model"]), textOf(m["note"]), toNumber(m["cv"]),
