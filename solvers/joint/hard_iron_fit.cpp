@@ -66,18 +66,13 @@ void fieldAtTheDomainEdge(const std::vector<HardIronMisfitCore*>& functors,
   for (std::size_t g = 0; g < R->segment.size(); ++g) {
     HardIronSegmentFit& f = R->segment[g];
     if (!std::isfinite(f.sbf_nT)) continue;
-    int at_edge = 0, in_segment = 0;
-    double most = 0;
-    for (std::size_t i = 0; i < functors.size(); ++i) {
-      if (segment_of[i] != static_cast<int>(g)) continue;
-      ++in_segment;
-      const double e = fieldEdgeRatio(*functors[i]->distinct, f.bf_nT, f.br_nT, functors[i]->H);
-      most = std::max(most, e);
-      at_edge += e >= kFieldDomainEdge;
-    }
-    if (at_edge == 0) continue;
+    FieldEdgeCount edge;
+    for (std::size_t i = 0; i < functors.size(); ++i)
+      if (segment_of[i] == static_cast<int>(g))
+        edge.add(*functors[i]->distinct, f.bf_nT, f.br_nT, functors[i]->H);
+    if (edge.at_edge == 0) continue;
     f.sbf_nT = f.sbr_nT = f.rho = NAN;
-    f.note = fieldAtTheEdgeNote(at_edge, in_segment, most);
+    f.note = edge.note();
   }
 }
 

@@ -145,17 +145,29 @@ inline double fieldEdgeRatio(const DistinctReadings& r, double bf_nT, double br_
   return most;
 }
 
-/// Why a field at the edge of its domain has no ellipse: at_edge of the
-/// segment's stations reached it, most the largest |sin C| there.
-inline std::string fieldAtTheEdgeNote(int at_edge, int stations, double most) {
-  char ratio[32];
-  std::snprintf(ratio, sizeof ratio, "%.5f", most);
-  return "not identifiable: the field reached the edge of the model's domain at " +
-         std::to_string(at_edge) + " of the segment's " + std::to_string(stations) +
-         " stations (|sin C| " + ratio +
-         " at a reading, a heading error of 90 deg, as far as a spurious field can turn the "
-         "compass), where its Gaussian ellipse does not hold";
-}
+/// A segment's stations against the edge of the domain: how many a field
+/// reaches it at (kFieldDomainEdge), of how many, and the largest |sin C|.
+struct FieldEdgeCount {
+  int at_edge = 0, stations = 0;
+  double most = 0;
+  /// One station: its distinct readings, its field (nT) and H (nT, > 0).
+  void add(const DistinctReadings& r, double bf_nT, double br_nT, double H_nT) {
+    const double e = fieldEdgeRatio(r, bf_nT, br_nT, H_nT);
+    ++stations;
+    most = std::max(most, e);
+    at_edge += e >= kFieldDomainEdge;
+  }
+  /// Why a field at the edge has no ellipse.
+  std::string note() const {
+    char ratio[32];
+    std::snprintf(ratio, sizeof ratio, "%.5f", most);
+    return "not identifiable: the field reached the edge of the model's domain at " +
+           std::to_string(at_edge) + " of the segment's " + std::to_string(stations) +
+           " stations (|sin C| " + ratio +
+           " at a reading, a heading error of 90 deg, as far as a spurious field can turn the "
+           "compass), where its Gaussian ellipse does not hold";
+  }
+};
 
 /// V = D + sum_j c_j exp(-i C_j) with sin C_j = s_j = (b_r cos t_j + b_f sin t_j)
 /// and cos C_j = sqrt(1 - s_j^2); bf, br in units of H (b / H), (bf0, br0)

@@ -15,7 +15,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <deque>
 #include <memory>
 #include <map>
@@ -1447,19 +1446,14 @@ namespace {
 void fieldsAtTheDomainEdge(const std::vector<HardIronWalkStation>& st, HardIronWalkResult* R) {
   for (JointSegmentStep& g : R->segment_step) {
     if (!g.not_identifiable.empty()) continue;
-    int at_edge = 0, in_segment = 0;
-    double most = 0;
+    FieldEdgeCount edge;
     for (std::size_t k = 0; k < st.size() && k < R->station.size(); ++k) {
       const HardIronWalkStationFit& f = R->station[k];
       if (st[k].segment != g.segment || !std::isfinite(f.bf_nT) || !std::isfinite(f.br_nT)) continue;
-      ++in_segment;
-      const auto h = headingsOf(st[k].casts, st[k].headings);
-      const double e = fieldEdgeRatio(h->readings, f.bf_nT, f.br_nT, st[k].H_nT);
-      most = std::max(most, e);
-      at_edge += e >= kFieldDomainEdge;
+      edge.add(headingsOf(st[k].casts, st[k].headings)->readings, f.bf_nT, f.br_nT, st[k].H_nT);
     }
-    if (at_edge == 0) continue;
-    g.not_identifiable = fieldAtTheEdgeNote(at_edge, in_segment, most);
+    if (edge.at_edge == 0) continue;
+    g.not_identifiable = edge.note();
     for (std::size_t k = 0; k < st.size() && k < R->station.size(); ++k) {
       if (st[k].segment != g.segment) continue;
       HardIronWalkStationFit& f = R->station[k];  // (its end_* stay where the solve ended)

@@ -54,9 +54,7 @@ bool converged(const CruiseResult& R, const std::string& name) {
 
 /// Is the joint sinusoid not identifiable in segment g (its note says why)?
 bool sinusoidNotIdentifiable(const CruiseResult& R, int g) {
-  for (const JointSegmentStep& s : R.joint.segment_step)
-    if (s.segment == g && !s.not_identifiable.empty()) return true;
-  return false;
+  return !notIdentifiableIn(R.joint.segment_step, g).empty();
 }
 
 /// Per-segment starting cards: physical (c = 0, the hard-iron field, no
@@ -620,11 +618,8 @@ void sinusoidWhereNoSigma(CruiseResult& R, StationResult* st) {
 /// without one, its segment's field) says so (e.g. the field at the edge of
 /// its domain)?
 bool hardIronNotIdentifiable(const CruiseResult& R, int g) {
-  if (!R.hard_iron_walk.station.empty()) {
-    for (const JointSegmentStep& s : R.hard_iron_walk.segment_step)
-      if (s.segment == g && !s.not_identifiable.empty()) return true;
-    return false;
-  }
+  if (!R.hard_iron_walk.station.empty())
+    return !notIdentifiableIn(R.hard_iron_walk.segment_step, g).empty();
   return g >= 0 && g < static_cast<int>(R.hard_iron.segment.size()) &&
          R.hard_iron.segment[g].note.rfind("not identifiable", 0) == 0;
 }

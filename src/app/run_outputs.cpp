@@ -764,9 +764,8 @@ namespace {
 std::string walkDriftLine(const CruiseResult& R, const HardIronWalkDrift& d) {
   const std::string name = R.config.segmentName(d.segment);
   if (!std::isfinite(d.bf_nT_per_day) || !std::isfinite(d.br_nT_per_day)) {
-    std::string why = "no estimate";
-    for (const JointSegmentStep& g : R.hard_iron_walk.segment_step)
-      if (g.segment == d.segment && !g.not_identifiable.empty()) why = g.not_identifiable;
+    std::string why = notIdentifiableIn(R.hard_iron_walk.segment_step, d.segment);
+    if (why.empty()) why = "no estimate";
     char head[64];
     std::snprintf(head, sizeof head, "  %-20s ", name.c_str());
     return head + why + "\n";

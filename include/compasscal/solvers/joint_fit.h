@@ -167,6 +167,14 @@ struct JointSegmentStep {
   bool oscillation = false;
 };
 
+/// Why segment g is not identifiable in these runs ("" where it is, or
+/// where no run is of it).
+inline std::string notIdentifiableIn(const std::vector<JointSegmentStep>& steps, int g) {
+  for (const JointSegmentStep& s : steps)
+    if (s.segment == g && !s.not_identifiable.empty()) return s.not_identifiable;
+  return "";
+}
+
 /// The whole fit.
 struct JointFitResult {
   std::vector<JointSegmentStep> segment_step;  ///< per run of chained stations
