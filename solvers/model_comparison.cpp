@@ -166,27 +166,37 @@ double seOfDifference(const std::vector<std::size_t>& common, const HeldOutScore
   return nk > 1 ? std::sqrt(nk * var / (nk - 1)) : NAN;
 }
 
-/// The recommended candidate: among those that may be recommended on the
-/// segment, the lowest score (rule lowest), or the simplest (fewest
-/// parameters per station; among equals the lower score) whose score
-/// exceeds that lowest by at most one standard error of the difference
-/// (one_se).  A candidate of one parameter per station (no heading
-/// dependence, whose first harmonic is zero by construction, with no
-/// sigma) only where it has the lowest score.  Where the overall lowest may
-/// be recommended, this is the rule applied to all candidates.
+/// Why candidate c may not be recommended in segment g ("" where it may).
+const std::string& setAsideWhy(const ModelCandidate& c, int g) {
+  static const std::string none;
+  return g >= 0 && g < static_cast<int>(c.set_aside.size()) ? c.set_aside[g] : none;
+}
+
+/// The recommended candidate among those allowed: of the allowed ones that
+/// may be recommended on the segment, the lowest score (rule lowest), or the
+/// simplest (fewest parameters per station; among equals the lower score)
+/// whose score exceeds that lowest by at most one standard error of the
+/// difference (one_se).  A candidate of one parameter per station (no
+/// heading dependence, whose first harmonic is zero by construction, with no
+/// sigma) only where it has the lowest score.  Where none allowed may be
+/// recommended: the lowest allowed score (-1 where none is allowed).
 int chooseCandidate(const std::vector<std::size_t>& common, const HeldOutScores& h,
                     const SegmentComparison& sc, const std::vector<ModelCandidate>& candidates,
-                    int n, ChoiceRule rule) {
-  int base = -1;
-  for (std::size_t c = 0; c < sc.score.size(); ++c)
-    if (sc.score[c].ok && recommendable(candidates[c], n) &&
-        (base < 0 || sc.score[c].cv < sc.score[base].cv))
-      base = static_cast<int>(c);
-  if (base < 0) return sc.lowest;  // none may: the lowest, as before
+                    int n, ChoiceRule rule, const std::vector<bool>& allowed) {
+  auto lowestOf = [&](bool need_recommendable) {
+    int base = -1;
+    for (std::size_t c = 0; c < sc.score.size(); ++c)
+      if (sc.score[c].ok && allowed[c] && (!need_recommendable || recommendable(candidates[c], n)) &&
+          (base < 0 || sc.score[c].cv < sc.score[base].cv))
+        base = static_cast<int>(c);
+    return base;
+  };
+  const int base = lowestOf(true);
+  if (base < 0) return lowestOf(false);  // none may: the lowest, as before
   if (rule == ChoiceRule::kLowest) return base;
   int pick = base;
   for (std::size_t c = 0; c < sc.score.size(); ++c) {
-    if (!sc.score[c].ok || !recommendable(candidates[c], n)) continue;
+    if (!sc.score[c].ok || !allowed[c] || !recommendable(candidates[c], n)) continue;
     const double delta = sc.score[c].cv - sc.score[base].cv;
     const double se = seOfDifference(common, h, c, static_cast<std::size_t>(base));
     if (!(delta <= (std::isfinite(se) ? se : 0.0))) continue;
@@ -196,6 +206,27 @@ int chooseCandidate(const std::vector<std::size_t>& common, const HeldOutScores&
     if (pc < pp || (pc == pp && sc.score[c].cv < sc.score[pick].cv)) pick = static_cast<int>(c);
   }
   return pick;
+}
+
+/// The segment's recommendation: the rule's choice among all candidates
+/// (chooseCandidate), or, where that one is set aside in the segment
+/// (ModelCandidate::set_aside), the rule applied among the candidates not
+/// set aside, the set-aside one and its reason kept in sc (docs/design.md
+/// §12).  Where every candidate is set aside the rule's choice stands.
+void recommendIn(const std::vector<std::size_t>& common, const HeldOutScores& h,
+                 const std::vector<ModelCandidate>& candidates, int n, ChoiceRule rule,
+                 SegmentComparison& sc) {
+  const std::size_t nc = candidates.size();
+  const int choice = chooseCandidate(common, h, sc, candidates, n, rule, std::vector<bool>(nc, true));
+  sc.best = choice;
+  if (choice < 0 || setAsideWhy(candidates[choice], sc.segment).empty()) return;
+  std::vector<bool> allowed(nc);
+  for (std::size_t c = 0; c < nc; ++c) allowed[c] = setAsideWhy(candidates[c], sc.segment).empty();
+  const int rest = chooseCandidate(common, h, sc, candidates, n, rule, allowed);
+  if (rest < 0) return;
+  sc.best = rest;
+  sc.set_aside = choice;
+  sc.set_aside_why = setAsideWhy(candidates[choice], sc.segment);
 }
 
 /// One segment's sums over the stations every working candidate scored,
@@ -255,7 +286,7 @@ SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
       sc.score[c].note = "not recommendable on " + std::to_string(n_seg) +
                          " stations (needs 2 per parameter: " +
                          std::to_string(2 * candidates[c].parameters_per_station) + ")";
-  sc.best = chooseCandidate(common, h, sc, candidates, n_seg, rule);
+  recommendIn(common, h, candidates, n_seg, rule, sc);
   return sc;
 }
 

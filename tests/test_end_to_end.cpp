@@ -644,18 +644,37 @@ TEST(EndToEnd, CardOutsideItsDomainIsSaidAndTheLibraryPrintsNothing) {
   EXPECT_FALSE(std::isfinite(seg[1].noise_scale));
   // KVH-second: 4 stations, not identifiable
   EXPECT_EQ(seg[2].note.rfind("not identifiable", 0), 0u) << seg[2].note;
-  // the hard-iron walk, the rule's choice, did not converge: the sinusoid
-  // stands in, and the comparison's arrow points at it
+  // the hard-iron walk, the rule's choice in every segment, did not
+  // converge: it is set aside and the rule chooses among the others, and
+  // the comparison's arrow points at what it chose (docs/design.md §12)
   const std::string text = formatModelComparison(R);
-  for (std::size_t g = 0; g < R.choice.recommended.size(); ++g) {
-    if (R.choice.recommended[g] != "sinusoid") continue;
-    EXPECT_NE(R.choice.note.find("did not converge in segment " + c.segments[g].name),
+  ASSERT_EQ(R.choice.recommended.size(), 3u);
+  for (std::size_t g = 0; g < 3; ++g) {
+    EXPECT_EQ(R.choice.set_aside[g], "not converged") << g;
+    EXPECT_NE(R.choice.note.find("hard_iron did not converge in segment " + c.segments[g].name +
+                                 ": the rule chose among the others, " + R.choice.recommended[g] +
+                                 " is recommended there"),
               std::string::npos)
         << R.choice.note;
   }
-  EXPECT_NE(text.find("sinusoid        cv"), std::string::npos) << text;
   EXPECT_NE(text.find("<- recommended (see the note)"), std::string::npos) << text;
   EXPECT_NE(text.find("<- the rule's choice, not converged"), std::string::npos) << text;
+  // in KVH-second (4 stations) the sinusoid scored far worse than the
+  // constant (208 +- 157 against 27 +- 10 above the walk): the rule takes
+  // the constant, whose zero first harmonic errs 3.1 deg against the
+  // sinusoid's 20 deg (the simulator's truth; the grid's 4.0 deg).  Before,
+  // the sinusoid stood in for the walk whatever it scored.
+  EXPECT_EQ(R.choice.recommended[0], "sinusoid");
+  EXPECT_EQ(R.choice.recommended[2], "constant");
+  double rec = NAN, joint = NAN, grid = NAN;
+  for (const AbError& e : R.ab_errors) {
+    if (e.segment != "KVH-second") continue;
+    if (e.estimator == "recommended") rec = e.rms_deg;
+    if (e.estimator == "joint") joint = e.rms_deg;
+    if (e.estimator == "grid") grid = e.rms_deg;
+  }
+  EXPECT_LT(rec, 0.5 * joint);
+  EXPECT_LT(rec, grid);
 }
 
 // A segment of one station (no heading-dependent model is identifiable

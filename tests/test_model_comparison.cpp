@@ -224,3 +224,41 @@ TEST(ModelComparison, FiveParametersPerStationNeedTenStationsToBeRecommended) {
     EXPECT_EQ(r10[0].best, 0);
   }
 }
+
+// A candidate set aside in a segment (its full fit did not converge, or is
+// not identifiable there) is scored, but where it is the rule's choice the
+// rule is applied again among the others (docs/design.md §12): here the
+// lowest of the rest, a one-parameter candidate 0.6 deg off, not the
+// two-parameter one 3 deg off that would have stood in before.  A set-aside
+// candidate that is not the rule's choice changes nothing, and where every
+// candidate is set aside the rule's choice stands.
+TEST(ModelComparison, SetAsideChoiceGivesWayToTheRuleAmongTheRest) {
+  const Stations S(10, 2.0);
+  ComparisonSettings s;
+  s.threads = 1;
+  s.loss_scale_cm_s = 1e6;  // plain squares
+  // fold refits of 8 stations: at 2.0 (the truth), 5.0 and 2.6
+  std::vector<ModelCandidate> cand = {constantCandidate(1.6, 2), constantCandidate(4.6, 2),
+                                      constantCandidate(2.2, 1)};
+  const auto plain = compareModels(S.js, 1, cand, s);
+  EXPECT_EQ(plain[0].best, 0);
+  EXPECT_EQ(plain[0].set_aside, -1);
+  cand[0].set_aside = {"not converged"};
+  const auto aside = compareModels(S.js, 1, cand, s);
+  EXPECT_EQ(aside[0].lowest, 0);
+  EXPECT_EQ(aside[0].set_aside, 0);
+  EXPECT_EQ(aside[0].set_aside_why, "not converged");
+  EXPECT_EQ(aside[0].best, 2);
+  for (std::size_t c = 0; c < cand.size(); ++c) EXPECT_EQ(aside[0].score[c].cv, plain[0].score[c].cv);
+  // set aside but not the rule's choice: nothing changes
+  cand[0].set_aside.clear();
+  cand[1].set_aside = {"not identifiable"};
+  const auto other = compareModels(S.js, 1, cand, s);
+  EXPECT_EQ(other[0].best, 0);
+  EXPECT_EQ(other[0].set_aside, -1);
+  // every candidate set aside: the rule's choice stands
+  for (auto& c : cand) c.set_aside = {"not converged"};
+  const auto all = compareModels(S.js, 1, cand, s);
+  EXPECT_EQ(all[0].best, 0);
+  EXPECT_EQ(all[0].set_aside, -1);
+}

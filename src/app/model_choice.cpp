@@ -41,6 +41,11 @@ ModelCorrection fromHarmonics(const std::string& name, const HeadingModel& m,
   return c;
 }
 
+/// The text left-aligned in a field of at least `width` characters.
+std::string padded(const std::string& text, std::size_t width) {
+  return text.size() >= width ? text : text + std::string(width - text.size(), ' ');
+}
+
 /// Is the named model's fit of this run converged?
 bool converged(const CruiseResult& R, const std::string& name) {
   if (name == kConstant) return R.joint_constant.converged;
@@ -624,23 +629,32 @@ bool hardIronNotIdentifiable(const CruiseResult& R, int g) {
          R.hard_iron.segment[g].note.rfind("not identifiable", 0) == 0;
 }
 
-/// The rule's choice in segment g gives way to the joint sinusoid where
-/// its full fit did not converge or is not identifiable there (and the
-/// sinusoid's is fine): the run says so instead of failing or of falling
-/// back station by station unsaid.
-void setAsideForTheSinusoid(CruiseResult& R, int g) {
-  ModelChoice& C = R.choice;
-  const std::string name = C.recommended[g];
-  if (name == kSinusoid || !converged(R, kSinusoid)) return;
-  const bool failed = !converged(R, name);
-  const bool unidentified =
-      name == kHardIron && hardIronNotIdentifiable(R, g) && !sinusoidNotIdentifiable(R, g);
-  if (!failed && !unidentified) return;
-  C.set_aside[g] = failed ? "not converged" : "not identifiable";
-  C.note += (C.note.empty() ? "" : "; ") + name +
-            (failed ? " did not converge" : " is not identifiable") + " in segment " +
-            R.config.segmentName(g) + ": the joint sinusoid is recommended there";
-  C.recommended[g] = kSinusoid;
+/// Why each candidate may not be recommended in each segment although it is
+/// compared (ModelCandidate::set_aside): its full-data fit did not converge
+/// ("not converged", every segment), or the model is not identifiable in the
+/// segment ("not identifiable": the hard iron's field at the edge of its
+/// domain, the sinusoid seen too little); the rule then chooses among the
+/// others (docs/design.md §12).
+void setAsideWhereUnusable(const CruiseResult& R, int nseg, std::vector<ModelCandidate>& cand) {
+  for (ModelCandidate& c : cand) {
+    c.set_aside.assign(nseg, "");
+    const bool failed = !converged(R, c.name);
+    for (int g = 0; g < nseg; ++g) {
+      const bool unidentified = (c.name == kHardIron && hardIronNotIdentifiable(R, g)) ||
+                                (c.name == kSinusoid && sinusoidNotIdentifiable(R, g));
+      if (failed) c.set_aside[g] = "not converged";
+      else if (unidentified) c.set_aside[g] = "not identifiable";
+    }
+  }
+}
+
+/// The note of a segment whose rule's choice was set aside.
+std::string setAsideNote(const CruiseResult& R, const std::vector<ModelCandidate>& cand,
+                         const SegmentComparison& sc) {
+  const std::string& name = cand[sc.set_aside].name;
+  return name + (sc.set_aside_why == "not converged" ? " did not converge" : " is not identifiable") +
+         " in segment " + R.config.segmentName(sc.segment) + ": the rule chose among the others, " +
+         cand[sc.best].name + " is recommended there";
 }
 
 /// Each segment's recommendation from the comparison, and each station's
@@ -666,8 +680,11 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
                             "is recommended");
       continue;
     }
-    C.recommended[g] = cand[C.comparison[g].best].name;
-    setAsideForTheSinusoid(R, g);
+    const SegmentComparison& sc = C.comparison[g];
+    C.recommended[g] = cand[sc.best].name;
+    if (sc.set_aside < 0) continue;
+    C.set_aside[g] = sc.set_aside_why;
+    C.note += (C.note.empty() ? "" : "; ") + setAsideNote(R, cand, sc);
   }
   for (auto* st : J.who) {
     const std::string& name = C.recommended[st->segment_index];
@@ -717,7 +734,8 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result) {
     return;
   }
   fitFullCards(config, J, nseg, R);
-  const std::vector<ModelCandidate> cand = modelCandidates(config, R, J, nseg);
+  std::vector<ModelCandidate> cand = modelCandidates(config, R, J, nseg);
+  setAsideWhereUnusable(R, nseg, cand);
   for (const auto& c : cand) C.candidates.push_back(c.name);
   if (config.compare.enabled) {
     C.comparison = compareModels(J.js, nseg, cand, config.compare);
@@ -753,7 +771,6 @@ std::string formatModelComparison(const CruiseResult& R) {
             : "recommended: the lowest")
     << ", among the models with >= 2 stations per parameter"
     << ")\n";
-  char buf[320];
   for (const auto& sc : C.comparison) {
     const std::string seg = R.config.segments.empty() ? "all" : R.config.segments[sc.segment].name;
     o << "  segment " << seg << ":\n";
@@ -763,23 +780,24 @@ std::string formatModelComparison(const CruiseResult& R) {
                                 ? C.set_aside[sc.segment] : "";
     const std::string set_aside = "  <- the rule's choice, " + why + " (see the note)";
     for (const auto& m : sc.score) {
-      // the rule's choice gives way to the sinusoid where its fit did not
-      // converge or is not identifiable (the note says so): the arrow
-      // points at what is recommended
-      const bool rule = sc.best >= 0 && &m == &sc.score[sc.best];
-      const char* mark = m.model == rec ? (rule ? "  <- recommended" : "  <- recommended (see the note)")
-                         : rule         ? set_aside.c_str()
-                         : sc.lowest >= 0 && &m == &sc.score[sc.lowest] ? "  (lowest)"
-                                                      : "";
+      // the rule's choice is set aside where its fit did not converge or is
+      // not identifiable (the note says so), and the rule chooses among the
+      // rest: the arrow points at what is recommended
+      const bool chosen = sc.best >= 0 && &m == &sc.score[sc.best] && sc.set_aside < 0;
+      const std::string mark =
+          m.model == rec ? (chosen ? "  <- recommended" : "  <- recommended (see the note)")
+          : sc.set_aside >= 0 && &m == &sc.score[sc.set_aside] ? set_aside
+          : sc.lowest >= 0 && &m == &sc.score[sc.lowest]       ? "  (lowest)"
+                                                               : "";
       if (!m.ok) {
-        std::snprintf(buf, sizeof buf, "    %-15s not compared: %s\n", m.model.c_str(),
-                      m.note.c_str());
-      } else {
-        std::snprintf(buf, sizeof buf, "    %-15s cv %10.1f  delta %8.1f +- %6.1f  (%d stations)%s%s%s\n",
-                      m.model.c_str(), m.cv, m.delta, m.delta_se, m.stations, mark,
-                      m.note.empty() ? "" : "  ", m.note.c_str());
+        o << "    " << padded(m.model, 15) << " not compared: " << m.note << "\n";
+        continue;
       }
-      o << buf;
+      char numbers[128];
+      std::snprintf(numbers, sizeof numbers, " cv %10.1f  delta %8.1f +- %6.1f  (%d stations)",
+                    m.cv, m.delta, m.delta_se, m.stations);
+      o << "    " << padded(m.model, 15) << numbers << mark << (m.note.empty() ? "" : "  ")
+        << m.note << "\n";
     }
   }
   if (!C.note.empty()) o << "  note: " << C.note << "\n";

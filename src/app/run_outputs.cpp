@@ -451,8 +451,10 @@ Json modelChoiceJson(const CruiseResult& R) {
     seg["segment"] = R.config.segmentName(static_cast<int>(g));
     seg["recommended"] = C.recommended[g];
     seg["lowest"] = sc.lowest >= 0 ? sc.score[sc.lowest].model : std::string();
-    // why the rule's choice gave way to the sinusoid ("" where it stands)
+    // why the rule's choice was set aside, the rule then choosing among the
+    // others ("" where it stands), and which model it was
     seg["set_aside"] = g < C.set_aside.size() ? C.set_aside[g] : std::string();
+    seg["set_aside_model"] = sc.set_aside >= 0 ? sc.score[sc.set_aside].model : std::string();
     seg["scores"] = Json::array();
     for (const ModelScore& m : sc.score)
       seg["scores"].push_back({{"model", m.model}, {"cv", jsonNumber(m.cv)},
@@ -694,40 +696,37 @@ std::string stationSinusoidLine(const StationResult& st) {
 
 std::string formatStationReport(const CruiseResult& R) {
   std::ostringstream o;
-  char line[320];
+  std::string line;
   for (const auto& st : R.stations) {
-    std::snprintf(line, sizeof line, "Station %d (%s)\n", st.number, st.source.c_str());
+    line = formatted("Station %d (%s)\n", st.number, st.source.c_str());
     o << line;
     if (st.skipped) {
       o << "  skipped: " << st.skip_reason << "\n\n";
       continue;
     }
     const auto& red = st.reduction;
-    std::snprintf(line, sizeof line,
-                  "  %s - %s, %.5f N %.5f E, max depth %.0f m, %d ensembles, declination %.2f deg\n",
-                  isoTime(red.t_start).c_str(), isoTime(red.t_end).c_str(), red.lat, red.lon,
-                  red.max_depth_m, red.ensembles_used, st.declination_deg);
+    line = formatted("  %s - %s, %.5f N %.5f E, max depth %.0f m, %d ensembles, declination %.2f deg\n",
+                     isoTime(red.t_start).c_str(), isoTime(red.t_end).c_str(), red.lat, red.lon,
+                     red.max_depth_m, red.ensembles_used, st.declination_deg);
     o << line;
     if (st.raw_loaded) {
-      std::snprintf(line, sizeof line, "  LADCP-CTD lag %.2f s (t_ctd = t_ladcp + lag; correlation %.3f)\n",
-                    st.lag_s, st.lag_correlation);
+      line = formatted("  LADCP-CTD lag %.2f s (t_ctd = t_ladcp + lag; correlation %.3f)\n",
+                       st.lag_s, st.lag_correlation);
       o << line;
       for (const auto& h : st.heads) {
-        std::snprintf(line, sizeof line,
-                      "  %s head: %d ensembles, net %.1f turns, total %.1f turns, %.0f%% of 10-deg heading bins\n",
-                      h.head.c_str(), h.ensembles, h.net_turns, h.total_turns, 100 * h.coverage);
+        line = formatted("  %s head: %d ensembles, net %.1f turns, total %.1f turns, %.0f%% of 10-deg heading bins\n",
+                         h.head.c_str(), h.ensembles, h.net_turns, h.total_turns, 100 * h.coverage);
         o << line;
       }
       if (st.has_comparison) {
-        std::snprintf(line, sizeof line,
-                      "  compass comparison: up - down heading %.1f deg, heading-dependent part +-%.1f deg\n",
-                      st.comparison.mean_deg, st.comparison.harmonic_amp_deg);
+        line = formatted("  compass comparison: up - down heading %.1f deg, heading-dependent part +-%.1f deg\n",
+                         st.comparison.mean_deg, st.comparison.harmonic_amp_deg);
         o << line;
       }
       for (const auto& w : st.warnings) o << "  warning: " << w << "\n";
     }
-    std::snprintf(line, sizeof line, "  package turns %.1f, flow past the package %.2f m/s\n",
-                  red.package_turns, red.flow_past_package_ms);
+    line = formatted("  package turns %.1f, flow past the package %.2f m/s\n",
+                     red.package_turns, red.flow_past_package_ms);
     o << line;
     o << "  virtual cast  window              SADCP u, v +- sigma (cm/s)   LADCP u, v     LADCP-SADCP: orig   const   grid   joint (|d|, cm/s)\n";
     for (int w = 0; w < 3; ++w) {
@@ -742,13 +741,12 @@ std::string formatStationReport(const CruiseResult& R) {
       char joint_text[16];
       if (std::isfinite(joint)) std::snprintf(joint_text, sizeof joint_text, "%7.1f", joint);
       else std::snprintf(joint_text, sizeof joint_text, "%7s", "--");  // no joint fit there
-      std::snprintf(line, sizeof line,
-                    "  %-5s  %s-%s  %7.1f %7.1f +- %4.1f (%d)   %7.1f %7.1f   %7.1f %7.1f %7.1f %s\n",
-                    windowName(CastWindow(w)), isoTime(vc.t_start).substr(11, 8).c_str(),
-                    isoTime(vc.t_end).substr(11, 8).c_str(), 100 * vc.sadcp.real(),
-                    100 * vc.sadcp.imag(), 100 * vc.sadcp_sigma, vc.sadcp_profiles, 100 * L.real(),
-                    100 * L.imag(), mag(FitModel::kOrig), mag(FitModel::kConstant),
-                    mag(FitModel::kGrid), joint_text);
+      line = formatted("  %-5s  %s-%s  %7.1f %7.1f +- %4.1f (%d)   %7.1f %7.1f   %7.1f %7.1f %7.1f %s\n",
+                       windowName(CastWindow(w)), isoTime(vc.t_start).substr(11, 8).c_str(),
+                       isoTime(vc.t_end).substr(11, 8).c_str(), 100 * vc.sadcp.real(),
+                       100 * vc.sadcp.imag(), 100 * vc.sadcp_sigma, vc.sadcp_profiles, 100 * L.real(),
+                       100 * L.imag(), mag(FitModel::kOrig), mag(FitModel::kConstant),
+                       mag(FitModel::kGrid), joint_text);
       o << line;
     }
     o << stationConstantLine(st) << stationSinusoidLine(st) << "\n";
@@ -766,21 +764,17 @@ std::string walkDriftLine(const CruiseResult& R, const HardIronWalkDrift& d) {
   if (!std::isfinite(d.bf_nT_per_day) || !std::isfinite(d.br_nT_per_day)) {
     std::string why = notIdentifiableIn(R.hard_iron_walk.segment_step, d.segment);
     if (why.empty()) why = "no estimate";
-    char head[64];
-    std::snprintf(head, sizeof head, "  %-20s ", name.c_str());
-    return head + why + "\n";
+    return formatted("  %-20s ", name.c_str()) + why + "\n";
   }
-  char line[160];
+  std::string line;
   if (!std::isfinite(d.bf_sd_nT_per_day) || !std::isfinite(d.br_sd_nT_per_day))
-    std::snprintf(line, sizeof line,
-                  "  %-20s forward %8.0f nT/day, starboard %8.0f nT/day (no sigma: covariance "
-                  "not computable)\n",
-                  name.c_str(), d.bf_nT_per_day, d.br_nT_per_day);
+    line = formatted("  %-20s forward %8.0f nT/day, starboard %8.0f nT/day (no sigma: covariance "
+                     "not computable)\n",
+                     name.c_str(), d.bf_nT_per_day, d.br_nT_per_day);
   else
-    std::snprintf(line, sizeof line,
-                  "  %-20s forward %8.0f +- %5.0f nT/day, starboard %8.0f +- %5.0f nT/day\n",
-                  name.c_str(), d.bf_nT_per_day, d.bf_sd_nT_per_day, d.br_nT_per_day,
-                  d.br_sd_nT_per_day);
+    line = formatted("  %-20s forward %8.0f +- %5.0f nT/day, starboard %8.0f +- %5.0f nT/day\n",
+                     name.c_str(), d.bf_nT_per_day, d.bf_sd_nT_per_day, d.br_nT_per_day,
+                     d.br_sd_nT_per_day);
   return line;
 }
 
@@ -788,7 +782,7 @@ std::string walkDriftLine(const CruiseResult& R, const HardIronWalkDrift& d) {
 
 std::string formatTable1(const CruiseResult& R) {
   std::ostringstream o;
-  char line[256];
+  std::string line;
   o << "VELOCITY ERROR (LADCP - SADCP), cm/s\n";
   for (int w : {2, 0, 1}) {
     std::string seg;
@@ -796,52 +790,50 @@ std::string formatTable1(const CruiseResult& R) {
       if (int(r.cast) != w) continue;
       if (r.segment != seg) {
         seg = r.segment;
-        std::snprintf(line, sizeof line, "\n%s, %s cast (n = %d)\n%-24s %7s %7s %7s %7s %7s\n",
-                      seg.c_str(), windowName(CastWindow(w)), r.n, "", "mean u", "mean v",
-                      "mag", "rms u", "rms v");
+        line = formatted("\n%s, %s cast (n = %d)\n%-24s %7s %7s %7s %7s %7s\n",
+                         seg.c_str(), windowName(CastWindow(w)), r.n, "", "mean u", "mean v",
+                         "mag", "rms u", "rms v");
         o << line;
       }
       if (r.n == 0) {
-        std::snprintf(line, sizeof line, "%-24s %7s %7s %7s %7s %7s\n", modelName(r.model), "-",
-                      "-", "-", "-", "-");
+        line = formatted("%-24s %7s %7s %7s %7s %7s\n", modelName(r.model), "-",
+                         "-", "-", "-", "-");
       } else {
-        std::snprintf(line, sizeof line, "%-24s %7.2f %7.2f %7.2f %7.2f %7.2f\n",
-                      modelName(r.model), r.mean_u, r.mean_v, r.mean_mag, r.rms_u, r.rms_v);
+        line = formatted("%-24s %7.2f %7.2f %7.2f %7.2f %7.2f\n",
+                         modelName(r.model), r.mean_u, r.mean_v, r.mean_mag, r.rms_u, r.rms_v);
       }
       o << line;
     }
     if (w == 2) o << "\n(down and up virtual casts follow)\n";
   }
   if (R.config.joint_enabled) {
-    std::snprintf(line, sizeof line, "\nJoint fit: %s, %d iterations, noise scale %.2f\n",
-                  R.joint.termination.c_str(), R.joint.iterations, R.joint.noise_scale);
+    line = formatted("\nJoint fit: %s, %d iterations, noise scale %.2f\n",
+                     R.joint.termination.c_str(), R.joint.iterations, R.joint.noise_scale);
     o << line;
     for (const JointSegmentStep& g : R.joint.segment_step) {
       const char* name = R.config.segments.empty() ? "all" : R.config.segments[g.segment].name.c_str();
       if (!g.not_identifiable.empty())
-        std::snprintf(line, sizeof line, "  %-20s %s\n", name, g.not_identifiable.c_str());
+        line = formatted("  %-20s %s\n", name, g.not_identifiable.c_str());
       else
-        std::snprintf(line, sizeof line, "  %-20s q = %.3g deg per %s%s%s\n", name, g.q,
-                      R.config.joint.step == WalkStep::kStation ? "station" : "sqrt(day)",
-                      R.config.joint.auto_q ? " (by its evidence; sigmas marginalised over q)" : "",
-                      oscillationFactorText(g).c_str());
+        line = formatted("  %-20s q = %.3g deg per %s%s%s\n", name, g.q,
+                         R.config.joint.step == WalkStep::kStation ? "station" : "sqrt(day)",
+                         R.config.joint.auto_q ? " (by its evidence; sigmas marginalised over q)" : "",
+                         oscillationFactorText(g).c_str());
       o << line;
     }
     if (std::isfinite(R.joint_coverage95)) {
-      std::snprintf(line, sizeof line, "Truth inside the joint 95%% ellipse: %.1f%% of stations\n",
-                    100 * R.joint_coverage95);
+      line = formatted("Truth inside the joint 95%% ellipse: %.1f%% of stations\n",
+                       100 * R.joint_coverage95);
       o << line;
     }
     if (std::isfinite(R.hard_iron_coverage95)) {
-      std::snprintf(line, sizeof line,
-                    "True field inside the hard-iron walk's 95%% ellipse: %.1f%% of stations\n",
-                    100 * R.hard_iron_coverage95);
+      line = formatted("True field inside the hard-iron walk's 95%% ellipse: %.1f%% of stations\n",
+                       100 * R.hard_iron_coverage95);
       o << line;
     }
     if (std::isfinite(R.recommended_coverage95)) {
-      std::snprintf(line, sizeof line,
-                    "Truth inside the recommended model's 95%% ellipse: %.1f%% of stations\n",
-                    100 * R.recommended_coverage95);
+      line = formatted("Truth inside the recommended model's 95%% ellipse: %.1f%% of stations\n",
+                       100 * R.recommended_coverage95);
       o << line;
     }
   }
@@ -850,11 +842,10 @@ std::string formatTable1(const CruiseResult& R) {
       const auto& h = fit.segment[g];
       const char* name = R.config.segmentName(static_cast<int>(g)).c_str();
       if (!std::isfinite(h.bf_nT) || !std::isfinite(h.sbf_nT)) {  // said, not printed as numbers
-        std::snprintf(line, sizeof line, "  %-20s n=%-4d %s\n", name, h.stations, h.note.c_str());
+        line = formatted("  %-20s n=%-4d %s\n", name, h.stations, h.note.c_str());
       } else {
-        std::snprintf(line, sizeof line,
-                      "  %-20s n=%-4d forward %8.0f +- %5.0f nT, starboard %8.0f +- %5.0f nT\n",
-                      name, h.stations, h.bf_nT, h.sbf_nT, h.br_nT, h.sbr_nT);
+        line = formatted("  %-20s n=%-4d forward %8.0f +- %5.0f nT, starboard %8.0f +- %5.0f nT\n",
+                         name, h.stations, h.bf_nT, h.sbf_nT, h.br_nT, h.sbr_nT);
       }
       o << line;
     }
@@ -879,11 +870,11 @@ std::string formatTable1(const CruiseResult& R) {
     o << "\nRMS error of (a, b) against the truth, deg (sqrt(mean(da^2 + db^2))):\n";
     for (const auto& e : R.ab_errors) {
       if (e.n > 0 && std::isfinite(e.rms_deg))
-        std::snprintf(line, sizeof line, "  %-20s %-11s n=%-4d %7.2f\n", e.segment.c_str(),
-                      e.estimator.c_str(), e.n, e.rms_deg);
+        line = formatted("  %-20s %-11s n=%-4d %7.2f\n", e.segment.c_str(),
+                         e.estimator.c_str(), e.n, e.rms_deg);
       else  // the estimator gave no station of the segment an estimate
-        std::snprintf(line, sizeof line, "  %-20s %-11s n=%-4d      --\n", e.segment.c_str(),
-                      e.estimator.c_str(), e.n);
+        line = formatted("  %-20s %-11s n=%-4d      --\n", e.segment.c_str(),
+                         e.estimator.c_str(), e.n);
       o << line;
     }
   }

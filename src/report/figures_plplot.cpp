@@ -1084,7 +1084,7 @@ void drawModelChoice(const RunOutputFolder& run) {
                                        [](const auto& c) { return !c.set_aside.empty(); });
     keys.push_back({set_aside ? "★: simplest within 1 s.e., or the" : "★: simplest within 1 s.e.",
                     kBlack, false, ""});
-    if (set_aside) keys.push_back({"sinusoid in its place (note)", kBlack, false, ""});
+    if (set_aside) keys.push_back({"rule among the rest (note)", kBlack, false, ""});
     legend(keys);
   }
   std::string t = "Random-walk steps by their evidence";

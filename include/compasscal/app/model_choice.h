@@ -48,8 +48,9 @@ struct ModelChoice {
   std::vector<std::string> candidates;      ///< names, in comparison order
   std::vector<SegmentComparison> comparison;  ///< per segment
   std::vector<std::string> recommended;     ///< per segment ("" when none)
-  /// per segment: why the rule's choice was set aside for the sinusoid
-  /// ("not converged", "not identifiable"; "" where it stands)
+  /// per segment: why the rule's choice was set aside, the rule then
+  /// choosing among the others ("not converged", "not identifiable"; ""
+  /// where it stands)
   std::vector<std::string> set_aside;
   bool recommended_converged = true;        ///< every recommended model's solve converged
   double seconds = 0;

@@ -39,6 +39,11 @@ struct ModelCandidate {
   /// Its parameters per station (constant 1, sinusoid and hard iron 2,
   /// cards 5): the complexity order of the one-standard-error rule.
   int parameters_per_station = 2;
+  /// Per segment (empty: every segment may recommend it): why the candidate
+  /// may not be recommended there although it is scored and compared, e.g.
+  /// "not converged" (its full-data fit did not), "not identifiable"; "" where
+  /// it may.  The rule is then applied among the others (SegmentComparison).
+  std::vector<std::string> set_aside = {};
 };
 
 struct ModelScore {
@@ -56,6 +61,11 @@ struct SegmentComparison {
   std::vector<ModelScore> score;  ///< in candidate order
   int best = -1;                  ///< index of the recommended candidate (-1: none)
   int lowest = -1;                ///< index of the lowest cross-validated score (-1: none)
+  /// The rule's choice among all candidates where it was set aside
+  /// (ModelCandidate::set_aside) and `best` is the rule applied among the
+  /// rest; -1 where the rule's choice stands (then best is it).
+  int set_aside = -1;
+  std::string set_aside_why;      ///< the set-aside candidate's reason ("" where none)
 };
 
 /// How the recommended model is chosen from the cross-validated scores
