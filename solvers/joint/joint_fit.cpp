@@ -2,6 +2,7 @@
 #include "compasscal/solvers/joint_fit.h"
 
 #include "compasscal/solvers/hard_iron_walk.h"
+#include "compasscal/core/student_t.h"
 
 #include "ceres_loss.h"
 #include "fit_diagnostics.h"
@@ -1106,10 +1107,11 @@ void studentise(Problem<N, Misfit>* P) {
     // F_{2,nu}(0.95) = (nu/2)(0.05^(-2/nu) - 1); chi2_2(0.95) = 2 ln 20
     f = nu > 0 ? nu * (std::pow(0.05, -2.0 / nu) - 1.0) / (2.0 * std::log(20.0)) : INFINITY;
   } else {
-    // t_nu(0.975)^2 / 1.96^2 by the Cornish-Fisher expansion (to 1e-3 for nu >= 3)
-    const double z = 1.959963985, z3 = z * z * z, z5 = z3 * z * z;
-    const double t = z + (z3 + z) / (4 * nu) + (5 * z5 + 16 * z3 + 3 * z) / (96 * nu * nu);
-    f = nu > 0 ? (t / z) * (t / z) : INFINITY;
+    // t_nu(0.975)^2 / 1.96^2 (core/student_t.h: the table below nu = 10,
+    // where the three-term expansion used here until 2026-12-23 gave 3.065
+    // for 3.182 at nu = 3)
+    const double t = studentT975(nu), z = 1.959963985;
+    f = nu >= 1 ? (t / z) * (t / z) : INFINITY;
   }
   P->studentised = f;
   for (auto& c : P->cov)
