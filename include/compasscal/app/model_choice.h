@@ -2,8 +2,9 @@
 // (docs/design.md §12).  After the joint and the hard-iron fits, the
 // physical card (where H is known) and the five-term card are fitted, every
 // model is cross-validated over stations (model_comparison.h), and each
-// segment's stations get the correction of the model with the lowest
-// held-out misfit.
+// segment's stations get the correction of the model its rule recommends
+// (the simplest within one standard error of the lowest held-out misfit,
+// among the models whose full fit converged and is identifiable there).
 #pragma once
 
 #include <string>
