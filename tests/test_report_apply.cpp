@@ -29,6 +29,7 @@
 #include "compasscal/io/pd0_reader.h"
 #include "compasscal/io/pd0_writer.h"
 #include "compasscal/report/cruise_report.h"
+#include "compasscal/report/output_tables.h"
 #include "compasscal/report/stations_netcdf.h"
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/simulate/simulator.h"
@@ -419,6 +420,53 @@ TEST(ApplyCorrection, RoundTripDualHeadEachHeadItsOwnField) {
 TEST(ApplyCorrection, RoundTripEarthCoordinates) {
   REQUIRE_SHARED();
   roundTrip(simulateRaw("apply_earth", Pd0Coordinates::Earth, false), false);
+}
+
+// corrections.csv is one CSV table (report/column_table.h) whatever the
+// segment is called: a name with a comma and a quote is one quoted field
+// (before, the row split into 11 cells under a 10-column header), and its
+// terms are the run's recommended first harmonic (stations.csv best_a/b).
+TEST(ApplyCorrection, CorrectionsCsvQuotesTheSegmentName) {
+  REQUIRE_SHARED();
+  const std::string dir = simulateRaw("apply_quoted", Pd0Coordinates::Earth, false);
+  std::ifstream in(dir + "/cruise.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string yaml = text.str();
+  const CruiseConfig plain = readCruiseConfig(dir + "/cruise.yaml");
+  ASSERT_EQ(plain.segments.size(), 2u);
+  const std::string old_name = "\"" + plain.segments[1].name + "\"";
+  const auto at = yaml.find(old_name);
+  ASSERT_NE(at, std::string::npos) << yaml;
+  const std::string name = "KVH, \"second\"";
+  yaml.replace(at, old_name.size(), "'KVH, \"second\"'");
+  std::ofstream(dir + "/cruise.yaml") << yaml;
+  const std::string out = dir + "/out";
+  runInto(dir + "/cruise.yaml", out);
+  const CruiseConfig config = readCruiseConfig(dir + "/cruise.yaml");
+  ASSERT_EQ(config.segments[1].name, name);
+  ApplyOptions opt;
+  opt.from_folder = out;
+  opt.out_folder = dir + "/applied";
+  const ApplyReport ap = applyCorrection(config, opt);
+  // the table without its comment lines
+  std::ifstream csv(ap.corrections_csv);
+  std::ofstream table(dir + "/corrections_table.csv");
+  for (std::string line; std::getline(csv, line);)
+    if (line.rfind("#", 0) != 0) table << line << "\n";
+  table.close();
+  const CsvTable t = readCsvTable(dir + "/corrections_table.csv");  // throws on a split row
+  const CsvTable st = readCsvTable(out + "/stations.csv");
+  ASSERT_EQ(t.rows.size(), st.rows.size());
+  int named = 0;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    EXPECT_EQ(t.text(i, "station"), st.text(i, "station"));
+    EXPECT_EQ(t.text(i, "segment"), st.text(i, "segment"));
+    named += t.text(i, "segment") == name;
+    EXPECT_NEAR(t.number(i, "a_deg"), st.number(i, "best_a_deg"), 2e-3) << i;
+    EXPECT_NEAR(t.number(i, "b_deg"), st.number(i, "best_b_deg"), 2e-3) << i;
+  }
+  EXPECT_EQ(named, config.segments[1].last_station - config.segments[1].first_station + 1);
 }
 
 // The real dual-head cast: report.html and at least six figures with data

@@ -15,6 +15,7 @@
 #include "compasscal/core/enum_names.h"
 #include "compasscal/io/pd0_heading_patch.h"
 #include "compasscal/io/pd0_reader.h"
+#include "compasscal/report/column_table.h"
 #include "compasscal/report/tool_exports.h"
 #include "compasscal/io/yaml_fields.h"
 
@@ -185,6 +186,41 @@ void writeAppliedConfig(const CruiseConfig& c, const std::vector<RawStationSpec>
   f.commit();
 }
 
+/// One row of corrections.csv: a station's correction in the tools' terms.
+struct CorrectionRow {
+  std::string station, segment, model;
+  bool constant = false;  ///< a constant model (LDEO_IX's hdg_offset applies)
+  FourierTerms terms;
+  ToolExports tools;
+};
+
+/// corrections.csv's columns, declared once (report/column_table.h): text
+/// fields quoted where they hold a comma, no "-0.000".
+std::vector<Column<CorrectionRow>> correctionColumns() {
+  using R = CorrectionRow;
+  auto deg = [](const char* name, const char* what, double FourierTerms::*m) {
+    return realColumn<R>(name, "degree", what, 3, [m](const R& r) { return r.terms.*m; });
+  };
+  return {
+      textColumn<R>("station", "station number", [](const R& r) { return r.station; }),
+      textColumn<R>("segment", "compass segment", [](const R& r) { return r.segment; }),
+      textColumn<R>("model", "correction model", [](const R& r) { return r.model; }),
+      deg("c_deg", "mean of C", &FourierTerms::c0_deg),
+      deg("a_deg", "cos(theta) term of C", &FourierTerms::a_deg),
+      deg("b_deg", "sin(theta) term of C", &FourierTerms::b_deg),
+      deg("a2_deg", "cos(2 theta) term of C", &FourierTerms::a2_deg),
+      deg("b2_deg", "sin(2 theta) term of C", &FourierTerms::b2_deg),
+      realColumn<R>("ldeo_hdg_offset_deg", "degree", "LDEO_IX p.hdg_offset (constant models only)", 3,
+                    [](const R& r) { return r.constant ? r.tools.ldeo_hdg_offset_deg : NAN; }),
+      textColumn<R>("ladcpproc_c", "LADCPproc -c offset,cos,sin (bias = -C)",
+                    [](const R& r) {
+                      auto n = [](double x) { return formatNumberCell(ColumnKind::kReal, 3, x); };
+                      return "-c " + n(r.tools.ladcpproc_offset_deg) + "," +
+                             n(r.tools.ladcpproc_cos_deg) + "," + n(r.tools.ladcpproc_sin_deg);
+                    }),
+  };
+}
+
 void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<CorrectionModel>& models,
                          const std::string& path) {
   AtomicTextFile f(path);
@@ -197,23 +233,17 @@ void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<Correctio
        "# do not).  LDEO_IX p.hdg_offset = c (its only heading correction: empty for a\n"
        "# heading-dependent model); LADCPproc -c offset,cos,sin with bias = -C (no second\n"
        "# harmonic: a2, b2 are not in it)\n";
-  o << "station,segment,model,c_deg,a_deg,b_deg,a2_deg,b2_deg,ldeo_hdg_offset_deg,ladcpproc_c\n";
   const CsvTable& t = run.stations;
+  std::vector<CorrectionRow> rows;
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     HeadingModel h;
     if (!stationCorrection(t, i, models[i], &h)) continue;
     const FourierTerms k = fourierTerms(h);
-    const ToolExports e = toolExports(k.c0_deg, k.a_deg, k.b_deg);
-    char line[400];
-    std::snprintf(line, sizeof line, "%s,%s,%s,%.3f,%.3f,%.3f,%.3f,%.3f,%s,\"-c %.3f,%.3f,%.3f\"\n",
-                  t.text(i, "station").c_str(), t.text(i, "segment").c_str(),
-                  correctionModelName(models[i]), k.c0_deg, k.a_deg, k.b_deg, k.a2_deg, k.b2_deg,
-                  h.kind == HeadingModelKind::kConstant
-                      ? std::to_string(e.ldeo_hdg_offset_deg).c_str()
-                      : "",
-                  e.ladcpproc_offset_deg, e.ladcpproc_cos_deg, e.ladcpproc_sin_deg);
-    o << line;
+    rows.push_back({t.text(i, "station"), t.text(i, "segment"), correctionModelName(models[i]),
+                    h.kind == HeadingModelKind::kConstant, k,
+                    toolExports(k.c0_deg, k.a_deg, k.b_deg)});
   }
+  writeCsv(o, correctionColumns(), rows);
   f.commit();
 }
 
