@@ -18,6 +18,7 @@
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_columns.h"
 #include "compasscal/app/station_warnings.h"
+#include "compasscal/report/cruise_report.h"
 #include "compasscal/report/output_tables.h"
 #include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
@@ -927,5 +928,14 @@ TEST(EndToEnd, HardIronWalkAtTheDomainEdgeIsNotIdentifiable) {
   const RunSummary S = readRunSummary(dir + "/summary.json");
   ASSERT_EQ(S.model_choice.size(), 3u);
   EXPECT_EQ(S.model_choice[1].set_aside, "not identifiable");
+  EXPECT_EQ(S.model_choice[1].set_aside_model, "hard_iron");
   EXPECT_EQ(S.model_choice[0].set_aside, "");
+  EXPECT_EQ(S.model_choice[0].set_aside_model, "");
+  // and the report's model-choice table marks the set-aside row
+  writeReportHtml(readRunOutputFolder(dir), {}, dir + "/report.html");
+  std::ifstream html(dir + "/report.html");
+  std::stringstream page;
+  page << html.rdbuf();
+  EXPECT_NE(page.str().find("the rule's choice, not identifiable: set aside, the rule chose among the others"),
+            std::string::npos);
 }

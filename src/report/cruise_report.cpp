@@ -150,6 +150,15 @@ std::string number(double x, const char* f = "%.1f") {
 }
 
 /// The model choice per segment (summary.json model_choice), and what was
+/// A model-choice row's note: the model's own, and, for the rule's choice
+/// that was set aside (not converged, not identifiable), that it was and
+/// that the rule chose among the others.
+std::string setAsideNote(const RunSummary::SegmentChoice& g, const RunSummary::ModelScore& m) {
+  if (g.set_aside_model.empty() || m.model != g.set_aside_model) return m.note;
+  const std::string why = "the rule's choice, " + g.set_aside + ": set aside, the rule chose among the others";
+  return m.note.empty() ? why : m.note + "; " + why;
+}
+
 /// not computed.
 void modelChoiceHtml(std::ostream& o, const RunSummary& s, bool has_figure) {
   if (s.model_choice.empty()) {
@@ -168,7 +177,7 @@ void modelChoiceHtml(std::ostream& o, const RunSummary& s, bool has_figure) {
           << esc(g.segment) << "</td><td class=t>" << esc(m.model)
           << (m.model == g.recommended ? " (recommended)" : "") << "</td><td>" << number(m.cv)
           << "</td><td>" << number(m.delta) << "</td><td>" << number(m.delta_se) << "</td><td>"
-          << m.stations << "</td><td class=t>" << esc(m.note) << "</td></tr>\n";
+          << m.stations << "</td><td class=t>" << esc(setAsideNote(g, m)) << "</td></tr>\n";
     o << "</table>\n";
     if (!s.model_choice_note.empty())
       o << "<p class=small>Note: " << esc(s.model_choice_note) << "</p>\n";

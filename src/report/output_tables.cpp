@@ -114,6 +114,7 @@ void modelChoice(const YAML::Node& j, RunSummary* s) {
     c.segment = textOf(g["segment"]);
     c.recommended = textOf(g["recommended"]);
     c.set_aside = textOf(g["set_aside"]);
+    c.set_aside_model = textOf(g["set_aside_model"]);
     if (g["scores"] && g["scores"].IsSequence())
       for (const auto& m : g["scores"])
         c.scores.push_back({textOf(m["model"]), textOf(m["note"]), toNumber(m["cv"]),

@@ -73,6 +73,7 @@ struct RunSummary {
   struct SegmentChoice {
     std::string segment, recommended;
     std::string set_aside;  ///< why the rule's choice was set aside for the rule among the rest ("" where it stands)
+    std::string set_aside_model;  ///< the set-aside model ("" where none)
     std::vector<ModelScore> scores;
   };
   std::vector<SegmentChoice> model_choice;
