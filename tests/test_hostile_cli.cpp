@@ -303,7 +303,7 @@ TEST(HostileCli, OutputFolderHoldingTheInputsIsRefused) {
 TEST(HostileCli, CruiseNameCannotLeaveTheOutputTree) {
   const std::string cfg = cruise() + "/escape.yaml";
   std::string text = slurp(cruise() + "/cruise.yaml");
-  text.replace(text.find("cruise: a"), 9, "cruise: \"../../../x\"");
+  text.replace(text.find("cruise: \"a\""), 11, "cruise: \"../../../x\"");
   text.replace(text.find("output: {folder: out}"), 21, "");
   std::ofstream(cfg) << text;
   const CliResult r = cli("run " + cfg + " --quiet");

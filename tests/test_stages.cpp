@@ -12,8 +12,10 @@
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_columns.h"
+#include "compasscal/core/csv_text.h"
 #include "compasscal/core/parallel_for.h"
 #include "compasscal/report/column_table.h"
+#include "compasscal/io/truth_table.h"
 #include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
@@ -68,6 +70,47 @@ TEST(ColumnTable, CsvCellsAndQuoting) {
   std::ostringstream o;
   writeCsv(o, cols, std::vector<Row>{{1, 2.25, "a"}, {2, NAN, "b,c"}});
   EXPECT_EQ(o.str(), "id,x_m,note\n1,2.2,a\n2,,\"b,c\"\n");
+}
+
+// A line split back into its fields (core/csv_text.h), the inverse of
+// csvField on every field.
+TEST(ColumnTable, SplitCsvLineUndoesCsvField) {
+  const std::vector<std::string> fields = {"plain", "-c 1,2,3", "say \"hi\"", "", "a\"", "x,\"y\",z"};
+  std::string line;
+  for (std::size_t i = 0; i < fields.size(); ++i) line += (i ? "," : "") + csvField(fields[i]);
+  EXPECT_EQ(splitCsvLine(line), fields);
+  EXPECT_EQ(splitCsvLine("a,b\r"), (std::vector<std::string>{"a", "b"}));
+}
+
+// The simulator's cruise.yaml and truth.csv keep a compass name with a
+// comma and a quote (and a scenario name with a colon): the config reads
+// back with the same segment names, the truth table with the same
+// segments, in the netCDF and the raw layout.  Before, cruise.yaml had
+// name: "KVH, "second"" (a YAML error) and truth.csv split the row.
+TEST(Stages, SimulatedCruiseKeepsNamesWithCommasAndQuotes) {
+  REQUIRE_SHARED();
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  s.compasses[0].stations = 3;
+  s.compasses[1].stations = 2;
+  s.compasses[1].name = "KVH, \"second\"";
+  s.name = "kn: a test";
+  const SimulatedCruise sim = simulateCruise(s);
+  const std::string dir = compasscal_test::tempFolder("names");
+  writeSimulatedCruiseRaw(sim, s, dir + "/raw");
+  writeSimulatedCruise(sim, s, dir + "/nc");
+  for (const char* route : {"raw", "nc"}) {
+    const std::string folder = dir + "/" + route;
+    const CruiseConfig c = readCruiseConfig(folder + "/cruise.yaml");
+    EXPECT_EQ(c.cruise, "kn: a test") << route;
+    ASSERT_EQ(c.segments.size(), 2u) << route;
+    EXPECT_EQ(c.segments[0].name, s.compasses[0].name) << route;
+    EXPECT_EQ(c.segments[1].name, "KVH, \"second\"") << route;
+    const std::vector<TruthRow> truth = readTruthCsv(folder + "/truth.csv");
+    ASSERT_EQ(truth.size(), 5u) << route;
+    EXPECT_EQ(truth[4].segment, "KVH, \"second\"") << route;
+    EXPECT_EQ(truth[4].package, sim.truth[4].package) << route;
+    EXPECT_NEAR(truth[4].a_deg, sim.truth[4].a_deg, 1e-6) << route;
+  }
 }
 
 TEST(Stages, StationColumnsHaveNamesUnitsAndLongNames) {

@@ -4,11 +4,25 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include <yaml-cpp/yaml.h>
+
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/io/codas_netcdf.h"
 #include "compasscal/io/ladcp_netcdf.h"
 
 namespace compasscal {
+
+namespace {
+
+/// A text as a YAML double-quoted scalar (its quotes, backslashes and
+/// control characters escaped by yaml-cpp's emitter).
+std::string yamlQuoted(const std::string& text) {
+  YAML::Emitter e;
+  e << YAML::DoubleQuoted << text;
+  return e.c_str();
+}
+
+}  // namespace
 
 void writeSimulatedCruiseYaml(const Scenario& s, const std::string& folder,
                               const std::string& ladcp_inputs) {
@@ -16,7 +30,7 @@ void writeSimulatedCruiseYaml(const Scenario& s, const std::string& folder,
   auto& o = f.out();
   o << "# Cruise config written by `compasscal simulate` for scenario '" << s.name << "'\n"
     << "# (seed " << s.seed << "). Run it with: compasscal run " << folder << "/cruise.yaml\n"
-    << "cruise: " << s.name << "\n"
+    << "cruise: " << yamlQuoted(s.name) << "\n"
     << "inputs:\n"
     << ladcp_inputs
     << "  sadcp: {format: codas_netcdf, file: sadcp.nc}\n"
@@ -28,13 +42,13 @@ void writeSimulatedCruiseYaml(const Scenario& s, const std::string& folder,
     std::string path = s.magnetic_path;
     if (!path.empty()) path = std::filesystem::absolute(path).lexically_normal().string();
     o << "magnetic: {model: " << s.magnetic_model;
-    if (!path.empty()) o << ", model_path: \"" << path << "\"";
+    if (!path.empty()) o << ", model_path: " << yamlQuoted(path);
     o << "}\n";
   }
   o << "segments:\n";
   int first = 1;
   for (const auto& c : s.compasses) {
-    o << "  - {name: \"" << c.name << "\", stations: [" << first << ", "
+    o << "  - {name: " << yamlQuoted(c.name) << ", stations: [" << first << ", "
       << first + c.stations - 1 << "]}\n";
     first += c.stations;
   }

@@ -8,6 +8,7 @@
 
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/core/conventions.h"
+#include "compasscal/core/csv_text.h"
 #include "compasscal/core/deviation_card.h"
 
 namespace compasscal {
@@ -39,10 +40,10 @@ void writeTruthCsv(const std::vector<TruthRow>& rows, const std::string& path) {
   o << (any_card ? ",mounting_deg,S_ff,S_fs,S_sf,S_ss,c0_deg,a2_deg,b2_deg\n" : "\n");
   for (const auto& r : rows) {
     o << r.station << ',' << isoTime(r.time) << ',' << r.lat << ',' << r.lon << ','
-      << r.segment << ',' << r.H_nT << ',';
+      << csvField(r.segment) << ',' << r.H_nT << ',';
     if (r.from_field) o << r.bf_nT << ',' << r.br_nT << ',';
     else o << ",,";
-    o << r.a_deg << ',' << r.b_deg << ',' << r.amp_deg << ',' << r.package << ','
+    o << r.a_deg << ',' << r.b_deg << ',' << r.amp_deg << ',' << csvField(r.package) << ','
       << r.declination_deg << ',' << r.drift_ms;
     if (any_up && r.has_up)
       o << ',' << r.up_bf_nT << ',' << r.up_br_nT << ',' << r.up_a_deg << ',' << r.up_b_deg;
@@ -60,29 +61,13 @@ void writeTruthCsv(const std::vector<TruthRow>& rows, const std::string& path) {
   f.commit();
 }
 
-namespace {
-std::vector<std::string> splitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : line) {
-    if (c == ',') {
-      out.push_back(cur);
-      cur.clear();
-    } else if (c != '\r') {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
-}
-}  // namespace
 
 std::vector<TruthRow> readTruthCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open truth file");
   std::string line;
   if (!std::getline(in, line)) throw std::runtime_error(path + ": empty truth file");
-  const auto head = splitCsv(line);
+  const auto head = splitCsvLine(line);
   std::map<std::string, std::size_t> col;
   for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
   for (const char* need : {"station", "time", "segment", "H_nT", "bf_nT", "br_nT",
@@ -94,7 +79,7 @@ std::vector<TruthRow> readTruthCsv(const std::string& path) {
   while (std::getline(in, line)) {
     ++lineno;
     if (line.empty()) continue;
-    const auto f = splitCsv(line);
+    const auto f = splitCsvLine(line);
     if (f.size() != head.size())
       throw std::runtime_error(path + ": line " + std::to_string(lineno) + ": expected " +
                                std::to_string(head.size()) + " fields, got " +

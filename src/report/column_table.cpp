@@ -23,16 +23,6 @@ std::string formatNumberCell(ColumnKind kind, int decimals, double x) {
   }
 }
 
-std::string csvField(const std::string& text) {
-  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
-  std::string q = "\"";
-  for (char c : text) {
-    if (c == '"') q += '"';
-    q += c;
-  }
-  return q + "\"";
-}
-
 std::string oneLineNote(std::string text) {
   for (char& c : text)
     if (c == ',' || c == '\n') c = ';';

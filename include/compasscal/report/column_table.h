@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "compasscal/core/csv_text.h"
+
 namespace compasscal {
 
 /// How a column's values are kept and written.
@@ -72,10 +74,6 @@ Column<Row> textColumn(std::string name, std::string long_name,
 /// The CSV text of a number of the given kind ("" for NaN; "-0.000" is
 /// written "0.000").
 std::string formatNumberCell(ColumnKind kind, int decimals, double value);
-
-/// A text as one CSV field: as it is, or quoted with inner quotes doubled
-/// when it holds a comma, a quote or a line break.
-std::string csvField(const std::string& text);
 
 /// A text with its commas and line breaks replaced by ';' (free-text notes
 /// kept on one line and in one unquoted field, as the CSV outputs have
