@@ -192,6 +192,40 @@ TEST(Pd0Writer, RecordedPressureGivesPackageDepth) {
   EXPECT_LE(max_reader, 1e-3);
 }
 
+// A file whose ensembles go back in time (here the second half written
+// first: a clock reset, or two files joined out of order) is refused with
+// the file, both ensembles (number and byte offset) and their times, not
+// reduced into a cast that covers 0% of the SADCP layer.
+TEST(Pd0Writer, EnsemblesOutOfTimeOrderAreRefusedByName) {
+  const SimulatedCruise cruise = dualHeadCruise();
+  const std::vector<std::uint8_t> bytes = encodePd0(cruise.stations[0].cast);
+  const Pd0File f = decodePd0(bytes.data(), bytes.size(), "<joined>");
+  ASSERT_GT(f.ensembles.size(), 10u);
+  EXPECT_NO_THROW(pd0ToLadcpCast(f));
+  const std::size_t half = f.ensembles[f.ensembles.size() / 2].byte_offset;
+  std::vector<std::uint8_t> joined(bytes.begin() + half, bytes.end());
+  joined.insert(joined.end(), bytes.begin(), bytes.begin() + half);
+  const Pd0File g = decodePd0(joined.data(), joined.size(), "<joined>");
+  ASSERT_EQ(g.ensembles.size(), f.ensembles.size());
+  const std::size_t k = f.ensembles.size() - f.ensembles.size() / 2;  // the first of the old start
+  try {
+    pd0ToLadcpCast(g);
+    FAIL() << "no exception";
+  } catch (const Pd0Error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(e.byteOffset(), g.ensembles[k].byte_offset);
+    EXPECT_EQ(m.rfind("<joined>: byte offset " + std::to_string(g.ensembles[k].byte_offset) +
+                          ": ensemble " + std::to_string(g.ensembles[k].number) + " at " +
+                          isoTime(g.ensembles[k].time) + " is not after ensemble " +
+                          std::to_string(g.ensembles[k - 1].number) + " (byte offset " +
+                          std::to_string(g.ensembles[k - 1].byte_offset) + ")",
+                      0),
+              0u)
+        << m;
+    EXPECT_NE(m.find("must be in time order"), std::string::npos) << m;
+  }
+}
+
 TEST(Pd0Writer, LayoutMatchesRealWorkhorseFile) {
   PD0_REQUIRE_DATA("ladcp/WS1501_004_01m.000");
   const std::vector<unsigned char> real = pd0test::readBytes(data_path);

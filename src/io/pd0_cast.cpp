@@ -10,8 +10,33 @@
 
 namespace compasscal {
 
+namespace {
+
+/// Refuse a file whose ensembles go back in time (an instrument clock reset,
+/// or files concatenated out of order): naming the file, both ensembles
+/// (number and byte offset) and their times.  Ensembles without a time
+/// (an invalid RTC date, NaN) are left to the cast's own screening.
+void requireTimeOrder(const Pd0File& file) {
+  const Pd0Ensemble* last = nullptr;
+  for (const Pd0Ensemble& e : file.ensembles) {
+    if (!std::isfinite(e.time)) continue;
+    if (last && !(e.time > last->time)) {
+      std::ostringstream s;
+      s << "ensemble " << e.number << " at " << isoTime(e.time) << " is not after ensemble "
+        << last->number << " (byte offset " << last->byte_offset << ") at "
+        << isoTime(last->time)
+        << ": the ensembles must be in time order (a clock reset, or files joined out of order?)";
+      throw Pd0Error(file.source, e.byte_offset, s.str());
+    }
+    last = &e;
+  }
+}
+
+}  // namespace
+
 LadcpCast pd0ToLadcpCast(const Pd0File& file, const Pd0CastOptions& opt,
                          std::vector<std::string>* warnings) {
+  requireTimeOrder(file);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const Pd0Config& cfg = file.config;
   LadcpCast cast;

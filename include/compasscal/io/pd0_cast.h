@@ -30,7 +30,10 @@ struct Pd0CastOptions {
 /// earth coordinates, magnetic north, m/s (NaN = bad, and for ensembles with
 /// impossible attitude).  depth (m) from the pressure sensor when the fixed
 /// leader lists one as available (sensors_available bit 5), else NaN.
-/// `warnings` (optional) receives notes on what was assumed.
+/// `warnings` (optional) receives notes on what was assumed.  Throws
+/// Pd0Error (the file, the byte offset of the ensemble) naming both
+/// ensembles where an ensemble's time is not after the one before it (NaN
+/// times are skipped).
 LadcpCast pd0ToLadcpCast(const Pd0File& file, const Pd0CastOptions& opt = {},
                          std::vector<std::string>* warnings = nullptr);
 
