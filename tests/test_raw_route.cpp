@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
@@ -79,4 +81,53 @@ TEST(RawRoute, SimulatedCruiseThroughPd0MatchesNetcdfRoute) {
     ASSERT_TRUE(B.stations[k].has_comparison);
     EXPECT_NEAR(B.stations[k].comparison.mean_deg, s.up_heading_offset_deg, 5.0);
   }
+}
+
+// Two pressure spikes (9999 dbar) in one station's CTD time series: the
+// scans are set bad with a warning, and the station's LADCP-CTD lag and
+// depth are those of the clean file.  Before, the lag search found -44 s
+// instead of -1.6 s (correlation 0.03) and the cast "reached" 3915 m.
+TEST(RawRoute, CtdPressureSpikesAreRemovedBeforeTheLag) {
+  REQUIRE_SHARED();
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  s.compasses[0].stations = 2;
+  s.compasses[1].stations = 1;
+  const SimulatedCruise sim = simulateCruise(s);
+  const std::string dir = compasscal_test::tempFolder("spikes");
+  writeSimulatedCruiseRaw(sim, s, dir);
+  const CruiseResult clean = runConfig(dir + "/cruise.yaml", "down");
+  const std::string cnv = dir + "/raw/STA_002_time.cnv";
+  std::ifstream in(cnv, std::ios::binary);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  in.close();
+  std::size_t end = 0;
+  while (end < lines.size() && lines[end].rfind("*END*", 0) != 0) ++end;
+  ASSERT_LT(end + 900, lines.size());
+  for (std::size_t k : {end + 500, end + 900}) {
+    std::istringstream f(lines[k]);
+    std::vector<std::string> cells;
+    for (std::string c; f >> c;) cells.push_back(c);
+    ASSERT_GE(cells.size(), 3u);
+    cells[1] = "9999.000";  // prDM
+    cells[2] = "9999.000";  // depSM
+    std::string joined;
+    for (const auto& c : cells) joined += "  " + c;
+    lines[k] = joined;
+  }
+  std::ofstream out(cnv, std::ios::binary);
+  for (const auto& l : lines) out << l << "\n";
+  out.close();
+  const CruiseResult spiked = runConfig(dir + "/cruise.yaml", "down");
+  ASSERT_EQ(spiked.stations.size(), clean.stations.size());
+  const StationResult& a = clean.stations[1];
+  const StationResult& b = spiked.stations[1];
+  ASSERT_FALSE(b.skipped) << b.skip_reason;
+  EXPECT_NEAR(b.lag_s, a.lag_s, 0.05);  // (two scans fewer in the correlation)
+  EXPECT_NEAR(b.reduction.max_depth_m, a.reduction.max_depth_m, 0.5);
+  int said = 0;
+  for (const std::string& w : b.warnings)
+    said += w.find("STA_002_time.cnv: 2 of ") != std::string::npos &&
+            w.find("scans with a pressure spike") != std::string::npos;
+  EXPECT_EQ(said, 1);
 }

@@ -259,3 +259,33 @@ TEST(TimeAlignment, RealCtdRecordWithKnownOffset) {
 
 }  // namespace
 }  // namespace compasscal
+
+// Pressure spikes: single and double scans far off the descent are set NaN
+// and counted; the descent itself, a heave of 3 m at 8 s and the NaNs
+// already there are left alone (closed form: a 1 m/s descent).
+TEST(TimeAlignment, RemoveDepthSpikesLeavesTheMotionAlone) {
+  std::vector<double> t, z;
+  for (int i = 0; i < 600; ++i) {
+    t.push_back(i * 0.5);
+    z.push_back(1.0 * t.back() + 3.0 * std::sin(2 * M_PI * t.back() / 8.0));
+  }
+  z[100] = 9999.0;                  // a single-scan spike
+  z[300] = z[301] = -50.0;          // a two-scan spike
+  z[400] = NAN;                     // a bad scan already
+  std::vector<double> d = z;
+  EXPECT_EQ(compasscal::removeDepthSpikes(t, &d), 3u);
+  for (std::size_t i = 0; i < z.size(); ++i) {
+    const bool spike = i == 100 || i == 300 || i == 301 || i == 400;
+    if (spike) EXPECT_TRUE(std::isnan(d[i])) << i;
+    else EXPECT_EQ(d[i], z[i]) << i;
+  }
+  // a clean record loses nothing
+  std::vector<double> clean(z.size());
+  for (std::size_t i = 0; i < z.size(); ++i) clean[i] = 1.0 * t[i] + 3.0 * std::sin(2 * M_PI * t[i] / 8.0);
+  std::vector<double> c = clean;
+  EXPECT_EQ(compasscal::removeDepthSpikes(t, &c), 0u);
+  EXPECT_EQ(c, clean);
+  std::vector<double> bad_t = t;
+  bad_t[5] = bad_t[4];
+  EXPECT_THROW(compasscal::removeDepthSpikes(bad_t, &c), std::invalid_argument);
+}

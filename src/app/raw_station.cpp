@@ -220,6 +220,12 @@ std::vector<double> loadCtd(const RawStationSpec& spec, const RawStationOptions&
     ctd_depth[i] = std::isfinite(R->ctd.pressure_dbar[i])
                        ? depthFromPressureUnesco1983(R->ctd.pressure_dbar[i], *lat)
                        : NAN;
+  const std::size_t spikes = removeDepthSpikes(R->ctd.time, &ctd_depth);
+  if (spikes)
+    R->warnings.push_back(spec.ctd + ": " + std::to_string(spikes) + " of " +
+                          std::to_string(R->ctd.scans()) +
+                          " scans with a pressure spike (depth off its 10-s median by more than "
+                          "the package can move) set bad");
   return ctd_depth;
 }
 

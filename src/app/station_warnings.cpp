@@ -25,6 +25,7 @@ const Kind kKinds[] = {
     {"weak LADCP-CTD", "weak_lag_correlation"},
     {"shallower than", "shallow_ensembles"},
     {"outside the CTD record", "outside_ctd_record"},
+    {"with a pressure spike", "ctd_pressure_spikes"},
     {"has no uncertainty", "recommended_without_sigma"},
 };
 }  // namespace

@@ -69,6 +69,41 @@ double medianInterval(const std::vector<double>& t) {
 
 }  // namespace
 
+std::size_t removeDepthSpikes(const std::vector<double>& time, std::vector<double>* depth,
+                              double window_s, double max_speed_m_s, double min_jump_m) {
+  std::vector<double>& z = *depth;
+  if (time.size() != z.size())
+    throw std::invalid_argument("removeDepthSpikes: time and depth differ in size");
+  if (!(window_s > 0) || !std::isfinite(window_s))
+    throw std::invalid_argument("removeDepthSpikes: window_s must be > 0");
+  checkIncreasing(time, "removeDepthSpikes");
+  const double half = 0.5 * window_s;
+  const double limit = std::max(min_jump_m, max_speed_m_s * half);
+  const std::size_t n = time.size();
+  std::vector<bool> spike(n, false);
+  std::vector<double> w;
+  std::size_t lo = 0, hi = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    while (hi < n && time[hi] - time[i] <= half) ++hi;
+    while (time[i] - time[lo] > half) ++lo;
+    if (!std::isfinite(z[i])) continue;
+    w.clear();
+    for (std::size_t k = lo; k < hi; ++k)
+      if (std::isfinite(z[k])) w.push_back(z[k]);
+    if (w.size() < 3) continue;
+    auto mid = w.begin() + static_cast<std::ptrdiff_t>(w.size() / 2);
+    std::nth_element(w.begin(), mid, w.end());
+    spike[i] = std::fabs(z[i] - *mid) > limit;
+  }
+  std::size_t removed = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (spike[i]) {
+      z[i] = kNaN;
+      ++removed;
+    }
+  return removed;
+}
+
 std::vector<double> ctdDescentRate(const std::vector<double>& time,
                                    const std::vector<double>& depth,
                                    double smooth_window_s) {

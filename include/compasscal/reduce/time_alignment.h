@@ -27,6 +27,18 @@ namespace compasscal {
 
 struct LadcpCast;
 
+/// Pressure spikes of a CTD depth record: a scan whose depth (m) departs
+/// from the median of the scans within window_s / 2 of it (s, > 0) by more
+/// than a package can move there, max(min_jump_m, max_speed_m_s x window_s
+/// / 2), is set NaN.  Returns how many were.  NaN depths stay NaN and do not
+/// count; time must be finite, strictly increasing and the size of depth
+/// (else std::invalid_argument).  Sea-Bird records carry the odd spike (a
+/// bad scan, a sensor glitch); two 9999 dbar scans in a 1 Hz record of a
+/// 550 m cast made the lag search find -44 s instead of -1.6 s.
+std::size_t removeDepthSpikes(const std::vector<double>& time, std::vector<double>* depth,
+                              double window_s = 10.0, double max_speed_m_s = 4.0,
+                              double min_jump_m = 5.0);
+
 /// Package descent rate (m/s, positive when the package descends) from the
 /// CTD: the least-squares slope of depth (m, positive down) against time
 /// (s) over a centred window of width smooth_window_s (s, > 0; points with
