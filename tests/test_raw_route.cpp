@@ -131,3 +131,27 @@ TEST(RawRoute, CtdPressureSpikesAreRemovedBeforeTheLag) {
             w.find("scans with a pressure spike") != std::string::npos;
   EXPECT_EQ(said, 1);
 }
+
+// A compass that reads one value at every ensemble (stuck or disconnected)
+// skips its station with that reason, naming the file; the other stations
+// run.  Before, the station entered the fits with its velocities referred
+// to north by a dead compass, and nothing was said.
+TEST(RawRoute, StuckCompassSkipsItsStationByName) {
+  REQUIRE_SHARED();
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  s.compasses[0].stations = 2;
+  s.compasses[1].stations = 1;
+  SimulatedCruise sim = simulateCruise(s);
+  LadcpCast& c = sim.stations[1].cast;
+  c.heading.assign(c.heading.size(), 123.45);
+  const std::string dir = compasscal_test::tempFolder("stuck");
+  writeSimulatedCruiseRaw(sim, s, dir);
+  const CruiseResult R = runConfig(dir + "/cruise.yaml", "down");
+  ASSERT_EQ(R.stations.size(), 3u);
+  EXPECT_FALSE(R.stations[0].skipped) << R.stations[0].skip_reason;
+  EXPECT_FALSE(R.stations[2].skipped) << R.stations[2].skip_reason;
+  ASSERT_TRUE(R.stations[1].skipped);
+  EXPECT_NE(R.stations[1].skip_reason.find("STA_002_01m.000: the compass heading is 123.45 deg at every one of its"),
+            std::string::npos)
+      << R.stations[1].skip_reason;
+}

@@ -33,6 +33,26 @@ std::string formatNumber(double x) {
   return b;
 }
 
+/// Refuse a cast whose compass reads one value at every ensemble (to the
+/// 0.01 deg of PD0): a stuck or disconnected compass, whose velocities
+/// cannot be referred to north.  A package that kites still swings by
+/// degrees; a real cast of this length never holds one heading.
+void requireLiveCompass(const LadcpCast& cast, const std::string& path) {
+  constexpr std::size_t kMinEnsembles = 50;
+  std::size_t n = 0;
+  double first = NAN;
+  for (double h : cast.heading) {
+    if (!std::isfinite(h)) continue;
+    if (n++ == 0) first = h;
+    else if (h != first) return;
+  }
+  if (n < kMinEnsembles) return;
+  throw std::runtime_error(path + ": the compass heading is " + formatNumber(first) +
+                           " deg at every one of its " + std::to_string(n) +
+                           " ensembles: a stuck or disconnected compass, whose velocities "
+                           "cannot be referred to north");
+}
+
 LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions& opt,
                    std::vector<std::string>* warnings, std::uint32_t* serial_number) {
   Pd0File f = readPd0File(path);
@@ -63,7 +83,9 @@ LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions&
                         " ensembles with impossible attitude set bad");
   Pd0CastOptions o;
   o.latitude_deg = std::isfinite(lat) ? lat : 45.0;
-  return pd0ToLadcpCast(f, o, warnings);
+  LadcpCast cast = pd0ToLadcpCast(f, o, warnings);
+  requireLiveCompass(cast, path);
+  return cast;
 }
 
 /// Refuse a head whose PD0 header says it looks the other way (heads
@@ -296,6 +318,18 @@ void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, dou
   R->has_second = true;
 }
 
+/// "first to last" of a record's finite times (UTC, ISO 8601), "no times"
+/// where it has none.
+std::string recordSpan(const std::vector<double>& t) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (double x : t)
+    if (std::isfinite(x)) {
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+  return lo <= hi ? isoTime(lo) + " to " + isoTime(hi) : std::string("no times");
+}
+
 /// The LADCP-CTD clock lag: by the package's vertical velocity, or as given.
 void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
                  const std::string& main_file, const std::vector<double>& ctd_depth,
@@ -312,7 +346,9 @@ void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
     e = estimateLadcpCtdLag(R->cast.time, ladcpDescentRate(R->cast), R->ctd.time, ctd_depth, lo);
   } catch (const std::exception& x) {
     throw std::runtime_error(spec.ctd + " and " + main_file +
-                             ": cannot align the CTD and LADCP clocks: " + x.what());
+                             ": cannot align the CTD and LADCP clocks: " + x.what() +
+                             "; the LADCP records " + recordSpan(R->cast.time) + ", the CTD " +
+                             recordSpan(R->ctd.time));
   }
   R->lag_s = e.lag_s;
   R->lag_correlation = e.correlation;
