@@ -83,41 +83,68 @@ TEST(RawRoute, SimulatedCruiseThroughPd0MatchesNetcdfRoute) {
   }
 }
 
-// Two pressure spikes (9999 dbar) in one station's CTD time series: the
-// scans are set bad with a warning, and the station's LADCP-CTD lag and
-// depth are those of the clean file.  Before, the lag search found -44 s
-// instead of -1.6 s (correlation 0.03) and the cast "reached" 3915 m.
-TEST(RawRoute, CtdPressureSpikesAreRemovedBeforeTheLag) {
-  REQUIRE_SHARED();
-  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
-  s.compasses[0].stations = 2;
-  s.compasses[1].stations = 1;
-  const SimulatedCruise sim = simulateCruise(s);
-  const std::string dir = compasscal_test::tempFolder("spikes");
-  writeSimulatedCruiseRaw(sim, s, dir);
-  const CruiseResult clean = runConfig(dir + "/cruise.yaml", "down");
-  const std::string cnv = dir + "/raw/STA_002_time.cnv";
+
+namespace {
+/// Rewrite the pressure and depth cells (columns 1 and 2) of scans
+/// [first, last] of a simulated CNV file: each to `value`, or, where value is
+/// NaN, to the file's own value at scan `first` (a stuck sensor).
+void setCnvPressure(const std::string& cnv, std::size_t first, std::size_t last, double value) {
   std::ifstream in(cnv, std::ios::binary);
   std::vector<std::string> lines;
   for (std::string l; std::getline(in, l);) lines.push_back(l);
   in.close();
   std::size_t end = 0;
   while (end < lines.size() && lines[end].rfind("*END*", 0) != 0) ++end;
-  ASSERT_LT(end + 900, lines.size());
-  for (std::size_t k : {end + 500, end + 900}) {
+  std::string p, d;
+  for (std::size_t k = end + 1 + first; k <= end + 1 + last && k < lines.size(); ++k) {
     std::istringstream f(lines[k]);
     std::vector<std::string> cells;
     for (std::string c; f >> c;) cells.push_back(c);
-    ASSERT_GE(cells.size(), 3u);
-    cells[1] = "9999.000";  // prDM
-    cells[2] = "9999.000";  // depSM
+    if (cells.size() < 3) continue;
+    if (p.empty()) {
+      p = std::isnan(value) ? cells[1] : std::to_string(value);
+      d = std::isnan(value) ? cells[2] : std::to_string(value);
+    }
+    cells[1] = p;
+    cells[2] = d;
     std::string joined;
     for (const auto& c : cells) joined += "  " + c;
     lines[k] = joined;
   }
   std::ofstream out(cnv, std::ios::binary);
   for (const auto& l : lines) out << l << "\n";
-  out.close();
+}
+
+/// A small raw cruise (2 + 1 stations) of the dual-head scenario in dir.
+Scenario smallRawCruise(const std::string& dir, SimulatedCruise* sim) {
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  s.compasses[0].stations = 2;
+  s.compasses[1].stations = 1;
+  *sim = simulateCruise(s);
+  writeSimulatedCruiseRaw(*sim, s, dir);
+  return s;
+}
+
+int warningsWith(const StationResult& st, const std::string& text) {
+  int n = 0;
+  for (const std::string& w : st.warnings) n += w.find(text) != std::string::npos;
+  return n;
+}
+}  // namespace
+
+// Two pressure spikes (9999 dbar) in one station's CTD time series: the
+// scans are set bad with a warning, and the station's LADCP-CTD lag and
+// depth are those of the clean file.  Before, the lag search found -44 s
+// instead of -1.6 s (correlation 0.03) and the cast "reached" 3915 m.
+TEST(RawRoute, CtdPressureSpikesAreRemovedBeforeTheLag) {
+  REQUIRE_SHARED();
+  const std::string dir = compasscal_test::tempFolder("spikes");
+  SimulatedCruise sim;
+  smallRawCruise(dir, &sim);
+  const CruiseResult clean = runConfig(dir + "/cruise.yaml", "down");
+  const std::string cnv = dir + "/raw/STA_002_time.cnv";
+  setCnvPressure(cnv, 499, 499, 9999.0);
+  setCnvPressure(cnv, 899, 899, 9999.0);
   const CruiseResult spiked = runConfig(dir + "/cruise.yaml", "down");
   ASSERT_EQ(spiked.stations.size(), clean.stations.size());
   const StationResult& a = clean.stations[1];
@@ -125,11 +152,37 @@ TEST(RawRoute, CtdPressureSpikesAreRemovedBeforeTheLag) {
   ASSERT_FALSE(b.skipped) << b.skip_reason;
   EXPECT_NEAR(b.lag_s, a.lag_s, 0.05);  // (two scans fewer in the correlation)
   EXPECT_NEAR(b.reduction.max_depth_m, a.reduction.max_depth_m, 0.5);
-  int said = 0;
-  for (const std::string& w : b.warnings)
-    said += w.find("STA_002_time.cnv: 2 of ") != std::string::npos &&
-            w.find("scans with a pressure spike") != std::string::npos;
-  EXPECT_EQ(said, 1);
+  EXPECT_EQ(warningsWith(b, "STA_002_time.cnv: 2 of "), 1);
+  EXPECT_EQ(warningsWith(b, "scans with a pressure spike"), 1);
+}
+
+// A CTD pressure that reads one value while the package moves (a stuck
+// sensor): mid-cast, the stretch is set bad with a warning and the lag is
+// found from the rest; stuck to the record's end, the lag search fails and
+// the station is skipped with the stuck stretch named.  The simulator's
+// noise-free stop at the bottom (the same depth before and after) is not
+// called stuck.
+TEST(RawRoute, StuckCtdPressureIsSaidAndSetBad) {
+  REQUIRE_SHARED();
+  const std::string dir = compasscal_test::tempFolder("stuck_ctd");
+  SimulatedCruise sim;
+  smallRawCruise(dir, &sim);
+  const CruiseResult clean = runConfig(dir + "/cruise.yaml", "down");
+  for (const StationResult& st : clean.stations) EXPECT_EQ(warningsWith(st, "pressure constant"), 0);
+  setCnvPressure(dir + "/raw/STA_001_time.cnv", 150, 300, NAN);  // mid-descent, 150 s
+  setCnvPressure(dir + "/raw/STA_002_time.cnv", 300, 100000, NAN);  // to the end
+  const CruiseResult R = runConfig(dir + "/cruise.yaml", "down");
+  const StationResult& mid = R.stations[0];
+  ASSERT_FALSE(mid.skipped) << mid.skip_reason;
+  EXPECT_EQ(warningsWith(mid, "STA_001_time.cnv: pressure constant at "), 1);
+  EXPECT_EQ(warningsWith(mid, "(scans 150-300, then "), 1);
+  EXPECT_NEAR(mid.lag_s, clean.stations[0].lag_s, 0.3);
+  ASSERT_TRUE(R.stations[1].skipped);
+  EXPECT_NE(R.stations[1].skip_reason.find("pressure constant at"), std::string::npos)
+      << R.stations[1].skip_reason;
+  EXPECT_NE(R.stations[1].skip_reason.find("to the record's end"), std::string::npos)
+      << R.stations[1].skip_reason;
+  EXPECT_FALSE(R.stations[2].skipped) << R.stations[2].skip_reason;
 }
 
 // A compass that reads one value at every ensemble (stuck or disconnected)

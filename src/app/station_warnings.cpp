@@ -26,6 +26,7 @@ const Kind kKinds[] = {
     {"shallower than", "shallow_ensembles"},
     {"outside the CTD record", "outside_ctd_record"},
     {"with a pressure spike", "ctd_pressure_spikes"},
+    {"pressure constant at", "ctd_pressure_stuck"},
     {"has no uncertainty", "recommended_without_sigma"},
 };
 }  // namespace
