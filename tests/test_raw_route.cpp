@@ -115,15 +115,20 @@ void setCnvPressure(const std::string& cnv, std::size_t first, std::size_t last,
   for (const auto& l : lines) out << l << "\n";
 }
 
-/// A small raw cruise (2 + 1 stations) of the dual-head scenario in dir.
-Scenario smallRawCruise(const std::string& dir, SimulatedCruise* sim) {
-  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
-  s.compasses[0].stations = 2;
-  s.compasses[1].stations = 1;
-  *sim = simulateCruise(s);
-  writeSimulatedCruiseRaw(*sim, s, dir);
-  return s;
-}
+/// A small raw cruise (2 + 1 stations) of the dual-head scenario in its
+/// own folder, and its run before any file is changed.
+struct SmallRawCruise {
+  std::string dir;
+  CruiseResult clean;
+  explicit SmallRawCruise(const std::string& tag) : dir(compasscal_test::tempFolder(tag)) {
+    Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+    s.compasses[0].stations = 2;
+    s.compasses[1].stations = 1;
+    writeSimulatedCruiseRaw(simulateCruise(s), s, dir);
+    clean = runConfig(dir + "/cruise.yaml", "down");
+  }
+  CruiseResult rerun() const { return runConfig(dir + "/cruise.yaml", "down"); }
+};
 
 int warningsWith(const StationResult& st, const std::string& text) {
   int n = 0;
@@ -138,14 +143,12 @@ int warningsWith(const StationResult& st, const std::string& text) {
 // instead of -1.6 s (correlation 0.03) and the cast "reached" 3915 m.
 TEST(RawRoute, CtdPressureSpikesAreRemovedBeforeTheLag) {
   REQUIRE_SHARED();
-  const std::string dir = compasscal_test::tempFolder("spikes");
-  SimulatedCruise sim;
-  smallRawCruise(dir, &sim);
-  const CruiseResult clean = runConfig(dir + "/cruise.yaml", "down");
-  const std::string cnv = dir + "/raw/STA_002_time.cnv";
+  const SmallRawCruise c("spikes");
+  const CruiseResult& clean = c.clean;
+  const std::string cnv = c.dir + "/raw/STA_002_time.cnv";
   setCnvPressure(cnv, 499, 499, 9999.0);
   setCnvPressure(cnv, 899, 899, 9999.0);
-  const CruiseResult spiked = runConfig(dir + "/cruise.yaml", "down");
+  const CruiseResult spiked = c.rerun();
   ASSERT_EQ(spiked.stations.size(), clean.stations.size());
   const StationResult& a = clean.stations[1];
   const StationResult& b = spiked.stations[1];
@@ -164,14 +167,12 @@ TEST(RawRoute, CtdPressureSpikesAreRemovedBeforeTheLag) {
 // called stuck.
 TEST(RawRoute, StuckCtdPressureIsSaidAndSetBad) {
   REQUIRE_SHARED();
-  const std::string dir = compasscal_test::tempFolder("stuck_ctd");
-  SimulatedCruise sim;
-  smallRawCruise(dir, &sim);
-  const CruiseResult clean = runConfig(dir + "/cruise.yaml", "down");
+  const SmallRawCruise c("stuck_ctd");
+  const CruiseResult& clean = c.clean;
   for (const StationResult& st : clean.stations) EXPECT_EQ(warningsWith(st, "pressure constant"), 0);
-  setCnvPressure(dir + "/raw/STA_001_time.cnv", 150, 300, NAN);  // mid-descent, 150 s
-  setCnvPressure(dir + "/raw/STA_002_time.cnv", 300, 100000, NAN);  // to the end
-  const CruiseResult R = runConfig(dir + "/cruise.yaml", "down");
+  setCnvPressure(c.dir + "/raw/STA_001_time.cnv", 150, 300, NAN);  // mid-descent, 150 s
+  setCnvPressure(c.dir + "/raw/STA_002_time.cnv", 300, 100000, NAN);  // to the end
+  const CruiseResult R = c.rerun();
   const StationResult& mid = R.stations[0];
   ASSERT_FALSE(mid.skipped) << mid.skip_reason;
   EXPECT_EQ(warningsWith(mid, "STA_001_time.cnv: pressure constant at "), 1);
