@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include "compasscal/app/cruise_config.h"
@@ -116,15 +117,20 @@ void setCnvPressure(const std::string& cnv, std::size_t first, std::size_t last,
 }
 
 /// A small raw cruise (2 + 1 stations) of the dual-head scenario in its
-/// own folder, and its run before any file is changed.
+/// own folder (the simulated cruise changed by `change` before its files are
+/// written), and its run before any file is changed.
 struct SmallRawCruise {
   std::string dir;
   CruiseResult clean;
-  explicit SmallRawCruise(const std::string& tag) : dir(compasscal_test::tempFolder(tag)) {
+  explicit SmallRawCruise(const std::string& tag,
+                          const std::function<void(SimulatedCruise&)>& change = {})
+      : dir(compasscal_test::tempFolder(tag)) {
     Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
     s.compasses[0].stations = 2;
     s.compasses[1].stations = 1;
-    writeSimulatedCruiseRaw(simulateCruise(s), s, dir);
+    SimulatedCruise sim = simulateCruise(s);
+    if (change) change(sim);
+    writeSimulatedCruiseRaw(sim, s, dir);
     clean = runConfig(dir + "/cruise.yaml", "down");
   }
   CruiseResult rerun() const { return runConfig(dir + "/cruise.yaml", "down"); }
@@ -192,15 +198,11 @@ TEST(RawRoute, StuckCtdPressureIsSaidAndSetBad) {
 // to north by a dead compass, and nothing was said.
 TEST(RawRoute, StuckCompassSkipsItsStationByName) {
   REQUIRE_SHARED();
-  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
-  s.compasses[0].stations = 2;
-  s.compasses[1].stations = 1;
-  SimulatedCruise sim = simulateCruise(s);
-  LadcpCast& c = sim.stations[1].cast;
-  c.heading.assign(c.heading.size(), 123.45);
-  const std::string dir = compasscal_test::tempFolder("stuck");
-  writeSimulatedCruiseRaw(sim, s, dir);
-  const CruiseResult R = runConfig(dir + "/cruise.yaml", "down");
+  const SmallRawCruise stuck("stuck", [](SimulatedCruise& sim) {
+    LadcpCast& c = sim.stations[1].cast;
+    c.heading.assign(c.heading.size(), 123.45);
+  });
+  const CruiseResult& R = stuck.clean;
   ASSERT_EQ(R.stations.size(), 3u);
   EXPECT_FALSE(R.stations[0].skipped) << R.stations[0].skip_reason;
   EXPECT_FALSE(R.stations[2].skipped) << R.stations[2].skip_reason;
@@ -208,4 +210,21 @@ TEST(RawRoute, StuckCompassSkipsItsStationByName) {
   EXPECT_NE(R.stations[1].skip_reason.find("STA_002_01m.000: the compass heading is 123.45 deg at every one of its"),
             std::string::npos)
       << R.stations[1].skip_reason;
+}
+
+// Ensembles tilted beyond 20 deg (here 100 of them at pitch 60 deg) lose
+// their velocities with a warning, and the station still runs on the rest.
+// Before, a package "lying on its side" entered the shear profile as it was.
+TEST(RawRoute, TiltedEnsemblesAreSetBad) {
+  REQUIRE_SHARED();
+  const SmallRawCruise tilted("tilt", [](SimulatedCruise& sim) {
+    LadcpCast& c = sim.stations[1].cast;
+    for (std::size_t j = 200; j < 300 && j < c.ensembles(); ++j) c.pitch[j] = 60.0;
+  });
+  const CruiseResult& R = tilted.clean;
+  ASSERT_EQ(R.stations.size(), 3u);
+  const StationResult& st = R.stations[1];
+  ASSERT_FALSE(st.skipped) << st.skip_reason;
+  EXPECT_EQ(warningsWith(st, "STA_002_01m.000: 100 ensembles tilted more than 20 deg: velocities set bad"), 1);
+  EXPECT_EQ(warningsWith(R.stations[0], "ensembles tilted more than"), 0);
 }

@@ -53,6 +53,25 @@ void requireLiveCompass(const LadcpCast& cast, const std::string& path) {
                            "cannot be referred to north");
 }
 
+/// Set bad the velocities of the ensembles tilted more than max_tilt_deg
+/// (tilt = acos(cos pitch cos roll)); returns how many ensembles were.
+std::size_t excludeTilted(double max_tilt_deg, LadcpCast* cast) {
+  const double c = std::cos(max_tilt_deg * kDegToRad);
+  std::size_t n = 0;
+  for (std::size_t j = 0; j < cast->ensembles(); ++j) {
+    const double p = cast->pitch[j] * kDegToRad, r = cast->roll[j] * kDegToRad;
+    if (!std::isfinite(p) || !std::isfinite(r) || std::cos(p) * std::cos(r) >= c) continue;
+    bool any = false;
+    for (std::size_t b = 0; b < cast->bins(); ++b) {
+      const std::size_t i = j * cast->bins() + b;
+      any = any || std::isfinite(cast->u[i]);
+      cast->u[i] = cast->v[i] = cast->w[i] = NAN;
+    }
+    n += any;
+  }
+  return n;
+}
+
 LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions& opt,
                    std::vector<std::string>* warnings, std::uint32_t* serial_number) {
   Pd0File f = readPd0File(path);
@@ -85,6 +104,10 @@ LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions&
   o.latitude_deg = std::isfinite(lat) ? lat : 45.0;
   LadcpCast cast = pd0ToLadcpCast(f, o, warnings);
   requireLiveCompass(cast, path);
+  const std::size_t tilted = excludeTilted(opt.max_tilt_deg, &cast);
+  if (tilted)
+    warnings->push_back(path + ": " + std::to_string(tilted) + " ensembles tilted more than " +
+                        formatNumber(opt.max_tilt_deg) + " deg: velocities set bad");
   return cast;
 }
 
@@ -221,6 +244,7 @@ bool RawStationOptions::IsValid(std::string* error) const {
   if (!(max_depth_gap_s >= 0)) return fail("max_depth_gap_s must be >= 0");
   if (min_correlation < 0 || min_correlation > 255) return fail("min_correlation must be in [0, 255]");
   if (!(min_package_depth_m >= 0)) return fail("min_package_depth_m must be >= 0");
+  if (!(max_tilt_deg > 0 && max_tilt_deg <= 90)) return fail("max_tilt_deg must be in (0, 90]");
   return true;
 }
 

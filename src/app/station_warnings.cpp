@@ -27,6 +27,7 @@ const Kind kKinds[] = {
     {"outside the CTD record", "outside_ctd_record"},
     {"with a pressure spike", "ctd_pressure_spikes"},
     {"pressure constant at", "ctd_pressure_stuck"},
+    {"ensembles tilted more than", "tilted_ensembles"},
     {"has no uncertainty", "recommended_without_sigma"},
 };
 }  // namespace

@@ -46,6 +46,10 @@ struct RawStationOptions {
   double max_depth_gap_s = 5;       ///< CTD gaps bridged when interpolating, s
   int min_correlation = 64;         ///< beam correlation below this (counts): bad
   double min_package_depth_m = 5;   ///< shallower ensembles are excluded, m
+  /// Ensembles tilted more than this (deg, in (0, 90]; tilt = acos(cos pitch
+  /// cos roll)) have their velocities set bad: beyond 20 deg an RDI
+  /// Workhorse's bin mapping and compass are out of their specification.
+  double max_tilt_deg = 20;
 
   /// Every value in its range: false, with the reason in *error, if not.
   bool IsValid(std::string* error) const;
