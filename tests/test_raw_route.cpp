@@ -177,12 +177,14 @@ TEST(RawRoute, StuckCtdPressureIsSaidAndSetBad) {
   const CruiseResult& clean = c.clean;
   for (const StationResult& st : clean.stations) EXPECT_EQ(warningsWith(st, "pressure constant"), 0);
   setCnvPressure(c.dir + "/raw/STA_001_time.cnv", 150, 300, NAN);  // mid-descent, 150 s
+  setCnvPressure(c.dir + "/raw/STA_001_time.cnv", 500, 600, NAN);  // and again, 100 s
   setCnvPressure(c.dir + "/raw/STA_002_time.cnv", 300, 100000, NAN);  // to the end
   const CruiseResult R = c.rerun();
   const StationResult& mid = R.stations[0];
   ASSERT_FALSE(mid.skipped) << mid.skip_reason;
-  EXPECT_EQ(warningsWith(mid, "STA_001_time.cnv: pressure constant at "), 1);
+  EXPECT_EQ(warningsWith(mid, "STA_001_time.cnv: pressure constant at "), 2);
   EXPECT_EQ(warningsWith(mid, "(scans 150-300, then "), 1);
+  EXPECT_EQ(warningsWith(mid, "(scans 500-600, then "), 1);
   EXPECT_NEAR(mid.lag_s, clean.stations[0].lag_s, 0.3);
   ASSERT_TRUE(R.stations[1].skipped);
   EXPECT_NE(R.stations[1].skip_reason.find("pressure constant at"), std::string::npos)

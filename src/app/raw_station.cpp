@@ -254,35 +254,37 @@ namespace {
 /// live Sea-Bird sensor's last digit moves within seconds, even on deck.
 constexpr double kStuckPressureS = 60.0;
 
-/// Where the CTD's pressure reads exactly one value for more than
-/// kStuckPressureS while the package moved: the reading after the stretch
-/// is more than kStuckJumpDbar away, or the record ends on it deeper than
-/// kStuckEndDbar (a cast does not end at depth).  A package held still (at
-/// the bottom, or the simulator's noise-free stop) has the same depth
-/// before and after and is not called stuck.  The note says "pressure
-/// constant at P dbar for T s (scans a-b) ..." ("" where no stretch is).
+/// The stretches where the CTD's pressure reads exactly one value for more
+/// than kStuckPressureS while the package moved: the reading after the
+/// stretch is more than kStuckJumpDbar away, or the record ends on it deeper
+/// than kStuckEndDbar (a cast does not end at depth).  A package held still
+/// (at the bottom, or the simulator's noise-free stop) has the same depth
+/// before and after and is not called stuck.  Each note says "pressure
+/// constant at P dbar for T s (scans a-b, then Q dbar) ...".
 constexpr double kStuckJumpDbar = 10.0, kStuckEndDbar = 50.0;
 struct StuckPressure {
   std::string note;
   std::size_t first = 0, last = 0;  ///< the stretch's scans
 };
-StuckPressure findStuckPressure(const CtdCast& ctd) {
+std::vector<StuckPressure> stuckPressureStretches(const CtdCast& ctd) {
   const auto& p = ctd.pressure_dbar;
   const std::size_t n = p.size();
+  std::vector<StuckPressure> out;
   for (std::size_t a = 0, i = 1; a < n; a = i, i = a + 1) {
     while (i < n && std::isfinite(p[a]) && p[i] == p[a]) ++i;
     if (!std::isfinite(p[a]) || !(ctd.time[i - 1] - ctd.time[a] > kStuckPressureS)) continue;
     const bool moved = i < n ? std::isfinite(p[i]) && std::fabs(p[i] - p[a]) > kStuckJumpDbar
                              : p[a] > kStuckEndDbar;
     if (!moved) continue;
-    return {ctd.source + ": pressure constant at " + formatNumber(p[a]) + " dbar for " +
-                formatNumber(std::round(ctd.time[i - 1] - ctd.time[a])) + " s (scans " +
-                std::to_string(a) + "-" + std::to_string(i - 1) + ", " +
-                (i < n ? "then " + formatNumber(p[i]) + " dbar" : std::string("to the record's end")) +
-                "): a stuck sensor? Those scans set bad",
-            a, i - 1};
+    out.push_back({ctd.source + ": pressure constant at " + formatNumber(p[a]) + " dbar for " +
+                       formatNumber(std::round(ctd.time[i - 1] - ctd.time[a])) + " s (scans " +
+                       std::to_string(a) + "-" + std::to_string(i - 1) + ", " +
+                       (i < n ? "then " + formatNumber(p[i]) + " dbar"
+                              : std::string("to the record's end")) +
+                       "): a stuck sensor? Those scans set bad",
+                   a, i - 1});
   }
-  return {};
+  return out;
 }
 
 /// The CTD cast and its depth per scan (UNESCO 1983 at the cast's latitude,
@@ -301,8 +303,7 @@ std::vector<double> loadCtd(const RawStationSpec& spec, const RawStationOptions&
     ctd_depth[i] = std::isfinite(R->ctd.pressure_dbar[i])
                        ? depthFromPressureUnesco1983(R->ctd.pressure_dbar[i], *lat)
                        : NAN;
-  const StuckPressure stuck = findStuckPressure(R->ctd);
-  if (!stuck.note.empty()) {
+  for (const StuckPressure& stuck : stuckPressureStretches(R->ctd)) {
     R->warnings.push_back(stuck.note);
     for (std::size_t i = stuck.first; i <= stuck.last; ++i) ctd_depth[i] = NAN;
   }
@@ -394,11 +395,12 @@ std::string recordSpan(const std::vector<double>& t) {
   return lo <= hi ? isoTime(lo) + " to " + isoTime(hi) : std::string("no times");
 }
 
-/// "; note: <the stuck-pressure note>" where the CTD's pressure is stuck (a
-/// likelier cause of a failed lag search than the clocks), else "".
+/// "; note: <the stuck-pressure notes>" where the CTD's pressure is stuck
+/// (a likelier cause of a failed lag search than the clocks), else "".
 std::string stuckPressureHint(const CtdCast& ctd) {
-  const std::string note = findStuckPressure(ctd).note;
-  return note.empty() ? "" : "; note: " + note;
+  std::string out;
+  for (const StuckPressure& s : stuckPressureStretches(ctd)) out += "; note: " + s.note;
+  return out;
 }
 
 /// The LADCP-CTD clock lag: by the package's vertical velocity, or as given.
@@ -429,7 +431,7 @@ void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
                              formatNumber(e.correlation) +
                              "): the clocks differ by more than inputs.ctd.max_lag_s; widen it "
                              "or give inputs.ctd.lag_s" + stuckPressureHint(R->ctd));
-  if (!(e.correlation > 0.5) && !findStuckPressure(R->ctd).note.empty())
+  if (!(e.correlation > 0.5) && !stuckPressureStretches(R->ctd).empty())
     throw std::runtime_error(spec.ctd + ": LADCP-CTD lag " + formatNumber(e.lag_s) +
                              " s found at a weak correlation (" + formatNumber(e.correlation) +
                              ") beside a stuck pressure record" + stuckPressureHint(R->ctd) +
