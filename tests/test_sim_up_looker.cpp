@@ -16,6 +16,7 @@
 #include <string>
 
 #include <yaml-cpp/yaml.h>
+#include <GeographicLib/Geodesic.hpp>
 
 #include "compasscal/io/cnv_writer.h"
 #include "compasscal/core/conventions.h"
@@ -362,4 +363,49 @@ TEST(SimUpLooker, RawRouteWritesInstrumentFiles) {
     EXPECT_LT(du, 1.25e-3);
   }
   std::system(("rm -rf " + folder).c_str());
+}
+
+// The SADCP's transducer misalignment (sadcp.misalignment_deg): with no
+// ocean and no noise, the SADCP sees only its own error, the ship's
+// velocity relative to still water turned by the misalignment and the
+// ship's velocity added back: S = V (1 - e^{i phi}) (closed form), V the
+// ship's velocity from the profiles' positions.  Zero misalignment gives an
+// SADCP of exactly zero; |phi| > 10 deg is refused.
+TEST(SimSadcp, MisalignmentTurnsTheVelocityRelativeToTheShip) {
+  Scenario s = compasscal_test::smallScenario(2, 3000, -1000);
+  s.barotropic_sd_ms = s.surface_sd_ms = s.tide_ms = 0;
+  s.sadcp_noise_ms = 0;
+  const SimulatedCruise still = simulateCruise(s);
+  for (std::size_t i = 0; i < still.sadcp.u.size(); ++i) {
+    ASSERT_EQ(still.sadcp.u[i], 0.0);
+    ASSERT_EQ(still.sadcp.v[i], 0.0);
+  }
+  s.sadcp_misalignment_deg = 2.0;
+  const SimulatedCruise turned = simulateCruise(s);
+  const SadcpProfiles& p = turned.sadcp;
+  const auto& g = GeographicLib::Geodesic::WGS84();
+  std::size_t a = 0;
+  int checked = 0;
+  for (std::size_t k = 1; k <= p.profiles(); ++k) {
+    if (k < p.profiles() && p.time[k] - p.time[k - 1] < 600) continue;  // one station's window
+    const std::size_t b = k - 1;
+    double s12 = 0, azi1 = 0, azi2 = 0;
+    g.Inverse(p.lat[a], p.lon[a], p.lat[b], p.lon[b], s12, azi1, azi2);
+    const double dt = p.time[b] - p.time[a];
+    const Complex V = std::polar(s12 / dt, (90.0 - azi1) * kDegToRad);  // east + i north
+    Complex mean(0, 0);
+    for (std::size_t j = a * p.cells; j < (b + 1) * p.cells; ++j) mean += Complex(p.u[j], p.v[j]);
+    mean /= static_cast<double>((b + 1 - a) * p.cells);
+    const Complex expected = V * (1.0 - std::polar(1.0, 2.0 * kDegToRad));
+    EXPECT_GT(std::abs(expected), 0.002) << "the ship should drift";
+    EXPECT_LT(std::abs(mean - expected), 0.15 * std::abs(expected)) << mean << " vs " << expected;
+    ++checked;
+    a = k;
+  }
+  EXPECT_EQ(checked, 2);
+  std::string text = "scenario: x\nseed: 1\nstart_time: 2001-05-01T00:00:00Z\nstation_interval_h: 3\n"
+                     "track: [[50, -30], [52, -32]]\nmagnetic: {horizontal_field_nT: 18000, declination_deg: 0}\n"
+                     "compasses: [{name: C1, stations: 1, spurious_field_nT: {forward: [0, 0], starboard: [0, 0]}}]\n"
+                     "sadcp: {misalignment_deg: 11}\n";
+  EXPECT_THROW(scenarioFromYaml(YAML::Load(text), "bad", "."), std::runtime_error);
 }

@@ -198,6 +198,9 @@ void readSadcp(YamlMap a, Scenario* s) {
     a.fail("depth_m", "expected [top, bottom] with 0 < top < bottom");
   readPositive(a, "cell_m", &s->sadcp_cell_m);
   readNonNegative(a, "noise_m_s", &s->sadcp_noise_ms);
+  s->sadcp_misalignment_deg = a.number("misalignment_deg", s->sadcp_misalignment_deg);
+  if (!(std::fabs(s->sadcp_misalignment_deg) <= 10))
+    a.fail("misalignment_deg", "expected a residual misalignment within +-10 deg");
   a.finish();
 }
 

@@ -530,8 +530,18 @@ void simulateSadcp(const Scenario& s, const StationDraws& d, double lat0, double
     for (double zc : cell_depth) {
       C mean(0, 0);
       const int M = 11;
-      for (int m = 0; m < M; ++m)
-        mean += d.ocean.at(zc, tk - 0.5 * s.sadcp_interval_s + s.sadcp_interval_s * (m + 0.5) / M);
+      for (int m = 0; m < M; ++m) {
+        const double t = tk - 0.5 * s.sadcp_interval_s + s.sadcp_interval_s * (m + 0.5) / M;
+        const C ocean = d.ocean.at(zc, t);
+        if (s.sadcp_misalignment_deg == 0) {
+          mean += ocean;
+          continue;
+        }
+        // measured relative to the ship, turned by the misalignment; the
+        // ship's velocity (constant beyond the cast) added back exact
+        const C ship = mo.shipVelocity(std::max(0.0, std::min(t - t_station, mo.T)));
+        mean += ship + applyHeadingError(ocean - ship, s.sadcp_misalignment_deg);
+      }
       mean /= static_cast<double>(M);
       mean += rng.complexNormal(s.sadcp_noise_ms);
       sadcp->depth.push_back(zc);

@@ -93,6 +93,10 @@ struct Scenario {
   double sadcp_interval_s = 300.0;
   double sadcp_top_m = 20.0, sadcp_bottom_m = 300.0, sadcp_cell_m = 8.0;
   double sadcp_noise_ms = 0.01;
+  /// The SADCP's residual transducer misalignment, deg (|x| <= 10): its
+  /// velocities relative to the ship come out turned as by a heading error
+  /// of this much (applyHeadingError), the ship's own velocity (GPS) exact.
+  double sadcp_misalignment_deg = 0;
 
   int totalStations() const;
 };
