@@ -61,7 +61,6 @@ void writeTruthCsv(const std::vector<TruthRow>& rows, const std::string& path) {
   f.commit();
 }
 
-
 std::vector<TruthRow> readTruthCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open truth file");

@@ -77,6 +77,9 @@ double medianInterval(const std::vector<double>& t) {
 
 }  // namespace
 
+/// Scans the spike screen's median takes from a window (removeDepthSpikes).
+constexpr std::size_t kSpikeMedianPoints = 21;
+
 std::size_t removeDepthSpikes(const std::vector<double>& time, std::vector<double>* depth,
                               double window_s, double max_speed_m_s, double min_jump_m) {
   std::vector<double>& z = *depth;
@@ -95,8 +98,11 @@ std::size_t removeDepthSpikes(const std::vector<double>& time, std::vector<doubl
     while (hi < n && time[hi] - time[i] <= half) ++hi;
     while (time[i] - time[lo] > half) ++lo;
     if (!std::isfinite(z[i])) continue;
+    // the median of at most ~21 of the window's scans (every stride-th): as
+    // robust against a spike of a few scans, and cheap at 24 Hz
+    const std::size_t stride = std::max<std::size_t>(1, (hi - lo) / kSpikeMedianPoints);
     w.clear();
-    for (std::size_t k = lo; k < hi; ++k)
+    for (std::size_t k = lo; k < hi; k += stride)
       if (std::isfinite(z[k])) w.push_back(z[k]);
     if (w.size() < 3) continue;
     auto mid = w.begin() + static_cast<std::ptrdiff_t>(w.size() / 2);

@@ -28,7 +28,8 @@ namespace compasscal {
 struct LadcpCast;
 
 /// Pressure spikes of a CTD depth record: a scan whose depth (m) departs
-/// from the median of the scans within window_s / 2 of it (s, > 0) by more
+/// from the median of the scans within window_s / 2 of it (s, > 0; at most
+/// 21 of them, evenly spaced, so that a 24 Hz record costs no more) by more
 /// than a package can move there, max(min_jump_m, max_speed_m_s x window_s
 /// / 2), is set NaN.  Returns how many were.  NaN depths stay NaN and do not
 /// count; time must be finite, strictly increasing and the size of depth
