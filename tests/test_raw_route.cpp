@@ -212,6 +212,22 @@ TEST(RawRoute, StuckCompassSkipsItsStationByName) {
   EXPECT_NE(R.stations[1].skip_reason.find("STA_002_01m.000: the compass heading is 123.45 deg at every one of its"),
             std::string::npos)
       << R.stations[1].skip_reason;
+  // the up head's compass stuck, both heads in use: the station goes on
+  // with the down head alone, said
+  const SmallRawCruise up("stuck_up", [](SimulatedCruise& sim) {
+    ASSERT_TRUE(sim.stations[1].has_up);
+    LadcpCast& c = sim.stations[1].up;
+    c.heading.assign(c.heading.size(), 200.0);
+  });
+  const CruiseResult B = runConfig(up.dir + "/cruise.yaml", "both");
+  ASSERT_EQ(B.stations.size(), 3u);
+  const StationResult& st = B.stations[1];
+  ASSERT_FALSE(st.skipped) << st.skip_reason;
+  EXPECT_EQ(st.heads.size(), 1u);  // the down head alone
+  EXPECT_FALSE(st.has_comparison);
+  EXPECT_EQ(B.stations[0].heads.size(), 2u);
+  EXPECT_EQ(warningsWith(st, "STA_002_01s.000: the compass heading is 200 deg at every one of its"), 1);
+  EXPECT_EQ(warningsWith(st, "that head is left out"), 1);
 }
 
 // Ensembles tilted beyond 20 deg (here 100 of them at pitch 60 deg) lose

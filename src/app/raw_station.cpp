@@ -33,24 +33,23 @@ std::string formatNumber(double x) {
   return b;
 }
 
-/// Refuse a cast whose compass reads one value at every ensemble (to the
-/// 0.01 deg of PD0): a stuck or disconnected compass, whose velocities
-/// cannot be referred to north.  A package that kites still swings by
-/// degrees; a real cast of this length never holds one heading.
-void requireLiveCompass(const LadcpCast& cast, const std::string& path) {
+/// Where a cast's compass reads one value at every ensemble (to the 0.01
+/// deg of PD0): "<path>: the compass heading is H deg at every one of its N
+/// ensembles: a stuck or disconnected compass"; "" where it moves.  A
+/// package that kites still swings by degrees; a real cast of this length
+/// never holds one heading.
+std::string stuckCompassNote(const LadcpCast& cast, const std::string& path) {
   constexpr std::size_t kMinEnsembles = 50;
   std::size_t n = 0;
   double first = NAN;
   for (double h : cast.heading) {
     if (!std::isfinite(h)) continue;
     if (n++ == 0) first = h;
-    else if (h != first) return;
+    else if (h != first) return "";
   }
-  if (n < kMinEnsembles) return;
-  throw std::runtime_error(path + ": the compass heading is " + formatNumber(first) +
-                           " deg at every one of its " + std::to_string(n) +
-                           " ensembles: a stuck or disconnected compass, whose velocities "
-                           "cannot be referred to north");
+  if (n < kMinEnsembles) return "";
+  return path + ": the compass heading is " + formatNumber(first) + " deg at every one of its " +
+         std::to_string(n) + " ensembles: a stuck or disconnected compass";
 }
 
 /// Set bad the velocities of the ensembles tilted more than max_tilt_deg
@@ -103,7 +102,6 @@ LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions&
   Pd0CastOptions o;
   o.latitude_deg = std::isfinite(lat) ? lat : 45.0;
   LadcpCast cast = pd0ToLadcpCast(f, o, warnings);
-  requireLiveCompass(cast, path);
   const std::size_t tilted = excludeTilted(opt.max_tilt_deg, &cast);
   if (tilted)
     warnings->push_back(path + ": " + std::to_string(tilted) + " ensembles tilted more than " +
@@ -359,6 +357,13 @@ void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, dou
   std::uint32_t other_serial = 0;
   LadcpCast o = loadHead(other, lat, opt, &R->warnings, &other_serial);
   requireLooking(o, up ? "down" : "up", other, spec.station);
+  const std::string stuck = stuckCompassNote(o, other);
+  if (!stuck.empty()) {
+    // its velocities, its mounting azimuth and the compass comparison all
+    // rest on that compass: the station goes on with the main head alone
+    R->warnings.push_back(stuck + ": that head is left out (no compass comparison, no second head)");
+    return;
+  }
   if (main_serial != 0 && main_serial == other_serial)
     throw std::runtime_error("station " + std::to_string(spec.station) + ": " + main_file +
                              " and " + other + " come from the same instrument (serial " +
@@ -511,6 +516,9 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
   std::uint32_t main_serial = 0;
   R.cast = loadHead(main_file, lat, opt, &R.warnings, &main_serial);
   requireLooking(R.cast, up ? "up" : "down", main_file, spec.station);
+  const std::string stuck = stuckCompassNote(R.cast, main_file);
+  if (!stuck.empty())
+    throw std::runtime_error(stuck + ", whose velocities cannot be referred to north");
   R.heads.push_back(headStatistics(R.cast));
   loadOtherHead(spec, opt, lat, main_serial, &R);
   alignClocks(spec, opt, main_file, ctd_depth, &R);

@@ -28,6 +28,7 @@ const Kind kKinds[] = {
     {"with a pressure spike", "ctd_pressure_spikes"},
     {"pressure constant at", "ctd_pressure_stuck"},
     {"ensembles tilted more than", "tilted_ensembles"},
+    {"a stuck or disconnected compass", "stuck_compass"},
     {"has no uncertainty", "recommended_without_sigma"},
 };
 }  // namespace
