@@ -27,12 +27,6 @@ bool pairInTime(const std::vector<double>& time, double t, std::size_t* k) {
   return *k < time.size() && std::fabs(time[*k] - t) <= kPairMaxS;
 }
 
-std::string formatNumber(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", x);
-  return b;
-}
-
 /// Where a cast's compass reads one value at every ensemble (to the 0.01
 /// deg of PD0): "<path>: the compass heading is H deg at every one of its N
 /// ensembles: a stuck or disconnected compass"; "" where it moves.  A
@@ -48,7 +42,7 @@ std::string stuckCompassNote(const LadcpCast& cast, const std::string& path) {
     else if (h != first) return "";
   }
   if (n < kMinEnsembles) return "";
-  return path + ": the compass heading is " + formatNumber(first) + " deg at every one of its " +
+  return path + ": the compass heading is " + numberText(first) + " deg at every one of its " +
          std::to_string(n) + " ensembles: a stuck or disconnected compass";
 }
 
@@ -105,7 +99,7 @@ LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions&
   const std::size_t tilted = excludeTilted(opt.max_tilt_deg, &cast);
   if (tilted)
     warnings->push_back(path + ": " + std::to_string(tilted) + " ensembles tilted more than " +
-                        formatNumber(opt.max_tilt_deg) + " deg: velocities set bad");
+                        numberText(opt.max_tilt_deg) + " deg: velocities set bad");
   return cast;
 }
 
@@ -274,10 +268,10 @@ std::vector<StuckPressure> stuckPressureStretches(const CtdCast& ctd) {
     const bool moved = i < n ? std::isfinite(p[i]) && std::fabs(p[i] - p[a]) > kStuckJumpDbar
                              : p[a] > kStuckEndDbar;
     if (!moved) continue;
-    out.push_back({ctd.source + ": pressure constant at " + formatNumber(p[a]) + " dbar for " +
-                       formatNumber(std::round(ctd.time[i - 1] - ctd.time[a])) + " s (scans " +
+    out.push_back({ctd.source + ": pressure constant at " + numberText(p[a]) + " dbar for " +
+                       numberText(std::round(ctd.time[i - 1] - ctd.time[a])) + " s (scans " +
                        std::to_string(a) + "-" + std::to_string(i - 1) + ", " +
-                       (i < n ? "then " + formatNumber(p[i]) + " dbar"
+                       (i < n ? "then " + numberText(p[i]) + " dbar"
                               : std::string("to the record's end")) +
                        "): a stuck sensor? Those scans set bad",
                    a, i - 1});
@@ -285,10 +279,19 @@ std::vector<StuckPressure> stuckPressureStretches(const CtdCast& ctd) {
   return out;
 }
 
+/// The CTD's package depth per scan (m; NaN where bad), and what a failed
+/// lag search should say of a stuck pressure record ("; note: ..." per
+/// stretch, "" where none: a likelier cause than the clocks).
+struct CtdDepth {
+  std::vector<double> depth;
+  std::string stuck_hint;
+};
+
 /// The CTD cast and its depth per scan (UNESCO 1983 at the cast's latitude,
-/// 45 deg without one); *lat: that latitude.
-std::vector<double> loadCtd(const RawStationSpec& spec, const RawStationOptions& opt,
-                            RawStation* R, double* lat) {
+/// 45 deg without one), stuck stretches and spikes set bad; *lat: that
+/// latitude.
+CtdDepth loadCtd(const RawStationSpec& spec, const RawStationOptions& opt, RawStation* R,
+                 double* lat) {
   R->ctd = readCtdCnv(spec.ctd, opt.ctd_time);
   requireCtdTimeSeries(R->ctd);
   R->ctd_lat = R->ctd.lat;
@@ -296,13 +299,16 @@ std::vector<double> loadCtd(const RawStationSpec& spec, const RawStationOptions&
   *lat = std::isfinite(R->ctd.lat) ? R->ctd.lat : 45.0;
   if (!std::isfinite(R->ctd.lat))
     R->warnings.push_back(spec.ctd + ": no NMEA latitude in the header; depth computed at 45 deg");
-  std::vector<double> ctd_depth(R->ctd.scans());
+  CtdDepth out;
+  std::vector<double>& ctd_depth = out.depth;
+  ctd_depth.resize(R->ctd.scans());
   for (std::size_t i = 0; i < R->ctd.scans(); ++i)
     ctd_depth[i] = std::isfinite(R->ctd.pressure_dbar[i])
                        ? depthFromPressureUnesco1983(R->ctd.pressure_dbar[i], *lat)
                        : NAN;
   for (const StuckPressure& stuck : stuckPressureStretches(R->ctd)) {
     R->warnings.push_back(stuck.note);
+    out.stuck_hint += "; note: " + stuck.note;
     for (std::size_t i = stuck.first; i <= stuck.last; ++i) ctd_depth[i] = NAN;
   }
   const std::size_t spikes = removeDepthSpikes(R->ctd.time, &ctd_depth);
@@ -311,7 +317,7 @@ std::vector<double> loadCtd(const RawStationSpec& spec, const RawStationOptions&
                           std::to_string(R->ctd.scans()) +
                           " scans with a pressure spike (depth off its 10-s median by more than "
                           "the package can move) set bad");
-  return ctd_depth;
+  return out;
 }
 
 /// Refer the up head to the down head's compass (as LDEO_IX can): its earth
@@ -400,18 +406,9 @@ std::string recordSpan(const std::vector<double>& t) {
   return lo <= hi ? isoTime(lo) + " to " + isoTime(hi) : std::string("no times");
 }
 
-/// "; note: <the stuck-pressure notes>" where the CTD's pressure is stuck
-/// (a likelier cause of a failed lag search than the clocks), else "".
-std::string stuckPressureHint(const CtdCast& ctd) {
-  std::string out;
-  for (const StuckPressure& s : stuckPressureStretches(ctd)) out += "; note: " + s.note;
-  return out;
-}
-
 /// The LADCP-CTD clock lag: by the package's vertical velocity, or as given.
 void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
-                 const std::string& main_file, const std::vector<double>& ctd_depth,
-                 RawStation* R) {
+                 const std::string& main_file, const CtdDepth& ctd, RawStation* R) {
   if (!opt.lag_auto) {
     R->lag_s = opt.lag_s;
     R->lag_correlation = NAN;
@@ -421,29 +418,29 @@ void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
   lo.max_lag_s = opt.max_lag_s;
   LagEstimate e;
   try {
-    e = estimateLadcpCtdLag(R->cast.time, ladcpDescentRate(R->cast), R->ctd.time, ctd_depth, lo);
+    e = estimateLadcpCtdLag(R->cast.time, ladcpDescentRate(R->cast), R->ctd.time, ctd.depth, lo);
   } catch (const std::exception& x) {
     throw std::runtime_error(spec.ctd + " and " + main_file +
                              ": cannot align the CTD and LADCP clocks: " + x.what() +
                              "; the LADCP records " + recordSpan(R->cast.time) + ", the CTD " +
-                             recordSpan(R->ctd.time) + stuckPressureHint(R->ctd));
+                             recordSpan(R->ctd.time) + ctd.stuck_hint);
   }
   R->lag_s = e.lag_s;
   R->lag_correlation = e.correlation;
   if (e.at_edge)  // the true lag lies beyond the search: depths would be wrong
     throw std::runtime_error(spec.ctd + ": LADCP-CTD lag at the edge of the search (" +
-                             formatNumber(e.lag_s) + " s, correlation " +
-                             formatNumber(e.correlation) +
+                             numberText(e.lag_s) + " s, correlation " +
+                             numberText(e.correlation) +
                              "): the clocks differ by more than inputs.ctd.max_lag_s; widen it "
-                             "or give inputs.ctd.lag_s" + stuckPressureHint(R->ctd));
-  if (!(e.correlation > 0.5) && !stuckPressureStretches(R->ctd).empty())
-    throw std::runtime_error(spec.ctd + ": LADCP-CTD lag " + formatNumber(e.lag_s) +
-                             " s found at a weak correlation (" + formatNumber(e.correlation) +
-                             ") beside a stuck pressure record" + stuckPressureHint(R->ctd) +
+                             "or give inputs.ctd.lag_s" + ctd.stuck_hint);
+  if (!(e.correlation > 0.5) && !ctd.stuck_hint.empty())
+    throw std::runtime_error(spec.ctd + ": LADCP-CTD lag " + numberText(e.lag_s) +
+                             " s found at a weak correlation (" + numberText(e.correlation) +
+                             ") beside a stuck pressure record" + ctd.stuck_hint +
                              "; give inputs.ctd.lag_s if the clocks are known");
   if (!(e.correlation > 0.5))
     R->warnings.push_back(spec.ctd + ": weak LADCP-CTD vertical-velocity correlation " +
-                          formatNumber(e.correlation));
+                          numberText(e.correlation));
 }
 
 /// Each ensemble's package depth from the CTD at the lag; none for the
@@ -467,7 +464,7 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
     }
   if (shallow)
     R->warnings.push_back(main_file + ": " + std::to_string(shallow) +
-                          " ensembles shallower than " + formatNumber(opt.min_package_depth_m) +
+                          " ensembles shallower than " + numberText(opt.min_package_depth_m) +
                           " m excluded");
   std::size_t good = 0;
   for (double z : R->cast.depth) good += std::isfinite(z);
@@ -512,7 +509,7 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
   requireFilesPresent(spec);
   // CTD first: its position serves the pressure -> depth conversion
   double lat = 45.0;
-  const std::vector<double> ctd_depth = loadCtd(spec, opt, &R, &lat);
+  const CtdDepth ctd = loadCtd(spec, opt, &R, &lat);
   std::uint32_t main_serial = 0;
   R.cast = loadHead(main_file, lat, opt, &R.warnings, &main_serial);
   requireLooking(R.cast, up ? "up" : "down", main_file, spec.station);
@@ -521,8 +518,8 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
     throw std::runtime_error(stuck + ", whose velocities cannot be referred to north");
   R.heads.push_back(headStatistics(R.cast));
   loadOtherHead(spec, opt, lat, main_serial, &R);
-  alignClocks(spec, opt, main_file, ctd_depth, &R);
-  packageDepths(spec, opt, main_file, ctd_depth, &R);
+  alignClocks(spec, opt, main_file, ctd, &R);
+  packageDepths(spec, opt, main_file, ctd.depth, &R);
   return R;
 }
 

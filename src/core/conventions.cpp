@@ -147,4 +147,10 @@ double decimalYear(double t) {
   return y + (t - t0) / (t1 - t0);
 }
 
+std::string numberText(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", x);
+  return b;
+}
+
 }  // namespace compasscal

@@ -28,12 +28,6 @@ constexpr double kMinMedianSpeedMs = 0.005; ///< slower than any: m/s read as cm
 constexpr double kMaxVelocityMs = 20;       ///< beyond any ADCP's ambiguity velocity
 constexpr double kMaxDepthM = 12000;
 
-std::string number(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
-
 /// Seconds since 1970 of the origin in "days since YYYY-MM-DD[ hh:mm:ss]".
 double timeOrigin(const NetcdfInput& f) {
   const std::string units = f.textAttribute("time", "units");
@@ -70,13 +64,13 @@ void checkProfiles(const NetcdfInput& f, const SadcpProfiles& s) {
   for (std::size_t k = 0; k < s.lat.size(); ++k)
     if ((std::isfinite(s.lat[k]) && std::fabs(s.lat[k]) > 90) ||
         (std::isfinite(s.lon[k]) && std::fabs(s.lon[k]) > 360))
-      f.fail("variables lat, lon: profile " + std::to_string(k) + " at (" + number(s.lat[k]) +
-             ", " + number(s.lon[k]) + ") is not a position in degrees");
+      f.fail("variables lat, lon: profile " + std::to_string(k) + " at (" + numberText(s.lat[k]) +
+             ", " + numberText(s.lon[k]) + ") is not a position in degrees");
   for (std::size_t i = 0; i < s.depth.size(); ++i)
     if (std::isfinite(s.depth[i]) && (s.depth[i] < -10 || s.depth[i] > kMaxDepthM))
       f.fail("variable 'depth': profile " + std::to_string(i / std::max<std::size_t>(s.cells, 1)) +
              ", cell " + std::to_string(i % std::max<std::size_t>(s.cells, 1)) + " is " +
-             number(s.depth[i]) + " m, not a depth in metres");
+             numberText(s.depth[i]) + " m, not a depth in metres");
   requireSomeVelocity(s.u, s.v, f.name() + ": variables u, v");
   checkVelocityMagnitudes(s.u, s.v, f.name() + ": variables u, v", kMaxMedianSpeedMs,
                           kMaxVelocityMs, kMinMedianSpeedMs);

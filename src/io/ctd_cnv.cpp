@@ -26,12 +26,6 @@ constexpr double kEpoch2000 = 946684800.0;
 constexpr double kMaxPressureDbar = 12000;
 constexpr double kMinPressureDbar = -100;
 
-std::string formatValue(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", x);
-  return b;
-}
-
 std::string trim(const std::string& s) {
   std::size_t b = 0, e = s.size();
   while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
@@ -368,9 +362,9 @@ void readData(std::istream& in, CnvReadState* st, int pressure_column, CtdCast* 
     const double p_dbar = row[static_cast<std::size_t>(pressure_column)];
     if (std::isfinite(p_dbar) && (p_dbar > kMaxPressureDbar || p_dbar < kMinPressureDbar))
       fail(st->path, st->line_no,
-           "pressure " + formatValue(p_dbar) + " dbar (" + cast->pressure_column +
-               ") is outside " + formatValue(kMinPressureDbar) + ".." +
-               formatValue(kMaxPressureDbar) +
+           "pressure " + numberText(p_dbar) + " dbar (" + cast->pressure_column +
+               ") is outside " + numberText(kMinPressureDbar) + ".." +
+               numberText(kMaxPressureDbar) +
                " dbar, deeper than any ocean (kPa or Pa instead of dbar?)");
     cast->values.insert(cast->values.end(), row.begin(), row.end());
   }

@@ -81,12 +81,6 @@ constexpr double kMaxBinDistanceM = 1000;    ///< farther than any ADCP reaches
 constexpr double kMaxMedianSpeedMs = 2.5;    ///< relative to the package
 constexpr double kMaxVelocityMs = 20;        ///< beyond any ADCP's ambiguity velocity
 
-std::string number(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
-
 /// Refuse a length whose units are not metres.
 void requireMetres(const NetcdfInput& f, const char* var) {
   const std::string u = f.textAttribute(var, "units");
@@ -124,23 +118,23 @@ void checkCast(const NetcdfInput& f, const LadcpCast& c) {
     if (!isPlausibleMeasurementTime(c.time[j]))
       f.fail("variable 'time': ensemble " + std::to_string(j) + " " + implausibleTimeText(c.time[j]));
     if (j > 0 && !(c.time[j] > c.time[j - 1]))
-      f.fail("variable 'time': ensemble " + std::to_string(j) + " (" + number(c.time[j]) +
+      f.fail("variable 'time': ensemble " + std::to_string(j) + " (" + numberText(c.time[j]) +
              " s) is not after ensemble " + std::to_string(j - 1) + " (" +
-             number(c.time[j - 1]) + " s): ensembles must be in time order");
+             numberText(c.time[j - 1]) + " s): ensembles must be in time order");
   }
   for (std::size_t j = 0; j < c.depth.size(); ++j)
     if (std::isfinite(c.depth[j]) && std::fabs(c.depth[j]) > kMaxPackageDepthM)
-      f.fail("variable 'depth': ensemble " + std::to_string(j) + " is " + number(c.depth[j]) +
-             " m deep, beyond any ocean (" + number(kMaxPackageDepthM) + " m)");
+      f.fail("variable 'depth': ensemble " + std::to_string(j) + " is " + numberText(c.depth[j]) +
+             " m deep, beyond any ocean (" + numberText(kMaxPackageDepthM) + " m)");
   for (std::size_t j = 0; j < c.heading.size(); ++j)
     if (std::isfinite(c.heading[j]) && std::fabs(c.heading[j]) > 360)
       f.fail("variable 'heading': ensemble " + std::to_string(j) + " is " +
-             number(c.heading[j]) + ", not a heading in degrees");
+             numberText(c.heading[j]) + ", not a heading in degrees");
   for (std::size_t b = 0; b < c.bin_distance.size(); ++b)
     if (!(c.bin_distance[b] > 0 && c.bin_distance[b] < kMaxBinDistanceM))
       f.fail("variable 'bin_distance': bin " + std::to_string(b) + " is " +
-             number(c.bin_distance[b]) + " m, expected 0 < distance < " +
-             number(kMaxBinDistanceM) + " m");
+             numberText(c.bin_distance[b]) + " m, expected 0 < distance < " +
+             numberText(kMaxBinDistanceM) + " m");
   checkVelocityMagnitudes(c.u, c.v, f.name() + ": variables u, v", kMaxMedianSpeedMs,
                           kMaxVelocityMs, 0);
   checkVelocityMagnitudes(c.w, c.w, f.name() + ": variable w", kMaxVelocityMs, kMaxVelocityMs, 0);
@@ -170,7 +164,7 @@ LadcpStationFile readLadcp(const NetcdfInput& f) {
   if (!f.numberAttribute("", "station", &station))
     f.fail("missing global attribute 'station'");
   if (!(station >= 0 && station <= 1e9 && station == std::floor(station)))
-    f.fail("global attribute 'station' is " + number(station) + ", not a station number");
+    f.fail("global attribute 'station' is " + numberText(station) + ", not a station number");
   out.station = static_cast<int>(station);
   const std::string head = f.textAttribute("", "head");
   if (!head.empty()) {

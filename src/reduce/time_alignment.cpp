@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "compasscal/core/conventions.h"
 #include "compasscal/core/ladcp_cast.h"
 
 namespace compasscal {
@@ -14,13 +15,6 @@ namespace compasscal {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-/// A number as %g ("60", "1.5"), not std::to_string's "60.000000".
-std::string shortNumber(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", x);
-  return b;
-}
 
 void checkIncreasing(const std::vector<double>& t, const char* what) {
   for (std::size_t i = 0; i < t.size(); ++i) {
@@ -239,7 +233,7 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
     }
   }
   if (best < 0)
-    throw std::runtime_error("no lag in +-" + shortNumber(options.max_lag_s) +
+    throw std::runtime_error("no lag in +-" + numberText(options.max_lag_s) +
                              " s gives " + std::to_string(options.min_overlap) +
                              " overlapping LADCP/CTD values (do the clocks overlap at all?)");
   const std::size_t ib = static_cast<std::size_t>(best);

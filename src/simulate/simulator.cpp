@@ -533,8 +533,8 @@ void simulateSadcp(const Scenario& s, const StationDraws& d, double lat0, double
       for (int m = 0; m < M; ++m) {
         const double t = tk - 0.5 * s.sadcp_interval_s + s.sadcp_interval_s * (m + 0.5) / M;
         const C ocean = d.ocean.at(zc, t);
-        if (s.sadcp_misalignment_deg == 0) {
-          mean += ocean;
+        if (s.sadcp_misalignment_deg == 0) {  // the ocean exactly, as before the option
+          mean += ocean;                        // (ship + (ocean - ship) rounds in the last bit)
           continue;
         }
         // measured relative to the ship, turned by the misalignment; the

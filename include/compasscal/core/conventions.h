@@ -85,4 +85,8 @@ double parseIsoTime(const std::string& text);
 /// Decimal year of t (for magnetic models), e.g. 1997.83.
 double decimalYear(double t);
 
+/// A number as messages show it: printf's %g, six significant digits
+/// without trailing zeros ("60", "1.5", "0.0256574", "nan").
+std::string numberText(double x);
+
 }  // namespace compasscal
