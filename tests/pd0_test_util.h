@@ -13,6 +13,8 @@
 #include <sys/stat.h>
 #include <vector>
 
+#include "compasscal/io/pd0_layout.h"
+
 namespace pd0test {
 
 /// The shared data folder, relative to the source dir.
@@ -114,6 +116,19 @@ class TempDir {
   std::string path_;
   std::vector<std::string> files_;
 };
+
+/// Flip the EX byte (coordinate transformation) of the ensemble at byte
+/// offset p of a PD0 buffer, and mend its checksum.
+inline void flipCoordinateTransform(std::vector<std::uint8_t>* b, std::size_t p) {
+  std::uint8_t* e = b->data() + p;
+  const std::size_t nbytes = compasscal::pd0::u16(e + compasscal::pd0::Header::kByteCount);
+  const std::size_t fixed = compasscal::pd0::u16(e + compasscal::pd0::Header::kOffsets);  // the first data type
+  if (compasscal::pd0::u16(e + fixed) != compasscal::pd0::kFixedLeaderId) throw std::runtime_error("no fixed leader first");
+  e[fixed + compasscal::pd0::FixedLeader::kCoordTransform] ^= 0x04;  // tilts used, on or off
+  const unsigned sum = compasscal::pd0::checksum(e, nbytes);
+  e[nbytes] = static_cast<std::uint8_t>(sum & 0xFF);
+  e[nbytes + 1] = static_cast<std::uint8_t>(sum >> 8);
+}
 
 }  // namespace pd0test
 

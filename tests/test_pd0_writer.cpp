@@ -17,6 +17,7 @@
 #include "compasscal/io/ctd_cnv.h"
 #include "compasscal/core/navigation.h"
 #include "compasscal/io/pd0_cast.h"
+#include "compasscal/io/pd0_layout.h"
 #include "compasscal/io/pd0_reader.h"
 #include "compasscal/io/pd0_writer.h"
 #include "compasscal/core/pressure_depth.h"
@@ -224,6 +225,46 @@ TEST(Pd0Writer, EnsemblesOutOfTimeOrderAreRefusedByName) {
         << m;
     EXPECT_NE(m.find("must be in time order"), std::string::npos) << m;
   }
+}
+
+// A configuration change partway through a file (here the EX byte from the
+// 31st ensemble on, after one ensemble whose checksum is broken): the
+// changed ensembles are skipped and said once, with their count, their
+// positions in the file (counting the bad one) and the field that changed,
+// not one warning per ensemble with the same number.
+TEST(Pd0Writer, ConfigurationChangeIsSaidOnceWithTheFieldAndTheRange) {
+  const SimulatedCruise cruise = dualHeadCruise();
+  std::vector<std::uint8_t> bytes = encodePd0(cruise.stations[0].cast);
+  const Pd0File f = decodePd0(bytes.data(), bytes.size(), "<changed>");
+  const std::size_t n = f.ensembles.size();
+  ASSERT_GT(n, 40u);
+  bytes[f.ensembles[9].byte_offset + 40] ^= 0x55;  // the 10th ensemble's checksum fails
+  for (std::size_t k = 30; k < n; ++k) pd0test::flipCoordinateTransform(&bytes, f.ensembles[k].byte_offset);
+  const Pd0File g = decodePd0(bytes.data(), bytes.size(), "<changed>");
+  EXPECT_EQ(g.ensembles.size(), 29u);
+  EXPECT_EQ(g.report.checksum_failures, 1u);
+  EXPECT_EQ(g.report.config_changed_ensembles, n - 30);
+  EXPECT_EQ(g.report.malformed_ensembles, n - 30);
+  int said = 0;
+  for (const std::string& w : g.report.warnings) {
+    if (w.find("configuration changed") == std::string::npos) continue;
+    ++said;
+    const unsigned ex0 = f.config.coord_transform, ex1 = ex0 ^ 0x04u;
+    EXPECT_EQ(w, "<changed>: " + std::to_string(n - 30) + " ensembles (#31 to #" +
+                     std::to_string(n) + ", byte offsets " +
+                     std::to_string(f.ensembles[30].byte_offset) + " to " +
+                     std::to_string(f.ensembles[n - 1].byte_offset) +
+                     ") skipped: configuration changed from the first ensemble's (coordinate "
+                     "transformation (EX) " +
+                     std::to_string(ex0) + " -> " + std::to_string(ex1) + ")");
+  }
+  EXPECT_EQ(said, 1);
+  // the checksum warning names the bad ensemble's position in the file
+  EXPECT_NE(g.report.warnings.front().find("<changed>: ensemble #10 at byte offset " +
+                                           std::to_string(f.ensembles[9].byte_offset) +
+                                           ": checksum mismatch"),
+            std::string::npos)
+      << g.report.warnings.front();
 }
 
 TEST(Pd0Writer, LayoutMatchesRealWorkhorseFile) {

@@ -11,8 +11,11 @@
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/app/simulation_files.h"
+#include "compasscal/app/station_warnings.h"
 #include "compasscal/simulate/simulator.h"
+#include "compasscal/io/pd0_reader.h"
 #include "fixtures.h"
+#include "pd0_test_util.h"
 
 using namespace compasscal;
 
@@ -245,4 +248,40 @@ TEST(RawRoute, TiltedEnsemblesAreSetBad) {
   ASSERT_FALSE(st.skipped) << st.skip_reason;
   EXPECT_EQ(warningsWith(st, "STA_002_01m.000: 100 ensembles tilted more than 20 deg: velocities set bad"), 1);
   EXPECT_EQ(warningsWith(R.stations[0], "ensembles tilted more than"), 0);
+}
+
+// A PD0 file whose configuration changes halfway (here the EX byte of the
+// second half of station 2's down-looker ensembles): those ensembles are
+// skipped with one warning of kind pd0_config_change naming the field and
+// the range, and the station, left without its bottom and up cast, is
+// skipped with a reason that names the change, not only the cast it could
+// not make.  Before, every skipped ensemble had a warning of its own, all
+// with the same ensemble number, and the reason did not say why.
+TEST(RawRoute, ConfigurationChangeIsNamedInTheSkipReason) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("config_change");
+  const std::string pd0 = c.dir + "/raw/STA_002_01m.000";
+  std::ifstream in(pd0, std::ios::binary);
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), {});
+  in.close();
+  const Pd0File f = decodePd0(bytes.data(), bytes.size(), pd0);
+  const std::size_t n = f.ensembles.size(), half = n / 2;
+  for (std::size_t k = half; k < n; ++k) pd0test::flipCoordinateTransform(&bytes, f.ensembles[k].byte_offset);
+  std::ofstream(pd0, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  const CruiseResult R = c.rerun();
+  ASSERT_EQ(R.stations.size(), 3u);
+  const StationResult& st = R.stations[1];
+  const std::string said = std::to_string(n - half) + " ensembles (#" + std::to_string(half + 1) +
+                           " to #" + std::to_string(n);
+  EXPECT_EQ(warningsWith(st, "configuration changed"), 1);
+  EXPECT_EQ(warningsWith(st, said), 1);
+  EXPECT_EQ(warningKind(st.warnings.front()), "pd0_config_change");
+  ASSERT_TRUE(st.skipped);
+  EXPECT_NE(st.skip_reason.find("its files had ensembles left out: " + pd0 + ": " + said),
+            std::string::npos)
+      << st.skip_reason;
+  EXPECT_NE(st.skip_reason.find("(coordinate transformation (EX) "), std::string::npos)
+      << st.skip_reason;
+  EXPECT_FALSE(R.stations[0].skipped) << R.stations[0].skip_reason;
+  EXPECT_FALSE(R.stations[2].skipped) << R.stations[2].skip_reason;
 }

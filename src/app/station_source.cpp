@@ -4,6 +4,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "compasscal/app/station_warnings.h"
 #include "compasscal/io/codas_netcdf.h"
 #include "compasscal/core/parallel_for.h"
 #include "compasscal/io/gps_csv.h"
@@ -24,6 +25,17 @@ double since(Clock::time_point t0) {
 void skip(StationResult* st, const std::string& reason) {
   st->skipped = true;
   st->skip_reason = reason;
+}
+
+/// What the station's files said of whole ensembles left out (a
+/// configuration change, bad checksums, tilted ensembles, a stuck CTD), as
+/// a clause for the reason of a station whose reduction failed ("" if
+/// nothing): the cause a user looks for first.
+std::string ensemblesLeftOut(const std::vector<std::string>& warnings) {
+  std::string said;
+  for (const std::string& w : warnings)
+    if (dropsEnsembles(warningKind(w))) said += (said.empty() ? "" : "; ") + w;
+  return said.empty() ? "" : " (its files had ensembles left out: " + said + ")";
 }
 
 /// The station's compass segment (skipped when it is in none).
@@ -219,7 +231,7 @@ LoadedStation loadOne(StationSource* source, std::size_t i, const CruiseConfig& 
                                  in.has_own_navigation ? in.navigation : source->navigation(),
                                  source->sadcp(), config.reduction,
                                  in.has_second ? &in.second : nullptr);
-    if (!st.reduction.ok) skip(&st, st.reduction.reason);
+    if (!st.reduction.ok) skip(&st, st.reduction.reason + ensemblesLeftOut(st.warnings));
   }
   assignSegment(&st, config);
   s.reduce_s = since(t1);

@@ -14,6 +14,7 @@ struct Kind {
 // app/model_choice.cpp (recommended_without_sigma).
 const Kind kKinds[] = {
     {"ensembles skipped (checksum)", "checksum"},
+    {"skipped: configuration changed", "pd0_config_change"},
     {"bytes skipped", "resync"},
     {"further warnings suppressed", "decoder"},
     {"impossible attitude", "impossible_attitude"},
@@ -37,6 +38,13 @@ std::string warningKind(const std::string& message) {
   for (const Kind& k : kKinds)
     if (message.find(k.fragment) != std::string::npos) return k.name;
   return "other";
+}
+
+bool dropsEnsembles(const std::string& kind) {
+  for (const char* k :
+       {"pd0_config_change", "checksum", "resync", "tilted_ensembles", "ctd_pressure_stuck"})
+    if (kind == k) return true;
+  return false;
 }
 
 std::map<std::string, int> warningCounts(const CruiseResult& R) {

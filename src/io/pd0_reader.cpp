@@ -1,4 +1,4 @@
-// compasscal: RDI PD0 decoder (see include/compasscal/pd0_reader.h).
+// compasscal: RDI PD0 decoder (see include/compasscal/io/pd0_reader.h).
 #include "compasscal/io/pd0_reader.h"
 
 #include <algorithm>
@@ -65,8 +65,12 @@ class Decoder {
   bool locateBlocks(std::size_t p, std::size_t nbytes, BlockList* list);
   bool decodeFixed(const std::uint8_t* b, std::size_t len, std::size_t p,
                    Pd0Config* c);
-  // Keeps the first ensemble's configuration; false if cfg differs from it.
+  // Keeps the first ensemble's configuration; false if cfg differs from it
+  // (counted in config_changes_, said once per change at the end).
   bool acceptConfig(std::size_t p, const Pd0Config& cfg);
+  // One warning per distinct configuration change: its ensembles' count and
+  // range (file positions and byte offsets).
+  void sayConfigChanges();
   // Seconds since 1970 UTC of the leader's clock, NaN (and a warning) if invalid.
   double decodeClock(const std::uint8_t* v, std::size_t vlen, std::size_t p);
   bool decodeVariable(const Block& var, std::size_t p, Pd0Ensemble* e);
@@ -82,6 +86,15 @@ class Decoder {
   Pd0DecodeReport& rep_;
   bool have_config_ = false;
   std::size_t suppressed_ = 0;
+  /// Ensembles met so far (complete headers, whether decoded, skipped or
+  /// with a bad checksum): the file position `at` names, 1-based.
+  std::size_t position_ = 0;
+  /// The ensembles skipped for one configuration change.
+  struct ConfigChange {
+    std::string what;  ///< the fields that differ, first value -> this one
+    std::size_t count = 0, first = 0, last = 0, first_offset = 0, last_offset = 0;
+  };
+  std::vector<ConfigChange> config_changes_;
   std::vector<std::uint16_t> prefix_;  // running byte sums, built on first resync
 };
 
@@ -95,8 +108,7 @@ void Decoder::warn(const std::string& msg) {
 
 std::string Decoder::at(std::size_t p) const {
   std::ostringstream s;
-  s << src_ << ": ensemble #" << (out_.ensembles.size() + 1) << " at byte offset " << p
-    << ": ";
+  s << src_ << ": ensemble #" << position_ << " at byte offset " << p << ": ";
   return s.str();
 }
 
@@ -146,6 +158,7 @@ void Decoder::run() {
     std::size_t nbytes = 0;
     const bool header = plausibleHeader(p, &nbytes);
     if (header && p + nbytes + 2 <= n_) {
+      ++position_;
       if (checksumOk(p, nbytes)) {
         Pd0Ensemble e;
         if (decodeEnsemble(p, nbytes, &e)) {
@@ -192,6 +205,7 @@ void Decoder::run() {
     const std::size_t q = findValidEnsemble(p + 1);
     if (q == kNpos) {
       if (header) {
+        ++position_;
         rep_.truncated_trailing_bytes = n_ - p;
         std::ostringstream s;
         s << at(p) << "truncated: the header announces " << (nbytes + 2)
@@ -217,6 +231,7 @@ void Decoder::run() {
     warn(s.str());
     p = q;
   }
+  sayConfigChanges();
   if (suppressed_ > 0) {
     std::ostringstream s;
     s << src_ << ": " << suppressed_ << " further warnings suppressed";
@@ -327,27 +342,56 @@ bool Decoder::locateBlocks(std::size_t p, std::size_t nbytes, BlockList* list) {
   return true;
 }
 
+/// What differs between the first ensemble's configuration c0 and cfg, as
+/// "field first -> this" parts ("" if nothing compared differs).
+std::string configDifference(const Pd0Config& c0, const Pd0Config& cfg) {
+  std::ostringstream s;
+  auto part = [&s](const char* field, const std::string& a, const std::string& b) {
+    if (a == b) return;
+    s << (s.tellp() > 0 ? ", " : "") << field << " " << a << " -> " << b;
+  };
+  part("beams", std::to_string(c0.beams), std::to_string(cfg.beams));
+  part("cells (WN)", std::to_string(c0.cells), std::to_string(cfg.cells));
+  part("coordinate transformation (EX)", std::to_string(unsigned(c0.coord_transform)),
+       std::to_string(unsigned(cfg.coord_transform)));
+  // (bit 7, the facing, follows the tilt sensor ping by ping: not compared)
+  part("system configuration", hex16(c0.system_config & 0xFF7Fu),
+       hex16(cfg.system_config & 0xFF7Fu));
+  part("cell size (WS) m", numberText(c0.cell_size_m), numberText(cfg.cell_size_m));
+  return s.str();
+}
+
 bool Decoder::acceptConfig(std::size_t p, const Pd0Config& cfg) {
   if (!have_config_) {
     out_.config = cfg;
     have_config_ = true;
     return true;
   }
-  const Pd0Config& c0 = out_.config;
-  if (cfg.beams != c0.beams || cfg.cells != c0.cells ||
-      cfg.coord_transform != c0.coord_transform ||
-      (cfg.system_config & 0xFF7Fu) != (c0.system_config & 0xFF7Fu) ||
-      cfg.cell_size_m != c0.cell_size_m) {
-    std::ostringstream s;
-    s << at(p) << "configuration changed (" << cfg.beams << " beams, " << cfg.cells
-      << " cells, EX " << unsigned(cfg.coord_transform) << ", system config "
-      << hex16(cfg.system_config) << "; first ensemble: " << c0.beams << ", "
-      << c0.cells << ", EX " << unsigned(c0.coord_transform) << ", "
-      << hex16(c0.system_config) << "); ensemble skipped";
-    warn(s.str());
-    return false;
+  const std::string what = configDifference(out_.config, cfg);
+  if (what.empty()) return true;
+  auto it = std::find_if(config_changes_.begin(), config_changes_.end(),
+                         [&](const ConfigChange& c) { return c.what == what; });
+  if (it == config_changes_.end()) {
+    config_changes_.push_back({what, 0, position_, position_, p, p});
+    it = config_changes_.end() - 1;
   }
-  return true;
+  ++it->count;
+  it->last = position_;
+  it->last_offset = p;
+  ++rep_.config_changed_ensembles;
+  return false;
+}
+
+void Decoder::sayConfigChanges() {
+  for (const ConfigChange& c : config_changes_) {
+    std::ostringstream s;
+    s << src_ << ": " << c.count << (c.count == 1 ? " ensemble" : " ensembles") << " (#" << c.first;
+    if (c.count > 1) s << " to #" << c.last;
+    s << ", byte offsets " << c.first_offset;
+    if (c.count > 1) s << " to " << c.last_offset;
+    s << ") skipped: configuration changed from the first ensemble's (" << c.what << ")";
+    warn(s.str());
+  }
 }
 
 double Decoder::decodeClock(const std::uint8_t* v, std::size_t vlen, std::size_t p) {

@@ -10,11 +10,19 @@ namespace compasscal {
 struct CruiseResult;
 
 /// The kind of a station warning, from the fragment each producer's message
-/// carries: checksum, resync, decoder, impossible_attitude, low_correlation,
-/// heading_bias, heading_alignment, no_ctd_latitude, unpaired_up_ensembles,
-/// weak_lag_correlation, shallow_ensembles, outside_ctd_record,
-/// recommended_without_sigma; "other" for anything else.
+/// carries: checksum, pd0_config_change, resync, decoder, impossible_attitude,
+/// low_correlation, heading_bias, heading_alignment, no_ctd_latitude,
+/// unpaired_up_ensembles, weak_lag_correlation, shallow_ensembles,
+/// outside_ctd_record, ctd_pressure_spikes, ctd_pressure_stuck,
+/// tilted_ensembles, stuck_compass, recommended_without_sigma; "other" for
+/// anything else.
 std::string warningKind(const std::string& message);
+
+/// Does a warning of this kind say that whole ensembles of the station's
+/// files were left out (pd0_config_change, checksum, resync,
+/// tilted_ensembles, ctd_pressure_stuck)?  A station whose reduction then
+/// fails names them in its skip reason.
+bool dropsEnsembles(const std::string& kind);
 
 /// Number of station warnings of each kind over the cruise (skipped
 /// stations included).

@@ -163,8 +163,13 @@ struct Pd0DecodeReport {
   std::size_t malformed_ensembles = 0;  ///< checksum ok but layout unusable,
                                         ///< or beams/cells/EX/cell geometry
                                         ///< differ from the first ensemble
+  std::size_t config_changed_ensembles = 0;  ///< of malformed_ensembles: beams,
+                                            ///< cells, EX, system configuration
+                                            ///< or cell size differ from the
+                                            ///< first ensemble's
   std::size_t impossible_attitude = 0;  ///< ensembles with attitude_ok false
-  std::vector<std::string> warnings;    ///< each names file, ensemble, offset
+  std::vector<std::string> warnings;    ///< each names file, ensemble (#n: its
+                                        ///< position in the file), offset
 };
 
 /// A decoded PD0 file.
