@@ -636,8 +636,10 @@ void drawRecommendedTerms(const RunOutputFolder& run) {
       keys.push_back({"truth (simulated)", kVermillion, true, "", 2.0, 2});
     legend(keys);
   }
-  title("Recommended correction (" + modelList(recommendedModels(run)) +
-        "): its mean c0 and second harmonic a2 cos 2θ + b2 sin 2θ");
+  // (the panels' axis titles say which term is which: the whole formula
+  // in the title ran past the figure's edge)
+  title("Recommended model's mean c0 and second harmonic (" +
+        modelList(recommendedModels(run)) + ")");
 }
 
 /// The heading-independent offset per station, with its sigma.
