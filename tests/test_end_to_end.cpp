@@ -652,7 +652,9 @@ TEST(EndToEnd, CardOutsideItsDomainIsSaidAndTheLibraryPrintsNothing) {
   ASSERT_EQ(R.choice.recommended.size(), 3u);
   for (std::size_t g = 0; g < 3; ++g) {
     EXPECT_EQ(R.choice.set_aside[g], "not converged") << g;
-    EXPECT_NE(R.choice.note.find("hard_iron did not converge in segment " + c.segments[g].name +
+    EXPECT_NE(R.choice.note.find("hard_iron's fit (one solve over every segment) did not "
+                                 "converge, so it is set aside in segment " +
+                                 c.segments[g].name +
                                  ": the rule chose among the others, " + R.choice.recommended[g] +
                                  " is recommended there"),
               std::string::npos)

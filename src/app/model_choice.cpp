@@ -652,8 +652,13 @@ void setAsideWhereUnusable(const CruiseResult& R, int nseg, std::vector<ModelCan
 std::string setAsideNote(const CruiseResult& R, const std::vector<ModelCandidate>& cand,
                          const SegmentComparison& sc) {
   const std::string& name = cand[sc.set_aside].name;
-  return name + (sc.set_aside_why == "not converged" ? " did not converge" : " is not identifiable") +
-         " in segment " + R.config.segmentName(sc.segment) + ": the rule chose among the others, " +
+  // (a fit that did not converge is one solve over every segment: it is
+  // not this segment's own failure, and is set aside in each)
+  const std::string why = sc.set_aside_why == "not converged"
+                              ? "'s fit (one solve over every segment) did not converge, so it is "
+                                "set aside in segment "
+                              : " is not identifiable in segment ";
+  return name + why + R.config.segmentName(sc.segment) + ": the rule chose among the others, " +
          cand[sc.best].name + " is recommended there";
 }
 
