@@ -79,6 +79,19 @@ TEST(GpsCsvBadInput, BadHeader) {
   expectError(writeCsv("hdr2.csv", "1421129274,26.9,-79.6\n"), {"hdr2.csv:1:", "header"});
 }
 
+// Bytes that are not printable ASCII (a binary file given as the GPS, or
+// a stray byte in a time, as the fuzzer's "2015\xd501-13 ...") are quoted
+// as \xNN and long fields cut, so no raw byte reaches the outputs or a
+// terminal.
+TEST(GpsCsvBadInput, UnprintableBytesAreQuotedPrintable) {
+  const std::string head = "time,lat,lon\n0,1,2\n";
+  expectError(writeCsv("u1.csv", head + "2015\xd5" "01-13 06:08:54Z,1,2\n"),
+              {"u1.csv:3:", "time '2015\\xd501-13 06:08:54Z' is neither"});
+  expectError(writeCsv("u2.csv", head + "10," + std::string(500, '7') + "x,2\n"),
+              {"u2.csv:3:", "latitude '" + std::string(40, '7') + "...' is not a number"});
+  expectError(writeCsv("u3.csv", std::string("\x01\x02time,lat\n")), {"u3.csv:1:", "header '\\x01\\x02time,lat'"});
+}
+
 TEST(GpsCsvBadInput, GarbageLinesNameTheLine) {
   const std::string head = "time,lat,lon\n0,1,2\n";
   expectError(writeCsv("g1.csv", head + "10,abc,2\n"), {"g1.csv:3:", "latitude 'abc'"});

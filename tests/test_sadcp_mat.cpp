@@ -389,5 +389,57 @@ TEST(SadcpMatBadInput, MetresPerSecondReadAsCentimetresIsRefused) {
               {"cm_as_m.mat", "cm/s labelled as m/s?"});
 }
 
+
+// The bytes of a file, and the same written back.
+std::string fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+std::string writeBytes(const std::string& name, const std::string& bytes) {
+  const std::string path = ::testing::TempDir() + "compasscal_sadcp_" + name;
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path;
+}
+
+// A file without a Level 5 header is refused before matio, which took the
+// fuzzer's 152-byte file for MAT v4 and allocated the 2 GB its 20-byte
+// header said (a wrong file given as the SADCP, e.g. a PD0 file, the same).
+TEST(SadcpMatBadInput, NoLevel5HeaderIsRefusedBeforeMatio) {
+  std::string v4(152, '\0');
+  for (std::size_t k = 7; k < 100; ++k) v4[k] = 'y';
+  v4[151] = '\x9f';
+  expectError(writeBytes("v4.mat", v4), {}, {"compasscal_sadcp_v4.mat", "no Level 5 header", "MAT v4"});
+  std::string bad = fileBytes(writeMat("version.mat", smallFields()));
+  bad[124] = '\x07';  // version 0x0107
+  expectError(writeBytes("version7.mat", bad), {}, {"unknown MAT version 0x0107"});
+}
+
+// An uncompressed v5 file whose array dimensions disagree with its data
+// (here the 2 x 3 field u made 2 x 4000, and 2 x 2^31 - 1) is refused naming
+// the variable and the field, before matio allocates what the dimensions
+// say (7.5 GB from a 47 kB file under the fuzzer).
+TEST(SadcpMatBadInput, DimensionsThatDisagreeWithTheDataAreRefused) {
+  SadcpMatOptions o;
+  o.year = 2015;
+  const std::string good = fileBytes(writeMat("dims.mat", smallFields()));
+  // the first 2 x 3 dimensions sub-element (miINT32, 8 bytes: 2, 3) is u's
+  const std::string dims("\x05\0\0\0\x08\0\0\0\x02\0\0\0\x03\0\0\0", 16);
+  const std::size_t at = good.find(dims);
+  ASSERT_NE(at, std::string::npos);
+  std::string more = good;
+  more[at + 12] = '\xa0';  // 4000 = 0x0FA0
+  more[at + 13] = '\x0f';
+  expectError(writeBytes("dims4000.mat", more), o,
+              {"compasscal_sadcp_dims4000.mat", "malformed MAT file", "variable 'adp'", "field 'u'",
+               "its real part holds 48 bytes, its 8000 values of data type 9 need 64000"});
+  std::string huge = good;
+  for (int k = 0; k < 3; ++k) huge[at + 12 + k] = '\xff';
+  huge[at + 15] = '\x7f';
+  expectError(writeBytes("dimshuge.mat", huge), o, {"field 'u'", "give more than 2^28 values"});
+  std::string negative = good;
+  negative[at + 15] = '\xff';
+  expectError(writeBytes("dimsneg.mat", negative), o, {"field 'u'", "a negative dimension"});
+}
+
 }  // namespace
 }  // namespace compasscal

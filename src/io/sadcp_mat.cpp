@@ -1,12 +1,13 @@
 #include "compasscal/io/sadcp_mat.h"
+#include "compasscal/io/mat5_structure.h"
 #include "compasscal/io/netcdf_lock.h"
 
 #include <matio.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -126,97 +127,6 @@ std::string charField(matvar_t* s, const char* field) {
   return out;
 }
 
-// Inflate a compressed (miCOMPRESSED) element completely: false unless the
-// zlib stream ends exactly at the element's end with a correct checksum.
-bool zlibStreamIsIntact(std::ifstream& in, std::streamoff begin, std::uint32_t nbytes) {
-  z_stream z;
-  std::memset(&z, 0, sizeof z);
-  if (inflateInit(&z) != Z_OK) return false;
-  std::vector<unsigned char> src(1 << 16), dst(1 << 16);
-  in.clear();
-  in.seekg(begin);
-  std::uint32_t left = nbytes;
-  int rc = Z_OK;
-  while (rc == Z_OK) {
-    if (z.avail_in == 0) {
-      if (left == 0) break;  // input used up before the stream ended
-      const std::uint32_t chunk = std::min<std::uint32_t>(left, static_cast<std::uint32_t>(src.size()));
-      in.read(reinterpret_cast<char*>(src.data()), chunk);
-      if (in.gcount() != static_cast<std::streamsize>(chunk)) break;
-      left -= chunk;
-      z.next_in = src.data();
-      z.avail_in = chunk;
-    }
-    z.next_out = dst.data();
-    z.avail_out = static_cast<uInt>(dst.size());
-    rc = inflate(&z, Z_NO_FLUSH);
-    if (rc == Z_BUF_ERROR && z.avail_in == 0 && left > 0) rc = Z_OK;
-  }
-  const bool ok = rc == Z_STREAM_END && z.avail_in == 0 && left == 0;
-  inflateEnd(&z);
-  return ok;
-}
-
-// matio reads a MAT v5 file whose last variable is cut short, or whose
-// compressed data is corrupt, without any error (the missing part of the
-// data is left uninitialised or garbled), so walk the top-level data
-// elements first: every element's tag must lie inside the file, its byte
-// count must not run past the end, and compressed elements must inflate to
-// the end of their zlib stream with a correct Adler-32 checksum.  Level 5 MAT-File
-// format: a 128-byte header (text, subsystem offset, version 0x0100, endian
-// indicator "IM"/"MI"), then elements of an 8-byte tag (type, byte count)
-// and data padded to 8 bytes, except compressed (type 15) elements.  Files
-// that are not version 0x0100 (v7.3/HDF5) are left to matio.
-void checkMat5Structure(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return;  // Mat_Open reports it
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size < 128) return;  // not v5; Mat_Open reports it
-  unsigned char hdr[128];
-  in.seekg(0);
-  in.read(reinterpret_cast<char*>(hdr), 128);
-  bool swap;
-  if (hdr[126] == 'I' && hdr[127] == 'M') swap = false;
-  else if (hdr[126] == 'M' && hdr[127] == 'I') swap = true;
-  else return;
-  auto u16 = [&](const unsigned char* b) {
-    return static_cast<unsigned>(swap ? (b[0] << 8 | b[1]) : (b[1] << 8 | b[0]));
-  };
-  auto u32 = [&](const unsigned char* b) {
-    return swap ? (std::uint32_t{b[0]} << 24 | std::uint32_t{b[1]} << 16 | std::uint32_t{b[2]} << 8 | b[3])
-                : (std::uint32_t{b[3]} << 24 | std::uint32_t{b[2]} << 16 | std::uint32_t{b[1]} << 8 | b[0]);
-  };
-  if (u16(hdr + 124) != 0x0100) return;
-  std::streamoff off = 128;
-  int index = 0;
-  while (off < size) {
-    if (size - off < 8)
-      fail(path, "truncated MAT file: " + std::to_string(size - off) + " stray bytes at offset " +
-                     std::to_string(off) + " (element " + std::to_string(index) + ")");
-    unsigned char tag[8];
-    in.seekg(off);
-    in.read(reinterpret_cast<char*>(tag), 8);
-    const std::uint32_t type = u32(tag), nbytes = u32(tag + 4);
-    std::streamoff next;
-    if (type >> 16) {
-      next = off + 8;  // small data element
-    } else {
-      next = off + 8 + static_cast<std::streamoff>(nbytes);
-      if (type != 15) next += (8 - nbytes % 8) % 8;
-    }
-    if (next > size)
-      fail(path, "truncated MAT file: element " + std::to_string(index) + " at offset " +
-                     std::to_string(off) + " needs " + std::to_string(next - off) + " bytes, the file has " +
-                     std::to_string(size - off) + " left");
-    if (type == 15 && !zlibStreamIsIntact(in, off + 8, nbytes))
-      fail(path, "corrupt MAT file: the compressed data of element " + std::to_string(index) +
-                     " at offset " + std::to_string(off) + " does not inflate cleanly (zlib error or checksum mismatch)");
-    off = next;
-    ++index;
-  }
-}
-
 bool isVector(std::size_t r, std::size_t c, std::size_t n) {
   return (r == 1 && c == n) || (c == 1 && r == n);
 }
@@ -226,7 +136,7 @@ bool isVector(std::size_t r, std::size_t c, std::size_t n) {
 SadcpProfiles readSadcpMat(const std::string& path, const SadcpMatOptions& options) {
   if (options.year != 0 && (options.year < 1900 || options.year > 2200))
     throw std::invalid_argument(path + ": year " + std::to_string(options.year) + " is not in 1900..2200");
-  checkMat5Structure(path);
+  checkMat5File(path);  // (matio trusts what the bytes say: io/mat5_structure.h)
   const NetcdfLock matio_lock;
   std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) fail(path, "cannot open as a MATLAB file (missing, unreadable or not a MAT file)");

@@ -6,7 +6,12 @@
 // OUT_DIR/ladcp:  the first 150 ensembles of each shared down-looking PD0
 //                 file as our LADCP netCDF layout, classic format;
 // OUT_DIR/codas:  the first 40 profiles of the shared CODAS file, classic;
-// OUT_DIR/config: the repository's configs/*.yaml.
+// OUT_DIR/config: the repository's configs/*.yaml;
+// OUT_DIR/mat:    the shared CODAS MATLAB file's adp struct, each numeric
+//                 field cut to its first 30 profiles (columns), written as
+//                 an uncompressed MAT v5 file (so that mutations reach the
+//                 array elements, not a zlib checksum);
+// OUT_DIR/gps:    a small GPS CSV in each of the reader's time forms.
 // Missing inputs are skipped (the fuzzers then start from fewer seeds).
 #include <algorithm>
 #include <cmath>
@@ -15,7 +20,11 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <vector>
+
+#include <matio.h>
 
 #include "compasscal/io/codas_netcdf.h"
 #include "compasscal/io/ladcp_netcdf.h"
@@ -73,13 +82,47 @@ void codasSeed(const fs::path& in, const fs::path& out) {
 
 }  // namespace
 
+/// The field f of a struct read by matio, cut to its first `keep` columns
+/// when it has more (numeric 2-D arrays); other fields copied whole.
+matvar_t* firstColumns(const matvar_t* f, std::size_t keep) {
+  if (f->rank != 2 || f->dims[1] <= keep || f->isComplex || !f->data ||
+      (f->class_type != MAT_C_DOUBLE && f->class_type != MAT_C_SINGLE))
+    return Mat_VarDuplicate(f, 1);
+  // (column-major: the first `keep` columns are the first rows * keep values)
+  std::size_t dims[2] = {f->dims[0], keep};
+  return Mat_VarCreate(f->name, f->class_type, f->data_type, 2, dims, f->data, 0);
+}
+
+void matSeed(const fs::path& in, const fs::path& out) {
+  mat_t* m = Mat_Open(in.c_str(), MAT_ACC_RDONLY);
+  if (!m) throw std::runtime_error("cannot open");
+  matvar_t* adp = Mat_VarRead(m, "adp");
+  Mat_Close(m);
+  if (!adp || adp->class_type != MAT_C_STRUCT) throw std::runtime_error("no struct adp");
+  const unsigned n = Mat_VarGetNumberOfFields(adp);
+  char* const* names = Mat_VarGetStructFieldnames(adp);
+  std::size_t one[2] = {1, 1};
+  std::vector<const char*> nn(names, names + n);
+  matvar_t* cut = Mat_VarCreateStruct("adp", 2, one, nn.data(), n);
+  for (unsigned i = 0; i < n; ++i) {
+    const matvar_t* f = Mat_VarGetStructFieldByIndex(adp, i, 0);
+    if (f) Mat_VarSetStructFieldByIndex(cut, i, 0, firstColumns(f, 30));
+  }
+  mat_t* w = Mat_CreateVer(out.c_str(), nullptr, MAT_FT_MAT5);
+  if (!w) throw std::runtime_error("cannot write");
+  Mat_VarWrite(w, cut, MAT_COMPRESSION_NONE);
+  Mat_Close(w);
+  Mat_VarFree(cut);
+  Mat_VarFree(adp);
+}
+
 int main(int argc, char** argv) {
   if (argc != 4) {
     std::cerr << "usage: fuzz_seeds DATA_DIR SOURCE_DIR OUT_DIR\n";
     return 2;
   }
   const fs::path data = argv[1], source = argv[2], out = argv[3];
-  for (const char* d : {"cnv", "ladcp", "codas", "config"}) fs::create_directories(out / d);
+  for (const char* d : {"cnv", "ladcp", "codas", "config", "mat", "gps"}) fs::create_directories(out / d);
   int n = 0;
   auto attempt = [&](const char* what, const fs::path& in, auto&& make) {
     try {
@@ -99,6 +142,13 @@ int main(int argc, char** argv) {
   }
   const fs::path codas = data / "sadcp" / "os150bb.nc";
   if (fs::exists(codas)) attempt("codas", codas, [&] { codasSeed(codas, out / "codas" / "os150bb_40.nc"); });
+  const fs::path mat = data / "ladcp" / "WS1501_codas3_sadcp.mat";
+  if (fs::exists(mat)) attempt("mat", mat, [&] { matSeed(mat, out / "mat" / "WS1501_adp_30.mat"); });
+  attempt("gps", out / "gps", [&] {
+    std::ofstream(out / "gps" / "fixes.csv")
+        << "time,lat,lon,speed\n# a comment\n2015-01-13T06:07:54Z,26.9945,-79.6160,1\n"
+           "2015-01-13 06:08:54.5Z,26.9946,-79.6161,2\n1421129395.0,26.9947,280.3838,3\n";
+  });
   for (const auto& e : fs::directory_iterator(source / "configs", ec))
     if (e.path().extension() == ".yaml")
       attempt("config", e.path(), [&] { fs::copy_file(e.path(), out / "config" / e.path().filename(),
