@@ -9,6 +9,7 @@
 #include <sstream>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -23,6 +24,7 @@
 #include "compasscal/app/apply_correction.h"
 #include "compasscal/app/station_columns.h"
 #include "compasscal/core/conventions.h"
+#include "compasscal/core/csv_text.h"
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/io/pd0_heading_patch.h"
@@ -495,6 +497,59 @@ TEST(CruiseReport, Ws1501LeavesTheReportAndSixFiguresWithData) {
     EXPECT_FALSE(exists(out + "/figures/" + f)) << f;
   EXPECT_TRUE(exists(out + "/figures/notes.txt"));
   EXPECT_TRUE(exists(out + "/figures/misfit_orig.png"));
+}
+
+/// Rewrite column `name` of every row of a CSV file by `edit` (a table the
+/// user edited or a tool cut).
+void editCsvColumn(const std::string& path, const std::string& name,
+                   const std::function<std::string(const std::string&)>& edit) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  in.close();
+  ASSERT_FALSE(lines.empty());
+  const std::vector<std::string> header = splitCsvLine(lines[0]);
+  const auto col = std::find(header.begin(), header.end(), name) - header.begin();
+  ASSERT_LT(static_cast<std::size_t>(col), header.size()) << name;
+  std::ofstream out(path);
+  out << lines[0] << "\n";
+  for (std::size_t k = 1; k < lines.size(); ++k) {
+    std::vector<std::string> cells = splitCsvLine(lines[k]);
+    cells[col] = edit(cells[col]);
+    for (std::size_t c = 0; c < cells.size(); ++c) out << (c ? "," : "") << csvField(cells[c]);
+    out << "\n";
+  }
+}
+
+// Station numbers spread over the config's whole range (1 to 999999999;
+// here station k renumbered 99999999 k) give the report, and so do values
+// far beyond any correction's (1e20 deg); a station number that is none
+// (1e20, a table edited by hand) is refused naming the file and row.
+// Before, PLplot exited the process from inside a figure ("pldtik:
+// magnitude of specified tick spacing is much too small"): the headings
+// panel ticked its station axis every 90 stations, and the conversion of
+// 1e20 to int was undefined.
+TEST(CruiseReport, StationNumbersOverTheirRangeGiveTheReportNeverAnExit) {
+  REQUIRE_SHARED();
+  const std::string dir = simulateRaw("renumbered", Pd0Coordinates::Beam, false);
+  const std::string out = dir + "/out";
+  runInto(dir + "/cruise.yaml", out);
+  auto spread = [](const std::string& v) { return std::to_string(99999999LL * std::stoll(v)); };
+  for (const char* table : {"/stations.csv", "/headings.csv"}) editCsvColumn(out + table, "station", spread);
+  for (const char* col : {"const_deg", "grid_a_deg", "joint_const_deg", "package_turns"})
+    editCsvColumn(out + "/stations.csv", col, [](const std::string&) { return "1e20"; });
+  CruiseReportFiles files;
+  ASSERT_NO_THROW(files = writeCruiseReport(out, stationColumnAttributes()));
+  EXPECT_GE(files.figures.size(), 6u);
+  editCsvColumn(out + "/stations.csv", "station", [](const std::string&) { return "1e20"; });
+  try {
+    writeCruiseReport(out, stationColumnAttributes());
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("stations.csv: row 1: station '1e20' is not a station number"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // A model that gives a station no correction: the files are copied

@@ -305,10 +305,18 @@ struct Viewport {
 void axes(const Viewport& vp, double xlo, double xhi, double ylo, double yhi, const char* xlabel,
           const char* ylabel, const char* xopt = "bcnst", const char* yopt = "bcnstv") {
   // a range without data (NaN: e.g. no SADCP, so no misfits) or of no width
-  // would make PLplot draw ticks without end
+  // would make PLplot draw ticks without end; nor may it be narrower than
+  // a millionth of its values' size (1e20 +- 0.5 is 1e20: PLplot's tick
+  // spacing then underflows and it exits the process, "pldtik: magnitude
+  // of specified tick spacing is much too small")
   auto sane = [](double* lo, double* hi) {
     if (!std::isfinite(*lo) || !std::isfinite(*hi)) *lo = 0, *hi = 1;
-    if (!(*hi - *lo > 1e-9 * std::max(1.0, std::fabs(*lo)))) *lo -= 0.5, *hi += 0.5;
+    const double size = std::max({1.0, std::fabs(*lo), std::fabs(*hi)});
+    if (!(*hi - *lo > 1e-6 * size)) {
+      const double half = std::max(0.5, 1e-6 * size);
+      *lo -= half;
+      *hi += half;
+    }
   };
   sane(&xlo, &xhi);
   sane(&ylo, &yhi);
@@ -793,7 +801,7 @@ void drawHeadings(const RunOutputFolder& run) {
   }
   segmentBoundaries(ax, 0, 360);
   plcol0(kBlack);
-  plbox("bcst", 90, 3, "bcstv", 90, 3);
+  plbox("bcst", 0, 0, "bcstv", 90, 3);  // (headings every 90 deg; stations as axes() ticks them)
   legend({{"shade: share of the cast's", kBlack, false, ""},
           {"ensembles in each 10° bin", kBlack, false, ""},
           {"(darkest: 4× uniform)", kBlack, false, ""}});

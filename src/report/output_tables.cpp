@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "compasscal/core/csv_text.h"
+#include "compasscal/core/printable_text.h"
 
 namespace compasscal {
 
@@ -219,6 +220,24 @@ RunSummary readRunSummary(const std::string& path) {
   return s;
 }
 
+namespace {
+
+/// Every row's station a whole number from 0 to 999999999, as a config's
+/// (a file edited or cut by hand: a station 1e20 made a figure's axis one
+/// PLplot cannot tick, and its conversion to int undefined).
+void requireStationNumbers(const CsvTable& t) {
+  if (!t.has("station")) return;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const double n = t.number(i, "station");
+    if (!(n >= 0 && n <= 999999999 && n == std::floor(n)))
+      throw std::runtime_error(t.source + ": row " + std::to_string(i + 1) + ": station '" +
+                               printableExcerpt(t.text(i, "station"), 40) +
+                               "' is not a station number (a whole number from 0 to 999999999)");
+  }
+}
+
+}  // namespace
+
 RunOutputFolder readRunOutputFolder(const std::string& folder) {
   RunOutputFolder r;
   r.folder = folder;
@@ -228,12 +247,15 @@ RunOutputFolder readRunOutputFolder(const std::string& folder) {
   for (const char* col : {"station", "segment", "skipped"})
     if (!r.stations.has(col))
       throw std::runtime_error(folder + "/stations.csv: no column '" + col + "'");
+  requireStationNumbers(r.stations);
   if (fileExists(folder + "/headings.csv")) {
     r.headings = readCsvTable(folder + "/headings.csv");
+    requireStationNumbers(r.headings);
     r.has_headings = true;
   }
   if (fileExists(folder + "/compass_comparison.csv")) {
     r.comparison = readCsvTable(folder + "/compass_comparison.csv");
+    requireStationNumbers(r.comparison);
     r.has_comparison = !r.comparison.rows.empty();
   }
   return r;
