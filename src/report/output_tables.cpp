@@ -222,17 +222,19 @@ RunSummary readRunSummary(const std::string& path) {
 
 namespace {
 
-/// Every row's station a whole number from 0 to 999999999, as a config's
-/// (a file edited or cut by hand: a station 1e20 made a figure's axis one
-/// PLplot cannot tick, and its conversion to int undefined).
+/// Every row's station a whole number from 0 to 999999999, as a config's,
+/// or -1 (an unreadable file's, its number unknown) (a file edited or cut
+/// by hand: a station 1e20 made a figure's axis one PLplot cannot tick,
+/// and its conversion to int undefined).
 void requireStationNumbers(const CsvTable& t) {
   if (!t.has("station")) return;
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     const double n = t.number(i, "station");
-    if (!(n >= 0 && n <= 999999999 && n == std::floor(n)))
+    if (!(n >= -1 && n <= 999999999 && n == std::floor(n)))
       throw std::runtime_error(t.source + ": row " + std::to_string(i + 1) + ": station '" +
                                printableExcerpt(t.text(i, "station"), 40) +
-                               "' is not a station number (a whole number from 0 to 999999999)");
+                               "' is not a station number (a whole number from 0 to 999999999, or -1 "
+                               "for an unreadable file's)");
   }
 }
 
