@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
 
 #include "compasscal/io/codas_netcdf.h"
 #include "compasscal/core/conventions.h"
@@ -108,4 +109,36 @@ TEST(MagneticField, Igrf13NorthAtlantic) {
   EXPECT_THROW(MagneticField("nosuchmodel", compasscal_test::sharedData() + "/magnetic"),
                std::runtime_error);
   EXPECT_THROW(f.at(utcSeconds(2100, 1, 1), 0, 0), std::out_of_range);
+}
+
+// A coefficient file whose block says more than the file holds is refused
+// naming the file, the block and its degree and order, before GeographicLib
+// allocates what the block says (degree = order = 40000 in the 28 kB IGRF13
+// file: 12.5 GB and 45 s before, then "Failure reading data"); a file cut
+// short is refused naming the block that does not fit.
+TEST(MagneticField, CoefficientBlocksBeyondTheFileAreRefused) {
+  REQUIRE_SHARED();
+  const std::string dir = compasscal_test::tempFolder("magnetic_cof");
+  std::ifstream wmm(compasscal_test::sharedData() + "/magnetic/igrf13.wmm");
+  std::ofstream(dir + "/igrf13.wmm") << wmm.rdbuf();
+  std::ifstream in(compasscal_test::sharedData() + "/magnetic/igrf13.wmm.cof", std::ios::binary);
+  const std::string cof((std::istreambuf_iterator<char>(in)), {});
+  auto refused = [&](const std::string& bytes, const std::string& fragment) {
+    std::ofstream(dir + "/igrf13.wmm.cof", std::ios::binary) << bytes;
+    try {
+      MagneticField f("igrf13", dir);
+      ADD_FAILURE() << "no exception for " << fragment;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(dir + "/igrf13.wmm.cof: coefficient block " + fragment),
+                std::string::npos)
+          << e.what();
+    }
+  };
+  std::string huge = cof;
+  const char degree40000[8] = {'\x40', '\x9c', 0, 0, '\x40', '\x9c', 0, 0};  // N = M = 40000
+  huge.replace(8, 8, degree40000, 8);
+  refused(huge, "0 at byte 8 gives degree 40000 and order 40000");
+  refused(cof.substr(0, 28000), "25 (degree 8, order 8) needs 648 bytes from byte 27416, the file has 584");
+  std::ofstream(dir + "/igrf13.wmm.cof", std::ios::binary) << cof;
+  EXPECT_NO_THROW(MagneticField("igrf13", dir));
 }

@@ -2,11 +2,65 @@
 
 #include <GeographicLib/MagneticModel.hpp>
 #include <cmath>
+#include <cstdint>
+#include <fstream>
 #include <stdexcept>
 
 #include "compasscal/core/conventions.h"
 
 namespace compasscal {
+
+namespace {
+
+/// The largest degree a coefficient block may give: EMM2017, the largest
+/// published model, is of degree 790.
+constexpr std::int64_t kMaxDegree = 5000;
+
+/// Refuse a coefficient file (NAME.wmm.cof) whose blocks do not fit in it:
+/// GeographicLib reads each block's degree N and order M and allocates
+/// its coefficients before it finds the bytes missing (N = M = 40000 from
+/// a 28 kB file asks for 6.4 GB), so each block's size is checked against
+/// the bytes left first.  Format (GeographicLib, "magnetic models"): an
+/// 8-byte ID, then blocks of N, M (int32, little-endian) and
+/// (M+1)(2N-M+2)/2 cosine and that less N+1 sine coefficients (doubles),
+/// to the end of the file.  A file that cannot be opened is left to
+/// GeographicLib to report.
+void checkCoefficientFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) return;
+  const std::int64_t size = in.tellg();
+  in.seekg(8);
+  std::int64_t off = 8;
+  for (int block = 0; off < size; ++block) {
+    unsigned char b[8];
+    if (size - off < 8 || !in.read(reinterpret_cast<char*>(b), 8))
+      throw std::runtime_error(path + ": coefficient block " + std::to_string(block) +
+                               " at byte " + std::to_string(off) + " is cut short");
+    auto i32 = [](const unsigned char* p) {
+      return static_cast<std::int32_t>(std::uint32_t{p[0]} | std::uint32_t{p[1]} << 8 |
+                                       std::uint32_t{p[2]} << 16 | std::uint32_t{p[3]} << 24);
+    };
+    const std::int64_t N = i32(b), M = i32(b + 4);
+    if (!(M >= -1 && M <= N && N <= kMaxDegree))
+      throw std::runtime_error(path + ": coefficient block " + std::to_string(block) +
+                               " at byte " + std::to_string(off) + " gives degree " +
+                               std::to_string(N) + " and order " + std::to_string(M) +
+                               " (a model has 0 <= order <= degree <= 5000)");
+    const std::int64_t cosines = (M + 1) * (2 * N - M + 2) / 2;
+    const std::int64_t bytes = 8 * (cosines + cosines - (N + 1));
+    off += 8;
+    if (bytes > size - off)
+      throw std::runtime_error(path + ": coefficient block " + std::to_string(block) +
+                               " (degree " + std::to_string(N) + ", order " + std::to_string(M) +
+                               ") needs " + std::to_string(bytes) + " bytes from byte " +
+                               std::to_string(off) + ", the file has " +
+                               std::to_string(size - off));
+    off += bytes;
+    in.seekg(off);
+  }
+}
+
+}  // namespace
 
 struct MagneticField::Impl {
   std::unique_ptr<GeographicLib::MagneticModel> model;
@@ -16,6 +70,9 @@ MagneticField::MagneticField(const std::string& model_name,
                              const std::string& folder)
     : impl_(std::make_unique<Impl>()), name_(model_name) {
   try {
+    const std::string dir =
+        folder.empty() ? GeographicLib::MagneticModel::DefaultMagneticPath() : folder;
+    checkCoefficientFile(dir + "/" + model_name + ".wmm.cof");
     impl_->model =
         std::make_unique<GeographicLib::MagneticModel>(model_name, folder);
   } catch (const std::exception& e) {
