@@ -7,6 +7,7 @@
 
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/raw_station.h"
+#include "compasscal/core/printable_text.h"
 #include "compasscal/io/yaml_fields.h"
 #include "fixtures.h"
 
@@ -195,3 +196,16 @@ TEST(HostileRawStation, EveryMissingFileIsNamed) {
   EXPECT_HAS(error, "station 7: missing file(s): " + spec.down + ", " + spec.ctd);
   EXPECT_EQ(error.find("WS1501"), std::string::npos) << error;
 }
+
+// A config's paths and keys are the user's text, any bytes: the message
+// keeps valid UTF-8 (a path "Fahrt_\u00fc" as it is) and shows an invalid
+// byte as U+FFFD and a control character (a terminal escape) as \xNN.
+// Before, the fuzzer's path of 0xff bytes reached the message raw.
+TEST(HostileConfig, MessagesAreValidUtf8WithoutControlCharacters) {
+  const std::string e = errorOf(std::string("inputs: {ladcp: {files: \"Fahrt_\xc3\xbc_\xff\x1b[31m/*.nc\"}, "
+                                            "sadcp: {file: sadcp.nc}}\n"));
+  EXPECT_HAS(e, "Fahrt_\xc3\xbc_\xef\xbf\xbd\\x1b[31m");
+  for (unsigned char c : e) EXPECT_TRUE(c >= 0x20 && c != 0x7f) << e;
+  EXPECT_EQ(validUtf8(e), e);
+}
+

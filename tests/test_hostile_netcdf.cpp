@@ -193,6 +193,13 @@ TEST(HostileLadcpNetcdf, VelocityUnitsAreHonouredAndWrongOnesRefused) {
   writeTestFile(dir + "/k.nc", K.dims, K.vars, K.globals);
   EXPECT_HAS(errorOf([&] { readLadcpNetcdf(dir + "/k.nc"); }),
              "variable 'u': velocity units 'knots' are not m/s, cm/s or mm/s");
+  // units of binary bytes are quoted as printable ASCII (the fuzzer's
+  // "seconds since 1970-0\xa0\x03" reached the message raw)
+  LadcpLayout B = ladcpLayout();
+  B.var("time").units = "seconds since 1970-0\xa0\x03";
+  writeTestFile(dir + "/b.nc", B.dims, B.vars, B.globals);
+  EXPECT_HAS(errorOf([&] { readLadcpNetcdf(dir + "/b.nc"); }),
+             "variable 'time': units 'seconds since 1970-0\\xa0\\x03': not an ISO 8601 UTC time");
 }
 
 TEST(HostileLadcpNetcdf, NonIncreasingTimeAndImpossibleDepthAreRefused) {

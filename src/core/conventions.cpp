@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "compasscal/core/printable_text.h"
+
 namespace compasscal {
 
 double wrap360(double deg) {
@@ -134,7 +136,7 @@ double parseIsoTime(const std::string& text) {
   const bool ok = (n == 3) || (n >= 6 && (sep == 'T' || sep == ' '));
   if (!ok || mo < 1 || mo > 12 || d < 1 || d > 31 || h < 0 || h > 23 ||
       mi < 0 || mi > 59 || s < 0 || s > 60) {
-    throw std::invalid_argument("not an ISO 8601 UTC time: '" + text + "'");
+    throw std::invalid_argument("not an ISO 8601 UTC time: " + quotedText(text, 60));
   }
   return utcSeconds(y, mo, d, h, mi, s);
 }

@@ -69,4 +69,25 @@ std::string validUtf8(const std::string& text) {
   return out;
 }
 
+std::string quotedText(const std::string& text, std::size_t max_bytes) {
+  return "'" + printableExcerpt(text, max_bytes) + "'";
+}
+
+std::string displayText(const std::string& text) {
+  const std::string valid = validUtf8(text);
+  std::string out;
+  out.reserve(valid.size());
+  for (const char ch : valid) {
+    const unsigned char c = static_cast<unsigned char>(ch);
+    if (c >= 0x20 && c != 0x7f) {
+      out += ch;
+    } else {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\x%02x", c);
+      out += b;
+    }
+  }
+  return out;
+}
+
 }  // namespace compasscal

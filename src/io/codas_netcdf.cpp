@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "compasscal/core/conventions.h"
+#include "compasscal/core/printable_text.h"
 #include "compasscal/core/geodesy.h"
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/io/netcdf_input.h"
@@ -33,7 +34,7 @@ double timeOrigin(const NetcdfInput& f) {
   const std::string units = f.textAttribute("time", "units");
   const std::string key = "days since ";
   if (units.compare(0, key.size(), key) != 0)
-    f.fail("variable 'time': units '" + units.substr(0, 60) + "' are not 'days since ...'");
+    f.fail("variable 'time': units " + quotedText(units, 60) + " are not 'days since ...'");
   try {
     return parseIsoTime(units.substr(key.size()));
   } catch (const std::invalid_argument& e) {

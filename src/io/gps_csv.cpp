@@ -17,13 +17,6 @@ namespace compasscal {
 
 namespace {
 
-/// A field of the file quoted in a message: at most max_bytes, printable
-/// ASCII (a binary file given by mistake must not put raw bytes into the
-/// outputs or a terminal).
-std::string quoted(const std::string& field, std::size_t max_bytes = 40) {
-  return "'" + printableExcerpt(field, max_bytes) + "'";
-}
-
 [[noreturn]] void fail(const std::string& path, std::size_t line, const std::string& what) {
   throw std::runtime_error(path + (line ? ":" + std::to_string(line) : std::string()) + ": " + what);
 }
@@ -67,7 +60,7 @@ double parseTimeField(const std::string& s, std::string* why) {
   double x;
   if (parseNumber(s, &x)) {
     if (!std::isfinite(x)) {
-      *why = "time " + quoted(s) + " is not finite";
+      *why = "time " + quotedText(s) + " is not finite";
       return NAN;
     }
     return x;
@@ -76,14 +69,14 @@ double parseTimeField(const std::string& s, std::string* why) {
   if (!body.empty() && (body.back() == 'Z' || body.back() == 'z')) body.pop_back();
   const auto tpos = body.find_first_of("Tt ");
   if (tpos != std::string::npos && body.find_first_of("+-", tpos) != std::string::npos) {
-    *why = "time " + quoted(s) + " has a time-zone offset; give UTC (suffix Z or none)";
+    *why = "time " + quotedText(s) + " has a time-zone offset; give UTC (suffix Z or none)";
     return NAN;
   }
   for (std::size_t i = 0; i < body.size(); ++i) {
     const char c = body[i];
     if (!(std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == ':' || c == '.' ||
           (i == tpos && (c == 'T' || c == 't' || c == ' ')))) {
-      *why = "time " + quoted(s) + " is neither seconds since 1970 nor ISO 8601 UTC";
+      *why = "time " + quotedText(s) + " is neither seconds since 1970 nor ISO 8601 UTC";
       return NAN;
     }
   }
@@ -91,7 +84,7 @@ double parseTimeField(const std::string& s, std::string* why) {
     if (tpos != std::string::npos) body[tpos] = 'T';
     return parseIsoTime(body);
   } catch (const std::invalid_argument&) {
-    *why = "time " + quoted(s) + " is neither seconds since 1970 nor ISO 8601 UTC";
+    *why = "time " + quotedText(s) + " is neither seconds since 1970 nor ISO 8601 UTC";
     return NAN;
   }
 }
@@ -123,7 +116,7 @@ Navigation readGpsCsv(const std::string& path) {
         else if ((n == "lon" || n == "longitude") && ilon < 0) ilon = static_cast<int>(c);
       }
       if (it < 0 || ilat < 0 || ilon < 0)
-        fail(path, line_no, "header " + quoted(t, 80) + " must name columns time, lat and lon");
+        fail(path, line_no, "header " + quotedText(t, 80) + " must name columns time, lat and lon");
       needed = static_cast<std::size_t>(std::max({it, ilat, ilon})) + 1;
       have_header = true;
       continue;
@@ -136,14 +129,14 @@ Navigation readGpsCsv(const std::string& path) {
     fix.time = parseTimeField(f[static_cast<std::size_t>(it)], &why);
     if (!why.empty()) fail(path, line_no, why);
     if (!isPlausibleMeasurementTime(fix.time))
-      fail(path, line_no, "time " + quoted(f[static_cast<std::size_t>(it)]) + " " +
+      fail(path, line_no, "time " + quotedText(f[static_cast<std::size_t>(it)]) + " " +
                               implausibleTimeText(fix.time));
     if (!parseNumber(f[static_cast<std::size_t>(ilat)], &fix.lat) || !std::isfinite(fix.lat) ||
         fix.lat < -90.0 || fix.lat > 90.0)
-      fail(path, line_no, "latitude " + quoted(f[static_cast<std::size_t>(ilat)]) + " is not a number in [-90, 90]");
+      fail(path, line_no, "latitude " + quotedText(f[static_cast<std::size_t>(ilat)]) + " is not a number in [-90, 90]");
     if (!parseNumber(f[static_cast<std::size_t>(ilon)], &fix.lon) || !std::isfinite(fix.lon) ||
         fix.lon < -180.0 || fix.lon >= 360.0)
-      fail(path, line_no, "longitude " + quoted(f[static_cast<std::size_t>(ilon)]) + " is not a number in [-180, 360)");
+      fail(path, line_no, "longitude " + quotedText(f[static_cast<std::size_t>(ilon)]) + " is not a number in [-180, 360)");
     if (fix.lon >= 180.0) fix.lon -= 360.0;
     nav.fixes.push_back(fix);
   }

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "compasscal/core/conventions.h"
+#include "compasscal/core/printable_text.h"
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/io/netcdf_input.h"
 #include "compasscal/io/velocity_units.h"
@@ -85,7 +86,7 @@ constexpr double kMaxVelocityMs = 20;        ///< beyond any ADCP's ambiguity ve
 void requireMetres(const NetcdfInput& f, const char* var) {
   const std::string u = f.textAttribute(var, "units");
   if (!u.empty() && u != "m" && u != "meter" && u != "meters" && u != "metre" && u != "metres")
-    f.fail(std::string("variable '") + var + "': units '" + u + "', expected m");
+    f.fail(std::string("variable '") + var + "': units " + quotedText(u) + ", expected m");
 }
 
 /// Seconds since 1970 of time(j): the units attribute may give another
@@ -101,12 +102,12 @@ void convertTime(const NetcdfInput& f, std::vector<double>* t) {
       scale = s;
       origin = u.substr(std::strlen(prefix));
     }
-  if (scale == 0) f.fail("variable 'time': units '" + u + "' are not 'seconds since ...'");
+  if (scale == 0) f.fail("variable 'time': units " + quotedText(u, 60) + " are not 'seconds since ...'");
   double t0 = 0;
   try {
     t0 = parseIsoTime(origin);
   } catch (const std::invalid_argument& e) {
-    f.fail(std::string("variable 'time': units '") + u + "': " + e.what());
+    f.fail("variable 'time': units " + quotedText(u, 60) + ": " + e.what());
   }
   for (double& x : *t) x = t0 + x * scale;
 }
@@ -169,7 +170,7 @@ LadcpStationFile readLadcp(const NetcdfInput& f) {
   const std::string head = f.textAttribute("", "head");
   if (!head.empty()) {
     if (head != "down" && head != "up")
-      f.fail("global attribute 'head' is '" + head.substr(0, 40) + "', expected down or up");
+      f.fail("global attribute 'head' is " + quotedText(head) + ", expected down or up");
     c.head = head;
   }
   double looks = 1;

@@ -203,8 +203,8 @@ SadcpProfiles readSadcpMat(const std::string& path, const SadcpMatOptions& optio
     const long y = std::strtol(info.c_str(), &end, 10);
     if (end == info.c_str() + 4 && y >= 1900 && y <= 2200) year = static_cast<int>(y);
     else
-      fail(path, "no year for 'tday': the file has no 'matdate' and notes.tday_info ('" + info +
-                     "') does not start with a year; pass SadcpMatOptions::year");
+      fail(path, "no year for 'tday': the file has no 'matdate' and notes.tday_info (" + quotedText(info) +
+                     ") does not start with a year; pass SadcpMatOptions::year");
   }
   for (std::size_t k = 0; k < np; ++k) {
     double t_md = kNaN, t_td = kNaN;

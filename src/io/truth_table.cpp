@@ -8,6 +8,7 @@
 
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/core/conventions.h"
+#include "compasscal/core/printable_text.h"
 #include "compasscal/core/csv_text.h"
 #include "compasscal/core/deviation_card.h"
 
@@ -93,7 +94,7 @@ std::vector<TruthRow> readTruthCsv(const std::string& path) {
         return v;
       } catch (const std::exception&) {
         throw std::runtime_error(path + ": line " + std::to_string(lineno) +
-                                 ": column " + k + ": not a number: '" + s + "'");
+                                 ": column " + k + ": not a number: " + quotedText(s));
       }
     };
     TruthRow r;

@@ -1,10 +1,13 @@
 #include "compasscal/io/velocity_units.h"
 
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+
+#include "compasscal/core/printable_text.h"
 
 namespace compasscal {
 
@@ -39,8 +42,8 @@ double velocityUnitsToMetersPerSecond(const std::string& units, double fallback)
           l + " per second"})
       if (u == form) return p.factor;
   }
-  throw std::invalid_argument("velocity units '" + units +
-                              "' are not m/s, cm/s or mm/s (e.g. 'm s-1', 'cm/s')");
+  throw std::invalid_argument("velocity units " + quotedText(units) +
+                              " are not m/s, cm/s or mm/s (e.g. 'm s-1', 'cm/s')");
 }
 
 void requireSomeVelocity(const std::vector<double>& u, const std::vector<double>& v,

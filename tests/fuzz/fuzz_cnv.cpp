@@ -9,6 +9,7 @@
 #include <string>
 
 #include "compasscal/io/ctd_cnv.h"
+#include "fuzz_message.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace compasscal;
@@ -21,9 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       __builtin_trap();
     requireCtdTimeSeries(c);
   } catch (const std::runtime_error& e) {
-    for (const char* p = e.what(); *p; ++p)
-      if (static_cast<unsigned char>(*p) < 0x20 || static_cast<unsigned char>(*p) >= 0x7f)
-        __builtin_trap();
+    fuzzmessage::requirePrintable(e.what());
   }
   return 0;
 }

@@ -1,7 +1,7 @@
 // libFuzzer target: arbitrary text as a cruise config (cruiseConfigFromText)
 // in a folder holding a few input files, so that both the refusals and the
 // accepted configs are reached.  A refusal must be a ConfigError naming the
-// file; a crash, a hang, unbounded memory or a sanitizer report is a bug.
+// file, in printable ASCII; a crash, a hang, unbounded memory or a sanitizer report is a bug.
 #include <unistd.h>
 
 #include <cstddef>
@@ -12,6 +12,7 @@
 
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/io/yaml_fields.h"
+#include "fuzz_message.h"
 
 namespace {
 std::string g_folder;
@@ -38,6 +39,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (std::string(e.what()).find("fuzz.yaml") == std::string::npos &&
         std::string(e.what()).find(g_folder) == std::string::npos)
       __builtin_trap();
+    fuzzmessage::requirePrintable(e.what());
   } catch (const std::exception&) {
     // another error with a message (e.g. a scenario's value): not a crash
   }

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "compasscal/io/gps_csv.h"
+#include "fuzz_message.h"
 #include "fuzz_scratch_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -25,8 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const std::runtime_error& e) {
     const std::string m = e.what();
     if (m.compare(0, path.size(), path) != 0) __builtin_trap();
-    for (unsigned char c : m)
-      if (c < 0x20 || c >= 0x7f) __builtin_trap();
+    fuzzmessage::requirePrintable(m);
   }
   return 0;
 }

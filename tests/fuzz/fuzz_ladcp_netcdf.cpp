@@ -1,12 +1,13 @@
 // libFuzzer target: arbitrary classic-format netCDF bytes as our LADCP
 // ensemble layout (readLadcpNetcdfMemory).  An error must be a
-// std::runtime_error naming the file; a successful read must have every
+// std::runtime_error naming the file, in printable ASCII; a successful read must have every
 // array the size of its dimensions.  A crash or sanitizer report is a bug.
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "compasscal/io/ladcp_netcdf.h"
+#include "fuzz_message.h"
 #include "fuzz_netcdf_common.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -23,6 +24,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (!(c.time[j] > c.time[j - 1])) __builtin_trap();
   } catch (const std::runtime_error& e) {
     if (std::string(e.what()).compare(0, 8, "fuzz.nc:") != 0) __builtin_trap();
+    fuzzmessage::requirePrintable(e.what());
   }
   return 0;
 }

@@ -1,13 +1,14 @@
 // libFuzzer target: arbitrary bytes as a CODAS MATLAB file (readSadcpMat:
 // the Level 5 structure check, then matio, which reads only from a path, so
 // each input goes through a scratch file).  An error must be a
-// std::exception naming the file; a successful read must have every array
+// std::exception naming the file, in printable ASCII; a successful read must have every array
 // the size of its dimensions and plausible velocities.
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 
 #include "compasscal/io/sadcp_mat.h"
+#include "fuzz_message.h"
 #include "fuzz_scratch_file.h"
 #include "fuzz_sadcp_profiles.h"
 
@@ -21,6 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzzsadcp::requireConsistent(s);
   } catch (const std::exception& e) {
     if (std::string(e.what()).compare(0, path.size(), path) != 0) __builtin_trap();
+    fuzzmessage::requirePrintable(e.what());
   }
   return 0;
 }

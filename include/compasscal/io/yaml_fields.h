@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "compasscal/core/printable_text.h"
+
 namespace YAML {
 class Node;
 }
@@ -15,7 +17,9 @@ namespace compasscal {
 /// A configuration error; what() names the file and the key.
 class ConfigError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  /// The message as displayText makes it: a config's keys and paths are the
+  /// user's text, any bytes at all.
+  explicit ConfigError(const std::string& message) : std::runtime_error(displayText(message)) {}
 };
 
 /// A view of one YAML mapping with its dotted path ("model.grid") for errors.
