@@ -11,6 +11,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sys/resource.h>
+#include <filesystem>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <functional>
@@ -549,6 +552,43 @@ TEST(CruiseReport, StationNumbersOverTheirRangeGiveTheReportNeverAnExit) {
     EXPECT_NE(std::string(e.what()).find("stations.csv: row 1: station '1e20' is not a station number"),
               std::string::npos)
         << e.what();
+  }
+}
+
+// Writes that fail half-way (here a file-size limit of 20 kB, as a full
+// disk does, RLIMIT_FSIZE with SIGXFSZ ignored) give an error naming the
+// file, never a report of empty figures: every figure left is whole.
+// Before, PLplot's cairo driver wrote 0-byte PNG and SVG files without a
+// word, and the netCDF message ended in "file: ncFile.cpp line:158".
+TEST(CruiseReport, FailedWritesAreSaidAndLeaveNoEmptyFigure) {
+  REQUIRE_SHARED();
+  const std::string out = compasscal_test::tempFolder("fsize_report");
+  runInto(compasscal_test::sourceDir() + "/configs/ws1501.yaml", out);
+  for (const auto& e : std::filesystem::directory_iterator(out + "/figures"))
+    std::filesystem::remove(e.path());
+  struct rlimit old;
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
+  struct rlimit small = old;
+  small.rlim_cur = 20000;
+  void (*handler)(int) = std::signal(SIGXFSZ, SIG_IGN);
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  std::string message = "(no error)";
+  try {
+    writeCruiseReport(out, stationColumnAttributes());
+  } catch (const std::runtime_error& e) {
+    message = e.what();
+  }
+  setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, handler);
+  EXPECT_EQ(message.rfind(out + "/", 0), 0u) << message;
+  EXPECT_EQ(message.find("ncFile.cpp"), std::string::npos) << message;
+  for (const auto& e : std::filesystem::directory_iterator(out + "/figures")) {
+    std::ifstream in(e.path(), std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    const bool png = e.path().extension() == ".png";
+    EXPECT_TRUE(png ? bytes.size() > 12 && bytes.compare(bytes.size() - 8, 4, "IEND") == 0
+                    : bytes.find("</svg>") != std::string::npos)
+        << e.path() << ": " << bytes.size() << " bytes";
   }
 }
 

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "compasscal/io/atomic_file.h"
+#include "compasscal/io/netcdf_input.h"
 #include "compasscal/io/netcdf_lock.h"
 #include "compasscal/app/cruise_run.h"
 
@@ -180,7 +181,7 @@ void writeCorrectedNetcdf(const CruiseResult& R, const std::string& path) {
     out.putProfiles();
   } catch (const exceptions::NcException& e) {
     std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot write netCDF: " + e.what());
+    throw std::runtime_error(path + ": cannot write netCDF: " + netcdfMessage(e) + fullDiskHint(path));
   }
   commitTemporary(tmp, path);
 }

@@ -1,5 +1,6 @@
 #include "compasscal/io/atomic_file.h"
 
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -45,10 +46,20 @@ AtomicTextFile::~AtomicTextFile() {
 
 void AtomicTextFile::commit() {
   out_.flush();
-  if (!out_) throw std::runtime_error("error writing " + tmp_);
+  if (!out_) throw std::runtime_error("error writing " + tmp_ + fullDiskHint(tmp_));
   out_.close();
+  if (out_.fail()) throw std::runtime_error("error writing " + tmp_ + fullDiskHint(tmp_));
   commitTemporary(tmp_, path_);
   done_ = true;
+}
+
+std::string fullDiskHint(const std::string& path) {
+  std::string folder = std::filesystem::path(path).parent_path().string();
+  if (folder.empty()) folder = ".";
+  struct statvfs fs;
+  if (::statvfs(folder.c_str(), &fs) != 0) return "";
+  const double free_bytes = static_cast<double>(fs.f_bavail) * static_cast<double>(fs.f_frsize);
+  return free_bytes < 65536 ? " (the file system holding it is full)" : "";
 }
 
 namespace {

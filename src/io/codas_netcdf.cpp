@@ -215,7 +215,7 @@ void writeCodasNetcdf(const SadcpProfiles& s, const std::string& cruise_id,
     }
   } catch (const exceptions::NcException& e) {
     std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot write netCDF: " + e.what());
+    throw std::runtime_error(path + ": cannot write netCDF: " + netcdfMessage(e) + fullDiskHint(path));
   }
   commitTemporary(tmp, path);
 }

@@ -191,4 +191,9 @@ void scaleVelocityToMetersPerSecond(const NetcdfInput& f, const std::string& var
   for (double& x : *values) x *= scale;
 }
 
+std::string netcdfMessage(const std::exception& e) {
+  const std::string m = e.what();
+  return m.substr(0, m.find('\n'));
+}
+
 }  // namespace compasscal

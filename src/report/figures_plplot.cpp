@@ -6,6 +6,7 @@
 #include <plplot/plplot.h>
 
 #include <algorithm>
+#include <fstream>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -64,6 +65,27 @@ bool deviceAvailable(const char* name) {
   return false;
 }
 
+/// Throw unless the file PLplot wrote at tmp is whole: a PNG ending in its
+/// IEND chunk, an SVG with its closing tag.  PLplot's cairo driver says
+/// nothing when a write fails (a full disk left every figure 0 bytes).
+void requireWholeFigure(const char* device, const std::string& tmp, const std::string& path) {
+  std::ifstream in(tmp, std::ios::binary | std::ios::ate);
+  const std::streamoff size = in ? static_cast<std::streamoff>(in.tellg()) : -1;
+  std::string tail(static_cast<std::size_t>(std::min<std::streamoff>(std::max<std::streamoff>(size, 0), 64)), '\0');
+  if (size > 0) {
+    in.seekg(size - static_cast<std::streamoff>(tail.size()));
+    in.read(&tail[0], static_cast<std::streamsize>(tail.size()));
+  }
+  const bool png = std::string(device) == "pngcairo";
+  const bool whole = png ? tail.size() >= 12 && tail.compare(tail.size() - 8, 4, "IEND") == 0
+                         : tail.find("</svg>") != std::string::npos;
+  if (!whole) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": the figure was not written whole (" + std::to_string(std::max<std::streamoff>(size, 0)) +
+                             " bytes)" + fullDiskHint(path));
+  }
+}
+
 /// One PLplot stream drawing one page into one file.
 void renderPage(const char* device, const std::string& path, int w, int h,
                 const std::function<void()>& draw) {
@@ -86,6 +108,7 @@ void renderPage(const char* device, const std::string& path, int w, int h,
   plschr(0, kCharScale);
   draw();
   plend1();
+  requireWholeFigure(device, tmp, path);
   commitTemporary(tmp, path);
 }
 

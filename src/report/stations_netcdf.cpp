@@ -11,6 +11,7 @@
 
 #include "compasscal/core/conventions.h"
 #include "compasscal/io/atomic_file.h"
+#include "compasscal/io/netcdf_input.h"
 #include "compasscal/io/netcdf_lock.h"
 
 namespace compasscal {
@@ -105,7 +106,7 @@ void writeStationsNetcdf(const CsvTable& t, const std::vector<ColumnAttributes>&
     f.close();
   } catch (const std::exception& e) {
     std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot write netCDF: " + e.what());
+    throw std::runtime_error(path + ": cannot write netCDF: " + netcdfMessage(e) + fullDiskHint(path));
   }
   commitTemporary(tmp, path);
 }

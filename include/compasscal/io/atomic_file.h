@@ -30,6 +30,11 @@ class AtomicTextFile {
 std::string temporaryPathFor(const std::string& path);
 /// Rename tmp to path; throws std::runtime_error naming both on failure.
 void commitTemporary(const std::string& tmp, const std::string& path);
+/// " (the file system holding it is full)" where the folder of path has
+/// less than 64 kB free for us (statvfs), else "": the likely cause a
+/// library's own message on a failed write does not give (netCDF said
+/// "Permission denied", PLplot nothing at all, on a full disk).
+std::string fullDiskHint(const std::string& path);
 /// Create a folder and its parents; throws std::runtime_error.
 void makeFolders(const std::string& path);
 

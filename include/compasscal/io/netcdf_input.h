@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstddef>
+#include <exception>
 #include <memory>
 #include <string>
 #include <vector>
@@ -72,5 +73,9 @@ class NetcdfInput {
 /// variable when the units are not a velocity.
 void scaleVelocityToMetersPerSecond(const NetcdfInput& f, const std::string& var,
                                     std::vector<double>* values);
+
+/// A netCDF library's error as a message: its first line (netCDF-C++ adds
+/// "file: ncFile.cpp line:158", which says nothing to a user).
+std::string netcdfMessage(const std::exception& e);
 
 }  // namespace compasscal
