@@ -2,7 +2,10 @@
 #pragma once
 
 #include <cstdlib>
+#include <filesystem>
 #include <string>
+#include <system_error>
+#include <vector>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -25,11 +28,30 @@ inline bool haveShared() {
   GTEST_SKIP() << "../shared/data is absent (a fresh clone without the "      \
                   "project's shared folder); CI always has it"
 
-/// A fresh temporary folder.
+/// The temporary folders this test process made, removed when it ends
+/// (each test runs in a process of its own under ctest), unless
+/// COMPASSCAL_KEEP_TEST_FILES is set: left behind, a whole suite's came to
+/// several GB of /tmp per run, and repeated runs filled the disk.
+struct TempFolders {
+  std::vector<std::string> paths;
+  ~TempFolders() {
+    if (std::getenv("COMPASSCAL_KEEP_TEST_FILES")) return;
+    std::error_code ec;
+    for (const std::string& p : paths) std::filesystem::remove_all(p, ec);
+  }
+};
+inline TempFolders& tempFolders() {
+  static TempFolders folders;
+  return folders;
+}
+
+/// A fresh temporary folder, removed when the test process ends.
 inline std::string tempFolder(const std::string& tag) {
   std::string t = "/tmp/compasscal_test_" + tag + "_XXXXXX";
   char* p = ::mkdtemp(t.data());
-  return p ? std::string(p) : std::string("/tmp");
+  if (!p) return std::string("/tmp");
+  tempFolders().paths.push_back(p);
+  return p;
 }
 
 /// A small scenario with a fixed Earth field (no model files needed).
