@@ -31,21 +31,6 @@ std::vector<std::uint8_t> readBytes(const std::string& path) {
   return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
 }
 
-void writeBytes(const std::vector<std::uint8_t>& b, const std::string& path) {
-  const std::string tmp = temporaryPathFor(path);
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error(path + ": cannot create " + tmp);
-    f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
-    f.close();
-    if (!f) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error(path + ": write failed");
-    }
-  }
-  commitTemporary(tmp, path);
-}
-
 std::string absolute(const std::string& p) {
   return p.empty() ? p : fs::weakly_canonical(fs::absolute(p)).string();
 }
@@ -128,7 +113,7 @@ AppliedFile patchFile(int station, const std::string& head, const std::string& i
     if (std::isfinite(new_heading[k]))
       s += std::fabs(wrap180(new_heading[k] - f.ensembles[k].heading_deg));
   a.mean_abs_correction_deg = a.patched ? s / a.patched : 0;
-  writeBytes(*bytes, out);
+  writeFileAtomically(out, *bytes);
   return a;
 }
 

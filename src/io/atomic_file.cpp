@@ -53,6 +53,21 @@ void AtomicTextFile::commit() {
   done_ = true;
 }
 
+void writeFileAtomically(const std::string& path, const std::vector<std::uint8_t>& bytes) {
+  const std::string tmp = temporaryPathFor(path);
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error(path + ": cannot create " + tmp + ": " + std::strerror(errno));
+    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    f.close();
+    if (!f) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": write failed" + fullDiskHint(path));
+    }
+  }
+  commitTemporary(tmp, path);
+}
+
 std::string fullDiskHint(const std::string& path) {
   std::string folder = std::filesystem::path(path).parent_path().string();
   if (folder.empty()) folder = ".";

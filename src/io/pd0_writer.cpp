@@ -404,18 +404,7 @@ std::vector<std::uint8_t> encodePd0(const LadcpCast& cast, const Pd0WriteOptions
 
 void writePd0File(const LadcpCast& cast, const std::string& path, const Pd0WriteOptions& opt) {
   const std::vector<std::uint8_t> bytes = encodePd0(cast, opt);
-  const std::string tmp = temporaryPathFor(path);
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error(path + ": cannot create " + tmp);
-    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    f.close();
-    if (!f) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error(path + ": write failed");
-    }
-  }
-  commitTemporary(tmp, path);
+  writeFileAtomically(path, bytes);
 }
 
 }  // namespace compasscal

@@ -2,8 +2,10 @@
 // already written is lost when a run fails half-way.
 #pragma once
 
+#include <cstdint>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace compasscal {
 
@@ -25,6 +27,10 @@ class AtomicTextFile {
   std::ofstream out_;
   bool done_ = false;
 };
+
+/// Write bytes to path by way of a temporary file beside it (removed on a
+/// failure, path untouched); throws std::runtime_error naming path.
+void writeFileAtomically(const std::string& path, const std::vector<std::uint8_t>& bytes);
 
 /// Temporary name for a binary output (e.g. netCDF) beside path.
 std::string temporaryPathFor(const std::string& path);
