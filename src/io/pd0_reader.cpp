@@ -367,7 +367,13 @@ bool Decoder::acceptConfig(std::size_t p, const Pd0Config& cfg) {
     have_config_ = true;
     return true;
   }
-  const std::string what = configDifference(out_.config, cfg);
+  const Pd0Config& c0 = out_.config;
+  // (compared field by field first: describing costs a string per ensemble)
+  if (cfg.beams == c0.beams && cfg.cells == c0.cells && cfg.coord_transform == c0.coord_transform &&
+      (cfg.system_config & 0xFF7Fu) == (c0.system_config & 0xFF7Fu) &&
+      cfg.cell_size_m == c0.cell_size_m)
+    return true;
+  const std::string what = configDifference(c0, cfg);
   if (what.empty()) return true;
   auto it = std::find_if(config_changes_.begin(), config_changes_.end(),
                          [&](const ConfigChange& c) { return c.what == what; });
