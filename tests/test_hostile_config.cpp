@@ -9,6 +9,7 @@
 #include "compasscal/app/raw_station.h"
 #include "compasscal/core/printable_text.h"
 #include "compasscal/io/yaml_fields.h"
+#include "compasscal/simulate/scenario.h"
 #include "fixtures.h"
 
 using namespace compasscal;
@@ -207,5 +208,42 @@ TEST(HostileConfig, MessagesAreValidUtf8WithoutControlCharacters) {
   EXPECT_HAS(e, "Fahrt_\xc3\xbc_\xef\xbf\xbd\\x1b[31m");
   for (unsigned char c : e) EXPECT_TRUE(c >= 0x20 && c != 0x7f) << e;
   EXPECT_EQ(validUtf8(e), e);
+}
+
+// A simulated cruise's scenario is config too: every length, count and
+// step that sizes the simulator's arrays or loops is bounded, each refused
+// naming its key. Before, 10^8 stations and 100000 bins ran until killed
+// (1.9 GB after 20 s), a 3e9 m cast ended in "std::bad_alloc", and 1e-9 m
+// bins were simulated.
+TEST(HostileScenario, LengthsCountsAndStepsAreBounded) {
+  auto scenarioError = [](const std::string& compass, const std::string& cast,
+                          const std::string& more = "") {
+    const std::string text =
+        "scenario: hostile\nstart_time: 2001-05-01T00:00:00Z\n"
+        "magnetic: {horizontal_field_nT: 18000, declination_deg: -12.5}\n"
+        "compasses:\n  - {name: C1, stations: " + compass +
+        ", spurious_field_nT: {forward: [1000, 1000], starboard: [0, 0]}}\n"
+        "cast: {" + cast + "}\n" + more;
+    try {
+      scenarioFromYaml(YAML::Load(text), "s.yaml", ".");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(scenarioError("4", "depth_m: [600, 1200]"), "(accepted)");
+  EXPECT_HAS(scenarioError("100000000", "depth_m: [600, 1200]"),
+             "key 'compasses[0].stations': must be a whole number from 1 to 10000");
+  EXPECT_HAS(scenarioError("4", "depth_m: [500, 3e9]"), "key 'cast.depth_m': expected [min, max] with 50 <= min <= max <= 11000 m");
+  EXPECT_HAS(scenarioError("4", "depth_m: [600, 1200], bins: 100000"), "key 'cast.bins': must be from 4 to 255");
+  EXPECT_HAS(scenarioError("4", "depth_m: [600, 1200], bin_m: 1e-9"), "key 'cast.bin_m': must lie within [0.1, 64] m");
+  EXPECT_HAS(scenarioError("4", "depth_m: [600, 1200], ensemble_s: 1e-9"), "key 'cast.ensemble_s': must lie within [0.1, 60] s");
+  EXPECT_HAS(scenarioError("4", "depth_m: [6000, 11000], winch_rate_m_s: 0.05, ensemble_s: 0.5"),
+             "key 'cast.depth_m': the deepest cast, down and up at winch_rate_m_s with one ensemble "
+             "every ensemble_s, has 880000 ensembles; at most 200000");
+  EXPECT_HAS(scenarioError("4", "depth_m: [600, 1200]", "station_interval_h: 1e-9\n"),
+             "key 'station_interval_h': must lie within [0.01, 1000] h");
+  EXPECT_HAS(scenarioError("4", "depth_m: [600, 1200]", "sadcp: {cell_m: 1e-6}\n"),
+             "key 'sadcp.cell_m': must lie within [0.5, 100] m");
 }
 

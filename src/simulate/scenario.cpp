@@ -16,22 +16,29 @@ int Scenario::totalStations() const {
 }
 
 namespace {
+/// Bounds of what the simulator makes (docs/design.md §13): stations of a
+/// cruise, ensembles of a cast.
+constexpr int kMaxSimulatedStations = 10000;
+constexpr double kMaxSimulatedEnsembles = 200000;
+
 void range(const YamlMap& m, const std::string& key, double* lo, double* hi) {
   const auto v = m.numbers(key, 2, {*lo, *hi});
   *lo = v[0];
   *hi = v[1];
 }
-void positive(const YamlMap& m, const std::string& key, double v) {
-  if (!(v > 0)) m.fail(key, "must be > 0");
-}
 void nonNegative(const YamlMap& m, const std::string& key, double v) {
   if (!(v >= 0)) m.fail(key, "must be >= 0");
 }
-/// *v from key (kept when absent), which must be > 0.
-void readPositive(const YamlMap& m, const std::string& key, double* v) {
+/// *v from key (kept when absent), which must lie within [lo, hi] (unit
+/// for the message): every length, count and step that sizes the
+/// simulator's arrays or loops has a physical bound (docs/design.md §13).
+void readWithin(const YamlMap& m, const std::string& key, double* v, double lo, double hi,
+                const char* unit) {
   *v = m.number(key, *v);
-  positive(m, key, *v);
+  if (!(*v >= lo && *v <= hi))
+    m.fail(key, "must lie within [" + numberText(lo) + ", " + numberText(hi) + "] " + unit);
 }
+
 /// *v from key (kept when absent), which must be >= 0.
 void readNonNegative(const YamlMap& m, const std::string& key, double* v) {
   *v = m.number(key, *v);
@@ -107,7 +114,8 @@ CompassSpec readCompass(YamlMap c) {
   CompassSpec spec;
   spec.name = c.requiredText("name");
   spec.stations = c.integer("stations", 0);
-  if (spec.stations <= 0) c.fail("stations", "must be a whole number > 0");
+  if (spec.stations <= 0 || spec.stations > kMaxSimulatedStations)
+    c.fail("stations", "must be a whole number from 1 to 10000");
   readCompassError(c, &spec);
   if (c.has("soft_iron")) readSoftIron(c, &spec);
   spec.mounting_deg = c.number("mounting_deg", 0);
@@ -126,20 +134,26 @@ CompassSpec readCompass(YamlMap c) {
 /// cast: the casts' depths, winch, ensembles, bins, noise and package.
 void readCast(YamlMap c, Scenario* s) {
   range(c, "depth_m", &s->depth_min_m, &s->depth_max_m);
-  if (!(s->depth_min_m >= 50 && s->depth_max_m >= s->depth_min_m))
-    c.fail("depth_m", "expected [min, max] with 50 <= min <= max");
-  readPositive(c, "winch_rate_m_s", &s->winch_rate_ms);
-  readPositive(c, "ensemble_s", &s->ensemble_s);
+  if (!(s->depth_min_m >= 50 && s->depth_max_m >= s->depth_min_m && s->depth_max_m <= 11000))
+    c.fail("depth_m", "expected [min, max] with 50 <= min <= max <= 11000 m");
+  readWithin(c, "winch_rate_m_s", &s->winch_rate_ms, 0.05, 5, "m/s");
+  readWithin(c, "ensemble_s", &s->ensemble_s, 0.1, 60, "s");
   s->bins = c.integer("bins", s->bins);
-  if (s->bins < 4) c.fail("bins", "must be >= 4");
-  readPositive(c, "bin_m", &s->bin_m);
-  readPositive(c, "first_bin_m", &s->first_bin_m);
-  readNonNegative(c, "noise_m_s", &s->ping_noise_ms);
+  if (s->bins < 4 || s->bins > 255) c.fail("bins", "must be from 4 to 255 (a PD0 file's cells)");
+  readWithin(c, "bin_m", &s->bin_m, 0.1, 64, "m");
+  readWithin(c, "first_bin_m", &s->first_bin_m, 0.1, 100, "m");
+  // (down and up at the winch rate, one ensemble each ensemble_s)
+  const double ensembles = 2 * s->depth_max_m / s->winch_rate_ms / s->ensemble_s;
+  if (ensembles > kMaxSimulatedEnsembles)
+    c.fail("depth_m", "the deepest cast, down and up at winch_rate_m_s with one ensemble every "
+                      "ensemble_s, has " + numberText(std::round(ensembles)) +
+                      " ensembles; at most 200000");
+  readWithin(c, "noise_m_s", &s->ping_noise_ms, 0, 1, "m/s");
   s->dropout = c.number("dropout", s->dropout);
   if (!(s->dropout >= 0 && s->dropout < 0.9)) c.fail("dropout", "must be in [0, 0.9)");
-  readNonNegative(c, "package_lag_m", &s->package_lag_m);
-  readNonNegative(c, "pendulum_m", &s->pendulum_m);
-  readPositive(c, "pendulum_period_s", &s->pendulum_period_s);
+  readWithin(c, "package_lag_m", &s->package_lag_m, 0, 1000, "m");
+  readWithin(c, "pendulum_m", &s->pendulum_m, 0, 100, "m");
+  readWithin(c, "pendulum_period_s", &s->pendulum_period_s, 0.5, 600, "s");
   s->up_looker = c.boolean("up_looker", s->up_looker);
   s->up_heading_offset_deg = c.number("up_heading_offset_deg", s->up_heading_offset_deg);
   if (!(std::fabs(s->up_heading_offset_deg) <= 360))
@@ -160,10 +174,13 @@ void readPackage(YamlMap p, Scenario* s) {
   }
   s->fast_drift_ms = p.number("fast_drift_m_s", s->fast_drift_ms);
   range(p, "turn_period_min", &s->turn_period_min_min, &s->turn_period_max_min);
-  if (!(s->turn_period_min_min > 0 && s->turn_period_max_min >= s->turn_period_min_min))
-    p.fail("turn_period_min", "expected [min, max] minutes with 0 < min <= max");
+  if (!(s->turn_period_min_min >= 0.05 && s->turn_period_max_min >= s->turn_period_min_min &&
+        s->turn_period_max_min <= 1000))
+    p.fail("turn_period_min", "expected [min, max] minutes with 0.05 <= min <= max <= 1000");
   readNonNegative(p, "kite_wobble_deg", &s->kite_wobble_deg);
   s->fresh_wire_stations = p.integer("fresh_wire_stations", 0);
+  if (s->fresh_wire_stations < 0 || s->fresh_wire_stations > kMaxSimulatedStations)
+    p.fail("fresh_wire_stations", "must be a whole number from 0 to 10000");
   p.finish();
 }
 
@@ -175,8 +192,8 @@ void readDrift(YamlMap d, Scenario* s) {
   range(d, "group_stations", &gmin, &gmax);
   s->group_min = static_cast<int>(gmin);
   s->group_max = static_cast<int>(gmax);
-  if (s->group_min < 1 || s->group_max < s->group_min)
-    d.fail("group_stations", "expected [min, max] with 1 <= min <= max");
+  if (!(gmin >= 1 && gmax >= gmin && gmax <= kMaxSimulatedStations))
+    d.fail("group_stations", "expected [min, max] with 1 <= min <= max <= 10000");
   s->drift_direction_sd_deg = d.number("direction_sd_deg", s->drift_direction_sd_deg);
   s->ship_oscillation_ms = d.number("oscillation_m_s", s->ship_oscillation_ms);
   readNonNegative(d, "turn_deg_per_hour", &s->drift_turn_deg_per_hour);
@@ -186,17 +203,17 @@ void readDrift(YamlMap d, Scenario* s) {
 void readOcean(YamlMap o, Scenario* s) {
   s->barotropic_sd_ms = o.number("barotropic_sd_m_s", s->barotropic_sd_ms);
   s->surface_sd_ms = o.number("surface_sd_m_s", s->surface_sd_ms);
-  readPositive(o, "surface_decay_m", &s->surface_decay_m);
+  readWithin(o, "surface_decay_m", &s->surface_decay_m, 1, 10000, "m");
   s->tide_ms = o.number("tide_m_s", s->tide_ms);
   o.finish();
 }
 
 void readSadcp(YamlMap a, Scenario* s) {
-  readPositive(a, "interval_s", &s->sadcp_interval_s);
+  readWithin(a, "interval_s", &s->sadcp_interval_s, 1, 3600, "s");
   range(a, "depth_m", &s->sadcp_top_m, &s->sadcp_bottom_m);
-  if (!(s->sadcp_top_m > 0 && s->sadcp_bottom_m > s->sadcp_top_m))
-    a.fail("depth_m", "expected [top, bottom] with 0 < top < bottom");
-  readPositive(a, "cell_m", &s->sadcp_cell_m);
+  if (!(s->sadcp_top_m > 0 && s->sadcp_bottom_m > s->sadcp_top_m && s->sadcp_bottom_m <= 2000))
+    a.fail("depth_m", "expected [top, bottom] with 0 < top < bottom <= 2000 m");
+  readWithin(a, "cell_m", &s->sadcp_cell_m, 0.5, 100, "m");
   readNonNegative(a, "noise_m_s", &s->sadcp_noise_ms);
   s->sadcp_misalignment_deg = a.number("misalignment_deg", s->sadcp_misalignment_deg);
   if (!(std::fabs(s->sadcp_misalignment_deg) <= 10))
@@ -218,13 +235,16 @@ Scenario scenarioFromYaml(const YAML::Node& node, const std::string& file,
   } catch (const std::exception& e) {
     top.fail("start_time", e.what());
   }
-  readPositive(top, "station_interval_h", &s.station_interval_h);
+  readWithin(top, "station_interval_h", &s.station_interval_h, 0.01, 1000, "h");
   readTrack(top, &s);
   readMagnetic(top.map("magnetic"), base, &s);
   for (const YAML::Node* cn : top.list("compasses"))
     s.compasses.push_back(
         readCompass(YamlMap(*cn, file, "compasses[" + std::to_string(s.compasses.size()) + "]")));
   if (s.compasses.empty()) top.fail("compasses", "at least one compass is required");
+  if (s.totalStations() > kMaxSimulatedStations)
+    top.fail("compasses", "the compasses' stations add up to " + std::to_string(s.totalStations()) +
+                              "; at most 10000");
   readCast(top.map("cast"), &s);
   readPackage(top.map("package"), &s);
   readDrift(top.map("drift"), &s);
