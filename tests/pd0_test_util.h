@@ -117,17 +117,26 @@ class TempDir {
   std::vector<std::string> files_;
 };
 
-/// Flip the EX byte (coordinate transformation) of the ensemble at byte
-/// offset p of a PD0 buffer, and mend its checksum.
-inline void flipCoordinateTransform(std::vector<std::uint8_t>* b, std::size_t p) {
+/// Set the EX byte (coordinate transformation) of the ensemble at byte
+/// offset p of a PD0 buffer to `ex` (a function of its value), and mend
+/// its checksum.
+template <typename NewValue>
+void setCoordinateTransform(std::vector<std::uint8_t>* b, std::size_t p, NewValue ex) {
+  namespace pd0 = compasscal::pd0;
   std::uint8_t* e = b->data() + p;
-  const std::size_t nbytes = compasscal::pd0::u16(e + compasscal::pd0::Header::kByteCount);
-  const std::size_t fixed = compasscal::pd0::u16(e + compasscal::pd0::Header::kOffsets);  // the first data type
-  if (compasscal::pd0::u16(e + fixed) != compasscal::pd0::kFixedLeaderId) throw std::runtime_error("no fixed leader first");
-  e[fixed + compasscal::pd0::FixedLeader::kCoordTransform] ^= 0x04;  // tilts used, on or off
-  const unsigned sum = compasscal::pd0::checksum(e, nbytes);
+  const std::size_t nbytes = pd0::u16(e + pd0::Header::kByteCount);
+  const std::size_t fixed = pd0::u16(e + pd0::Header::kOffsets);  // the first data type
+  if (pd0::u16(e + fixed) != pd0::kFixedLeaderId) throw std::runtime_error("no fixed leader first");
+  std::uint8_t& byte = e[fixed + pd0::FixedLeader::kCoordTransform];
+  byte = static_cast<std::uint8_t>(ex(byte));
+  const unsigned sum = pd0::checksum(e, nbytes);
   e[nbytes] = static_cast<std::uint8_t>(sum & 0xFF);
   e[nbytes + 1] = static_cast<std::uint8_t>(sum >> 8);
+}
+
+/// Flip the EX byte's "tilts used" bit (a configuration change).
+inline void flipCoordinateTransform(std::vector<std::uint8_t>* b, std::size_t p) {
+  setCoordinateTransform(b, p, [](unsigned ex) { return ex ^ 0x04u; });
 }
 
 }  // namespace pd0test

@@ -267,6 +267,32 @@ TEST(Pd0Writer, ConfigurationChangeIsSaidOnceWithTheFieldAndTheRange) {
       << g.report.warnings.front();
 }
 
+// Thirty ensembles of thirty different configurations: twenty changes are
+// said one by one, the other ten together, so that a file whose every
+// ensemble is another configuration costs no search over all of them.
+TEST(Pd0Writer, ManyDistinctConfigurationChangesAreSaidTogetherPastTwenty) {
+  const SimulatedCruise cruise = dualHeadCruise();
+  std::vector<std::uint8_t> bytes = encodePd0(cruise.stations[0].cast);
+  const Pd0File f = decodePd0(bytes.data(), bytes.size(), "<many>");
+  ASSERT_GT(f.ensembles.size(), 70u);
+  for (std::size_t k = 30; k < 60; ++k)
+    pd0test::setCoordinateTransform(&bytes, f.ensembles[k].byte_offset, [&](unsigned) {
+      return f.config.coord_transform + 1 + (k - 30);
+    });
+  const Pd0File g = decodePd0(bytes.data(), bytes.size(), "<many>");
+  EXPECT_EQ(g.report.config_changed_ensembles, 30u);
+  int said = 0;
+  std::string last;
+  for (const std::string& w : g.report.warnings)
+    if (w.find("configuration changed") != std::string::npos) {
+      ++said;
+      last = w;
+    }
+  EXPECT_EQ(said, 21);
+  EXPECT_NE(last.find("10 ensembles (#51 to #60,"), std::string::npos) << last;
+  EXPECT_NE(last.find("(other fields or values than the changes above)"), std::string::npos) << last;
+}
+
 TEST(Pd0Writer, LayoutMatchesRealWorkhorseFile) {
   PD0_REQUIRE_DATA("ladcp/WS1501_004_01m.000");
   const std::vector<unsigned char> real = pd0test::readBytes(data_path);

@@ -21,6 +21,7 @@ namespace {
 
 constexpr std::size_t kNpos = std::numeric_limits<std::size_t>::max();
 constexpr std::size_t kMaxWarnings = 200;
+constexpr std::size_t kMaxDistinctConfigChanges = 20;  ///< said one by one; the rest together
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 using pd0::s16;
@@ -373,10 +374,17 @@ bool Decoder::acceptConfig(std::size_t p, const Pd0Config& cfg) {
       (cfg.system_config & 0xFF7Fu) == (c0.system_config & 0xFF7Fu) &&
       cfg.cell_size_m == c0.cell_size_m)
     return true;
-  const std::string what = configDifference(c0, cfg);
+  std::string what = configDifference(c0, cfg);
   if (what.empty()) return true;
   auto it = std::find_if(config_changes_.begin(), config_changes_.end(),
                          [&](const ConfigChange& c) { return c.what == what; });
+  // (a file whose every ensemble is another configuration would otherwise
+  // cost a search over all of them per ensemble)
+  if (it == config_changes_.end() && config_changes_.size() >= kMaxDistinctConfigChanges) {
+    what = "other fields or values than the changes above";
+    it = std::find_if(config_changes_.begin(), config_changes_.end(),
+                      [&](const ConfigChange& c) { return c.what == what; });
+  }
   if (it == config_changes_.end()) {
     config_changes_.push_back({what, 0, position_, position_, p, p});
     it = config_changes_.end() - 1;
