@@ -139,6 +139,10 @@ TEST(MagneticField, CoefficientBlocksBeyondTheFileAreRefused) {
   huge.replace(8, 8, degree40000, 8);
   refused(huge, "0 at byte 8 gives degree 40000 and order 40000");
   refused(cof.substr(0, 28000), "25 (degree 8, order 8) needs 648 bytes from byte 27416, the file has 584");
+  std::string backwards = cof;  // degree 0, order -1: a negative sine count
+  const char order_minus1[8] = {0, 0, 0, 0, '\xff', '\xff', '\xff', '\xff'};
+  backwards.replace(8, 8, order_minus1, 8);
+  refused(backwards, "0 at byte 8 gives degree 0 and order -1");
   std::ofstream(dir + "/igrf13.wmm.cof", std::ios::binary) << cof;
   EXPECT_NO_THROW(MagneticField("igrf13", dir));
 }

@@ -23,7 +23,7 @@ constexpr std::int64_t kMaxDegree = 5000;
 /// the bytes left first.  Format (GeographicLib, "magnetic models"): an
 /// 8-byte ID, then blocks of N, M (int32, little-endian) and
 /// (M+1)(2N-M+2)/2 cosine and that less N+1 sine coefficients (doubles),
-/// to the end of the file.  A file that cannot be opened is left to
+/// to the end of the file (N = M = -1: an empty block).  A file that cannot be opened is left to
 /// GeographicLib to report.
 void checkCoefficientFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
@@ -41,13 +41,16 @@ void checkCoefficientFile(const std::string& path) {
                                        std::uint32_t{p[2]} << 16 | std::uint32_t{p[3]} << 24);
     };
     const std::int64_t N = i32(b), M = i32(b + 4);
-    if (!(M >= -1 && M <= N && N <= kMaxDegree))
+    // (N = M = -1: an empty block; any other order below 0 would make the
+    // sine count negative and the walk go back, for ever)
+    const bool empty = N == -1 && M == -1;
+    if (!empty && !(M >= 0 && M <= N && N <= kMaxDegree))
       throw std::runtime_error(path + ": coefficient block " + std::to_string(block) +
                                " at byte " + std::to_string(off) + " gives degree " +
                                std::to_string(N) + " and order " + std::to_string(M) +
                                " (a model has 0 <= order <= degree <= 5000)");
-    const std::int64_t cosines = (M + 1) * (2 * N - M + 2) / 2;
-    const std::int64_t bytes = 8 * (cosines + cosines - (N + 1));
+    const std::int64_t cosines = empty ? 0 : (M + 1) * (2 * N - M + 2) / 2;
+    const std::int64_t bytes = empty ? 0 : 8 * (cosines + cosines - (N + 1));
     off += 8;
     if (bytes > size - off)
       throw std::runtime_error(path + ": coefficient block " + std::to_string(block) +
