@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <stdexcept>
 #include <vector>
 
@@ -52,8 +53,10 @@ class Walker {
  public:
   Walker(const std::string& label, bool swap) : label_(label), swap_(swap) {}
 
+  /// Bytes [off, off + n) of the file into out (the range lies inside it).
+  using ByteReader = std::function<void(std::size_t off, std::size_t n, std::uint8_t* out)>;
   /// The top-level elements from byte 128 of the file's size bytes.
-  void file(const std::uint8_t* d, std::size_t size) const;
+  void file(std::size_t size, const ByteReader& read) const;
 
  private:
   std::uint32_t u32(const std::uint8_t* b) const {
@@ -316,59 +319,89 @@ void Walker::compressed(const std::uint8_t* d, std::size_t n, const std::string&
   }
 }
 
-void Walker::file(const std::uint8_t* d, std::size_t size) const {
+void Walker::file(std::size_t size, const ByteReader& read) const {
+  std::vector<std::uint8_t> buf;
   std::size_t off = 128;
   for (int index = 0; off < size; ++index) {
     const std::string where = "element " + std::to_string(index) + " at offset " + std::to_string(off);
     if (size - off < 8)
       fail("truncated MAT file: " + std::to_string(size - off) + " stray bytes at offset " +
            std::to_string(off) + " (element " + std::to_string(index) + ")");
-    std::uint32_t type = u32(d + off);
+    std::uint8_t tag[8];
+    read(off, 8, tag);
+    const std::uint32_t type = u32(tag);
     std::size_t nbytes = 0, next = off + 8;
     if (!(type >> 16)) {
-      nbytes = u32(d + off + 4);
+      nbytes = u32(tag + 4);
       next = off + 8 + nbytes + (type == miCOMPRESSED ? 0 : (8 - nbytes % 8) % 8);
     }
     if (next > size)
       fail("truncated MAT file: element " + std::to_string(index) + " at offset " + std::to_string(off) +
            " needs " + std::to_string(next - off) + " bytes, the file has " + std::to_string(size - off) +
            " left");
-    if (type == miMATRIX) matrix(d + off + 8, nbytes, where, 0);
-    if (type == miCOMPRESSED) compressed(d + off + 8, nbytes, where);
+    if (type == miMATRIX || type == miCOMPRESSED) {
+      // one element at a time: at most its own size in memory
+      buf.resize(nbytes);
+      if (nbytes > 0) read(off + 8, nbytes, buf.data());
+      if (type == miMATRIX) matrix(buf.data(), nbytes, where, 0);
+      else compressed(buf.data(), nbytes, where);
+    }
     off = next;
   }
 }
 
 }  // namespace
 
-void checkMat5Bytes(const std::uint8_t* d, std::size_t size, const std::string& label) {
-  bool swap = false;
-  if (size >= 128 && d[126] == 'I' && d[127] == 'M') swap = false;
-  else if (size >= 128 && d[126] == 'M' && d[127] == 'I') swap = true;
+namespace {
+
+/// The 128-byte header: whether the file's bytes are swapped; false for a
+/// v7.3 file (left to matio).  Throws for anything but Level 5 or v7.3.
+bool level5Header(const std::uint8_t* h, std::size_t size, const std::string& label, bool* swap) {
+  if (size >= 128 && h[126] == 'I' && h[127] == 'M') *swap = false;
+  else if (size >= 128 && h[126] == 'M' && h[127] == 'I') *swap = true;
   else
     throw std::runtime_error(label + ": cannot open as a MATLAB file: no Level 5 header (128 bytes "
                                      "ending in the endian indicator 'IM' or 'MI'); MAT v4 files are "
                                      "not read");
-  const unsigned version = swap ? (d[124] << 8 | d[125]) : (d[125] << 8 | d[124]);
-  if (version == 0x0200) return;  // v7.3: HDF5, left to matio
+  const unsigned version = *swap ? (h[124] << 8 | h[125]) : (h[125] << 8 | h[124]);
+  if (version == 0x0200) return false;  // v7.3: HDF5, left to matio
   if (version != 0x0100) {
     char v[8];
     std::snprintf(v, sizeof v, "0x%04X", version);
     throw std::runtime_error(label + ": cannot open as a MATLAB file: unknown MAT version " + v +
                              " in its header (Level 5 is 0x0100, v7.3 0x0200)");
   }
-  Walker(label, swap).file(d, size);
+  return true;
+}
+
+}  // namespace
+
+void checkMat5Bytes(const std::uint8_t* d, std::size_t size, const std::string& label) {
+  bool swap = false;
+  if (!level5Header(d, size, label, &swap)) return;
+  Walker(label, swap).file(size, [d](std::size_t off, std::size_t n, std::uint8_t* out) {
+    std::memcpy(out, d + off, n);
+  });
 }
 
 void checkMat5File(const std::string& path) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) return;  // matio reports it
-  const std::streamoff size = in.tellg();
-  if (size < 0) return;
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
+  const std::streamoff end = in.tellg();
+  if (end < 0) return;
+  const auto size = static_cast<std::size_t>(end);
+  std::uint8_t header[128] = {};
   in.seekg(0);
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) return;  // matio reports it
-  checkMat5Bytes(bytes.data(), bytes.size(), path);
+  if (size >= 128 && !in.read(reinterpret_cast<char*>(header), 128)) return;  // matio reports it
+  bool swap = false;
+  if (!level5Header(header, size, path, &swap)) return;
+  Walker(path, swap).file(size, [&](std::size_t off, std::size_t n, std::uint8_t* out) {
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(off));
+    if (!in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)))
+      throw std::runtime_error(path + ": cannot read " + std::to_string(n) + " bytes at offset " +
+                               std::to_string(off));
+  });
 }
 
 }  // namespace compasscal

@@ -43,8 +43,9 @@ constexpr std::size_t kMat5MaxInflatedBytes = std::size_t{1} << 31;
 /// opaque objects such as MATLAB strings) are refused as not read here.
 void checkMat5Bytes(const std::uint8_t* data, std::size_t size, const std::string& label);
 
-/// The same for the file at path (read whole; a missing or unreadable file
-/// returns without a word, for matio to report).
+/// The same for the file at path, read one top-level element at a time
+/// (so at most the largest element is in memory, as matio will have it); a
+/// missing or unreadable file returns without a word, for matio to report.
 void checkMat5File(const std::string& path);
 
 }  // namespace compasscal
