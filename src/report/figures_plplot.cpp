@@ -6,9 +6,9 @@
 #include <plplot/plplot.h>
 
 #include <algorithm>
-#include <fstream>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <map>
