@@ -622,6 +622,17 @@ TEST(ApplyCorrection, StationWithoutTheModelsCorrectionIsCopiedAndSaysWhy) {
   ASSERT_EQ(hi.warnings.size(), 1u);
   EXPECT_NE(hi.warnings[0].find("no hard_iron correction there"), std::string::npos) << hi.warnings[0];
   EXPECT_NE(hi.warnings[0].find("not identifiable: 1 station"), std::string::npos) << hi.warnings[0];
+  // a field stronger than H (a table edited by hand) is said as outside the
+  // model's domain, not as "not fitted"
+  editCsvColumn(opt.from_folder + "/stations.csv", "hard_iron_bf_nT", [](const std::string&) { return "1e6"; });
+  editCsvColumn(opt.from_folder + "/stations.csv", "hard_iron_br_nT", [](const std::string&) { return "0"; });
+  opt.out_folder = out + "/applied_edited";
+  const ApplyReport ed = applyCorrection(config, opt);
+  ASSERT_EQ(ed.warnings.size(), 1u);
+  EXPECT_NE(ed.warnings[0].find("(its values there lie outside the model's domain (a hard-iron "
+                                "field at least as strong as H"),
+            std::string::npos)
+      << ed.warnings[0];
 }
 
 TEST(ApplyCorrection, RefusesToWriteIntoAnInputFolder) {

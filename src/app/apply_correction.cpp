@@ -285,8 +285,10 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
 
     HeadingModel model;
     const auto row = row_of.find(s.station);
+    bool outside_domain = false;
     const bool fitted = row != row_of.end() &&
-                        stationCorrection(run.stations, row->second, models[row->second], &model);
+                        stationCorrection(run.stations, row->second, models[row->second], &model,
+                                          &outside_domain);
     std::vector<std::uint8_t> main_bytes = readBytes(main_in);
     const Pd0File main_f = decodePd0(main_bytes.data(), main_bytes.size(), main_in);
     std::vector<double> main_new(main_f.ensembles.size(), NAN);
@@ -306,11 +308,15 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
                                : m == CorrectionModel::kHardIron
                                    ? run.stations.text(row->second, "hard_iron_note")
                                    : std::string();
-      rep.warnings.push_back(
-          "station " + std::to_string(s.station) + ": no " +
-          correctionModelName(models[row->second]) + " correction there in " + opt.from_folder +
-          "/stations.csv (not fitted or not identifiable at this station" +
-          (note.empty() ? std::string("") : ": " + note) + "): files copied unchanged");
+      const std::string why =
+          outside_domain ? "its values there lie outside the model's domain (a hard-iron field at "
+                           "least as strong as H, or a card that cannot give every reading)"
+                         : "not fitted or not identifiable at this station" +
+                               (note.empty() ? std::string("") : ": " + note);
+      rep.warnings.push_back("station " + std::to_string(s.station) + ": no " +
+                             correctionModelName(models[row->second]) + " correction there in " +
+                             opt.from_folder + "/stations.csv (" + why +
+                             "): files copied unchanged");
     }
     rep.files.push_back(patchFile(s.station, up_main ? "up" : "down", main_in, main_out,
                                   model_name, &main_bytes, main_f, main_new));

@@ -378,7 +378,8 @@ CorrectionModel stationRecommendedModel(const RunOutputFolder& run, std::size_t 
 }
 
 bool stationCorrection(const CsvTable& t, std::size_t row, CorrectionModel m,
-                       HeadingModel* model) {
+                       HeadingModel* model, bool* outside_domain) {
+  if (outside_domain) *outside_domain = false;
   if (!t.text(row, "skipped").empty()) return false;
   auto c = [&](const std::string& name) { return t.number(row, name); };  // NaN when absent
   HeadingModel h;
@@ -415,7 +416,10 @@ bool stationCorrection(const CsvTable& t, std::size_t row, CorrectionModel m,
       if (!allFinite({h.constant_deg, h.a_deg, h.b_deg, h.a2_deg, h.b2_deg})) return false;
       break;
   }
-  if (!h.valid()) return false;
+  if (!h.valid()) {
+    if (outside_domain) *outside_domain = true;
+    return false;
+  }
   *model = h;
   return true;
 }

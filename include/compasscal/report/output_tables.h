@@ -149,9 +149,12 @@ CorrectionModel recommendedModel(const RunOutputFolder& run);
 
 /// Station `row`'s correction C(theta_M) under model m from its stations.csv
 /// columns (see CorrectionModel), exactly the model the fit evaluated per
-/// ensemble.  False (model untouched) when the station has no such fit.
+/// ensemble.  False (model untouched) when the station has no such fit, or
+/// when its values lie outside the model's domain (HeadingModel::valid: a
+/// hard-iron field at least as strong as H, a table edited by hand);
+/// *outside_domain (when given) says which.
 bool stationCorrection(const CsvTable& stations, std::size_t row, CorrectionModel m,
-                       HeadingModel* model);
+                       HeadingModel* model, bool* outside_domain = nullptr);
 
 /// Station `row`'s recommended model: its own best_model where stations.csv
 /// has one (the model choice per segment, or the sinusoid where that model
