@@ -181,7 +181,7 @@ void writeCorrectedNetcdf(const CruiseResult& R, const std::string& path) {
     out.putProfiles();
   } catch (const exceptions::NcException& e) {
     std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot write netCDF: " + netcdfMessage(e) + fullDiskHint(path));
+    throw netcdfWriteError(path, e);
   }
   commitTemporary(tmp, path);
 }

@@ -97,7 +97,6 @@ std::string formatNumber(double x) {
 
 // Bounds of the config's counts and lengths (README "Limits"), so that no
 // value can make a run allocate or loop without bound.
-constexpr double kMaxStationNumber = 999999999;  ///< station numbers are int
 constexpr double kMaxPatternStations = 100000;   ///< stations in one pattern
 constexpr double kMinDepthCellM = 0.5, kMaxDepthCellM = 100;
 constexpr double kMaxReferenceBin = 255;         ///< PD0 has at most 255 cells

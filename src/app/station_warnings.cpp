@@ -8,14 +8,15 @@ namespace {
 struct Kind {
   const char* fragment;  ///< what the producer's message says
   const char* name;
+  bool drops_ensembles = false;  ///< whole ensembles of the files left out
 };
 // The producers: io/pd0_reader.cpp (checksum, resync, decoder),
 // io/pd0_cast.cpp (heading_bias, heading_alignment), app/raw_station.cpp,
 // app/model_choice.cpp (recommended_without_sigma).
 const Kind kKinds[] = {
-    {"ensembles skipped (checksum)", "checksum"},
-    {"skipped: configuration changed", "pd0_config_change"},
-    {"bytes skipped", "resync"},
+    {"ensembles skipped (checksum)", "checksum", true},
+    {"skipped: configuration changed", "pd0_config_change", true},
+    {"bytes skipped", "resync", true},
     {"further warnings suppressed", "decoder"},
     {"impossible attitude", "impossible_attitude"},
     {"below correlation", "low_correlation"},
@@ -27,8 +28,8 @@ const Kind kKinds[] = {
     {"shallower than", "shallow_ensembles"},
     {"outside the CTD record", "outside_ctd_record"},
     {"with a pressure spike", "ctd_pressure_spikes"},
-    {"pressure constant at", "ctd_pressure_stuck"},
-    {"ensembles tilted more than", "tilted_ensembles"},
+    {"pressure constant at", "ctd_pressure_stuck", true},
+    {"ensembles tilted more than", "tilted_ensembles", true},
     {"a stuck or disconnected compass", "stuck_compass"},
     {"has no uncertainty", "recommended_without_sigma"},
 };
@@ -41,9 +42,8 @@ std::string warningKind(const std::string& message) {
 }
 
 bool dropsEnsembles(const std::string& kind) {
-  for (const char* k :
-       {"pd0_config_change", "checksum", "resync", "tilted_ensembles", "ctd_pressure_stuck"})
-    if (kind == k) return true;
+  for (const Kind& k : kKinds)
+    if (kind == k.name) return k.drops_ensembles;
   return false;
 }
 

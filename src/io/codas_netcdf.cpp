@@ -10,8 +10,8 @@
 #include <tuple>
 
 #include "compasscal/core/conventions.h"
-#include "compasscal/core/printable_text.h"
 #include "compasscal/core/geodesy.h"
+#include "compasscal/core/printable_text.h"
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/io/netcdf_input.h"
 #include "compasscal/io/velocity_units.h"
@@ -215,7 +215,7 @@ void writeCodasNetcdf(const SadcpProfiles& s, const std::string& cruise_id,
     }
   } catch (const exceptions::NcException& e) {
     std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot write netCDF: " + netcdfMessage(e) + fullDiskHint(path));
+    throw netcdfWriteError(path, e);
   }
   commitTemporary(tmp, path);
 }

@@ -69,7 +69,7 @@ void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path,
     var2("w", c.w, "upward water velocity relative to the package");
   } catch (const exceptions::NcException& e) {
     std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot write netCDF: " + netcdfMessage(e) + fullDiskHint(path));
+    throw netcdfWriteError(path, e);
   }
   commitTemporary(tmp, path);
 }

@@ -376,14 +376,6 @@ bool level5Header(const std::uint8_t* h, std::size_t size, const std::string& la
 
 }  // namespace
 
-void checkMat5Bytes(const std::uint8_t* d, std::size_t size, const std::string& label) {
-  bool swap = false;
-  if (!level5Header(d, size, label, &swap)) return;
-  Walker(label, swap).file(size, [d](std::size_t off, std::size_t n, std::uint8_t* out) {
-    std::memcpy(out, d + off, n);
-  });
-}
-
 void checkMat5File(const std::string& path) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) return;  // matio reports it

@@ -9,6 +9,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "compasscal/io/atomic_file.h"
 #include "compasscal/io/netcdf_header_check.h"
 #include "compasscal/io/netcdf_lock.h"
 
@@ -191,9 +192,10 @@ void scaleVelocityToMetersPerSecond(const NetcdfInput& f, const std::string& var
   for (double& x : *values) x *= scale;
 }
 
-std::string netcdfMessage(const std::exception& e) {
+std::runtime_error netcdfWriteError(const std::string& path, const std::exception& e) {
   const std::string m = e.what();
-  return m.substr(0, m.find('\n'));
+  return std::runtime_error(path + ": cannot write netCDF: " + m.substr(0, m.find('\n')) +
+                            fullDiskHint(path));
 }
 
 }  // namespace compasscal

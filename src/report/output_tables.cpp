@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "compasscal/core/conventions.h"
 #include "compasscal/core/csv_text.h"
 #include "compasscal/core/printable_text.h"
 
@@ -230,10 +231,10 @@ void requireStationNumbers(const CsvTable& t) {
   if (!t.has("station")) return;
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     const double n = t.number(i, "station");
-    if (!(n >= -1 && n <= 999999999 && n == std::floor(n)))
-      throw std::runtime_error(t.source + ": row " + std::to_string(i + 1) + ": station '" +
-                               printableExcerpt(t.text(i, "station"), 40) +
-                               "' is not a station number (a whole number from 0 to 999999999, or -1 "
+    if (!(n >= -1 && n <= kMaxStationNumber && n == std::floor(n)))
+      throw std::runtime_error(t.source + ": row " + std::to_string(i + 1) + ": station " +
+                               quotedText(t.text(i, "station")) +
+                               " is not a station number (a whole number from 0 to 999999999, or -1 "
                                "for an unreadable file's)");
   }
 }

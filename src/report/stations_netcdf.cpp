@@ -106,7 +106,7 @@ void writeStationsNetcdf(const CsvTable& t, const std::vector<ColumnAttributes>&
     f.close();
   } catch (const std::exception& e) {
     std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot write netCDF: " + netcdfMessage(e) + fullDiskHint(path));
+    throw netcdfWriteError(path, e);
   }
   commitTemporary(tmp, path);
 }

@@ -27,6 +27,9 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegToRad = kPi / 180.0;
 constexpr double kRadToDeg = 180.0 / kPi;
 constexpr double kSecondsPerDay = 86400.0;
+/// The largest station number (a config's, an output table's): station
+/// numbers are int.
+constexpr double kMaxStationNumber = 999999999;
 
 /// Map an angle in degrees to [0, 360).
 double wrap360(double deg);

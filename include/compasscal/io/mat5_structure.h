@@ -20,9 +20,9 @@ namespace compasscal {
 constexpr std::size_t kMat5MaxValues = std::size_t{1} << 28;
 constexpr std::size_t kMat5MaxInflatedBytes = std::size_t{1} << 31;
 
-/// Refuse, with std::runtime_error "LABEL: ..." naming the element (its
+/// Refuse, with std::runtime_error "PATH: ..." naming the element (its
 /// index and byte offset, the variable and field names on the way down),
-/// MAT bytes that are not a well-formed Level 5 file:
+/// a MAT file that is not a well-formed Level 5 file:
 /// - no 128-byte header ending in the endian indicator "IM" or "MI"
 ///   ("cannot open as a MATLAB file", MAT v4 is not read), or a version
 ///   other than 0x0100 (Level 5) and 0x0200 (v7.3: HDF5 inside, returned
@@ -41,11 +41,9 @@ constexpr std::size_t kMat5MaxInflatedBytes = std::size_t{1} << 31;
 /// writes, so no valid file is refused; classes other than numeric,
 /// logical, char, struct, object, cell and sparse (function handles,
 /// opaque objects such as MATLAB strings) are refused as not read here.
-void checkMat5Bytes(const std::uint8_t* data, std::size_t size, const std::string& label);
-
-/// The same for the file at path, read one top-level element at a time
-/// (so at most the largest element is in memory, as matio will have it); a
-/// missing or unreadable file returns without a word, for matio to report.
+/// The file is read one top-level element at a time (so at most the
+/// largest element is in memory, as matio will have it); a missing or
+/// unreadable file returns without a word, for matio to report.
 void checkMat5File(const std::string& path);
 
 }  // namespace compasscal

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <exception>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -74,8 +75,9 @@ class NetcdfInput {
 void scaleVelocityToMetersPerSecond(const NetcdfInput& f, const std::string& var,
                                     std::vector<double>* values);
 
-/// A netCDF library's error as a message: its first line (netCDF-C++ adds
-/// "file: ncFile.cpp line:158", which says nothing to a user).
-std::string netcdfMessage(const std::exception& e);
+/// The error of a netCDF write to path that failed with e: "PATH: cannot
+/// write netCDF: " and the library's first line (netCDF-C++ adds "file:
+/// ncFile.cpp line:158", which says nothing to a user), with fullDiskHint.
+std::runtime_error netcdfWriteError(const std::string& path, const std::exception& e);
 
 }  // namespace compasscal
