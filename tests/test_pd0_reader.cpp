@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
@@ -370,6 +371,35 @@ TEST(Pd0Reader, EmptyAndNonPd0FilesThrowNamingFileAndOffset) {
     EXPECT_EQ(e.byteOffset(), 123u);
   }
   EXPECT_THROW(readPd0File(tmp.path() + "/does_not_exist.000"), Pd0Error);
+}
+
+TEST(Pd0Reader, InputsBeyondTheSizeLimitAreRefusedNotReadWithoutEnd) {
+  auto message = [](auto&& read) {
+    try {
+      read();
+    } catch (const Pd0Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no exception");
+  };
+  // an endless device, read as a stream: stops past the limit
+  const std::string zero = message([] { readPd0File("/dev/zero", 1 << 20); });
+  EXPECT_NE(zero.find("/dev/zero"), std::string::npos) << zero;
+  EXPECT_NE(zero.find("stream"), std::string::npos) << zero;
+  EXPECT_NE(zero.find("more than 1048576 bytes"), std::string::npos) << zero;
+  // a device that gives nothing
+  const std::string null = message([] { readPd0File("/dev/null"); });
+  EXPECT_NE(null.find("/dev/null: byte offset 0: file is empty"), std::string::npos) << null;
+  // a regular file beyond the default limit: refused before reading (sparse)
+  pd0test::TempDir tmp;
+  const std::string huge = tmp.file("huge.000");
+  pd0test::writeBytes(huge, {0x7f, 0x7f});
+  std::filesystem::resize_file(huge, kMaxPd0FileBytes + 1);
+  const std::string big = message([&] { readPd0File(huge); });
+  EXPECT_NE(big.find(huge), std::string::npos) << big;
+  EXPECT_NE(big.find("holds 1073741825 bytes"), std::string::npos) << big;
+  EXPECT_NE(big.find("more than 1073741824 bytes (1024 MiB)"), std::string::npos) << big;
+  EXPECT_NE(big.find("20 MB"), std::string::npos) << big;
 }
 
 TEST(Pd0Reader, RealLadcpCastDownAndUpLookers) {

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
 
@@ -24,12 +23,6 @@ namespace compasscal {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::vector<std::uint8_t> readBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot be read");
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
 
 std::string absolute(const std::string& p) {
   return p.empty() ? p : fs::weakly_canonical(fs::absolute(p)).string();
@@ -289,7 +282,7 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
     const bool fitted = row != row_of.end() &&
                         stationCorrection(run.stations, row->second, models[row->second], &model,
                                           &outside_domain);
-    std::vector<std::uint8_t> main_bytes = readBytes(main_in);
+    std::vector<std::uint8_t> main_bytes = readPd0Bytes(main_in);
     const Pd0File main_f = decodePd0(main_bytes.data(), main_bytes.size(), main_in);
     std::vector<double> main_new(main_f.ensembles.size(), NAN);
     std::string model_name = "none";
@@ -321,7 +314,7 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
     rep.files.push_back(patchFile(s.station, up_main ? "up" : "down", main_in, main_out,
                                   model_name, &main_bytes, main_f, main_new));
     if (other_in.empty()) continue;
-    std::vector<std::uint8_t> other_bytes = readBytes(other_in);
+    std::vector<std::uint8_t> other_bytes = readPd0Bytes(other_in);
     const Pd0File other_f = decodePd0(other_bytes.data(), other_bytes.size(), other_in);
     std::size_t unpaired = 0;
     std::vector<double> other_new(other_f.ensembles.size(), NAN);

@@ -1,18 +1,17 @@
 #include "compasscal/io/ctd_cnv.h"
 
 #include <cctype>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
 #include "compasscal/core/conventions.h"
 #include "compasscal/core/printable_text.h"
+#include "compasscal/io/bounded_file.h"
 
 namespace compasscal {
 
@@ -142,8 +141,12 @@ std::vector<double> CtdCast::column(const std::string& name) const {
 }
 
 CtdCast readCtdCnv(const std::string& path, CnvTimeReference reference) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, 0, std::string("cannot open file: ") + std::strerror(errno));
+  std::istringstream in;
+  try {
+    in.str(readBoundedFile(path, kMaxCnvFileBytes, "a 6-hour cast at 24 Hz is about 80 MB"));
+  } catch (const BoundedReadError& e) {
+    fail(path, 0, e.what());
+  }
   return readCtdCnv(in, path, reference);
 }
 

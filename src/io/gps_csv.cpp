@@ -5,13 +5,13 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <cstring>
-#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <vector>
 
 #include "compasscal/core/conventions.h"
 #include "compasscal/core/printable_text.h"
+#include "compasscal/io/bounded_file.h"
 
 namespace compasscal {
 
@@ -92,8 +92,12 @@ double parseTimeField(const std::string& s, std::string* why) {
 }  // namespace
 
 Navigation readGpsCsv(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, 0, std::string("cannot open file: ") + std::strerror(errno));
+  std::istringstream in;
+  try {
+    in.str(readBoundedFile(path, kMaxGpsCsvFileBytes, "a year of fixes once a second is about 1.5 GB"));
+  } catch (const BoundedReadError& e) {
+    fail(path, 0, e.what());
+  }
   Navigation nav;
   nav.source = path;
   std::string line;

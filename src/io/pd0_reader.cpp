@@ -7,12 +7,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <sstream>
 
 #include "compasscal/core/conventions.h"
+#include "compasscal/io/bounded_file.h"
 #include "compasscal/io/pd0_layout.h"
 
 namespace compasscal {
@@ -629,24 +628,30 @@ Pd0File decodePd0(const std::uint8_t* data, std::size_t size, const std::string&
   return out;
 }
 
-Pd0File readPd0File(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Pd0Error(path, 0, std::string("cannot open: ") + std::strerror(errno));
-  std::vector<std::uint8_t> buf;
-  in.seekg(0, std::ios::end);
-  const std::streamoff end = in.tellg();
-  if (end >= 0) {  // a regular file: one read of its size
-    in.seekg(0, std::ios::beg);
-    buf.resize(static_cast<std::size_t>(end));
-    in.read(reinterpret_cast<char*>(buf.data()), end);
-    buf.resize(static_cast<std::size_t>(in.gcount()));
-  } else {  // not seekable (pipe): read as a stream
-    in.clear();
-    buf.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+namespace {
+
+/// The file's bytes, read whole (as text: a string owns them without a copy).
+std::string pd0FileBytes(const std::string& path, std::size_t max_bytes) {
+  std::string bytes;
+  try {
+    bytes = readBoundedFile(path, max_bytes, "a 6-hour cast at one ping a second is about 20 MB");
+  } catch (const BoundedReadError& e) {
+    throw Pd0Error(path, 0, e.what());
   }
-  if (in.bad()) throw Pd0Error(path, buf.size(), "read error");
-  if (buf.empty()) throw Pd0Error(path, 0, "file is empty, no PD0 data");
-  return decodePd0(buf.data(), buf.size(), path);
+  if (bytes.empty()) throw Pd0Error(path, 0, "file is empty, no PD0 data");
+  return bytes;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> readPd0Bytes(const std::string& path, std::size_t max_bytes) {
+  const std::string bytes = pd0FileBytes(path, max_bytes);
+  return std::vector<std::uint8_t>(bytes.begin(), bytes.end());
+}
+
+Pd0File readPd0File(const std::string& path, std::size_t max_bytes) {
+  const std::string bytes = pd0FileBytes(path, max_bytes);
+  return decodePd0(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size(), path);
 }
 
 }  // namespace compasscal

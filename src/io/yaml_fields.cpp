@@ -5,9 +5,10 @@
 #include <cmath>
 #include <deque>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
+
+#include "compasscal/io/bounded_file.h"
 
 namespace compasscal {
 
@@ -196,12 +197,14 @@ YAML::Node loadYamlFile(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw ConfigError(path + ": is a folder, not a YAML file (give the config file itself)");
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open file");
+  std::string text;
   try {
-    return YAML::Load(in);
-  } catch (const std::ios_base::failure& e) {
-    throw ConfigError(path + ": cannot read file: " + e.what());
+    text = readBoundedFile(path, kMaxYamlFileBytes, "a cruise config is a few kB");
+  } catch (const BoundedReadError& e) {
+    throw ConfigError(path + ": " + e.what());
+  }
+  try {
+    return YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(path + ": YAML error at line " + std::to_string(e.mark.line + 1) +
                       ", column " + std::to_string(e.mark.column + 1) + ": " + e.msg);

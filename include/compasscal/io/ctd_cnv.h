@@ -102,11 +102,17 @@ struct CtdCast {
 /// instead of dbar) are refused naming the line.  Text quoted from the file
 /// in messages is printable ASCII (other bytes as \xNN), so a binary file
 /// given by mistake cannot put raw bytes into our outputs.
+/// The file is read whole first, a regular file or a pipe, at most
+/// kMaxCnvFileBytes (else refused, naming the file).
 CtdCast readCtdCnv(const std::string& path,
                    CnvTimeReference reference = CnvTimeReference::kAuto);
 /// The same from a stream (name is used in messages).
 CtdCast readCtdCnv(std::istream& in, const std::string& name,
                    CnvTimeReference reference = CnvTimeReference::kAuto);
+
+/// The largest CNV file read, bytes (1 GiB; a 6-hour cast at 24 Hz is
+/// about 80 MB).
+constexpr std::size_t kMaxCnvFileBytes = std::size_t{1} << 30;
 
 /// Throw std::runtime_error naming the file unless the cast is a time
 /// series: not binned in another unit than seconds (a pressure-binned

@@ -17,6 +17,7 @@
 //   UTF-8 byte-order mark are accepted.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 #include "compasscal/core/navigation.h"
@@ -28,7 +29,12 @@ namespace compasscal {
 /// std::runtime_error "path:line: problem" when the file cannot be opened,
 /// the header lacks a time/lat/lon column, a line has too few fields, a time
 /// or number cannot be parsed, a time zone other than Z is given, a value is
-/// not finite or out of range, or there are no fixes.
+/// not finite or out of range, there are no fixes, or the file (a regular
+/// file or a pipe) holds more than kMaxGpsCsvFileBytes.
 Navigation readGpsCsv(const std::string& path);
+
+/// The largest GPS CSV read, bytes (2 GiB; a year of fixes once a second
+/// is about 1.5 GB).
+constexpr std::size_t kMaxGpsCsvFileBytes = std::size_t{2} << 30;
 
 }  // namespace compasscal

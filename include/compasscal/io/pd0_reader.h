@@ -180,10 +180,21 @@ struct Pd0File {
   Pd0DecodeReport report;
 };
 
-/// Decode the PD0 file at `path`.  Throws Pd0Error (naming the file and the
-/// offset) when it cannot be read, is empty, or holds no valid ensemble;
-/// everything less serious is counted in the report.
-Pd0File readPd0File(const std::string& path);
+/// The largest PD0 file read, bytes (1 GiB; decoded it takes about five
+/// times as much memory).
+constexpr std::size_t kMaxPd0FileBytes = std::size_t{1} << 30;
+
+/// Decode the PD0 file at `path`: a regular file, or a pipe or device read as
+/// a stream (e.g. `<(zcat x.000.gz)`).  Throws Pd0Error (naming the file and
+/// the offset) when it cannot be read, is empty, holds more than `max_bytes`
+/// (checked before reading a regular file; a stream is read no further), or
+/// holds no valid ensemble; everything less serious is counted in the report.
+Pd0File readPd0File(const std::string& path, std::size_t max_bytes = kMaxPd0FileBytes);
+
+/// The bytes of the PD0 file at `path`, not decoded; the same errors as
+/// readPd0File except the decoding's.
+std::vector<std::uint8_t> readPd0Bytes(const std::string& path,
+                                       std::size_t max_bytes = kMaxPd0FileBytes);
 
 /// Decode PD0 bytes already in memory; `source` labels the messages (file
 /// name or e.g. "<buffer>").  Same errors as readPd0File.  Never reads

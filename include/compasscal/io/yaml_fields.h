@@ -2,6 +2,7 @@
 // impossible values become errors naming the file and the key).
 #pragma once
 
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -65,8 +66,13 @@ class YamlMap {
   std::string file_, path_;
 };
 
-/// Load a YAML file; ConfigError naming the file on a missing file or a
-/// syntax error (with line and column).
+/// The largest YAML config read, bytes (16 MiB; a config is a few kB, a
+/// list of 100 000 stations under 1 MB).
+constexpr std::size_t kMaxYamlFileBytes = std::size_t{16} << 20;
+
+/// Load a YAML file (a regular file, or a pipe read no further than
+/// kMaxYamlFileBytes); ConfigError naming the file on a missing or larger
+/// file or a syntax error (with line and column).
 YAML::Node loadYamlFile(const std::string& path);
 /// Parse YAML text (for tests and in-memory configs).
 YAML::Node loadYamlText(const std::string& text, const std::string& name);

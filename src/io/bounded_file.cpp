@@ -1,0 +1,73 @@
+// compasscal: a whole input file read with a limit (see
+// include/compasscal/io/bounded_file.h).
+#include "compasscal/io/bounded_file.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace compasscal {
+
+namespace {
+
+/// The size of `path` when it is a regular file; -1 for anything else (a
+/// pipe, a character device such as /dev/zero), which is read as a stream.
+std::int64_t regularFileSize(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return -1;
+  return static_cast<std::int64_t>(st.st_size);
+}
+
+/// Up to max_bytes + 1 bytes of a stream, in chunks.
+std::string readStream(std::ifstream& in, std::size_t max_bytes) {
+  std::string buf;
+  constexpr std::size_t kChunk = 1 << 20;
+  while (in && buf.size() <= max_bytes) {
+    const std::size_t at = buf.size();
+    const std::size_t want = std::min(kChunk, max_bytes + 1 - at);
+    buf.resize(at + want);
+    in.read(&buf[at], static_cast<std::streamsize>(want));
+    buf.resize(at + static_cast<std::size_t>(in.gcount()));
+  }
+  return buf;
+}
+
+}  // namespace
+
+std::string tooLargeText(std::size_t max_bytes, const std::string& size_hint) {
+  std::ostringstream s;
+  s << "more than " << max_bytes << " bytes (" << (max_bytes >> 20)
+    << " MiB), the most read of one such file";
+  if (!size_hint.empty()) s << " (" << size_hint << ")";
+  s << "; refused rather than read without end";
+  return s.str();
+}
+
+std::string readBoundedFile(const std::string& path, std::size_t max_bytes,
+                            const std::string& size_hint) {
+  const std::int64_t size = regularFileSize(path);
+  if (size > 0 && static_cast<std::uint64_t>(size) > max_bytes)
+    throw BoundedReadError("the file holds " + std::to_string(size) + " bytes: " +
+                           tooLargeText(max_bytes, size_hint));
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw BoundedReadError(std::string("cannot open: ") + std::strerror(errno));
+  std::string buf;
+  if (size >= 0) {  // a regular file: one read of its size
+    buf.resize(static_cast<std::size_t>(size));
+    in.read(&buf[0], size);
+    buf.resize(static_cast<std::size_t>(in.gcount()));
+  } else {  // a pipe or a device: read as a stream, bounded
+    buf = readStream(in, max_bytes);
+    if (buf.size() > max_bytes)
+      throw BoundedReadError("read as a stream, it gave " + tooLargeText(max_bytes, size_hint));
+  }
+  if (in.bad()) throw BoundedReadError("read error after " + std::to_string(buf.size()) + " bytes");
+  return buf;
+}
+
+}  // namespace compasscal
