@@ -257,7 +257,23 @@ struct StationAxis {
   std::vector<int> segment_of_row;  // index into segments
   std::vector<SegmentSpan> segments;
   double lo = 0, hi = 1;
+  /// The closest two stations' spacing (1 for consecutive numbers, or when
+  /// there are fewer than two): the axis is padded, segments are bounded
+  /// and bars are drawn in this unit, so that stations numbered far apart
+  /// show as consecutive ones do.
+  double unit = 1;
 };
+
+/// The closest spacing of distinct finite station numbers; 1 if none.
+double closestSpacing(std::vector<double> st) {
+  st.erase(std::remove_if(st.begin(), st.end(), [](double x) { return !std::isfinite(x); }),
+           st.end());
+  std::sort(st.begin(), st.end());
+  double spacing = 0;
+  for (std::size_t i = 1; i < st.size(); ++i)
+    if (st[i] > st[i - 1] && (spacing == 0 || st[i] - st[i - 1] < spacing)) spacing = st[i] - st[i - 1];
+  return spacing > 0 ? spacing : 1;
+}
 
 StationAxis stationAxis(const CsvTable& t) {
   StationAxis a;
@@ -271,13 +287,14 @@ StationAxis stationAxis(const CsvTable& t) {
       a.segments.back().last = s;
     a.segment_of_row.push_back(static_cast<int>(a.segments.size()) - 1);
   }
+  a.unit = closestSpacing(a.station);
   Range r;
   r.add(a.station);
-  a.lo = r.ok() ? r.lo - 0.8 : 0;
-  a.hi = r.ok() ? r.hi + 0.8 : 1;
-  if (a.hi - a.lo < 4) {
-    a.lo -= 2;
-    a.hi += 2;
+  a.lo = r.ok() ? r.lo - 0.8 * a.unit : 0;
+  a.hi = r.ok() ? r.hi + 0.8 * a.unit : 1;
+  if (a.hi - a.lo < 4 * a.unit) {
+    a.lo -= 2 * a.unit;
+    a.hi += 2 * a.unit;
   }
   return a;
 }
@@ -359,7 +376,8 @@ void shadeSegments(const StationAxis& a, double ylo, double yhi, bool label = tr
     const SegmentSpan& s = a.segments[g];
     if (g % 2 == 0) {
       plcol0(kShade);
-      PLFLT x[4] = {s.first - 0.5, s.last + 0.5, s.last + 0.5, s.first - 0.5};
+      const double h = 0.5 * a.unit;
+      PLFLT x[4] = {s.first - h, s.last + h, s.last + h, s.first - h};
       PLFLT y[4] = {ylo, ylo, yhi, yhi};
       plfill(4, x, y);
     }
@@ -386,7 +404,7 @@ void segmentBoundaries(const StationAxis& a, double ylo, double yhi) {
   plcol0(kGrey);
   plwidth(1.5);
   for (std::size_t g = 1; g < a.segments.size(); ++g)
-    pljoin(a.segments[g].first - 0.5, ylo, a.segments[g].first - 0.5, yhi);
+    pljoin(a.segments[g].first - 0.5 * a.unit, ylo, a.segments[g].first - 0.5 * a.unit, yhi);
   plwidth(1.0);
 }
 
@@ -791,6 +809,13 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
               : std::string("Correction amplitude against H: a hard-iron field b gives asin(|b|/H)"));
 }
 
+/// Half the width of one station's bar on the axis: 0.45 of the axis's
+/// unit, and at least a thousandth of the axis, so that a station far from
+/// the rest does not make the others' bars vanish.
+double stationBarHalfWidth(const StationAxis& ax) {
+  return std::max(0.45 * ax.unit, 1e-3 * (ax.hi - ax.lo));
+}
+
 /// Headings the package sampled per station, its net turns and the flow
 /// past it.
 void drawHeadings(const RunOutputFolder& run) {
@@ -807,6 +832,7 @@ void drawHeadings(const RunOutputFolder& run) {
   }
   if (run.has_headings) {
     const CsvTable& h = run.headings;
+    const double half = stationBarHalfWidth(ax);
     std::map<int, int> total;
     for (std::size_t i = 0; i < h.rows.size(); ++i)
       total[static_cast<int>(h.number(i, "station"))] += static_cast<int>(h.number(i, "ensembles"));
@@ -817,7 +843,7 @@ void drawHeadings(const RunOutputFolder& run) {
       const double f = std::min(1.0, (n / total[st]) / (4.0 / 36.0));  // 4x uniform = full
       const double b0 = h.number(i, "heading_bin_deg");
       plcol1(0.15 + 0.85 * f);
-      PLFLT x[4] = {st - 0.45, st + 0.45, st + 0.45, st - 0.45};
+      PLFLT x[4] = {st - half, st + half, st + half, st - half};
       PLFLT y[4] = {b0, b0, b0 + 10, b0 + 10};
       plfill(4, x, y);
     }
