@@ -5,6 +5,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -219,6 +220,38 @@ bool validUtf8(const std::string& text) {
   }
   return true;
 }
+// A pattern over a range with gaps: 247 of 250 stations skipped.  The
+// console lists the first 20 and the report the first 200, each saying how
+// many more there are and where every one is (stations.csv has all 250).
+TEST(HostileCli, ManySkippedStationsAreCountedNotListedEach) {
+  const std::string dir = compasscal_test::tempFolder("hcli_many");
+  std::ofstream(dir + "/scn.yaml")
+      << "scenario: many\nseed: 3\nstart_time: 2001-05-01T00:00:00Z\n"
+      << "track: [[50, -30], [51, -31]]\n"
+         "magnetic: {horizontal_field_nT: 18000, declination_deg: -10}\n"
+         "compasses:\n  - {name: A, stations: 3, spurious_field_nT: {forward: [3000, 3000], "
+         "starboard: [0, 0]}}\n"
+         "cast: {depth_m: [500, 700], ensemble_s: 3}\n";
+  CliResult r = cli("simulate " + dir + "/scn.yaml --format pd0 --out " + dir + "/sim");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  std::string text = slurp(dir + "/sim/cruise.yaml");
+  for (std::size_t at; (at = text.find("stations: [1, 3]")) != std::string::npos;)
+    text.replace(at, 16, "stations: [1, 250]");
+  std::ofstream(dir + "/sim/many.yaml") << text;
+  r = cli("run " + dir + "/sim/many.yaml --quiet --out " + dir + "/out");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_HAS(r.out, "250 stations, 247 skipped");
+  EXPECT_HAS(r.out, "skipped station 23 (");  // the 20th skipped
+  EXPECT_EQ(r.out.find("skipped station 24 ("), std::string::npos) << r.out;
+  EXPECT_HAS(r.out, "... and 227 more skipped stations (247 in all, each in stations.csv");
+  const std::string html = slurp(dir + "/out/report.html");
+  EXPECT_HAS(html, "The first 200 of 247 skipped stations are listed here");
+  EXPECT_NE(html.find("<tr><td>203</td><td class=t>"), std::string::npos);  // the 200th
+  EXPECT_EQ(html.find("<tr><td>204</td><td class=t>"), std::string::npos);
+  const std::string csv = slurp(dir + "/out/stations.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 251);  // header and every station
+}
+
 }  // namespace
 
 // Issue 12: a binary file copied raw bytes into summary.json (invalid

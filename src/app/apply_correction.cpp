@@ -254,7 +254,7 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
   std::map<int, std::size_t> row_of;
   for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
     row_of[static_cast<int>(run.stations.number(i, "station"))] = i;
-    if (!opt.model_given) models[i] = stationRecommendedModel(run, i);
+    if (!opt.model_given) models[i] = stationRecommendedModel(run, i, cruise_model);
   }
   makeFolders(opt.out_folder + "/ladcp");
   std::set<std::string> names;

@@ -107,6 +107,19 @@ class ProgressPrinter {
   bool tty_ = ::isatty(2);
 };
 
+/// The first kMaxListedLines of `lines`, indented, then how many more there
+/// are and where they all are: a pattern over a range with gaps can skip
+/// tens of thousands of stations, each said in the outputs.
+void printFirstLines(const std::vector<std::string>& lines, const char* what,
+                     const char* where) {
+  constexpr std::size_t kMaxListedLines = 20;
+  for (std::size_t i = 0; i < lines.size() && i < kMaxListedLines; ++i)
+    std::cout << "  " << lines[i] << "\n";
+  if (lines.size() > kMaxListedLines)
+    std::cout << "  ... and " << lines.size() - kMaxListedLines << " more " << what << " ("
+              << lines.size() << " in all, " << where << ")\n";
+}
+
 int cmdRun(const std::string& config_path, const std::string& out, const std::string& truth,
            bool quiet, int jobs) {
   CruiseConfig config = readCruiseConfig(config_path);
@@ -126,11 +139,16 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   writeRunOutputs(R, config.output_folder);
   std::cout << "cruise " << config.cruise << ": " << R.stations.size() << " stations, "
             << R.skipped() << " skipped\n";
+  std::vector<std::string> skipped;
   for (const auto& st : R.stations)
     if (st.skipped)
-      std::cout << "  skipped station " << st.number << " (" << st.source << "): "
-                << st.skip_reason << "\n";
-  for (const auto& w : R.warnings) std::cout << "  warning: " << w << "\n";
+      skipped.push_back("skipped station " + std::to_string(st.number) + " (" + st.source +
+                        "): " + st.skip_reason);
+  printFirstLines(skipped, "skipped stations",
+                  "each in stations.csv (column skipped) and summary.json (skipped)");
+  std::vector<std::string> warnings;
+  for (const auto& w : R.warnings) warnings.push_back("warning: " + w);
+  printFirstLines(warnings, "warnings", "each in summary.json (warnings)");
   std::cout << formatWarningCounts(R) << "\n";
   if (R.stations.size() <= 10) std::cout << "\n" << formatStationReport(R);
   if (config.joint_enabled) std::cout << "\n" << formatEvidence(R);

@@ -2,6 +2,7 @@
 // (see cruise_report.h).
 #include "compasscal/report/cruise_report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -208,6 +209,17 @@ std::string recommendedBySegment(const RunSummary& s, CorrectionModel overall) {
   return models.size() > 1 ? out : correctionModelName(overall);
 }
 
+/// The most skipped stations and run warnings listed in the page (a
+/// pattern over a range with gaps can skip tens of thousands of stations).
+constexpr std::size_t kMaxListed = 200;
+
+/// "... and N more" under a list cut at kMaxListed, with where all are.
+void moreNotListed(std::ostream& o, std::size_t total, const char* what, const char* where) {
+  if (total <= kMaxListed) return;
+  o << "<p class=warn>The first " << kMaxListed << " of " << total << " " << what
+    << " are listed here; every one is in " << where << ".</p>\n";
+}
+
 }  // namespace
 
 void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& figures,
@@ -247,7 +259,7 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
     if (!run.stations.text(i, "skipped").empty()) continue;
     ++used;
     HeadingModel h;
-    served += stationCorrection(run.stations, i, stationRecommendedModel(run, i), &h);
+    served += stationCorrection(run.stations, i, stationRecommendedModel(run, i, rec), &h);
   }
   row("recommended model", recommendedBySegment(s, rec) +
                                (served == 0 ? " (no station has a correction under it)" : ""));
@@ -304,16 +316,23 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
   if (s.skipped_stations.empty()) o << "<p>No station was skipped.</p>\n";
   else {
     o << "<table><tr><th>station</th><th class=t>source</th><th class=t>reason</th></tr>\n";
-    for (const auto& k : s.skipped_stations)
+    const std::size_t n = std::min(s.skipped_stations.size(), kMaxListed);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& k = s.skipped_stations[i];
       o << "<tr><td>" << k.station << "</td><td class=t>" << esc(k.source) << "</td><td class=t>"
         << esc(k.reason) << "</td></tr>\n";
+    }
     o << "</table>\n";
+    moreNotListed(o, s.skipped_stations.size(), "skipped stations",
+                  "the stations table above and summary.json (<code>skipped</code>)");
   }
   if (s.warnings.empty() && s.station_warnings.empty()) o << "<p>No warnings.</p>\n";
   if (!s.warnings.empty()) {
     o << "<p>The run:</p><ul class=warn>\n";
-    for (const auto& w : s.warnings) o << "<li>" << esc(w) << "</li>\n";
+    for (std::size_t i = 0; i < std::min(s.warnings.size(), kMaxListed); ++i)
+      o << "<li>" << esc(s.warnings[i]) << "</li>\n";
     o << "</ul>\n";
+    moreNotListed(o, s.warnings.size(), "warnings of the run", "summary.json (<code>warnings</code>)");
   }
   if (!s.station_warnings.empty()) {
     o << "<table><tr><th>station</th><th class=t>warning</th></tr>\n";

@@ -540,9 +540,10 @@ void recommendedAb(const RunOutputFolder& run, std::vector<double>* a, std::vect
   const CsvTable& t = run.stations;
   a->assign(t.rows.size(), kNaN);
   b->assign(t.rows.size(), kNaN);
+  const CorrectionModel cruise_model = recommendedModel(run);
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     HeadingModel h;
-    if (!stationCorrection(t, i, stationRecommendedModel(run, i), &h)) continue;
+    if (!stationCorrection(t, i, stationRecommendedModel(run, i, cruise_model), &h)) continue;
     firstHarmonic(h, &(*a)[i], &(*b)[i]);
   }
 }
@@ -551,8 +552,10 @@ void recommendedAb(const RunOutputFolder& run, std::vector<double>* a, std::vect
 /// or "deviation_card, sinusoid".
 std::set<CorrectionModel> recommendedModels(const RunOutputFolder& run) {
   std::set<CorrectionModel> m;
+  const CorrectionModel cruise_model = recommendedModel(run);
   for (std::size_t i = 0; i < run.stations.rows.size(); ++i)
-    if (run.stations.text(i, "skipped").empty()) m.insert(stationRecommendedModel(run, i));
+    if (run.stations.text(i, "skipped").empty())
+      m.insert(stationRecommendedModel(run, i, cruise_model));
   return m;
 }
 std::string modelList(const std::set<CorrectionModel>& models) {
@@ -745,9 +748,10 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
     firstHarmonic(h, &a, &b);
     amplitudePhase(a, b, out, &ph);
   };
+  const CorrectionModel cruise_model = recommendedModel(run);
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     amplitude(i, CorrectionModel::kHardIron, &hi_amp[i]);
-    if (rec_own) amplitude(i, stationRecommendedModel(run, i), &rec_amp[i]);
+    if (rec_own) amplitude(i, stationRecommendedModel(run, i, cruise_model), &rec_amp[i]);
     double ph = 0;
     if (run.has_truth())
       amplitudePhase(t.number(i, "truth_a_deg"), t.number(i, "truth_b_deg"), &truth_amp[i], &ph);

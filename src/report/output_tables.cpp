@@ -372,10 +372,11 @@ CorrectionModel recommendedModel(const RunOutputFolder& run) {
   return CorrectionModel::kGrid;
 }
 
-CorrectionModel stationRecommendedModel(const RunOutputFolder& run, std::size_t row) {
+CorrectionModel stationRecommendedModel(const RunOutputFolder& run, std::size_t row,
+                                        CorrectionModel cruise_model) {
   CorrectionModel m;
   if (parseCorrectionModel(run.stations.text(row, "best_model"), &m)) return m;
-  return recommendedModel(run);
+  return cruise_model;
 }
 
 bool stationCorrection(const CsvTable& t, std::size_t row, CorrectionModel m,

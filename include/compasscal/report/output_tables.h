@@ -158,7 +158,9 @@ bool stationCorrection(const CsvTable& stations, std::size_t row, CorrectionMode
 
 /// Station `row`'s recommended model: its own best_model where stations.csv
 /// has one (the model choice per segment, or the sinusoid where that model
-/// could not serve the station), else recommendedModel(run).
-CorrectionModel stationRecommendedModel(const RunOutputFolder& run, std::size_t row);
+/// could not serve the station), else `cruise_model` (recommendedModel(run),
+/// which reads every row: computed once by the caller, not per station).
+CorrectionModel stationRecommendedModel(const RunOutputFolder& run, std::size_t row,
+                                        CorrectionModel cruise_model);
 
 }  // namespace compasscal
