@@ -14,6 +14,7 @@
 #include "compasscal/io/ctd_cnv.h"
 #include "compasscal/io/gps_csv.h"
 #include "compasscal/io/yaml_fields.h"
+#include "compasscal/report/output_tables.h"
 #include "fixtures.h"
 
 namespace compasscal {
@@ -78,6 +79,11 @@ TEST(BoundedFile, EachTextReaderRefusesAFileBeyondItsLimitNamingIt) {
             std::string::npos)
       << m3;
   EXPECT_NE(m3.find("a cruise config is a few kB"), std::string::npos) << m3;
+
+  // an output folder's table (compasscal report, apply)
+  const std::string table = sparseFile("stations.csv", (std::uintmax_t{1} << 30) + 1);
+  const std::string m4 = messageOf([&] { readCsvTable(table); });
+  EXPECT_NE(m4.find(table + ": the file holds 1073741825 bytes"), std::string::npos) << m4;
 }
 
 }  // namespace

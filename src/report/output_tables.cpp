@@ -14,6 +14,7 @@
 #include "compasscal/core/conventions.h"
 #include "compasscal/core/csv_text.h"
 #include "compasscal/core/printable_text.h"
+#include "compasscal/io/bounded_file.h"
 
 namespace compasscal {
 
@@ -131,9 +132,25 @@ std::vector<double> CsvTable::numbers(const std::string& name) const {
   return v;
 }
 
+namespace {
+
+/// The most an output folder's table or summary.json is read, bytes (a
+/// 10 000-station run's stations.csv is about 11 MB).
+constexpr std::size_t kMaxOutputFileBytes = std::size_t{1} << 30;
+
+/// The whole file, bounded (io/bounded_file.h); errors name it.
+std::string outputFileText(const std::string& path) {
+  try {
+    return readBoundedFile(path, kMaxOutputFileBytes, "a 10 000-station run's stations.csv is about 11 MB");
+  } catch (const BoundedReadError& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+}
+
+}  // namespace
+
 CsvTable readCsvTable(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot be read");
+  std::istringstream in(outputFileText(path));
   CsvTable t;
   t.source = path;
   std::string line;
@@ -165,9 +182,10 @@ bool stepIdentified(const RunSummary::StepEvidence& e) {
 }
 
 RunSummary readRunSummary(const std::string& path) {
+  const std::string text = outputFileText(path);
   YAML::Node j;
   try {
-    j = YAML::LoadFile(path);  // JSON is YAML
+    j = YAML::Load(text);  // JSON is YAML
   } catch (const std::exception& e) {
     throw std::runtime_error(path + ": not readable as JSON: " + e.what());
   }

@@ -32,7 +32,8 @@ struct CsvTable {
 };
 
 /// Read a CSV file.  Throws std::runtime_error naming the file and line when
-/// it cannot be read or a row has a different number of cells than the header.
+/// it cannot be read, holds more than 1 GiB, or a row has a different number
+/// of cells than the header.
 CsvTable readCsvTable(const std::string& path);
 
 /// What summary.json says that the report shows (the rest stays in the file).
