@@ -57,6 +57,8 @@ TEST(BoundedFile, ReadsRegularFilesAndStreamsUpToTheLimit) {
   std::thread writer([&] { std::ofstream(fifo) << "abc\n"; });
   EXPECT_EQ(readBoundedFile(fifo, 10, ""), "abc\n");
   writer.join();
+  const std::string folder = messageOf([] { readBoundedFile("/tmp", 10, ""); });
+  EXPECT_NE(folder.find("is a folder, not a file"), std::string::npos) << folder;
   const std::string missing = messageOf([] { readBoundedFile("/no/such/file", 10, ""); });
   EXPECT_NE(missing.find("cannot open: No such file"), std::string::npos) << missing;
 }

@@ -23,6 +23,11 @@ std::int64_t regularFileSize(const std::string& path) {
   return static_cast<std::int64_t>(st.st_size);
 }
 
+bool isFolder(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
 /// Up to max_bytes + 1 bytes of a stream, in chunks.
 std::string readStream(std::ifstream& in, std::size_t max_bytes) {
   std::string buf;
@@ -37,8 +42,7 @@ std::string readStream(std::ifstream& in, std::size_t max_bytes) {
   return buf;
 }
 
-}  // namespace
-
+/// "more than N bytes (M MiB) ..." of a refused size.
 std::string tooLargeText(std::size_t max_bytes, const std::string& size_hint) {
   std::ostringstream s;
   s << "more than " << max_bytes << " bytes (" << (max_bytes >> 20)
@@ -48,8 +52,11 @@ std::string tooLargeText(std::size_t max_bytes, const std::string& size_hint) {
   return s.str();
 }
 
+}  // namespace
+
 std::string readBoundedFile(const std::string& path, std::size_t max_bytes,
                             const std::string& size_hint) {
+  if (isFolder(path)) throw BoundedReadError("is a folder, not a file");
   const std::int64_t size = regularFileSize(path);
   if (size > 0 && static_cast<std::uint64_t>(size) > max_bytes)
     throw BoundedReadError("the file holds " + std::to_string(size) + " bytes: " +
@@ -57,11 +64,11 @@ std::string readBoundedFile(const std::string& path, std::size_t max_bytes,
   std::ifstream in(path, std::ios::binary);
   if (!in) throw BoundedReadError(std::string("cannot open: ") + std::strerror(errno));
   std::string buf;
-  if (size >= 0) {  // a regular file: one read of its size
+  if (size > 0) {  // a regular file: one read of its size
     buf.resize(static_cast<std::size_t>(size));
     in.read(&buf[0], size);
     buf.resize(static_cast<std::size_t>(in.gcount()));
-  } else {  // a pipe or a device: read as a stream, bounded
+  } else {  // a pipe, a device or a file that says 0 bytes (/proc): a stream, bounded
     buf = readStream(in, max_bytes);
     if (buf.size() > max_bytes)
       throw BoundedReadError("read as a stream, it gave " + tooLargeText(max_bytes, size_hint));

@@ -630,7 +630,7 @@ Pd0File decodePd0(const std::uint8_t* data, std::size_t size, const std::string&
 
 namespace {
 
-/// The file's bytes, read whole (as text: a string owns them without a copy).
+/// The file's bytes, read whole (in the string the bounded reader returns).
 std::string pd0FileBytes(const std::string& path, std::size_t max_bytes) {
   std::string bytes;
   try {

@@ -26,8 +26,4 @@ class BoundedReadError : public std::runtime_error {
 std::string readBoundedFile(const std::string& path, std::size_t max_bytes,
                             const std::string& size_hint);
 
-/// The text "more than N bytes (M MiB) ..." of a refused size, for readers
-/// that count bytes themselves.
-std::string tooLargeText(std::size_t max_bytes, const std::string& size_hint);
-
 }  // namespace compasscal
