@@ -175,6 +175,11 @@ if(COMPASSCAL_BUILD_TESTS)
   include(GoogleTest)
   add_test(NAME Layers.NoIncludeOfAHigherLayer
     COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layers)
+  # clang-tidy's readability-function-size at 120 lines over the library, the
+  # CLI and the benchmarks (issue 11); skipped where clang-tidy is absent
+  add_test(NAME Style.NoFunctionOver120Lines
+    COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-function-size ${CMAKE_BINARY_DIR})
+  set_tests_properties(Style.NoFunctionOver120Lines PROPERTIES SKIP_RETURN_CODE 2)
   if(NOT COMPASSCAL_SANITIZE)  # the consumer is built without the sanitizers
     add_test(NAME Install.ConsumerBuildsAgainstInstalledTree
       COMMAND ${CMAKE_SOURCE_DIR}/tests/install_consumer.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})

@@ -220,6 +220,39 @@ void moreNotListed(std::ostream& o, std::size_t total, const char* what, const c
     << " are listed here; every one is in " << where << ".</p>\n";
 }
 
+/// The skipped stations (with their reasons) and the warnings, the run's
+/// and each station's; long lists cut at kMaxListed with the count.
+void warningsHtml(std::ostream& o, const RunSummary& s) {
+  o << "<h2 id=warnings>Warnings and skipped stations</h2>\n";
+  if (s.skipped_stations.empty()) o << "<p>No station was skipped.</p>\n";
+  else {
+    o << "<table><tr><th>station</th><th class=t>source</th><th class=t>reason</th></tr>\n";
+    const std::size_t n = std::min(s.skipped_stations.size(), kMaxListed);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& k = s.skipped_stations[i];
+      o << "<tr><td>" << k.station << "</td><td class=t>" << esc(k.source) << "</td><td class=t>"
+        << esc(k.reason) << "</td></tr>\n";
+    }
+    o << "</table>\n";
+    moreNotListed(o, s.skipped_stations.size(), "skipped stations",
+                  "the stations table above and summary.json (<code>skipped</code>)");
+  }
+  if (s.warnings.empty() && s.station_warnings.empty()) o << "<p>No warnings.</p>\n";
+  if (!s.warnings.empty()) {
+    o << "<p>The run:</p><ul class=warn>\n";
+    for (std::size_t i = 0; i < std::min(s.warnings.size(), kMaxListed); ++i)
+      o << "<li>" << esc(s.warnings[i]) << "</li>\n";
+    o << "</ul>\n";
+    moreNotListed(o, s.warnings.size(), "warnings of the run", "summary.json (<code>warnings</code>)");
+  }
+  if (!s.station_warnings.empty()) {
+    o << "<table><tr><th>station</th><th class=t>warning</th></tr>\n";
+    for (const auto& w : s.station_warnings)
+      o << "<tr><td>" << w.station << "</td><td class=\"t warn\">" << esc(w.text) << "</td></tr>\n";
+    o << "</table>\n";
+  }
+}
+
 }  // namespace
 
 void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& figures,
@@ -312,34 +345,7 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
        "|Δ| is the mean cast's LADCP − SADCP magnitude.</p>\n";
   stationsHtml(o, run, rec);
 
-  o << "<h2 id=warnings>Warnings and skipped stations</h2>\n";
-  if (s.skipped_stations.empty()) o << "<p>No station was skipped.</p>\n";
-  else {
-    o << "<table><tr><th>station</th><th class=t>source</th><th class=t>reason</th></tr>\n";
-    const std::size_t n = std::min(s.skipped_stations.size(), kMaxListed);
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto& k = s.skipped_stations[i];
-      o << "<tr><td>" << k.station << "</td><td class=t>" << esc(k.source) << "</td><td class=t>"
-        << esc(k.reason) << "</td></tr>\n";
-    }
-    o << "</table>\n";
-    moreNotListed(o, s.skipped_stations.size(), "skipped stations",
-                  "the stations table above and summary.json (<code>skipped</code>)");
-  }
-  if (s.warnings.empty() && s.station_warnings.empty()) o << "<p>No warnings.</p>\n";
-  if (!s.warnings.empty()) {
-    o << "<p>The run:</p><ul class=warn>\n";
-    for (std::size_t i = 0; i < std::min(s.warnings.size(), kMaxListed); ++i)
-      o << "<li>" << esc(s.warnings[i]) << "</li>\n";
-    o << "</ul>\n";
-    moreNotListed(o, s.warnings.size(), "warnings of the run", "summary.json (<code>warnings</code>)");
-  }
-  if (!s.station_warnings.empty()) {
-    o << "<table><tr><th>station</th><th class=t>warning</th></tr>\n";
-    for (const auto& w : s.station_warnings)
-      o << "<tr><td>" << w.station << "</td><td class=\"t warn\">" << esc(w.text) << "</td></tr>\n";
-    o << "</table>\n";
-  }
+  warningsHtml(o, s);
 
   o << "<h2 id=settings>Settings</h2>\n<div class=scroll><table>\n";
   for (const auto& kv : s.settings) row(kv.first, kv.second);
