@@ -7,6 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <vector>
+#include <map>
 #include <fstream>
 #include <iterator>
 #include <regex>
@@ -220,25 +223,38 @@ bool validUtf8(const std::string& text) {
   }
   return true;
 }
+
+/// A small simulated cruise of raw files (PD0 and CNV) in a folder of its
+/// own: `stations` stations of one compass with the given spurious field
+/// (forward and starboard, nT, first and last station).  Returns the
+/// simulation's folder (cruise.yaml, raw/, sadcp.nc, truth.csv).
+std::string simulatedRaw(const std::string& tag, int stations, int seed,
+                         const std::string& field) {
+  const std::string dir = compasscal_test::tempFolder("hcli_" + tag);
+  std::ofstream(dir + "/scn.yaml")
+      << "scenario: " << tag << "\nseed: " << seed << "\nstart_time: 2001-05-01T00:00:00Z\n"
+      << "track: [[50, -30], [51, -31]]\n"
+         "magnetic: {horizontal_field_nT: 18000, declination_deg: -10}\n"
+         "compasses:\n  - {name: A, stations: "
+      << stations << ", spurious_field_nT: " << field << "}\n"
+      << "cast: {depth_m: [500, 700], ensemble_s: 3}\n";
+  const CliResult r = cli("simulate " + dir + "/scn.yaml --format pd0 --out " + dir + "/sim");
+  EXPECT_EQ(r.rc, 0) << r.out;
+  return dir + "/sim";
+}
+
 // A pattern over a range with gaps: 247 of 250 stations skipped.  The
 // console lists the first 20 and the report the first 200, each saying how
 // many more there are and where every one is (stations.csv has all 250).
 TEST(HostileCli, ManySkippedStationsAreCountedNotListedEach) {
-  const std::string dir = compasscal_test::tempFolder("hcli_many");
-  std::ofstream(dir + "/scn.yaml")
-      << "scenario: many\nseed: 3\nstart_time: 2001-05-01T00:00:00Z\n"
-      << "track: [[50, -30], [51, -31]]\n"
-         "magnetic: {horizontal_field_nT: 18000, declination_deg: -10}\n"
-         "compasses:\n  - {name: A, stations: 3, spurious_field_nT: {forward: [3000, 3000], "
-         "starboard: [0, 0]}}\n"
-         "cast: {depth_m: [500, 700], ensemble_s: 3}\n";
-  CliResult r = cli("simulate " + dir + "/scn.yaml --format pd0 --out " + dir + "/sim");
-  ASSERT_EQ(r.rc, 0) << r.out;
+  const std::string sim =
+      simulatedRaw("many", 3, 3, "{forward: [3000, 3000], starboard: [0, 0]}");
+  const std::string dir = sim + "/..";
   std::string text = slurp(dir + "/sim/cruise.yaml");
   for (std::size_t at; (at = text.find("stations: [1, 3]")) != std::string::npos;)
     text.replace(at, 16, "stations: [1, 250]");
   std::ofstream(dir + "/sim/many.yaml") << text;
-  r = cli("run " + dir + "/sim/many.yaml --quiet --out " + dir + "/out");
+  const CliResult r = cli("run " + dir + "/sim/many.yaml --quiet --out " + dir + "/out");
   ASSERT_EQ(r.rc, 0) << r.out;
   EXPECT_HAS(r.out, "250 stations, 247 skipped");
   EXPECT_HAS(r.out, "skipped station 23 (");  // the 20th skipped
@@ -250,6 +266,59 @@ TEST(HostileCli, ManySkippedStationsAreCountedNotListedEach) {
   EXPECT_EQ(html.find("<tr><td>204</td><td class=t>"), std::string::npos);
   const std::string csv = slurp(dir + "/out/stations.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 251);  // header and every station
+}
+
+/// Column `name` of a stations.csv by the cast start (column time).
+std::map<std::string, double> byCastTime(const std::string& csv_path, const std::string& name) {
+  std::istringstream in(slurp(csv_path));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> head;
+  for (std::stringstream h(line); std::getline(h, line, ',');) head.push_back(line);
+  const auto col = [&](const std::string& c) {
+    return static_cast<std::size_t>(std::find(head.begin(), head.end(), c) - head.begin());
+  };
+  std::map<std::string, double> out;
+  for (std::string row; std::getline(in, row);) {
+    std::vector<std::string> f;
+    for (std::stringstream r(row); std::getline(r, line, ',');) f.push_back(line);
+    if (f.size() > col(name) && !f[col(name)].empty()) out[f[col("time")]] = std::stod(f[col(name)]);
+  }
+  return out;
+}
+
+// Station numbers that do not follow the casts (station 2's files are the
+// fifth cast's and the other way round, as when a station is repeated
+// later): the walks chain the stations by cast time, so every cast gets
+// the same fit as with the numbers in order, and a warning says so.
+TEST(HostileCli, StationsNumberedOutOfTimeOrderAreFittedInTimeOrder) {
+  const std::string dir =
+      simulatedRaw("order", 6, 5, "{forward: [2000, 6000], starboard: [1000, -3000]}") + "/..";
+  CliResult r = cli("run " + dir + "/sim/cruise.yaml --quiet --out " + dir + "/in_order");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_EQ(r.out.find("cast before a lower-numbered one"), std::string::npos) << r.out;
+  for (const std::string ext : {"_01m.000", "_time.cnv"}) {
+    const std::string a = dir + "/sim/raw/STA_002" + ext, b = dir + "/sim/raw/STA_005" + ext;
+    ASSERT_EQ(std::rename(a.c_str(), (a + ".x").c_str()), 0);
+    ASSERT_EQ(std::rename(b.c_str(), a.c_str()), 0);
+    ASSERT_EQ(std::rename((a + ".x").c_str(), b.c_str()), 0);
+  }
+  std::string text = slurp(dir + "/sim/cruise.yaml");
+  text.erase(text.find("  truth: truth.csv\n"), 18);  // its station numbers are the old ones
+  std::ofstream(dir + "/sim/swapped.yaml") << text;
+  r = cli("run " + dir + "/sim/swapped.yaml --quiet --out " + dir + "/swapped");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_HAS(r.out, "warning: 3 station(s) cast before a lower-numbered one (first: station 3 at ");
+  EXPECT_HAS(r.out, "after station 2 at ");
+  for (const char* column : {"joint_a_deg", "joint_b_deg", "grid_a_deg", "best_a_deg", "best_sa_deg"}) {
+    const auto before = byCastTime(dir + "/in_order/stations.csv", column);
+    const auto after = byCastTime(dir + "/swapped/stations.csv", column);
+    ASSERT_EQ(before.size(), 6u) << column;
+    ASSERT_EQ(after.size(), 6u) << column;
+    for (const auto& kv : before)
+      EXPECT_NEAR(after.at(kv.first), kv.second, 1e-6 * (1 + std::fabs(kv.second)))
+          << column << " of the cast at " << kv.first;
+  }
 }
 
 }  // namespace

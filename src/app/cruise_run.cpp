@@ -1,5 +1,6 @@
 #include "compasscal/app/cruise_run.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -515,18 +516,79 @@ JointStation stationJointStation(const StationResult& s, const CruiseConfig& c) 
   return jointStation(s, c);
 }
 
+namespace {
+
+/// Cast start of a station that enters the fits (s since 1970); +inf for
+/// one that does not (skipped), which no fit chains.
+double castStart(const StationResult& st) {
+  const double t = st.reduction.t_start;
+  return !st.skipped && std::isfinite(t) ? t : INFINITY;
+}
+
+/// The stations (and their kept inputs) in the order of their cast start,
+/// as the random walks, the drifts and the grid's running mean chain them
+/// (docs/design.md §4); a cruise whose station numbers do not follow the
+/// casts is said in a warning.  Returns each station's place in station
+/// order, for putInStationOrder.
+std::vector<std::size_t> putInTimeOrder(CruiseResult* R, std::vector<StationInput>* inputs) {
+  std::vector<StationResult>& st = R->stations;
+  std::vector<std::size_t> order(st.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) {
+    return castStart(st[i]) < castStart(st[j]);
+  });
+  int earlier = 0;
+  std::size_t first = 0, previous = 0;
+  for (std::size_t k = 0, last = st.size(); k < st.size(); ++k) {
+    if (!std::isfinite(castStart(st[k]))) continue;
+    if (last < st.size() && castStart(st[k]) < castStart(st[last]) && earlier++ == 0) {
+      first = k;
+      previous = last;
+    }
+    if (last == st.size() || castStart(st[k]) >= castStart(st[last])) last = k;
+  }
+  if (earlier > 0)
+    R->warnings.push_back(
+        std::to_string(earlier) + " station(s) cast before a lower-numbered one (first: station " +
+        std::to_string(st[first].number) + " at " + isoTime(castStart(st[first])) +
+        ", after station " + std::to_string(st[previous].number) + " at " +
+        isoTime(castStart(st[previous])) +
+        "): the fits chain the stations of each compass segment in the order of their casts");
+  std::vector<StationResult> by_time;
+  std::vector<StationInput> inputs_by_time;
+  for (std::size_t k : order) {
+    by_time.push_back(std::move(st[k]));
+    if (k < inputs->size()) inputs_by_time.push_back(std::move((*inputs)[k]));
+  }
+  st = std::move(by_time);
+  *inputs = std::move(inputs_by_time);
+  return order;
+}
+
+/// Back to station order (the outputs' rows): station k of the time order
+/// goes to place order[k].
+void putInStationOrder(CruiseResult* R, const std::vector<std::size_t>& order) {
+  std::vector<StationResult> by_number(R->stations.size());
+  for (std::size_t k = 0; k < order.size(); ++k) by_number[order[k]] = std::move(R->stations[k]);
+  R->stations = std::move(by_number);
+}
+
+}  // namespace
+
 CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   CruiseResult R;
   R.config = config;
   Navigation navigation;
   std::vector<TruthRow> simulated_truth;
-  const std::vector<StationInput> inputs = loadAndReduce(&R, options, &navigation, &simulated_truth);
+  std::vector<StationInput> inputs = loadAndReduce(&R, options, &navigation, &simulated_truth);
   attachTruth(&R, options, simulated_truth);
+  const std::vector<std::size_t> station_order = putInTimeOrder(&R, &inputs);
   fitConstantOffsets(&R);
   fitGrid(&R, options);
   fitCruiseModels(&R);
   computeMisfits(&R);
   if (options.profiles) computeProfiles(&R, inputs, navigation, options.threads);
+  putInStationOrder(&R, station_order);
   computeTable1(&R);
   return R;
 }
