@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <stdexcept>
 
 #include "compasscal/core/parallel_for.h"
@@ -119,11 +120,16 @@ struct HeldOutScores {
 /// there would say.
 HeldOutScores scoreAllFolds(const std::vector<JointStation>& st, const std::vector<int>& fold,
                             int K, const std::vector<ModelCandidate>& candidates,
-                            const ComparisonSettings& s) {
+                            const ComparisonSettings& s, const RefitProgress& progress) {
   const std::size_t n = st.size(), nc = candidates.size();
   std::vector<FoldScore> task(nc * K);
+  std::mutex progress_mutex;
+  int done = 0;
   parallelFor(task.size(), s.threads, [&](std::size_t i) {
     task[i] = scoreFold(st, fold, static_cast<int>(i % K), candidates[i / K], s);
+    if (!progress) return;
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    progress(++done, static_cast<int>(task.size()));
   });
   HeldOutScores out;
   out.score.assign(nc, std::vector<double>(n, NAN));
@@ -311,12 +317,13 @@ bool ComparisonSettings::IsValid(std::string* error) const {
 
 std::vector<SegmentComparison> compareModels(const std::vector<JointStation>& st, int segments,
                                              const std::vector<ModelCandidate>& candidates,
-                                             const ComparisonSettings& s) {
+                                             const ComparisonSettings& s,
+                                             const RefitProgress& progress) {
   std::string invalid;
   if (!s.IsValid(&invalid)) throw std::invalid_argument("ComparisonSettings: " + invalid);
   const int K = s.folds;
   const std::vector<int> fold = foldsOf(st, segments, K);
-  const HeldOutScores held_out = scoreAllFolds(st, fold, K, candidates, s);
+  const HeldOutScores held_out = scoreAllFolds(st, fold, K, candidates, s, progress);
   std::vector<SegmentComparison> out;
   for (int g = 0; g < segments; ++g) out.push_back(compareSegment(st, g, candidates, held_out, s.rule));
   return out;

@@ -144,6 +144,32 @@ TEST(Stages, StationColumnsHaveNamesUnitsAndLongNames) {
   EXPECT_EQ(note->text(R.stations[0]), "");
 }
 
+// The model choice, the longest stage on a large cruise (45 s of 141 on
+// 10 000 stations), reports each cross-validation refit: every one once,
+// counting up to candidates x folds.
+TEST(Stages, ModelChoiceReportsEachRefit) {
+  const SimulatedCruise sim = simulateCruise(compasscal_test::smallScenario(12, 6000, -4000));
+  const std::string dir = compasscal_test::tempFolder("stages_choice");
+  writeSimulatedCruise(sim, compasscal_test::smallScenario(12, 6000, -4000), dir);
+  const CruiseConfig c = readCruiseConfig(dir + "/cruise.yaml");
+  RunOptions o;
+  o.profiles = false;
+  std::vector<RunProgress> refits;
+  o.progress = [&](const RunProgress& p) {
+    if (p.stage == "model choice") refits.push_back(p);
+  };
+  const CruiseResult R = runCruise(c, o);
+  ASSERT_TRUE(R.choice.done) << R.choice.note;
+  const int total = static_cast<int>(R.choice.candidates.size()) * c.compare.folds;
+  EXPECT_GE(R.choice.candidates.size(), 3u);  // constant, sinusoid, five-term (no H here)
+  ASSERT_EQ(static_cast<int>(refits.size()), total);
+  for (int k = 0; k < total; ++k) {
+    EXPECT_EQ(refits[k].done, k + 1);
+    EXPECT_EQ(refits[k].total, total);
+    EXPECT_EQ(refits[k].unit, "refits");
+  }
+}
+
 TEST(Stages, ParallelLoadingEqualsSerialAndTheLibraryPrintsNothing) {
   REQUIRE_SHARED();
   const Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");

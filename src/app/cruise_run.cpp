@@ -382,7 +382,7 @@ void fitHardIronWalk(CruiseResult* R) {
 }
 
 /// Stages 5 and 6: the cruise-wide fits.
-void fitCruiseModels(CruiseResult* R) {
+void fitCruiseModels(CruiseResult* R, const ProgressCallback& progress) {
   const auto t0 = Clock::now();
   chooseEvidence(R);  // LADCP-only evidence where SADCP is missing (docs/design.md §14)
   const CruiseConfig& config = R->config;
@@ -394,7 +394,7 @@ void fitCruiseModels(CruiseResult* R) {
     fitHardIronWalk(R);
   R->timings_s["hard_iron"] = R->hard_iron.seconds + R->hard_iron_walk.seconds;
   // the deviation cards and the model choice (model_choice.h)
-  chooseModels(config, R);
+  chooseModels(config, R, progress);
   R->timings_s["model_choice"] = R->choice.seconds;  // of which the two cards on all stations:
   R->timings_s["deviation_card"] = R->choice.card.seconds;
   R->timings_s["five_term"] = R->choice.five_term.seconds;
@@ -585,7 +585,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   const std::vector<std::size_t> station_order = putInTimeOrder(&R, &inputs);
   fitConstantOffsets(&R);
   fitGrid(&R, options);
-  fitCruiseModels(&R);
+  fitCruiseModels(&R, options.progress);
   computeMisfits(&R);
   if (options.profiles) computeProfiles(&R, inputs, navigation, options.threads);
   putInStationOrder(&R, station_order);

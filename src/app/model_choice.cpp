@@ -708,7 +708,8 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
 
 }  // namespace
 
-void chooseModels(const CruiseConfig& config, CruiseResult* result) {
+void chooseModels(const CruiseConfig& config, CruiseResult* result,
+                  const ProgressCallback& progress) {
   CruiseResult& R = *result;
   ModelChoice& C = R.choice;
   if (!config.joint_enabled) {
@@ -743,7 +744,12 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result) {
   setAsideWhereUnusable(R, nseg, cand);
   for (const auto& c : cand) C.candidates.push_back(c.name);
   if (config.compare.enabled) {
-    C.comparison = compareModels(J.js, nseg, cand, config.compare);
+    RefitProgress refitted;
+    if (progress)
+      refitted = [&progress](int done, int total) {
+        progress({"model choice", done, total, "refits"});
+      };
+    C.comparison = compareModels(J.js, nseg, cand, config.compare, refitted);
   } else {
     // without the comparison: the sinusoid, as before
     C.comparison.resize(nseg);

@@ -93,10 +93,12 @@ class ProgressPrinter {
       last_ = -1;
     }
     if (tty_) {
-      std::fprintf(stderr, "\r%s: %d/%d stations (%d%%)", p.stage.c_str(), p.done, p.total, pct);
+      std::fprintf(stderr, "\r%s: %d/%d %s (%d%%)", p.stage.c_str(), p.done, p.total,
+                   p.unit.c_str(), pct);
       if (p.done == p.total) std::fprintf(stderr, "\n");
     } else if (pct / 25 != last_ / 25 || p.done == p.total) {
-      std::fprintf(stderr, "%s: %d/%d stations (%d%%)\n", p.stage.c_str(), p.done, p.total, pct);
+      std::fprintf(stderr, "%s: %d/%d %s (%d%%)\n", p.stage.c_str(), p.done, p.total,
+                   p.unit.c_str(), pct);
     }
     last_ = pct;
   }

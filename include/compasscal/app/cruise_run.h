@@ -13,6 +13,7 @@
 #include "compasscal/solvers/constant_offset.h"
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/model_choice.h"
+#include "compasscal/app/run_progress.h"
 #include "compasscal/solvers/hard_iron_fit.h"
 #include "compasscal/solvers/hard_iron_walk.h"
 #include "compasscal/solvers/joint_fit.h"
@@ -105,16 +106,6 @@ struct AbError {
   int n = 0;
   double rms_deg = 0;     ///< sqrt(mean((a - a_t)^2 + (b - b_t)^2)), deg
 };
-
-/// Progress of a stage: `done` of `total` items (stations) finished.
-struct RunProgress {
-  std::string stage;  ///< "simulate", "reduce", "read+reduce", "grid"
-  int done = 0;
-  int total = 0;
-};
-/// Called as stages advance (from one thread at a time); the library itself
-/// prints nothing.
-using ProgressCallback = std::function<void(const RunProgress&)>;
 
 struct RunOptions {
   std::string truth_file;     ///< overrides the config's inputs.truth

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "compasscal/app/run_progress.h"
 #include "compasscal/core/heading_model.h"
 #include "compasscal/solvers/deviation_card_fit.h"
 #include "compasscal/solvers/model_comparison.h"
@@ -58,8 +59,10 @@ struct ModelChoice {
 };
 
 /// Fit the cards, compare the models, set every station's recommended
-/// correction (StationResult::best) and result->choice.
-void chooseModels(const CruiseConfig& config, CruiseResult* result);
+/// correction (StationResult::best) and result->choice; `progress` (may be
+/// empty) hears of each cross-validation refit (stage "model choice").
+void chooseModels(const CruiseConfig& config, CruiseResult* result,
+                  const ProgressCallback& progress = nullptr);
 
 /// The station's correction by the named model ("constant", "sinusoid",
 /// "hard_iron", "deviation_card", "five_term"); ok false where that model

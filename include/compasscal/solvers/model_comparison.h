@@ -93,13 +93,19 @@ struct ComparisonSettings {
   bool IsValid(std::string* error) const;
 };
 
+/// Called after each (candidate, fold) refit with how many of them are done
+/// and how many there are, from one thread at a time.
+using RefitProgress = std::function<void(int done, int total)>;
+
 /// Compare the candidates on the stations (time order; their segment
 /// indices in [0, segments)).  The candidates' fit functions are called
-/// concurrently (settings.threads) and must not share mutable state.
-/// Throws std::invalid_argument for invalid settings.
+/// concurrently (settings.threads) and must not share mutable state;
+/// `progress` (may be empty) hears of each refit.  Throws
+/// std::invalid_argument for invalid settings.
 std::vector<SegmentComparison> compareModels(const std::vector<JointStation>& stations,
                                              int segments,
                                              const std::vector<ModelCandidate>& candidates,
-                                             const ComparisonSettings& settings);
+                                             const ComparisonSettings& settings,
+                                             const RefitProgress& progress = nullptr);
 
 }  // namespace compasscal
