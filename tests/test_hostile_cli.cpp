@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <vector>
 #include <map>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <regex>
@@ -319,6 +320,24 @@ TEST(HostileCli, StationsNumberedOutOfTimeOrderAreFittedInTimeOrder) {
       EXPECT_NEAR(after.at(kv.first), kv.second, 1e-6 * (1 + std::fabs(kv.second)))
           << column << " of the cast at " << kv.first;
   }
+}
+
+// One cast given twice (station 2's files copied over station 4's): both
+// are fitted, so that cast weighs twice; the run says so.
+TEST(HostileCli, TheSameCastUnderTwoNumbersIsSaid) {
+  const std::string sim =
+      simulatedRaw("twice", 5, 6, "{forward: [3000, 3000], starboard: [0, 0]}");
+  for (const std::string ext : {"_01m.000", "_time.cnv"})
+    std::filesystem::copy_file(sim + "/raw/STA_002" + ext, sim + "/raw/STA_004" + ext,
+                               std::filesystem::copy_options::overwrite_existing);
+  std::string text = slurp(sim + "/cruise.yaml");
+  text.erase(text.find("  truth: truth.csv\n"), 18);
+  std::ofstream(sim + "/twice.yaml") << text;
+  const CliResult r = cli("run " + sim + "/twice.yaml --quiet --out " + sim + "/../out");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_HAS(r.out, "warning: 1 pair(s) of stations whose casts start at the same second "
+                    "(first: stations 2 and 4 at 2001-05-01T");
+  EXPECT_HAS(slurp(sim + "/../out/summary.json"), "the same cast given twice?");
 }
 
 }  // namespace

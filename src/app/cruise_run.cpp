@@ -525,6 +525,28 @@ double castStart(const StationResult& st) {
   return !st.skipped && std::isfinite(t) ? t : INFINITY;
 }
 
+/// Two stations whose casts start at the same second are most likely one
+/// cast given twice (a file copied under another number): both are fitted,
+/// weighing that cast twice, so it is said.  `order`: the stations by cast
+/// start.
+void warnSameCastStart(CruiseResult* R, const std::vector<std::size_t>& order) {
+  const std::vector<StationResult>& st = R->stations;
+  int pairs = 0;
+  std::string first;
+  for (std::size_t k = 1; k < order.size(); ++k) {
+    const StationResult &a = st[order[k - 1]], &b = st[order[k]];
+    if (!std::isfinite(castStart(b)) || std::fabs(castStart(b) - castStart(a)) >= 1.0) continue;
+    if (pairs++ == 0)
+      first = "stations " + std::to_string(a.number) + " and " + std::to_string(b.number) +
+              " at " + isoTime(castStart(a));
+  }
+  if (pairs > 0)
+    R->warnings.push_back(std::to_string(pairs) +
+                          " pair(s) of stations whose casts start at the same second (first: " +
+                          first + "): the same cast given twice? Both are fitted, that cast "
+                          "weighing twice");
+}
+
 /// The stations (and their kept inputs) in the order of their cast start,
 /// as the random walks, the drifts and the grid's running mean chain them
 /// (docs/design.md §4); a cruise whose station numbers do not follow the
@@ -554,6 +576,7 @@ std::vector<std::size_t> putInTimeOrder(CruiseResult* R, std::vector<StationInpu
         ", after station " + std::to_string(st[previous].number) + " at " +
         isoTime(castStart(st[previous])) +
         "): the fits chain the stations of each compass segment in the order of their casts");
+  warnSameCastStart(R, order);
   std::vector<StationResult> by_time;
   std::vector<StationInput> inputs_by_time;
   for (std::size_t k : order) {
