@@ -3,6 +3,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <exception>
+#include <functional>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -52,6 +54,16 @@ inline std::string tempFolder(const std::string& tag) {
   if (!p) return std::string("/tmp");
   tempFolders().paths.push_back(p);
   return p;
+}
+
+/// The message of the exception f throws; "(no error)" if it throws none.
+inline std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no error)";
 }
 
 /// A small scenario with a fixed Earth field (no model files needed).

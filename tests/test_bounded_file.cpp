@@ -6,7 +6,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <string>
 #include <thread>
 
@@ -20,14 +19,7 @@
 namespace compasscal {
 namespace {
 
-std::string messageOf(const std::function<void()>& read) {
-  try {
-    read();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "no exception";
-}
+using compasscal_test::errorOf;
 
 /// A sparse regular file of `bytes` bytes (no disk used).
 std::string sparseFile(const std::string& name, std::uintmax_t bytes) {
@@ -43,11 +35,11 @@ TEST(BoundedFile, ReadsRegularFilesAndStreamsUpToTheLimit) {
   EXPECT_EQ(readBoundedFile(path, 10, ""), "0123456789");
   EXPECT_EQ(readBoundedFile("/dev/null", 10, ""), "");
   // one byte over: refused before reading, with the size
-  const std::string over = messageOf([&] { readBoundedFile(path, 9, "hint"); });
+  const std::string over = errorOf([&] { readBoundedFile(path, 9, "hint"); });
   EXPECT_NE(over.find("the file holds 10 bytes: more than 9 bytes"), std::string::npos) << over;
   EXPECT_NE(over.find("(hint)"), std::string::npos) << over;
   // an endless device: read no further than the limit (a megabyte here)
-  const std::string zero = messageOf([] { readBoundedFile("/dev/zero", 1 << 20, ""); });
+  const std::string zero = errorOf([] { readBoundedFile("/dev/zero", 1 << 20, ""); });
   EXPECT_NE(zero.find("read as a stream, it gave more than 1048576 bytes (1 MiB)"),
             std::string::npos)
       << zero;
@@ -57,26 +49,26 @@ TEST(BoundedFile, ReadsRegularFilesAndStreamsUpToTheLimit) {
   std::thread writer([&] { std::ofstream(fifo) << "abc\n"; });
   EXPECT_EQ(readBoundedFile(fifo, 10, ""), "abc\n");
   writer.join();
-  const std::string folder = messageOf([] { readBoundedFile("/tmp", 10, ""); });
+  const std::string folder = errorOf([] { readBoundedFile("/tmp", 10, ""); });
   EXPECT_NE(folder.find("is a folder, not a file"), std::string::npos) << folder;
-  const std::string missing = messageOf([] { readBoundedFile("/no/such/file", 10, ""); });
+  const std::string missing = errorOf([] { readBoundedFile("/no/such/file", 10, ""); });
   EXPECT_NE(missing.find("cannot open: No such file"), std::string::npos) << missing;
 }
 
 TEST(BoundedFile, EachTextReaderRefusesAFileBeyondItsLimitNamingIt) {
   const std::string cnv = sparseFile("huge.cnv", kMaxCnvFileBytes + 1);
-  const std::string m1 = messageOf([&] { readCtdCnv(cnv); });
+  const std::string m1 = errorOf([&] { readCtdCnv(cnv); });
   EXPECT_NE(m1.find(cnv), std::string::npos) << m1;
   EXPECT_NE(m1.find("more than 1073741824 bytes"), std::string::npos) << m1;
   EXPECT_NE(m1.find("24 Hz"), std::string::npos) << m1;
 
   const std::string gps = sparseFile("huge.csv", kMaxGpsCsvFileBytes + 1);
-  const std::string m2 = messageOf([&] { readGpsCsv(gps); });
+  const std::string m2 = errorOf([&] { readGpsCsv(gps); });
   EXPECT_NE(m2.find(gps), std::string::npos) << m2;
   EXPECT_NE(m2.find("more than 2147483648 bytes"), std::string::npos) << m2;
 
   // a config from an endless device: stops at 16 MiB
-  const std::string m3 = messageOf([] { loadYamlFile("/dev/zero"); });
+  const std::string m3 = errorOf([] { loadYamlFile("/dev/zero"); });
   EXPECT_NE(m3.find("/dev/zero: read as a stream, it gave more than 16777216 bytes"),
             std::string::npos)
       << m3;
@@ -84,7 +76,7 @@ TEST(BoundedFile, EachTextReaderRefusesAFileBeyondItsLimitNamingIt) {
 
   // an output folder's table (compasscal report, apply)
   const std::string table = sparseFile("stations.csv", (std::uintmax_t{1} << 30) + 1);
-  const std::string m4 = messageOf([&] { readCsvTable(table); });
+  const std::string m4 = errorOf([&] { readCsvTable(table); });
   EXPECT_NE(m4.find(table + ": the file holds 1073741825 bytes"), std::string::npos) << m4;
 }
 

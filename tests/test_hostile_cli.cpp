@@ -45,21 +45,39 @@ std::string slurp(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-/// A three-station simulated cruise (netCDF layout), made once; start is
-/// the scenario's start time.
-std::string simulated(const std::string& tag, const std::string& start) {
+/// A small simulated cruise in a folder of its own: `stations` stations of
+/// one compass with the given spurious field (forward and starboard, nT,
+/// first and last station), from `start`; `format` "" (netCDF layout) or
+/// "--format pd0" (raw PD0 and CNV).  Returns the simulation's folder
+/// (cruise.yaml, sadcp.nc, truth.csv and ladcp/ or raw/).
+std::string simulatedCruise(const std::string& tag, int stations, int seed,
+                            const std::string& field, const std::string& start,
+                            const std::string& format) {
   const std::string dir = compasscal_test::tempFolder("hcli_" + tag);
   std::ofstream(dir + "/scn.yaml")
-      << "scenario: " << tag << "\nseed: 3\nstart_time: " << start << "\n"
+      << "scenario: " << tag << "\nseed: " << seed << "\nstart_time: " << start << "\n"
       << "track: [[50, -30], [51, -31]]\n"
          "magnetic: {horizontal_field_nT: 18000, declination_deg: -10}\n"
-         "compasses:\n  - {name: A, stations: 3, spurious_field_nT: {forward: [3000, 3000], "
-         "starboard: [0, 0]}}\n"
-         "cast: {depth_m: [500, 700], ensemble_s: 3}\n";
-  const CliResult r = cli("simulate " + dir + "/scn.yaml --out " + dir + "/sim");
+         "compasses:\n  - {name: A, stations: "
+      << stations << ", spurious_field_nT: " << field << "}\n"
+      << "cast: {depth_m: [500, 700], ensemble_s: 3}\n";
+  const CliResult r = cli("simulate " + dir + "/scn.yaml --out " + dir + "/sim " + format);
   EXPECT_EQ(r.rc, 0) << r.out;
   return dir + "/sim";
 }
+
+/// A three-station simulated cruise (netCDF layout); start is the
+/// scenario's start time.
+std::string simulated(const std::string& tag, const std::string& start) {
+  return simulatedCruise(tag, 3, 3, "{forward: [3000, 3000], starboard: [0, 0]}", start, "");
+}
+
+/// A small simulated cruise of raw files (PD0 and CNV) from 2001-05-01.
+std::string simulatedRaw(const std::string& tag, int stations, int seed,
+                         const std::string& field) {
+  return simulatedCruise(tag, stations, seed, field, "2001-05-01T00:00:00Z", "--format pd0");
+}
+
 const std::string& cruise() {
   static const std::string d = simulated("a", "2001-05-01T00:00:00Z");
   return d;
@@ -223,25 +241,6 @@ bool validUtf8(const std::string& text) {
     if (cp < least[more] || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return false;
   }
   return true;
-}
-
-/// A small simulated cruise of raw files (PD0 and CNV) in a folder of its
-/// own: `stations` stations of one compass with the given spurious field
-/// (forward and starboard, nT, first and last station).  Returns the
-/// simulation's folder (cruise.yaml, raw/, sadcp.nc, truth.csv).
-std::string simulatedRaw(const std::string& tag, int stations, int seed,
-                         const std::string& field) {
-  const std::string dir = compasscal_test::tempFolder("hcli_" + tag);
-  std::ofstream(dir + "/scn.yaml")
-      << "scenario: " << tag << "\nseed: " << seed << "\nstart_time: 2001-05-01T00:00:00Z\n"
-      << "track: [[50, -30], [51, -31]]\n"
-         "magnetic: {horizontal_field_nT: 18000, declination_deg: -10}\n"
-         "compasses:\n  - {name: A, stations: "
-      << stations << ", spurious_field_nT: " << field << "}\n"
-      << "cast: {depth_m: [500, 700], ensemble_s: 3}\n";
-  const CliResult r = cli("simulate " + dir + "/scn.yaml --format pd0 --out " + dir + "/sim");
-  EXPECT_EQ(r.rc, 0) << r.out;
-  return dir + "/sim";
 }
 
 // A pattern over a range with gaps: 247 of 250 stations skipped.  The

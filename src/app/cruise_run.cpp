@@ -525,6 +525,30 @@ double castStart(const StationResult& st) {
   return !st.skipped && std::isfinite(t) ? t : INFINITY;
 }
 
+/// A cruise whose station numbers do not follow the casts is said: how
+/// many stations were cast before a lower-numbered one, and the first.
+void warnOutOfCastOrder(CruiseResult& R) {
+  int earlier = 0;
+  const StationResult *latest = nullptr, *first = nullptr, *after = nullptr;
+  for (const StationResult& s : R.stations) {
+    if (!std::isfinite(castStart(s))) continue;
+    if (!latest || castStart(s) >= castStart(*latest)) {
+      latest = &s;
+    } else if (earlier++ == 0) {
+      first = &s;
+      after = latest;
+    }
+  }
+  if (earlier == 0) return;
+  R.warnings.push_back(std::to_string(earlier) +
+                       " station(s) cast before a lower-numbered one (first: station " +
+                       std::to_string(first->number) + " at " + isoTime(castStart(*first)) +
+                       ", after station " + std::to_string(after->number) + " at " +
+                       isoTime(castStart(*after)) +
+                       "): the fits chain the stations of each compass segment in the order of "
+                       "their casts");
+}
+
 /// Two stations whose casts start at the same second are most likely one
 /// cast given twice (a file copied under another number): both are fitted,
 /// weighing that cast twice, so it is said.  `order`: the stations by cast
@@ -559,29 +583,13 @@ std::vector<std::size_t> putInTimeOrder(CruiseResult* R, std::vector<StationInpu
   std::stable_sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) {
     return castStart(st[i]) < castStart(st[j]);
   });
-  int earlier = 0;
-  std::size_t first = 0, previous = 0;
-  for (std::size_t k = 0, last = st.size(); k < st.size(); ++k) {
-    if (!std::isfinite(castStart(st[k]))) continue;
-    if (last < st.size() && castStart(st[k]) < castStart(st[last]) && earlier++ == 0) {
-      first = k;
-      previous = last;
-    }
-    if (last == st.size() || castStart(st[k]) >= castStart(st[last])) last = k;
-  }
-  if (earlier > 0)
-    R->warnings.push_back(
-        std::to_string(earlier) + " station(s) cast before a lower-numbered one (first: station " +
-        std::to_string(st[first].number) + " at " + isoTime(castStart(st[first])) +
-        ", after station " + std::to_string(st[previous].number) + " at " +
-        isoTime(castStart(st[previous])) +
-        "): the fits chain the stations of each compass segment in the order of their casts");
+  warnOutOfCastOrder(*R);
   warnSameCastStart(R, order);
   std::vector<StationResult> by_time;
   std::vector<StationInput> inputs_by_time;
   for (std::size_t k : order) {
     by_time.push_back(std::move(st[k]));
-    if (k < inputs->size()) inputs_by_time.push_back(std::move((*inputs)[k]));
+    inputs_by_time.push_back(std::move((*inputs)[k]));  // one per station (loadAndReduce)
   }
   st = std::move(by_time);
   *inputs = std::move(inputs_by_time);

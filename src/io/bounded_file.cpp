@@ -15,17 +15,21 @@ namespace compasscal {
 
 namespace {
 
-/// The size of `path` when it is a regular file; -1 for anything else (a
-/// pipe, a character device such as /dev/zero), which is read as a stream.
-std::int64_t regularFileSize(const std::string& path) {
-  struct stat st {};
-  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return -1;
-  return static_cast<std::int64_t>(st.st_size);
-}
+/// What one stat of `path` says: a folder, or a regular file's size (-1
+/// for anything else: a pipe, a character device such as /dev/zero, or a
+/// path that does not exist, which opening then reports).
+struct PathKind {
+  bool folder = false;
+  std::int64_t regular_size = -1;
+};
 
-bool isFolder(const std::string& path) {
+PathKind pathKind(const std::string& path) {
   struct stat st {};
-  return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+  PathKind k;
+  if (::stat(path.c_str(), &st) != 0) return k;
+  k.folder = S_ISDIR(st.st_mode);
+  if (S_ISREG(st.st_mode)) k.regular_size = static_cast<std::int64_t>(st.st_size);
+  return k;
 }
 
 /// Up to max_bytes + 1 bytes of a stream, in chunks.
@@ -56,8 +60,9 @@ std::string tooLargeText(std::size_t max_bytes, const std::string& size_hint) {
 
 std::string readBoundedFile(const std::string& path, std::size_t max_bytes,
                             const std::string& size_hint) {
-  if (isFolder(path)) throw BoundedReadError("is a folder, not a file");
-  const std::int64_t size = regularFileSize(path);
+  const PathKind kind = pathKind(path);
+  if (kind.folder) throw BoundedReadError("is a folder, not a file");
+  const std::int64_t size = kind.regular_size;
   if (size > 0 && static_cast<std::uint64_t>(size) > max_bytes)
     throw BoundedReadError("the file holds " + std::to_string(size) + " bytes: " +
                            tooLargeText(max_bytes, size_hint));
