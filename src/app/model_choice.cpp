@@ -10,6 +10,7 @@
 
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/core/conventions.h"
+#include "compasscal/core/parallel_for.h"
 #include "compasscal/core/student_t.h"
 
 namespace compasscal {
@@ -246,16 +247,22 @@ JointStations jointStations(const CruiseConfig& config, CruiseResult& R) {
 void fitFullCards(const CruiseConfig& config, const JointStations& J, int nseg, CruiseResult& R) {
   ModelChoice& C = R.choice;
   const bool physical = config.card.enabled && R.hard_iron_done && J.all_H;
+  // the two cards are independent fits: one on each thread
+  const std::vector<std::array<double, 5>> physical_start = cardStart(R, CardKind::kPhysical, nseg);
+  const std::vector<std::array<double, 5>> five_start = cardStart(R, CardKind::kFiveTerm, nseg);
+  parallelFor(2, config.compare.threads, [&](std::size_t i) {
+    if (i == 0 && physical)
+      C.card = fitDeviationCard(J.js, nseg, CardKind::kPhysical, physical_start, config.card,
+                                config.joint);
+    if (i == 1 && config.card.enabled)
+      C.five_term = fitDeviationCard(J.js, nseg, CardKind::kFiveTerm, five_start, config.card,
+                                     config.joint);
+  });
   if (physical) {
-    C.card = fitDeviationCard(J.js, nseg, CardKind::kPhysical,
-                              cardStart(R, CardKind::kPhysical, nseg), config.card, config.joint);
     C.card_done = true;
     for (std::size_t m = 0; m < J.who.size(); ++m) J.who[m]->card_index = static_cast<int>(m);
   }
   if (config.card.enabled) {
-    C.five_term = fitDeviationCard(J.js, nseg, CardKind::kFiveTerm,
-                                   cardStart(R, CardKind::kFiveTerm, nseg), config.card,
-                                   config.joint);
     C.five_term_done = true;
     for (std::size_t m = 0; m < J.who.size(); ++m) J.who[m]->five_term_index = static_cast<int>(m);
   }
@@ -505,13 +512,16 @@ struct StationModelError {
 
 StationModelError stationModelError(const CruiseResult& R, const SegmentComparison& sc,
                                     const StationResult& st) {
-  const std::vector<std::string> others = notRejected(sc);
+  // each model's first harmonic at the station once (a card's costs 11
+  // quadratures of its correction, correctionHarmonics)
+  std::vector<std::pair<std::string, Harmonic1>> others;
+  for (const std::string& name : notRejected(sc))
+    others.emplace_back(name, harmonicOf(stationCorrection(R, st, name)));
   auto errorOf = [&](const Harmonic1& x, const std::string& own) {
     std::array<double, 3> E{0, 0, 0};
     int n = 0;
-    for (const std::string& name : others) {
+    for (const auto& [name, y] : others) {
       if (name == own) continue;
-      const Harmonic1 y = harmonicOf(stationCorrection(R, st, name));
       if (!y.finite()) continue;
       const auto e = own == kConstant ? secondMomentAbout(x, y) : modelErrorFrom(x, y);
       for (int i = 0; i < 3; ++i) E[i] += e[i];
@@ -522,7 +532,11 @@ StationModelError stationModelError(const CruiseResult& R, const SegmentComparis
     return E;
   };
   StationModelError out;
-  const Harmonic1 joint = harmonicOf(stationCorrection(R, st, kSinusoid));
+  auto sinusoid = std::find_if(others.begin(), others.end(),
+                               [](const auto& o) { return o.first == kSinusoid; });
+  const Harmonic1 joint = sinusoid != others.end()
+                              ? sinusoid->second
+                              : harmonicOf(stationCorrection(R, st, kSinusoid));
   if (joint.finite()) out.joint = errorOf(joint, kSinusoid);
   const Harmonic1 rec = harmonicOf(st.best);
   // (the constant's first harmonic is zero by construction, with no
@@ -540,14 +554,22 @@ StationModelError stationModelError(const CruiseResult& R, const SegmentComparis
 /// mean of positive parts, which grows with the noise alone), added to each
 /// station's covariance.
 void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who,
-                   const std::vector<SegmentComparison>& comparison) {
+                   const std::vector<SegmentComparison>& comparison, int threads) {
   std::vector<StationModelError> sum(comparison.size());
   std::vector<int> n(comparison.size(), 0);
   std::vector<StationModelError> each(who.size());
-  for (std::size_t i = 0; i < who.size(); ++i) {
+  auto counted = [&](std::size_t i) {
     const int g = who[i]->segment_index;
-    if (g < 0 || g >= static_cast<int>(comparison.size()) || !who[i]->best.ok) continue;
-    each[i] = stationModelError(R, comparison[g], *who[i]);
+    return g >= 0 && g < static_cast<int>(comparison.size()) && who[i]->best.ok;
+  };
+  // each station's samples on the threads, summed in station order (the
+  // sums do not depend on the number of threads)
+  parallelFor(who.size(), threads, [&](std::size_t i) {
+    if (counted(i)) each[i] = stationModelError(R, comparison[who[i]->segment_index], *who[i]);
+  });
+  for (std::size_t i = 0; i < who.size(); ++i) {
+    if (!counted(i)) continue;
+    const int g = who[i]->segment_index;
     for (int j = 0; j < 3; ++j) {
       sum[g].joint[j] += each[i].joint[j];
       sum[g].recommended[j] += each[i].recommended[j];
@@ -691,16 +713,22 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
     C.set_aside[g] = sc.set_aside_why;
     C.note += (C.note.empty() ? "" : "; ") + setAsideNote(R, cand, sc);
   }
+  // each station's correction under its segment's choice on the threads,
+  // what it does where that fails in station order (warnings)
+  parallelFor(J.who.size(), config.compare.threads, [&](std::size_t i) {
+    StationResult* st = J.who[i];
+    const std::string& name = C.recommended[st->segment_index];
+    if (!name.empty()) st->best = stationCorrection(R, *st, name);
+  });
   for (auto* st : J.who) {
     const std::string& name = C.recommended[st->segment_index];
     if (name.empty()) continue;
-    st->best = stationCorrection(R, *st, name);
     if (!st->best.ok) st->best = stationCorrection(R, *st, kSinusoid);  // a station it cannot serve
     else if (!std::isfinite(st->best.sa_deg) && name != kSinusoid && name != kConstant)
       sinusoidWhereNoSigma(R, st);  // (a constant's is NaN only where nothing tells it)
   }
   upHeadOwnSinusoid(J.who, R);
-  if (config.compare.enabled) addModelError(R, J.who, C.comparison);
+  if (config.compare.enabled) addModelError(R, J.who, C.comparison, config.compare.threads);
   for (int g = 0; g < nseg; ++g)
     if (!C.recommended[g].empty() && !converged(R, C.recommended[g]))
       C.recommended_converged = false;
