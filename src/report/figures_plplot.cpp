@@ -136,14 +136,92 @@ void forEachRun(const std::vector<double>& x, const std::vector<double>& y,
   }
 }
 
+/// Millimetres per world unit along x and y in the current viewport.
+void millimetresPerWorld(double* per_x, double* per_y) {
+  PLFLT sx0, sx1, sy0, sy1, vx0, vx1, vy0, vy1, wx0, wx1, wy0, wy1;
+  plgspa(&sx0, &sx1, &sy0, &sy1);
+  plgvpd(&vx0, &vx1, &vy0, &vy1);
+  plgvpw(&wx0, &wx1, &wy0, &wy1);
+  *per_x = (sx1 - sx0) * (vx1 - vx0) / (wx1 - wx0);
+  *per_y = (sy1 - sy0) * (vy1 - vy0) / (wy1 - wy0);
+}
+
+/// A marker's outline about (0, 0) in units of the character height, the
+/// size of the glyph of the same name in the legend's font (measured on
+/// PLplot's cairo output): "•" a disc, "◆" a diamond, "▲" and "▼" triangles, "★" a
+/// five-pointed star; "×" (drawn as two strokes) and any other glyph: empty.
+std::vector<std::pair<double, double>> markerOutline(const std::string& glyph) {
+  std::vector<std::pair<double, double>> o;
+  const double pi = 3.14159265358979323846;
+  auto ring = [&](int n, double radius, double turn, double inner) {
+    for (int i = 0; i < n; ++i) {
+      const double t = turn + 2 * pi * i / n;
+      const double r = inner > 0 && i % 2 == 1 ? inner * radius : radius;
+      o.emplace_back(r * std::cos(t), r * std::sin(t));
+    }
+  };
+  if (glyph == "•") ring(10, 0.17, 0, 0);
+  else if (glyph == "◆") ring(4, 0.5, 0, 0);
+  else if (glyph == "▲") ring(3, 0.57, pi / 2, 0);
+  else if (glyph == "▼") ring(3, 0.57, -pi / 2, 0);
+  else if (glyph == "★") ring(10, 0.48, pi / 2, 0.42);
+  return o;
+}
+
+/// Half the extent of the "×" marker's strokes, in character heights.
+constexpr double kCrossHalf = 0.35;
+
+/// Each point as a filled marker the size of `glyph` at character height
+/// `char_mm` (polygons: PLplot lays a text glyph out through pango for each
+/// point, which took a quarter of the figures' time); glyphs without an
+/// outline as text.
+void drawMarkers(const std::vector<PLFLT>& px, const std::vector<PLFLT>& py,
+                 const std::string& glyph, double char_mm) {
+  double per_x = 1, per_y = 1;
+  millimetresPerWorld(&per_x, &per_y);
+  const double rx = char_mm / per_x, ry = char_mm / per_y;
+  if (glyph == "×") {
+    plwidth(1.3);
+    for (std::size_t i = 0; i < px.size(); ++i)
+      for (int d : {1, -1}) {
+        PLFLT lx[2] = {px[i] - kCrossHalf * rx, px[i] + kCrossHalf * rx};
+        PLFLT ly[2] = {py[i] - d * kCrossHalf * ry, py[i] + d * kCrossHalf * ry};
+        plline(2, lx, ly);
+      }
+    plwidth(1.0);
+    return;
+  }
+  const auto outline = markerOutline(glyph);
+  if (outline.empty()) {
+    plstring(static_cast<PLINT>(px.size()), px.data(), py.data(), glyph.c_str());
+    return;
+  }
+  std::vector<PLFLT> mx(outline.size()), my(outline.size());
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    for (std::size_t k = 0; k < outline.size(); ++k) {
+      mx[k] = px[i] + rx * outline[k].first;
+      my[k] = py[i] + ry * outline[k].second;
+    }
+    plfill(static_cast<PLINT>(mx.size()), mx.data(), my.data());
+  }
+}
+
+/// The character height, mm, at a scale relative to the figures' own.
+double characterHeightMm(double scale) {
+  PLFLT def = 0, cur = 0;
+  plgchr(&def, &cur);
+  return cur * scale;
+}
+
 void drawLine(const std::vector<double>& x, const std::vector<double>& y, PLINT colour,
               double width = 2.0, PLINT style = 1) {
   plcol0(colour);
   plwidth(width);
   pllsty(style);
-  forEachRun(x, y, [](std::vector<PLFLT>& rx, std::vector<PLFLT>& ry) {
+  const double radius = characterHeightMm(1.0);
+  forEachRun(x, y, [radius](std::vector<PLFLT>& rx, std::vector<PLFLT>& ry) {
     if (rx.size() == 1)
-      plstring(1, rx.data(), ry.data(), "•");
+      drawMarkers(rx, ry, "•", radius);
     else
       plline(static_cast<PLINT>(rx.size()), rx.data(), ry.data());
   });
@@ -151,6 +229,7 @@ void drawLine(const std::vector<double>& x, const std::vector<double>& y, PLINT 
   plwidth(1.0);
 }
 
+/// Points (missing ones left out) as markers of a glyph's shape.
 void drawPoints(const std::vector<double>& x, const std::vector<double>& y, PLINT colour,
                 const char* glyph = "•", double scale = 1.0) {
   plcol0(colour);
@@ -161,11 +240,7 @@ void drawPoints(const std::vector<double>& x, const std::vector<double>& y, PLIN
       py.push_back(y[i]);
     }
   if (px.empty()) return;
-  PLFLT def = 0, cur = 0;
-  plgchr(&def, &cur);
-  plschr(0, kCharScale * scale);
-  plstring(static_cast<PLINT>(px.size()), px.data(), py.data(), glyph);
-  plschr(0, kCharScale);
+  drawMarkers(px, py, glyph, characterHeightMm(scale));
 }
 
 /// Filled band between lo and hi (broken where missing).
