@@ -1,7 +1,7 @@
 // compasscal: a run's output folder read back (see output_tables.h).
 #include "compasscal/report/output_tables.h"
 
-#include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -22,84 +22,114 @@ namespace {
 
 bool fileExists(const std::string& path) { return std::ifstream(path).good(); }
 
-std::string scalarText(const YAML::Node& n) {
-  if (n.IsNull()) return "null";
-  if (n.IsScalar()) return n.as<std::string>();
-  if (n.IsSequence()) {
+using Json = nlohmann::ordered_json;  // keys in the file's order (the settings table's)
+
+/// j[key], or null where j is not an object or has no such key.
+const Json& field(const Json& j, const char* key) {
+  static const Json kNull;
+  if (!j.is_object()) return kNull;
+  const auto it = j.find(key);
+  return it == j.end() ? kNull : *it;
+}
+
+/// A scalar as it reads in the file: a string's text, a number or boolean
+/// as written (nlohmann's shortest round trip, as summary.json was
+/// written); "" for null, an array or an object.
+std::string textOf(const Json& n) {
+  if (n.is_string()) return n.get<std::string>();
+  if (n.is_number() || n.is_boolean()) return n.dump();
+  return "";
+}
+
+std::string scalarText(const Json& n) {
+  if (n.is_null()) return "null";
+  if (n.is_array()) {
     std::string s = "[";
     for (std::size_t i = 0; i < n.size(); ++i) s += (i ? ", " : "") + scalarText(n[i]);
     return s + "]";
   }
-  return "{...}";
+  if (n.is_object()) return "{...}";
+  return textOf(n);
 }
 
 // settings lines: nested maps flattened to "a.b.c", short lists inline
-void flatten(const YAML::Node& n, const std::string& prefix,
+void flatten(const Json& n, const std::string& prefix,
              std::vector<std::pair<std::string, std::string>>* out) {
-  if (n.IsMap()) {
-    for (const auto& kv : n) {
-      const std::string key = kv.first.as<std::string>();
+  if (n.is_object()) {
+    for (const auto& kv : n.items()) {
+      const std::string& key = kv.key();
       if (key == "q_by_segment" || key == "walk_by_segment" || key == "segments" ||
           key == "walk_drift")
         continue;  // shown as figures / tables of their own
-      flatten(kv.second, prefix.empty() ? key : prefix + "." + key, out);
+      flatten(kv.value(), prefix.empty() ? key : prefix + "." + key, out);
     }
     return;
   }
-  if (n.IsSequence() && n.size() > 0 && n[0].IsMap()) return;
+  if (n.is_array() && !n.empty() && n[0].is_object()) return;
   out->emplace_back(prefix, scalarText(n));
 }
 
-double toNumber(const YAML::Node& n) {
-  if (!n || n.IsNull() || !n.IsScalar()) return NAN;
-  const std::string s = n.as<std::string>();
+/// A number (a string holding one as well); NaN for null and the rest.
+double toNumber(const Json& n) {
+  if (n.is_number()) return n.get<double>();
+  if (!n.is_string()) return NAN;
+  const std::string s = n.get<std::string>();
   char* end = nullptr;
   const double x = std::strtod(s.c_str(), &end);
   return end != s.c_str() && *end == '\0' ? x : NAN;
 }
 
-std::string textOf(const YAML::Node& n) {
-  return n && n.IsScalar() ? n.as<std::string>() : std::string();
+bool isTrue(const Json& n) { return n.is_boolean() && n.get<bool>(); }
+
+/// A whole number, `otherwise` where n holds none in int's range.
+int toInt(const Json& n, int otherwise) {
+  const double x = toNumber(n);
+  return x >= -2147483647.0 && x <= 2147483647.0 ? static_cast<int>(x) : otherwise;
+}
+
+/// n's elements where n is an array, none otherwise (a range-for over a
+/// JSON scalar would visit the scalar itself).
+const Json& elementsOf(const Json& n) {
+  static const Json kNone = Json::array();
+  return n.is_array() ? n : kNone;
 }
 
 /// One fit's steps per segment (a stepsJson array of run_outputs.cpp).
-void stepEvidence(const YAML::Node& seq, const char* fit, const char* key, const std::string& unit,
+void stepEvidence(const Json& seq, const char* fit, const char* key, const std::string& unit,
                   std::vector<RunSummary::StepEvidence>* out) {
-  if (!seq || !seq.IsSequence()) return;
+  if (!seq.is_array()) return;
   for (const auto& g : seq) {
     RunSummary::StepEvidence e;
     e.fit = fit;
     e.unit = unit;
-    e.segment = textOf(g["segment"]);
-    e.stations = static_cast<int>(toNumber(g["stations"]));
-    e.chosen = toNumber(g[key]);
-    if (g["candidates"] && g["candidates"].IsSequence())
-      for (const auto& c : g["candidates"]) {
-        e.step.push_back(toNumber(c[key]));
-        e.m2_log_evidence.push_back(toNumber(c["m2_log_evidence"]));
-        e.weight.push_back(toNumber(c["weight"]));
-      }
+    e.segment = textOf(field(g, "segment"));
+    e.stations = toInt(field(g, "stations"), 0);
+    e.chosen = toNumber(field(g, key));
+    for (const auto& c : elementsOf(field(g, "candidates"))) {
+      e.step.push_back(toNumber(field(c, key)));
+      e.m2_log_evidence.push_back(toNumber(field(c, "m2_log_evidence")));
+      e.weight.push_back(toNumber(field(c, "weight")));
+    }
     out->push_back(std::move(e));
   }
 }
 
-void modelChoice(const YAML::Node& j, RunSummary* s) {
-  if (!j || !j.IsMap()) return;
-  s->model_choice_done = j["done"] && j["done"].IsScalar() && j["done"].as<std::string>() == "true";
-  s->model_choice_note = textOf(j["note"]);
-  s->model_choice_folds = static_cast<int>(toNumber(j["folds"]));
-  if (!j["segments"] || !j["segments"].IsSequence()) return;
-  for (const auto& g : j["segments"]) {
+void modelChoice(const Json& j, RunSummary* s) {
+  if (!j.is_object()) return;
+  s->model_choice_done = isTrue(field(j, "done"));
+  s->model_choice_note = textOf(field(j, "note"));
+  s->model_choice_folds = toInt(field(j, "folds"), 0);
+  for (const auto& g : elementsOf(field(j, "segments"))) {
     RunSummary::SegmentChoice c;
-    c.segment = textOf(g["segment"]);
-    c.recommended = textOf(g["recommended"]);
-    c.set_aside = textOf(g["set_aside"]);
-    c.set_aside_model = textOf(g["set_aside_model"]);
-    if (g["scores"] && g["scores"].IsSequence())
-      for (const auto& m : g["scores"])
-        c.scores.push_back({textOf(m["model"]), textOf(m["note"]), toNumber(m["cv"]),
-                            toNumber(m["delta"]), toNumber(m["delta_se"]),
-                            static_cast<int>(toNumber(m["stations"]))});
+    c.segment = textOf(field(g, "segment"));
+    c.recommended = textOf(field(g, "recommended"));
+    c.set_aside = textOf(field(g, "set_aside"));
+    c.set_aside_model = textOf(field(g, "set_aside_model"));
+    for (const auto& m : elementsOf(field(g, "scores")))
+      c.scores.push_back({textOf(field(m, "model")), textOf(field(m, "note")),
+                          toNumber(field(m, "cv")), toNumber(field(m, "delta")),
+                          toNumber(field(m, "delta_se")),
+                          toInt(field(m, "stations"), 0)});
     s->model_choice.push_back(std::move(c));
   }
 }
@@ -183,58 +213,54 @@ bool stepIdentified(const RunSummary::StepEvidence& e) {
 
 RunSummary readRunSummary(const std::string& path) {
   const std::string text = outputFileText(path);
-  YAML::Node j;
+  Json j;
   try {
-    j = YAML::Load(text);  // JSON is YAML
+    j = Json::parse(text);
   } catch (const std::exception& e) {
     throw std::runtime_error(path + ": not readable as JSON: " + e.what());
   }
+  if (!j.is_object()) throw std::runtime_error(path + ": not a JSON object");
   RunSummary s;
-  auto str = [&](const char* k) { return j[k] && j[k].IsScalar() ? j[k].as<std::string>() : ""; };
+  auto str = [&](const char* k) { return textOf(field(j, k)); };
   s.software = str("software");
   s.cruise = str("cruise");
   s.config = str("config");
   s.declination = str("declination");
-  if (j["counts"]) {
-    s.stations = static_cast<int>(toNumber(j["counts"]["stations"]));
-    s.used = static_cast<int>(toNumber(j["counts"]["used"]));
-    s.skipped = static_cast<int>(toNumber(j["counts"]["skipped"]));
+  const Json& counts = field(j, "counts");
+  if (counts.is_object()) {
+    s.stations = toInt(field(counts, "stations"), 0);
+    s.used = toInt(field(counts, "used"), 0);
+    s.skipped = toInt(field(counts, "skipped"), 0);
   }
-  if (j["skipped"] && j["skipped"].IsSequence())
-    for (const auto& k : j["skipped"])
-      s.skipped_stations.push_back({static_cast<int>(toNumber(k["station"])),
-                                    k["source"] ? k["source"].as<std::string>() : "",
-                                    k["reason"] ? k["reason"].as<std::string>() : ""});
-  if (j["warnings"] && j["warnings"].IsSequence())
-    for (const auto& w : j["warnings"]) s.warnings.push_back(w.as<std::string>());
-  if (j["station_warnings"] && j["station_warnings"].IsSequence())
-    for (const auto& w : j["station_warnings"])
-      s.station_warnings.push_back({static_cast<int>(toNumber(w["station"])),
-                                    w["warning"] ? w["warning"].as<std::string>() : ""});
+  for (const auto& k : elementsOf(field(j, "skipped")))
+    s.skipped_stations.push_back({toInt(field(k, "station"), -1),
+                                  textOf(field(k, "source")), textOf(field(k, "reason"))});
+  for (const auto& w : elementsOf(field(j, "warnings"))) s.warnings.push_back(textOf(w));
+  for (const auto& w : elementsOf(field(j, "station_warnings")))
+    s.station_warnings.push_back({toInt(field(w, "station"), -1),
+                                  textOf(field(w, "warning"))});
   for (const char* key : {"inputs", "settings", "joint", "joint_constant", "hard_iron"})
-    if (j[key]) flatten(j[key], key, &s.settings);
-  if (j["settings"]) {
-    s.down_minutes = toNumber(j["settings"]["down_minutes"]);
-    s.up_minutes = toNumber(j["settings"]["up_minutes"]);
-  }
+    if (!field(j, key).is_null()) flatten(field(j, key), key, &s.settings);
+  const Json& settings = field(j, "settings");
+  s.down_minutes = toNumber(field(settings, "down_minutes"));
+  s.up_minutes = toNumber(field(settings, "up_minutes"));
   // the walks' time step: per sqrt(day), or per station (model.joint.step)
-  const bool per_station = j["joint"] && textOf(j["joint"]["step"]) == "per station";
+  const Json& joint = field(j, "joint");
+  const bool per_station = textOf(field(joint, "step")) == "per station";
   const std::string deg = per_station ? "deg per station" : "deg per sqrt(day)";
-  if (j["joint"])
-    stepEvidence(j["joint"]["q_by_segment"], "sinusoid", "q_deg", deg, &s.step_evidence);
-  if (j["joint_constant"])
-    stepEvidence(j["joint_constant"]["q_by_segment"], "constant", "q_deg", deg, &s.step_evidence);
-  modelChoice(j["model_choice"], &s);
-  if (j["hard_iron"]) {
-    const bool hi_station = textOf(j["hard_iron"]["walk_time_step"]) == "station";
-    stepEvidence(j["hard_iron"]["walk_by_segment"], "hard_iron", "walk_nT",
+  stepEvidence(field(joint, "q_by_segment"), "sinusoid", "q_deg", deg, &s.step_evidence);
+  stepEvidence(field(field(j, "joint_constant"), "q_by_segment"), "constant", "q_deg", deg,
+               &s.step_evidence);
+  modelChoice(field(j, "model_choice"), &s);
+  const Json& hi = field(j, "hard_iron");
+  if (hi.is_object()) {
+    const bool hi_station = textOf(field(hi, "walk_time_step")) == "station";
+    stepEvidence(field(hi, "walk_by_segment"), "hard_iron", "walk_nT",
                  hi_station ? "nT per station" : "nT per sqrt(day)", &s.step_evidence);
-    s.hard_iron_done = j["hard_iron"]["done"] && j["hard_iron"]["done"].as<bool>();
-    const YAML::Node segs = j["hard_iron"]["segments"];
-    if (segs && segs.IsSequence())
-      for (const auto& g : segs)
-        s.hard_iron_segments.push_back({g["segment"] ? g["segment"].as<std::string>() : "",
-                                        toNumber(g["bf_nT"]), toNumber(g["br_nT"])});
+    s.hard_iron_done = isTrue(field(hi, "done"));
+    for (const auto& g : elementsOf(field(hi, "segments")))
+      s.hard_iron_segments.push_back(
+          {textOf(field(g, "segment")), toNumber(field(g, "bf_nT")), toNumber(field(g, "br_nT"))});
   }
   return s;
 }
