@@ -739,6 +739,74 @@ TEST(OutputTables, RecommendedModelFollowsBestModelColumnElseTheBestFitThatRan) 
             CorrectionModel::kJoint);
 }
 
+TEST(OutputTables, SummaryJsonReadBackInTheFilesOrderAndHostileFormsRefused) {
+  const std::string dir = compasscal_test::tempFolder("summary_json");
+  const std::string path = dir + "/summary.json";
+  std::ofstream(path)
+      << R"({"software": "compasscal x", "cruise": "c\u00b0", "counts": {"stations": 3, "used": 2,)"
+      << R"( "skipped": 1}, "skipped": [{"station": 7, "source": "a.000", "reason": "r"}],)"
+      << R"( "warnings": ["w1", "w2"], "station_warnings": [{"station": 2, "warning": "sw"}],)"
+      << R"( "settings": {"zeta": 1e-05, "alpha": [1, 2.5], "flag": true, "none": null,)"
+      << R"( "down_minutes": 20}, "model_choice": {"done": true, "folds": 5, "segments":)"
+      << R"( [{"segment": "A", "recommended": "hard_iron", "scores": [{"model": "sinusoid",)"
+      << R"( "cv": 12.5, "delta": 1.5, "delta_se": 0.5, "stations": 9}]}]},)"
+      << R"( "hard_iron": {"done": true, "segments": [{"segment": "A", "bf_nT": 100, "br_nT": null}]}})";
+  const RunSummary s = readRunSummary(path);
+  EXPECT_EQ(s.cruise, "c\u00b0");
+  EXPECT_EQ(s.stations, 3);
+  EXPECT_EQ(s.skipped, 1);
+  ASSERT_EQ(s.skipped_stations.size(), 1u);
+  EXPECT_EQ(s.skipped_stations[0].station, 7);
+  EXPECT_EQ(s.skipped_stations[0].source, "a.000");
+  EXPECT_EQ(s.warnings, (std::vector<std::string>{"w1", "w2"}));
+  ASSERT_EQ(s.station_warnings.size(), 1u);
+  EXPECT_EQ(s.station_warnings[0].text, "sw");
+  // the settings in the file's order, scalars as written
+  const std::vector<std::pair<std::string, std::string>> want = {
+      {"settings.zeta", "1e-05"}, {"settings.alpha", "[1, 2.5]"}, {"settings.flag", "true"},
+      {"settings.none", "null"}, {"settings.down_minutes", "20"}};
+  std::vector<std::pair<std::string, std::string>> got;
+  for (const auto& kv : s.settings)
+    if (kv.first.rfind("settings.", 0) == 0) got.push_back(kv);
+  EXPECT_EQ(got, want);
+  EXPECT_EQ(s.down_minutes, 20);
+  EXPECT_TRUE(s.model_choice_done);
+  EXPECT_EQ(s.model_choice_folds, 5);
+  ASSERT_EQ(s.model_choice.size(), 1u);
+  ASSERT_EQ(s.model_choice[0].scores.size(), 1u);
+  EXPECT_EQ(s.model_choice[0].scores[0].delta_se, 0.5);
+  EXPECT_EQ(s.model_choice[0].scores[0].stations, 9);
+  EXPECT_TRUE(s.hard_iron_done);
+  ASSERT_EQ(s.hard_iron_segments.size(), 1u);
+  EXPECT_TRUE(std::isnan(s.hard_iron_segments[0].br_nT));
+
+  auto error = [&](const std::string& text) {
+    std::ofstream(path) << text;
+    try {
+      readRunSummary(path);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // nested without end: refused, not a crash through the stack (it was)
+  const std::string deep = std::string(200000, '[') + std::string(200000, ']');
+  const std::string nested = error(R"({"settings": {"deep": )" + deep + "}}");
+  EXPECT_NE(nested.find(path), std::string::npos) << nested;
+  EXPECT_NE(nested.find("nested deeper than 64 levels"), std::string::npos) << nested;
+  EXPECT_NE(error("{\"cruise\": ").find("not readable as JSON"), std::string::npos);
+  EXPECT_NE(error("[1, 2]").find("not a JSON object"), std::string::npos);
+  // a scalar where a list stands is no list; numbers beyond int are unknown
+  std::ofstream(path) << R"({"skipped": 5, "warnings": "w", "station_warnings":)"
+                      << R"( [{"station": 1e300, "warning": "x"}], "counts": {"stations": -1e99}})";
+  const RunSummary odd = readRunSummary(path);
+  EXPECT_TRUE(odd.skipped_stations.empty());
+  EXPECT_TRUE(odd.warnings.empty());
+  ASSERT_EQ(odd.station_warnings.size(), 1u);
+  EXPECT_EQ(odd.station_warnings[0].station, -1);
+  EXPECT_EQ(odd.stations, 0);
+}
+
 TEST(StationsNetcdf, SameColumnsAsStationsCsvWithUnitsAndTime) {
   const std::string dir = compasscal_test::tempFolder("stationsnc");
   std::ofstream(dir + "/stations.csv")

@@ -215,7 +215,16 @@ RunSummary readRunSummary(const std::string& path) {
   const std::string text = outputFileText(path);
   Json j;
   try {
-    j = Json::parse(text);
+    // summary.json nests 6 levels deep; a file nested without end (edited
+    // by hand, or not ours) would take the parser's and our readers'
+    // recursion through the stack
+    constexpr int kMaxDepth = 64;
+    j = Json::parse(text, [](int depth, Json::parse_event_t, Json&) {
+      if (depth > kMaxDepth)
+        throw std::runtime_error("nested deeper than " + std::to_string(kMaxDepth) +
+                                 " levels (summary.json nests 6)");
+      return true;
+    });
   } catch (const std::exception& e) {
     throw std::runtime_error(path + ": not readable as JSON: " + e.what());
   }
