@@ -212,7 +212,10 @@ bool stepIdentified(const RunSummary::StepEvidence& e) {
 }
 
 RunSummary readRunSummary(const std::string& path) {
-  const std::string text = outputFileText(path);
+  return parseRunSummary(outputFileText(path), path);
+}
+
+RunSummary parseRunSummary(const std::string& text, const std::string& path) {
   Json j;
   try {
     // summary.json nests 6 levels deep; a file nested without end (edited
@@ -226,7 +229,8 @@ RunSummary readRunSummary(const std::string& path) {
       return true;
     });
   } catch (const std::exception& e) {
-    throw std::runtime_error(path + ": not readable as JSON: " + e.what());
+    // (the parser's message quotes the bytes it stopped at, as they are)
+    throw std::runtime_error(path + ": not readable as JSON: " + printableExcerpt(e.what(), 300));
   }
   if (!j.is_object()) throw std::runtime_error(path + ": not a JSON object");
   RunSummary s;

@@ -12,6 +12,7 @@
 //                 an uncompressed MAT v5 file (so that mutations reach the
 //                 array elements, not a zlib checksum);
 // OUT_DIR/gps:    a small GPS CSV in each of the reader's time forms.
+// OUT_DIR/summary: a small summary.json of a run's shape.
 // Missing inputs are skipped (the fuzzers then start from fewer seeds).
 #include <algorithm>
 #include <cmath>
@@ -122,7 +123,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path data = argv[1], source = argv[2], out = argv[3];
-  for (const char* d : {"cnv", "ladcp", "codas", "config", "mat", "gps"}) fs::create_directories(out / d);
+  for (const char* d : {"cnv", "ladcp", "codas", "config", "mat", "gps", "summary"})
+    fs::create_directories(out / d);
   int n = 0;
   auto attempt = [&](const char* what, const fs::path& in, auto&& make) {
     try {
@@ -148,6 +150,24 @@ int main(int argc, char** argv) {
     std::ofstream(out / "gps" / "fixes.csv")
         << "time,lat,lon,speed\n# a comment\n2015-01-13T06:07:54Z,26.9945,-79.6160,1\n"
            "2015-01-13 06:08:54.5Z,26.9946,-79.6161,2\n1421129395.0,26.9947,280.3838,3\n";
+  });
+  attempt("summary", out / "summary", [&] {
+    // the shape of a run's summary.json (app/run_outputs.cpp), cut short
+    std::ofstream(out / "summary" / "summary.json")
+        << R"j({"software": "compasscal", "cruise": "demo", "config": "configs/demo.yaml",)j"
+           R"j( "declination": "igrf13", "counts": {"stations": 3, "used": 2, "skipped": 1},)j"
+           R"j( "skipped": [{"station": 3, "source": "raw/STA_003.000", "reason": "no SADCP"}],)j"
+           R"j( "warnings": ["1 pair(s) of stations"], "station_warnings": [{"station": 1,)j"
+           R"j( "warning": "outside_ctd_record"}], "inputs": {"simulate": "demo", "seed": 1},)j"
+           R"j( "settings": {"down_minutes": 20.0, "up_minutes": 20.0, "sadcp_layer_m": [20, 300]},)j"
+           R"j( "joint": {"step": "per sqrt(day)", "q_by_segment": [{"segment": "A", "stations": 2,)j"
+           R"j( "q_deg": 2.0, "candidates": [{"q_deg": 0.5, "m2_log_evidence": 3.5, "weight": 0.2},)j"
+           R"j( {"q_deg": 2.0, "m2_log_evidence": 1.0, "weight": 0.8}]}]}, "joint_constant": {},)j"
+           R"j( "model_choice": {"done": true, "note": "", "folds": 5, "segments": [{"segment": "A",)j"
+           R"j( "recommended": "hard_iron", "set_aside": "", "scores": [{"model": "sinusoid",)j"
+           R"j( "note": "", "cv": 12.5, "delta": 1.5, "delta_se": 0.5, "stations": 2}]}]},)j"
+           R"j( "hard_iron": {"done": true, "walk_time_step": "day", "walk_by_segment": [],)j"
+           R"j( "segments": [{"segment": "A", "bf_nT": 1000.5, "br_nT": null}]}})j";
   });
   for (const auto& e : fs::directory_iterator(source / "configs", ec))
     if (e.path().extension() == ".yaml")

@@ -90,9 +90,13 @@ struct RunSummary {
 /// to choose and a flat evidence).
 bool stepIdentified(const RunSummary::StepEvidence& e);
 
-/// Parse summary.json.  Throws std::runtime_error naming the file when it
-/// is not valid JSON.
+/// Parse summary.json (read whole, at most 1 GiB).  Throws
+/// std::runtime_error naming the file when it is not valid JSON.
 RunSummary readRunSummary(const std::string& path);
+
+/// The same from summary.json's text; `source` (a path) begins every error
+/// (std::runtime_error: not JSON, not an object, nested beyond 64 levels).
+RunSummary parseRunSummary(const std::string& json_text, const std::string& source);
 
 /// The output folder read back: stations.csv, table1.csv and summary.json
 /// (required); headings.csv and compass_comparison.csv when present.
