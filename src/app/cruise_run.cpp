@@ -141,7 +141,8 @@ std::vector<StationInput> loadAndReduce(CruiseResult* R, const RunOptions& optio
     R->stations.push_back(std::move(s.result));
     inputs.push_back(std::move(s.input));
   }
-  R->warnings = std::move(L.warnings);
+  // (an unreadable station is in the skipped list with its reason, not
+  // among the warnings as well: until 2026-12-24 it was said twice)
   *navigation = source->navigation();
   *truth = source->truth();
   R->timings_s["read"] = L.read_s + (config.simulate ? R->timings_s["open"] : 0.0);

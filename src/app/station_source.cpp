@@ -274,8 +274,6 @@ LoadedCruise loadStations(StationSource* source, const CruiseConfig& config, int
   for (const LoadedStation& s : L.stations) {
     L.read_s += s.read_s;
     L.reduce_s += s.reduce_s;
-    if (s.unreadable)
-      L.warnings.push_back("skipped " + s.result.source + ": " + s.result.skip_reason);
   }
   L.wall_s = since(t0);
   return L;

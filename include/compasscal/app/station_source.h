@@ -66,7 +66,6 @@ std::unique_ptr<StationSource> openStationSource(const CruiseConfig& config,
 /// The stations of a run, loaded and reduced, in config order.
 struct LoadedCruise {
   std::vector<LoadedStation> stations;
-  std::vector<std::string> warnings;  ///< one per unreadable station, in order
   double read_s = 0;                  ///< station reads, summed over threads, s
   double reduce_s = 0;                ///< reductions, summed over threads, s
   double wall_s = 0;                  ///< wall time of the loading and reducing, s
