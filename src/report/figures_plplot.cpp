@@ -180,6 +180,13 @@ void drawMarkers(const std::vector<PLFLT>& px, const std::vector<PLFLT>& py,
   double per_x = 1, per_y = 1;
   millimetresPerWorld(&per_x, &per_y);
   const double rx = char_mm / per_x, ry = char_mm / per_y;
+  const auto outline = markerOutline(glyph);
+  if (!(std::isfinite(rx) && std::isfinite(ry) && rx > 0 && ry > 0) ||
+      (outline.empty() && glyph != "×")) {
+    // (no world window to size a polygon in, or a glyph without one)
+    plstring(static_cast<PLINT>(px.size()), px.data(), py.data(), glyph.c_str());
+    return;
+  }
   if (glyph == "×") {
     plwidth(1.3);
     for (std::size_t i = 0; i < px.size(); ++i)
@@ -189,11 +196,6 @@ void drawMarkers(const std::vector<PLFLT>& px, const std::vector<PLFLT>& py,
         plline(2, lx, ly);
       }
     plwidth(1.0);
-    return;
-  }
-  const auto outline = markerOutline(glyph);
-  if (outline.empty()) {
-    plstring(static_cast<PLINT>(px.size()), px.data(), py.data(), glyph.c_str());
     return;
   }
   std::vector<PLFLT> mx(outline.size()), my(outline.size());
@@ -218,10 +220,10 @@ void drawLine(const std::vector<double>& x, const std::vector<double>& y, PLINT 
   plcol0(colour);
   plwidth(width);
   pllsty(style);
-  const double radius = characterHeightMm(1.0);
-  forEachRun(x, y, [radius](std::vector<PLFLT>& rx, std::vector<PLFLT>& ry) {
+  const double char_mm = characterHeightMm(1.0);
+  forEachRun(x, y, [char_mm](std::vector<PLFLT>& rx, std::vector<PLFLT>& ry) {
     if (rx.size() == 1)
-      drawMarkers(rx, ry, "•", radius);
+      drawMarkers(rx, ry, "•", char_mm);
     else
       plline(static_cast<PLINT>(rx.size()), rx.data(), ry.data());
   });
