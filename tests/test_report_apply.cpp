@@ -1046,6 +1046,52 @@ INSTANTIATE_TEST_SUITE_P(Models, ApplyEveryModel,
                                            "hard_iron", "constant", "deviation_card", "five_term"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
+// deviation_table.csv: C at every 10 deg of measured heading for every
+// model with one, the recommended by name; checked against each model
+// rebuilt from stations.csv's own columns (report/output_tables.h, the path
+// `compasscal apply` takes), on the card cruise where every model is fitted.
+TEST(DeviationTable, EveryModelAndTheRecommendedAgreeWithStationsCsv) {
+  const CardCruise& c = cardCruise();
+  const RunOutputFolder run = readRunOutputFolder(c.out);
+  const CsvTable table = readCsvTable(c.out + "/deviation_table.csv");
+  const CorrectionModel cruise_model = recommendedModel(run);
+  std::map<int, std::size_t> row_of;
+  for (std::size_t i = 0; i < run.stations.rows.size(); ++i)
+    row_of[static_cast<int>(run.stations.number(i, "station"))] = i;
+  const std::pair<const char*, CorrectionModel> columns[] = {
+      {"joint_correction_deg", CorrectionModel::kJoint},
+      {"hard_iron_correction_deg", CorrectionModel::kHardIron},
+      {"deviation_card_correction_deg", CorrectionModel::kDeviationCard},
+      {"five_term_correction_deg", CorrectionModel::kFiveTerm}};
+  std::map<std::string, int> compared;
+  std::set<std::string> recommended;
+  for (std::size_t k = 0; k < table.rows.size(); ++k) {
+    const int station = static_cast<int>(table.number(k, "station"));
+    ASSERT_TRUE(row_of.count(station)) << station;
+    const std::size_t row = row_of[station];
+    const double th = table.number(k, "measured_heading_deg");
+    for (const auto& [column, model] : columns) {
+      HeadingModel h;
+      if (!stationCorrection(run.stations, row, model, &h)) {
+        EXPECT_TRUE(std::isnan(table.number(k, column))) << column << " station " << station;
+        continue;
+      }
+      EXPECT_NEAR(table.number(k, column), h.correction(th), 2e-3) << column << " station " << station << " at " << th;
+      ++compared[column];
+    }
+    const CorrectionModel rec = stationRecommendedModel(run, row, cruise_model);
+    EXPECT_EQ(table.text(k, "recommended_model"), run.stations.text(row, "best_model"));
+    recommended.insert(table.text(k, "recommended_model"));
+    HeadingModel h;
+    ASSERT_TRUE(stationCorrection(run.stations, row, rec, &h)) << station;
+    EXPECT_NEAR(table.number(k, "recommended_correction_deg"), h.correction(th), 2e-3)
+        << "station " << station << " at " << th << " (" << correctionModelName(rec) << ")";
+  }
+  for (const auto& [column, model] : columns) EXPECT_GT(compared[column], 0) << column;
+  EXPECT_EQ(table.rows.size(), 36 * run.stations.rows.size());
+  EXPECT_FALSE(recommended.count(""));
+}
+
 TEST(ApplyCorrection, UnknownModelIsRefusedNamingTheValidOnes) {
   ApplyOptions opt;
   try {

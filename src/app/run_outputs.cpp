@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -137,34 +138,70 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
 }
 
 /// A heading -> deviation table: the correction C at every 10 deg of
-/// measured heading, of the joint sinusoid and of the hard-iron model.
+/// measured heading, of the joint sinusoid, the hard-iron model, the two
+/// cards and the recommended model (by name; for a dual-head run whose
+/// recommended model has a fit per head, the up head's as well).
 struct DeviationRow {
   const StationResult* st;
   double heading_deg;
-  double joint_deg, hard_iron_deg;
+  double joint_deg, hard_iron_deg, card_deg, five_term_deg, recommended_deg, recommended_up_deg;
 };
 
-void writeDeviationTable(const CruiseResult& R, const std::string& path) {
+/// C of a model at each measured heading of the table (NaN where none).
+struct StationDeviation {
+  HeadingModel model;
+  bool ok = false;
+  double at(double heading_deg) const { return ok ? model.correction(heading_deg) : NAN; }
+};
+
+StationDeviation cardDeviation(const CruiseResult& R, const StationResult& st, CardKind kind) {
+  const ModelCorrection c = stationCorrection(R, st, cardKindName(kind), /*with_sigmas=*/false);
+  return {c.heading, c.ok};
+}
+
+std::vector<DeviationRow> deviationRows(const CruiseResult& R) {
   std::vector<DeviationRow> rows;
   for (const auto& st : R.stations) {
     if (!st.in_joint) continue;
-    const HeadingModel j = HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg);
-    HeadingModel h;
-    const bool has_h = stationHardIronModel(R, st, &h);
+    const StationDeviation joint{HeadingModel::sinusoid(st.joint.a_deg, st.joint.b_deg), true};
+    StationDeviation hi;
+    hi.ok = stationHardIronModel(R, st, &hi.model);
+    const StationDeviation card = cardDeviation(R, st, CardKind::kPhysical);
+    const StationDeviation five = cardDeviation(R, st, CardKind::kFiveTerm);
+    const StationDeviation rec{st.best.heading, st.best.ok};
+    const StationDeviation rec_up{st.best.up_heading, st.best.ok && st.best.per_head};
     for (int k = 0; k < 36; ++k) {
       const double th = 10.0 * k;
-      rows.push_back({&st, th, j.correction(th), has_h ? h.correction(th) : NAN});
+      rows.push_back({&st, th, joint.at(th), hi.at(th), card.at(th), five.at(th), rec.at(th),
+                      rec_up.at(th)});
     }
   }
+  return rows;
+}
+
+void writeDeviationTable(const CruiseResult& R, const std::string& path) {
+  const std::vector<DeviationRow> rows = deviationRows(R);
   using Row = DeviationRow;
-  const std::vector<Column<Row>> columns = {
+  auto correction = [](const char* name, const char* long_name, double Row::*member) {
+    return realColumn<Row>(name, "degree", long_name, 3, [member](const Row& r) { return r.*member; });
+  };
+  std::vector<Column<Row>> columns = {
       integerColumn<Row>("station", "station number", [](const Row& r) { return r.st->number; }),
       textColumn<Row>("segment", "compass segment", [](const Row& r) { return r.st->segment; }),
       integerColumn<Row>("measured_heading_deg", "measured heading (degree)", [](const Row& r) { return r.heading_deg; }),
-      realColumn<Row>("joint_correction_deg", "degree", "joint sinusoid correction C", 3,
-                      [](const Row& r) { return r.joint_deg; }),
-      realColumn<Row>("hard_iron_correction_deg", "degree", "hard-iron correction C", 3,
-                      [](const Row& r) { return r.hard_iron_deg; })};
+      correction("joint_correction_deg", "joint sinusoid correction C", &Row::joint_deg),
+      correction("hard_iron_correction_deg", "hard-iron correction C", &Row::hard_iron_deg),
+      correction("deviation_card_correction_deg", "physical deviation card correction C", &Row::card_deg),
+      correction("five_term_correction_deg", "five-term card correction C", &Row::five_term_deg),
+      textColumn<Row>("recommended_model", "the model choice's recommended model",
+                      [](const Row& r) { return r.st->best.ok ? r.st->best.model : std::string(); }),
+      correction("recommended_correction_deg", "recommended model's correction C (the down head's)",
+                 &Row::recommended_deg)};
+  const bool per_head = std::any_of(R.stations.begin(), R.stations.end(),
+                                    [](const StationResult& st) { return st.best.ok && st.best.per_head; });
+  if (per_head)  // a dual-head run whose heads are corrected each by its own (docs/design.md §14)
+    columns.push_back(correction("recommended_up_head_correction_deg",
+                                 "recommended correction C of the up head", &Row::recommended_up_deg));
   writeCsvFile(path, columns, rows);
 }
 
