@@ -190,9 +190,9 @@ int cmdApply(const std::string& config_path, const std::string& from, const std:
   std::cout << "applied " << r.model << (opt.model_given ? "" : " (the run's recommended model per segment)")
             << " to " << r.files.size() << " PD0 files:\n";
   for (const AppliedFile& f : r.files) {
-    std::printf("  station %3d %-4s %s -> %s: %zu of %zu ensembles, mean |C| %.2f deg", f.station,
-                f.head.c_str(), f.input.c_str(), f.output.c_str(), f.patched, f.ensembles,
-                f.mean_abs_correction_deg);
+    std::printf("  station %3d %-4s %s -> %s (%s): %zu of %zu ensembles, mean |C| %.2f deg",
+                f.station, f.head.c_str(), f.input.c_str(), f.output.c_str(), f.model.c_str(),
+                f.patched, f.ensembles, f.mean_abs_correction_deg);
     if (f.velocity_pairs_turned) std::printf(", %zu earth velocities turned", f.velocity_pairs_turned);
     if (f.bottom_track_turned) std::printf(", %zu bottom-track turned", f.bottom_track_turned);
     std::printf("\n");
