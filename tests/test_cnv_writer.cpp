@@ -53,14 +53,19 @@ TEST(CnvWriter, RoundTripThroughReader) {
   const double offset = -3.25;  // CTD clock behind the LADCP's
   const CtdTimeSeries series = ctdSeriesFromCast(cast, lat, lon, 1.0, offset);
   ASSERT_GT(series.time.size(), 1000u);
-  EXPECT_NEAR(series.time.front(), cast.time.front() + offset, 1e-9);
-  EXPECT_LE(series.time.back(), cast.time.back() + offset + 1e-9);
+  // the whole cast and kCtdMarginS at each end (a lag found within it
+  // leaves every ensemble a depth)
+  EXPECT_NEAR(series.time.front(), cast.time.front() + offset - kCtdMarginS, 1e-9);
+  EXPECT_GE(series.time.back(), cast.time.back() + offset + kCtdMarginS - 1.0);
+  EXPECT_LE(series.time.back(), cast.time.back() + offset + kCtdMarginS + 1e-9);
+  EXPECT_DOUBLE_EQ(series.depth_m.front(), cast.depth.front());
+  EXPECT_DOUBLE_EQ(series.depth_m.back(), cast.depth.back());
   // depth truth of the simulator's downcast: 5 m + winch rate x elapsed time
   const double t_down = (*std::max_element(cast.depth.begin(), cast.depth.end()) - 5.0) / 0.8;
   double worst_interp = 0;
   for (std::size_t i = 0; i < series.time.size(); ++i) {
     const double tr = series.time[i] - offset - cast.time.front();
-    if (tr < t_down - 2.0)
+    if (tr >= 0 && tr < t_down - 2.0)
       worst_interp = std::max(worst_interp, std::fabs(series.depth_m[i] - (5.0 + 0.8 * tr)));
   }
   EXPECT_LT(worst_interp, 1e-6);

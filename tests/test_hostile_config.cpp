@@ -179,6 +179,39 @@ TEST(HostileRawStation, HeadsSwappedAreRefusedFromThePd0Header) {
   }
 }
 
+// An ensemble set aside as shallower than min_package_depth_m was counted
+// again as "outside the CTD record" (the simulated raw kn9710: one on 2 of
+// its 18 stations).  Each ensemble is now said in one warning: the real
+// WS1501 cast with the shallow limit at 100 m, against the depths the CTD
+// gives with no limit.
+TEST(HostileRawStation, ShallowEnsemblesAreNotCountedOutsideTheCtdRecord) {
+  REQUIRE_SHARED();
+  const std::string d = compasscal_test::sharedData() + "/ladcp/";
+  const RawStationSpec spec{4, d + "WS1501_004_01m.000", "", d + "WS1501_time_004.cnv"};
+  RawStationOptions opt;
+  opt.min_package_depth_m = 0;
+  const RawStation all = loadRawStation(spec, opt);
+  std::size_t with_depth = 0, shallow = 0;
+  for (double z : all.cast.depth) {
+    with_depth += std::isfinite(z);
+    shallow += std::isfinite(z) && z < 100;
+  }
+  ASSERT_GT(shallow, 0u);
+  opt.min_package_depth_m = 100;
+  const RawStation cut = loadRawStation(spec, opt);
+  auto count = [&](const std::string& what) {
+    for (const std::string& w : cut.warnings) {
+      const std::size_t at = w.find(what);
+      if (at == std::string::npos) continue;
+      const std::size_t colon = w.rfind(": ", at);
+      return std::stoul(w.substr(colon + 2));
+    }
+    return 0ul;
+  };
+  EXPECT_EQ(count(" ensembles shallower than 100 m excluded"), shallow);
+  EXPECT_EQ(count(" ensembles outside the CTD record"), all.cast.ensembles() - with_depth);
+}
+
 // A station whose PD0 and CNV are both missing names both (it named only
 // the CNV, read first), and a present file is not listed.
 TEST(HostileRawStation, EveryMissingFileIsNamed) {

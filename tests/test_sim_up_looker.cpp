@@ -333,8 +333,9 @@ TEST(SimUpLooker, RawRouteWritesInstrumentFiles) {
     ASSERT_EQ(s.ensembles(), st.up.ensembles());
     EXPECT_NEAR(wrap180(s.heading[10] - st.up.heading[10]), 0.0, 0.005 + 1e-9);
     const CtdCast ctd = readCtdCnv(std::string(base) + "_time.cnv");
-    // CTD clock = LADCP clock + 2.5 s; depth at the first scan = first ensemble's
-    EXPECT_NEAR(ctd.time.front(), st.cast.time.front() + 2.5, 0.0005 + 1e-6);
+    // CTD clock = LADCP clock + 2.5 s, the record from kCtdMarginS before
+    // the first ensemble; depth at the first scan = first ensemble's
+    EXPECT_NEAR(ctd.time.front(), st.cast.time.front() + 2.5 - kCtdMarginS, 0.0005 + 1e-6);
     EXPECT_NEAR(depthFromPressureUnesco1983(ctd.pressure_dbar.front(), truth[n - 1].lat),
                 st.cast.depth.front(), 1e-3);
     // the package depth at the LADCP ensembles back from the CTD: undo the

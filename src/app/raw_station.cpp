@@ -456,6 +456,10 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
     for (double& z : R->second.depth)
       if (std::isfinite(z) && z < opt.min_package_depth_m) z = NAN;
   }
+  // (counted before the shallow ones are set aside: an ensemble is said in
+  // one warning, not in both)
+  std::size_t with_depth = 0;
+  for (double z : R->cast.depth) with_depth += std::isfinite(z);
   std::size_t shallow = 0;
   for (double& z : R->cast.depth)
     if (std::isfinite(z) && z < opt.min_package_depth_m) {
@@ -466,13 +470,15 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
     R->warnings.push_back(main_file + ": " + std::to_string(shallow) +
                           " ensembles shallower than " + numberText(opt.min_package_depth_m) +
                           " m excluded");
-  std::size_t good = 0;
-  for (double z : R->cast.depth) good += std::isfinite(z);
-  if (good == 0)
+  if (with_depth == 0)
     throw std::runtime_error(spec.ctd + ": the CTD record does not overlap the LADCP cast " +
                              main_file);
-  if (good < R->cast.ensembles())
-    R->warnings.push_back(main_file + ": " + std::to_string(R->cast.ensembles() - good) +
+  if (with_depth == shallow)
+    throw std::runtime_error(main_file + ": every ensemble the CTD record gives a depth is "
+                             "shallower than " + numberText(opt.min_package_depth_m) +
+                             " m (the package never went in the water?)");
+  if (with_depth < R->cast.ensembles())
+    R->warnings.push_back(main_file + ": " + std::to_string(R->cast.ensembles() - with_depth) +
                           " ensembles outside the CTD record (no depth)");
 }
 

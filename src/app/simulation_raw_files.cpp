@@ -80,7 +80,9 @@ void writeSimulatedCruiseRaw(const SimulatedCruise& cruise, const Scenario& s,
       << " deg from the down head's (up minus down heading).\n";
   o << "  raw/STA_NNN_time.cnv  Sea-Bird CTD 1 Hz time series: timeS (s from '# start_time'),\n"
     << "                        prDM (dbar, inverse UNESCO 1983 of the package depth at the\n"
-    << "                        station latitude), depSM (m), t090C, sal00 (standard profile).\n"
+    << "                        station latitude), depSM (m), t090C, sal00 (standard profile),\n"
+    << "                        from " << kCtdMarginS << " s before the first LADCP ensemble to "
+    << kCtdMarginS << " s after the last.\n"
     << "                        CTD clock = LADCP clock " << (s.ctd_clock_offset_s < 0 ? "- " : "+ ")
     << std::fabs(s.ctd_clock_offset_s) << " s (scenario cast.ctd_clock_offset_s).\n"
     << "Cruise:\n"

@@ -86,7 +86,11 @@ CtdTimeSeries ctdSeriesFromCast(const LadcpCast& cast, double lat_deg, double lo
   s.lat_deg = lat_deg;
   s.lon_deg = lon_deg;
   s.interval_s = interval_s;
-  const double t0 = cast.time.front(), t1 = cast.time.back();
+  // the record covers the cast with kCtdMarginS to spare at each end, as a
+  // CTD switched on before the LADCP's first ensemble and off after its
+  // last (the depth held at the end ensembles'): a LADCP - CTD lag found
+  // within that leaves no ensemble without a depth
+  const double t0 = cast.time.front() - kCtdMarginS, t1 = cast.time.back() + kCtdMarginS;
   std::size_t k = 0;
   for (long i = 0;; ++i) {
     const double t = t0 + i * interval_s;

@@ -45,10 +45,15 @@ struct CtdTimeSeries {
   std::string station = "";           ///< for the "** Station:" comment line
 };
 
+/// What a simulated CTD record has beyond the cast at each end, s.
+constexpr double kCtdMarginS = 10.0;
+
 /// The CTD time series of a cast's package depth: scans every interval_s
-/// (s, > 0; 1.0 = the 1 Hz "time" files of LADCP processing) from the first
-/// to the last ensemble time, depth linearly interpolated between the
-/// ensembles (cast.depth, m), time by the CTD clock = LADCP time +
+/// (s, > 0; 1.0 = the 1 Hz "time" files of LADCP processing) from
+/// kCtdMarginS before the first ensemble time to kCtdMarginS after the
+/// last, depth linearly interpolated between the ensembles (cast.depth, m;
+/// held at the first and last ensemble's beyond them), time by the CTD
+/// clock = LADCP time +
 /// clock_offset_s (s; positive: the CTD clock runs ahead of the LADCP's).
 /// lat/lon (deg) go into the header.  Throws std::invalid_argument when the
 /// cast has fewer than 2 ensembles or non-finite depths or times.
