@@ -97,6 +97,53 @@ Scenario softIronScenario(unsigned seed) {
 }
 }  // namespace
 
+// A sinusoid compass (ab_deg) mounted off the package's axis: its
+// mounting_deg was read and ignored (the same casts as without it).  Now
+// the compass reads actual - mounting through its sinusoid, and the truth
+// says C = mounting + a cos + b sin: the same package heading, actual =
+// theta_M + C(theta_M), comes out of the casts with and without it, and
+// truth.csv keeps the constant.
+TEST(DeviationCard, SinusoidCompassWithAMountingOffset) {
+  auto scenario = [](double mounting) {
+    const std::string text =
+        "scenario: ab-mounted\nseed: 4242\nstart_time: 2003-03-01T00:00:00Z\n"
+        "station_interval_h: 3\ntrack: [[50, -30], [51, -31]]\n"
+        "magnetic: {horizontal_field_nT: 17000, declination_deg: -14}\n"
+        "compasses:\n  - {name: A, stations: 3, ab_deg: {a: [6, 6], b: [-4, -4]}, mounting_deg: " +
+        std::to_string(mounting) + "}\ncast: {depth_m: [300, 400], ensemble_s: 2.0}\n";
+    return scenarioFromYaml(YAML::Load(text), "ab-mounted", ".");
+  };
+  const SimulatedCruise plain = simulateCruise(scenario(0)), mounted = simulateCruise(scenario(7));
+  ASSERT_EQ(plain.stations.size(), mounted.stations.size());
+  for (std::size_t k = 0; k < plain.stations.size(); ++k) {
+    const LadcpCast& a = plain.stations[k].cast;
+    const LadcpCast& b = mounted.stations[k].cast;
+    ASSERT_EQ(a.heading.size(), b.heading.size());
+    const HeadingModel ca = plain.truth[k].model(), cb = mounted.truth[k].model();
+    EXPECT_EQ(cb.kind, HeadingModelKind::kFiveTerm);
+    EXPECT_DOUBLE_EQ(mounted.truth[k].c0_deg, 7.0);
+    double worst = 0, moved = 0;
+    for (std::size_t j = 0; j < a.heading.size(); ++j) {
+      const double actual_a = a.heading[j] + ca.correction(a.heading[j]);
+      const double actual_b = b.heading[j] + cb.correction(b.heading[j]);
+      worst = std::max(worst, std::fabs(wrap180(actual_a - actual_b)));
+      moved = std::max(moved, std::fabs(wrap180(a.heading[j] - b.heading[j])));
+    }
+    EXPECT_LT(worst, 1e-6) << "station " << k;
+    EXPECT_GT(moved, 5.0) << "station " << k;  // the mounting turned the readings
+  }
+  const std::string path = compasscal_test::tempFolder("ab_mounted") + "/truth.csv";
+  writeTruthCsv(mounted.truth, path);
+  const std::vector<TruthRow> back = readTruthCsv(path);
+  ASSERT_EQ(back.size(), mounted.truth.size());
+  for (std::size_t k = 0; k < back.size(); ++k) {
+    EXPECT_FALSE(back[k].has_card);
+    EXPECT_DOUBLE_EQ(back[k].c0_deg, 7.0);
+    for (double t = 0; t < 360; t += 45)
+      EXPECT_NEAR(back[k].model().correction(t), mounted.truth[k].model().correction(t), 1e-5);
+  }
+}
+
 // The truth file carries the card: a round trip gives the same correction.
 TEST(DeviationCard, TruthCsvRoundTrip) {
   const SimulatedCruise sim = simulateCruise(softIronScenario(8101));

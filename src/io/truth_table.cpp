@@ -21,6 +21,8 @@ HeadingModel TruthRow::model() const {
                                        H_nT);
   }
   if (from_field) return HeadingModel::hardIron(bf_nT, br_nT, H_nT);
+  // a sinusoid compass mounted off the package's axis: its constant too
+  if (mounting_deg != 0) return HeadingModel::fiveTerm(mounting_deg, a_deg, b_deg, 0, 0);
   return HeadingModel::sinusoid(a_deg, b_deg);
 }
 
@@ -35,8 +37,10 @@ void writeTruthCsv(const std::vector<TruthRow>& rows, const std::string& path) {
        "declination_deg,drift_m_s";
   bool any_up = false;
   for (const auto& r : rows) any_up = any_up || r.has_up;
+  // the card's columns where a row has a card, or a sinusoid compass a
+  // mounting offset (its constant, c0_deg = mounting_deg)
   bool any_card = false;
-  for (const auto& r : rows) any_card = any_card || r.has_card;
+  for (const auto& r : rows) any_card = any_card || r.has_card || r.mounting_deg != 0;
   o << (any_up ? ",up_bf_nT,up_br_nT,up_a_deg,up_b_deg" : "");
   o << (any_card ? ",mounting_deg,S_ff,S_fs,S_sf,S_ss,c0_deg,a2_deg,b2_deg\n" : "\n");
   for (const auto& r : rows) {
@@ -54,6 +58,8 @@ void writeTruthCsv(const std::vector<TruthRow>& rows, const std::string& path) {
       o << ',' << r.mounting_deg;
       for (double e : r.soft_iron) o << ',' << e;
       o << ',' << r.c0_deg << ',' << r.a2_deg << ',' << r.b2_deg;
+    } else if (any_card && !r.from_field && r.mounting_deg != 0) {
+      o << ',' << r.mounting_deg << ",,,,," << r.c0_deg << ",0,0";
     } else if (any_card) {
       o << ",,,,,,,,";
     }
@@ -126,10 +132,14 @@ std::vector<TruthRow> readTruthCsv(const std::string& path) {
       r.up_a_deg = num("up_a_deg");
       r.up_b_deg = num("up_b_deg");
     }
-    if (col.count("mounting_deg") && !get("mounting_deg").empty()) {
-      if (!r.from_field)
+    if (col.count("mounting_deg") && !get("mounting_deg").empty() && !r.from_field) {
+      // a sinusoid compass mounted off the package's axis: C = c0 + a cos + b sin
+      r.mounting_deg = num("mounting_deg");
+      r.c0_deg = r.mounting_deg;
+      if (col.count("S_ff") && !get("S_ff").empty())
         throw std::runtime_error(path + ": line " + std::to_string(lineno) +
-                                 ": a deviation card (mounting_deg) needs bf_nT, br_nT");
+                                 ": soft iron (S_ff ...) needs bf_nT, br_nT");
+    } else if (col.count("mounting_deg") && !get("mounting_deg").empty()) {
       r.has_card = true;
       r.mounting_deg = num("mounting_deg");
       const char* S[4] = {"S_ff", "S_fs", "S_sf", "S_ss"};

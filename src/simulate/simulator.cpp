@@ -454,7 +454,8 @@ void simulateEnsembles(const Scenario& s, const StationDraws& d, Rng& rng, Rng& 
   auto measured = [&](double actual_mag_deg) {
     return comp.from_field ? cardCompassReading(actual_mag_deg, k.S, k.bf, k.br, k.H,
                                                 comp.mounting_deg)
-                           : sinusoidCompassReading(actual_mag_deg, k.a_walk, k.b_walk);
+                           : sinusoidCompassReading(actual_mag_deg - comp.mounting_deg,
+                                                    k.a_walk, k.b_walk);
   };
   LadcpCast& cast = st->cast;
   const int J = static_cast<int>(std::floor(mo.T / s.ensemble_s)) + 1;
@@ -579,8 +580,11 @@ TruthRow truthRow(const StationDraws& d, int number, double lat0, double lon0, d
     for (int i = 0; i < 4; ++i) tr.soft_iron[i] = k.S[i];
     tr.mounting_deg = comp.mounting_deg;
   } else {
+    // C = mounting + a cos + b sin of the measured heading, exactly
     tr.a_deg = k.a_walk;
     tr.b_deg = k.b_walk;
+    tr.c0_deg = comp.mounting_deg;
+    tr.mounting_deg = comp.mounting_deg;
   }
   tr.amp_deg = std::hypot(tr.a_deg, tr.b_deg);
   tr.package = d.turning.spin ? "spin" : "kite";

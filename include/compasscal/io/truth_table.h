@@ -23,7 +23,10 @@ struct TruthRow {
   /// offset; columns mounting_deg, S_ff, S_fs, S_sf, S_ss, c0_deg, a2_deg,
   /// b2_deg, appended when some row has one): soft iron S row-major in
   /// forward/starboard axes, the mounting offset (deg), and the mean and
-  /// second harmonic of the true C(theta_M) (deg).
+  /// second harmonic of the true C(theta_M) (deg).  A sinusoid compass
+  /// (from_field false) may have a mounting offset alone: then C = c0 + a
+  /// cos + b sin with c0_deg = mounting_deg, has_card false, and its row
+  /// leaves the soft-iron columns empty.
   bool has_card = false;
   double soft_iron[4] = {0, 0, 0, 0};
   double mounting_deg = 0;

@@ -26,7 +26,8 @@ struct CompassSpec {
   /// linear over the segment: the compass sees M = (I + S) h + b.
   std::array<double, 4> soft_iron_start{{0, 0, 0, 0}}, soft_iron_end{{0, 0, 0, 0}};
   /// The package (ADCP beams) points this far clockwise of the compass's
-  /// forward axis, deg (scenario key mounting_deg): a constant correction.
+  /// forward axis, deg (scenario key mounting_deg): a constant correction,
+  /// for a compass of either kind (spurious_field_nT or ab_deg).
   double mounting_deg = 0;
   double a_start_deg = 0, a_end_deg = 0;  ///< (a, b) walk: linear trend ...
   double b_start_deg = 0, b_end_deg = 0;
