@@ -238,6 +238,16 @@ TEST(DeviationCard, SegmentTooSmallForACardIsSaidNotFitted) {
     ++m;
   }
   EXPECT_EQ(R.choice.note.find("did not converge"), std::string::npos) << R.choice.note;
+  // the model choice says why the card is not compared there: its reason,
+  // not only "not fitted" (console, summary.json, report)
+  int said = 0;
+  for (int g = 1; g < 3 && g < static_cast<int>(R.choice.comparison.size()); ++g)
+    for (const ModelScore& s : R.choice.comparison[g].score)
+      if (s.model == "deviation_card" && !s.ok && s.note.rfind("not fitted there", 0) == 0) {
+        EXPECT_EQ(s.note, "not fitted there: " + f.segment[g].note) << g;
+        ++said;
+      }
+  EXPECT_GT(said, 0);
 }
 
 // The per-segment card's covariance holds the spread of its

@@ -684,6 +684,33 @@ std::string setAsideNote(const CruiseResult& R, const std::vector<ModelCandidate
          cand[sc.best].name + " is recommended there";
 }
 
+/// Why a candidate has no fit in segment g ("" where it has one or none is
+/// known): the card's per-segment note, or the walk's "not identifiable".
+std::string whyNotFitted(const CruiseResult& R, const std::string& model, int g) {
+  auto cardNote = [g](const DeviationCardFit& f) {
+    const std::string own = g >= 0 && g < static_cast<int>(f.segment.size()) ? f.segment[g].note : "";
+    return own.empty() && f.walk_done ? notIdentifiableIn(f.walk.segment_step, g) : own;
+  };
+  if (model == cardKindName(CardKind::kPhysical)) return cardNote(R.choice.card);
+  if (model == cardKindName(CardKind::kFiveTerm)) return cardNote(R.choice.five_term);
+  if (model == kHardIron) return notIdentifiableIn(R.hard_iron_walk.segment_step, g);
+  if (model == kSinusoid) return notIdentifiableIn(R.joint.segment_step, g);
+  return "";
+}
+
+/// A candidate that no station of a segment scored because it is not fitted
+/// there says why (its not-identifiable reason: stations and heading
+/// coverage), on the console, in summary.json and the report, not only
+/// "not fitted there".
+void sayWhyNotFitted(const CruiseResult& R, std::vector<SegmentComparison>* comparison) {
+  for (SegmentComparison& sc : *comparison)
+    for (ModelScore& m : sc.score) {
+      if (m.ok || m.note.rfind("no station of the segment scored", 0) != 0) continue;
+      const std::string why = whyNotFitted(R, m.model, sc.segment);
+      if (!why.empty()) m.note = "not fitted there: " + why;
+    }
+}
+
 /// Each segment's recommendation from the comparison, and each station's
 /// correction under it.
 void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& cand, int nseg,
@@ -778,6 +805,7 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result,
         progress({"model choice", done, total, "refits"});
       };
     C.comparison = compareModels(J.js, nseg, cand, config.compare, refitted);
+    sayWhyNotFitted(R, &C.comparison);
   } else {
     // without the comparison: the sinusoid, as before
     C.comparison.resize(nseg);
