@@ -2,6 +2,7 @@
 #include <cmath>
 #include <string>
 
+#include "compasscal/solvers/dual_head_fit.h"
 #include "compasscal/solvers/hard_iron_fit.h"
 #include "compasscal/solvers/hard_iron_walk.h"
 #include "compasscal/solvers/joint_fit.h"
@@ -105,6 +106,17 @@ bool HardIronWalkSettings::IsValid(std::string* error) const {
   checkCandidates(&c, walk_auto, oscillation_sigma_factors, "oscillation_sigma_factors");
   c.check(positive(zero_prior_nT), "zero_prior_nT must be > 0");
   c.check(drift_nT_per_day >= 0 && std::isfinite(drift_nT_per_day), "drift_nT_per_day must be >= 0");
+  return c.valid();
+}
+
+bool DualHeadSettings::IsValid(std::string* error) const {
+  std::string joint_error;
+  const bool joint_ok = joint.IsValid(&joint_error);  // (before its reason is read)
+  Checker c(error);
+  c.check(joint_ok, "joint: " + joint_error);
+  c.check(positive(comparison_floor_deg), "comparison_floor_deg must be > 0");
+  c.check(positive(comparison_loss_sigmas), "comparison_loss_sigmas must be > 0");
+  c.check(comparison_min_pairs >= 1, "comparison_min_pairs must be >= 1");
   return c.valid();
 }
 

@@ -12,6 +12,7 @@
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_source.h"
 #include "compasscal/io/yaml_fields.h"
+#include "compasscal/solvers/dual_head_fit.h"
 #include "compasscal/solvers/hard_iron_fit.h"
 #include "compasscal/solvers/hard_iron_walk.h"
 #include "compasscal/solvers/joint_fit.h"
@@ -230,7 +231,7 @@ TEST(Settings, StagesRefuseInvalidSettingsBeforeReading) {
     requireValidStageSettings(c);
     FAIL() << "no error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "GridSettings: step_deg must be > 0");
+    EXPECT_EQ(std::string(e.what()), "CruiseConfig: GridSettings: step_deg must be > 0");
   }
   c = CruiseConfig();
   c.reduction.min_ensembles = 0;
@@ -238,6 +239,58 @@ TEST(Settings, StagesRefuseInvalidSettingsBeforeReading) {
   c = CruiseConfig();
   c.compare.loss_scale_cm_s = -5;
   EXPECT_THROW(requireValidStageSettings(c), std::invalid_argument);
+  // the config as a whole (issue 11 item 3): formats and settings that only
+  // the YAML parser checked, so that a config made in code could carry an
+  // out-of-range value into the run (a format fell back to netCDF)
+  auto why = [](const CruiseConfig& config) {
+    std::string reason;
+    EXPECT_FALSE(config.IsValid(&reason));
+    return reason;
+  };
+  EXPECT_TRUE(CruiseConfig().IsValid(nullptr));
+  c = CruiseConfig();
+  c.ladcp_format = static_cast<LadcpFormat>(7);
+  EXPECT_EQ(why(c), "ladcp_format must be netcdf or pd0");
+  c = CruiseConfig();
+  c.sadcp_format = static_cast<SadcpFormat>(7);
+  EXPECT_EQ(why(c), "sadcp_format must be codas_netcdf or codas_mat");
+  c = CruiseConfig();
+  c.navigation = static_cast<NavigationSource>(9);
+  EXPECT_EQ(why(c), "navigation must be sadcp, ctd, ctd_header or csv");
+  c = CruiseConfig();
+  c.raw.ctd_time = static_cast<CnvTimeReference>(9);
+  EXPECT_EQ(why(c), "RawStationOptions: ctd_time must be auto, start_time, system_utc or nmea_utc");
+  c = CruiseConfig();
+  c.constant.scan_step_deg = 0;
+  EXPECT_EQ(why(c), "ConstantSettings: scan_step_deg must be in [0.01, 45] deg");
+  c = CruiseConfig();
+  c.segments = {{"A", 5, 3}};
+  EXPECT_EQ(why(c), "segment 'A': first station after its last");
+  c = CruiseConfig();
+  c.joint.loss = static_cast<RobustLoss>(9);
+  EXPECT_EQ(why(c).rfind("JointFitSettings: ", 0), 0u);
+  c.joint_enabled = false;  // a fit switched off is not checked
+  EXPECT_TRUE(c.IsValid(nullptr));
+  c = CruiseConfig();
+  c.hard_iron_walk.walk_auto = false;
+  c.hard_iron_walk.walk_nT_per_sqrt_day = 0;  // the walk switched off
+  EXPECT_TRUE(c.IsValid(nullptr));
+  c = CruiseConfig();
+  c.ladcp_format = static_cast<LadcpFormat>(7);
+  EXPECT_THROW(openStationSource(c, nullptr), std::invalid_argument);  // before any file
+  // the dual-head fit checks its own settings
+  DualHeadSettings d;
+  std::string reason;
+  EXPECT_TRUE(d.IsValid(&reason)) << reason;
+  d.comparison_min_pairs = 0;
+  EXPECT_FALSE(d.IsValid(&reason));
+  EXPECT_EQ(reason, "comparison_min_pairs must be >= 1");
+  EXPECT_THROW(fitDualHead({}, 1, d), std::invalid_argument);
+  d = DualHeadSettings();
+  d.joint.q_deg = -1;
+  d.joint.auto_q = false;
+  EXPECT_FALSE(d.IsValid(&reason));
+  EXPECT_EQ(reason, "joint: q_deg must be > 0");
 }
 
 TEST(Settings, SimulationOutputIsTyped) {

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <chrono>
+#include <stdexcept>
 #include <cmath>
 #include <memory>
 
@@ -370,6 +371,8 @@ double fittedScale(double chi2, int rows, double p_eff) {
 
 DualHeadFitResult fitDualHead(const std::vector<DualHeadStation>& st, int segments,
                               const DualHeadSettings& s) {
+  std::string invalid;
+  if (!s.IsValid(&invalid)) throw std::invalid_argument("DualHeadSettings: " + invalid);
   silenceCeresLogging();
   const auto t0 = std::chrono::steady_clock::now();
   DualHeadFitResult R;

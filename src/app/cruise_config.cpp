@@ -48,6 +48,55 @@ bool CruiseConfig::hardIronWalkEnabled() const {
   return hard_iron_walk.walk_auto || hard_iron_walk.walk_nT_per_sqrt_day > 0;
 }
 
+bool ConstantSettings::IsValid(std::string* error) const {
+  if (scan_step_deg >= 0.01 && scan_step_deg <= 45) return true;
+  if (error) *error = "scan_step_deg must be in [0.01, 45] deg";
+  return false;
+}
+
+namespace {
+
+/// The first settings struct of the config that is not valid: false with
+/// "Name: reason" in *error.
+bool settingsValid(const CruiseConfig& c, std::string* error) {
+  std::string why;
+  auto each = [&](bool ok, const char* name) {
+    if (!ok && error) *error = std::string(name) + ": " + why;
+    return ok;
+  };
+  // (a fit switched off is not checked: walk_nT_per_sqrt_day 0 is how the
+  // hard-iron walk is switched off)
+  return each(c.raw.IsValid(&why), "RawStationOptions") &&
+         each(c.reduction.IsValid(&why), "ReductionSettings") &&
+         each(c.grid.IsValid(&why), "GridSettings") &&
+         each(c.constant.IsValid(&why), "ConstantSettings") &&
+         each(!c.joint_enabled || c.joint.IsValid(&why), "JointFitSettings") &&
+         each(!c.hard_iron_enabled || c.hard_iron.IsValid(&why), "HardIronFitSettings") &&
+         each(!c.hard_iron_enabled || !c.hardIronWalkEnabled() || c.hard_iron_walk.IsValid(&why),
+              "HardIronWalkSettings") &&
+         each(!c.card.enabled || c.card.IsValid(&why), "DeviationCardSettings") &&
+         each(!c.compare.enabled || c.compare.IsValid(&why), "ComparisonSettings");
+}
+
+}  // namespace
+
+bool CruiseConfig::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (!enumValid(ladcp_format)) return fail("ladcp_format must be " + enumChoices<LadcpFormat>());
+  if (!enumValid(sadcp_format)) return fail("sadcp_format must be " + enumChoices<SadcpFormat>());
+  if (!enumValid(navigation)) return fail("navigation must be " + enumChoices<NavigationSource>());
+  for (CastWindow w : fit_casts)
+    if (w != CastWindow::kDown && w != CastWindow::kUp && w != CastWindow::kMean)
+      return fail("fit_casts: each must be down, up or mean");
+  for (const SegmentSpec& g : segments)
+    if (g.first_station > g.last_station)
+      return fail("segment '" + g.name + "': first station after its last");
+  return settingsValid(*this, error);
+}
+
 int CruiseConfig::segmentOf(int station) const {
   if (segments.empty()) return 0;
   for (std::size_t i = 0; i < segments.size(); ++i)
@@ -299,12 +348,7 @@ void parseInputs(const YamlMap& top, const std::string& file, const std::string&
     c.raw.max_lag_s = ct.number("max_lag_s", c.raw.max_lag_s);
     if (!(c.raw.max_lag_s > 0 && c.raw.max_lag_s <= kMaxLagS))
       ct.fail("max_lag_s", "must be in (0, 3600] s");
-    const std::string tr = ct.text("time_reference", "auto");
-    if (tr == "auto") c.raw.ctd_time = CnvTimeReference::kAuto;
-    else if (tr == "start_time") c.raw.ctd_time = CnvTimeReference::kStartTime;
-    else if (tr == "system_utc") c.raw.ctd_time = CnvTimeReference::kSystemUtc;
-    else if (tr == "nmea_utc") c.raw.ctd_time = CnvTimeReference::kNmeaUtc;
-    else ct.fail("time_reference", "expected auto, start_time, system_utc or nmea_utc");
+    c.raw.ctd_time = option(ct, "time_reference", CnvTimeReference::kAuto);
     ct.finish();
     if (!in.has("sadcp") || sadcpNone(in)) {
       c.use_sadcp = false;  // LADCP-only evidence (docs/design.md §14)

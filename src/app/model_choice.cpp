@@ -839,7 +839,7 @@ std::string formatModelComparison(const CruiseResult& R) {
     << ", among the models with >= 2 stations per parameter"
     << ")\n";
   for (const auto& sc : C.comparison) {
-    const std::string seg = R.config.segments.empty() ? "all" : R.config.segments[sc.segment].name;
+    const std::string& seg = R.config.segmentName(sc.segment);
     o << "  segment " << seg << ":\n";
     const std::string& rec =
         sc.segment < static_cast<int>(C.recommended.size()) ? C.recommended[sc.segment] : "";

@@ -231,6 +231,7 @@ bool RawStationOptions::IsValid(std::string* error) const {
   };
   if (!enumValid(head)) return fail("head must be " + enumChoices<LadcpHead>());
   if (!enumValid(up_compass)) return fail("up_compass must be " + enumChoices<UpCompass>());
+  if (!enumValid(ctd_time)) return fail("ctd_time must be " + enumChoices<CnvTimeReference>());
   if (!(max_lag_s > 0 && std::isfinite(max_lag_s))) return fail("max_lag_s must be > 0");
   if (!lag_auto && !std::isfinite(lag_s)) return fail("lag_s must be finite");
   if (!(max_depth_gap_s >= 0)) return fail("max_depth_gap_s must be >= 0");

@@ -848,7 +848,7 @@ std::string formatTable1(const CruiseResult& R) {
                      R.joint.termination.c_str(), R.joint.iterations, R.joint.noise_scale);
     o << line;
     for (const JointSegmentStep& g : R.joint.segment_step) {
-      const char* name = R.config.segments.empty() ? "all" : R.config.segments[g.segment].name.c_str();
+      const char* name = R.config.segmentName(g.segment).c_str();
       if (!g.not_identifiable.empty())
         line = formatted("  %-20s %s\n", name, g.not_identifiable.c_str());
       else

@@ -242,6 +242,7 @@ LoadedStation loadOne(StationSource* source, std::size_t i, const CruiseConfig& 
 
 std::unique_ptr<StationSource> openStationSource(const CruiseConfig& config,
                                                  const ProgressCallback& progress) {
+  requireValidStageSettings(config);  // before any file is opened
   if (config.simulate) return std::make_unique<SimulatedSource>(config, progress);
   if (config.ladcp_format == LadcpFormat::kPd0) return std::make_unique<RawSource>(config);
   return std::make_unique<NetcdfLayoutSource>(config);
@@ -249,9 +250,7 @@ std::unique_ptr<StationSource> openStationSource(const CruiseConfig& config,
 
 void requireValidStageSettings(const CruiseConfig& config) {
   std::string why;
-  if (!config.reduction.IsValid(&why)) throw std::invalid_argument("ReductionSettings: " + why);
-  if (!config.grid.IsValid(&why)) throw std::invalid_argument("GridSettings: " + why);
-  if (!config.compare.IsValid(&why)) throw std::invalid_argument("ComparisonSettings: " + why);
+  if (!config.IsValid(&why)) throw std::invalid_argument("CruiseConfig: " + why);
 }
 
 LoadedCruise loadStations(StationSource* source, const CruiseConfig& config, int threads,

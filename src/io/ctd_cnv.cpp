@@ -15,6 +15,15 @@
 
 namespace compasscal {
 
+const std::vector<EnumName<CnvTimeReference>>& enumNames(CnvTimeReference) {
+  static const std::vector<EnumName<CnvTimeReference>> t = {
+      {CnvTimeReference::kAuto, "auto"},
+      {CnvTimeReference::kStartTime, "start_time"},
+      {CnvTimeReference::kSystemUtc, "system_utc"},
+      {CnvTimeReference::kNmeaUtc, "nmea_utc"}};
+  return t;
+}
+
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

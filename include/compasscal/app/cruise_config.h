@@ -27,7 +27,10 @@ struct SegmentSpec {
 
 /// The heading-independent constant offset (solvers/constant_offset.h).
 struct ConstantSettings {
-  double scan_step_deg = 1.0;  ///< cross-check scan step, deg, > 0
+  double scan_step_deg = 1.0;  ///< cross-check scan step, deg, in [0.01, 45]
+
+  /// Every value in its range: false, with the reason in *error, if not.
+  bool IsValid(std::string* error) const;
 };
 
 /// LADCP input: our netCDF layout (one file per station) or raw RDI PD0
@@ -102,6 +105,13 @@ struct CruiseConfig {
   const std::string& segmentName(int index) const;
   /// Is the hard-iron walk to be fitted?
   bool hardIronWalkEnabled() const;
+
+  /// The whole config as the library runs it: every option one of its
+  /// enum's names (formats, navigation, casts), segments with first <=
+  /// last, and every settings struct's IsValid.  False, with the reason
+  /// (the settings' name first) in *error, if not.  readCruiseConfig checks
+  /// the YAML text; this checks a config made or changed in code.
+  bool IsValid(std::string* error) const;
 };
 
 /// The same cruise without its shipboard ADCP (docs/design.md §14): SADCP

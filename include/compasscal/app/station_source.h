@@ -59,7 +59,8 @@ class StationSource {
 
 /// The source of a config's stations: reads the shared inputs (SADCP,
 /// navigation, magnetic model) or simulates the cruise.  Throws
-/// std::runtime_error naming the file for unreadable shared inputs.
+/// std::runtime_error naming the file for unreadable shared inputs, and
+/// std::invalid_argument for an invalid config (requireValidStageSettings).
 std::unique_ptr<StationSource> openStationSource(const CruiseConfig& config,
                                                  const ProgressCallback& progress);
 
@@ -71,9 +72,9 @@ struct LoadedCruise {
   double wall_s = 0;                  ///< wall time of the loading and reducing, s
 };
 
-/// The settings of the stages (reduction, grid, model comparison) checked by
-/// their IsValid; throws std::invalid_argument naming the settings and the
-/// reason.  The fits' settings are checked by the fits themselves.
+/// The whole config checked (CruiseConfig::IsValid: its options and every
+/// settings struct's IsValid); throws std::invalid_argument naming the
+/// settings and the reason.  openStationSource and loadStations call it.
 void requireValidStageSettings(const CruiseConfig& config);
 
 /// Load and reduce every station of `source` on `threads` threads (0: the

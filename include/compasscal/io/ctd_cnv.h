@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "compasscal/core/enum_names.h"
+
 namespace compasscal {
 
 /// Which header time the elapsed-time column timeS counts from.
@@ -31,6 +33,9 @@ enum class CnvTimeReference {
   kSystemUtc,  ///< "* System UTC" (error if absent)
   kNmeaUtc,    ///< "* NMEA UTC (Time)" (error if absent)
 };
+/// "auto", "start_time", "system_utc", "nmea_utc" (config
+/// inputs.ctd.time_reference).
+const std::vector<EnumName<CnvTimeReference>>& enumNames(CnvTimeReference);
 
 /// One CTD cast as read from a .cnv file.  Bad-flag values are NaN.
 struct CtdCast {

@@ -59,6 +59,10 @@ struct DualHeadSettings {
   double comparison_loss_sigmas = 2.0;
   /// Bins with fewer pairs are not used (>= 1).
   int comparison_min_pairs = 5;
+
+  /// Every value in its range (the joint settings' too): false, with the
+  /// reason in *error, if not.
+  bool IsValid(std::string* error) const;
 };
 
 /// A segment's fitted mounting azimuth (up minus down heading), deg.
@@ -83,7 +87,8 @@ struct DualHeadFitResult {
 };
 
 /// Fit both heads of every station.  Stations in time order; segments
-/// 0..segments-1.  Never throws for bad numbers: a station whose SADCP
+/// 0..segments-1.  Throws std::invalid_argument for invalid settings; never
+/// throws for bad numbers: a station whose SADCP
 /// misfit is not finite at its start must have been left without casts by
 /// the caller (see jointFitUsable).
 DualHeadFitResult fitDualHead(const std::vector<DualHeadStation>& stations, int segments,
