@@ -85,9 +85,10 @@ bool CruiseConfig::IsValid(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (!enumValid(ladcp_format)) return fail("ladcp_format must be " + enumChoices<LadcpFormat>());
-  if (!enumValid(sadcp_format)) return fail("sadcp_format must be " + enumChoices<SadcpFormat>());
-  if (!enumValid(navigation)) return fail("navigation must be " + enumChoices<NavigationSource>());
+  if (!enumValid(ladcp_format, "ladcp_format", error) ||
+      !enumValid(sadcp_format, "sadcp_format", error) ||
+      !enumValid(navigation, "navigation", error))
+    return false;
   for (CastWindow w : fit_casts)
     if (w != CastWindow::kDown && w != CastWindow::kUp && w != CastWindow::kMean)
       return fail("fit_casts: each must be down, up or mean");

@@ -83,13 +83,7 @@ const std::vector<EnumName<SimulatedPd0Frame>>& enumNames(SimulatedPd0Frame) {
 }
 
 bool SimulationOutput::IsValid(std::string* error) const {
-  auto fail = [&](const std::string& what) {
-    if (error) *error = what;
-    return false;
-  };
-  if (!enumValid(format)) return fail("format must be " + enumChoices<SimulationFormat>());
-  if (!enumValid(frame)) return fail("coordinates must be " + enumChoices<SimulatedPd0Frame>());
-  return true;
+  return enumValid(format, "format", error) && enumValid(frame, "coordinates", error);
 }
 
 void writeSimulation(const SimulatedCruise& cruise, const Scenario& scenario,

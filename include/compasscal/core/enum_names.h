@@ -52,4 +52,13 @@ bool enumValid(E value) {
   return false;
 }
 
+/// The same, saying "<option> must be <choices>" in *error (may be null)
+/// where it is not: the IsValid of a settings struct.
+template <class E>
+bool enumValid(E value, const std::string& option, std::string* error) {
+  if (enumValid(value)) return true;
+  if (error) *error = option + " must be " + enumChoices<E>();
+  return false;
+}
+
 }  // namespace compasscal
