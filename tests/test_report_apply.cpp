@@ -1092,6 +1092,31 @@ TEST(DeviationTable, EveryModelAndTheRecommendedAgreeWithStationsCsv) {
   EXPECT_FALSE(recommended.count(""));
 }
 
+// corrected.nc names, per station, the model its *_recommended variables
+// carry: stations.csv's best_model (the card cruise, where the card is
+// recommended in some segments and not in others).
+TEST(CorrectedNetcdf, NamesTheRecommendedModelPerStation) {
+  const CardCruise& c = cardCruise();
+  const RunOutputFolder run = readRunOutputFolder(c.out);
+  netCDF::NcFile nc(c.out + "/corrected.nc", netCDF::NcFile::read);
+  for (const char* v : {"u_recommended", "v_recommended", "ladcp_u_recommended", "recommended_model"})
+    EXPECT_FALSE(nc.getVar(v).isNull()) << v;
+  const std::size_t n = nc.getDim("station").getSize();
+  ASSERT_EQ(n, run.stations.rows.size());
+  std::vector<char*> names(n);
+  nc.getVar("recommended_model").getVar(names.data());
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_EQ(std::string(names[i]), run.stations.text(i, "best_model")) << "row " << i;
+    seen.insert(names[i]);
+  }
+  nc_free_string(n, names.data());
+  EXPECT_FALSE(seen.count(""));
+  std::string title;
+  nc.getAtt("title").getValues(title);
+  EXPECT_NE(title.find("recommended model"), std::string::npos) << title;
+}
+
 TEST(ApplyCorrection, UnknownModelIsRefusedNamingTheValidOnes) {
   ApplyOptions opt;
   try {

@@ -42,7 +42,9 @@ struct CorrectedFile {
 
   void putGlobalAttributes() {
     f.putAtt("Conventions", "CF-1.8");
-    f.putAtt("title", "LADCP velocities corrected by the compasscal joint fit");
+    f.putAtt("title", "LADCP velocities corrected by the compasscal joint fit (u, v, ladcp_u, "
+                      "ladcp_v), the hard-iron fit (*_hard_iron) and the recommended model "
+                      "(*_recommended, named per station in recommended_model)");
     f.putAtt("cruise", R.config.cruise);
     f.putAtt("software", "compasscal " COMPASSCAL_VERSION);
     f.putAtt("heading_correction",
@@ -118,9 +120,22 @@ struct CorrectedFile {
     putLadcp("_orig", FitModel::kOrig, "uncorrected");
     putLadcp("", FitModel::kJoint, "joint-corrected");
     if (R.hasHardIron()) putLadcp("_hard_iron", FitModel::kHardIron, "hard-iron-corrected");
-    if (R.choice.done)
+    if (R.choice.done) {
       putLadcp("_recommended", FitModel::kRecommended,
                "corrected by the recommended model (stations.csv best_model)");
+      putRecommendedModel();
+    }
+  }
+
+  /// Which model *_recommended is at each station (stations.csv
+  /// best_model; "" where the station has none).
+  void putRecommendedModel() {
+    NcVar x = f.addVar("recommended_model", ncString, ds);
+    x.putAtt("long_name", "the model choice's recommended model, whose correction the "
+                          "*_recommended variables carry");
+    std::vector<const char*> p;
+    for (const StationResult& s : R.stations) p.push_back(s.best.ok ? s.best.model.c_str() : "");
+    if (!p.empty()) x.putVar(p.data());
   }
 
   /// One profile component per station and depth cell.
