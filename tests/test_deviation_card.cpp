@@ -7,11 +7,13 @@
 #include <Eigen/Dense>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <random>
 
 #include "compasscal/app/cruise_run.h"
+#include "compasscal/app/station_columns.h"
 #include "compasscal/io/truth_table.h"
 #include "compasscal/simulate/scenario.h"
 #include "fixtures.h"
@@ -248,6 +250,20 @@ TEST(DeviationCard, SegmentTooSmallForACardIsSaidNotFitted) {
         ++said;
       }
   EXPECT_GT(said, 0);
+  // and stations.csv's card_note says it at each such station, empty where
+  // the card has the station
+  const std::vector<StationColumn> columns = stationColumns(R);
+  const auto note = std::find_if(columns.begin(), columns.end(),
+                                 [](const StationColumn& c) { return c.name == "card_note"; });
+  ASSERT_NE(note, columns.end());
+  for (const StationResult& st : R.stations) {
+    if (!st.in_joint) continue;
+    const std::string text = note->text(st);
+    if (st.segment_index > 0)
+      EXPECT_EQ(text.rfind("not identifiable: ", 0), 0u) << st.number << ": " << text;
+    else
+      EXPECT_EQ(text, "") << st.number;
+  }
 }
 
 // The per-segment card's covariance holds the spread of its

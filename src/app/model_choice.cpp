@@ -187,6 +187,11 @@ ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st
   return c;
 }
 
+std::string cardSegmentNote(const DeviationCardFit& f, int g) {
+  const std::string own = g >= 0 && g < static_cast<int>(f.segment.size()) ? f.segment[g].note : "";
+  return own.empty() && f.walk_done ? notIdentifiableIn(f.walk.segment_step, g) : own;
+}
+
 namespace {
 
 /// Fewest stations in the joint fit for the card fits and the model choice.
@@ -687,12 +692,8 @@ std::string setAsideNote(const CruiseResult& R, const std::vector<ModelCandidate
 /// Why a candidate has no fit in segment g ("" where it has one or none is
 /// known): the card's per-segment note, or the walk's "not identifiable".
 std::string whyNotFitted(const CruiseResult& R, const std::string& model, int g) {
-  auto cardNote = [g](const DeviationCardFit& f) {
-    const std::string own = g >= 0 && g < static_cast<int>(f.segment.size()) ? f.segment[g].note : "";
-    return own.empty() && f.walk_done ? notIdentifiableIn(f.walk.segment_step, g) : own;
-  };
-  if (model == cardKindName(CardKind::kPhysical)) return cardNote(R.choice.card);
-  if (model == cardKindName(CardKind::kFiveTerm)) return cardNote(R.choice.five_term);
+  if (model == cardKindName(CardKind::kPhysical)) return cardSegmentNote(R.choice.card, g);
+  if (model == cardKindName(CardKind::kFiveTerm)) return cardSegmentNote(R.choice.five_term, g);
   if (model == kHardIron) return notIdentifiableIn(R.hard_iron_walk.segment_step, g);
   if (model == kSinusoid) return notIdentifiableIn(R.joint.segment_step, g);
   return "";

@@ -280,6 +280,21 @@ void addUpHeadColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
 
 // ---- the model choice (model_choice.h): the recommended correction's
 // harmonics, and the physical card's identifiable parameters
+
+/// A card's note at a station whose card cells are empty (its segment's
+/// reason); "" where the card has the station or no card was fitted.
+std::function<std::string(const StationResult&)> cardNoteOf(const CruiseResult& R, bool physical) {
+  return [&R, physical](const StationResult& s) -> std::string {
+    const bool done = physical ? R.choice.card_done : R.choice.five_term_done;
+    const DeviationCardFit& f = physical ? R.choice.card : R.choice.five_term;
+    const int k = physical ? s.card_index : s.five_term_index;
+    if (!done || !s.in_joint) return "";
+    const bool has = k >= 0 && k < static_cast<int>(f.station.size()) &&
+                     std::isfinite(f.station[k].p[1]) && f.station[k].cov_ok;
+    return has ? std::string() : oneLineNote(cardSegmentNote(f, s.segment_index));
+  };
+}
+
 void addModelChoiceColumns(const CruiseResult& R, std::vector<StationColumn>* t) {
   t->push_back(text("best_model", "the model recommended for the station's segment",
                     [](const StationResult& s) { return s.best.ok ? s.best.model : std::string(); }));
@@ -330,6 +345,9 @@ void addModelChoiceColumns(const CruiseResult& R, std::vector<StationColumn>* t)
     t->push_back(real(sd_names[i], units[i],
                       std::string("standard deviation of ") + names[i], decimals[i], card(i, true)));
   }
+  t->push_back(text("card_note", "why the deviation card's cells are empty (not identifiable: "
+                                 "stations and heading coverage)",
+                    cardNoteOf(R, true)));
   // the five-term card, so that `compasscal apply --model five_term` has it
   const char* five_what[5] = {"constant c", "cos(theta) coefficient a", "sin(theta) coefficient b",
                               "cos(2 theta) coefficient a2", "sin(2 theta) coefficient b2"};
@@ -342,6 +360,7 @@ void addModelChoiceColumns(const CruiseResult& R, std::vector<StationColumn>* t)
     t->push_back(real(sd_name, "degree", "standard deviation of " + name, 4,
                       cardParam(false, i, true)));
   }
+  t->push_back(text("five_term_note", "why the five-term card's cells are empty", cardNoteOf(R, false)));
 }
 // ----
 

@@ -72,6 +72,11 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result,
 ModelCorrection stationCorrection(const CruiseResult& result, const StationResult& station,
                                   const std::string& model, bool with_sigmas = true);
 
+/// Why a card has no estimate in segment g: its per-segment note (e.g.
+/// "not identifiable: 4 stations, ..."), else its walk's not-identifiable
+/// reason; "" where neither says anything.
+std::string cardSegmentNote(const DeviationCardFit& card, int segment);
+
 /// The model comparison as text (one block per segment).
 std::string formatModelComparison(const CruiseResult& result);
 
