@@ -189,8 +189,8 @@ TEST(HostileCli, NothingUsableForEachCause) {
   r = cli("run " + cruise() + "/pattern.yaml --quiet --out " + cruise() + "/../out_pattern");
   EXPECT_EQ(r.rc, 4) << r.out;
   EXPECT_HAS(r.out, "skipped station 1 (" + cruise() + "/raw/001_01m.000)");
-  EXPECT_HAS(r.out, "station 1: missing file(s): " + cruise() + "/raw/001_01m.000, " + cruise() +
-                       "/ctd/001.cnv");  // both named
+  EXPECT_HAS(r.out, "skipped station 1 (" + cruise() + "/raw/001_01m.000): missing file(s): " +
+                       cruise() + "/raw/001_01m.000, " + cruise() + "/ctd/001.cnv");  // both named, the station once
   // said once, in the skipped list (it was a run warning as well)
   EXPECT_EQ(r.out.find("warning: skipped"), std::string::npos) << r.out;
   EXPECT_HAS(r.out, "compasscal: no usable station: all 3 were skipped");

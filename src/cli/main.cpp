@@ -142,10 +142,15 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   std::cout << "cruise " << config.cruise << ": " << R.stations.size() << " stations, "
             << R.skipped() << " skipped\n";
   std::vector<std::string> skipped;
-  for (const auto& st : R.stations)
-    if (st.skipped)
-      skipped.push_back("skipped station " + std::to_string(st.number) + " (" + st.source +
-                        "): " + st.skip_reason);
+  for (const auto& st : R.stations) {
+    if (!st.skipped) continue;
+    // (a reason that begins with the station, as the raw loader's do, says it once)
+    const std::string own = "station " + std::to_string(st.number) + ": ";
+    const std::string reason =
+        st.skip_reason.rfind(own, 0) == 0 ? st.skip_reason.substr(own.size()) : st.skip_reason;
+    skipped.push_back("skipped station " + std::to_string(st.number) + " (" + st.source +
+                      "): " + reason);
+  }
   printFirstLines(skipped, "skipped stations",
                   "each in stations.csv (column skipped) and summary.json (skipped)");
   std::vector<std::string> warnings;
