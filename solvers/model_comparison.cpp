@@ -264,8 +264,11 @@ SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
     ModelScore& m = sc.score[c];
     m.model = candidates[c].name;
     m.ok = here[c] && !common.empty();
+    const std::vector<std::string>& why = candidates[c].not_fitted;
+    const bool known = g < static_cast<int>(why.size()) && !why[g].empty();
     m.note = !h.ok[c]  ? h.note[c]
-             : !here[c] ? "no station of the segment scored (the model is not fitted there)"
+             : !here[c] ? (known ? "not fitted there: " + why[g]
+                                 : "no station of the segment scored (the model is not fitted there)")
              : common.empty() ? "no station could be scored"
                               : "";
     if (!m.ok) continue;

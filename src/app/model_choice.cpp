@@ -656,8 +656,19 @@ bool hardIronNotIdentifiable(const CruiseResult& R, int g) {
          R.hard_iron.segment[g].note.rfind("not identifiable", 0) == 0;
 }
 
+/// Why a candidate has no fit in segment g ("" where it has one or none is
+/// known): the card's per-segment note, or the walk's "not identifiable".
+std::string whyNotFitted(const CruiseResult& R, const std::string& model, int g) {
+  if (model == cardKindName(CardKind::kPhysical)) return cardSegmentNote(R.choice.card, g);
+  if (model == cardKindName(CardKind::kFiveTerm)) return cardSegmentNote(R.choice.five_term, g);
+  if (model == kHardIron) return notIdentifiableIn(R.hard_iron_walk.segment_step, g);
+  if (model == kSinusoid) return notIdentifiableIn(R.joint.segment_step, g);
+  return "";
+}
+
 /// Why each candidate may not be recommended in each segment although it is
-/// compared (ModelCandidate::set_aside): its full-data fit did not converge
+/// compared (ModelCandidate::set_aside), and why it has no fit there at all
+/// (ModelCandidate::not_fitted, said in its score): its full-data fit did not converge
 /// ("not converged", every segment), or the model is not identifiable in the
 /// segment ("not identifiable": the hard iron's field at the edge of its
 /// domain, the sinusoid seen too little); the rule then chooses among the
@@ -665,8 +676,10 @@ bool hardIronNotIdentifiable(const CruiseResult& R, int g) {
 void setAsideWhereUnusable(const CruiseResult& R, int nseg, std::vector<ModelCandidate>& cand) {
   for (ModelCandidate& c : cand) {
     c.set_aside.assign(nseg, "");
+    c.not_fitted.assign(nseg, "");
     const bool failed = !converged(R, c.name);
     for (int g = 0; g < nseg; ++g) {
+      c.not_fitted[g] = whyNotFitted(R, c.name, g);  // said where no station is scored
       const bool unidentified = (c.name == kHardIron && hardIronNotIdentifiable(R, g)) ||
                                 (c.name == kSinusoid && sinusoidNotIdentifiable(R, g));
       if (failed) c.set_aside[g] = "not converged";
@@ -689,28 +702,6 @@ std::string setAsideNote(const CruiseResult& R, const std::vector<ModelCandidate
          cand[sc.best].name + " is recommended there";
 }
 
-/// Why a candidate has no fit in segment g ("" where it has one or none is
-/// known): the card's per-segment note, or the walk's "not identifiable".
-std::string whyNotFitted(const CruiseResult& R, const std::string& model, int g) {
-  if (model == cardKindName(CardKind::kPhysical)) return cardSegmentNote(R.choice.card, g);
-  if (model == cardKindName(CardKind::kFiveTerm)) return cardSegmentNote(R.choice.five_term, g);
-  if (model == kHardIron) return notIdentifiableIn(R.hard_iron_walk.segment_step, g);
-  if (model == kSinusoid) return notIdentifiableIn(R.joint.segment_step, g);
-  return "";
-}
-
-/// A candidate that no station of a segment scored because it is not fitted
-/// there says why (its not-identifiable reason: stations and heading
-/// coverage), on the console, in summary.json and the report, not only
-/// "not fitted there".
-void sayWhyNotFitted(const CruiseResult& R, std::vector<SegmentComparison>* comparison) {
-  for (SegmentComparison& sc : *comparison)
-    for (ModelScore& m : sc.score) {
-      if (m.ok || m.note.rfind("no station of the segment scored", 0) != 0) continue;
-      const std::string why = whyNotFitted(R, m.model, sc.segment);
-      if (!why.empty()) m.note = "not fitted there: " + why;
-    }
-}
 
 /// Each segment's recommendation from the comparison, and each station's
 /// correction under it.
@@ -806,7 +797,6 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result,
         progress({"model choice", done, total, "refits"});
       };
     C.comparison = compareModels(J.js, nseg, cand, config.compare, refitted);
-    sayWhyNotFitted(R, &C.comparison);
   } else {
     // without the comparison: the sinusoid, as before
     C.comparison.resize(nseg);

@@ -44,6 +44,10 @@ struct ModelCandidate {
   /// "not converged" (its full-data fit did not), "not identifiable"; "" where
   /// it may.  The rule is then applied among the others (SegmentComparison).
   std::vector<std::string> set_aside = {};
+  /// Per segment (empty: none known): why the candidate has no fit there at
+  /// all (e.g. its not-identifiable reason), said in its score's note when
+  /// no station of the segment is scored.
+  std::vector<std::string> not_fitted = {};
 };
 
 struct ModelScore {
