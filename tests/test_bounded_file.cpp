@@ -3,6 +3,9 @@
 // limit, and each reader says so naming the file.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
 
 #include <filesystem>
 #include <fstream>
@@ -10,8 +13,11 @@
 #include <thread>
 
 #include "compasscal/io/bounded_file.h"
+#include "compasscal/io/codas_netcdf.h"
 #include "compasscal/io/ctd_cnv.h"
 #include "compasscal/io/gps_csv.h"
+#include "compasscal/io/sadcp_mat.h"
+#include "compasscal/io/truth_table.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/report/output_tables.h"
 #include "fixtures.h"
@@ -53,6 +59,56 @@ TEST(BoundedFile, ReadsRegularFilesAndStreamsUpToTheLimit) {
   EXPECT_NE(folder.find("is a folder, not a file"), std::string::npos) << folder;
   const std::string missing = errorOf([] { readBoundedFile("/no/such/file", 10, ""); });
   EXPECT_NE(missing.find("cannot open: No such file"), std::string::npos) << missing;
+}
+
+TEST(BoundedFile, NamedPipesNeverKeepAReaderWaiting) {
+  using Clock = std::chrono::steady_clock;
+  const std::string folder = compasscal_test::tempFolder("bounded");
+  const std::string fifo = folder + "/nobody_writes";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  // no writer: refused after the wait (a blocking open would wait for ever)
+  PipeWaits quick;
+  quick.writer_s = 0.3;
+  quick.idle_s = 0.3;
+  const Clock::time_point t0 = Clock::now();
+  const std::string none = errorOf([&] { readBoundedFile(fifo, 10, "", quick); });
+  const double waited = std::chrono::duration<double>(Clock::now() - t0).count();
+  EXPECT_NE(none.find("a named pipe (FIFO) that no program writes to: nothing came in 0.3 s"),
+            std::string::npos)
+      << none;
+  EXPECT_GE(waited, 0.3);
+  EXPECT_LT(waited, 30.0);
+  // a writer that comes after the reader opened: read whole
+  std::thread late([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::ofstream(fifo) << "late\n";
+  });
+  EXPECT_EQ(readBoundedFile(fifo, 10, ""), "late\n");
+  late.join();
+  // a writer that holds the pipe open and sends nothing: refused after idle_s
+  std::thread silent([&] {
+    std::ofstream out(fifo);
+    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  });
+  const std::string idle = errorOf([&] { readBoundedFile(fifo, 10, "", quick); });
+  EXPECT_NE(idle.find("the pipe's writer sent nothing for 0.3 s after 0 bytes"), std::string::npos)
+      << idle;
+  silent.join();
+
+  // the readers whose libraries open the file: refused at once, saying what it is
+  EXPECT_EQ(notARegularFile(fifo), "is a named pipe (FIFO), not a regular file");
+  EXPECT_EQ(notARegularFile(folder + "/absent"), "file not found");
+  EXPECT_EQ(notARegularFile("/dev/null"), "is a device, not a regular file");
+  EXPECT_EQ(notARegularFile(folder), "is a folder, not a file");
+  for (const auto& read : std::vector<std::function<void()>>{
+           [&] { readCodasNetcdf(fifo); }, [&] { readSadcpMat(fifo); },
+           [&] { readTruthCsv(fifo); }}) {
+    const Clock::time_point t1 = Clock::now();
+    const std::string m = errorOf(read);
+    EXPECT_LT(std::chrono::duration<double>(Clock::now() - t1).count(), 5.0);
+    EXPECT_NE(m.find(fifo), std::string::npos) << m;
+    EXPECT_NE(m.find("is a named pipe (FIFO), not a regular file"), std::string::npos) << m;
+  }
 }
 
 TEST(BoundedFile, EachTextReaderRefusesAFileBeyondItsLimitNamingIt) {

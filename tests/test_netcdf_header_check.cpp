@@ -270,7 +270,7 @@ TEST(NetcdfHeaderCheck, TruncatedHeaderAndOtherBytesAreRefused) {
     checkNetcdfFileHeader(folder);
     ADD_FAILURE() << "a folder was accepted";
   } catch (const std::runtime_error& e) {
-    EXPECT_HAS(e.what(), folder + ": cannot open as netCDF: not a regular file");
+    EXPECT_HAS(e.what(), folder + ": cannot open as netCDF: is a folder, not a file");
   }
 }
 

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <utility>
 
+#include "compasscal/io/bounded_file.h"
 #include "compasscal/io/magnetic_field.h"
 #include "compasscal/io/yaml_fields.h"
 
@@ -128,6 +129,9 @@ bool fileExists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode);
 }
+/// "file not found: P", "is a named pipe (FIFO), not a regular file: P", ...
+/// for an input that is not a regular file (io/bounded_file.h).
+std::string fileProblem(const std::string& p) { return notARegularFile(p) + ": " + p; }
 bool folderExists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
@@ -181,7 +185,7 @@ std::vector<std::string> expandGlob(const std::string& pattern) {
   std::vector<std::string> out;
   if (::glob(pattern.c_str(), 0, nullptr, &g) == 0)
     for (std::size_t i = 0; i < g.gl_pathc; ++i)
-      if (fileExists(g.gl_pathv[i])) out.push_back(g.gl_pathv[i]);
+      out.push_back(g.gl_pathv[i]);  // a match that is no regular file is refused by its reader, naming it
   ::globfree(&g);
   std::sort(out.begin(), out.end());
   return out;
@@ -233,7 +237,7 @@ void parseRawStations(const YamlMap& l, const std::string& file, const std::stri
     l.fail("up_compass", "only with head: both");
   c.raw.up_compass = option(l, "up_compass", c.raw.up_compass);
   auto checkFile = [&](const std::string& key, const std::string& p) {
-    if (!p.empty() && !fileExists(p)) l.fail(key, "file not found: " + p);
+    if (!p.empty() && !fileExists(p)) l.fail(key, fileProblem(p));
   };
   if (l.has("stations") && !l.node("stations").IsSequence()) {
     l.fail("stations", "expected a list of {station, down, up, ctd}");
@@ -318,7 +322,7 @@ void parseInputs(const YamlMap& top, const std::string& file, const std::string&
     c.simulate = true;
     if (in.isScalar("simulate")) {
       const std::string sp = resolvePath(folder, in.text("simulate", ""));
-      if (!fileExists(sp)) in.fail("simulate", "scenario file not found: " + sp);
+      if (!fileExists(sp)) in.fail("simulate", "scenario " + fileProblem(sp));
       c.scenario = readScenario(sp);
     } else {
       c.scenario = scenarioFromYaml(in.node("simulate"), file, folder);
@@ -357,7 +361,7 @@ void parseInputs(const YamlMap& top, const std::string& file, const std::string&
     YamlMap s = in.map("sadcp");
     c.sadcp_format = option(s, "format", c.sadcp_format);
     c.sadcp_file = resolvePath(folder, s.requiredText("file"));
-    if (!fileExists(c.sadcp_file)) s.fail("file", "file not found: " + c.sadcp_file);
+    if (!fileExists(c.sadcp_file)) s.fail("file", fileProblem(c.sadcp_file));
     for (const std::string& f : c.ladcp_files)
       if (sameFile(f, c.sadcp_file))
         throw ConfigError(file + ": key 'inputs.ladcp.files': '" + c.ladcp_pattern +
@@ -373,7 +377,7 @@ void parseInputs(const YamlMap& top, const std::string& file, const std::string&
   if (c.navigation == NavigationSource::kCsv) {
     c.navigation_file = resolvePath(folder, in.requiredText("navigation_file"));
     if (!fileExists(c.navigation_file))
-      in.fail("navigation_file", "file not found: " + c.navigation_file);
+      in.fail("navigation_file", fileProblem(c.navigation_file));
   } else if ((c.navigation == NavigationSource::kCtd ||
               c.navigation == NavigationSource::kCtdHeader) &&
              !c.simulate && c.ladcp_format != LadcpFormat::kPd0) {
@@ -385,7 +389,7 @@ void parseInputs(const YamlMap& top, const std::string& file, const std::string&
   }
   if (in.has("truth")) {
     c.truth_file = resolvePath(folder, in.text("truth", ""));
-    if (!fileExists(c.truth_file)) in.fail("truth", "file not found: " + c.truth_file);
+    if (!fileExists(c.truth_file)) in.fail("truth", fileProblem(c.truth_file));
   }
   in.finish();
 }

@@ -148,8 +148,10 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
     const std::string own = "station " + std::to_string(st.number) + ": ";
     const std::string reason =
         st.skip_reason.rfind(own, 0) == 0 ? st.skip_reason.substr(own.size()) : st.skip_reason;
-    skipped.push_back("skipped station " + std::to_string(st.number) + " (" + st.source +
-                      "): " + reason);
+    // (-1: a file unread, so its station number unknown; stations.csv says -1)
+    const std::string which = st.number >= 0 ? "station " + std::to_string(st.number)
+                                             : "a station of unknown number";
+    skipped.push_back("skipped " + which + " (" + st.source + "): " + reason);
   }
   printFirstLines(skipped, "skipped stations",
                   "each in stations.csv (column skipped) and summary.json (skipped)");

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "compasscal/core/conventions.h"
+#include "compasscal/io/bounded_file.h"
 
 namespace compasscal {
 
@@ -26,6 +27,9 @@ constexpr std::int64_t kMaxDegree = 5000;
 /// to the end of the file (N = M = -1: an empty block).  A file that cannot be opened is left to
 /// GeographicLib to report.
 void checkCoefficientFile(const std::string& path) {
+  const std::string not_regular = notARegularFile(path);  // a FIFO would keep a reader waiting
+  if (!not_regular.empty() && not_regular != "file not found")
+    throw std::runtime_error(path + ": " + not_regular);
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) return;
   const std::int64_t size = in.tellg();

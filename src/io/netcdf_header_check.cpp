@@ -11,6 +11,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "compasscal/io/bounded_file.h"
+
 namespace compasscal {
 
 namespace {
@@ -411,11 +413,12 @@ void checkNetcdfHeader(const std::string& name, const std::uint8_t* data, std::s
 }
 
 void checkNetcdfFileHeader(const std::string& path) {
-  const FileDescriptor f{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
+  // O_NONBLOCK: a named pipe that no program writes to would keep open() waiting
+  const FileDescriptor f{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
   struct stat st;
   if (f.fd < 0) throw std::runtime_error(path + ": cannot open as netCDF: " + std::strerror(errno));
   if (::fstat(f.fd, &st) != 0 || !S_ISREG(st.st_mode))
-    throw std::runtime_error(path + ": cannot open as netCDF: not a regular file");
+    throw std::runtime_error(path + ": cannot open as netCDF: " + notARegularFile(path));
   ByteSource bytes(path, f.fd, static_cast<std::uint64_t>(st.st_size));
   checkBytes(bytes);
 }

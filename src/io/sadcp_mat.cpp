@@ -1,4 +1,5 @@
 #include "compasscal/io/sadcp_mat.h"
+#include "compasscal/io/bounded_file.h"
 #include "compasscal/io/mat5_structure.h"
 #include "compasscal/io/netcdf_lock.h"
 
@@ -135,6 +136,8 @@ bool isVector(std::size_t r, std::size_t c, std::size_t n) {
 SadcpProfiles readSadcpMat(const std::string& path, const SadcpMatOptions& options) {
   if (options.year != 0 && (options.year < 1900 || options.year > 2200))
     throw std::invalid_argument(path + ": year " + std::to_string(options.year) + " is not in 1900..2200");
+  const std::string not_regular = notARegularFile(path);  // (a FIFO would keep matio waiting)
+  if (!not_regular.empty()) fail(path, "cannot open as a MATLAB file: " + not_regular);
   checkMat5File(path);  // (matio trusts what the bytes say: io/mat5_structure.h)
   const NetcdfLock matio_lock;
   std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));

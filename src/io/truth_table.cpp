@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "compasscal/io/atomic_file.h"
+#include "compasscal/io/bounded_file.h"
 #include "compasscal/core/conventions.h"
 #include "compasscal/core/printable_text.h"
 #include "compasscal/core/csv_text.h"
@@ -69,6 +70,8 @@ void writeTruthCsv(const std::vector<TruthRow>& rows, const std::string& path) {
 }
 
 std::vector<TruthRow> readTruthCsv(const std::string& path) {
+  const std::string not_regular = notARegularFile(path);  // (a FIFO would keep it waiting)
+  if (!not_regular.empty()) throw std::runtime_error(path + ": cannot open truth file: " + not_regular);
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open truth file");
   std::string line;

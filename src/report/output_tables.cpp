@@ -20,7 +20,9 @@ namespace compasscal {
 
 namespace {
 
-bool fileExists(const std::string& path) { return std::ifstream(path).good(); }
+/// Something is at `path` (opening a FIFO to find out would wait for a
+/// writer; readBoundedFile then reads or refuses it without waiting for ever).
+bool fileExists(const std::string& path) { return notARegularFile(path) != "file not found"; }
 
 using Json = nlohmann::ordered_json;  // keys in the file's order (the settings table's)
 
