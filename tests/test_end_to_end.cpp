@@ -605,6 +605,30 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
   EXPECT_LE(rec_in / rec_n, 0.99);
 }
 
+// Without the model choice the joint sinusoid is recommended everywhere,
+// and the run's text says so in one line (it printed each segment's name
+// over an empty list of scores until 2026-12-24).
+TEST(EndToEnd, ModelChoiceSwitchedOffSaysSoAndRecommendsTheSinusoid) {
+  REQUIRE_SHARED();
+  CruiseConfig c = kn9710Stations18(9402);
+  c.compare.enabled = false;
+  c.card.enabled = false;
+  RunOptions o;
+  o.profiles = false;
+  const CruiseResult R = runCruise(c, o);
+  EXPECT_EQ(formatModelComparison(R),
+            "Model choice: not compared (model.compare.enabled: false); recommended: "
+            "TCM2-orig sinusoid, TCM2-repl sinusoid, KVH-second sinusoid\n");
+  int fitted = 0;
+  for (const StationResult& st : R.stations) {
+    if (st.skipped) continue;
+    ++fitted;
+    EXPECT_EQ(st.best.model, "sinusoid") << st.number;
+    EXPECT_DOUBLE_EQ(st.best.a_deg, st.joint.a_deg) << st.number;
+  }
+  EXPECT_EQ(fitted, 18);
+}
+
 // A recommended model without an uncertainty at a station is not printed as
 // one.  On the 18-station kn9710 (seed 1049, a study's; seed 3070, this
 // test's own) the hard-iron walk's field at one station sits at the edge of

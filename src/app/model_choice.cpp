@@ -821,6 +821,14 @@ std::string formatModelComparison(const CruiseResult& R) {
     o << "model choice: " << C.note << "\n";
     return o.str();
   }
+  if (!R.config.compare.enabled) {  // no scores to print (they read as empty segments)
+    o << "Model choice: not compared (model.compare.enabled: false); recommended:";
+    for (std::size_t g = 0; g < C.recommended.size(); ++g)
+      o << (g ? ", " : " ") << R.config.segmentName(static_cast<int>(g)) << " "
+        << C.recommended[g];
+    o << "\n";
+    return o.str();
+  }
   o << "Model choice (" << R.config.compare.folds
     << "-fold cross-validation over stations of the virtual-cast misfit, Huber "
     << R.config.compare.loss_scale_cm_s << " cm/s; lower is better; "
