@@ -3,6 +3,9 @@
 //   - single-head scenarios (in memory): per scenario, pooled over the seeds,
 //     the joint (a, b) error per component (RMS over stations whose package
 //     spun, and over all) and the 95% coverage, with SADCP and without;
+//     the hard-iron walk's first harmonic (all stations) and the fraction
+//     of stations whose true field is inside its 95% ellipse, where the
+//     scenario has a magnetic model;
 //   - the dual-head raw scenario (PD0 + CNV files in a temporary folder):
 //     the up head's own (a, b) error against its truth, the error of taking
 //     the down head's correction for it, the down head's and the grid's,
@@ -72,8 +75,19 @@ CruiseResult run(CruiseConfig c) {
   return runCruise(c, o);
 }
 
+/// The hard-iron walk's first harmonic at a station (no sigma: its
+/// coverage is the true field's, counted apart), false without a field.
+bool walkHarmonic(const CruiseResult& R, const StationResult& st, JointStationFit* h) {
+  HeadingModel m;
+  h->sa_deg = NAN;
+  if (!st.hard_iron_walk || !stationHardIronModel(R, st, &m)) return false;
+  firstHarmonic(m, &h->a_deg, &h->b_deg);
+  return true;
+}
+
 void singleHead(const std::string& name, const Scenario& sc, const std::vector<unsigned>& seeds) {
-  Pool spin[2], all[2];  // [with SADCP, without]
+  Pool spin[2], all[2], walk[2];  // [with SADCP, without]
+  double field_in[2] = {0, 0}, field_n[2] = {0, 0};  // true field inside the walk's ellipse
   for (unsigned seed : seeds) {
     CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
     for (int w = 0; w < 2; ++w) {
@@ -84,6 +98,12 @@ void singleHead(const std::string& name, const Scenario& sc, const std::vector<u
         dumpStation(name, seed, w == 0, st);
         all[w].add(st.joint, st.truth.a_deg, st.truth.b_deg);
         if (st.truth.package == "spin") spin[w].add(st.joint, st.truth.a_deg, st.truth.b_deg);
+        JointStationFit h;
+        if (walkHarmonic(R, st, &h)) walk[w].add(h, st.truth.a_deg, st.truth.b_deg);
+      }
+      if (R.hard_iron_coverage_stations > 0) {
+        field_in[w] += R.hard_iron_coverage95 * R.hard_iron_coverage_stations;
+        field_n[w] += R.hard_iron_coverage_stations;
       }
     }
   }
@@ -91,6 +111,13 @@ void singleHead(const std::string& name, const Scenario& sc, const std::vector<u
   spin[1].print("without SADCP, spinning stations");
   all[0].print("with SADCP, all stations");
   all[1].print("without SADCP, all stations");
+  for (int w = 0; w < 2; ++w) {
+    if (walk[w].n == 0) continue;
+    walk[w].print(w == 0 ? "with SADCP, hard-iron walk" : "without SADCP, hard-iron walk");
+    if (field_n[w] > 0)
+      std::printf("  %-34s %.3f of %.0f stations\n", "  its true field in its 95% ellipse",
+                  field_in[w] / field_n[w], field_n[w]);
+  }
 }
 
 void dualHead(const std::string& path, const Scenario& sc, const std::vector<unsigned>& seeds) {

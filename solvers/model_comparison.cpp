@@ -97,7 +97,9 @@ FoldScore scoreFold(const std::vector<JointStation>& st, const std::vector<int>&
   }
   out.score.assign(n, NAN);
   for (std::size_t k = 0; k < n; ++k) {
-    if (fold[k] != f) continue;
+    // a station without SADCP has no virtual-cast misfit to score (a sum
+    // over no casts, 0, scored every model perfect until 2026-12-24)
+    if (fold[k] != f || st[k].casts.empty()) continue;
     std::vector<double> p;
     if (!interpolate(st, fitted_index, fit.params, k, &p)) continue;
     const HeadingModel m = candidate.model(p, st[k].H_nT);

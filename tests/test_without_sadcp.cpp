@@ -15,6 +15,7 @@
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/app/model_choice.h"
 #include "compasscal/app/simulation_files.h"
+#include "compasscal/core/heading_model.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/reduce/compass_pairs.h"
 #include "compasscal/simulate/simulator.h"
@@ -303,6 +304,77 @@ TEST(WithoutSadcp, SimulatedCruiseFromTheLadcpAlone) {
   EXPECT_EQ(R.evidence_counts.at("prior"), prior_only);
   EXPECT_GT(R.evidence_counts.at("oscillation"), 40);
   for (const auto& row : R.table1) EXPECT_EQ(row.n, 0);  // no Table 1 without SADCP
+
+  // The hard-iron walk on the same evidence, every station in it (the
+  // spinning ones pinned by their oscillation, the rest by the walk between
+  // them); before 2026-12-24 a single-head run without SADCP had none.
+  ASSERT_TRUE(R.hard_iron_done) << R.hard_iron_note;
+  double e2_field = 0, e2_joint = 0;
+  int n = 0;
+  for (const auto& st : R.stations) {
+    EXPECT_TRUE(st.hard_iron_walk) << st.number;
+    HeadingModel m;
+    ASSERT_TRUE(stationHardIronModel(R, st, &m)) << st.number << " " << st.hard_iron_note;
+    double a, b;
+    firstHarmonic(m, &a, &b);
+    e2_field += std::pow(a - st.truth.a_deg, 2) + std::pow(b - st.truth.b_deg, 2);
+    e2_joint += std::pow(st.joint.a_deg - st.truth.a_deg, 2) +
+                std::pow(st.joint.b_deg - st.truth.b_deg, 2);
+    ++n;
+  }
+  const double rms_field = std::sqrt(e2_field / n), rms_joint = std::sqrt(e2_joint / n);
+  std::printf("[ladcp only] kn9705 seed 97051: hard-iron walk (a, b) rms %.2f deg (joint %.2f)\n",
+              rms_field, rms_joint);
+  EXPECT_LT(rms_field, 1.2);  // its compasses are sinusoids: the field is the wrong model here
+  // no SADCP, so nothing to cross-validate: the joint sinusoid is
+  // recommended, said (the cross-validation scored every model 0 and
+  // recommended the constant, 30-50 deg off, until 2026-12-24)
+  EXPECT_NE(R.choice.note.find("no station has SADCP"), std::string::npos) << R.choice.note;
+  EXPECT_TRUE(R.choice.comparison.empty());
+  for (const auto& st : R.stations) {
+    EXPECT_EQ(st.best.model, "sinusoid") << st.number;
+    EXPECT_DOUBLE_EQ(st.best.a_deg, st.joint.a_deg) << st.number;
+  }
+}
+
+// The hard-iron walk without SADCP where the errors come from a spurious
+// field (sim_kn9710, a seed of its own): on the heading-oscillation
+// evidence of the spinning stations and the walk between them, its field
+// holds the truth in its 95% ellipses, and where the error grows towards
+// 50 deg as H weakens (TCM2-orig) the field's exact form beats the
+// sinusoid's.
+TEST(WithoutSadcp, HardIronWalkFromTheLadcpAlone) {
+  REQUIRE_SHARED();
+  CruiseConfig c;
+  c.simulate = true;
+  c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710.yaml");
+  c.scenario.seed = 97101;
+  c.segments = {{"TCM2-orig", 1, 74}, {"TCM2-repl", 75, 124}, {"KVH-second", 125, 160}};
+  c.use_sadcp = false;
+  const CruiseResult R = runQuiet(c);
+  ASSERT_TRUE(R.hard_iron_done) << R.hard_iron_note;
+  std::map<int, Errors> joint;
+  std::map<int, double> e2_field;
+  for (const auto& st : R.stations) {
+    ASSERT_TRUE(st.hard_iron_walk) << st.number;
+    HeadingModel m;
+    ASSERT_TRUE(stationHardIronModel(R, st, &m)) << st.number << " " << st.hard_iron_note;
+    double a, b;
+    firstHarmonic(m, &a, &b);
+    joint[st.segment_index].add(st.joint, st.truth.a_deg, st.truth.b_deg);
+    e2_field[st.segment_index] += std::pow(a - st.truth.a_deg, 2) + std::pow(b - st.truth.b_deg, 2);
+  }
+  for (const auto& [g, e] : joint)
+    std::printf("[ladcp only] kn9710 seed 97101, segment %d: n %.0f, (a, b) rms joint %.2f, "
+                "hard-iron walk %.2f deg\n",
+                g, e.n, e.rms() * std::sqrt(2.0), std::sqrt(e2_field[g] / e.n));
+  std::printf("[ladcp only] kn9710 seed 97101: true field inside the walk's 95%% ellipse %.3f "
+              "of %d stations\n",
+              R.hard_iron_coverage95, R.hard_iron_coverage_stations);
+  EXPECT_EQ(R.hard_iron_coverage_stations, 160);
+  EXPECT_GE(R.hard_iron_coverage95, 0.85);
+  EXPECT_LT(std::sqrt(e2_field[0] / joint[0].n), joint[0].rms() * std::sqrt(2.0));
+  for (const auto& [g, e] : joint) EXPECT_LT(std::sqrt(e2_field[g] / e.n), 2.0) << g;
 }
 
 // The simulated dual-head raw cruise (PD0 + CNV files): each head against
@@ -604,6 +676,17 @@ TEST(WithoutSadcp, PartialSadcpCoverage) {
     }
   }
   EXPECT_EQ(with, 8);
+  // the cross-validation scores only the stations with SADCP (a station
+  // without scored every model 0 until 2026-12-24)
+  ASSERT_TRUE(R.choice.done) << R.choice.note;
+  int compared = 0;
+  for (const auto& sc : R.choice.comparison)
+    for (const auto& m : sc.score) {
+      if (!m.ok) continue;
+      ++compared;
+      EXPECT_LE(m.stations, 8) << m.model;
+    }
+  EXPECT_GT(compared, 0);
   EXPECT_TRUE(R.config.joint.heading_oscillation);
   ASSERT_FALSE(R.evidence_notes.empty());
   EXPECT_NE(R.evidence_notes[0].find("8 of 16 stations have no SADCP"), std::string::npos)

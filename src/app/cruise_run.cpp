@@ -293,9 +293,54 @@ void fitJointModels(CruiseResult* R) {
                             g.not_identifiable);
 }
 
+/// Stage 6a without SADCP (one head, docs/design.md §14): one field per
+/// segment on the stations' heading-oscillation evidence alone, through the
+/// field's exact first harmonic (the two-head physical fit with the down
+/// head's evidence only), started as fitHardIronSegments does.  False when
+/// no station has that evidence and H.
+bool fitHardIronSegmentsOnOscillation(CruiseResult* R) {
+  const CruiseConfig& config = R->config;
+  const int nseg = config.segmentCount();
+  std::vector<DualHeadHardIronStation> hs;
+  std::vector<double> start_bf[2], start_br[2], cnt(nseg, 0);
+  for (int h = 0; h < 2; ++h) start_bf[h] = start_br[h] = std::vector<double>(nseg, 0);
+  for (const auto& st : R->stations) {
+    if (!st.in_joint || !(st.H_nT > 0)) continue;
+    const JointStation j = jointStation(st, config);
+    if (!j.has_oscillation) continue;
+    DualHeadHardIronStation d;
+    d.segment = st.segment_index;
+    d.H_nT = st.H_nT;
+    d.oscillation[0].ok = true;
+    d.oscillation[0].a_deg = j.osc_a_deg;
+    d.oscillation[0].b_deg = j.osc_b_deg;
+    for (int i = 0; i < 3; ++i) d.oscillation[0].info[i] = j.osc_info[i];
+    hs.push_back(d);
+    if (!std::isfinite(st.joint.a_deg) || !std::isfinite(st.joint.b_deg)) continue;
+    start_bf[0][st.segment_index] += st.joint.b_deg * kDegToRad * st.H_nT;
+    start_br[0][st.segment_index] += st.joint.a_deg * kDegToRad * st.H_nT;
+    ++cnt[st.segment_index];
+  }
+  if (hs.empty()) {
+    R->hard_iron_note = "no station has SADCP or the heading-oscillation evidence together with "
+                        "the Earth's horizontal field H (give a magnetic model)";
+    return false;
+  }
+  for (int g = 0; g < nseg; ++g)
+    if (cnt[g] > 0) {
+      start_bf[0][g] /= cnt[g];
+      start_br[0][g] /= cnt[g];
+    }
+  R->hard_iron = fitDualHeadHardIron(hs, nseg, start_bf, start_br, config.hard_iron).head[0];
+  R->hard_iron_note = "without SADCP: the field of each segment and station from the "
+                      "heading-oscillation evidence alone";
+  return true;
+}
+
 /// Stage 6a: one spurious field per segment against each station's H,
 /// started at the joint sinusoid's first-order field (b = b_f/H, a = b_r/H,
-/// radians).  False when no station has H.
+/// radians); without SADCP at any station, on the heading-oscillation
+/// evidence.  False when no station has H.
 bool fitHardIronSegments(CruiseResult* R) {
   const CruiseConfig& config = R->config;
   const int nseg = config.segmentCount();
@@ -309,17 +354,13 @@ bool fitHardIronSegments(CruiseResult* R) {
     sbr[st.segment_index] += st.joint.a_deg * kDegToRad * st.H_nT;
     ++cnt[st.segment_index];
   }
-  if (hs.empty()) {
-    R->hard_iron_note = "no station has both SADCP and the Earth's horizontal field H "
-                        "(give a magnetic model)";
-    return false;
-  }
+  if (hs.empty() && !fitHardIronSegmentsOnOscillation(R)) return false;
   for (int g = 0; g < nseg; ++g)
     if (cnt[g] > 0) {
       sbf[g] /= cnt[g];
       sbr[g] /= cnt[g];
     }
-  R->hard_iron = fitHardIron(hs, nseg, sbf, sbr, config.hard_iron);
+  if (!hs.empty()) R->hard_iron = fitHardIron(hs, nseg, sbf, sbr, config.hard_iron);
   R->hard_iron_done = true;
   for (int g = 0; g < nseg; ++g)
     if (R->hard_iron.segment[g].note.rfind("not identifiable", 0) == 0)
@@ -337,14 +378,17 @@ void fitHardIronWalk(CruiseResult* R) {
   std::vector<HardIronWalkStation> hs;
   std::vector<StationResult*> who;
   for (auto& st : R->stations) {
-    if (!st.in_joint || !(st.H_nT > 0) || fitCasts(st, config).empty()) continue;
+    // every station of the joint fit, as there: its SADCP, its
+    // heading-oscillation evidence, or (neither) the walk between its
+    // neighbours alone, with the walk's sigma
+    if (!st.in_joint || !(st.H_nT > 0)) continue;
+    const JointStation j = jointStation(st, config);
     HardIronWalkStation h;
     h.segment = st.segment_index;
     h.time_days = st.reduction.t_start / kSecondsPerDay;
     h.casts = fitCasts(st, config);
     h.headings = st.headings;
     h.H_nT = st.H_nT;
-    const JointStation j = jointStation(st, config);  // its heading-oscillation evidence
     h.has_oscillation = j.has_oscillation;
     h.osc_a_deg = j.osc_a_deg;
     h.osc_b_deg = j.osc_b_deg;

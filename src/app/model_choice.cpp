@@ -778,6 +778,15 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result,
   // in the note (docs/design.md §12).
   const std::size_t min_stations = std::max<std::size_t>(
       kMinStationsForModelChoice, 2 * static_cast<std::size_t>(config.compare.folds));
+  const bool any_sadcp = std::any_of(J.js.begin(), J.js.end(),
+                                     [](const JointStation& j) { return !j.casts.empty(); });
+  if (!any_sadcp) {
+    C.note = "no station has SADCP, whose virtual-cast misfit the cross-validation scores: the "
+             "joint sinusoid is recommended";
+    recommendSinusoid(R, nseg, J.who);
+    C.seconds = seconds();
+    return;
+  }
   if (J.js.size() < min_stations) {
     C.note = "too few stations for the card fits and the cross-validated model choice (" +
              std::to_string(J.js.size()) + " in the joint fit, at least " +
