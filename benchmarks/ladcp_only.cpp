@@ -5,7 +5,7 @@
 //     spun, and over all) and the 95% coverage, with SADCP and without;
 //     the hard-iron walk's first harmonic (all stations) and the fraction
 //     of stations whose true field is inside its 95% ellipse, where the
-//     scenario has a magnetic model;
+//     scenario has a magnetic model; the recommended model's (a, b) and coverage;
 //   - the dual-head raw scenario (PD0 + CNV files in a temporary folder):
 //     the up head's own (a, b) error against its truth, the error of taking
 //     the down head's correction for it, the down head's and the grid's,
@@ -86,7 +86,7 @@ bool walkHarmonic(const CruiseResult& R, const StationResult& st, JointStationFi
 }
 
 void singleHead(const std::string& name, const Scenario& sc, const std::vector<unsigned>& seeds) {
-  Pool spin[2], all[2], walk[2];  // [with SADCP, without]
+  Pool spin[2], all[2], walk[2], best[2];  // [with SADCP, without]
   double field_in[2] = {0, 0}, field_n[2] = {0, 0};  // true field inside the walk's ellipse
   for (unsigned seed : seeds) {
     CruiseConfig c = compasscal_bench::simulatedCruise(sc, seed);
@@ -100,6 +100,15 @@ void singleHead(const std::string& name, const Scenario& sc, const std::vector<u
         if (st.truth.package == "spin") spin[w].add(st.joint, st.truth.a_deg, st.truth.b_deg);
         JointStationFit h;
         if (walkHarmonic(R, st, &h)) walk[w].add(h, st.truth.a_deg, st.truth.b_deg);
+        if (st.best.ok) {  // the recommended model's first harmonic with its sigma
+          JointStationFit r;
+          r.a_deg = st.best.a_deg;
+          r.b_deg = st.best.b_deg;
+          r.sa_deg = st.best.sa_deg;
+          r.sb_deg = st.best.sb_deg;
+          r.rho = st.best.rho;
+          best[w].add(r, st.truth.a_deg, st.truth.b_deg);
+        }
       }
       if (R.hard_iron_coverage_stations > 0) {
         field_in[w] += R.hard_iron_coverage95 * R.hard_iron_coverage_stations;
@@ -111,6 +120,8 @@ void singleHead(const std::string& name, const Scenario& sc, const std::vector<u
   spin[1].print("without SADCP, spinning stations");
   all[0].print("with SADCP, all stations");
   all[1].print("without SADCP, all stations");
+  best[0].print("with SADCP, recommended model");
+  best[1].print("without SADCP, recommended model");
   for (int w = 0; w < 2; ++w) {
     if (walk[w].n == 0) continue;
     walk[w].print(w == 0 ? "with SADCP, hard-iron walk" : "without SADCP, hard-iron walk");

@@ -21,6 +21,34 @@ double castScore(const VirtualCast& c, const HeadingModel& model, double loss_sc
   return e2 <= k * k ? e2 : 2 * k * std::sqrt(e2) - k * k;
 }
 
+/// Huber's rho of a held-out station's oscillation evidence against the
+/// model's first harmonic: d^T I d (d the difference, deg; I the evidence's
+/// information, 1/deg^2), linear beyond kOscillationScoreSigmas.
+double oscillationScore(const JointStation& st, const HeadingModel& model) {
+  double a, b;
+  firstHarmonic(model, &a, &b);
+  const double da = a - st.osc_a_deg, db = b - st.osc_b_deg;
+  const double e2 = st.osc_info[0] * da * da + 2 * st.osc_info[1] * da * db +
+                    st.osc_info[2] * db * db;
+  if (!std::isfinite(e2)) return INFINITY;
+  const double k = kOscillationScoreSigmas;
+  return e2 <= k * k ? e2 : 2 * k * std::sqrt(std::max(e2, 0.0)) - k * k;
+}
+
+/// A held-out station's score under the model, or NaN where it has none of
+/// the evidence scored (no SADCP, or no oscillation evidence).  A station
+/// without SADCP scored 0 (a sum over no casts) for every model until
+/// 2026-12-24.
+double heldOutScore(const JointStation& st, const HeadingModel& model,
+                    const ComparisonSettings& s) {
+  if (s.scored_on == HeldOutEvidence::kOscillation)
+    return st.has_oscillation ? oscillationScore(st, model) : NAN;
+  if (st.casts.empty()) return NAN;
+  double sum = 0;
+  for (const auto* v : st.casts) sum += castScore(*v, model, s.loss_scale_cm_s / 100.0);
+  return sum;
+}
+
 /// The held-out station's parameters: linear in time between its nearest
 /// fitted neighbours in the segment (nearest at an end).
 bool interpolate(const std::vector<JointStation>& st, const std::vector<int>& fitted_index,
@@ -97,15 +125,10 @@ FoldScore scoreFold(const std::vector<JointStation>& st, const std::vector<int>&
   }
   out.score.assign(n, NAN);
   for (std::size_t k = 0; k < n; ++k) {
-    // a station without SADCP has no virtual-cast misfit to score (a sum
-    // over no casts, 0, scored every model perfect until 2026-12-24)
-    if (fold[k] != f || st[k].casts.empty()) continue;
+    if (fold[k] != f) continue;
     std::vector<double> p;
     if (!interpolate(st, fitted_index, fit.params, k, &p)) continue;
-    const HeadingModel m = candidate.model(p, st[k].H_nT);
-    double sum = 0;
-    for (const auto* v : st[k].casts) sum += castScore(*v, m, s.loss_scale_cm_s / 100.0);
-    out.score[k] = sum;
+    out.score[k] = heldOutScore(st[k], candidate.model(p, st[k].H_nT), s);
   }
   return out;
 }
@@ -309,11 +332,18 @@ const std::vector<EnumName<ChoiceRule>>& enumNames(ChoiceRule) {
   return t;
 }
 
+const std::vector<EnumName<HeldOutEvidence>>& enumNames(HeldOutEvidence) {
+  static const std::vector<EnumName<HeldOutEvidence>> t = {
+      {HeldOutEvidence::kSadcp, "sadcp"}, {HeldOutEvidence::kOscillation, "oscillation"}};
+  return t;
+}
+
 bool ComparisonSettings::IsValid(std::string* error) const {
   auto fail = [&](const char* what) {
     if (error) *error = what;
     return false;
   };
+  if (!enumValid(scored_on, "scored_on", error)) return false;
   if (folds < 2) return fail("folds must be >= 2");
   if (!(loss_scale_cm_s > 0)) return fail("loss_scale_cm_s must be > 0");
   if (threads < 0) return fail("threads must be >= 0");

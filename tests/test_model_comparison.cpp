@@ -262,3 +262,61 @@ TEST(ModelComparison, SetAsideChoiceGivesWayToTheRuleAmongTheRest) {
   EXPECT_EQ(all[0].best, 0);
   EXPECT_EQ(all[0].set_aside, -1);
 }
+
+namespace {
+
+/// A sinusoid candidate whose every station sits at (a, b) deg.
+ModelCandidate sinusoidAt(const std::string& name, double a_deg, double b_deg) {
+  return {name,
+          [a_deg, b_deg](const std::vector<JointStation>& train) {
+            CandidateFit f;
+            f.ok = true;
+            f.params.assign(train.size(), {a_deg, b_deg});
+            return f;
+          },
+          [](const std::vector<double>& p, double) { return HeadingModel::sinusoid(p[0], p[1]); }};
+}
+
+}  // namespace
+
+// Stations without SADCP: not scored on the SADCP (a sum over no casts
+// scored every model 0 until 2026-12-24); scored on their oscillation
+// evidence where the run says so, by the Mahalanobis distance of the
+// model's first harmonic from the evidence's (a, b) in its information.
+TEST(ModelComparison, StationsWithoutSadcpAreScoredOnlyOnTheirOscillationEvidence) {
+  std::vector<JointStation> js(12);
+  for (int k = 0; k < 12; ++k) {
+    js[k].segment = 0;
+    js[k].time_days = k;
+    js[k].has_oscillation = k % 3 != 0;  // 8 of 12 spun
+    js[k].osc_a_deg = 3.0;
+    js[k].osc_b_deg = -2.0;
+    js[k].osc_info[0] = 4.0;  // sigma 0.5 deg in each, uncorrelated
+    js[k].osc_info[2] = 4.0;
+  }
+  const std::vector<ModelCandidate> cand = {sinusoidAt("right", 3.0, -2.0),
+                                            sinusoidAt("off", 3.5, -2.0),
+                                            sinusoidAt("far", 13.0, -2.0)};
+  ComparisonSettings s;
+  s.threads = 1;
+  const auto none = compareModels(js, 1, cand, s);
+  for (const ModelScore& m : none[0].score) EXPECT_EQ(m.stations, 0) << m.model;
+  EXPECT_EQ(none[0].best, -1);
+
+  s.scored_on = HeldOutEvidence::kOscillation;
+  const auto r = compareModels(js, 1, cand, s);
+  ASSERT_EQ(r[0].score.size(), 3u);
+  EXPECT_EQ(r[0].score[0].stations, 8);
+  EXPECT_NEAR(r[0].score[0].cv, 0.0, 1e-9);
+  // 0.5 deg off at sigma 0.5: d^2 = 1 per station, inside Huber's 2 sigma
+  EXPECT_NEAR(r[0].score[1].cv, 8 * 1.0, 1e-6);
+  // 10 deg off: 20 sigma, Huber's linear part 2 k |r| - k^2 = 80 - 4 per station
+  EXPECT_NEAR(r[0].score[2].cv, 8 * 76.0, 1e-4);
+  EXPECT_EQ(r[0].lowest, 0);
+  EXPECT_EQ(r[0].score[0].model, "right");
+  std::string why;
+  ComparisonSettings bad = s;
+  bad.scored_on = static_cast<HeldOutEvidence>(7);
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("scored_on"), std::string::npos) << why;
+}

@@ -326,15 +326,23 @@ TEST(WithoutSadcp, SimulatedCruiseFromTheLadcpAlone) {
   std::printf("[ladcp only] kn9705 seed 97051: hard-iron walk (a, b) rms %.2f deg (joint %.2f)\n",
               rms_field, rms_joint);
   EXPECT_LT(rms_field, 1.2);  // its compasses are sinusoids: the field is the wrong model here
-  // no SADCP, so nothing to cross-validate: the joint sinusoid is
-  // recommended, said (the cross-validation scored every model 0 and
-  // recommended the constant, 30-50 deg off, until 2026-12-24)
-  EXPECT_NE(R.choice.note.find("no station has SADCP"), std::string::npos) << R.choice.note;
-  EXPECT_TRUE(R.choice.comparison.empty());
+  // no SADCP: the cross-validation scores the held-out stations' oscillation
+  // evidence (until 2026-12-24 it scored every model 0 on them and
+  // recommended the constant, 30-50 deg off on sim_kn9710).  The compasses
+  // here are sinusoids: the recommended model errs about as the joint does.
+  ASSERT_TRUE(R.choice.done) << R.choice.note;
+  EXPECT_EQ(R.choice.scored_on, HeldOutEvidence::kOscillation);
+  double e2_best = 0;
   for (const auto& st : R.stations) {
-    EXPECT_EQ(st.best.model, "sinusoid") << st.number;
-    EXPECT_DOUBLE_EQ(st.best.a_deg, st.joint.a_deg) << st.number;
+    ASSERT_TRUE(st.best.ok) << st.number;
+    EXPECT_NE(st.best.model, "constant") << st.number;
+    e2_best += std::pow(st.best.a_deg - st.truth.a_deg, 2) + std::pow(st.best.b_deg - st.truth.b_deg, 2);
   }
+  const double rms_best = std::sqrt(e2_best / n);
+  std::printf("[ladcp only] kn9705 seed 97051: recommended (a, b) rms %.2f deg, inside %.3f\n",
+              rms_best, R.recommended_coverage95);
+  EXPECT_LT(rms_best, 1.2 * rms_joint);
+  EXPECT_GE(R.recommended_coverage95, 0.85);
 }
 
 // The hard-iron walk without SADCP where the errors come from a spurious
@@ -367,14 +375,33 @@ TEST(WithoutSadcp, HardIronWalkFromTheLadcpAlone) {
   for (const auto& [g, e] : joint)
     std::printf("[ladcp only] kn9710 seed 97101, segment %d: n %.0f, (a, b) rms joint %.2f, "
                 "hard-iron walk %.2f deg\n",
-                g, e.n, e.rms() * std::sqrt(2.0), std::sqrt(e2_field[g] / e.n));
+                g, e.n, e.rms(), std::sqrt(e2_field[g] / e.n));
   std::printf("[ladcp only] kn9710 seed 97101: true field inside the walk's 95%% ellipse %.3f "
               "of %d stations\n",
               R.hard_iron_coverage95, R.hard_iron_coverage_stations);
   EXPECT_EQ(R.hard_iron_coverage_stations, 160);
   EXPECT_GE(R.hard_iron_coverage95, 0.85);
-  EXPECT_LT(std::sqrt(e2_field[0] / joint[0].n), joint[0].rms() * std::sqrt(2.0));
+  EXPECT_LT(std::sqrt(e2_field[0] / joint[0].n), joint[0].rms());
   for (const auto& [g, e] : joint) EXPECT_LT(std::sqrt(e2_field[g] / e.n), 2.0) << g;
+  // the model choice on the held-out stations' oscillation evidence
+  // recommends the hard iron where it fits (TCM2-orig at least), and the
+  // recommended model errs no more than the joint sinusoid in any segment
+  ASSERT_TRUE(R.choice.done) << R.choice.note;
+  EXPECT_EQ(R.choice.scored_on, HeldOutEvidence::kOscillation);
+  ASSERT_EQ(R.choice.recommended.size(), 3u);
+  EXPECT_EQ(R.choice.recommended[0], "hard_iron");
+  std::map<int, double> e2_best;
+  for (const auto& st : R.stations)
+    e2_best[st.segment_index] += std::pow(st.best.a_deg - st.truth.a_deg, 2) +
+                                 std::pow(st.best.b_deg - st.truth.b_deg, 2);
+  for (const auto& [g, e] : joint) {
+    std::printf("[ladcp only] kn9710 seed 97101, segment %d: recommended %s, rms %.2f deg\n", g,
+                R.choice.recommended[g].c_str(), std::sqrt(e2_best[g] / e.n));
+    EXPECT_LE(std::sqrt(e2_best[g] / e.n), 1.05 * e.rms()) << g;
+  }
+  std::printf("[ladcp only] kn9710 seed 97101: truth inside the recommended 95%% ellipse %.3f\n",
+              R.recommended_coverage95);
+  EXPECT_GE(R.recommended_coverage95, 0.85);
 }
 
 // The simulated dual-head raw cruise (PD0 + CNV files): each head against

@@ -310,7 +310,8 @@ void fitPerSegment(const std::vector<JointStation>& st, int segments, CardKind k
   int p = 0;
   for (int g = 0; g < segments; ++g) {
     if (R->segment[g].stations > 0) p += 5;
-    else if (seg_stations[g] == 0) R->segment[g].note = "no station in this segment";
+    else if (seg_stations[g] == 0)
+      R->segment[g].note = "no station with SADCP in this segment (a card is fitted to it)";
   }
   if (problem.NumResidualBlocks() == 0) {
     R->termination = "no stations";

@@ -778,15 +778,21 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result,
   // in the note (docs/design.md §12).
   const std::size_t min_stations = std::max<std::size_t>(
       kMinStationsForModelChoice, 2 * static_cast<std::size_t>(config.compare.folds));
-  const bool any_sadcp = std::any_of(J.js.begin(), J.js.end(),
-                                     [](const JointStation& j) { return !j.casts.empty(); });
-  if (!any_sadcp) {
-    C.note = "no station has SADCP, whose virtual-cast misfit the cross-validation scores: the "
-             "joint sinusoid is recommended";
+  // without SADCP anywhere, the held-out stations' oscillation evidence is scored
+  ComparisonSettings compare = config.compare;
+  if (std::none_of(J.js.begin(), J.js.end(), [](const JointStation& j) { return !j.casts.empty(); }))
+    compare.scored_on = HeldOutEvidence::kOscillation;
+  const bool any_scored = std::any_of(J.js.begin(), J.js.end(), [&](const JointStation& j) {
+    return compare.scored_on == HeldOutEvidence::kSadcp || j.has_oscillation;
+  });
+  if (!any_scored) {
+    C.note = "no station has SADCP or the heading-oscillation evidence, which the "
+             "cross-validation scores: the joint sinusoid is recommended";
     recommendSinusoid(R, nseg, J.who);
     C.seconds = seconds();
     return;
   }
+  C.scored_on = compare.scored_on;
   if (J.js.size() < min_stations) {
     C.note = "too few stations for the card fits and the cross-validated model choice (" +
              std::to_string(J.js.size()) + " in the joint fit, at least " +
@@ -805,7 +811,7 @@ void chooseModels(const CruiseConfig& config, CruiseResult* result,
       refitted = [&progress](int done, int total) {
         progress({"model choice", done, total, "refits"});
       };
-    C.comparison = compareModels(J.js, nseg, cand, config.compare, refitted);
+    C.comparison = compareModels(J.js, nseg, cand, compare, refitted);
   } else {
     // without the comparison: the sinusoid, as before
     C.comparison.resize(nseg);
@@ -838,9 +844,13 @@ std::string formatModelComparison(const CruiseResult& R) {
     o << "\n";
     return o.str();
   }
-  o << "Model choice (" << R.config.compare.folds
-    << "-fold cross-validation over stations of the virtual-cast misfit, Huber "
-    << R.config.compare.loss_scale_cm_s << " cm/s; lower is better; "
+  o << "Model choice (" << R.config.compare.folds << "-fold cross-validation over stations of ";
+  if (C.scored_on == HeldOutEvidence::kOscillation)
+    o << "the heading-oscillation evidence's misfit (no SADCP), Huber " << kOscillationScoreSigmas
+      << " sigmas";
+  else
+    o << "the virtual-cast misfit, Huber " << R.config.compare.loss_scale_cm_s << " cm/s";
+  o << "; lower is better; "
     << (R.config.compare.rule == ChoiceRule::kOneStandardError
             ? "recommended: the simplest model within one standard error of the lowest"
             : "recommended: the lowest")

@@ -479,6 +479,7 @@ Json modelChoiceJson(const CruiseResult& R) {
   j["note"] = C.note;
   j["folds"] = R.config.compare.folds;
   j["rule"] = enumName(R.config.compare.rule);
+  j["scored_on"] = enumName(C.scored_on);  // sadcp, or oscillation where no station has SADCP
   j["recommended_converged"] = C.recommended_converged;
   j["seconds"] = jsonNumber(C.seconds);
   j["segments"] = Json::array();

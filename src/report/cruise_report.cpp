@@ -168,7 +168,11 @@ void modelChoiceHtml(std::ostream& o, const RunSummary& s, bool has_figure) {
   } else {
     o << "<p>" << s.model_choice_folds
       << "-fold cross-validation over the stations of each segment: the summed held-out "
-         "Huber misfit of the virtual casts (σ² units; lower is better), its excess over the "
+         "Huber misfit of "
+      << (s.model_choice_scored_on == "oscillation"
+              ? "the heading-oscillation evidence, no station having SADCP,"
+              : "the virtual casts")
+      << " (σ² units; lower is better), its excess over the "
          "segment's best with the standard error of that difference over the stations.</p>\n"
          "<table><tr><th class=t>segment</th><th class=t>model</th><th>cv score</th>"
          "<th>− best</th><th>± s.e.</th><th>stations</th><th class=t>note</th></tr>\n";

@@ -1261,6 +1261,13 @@ void removeStaleFigures(const std::string& dir, const std::vector<FigureFile>& w
   }
 }
 
+/// What the model choice's held-out stations were scored on, for a caption.
+std::string scoredOn(const RunSummary& s) {
+  return s.model_choice_scored_on == "oscillation"
+             ? "the heading-oscillation evidence, no station having SADCP"
+             : "the virtual casts";
+}
+
 }  // namespace
 
 std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOptions& opt) {
@@ -1374,7 +1381,7 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
          "step axis); the "
          "step used, the most probable, marked ◆; the σ of every station are marginalised over "
          "the steps by these weights.  Bottom: each model's K-fold cross-validated score (the "
-         "summed held-out Huber misfit of the virtual casts, in units of σ²) above the "
+         "summed held-out Huber misfit of " + scoredOn(run.summary) + ", in units of σ²) above the "
          "segment's lowest, with ±1 standard error of that difference over the stations "
          "(axis in sign·log10(1 + x)); the recommended model ★.",
          [&] { drawModelChoice(run); });

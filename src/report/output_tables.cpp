@@ -121,6 +121,7 @@ void modelChoice(const Json& j, RunSummary* s) {
   s->model_choice_done = isTrue(field(j, "done"));
   s->model_choice_note = textOf(field(j, "note"));
   s->model_choice_folds = toInt(field(j, "folds"), 0);
+  s->model_choice_scored_on = textOf(field(j, "scored_on"));
   for (const auto& g : elementsOf(field(j, "segments"))) {
     RunSummary::SegmentChoice c;
     c.segment = textOf(field(g, "segment"));

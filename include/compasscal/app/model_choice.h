@@ -48,6 +48,9 @@ struct ModelChoice {
   bool card_done = false, five_term_done = false;
   DeviationCardFit card, five_term;         ///< station estimates in input order
   std::vector<std::string> candidates;      ///< names, in comparison order
+  /// What the held-out stations were scored on (the oscillation evidence
+  /// where no station has SADCP; solvers/model_comparison.h).
+  HeldOutEvidence scored_on = HeldOutEvidence::kSadcp;
   std::vector<SegmentComparison> comparison;  ///< per segment
   std::vector<std::string> recommended;     ///< per segment ("" when none)
   /// per segment: why the rule's choice was set aside, the rule then

@@ -66,6 +66,9 @@ struct RunSummary {
   bool model_choice_done = false;
   std::string model_choice_note;
   int model_choice_folds = 0;
+  /// what the held-out stations were scored on: "sadcp" (the virtual casts'
+  /// misfit; also "" from a summary.json before 2026-12-24) or "oscillation"
+  std::string model_choice_scored_on;
   struct ModelScore {
     std::string model, note;  ///< note: why not compared
     double cv = NAN, delta = NAN, delta_se = NAN;  ///< held-out Huber score; its excess over the best, with its standard error

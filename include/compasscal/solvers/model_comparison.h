@@ -83,8 +83,21 @@ struct SegmentComparison {
 enum class ChoiceRule { kLowest, kOneStandardError };
 const std::vector<EnumName<ChoiceRule>>& enumNames(ChoiceRule);
 
+/// What a held-out station's score measures (docs/design.md §12): its
+/// virtual casts' misfit to the SADCP, or, on a cruise without SADCP, its
+/// heading-oscillation evidence's misfit to the model's first harmonic
+/// (Mahalanobis distance in its information, under Huber at
+/// kOscillationScoreSigmas).  A station without that evidence is not scored.
+enum class HeldOutEvidence { kSadcp, kOscillation };
+const std::vector<EnumName<HeldOutEvidence>>& enumNames(HeldOutEvidence);
+
+/// Huber scale of the oscillation score, in sigmas of the evidence.
+constexpr double kOscillationScoreSigmas = 2.0;
+
 struct ComparisonSettings {
   bool enabled = true;
+  /// Set by the run, not the config: the oscillation where no station has SADCP.
+  HeldOutEvidence scored_on = HeldOutEvidence::kSadcp;
   int folds = 5;                 ///< K >= 2 (fewer stations: leave one out)
   double loss_scale_cm_s = 5.0;  ///< Huber scale of the score, cm/s, > 0
   ChoiceRule rule = ChoiceRule::kOneStandardError;
