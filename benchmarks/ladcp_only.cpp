@@ -37,7 +37,12 @@ namespace {
 
 struct Pool {
   double n = 0, aa = 0, bb = 0, in = 0, nc = 0;  // stations, sum da^2, db^2; coverage
+  int unknown = 0;  // stations without an estimate (not identifiable there): left out
   void add(const JointStationFit& f, double a_t, double b_t) {
+    if (!std::isfinite(f.a_deg) || !std::isfinite(f.b_deg)) {
+      ++unknown;
+      return;
+    }
     ++n;
     aa += std::pow(f.a_deg - a_t, 2);
     bb += std::pow(f.b_deg - b_t, 2);
@@ -47,8 +52,10 @@ struct Pool {
     }
   }
   void print(const char* what) const {
-    std::printf("  %-34s n %4.0f  rms_a %5.2f  rms_b %5.2f  cov95 %.3f (%.0f)\n", what, n,
+    std::printf("  %-34s n %4.0f  rms_a %5.2f  rms_b %5.2f  cov95 %.3f (%.0f)", what, n,
                 std::sqrt(aa / n), std::sqrt(bb / n), nc ? in / nc : NAN, nc);
+    if (unknown > 0) std::printf("  (%d without an estimate)", unknown);
+    std::printf("\n");
   }
 };
 
@@ -100,7 +107,10 @@ void singleHead(const std::string& name, const Scenario& sc, const std::vector<u
         if (st.truth.package == "spin") spin[w].add(st.joint, st.truth.a_deg, st.truth.b_deg);
         JointStationFit h;
         if (walkHarmonic(R, st, &h)) walk[w].add(h, st.truth.a_deg, st.truth.b_deg);
-        if (st.best.ok) {  // the recommended model's first harmonic with its sigma
+        // the recommended model's first harmonic with its sigma (where it
+        // has one: a segment that nothing informs has none, and its zero
+        // correction is no estimate)
+        if (st.best.ok && std::isfinite(st.best.sa_deg)) {
           JointStationFit r;
           r.a_deg = st.best.a_deg;
           r.b_deg = st.best.b_deg;

@@ -605,6 +605,46 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
   EXPECT_LE(rec_in / rec_n, 0.99);
 }
 
+// A segment where only the constant could be cross-validated (the
+// 18-station kn9710 without SADCP, seed 97501: TCM2-repl has one spinning
+// station, so holding it out leaves the heading-dependent models nothing
+// to fit there) is no choice: the joint sinusoid is recommended, with its
+// own sigma.  Until 2026-12-24 the constant was, its first harmonic 0 +- 0
+// where the truth is 18-27 deg.
+TEST(EndToEnd, OnlyTheConstantCrossValidatedIsNoChoice) {
+  REQUIRE_SHARED();
+  CruiseConfig c = kn9710Stations18(97501);
+  c.use_sadcp = false;
+  RunOptions o;
+  o.profiles = false;
+  const CruiseResult R = runCruise(c, o);
+  ASSERT_TRUE(R.choice.done) << R.choice.note;
+  ASSERT_EQ(R.choice.recommended.size(), 3u);
+  EXPECT_EQ(R.choice.recommended[1], "sinusoid");
+  EXPECT_NE(R.choice.note.find("segment TCM2-repl could be cross-validated only with the "
+                               "constant (no heading-dependent model scored a station there): "
+                               "the joint sinusoid is recommended there"),
+            std::string::npos)
+      << R.choice.note;
+  const std::string text = formatModelComparison(R);
+  EXPECT_NE(text.find("<- recommended (see the note)"), std::string::npos) << text;
+  EXPECT_EQ(text.find("nan"), std::string::npos) << text;
+  int inside = 0, n = 0;
+  for (const StationResult& st : R.stations) {
+    if (st.segment_index != 1) continue;
+    ++n;
+    EXPECT_EQ(st.best.model, "sinusoid") << st.number;
+    ASSERT_TRUE(std::isfinite(st.best.sa_deg) && st.best.sa_deg > 0) << st.number;
+    JointStationFit f;
+    f.sa_deg = st.best.sa_deg;
+    f.sb_deg = st.best.sb_deg;
+    f.rho = st.best.rho;
+    inside += inside95(st.truth.a_deg - st.best.a_deg, st.truth.b_deg - st.best.b_deg, f);
+  }
+  EXPECT_EQ(n, 6);
+  EXPECT_GE(inside, 5);
+}
+
 // Without the model choice the joint sinusoid is recommended everywhere,
 // and the run's text says so in one line (it printed each segment's name
 // over an empty list of scores until 2026-12-24).

@@ -703,6 +703,29 @@ std::string setAsideNote(const CruiseResult& R, const std::vector<ModelCandidate
 }
 
 
+/// Did a heading-dependent candidate (any but the constant) score stations
+/// of the segment?
+bool headingDependentScored(const SegmentComparison& sc) {
+  for (const ModelScore& m : sc.score)
+    if (m.model != kConstant && m.ok && m.stations > 0) return true;
+  return false;
+}
+
+/// A segment without a cross-validated choice (`why` says so, naming it):
+/// the joint sinusoid, said; the constant where the sinusoid is not
+/// identifiable there (its first harmonic's sigma then unknown).
+void recommendUncompared(CruiseResult& R, int g, const std::string& why) {
+  ModelChoice& C = R.choice;
+  const bool sinusoid = !sinusoidNotIdentifiable(R, g);
+  const std::string name = sinusoid ? kSinusoid : kConstant;
+  if (!converged(R, name)) return;
+  C.recommended[g] = name;
+  C.note += (C.note.empty() ? "" : "; ") + why + ": " +
+            (sinusoid ? "the joint sinusoid is recommended there"
+                      : "the joint sinusoid is not identifiable there, the joint constant "
+                        "is recommended");
+}
+
 /// Each segment's recommendation from the comparison, and each station's
 /// correction under it.
 void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& cand, int nseg,
@@ -711,22 +734,23 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
   C.recommended.assign(nseg, "");
   C.set_aside.assign(nseg, "");
   for (int g = 0; g < nseg; ++g) {
-    if (C.comparison[g].best < 0) {
-      // no station of the segment could be cross-validated (too few, or
-      // none with neighbours to interpolate from): the sinusoid, said; the
-      // constant where the sinusoid is not identifiable there
-      const bool sinusoid = !sinusoidNotIdentifiable(R, g);
-      const std::string name = sinusoid ? kSinusoid : kConstant;
-      if (!converged(R, name)) continue;
-      C.recommended[g] = name;
-      C.note += (C.note.empty() ? "" : "; ") + std::string("no station of segment ") +
-                R.config.segmentName(g) + " could be cross-validated: " +
-                (sinusoid ? "the joint sinusoid is recommended there"
-                          : "the joint sinusoid is not identifiable there, the joint constant "
-                            "is recommended");
+    const SegmentComparison& sc = C.comparison[g];
+    // only the constant scored: nothing tested its claim of no heading
+    // dependence (its first harmonic 0 with no sigma from any other model:
+    // a zero-size ellipse, 25 deg off, on the 18-station kn9710 without
+    // SADCP until 2026-12-24), so as where nothing could be scored
+    const bool constant_alone = sc.best >= 0 && cand[sc.best].name == kConstant &&
+                                !headingDependentScored(sc);
+    if (sc.best < 0 || constant_alone) {
+      const std::string& seg = R.config.segmentName(g);
+      recommendUncompared(R, g,
+                          constant_alone
+                              ? "segment " + seg + " could be cross-validated only with the "
+                                                   "constant (no heading-dependent model scored "
+                                                   "a station there)"
+                              : "no station of segment " + seg + " could be cross-validated");
       continue;
     }
-    const SegmentComparison& sc = C.comparison[g];
     C.recommended[g] = cand[sc.best].name;
     if (sc.set_aside < 0) continue;
     C.set_aside[g] = sc.set_aside_why;
@@ -874,13 +898,15 @@ std::string formatModelComparison(const CruiseResult& R) {
           : sc.set_aside >= 0 && &m == &sc.score[sc.set_aside] ? set_aside
           : sc.lowest >= 0 && &m == &sc.score[sc.lowest]       ? "  (lowest)"
                                                                : "";
-      if (!m.ok) {
-        o << "    " << padded(m.model, 15) << " not compared: " << m.note << "\n";
+      if (!m.ok) {  // (recommended without a score where nothing else could be: the note says why)
+        o << "    " << padded(m.model, 15) << " not compared: " << m.note
+          << (m.model == rec ? "  <- recommended (see the note)" : "") << "\n";
         continue;
       }
-      char numbers[128];
-      std::snprintf(numbers, sizeof numbers, " cv %10.1f  delta %8.1f +- %6.1f  (%d stations)",
-                    m.cv, m.delta, m.delta_se, m.stations);
+      char numbers[128], se[16] = "    --";  // (one station: no standard error)
+      if (std::isfinite(m.delta_se)) std::snprintf(se, sizeof se, "%6.1f", m.delta_se);
+      std::snprintf(numbers, sizeof numbers, " cv %10.1f  delta %8.1f +- %s  (%d stations)",
+                    m.cv, m.delta, se, m.stations);
       o << "    " << padded(m.model, 15) << numbers << mark << (m.note.empty() ? "" : "  ")
         << m.note << "\n";
     }
