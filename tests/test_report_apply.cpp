@@ -427,6 +427,57 @@ TEST(ApplyCorrection, RoundTripEarthCoordinates) {
   roundTrip(simulateRaw("apply_earth", Pd0Coordinates::Earth, false), false);
 }
 
+// A cruise without SADCP (its config says `sadcp: none`): apply writes the
+// corrected cruise's config keeping it (it failed with yaml-cpp's
+// "operator[] call on a scalar" until 2026-12-24, after writing the PD0
+// files), and a second run on the corrected files finds the error gone.
+TEST(ApplyCorrection, RoundTripWithoutSadcp) {
+  REQUIRE_SHARED();
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  s.seed = 4713;
+  const std::string dir = compasscal_test::tempFolder("apply_no_sadcp");
+  writeSimulatedCruiseRaw(simulateCruise(s), s, dir, Pd0Coordinates::Beam);
+  std::ifstream in(dir + "/cruise.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string yaml = text.str();
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"sadcp: {format: codas_netcdf, file: sadcp.nc}",
+                                            "sadcp: none"},
+        {"navigation: sadcp", "navigation: ctd_header"}}) {
+    const auto at = yaml.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    yaml.replace(at, from.size(), to);
+  }
+  std::ofstream(dir + "/no_sadcp.yaml") << yaml;
+  runInto(dir + "/no_sadcp.yaml", dir + "/out1");
+  ApplyOptions opt;
+  opt.from_folder = dir + "/out1";
+  opt.out_folder = dir + "/applied";
+  const ApplyReport ap = applyCorrection(readCruiseConfig(dir + "/no_sadcp.yaml"), opt);
+  const CruiseConfig corrected = readCruiseConfig(ap.cruise_yaml);
+  EXPECT_FALSE(corrected.use_sadcp);
+  runInto(ap.cruise_yaml, dir + "/out2");
+  auto amplitude = [](const RunOutputFolder& run) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
+      const double a = run.stations.number(i, "joint_a_deg");
+      const double b = run.stations.number(i, "joint_b_deg");
+      if (!std::isfinite(a) || !std::isfinite(b)) continue;
+      sum += a * a + b * b;
+      ++n;
+    }
+    return n ? std::sqrt(sum / n) : NAN;
+  };
+  const double before = amplitude(readRunOutputFolder(dir + "/out1"));
+  const double after = amplitude(readRunOutputFolder(dir + "/out2"));
+  std::printf("[apply without SADCP] down head amplitude %.2f deg before, %.2f after\n", before,
+              after);
+  EXPECT_GT(before, 2.0);
+  EXPECT_LE(after, 0.3 * before);
+}
+
 // corrections.csv is one CSV table (report/column_table.h) whatever the
 // segment is called: a name with a comma and a quote is one quoted field
 // (before, the row split into 11 cells under a 10-column header), and its

@@ -148,7 +148,9 @@ void writeAppliedConfig(const CruiseConfig& c, const std::vector<RawStationSpec>
   }
   ladcp["stations"] = list;
   in["ladcp"] = ladcp;
-  if (in["sadcp"] && in["sadcp"]["file"]) in["sadcp"]["file"] = absolute(c.sadcp_file);
+  // (sadcp: none, a scalar, stays as it is)
+  if (in["sadcp"] && in["sadcp"].IsMap() && in["sadcp"]["file"])
+    in["sadcp"]["file"] = absolute(c.sadcp_file);
   if (in["navigation_file"]) in["navigation_file"] = absolute(c.navigation_file);
   // the simulated truth describes the original compass, not the corrected files
   if (in["truth"]) in.remove("truth");
