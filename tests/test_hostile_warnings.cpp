@@ -33,6 +33,9 @@ TEST(HostileWarnings, EachProducersMessageHasItsKind) {
   EXPECT_EQ(warningKind("station 8: the recommended hard_iron has no uncertainty (its field is "
                         "0.99998 of the horizontal field there)"),
             "recommended_without_sigma");
+  EXPECT_EQ(warningKind("x.cnv: navigation from the header position only: the ship is taken as "
+                        "on station (its drift is not in the absolute velocities)"),
+            "ship_on_station");  // (was "other" until 2026-12-24)
   EXPECT_EQ(warningKind("something new"), "other");
 }
 

@@ -32,6 +32,7 @@ const Kind kKinds[] = {
     {"ensembles tilted more than", "tilted_ensembles", true},
     {"a stuck or disconnected compass", "stuck_compass"},
     {"has no uncertainty", "recommended_without_sigma"},
+    {"navigation from the header position only", "ship_on_station"},
 };
 }  // namespace
 

@@ -14,7 +14,8 @@ struct CruiseResult;
 /// low_correlation, heading_bias, heading_alignment, no_ctd_latitude,
 /// unpaired_up_ensembles, weak_lag_correlation, shallow_ensembles,
 /// outside_ctd_record, ctd_pressure_spikes, ctd_pressure_stuck,
-/// tilted_ensembles, stuck_compass, recommended_without_sigma; "other" for
+/// tilted_ensembles, stuck_compass, recommended_without_sigma,
+/// ship_on_station (navigation ctd_header); "other" for
 /// anything else.
 std::string warningKind(const std::string& message);
 
