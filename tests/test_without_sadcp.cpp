@@ -304,6 +304,10 @@ TEST(WithoutSadcp, SimulatedCruiseFromTheLadcpAlone) {
   EXPECT_EQ(R.evidence_counts.at("prior"), prior_only);
   EXPECT_GT(R.evidence_counts.at("oscillation"), 40);
   for (const auto& row : R.table1) EXPECT_EQ(row.n, 0);  // no Table 1 without SADCP
+  // and the run's text says so once, not in nine tables of dashes
+  const std::string text = formatTable1(R);
+  EXPECT_NE(text.find("no station has SADCP, so Table 1 is empty"), std::string::npos) << text;
+  EXPECT_EQ(text.find("(n = 0)"), std::string::npos) << text;
 
   // The hard-iron walk on the same evidence, every station in it (the
   // spinning ones pinned by their oscillation, the rest by the walk between

@@ -821,8 +821,15 @@ std::string walkDriftLine(const CruiseResult& R, const HardIronWalkDrift& d) {
 std::string formatTable1(const CruiseResult& R) {
   std::ostringstream o;
   std::string line;
-  o << "VELOCITY ERROR (LADCP - SADCP), cm/s\n";
+  const bool any_sadcp =
+      std::any_of(R.table1.begin(), R.table1.end(), [](const Table1Row& r) { return r.n > 0; });
+  if (!any_sadcp)  // (nine tables of dashes, one per segment and cast, said nothing more)
+    o << "VELOCITY ERROR (LADCP - SADCP): no station has SADCP, so Table 1 is empty "
+         "(table1.csv, n = 0)\n";
+  else
+    o << "VELOCITY ERROR (LADCP - SADCP), cm/s\n";
   for (int w : {2, 0, 1}) {
+    if (!any_sadcp) break;
     std::string seg;
     for (const auto& r : R.table1) {
       if (int(r.cast) != w) continue;
