@@ -17,6 +17,8 @@
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/core/heading_model.h"
 #include "compasscal/io/yaml_fields.h"
+#include "compasscal/report/cruise_report.h"
+#include "compasscal/report/output_tables.h"
 #include "compasscal/reduce/compass_pairs.h"
 #include "compasscal/simulate/simulator.h"
 #include "compasscal/solvers/dual_head_fit.h"
@@ -406,6 +408,17 @@ TEST(WithoutSadcp, HardIronWalkFromTheLadcpAlone) {
   std::printf("[ladcp only] kn9710 seed 97101: truth inside the recommended 95%% ellipse %.3f\n",
               R.recommended_coverage95);
   EXPECT_GE(R.recommended_coverage95, 0.85);
+  // the report says there is no Table 1, once, and what was cross-validated
+  const std::string dir = compasscal_test::tempFolder("ladcp_only_report");
+  writeRunOutputs(R, dir);
+  writeReportHtml(readRunOutputFolder(dir), {}, dir + "/report.html");
+  std::ifstream html(dir + "/report.html");
+  std::stringstream page;
+  page << html.rdbuf();
+  EXPECT_NE(page.str().find("No station has SADCP, so there is no Table 1"), std::string::npos);
+  EXPECT_EQ(page.str().find("<h3>mean cast</h3>"), std::string::npos);
+  EXPECT_NE(page.str().find("misfit of the heading-oscillation evidence, no station having SADCP"),
+            std::string::npos);
 }
 
 // The simulated dual-head raw cruise (PD0 + CNV files): each head against

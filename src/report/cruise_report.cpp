@@ -304,11 +304,22 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
                  "deviation_table.csv, corrected.nc, figures/");
   o << "</table>\n";
 
-  o << "<h2 id=table1>Table 1: LADCP − SADCP (cm/s)</h2>\n<p>Per compass segment and model; "
-       "the heading-dependent or -independent model with the lowest RMS is highlighted.</p>\n";
-  for (const char* cast : {"mean", "down", "up"}) {
-    o << "<h3>" << cast << " cast</h3>\n";
-    table1Html(o, run.table1, cast);
+  o << "<h2 id=table1>Table 1: LADCP − SADCP (cm/s)</h2>\n";
+  bool any_sadcp = false;  // (without SADCP: one sentence, not 63 rows of n = 0)
+  for (std::size_t i = 0; i < run.table1.rows.size(); ++i)
+    any_sadcp = any_sadcp || run.table1.number(i, "n") > 0;
+  if (!any_sadcp) {
+    o << "<p>No station has SADCP, so there is no Table 1 (table1.csv has its rows with n = 0): "
+         "the calibration rests on the LADCP-only evidence, the heading oscillation of spinning "
+         "casts (and for a dual-head LADCP the compass comparison), with the random-walk prior "
+         "between stations.</p>\n";
+  } else {
+    o << "<p>Per compass segment and model; the heading-dependent or -independent model with "
+         "the lowest RMS is highlighted.</p>\n";
+    for (const char* cast : {"mean", "down", "up"}) {
+      o << "<h3>" << cast << " cast</h3>\n";
+      table1Html(o, run.table1, cast);
+    }
   }
 
   o << "<h2 id=model>Model choice</h2>\n<p>Recommended: <b>" << correctionModelName(rec)
