@@ -188,7 +188,8 @@ class RawSource : public FileSource {
       s->input.navigation = navigationFromCtd(raw.ctd);
       if (s->input.navigation.fixes.empty())
         throw std::runtime_error(spec.ctd + ": navigation ctd, but the file has no "
-                                 "latitude/longitude columns with valid values");
+                                 "latitude/longitude columns with valid values (navigation "
+                                 "ctd_header takes its header's position, csv a GPS file)");
     } else if (config_.navigation == NavigationSource::kCtdHeader) {
       s->input.has_own_navigation = true;
       s->input.navigation = navigationFromCtdHeader(raw.ctd);
