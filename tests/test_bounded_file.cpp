@@ -12,6 +12,9 @@
 #include <string>
 #include <thread>
 
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
+#include "compasscal/app/simulation_files.h"
 #include "compasscal/io/bounded_file.h"
 #include "compasscal/io/codas_netcdf.h"
 #include "compasscal/io/ctd_cnv.h"
@@ -20,6 +23,7 @@
 #include "compasscal/io/truth_table.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/report/output_tables.h"
+#include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
 namespace compasscal {
@@ -134,6 +138,39 @@ TEST(BoundedFile, EachTextReaderRefusesAFileBeyondItsLimitNamingIt) {
   const std::string table = sparseFile("stations.csv", (std::uintmax_t{1} << 30) + 1);
   const std::string m4 = errorOf([&] { readCsvTable(table); });
   EXPECT_NE(m4.find(table + ": the file holds 1073741825 bytes"), std::string::npos) << m4;
+}
+
+}  // namespace
+}  // namespace compasscal
+
+namespace compasscal {
+namespace {
+
+// A named pipe among a cruise's LADCP files (matched by its pattern) is a
+// skipped station saying what it is; a folder that matches is no station.
+// Until 2026-12-24 the pipe was left out of the match without a word.
+TEST(BoundedFile, NamedPipeAmongTheCastsIsASkippedStation) {
+  const Scenario s = compasscal_test::smallScenario(6, 3000, -2000, 31);
+  const std::string dir = compasscal_test::tempFolder("fifo_cast");
+  writeSimulatedCruise(simulateCruise(s), s, dir);
+  const CruiseConfig before = readCruiseConfig(dir + "/cruise.yaml");
+  ASSERT_EQ(before.ladcp_files.size(), 6u);
+  const std::string cast = before.ladcp_files[2];
+  ASSERT_EQ(std::remove(cast.c_str()), 0);
+  ASSERT_EQ(::mkfifo(cast.c_str(), 0600), 0);
+  std::filesystem::create_directory(std::filesystem::path(cast).parent_path() / "sta_999.nc");
+  const CruiseConfig c = readCruiseConfig(dir + "/cruise.yaml");
+  ASSERT_EQ(c.ladcp_files.size(), 6u);  // the pipe, not the folder
+  RunOptions o;
+  o.profiles = false;
+  const CruiseResult R = runCruise(c, o);
+  ASSERT_EQ(R.skipped(), 1);
+  for (const StationResult& st : R.stations)
+    if (st.skipped) {
+      EXPECT_NE(st.skip_reason.find(cast + ": cannot open as netCDF: is a named pipe (FIFO)"),
+                std::string::npos)
+          << st.skip_reason;
+    }
 }
 
 }  // namespace

@@ -185,7 +185,9 @@ std::vector<std::string> expandGlob(const std::string& pattern) {
   std::vector<std::string> out;
   if (::glob(pattern.c_str(), 0, nullptr, &g) == 0)
     for (std::size_t i = 0; i < g.gl_pathc; ++i)
-      out.push_back(g.gl_pathv[i]);  // a match that is no regular file is refused by its reader, naming it
+      // a folder is no cast; any other match that is no regular file (a
+      // FIFO) is refused by its reader, naming it: a skipped station
+      if (!folderExists(g.gl_pathv[i])) out.push_back(g.gl_pathv[i]);
   ::globfree(&g);
   std::sort(out.begin(), out.end());
   return out;
