@@ -278,5 +278,10 @@ TEST(HostileScenario, LengthsCountsAndStepsAreBounded) {
              "key 'station_interval_h': must lie within [0.01, 1000] h");
   EXPECT_HAS(scenarioError("4", "depth_m: [600, 1200]", "sadcp: {cell_m: 1e-6}\n"),
              "key 'sadcp.cell_m': must lie within [0.5, 100] m");
+  // beyond int's range: refused before it is cast (UBSan's float-cast
+  // overflow, found by fuzz_config on 2026-12-24)
+  EXPECT_HAS(scenarioError("4", "depth_m: [600, 1200]",
+                           "drift: {group_stations: [4, 104444444444444444444444444]}\n"),
+             "key 'drift.group_stations': expected [min, max] with 1 <= min <= max <= 10000");
 }
 

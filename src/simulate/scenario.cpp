@@ -190,10 +190,11 @@ void readDrift(YamlMap d, Scenario* s) {
   readNonNegative(d, "sd_m_s", &s->drift_sd_ms);
   double gmin = s->group_min, gmax = s->group_max;
   range(d, "group_stations", &gmin, &gmax);
-  s->group_min = static_cast<int>(gmin);
-  s->group_max = static_cast<int>(gmax);
+  // checked before the casts to int (a value beyond int's range is undefined there)
   if (!(gmin >= 1 && gmax >= gmin && gmax <= kMaxSimulatedStations))
     d.fail("group_stations", "expected [min, max] with 1 <= min <= max <= 10000");
+  s->group_min = static_cast<int>(gmin);
+  s->group_max = static_cast<int>(gmax);
   s->drift_direction_sd_deg = d.number("direction_sd_deg", s->drift_direction_sd_deg);
   s->ship_oscillation_ms = d.number("oscillation_m_s", s->ship_oscillation_ms);
   readNonNegative(d, "turn_deg_per_hour", &s->drift_turn_deg_per_hour);
