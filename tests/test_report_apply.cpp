@@ -360,6 +360,21 @@ TEST(ApplyCorrection, RoundTripBeamCoordinatesDualHead) {
 
 namespace {
 
+/// RMS over stations of a fit's first-harmonic amplitude (deg), from
+/// stations.csv's PREFIX_a_deg and PREFIX_b_deg (e.g. "joint", "up_joint").
+double jointAmplitude(const RunOutputFolder& run, const std::string& prefix) {
+  double sum = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
+    const double a = run.stations.number(i, prefix + "_a_deg");
+    const double b = run.stations.number(i, prefix + "_b_deg");
+    if (!std::isfinite(a) || !std::isfinite(b)) continue;
+    sum += a * a + b * b;
+    ++n;
+  }
+  return n ? std::sqrt(sum / n) : NAN;
+}
+
 /// Each head with its own compass (up_compass: own, the default): applying
 /// `model` ("" for the recommended one) gives every up file `up_model`; a
 /// second run on the applied files finds the up head's error gone.
@@ -387,20 +402,8 @@ void ownCompassRoundTrip(const std::string& folder, const std::string& model,
     }
   EXPECT_EQ(up_files, static_cast<int>(config.raw_stations.size()));
   runInto(ap.cruise_yaml, dir + "/out2");
-  auto upAmplitude = [](const RunOutputFolder& run) {
-    double sum = 0;
-    int n = 0;
-    for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
-      const double a = run.stations.number(i, "up_joint_a_deg");
-      const double b = run.stations.number(i, "up_joint_b_deg");
-      if (!std::isfinite(a) || !std::isfinite(b)) continue;
-      sum += a * a + b * b;
-      ++n;
-    }
-    return n ? std::sqrt(sum / n) : NAN;
-  };
-  const double before = upAmplitude(readRunOutputFolder(dir + "/out1"));
-  const double after = upAmplitude(readRunOutputFolder(dir + "/out2"));
+  const double before = jointAmplitude(readRunOutputFolder(dir + "/out1"), "up_joint");
+  const double after = jointAmplitude(readRunOutputFolder(dir + "/out2"), "up_joint");
   std::printf("[apply own compass, %s] up head amplitude %.2f deg before, %.2f after\n",
               up_model.c_str(), before, after);
   EXPECT_GT(before, 2.0);
@@ -458,20 +461,8 @@ TEST(ApplyCorrection, RoundTripWithoutSadcp) {
   const CruiseConfig corrected = readCruiseConfig(ap.cruise_yaml);
   EXPECT_FALSE(corrected.use_sadcp);
   runInto(ap.cruise_yaml, dir + "/out2");
-  auto amplitude = [](const RunOutputFolder& run) {
-    double sum = 0;
-    int n = 0;
-    for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
-      const double a = run.stations.number(i, "joint_a_deg");
-      const double b = run.stations.number(i, "joint_b_deg");
-      if (!std::isfinite(a) || !std::isfinite(b)) continue;
-      sum += a * a + b * b;
-      ++n;
-    }
-    return n ? std::sqrt(sum / n) : NAN;
-  };
-  const double before = amplitude(readRunOutputFolder(dir + "/out1"));
-  const double after = amplitude(readRunOutputFolder(dir + "/out2"));
+  const double before = jointAmplitude(readRunOutputFolder(dir + "/out1"), "joint");
+  const double after = jointAmplitude(readRunOutputFolder(dir + "/out2"), "joint");
   std::printf("[apply without SADCP] down head amplitude %.2f deg before, %.2f after\n", before,
               after);
   EXPECT_GT(before, 2.0);
