@@ -21,6 +21,7 @@
 #include "compasscal/report/cruise_report.h"
 #include "compasscal/report/output_tables.h"
 #include "compasscal/simulate/simulator.h"
+#include "compasscal/solvers/hard_iron_fit.h"
 #include "fixtures.h"
 
 using namespace compasscal;
@@ -716,8 +717,8 @@ TEST(EndToEnd, CardOutsideItsDomainIsSaidAndTheLibraryPrintsNothing) {
   ASSERT_EQ(R.choice.recommended.size(), 3u);
   for (std::size_t g = 0; g < 3; ++g) {
     EXPECT_EQ(R.choice.set_aside[g], "not converged") << g;
-    EXPECT_NE(R.choice.note.find("hard_iron's fit (one solve over every segment) did not "
-                                 "converge, so it is set aside in segment " +
+    EXPECT_NE(R.choice.note.find("hard_iron's fit did not converge (the walk's one solve over "
+                                 "every segment), so it is set aside in segment " +
                                  c.segments[g].name +
                                  ": the rule chose among the others, " + R.choice.recommended[g] +
                                  " is recommended there"),
@@ -742,6 +743,52 @@ TEST(EndToEnd, CardOutsideItsDomainIsSaidAndTheLibraryPrintsNothing) {
   }
   EXPECT_LT(rec, 0.5 * joint);
   EXPECT_LT(rec, grid);
+}
+
+// The one field per segment is solved segment by segment (the segments
+// share no parameter): on the 18-station kn9710, seed 93215, TCM2-orig's
+// field runs to the edge of the model's domain and its solve does not
+// converge; before, the one solve over every segment then left all three
+// fields "not converged" and set the hard iron aside everywhere.  Now only
+// TCM2-orig is, the others carry their sigmas, the warning names that one
+// segment, and each segment's field is what fitting its stations alone
+// gives (a second computation: the field does not depend on the other
+// segments, its sigma only through the cruise's one noise level).
+TEST(EndToEnd, HardIronFieldsAreSolvedSegmentBySegment) {
+  REQUIRE_SHARED();
+  const CruiseConfig c = kn9710Stations18(93215);
+  const CruiseResult R = runKn9710Stations18(93215);
+  ASSERT_TRUE(R.hard_iron_done);
+  ASSERT_EQ(R.hard_iron.segment.size(), 3u);
+  EXPECT_TRUE(R.hard_iron.segment[0].not_converged);
+  EXPECT_EQ(R.hard_iron.segment[0].note.rfind("not converged", 0), 0u) << R.hard_iron.segment[0].note;
+  EXPECT_FALSE(R.hard_iron.converged);
+  int field_warnings = 0;
+  for (const std::string& w : R.warnings)
+    if (w.find("hard-iron field not converged") != std::string::npos) {
+      ++field_warnings;
+      EXPECT_EQ(w.rfind("segment TCM2-orig: ", 0), 0u) << w;
+    }
+  EXPECT_EQ(field_warnings, 1);
+  for (int g = 1; g < 3; ++g) {
+    const HardIronSegmentFit& f = R.hard_iron.segment[g];
+    EXPECT_FALSE(f.not_converged) << f.note;
+    EXPECT_TRUE(std::isfinite(f.sbf_nT) && std::isfinite(f.sbr_nT)) << f.note;
+    EXPECT_NE(R.choice.set_aside[g], "not converged") << g;
+    // the same segment's stations alone, as segment 0 of a one-segment fit
+    std::vector<HardIronStation> alone;
+    for (const StationResult& st : R.stations)
+      if (st.in_joint && st.segment_index == g && st.H_nT > 0)
+        alone.push_back({0, st.H_nT, stationFitCasts(st, c), st.headings});
+    ASSERT_EQ(static_cast<int>(alone.size()), f.stations);
+    const HardIronFitResult A = fitHardIron(alone, 1, {f.bf_nT * 0.9}, {f.br_nT * 0.9}, c.hard_iron);
+    ASSERT_TRUE(A.converged) << A.termination;
+    EXPECT_NEAR(A.segment[0].bf_nT, f.bf_nT, 0.5) << g;
+    EXPECT_NEAR(A.segment[0].br_nT, f.br_nT, 0.5) << g;
+    const double scale = R.hard_iron.noise_scale / A.noise_scale;
+    EXPECT_NEAR(A.segment[0].sbf_nT * scale, f.sbf_nT, 1e-3 * f.sbf_nT) << g;
+    EXPECT_NEAR(A.segment[0].sbr_nT * scale, f.sbr_nT, 1e-3 * f.sbr_nT) << g;
+  }
 }
 
 // A segment of one station (no heading-dependent model is identifiable

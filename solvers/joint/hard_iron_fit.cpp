@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 
 namespace compasscal {
@@ -45,6 +46,7 @@ void setSegmentFit(const double* x, bool converged, const std::string& terminati
                    const ceres::Covariance& cov, double s2, HardIronSegmentFit* f) {
   f->bf_nT = x[0];
   f->br_nT = x[1];
+  f->not_converged = !converged;
   double C[4];
   if (!converged) {
     f->note = "not converged: " + termination;
@@ -76,6 +78,66 @@ void fieldAtTheDomainEdge(const std::vector<HardIronMisfitCore*>& functors,
   }
 }
 
+/// One segment's field as a problem of its own: the segments share no
+/// parameter, so each is solved apart and converges (or not) on its own;
+/// only the noise level is the cruise's (docs/design.md §4).
+struct SegmentSolve {
+  std::unique_ptr<ceres::Problem> problem = std::make_unique<ceres::Problem>();
+  ceres::Solver::Summary summary;
+  int residuals = 0;
+};
+
+/// The per-segment starts (scaled inside |b| < 0.9 H at every station: the
+/// exact model is undefined at |b| >= H, where Ceres' first evaluation
+/// would fail) and which segments are identifiable, said in their notes.
+std::vector<bool> segmentStarts(const std::vector<HardIronStation>& st, int segments,
+                                const std::vector<double>& start_bf,
+                                const std::vector<double>& start_br,
+                                std::vector<std::array<double, 2>>* x, HardIronFitResult* R) {
+  std::vector<double> min_H(segments, INFINITY);
+  std::vector<std::vector<const std::vector<const VirtualCast*>*>> seg_casts(segments);
+  for (const auto& k : st) {
+    if (k.segment < 0 || k.segment >= segments || !(k.H_nT > 0) || k.casts.empty()) continue;
+    min_H[k.segment] = std::min(min_H[k.segment], k.H_nT);
+    seg_casts[k.segment].push_back(&k.casts);
+  }
+  std::vector<bool> fitted(segments, false);
+  for (int g = 0; g < segments; ++g) {
+    (*x)[g] = {g < static_cast<int>(start_bf.size()) ? start_bf[g] : 0.0,
+               g < static_cast<int>(start_br.size()) ? start_br[g] : 0.0};
+    const double over = std::hypot((*x)[g][0], (*x)[g][1]) / (0.9 * min_H[g]);
+    if (over > 1) (*x)[g] = {(*x)[g][0] / over, (*x)[g][1] / over};
+    const int n = static_cast<int>(seg_casts[g].size());
+    R->segment[g].note = n == 0 ? "no station in this segment"
+                                : notIdentifiable(n, headingCoverageDeg(seg_casts[g]));
+    fitted[g] = n > 0 && R->segment[g].note.empty();
+    if (!fitted[g]) {
+      R->segment[g].bf_nT = R->segment[g].br_nT = NAN;
+      R->segment[g].stations = n;
+    }
+  }
+  return fitted;
+}
+
+/// The whole fit's convergence and termination from its segments' solves.
+void summariseSolves(const std::vector<SegmentSolve>& solve, const std::vector<bool>& fitted,
+                     HardIronFitResult* R) {
+  R->converged = true;
+  std::string failed;
+  int solves = 0;
+  for (std::size_t g = 0; g < solve.size(); ++g) {
+    if (!fitted[g]) continue;
+    ++solves;
+    R->iterations += static_cast<int>(solve[g].summary.iterations.size());
+    if (solve[g].summary.termination_type == ceres::CONVERGENCE) continue;
+    R->converged = false;
+    if (failed.empty()) failed = terminationText(solve[g].summary);
+  }
+  R->termination = R->converged ? "CONVERGENCE: each of the " + std::to_string(solves) +
+                                      " segments' solves converged"
+                                : failed + " (in some segment: each segment's note says which)";
+}
+
 }  // namespace
 
 HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segments,
@@ -88,33 +150,9 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
   const auto t0 = std::chrono::steady_clock::now();
   HardIronFitResult R;
   R.segment.resize(segments);
-  // per segment: the weakest H and which stations identify the field
-  std::vector<double> min_H(segments, INFINITY);
-  std::vector<std::vector<const std::vector<const VirtualCast*>*>> seg_casts(segments);
-  for (const auto& k : st) {
-    if (k.segment < 0 || k.segment >= segments || !(k.H_nT > 0) || k.casts.empty()) continue;
-    min_H[k.segment] = std::min(min_H[k.segment], k.H_nT);
-    seg_casts[k.segment].push_back(&k.casts);
-  }
   std::vector<std::array<double, 2>> x(segments);
-  std::vector<bool> fitted(segments, false);
-  for (int g = 0; g < segments; ++g) {
-    x[g] = {g < static_cast<int>(start_bf.size()) ? start_bf[g] : 0.0,
-            g < static_cast<int>(start_br.size()) ? start_br[g] : 0.0};
-    // start inside |b| < 0.9 H at every station: the exact model is
-    // undefined at |b| >= H, where Ceres' first evaluation would fail
-    const double over = std::hypot(x[g][0], x[g][1]) / (0.9 * min_H[g]);
-    if (over > 1) x[g] = {x[g][0] / over, x[g][1] / over};
-    const int n = static_cast<int>(seg_casts[g].size());
-    R.segment[g].note = n == 0 ? "no station in this segment"
-                               : notIdentifiable(n, headingCoverageDeg(seg_casts[g]));
-    fitted[g] = n > 0 && R.segment[g].note.empty();
-    if (!fitted[g]) {
-      R.segment[g].bf_nT = R.segment[g].br_nT = NAN;
-      R.segment[g].stations = n;
-    }
-  }
-  ceres::Problem problem;
+  const std::vector<bool> fitted = segmentStarts(st, segments, start_bf, start_br, &x, &R);
+  std::vector<SegmentSolve> solve(segments);
   std::vector<HardIronMisfitCore*> functors;
   std::vector<int> segment_of;  // each functor's segment
   for (const auto& k : st) {
@@ -126,42 +164,42 @@ HardIronFitResult fitHardIron(const std::vector<HardIronStation>& st, int segmen
     segment_of.push_back(k.segment);
     double sig = INFINITY;
     for (const auto* c : k.casts) sig = std::min(sig, c->sadcp_sigma);
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<HardIronMisfitCore, ceres::DYNAMIC, 2>(
-                                 f, 2 * static_cast<int>(k.casts.size())),
-                             makeCeresLoss(s.loss, s.loss_scale_cm_s, sig), x[k.segment].data());
+    const int m = 2 * static_cast<int>(k.casts.size());
+    solve[k.segment].problem->AddResidualBlock(
+        new ceres::AutoDiffCostFunction<HardIronMisfitCore, ceres::DYNAMIC, 2>(f, m),
+        makeCeresLoss(s.loss, s.loss_scale_cm_s, sig), x[k.segment].data());
+    solve[k.segment].residuals += m;
     ++R.segment[k.segment].stations;
   }
-  if (problem.NumResidualBlocks() == 0) {
+  if (functors.empty()) {
     R.termination = "no segment with an identifiable field";
     return R;
   }
-  ceres::Solver::Summary summary;
-  ceres::Solve(segmentSolverOptions(s.max_iterations), &problem, &summary);
-  R.converged = summary.termination_type == ceres::CONVERGENCE;
-  R.termination = terminationText(summary);
-  R.iterations = static_cast<int>(summary.iterations.size());
   // noise level from the data chi^2 (no loss) and 2 parameters per segment
   double chi2 = 0;
   int m = 0, p = 0;
-  for (const auto* f : functors) m += 2 * static_cast<int>(f->casts.size());
-  for (int g = 0; g < segments; ++g) p += fitted[g] ? 2 : 0;
-  {
+  for (int g = 0; g < segments; ++g) {
+    if (!fitted[g]) continue;
+    ceres::Solve(segmentSolverOptions(s.max_iterations), solve[g].problem.get(), &solve[g].summary);
     ceres::Problem::EvaluateOptions eo;
     eo.apply_loss_function = false;
     double cost = 0;
-    problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr);
-    chi2 = 2 * cost;
+    solve[g].problem->Evaluate(eo, &cost, nullptr, nullptr, nullptr);
+    chi2 += 2 * cost;
+    m += solve[g].residuals;
+    p += 2;
   }
+  summariseSolves(solve, fitted, &R);
   R.noise_scale = std::sqrt(std::max(chi2 / std::max(1, m - p), 1e-12));
-  ceres::Covariance cov(segmentCovarianceOptions());
-  std::vector<std::pair<const double*, const double*>> blocks;
-  for (int g = 0; g < segments; ++g)
-    if (fitted[g]) blocks.emplace_back(x[g].data(), x[g].data());
-  const bool cov_ok = computeCovarianceIfFinite(&cov, blocks, &problem);
-  for (int g = 0; g < segments; ++g)
-    if (fitted[g])
-      setSegmentFit(x[g].data(), R.converged, R.termination, cov_ok, cov,
-                    R.noise_scale * R.noise_scale, &R.segment[g]);
+  for (int g = 0; g < segments; ++g) {
+    if (!fitted[g]) continue;
+    ceres::Covariance cov(segmentCovarianceOptions());
+    const bool cov_ok =
+        computeCovarianceIfFinite(&cov, {{x[g].data(), x[g].data()}}, solve[g].problem.get());
+    setSegmentFit(x[g].data(), solve[g].summary.termination_type == ceres::CONVERGENCE,
+                  terminationText(solve[g].summary), cov_ok, cov, R.noise_scale * R.noise_scale,
+                  &R.segment[g]);
+  }
   fieldAtTheDomainEdge(functors, segment_of, &R);
   R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return R;

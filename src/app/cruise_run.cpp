@@ -366,8 +366,10 @@ bool fitHardIronSegments(CruiseResult* R) {
     if (R->hard_iron.segment[g].note.rfind("not identifiable", 0) == 0)
       R->warnings.push_back("segment " + config.segmentName(g) + ": hard-iron field " +
                             R->hard_iron.segment[g].note);
-  if (!R->hard_iron.converged)
-    R->warnings.push_back("hard-iron fit did not converge: " + R->hard_iron.termination);
+  for (int g = 0; g < nseg; ++g)  // each segment's field is a solve of its own
+    if (R->hard_iron.segment[g].not_converged)
+      R->warnings.push_back("segment " + config.segmentName(g) + ": hard-iron field " +
+                            R->hard_iron.segment[g].note);
   return true;
 }
 

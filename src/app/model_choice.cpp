@@ -47,15 +47,31 @@ std::string padded(const std::string& text, std::size_t width) {
   return text.size() >= width ? text : text + std::string(width - text.size(), ' ');
 }
 
-/// Is the named model's fit of this run converged?
-bool converged(const CruiseResult& R, const std::string& name) {
-  if (name == kConstant) return R.joint_constant.converged;
-  if (name == kSinusoid) return R.joint.converged;
-  if (name == kHardIron)
-    return R.hard_iron.converged && (R.hard_iron_walk.station.empty() || R.hard_iron_walk.converged);
+/// Which solve of the named model's fit did not converge for segment g
+/// ("" where it converged): the hard iron's field per segment is solved
+/// segment by segment; the hard-iron walk, the joint fits and the cards'
+/// are each one solve over every segment.
+std::string notConvergedIn(const CruiseResult& R, const std::string& name, int g) {
+  const std::string every = "its one solve over every segment";
+  if (name == kConstant) return R.joint_constant.converged ? "" : every;
+  if (name == kSinusoid) return R.joint.converged ? "" : every;
+  if (name == kHardIron) {
+    bool walk_used = false, field_used = false;  // which of its fits serve g's stations
+    for (const auto& st : R.stations)
+      if (st.in_joint && st.segment_index == g) (st.hard_iron_walk ? walk_used : field_used) = true;
+    if (walk_used && !R.hard_iron_walk.converged) return "the walk's one solve over every segment";
+    const bool field_failed = g >= 0 && g < static_cast<int>(R.hard_iron.segment.size()) &&
+                              R.hard_iron.segment[g].not_converged;
+    return field_used && field_failed ? "the solve of this segment's field" : "";
+  }
   const DeviationCardFit& f =
       name == cardKindName(CardKind::kPhysical) ? R.choice.card : R.choice.five_term;
-  return f.converged && (!f.walk_done || f.walk.converged);
+  return f.converged && (!f.walk_done || f.walk.converged) ? "" : every;
+}
+
+/// Is the named model's fit of this run converged for segment g?
+bool converged(const CruiseResult& R, const std::string& name, int g) {
+  return notConvergedIn(R, name, g).empty();
 }
 
 /// Is the joint sinusoid not identifiable in segment g (its note says why)?
@@ -201,10 +217,10 @@ constexpr std::size_t kMinStationsForModelChoice = 10;
 void recommendSinusoid(CruiseResult& R, int nseg, const std::vector<StationResult*>& who) {
   ModelChoice& C = R.choice;
   C.recommended.assign(nseg, kSinusoid);
-  C.recommended_converged = converged(R, kSinusoid);
+  C.recommended_converged = converged(R, kSinusoid, 0);
   // the joint constant where the sinusoid is not identifiable (said)
   for (int g = 0; g < nseg; ++g) {
-    if (!sinusoidNotIdentifiable(R, g) || !converged(R, kConstant)) continue;
+    if (!sinusoidNotIdentifiable(R, g) || !converged(R, kConstant, g)) continue;
     C.recommended[g] = kConstant;
     C.note += "; segment " + R.config.segmentName(g) +
               ": the joint sinusoid is not identifiable there, the joint constant is recommended";
@@ -669,7 +685,7 @@ std::string whyNotFitted(const CruiseResult& R, const std::string& model, int g)
 /// Why each candidate may not be recommended in each segment although it is
 /// compared (ModelCandidate::set_aside), and why it has no fit there at all
 /// (ModelCandidate::not_fitted, said in its score): its full-data fit did not converge
-/// ("not converged", every segment), or the model is not identifiable in the
+/// for the segment ("not converged": notConvergedIn), or the model is not identifiable in the
 /// segment ("not identifiable": the hard iron's field at the edge of its
 /// domain, the sinusoid seen too little); the rule then chooses among the
 /// others (docs/design.md §12).
@@ -677,12 +693,11 @@ void setAsideWhereUnusable(const CruiseResult& R, int nseg, std::vector<ModelCan
   for (ModelCandidate& c : cand) {
     c.set_aside.assign(nseg, "");
     c.not_fitted.assign(nseg, "");
-    const bool failed = !converged(R, c.name);
     for (int g = 0; g < nseg; ++g) {
       c.not_fitted[g] = whyNotFitted(R, c.name, g);  // said where no station is scored
       const bool unidentified = (c.name == kHardIron && hardIronNotIdentifiable(R, g)) ||
                                 (c.name == kSinusoid && sinusoidNotIdentifiable(R, g));
-      if (failed) c.set_aside[g] = "not converged";
+      if (!converged(R, c.name, g)) c.set_aside[g] = "not converged";
       else if (unidentified) c.set_aside[g] = "not identifiable";
     }
   }
@@ -692,11 +707,11 @@ void setAsideWhereUnusable(const CruiseResult& R, int nseg, std::vector<ModelCan
 std::string setAsideNote(const CruiseResult& R, const std::vector<ModelCandidate>& cand,
                          const SegmentComparison& sc) {
   const std::string& name = cand[sc.set_aside].name;
-  // (a fit that did not converge is one solve over every segment: it is
-  // not this segment's own failure, and is set aside in each)
+  // (which solve: one over every segment is not this segment's own failure)
   const std::string why = sc.set_aside_why == "not converged"
-                              ? "'s fit (one solve over every segment) did not converge, so it is "
-                                "set aside in segment "
+                              ? "'s fit did not converge (" +
+                                    notConvergedIn(R, name, sc.segment) +
+                                    "), so it is set aside in segment "
                               : " is not identifiable in segment ";
   return name + why + R.config.segmentName(sc.segment) + ": the rule chose among the others, " +
          cand[sc.best].name + " is recommended there";
@@ -718,7 +733,7 @@ void recommendUncompared(CruiseResult& R, int g, const std::string& why) {
   ModelChoice& C = R.choice;
   const bool sinusoid = !sinusoidNotIdentifiable(R, g);
   const std::string name = sinusoid ? kSinusoid : kConstant;
-  if (!converged(R, name)) return;
+  if (!converged(R, name, g)) return;
   C.recommended[g] = name;
   C.note += (C.note.empty() ? "" : "; ") + why + ": " +
             (sinusoid ? "the joint sinusoid is recommended there"
@@ -773,7 +788,7 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
   upHeadOwnSinusoid(J.who, R);
   if (config.compare.enabled) addModelError(R, J.who, C.comparison, config.compare.threads);
   for (int g = 0; g < nseg; ++g)
-    if (!C.recommended[g].empty() && !converged(R, C.recommended[g]))
+    if (!C.recommended[g].empty() && !converged(R, C.recommended[g], g))
       C.recommended_converged = false;
 }
 

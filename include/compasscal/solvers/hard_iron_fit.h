@@ -40,6 +40,9 @@ struct HardIronStation {
 /// covariance could not be computed.
 struct HardIronSegmentFit {
   int stations = 0;
+  /// its own solve (each segment is solved apart) ended without converging
+  /// (false where the segment was not fitted)
+  bool not_converged = false;
   double bf_nT = 0, br_nT = 0;
   double sbf_nT = NAN, sbr_nT = NAN, rho = NAN;
   std::string note;
@@ -47,9 +50,9 @@ struct HardIronSegmentFit {
 
 struct HardIronFitResult {
   std::vector<HardIronSegmentFit> segment;  ///< indexed by segment
-  bool converged = false;
-  std::string termination;
-  int iterations = 0;
+  bool converged = false;   ///< every fitted segment's solve converged
+  std::string termination;  ///< the first failed segment's termination, or that all converged
+  int iterations = 0;       ///< summed over the segments' solves
   double noise_scale = 1;  ///< sqrt(chi^2 / (m - 2 * segments)): covariances scaled by its square
   double seconds = 0;
 };
