@@ -789,6 +789,16 @@ TEST(EndToEnd, HardIronFieldsAreSolvedSegmentBySegment) {
     EXPECT_NEAR(A.segment[0].sbf_nT * scale, f.sbf_nT, 1e-3 * f.sbf_nT) << g;
     EXPECT_NEAR(A.segment[0].sbr_nT * scale, f.sbr_nT, 1e-3 * f.sbr_nT) << g;
   }
+  // the report reads back which field did not converge (the figure of
+  // amplitude against H says so in its legend: cairo's SVG has the text as
+  // glyph outlines, so that is seen, not asserted)
+  const std::string dir = compasscal_test::tempFolder("segment_solves");
+  writeRunOutputs(R, dir);
+  const RunOutputFolder run = readRunOutputFolder(dir);
+  ASSERT_EQ(run.summary.hard_iron_segments.size(), 3u);
+  EXPECT_EQ(run.summary.hard_iron_segments[0].note.rfind("not converged", 0), 0u);
+  EXPECT_EQ(run.summary.hard_iron_segments[1].note, "");
+  EXPECT_EQ(run.summary.hard_iron_segments[2].note, "");
 }
 
 // A segment of one station (no heading-dependent model is identifiable

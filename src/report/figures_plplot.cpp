@@ -878,8 +878,10 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
     }
     const PLINT col = seg_colours[g % 5];
     drawLine(hx, hy, col, 2.0, 3);
-    keys.push_back({s.segment + ": |b| = " + fmt("%.0f", bmag) + " nT", col, true,
-                    "", 2.0, 3});
+    // (a field whose solve did not converge is where it stopped: said)
+    const bool stopped = s.note.rfind("not converged", 0) == 0;
+    keys.push_back({s.segment + ": |b| = " + fmt("%.0f", bmag) + " nT", col, true, "", 2.0, 3});
+    if (stopped) keys.push_back({"(where its solve stopped)", col, false, ""});
     ++g;
   }
   plcol0(kBlack);

@@ -276,7 +276,8 @@ RunSummary parseRunSummary(const std::string& text, const std::string& path) {
     s.hard_iron_done = isTrue(field(hi, "done"));
     for (const auto& g : elementsOf(field(hi, "segments")))
       s.hard_iron_segments.push_back(
-          {textOf(field(g, "segment")), toNumber(field(g, "bf_nT")), toNumber(field(g, "br_nT"))});
+          {textOf(field(g, "segment")), toNumber(field(g, "bf_nT")), toNumber(field(g, "br_nT")),
+           textOf(field(g, "note"))});
   }
   return s;
 }

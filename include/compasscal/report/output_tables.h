@@ -84,7 +84,13 @@ struct RunSummary {
   double down_minutes = NAN, up_minutes = NAN;  ///< the virtual casts' windows, min
   bool hard_iron_done = false;
   /// The hard-iron fit's field per segment (nT, forward and starboard).
-  struct SegmentField { std::string segment; double bf_nT = 0, br_nT = 0; };
+  /// A segment's one field, nT, and why it has no sigma (summary.json
+  /// hard_iron.segments[].note: "" or e.g. "not converged: ...").
+  struct SegmentField {
+    std::string segment;
+    double bf_nT = 0, br_nT = 0;
+    std::string note;
+  };
   std::vector<SegmentField> hard_iron_segments;
 };
 
