@@ -609,9 +609,12 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
 // A segment where only the constant could be cross-validated (the
 // 18-station kn9710 without SADCP, seed 97501: TCM2-repl has one spinning
 // station, so holding it out leaves the heading-dependent models nothing
-// to fit there) is no choice: the joint sinusoid is recommended, with its
-// own sigma.  Until 2026-12-24 the constant was, its first harmonic 0 +- 0
-// where the truth is 18-27 deg.
+// to fit there) is no choice: the physical model (the hard-iron walk) is
+// recommended as a prior choice, with its own sigma, and its ellipses hold
+// the truth.  Until 2026-12-24 the constant was, its first harmonic 0 +- 0
+// where the truth is 18-27 deg; then the joint sinusoid (5.5 deg RMS here
+// against the walk's 7.9: on 18 stations the prior choice costs, on 40 it
+// gains, benchmarks/RESULTS.md).
 TEST(EndToEnd, OnlyTheConstantCrossValidatedIsNoChoice) {
   REQUIRE_SHARED();
   CruiseConfig c = kn9710Stations18(97501);
@@ -621,10 +624,11 @@ TEST(EndToEnd, OnlyTheConstantCrossValidatedIsNoChoice) {
   const CruiseResult R = runCruise(c, o);
   ASSERT_TRUE(R.choice.done) << R.choice.note;
   ASSERT_EQ(R.choice.recommended.size(), 3u);
-  EXPECT_EQ(R.choice.recommended[1], "sinusoid");
+  EXPECT_EQ(R.choice.recommended[1], "hard_iron");
   EXPECT_NE(R.choice.note.find("segment TCM2-repl could be cross-validated only with the "
                                "constant (no heading-dependent model scored a station there): "
-                               "the joint sinusoid is recommended there"),
+                               "the physical model (hard_iron) is recommended there, as a prior "
+                               "choice"),
             std::string::npos)
       << R.choice.note;
   const std::string text = formatModelComparison(R);
@@ -634,7 +638,7 @@ TEST(EndToEnd, OnlyTheConstantCrossValidatedIsNoChoice) {
   for (const StationResult& st : R.stations) {
     if (st.segment_index != 1) continue;
     ++n;
-    EXPECT_EQ(st.best.model, "sinusoid") << st.number;
+    EXPECT_EQ(st.best.model, "hard_iron") << st.number;
     ASSERT_TRUE(std::isfinite(st.best.sa_deg) && st.best.sa_deg > 0) << st.number;
     JointStationFit f;
     f.sa_deg = st.best.sa_deg;

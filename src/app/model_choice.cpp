@@ -727,18 +727,28 @@ bool headingDependentScored(const SegmentComparison& sc) {
 }
 
 /// A segment without a cross-validated choice (`why` says so, naming it):
-/// the joint sinusoid, said; the constant where the sinusoid is not
-/// identifiable there (its first harmonic's sigma then unknown).
-void recommendUncompared(CruiseResult& R, int g, const std::string& why) {
+/// a prior choice, said.  The physical model (the hard iron: a spurious
+/// field against the Earth's H, the paper's Fig. 20) where it is a
+/// candidate, identifiable and converged there; else the joint sinusoid;
+/// the constant where the sinusoid is not identifiable there (its first
+/// harmonic's sigma then unknown).  Each carries its own ellipse.
+void recommendUncompared(CruiseResult& R, const std::vector<ModelCandidate>& cand, int g,
+                         const std::string& why) {
   ModelChoice& C = R.choice;
+  const bool hard_iron =
+      std::any_of(cand.begin(), cand.end(), [](const ModelCandidate& c) { return c.name == kHardIron; }) &&
+      !hardIronNotIdentifiable(R, g) && whyNotFitted(R, kHardIron, g).empty() &&
+      converged(R, kHardIron, g);
   const bool sinusoid = !sinusoidNotIdentifiable(R, g);
-  const std::string name = sinusoid ? kSinusoid : kConstant;
+  const std::string name = hard_iron ? kHardIron : sinusoid ? kSinusoid : kConstant;
   if (!converged(R, name, g)) return;
   C.recommended[g] = name;
   C.note += (C.note.empty() ? "" : "; ") + why + ": " +
-            (sinusoid ? "the joint sinusoid is recommended there"
-                      : "the joint sinusoid is not identifiable there, the joint constant "
-                        "is recommended");
+            (hard_iron  ? "the physical model (hard_iron) is recommended there, as a prior "
+                          "choice"
+             : sinusoid ? "the joint sinusoid is recommended there"
+                        : "the joint sinusoid is not identifiable there, the joint constant "
+                          "is recommended");
 }
 
 /// Each segment's recommendation from the comparison, and each station's
@@ -758,7 +768,7 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
                                 !headingDependentScored(sc);
     if (sc.best < 0 || constant_alone) {
       const std::string& seg = R.config.segmentName(g);
-      recommendUncompared(R, g,
+      recommendUncompared(R, cand, g,
                           constant_alone
                               ? "segment " + seg + " could be cross-validated only with the "
                                                    "constant (no heading-dependent model scored "
