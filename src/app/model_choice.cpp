@@ -735,10 +735,10 @@ bool headingDependentScored(const SegmentComparison& sc) {
 void recommendUncompared(CruiseResult& R, const std::vector<ModelCandidate>& cand, int g,
                          const std::string& why) {
   ModelChoice& C = R.choice;
-  const bool hard_iron =
-      std::any_of(cand.begin(), cand.end(), [](const ModelCandidate& c) { return c.name == kHardIron; }) &&
-      !hardIronNotIdentifiable(R, g) && whyNotFitted(R, kHardIron, g).empty() &&
-      converged(R, kHardIron, g);
+  const bool candidate = std::any_of(cand.begin(), cand.end(),
+                                     [](const ModelCandidate& c) { return c.name == kHardIron; });
+  const bool hard_iron = candidate && !hardIronNotIdentifiable(R, g) &&
+                         whyNotFitted(R, kHardIron, g).empty() && converged(R, kHardIron, g);
   const bool sinusoid = !sinusoidNotIdentifiable(R, g);
   const std::string name = hard_iron ? kHardIron : sinusoid ? kSinusoid : kConstant;
   if (!converged(R, name, g)) return;
