@@ -293,7 +293,8 @@ SegmentComparison compareSegment(const std::vector<JointStation>& st, int g,
     const bool known = g < static_cast<int>(why.size()) && !why[g].empty();
     m.note = !h.ok[c]  ? h.note[c]
              : !here[c] ? (known ? "not fitted there: " + why[g]
-                                 : "no station of the segment scored (the model is not fitted there)")
+                                 : "no station of the segment scored (with one held out, the "
+                                   "others did not give the model an estimate there)")
              : common.empty() ? "no station could be scored"
                               : "";
     if (!m.ok) continue;

@@ -634,6 +634,14 @@ TEST(EndToEnd, OnlyTheConstantCrossValidatedIsNoChoice) {
   const std::string text = formatModelComparison(R);
   EXPECT_NE(text.find("<- recommended (see the note)"), std::string::npos) << text;
   EXPECT_EQ(text.find("nan"), std::string::npos) << text;
+  // the walk is fitted there; it could only not be scored (said so, not
+  // "not fitted")
+  ASSERT_EQ(R.choice.comparison.size(), 3u);
+  for (const ModelScore& m : R.choice.comparison[1].score) {
+    if (m.model != "hard_iron") continue;
+    EXPECT_EQ(m.note, "no station of the segment scored (with one held out, the others did "
+                      "not give the model an estimate there)");
+  }
   int inside = 0, n = 0;
   for (const StationResult& st : R.stations) {
     if (st.segment_index != 1) continue;

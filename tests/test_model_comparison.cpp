@@ -194,7 +194,9 @@ TEST(ModelComparison, CandidateNotFittedInTheSegmentIsLeftOutNotBlocking) {
   const auto r = compareModels(S.js, 1, {fixedAt(2.0), fixedAt(NAN), fixedAt(3.0)}, s);
   EXPECT_TRUE(r[0].score[0].ok);
   EXPECT_FALSE(r[0].score[1].ok);
-  EXPECT_NE(r[0].score[1].note.find("not fitted there"), std::string::npos) << r[0].score[1].note;
+  EXPECT_EQ(r[0].score[1].note,
+            "no station of the segment scored (with one held out, the others did not give the "
+            "model an estimate there)");
   EXPECT_TRUE(r[0].score[2].ok);
   EXPECT_EQ(r[0].score[0].stations, 6);
   EXPECT_EQ(r[0].best, 0);
