@@ -1227,6 +1227,19 @@ void drawModelChoice(const RunOutputFolder& run) {
     keys.push_back({set_aside ? "★: simplest within 1 s.e., or the" : "★: simplest within 1 s.e.",
                     kBlack, false, ""});
     if (set_aside) keys.push_back({"rule among the rest (note)", kBlack, false, ""});
+    // a segment whose recommended model has no score (nothing could be
+    // compared there: a prior choice, said in the note) has no star to draw
+    bool header = false;
+    for (const auto& c : s.model_choice) {
+      const bool scored = std::any_of(c.scores.begin(), c.scores.end(), [&c](const auto& m) {
+        return m.model == c.recommended && std::isfinite(m.delta);
+      });
+      if (scored || c.recommended.empty()) continue;
+      if (!header) keys.push_back({"recommended, not compared:", kBlack, false, ""});
+      header = true;
+      keys.push_back({c.segment + ": " + c.recommended, segmentColour(indexOf(segs, c.segment)),
+                      true, ""});
+    }
     legend(keys);
   }
   std::string t = "Random-walk steps by their evidence";
