@@ -656,6 +656,14 @@ TEST(EndToEnd, OnlyTheConstantCrossValidatedIsNoChoice) {
   }
   EXPECT_EQ(n, 6);
   EXPECT_GE(inside, 5);
+  // without the walk (one field per segment, fitted from the one spinning
+  // station, whose sigma would be carried to every station) the prior
+  // choice is the joint sinusoid, as before
+  c.hard_iron_walk.walk_auto = false;
+  c.hard_iron_walk.walk_nT_per_sqrt_day = 0;
+  const CruiseResult W = runCruise(c, o);
+  ASSERT_EQ(W.choice.recommended.size(), 3u);
+  EXPECT_EQ(W.choice.recommended[1], "sinusoid") << W.choice.note;
 }
 
 // Without the model choice the joint sinusoid is recommended everywhere,

@@ -727,9 +727,10 @@ bool headingDependentScored(const SegmentComparison& sc) {
 }
 
 /// A segment without a cross-validated choice (`why` says so, naming it):
-/// a prior choice, said.  The physical model (the hard iron: a spurious
+/// a prior choice, said.  The physical model (the hard-iron walk: a spurious
 /// field against the Earth's H, the paper's Fig. 20) where it is a
-/// candidate, identifiable and converged there; else the joint sinusoid;
+/// candidate, serves the segment's stations, and is identifiable and
+/// converged there; else the joint sinusoid;
 /// the constant where the sinusoid is not identifiable there (its first
 /// harmonic's sigma then unknown).  Each carries its own ellipse.
 void recommendUncompared(CruiseResult& R, const std::vector<ModelCandidate>& cand, int g,
@@ -737,7 +738,13 @@ void recommendUncompared(CruiseResult& R, const std::vector<ModelCandidate>& can
   ModelChoice& C = R.choice;
   const bool candidate = std::any_of(cand.begin(), cand.end(),
                                      [](const ModelCandidate& c) { return c.name == kHardIron; });
-  const bool hard_iron = candidate && !hardIronNotIdentifiable(R, g) &&
+  // the walk, whose sigma grows away from the stations that inform it (not
+  // one field per segment, which would carry one spinning station's sigma
+  // to every station of the segment)
+  const bool walk = std::any_of(R.stations.begin(), R.stations.end(), [g](const StationResult& st) {
+    return st.in_joint && st.segment_index == g && st.hard_iron_walk;
+  });
+  const bool hard_iron = candidate && walk && !hardIronNotIdentifiable(R, g) &&
                          whyNotFitted(R, kHardIron, g).empty() && converged(R, kHardIron, g);
   const bool sinusoid = !sinusoidNotIdentifiable(R, g);
   const std::string name = hard_iron ? kHardIron : sinusoid ? kSinusoid : kConstant;
