@@ -1223,3 +1223,58 @@ TEST(CruiseReport, ModelChoiceFigureAndTable) {
   EXPECT_TRUE(exists(cc.out + "/figures/misfit_recommended.png"));
   EXPECT_TRUE(exists(cc.out + "/figures/recommended_terms.png"));
 }
+
+namespace {
+/// A copy of a run folder whose stations.csv has `value` in `column` at row
+/// `row` (a hand edit), its report written again; the misfit figure's PNG.
+Image misfitFigureWithEdit(const std::string& from, const std::string& tag, const char* column,
+                           std::size_t row, const std::string& value) {
+  const std::string dir = compasscal_test::tempFolder(tag);
+  std::filesystem::copy(from, dir, std::filesystem::copy_options::recursive |
+                                       std::filesystem::copy_options::overwrite_existing);
+  CsvTable t = readCsvTable(dir + "/stations.csv");
+  t.rows.at(row).at(static_cast<std::size_t>(t.column(column))) = value;
+  std::ofstream out(dir + "/stations.csv", std::ios::trunc);
+  auto line = [&out](const std::vector<std::string>& cells) {
+    for (std::size_t i = 0; i < cells.size(); ++i) out << (i ? "," : "") << csvField(cells[i]);
+    out << "\n";
+  };
+  line(t.columns);
+  for (const auto& r : t.rows) line(r);
+  out.close();
+  writeCruiseReport(dir, stationColumnAttributes());
+  return decodePng(fileBytes(dir + "/figures/misfit_joint.png"));
+}
+
+/// Coloured pixels in a band of rows (fractions of the height from the top)
+/// over the plot area's columns.
+int colouredPixelsInRows(const Image& im, double from, double to) {
+  int n = 0;
+  for (int y = static_cast<int>(from * im.h); y < static_cast<int>(to * im.h); ++y)
+    for (int x = im.w * 8 / 100; x < im.w * 72 / 100; ++x) {
+      const std::uint8_t* p = &im.px[(static_cast<std::size_t>(y) * im.w + x) * im.channels];
+      const int hi = std::max({p[0], p[1], p[2]}), lo = std::min({p[0], p[1], p[2]});
+      if (hi - lo > 60) ++n;
+    }
+  return n;
+}
+}  // namespace
+
+// A value beyond a misfit figure's shared scale (the 99th percentile; here
+// a hand edit of stations.csv to 10 000 cm/s) is drawn at the edge of its
+// panel, not left off the figure: the band just inside the top panel's top
+// edge has more coloured pixels than with that value empty.  (The legend
+// counts it, "1 beyond ±M cm/s, drawn at the edge"; seen, not asserted.)
+TEST(CruiseReport, MisfitBeyondTheScaleIsDrawnAtTheEdge) {
+  REQUIRE_SHARED();
+  const CardCruise& cc = cardCruise();
+  const Image far = misfitFigureWithEdit(cc.out, "edge_far", "down_joint_du_cm_s", 2, "10000");
+  const Image none = misfitFigureWithEdit(cc.out, "edge_none", "down_joint_du_cm_s", 2, "");
+  ASSERT_TRUE(far.ok && none.ok);
+  ASSERT_EQ(far.h, none.h);
+  // the top panel spans 0.53-0.90 of the page upwards: rows 0.10-0.47 of
+  // the height from the top; its top edge's band
+  const int at_edge = colouredPixelsInRows(far, 0.10, 0.125);
+  const int without = colouredPixelsInRows(none, 0.10, 0.125);
+  EXPECT_GT(at_edge, without + 20) << at_edge << " against " << without;
+}

@@ -577,6 +577,19 @@ const ModelColumns kMisfitModels[] = {
 
 // ---- the figures -----------------------------------------------------------
 
+/// The values with those beyond the range r put just inside its edge (so
+/// that a value off scale is seen, not dropped), counted in *off (if given).
+std::vector<double> atTheEdge(const std::vector<double>& v, const Range& r, int* off) {
+  std::vector<double> out = v;
+  const double top = r.hi - 0.01 * (r.hi - r.lo), bottom = r.lo + 0.01 * (r.hi - r.lo);
+  for (double& x : out) {
+    if (!finite(x) || (x <= top && x >= bottom)) continue;
+    x = x > top ? top : bottom;
+    if (off) ++*off;
+  }
+  return out;
+}
+
 /// LADCP - SADCP u and v of each virtual cast per station, for one model.
 void drawMisfit(const RunOutputFolder& run, const ModelColumns& m, const Range& yr) {
   const CsvTable& t = run.stations;
@@ -587,6 +600,7 @@ void drawMisfit(const RunOutputFolder& run, const ModelColumns& m, const Range& 
   const char* ylabels[] = {"LADCP − SADCP u (cm/s)", "LADCP − SADCP v (cm/s)"};
   const Viewport vps[] = {{kLeft, kRight, 0.53, 0.90}, {kLeft, kRight, 0.10, 0.47}};
   std::string rms_text;
+  int off_scale = 0;  // values beyond the shared range, drawn at its edge
   for (int c = 0; c < 2; ++c) {
     axes(vps[c], ax.lo, ax.hi, yr.lo, yr.hi, c == 1 ? "station" : "", ylabels[c],
          c == 1 ? "bcnst" : "bcst");
@@ -595,18 +609,28 @@ void drawMisfit(const RunOutputFolder& run, const ModelColumns& m, const Range& 
     for (const Cast& k : casts) {
       const std::vector<double> y =
           t.numbers(std::string(k.name) + "_" + m.key + "_" + comps[c] + "_cm_s");
-      if (std::string(k.name) == "mean") drawSegmentLine(ax, y, kGrey, 1.0);
-      drawPoints(ax.station, y, k.colour, k.glyph, std::string(k.name) == "mean" ? 1.0 : 0.8);
+      if (std::string(k.name) == "mean") drawSegmentLine(ax, atTheEdge(y, yr, nullptr), kGrey, 1.0);
+      drawPoints(ax.station, atTheEdge(y, yr, &off_scale), k.colour, k.glyph,
+                 std::string(k.name) == "mean" ? 1.0 : 0.8);
       if (std::string(k.name) == "mean")
         rms_text += std::string(c == 0 ? "u " : ", v ") + fmt("%.1f", rms(y));
     }
     plcol0(kBlack);
     plbox("bcst", 0, 0, "bcstv", 0, 0);
-    if (c == 0)
-      legend({{"down-cast (first " + fmt("%g", run.summary.down_minutes) + " min)", kBlue, false, "▼"},
-              {"up-cast (last " + fmt("%g", run.summary.up_minutes) + " min)", kOrange, false, "▲"},
-              {"mean cast (whole cast)", kBlack, true, "•", 1.0}});
   }
+  // (the legend after both panels, so that it can count what is off scale)
+  std::vector<Key> keys = {
+      {"down-cast (first " + fmt("%g", run.summary.down_minutes) + " min)", kBlue, false, "▼"},
+      {"up-cast (last " + fmt("%g", run.summary.up_minutes) + " min)", kOrange, false, "▲"},
+      {"mean cast (whole cast)", kBlack, true, "•", 1.0}};
+  if (off_scale > 0) {
+    keys.push_back({std::to_string(off_scale) + " beyond ±" + fmt("%.0f", yr.hi) + " cm/s,", kBlack,
+                    false, ""});
+    keys.push_back({"drawn at the edge", kBlack, false, ""});
+  }
+  plvpor(vps[0].x0, vps[0].x1, vps[0].y0, vps[0].y1);  // the legend beside the top panel
+  plwind(0, 1, 0, 1);
+  legend(keys);
   title("LADCP − SADCP " + afterModel(m) + "   (RMS of the mean cast: " + rms_text +
         " cm/s)");
 }
