@@ -47,6 +47,18 @@ std::string padded(const std::string& text, std::size_t width) {
   return text.size() >= width ? text : text + std::string(width - text.size(), ' ');
 }
 
+/// Which of the hard iron's fits serve segment g's stations: the walk, one
+/// field per segment (a station not in the walk), or both.
+struct HardIronFitsServing {
+  bool walk = false, field = false;
+};
+HardIronFitsServing hardIronFitsServing(const CruiseResult& R, int g) {
+  HardIronFitsServing s;
+  for (const auto& st : R.stations)
+    if (st.in_joint && st.segment_index == g) (st.hard_iron_walk ? s.walk : s.field) = true;
+  return s;
+}
+
 /// Which solve of the named model's fit did not converge for segment g
 /// ("" where it converged): the hard iron's field per segment is solved
 /// segment by segment; the hard-iron walk, the joint fits and the cards'
@@ -56,13 +68,11 @@ std::string notConvergedIn(const CruiseResult& R, const std::string& name, int g
   if (name == kConstant) return R.joint_constant.converged ? "" : every;
   if (name == kSinusoid) return R.joint.converged ? "" : every;
   if (name == kHardIron) {
-    bool walk_used = false, field_used = false;  // which of its fits serve g's stations
-    for (const auto& st : R.stations)
-      if (st.in_joint && st.segment_index == g) (st.hard_iron_walk ? walk_used : field_used) = true;
-    if (walk_used && !R.hard_iron_walk.converged) return "the walk's one solve over every segment";
+    const HardIronFitsServing serving = hardIronFitsServing(R, g);
+    if (serving.walk && !R.hard_iron_walk.converged) return "the walk's one solve over every segment";
     const bool field_failed = g >= 0 && g < static_cast<int>(R.hard_iron.segment.size()) &&
                               R.hard_iron.segment[g].not_converged;
-    return field_used && field_failed ? "the solve of this segment's field" : "";
+    return serving.field && field_failed ? "the solve of this segment's field" : "";
   }
   const DeviationCardFit& f =
       name == cardKindName(CardKind::kPhysical) ? R.choice.card : R.choice.five_term;
@@ -740,12 +750,9 @@ void recommendUncompared(CruiseResult& R, const std::vector<ModelCandidate>& can
                                      [](const ModelCandidate& c) { return c.name == kHardIron; });
   // the walk, whose sigma grows away from the stations that inform it (not
   // one field per segment, which would carry one spinning station's sigma
-  // to every station of the segment)
-  const bool walk = std::any_of(R.stations.begin(), R.stations.end(), [g](const StationResult& st) {
-    return st.in_joint && st.segment_index == g && st.hard_iron_walk;
-  });
-  const bool hard_iron = candidate && walk && !hardIronNotIdentifiable(R, g) &&
-                         whyNotFitted(R, kHardIron, g).empty() && converged(R, kHardIron, g);
+  // to every station of the segment); identifiable there by its own steps
+  const bool hard_iron = candidate && hardIronFitsServing(R, g).walk &&
+                         !hardIronNotIdentifiable(R, g) && converged(R, kHardIron, g);
   const bool sinusoid = !sinusoidNotIdentifiable(R, g);
   const std::string name = hard_iron ? kHardIron : sinusoid ? kSinusoid : kConstant;
   if (!converged(R, name, g)) return;
