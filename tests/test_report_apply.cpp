@@ -35,6 +35,7 @@
 #include "compasscal/io/pd0_writer.h"
 #include "compasscal/report/cruise_report.h"
 #include "compasscal/report/output_tables.h"
+#include "compasscal/report/process_split.h"
 #include "compasscal/report/stations_netcdf.h"
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/simulate/simulator.h"
@@ -1277,4 +1278,46 @@ TEST(CruiseReport, MisfitBeyondTheScaleIsDrawnAtTheEdge) {
   const int at_edge = colouredPixelsInRows(far, 0.10, 0.125);
   const int without = colouredPixelsInRows(none, 0.10, 0.125);
   EXPECT_GT(at_edge, without + 20) << at_edge << " against " << without;
+}
+
+// The figures drawn on two processes (the default) are those drawn in one,
+// byte for byte (each SVG's cairo surface id aside: a counter of the
+// process that drew it), and every figure of the list is there.
+TEST(CruiseReport, FiguresAreTheSameDrawnInOneProcessOrTwo) {
+  REQUIRE_SHARED();
+  const CardCruise& cc = cardCruise();
+  auto drawn = [&](const std::string& tag, int processes) {
+    const std::string dir = compasscal_test::tempFolder(tag);
+    std::filesystem::copy(cc.out, dir, std::filesystem::copy_options::recursive |
+                                           std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::remove_all(dir + "/figures");
+    FigureOptions opt;
+    opt.processes = processes;
+    const std::vector<FigureFile> files = writeFigures(readRunOutputFolder(dir), opt);
+    std::map<std::string, std::string> bytes;
+    const std::regex surface("<g id=\"surface[0-9]+\">");
+    auto text = [&](const std::string& path) {
+      const std::vector<std::uint8_t> b = fileBytes(dir + "/" + path);
+      return std::string(b.begin(), b.end());
+    };
+    for (const FigureFile& f : files) {
+      bytes[f.png] = text(f.png);
+      bytes[f.svg] = std::regex_replace(text(f.svg), surface, "<g id=\"surface\">");
+    }
+    return bytes;
+  };
+  const auto one = drawn("figures_one", 1);
+  // (a second thread would keep the drawing in this process: no split tested)
+  ASSERT_EQ(threadsOfThisProcess(), 1);
+  const auto two = drawn("figures_two", 2);
+  ASSERT_GE(one.size(), 16u);
+  ASSERT_EQ(one.size(), two.size());
+  for (const auto& kv : one) {
+    ASSERT_TRUE(two.count(kv.first)) << kv.first;
+    EXPECT_GT(kv.second.size(), 1000u) << kv.first;
+    EXPECT_TRUE(kv.second == two.at(kv.first)) << kv.first;
+  }
+  FigureOptions bad;
+  bad.processes = 0;
+  EXPECT_THROW(writeFigures(readRunOutputFolder(cc.out), bad), std::invalid_argument);
 }

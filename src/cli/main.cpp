@@ -122,22 +122,35 @@ void printFirstLines(const std::vector<std::string>& lines, const char* what,
               << lines.size() << " in all, " << where << ")\n";
 }
 
-int cmdRun(const std::string& config_path, const std::string& out, const std::string& truth,
-           bool quiet, int jobs) {
-  CruiseConfig config = readCruiseConfig(config_path);
-  if (!out.empty()) config.output_folder = out;
-  checkOutputFolder(config, config.output_folder);
-  RunOptions opt;
-  opt.truth_file = truth;
-  opt.threads = jobs;
-  config.compare.threads = jobs;  // the model choice's fold refits too
-  if (!quiet) opt.progress = ProgressPrinter();
-  if (!config.use_sadcp)
-    std::cout << "no shipboard ADCP (inputs.sadcp absent): the calibration rests on the "
-                 "LADCP-only evidence (heading oscillation of spinning casts"
-              << (fitsHeadsSeparately(config) ? ", the compass comparison of the two heads" : "")
-              << ") and the random-walk prior\n";
-  CruiseResult R = runCruise(config, opt);
+/// The run's exit code and, when it is not 0, what stderr says of it.
+struct RunVerdict {
+  int code = 0;
+  std::string message;
+};
+
+RunVerdict verdictOf(const CruiseConfig& config, const CruiseResult& R) {
+  if (!R.stations.empty() && R.skipped() == static_cast<int>(R.stations.size()))
+    return {kExitNothingUsable, "compasscal: no usable station: all " +
+                                    std::to_string(R.stations.size()) +
+                                    " were skipped (reasons above and in stations.csv); outputs "
+                                    "written, exit code " + std::to_string(kExitNothingUsable)};
+  // exit code 3 only when a recommended model did not converge (the others
+  // are warnings in the outputs)
+  if (R.choice.done && !R.choice.recommended_converged)
+    return {3, "compasscal: the recommended model of some segment did not converge (see "
+               "summary.json model_choice); outputs written, exit code 3"};
+  if (!R.choice.done && config.joint_enabled && !R.joint.converged)
+    return {kExitNotConverged, "compasscal: the joint fit did not converge (" +
+                                   R.joint.termination + "); outputs written, exit code " +
+                                   std::to_string(kExitNotConverged)};
+  return {};
+}
+
+/// Run one cruise, write and print its outputs; the verdict.  (The result
+/// is released before the report is drawn: the drawing processes are
+/// forked from a smaller process.)
+RunVerdict runAndPrint(const CruiseConfig& config, const RunOptions& opt) {
+  const CruiseResult R = runCruise(config, opt);
   writeRunOutputs(R, config.output_folder);
   std::cout << "cruise " << config.cruise << ": " << R.stations.size() << " stations, "
             << R.skipped() << " skipped\n";
@@ -164,26 +177,28 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
             << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";
+  return verdictOf(config, R);
+}
+
+int cmdRun(const std::string& config_path, const std::string& out, const std::string& truth,
+           bool quiet, int jobs) {
+  CruiseConfig config = readCruiseConfig(config_path);
+  if (!out.empty()) config.output_folder = out;
+  checkOutputFolder(config, config.output_folder);
+  RunOptions opt;
+  opt.truth_file = truth;
+  opt.threads = jobs;
+  config.compare.threads = jobs;  // the model choice's fold refits too
+  if (!quiet) opt.progress = ProgressPrinter();
+  if (!config.use_sadcp)
+    std::cout << "no shipboard ADCP (inputs.sadcp absent): the calibration rests on the "
+                 "LADCP-only evidence (heading oscillation of spinning casts"
+              << (fitsHeadsSeparately(config) ? ", the compass comparison of the two heads" : "")
+              << ") and the random-walk prior\n";
+  const RunVerdict verdict = runAndPrint(config, opt);
   printReport(config.output_folder);
-  if (!R.stations.empty() && R.skipped() == static_cast<int>(R.stations.size())) {
-    std::cerr << "compasscal: no usable station: all " << R.stations.size()
-              << " were skipped (reasons above and in stations.csv); outputs written, exit code "
-              << kExitNothingUsable << "\n";
-    return kExitNothingUsable;
-  }
-  // exit code 3 only when a recommended model did not converge (the others
-  // are warnings in the outputs)
-  if (R.choice.done && !R.choice.recommended_converged) {
-    std::cerr << "compasscal: the recommended model of some segment did not converge (see "
-                 "summary.json model_choice); outputs written, exit code 3\n";
-    return 3;
-  }
-  if (!R.choice.done && config.joint_enabled && !R.joint.converged) {
-    std::cerr << "compasscal: the joint fit did not converge (" << R.joint.termination
-              << "); outputs written, exit code " << kExitNotConverged << "\n";
-    return kExitNotConverged;
-  }
-  return 0;
+  if (verdict.code != 0) std::cerr << verdict.message << "\n";
+  return verdict.code;
 }
 
 int cmdApply(const std::string& config_path, const std::string& from, const std::string& out,

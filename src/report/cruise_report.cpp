@@ -373,9 +373,10 @@ CruiseReportFiles writeCruiseReport(const std::string& folder,
                                     const FigureOptions& options) {
   const RunOutputFolder run = readRunOutputFolder(folder);
   CruiseReportFiles files;
-  files.figures = writeFigures(run, options);
-  writeStationsNetcdf(run.stations, station_columns, run.summary.cruise,
-                     folder + "/" + files.stations_netcdf);
+  files.figures = writeFiguresAlongside(run, options, [&] {
+    writeStationsNetcdf(run.stations, station_columns, run.summary.cruise,
+                       folder + "/" + files.stations_netcdf);
+  });
   writeReportHtml(run, files.figures, folder + "/" + files.html);
   return files;
 }

@@ -21,6 +21,7 @@
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/core/heading_model.h"
 #include "compasscal/report/figures.h"
+#include "compasscal/report/process_split.h"
 
 namespace compasscal {
 
@@ -1307,17 +1308,47 @@ std::string scoredOn(const RunSummary& s) {
              : "the virtual casts";
 }
 
+/// One y range for every model's misfits, so that before and after compare
+/// by eye: the 99th percentile of every model, or the uncorrected maximum
+/// when larger (up to 3 times that), cm/s.
+Range misfitRange(const CsvTable& t) {
+  std::vector<double> all;
+  for (const ModelColumns& m : kMisfitModels)
+    for (const char* cast : {"down", "up", "mean"})
+      for (const char* comp : {"du", "dv"}) {
+        const auto v = t.numbers(std::string(cast) + "_" + m.key + "_" + comp + "_cm_s");
+        all.insert(all.end(), v.begin(), v.end());
+      }
+  const Range yr = symmetricRange(all);
+  double orig = 0;
+  for (const char* cast : {"down", "up", "mean"})
+    for (const char* comp : {"du", "dv"})
+      for (double v : t.numbers(std::string(cast) + "_orig_" + comp + "_cm_s"))
+        if (finite(v)) orig = std::max(orig, 1.05 * std::fabs(v));
+  const double m = std::min(std::max(yr.hi, orig), 3 * yr.hi);
+  return Range{-m, m};
+}
+
 }  // namespace
 
 std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOptions& opt) {
+  return writeFiguresAlongside(run, opt, nullptr);
+}
+
+std::vector<FigureFile> writeFiguresAlongside(const RunOutputFolder& run, const FigureOptions& opt,
+                                              const std::function<void()>& alongside) {
   if (opt.width_px < 400 || opt.height_px < 300)
     throw std::invalid_argument("figure size must be at least 400 x 300 pixels");
+  if (opt.processes < 1 || opt.processes > 16)
+    throw std::invalid_argument("figure processes must be 1..16");
   // PLplot keeps its streams in global state: one figure set at a time
   static std::mutex plplot;
   std::lock_guard<std::mutex> lock(plplot);
   const std::string dir = run.folder + "/figures";
   makeFolders(dir);
+  // the figures are listed first, then drawn (on several processes)
   std::vector<FigureFile> out;
+  std::vector<std::function<void()>> draws;
   auto emit = [&](const std::string& name, const std::string& title_text,
                   const std::string& caption, const std::function<void()>& draw) {
     FigureFile f;
@@ -1327,34 +1358,12 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
     f.width_px = opt.width_px;
     f.height_px = opt.height_px;
     f.png = "figures/" + name + ".png";
-    renderPage("pngcairo", run.folder + "/" + f.png, opt.width_px, opt.height_px, draw);
-    if (opt.svg) {
-      f.svg = "figures/" + name + ".svg";
-      renderPage("svgcairo", run.folder + "/" + f.svg, opt.width_px, opt.height_px, draw);
-    }
+    if (opt.svg) f.svg = "figures/" + name + ".svg";
     out.push_back(f);
+    draws.push_back(draw);
   };
   const CsvTable& t = run.stations;
-  // one y range for every model, so that before and after compare by eye
-  std::vector<double> all;
-  for (const ModelColumns& m : kMisfitModels)
-    for (const char* cast : {"down", "up", "mean"})
-      for (const char* comp : {"du", "dv"}) {
-        const auto v = t.numbers(std::string(cast) + "_" + m.key + "_" + comp + "_cm_s");
-        all.insert(all.end(), v.begin(), v.end());
-      }
-  // the 99th percentile of every model, or the uncorrected maximum when
-  // larger (up to 3 times that): corrected and uncorrected on one scale
-  Range yr = symmetricRange(all);
-  {
-    double orig = 0;
-    for (const char* cast : {"down", "up", "mean"})
-      for (const char* comp : {"du", "dv"})
-        for (double v : t.numbers(std::string(cast) + "_orig_" + comp + "_cm_s"))
-          if (finite(v)) orig = std::max(orig, 1.05 * std::fabs(v));
-    const double m = std::min(std::max(yr.hi, orig), 3 * yr.hi);
-    yr = Range{-m, m};
-  }
+  const Range yr = misfitRange(t);
   // the recommended model's misfits get a figure of their own when some
   // station's model has none (the model choice's constant or a card)
   const std::set<CorrectionModel> recs = recommendedModels(run);
@@ -1371,7 +1380,7 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
          "LADCP minus SADCP velocity (cm/s; u east, v north) of the three virtual casts per "
          "station " + afterModel(m) +
              "; compass segments shaded.  Same axes for every model.",
-         [&] { drawMisfit(run, m, yr); });
+         [&run, &yr, m] { drawMisfit(run, m, yr); });
   }
   if (anyFinite(t.numbers("joint_a_deg")) || anyFinite(t.numbers("grid_a_deg")))
     emit("heading_dependent_ab", "Heading-dependent correction per station",
@@ -1424,6 +1433,17 @@ std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOpt
          "segment's lowest, with ±1 standard error of that difference over the stations "
          "(axis in sign·log10(1 + x)); the recommended model ★.",
          [&] { drawModelChoice(run); });
+  // job 0 the other output (in this process), job k the figure k - 1
+  runSplitAcrossProcesses(out.size() + 1, opt.processes, [&](std::size_t job) {
+    if (job == 0) {
+      if (alongside) alongside();
+      return;
+    }
+    const std::size_t i = job - 1;
+    renderPage("pngcairo", run.folder + "/" + out[i].png, opt.width_px, opt.height_px, draws[i]);
+    if (opt.svg)
+      renderPage("svgcairo", run.folder + "/" + out[i].svg, opt.width_px, opt.height_px, draws[i]);
+  });
   removeStaleFigures(dir, out);
   return out;
 }

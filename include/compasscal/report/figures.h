@@ -3,6 +3,7 @@
 // a run's output files into OUT/figures/ as PNG and SVG (docs/design.md §9).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,10 @@ struct FigureOptions {
   int width_px = 1200;   ///< PNG width, pixels (>= 400)
   int height_px = 760;   ///< PNG height, pixels (>= 300)
   bool svg = true;       ///< also write each figure as SVG
+  /// processes drawing the figures, 1..16 (PLplot's state is global, so
+  /// processes, not threads: runSplitAcrossProcesses); 1 draws them all
+  /// in this process.  The files are the same byte for byte either way.
+  int processes = 2;
 };
 
 /// Draw every figure the run's files support into run.folder/figures/
@@ -37,6 +42,16 @@ struct FigureOptions {
 /// run's) is removed, no other file.  Throws std::runtime_error naming the file
 /// when PLplot cannot write it (e.g. its cairo driver is not installed).
 /// Calls from several threads are serialized (PLplot's state is global).
+/// Throws std::invalid_argument for a size below 400 x 300 or processes
+/// outside 1..16.
 std::vector<FigureFile> writeFigures(const RunOutputFolder& run, const FigureOptions& options = {});
+
+/// writeFigures, with `alongside` (when set) run in this process while the
+/// other processes draw: another output of the run written meanwhile (the
+/// report's stations.nc).  Its exception is thrown here, after every
+/// process has finished.
+std::vector<FigureFile> writeFiguresAlongside(const RunOutputFolder& run,
+                                              const FigureOptions& options,
+                                              const std::function<void()>& alongside);
 
 }  // namespace compasscal
