@@ -10,6 +10,7 @@
 #include <glog/logging.h>
 #include <suitesparse/SuiteSparse_config.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -67,21 +68,34 @@ inline ceres::Covariance::Options segmentCovarianceOptions() {
   return co;
 }
 
-/// The headings sampled by the contributing ensembles (nonzero weight) of a set of stations'
-/// virtual casts, in degrees of the circle: 10 x the number of 10-degree
-/// bins with at least one ensemble, in [0, 360].
-inline double headingCoverageDeg(const std::vector<const std::vector<const VirtualCast*>*>& stations) {
+/// The headings sampled by the contributing ensembles (nonzero weight) of a
+/// set of stations' virtual casts, in degrees of the circle: 10 x the number
+/// of 10-degree bins with at least one ensemble, in [0, 360].  head: -1
+/// every ensemble; 0 the first head's, 1 the second's (the last
+/// second_count of each cast).  (The fits ask it of every segment at every
+/// fold of the model choice: it stops once every bin is filled, and tests a
+/// weight for zero without its modulus, which took 5% of a run's time in
+/// hypot.)
+inline double headingCoverageDeg(const std::vector<const std::vector<const VirtualCast*>*>& stations,
+                                 int head = -1) {
   bool bin[36] = {};
-  for (const auto* casts : stations)
-    for (const VirtualCast* c : *casts)
-      for (std::size_t j = 0; j < c->heading_deg.size(); ++j) {
-        const double h = c->heading_deg[j];
-        if (!std::isfinite(h) || (j < c->weight.size() && std::abs(c->weight[j]) == 0)) continue;
-        const int b = static_cast<int>(std::floor(wrap360(h) / 10.0)) % 36;
-        bin[b] = true;
-      }
   int n = 0;
-  for (bool b : bin) n += b;
+  for (const auto* casts : stations)
+    for (const VirtualCast* c : *casts) {
+      const std::size_t m = c->heading_deg.size();
+      const std::size_t first_second = m - std::min(c->second_count, m);
+      const std::size_t from = head == 1 ? first_second : 0;
+      const std::size_t to = head == 0 ? first_second : m;
+      for (std::size_t j = from; j < to; ++j) {
+        const double h = c->heading_deg[j];
+        if (!std::isfinite(h) || (j < c->weight.size() && c->weight[j] == Complex(0.0, 0.0)))
+          continue;
+        const int b = static_cast<int>(std::floor(wrap360(h) / 10.0)) % 36;
+        n += !bin[b];
+        bin[b] = true;
+        if (n == 36) return 360.0;
+      }
+    }
   return 10.0 * n;
 }
 

@@ -252,20 +252,7 @@ struct FieldOscillationEvidence {
 /// The heading coverage (deg, in 10-degree bins) of one head's contributors
 /// (head 0: the first, 1: the last second_count of each cast).
 double headCoverageDeg(const std::vector<const std::vector<const VirtualCast*>*>& stations, int head) {
-  bool bin[36] = {};
-  for (const auto* casts : stations)
-    for (const VirtualCast* c : *casts) {
-      const std::size_t n = c->heading_deg.size();
-      const std::size_t first_up = n - std::min(c->second_count, n);
-      for (std::size_t j = head == 0 ? 0 : first_up; j < (head == 0 ? first_up : n); ++j) {
-        const double h = c->heading_deg[j];
-        if (!std::isfinite(h) || (j < c->weight.size() && std::abs(c->weight[j]) == 0)) continue;
-        bin[static_cast<int>(std::floor(wrap360(h) / 10.0)) % 36] = true;
-      }
-    }
-  int n = 0;
-  for (bool b : bin) n += b;
-  return 10.0 * n;
+  return headingCoverageDeg(stations, head);
 }
 
 /// A station the two-head fit can use: its segment in range and H > 0.
