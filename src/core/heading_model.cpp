@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <vector>
 
 #include "compasscal/core/conventions.h"
 #include "compasscal/core/deviation_card.h"
@@ -68,32 +69,72 @@ bool HeadingModel::valid() const {
   return H_nT > 0 && std::hypot(bf_nT, br_nT) < H_nT;
 }
 
-double HeadingModel::correction(double theta_deg) const {
-  const double th = theta_deg * kDegToRad;
-  switch (kind) {
+namespace {
+
+/// The trigonometry of one measured heading a correction needs: its
+/// cosine and sine, and those of twice it (the five-term card's).
+struct HeadingTrig {
+  double cos_t = 0, sin_t = 0, cos_2t = 0, sin_2t = 0;
+};
+
+HeadingTrig trigOf(double theta_rad, bool twice) {
+  HeadingTrig t;
+  t.cos_t = std::cos(theta_rad);
+  t.sin_t = std::sin(theta_rad);
+  if (twice) {
+    t.cos_2t = std::cos(2 * theta_rad);
+    t.sin_2t = std::sin(2 * theta_rad);
+  }
+  return t;
+}
+
+/// C in degrees at a heading given by its trigonometry (trigOf).
+double correctionAt(const HeadingModel& m, const HeadingTrig& t) {
+  switch (m.kind) {
     case HeadingModelKind::kNone:
       return 0.0;
     case HeadingModelKind::kConstant:
-      return constant_deg;
+      return m.constant_deg;
     case HeadingModelKind::kSinusoid:
-      return a_deg * std::cos(th) + b_deg * std::sin(th);
+      return m.a_deg * t.cos_t + m.b_deg * t.sin_t;
     case HeadingModelKind::kHardIron: {
-      if (!valid()) return std::numeric_limits<double>::quiet_NaN();
-      const double s = (br_nT * std::cos(th) + bf_nT * std::sin(th)) / H_nT;
+      if (!m.valid()) return std::numeric_limits<double>::quiet_NaN();
+      const double s = (m.br_nT * t.cos_t + m.bf_nT * t.sin_t) / m.H_nT;
       return std::asin(s) * kRadToDeg;
     }
     case HeadingModelKind::kDeviationCard: {
       double c, s;
-      if (!(H_nT > 0) || !deviationCardRotation(std::cos(th), std::sin(th), bf_nT / H_nT,
-                                                br_nT / H_nT, soft_diag, soft_off, &c, &s))
+      if (!(m.H_nT > 0) || !deviationCardRotation(t.cos_t, t.sin_t, m.bf_nT / m.H_nT,
+                                                  m.br_nT / m.H_nT, m.soft_diag, m.soft_off,
+                                                  &c, &s))
         return std::numeric_limits<double>::quiet_NaN();
-      return constant_deg + std::atan2(s, c) * kRadToDeg;
+      return m.constant_deg + std::atan2(s, c) * kRadToDeg;
     }
     case HeadingModelKind::kFiveTerm:
-      return constant_deg + a_deg * std::cos(th) + b_deg * std::sin(th) +
-             a2_deg * std::cos(2 * th) + b2_deg * std::sin(2 * th);
+      return m.constant_deg + m.a_deg * t.cos_t + m.b_deg * t.sin_t + m.a2_deg * t.cos_2t +
+             m.b2_deg * t.sin_2t;
   }
   return 0.0;
+}
+
+/// The trigonometry of `samples` uniformly spaced headings 360 k / samples
+/// deg (with twice each); the 720 of every model's harmonics computed once.
+const std::vector<HeadingTrig>& sampledHeadings(int samples, std::vector<HeadingTrig>* own) {
+  auto make = [](int n) {
+    std::vector<HeadingTrig> t(static_cast<std::size_t>(n));
+    for (int k = 0; k < n; ++k) t[static_cast<std::size_t>(k)] = trigOf(360.0 * k / n * kDegToRad, true);
+    return t;
+  };
+  static const std::vector<HeadingTrig> k720 = make(720);
+  if (samples == 720) return k720;
+  *own = make(samples);
+  return *own;
+}
+
+}  // namespace
+
+double HeadingModel::correction(double theta_deg) const {
+  return correctionAt(*this, trigOf(theta_deg * kDegToRad, kind == HeadingModelKind::kFiveTerm));
 }
 
 std::string HeadingModel::describe() const {
@@ -140,15 +181,16 @@ void firstHarmonic(const HeadingModel& model, double* a_deg, double* b_deg,
 
 FourierTerms fourierTerms(const HeadingModel& model, int samples) {
   if (samples < 16) samples = 16;
+  std::vector<HeadingTrig> own;
+  const std::vector<HeadingTrig>& headings = sampledHeadings(samples, &own);
   FourierTerms f;
-  for (int k = 0; k < samples; ++k) {
-    const double th = 360.0 * k / samples, r = th * kDegToRad;
-    const double c = model.correction(th);
+  for (const HeadingTrig& t : headings) {
+    const double c = correctionAt(model, t);
     f.c0_deg += c / samples;
-    f.a_deg += 2 * c * std::cos(r) / samples;
-    f.b_deg += 2 * c * std::sin(r) / samples;
-    f.a2_deg += 2 * c * std::cos(2 * r) / samples;
-    f.b2_deg += 2 * c * std::sin(2 * r) / samples;
+    f.a_deg += 2 * c * t.cos_t / samples;
+    f.b_deg += 2 * c * t.sin_t / samples;
+    f.a2_deg += 2 * c * t.cos_2t / samples;
+    f.b2_deg += 2 * c * t.sin_2t / samples;
   }
   return f;
 }
