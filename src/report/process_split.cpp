@@ -83,8 +83,12 @@ std::string waitFor(const Child& c) {
   }
   ::close(c.error_fd);
   int status = 0;
-  while (::waitpid(c.pid, &status, 0) < 0)
+  while (::waitpid(c.pid, &status, 0) < 0) {
+    // (SIGCHLD ignored by the program: the child was reaped unseen, and
+    // only its message, if any, tells how it ended)
+    if (errno == ECHILD) return message;
     if (errno != EINTR) return "the drawing process " + std::to_string(c.pid) + " was lost";
+  }
   if (WIFSIGNALED(status))
     return "the drawing process ended by signal " + std::to_string(WTERMSIG(status)) + " (" +
            strsignal(WTERMSIG(status)) + ")";
