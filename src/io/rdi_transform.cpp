@@ -1,6 +1,7 @@
 // compasscal: RDI coordinate transformations (see rdi_transform.h).
 #include "compasscal/io/rdi_transform.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -76,6 +77,10 @@ Matrix4 beamToInstrumentMatrix(double beam_angle_deg, bool convex) {
 
 Vector4 beamToInstrument(const Vector4& beam, double beam_angle_deg, bool convex,
                          bool allow_three_beam) {
+  return beamToInstrument(beam, beamToInstrumentMatrix(beam_angle_deg, convex), allow_three_beam);
+}
+
+Vector4 beamToInstrument(const Vector4& beam, const Matrix4& m, bool allow_three_beam) {
   int bad = -1, nbad = 0;
   for (int k = 0; k < 4; ++k) {
     if (!std::isfinite(beam[k])) {
@@ -94,7 +99,6 @@ Vector4 beamToInstrument(const Vector4& beam, double beam_angle_deg, bool convex
       default: b[3] = b[0] + b[1] - b[2]; break;
     }
   }
-  const Matrix4 m = beamToInstrumentMatrix(beam_angle_deg, convex);
   Vector4 out{};
   for (int i = 0; i < 4; ++i) {
     out[i] = m[i][0] * b[0] + m[i][1] * b[1] + m[i][2] * b[2] + m[i][3] * b[3];
@@ -153,17 +157,13 @@ Pd0Velocities toInstrumentVelocities(const Pd0File& file, const Pd0TransformOpti
   requireFourBeams(file, "beam to instrument transform");
   Pd0Velocities out = emptyLike(file, Pd0Coordinates::Instrument);
   const std::size_t beams = static_cast<std::size_t>(cfg.beams);
+  const Matrix4 m = beamToInstrumentMatrix(cfg.beam_angle_deg, cfg.convex);  // once per file
   for (std::size_t j = 0; j < out.ensembles; ++j) {
     const Pd0Ensemble& e = file.ensembles[j];
-    for (std::size_t c = 0; c < out.cells; ++c) {
-      store(out, j, c,
-            beamToInstrument(recordedSample(e, c, beams), cfg.beam_angle_deg, cfg.convex,
-                             opt.three_beam));
-    }
-    if (e.has_bottom_track) {
-      storeBottom(out, j, beamToInstrument(recordedBottom(e), cfg.beam_angle_deg, cfg.convex,
-                                           opt.three_beam));
-    }
+    for (std::size_t c = 0; c < out.cells; ++c)
+      store(out, j, c, beamToInstrument(recordedSample(e, c, beams), m, opt.three_beam));
+    if (e.has_bottom_track)
+      storeBottom(out, j, beamToInstrument(recordedBottom(e), m, opt.three_beam));
   }
   return out;
 }
@@ -171,25 +171,30 @@ Pd0Velocities toInstrumentVelocities(const Pd0File& file, const Pd0TransformOpti
 Pd0Velocities toEarthVelocities(const Pd0File& file, const Pd0TransformOptions& opt) {
   const Pd0Config& cfg = file.config;
   if (cfg.coordinates == Pd0Coordinates::Earth) return recordedVelocities(file);
-  Pd0Velocities out = emptyLike(file, Pd0Coordinates::Earth);
   // Ship coordinates: tilts already removed, only the heading rotation left;
   // instrument (or beam, transformed first) coordinates: heading, pitch, roll.
+  // Each ensemble's velocities are turned in place; NaN without attitude.
   const bool ship = cfg.coordinates == Pd0Coordinates::Ship;
-  const Pd0Velocities src = ship ? recordedVelocities(file) : toInstrumentVelocities(file, opt);
+  Pd0Velocities out = ship ? recordedVelocities(file) : toInstrumentVelocities(file, opt);
+  out.frame = Pd0Coordinates::Earth;
   for (std::size_t j = 0; j < out.ensembles; ++j) {
     const Pd0Ensemble& e = file.ensembles[j];
-    if (!e.attitude_ok) continue;
+    double* vel = &out.vel[j * out.cells * 4];
+    double* bt = &out.bt[j * 4];
+    if (!e.attitude_ok) {
+      std::fill(vel, vel + out.cells * 4, kNaN);
+      std::fill(bt, bt + 4, kNaN);
+      continue;
+    }
     const Matrix3 m = ship ? instrumentToEarthMatrix(e.heading_deg, 0.0, 0.0, false)
                            : instrumentToEarthMatrix(e.heading_deg, e.pitch_deg, e.roll_deg,
                                                      e.looks_up);
-    for (std::size_t c = 0; c < out.cells; ++c) {
-      Vector4 v;
-      for (int k = 0; k < 4; ++k) v[k] = src.at(j, c, k);
-      store(out, j, c, instrumentToEarth(v, m));
-    }
-    Vector4 b;
-    for (int k = 0; k < 4; ++k) b[k] = src.bt[j * 4 + k];
-    storeBottom(out, j, instrumentToEarth(b, m));
+    auto turn = [&m](double* v) {
+      const Vector4 earth = instrumentToEarth({v[0], v[1], v[2], v[3]}, m);
+      std::copy(earth.begin(), earth.end(), v);
+    };
+    for (std::size_t c = 0; c < out.cells; ++c) turn(vel + c * 4);
+    turn(bt);
   }
   return out;
 }

@@ -45,6 +45,10 @@ Matrix4 beamToInstrumentMatrix(double beam_angle_deg, bool convex);
 /// (E = NaN); with two or more bad beams (or one without 3-beam) all NaN.
 Vector4 beamToInstrument(const Vector4& beam, double beam_angle_deg, bool convex,
                          bool allow_three_beam);
+/// The same with the matrix of beamToInstrumentMatrix given (computed once
+/// per file rather than per sample).
+Vector4 beamToInstrument(const Vector4& beam, const Matrix4& beam_to_instrument,
+                         bool allow_three_beam);
 
 /// Instrument -> earth rotation M (earth = M inst) for the recorded heading,
 /// pitch and roll (deg; heading any real, |pitch|, |roll| < 90), with RDI's
