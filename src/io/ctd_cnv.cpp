@@ -26,6 +26,14 @@ const std::vector<EnumName<CnvTimeReference>>& enumNames(CnvTimeReference) {
 
 namespace {
 
+/// The white space of a CNV line: the six ASCII characters of the "C"
+/// locale's isspace, whatever locale the calling program set (the format
+/// is ASCII), and without a library call per character.
+inline bool isCnvSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
+}
+
+
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Sea-Bird's timeQ counts seconds from 2000-01-01T00:00:00Z.
 constexpr double kEpoch2000 = 946684800.0;
@@ -36,8 +44,8 @@ constexpr double kMinPressureDbar = -100;
 
 std::string trim(const std::string& s) {
   std::size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  while (b < e && isCnvSpace(s[b])) ++b;
+  while (e > b && isCnvSpace(s[e - 1])) --e;
   return s.substr(b, e - b);
 }
 
@@ -342,10 +350,10 @@ std::size_t parseDataLine(const std::string& line, const CnvReadState& st, const
   const char* end = p + line.size();
   std::size_t c = 0;
   while (true) {
-    while (p < end && std::isspace(static_cast<unsigned char>(*p))) ++p;
+    while (p < end && isCnvSpace(*p)) ++p;
     if (p >= end) break;
     const char* q = p;
-    while (q < end && !std::isspace(static_cast<unsigned char>(*q))) ++q;
+    while (q < end && !isCnvSpace(*q)) ++q;
     if (c >= nc)
       fail(st.path, st.line_no,
            "data line has more than the " + std::to_string(nc) + " values of the header");
