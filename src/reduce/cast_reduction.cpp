@@ -727,26 +727,56 @@ struct ShearOperators {
   std::array<Eigen::MatrixXd, 2> integ;
 };
 
-ShearOperators shearOperators(const ShearLayout& L, Eigen::Index Nw) {
+/// The shear operator in compressed row storage, written directly: row i
+/// (sample i) holds -1/dz at its bin's data index and +1/dz at the next
+/// (what setFromTriplets gave, without its sort and transpose).
+void fillShear(const ShearLayout& L, Eigen::Index Nw,
+               Eigen::SparseMatrix<double, Eigen::RowMajor>* shear) {
+  const Eigen::Index Ns = static_cast<Eigen::Index>(L.samples.size());
+  shear->resize(Ns, Nw);
+  shear->resizeNonZeros(2 * Ns);
+  int* outer = shear->outerIndexPtr();
+  int* inner = shear->innerIndexPtr();
+  double* value = shear->valuePtr();
+  for (Eigen::Index i = 0; i < Ns; ++i) {
+    const auto& smp = L.samples[static_cast<std::size_t>(i)];
+    const int col = static_cast<int>(smp.index);
+    outer[i] = static_cast<int>(2 * i);
+    inner[2 * i] = col;
+    value[2 * i] = -smp.inv_dz;
+    inner[2 * i + 1] = col + 1;
+    value[2 * i + 1] = smp.inv_dz;
+  }
+  outer[Ns] = static_cast<int>(2 * Ns);
+}
+
+/// The grid operator (2K x samples) in compressed row storage: row
+/// phase * K + cell holds 1/count at each of its samples, in sample order.
+void fillGrid(const ShearLayout& L, Eigen::SparseMatrix<double, Eigen::RowMajor>* grid) {
   const int K = L.cells;
   const Eigen::Index Ns = static_cast<Eigen::Index>(L.samples.size());
-  ShearOperators op;
-  op.shear.resize(Ns, Nw);
-  op.grid.resize(2 * K, Ns);
-  {
-    std::vector<Eigen::Triplet<double>> ts, tg;
-    ts.reserve(2 * Ns);
-    tg.reserve(Ns);
-    for (Eigen::Index i = 0; i < Ns; ++i) {
-      const auto& smp = L.samples[i];
-      const Eigen::Index col = static_cast<Eigen::Index>(smp.index);
-      ts.emplace_back(i, col + 1, smp.inv_dz);
-      ts.emplace_back(i, col, -smp.inv_dz);
-      tg.emplace_back(smp.phase * K + smp.cell, i, 1.0 / L.count[smp.phase][smp.cell]);
-    }
-    op.shear.setFromTriplets(ts.begin(), ts.end());
-    op.grid.setFromTriplets(tg.begin(), tg.end());
+  grid->resize(2 * K, Ns);
+  grid->resizeNonZeros(Ns);
+  int* outer = grid->outerIndexPtr();
+  int* inner = grid->innerIndexPtr();
+  double* value = grid->valuePtr();
+  std::vector<int> next(static_cast<std::size_t>(2 * K) + 1, 0);
+  for (const auto& smp : L.samples) ++next[static_cast<std::size_t>(smp.phase * K + smp.cell) + 1];
+  for (std::size_t r = 1; r < next.size(); ++r) next[r] += next[r - 1];
+  std::copy(next.begin(), next.end(), outer);
+  for (Eigen::Index i = 0; i < Ns; ++i) {
+    const auto& smp = L.samples[static_cast<std::size_t>(i)];
+    const int at = next[static_cast<std::size_t>(smp.phase * K + smp.cell)]++;
+    inner[at] = static_cast<int>(i);
+    value[at] = 1.0 / L.count[smp.phase][smp.cell];
   }
+}
+
+ShearOperators shearOperators(const ShearLayout& L, Eigen::Index Nw) {
+  const int K = L.cells;
+  ShearOperators op;
+  fillShear(L, Nw, &op.shear);
+  fillGrid(L, &op.grid);
   for (int p = 0; p < 2; ++p) {
     op.integ[p] = Eigen::MatrixXd::Zero(K + 1, K);
     const int f = L.first_node[p], l = L.last_node[p];
