@@ -179,8 +179,8 @@ Pd0Velocities toEarthVelocities(const Pd0File& file, const Pd0TransformOptions& 
   out.frame = Pd0Coordinates::Earth;
   for (std::size_t j = 0; j < out.ensembles; ++j) {
     const Pd0Ensemble& e = file.ensembles[j];
-    double* vel = &out.vel[j * out.cells * 4];
-    double* bt = &out.bt[j * 4];
+    double* vel = out.vel.data() + j * out.cells * 4;
+    double* bt = out.bt.data() + j * 4;
     if (!e.attitude_ok) {
       std::fill(vel, vel + out.cells * 4, kNaN);
       std::fill(bt, bt + 4, kNaN);

@@ -1,3 +1,5 @@
+// compasscal: jobs split between this process and forked children (see
+// process_split.h).
 #include "compasscal/report/process_split.h"
 
 #include <sys/types.h>
@@ -87,13 +89,13 @@ std::string waitFor(const Child& c) {
     // (SIGCHLD ignored by the program: the child was reaped unseen, and
     // only its message, if any, tells how it ended)
     if (errno == ECHILD) return message;
-    if (errno != EINTR) return "the drawing process " + std::to_string(c.pid) + " was lost";
+    if (errno != EINTR) return "the forked worker process " + std::to_string(c.pid) + " was lost";
   }
   if (WIFSIGNALED(status))
-    return "the drawing process ended by signal " + std::to_string(WTERMSIG(status)) + " (" +
+    return "a forked worker process ended by signal " + std::to_string(WTERMSIG(status)) + " (" +
            strsignal(WTERMSIG(status)) + ")";
   if (WIFEXITED(status) && WEXITSTATUS(status) != 0 && message.empty())
-    return "the drawing process exited with status " + std::to_string(WEXITSTATUS(status));
+    return "a forked worker process exited with status " + std::to_string(WEXITSTATUS(status));
   return message;
 }
 
