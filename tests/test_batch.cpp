@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "compasscal/app/cruise_batch.h"
 #include "compasscal/app/cruise_config.h"
@@ -22,25 +23,13 @@ std::string slurp(const std::string& p) {
   return s.str();
 }
 
-/// A small cruise simulated in memory (fixed field: no model files).
-void writeSimulatedConfig(const std::string& path, const std::string& cruise, int seed) {
-  std::ofstream f(path);
-  f << "cruise: " << cruise << "\n"
-    << "inputs:\n  simulate:\n    scenario: " << cruise << "\n    seed: " << seed << "\n"
-    << "    start_time: 2001-05-01T00:00:00Z\n    station_interval_h: 3\n"
-    << "    track: [[50, -30], [52, -32]]\n"
-    << "    magnetic: {horizontal_field_nT: 18000, declination_deg: -12.5}\n"
-    << "    compasses:\n      - {name: C1, stations: 6, spurious_field_nT: "
-       "{forward: [4000, 4000], starboard: [-2000, -2000]}}\n"
-    << "    cast: {depth_m: [600, 1000], ensemble_s: 2.0}\n";
-}
 }  // namespace
 
 TEST(Batch, FailedCruiseReportedOthersWrittenAsSingleRuns) {
   const std::string dir = compasscal_test::tempFolder("batch");
-  writeSimulatedConfig(dir + "/a.yaml", "alpha", 1);
-  writeSimulatedConfig(dir + "/b.yaml", "beta", 2);
-  writeSimulatedConfig(dir + "/b2.yaml", "beta", 3);  // same cruise name: beta_2
+  compasscal_test::writeSmallSimulatedConfig(dir + "/a.yaml", "alpha", 1);
+  compasscal_test::writeSmallSimulatedConfig(dir + "/b.yaml", "beta", 2);
+  compasscal_test::writeSmallSimulatedConfig(dir + "/b2.yaml", "beta", 3);  // same cruise name: beta_2
   std::ofstream(dir + "/bad.yaml") << "cruise: bad\ninputs: {ladcp: {files: \"nope/*.nc\"}, "
                                       "sadcp: {file: nope.nc}}\n";
   std::ofstream(dir + "/junk.nc") << "not a netCDF file";
@@ -97,4 +86,27 @@ TEST(Batch, FailedCruiseReportedOthersWrittenAsSingleRuns) {
   EXPECT_EQ(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, 1);
   EXPECT_TRUE(std::ifstream(dir + "/cli/alpha/stations.csv").good());
   EXPECT_TRUE(std::ifstream(dir + "/cli/index.csv").good());
+}
+
+// A report that fails (figures that cannot be written, say) is recorded in
+// its cruise and said; the other cruises' reports are still drawn, and the
+// cruises without outputs are not drawn at all.
+TEST(Batch, FailedReportIsRecordedAndTheOthersDrawn) {
+  std::vector<BatchCruise> cruises(4);
+  const char* folders[] = {"out/a", "out/b", "out/c", "out/d"};
+  for (std::size_t i = 0; i < cruises.size(); ++i) {
+    cruises[i].output_folder = folders[i];
+    cruises[i].ok = i != 2;  // c: its run failed, no outputs
+  }
+  std::vector<std::string> drawn;
+  const int failed = drawReports(&cruises, [&](const std::string& folder) {
+    drawn.push_back(folder);
+    if (folder == "out/b") throw std::runtime_error("out/b/figures/misfit_orig.png: disk full");
+  });
+  EXPECT_EQ(failed, 1);
+  EXPECT_EQ(drawn, (std::vector<std::string>{"out/a", "out/b", "out/d"}));
+  EXPECT_EQ(cruises[1].report_error, "out/b/figures/misfit_orig.png: disk full");
+  EXPECT_TRUE(cruises[0].report_error.empty());
+  EXPECT_TRUE(cruises[2].report_error.empty());
+  EXPECT_TRUE(cruises[3].report_error.empty());
 }

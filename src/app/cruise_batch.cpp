@@ -1,6 +1,7 @@
 #include "compasscal/app/cruise_batch.h"
 
 #include <chrono>
+#include <exception>
 #include <map>
 #include <mutex>
 
@@ -97,6 +98,22 @@ std::vector<BatchCruise> runBatch(const std::vector<std::string>& paths,
     if (options.on_done) options.on_done(cruises[i], done, total);
   });
   return cruises;
+}
+
+int drawReports(std::vector<BatchCruise>* cruises,
+                const std::function<void(const std::string& output_folder)>& draw) {
+  int failed = 0;
+  for (BatchCruise& b : *cruises) {
+    if (!b.ok) continue;
+    try {
+      draw(b.output_folder);
+    } catch (const std::exception& e) {
+      b.report_error = e.what();
+      if (b.report_error.empty()) b.report_error = "the report failed";
+      ++failed;
+    }
+  }
+  return failed;
 }
 
 void writeBatchIndex(const std::vector<BatchCruise>& cruises, const std::string& folder) {

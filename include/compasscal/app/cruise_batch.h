@@ -17,6 +17,7 @@ struct BatchCruise {
   bool ok = false;            ///< outputs written
   bool joint_converged = false;
   std::string error;          ///< why not ok (the config or run error)
+  std::string report_error;   ///< why its report (figures, report.html) failed; "" if drawn
   int stations = 0, skipped = 0;
   double seconds = 0;         ///< wall time of its run and outputs, s
 };
@@ -36,6 +37,14 @@ struct BatchOptions {
 /// unreadable inputs): they come back with ok false and the error.
 std::vector<BatchCruise> runBatch(const std::vector<std::string>& configs,
                                   const BatchOptions& options);
+
+/// Draw the report of every cruise written (ok), one after the other,
+/// with draw(output_folder) (the CLI's: figures, stations.nc, report.html;
+/// PLplot draws one set at a time).  A report that throws is recorded in
+/// its cruise's report_error and the others are still drawn; the number
+/// that failed is returned.
+int drawReports(std::vector<BatchCruise>* cruises,
+                const std::function<void(const std::string& output_folder)>& draw);
 
 /// index.csv and index.json in folder (created): one row per cruise, in
 /// config order.
