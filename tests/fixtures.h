@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <exception>
+#include <fstream>
 #include <functional>
 #include <string>
 #include <system_error>
@@ -94,6 +95,21 @@ inline compasscal::Scenario smallScenario(int stations, double bf_nT, double br_
 inline void withoutModelChoice(compasscal::CruiseConfig* c) {
   c->card.enabled = false;
   c->compare.enabled = false;
+}
+
+/// A cruise config that simulates a small cruise in memory (six stations
+/// of one compass with a fixed field; no model files).
+inline void writeSmallSimulatedConfig(const std::string& path, const std::string& cruise,
+                                      int seed) {
+  std::ofstream f(path);
+  f << "cruise: " << cruise << "\n"
+    << "inputs:\n  simulate:\n    scenario: " << cruise << "\n    seed: " << seed << "\n"
+    << "    start_time: 2001-05-01T00:00:00Z\n    station_interval_h: 3\n"
+    << "    track: [[50, -30], [52, -32]]\n"
+    << "    magnetic: {horizontal_field_nT: 18000, declination_deg: -12.5}\n"
+    << "    compasses:\n      - {name: C1, stations: 6, spurious_field_nT: "
+       "{forward: [4000, 4000], starboard: [-2000, -2000]}}\n"
+    << "    cast: {depth_m: [600, 1000], ensemble_s: 2.0}\n";
 }
 
 }  // namespace compasscal_test

@@ -475,3 +475,29 @@ TEST(HostileCli, ApplyUnknownModelIsRefusedNamingTheValidOnes) {
     EXPECT_HAS(r.out, m);
   EXPECT_FALSE(std::ifstream(cruise() + "/../applied/cruise.yaml").good());
 }
+
+// A file-size limit (as a full disk) reached while the netCDF outputs are
+// written: an error naming the file and exit code 1, never a crash.  Before,
+// netCDF-C++ closed a file in its destructor, printed the failed close's
+// "NetCDF: HDF error / file: ncFile.cpp" and left HDF5 holding the file,
+// which crashed the process at exit (SIGSEGV): corrected.nc at 40-60 kB
+// here, stations.nc at 100-140 kB once the report wrote it first.
+TEST(HostileCli, AFullDiskAtTheNetcdfOutputsIsAnErrorNotACrash) {
+  const std::string dir = compasscal_test::tempFolder("hcli_fsize");
+  compasscal_test::writeSmallSimulatedConfig(dir + "/c.yaml", "fsize", 1);
+  for (int kb : {40, 60, 100, 140, 200}) {
+    const std::string out = dir + "/out" + std::to_string(kb), log = out + ".log";
+    const std::string cmd = "sh -c \"trap '' XFSZ; ulimit -f " + std::to_string(kb) + "; " +
+                            COMPASSCAL_BINARY + " run " + dir + "/c.yaml --out " + out +
+                            " --quiet\" >" + log + " 2>&1";
+    const int status = std::system(cmd.c_str());
+    const std::string text = slurp(log);
+    ASSERT_TRUE(WIFEXITED(status)) << kb << " kB: " << text;
+    EXPECT_EQ(WEXITSTATUS(status), 1) << kb << " kB: " << text;  // 139 when it crashed
+    EXPECT_EQ(text.find("ncFile.cpp"), std::string::npos) << kb << " kB: " << text;
+    EXPECT_TRUE(std::regex_search(text, std::regex("compasscal: error: " + out +
+                                                   "[^ ]*: (write failed|the figure was not "
+                                                   "written whole)")))
+        << kb << " kB: " << text;
+  }
+}

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <netcdf>
 #include <fstream>
 #include <functional>
 #include <iterator>
@@ -19,6 +21,8 @@
 #include "compasscal/io/codas_netcdf.h"
 #include "compasscal/io/ladcp_netcdf.h"
 #include "compasscal/io/netcdf_header_check.h"
+#include "compasscal/io/netcdf_lock.h"
+#include "compasscal/io/netcdf_output.h"
 #include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
@@ -342,4 +346,49 @@ TEST(NetcdfHeaderCheck, TruncatedNetcdf4FileIsRefusedFromItsSuperblock) {
   }
   b.resize(30);
   EXPECT_HAS(refusal(b), "x.nc: netCDF-4 (HDF5) file of 30 bytes is shorter than its superblock");
+}
+
+// NetcdfOutput builds a file in memory and writes it whole: the classic
+// file as long as netCDF-C's own on-disk writer makes it, the netCDF-4 file
+// ending where its superblock says, both read back; without commit()
+// nothing is written.
+TEST(NetcdfOutput, FilesAreWholeReadableAndNoLongerThanTheirFormatSays) {
+  const std::string dir = compasscal_test::tempFolder("ncout");
+  std::vector<double> x(1000);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = 0.25 * static_cast<double>(i);
+  auto fill = [&](netCDF::NcGroup& g) {
+    const netCDF::NcDim d = g.addDim("x", x.size());
+    g.addVar("v", netCDF::ncDouble, d).putVar(x.data());
+  };
+  for (NetcdfFormat format : {NetcdfFormat::kClassic, NetcdfFormat::kNetcdf4}) {
+    const bool classic = format == NetcdfFormat::kClassic;
+    const std::string path = dir + (classic ? "/c.nc" : "/h.nc");
+    {
+      const NetcdfLock lock;
+      NetcdfOutput out(path, format);
+      fill(out.root());
+      out.commit();
+      NetcdfOutput discarded(dir + "/never.nc", format);
+      fill(discarded.root());
+    }
+    EXPECT_FALSE(std::filesystem::exists(dir + "/never.nc"));
+    const std::vector<std::uint8_t> b = readBytes(path);
+    EXPECT_NO_THROW(checkNetcdfHeader(path, b.data(), b.size()));
+    if (classic) {
+      const std::string disk = dir + "/c_disk.nc";
+      {
+        const NetcdfLock lock;
+        netCDF::NcFile f(disk, netCDF::NcFile::replace, netCDF::NcFile::classic64);
+        fill(f);
+      }
+      EXPECT_EQ(b.size(), readBytes(disk).size());
+    } else {
+      EXPECT_EQ(hdf5EndOfFile(b.data(), b.size()), b.size());
+    }
+    const NetcdfLock lock;
+    netCDF::NcFile f(path, netCDF::NcFile::read);
+    std::vector<double> back(x.size());
+    f.getVar("v").getVar(back.data());
+    EXPECT_EQ(back, x) << path;
+  }
 }

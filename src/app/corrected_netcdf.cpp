@@ -7,6 +7,7 @@
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/io/netcdf_input.h"
 #include "compasscal/io/netcdf_lock.h"
+#include "compasscal/io/netcdf_output.h"
 #include "compasscal/app/cruise_run.h"
 
 namespace compasscal {
@@ -21,13 +22,13 @@ const double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// in the joint fit), K depth cells of dz metres.
 struct CorrectedFile {
   const CruiseResult& R;
-  NcFile& f;
+  NcGroup& f;
   std::vector<const StationResult*> st;
   std::size_t K = 0;
   double dz = 0;
   NcDim ds, dc, dd;
 
-  CorrectedFile(const CruiseResult& result, NcFile& file) : R(result), f(file) {
+  CorrectedFile(const CruiseResult& result, NcGroup& file) : R(result), f(file) {
     dz = R.config.reduction.depth_cell_m;
     for (const auto& s : R.stations)
       if (s.in_joint) {
@@ -185,20 +186,18 @@ struct CorrectedFile {
 }  // namespace
 
 void writeCorrectedNetcdf(const CruiseResult& R, const std::string& path) {
-  const std::string tmp = temporaryPathFor(path);
   const NetcdfLock netcdf_lock;
+  NetcdfOutput file(path, NetcdfFormat::kNetcdf4);
   try {
-    NcFile f(tmp, NcFile::replace, NcFile::nc4);
-    CorrectedFile out(R, f);
+    CorrectedFile out(R, file.root());
     out.putGlobalAttributes();
     out.putStationVariables();
     out.putVirtualCasts();
     out.putProfiles();
   } catch (const exceptions::NcException& e) {
-    std::remove(tmp.c_str());
     throw netcdfWriteError(path, e);
   }
-  commitTemporary(tmp, path);
+  file.commit();
 }
 
 }  // namespace compasscal

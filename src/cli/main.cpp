@@ -240,13 +240,17 @@ int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bo
       std::fprintf(stderr, ": %s\n", b.error.c_str());
   };
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<BatchCruise> cruises = runBatch(configs, opt);
+  std::vector<BatchCruise> cruises = runBatch(configs, opt);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   writeBatchIndex(cruises, out);
-  // the reports one after the other (PLplot keeps global state)
+  // the reports one after the other (PLplot keeps global state); a failed
+  // one is said and the others still drawn
+  const int reports_failed = drawReports(&cruises, [](const std::string& folder) { printReport(folder); });
   for (const BatchCruise& b : cruises)
-    if (b.ok) printReport(b.output_folder);
+    if (!b.report_error.empty())
+      std::fprintf(stderr, "%s: the report failed (its tables are written): %s\n",
+                   b.config.c_str(), b.report_error.c_str());
   int failed = 0, unconverged = 0;
   for (const BatchCruise& b : cruises) {
     failed += !b.ok;
@@ -257,8 +261,9 @@ int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bo
   std::cout << "batch: " << cruises.size() << " cruises in " << took << " s (the reports after), "
             << cruises.size() - failed << " written (" << unconverged
             << " with a joint fit that did not converge), " << failed
-            << " failed; index: " << out << "/index.csv, " << out << "/index.json\n";
-  return failed ? kExitDataError : unconverged ? kExitNotConverged : 0;
+            << " failed" << (reports_failed ? ", " + std::to_string(reports_failed) + " reports failed" : "")
+            << "; index: " << out << "/index.csv, " << out << "/index.json\n";
+  return failed || reports_failed ? kExitDataError : unconverged ? kExitNotConverged : 0;
 }
 
 int cmdSimulate(const std::string& scenario_path, const std::string& out, long seed,

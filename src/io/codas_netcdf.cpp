@@ -1,5 +1,6 @@
 #include "compasscal/io/codas_netcdf.h"
 #include "compasscal/io/netcdf_lock.h"
+#include "compasscal/io/netcdf_output.h"
 
 #include <algorithm>
 #include <cmath>
@@ -118,11 +119,10 @@ SadcpProfiles readCodasNetcdfMemory(const std::string& name, const void* data, s
 
 void writeCodasNetcdf(const SadcpProfiles& s, const std::string& cruise_id,
                       const std::string& path, NetcdfFormat format) {
-  const std::string tmp = temporaryPathFor(path);
   const NetcdfLock netcdf_lock;
+  NetcdfOutput file(path, format);
   try {
-    NcFile f(tmp, NcFile::replace,
-             format == NetcdfFormat::kClassic ? NcFile::classic64 : NcFile::nc4);
+    NcGroup& f = file.root();
     const std::size_t T = s.profiles(), C = s.cells;
     const NcDim dt = f.addDim("time", T);
     const NcDim dc = f.addDim("depth_cell", C);
@@ -214,10 +214,9 @@ void writeCodasNetcdf(const SadcpProfiles& s, const std::string& cruise_id,
       if (T) x.putVar(fv.data());
     }
   } catch (const exceptions::NcException& e) {
-    std::remove(tmp.c_str());
     throw netcdfWriteError(path, e);
   }
-  commitTemporary(tmp, path);
+  file.commit();
 }
 
 }  // namespace compasscal

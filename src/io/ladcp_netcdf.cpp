@@ -1,5 +1,6 @@
 #include "compasscal/io/ladcp_netcdf.h"
 #include "compasscal/io/netcdf_lock.h"
+#include "compasscal/io/netcdf_output.h"
 
 #include <cmath>
 #include <cstdio>
@@ -21,11 +22,10 @@ using namespace netCDF;
 void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path,
                       NetcdfFormat format) {
   const LadcpCast& c = data.cast;
-  const std::string tmp = temporaryPathFor(path);
   const NetcdfLock netcdf_lock;
+  NetcdfOutput file(path, format);
   try {
-    NcFile f(tmp, NcFile::replace,
-             format == NetcdfFormat::kClassic ? NcFile::classic64 : NcFile::nc4);
+    NcGroup& f = file.root();
     const NcDim dt = f.addDim("time", c.ensembles());
     const NcDim db = f.addDim("bin", c.bins());
     f.putAtt("Conventions", "CF-1.8");
@@ -68,10 +68,9 @@ void writeLadcpNetcdf(const LadcpStationFile& data, const std::string& path,
     var2("v", c.v, "northward water velocity relative to the package (magnetic north)");
     var2("w", c.w, "upward water velocity relative to the package");
   } catch (const exceptions::NcException& e) {
-    std::remove(tmp.c_str());
     throw netcdfWriteError(path, e);
   }
-  commitTemporary(tmp, path);
+  file.commit();
 }
 
 namespace {

@@ -353,30 +353,41 @@ std::uint64_t littleEndian(const std::uint8_t* p, int bytes) {
   return v;
 }
 
-/// The HDF5 superblock at byte `at` (its signature matched): the file must
-/// be as long as the end-of-file address it records (HDF5 File Format
-/// Specification, superblock versions 0 to 3; a later version is left to
-/// libhdf5).
-void checkHdf5(ByteSource& bytes, std::uint64_t at) {
+/// The end of the file that the HDF5 superblock at byte `at` (its signature
+/// matched) records: its base address plus its end-of-file address (HDF5
+/// File Format Specification, superblock versions 0 to 3).  false for a
+/// later version (left to libhdf5), an offset size libhdf5 refuses, or an
+/// undefined address; throws when the bytes end inside the superblock.
+bool superblockEnd(ByteSource& bytes, std::uint64_t at, const std::string& what,
+                   std::uint64_t* end) {
   const std::uint64_t size = bytes.size();
-  const std::string what = bytes.name() + ": netCDF-4 (HDF5) file of " + str(size) + " bytes";
   auto field = [&](std::uint64_t offset, int n) {
     if (at + offset + n > size) throw std::runtime_error(what + " is shorter than its superblock");
     return bytes.bytes(at + offset, static_cast<std::uint64_t>(n));
   };
   const int version = field(8, 1)[0];
-  if (version > 3) return;
+  if (version > 3) return false;
   const int offset_bytes = field(version < 2 ? 13 : 9, 1)[0];
-  if (offset_bytes != 2 && offset_bytes != 4 && offset_bytes != 8) return;  // libhdf5 refuses it
+  if (offset_bytes != 2 && offset_bytes != 4 && offset_bytes != 8) return false;
   const std::uint64_t base_at = version == 0 ? 24 : version == 1 ? 28 : 12;
   const std::uint64_t eof_at = base_at + 2 * static_cast<std::uint64_t>(offset_bytes);
   const std::uint64_t base = littleEndian(field(base_at, offset_bytes), offset_bytes);
   const std::uint64_t eof = littleEndian(field(eof_at, offset_bytes), offset_bytes);
   const std::uint64_t undefined = offset_bytes == 8 ? UINT64_MAX : (1ull << (8 * offset_bytes)) - 1;
-  if (eof == undefined || base == undefined) return;
-  if (addSaturated(base, eof) > size)
+  if (eof == undefined || base == undefined) return false;
+  *end = addSaturated(base, eof);
+  return true;
+}
+
+/// The HDF5 superblock at byte `at`: the file must be as long as the
+/// end-of-file address it records.
+void checkHdf5(ByteSource& bytes, std::uint64_t at) {
+  const std::uint64_t size = bytes.size();
+  const std::string what = bytes.name() + ": netCDF-4 (HDF5) file of " + str(size) + " bytes";
+  std::uint64_t end = 0;
+  if (superblockEnd(bytes, at, what, &end) && end > size)
     throw std::runtime_error(what + " is truncated: its superblock says it ends at byte " +
-                             str(addSaturated(base, eof)));
+                             str(end));
 }
 
 /// Where the HDF5 signature is (0, 512, 1024, 2048, ...), or size().
@@ -410,6 +421,19 @@ struct FileDescriptor {
 void checkNetcdfHeader(const std::string& name, const std::uint8_t* data, std::size_t size) {
   ByteSource bytes(name, data, size);
   checkBytes(bytes);
+}
+
+std::size_t hdf5EndOfFile(const std::uint8_t* data, std::size_t size) {
+  ByteSource bytes("image", data, size);
+  const std::uint64_t at = hdf5SignatureAt(bytes);
+  if (at >= size) return size;
+  std::uint64_t end = 0;
+  try {
+    if (superblockEnd(bytes, at, "image", &end) && end <= size) return static_cast<std::size_t>(end);
+  } catch (const std::runtime_error&) {
+    // (the image ends inside its superblock: left whole)
+  }
+  return size;
 }
 
 void checkNetcdfFileHeader(const std::string& path) {

@@ -1,6 +1,7 @@
 // compasscal: PD0 -> netCDF-4 (see pd0_netcdf.h).
 #include "compasscal/io/pd0_netcdf.h"
 #include "compasscal/io/netcdf_lock.h"
+#include "compasscal/io/netcdf_output.h"
 
 #include <cstdio>
 #include <cstdint>
@@ -17,7 +18,7 @@ namespace compasscal {
 namespace {
 
 using netCDF::NcDim;
-using netCDF::NcFile;
+using netCDF::NcGroup;
 using netCDF::NcVar;
 
 std::string bits8(unsigned v) {
@@ -28,7 +29,7 @@ std::string bits8(unsigned v) {
   return s;
 }
 
-NcVar addFloat(NcFile& nc, const std::string& name, const std::vector<NcDim>& dims,
+NcVar addFloat(NcGroup& nc, const std::string& name, const std::vector<NcDim>& dims,
                const std::vector<float>& data, const std::string& units,
                const std::string& long_name) {
   NcVar v = nc.addVar(name, netCDF::ncFloat, dims);
@@ -73,7 +74,7 @@ struct Pd0Dims {
 };
 
 /// The coordinate variables: time, range, beam.
-void writeAxes(const Pd0File& f, NcFile& nc, const Pd0Dims& d) {
+void writeAxes(const Pd0File& f, NcGroup& nc, const Pd0Dims& d) {
   const Pd0Config& cfg = f.config;
   std::vector<double> t;
   for (const Pd0Ensemble& e : f.ensembles) t.push_back(e.time);
@@ -94,7 +95,7 @@ void writeAxes(const Pd0File& f, NcFile& nc, const Pd0Dims& d) {
 }
 
 /// Ensemble number, attitude flag and the per-ensemble sensors.
-void writeEnsembleScalars(const Pd0File& f, NcFile& nc, const NcDim& dt) {
+void writeEnsembleScalars(const Pd0File& f, NcGroup& nc, const NcDim& dt) {
   std::vector<unsigned> num;
   std::vector<signed char> ok;
   for (const Pd0Ensemble& e : f.ensembles) {
@@ -128,7 +129,7 @@ void writeEnsembleScalars(const Pd0File& f, NcFile& nc, const NcDim& dt) {
 }
 
 /// Echo intensity, correlation and percent good: (beam, range, time) bytes.
-void writeBeamBytes(const Pd0File& f, NcFile& nc, const Pd0Dims& d) {
+void writeBeamBytes(const Pd0File& f, NcGroup& nc, const Pd0Dims& d) {
   const std::size_t nj = f.ensembles.size();
   const std::size_t ncells = static_cast<std::size_t>(f.config.cells);
   const std::size_t nb = static_cast<std::size_t>(f.config.beams);
@@ -149,7 +150,7 @@ void writeBeamBytes(const Pd0File& f, NcFile& nc, const Pd0Dims& d) {
 }
 
 /// Bottom-track range and velocities (recorded frame, and earth if known).
-void writeBottomTrack(const Pd0File& f, NcFile& nc, const Pd0Dims& d, const Pd0Velocities& rec,
+void writeBottomTrack(const Pd0File& f, NcGroup& nc, const Pd0Dims& d, const Pd0Velocities& rec,
                       const Pd0Velocities* earth) {
   const std::size_t nj = f.ensembles.size();
   std::vector<float> dist(4 * nj);
@@ -170,7 +171,7 @@ void writeBottomTrack(const Pd0File& f, NcFile& nc, const Pd0Dims& d, const Pd0V
 
 /// Water velocities (recorded frame, earth if the transform applies), the
 /// beam bytes and the bottom track.
-void writeProfiles(const Pd0File& f, NcFile& nc, const Pd0Dims& d) {
+void writeProfiles(const Pd0File& f, NcGroup& nc, const Pd0Dims& d) {
   const Pd0Velocities rec = recordedVelocities(f);
   NcVar v = addFloat(nc, "vel", {d.dir, d.range, d.time}, dirRangeTime(rec), "m s-1",
                      "Water Velocity");
@@ -195,7 +196,7 @@ void writeProfiles(const Pd0File& f, NcFile& nc, const Pd0Dims& d) {
 }
 
 /// The instrument's configuration and the decoder's report.
-void writeGlobalAttributes(const Pd0File& f, NcFile& nc) {
+void writeGlobalAttributes(const Pd0File& f, NcGroup& nc) {
   const Pd0Config& cfg = f.config;
   nc.putAtt("inst_make", "TRDI");
   nc.putAtt("inst_type", "ADCP");
@@ -230,7 +231,7 @@ void writeGlobalAttributes(const Pd0File& f, NcFile& nc) {
   nc.putAtt("decode_malformed_ensembles", netCDF::ncUint64, count(f.report.malformed_ensembles));
 }
 
-void writeContents(const Pd0File& f, NcFile& nc) {
+void writeContents(const Pd0File& f, NcGroup& nc) {
   Pd0Dims d;
   d.time = nc.addDim("time", f.ensembles.size());
   d.range = nc.addDim("range", static_cast<std::size_t>(f.config.cells));
@@ -245,22 +246,14 @@ void writeContents(const Pd0File& f, NcFile& nc) {
 }  // namespace
 
 void writePd0Netcdf(const Pd0File& file, const std::string& path) {
-  const std::string tmp = path + ".partial";
   const NetcdfLock netcdf_lock;
+  NetcdfOutput out(path, NetcdfFormat::kNetcdf4);
   try {
-    {
-      NcFile nc(tmp, NcFile::replace, NcFile::nc4);
-      writeContents(file, nc);
-      nc.close();
-    }
+    writeContents(file, out.root());
   } catch (const std::exception& e) {
-    std::remove(tmp.c_str());
     throw std::runtime_error("writePd0Netcdf: " + path + ": " + e.what());
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("writePd0Netcdf: " + path + ": cannot rename " + tmp + " into place");
-  }
+  out.commit();
 }
 
 }  // namespace compasscal

@@ -13,6 +13,7 @@
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/io/netcdf_input.h"
 #include "compasscal/io/netcdf_lock.h"
+#include "compasscal/io/netcdf_output.h"
 
 namespace compasscal {
 
@@ -45,10 +46,10 @@ void writeStationsNetcdf(const CsvTable& t, const std::vector<ColumnAttributes>&
   using namespace netCDF;
   const std::size_t n = t.rows.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const std::string tmp = temporaryPathFor(path);
   const NetcdfLock netcdf_lock;
+  NetcdfOutput file(path, NetcdfFormat::kNetcdf4);
   try {
-    NcFile f(tmp, NcFile::replace, NcFile::nc4);
+    NcGroup& f = file.root();
     const NcDim ds = f.addDim("station", n);
     f.putAtt("Conventions", "CF-1.8");
     f.putAtt("featureType", "point");
@@ -103,12 +104,10 @@ void writeStationsNetcdf(const CsvTable& t, const std::vector<ColumnAttributes>&
       else if (name != "time") x.putAtt("coordinates", "time lat lon");
       if (n) x.putVar(v.data());
     }
-    f.close();
   } catch (const std::exception& e) {
-    std::remove(tmp.c_str());
     throw netcdfWriteError(path, e);
   }
-  commitTemporary(tmp, path);
+  file.commit();
 }
 
 }  // namespace compasscal

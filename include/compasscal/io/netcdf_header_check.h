@@ -24,6 +24,13 @@ namespace compasscal {
 /// std::runtime_error when they are not a netCDF file whose header fits.
 void checkNetcdfHeader(const std::string& name, const std::uint8_t* data, std::size_t size);
 
+/// The end of an HDF5 (netCDF-4) file image as its superblock records it
+/// (base address + end-of-file address, bytes); size when the image is not
+/// HDF5, its superblock is of a version after 3, or the address is
+/// undefined or beyond size.  An image built in memory is longer than this
+/// (HDF5's core driver allocates in 64 kB steps).
+std::size_t hdf5EndOfFile(const std::uint8_t* data, std::size_t size);
+
 /// Check the file at path, reading only as much of it as its header needs.
 /// Throws std::runtime_error naming path when it cannot be read, is not a
 /// netCDF file, or its header does not fit in it.
