@@ -54,11 +54,15 @@ void AtomicTextFile::commit() {
 }
 
 void writeFileAtomically(const std::string& path, const std::vector<std::uint8_t>& bytes) {
+  writeFileAtomically(path, bytes.data(), bytes.size());
+}
+
+void writeFileAtomically(const std::string& path, const void* data, std::size_t size) {
   const std::string tmp = temporaryPathFor(path);
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     if (!f) throw std::runtime_error(path + ": cannot create " + tmp + ": " + std::strerror(errno));
-    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    f.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
     f.close();
     if (!f) {
       std::remove(tmp.c_str());

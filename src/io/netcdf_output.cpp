@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <cstdlib>
 #include <stdexcept>
-#include <vector>
 
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/io/netcdf_header_check.h"
@@ -49,12 +48,17 @@ void NetcdfOutput::commit() {
   const int status = nc_close_memio(ncid_, &memory);
   ncid_ = -1;
   if (status != NC_NOERR) throw netcdfError(path_, "closing the dataset in memory", status);
-  const auto* bytes = static_cast<const std::uint8_t*>(memory.memory);
   // (HDF5's core driver leaves the image padded to its 64 kB steps: cut at
   // the end the superblock records, as a file written to disk ends)
-  std::vector<std::uint8_t> image(bytes, bytes + hdf5EndOfFile(bytes, memory.size));
+  const auto* bytes = static_cast<const std::uint8_t*>(memory.memory);
+  const std::size_t size = hdf5EndOfFile(bytes, memory.size);
+  try {
+    writeFileAtomically(path_, bytes, size);
+  } catch (...) {
+    std::free(memory.memory);
+    throw;
+  }
   std::free(memory.memory);
-  writeFileAtomically(path_, image);
 }
 
 }  // namespace compasscal

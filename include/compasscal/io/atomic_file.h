@@ -31,6 +31,8 @@ class AtomicTextFile {
 /// Write bytes to path by way of a temporary file beside it (removed on a
 /// failure, path untouched); throws std::runtime_error naming path.
 void writeFileAtomically(const std::string& path, const std::vector<std::uint8_t>& bytes);
+/// The same for size bytes at data.
+void writeFileAtomically(const std::string& path, const void* data, std::size_t size);
 
 /// Temporary name for a binary output (e.g. netCDF) beside path.
 std::string temporaryPathFor(const std::string& path);
