@@ -98,15 +98,20 @@ TEST(Batch, FailedReportIsRecordedAndTheOthersDrawn) {
     cruises[i].output_folder = folders[i];
     cruises[i].ok = i != 2;  // c: its run failed, no outputs
   }
-  std::vector<std::string> drawn;
-  const int failed = drawReports(&cruises, [&](const std::string& folder) {
-    drawn.push_back(folder);
-    if (folder == "out/b") throw std::runtime_error("out/b/figures/misfit_orig.png: disk full");
-  });
-  EXPECT_EQ(failed, 1);
-  EXPECT_EQ(drawn, (std::vector<std::string>{"out/a", "out/b", "out/d"}));
-  EXPECT_EQ(cruises[1].report_error, "out/b/figures/misfit_orig.png: disk full");
-  EXPECT_TRUE(cruises[0].report_error.empty());
-  EXPECT_TRUE(cruises[2].report_error.empty());
-  EXPECT_TRUE(cruises[3].report_error.empty());
+  for (int processes : {1, 2}) {
+    for (BatchCruise& b : cruises) b.report_error = b.report_summary = "";
+    const int failed = drawReports(&cruises, processes, [&](const std::string& folder) {
+      if (folder == "out/b") throw std::runtime_error("out/b/figures/misfit_orig.png: disk full");
+      return "drew " + folder;
+    });
+    EXPECT_EQ(failed, 1) << processes;
+    EXPECT_EQ(cruises[0].report_summary, "drew out/a") << processes;
+    EXPECT_EQ(cruises[1].report_summary, "") << processes;
+    EXPECT_EQ(cruises[2].report_summary, "") << processes;  // not drawn: no outputs
+    EXPECT_EQ(cruises[3].report_summary, "drew out/d") << processes;
+    EXPECT_EQ(cruises[1].report_error, "out/b/figures/misfit_orig.png: disk full") << processes;
+    EXPECT_TRUE(cruises[0].report_error.empty());
+    EXPECT_TRUE(cruises[2].report_error.empty());
+    EXPECT_TRUE(cruises[3].report_error.empty());
+  }
 }

@@ -111,3 +111,44 @@ TEST(ProcessSplit, WithAnotherThreadOrOneProcessEveryJobRunsHere) {
   EXPECT_THROW(runSplitAcrossProcesses(3, 0, markingJob(dir)), std::invalid_argument);
   EXPECT_THROW(runSplitAcrossProcesses(3, 17, markingJob(dir)), std::invalid_argument);
 }
+
+TEST(ProcessSplit, CollectedResultsComeBackInOrderAndAFailedJobStopsNoOther) {
+  std::vector<std::string> errors;
+  const std::vector<std::string> r = collectAcrossProcesses(7, 2, [](std::size_t i) {
+    if (i == 3) throw std::runtime_error("job 3 failed");
+    return "job " + std::to_string(i) + " in " + std::to_string(::getpid());
+  }, &errors);
+  ASSERT_EQ(r.size(), 7u);
+  ASSERT_EQ(errors.size(), 7u);
+  const std::string here = std::to_string(::getpid());
+  for (std::size_t i = 0; i < 7; ++i) {
+    if (i == 3) {
+      EXPECT_EQ(r[i], "");
+      EXPECT_EQ(errors[i], "job 3 failed");
+      continue;
+    }
+    EXPECT_EQ(errors[i], "") << i;
+    EXPECT_EQ(r[i].rfind("job " + std::to_string(i) + " in ", 0), 0u) << r[i];
+    // the even jobs here, the odd ones (5 after the failed 3 too) in the child
+    EXPECT_EQ(r[i].substr(r[i].rfind(' ') + 1) == here, i % 2 == 0) << r[i];
+  }
+}
+
+TEST(ProcessSplit, JobsOfAChildThatDiedAreSaidAndTheEarlierKept) {
+  std::vector<std::string> errors;
+  const std::vector<std::string> r = collectAcrossProcesses(6, 2, [](std::size_t i) {
+    if (i == 3) ::raise(SIGTERM);
+    return std::string(1000 * i, 'x');  // (more than a pipe's atomic write)
+  }, &errors);
+  EXPECT_EQ(r[1], std::string(1000, 'x'));
+  EXPECT_EQ(errors[1], "");
+  for (std::size_t i : {3, 5})
+    EXPECT_NE(errors[i].find("ended by signal " + std::to_string(SIGTERM)), std::string::npos)
+        << i << ": " << errors[i];
+  for (std::size_t i : {0, 2, 4}) EXPECT_EQ(r[i], std::string(1000 * i, 'x')) << i;
+  std::vector<std::string> none;
+  EXPECT_TRUE(collectAcrossProcesses(0, 2, [](std::size_t) { return std::string("x"); }, &none)
+                  .empty());
+  EXPECT_THROW(collectAcrossProcesses(2, 0, [](std::size_t) { return std::string(); }, &none),
+               std::invalid_argument);
+}

@@ -12,6 +12,7 @@
 #include "compasscal/core/parallel_for.h"
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/report/column_table.h"
+#include "compasscal/report/process_split.h"
 
 namespace compasscal {
 
@@ -100,18 +101,20 @@ std::vector<BatchCruise> runBatch(const std::vector<std::string>& paths,
   return cruises;
 }
 
-int drawReports(std::vector<BatchCruise>* cruises,
-                const std::function<void(const std::string& output_folder)>& draw) {
+int drawReports(std::vector<BatchCruise>* cruises, int processes,
+                const std::function<std::string(const std::string& output_folder)>& draw) {
+  std::vector<BatchCruise*> written;
+  for (BatchCruise& b : *cruises)
+    if (b.ok) written.push_back(&b);
+  std::vector<std::string> errors;
+  const std::vector<std::string> said = collectAcrossProcesses(
+      written.size(), processes,
+      [&](std::size_t i) { return draw(written[i]->output_folder); }, &errors);
   int failed = 0;
-  for (BatchCruise& b : *cruises) {
-    if (!b.ok) continue;
-    try {
-      draw(b.output_folder);
-    } catch (const std::exception& e) {
-      b.report_error = e.what();
-      if (b.report_error.empty()) b.report_error = "the report failed";
-      ++failed;
-    }
+  for (std::size_t i = 0; i < written.size(); ++i) {
+    written[i]->report_summary = said[i];
+    written[i]->report_error = errors[i];
+    failed += !errors[i].empty();
   }
   return failed;
 }

@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -33,6 +34,7 @@
 #include "compasscal/simulate/simulator.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/app/station_columns.h"
+#include "compasscal/core/parallel_for.h"
 #include "compasscal/report/cruise_report.h"
 
 using namespace compasscal;
@@ -74,12 +76,15 @@ void checkOutputFile(const std::string& out, const std::string& input) {
 }
 
 /// figures/, stations.nc and report.html of an output folder.
-void printReport(const std::string& folder) {
-  const CruiseReportFiles files = writeCruiseReport(folder, stationColumnAttributes());
-  std::cout << "report: " << folder << "/" << files.html << ", " << folder << "/"
-            << files.stations_netcdf << ", " << files.figures.size() << " figures in " << folder
-            << "/figures/ (PNG + SVG)\n";
+/// Draw a folder's report; the line that says what was written.
+std::string reportLine(const std::string& folder, const FigureOptions& figures = {}) {
+  const CruiseReportFiles files = writeCruiseReport(folder, stationColumnAttributes(), figures);
+  return "report: " + folder + "/" + files.html + ", " + folder + "/" + files.stations_netcdf +
+         ", " + std::to_string(files.figures.size()) + " figures in " + folder +
+         "/figures/ (PNG + SVG)";
 }
+
+void printReport(const std::string& folder) { std::cout << reportLine(folder) << "\n"; }
 
 /// The run's progress on stderr: rewritten in place on a terminal, every 25%
 /// of a stage as separate lines otherwise.
@@ -244,13 +249,22 @@ int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bo
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   writeBatchIndex(cruises, out);
-  // the reports one after the other (PLplot keeps global state); a failed
-  // one is said and the others still drawn
-  const int reports_failed = drawReports(&cruises, [](const std::string& folder) { printReport(folder); });
-  for (const BatchCruise& b : cruises)
+  // the reports split over the jobs' processes (PLplot keeps global state,
+  // so processes, each drawing its figures alone); a failed one is said and
+  // the others still drawn
+  const int processes = std::clamp(resolveThreads(jobs), 1, 16);
+  FigureOptions figures;
+  if (processes > 1) figures.processes = 1;
+  std::cout.flush();  // (the children must not inherit unwritten output)
+  const int reports_failed = drawReports(&cruises, processes, [&](const std::string& folder) {
+    return reportLine(folder, figures);
+  });
+  for (const BatchCruise& b : cruises) {
+    if (!b.report_summary.empty()) std::cout << b.report_summary << "\n";
     if (!b.report_error.empty())
       std::fprintf(stderr, "%s: the report failed (its tables are written): %s\n",
                    b.config.c_str(), b.report_error.c_str());
+  }
   int failed = 0, unconverged = 0;
   for (const BatchCruise& b : cruises) {
     failed += !b.ok;

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <csignal>
+#include <cstdint>
 #include <cstring>
 #include <exception>
 #include <filesystem>
@@ -20,50 +21,44 @@ namespace compasscal {
 
 namespace {
 
-/// A forked child: its pid and the read end of the pipe its error comes by.
+/// A forked child: its pid and the read end of the pipe it writes to.
 struct Child {
   pid_t pid = -1;
-  int error_fd = -1;
+  int fd = -1;
 };
 
-/// Run the jobs of one process (job i for i = first, first + stride, ...).
-void runShare(std::size_t count, std::size_t first, std::size_t stride,
-              const std::function<void(std::size_t)>& job) {
-  for (std::size_t i = first; i < count; i += stride) job(i);
-}
+/// What a child wrote to its pipe, and how it ended: failure "" when it
+/// exited with status 0.
+struct ChildEnd {
+  std::string bytes;
+  std::string failure;
+};
 
-/// In the child: its share, the error (if any) to fd, then _exit (no
-/// atexit handlers, no flush of the buffers copied from the parent).
-[[noreturn]] void childMain(std::size_t count, std::size_t first, std::size_t stride,
-                            const std::function<void(std::size_t)>& job, int fd) {
-  std::string error;
-  try {
-    runShare(count, first, stride, job);
-  } catch (const std::exception& e) {
-    error = e.what();
-    if (error.empty()) error = "a job failed";
-  } catch (...) {
-    error = "a job failed (an exception that is not std::exception)";
-  }
-  for (std::size_t at = 0; at < error.size();) {
-    const ssize_t n = ::write(fd, error.data() + at, error.size() - at);
+void writeAll(int fd, const std::string& s) {
+  for (std::size_t at = 0; at < s.size();) {
+    const ssize_t n = ::write(fd, s.data() + at, s.size() - at);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
+    if (n <= 0) return;
     at += static_cast<std::size_t>(n);
   }
-  ::close(fd);
-  ::_exit(error.empty() ? 0 : 1);
 }
 
-/// Fork a child for the share starting at first; pid -1 when it cannot be.
-Child forkChild(std::size_t count, std::size_t first, std::size_t stride,
-                const std::function<void(std::size_t)>& job) {
+/// Fork a child that runs body(fd), fd the write end of a pipe to this
+/// process, and _exits with its status (no atexit handlers, no flush of the
+/// buffers copied from this process); pid -1 when it cannot be forked.
+Child forkChild(const std::function<int(int fd)>& body) {
   int fds[2];
   if (::pipe(fds) != 0) return {};
   const pid_t pid = ::fork();
   if (pid == 0) {
     ::close(fds[0]);
-    childMain(count, first, stride, job, fds[1]);
+    int status = 1;
+    try {
+      status = body(fds[1]);
+    } catch (...) {
+    }
+    ::close(fds[1]);
+    ::_exit(status);
   }
   ::close(fds[1]);
   if (pid < 0) {
@@ -73,30 +68,104 @@ Child forkChild(std::size_t count, std::size_t first, std::size_t stride,
   return {pid, fds[0]};
 }
 
-/// Wait for a child; its failure as a message ("" when it succeeded).
-std::string waitFor(const Child& c) {
-  std::string message;
-  char buffer[512];
+/// Read a child's pipe to its end, then wait for it.
+ChildEnd waitFor(const Child& c) {
+  ChildEnd end;
+  char buffer[4096];
   for (;;) {
-    const ssize_t n = ::read(c.error_fd, buffer, sizeof buffer);
+    const ssize_t n = ::read(c.fd, buffer, sizeof buffer);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
-    message.append(buffer, static_cast<std::size_t>(n));
+    end.bytes.append(buffer, static_cast<std::size_t>(n));
   }
-  ::close(c.error_fd);
+  ::close(c.fd);
   int status = 0;
   while (::waitpid(c.pid, &status, 0) < 0) {
     // (SIGCHLD ignored by the program: the child was reaped unseen, and
-    // only its message, if any, tells how it ended)
-    if (errno == ECHILD) return message;
-    if (errno != EINTR) return "the forked worker process " + std::to_string(c.pid) + " was lost";
+    // only what it wrote tells how it ended)
+    if (errno == ECHILD) return end;
+    if (errno != EINTR) {
+      end.failure = "the forked worker process " + std::to_string(c.pid) + " was lost";
+      return end;
+    }
   }
   if (WIFSIGNALED(status))
-    return "a forked worker process ended by signal " + std::to_string(WTERMSIG(status)) + " (" +
-           strsignal(WTERMSIG(status)) + ")";
-  if (WIFEXITED(status) && WEXITSTATUS(status) != 0 && message.empty())
-    return "a forked worker process exited with status " + std::to_string(WEXITSTATUS(status));
-  return message;
+    end.failure = "a forked worker process ended by signal " + std::to_string(WTERMSIG(status)) +
+                  " (" + strsignal(WTERMSIG(status)) + ")";
+  else if (WIFEXITED(status) && WEXITSTATUS(status) != 0)
+    end.failure = "a forked worker process exited with status " +
+                  std::to_string(WEXITSTATUS(status));
+  return end;
+}
+
+/// The number of processes to use, 1 when the jobs stay here (one job or
+/// process, or other threads in this one).
+std::size_t processesFor(std::size_t count, int processes) {
+  if (processes < 1 || processes > 16)
+    throw std::invalid_argument("processes must be 1..16, not " + std::to_string(processes));
+  const std::size_t wanted = std::min<std::size_t>(static_cast<std::size_t>(processes), count);
+  return wanted <= 1 || threadsOfThisProcess() != 1 ? 1 : wanted;
+}
+
+/// Fork the children for processes 1 .. wanted - 1, each running body(p,
+/// fd); fewer when a fork fails (their shares then stay here).
+std::vector<Child> forkChildren(std::size_t wanted,
+                                const std::function<int(std::size_t p, int fd)>& body) {
+  std::vector<Child> children;  // children[k] is process k + 1
+  for (std::size_t p = 1; p < wanted; ++p) {
+    const Child c = forkChild([&, p](int fd) { return body(p, fd); });
+    if (c.pid < 0) break;
+    children.push_back(c);
+  }
+  return children;
+}
+
+/// Is job i this process's, with `forked` children of `wanted` processes?
+bool runsHere(std::size_t i, std::size_t wanted, std::size_t forked) {
+  return i % wanted == 0 || i % wanted > forked;
+}
+
+/// One job's result through a child's pipe: index, kind (0 result, 1
+/// error), length, text.
+void putRecord(int fd, std::uint64_t index, char kind, const std::string& text) {
+  std::string r(17, '\0');
+  const std::uint64_t n = text.size();
+  std::memcpy(&r[0], &index, 8);
+  r[8] = kind;
+  std::memcpy(&r[9], &n, 8);
+  writeAll(fd, r + text);
+}
+
+/// The records of a child's pipe into results / errors (unknown indices and
+/// a torn last record ignored); which jobs it reported.
+std::vector<std::size_t> takeRecords(const std::string& bytes, std::vector<std::string>* results,
+                                     std::vector<std::string>* errors) {
+  std::vector<std::size_t> seen;
+  for (std::size_t at = 0; at + 17 <= bytes.size();) {
+    std::uint64_t index = 0, n = 0;
+    std::memcpy(&index, &bytes[at], 8);
+    std::memcpy(&n, &bytes[at + 9], 8);
+    if (n > bytes.size() - at - 17) break;
+    if (index < results->size()) {
+      ((bytes[at + 8] == 0) ? (*results)[index] : (*errors)[index]) = bytes.substr(at + 17, n);
+      seen.push_back(index);
+    }
+    at += 17 + n;
+  }
+  return seen;
+}
+
+/// job(i) here, its exception's message into *error.
+std::string resultOf(const std::function<std::string(std::size_t)>& job, std::size_t i,
+                     std::string* error) {
+  try {
+    return job(i);
+  } catch (const std::exception& e) {
+    *error = *e.what() ? e.what() : "a job failed";
+  } catch (...) {
+    *error = "a job failed (an exception that is not std::exception)";
+  }
+  return "";
 }
 
 }  // namespace
@@ -112,31 +181,57 @@ int threadsOfThisProcess() {
 
 void runSplitAcrossProcesses(std::size_t count, int processes,
                              const std::function<void(std::size_t)>& job) {
-  if (processes < 1 || processes > 16)
-    throw std::invalid_argument("processes must be 1..16, not " + std::to_string(processes));
-  const std::size_t wanted = std::min<std::size_t>(static_cast<std::size_t>(processes), count);
-  if (wanted <= 1 || threadsOfThisProcess() != 1) return runShare(count, 0, 1, job);
-  std::vector<Child> children;  // children[k] runs the jobs i with i % wanted == k + 1
-  for (std::size_t p = 1; p < wanted; ++p) {
-    const Child c = forkChild(count, p, wanted, job);
-    if (c.pid < 0) break;
-    children.push_back(c);
-  }
-  // here: the share of process 0 and of every child that could not be forked
+  const std::size_t wanted = processesFor(count, processes);
+  const std::vector<Child> children = forkChildren(wanted, [&](std::size_t p, int fd) {
+    std::string error;
+    resultOf([&](std::size_t) {
+      for (std::size_t i = p; i < count; i += wanted) job(i);
+      return std::string();
+    }, 0, &error);
+    writeAll(fd, error);
+    return error.empty() ? 0 : 1;
+  });
   std::exception_ptr own_error;
   try {
     for (std::size_t i = 0; i < count; ++i)
-      if (i % wanted == 0 || i % wanted > children.size()) job(i);
+      if (runsHere(i, wanted, children.size())) job(i);
   } catch (...) {
     own_error = std::current_exception();
   }
   std::string first_child_error;
   for (const Child& c : children) {
-    const std::string m = waitFor(c);
+    const ChildEnd e = waitFor(c);
+    const std::string m = !e.bytes.empty() ? e.bytes : e.failure;
     if (first_child_error.empty()) first_child_error = m;
   }
   if (own_error) std::rethrow_exception(own_error);
   if (!first_child_error.empty()) throw std::runtime_error(first_child_error);
+}
+
+std::vector<std::string> collectAcrossProcesses(std::size_t count, int processes,
+                                                const std::function<std::string(std::size_t)>& job,
+                                                std::vector<std::string>* errors) {
+  std::vector<std::string> results(count);
+  errors->assign(count, "");
+  const std::size_t wanted = processesFor(count, processes);
+  const std::vector<Child> children = forkChildren(wanted, [&](std::size_t p, int fd) {
+    for (std::size_t i = p; i < count; i += wanted) {
+      std::string error;
+      const std::string r = resultOf(job, i, &error);
+      putRecord(fd, i, error.empty() ? 0 : 1, error.empty() ? r : error);
+    }
+    return 0;
+  });
+  for (std::size_t i = 0; i < count; ++i)
+    if (runsHere(i, wanted, children.size())) results[i] = resultOf(job, i, &(*errors)[i]);
+  for (std::size_t k = 0; k < children.size(); ++k) {
+    const ChildEnd e = waitFor(children[k]);
+    const std::vector<std::size_t> seen = takeRecords(e.bytes, &results, errors);
+    for (std::size_t i = k + 1; i < count; i += wanted)
+      if (std::find(seen.begin(), seen.end(), i) == seen.end())
+        (*errors)[i] = e.failure.empty() ? "a forked worker process gave no result" : e.failure;
+  }
+  return results;
 }
 
 }  // namespace compasscal

@@ -18,6 +18,7 @@ struct BatchCruise {
   bool joint_converged = false;
   std::string error;          ///< why not ok (the config or run error)
   std::string report_error;   ///< why its report (figures, report.html) failed; "" if drawn
+  std::string report_summary;  ///< what drawing its report said (drawReports' draw)
   int stations = 0, skipped = 0;
   double seconds = 0;         ///< wall time of its run and outputs, s
 };
@@ -38,13 +39,15 @@ struct BatchOptions {
 std::vector<BatchCruise> runBatch(const std::vector<std::string>& configs,
                                   const BatchOptions& options);
 
-/// Draw the report of every cruise written (ok), one after the other,
-/// with draw(output_folder) (the CLI's: figures, stations.nc, report.html;
-/// PLplot draws one set at a time).  A report that throws is recorded in
-/// its cruise's report_error and the others are still drawn; the number
-/// that failed is returned.
-int drawReports(std::vector<BatchCruise>* cruises,
-                const std::function<void(const std::string& output_folder)>& draw);
+/// Draw the report of every cruise written (ok) with draw(output_folder)
+/// (the CLI's: figures, stations.nc, report.html; it returns the text to
+/// say of it, kept in report_summary), the cruises split over `processes`
+/// processes (PLplot draws one set at a time in a process; 1: one cruise
+/// after the other here; report/process_split.h).  A report that throws is
+/// recorded in its cruise's report_error and the others are still drawn;
+/// the number that failed is returned.
+int drawReports(std::vector<BatchCruise>* cruises, int processes,
+                const std::function<std::string(const std::string& output_folder)>& draw);
 
 /// index.csv and index.json in folder (created): one row per cruise, in
 /// config order.

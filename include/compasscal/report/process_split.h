@@ -5,6 +5,8 @@
 
 #include <cstddef>
 #include <functional>
+#include <string>
+#include <vector>
 
 namespace compasscal {
 
@@ -20,6 +22,17 @@ namespace compasscal {
 /// std::invalid_argument.
 void runSplitAcrossProcesses(std::size_t count, int processes,
                              const std::function<void(std::size_t)>& job);
+
+/// Run job(i) for every i in [0, count), split as runSplitAcrossProcesses
+/// splits them, and return each job's text in index order: every job runs,
+/// whatever the others do.  A job that throws leaves "" there and its
+/// exception's message in (*errors)[i] (errors resized to count, "" for the
+/// jobs that returned); so does a job whose child ended before giving its
+/// result (the signal or status that ended it).  processes: 1..16, else
+/// std::invalid_argument.
+std::vector<std::string> collectAcrossProcesses(std::size_t count, int processes,
+                                                const std::function<std::string(std::size_t)>& job,
+                                                std::vector<std::string>* errors);
 
 /// Threads of this process (Linux /proc/self/task); 0 when unknown.
 int threadsOfThisProcess();
