@@ -201,7 +201,9 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
               << (fitsHeadsSeparately(config) ? ", the compass comparison of the two heads" : "")
               << ") and the random-walk prior\n";
   const RunVerdict verdict = runAndPrint(config, opt);
-  printReport(config.output_folder);
+  FigureOptions figures;  // the figures on as many processes as the run's threads, up to 2
+  figures.processes = std::clamp(resolveThreads(jobs), 1, 2);
+  std::cout << reportLine(config.output_folder, figures) << "\n";
   if (verdict.code != 0) std::cerr << verdict.message << "\n";
   return verdict.code;
 }
@@ -254,7 +256,7 @@ int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bo
   // the others still drawn
   const int processes = std::clamp(resolveThreads(jobs), 1, 16);
   FigureOptions figures;
-  if (processes > 1) figures.processes = 1;
+  figures.processes = 1;  // (the cruises are what is split, as their runs were)
   std::cout.flush();  // (the children must not inherit unwritten output)
   const int reports_failed = drawReports(&cruises, processes, [&](const std::string& folder) {
     return reportLine(folder, figures);
@@ -354,7 +356,8 @@ int main(int argc, char** argv) {
                   "folder: one subfolder per cruise, index.csv and index.json");
   run->add_option("--truth", truth, "truth.csv of a simulated cruise (one config only)");
   run->add_option("--jobs", jobs,
-                  "threads over stations (one config) or cruises at once (several); "
+                  "threads over stations (one config) or cruises at once (several), and "
+                  "processes drawing the figures (up to 2) or the cruises' reports; "
                   "0 = the machine's cores")
       ->check(CLI::NonNegativeNumber);
   run->add_flag("--quiet", quiet, "no progress line");
