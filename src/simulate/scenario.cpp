@@ -80,6 +80,8 @@ void readCompassError(const YamlMap& c, CompassSpec* spec) {
     YamlMap f = c.map("spurious_field_nT");
     range(f, "forward", &spec->bf_start_nT, &spec->bf_end_nT);
     range(f, "starboard", &spec->br_start_nT, &spec->br_end_nT);
+    spec->field_walk_nT_per_sqrt_day = f.number("walk_nT_per_sqrt_day", 0);
+    nonNegative(f, "walk_nT_per_sqrt_day", spec->field_walk_nT_per_sqrt_day);
     f.finish();
   } else {
     YamlMap w = c.map("ab_deg");

@@ -279,11 +279,21 @@ struct StationCompass {
                            ": the compass cannot cover 360 deg");
 }
 
+/// A compass's random walks so far: its (a, b) walk (deg) and its
+/// spurious field's (nT), and when its last station was (UTC s).
+struct CompassWalk {
+  double ab_deg[2] = {0, 0};
+  double field_nT[2] = {0, 0};
+  double t_last = 0;
+};
+
 /// The field at the station and the compass's error at fraction f of its
-/// segment (walk: the compass's random walk so far, advanced unless i = 0).
+/// segment (walk: the compass's random walks so far, advanced unless i = 0;
+/// the field's only where it has a step, so that the draws of a cruise
+/// without one are as they were).
 StationCompass stationCompass(const Scenario& s, const CompassSpec& comp, int i, double f,
                               int number, const MagneticField* field, double t, double lat,
-                              double lon, Rng& rng, double walk[2]) {
+                              double lon, Rng& rng, CompassWalk* walk) {
   StationCompass k;
   k.H = s.fixed_H_nT;
   k.D = s.fixed_declination_deg;
@@ -292,14 +302,21 @@ StationCompass stationCompass(const Scenario& s, const CompassSpec& comp, int i,
     k.H = e.horizontal_nT;
     k.D = e.declination_deg;
   }
-  k.bf = comp.bf_start_nT + f * (comp.bf_end_nT - comp.bf_start_nT);
-  k.br = comp.br_start_nT + f * (comp.br_end_nT - comp.br_start_nT);
   if (i > 0) {
-    walk[0] += rng.normal(comp.walk_sd_deg);
-    walk[1] += rng.normal(comp.walk_sd_deg);
+    walk->ab_deg[0] += rng.normal(comp.walk_sd_deg);
+    walk->ab_deg[1] += rng.normal(comp.walk_sd_deg);
+    if (comp.field_walk_nT_per_sqrt_day > 0) {
+      const double sd = comp.field_walk_nT_per_sqrt_day *
+                        std::sqrt(std::max(0.0, t - walk->t_last) / 86400.0);
+      walk->field_nT[0] += rng.normal(sd);
+      walk->field_nT[1] += rng.normal(sd);
+    }
   }
-  k.a_walk = comp.a_start_deg + f * (comp.a_end_deg - comp.a_start_deg) + walk[0];
-  k.b_walk = comp.b_start_deg + f * (comp.b_end_deg - comp.b_start_deg) + walk[1];
+  walk->t_last = t;
+  k.bf = comp.bf_start_nT + f * (comp.bf_end_nT - comp.bf_start_nT) + walk->field_nT[0];
+  k.br = comp.br_start_nT + f * (comp.br_end_nT - comp.br_start_nT) + walk->field_nT[1];
+  k.a_walk = comp.a_start_deg + f * (comp.a_end_deg - comp.a_start_deg) + walk->ab_deg[0];
+  k.b_walk = comp.b_start_deg + f * (comp.b_end_deg - comp.b_start_deg) + walk->ab_deg[1];
   if (comp.from_field && std::hypot(k.bf, k.br) >= k.H)
     cannotCover(s, comp, number,
                 "spurious field " + std::to_string(std::hypot(k.bf, k.br)) + " nT >= H " +
@@ -608,7 +625,7 @@ struct CruiseState {
   C bt, surf;          ///< barotropic and surface flow, AR(1) across stations
   DriftGroup group;
   double kite_bias = 0;
-  double walk[2] = {0, 0};  ///< the compass's (a, b) walk, deg
+  CompassWalk walk;  ///< the compass's random walks
   double t_station = 0;
   int number = 0;
 };
@@ -623,7 +640,7 @@ void simulateStation(const Scenario& s, const CompassSpec& comp, int i, double f
   d.comp = &comp;
   d.t_station = cs->t_station;
   d.compass = stationCompass(s, comp, i, f, cs->number, field, cs->t_station, lat0, lon0,
-                             cs->rng, cs->walk);
+                             cs->rng, &cs->walk);
   double speed = 0;
   d.motion = drawMotion(s, cs->number, cs->rng, &cs->group, &d.profile, &speed);
   d.ocean = drawOcean(s, cs->t_station, cs->rng, &cs->bt, &cs->surf);
@@ -663,7 +680,7 @@ SimulatedCruise simulateCruise(const Scenario& s, const ProgressFn& progress) {
   cs.kite_bias = cs.rng.uniform(0, 360);
   cs.t_station = s.start_time;
   for (const CompassSpec& comp : s.compasses) {
-    cs.walk[0] = cs.walk[1] = 0;
+    cs.walk = CompassWalk{};
     for (int i = 0; i < comp.stations; ++i, ++cs.number) {
       const double f = comp.stations > 1 ? static_cast<double>(i) / (comp.stations - 1) : 0.0;
       simulateStation(s, comp, i, f, positions[cs.number], field.get(), cell_depth, &cs, &out);

@@ -21,6 +21,12 @@ struct CompassSpec {
   bool from_field = true;           ///< spurious field (true) or (a, b) walk
   double bf_start_nT = 0, bf_end_nT = 0;  ///< forward field, linear over segment
   double br_start_nT = 0, br_end_nT = 0;  ///< starboard field
+  /// ... plus a random walk (scenario key spurious_field_nT:
+  /// walk_nT_per_sqrt_day): between two of the compass's stations each
+  /// component steps by N(0, q^2 dt), dt the days between their casts
+  /// (the fits' walk in the same units, docs/design.md §4); 0: the ramp
+  /// alone.
+  double field_walk_nT_per_sqrt_day = 0;
   /// Soft iron S (scenario key soft_iron: {start, end}), row-major
   /// {S_ff, S_fs, S_sf, S_ss} in forward/starboard axes, dimensionless,
   /// linear over the segment: the compass sees M = (I + S) h + b.
