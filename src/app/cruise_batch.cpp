@@ -1,7 +1,6 @@
 #include "compasscal/app/cruise_batch.h"
 
 #include <chrono>
-#include <exception>
 #include <map>
 #include <mutex>
 

@@ -155,17 +155,24 @@ std::vector<std::size_t> takeRecords(const std::string& bytes, std::vector<std::
   return seen;
 }
 
+/// Run f; the message of what it threw ("" when it returned).
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return *e.what() ? e.what() : "a job failed";
+  } catch (...) {
+    return "a job failed (an exception that is not std::exception)";
+  }
+  return "";
+}
+
 /// job(i) here, its exception's message into *error.
 std::string resultOf(const std::function<std::string(std::size_t)>& job, std::size_t i,
                      std::string* error) {
-  try {
-    return job(i);
-  } catch (const std::exception& e) {
-    *error = *e.what() ? e.what() : "a job failed";
-  } catch (...) {
-    *error = "a job failed (an exception that is not std::exception)";
-  }
-  return "";
+  std::string r;
+  *error = errorOf([&] { r = job(i); });
+  return r;
 }
 
 }  // namespace
@@ -183,11 +190,9 @@ void runSplitAcrossProcesses(std::size_t count, int processes,
                              const std::function<void(std::size_t)>& job) {
   const std::size_t wanted = processesFor(count, processes);
   const std::vector<Child> children = forkChildren(wanted, [&](std::size_t p, int fd) {
-    std::string error;
-    resultOf([&](std::size_t) {
+    const std::string error = errorOf([&] {
       for (std::size_t i = p; i < count; i += wanted) job(i);
-      return std::string();
-    }, 0, &error);
+    });
     writeAll(fd, error);
     return error.empty() ? 0 : 1;
   });
