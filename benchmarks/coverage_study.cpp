@@ -27,6 +27,9 @@
 // 0.354,0.5,0.707,1,1.41,2; default 1)
 // (--step: the walks' time step, model.joint.step: a step per sqrt(day), the
 // default, or per station)
+// (--cast-correlation: virtual_casts.correlation; --field-walk: every
+// simulated compass's spurious_field_nT.walk_nT_per_sqrt_day; --walk-candidates:
+// the hard-iron walk's ladder, model.hard_iron.walk_candidates_nT)
 // (default scenarios sim_kn9710_18, sim_kn9710_40, sim_kn9710,
 // sim_kn9710_200; default seeds 1001..1010; an argument of digits only is a
 // seed)
@@ -217,6 +220,9 @@ struct StudyOptions {
   double drift_deg_per_day = -1, drift_nT_per_day = -1;  // -1: the defaults
   std::vector<double> sigma_factors;  // empty: the default
   int step = -1;                      // -1: the default; 0 day, 1 station
+  int cast_correlation = -1;          // -1: the default; 0 estimate, 1 none
+  double walk_nT = -1;                // -1: the scenario's field walk
+  std::vector<double> walk_candidates;  // empty: the default ladder
 };
 
 std::vector<double> commaList(std::string t) {
@@ -244,6 +250,18 @@ bool parseOptions(int argc, char** argv, StudyOptions* o) {
       o->drift_nT_per_day = std::stod(argv[++i]);
     } else if (a == "--oscillation-sigma-factors" && i + 1 < argc) {
       o->sigma_factors = commaList(argv[++i]);
+    } else if (a == "--cast-correlation" && i + 1 < argc) {
+      CastCorrelationMode m;
+      if (!parseEnum(argv[++i], &m)) {
+        std::fprintf(stderr, "coverage_study: --cast-correlation: give %s\n",
+                     enumChoices<CastCorrelationMode>().c_str());
+        return false;
+      }
+      o->cast_correlation = static_cast<int>(m);
+    } else if (a == "--field-walk" && i + 1 < argc) {
+      o->walk_nT = std::stod(argv[++i]);
+    } else if (a == "--walk-candidates" && i + 1 < argc) {
+      o->walk_candidates = commaList(argv[++i]);
     } else if (a == "--step" && i + 1 < argc) {
       const std::string v = argv[++i];
       if (v != "day" && v != "station") {
@@ -277,6 +295,10 @@ CruiseConfig studyCruise(const Scenario& sc, unsigned seed, const StudyOptions& 
   if (o.drift_nT_per_day >= 0) c.hard_iron_walk.drift_nT_per_day = o.drift_nT_per_day;
   if (o.step >= 0)
     c.joint.step = c.hard_iron_walk.step = o.step == 1 ? WalkStep::kStation : WalkStep::kDay;
+  if (o.cast_correlation >= 0) c.cast_correlation = static_cast<CastCorrelationMode>(o.cast_correlation);
+  if (o.walk_nT >= 0)
+    for (auto& comp : c.scenario.compasses) comp.field_walk_nT_per_sqrt_day = o.walk_nT;
+  if (!o.walk_candidates.empty()) c.hard_iron_walk.walk_candidates_nT = o.walk_candidates;
   if (!o.sigma_factors.empty())
     c.joint.oscillation_sigma_factors = c.hard_iron_walk.oscillation_sigma_factors = o.sigma_factors;
   return c;

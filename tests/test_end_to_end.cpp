@@ -1082,3 +1082,57 @@ TEST(EndToEnd, HardIronWalkAtTheDomainEdgeIsNotIdentifiable) {
   EXPECT_NE(page.str().find("the rule's choice, not identifiable: set aside, the rule chose among the others"),
             std::string::npos);
 }
+
+// The casts' correlation (virtual_casts.correlation: estimate; docs/design.md
+// §3): estimated along the flow from the first joint fit's residuals, it is
+// the correlation of the casts' misfits at the simulator's true heading
+// error across the flow (the component a heading error moves), computed here
+// from the truth; the fits then see the decorrelated casts, and the summary
+// says so.
+TEST(EndToEnd, CastCorrelationEstimateIsTheTruthsAcrossTheFlow) {
+  REQUIRE_SHARED();
+  CruiseConfig c = kn9710Stations18(97601);
+  c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710.yaml");
+  c.scenario.seed = 97601;
+  c.segments = {{"TCM2-orig", 1, 74}, {"TCM2-repl", 75, 124}, {"KVH-second", 125, 160}};
+  c.cast_correlation = CastCorrelationMode::kEstimate;
+  RunOptions o;
+  o.profiles = false;
+  const CruiseResult R = runCruise(c, o);
+  ASSERT_TRUE(R.cast_correlation.estimated) << R.cast_correlation.note;
+  // the truth's misfits across each station's flow, about their means
+  double s[3][3] = {}, m[3] = {};
+  int n = 0;
+  std::vector<std::array<double, 3>> rows;
+  for (const auto& st : R.stations) {
+    if (!st.in_joint || !st.has_truth) continue;
+    ASSERT_EQ(st.decorrelated_casts.size(), 3u);
+    const HeadingModel truth = HeadingModel::hardIron(st.truth.bf_nT, st.truth.br_nT, st.truth.H_nT);
+    Complex flow(0, 0);
+    for (int v = 0; v < 3; ++v) flow += st.reduction.cast[v].totalWeight();
+    const Complex across = Complex(0, -1) * flow / std::abs(flow);
+    std::array<double, 3> x;
+    for (int v = 0; v < 3; ++v) {
+      const VirtualCast& vc = st.reduction.cast[v];
+      x[v] = std::real((vc.evaluate(truth) - vc.sadcp) / vc.sadcp_sigma * std::conj(across));
+      m[v] += x[v];
+    }
+    rows.push_back(x);
+    ++n;
+  }
+  ASSERT_EQ(n, 160);
+  for (const auto& x : rows)
+    for (int v = 0; v < 3; ++v)
+      for (int w = 0; w < 3; ++w) s[v][w] += (x[v] - m[v] / n) * (x[w] - m[w] / n);
+  auto rho = [&](int v, int w) { return s[v][w] / std::sqrt(s[v][v] * s[w][w]); };
+  const CastCorrelation& cc = R.cast_correlation;
+  const CastWindow d = CastWindow::kDown, u = CastWindow::kUp, mean = CastWindow::kMean;
+  std::cout << "[cast correlation] estimated " << cc.correlation(d, u) << " " << cc.correlation(d, mean)
+            << " " << cc.correlation(u, mean) << ", the truth's across the flow " << rho(0, 1) << " "
+            << rho(0, 2) << " " << rho(1, 2) << "\n";
+  EXPECT_NEAR(cc.correlation(d, u), rho(0, 1), 0.15);
+  EXPECT_NEAR(cc.correlation(d, mean), rho(0, 2), 0.15);
+  EXPECT_NEAR(cc.correlation(u, mean), rho(1, 2), 0.15);
+  EXPECT_GT(cc.correlation(d, mean), 0.3);  // the mean cast shares the others' data
+  EXPECT_NE(formatTable1(R).find("Virtual casts decorrelated"), std::string::npos);
+}

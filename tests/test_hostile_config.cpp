@@ -285,3 +285,18 @@ TEST(HostileScenario, LengthsCountsAndStepsAreBounded) {
              "key 'drift.group_stations': expected [min, max] with 1 <= min <= max <= 10000");
 }
 
+
+// virtual_casts.correlation: a name of the enum, or refused with the choices;
+// a value set in code outside the enum is refused by the library itself.
+TEST(HostileConfig, CastCorrelationIsEstimateOrNone) {
+  EXPECT_HAS(errorOf(kInputs + "virtual_casts: {correlation: whiten}\n"),
+             "key 'virtual_casts.correlation': expected estimate or none, got 'whiten'");
+  const CruiseConfig c =
+      cruiseConfigFromText(kInputs + "virtual_casts: {correlation: estimate}\n", "test.yaml", folder());
+  EXPECT_EQ(c.cast_correlation, CastCorrelationMode::kEstimate);
+  CruiseConfig d = c;
+  d.cast_correlation = static_cast<CastCorrelationMode>(7);
+  std::string why;
+  EXPECT_FALSE(d.IsValid(&why));
+  EXPECT_HAS(why, "cast_correlation must be estimate or none");
+}

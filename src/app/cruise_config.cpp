@@ -88,7 +88,8 @@ bool CruiseConfig::IsValid(std::string* error) const {
   };
   if (!enumValid(ladcp_format, "ladcp_format", error) ||
       !enumValid(sadcp_format, "sadcp_format", error) ||
-      !enumValid(navigation, "navigation", error))
+      !enumValid(navigation, "navigation", error) ||
+      !enumValid(cast_correlation, "cast_correlation", error))
     return false;
   for (CastWindow w : fit_casts)
     if (w != CastWindow::kDown && w != CastWindow::kUp && w != CastWindow::kMean)
@@ -449,6 +450,7 @@ void parseVirtualCasts(const YamlMap& top, CruiseConfig* out) {
       v.fail("fit", "'" + name + "' is listed twice (each virtual cast enters the fits once)");
   }
   if (c.fit_casts.empty()) v.fail("fit", "at least one virtual cast is needed");
+  c.cast_correlation = option(v, "correlation", c.cast_correlation);
   v.finish();
 }
 

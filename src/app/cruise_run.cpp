@@ -106,6 +106,10 @@ bool stationUpHardIronModel(const CruiseResult& R, const StationResult& st, Head
 
 std::vector<const VirtualCast*> stationFitCasts(const StationResult& s, const CruiseConfig& c) {
   std::vector<const VirtualCast*> out;
+  if (!s.decorrelated_casts.empty()) {
+    for (const VirtualCast& v : s.decorrelated_casts) out.push_back(&v);
+    return out;
+  }
   for (CastWindow w : c.fit_casts) {
     const int i = static_cast<int>(w);
     if (s.reduction.cast_ok[i]) out.push_back(&s.reduction.cast[i]);
@@ -250,6 +254,53 @@ JointStation jointStation(const StationResult& st, const CruiseConfig& config) {
   return j;
 }
 
+/// The stations' normalised misfits at the joint sinusoid's solution, with
+/// the direction of each one's flow past the package (cast_correlation.h:
+/// the component the correlation is estimated in).
+std::vector<CastMisfitSample> castMisfits(const CruiseResult& R, const std::vector<JointStation>& js) {
+  std::vector<CastMisfitSample> samples;
+  for (std::size_t m = 0; m < js.size(); ++m) {
+    const JointStationFit& f = R.joint.station[m];
+    if (!std::isfinite(f.a_deg) || !std::isfinite(f.b_deg) || js[m].casts.empty()) continue;
+    CastMisfitSample s;
+    Complex flow(0, 0);  // the flow past the package, as the casts weigh it
+    for (const VirtualCast* c : js[m].casts) flow += c->totalWeight();
+    if (std::abs(flow) > 0) s.direction = flow / std::abs(flow);
+    for (const VirtualCast* c : js[m].casts) {
+      const int w = static_cast<int>(c->window);
+      s.misfit[w] = (c->evaluateSinusoid(f.a_deg, f.b_deg) - c->sadcp) / c->sadcp_sigma;
+      s.present[w] = true;
+    }
+    samples.push_back(s);
+  }
+  return samples;
+}
+
+/// Stage 5a: the casts' correlation from the first joint sinusoid's misfits
+/// (docs/design.md §3), and every fitted station's casts decorrelated by it
+/// for the fits that follow (js[m] and the stations' headings rebuilt on
+/// them).  False where the casts stay as they are (correlation: none, one
+/// cast, too few stations: the last warned).
+bool decorrelateFitCasts(CruiseResult* R, const std::vector<std::size_t>& idx,
+                         std::vector<JointStation>* js) {
+  const CruiseConfig& config = R->config;
+  CastCorrelation& cc = R->cast_correlation;
+  if (config.cast_correlation == CastCorrelationMode::kNone) {
+    cc.note = "virtual_casts.correlation: none (the casts treated as independent)";
+    return false;
+  }
+  cc = estimateCastCorrelation(castMisfits(*R, *js));
+  if (cc.warn) R->warnings.push_back(cc.note);
+  if (!cc.estimated) return false;
+  for (std::size_t m = 0; m < idx.size(); ++m) {
+    StationResult& st = R->stations[idx[m]];
+    st.decorrelated_casts = decorrelateCasts(fitCasts(st, config), cc);
+    (*js)[m].casts = fitCasts(st, config);
+    st.headings = (*js)[m].headings = prepareStationHeadings((*js)[m].casts);
+  }
+  return true;
+}
+
 /// Stage 5: the joint fits of the whole cruise, the sinusoid and the
 /// constant offset; marks the stations that entered them (in_joint).
 void fitJointModels(CruiseResult* R) {
@@ -272,6 +323,7 @@ void fitJointModels(CruiseResult* R) {
     idx.push_back(k);
   }
   R->joint = fitJointSinusoid(js, config.joint);
+  if (decorrelateFitCasts(R, idx, &js)) R->joint = fitJointSinusoid(js, config.joint);
   for (std::size_t m = 0; m < js.size(); ++m) {
     const double c0 = R->stations[idx[m]].constant.c_deg;
     js[m].start_a_deg = std::isfinite(c0) ? c0 : 0.0;

@@ -298,6 +298,7 @@ Json settingsJson(const CruiseConfig& c) {
   j["reference_bins"] = {r.reference_bin_first, r.reference_bin_last};
   j["fit"] = Json::array();
   for (CastWindow w : c.fit_casts) j["fit"].push_back(windowName(w));
+  j["correlation"] = enumName(c.cast_correlation);
   j["grid"] = {{"step_deg", jsonNumber(c.grid.step_deg)},
                {"range_deg", jsonNumber(c.grid.range_deg)},
                {"running_mean", c.grid.running_mean}};
@@ -436,6 +437,24 @@ Json hardIronJson(const CruiseResult& R) {
   return j;
 }
 
+/// The virtual casts' correlation the fits used (docs/design.md §3).
+Json castCorrelationJson(const CruiseResult& R) {
+  const CastCorrelation& c = R.cast_correlation;
+  Json j;
+  j["mode"] = enumName(R.config.cast_correlation);
+  j["estimated"] = c.estimated;
+  j["note"] = c.note;
+  const CastWindow d = CastWindow::kDown, u = CastWindow::kUp, m = CastWindow::kMean;
+  j["correlation"] = {{"down_up", jsonNumber(c.correlation(d, u))},
+                      {"down_mean", jsonNumber(c.correlation(d, m))},
+                      {"up_mean", jsonNumber(c.correlation(u, m))}};
+  j["relative_variance"] = {{"down", jsonNumber(c.relativeVariance(d))},
+                            {"up", jsonNumber(c.relativeVariance(u))},
+                            {"mean", jsonNumber(c.relativeVariance(m))}};
+  j["stations"] = {{"down_up", c.stations[0]}, {"down_mean", c.stations[1]}, {"up_mean", c.stations[2]}};
+  return j;
+}
+
 /// Which evidence the run used, and how many stations each source pinned.
 Json evidenceJson(const CruiseResult& R) {
   Json j;
@@ -541,6 +560,7 @@ Json summaryJson(const CruiseResult& R) {
   if (c.joint_enabled) {
     j["joint"] = jointJson(c, R.joint, "sinusoid");
     j["joint_constant"] = jointJson(c, R.joint_constant, "constant");
+    j["cast_correlation"] = castCorrelationJson(R);
     j["joint_coverage95"] = jsonNumber(R.joint_coverage95);
     j["hard_iron_coverage95"] = jsonNumber(R.hard_iron_coverage95);
     j["recommended_coverage95"] = jsonNumber(R.recommended_coverage95);
@@ -690,6 +710,16 @@ std::string formatted(const char* fmt, Args... args) {
   std::string out(n > 0 ? n : 0, '\0');
   if (n > 0) std::snprintf(out.data(), out.size() + 1, fmt, args...);
   return out;
+}
+
+/// The summary.txt line on the casts' correlation.
+std::string castCorrelationText(const CastCorrelation& c) {
+  if (!c.estimated) return "Virtual casts treated as independent: " + c.note + "\n";
+  const CastWindow d = CastWindow::kDown, u = CastWindow::kUp, m = CastWindow::kMean;
+  return formatted("Virtual casts decorrelated: correlation down-up %.2f, down-mean %.2f, up-mean %.2f; "
+                   "relative variance %.2f / %.2f / %.2f (%d stations)\n",
+                   c.correlation(d, u), c.correlation(d, m), c.correlation(u, m), c.relativeVariance(d),
+                   c.relativeVariance(u), c.relativeVariance(m), c.stations[1]);
 }
 
 /// The station report's constant line: the closed form and its scan, the
@@ -855,6 +885,7 @@ std::string formatTable1(const CruiseResult& R) {
     line = formatted("\nJoint fit: %s, %d iterations, noise scale %.2f\n",
                      R.joint.termination.c_str(), R.joint.iterations, R.joint.noise_scale);
     o << line;
+    o << castCorrelationText(R.cast_correlation);
     for (const JointSegmentStep& g : R.joint.segment_step) {
       const char* name = R.config.segmentName(g.segment).c_str();
       if (!g.not_identifiable.empty())

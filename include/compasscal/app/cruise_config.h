@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "compasscal/reduce/cast_correlation.h"
 #include "compasscal/reduce/cast_reduction.h"
 #include "compasscal/core/enum_names.h"
 #include "compasscal/solvers/grid_search.h"
@@ -82,6 +83,10 @@ struct CruiseConfig {
   ReductionSettings reduction;
   std::vector<CastWindow> fit_casts{CastWindow::kDown, CastWindow::kUp,
                                     CastWindow::kMean};
+  /// virtual_casts.correlation: the fits see the casts decorrelated by the
+  /// correlation estimated at a first joint fit (cast_correlation.h), or as
+  /// independent.
+  CastCorrelationMode cast_correlation = CastCorrelationMode::kNone;
   std::vector<SegmentSpec> segments;     ///< empty: one segment "all"
   GridSettings grid;
   ConstantSettings constant;

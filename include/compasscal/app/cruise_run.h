@@ -39,6 +39,9 @@ struct StationResult {
   bool skipped = false;
   std::string skip_reason;
   StationReduction reduction;
+  /// The fitted casts decorrelated (cast_correlation.h), what every fit
+  /// after the first joint sinusoid sees; empty: the reduction's casts.
+  std::vector<VirtualCast> decorrelated_casts;
   /// the fitted casts' headings prepared once for every physical fit of
   /// the station (set with in_joint; station_headings.h)
   std::shared_ptr<const StationHeadings> headings;
@@ -128,6 +131,9 @@ struct CruiseResult {
   /// threads; load_reduce: their wall time).
   std::map<std::string, double> timings_s;
   JointFitResult joint;                     ///< the joint fit's summary
+  /// The virtual casts' correlation estimated at the first joint fit, with
+  /// which the fits saw them decorrelated (identity, with a note, where not).
+  CastCorrelation cast_correlation;
   JointFitResult joint_constant;
   bool hard_iron_done = false;
   std::string hard_iron_note;               ///< why the physical fit did not run
