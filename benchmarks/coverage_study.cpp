@@ -23,8 +23,8 @@
 // (--drift: the walks' drift priors, model.joint.drift_deg_per_day and
 // model.hard_iron.drift_nT_per_day, instead of the defaults)
 // (--oscillation-sigma-factors: model.joint.oscillation_sigma_factors, the
-// candidate factors on the oscillation evidence's sigmas, e.g.
-// 0.354,0.5,0.707,1,1.41,2; default 1)
+// candidate factors on the oscillation evidence's sigmas, e.g. 1 for the
+// stated sigmas; default the library's 0.354,0.5,0.707,1,1.41,2)
 // (--step: the walks' time step, model.joint.step: a step per sqrt(day), the
 // default, or per station)
 // (--cast-correlation: virtual_casts.correlation; --field-walk: every

@@ -64,8 +64,10 @@ TEST(CruiseConfig, AutoSettings) {
   EXPECT_TRUE(d.joint.heading_oscillation);
   EXPECT_TRUE(d.hard_iron_walk.heading_oscillation);
   EXPECT_DOUBLE_EQ(d.joint.drift_prior, 20);
-  // the oscillation evidence's sigmas as stated, unless candidate factors are given
-  EXPECT_EQ(d.joint.oscillation_sigma_factors, std::vector<double>{1.0});
+  // the oscillation evidence's level by its evidence among factors sqrt 2
+  // apart (since 2026-12-24), unless candidate factors are given
+  EXPECT_EQ(d.joint.oscillation_sigma_factors, (std::vector<double>{0.354, 0.5, 0.707, 1, 1.41, 2}));
+  EXPECT_EQ(d.hard_iron_walk.oscillation_sigma_factors, d.joint.oscillation_sigma_factors);
   const CruiseConfig o = cruiseConfigFromText(
       kInputs + "model: {joint: {oscillation_sigma_factors: [0.5, 0.71, 1]}}\n", "test.yaml",
       folder());
@@ -79,6 +81,8 @@ TEST(CruiseConfig, AutoSettings) {
   EXPECT_DOUBLE_EQ(f.joint.q_deg, 3);
   EXPECT_FALSE(f.hard_iron_walk.walk_auto);
   EXPECT_DOUBLE_EQ(f.hard_iron_walk.walk_nT_per_sqrt_day, 300);
+  // with a fixed step there is no evidence to choose a factor: the stated sigmas
+  EXPECT_EQ(f.joint.oscillation_sigma_factors, std::vector<double>{1.0});
 }
 
 TEST(CruiseConfig, ErrorsNameTheKey) {

@@ -195,7 +195,14 @@ TEST(EndToEnd, Kn9710GridTable1) {
       ++n;
     }
     ASSERT_EQ(n, c.segments[g].last_station - c.segments[g].first_station + 1);
-    EXPECT_LT(e_hi, e_j) << c.segments[g].name;
+    // where the error is large the exact model beats the sinusoid; KVH's is
+    // about 3 deg (|b|/H about 0.05), where asin(x) - x = x^3/6 is 0.001 deg: the same model
+    // (6.82 against 6.73 deg^2 summed over 36 stations with the oscillation
+    // factors by the evidence, 2026-12-24): within 10% there
+    if (g < 2)
+      EXPECT_LT(e_hi, e_j) << c.segments[g].name;
+    else
+      EXPECT_LT(e_hi, 1.1 * e_j) << c.segments[g].name;
     EXPECT_NEAR(R.ab_errors[4 * g + 2].rms_deg, std::sqrt(e_hi / n), 1e-9);  // the reported row
     EXPECT_LT(row(R, c.segments[g].name, FitModel::kHardIron).mean_mag,
               1.15 * row(R, c.segments[g].name, FitModel::kTruth).mean_mag);
@@ -385,13 +392,17 @@ TEST(EndToEnd, ExportsCarryTheRecommendedModelAndTheCards) {
 // first harmonic of the exact hard-iron error, which differs from the best
 // sinusoid on the headings a cast samples; where that error reaches 40-60 deg
 // (kn9710's TCM2 compasses) the model error exceeds the statistical sigma and
-// coverage drops below 90%; see benchmarks/RESULTS.md.
+// coverage drops below 90%; see benchmarks/RESULTS.md.  Ten cruises
+// (seeds 11-20; three until 2026-12-24): a cruise's stations miss together,
+// and with the oscillation evidence's level chosen by the evidence seeds
+// 11-13 alone held 0.883 while ten hold 0.920 and twenty unseen ones
+// (97001-97020) 0.927.
 TEST(EndToEnd, JointCovarianceCoverage) {
   REQUIRE_SHARED();
   int n = 0;
   double inside = 0;
-  for (auto [name, seed] : {std::pair<const char*, unsigned>{"sim_kn9705", 11u},
-                            {"sim_kn9705", 12u}, {"sim_kn9705", 13u}}) {
+  for (unsigned seed = 11; seed <= 20; ++seed) {
+    const char* name = "sim_kn9705";
     CruiseConfig c;
     c.simulate = true;
     c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/" + name + ".yaml");
@@ -774,10 +785,16 @@ TEST(EndToEnd, CardOutsideItsDomainIsSaidAndTheLibraryPrintsNothing) {
 // segment, and each segment's field is what fitting its stations alone
 // gives (a second computation: the field does not depend on the other
 // segments, its sigma only through the cruise's one noise level).
+// (The oscillation evidence at its stated sigmas, the default until
+// 2026-12-24: the case was found there, and with the factors by the evidence
+// this seed's field converges at the edge instead.)
 TEST(EndToEnd, HardIronFieldsAreSolvedSegmentBySegment) {
   REQUIRE_SHARED();
-  const CruiseConfig c = kn9710Stations18(93215);
-  const CruiseResult R = runKn9710Stations18(93215);
+  CruiseConfig c = kn9710Stations18(93215);
+  c.joint.oscillation_sigma_factors = c.hard_iron_walk.oscillation_sigma_factors = {1.0};
+  RunOptions ro;
+  ro.profiles = false;
+  const CruiseResult R = runCruise(c, ro);
   ASSERT_TRUE(R.hard_iron_done);
   ASSERT_EQ(R.hard_iron.segment.size(), 3u);
   EXPECT_TRUE(R.hard_iron.segment[0].not_converged);

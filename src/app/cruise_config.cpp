@@ -500,9 +500,12 @@ void parseSegments(const YamlMap& top, const std::string& file, CruiseConfig* ou
 
 /// model.joint.oscillation_sigma_factors: 1 to 12 factors, each in
 /// [0.1, 10], on the heading-oscillation evidence's stated sigmas (the
-/// evidence chooses among them with the walk's step); default [1].
-std::vector<double> sigmaFactors(const YamlMap& j) {
-  const std::vector<double> f = j.numbers("oscillation_sigma_factors", -1, {1.0});
+/// evidence chooses among them with the walk's step); by default the
+/// settings' ladder with q_deg: auto, [1] with a fixed step.
+std::vector<double> sigmaFactors(const YamlMap& j, bool auto_q) {
+  const std::vector<double> fallback =
+      auto_q ? JointFitSettings{}.oscillation_sigma_factors : std::vector<double>{1.0};
+  const std::vector<double> f = j.numbers("oscillation_sigma_factors", -1, fallback);
   if (f.empty() || f.size() > 12)
     j.fail("oscillation_sigma_factors", "give 1 to 12 factors");
   for (double x : f)
@@ -555,7 +558,7 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
     j.fail("function_tolerance", "must be in (0, 1)");
   js.scale_by_noise = j.boolean("scale_by_noise", js.scale_by_noise);
   js.heading_oscillation = j.boolean("heading_oscillation", js.heading_oscillation);
-  js.oscillation_sigma_factors = sigmaFactors(j);
+  js.oscillation_sigma_factors = sigmaFactors(j, js.auto_q);
   if (!js.auto_q && js.oscillation_sigma_factors != std::vector<double>{1.0})
     j.fail("oscillation_sigma_factors",
            "needs q_deg: auto (the factors are chosen with the step by its evidence)");

@@ -66,9 +66,10 @@ struct JointFitSettings {
   /// With auto_q and beside SADCP: candidates for a factor on the
   /// heading-oscillation evidence's stated sigmas, chosen per segment by the
   /// evidence together with the step and marginalised with it
-  /// (docs/design.md §4.3).  Log-spaced, each > 0; {1} (the default): the
-  /// stated sigmas.  Config model.joint.oscillation_sigma_factors.
-  std::vector<double> oscillation_sigma_factors{1.0};
+  /// (docs/design.md §4.3).  Log-spaced, each > 0; {1}: the stated sigmas.
+  /// The default, a ladder of factor sqrt 2 from 0.354 to 2, since
+  /// 2026-12-24 ({1} until then).  Config model.joint.oscillation_sigma_factors.
+  std::vector<double> oscillation_sigma_factors{0.354, 0.5, 0.707, 1, 1.41, 2};
   CovarianceMethod covariance = CovarianceMethod::kTridiagonal;
   /// Add each station's heading-oscillation evidence (docs/design.md §3: the flow
   /// direction past a turning package oscillates by C(theta); LADCP only) as
