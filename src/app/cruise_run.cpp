@@ -286,7 +286,7 @@ bool decorrelateFitCasts(CruiseResult* R, const std::vector<std::size_t>& idx,
   const CruiseConfig& config = R->config;
   CastCorrelation& cc = R->cast_correlation;
   if (config.cast_correlation == CastCorrelationMode::kNone) {
-    cc.note = "virtual_casts.correlation: none (the casts treated as independent)";
+    cc.note = "virtual_casts.correlation: none";
     return false;
   }
   cc = estimateCastCorrelation(castMisfits(*R, *js));
