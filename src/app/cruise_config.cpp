@@ -504,7 +504,7 @@ void parseSegments(const YamlMap& top, const std::string& file, CruiseConfig* ou
 /// settings' ladder with q_deg: auto, [1] with a fixed step.
 std::vector<double> sigmaFactors(const YamlMap& j, bool auto_q) {
   const std::vector<double> fallback =
-      auto_q ? JointFitSettings{}.oscillation_sigma_factors : std::vector<double>{1.0};
+      auto_q ? defaultOscillationSigmaFactors() : std::vector<double>{1.0};
   const std::vector<double> f = j.numbers("oscillation_sigma_factors", -1, fallback);
   if (f.empty() || f.size() > 12)
     j.fail("oscillation_sigma_factors", "give 1 to 12 factors");

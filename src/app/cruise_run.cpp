@@ -294,8 +294,8 @@ bool decorrelateFitCasts(CruiseResult* R, const std::vector<std::size_t>& idx,
   if (!cc.estimated) return false;
   for (std::size_t m = 0; m < idx.size(); ++m) {
     StationResult& st = R->stations[idx[m]];
-    st.decorrelated_casts = decorrelateCasts(fitCasts(st, config), cc);
-    (*js)[m].casts = fitCasts(st, config);
+    st.decorrelated_casts = decorrelateCasts((*js)[m].casts, cc);
+    (*js)[m].casts = fitCasts(st, config);  // now the decorrelated ones
     st.headings = (*js)[m].headings = prepareStationHeadings((*js)[m].casts);
   }
   return true;

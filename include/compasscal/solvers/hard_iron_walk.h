@@ -37,7 +37,7 @@ struct HardIronWalkSettings {
   /// Candidates for a factor on that evidence's stated sigmas, chosen with
   /// the walk's step (JointFitSettings::oscillation_sigma_factors, whose
   /// default ladder it has); {1}: as stated.
-  std::vector<double> oscillation_sigma_factors{0.354, 0.5, 0.707, 1, 1.41, 2};
+  std::vector<double> oscillation_sigma_factors = defaultOscillationSigmaFactors();
   WalkStep step = WalkStep::kDay;
   double zero_prior_nT = 50000;           ///< sigma of the weak prior towards zero, nT, > 0
   /// > 0: the walk drifts by a steady change of the field per segment, with

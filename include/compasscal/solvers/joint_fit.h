@@ -38,6 +38,11 @@ const std::vector<EnumName<JointStart>>& enumNames(JointStart);
 enum class CovarianceMethod { kTridiagonal, kCeres };
 const std::vector<EnumName<CovarianceMethod>>& enumNames(CovarianceMethod);
 
+/// The candidate factors on the heading-oscillation evidence's stated
+/// sigmas that the walks' evidence chooses among by default: a ladder of
+/// factor sqrt 2 from 0.354 to 2 (docs/design.md §4.3).
+inline std::vector<double> defaultOscillationSigmaFactors() { return {0.354, 0.5, 0.707, 1, 1.41, 2}; }
+
 /// Settings of the joint fit (config section model.joint).
 struct JointFitSettings {
   RobustLoss loss = RobustLoss::kHuber;
@@ -67,9 +72,9 @@ struct JointFitSettings {
   /// heading-oscillation evidence's stated sigmas, chosen per segment by the
   /// evidence together with the step and marginalised with it
   /// (docs/design.md §4.3).  Log-spaced, each > 0; {1}: the stated sigmas.
-  /// The default, a ladder of factor sqrt 2 from 0.354 to 2, since
-  /// 2026-12-24 ({1} until then).  Config model.joint.oscillation_sigma_factors.
-  std::vector<double> oscillation_sigma_factors{0.354, 0.5, 0.707, 1, 1.41, 2};
+  /// Default defaultOscillationSigmaFactors() since 2026-12-24 ({1} until
+  /// then).  Config model.joint.oscillation_sigma_factors.
+  std::vector<double> oscillation_sigma_factors = defaultOscillationSigmaFactors();
   CovarianceMethod covariance = CovarianceMethod::kTridiagonal;
   /// Add each station's heading-oscillation evidence (docs/design.md §3: the flow
   /// direction past a turning package oscillates by C(theta); LADCP only) as
