@@ -303,7 +303,8 @@ bool decorrelateFitCasts(CruiseResult* R, const std::vector<std::size_t>& idx,
 
 /// Stage 5: the joint fits of the whole cruise, the sinusoid and the
 /// constant offset; marks the stations that entered them (in_joint).
-void fitJointModels(CruiseResult* R) {
+/// threads: for the stations' headings (0: one per core).
+void fitJointModels(CruiseResult* R, int threads) {
   const CruiseConfig& config = R->config;
   std::vector<JointStation> js;
   std::vector<std::size_t> idx;
@@ -318,10 +319,13 @@ void fitJointModels(CruiseResult* R) {
       continue;
     }
     st.in_joint = true;
-    st.headings = j.headings = prepareStationHeadings(j.casts);
     js.push_back(j);
     idx.push_back(k);
   }
+  // each station's headings prepared on the threads (independent)
+  parallelFor(js.size(), threads, [&](std::size_t m) {
+    R->stations[idx[m]].headings = js[m].headings = prepareStationHeadings(js[m].casts);
+  });
   R->joint = fitJointSinusoid(js, config.joint);
   if (decorrelateFitCasts(R, idx, &js)) R->joint = fitJointSinusoid(js, config.joint);
   for (std::size_t m = 0; m < js.size(); ++m) {
@@ -481,11 +485,11 @@ void fitHardIronWalk(CruiseResult* R) {
 }
 
 /// Stages 5 and 6: the cruise-wide fits.
-void fitCruiseModels(CruiseResult* R, const ProgressCallback& progress) {
+void fitCruiseModels(CruiseResult* R, const ProgressCallback& progress, int threads) {
   const auto t0 = Clock::now();
   chooseEvidence(R);  // LADCP-only evidence where SADCP is missing (docs/design.md §14)
   const CruiseConfig& config = R->config;
-  if (config.joint_enabled) fitJointModels(R);
+  if (config.joint_enabled) fitJointModels(R, threads);
   if (config.hard_iron_enabled && config.joint_enabled && fitsHeadsSeparately(config))
     fitBothHardIron(R);  // a field per head and segment (docs/design.md §14)
   else if (config.hard_iron_enabled && config.joint_enabled && fitHardIronSegments(R) &&
@@ -715,7 +719,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   const std::vector<std::size_t> station_order = putInTimeOrder(&R, &inputs);
   fitConstantOffsets(&R);
   fitGrid(&R, options);
-  fitCruiseModels(&R, options.progress);
+  fitCruiseModels(&R, options.progress, options.threads);
   computeMisfits(&R);
   if (options.profiles) computeProfiles(&R, inputs, navigation, options.threads);
   putInStationOrder(&R, station_order);

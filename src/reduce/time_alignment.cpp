@@ -68,6 +68,26 @@ double medianInterval(const std::vector<double>& t) {
   return d[d.size() / 2];
 }
 
+/// The sums behind one lag's Pearson correlation of LADCP w (a) and CTD
+/// w (b).
+struct LagSums {
+  double n = 0, sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+  void add(double a, double b) {
+    n += 1;
+    sa += a;
+    sb += b;
+    saa += a * a;
+    sbb += b * b;
+    sab += a * b;
+  }
+  /// r in [-1, 1]; NaN with fewer than min_pairs pairs or no variance.
+  double correlation(std::size_t min_pairs) const {
+    if (n < static_cast<double>(min_pairs)) return kNaN;
+    const double va = saa - sa * sa / n, vb = sbb - sb * sb / n, cab = sab - sa * sb / n;
+    return va > 0 && vb > 0 ? cab / std::sqrt(va * vb) : kNaN;
+  }
+};
+
 }  // namespace
 
 /// Scans the spike screen's median takes from a window (removeDepthSpikes).
@@ -197,38 +217,33 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
   if (nhalf > 100000) throw std::invalid_argument("estimateLadcpCtdLag: more than 200001 lags to search");
   const double gap = 3.0 * step + options.smooth_window_s;
 
+  // the sums of every lag, ensemble by ensemble: each ensemble sweeps the
+  // lags upwards with one bracket search (its CTD neighbours stay in
+  // cache), and each lag's sums still add the ensembles in their order
+  const std::size_t nlag = static_cast<std::size_t>(2 * nhalf + 1);
+  std::vector<LagSums> sums(nlag);
+  for (std::size_t j = 0; j < ladcp_time.size(); ++j) {
+    const double a = ladcp_w[j];
+    if (!std::isfinite(a) || !std::isfinite(ladcp_time[j])) continue;
+    std::size_t at = kNoBracket;
+    for (std::size_t i = 0; i < nlag; ++i) {
+      const double lag = static_cast<double>(static_cast<long>(i) - nhalf) * step;
+      const double b = interpolateForward(ctd_time, ctd_w, ladcp_time[j] + lag, gap, &at);
+      if (std::isfinite(b)) sums[i].add(a, b);
+    }
+  }
   LagEstimate est;
   long best = -1;
   double best_r = -2.0;
-  // per LADCP ensemble, where its time plus the lag falls in the CTD record:
-  // the lags increase, so each search continues from the last
-  std::vector<std::size_t> at(ladcp_time.size(), kNoBracket);
-  for (long k = -nhalf; k <= nhalf; ++k) {
-    const double lag = static_cast<double>(k) * step;
-    double n = 0, sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
-    for (std::size_t j = 0; j < ladcp_time.size(); ++j) {
-      const double a = ladcp_w[j];
-      if (!std::isfinite(a) || !std::isfinite(ladcp_time[j])) continue;
-      const double b = interpolateForward(ctd_time, ctd_w, ladcp_time[j] + lag, gap, &at[j]);
-      if (!std::isfinite(b)) continue;
-      n += 1;
-      sa += a;
-      sb += b;
-      saa += a * a;
-      sbb += b * b;
-      sab += a * b;
-    }
-    double r = kNaN;
-    if (n >= static_cast<double>(std::max<std::size_t>(options.min_overlap, 3))) {
-      const double va = saa - sa * sa / n, vb = sbb - sb * sb / n, cab = sab - sa * sb / n;
-      if (va > 0 && vb > 0) r = cab / std::sqrt(va * vb);
-    }
+  for (std::size_t i = 0; i < nlag; ++i) {
+    const double lag = static_cast<double>(static_cast<long>(i) - nhalf) * step;
+    const double r = sums[i].correlation(std::max<std::size_t>(options.min_overlap, 3));
     est.lags.push_back(lag);
     est.correlations.push_back(r);
     if (std::isfinite(r) && r > best_r) {
       best_r = r;
-      best = static_cast<long>(est.lags.size()) - 1;
-      est.overlap = static_cast<std::size_t>(n);
+      best = static_cast<long>(i);
+      est.overlap = static_cast<std::size_t>(sums[i].n);
     }
   }
   if (best < 0)
