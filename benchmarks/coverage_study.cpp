@@ -13,6 +13,7 @@
 //                        [--oscillation on|off] [--turn DEG_PER_HOUR] [--misses]
 //                        [--drift DEG_PER_DAY NT_PER_DAY] [--by-segment]
 //                        [--oscillation-sigma-factors F1,F2,...] [--step day|station]
+//                        [--oscillation-second-harmonic]
 // (--misses: list every station whose truth is outside the joint sinusoid's
 // or the recommended model's ellipse, with its Mahalanobis d^2)
 // (--turn: the sd of the rate at which the flow past the package turns
@@ -30,6 +31,7 @@
 // (--cast-correlation: virtual_casts.correlation; --field-walk: every
 // simulated compass's spurious_field_nT.walk_nT_per_sqrt_day; --walk-candidates:
 // the hard-iron walk's ladder, model.hard_iron.walk_candidates_nT)
+// (--oscillation-second-harmonic: reduction.oscillation_second_harmonic on)
 // (default scenarios sim_kn9710_18, sim_kn9710_40, sim_kn9710,
 // sim_kn9710_200; default seeds 1001..1010; an argument of digits only is a
 // seed)
@@ -221,6 +223,7 @@ struct StudyOptions {
   std::vector<double> sigma_factors;  // empty: the default
   int step = -1;                      // -1: the default; 0 day, 1 station
   int cast_correlation = -1;          // -1: the default; 0 estimate, 1 none
+  bool second_harmonic = false;       // reduction.oscillation_second_harmonic
   double walk_nT = -1;                // -1: the scenario's field walk
   std::vector<double> walk_candidates;  // empty: the default ladder
 };
@@ -258,6 +261,8 @@ bool parseOptions(int argc, char** argv, StudyOptions* o) {
         return false;
       }
       o->cast_correlation = static_cast<int>(m);
+    } else if (a == "--oscillation-second-harmonic") {
+      o->second_harmonic = true;
     } else if (a == "--field-walk" && i + 1 < argc) {
       o->walk_nT = std::stod(argv[++i]);
     } else if (a == "--walk-candidates" && i + 1 < argc) {
@@ -296,6 +301,7 @@ CruiseConfig studyCruise(const Scenario& sc, unsigned seed, const StudyOptions& 
   if (o.step >= 0)
     c.joint.step = c.hard_iron_walk.step = o.step == 1 ? WalkStep::kStation : WalkStep::kDay;
   if (o.cast_correlation >= 0) c.cast_correlation = static_cast<CastCorrelationMode>(o.cast_correlation);
+  if (o.second_harmonic) c.reduction.oscillation_second_harmonic = true;
   if (o.walk_nT >= 0)
     for (auto& comp : c.scenario.compasses) comp.field_walk_nT_per_sqrt_day = o.walk_nT;
   if (!o.walk_candidates.empty()) c.hard_iron_walk.walk_candidates_nT = o.walk_candidates;

@@ -180,6 +180,56 @@ TEST(CastReduction, SecondHeadOperatorsEqualReprocessing) {
   EXPECT_LT(worst, 1e-9);
 }
 
+// A package spins evenly in its true heading, so its measured headings
+// sample C unevenly (density 1 + dC/dtheta).  With soft iron (a second
+// harmonic of 5 deg beside a first of 23 deg) the regression on the first
+// harmonic alone (the default) takes up their product: the stations'
+// median error is 0.7 deg.  With reduction.oscillation_second_harmonic the
+// second harmonic is regressed as a nuisance and the estimate is the first
+// harmonic of C over the measured heading, the simulator's truth
+// (docs/design.md §3).
+TEST(CastReduction, HeadingOscillationIsUnbiasedBesideASecondHarmonicWhenItIsRegressed) {
+  const std::string text =
+      "scenario: softiron_spin\nseed: 11\nstart_time: 2001-05-01T00:00:00Z\n"
+      "station_interval_h: 3\ntrack: [[50, -30], [52, -32]]\n"
+      "magnetic: {horizontal_field_nT: 18000, declination_deg: -12.5}\n"
+      "compasses:\n"
+      "  - {name: C1, stations: 60, spurious_field_nT: {forward: [6000, 6000], "
+      "starboard: [-4000, -4000]}, soft_iron: {start: [0.10, 0.04, -0.03, -0.08]}, "
+      "mounting_deg: 3}\n"
+      "cast: {depth_m: [600, 1200], ensemble_s: 2.0, noise_m_s: 0.01, dropout: 0.02}\n"
+      "sadcp: {noise_m_s: 0.01}\n"
+      "package: {spin_probability_slow: 1, spin_probability_fast: 1}\n"
+      "drift: {mean_m_s: 0.4, sd_m_s: 0.1}\n";
+  const SimulatedCruise sim = simulateCruise(scenarioFromYaml(YAML::Load(text), "softiron", "."));
+  ASSERT_GT(std::hypot(sim.truth[0].a2_deg, sim.truth[0].b2_deg), 4.0);
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  // the median errors of (a, b) over the stations with the evidence, deg
+  auto medianErrors = [&](bool second_harmonic) {
+    ReductionSettings s;
+    s.oscillation_second_harmonic = second_harmonic;
+    std::vector<double> ea, eb;
+    for (std::size_t k = 0; k < sim.stations.size(); ++k) {
+      const StationReduction r = reduceStation(sim.stations[k].cast, sim.truth[k].declination_deg,
+                                               sim.navigation, sim.sadcp, s);
+      if (!r.oscillation.ok) continue;
+      ea.push_back(r.oscillation.a_deg - sim.truth[k].a_deg);
+      eb.push_back(r.oscillation.b_deg - sim.truth[k].b_deg);
+    }
+    EXPECT_GE(ea.size(), 50u);
+    return std::make_pair(median(ea), median(eb));
+  };
+  const auto first_only = medianErrors(false);
+  EXPECT_GT(std::max(std::abs(first_only.first), std::abs(first_only.second)), 0.5)
+      << "the bias the second harmonic's regressors remove";
+  const auto both = medianErrors(true);
+  EXPECT_LT(std::abs(both.first), 0.3) << "median error of a, deg";
+  EXPECT_LT(std::abs(both.second), 0.3) << "median error of b, deg";
+}
+
 // docs/design.md §3's second source of information, from the LADCP alone: on
 // spinning packages in a steady flow past them, the oscillation of the flow
 // direction with heading gives (a, b), phase included, without the SADCP.

@@ -296,6 +296,7 @@ Json settingsJson(const CruiseConfig& c) {
   j["sadcp_sigma_floor_m_s"] = jsonNumber(r.sadcp_sigma_floor);
   j["depth_cell_m"] = jsonNumber(r.depth_cell_m);
   j["reference_bins"] = {r.reference_bin_first, r.reference_bin_last};
+  j["oscillation_second_harmonic"] = r.oscillation_second_harmonic;
   j["fit"] = Json::array();
   for (CastWindow w : c.fit_casts) j["fit"].push_back(windowName(w));
   j["correlation"] = enumName(c.cast_correlation);

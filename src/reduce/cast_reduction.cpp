@@ -183,56 +183,71 @@ double layerCoverage(const std::vector<double>& pts, double dz, int f, int l) {
   return static_cast<double>(in) / pts.size();
 }
 
+/// The heading-oscillation evidence's regressors at a heading: cos and sin
+/// of it and of twice it.  The first two enter the regression always; the
+/// second harmonic's two with reduction.oscillation_second_harmonic, as a
+/// nuisance.  A package spins evenly in its true heading, so its measured
+/// headings sample C unevenly (density 1 + dC/dtheta), and the first
+/// harmonic alone regressed on them takes up a product of the first and
+/// second harmonics of C where there is soft iron (0.5 deg at (a, b) = (10,
+/// 5) deg beside a second harmonic of (4, 2) deg); the nuisance removes
+/// that bias at a cost in variance (docs/design.md §3).
+constexpr int kMaxOscRegressors = 4;
+using OscRegressors = std::array<double, kMaxOscRegressors>;
+
+OscRegressors oscRegressors(double heading_deg) {
+  const double c = std::cos(heading_deg * kDegToRad), s = std::sin(heading_deg * kDegToRad);
+  return {c, s, c * c - s * s, 2 * s * c};
+}
+
 /// Running means over a window of +-half seconds about each ensemble
-/// (two-pointer sums): of the flow w and of cos, sin of the heading, and
-/// each window's span [first, past).
+/// (two-pointer sums): of the flow w and of the regressors, and each
+/// window's span [first, past).
 struct RunningWindows {
   std::vector<Complex> mean_w;
-  std::vector<double> mean_c, mean_s;
+  std::vector<OscRegressors> mean_h;
   std::vector<std::size_t> first, past;
 };
 RunningWindows runningWindows(const std::vector<double>& t, const std::vector<Complex>& w,
-                              const std::vector<double>& c, const std::vector<double>& sn,
-                              double half) {
+                              const std::vector<OscRegressors>& h, double half) {
   const std::size_t J = t.size();
-  RunningWindows R{std::vector<Complex>(J), std::vector<double>(J), std::vector<double>(J),
+  RunningWindows R{std::vector<Complex>(J), std::vector<OscRegressors>(J),
                    std::vector<std::size_t>(J), std::vector<std::size_t>(J)};
   std::size_t lo = 0, hi = 0;
   Complex sw(0, 0);
-  double sc = 0, ss = 0;
+  OscRegressors sh{0, 0, 0, 0};
   for (std::size_t pos = 0; pos < J; ++pos) {
     for (; hi < J && t[hi] <= t[pos] + half; ++hi) {
       sw += w[hi];
-      sc += c[hi];
-      ss += sn[hi];
+      for (int k = 0; k < kMaxOscRegressors; ++k) sh[k] += h[hi][k];
     }
     for (; t[lo] < t[pos] - half; ++lo) {
       sw -= w[lo];
-      sc -= c[lo];
-      ss -= sn[lo];
+      for (int k = 0; k < kMaxOscRegressors; ++k) sh[k] -= h[lo][k];
     }
     const double n = static_cast<double>(hi - lo);
     R.first[pos] = lo;
     R.past[pos] = hi;
     R.mean_w[pos] = sw / n;
-    R.mean_c[pos] = sc / n;
-    R.mean_s[pos] = ss / n;
+    for (int k = 0; k < kMaxOscRegressors; ++k) R.mean_h[pos][k] = sh[k] / n;
   }
   return R;
 }
 
 /// Passes of the heading-oscillation regression at most (each turns the flow
-/// by the estimate so far; it stops once a pass changes (a, b) by < 1e-4 deg).
+/// by the estimate so far; it stops once a pass changes the estimate by
+/// < 1e-4 deg).
 constexpr int kOscillationPasses = 12;
 
 /// A cast's ensembles as the heading-oscillation evidence sees them (in
 /// plan order): the flow past the package w (reference-layer mean, m/s), time
-/// (s), cos and sin of the heading, the heading unwrapped (deg), and the
+/// (s), the regressors of the heading, the heading unwrapped (deg), and the
 /// heading relative to the flow past it, unwrapped (deg; NaN before the
 /// first ensemble with flow enough to give it a direction).
 struct OscillationInputs {
   std::vector<Complex> w;
-  std::vector<double> t, c, sn, unwrapped, relative;
+  std::vector<OscRegressors> h;
+  std::vector<double> t, unwrapped, relative;
 };
 
 OscillationInputs oscillationInputs(const LadcpCast& cast, const CastPlan& plan,
@@ -242,8 +257,7 @@ OscillationInputs oscillationInputs(const LadcpCast& cast, const CastPlan& plan,
   const std::size_t J = plan.ensemble.size();
   in.w.resize(J);
   in.t.resize(J);
-  in.c.resize(J);
-  in.sn.resize(J);
+  in.h.resize(J);
   in.unwrapped.resize(J);
   for (std::size_t pos = 0; pos < J; ++pos) {
     const std::size_t j = plan.ensemble[pos];
@@ -252,8 +266,7 @@ OscillationInputs oscillationInputs(const LadcpCast& cast, const CastPlan& plan,
                                        wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]);
     in.w[pos] = referenceMean(cast, j, ref);
     in.t[pos] = cast.time[j];
-    in.c[pos] = std::cos(cast.heading[j] * kDegToRad);
-    in.sn[pos] = std::sin(cast.heading[j] * kDegToRad);
+    in.h[pos] = oscRegressors(cast.heading[j]);
   }
   // the package's heading relative to the flow past it, unwrapped: the
   // compass error shows only where the package turns relative to the flow.
@@ -277,21 +290,20 @@ OscillationInputs oscillationInputs(const LadcpCast& cast, const CastPlan& plan,
 }
 
 /// An ensemble that counts: its position, time (s), weight (|flow|^2) and
-/// centred regressors (cos, sin of the heading minus their running means).
+/// centred regressors (each minus its running mean).
 struct OscillationSample {
   std::size_t pos;
-  double t, wt, x, y;
+  double t, wt;
+  OscRegressors x;
 };
 
-/// The ensembles that count, with the weighted normal matrix N of their
-/// regressors (aa, ab, bb): only while the package spins (1.5 net turns in
-/// the window, in heading and relative to the flow past it), with flow
+/// The ensembles that count: only while the package spins (1.5 net turns
+/// in the window, in heading and relative to the flow past it), with flow
 /// enough and not much weaker than its running mean.
 std::vector<OscillationSample> spinningSamples(const OscillationInputs& in,
                                                const RunningWindows& win,
-                                               const ReductionSettings& s, double N[3]) {
+                                               const ReductionSettings& s) {
   std::vector<OscillationSample> samples;
-  N[0] = N[1] = N[2] = 0;
   for (std::size_t pos = 0; pos < in.w.size(); ++pos) {
     const std::size_t lo = win.first[pos], hi = win.past[pos];
     if (hi - lo < 10) continue;
@@ -301,160 +313,175 @@ std::vector<OscillationSample> spinningSamples(const OscillationInputs& in,
     // skip ensembles whose flow is much weaker than its running mean: their
     // direction is dominated by the package's own swinging, not the compass
     if (!(flow >= s.oscillation_min_flow_ms) || std::abs(in.w[pos]) < 0.5 * flow) continue;
-    const double x = in.c[pos] - win.mean_c[pos], y = in.sn[pos] - win.mean_s[pos];
-    const double wt = flow * flow;  // direction noise ~ sigma / |flow|
-    N[0] += wt * x * x;
-    N[1] += wt * x * y;
-    N[2] += wt * y * y;
-    samples.push_back({pos, in.t[pos], wt, x, y});
+    OscillationSample q{pos, in.t[pos], flow * flow, {}};  // direction noise ~ sigma / |flow|
+    for (int k = 0; k < kMaxOscRegressors; ++k) q.x[k] = in.h[pos][k] - win.mean_h[pos][k];
+    samples.push_back(q);
   }
   return samples;
 }
 
-/// The circular M-estimate of (a, b) into H (docs/design.md §14).  The
-/// direction of the measured flow relative to its running mean, degrees:
-/// w_measured = w_true exp(+iC), so its angle (counterclockwise) is larger
-/// by C than the true flow's.  That angle is known only modulo 360 deg:
-/// where the ping noise or the package's swing is comparable to the flow,
-/// wrapping it into (-180, 180] pulls the large values of C - <C> towards
-/// zero, the estimate shrinks (on the simulated cruises by 10% at a station
-/// sigma of 2-3 deg, 30% beyond 5 deg) and its slope is less than one, so
-/// its sigma too small.  So the regression is iterated: each pass turns the
-/// flow back by the current estimate and takes the residual angle e_j of
-/// the turned flow to its running mean; the response is sin e_j (bounded,
-/// no wrap) and the slope of its expectation cos e_j, so each pass's step is
-///   (sum w cos e (x, y)(x, y)^T)^-1 sum w sin e (x, y)
-/// (the ordinary regression where the noise is small).  At the fixed point
-/// the turned flow's direction no longer varies with heading: exact also
-/// where C is large.  *e: each sample's response (deg); A: the last pass's
-/// sum w cos e (x, y)(x, y)^T.  False, with H's reason, if a pass is
-/// singular.
-bool circularRegression(const OscillationInputs& in, const std::vector<OscillationSample>& samples,
-                        const ReductionSettings& s, HeadingOscillation* H, std::vector<double>* e,
-                        double A[3]) {
-  const std::size_t J = in.w.size();
-  e->assign(samples.size(), 0.0);
-  std::vector<Complex> turned(J);
-  for (int pass = 0; pass < kOscillationPasses; ++pass) {
-    for (std::size_t pos = 0; pos < J; ++pos)
-      turned[pos] =
-          in.w[pos] * std::polar(1.0, -(H->a_deg * in.c[pos] + H->b_deg * in.sn[pos]) * kDegToRad);
-    const RunningWindows tw = runningWindows(in.t, turned, in.c, in.sn, 0.5 * s.oscillation_window_s);
-    double ga = 0, gb = 0;
-    A[0] = A[1] = A[2] = 0;
+/// The regression in K regressors (2: the first harmonic; 4: and the
+/// second).
+template <int K>
+struct OscRegression {
+  using Vec = Eigen::Matrix<double, K, 1>;
+  using Mat = Eigen::Matrix<double, K, K>;
+
+  static Vec regressors(const OscillationSample& q) {
+    return Eigen::Map<const Vec>(q.x.data());
+  }
+
+  /// Is the weighted normal matrix M positive definite with room?
+  static bool wellPosed(const Mat& M) {
+    const double smallest =
+        Eigen::SelfAdjointEigenSolver<Mat>(M, Eigen::EigenvaluesOnly).eigenvalues()(0);
+    return smallest > 1e-9 * M.trace();
+  }
+
+  static Mat normalMatrix(const std::vector<OscillationSample>& samples) {
+    Mat N = Mat::Zero();
+    for (const OscillationSample& q : samples) N += q.wt * regressors(q) * regressors(q).transpose();
+    return N;
+  }
+
+  /// The circular M-estimate into H (docs/design.md §14).  The direction of
+  /// the measured flow relative to its running mean, degrees: w_measured =
+  /// w_true exp(+iC), so its angle (counterclockwise) is larger by C than
+  /// the true flow's.  That angle is known only modulo 360 deg: where the
+  /// ping noise or the package's swing is comparable to the flow, wrapping
+  /// it into (-180, 180] pulls the large values of C - <C> towards zero, the
+  /// estimate shrinks (on the simulated cruises by 10% at a station sigma
+  /// of 2-3 deg, 30% beyond 5 deg) and its slope is less than one, so its
+  /// sigma too small.  So the regression is iterated: each pass turns the
+  /// flow back by the current estimate and takes the residual angle e_j of
+  /// the turned flow to its running mean; the response is sin e_j (bounded,
+  /// no wrap) and the slope of its expectation cos e_j, so each pass's step
+  /// is (sum w cos e x x^T)^-1 sum w sin e x, x the centred regressors (the
+  /// ordinary regression where the noise is small).  At the fixed point the
+  /// turned flow's direction no longer varies with heading: exact also
+  /// where C is large.  *e: each sample's response (deg); *A: the last
+  /// pass's sum w cos e x x^T.  False, with H's reason, if a pass is
+  /// singular.
+  static bool circular(const OscillationInputs& in, const std::vector<OscillationSample>& samples,
+                       const ReductionSettings& s, HeadingOscillation* H, std::vector<double>* e,
+                       Mat* A) {
+    const std::size_t J = in.w.size();
+    e->assign(samples.size(), 0.0);
+    std::vector<Complex> turned(J);
+    double p[kMaxOscRegressors] = {H->a_deg, H->b_deg, H->second_a_deg, H->second_b_deg};
+    for (int pass = 0; pass < kOscillationPasses; ++pass) {
+      for (std::size_t pos = 0; pos < J; ++pos) {
+        double c = 0;
+        for (int k = 0; k < K; ++k) c += p[k] * in.h[pos][k];
+        turned[pos] = in.w[pos] * std::polar(1.0, -c * kDegToRad);
+      }
+      const RunningWindows tw = runningWindows(in.t, turned, in.h, 0.5 * s.oscillation_window_s);
+      Vec g = Vec::Zero();
+      A->setZero();
+      for (std::size_t i = 0; i < samples.size(); ++i) {
+        const OscillationSample& q = samples[i];
+        const double r = std::arg(turned[q.pos] / tw.mean_w[q.pos]);
+        (*e)[i] = std::sin(r) * kRadToDeg;  // the response, deg for small angles
+        const Vec x = regressors(q);
+        *A += q.wt * std::cos(r) * x * x.transpose();
+        g += q.wt * (*e)[i] * x;
+      }
+      if (!wellPosed(*A)) {
+        H->reason = "the flow's direction is too noisy for the heading-oscillation regression";
+        return false;
+      }
+      const Vec dp = A->ldlt().solve(g);
+      for (int k = 0; k < K; ++k) p[k] += dp(k);
+      H->a_deg = p[0];
+      H->b_deg = p[1];
+      H->second_a_deg = p[2];
+      H->second_b_deg = p[3];
+      if (dp.norm() < 1e-4) break;
+    }
+    return true;
+  }
+
+  /// The Newey-West "meat" S of the estimate: the direction noise is not
+  /// white (the package swings, pendulum and heave, with periods of tens of
+  /// seconds, many ensembles; neighbouring ensembles share the running
+  /// mean), so S = sum over pairs |t_i - t_j| < L of (1 - |t_i - t_j|/L)
+  /// g_i g_j^T, g_j = w_j x_j sin e_j, L the smoothing window (s).
+  static Mat neweyWestMeat(const std::vector<OscillationSample>& samples,
+                           const std::vector<double>& e, double L) {
+    std::vector<Vec> g(samples.size());
+    for (std::size_t i = 0; i < samples.size(); ++i) g[i] = samples[i].wt * e[i] * regressors(samples[i]);
+    Mat S = Mat::Zero();
     for (std::size_t i = 0; i < samples.size(); ++i) {
-      const OscillationSample& q = samples[i];
-      const double r = std::arg(turned[q.pos] / tw.mean_w[q.pos]);
-      (*e)[i] = std::sin(r) * kRadToDeg;  // the response, deg for small angles
-      const double k = q.wt * std::cos(r);
-      A[0] += k * q.x * q.x;
-      A[1] += k * q.x * q.y;
-      A[2] += k * q.y * q.y;
-      ga += q.wt * q.x * (*e)[i];
-      gb += q.wt * q.y * (*e)[i];
+      S += g[i] * g[i].transpose();
+      for (std::size_t j = i + 1; j < samples.size() && samples[j].t - samples[i].t < L; ++j) {
+        const double k = 1.0 - (samples[j].t - samples[i].t) / L;
+        S += k * (g[i] * g[j].transpose() + g[j] * g[i].transpose());
+      }
     }
-    const double dA = A[0] * A[2] - A[1] * A[1];
-    if (!(A[0] > 0 && dA > 1e-9 * (A[0] + A[2]) * (A[0] + A[2]))) {
-      H->reason = "the flow's direction is too noisy for the heading-oscillation regression";
-      return false;
-    }
-    const double da = (A[2] * ga - A[1] * gb) / dA, db = (A[0] * gb - A[1] * ga) / dA;
-    H->a_deg += da;
-    H->b_deg += db;
-    if (std::hypot(da, db) < 1e-4) break;
+    return S;
   }
-  return true;
-}
 
-/// M^-1 X M^-1 of symmetric 2x2 matrices (aa, ab, bb).
-void sandwich(const double* M, double xaa, double xab, double xbb, double* out) {
-  const double d = M[0] * M[2] - M[1] * M[1];
-  const double ia = M[2] / d, ib = -M[1] / d, ic = M[0] / d;  // M^-1
-  const double m11 = ia * xaa + ib * xab, m12 = ia * xab + ib * xbb;
-  const double m21 = ib * xaa + ic * xab, m22 = ib * xab + ic * xbb;
-  out[0] = m11 * ia + m12 * ib;
-  out[1] = m11 * ib + m12 * ic;
-  out[2] = m21 * ib + m22 * ic;
-}
-
-/// The Newey-West "meat" S (aa, ab, bb) of the estimate: the direction
-/// noise is not white (the package swings, pendulum and heave, with periods
-/// of tens of seconds, many ensembles; neighbouring ensembles share the
-/// running mean), so S = sum over pairs |t_i - t_j| < L of
-/// (1 - |t_i - t_j|/L) g_i g_j^T, g_j = w_j (x_j, y_j) sin e_j, L the
-/// smoothing window (s).
-void neweyWestMeat(const std::vector<OscillationSample>& samples, const std::vector<double>& e,
-                   double L, double S[3]) {
-  std::vector<double> g1(samples.size()), g2(samples.size());
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    g1[i] = samples[i].wt * samples[i].x * e[i];
-    g2[i] = samples[i].wt * samples[i].y * e[i];
-  }
-  double saa = 0, sab = 0, sbb = 0;
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    saa += g1[i] * g1[i];
-    sab += g1[i] * g2[i];
-    sbb += g2[i] * g2[i];
-    for (std::size_t j = i + 1; j < samples.size() && samples[j].t - samples[i].t < L; ++j) {
-      const double k = 1.0 - (samples[j].t - samples[i].t) / L;
-      saa += 2 * k * g1[i] * g1[j];
-      sab += k * (g1[i] * g2[j] + g2[i] * g1[j]);
-      sbb += 2 * k * g2[i] * g2[j];
+  /// The evidence of a cast from its samples into H (see
+  /// HeadingOscillation); H->ensembles already set.
+  static void evidence(const OscillationInputs& in, const std::vector<OscillationSample>& samples,
+                       const ReductionSettings& s, HeadingOscillation* H) {
+    const Mat N = normalMatrix(samples);
+    if (!wellPosed(N)) {
+      H->reason = "headings do not vary enough (the package does not turn)";
+      return;
     }
+    std::vector<double> e;
+    Mat A = N;
+    if (!circular(in, samples, s, H, &e, &A)) return;
+    // residual variance for unit weight (of the response sin e)
+    double rss = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) rss += samples[i].wt * e[i] * e[i];
+    const double s2 = rss / std::max(1, static_cast<int>(samples.size()) - K);
+    H->sigma_deg = std::sqrt(s2);
+    if (!(s2 > 0)) {
+      H->reason = "no residual scatter";
+      return;
+    }
+    // the HAC sandwich A^-1 S A^-1, never smaller (in the sense of its
+    // diagonal in (a, b)) than the white-noise s^2 A^-1 N A^-1; (a, b)'s
+    // block of it (the second harmonic marginalised where it is regressed)
+    const Mat Ai = A.inverse();
+    const Mat C = Ai * neweyWestMeat(samples, e, s.oscillation_window_s) * Ai;
+    const Mat W = s2 * Ai * N * Ai;
+    const double inflate =
+        std::max({1.0, W(0, 0) / std::max(C(0, 0), 1e-300), W(1, 1) / std::max(C(1, 1), 1e-300)});
+    const double caa = C(0, 0) * inflate, cab = C(0, 1) * inflate, cbb = C(1, 1) * inflate;
+    const double cdet = caa * cbb - cab * cab;
+    if (!(cdet > 0) || !std::isfinite(cdet)) {
+      H->reason = "covariance of the heading-oscillation estimate not positive definite";
+      return;
+    }
+    H->info[0] = cbb / cdet;
+    H->info[1] = -cab / cdet;
+    H->info[2] = caa / cdet;
+    H->ok = true;
   }
-  S[0] = saa;
-  S[1] = sab;
-  S[2] = sbb;
-}
+};
 
 /// The heading-oscillation evidence of a cast (see HeadingOscillation).
 HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& plan,
                                       const ReductionSettings& s) {
   HeadingOscillation H;
   const OscillationInputs in = oscillationInputs(cast, plan, s);
-  const RunningWindows win = runningWindows(in.t, in.w, in.c, in.sn, 0.5 * s.oscillation_window_s);
-  double N[3];
-  const std::vector<OscillationSample> samples = spinningSamples(in, win, s, N);
+  const RunningWindows win = runningWindows(in.t, in.w, in.h, 0.5 * s.oscillation_window_s);
+  const std::vector<OscillationSample> samples = spinningSamples(in, win, s);
   const int used = static_cast<int>(samples.size());
   H.ensembles = used;
-  const double det = N[0] * N[2] - N[1] * N[1];
-  if (used < 200 || !(det > 1e-9 * (N[0] + N[2]) * (N[0] + N[2]))) {
-    H.reason = used < 200 ? std::to_string(used) +
-                                " ensembles with flow past a spinning package (1.5 turns in " +
-                                std::to_string(static_cast<int>(s.oscillation_window_s)) +
-                                " s and relative to the flow) of the 200 needed"
-                          : "headings do not vary enough (the package does not turn)";
+  if (used < 200) {
+    H.reason = std::to_string(used) + " ensembles with flow past a spinning package (1.5 turns in " +
+               std::to_string(static_cast<int>(s.oscillation_window_s)) +
+               " s and relative to the flow) of the 200 needed";
     return H;
   }
-  std::vector<double> e;
-  double A[3] = {N[0], N[1], N[2]};
-  if (!circularRegression(in, samples, s, &H, &e, A)) return H;
-  // residual variance for unit weight (of the response sin e)
-  double rss = 0;
-  for (std::size_t i = 0; i < samples.size(); ++i) rss += samples[i].wt * e[i] * e[i];
-  const double s2 = rss / std::max(1, used - 2);
-  H.sigma_deg = std::sqrt(s2);
-  if (!(s2 > 0)) {
-    H.reason = "no residual scatter";
-    return H;
-  }
-  // the HAC sandwich A^-1 S A^-1, never smaller (in the sense of its
-  // diagonal) than the white-noise s^2 A^-1 N A^-1
-  double S[3], C[3], W[3];
-  neweyWestMeat(samples, e, s.oscillation_window_s, S);
-  sandwich(A, S[0], S[1], S[2], C);
-  sandwich(A, s2 * N[0], s2 * N[1], s2 * N[2], W);
-  const double inflate = std::max({1.0, W[0] / std::max(C[0], 1e-300), W[2] / std::max(C[2], 1e-300)});
-  const double caa = C[0] * inflate, cab = C[1] * inflate, cbb = C[2] * inflate;
-  const double cdet = caa * cbb - cab * cab;
-  if (!(cdet > 0) || !std::isfinite(cdet)) {
-    H.reason = "covariance of the heading-oscillation estimate not positive definite";
-    return H;
-  }
-  H.info[0] = cbb / cdet;
-  H.info[1] = -cab / cdet;
-  H.info[2] = caa / cdet;
-  H.ok = true;
+  if (s.oscillation_second_harmonic)
+    OscRegression<4>::evidence(in, samples, s, &H);
+  else
+    OscRegression<2>::evidence(in, samples, s, &H);
   return H;
 }
 

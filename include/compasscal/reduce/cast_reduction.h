@@ -38,6 +38,12 @@ struct ReductionSettings {
   double min_layer_coverage = 0.5;///< fraction of the layer the LADCP must cover
   double oscillation_window_s = 300;   ///< smoothing of the flow past the package, s
   double oscillation_min_flow_ms = 0.1;///< weaker smoothed flow is not used, m/s
+  /// Regress the second harmonic of C too, as a nuisance of the
+  /// heading-oscillation evidence (config
+  /// reduction.oscillation_second_harmonic): unbiased beside soft iron, at
+  /// a cost in variance that grows with the first harmonic
+  /// (docs/design.md §3).  Default false.
+  bool oscillation_second_harmonic = false;
 
   /// Are the settings usable (as Ceres' Solver::Options::IsValid)? false,
   /// with the reason in *error (may be null), if not.  The ranges:
@@ -106,6 +112,12 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
 /// running mean of C.  For the sinusoid that is linear in (a, b):
 ///   phi_j = a (cos theta_j - <cos>_j) + b (sin theta_j - <sin>_j) + noise,
 /// so the station's evidence is a 2x2 information matrix and its solution.
+/// With ReductionSettings::oscillation_second_harmonic the terms
+/// a2 (cos 2theta_j - <cos 2theta>_j) + b2 (sin 2theta_j - <sin 2theta>_j)
+/// join as a nuisance, (a, b)'s information then marginal over them: a
+/// package spins evenly in its true heading, so it samples the measured
+/// heading unevenly, and without them a second harmonic of C (soft iron)
+/// biases (a, b) (docs/design.md §3).
 /// The angle is known modulo 360 deg, so the fit is a circular M-estimate,
 /// iterated: each pass turns the flow back by the estimate so far and
 /// regresses sin of the residual angle with slope cos (docs/design.md §14).
@@ -120,6 +132,10 @@ struct HeadingOscillation {
   int ensembles = 0;         ///< ensembles used
   double info[3] = {0, 0, 0};///< information matrix (aa, ab, bb), 1/deg^2
   double a_deg = 0, b_deg = 0;  ///< this station's own estimate
+  /// The second harmonic's estimate (a2 cos 2theta + b2 sin 2theta), deg,
+  /// with oscillation_second_harmonic (else 0): the regression's nuisance,
+  /// not evidence of its own.
+  double second_a_deg = 0, second_b_deg = 0;
   double sigma_deg = 0;      ///< fitted direction noise for unit flow weight
 };
 
