@@ -13,7 +13,7 @@
 //                        [--oscillation on|off] [--turn DEG_PER_HOUR] [--misses]
 //                        [--drift DEG_PER_DAY NT_PER_DAY] [--by-segment]
 //                        [--oscillation-sigma-factors F1,F2,...] [--step day|station]
-//                        [--oscillation-second-harmonic]
+//                        [--oscillation-harmonics first|second|auto]
 // (--misses: list every station whose truth is outside the joint sinusoid's
 // or the recommended model's ellipse, with its Mahalanobis d^2)
 // (--turn: the sd of the rate at which the flow past the package turns
@@ -31,7 +31,7 @@
 // (--cast-correlation: virtual_casts.correlation; --field-walk: every
 // simulated compass's spurious_field_nT.walk_nT_per_sqrt_day; --walk-candidates:
 // the hard-iron walk's ladder, model.hard_iron.walk_candidates_nT)
-// (--oscillation-second-harmonic: reduction.oscillation_second_harmonic on)
+// (--oscillation-harmonics: reduction.oscillation_harmonics)
 // (default scenarios sim_kn9710_18, sim_kn9710_40, sim_kn9710,
 // sim_kn9710_200; default seeds 1001..1010; an argument of digits only is a
 // seed)
@@ -223,7 +223,7 @@ struct StudyOptions {
   std::vector<double> sigma_factors;  // empty: the default
   int step = -1;                      // -1: the default; 0 day, 1 station
   int cast_correlation = -1;          // -1: the default; 0 estimate, 1 none
-  bool second_harmonic = false;       // reduction.oscillation_second_harmonic
+  int harmonics = -1;                 // reduction.oscillation_harmonics (-1: the default)
   double walk_nT = -1;                // -1: the scenario's field walk
   std::vector<double> walk_candidates;  // empty: the default ladder
 };
@@ -236,6 +236,19 @@ std::vector<double> commaList(std::string t) {
     t = comma == std::string::npos ? "" : t.substr(comma + 1);
   }
   return out;
+}
+
+/// An option naming a value of enum E: its index into *out, or false
+/// (printed) for a name E does not have.
+template <typename E>
+bool enumArgument(const std::string& flag, const char* text, int* out) {
+  E m;
+  if (!parseEnum(text, &m)) {
+    std::fprintf(stderr, "coverage_study: %s: give %s\n", flag.c_str(), enumChoices<E>().c_str());
+    return false;
+  }
+  *out = static_cast<int>(m);
+  return true;
 }
 
 /// False (with the message printed) on a value it refuses.
@@ -254,15 +267,9 @@ bool parseOptions(int argc, char** argv, StudyOptions* o) {
     } else if (a == "--oscillation-sigma-factors" && i + 1 < argc) {
       o->sigma_factors = commaList(argv[++i]);
     } else if (a == "--cast-correlation" && i + 1 < argc) {
-      CastCorrelationMode m;
-      if (!parseEnum(argv[++i], &m)) {
-        std::fprintf(stderr, "coverage_study: --cast-correlation: give %s\n",
-                     enumChoices<CastCorrelationMode>().c_str());
-        return false;
-      }
-      o->cast_correlation = static_cast<int>(m);
-    } else if (a == "--oscillation-second-harmonic") {
-      o->second_harmonic = true;
+      if (!enumArgument<CastCorrelationMode>(a, argv[++i], &o->cast_correlation)) return false;
+    } else if (a == "--oscillation-harmonics" && i + 1 < argc) {
+      if (!enumArgument<OscillationHarmonics>(a, argv[++i], &o->harmonics)) return false;
     } else if (a == "--field-walk" && i + 1 < argc) {
       o->walk_nT = std::stod(argv[++i]);
     } else if (a == "--walk-candidates" && i + 1 < argc) {
@@ -301,7 +308,7 @@ CruiseConfig studyCruise(const Scenario& sc, unsigned seed, const StudyOptions& 
   if (o.step >= 0)
     c.joint.step = c.hard_iron_walk.step = o.step == 1 ? WalkStep::kStation : WalkStep::kDay;
   if (o.cast_correlation >= 0) c.cast_correlation = static_cast<CastCorrelationMode>(o.cast_correlation);
-  if (o.second_harmonic) c.reduction.oscillation_second_harmonic = true;
+  if (o.harmonics >= 0) c.reduction.oscillation_harmonics = static_cast<OscillationHarmonics>(o.harmonics);
   if (o.walk_nT >= 0)
     for (auto& comp : c.scenario.compasses) comp.field_walk_nT_per_sqrt_day = o.walk_nT;
   if (!o.walk_candidates.empty()) c.hard_iron_walk.walk_candidates_nT = o.walk_candidates;
@@ -319,9 +326,14 @@ struct ScenarioPool {
   double lowest_speedup = INFINITY;
   CalibratedBelow expected;  // summed over the cruises
   int not_converged = 0;
+  int second_segments = 0, second_taken = 0;  // oscillation_harmonics auto
 
   void add(const CruiseResult& R, unsigned seed, bool by_segment) {
     not_converged += !R.joint.converged;
+    for (const SecondHarmonicPool& P : R.second_harmonic) {
+      ++second_segments;
+      second_taken += P.present;
+    }
     joint.add(R.joint_coverage95, R.joint_coverage_stations, seed);
     hard_iron.add(R.hard_iron_coverage95, R.hard_iron_coverage_stations, seed);
     recommended.add(R.recommended_coverage95, R.recommended_coverage_stations, seed);
@@ -372,6 +384,10 @@ struct ScenarioPool {
                 "independent stations, %.2f with whole segments missing\n",
                 name.c_str(), expected.independent, seeds, expected.by_segment);
     if (by_segment) printD2(name, d2_by_segment);
+    if (second_segments > 0)
+      std::printf("  %-16s the oscillation evidence with the second harmonic taken in %d of %d "
+                  "segments\n",
+                  name.c_str(), second_taken, second_segments);
     if (joint.cruises_without || hard_iron.cruises_without || recommended.cruises_without ||
         not_converged)
       std::printf("  cruises without ellipses: joint %d, hard-iron walk %d, recommended %d; "

@@ -183,8 +183,8 @@ TEST(CastReduction, SecondHeadOperatorsEqualReprocessing) {
 // A package spins evenly in its true heading, so its measured headings
 // sample C unevenly (density 1 + dC/dtheta).  With soft iron (a second
 // harmonic of 5 deg beside a first of 23 deg) the regression on the first
-// harmonic alone (the default) takes up their product: the stations'
-// median error is 0.7 deg.  With reduction.oscillation_second_harmonic the
+// harmonic alone takes up their product: the stations'
+// median error is 0.7 deg.  With reduction.oscillation_harmonics: second the
 // second harmonic is regressed as a nuisance and the estimate is the first
 // harmonic of C over the measured heading, the simulator's truth
 // (docs/design.md §3).
@@ -210,7 +210,8 @@ TEST(CastReduction, HeadingOscillationIsUnbiasedBesideASecondHarmonicWhenItIsReg
   // the median errors of (a, b) over the stations with the evidence, deg
   auto medianErrors = [&](bool second_harmonic) {
     ReductionSettings s;
-    s.oscillation_second_harmonic = second_harmonic;
+    s.oscillation_harmonics =
+        second_harmonic ? OscillationHarmonics::kSecond : OscillationHarmonics::kFirst;
     std::vector<double> ea, eb;
     for (std::size_t k = 0; k < sim.stations.size(); ++k) {
       const StationReduction r = reduceStation(sim.stations[k].cast, sim.truth[k].declination_deg,

@@ -300,3 +300,20 @@ TEST(HostileConfig, CastCorrelationIsEstimateOrNone) {
   EXPECT_FALSE(d.IsValid(&why));
   EXPECT_HAS(why, "cast_correlation must be estimate or none");
 }
+
+// reduction.oscillation_harmonics: first, second or auto (the default),
+// checked by the parser and by ReductionSettings::IsValid.
+TEST(HostileConfig, OscillationHarmonicsIsFirstSecondOrAuto) {
+  EXPECT_HAS(errorOf(kInputs + "reduction: {oscillation_harmonics: third}\n"),
+             "key 'reduction.oscillation_harmonics': expected first, second or auto, got 'third'");
+  const CruiseConfig d = cruiseConfigFromText(kInputs, "test.yaml", folder());
+  EXPECT_EQ(d.reduction.oscillation_harmonics, OscillationHarmonics::kAuto);
+  const CruiseConfig c =
+      cruiseConfigFromText(kInputs + "reduction: {oscillation_harmonics: second}\n", "test.yaml", folder());
+  EXPECT_EQ(c.reduction.oscillation_harmonics, OscillationHarmonics::kSecond);
+  ReductionSettings s = c.reduction;
+  s.oscillation_harmonics = static_cast<OscillationHarmonics>(9);
+  std::string why;
+  EXPECT_FALSE(s.IsValid(&why));
+  EXPECT_HAS(why, "oscillation_harmonics must be first, second or auto");
+}

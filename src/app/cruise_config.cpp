@@ -474,8 +474,7 @@ void parseReduction(const YamlMap& top, CruiseConfig* out) {
   if (!(s.nav_max_gap_s > 0)) r.fail("navigation_max_gap_s", "must be > 0");
   s.min_ensembles = r.integer("min_ensembles", s.min_ensembles);
   if (s.min_ensembles < 2) r.fail("min_ensembles", "must be >= 2");
-  s.oscillation_second_harmonic =
-      r.boolean("oscillation_second_harmonic", s.oscillation_second_harmonic);
+  s.oscillation_harmonics = option(r, "oscillation_harmonics", s.oscillation_harmonics);
   r.finish();
 }
 

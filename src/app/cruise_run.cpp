@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <memory>
@@ -299,6 +300,36 @@ bool decorrelateFitCasts(CruiseResult* R, const std::vector<std::size_t>& idx,
     st.headings = (*js)[m].headings = prepareStationHeadings((*js)[m].casts);
   }
   return true;
+}
+
+/// Stage 4b (reduction.oscillation_harmonics auto): per segment, its
+/// stations' pooled second harmonic; where it is present the stations take
+/// their heading-oscillation evidence with it regressed (docs/design.md §3).
+void chooseOscillationHarmonics(CruiseResult* R) {
+  const CruiseConfig& config = R->config;
+  if (config.reduction.oscillation_harmonics != OscillationHarmonics::kAuto) return;
+  const int nseg = config.segmentCount();
+  for (int g = 0; g < nseg; ++g) {
+    std::vector<StationResult*> who;
+    std::vector<const HeadingOscillation*> evidence;
+    for (StationResult& st : R->stations)
+      if (!st.skipped && st.segment_index == g) {
+        who.push_back(&st);
+        evidence.push_back(&st.reduction.oscillation_with_second);
+      }
+    const SecondHarmonicPool P = poolSecondHarmonic(evidence);
+    R->second_harmonic.push_back(P);
+    if (!P.present) continue;
+    for (StationResult* st : who) st->reduction.oscillation = st->reduction.oscillation_with_second;
+    char note[320];
+    std::snprintf(note, sizeof note,
+                  "segment %s: a second harmonic of the heading error, (%.2f +- %.2f, %.2f +- %.2f) "
+                  "deg from %d stations' heading oscillation (chi2 %.1f): their evidence with it "
+                  "regressed",
+                  config.segmentName(g).c_str(), P.a2_deg, P.a2_sd_deg, P.b2_deg, P.b2_sd_deg,
+                  P.stations, P.chi2);
+    R->evidence_notes.push_back(note);
+  }
 }
 
 /// Stage 5: the joint fits of the whole cruise, the sinusoid and the
@@ -719,6 +750,7 @@ CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   const std::vector<std::size_t> station_order = putInTimeOrder(&R, &inputs);
   fitConstantOffsets(&R);
   fitGrid(&R, options);
+  chooseOscillationHarmonics(&R);
   fitCruiseModels(&R, options.progress, options.threads);
   computeMisfits(&R);
   if (options.profiles) computeProfiles(&R, inputs, navigation, options.threads);

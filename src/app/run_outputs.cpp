@@ -296,7 +296,7 @@ Json settingsJson(const CruiseConfig& c) {
   j["sadcp_sigma_floor_m_s"] = jsonNumber(r.sadcp_sigma_floor);
   j["depth_cell_m"] = jsonNumber(r.depth_cell_m);
   j["reference_bins"] = {r.reference_bin_first, r.reference_bin_last};
-  j["oscillation_second_harmonic"] = r.oscillation_second_harmonic;
+  j["oscillation_harmonics"] = enumName(r.oscillation_harmonics);
   j["fit"] = Json::array();
   for (CastWindow w : c.fit_casts) j["fit"].push_back(windowName(w));
   j["correlation"] = enumName(c.cast_correlation);
@@ -456,6 +456,27 @@ Json castCorrelationJson(const CruiseResult& R) {
   return j;
 }
 
+/// Per segment, the stations' pooled second harmonic and whether the run
+/// took the evidence with it (reduction.oscillation_harmonics auto).
+Json secondHarmonicJson(const CruiseResult& R) {
+  Json j;
+  j["mode"] = enumName(R.config.reduction.oscillation_harmonics);
+  j["segments"] = Json::array();
+  for (std::size_t g = 0; g < R.second_harmonic.size(); ++g) {
+    const SecondHarmonicPool& P = R.second_harmonic[g];
+    j["segments"].push_back({{"segment", R.config.segmentName(static_cast<int>(g))},
+                             {"stations", P.stations},
+                             {"a2_deg", jsonNumber(P.a2_deg)},
+                             {"b2_deg", jsonNumber(P.b2_deg)},
+                             {"a2_sd_deg", jsonNumber(P.a2_sd_deg)},
+                             {"b2_sd_deg", jsonNumber(P.b2_sd_deg)},
+                             {"rho", jsonNumber(P.rho)},
+                             {"chi2", jsonNumber(P.chi2)},
+                             {"regressed", P.present}});
+  }
+  return j;
+}
+
 /// Which evidence the run used, and how many stations each source pinned.
 Json evidenceJson(const CruiseResult& R) {
   Json j;
@@ -562,6 +583,7 @@ Json summaryJson(const CruiseResult& R) {
     j["joint"] = jointJson(c, R.joint, "sinusoid");
     j["joint_constant"] = jointJson(c, R.joint_constant, "constant");
     j["cast_correlation"] = castCorrelationJson(R);
+    j["oscillation_harmonics"] = secondHarmonicJson(R);
     j["joint_coverage95"] = jsonNumber(R.joint_coverage95);
     j["hard_iron_coverage95"] = jsonNumber(R.hard_iron_coverage95);
     j["recommended_coverage95"] = jsonNumber(R.recommended_coverage95);
@@ -721,6 +743,27 @@ std::string castCorrelationText(const CastCorrelation& c) {
                    "relative variance %.2f / %.2f / %.2f (%d stations)\n",
                    c.correlation(d, u), c.correlation(d, m), c.correlation(u, m), c.relativeVariance(d),
                    c.relativeVariance(u), c.relativeVariance(m), c.stations[1]);
+}
+
+/// Per segment, the heading oscillation's pooled second harmonic and
+/// whether its evidence with it regressed was taken ("" unless
+/// reduction.oscillation_harmonics is auto).
+std::string secondHarmonicText(const CruiseResult& R) {
+  if (R.second_harmonic.empty()) return "";
+  std::string out = "Second harmonic in the heading oscillation (taken where chi2 >= " +
+                    formatted("%.1f", kSecondHarmonicChi2) + "):\n";
+  for (std::size_t g = 0; g < R.second_harmonic.size(); ++g) {
+    const SecondHarmonicPool& P = R.second_harmonic[g];
+    const char* name = R.config.segmentName(static_cast<int>(g)).c_str();
+    if (P.stations == 0) {
+      out += formatted("  %-20s no station's evidence\n", name);
+      continue;
+    }
+    out += formatted("  %-20s a2 %6.2f +- %4.2f, b2 %6.2f +- %4.2f deg, chi2 %6.1f, %d stations: %s\n",
+                     name, P.a2_deg, P.a2_sd_deg, P.b2_deg, P.b2_sd_deg, P.chi2, P.stations,
+                     P.present ? "regressed" : "first harmonic only");
+  }
+  return out;
 }
 
 /// The station report's constant line: the closed form and its scan, the
@@ -887,6 +930,7 @@ std::string formatTable1(const CruiseResult& R) {
                      R.joint.termination.c_str(), R.joint.iterations, R.joint.noise_scale);
     o << line;
     o << castCorrelationText(R.cast_correlation);
+    o << secondHarmonicText(R);
     for (const JointSegmentStep& g : R.joint.segment_step) {
       const char* name = R.config.segmentName(g.segment).c_str();
       if (!g.not_identifiable.empty())

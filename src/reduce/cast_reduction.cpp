@@ -12,6 +12,14 @@
 
 namespace compasscal {
 
+const std::vector<EnumName<OscillationHarmonics>>& enumNames(OscillationHarmonics) {
+  static const std::vector<EnumName<OscillationHarmonics>> names = {
+      {OscillationHarmonics::kFirst, "first"},
+      {OscillationHarmonics::kSecond, "second"},
+      {OscillationHarmonics::kAuto, "auto"}};
+  return names;
+}
+
 namespace {
 
 bool finiteAt(const LadcpCast& c, std::size_t j, std::size_t b) {
@@ -185,7 +193,7 @@ double layerCoverage(const std::vector<double>& pts, double dz, int f, int l) {
 
 /// The heading-oscillation evidence's regressors at a heading: cos and sin
 /// of it and of twice it.  The first two enter the regression always; the
-/// second harmonic's two with reduction.oscillation_second_harmonic, as a
+/// second harmonic's two where reduction.oscillation_harmonics says, as a
 /// nuisance.  A package spins evenly in its true heading, so its measured
 /// headings sample C unevenly (density 1 + dC/dtheta), and the first
 /// harmonic alone regressed on them takes up a product of the first and
@@ -460,12 +468,18 @@ struct OscRegression {
     H->info[1] = -cab / cdet;
     H->info[2] = caa / cdet;
     H->ok = true;
+    if (K < kMaxOscRegressors) return;
+    H->second_regressed = true;
+    H->second_cov[0] = C(K - 2, K - 2) * inflate;
+    H->second_cov[1] = C(K - 2, K - 1) * inflate;
+    H->second_cov[2] = C(K - 1, K - 1) * inflate;
   }
 };
 
-/// The heading-oscillation evidence of a cast (see HeadingOscillation).
+/// The heading-oscillation evidence of a cast (see HeadingOscillation),
+/// with the second harmonic regressed too or not.
 HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& plan,
-                                      const ReductionSettings& s) {
+                                      const ReductionSettings& s, bool second_harmonic) {
   HeadingOscillation H;
   const OscillationInputs in = oscillationInputs(cast, plan, s);
   const RunningWindows win = runningWindows(in.t, in.w, in.h, 0.5 * s.oscillation_window_s);
@@ -478,7 +492,7 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
                " s and relative to the flow) of the 200 needed";
     return H;
   }
-  if (s.oscillation_second_harmonic)
+  if (second_harmonic)
     OscRegression<4>::evidence(in, samples, s, &H);
   else
     OscRegression<2>::evidence(in, samples, s, &H);
@@ -741,7 +755,9 @@ void summariseStation(const LadcpCast& cast, const CastPlan& plan,
   }
   R->package_turns = turns;
   R->flow_past_package_ms = flow / J;
-  R->oscillation = headingOscillation(cast, plan, s);
+  const OscillationHarmonics mode = s.oscillation_harmonics;
+  R->oscillation = headingOscillation(cast, plan, s, mode == OscillationHarmonics::kSecond);
+  if (mode == OscillationHarmonics::kAuto) R->oscillation_with_second = headingOscillation(cast, plan, s, true);
 }
 
 /// The explicit linear operators of the shear method (docs/design.md).
@@ -968,7 +984,9 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
   if (second) {
     // the second head's own evidence, on its own ensembles and headings
     try {
-      R.second_oscillation = headingOscillation(*second, planCast(*second, nav, s), s);
+      R.second_oscillation =
+          headingOscillation(*second, planCast(*second, nav, s), s,
+                             s.oscillation_harmonics == OscillationHarmonics::kSecond);
     } catch (const std::exception& e) {
       R.second_oscillation.reason = e.what();
     }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "compasscal/reduce/cast_reduction.h"
+#include "compasscal/reduce/second_harmonic_pool.h"
 #include "compasscal/solvers/constant_offset.h"
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/model_choice.h"
@@ -134,6 +135,10 @@ struct CruiseResult {
   /// The virtual casts' correlation estimated at the first joint fit, with
   /// which the fits saw them decorrelated (identity, with a note, where not).
   CastCorrelation cast_correlation;
+  /// Per segment (reduction.oscillation_harmonics auto): its stations'
+  /// pooled second harmonic and whether the run took the evidence with it
+  /// regressed (docs/design.md §3); empty in the other modes.
+  std::vector<SecondHarmonicPool> second_harmonic;
   JointFitResult joint_constant;
   bool hard_iron_done = false;
   std::string hard_iron_note;               ///< why the physical fit did not run

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "compasscal/core/enum_names.h"
 #include "compasscal/core/heading_model.h"
 #include "compasscal/core/ladcp_cast.h"
 #include "compasscal/core/navigation.h"
@@ -18,6 +19,15 @@
 #include "compasscal/reduce/virtual_cast.h"
 
 namespace compasscal {
+
+/// Which harmonics of C the heading-oscillation regression takes: the first
+/// alone, or the second too as a nuisance (unbiased beside soft iron, at a
+/// cost in variance that grows with the first harmonic); kAuto: both
+/// evidences are computed and the run takes the second-harmonic one in the
+/// segments whose stations' pooled second harmonic is significant
+/// (docs/design.md §3).
+enum class OscillationHarmonics { kFirst, kSecond, kAuto };
+const std::vector<EnumName<OscillationHarmonics>>& enumNames(OscillationHarmonics);
 
 /// Settings of the reduction; defaults follow the paper (20-minute windows).
 struct ReductionSettings {
@@ -38,12 +48,9 @@ struct ReductionSettings {
   double min_layer_coverage = 0.5;///< fraction of the layer the LADCP must cover
   double oscillation_window_s = 300;   ///< smoothing of the flow past the package, s
   double oscillation_min_flow_ms = 0.1;///< weaker smoothed flow is not used, m/s
-  /// Regress the second harmonic of C too, as a nuisance of the
-  /// heading-oscillation evidence (config
-  /// reduction.oscillation_second_harmonic): unbiased beside soft iron, at
-  /// a cost in variance that grows with the first harmonic
-  /// (docs/design.md §3).  Default false.
-  bool oscillation_second_harmonic = false;
+  /// Which harmonics the heading-oscillation regression takes (config
+  /// reduction.oscillation_harmonics, docs/design.md §3).
+  OscillationHarmonics oscillation_harmonics = OscillationHarmonics::kAuto;
 
   /// Are the settings usable (as Ceres' Solver::Options::IsValid)? false,
   /// with the reason in *error (may be null), if not.  The ranges:
@@ -112,7 +119,7 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
 /// running mean of C.  For the sinusoid that is linear in (a, b):
 ///   phi_j = a (cos theta_j - <cos>_j) + b (sin theta_j - <sin>_j) + noise,
 /// so the station's evidence is a 2x2 information matrix and its solution.
-/// With ReductionSettings::oscillation_second_harmonic the terms
+/// With the second harmonic (ReductionSettings::oscillation_harmonics) the terms
 /// a2 (cos 2theta_j - <cos 2theta>_j) + b2 (sin 2theta_j - <sin 2theta>_j)
 /// join as a nuisance, (a, b)'s information then marginal over them: a
 /// package spins evenly in its true heading, so it samples the measured
@@ -133,9 +140,12 @@ struct HeadingOscillation {
   double info[3] = {0, 0, 0};///< information matrix (aa, ab, bb), 1/deg^2
   double a_deg = 0, b_deg = 0;  ///< this station's own estimate
   /// The second harmonic's estimate (a2 cos 2theta + b2 sin 2theta), deg,
-  /// with oscillation_second_harmonic (else 0): the regression's nuisance,
-  /// not evidence of its own.
+  /// where it is regressed (else 0, second_regressed false): the
+  /// regression's nuisance, its covariance (a2a2, a2b2, b2b2, deg^2) for
+  /// the test of whether a segment has one (second_harmonic_pool.h).
+  bool second_regressed = false;
   double second_a_deg = 0, second_b_deg = 0;
+  double second_cov[3] = {NAN, NAN, NAN};
   double sigma_deg = 0;      ///< fitted direction noise for unit flow weight
 };
 
@@ -162,6 +172,10 @@ struct StationReduction {
   std::array<int, 36> heading_histogram{};
   HeadingOscillation oscillation;     ///< the heading-oscillation evidence
   HeadingOscillation second_oscillation;  ///< the second head's own (if any)
+  /// With oscillation_harmonics kAuto: this head's evidence with the second
+  /// harmonic regressed too (oscillation holds the first harmonic's), for
+  /// the run to choose per segment.
+  HeadingOscillation oscillation_with_second;
   /// Does any virtual cast have SADCP?
   bool hasSadcp() const { return cast_ok[0] || cast_ok[1] || cast_ok[2]; }
 };
