@@ -209,17 +209,17 @@ OscRegressors oscRegressors(double heading_deg) {
 }
 
 /// Running means over a window of +-half seconds about each ensemble
-/// (two-pointer sums): of the flow w and of the regressors, and each
-/// window's span [first, past).
+/// (two-pointer sums): of the flow w and of the regressors h (none where h
+/// is null: mean_h empty), and each window's span [first, past).
 struct RunningWindows {
   std::vector<Complex> mean_w;
   std::vector<OscRegressors> mean_h;
   std::vector<std::size_t> first, past;
 };
 RunningWindows runningWindows(const std::vector<double>& t, const std::vector<Complex>& w,
-                              const std::vector<OscRegressors>& h, double half) {
+                              const std::vector<OscRegressors>* h, double half) {
   const std::size_t J = t.size();
-  RunningWindows R{std::vector<Complex>(J), std::vector<OscRegressors>(J),
+  RunningWindows R{std::vector<Complex>(J), std::vector<OscRegressors>(h ? J : 0),
                    std::vector<std::size_t>(J), std::vector<std::size_t>(J)};
   std::size_t lo = 0, hi = 0;
   Complex sw(0, 0);
@@ -227,17 +227,20 @@ RunningWindows runningWindows(const std::vector<double>& t, const std::vector<Co
   for (std::size_t pos = 0; pos < J; ++pos) {
     for (; hi < J && t[hi] <= t[pos] + half; ++hi) {
       sw += w[hi];
-      for (int k = 0; k < kMaxOscRegressors; ++k) sh[k] += h[hi][k];
+      if (h)
+        for (int k = 0; k < kMaxOscRegressors; ++k) sh[k] += (*h)[hi][k];
     }
     for (; t[lo] < t[pos] - half; ++lo) {
       sw -= w[lo];
-      for (int k = 0; k < kMaxOscRegressors; ++k) sh[k] -= h[lo][k];
+      if (h)
+        for (int k = 0; k < kMaxOscRegressors; ++k) sh[k] -= (*h)[lo][k];
     }
     const double n = static_cast<double>(hi - lo);
     R.first[pos] = lo;
     R.past[pos] = hi;
     R.mean_w[pos] = sw / n;
-    for (int k = 0; k < kMaxOscRegressors; ++k) R.mean_h[pos][k] = sh[k] / n;
+    if (h)
+      for (int k = 0; k < kMaxOscRegressors; ++k) R.mean_h[pos][k] = sh[k] / n;
   }
   return R;
 }
@@ -383,7 +386,7 @@ struct OscRegression {
         for (int k = 0; k < K; ++k) c += p[k] * in.h[pos][k];
         turned[pos] = in.w[pos] * std::polar(1.0, -c * kDegToRad);
       }
-      const RunningWindows tw = runningWindows(in.t, turned, in.h, 0.5 * s.oscillation_window_s);
+      const RunningWindows tw = runningWindows(in.t, turned, nullptr, 0.5 * s.oscillation_window_s);
       Vec g = Vec::Zero();
       A->setZero();
       for (std::size_t i = 0; i < samples.size(); ++i) {
@@ -418,13 +421,14 @@ struct OscRegression {
                            const std::vector<double>& e, double L) {
     std::vector<Vec> g(samples.size());
     for (std::size_t i = 0; i < samples.size(); ++i) g[i] = samples[i].wt * e[i] * regressors(samples[i]);
+    // per i, h_i = sum over the later j in the window of their kernel times
+    // g_j: each pair costs a vector's work, not a matrix's
     Mat S = Mat::Zero();
     for (std::size_t i = 0; i < samples.size(); ++i) {
-      S += g[i] * g[i].transpose();
-      for (std::size_t j = i + 1; j < samples.size() && samples[j].t - samples[i].t < L; ++j) {
-        const double k = 1.0 - (samples[j].t - samples[i].t) / L;
-        S += k * (g[i] * g[j].transpose() + g[j] * g[i].transpose());
-      }
+      Vec h = Vec::Zero();
+      for (std::size_t j = i + 1; j < samples.size() && samples[j].t - samples[i].t < L; ++j)
+        h += (1.0 - (samples[j].t - samples[i].t) / L) * g[j];
+      S += g[i] * g[i].transpose() + g[i] * h.transpose() + h * g[i].transpose();
     }
     return S;
   }
@@ -482,7 +486,7 @@ HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& pla
                                       const ReductionSettings& s, bool second_harmonic) {
   HeadingOscillation H;
   const OscillationInputs in = oscillationInputs(cast, plan, s);
-  const RunningWindows win = runningWindows(in.t, in.w, in.h, 0.5 * s.oscillation_window_s);
+  const RunningWindows win = runningWindows(in.t, in.w, &in.h, 0.5 * s.oscillation_window_s);
   const std::vector<OscillationSample> samples = spinningSamples(in, win, s);
   const int used = static_cast<int>(samples.size());
   H.ensembles = used;
