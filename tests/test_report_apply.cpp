@@ -793,7 +793,10 @@ TEST(OutputTables, SummaryJsonReadBackInTheFilesOrderAndHostileFormsRefused) {
       << R"( "down_minutes": 20}, "model_choice": {"done": true, "folds": 5, "segments":)"
       << R"( [{"segment": "A", "recommended": "hard_iron", "scores": [{"model": "sinusoid",)"
       << R"( "cv": 12.5, "delta": 1.5, "delta_se": 0.5, "stations": 9}]}]},)"
-      << R"( "hard_iron": {"done": true, "segments": [{"segment": "A", "bf_nT": 100, "br_nT": null}]}})";
+      << R"( "hard_iron": {"done": true, "segments": [{"segment": "A", "bf_nT": 100, "br_nT": null}]},)"
+      << R"( "oscillation_harmonics": {"mode": "auto", "segments": [{"segment": "A", "stations": 9,)"
+      << R"( "a2_deg": 1.5, "b2_deg": -0.5, "a2_sd_deg": 0.2, "b2_sd_deg": 0.3, "chi2": 60,)"
+      << R"( "regressed": true}]}})";
   const RunSummary s = readRunSummary(path);
   EXPECT_EQ(s.cruise, "c\u00b0");
   EXPECT_EQ(s.stations, 3);
@@ -822,6 +825,12 @@ TEST(OutputTables, SummaryJsonReadBackInTheFilesOrderAndHostileFormsRefused) {
   EXPECT_TRUE(s.hard_iron_done);
   ASSERT_EQ(s.hard_iron_segments.size(), 1u);
   EXPECT_TRUE(std::isnan(s.hard_iron_segments[0].br_nT));
+  ASSERT_EQ(s.second_harmonic.size(), 1u);
+  EXPECT_EQ(s.second_harmonic[0].segment, "A");
+  EXPECT_EQ(s.second_harmonic[0].stations, 9);
+  EXPECT_EQ(s.second_harmonic[0].b2_deg, -0.5);
+  EXPECT_EQ(s.second_harmonic[0].chi2, 60);
+  EXPECT_TRUE(s.second_harmonic[0].regressed);
 
   auto error = [&](const std::string& text) {
     std::ofstream(path) << text;

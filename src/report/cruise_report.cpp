@@ -199,6 +199,26 @@ void modelChoiceHtml(std::ostream& o, const RunSummary& s, bool has_figure) {
     o << "<p>See the figure <a href=\"#fig-model_choice\">model choice</a>.</p>\n";
 }
 
+/// Per segment, which harmonics its heading-oscillation evidence took and
+/// the pooled second harmonic behind the choice (docs/design.md §3).
+std::string secondHarmonicText(const RunSummary& s) {
+  std::string out;
+  char buf[240];
+  for (const RunSummary::SecondHarmonic& g : s.second_harmonic) {
+    if (!out.empty()) out += "; ";
+    if (g.stations == 0) {
+      out += g.segment + ": no station's evidence";
+      continue;
+    }
+    std::snprintf(buf, sizeof buf,
+                  "%s: %s; pooled a2, b2 = %.2f ± %.2f, %.2f ± %.2f deg (χ² %.1f, %d stations)",
+                  g.segment.c_str(), g.regressed ? "second harmonic regressed" : "first harmonic only",
+                  g.a2_deg, g.a2_sd_deg, g.b2_deg, g.b2_sd_deg, g.chi2, g.stations);
+    out += buf;
+  }
+  return out;
+}
+
 /// The recommended model per compass segment, "TCM2: hard_iron; KVH:
 /// sinusoid" (summary.json model_choice), or the run's one model when every
 /// segment has the same or the run made no model choice.
@@ -300,6 +320,7 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
   }
   row("recommended model", recommendedBySegment(s, rec) +
                                (served == 0 ? " (no station has a correction under it)" : ""));
+  if (!s.second_harmonic.empty()) row("heading-oscillation evidence", secondHarmonicText(s));
   row("outputs", "stations.csv, stations.nc, table1.csv, summary.json, exports.csv, "
                  "deviation_table.csv, corrected.nc, figures/");
   o << "</table>\n";

@@ -92,6 +92,17 @@ struct RunSummary {
     std::string note;
   };
   std::vector<SegmentField> hard_iron_segments;
+  /// Per segment, the heading oscillation's pooled second harmonic, deg,
+  /// and whether the run took the evidence with it regressed (summary.json
+  /// oscillation_harmonics.segments; reduction.oscillation_harmonics auto;
+  /// docs/design.md §3).  Empty in the other modes.
+  struct SecondHarmonic {
+    std::string segment;
+    int stations = 0;
+    double a2_deg = NAN, b2_deg = NAN, a2_sd_deg = NAN, b2_sd_deg = NAN, chi2 = NAN;
+    bool regressed = false;
+  };
+  std::vector<SecondHarmonic> second_harmonic;
 };
 
 /// Whether a fit's step evidence says anything about the step: two or more
