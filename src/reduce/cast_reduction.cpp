@@ -481,26 +481,27 @@ struct OscRegression {
 };
 
 /// The heading-oscillation evidence of a cast (see HeadingOscillation),
-/// with the second harmonic regressed too or not.
-HeadingOscillation headingOscillation(const LadcpCast& cast, const CastPlan& plan,
-                                      const ReductionSettings& s, bool second_harmonic) {
-  HeadingOscillation H;
+/// from one pass over its ensembles: with the first harmonic alone into
+/// *first and with the second regressed too into *second (either null: not
+/// computed).
+void headingOscillation(const LadcpCast& cast, const CastPlan& plan, const ReductionSettings& s,
+                        HeadingOscillation* first, HeadingOscillation* second) {
   const OscillationInputs in = oscillationInputs(cast, plan, s);
   const RunningWindows win = runningWindows(in.t, in.w, &in.h, 0.5 * s.oscillation_window_s);
   const std::vector<OscillationSample> samples = spinningSamples(in, win, s);
   const int used = static_cast<int>(samples.size());
-  H.ensembles = used;
-  if (used < 200) {
-    H.reason = std::to_string(used) + " ensembles with flow past a spinning package (1.5 turns in " +
-               std::to_string(static_cast<int>(s.oscillation_window_s)) +
-               " s and relative to the flow) of the 200 needed";
-    return H;
+  for (HeadingOscillation* H : {first, second}) {
+    if (!H) continue;
+    *H = HeadingOscillation();
+    H->ensembles = used;
+    if (used < 200)
+      H->reason = std::to_string(used) + " ensembles with flow past a spinning package (1.5 turns in " +
+                  std::to_string(static_cast<int>(s.oscillation_window_s)) +
+                  " s and relative to the flow) of the 200 needed";
   }
-  if (second_harmonic)
-    OscRegression<4>::evidence(in, samples, s, &H);
-  else
-    OscRegression<2>::evidence(in, samples, s, &H);
-  return H;
+  if (used < 200) return;
+  if (first) OscRegression<2>::evidence(in, samples, s, first);
+  if (second) OscRegression<4>::evidence(in, samples, s, second);
 }
 
 }  // namespace
@@ -759,9 +760,13 @@ void summariseStation(const LadcpCast& cast, const CastPlan& plan,
   }
   R->package_turns = turns;
   R->flow_past_package_ms = flow / J;
-  const OscillationHarmonics mode = s.oscillation_harmonics;
-  R->oscillation = headingOscillation(cast, plan, s, mode == OscillationHarmonics::kSecond);
-  if (mode == OscillationHarmonics::kAuto) R->oscillation_with_second = headingOscillation(cast, plan, s, true);
+  switch (s.oscillation_harmonics) {
+    case OscillationHarmonics::kFirst: headingOscillation(cast, plan, s, &R->oscillation, nullptr); break;
+    case OscillationHarmonics::kSecond: headingOscillation(cast, plan, s, nullptr, &R->oscillation); break;
+    case OscillationHarmonics::kAuto:
+      headingOscillation(cast, plan, s, &R->oscillation, &R->oscillation_with_second);
+      break;
+  }
 }
 
 /// The explicit linear operators of the shear method (docs/design.md).
@@ -988,9 +993,10 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
   if (second) {
     // the second head's own evidence, on its own ensembles and headings
     try {
-      R.second_oscillation =
-          headingOscillation(*second, planCast(*second, nav, s), s,
-                             s.oscillation_harmonics == OscillationHarmonics::kSecond);
+      const bool with_second = s.oscillation_harmonics == OscillationHarmonics::kSecond;
+      headingOscillation(*second, planCast(*second, nav, s), s,
+                         with_second ? nullptr : &R.second_oscillation,
+                         with_second ? &R.second_oscillation : nullptr);
     } catch (const std::exception& e) {
       R.second_oscillation.reason = e.what();
     }
