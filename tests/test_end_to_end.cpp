@@ -543,16 +543,19 @@ TEST(EndToEnd, OscillationSigmaFactorMatchesTheScatterAboutTheTruth) {
 }
 
 namespace {
-/// The 18-station kn9710 (configs/sim_kn9710_18.yaml) at a seed, simulated
-/// in memory, its three compass segments as in the config.
-CruiseConfig kn9710Stations18(unsigned seed) {
+/// An 18-station scenario of configs/ (8 + 6 + 4 stations) at a seed,
+/// simulated in memory, its three compass segments as in the config.
+CruiseConfig stations18(const std::string& config, unsigned seed) {
   CruiseConfig c;
   c.simulate = true;
-  c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/sim_kn9710_18.yaml");
+  c.scenario = readScenario(compasscal_test::sourceDir() + "/configs/" + config);
   c.scenario.seed = seed;
   c.segments = {{"TCM2-orig", 1, 8}, {"TCM2-repl", 9, 14}, {"KVH-second", 15, 18}};
   return c;
 }
+
+/// The 18-station kn9710 (configs/sim_kn9710_18.yaml).
+CruiseConfig kn9710Stations18(unsigned seed) { return stations18("sim_kn9710_18.yaml", seed); }
 
 /// That cruise run without the corrected profiles.
 CruiseResult runKn9710Stations18(unsigned seed) {
@@ -1039,6 +1042,54 @@ TEST(EndToEnd, SmallSegmentsRejectModelsByStudentT) {
     EXPECT_LT(d2, 5.991) << st.number;
   }
   EXPECT_EQ(n, 4);
+}
+
+// Where the cross-validation scores the constant below the sinusoid, the
+// constant's first harmonic (zero, exactly) is a model-error sample of the
+// joint sinusoid (docs/design.md §12.1).  The 18-station soft-iron cruise
+// (configs/sim_softiron_18.yaml), seeds of this test's own: its 4-station
+// KVH-second kites, with a mounting offset of 4 deg, a second harmonic of
+// 2.7 deg and a first of 3 deg; there the sinusoid takes the offset at the
+// kite heading for a first harmonic (errors of 5-10 deg).  Without the
+// constant's sample its ellipses held the truth at 10 of the 24 stations
+// of the 6 such segments here (d^2 up to 60), with it at 22.
+TEST(EndToEnd, SinusoidEllipseSeesTheConstantWhereTheDataPreferIt) {
+  REQUIRE_SHARED();
+  int stations = 0, inside = 0, segments = 0;
+  for (unsigned seed = 5301; seed <= 5312; ++seed) {
+    RunOptions o;
+    o.profiles = false;
+    const CruiseResult R = runCruise(stations18("sim_softiron_18.yaml", seed), o);
+    ASSERT_TRUE(R.choice.done) << seed << ": " << R.choice.note;
+    const SegmentComparison& sc = R.choice.comparison[2];
+    double constant = NAN, sinusoid = NAN;
+    for (const ModelScore& m : sc.score) {
+      if (m.ok && m.model == "constant") constant = m.delta;
+      if (m.ok && m.model == "sinusoid") sinusoid = m.delta;
+    }
+    if (!(constant < sinusoid)) continue;
+    ++segments;
+    for (const StationResult& st : R.stations) {
+      if (st.segment_index != 2 || !std::isfinite(st.joint.sa_deg)) continue;
+      const double sa = st.joint.sa_deg, sb = st.joint.sb_deg, cv = st.joint.rho * sa * sb;
+      const double da = st.truth.a_deg - st.joint.a_deg, db = st.truth.b_deg - st.joint.b_deg;
+      const double d2 = (sb * sb * da * da - 2 * cv * da * db + sa * sa * db * db) / (sa * sa * sb * sb - cv * cv);
+      ++stations;
+      inside += d2 < 5.991;
+      // the widening is at least the constant's sample's share along the
+      // joint's own first harmonic: its sigma there is not below
+      // |(a, b)| / sqrt(number of samples), samples from the constant and
+      // the hard iron
+      const double amp = std::hypot(st.joint.a_deg, st.joint.b_deg);
+      const double ua = st.joint.a_deg / amp, ub = st.joint.b_deg / amp;
+      const double along = std::sqrt(ua * ua * sa * sa + 2 * ua * ub * cv + ub * ub * sb * sb);
+      EXPECT_GT(along, 0.3 * amp) << seed << " station " << st.number;
+    }
+  }
+  std::cout << "[constant preferred] " << segments << " KVH-second segments, " << inside << " of "
+            << stations << " stations inside the joint 95% ellipse\n";
+  ASSERT_GE(segments, 4);
+  EXPECT_GE(inside, 0.85 * stations);
 }
 
 // The same cruise with the defaults: TCM2-repl's walk is not identifiable,

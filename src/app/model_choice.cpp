@@ -534,9 +534,38 @@ std::vector<std::string> notRejected(const SegmentComparison& sc) {
   return out;
 }
 
+/// Does the cross-validation score the constant below the sinusoid in a
+/// segment?  There the sinusoid's first harmonic is more than the data
+/// support: kiting casts with a mounting offset give it the offset at their
+/// heading (the 4-station KVH-second of the 18-station soft-iron cruise),
+/// and the constant's first harmonic, zero, is a model-error sample of the
+/// joint sinusoid (docs/design.md §12.1).  Not where the constant is merely
+/// not rejected: on 8 stations t_7 keeps it at differences of 2 SE, and its
+/// sample, the whole first harmonic, would widen every small cruise's
+/// ellipses by the correction itself.
+bool constantPreferred(const SegmentComparison& sc) {
+  double constant = NAN, sinusoid = NAN;
+  for (const ModelScore& m : sc.score) {
+    if (!m.ok) continue;
+    if (m.model == kConstant) constant = m.delta;
+    if (m.model == kSinusoid) sinusoid = m.delta;
+  }
+  return constant < sinusoid;  // (false where either is missing: NaN)
+}
+
+/// The constant's first harmonic: zero, with no covariance.
+Harmonic1 exactZero() {
+  Harmonic1 h;
+  h.a = h.b = 0;
+  h.c[0] = h.c[1] = h.c[2] = 0;
+  return h;
+}
+
 /// A station's model errors [saa, sab, sbb] (deg^2) of the joint sinusoid's
 /// and of the recommended model's first harmonic, seen from the other
-/// models the data do not reject (the mean of modelErrorFrom over them).
+/// models the data do not reject (the mean of modelErrorFrom over them;
+/// for the joint sinusoid also the constant where it is preferred,
+/// constantPreferred).
 struct StationModelError {
   std::array<double, 3> joint{0, 0, 0}, recommended{0, 0, 0};
 };
@@ -568,7 +597,14 @@ StationModelError stationModelError(const CruiseResult& R, const SegmentComparis
   const Harmonic1 joint = sinusoid != others.end()
                               ? sinusoid->second
                               : harmonicOf(stationCorrection(R, st, kSinusoid));
-  if (joint.finite()) out.joint = errorOf(joint, kSinusoid);
+  if (joint.finite()) {
+    // the constant too where the data prefer it to the sinusoid (its first
+    // harmonic zero, exactly, with no covariance of its own)
+    const bool preferred = constantPreferred(sc);
+    if (preferred) others.emplace_back(kConstant, exactZero());
+    out.joint = errorOf(joint, kSinusoid);
+    if (preferred) others.pop_back();
+  }
   const Harmonic1 rec = harmonicOf(st.best);
   // (the constant's first harmonic is zero by construction, with no
   // covariance of its own: its model error is what the others know of the
