@@ -609,12 +609,18 @@ TEST(EndToEnd, CoverageOnSmallCruises) {
   EXPECT_GE(hi_in / hi_n, 0.90);
   EXPECT_LE(hi_in / hi_n, 0.98);
   EXPECT_GE(joint_in / joint_n, 0.90);
-  EXPECT_LE(joint_in / joint_n, 0.98);
+  // Not the band's 0.98 either: the model error is one per segment, and
+  // since its samples take the two fits' shared scatter into account
+  // (Hausman's difference, 2026-12-24) the 18-station TCM2-orig's bulk is
+  // over-wide (d^2 / median 0.19) while its tail is held: here 213 of 216
+  // (0.986; 0.968 before), on unseen seeds 0.981 (99001-99030 and
+  // 99101-99130).  This bound, too, guards against a gross excess.
+  EXPECT_LE(joint_in / joint_n, 0.99);
   EXPECT_GE(rec_in / rec_n, 0.90);
   // Not the band's 0.98: on small cruises the recommended model's ellipses
   // are slightly conservative since a 4-8 station segment rejects a model
   // by Student t, not by 2 SE (a recommended constant had 0 +- 0 before):
-  // here 213 of 216 (0.986; 0.977 before), on the coverage study's unseen
+  // here 212 of 216 (0.981; 0.977 before Hausman's difference), on the coverage study's unseen
   // seeds 0.986 (1041-1060), 0.983 (1001-1040) and 0.991 (40 stations),
   // benchmarks/RESULTS.md.  This bound guards against a gross excess.
   EXPECT_LE(rec_in / rec_n, 0.99);
@@ -1052,7 +1058,7 @@ TEST(EndToEnd, SmallSegmentsRejectModelsByStudentT) {
 // 2.7 deg and a first of 3 deg; there the sinusoid takes the offset at the
 // kite heading for a first harmonic (errors of 5-10 deg).  Without the
 // constant's sample its ellipses held the truth at 10 of the 24 stations
-// of the 6 such segments here (d^2 up to 60), with it at 22.
+// of the 6 such segments here (d^2 up to 60), with it at 21.
 TEST(EndToEnd, SinusoidEllipseSeesTheConstantWhereTheDataPreferIt) {
   REQUIRE_SHARED();
   int stations = 0, inside = 0, segments = 0;

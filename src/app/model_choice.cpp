@@ -414,6 +414,7 @@ std::vector<ModelCandidate> modelCandidates(const CruiseConfig& config, const Cr
 /// A first harmonic (a, b) with its covariance [saa, sab, sbb] (deg, deg^2).
 struct Harmonic1 {
   double a = NAN, b = NAN, c[3] = {NAN, NAN, NAN};
+  bool exact = false;  ///< no estimate: a value by construction (the constant's zero)
   bool finite() const {
     return std::isfinite(a) && std::isfinite(b) && std::isfinite(c[0]) && std::isfinite(c[1]) &&
            std::isfinite(c[2]);
@@ -430,17 +431,6 @@ Harmonic1 harmonicOf(const ModelCorrection& m) {
   h.c[1] = r * m.sa_deg * m.sb_deg;
   h.c[2] = m.sb_deg * m.sb_deg;
   return h;
-}
-
-/// A sample of the model error of estimate x seen from another model's
-/// estimate y of the same first harmonic (docs/design.md §12.1):
-/// d d^T - C_y, d = y - x (what of the disagreement y's own scatter does not
-/// explain), as [saa, sab, sbb]; signed, so that where the two differ by
-/// noise alone the samples of a segment average out (positivePart of the
-/// mean, addModelError).
-std::array<double, 3> modelErrorFrom(const Harmonic1& x, const Harmonic1& y) {
-  const double da = y.a - x.a, db = y.b - x.b;
-  return {da * da - y.c[0], da * db - y.c[1], db * db - y.c[2]};
 }
 
 /// The positive part of a symmetric 2x2 [m00, m01, m11]: its negative
@@ -472,6 +462,27 @@ std::array<double, 3> positivePart(const std::array<double, 3>& m) {
     out[2] += l * vy * vy;
   }
   return out;
+}
+
+/// A sample of the model error of estimate x seen from another model's
+/// estimate y of the same first harmonic (docs/design.md §12.1):
+/// d d^T - Var(d), d = y - x, as [saa, sab, sbb] (what of the disagreement
+/// the two estimates' scatter does not explain); signed, so that where the
+/// two differ by noise alone the samples of a segment average out
+/// (positivePart of the mean, addModelError).  Both are fitted to the same
+/// data, so Var(d) = C_x + C_y - 2 C_xy, and with x the efficient one where
+/// both models hold, C_xy = C_x (Hausman's), Var(d) = C_y - C_x, its
+/// positive part (the variance of Hausman's difference).  Until 2026-12-24
+/// it was C_y: the samples' expectation was then the squared bias minus
+/// C_x, and a bias as large as x's own sigma left no sample.  Where y is
+/// exact (the constant's first harmonic, zero, no covariance: no
+/// estimate), Var(d) = C_x, x's scatter about it.
+std::array<double, 3> modelErrorFrom(const Harmonic1& x, const Harmonic1& y) {
+  const double da = y.a - x.a, db = y.b - x.b;
+  const std::array<double, 3> var =
+      y.exact ? std::array<double, 3>{x.c[0], x.c[1], x.c[2]}
+            : positivePart({y.c[0] - x.c[0], y.c[1] - x.c[1], y.c[2] - x.c[2]});
+  return {da * da - var[0], da * db - var[1], db * db - var[2]};
 }
 
 /// The second moment of another model's estimate y about x, d d^T + C_y
@@ -558,6 +569,7 @@ Harmonic1 exactZero() {
   Harmonic1 h;
   h.a = h.b = 0;
   h.c[0] = h.c[1] = h.c[2] = 0;
+  h.exact = true;
   return h;
 }
 
