@@ -248,6 +248,43 @@ TEST(SimUpLooker, OwnCompassErrorAndTruth) {
   EXPECT_LT(worst_w, 1e-9);
 }
 
+// The up head's compass with soft iron (scenario key up_spurious_field_nT
+// with up_soft_iron): its heading is the card's reading of the package's
+// up-head heading, and its truth the first harmonic of that error; without
+// a field the key is refused.
+TEST(SimUpLooker, OwnCompassSoftIron) {
+  const double bf = 1500, br = -1000;
+  const double S[4] = {0.08, 0.03, -0.01, -0.07};
+  const std::string up = "up_spurious_field_nT: {forward: [1500, 1500], starboard: [-1000, -1000]}, "
+                         "up_soft_iron: {start: [0.08, 0.03, -0.01, -0.07]}";
+  const SimulatedCruise c = simulate(scenarioText(1, 0.0, up, true, ""));
+  const SimulatedStation& st = c.stations[0];
+  double worst = 0;
+  for (std::size_t j = 0; j < st.cast.ensembles(); ++j) {
+    const double expect = cardCompassReading(wrap360(st.cast.heading[j] - 96.0), S, bf, br, kH, 0);
+    worst = std::max(worst, std::fabs(wrap180(st.up.heading[j] - expect)));
+  }
+  EXPECT_LT(worst, 1e-9);
+  // the truth's first harmonic: the hard iron's (br/H, bf/H) to first
+  // order; the soft iron adds to it only at second order (its own term is
+  // the second harmonic)
+  const TruthRow& t = c.truth[0];
+  EXPECT_NEAR(t.up_a_deg, br / kH * kRadToDeg, 0.3);
+  EXPECT_NEAR(t.up_b_deg, bf / kH * kRadToDeg, 0.3);
+  // and the soft iron alone gives a second harmonic of its symmetric
+  // trace-free part, |(0.075, 0.01)| rad = 4.3 deg, to first order: the
+  // error swings over the circle by twice that amplitude
+  double lo = 1e9, hi = -1e9;
+  for (int k = 0; k < 3600; ++k) {
+    const double act = 0.1 * k, e = wrap180(act - cardCompassReading(act, S, 0, 0, kH, 0));
+    lo = std::min(lo, e);
+    hi = std::max(hi, e);
+  }
+  EXPECT_NEAR(0.5 * (hi - lo), std::hypot(0.075, 0.01) * kRadToDeg, 0.4);
+  EXPECT_THROW(simulate(scenarioText(1, 0.0, "up_soft_iron: {start: [0.05, 0, 0, 0]}", true, "")),
+               std::exception);
+}
+
 TEST(SimUpLooker, AddingTheUpHeadChangesNothingElse) {
   const SimulatedCruise a = simulate(scenarioText(3, 0.03, "", false, "", 1500, -800));
   const SimulatedCruise b = simulate(scenarioText(3, 0.03, "", true, "", 1500, -800));

@@ -615,6 +615,66 @@ TEST(WithoutSadcp, DualHeadCoverageOnSeedsOfTheirOwn) {
   }
 }
 
+// Each compass chooses its oscillation evidence's harmonics alone
+// (reduction.oscillation_harmonics auto, docs/design.md §3): the dual-head
+// raw cruise with soft iron in the up head's compass of WH-pair-A only
+// (scenario key up_soft_iron; its symmetric trace-free part (0.075, 0.01),
+// a second harmonic of about 4.3 deg).  The up head there takes the second
+// harmonic, with a pooled amplitude near it; the down heads and the up head
+// of WH-pair-B, without soft iron, do not.
+TEST(WithoutSadcp, UpHeadChoosesItsOwnOscillationHarmonics) {
+  REQUIRE_SHARED();
+  Scenario s = readScenario(compasscal_test::sourceDir() + "/configs/sim_dualhead_raw.yaml");
+  s.seed = 74;
+  ASSERT_EQ(s.compasses.size(), 2u);
+  s.compasses[0].up_soft_iron_start = s.compasses[0].up_soft_iron_end = {{0.08, 0.03, -0.01, -0.07}};
+  const std::string dir = compasscal_test::tempFolder("dual_up_soft");
+  writeSimulatedCruiseRaw(simulateCruise(s), s, dir);
+  const CruiseConfig c = readCruiseConfig(dir + "/cruise.yaml");
+  ASSERT_TRUE(fitsHeadsSeparately(c));
+  ASSERT_EQ(c.reduction.oscillation_harmonics, OscillationHarmonics::kAuto);
+  const CruiseResult R = runQuiet(c);
+  ASSERT_EQ(R.second_harmonic.size(), 2u);
+  ASSERT_EQ(R.up_second_harmonic.size(), 2u);
+  EXPECT_FALSE(R.second_harmonic[0].present);
+  EXPECT_FALSE(R.second_harmonic[1].present);
+  EXPECT_FALSE(R.up_second_harmonic[1].present);
+  const SecondHarmonicPool& P = R.up_second_harmonic[0];
+  ASSERT_TRUE(P.present) << P.chi2;
+  const double amp = std::hypot(P.a2_deg, P.b2_deg), truth = std::hypot(0.075, 0.01) * kRadToDeg;
+  std::printf("[up head soft iron] pooled second harmonic %.2f deg (chi2 %.1f, %d stations), "
+              "first order %.2f deg\n",
+              amp, P.chi2, P.stations, truth);
+  EXPECT_NEAR(amp, truth, 3 * std::max(P.a2_sd_deg, P.b2_sd_deg));
+  // the stations of WH-pair-A took the up head's evidence with it, the
+  // others kept the first harmonic's
+  int took = 0;
+  for (const StationResult& st : R.stations) {
+    const bool with = st.reduction.second_oscillation.second_regressed;
+    EXPECT_FALSE(st.reduction.oscillation.second_regressed) << st.number;
+    if (st.segment_index == 1) {
+      EXPECT_FALSE(with) << st.number;
+    }
+    took += st.segment_index == 0 && st.reduction.second_oscillation.ok && with;
+  }
+  EXPECT_GE(took, 3);
+  // said in the run's notes and in summary.json, per head
+  int said = 0;
+  for (const std::string& n : R.evidence_notes)
+    said += n.rfind("segment WH-pair-A: a second harmonic of the up head's heading error", 0) == 0;
+  EXPECT_EQ(said, 1);
+  const std::string out = compasscal_test::tempFolder("dual_up_soft_out");
+  writeRunOutputs(R, out);
+  const RunSummary S = readRunSummary(out + "/summary.json");
+  // the down head's segments, then the up head's
+  ASSERT_EQ(S.second_harmonic.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(S.second_harmonic[i].head, i < 2 ? "" : "up") << i;
+    EXPECT_EQ(S.second_harmonic[i].segment, i % 2 == 0 ? "WH-pair-A" : "WH-pair-B") << i;
+    EXPECT_EQ(S.second_harmonic[i].regressed, i == 2) << i;
+  }
+}
+
 // The real casts: WS1501 gives the same answer for both heads with its SADCP
 // and without (within the sigma of the run without), AB1502 (no SADCP at
 // all) runs end to end through the command line and prints each head.

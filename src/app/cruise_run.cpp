@@ -302,33 +302,56 @@ bool decorrelateFitCasts(CruiseResult* R, const std::vector<std::size_t>& idx,
   return true;
 }
 
+/// One head's choice in segment g: its stations' pooled second harmonic
+/// (from the evidence with_second picks), and where it is present the
+/// evidence with it regressed swapped into the place used() picks; said in
+/// the run's evidence notes.
+template <typename Used, typename WithSecond>
+SecondHarmonicPool chooseForHead(CruiseResult* R, int g, const char* head, Used used,
+                                 WithSecond with_second) {
+  std::vector<StationResult*> who;
+  std::vector<const HeadingOscillation*> evidence;
+  for (StationResult& st : R->stations)
+    if (!st.skipped && st.segment_index == g) {
+      who.push_back(&st);
+      evidence.push_back(&with_second(st));
+    }
+  const SecondHarmonicPool P = poolSecondHarmonic(evidence);
+  if (!P.present) return P;
+  for (StationResult* st : who) used(*st) = with_second(*st);
+  char note[360];
+  std::snprintf(note, sizeof note,
+                "segment %s: a second harmonic of the %sheading error, (%.2f +- %.2f, %.2f +- "
+                "%.2f) deg from %d stations' heading oscillation (chi2 %.1f): their evidence with "
+                "it regressed",
+                R->config.segmentName(g).c_str(), head, P.a2_deg, P.a2_sd_deg, P.b2_deg,
+                P.b2_sd_deg, P.stations, P.chi2);
+  R->evidence_notes.push_back(note);
+  return P;
+}
+
 /// Stage 4b (reduction.oscillation_harmonics auto): per segment, its
 /// stations' pooled second harmonic; where it is present the stations take
 /// their heading-oscillation evidence with it regressed (docs/design.md §3).
+/// Each compass chooses alone: the up head's own where the heads are fitted
+/// separately.
 void chooseOscillationHarmonics(CruiseResult* R) {
   const CruiseConfig& config = R->config;
   if (config.reduction.oscillation_harmonics != OscillationHarmonics::kAuto) return;
-  const int nseg = config.segmentCount();
-  for (int g = 0; g < nseg; ++g) {
-    std::vector<StationResult*> who;
-    std::vector<const HeadingOscillation*> evidence;
-    for (StationResult& st : R->stations)
-      if (!st.skipped && st.segment_index == g) {
-        who.push_back(&st);
-        evidence.push_back(&st.reduction.oscillation_with_second);
-      }
-    const SecondHarmonicPool P = poolSecondHarmonic(evidence);
-    R->second_harmonic.push_back(P);
-    if (!P.present) continue;
-    for (StationResult* st : who) st->reduction.oscillation = st->reduction.oscillation_with_second;
-    char note[320];
-    std::snprintf(note, sizeof note,
-                  "segment %s: a second harmonic of the heading error, (%.2f +- %.2f, %.2f +- %.2f) "
-                  "deg from %d stations' heading oscillation (chi2 %.1f): their evidence with it "
-                  "regressed",
-                  config.segmentName(g).c_str(), P.a2_deg, P.a2_sd_deg, P.b2_deg, P.b2_sd_deg,
-                  P.stations, P.chi2);
-    R->evidence_notes.push_back(note);
+  const bool up_own = fitsHeadsSeparately(config);
+  for (int g = 0; g < config.segmentCount(); ++g) {
+    R->second_harmonic.push_back(chooseForHead(
+        R, g, "", [](StationResult& st) -> HeadingOscillation& { return st.reduction.oscillation; },
+        [](StationResult& st) -> HeadingOscillation& {
+          return st.reduction.oscillation_with_second;
+        }));
+    if (!up_own) continue;
+    R->up_second_harmonic.push_back(chooseForHead(
+        R, g, "up head's ",
+        [](StationResult& st) -> HeadingOscillation& { return st.reduction.second_oscillation; },
+        [](StationResult& st) -> HeadingOscillation& {
+          return st.reduction.second_oscillation_with_second;
+        }));
   }
 }
 

@@ -459,21 +459,27 @@ Json castCorrelationJson(const CruiseResult& R) {
 /// Per segment, the stations' pooled second harmonic and whether the run
 /// took the evidence with it (reduction.oscillation_harmonics auto).
 Json secondHarmonicJson(const CruiseResult& R) {
+  auto segments = [&R](const std::vector<SecondHarmonicPool>& pools) {
+    Json list = Json::array();
+    for (std::size_t g = 0; g < pools.size(); ++g) {
+      const SecondHarmonicPool& P = pools[g];
+      list.push_back({{"segment", R.config.segmentName(static_cast<int>(g))},
+                      {"stations", P.stations},
+                      {"a2_deg", jsonNumber(P.a2_deg)},
+                      {"b2_deg", jsonNumber(P.b2_deg)},
+                      {"a2_sd_deg", jsonNumber(P.a2_sd_deg)},
+                      {"b2_sd_deg", jsonNumber(P.b2_sd_deg)},
+                      {"rho", jsonNumber(P.rho)},
+                      {"chi2", jsonNumber(P.chi2)},
+                      {"regressed", P.present}});
+    }
+    return list;
+  };
   Json j;
   j["mode"] = enumName(R.config.reduction.oscillation_harmonics);
-  j["segments"] = Json::array();
-  for (std::size_t g = 0; g < R.second_harmonic.size(); ++g) {
-    const SecondHarmonicPool& P = R.second_harmonic[g];
-    j["segments"].push_back({{"segment", R.config.segmentName(static_cast<int>(g))},
-                             {"stations", P.stations},
-                             {"a2_deg", jsonNumber(P.a2_deg)},
-                             {"b2_deg", jsonNumber(P.b2_deg)},
-                             {"a2_sd_deg", jsonNumber(P.a2_sd_deg)},
-                             {"b2_sd_deg", jsonNumber(P.b2_sd_deg)},
-                             {"rho", jsonNumber(P.rho)},
-                             {"chi2", jsonNumber(P.chi2)},
-                             {"regressed", P.present}});
-  }
+  j["segments"] = segments(R.second_harmonic);
+  // the up head's own compass (heads fitted separately)
+  if (!R.up_second_harmonic.empty()) j["up_head_segments"] = segments(R.up_second_harmonic);
   return j;
 }
 
@@ -752,17 +758,22 @@ std::string secondHarmonicText(const CruiseResult& R) {
   if (R.second_harmonic.empty()) return "";
   std::string out = "Second harmonic in the heading oscillation (taken where chi2 >= " +
                     formatted("%.1f", kSecondHarmonicChi2) + "):\n";
-  for (std::size_t g = 0; g < R.second_harmonic.size(); ++g) {
-    const SecondHarmonicPool& P = R.second_harmonic[g];
-    const char* name = R.config.segmentName(static_cast<int>(g)).c_str();
-    if (P.stations == 0) {
-      out += formatted("  %-20s no station's evidence\n", name);
-      continue;
+  auto lines = [&](const std::vector<SecondHarmonicPool>& pools, const std::string& head) {
+    for (std::size_t g = 0; g < pools.size(); ++g) {
+      const SecondHarmonicPool& P = pools[g];
+      const std::string name = R.config.segmentName(static_cast<int>(g)) + head;
+      if (P.stations == 0) {
+        out += formatted("  %-20s no station's evidence\n", name.c_str());
+        continue;
+      }
+      out += formatted(
+          "  %-20s a2 %6.2f +- %4.2f, b2 %6.2f +- %4.2f deg, chi2 %6.1f, %d stations: %s\n",
+          name.c_str(), P.a2_deg, P.a2_sd_deg, P.b2_deg, P.b2_sd_deg, P.chi2, P.stations,
+          P.present ? "regressed" : "first harmonic only");
     }
-    out += formatted("  %-20s a2 %6.2f +- %4.2f, b2 %6.2f +- %4.2f deg, chi2 %6.1f, %d stations: %s\n",
-                     name, P.a2_deg, P.a2_sd_deg, P.b2_deg, P.b2_sd_deg, P.chi2, P.stations,
-                     P.present ? "regressed" : "first harmonic only");
-  }
+  };
+  lines(R.second_harmonic, "");
+  lines(R.up_second_harmonic, " (up head)");
   return out;
 }
 

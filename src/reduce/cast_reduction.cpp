@@ -504,6 +504,18 @@ void headingOscillation(const LadcpCast& cast, const CastPlan& plan, const Reduc
   if (second) OscRegression<4>::evidence(in, samples, s, second);
 }
 
+/// A head's evidence as reduction.oscillation_harmonics asks: *used with
+/// the first harmonic, or with the second too; under auto both, *used the
+/// first's and *with_second the other, for the run to choose per segment.
+void headOscillation(const LadcpCast& cast, const CastPlan& plan, const ReductionSettings& s,
+                     HeadingOscillation* used, HeadingOscillation* with_second) {
+  switch (s.oscillation_harmonics) {
+    case OscillationHarmonics::kFirst: headingOscillation(cast, plan, s, used, nullptr); break;
+    case OscillationHarmonics::kSecond: headingOscillation(cast, plan, s, nullptr, used); break;
+    case OscillationHarmonics::kAuto: headingOscillation(cast, plan, s, used, with_second); break;
+  }
+}
+
 }  // namespace
 
 Complex ShearProfile::at(int p, double z) const {
@@ -760,13 +772,7 @@ void summariseStation(const LadcpCast& cast, const CastPlan& plan,
   }
   R->package_turns = turns;
   R->flow_past_package_ms = flow / J;
-  switch (s.oscillation_harmonics) {
-    case OscillationHarmonics::kFirst: headingOscillation(cast, plan, s, &R->oscillation, nullptr); break;
-    case OscillationHarmonics::kSecond: headingOscillation(cast, plan, s, nullptr, &R->oscillation); break;
-    case OscillationHarmonics::kAuto:
-      headingOscillation(cast, plan, s, &R->oscillation, &R->oscillation_with_second);
-      break;
-  }
+  headOscillation(cast, plan, s, &R->oscillation, &R->oscillation_with_second);
 }
 
 /// The explicit linear operators of the shear method (docs/design.md).
@@ -993,10 +999,8 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
   if (second) {
     // the second head's own evidence, on its own ensembles and headings
     try {
-      const bool with_second = s.oscillation_harmonics == OscillationHarmonics::kSecond;
-      headingOscillation(*second, planCast(*second, nav, s), s,
-                         with_second ? nullptr : &R.second_oscillation,
-                         with_second ? &R.second_oscillation : nullptr);
+      headOscillation(*second, planCast(*second, nav, s), s, &R.second_oscillation,
+                      &R.second_oscillation_with_second);
     } catch (const std::exception& e) {
       R.second_oscillation.reason = e.what();
     }

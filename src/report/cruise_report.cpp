@@ -206,13 +206,14 @@ std::string secondHarmonicText(const RunSummary& s) {
   char buf[240];
   for (const RunSummary::SecondHarmonic& g : s.second_harmonic) {
     if (!out.empty()) out += "; ";
+    const std::string name = g.segment + (g.head.empty() ? "" : " (" + g.head + " head)");
     if (g.stations == 0) {
-      out += g.segment + ": no station's evidence";
+      out += name + ": no station's evidence";
       continue;
     }
     std::snprintf(buf, sizeof buf,
                   "%s: %s; pooled a2, b2 = %.2f ± %.2f, %.2f ± %.2f deg (χ² %.1f, %d stations)",
-                  g.segment.c_str(), g.regressed ? "second harmonic regressed" : "first harmonic only",
+                  name.c_str(), g.regressed ? "second harmonic regressed" : "first harmonic only",
                   g.a2_deg, g.a2_sd_deg, g.b2_deg, g.b2_sd_deg, g.chi2, g.stations);
     out += buf;
   }

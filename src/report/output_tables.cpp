@@ -279,11 +279,14 @@ RunSummary parseRunSummary(const std::string& text, const std::string& path) {
           {textOf(field(g, "segment")), toNumber(field(g, "bf_nT")), toNumber(field(g, "br_nT")),
            textOf(field(g, "note"))});
   }
-  for (const auto& g : elementsOf(field(field(j, "oscillation_harmonics"), "segments")))
-    s.second_harmonic.push_back(
-        {textOf(field(g, "segment")), toInt(field(g, "stations"), 0), toNumber(field(g, "a2_deg")),
-         toNumber(field(g, "b2_deg")), toNumber(field(g, "a2_sd_deg")),
-         toNumber(field(g, "b2_sd_deg")), toNumber(field(g, "chi2")), isTrue(field(g, "regressed"))});
+  for (const char* head : {"", "up"})
+    for (const auto& g : elementsOf(field(field(j, "oscillation_harmonics"),
+                                          *head ? "up_head_segments" : "segments")))
+      s.second_harmonic.push_back(
+          {textOf(field(g, "segment")), head, toInt(field(g, "stations"), 0),
+           toNumber(field(g, "a2_deg")), toNumber(field(g, "b2_deg")),
+           toNumber(field(g, "a2_sd_deg")), toNumber(field(g, "b2_sd_deg")),
+           toNumber(field(g, "chi2")), isTrue(field(g, "regressed"))});
   return s;
 }
 

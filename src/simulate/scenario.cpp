@@ -93,17 +93,18 @@ void readCompassError(const YamlMap& c, CompassSpec* spec) {
   }
 }
 
-/// soft_iron: row-major [S_ff, S_fs, S_sf, S_ss], linear over the segment.
-void readSoftIron(const YamlMap& c, CompassSpec* spec) {
-  if (!spec->from_field) c.fail("soft_iron", "needs spurious_field_nT (soft iron acts on the field)");
-  YamlMap si = c.map("soft_iron");
+/// soft_iron (or up_soft_iron, key): row-major [S_ff, S_fs, S_sf, S_ss],
+/// linear over the segment, into *start and *end.
+void readSoftIron(const YamlMap& c, const char* key, std::array<double, 4>* start,
+                  std::array<double, 4>* end) {
+  YamlMap si = c.map(key);
   const std::vector<double> a = si.numbers("start", 4, {0, 0, 0, 0});
   const std::vector<double> b = si.has("end") ? si.numbers("end", 4, a) : a;
   for (int i = 0; i < 4; ++i) {
-    spec->soft_iron_start[i] = a[i];
-    spec->soft_iron_end[i] = b[i];
+    (*start)[i] = a[i];
+    (*end)[i] = b[i];
   }
-  for (const auto* m : {&spec->soft_iron_start, &spec->soft_iron_end}) {
+  for (const auto* m : {start, end}) {
     const double det = (1 + (*m)[0]) * (1 + (*m)[3]) - (*m)[1] * (*m)[2];
     if (!(det > 0.25) || std::fabs((*m)[0]) >= 0.5 || std::fabs((*m)[1]) >= 0.5 ||
         std::fabs((*m)[2]) >= 0.5 || std::fabs((*m)[3]) >= 0.5)
@@ -119,7 +120,10 @@ CompassSpec readCompass(YamlMap c) {
   if (spec.stations <= 0 || spec.stations > kMaxSimulatedStations)
     c.fail("stations", "must be a whole number from 1 to 10000");
   readCompassError(c, &spec);
-  if (c.has("soft_iron")) readSoftIron(c, &spec);
+  if (c.has("soft_iron")) {
+    if (!spec.from_field) c.fail("soft_iron", "needs spurious_field_nT (soft iron acts on the field)");
+    readSoftIron(c, "soft_iron", &spec.soft_iron_start, &spec.soft_iron_end);
+  }
   spec.mounting_deg = c.number("mounting_deg", 0);
   if (!(std::fabs(spec.mounting_deg) <= 180)) c.fail("mounting_deg", "must lie within [-180, 180] deg");
   if (c.has("up_spurious_field_nT")) {
@@ -128,6 +132,11 @@ CompassSpec readCompass(YamlMap c) {
     range(f, "forward", &spec.up_bf_start_nT, &spec.up_bf_end_nT);
     range(f, "starboard", &spec.up_br_start_nT, &spec.up_br_end_nT);
     f.finish();
+  }
+  if (c.has("up_soft_iron")) {
+    if (!spec.up_from_field)
+      c.fail("up_soft_iron", "needs up_spurious_field_nT (soft iron acts on the field)");
+    readSoftIron(c, "up_soft_iron", &spec.up_soft_iron_start, &spec.up_soft_iron_end);
   }
   c.finish();
   return spec;

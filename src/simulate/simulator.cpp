@@ -216,13 +216,6 @@ ErrorHarmonics errorHarmonics(const Reading& reading) {
   return {s[0] / 360.0, s[1] / 180.0, s[2] / 180.0, s[3] / 180.0, s[4] / 180.0};
 }
 
-void fieldHarmonic(double bf, double br, double H, double* a_deg, double* b_deg) {
-  const ErrorHarmonics e =
-      errorHarmonics([&](double act) { return compassReading(act, bf, br, H); });
-  *a_deg = e.a;
-  *b_deg = e.b;
-}
-
 }  // namespace
 
 double compassReading(double actual_deg, double bf, double br, double H) {
@@ -269,6 +262,7 @@ struct StationCompass {
   double a_walk = 0, b_walk = 0;  ///< sinusoid error, deg (not from_field)
   double up_bf = 0, up_br = 0;    ///< the up head's spurious field, nT
   double S[4] = {0, 0, 0, 0};     ///< soft iron, row-major
+  double up_S[4] = {0, 0, 0, 0};  ///< the up head's soft iron
   bool card = false;              ///< soft iron or a mounting offset
 };
 
@@ -327,8 +321,19 @@ StationCompass stationCompass(const Scenario& s, const CompassSpec& comp, int i,
     cannotCover(s, comp, number,
                 "up-head spurious field " + std::to_string(std::hypot(k.up_bf, k.up_br)) +
                     " nT >= H " + std::to_string(k.H) + " nT");
-  for (int n = 0; n < 4; ++n)
+  for (int n = 0; n < 4; ++n) {
     k.S[n] = comp.soft_iron_start[n] + f * (comp.soft_iron_end[n] - comp.soft_iron_start[n]);
+    k.up_S[n] =
+        comp.up_soft_iron_start[n] + f * (comp.up_soft_iron_end[n] - comp.up_soft_iron_start[n]);
+  }
+  const bool up_soft = k.up_S[0] != 0 || k.up_S[1] != 0 || k.up_S[2] != 0 || k.up_S[3] != 0;
+  if (s.up_looker && comp.up_from_field && up_soft) {
+    const DeviationCard dc = deviationCardFromPhysics(k.up_S, k.up_bf, k.up_br, 0.0);
+    if (!HeadingModel::deviationCard(dc.constant_deg, dc.bf_nT, dc.br_nT, dc.soft_diag,
+                                     dc.soft_off, k.H).valid())
+      cannotCover(s, comp, number, "up-head soft and hard iron too strong for H " +
+                                       std::to_string(k.H) + " nT");
+  }
   k.card = comp.from_field && (k.S[0] != 0 || k.S[1] != 0 || k.S[2] != 0 || k.S[3] != 0 ||
                                comp.mounting_deg != 0);
   if (k.card) {
@@ -518,7 +523,8 @@ void simulateEnsembles(const Scenario& s, const StationDraws& d, Rng& rng, Rng& 
       double actual_up = std::fmod(actual + s.up_heading_offset_deg, 360.0);
       if (actual_up < 0) actual_up += 360.0;
       const double meas_up =
-          comp.up_from_field ? compassReading(actual_up, k.up_bf, k.up_br, k.H) : actual_up;
+          comp.up_from_field ? cardCompassReading(actual_up, k.up_S, k.up_bf, k.up_br, k.H, 0.0)
+                             : actual_up;
       measureEnsemble(st->up, d.ocean, wpkg, t, z, dzdt, actual_up, meas_up,
                       pitch * std::cos(phi) + roll * std::sin(phi),
                       -pitch * std::sin(phi) + roll * std::cos(phi), k.D, s, up_rng);
@@ -611,7 +617,13 @@ TruthRow truthRow(const StationDraws& d, int number, double lat0, double lon0, d
     tr.has_up = true;
     tr.up_bf_nT = comp.up_from_field ? k.up_bf : 0;
     tr.up_br_nT = comp.up_from_field ? k.up_br : 0;
-    if (comp.up_from_field) fieldHarmonic(k.up_bf, k.up_br, k.H, &tr.up_a_deg, &tr.up_b_deg);
+    if (comp.up_from_field) {  // the first harmonic of its error (soft iron included)
+      const ErrorHarmonics e = errorHarmonics([&](double act) {
+        return cardCompassReading(act, k.up_S, k.up_bf, k.up_br, k.H, 0.0);
+      });
+      tr.up_a_deg = e.a;
+      tr.up_b_deg = e.b;
+    }
   }
   return tr;
 }

@@ -139,6 +139,9 @@ struct CruiseResult {
   /// pooled second harmonic and whether the run took the evidence with it
   /// regressed (docs/design.md §3); empty in the other modes.
   std::vector<SecondHarmonicPool> second_harmonic;
+  /// The same for the up head's own compass, per segment, where the heads
+  /// are fitted separately (inputs.ladcp.up_compass: own); empty elsewhere.
+  std::vector<SecondHarmonicPool> up_second_harmonic;
   JointFitResult joint_constant;
   bool hard_iron_done = false;
   std::string hard_iron_note;               ///< why the physical fit did not run

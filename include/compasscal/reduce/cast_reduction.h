@@ -176,6 +176,7 @@ struct StationReduction {
   /// harmonic regressed too (oscillation holds the first harmonic's), for
   /// the run to choose per segment.
   HeadingOscillation oscillation_with_second;
+  HeadingOscillation second_oscillation_with_second;  ///< the same of the second head's
   /// Does any virtual cast have SADCP?
   bool hasSadcp() const { return cast_ok[0] || cast_ok[1] || cast_ok[2]; }
 };

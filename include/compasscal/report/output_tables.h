@@ -94,10 +94,12 @@ struct RunSummary {
   std::vector<SegmentField> hard_iron_segments;
   /// Per segment, the heading oscillation's pooled second harmonic, deg,
   /// and whether the run took the evidence with it regressed (summary.json
-  /// oscillation_harmonics.segments; reduction.oscillation_harmonics auto;
-  /// docs/design.md §3).  Empty in the other modes.
+  /// oscillation_harmonics.segments, then up_head_segments;
+  /// reduction.oscillation_harmonics auto; docs/design.md §3).  Empty in
+  /// the other modes.
   struct SecondHarmonic {
     std::string segment;
+    std::string head;  ///< "" the compass of the (down) head, "up" the up head's own
     int stations = 0;
     double a2_deg = NAN, b2_deg = NAN, a2_sd_deg = NAN, b2_sd_deg = NAN, chi2 = NAN;
     bool regressed = false;

@@ -44,6 +44,9 @@ struct CompassSpec {
   bool up_from_field = false;
   double up_bf_start_nT = 0, up_bf_end_nT = 0;
   double up_br_start_nT = 0, up_br_end_nT = 0;
+  /// The up head's soft iron (scenario key up_soft_iron: {start, end}, with
+  /// up_spurious_field_nT), as soft_iron in the up head's axes.
+  std::array<double, 4> up_soft_iron_start{{0, 0, 0, 0}}, up_soft_iron_end{{0, 0, 0, 0}};
 };
 
 /// Everything the simulator needs.  Units in the names; YAML keys in
