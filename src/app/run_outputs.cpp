@@ -767,9 +767,9 @@ std::string secondHarmonicText(const CruiseResult& R) {
         continue;
       }
       out += formatted(
-          "  %-20s a2 %6.2f +- %4.2f, b2 %6.2f +- %4.2f deg, chi2 %6.1f, %d stations: %s\n",
+          "  %-20s a2 %6.2f +- %4.2f, b2 %6.2f +- %4.2f deg, chi2 %6.1f, %d station%s: %s\n",
           name.c_str(), P.a2_deg, P.a2_sd_deg, P.b2_deg, P.b2_sd_deg, P.chi2, P.stations,
-          P.present ? "regressed" : "first harmonic only");
+          P.stations == 1 ? "" : "s", P.present ? "regressed" : "first harmonic only");
     }
   };
   lines(R.second_harmonic, "");

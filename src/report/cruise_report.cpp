@@ -212,9 +212,10 @@ std::string secondHarmonicText(const RunSummary& s) {
       continue;
     }
     std::snprintf(buf, sizeof buf,
-                  "%s: %s; pooled a2, b2 = %.2f ± %.2f, %.2f ± %.2f deg (χ² %.1f, %d stations)",
+                  "%s: %s; pooled a2, b2 = %.2f ± %.2f, %.2f ± %.2f deg (χ² %.1f, %d station%s)",
                   name.c_str(), g.regressed ? "second harmonic regressed" : "first harmonic only",
-                  g.a2_deg, g.a2_sd_deg, g.b2_deg, g.b2_sd_deg, g.chi2, g.stations);
+                  g.a2_deg, g.a2_sd_deg, g.b2_deg, g.b2_sd_deg, g.chi2, g.stations,
+                  g.stations == 1 ? "" : "s");
     out += buf;
   }
   return out;
