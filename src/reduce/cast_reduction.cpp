@@ -1002,7 +1002,7 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
       headOscillation(*second, planCast(*second, nav, s), s, &R.second_oscillation,
                       &R.second_oscillation_with_second);
     } catch (const std::exception& e) {
-      R.second_oscillation.reason = e.what();
+      R.second_oscillation.reason = R.second_oscillation_with_second.reason = e.what();
     }
   }
 

@@ -203,7 +203,7 @@ void modelChoiceHtml(std::ostream& o, const RunSummary& s, bool has_figure) {
 /// the pooled second harmonic behind the choice (docs/design.md §3).
 std::string secondHarmonicText(const RunSummary& s) {
   std::string out;
-  char buf[240];
+  char buf[480];
   for (const RunSummary::SecondHarmonic& g : s.second_harmonic) {
     if (!out.empty()) out += "; ";
     const std::string name = g.segment + (g.head.empty() ? "" : " (" + g.head + " head)");
