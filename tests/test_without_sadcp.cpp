@@ -658,6 +658,24 @@ TEST(WithoutSadcp, UpHeadChoosesItsOwnOscillationHarmonics) {
     took += st.segment_index == 0 && st.reduction.second_oscillation.ok && with;
   }
   EXPECT_GE(took, 3);
+  // the up head's own sinusoid there holds its truth: the model error from
+  // the up head's field (docs/design.md §12.1, "The up head's sinusoid")
+  int n = 0, inside = 0;
+  for (const StationResult& st : R.stations) {
+    if (st.segment_index != 0 || !st.has_up_joint) continue;
+    const JointStationFit& f = st.up_joint;
+    const double c = f.rho * f.sa_deg * f.sb_deg;
+    const double da = st.truth.up_a_deg - f.a_deg, db = st.truth.up_b_deg - f.b_deg;
+    const double d2 = (f.sb_deg * f.sb_deg * da * da - 2 * c * da * db + f.sa_deg * f.sa_deg * db * db) /
+                      (f.sa_deg * f.sa_deg * f.sb_deg * f.sb_deg - c * c);
+    ++n;
+    inside += d2 < 5.991;
+  }
+  std::printf("[up head soft iron] up head's truth inside its sinusoid's 95%% ellipse at %d of %d "
+              "stations\n",
+              inside, n);
+  EXPECT_EQ(n, 12);
+  EXPECT_GE(inside, 0.85 * n);
   // said in the run's notes and in summary.json, per head
   int said = 0;
   for (const std::string& n : R.evidence_notes)

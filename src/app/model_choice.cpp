@@ -135,6 +135,26 @@ CandidateFit paramsOf(const JointFitResult& f, std::size_t n, int np) {
 
 /// A dual-head station's up head's own sinusoid (up_joint); false where it
 /// has none.
+/// The hard-iron correction of a field (nT) at H (nT), with its harmonics'
+/// covariance from the field's where with_sigmas; not ok without a field or
+/// where it reaches H.
+ModelCorrection fieldCorrection(const StationHardIronField& f, double H, bool with_sigmas) {
+  ModelCorrection c;
+  c.model = kHardIron;
+  if (!f.ok || !(H > 0)) return c;
+  CardEstimate e;
+  e.p = {0, f.bf_nT, f.br_nT, 0, 0};
+  e.cov.fill(0);
+  e.cov_ok = with_sigmas && std::isfinite(f.bf_sd_nT) && std::isfinite(f.br_sd_nT) &&
+             std::isfinite(f.rho);
+  e.cov[6] = f.bf_sd_nT * f.bf_sd_nT;
+  e.cov[12] = f.br_sd_nT * f.br_sd_nT;
+  e.cov[7] = e.cov[11] = f.rho * f.bf_sd_nT * f.br_sd_nT;
+  auto model = [&](const std::array<double, 5>& p) { return HeadingModel::hardIron(p[1], p[2], H); };
+  if (!model(e.p).valid()) return c;
+  return fromHarmonics(kHardIron, model(e.p), correctionHarmonics(model, e));
+}
+
 bool upHeadSinusoid(const StationResult& st, HeadingModel* model) {
   if (!st.has_up_joint || !std::isfinite(st.up_joint.a_deg) || !std::isfinite(st.up_joint.b_deg))
     return false;
@@ -181,23 +201,7 @@ ModelCorrection stationCorrection(const CruiseResult& R, const StationResult& st
   }
   if (!(st.H_nT > 0) && name != cardKindName(CardKind::kFiveTerm)) return c;
   const double H = st.H_nT;
-  if (name == kHardIron) {
-    const StationHardIronField f = stationHardIronField(R, st);
-    if (!f.ok) return c;
-    CardEstimate e;
-    e.p = {0, f.bf_nT, f.br_nT, 0, 0};
-    e.cov.fill(0);
-    e.cov_ok = with_sigmas && std::isfinite(f.bf_sd_nT) && std::isfinite(f.br_sd_nT) &&
-               std::isfinite(f.rho);
-    e.cov[6] = f.bf_sd_nT * f.bf_sd_nT;
-    e.cov[12] = f.br_sd_nT * f.br_sd_nT;
-    e.cov[7] = e.cov[11] = f.rho * f.bf_sd_nT * f.br_sd_nT;
-    auto model = [&](const std::array<double, 5>& p) {
-      return HeadingModel::hardIron(p[1], p[2], H);
-    };
-    if (!model(e.p).valid()) return c;
-    return fromHarmonics(name, model(e.p), correctionHarmonics(model, e));
-  }
+  if (name == kHardIron) return fieldCorrection(stationHardIronField(R, st), H, with_sigmas);
   for (CardKind kind : {CardKind::kPhysical, CardKind::kFiveTerm}) {
     if (name != cardKindName(kind)) continue;
     const bool physical = kind == CardKind::kPhysical;
@@ -676,6 +680,49 @@ void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who
   }
 }
 
+/// The model error of the up head's own sinusoid where the heads are
+/// fitted separately (docs/design.md §12.1, "The up head's sinusoid"): the
+/// model choice has no candidates per head, so its one other model is the
+/// up head's hard-iron field of the two-head physical fit, one per segment
+/// (it aliases a kiting cast's higher harmonics less than a walk that moves
+/// station by station).  Per segment the positive part of the mean of the
+/// stations' samples (modelErrorFrom), added to each station's up_joint.
+void addUpHeadModelError(const CruiseResult& R, const std::vector<StationResult*>& who) {
+  const int nseg = R.config.segmentCount();
+  std::vector<std::array<double, 3>> sum(nseg, {0, 0, 0});
+  std::vector<int> n(nseg, 0);
+  std::vector<std::array<double, 3>> each(who.size(), {0, 0, 0});
+  std::vector<bool> counted(who.size(), false);
+  for (std::size_t i = 0; i < who.size(); ++i) {
+    const StationResult& st = *who[i];
+    const int g = st.segment_index;
+    if (!st.has_up_joint || g < 0 || g >= nseg || !std::isfinite(st.up_joint.sa_deg)) continue;
+    ModelCorrection own;
+    own.ok = std::isfinite(st.up_joint.a_deg) && std::isfinite(st.up_joint.b_deg);
+    own.a_deg = st.up_joint.a_deg;
+    own.b_deg = st.up_joint.b_deg;
+    own.sa_deg = st.up_joint.sa_deg;
+    own.sb_deg = st.up_joint.sb_deg;
+    own.rho = st.up_joint.rho;
+    const Harmonic1 x = harmonicOf(own);
+    const Harmonic1 y = harmonicOf(fieldCorrection(stationUpHardIronField(R, st), st.H_nT, true));
+    if (!x.finite() || !y.finite()) continue;
+    each[i] = modelErrorFrom(x, y);
+    counted[i] = true;
+    for (int j = 0; j < 3; ++j) sum[g][j] += each[i][j];
+    ++n[g];
+  }
+  for (std::size_t i = 0; i < who.size(); ++i) {
+    if (!counted[i]) continue;
+    StationResult* st = who[i];
+    const int g = st->segment_index;
+    std::array<double, 3> E;
+    for (int j = 0; j < 3; ++j) E[j] = sum[g][j] / n[g];
+    std::string note;
+    widenJoint(positivePart(E), &st->up_joint, &note);
+  }
+}
+
 /// A dual-head run whose heads are fitted separately: where the
 /// recommended model has no fit per head (the constant, the cards: fitted
 /// to both heads as one compass), the up head is turned by its own sinusoid
@@ -859,6 +906,7 @@ void recommend(const CruiseConfig& config, const std::vector<ModelCandidate>& ca
   }
   upHeadOwnSinusoid(J.who, R);
   if (config.compare.enabled) addModelError(R, J.who, C.comparison, config.compare.threads);
+  if (config.compare.enabled && fitsHeadsSeparately(config)) addUpHeadModelError(R, J.who);
   for (int g = 0; g < nseg; ++g)
     if (!C.recommended[g].empty() && !converged(R, C.recommended[g], g))
       C.recommended_converged = false;
