@@ -303,22 +303,21 @@ bool decorrelateFitCasts(CruiseResult* R, const std::vector<std::size_t>& idx,
 }
 
 /// One head's choice in segment g: its stations' pooled second harmonic
-/// (from the evidence with_second picks), and where it is present the
-/// evidence with it regressed swapped into the place used() picks; said in
-/// the run's evidence notes.
-template <typename Used, typename WithSecond>
-SecondHarmonicPool chooseForHead(CruiseResult* R, int g, const char* head, Used used,
-                                 WithSecond with_second) {
+/// (from their evidence `with_second`), and where it is present that
+/// evidence put in the place of `used`; said in the run's evidence notes.
+SecondHarmonicPool chooseForHead(CruiseResult* R, int g, const char* head,
+                                 HeadingOscillation StationReduction::*used,
+                                 HeadingOscillation StationReduction::*with_second) {
   std::vector<StationResult*> who;
   std::vector<const HeadingOscillation*> evidence;
   for (StationResult& st : R->stations)
     if (!st.skipped && st.segment_index == g) {
       who.push_back(&st);
-      evidence.push_back(&with_second(st));
+      evidence.push_back(&(st.reduction.*with_second));
     }
   const SecondHarmonicPool P = poolSecondHarmonic(evidence);
   if (!P.present) return P;
-  for (StationResult* st : who) used(*st) = with_second(*st);
+  for (StationResult* st : who) st->reduction.*used = st->reduction.*with_second;
   char note[360];
   std::snprintf(note, sizeof note,
                 "segment %s: a second harmonic of the %sheading error, (%.2f +- %.2f, %.2f +- "
@@ -340,18 +339,12 @@ void chooseOscillationHarmonics(CruiseResult* R) {
   if (config.reduction.oscillation_harmonics != OscillationHarmonics::kAuto) return;
   const bool up_own = fitsHeadsSeparately(config);
   for (int g = 0; g < config.segmentCount(); ++g) {
-    R->second_harmonic.push_back(chooseForHead(
-        R, g, "", [](StationResult& st) -> HeadingOscillation& { return st.reduction.oscillation; },
-        [](StationResult& st) -> HeadingOscillation& {
-          return st.reduction.oscillation_with_second;
-        }));
-    if (!up_own) continue;
-    R->up_second_harmonic.push_back(chooseForHead(
-        R, g, "up head's ",
-        [](StationResult& st) -> HeadingOscillation& { return st.reduction.second_oscillation; },
-        [](StationResult& st) -> HeadingOscillation& {
-          return st.reduction.second_oscillation_with_second;
-        }));
+    R->second_harmonic.push_back(chooseForHead(R, g, "", &StationReduction::oscillation,
+                                               &StationReduction::oscillation_with_second));
+    if (up_own)
+      R->up_second_harmonic.push_back(
+          chooseForHead(R, g, "up head's ", &StationReduction::second_oscillation,
+                        &StationReduction::second_oscillation_with_second));
   }
 }
 

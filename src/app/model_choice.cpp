@@ -133,8 +133,6 @@ CandidateFit paramsOf(const JointFitResult& f, std::size_t n, int np) {
   return c;
 }
 
-/// A dual-head station's up head's own sinusoid (up_joint); false where it
-/// has none.
 /// The hard-iron correction of a field (nT) at H (nT), with its harmonics'
 /// covariance from the field's where with_sigmas; not ok without a field or
 /// where it reaches H.
@@ -155,6 +153,8 @@ ModelCorrection fieldCorrection(const StationHardIronField& f, double H, bool wi
   return fromHarmonics(kHardIron, model(e.p), correctionHarmonics(model, e));
 }
 
+/// A dual-head station's up head's own sinusoid (up_joint); false where it
+/// has none.
 bool upHeadSinusoid(const StationResult& st, HeadingModel* model) {
   if (!st.has_up_joint || !std::isfinite(st.up_joint.a_deg) || !std::isfinite(st.up_joint.b_deg))
     return false;
@@ -468,6 +468,34 @@ std::array<double, 3> positivePart(const std::array<double, 3>& m) {
   return out;
 }
 
+/// A joint fit's first harmonic (the up head's own sinusoid, up_joint).
+Harmonic1 harmonicOf(const JointStationFit& f) {
+  ModelCorrection m;
+  m.ok = std::isfinite(f.a_deg) && std::isfinite(f.b_deg);
+  m.a_deg = f.a_deg;
+  m.b_deg = f.b_deg;
+  m.sa_deg = f.sa_deg;
+  m.sb_deg = f.sb_deg;
+  m.rho = f.rho;
+  return harmonicOf(m);
+}
+
+/// The model-error samples of each segment: the positive part of their
+/// mean (docs/design.md §12.1).
+struct SegmentMeans {
+  std::vector<std::array<double, 3>> sum;
+  std::vector<int> n;
+  explicit SegmentMeans(std::size_t segments) : sum(segments, {0, 0, 0}), n(segments, 0) {}
+  void add(int g, const std::array<double, 3>& e) {
+    for (int j = 0; j < 3; ++j) sum[g][j] += e[j];
+    ++n[g];
+  }
+  std::array<double, 3> at(int g) const {
+    if (n[g] == 0) return {0, 0, 0};
+    return positivePart({sum[g][0] / n[g], sum[g][1] / n[g], sum[g][2] / n[g]});
+  }
+};
+
 /// A sample of the model error of estimate x seen from another model's
 /// estimate y of the same first harmonic (docs/design.md §12.1):
 /// d d^T - Var(d), d = y - x, as [saa, sab, sbb] (what of the disagreement
@@ -638,8 +666,6 @@ StationModelError stationModelError(const CruiseResult& R, const SegmentComparis
 /// station's covariance.
 void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who,
                    const std::vector<SegmentComparison>& comparison, int threads) {
-  std::vector<StationModelError> sum(comparison.size());
-  std::vector<int> n(comparison.size(), 0);
   std::vector<StationModelError> each(who.size());
   auto counted = [&](std::size_t i) {
     const int g = who[i]->segment_index;
@@ -650,32 +676,23 @@ void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who
   parallelFor(who.size(), threads, [&](std::size_t i) {
     if (counted(i)) each[i] = stationModelError(R, comparison[who[i]->segment_index], *who[i]);
   });
+  SegmentMeans joint(comparison.size()), rec(comparison.size());
   for (std::size_t i = 0; i < who.size(); ++i) {
     if (!counted(i)) continue;
-    const int g = who[i]->segment_index;
-    for (int j = 0; j < 3; ++j) {
-      sum[g].joint[j] += each[i].joint[j];
-      sum[g].recommended[j] += each[i].recommended[j];
-    }
-    ++n[g];
+    joint.add(who[i]->segment_index, each[i].joint);
+    rec.add(who[i]->segment_index, each[i].recommended);
   }
-  for (StationResult* st : who) {
+  for (std::size_t i = 0; i < who.size(); ++i) {
+    if (!counted(i)) continue;
+    StationResult* st = who[i];
     const int g = st->segment_index;
-    if (g < 0 || g >= static_cast<int>(comparison.size()) || n[g] == 0 || !st->best.ok) continue;
-    std::array<double, 3> ej, er;
-    for (int j = 0; j < 3; ++j) {
-      ej[j] = sum[g].joint[j] / n[g];
-      er[j] = sum[g].recommended[j] / n[g];
-    }
-    ej = positivePart(ej);
-    er = positivePart(er);
-    if (std::isfinite(st->joint.sa_deg)) widenJoint(ej, &st->joint, &st->joint_note);
+    if (std::isfinite(st->joint.sa_deg)) widenJoint(joint.at(g), &st->joint, &st->joint_note);
     if (st->best.model == kSinusoid) {
       st->best.sa_deg = st->joint.sa_deg;
       st->best.sb_deg = st->joint.sb_deg;
       st->best.rho = st->joint.rho;
     } else if (std::isfinite(st->best.sa_deg)) {
-      widen(er, &st->best.sa_deg, &st->best.sb_deg, &st->best.rho);
+      widen(rec.at(g), &st->best.sa_deg, &st->best.sb_deg, &st->best.rho);
     }
   }
 }
@@ -689,37 +706,25 @@ void addModelError(const CruiseResult& R, const std::vector<StationResult*>& who
 /// stations' samples (modelErrorFrom), added to each station's up_joint.
 void addUpHeadModelError(const CruiseResult& R, const std::vector<StationResult*>& who) {
   const int nseg = R.config.segmentCount();
-  std::vector<std::array<double, 3>> sum(nseg, {0, 0, 0});
-  std::vector<int> n(nseg, 0);
-  std::vector<std::array<double, 3>> each(who.size(), {0, 0, 0});
+  auto sample = [&](const StationResult& st, std::array<double, 3>* e) {
+    const int g = st.segment_index;
+    if (!st.has_up_joint || g < 0 || g >= nseg || !std::isfinite(st.up_joint.sa_deg)) return false;
+    const Harmonic1 x = harmonicOf(st.up_joint);
+    const Harmonic1 y = harmonicOf(fieldCorrection(stationUpHardIronField(R, st), st.H_nT, true));
+    if (!x.finite() || !y.finite()) return false;
+    *e = modelErrorFrom(x, y);
+    return true;
+  };
+  SegmentMeans means(nseg);
   std::vector<bool> counted(who.size(), false);
   for (std::size_t i = 0; i < who.size(); ++i) {
-    const StationResult& st = *who[i];
-    const int g = st.segment_index;
-    if (!st.has_up_joint || g < 0 || g >= nseg || !std::isfinite(st.up_joint.sa_deg)) continue;
-    ModelCorrection own;
-    own.ok = std::isfinite(st.up_joint.a_deg) && std::isfinite(st.up_joint.b_deg);
-    own.a_deg = st.up_joint.a_deg;
-    own.b_deg = st.up_joint.b_deg;
-    own.sa_deg = st.up_joint.sa_deg;
-    own.sb_deg = st.up_joint.sb_deg;
-    own.rho = st.up_joint.rho;
-    const Harmonic1 x = harmonicOf(own);
-    const Harmonic1 y = harmonicOf(fieldCorrection(stationUpHardIronField(R, st), st.H_nT, true));
-    if (!x.finite() || !y.finite()) continue;
-    each[i] = modelErrorFrom(x, y);
-    counted[i] = true;
-    for (int j = 0; j < 3; ++j) sum[g][j] += each[i][j];
-    ++n[g];
+    std::array<double, 3> e{0, 0, 0};
+    counted[i] = sample(*who[i], &e);
+    if (counted[i]) means.add(who[i]->segment_index, e);
   }
   for (std::size_t i = 0; i < who.size(); ++i) {
-    if (!counted[i]) continue;
-    StationResult* st = who[i];
-    const int g = st->segment_index;
-    std::array<double, 3> E;
-    for (int j = 0; j < 3; ++j) E[j] = sum[g][j] / n[g];
-    std::string note;
-    widenJoint(positivePart(E), &st->up_joint, &note);
+    std::string note;  // (the up head's covariance note is its fit's own)
+    if (counted[i]) widenJoint(means.at(who[i]->segment_index), &who[i]->up_joint, &note);
   }
 }
 
