@@ -117,6 +117,20 @@ bool DualHeadSettings::IsValid(std::string* error) const {
   c.check(positive(comparison_floor_deg), "comparison_floor_deg must be > 0");
   c.check(positive(comparison_loss_sigmas), "comparison_loss_sigmas must be > 0");
   c.check(comparison_min_pairs >= 1, "comparison_min_pairs must be >= 1");
+  for (std::size_t g = 0; g < segment_walk.size(); ++g) {
+    const SegmentWalk& w = segment_walk[g];
+    const std::string at = "segment_walk[" + std::to_string(g) + "]: ";
+    c.check(!w.q_deg.empty() && w.q_deg.size() == w.weight.size(),
+            at + "q_deg and weight must be non-empty and of one size");
+    double total = 0;
+    for (std::size_t i = 0; i < w.q_deg.size(); ++i) {
+      c.check(positive(w.q_deg[i]), at + "q_deg must be > 0");
+      c.check(std::isfinite(w.weight[i]) && w.weight[i] >= 0, at + "weight must be >= 0");
+      if (std::isfinite(w.weight[i])) total += w.weight[i];
+    }
+    c.check(total > 0, at + "weight must not be all 0");
+    c.check(positive(w.oscillation_sigma_factor), at + "oscillation_sigma_factor must be > 0");
+  }
   return c.valid();
 }
 

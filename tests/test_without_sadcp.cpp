@@ -4,6 +4,7 @@
 // real cruises against their truth.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -45,6 +46,7 @@ CruiseResult runQuiet(const CruiseConfig& c) {
 /// RMS over stations of the error of (a, b) per component.
 struct Errors {
   double n = 0, aa = 0, bb = 0, in = 0, nc = 0;
+  std::vector<double> d2;  ///< the truth's squared Mahalanobis distance
   void add(const JointStationFit& f, double a, double b) {
     ++n;
     aa += std::pow(f.a_deg - a, 2);
@@ -52,7 +54,16 @@ struct Errors {
     if (std::isfinite(f.sa_deg)) {
       ++nc;
       in += inside95(a - f.a_deg, b - f.b_deg, f);
+      const double da = a - f.a_deg, db = b - f.b_deg, c = f.rho * f.sa_deg * f.sb_deg;
+      const double saa = f.sa_deg * f.sa_deg, sbb = f.sb_deg * f.sb_deg;
+      d2.push_back((sbb * da * da - 2 * c * da * db + saa * db * db) / (saa * sbb - c * c));
     }
+  }
+  /// median d^2 (2 ln 2 = 1.386 where the ellipses are calibrated)
+  double medianD2() const {
+    std::vector<double> v = d2;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v.empty() ? NAN : v[v.size() / 2];
   }
   double rmsA() const { return std::sqrt(aa / n); }
   double rmsB() const { return std::sqrt(bb / n); }
@@ -136,19 +147,18 @@ TEST(WithoutSadcp, CompassPairBinsHoldTheDesignedRelation) {
   }
 }
 
-// The dual-head solver on designed evidence (no SADCP): both heads'
-// oscillation evidence on spinning stations, the comparison everywhere; the
-// kiting stations in between have only the comparison and the walk.  Both
-// heads and the mounting come back within their sigmas, and the kiting
-// stations' sigmas are the walk's, not the comparison's.
-TEST(WithoutSadcp, DualHeadSolverRecoversBothHeads) {
-  const int K = 24;
-  const double mu = -96;
+namespace {
+
+/// K synthetic dual-head stations of one segment: both heads' oscillation
+/// evidence (sd osc_sd) on two stations of three, the compass comparison
+/// (mounting mu) over all headings there and over 30 deg elsewhere.
+std::vector<DualHeadStation> syntheticDualHead(int K, double mu, double osc_sd,
+                                               std::vector<std::array<double, 4>>* truth_out) {
   std::mt19937 rng(2024);
   std::normal_distribution<double> gauss(0.0, 1.0);
   std::vector<DualHeadStation> st(K);
-  std::vector<std::array<double, 4>> truth(K);
-  const double osc_sd = 0.4;  // deg, per component
+  std::vector<std::array<double, 4>>& truth = *truth_out;
+  truth.assign(K, {});
   for (int k = 0; k < K; ++k) {
     DualHeadStation& s = st[k];
     s.segment = 0;
@@ -179,6 +189,21 @@ TEST(WithoutSadcp, DualHeadSolverRecoversBothHeads) {
       s.comparison.push_back(bin);
     }
   }
+  return st;
+}
+
+}  // namespace
+
+// The dual-head solver on designed evidence (no SADCP): both heads'
+// oscillation evidence on spinning stations, the comparison everywhere; the
+// kiting stations in between have only the comparison and the walk.  Both
+// heads and the mounting come back within their sigmas, and the kiting
+// stations' sigmas are the walk's, not the comparison's.
+TEST(WithoutSadcp, DualHeadSolverRecoversBothHeads) {
+  const int K = 24;
+  const double mu = -96, osc_sd = 0.4;  // deg; osc_sd per component
+  std::vector<std::array<double, 4>> truth;
+  const std::vector<DualHeadStation> st = syntheticDualHead(K, mu, osc_sd, &truth);
   DualHeadSettings set;
   set.joint.q_deg = 1;
   set.joint.step = WalkStep::kStation;
@@ -200,6 +225,69 @@ TEST(WithoutSadcp, DualHeadSolverRecoversBothHeads) {
   EXPECT_LT(worst_z, 4.0);
   EXPECT_LT(spin_sd, osc_sd);       // the evidence of both heads and the comparison combined
   EXPECT_GT(kite_sd, 0.5 * osc_sd);  // the walk bridges the kiting stations: wider
+}
+
+// The segment's walk from the single-model fit's evidence
+// (DualHeadSettings::segment_walk): one candidate is the fixed step itself;
+// two candidates give the most probable one's estimates with each
+// covariance the mixture's, sum_c w_c (C_c + d_c d_c^T), checked against
+// the two fits at each step alone; the factor on the oscillation sigmas
+// scales their information.
+TEST(WithoutSadcp, DualHeadWalkMarginalisedOverTheSegmentsSteps) {
+  std::vector<std::array<double, 4>> truth;
+  const std::vector<DualHeadStation> st = syntheticDualHead(24, -96, 0.4, &truth);
+  DualHeadSettings fixed;
+  fixed.joint.step = WalkStep::kStation;
+  fixed.joint.start = JointStart::kZero;
+  auto at = [&](double q) {
+    DualHeadSettings s = fixed;
+    s.joint.q_deg = q;
+    return fitDualHead(st, 1, s);
+  };
+  const DualHeadFitResult q1 = at(1), q4 = at(4);
+  DualHeadSettings one = fixed;
+  one.joint.q_deg = 1;
+  one.segment_walk = {{{1.0}, {1.0}, 1.0}};
+  const DualHeadFitResult R1 = fitDualHead(st, 1, one);
+  for (std::size_t k = 0; k < st.size(); ++k) {
+    EXPECT_DOUBLE_EQ(R1.head[1][k].a_deg, q1.head[1][k].a_deg);
+    EXPECT_DOUBLE_EQ(R1.head[1][k].sa_deg, q1.head[1][k].sa_deg);
+  }
+  DualHeadSettings two = fixed;
+  two.joint.q_deg = 50;  // not used: the candidates are
+  two.segment_walk = {{{1.0, 4.0}, {0.7, 0.3}, 1.0}};
+  const DualHeadFitResult M = fitDualHead(st, 1, two);
+  for (std::size_t k = 0; k < st.size(); ++k)
+    for (int h = 0; h < 2; ++h) {
+      const JointStationFit &m = M.head[h][k], &b = q1.head[h][k], &o = q4.head[h][k];
+      EXPECT_NEAR(m.a_deg, b.a_deg, 1e-6);  // the most probable step's estimate
+      const double d = o.a_deg - b.a_deg;
+      const double expect = 0.7 * b.sa_deg * b.sa_deg + 0.3 * (o.sa_deg * o.sa_deg + d * d);
+      // (the refit at q = 4 starts from q = 1's solution and holds its noise scales)
+      EXPECT_NEAR(m.sa_deg * m.sa_deg, expect, 0.02 * expect) << k << " " << h;
+      EXPECT_GE(m.sa_deg, b.sa_deg * (1 - 1e-9));
+    }
+  // a factor 0.5 on the oscillation sigmas: the spinning stations tighter
+  DualHeadSettings tight = one;
+  tight.segment_walk[0].oscillation_sigma_factor = 0.5;
+  const DualHeadFitResult T = fitDualHead(st, 1, tight);
+  EXPECT_LT(T.head[0][0].sa_deg, 0.8 * R1.head[0][0].sa_deg);
+  // the settings are checked
+  std::string why;
+  DualHeadSettings bad = fixed;
+  bad.segment_walk = {{{1.0, 2.0}, {1.0}, 1.0}};
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_EQ(why, "segment_walk[0]: q_deg and weight must be non-empty and of one size");
+  bad.segment_walk = {{{1.0}, {0.0}, 1.0}};
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_EQ(why, "segment_walk[0]: weight must not be all 0");
+  bad.segment_walk = {{{-1.0}, {1.0}, 1.0}};
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_EQ(why, "segment_walk[0]: q_deg must be > 0");
+  bad.segment_walk = {{{1.0}, {1.0}, 0.0}};
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_EQ(why, "segment_walk[0]: oscillation_sigma_factor must be > 0");
+  EXPECT_THROW(fitDualHead(st, 1, bad), std::invalid_argument);
 }
 
 // One head's joint fit without SADCP: stations carry only their oscillation
@@ -606,13 +694,23 @@ TEST(WithoutSadcp, DualHeadCoverageOnSeedsOfTheirOwn) {
     }
   }
   for (int w = 0; w < 2; ++w) {
-    std::printf("[dual head coverage] %s SADCP: up %.3f of %.0f, down %.3f of %.0f\n",
-                w == 0 ? "with" : "without", up[w].coverage(), up[w].nc, down[w].coverage(),
-                down[w].nc);
+    std::printf("[dual head coverage] %s SADCP: up %.3f of %.0f (median d2 %.2f), down %.3f "
+                "of %.0f (median d2 %.2f)\n",
+                w == 0 ? "with" : "without", up[w].coverage(), up[w].nc, up[w].medianD2(),
+                down[w].coverage(), down[w].nc, down[w].medianD2());
     EXPECT_GE(up[w].nc, 50);
     EXPECT_GE(up[w].coverage(), 0.85);
     EXPECT_GE(down[w].coverage(), 0.85);
   }
+  // Not too wide either: the dual-head fit walks at the single-model fit's
+  // steps by their evidence, marginalised (docs/design.md §14).  At a fixed
+  // 3 deg/sqrt(day) the median d^2 was 0.46 (up) and 0.57 (down) with
+  // SADCP, 0.13 and 0.15 without; calibrated: 1.39.
+  EXPECT_GE(up[0].medianD2(), 0.5);
+  EXPECT_GE(down[0].medianD2(), 0.75);
+  EXPECT_LE(down[0].medianD2(), 2.5);
+  EXPECT_GE(up[1].medianD2(), 0.3);
+  EXPECT_GE(down[1].medianD2(), 0.3);
 }
 
 // Each compass chooses its oscillation evidence's harmonics alone

@@ -7,11 +7,13 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <stdexcept>
 #include <cmath>
 #include <memory>
+#include <numeric>
 
 namespace compasscal {
 
@@ -159,10 +161,10 @@ class DualHeadProblem {
       for (int h = 0; h < 2; ++h) {
         if (chained) {
           const double dt = j.step == WalkStep::kStation ? 1.0 : std::max(1e-3, S.time_days - st_[k - 1].time_days);
-          problem_->AddResidualBlock(
-              new ceres::AutoDiffCostFunction<HeadWalk, 4, 2, 2>(
-                  new HeadWalk{1.0 / (j.q_deg * std::sqrt(dt)), 1.0 / j.zero_prior_deg}),
-              nullptr, x_[k - 1][h].data(), x_[k][h].data());
+          auto* w = new HeadWalk{1.0 / (stepOf(S.segment) * std::sqrt(dt)), 1.0 / j.zero_prior_deg};
+          walk_f_.push_back({w, S.segment, std::sqrt(dt)});
+          problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<HeadWalk, 4, 2, 2>(w), nullptr,
+                                     x_[k - 1][h].data(), x_[k][h].data());
         } else {
           problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<HeadZero, 2, 2>(
                                          new HeadZero{1.0 / j.zero_prior_deg}),
@@ -179,6 +181,41 @@ class DualHeadProblem {
                                                 ceres::TAKE_OWNERSHIP);
     }
     for (auto* f : comparison_f_) f->inv_scale = 1.0 / comparison;
+  }
+
+  /// The walk's step of segment g, deg per sqrt(day): the one set by
+  /// setSteps, else the segment's most probable candidate
+  /// (DualHeadSettings::segment_walk), else joint.q_deg.
+  double stepOf(int g) const {
+    if (g >= 0 && g < static_cast<int>(step_.size())) return step_[g];
+    return bestStep(s_, g);
+  }
+  static double bestStep(const DualHeadSettings& s, int g) {
+    if (g < 0 || g >= static_cast<int>(s.segment_walk.size())) return s.joint.q_deg;
+    const DualHeadSettings::SegmentWalk& w = s.segment_walk[g];
+    const std::size_t best = std::max_element(w.weight.begin(), w.weight.end()) - w.weight.begin();
+    return w.q_deg[best];
+  }
+  /// Each segment's step (per segment index; a segment beyond: its best).
+  void setSteps(const std::vector<double>& q) {
+    step_ = q;
+    for (const WalkBlock& b : walk_f_) b.f->inv_sigma = 1.0 / (stepOf(b.segment) * b.sqrt_dt);
+  }
+
+  /// The parameters (every station head's (a, b), every mounting) and back.
+  std::vector<double> parameters() const {
+    std::vector<double> p;
+    for (const auto& xs : x_)
+      for (const auto& xh : xs) p.insert(p.end(), xh.begin(), xh.end());
+    p.insert(p.end(), mu_.begin(), mu_.end());
+    return p;
+  }
+  void setParameters(const std::vector<double>& p) {
+    std::size_t i = 0;
+    for (auto& xs : x_)
+      for (auto& xh : xs)
+        for (double& v : xh) v = p[i++];
+    for (double& m : mu_) m = p[i++];
   }
 
   /// The comparison's second-order offsets at the current solution.
@@ -319,10 +356,15 @@ class DualHeadProblem {
     const double l21 = e.info[1] / l11;
     const double l22 = std::sqrt(std::max(e.info[2] - l21 * l21, 0.0));
     if (!(std::isfinite(l11) && l11 > 0 && std::isfinite(l22) && l22 > 0)) return;
+    // the stated sigmas times the segment's factor (its evidence's)
+    const int g = st_[k].segment;
+    const double f = g >= 0 && g < static_cast<int>(s_.segment_walk.size())
+                         ? 1.0 / s_.segment_walk[g].oscillation_sigma_factor
+                         : 1.0;
     // Cauchy, as in the single-head fit: a package whose flow turned with it
     // gives confident but wrong evidence
     problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<HeadGaussian, 2, 2>(
-                                   new HeadGaussian{e.a_deg, e.b_deg, l11, l21, l22}),
+                                   new HeadGaussian{e.a_deg, e.b_deg, f * l11, f * l21, f * l22}),
                                new ceres::CauchyLoss(2.0), x_[k][h].data());
   }
 
@@ -358,6 +400,13 @@ class DualHeadProblem {
   std::vector<double> sadcp_min_sigma_;
   std::vector<ComparisonBin*> comparison_f_;
   std::vector<std::size_t> comparison_station_;   // station of each bin
+  struct WalkBlock {
+    HeadWalk* f;  // owned by its cost function
+    int segment;
+    double sqrt_dt;
+  };
+  std::vector<WalkBlock> walk_f_;
+  std::vector<double> step_;  // set by setSteps (empty: each segment's best)
 };
 
 /// s^2 = chi^2/(m - p_eff), 1 without rows or degrees of freedom.
@@ -365,6 +414,85 @@ double fittedScale(double chi2, int rows, double p_eff) {
   const double dof = rows - p_eff;
   if (rows == 0 || !(dof > 0.5)) return 1.0;
   return std::sqrt(std::max(chi2 / dof, 1e-6));
+}
+
+/// Station k's head h block of a covariance.
+Eigen::Matrix2d headBlock(const DualHeadProblem& P, const Eigen::MatrixXd& cov, std::size_t k,
+                          int h) {
+  const int c = P.column(k, h);
+  return cov.block<2, 2>(c, c);
+}
+
+/// Each station head's covariance at the most probable steps, marginalised
+/// over the segments' candidate steps (DualHeadSettings::segment_walk):
+/// sum_c w_c (C_c + d_c d_c^T) / sum_c w_c, d_c the shift of the mean under
+/// candidate c from the most probable one's, candidates of weight below
+/// 1e-3 left out (docs/design.md §14).  Each candidate is a refit from the
+/// solution, the noise scales held; the solution is restored after.
+/// best: the statistics at the most probable steps (ok).
+std::vector<std::array<Eigen::Matrix2d, 2>> marginalisedCovariances(
+    DualHeadProblem* P, const std::vector<DualHeadStation>& st, const DualHeadSettings& s,
+    const DualHeadProblem::Stats& best) {
+  const std::size_t n = st.size();
+  std::vector<std::array<Eigen::Matrix2d, 2>> cov(n);
+  for (std::size_t k = 0; k < n; ++k)
+    for (int h = 0; h < 2; ++h) cov[k][h] = headBlock(*P, best.cov, k, h);
+  const int nseg = static_cast<int>(s.segment_walk.size());
+  auto inWalk = [&](int g) { return g >= 0 && g < nseg; };
+  // per segment: its best candidate and the normalised weights kept
+  std::vector<std::size_t> best_of(nseg);
+  std::vector<std::vector<double>> w(nseg);
+  std::size_t candidates = 0;
+  for (int g = 0; g < nseg; ++g) {
+    const DualHeadSettings::SegmentWalk& sw = s.segment_walk[g];
+    best_of[g] = std::max_element(sw.weight.begin(), sw.weight.end()) - sw.weight.begin();
+    const double total = std::accumulate(sw.weight.begin(), sw.weight.end(), 0.0);
+    for (double v : sw.weight) w[g].push_back(v / total >= 1e-3 ? v / total : 0.0);
+    candidates = std::max(candidates, sw.q_deg.size());
+  }
+  std::vector<std::array<Eigen::Matrix2d, 2>> acc(n);
+  std::vector<double> wsum(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const int g = st[k].segment;
+    const double wb = inWalk(g) ? w[g][best_of[g]] : 1.0;
+    for (int h = 0; h < 2; ++h) acc[k][h] = wb * cov[k][h];
+    wsum[k] = wb;
+  }
+  const std::vector<double> x_best = P->parameters();
+  std::vector<double> q_best(nseg);
+  for (int g = 0; g < nseg; ++g) q_best[g] = s.segment_walk[g].q_deg[best_of[g]];
+  for (std::size_t c = 0; c < candidates; ++c) {
+    std::vector<double> q = q_best;
+    bool any = false;
+    for (int g = 0; g < nseg; ++g)
+      if (c != best_of[g] && c < w[g].size() && w[g][c] > 0) {
+        q[g] = s.segment_walk[g].q_deg[c];
+        any = true;
+      }
+    if (!any) continue;
+    P->setSteps(q);
+    ceres::Solver::Summary summary;
+    P->solve(&summary);
+    const DualHeadProblem::Stats S = P->statistics();
+    if (S.ok) {
+      const std::vector<double> x_c = P->parameters();
+      for (std::size_t k = 0; k < n; ++k) {
+        const int g = st[k].segment;
+        if (!inWalk(g) || c == best_of[g] || c >= w[g].size() || !(w[g][c] > 0)) continue;
+        for (int h = 0; h < 2; ++h) {
+          const int i = P->column(k, h);
+          const Eigen::Vector2d d(x_c[i] - x_best[i], x_c[i + 1] - x_best[i + 1]);
+          acc[k][h] += w[g][c] * (headBlock(*P, S.cov, k, h) + d * d.transpose());
+        }
+        wsum[k] += w[g][c];
+      }
+    }
+    P->setParameters(x_best);
+  }
+  P->setSteps(q_best);
+  for (std::size_t k = 0; k < n; ++k)
+    for (int h = 0; h < 2; ++h) cov[k][h] = acc[k][h] / wsum[k];
+  return cov;
 }
 
 }  // namespace
@@ -377,7 +505,12 @@ DualHeadFitResult fitDualHead(const std::vector<DualHeadStation>& st, int segmen
   const auto t0 = std::chrono::steady_clock::now();
   DualHeadFitResult R;
   R.mounting.resize(std::max(segments, 0));
-  for (int g = 0; g < segments; ++g) R.mounting[g].segment = g;
+  for (int g = 0; g < segments; ++g) {
+    R.mounting[g].segment = g;
+    R.segment_q_deg.push_back(DualHeadProblem::bestStep(s, g));
+    R.marginalised.push_back(g < static_cast<int>(s.segment_walk.size()) &&
+                             s.segment_walk[g].q_deg.size() > 1);
+  }
   if (st.empty()) {
     R.converged = true;
     R.termination = "no stations";
@@ -405,6 +538,8 @@ DualHeadFitResult fitDualHead(const std::vector<DualHeadStation>& st, int segmen
   R.sadcp_residuals = S.rows[0];
   R.comparison_residuals = S.rows[1];
   R.effective_parameters = S.p_eff[0] + S.p_eff[1];
+  std::vector<std::array<Eigen::Matrix2d, 2>> head_cov;
+  if (S.ok) head_cov = marginalisedCovariances(&P, st, s, S);
   for (int h = 0; h < 2; ++h) R.head[h].resize(st.size());
   for (std::size_t k = 0; k < st.size(); ++k)
     for (int h = 0; h < 2; ++h) {
@@ -417,8 +552,8 @@ DualHeadFitResult fitDualHead(const std::vector<DualHeadStation>& st, int segmen
         f.covariance_note = S.note;
         continue;
       }
-      const int c = P.column(k, h);
-      const double caa = S.cov(c, c), cab = S.cov(c, c + 1), cbb = S.cov(c + 1, c + 1);
+      const Eigen::Matrix2d& C = head_cov[k][h];
+      const double caa = C(0, 0), cab = C(0, 1), cbb = C(1, 1);
       f.sa_deg = std::sqrt(caa);
       f.sb_deg = std::sqrt(cbb);
       f.rho = cab / (f.sa_deg * f.sb_deg);

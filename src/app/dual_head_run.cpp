@@ -1,5 +1,6 @@
 // The run's steps for the two compasses of a dual-head LADCP and for the
 // evidence behind each station (docs/design.md §14).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -39,6 +40,33 @@ void appendNote(std::string* note, const std::string& text) {
   *note += text;
 }
 
+/// Each segment's walk as the single-model fit's evidence found it (its
+/// candidates' weights, its factor on the oscillation evidence's sigmas;
+/// of the segment's longest run): the dual-head fit's steps, marginalised
+/// as the single-model fit's (docs/design.md §14).  Empty where that fit
+/// chose no step by evidence (auto_q off, or not evaluable); a segment it
+/// did not reach walks at fixed_q_deg (deg per sqrt(day)).
+std::vector<DualHeadSettings::SegmentWalk> segmentWalks(const JointFitResult& single, int nseg,
+                                                      double fixed_q_deg) {
+  std::vector<DualHeadSettings::SegmentWalk> walks;
+  std::vector<int> stations(nseg, 0);
+  const std::vector<double>& q = single.q_curve_deg;
+  for (const JointSegmentStep& g : single.segment_step) {
+    if (g.segment < 0 || g.segment >= nseg || g.stations <= stations[g.segment]) continue;
+    std::vector<double> weight;
+    for (double w : g.weight) weight.push_back(std::isfinite(w) && w > 0 ? w : 0.0);
+    const bool any = std::any_of(weight.begin(), weight.end(), [](double w) { return w > 0; });
+    if (q.empty() || weight.size() != q.size() || !any) continue;
+    if (walks.empty()) walks.resize(nseg);
+    stations[g.segment] = g.stations;
+    walks[g.segment] = {q, weight, g.oscillation_sigma_factor};
+  }
+  // a segment the evidence did not reach: the fixed step alone
+  for (int g = 0; g < static_cast<int>(walks.size()); ++g)
+    if (walks[g].q_deg.empty()) walks[g] = {{fixed_q_deg}, {1.0}, 1.0};
+  return walks;
+}
+
 }  // namespace
 
 bool fitsHeadsSeparately(const CruiseConfig& c) {
@@ -74,6 +102,7 @@ void fitBothCompasses(CruiseResult* R) {
   DualHeadSettings s;
   s.joint = c.joint;
   s.joint.start = JointStart::kGrid;  // the starts above
+  s.segment_walk = segmentWalks(R->joint, c.segmentCount(), c.joint.q_deg);
   R->dual_head_fit = fitDualHead(ds, c.segmentCount(), s);
   R->dual_head = true;
   // the compass comparison fixes only the difference of the two heads'
@@ -287,6 +316,14 @@ std::string formatEvidence(const CruiseResult& R) {
   o << "Dual-head fit: each head its own compass model (" << R.dual_head_fit.iterations
     << " iterations, SADCP noise scale " << fmt("%.2f", R.dual_head_fit.noise_scale)
     << ", comparison scale " << fmt("%.2f", R.dual_head_fit.comparison_scale) << ")\n";
+  for (std::size_t g = 0; g < R.dual_head_fit.segment_q_deg.size(); ++g)
+    o << "  walk step, " << c.segmentName(static_cast<int>(g)) << ": "
+      << fmt("%g", R.dual_head_fit.segment_q_deg[g])
+      << (c.joint.step == WalkStep::kStation ? " deg per station" : " deg per sqrt(day)") << " per head"
+      << (R.dual_head_fit.marginalised[g]
+              ? " (the single-model fit's, by its evidence; sigmas marginalised over the steps)"
+              : "")
+      << "\n";
   for (const auto& m : R.dual_head_fit.mounting) {
     const std::string& name = c.segmentName(m.segment);
     if (m.fitted)

@@ -13,7 +13,9 @@
 //     head's error at θ0 + mu instead of its measured heading is a
 //     second-order difference), under a Huber loss;
 //   - random walk per head between consecutive stations of a segment,
-//     (x_{k+1,h} - x_kh)/(q sqrt(dt)), and the weak prior x_kh/σ_0.
+//     (x_{k+1,h} - x_kh)/(q_g sqrt(dt)), and the weak prior x_kh/σ_0, q_g
+//     the segment's step (DualHeadSettings::segment_walk: marginalised over
+//     its candidates).
 // The noise scales s (SADCP) and s_c (comparison) are fitted as
 // chi^2/(m - p_eff) of their own residuals; covariances are the blocks of the
 // inverse Gauss-Newton Hessian (loss applied) at the solution.  This header
@@ -60,6 +62,22 @@ struct DualHeadSettings {
   /// Bins with fewer pairs are not used (>= 1).
   int comparison_min_pairs = 5;
 
+  /// One segment's random walk, from the single-model fit's evidence
+  /// (JointSegmentStep: its candidates' weights; docs/design.md §14): the
+  /// fit uses the most probable step and marginalises each station's
+  /// covariance over the candidates (the mixture of the Gaussian posteriors
+  /// given q, about the most probable one's mean), as the single-model fit
+  /// does (§4.3).
+  struct SegmentWalk {
+    std::vector<double> q_deg;   ///< candidate steps, deg per sqrt(day) (or per station), > 0
+    std::vector<double> weight;  ///< their posterior probabilities (>= 0, not all 0), same size
+    /// Factor on the heading-oscillation evidence's stated sigmas (> 0), both heads.
+    double oscillation_sigma_factor = 1;
+  };
+  /// Per segment index; empty (or a segment beyond it): joint.q_deg, no
+  /// marginalising, factor 1.
+  std::vector<SegmentWalk> segment_walk;
+
   /// Every value in its range (the joint settings' too): false, with the
   /// reason in *error, if not.
   bool IsValid(std::string* error) const;
@@ -81,6 +99,11 @@ struct DualHeadFitResult {
   int iterations = 0;
   double noise_scale = 1;              ///< s of the SADCP residuals
   double comparison_scale = 1;         ///< s_c of the comparison residuals
+  /// Per segment index: the walk's step used, deg per sqrt(day) (or per
+  /// station), and whether the covariances were marginalised over the
+  /// segment's candidate steps (DualHeadSettings::segment_walk).
+  std::vector<double> segment_q_deg;
+  std::vector<bool> marginalised;
   int sadcp_residuals = 0, comparison_residuals = 0;
   double effective_parameters = 0;     ///< p_eff of the SADCP and comparison rows
   double seconds = 0;
