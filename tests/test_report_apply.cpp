@@ -33,6 +33,7 @@
 #include "compasscal/io/pd0_heading_patch.h"
 #include "compasscal/io/pd0_reader.h"
 #include "compasscal/io/pd0_writer.h"
+#include "compasscal/report/compass_comparison_curve.h"
 #include "compasscal/report/cruise_report.h"
 #include "compasscal/report/output_tables.h"
 #include "compasscal/report/process_split.h"
@@ -1329,4 +1330,62 @@ TEST(CruiseReport, FiguresAreTheSameDrawnInOneProcessOrTwo) {
   FigureOptions bad;
   bad.processes = 0;
   EXPECT_THROW(writeFigures(readRunOutputFolder(cc.out), bad), std::invalid_argument);
+}
+
+// The compass comparison's curve per segment (compass_comparison_curve.h)
+// against a closed form: bins made from known coefficients, each segment's
+// own, with the difference near ±180° wrapped as LDEO_IX writes it; the
+// harmonics follow the sectors the bins fill.
+TEST(CompassComparisonCurve, EachSegmentsHarmonicsFromItsBins) {
+  CsvTable stations, comparison;
+  stations.columns = {"station", "segment"};
+  stations.rows = {{"1", "A"}, {"2", "A"}, {"3", "B"}, {"4", "C"}, {"5", "D"}};
+  comparison.columns = {"station", "down_heading_deg", "pairs", "up_minus_down_deg"};
+  auto y = [](double c, double a1, double b1, double a2, double b2, double th) {
+    const double t = th * kDegToRad;
+    return c + a1 * std::cos(t) + b1 * std::sin(t) + a2 * std::cos(2 * t) + b2 * std::sin(2 * t);
+  };
+  auto wrapped = [](double v) { return std::remainder(v, 360.0); };
+  auto add = [&](int station, double th, double v, int pairs) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.6f", wrapped(v));
+    comparison.rows.push_back({std::to_string(station), std::to_string(th), std::to_string(pairs), buf});
+  };
+  for (int b = 0; b < 36; ++b) {
+    const double th = 10.0 * b + 5;
+    // A: -96 deg mount, both harmonics, over two stations of different weights
+    add(1 + b % 2, th, y(-96, 1.5, -2.0, 3.0, 1.0, th), 10 + b);
+    // B: near 180 deg, so that the written values wrap
+    add(3, th, y(178, 4.0, 1.0, 0, 0, th), 20);
+  }
+  for (int b = 0; b < 12; ++b) add(4, 10.0 * b + 5, y(-10, 2.0, 0.5, 5.0, 0, 10.0 * b + 5), 15);
+  for (int b = 0; b < 5; ++b) add(5, 10.0 * b + 5, 3.0, 15);
+  comparison.rows.push_back({"5", "55", "0", "99"});    // no pairs: left out
+  comparison.rows.push_back({"5", "65", "12", "nan"});  // no difference: left out
+  const std::vector<ComparisonCurve> c = compassComparisonCurves(comparison, stations);
+  ASSERT_EQ(c.size(), 4u);
+  EXPECT_EQ(c[0].segment, "A");
+  EXPECT_EQ(c[0].harmonics, 2);
+  EXPECT_EQ(c[0].sectors, 36);
+  EXPECT_NEAR(c[0].constant_deg, -96, 1e-5);
+  EXPECT_NEAR(c[0].a1_deg, 1.5, 1e-5);
+  EXPECT_NEAR(c[0].b1_deg, -2.0, 1e-5);
+  EXPECT_NEAR(c[0].a2_deg, 3.0, 1e-5);
+  EXPECT_NEAR(c[0].b2_deg, 1.0, 1e-5);
+  EXPECT_NEAR(c[0].at(100), y(-96, 1.5, -2.0, 3.0, 1.0, 100), 1e-5);
+  EXPECT_EQ(c[1].segment, "B");
+  EXPECT_NEAR(c[1].constant_deg, 178, 1e-5);  // unwrapped, not a mean of +-180
+  EXPECT_NEAR(c[1].a1_deg, 4.0, 1e-5);
+  EXPECT_NEAR(c[1].a2_deg, 0.0, 1e-5);
+  for (double v : c[1].up_minus_down_deg) EXPECT_LT(std::fabs(v - 178), 10);
+  // C: 12 sectors (110 deg) hold only the first harmonic, which then
+  // absorbs what it can of the second: only the count is checked
+  EXPECT_EQ(c[2].sectors, 12);
+  EXPECT_EQ(c[2].harmonics, 1);
+  EXPECT_EQ(c[2].a2_deg, 0.0);
+  // D: 5 sectors: the weighted mean alone
+  EXPECT_EQ(c[3].harmonics, 0);
+  EXPECT_EQ(c[3].heading_deg.size(), 5u);
+  EXPECT_NEAR(c[3].constant_deg, 3.0, 1e-9);
+  EXPECT_EQ(c[3].at(200), c[3].constant_deg);
 }

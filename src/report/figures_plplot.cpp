@@ -21,6 +21,7 @@
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/core/heading_model.h"
 #include "compasscal/report/figures.h"
+#include "compasscal/report/compass_comparison_curve.h"
 #include "compasscal/report/process_split.h"
 
 namespace compasscal {
@@ -996,75 +997,58 @@ void drawHeadings(const RunOutputFolder& run) {
   title("Headings sampled (spinning or kiting) and the flow past the package");
 }
 
-/// Up - down heading against the down heading, with c0 + a cos + b sin fitted.
+/// Each compass segment's colour, by its index.
+const PLINT kSegmentColours[] = {kBlue, kVermillion, kGreen, kPurple, kOrange, kSky};
+PLINT segmentColour(std::size_t g) { return kSegmentColours[g % 6]; }
+
+/// The legend's lines of one segment's curve: c + A1 cos(θ − φ1), then
+/// + A2 cos(2θ − φ2) where fitted.
+std::vector<std::string> curveFormula(const ComparisonCurve& c) {
+  std::vector<std::string> lines{fmt("%.1f", c.constant_deg) + "°"};
+  double amp = 0, ph = 0;
+  if (c.harmonics >= 1) {
+    amplitudePhase(c.a1_deg, c.b1_deg, &amp, &ph);
+    lines[0] += " + " + fmt("%.1f", amp) + "° cos(θ − " + fmt("%.0f", ph) + "°)";
+  }
+  if (c.harmonics >= 2) {
+    amplitudePhase(c.a2_deg, c.b2_deg, &amp, &ph);
+    lines.push_back("  + " + fmt("%.1f", amp) + "° cos(2θ − " + fmt("%.0f", ph) + "°)");
+  }
+  return lines;
+}
+
+/// Up - down heading against the down heading, each segment's bins and its
+/// curve (compass_comparison_curve.h) in the segment's colour.
 void drawCompassComparison(const RunOutputFolder& run) {
-  const CsvTable& c = run.comparison;
-  const std::vector<double> th = c.numbers("down_heading_deg");
-  const std::vector<double> d = c.numbers("up_minus_down_deg");
-  const std::vector<double> w = c.numbers("pairs");
-  // circular offsets: unwrap around the weighted circular mean
-  double sx = 0, sy = 0;
-  for (std::size_t i = 0; i < d.size(); ++i)
-    if (finite(d[i]) && w[i] > 0) {
-      sx += w[i] * std::cos(d[i] * M_PI / 180);
-      sy += w[i] * std::sin(d[i] * M_PI / 180);
-    }
-  const double mean = std::atan2(sy, sx) * 180 / M_PI;
-  std::vector<double> y(d.size(), kNaN);
-  for (std::size_t i = 0; i < d.size(); ++i)
-    if (finite(d[i])) y[i] = mean + std::remainder(d[i] - mean, 360.0);
-  // weighted least squares of y = c0 + a cos + b sin (3x3 normal equations)
-  double N[3][3] = {{0}}, r[3] = {0};
-  for (std::size_t i = 0; i < y.size(); ++i) {
-    if (!finite(y[i]) || !(w[i] > 0)) continue;
-    const double f[3] = {1, std::cos(th[i] * M_PI / 180), std::sin(th[i] * M_PI / 180)};
-    for (int p = 0; p < 3; ++p) {
-      r[p] += w[i] * f[p] * y[i];
-      for (int q = 0; q < 3; ++q) N[p][q] += w[i] * f[p] * f[q];
-    }
-  }
-  double coef[3] = {kNaN, kNaN, kNaN};
-  {  // Cramer's rule
-    auto det3 = [](double m[3][3]) {
-      return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-             m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-             m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-    };
-    const double D = det3(N);
-    if (std::fabs(D) > 1e-12)
-      for (int k = 0; k < 3; ++k) {
-        double M[3][3];
-        for (int p = 0; p < 3; ++p)
-          for (int q = 0; q < 3; ++q) M[p][q] = q == k ? r[p] : N[p][q];
-        coef[k] = det3(M) / D;
-      }
-  }
+  const std::vector<ComparisonCurve> curves = compassComparisonCurves(run.comparison, run.stations);
   Range yr;
-  yr.add(y);
+  for (const ComparisonCurve& c : curves) yr.add(c.up_minus_down_deg);
   yr = yr.padded(0.1);
   axes({kLeft, kRight, 0.12, 0.88}, 0, 360, yr.lo, yr.hi, "down-head heading (deg)",
        "up − down heading (deg)", "bcnst", "bcnstv");
   plcol0(kBlack);
   plbox("", 45, 3, "", 0, 0);
-  drawPoints(th, y, kBlue, "•", 0.8);
-  std::vector<double> cx, cy;
-  for (int k = 0; k <= 360; k += 2) {
-    cx.push_back(k);
-    cy.push_back(coef[0] + coef[1] * std::cos(k * M_PI / 180) + coef[2] * std::sin(k * M_PI / 180));
+  std::vector<Key> keys;
+  for (std::size_t g = 0; g < curves.size(); ++g) {
+    const ComparisonCurve& c = curves[g];
+    const PLINT col = segmentColour(g);
+    drawPoints(c.heading_deg, c.up_minus_down_deg, col, "•", 0.8);
+    std::vector<double> cx, cy;
+    for (int k = 0; k <= 360; k += 2) {
+      cx.push_back(k);
+      cy.push_back(c.at(k));
+    }
+    drawLine(cx, cy, col, 2.5);
+    keys.push_back({c.segment.empty() ? "fitted" : c.segment, col, true, "•", 2.5});
+    for (const std::string& line : curveFormula(c)) keys.push_back({line, kBlack, false, ""});
   }
-  drawLine(cx, cy, kVermillion, 2.5);
-  double amp = 0, ph = 0;
-  amplitudePhase(coef[1], coef[2], &amp, &ph);
-  legend({{"one station's 10° bin", kBlue, false, "•"},
-          {fmt("%.1f", coef[0]) + "° + " + fmt("%.1f", amp) + "° cos(θ − " + fmt("%.0f", ph) + "°)",
-           kVermillion, true, "", 2.5}});
+  keys.push_back({"(points: one station's 10° bin)", kBlack, false, ""});
+  legend(keys);
   title("Dual-head compass comparison: up − down heading against heading");
 }
 
 // ---- the walks' steps by their evidence and the model choice ---------------
 
-const PLINT kSegmentColours[] = {kBlue, kVermillion, kGreen, kPurple, kOrange, kSky};
-PLINT segmentColour(std::size_t g) { return kSegmentColours[g % 6]; }
 
 /// The curves of one fit's step evidence worth drawing: more than one
 /// candidate, and evidence that depends on the step (a segment of one
@@ -1420,7 +1404,8 @@ std::vector<FigureFile> writeFiguresAlongside(const RunOutputFolder& run, const 
   if (run.has_comparison)
     emit("compass_comparison", "Dual-head compass comparison",
          "Up-head minus down-head heading (deg) in 10° bins of the down head's heading, every "
-         "station, with the fitted constant + first harmonic.",
+         "station, and each compass segment's fitted constant + first harmonic + second harmonic "
+         "(the second where its bins fill at least 18 of the 36 sectors of 10°, the first where 9).",
          [&] { drawCompassComparison(run); });
   if (hasModelChoiceFigure(run.summary))
     emit("model_choice", "Random-walk steps and the model choice",

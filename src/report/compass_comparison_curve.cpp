@@ -1,0 +1,131 @@
+// The compass comparison's curve per segment (compass_comparison_curve.h).
+#include "compasscal/report/compass_comparison_curve.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <set>
+
+namespace compasscal {
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr int kMaxTerms = 5;
+
+/// The terms 1, cos θ, sin θ, cos 2θ, sin 2θ.
+std::array<double, kMaxTerms> terms(double theta_deg) {
+  const double t = theta_deg * kDeg;
+  return {1.0, std::cos(t), std::sin(t), std::cos(2 * t), std::sin(2 * t)};
+}
+
+/// Solve the n x n system N x = r by Gaussian elimination with partial
+/// pivoting; false where a pivot is negligible (the terms not separable).
+bool solve(std::array<std::array<double, kMaxTerms>, kMaxTerms> N, std::array<double, kMaxTerms> r,
+           int n, std::array<double, kMaxTerms>* x) {
+  double scale = 0;
+  for (int i = 0; i < n; ++i) scale = std::max(scale, std::fabs(N[i][i]));
+  for (int c = 0; c < n; ++c) {
+    int p = c;
+    for (int i = c + 1; i < n; ++i)
+      if (std::fabs(N[i][c]) > std::fabs(N[p][c])) p = i;
+    if (!(std::fabs(N[p][c]) > 1e-9 * scale)) return false;
+    std::swap(N[p], N[c]);
+    std::swap(r[p], r[c]);
+    for (int i = c + 1; i < n; ++i) {
+      const double f = N[i][c] / N[c][c];
+      for (int j = c; j < n; ++j) N[i][j] -= f * N[c][j];
+      r[i] -= f * r[c];
+    }
+  }
+  for (int c = n - 1; c >= 0; --c) {
+    double s = r[c];
+    for (int j = c + 1; j < n; ++j) s -= N[c][j] * (*x)[j];
+    (*x)[c] = s / N[c][c];
+  }
+  return true;
+}
+
+/// Weighted least squares of the curve's y with 1 + 2 * harmonics terms.
+bool fitTerms(const ComparisonCurve& c, const std::vector<double>& w, int harmonics,
+              std::array<double, kMaxTerms>* x) {
+  const int n = 1 + 2 * harmonics;
+  std::array<std::array<double, kMaxTerms>, kMaxTerms> N{};
+  std::array<double, kMaxTerms> r{};
+  for (std::size_t i = 0; i < c.heading_deg.size(); ++i) {
+    const auto f = terms(c.heading_deg[i]);
+    for (int p = 0; p < n; ++p) {
+      r[p] += w[i] * f[p] * c.up_minus_down_deg[i];
+      for (int q = 0; q < n; ++q) N[p][q] += w[i] * f[p] * f[q];
+    }
+  }
+  x->fill(0.0);
+  return solve(N, r, n, x);
+}
+
+/// The segment's bins unwrapped around their weighted circular mean, then
+/// fitted with the harmonics its sectors support (fewer where the terms
+/// cannot be separated).
+void fitCurve(ComparisonCurve* c, const std::vector<double>& w) {
+  double sx = 0, sy = 0;
+  std::set<int> sectors;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    sx += w[i] * std::cos(c->up_minus_down_deg[i] * kDeg);
+    sy += w[i] * std::sin(c->up_minus_down_deg[i] * kDeg);
+    const double h = c->heading_deg[i] - 360.0 * std::floor(c->heading_deg[i] / 360.0);
+    sectors.insert(std::min(35, static_cast<int>(h / 10.0)));
+  }
+  const double mean = std::atan2(sy, sx) / kDeg;
+  for (double& y : c->up_minus_down_deg) y = mean + std::remainder(y - mean, 360.0);
+  c->sectors = static_cast<int>(sectors.size());
+  int harmonics = c->sectors >= 18 ? 2 : c->sectors >= 9 ? 1 : 0;
+  std::array<double, kMaxTerms> x{};
+  while (harmonics > 0 && !fitTerms(*c, w, harmonics, &x)) --harmonics;
+  if (harmonics == 0) fitTerms(*c, w, 0, &x);  // the weighted mean: always separable
+  c->harmonics = harmonics;
+  c->constant_deg = x[0];
+  c->a1_deg = x[1];
+  c->b1_deg = x[2];
+  c->a2_deg = x[3];
+  c->b2_deg = x[4];
+}
+
+}  // namespace
+
+double ComparisonCurve::at(double theta_deg) const {
+  const auto f = terms(theta_deg);
+  return constant_deg + a1_deg * f[1] + b1_deg * f[2] + a2_deg * f[3] + b2_deg * f[4];
+}
+
+std::vector<ComparisonCurve> compassComparisonCurves(const CsvTable& comparison,
+                                                     const CsvTable& stations) {
+  std::map<std::string, std::string> segment_of;  // station (as written) -> segment
+  for (std::size_t i = 0; i < stations.rows.size(); ++i)
+    segment_of[stations.text(i, "station")] = stations.text(i, "segment");
+  std::vector<ComparisonCurve> curves;
+  std::vector<std::vector<double>> weights;
+  for (std::size_t i = 0; i < comparison.rows.size(); ++i) {
+    const double th = comparison.number(i, "down_heading_deg");
+    const double d = comparison.number(i, "up_minus_down_deg");
+    const double w = comparison.number(i, "pairs");
+    if (!std::isfinite(th) || !std::isfinite(d) || !(w > 0) || !std::isfinite(w)) continue;
+    const auto it = segment_of.find(comparison.text(i, "station"));
+    const std::string seg = it == segment_of.end() ? "" : it->second;
+    auto c = std::find_if(curves.begin(), curves.end(),
+                          [&](const ComparisonCurve& x) { return x.segment == seg; });
+    if (c == curves.end()) {
+      curves.push_back({});
+      curves.back().segment = seg;
+      weights.emplace_back();
+      c = curves.end() - 1;
+    }
+    c->heading_deg.push_back(th);
+    c->up_minus_down_deg.push_back(d);
+    weights[c - curves.begin()].push_back(w);
+  }
+  for (std::size_t g = 0; g < curves.size(); ++g) fitCurve(&curves[g], weights[g]);
+  return curves;
+}
+
+}  // namespace compasscal
