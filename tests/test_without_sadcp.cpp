@@ -686,6 +686,10 @@ TEST(WithoutSadcp, DualHeadCoverageOnSeedsOfTheirOwn) {
       const CruiseConfig read = readCruiseConfig(dir + "/cruise.yaml");
       const CruiseConfig c = w == 1 ? withoutSadcp(read) : read;
       const CruiseResult R = runQuiet(c);
+      // the dual-head walk at the single-model fit's most probable steps
+      ASSERT_EQ(R.dual_head_fit.segment_q_deg.size(), 2u);
+      for (const JointSegmentStep& g : R.joint.segment_step)
+        EXPECT_EQ(R.dual_head_fit.segment_q_deg[g.segment], g.q) << "segment " << g.segment;
       for (const auto& st : R.stations) {
         if (!st.has_up_joint) continue;
         up[w].add(st.up_joint, st.truth.up_a_deg, st.truth.up_b_deg);

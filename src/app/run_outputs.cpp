@@ -511,6 +511,11 @@ Json dualHeadJson(const CruiseResult& R) {
                                  {"fitted", m.fitted},
                                  {"deg", jsonNumber(m.fitted ? m.deg : NAN)},
                                  {"sd_deg", jsonNumber(m.sd_deg)}});
+  j["walk_by_segment"] = Json::array();  // the steps the single-model fit's evidence chose
+  for (std::size_t g = 0; g < D.segment_q_deg.size(); ++g)
+    j["walk_by_segment"].push_back({{"segment", R.config.segmentName(static_cast<int>(g))},
+                                    {"q_deg", jsonNumber(D.segment_q_deg[g])},
+                                    {"marginalised", static_cast<bool>(D.marginalised[g])}});
   j["up_joint_coverage95"] = jsonNumber(R.up_joint_coverage95);
   j["up_joint_coverage_stations"] = R.up_joint_coverage_stations;
   j["seconds"] = jsonNumber(D.seconds);
