@@ -123,10 +123,10 @@ bool DualHeadSettings::IsValid(std::string* error) const {
     c.check(!w.q_deg.empty() && w.q_deg.size() == w.weight.size(),
             at + "q_deg and weight must be non-empty and of one size");
     double total = 0;
-    for (std::size_t i = 0; i < w.q_deg.size(); ++i) {
-      c.check(positive(w.q_deg[i]), at + "q_deg must be > 0");
-      c.check(std::isfinite(w.weight[i]) && w.weight[i] >= 0, at + "weight must be >= 0");
-      if (std::isfinite(w.weight[i])) total += w.weight[i];
+    for (double q : w.q_deg) c.check(positive(q), at + "q_deg must be > 0");
+    for (double v : w.weight) {
+      c.check(std::isfinite(v) && v >= 0, at + "weight must be >= 0");
+      if (std::isfinite(v)) total += v;
     }
     c.check(total > 0, at + "weight must not be all 0");
     c.check(positive(w.oscillation_sigma_factor), at + "oscillation_sigma_factor must be > 0");
