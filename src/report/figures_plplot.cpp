@@ -1000,6 +1000,8 @@ void drawHeadings(const RunOutputFolder& run) {
 /// Each compass segment's colour, by its index.
 const PLINT kSegmentColours[] = {kBlue, kVermillion, kGreen, kPurple, kOrange, kSky};
 PLINT segmentColour(std::size_t g) { return kSegmentColours[g % 6]; }
+std::vector<std::string> segmentNames(const RunSummary& s);  // (below)
+std::size_t indexOf(const std::vector<std::string>& v, const std::string& x);
 
 /// The legend's lines of one segment's curve: c + A1 cos(θ − φ1), then
 /// + A2 cos(2θ − φ2) where fitted.
@@ -1028,10 +1030,14 @@ void drawCompassComparison(const RunOutputFolder& run) {
        "up − down heading (deg)", "bcnst", "bcnstv");
   plcol0(kBlack);
   plbox("", 45, 3, "", 0, 0);
+  // each segment in the colour the other figures give it (its place among
+  // the summary's segments; after them, in the comparison's order)
+  std::vector<std::string> names = segmentNames(run.summary);
   std::vector<Key> keys;
   for (std::size_t g = 0; g < curves.size(); ++g) {
     const ComparisonCurve& c = curves[g];
-    const PLINT col = segmentColour(g);
+    if (indexOf(names, c.segment) == names.size()) names.push_back(c.segment);
+    const PLINT col = segmentColour(indexOf(names, c.segment));
     drawPoints(c.heading_deg, c.up_minus_down_deg, col, "•", 0.8);
     std::vector<double> cx, cy;
     for (int k = 0; k <= 360; k += 2) {
@@ -1048,7 +1054,6 @@ void drawCompassComparison(const RunOutputFolder& run) {
 }
 
 // ---- the walks' steps by their evidence and the model choice ---------------
-
 
 /// The curves of one fit's step evidence worth drawing: more than one
 /// candidate, and evidence that depends on the step (a segment of one
