@@ -100,7 +100,7 @@ target_link_libraries(compasscal_simulate PRIVATE ${GeographicLib_LIBRARIES})
 compasscal_sources(SRC_REPORT ${CMAKE_SOURCE_DIR}/src/report/*.cpp)
 # figures: PLplot in src/report/figures_plplot.cpp only
 compasscal_layer(report SOURCES ${SRC_REPORT} BELOW simulate PRIVATE_DEPS
-  PkgConfig::NETCDFCXX PkgConfig::NETCDFC PkgConfig::PLPLOT
+  PkgConfig::NETCDFCXX PkgConfig::NETCDFC PkgConfig::PLPLOT Eigen3::Eigen
   $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 compasscal_sources(SRC_APP ${CMAKE_SOURCE_DIR}/src/app/*.cpp)

@@ -138,6 +138,12 @@ ceres::LossFunction* sadcpLoss(const JointFitSettings& s, double sigma_ms) {
   return nullptr;
 }
 
+/// The index of a segment walk's most probable candidate step.
+std::size_t mostProbable(const DualHeadSettings::SegmentWalk& w) {
+  return static_cast<std::size_t>(std::max_element(w.weight.begin(), w.weight.end()) -
+                                  w.weight.begin());
+}
+
 class DualHeadProblem {
  public:
   DualHeadProblem(const std::vector<DualHeadStation>& st, int segments, const DualHeadSettings& s)
@@ -192,9 +198,7 @@ class DualHeadProblem {
   }
   static double bestStep(const DualHeadSettings& s, int g) {
     if (g < 0 || g >= static_cast<int>(s.segment_walk.size())) return s.joint.q_deg;
-    const DualHeadSettings::SegmentWalk& w = s.segment_walk[g];
-    const std::size_t best = std::max_element(w.weight.begin(), w.weight.end()) - w.weight.begin();
-    return w.q_deg[best];
+    return s.segment_walk[g].q_deg[mostProbable(s.segment_walk[g])];
   }
   /// Each segment's step (per segment index; a segment beyond: its best).
   void setSteps(const std::vector<double>& q) {
@@ -445,7 +449,7 @@ std::vector<std::array<Eigen::Matrix2d, 2>> marginalisedCovariances(
   std::size_t candidates = 0;
   for (int g = 0; g < nseg; ++g) {
     const DualHeadSettings::SegmentWalk& sw = s.segment_walk[g];
-    best_of[g] = std::max_element(sw.weight.begin(), sw.weight.end()) - sw.weight.begin();
+    best_of[g] = mostProbable(sw);
     const double total = std::accumulate(sw.weight.begin(), sw.weight.end(), 0.0);
     for (double v : sw.weight) w[g].push_back(v / total >= 1e-3 ? v / total : 0.0);
     candidates = std::max(candidates, sw.q_deg.size());
@@ -460,7 +464,7 @@ std::vector<std::array<Eigen::Matrix2d, 2>> marginalisedCovariances(
   }
   const std::vector<double> x_best = P->parameters();
   std::vector<double> q_best(nseg);
-  for (int g = 0; g < nseg; ++g) q_best[g] = s.segment_walk[g].q_deg[best_of[g]];
+  for (int g = 0; g < nseg; ++g) q_best[g] = DualHeadProblem::bestStep(s, g);
   for (std::size_t c = 0; c < candidates; ++c) {
     std::vector<double> q = q_best;
     bool any = false;

@@ -7,6 +7,8 @@
 #include <map>
 #include <set>
 
+#include <Eigen/Dense>
+
 namespace compasscal {
 
 namespace {
@@ -20,48 +22,25 @@ std::array<double, kMaxTerms> terms(double theta_deg) {
   return {1.0, std::cos(t), std::sin(t), std::cos(2 * t), std::sin(2 * t)};
 }
 
-/// Solve the n x n system N x = r by Gaussian elimination with partial
-/// pivoting; false where a pivot is negligible (the terms not separable).
-bool solve(std::array<std::array<double, kMaxTerms>, kMaxTerms> N, std::array<double, kMaxTerms> r,
-           int n, std::array<double, kMaxTerms>* x) {
-  double scale = 0;
-  for (int i = 0; i < n; ++i) scale = std::max(scale, std::fabs(N[i][i]));
-  for (int c = 0; c < n; ++c) {
-    int p = c;
-    for (int i = c + 1; i < n; ++i)
-      if (std::fabs(N[i][c]) > std::fabs(N[p][c])) p = i;
-    if (!(std::fabs(N[p][c]) > 1e-9 * scale)) return false;
-    std::swap(N[p], N[c]);
-    std::swap(r[p], r[c]);
-    for (int i = c + 1; i < n; ++i) {
-      const double f = N[i][c] / N[c][c];
-      for (int j = c; j < n; ++j) N[i][j] -= f * N[c][j];
-      r[i] -= f * r[c];
-    }
-  }
-  for (int c = n - 1; c >= 0; --c) {
-    double s = r[c];
-    for (int j = c + 1; j < n; ++j) s -= N[c][j] * (*x)[j];
-    (*x)[c] = s / N[c][c];
-  }
-  return true;
-}
-
-/// Weighted least squares of the curve's y with 1 + 2 * harmonics terms.
+/// Weighted least squares of the curve's y with 1 + 2 * harmonics terms;
+/// false where the normal equations are singular (the terms not separable
+/// on these headings).
 bool fitTerms(const ComparisonCurve& c, const std::vector<double>& w, int harmonics,
               std::array<double, kMaxTerms>* x) {
   const int n = 1 + 2 * harmonics;
-  std::array<std::array<double, kMaxTerms>, kMaxTerms> N{};
-  std::array<double, kMaxTerms> r{};
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(n);
   for (std::size_t i = 0; i < c.heading_deg.size(); ++i) {
     const auto f = terms(c.heading_deg[i]);
-    for (int p = 0; p < n; ++p) {
-      r[p] += w[i] * f[p] * c.up_minus_down_deg[i];
-      for (int q = 0; q < n; ++q) N[p][q] += w[i] * f[p] * f[q];
-    }
+    const Eigen::Map<const Eigen::VectorXd> fi(f.data(), n);
+    N += w[i] * fi * fi.transpose();
+    r += w[i] * c.up_minus_down_deg[i] * fi;
   }
   x->fill(0.0);
-  return solve(N, r, n, x);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-9)) return false;
+  Eigen::Map<Eigen::VectorXd>(x->data(), n) = ldlt.solve(r);
+  return true;
 }
 
 /// The segment's bins unwrapped around their weighted circular mean, then

@@ -1000,8 +1000,27 @@ void drawHeadings(const RunOutputFolder& run) {
 /// Each compass segment's colour, by its index.
 const PLINT kSegmentColours[] = {kBlue, kVermillion, kGreen, kPurple, kOrange, kSky};
 PLINT segmentColour(std::size_t g) { return kSegmentColours[g % 6]; }
-std::vector<std::string> segmentNames(const RunSummary& s);  // (below)
-std::size_t indexOf(const std::vector<std::string>& v, const std::string& x);
+
+/// The curves of one fit's step evidence worth drawing: more than one
+/// candidate, and evidence that depends on the step (a segment of one
+/// station has no step to choose: its evidence is flat).
+bool hasCurve(const RunSummary::StepEvidence& e) { return stepIdentified(e); }
+
+/// Segment names in first-seen order (colour index).
+std::vector<std::string> segmentNames(const RunSummary& s) {
+  std::vector<std::string> names;
+  auto add = [&](const std::string& g) {
+    if (std::find(names.begin(), names.end(), g) == names.end()) names.push_back(g);
+  };
+  for (const auto& e : s.step_evidence)
+    if (hasCurve(e)) add(e.segment);
+  for (const auto& c : s.model_choice) add(c.segment);
+  return names;
+}
+
+std::size_t indexOf(const std::vector<std::string>& v, const std::string& x) {
+  return static_cast<std::size_t>(std::find(v.begin(), v.end(), x) - v.begin());
+}
 
 /// The legend's lines of one segment's curve: c + A1 cos(θ − φ1), then
 /// + A2 cos(2θ − φ2) where fitted.
@@ -1054,27 +1073,6 @@ void drawCompassComparison(const RunOutputFolder& run) {
 }
 
 // ---- the walks' steps by their evidence and the model choice ---------------
-
-/// The curves of one fit's step evidence worth drawing: more than one
-/// candidate, and evidence that depends on the step (a segment of one
-/// station has no step to choose: its evidence is flat).
-bool hasCurve(const RunSummary::StepEvidence& e) { return stepIdentified(e); }
-
-/// Segment names in first-seen order (colour index).
-std::vector<std::string> segmentNames(const RunSummary& s) {
-  std::vector<std::string> names;
-  auto add = [&](const std::string& g) {
-    if (std::find(names.begin(), names.end(), g) == names.end()) names.push_back(g);
-  };
-  for (const auto& e : s.step_evidence)
-    if (hasCurve(e)) add(e.segment);
-  for (const auto& c : s.model_choice) add(c.segment);
-  return names;
-}
-
-std::size_t indexOf(const std::vector<std::string>& v, const std::string& x) {
-  return static_cast<std::size_t>(std::find(v.begin(), v.end(), x) - v.begin());
-}
 
 /// One panel: -2 log evidence above its minimum against the step (log x),
 /// one curve per segment and fit, the chosen step marked.
