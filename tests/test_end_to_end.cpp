@@ -396,7 +396,9 @@ TEST(EndToEnd, ExportsCarryTheRecommendedModelAndTheCards) {
 // (seeds 11-20; three until 2026-12-24): a cruise's stations miss together,
 // and with the oscillation evidence's level chosen by the evidence seeds
 // 11-13 alone held 0.883 while ten hold 0.920 and twenty unseen ones
-// (97001-97020) 0.927.
+// (97001-97020) 0.927.  With the oscillation rows' scatter as a floor in
+// the covariance (2026-12-25) the ten hold 0.947 (worst cruise 0.736 ->
+// 0.892).
 TEST(EndToEnd, JointCovarianceCoverage) {
   REQUIRE_SHARED();
   int n = 0;

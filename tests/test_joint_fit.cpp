@@ -489,6 +489,95 @@ TEST(JointFit, EvidenceOverStepAndOscillationSigmaFactorEqualsDenseMarginalLikel
   EXPECT_NEAR(sum, 1.0, 1e-12);
 }
 
+// The heading-oscillation rows' scatter about the fit as a floor on their
+// sigmas in the covariance (JointFitSettings::oscillation_scatter_floor,
+// docs/design.md §4.3).  Forty stations whose oscillation estimates scatter
+// at 1.6 times their stated sigma of 1 deg: the floor leaves the estimates
+// as they were; its scatter is chi^2/(m - p_eff) of those rows computed
+// here from the solution and the covariance without the floor; and the
+// covariance with it is the dense inverse of J^T J + P with the rows'
+// information divided by that scatter (J the SADCP rows linearised at the
+// solution), as the one without it is with the information as stated.
+TEST(JointFit, OscillationScatterFloorsTheCovariance) {
+  const int n = 40;
+  const double sd = 1.0;  // the stated sigma of each oscillation estimate, deg
+  Synthetic s = synthetic(n, 7, 0.05, [](int k) {
+    return std::array<double, 2>{2.0 + 0.05 * k, -1.0 + 0.03 * k};
+  }, [](int) { return 0; });
+  for (int k = 0; k < n; ++k) {
+    JointStation& j = s.st[k];
+    j.has_oscillation = true;
+    j.osc_a_deg = s.truth[k][0] + 1.6 * sd * (k % 3 == 0 ? 1 : -1);
+    j.osc_b_deg = s.truth[k][1] + 1.6 * sd * (k % 4 < 2 ? 1 : -1);
+    j.osc_info[0] = j.osc_info[2] = 1.0 / (sd * sd);
+    j.osc_info[1] = 0;
+  }
+  JointFitSettings set = plainSettings(1.0);
+  set.heading_oscillation = true;
+  set.oscillation_sigma_factors = {1.0};
+  set.function_tolerance = 1e-14;
+  const JointFitResult with = fitJointSinusoid(s.st, set);
+  set.oscillation_scatter_floor = false;
+  const JointFitResult without = fitJointSinusoid(s.st, set);
+  ASSERT_TRUE(with.converged && without.converged) << with.termination;
+  ASSERT_EQ(with.segment_step.size(), 1u);
+  // the estimates are the same; the scatter from the solution and the
+  // covariance without the floor
+  double chi2 = 0, peff = 0;
+  for (int k = 0; k < n; ++k) {
+    const JointStationFit& f = with.station[k];
+    EXPECT_EQ(f.a_deg, without.station[k].a_deg) << k;
+    EXPECT_EQ(f.b_deg, without.station[k].b_deg) << k;
+    const double ra = (f.a_deg - s.st[k].osc_a_deg) / sd, rb = (f.b_deg - s.st[k].osc_b_deg) / sd;
+    ASSERT_LT(ra * ra + rb * rb, 9.0) << k;  // inside the Huber loss's quadratic part
+    chi2 += ra * ra + rb * rb;
+    peff += (without.station[k].cov[0] + without.station[k].cov[3]) / (sd * sd);
+  }
+  const double scatter = chi2 / (2 * n - peff);
+  const JointSegmentStep& g = with.segment_step[0];
+  EXPECT_NEAR(g.oscillation_scatter, scatter, 1e-9 * scatter);
+  EXPECT_GT(scatter, 1.5);
+  EXPECT_NEAR(g.oscillation_covariance_factor, std::sqrt(scatter), 1e-9);
+  EXPECT_TRUE(std::isnan(without.segment_step[0].oscillation_scatter));
+  EXPECT_EQ(without.segment_step[0].oscillation_covariance_factor, 1.0);
+  // dense covariances at the solution
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(4 * n, 2 * n);
+  int row = 0;
+  for (int k = 0; k < n; ++k) {
+    const double a = with.station[k].a_deg, b = with.station[k].b_deg;
+    for (const VirtualCast* c : s.st[k].casts) {
+      const double w = 1.0 / c->sadcp_sigma, h = 1e-4;
+      const Complex da = (c->evaluateSinusoid(a + h, b) - c->evaluateSinusoid(a - h, b)) / (2 * h);
+      const Complex db = (c->evaluateSinusoid(a, b + h) - c->evaluateSinusoid(a, b - h)) / (2 * h);
+      J(row, 2 * k) = da.real() * w;
+      J(row, 2 * k + 1) = db.real() * w;
+      J(row + 1, 2 * k) = da.imag() * w;
+      J(row + 1, 2 * k + 1) = db.imag() * w;
+      row += 2;
+    }
+  }
+  const Eigen::MatrixXd P = denseWalkPrecision(s, set.q_deg, set.zero_prior_deg);
+  auto denseCovariance = [&](double info_factor) {
+    Eigen::MatrixXd H = J.transpose() * J + P;
+    H.diagonal().array() += info_factor / (sd * sd);
+    return Eigen::MatrixXd(H.inverse());
+  };
+  const Eigen::MatrixXd C1 = denseCovariance(1.0), Cs = denseCovariance(1.0 / scatter);
+  double worst = 0;
+  for (int k = 0; k < n; ++k)
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) {
+        const double c1 = C1(2 * k + i, 2 * k + j), cs = Cs(2 * k + i, 2 * k + j);
+        const double scale1 = std::sqrt(C1(2 * k, 2 * k) * C1(2 * k + 1, 2 * k + 1));
+        const double scales = std::sqrt(Cs(2 * k, 2 * k) * Cs(2 * k + 1, 2 * k + 1));
+        worst = std::max(worst, std::fabs(without.station[k].cov[2 * i + j] - c1) / scale1);
+        worst = std::max(worst, std::fabs(with.station[k].cov[2 * i + j] - cs) / scales);
+      }
+  EXPECT_LT(worst, 1e-5);
+  // the floor widens every station's ellipse
+  for (int k = 0; k < n; ++k) EXPECT_GT(with.station[k].sa_deg, without.station[k].sa_deg) << k;
+}
+
 // Amplitude and phase of a first harmonic with their sigmas, against the
 // closed form for an isotropic covariance s^2 I: sigma_A = s and
 // sigma_phase = s / A (rad); and the amplitude within its sigma says so.

@@ -574,6 +574,34 @@ struct Problem {
     m_noise = noiseOnOscillation() ? 2 * static_cast<int>(osc_blocks.size()) : m_data;
   }
 
+  /// Per run, the heading-oscillation rows' chi^2 at x (no loss), their
+  /// number, and their p_eff: trace(J_o C J_o^T) over them, J_o their rows
+  /// of the last statistics()' Jacobian (after the data rows), C the
+  /// covariance blocks it computed.
+  void oscillationScatter(std::vector<double>* chi2, std::vector<double>* peff,
+                          std::vector<int>* rows) const {
+    chi2->assign(runs.size(), 0.0);
+    peff->assign(runs.size(), 0.0);
+    rows->assign(runs.size(), 0);
+    const ceres::CRSMatrix& J = stat_J;
+    std::size_t j = 0;
+    int row = m_data;
+    for (std::size_t k = 0; k < st.size(); ++k) {
+      if (!oscillation_used[k]) continue;
+      const int first = row;  // the station's two rows in J
+      row += 2;
+      double e[2] = {0, 0};
+      if (!(*osc_functors[j++])(x[k].data(), e) || !cov_ok[k] || row > J.num_rows) continue;
+      const int r = run_of[k];
+      (*chi2)[r] += e[0] * e[0] + e[1] * e[1];
+      (*rows)[r] += 2;
+      for (int i = first; i < row; ++i)
+        for (int p = J.rows[i]; p < J.rows[i + 1]; ++p)
+          for (int q = J.rows[i]; q < J.rows[i + 1]; ++q)
+            (*peff)[r] += J.values[p] * cov[k][(J.cols[p] % N) * N + J.cols[q] % N] * J.values[q];
+    }
+  }
+
   /// Is the fitted noise level the heading-oscillation evidence's (no SADCP rows)?
   bool noiseOnOscillation() const { return m_data == 0 && !osc_blocks.empty(); }
 
@@ -1333,6 +1361,37 @@ void stationResults(const Problem<N, Misfit>& P, const std::vector<JointStation>
   }
 }
 
+/// The heading-oscillation rows' scatter about the fit as a floor on their
+/// sigmas in the covariance (docs/design.md §4.3, "The oscillation rows'
+/// scatter"): per run beside SADCP with at least kMinDofOscillationNoise
+/// degrees of freedom, *scatter = chi^2 / (m - p_eff) of its rows at the
+/// solution (no loss; m its rows, p_eff theirs at the current covariance),
+/// at the evidence's factor; where it exceeds 1 the rows' sigmas are
+/// widened by its root for the covariance blocks (statistics() again at the
+/// same x), the estimates staying those of the evidence's factor.
+/// *cov_scale: the factor on the stated sigmas the covariance used.
+template <int N, typename Misfit>
+void floorOscillationScatter(Problem<N, Misfit>* P, const std::vector<double>& osc_scale,
+                             std::vector<double>* scatter, std::vector<double>* cov_scale) {
+  if (P->noiseOnOscillation()) return;  // there the fitted noise level is theirs
+  std::vector<double> chi2, peff;
+  std::vector<int> rows;
+  P->oscillationScatter(&chi2, &peff, &rows);
+  bool widened = false;
+  for (std::size_t r = 0; r < P->runs.size(); ++r) {
+    const double dof = rows[r] - peff[r];
+    if (dof < kMinDofOscillationNoise) continue;
+    (*scatter)[r] = chi2[r] / dof;
+    if ((*scatter)[r] <= 1) continue;
+    (*cov_scale)[r] = osc_scale[r] * std::sqrt((*scatter)[r]);
+    widened = true;
+  }
+  if (!widened) return;
+  P->setOscillationScales(*cov_scale);
+  P->statistics(true);
+  P->setOscillationScales(osc_scale);
+}
+
 template <int N, typename Misfit>
 JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSettings& s) {
   silenceCeresLogging();
@@ -1358,12 +1417,18 @@ JointFitResult fitJoint(const std::vector<JointStation>& st, const JointFitSetti
   P.solve();
   R.seconds_solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
   P.statistics(true);
+  std::vector<double> scatter(P.runs.size(), NAN), cov_scale = osc_scale;
+  if (s.oscillation_scatter_floor) floorOscillationScatter(&P, osc_scale, &scatter, &cov_scale);
   if (s.auto_q && ev.evaluated()) marginaliseOverQ(ev, &P, &R);
   if (s.scale_by_noise && P.m_noise > 0) studentise(&P);
   R.seconds_covariance = P.seconds_covariance;
   R.q_deg = q_run.empty() ? s.q_deg : q_run[0];
   R.noise_scale = noise;  // before segmentSteps: the first-order sigma scales by it
   segmentSteps(P, st, q_run, osc_scale, ev, &R);
+  for (std::size_t r = 0; r < R.segment_step.size() && r < scatter.size(); ++r) {
+    R.segment_step[r].oscillation_scatter = scatter[r];
+    R.segment_step[r].oscillation_covariance_factor = cov_scale[r];
+  }
   if (s.auto_q) R.q_curve_deg = s.q_candidates_deg;
   R.iterations = static_cast<int>(P.summary.iterations.size());
   R.initial_cost = P.summary.initial_cost;
@@ -1490,6 +1555,7 @@ HardIronWalkResult fitHardIronWalk(const std::vector<HardIronWalkStation>& stati
   s.covariance = w.covariance;
   s.heading_oscillation = w.heading_oscillation;  // through the field's first harmonic
   s.oscillation_sigma_factors = w.oscillation_sigma_factors;
+  s.oscillation_scatter_floor = w.oscillation_scatter_floor;
   s.drift_prior = w.drift_nT_per_day;
   std::vector<JointStation> js(stations.size());
   for (std::size_t k = 0; k < stations.size(); ++k) {

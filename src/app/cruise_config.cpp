@@ -563,6 +563,7 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
   if (!js.auto_q && js.oscillation_sigma_factors != std::vector<double>{1.0})
     j.fail("oscillation_sigma_factors",
            "needs q_deg: auto (the factors are chosen with the step by its evidence)");
+  js.oscillation_scatter_floor = j.boolean("oscillation_scatter_floor", js.oscillation_scatter_floor);
   js.drift_prior = j.number("drift_deg_per_day", js.drift_prior);
   if (!(js.drift_prior >= 0)) j.fail("drift_deg_per_day", "must be >= 0 (0: a walk without drift)");
   js.covariance = option(j, "covariance", js.covariance);
@@ -593,6 +594,7 @@ void parseModel(const YamlMap& top, CruiseConfig* out) {
   hw.covariance = js.covariance;
   hw.heading_oscillation = js.heading_oscillation;
   hw.oscillation_sigma_factors = js.oscillation_sigma_factors;
+  hw.oscillation_scatter_floor = js.oscillation_scatter_floor;
   h.finish();
   readCardSettings(m, &c);
   m.finish();

@@ -330,12 +330,21 @@ Json abErrorsJson(const CruiseResult& R) {
   return j;
 }
 
-/// ", oscillation sigmas x f" where the evidence scaled them (f != 1).
+/// ", oscillation sigmas x f" where the evidence scaled them (f != 1), and
+/// the covariance's factor where their scatter about the fit widened it.
 std::string oscillationFactorText(const JointSegmentStep& g) {
-  if (g.oscillation_sigma_factor == 1) return "";
-  char t[64];
-  std::snprintf(t, sizeof t, ", oscillation sigmas x %.2g", g.oscillation_sigma_factor);
-  return t;
+  std::string out;
+  char t[128];
+  if (g.oscillation_sigma_factor != 1) {
+    std::snprintf(t, sizeof t, ", oscillation sigmas x %.2g", g.oscillation_sigma_factor);
+    out = t;
+  }
+  if (g.oscillation_covariance_factor != g.oscillation_sigma_factor) {
+    std::snprintf(t, sizeof t, " (x %.2g in the covariance: their scatter about the fit, chi2/dof %.2f)",
+                  g.oscillation_covariance_factor, g.oscillation_scatter);
+    out += out.empty() ? ", oscillation sigmas" + std::string(t) : std::string(t);
+  }
+  return out;
 }
 
 /// A fit's random-walk step per segment, with each candidate's evidence
@@ -349,6 +358,10 @@ Json stepsJson(const CruiseConfig& c, const std::vector<JointSegmentStep>& steps
     e["stations"] = g.stations;
     e[key] = jsonNumber(g.q);
     e["oscillation_sigma_factor"] = jsonNumber(g.oscillation_sigma_factor);
+    // the oscillation rows' chi^2/(m - p_eff) at the solution (null: not
+    // computed) and the factor the covariance used
+    e["oscillation_scatter"] = jsonNumber(g.oscillation_scatter);
+    e["oscillation_covariance_factor"] = jsonNumber(g.oscillation_covariance_factor);
     if (!std::isnan(g.first_order_sigma_deg)) {  // the heading-dependent walks
       // the SADCP comparison's first-order sigma of (a, b), deg (null: none)
       e["first_order_sigma_deg"] = jsonNumber(g.first_order_sigma_deg);

@@ -38,6 +38,9 @@ struct HardIronWalkSettings {
   /// the walk's step (JointFitSettings::oscillation_sigma_factors, whose
   /// default ladder it has); {1}: as stated.
   std::vector<double> oscillation_sigma_factors = defaultOscillationSigmaFactors();
+  /// That evidence's scatter about the walk as a floor on its sigmas in the
+  /// covariance (JointFitSettings::oscillation_scatter_floor).
+  bool oscillation_scatter_floor = true;
   WalkStep step = WalkStep::kDay;
   double zero_prior_nT = 50000;           ///< sigma of the weak prior towards zero, nT, > 0
   /// > 0: the walk drifts by a steady change of the field per segment, with

@@ -75,6 +75,13 @@ struct JointFitSettings {
   /// Default defaultOscillationSigmaFactors() since 2026-12-24 ({1} until
   /// then).  Config model.joint.oscillation_sigma_factors.
   std::vector<double> oscillation_sigma_factors = defaultOscillationSigmaFactors();
+  /// Beside SADCP: the heading-oscillation rows' scatter about the fit as a
+  /// floor on their sigmas in the covariance blocks (the estimates keep the
+  /// evidence's factor): where chi^2/(m - p_eff) of a segment's rows exceeds
+  /// 1 (with at least 20 degrees of freedom), their sigmas are widened by its
+  /// root (docs/design.md §4.3, "The oscillation rows' scatter").  Config
+  /// model.joint.oscillation_scatter_floor.
+  bool oscillation_scatter_floor = true;
   CovarianceMethod covariance = CovarianceMethod::kTridiagonal;
   /// Add each station's heading-oscillation evidence (docs/design.md §3: the flow
   /// direction past a turning package oscillates by C(theta); LADCP only) as
@@ -156,6 +163,13 @@ struct JointSegmentStep {
   /// The factor on the heading-oscillation evidence's stated sigmas used
   /// (the most probable candidate with auto_q beside SADCP; else 1).
   double oscillation_sigma_factor = 1;
+  /// The heading-oscillation rows' chi^2/(m - p_eff) at the solution, at
+  /// that factor (NaN: not computed: no SADCP, too few rows, or
+  /// JointFitSettings::oscillation_scatter_floor off), and the factor on
+  /// their stated sigmas that the covariance used (the factor above times
+  /// the root of that scatter where it exceeds 1).
+  double oscillation_scatter = NAN;
+  double oscillation_covariance_factor = 1;
   /// With auto_q, per candidate of JointFitResult::q_curve_deg:
   /// -2 log p(data | q) up to a constant, and the posterior probability.
   std::vector<double> m2_log_evidence, weight;
