@@ -73,6 +73,14 @@ TEST(CruiseConfig, AutoSettings) {
       folder());
   EXPECT_EQ(o.joint.oscillation_sigma_factors, (std::vector<double>{0.5, 0.71, 1}));
   EXPECT_EQ(o.hard_iron_walk.oscillation_sigma_factors, o.joint.oscillation_sigma_factors);
+  // their scatter about the fit a floor in the covariance (since
+  // 2026-12-25), in the hard-iron walk too, unless switched off
+  EXPECT_TRUE(d.joint.oscillation_scatter_floor);
+  EXPECT_TRUE(d.hard_iron_walk.oscillation_scatter_floor);
+  const CruiseConfig nf = cruiseConfigFromText(
+      kInputs + "model: {joint: {oscillation_scatter_floor: false}}\n", "test.yaml", folder());
+  EXPECT_FALSE(nf.joint.oscillation_scatter_floor);
+  EXPECT_FALSE(nf.hard_iron_walk.oscillation_scatter_floor);
   // a number fixes the step
   const CruiseConfig f = cruiseConfigFromText(
       kInputs + "model: {joint: {q_deg: 3}, hard_iron: {walk_nT_per_sqrt_day: 300}}\n",

@@ -388,6 +388,7 @@ Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model
   j["step"] = js.step == WalkStep::kStation ? "per station" : "per sqrt(day)";
   j["zero_prior_deg"] = jsonNumber(js.zero_prior_deg);
   j["start"] = enumName(js.start);
+  j["oscillation_scatter_floor"] = js.oscillation_scatter_floor;
   j["noise_scale"] = jsonNumber(J.noise_scale);
   j["effective_parameters"] = jsonNumber(J.effective_parameters);
   j["data_residuals"] = J.data_residuals;
