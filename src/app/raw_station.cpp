@@ -176,7 +176,7 @@ CompassComparison compareCompasses(const LadcpCast& down, const LadcpCast& up) {
   CompassComparison cc;
   std::vector<Complex> sum(36, Complex(0, 0));
   std::vector<int> cnt(36, 0);
-  Complex all(0, 0), h1(0, 0);
+  Complex all(0, 0);
   std::vector<std::pair<double, double>> pairs;  // (down heading, diff)
   std::size_t k = 0;
   for (std::size_t j = 0; j < down.ensembles(); ++j) {
