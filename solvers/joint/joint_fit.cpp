@@ -595,11 +595,19 @@ struct Problem {
       const int r = run_of[k];
       (*chi2)[r] += e[0] * e[0] + e[1] * e[1];
       (*rows)[r] += 2;
-      for (int i = first; i < row; ++i)
-        for (int p = J.rows[i]; p < J.rows[i + 1]; ++p)
-          for (int q = J.rows[i]; q < J.rows[i + 1]; ++q)
-            (*peff)[r] += J.values[p] * cov[k][(J.cols[p] % N) * N + J.cols[q] % N] * J.values[q];
+      (*peff)[r] += leverage(J, first, row, k);
     }
+  }
+
+  /// sum over rows [first, last) of J of J_i C_k J_i^T: their share of p_eff,
+  /// C_k station k's covariance block (rows of station k's parameters only).
+  double leverage(const ceres::CRSMatrix& J, int first, int last, std::size_t k) const {
+    double h = 0;
+    for (int i = first; i < last; ++i)
+      for (int p = J.rows[i]; p < J.rows[i + 1]; ++p)
+        for (int q = J.rows[i]; q < J.rows[i + 1]; ++q)
+          h += J.values[p] * cov[k][(J.cols[p] % N) * N + J.cols[q] % N] * J.values[q];
+    return h;
   }
 
   /// Is the fitted noise level the heading-oscillation evidence's (no SADCP rows)?
@@ -928,13 +936,9 @@ struct Problem {
     // p_eff = trace(J_d C J_d^T) over the data rows
     p_eff = 0;
     for (int r = 0; r < m_noise; ++r) {
-      const int p0 = J.rows[r], p1 = J.rows[r + 1];
-      if (p1 == p0) continue;
-      const int k = J.cols[p0] / N;
-      if (!cov_ok[k]) continue;
-      for (int p = p0; p < p1; ++p)
-        for (int q = p0; q < p1; ++q)
-          p_eff += J.values[p] * cov[k][(J.cols[p] % N) * N + J.cols[q] % N] * J.values[q];
+      if (J.rows[r + 1] == J.rows[r]) continue;
+      const int k = J.cols[J.rows[r]] / N;
+      if (cov_ok[k]) p_eff += leverage(J, r, r + 1, k);
     }
   }
 

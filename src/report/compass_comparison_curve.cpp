@@ -9,16 +9,17 @@
 
 #include <Eigen/Dense>
 
+#include "compasscal/core/conventions.h"
+
 namespace compasscal {
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int kMaxTerms = 5;
 
 /// The terms 1, cos θ, sin θ, cos 2θ, sin 2θ.
 std::array<double, kMaxTerms> terms(double theta_deg) {
-  const double t = theta_deg * kDeg;
+  const double t = theta_deg * kDegToRad;
   return {1.0, std::cos(t), std::sin(t), std::cos(2 * t), std::sin(2 * t)};
 }
 
@@ -50,13 +51,12 @@ void fitCurve(ComparisonCurve* c, const std::vector<double>& w) {
   double sx = 0, sy = 0;
   std::set<int> sectors;
   for (std::size_t i = 0; i < w.size(); ++i) {
-    sx += w[i] * std::cos(c->up_minus_down_deg[i] * kDeg);
-    sy += w[i] * std::sin(c->up_minus_down_deg[i] * kDeg);
-    const double h = c->heading_deg[i] - 360.0 * std::floor(c->heading_deg[i] / 360.0);
-    sectors.insert(std::min(35, static_cast<int>(h / 10.0)));
+    sx += w[i] * std::cos(c->up_minus_down_deg[i] * kDegToRad);
+    sy += w[i] * std::sin(c->up_minus_down_deg[i] * kDegToRad);
+    sectors.insert(std::min(35, static_cast<int>(wrap360(c->heading_deg[i]) / 10.0)));
   }
-  const double mean = std::atan2(sy, sx) / kDeg;
-  for (double& y : c->up_minus_down_deg) y = mean + std::remainder(y - mean, 360.0);
+  const double mean = std::atan2(sy, sx) * kRadToDeg;
+  for (double& y : c->up_minus_down_deg) y = mean + wrap180(y - mean);
   c->sectors = static_cast<int>(sectors.size());
   int harmonics = c->sectors >= 18 ? 2 : c->sectors >= 9 ? 1 : 0;
   std::array<double, kMaxTerms> x{};
