@@ -124,6 +124,61 @@ TEST(CastReduction, SkipsUnusableCastWithReason) {
   EXPECT_NE(red2.reason.find("navigation"), std::string::npos) << red2.reason;
 }
 
+// A recorder that stopped on the way up (memory full, a battery): the cast
+// ends a quarter of the way back, far below the SADCP layer.  The station
+// stays usable on its down window, which is the whole cast's down virtual
+// cast to rounding; the up and mean windows say why they are not, naming
+// the depths each profile spans.
+TEST(CastReduction, CastCutShortOnTheWayUpKeepsItsDownWindow) {
+  const Reduced& R = reducedCruise();
+  const LadcpCast& full = R.sim.stations[2].cast;
+  const std::size_t J = full.ensembles(), B = full.bins();
+  std::size_t bottom = 0;  // the deepest ensemble (depth may hold NaN)
+  for (std::size_t j = 0; j < J; ++j)
+    if (full.depth[j] > full.depth[bottom] || !(full.depth[bottom] == full.depth[bottom]))
+      bottom = j;
+  const std::size_t n = bottom + (J - bottom) / 4;
+  ASSERT_GT(n, bottom);
+  LadcpCast cut = full;
+  for (auto* x : {&cut.time, &cut.depth, &cut.heading, &cut.pitch, &cut.roll})
+    if (x->size() == J) x->resize(n);
+  for (auto* x : {&cut.u, &cut.v, &cut.w})
+    if (x->size() == J * B) x->resize(n * B);
+  ASSERT_GT(cut.depth.back(), 300.0) << "the cut must leave the up cast below the layer";
+  const double decl = R.sim.truth[2].declination_deg;
+  // a down window that ends before the bottom (the default 1200 s reaches
+  // past it on this 1160 m cast, and what follows the bottom is referenced
+  // to the up profile, which the cut shortens)
+  ReductionSettings s;
+  s.down_window_s = 600;
+  const StationReduction red = reduceStation(cut, decl, R.nav, R.sim.sadcp, s);
+  const StationReduction whole = reduceStation(full, decl, R.nav, R.sim.sadcp, s);
+  const int d = static_cast<int>(CastWindow::kDown), u = static_cast<int>(CastWindow::kUp),
+            m = static_cast<int>(CastWindow::kMean);
+  EXPECT_TRUE(red.ok) << red.reason;
+  EXPECT_TRUE(red.cast_ok[d]) << red.cast_reason[d];
+  EXPECT_FALSE(red.ladcp_ok[u]);
+  EXPECT_FALSE(red.ladcp_ok[m]);
+  EXPECT_NE(red.cast_reason[u].find("LADCP covers only 0% of the SADCP layer"), std::string::npos)
+      << red.cast_reason[u];
+  EXPECT_NE(red.cast_reason[m].find("the mean window's down profile spans"), std::string::npos)
+      << red.cast_reason[m];
+  EXPECT_NE(red.cast_reason[m].find(", its up profile"), std::string::npos) << red.cast_reason[m];
+  // the down virtual cast is the uncut cast's
+  const VirtualCast& a = red.cast[d];
+  const VirtualCast& b = whole.cast[d];
+  EXPECT_NEAR(std::abs(a.sadcp - b.sadcp), 0.0, 1e-12);
+  double worst = 0;
+  for (double ea : {-40.0, 0.0, 25.0})
+    for (double eb : {-30.0, 10.0})
+      worst = std::max(worst, std::abs(a.evaluate(HeadingModel::sinusoid(ea, eb)) -
+                                       b.evaluate(HeadingModel::sinusoid(ea, eb))));
+  EXPECT_LT(worst, 1e-9) << "m/s";
+  EXPECT_GT(std::abs(b.evaluate(HeadingModel::sinusoid(25, 10)) -
+                     b.evaluate(HeadingModel::sinusoid(0, 0))),
+            1e-3);  // the comparison above can tell models apart
+}
+
 TEST(CastReduction, SadcpWindowMeanAndError) {
   SadcpProfiles s;
   s.cells = 2;

@@ -289,6 +289,32 @@ std::map<std::string, double> byCastTime(const std::string& csv_path, const std:
   return out;
 }
 
+// A PD0 file that ends on the way up (the recorder's memory full, a
+// battery), mid-ensemble: the station is fitted on its down cast, and the
+// run says which virtual casts it lost and why, not "skipped".
+TEST(HostileCli, ACastCutShortOnTheWayUpIsFittedOnItsDownCast) {
+  const std::string sim =
+      simulatedRaw("cutup", 4, 7, "{forward: [3000, 3000], starboard: [-2000, -2000]}");
+  const std::string pd0 = sim + "/raw/STA_002_01m.000";
+  const std::string bytes = slurp(pd0);
+  std::ofstream(pd0, std::ios::binary) << bytes.substr(0, bytes.size() * 6 / 10 + 37);
+  const CliResult r = cli("run " + sim + "/cruise.yaml --quiet --out " + sim + "/../out");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_HAS(r.out, "4 stations, 0 skipped");
+  EXPECT_HAS(r.out, "1 truncated_ensemble");
+  EXPECT_HAS(r.out, "1 unusable_window");
+  const std::string csv = slurp(sim + "/../out/stations.csv");
+  EXPECT_HAS(csv, "STA_002_01m.000: ensemble #");
+  EXPECT_TRUE(std::regex_search(
+      csv, std::regex("up virtual cast unusable: LADCP covers only [0-9]+% of the SADCP layer "
+                      "30-300 m [^|]*; mean virtual cast unusable: [^|]*; fitted on the down "
+                      "cast only")))
+      << csv;
+  const auto joint = byCastTime(sim + "/../out/stations.csv", "joint_a_deg");
+  EXPECT_EQ(joint.size(), 4u);
+  for (const auto& [t, a] : joint) EXPECT_TRUE(std::isfinite(a)) << t;
+}
+
 // Station numbers that do not follow the casts (station 2's files are the
 // fifth cast's and the other way round, as when a station is repeated
 // later): the walks chain the stations by cast time, so every cast gets

@@ -36,6 +36,13 @@ TEST(HostileWarnings, EachProducersMessageHasItsKind) {
   EXPECT_EQ(warningKind("x.cnv: navigation from the header position only: the ship is taken as "
                         "on station (its drift is not in the absolute velocities)"),
             "ship_on_station");  // (was "other" until 2026-12-24)
+  EXPECT_EQ(warningKind("x.000: ensemble #391 at byte offset 218790: truncated: the header "
+                        "announces 561 bytes with checksum; only 317 remain"),
+            "truncated_ensemble");  // (was "other" until 2026-12-25)
+  EXPECT_EQ(warningKind("up virtual cast unusable: LADCP covers only 0% of the SADCP layer "
+                        "30-300 m (the up window's shear profile spans 1120-1250 m); fitted on "
+                        "the down cast only"),
+            "unusable_window");
   EXPECT_EQ(warningKind("something new"), "other");
 }
 

@@ -253,10 +253,12 @@ TEST(RawRoute, TiltedEnsemblesAreSetBad) {
 // A PD0 file whose configuration changes halfway (here the EX byte of the
 // second half of station 2's down-looker ensembles): those ensembles are
 // skipped with one warning of kind pd0_config_change naming the field and
-// the range, and the station, left without its bottom and up cast, is
-// skipped with a reason that names the change, not only the cast it could
-// not make.  Before, every skipped ensemble had a warning of its own, all
-// with the same ensemble number, and the reason did not say why.
+// the range.  Before, every skipped ensemble had a warning of its own, all
+// with the same ensemble number, and the reason did not say why.  The
+// station, left without its bottom and up cast, is fitted on its down cast
+// with a warning that names the casts it lost (since 2026-12-25; it was
+// skipped); fitted on the mean cast alone it is skipped, with a reason that
+// names the change, not only the cast it could not make.
 TEST(RawRoute, ConfigurationChangeIsNamedInTheSkipReason) {
   REQUIRE_SHARED();
   const SmallRawCruise c("config_change");
@@ -276,12 +278,30 @@ TEST(RawRoute, ConfigurationChangeIsNamedInTheSkipReason) {
   EXPECT_EQ(warningsWith(st, "configuration changed"), 1);
   EXPECT_EQ(warningsWith(st, said), 1);
   EXPECT_EQ(warningKind(st.warnings.front()), "pd0_config_change");
-  ASSERT_TRUE(st.skipped);
-  EXPECT_NE(st.skip_reason.find("its files had ensembles left out: " + pd0 + ": " + said),
-            std::string::npos)
-      << st.skip_reason;
-  EXPECT_NE(st.skip_reason.find("(coordinate transformation (EX) "), std::string::npos)
-      << st.skip_reason;
+  ASSERT_FALSE(st.skipped) << st.skip_reason;
+  EXPECT_EQ(warningsWith(st, "; fitted on the down cast only"), 1);
+  EXPECT_EQ(warningKind(st.warnings.back()), "unusable_window");
+  EXPECT_TRUE(st.reduction.cast_ok[static_cast<int>(CastWindow::kDown)]);
   EXPECT_FALSE(R.stations[0].skipped) << R.stations[0].skip_reason;
   EXPECT_FALSE(R.stations[2].skipped) << R.stations[2].skip_reason;
+
+  CruiseConfig mean_only = readCruiseConfig(c.dir + "/cruise.yaml");
+  compasscal_test::withoutModelChoice(&mean_only);
+  ASSERT_TRUE(parseEnum("down", &mean_only.raw.head));
+  mean_only.fit_casts = {CastWindow::kMean};
+  const CruiseResult M = runCruise(mean_only, RunOptions());
+  ASSERT_EQ(M.stations.size(), 3u);
+  const StationResult& sm = M.stations[1];
+  ASSERT_TRUE(sm.skipped);
+  EXPECT_EQ(sm.skip_reason.rfind("no virtual cast in virtual_casts.fit usable: mean virtual cast "
+                                 "unusable: ",
+                                 0),
+            0u)
+      << sm.skip_reason;
+  EXPECT_NE(sm.skip_reason.find("its files had ensembles left out: " + pd0 + ": " + said),
+            std::string::npos)
+      << sm.skip_reason;
+  EXPECT_NE(sm.skip_reason.find("(coordinate transformation (EX) "), std::string::npos)
+      << sm.skip_reason;
+  EXPECT_FALSE(M.stations[0].skipped) << M.stations[0].skip_reason;
 }

@@ -38,6 +38,32 @@ std::string ensemblesLeftOut(const std::vector<std::string>& warnings) {
   return said.empty() ? "" : " (its files had ensembles left out: " + said + ")";
 }
 
+/// A reduced station some of whose virtual casts the fits use
+/// (virtual_casts.fit) are unusable on the LADCP side (a cast cut short on
+/// the way up: the up and the mean window do not reach the SADCP layer): a
+/// warning that names each with its reason and the casts it is fitted on;
+/// skipped if none is left.
+void noteUnusableWindows(StationResult* st, const std::vector<CastWindow>& fit_casts) {
+  std::string lost, kept;
+  for (CastWindow w : fit_casts) {
+    const int i = static_cast<int>(w);
+    if (st->reduction.ladcp_ok[i]) {
+      kept += std::string(kept.empty() ? "" : ", ") + windowName(w);
+    } else {
+      lost += std::string(lost.empty() ? "" : "; ") + windowName(w) + " virtual cast unusable: " +
+              st->reduction.cast_reason[i];
+    }
+  }
+  if (lost.empty()) return;
+  if (kept.empty()) {
+    skip(st,
+         "no virtual cast in virtual_casts.fit usable: " + lost + ensemblesLeftOut(st->warnings));
+    return;
+  }
+  st->warnings.push_back(lost + "; fitted on the " + kept + " cast" +
+                         (kept.find(',') == std::string::npos ? "" : "s") + " only");
+}
+
 /// The station's compass segment (skipped when it is in none).
 void assignSegment(StationResult* st, const CruiseConfig& c) {
   st->segment_index = c.segmentOf(st->number);
@@ -233,6 +259,7 @@ LoadedStation loadOne(StationSource* source, std::size_t i, const CruiseConfig& 
                                  source->sadcp(), config.reduction,
                                  in.has_second ? &in.second : nullptr);
     if (!st.reduction.ok) skip(&st, st.reduction.reason + ensemblesLeftOut(st.warnings));
+    else noteUnusableWindows(&st, config.fit_casts);
   }
   assignSegment(&st, config);
   s.reduce_s = since(t1);

@@ -33,6 +33,8 @@ const Kind kKinds[] = {
     {"a stuck or disconnected compass", "stuck_compass"},
     {"has no uncertainty", "recommended_without_sigma"},
     {"navigation from the header position only", "ship_on_station"},
+    {"virtual cast unusable", "unusable_window"},
+    {": truncated: the header announces", "truncated_ensemble"},
 };
 }  // namespace
 

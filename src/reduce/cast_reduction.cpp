@@ -931,14 +931,25 @@ void applyRow(const HeadSet& H, const Eigen::VectorXd& row, const Complex& decl,
 
 /// The depths (m) the shear profile of window w spans, for the coverage
 /// message: "the down window's shear profile spans 40-1200 m".
+/// The mean window averages the down and the up profile, so it names both
+/// where they differ ("the down profile spans 10-1250 m, the up profile
+/// 1200-1250 m": a cast cut short on the way up).
 std::string profileSpan(const ShearLayout& L, const ReductionSettings& s, int w) {
   const int q0 = L.profile_of[w == static_cast<int>(CastWindow::kUp) ? 1 : 0];
   const int q1 = L.profile_of[w == static_cast<int>(CastWindow::kDown) ? 0 : 1];
-  char span[160];
+  char span[200];
+  if (q0 != q1 && (L.first_node[q0] != L.first_node[q1] || L.last_node[q0] != L.last_node[q1])) {
+    std::snprintf(span, sizeof span,
+                  " %.0f-%.0f m (the %s window's down profile spans %.0f-%.0f m, its up profile "
+                  "%.0f-%.0f m)",
+                  s.layer_top_m, s.layer_bottom_m, windowName(static_cast<CastWindow>(w)),
+                  L.dz * L.first_node[q0], L.dz * L.last_node[q0], L.dz * L.first_node[q1],
+                  L.dz * L.last_node[q1]);
+    return span;
+  }
   std::snprintf(span, sizeof span, " %.0f-%.0f m (the %s window's shear profile spans %.0f-%.0f m)",
                 s.layer_top_m, s.layer_bottom_m, windowName(static_cast<CastWindow>(w)),
-                L.dz * std::min(L.first_node[q0], L.first_node[q1]),
-                L.dz * std::max(L.last_node[q0], L.last_node[q1]));
+                L.dz * L.first_node[q0], L.dz * L.last_node[q0]);
   return span;
 }
 
@@ -1033,8 +1044,10 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     matchSadcp(sadcp, s, win, w, coverage, profileSpan(L, s, w), &R);
   }
   const int mean = static_cast<int>(CastWindow::kMean);
-  // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §14)
-  R.ok = R.ladcp_ok[mean];
+  // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §14);
+  // so does one whose mean window is not, if another window is: a recorder
+  // that stopped on the way up leaves its down window (the run says so)
+  R.ok = R.ladcp_ok[0] || R.ladcp_ok[1] || R.ladcp_ok[2];
   if (!R.ok) R.reason = "mean cast unusable: " + R.cast_reason[mean];
   return R;
 }

@@ -15,7 +15,8 @@ struct CruiseResult;
 /// unpaired_up_ensembles, weak_lag_correlation, shallow_ensembles,
 /// outside_ctd_record, ctd_pressure_spikes, ctd_pressure_stuck,
 /// tilted_ensembles, stuck_compass, recommended_without_sigma,
-/// ship_on_station (navigation ctd_header); "other" for
+/// ship_on_station (navigation ctd_header), unusable_window,
+/// truncated_ensemble; "other" for
 /// anything else.
 std::string warningKind(const std::string& message);
 
