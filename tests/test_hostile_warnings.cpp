@@ -39,6 +39,9 @@ TEST(HostileWarnings, EachProducersMessageHasItsKind) {
   EXPECT_EQ(warningKind("x.000: ensemble #391 at byte offset 218790: truncated: the header "
                         "announces 561 bytes with checksum; only 317 remain"),
             "truncated_ensemble");  // (was "other" until 2026-12-25)
+  EXPECT_EQ(warningKind("x.000: byte offset 674322: 65536 trailing bytes hold no complete PD0 "
+                        "ensemble"),
+            "trailing_bytes");  // (was "other" until 2026-12-25)
   EXPECT_EQ(warningKind("up virtual cast unusable: LADCP covers only 0% of the SADCP layer "
                         "30-300 m (the up window's shear profile spans 1120-1250 m); fitted on "
                         "the down cast only"),

@@ -35,6 +35,7 @@ const Kind kKinds[] = {
     {"navigation from the header position only", "ship_on_station"},
     {"virtual cast unusable", "unusable_window"},
     {": truncated: the header announces", "truncated_ensemble"},
+    {"trailing bytes hold no complete PD0 ensemble", "trailing_bytes"},
 };
 }  // namespace
 

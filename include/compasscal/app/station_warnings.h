@@ -16,7 +16,7 @@ struct CruiseResult;
 /// outside_ctd_record, ctd_pressure_spikes, ctd_pressure_stuck,
 /// tilted_ensembles, stuck_compass, recommended_without_sigma,
 /// ship_on_station (navigation ctd_header), unusable_window,
-/// truncated_ensemble; "other" for
+/// truncated_ensemble, trailing_bytes; "other" for
 /// anything else.
 std::string warningKind(const std::string& message);
 
