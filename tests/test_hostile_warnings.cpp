@@ -30,6 +30,9 @@ TEST(HostileWarnings, EachProducersMessageHasItsKind) {
   EXPECT_EQ(warningKind("x.000: 40 ensembles shallower than 5 m excluded"), "shallow_ensembles");
   EXPECT_EQ(warningKind("x.cnv: weak LADCP-CTD vertical-velocity correlation 0.3"), "weak_lag_correlation");
   EXPECT_EQ(warningKind("x.000: 7 ensembles outside the CTD record (no depth)"), "outside_ctd_record");
+  EXPECT_EQ(warningKind("x.000: 67 ensembles in gaps of the CTD record's depths longer than 5 s "
+                        "(bad_flag or missing scans): no depth"),
+            "ctd_depth_gaps");
   EXPECT_EQ(warningKind("station 8: the recommended hard_iron has no uncertainty (its field is "
                         "0.99998 of the horizontal field there)"),
             "recommended_without_sigma");

@@ -13,6 +13,7 @@
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_warnings.h"
 #include "compasscal/simulate/simulator.h"
+#include "compasscal/io/ctd_cnv.h"
 #include "compasscal/io/pd0_reader.h"
 #include "fixtures.h"
 #include "pd0_test_util.h"
@@ -92,7 +93,10 @@ namespace {
 /// Rewrite the pressure and depth cells (columns 1 and 2) of scans
 /// [first, last] of a simulated CNV file: each to `value`, or, where value is
 /// NaN, to the file's own value at scan `first` (a stuck sensor).
-void setCnvPressure(const std::string& cnv, std::size_t first, std::size_t last, double value) {
+/// text: the cells' text instead ("" for value): Sea-Bird's bad_flag
+/// "-9.990e-29", which std::to_string would print as -0.000000.
+void setCnvPressure(const std::string& cnv, std::size_t first, std::size_t last, double value,
+                    const std::string& text = "") {
   std::ifstream in(cnv, std::ios::binary);
   std::vector<std::string> lines;
   for (std::string l; std::getline(in, l);) lines.push_back(l);
@@ -106,8 +110,8 @@ void setCnvPressure(const std::string& cnv, std::size_t first, std::size_t last,
     for (std::string c; f >> c;) cells.push_back(c);
     if (cells.size() < 3) continue;
     if (p.empty()) {
-      p = std::isnan(value) ? cells[1] : std::to_string(value);
-      d = std::isnan(value) ? cells[2] : std::to_string(value);
+      p = !text.empty() ? text : std::isnan(value) ? cells[1] : std::to_string(value);
+      d = !text.empty() ? text : std::isnan(value) ? cells[2] : std::to_string(value);
     }
     cells[1] = p;
     cells[2] = d;
@@ -166,6 +170,35 @@ TEST(RawRoute, CtdPressureSpikesAreRemovedBeforeTheLag) {
   EXPECT_NEAR(b.reduction.max_depth_m, a.reduction.max_depth_m, 0.5);
   EXPECT_EQ(warningsWith(b, "STA_002_time.cnv: 2 of "), 1);
   EXPECT_EQ(warningsWith(b, "scans with a pressure spike"), 1);
+}
+
+// Sea-Bird's bad_flag in 200 scans of the CTD's pressure and depth mid-cast
+// (a sensor dropout): the ensembles in the gap get no depth and are said as
+// in a gap of the record, with their number, not as "outside the CTD
+// record" (as until 2026-12-25); the station is used.
+TEST(RawRoute, BadFlagScansAreAGapInTheCtdRecordNotOutsideIt) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("bad_flag");
+  const std::string cnv = c.dir + "/raw/STA_002_time.cnv";
+  const CtdCast before = readCtdCnv(cnv);
+  const std::size_t first = 800, last = 999;
+  ASSERT_GT(before.time.size(), last + 1);
+  setCnvPressure(cnv, first, last, 0, "-9.990e-29");
+  const CruiseResult R = c.rerun();
+  const StationResult& st = R.stations[1];
+  ASSERT_FALSE(st.skipped) << st.skip_reason;
+  // the ensembles strictly between the last good scan before the gap and the
+  // first after it (the gap is 200 s, far above max_depth_gap_s)
+  const double t0 = before.time[first - 1], t1 = before.time[last + 1];
+  const Pd0File pd0 = readPd0File(c.dir + "/raw/STA_002_01m.000");
+  std::size_t in_gap = 0;
+  for (const auto& e : pd0.ensembles) in_gap += e.time + st.lag_s > t0 && e.time + st.lag_s < t1;
+  ASSERT_GT(in_gap, 10u);
+  EXPECT_EQ(warningsWith(st, ": " + std::to_string(in_gap) +
+                                 " ensembles in gaps of the CTD record's depths longer than"),
+            1)
+      << (st.warnings.empty() ? "" : st.warnings.back());
+  EXPECT_EQ(warningsWith(st, "outside the CTD record"), 0);
 }
 
 // A CTD pressure that reads one value while the package moves (a stuck

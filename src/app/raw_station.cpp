@@ -444,6 +444,31 @@ void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
                           numberText(e.correlation));
 }
 
+/// The ensembles without a CTD depth (`missing` of them), split into those
+/// outside the CTD record and those inside it, in a gap of its depths
+/// longer than max_gap_s (bad_flag scans, a dropped stretch): one warning
+/// each.  depth: the ensembles' depths with the `shallow` ones (which had
+/// one) already set to NaN.
+void noDepthWarnings(const std::string& main_file, const std::vector<double>& ladcp_time,
+                     const std::vector<double>& ctd_time, const std::vector<double>& depth,
+                     double lag_s, double max_gap_s, std::size_t missing, std::size_t shallow,
+                     std::vector<std::string>* warnings) {
+  if (missing == 0 || ctd_time.empty()) return;
+  std::size_t nan_inside = 0;
+  for (std::size_t j = 0; j < depth.size(); ++j) {
+    const double t = ladcp_time[j] + lag_s;
+    nan_inside += !std::isfinite(depth[j]) && t >= ctd_time.front() && t <= ctd_time.back();
+  }
+  const std::size_t inside = std::min(nan_inside - std::min(nan_inside, shallow), missing);
+  if (missing > inside)
+    warnings->push_back(main_file + ": " + std::to_string(missing - inside) +
+                        " ensembles outside the CTD record (no depth)");
+  if (inside > 0)
+    warnings->push_back(main_file + ": " + std::to_string(inside) +
+                        " ensembles in gaps of the CTD record's depths longer than " +
+                        numberText(max_gap_s) + " s (bad_flag or missing scans): no depth");
+}
+
 /// Each ensemble's package depth from the CTD at the lag; none for the
 /// package at or above the surface (on deck, in the splash zone).
 void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
@@ -478,9 +503,8 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
     throw std::runtime_error(main_file + ": every ensemble the CTD record gives a depth is "
                              "shallower than " + numberText(opt.min_package_depth_m) +
                              " m (the package never went in the water?)");
-  if (with_depth < R->cast.ensembles())
-    R->warnings.push_back(main_file + ": " + std::to_string(R->cast.ensembles() - with_depth) +
-                          " ensembles outside the CTD record (no depth)");
+  noDepthWarnings(main_file, R->cast.time, R->ctd.time, R->cast.depth, R->lag_s,
+                  opt.max_depth_gap_s, R->cast.ensembles() - with_depth, shallow, &R->warnings);
 }
 
 /// Every file of the station that is given but absent, named at once (a

@@ -27,6 +27,7 @@ const Kind kKinds[] = {
     {"weak LADCP-CTD", "weak_lag_correlation"},
     {"shallower than", "shallow_ensembles"},
     {"outside the CTD record", "outside_ctd_record"},
+    {"in gaps of the CTD record's depths", "ctd_depth_gaps"},
     {"with a pressure spike", "ctd_pressure_spikes"},
     {"pressure constant at", "ctd_pressure_stuck", true},
     {"ensembles tilted more than", "tilted_ensembles", true},

@@ -13,7 +13,7 @@ struct CruiseResult;
 /// carries: checksum, pd0_config_change, resync, decoder, impossible_attitude,
 /// low_correlation, heading_bias, heading_alignment, no_ctd_latitude,
 /// unpaired_up_ensembles, weak_lag_correlation, shallow_ensembles,
-/// outside_ctd_record, ctd_pressure_spikes, ctd_pressure_stuck,
+/// outside_ctd_record, ctd_depth_gaps, ctd_pressure_spikes, ctd_pressure_stuck,
 /// tilted_ensembles, stuck_compass, recommended_without_sigma,
 /// ship_on_station (navigation ctd_header), unusable_window,
 /// truncated_ensemble, trailing_bytes; "other" for
