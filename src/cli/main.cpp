@@ -13,6 +13,7 @@
 // or wrong (a batch: some cruise failed), 2 bad config or arguments, 3
 // outputs written but the joint fit did not converge (a batch: for some
 // cruise), 4 outputs written but no station was usable.
+#include <malloc.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -339,7 +340,19 @@ int cmdPd0(const std::string& file, const std::string& out) {
 
 }  // namespace
 
+/// The station threads allocate and free buffers of 0.1-10 MB each (a
+/// file's bytes, a cast's bins, the reduction's operators).  glibc hands
+/// such blocks out as fresh mmap pages and returns them at free, so every
+/// station pays the kernel's page faults and zeroing again; keeping them in
+/// the heap reuses the pages (a raw 160-station run: system time 0.45 ->
+/// 0.38 s, wall about 3% less, the same peak memory; benchmarks/RESULTS.md).
+static void keepFreedMemoryForReuse() {
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+}
+
 int main(int argc, char** argv) {
+  keepFreedMemoryForReuse();
   CLI::App app{"compasscal: post-cruise LADCP compass calibration against shipboard ADCP"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("compasscal ") + COMPASSCAL_VERSION + " (git " +
