@@ -145,6 +145,10 @@ TEST(HostileConfig, LadcpGlobMatchingTheSadcpFile) {
 TEST(HostileConfig, LagSearchAndIterationsBounded) {
   EXPECT_HAS(errorOf(rawInputs("stations: [{station: 4, down: a.000, ctd: c.cnv}]}, ctd: {max_lag_s: 1e9")),
              "key 'inputs.ctd.max_lag_s': must be in (0, 3600] s");
+  // a given lag of 1e308 s skipped every station as "the CTD record does
+  // not overlap the LADCP cast" (until 2026-12-25)
+  EXPECT_HAS(errorOf(rawInputs("stations: [{station: 4, down: a.000, ctd: c.cnv}]}, ctd: {lag_s: 1e308")),
+             "key 'inputs.ctd.lag_s': must be auto or within +-86400 s");
   EXPECT_HAS(errorOf(kInputs + "model: {joint: {max_iterations: 1000000000}}\n"),
              "key 'model.joint.max_iterations': must be in 1..100000");
 }

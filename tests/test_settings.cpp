@@ -118,6 +118,13 @@ TEST(Settings, RawStationOptionsValidated) {
   o = RawStationOptions();
   o.max_lag_s = 0;
   EXPECT_FALSE(o.IsValid(&why));
+  o = RawStationOptions();
+  o.lag_auto = false;
+  o.lag_s = -50400;  // a clock 14 h off
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  o.lag_s = 1e308;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "lag_s must be within +-86400 s");
 }
 
 TEST(Settings, ConfigNamesAreTheTablesAndTheImplicitSegmentIsAll) {

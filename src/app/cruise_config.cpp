@@ -158,6 +158,7 @@ constexpr double kMaxReferenceBin = 255;         ///< PD0 has at most 255 cells
 constexpr double kMinScanStepDeg = 0.01;         ///< 36 000 steps per turn
 constexpr double kMaxLayerDepthM = 12000;        ///< deeper than any ocean
 constexpr double kMaxLagS = 3600;
+constexpr double kMaxGivenLagS = 86400;  ///< |inputs.ctd.lag_s|, s
 constexpr int kMaxIterations = 100000;
 
 /// [first, last] station numbers: whole numbers 0..kMaxStationNumber,
@@ -352,6 +353,9 @@ void parseInputs(const YamlMap& top, const std::string& file, const std::string&
     } else if (ct.has("lag_s")) {
       c.raw.lag_auto = false;
       c.raw.lag_s = ct.number("lag_s", 0);
+      if (!(std::fabs(c.raw.lag_s) <= kMaxGivenLagS))
+        ct.fail("lag_s", "must be auto or within +-86400 s (a day: a clock set to another time "
+                         "zone is at most 14 h off)");
     }
     c.raw.max_lag_s = ct.number("max_lag_s", c.raw.max_lag_s);
     if (!(c.raw.max_lag_s > 0 && c.raw.max_lag_s <= kMaxLagS))

@@ -233,7 +233,7 @@ bool RawStationOptions::IsValid(std::string* error) const {
   if (!enumValid(up_compass)) return fail("up_compass must be " + enumChoices<UpCompass>());
   if (!enumValid(ctd_time)) return fail("ctd_time must be " + enumChoices<CnvTimeReference>());
   if (!(max_lag_s > 0 && std::isfinite(max_lag_s))) return fail("max_lag_s must be > 0");
-  if (!lag_auto && !std::isfinite(lag_s)) return fail("lag_s must be finite");
+  if (!lag_auto && !(std::fabs(lag_s) <= 86400)) return fail("lag_s must be within +-86400 s");
   if (!(max_depth_gap_s >= 0)) return fail("max_depth_gap_s must be >= 0");
   if (min_correlation < 0 || min_correlation > 255) return fail("min_correlation must be in [0, 255]");
   if (!(min_package_depth_m >= 0)) return fail("min_package_depth_m must be >= 0");
