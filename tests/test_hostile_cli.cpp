@@ -490,6 +490,46 @@ TEST(HostileCli, FailedRerunLeavesTheOldOutputsIntact) {
 
 // `apply --model` with a name that is no model: refused before anything is
 // read, naming every model it accepts.
+// `apply` without --model gives each station its segment's recommended
+// model; its first line named only one (the first segment's) as if it were
+// the cruise's (until 2026-12-25).  Now it counts the files of each model,
+// which the per-file lines confirm.
+TEST(HostileCli, ApplyNamesEachModelItApplies) {
+  const std::string sim =
+      simulatedRaw("apply_models", 8, 7, "{forward: [3000, 3000], starboard: [-2000, -2000]}");
+  // two segments: six stations (a heading-dependent model) and two (the
+  // constant: too few for any other)
+  std::string text = slurp(sim + "/cruise.yaml");
+  const std::string one = "- {name: \"A\", stations: [1, 8]}";
+  ASSERT_NE(text.find(one), std::string::npos) << text;
+  text.replace(text.find(one), one.size(),
+               "- {name: \"A\", stations: [1, 6]}\n  - {name: \"B\", stations: [7, 8]}");
+  std::ofstream(sim + "/two.yaml") << text;
+  const CliResult run = cli("run " + sim + "/two.yaml --quiet --out " + sim + "/../out");
+  ASSERT_EQ(run.rc, 0) << run.out;
+  const CliResult r = cli("apply " + sim + "/two.yaml --from " + sim + "/../out --out " + sim +
+                          "/../applied");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  std::map<std::string, int> per_file;
+  const std::regex line(" -> [^ ]+ \\(([a-z_]+)\\): [0-9]+ of [0-9]+ ensembles");
+  for (std::sregex_iterator it(r.out.begin(), r.out.end(), line), end; it != end; ++it)
+    ++per_file[(*it)[1]];
+  ASSERT_FALSE(per_file.empty()) << r.out;
+  int total = 0;
+  for (const auto& [model, n] : per_file) {
+    total += n;
+    EXPECT_TRUE(std::regex_search(r.out, std::regex("[(,] " + std::string("?") + model + " " +
+                                                    std::to_string(n) + "( files?)?[,)]")))
+        << model << " " << n << "\n"
+        << r.out;
+  }
+  EXPECT_EQ(total, 8);
+  EXPECT_GE(per_file.size(), 2u) << r.out;
+  EXPECT_EQ(per_file["constant"], 2) << r.out;
+  EXPECT_HAS(r.out, "applied the run's recommended model per segment (");
+  EXPECT_HAS(r.out, ") to 8 PD0 files:");
+}
+
 TEST(HostileCli, ApplyUnknownModelIsRefusedNamingTheValidOnes) {
   const CliResult r = cli("apply " + cruise() + "/cruise.yaml --from " + cruise() +
                           "/out --out " + cruise() + "/../applied --model hardiron");

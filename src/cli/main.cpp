@@ -209,6 +209,22 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   return verdict.code;
 }
 
+/// "hard_iron 6 files, heading_dependent_joint 4, constant 2": the models
+/// applied, in the order they first appear.
+std::string filesByModel(const ApplyReport& r) {
+  std::vector<std::pair<std::string, int>> n;
+  for (const AppliedFile& f : r.files) {
+    auto it = std::find_if(n.begin(), n.end(), [&](const auto& m) { return m.first == f.model; });
+    if (it == n.end()) n.emplace_back(f.model, 1);
+    else ++it->second;
+  }
+  std::string out;
+  for (std::size_t i = 0; i < n.size(); ++i)
+    out += (i ? ", " : "") + n[i].first + " " + std::to_string(n[i].second) +
+           (i == 0 ? (n[i].second == 1 ? " file" : " files") : "");
+  return out;
+}
+
 int cmdApply(const std::string& config_path, const std::string& from, const std::string& out,
              const std::string& model) {
   ApplyOptions opt;
@@ -217,8 +233,11 @@ int cmdApply(const std::string& config_path, const std::string& from, const std:
   if (!model.empty()) opt.setModel(model);  // before the config: a wrong name is said first
   const CruiseConfig config = readCruiseConfig(config_path);
   const ApplyReport r = applyCorrection(config, opt);
-  std::cout << "applied " << r.model << (opt.model_given ? "" : " (the run's recommended model per segment)")
-            << " to " << r.files.size() << " PD0 files:\n";
+  if (opt.model_given)
+    std::cout << "applied " << r.model << " to " << r.files.size() << " PD0 files:\n";
+  else
+    std::cout << "applied the run's recommended model per segment (" << filesByModel(r)
+              << ") to " << r.files.size() << " PD0 files:\n";
   for (const AppliedFile& f : r.files) {
     std::printf("  station %3d %-4s %s -> %s (%s): %zu of %zu ensembles, mean |C| %.2f deg",
                 f.station, f.head.c_str(), f.input.c_str(), f.output.c_str(), f.model.c_str(),
