@@ -363,8 +363,9 @@ int cmdPd0(const std::string& file, const std::string& out) {
 /// file's bytes, a cast's bins, the reduction's operators).  glibc hands
 /// such blocks out as fresh mmap pages and returns them at free, so every
 /// station pays the kernel's page faults and zeroing again; keeping them in
-/// the heap reuses the pages (a raw 160-station run: system time 0.45 ->
-/// 0.38 s, wall about 3% less, the same peak memory; benchmarks/RESULTS.md).
+/// the heap reuses the pages (a raw 160-station run: system time 0.42-0.47
+/// -> 0.40-0.43 s, wall 1-3% less, the same peak memory;
+/// benchmarks/RESULTS.md, "Freed memory kept for reuse").
 static void keepFreedMemoryForReuse() {
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);

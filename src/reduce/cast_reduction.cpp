@@ -930,10 +930,10 @@ void applyRow(const HeadSet& H, const Eigen::VectorXd& row, const Complex& decl,
 }
 
 /// The depths (m) the shear profile of window w spans, for the coverage
-/// message: "the down window's shear profile spans 40-1200 m".
-/// The mean window averages the down and the up profile, so it names both
-/// where they differ ("the down profile spans 10-1250 m, the up profile
-/// 1200-1250 m": a cast cut short on the way up).
+/// message: "the down window's shear profile spans 40-1200 m".  The mean
+/// window averages the down and the up profile, so where they differ it
+/// names both: "the mean window's down profile spans 10-1250 m, its up
+/// profile 1120-1250 m" (a cast cut short on the way up).
 std::string profileSpan(const ShearLayout& L, const ReductionSettings& s, int w) {
   const int q0 = L.profile_of[w == static_cast<int>(CastWindow::kUp) ? 1 : 0];
   const int q1 = L.profile_of[w == static_cast<int>(CastWindow::kDown) ? 0 : 1];

@@ -157,8 +157,9 @@ struct StationReduction {
   std::array<bool, 3> cast_ok{{false, false, false}};
   std::array<std::string, 3> cast_reason;
   /// The LADCP side of the window was computed (it covers the layer); with
-  /// SADCP there too, cast_ok.  A station is ok when its mean cast's LADCP
-  /// side is, SADCP or not (without it the LADCP-only evidence remains).
+  /// SADCP there too, cast_ok.  A station is ok when any window's LADCP
+  /// side is (a cast cut short on the way up keeps its down window), SADCP
+  /// or not (without it the LADCP-only evidence remains).
   std::array<bool, 3> ladcp_ok{{false, false, false}};
   double t_start = 0, t_end = 0;      ///< UTC s
   double lat = 0, lon = 0;            ///< ship position at the cast start
