@@ -7,8 +7,9 @@
 // harmonic for the error ratio).  Runs with the defaults of the library
 // (model.joint / model.hard_iron) unless told otherwise.  Per scenario it
 // also prints how many cruises calibrated 95% ellipses would put below 0.85
-// (their stations missing independently, or whole segments at once), to
-// set against the observed count.
+// (their stations missing independently, or whole segments at once, or as
+// a Markov chain whose misses run together as each model's observed misses
+// do), to set against the observed count.
 //   build/coverage_study [configs folder] [scenario names...] [seeds...]
 //                        [--oscillation on|off] [--turn DEG_PER_HOUR] [--misses]
 //                        [--drift DEG_PER_DAY NT_PER_DAY] [--by-segment]
@@ -107,6 +108,61 @@ CalibratedBelow calibratedBelow(const std::vector<int>& segment_sizes) {
       c.by_segment += std::pow(p, count) * std::pow(1 - p, static_cast<double>(S - count));
   }
   return c;
+}
+
+/// How much a model's misses persist from station to station: over the
+/// pairs of consecutive stations of a segment (in cast order) whose first
+/// missed, the fraction whose second missed too.  Independent misses of
+/// calibrated ellipses give 0.05; a stiff walk's, near 1.
+struct MissPersistence {
+  double after_miss = 0, both = 0;
+  void add(const std::vector<double>& d2) {  // one segment's, in cast order
+    for (std::size_t k = 0; k + 1 < d2.size(); ++k) {
+      if (!(d2[k] > 5.991)) continue;
+      ++after_miss;
+      both += d2[k + 1] > 5.991;
+    }
+  }
+  double persistence() const { return after_miss > 0 ? both / after_miss : NAN; }
+};
+
+/// The chance that a cruise falls below 0.85 although its 95% ellipses are
+/// calibrated, when each segment's misses form a two-state Markov chain with
+/// P(miss) = 0.05 and P(miss after a miss) = persistence (the misses
+/// running together as the observed ones do; between the independent and
+/// the whole-segment cases above, and above both where runs of a few tens
+/// of stations miss).  Exact, by the distribution of the count of misses.
+double calibratedBelowPersistent(const std::vector<int>& segment_sizes, double persistence) {
+  const double p = 0.05;
+  if (!(persistence >= 0 && persistence <= 1)) return NAN;
+  const double enter = p * (1 - persistence) / (1 - p);  // P(miss after a hit)
+  std::vector<double> total{1.0};  // P(k misses) over the segments so far
+  int n = 0;
+  for (int m : segment_sizes) {
+    if (m <= 0) continue;
+    n += m;
+    // f[s][k]: k misses so far, the last station missed (s = 1) or not
+    std::vector<double> hit(m + 1, 0.0), miss(m + 1, 0.0);
+    hit[0] = 1 - p;
+    miss[1] = p;
+    for (int j = 1; j < m; ++j) {
+      std::vector<double> h(m + 1, 0.0), x(m + 1, 0.0);
+      for (int k = 0; k <= j; ++k) {
+        h[k] += hit[k] * (1 - enter) + miss[k] * (1 - persistence);
+        if (k + 1 <= m) x[k + 1] += hit[k] * enter + miss[k] * persistence;
+      }
+      hit.swap(h);
+      miss.swap(x);
+    }
+    std::vector<double> next(total.size() + m, 0.0);
+    for (std::size_t a = 0; a < total.size(); ++a)
+      for (int k = 0; k <= m; ++k) next[a + k] += total[a] * (hit[k] + miss[k]);
+    total.swap(next);
+  }
+  double below = 0;
+  for (std::size_t k = 0; k < total.size(); ++k)
+    if (k > 0.15 * n + 1e-9) below += total[k];
+  return below;
 }
 
 /// The segment sizes of a cruise's stations in the joint fit (with a truth).
@@ -325,6 +381,8 @@ struct ScenarioPool {
   std::vector<std::string> order;
   double lowest_speedup = INFINITY;
   CalibratedBelow expected;  // summed over the cruises
+  MissPersistence persist_joint, persist_hi, persist_rec;
+  std::vector<std::vector<int>> cruise_segments;  // each cruise's segment sizes
   int not_converged = 0;
   int second_segments = 0, second_taken = 0;  // oscillation_harmonics auto
 
@@ -341,8 +399,30 @@ struct ScenarioPool {
     const CalibratedBelow cb = calibratedBelow(segmentSizes(R));
     expected.independent += cb.independent;
     expected.by_segment += cb.by_segment;
+    cruise_segments.push_back(segmentSizes(R));
+    addPersistence(R);
     lowest_speedup = std::min(lowest_speedup, R.timings_s.at("grid") / R.timings_s.at("joint"));
     for (const auto& e : R.ab_errors) addError(e);
+  }
+
+  /// Each model's misses in each segment, in cast order (the stations'
+  /// order in the result).
+  void addPersistence(const CruiseResult& R) {
+    std::map<std::string, SegmentD2> seq;
+    collectD2(R, &seq);
+    for (const auto& [segment, S] : seq) {
+      persist_joint.add(S.joint);
+      persist_hi.add(S.hard_iron);
+      persist_rec.add(S.best);
+    }
+  }
+
+  /// Cruises below 0.85 that calibrated ellipses give with misses that
+  /// persist as the model's do, summed over the cruises.
+  double expectedPersistent(const MissPersistence& m) const {
+    double sum = 0;
+    for (const auto& sizes : cruise_segments) sum += calibratedBelowPersistent(sizes, m.persistence());
+    return sum;
   }
 
   void addError(const AbError& e) {
@@ -383,6 +463,11 @@ struct ScenarioPool {
     std::printf("  %-16s cruises below 0.85 that calibrated 95%% ellipses give: %.2f of %zu with "
                 "independent stations, %.2f with whole segments missing\n",
                 name.c_str(), expected.independent, seeds, expected.by_segment);
+    std::printf("  %-16s ... with misses that run together as observed (P(a miss after a miss) "
+                "%.2f / %.2f / %.2f): %.2f / %.2f / %.2f (joint / walk / recommended)\n",
+                name.c_str(), persist_joint.persistence(), persist_hi.persistence(),
+                persist_rec.persistence(), expectedPersistent(persist_joint),
+                expectedPersistent(persist_hi), expectedPersistent(persist_rec));
     if (by_segment) printD2(name, d2_by_segment);
     if (second_segments > 0)
       std::printf("  %-16s the oscillation evidence with the second harmonic taken in %d of %d "
