@@ -169,11 +169,13 @@ matvar_t* makeVar(const Field& f) {
                        const_cast<double*>(f.data.data()), 0);
 }
 
-// Write a struct "adp" with the given fields (and optional notes) to a MAT v5 file.
+// Write a struct "adp" with the given fields (and optional notes) to a MAT v5
+// file (or another version: MAT_FT_MAT73 is MATLAB's `save -v7.3`, HDF5).
 std::string writeMat(const std::string& name, const std::vector<Field>& fields,
-                     const std::vector<Field>& notes = {}, const char* struct_name = "adp") {
+                     const std::vector<Field>& notes = {}, const char* struct_name = "adp",
+                     mat_ft version = MAT_FT_MAT5) {
   const std::string path = ::testing::TempDir() + "compasscal_sadcp_" + name;
-  mat_t* m = Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5);
+  mat_t* m = Mat_CreateVer(path.c_str(), nullptr, version);
   EXPECT_NE(m, nullptr);
   std::vector<const char*> names;
   for (const auto& f : fields) names.push_back(f.name.c_str());
@@ -216,6 +218,35 @@ void expectError(const std::string& path, const SadcpMatOptions& o,
     const std::string msg = e.what();
     for (const auto& f : fragments) EXPECT_NE(msg.find(f), std::string::npos) << "message: " << msg;
   }
+}
+
+// A file saved with `save -v7.3` (HDF5 inside the MAT header) reads as the
+// same struct saved as Level 5: the header check leaves it to matio, which
+// reads HDF5.
+TEST(SadcpMat, Version73ReadsAsLevel5) {
+  SadcpMatOptions o;
+  o.year = 2016;
+  const std::string v73 = writeMat("small73.mat", smallFields(), {}, "adp", MAT_FT_MAT73);
+  std::ifstream in(v73, std::ios::binary);
+  std::string head(128, '\0');
+  ASSERT_TRUE(in.read(&head[0], 128));
+  ASSERT_EQ(head.rfind("MATLAB 7.3 MAT-file", 0), 0u) << head.substr(0, 40);
+  const SadcpProfiles a = readSadcpMat(writeMat("small5.mat", smallFields()), o);
+  const SadcpProfiles b = readSadcpMat(v73, o);
+  ASSERT_EQ(b.profiles(), a.profiles());
+  ASSERT_EQ(b.cells, a.cells);
+  auto same = [](const std::vector<double>& x, const std::vector<double>& y) {
+    if (x.size() != y.size()) return false;
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (!(x[i] == y[i] || (std::isnan(x[i]) && std::isnan(y[i])))) return false;
+    return true;
+  };
+  EXPECT_TRUE(same(b.u, a.u));
+  EXPECT_TRUE(same(b.v, a.v));
+  EXPECT_TRUE(same(b.depth, a.depth));
+  EXPECT_TRUE(same(b.time, a.time));
+  EXPECT_TRUE(same(b.lon, a.lon));
+  EXPECT_TRUE(same(b.lat, a.lat));
 }
 
 TEST(SadcpMat, SyntheticLayoutUnitsAndTday) {
