@@ -395,22 +395,28 @@ struct ScenarioPool {
     joint.add(R.joint_coverage95, R.joint_coverage_stations, seed);
     hard_iron.add(R.hard_iron_coverage95, R.hard_iron_coverage_stations, seed);
     recommended.add(R.recommended_coverage95, R.recommended_coverage_stations, seed);
-    if (by_segment) collectD2(R, &d2_by_segment);
+    std::map<std::string, SegmentD2> d2;  // this cruise's, per segment in cast order
+    collectD2(R, &d2);
+    addPersistence(d2);
+    if (by_segment)
+      for (const auto& [segment, S] : d2) {
+        SegmentD2& all = d2_by_segment[segment];
+        all.joint.insert(all.joint.end(), S.joint.begin(), S.joint.end());
+        all.best.insert(all.best.end(), S.best.begin(), S.best.end());
+        all.hard_iron.insert(all.hard_iron.end(), S.hard_iron.begin(), S.hard_iron.end());
+      }
     const CalibratedBelow cb = calibratedBelow(segmentSizes(R));
     expected.independent += cb.independent;
     expected.by_segment += cb.by_segment;
     cruise_segments.push_back(segmentSizes(R));
-    addPersistence(R);
     lowest_speedup = std::min(lowest_speedup, R.timings_s.at("grid") / R.timings_s.at("joint"));
     for (const auto& e : R.ab_errors) addError(e);
   }
 
-  /// Each model's misses in each segment, in cast order (the stations'
-  /// order in the result).
-  void addPersistence(const CruiseResult& R) {
-    std::map<std::string, SegmentD2> seq;
-    collectD2(R, &seq);
-    for (const auto& [segment, S] : seq) {
+  /// Each model's misses in each segment of a cruise, in cast order (the
+  /// stations' order in the result).
+  void addPersistence(const std::map<std::string, SegmentD2>& d2) {
+    for (const auto& [segment, S] : d2) {
       persist_joint.add(S.joint);
       persist_hi.add(S.hard_iron);
       persist_rec.add(S.best);

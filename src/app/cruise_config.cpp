@@ -158,7 +158,6 @@ constexpr double kMaxReferenceBin = 255;         ///< PD0 has at most 255 cells
 constexpr double kMinScanStepDeg = 0.01;         ///< 36 000 steps per turn
 constexpr double kMaxLayerDepthM = 12000;        ///< deeper than any ocean
 constexpr double kMaxLagS = 3600;
-constexpr double kMaxGivenLagS = 86400;  ///< |inputs.ctd.lag_s|, s
 constexpr int kMaxIterations = 100000;
 
 /// [first, last] station numbers: whole numbers 0..kMaxStationNumber,
@@ -353,7 +352,7 @@ void parseInputs(const YamlMap& top, const std::string& file, const std::string&
     } else if (ct.has("lag_s")) {
       c.raw.lag_auto = false;
       c.raw.lag_s = ct.number("lag_s", 0);
-      if (!(std::fabs(c.raw.lag_s) <= kMaxGivenLagS))
+      if (!(std::fabs(c.raw.lag_s) <= RawStationOptions::kMaxGivenLagS))
         ct.fail("lag_s", "must be auto or within +-86400 s (a day: a clock set to another time "
                          "zone is at most 14 h off)");
     }

@@ -233,7 +233,8 @@ bool RawStationOptions::IsValid(std::string* error) const {
   if (!enumValid(up_compass)) return fail("up_compass must be " + enumChoices<UpCompass>());
   if (!enumValid(ctd_time)) return fail("ctd_time must be " + enumChoices<CnvTimeReference>());
   if (!(max_lag_s > 0 && std::isfinite(max_lag_s))) return fail("max_lag_s must be > 0");
-  if (!lag_auto && !(std::fabs(lag_s) <= 86400)) return fail("lag_s must be within +-86400 s");
+  if (!lag_auto && !(std::fabs(lag_s) <= kMaxGivenLagS))
+    return fail("lag_s must be within +-86400 s");
   if (!(max_depth_gap_s >= 0)) return fail("max_depth_gap_s must be >= 0");
   if (min_correlation < 0 || min_correlation > 255) return fail("min_correlation must be in [0, 255]");
   if (!(min_package_depth_m >= 0)) return fail("min_package_depth_m must be >= 0");
@@ -444,29 +445,25 @@ void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
                           numberText(e.correlation));
 }
 
-/// The ensembles without a CTD depth (`missing` of them), split into those
-/// outside the CTD record and those inside it, in a gap of its depths
-/// longer than max_gap_s (bad_flag scans, a dropped stretch): one warning
-/// each.  depth: the ensembles' depths with the `shallow` ones (which had
-/// one) already set to NaN.
-void noDepthWarnings(const std::string& main_file, const std::vector<double>& ladcp_time,
-                     const std::vector<double>& ctd_time, const std::vector<double>& depth,
-                     double lag_s, double max_gap_s, std::size_t missing, std::size_t shallow,
-                     std::vector<std::string>* warnings) {
-  if (missing == 0 || ctd_time.empty()) return;
-  std::size_t nan_inside = 0;
+/// The ensembles the CTD gives no depth (before the shallow ones are set
+/// aside): those outside the CTD record, and those inside it, in a gap of
+/// its depths longer than max_depth_gap_s (bad_flag scans, a dropped
+/// stretch).
+struct DepthlessEnsembles {
+  std::size_t outside = 0, in_gap = 0;
+};
+
+DepthlessEnsembles depthless(const std::vector<double>& ladcp_time,
+                             const std::vector<double>& ctd_time,
+                             const std::vector<double>& depth, double lag_s) {
+  DepthlessEnsembles n;
   for (std::size_t j = 0; j < depth.size(); ++j) {
+    if (std::isfinite(depth[j])) continue;
     const double t = ladcp_time[j] + lag_s;
-    nan_inside += !std::isfinite(depth[j]) && t >= ctd_time.front() && t <= ctd_time.back();
+    const bool inside = !ctd_time.empty() && t >= ctd_time.front() && t <= ctd_time.back();
+    ++(inside ? n.in_gap : n.outside);
   }
-  const std::size_t inside = std::min(nan_inside - std::min(nan_inside, shallow), missing);
-  if (missing > inside)
-    warnings->push_back(main_file + ": " + std::to_string(missing - inside) +
-                        " ensembles outside the CTD record (no depth)");
-  if (inside > 0)
-    warnings->push_back(main_file + ": " + std::to_string(inside) +
-                        " ensembles in gaps of the CTD record's depths longer than " +
-                        numberText(max_gap_s) + " s (bad_flag or missing scans): no depth");
+  return n;
 }
 
 /// Each ensemble's package depth from the CTD at the lag; none for the
@@ -484,8 +481,9 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
   }
   // (counted before the shallow ones are set aside: an ensemble is said in
   // one warning, not in both)
-  std::size_t with_depth = 0;
-  for (double z : R->cast.depth) with_depth += std::isfinite(z);
+  const DepthlessEnsembles none =
+      depthless(R->cast.time, R->ctd.time, R->cast.depth, R->lag_s);
+  const std::size_t with_depth = R->cast.ensembles() - none.outside - none.in_gap;
   std::size_t shallow = 0;
   for (double& z : R->cast.depth)
     if (std::isfinite(z) && z < opt.min_package_depth_m) {
@@ -503,8 +501,14 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
     throw std::runtime_error(main_file + ": every ensemble the CTD record gives a depth is "
                              "shallower than " + numberText(opt.min_package_depth_m) +
                              " m (the package never went in the water?)");
-  noDepthWarnings(main_file, R->cast.time, R->ctd.time, R->cast.depth, R->lag_s,
-                  opt.max_depth_gap_s, R->cast.ensembles() - with_depth, shallow, &R->warnings);
+  if (none.outside)
+    R->warnings.push_back(main_file + ": " + std::to_string(none.outside) +
+                          " ensembles outside the CTD record (no depth)");
+  if (none.in_gap)
+    R->warnings.push_back(main_file + ": " + std::to_string(none.in_gap) +
+                          " ensembles in gaps of the CTD record's depths longer than " +
+                          numberText(opt.max_depth_gap_s) +
+                          " s (bad_flag or missing scans): no depth");
 }
 
 /// Every file of the station that is given but absent, named at once (a

@@ -40,7 +40,10 @@ struct RawStationOptions {
   LadcpHead head = LadcpHead::kDown;
   UpCompass up_compass = UpCompass::kOwn;  ///< head both only
   bool lag_auto = true;             ///< estimate the LADCP-CTD clock lag
-  double lag_s = 0;                 ///< t_ctd = t_ladcp + lag_s when not auto
+  double lag_s = 0;                 ///< t_ctd = t_ladcp + lag_s when not auto, |.| <= kMaxGivenLagS
+  /// A given lag's bound, s: a day (a clock set to another time zone is at
+  /// most 14 h off).
+  static constexpr double kMaxGivenLagS = 86400;
   double max_lag_s = 60;            ///< lag search range, s (> 0)
   CnvTimeReference ctd_time = CnvTimeReference::kAuto;
   double max_depth_gap_s = 5;       ///< CTD gaps bridged when interpolating, s
