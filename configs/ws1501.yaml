@@ -7,7 +7,7 @@ cruise: WS1501
 inputs:
   ladcp:
     format: pd0
-    head: both              # shear from both heads (the up head referred to the down compass)
+    head: both              # shear from both heads, each with its own compass model (up_compass: own, the default)
     stations:
       - station: 4
         down: ../../shared/data/ladcp/WS1501_004_01m.000

@@ -276,7 +276,7 @@ TEST(EndToEnd, CommandLineSimulateAndRun) {
   ASSERT_EQ(runCli("run " + dir + "/sim/cruise.yaml --out " + dir + "/out --quiet"), 0);
   const std::string stations = slurp(dir + "/out/stations.csv");
   EXPECT_NE(stations.find("station,time,lat,lon,segment"), std::string::npos);
-  EXPECT_NE(stations.find("const_deg,const_scan_deg,grid_a_deg,grid_b_deg"), std::string::npos);
+  EXPECT_NE(stations.find("const_deg,const_sd_deg,const_scan_deg,grid_a_deg,grid_b_deg"), std::string::npos);
   EXPECT_NE(stations.find("package_turns,flow_past_package_ms"), std::string::npos);
   int lines = 0;
   for (char ch : stations) lines += ch == '\n';

@@ -62,6 +62,43 @@ TEST(ConstantOffset, ScanAgreesWithClosedForm) {
   }
 }
 
+// The closed form's sigma against its scatter over noise realisations: the
+// SADCP of three casts rotated by a known constant plus Gaussian noise of
+// 2 cm/s per component (the stated sigma 1 cm/s, so the residual level must
+// carry the factor 2).  The RMS of c - c_true over 4000 trials is the
+// truth; the sigma's RMS over them (from each trial's own residual, 5
+// degrees of freedom) matches it to 10%, and a misfit four times the
+// stated sigma is not hidden by the stated sigma.
+TEST(ConstantOffset, SigmaMatchesTheScatterOverNoise) {
+  std::mt19937 gen(11);
+  std::normal_distribution<double> N(0, 1);
+  std::uniform_real_distribution<double> U(0, 360);
+  const double c_true = 12.0, noise_ms = 0.02;
+  std::vector<VirtualCast> casts(3);
+  for (auto& vc : casts) {
+    for (int j = 0; j < 100; ++j) {
+      vc.heading_deg.push_back(U(gen));
+      vc.weight.push_back(Complex(0.05, 0.02) / 100.0);  // |M| ~ 5 cm/s: a weak flow
+    }
+    vc.compress();
+    vc.sadcp_sigma = 0.01;
+  }
+  double err2 = 0, sd2 = 0;
+  const int trials = 4000;
+  for (int t = 0; t < trials; ++t) {
+    for (auto& vc : casts)
+      vc.sadcp = vc.evaluateConstant(c_true) + Complex(N(gen), N(gen)) * noise_ms;
+    const ConstantFit f = fitConstantOffset({&casts[0], &casts[1], &casts[2]});
+    err2 += std::pow(wrap180(f.c_deg - c_true), 2);
+    sd2 += f.sd_deg * f.sd_deg;
+  }
+  const double rms_err = std::sqrt(err2 / trials), rms_sd = std::sqrt(sd2 / trials);
+  // closed form: noise / (|M| sqrt(3)) rad
+  EXPECT_NEAR(rms_err, noise_ms / (std::abs(Complex(0.05, 0.02)) * std::sqrt(3.0)) * kRadToDeg,
+              0.05 * rms_err);
+  EXPECT_NEAR(rms_sd / rms_err, 1.0, 0.1) << rms_sd << " deg against " << rms_err;
+}
+
 namespace {
 // A designed station, built here independently of the simulator: ocean with a
 // surface-intensified current, the ship steaming a full circle so the flow

@@ -52,6 +52,25 @@ TEST(HostileWarnings, EachProducersMessageHasItsKind) {
   EXPECT_EQ(warningKind("something new"), "other");
 }
 
+// A closed-form constant beyond +-90 deg is said (the exports carry it as
+// a heading offset), one within the bound or undetermined is not.
+TEST(HostileWarnings, AConstantBeyondNinetyDegreesIsSaid) {
+  ConstantFit c;
+  c.c_deg = 150.145;
+  c.sd_deg = 16.5;
+  const std::string w = implausibleConstantWarning(c);
+  EXPECT_EQ(warningKind(w), "implausible_constant");
+  EXPECT_NE(w.find("150.1 deg (sigma 16.5) beyond +-90 deg"), std::string::npos) << w;
+  EXPECT_EQ(w.find(','), std::string::npos) << "(commas become ';' in stations.csv)";
+  c.c_deg = -90.5;
+  EXPECT_FALSE(implausibleConstantWarning(c).empty());
+  c.c_deg = 89.9;
+  EXPECT_TRUE(implausibleConstantWarning(c).empty());
+  c.c_deg = 150;
+  c.determined = false;  // no virtual cast with weight: c is 0 by convention, nothing to say
+  EXPECT_TRUE(implausibleConstantWarning(c).empty());
+}
+
 // The real WS1501 cast (one station: the size at which warnings used to be
 // printed at all) and the same written for a large cruise: the warnings are
 // in the outputs either way.

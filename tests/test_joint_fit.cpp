@@ -156,6 +156,25 @@ TEST(JointFit, EqualsKalmanRtsSmootherWhenLinearized) {
   EXPECT_LT(worst_s, 1e-4) << "relative sigma (tridiagonal and ceres::Covariance)";
 }
 
+// A segment with no SADCP comparison and no oscillation evidence (an
+// LADCP-only cruise whose package kited) is not identifiable for that
+// reason, not because "its headings cover 0 deg" (nothing is compared).
+TEST(JointFit, WithoutSadcpOrOscillationTheReasonSaysSo) {
+  Synthetic s = synthetic(3, 6, 0.01, [](int) { return std::array<double, 2>{10, -5}; },
+                          [](int) { return 0; }, 0.5, 10);
+  for (JointStation& st : s.st) {
+    st.casts.clear();
+    st.has_oscillation = false;
+  }
+  const JointFitResult R = fitJointSinusoid(s.st, plainSettings(20.0));
+  ASSERT_EQ(R.segment_step.size(), 1u);
+  const std::string& why = R.segment_step[0].not_identifiable;
+  EXPECT_NE(why.find("3 stations with no SADCP comparison and no heading-oscillation evidence"),
+            std::string::npos) << why;
+  EXPECT_EQ(why.find("headings cover"), std::string::npos) << why;
+  for (const auto& f : R.station) EXPECT_TRUE(std::isnan(f.a_deg) && std::isnan(f.sa_deg));
+}
+
 // A station with no flow past the package carries no information: its
 // covariance comes from the prior and its neighbours, wide but finite.
 TEST(JointFit, SilentStationGetsPriorCovariance) {

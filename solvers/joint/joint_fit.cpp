@@ -1247,12 +1247,32 @@ typename Problem<N, Misfit>::Evidence stepsByEvidence(Problem<N, Misfit>* P,
   return ev;
 }
 
+/// Has any station of the run an SADCP comparison (a virtual cast)?
+bool withSadcp(const std::vector<JointStation>& st, const ChainRun& run) {
+  for (std::size_t k = run.first; k <= run.last; ++k)
+    if (!st[k].casts.empty()) return true;
+  return false;
+}
+
+/// Why a run with neither SADCP comparisons nor heading-oscillation evidence
+/// identifies no heading dependence (its headings cover nothing of the
+/// circle because nothing is compared, which "0 deg" would misstate).
+std::string withoutEvidence(int stations) {
+  return "not identifiable: " + std::to_string(stations) + " station" +
+         (stations == 1 ? "" : "s") +
+         " with no SADCP comparison and no heading-oscillation evidence (a heading-dependent "
+         "model needs the SADCP comparison at >= " + std::to_string(kMinStationsHeadingModel) +
+         " stations over >= " + std::to_string(static_cast<int>(kMinHeadingCoverageDeg)) +
+         " deg of headings, or a station's oscillation evidence)";
+}
+
 /// Each run's step, evidence and identifiability (a heading-dependent
 /// model is said, not printed, where the data cannot identify it).
 template <int N, typename Misfit>
 void segmentSteps(const Problem<N, Misfit>& P, const std::vector<JointStation>& st,
                   const std::vector<double>& q_run, const std::vector<double>& osc_scale,
                   const typename Problem<N, Misfit>::Evidence& ev, JointFitResult* R) {
+  int largest = 0;
   for (std::size_t r = 0; r < P.runs.size(); ++r) {
     JointSegmentStep g;
     g.segment = P.runs[r].segment;
@@ -1263,7 +1283,11 @@ void segmentSteps(const Problem<N, Misfit>& P, const std::vector<JointStation>& 
       g.m2_log_evidence = ev.m2logp[r];
       g.weight = ev.weight[r];
     }
-    if (r == 0 || g.stations > R->segment_step[0].stations) R->q_deg = g.q;
+    // the result's one q: the largest segment's (the first of equals)
+    if (r == 0 || g.stations > largest) {
+      R->q_deg = g.q;
+      largest = g.stations;
+    }
     if (N >= 2) {  // a heading-dependent model: said, not printed, where the data cannot identify it
       std::vector<const std::vector<const VirtualCast*>*> casts;
       for (std::size_t k = P.runs[r].first; k <= P.runs[r].last; ++k) casts.push_back(&st[k].casts);
@@ -1280,6 +1304,8 @@ void segmentSteps(const Problem<N, Misfit>& P, const std::vector<JointStation>& 
       g.first_order_sigma_deg = firstOrderSigmaDeg(F) * R->noise_scale;
       if (N == 5)  // a card: its second harmonic needs more (the oscillation evidence is first-harmonic)
         g.not_identifiable = cardNotIdentifiable(g.stations, g.heading_coverage_deg);
+      else if (!by_oscillation && !withSadcp(st, P.runs[r]))
+        g.not_identifiable = withoutEvidence(g.stations);
       else if (!by_oscillation)
         g.not_identifiable = notIdentifiable(g.stations, g.heading_coverage_deg);
       if (g.not_identifiable.empty() && !by_oscillation)

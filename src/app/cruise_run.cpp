@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "compasscal/app/station_source.h"
+#include "compasscal/app/station_warnings.h"
 #include "compasscal/core/heading_model.h"
 #include "compasscal/core/parallel_for.h"
 #include "compasscal/solvers/grid_search.h"
@@ -192,6 +193,8 @@ void fitConstantOffsets(CruiseResult* R) {
     }
     st.constant = fitConstantOffset(casts);
     st.constant_scan = scanConstantOffset(casts, R->config.constant.scan_step_deg);
+    const std::string w = implausibleConstantWarning(st.constant);
+    if (!w.empty()) st.warnings.push_back(w);
   }
   R->timings_s["constant"] = since(t0);
 }

@@ -271,6 +271,36 @@ Json jsonNumber(double x) {
   return std::strtod(b, nullptr);
 }
 
+/// The PD0 files of a raw cruise (down and up heads), for summary.json.
+std::size_t rawFileCount(const CruiseConfig& c) {
+  std::size_t n = 0;
+  for (const RawStationSpec& r : c.raw_stations) n += !r.down.empty() + !r.up.empty();
+  return n;
+}
+
+/// The raw route's head and CTD settings (inputs.ladcp.head, inputs.ctd).
+Json rawInputsJson(const RawStationOptions& o) {
+  Json j;
+  j["head"] = enumName(o.head);
+  if (o.head == LadcpHead::kBoth) j["up_compass"] = enumName(o.up_compass);
+  j["ctd_lag_s"] = o.lag_auto ? Json("auto") : jsonNumber(o.lag_s);
+  j["ctd_max_lag_s"] = jsonNumber(o.max_lag_s);
+  j["ctd_time_reference"] = enumName(o.ctd_time);
+  return j;
+}
+
+/// The magnetic section: the model and its folder, or the fixed declination.
+Json magneticJson(const CruiseConfig& c) {
+  Json j;
+  if (c.declination_from_model) {
+    j["model"] = c.magnetic_model;
+    j["model_path"] = c.magnetic_path.empty() ? "GeographicLib's default" : c.magnetic_path;
+  } else {
+    j["declination_deg"] = jsonNumber(c.declination_deg);
+  }
+  return j;
+}
+
 Json inputsJson(const CruiseResult& R) {
   const CruiseConfig& c = R.config;
   Json j;
@@ -278,12 +308,37 @@ Json inputsJson(const CruiseResult& R) {
     j["simulate"] = c.scenario.name;
     j["seed"] = c.scenario.seed;
   } else {
-    j["ladcp"] = c.ladcp_pattern;
-    j["ladcp_files"] = c.ladcp_files.size();
-    j["sadcp"] = c.sadcp_file;
+    j["ladcp_format"] = enumName(c.ladcp_format);
+    if (c.ladcp_format == LadcpFormat::kNetcdf) {
+      j["ladcp"] = c.ladcp_pattern;
+      j["ladcp_files"] = c.ladcp_files.size();
+    } else {
+      j["ladcp_stations"] = c.raw_stations.size();
+      j["pd0_files"] = rawFileCount(c);
+      j["raw"] = rawInputsJson(c.raw);
+    }
+    j["sadcp"] = c.use_sadcp ? c.sadcp_file : "none";
   }
   j["navigation"] = enumName(c.navigation);
+  if (!c.simulate) j["magnetic"] = magneticJson(c);  // (a simulation's: "declination")
   j["truth"] = R.has_truth ? "yes" : "no";
+  return j;
+}
+
+/// model.card: the deviation cards' settings as the fits used them (the
+/// walk's steps already resolved from model.hard_iron and model.joint).
+Json cardSettingsJson(const DeviationCardSettings& d) {
+  Json j;
+  j["enabled"] = d.enabled;
+  j["loss"] = enumName(d.loss);
+  j["loss_scale_cm_s"] = jsonNumber(d.loss_scale_cm_s);
+  j["walk"] = d.walk;
+  j["walk_const_deg"] = jsonNumber(d.walk_const_deg);
+  j["walk_hard_iron_nT"] = jsonNumber(d.walk_hard_iron_nT);
+  j["walk_soft_iron"] = jsonNumber(d.walk_soft_iron);
+  j["walk_first_harmonic_deg"] = jsonNumber(d.walk_first_harmonic_deg);
+  j["walk_second_harmonic_deg"] = jsonNumber(d.walk_second_harmonic_deg);
+  j["drift_steps_per_day"] = jsonNumber(d.drift_steps_per_day);
   return j;
 }
 
@@ -294,8 +349,12 @@ Json settingsJson(const CruiseConfig& c) {
   j["up_minutes"] = jsonNumber(r.up_window_s / 60);
   j["sadcp_layer_m"] = {jsonNumber(r.layer_top_m), jsonNumber(r.layer_bottom_m)};
   j["sadcp_sigma_floor_m_s"] = jsonNumber(r.sadcp_sigma_floor);
+  j["sadcp_time_slack_s"] = jsonNumber(r.sadcp_time_slack_s);
+  j["sadcp_max_distance_km"] = jsonNumber(r.sadcp_max_distance_km);
   j["depth_cell_m"] = jsonNumber(r.depth_cell_m);
   j["reference_bins"] = {r.reference_bin_first, r.reference_bin_last};
+  j["navigation_max_gap_s"] = jsonNumber(r.nav_max_gap_s);
+  j["min_ensembles"] = r.min_ensembles;
   j["oscillation_harmonics"] = enumName(r.oscillation_harmonics);
   j["fit"] = Json::array();
   for (CastWindow w : c.fit_casts) j["fit"].push_back(windowName(w));
@@ -304,6 +363,7 @@ Json settingsJson(const CruiseConfig& c) {
                {"range_deg", jsonNumber(c.grid.range_deg)},
                {"running_mean", c.grid.running_mean}};
   j["constant_scan_step_deg"] = jsonNumber(c.constant.scan_step_deg);
+  j["card"] = cardSettingsJson(c.card);
   return j;
 }
 
@@ -389,6 +449,13 @@ Json jointJson(const CruiseConfig& c, const JointFitResult& J, const char* model
   j["zero_prior_deg"] = jsonNumber(js.zero_prior_deg);
   j["start"] = enumName(js.start);
   j["oscillation_scatter_floor"] = js.oscillation_scatter_floor;
+  j["heading_oscillation"] = js.heading_oscillation;
+  j["oscillation_sigma_factors"] = Json::array();
+  for (double f : js.oscillation_sigma_factors) j["oscillation_sigma_factors"].push_back(jsonNumber(f));
+  j["drift_deg_per_day"] = jsonNumber(js.drift_prior);
+  j["scale_by_noise"] = js.scale_by_noise;
+  j["max_iterations"] = js.max_iterations;
+  j["function_tolerance"] = jsonNumber(js.function_tolerance);
   j["noise_scale"] = jsonNumber(J.noise_scale);
   j["effective_parameters"] = jsonNumber(J.effective_parameters);
   j["data_residuals"] = J.data_residuals;
@@ -588,6 +655,20 @@ Json modelChoiceJson(const CruiseResult& R) {
   return j;
 }
 
+/// Where the stations' declination came from: a magnetic model, a fixed
+/// value, or (a simulated cruise) the scenario's field, whose own model or
+/// fixed field the simulator used for every station.
+std::string declinationSource(const CruiseConfig& c) {
+  auto fixed = [](double deg) { return "fixed " + formatNumberCell(ColumnKind::kReal, 3, deg) + " deg"; };
+  if (c.simulate) {
+    const Scenario& sc = c.scenario;
+    return "simulated: " + (sc.fixed_H_nT > 0 ? fixed(sc.fixed_declination_deg) + ", H " +
+                                                    formatNumberCell(ColumnKind::kReal, 1, sc.fixed_H_nT) + " nT"
+                                              : "model " + sc.magnetic_model);
+  }
+  return c.declination_from_model ? "model " + c.magnetic_model : fixed(c.declination_deg);
+}
+
 Json summaryJson(const CruiseResult& R) {
   const CruiseConfig& c = R.config;
   Json j;
@@ -595,8 +676,7 @@ Json summaryJson(const CruiseResult& R) {
   j["cruise"] = c.cruise;
   j["config"] = c.file;
   j["inputs"] = inputsJson(R);
-  j["declination"] = c.declination_from_model ? "model " + c.magnetic_model
-                                              : "fixed " + formatNumberCell(ColumnKind::kReal, 3, c.declination_deg) + " deg";
+  j["declination"] = declinationSource(c);
   j["settings"] = settingsJson(c);
   j["segments"] = segmentsJson(c);
   j["counts"] = {{"stations", R.stations.size()}, {"used", R.stations.size() - R.skipped()},

@@ -56,7 +56,7 @@ void addPositionColumns(std::vector<StationColumn>* t) {
                        [](const StationResult& s) { return s.reduction.ensembles_used; }));
   t->push_back(real("max_depth_m", "m", "deepest package depth", 1,
                     [](const StationResult& s) { return s.reduction.max_depth_m; }));
-  t->push_back(real("package_turns", "1", "net turns of the measured heading", 2,
+  t->push_back(real("package_turns", "1", "net turns of the measured heading over the ensembles used", 2,
                     [](const StationResult& s) { return s.reduction.package_turns; }));
   t->push_back(real("flow_past_package_ms", "m s-1", "mean speed of the flow past the package", 4,
                     [](const StationResult& s) { return s.reduction.flow_past_package_ms; }));
@@ -108,6 +108,9 @@ void addVirtualCastColumns(const CruiseResult& R, std::vector<StationColumn>* t)
 void addStationFitColumns(std::vector<StationColumn>* t) {
   t->push_back(real("const_deg", "degree", "heading-independent offset, least squares", 3,
                     ifFitted([](const StationResult& s) { return s.constant.c_deg; })));
+  t->push_back(real("const_sd_deg", "degree",
+                    "sigma of const_deg at the station's own residual level", 3,
+                    ifFitted([](const StationResult& s) { return s.constant.sd_deg; })));
   t->push_back(real("const_scan_deg", "degree", "heading-independent offset, scan", 3,
                     ifFitted([](const StationResult& s) { return s.constant_scan.c_deg; })));
   t->push_back(real("grid_a_deg", "degree", "grid search cosine coefficient a (running mean)", 2,

@@ -2,6 +2,9 @@
 
 #include "compasscal/app/cruise_run.h"
 
+#include <cmath>
+#include <cstdio>
+
 namespace compasscal {
 
 namespace {
@@ -12,7 +15,8 @@ struct Kind {
 };
 // The producers: io/pd0_reader.cpp (checksum, resync, decoder),
 // io/pd0_cast.cpp (heading_bias, heading_alignment), app/raw_station.cpp,
-// app/model_choice.cpp (recommended_without_sigma).
+// app/model_choice.cpp (recommended_without_sigma), app/cruise_run.cpp
+// (implausible_constant).
 const Kind kKinds[] = {
     {"ensembles skipped (checksum)", "checksum", true},
     {"skipped: configuration changed", "pd0_config_change", true},
@@ -37,8 +41,20 @@ const Kind kKinds[] = {
     {"virtual cast unusable", "unusable_window"},
     {": truncated: the header announces", "truncated_ensemble"},
     {"trailing bytes hold no complete PD0 ensemble", "trailing_bytes"},
+    {"closed-form constant offset", "implausible_constant"},
 };
 }  // namespace
+
+std::string implausibleConstantWarning(const ConstantFit& c) {
+  if (!c.determined || !(std::fabs(c.c_deg) > kMaxPlausibleConstantDeg)) return "";
+  char b[256];
+  std::snprintf(b, sizeof b,
+                "closed-form constant offset %.1f deg (sigma %.1f) beyond +-%.0f deg: the LADCP's "
+                "velocity points away from the SADCP's (a weak flow or an error the constant "
+                "cannot represent); not a heading offset to apply",
+                c.c_deg, c.sd_deg, kMaxPlausibleConstantDeg);
+  return b;
+}
 
 std::string warningKind(const std::string& message) {
   for (const Kind& k : kKinds)

@@ -764,8 +764,8 @@ void summariseStation(const LadcpCast& cast, const CastPlan& plan,
   for (std::size_t pos = 0; pos < J; ++pos) {
     const std::size_t j = plan.ensemble[pos];
     R->max_depth_m = std::max(R->max_depth_m, cast.depth[j]);
-    if (pos > 0)
-      turns += wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]) / 360.0;
+    const double dh = pos > 0 ? wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]) : 0.0;
+    if (std::isfinite(dh)) turns += dh / 360.0;  // (an ensemble without a heading adds nothing)
     flow += std::abs(referenceMean(cast, j, ref));
     if (std::isfinite(cast.heading[j]))
       ++R->heading_histogram[static_cast<std::size_t>(wrap360(cast.heading[j]) / 10.0) % 36];

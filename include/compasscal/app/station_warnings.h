@@ -5,6 +5,8 @@
 #include <map>
 #include <string>
 
+#include "compasscal/solvers/constant_offset.h"
+
 namespace compasscal {
 
 struct CruiseResult;
@@ -16,9 +18,20 @@ struct CruiseResult;
 /// outside_ctd_record, ctd_depth_gaps, ctd_pressure_spikes, ctd_pressure_stuck,
 /// tilted_ensembles, stuck_compass, recommended_without_sigma,
 /// ship_on_station (navigation ctd_header), unusable_window,
-/// truncated_ensemble, trailing_bytes; "other" for
+/// truncated_ensemble, trailing_bytes, implausible_constant; "other" for
 /// anything else.
 std::string warningKind(const std::string& message);
+
+/// A station's closed-form constant beyond +-kMaxPlausibleConstantDeg: the
+/// LADCP's velocity in the layer points away from the SADCP's, which no
+/// compass mounted the right way round gives; a weak flow, or a
+/// heading-dependent error that no constant represents (the simulated
+/// kn9710's station 93: 150 deg at 5 cm/s of SADCP flow, where the card's
+/// constant is -0.5 +- 0.5).  The warning (kind implausible_constant), or
+/// "" where the constant is within the bound or undetermined; said because
+/// the exports carry the constant as a heading offset.
+constexpr double kMaxPlausibleConstantDeg = 90;
+std::string implausibleConstantWarning(const ConstantFit& constant);
 
 /// Does a warning of this kind say that whole ensembles of the station's
 /// files were left out (pd0_config_change, checksum, resync,

@@ -166,7 +166,7 @@ struct StationReduction {
   double max_depth_m = 0;
   int ensembles_used = 0;
   int ensembles_total = 0;
-  double package_turns = 0;           ///< net turns of the measured heading
+  double package_turns = 0;           ///< net turns of the measured heading over the planned (in-water) ensembles
   double flow_past_package_ms = 0;    ///< mean |reference-bin velocity|, m/s
   /// Ensembles used per 10-degree bin of measured heading (bin k covers
   /// [10k, 10k + 10) deg): which headings the package sampled.

@@ -1,6 +1,7 @@
 // compasscal: the heading-independent constant offset per station (paper §3.1).
 #pragma once
 
+#include <cmath>
 #include <vector>
 
 #include "compasscal/reduce/virtual_cast.h"
@@ -12,6 +13,10 @@ struct ConstantFit {
   double c_deg = 0;      ///< the offset, deg, in (-180, 180]
   double cost = 0;       ///< sum_v |V_v(c) - S_v|^2 / sigma_v^2 (dimensionless)
   bool determined = true;///< false when no virtual cast has weight (M_v = 0)
+  /// The closed form's sigma, deg (>= 0; NaN where undetermined): its
+  /// Gauss-Newton variance at the noise level of the station's own residual
+  /// (fitConstantOffset only; docs/design.md §4, "Constant offset").
+  double sd_deg = NAN;
 };
 
 /// Closed form (a weighted orthogonal Procrustes problem): minimises
