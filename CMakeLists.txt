@@ -123,16 +123,19 @@ target_link_libraries(compasscal PRIVATE ${COMPASSCAL_LIBS})
 if(TARGET CLI11::CLI11)
   target_link_libraries(compasscal PRIVATE CLI11::CLI11)
 endif()
-# compasscal --version: the project version and the git commit at configure
-# time ("unknown" outside a git checkout).
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE COMPASSCAL_GIT_COMMIT
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE COMPASSCAL_GIT_RC)
-if(NOT COMPASSCAL_GIT_RC EQUAL 0 OR NOT COMPASSCAL_GIT_COMMIT)
-  set(COMPASSCAL_GIT_COMMIT unknown)
-endif()
-target_compile_definitions(compasscal PRIVATE
-  COMPASSCAL_VERSION="${PROJECT_VERSION}" COMPASSCAL_GIT_COMMIT="${COMPASSCAL_GIT_COMMIT}")
+# compasscal --version: the project version and the git commit the binary
+# was built from, read at every build (a header rewritten only when the
+# commit changed; "unknown" outside a git checkout). Until 2026-12-25 it
+# was read at configure time, so a rebuild after new commits named an old one.
+set(COMPASSCAL_GIT_COMMIT_HEADER ${CMAKE_BINARY_DIR}/generated/compasscal_git_commit.h)
+add_custom_target(compasscal_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${COMPASSCAL_GIT_COMMIT_HEADER}
+          -P ${CMAKE_SOURCE_DIR}/cmake/git_commit.cmake
+  BYPRODUCTS ${COMPASSCAL_GIT_COMMIT_HEADER}
+  COMMENT "" VERBATIM)
+add_dependencies(compasscal compasscal_git_commit)
+target_include_directories(compasscal PRIVATE ${CMAKE_BINARY_DIR}/generated)
+target_compile_definitions(compasscal PRIVATE COMPASSCAL_VERSION="${PROJECT_VERSION}")
 
 # ---- install: the layer libraries, the headers, a CMake package config
 # (find_package(compasscal) gives compasscal::compasscal) and the CLI.

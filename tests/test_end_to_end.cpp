@@ -954,7 +954,16 @@ TEST(EndToEnd, SegmentSeenOnlyToSecondOrderIsNotIdentifiable) {
   std::ifstream in(dir + "/exports.csv");
   int joint_rows = 0, recommended_rows = 0;
   for (std::string line; std::getline(in, line);) {
-    EXPECT_EQ(line.find(",,"), std::string::npos) << line;
+    if (line.empty() || line[0] == '#' || line.rfind("station,", 0) == 0) continue;
+    // every field given but LDEO_IX's hdg_offset (field 6), which only a
+    // constant model (a = b = 0) has
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    ASSERT_GE(f.size(), 8u) << line;
+    const bool constant = f[4] == "0.000" && f[5] == "0.000";
+    for (std::size_t i = 0; i < f.size(); ++i)
+      EXPECT_EQ(f[i].empty(), i == 6 && !constant) << "field " << i << ": " << line;
     if (line.find(",KVH-second,heading_dependent_joint,") != std::string::npos) ++joint_rows;
     if (line.find(",KVH-second,recommended,") != std::string::npos) {
       ++recommended_rows;

@@ -92,6 +92,17 @@ TEST(HostileCli, VersionFromCMakeAndGit) {
   EXPECT_EQ(r.rc, 0);
   EXPECT_TRUE(std::regex_search(r.out, std::regex("^compasscal [0-9]+\\.[0-9]+\\.[0-9]+ \\(git ([0-9a-f]{7,}|unknown)\\)")))
       << r.out;
+  // the commit the source tree is at (the binary is built from it before
+  // the tests run), where the tree is a git checkout: read at build time,
+  // not at the last configure
+  const std::string head_file = "/tmp/compasscal_test_head_" + std::to_string(::getpid());
+  if (std::system(("git -C '" + compasscal_test::sourceDir() + "' rev-parse --short=12 HEAD > " +
+                   head_file + " 2>/dev/null").c_str()) == 0) {
+    std::string head = slurp(head_file);
+    head.erase(head.find_last_not_of("\n") + 1);
+    EXPECT_NE(r.out.find("(git " + head + ")"), std::string::npos) << r.out << " against HEAD " << head;
+  }
+  std::remove(head_file.c_str());
 }
 
 // Issue 12: "A subcommand is required" for an unknown subcommand.

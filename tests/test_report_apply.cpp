@@ -1145,6 +1145,59 @@ TEST(DeviationTable, EveryModelAndTheRecommendedAgreeWithStationsCsv) {
   EXPECT_FALSE(recommended.count(""));
 }
 
+// ldeo_deviation_table.m, applied as LDEO_IX's misc_fix_compass.m does
+// (the table interpolated linearly at the measured heading, the velocity
+// turned clockwise by it), turns a velocity as the recommended model
+// rebuilt from stations.csv does, w exp(-iC), to the interpolation error of
+// a 5-degree table; stations without a recommended model have no case.
+TEST(LdeoDeviationTable, AppliedAsLdeoIxDoesItIsTheRecommendedCorrection) {
+  const CardCruise& c = cardCruise();
+  const RunOutputFolder run = readRunOutputFolder(c.out);
+  const CorrectionModel cruise_model = recommendedModel(run);
+  std::ifstream m(c.out + "/ldeo_deviation_table.m");
+  ASSERT_TRUE(m.good());
+  std::map<int, std::pair<std::vector<double>, std::vector<double>>> tables;
+  std::string line;
+  int station = -1;
+  while (std::getline(m, line)) {
+    if (line.rfind("  case ", 0) == 0) station = std::stoi(line.substr(7));
+    if (line.rfind("    t = [", 0) != 0) continue;
+    std::string second;
+    ASSERT_TRUE(std::getline(m, second));
+    std::istringstream h(line.substr(9)), v(second.substr(0, second.find(']')));
+    double x;
+    while (h >> x) tables[station].first.push_back(x);
+    while (v >> x) tables[station].second.push_back(x);
+  }
+  double worst = 0;
+  int with_best = 0;
+  for (std::size_t row = 0; row < run.stations.rows.size(); ++row) {
+    const int number = static_cast<int>(run.stations.number(row, "station"));
+    HeadingModel model;
+    const bool has = !run.stations.text(row, "best_model").empty() &&
+                     stationCorrection(run.stations, row,
+                                       stationRecommendedModel(run, row, cruise_model), &model);
+    ASSERT_EQ(tables.count(number) == 1, has) << "station " << number;
+    if (!has) continue;
+    ++with_best;
+    const auto& [heading, dev] = tables[number];
+    ASSERT_EQ(heading.size(), 73u);
+    ASSERT_EQ(dev.size(), 73u);
+    EXPECT_EQ(heading.front(), 0);
+    EXPECT_EQ(heading.back(), 360);
+    for (double th = 0.35; th < 360; th += 0.7) {
+      const std::size_t k = static_cast<std::size_t>(th / 5);
+      const double f = (th - heading[k]) / 5, c_ldeo = dev[k] + f * (dev[k + 1] - dev[k]);
+      const Complex w(0.3, -0.1);
+      const Complex ldeo = w * std::polar(1.0, -c_ldeo * kDegToRad);  // uvrot: clockwise
+      const Complex ours = w * std::polar(1.0, -model.correction(th) * kDegToRad);
+      worst = std::max(worst, std::abs(std::arg(ldeo / ours)) * kRadToDeg);
+    }
+  }
+  EXPECT_GT(with_best, 0);
+  EXPECT_LT(worst, 0.1) << "deg: a 5-degree table's linear interpolation";
+}
+
 // corrected.nc names, per station, the model its *_recommended variables
 // carry: stations.csv's best_model (the card cruise, where the card is
 // recommended in some segments and not in others).
@@ -1168,6 +1221,48 @@ TEST(CorrectedNetcdf, NamesTheRecommendedModelPerStation) {
   std::string title;
   nc.getAtt("title").getValues(title);
   EXPECT_NE(title.find("recommended model"), std::string::npos) << title;
+}
+
+// A skipped station (26 of the demo cruise, outside every segment) is not
+// in corrected.nc: recommended_model follows the file's stations, not the
+// run's (until 2026-12-25 every name from station 26 on was one place off).
+TEST(CorrectedNetcdf, RecommendedModelFollowsTheFilesStationsPastASkippedOne) {
+  std::ifstream in(compasscal_test::sourceDir() + "/configs/demo.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string yaml = text.str();
+  const std::string kvh = "{name: KVH, stations: [26, 40]}";
+  ASSERT_NE(yaml.find(kvh), std::string::npos);
+  yaml.replace(yaml.find(kvh), kvh.size(), "{name: KVH, stations: [27, 40]}");
+  const std::string dir = compasscal_test::tempFolder("corrected_skipped");
+  CruiseConfig config = cruiseConfigFromText(yaml, dir + "/demo.yaml", dir);
+  const CruiseResult R = runCruise(config, RunOptions{});
+  writeRunOutputs(R, dir + "/out");
+  std::vector<std::string> expected;  // best_model of the fitted stations, in order
+  int skipped = 0;
+  for (const StationResult& st : R.stations) {
+    skipped += st.skipped;
+    if (st.in_joint) expected.push_back(st.best.ok ? st.best.model : "");
+  }
+  ASSERT_EQ(skipped, 1);
+  netCDF::NcFile nc(dir + "/out/corrected.nc", netCDF::NcFile::read);
+  const std::size_t n = nc.getDim("station").getSize();
+  ASSERT_EQ(n, expected.size());
+  std::vector<char*> names(n);
+  nc.getVar("recommended_model").getVar(names.data());
+  std::vector<int> numbers(n);
+  nc.getVar("station").getVar(numbers.data());
+  std::set<std::string> models;
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_EQ(std::string(names[i]), expected[i]) << "station " << numbers[i];
+    models.insert(names[i]);
+  }
+  nc_free_string(n, names.data());
+  EXPECT_GE(models.size(), 2u) << "(the check needs segments recommending different models)";
+  std::vector<char*> casts(3);
+  nc.getVar("cast_name").getVar(casts.data());
+  EXPECT_EQ(std::string(casts[0]) + " " + casts[1] + " " + casts[2], "down up mean");
+  nc_free_string(3, casts.data());
 }
 
 TEST(ApplyCorrection, UnknownModelIsRefusedNamingTheValidOnes) {

@@ -114,6 +114,7 @@ struct CorrectedFile {
   }
 
   void putVirtualCasts() {
+    putCastNames();
     putPerCast("sadcp_u", [](const StationResult& s, int w) { return s.reduction.cast[w].sadcp.real(); },
                "SADCP eastward velocity of the virtual cast");
     putPerCast("sadcp_v", [](const StationResult& s, int w) { return s.reduction.cast[w].sadcp.imag(); },
@@ -134,9 +135,21 @@ struct CorrectedFile {
     NcVar x = f.addVar("recommended_model", ncString, ds);
     x.putAtt("long_name", "the model choice's recommended model, whose correction the "
                           "*_recommended variables carry");
+    // (the file's stations, in_joint ones: until 2026-12-25 every station of
+    // the run, which put the names of a cruise with a skipped station one
+    // place off from there on)
     std::vector<const char*> p;
-    for (const StationResult& s : R.stations) p.push_back(s.best.ok ? s.best.model.c_str() : "");
+    for (const StationResult* s : st) p.push_back(s->best.ok ? s->best.model.c_str() : "");
     if (!p.empty()) x.putVar(p.data());
+  }
+
+  /// The virtual cast of each index of the cast dimension, as a variable
+  /// (the global attribute cast_names says the same).
+  void putCastNames() {
+    NcVar x = f.addVar("cast_name", ncString, dc);
+    x.putAtt("long_name", "virtual cast of each index of the cast dimension");
+    const char* names[3] = {"down", "up", "mean"};
+    x.putVar(names);
   }
 
   /// One profile component per station and depth cell.

@@ -11,6 +11,7 @@
 #include "compasscal/app/model_choice.h"
 #include "compasscal/app/station_columns.h"
 #include "compasscal/app/station_warnings.h"
+#include "compasscal/core/printable_text.h"
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/report/tool_exports.h"
@@ -125,7 +126,11 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
       deg("c_deg", "constant offset c", [](const Row& r) { return r.c_deg; }),
       deg("a_deg", "cosine coefficient a", [](const Row& r) { return r.a_deg; }),
       deg("b_deg", "sine coefficient b", [](const Row& r) { return r.b_deg; }),
-      deg("ldeo_hdg_offset_deg", "LDEO_IX p.hdg_offset", [](const Row& r) { return r.e.ldeo_hdg_offset_deg; }),
+      // (a heading-dependent model's mean alone is no correction: LDEO_IX
+      // takes it as ldeo_deviation_table.m, as corrections.csv leaves it)
+      deg("ldeo_hdg_offset_deg", "LDEO_IX p.hdg_offset (constant models only)", [](const Row& r) {
+        return r.a_deg == 0 && r.b_deg == 0 ? r.e.ldeo_hdg_offset_deg : NAN;
+      }),
       textColumn<Row>("ladcpproc_c", "ladcpproc -c option", [](const Row& r) {
         const auto n = [](double x) { return formatNumberCell(ColumnKind::kReal, 3, x); };
         return "-c " + n(r.e.ladcpproc_offset_deg) + "," + n(r.e.ladcpproc_cos_deg) + "," +
@@ -203,6 +208,50 @@ void writeDeviationTable(const CruiseResult& R, const std::string& path) {
     columns.push_back(correction("recommended_up_head_correction_deg",
                                  "recommended correction C of the up head", &Row::recommended_up_deg));
   writeCsvFile(path, columns, rows);
+}
+
+/// One station's LDEO_IX deviation table: the recommended correction C
+/// (deg) at the down head's measured heading 0, 5, ..., 360 deg, as the
+/// two-row Matlab array `p.down_deviation_table` takes it; "" where the
+/// station has no recommended correction.
+std::string ldeoTableRows(const StationResult& st) {
+  const StationDeviation rec{st.best.heading, st.best.ok};
+  std::string headings, corrections;
+  for (int k = 0; k <= 72; ++k) {
+    const double c = rec.at(5.0 * k);
+    if (!std::isfinite(c)) return "";
+    char b[32];
+    std::snprintf(b, sizeof b, " %d", 5 * k);
+    headings += b;
+    std::snprintf(b, sizeof b, " %.3f", c);
+    corrections += b;
+  }
+  return "[" + headings.substr(1) + "\n" + std::string(10, ' ') + corrections.substr(1) + "]";
+}
+
+/// ldeo_deviation_table.m: a Matlab function giving each station's
+/// deviation table for LDEO_IX's misc_fix_compass.m (GEOMAR/LDEO version
+/// 10.x, p.down_deviation_table, interpolated at the down-looker's recorded
+/// heading and applied with uvrot, clockwise for positive, as
+/// w exp(-iC); docs/design.md §9), the recommended model per station.
+void writeLdeoDeviationTable(const CruiseResult& R, const std::string& path) {
+  AtomicTextFile f(path);
+  std::ostream& o = f.out();
+  o << "function t = ldeo_deviation_table(stn)\n"
+    << "% LDEO_IX deviation tables of cruise " << printableExcerpt(R.config.cruise, 80)
+    << ", written by compasscal " COMPASSCAL_VERSION "\n"
+    << "% (the recommended model per station, the down head's correction C in deg at\n"
+    << "% its measured heading 0:5:360; positive turns the velocities clockwise).\n"
+    << "% In cast_params.m:  p.down_deviation_table = ldeo_deviation_table(stn);\n"
+    << "% (misc_fix_compass.m, version 0.3 of 2013 and later; a station without a\n"
+    << "% correction gives [], which applies none). Do not also put C in p.hdg_offset.\n"
+    << "switch stn\n";
+  for (const StationResult& st : R.stations) {
+    const std::string rows = st.skipped ? "" : ldeoTableRows(st);
+    if (!rows.empty()) o << "  case " << st.number << "\n    t = " << rows << ";\n";
+  }
+  o << "  otherwise\n    t = [];\nend\nend\n";
+  f.commit();
 }
 
 /// Heading statistics of every head of every station.
@@ -724,7 +773,7 @@ namespace {
 /// Every file a run may write into its output folder.
 const char* const kOutputNames[] = {"stations.csv", "table1.csv", "summary.json",
                                     "heads.csv", "compass_comparison.csv", "exports.csv",
-                                    "deviation_table.csv", "corrected.nc",
+                                    "deviation_table.csv", "ldeo_deviation_table.m", "corrected.nc",
                                     // written after the run by the report (app/cruise_report.h)
                                     "stations.nc", "report.html", "figures"};
 
@@ -742,6 +791,7 @@ void writeOutputFiles(const CruiseResult& R, const std::string& folder) {
   if (dual) writeCompassComparison(R, folder + "/compass_comparison.csv");
   writeToolExports(R, folder + "/exports.csv");
   writeDeviationTable(R, folder + "/deviation_table.csv");
+  writeLdeoDeviationTable(R, folder + "/ldeo_deviation_table.m");
   if (R.config.joint_enabled) writeCorrectedNetcdf(R, folder + "/corrected.nc");
 }
 

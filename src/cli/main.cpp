@@ -37,6 +37,7 @@
 #include "compasscal/app/station_columns.h"
 #include "compasscal/core/parallel_for.h"
 #include "compasscal/report/cruise_report.h"
+#include "compasscal_git_commit.h"  // COMPASSCAL_GIT_COMMIT (generated at build time)
 
 using namespace compasscal;
 

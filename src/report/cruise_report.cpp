@@ -338,7 +338,10 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
          "between stations.</p>\n";
   } else {
     o << "<p>Per compass segment and model; the heading-dependent or -independent model with "
-         "the lowest RMS is highlighted.</p>\n";
+         "the lowest RMS is highlighted: the best fit to these same data, in-sample, which "
+         "favours the models with the most freedom. "
+         "Which model to use is the model choice's, below, by cross-validation; its row is "
+         "<code>recommended</code>.</p>\n";
     for (const char* cast : {"mean", "down", "up"}) {
       o << "<h3>" << cast << " cast</h3>\n";
       table1Html(o, run.table1, cast);
