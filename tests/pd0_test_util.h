@@ -117,21 +117,44 @@ class TempDir {
   std::vector<std::string> files_;
 };
 
-/// Set the EX byte (coordinate transformation) of the ensemble at byte
-/// offset p of a PD0 buffer to `ex` (a function of its value), and mend
-/// its checksum.
-template <typename NewValue>
-void setCoordinateTransform(std::vector<std::uint8_t>* b, std::size_t p, NewValue ex) {
+/// Edit the fixed leader of the ensemble at byte offset p of a PD0 buffer
+/// (edit(fixed) gets its first byte; the writer's layout, fixed leader
+/// first) and mend the ensemble's checksum.
+template <typename Edit>
+void editFixedLeader(std::vector<std::uint8_t>* b, std::size_t p, Edit edit) {
   namespace pd0 = compasscal::pd0;
   std::uint8_t* e = b->data() + p;
   const std::size_t nbytes = pd0::u16(e + pd0::Header::kByteCount);
   const std::size_t fixed = pd0::u16(e + pd0::Header::kOffsets);  // the first data type
   if (pd0::u16(e + fixed) != pd0::kFixedLeaderId) throw std::runtime_error("no fixed leader first");
-  std::uint8_t& byte = e[fixed + pd0::FixedLeader::kCoordTransform];
-  byte = static_cast<std::uint8_t>(ex(byte));
+  edit(e + fixed);
   const unsigned sum = pd0::checksum(e, nbytes);
   e[nbytes] = static_cast<std::uint8_t>(sum & 0xFF);
   e[nbytes + 1] = static_cast<std::uint8_t>(sum >> 8);
+}
+
+/// Set the EX byte (coordinate transformation) of the ensemble at byte
+/// offset p of a PD0 buffer to `ex` (a function of its value), and mend
+/// its checksum.
+template <typename NewValue>
+void setCoordinateTransform(std::vector<std::uint8_t>* b, std::size_t p, NewValue ex) {
+  editFixedLeader(b, p, [&ex](std::uint8_t* f) {
+    std::uint8_t& byte = f[compasscal::pd0::FixedLeader::kCoordTransform];
+    byte = static_cast<std::uint8_t>(ex(byte));
+  });
+}
+
+/// Give every ensemble of a PD0 buffer (decoded as `f`) the beam angle `deg`
+/// through the system configuration's "other" code (MSB bits 0..1 = 3) and
+/// the fixed leader's beam-angle byte 58.
+template <typename File>
+void setOtherBeamAngle(std::vector<std::uint8_t>* b, const File& f, std::uint8_t deg) {
+  namespace pd0 = compasscal::pd0;
+  for (const auto& e : f.ensembles)
+    editFixedLeader(b, e.byte_offset, [deg](std::uint8_t* fl) {
+      fl[pd0::FixedLeader::kSystemConfig + 1] |= 0x03;
+      fl[pd0::FixedLeader::kBeamAngle] = deg;
+    });
 }
 
 /// Flip the EX byte's "tilts used" bit (a configuration change).

@@ -143,6 +143,16 @@ struct SmallRawCruise {
   CruiseResult rerun() const { return runConfig(dir + "/cruise.yaml", "down"); }
 };
 
+/// Rewrite the PD0 file at `path`: edit(bytes, decoded) changes the bytes
+/// (the ensembles' byte offsets are the decoded file's).
+void editPd0(const std::string& path,
+             const std::function<void(std::vector<std::uint8_t>&, const Pd0File&)>& edit) {
+  std::vector<std::uint8_t> bytes = pd0test::readBytes(path);
+  const Pd0File f = decodePd0(bytes.data(), bytes.size(), path);
+  edit(bytes, f);
+  pd0test::writeBytes(path, bytes);
+}
+
 int warningsWith(const StationResult& st, const std::string& text) {
   int n = 0;
   for (const std::string& w : st.warnings) n += w.find(text) != std::string::npos;
@@ -337,4 +347,41 @@ TEST(RawRoute, ConfigurationChangeIsNamedInTheSkipReason) {
   EXPECT_NE(sm.skip_reason.find("(coordinate transformation (EX) "), std::string::npos)
       << sm.skip_reason;
   EXPECT_FALSE(M.stations[0].skipped) << M.stations[0].skip_reason;
+}
+
+// Station 2's down-looker recorded with an impossible beam angle (system
+// configuration "other", fixed-leader byte 90 or 0 deg): the station is
+// skipped with a reason that names the file, the ensemble and the value.
+// Before, 90 deg gave velocities of 1e15 cm/s into the segment's Table 1
+// without a word, and 0 deg lost the station to "cannot align the CTD and
+// LADCP clocks".  The byte at 20 deg gives the clean run's station.
+TEST(RawRoute, ImpossibleBeamAngleSkipsTheStationByName) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("beam_angle");
+  const std::string pd0 = c.dir + "/raw/STA_002_01m.000";
+  const std::vector<std::uint8_t> clean = pd0test::readBytes(pd0);
+  for (const int deg : {90, 0, 20}) {
+    pd0test::writeBytes(pd0, clean);
+    editPd0(pd0, [deg](std::vector<std::uint8_t>& b, const Pd0File& f) {
+      pd0test::setOtherBeamAngle(&b, f, static_cast<std::uint8_t>(deg));
+    });
+    const CruiseResult R = c.rerun();
+    ASSERT_EQ(R.stations.size(), 3u);
+    const StationResult& st = R.stations[1];
+    EXPECT_FALSE(R.stations[0].skipped) << R.stations[0].skip_reason;
+    if (deg == 20) {
+      ASSERT_FALSE(st.skipped) << st.skip_reason;
+      EXPECT_EQ(st.misfit, c.clean.stations[1].misfit);
+      continue;
+    }
+    ASSERT_TRUE(st.skipped) << deg;
+    EXPECT_EQ(st.skip_reason.rfind(pd0 + ": byte offset 0: beam angle " + std::to_string(deg) +
+                                       " deg (system configuration 0x",
+                                   0),
+              0u)
+        << st.skip_reason;
+    EXPECT_NE(st.skip_reason.find("fixed leader of ensemble 1) outside 1..60 deg"),
+              std::string::npos)
+        << st.skip_reason;
+  }
 }

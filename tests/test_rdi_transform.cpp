@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <iostream>
 
 #include "compasscal/core/conventions.h"
 #include "compasscal/io/pd0_reader.h"
+#include "compasscal/io/pd0_writer.h"
 #include "compasscal/io/rdi_transform.h"
 #include "pd0_test_util.h"
 
@@ -215,4 +217,55 @@ TEST(RdiTransform, RealCastHeadsAgreeOnlyWithRdiConventions) {
   EXPECT_LT(rdi, 0.45);  // single-ping noise of two 8 m cells 16 m apart
   EXPECT_GT(no_flip, rdi + 0.3);
   EXPECT_GT(transposed, rdi + 0.1);
+}
+
+// A fixed leader whose system configuration says "other" beam angle with a
+// beam-angle byte of 90 or 0 deg (no Janus head): the beam to instrument
+// transform refuses it, naming the file, the ensemble and the value.  Before,
+// 90 deg gave velocities of 1e15 cm/s (1 / cos 90) and 0 deg none, silently.
+// The byte at 20 deg decodes as the code for 20 deg does, to the bit.
+TEST(RdiTransform, ImpossibleBeamAngleIsRefusedByName) {
+  LadcpCast cast;
+  const std::size_t nj = 6, nc = 3;
+  cast.bin_distance = {10, 18, 26};
+  for (std::size_t j = 0; j < nj; ++j) {
+    cast.time.push_back(1.42e9 + 1.5 * j);
+    cast.heading.push_back(40.0 * j);
+    cast.pitch.push_back(1.5);
+    cast.roll.push_back(-2.0);
+    for (std::size_t c = 0; c < nc; ++c) {
+      cast.u.push_back(0.1 + 0.01 * c);
+      cast.v.push_back(-0.2);
+      cast.w.push_back(0.05 * j);
+    }
+  }
+  const std::vector<std::uint8_t> clean = encodePd0(cast);
+  const Pd0File f = decodePd0(clean.data(), clean.size(), "cast.000");
+  ASSERT_DOUBLE_EQ(f.config.beam_angle_deg, 20.0);
+  const Pd0Velocities want = toInstrumentVelocities(f);
+  auto withAngle = [&](std::uint8_t deg) {
+    std::vector<std::uint8_t> b = clean;
+    pd0test::setOtherBeamAngle(&b, f, deg);
+    return decodePd0(b.data(), b.size(), "cast.000");
+  };
+  const Pd0File twenty = withAngle(20);
+  EXPECT_EQ(twenty.config.system_config & 0x0300u, 0x0300u);
+  const Pd0Velocities got = toInstrumentVelocities(twenty);
+  ASSERT_EQ(got.vel.size(), want.vel.size());
+  for (std::size_t i = 0; i < got.vel.size(); ++i)
+    EXPECT_EQ(std::memcmp(&got.vel[i], &want.vel[i], sizeof(double)), 0) << i;
+  for (const std::uint8_t deg : {std::uint8_t{90}, std::uint8_t{0}, std::uint8_t{61}}) {
+    const Pd0File bad = withAngle(deg);
+    ASSERT_EQ(bad.ensembles.size(), nj);  // decoded as recorded, refused where used
+    try {
+      toInstrumentVelocities(bad);
+      ADD_FAILURE() << "beam angle " << int(deg) << " accepted";
+    } catch (const Pd0Error& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind("cast.000: byte offset 0: beam angle " + std::to_string(deg) + " deg", 0), 0u)
+          << what;
+      EXPECT_NE(what.find("fixed leader of ensemble 1) outside 1..60 deg"), std::string::npos) << what;
+    }
+    EXPECT_THROW(toEarthVelocities(bad), Pd0Error);
+  }
 }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -57,6 +58,26 @@ void requireFourBeams(const Pd0File& file, const char* what) {
                    std::string(what) + ": needs 4 beams, the file has " +
                        std::to_string(file.config.beams));
   }
+}
+
+/// Refuse a beam angle no Janus head has (a system configuration saying
+/// "other" with a fixed-leader beam-angle byte of 0 or 90 gave velocities of
+/// 1e15 cm/s or none): naming the file, the ensemble whose fixed leader set
+/// the configuration, and the value.
+void requirePhysicalBeamAngle(const Pd0File& file) {
+  const double a = file.config.beam_angle_deg;
+  if (a >= kMinBeamAngleDeg && a <= kMaxBeamAngleDeg) return;
+  const Pd0Ensemble* first = file.ensembles.empty() ? nullptr : &file.ensembles.front();
+  char word[16];
+  std::snprintf(word, sizeof word, "0x%04X", static_cast<unsigned>(file.config.system_config));
+  std::string what = "beam angle " + numberText(a) + " deg (system configuration " + word +
+                     ", fixed leader of ensemble " +
+                     (first ? std::to_string(first->number) : std::string("none")) +
+                     ") outside " + numberText(kMinBeamAngleDeg) + ".." +
+                     numberText(kMaxBeamAngleDeg) +
+                     " deg (RDI heads have 15, 20, 25 or 30 deg): the beam to instrument "
+                     "transform needs the real one";
+  throw Pd0Error(file.source, first ? first->byte_offset : 0, what);
 }
 
 }  // namespace
@@ -155,6 +176,7 @@ Pd0Velocities toInstrumentVelocities(const Pd0File& file, const Pd0TransformOpti
                          " coordinates cannot be turned back into instrument coordinates");
   }
   requireFourBeams(file, "beam to instrument transform");
+  requirePhysicalBeamAngle(file);
   Pd0Velocities out = emptyLike(file, Pd0Coordinates::Instrument);
   const std::size_t beams = static_cast<std::size_t>(cfg.beams);
   const Matrix4 m = beamToInstrumentMatrix(cfg.beam_angle_deg, cfg.convex);  // once per file

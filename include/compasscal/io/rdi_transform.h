@@ -36,6 +36,12 @@ using Matrix3 = std::array<std::array<double, 3>, 3>;
 using Matrix4 = std::array<std::array<double, 4>, 4>;
 using Vector4 = std::array<double, 4>;
 
+/// The beam angles (from the vertical) toInstrumentVelocities accepts, deg:
+/// RDI makes 15, 20, 25 and 30 deg heads; outside 1..60 deg the fixed
+/// leader's value is taken as corrupt, not as a head.
+constexpr double kMinBeamAngleDeg = 1;
+constexpr double kMaxBeamAngleDeg = 60;
+
 /// RDI's beam -> instrument matrix: (X, Y, Z, E) = B (b1, b2, b3, b4).
 /// beam_angle_deg in (0, 90), convex true for convex heads.
 Matrix4 beamToInstrumentMatrix(double beam_angle_deg, bool convex);
@@ -87,7 +93,9 @@ Pd0Velocities recordedVelocities(const Pd0File& file);
 /// Instrument-frame velocities, m/s: beam data transformed with the file's
 /// beam angle and convex/concave; instrument data as recorded.  Throws
 /// Pd0Error for data recorded in ship or earth coordinates (not invertible
-/// without the instrument's tilt handling) or with fewer than 4 beams.
+/// without the instrument's tilt handling), with fewer than 4 beams, or with
+/// a beam angle outside kMinBeamAngleDeg..kMaxBeamAngleDeg (naming the
+/// value and the ensemble whose fixed leader gave it).
 Pd0Velocities toInstrumentVelocities(const Pd0File& file,
                                      const Pd0TransformOptions& opt = {});
 
