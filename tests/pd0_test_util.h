@@ -162,6 +162,42 @@ inline void flipCoordinateTransform(std::vector<std::uint8_t>* b, std::size_t p)
   setCoordinateTransform(b, p, [](unsigned ex) { return ex ^ 0x04u; });
 }
 
+/// The ensembles of a PD0 buffer (decoded as `f`) rebuilt without the data
+/// type `id` (e.g. correlation 0x0200, as RDI's WD command can leave it
+/// out): header offsets and byte count moved, checksums recomputed.
+template <typename File>
+std::vector<std::uint8_t> withoutDataType(const std::vector<std::uint8_t>& b, const File& f,
+                                          std::uint16_t id) {
+  namespace pd0 = compasscal::pd0;
+  using H = pd0::Header;
+  std::vector<std::uint8_t> out;
+  for (const auto& ens : f.ensembles) {
+    const std::uint8_t* e = b.data() + ens.byte_offset;
+    const std::size_t nbytes = pd0::u16(e + H::kByteCount), n = e[H::kDataTypes];
+    std::vector<std::size_t> offs;
+    for (std::size_t i = 0; i < n; ++i) offs.push_back(pd0::u16(e + H::kOffsets + 2 * i));
+    std::vector<std::vector<std::uint8_t>> kept;  // the other blocks, in header order
+    for (std::size_t i = 0; i < n; ++i) {
+      std::size_t end = nbytes;
+      for (std::size_t o : offs)
+        if (o > offs[i] && o < end) end = o;
+      if (pd0::u16(e + offs[i]) != id) kept.emplace_back(e + offs[i], e + end);
+    }
+    std::vector<std::uint8_t> r(e, e + H::kOffsets + 2 * kept.size());
+    r[H::kDataTypes] = static_cast<std::uint8_t>(kept.size());
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      pd0::put16(r.data() + H::kOffsets + 2 * i, static_cast<unsigned>(r.size()));
+      r.insert(r.end(), kept[i].begin(), kept[i].end());
+    }
+    pd0::put16(r.data() + H::kByteCount, static_cast<unsigned>(r.size()));
+    const unsigned sum = pd0::checksum(r.data(), r.size());
+    r.push_back(static_cast<std::uint8_t>(sum & 0xFF));
+    r.push_back(static_cast<std::uint8_t>(sum >> 8));
+    out.insert(out.end(), r.begin(), r.end());
+  }
+  return out;
+}
+
 }  // namespace pd0test
 
 #define PD0_REQUIRE_DATA(rel)                                                        \

@@ -4,16 +4,19 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <sstream>
 
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
+#include "compasscal/app/raw_station.h"
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_warnings.h"
 #include "compasscal/simulate/simulator.h"
 #include "compasscal/io/ctd_cnv.h"
+#include "compasscal/io/pd0_layout.h"
 #include "compasscal/io/pd0_reader.h"
 #include "fixtures.h"
 #include "pd0_test_util.h"
@@ -153,10 +156,13 @@ void editPd0(const std::string& path,
   pd0test::writeBytes(path, bytes);
 }
 
-int warningsWith(const StationResult& st, const std::string& text) {
+int warningsWith(const std::vector<std::string>& warnings, const std::string& text) {
   int n = 0;
-  for (const std::string& w : st.warnings) n += w.find(text) != std::string::npos;
+  for (const std::string& w : warnings) n += w.find(text) != std::string::npos;
   return n;
+}
+int warningsWith(const StationResult& st, const std::string& text) {
+  return warningsWith(st.warnings, text);
 }
 }  // namespace
 
@@ -384,4 +390,44 @@ TEST(RawRoute, ImpossibleBeamAngleSkipsTheStationByName) {
               std::string::npos)
         << st.skip_reason;
   }
+}
+
+// Station 2's down-looker recorded without the correlation data type (a
+// legal PD0: RDI's WD command can leave it out): its velocities are used as
+// recorded, with a warning of kind no_correlation.  Before, the missing
+// correlation was read as 0 and the screen (below 64 bad) set every velocity
+// bad, losing the station.  The simulated beams' correlation is at least 70,
+// so the screen rejects none and the cast is the same to the bit.
+TEST(RawRoute, Pd0WithoutCorrelationIsNotScreenedButSaid) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("no_correlation");
+  const std::string pd0 = c.dir + "/raw/STA_002_01m.000";
+  const RawStationSpec spec{2, pd0, "", c.dir + "/raw/STA_002_time.cnv"};
+  const RawStation with = loadRawStation(spec, RawStationOptions());
+  EXPECT_EQ(warningsWith(with.warnings, "correlation"), 0);
+  editPd0(pd0, [](std::vector<std::uint8_t>& b, const Pd0File& f) {
+    b = pd0test::withoutDataType(b, f, pd0::kCorrelationId);
+  });
+  const Pd0File stripped = readPd0File(pd0);
+  ASSERT_EQ(stripped.ensembles.size(), with.cast.ensembles());
+  EXPECT_FALSE(stripped.ensembles.front().has_correlation);
+  const RawStation without = loadRawStation(spec, RawStationOptions());
+  ASSERT_EQ(without.cast.u.size(), with.cast.u.size());
+  std::size_t finite = 0;
+  for (std::size_t i = 0; i < with.cast.u.size(); ++i) {
+    finite += std::isfinite(with.cast.u[i]);
+    EXPECT_EQ(std::memcmp(&with.cast.u[i], &without.cast.u[i], sizeof(double)), 0) << i;
+    EXPECT_EQ(std::memcmp(&with.cast.v[i], &without.cast.v[i], sizeof(double)), 0) << i;
+    EXPECT_EQ(std::memcmp(&with.cast.w[i], &without.cast.w[i], sizeof(double)), 0) << i;
+  }
+  EXPECT_GT(finite, with.cast.u.size() / 2);
+  const std::string said = pd0 + ": " + std::to_string(stripped.ensembles.size()) + " of " +
+                           std::to_string(stripped.ensembles.size()) +
+                           " ensembles without a correlation data type";
+  ASSERT_EQ(warningsWith(without.warnings, said), 1);
+  for (const std::string& w : without.warnings)
+    if (w.find(said) != std::string::npos) EXPECT_EQ(warningKind(w), "no_correlation");
+  const CruiseResult R = c.rerun();
+  ASSERT_FALSE(R.stations[1].skipped) << R.stations[1].skip_reason;
+  EXPECT_EQ(R.stations[1].misfit, c.clean.stations[1].misfit);
 }

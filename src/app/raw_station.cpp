@@ -65,18 +65,24 @@ std::size_t excludeTilted(double max_tilt_deg, LadcpCast* cast) {
   return n;
 }
 
-LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions& opt,
-                   std::vector<std::string>* warnings, std::uint32_t* serial_number) {
-  Pd0File f = readPd0File(path);
-  *serial_number = f.config.serial_number;
-  // screening as the instrument's WC threshold would: low-correlation beams bad
-  std::size_t screened = 0, total = 0;
-  for (auto& e : f.ensembles) {
-    if (!e.has_velocity || e.correlation.size() != e.velocity_mm_s.size()) continue;
+/// Screen as the instrument's WC threshold would: beam velocities of a
+/// correlation below min_correlation (counts) set bad, said with their
+/// count.  Ensembles recorded without the correlation data type (RDI's WD
+/// command can leave it out) are not screened -- no correlation is no low
+/// correlation -- and said.
+void screenCorrelation(const std::string& path, int min_correlation, Pd0File* f,
+                       std::vector<std::string>* warnings) {
+  std::size_t screened = 0, total = 0, uncorrelated = 0;
+  for (Pd0Ensemble& e : f->ensembles) {
+    if (!e.has_velocity) continue;
+    if (!e.has_correlation) {
+      ++uncorrelated;
+      continue;
+    }
     for (std::size_t i = 0; i < e.velocity_mm_s.size(); ++i) {
       if (std::isnan(e.velocity_mm_s[i])) continue;
       ++total;
-      if (e.correlation[i] < opt.min_correlation) {
+      if (e.correlation[i] < min_correlation) {
         e.velocity_mm_s[i] = NAN;
         ++screened;
       }
@@ -85,7 +91,19 @@ LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions&
   if (screened)
     warnings->push_back(path + ": " + std::to_string(screened) + " of " + std::to_string(total) +
                         " beam velocities below correlation " +
-                        std::to_string(opt.min_correlation) + " set bad");
+                        std::to_string(min_correlation) + " set bad");
+  if (uncorrelated)
+    warnings->push_back(path + ": " + std::to_string(uncorrelated) + " of " +
+                        std::to_string(f->ensembles.size()) +
+                        " ensembles without a correlation data type (WD left it out): their "
+                        "velocities not screened by correlation");
+}
+
+LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions& opt,
+                   std::vector<std::string>* warnings, std::uint32_t* serial_number) {
+  Pd0File f = readPd0File(path);
+  *serial_number = f.config.serial_number;
+  screenCorrelation(path, opt.min_correlation, &f, warnings);
   for (const auto& w : f.report.warnings) warnings->push_back(w);
   if (f.report.checksum_failures)
     warnings->push_back(path + ": " + std::to_string(f.report.checksum_failures) +

@@ -20,6 +20,7 @@ const Kind kKinds[] = {
     {"further warnings suppressed", "decoder"},
     {"impossible attitude", "impossible_attitude"},
     {"below correlation", "low_correlation"},
+    {"without a correlation data type", "no_correlation"},
     {"heading bias EB", "heading_bias"},
     {"heading alignment EA", "heading_alignment"},
     {"no NMEA latitude", "no_ctd_latitude"},

@@ -561,6 +561,7 @@ void Decoder::decodeProfiles(const BlockList& list, std::size_t p, Pd0Ensemble* 
                                              ? e->echo_intensity
                                              : e->percent_good;
         std::copy(q, q + ncb, dst.begin());
+        if (b.id == pd0::kCorrelationId) e->has_correlation = true;
         break;
       }
       case pd0::kBottomTrackId:

@@ -137,6 +137,9 @@ struct Pd0Ensemble {
   bool has_velocity = false;
   std::vector<float> velocity_mm_s;   ///< cells x beams, mm/s, NaN = bad
   std::vector<std::uint8_t> correlation;   ///< cells x beams, counts 0..255
+                                           ///< (all 0 without has_correlation)
+  bool has_correlation = false;  ///< a complete correlation block (0x0200) was
+                                 ///< recorded (RDI's WD command can leave it out)
   std::vector<std::uint8_t> echo_intensity;  ///< cells x beams, counts
   std::vector<std::uint8_t> percent_good;    ///< cells x beams, percent
 
