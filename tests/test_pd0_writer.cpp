@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <iostream>
 #include <string>
 
@@ -291,6 +292,63 @@ TEST(Pd0Writer, ManyDistinctConfigurationChangesAreSaidTogetherPastTwenty) {
   EXPECT_EQ(said, 21);
   EXPECT_NE(last.find("10 ensembles (#51 to #60,"), std::string::npos) << last;
   EXPECT_NE(last.find("(other fields or values than the changes above)"), std::string::npos) << last;
+}
+
+// Fields of the fixed leader that set the cells' geometry or the heading,
+// changed from the 31st ensemble on, each on its own: the changed ensembles
+// are skipped as a configuration change naming the field and both values.
+// Before, only beams, cells, EX, system configuration and cell size were
+// compared: a heading bias EB of 90 deg from mid-file was ignored (the
+// first ensemble's EB used throughout, a 47 deg wrong constant offset on a
+// simulated station).  A bin-1 distance moved by 5 cm (firmware does, by
+// cm) is no change.
+TEST(Pd0Writer, GeometryAndHeadingFieldChangesAreConfigurationChanges) {
+  using F = pd0::FixedLeader;
+  const SimulatedCruise cruise = dualHeadCruise();
+  const std::vector<std::uint8_t> clean = encodePd0(cruise.stations[0].cast);
+  const Pd0File f = decodePd0(clean.data(), clean.size(), "<fields>");
+  const std::size_t n = f.ensembles.size();
+  ASSERT_GT(n, 40u);
+  ASSERT_DOUBLE_EQ(f.config.heading_bias_deg, 0.0);
+  auto add16 = [](std::uint8_t* at, int d) { pd0::put16(at, pd0::u16(at) + d); };
+  struct Change {
+    std::function<void(std::uint8_t*)> edit;
+    std::string said;  ///< "" for no change
+    bool other_angle_code = false;
+  };
+  const std::string bin1 = numberText(f.config.bin1_distance_m);
+  const std::string blank = numberText(f.config.blank_m);
+  const std::vector<Change> changes = {
+      {[&](std::uint8_t* fl) { add16(fl + F::kHeadingBias, 9000); }, "heading bias (EB) deg 0 -> 90"},
+      {[&](std::uint8_t* fl) { add16(fl + F::kHeadingAlignment, -4500); },
+       "heading alignment (EA) deg 0 -> -45"},
+      {[&](std::uint8_t* fl) { add16(fl + F::kBlank, 50); },
+       "blank after transmit (WF) m " + blank + " -> " + numberText(f.config.blank_m + 0.5)},
+      {[&](std::uint8_t* fl) { add16(fl + F::kBin1Distance, 100); },
+       "bin-1 distance m " + bin1 + " -> " + numberText(f.config.bin1_distance_m + 1.0)},
+      {[&](std::uint8_t* fl) { add16(fl + F::kBin1Distance, 5); }, ""},
+      // (the whole file with the "other" beam-angle code, byte 58 first 20)
+      {[&](std::uint8_t* fl) { fl[F::kBeamAngle] = 25; }, "beam angle deg 20 -> 25", true},
+      {[&](std::uint8_t* fl) { fl[F::kSensorSource] &= ~0x10u; }, "heading source (EZ) compass -> EH"},
+  };
+  for (const Change& c : changes) {
+    std::vector<std::uint8_t> bytes = clean;
+    if (c.other_angle_code) pd0test::setOtherBeamAngle(&bytes, f, 20);
+    for (std::size_t k = 30; k < n; ++k) pd0test::editFixedLeader(&bytes, f.ensembles[k].byte_offset, c.edit);
+    const Pd0File g = decodePd0(bytes.data(), bytes.size(), "<fields>");
+    if (c.said.empty()) {
+      EXPECT_EQ(g.report.config_changed_ensembles, 0u);
+      EXPECT_EQ(g.ensembles.size(), n);
+      continue;
+    }
+    EXPECT_EQ(g.report.config_changed_ensembles, n - 30) << c.said;
+    EXPECT_EQ(g.ensembles.size(), 30u) << c.said;
+    int named = 0;
+    for (const std::string& w : g.report.warnings)
+      named += w.find("skipped: configuration changed from the first ensemble's (" + c.said + ")") !=
+               std::string::npos;
+    EXPECT_EQ(named, 1) << c.said << (g.report.warnings.empty() ? "" : ": " + g.report.warnings.back());
+  }
 }
 
 TEST(Pd0Writer, LayoutMatchesRealWorkhorseFile) {

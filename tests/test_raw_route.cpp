@@ -431,3 +431,37 @@ TEST(RawRoute, Pd0WithoutCorrelationIsNotScreenedButSaid) {
   ASSERT_FALSE(R.stations[1].skipped) << R.stations[1].skip_reason;
   EXPECT_EQ(R.stations[1].misfit, c.clean.stations[1].misfit);
 }
+
+// Station 2's down-looker with the heading bias EB set to 90 deg from its
+// 601st ensemble on (the heading field with it, as the instrument records
+// it): those ensembles are skipped as a configuration change that names EB.
+// Before, the change was not looked at and the first ensemble's EB (0) was
+// taken for the whole file: a constant heading error of tens of degrees.
+TEST(RawRoute, HeadingBiasChangingMidFileIsNamed) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("eb_change");
+  const std::string pd0 = c.dir + "/raw/STA_002_01m.000";
+  std::size_t n = 0;
+  editPd0(pd0, [&n](std::vector<std::uint8_t>& b, const Pd0File& f) {
+    n = f.ensembles.size();
+    ASSERT_GT(n, 700u);
+    for (std::size_t k = 600; k < n; ++k)
+      pd0test::editFixedLeader(&b, f.ensembles[k].byte_offset, [](std::uint8_t* fl) {
+        pd0::put16(fl + pd0::FixedLeader::kHeadingBias, 9000);
+      });
+  });
+  const CruiseResult R = c.rerun();
+  ASSERT_EQ(R.stations.size(), 3u);
+  const StationResult& st = R.stations[1];
+  const std::string said = pd0 + ": " + std::to_string(n - 600) + " ensembles (#601 to #" +
+                           std::to_string(n) + ", byte offsets ";
+  ASSERT_EQ(warningsWith(st, said), 1);
+  for (const std::string& w : st.warnings)
+    if (w.find(said) != std::string::npos) {
+      EXPECT_NE(w.find("configuration changed from the first ensemble's (heading bias (EB) deg 0 -> 90)"),
+                std::string::npos)
+          << w;
+      EXPECT_EQ(warningKind(w), "pd0_config_change");
+    }
+  EXPECT_EQ(warningsWith(st, "heading bias EB ="), 0);  // EB 0 kept for the file
+}

@@ -342,6 +342,32 @@ bool Decoder::locateBlocks(std::size_t p, std::size_t nbytes, BlockList* list) {
   return true;
 }
 
+/// A bin-1 distance that moves by more than this fraction of the cell size
+/// is a configuration change; some firmware adjusts it by centimetres from
+/// one ensemble to the next (a real 4 m-cell file: 5.97 to 6.04 m), which
+/// moves no cell by a tenth of its length.
+constexpr double kBin1MoveCells = 0.1;
+
+bool bin1Moved(const Pd0Config& c0, const Pd0Config& cfg) {
+  return std::fabs(cfg.bin1_distance_m - c0.bin1_distance_m) > kBin1MoveCells * c0.cell_size_m;
+}
+
+/// The fields compared between ensembles: those that set the cells'
+/// geometry (beams, cells, EX, system configuration, cell size, beam angle,
+/// blank, bin-1 distance) or the heading (EA, EB, the heading's source).
+/// (compared field by field before configDifference describes them: that
+/// costs a string per ensemble)
+bool sameConfig(const Pd0Config& c0, const Pd0Config& cfg) {
+  return cfg.beams == c0.beams && cfg.cells == c0.cells &&
+         cfg.coord_transform == c0.coord_transform &&
+         (cfg.system_config & 0xFF7Fu) == (c0.system_config & 0xFF7Fu) &&
+         cfg.cell_size_m == c0.cell_size_m && cfg.beam_angle_deg == c0.beam_angle_deg &&
+         cfg.blank_m == c0.blank_m && !bin1Moved(c0, cfg) &&
+         cfg.heading_alignment_deg == c0.heading_alignment_deg &&
+         cfg.heading_bias_deg == c0.heading_bias_deg &&
+         cfg.headingFromSensor() == c0.headingFromSensor();
+}
+
 /// What differs between the first ensemble's configuration c0 and cfg, as
 /// "field first -> this" parts ("" if nothing compared differs).
 std::string configDifference(const Pd0Config& c0, const Pd0Config& cfg) {
@@ -358,6 +384,16 @@ std::string configDifference(const Pd0Config& c0, const Pd0Config& cfg) {
   part("system configuration", hex16(c0.system_config & 0xFF7Fu),
        hex16(cfg.system_config & 0xFF7Fu));
   part("cell size (WS) m", numberText(c0.cell_size_m), numberText(cfg.cell_size_m));
+  part("beam angle deg", numberText(c0.beam_angle_deg), numberText(cfg.beam_angle_deg));
+  part("blank after transmit (WF) m", numberText(c0.blank_m), numberText(cfg.blank_m));
+  if (bin1Moved(c0, cfg))
+    part("bin-1 distance m", numberText(c0.bin1_distance_m), numberText(cfg.bin1_distance_m));
+  part("heading alignment (EA) deg", numberText(c0.heading_alignment_deg),
+       numberText(cfg.heading_alignment_deg));
+  part("heading bias (EB) deg", numberText(c0.heading_bias_deg),
+       numberText(cfg.heading_bias_deg));
+  auto source = [](const Pd0Config& c) { return std::string(c.headingFromSensor() ? "compass" : "EH"); };
+  part("heading source (EZ)", source(c0), source(cfg));
   return s.str();
 }
 
@@ -368,11 +404,7 @@ bool Decoder::acceptConfig(std::size_t p, const Pd0Config& cfg) {
     return true;
   }
   const Pd0Config& c0 = out_.config;
-  // (compared field by field first: describing costs a string per ensemble)
-  if (cfg.beams == c0.beams && cfg.cells == c0.cells && cfg.coord_transform == c0.coord_transform &&
-      (cfg.system_config & 0xFF7Fu) == (c0.system_config & 0xFF7Fu) &&
-      cfg.cell_size_m == c0.cell_size_m)
-    return true;
+  if (sameConfig(c0, cfg)) return true;
   std::string what = configDifference(c0, cfg);
   if (what.empty()) return true;
   auto it = std::find_if(config_changes_.begin(), config_changes_.end(),

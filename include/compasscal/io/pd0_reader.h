@@ -74,7 +74,8 @@ struct Pd0Config {
   double blank_m = 0;              ///< blank after transmit WF, m
   double bin1_distance_m = 0;      ///< vertical distance transducer -> centre
                                    ///< of cell 1, m (some firmware adjusts it
-                                   ///< by a cm between ensembles; first kept)
+                                   ///< by cm between ensembles; first kept,
+                                   ///< a move by > 0.1 cell is a change)
   double transmit_pulse_m = 0;     ///< transmit pulse length, m
   double transmit_lag_m = 0;       ///< transmit lag distance, m
   int profiling_mode = 0;          ///< WM
@@ -164,12 +165,15 @@ struct Pd0DecodeReport {
   std::size_t truncated_trailing_bytes = 0;  ///< bytes of an incomplete last
                                              ///< ensemble
   std::size_t malformed_ensembles = 0;  ///< checksum ok but layout unusable,
-                                        ///< or beams/cells/EX/cell geometry
-                                        ///< differ from the first ensemble
+                                        ///< or the configuration differs from
+                                        ///< the first ensemble's
   std::size_t config_changed_ensembles = 0;  ///< of malformed_ensembles: beams,
-                                            ///< cells, EX, system configuration
-                                            ///< or cell size differ from the
-                                            ///< first ensemble's
+                                            ///< cells, EX, system configuration,
+                                            ///< cell size, beam angle, blank,
+                                            ///< bin-1 distance (by more than a
+                                            ///< tenth of a cell), EA, EB or the
+                                            ///< heading source (EZ bit 4)
+                                            ///< differ from the first ensemble's
   std::size_t impossible_attitude = 0;  ///< ensembles with attitude_ok false
   std::vector<std::string> warnings;    ///< each names file, ensemble (#n: its
                                         ///< position in the file), offset
