@@ -117,20 +117,30 @@ class TempDir {
   std::vector<std::string> files_;
 };
 
-/// Edit the fixed leader of the ensemble at byte offset p of a PD0 buffer
-/// (edit(fixed) gets its first byte; the writer's layout, fixed leader
-/// first) and mend the ensemble's checksum.
+/// Edit the data type `id` (its first block) of the ensemble at byte offset
+/// p of a PD0 buffer (edit(block) gets the block's first byte, its id) and
+/// mend the ensemble's checksum.
 template <typename Edit>
-void editFixedLeader(std::vector<std::uint8_t>* b, std::size_t p, Edit edit) {
+void editDataType(std::vector<std::uint8_t>* b, std::size_t p, std::uint16_t id, Edit edit) {
   namespace pd0 = compasscal::pd0;
   std::uint8_t* e = b->data() + p;
   const std::size_t nbytes = pd0::u16(e + pd0::Header::kByteCount);
-  const std::size_t fixed = pd0::u16(e + pd0::Header::kOffsets);  // the first data type
-  if (pd0::u16(e + fixed) != pd0::kFixedLeaderId) throw std::runtime_error("no fixed leader first");
-  edit(e + fixed);
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < e[pd0::Header::kDataTypes] && at == 0; ++i) {
+    const std::size_t o = pd0::u16(e + pd0::Header::kOffsets + 2 * i);
+    if (pd0::u16(e + o) == id) at = o;
+  }
+  if (at == 0) throw std::runtime_error("no data type " + std::to_string(id) + " in the ensemble");
+  edit(e + at);
   const unsigned sum = pd0::checksum(e, nbytes);
   e[nbytes] = static_cast<std::uint8_t>(sum & 0xFF);
   e[nbytes + 1] = static_cast<std::uint8_t>(sum >> 8);
+}
+
+/// Edit the fixed leader of the ensemble at byte offset p (editDataType).
+template <typename Edit>
+void editFixedLeader(std::vector<std::uint8_t>* b, std::size_t p, Edit edit) {
+  editDataType(b, p, compasscal::pd0::kFixedLeaderId, edit);
 }
 
 /// Set the EX byte (coordinate transformation) of the ensemble at byte

@@ -720,6 +720,10 @@ TEST(Pd0Reader, SyntheticEnsembleFieldsClockAndShortLeaders) {
   EXPECT_NE(f.report.warnings[0].find("byte offset " + std::to_string(f.ensembles[1].byte_offset)),
             std::string::npos)
       << f.report.warnings[0];
+  // the clock as recorded, zero-padded (it read "2015-13-13 6:7:35.95")
+  EXPECT_NE(f.report.warnings[0].find(": real-time clock 2015-13-13 06:07:35.95 is not a valid date"),
+            std::string::npos)
+      << f.report.warnings[0];
 
   // Heading 362 deg: impossible attitude, velocities NaN in the cast.
   o = SynthOptions();

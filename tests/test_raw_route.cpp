@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -464,4 +465,52 @@ TEST(RawRoute, HeadingBiasChangingMidFileIsNamed) {
       EXPECT_EQ(warningKind(w), "pd0_config_change");
     }
   EXPECT_EQ(warningsWith(st, "heading bias EB ="), 0);  // EB 0 kept for the file
+}
+
+// Ensembles 101-400 of station 2's down-looker with an invalid real-time
+// clock (month 13, both clock fields), inside the CTD record: they are
+// counted as without a valid clock, of kind invalid_clock like the
+// per-ensemble clock warnings (which show the clock zero-padded as
+// recorded), not as "outside the CTD record".  Before, they were summed up
+// as outside the record, and the clock read e.g. "9:7:51.1" for 09:07:51.01.
+TEST(RawRoute, InvalidClockEnsemblesAreCountedApart) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("invalid_clock");
+  const int outside_before = warningsWith(c.clean.stations[1], "outside the CTD record");
+  const std::string pd0 = c.dir + "/raw/STA_002_01m.000";
+  std::string first_clock;
+  editPd0(pd0, [&](std::vector<std::uint8_t>& b, const Pd0File& f) {
+    using V = pd0::VariableLeader;
+    ASSERT_GT(f.ensembles.size(), 500u);
+    char text[32];
+    const double t = f.ensembles[100].time;  // 2015-..: the clock as recorded, month 13
+    const std::time_t whole = static_cast<std::time_t>(std::floor(t));
+    std::tm tm{};
+    gmtime_r(&whole, &tm);
+    std::snprintf(text, sizeof text, "%04d-13-%02d %02d:%02d:%02d.%02d", tm.tm_year + 1900,
+                  tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
+                  static_cast<int>(std::lround((t - std::floor(t)) * 100)));
+    first_clock = text;
+    for (std::size_t k = 100; k < 400; ++k)
+      pd0test::editDataType(&b, f.ensembles[k].byte_offset, pd0::kVariableLeaderId,
+                            [](std::uint8_t* v) {
+                              v[V::kRtc + 1] = 13;
+                              v[V::kRtcY2k + 2] = 13;
+                            });
+  });
+  const CruiseResult R = c.rerun();
+  const StationResult& st = R.stations[1];
+  ASSERT_FALSE(st.skipped) << st.skip_reason;
+  const std::string counted = pd0 + ": 300 ensembles without a valid clock";
+  EXPECT_EQ(warningsWith(st, counted), 1);
+  EXPECT_EQ(warningsWith(st, "outside the CTD record"), outside_before);
+  const std::string first = pd0 + ": ensemble #101 at byte offset ";
+  ASSERT_EQ(warningsWith(st, first), 1);
+  for (const std::string& w : st.warnings) {
+    if (w.find(counted) != std::string::npos) EXPECT_EQ(warningKind(w), "invalid_clock");
+    if (w.find("is not a valid date") != std::string::npos) EXPECT_EQ(warningKind(w), "invalid_clock");
+    if (w.find(first) != std::string::npos)
+      EXPECT_NE(w.find(": real-time clock " + first_clock + " is not a valid date"), std::string::npos)
+          << w;
+  }
 }

@@ -464,11 +464,11 @@ void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
 }
 
 /// The ensembles the CTD gives no depth (before the shallow ones are set
-/// aside): those outside the CTD record, and those inside it, in a gap of
-/// its depths longer than max_depth_gap_s (bad_flag scans, a dropped
-/// stretch).
+/// aside): those without a time (an invalid real-time clock), those outside
+/// the CTD record, and those inside it, in a gap of its depths longer than
+/// max_depth_gap_s (bad_flag scans, a dropped stretch).
 struct DepthlessEnsembles {
-  std::size_t outside = 0, in_gap = 0;
+  std::size_t no_clock = 0, outside = 0, in_gap = 0;
 };
 
 DepthlessEnsembles depthless(const std::vector<double>& ladcp_time,
@@ -478,6 +478,10 @@ DepthlessEnsembles depthless(const std::vector<double>& ladcp_time,
   for (std::size_t j = 0; j < depth.size(); ++j) {
     if (std::isfinite(depth[j])) continue;
     const double t = ladcp_time[j] + lag_s;
+    if (!std::isfinite(t)) {
+      ++n.no_clock;
+      continue;
+    }
     const bool inside = !ctd_time.empty() && t >= ctd_time.front() && t <= ctd_time.back();
     ++(inside ? n.in_gap : n.outside);
   }
@@ -501,7 +505,7 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
   // one warning, not in both)
   const DepthlessEnsembles none =
       depthless(R->cast.time, R->ctd.time, R->cast.depth, R->lag_s);
-  const std::size_t with_depth = R->cast.ensembles() - none.outside - none.in_gap;
+  const std::size_t with_depth = R->cast.ensembles() - none.no_clock - none.outside - none.in_gap;
   std::size_t shallow = 0;
   for (double& z : R->cast.depth)
     if (std::isfinite(z) && z < opt.min_package_depth_m) {
@@ -519,6 +523,10 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
     throw std::runtime_error(main_file + ": every ensemble the CTD record gives a depth is "
                              "shallower than " + numberText(opt.min_package_depth_m) +
                              " m (the package never went in the water?)");
+  if (none.no_clock)
+    R->warnings.push_back(main_file + ": " + std::to_string(none.no_clock) +
+                          " ensembles without a valid clock (the real-time clock not a date): "
+                          "no depth");
   if (none.outside)
     R->warnings.push_back(main_file + ": " + std::to_string(none.outside) +
                           " ensembles outside the CTD record (no depth)");

@@ -28,6 +28,8 @@ const Kind kKinds[] = {
     {"weak LADCP-CTD", "weak_lag_correlation"},
     {"shallower than", "shallow_ensembles"},
     {"outside the CTD record", "outside_ctd_record"},
+    {"is not a valid date; time set to NaN", "invalid_clock"},
+    {"ensembles without a valid clock", "invalid_clock"},
     {"in gaps of the CTD record's depths", "ctd_depth_gaps"},
     {"with a pressure spike", "ctd_pressure_spikes"},
     {"pressure constant at", "ctd_pressure_stuck", true},

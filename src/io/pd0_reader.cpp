@@ -461,10 +461,10 @@ double Decoder::decodeClock(const std::uint8_t* v, std::size_t vlen, std::size_t
   static const int kDays[12] = {31, 29, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
   if (year > 2200 || month < 1 || month > 12 || day < 1 || day > kDays[month - 1] ||
       hour > 23 || minute > 59 || sec > 59 || hund > 99) {
-    std::ostringstream s;
-    s << at(p) << "real-time clock " << year << "-" << month << "-" << day << " " << hour
-      << ":" << minute << ":" << sec << "." << hund << " is not a valid date; time set to NaN";
-    warn(s.str());
+    char clock[64];  // as recorded, zero-padded: 2015-13-12 09:07:51.01
+    std::snprintf(clock, sizeof clock, "%04d-%02d-%02d %02d:%02d:%02d.%02d", year, month, day,
+                  hour, minute, sec, hund);
+    warn(at(p) + "real-time clock " + clock + " is not a valid date; time set to NaN");
     return kNaN;
   }
   return utcSeconds(year, month, day, hour, minute, sec + hund * 0.01);
