@@ -2,8 +2,10 @@
 // steps, duplicates, contradictions, patterns that cannot name a station's
 // files — each refused with the file and the key named.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
+#include <system_error>
 
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/raw_station.h"
@@ -233,6 +235,27 @@ TEST(HostileRawStation, EveryMissingFileIsNamed) {
   }
   EXPECT_HAS(error, "station 7: missing file(s): " + spec.down + ", " + spec.ctd);
   EXPECT_EQ(error.find("WS1501"), std::string::npos) << error;
+}
+
+// A PD0 path that is a symbolic link loop is said as a path that cannot be
+// resolved, with the system's reason, not as a missing file (as it was); a
+// link to nothing is said as missing, as such.
+TEST(HostileRawStation, SymlinkLoopIsNotCalledMissing) {
+  REQUIRE_SHARED();
+  const std::string dir = compasscal_test::tempFolder("symlink_loop");
+  const std::string loop = dir + "/007_dn.000", dangling = dir + "/007.cnv";
+  ASSERT_EQ(::symlink(loop.c_str(), loop.c_str()), 0);
+  ASSERT_EQ(::symlink((dir + "/nothing").c_str(), dangling.c_str()), 0);
+  RawStationSpec spec{7, loop, "", dangling};
+  std::string error;
+  try {
+    loadRawStation(spec, RawStationOptions());
+  } catch (const std::runtime_error& e) {
+    error = e.what();
+  }
+  EXPECT_HAS(error, "station 7: cannot resolve the path of " + loop + " (" +
+                        std::make_error_code(std::errc::too_many_symbolic_link_levels).message() +
+                        "); missing file(s): " + dangling + " (a symbolic link to nothing)");
 }
 
 // A config's paths and keys are the user's text, any bytes: the message

@@ -538,17 +538,27 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
 }
 
 /// Every file of the station that is given but absent, named at once (a
-/// pattern's station whose PD0 and CNV are both missing said only the CNV).
+/// pattern's station whose PD0 and CNV are both missing said only the CNV);
+/// a path that cannot be resolved (a symbolic link loop, a folder without
+/// permission) is said as such, with the system's reason, not as missing.
 void requireFilesPresent(const RawStationSpec& spec) {
-  std::string missing;
+  std::string missing, unresolved;
   for (const std::string* f : {&spec.down, &spec.up, &spec.ctd}) {
     std::error_code ec;
     if (f->empty() || std::filesystem::exists(*f, ec)) continue;
-    missing += (missing.empty() ? "" : ", ") + *f;
+    if (ec) {
+      unresolved += (unresolved.empty() ? "" : ", ") + *f + " (" + ec.message() + ")";
+      continue;
+    }
+    std::error_code link_ec;
+    const bool dangling = std::filesystem::is_symlink(*f, link_ec);
+    missing += (missing.empty() ? "" : ", ") + *f + (dangling ? " (a symbolic link to nothing)" : "");
   }
-  if (!missing.empty())
-    throw std::runtime_error("station " + std::to_string(spec.station) +
-                             ": missing file(s): " + missing);
+  const std::string station = "station " + std::to_string(spec.station) + ": ";
+  if (!unresolved.empty())
+    throw std::runtime_error(station + "cannot resolve the path of " + unresolved +
+                             (missing.empty() ? "" : "; missing file(s): " + missing));
+  if (!missing.empty()) throw std::runtime_error(station + "missing file(s): " + missing);
 }
 
 }  // namespace
