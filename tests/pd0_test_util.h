@@ -117,26 +117,95 @@ class TempDir {
   std::vector<std::string> files_;
 };
 
-/// Set the EX byte (coordinate transformation) of the ensemble at byte
-/// offset p of a PD0 buffer to `ex` (a function of its value), and mend
-/// its checksum.
-template <typename NewValue>
-void setCoordinateTransform(std::vector<std::uint8_t>* b, std::size_t p, NewValue ex) {
+/// Edit the data type `id` (its first block) of the ensemble at byte offset
+/// p of a PD0 buffer (edit(block) gets the block's first byte, its id) and
+/// mend the ensemble's checksum.
+template <typename Edit>
+void editDataType(std::vector<std::uint8_t>* b, std::size_t p, std::uint16_t id, Edit edit) {
   namespace pd0 = compasscal::pd0;
   std::uint8_t* e = b->data() + p;
   const std::size_t nbytes = pd0::u16(e + pd0::Header::kByteCount);
-  const std::size_t fixed = pd0::u16(e + pd0::Header::kOffsets);  // the first data type
-  if (pd0::u16(e + fixed) != pd0::kFixedLeaderId) throw std::runtime_error("no fixed leader first");
-  std::uint8_t& byte = e[fixed + pd0::FixedLeader::kCoordTransform];
-  byte = static_cast<std::uint8_t>(ex(byte));
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < e[pd0::Header::kDataTypes] && at == 0; ++i) {
+    const std::size_t o = pd0::u16(e + pd0::Header::kOffsets + 2 * i);
+    if (pd0::u16(e + o) == id) at = o;
+  }
+  if (at == 0) throw std::runtime_error("no data type " + std::to_string(id) + " in the ensemble");
+  edit(e + at);
   const unsigned sum = pd0::checksum(e, nbytes);
   e[nbytes] = static_cast<std::uint8_t>(sum & 0xFF);
   e[nbytes + 1] = static_cast<std::uint8_t>(sum >> 8);
 }
 
+/// Edit the fixed leader of the ensemble at byte offset p (editDataType).
+template <typename Edit>
+void editFixedLeader(std::vector<std::uint8_t>* b, std::size_t p, Edit edit) {
+  editDataType(b, p, compasscal::pd0::kFixedLeaderId, edit);
+}
+
+/// Set the EX byte (coordinate transformation) of the ensemble at byte
+/// offset p of a PD0 buffer to `ex` (a function of its value), and mend
+/// its checksum.
+template <typename NewValue>
+void setCoordinateTransform(std::vector<std::uint8_t>* b, std::size_t p, NewValue ex) {
+  editFixedLeader(b, p, [&ex](std::uint8_t* f) {
+    std::uint8_t& byte = f[compasscal::pd0::FixedLeader::kCoordTransform];
+    byte = static_cast<std::uint8_t>(ex(byte));
+  });
+}
+
+/// Give every ensemble of a PD0 buffer (decoded as `f`) the beam angle `deg`
+/// through the system configuration's "other" code (MSB bits 0..1 = 3) and
+/// the fixed leader's beam-angle byte 58.
+template <typename File>
+void setOtherBeamAngle(std::vector<std::uint8_t>* b, const File& f, std::uint8_t deg) {
+  namespace pd0 = compasscal::pd0;
+  for (const auto& e : f.ensembles)
+    editFixedLeader(b, e.byte_offset, [deg](std::uint8_t* fl) {
+      fl[pd0::FixedLeader::kSystemConfig + 1] |= 0x03;
+      fl[pd0::FixedLeader::kBeamAngle] = deg;
+    });
+}
+
 /// Flip the EX byte's "tilts used" bit (a configuration change).
 inline void flipCoordinateTransform(std::vector<std::uint8_t>* b, std::size_t p) {
   setCoordinateTransform(b, p, [](unsigned ex) { return ex ^ 0x04u; });
+}
+
+/// The ensembles of a PD0 buffer (decoded as `f`) rebuilt without the data
+/// type `id` (e.g. correlation 0x0200, as RDI's WD command can leave it
+/// out): header offsets and byte count moved, checksums recomputed.
+template <typename File>
+std::vector<std::uint8_t> withoutDataType(const std::vector<std::uint8_t>& b, const File& f,
+                                          std::uint16_t id) {
+  namespace pd0 = compasscal::pd0;
+  using H = pd0::Header;
+  std::vector<std::uint8_t> out;
+  for (const auto& ens : f.ensembles) {
+    const std::uint8_t* e = b.data() + ens.byte_offset;
+    const std::size_t nbytes = pd0::u16(e + H::kByteCount), n = e[H::kDataTypes];
+    std::vector<std::size_t> offs;
+    for (std::size_t i = 0; i < n; ++i) offs.push_back(pd0::u16(e + H::kOffsets + 2 * i));
+    std::vector<std::vector<std::uint8_t>> kept;  // the other blocks, in header order
+    for (std::size_t i = 0; i < n; ++i) {
+      std::size_t end = nbytes;
+      for (std::size_t o : offs)
+        if (o > offs[i] && o < end) end = o;
+      if (pd0::u16(e + offs[i]) != id) kept.emplace_back(e + offs[i], e + end);
+    }
+    std::vector<std::uint8_t> r(e, e + H::kOffsets + 2 * kept.size());
+    r[H::kDataTypes] = static_cast<std::uint8_t>(kept.size());
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      pd0::put16(r.data() + H::kOffsets + 2 * i, static_cast<unsigned>(r.size()));
+      r.insert(r.end(), kept[i].begin(), kept[i].end());
+    }
+    pd0::put16(r.data() + H::kByteCount, static_cast<unsigned>(r.size()));
+    const unsigned sum = pd0::checksum(r.data(), r.size());
+    r.push_back(static_cast<std::uint8_t>(sum & 0xFF));
+    r.push_back(static_cast<std::uint8_t>(sum >> 8));
+    out.insert(out.end(), r.begin(), r.end());
+  }
+  return out;
 }
 
 }  // namespace pd0test

@@ -4,16 +4,20 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <ctime>
 #include <fstream>
 #include <functional>
 #include <sstream>
 
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
+#include "compasscal/app/raw_station.h"
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_warnings.h"
 #include "compasscal/simulate/simulator.h"
 #include "compasscal/io/ctd_cnv.h"
+#include "compasscal/io/pd0_layout.h"
 #include "compasscal/io/pd0_reader.h"
 #include "fixtures.h"
 #include "pd0_test_util.h"
@@ -143,10 +147,23 @@ struct SmallRawCruise {
   CruiseResult rerun() const { return runConfig(dir + "/cruise.yaml", "down"); }
 };
 
-int warningsWith(const StationResult& st, const std::string& text) {
+/// Rewrite the PD0 file at `path`: edit(bytes, decoded) changes the bytes
+/// (the ensembles' byte offsets are the decoded file's).
+void editPd0(const std::string& path,
+             const std::function<void(std::vector<std::uint8_t>&, const Pd0File&)>& edit) {
+  std::vector<std::uint8_t> bytes = pd0test::readBytes(path);
+  const Pd0File f = decodePd0(bytes.data(), bytes.size(), path);
+  edit(bytes, f);
+  pd0test::writeBytes(path, bytes);
+}
+
+int warningsWith(const std::vector<std::string>& warnings, const std::string& text) {
   int n = 0;
-  for (const std::string& w : st.warnings) n += w.find(text) != std::string::npos;
+  for (const std::string& w : warnings) n += w.find(text) != std::string::npos;
   return n;
+}
+int warningsWith(const StationResult& st, const std::string& text) {
+  return warningsWith(st.warnings, text);
 }
 }  // namespace
 
@@ -337,4 +354,163 @@ TEST(RawRoute, ConfigurationChangeIsNamedInTheSkipReason) {
   EXPECT_NE(sm.skip_reason.find("(coordinate transformation (EX) "), std::string::npos)
       << sm.skip_reason;
   EXPECT_FALSE(M.stations[0].skipped) << M.stations[0].skip_reason;
+}
+
+// Station 2's down-looker recorded with an impossible beam angle (system
+// configuration "other", fixed-leader byte 90 or 0 deg): the station is
+// skipped with a reason that names the file, the ensemble and the value.
+// Before, 90 deg gave velocities of 1e15 cm/s into the segment's Table 1
+// without a word, and 0 deg lost the station to "cannot align the CTD and
+// LADCP clocks".  The byte at 20 deg gives the clean run's station.
+TEST(RawRoute, ImpossibleBeamAngleSkipsTheStationByName) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("beam_angle");
+  const std::string pd0 = c.dir + "/raw/STA_002_01m.000";
+  const std::vector<std::uint8_t> clean = pd0test::readBytes(pd0);
+  for (const int deg : {90, 0, 20}) {
+    pd0test::writeBytes(pd0, clean);
+    editPd0(pd0, [deg](std::vector<std::uint8_t>& b, const Pd0File& f) {
+      pd0test::setOtherBeamAngle(&b, f, static_cast<std::uint8_t>(deg));
+    });
+    const CruiseResult R = c.rerun();
+    ASSERT_EQ(R.stations.size(), 3u);
+    const StationResult& st = R.stations[1];
+    EXPECT_FALSE(R.stations[0].skipped) << R.stations[0].skip_reason;
+    if (deg == 20) {
+      ASSERT_FALSE(st.skipped) << st.skip_reason;
+      EXPECT_EQ(st.misfit, c.clean.stations[1].misfit);
+      continue;
+    }
+    ASSERT_TRUE(st.skipped) << deg;
+    EXPECT_EQ(st.skip_reason.rfind(pd0 + ": byte offset 0: beam angle " + std::to_string(deg) +
+                                       " deg (system configuration 0x",
+                                   0),
+              0u)
+        << st.skip_reason;
+    EXPECT_NE(st.skip_reason.find("fixed leader of ensemble 1) outside 1..60 deg"),
+              std::string::npos)
+        << st.skip_reason;
+  }
+}
+
+// Station 2's down-looker recorded without the correlation data type (a
+// legal PD0: RDI's WD command can leave it out): its velocities are used as
+// recorded, with a warning of kind no_correlation.  Before, the missing
+// correlation was read as 0 and the screen (below 64 bad) set every velocity
+// bad, losing the station.  The simulated beams' correlation is at least 70,
+// so the screen rejects none and the cast is the same to the bit.
+TEST(RawRoute, Pd0WithoutCorrelationIsNotScreenedButSaid) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("no_correlation");
+  const std::string pd0 = c.dir + "/raw/STA_002_01m.000";
+  const RawStationSpec spec{2, pd0, "", c.dir + "/raw/STA_002_time.cnv"};
+  const RawStation with = loadRawStation(spec, RawStationOptions());
+  EXPECT_EQ(warningsWith(with.warnings, "correlation"), 0);
+  editPd0(pd0, [](std::vector<std::uint8_t>& b, const Pd0File& f) {
+    b = pd0test::withoutDataType(b, f, pd0::kCorrelationId);
+  });
+  const Pd0File stripped = readPd0File(pd0);
+  ASSERT_EQ(stripped.ensembles.size(), with.cast.ensembles());
+  EXPECT_FALSE(stripped.ensembles.front().has_correlation);
+  const RawStation without = loadRawStation(spec, RawStationOptions());
+  ASSERT_EQ(without.cast.u.size(), with.cast.u.size());
+  std::size_t finite = 0;
+  for (std::size_t i = 0; i < with.cast.u.size(); ++i) {
+    finite += std::isfinite(with.cast.u[i]);
+    EXPECT_EQ(std::memcmp(&with.cast.u[i], &without.cast.u[i], sizeof(double)), 0) << i;
+    EXPECT_EQ(std::memcmp(&with.cast.v[i], &without.cast.v[i], sizeof(double)), 0) << i;
+    EXPECT_EQ(std::memcmp(&with.cast.w[i], &without.cast.w[i], sizeof(double)), 0) << i;
+  }
+  EXPECT_GT(finite, with.cast.u.size() / 2);
+  const std::string said = pd0 + ": " + std::to_string(stripped.ensembles.size()) + " of " +
+                           std::to_string(stripped.ensembles.size()) +
+                           " ensembles without a correlation data type";
+  ASSERT_EQ(warningsWith(without.warnings, said), 1);
+  for (const std::string& w : without.warnings)
+    if (w.find(said) != std::string::npos) EXPECT_EQ(warningKind(w), "no_correlation");
+  const CruiseResult R = c.rerun();
+  ASSERT_FALSE(R.stations[1].skipped) << R.stations[1].skip_reason;
+  EXPECT_EQ(R.stations[1].misfit, c.clean.stations[1].misfit);
+}
+
+// Station 2's down-looker with the heading bias EB set to 90 deg from its
+// 601st ensemble on (the heading field with it, as the instrument records
+// it): those ensembles are skipped as a configuration change that names EB.
+// Before, the change was not looked at and the first ensemble's EB (0) was
+// taken for the whole file: a constant heading error of tens of degrees.
+TEST(RawRoute, HeadingBiasChangingMidFileIsNamed) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("eb_change");
+  const std::string pd0 = c.dir + "/raw/STA_002_01m.000";
+  std::size_t n = 0;
+  editPd0(pd0, [&n](std::vector<std::uint8_t>& b, const Pd0File& f) {
+    n = f.ensembles.size();
+    ASSERT_GT(n, 700u);
+    for (std::size_t k = 600; k < n; ++k)
+      pd0test::editFixedLeader(&b, f.ensembles[k].byte_offset, [](std::uint8_t* fl) {
+        pd0::put16(fl + pd0::FixedLeader::kHeadingBias, 9000);
+      });
+  });
+  const CruiseResult R = c.rerun();
+  ASSERT_EQ(R.stations.size(), 3u);
+  const StationResult& st = R.stations[1];
+  const std::string said = pd0 + ": " + std::to_string(n - 600) + " ensembles (#601 to #" +
+                           std::to_string(n) + ", byte offsets ";
+  ASSERT_EQ(warningsWith(st, said), 1);
+  for (const std::string& w : st.warnings)
+    if (w.find(said) != std::string::npos) {
+      EXPECT_NE(w.find("configuration changed from the first ensemble's (heading bias (EB) deg 0 -> 90)"),
+                std::string::npos)
+          << w;
+      EXPECT_EQ(warningKind(w), "pd0_config_change");
+    }
+  EXPECT_EQ(warningsWith(st, "heading bias EB ="), 0);  // EB 0 kept for the file
+}
+
+// Ensembles 101-400 of station 2's down-looker with an invalid real-time
+// clock (month 13, both clock fields), inside the CTD record: they are
+// counted as without a valid clock, of kind invalid_clock like the
+// per-ensemble clock warnings (which show the clock zero-padded as
+// recorded), not as "outside the CTD record".  Before, they were summed up
+// as outside the record, and the clock read e.g. "9:7:51.1" for 09:07:51.01.
+TEST(RawRoute, InvalidClockEnsemblesAreCountedApart) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("invalid_clock");
+  const int outside_before = warningsWith(c.clean.stations[1], "outside the CTD record");
+  const std::string pd0 = c.dir + "/raw/STA_002_01m.000";
+  std::string first_clock;
+  editPd0(pd0, [&](std::vector<std::uint8_t>& b, const Pd0File& f) {
+    using V = pd0::VariableLeader;
+    ASSERT_GT(f.ensembles.size(), 500u);
+    char text[32];
+    const double t = f.ensembles[100].time;  // 2015-..: the clock as recorded, month 13
+    const std::time_t whole = static_cast<std::time_t>(std::floor(t));
+    std::tm tm{};
+    gmtime_r(&whole, &tm);
+    std::snprintf(text, sizeof text, "%04d-13-%02d %02d:%02d:%02d.%02d", tm.tm_year + 1900,
+                  tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
+                  static_cast<int>(std::lround((t - std::floor(t)) * 100)));
+    first_clock = text;
+    for (std::size_t k = 100; k < 400; ++k)
+      pd0test::editDataType(&b, f.ensembles[k].byte_offset, pd0::kVariableLeaderId,
+                            [](std::uint8_t* v) {
+                              v[V::kRtc + 1] = 13;
+                              v[V::kRtcY2k + 2] = 13;
+                            });
+  });
+  const CruiseResult R = c.rerun();
+  const StationResult& st = R.stations[1];
+  ASSERT_FALSE(st.skipped) << st.skip_reason;
+  const std::string counted = pd0 + ": 300 ensembles without a valid clock";
+  EXPECT_EQ(warningsWith(st, counted), 1);
+  EXPECT_EQ(warningsWith(st, "outside the CTD record"), outside_before);
+  const std::string first = pd0 + ": ensemble #101 at byte offset ";
+  ASSERT_EQ(warningsWith(st, first), 1);
+  for (const std::string& w : st.warnings) {
+    if (w.find(counted) != std::string::npos) EXPECT_EQ(warningKind(w), "invalid_clock");
+    if (w.find("is not a valid date") != std::string::npos) EXPECT_EQ(warningKind(w), "invalid_clock");
+    if (w.find(first) != std::string::npos)
+      EXPECT_NE(w.find(": real-time clock " + first_clock + " is not a valid date"), std::string::npos)
+          << w;
+  }
 }

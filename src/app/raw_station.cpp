@@ -65,18 +65,24 @@ std::size_t excludeTilted(double max_tilt_deg, LadcpCast* cast) {
   return n;
 }
 
-LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions& opt,
-                   std::vector<std::string>* warnings, std::uint32_t* serial_number) {
-  Pd0File f = readPd0File(path);
-  *serial_number = f.config.serial_number;
-  // screening as the instrument's WC threshold would: low-correlation beams bad
-  std::size_t screened = 0, total = 0;
-  for (auto& e : f.ensembles) {
-    if (!e.has_velocity || e.correlation.size() != e.velocity_mm_s.size()) continue;
+/// Screen as the instrument's WC threshold would: beam velocities of a
+/// correlation below min_correlation (counts) set bad, said with their
+/// count.  Ensembles recorded without the correlation data type (RDI's WD
+/// command can leave it out) are not screened -- no correlation is no low
+/// correlation -- and said.
+void screenCorrelation(const std::string& path, int min_correlation, Pd0File* f,
+                       std::vector<std::string>* warnings) {
+  std::size_t screened = 0, total = 0, uncorrelated = 0;
+  for (Pd0Ensemble& e : f->ensembles) {
+    if (!e.has_velocity) continue;
+    if (!e.has_correlation) {
+      ++uncorrelated;
+      continue;
+    }
     for (std::size_t i = 0; i < e.velocity_mm_s.size(); ++i) {
       if (std::isnan(e.velocity_mm_s[i])) continue;
       ++total;
-      if (e.correlation[i] < opt.min_correlation) {
+      if (e.correlation[i] < min_correlation) {
         e.velocity_mm_s[i] = NAN;
         ++screened;
       }
@@ -85,7 +91,19 @@ LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions&
   if (screened)
     warnings->push_back(path + ": " + std::to_string(screened) + " of " + std::to_string(total) +
                         " beam velocities below correlation " +
-                        std::to_string(opt.min_correlation) + " set bad");
+                        std::to_string(min_correlation) + " set bad");
+  if (uncorrelated)
+    warnings->push_back(path + ": " + std::to_string(uncorrelated) + " of " +
+                        std::to_string(f->ensembles.size()) +
+                        " ensembles without a correlation data type (WD left it out): their "
+                        "velocities not screened by correlation");
+}
+
+LadcpCast loadHead(const std::string& path, double lat, const RawStationOptions& opt,
+                   std::vector<std::string>* warnings, std::uint32_t* serial_number) {
+  Pd0File f = readPd0File(path);
+  *serial_number = f.config.serial_number;
+  screenCorrelation(path, opt.min_correlation, &f, warnings);
   for (const auto& w : f.report.warnings) warnings->push_back(w);
   if (f.report.checksum_failures)
     warnings->push_back(path + ": " + std::to_string(f.report.checksum_failures) +
@@ -446,11 +464,11 @@ void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
 }
 
 /// The ensembles the CTD gives no depth (before the shallow ones are set
-/// aside): those outside the CTD record, and those inside it, in a gap of
-/// its depths longer than max_depth_gap_s (bad_flag scans, a dropped
-/// stretch).
+/// aside): those without a time (an invalid real-time clock), those outside
+/// the CTD record, and those inside it, in a gap of its depths longer than
+/// max_depth_gap_s (bad_flag scans, a dropped stretch).
 struct DepthlessEnsembles {
-  std::size_t outside = 0, in_gap = 0;
+  std::size_t no_clock = 0, outside = 0, in_gap = 0;
 };
 
 DepthlessEnsembles depthless(const std::vector<double>& ladcp_time,
@@ -460,6 +478,10 @@ DepthlessEnsembles depthless(const std::vector<double>& ladcp_time,
   for (std::size_t j = 0; j < depth.size(); ++j) {
     if (std::isfinite(depth[j])) continue;
     const double t = ladcp_time[j] + lag_s;
+    if (!std::isfinite(t)) {
+      ++n.no_clock;
+      continue;
+    }
     const bool inside = !ctd_time.empty() && t >= ctd_time.front() && t <= ctd_time.back();
     ++(inside ? n.in_gap : n.outside);
   }
@@ -483,7 +505,7 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
   // one warning, not in both)
   const DepthlessEnsembles none =
       depthless(R->cast.time, R->ctd.time, R->cast.depth, R->lag_s);
-  const std::size_t with_depth = R->cast.ensembles() - none.outside - none.in_gap;
+  const std::size_t with_depth = R->cast.ensembles() - none.no_clock - none.outside - none.in_gap;
   std::size_t shallow = 0;
   for (double& z : R->cast.depth)
     if (std::isfinite(z) && z < opt.min_package_depth_m) {
@@ -501,6 +523,10 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
     throw std::runtime_error(main_file + ": every ensemble the CTD record gives a depth is "
                              "shallower than " + numberText(opt.min_package_depth_m) +
                              " m (the package never went in the water?)");
+  if (none.no_clock)
+    R->warnings.push_back(main_file + ": " + std::to_string(none.no_clock) +
+                          " ensembles without a valid clock (the real-time clock not a date): "
+                          "no depth");
   if (none.outside)
     R->warnings.push_back(main_file + ": " + std::to_string(none.outside) +
                           " ensembles outside the CTD record (no depth)");
@@ -512,17 +538,27 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
 }
 
 /// Every file of the station that is given but absent, named at once (a
-/// pattern's station whose PD0 and CNV are both missing said only the CNV).
+/// pattern's station whose PD0 and CNV are both missing said only the CNV);
+/// a path that cannot be resolved (a symbolic link loop, a folder without
+/// permission) is said as such, with the system's reason, not as missing.
 void requireFilesPresent(const RawStationSpec& spec) {
-  std::string missing;
+  std::string missing, unresolved;
   for (const std::string* f : {&spec.down, &spec.up, &spec.ctd}) {
     std::error_code ec;
     if (f->empty() || std::filesystem::exists(*f, ec)) continue;
-    missing += (missing.empty() ? "" : ", ") + *f;
+    if (ec) {
+      unresolved += (unresolved.empty() ? "" : ", ") + *f + " (" + ec.message() + ")";
+      continue;
+    }
+    std::error_code link_ec;
+    const bool dangling = std::filesystem::is_symlink(*f, link_ec);
+    missing += (missing.empty() ? "" : ", ") + *f + (dangling ? " (a symbolic link to nothing)" : "");
   }
-  if (!missing.empty())
-    throw std::runtime_error("station " + std::to_string(spec.station) +
-                             ": missing file(s): " + missing);
+  const std::string station = "station " + std::to_string(spec.station) + ": ";
+  if (!unresolved.empty())
+    throw std::runtime_error(station + "cannot resolve the path of " + unresolved +
+                             (missing.empty() ? "" : "; missing file(s): " + missing));
+  if (!missing.empty()) throw std::runtime_error(station + "missing file(s): " + missing);
 }
 
 }  // namespace
