@@ -427,7 +427,9 @@ TEST(RawRoute, Pd0WithoutCorrelationIsNotScreenedButSaid) {
                            " ensembles without a correlation data type";
   ASSERT_EQ(warningsWith(without.warnings, said), 1);
   for (const std::string& w : without.warnings)
-    if (w.find(said) != std::string::npos) EXPECT_EQ(warningKind(w), "no_correlation");
+    if (w.find(said) != std::string::npos) {
+      EXPECT_EQ(warningKind(w), "no_correlation");
+    }
   const CruiseResult R = c.rerun();
   ASSERT_FALSE(R.stations[1].skipped) << R.stations[1].skip_reason;
   EXPECT_EQ(R.stations[1].misfit, c.clean.stations[1].misfit);
@@ -507,10 +509,15 @@ TEST(RawRoute, InvalidClockEnsemblesAreCountedApart) {
   const std::string first = pd0 + ": ensemble #101 at byte offset ";
   ASSERT_EQ(warningsWith(st, first), 1);
   for (const std::string& w : st.warnings) {
-    if (w.find(counted) != std::string::npos) EXPECT_EQ(warningKind(w), "invalid_clock");
-    if (w.find("is not a valid date") != std::string::npos) EXPECT_EQ(warningKind(w), "invalid_clock");
-    if (w.find(first) != std::string::npos)
+    if (w.find(counted) != std::string::npos) {
+      EXPECT_EQ(warningKind(w), "invalid_clock");
+    }
+    if (w.find("is not a valid date") != std::string::npos) {
+      EXPECT_EQ(warningKind(w), "invalid_clock");
+    }
+    if (w.find(first) != std::string::npos) {
       EXPECT_NE(w.find(": real-time clock " + first_clock + " is not a valid date"), std::string::npos)
           << w;
+    }
   }
 }
