@@ -210,9 +210,11 @@ void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<Correctio
        "# measured magnetic heading; c, a, b, a2, b2 the model's mean and first two harmonics\n"
        "# (exact for the constant, sinusoid and five-term models; hard iron and the deviation\n"
        "# card have higher harmonics, which the corrected PD0 files carry and these columns\n"
-       "# do not).  LDEO_IX p.hdg_offset = c (its only heading correction: empty for a\n"
-       "# heading-dependent model); LADCPproc -c offset,cos,sin with bias = -C (no second\n"
-       "# harmonic: a2, b2 are not in it)\n";
+       "# do not).  LDEO_IX p.hdg_offset = c (empty for a heading-dependent model, which\n"
+       "# LDEO_IX takes as the run's ldeo_deviation_table.m); LADCPproc -c offset,cos,sin\n"
+       "# with bias = -C (no second harmonic: a2, b2 are not in it).  The main (down) head's\n"
+       "# correction: a dual-head run's up head, corrected by its own model, is in the run's\n"
+       "# exports.csv (*_up_head rows) and deviation_table.csv\n";
   const CsvTable& t = run.stations;
   std::vector<CorrectionRow> rows;
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
@@ -352,7 +354,11 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
                              " ensembles without a partner of the other head within 2 s: left "
                              "as recorded");
     rep.files.push_back(patchFile(s.station, up_main ? "down" : "up", other_in, other_out,
-                                  own_field ? "up_hard_iron" : own_fit ? "up_joint" : model_name,
+                                  // (not fitted on its own: its heading the processed head's
+                                  // corrected one plus the measured mounting azimuth)
+                                  own_field ? "up_hard_iron" : own_fit ? "up_joint"
+                                  : fitted ? "referred to the " + std::string(up_main ? "up" : "down") + " head"
+                                           : model_name,
                                   &other_bytes, other_f,
                                   other_new));
   }

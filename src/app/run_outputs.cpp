@@ -1091,6 +1091,7 @@ std::string formatTable1(const CruiseResult& R) {
     o << line;
     o << castCorrelationText(R.cast_correlation);
     o << secondHarmonicText(R);
+    if (!R.joint.segment_step.empty()) o << "The joint sinusoid's walk per segment:\n";
     for (const JointSegmentStep& g : R.joint.segment_step) {
       const char* name = R.config.segmentName(g.segment).c_str();
       if (!g.not_identifiable.empty())

@@ -385,7 +385,7 @@ std::vector<StationColumn> stationColumns(const CruiseResult& R) {
   t.push_back(text("skipped", "why the station was skipped (empty: used)", [](const StationResult& s) {
     return s.skipped ? oneLineNote(s.skip_reason) : std::string();
   }));
-  t.push_back(text("warnings", "the station's warnings, separated by ' | ' (README \"Warnings\")",
+  t.push_back(text("warnings", "the station's warnings, separated by ' | ' (their kinds: README, \"Running a real cruise\")",
                    [](const StationResult& s) {
                      std::string all;
                      for (const std::string& w : s.warnings) all += (all.empty() ? "" : " | ") + w;

@@ -1,5 +1,5 @@
-// compasscal: the kinds of the warnings a station carries (README
-// "Warnings"), so that a run can count them by kind whatever its size.
+// compasscal: the kinds of the warnings a station carries (README, "Running
+// a real cruise"), so that a run can count them by kind whatever its size.
 #pragma once
 
 #include <map>
