@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 
@@ -145,4 +148,66 @@ TEST(MagneticField, CoefficientBlocksBeyondTheFileAreRefused) {
   refused(backwards, "0 at byte 8 gives degree 0 and order -1");
   std::ofstream(dir + "/igrf13.wmm.cof", std::ios::binary) << cof;
   EXPECT_NO_THROW(MagneticField("igrf13", dir));
+}
+
+namespace {
+
+/// Copies model `from` of the shared data into `dir` as `as` (NAME.wmm and
+/// NAME.wmm.cof), its coefficients all set to 0 when `zero` (blocks of N, M
+/// then (M+1)(2N-M+2) - (N+1) doubles after an 8-byte ID, as checked above).
+void copyModel(const std::string& from, const std::string& dir, const std::string& as,
+               bool zero) {
+  std::ifstream wmm(compasscal_test::sharedData() + "/magnetic/" + from + ".wmm");
+  std::ofstream(dir + "/" + as + ".wmm") << wmm.rdbuf();
+  std::ifstream in(compasscal_test::sharedData() + "/magnetic/" + from + ".wmm.cof",
+                   std::ios::binary);
+  std::string cof((std::istreambuf_iterator<char>(in)), {});
+  for (std::size_t off = 8; zero && off + 8 <= cof.size();) {
+    std::int32_t N, M;
+    std::memcpy(&N, cof.data() + off, 4);
+    std::memcpy(&M, cof.data() + off + 4, 4);
+    off += 8;
+    const std::size_t n = (M + 1) * (2 * N - M + 2) - (N + 1);
+    std::fill(cof.begin() + off, cof.begin() + off + 8 * n, '\0');  // 0.0 is all zero bytes
+    off += 8 * n;
+  }
+  std::ofstream(dir + "/" + as + ".wmm.cof", std::ios::binary) << cof;
+}
+
+}  // namespace
+
+// A model whose coefficients are all 0 gave declination 0 and H = 0 at
+// every station, silently; a total field outside 15000-75000 nT (the
+// Earth's surface field is 22000-67000 nT) is refused naming the model,
+// the place, the time and the field.  A WMM2020 file renamed igrf13 is
+// named as what it says it is when the time is outside it.
+TEST(MagneticField, ImplausibleFieldAndRenamedFileAreNamed) {
+  REQUIRE_SHARED();
+  const std::string dir = compasscal_test::tempFolder("magnetic_zero");
+  copyModel("igrf13", dir, "igrf13", true);
+  MagneticField zero("igrf13", dir);
+  try {
+    zero.at(utcSeconds(2015, 1, 12), 27.0, -79.6);
+    ADD_FAILURE() << "a zero field was accepted";
+  } catch (const std::out_of_range& e) {
+    EXPECT_NE(std::string(e.what()).find("magnetic model igrf13 gives a total field of 0 nT "
+                                         "(horizontal 0 nT, declination 0.00 deg) at 27.00000 N "
+                                         "-79.60000 E on 2015-01-12T00:00:00Z"),
+              std::string::npos)
+        << e.what();
+  }
+  copyModel("igrf13", dir, "igrf13", false);  // the real one: about 47000 nT there
+  EXPECT_NEAR(MagneticField("igrf13", dir).at(utcSeconds(2015, 1, 12), 27.0, -79.6).total_nT,
+              47000, 5000);
+  copyModel("wmm2020", dir, "igrf13", false);
+  try {
+    MagneticField("igrf13", dir).at(utcSeconds(2015, 1, 12), 27.0, -79.6);
+    ADD_FAILURE() << "2015 accepted by WMM2020";
+  } catch (const std::out_of_range& e) {
+    EXPECT_NE(std::string(e.what()).find("outside magnetic model igrf13 (" + dir +
+                                         "/igrf13.wmm names itself wmm2020, World Magnetic "
+                                         "Model 2020)"),
+              std::string::npos)
+        << e.what();
+  }
 }

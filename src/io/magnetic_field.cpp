@@ -3,6 +3,7 @@
 #include <GeographicLib/MagneticModel.hpp>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <stdexcept>
 
@@ -95,18 +96,52 @@ MagneticField::MagneticField(const std::string& model_name,
 
 MagneticField::~MagneticField() = default;
 
+/// The model as the config names it and, when the file's own Name differs
+/// (a WMM2020 file renamed igrf13), what the file says it is.
+std::string MagneticField::label() const {
+  const auto& m = *impl_->model;
+  if (m.MagneticModelName() == name_) return name_;
+  return name_ + " (" + m.MagneticFile() + " names itself " + m.MagneticModelName() +
+         (m.Description().empty() ? std::string() : ", " + m.Description()) + ")";
+}
+
+namespace {
+
+/// The geomagnetic total intensity at the Earth's surface lies between
+/// about 22 000 nT (the South Atlantic anomaly) and 67 000 nT (near the
+/// south magnetic pole); a margin of 7 000-8 000 nT either side leaves
+/// room for secular change over the models' centuries while refusing a
+/// model that cannot be the Earth's (all coefficients 0: F = 0).
+constexpr double kMinTotalField_nT = 15000;
+constexpr double kMaxTotalField_nT = 75000;
+
+std::string fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+}  // namespace
+
 MagneticElements MagneticField::at(double t, double lat, double lon) const {
   const double year = decimalYear(t);
   const auto& m = *impl_->model;
   if (year < m.MinTime() - 1e-9 || year > m.MaxTime() + 1e-9) {
     throw std::out_of_range("time " + isoTime(t) + " is outside magnetic model " +
-                            name_ + " (" + std::to_string(m.MinTime()) + "-" +
+                            label() + " (" + std::to_string(m.MinTime()) + "-" +
                             std::to_string(m.MaxTime()) + ")");
   }
   double bx, by, bz;
   m(year, lat, lon, 0.0, bx, by, bz);
   double H, F, D, I;
   GeographicLib::MagneticModel::FieldComponents(bx, by, bz, H, F, D, I);
+  if (!(F >= kMinTotalField_nT && F <= kMaxTotalField_nT))
+    throw std::out_of_range("magnetic model " + label() + " gives a total field of " +
+                            fixed(F, 0) + " nT (horizontal " + fixed(H, 0) + " nT, declination " +
+                            fixed(D, 2) + " deg) at " + fixed(lat, 5) + " N " + fixed(lon, 5) +
+                            " E on " + isoTime(t) +
+                            ": the Earth's surface field is 22000-67000 nT, so this is not a "
+                            "model of it (coefficients in " + m.MagneticFile() + ".cof)");
   return {D, H, I, F};
 }
 

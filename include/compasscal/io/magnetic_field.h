@@ -29,10 +29,14 @@ class MagneticField {
 
   /// Elements at UTC time t (s since 1970), latitude (deg, [-90, 90]),
   /// longitude (deg), height 0 m.  Throws std::out_of_range when t lies
-  /// outside the model's validity (with a message naming both).
+  /// outside the model's validity (with a message naming both), and when
+  /// the total field there lies outside 15000-75000 nT (not the Earth's:
+  /// a model whose coefficients are 0), naming the model, place and values.
   MagneticElements at(double t, double lat_deg, double lon_deg) const;
 
   const std::string& name() const { return name_; }
+  /// The name, and the file's own Name and Description when that differs.
+  std::string label() const;
 
  private:
   struct Impl;
