@@ -12,6 +12,7 @@
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_warnings.h"
+#include "compasscal/core/conventions.h"
 #include "compasscal/simulate/simulator.h"
 #include "compasscal/io/ctd_cnv.h"
 #include "compasscal/io/pd0_reader.h"
@@ -143,6 +144,19 @@ struct SmallRawCruise {
   CruiseResult rerun() const { return runConfig(dir + "/cruise.yaml", "down"); }
 };
 
+/// Of a three-station run with both heads: the second station fitted on its
+/// down head alone (no up head, no compass comparison), the first on both.
+::testing::AssertionResult secondStationOnDownHeadAlone(const CruiseResult& B) {
+  if (B.stations.size() != 3) return ::testing::AssertionFailure() << B.stations.size() << " stations";
+  const StationResult& st = B.stations[1];
+  if (st.skipped) return ::testing::AssertionFailure() << "skipped: " << st.skip_reason;
+  if (st.heads.size() != 1 || st.has_comparison)
+    return ::testing::AssertionFailure() << st.heads.size() << " heads at station 2";
+  if (B.stations[0].heads.size() != 2 || !B.stations[0].has_comparison)
+    return ::testing::AssertionFailure() << "station 1 lost its up head";
+  return ::testing::AssertionSuccess();
+}
+
 int warningsWith(const StationResult& st, const std::string& text) {
   int n = 0;
   for (const std::string& w : st.warnings) n += w.find(text) != std::string::npos;
@@ -256,14 +270,49 @@ TEST(RawRoute, StuckCompassSkipsItsStationByName) {
     c.heading.assign(c.heading.size(), 200.0);
   });
   const CruiseResult B = runConfig(up.dir + "/cruise.yaml", "both");
-  ASSERT_EQ(B.stations.size(), 3u);
+  ASSERT_TRUE(secondStationOnDownHeadAlone(B));
   const StationResult& st = B.stations[1];
-  ASSERT_FALSE(st.skipped) << st.skip_reason;
-  EXPECT_EQ(st.heads.size(), 1u);  // the down head alone
-  EXPECT_FALSE(st.has_comparison);
-  EXPECT_EQ(B.stations[0].heads.size(), 2u);
   EXPECT_EQ(warningsWith(st, "STA_002_01s.000: the compass heading is 200 deg at every one of its"), 1);
   EXPECT_EQ(warningsWith(st, "that head is left out"), 1);
+}
+
+// An up head whose record does not overlap the down head's (here station
+// 2's up-head clock set 42 days on: another cruise's file, as WS1501's
+// config given AB1502's up head) is left out as a stuck compass is, with a
+// warning of kind heads_apart naming both files and their spans.  Before,
+// the comparison's mean was NaN ("up - down heading nan deg") and the up
+// head stayed in heads.csv and the fits.
+TEST(RawRoute, UpHeadOfAnotherCastIsLeftOut) {
+  REQUIRE_SHARED();
+  double down0 = NAN, down1 = NAN, up0 = NAN, up1 = NAN;
+  const SmallRawCruise apart("heads_apart", [&](SimulatedCruise& sim) {
+    ASSERT_TRUE(sim.stations[1].has_up);
+    for (double& t : sim.stations[1].up.time) t += 42 * 86400.0;
+    down0 = sim.stations[1].cast.time.front();
+    down1 = sim.stations[1].cast.time.back();
+    up0 = sim.stations[1].up.time.front();
+    up1 = sim.stations[1].up.time.back();
+  });
+  const CruiseResult B = runConfig(apart.dir + "/cruise.yaml", "both");
+  ASSERT_TRUE(secondStationOnDownHeadAlone(B));
+  const StationResult& st = B.stations[1];
+  // (PD0 times are whole hundredths of a second: the spans to the second)
+  const std::string said = "STA_002_01s.000 records " + isoTime(up0) + " to " + isoTime(up1) +
+                           " and " + apart.dir + "/raw/STA_002_01m.000 " + isoTime(down0) +
+                           " to " + isoTime(down1) + ": the heads' records overlap 0 s";
+  EXPECT_EQ(warningsWith(st, said), 1) << said;
+  EXPECT_EQ(warningsWith(st, "that head is left out"), 1);
+  // no model of the up head there (its note said the down head's before)
+  ASSERT_TRUE(B.dual_head);  // the heads fitted separately
+  EXPECT_TRUE(B.stations[0].has_up_joint);
+  EXPECT_FALSE(st.has_up_joint);
+  EXPECT_EQ(st.up_joint.covariance_note, "no up head at this station (its warnings say why)");
+  EXPECT_TRUE(std::isnan(st.up_joint.a_deg));
+  for (const std::string& w : st.warnings) {
+    if (w.find("overlap") != std::string::npos) {
+      EXPECT_EQ(warningKind(w), "heads_apart");
+    }
+  }
 }
 
 // Ensembles tilted beyond 20 deg (here 100 of them at pitch 60 deg) lose

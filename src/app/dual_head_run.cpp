@@ -127,6 +127,13 @@ void fitBothCompasses(CruiseResult* R) {
     st.up_joint = R->dual_head_fit.head[1][m];
     st.has_up_joint = true;
   }
+  for (StationResult* st : who)
+    if (!st->has_comparison) {  // its up head left out (the warnings say why): no model of it
+      st->up_joint = JointStationFit{};
+      st->up_joint.a_deg = st->up_joint.b_deg = NAN;
+      st->up_joint.covariance_note = "no up head at this station (its warnings say why)";
+      st->has_up_joint = false;
+    }
   if (!R->dual_head_fit.converged)
     R->warnings.push_back("dual-head fit did not converge: " + R->dual_head_fit.termination);
   int n = 0, in = 0;

@@ -354,6 +354,47 @@ std::size_t referUpToDownCompass(const LadcpCast& down, double alpha_deg, LadcpC
   return unpaired;
 }
 
+/// "first to last" of a record's finite times (UTC, ISO 8601), "no times"
+/// where it has none.
+std::string recordSpan(const std::vector<double>& t) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (double x : t)
+    if (std::isfinite(x)) {
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+  return lo <= hi ? isoTime(lo) + " to " + isoTime(hi) : std::string("no times");
+}
+
+/// Where the other head's record overlaps the main head's for less than
+/// half of the shorter record (a file of another cast or cruise, or a clock
+/// set days off): "<other> records T0 to T1 and <main> T0 to T1: they overlap
+/// X s of the shorter record's Y s"; "" where they share the cast.  Half:
+/// the heads of one package ping from deck to deck, so their records
+/// differ by the minutes one was started before the other, not by more
+/// than half a cast.
+std::string headsApartNote(const LadcpCast& main, const std::string& main_file,
+                           const LadcpCast& other, const std::string& other_file) {
+  auto span = [](const std::vector<double>& t) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (double x : t)
+      if (std::isfinite(x)) {
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }
+    return std::make_pair(lo, hi);
+  };
+  const auto [a0, a1] = span(main.time);
+  const auto [b0, b1] = span(other.time);
+  const double shorter_s = std::min(a1 - a0, b1 - b0);
+  const double overlap_s = std::max(0.0, std::min(a1, b1) - std::max(a0, b0));
+  if (!(a1 >= a0 && b1 >= b0) || overlap_s >= 0.5 * shorter_s) return "";
+  return other_file + " records " + recordSpan(other.time) + " and " + main_file + " " +
+         recordSpan(main.time) + ": the heads' records overlap " + numberText(std::round(overlap_s)) +
+         " s of the shorter record's " + numberText(std::round(shorter_s)) +
+         " s (less than half: not the same cast's heads?)";
+}
+
 /// The other head's file (if given): its statistics, the compass comparison
 /// and, for head both, the second cast referred to the main compass.
 void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, double lat,
@@ -370,6 +411,11 @@ void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, dou
     // its velocities, its mounting azimuth and the compass comparison all
     // rest on that compass: the station goes on with the main head alone
     R->warnings.push_back(stuck + ": that head is left out (no compass comparison, no second head)");
+    return;
+  }
+  const std::string apart = headsApartNote(R->cast, main_file, o, other);
+  if (!apart.empty()) {  // no ensemble pairs, or too few: as for a stuck compass
+    R->warnings.push_back(apart + "; that head is left out (no compass comparison, no second head)");
     return;
   }
   if (main_serial != 0 && main_serial == other_serial)
@@ -394,18 +440,6 @@ void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, dou
                           " up ensembles without a down ensemble within 2 s: not used");
   R->second = std::move(o);
   R->has_second = true;
-}
-
-/// "first to last" of a record's finite times (UTC, ISO 8601), "no times"
-/// where it has none.
-std::string recordSpan(const std::vector<double>& t) {
-  double lo = INFINITY, hi = -INFINITY;
-  for (double x : t)
-    if (std::isfinite(x)) {
-      lo = std::min(lo, x);
-      hi = std::max(hi, x);
-    }
-  return lo <= hi ? isoTime(lo) + " to " + isoTime(hi) : std::string("no times");
 }
 
 /// The LADCP-CTD clock lag: by the package's vertical velocity, or as given.

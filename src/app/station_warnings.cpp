@@ -32,6 +32,7 @@ const Kind kKinds[] = {
     {"pressure constant at", "ctd_pressure_stuck", true},
     {"ensembles tilted more than", "tilted_ensembles", true},
     {"a stuck or disconnected compass", "stuck_compass"},
+    {"the heads' records overlap", "heads_apart"},
     {"has no uncertainty", "recommended_without_sigma"},
     {"navigation from the header position only", "ship_on_station"},
     {"virtual cast unusable", "unusable_window"},
