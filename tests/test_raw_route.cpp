@@ -10,6 +10,7 @@
 
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
+#include "compasscal/app/raw_station.h"
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_warnings.h"
 #include "compasscal/core/conventions.h"
@@ -312,6 +313,53 @@ TEST(RawRoute, UpHeadOfAnotherCastIsLeftOut) {
     if (w.find("overlap") != std::string::npos) {
       EXPECT_EQ(warningKind(w), "heads_apart");
     }
+  }
+}
+
+// The up head's clock 5 s and 60 s ahead of the down head's at every
+// station: the lag is found from the heads' vertical velocities (to the
+// hundredth of a second where the heads ping together, as the simulator's
+// do), the up head's times are moved by it with a warning of kind
+// head_clock_lag, and the mounting azimuth is the unshifted run's within
+// its sigma.  Before, it came out 11 deg (5 s) and 130 deg (60 s) off,
+// silently: the compass comparison paired ensembles 5 or 60 s apart.
+TEST(RawRoute, UpHeadClockOffsetIsFoundAndRemoved) {
+  REQUIRE_SHARED();
+  const SmallRawCruise clean("head_clock_0");
+  const CruiseResult A = runConfig(clean.dir + "/cruise.yaml", "both");
+  ASSERT_TRUE(A.dual_head);
+  for (const StationResult& st : A.stations)  // one clock: nothing said, nothing moved
+    EXPECT_EQ(warningsWith(st, "heads' clocks"), 0) << st.number;
+  for (double shift_s : {5.0, 60.0}) {
+    const SmallRawCruise late("head_clock_" + numberText(shift_s), [&](SimulatedCruise& sim) {
+      for (auto& st : sim.stations)
+        for (double& t : st.up.time) t += shift_s;
+    });
+    const CruiseConfig c = readCruiseConfig(late.dir + "/cruise.yaml");
+    RawStationOptions o = c.raw;
+    o.head = LadcpHead::kBoth;
+    const RawStation R = loadRawStation(c.raw_stations[1], o);
+    ASSERT_TRUE(R.head_lag_applied) << shift_s;
+    const double interval_s = R.cast.time[1] - R.cast.time[0];
+    EXPECT_NEAR(R.head_lag_s, -shift_s, interval_s) << shift_s;
+    EXPECT_NEAR(R.head_lag_s, -shift_s, 0.01) << shift_s;  // the pings' own times
+    const CruiseResult B = runConfig(late.dir + "/cruise.yaml", "both");
+    ASSERT_EQ(B.dual_head_fit.mounting.size(), A.dual_head_fit.mounting.size());
+    for (std::size_t g = 0; g < A.dual_head_fit.mounting.size(); ++g) {
+      const MountingFit& a = A.dual_head_fit.mounting[g];
+      const MountingFit& b = B.dual_head_fit.mounting[g];
+      ASSERT_TRUE(a.fitted && b.fitted) << g;
+      EXPECT_NEAR(b.deg, a.deg, std::max(a.sd_deg, 0.005)) << shift_s << " s, segment " << g;
+    }
+    for (const StationResult& st : B.stations)
+      for (const std::string& w : st.warnings)
+        if (w.find("heads' clocks differ") != std::string::npos) {
+          EXPECT_EQ(warningKind(w), "head_clock_lag");
+          EXPECT_NE(w.find("this head's clock is " + numberText(shift_s) + " s ahead of"),
+                    std::string::npos)
+              << w;
+        }
+    EXPECT_EQ(warningCounts(B).at("head_clock_lag"), 3) << shift_s;
   }
 }
 

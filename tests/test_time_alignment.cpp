@@ -82,6 +82,32 @@ TEST(TimeAlignment, RecoversFractionalNegativeLag) {
   EXPECT_GT(e.correlation, 0.95);  // at the grid lag, 0.4 s from the truth
 }
 
+// Two heads of one package, each w the package's descent rate (dzdt) at
+// its own ensembles (the main head's every 1.13 s, the other's every 1.3 s),
+// the other head's clock 37.3 s ahead: t_main = t_other +
+// L with L = -37.3 s, found to a tenth of a second in +-300 s (the coarse
+// grid steps 1.13 s; the fine search a twentieth of that around it).
+TEST(TimeAlignment, HeadLagBetweenTwoHeads) {
+  const Series s = makeSeries(0.0);
+  std::vector<double> other_t, other_w;
+  for (int j = 0; 1.3 * j < 1900.0; ++j) {
+    const double tau = kT0 + 50.0 + 1.3 * j;  // the main clock's time of the ping
+    other_t.push_back(tau + 37.3);             // what the fast clock stamps
+    other_w.push_back(dzdt(tau));
+  }
+  std::vector<double> main_w;  // the main head's w at its own times
+  for (double t : s.ladcp_t) main_w.push_back(dzdt(t));
+  LagSearchOptions o;
+  o.max_lag_s = 300;
+  const LagEstimate e = estimateHeadLag(s.ladcp_t, main_w, other_t, other_w, o);
+  EXPECT_NEAR(e.lag_s, -37.3, 0.1);
+  EXPECT_GT(e.correlation, 0.99);
+  EXPECT_FALSE(e.at_edge);
+  std::vector<double> back = s.ladcp_t;
+  back[10] = back[9];  // the main head's times must increase
+  EXPECT_THROW(estimateHeadLag(back, main_w, other_t, other_w, o), std::invalid_argument);
+}
+
 TEST(TimeAlignment, SignConventionLadcpClockBehind) {
   // The LADCP clock is 5 s behind the CTD's: an event at CTD time tau is
   // stamped tau - 5 by the LADCP, so t_ctd = t_ladcp + 5 and the lag is +5.

@@ -395,6 +395,85 @@ std::string headsApartNote(const LadcpCast& main, const std::string& main_file,
          " s (less than half: not the same cast's heads?)";
 }
 
+/// The widest clock difference between the heads searched for (s): a
+/// head set by hand from a watch, or started from another computer, is off
+/// by seconds to a minute; a record further off is another cast's
+/// (headsApartNote).
+constexpr double kMaxHeadLagS = 300.0;
+
+/// Heads triggered together (master and slave) stamp their ensembles within
+/// hundredths of a second of each other when their clocks agree; the
+/// vertical-velocity lag is good to a twentieth of an interval or so, which
+/// a package turning 6 deg/s makes tenths of a degree of mounting azimuth.
+/// Where, moved by lag_s, 90% of the other head's ensembles lie within a
+/// tenth of an interval of the median offset to their nearest main
+/// ensemble, the lag is refined by that median; else (heads pinging on
+/// their own) it stays.  t_main in time order.
+double snapToPings(const std::vector<double>& t_main, const std::vector<double>& t_other,
+                   double lag_s, double interval_s) {
+  std::vector<double> d;
+  std::size_t k = 0;
+  for (double t : t_other)
+    if (std::isfinite(t) && pairInTime(t_main, t + lag_s, &k)) d.push_back(t_main[k] - (t + lag_s));
+  if (d.size() < 30) return lag_s;
+  std::vector<double> sorted = d;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  std::size_t close = 0;
+  for (double x : d) close += std::fabs(x - median) <= 0.1 * interval_s;
+  return close >= 0.9 * d.size() ? lag_s + median : lag_s;
+}
+
+/// The other head's clock against the main head's by their vertical
+/// velocities (both see the package's winch and heave): where they differ
+/// by more than an ensemble interval, the other head's times are moved to
+/// the main head's clock, with a warning giving the lag (the compass
+/// comparison pairs ensembles within 2 s: an up head 5 s late turned the
+/// mounting azimuth by 11 deg, 60 s by 130 deg).  Within an interval
+/// nothing changes (a regular cruise's heads share a clock).
+void alignHeadClocks(const LadcpCast& main, const std::string& main_file,
+                     const std::string& other_file, LadcpCast* other, RawStation* R) {
+  std::vector<double> t, w;  // the main head's ensembles in time order
+  const std::vector<double> main_w = ladcpDescentRate(main);
+  for (std::size_t j = 0; j < main.ensembles(); ++j)
+    if (std::isfinite(main.time[j]) && (t.empty() || main.time[j] > t.back())) {
+      t.push_back(main.time[j]);
+      w.push_back(main_w[j]);
+    }
+  LagSearchOptions lo;
+  lo.max_lag_s = kMaxHeadLagS;
+  LagEstimate e;
+  try {
+    e = estimateHeadLag(t, w, other->time, ladcpDescentRate(*other), lo);
+  } catch (const std::exception& x) {
+    R->warnings.push_back(other_file + ": heads' clocks not compared with " + main_file + " (" +
+                          x.what() + "): the mounting azimuth assumes one clock");
+    return;
+  }
+  R->head_lag_s = e.lag_s;
+  R->head_lag_correlation = e.correlation;
+  std::vector<double> steps;  // the main head's ensemble interval: the median step
+  for (std::size_t j = 1; j < t.size(); ++j) steps.push_back(t[j] - t[j - 1]);
+  std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
+  const double interval_s = steps[steps.size() / 2];  // (t has >= 3 ensembles here)
+  if (!(std::fabs(e.lag_s) > interval_s)) return;
+  if (e.at_edge || !(e.correlation > 0.5)) {
+    R->warnings.push_back(other_file + ": heads' clocks not compared with " + main_file +
+                          " (best lag " + numberText(e.lag_s) + " s at correlation " +
+                          numberText(e.correlation) + (e.at_edge ? ", at the search's edge" : "") +
+                          ": not applied): the mounting azimuth assumes one clock and may be wrong");
+    return;
+  }
+  R->head_lag_s = snapToPings(t, other->time, e.lag_s, interval_s);
+  for (double& x : other->time) x += R->head_lag_s;
+  R->head_lag_applied = true;
+  R->warnings.push_back(other_file + ": heads' clocks differ: this head's clock is " +
+                        numberText(std::fabs(R->head_lag_s)) + " s " +
+                        (R->head_lag_s < 0 ? "ahead of " : "behind ") + main_file +
+                        "'s (vertical-velocity correlation " + numberText(e.correlation) +
+                        "); its times moved by " + numberText(R->head_lag_s) + " s");
+}
+
 /// The other head's file (if given): its statistics, the compass comparison
 /// and, for head both, the second cast referred to the main compass.
 void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, double lat,
@@ -418,6 +497,7 @@ void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, dou
     R->warnings.push_back(apart + "; that head is left out (no compass comparison, no second head)");
     return;
   }
+  alignHeadClocks(R->cast, main_file, other, &o, R);
   if (main_serial != 0 && main_serial == other_serial)
     throw std::runtime_error("station " + std::to_string(spec.station) + ": " + main_file +
                              " and " + other + " come from the same instrument (serial " +

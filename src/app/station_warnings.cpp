@@ -33,6 +33,8 @@ const Kind kKinds[] = {
     {"ensembles tilted more than", "tilted_ensembles", true},
     {"a stuck or disconnected compass", "stuck_compass"},
     {"the heads' records overlap", "heads_apart"},
+    {"heads' clocks differ", "head_clock_lag"},
+    {"heads' clocks not compared", "head_clock_unchecked"},
     {"has no uncertainty", "recommended_without_sigma"},
     {"navigation from the header position only", "ship_on_station"},
     {"virtual cast unusable", "unusable_window"},

@@ -198,37 +198,29 @@ std::vector<double> ladcpDescentRate(const LadcpCast& cast) {
   return out;
 }
 
-LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
-                                const std::vector<double>& ladcp_w,
-                                const std::vector<double>& ctd_time,
-                                const std::vector<double>& ctd_depth,
-                                const LagSearchOptions& options) {
-  if (ladcp_time.size() != ladcp_w.size())
-    throw std::invalid_argument("estimateLadcpCtdLag: LADCP time and w differ in size");
-  if (!(options.max_lag_s > 0) || !std::isfinite(options.max_lag_s))
-    throw std::invalid_argument("estimateLadcpCtdLag: max_lag_s must be > 0");
-  if (ctd_time.size() < 3) throw std::invalid_argument("estimateLadcpCtdLag: fewer than 3 CTD scans");
-  const std::vector<double> ctd_w = ctdDescentRate(ctd_time, ctd_depth, options.smooth_window_s);
-  double step = options.step_s;
-  if (step == 0.0) step = medianInterval(ctd_time);
-  if (!(step > 0) || !std::isfinite(step))
-    throw std::invalid_argument("estimateLadcpCtdLag: lag step must be > 0");
-  const long nhalf = static_cast<long>(std::floor(options.max_lag_s / step + 1e-9));
-  if (nhalf > 100000) throw std::invalid_argument("estimateLadcpCtdLag: more than 200001 lags to search");
-  const double gap = 3.0 * step + options.smooth_window_s;
+namespace {
 
+/// The lag search of both estimators: the Pearson correlation of a_w (at
+/// a_time) with b_w interpolated (brackets at most gap_s wide) at a_time +
+/// lag, for lags -nhalf..nhalf steps of step_s; the best grid lag refined
+/// by a parabola; the lags centred on center_s (s).  `pairs` names the two
+/// series in the error of no lag.
+LagEstimate searchLag(const std::vector<double>& a_time, const std::vector<double>& a_w,
+                      const std::vector<double>& b_time, const std::vector<double>& b_w,
+                      double step, double gap, long nhalf, const LagSearchOptions& options,
+                      const char* pairs, double center_s = 0.0) {
   // the sums of every lag, ensemble by ensemble: each ensemble sweeps the
   // lags upwards with one bracket search (its CTD neighbours stay in
   // cache), and each lag's sums still add the ensembles in their order
   const std::size_t nlag = static_cast<std::size_t>(2 * nhalf + 1);
   std::vector<LagSums> sums(nlag);
-  for (std::size_t j = 0; j < ladcp_time.size(); ++j) {
-    const double a = ladcp_w[j];
-    if (!std::isfinite(a) || !std::isfinite(ladcp_time[j])) continue;
+  for (std::size_t j = 0; j < a_time.size(); ++j) {
+    const double a = a_w[j];
+    if (!std::isfinite(a) || !std::isfinite(a_time[j])) continue;
     std::size_t at = kNoBracket;
     for (std::size_t i = 0; i < nlag; ++i) {
-      const double lag = static_cast<double>(static_cast<long>(i) - nhalf) * step;
-      const double b = interpolateForward(ctd_time, ctd_w, ladcp_time[j] + lag, gap, &at);
+      const double lag = center_s + static_cast<double>(static_cast<long>(i) - nhalf) * step;
+      const double b = interpolateForward(b_time, b_w, a_time[j] + lag, gap, &at);
       if (std::isfinite(b)) sums[i].add(a, b);
     }
   }
@@ -236,7 +228,7 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
   long best = -1;
   double best_r = -2.0;
   for (std::size_t i = 0; i < nlag; ++i) {
-    const double lag = static_cast<double>(static_cast<long>(i) - nhalf) * step;
+    const double lag = center_s + static_cast<double>(static_cast<long>(i) - nhalf) * step;
     const double r = sums[i].correlation(std::max<std::size_t>(options.min_overlap, 3));
     est.lags.push_back(lag);
     est.correlations.push_back(r);
@@ -249,7 +241,7 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
   if (best < 0)
     throw std::runtime_error("no lag in +-" + numberText(options.max_lag_s) +
                              " s gives " + std::to_string(options.min_overlap) +
-                             " overlapping LADCP/CTD values (do the clocks overlap at all?)");
+                             " overlapping " + pairs + " values (do the clocks overlap at all?)");
   const std::size_t ib = static_cast<std::size_t>(best);
   est.grid_lag_s = est.lags[ib];
   est.correlation = best_r;
@@ -264,6 +256,64 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
     }
   }
   return est;
+}
+
+/// The lags -nhalf..nhalf steps of step (s, > 0) cover +-max_lag_s.
+long halfLags(double max_lag_s, double step, const char* who) {
+  if (!(step > 0) || !std::isfinite(step))
+    throw std::invalid_argument(std::string(who) + ": lag step must be > 0");
+  const long nhalf = static_cast<long>(std::floor(max_lag_s / step + 1e-9));
+  if (nhalf > 100000) throw std::invalid_argument(std::string(who) + ": more than 200001 lags to search");
+  return nhalf;
+}
+
+}  // namespace
+
+LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
+                                const std::vector<double>& ladcp_w,
+                                const std::vector<double>& ctd_time,
+                                const std::vector<double>& ctd_depth,
+                                const LagSearchOptions& options) {
+  if (ladcp_time.size() != ladcp_w.size())
+    throw std::invalid_argument("estimateLadcpCtdLag: LADCP time and w differ in size");
+  if (!(options.max_lag_s > 0) || !std::isfinite(options.max_lag_s))
+    throw std::invalid_argument("estimateLadcpCtdLag: max_lag_s must be > 0");
+  if (ctd_time.size() < 3) throw std::invalid_argument("estimateLadcpCtdLag: fewer than 3 CTD scans");
+  const std::vector<double> ctd_w = ctdDescentRate(ctd_time, ctd_depth, options.smooth_window_s);
+  double step = options.step_s;
+  if (step == 0.0) step = medianInterval(ctd_time);
+  const long nhalf = halfLags(options.max_lag_s, step, "estimateLadcpCtdLag");
+  const double gap = 3.0 * step + options.smooth_window_s;
+  return searchLag(ladcp_time, ladcp_w, ctd_time, ctd_w, step, gap, nhalf, options, "LADCP/CTD");
+}
+
+LagEstimate estimateHeadLag(const std::vector<double>& main_time,
+                            const std::vector<double>& main_w,
+                            const std::vector<double>& other_time,
+                            const std::vector<double>& other_w,
+                            const LagSearchOptions& options) {
+  if (main_time.size() != main_w.size() || other_time.size() != other_w.size())
+    throw std::invalid_argument("estimateHeadLag: a head's time and w differ in size");
+  if (!(options.max_lag_s > 0) || !std::isfinite(options.max_lag_s))
+    throw std::invalid_argument("estimateHeadLag: max_lag_s must be > 0");
+  if (main_time.size() < 3) throw std::invalid_argument("estimateHeadLag: fewer than 3 ensembles");
+  checkIncreasing(main_time, "estimateHeadLag: main head");
+  double step = options.step_s;
+  if (step == 0.0) step = medianInterval(main_time);
+  const long nhalf = halfLags(options.max_lag_s, step, "estimateHeadLag");
+  // the main head's w as it is (a bracket up to 3 ensembles wide): both
+  // heads' w carry the heave's seconds, which smoothing would blur
+  const char* pairs = "ensemble pairs of the two heads'";
+  LagEstimate coarse =
+      searchLag(other_time, other_w, main_time, main_w, step, 3.0 * step, nhalf, options, pairs);
+  if (coarse.at_edge) return coarse;
+  // then a twentieth of the step over a step either side of it: the
+  // parabola through three coarse lags is off by a tenth of a step where
+  // the lag falls between them, and the package turns degrees a second
+  LagEstimate fine = searchLag(other_time, other_w, main_time, main_w, step / 20.0, 3.0 * step, 20,
+                               options, pairs, coarse.lag_s);
+  fine.at_edge = false;
+  return fine;
 }
 
 std::vector<double> packageDepthAtEnsembles(const std::vector<double>& ladcp_time,

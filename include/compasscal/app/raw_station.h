@@ -5,6 +5,7 @@
 // format-free.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -93,6 +94,12 @@ struct RawStation {
   /// The comparison as evidence for the per-head fit (both heads loaded):
   /// pairs at one instant, binned by the down heading.
   std::vector<CompassPairBin> pair_bins;
+  /// The other head's clock against the main head's, t_main = t_other +
+  /// head_lag_s (s; NaN where not estimated): applied to the other head's
+  /// times where |head_lag_s| exceeds the ensemble interval (0 else).
+  double head_lag_s = NAN;
+  double head_lag_correlation = NAN;
+  bool head_lag_applied = false;
   double lag_s = 0;               ///< t_ctd = t_ladcp + lag_s
   double lag_correlation = 0;     ///< NaN when the lag was given
   double ctd_lat = 0, ctd_lon = 0;///< CTD header position (NaN if absent)

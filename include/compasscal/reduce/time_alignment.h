@@ -97,6 +97,22 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
                                 const std::vector<double>& ctd_depth,
                                 const LagSearchOptions& options = {});
 
+/// Estimate the clock lag between the two heads of one package, L of
+/// t_main = t_other + L (s; the other head's ensemble stamped t happened at
+/// the main head's clock time t + L, so other.time + L is on the main
+/// clock), by maximising the Pearson correlation of the other head's
+/// descent rate other_w (m/s per ensemble, ladcpDescentRate; NaN = missing)
+/// with the main head's main_w linearly interpolated at other_time + L, over
+/// -max_lag_s .. +max_lag_s in steps of step_s (0 = the main head's median
+/// ensemble interval).  Both heads see the package's vertical motion (the
+/// winch and the ship's heave).  smooth_window_s is not used.  main_time
+/// must be finite and strictly increasing; throws as estimateLadcpCtdLag.
+LagEstimate estimateHeadLag(const std::vector<double>& main_time,
+                            const std::vector<double>& main_w,
+                            const std::vector<double>& other_time,
+                            const std::vector<double>& other_w,
+                            const LagSearchOptions& options = {});
+
 /// Package depth (m, positive down) at each LADCP ensemble time t (UTC s):
 /// the CTD depth linearly interpolated at CTD time t + lag_s (see LAG SIGN).
 /// NaN where t + lag_s is outside the CTD record, where a bracketing CTD
