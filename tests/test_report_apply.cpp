@@ -535,6 +535,31 @@ TEST(CruiseReport, Ws1501LeavesTheReportAndSixFiguresWithData) {
   EXPECT_NE(html.find("No cross-validated model choice in this run: too few stations"),
             std::string::npos);
   EXPECT_NE(html.find("no model-choice figure"), std::string::npos);
+  // the three up - down headings of a dual-head run, each named: the fit's
+  // mounting azimuth with its sigma (as summary.json has it), the
+  // comparison curve's constant, the station's mean (as stations.csv has
+  // it); before, the report showed none of the fitted one
+  const RunSummary sum = readRunSummary(out + "/summary.json");
+  ASSERT_EQ(sum.mounting.size(), 1u);
+  ASSERT_TRUE(sum.mounting[0].fitted);
+  char fitted[80];
+  std::snprintf(fitted, sizeof fitted, "all: %.2f ± %.2f°", sum.mounting[0].deg,
+                sum.mounting[0].sd_deg);
+  EXPECT_NE(html.find(std::string("mounting azimuth (up − down heading)</th><td class=t>") +
+                      fitted),
+            std::string::npos)
+      << fitted;
+  const CsvTable st = readCsvTable(out + "/stations.csv");
+  char station[80];
+  std::snprintf(station, sizeof station, "(%s: %.2f°) are each station's circular mean",
+                st.text(0, "station").c_str(), st.number(0, "up_minus_down_heading_deg"));
+  EXPECT_NE(html.find(station), std::string::npos) << station;
+  const auto curves = compassComparisonCurves(readCsvTable(out + "/compass_comparison.csv"), st);
+  ASSERT_EQ(curves.size(), 1u);
+  char curve[80];
+  std::snprintf(curve, sizeof curve, "figure's constant (all %.1f°) is the constant term",
+                curves[0].constant_deg);
+  EXPECT_NE(html.find(curve), std::string::npos) << curve;
   // `compasscal report` again over an older run's figures: ours that the
   // data no longer support are removed, nothing else
   for (const char* f : {"gcv.png", "model_choice.png", "model_choice.svg", "notes.txt"})

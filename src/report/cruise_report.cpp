@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "compasscal/io/atomic_file.h"
+#include "compasscal/report/compass_comparison_curve.h"
 #include "compasscal/report/stations_netcdf.h"
 
 namespace compasscal {
@@ -221,6 +222,46 @@ std::string secondHarmonicText(const RunSummary& s) {
   return out;
 }
 
+/// The dual-head fit's mounting azimuth per segment, "all: -94.99 ± 0.22°".
+std::string mountingText(const RunSummary& s) {
+  std::string out;
+  for (const RunSummary::Mounting& m : s.mounting)
+    out += (out.empty() ? "" : "; ") + m.segment + ": " +
+           (m.fitted ? number(m.deg, "%.2f") + " ± " + number(m.sd_deg, "%.2f") + "°"
+                     : std::string("not fitted (no compass comparison)"));
+  return out;
+}
+
+/// What the report's other up − down headings are beside the fitted
+/// mounting azimuth: the comparison figure's curve constant per segment and
+/// each station's mean (stations.csv up_minus_down_heading_deg).
+void mountingHtml(std::ostream& o, const RunOutputFolder& run) {
+  std::string curves, stations;
+  for (const ComparisonCurve& c : compassComparisonCurves(run.comparison, run.stations))
+    curves += (curves.empty() ? "" : ", ") + c.segment + " " + number(c.constant_deg) + "°";
+  const bool has_column = run.stations.has("up_minus_down_heading_deg");
+  for (std::size_t i = 0; has_column && i < run.stations.rows.size(); ++i) {
+    const double d = run.stations.number(i, "up_minus_down_heading_deg");
+    if (std::isfinite(d) && stations.size() < 200)
+      stations += (stations.empty() ? "" : ", ") + run.stations.text(i, "station") + ": " +
+                  number(d, "%.2f") + "°";
+  }
+  o << "<p class=small>The <b>mounting azimuth</b> above is the dual-head fit's (summary.json "
+       "<code>dual_head.mounting_deg</code>, stations.csv <code>mounting_deg</code>): the up − "
+       "down heading with each head's own compass model taken out, fitted with the SADCP and "
+       "each head's sinusoid (docs/design.md §14). Two other up − down headings appear: the "
+       "compass-comparison figure's constant ("
+    << esc(curves.empty() ? "no comparison bins" : curves)
+    << ") is the constant term of a descriptive least-squares curve through the measured 10° "
+       "bins (weighted by their pairs, with the harmonics their headings support), no compass "
+       "model in it; stations.csv's <code>up_minus_down_heading_deg</code> and the run's "
+       "printed \"compass comparison\" ("
+    << esc(stations.empty() ? "none" : stations)
+    << ") are each station's circular mean of the measured up − down heading over its "
+       "ensemble pairs, before any model, in which the heads' heading-dependent errors cancel "
+       "only where the cast sampled the headings evenly.</p>\n";
+}
+
 /// The recommended model per compass segment, "TCM2: hard_iron; KVH:
 /// sinusoid" (summary.json model_choice), or the run's one model when every
 /// segment has the same or the run made no model choice.
@@ -323,9 +364,11 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
   row("recommended model", recommendedBySegment(s, rec) +
                                (served == 0 ? " (no station has a correction under it)" : ""));
   if (!s.second_harmonic.empty()) row("heading-oscillation evidence", secondHarmonicText(s));
+  if (!s.mounting.empty()) row("mounting azimuth (up − down heading)", mountingText(s));
   row("outputs", "stations.csv, stations.nc, table1.csv, summary.json, exports.csv, "
                  "deviation_table.csv, corrected.nc, figures/");
   o << "</table>\n";
+  if (!s.mounting.empty()) mountingHtml(o, run);
 
   o << "<h2 id=table1>Table 1: LADCP − SADCP (cm/s)</h2>\n";
   bool any_sadcp = false;  // (without SADCP: one sentence, not 63 rows of n = 0)

@@ -287,6 +287,9 @@ RunSummary parseRunSummary(const std::string& text, const std::string& path) {
            toNumber(field(g, "a2_deg")), toNumber(field(g, "b2_deg")),
            toNumber(field(g, "a2_sd_deg")), toNumber(field(g, "b2_sd_deg")),
            toNumber(field(g, "chi2")), isTrue(field(g, "regressed"))});
+  for (const auto& g : elementsOf(field(field(j, "dual_head"), "mounting_deg")))
+    s.mounting.push_back({textOf(field(g, "segment")), isTrue(field(g, "fitted")),
+                          toNumber(field(g, "deg")), toNumber(field(g, "sd_deg"))});
   return s;
 }
 

@@ -105,6 +105,15 @@ struct RunSummary {
     bool regressed = false;
   };
   std::vector<SecondHarmonic> second_harmonic;
+  /// A dual-head fit's mounting azimuth (up minus down heading) per
+  /// segment, deg, with its sigma (summary.json dual_head.mounting_deg;
+  /// docs/design.md §14).  Empty without a dual-head fit.
+  struct Mounting {
+    std::string segment;
+    bool fitted = false;
+    double deg = NAN, sd_deg = NAN;
+  };
+  std::vector<Mounting> mounting;
 };
 
 /// Whether a fit's step evidence says anything about the step: two or more
