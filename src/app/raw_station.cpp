@@ -354,38 +354,36 @@ std::size_t referUpToDownCompass(const LadcpCast& down, double alpha_deg, LadcpC
   return unpaired;
 }
 
-/// "first to last" of a record's finite times (UTC, ISO 8601), "no times"
-/// where it has none.
-std::string recordSpan(const std::vector<double>& t) {
+/// The first and last of a record's finite times (lo > hi where none).
+std::pair<double, double> timeSpan(const std::vector<double>& t) {
   double lo = INFINITY, hi = -INFINITY;
   for (double x : t)
     if (std::isfinite(x)) {
       lo = std::min(lo, x);
       hi = std::max(hi, x);
     }
+  return {lo, hi};
+}
+
+/// "first to last" of a record's finite times (UTC, ISO 8601), "no times"
+/// where it has none.
+std::string recordSpan(const std::vector<double>& t) {
+  const auto [lo, hi] = timeSpan(t);
   return lo <= hi ? isoTime(lo) + " to " + isoTime(hi) : std::string("no times");
 }
 
 /// Where the other head's record overlaps the main head's for less than
 /// half of the shorter record (a file of another cast or cruise, or a clock
-/// set days off): "<other> records T0 to T1 and <main> T0 to T1: they overlap
-/// X s of the shorter record's Y s"; "" where they share the cast.  Half:
+/// set days off): "<other> records T0 to T1 and <main> T0 to T1: the heads'
+/// records overlap X s of the shorter record's Y s (...)"; "" where they
+/// share the cast.  Half:
 /// the heads of one package ping from deck to deck, so their records
 /// differ by the minutes one was started before the other, not by more
 /// than half a cast.
 std::string headsApartNote(const LadcpCast& main, const std::string& main_file,
                            const LadcpCast& other, const std::string& other_file) {
-  auto span = [](const std::vector<double>& t) {
-    double lo = INFINITY, hi = -INFINITY;
-    for (double x : t)
-      if (std::isfinite(x)) {
-        lo = std::min(lo, x);
-        hi = std::max(hi, x);
-      }
-    return std::make_pair(lo, hi);
-  };
-  const auto [a0, a1] = span(main.time);
-  const auto [b0, b1] = span(other.time);
+  const auto [a0, a1] = timeSpan(main.time);
+  const auto [b0, b1] = timeSpan(other.time);
   const double shorter_s = std::min(a1 - a0, b1 - b0);
   const double overlap_s = std::max(0.0, std::min(a1, b1) - std::max(a0, b0));
   if (!(a1 >= a0 && b1 >= b0) || overlap_s >= 0.5 * shorter_s) return "";
@@ -428,8 +426,8 @@ double snapToPings(const std::vector<double>& t_main, const std::vector<double>&
 /// velocities (both see the package's winch and heave): where they differ
 /// by more than an ensemble interval, the other head's times are moved to
 /// the main head's clock, with a warning giving the lag (the compass
-/// comparison pairs ensembles within 2 s: an up head 5 s late turned the
-/// mounting azimuth by 11 deg, 60 s by 130 deg).  Within an interval
+/// comparison pairs ensembles within 2 s: an up-head clock 5 s off turned
+/// the mounting azimuth by 11 deg, 60 s by 130 deg).  Within an interval
 /// nothing changes (a regular cruise's heads share a clock).
 void alignHeadClocks(const LadcpCast& main, const std::string& main_file,
                      const std::string& other_file, LadcpCast* other, RawStation* R) {
@@ -492,17 +490,17 @@ void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, dou
     R->warnings.push_back(stuck + ": that head is left out (no compass comparison, no second head)");
     return;
   }
+  if (main_serial != 0 && main_serial == other_serial)
+    throw std::runtime_error("station " + std::to_string(spec.station) + ": " + main_file +
+                             " and " + other + " come from the same instrument (serial " +
+                             std::to_string(main_serial) +
+                             " in both PD0 headers): give each head's own file");
   const std::string apart = headsApartNote(R->cast, main_file, o, other);
   if (!apart.empty()) {  // no ensemble pairs, or too few: as for a stuck compass
     R->warnings.push_back(apart + "; that head is left out (no compass comparison, no second head)");
     return;
   }
   alignHeadClocks(R->cast, main_file, other, &o, R);
-  if (main_serial != 0 && main_serial == other_serial)
-    throw std::runtime_error("station " + std::to_string(spec.station) + ": " + main_file +
-                             " and " + other + " come from the same instrument (serial " +
-                             std::to_string(main_serial) +
-                             " in both PD0 headers): give each head's own file");
   R->heads.push_back(headStatistics(o));
   R->has_comparison = true;
   R->comparison = up ? compareCompasses(o, R->cast) : compareCompasses(R->cast, o);
