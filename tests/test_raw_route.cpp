@@ -15,6 +15,7 @@
 #include "compasscal/app/raw_station.h"
 #include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_warnings.h"
+#include "compasscal/core/conventions.h"
 #include "compasscal/simulate/simulator.h"
 #include "compasscal/io/ctd_cnv.h"
 #include "compasscal/io/pd0_layout.h"
@@ -157,11 +158,25 @@ void editPd0(const std::string& path,
   pd0test::writeBytes(path, bytes);
 }
 
+/// Of a three-station run with both heads: the second station fitted on its
+/// down head alone (no up head, no compass comparison), the first on both.
+::testing::AssertionResult secondStationOnDownHeadAlone(const CruiseResult& B) {
+  if (B.stations.size() != 3) return ::testing::AssertionFailure() << B.stations.size() << " stations";
+  const StationResult& st = B.stations[1];
+  if (st.skipped) return ::testing::AssertionFailure() << "skipped: " << st.skip_reason;
+  if (st.heads.size() != 1 || st.has_comparison)
+    return ::testing::AssertionFailure() << st.heads.size() << " heads at station 2";
+  if (B.stations[0].heads.size() != 2 || !B.stations[0].has_comparison)
+    return ::testing::AssertionFailure() << "station 1 lost its up head";
+  return ::testing::AssertionSuccess();
+}
+
 int warningsWith(const std::vector<std::string>& warnings, const std::string& text) {
   int n = 0;
   for (const std::string& w : warnings) n += w.find(text) != std::string::npos;
   return n;
 }
+
 int warningsWith(const StationResult& st, const std::string& text) {
   return warningsWith(st.warnings, text);
 }
@@ -273,14 +288,96 @@ TEST(RawRoute, StuckCompassSkipsItsStationByName) {
     c.heading.assign(c.heading.size(), 200.0);
   });
   const CruiseResult B = runConfig(up.dir + "/cruise.yaml", "both");
-  ASSERT_EQ(B.stations.size(), 3u);
+  ASSERT_TRUE(secondStationOnDownHeadAlone(B));
   const StationResult& st = B.stations[1];
-  ASSERT_FALSE(st.skipped) << st.skip_reason;
-  EXPECT_EQ(st.heads.size(), 1u);  // the down head alone
-  EXPECT_FALSE(st.has_comparison);
-  EXPECT_EQ(B.stations[0].heads.size(), 2u);
   EXPECT_EQ(warningsWith(st, "STA_002_01s.000: the compass heading is 200 deg at every one of its"), 1);
   EXPECT_EQ(warningsWith(st, "that head is left out"), 1);
+}
+
+// An up head whose record does not overlap the down head's (here station
+// 2's up-head clock set 42 days on: another cruise's file, as WS1501's
+// config given AB1502's up head) is left out as a stuck compass is, with a
+// warning of kind heads_apart naming both files and their spans.  Before,
+// the comparison's mean was NaN ("up - down heading nan deg") and the up
+// head stayed in heads.csv and the fits.
+TEST(RawRoute, UpHeadOfAnotherCastIsLeftOut) {
+  REQUIRE_SHARED();
+  double down0 = NAN, down1 = NAN, up0 = NAN, up1 = NAN;
+  const SmallRawCruise apart("heads_apart", [&](SimulatedCruise& sim) {
+    ASSERT_TRUE(sim.stations[1].has_up);
+    for (double& t : sim.stations[1].up.time) t += 42 * 86400.0;
+    down0 = sim.stations[1].cast.time.front();
+    down1 = sim.stations[1].cast.time.back();
+    up0 = sim.stations[1].up.time.front();
+    up1 = sim.stations[1].up.time.back();
+  });
+  const CruiseResult B = runConfig(apart.dir + "/cruise.yaml", "both");
+  ASSERT_TRUE(secondStationOnDownHeadAlone(B));
+  const StationResult& st = B.stations[1];
+  // (PD0 times are whole hundredths of a second: the spans to the second)
+  const std::string said = "STA_002_01s.000 records " + isoTime(up0) + " to " + isoTime(up1) +
+                           " and " + apart.dir + "/raw/STA_002_01m.000 " + isoTime(down0) +
+                           " to " + isoTime(down1) + ": the heads' records overlap 0 s";
+  EXPECT_EQ(warningsWith(st, said), 1) << said;
+  EXPECT_EQ(warningsWith(st, "that head is left out"), 1);
+  // no model of the up head there (its note said the down head's before)
+  ASSERT_TRUE(B.dual_head);  // the heads fitted separately
+  EXPECT_TRUE(B.stations[0].has_up_joint);
+  EXPECT_FALSE(st.has_up_joint);
+  EXPECT_EQ(st.up_joint.covariance_note, "no up head at this station (its warnings say why)");
+  EXPECT_TRUE(std::isnan(st.up_joint.a_deg));
+  for (const std::string& w : st.warnings) {
+    if (w.find("overlap") != std::string::npos) {
+      EXPECT_EQ(warningKind(w), "heads_apart");
+    }
+  }
+}
+
+// The up head's clock 5 s and 60 s ahead of the down head's at every
+// station: the lag is found from the heads' vertical velocities (to the
+// hundredth of a second where the heads ping together, as the simulator's
+// do), the up head's times are moved by it with a warning of kind
+// head_clock_lag, and the mounting azimuth is the unshifted run's within
+// its sigma.  Before, it came out 11 deg (5 s) and 130 deg (60 s) off,
+// silently: the compass comparison paired ensembles 5 or 60 s apart.
+TEST(RawRoute, UpHeadClockOffsetIsFoundAndRemoved) {
+  REQUIRE_SHARED();
+  const SmallRawCruise clean("head_clock_0");
+  const CruiseResult A = runConfig(clean.dir + "/cruise.yaml", "both");
+  ASSERT_TRUE(A.dual_head);
+  for (const StationResult& st : A.stations)  // one clock: nothing said, nothing moved
+    EXPECT_EQ(warningsWith(st, "heads' clocks"), 0) << st.number;
+  for (double shift_s : {5.0, 60.0}) {
+    const SmallRawCruise late("head_clock_" + numberText(shift_s), [&](SimulatedCruise& sim) {
+      for (auto& st : sim.stations)
+        for (double& t : st.up.time) t += shift_s;
+    });
+    const CruiseConfig c = readCruiseConfig(late.dir + "/cruise.yaml");
+    RawStationOptions o = c.raw;
+    o.head = LadcpHead::kBoth;
+    const RawStation R = loadRawStation(c.raw_stations[1], o);
+    ASSERT_TRUE(R.head_lag_applied) << shift_s;
+    const double interval_s = R.cast.time[1] - R.cast.time[0];
+    EXPECT_NEAR(R.head_lag_s, -shift_s, interval_s) << shift_s;
+    EXPECT_NEAR(R.head_lag_s, -shift_s, 0.01) << shift_s;  // the pings' own times
+    const CruiseResult B = runConfig(late.dir + "/cruise.yaml", "both");
+    ASSERT_EQ(B.dual_head_fit.mounting.size(), A.dual_head_fit.mounting.size());
+    for (std::size_t g = 0; g < A.dual_head_fit.mounting.size(); ++g) {
+      const MountingFit& a = A.dual_head_fit.mounting[g];
+      const MountingFit& b = B.dual_head_fit.mounting[g];
+      ASSERT_TRUE(a.fitted && b.fitted) << g;
+      EXPECT_NEAR(b.deg, a.deg, std::max(a.sd_deg, 0.005)) << shift_s << " s, segment " << g;
+    }
+    for (const StationResult& st : B.stations)
+      for (const std::string& w : st.warnings)
+        if (w.find("heads' clocks differ") != std::string::npos) {
+          EXPECT_EQ(warningKind(w), "head_clock_lag");
+          EXPECT_NE(w.find("this head's clock is " + numberText(shift_s) + " s ahead of"),
+                    std::string::npos)
+              << w;
+        }
+    EXPECT_EQ(warningCounts(B).at("head_clock_lag"), 3) << shift_s;
+  }
 }
 
 // Ensembles tilted beyond 20 deg (here 100 of them at pitch 60 deg) lose

@@ -372,6 +372,124 @@ std::size_t referUpToDownCompass(const LadcpCast& down, double alpha_deg, LadcpC
   return unpaired;
 }
 
+/// The first and last of a record's finite times (lo > hi where none).
+std::pair<double, double> timeSpan(const std::vector<double>& t) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (double x : t)
+    if (std::isfinite(x)) {
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+  return {lo, hi};
+}
+
+/// "first to last" of a record's finite times (UTC, ISO 8601), "no times"
+/// where it has none.
+std::string recordSpan(const std::vector<double>& t) {
+  const auto [lo, hi] = timeSpan(t);
+  return lo <= hi ? isoTime(lo) + " to " + isoTime(hi) : std::string("no times");
+}
+
+/// Where the other head's record overlaps the main head's for less than
+/// half of the shorter record (a file of another cast or cruise, or a clock
+/// set days off): "<other> records T0 to T1 and <main> T0 to T1: the heads'
+/// records overlap X s of the shorter record's Y s (...)"; "" where they
+/// share the cast.  Half:
+/// the heads of one package ping from deck to deck, so their records
+/// differ by the minutes one was started before the other, not by more
+/// than half a cast.
+std::string headsApartNote(const LadcpCast& main, const std::string& main_file,
+                           const LadcpCast& other, const std::string& other_file) {
+  const auto [a0, a1] = timeSpan(main.time);
+  const auto [b0, b1] = timeSpan(other.time);
+  const double shorter_s = std::min(a1 - a0, b1 - b0);
+  const double overlap_s = std::max(0.0, std::min(a1, b1) - std::max(a0, b0));
+  if (!(a1 >= a0 && b1 >= b0) || overlap_s >= 0.5 * shorter_s) return "";
+  return other_file + " records " + recordSpan(other.time) + " and " + main_file + " " +
+         recordSpan(main.time) + ": the heads' records overlap " + numberText(std::round(overlap_s)) +
+         " s of the shorter record's " + numberText(std::round(shorter_s)) +
+         " s (less than half: not the same cast's heads?)";
+}
+
+/// The widest clock difference between the heads searched for (s): a
+/// head set by hand from a watch, or started from another computer, is off
+/// by seconds to a minute; a record further off is another cast's
+/// (headsApartNote).
+constexpr double kMaxHeadLagS = 300.0;
+
+/// Heads triggered together (master and slave) stamp their ensembles within
+/// hundredths of a second of each other when their clocks agree; the
+/// vertical-velocity lag is good to a twentieth of an interval or so, which
+/// a package turning 6 deg/s makes tenths of a degree of mounting azimuth.
+/// Where, moved by lag_s, 90% of the other head's ensembles lie within a
+/// tenth of an interval of the median offset to their nearest main
+/// ensemble, the lag is refined by that median; else (heads pinging on
+/// their own) it stays.  t_main in time order.
+double snapToPings(const std::vector<double>& t_main, const std::vector<double>& t_other,
+                   double lag_s, double interval_s) {
+  std::vector<double> d;
+  std::size_t k = 0;
+  for (double t : t_other)
+    if (std::isfinite(t) && pairInTime(t_main, t + lag_s, &k)) d.push_back(t_main[k] - (t + lag_s));
+  if (d.size() < 30) return lag_s;
+  std::vector<double> sorted = d;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  std::size_t close = 0;
+  for (double x : d) close += std::fabs(x - median) <= 0.1 * interval_s;
+  return close >= 0.9 * d.size() ? lag_s + median : lag_s;
+}
+
+/// The other head's clock against the main head's by their vertical
+/// velocities (both see the package's winch and heave): where they differ
+/// by more than an ensemble interval, the other head's times are moved to
+/// the main head's clock, with a warning giving the lag (the compass
+/// comparison pairs ensembles within 2 s: an up-head clock 5 s off turned
+/// the mounting azimuth by 11 deg, 60 s by 130 deg).  Within an interval
+/// nothing changes (a regular cruise's heads share a clock).
+void alignHeadClocks(const LadcpCast& main, const std::string& main_file,
+                     const std::string& other_file, LadcpCast* other, RawStation* R) {
+  std::vector<double> t, w;  // the main head's ensembles in time order
+  const std::vector<double> main_w = ladcpDescentRate(main);
+  for (std::size_t j = 0; j < main.ensembles(); ++j)
+    if (std::isfinite(main.time[j]) && (t.empty() || main.time[j] > t.back())) {
+      t.push_back(main.time[j]);
+      w.push_back(main_w[j]);
+    }
+  LagSearchOptions lo;
+  lo.max_lag_s = kMaxHeadLagS;
+  LagEstimate e;
+  try {
+    e = estimateHeadLag(t, w, other->time, ladcpDescentRate(*other), lo);
+  } catch (const std::exception& x) {
+    R->warnings.push_back(other_file + ": heads' clocks not compared with " + main_file + " (" +
+                          x.what() + "): the mounting azimuth assumes one clock");
+    return;
+  }
+  R->head_lag_s = e.lag_s;
+  R->head_lag_correlation = e.correlation;
+  std::vector<double> steps;  // the main head's ensemble interval: the median step
+  for (std::size_t j = 1; j < t.size(); ++j) steps.push_back(t[j] - t[j - 1]);
+  std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
+  const double interval_s = steps[steps.size() / 2];  // (t has >= 3 ensembles here)
+  if (!(std::fabs(e.lag_s) > interval_s)) return;
+  if (e.at_edge || !(e.correlation > 0.5)) {
+    R->warnings.push_back(other_file + ": heads' clocks not compared with " + main_file +
+                          " (best lag " + numberText(e.lag_s) + " s at correlation " +
+                          numberText(e.correlation) + (e.at_edge ? ", at the search's edge" : "") +
+                          ": not applied): the mounting azimuth assumes one clock and may be wrong");
+    return;
+  }
+  R->head_lag_s = snapToPings(t, other->time, e.lag_s, interval_s);
+  for (double& x : other->time) x += R->head_lag_s;
+  R->head_lag_applied = true;
+  R->warnings.push_back(other_file + ": heads' clocks differ: this head's clock is " +
+                        numberText(std::fabs(R->head_lag_s)) + " s " +
+                        (R->head_lag_s < 0 ? "ahead of " : "behind ") + main_file +
+                        "'s (vertical-velocity correlation " + numberText(e.correlation) +
+                        "); its times moved by " + numberText(R->head_lag_s) + " s");
+}
+
 /// The other head's file (if given): its statistics, the compass comparison
 /// and, for head both, the second cast referred to the main compass.
 void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, double lat,
@@ -395,6 +513,12 @@ void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, dou
                              " and " + other + " come from the same instrument (serial " +
                              std::to_string(main_serial) +
                              " in both PD0 headers): give each head's own file");
+  const std::string apart = headsApartNote(R->cast, main_file, o, other);
+  if (!apart.empty()) {  // no ensemble pairs, or too few: as for a stuck compass
+    R->warnings.push_back(apart + "; that head is left out (no compass comparison, no second head)");
+    return;
+  }
+  alignHeadClocks(R->cast, main_file, other, &o, R);
   R->heads.push_back(headStatistics(o));
   R->has_comparison = true;
   R->comparison = up ? compareCompasses(o, R->cast) : compareCompasses(R->cast, o);
@@ -412,18 +536,6 @@ void loadOtherHead(const RawStationSpec& spec, const RawStationOptions& opt, dou
                           " up ensembles without a down ensemble within 2 s: not used");
   R->second = std::move(o);
   R->has_second = true;
-}
-
-/// "first to last" of a record's finite times (UTC, ISO 8601), "no times"
-/// where it has none.
-std::string recordSpan(const std::vector<double>& t) {
-  double lo = INFINITY, hi = -INFINITY;
-  for (double x : t)
-    if (std::isfinite(x)) {
-      lo = std::min(lo, x);
-      hi = std::max(hi, x);
-    }
-  return lo <= hi ? isoTime(lo) + " to " + isoTime(hi) : std::string("no times");
 }
 
 /// The LADCP-CTD clock lag: by the package's vertical velocity, or as given.
