@@ -207,6 +207,104 @@ TEST(CastReduction, SadcpWindowMeanAndError) {
   EXPECT_EQ(sadcpWindowMean(s, 0, 300, 0, 200, 0.01, &m, &sigma, SadcpMatch{0, 1000, 1.0, 0.0}), 0);
 }
 
+namespace {
+/// The SADCP with every cell deeper than bottom_m set bad (an instrument
+/// whose range ends there), in profiles k with k % every == 0.
+SadcpProfiles sadcpReaching(const SadcpProfiles& in, double bottom_m, std::size_t every = 1) {
+  SadcpProfiles s = in;
+  for (std::size_t k = 0; k < s.profiles(); k += every)
+    for (std::size_t c = 0; c < s.cells; ++c)
+      if (s.depth[k * s.cells + c] > bottom_m) s.u[k * s.cells + c] = s.v[k * s.cells + c] = NAN;
+  return s;
+}
+}  // namespace
+
+// An SADCP reaching only part of the comparison layer is compared over the
+// depths it covers, on both sides (docs/design.md §3): its cells every 8 m
+// from 20 m, range ending at 200 m (last good cell 196 m), with the layer
+// [30, 300] give the same virtual casts as the full SADCP with the layer
+// [30, 200] (200 = 196 + half a cell: the SADCP cells 36..196 and the LADCP
+// over 30..200 in both), to rounding.  Before, the LADCP side was averaged
+// over 30..300 against the SADCP's 36..196.
+TEST(CastReduction, SadcpCoveringPartOfTheLayerIsComparedOverItsDepths) {
+  const Reduced& R = reducedCruise();
+  ASSERT_DOUBLE_EQ(R.sim.sadcp.depth[1] - R.sim.sadcp.depth[0], 8.0);
+  ASSERT_DOUBLE_EQ(R.sim.sadcp.depth[0], 20.0);
+  const SadcpProfiles shallow = sadcpReaching(R.sim.sadcp, 200);
+  ReductionSettings narrow;
+  narrow.layer_bottom_m = 200;
+  const HeadingModel p = HeadingModel::sinusoid(7, -4);
+  double worst = 0, shift = 0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const LadcpCast& cast = R.sim.stations[k].cast;
+    const double decl = R.sim.truth[k].declination_deg;
+    const StationReduction a = reduceStation(cast, decl, R.nav, shallow, ReductionSettings());
+    const StationReduction b = reduceStation(cast, decl, R.nav, R.sim.sadcp, narrow);
+    for (int w = 0; w < 3; ++w) {
+      ASSERT_TRUE(a.cast_ok[w]) << a.cast_reason[w];
+      ASSERT_TRUE(b.cast_ok[w]) << b.cast_reason[w];
+      EXPECT_EQ(a.cast[w].sadcp_profiles, b.cast[w].sadcp_profiles);
+      const Complex da = a.cast[w].evaluate(p) - a.cast[w].sadcp;
+      const Complex db = b.cast[w].evaluate(p) - b.cast[w].sadcp;
+      worst = std::max(worst, std::abs(da - db));
+      // the whole layer's LADCP differs (the simulated shear is not zero)
+      shift = std::max(shift, std::abs(a.cast[w].evaluate(p) - R.red[k].cast[w].evaluate(p)));
+    }
+  }
+  EXPECT_LT(worst, 1e-12) << "m/s";
+  EXPECT_GT(shift, 1e-4) << "m/s";
+}
+
+// Where the window's profiles cover the layer differently (every other one
+// ends at 200 m), the LADCP side is the mean over the profiles of the LADCP
+// over each one's span, as the SADCP side is the mean of their means: with
+// n profiles of which m short, V = ((n - m) V[30, 300] + m V[30, 200]) / n.
+TEST(CastReduction, SadcpProfilesOfDifferentSpansAreEachMatched) {
+  const Reduced& R = reducedCruise();
+  const SadcpProfiles mixed = sadcpReaching(R.sim.sadcp, 200, 2);
+  ReductionSettings narrow;
+  narrow.layer_bottom_m = 200;
+  const HeadingModel p = HeadingModel::sinusoid(7, -4);
+  const LadcpCast& cast = R.sim.stations[1].cast;
+  const double decl = R.sim.truth[1].declination_deg;
+  const StationReduction a = reduceStation(cast, decl, R.nav, mixed, ReductionSettings());
+  const StationReduction b = reduceStation(cast, decl, R.nav, R.sim.sadcp, narrow);
+  for (int w = 0; w < 3; ++w) {
+    ASSERT_TRUE(a.cast_ok[w]) << a.cast_reason[w];
+    SadcpCoverage cov;
+    Complex mean;
+    double sigma;
+    const int n = sadcpWindowMean(mixed, a.cast[w].t_start, a.cast[w].t_end, 30, 300, 0.01, &mean,
+                                  &sigma, SadcpMatch{0, 20000, a.lat, a.lon, 0.5}, &cov);
+    ASSERT_EQ(n, a.cast[w].sadcp_profiles);
+    const double m = static_cast<double>(std::count(cov.bottom_m.begin(), cov.bottom_m.end(), 200.0));
+    ASSERT_GT(m, 0);
+    ASSERT_LT(m, n);
+    const Complex expect = ((n - m) * R.red[1].cast[w].evaluate(p) + m * b.cast[w].evaluate(p)) / double(n);
+    EXPECT_LT(std::abs(a.cast[w].evaluate(p) - expect), 1e-12) << "window " << w;
+  }
+}
+
+// An SADCP covering less than min_layer_coverage of the layer (range ending
+// at 46 m: good cells 36 and 44 m in the layer, 30-48 m of 30-300 m, 6%) is
+// not compared: the windows have no SADCP, with a reason naming its span
+// and the layer; the LADCP-only evidence remains.
+TEST(CastReduction, SadcpCoveringTooLittleOfTheLayerIsNotCompared) {
+  const Reduced& R = reducedCruise();
+  const SadcpProfiles shallow = sadcpReaching(R.sim.sadcp, 46);
+  const StationReduction a = reduceStation(R.sim.stations[0].cast, R.sim.truth[0].declination_deg,
+                                           R.nav, shallow, ReductionSettings());
+  ASSERT_TRUE(a.ok) << a.reason;
+  EXPECT_FALSE(a.hasSadcp());
+  for (int w = 0; w < 3; ++w) {
+    EXPECT_TRUE(a.ladcp_ok[w]);
+    EXPECT_NE(a.cast_reason[w].find("the SADCP covers only 30-48 m of the 30-300 m layer (6%, at "
+                                    "least 50% needed; good cells in it at 36-44 m)"),
+              std::string::npos)
+        << a.cast_reason[w];
+  }
+}
+
 // With a second head (bins above the package) the operators still equal the
 // ensemble-by-ensemble reprocessing, and its ensembles join every virtual cast.
 TEST(CastReduction, SecondHeadOperatorsEqualReprocessing) {

@@ -55,13 +55,49 @@ Complex referenceMean(const LadcpCast& c, std::size_t j,
   return n ? r / static_cast<double>(n) : Complex(0, 0);
 }
 
-/// Points (m) at which the layer average is taken: 1 m spacing.
-std::vector<double> layerPoints(const ReductionSettings& s) {
-  const double span = s.layer_bottom_m - s.layer_top_m;
+/// Points (m) at which the average over [top, bottom] (m) is taken: 1 m spacing.
+std::vector<double> layerPoints(double top, double bottom) {
+  const double span = bottom - top;
   const int m = std::max(1, static_cast<int>(std::ceil(span / 1.0)));
   std::vector<double> z(m);
-  for (int i = 0; i < m; ++i) z[i] = s.layer_top_m + (i + 0.5) * span / m;
+  for (int i = 0; i < m; ++i) z[i] = top + (i + 0.5) * span / m;
   return z;
+}
+
+/// The depths over which a window's LADCP side is averaged, the same as its
+/// SADCP side's (docs/design.md §3): each SADCP profile's span of the layer
+/// (SadcpCoverage), every distinct span with its share of the profiles;
+/// the whole layer where no profile is used (the LADCP-only evidence).
+struct ComparisonLayer {
+  struct Span {
+    double top_m, bottom_m, share;
+    std::vector<double> z;  // layerPoints(top_m, bottom_m)
+  };
+  std::vector<Span> spans;
+  double top_m = 0, bottom_m = 0;  // the extent of the spans
+};
+
+ComparisonLayer comparisonLayer(const ReductionSettings& s, const SadcpCoverage& cov) {
+  ComparisonLayer L;
+  const std::size_t n = cov.top_m.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    auto same = [&](const ComparisonLayer::Span& sp) {
+      return sp.top_m == cov.top_m[k] && sp.bottom_m == cov.bottom_m[k];
+    };
+    const auto it = std::find_if(L.spans.begin(), L.spans.end(), same);
+    if (it != L.spans.end()) it->share += 1.0;
+    else L.spans.push_back({cov.top_m[k], cov.bottom_m[k], 1.0, {}});
+  }
+  if (L.spans.empty()) L.spans.push_back({s.layer_top_m, s.layer_bottom_m, 1.0, {}});
+  L.top_m = L.spans.front().top_m;
+  L.bottom_m = L.spans.front().bottom_m;
+  for (auto& sp : L.spans) {
+    if (n > 0) sp.share /= static_cast<double>(n);
+    sp.z = layerPoints(sp.top_m, sp.bottom_m);
+    L.top_m = std::min(L.top_m, sp.top_m);
+    L.bottom_m = std::max(L.bottom_m, sp.bottom_m);
+  }
+  return L;
 }
 
 /// The heads whose shear enters the profile: the primary (the plan's
@@ -189,6 +225,13 @@ double layerCoverage(const std::vector<double>& pts, double dz, int f, int l) {
   for (double z : pts)
     if (z >= f * dz - 1e-9 && z <= l * dz + 1e-9) ++in;
   return static_cast<double>(in) / pts.size();
+}
+
+/// The fraction of a comparison layer nodes [f, l] cover, each span by its share.
+double layerCoverage(const ComparisonLayer& layer, double dz, int f, int l) {
+  double c = 0;
+  for (const auto& sp : layer.spans) c += sp.share * layerCoverage(sp.z, dz, f, l);
+  return c;
 }
 
 /// The heading-oscillation evidence's regressors at a heading: cos and sin
@@ -661,7 +704,7 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
   }
   // 4. barotropic reference and layer means per window
   const auto ref = referenceBins(cast, s);
-  const std::vector<double> pts = layerPoints(s);
+  const std::vector<double> pts = layerPoints(s.layer_top_m, s.layer_bottom_m);
   auto layerMean = [&](int p) {
     Complex m(0, 0);
     for (double z : pts) m += used.at(p, z);
@@ -697,9 +740,68 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
   return V;
 }
 
+namespace {
+
+/// Profile k's span of the layer [top, bottom] and the depths of its good
+/// cells in it (m), as SadcpCoverage describes; false if it has none.
+bool sadcpSpan(const SadcpProfiles& sadcp, std::size_t k, double top, double bottom,
+               double span[2], double cells[2]) {
+  std::size_t first = sadcp.cells, last = sadcp.cells;
+  for (std::size_t c = 0; c < sadcp.cells; ++c) {
+    const std::size_t i = k * sadcp.cells + c;
+    const double z = sadcp.depth[i];
+    if (!(z >= top && z <= bottom) || !std::isfinite(sadcp.u[i]) || !std::isfinite(sadcp.v[i]))
+      continue;
+    if (first == sadcp.cells || z < sadcp.depth[k * sadcp.cells + first]) first = c;
+    if (last == sadcp.cells || z > sadcp.depth[k * sadcp.cells + last]) last = c;
+  }
+  if (first == sadcp.cells) return false;
+  // the spacing of the cells next to cell c (0 for a profile of one cell)
+  auto spacing = [&](std::size_t c) {
+    const double* d = &sadcp.depth[k * sadcp.cells];
+    const double s = c + 1 < sadcp.cells ? d[c + 1] - d[c] : c > 0 ? d[c] - d[c - 1] : 0.0;
+    return std::isfinite(s) ? std::fabs(s) : 0.0;
+  };
+  cells[0] = sadcp.depth[k * sadcp.cells + first];
+  cells[1] = sadcp.depth[k * sadcp.cells + last];
+  const double d0 = spacing(first), d1 = spacing(last);
+  span[0] = cells[0] - d0 < top ? top : cells[0] - 0.5 * d0;
+  span[1] = cells[1] + d1 > bottom ? bottom : cells[1] + 0.5 * d1;
+  return true;
+}
+
+/// Is profile k's span enough of the layer?  Records it in *cov (if not
+/// null) as used or left out.
+bool sadcpCoversLayer(const SadcpProfiles& sadcp, std::size_t k, double top, double bottom,
+                      double min_coverage, SadcpCoverage* cov) {
+  double span[2], cells[2];
+  if (!sadcpSpan(sadcp, k, top, bottom, span, cells)) return false;
+  const double fraction = (span[1] - span[0]) / (bottom - top);
+  if (fraction < min_coverage) {
+    if (cov) {
+      ++cov->short_profiles;
+      if (!(cov->short_bottom_m - cov->short_top_m >= span[1] - span[0])) {
+        cov->short_top_m = span[0];
+        cov->short_bottom_m = span[1];
+        cov->short_cells_top_m = cells[0];
+        cov->short_cells_bottom_m = cells[1];
+      }
+    }
+    return false;
+  }
+  if (cov) {
+    cov->top_m.push_back(span[0]);
+    cov->bottom_m.push_back(span[1]);
+  }
+  return true;
+}
+
+}  // namespace
+
 int sadcpWindowMean(const SadcpProfiles& sadcp, double t_lo, double t_hi,
                     double top, double bottom, double floor, Complex* mean, double* sigma,
-                    const SadcpMatch& match) {
+                    const SadcpMatch& match, SadcpCoverage* coverage) {
+  if (coverage) *coverage = SadcpCoverage();
   auto nearEnough = [&](std::size_t k) {
     if (!(match.max_distance_m > 0) || !std::isfinite(match.lat) || !std::isfinite(sadcp.lat[k]))
       return true;
@@ -724,6 +826,7 @@ int sadcpWindowMean(const SadcpProfiles& sadcp, double t_lo, double t_hi,
   }
   std::vector<Complex> means;
   for (std::size_t k : pick) {
+    if (!sadcpCoversLayer(sadcp, k, top, bottom, match.min_layer_coverage, coverage)) continue;
     Complex m(0, 0);
     int n = 0;
     for (std::size_t c = 0; c < sadcp.cells; ++c) {
@@ -858,7 +961,7 @@ ShearOperators shearOperators(const ShearLayout& L, Eigen::Index Nw) {
 Eigen::VectorXd windowRow(const LadcpCast& cast, const CastPlan& plan, int w,
                           const std::pair<std::size_t, std::size_t>& ref,
                           const ShearLayout& L, const ShearOperators& op, Eigen::Index Nw,
-                          const std::vector<double>& pts, double* coverage) {
+                          const ComparisonLayer& pts, double* coverage) {
   const CastPlan::Window& win = plan.window[w];
   const int K = L.cells;
   const std::size_t B = cast.bins();
@@ -884,8 +987,10 @@ Eigen::VectorXd windowRow(const LadcpCast& cast, const CastPlan& plan, int w,
   }
   auto addLayer = [&](int p, double factor) {
     const int q = used(p);
-    for (double z : pts)
-      addInterp(z, L.dz, L.first_node[q], L.last_node[q], factor / pts.size(), E[q].data());
+    for (const auto& sp : pts.spans)
+      for (double z : sp.z)
+        addInterp(z, L.dz, L.first_node[q], L.last_node[q], factor * sp.share / sp.z.size(),
+                  E[q].data());
   };
   if (w == static_cast<int>(CastWindow::kDown)) {
     addLayer(0, 1.0);
@@ -934,7 +1039,7 @@ void applyRow(const HeadSet& H, const Eigen::VectorXd& row, const Complex& decl,
 /// window averages the down and the up profile, so where they differ it
 /// names both: "the mean window's down profile spans 10-1250 m, its up
 /// profile 1120-1250 m" (a cast cut short on the way up).
-std::string profileSpan(const ShearLayout& L, const ReductionSettings& s, int w) {
+std::string profileSpan(const ShearLayout& L, const ComparisonLayer& layer, int w) {
   const int q0 = L.profile_of[w == static_cast<int>(CastWindow::kUp) ? 1 : 0];
   const int q1 = L.profile_of[w == static_cast<int>(CastWindow::kDown) ? 0 : 1];
   char span[200];
@@ -942,41 +1047,66 @@ std::string profileSpan(const ShearLayout& L, const ReductionSettings& s, int w)
     std::snprintf(span, sizeof span,
                   " %.0f-%.0f m (the %s window's down profile spans %.0f-%.0f m, its up profile "
                   "%.0f-%.0f m)",
-                  s.layer_top_m, s.layer_bottom_m, windowName(static_cast<CastWindow>(w)),
+                  layer.top_m, layer.bottom_m, windowName(static_cast<CastWindow>(w)),
                   L.dz * L.first_node[q0], L.dz * L.last_node[q0], L.dz * L.first_node[q1],
                   L.dz * L.last_node[q1]);
     return span;
   }
   std::snprintf(span, sizeof span, " %.0f-%.0f m (the %s window's shear profile spans %.0f-%.0f m)",
-                s.layer_top_m, s.layer_bottom_m, windowName(static_cast<CastWindow>(w)),
+                layer.top_m, layer.bottom_m, windowName(static_cast<CastWindow>(w)),
                 L.dz * L.first_node[q0], L.dz * L.last_node[q0]);
   return span;
 }
 
-/// The SADCP side of window w and whether the window's virtual cast is usable.
-void matchSadcp(const SadcpProfiles& sadcp, const ReductionSettings& s,
-                const CastPlan::Window& win, int w, double coverage, const std::string& span,
-                StationReduction* R) {
-  VirtualCast& vc = R->cast[w];
-  vc.sadcp_profiles =
+/// The SADCP side of window w: its mean over the profiles that cover enough
+/// of the layer (ReductionSettings::min_layer_coverage, as the LADCP side),
+/// and how they cover it.
+SadcpCoverage sadcpSide(const SadcpProfiles& sadcp, const ReductionSettings& s,
+                        const CastPlan::Window& win, StationReduction* R, VirtualCast* vc) {
+  SadcpCoverage cov;
+  vc->sadcp_profiles =
       sadcpWindowMean(sadcp, win.lo, win.hi, s.layer_top_m, s.layer_bottom_m,
-                      s.sadcp_sigma_floor, &vc.sadcp, &vc.sadcp_sigma,
+                      s.sadcp_sigma_floor, &vc->sadcp, &vc->sadcp_sigma,
                       SadcpMatch{s.sadcp_time_slack_s, s.sadcp_max_distance_km * 1000.0,
-                                 R->lat, R->lon});
+                                 R->lat, R->lon, s.min_layer_coverage},
+                      &cov);
+  return cov;
+}
+
+/// Why window w has no SADCP: none near it, or only profiles too shallow
+/// for the layer.
+std::string noSadcpReason(const ReductionSettings& s, const CastPlan::Window& win, int w,
+                          const SadcpCoverage& cov) {
+  const std::string where = std::string("the ") + windowName(static_cast<CastWindow>(w)) +
+                            " window " + isoTime(win.lo) + " - " + isoTime(win.hi);
+  if (cov.short_profiles == 0)
+    return "no SADCP profile in " + where + " within " +
+           std::to_string(static_cast<int>(s.sadcp_max_distance_km)) + " km of the station";
+  char text[300];
+  std::snprintf(text, sizeof text,
+                "the SADCP covers only %.0f-%.0f m of the %.0f-%.0f m layer (%.0f%%, at least "
+                "%.0f%% needed; good cells in it at %.0f-%.0f m) in %s (%d profile%s; "
+                "virtual_casts.sadcp_layer_m sets the layer)",
+                cov.short_top_m, cov.short_bottom_m, s.layer_top_m, s.layer_bottom_m,
+                std::floor(100 * (cov.short_bottom_m - cov.short_top_m) /
+                           (s.layer_bottom_m - s.layer_top_m)),
+                100 * s.min_layer_coverage, cov.short_cells_top_m, cov.short_cells_bottom_m,
+                where.c_str(), cov.short_profiles, cov.short_profiles == 1 ? "" : "s");
+  return text;
+}
+
+/// Whether window w's virtual cast is usable, from the LADCP's coverage of
+/// the comparison layer and the SADCP side.
+void judgeWindow(const ReductionSettings& s, const CastPlan::Window& win, int w, double coverage,
+                 const std::string& span, const SadcpCoverage& cov, StationReduction* R) {
   if (coverage < s.min_layer_coverage) {
     R->cast_reason[w] = "LADCP covers only " + std::to_string(static_cast<int>(coverage * 100)) +
                         "% of the SADCP layer" + span;
     return;
   }
   R->ladcp_ok[w] = true;
-  if (vc.sadcp_profiles == 0) {
-    R->cast_reason[w] = std::string("no SADCP profile in the ") + windowName(vc.window) +
-                        " window " + isoTime(win.lo) + " - " + isoTime(win.hi) + " within " +
-                        std::to_string(static_cast<int>(s.sadcp_max_distance_km)) +
-                        " km of the station";
-  } else {
-    R->cast_ok[w] = true;
-  }
+  if (R->cast[w].sadcp_profiles == 0) R->cast_reason[w] = noSadcpReason(s, win, w, cov);
+  else R->cast_ok[w] = true;
 }
 
 }  // namespace
@@ -1025,7 +1155,6 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
   }
   const Eigen::Index Nw = static_cast<Eigen::Index>(H.total);
   const ShearOperators op = shearOperators(L, Nw);
-  const std::vector<double> pts = layerPoints(s);
   const Complex decl = std::polar(1.0, -declination_deg * kDegToRad);
   for (int w = 0; w < 3; ++w) {
     const CastPlan::Window& win = plan.window[w];
@@ -1037,11 +1166,14 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
       R.cast_reason[w] = win.reason;
       continue;
     }
+    // the LADCP side over the depths the SADCP side covers (docs/design.md §3)
+    const SadcpCoverage cov = sadcpSide(sadcp, s, win, &R, &vc);
+    const ComparisonLayer layer = comparisonLayer(s, cov);
     double coverage = 0;
-    const Eigen::VectorXd row = windowRow(cast, plan, w, ref, L, op, Nw, pts, &coverage);
+    const Eigen::VectorXd row = windowRow(cast, plan, w, ref, L, op, Nw, layer, &coverage);
     vc.drift = win.drift;
     applyRow(H, row, decl, &vc);
-    matchSadcp(sadcp, s, win, w, coverage, profileSpan(L, s, w), &R);
+    judgeWindow(s, win, w, coverage, profileSpan(L, layer, w), cov, &R);
   }
   const int mean = static_cast<int>(CastWindow::kMean);
   // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §14);

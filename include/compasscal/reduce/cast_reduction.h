@@ -102,7 +102,8 @@ struct ShearProfile {
 /// ensemble; second as in reduceStation; second_correction, if given, is
 /// the second head's own correction instead of correction): returns the
 /// absolute LADCP velocity of each virtual cast averaged over the layer
-/// (indexed by CastWindow) and, if profile != nullptr, the relative profiles
+/// (the settings' whole layer, not cut to an SADCP's span as reduceStation's
+/// virtual casts are; indexed by CastWindow) and, if profile != nullptr, the relative profiles
 /// plus, in *barotropic, the whole-cast U_0 (m/s).
 std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg,
                                    const HeadingModel& correction,
@@ -198,21 +199,43 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
                                const LadcpCast* second = nullptr);
 
 /// How SADCP profiles are matched to a cast (as LDEO_IX does): a time slack
-/// around each window and a largest distance from the station.
+/// around each window and a largest distance from the station; and how much
+/// of the comparison layer a profile must cover (docs/design.md §3).
 struct SadcpMatch {
   double time_slack_s = 0;      ///< s, >= 0
   double max_distance_m = 0;    ///< m; <= 0: no position check
   double lat = NAN, lon = NAN;  ///< station position, deg
+  /// A profile whose good cells cover less than this fraction of the layer
+  /// is not used (0: any profile with a good cell in the layer is), in [0, 1].
+  double min_layer_coverage = 0;
+};
+
+/// How a window's SADCP profiles cover the comparison layer [top, bottom]
+/// (docs/design.md §3).  A profile's span runs from its shallowest good
+/// cell inside the layer to its deepest; each end reaches the layer's edge
+/// where the profile's next cell out would lie beyond that edge (its cells
+/// then sample the whole layer there), else it ends half a cell spacing
+/// beyond that cell (the cell's own extent).
+struct SadcpCoverage {
+  std::vector<double> top_m, bottom_m;  ///< span of each profile used, m
+  int short_profiles = 0;  ///< profiles left out for covering too little of the layer
+  /// The widest of those left out: its span in the layer and the depths of
+  /// its good cells (m; NaN if none was left out).
+  double short_top_m = NAN, short_bottom_m = NAN;
+  double short_cells_top_m = NAN, short_cells_bottom_m = NAN;
 };
 
 /// SADCP mean over [t_lo - slack, t_hi + slack] and the layer: profiles whose
 /// time falls in the window and that lie within the distance (or the nearest
 /// such one when none does and it is within 5 min + slack), each averaged
-/// over its cells inside the layer, then averaged.  sigma is the standard
-/// error of the profile means (0 with one profile) combined in quadrature
-/// with floor.  Returns the number of profiles used (0: none).
+/// over its cells inside the layer, then averaged; profiles covering less
+/// than match.min_layer_coverage of the layer left out.  sigma is the
+/// standard error of the profile means (0 with one profile) combined in
+/// quadrature with floor.  Returns the number of profiles used (0: none);
+/// their spans, and those left out, in *coverage if not null.
 int sadcpWindowMean(const SadcpProfiles& sadcp, double t_lo, double t_hi,
                     double layer_top_m, double layer_bottom_m, double floor,
-                    Complex* mean, double* sigma, const SadcpMatch& match = SadcpMatch());
+                    Complex* mean, double* sigma, const SadcpMatch& match = SadcpMatch(),
+                    SadcpCoverage* coverage = nullptr);
 
 }  // namespace compasscal
