@@ -90,6 +90,32 @@ TEST(RawRoute, SimulatedCruiseThroughPd0MatchesNetcdfRoute) {
 
 
 namespace {
+/// Rewrite the data lines of a CNV file: edit(cells, scan) changes the
+/// whitespace-separated cells of scan `scan` (0-based) in place.
+void editCnvScans(const std::string& cnv,
+                  const std::function<void(std::vector<std::string>&, std::size_t)>& edit) {
+  std::ifstream in(cnv, std::ios::binary);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  in.close();
+  std::size_t end = 0;
+  while (end < lines.size() && lines[end].rfind("*END*", 0) != 0) ++end;
+  for (std::size_t k = end + 1; k < lines.size(); ++k) {
+    std::istringstream f(lines[k]);
+    std::vector<std::string> cells;
+    for (std::string c; f >> c;) cells.push_back(c);
+    if (cells.size() < 3) continue;
+    const std::vector<std::string> was = cells;
+    edit(cells, k - end - 1);
+    if (cells == was) continue;
+    std::string joined;
+    for (const auto& c : cells) joined += "  " + c;
+    lines[k] = joined;
+  }
+  std::ofstream out(cnv, std::ios::binary);
+  for (const auto& l : lines) out << l << "\n";
+}
+
 /// Rewrite the pressure and depth cells (columns 1 and 2) of scans
 /// [first, last] of a simulated CNV file: each to `value`, or, where value is
 /// NaN, to the file's own value at scan `first` (a stuck sensor).
@@ -97,30 +123,16 @@ namespace {
 /// "-9.990e-29", which std::to_string would print as -0.000000.
 void setCnvPressure(const std::string& cnv, std::size_t first, std::size_t last, double value,
                     const std::string& text = "") {
-  std::ifstream in(cnv, std::ios::binary);
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
-  in.close();
-  std::size_t end = 0;
-  while (end < lines.size() && lines[end].rfind("*END*", 0) != 0) ++end;
   std::string p, d;
-  for (std::size_t k = end + 1 + first; k <= end + 1 + last && k < lines.size(); ++k) {
-    std::istringstream f(lines[k]);
-    std::vector<std::string> cells;
-    for (std::string c; f >> c;) cells.push_back(c);
-    if (cells.size() < 3) continue;
+  editCnvScans(cnv, [&](std::vector<std::string>& cells, std::size_t scan) {
+    if (scan < first || scan > last) return;
     if (p.empty()) {
       p = !text.empty() ? text : std::isnan(value) ? cells[1] : std::to_string(value);
       d = !text.empty() ? text : std::isnan(value) ? cells[2] : std::to_string(value);
     }
     cells[1] = p;
     cells[2] = d;
-    std::string joined;
-    for (const auto& c : cells) joined += "  " + c;
-    lines[k] = joined;
-  }
-  std::ofstream out(cnv, std::ios::binary);
-  for (const auto& l : lines) out << l << "\n";
+  });
 }
 
 /// A small raw cruise (2 + 1 stations) of the dual-head scenario in its
@@ -337,4 +349,87 @@ TEST(RawRoute, ConfigurationChangeIsNamedInTheSkipReason) {
   EXPECT_NE(sm.skip_reason.find("(coordinate transformation (EX) "), std::string::npos)
       << sm.skip_reason;
   EXPECT_FALSE(M.stations[0].skipped) << M.stations[0].skip_reason;
+}
+
+// Every ensemble of station 2 tilted beyond 20 deg: no velocity is left, so
+// the LADCP-CTD lag cannot be found.  The station is skipped with a reason
+// that says how many ensembles had a usable vertical velocity and that the
+// records overlap (the LADCP's data, not the clocks), and it keeps the
+// reader's warning.  Before, the reason asked whether the clocks overlapped
+// at all and the tilt warning appeared nowhere.
+TEST(RawRoute, StationWithEveryVelocityBadIsSkippedWithItsWarnings) {
+  REQUIRE_SHARED();
+  std::size_t n = 0;
+  const SmallRawCruise tilted("all_tilted", [&n](SimulatedCruise& sim) {
+    LadcpCast& c = sim.stations[1].cast;
+    c.pitch.assign(c.pitch.size(), 60.0);
+    n = c.ensembles();
+  });
+  const CruiseResult& R = tilted.clean;
+  ASSERT_EQ(R.stations.size(), 3u);
+  const StationResult& st = R.stations[1];
+  ASSERT_TRUE(st.skipped);
+  EXPECT_NE(st.skip_reason.find("only 0 of " + std::to_string(n) +
+                                " LADCP ensembles have a usable vertical velocity (a lag needs "
+                                "30): the cause is the LADCP's velocities, not the clocks"),
+            std::string::npos)
+      << st.skip_reason;
+  EXPECT_EQ(st.skip_reason.find("do the clocks overlap"), std::string::npos) << st.skip_reason;
+  ASSERT_EQ(warningsWith(st, "STA_002_01m.000: " + std::to_string(n) +
+                                 " ensembles tilted more than 20 deg: velocities set bad"),
+            1);
+  EXPECT_EQ(warningKind(st.warnings.front()), "tilted_ensembles");
+  EXPECT_NE(st.skip_reason.find("its files had ensembles left out: "), std::string::npos)
+      << st.skip_reason;
+  EXPECT_FALSE(R.stations[0].skipped) << R.stations[0].skip_reason;
+}
+
+namespace {
+/// Multiply the pressure column (the second) of a CNV's data by factor.
+void scaleCnvPressure(const std::string& cnv, double factor) {
+  editCnvScans(cnv, [factor](std::vector<std::string>& cells, std::size_t) {
+    cells[1] = std::to_string(std::stod(cells[1]) * factor);
+  });
+}
+
+/// The ratio a "CTD depth rate is Rx the LADCP's" text says (NaN if none).
+double saidRateRatio(const std::string& text) {
+  const std::string key = "CTD depth rate is ";
+  const std::size_t at = text.find(key);
+  return at == std::string::npos ? NAN : std::stod(text.substr(at + key.size()));
+}
+}  // namespace
+
+// A CTD pressure in the wrong unit (kPa under the dbar name: x10; a scale
+// of 1.6 in between) correlates with the LADCP's vertical velocity as well
+// as the right one; the RMS of the CTD's depth rate against the LADCP's w
+// at the lag shows the scale: x10 skips the station naming the CNV and the
+// ratio, x1.6 is a warning of kind depth_rate_scale.  The clean cruise says
+// neither.  Before, the x10 cast was taken 7671 m deep for 780 m.
+TEST(RawRoute, CtdPressureInTheWrongUnitIsSeenInTheDepthRate) {
+  REQUIRE_SHARED();
+  const SmallRawCruise c("kpa");
+  for (const StationResult& st : c.clean.stations) {
+    EXPECT_FALSE(st.skipped) << st.skip_reason;
+    EXPECT_EQ(warningsWith(st, "CTD depth rate"), 0);
+  }
+  scaleCnvPressure(c.dir + "/raw/STA_002_time.cnv", 10.0);
+  scaleCnvPressure(c.dir + "/raw/STA_003_time.cnv", 1.6);
+  const CruiseResult R = c.rerun();
+  ASSERT_EQ(R.stations.size(), 3u);
+  EXPECT_FALSE(R.stations[0].skipped) << R.stations[0].skip_reason;
+  const StationResult& kpa = R.stations[1];
+  ASSERT_TRUE(kpa.skipped);
+  EXPECT_NE(kpa.skip_reason.find("STA_002_time.cnv: CTD depth rate is "), std::string::npos)
+      << kpa.skip_reason;
+  EXPECT_NE(kpa.skip_reason.find("pressure not in dbar?"), std::string::npos) << kpa.skip_reason;
+  EXPECT_NEAR(saidRateRatio(kpa.skip_reason), 10.0, 0.5) << kpa.skip_reason;
+  const StationResult& mid = R.stations[2];
+  ASSERT_FALSE(mid.skipped) << mid.skip_reason;
+  ASSERT_EQ(warningsWith(mid, "STA_003_time.cnv: CTD depth rate is "), 1);
+  for (const std::string& w : mid.warnings)
+    if (w.find("CTD depth rate") != std::string::npos) {
+      EXPECT_NEAR(saidRateRatio(w), 1.6, 0.05) << w;
+      EXPECT_EQ(warningKind(w), "depth_rate_scale");
+    }
 }

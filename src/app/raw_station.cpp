@@ -408,6 +408,30 @@ std::string recordSpan(const std::vector<double>& t) {
   return lo <= hi ? isoTime(lo) + " to " + isoTime(hi) : std::string("no times");
 }
 
+/// The CTD's depth rate against the LADCP's vertical velocity at the lag
+/// (LagEstimate::rate_ratio): both see the package's motion, so their RMS
+/// agree to a few percent (the LADCP's sound speed, the CTD's 3 s
+/// smoothing of the heave, the ping noise; 0.996-1.000 on the simulated raw
+/// cruises).  A pressure in another unit under the dbar name is a scale
+/// the correlation does not see: psi x1.45, kPa x10, bar x0.1.  Outside
+/// kDepthRateWarn a warning, outside kDepthRateSkip the station is skipped:
+/// its depths would be wrong by that factor (docs/design.md §13).
+constexpr double kDepthRateWarn[2] = {0.7, 1.4};
+constexpr double kDepthRateSkip[2] = {0.5, 2.0};
+
+void checkDepthRateScale(const RawStationSpec& spec, const LagEstimate& e, RawStation* R) {
+  const double r = e.rate_ratio;
+  if (!std::isfinite(r) || (r >= kDepthRateWarn[0] && r <= kDepthRateWarn[1])) return;
+  char text[300];
+  std::snprintf(text, sizeof text,
+                ": CTD depth rate is %.3gx the LADCP's vertical velocity (RMS at the lag, "
+                "%zu ensembles; %.1f-%.1f expected): pressure not in dbar?",
+                r, e.overlap, kDepthRateWarn[0], kDepthRateWarn[1]);
+  if (r < kDepthRateSkip[0] || r > kDepthRateSkip[1])
+    throw std::runtime_error(spec.ctd + text + " The package depths would be wrong by that factor");
+  R->warnings.push_back(spec.ctd + text);
+}
+
 /// The LADCP-CTD clock lag: by the package's vertical velocity, or as given.
 void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
                  const std::string& main_file, const CtdDepth& ctd, RawStation* R) {
@@ -443,6 +467,7 @@ void alignClocks(const RawStationSpec& spec, const RawStationOptions& opt,
   if (!(e.correlation > 0.5))
     R->warnings.push_back(spec.ctd + ": weak LADCP-CTD vertical-velocity correlation " +
                           numberText(e.correlation));
+  checkDepthRateScale(spec, e, R);
 }
 
 /// The ensembles the CTD gives no depth (before the shallow ones are set
@@ -529,6 +554,12 @@ void requireFilesPresent(const RawStationSpec& spec) {
 
 RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& opt) {
   RawStation R;
+  loadRawStation(spec, opt, &R);
+  return R;
+}
+
+void loadRawStation(const RawStationSpec& spec, const RawStationOptions& opt, RawStation* out) {
+  RawStation& R = *out;
   R.station = spec.station;
   std::string invalid;
   if (!opt.IsValid(&invalid)) throw std::invalid_argument("RawStationOptions: " + invalid);
@@ -555,7 +586,6 @@ RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& o
   loadOtherHead(spec, opt, lat, main_serial, &R);
   alignClocks(spec, opt, main_file, ctd, &R);
   packageDepths(spec, opt, main_file, ctd.depth, &R);
-  return R;
 }
 
 }  // namespace compasscal

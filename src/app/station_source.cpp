@@ -200,7 +200,13 @@ class RawSource : public FileSource {
     StationResult& st = s->result;
     st.number = spec.station;
     st.source = config_.raw.head == LadcpHead::kUp ? spec.up : spec.down;
-    RawStation raw = loadRawStation(spec, config_.raw);
+    RawStation raw;
+    try {
+      loadRawStation(spec, config_.raw, &raw);
+    } catch (...) {
+      st.warnings = std::move(raw.warnings);  // a skipped station keeps them
+      throw;
+    }
     st.raw_loaded = true;
     st.lag_s = raw.lag_s;
     st.lag_correlation = raw.lag_correlation;
@@ -243,7 +249,7 @@ LoadedStation loadOne(StationSource* source, std::size_t i, const CruiseConfig& 
     if (!source->concurrentReads()) lock.lock();
     source->read(i, &s);
   } catch (const std::exception& e) {
-    skip(&st, e.what());
+    skip(&st, e.what() + ensemblesLeftOut(st.warnings));
     s.unreadable = true;
     s.input = StationInput();
     s.read_s = since(t0);

@@ -25,6 +25,7 @@ const Kind kKinds[] = {
     {"no NMEA latitude", "no_ctd_latitude"},
     {"without a down ensemble", "unpaired_up_ensembles"},
     {"weak LADCP-CTD", "weak_lag_correlation"},
+    {"x the LADCP's vertical velocity", "depth_rate_scale"},
     {"shallower than", "shallow_ensembles"},
     {"outside the CTD record", "outside_ctd_record"},
     {"in gaps of the CTD record's depths", "ctd_depth_gaps"},

@@ -86,7 +86,39 @@ struct LagSums {
     const double va = saa - sa * sa / n, vb = sbb - sb * sb / n, cab = sab - sa * sb / n;
     return va > 0 && vb > 0 ? cab / std::sqrt(va * vb) : kNaN;
   }
+  /// The RMS about its mean of b over that of a (NaN without variance).
+  double rmsRatio() const {
+    const double va = saa - sa * sa / n, vb = sbb - sb * sb / n;
+    return va > 0 && vb >= 0 ? std::sqrt(vb / va) : kNaN;
+  }
 };
+
+/// Why no lag has min_overlap pairs: too few LADCP ensembles with a usable
+/// vertical velocity (every velocity bad, every ensemble tilted: the
+/// LADCP's data, not its clock), or records that do not overlap.
+std::string noLagReason(const std::vector<double>& ladcp_time, const std::vector<double>& ladcp_w,
+                        const std::vector<double>& ctd_time, const LagSearchOptions& options) {
+  std::size_t usable = 0;
+  double t0 = INFINITY, t1 = -INFINITY;
+  for (std::size_t j = 0; j < ladcp_time.size(); ++j) {
+    if (!std::isfinite(ladcp_time[j])) continue;
+    t0 = std::min(t0, ladcp_time[j]);
+    t1 = std::max(t1, ladcp_time[j]);
+    if (std::isfinite(ladcp_w[j])) ++usable;
+  }
+  const std::string usable_text = std::to_string(usable) + " of " +
+                                  std::to_string(ladcp_time.size()) +
+                                  " LADCP ensembles have a usable vertical velocity";
+  const bool overlap = t0 <= ctd_time.back() + options.max_lag_s &&
+                       t1 >= ctd_time.front() - options.max_lag_s;
+  if (usable < options.min_overlap)
+    return "only " + usable_text + " (a lag needs " + std::to_string(options.min_overlap) + ")" +
+           (overlap ? ": the cause is the LADCP's velocities, not the clocks (the records overlap)"
+                    : ", and the records do not overlap");
+  return "no lag in +-" + numberText(options.max_lag_s) + " s gives " +
+         std::to_string(options.min_overlap) + " overlapping LADCP/CTD values (" + usable_text +
+         "; do the clocks overlap at all?)";
+}
 
 }  // namespace
 
@@ -246,11 +278,9 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
       est.overlap = static_cast<std::size_t>(sums[i].n);
     }
   }
-  if (best < 0)
-    throw std::runtime_error("no lag in +-" + numberText(options.max_lag_s) +
-                             " s gives " + std::to_string(options.min_overlap) +
-                             " overlapping LADCP/CTD values (do the clocks overlap at all?)");
+  if (best < 0) throw std::runtime_error(noLagReason(ladcp_time, ladcp_w, ctd_time, options));
   const std::size_t ib = static_cast<std::size_t>(best);
+  est.rate_ratio = sums[ib].rmsRatio();
   est.grid_lag_s = est.lags[ib];
   est.correlation = best_r;
   est.lag_s = est.grid_lag_s;

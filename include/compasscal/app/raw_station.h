@@ -104,6 +104,11 @@ struct RawStation {
 /// input, a missing head, or a CTD that does not overlap the cast.
 RawStation loadRawStation(const RawStationSpec& spec, const RawStationOptions& options);
 
+/// The same into *station; when it throws, *station keeps what was loaded
+/// so far, its warnings among it (a skipped station keeps them).
+void loadRawStation(const RawStationSpec& spec, const RawStationOptions& options,
+                    RawStation* station);
+
 /// Navigation from a CTD file's per-scan latitude/longitude columns (empty
 /// when it has none).
 struct Navigation;

@@ -20,6 +20,7 @@
 // makes L 1 s larger, and the package depths come out the same.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -78,6 +79,11 @@ struct LagEstimate {
                                ///< negative peak hints at a sign error in ladcp_w
   std::size_t overlap = 0;     ///< ensemble pairs used at the grid peak
   bool at_edge = false;        ///< the peak is at +-max_lag_s: widen the search
+  /// At the grid peak, the RMS (about its mean) of the CTD descent rate
+  /// over that of the LADCP's: near 1 where both measure the same motion,
+  /// 10 for a pressure in kPa read as dbar (the correlation does not see a
+  /// scale); NaN without variance.
+  double rate_ratio = NAN;
   std::vector<double> lags;          ///< s
   std::vector<double> correlations;  ///< NaN where overlap < min_overlap
 };
