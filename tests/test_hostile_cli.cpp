@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "compasscal/io/codas_netcdf.h"
+#include "compasscal/io/pd0_reader.h"
 #include "fixtures.h"
 
 namespace {
@@ -349,6 +350,16 @@ TEST(HostileCli, StationsNumberedOutOfTimeOrderAreFittedInTimeOrder) {
   }
 }
 
+/// Run a simulated raw cruise whose files were changed, as sim/NAME.yaml
+/// without its truth (whose station numbers are the old ones), into
+/// sim/../out.
+CliResult runChangedRaw(const std::string& sim, const std::string& name) {
+  std::string text = slurp(sim + "/cruise.yaml");
+  text.erase(text.find("  truth: truth.csv\n"), 18);
+  std::ofstream(sim + "/" + name + ".yaml") << text;
+  return cli("run " + sim + "/" + name + ".yaml --quiet --out " + sim + "/../out");
+}
+
 // One cast given twice (station 2's files copied over station 4's): both
 // are fitted, so that cast weighs twice; the run says so.
 TEST(HostileCli, TheSameCastUnderTwoNumbersIsSaid) {
@@ -357,14 +368,36 @@ TEST(HostileCli, TheSameCastUnderTwoNumbersIsSaid) {
   for (const std::string ext : {"_01m.000", "_time.cnv"})
     std::filesystem::copy_file(sim + "/raw/STA_002" + ext, sim + "/raw/STA_004" + ext,
                                std::filesystem::copy_options::overwrite_existing);
-  std::string text = slurp(sim + "/cruise.yaml");
-  text.erase(text.find("  truth: truth.csv\n"), 18);
-  std::ofstream(sim + "/twice.yaml") << text;
-  const CliResult r = cli("run " + sim + "/twice.yaml --quiet --out " + sim + "/../out");
+  const CliResult r = runChangedRaw(sim, "twice");
   ASSERT_EQ(r.rc, 0) << r.out;
   EXPECT_HAS(r.out, "warning: 1 pair(s) of stations whose casts start at the same second "
                     "(first: stations 2 and 4 at 2001-05-01T");
   EXPECT_HAS(slurp(sim + "/../out/summary.json"), "the same cast given twice?");
+}
+
+// Station 4 made of the second half of station 2's ensembles (with its
+// CTD): the two casts overlap in time from station 4's start to their
+// common end, so that stretch weighs twice; the run names the pair.  The
+// clean cruise says nothing of overlaps.  Before, both were fitted silently
+// (only casts starting at the same second were said).
+TEST(HostileCli, CastsOverlappingInTimeAreSaid) {
+  const std::string sim =
+      simulatedRaw("overlap", 5, 6, "{forward: [3000, 3000], starboard: [0, 0]}");
+  const CliResult clean = cli("run " + sim + "/cruise.yaml --quiet --out " + sim + "/../clean");
+  ASSERT_EQ(clean.rc, 0) << clean.out;
+  EXPECT_EQ(clean.out.find("overlap in time"), std::string::npos) << clean.out;
+  const compasscal::Pd0File f = compasscal::readPd0File(sim + "/raw/STA_002_01m.000");
+  ASSERT_GT(f.ensembles.size(), 100u);
+  const std::size_t from = f.ensembles[f.ensembles.size() / 2].byte_offset;
+  const std::string bytes = slurp(sim + "/raw/STA_002_01m.000");
+  std::ofstream(sim + "/raw/STA_004_01m.000", std::ios::binary) << bytes.substr(from);
+  std::filesystem::copy_file(sim + "/raw/STA_002_time.cnv", sim + "/raw/STA_004_time.cnv",
+                             std::filesystem::copy_options::overwrite_existing);
+  const CliResult r = runChangedRaw(sim, "overlap");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_HAS(r.out, "warning: 1 pair(s) of stations whose casts overlap in time: 2 and 4 (2001-05-01T");
+  EXPECT_EQ(r.out.find("same second"), std::string::npos) << r.out;
+  EXPECT_HAS(slurp(sim + "/../out/summary.json"), "the shared time weighing twice");
 }
 
 }  // namespace

@@ -721,6 +721,34 @@ void warnSameCastStart(CruiseResult* R, const std::vector<std::size_t>& order) {
                           "weighing twice");
 }
 
+/// Two stations whose casts overlap in time (one cast cut into two, a file
+/// under another station's number) share ensembles, which weigh twice; the
+/// run names the pairs (up to five; those starting at the same second are
+/// warnSameCastStart's).  `order`: the stations by cast start.
+void warnOverlappingCasts(CruiseResult* R, const std::vector<std::size_t>& order) {
+  const std::vector<StationResult>& st = R->stations;
+  int pairs = 0;
+  std::string named;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const StationResult& a = st[order[k]];
+    if (!std::isfinite(castStart(a))) break;  // the skipped ones come last
+    for (std::size_t j = k + 1; j < order.size(); ++j) {
+      const StationResult& b = st[order[j]];
+      if (!(castStart(b) < a.reduction.t_end)) break;
+      if (std::fabs(castStart(b) - castStart(a)) < 1.0) continue;
+      if (pairs++ < 5)
+        named += std::string(named.empty() ? "" : "; ") + std::to_string(a.number) + " and " +
+                 std::to_string(b.number) + " (" + isoTime(castStart(b)) + " to " +
+                 isoTime(std::min(a.reduction.t_end, b.reduction.t_end)) + ")";
+    }
+  }
+  if (pairs > 0)
+    R->warnings.push_back(std::to_string(pairs) + " pair(s) of stations whose casts overlap in time: " +
+                          named + (pairs > 5 ? "; ..." : "") +
+                          ": one cast cut into two, or a file under another station's number? "
+                          "Both are fitted, the shared time weighing twice");
+}
+
 /// The stations (and their kept inputs) in the order of their cast start,
 /// as the random walks, the drifts and the grid's running mean chain them
 /// (docs/design.md §4); a cruise whose station numbers do not follow the
@@ -735,6 +763,7 @@ std::vector<std::size_t> putInTimeOrder(CruiseResult* R, std::vector<StationInpu
   });
   warnOutOfCastOrder(*R);
   warnSameCastStart(R, order);
+  warnOverlappingCasts(R, order);
   std::vector<StationResult> by_time;
   std::vector<StationInput> inputs_by_time;
   for (std::size_t k : order) {
