@@ -305,6 +305,36 @@ TEST(CastReduction, SadcpCoveringTooLittleOfTheLayerIsNotCompared) {
   }
 }
 
+// What made a cast's bins unusable is named: bins all at one distance from
+// the package (a cell size of 0) leave no shear; a bin 1 655 m from the
+// package leaves the profile below the layer.
+TEST(CastReduction, UnusableBinsAreNamed) {
+  const Reduced& R = reducedCruise();
+  const double decl = R.sim.truth[0].declination_deg;
+  LadcpCast flat = R.sim.stations[0].cast;
+  const double d0 = flat.bin_distance[0];
+  flat.bin_distance.assign(flat.bins(), d0);
+  const StationReduction a = reduceStation(flat, decl, R.nav, R.sim.sadcp, ReductionSettings());
+  ASSERT_FALSE(a.ok);
+  char said[120];
+  std::snprintf(said, sizeof said,
+                "lie at one depth (bin 1 at %g m, bin 2 at %g m from the package: a cell size of 0?)",
+                d0, d0);
+  EXPECT_EQ(a.reason.rfind("no shear data (no two adjacent good bins): all ", 0), 0u) << a.reason;
+  EXPECT_NE(a.reason.find(said), std::string::npos) << a.reason;
+  LadcpCast far = R.sim.stations[0].cast;
+  const double cell = far.bin_distance[1] - far.bin_distance[0];
+  for (double& d : far.bin_distance) d += 655.0 - d0;
+  const StationReduction b = reduceStation(far, decl, R.nav, R.sim.sadcp, ReductionSettings());
+  ASSERT_FALSE(b.ok);
+  std::snprintf(said, sizeof said, "; its bin 1 lies 655 m from the package, its cells are %.0f m",
+                cell);
+  EXPECT_NE(b.reason.find("LADCP covers only 0% of the SADCP layer"), std::string::npos) << b.reason;
+  EXPECT_NE(b.reason.find(said), std::string::npos) << b.reason;
+  // a regular cast's reason does not blame its bins
+  EXPECT_EQ(R.red[0].cast_reason[0].find("its bin 1"), std::string::npos);
+}
+
 // With a second head (bins above the package) the operators still equal the
 // ensemble-by-ensemble reprocessing, and its ensembles join every virtual cast.
 TEST(CastReduction, SecondHeadOperatorsEqualReprocessing) {

@@ -878,6 +878,38 @@ void summariseStation(const LadcpCast& cast, const CastPlan& plan,
   headOscillation(cast, plan, s, &R->oscillation, &R->oscillation_with_second);
 }
 
+/// What left a cast without shear samples (layoutShear): no two adjacent
+/// bins with a velocity, or bins all at one distance from the package (a
+/// cell size of 0), or above the sea surface.
+std::string noShearCause(const HeadSet& H) {
+  std::size_t pairs = 0, same = 0, above = 0;
+  for (const auto& h : H.heads)
+    for (std::size_t j : h.ens)
+      for (std::size_t b = 0; b + 1 < h.cast->bins(); ++b) {
+        if (!finiteAt(*h.cast, j, b) || !finiteAt(*h.cast, j, b + 1)) continue;
+        ++pairs;
+        const double z0 = h.cast->binDepth(j, b), z1 = h.cast->binDepth(j, b + 1);
+        if (!(std::fabs(z1 - z0) > 1e-6)) ++same;
+        else if (0.5 * (z0 + z1) < 0) ++above;
+      }
+  const LadcpCast& c = *H.heads.front().cast;
+  char text[200];
+  if (pairs == 0)
+    return ": no usable ensemble has a velocity in two adjacent bins";
+  if (same == pairs) {
+    std::snprintf(text, sizeof text,
+                  ": all %zu pairs of adjacent good bins lie at one depth (bin 1 at %g m, bin 2 at "
+                  "%g m from the package: a cell size of 0?)",
+                  pairs, c.bin_distance[0], c.bin_distance[1]);
+    return text;
+  }
+  std::snprintf(text, sizeof text,
+                ": of %zu pairs of adjacent good bins %zu lie at one depth, %zu above the sea "
+                "surface",
+                pairs, same, above);
+  return text;
+}
+
 /// The explicit linear operators of the shear method (docs/design.md).
 struct ShearOperators {
   /// Shear: samples x data, +-1/(z_{b+1}-z_b).
@@ -1095,13 +1127,30 @@ std::string noSadcpReason(const ReductionSettings& s, const CastPlan::Window& wi
   return text;
 }
 
+/// A bin 1 farther from the package, or cells longer, than any LADCP's
+/// (blanking and one cell are 5-30 m, cells 1-32 m), named as the likely
+/// cause of a profile that misses the layer: "; its bin 1 lies 655 m from
+/// the package, its cells are 8 m" ("" if both are nearer than 100 m).
+std::string binsTooFar(const LadcpCast& cast) {
+  constexpr double kFarBinM = 100;
+  if (cast.bins() < 2) return "";
+  const double first = std::fabs(cast.bin_distance[0]);
+  const double cell = std::fabs(cast.bin_distance[1] - cast.bin_distance[0]);
+  if (!(first > kFarBinM) && !(cell > kFarBinM)) return "";
+  char text[100];
+  std::snprintf(text, sizeof text, "; its bin 1 lies %.0f m from the package, its cells are %.0f m",
+                first, cell);
+  return text;
+}
+
 /// Whether window w's virtual cast is usable, from the LADCP's coverage of
 /// the comparison layer and the SADCP side.
-void judgeWindow(const ReductionSettings& s, const CastPlan::Window& win, int w, double coverage,
+void judgeWindow(const LadcpCast& cast, const ReductionSettings& s, const CastPlan::Window& win,
+                 int w, double coverage,
                  const std::string& span, const SadcpCoverage& cov, StationReduction* R) {
   if (coverage < s.min_layer_coverage) {
     R->cast_reason[w] = "LADCP covers only " + std::to_string(static_cast<int>(coverage * 100)) +
-                        "% of the SADCP layer" + span;
+                        "% of the SADCP layer" + span + binsTooFar(cast);
     return;
   }
   R->ladcp_ok[w] = true;
@@ -1150,7 +1199,7 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
   const HeadSet H = headSet(cast, plan, second);
   const ShearLayout L = layoutShear(H, s);
   if (L.cells <= 0 || L.samples.empty()) {
-    R.reason = "no shear data (no two adjacent good bins)";
+    R.reason = "no shear data (no two adjacent good bins)" + noShearCause(H);
     return R;
   }
   const Eigen::Index Nw = static_cast<Eigen::Index>(H.total);
@@ -1173,7 +1222,7 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     const Eigen::VectorXd row = windowRow(cast, plan, w, ref, L, op, Nw, layer, &coverage);
     vc.drift = win.drift;
     applyRow(H, row, decl, &vc);
-    judgeWindow(s, win, w, coverage, profileSpan(L, layer, w), cov, &R);
+    judgeWindow(cast, s, win, w, coverage, profileSpan(L, layer, w), cov, &R);
   }
   const int mean = static_cast<int>(CastWindow::kMean);
   // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §14);
