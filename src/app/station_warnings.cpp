@@ -30,6 +30,7 @@ const Kind kKinds[] = {
     {"no NMEA latitude", "no_ctd_latitude"},
     {"without a down ensemble", "unpaired_up_ensembles"},
     {"weak LADCP-CTD", "weak_lag_correlation"},
+    {"x the LADCP's vertical velocity", "depth_rate_scale"},
     {"shallower than", "shallow_ensembles"},
     {"outside the CTD record", "outside_ctd_record"},
     {"is not a valid date; time set to NaN", "invalid_clock"},

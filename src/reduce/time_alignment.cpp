@@ -86,7 +86,39 @@ struct LagSums {
     const double va = saa - sa * sa / n, vb = sbb - sb * sb / n, cab = sab - sa * sb / n;
     return va > 0 && vb > 0 ? cab / std::sqrt(va * vb) : kNaN;
   }
+  /// The RMS about its mean of b over that of a (NaN without variance).
+  double rmsRatio() const {
+    const double va = saa - sa * sa / n, vb = sbb - sb * sb / n;
+    return va > 0 && vb >= 0 ? std::sqrt(vb / va) : kNaN;
+  }
 };
+
+/// Why no lag has min_overlap pairs: too few LADCP ensembles with a usable
+/// vertical velocity (every velocity bad, every ensemble tilted: the
+/// LADCP's data, not its clock), or records that do not overlap.
+std::string noLagReason(const std::vector<double>& ladcp_time, const std::vector<double>& ladcp_w,
+                        const std::vector<double>& ctd_time, const LagSearchOptions& options) {
+  std::size_t usable = 0;
+  double t0 = INFINITY, t1 = -INFINITY;
+  for (std::size_t j = 0; j < ladcp_time.size(); ++j) {
+    if (!std::isfinite(ladcp_time[j])) continue;
+    t0 = std::min(t0, ladcp_time[j]);
+    t1 = std::max(t1, ladcp_time[j]);
+    if (std::isfinite(ladcp_w[j])) ++usable;
+  }
+  const std::string usable_text = std::to_string(usable) + " of " +
+                                  std::to_string(ladcp_time.size()) +
+                                  " LADCP ensembles have a usable vertical velocity";
+  const bool overlap = t0 <= ctd_time.back() + options.max_lag_s &&
+                       t1 >= ctd_time.front() - options.max_lag_s;
+  if (usable < options.min_overlap)
+    return "only " + usable_text + " (a lag needs " + std::to_string(options.min_overlap) + ")" +
+           (overlap ? ": the cause is the LADCP's velocities, not the clocks (the records overlap)"
+                    : ", and the records do not overlap");
+  return "no lag in +-" + numberText(options.max_lag_s) + " s gives " +
+         std::to_string(options.min_overlap) + " overlapping LADCP/CTD values (" + usable_text +
+         "; do the clocks overlap at all?)";
+}
 
 }  // namespace
 
@@ -203,12 +235,12 @@ namespace {
 /// The lag search of both estimators: the Pearson correlation of a_w (at
 /// a_time) with b_w interpolated (brackets at most gap_s wide) at a_time +
 /// lag, for lags -nhalf..nhalf steps of step_s; the best grid lag refined
-/// by a parabola; the lags centred on center_s (s).  `pairs` names the two
-/// series in the error of no lag.
+/// by a parabola; the lags centred on center_s (s).  Where no lag has
+/// min_overlap pairs, lag_s is NaN (each estimator says why).
 LagEstimate searchLag(const std::vector<double>& a_time, const std::vector<double>& a_w,
                       const std::vector<double>& b_time, const std::vector<double>& b_w,
                       double step, double gap, long nhalf, const LagSearchOptions& options,
-                      const char* pairs, double center_s = 0.0) {
+                      double center_s = 0.0) {
   // the sums of every lag, ensemble by ensemble: each ensemble sweeps the
   // lags upwards with one bracket search (its CTD neighbours stay in
   // cache), and each lag's sums still add the ensembles in their order
@@ -238,11 +270,12 @@ LagEstimate searchLag(const std::vector<double>& a_time, const std::vector<doubl
       est.overlap = static_cast<std::size_t>(sums[i].n);
     }
   }
-  if (best < 0)
-    throw std::runtime_error("no lag in +-" + numberText(options.max_lag_s) +
-                             " s gives " + std::to_string(options.min_overlap) +
-                             " overlapping " + pairs + " values (do the clocks overlap at all?)");
+  if (best < 0) {  // no lag with min_overlap pairs: the caller says why
+    est.lag_s = est.grid_lag_s = kNaN;
+    return est;
+  }
   const std::size_t ib = static_cast<std::size_t>(best);
+  est.rate_ratio = sums[ib].rmsRatio();
   est.grid_lag_s = est.lags[ib];
   est.correlation = best_r;
   est.lag_s = est.grid_lag_s;
@@ -284,7 +317,9 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
   if (step == 0.0) step = medianInterval(ctd_time);
   const long nhalf = halfLags(options.max_lag_s, step, "estimateLadcpCtdLag");
   const double gap = 3.0 * step + options.smooth_window_s;
-  return searchLag(ladcp_time, ladcp_w, ctd_time, ctd_w, step, gap, nhalf, options, "LADCP/CTD");
+  LagEstimate est = searchLag(ladcp_time, ladcp_w, ctd_time, ctd_w, step, gap, nhalf, options);
+  if (!std::isfinite(est.lag_s)) throw std::runtime_error(noLagReason(ladcp_time, ladcp_w, ctd_time, options));
+  return est;
 }
 
 LagEstimate estimateHeadLag(const std::vector<double>& main_time,
@@ -303,15 +338,20 @@ LagEstimate estimateHeadLag(const std::vector<double>& main_time,
   const long nhalf = halfLags(options.max_lag_s, step, "estimateHeadLag");
   // the main head's w as it is (a bracket up to 3 ensembles wide): both
   // heads' w carry the heave's seconds, which smoothing would blur
-  const char* pairs = "ensemble pairs of the two heads'";
   LagEstimate coarse =
-      searchLag(other_time, other_w, main_time, main_w, step, 3.0 * step, nhalf, options, pairs);
+      searchLag(other_time, other_w, main_time, main_w, step, 3.0 * step, nhalf, options);
+  if (!std::isfinite(coarse.lag_s))
+    throw std::runtime_error("no lag in +-" + numberText(options.max_lag_s) + " s gives " +
+                             std::to_string(options.min_overlap) +
+                             " overlapping ensemble pairs of the two heads' values (do the "
+                             "clocks overlap at all?)");
   if (coarse.at_edge) return coarse;
   // then a twentieth of the step over a step either side of it: the
   // parabola through three coarse lags is off by a tenth of a step where
   // the lag falls between them, and the package turns degrees a second
   LagEstimate fine = searchLag(other_time, other_w, main_time, main_w, step / 20.0, 3.0 * step, 20,
-                               options, pairs, coarse.lag_s);
+                               options, coarse.lag_s);
+  if (!std::isfinite(fine.lag_s)) return coarse;  // (none finer with enough pairs)
   fine.at_edge = false;
   return fine;
 }
