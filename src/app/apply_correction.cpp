@@ -86,6 +86,18 @@ std::vector<double> correctedOther(const Pd0File& main, const std::vector<double
   return h;
 }
 
+/// What corrected the other head's file: its own field or sinusoid, or
+/// (not fitted on its own) the main head's corrected heading plus the
+/// measured mounting azimuth, "referred to the down head"; model_name where
+/// the station has no correction.
+std::string otherHeadLabel(bool own_field, bool own_fit, bool fitted, bool up_main,
+                           const std::string& model_name) {
+  if (own_field) return "up_hard_iron";
+  if (own_fit) return "up_joint";
+  if (fitted) return std::string("referred to the ") + (up_main ? "up" : "down") + " head";
+  return model_name;
+}
+
 AppliedFile patchFile(int station, const std::string& head, const std::string& in,
                       const std::string& out, const std::string& model,
                       std::vector<std::uint8_t>* bytes, const Pd0File& f,
@@ -354,13 +366,8 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
                              " ensembles without a partner of the other head within 2 s: left "
                              "as recorded");
     rep.files.push_back(patchFile(s.station, up_main ? "down" : "up", other_in, other_out,
-                                  // (not fitted on its own: its heading the processed head's
-                                  // corrected one plus the measured mounting azimuth)
-                                  own_field ? "up_hard_iron" : own_fit ? "up_joint"
-                                  : fitted ? "referred to the " + std::string(up_main ? "up" : "down") + " head"
-                                           : model_name,
-                                  &other_bytes, other_f,
-                                  other_new));
+                                  otherHeadLabel(own_field, own_fit, fitted, up_main, model_name),
+                                  &other_bytes, other_f, other_new));
   }
   rep.cruise_yaml = opt.out_folder + "/cruise.yaml";
   writeAppliedConfig(c, specs, opt.out_folder, rep.cruise_yaml);
