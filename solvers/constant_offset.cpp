@@ -38,7 +38,7 @@ ConstantFit fitConstantOffset(const std::vector<const VirtualCast*>& casts) {
     f.c_deg = std::arg(z) * kRadToDeg;
   }
   f.cost = cost(casts, f.c_deg);
-  f.sd_deg = constantSigmaDeg(casts, f.cost);
+  f.sd_deg = f.determined ? constantSigmaDeg(casts, f.cost) : NAN;
   return f;
 }
 

@@ -10,6 +10,7 @@
 #include <functional>
 #include <sstream>
 
+#include "compasscal/app/apply_correction.h"
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/app/raw_station.h"
@@ -390,6 +391,42 @@ TEST(RawRoute, UpHeadClockOffsetIsFoundAndRemoved) {
         }
     EXPECT_EQ(warningCounts(B).at("head_clock_lag"), 3) << shift_s;
   }
+}
+
+// The run moved a late up head's times by the clock offset it found;
+// `compasscal apply`, referring the up head to the down head's corrected
+// heading (up_compass: down), pairs the heads on that clock too
+// (stations.csv head_lag_s).  Before, it paired them by their recorded
+// clocks within 2 s: 60 s apart, no up ensemble found its partner and the
+// up files were left as recorded.
+TEST(RawRoute, ApplyPairsTheHeadsOnTheRunsClock) {
+  REQUIRE_SHARED();
+  const double shift_s = 60.0;
+  const SmallRawCruise late("head_clock_apply", [&](SimulatedCruise& sim) {
+    for (auto& st : sim.stations)
+      for (double& t : st.up.time) t += shift_s;
+  });
+  CruiseConfig c = readCruiseConfig(late.dir + "/cruise.yaml");
+  compasscal_test::withoutModelChoice(&c);
+  c.raw.head = LadcpHead::kBoth;
+  c.raw.up_compass = UpCompass::kDown;
+  const CruiseResult R = runCruise(c, RunOptions{});
+  for (const StationResult& st : R.stations) EXPECT_NEAR(st.head_lag_s, -shift_s, 0.01) << st.number;
+  writeRunOutputs(R, late.dir + "/out1");
+  ApplyOptions opt;
+  opt.from_folder = late.dir + "/out1";
+  opt.out_folder = late.dir + "/applied";
+  const ApplyReport rep = applyCorrection(c, opt);
+  for (const std::string& w : rep.warnings)
+    EXPECT_EQ(w.find("without a partner of the other head"), std::string::npos) << w;
+  int up_files = 0;
+  for (const AppliedFile& f : rep.files) {
+    if (f.head != "up") continue;
+    ++up_files;
+    EXPECT_EQ(f.model, "referred to the down head");
+    EXPECT_GT(f.patched, f.ensembles * 9 / 10) << f.input;
+  }
+  EXPECT_EQ(up_files, 3);
 }
 
 // Ensembles tilted beyond 20 deg (here 100 of them at pitch 60 deg) lose

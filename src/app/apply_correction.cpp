@@ -50,16 +50,17 @@ std::vector<double> correctedMain(const Pd0File& f, const HeadingModel& m) {
 /// processed head, deg): the one the run referred the up head with
 /// (stations.csv up_minus_down_heading_deg, LDEO_IX's compass comparison,
 /// a mean over 10-degree heading bins); NaN: the circular mean over the
-/// pairs found here.
+/// pairs found here.  head_lag_s: the other head's clock offset (s) the
+/// run applied, t_main = t_other + head_lag_s.
 std::vector<double> correctedOther(const Pd0File& main, const std::vector<double>& main_new,
-                                   const Pd0File& other, double mount_deg,
+                                   const Pd0File& other, double mount_deg, double head_lag_s,
                                    std::size_t* unpaired) {
   const std::size_t n = other.ensembles.size();
   std::vector<std::size_t> partner(n, main.ensembles.size());
   std::size_t k = 0;
   double sx = 0, sy = 0;
   for (std::size_t j = 0; j < n; ++j) {
-    const double t = other.ensembles[j].time;
+    const double t = other.ensembles[j].time + head_lag_s;  // on the main head's clock
     while (k + 1 < main.ensembles.size() &&
            std::fabs(main.ensembles[k + 1].time - t) <= std::fabs(main.ensembles[k].time - t))
       ++k;
@@ -84,6 +85,16 @@ std::vector<double> correctedOther(const Pd0File& main, const std::vector<double
     h[j] = main_mag_new + mount_deg + other.config.heading_bias_deg;
   }
   return h;
+}
+
+/// The other head's clock offset the run applied to its times
+/// (stations.csv head_lag_s, s, t_main = t_other + lag): the pairing of the
+/// two heads' ensembles must use it as the run's comparison did; 0 where
+/// the station has none or the run's stations.csv predates the column.
+double headLag(const RunOutputFolder& run, std::size_t row) {
+  if (!run.stations.has("head_lag_s")) return 0.0;
+  const double lag = run.stations.number(row, "head_lag_s");
+  return std::isfinite(lag) ? lag : 0.0;
 }
 
 /// What corrected the other head's file: its own field or sinusoid, or
@@ -359,7 +370,8 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
                       : HeadingModel::sinusoid(column("up_joint_a_deg"), column("up_joint_b_deg"));
       other_new = correctedMain(other_f, own);
     } else if (fitted) {
-      other_new = correctedOther(main_f, main_new, other_f, mount, &unpaired);
+      other_new = correctedOther(main_f, main_new, other_f, mount,
+                                 row != row_of.end() ? headLag(run, row->second) : 0.0, &unpaired);
     }
     if (unpaired)
       rep.warnings.push_back(other_in + ": " + std::to_string(unpaired) +

@@ -472,14 +472,14 @@ void alignHeadClocks(const LadcpCast& main, const std::string& main_file,
   for (std::size_t j = 1; j < t.size(); ++j) steps.push_back(t[j] - t[j - 1]);
   std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
   const double interval_s = steps[steps.size() / 2];  // (t has >= 3 ensembles here)
-  if (!(std::fabs(e.lag_s) > interval_s)) return;
-  if (e.at_edge || !(e.correlation > 0.5)) {
+  if (e.at_edge || !(e.correlation > 0.5)) {  // (said whatever the lag: it was not found)
     R->warnings.push_back(other_file + ": heads' clocks not compared with " + main_file +
                           " (best lag " + numberText(e.lag_s) + " s at correlation " +
                           numberText(e.correlation) + (e.at_edge ? ", at the search's edge" : "") +
                           ": not applied): the mounting azimuth assumes one clock and may be wrong");
     return;
   }
+  if (!(std::fabs(e.lag_s) > interval_s)) return;  // within an ensemble: the pairing's 2 s holds
   R->head_lag_s = snapToPings(t, other->time, e.lag_s, interval_s);
   for (double& x : other->time) x += R->head_lag_s;
   R->head_lag_applied = true;

@@ -71,6 +71,7 @@ struct ExportRow {
   const char* model;
   double c_deg, a_deg, b_deg;
   ToolExports e;
+  bool constant = false;  ///< a constant model (LDEO_IX's hdg_offset applies)
 };
 
 /// The corrections in the tools' conventions.
@@ -80,7 +81,7 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
     if (st.skipped) continue;
     // (no constant and no grid where there is no SADCP)
     if (std::isfinite(st.constant.c_deg))
-      rows.push_back({&st, "heading_independent", st.constant.c_deg, 0, 0, {}});
+      rows.push_back({&st, "heading_independent", st.constant.c_deg, 0, 0, {}, true});
     if (std::isfinite(st.grid_a_deg))
       rows.push_back({&st, "heading_dependent_grid", 0, st.grid_a_deg, st.grid_b_deg, {}});
     // (none where the joint sinusoid is not identifiable: its note says why)
@@ -103,7 +104,8 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
     // deviation_table.csv, corrected.nc)
     if (st.best.ok && std::isfinite(st.best.a_deg))
       rows.push_back({&st, "recommended", std::isfinite(st.best.const_deg) ? st.best.const_deg : 0.0,
-                      st.best.a_deg, st.best.b_deg, {}});
+                      st.best.a_deg, st.best.b_deg, {},
+                      st.best.heading.kind == HeadingModelKind::kConstant});
     if (st.best.ok && st.best.per_head) {  // a dual-head run: the up head's own (docs/design.md §14)
       const FourierTerms f = fourierTerms(st.best.up_heading);
       rows.push_back({&st, "recommended_up_head", f.c0_deg, f.a_deg, f.b_deg, {}});
@@ -129,7 +131,7 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
       // (a heading-dependent model's mean alone is no correction: LDEO_IX
       // takes it as ldeo_deviation_table.m, as corrections.csv leaves it)
       deg("ldeo_hdg_offset_deg", "LDEO_IX p.hdg_offset (constant models only)", [](const Row& r) {
-        return r.a_deg == 0 && r.b_deg == 0 ? r.e.ldeo_hdg_offset_deg : NAN;
+        return r.constant ? r.e.ldeo_hdg_offset_deg : NAN;
       }),
       textColumn<Row>("ladcpproc_c", "ladcpproc -c option", [](const Row& r) {
         const auto n = [](double x) { return formatNumberCell(ColumnKind::kReal, 3, x); };
@@ -791,7 +793,8 @@ void writeOutputFiles(const CruiseResult& R, const std::string& folder) {
   if (dual) writeCompassComparison(R, folder + "/compass_comparison.csv");
   writeToolExports(R, folder + "/exports.csv");
   writeDeviationTable(R, folder + "/deviation_table.csv");
-  writeLdeoDeviationTable(R, folder + "/ldeo_deviation_table.m");
+  // (LDEO_IX's table is the down-looker's: not written where the up head is the main one)
+  if (R.config.raw.head != LadcpHead::kUp) writeLdeoDeviationTable(R, folder + "/ldeo_deviation_table.m");
   if (R.config.joint_enabled) writeCorrectedNetcdf(R, folder + "/corrected.nc");
 }
 

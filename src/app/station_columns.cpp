@@ -56,7 +56,7 @@ void addPositionColumns(std::vector<StationColumn>* t) {
                        [](const StationResult& s) { return s.reduction.ensembles_used; }));
   t->push_back(real("max_depth_m", "m", "deepest package depth", 1,
                     [](const StationResult& s) { return s.reduction.max_depth_m; }));
-  t->push_back(real("package_turns", "1", "net turns of the measured heading over the ensembles used", 2,
+  t->push_back(real("package_turns", "1", "net turns of the measured heading over the planned (in-water) ensembles", 2,
                     [](const StationResult& s) { return s.reduction.package_turns; }));
   t->push_back(real("flow_past_package_ms", "m s-1", "mean speed of the flow past the package", 4,
                     [](const StationResult& s) { return s.reduction.flow_past_package_ms; }));
@@ -202,6 +202,9 @@ void addRawColumns(std::vector<StationColumn>* t) {
                     [](const StationResult& s) { return s.raw_loaded ? s.lag_s : NAN; }));
   t->push_back(real("ctd_lag_correlation", "1", "vertical-velocity correlation at the lag", 4,
                     [](const StationResult& s) { return s.raw_loaded ? s.lag_correlation : NAN; }));
+  t->push_back(real("head_lag_s", "s",
+                    "the other head's clock offset applied, t_main = t_other + lag (0: none)", 3,
+                    [](const StationResult& s) { return s.has_comparison ? s.head_lag_s : NAN; }));
   t->push_back(real("up_minus_down_heading_deg", "degree", "up minus down head heading, circular mean", 2,
                     [](const StationResult& s) { return s.has_comparison ? s.comparison.mean_deg : NAN; }));
   t->push_back(real("up_minus_down_harmonic_deg", "degree", "first-harmonic amplitude of up minus down heading", 2,

@@ -210,6 +210,7 @@ class RawSource : public FileSource {
     st.raw_loaded = true;
     st.lag_s = raw.lag_s;
     st.lag_correlation = raw.lag_correlation;
+    st.head_lag_s = raw.head_lag_applied ? raw.head_lag_s : 0.0;
     st.heads = std::move(raw.heads);
     st.has_comparison = raw.has_comparison;
     st.comparison = std::move(raw.comparison);

@@ -765,6 +765,11 @@ bool sadcpSpan(const SadcpProfiles& sadcp, std::size_t k, double top, double bot
   cells[0] = sadcp.depth[k * sadcp.cells + first];
   cells[1] = sadcp.depth[k * sadcp.cells + last];
   const double d0 = spacing(first), d1 = spacing(last);
+  if (!(d0 > 0) || !(d1 > 0)) {  // one cell: its extent unknown, taken as the layer (as before the spans)
+    span[0] = top;
+    span[1] = bottom;
+    return true;
+  }
   span[0] = cells[0] - d0 < top ? top : cells[0] - 0.5 * d0;
   span[1] = cells[1] + d1 > bottom ? bottom : cells[1] + 0.5 * d1;
   return true;
@@ -863,12 +868,15 @@ void summariseStation(const LadcpCast& cast, const CastPlan& plan,
                       const std::pair<std::size_t, std::size_t>& ref,
                       const ReductionSettings& s, StationReduction* R) {
   const std::size_t J = plan.ensemble.size();
-  double turns = 0, flow = 0;
+  double turns = 0, flow = 0, last_heading = NAN;
   for (std::size_t pos = 0; pos < J; ++pos) {
     const std::size_t j = plan.ensemble[pos];
     R->max_depth_m = std::max(R->max_depth_m, cast.depth[j]);
-    const double dh = pos > 0 ? wrap180(cast.heading[j] - cast.heading[plan.ensemble[pos - 1]]) : 0.0;
-    if (std::isfinite(dh)) turns += dh / 360.0;  // (an ensemble without a heading adds nothing)
+    // from the last ensemble with a heading (one without adds nothing and loses nothing)
+    if (std::isfinite(cast.heading[j])) {
+      if (std::isfinite(last_heading)) turns += wrap180(cast.heading[j] - last_heading) / 360.0;
+      last_heading = cast.heading[j];
+    }
     flow += std::abs(referenceMean(cast, j, ref));
     if (std::isfinite(cast.heading[j]))
       ++R->heading_histogram[static_cast<std::size_t>(wrap360(cast.heading[j]) / 10.0) % 36];

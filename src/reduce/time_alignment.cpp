@@ -117,7 +117,9 @@ std::string noLagReason(const std::vector<double>& ladcp_time, const std::vector
                     : ", and the records do not overlap");
   return "no lag in +-" + numberText(options.max_lag_s) + " s gives " +
          std::to_string(options.min_overlap) + " overlapping LADCP/CTD values (" + usable_text +
-         "; do the clocks overlap at all?)";
+         (overlap ? "; the records overlap, so the CTD's depth rate is missing there (gaps, "
+                    "bad scans) or neither series varies)"
+                  : "; the records do not overlap within the search: do the clocks?)");
 }
 
 }  // namespace

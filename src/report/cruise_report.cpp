@@ -366,7 +366,7 @@ void writeReportHtml(const RunOutputFolder& run, const std::vector<FigureFile>& 
   if (!s.second_harmonic.empty()) row("heading-oscillation evidence", secondHarmonicText(s));
   if (!s.mounting.empty()) row("mounting azimuth (up − down heading)", mountingText(s));
   row("outputs", "stations.csv, stations.nc, table1.csv, summary.json, exports.csv, "
-                 "deviation_table.csv, corrected.nc, figures/");
+                 "deviation_table.csv, ldeo_deviation_table.m, corrected.nc, figures/");
   o << "</table>\n";
   if (!s.mounting.empty()) mountingHtml(o, run);
 

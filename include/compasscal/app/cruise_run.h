@@ -78,6 +78,9 @@ struct StationResult {
   // raw (PD0 + CTD) inputs
   bool raw_loaded = false;
   double lag_s = 0, lag_correlation = 0;  ///< t_ctd = t_ladcp + lag_s
+  /// The other head's clock offset as applied to its times (s): t_main =
+  /// t_other + head_lag_s; 0 where none was applied (RawStation).
+  double head_lag_s = 0;
   std::vector<HeadStatistics> heads;
   bool has_comparison = false;
   CompassComparison comparison;

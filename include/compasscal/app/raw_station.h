@@ -96,7 +96,8 @@ struct RawStation {
   std::vector<CompassPairBin> pair_bins;
   /// The other head's clock against the main head's, t_main = t_other +
   /// head_lag_s (s; NaN where not estimated): applied to the other head's
-  /// times where |head_lag_s| exceeds the ensemble interval (0 else).
+  /// times where |head_lag_s| exceeds the ensemble interval (head_lag_applied;
+  /// otherwise the estimate is kept here, not applied).
   double head_lag_s = NAN;
   double head_lag_correlation = NAN;
   bool head_lag_applied = false;

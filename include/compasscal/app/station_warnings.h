@@ -18,8 +18,9 @@ struct CruiseResult;
 /// outside_ctd_record, ctd_depth_gaps, ctd_pressure_spikes, ctd_pressure_stuck,
 /// tilted_ensembles, stuck_compass, recommended_without_sigma,
 /// ship_on_station (navigation ctd_header), unusable_window,
-/// truncated_ensemble, trailing_bytes, implausible_constant; "other" for
-/// anything else.
+/// truncated_ensemble, trailing_bytes, implausible_constant, no_correlation,
+/// depth_rate_scale, invalid_clock, heads_apart, head_clock_lag,
+/// head_clock_unchecked; "other" for anything else.
 std::string warningKind(const std::string& message);
 
 /// A station's closed-form constant beyond +-kMaxPlausibleConstantDeg: the

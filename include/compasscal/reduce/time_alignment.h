@@ -82,7 +82,8 @@ struct LagEstimate {
   /// At the grid peak, the RMS (about its mean) of the CTD descent rate
   /// over that of the LADCP's: near 1 where both measure the same motion,
   /// 10 for a pressure in kPa read as dbar (the correlation does not see a
-  /// scale); NaN without variance.
+  /// scale); NaN without variance.  (estimateHeadLag: the main head's w
+  /// over the other head's.)
   double rate_ratio = NAN;
   std::vector<double> lags;          ///< s
   std::vector<double> correlations;  ///< NaN where overlap < min_overlap
