@@ -305,6 +305,47 @@ TEST(CastReduction, SadcpCoveringTooLittleOfTheLayerIsNotCompared) {
   }
 }
 
+// An SADCP of one cell per profile (a cell at about 100 m) says nothing of
+// its extent, so it stands for the whole layer, as before the spans: the
+// same virtual casts as a full SADCP whose every cell holds that cell's
+// velocity.  With the spans taken from the cell spacing, which one cell
+// does not have, it covered 0% and no station had an SADCP.
+TEST(CastReduction, SadcpOfOneCellStandsForTheLayer) {
+  const Reduced& R = reducedCruise();
+  const SadcpProfiles& full = R.sim.sadcp;
+  std::size_t c100 = 0;
+  for (std::size_t c = 0; c < full.cells; ++c)
+    if (std::fabs(full.depth[c] - 100) < std::fabs(full.depth[c100] - 100)) c100 = c;
+  SadcpProfiles one = full, uniform = full;
+  one.cells = 1;
+  one.depth.clear();
+  one.u.clear();
+  one.v.clear();
+  for (std::size_t k = 0; k < full.profiles(); ++k) {
+    const std::size_t i = k * full.cells + c100;
+    one.depth.push_back(full.depth[i]);
+    one.u.push_back(full.u[i]);
+    one.v.push_back(full.v[i]);
+    for (std::size_t c = 0; c < full.cells; ++c) {
+      uniform.u[k * full.cells + c] = full.u[i];
+      uniform.v[k * full.cells + c] = full.v[i];
+    }
+  }
+  const HeadingModel p = HeadingModel::sinusoid(7, -4);
+  const LadcpCast& cast = R.sim.stations[0].cast;
+  const double decl = R.sim.truth[0].declination_deg;
+  const StationReduction a = reduceStation(cast, decl, R.nav, one, ReductionSettings());
+  const StationReduction b = reduceStation(cast, decl, R.nav, uniform, ReductionSettings());
+  ASSERT_TRUE(a.hasSadcp()) << a.cast_reason[2];
+  for (int w = 0; w < 3; ++w) {
+    ASSERT_TRUE(a.cast_ok[w]) << a.cast_reason[w];
+    ASSERT_TRUE(b.cast_ok[w]) << b.cast_reason[w];
+    EXPECT_EQ(a.cast[w].sadcp_profiles, b.cast[w].sadcp_profiles);
+    EXPECT_LT(std::abs(a.cast[w].sadcp - b.cast[w].sadcp), 1e-12) << "window " << w;
+    EXPECT_LT(std::abs(a.cast[w].evaluate(p) - b.cast[w].evaluate(p)), 1e-12) << "window " << w;
+  }
+}
+
 // What made a cast's bins unusable is named: bins all at one distance from
 // the package (a cell size of 0) leave no shear; a bin 1 655 m from the
 // package leaves the profile below the layer.
