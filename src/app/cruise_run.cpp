@@ -189,6 +189,7 @@ void fitConstantOffsets(CruiseResult* R) {
     if (casts.empty()) {  // no SADCP: no constant, no grid (docs/design.md §14)
       st.constant.c_deg = st.constant_scan.c_deg = kNaN;
       st.grid_a_deg = st.grid_b_deg = st.grid_station_a_deg = st.grid_station_b_deg = kNaN;
+      st.grid_contrast_ms = kNaN;  // (it read 0.000: a flat grid, where there is none)
       continue;
     }
     st.constant = fitConstantOffset(casts);

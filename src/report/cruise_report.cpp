@@ -181,7 +181,9 @@ void modelChoiceHtml(std::ostream& o, const RunSummary& s, bool has_figure) {
       for (const auto& m : g.scores)
         o << "<tr" << (m.model == g.recommended ? " class=best" : "") << "><td class=t>"
           << esc(g.segment) << "</td><td class=t>" << esc(m.model)
-          << (m.model == g.recommended ? " (recommended)" : "") << "</td><td>" << number(m.cv)
+          << (m.model == g.recommended ? " (recommended)"
+              : m.delta == 0 ? " (lowest)" : "")
+          << "</td><td>" << number(m.cv)
           << "</td><td>" << number(m.delta) << "</td><td>" << number(m.delta_se) << "</td><td>"
           << m.stations << "</td><td class=t>" << esc(setAsideNote(g, m)) << "</td></tr>\n";
     o << "</table>\n";
