@@ -119,21 +119,18 @@ void fitBothCompasses(CruiseResult* R) {
                         st.joint.covariance_note.rfind("not identifiable", 0) == 0;
     if (masked && !up_evidence[ds[m].segment]) {
       st.up_joint = st.joint;  // NaN, with the reason
-      st.has_up_joint = true;
-      continue;
+    } else {
+      st.joint = R->dual_head_fit.head[0][m];
+      st.joint_note = st.joint.covariance_note;
+      st.up_joint = R->dual_head_fit.head[1][m];
     }
-    st.joint = R->dual_head_fit.head[0][m];
-    st.joint_note = st.joint.covariance_note;
-    st.up_joint = R->dual_head_fit.head[1][m];
-    st.has_up_joint = true;
+    st.has_up_joint = st.has_comparison;
+    if (!st.has_comparison) {  // its up head left out (the warnings say why): no model of it
+      st.up_joint = JointStationFit{};
+      st.up_joint.a_deg = st.up_joint.b_deg = NAN;
+      st.up_joint.covariance_note = "no up head at this station (its warnings say why)";
+    }
   }
-  for (StationResult* st : who)
-    if (!st->has_comparison) {  // its up head left out (the warnings say why): no model of it
-      st->up_joint = JointStationFit{};
-      st->up_joint.a_deg = st->up_joint.b_deg = NAN;
-      st->up_joint.covariance_note = "no up head at this station (its warnings say why)";
-      st->has_up_joint = false;
-    }
   if (!R->dual_head_fit.converged)
     R->warnings.push_back("dual-head fit did not converge: " + R->dual_head_fit.termination);
   int n = 0, in = 0;

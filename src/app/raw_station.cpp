@@ -468,10 +468,7 @@ void alignHeadClocks(const LadcpCast& main, const std::string& main_file,
   }
   R->head_lag_s = e.lag_s;
   R->head_lag_correlation = e.correlation;
-  std::vector<double> steps;  // the main head's ensemble interval: the median step
-  for (std::size_t j = 1; j < t.size(); ++j) steps.push_back(t[j] - t[j - 1]);
-  std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
-  const double interval_s = steps[steps.size() / 2];  // (t has >= 3 ensembles here)
+  const double interval_s = medianInterval(t);  // the main head's ensemble interval (t has >= 3)
   if (e.at_edge || !(e.correlation > 0.5)) {  // (said whatever the lag: it was not found)
     R->warnings.push_back(other_file + ": heads' clocks not compared with " + main_file +
                           " (best lag " + numberText(e.lag_s) + " s at correlation " +

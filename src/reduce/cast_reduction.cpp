@@ -27,6 +27,19 @@ bool finiteAt(const LadcpCast& c, std::size_t j, std::size_t b) {
   return std::isfinite(c.u[i]) && std::isfinite(c.v[i]);
 }
 
+/// Bins b and b + 1 of ensemble j as a shear sample: both good, at two
+/// depths (m, in *z0, *z1), their middle below the sea surface; or which of
+/// those fails (layoutShear takes the samples, noShearCause counts the
+/// rest).
+enum class BinPair { kNotGood, kOneDepth, kAboveSurface, kSample };
+BinPair binPair(const LadcpCast& c, std::size_t j, std::size_t b, double* z0, double* z1) {
+  if (!finiteAt(c, j, b) || !finiteAt(c, j, b + 1)) return BinPair::kNotGood;
+  *z0 = c.binDepth(j, b);
+  *z1 = c.binDepth(j, b + 1);
+  if (!(std::fabs(*z1 - *z0) > 1e-6)) return BinPair::kOneDepth;
+  return 0.5 * (*z0 + *z1) < 0 ? BinPair::kAboveSurface : BinPair::kSample;
+}
+
 Complex velocityAt(const LadcpCast& c, std::size_t j, std::size_t b) {
   const std::size_t i = j * c.bins() + b;
   return {c.u[i], c.v[i]};
@@ -170,11 +183,9 @@ ShearLayout layoutShear(const HeadSet& H, const ReductionSettings& s) {
     for (std::size_t pos = 0; pos < h.ens.size(); ++pos) {
       const std::size_t j = h.ens[pos];
       for (std::size_t b = 0; b + 1 < B; ++b) {
-        if (!finiteAt(cast, j, b) || !finiteAt(cast, j, b + 1)) continue;
-        const double z0 = cast.binDepth(j, b), z1 = cast.binDepth(j, b + 1);
-        if (!(std::fabs(z1 - z0) > 1e-6)) continue;
+        double z0, z1;
+        if (binPair(cast, j, b, &z0, &z1) != BinPair::kSample) continue;
         const double zm = 0.5 * (z0 + z1);
-        if (zm < 0) continue;  // above the sea surface
         const int k = static_cast<int>(std::floor(zm / L.dz));
         L.samples.push_back({h.offset + pos * B + b, h.phase[pos], k, 1.0 / (z1 - z0)});
         max_cell = std::max(max_cell, k);
@@ -894,11 +905,11 @@ std::string noShearCause(const HeadSet& H) {
   for (const auto& h : H.heads)
     for (std::size_t j : h.ens)
       for (std::size_t b = 0; b + 1 < h.cast->bins(); ++b) {
-        if (!finiteAt(*h.cast, j, b) || !finiteAt(*h.cast, j, b + 1)) continue;
-        ++pairs;
-        const double z0 = h.cast->binDepth(j, b), z1 = h.cast->binDepth(j, b + 1);
-        if (!(std::fabs(z1 - z0) > 1e-6)) ++same;
-        else if (0.5 * (z0 + z1) < 0) ++above;
+        double z0, z1;
+        const BinPair p = binPair(*h.cast, j, b, &z0, &z1);
+        pairs += p != BinPair::kNotGood;
+        same += p == BinPair::kOneDepth;
+        above += p == BinPair::kAboveSurface;
       }
   const LadcpCast& c = *H.heads.front().cast;
   char text[200];

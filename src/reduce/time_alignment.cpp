@@ -59,14 +59,6 @@ double interpolateForward(const std::vector<double>& t, const std::vector<double
   return y[a] + f * (y[b] - y[a]);  // NaN propagates
 }
 
-double medianInterval(const std::vector<double>& t) {
-  std::vector<double> d;
-  d.reserve(t.size());
-  for (std::size_t i = 1; i < t.size(); ++i) d.push_back(t[i] - t[i - 1]);
-  if (d.empty()) return kNaN;
-  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
-  return d[d.size() / 2];
-}
 
 /// The sums behind one lag's Pearson correlation of LADCP w (a) and CTD
 /// w (b).
@@ -93,6 +85,13 @@ struct LagSums {
   }
 };
 
+/// "no lag in +-X s gives N overlapping <what>": the start of both
+/// estimators' no-lag errors.
+std::string noLagText(const LagSearchOptions& options, const char* what) {
+  return "no lag in +-" + numberText(options.max_lag_s) + " s gives " +
+         std::to_string(options.min_overlap) + " overlapping " + what;
+}
+
 /// Why no lag has min_overlap pairs: too few LADCP ensembles with a usable
 /// vertical velocity (every velocity bad, every ensemble tilted: the
 /// LADCP's data, not its clock), or records that do not overlap.
@@ -115,14 +114,22 @@ std::string noLagReason(const std::vector<double>& ladcp_time, const std::vector
     return "only " + usable_text + " (a lag needs " + std::to_string(options.min_overlap) + ")" +
            (overlap ? ": the cause is the LADCP's velocities, not the clocks (the records overlap)"
                     : ", and the records do not overlap");
-  return "no lag in +-" + numberText(options.max_lag_s) + " s gives " +
-         std::to_string(options.min_overlap) + " overlapping LADCP/CTD values (" + usable_text +
+  return noLagText(options, "LADCP/CTD values") + " (" + usable_text +
          (overlap ? "; the records overlap, so the CTD's depth rate is missing there (gaps, "
                     "bad scans) or neither series varies)"
                   : "; the records do not overlap within the search: do the clocks?)");
 }
 
 }  // namespace
+
+double medianInterval(const std::vector<double>& t) {
+  std::vector<double> d;
+  d.reserve(t.size());
+  for (std::size_t i = 1; i < t.size(); ++i) d.push_back(t[i] - t[i - 1]);
+  if (d.empty()) return kNaN;
+  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
 
 /// Scans the spike screen's median takes from a window (removeDepthSpikes).
 constexpr std::size_t kSpikeMedianPoints = 21;
@@ -343,10 +350,8 @@ LagEstimate estimateHeadLag(const std::vector<double>& main_time,
   LagEstimate coarse =
       searchLag(other_time, other_w, main_time, main_w, step, 3.0 * step, nhalf, options);
   if (!std::isfinite(coarse.lag_s))
-    throw std::runtime_error("no lag in +-" + numberText(options.max_lag_s) + " s gives " +
-                             std::to_string(options.min_overlap) +
-                             " overlapping ensemble pairs of the two heads' values (do the "
-                             "clocks overlap at all?)");
+    throw std::runtime_error(noLagText(options, "ensemble pairs of the two heads' values") +
+                             " (do the clocks overlap at all?)");
   if (coarse.at_edge) return coarse;
   // then a twentieth of the step over a step either side of it: the
   // parabola through three coarse lags is off by a tenth of a step where

@@ -104,6 +104,10 @@ LagEstimate estimateLadcpCtdLag(const std::vector<double>& ladcp_time,
                                 const std::vector<double>& ctd_depth,
                                 const LagSearchOptions& options = {});
 
+/// The median of t's steps (s; NaN with fewer than two times): a record's
+/// sampling interval, CTD scans or LADCP ensembles.
+double medianInterval(const std::vector<double>& t);
+
 /// Estimate the clock lag between the two heads of one package, L of
 /// t_main = t_other + L (s; the other head's ensemble stamped t happened at
 /// the main head's clock time t + L, so other.time + L is on the main
