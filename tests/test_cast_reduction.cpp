@@ -244,6 +244,12 @@ TEST(CastReduction, SadcpCoveringPartOfTheLayerIsComparedOverItsDepths) {
       ASSERT_TRUE(a.cast_ok[w]) << a.cast_reason[w];
       ASSERT_TRUE(b.cast_ok[w]) << b.cast_reason[w];
       EXPECT_EQ(a.cast[w].sadcp_profiles, b.cast[w].sadcp_profiles);
+      // the compared depths and their share of the layer, as the run warns them
+      EXPECT_DOUBLE_EQ(a.cast[w].sadcp_top_m, 30.0);
+      EXPECT_DOUBLE_EQ(a.cast[w].sadcp_bottom_m, 200.0);
+      EXPECT_DOUBLE_EQ(a.cast[w].sadcp_layer_share, 170.0 / 270.0);
+      EXPECT_DOUBLE_EQ(R.red[k].cast[w].sadcp_layer_share, 1.0);
+      EXPECT_DOUBLE_EQ(R.red[k].cast[w].sadcp_bottom_m, 300.0);
       const Complex da = a.cast[w].evaluate(p) - a.cast[w].sadcp;
       const Complex db = b.cast[w].evaluate(p) - b.cast[w].sadcp;
       worst = std::max(worst, std::abs(da - db));
@@ -282,6 +288,7 @@ TEST(CastReduction, SadcpProfilesOfDifferentSpansAreEachMatched) {
     ASSERT_LT(m, n);
     const Complex expect = ((n - m) * R.red[1].cast[w].evaluate(p) + m * b.cast[w].evaluate(p)) / double(n);
     EXPECT_LT(std::abs(a.cast[w].evaluate(p) - expect), 1e-12) << "window " << w;
+    EXPECT_NEAR(a.cast[w].sadcp_layer_share, ((n - m) + m * 170.0 / 270.0) / n, 1e-14);
   }
 }
 

@@ -11,7 +11,9 @@
 #include "compasscal/app/cruise_config.h"
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/app/raw_station.h"
+#include "compasscal/app/simulation_files.h"
 #include "compasscal/app/station_warnings.h"
+#include "compasscal/simulate/simulator.h"
 #include "fixtures.h"
 
 using namespace compasscal;
@@ -49,6 +51,10 @@ TEST(HostileWarnings, EachProducersMessageHasItsKind) {
                         "30-300 m (the up window's shear profile spans 1120-1250 m); fitted on "
                         "the down cast only"),
             "unusable_window");
+  EXPECT_EQ(warningKind("the SADCP profiles of the mean window cover on average 63% of the "
+                        "30-300 m layer (together 30-200 m): LADCP and SADCP compared over the "
+                        "SADCP's depths only"),
+            "sadcp_partial_layer");  // (new 2026-12-25)
   EXPECT_EQ(warningKind("something new"), "other");
 }
 
@@ -104,6 +110,40 @@ TEST(HostileWarnings, StationWarningsInStationsCsvSummaryAndCounts) {
   const std::string text = formatWarningCounts(R);
   EXPECT_HAS(text, std::to_string(total) + " station warnings: ");
   EXPECT_HAS(text, "column warnings");
+}
+
+// An SADCP whose good cells end at 196 m (8 m cells from 20 m) for the
+// first half of the cruise: both sides are compared over 30-200 m there
+// (docs/design.md §3), 170 of the 270 m layer, 63%, and each of those
+// stations says so for every fitted window; the other half says nothing.
+TEST(HostileWarnings, SadcpCoveringPartOfTheLayerIsWarned) {
+  const Scenario s = compasscal_test::smallScenario(8, 3000, -2000, 31);
+  SimulatedCruise sim = simulateCruise(s);
+  const double cut = 0.5 * (sim.truth[3].time + sim.truth[4].time);
+  SadcpProfiles& p = sim.sadcp;
+  for (std::size_t k = 0; k < p.profiles() && p.time[k] < cut; ++k)
+    for (std::size_t c = 0; c < p.cells; ++c)
+      if (p.depth[k * p.cells + c] > 200) p.u[k * p.cells + c] = p.v[k * p.cells + c] = NAN;
+  const std::string dir = compasscal_test::tempFolder("hwarn_short_sadcp");
+  writeSimulatedCruise(sim, s, dir);
+  CruiseConfig c = readCruiseConfig(dir + "/cruise.yaml");
+  compasscal_test::withoutModelChoice(&c);
+  ASSERT_DOUBLE_EQ(c.reduction.layer_top_m, 30);
+  ASSERT_DOUBLE_EQ(c.reduction.layer_bottom_m, 300);
+  RunOptions opt;
+  const CruiseResult R = runCruise(c, opt);
+  ASSERT_EQ(R.stations.size(), 8u);
+  for (const StationResult& st : R.stations) {
+    ASSERT_FALSE(st.skipped) << st.number << ": " << st.skip_reason;
+    int partial = 0;
+    for (const std::string& w : st.warnings) {
+      if (warningKind(w) != "sadcp_partial_layer") continue;
+      ++partial;
+      EXPECT_HAS(w, "cover on average 63% of the 30-300 m layer (together 30-200 m)");
+    }
+    const int expected = st.truth.time < cut ? static_cast<int>(c.fit_casts.size()) : 0;
+    EXPECT_EQ(partial, expected) << "station " << st.number;
+  }
 }
 
 // Issue 12: CTD clock 90 s off with max_lag_s 60: the lag was pinned at the

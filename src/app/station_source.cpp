@@ -1,6 +1,7 @@
 #include "compasscal/app/station_source.h"
 
 #include <chrono>
+#include <cstdio>
 #include <mutex>
 #include <stdexcept>
 
@@ -62,6 +63,28 @@ void noteUnusableWindows(StationResult* st, const std::vector<CastWindow>& fit_c
   }
   st->warnings.push_back(lost + "; fitted on the " + kept + " cast" +
                          (kept.find(',') == std::string::npos ? "" : "s") + " only");
+}
+
+/// A fitted virtual cast whose SADCP profiles cover on average less than
+/// kNarrowedShare of virtual_casts.sadcp_layer_m (a short-range SADCP, bad
+/// deep cells): a warning naming the share and the depths, since both sides
+/// are then compared over the SADCP's depths only (docs/design.md §3).
+void noteNarrowedComparison(StationResult* st, const std::vector<CastWindow>& fit_casts,
+                            const ReductionSettings& s) {
+  constexpr double kNarrowedShare = 0.9;
+  for (CastWindow w : fit_casts) {
+    const int i = static_cast<int>(w);
+    const VirtualCast& vc = st->reduction.cast[i];
+    if (!st->reduction.cast_ok[i] || !(vc.sadcp_layer_share < kNarrowedShare)) continue;
+    char text[300];
+    std::snprintf(text, sizeof text,
+                  "the SADCP profiles of the %s window cover on average %.0f%% of the %.0f-%.0f m "
+                  "layer (together %.0f-%.0f m): LADCP and SADCP compared over the SADCP's "
+                  "depths only",
+                  windowName(w), 100 * vc.sadcp_layer_share, s.layer_top_m, s.layer_bottom_m,
+                  vc.sadcp_top_m, vc.sadcp_bottom_m);
+    st->warnings.push_back(text);
+  }
 }
 
 /// The station's compass segment (skipped when it is in none).
@@ -267,6 +290,7 @@ LoadedStation loadOne(StationSource* source, std::size_t i, const CruiseConfig& 
                                  in.has_second ? &in.second : nullptr);
     if (!st.reduction.ok) skip(&st, st.reduction.reason + ensemblesLeftOut(st.warnings));
     else noteUnusableWindows(&st, config.fit_casts);
+    if (!st.skipped) noteNarrowedComparison(&st, config.fit_casts, config.reduction);
   }
   assignSegment(&st, config);
   s.reduce_s = since(t1);

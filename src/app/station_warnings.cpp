@@ -46,6 +46,7 @@ const Kind kKinds[] = {
     {"has no uncertainty", "recommended_without_sigma"},
     {"navigation from the header position only", "ship_on_station"},
     {"virtual cast unusable", "unusable_window"},
+    {"compared over the SADCP's depths only", "sadcp_partial_layer"},
     {": truncated: the header announces", "truncated_ensemble"},
     {"trailing bytes hold no complete PD0 ensemble", "trailing_bytes"},
     {"closed-form constant offset", "implausible_constant"},

@@ -113,6 +113,20 @@ ComparisonLayer comparisonLayer(const ReductionSettings& s, const SadcpCoverage&
   return L;
 }
 
+/// Record in *vc the depths window's two sides are compared over and the
+/// used SADCP profiles' mean share of the layer (1 where none is used).
+void noteComparedDepths(const ReductionSettings& s, const ComparisonLayer& layer, bool sadcp_used,
+                        VirtualCast* vc) {
+  vc->sadcp_top_m = layer.top_m;
+  vc->sadcp_bottom_m = layer.bottom_m;
+  vc->sadcp_layer_share = 1;
+  if (!sadcp_used) return;
+  double share = 0;
+  for (const auto& sp : layer.spans)
+    share += sp.share * (sp.bottom_m - sp.top_m) / (s.layer_bottom_m - s.layer_top_m);
+  vc->sadcp_layer_share = share;
+}
+
 /// The heads whose shear enters the profile: the primary (the plan's
 /// ensembles, which also carry the barotropic reference) and optionally a
 /// second head.  Data of head h, position pos, bin b sit at
@@ -1237,6 +1251,7 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     // the LADCP side over the depths the SADCP side covers (docs/design.md §3)
     const SadcpCoverage cov = sadcpSide(sadcp, s, win, &R, &vc);
     const ComparisonLayer layer = comparisonLayer(s, cov);
+    noteComparedDepths(s, layer, !cov.top_m.empty(), &vc);
     double coverage = 0;
     const Eigen::VectorXd row = windowRow(cast, plan, w, ref, L, op, Nw, layer, &coverage);
     vc.drift = win.drift;

@@ -50,6 +50,12 @@ struct VirtualCast {
   Complex sadcp;                   ///< S_v, m/s (true north)
   double sadcp_sigma = 0;          ///< sigma_v, m/s: standard error + floor
   int sadcp_profiles = 0;          ///< SADCP profiles averaged
+  /// The depths both sides are compared over (docs/design.md §3): the
+  /// extent of the used SADCP profiles' spans of the comparison layer, m,
+  /// and the profiles' mean share of the layer, 0-1 (1 where every profile
+  /// covers the whole layer, or where no profile is used).
+  double sadcp_top_m = 0, sadcp_bottom_m = 0;
+  double sadcp_layer_share = 1;
 
   /// Fill moments from heading_deg and weight.
   void compress();
