@@ -530,6 +530,25 @@ void legend(const std::vector<Key>& keys) {
            sym_col.data(), sym_scale.data(), sym_num.data(), sym.data());
 }
 
+/// The key of the heading histogram's shade below its legend, in the
+/// figure's coordinates vp: the share of a cast's ensembles in a 10° bin
+/// as a multiple of a uniform spread's 1/36, from 0 to 4 (and beyond,
+/// drawn as 4: the darkest), in the colours plcol1(0.15 + 0.85 x / 4) the histogram uses.
+void shadeScale(const Viewport& vp) {
+  constexpr int kSteps = 40;
+  plvpor(vp.x0, vp.x1, vp.y0, vp.y1);
+  plwind(0, 4, 0, 1);
+  for (int i = 0; i < kSteps; ++i) {
+    const double x0 = 4.0 * i / kSteps, x1 = 4.0 * (i + 1) / kSteps;
+    plcol1(0.15 + 0.85 * (0.5 * (x0 + x1)) / 4.0);
+    PLFLT x[4] = {x0, x1, x1, x0}, y[4] = {0, 0, 1, 1};
+    plfill(4, x, y);
+  }
+  plcol0(kBlack);
+  plbox("bcnt", 1, 0, "bc", 0, 0);
+  plmtex("b", 2.8, 0.5, 0.5, "share ÷ uniform (1/36)");
+}
+
 void title(const std::string& t) {
   plvpor(0.0, 1.0, 0.0, 1.0);
   plwind(0, 1, 0, 1);
@@ -775,7 +794,10 @@ void drawRecommendedTerms(const RunOutputFolder& run) {
     r = r.padded(0.12);
     axes(vps[k], ax.lo, ax.hi, r.lo, r.hi, k == 2 ? "station" : "", terms[k].label,
          k == 2 ? "bcnst" : "bcst");
-    shadeSegments(ax, r.lo, r.hi);
+    // the segments named once, above the top panel (inside each panel the
+    // names ran into the ticks of the panel's top edge)
+    shadeSegments(ax, r.lo, r.hi, false);
+    if (k == 0) nameSegmentsAbove(ax);
     zeroLine(ax.lo, ax.hi);
     const Broken l = broken(ax, lo), h = broken(ax, hi);
     drawBand(l.x, l.y, h.y, kBand);
@@ -962,7 +984,8 @@ void drawHeadings(const RunOutputFolder& run) {
   plbox("bcst", 0, 0, "bcstv", 90, 3);  // (headings every 90 deg; stations as axes() ticks them)
   legend({{"shade: share of the cast's", kBlack, false, ""},
           {"ensembles in each 10° bin", kBlack, false, ""},
-          {"(darkest: 4× uniform)", kBlack, false, ""}});
+          {"(white: none)", kBlack, false, ""}});
+  shadeScale({0.775, 0.965, 0.575, 0.605});
   // net turns
   const std::vector<double> turns = t.numbers("package_turns");
   Range r;
