@@ -658,16 +658,26 @@ void drawMisfit(const RunOutputFolder& run, const ModelColumns& m, const Range& 
 
 /// The recommended model's (a, b) per station: the first harmonic (deg) of
 /// each station's own recommended model (stationRecommendedModel).
+bool isConstantModel(CorrectionModel m);
+
 void recommendedAb(const RunOutputFolder& run, std::vector<double>* a, std::vector<double>* b) {
   const CsvTable& t = run.stations;
   a->assign(t.rows.size(), kNaN);
   b->assign(t.rows.size(), kNaN);
   const CorrectionModel cruise_model = recommendedModel(run);
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const CorrectionModel m = stationRecommendedModel(run, i, cruise_model);
+    // a constant has no first harmonic: drawn at a = b = 0 it read as an
+    // estimate of zero (it is in the constant-offset figure)
+    if (isConstantModel(m)) continue;
     HeadingModel h;
-    if (!stationCorrection(t, i, stationRecommendedModel(run, i, cruise_model), &h)) continue;
+    if (!stationCorrection(t, i, m, &h)) continue;
     firstHarmonic(h, &(*a)[i], &(*b)[i]);
   }
+}
+
+bool isConstantModel(CorrectionModel m) {
+  return m == CorrectionModel::kConstant || m == CorrectionModel::kJointConstant;
 }
 
 /// The distinct recommended models of the used stations, e.g. "hard_iron"
@@ -719,6 +729,7 @@ void drawAb(const RunOutputFolder& run) {
     r.add(grid);
     r.add(truth);
     r.add(rec_ab[c]);
+    r.add(0.0);  // (no correction: the reference every estimate is read against)
     for (std::size_t i = 0; i < lo.size(); ++i)
       if (finite(sd[i]) && sd[i] < 45) {
         r.add(lo[i]);
@@ -756,6 +767,10 @@ void drawAb(const RunOutputFolder& run) {
         keys.push_back({recs.size() == 1 ? "recommended: " + modelList(recs)
                                          : std::string("recommended (per segment)"),
                         kGreen, true, "", 2.5});
+      if (std::any_of(recs.begin(), recs.end(), isConstantModel))
+        keys.push_back({anyFinite(rec_ab[0]) ? "(constant: no a, b)"
+                                             : "recommended: constant",
+                        kGreen, false, ""});
       if (run.has_truth()) keys.push_back({"truth (simulated)", kVermillion, true, "", 2.0, 2});
       legend(keys);
     }
@@ -904,10 +919,11 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
   if (rec_own) drawPoints(Hk, rec_amp, kGrey, "▲", 0.7);
   if (run.has_truth()) drawPoints(Hk, truth_amp, kVermillion, "×", 0.9);
   std::vector<Key> keys = {{"joint fit ±2σ", kBlue, false, "•"},
-                           {"hard-iron fit, per station", kGreen, false, "◆"}};
+                           {"hard-iron walk, per station", kGreen, false, "◆"}};
   if (rec_own) keys.push_back({"recommended model", kGrey, false, "▲"});
   if (run.has_truth()) keys.push_back({"truth (simulated)", kVermillion, false, "×"});
-  // the physical model: a field |b| of the segment gives amplitude(H)
+  // the physical model: one field |b| for the whole segment gives
+  // amplitude(H) (the per-segment fit, not the walk the points show)
   const PLINT seg_colours[] = {kBlack, kPurple, kOrange, kGrey, kSky};
   int g = 0;
   for (const auto& s : run.summary.hard_iron_segments) {
@@ -928,6 +944,7 @@ void drawAmplitudeVsH(const RunOutputFolder& run) {
     drawLine(hx, hy, col, 2.0, 3);
     // (a field whose solve did not converge is where it stopped: said)
     const bool stopped = s.note.rfind("not converged", 0) == 0;
+    if (g == 0) keys.push_back({"dashed: one field per segment", kBlack, false, ""});
     keys.push_back({s.segment + ": |b| = " + fmt("%.0f", bmag) + " nT", col, true, "", 2.0, 3});
     if (stopped) keys.push_back({"(where its solve stopped)", col, false, ""});
     ++g;
@@ -1418,9 +1435,10 @@ std::vector<FigureFile> writeFiguresAlongside(const RunOutputFolder& run, const 
   if (anyFinite(t.numbers("H_nT")) && anyFinite(t.numbers("joint_amp_deg")))
     emit("amplitude_vs_H", "Correction amplitude against the horizontal field",
          "Amplitude of the heading-dependent correction (deg) against Earth's horizontal field "
-         "H (µT) from IGRF: the joint fit per station (±2σ), the hard-iron fit per station, the "
+         "H (µT) from IGRF: the joint fit per station (±2σ), the hard-iron walk per station, the "
          "recommended model's first harmonic when it is another (" + modelList(recs) + "), and "
-         "the physical model's prediction for each segment's fitted field.",
+         "(dashed) the amplitude asin(|b|/H) that one field |b| for the whole segment gives (the "
+         "per-segment hard-iron fit, a cross-check: where the field walks, the points leave it).",
          [&] { drawAmplitudeVsH(run); });
   emit("headings_and_flow", "Headings sampled and the flow past the package",
        "Per station: the share of the cast's ensembles in each 10° bin of measured heading "
