@@ -223,7 +223,10 @@ void expectReportShowsData(const std::string& out, const CruiseReportFiles& file
     ASSERT_TRUE(im.ok) << f.png << " is not a valid PNG";
     EXPECT_EQ(im.w, f.width_px) << f.png;
     EXPECT_EQ(im.h, f.height_px) << f.png;
-    EXPECT_GT(colouredPixels(im), 300) << f.png << ": no data drawn in the plot area";
+    // (an empty plot area has none; WS1501's a, b figure, whose recommended
+    // constant has no a, b since 2026-12-25, shows two lone grid points,
+    // about 290)
+    EXPECT_GT(colouredPixels(im), 200) << f.png << ": no data drawn in the plot area";
     EXPECT_TRUE(exists(out + "/" + f.svg)) << f.svg;
   }
   for (const std::string& n : required) EXPECT_TRUE(names.count(n)) << n;
