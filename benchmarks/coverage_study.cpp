@@ -274,6 +274,8 @@ struct StudyOptions {
   std::vector<std::string> names;
   int oscillation = -1;           // -1: the default
   double turn_deg_per_hour = -1;  // -1: the scenario's
+  int barotropic = -1;            // BarotropicReference; -1: the default
+  double package_lag_m = -1;      // -1: the scenario's
   bool misses = false, by_segment = false;
   double drift_deg_per_day = -1, drift_nT_per_day = -1;  // -1: the defaults
   std::vector<double> sigma_factors;  // empty: the default
@@ -337,6 +339,10 @@ bool parseOptions(int argc, char** argv, StudyOptions* o) {
         return false;
       }
       o->step = v == "station";
+    } else if (a == "--barotropic" && i + 1 < argc) {
+      if (!enumArgument<BarotropicReference>(a, argv[++i], &o->barotropic)) return false;
+    } else if (a == "--package-lag" && i + 1 < argc) {
+      o->package_lag_m = std::stod(argv[++i]);
     } else if (a == "--turn" && i + 1 < argc) {
       o->turn_deg_per_hour = std::stod(argv[++i]);
     } else if (i == 1) {
@@ -359,6 +365,8 @@ CruiseConfig studyCruise(const Scenario& sc, unsigned seed, const StudyOptions& 
   if (o.oscillation >= 0)
     c.joint.heading_oscillation = c.hard_iron_walk.heading_oscillation = o.oscillation == 1;
   if (o.turn_deg_per_hour >= 0) c.scenario.drift_turn_deg_per_hour = o.turn_deg_per_hour;
+  if (o.barotropic >= 0) c.reduction.barotropic = static_cast<BarotropicReference>(o.barotropic);
+  if (o.package_lag_m >= 0) c.scenario.package_lag_m = o.package_lag_m;
   if (o.drift_deg_per_day >= 0) c.joint.drift_prior = o.drift_deg_per_day;
   if (o.drift_nT_per_day >= 0) c.hard_iron_walk.drift_nT_per_day = o.drift_nT_per_day;
   if (o.step >= 0)

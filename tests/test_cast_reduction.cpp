@@ -56,6 +56,76 @@ TEST(CastReduction, OperatorsEqualFullReprocessing) {
   EXPECT_LT(worst, 1e-9) << "m/s";
 }
 
+// With the whole cast's barotropic reference (virtual_casts.barotropic:
+// cast) the operators still equal the reprocessing, and the down and up
+// casts differ from the mean cast by their shear profiles only: V_down +
+// V_up = 2 V_mean for every correction (the mean cast's layer is the mean
+// of the two profiles'), which the window's reference does not give.
+TEST(CastReduction, CastBarotropicReferenceIsSharedByTheWindows) {
+  const Reduced& R = reducedCruise();
+  ReductionSettings s;
+  s.barotropic = BarotropicReference::kCast;
+  double worst = 0, closure = 0, closure_window = 0;
+  for (std::size_t k = 0; k < R.sim.stations.size(); ++k) {
+    const LadcpCast& cast = R.sim.stations[k].cast;
+    const double decl = R.sim.truth[k].declination_deg;
+    const StationReduction red = reduceStation(cast, decl, R.nav, R.sim.sadcp, s);
+    ASSERT_TRUE(red.ok) << red.reason;
+    const CastPlan plan = planCast(cast, R.nav, s);
+    for (const HeadingModel& p : {HeadingModel::sinusoid(20, -35), HeadingModel::constant(7)}) {
+      const auto full = processCast(cast, decl, p, plan, s);
+      Complex V[3], W[3];
+      for (int w = 0; w < 3; ++w) {
+        V[w] = red.cast[w].evaluate(p);
+        W[w] = R.red[k].cast[w].evaluate(p);
+        worst = std::max(worst, std::abs(V[w] - full[w]));
+      }
+      closure = std::max(closure, std::abs(V[0] + V[1] - 2.0 * V[2]));
+      closure_window = std::max(closure_window, std::abs(W[0] + W[1] - 2.0 * W[2]));
+    }
+    // every window carries the whole cast's ship drift
+    EXPECT_EQ(red.cast[0].drift, red.cast[2].drift);
+    EXPECT_EQ(red.cast[1].drift, red.cast[2].drift);
+  }
+  EXPECT_LT(worst, 1e-9) << "m/s";
+  EXPECT_LT(closure, 1e-12) << "m/s";
+  EXPECT_GT(closure_window, 1e-3) << "m/s";
+}
+
+// A package that trails the ship by 150 m (the simulator's package_lag_m,
+// opposite to the ship's drift, building up on the way down and unwinding
+// on the way up): taking the package to move with the ship over a window
+// puts that offset over the window's length into the down and up casts,
+// along the drift; the whole cast's reference, over which the package
+// does start and end at the ship, does not.  At the true correction.
+TEST(CastReduction, PackageTrailingTheShipBiasesOnlyTheWindowsOwnReference) {
+  Scenario sc = compasscal_test::smallScenario(6, 6000, -4000, 11);
+  sc.package_lag_m = 150;
+  const SimulatedCruise sim = simulateCruise(sc);
+  ReductionSettings cast_ref;
+  cast_ref.barotropic = BarotropicReference::kCast;
+  double window_rms = 0, cast_rms = 0;
+  int n = 0;
+  for (std::size_t k = 0; k < sim.stations.size(); ++k) {
+    const LadcpCast& cast = sim.stations[k].cast;
+    const double decl = sim.truth[k].declination_deg;
+    const StationReduction a =
+        reduceStation(cast, decl, sim.navigation, sim.sadcp, ReductionSettings());
+    const StationReduction b = reduceStation(cast, decl, sim.navigation, sim.sadcp, cast_ref);
+    for (int w : {0, 1}) {
+      ASSERT_TRUE(a.cast_ok[w] && b.cast_ok[w]);
+      window_rms += std::norm(a.cast[w].evaluate(sim.truth[k].model()) - a.cast[w].sadcp);
+      cast_rms += std::norm(b.cast[w].evaluate(sim.truth[k].model()) - b.cast[w].sadcp);
+      ++n;
+    }
+  }
+  window_rms = std::sqrt(window_rms / n);
+  cast_rms = std::sqrt(cast_rms / n);
+  // 75-225 m over a 20-minute window is 6-19 cm/s
+  EXPECT_GT(window_rms, 0.05) << "m/s";
+  EXPECT_LT(cast_rms, 0.3 * window_rms) << "m/s";
+}
+
 // The compressed (moment) evaluation matches the direct sum on real reductions.
 TEST(CastReduction, CompressedMatchesDirect) {
   const Reduced& R = reducedCruise();

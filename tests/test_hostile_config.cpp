@@ -328,6 +328,23 @@ TEST(HostileConfig, CastCorrelationIsEstimateOrNone) {
   EXPECT_HAS(why, "cast_correlation must be estimate or none");
 }
 
+// virtual_casts.barotropic: window (the default) or cast, checked by the
+// parser and by ReductionSettings::IsValid.
+TEST(HostileConfig, BarotropicReferenceIsWindowOrCast) {
+  EXPECT_HAS(errorOf(kInputs + "virtual_casts: {barotropic: ship}\n"),
+             "key 'virtual_casts.barotropic': expected window or cast, got 'ship'");
+  const CruiseConfig d = cruiseConfigFromText(kInputs, "test.yaml", folder());
+  EXPECT_EQ(d.reduction.barotropic, BarotropicReference::kWindow);
+  const CruiseConfig c =
+      cruiseConfigFromText(kInputs + "virtual_casts: {barotropic: cast}\n", "test.yaml", folder());
+  EXPECT_EQ(c.reduction.barotropic, BarotropicReference::kCast);
+  ReductionSettings s = c.reduction;
+  s.barotropic = static_cast<BarotropicReference>(7);
+  std::string why;
+  EXPECT_FALSE(s.IsValid(&why));
+  EXPECT_HAS(why, "barotropic must be window or cast");
+}
+
 // reduction.oscillation_harmonics: first, second or auto (the default),
 // checked by the parser and by ReductionSettings::IsValid.
 TEST(HostileConfig, OscillationHarmonicsIsFirstSecondOrAuto) {

@@ -442,6 +442,7 @@ void parseVirtualCasts(const YamlMap& top, CruiseConfig* out) {
   if (!(r.sadcp_time_slack_s >= 0)) v.fail("sadcp_time_slack_s", "must be >= 0");
   r.sadcp_max_distance_km = v.number("sadcp_max_distance_km", r.sadcp_max_distance_km);
   if (!(r.sadcp_max_distance_km > 0)) v.fail("sadcp_max_distance_km", "must be > 0");
+  r.barotropic = option(v, "barotropic", r.barotropic);
   c.fit_casts.clear();
   for (const auto& name : v.texts("fit", {"down", "up", "mean"})) {
     try {

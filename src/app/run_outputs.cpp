@@ -407,6 +407,7 @@ Json settingsJson(const CruiseConfig& c) {
   j["navigation_max_gap_s"] = jsonNumber(r.nav_max_gap_s);
   j["min_ensembles"] = r.min_ensembles;
   j["oscillation_harmonics"] = enumName(r.oscillation_harmonics);
+  j["barotropic"] = enumName(r.barotropic);
   j["fit"] = Json::array();
   for (CastWindow w : c.fit_casts) j["fit"].push_back(windowName(w));
   j["correlation"] = enumName(c.cast_correlation);

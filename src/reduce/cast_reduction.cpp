@@ -20,7 +20,22 @@ const std::vector<EnumName<OscillationHarmonics>>& enumNames(OscillationHarmonic
   return names;
 }
 
+const std::vector<EnumName<BarotropicReference>>& enumNames(BarotropicReference) {
+  static const std::vector<EnumName<BarotropicReference>> names = {
+      {BarotropicReference::kWindow, "window"}, {BarotropicReference::kCast, "cast"}};
+  return names;
+}
+
 namespace {
+
+/// The window whose ensembles and ship displacement give window w's
+/// barotropic reference: w's own, or the whole cast's for
+/// BarotropicReference::kCast (docs/design.md §3).
+const CastPlan::Window& barotropicWindow(const CastPlan& plan, int w, const ReductionSettings& s) {
+  return s.barotropic == BarotropicReference::kCast
+             ? plan.window[static_cast<int>(CastWindow::kMean)]
+             : plan.window[w];
+}
 
 bool finiteAt(const LadcpCast& c, std::size_t j, std::size_t b) {
   const std::size_t i = j * c.bins() + b;
@@ -737,7 +752,7 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
   };
   std::array<Complex, 3> V;
   for (int w = 0; w < 3; ++w) {
-    const CastPlan::Window& win = plan.window[w];
+    const CastPlan::Window& win = barotropicWindow(plan, w, s);
     Complex acc(0, 0);
     double T = 0;
     for (std::size_t pos = win.first; pos <= win.last && pos < J; ++pos) {
@@ -1026,8 +1041,9 @@ ShearOperators shearOperators(const ShearLayout& L, Eigen::Index Nw) {
 Eigen::VectorXd windowRow(const LadcpCast& cast, const CastPlan& plan, int w,
                           const std::pair<std::size_t, std::size_t>& ref,
                           const ShearLayout& L, const ShearOperators& op, Eigen::Index Nw,
-                          const ComparisonLayer& pts, double* coverage) {
-  const CastPlan::Window& win = plan.window[w];
+                          const ComparisonLayer& pts, const ReductionSettings& s,
+                          double* coverage) {
+  const CastPlan::Window& win = barotropicWindow(plan, w, s);
   const int K = L.cells;
   const std::size_t B = cast.bins();
   // the profile each phase uses
@@ -1253,8 +1269,8 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     const ComparisonLayer layer = comparisonLayer(s, cov);
     noteComparedDepths(s, layer, !cov.top_m.empty(), &vc);
     double coverage = 0;
-    const Eigen::VectorXd row = windowRow(cast, plan, w, ref, L, op, Nw, layer, &coverage);
-    vc.drift = win.drift;
+    const Eigen::VectorXd row = windowRow(cast, plan, w, ref, L, op, Nw, layer, s, &coverage);
+    vc.drift = barotropicWindow(plan, w, s).drift;
     applyRow(H, row, decl, &vc);
     judgeWindow(cast, s, win, w, coverage, profileSpan(L, layer, w), cov, &R);
   }

@@ -21,6 +21,7 @@ bool ReductionSettings::IsValid(std::string* error) const {
   if (!(depth_cell_m >= kMinDepthCellM && depth_cell_m <= kMaxDepthCellM))
     return fail("depth_cell_m must be in [0.5, 100] m");
   if (!enumValid(oscillation_harmonics, "oscillation_harmonics", error)) return false;
+  if (!enumValid(barotropic, "barotropic", error)) return false;
   if (!(reference_bin_first >= 1 && reference_bin_last >= reference_bin_first &&
         reference_bin_last <= kMaxReferenceBin))
     return fail("reference bins must be 1-based with 1 <= first <= last <= 255");

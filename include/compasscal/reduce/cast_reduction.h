@@ -29,6 +29,15 @@ namespace compasscal {
 enum class OscillationHarmonics { kFirst, kSecond, kAuto };
 const std::vector<EnumName<OscillationHarmonics>>& enumNames(OscillationHarmonics);
 
+/// Where the down and up virtual casts take their barotropic reference
+/// (docs/design.md §3): kWindow, the ship's displacement over the window
+/// and the flow past the package in it (the package taken to move with the
+/// ship over the window); kCast, the whole cast's (the paper's: the package
+/// starts and ends at the ship only over the whole cast), so the down and
+/// up casts differ from the mean cast by their shear profiles alone.
+enum class BarotropicReference { kWindow, kCast };
+const std::vector<EnumName<BarotropicReference>>& enumNames(BarotropicReference);
+
 /// Settings of the reduction; defaults follow the paper (20-minute windows).
 struct ReductionSettings {
   double depth_cell_m = 10.0;     ///< shear gridding cell, m, > 0
@@ -51,6 +60,9 @@ struct ReductionSettings {
   /// Which harmonics the heading-oscillation regression takes (config
   /// reduction.oscillation_harmonics, docs/design.md §3).
   OscillationHarmonics oscillation_harmonics = OscillationHarmonics::kAuto;
+  /// The down and up casts' barotropic reference (config
+  /// virtual_casts.barotropic).
+  BarotropicReference barotropic = BarotropicReference::kWindow;
 
   /// Are the settings usable (as Ceres' Solver::Options::IsValid)? false,
   /// with the reason in *error (may be null), if not.  The ranges:
