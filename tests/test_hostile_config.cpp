@@ -328,36 +328,39 @@ TEST(HostileConfig, CastCorrelationIsEstimateOrNone) {
   EXPECT_HAS(why, "cast_correlation must be estimate or none");
 }
 
-// virtual_casts.barotropic: window (the default) or cast, checked by the
-// parser and by ReductionSettings::IsValid.
-TEST(HostileConfig, BarotropicReferenceIsWindowOrCast) {
-  EXPECT_HAS(errorOf(kInputs + "virtual_casts: {barotropic: ship}\n"),
-             "key 'virtual_casts.barotropic': expected window or cast, got 'ship'");
+/// A reduction option of enum type E under `section.key`: a name it lacks
+/// is refused by the parser with the choices, the default holds without
+/// the key, a name given is taken, and a value outside E is refused by
+/// ReductionSettings::IsValid ("<key> must be <choices>").
+template <typename E>
+void expectReductionEnumOption(const std::string& section, const std::string& key,
+                               E ReductionSettings::*field, E fallback, const std::string& name,
+                               E value) {
+  EXPECT_HAS(errorOf(kInputs + section + ": {" + key + ": bogus}\n"),
+             "key '" + section + "." + key + "': expected " + enumChoices<E>() + ", got 'bogus'");
   const CruiseConfig d = cruiseConfigFromText(kInputs, "test.yaml", folder());
-  EXPECT_EQ(d.reduction.barotropic, BarotropicReference::kWindow);
-  const CruiseConfig c =
-      cruiseConfigFromText(kInputs + "virtual_casts: {barotropic: cast}\n", "test.yaml", folder());
-  EXPECT_EQ(c.reduction.barotropic, BarotropicReference::kCast);
+  EXPECT_EQ(d.reduction.*field, fallback);
+  const CruiseConfig c = cruiseConfigFromText(kInputs + section + ": {" + key + ": " + name + "}\n",
+                                              "test.yaml", folder());
+  EXPECT_EQ(c.reduction.*field, value);
   ReductionSettings s = c.reduction;
-  s.barotropic = static_cast<BarotropicReference>(7);
+  s.*field = static_cast<E>(9);
   std::string why;
   EXPECT_FALSE(s.IsValid(&why));
-  EXPECT_HAS(why, "barotropic must be window or cast");
+  EXPECT_HAS(why, key + " must be " + enumChoices<E>());
 }
 
-// reduction.oscillation_harmonics: first, second or auto (the default),
-// checked by the parser and by ReductionSettings::IsValid.
+// virtual_casts.barotropic: window (the default) or cast.
+TEST(HostileConfig, BarotropicReferenceIsWindowOrCast) {
+  EXPECT_EQ(enumChoices<BarotropicReference>(), "window or cast");
+  expectReductionEnumOption("virtual_casts", "barotropic", &ReductionSettings::barotropic,
+                            BarotropicReference::kWindow, "cast", BarotropicReference::kCast);
+}
+
+// reduction.oscillation_harmonics: first, second or auto (the default).
 TEST(HostileConfig, OscillationHarmonicsIsFirstSecondOrAuto) {
-  EXPECT_HAS(errorOf(kInputs + "reduction: {oscillation_harmonics: third}\n"),
-             "key 'reduction.oscillation_harmonics': expected first, second or auto, got 'third'");
-  const CruiseConfig d = cruiseConfigFromText(kInputs, "test.yaml", folder());
-  EXPECT_EQ(d.reduction.oscillation_harmonics, OscillationHarmonics::kAuto);
-  const CruiseConfig c =
-      cruiseConfigFromText(kInputs + "reduction: {oscillation_harmonics: second}\n", "test.yaml", folder());
-  EXPECT_EQ(c.reduction.oscillation_harmonics, OscillationHarmonics::kSecond);
-  ReductionSettings s = c.reduction;
-  s.oscillation_harmonics = static_cast<OscillationHarmonics>(9);
-  std::string why;
-  EXPECT_FALSE(s.IsValid(&why));
-  EXPECT_HAS(why, "oscillation_harmonics must be first, second or auto");
+  EXPECT_EQ(enumChoices<OscillationHarmonics>(), "first, second or auto");
+  expectReductionEnumOption("reduction", "oscillation_harmonics",
+                            &ReductionSettings::oscillation_harmonics, OscillationHarmonics::kAuto,
+                            "second", OscillationHarmonics::kSecond);
 }
