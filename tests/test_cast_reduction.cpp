@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <algorithm>
 #include <random>
 
@@ -124,6 +125,37 @@ TEST(CastReduction, PackageTrailingTheShipBiasesOnlyTheWindowsOwnReference) {
   // 75-225 m over a 20-minute window is 6-19 cm/s
   EXPECT_GT(window_rms, 0.05) << "m/s";
   EXPECT_LT(cast_rms, 0.3 * window_rms) << "m/s";
+}
+
+// The LADCP's own estimate of the package's offset from the ship at the
+// end of the down window and the start of the up window (packageOffset):
+// against the simulator's offset sin(pi t / T) L, L its package_lag_m draw
+// against the ship's drift (no swing here), at the true correction.
+TEST(CastReduction, PackageOffsetFromTheShipIsTheSimulatedOne) {
+  Scenario sc = compasscal_test::smallScenario(6, 6000, -4000, 11);
+  sc.package_lag_m = 150;
+  sc.pendulum_m = 0;
+  const SimulatedCruise sim = simulateCruise(sc);
+  const ReductionSettings s;
+  double worst = 0;
+  for (std::size_t k = 0; k < sim.stations.size(); ++k) {
+    const LadcpCast& cast = sim.stations[k].cast;
+    const TruthRow& tr = sim.truth[k];
+    const CastPlan plan = planCast(cast, sim.navigation, s);
+    std::array<Complex, 3> refs;
+    processCast(cast, tr.declination_deg, tr.model(), plan, s, nullptr, nullptr, nullptr, nullptr,
+                &refs);
+    const PackageOffset o = packageOffset(plan, refs);
+    const Complex L(tr.package_offset_east_m, tr.package_offset_north_m);
+    ASSERT_GT(std::abs(L), 74.0);
+    auto truthAt = [&](double t) { return std::sin(kPi * (t - tr.time) / tr.cast_s) * L; };
+    const Complex down = truthAt(plan.window[0].hi), up = truthAt(plan.window[1].lo);
+    worst = std::max({worst, std::abs(o.down_end_m - down) / std::abs(down),
+                      std::abs(o.up_start_m - up) / std::abs(up)});
+    EXPECT_NEAR(o.windowBiasMs(), std::max(std::abs(down) / o.down_s, std::abs(up) / o.up_s),
+                0.2 * o.windowBiasMs());
+  }
+  EXPECT_LT(worst, 0.1);  // (0.037 when written)
 }
 
 // The compressed (moment) evaluation matches the direct sum on real reductions.

@@ -146,6 +146,59 @@ TEST(HostileWarnings, SadcpCoveringPartOfTheLayerIsWarned) {
   }
 }
 
+namespace {
+/// A six-station cruise simulated in memory whose package trails the ship
+/// by lag_m (package_lag_m), run with the given barotropic reference.
+CruiseResult runTrailingPackage(int lag_m, const std::string& barotropic) {
+  const std::string dir = compasscal_test::tempFolder("hwarn_trailing");
+  const std::string path = dir + "/cruise.yaml";
+  {
+    std::ofstream f(path);
+    f << "cruise: trailing\ninputs:\n  simulate:\n    scenario: trailing\n    seed: 41\n"
+      << "    start_time: 2001-05-01T00:00:00Z\n    station_interval_h: 3\n"
+      << "    track: [[50, -30], [52, -32]]\n"
+      << "    magnetic: {horizontal_field_nT: 18000, declination_deg: -12.5}\n"
+      << "    compasses:\n      - {name: C1, stations: 6, spurious_field_nT: "
+         "{forward: [4000, 4000], starboard: [-2000, -2000]}}\n"
+      << "    cast: {depth_m: [600, 1000], ensemble_s: 2.0, package_lag_m: " << lag_m
+      << ", pendulum_m: 0}\n"
+      << "virtual_casts: {barotropic: " << barotropic << "}\n";
+  }
+  CruiseConfig c = readCruiseConfig(path);
+  compasscal_test::withoutModelChoice(&c);
+  RunOptions opt;
+  return runCruise(c, opt);
+}
+
+bool saysTrailing(const CruiseResult& R) {
+  for (const std::string& w : R.warnings)
+    if (w.find("the package trails the ship") != std::string::npos) return true;
+  return false;
+}
+}  // namespace
+
+// A package 75-225 m behind the ship (package_lag_m 150) puts the windows'
+// own barotropic reference off by its offset over the 20-minute window: the
+// run says so, with the LADCP's estimate of the offset per station (within
+// a fifth of the simulator's sin(pi t / T) L at every station); with the
+// simulator's usual 20 m, or with the whole cast's reference, it does not.
+TEST(HostileWarnings, APackageTrailingTheShipIsSaid) {
+  const CruiseResult R = runTrailingPackage(150, "window");
+  EXPECT_TRUE(saysTrailing(R));
+  int checked = 0;
+  for (const StationResult& st : R.stations) {
+    ASSERT_TRUE(st.has_package_offset) << st.number;
+    const Complex L(st.truth.package_offset_east_m, st.truth.package_offset_north_m);
+    const double t = st.reduction.cast[0].t_end - st.truth.time;
+    const double truth = std::abs(std::sin(kPi * t / st.truth.cast_s) * L);
+    EXPECT_NEAR(std::abs(st.package_offset.down_end_m), truth, 0.2 * truth) << st.number;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 6);
+  EXPECT_FALSE(saysTrailing(runTrailingPackage(20, "window")));
+  EXPECT_FALSE(saysTrailing(runTrailingPackage(150, "cast")));
+}
+
 // Issue 12: CTD clock 90 s off with max_lag_s 60: the lag was pinned at the
 // edge and the station used.  A simulated raw cruise with that clock offset:
 // every station is skipped with the reason, and the run says nothing usable.

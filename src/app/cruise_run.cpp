@@ -611,6 +611,44 @@ std::vector<Complex> absoluteProfile(const ShearProfile& prof, Complex U0) {
   return out;
 }
 
+/// A cruise whose stations' package offsets (the LADCP's estimate at the
+/// recommended correction) put the windows' own barotropic reference off by
+/// more than kPackageOffsetWarnMs at the median station, where that
+/// reference is in use: a warning that says so and names
+/// virtual_casts.barotropic: cast (docs/design.md §3).  The median, since
+/// one station's estimate carries its profile's error (tens of metres on
+/// the deepest simulated casts).
+/// The upper median of v (v not empty; reordered).
+double upperMedian(std::vector<double>& v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+void warnPackageOffset(CruiseResult* R) {
+  constexpr double kPackageOffsetWarnMs = 0.04;
+  if (R->config.reduction.barotropic != BarotropicReference::kWindow) return;
+  std::vector<double> bias, offset;
+  for (const StationResult& st : R->stations) {
+    if (!st.has_package_offset) continue;
+    bias.push_back(st.package_offset.windowBiasMs());
+    offset.push_back(std::max(std::abs(st.package_offset.down_end_m),
+                              std::abs(st.package_offset.up_start_m)));
+  }
+  if (bias.empty()) return;
+  const double median_bias = upperMedian(bias), median_offset = upperMedian(offset);
+  if (!(median_bias > kPackageOffsetWarnMs)) return;
+  char text[500];
+  std::snprintf(text, sizeof text,
+                "the package trails the ship: at the median of %zu station(s) by %.0f m at the "
+                "down window's end or the up window's start (stations.csv package_offset_down_m, "
+                "package_offset_up_m; the LADCP's estimate at the recommended correction), which "
+                "puts the windows' own barotropic reference off by %.1f cm/s along the ship's "
+                "drift, of opposite sign in the down and up casts; virtual_casts.barotropic: cast "
+                "avoids it",
+                bias.size(), median_offset, 100 * median_bias);
+  R->warnings.push_back(text);
+}
+
 /// One station's corrected profiles: uncorrected, joint, hard-iron.
 void stationProfiles(const CruiseResult& R, const StationInput& in, const Navigation& nav,
                      StationResult* st) {
@@ -629,13 +667,23 @@ void stationProfiles(const CruiseResult& R, const StationInput& in, const Naviga
     ShearProfile prof;
     Complex U0;
     const HeadingModel up_m = HeadingModel::sinusoid(st->up_joint.a_deg, st->up_joint.b_deg);
-    processCast(in.cast, st->declination_deg, m, plan, rs, &prof, &U0,
+    // the windows' own references (the profiles do not depend on them), for
+    // the package's offset at the recommended correction
+    ReductionSettings window_rs = rs;
+    window_rs.barotropic = BarotropicReference::kWindow;
+    std::array<Complex, 3> refs;
+    processCast(in.cast, st->declination_deg, m, plan, window_rs, &prof, &U0,
                 in.has_second ? &in.second : nullptr,
                 !st->has_up_joint ? nullptr
                 : which == 1      ? &up_m
                 : which == 2      ? &up_hi
                 : st->best.per_head ? &st->best.up_heading
-                                    : nullptr);
+                                    : nullptr,
+                &refs);
+    if (which == 3) {
+      st->package_offset = packageOffset(plan, refs);
+      st->has_package_offset = true;
+    }
     std::vector<Complex>& out = which == 0   ? st->profile_orig
                                 : which == 1 ? st->profile_joint
                                 : which == 2 ? st->profile_hard_iron
@@ -661,6 +709,7 @@ void computeProfiles(CruiseResult* R, const std::vector<StationInput>& inputs,
       }
     });
   }
+  warnPackageOffset(R);
   R->timings_s["profiles"] = since(t0);
 }
 

@@ -60,6 +60,16 @@ void addPositionColumns(std::vector<StationColumn>* t) {
                     [](const StationResult& s) { return s.reduction.package_turns; }));
   t->push_back(real("flow_past_package_ms", "m s-1", "mean speed of the flow past the package", 4,
                     [](const StationResult& s) { return s.reduction.flow_past_package_ms; }));
+  t->push_back(real("package_offset_down_m", "m",
+                    "package's offset from the ship at the end of the down window (LADCP, at the "
+                    "recommended correction)", 1, [](const StationResult& s) {
+                      return s.has_package_offset ? std::abs(s.package_offset.down_end_m) : NAN;
+                    }));
+  t->push_back(real("package_offset_up_m", "m",
+                    "package's offset from the ship at the start of the up window (LADCP, at the "
+                    "recommended correction)", 1, [](const StationResult& s) {
+                      return s.has_package_offset ? std::abs(s.package_offset.up_start_m) : NAN;
+                    }));
 }
 
 /// The models whose misfits stations.csv carries, with their short names.

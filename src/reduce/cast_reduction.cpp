@@ -687,7 +687,8 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
                                    const ReductionSettings& s,
                                    ShearProfile* profile_out,
                                    Complex* barotropic, const LadcpCast* second,
-                                   const HeadingModel* second_correction) {
+                                   const HeadingModel* second_correction,
+                                   std::array<Complex, 3>* references) {
   const std::size_t B = cast.bins();
   const std::size_t J = plan.ensemble.size();
   const HeadSet H = headSet(cast, plan, second);
@@ -769,6 +770,7 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
       T += plan.dt[pos];
     }
     const Complex U0 = win.drift + acc / T;
+    if (references) (*references)[w] = U0;
     Complex layer;
     if (w == static_cast<int>(CastWindow::kDown)) layer = layerMean(0);
     else if (w == static_cast<int>(CastWindow::kUp)) layer = layerMean(1);
@@ -778,6 +780,23 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
   }
   if (profile_out) *profile_out = used;
   return V;
+}
+
+double PackageOffset::windowBiasMs() const {
+  const double d = down_s > 0 ? std::abs(down_end_m) / down_s : 0;
+  const double u = up_s > 0 ? std::abs(up_start_m) / up_s : 0;
+  return std::max(d, u);
+}
+
+PackageOffset packageOffset(const CastPlan& plan, const std::array<Complex, 3>& window_references) {
+  const int down = static_cast<int>(CastWindow::kDown), up = static_cast<int>(CastWindow::kUp);
+  const Complex U0 = window_references[static_cast<int>(CastWindow::kMean)];
+  PackageOffset o;
+  o.down_s = plan.window[down].hi - plan.window[down].lo;
+  o.up_s = plan.window[up].hi - plan.window[up].lo;
+  o.down_end_m = o.down_s * (U0 - window_references[down]);
+  o.up_start_m = o.up_s * (window_references[up] - U0);
+  return o;
 }
 
 namespace {

@@ -613,6 +613,9 @@ TruthRow truthRow(const StationDraws& d, int number, double lat0, double lon0, d
   tr.package = d.turning.spin ? "spin" : "kite";
   tr.declination_deg = k.D;
   tr.drift_ms = speed;
+  tr.package_offset_east_m = d.motion.lag.real();
+  tr.package_offset_north_m = d.motion.lag.imag();
+  tr.cast_s = d.motion.T;
   if (has_up) {
     tr.has_up = true;
     tr.up_bf_nT = comp.up_from_field ? k.up_bf : 0;

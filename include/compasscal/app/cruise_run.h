@@ -73,6 +73,12 @@ struct StationResult {
   std::vector<Complex> profile_orig, profile_joint, profile_hard_iron;
   std::vector<Complex> profile_recommended;  ///< with the recommended model (empty without)
   double profile_dz = 0;
+  /// The package's offset from the ship at the end of the down window and
+  /// the start of the up window, the LADCP's own estimate at the
+  /// recommended correction (packageOffset, docs/design.md §3; with
+  /// profile_recommended).
+  PackageOffset package_offset;
+  bool has_package_offset = false;
   bool has_truth = false;
   TruthRow truth;
   // raw (PD0 + CTD) inputs

@@ -34,6 +34,11 @@ struct TruthRow {
   std::string package;        ///< "spin" or "kite"
   double declination_deg = 0; ///< declination the simulator used
   double drift_ms = 0;        ///< on-station ship drift speed
+  /// The package's offset from the ship mid-cast (east, north, m: the
+  /// simulator's package_lag_m draw, against the drift; the offset is
+  /// sin(pi t / cast_s) times it plus the swing) and the cast's length (s).
+  /// In memory only (not in truth.csv).
+  double package_offset_east_m = 0, package_offset_north_m = 0, cast_s = 0;
   /// Up-looking head's compass (columns up_bf_nT, up_br_nT, up_a_deg,
   /// up_b_deg, appended only when some row has an up head): spurious field
   /// (nT, 0 = perfect compass) and first harmonic of its C(theta_M) (deg).

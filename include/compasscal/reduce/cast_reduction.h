@@ -116,7 +116,9 @@ struct ShearProfile {
 /// absolute LADCP velocity of each virtual cast averaged over the layer
 /// (the settings' whole layer, not cut to an SADCP's span as reduceStation's
 /// virtual casts are; indexed by CastWindow) and, if profile != nullptr, the relative profiles
-/// plus, in *barotropic, the whole-cast U_0 (m/s).
+/// plus, in *barotropic, the whole-cast U_0 (m/s), and in *references
+/// (if not null) each window's barotropic reference U_0 as the settings'
+/// `barotropic` makes it (m/s, indexed by CastWindow).
 std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg,
                                    const HeadingModel& correction,
                                    const CastPlan& plan,
@@ -124,7 +126,26 @@ std::array<Complex, 3> processCast(const LadcpCast& cast, double declination_deg
                                    ShearProfile* profile = nullptr,
                                    Complex* barotropic = nullptr,
                                    const LadcpCast* second = nullptr,
-                                   const HeadingModel* second_correction = nullptr);
+                                   const HeadingModel* second_correction = nullptr,
+                                   std::array<Complex, 3>* references = nullptr);
+
+/// The package's horizontal offset from the ship (m, east + i north) that
+/// the LADCP implies at the end of the down window and the start of the up
+/// window (docs/design.md §3): over the whole cast the package starts and
+/// ends at the ship, so the whole cast's reference U_0 is the package's own
+/// mean velocity plus the flow past it, while a window's BarotropicReference
+/// ::kWindow reference U_w takes the package to move with the ship.  Their
+/// difference is the change of the offset over the window divided by its
+/// length: X(end of down) = T_down (U_0 - U_down), X(start of up) = T_up
+/// (U_up - U_0), from processCast's references under kWindow at a
+/// correction.  The window's reference is off by |X| / T (m/s).
+struct PackageOffset {
+  Complex down_end_m, up_start_m;  ///< east + i north, m
+  double down_s = 0, up_s = 0;     ///< the windows' lengths T, s
+  /// The larger of |X| / T over the two windows, m/s.
+  double windowBiasMs() const;
+};
+PackageOffset packageOffset(const CastPlan& plan, const std::array<Complex, 3>& window_references);
 
 /// docs/design.md §3's second source of information, from the LADCP alone: while the
 /// package turns in a slowly varying flow, the direction of the measured flow
