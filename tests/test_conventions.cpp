@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "compasscal/core/conventions.h"
+#include "compasscal/core/geodesy.h"
 
 using namespace compasscal;
 
@@ -65,4 +66,12 @@ TEST(Conventions, TimesBeyondTheCalendarHaveAnExplicitText) {
   EXPECT_FALSE(isPlausibleMeasurementTime(utcSeconds(1900, 1, 1) - 1));
   EXPECT_FALSE(isPlausibleMeasurementTime(utcSeconds(2200, 1, 1)));
   EXPECT_FALSE(isPlausibleMeasurementTime(std::nan("")));
+}
+
+// Positions as a log writes them: hemispheres by letter, longitude wrapped.
+TEST(Conventions, PositionText) {
+  EXPECT_EQ(positionText(27.0, -79.6), "27.00000 N 79.60000 W");
+  EXPECT_EQ(positionText(-33.123456, 151.2), "33.12346 S 151.20000 E");
+  EXPECT_EQ(positionText(10, 280), "10.00000 N 80.00000 W");
+  EXPECT_EQ(positionText(std::nan(""), 5), "nan 5.00000 E");
 }

@@ -192,7 +192,7 @@ TEST(MagneticField, ImplausibleFieldAndRenamedFileAreNamed) {
   } catch (const std::out_of_range& e) {
     EXPECT_NE(std::string(e.what()).find("magnetic model igrf13 gives a total field of 0 nT "
                                          "(horizontal 0 nT, declination 0.00 deg) at 27.00000 N "
-                                         "-79.60000 E on 2015-01-12T00:00:00Z"),
+                                         "79.60000 W on 2015-01-12T00:00:00Z"),
               std::string::npos)
         << e.what();
   }

@@ -197,7 +197,7 @@ TEST(JointFit, SilentStationGetsPriorCovariance) {
     ASSERT_EQ(R0.segment_step.size(), silent_all ? 1u : 3u);
     for (const auto& g : R0.segment_step) {
       EXPECT_NE(g.not_identifiable.find("not identifiable"), std::string::npos);
-      EXPECT_NE(g.not_identifiable.find(silent_all ? "headings cover 0 deg" : "1 station,"),
+      EXPECT_NE(g.not_identifiable.find(silent_all ? "headings cover 0 deg of the circle (too little)" : "1 station (too few),"),
                 std::string::npos) << g.not_identifiable;
     }
     for (const auto& f : R0.station) {

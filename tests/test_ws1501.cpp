@@ -153,7 +153,7 @@ TEST(Ws1501, ConfigRunsEndToEnd) {
   // one station: the joint sinusoid is not identifiable, and the run says so
   // (with the station count and heading coverage) instead of printing numbers
   EXPECT_TRUE(std::isnan(st.joint.a_deg) && std::isnan(st.joint.sb_deg));
-  EXPECT_NE(st.joint_note.find("not identifiable: 1 station,"), std::string::npos) << st.joint_note;
+  EXPECT_NE(st.joint_note.find("not identifiable: 1 station (too few), headings cover"), std::string::npos) << st.joint_note;
   bool warned = false;
   for (const auto& w : R.warnings) warned |= w.find("joint sinusoid not identifiable") != std::string::npos;
   EXPECT_TRUE(warned);

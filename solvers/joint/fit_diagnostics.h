@@ -118,12 +118,15 @@ inline std::string notIdentifiable(int stations, double coverage_deg,
                                    double min_coverage_deg = kMinHeadingCoverageDeg,
                                    const char* model = "a heading-dependent model") {
   if (stations >= min_stations && coverage_deg >= min_coverage_deg) return "";
-  char b[240];
+  // the condition that fails is marked, so that a wide coverage beside too
+  // few stations does not read as the cause
+  const bool few = stations < min_stations, narrow = !(coverage_deg >= min_coverage_deg);
+  char b[280];
   std::snprintf(b, sizeof b,
-                "not identifiable: %d station%s, headings cover %.0f deg of the circle (%s "
+                "not identifiable: %d station%s%s, headings cover %.0f deg of the circle%s (%s "
                 "needs >= %d stations and >= %.0f deg)",
-                stations, stations == 1 ? "" : "s", coverage_deg, model, min_stations,
-                min_coverage_deg);
+                stations, stations == 1 ? "" : "s", few ? " (too few)" : "", coverage_deg,
+                narrow ? " (too little)" : "", model, min_stations, min_coverage_deg);
   return b;
 }
 

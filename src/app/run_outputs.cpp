@@ -11,6 +11,7 @@
 #include "compasscal/app/model_choice.h"
 #include "compasscal/app/station_columns.h"
 #include "compasscal/app/station_warnings.h"
+#include "compasscal/core/geodesy.h"
 #include "compasscal/core/printable_text.h"
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/io/yaml_fields.h"
@@ -981,9 +982,10 @@ std::string formatStationReport(const CruiseResult& R) {
       continue;
     }
     const auto& red = st.reduction;
-    line = formatted("  %s - %s, %.5f N %.5f E, max depth %.0f m, %d ensembles, declination %.2f deg\n",
-                     isoTime(red.t_start).c_str(), isoTime(red.t_end).c_str(), red.lat, red.lon,
-                     red.max_depth_m, red.ensembles_used, st.declination_deg);
+    line = formatted("  %s - %s, %s, max depth %.0f m, %d ensembles, declination %.2f deg\n",
+                     isoTime(red.t_start).c_str(), isoTime(red.t_end).c_str(),
+                     positionText(red.lat, red.lon).c_str(), red.max_depth_m, red.ensembles_used,
+                     st.declination_deg);
     o << line;
     if (st.raw_loaded) {
       line = formatted("  LADCP-CTD lag %.2f s (t_ctd = t_ladcp + lag; correlation %.3f)\n",

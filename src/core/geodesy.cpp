@@ -2,6 +2,7 @@
 
 #include <GeographicLib/Geodesic.hpp>
 #include <cmath>
+#include <cstdio>
 
 namespace compasscal {
 
@@ -30,6 +31,17 @@ void geodesicOffset(double lat, double lon, Complex d, double* lat2,
   // Direct along azimuth az reaches the end; for short distances the mean
   // azimuth of the inverse equals az to O(s/R).
   GeographicLib::Geodesic::WGS84().Direct(lat, lon, az, s, *lat2, *lon2);
+}
+
+std::string positionText(double lat_deg, double lon_deg) {
+  auto part = [](double v, char plus, char minus) {
+    if (!std::isfinite(v)) return std::string("nan");
+    char b[32];
+    std::snprintf(b, sizeof b, "%.5f %c", std::fabs(v), v < 0 ? minus : plus);
+    return std::string(b);
+  };
+  const double lon = std::isfinite(lon_deg) ? std::remainder(lon_deg, 360.0) : lon_deg;
+  return part(lat_deg, 'N', 'S') + " " + part(lon, 'E', 'W');
 }
 
 }  // namespace compasscal

@@ -1,5 +1,7 @@
 #include "compasscal/io/magnetic_field.h"
 
+#include "compasscal/core/geodesy.h"
+
 #include <GeographicLib/MagneticModel.hpp>
 #include <cmath>
 #include <cstdint>
@@ -138,8 +140,7 @@ MagneticElements MagneticField::at(double t, double lat, double lon) const {
   if (!(F >= kMinTotalField_nT && F <= kMaxTotalField_nT))
     throw std::out_of_range("magnetic model " + label() + " gives a total field of " +
                             fixed(F, 0) + " nT (horizontal " + fixed(H, 0) + " nT, declination " +
-                            fixed(D, 2) + " deg) at " + fixed(lat, 5) + " N " + fixed(lon, 5) +
-                            " E on " + isoTime(t) +
+                            fixed(D, 2) + " deg) at " + positionText(lat, lon) + " on " + isoTime(t) +
                             ": the Earth's surface field is 22000-67000 nT, so this is not a "
                             "model of it (coefficients in " + m.MagneticFile() + ".cof)");
   return {D, H, I, F};

@@ -1,6 +1,8 @@
 // compasscal: displacements on the WGS84 ellipsoid (GeographicLib geodesics).
 #pragma once
 
+#include <string>
+
 #include "compasscal/core/conventions.h"
 
 namespace compasscal {
@@ -15,5 +17,10 @@ Complex geodesicDisplacement(double lat1, double lon1, double lat2, double lon2)
 /// metres (the inverse of geodesicDisplacement for short distances).
 void geodesicOffset(double lat, double lon, Complex displacement_m,
                     double* lat2, double* lon2);
+
+/// A position as a seagoing log writes it, hemispheres by letter and five
+/// decimals of a degree: "27.00000 N 79.60000 W" (longitude wrapped to
+/// -180..180; "nan" parts where not finite).
+std::string positionText(double lat_deg, double lon_deg);
 
 }  // namespace compasscal
