@@ -1509,3 +1509,196 @@ TEST(CompassComparisonCurve, EachSegmentsHarmonicsFromItsBins) {
   EXPECT_NEAR(c[3].constant_deg, 3.0, 1e-9);
   EXPECT_EQ(c[3].at(200), c[3].constant_deg);
 }
+
+namespace {
+
+/// A copy of run folder `from` (its files only) in `to`.
+void copyRun(const std::string& from, const std::string& to) {
+  std::filesystem::create_directories(to);
+  for (const auto& e : std::filesystem::directory_iterator(from))
+    if (e.is_regular_file()) std::filesystem::copy_file(e.path(), to + "/" + e.path().filename().string());
+}
+
+/// Apply's error for `config` from `from` into a folder that must stay absent.
+std::string applyError(const CruiseConfig& config, const std::string& from, const std::string& out,
+                       const std::string& model = "") {
+  ApplyOptions opt;
+  opt.from_folder = from;
+  opt.out_folder = out;
+  if (!model.empty()) opt.setModel(model);
+  const std::string e = compasscal_test::errorOf([&] { applyCorrection(config, opt); });
+  EXPECT_FALSE(exists(out)) << "written despite: " << e;
+  return e;
+}
+
+}  // namespace
+
+// apply refuses, before writing anything: its own output as input (by its
+// config's comment, or by its corrections.csv beside the PD0 files' folder
+// when the config was rewritten elsewhere), a run of the corrected copy
+// (cruise NAME_corrected), a run whose cast times are two years off the PD0
+// files' (another cruise's fit; 3 h off is accepted), and stations.csv
+// cells edited by hand (a value too large, text, nan, an unknown
+// best_model), each error naming the file, the station, the column and the
+// value.  Before, each was applied without a word.
+TEST(ApplyCorrection, RefusesItsOwnOutputAnotherCastsFitAndEditedCells) {
+  REQUIRE_SHARED();
+  const std::string dir = simulateRaw("apply_guards", Pd0Coordinates::Beam, false);
+  const std::string out1 = dir + "/out1";
+  runInto(dir + "/cruise.yaml", out1);
+  const CruiseConfig raw = readCruiseConfig(dir + "/cruise.yaml");
+  ApplyOptions opt;
+  opt.from_folder = out1;
+  opt.out_folder = dir + "/applied";
+  const ApplyReport ap = applyCorrection(raw, opt);
+
+  std::string e = applyError(readCruiseConfig(ap.cruise_yaml), out1, dir + "/twice");
+  EXPECT_NE(e.find("is the output of `compasscal apply`"), std::string::npos) << e;
+  // the same config without its comment, elsewhere, naming the corrected files
+  std::ifstream in(ap.cruise_yaml);
+  std::string yaml, line;
+  while (std::getline(in, line))
+    if (line.rfind("#", 0) != 0) yaml += line + "\n";
+  for (std::size_t at = yaml.find(" ladcp/"); at != std::string::npos; at = yaml.find(" ladcp/", at + 1))
+    yaml.replace(at + 1, 6, std::filesystem::absolute(dir + "/applied/ladcp/").string());
+  std::filesystem::create_directories(dir + "/elsewhere");
+  std::ofstream(dir + "/elsewhere/cruise.yaml") << yaml;
+  e = applyError(readCruiseConfig(dir + "/elsewhere/cruise.yaml"), out1, dir + "/twice");
+  EXPECT_NE(e.find("(" + dir + "/applied/corrections.csv begins with"), std::string::npos) << e;
+
+  // a run of the corrected copy
+  copyRun(out1, dir + "/of_copy");
+  std::ifstream sj(dir + "/of_copy/summary.json");
+  std::string json((std::istreambuf_iterator<char>(sj)), {});
+  const std::string name = "\"cruise\": \"" + raw.cruise + "\"";
+  ASSERT_NE(json.find(name), std::string::npos);
+  json.replace(json.find(name), name.size(), "\"cruise\": \"" + raw.cruise + "_corrected\"");
+  std::ofstream(dir + "/of_copy/summary.json") << json;
+  e = applyError(raw, dir + "/of_copy", dir + "/a_copy");
+  EXPECT_NE(e.find("is a run of the corrected copy"), std::string::npos) << e;
+
+  // cast times two years (another cruise) and 3 h (accepted) off
+  const RunOutputFolder run = readRunOutputFolder(out1);
+  const std::string first_station = run.stations.text(0, "station");
+  const double t0 = parseIsoTime(run.stations.text(0, "time"));
+  for (double shift_s : {2 * 365.25 * 86400.0, 3 * 3600.0}) {
+    const std::string late = dir + "/late" + std::to_string(static_cast<int>(shift_s));
+    copyRun(out1, late);
+    editCsvColumn(late + "/stations.csv", "time",
+                  [&](const std::string& t) { return isoTime(parseIsoTime(t) + shift_s); });
+    if (shift_s > 86400) {
+      e = applyError(raw, late, late + "_applied");
+      EXPECT_NE(e.find("station " + first_station + ": the cast in " + late + "/stations.csv starts at " +
+                       isoTime(t0 + shift_s)),
+                std::string::npos)
+          << e;
+      EXPECT_NE(e.find(raw.raw_stations[0].down), std::string::npos) << e;
+    } else {
+      opt.from_folder = late;
+      opt.out_folder = late + "_applied";
+      EXPECT_NO_THROW(applyCorrection(raw, opt));
+    }
+  }
+
+  // hand-edited cells: every row's joint_a_deg, then an unknown best_model
+  const std::vector<std::pair<std::string, std::string>> edits = {
+      {"1e308", "lies outside +-360 deg"},
+      {"abc", "is not a number"},
+      {"nan", "is not a finite number"},
+      {"-inf", "is not a finite number"}};
+  for (const auto& [value, problem] : edits) {
+    const std::string ed = dir + "/edited_" + std::to_string(&value - &edits[0].first);
+    copyRun(out1, ed);
+    editCsvColumn(ed + "/stations.csv", "joint_a_deg", [&](const std::string&) { return value; });
+    e = applyError(raw, ed, ed + "_applied", "heading_dependent_joint");
+    EXPECT_NE(e.find(ed + "/stations.csv: station " + first_station + " (line 2), column joint_a_deg: '" +
+                     value + "' " + problem),
+              std::string::npos)
+        << e;
+  }
+  copyRun(out1, dir + "/edited_model");
+  editCsvColumn(dir + "/edited_model/stations.csv", "best_model", [](const std::string&) { return "magic"; });
+  e = applyError(raw, dir + "/edited_model", dir + "/edited_model_applied");
+  EXPECT_NE(e.find("column best_model: 'magic' is no model"), std::string::npos) << e;
+}
+
+namespace {
+
+/// Append column `name` holding `value` in every row to the CSV file.
+void addCsvColumn(const std::string& path, const std::string& name, const std::string& value) {
+  std::ifstream in(path);
+  std::string text;
+  for (std::string l; std::getline(in, l);) text += l + (text.empty() ? "," + name : "," + value) + "\n";
+  in.close();
+  std::ofstream(path) << text;
+}
+
+/// Every up ensemble of `up` paired (same time within 2 s) with one of
+/// `down`: the largest |up - down - mount_deg| (deg) of the recorded
+/// headings, and the number of pairs.
+double worstReferral(const std::string& down, const std::string& up, double mount_deg, int* pairs) {
+  const Pd0File d = readPd0File(down), u = readPd0File(up);
+  double worst = 0;
+  *pairs = 0;
+  std::size_t k = 0;
+  for (const Pd0Ensemble& e : u.ensembles) {
+    while (k + 1 < d.ensembles.size() &&
+           std::fabs(d.ensembles[k + 1].time - e.time) <= std::fabs(d.ensembles[k].time - e.time))
+      ++k;
+    if (std::fabs(d.ensembles[k].time - e.time) > 2.0) continue;
+    ++*pairs;
+    worst = std::max(worst, std::fabs(wrap180(e.heading_deg - d.ensembles[k].heading_deg - mount_deg)));
+  }
+  return worst;
+}
+
+}  // namespace
+
+// The up head referred to the corrected down head (no model of its own)
+// takes the dual-head fit's mounting azimuth where stations.csv has one
+// (mounting_deg, here written into the run's table: -93.5 +- 0.1), else the
+// mean up - down heading of the pairs (what an up_compass: down run
+// referred with); the corrected files' headings differ by exactly that
+// (0.01 deg, the PD0 resolution), and the report says which.  Before, the
+// pairs' mean was taken where the fit had measured the mounting (WS1501:
+// -96.10 against -94.99 +- 0.22, a 0.13 deg constant left after a re-run).
+TEST(ApplyCorrection, RefersTheUpHeadWithTheFittedMountingWhereTheRunHasOne) {
+  REQUIRE_SHARED();
+  const std::string dir = simulateRaw("apply_mounting", Pd0Coordinates::Beam, true);
+  runInto(dir + "/cruise.yaml", dir + "/out1");
+  const CruiseConfig config = readCruiseConfig(dir + "/cruise.yaml");
+  const RunOutputFolder run = readRunOutputFolder(dir + "/out1");
+  copyRun(dir + "/out1", dir + "/fitted");
+  // (an up_compass: down run has no such columns; an up_compass: own run's
+  // has them where its up head's own sinusoid is not identifiable, WS1501)
+  ASSERT_FALSE(run.stations.has("mounting_deg"));
+  addCsvColumn(dir + "/fitted/stations.csv", "mounting_deg", "-93.500");
+  addCsvColumn(dir + "/fitted/stations.csv", "mounting_sd_deg", "0.100");
+  for (const std::string from : {"out1", "fitted"}) {
+    ApplyOptions opt;
+    opt.from_folder = dir + "/" + from;
+    opt.out_folder = dir + "/applied_" + from;
+    const ApplyReport ap = applyCorrection(config, opt);
+    ASSERT_EQ(ap.files.size(), 2 * config.raw_stations.size());
+    for (std::size_t i = 0; i + 1 < ap.files.size(); i += 2) {
+      const AppliedFile& down = ap.files[i];
+      const AppliedFile& up = ap.files[i + 1];
+      ASSERT_EQ(up.head, "up");
+      EXPECT_EQ(up.model, "referred to the down head");
+      double mount = -93.5;
+      if (from == "out1") {
+        const auto row = std::find_if(run.stations.rows.begin(), run.stations.rows.end(), [&](const auto& r) {
+          return r[run.stations.column("station")] == std::to_string(up.station);
+        });
+        ASSERT_NE(row, run.stations.rows.end());
+        mount = run.stations.number(row - run.stations.rows.begin(), "up_minus_down_heading_deg");
+        EXPECT_NE(up.mounting.find("the mean up - down heading of the pairs"), std::string::npos) << up.mounting;
+      } else {
+        EXPECT_EQ(up.mounting, "mounting -93.50 +- 0.10 deg, the dual-head fit's");
+      }
+      int pairs = 0;
+      EXPECT_LE(worstReferral(down.output, up.output, mount, &pairs), 0.011) << up.output;
+      EXPECT_GT(pairs, static_cast<int>(up.ensembles * 9 / 10)) << up.output;
+    }
+  }
+}

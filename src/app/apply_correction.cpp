@@ -3,15 +3,20 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/core/conventions.h"
 #include "compasscal/core/enum_names.h"
+#include "compasscal/core/printable_text.h"
 #include "compasscal/io/pd0_heading_patch.h"
 #include "compasscal/io/pd0_reader.h"
 #include "compasscal/report/column_table.h"
@@ -23,6 +28,13 @@ namespace compasscal {
 namespace fs = std::filesystem;
 
 namespace {
+
+/// The first words of the two files apply writes beside the corrected PD0
+/// files (DIR/cruise.yaml, DIR/corrections.csv): what marks a folder, or a
+/// config, as apply's output (refuseCorrectedInput).
+constexpr const char* kAppliedConfigMarker = "# Written by `compasscal apply`";
+constexpr const char* kCorrectionsCsvMarker =
+    "# correction per station in the conventions of the tools";
 
 std::string absolute(const std::string& p) {
   return p.empty() ? p : fs::weakly_canonical(fs::absolute(p)).string();
@@ -181,7 +193,7 @@ void writeAppliedConfig(const CruiseConfig& c, const std::vector<RawStationSpec>
     root["magnetic"]["model_path"] = absolute(c.magnetic_path);
   root["output"]["folder"] = "out";
   AtomicTextFile f(path);
-  f.out() << "# Written by `compasscal apply`: the cruise " << c.cruise
+  f.out() << kAppliedConfigMarker << ": the cruise " << c.cruise
           << " with its PD0 files corrected\n# (ladcp/), every other input unchanged (absolute "
              "paths).  Run: compasscal run "
           << path << "\n"
@@ -228,7 +240,7 @@ void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<Correctio
                          const std::string& path) {
   AtomicTextFile f(path);
   auto& o = f.out();
-  o << "# correction per station in the conventions of the tools (see README, exports.csv):\n"
+  o << kCorrectionsCsvMarker << " (see README, exports.csv):\n"
        "# C = c + a cos(theta) + b sin(theta) [+ a2 cos(2 theta) + b2 sin(2 theta)], theta the\n"
        "# measured magnetic heading; c, a, b, a2, b2 the model's mean and first two harmonics\n"
        "# (exact for the constant, sinusoid and five-term models; hard iron and the deviation\n"
@@ -252,6 +264,333 @@ void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<Correctio
   f.commit();
 }
 
+/// Does the file begin with `marker`?  False where it cannot be read.
+bool beginsWith(const fs::path& file, const char* marker) {
+  std::ifstream in(file, std::ios::binary);
+  std::string head(std::strlen(marker), '\0');
+  return in && in.read(&head[0], static_cast<std::streamsize>(head.size())) && head == marker;
+}
+
+/// Refuse a config that is itself apply's output: its PD0 files are already
+/// corrected, and correcting them again would apply the correction twice.
+/// The marks apply writes: the config's first line (its comment), and
+/// DIR/corrections.csv beside DIR/cruise.yaml and beside DIR/ladcp/ (the
+/// PD0 files' folder), whichever of them a user kept.
+void refuseCorrectedInput(const CruiseConfig& c) {
+  std::vector<std::pair<fs::path, const char*>> marks;
+  if (!c.file.empty()) {
+    marks.emplace_back(c.file, kAppliedConfigMarker);
+    marks.emplace_back(fs::absolute(c.file).parent_path() / "corrections.csv", kCorrectionsCsvMarker);
+  }
+  for (const RawStationSpec& s : c.raw_stations)
+    for (const std::string* p : {&s.down, &s.up})
+      if (!p->empty())
+        marks.emplace_back(fs::absolute(*p).parent_path().parent_path() / "corrections.csv",
+                           kCorrectionsCsvMarker);
+  for (const auto& [file, marker] : marks)
+    if (beginsWith(file, marker))
+      throw ConfigError("apply: " + (c.file.empty() ? std::string("the config") : c.file) +
+                        " is the output of `compasscal apply` (" + file.string() +
+                        " begins with \"" + marker +
+                        "\"): its PD0 files are corrected already, and applying a correction "
+                        "again would correct them twice; apply the run's correction to the "
+                        "original cruise's config. Nothing written");
+}
+
+/// The run must be of this cruise: refused where it is of apply's corrected
+/// copy of it (cruise NAME_corrected: its correction is what was left after
+/// apply, not the correction of the original files); another name is a
+/// warning (a renamed config), the cast times decide (checkCastTime).
+void checkRunCruise(const CruiseConfig& c, const RunOutputFolder& run,
+                    std::vector<std::string>* warnings) {
+  const std::string& r = run.summary.cruise;
+  if (r.empty() || r == c.cruise) return;
+  if (r == c.cruise + "_corrected")
+    throw ConfigError("apply: " + run.folder + " is a run of the corrected copy (cruise " + r +
+                      ") of " + c.cruise +
+                      ": its correction is what apply left, not the correction of these files. "
+                      "Nothing written");
+  warnings->push_back(run.folder + " is a run of the cruise " + r + ", the config's is " +
+                      c.cruise + " (the stations' cast times agree within a day)");
+}
+
+/// The most a station's cast start in stations.csv may lie from its PD0
+/// file's first ensemble (s): a cast lasts hours; beyond a day the fit is of
+/// another cast (another cruise's run, or another year under the same
+/// station numbers).
+constexpr double kMaxCastTimeOffsetS = 86400;
+
+/// Refuse station `row` where the run's cast start (stations.csv time) and
+/// the PD0 file's first ensemble time lie more than kMaxCastTimeOffsetS
+/// apart.  A station without a time (skipped before its reduction) or a file
+/// without a valid ensemble time is not checked.
+void checkCastTime(const CsvTable& t, std::size_t row, const Pd0File& f, const std::string& path) {
+  const std::string& cell = t.text(row, "time");
+  double first = NAN;
+  for (const Pd0Ensemble& e : f.ensembles)
+    if (std::isfinite(e.time)) {
+      first = e.time;
+      break;
+    }
+  if (cell.empty() || !std::isfinite(first)) return;
+  double cast = NAN;
+  try {
+    cast = parseIsoTime(cell);
+  } catch (const std::invalid_argument&) {
+    throw std::runtime_error(t.source + ": station " + t.text(row, "station") + " (line " +
+                             std::to_string(row + 2) + "), column time: '" +
+                             printableExcerpt(cell, 40) + "' is not a time (hand-edited?). Nothing written");
+  }
+  if (std::fabs(cast - first) <= kMaxCastTimeOffsetS) return;
+  throw std::runtime_error("apply: station " + t.text(row, "station") + ": the cast in " +
+                           t.source + " starts at " + isoTime(cast) + " but " + path +
+                           " begins at " + isoTime(first) + " (" +
+                           numberText(std::round(std::fabs(cast - first) / 3600.0)) +
+                           " h apart, more than a day): the run is of another cast or cruise. "
+                           "Nothing written");
+}
+
+/// A stations.csv cell apply reads: empty (no such fit) or a finite number,
+/// within +-360 for an angle (deg).  Anything else is a hand edit or damage,
+/// refused naming the file, the station, the line, the column and the value.
+void checkNumberCell(const CsvTable& t, std::size_t row, const std::string& column) {
+  const std::string& s = t.text(row, column);
+  if (s.empty()) return;
+  char* end = nullptr;
+  const double x = std::strtod(s.c_str(), &end);
+  const bool deg = column.size() > 4 && column.compare(column.size() - 4, 4, "_deg") == 0;
+  std::string problem;
+  if (end == s.c_str() || *end != '\0') problem = "is not a number (an empty cell means no fit)";
+  else if (!std::isfinite(x)) problem = "is not a finite number";
+  else if (deg && !(std::fabs(x) <= 360)) problem = "lies outside +-360 deg";
+  if (problem.empty()) return;
+  throw std::runtime_error(t.source + ": station " + printableExcerpt(t.text(row, "station"), 40) +
+                           " (line " + std::to_string(row + 2) + "), column " + column + ": '" +
+                           printableExcerpt(s, 40) + "' " + problem +
+                           " (hand-edited?): apply refuses it. Nothing written");
+}
+
+/// The run's stations.csv as apply reads it: each row's model and the row
+/// of each station number, every cell apply reads checked first.
+struct RunRows {
+  std::vector<CorrectionModel> models;
+  std::map<int, std::size_t> row_of;
+};
+
+/// The cells of the other head apply reads (a dual-head station).
+const std::vector<std::string>& otherHeadColumns() {
+  static const std::vector<std::string> c = {
+      "up_joint_a_deg",  "up_joint_b_deg", "up_hard_iron_bf_nT",        "up_hard_iron_br_nT",
+      "H_nT",            "mounting_deg",   "up_minus_down_heading_deg", "mounting_sd_deg",
+      "head_lag_s"};
+  return c;
+}
+
+RunRows runRows(const RunOutputFolder& run, const ApplyOptions& opt, CorrectionModel cruise_model,
+                bool dual) {
+  const CsvTable& t = run.stations;
+  RunRows r;
+  r.models.assign(t.rows.size(), cruise_model);
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const double n = t.number(i, "station");
+    if (!(std::fabs(n) < 2e9) || n != std::round(n))
+      throw std::runtime_error(t.source + ": line " + std::to_string(i + 2) + ", column station: '" +
+                               printableExcerpt(t.text(i, "station"), 40) +
+                               "' is not a station number. Nothing written");
+    r.row_of[static_cast<int>(n)] = i;
+    const std::string& best = t.text(i, "best_model");
+    CorrectionModel m;
+    if (!opt.model_given && !best.empty() && !parseCorrectionModel(best, &m))
+      throw std::runtime_error(t.source + ": station " + t.text(i, "station") + " (line " +
+                               std::to_string(i + 2) + "), column best_model: '" +
+                               printableExcerpt(best, 40) + "' is no model; the models are: " +
+                               correctionModelChoices() + ". Nothing written");
+    if (!opt.model_given) r.models[i] = stationRecommendedModel(run, i, cruise_model);
+    for (const std::string& col : correctionModelColumns(r.models[i])) checkNumberCell(t, i, col);
+    if (dual)
+      for (const std::string& col : otherHeadColumns()) checkNumberCell(t, i, col);
+  }
+  return r;
+}
+
+/// The other head's mounting azimuth (up minus down, deg) and what it is:
+/// the dual-head fit's (stations.csv mounting_deg +- mounting_sd_deg: the
+/// mounting itself, docs/design.md §14) where the run fitted one; else the
+/// mean up - down heading of the ensemble pairs (up_minus_down_heading_deg:
+/// the mounting plus the two compasses' errors averaged over the headings
+/// the package dwelt at, what a run with up_compass: down referred the up
+/// head with); NaN where neither (the pairs' mean is taken here).
+struct Mounting {
+  double deg = NAN;
+  std::string what;
+};
+
+Mounting mountingOf(const RunOutputFolder& run, std::size_t row) {
+  const CsvTable& t = run.stations;
+  const double fit = t.number(row, "mounting_deg"), sd = t.number(row, "mounting_sd_deg");
+  char b[96];
+  if (std::isfinite(fit)) {
+    std::snprintf(b, sizeof b, "mounting %.2f +- %.2f deg, the dual-head fit's", fit, sd);
+    return {fit, b};
+  }
+  const double pairs = t.number(row, "up_minus_down_heading_deg");
+  if (!std::isfinite(pairs)) return {NAN, "mounting: the mean up - down heading of the pairs here"};
+  std::snprintf(b, sizeof b, "mounting %.2f deg, the mean up - down heading of the pairs", pairs);
+  return {pairs, b};
+}
+
+/// Why station `row` has no correction under its model (the warning's
+/// parenthesis): outside the model's domain, or not fitted (the joint
+/// sinusoid's and the hard-iron field's notes say why; the others' are per
+/// segment).
+std::string noCorrectionReason(const CsvTable& t, std::size_t row, CorrectionModel m,
+                               bool outside_domain) {
+  if (outside_domain)
+    return "its values there lie outside the model's domain (a hard-iron field at least as "
+           "strong as H, or a card that cannot give every reading)";
+  const std::string note = m == CorrectionModel::kJoint      ? t.text(row, "joint_note")
+                           : m == CorrectionModel::kHardIron ? t.text(row, "hard_iron_note")
+                                                             : std::string();
+  return "not fitted or not identifiable at this station" + (note.empty() ? std::string("") : ": " + note);
+}
+
+/// What applyStation needs of the whole apply.
+struct ApplyContext {
+  const CruiseConfig& config;
+  const ApplyOptions& options;
+  const RunOutputFolder& run;
+  const RunRows& rows;
+  bool up_main;  ///< inputs.ladcp.head up: the up head is the processed one
+};
+
+/// The other head of a dual-head station: its own compass's correction
+/// (up_compass own, its own field or sinusoid where the run fitted one), or
+/// the processed head's corrected heading plus the mounting azimuth
+/// (mountingOf).  Returns its AppliedFile.
+AppliedFile applyOtherHead(const ApplyContext& x, int station, const std::string& other_in,
+                           const std::string& other_out, const Pd0File& main_f,
+                           const std::vector<double>& main_new, bool fitted,
+                           const std::string& model_name, std::vector<std::string>* warnings) {
+  const auto row = x.rows.row_of.find(station);
+  const bool has_row = row != x.rows.row_of.end();
+  std::vector<std::uint8_t> other_bytes = readPd0Bytes(other_in);
+  const Pd0File other_f = decodePd0(other_bytes.data(), other_bytes.size(), other_in);
+  std::size_t unpaired = 0;
+  std::vector<double> other_new(other_f.ensembles.size(), NAN);
+  // the up head's own compass, fitted separately (docs/design.md §14):
+  // its own sinusoid at its own headings, no referral; with --model
+  // hard_iron its own field where the run fitted one
+  const bool own_compass = !x.up_main && x.config.raw.up_compass == UpCompass::kOwn && has_row;
+  auto column = [&](const char* name) { return x.run.stations.number(row->second, name); };
+  const bool own_field =
+      own_compass && model_name == "hard_iron" && std::isfinite(column("up_hard_iron_bf_nT")) &&
+      std::isfinite(column("up_hard_iron_br_nT")) && column("H_nT") > 0 &&
+      HeadingModel::hardIron(column("up_hard_iron_bf_nT"), column("up_hard_iron_br_nT"),
+                             column("H_nT"))
+          .valid();
+  const bool own_fit = own_field || (own_compass && std::isfinite(column("up_joint_a_deg")) &&
+                                     std::isfinite(column("up_joint_b_deg")));
+  std::string mounting_used;
+  if (own_fit) {
+    const HeadingModel own =
+        own_field ? HeadingModel::hardIron(column("up_hard_iron_bf_nT"),
+                                           column("up_hard_iron_br_nT"), column("H_nT"))
+                  : HeadingModel::sinusoid(column("up_joint_a_deg"), column("up_joint_b_deg"));
+    other_new = correctedMain(other_f, own);
+  } else if (fitted) {
+    // up minus down; other minus processed head
+    Mounting mount = mountingOf(x.run, row->second);
+    if (x.up_main) mount.deg = -mount.deg;
+    mounting_used = mount.what;
+    other_new = correctedOther(main_f, main_new, other_f, mount.deg, headLag(x.run, row->second),
+                               &unpaired);
+  }
+  if (unpaired)
+    warnings->push_back(other_in + ": " + std::to_string(unpaired) +
+                        " ensembles without a partner of the other head within 2 s: left "
+                        "as recorded");
+  AppliedFile a = patchFile(station, x.up_main ? "down" : "up", other_in, other_out,
+                            otherHeadLabel(own_field, own_fit, fitted, x.up_main, model_name),
+                            &other_bytes, other_f, other_new);
+  a.mounting = mounting_used;
+  return a;
+}
+
+/// Correct one station's file(s) into `o` (its spec with the output paths).
+void applyStation(const ApplyContext& x, const RawStationSpec& s, const RawStationSpec& o,
+                  ApplyReport* rep) {
+  const std::string& main_in = x.up_main ? s.up : s.down;
+  const std::string& other_in = x.up_main ? s.down : s.up;
+  HeadingModel model;
+  const auto row = x.rows.row_of.find(s.station);
+  const bool has_row = row != x.rows.row_of.end();
+  bool outside_domain = false;
+  const CorrectionModel m = has_row ? x.rows.models[row->second] : CorrectionModel::kConstant;
+  const bool fitted =
+      has_row && stationCorrection(x.run.stations, row->second, m, &model, &outside_domain);
+  std::vector<std::uint8_t> main_bytes = readPd0Bytes(main_in);
+  const Pd0File main_f = decodePd0(main_bytes.data(), main_bytes.size(), main_in);
+  std::vector<double> main_new(main_f.ensembles.size(), NAN);
+  std::string model_name = "none";
+  const std::string from = x.options.from_folder;
+  if (fitted) {
+    main_new = correctedMain(main_f, model);
+    model_name = correctionModelName(m);
+  } else if (!has_row) {
+    rep->warnings.push_back("station " + std::to_string(s.station) + ": not in " + from +
+                            "/stations.csv (skipped or absent): files copied unchanged");
+  } else {  // the model gave this station no correction
+    rep->warnings.push_back("station " + std::to_string(s.station) + ": no " +
+                            correctionModelName(m) + " correction there in " + from +
+                            "/stations.csv (" +
+                            noCorrectionReason(x.run.stations, row->second, m, outside_domain) +
+                            "): files copied unchanged");
+  }
+  const std::string& main_out = x.up_main ? o.up : o.down;
+  rep->files.push_back(patchFile(s.station, x.up_main ? "up" : "down", main_in, main_out,
+                                 model_name, &main_bytes, main_f, main_new));
+  if (other_in.empty()) return;
+  rep->files.push_back(applyOtherHead(x, s.station, other_in, x.up_main ? o.down : o.up, main_f,
+                                      main_new, fitted, model_name, &rep->warnings));
+}
+
+/// The output spec of every station (its files in out_folder/ladcp/),
+/// refusing two inputs of one name.
+std::vector<RawStationSpec> outputSpecs(const CruiseConfig& c, const std::string& out_folder) {
+  std::set<std::string> names;
+  auto outName = [&](const std::string& in) {
+    if (in.empty()) return in;
+    const std::string name = fs::path(in).filename().string();
+    if (!names.insert(name).second)
+      throw ConfigError("apply: two inputs named " + name + ": cannot be copied into one folder");
+    return out_folder + "/ladcp/" + name;
+  };
+  std::vector<RawStationSpec> specs;
+  const bool up_main = c.raw.head == LadcpHead::kUp;
+  for (const RawStationSpec& s : c.raw_stations) {
+    RawStationSpec o = s;
+    // the processed head's name first, as before
+    const std::string main_out = outName(up_main ? s.up : s.down);
+    const std::string other_out = outName(up_main ? s.down : s.up);
+    (up_main ? o.up : o.down) = main_out;
+    (up_main ? o.down : o.up) = other_out;
+    specs.push_back(o);
+  }
+  return specs;
+}
+
+/// Every station's cast time against its processed head's file, before
+/// anything is written (checkCastTime).
+void checkCastTimes(const CruiseConfig& c, const RunRows& rows, const CsvTable& stations) {
+  for (const RawStationSpec& s : c.raw_stations) {
+    const auto row = rows.row_of.find(s.station);
+    if (row == rows.row_of.end()) continue;
+    const std::string& in = c.raw.head == LadcpHead::kUp ? s.up : s.down;
+    const std::vector<std::uint8_t> bytes = readPd0Bytes(in);
+    checkCastTime(stations, row->second, decodePd0(bytes.data(), bytes.size(), in), in);
+  }
+}
+
 }  // namespace
 
 void ApplyOptions::setModel(const std::string& name) {
@@ -272,119 +611,25 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
                       " has no raw PD0 inputs (inputs.ladcp.format pd0): nothing to correct");
   if (opt.out_folder.empty()) throw ConfigError("apply: --out is required");
   checkOutFolder(c, opt.out_folder);
+  refuseCorrectedInput(c);
   const RunOutputFolder run = readRunOutputFolder(opt.from_folder);
   ApplyReport rep;
+  checkRunCruise(c, run, &rep.warnings);
   const CorrectionModel cruise_model = opt.model_given ? opt.model : recommendedModel(run);
   rep.model = correctionModelName(cruise_model);
   // per station: its own best_model where the run gives one and no --model
-  std::vector<CorrectionModel> models(run.stations.rows.size(), cruise_model);
-  std::map<int, std::size_t> row_of;
-  for (std::size_t i = 0; i < run.stations.rows.size(); ++i) {
-    row_of[static_cast<int>(run.stations.number(i, "station"))] = i;
-    if (!opt.model_given) models[i] = stationRecommendedModel(run, i, cruise_model);
-  }
+  const bool dual = std::any_of(c.raw_stations.begin(), c.raw_stations.end(),
+                                [](const RawStationSpec& s) { return !s.down.empty() && !s.up.empty(); });
+  const RunRows rows = runRows(run, opt, cruise_model, dual);
+  const std::vector<RawStationSpec> specs = outputSpecs(c, opt.out_folder);
+  checkCastTimes(c, rows, run.stations);
   makeFolders(opt.out_folder + "/ladcp");
-  std::set<std::string> names;
-  std::vector<RawStationSpec> specs;
-  const bool up_main = c.raw.head == LadcpHead::kUp;
-  for (const RawStationSpec& s : c.raw_stations) {
-    RawStationSpec o = s;
-    const std::string& main_in = up_main ? s.up : s.down;
-    const std::string& other_in = up_main ? s.down : s.up;
-    auto outName = [&](const std::string& in) {
-      const std::string name = fs::path(in).filename().string();
-      if (!names.insert(name).second)
-        throw ConfigError("apply: two inputs named " + name + ": cannot be copied into one folder");
-      return opt.out_folder + "/ladcp/" + name;
-    };
-    const std::string main_out = outName(main_in);
-    const std::string other_out = other_in.empty() ? "" : outName(other_in);
-    (up_main ? o.up : o.down) = main_out;
-    if (!other_in.empty()) (up_main ? o.down : o.up) = other_out;
-    specs.push_back(o);
-
-    HeadingModel model;
-    const auto row = row_of.find(s.station);
-    bool outside_domain = false;
-    const bool fitted = row != row_of.end() &&
-                        stationCorrection(run.stations, row->second, models[row->second], &model,
-                                          &outside_domain);
-    std::vector<std::uint8_t> main_bytes = readPd0Bytes(main_in);
-    const Pd0File main_f = decodePd0(main_bytes.data(), main_bytes.size(), main_in);
-    std::vector<double> main_new(main_f.ensembles.size(), NAN);
-    std::string model_name = "none";
-    if (fitted) {
-      main_new = correctedMain(main_f, model);
-      model_name = correctionModelName(models[row->second]);
-    } else if (row == row_of.end()) {
-      rep.warnings.push_back("station " + std::to_string(s.station) + ": not in " +
-                             opt.from_folder +
-                             "/stations.csv (skipped or absent): files copied unchanged");
-    } else {  // the model gave this station no correction
-      // the joint sinusoid's and the hard-iron field's notes say why it is
-      // missing (the others' are per segment)
-      const CorrectionModel m = models[row->second];
-      const std::string note = m == CorrectionModel::kJoint ? run.stations.text(row->second, "joint_note")
-                               : m == CorrectionModel::kHardIron
-                                   ? run.stations.text(row->second, "hard_iron_note")
-                                   : std::string();
-      const std::string why =
-          outside_domain ? "its values there lie outside the model's domain (a hard-iron field at "
-                           "least as strong as H, or a card that cannot give every reading)"
-                         : "not fitted or not identifiable at this station" +
-                               (note.empty() ? std::string("") : ": " + note);
-      rep.warnings.push_back("station " + std::to_string(s.station) + ": no " +
-                             correctionModelName(models[row->second]) + " correction there in " +
-                             opt.from_folder + "/stations.csv (" + why +
-                             "): files copied unchanged");
-    }
-    rep.files.push_back(patchFile(s.station, up_main ? "up" : "down", main_in, main_out,
-                                  model_name, &main_bytes, main_f, main_new));
-    if (other_in.empty()) continue;
-    std::vector<std::uint8_t> other_bytes = readPd0Bytes(other_in);
-    const Pd0File other_f = decodePd0(other_bytes.data(), other_bytes.size(), other_in);
-    std::size_t unpaired = 0;
-    std::vector<double> other_new(other_f.ensembles.size(), NAN);
-    // up minus down as the run measured it; other minus processed head
-    double mount = row != row_of.end()
-                       ? run.stations.number(row->second, "up_minus_down_heading_deg")
-                       : NAN;
-    if (up_main) mount = -mount;
-    // the up head's own compass, fitted separately (docs/design.md §14):
-    // its own sinusoid at its own headings, no referral; with --model
-    // hard_iron its own field where the run fitted one
-    HeadingModel own;
-    const bool own_compass = !up_main && c.raw.up_compass == UpCompass::kOwn && row != row_of.end();
-    auto column = [&](const char* name) { return run.stations.number(row->second, name); };
-    const bool own_field =
-        own_compass && model_name == "hard_iron" && std::isfinite(column("up_hard_iron_bf_nT")) &&
-        std::isfinite(column("up_hard_iron_br_nT")) && column("H_nT") > 0 &&
-        HeadingModel::hardIron(column("up_hard_iron_bf_nT"), column("up_hard_iron_br_nT"),
-                               column("H_nT"))
-            .valid();
-    const bool own_fit = own_field || (own_compass && std::isfinite(column("up_joint_a_deg")) &&
-                                       std::isfinite(column("up_joint_b_deg")));
-    if (own_fit) {
-      own = own_field ? HeadingModel::hardIron(column("up_hard_iron_bf_nT"),
-                                               column("up_hard_iron_br_nT"), column("H_nT"))
-                      : HeadingModel::sinusoid(column("up_joint_a_deg"), column("up_joint_b_deg"));
-      other_new = correctedMain(other_f, own);
-    } else if (fitted) {
-      other_new = correctedOther(main_f, main_new, other_f, mount,
-                                 row != row_of.end() ? headLag(run, row->second) : 0.0, &unpaired);
-    }
-    if (unpaired)
-      rep.warnings.push_back(other_in + ": " + std::to_string(unpaired) +
-                             " ensembles without a partner of the other head within 2 s: left "
-                             "as recorded");
-    rep.files.push_back(patchFile(s.station, up_main ? "down" : "up", other_in, other_out,
-                                  otherHeadLabel(own_field, own_fit, fitted, up_main, model_name),
-                                  &other_bytes, other_f, other_new));
-  }
+  const ApplyContext x{c, opt, run, rows, c.raw.head == LadcpHead::kUp};
+  for (std::size_t i = 0; i < c.raw_stations.size(); ++i) applyStation(x, c.raw_stations[i], specs[i], &rep);
   rep.cruise_yaml = opt.out_folder + "/cruise.yaml";
   writeAppliedConfig(c, specs, opt.out_folder, rep.cruise_yaml);
   rep.corrections_csv = opt.out_folder + "/corrections.csv";
-  writeCorrectionsCsv(run, models, rep.corrections_csv);
+  writeCorrectionsCsv(run, rows.models, rep.corrections_csv);
   return rep;
 }
 

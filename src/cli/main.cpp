@@ -245,6 +245,7 @@ int cmdApply(const std::string& config_path, const std::string& from, const std:
                 f.patched, f.ensembles, f.mean_abs_correction_deg);
     if (f.velocity_pairs_turned) std::printf(", %zu earth velocities turned", f.velocity_pairs_turned);
     if (f.bottom_track_turned) std::printf(", %zu bottom-track turned", f.bottom_track_turned);
+    if (!f.mounting.empty()) std::printf(", %s", f.mounting.c_str());
     std::printf("\n");
   }
   for (const auto& w : r.warnings) std::cout << "  warning: " << w << "\n";

@@ -451,6 +451,22 @@ CorrectionModel stationRecommendedModel(const RunOutputFolder& run, std::size_t 
   return cruise_model;
 }
 
+std::vector<std::string> correctionModelColumns(CorrectionModel m) {
+  switch (m) {
+    case CorrectionModel::kConstant: return {"const_deg"};
+    case CorrectionModel::kJointConstant: return {"joint_const_deg"};
+    case CorrectionModel::kGrid: return {"grid_a_deg", "grid_b_deg"};
+    case CorrectionModel::kJoint: return {"joint_a_deg", "joint_b_deg"};
+    case CorrectionModel::kHardIron: return {"hard_iron_bf_nT", "hard_iron_br_nT", "H_nT"};
+    case CorrectionModel::kDeviationCard:
+      return {"card_const_deg", "card_bf_nT", "card_br_nT", "card_soft_diag", "card_soft_off", "H_nT"};
+    case CorrectionModel::kFiveTerm:
+      return {"five_term_const_deg", "five_term_a_deg", "five_term_b_deg", "five_term_a2_deg",
+              "five_term_b2_deg"};
+  }
+  return {};
+}
+
 bool stationCorrection(const CsvTable& t, std::size_t row, CorrectionModel m,
                        HeadingModel* model, bool* outside_domain) {
   if (outside_domain) *outside_domain = false;

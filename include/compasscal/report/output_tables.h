@@ -192,6 +192,10 @@ CorrectionModel recommendedModel(const RunOutputFolder& run);
 bool stationCorrection(const CsvTable& stations, std::size_t row, CorrectionModel m,
                        HeadingModel* model, bool* outside_domain = nullptr);
 
+/// The stations.csv columns stationCorrection builds model m from (all of
+/// them, H_nT included for the physical models).
+std::vector<std::string> correctionModelColumns(CorrectionModel m);
+
 /// Station `row`'s recommended model: its own best_model where stations.csv
 /// has one (the model choice per segment, or the sinusoid where that model
 /// could not serve the station), else `cruise_model` (recommendedModel(run),
