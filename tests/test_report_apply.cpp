@@ -1702,3 +1702,74 @@ TEST(ApplyCorrection, RefersTheUpHeadWithTheFittedMountingWhereTheRunHasOne) {
     }
   }
 }
+
+namespace {
+
+/// exports.csv and ldeo_deviation_table.m of a raw run of `dir`, station
+/// 0's closed-form constant set to 150 deg (beyond the plausible 90).
+RunOutputFolder exportsWithImplausibleConstant(const std::string& dir, std::string* ldeo_m,
+                                               CruiseResult* result) {
+  CruiseConfig c = readCruiseConfig(dir + "/cruise.yaml");
+  compasscal_test::withoutModelChoice(&c);
+  *result = runCruise(c, RunOptions{});
+  result->stations[0].constant.c_deg = 150.0;
+  result->stations[0].constant.determined = true;
+  writeRunOutputs(*result, dir + "/out");
+  std::ifstream in(dir + "/out/ldeo_deviation_table.m");
+  ldeo_m->assign((std::istreambuf_iterator<char>(in)), {});
+  RunOutputFolder run;
+  run.stations = readCsvTable(dir + "/out/exports.csv");  // (the table of interest)
+  return run;
+}
+
+}  // namespace
+
+// exports.csv: a station's closed-form constant beyond +-90 deg (its
+// implausible_constant warning says "not a heading offset to apply") has no
+// LDEO_IX, LADCPproc or CODAS offsets, the note says why (before: 150 deg
+// offered as p.hdg_offset, -150 as CODAS angle_0); files in beam
+// coordinates have a note on every row that LADCPproc's -c does nothing
+// there (it acts in its earth-coordinates branch only), pointing to apply;
+// earth-coordinate files none.  ldeo_deviation_table.m names each station's
+// declination (not in C) and, for a dual-head run, that LDEO_IX's up-looker
+// never receives the table's C (apply both files instead).
+TEST(ToolExports, ImplausibleConstantHasNoOffsetsAndBeamFilesSayLadcpprocDoesNothing) {
+  REQUIRE_SHARED();
+  for (const bool beam : {true, false}) {
+    const std::string dir = simulateRaw(beam ? "exports_beam" : "exports_earth",
+                                        beam ? Pd0Coordinates::Beam : Pd0Coordinates::Earth, beam);
+    std::string m;
+    CruiseResult R;
+    const CsvTable t = exportsWithImplausibleConstant(dir, &m, &R).stations;
+    ASSERT_TRUE(t.has("note"));
+    const std::string first = std::to_string(R.stations[0].number);
+    int implausible = 0, noted = 0;
+    for (std::size_t i = 0; i < t.rows.size(); ++i) {
+      const bool that = t.text(i, "station") == first && t.text(i, "model") == "heading_independent";
+      if (that) {
+        ++implausible;
+        EXPECT_EQ(t.text(i, "c_deg"), "150.000");
+        for (const char* col : {"ldeo_hdg_offset_deg", "ladcpproc_c", "codas_angle_0_deg",
+                                "codas_angle_cos_H_deg", "codas_angle_sin_H_deg"})
+          EXPECT_EQ(t.text(i, col), "") << col;
+        EXPECT_EQ(t.text(i, "note").rfind("implausible_constant: not a heading offset to apply", 0), 0u);
+        continue;
+      }
+      EXPECT_NE(t.text(i, "ladcpproc_c"), "");
+      noted += t.text(i, "note") == "PD0 in beam coordinates: LADCPproc's -c acts on earth coordinates "
+                                    "only (here it does nothing); correct the files with compasscal apply";
+      if (!beam) {
+        EXPECT_EQ(t.text(i, "note"), "") << i;
+      }
+    }
+    EXPECT_EQ(implausible, 1);
+    EXPECT_EQ(noted, beam ? static_cast<int>(t.rows.size()) - 1 : 0);
+    EXPECT_EQ(formatExportsNote(R).empty(), !beam);
+    EXPECT_EQ(m.find("DUAL-HEAD run (head: both)") != std::string::npos, beam) << m;
+    EXPECT_NE(m.find("the declination not in it"), std::string::npos) << m;
+    char decl[96];
+    std::snprintf(decl, sizeof decl, "  case %d  %% declination %.2f deg\n", R.stations[0].number,
+                  R.stations[0].declination_deg);
+    EXPECT_NE(m.find(decl), std::string::npos) << m;
+  }
+}

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -74,6 +75,26 @@ struct ExportRow {
   bool constant = false;  ///< a constant model (LDEO_IX's hdg_offset applies)
 };
 
+/// Are the tools' columns of the row given?  Not for an implausible
+/// closed-form constant (implausibleConstantWarning: not a heading offset).
+bool exportOffsets(const ExportRow& r) {
+  return !(r.constant && std::string(r.model) == "heading_independent" &&
+           !implausibleConstantWarning(r.st->constant).empty());
+}
+
+/// The note column of exports.csv: why the tools' columns are empty, or
+/// that in beam (instrument, ship) coordinate PD0 files LADCPproc's -c does
+/// nothing (it enters LADCPproc's HEADING_BIAS only in its
+/// earth-coordinates branch); "" otherwise.
+std::string exportNote(const ExportRow& r) {
+  if (!exportOffsets(r))
+    return "implausible_constant: not a heading offset to apply (see the station's warnings)";
+  const std::string& frame = r.st->recorded_coordinates;
+  if (frame.empty() || frame == "earth") return "";
+  return "PD0 in " + frame + " coordinates: LADCPproc's -c acts on earth coordinates only " +
+         "(here it does nothing); correct the files with compasscal apply";
+}
+
 /// The corrections in the tools' conventions.
 void writeToolExports(const CruiseResult& R, const std::string& path) {
   std::vector<ExportRow> rows;
@@ -131,16 +152,19 @@ void writeToolExports(const CruiseResult& R, const std::string& path) {
       // (a heading-dependent model's mean alone is no correction: LDEO_IX
       // takes it as ldeo_deviation_table.m, as corrections.csv leaves it)
       deg("ldeo_hdg_offset_deg", "LDEO_IX p.hdg_offset (constant models only)", [](const Row& r) {
-        return r.constant ? r.e.ldeo_hdg_offset_deg : NAN;
+        return r.constant && exportOffsets(r) ? r.e.ldeo_hdg_offset_deg : NAN;
       }),
       textColumn<Row>("ladcpproc_c", "ladcpproc -c option", [](const Row& r) {
         const auto n = [](double x) { return formatNumberCell(ColumnKind::kReal, 3, x); };
+        if (!exportOffsets(r)) return std::string();
         return "-c " + n(r.e.ladcpproc_offset_deg) + "," + n(r.e.ladcpproc_cos_deg) + "," +
                n(r.e.ladcpproc_sin_deg);
       }),
-      deg("codas_angle_0_deg", "CODAS rotation angle, constant", [](const Row& r) { return r.e.codas_angle_0_deg; }),
-      deg("codas_angle_cos_H_deg", "CODAS rotation angle, cos(heading) term", [](const Row& r) { return r.e.codas_angle_cos_H_deg; }),
-      deg("codas_angle_sin_H_deg", "CODAS rotation angle, sin(heading) term", [](const Row& r) { return r.e.codas_angle_sin_H_deg; })};
+      deg("codas_angle_0_deg", "CODAS rotation angle, constant", [](const Row& r) { return exportOffsets(r) ? r.e.codas_angle_0_deg : NAN; }),
+      deg("codas_angle_cos_H_deg", "CODAS rotation angle, cos(heading) term", [](const Row& r) { return exportOffsets(r) ? r.e.codas_angle_cos_H_deg : NAN; }),
+      deg("codas_angle_sin_H_deg", "CODAS rotation angle, sin(heading) term", [](const Row& r) { return exportOffsets(r) ? r.e.codas_angle_sin_H_deg : NAN; }),
+      textColumn<Row>("note", "why the tools' columns are empty, or where they do nothing",
+                      [](const Row& r) { return exportNote(r); })};
   writeCsvFile(path, columns, rows);
 }
 
@@ -236,6 +260,8 @@ std::string ldeoTableRows(const StationResult& st) {
 /// 10.x, p.down_deviation_table, interpolated at the down-looker's recorded
 /// heading and applied with uvrot, clockwise for positive, as
 /// w exp(-iC); docs/design.md §9), the recommended model per station.
+std::string declinationSource(const CruiseConfig& c);  // (below, with summary.json's)
+
 void writeLdeoDeviationTable(const CruiseResult& R, const std::string& path) {
   AtomicTextFile f(path);
   std::ostream& o = f.out();
@@ -247,10 +273,22 @@ void writeLdeoDeviationTable(const CruiseResult& R, const std::string& path) {
     << "% In cast_params.m:  p.down_deviation_table = ldeo_deviation_table(stn);\n"
     << "% (misc_fix_compass.m, version 0.3 of 2013 and later; a station without a\n"
     << "% correction gives [], which applies none). Do not also put C in p.hdg_offset.\n"
-    << "switch stn\n";
+    << "% C is the compass error against magnetic north, the declination not in it\n"
+    << "% (each case names the station's, " << printableExcerpt(declinationSource(R.config), 60)
+    << "): LDEO_IX applies\n% the declination itself (p.drot, magdev); do not add it to C.\n";
+  if (R.config.raw.head == LadcpHead::kBoth)
+    o << "% DUAL-HEAD run (head: both): misc_fix_compass rotates only the down-looker's\n"
+      << "% bins, and prepinv with its default p.rotup2down = 1 then merges the two\n"
+      << "% compasses with the raw headings, so the up-looker never receives C. Correct\n"
+      << "% both heads' PD0 files with `compasscal apply` instead and run LDEO_IX on the\n"
+      << "% copies (without this table).\n";
+  o << "switch stn\n";
   for (const StationResult& st : R.stations) {
     const std::string rows = st.skipped ? "" : ldeoTableRows(st);
-    if (!rows.empty()) o << "  case " << st.number << "\n    t = " << rows << ";\n";
+    if (rows.empty()) continue;
+    char decl[64];
+    std::snprintf(decl, sizeof decl, "  %% declination %.2f deg", st.declination_deg);
+    o << "  case " << st.number << decl << "\n    t = " << rows << ";\n";
   }
   o << "  otherwise\n    t = [];\nend\nend\n";
   f.commit();
@@ -1054,6 +1092,20 @@ std::string walkDriftLine(const CruiseResult& R, const HardIronWalkDrift& d) {
 }
 
 }  // namespace
+
+std::string formatExportsNote(const CruiseResult& R) {
+  std::map<std::string, int> frames;
+  for (const StationResult& st : R.stations)
+    if (!st.recorded_coordinates.empty() && st.recorded_coordinates != "earth")
+      ++frames[st.recorded_coordinates];
+  if (frames.empty()) return "";
+  std::string which;
+  for (const auto& [frame, n] : frames)
+    which += (which.empty() ? "" : ", ") + std::to_string(n) + " stations' in " + frame;
+  return "exports.csv: the PD0 files are not in earth coordinates (" + which +
+         "): LADCPproc's -c terms act on earth-coordinate data only and do nothing here; "
+         "correct the files with compasscal apply\n";
+}
 
 std::string formatTable1(const CruiseResult& R) {
   std::ostringstream o;

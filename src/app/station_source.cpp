@@ -231,6 +231,7 @@ class RawSource : public FileSource {
       throw;
     }
     st.raw_loaded = true;
+    st.recorded_coordinates = raw.cast.recorded_coordinates;
     st.lag_s = raw.lag_s;
     st.lag_correlation = raw.lag_correlation;
     st.head_lag_s = raw.head_lag_applied ? raw.head_lag_s : 0.0;

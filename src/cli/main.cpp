@@ -183,7 +183,8 @@ RunVerdict runAndPrint(const CruiseConfig& config, const RunOptions& opt) {
   if (config.joint_enabled) std::cout << "\n" << formatEvidence(R);
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
-            << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";
+            << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n"
+            << formatExportsNote(R);
   return verdictOf(config, R);
 }
 

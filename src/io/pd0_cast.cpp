@@ -41,6 +41,7 @@ LadcpCast pd0ToLadcpCast(const Pd0File& file, const Pd0CastOptions& opt,
   const Pd0Config& cfg = file.config;
   LadcpCast cast;
   cast.source = file.source;
+  cast.recorded_coordinates = coordinatesName(cfg.coordinates);
   cast.looks_down = !cfg.looks_up;
   cast.head = cast.looks_down ? "down" : "up";
   const std::size_t nj = file.ensembles.size();

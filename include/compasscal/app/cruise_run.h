@@ -77,6 +77,9 @@ struct StationResult {
   TruthRow truth;
   // raw (PD0 + CTD) inputs
   bool raw_loaded = false;
+  /// The processed head's PD0 velocity coordinates ("beam", ..., "earth";
+  /// LadcpCast::recorded_coordinates), "" without raw input.
+  std::string recorded_coordinates;
   double lag_s = 0, lag_correlation = 0;  ///< t_ctd = t_ladcp + lag_s
   /// The other head's clock offset as applied to its times (s): t_main =
   /// t_other + head_lag_s; 0 where none was applied (RawStation).
@@ -282,5 +285,11 @@ std::string formatStationReport(const CruiseResult& result);
 
 /// Table 1 as text (the paper's layout, mean cast; then down and up).
 std::string formatTable1(const CruiseResult& result);
+
+/// The run's note on exports.csv's LADCPproc -c terms where the stations'
+/// PD0 files are not in earth coordinates ("" where all are, or the run
+/// read none): LADCPproc applies -c only to earth-coordinate data, so the
+/// files are to be corrected with `compasscal apply`.
+std::string formatExportsNote(const CruiseResult& result);
 
 }  // namespace compasscal

@@ -17,6 +17,10 @@ namespace compasscal {
 struct LadcpCast {
   std::string source;                ///< file (or "simulated") it came from
   std::string head = "down";         ///< "down" or "up" looking
+  /// The coordinates the file recorded velocities in ("beam", "inst",
+  /// "ship", "earth": a PD0 file's EX bits); "" where not known.  Only
+  /// earth-coordinate files let LADCPproc's -c act (exports.csv note).
+  std::string recorded_coordinates;
   bool looks_down = true;            ///< bins below (true) or above the package
   std::vector<double> time;          ///< UTC, s since 1970, per ensemble
   std::vector<double> depth;         ///< package depth, m, positive down
