@@ -249,7 +249,8 @@ void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<Correctio
        "# LDEO_IX takes as the run's ldeo_deviation_table.m); LADCPproc -c offset,cos,sin\n"
        "# with bias = -C (no second harmonic: a2, b2 are not in it).  The main (down) head's\n"
        "# correction: a dual-head run's up head, corrected by its own model, is in the run's\n"
-       "# exports.csv (*_up_head rows) and deviation_table.csv\n";
+       "# exports.csv (*_up_head rows) and deviation_table.csv.  LADCPproc applies -c only to\n"
+       "# earth-coordinate PD0 files: for beam-coordinate files use the corrected copies\n";
   const CsvTable& t = run.stations;
   std::vector<CorrectionRow> rows;
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
