@@ -183,7 +183,8 @@ RunVerdict runAndPrint(const CruiseConfig& config, const RunOptions& opt) {
   if (config.joint_enabled) std::cout << "\n" << formatEvidence(R);
   std::cout << "\n" << formatTable1(R) << "\n";
   std::cout << "outputs: " << config.output_folder
-            << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n";
+            << "/{stations.csv,table1.csv,summary.json,corrected.nc}\n"
+            << formatExportsNote(R);
   return verdictOf(config, R);
 }
 
@@ -245,6 +246,7 @@ int cmdApply(const std::string& config_path, const std::string& from, const std:
                 f.patched, f.ensembles, f.mean_abs_correction_deg);
     if (f.velocity_pairs_turned) std::printf(", %zu earth velocities turned", f.velocity_pairs_turned);
     if (f.bottom_track_turned) std::printf(", %zu bottom-track turned", f.bottom_track_turned);
+    if (!f.mounting.empty()) std::printf(", %s", f.mounting.c_str());
     std::printf("\n");
   }
   for (const auto& w : r.warnings) std::cout << "  warning: " << w << "\n";
