@@ -132,6 +132,37 @@ std::vector<const VirtualCast*> fitCasts(const StationResult& s, const CruiseCon
   return stationFitCasts(s, c);
 }
 
+/// A configured SADCP file that no station's virtual cast uses: a run
+/// warning giving its time span and the casts', when they do not overlap
+/// (another cruise, year or clock), or else that no profile lay near a cast.
+void warnUnusedSadcp(CruiseResult* R, const SadcpProfiles& sadcp) {
+  if (!R->config.use_sadcp || sadcp.profiles() == 0) return;
+  double c0 = INFINITY, c1 = -INFINITY;
+  for (const StationResult& st : R->stations) {
+    if (st.skipped || !st.reduction.ok) continue;
+    for (const VirtualCast& vc : st.reduction.cast)
+      if (vc.sadcp_profiles > 0) return;
+    c0 = std::min(c0, st.reduction.t_start);
+    c1 = std::max(c1, st.reduction.t_end);
+  }
+  if (!(c1 >= c0)) return;  // no station reduced: the skipped list says why
+  double s0 = INFINITY, s1 = -INFINITY;
+  for (double t : sadcp.time)
+    if (std::isfinite(t)) {
+      s0 = std::min(s0, t);
+      s1 = std::max(s1, t);
+    }
+  const std::string spans = "the SADCP file " + sadcp.source + " covers " + isoTime(s0) + " to " +
+                            isoTime(s1) + ", the casts " + isoTime(c0) + " to " + isoTime(c1);
+  if (s1 < c0 || s0 > c1)
+    R->warnings.push_back("no station uses the SADCP: " + spans +
+                          ": they do not overlap in time (another cruise, year or clock?)");
+  else
+    R->warnings.push_back("no station uses the SADCP: " + spans +
+                          ", but no profile lies within a cast's window and "
+                          "virtual_casts.sadcp_max_distance_km (each station's note says why)");
+}
+
 /// Stage 1: every station loaded and reduced once; their inputs kept (in
 /// station order) for the corrected profiles.
 std::vector<StationInput> loadAndReduce(CruiseResult* R, const RunOptions& options,
@@ -151,6 +182,8 @@ std::vector<StationInput> loadAndReduce(CruiseResult* R, const RunOptions& optio
   // among the warnings as well: until 2026-12-24 it was said twice)
   *navigation = source->navigation();
   *truth = source->truth();
+  for (const std::string& w : source->warnings()) R->warnings.push_back(w);
+  warnUnusedSadcp(R, source->sadcp());
   R->timings_s["read"] = L.read_s + (config.simulate ? R->timings_s["open"] : 0.0);
   R->timings_s["reduce"] = L.reduce_s;
   R->timings_s["load_reduce"] = L.wall_s;

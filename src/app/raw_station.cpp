@@ -135,19 +135,19 @@ void requireLooking(const LadcpCast& cast, const std::string& given_as, const st
 
 }  // namespace
 
-Navigation navigationFromCtd(const CtdCast& ctd) {
+Navigation navigationFromCtd(const CtdCast& ctd, double max_gap_s) {
   Navigation nav;
   nav.source = ctd.source;
+  nav.row_name = "scan";
   if (ctd.scan_lat.size() != ctd.scans() || ctd.scan_lon.size() != ctd.scans()) return nav;
   double last = -INFINITY;
   for (std::size_t i = 0; i < ctd.scans(); ++i) {
     const double t = ctd.time[i];
-    if (!std::isfinite(t) || !std::isfinite(ctd.scan_lat[i]) || !std::isfinite(ctd.scan_lon[i]) ||
-        t <= last)
-      continue;
-    nav.fixes.push_back({t, ctd.scan_lat[i], ctd.scan_lon[i]});
+    if (!std::isfinite(t) || t <= last) continue;
+    nav.fixes.push_back({t, ctd.scan_lat[i], ctd.scan_lon[i], i});
     last = t;
   }
+  screenNavigation(&nav, max_gap_s);  // 0 N 0 E before the GPS is acquired, NaN, glitches
   return nav;
 }
 

@@ -1,11 +1,13 @@
 #include "compasscal/app/station_source.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <mutex>
 #include <stdexcept>
 
 #include "compasscal/app/station_warnings.h"
+#include "compasscal/core/geodesy.h"
 #include "compasscal/io/codas_netcdf.h"
 #include "compasscal/core/parallel_for.h"
 #include "compasscal/io/gps_csv.h"
@@ -154,11 +156,17 @@ class FileSource : public StationSource {
                    : readCodasNetcdf(config.sadcp_file);
     if (config.navigation == NavigationSource::kCsv) {
       navigation_ = readGpsCsv(config.navigation_file);
+      screenNavigation(&navigation_, config.reduction.nav_max_gap_s);  // (docs/design.md §13)
     } else if (config.navigation == NavigationSource::kSadcp) {  // ctd*: per station, from its CTD file
-      navigation_ = navigationFromSadcp(sadcp_);
-      if (navigation_.fixes.empty())
-        throw std::runtime_error(config.sadcp_file + ": no valid positions for navigation");
+      navigation_ = navigationFromSadcp(sadcp_, config.reduction.nav_max_gap_s);  // screened
+      if (navigation_.fixes.empty()) {
+        const std::string left_out = navigationScreenText(navigation_);
+        throw std::runtime_error(config.sadcp_file + ": no valid positions for navigation" +
+                                 (left_out.empty() ? "" : " (" + left_out + ")"));
+      }
     }
+    const std::string left_out = navigationScreenText(navigation_);
+    if (!left_out.empty()) warnings_.push_back(left_out);
     if (config.declination_from_model)
       field_ = std::make_unique<MagneticField>(config.magnetic_model, config.magnetic_path);
   }
@@ -166,8 +174,9 @@ class FileSource : public StationSource {
     StationResult& st = s->result;
     const LadcpCast& cast = s->input.cast;
     st.declination_deg = config_.declination_deg;
-    if (!field_ || cast.ensembles() == 0) return;
+    if (cast.ensembles() == 0) return;
     const Navigation& nav = s->input.has_own_navigation ? s->input.navigation : navigation_;
+    if (!field_) return crossCheckHeaderPosition(s, nav);
     double lat, lon;
     const double t_start = cast.time.front();
     if (!nav.positionAt(t_start, config_.reduction.nav_max_gap_s, &lat, &lon)) {
@@ -182,8 +191,11 @@ class FileSource : public StationSource {
       st.H_nT = me.horizontal_nT;
     } catch (const std::exception& e) {
       skip(&st, e.what());
+      return;
     }
+    crossCheckHeaderPosition(s, nav);
   }
+  std::vector<std::string> warnings() const override { return warnings_; }
   const SadcpProfiles& sadcp() const override { return sadcp_; }
   const Navigation& navigation() const override { return navigation_; }
 
@@ -191,8 +203,47 @@ class FileSource : public StationSource {
   const CruiseConfig& config_;
 
  private:
+  /// The CTD header's NMEA position (raw route) against the navigation's at
+  /// the cast start: farther than kHeaderApartKm is a station warning naming
+  /// both, the distance and the declination at each (lat/lon swapped,
+  /// another cruise's file, a clock error; docs/design.md §13).
+  void crossCheckHeaderPosition(LoadedStation* s, const Navigation& nav) const {
+    constexpr double kHeaderApartKm = 20;  // a ship does not move that far around a cast start
+    const StationInput& in = s->input;
+    const double t_start = in.cast.time.front();
+    double lat, lon;
+    if (!std::isfinite(in.ctd_header_lat) || !std::isfinite(in.ctd_header_lon) ||
+        config_.navigation == NavigationSource::kCtdHeader ||
+        !nav.positionAt(t_start, config_.reduction.nav_max_gap_s, &lat, &lon))
+      return;
+    const double km =
+        std::abs(geodesicDisplacement(lat, lon, in.ctd_header_lat, in.ctd_header_lon)) / 1000;
+    if (!(km > kHeaderApartKm)) return;
+    std::string decl;
+    if (field_) {
+      try {
+        std::lock_guard<std::mutex> lock(field_mutex_);
+        const double d = field_->at(t_start, in.ctd_header_lat, in.ctd_header_lon).declination_deg;
+        char b[120];
+        std::snprintf(b, sizeof b, "; declination there %.1f deg, at the navigation's %.1f deg", d,
+                      s->result.declination_deg);
+        decl = b;
+      } catch (const std::exception&) {
+      }
+    }
+    char text[400];
+    std::snprintf(text, sizeof text,
+                  "%s: header position %.4f N %.4f E is %.0f km from the navigation's %.4f N "
+                  "%.4f E (%s) at the cast start %s%s: lat/lon swapped, another cruise's file "
+                  "or a clock error? The navigation's is used",
+                  in.ctd_file.c_str(), in.ctd_header_lat, in.ctd_header_lon, km, lat, lon,
+                  nav.source.c_str(), isoTime(t_start).c_str(), decl.c_str());
+    s->result.warnings.push_back(text);
+  }
+
   SadcpProfiles sadcp_;
   Navigation navigation_;
+  std::vector<std::string> warnings_;
   std::unique_ptr<MagneticField> field_;
   mutable std::mutex field_mutex_;
 };
@@ -239,13 +290,19 @@ class RawSource : public FileSource {
     st.comparison = std::move(raw.comparison);
     st.pair_bins = std::move(raw.pair_bins);
     st.warnings = std::move(raw.warnings);
+    s->input.ctd_file = spec.ctd;
+    s->input.ctd_header_lat = raw.ctd.lat;
+    s->input.ctd_header_lon = raw.ctd.lon;
     if (config_.navigation == NavigationSource::kCtd) {
       s->input.has_own_navigation = true;
-      s->input.navigation = navigationFromCtd(raw.ctd);
+      s->input.navigation = navigationFromCtd(raw.ctd, config_.reduction.nav_max_gap_s);  // screened (docs/design.md §13)
+      const std::string left_out = navigationScreenText(s->input.navigation);
       if (s->input.navigation.fixes.empty())
         throw std::runtime_error(spec.ctd + ": navigation ctd, but the file has no "
                                  "latitude/longitude columns with valid values (navigation "
-                                 "ctd_header takes its header's position, csv a GPS file)");
+                                 "ctd_header takes its header's position, csv a GPS file)" +
+                                 (left_out.empty() ? "" : ": " + left_out));
+      if (!left_out.empty()) st.warnings.push_back(left_out);
     } else if (config_.navigation == NavigationSource::kCtdHeader) {
       s->input.has_own_navigation = true;
       s->input.navigation = navigationFromCtdHeader(raw.ctd);

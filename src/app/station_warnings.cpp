@@ -16,7 +16,8 @@ struct Kind {
 // The producers: io/pd0_reader.cpp (checksum, resync, decoder),
 // io/pd0_cast.cpp (heading_bias, heading_alignment), app/raw_station.cpp,
 // app/model_choice.cpp (recommended_without_sigma), app/cruise_run.cpp
-// (implausible_constant).
+// (implausible_constant), app/station_source.cpp (navigation_fixes_left_out,
+// ctd_position_apart).
 const Kind kKinds[] = {
     {"ensembles skipped (checksum)", "checksum", true},
     {"skipped: configuration changed", "pd0_config_change", true},
@@ -50,6 +51,8 @@ const Kind kKinds[] = {
     {": truncated: the header announces", "truncated_ensemble"},
     {"trailing bytes hold no complete PD0 ensemble", "trailing_bytes"},
     {"closed-form constant offset", "implausible_constant"},
+    {"navigation fixes left out", "navigation_fixes_left_out"},
+    {"from the navigation's", "ctd_position_apart"},
 };
 }  // namespace
 

@@ -100,6 +100,7 @@ Navigation readGpsCsv(const std::string& path) {
   }
   Navigation nav;
   nav.source = path;
+  nav.row_name = "line";
   std::string line;
   std::size_t line_no = 0;
   int it = -1, ilat = -1, ilon = -1;
@@ -121,15 +122,16 @@ Navigation readGpsCsv(const std::string& path) {
       }
       if (it < 0 || ilat < 0 || ilon < 0)
         fail(path, line_no, "header " + quotedText(t, 80) + " must name columns time, lat and lon");
-      needed = static_cast<std::size_t>(std::max({it, ilat, ilon})) + 1;
+      needed = f.size();
       have_header = true;
       continue;
     }
-    if (f.size() < needed)
-      fail(path, line_no, "expected at least " + std::to_string(needed) + " comma-separated fields, found " +
-                              std::to_string(f.size()));
+    if (f.size() != needed)  // a decimal comma ("38,5") or a lost field shifts the columns
+      fail(path, line_no, std::to_string(f.size()) + " comma-separated fields, but the header has " +
+                              std::to_string(needed) + (f.size() > needed ? " (decimal commas?)" : ""));
     std::string why;
     NavFix fix{};
+    fix.row = line_no;
     fix.time = parseTimeField(f[static_cast<std::size_t>(it)], &why);
     if (!why.empty()) fail(path, line_no, why);
     if (!isPlausibleMeasurementTime(fix.time))

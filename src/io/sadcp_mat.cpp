@@ -25,6 +25,8 @@ namespace compasscal {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// Beyond this a CODAS value is its fill (1e38), as the netCDF reader reads it.
+constexpr double kCodasFillThreshold = 1e37;
 constexpr double kDatenum1970 = 719529.0;  // MATLAB datenum of 1970-01-01
 // Plausible SADCP velocities (docs/design.md §13): the same
 // bounds as the CODAS netCDF reader's.
@@ -223,6 +225,9 @@ SadcpProfiles readSadcpMat(const std::string& path, const SadcpMatOptions& optio
   // ---- per-profile arrays (MATLAB is column-major: u(c, k) = u[c + nc * k])
   out.lon = lon.empty() ? std::vector<double>(np, kNaN) : lon;
   out.lat = lat.empty() ? std::vector<double>(np, kNaN) : lat;
+  for (std::vector<double>* x : {&out.lon, &out.lat})  // CODAS fill (1e38): no position
+    for (double& e : *x)
+      if (std::fabs(e) > kCodasFillThreshold) e = kNaN;
   out.u.resize(nc * np);
   out.v.resize(nc * np);
   out.depth.resize(nc * np);

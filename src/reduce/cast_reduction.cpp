@@ -1138,15 +1138,59 @@ SadcpCoverage sadcpSide(const SadcpProfiles& sadcp, const ReductionSettings& s,
   return cov;
 }
 
-/// Why window w has no SADCP: none near it, or only profiles too shallow
-/// for the layer.
-std::string noSadcpReason(const ReductionSettings& s, const CastPlan::Window& win, int w,
-                          const SadcpCoverage& cov) {
+/// Why window w has no SADCP, none near it in time: "no SADCP profile
+/// within the window's time +- slack; the nearest at <time>, <h> from it
+/// (the SADCP covers A to B)", or in time but farther than
+/// sadcp_max_distance_km from the station at (lat, lon), deg.
+std::string noNearSadcp(const SadcpProfiles& sadcp, const ReductionSettings& s,
+                        const CastPlan::Window& win, const std::string& where, double lat,
+                        double lon) {
+  if (sadcp.profiles() == 0) return "no SADCP profile in " + where + ": no SADCP given (sadcp: none)";
+  const double in_time_s = 300.0 + s.sadcp_time_slack_s;  // as sadcpWindowMean's nearest
+  double nearest_dt = INFINITY, nearest_km = INFINITY, t_near = NAN, t0 = INFINITY, t1 = -INFINITY;
+  int in_time = 0;
+  for (std::size_t k = 0; k < sadcp.profiles(); ++k) {
+    const double t = sadcp.time[k];
+    if (!std::isfinite(t)) continue;
+    t0 = std::min(t0, t);
+    t1 = std::max(t1, t);
+    const double dt = std::max({0.0, win.lo - t, t - win.hi});
+    if (dt < nearest_dt) {
+      nearest_dt = dt;
+      t_near = t;
+    }
+    if (dt > in_time_s) continue;
+    ++in_time;
+    if (std::isfinite(lat) && std::isfinite(sadcp.lat[k]))
+      nearest_km = std::min(
+          nearest_km, std::abs(geodesicDisplacement(lat, lon, sadcp.lat[k], sadcp.lon[k])) / 1000);
+  }
+  char text[400];
+  if (in_time == 0) {
+    const bool days = nearest_dt > 2 * 86400;
+    std::snprintf(text, sizeof text,
+                  "no SADCP profile in %s or within %.0f s of it (virtual_casts.sadcp_time_slack_s "
+                  "+ 300 s): the nearest is at %s, %.1f %s away (the SADCP covers %s to %s)",
+                  where.c_str(), in_time_s, isoTime(t_near).c_str(),
+                  days ? nearest_dt / 86400 : nearest_dt / 3600, days ? "days" : "h",
+                  isoTime(t0).c_str(), isoTime(t1).c_str());
+    return text;
+  }
+  std::snprintf(text, sizeof text,
+                "no SADCP profile in %s within %s km of the station: %d in time, the nearest %.0f "
+                "km away (virtual_casts.sadcp_max_distance_km)",
+                where.c_str(), numberText(s.sadcp_max_distance_km).c_str(), in_time, nearest_km);
+  return text;
+}
+
+/// Why window w has no SADCP: none near it (noNearSadcp), or only profiles
+/// too shallow for the layer.
+std::string noSadcpReason(const SadcpProfiles& sadcp, const ReductionSettings& s,
+                          const CastPlan::Window& win, int w, const SadcpCoverage& cov,
+                          const StationReduction& R) {
   const std::string where = std::string("the ") + windowName(static_cast<CastWindow>(w)) +
                             " window " + isoTime(win.lo) + " - " + isoTime(win.hi);
-  if (cov.short_profiles == 0)
-    return "no SADCP profile in " + where + " within " +
-           std::to_string(static_cast<int>(s.sadcp_max_distance_km)) + " km of the station";
+  if (cov.short_profiles == 0) return noNearSadcp(sadcp, s, win, where, R.lat, R.lon);
   char text[300];
   std::snprintf(text, sizeof text,
                 "the SADCP covers only %.0f-%.0f m of the %.0f-%.0f m layer (%.0f%%, at least "
@@ -1178,8 +1222,8 @@ std::string binsTooFar(const LadcpCast& cast) {
 
 /// Whether window w's virtual cast is usable, from the LADCP's coverage of
 /// the comparison layer and the SADCP side.
-void judgeWindow(const LadcpCast& cast, const ReductionSettings& s, const CastPlan::Window& win,
-                 int w, double coverage,
+void judgeWindow(const LadcpCast& cast, const SadcpProfiles& sadcp, const ReductionSettings& s,
+                 const CastPlan::Window& win, int w, double coverage,
                  const std::string& span, const SadcpCoverage& cov, StationReduction* R) {
   if (coverage < s.min_layer_coverage) {
     R->cast_reason[w] = "LADCP covers only " + std::to_string(static_cast<int>(coverage * 100)) +
@@ -1187,7 +1231,7 @@ void judgeWindow(const LadcpCast& cast, const ReductionSettings& s, const CastPl
     return;
   }
   R->ladcp_ok[w] = true;
-  if (R->cast[w].sadcp_profiles == 0) R->cast_reason[w] = noSadcpReason(s, win, w, cov);
+  if (R->cast[w].sadcp_profiles == 0) R->cast_reason[w] = noSadcpReason(sadcp, s, win, w, cov, *R);
   else R->cast_ok[w] = true;
 }
 
@@ -1256,7 +1300,7 @@ StationReduction reduceStation(const LadcpCast& cast, double declination_deg,
     const Eigen::VectorXd row = windowRow(cast, plan, w, ref, L, op, Nw, layer, &coverage);
     vc.drift = win.drift;
     applyRow(H, row, decl, &vc);
-    judgeWindow(cast, s, win, w, coverage, profileSpan(L, layer, w), cov, &R);
+    judgeWindow(cast, sadcp, s, win, w, coverage, profileSpan(L, layer, w), cov, &R);
   }
   const int mean = static_cast<int>(CastWindow::kMean);
   // a station without SADCP stays usable (its LADCP-only evidence, docs/design.md §14);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "compasscal/io/ctd_cnv.h"
+#include "compasscal/core/navigation.h"
 #include "compasscal/core/enum_names.h"
 #include "compasscal/core/ladcp_cast.h"
 #include "compasscal/reduce/compass_pairs.h"
@@ -118,9 +119,10 @@ void loadRawStation(const RawStationSpec& spec, const RawStationOptions& options
                     RawStation* station);
 
 /// Navigation from a CTD file's per-scan latitude/longitude columns (empty
-/// when it has none).
-struct Navigation;
-Navigation navigationFromCtd(const CtdCast& ctd);
+/// when it has none), screened (screenNavigation: 0 N 0 E, NaN, glitches
+/// left out and counted in `screened`; "scan" rows count from 0; max_gap_s,
+/// s, as reduction.navigation_max_gap_s).
+Navigation navigationFromCtd(const CtdCast& ctd, double max_gap_s = kDefaultNavMaxGapS);
 
 /// Navigation from a CTD file's header position (NMEA latitude/longitude)
 /// over its whole record: the ship taken as on station (no drift).  Empty

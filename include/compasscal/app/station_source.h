@@ -5,6 +5,7 @@
 // so that no file is read twice.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <memory>
 #include <string>
@@ -21,6 +22,9 @@ struct StationInput {
   LadcpCast second;                  ///< the down head's compass
   bool has_own_navigation = false;   ///< navigation: ctd
   Navigation navigation;             ///< the station's own (from its CTD file)
+  std::string ctd_file;              ///< raw route: the CTD file
+  double ctd_header_lat = NAN;       ///< its header's NMEA latitude, deg N (NaN: none)
+  double ctd_header_lon = NAN;       ///< its header's NMEA longitude, deg E (NaN: none)
 };
 
 /// A station as its source yields it: its result so far (number, source,
@@ -53,6 +57,8 @@ class StationSource {
   virtual const SadcpProfiles& sadcp() const = 0;
   /// The cruise's navigation (SADCP, GPS file, or the simulated ship's).
   virtual const Navigation& navigation() const = 0;
+  /// Cruise-wide warnings of the shared inputs (navigation fixes left out).
+  virtual std::vector<std::string> warnings() const { return {}; }
   /// The simulator's truth (simulated cruises; empty otherwise).
   virtual std::vector<TruthRow> truth() const { return {}; }
 };

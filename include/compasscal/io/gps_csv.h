@@ -27,7 +27,8 @@ namespace compasscal {
 /// Read GPS fixes from a CSV file (format above) into Navigation, sorted by
 /// time (a stable sort: equal times keep file order).  Throws
 /// std::runtime_error "path:line: problem" when the file cannot be opened,
-/// the header lacks a time/lat/lon column, a line has too few fields, a time
+/// the header lacks a time/lat/lon column, a line has more or fewer fields
+/// than the header (a decimal comma), a time
 /// or number cannot be parsed, a time zone other than Z is given, a value is
 /// not finite or out of range, there are no fixes, or the file (a regular
 /// file or a pipe) holds more than kMaxGpsCsvFileBytes.

@@ -10,7 +10,8 @@
 //             (tday = 0.0 is Jan 1 00:00 UTC; 12.25 is Jan 13 06:00 UTC)
 //   matdate   1 x profiles (optional): MATLAB datenum, days since year 0
 //             (719529.0 = 1970-01-01 00:00 UTC)
-//   lon, lat  1 x profiles (optional): ship position, deg E / deg N
+//   lon, lat  1 x profiles (optional): ship position, deg E / deg N (the CODAS
+//             fill, beyond 1e37, read as NaN)
 //   notes     struct (optional) of strings: velocity_units ("cm/s"),
 //             tday_info ("2015 decimal year day"), ...
 #pragma once

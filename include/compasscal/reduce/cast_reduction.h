@@ -43,7 +43,7 @@ struct ReductionSettings {
                                   ///< window still count, s (>= 0)
   double sadcp_max_distance_km = 20; ///< SADCP profiles farther from the
                                      ///< station are not used, km (> 0)
-  double nav_max_gap_s = 900.0;   ///< largest navigation gap bridged, s
+  double nav_max_gap_s = kDefaultNavMaxGapS;  ///< largest navigation gap bridged, s (900)
   int min_ensembles = 20;         ///< fewer usable ensembles: station skipped
   double min_layer_coverage = 0.5;///< fraction of the layer the LADCP must cover
   double oscillation_window_s = 300;   ///< smoothing of the flow past the package, s
