@@ -95,7 +95,7 @@ TEST(GpsCsvBadInput, UnprintableBytesAreQuotedPrintable) {
 TEST(GpsCsvBadInput, GarbageLinesNameTheLine) {
   const std::string head = "time,lat,lon\n0,1,2\n";
   expectError(writeCsv("g1.csv", head + "10,abc,2\n"), {"g1.csv:3:", "latitude 'abc'"});
-  expectError(writeCsv("g2.csv", head + "10,1\n"), {"g2.csv:3:", "at least 3", "found 2"});
+  expectError(writeCsv("g2.csv", head + "10,1\n"), {"g2.csv:3:", "2 comma-separated fields, but the header has 3"});
   expectError(writeCsv("g3.csv", head + "yesterday,1,2\n"), {"g3.csv:3:", "time 'yesterday'"});
   expectError(writeCsv("g4.csv", head + "2015-13-01T00:00:00Z,1,2\n"), {"g4.csv:3:", "2015-13-01"});
   expectError(writeCsv("g5.csv", head + "2015-01-13T06:07:54+02:00,1,2\n"), {"g5.csv:3:", "time-zone"});
@@ -113,6 +113,18 @@ TEST(GpsCsvBadInput, GarbageLinesNameTheLine) {
               {"g13.csv:3:", "time '-3e9' is at 1874-12-07T18:40:00Z, not a measurement time"});
   expectError(writeCsv("g14.csv", head + "2201-01-01T00:00:00Z,1,2\n"),
               {"g14.csv:3:", "is at 2201-01-01T00:00:00Z, not a measurement time"});
+}
+
+// A European locale's export: decimal commas in a comma-separated file
+// ("38,5,-28,6" read as lat 38, lon 5 until hunt 2); a row of more or of
+// fewer fields than the header is refused naming the line and both counts.
+TEST(GpsCsvBadInput, RowsOfAnotherFieldCountThanTheHeaderAreRefused) {
+  expectError(writeCsv("comma.csv", "time,lat,lon\n1997-10-19T23:49:59Z,38,5,-28,6\n"),
+              {"comma.csv:2:", "5 comma-separated fields, but the header has 3 (decimal commas?)"});
+  expectError(writeCsv("extra.csv", "time,lat,lon,quality\n10,1,2,1\n11,1,2\n"),
+              {"extra.csv:3:", "3 comma-separated fields, but the header has 4"});
+  expectError(writeCsv("more.csv", "time,lat,lon\n10,1,2\n11,1,2,\n"),
+              {"more.csv:3:", "4 comma-separated fields, but the header has 3"});
 }
 
 }  // namespace

@@ -271,6 +271,23 @@ TEST(SadcpMat, SyntheticLayoutUnitsAndTday) {
   EXPECT_DOUBLE_EQ(s.lat[2], 27.1);
 }
 
+// CODAS writes 1e38 where a profile has no position (the case nav_fill:
+// the station was skipped as "non-finite misfit or sigma", naming nothing):
+// read as NaN, as the netCDF reader does, for the navigation screen to
+// count as "without a position".
+TEST(SadcpMat, FillPositionsReadAsNaN) {
+  SadcpMatOptions o;
+  o.year = 2016;
+  auto f = smallFields();
+  f[4].data = {-79.5, 1e38, -79.7};
+  f[5].data = {26.9, 1e38, 27.1};
+  const SadcpProfiles s = readSadcpMat(writeMat("fill.mat", f), o);
+  EXPECT_DOUBLE_EQ(s.lat[0], 26.9);
+  EXPECT_TRUE(std::isnan(s.lat[1]));
+  EXPECT_TRUE(std::isnan(s.lon[1]));
+  EXPECT_DOUBLE_EQ(s.lon[2], -79.7);
+}
+
 TEST(SadcpMat, SyntheticYearFromNotesAndMetresPerSecond) {
   auto f = smallFields();
   for (int i : {0, 1})
