@@ -131,9 +131,10 @@ TEST(NavigationScreen, LeavesOutWhatNoShipHasAndSaysWhy) {
 }
 
 // A clean track is untouched, and so is a jump across a gap the
-// navigation does not bridge (the simulator's ship between stations, no
-// profiles in transit); the same jump within the gap bound is a glitch of
-// the smaller side.  The simulated cruise's own navigation keeps every fix.
+// navigation does not bridge (no profiles in transit), or one between two
+// tracks longer than a glitch (the simulator's ship jumps from station to
+// station); a jump to 5 fixes (4 min) and back is a glitch, left out.  The
+// simulated cruise's own navigation keeps every fix.
 TEST(NavigationScreen, CleanTracksAndUnbridgedGapsAreKept) {
   Navigation nav = steamingTrack(100);
   screenNavigation(&nav);
@@ -144,12 +145,20 @@ TEST(NavigationScreen, CleanTracksAndUnbridgedGapsAreKept) {
     gap.fixes[k].time += 3600;   // an hour without fixes,
     gap.fixes[k].lat += 0.5;     // 55 km on: 15 m/s
   }
-  Navigation glitch = gap;
+  Navigation bridged = gap;
   screenNavigation(&gap, 900);
   EXPECT_EQ(gap.screened.dropped(), 0);
-  screenNavigation(&glitch, 7200);  // bridged: the 40 fixes after it are the glitch
-  EXPECT_EQ(glitch.screened.too_fast, 40);
-  EXPECT_EQ(glitch.fixes.size(), 60u);
+  screenNavigation(&bridged, 7200);  // 40 min after the jump: a track, not a glitch
+  EXPECT_EQ(bridged.screened.dropped(), 0);
+  Navigation glitch = steamingTrack(100);
+  for (std::size_t k = 40; k < 45; ++k) glitch.fixes[k].lat += 0.5;
+  screenNavigation(&glitch);
+  EXPECT_EQ(glitch.screened.too_fast, 5);
+  EXPECT_EQ(glitch.fixes.size(), 95u);
+  EXPECT_HAS(navigationScreenText(glitch),
+             "first: " + isoTime(kT0 + 60 * 40) + " (row 40: lat " + numberText(trackLat(40) + 0.5) +
+                 ", lon -40) implying ");
+  EXPECT_HAS(navigationScreenText(glitch), " m/s to the fix at " + isoTime(kT0 + 60 * 39));
   const SimulatedCruise sim = simulateCruise(compasscal_test::smallScenario(6, 3000, -2000, 5));
   EXPECT_EQ(sim.navigation.screened.dropped(), 0);
   EXPECT_EQ(sim.navigation.fixes.size(), sim.sadcp.profiles());

@@ -128,8 +128,10 @@ void screenDuplicateTimes(Navigation* nav) {
   nav->fixes = std::move(kept);
 }
 
-/// Runs of fixes joined by speeds <= max_speed_ms; a run with fewer fixes
-/// than each neighbouring run is a glitch, left out, until none is left.
+/// Runs of fixes joined by speeds <= max_speed_ms; a run lasting at most
+/// kMaxGlitchS with fewer fixes than each neighbouring run is a glitch, left
+/// out, until none is left (a longer one is a track of its own: the
+/// simulator's ship jumps between stations).
 /// Fixes more than max_gap_s apart are not compared (positionAt does not
 /// interpolate between them): the runs either side are no neighbours.
 void screenSpeeds(Navigation* nav, double max_speed_ms, double max_gap_s) {
@@ -154,7 +156,8 @@ void screenSpeeds(Navigation* nav, double max_speed_ms, double max_gap_s) {
     bool any = false;
     for (std::size_t r = 0; r < runs; ++r) {
       const bool has_prev = fast[r], has_next = fast[r + 1];
-      drop[r] = (has_prev || has_next) && (!has_prev || size(r) < size(r - 1)) &&
+      const bool brief = f[start[r + 1] - 1].time - f[start[r]].time <= kMaxGlitchS;
+      drop[r] = brief && (has_prev || has_next) && (!has_prev || size(r) < size(r - 1)) &&
                 (!has_next || size(r) < size(r + 1));
       any |= drop[r];
     }
@@ -168,10 +171,11 @@ void screenSpeeds(Navigation* nav, double max_speed_ms, double max_gap_s) {
         continue;
       }
       s.too_fast += static_cast<int>(b - a);
-      const NavFix& before = a > 0 ? f[a - 1] : f[b];
+      const NavFix& other = fast[r] ? f[a - 1] : f[b];  // across the fast boundary
+      const NavFix& own = fast[r] ? f[a] : f[b - 1];
       char why[160];
-      std::snprintf(why, sizeof why, "implying %.0f m/s from the fix at %s, above %.0f m/s",
-                    impliedSpeedMs(before, f[a]), isoTime(before.time).c_str(), max_speed_ms);
+      std::snprintf(why, sizeof why, "implying %.0f m/s to the fix at %s, above %.0f m/s",
+                    impliedSpeedMs(other, own), isoTime(other.time).c_str(), max_speed_ms);
       noteFirst(*nav, f[a], why, &s);
     }
     f = std::move(kept);

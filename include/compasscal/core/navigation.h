@@ -21,6 +21,9 @@ constexpr double kMaxShipSpeedMs = 10.0;
 /// The longest gap between fixes that positionAt bridges by default, s
 /// (reduction.navigation_max_gap_s).
 constexpr double kDefaultNavMaxGapS = 900.0;
+/// The longest a glitch lasts, s: a run of fixes joined to its neighbours
+/// at more than kMaxShipSpeedMs is left out only if this short (10 min).
+constexpr double kMaxGlitchS = 600.0;
 /// Positions this close, m, are one position to the speed test (GPS noise
 /// of fixes a second apart; duplicates of one time within it are kept).
 constexpr double kFixNoiseM = 50.0;
@@ -59,8 +62,9 @@ struct Navigation {
 /// Leave out of nav->fixes the fixes no ship has (docs/design.md §13):
 /// NaN positions, exactly 0 N 0 E, latitude beyond +-90 deg or longitude
 /// beyond +-360 deg, fixes of one time at positions more than kFixNoiseM
-/// apart, and runs of fixes implying a speed above max_speed_ms (m/s) to
-/// each neighbouring run, where those have more fixes (a glitch).  Fixes
+/// apart, and runs of fixes of at most kMaxGlitchS implying a speed above
+/// max_speed_ms (m/s) to each neighbouring run, where those have more fixes
+/// (a glitch).  Fixes
 /// more than max_gap_s (s) apart, which positionAt does not bridge, are not
 /// compared.  Sorts by time (stable) first; records the counts and the
 /// first example in nav->screened.
