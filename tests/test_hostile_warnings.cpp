@@ -55,6 +55,12 @@ TEST(HostileWarnings, EachProducersMessageHasItsKind) {
                         "30-300 m layer (together 30-200 m): LADCP and SADCP compared over the "
                         "SADCP's depths only"),
             "sadcp_partial_layer");  // (new 2026-12-25)
+  EXPECT_EQ(warningKind("x.000: ensemble #701 at byte offset 392811: checksum mismatch (stored "
+                        "0x8DEC, computed 0x8DEB over 559 bytes); ensemble skipped"),
+            "checksum");  // (was "other" until 2026-12-25)
+  EXPECT_EQ(warningKind("x.000: byte offset 9000: no valid ensemble follows the bad one; 561 "
+                        "bytes to the end of the file skipped"),
+            "resync");  // (was "other" until 2026-12-25)
   EXPECT_EQ(warningKind("something new"), "other");
 }
 

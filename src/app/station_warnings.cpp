@@ -21,6 +21,8 @@ const Kind kKinds[] = {
     {"ensembles skipped (checksum)", "checksum", true},
     {"skipped: configuration changed", "pd0_config_change", true},
     {"bytes skipped", "resync", true},
+    {"checksum mismatch (stored", "checksum", true},
+    {"no valid ensemble follows the bad one", "resync", true},
     {"further warnings suppressed", "decoder"},
     {"impossible attitude", "impossible_attitude"},
     {"below correlation", "low_correlation"},
