@@ -10,6 +10,7 @@
 #include <iostream>
 #include <string>
 
+#include "compasscal/app/station_warnings.h"
 #include "compasscal/core/conventions.h"
 #include "compasscal/io/pd0_cast.h"
 #include "compasscal/core/pressure_depth.h"
@@ -568,6 +569,7 @@ struct SynthOptions {
   std::size_t vl_len = 65;
   int yy = 15, month = 1, day = 13, hour = 6, minute = 7, second = 35, hundredths = 95;
   int century = 20;
+  int rtc_hour = -1;  ///< the pre-Y2K clock's hour where it differs from the Y2K's (-1: same)
   std::uint16_t number = 7;
   int pitch_centi = 150, roll_centi = -250;
   std::uint16_t heading_centi = 12345;
@@ -613,7 +615,7 @@ std::vector<unsigned char> synthEnsemble(const SynthOptions& o) {
   b[v + 4] = static_cast<unsigned char>(o.yy);
   b[v + 5] = static_cast<unsigned char>(o.month);
   b[v + 6] = static_cast<unsigned char>(o.day);
-  b[v + 7] = static_cast<unsigned char>(o.hour);
+  b[v + 7] = static_cast<unsigned char>(o.rtc_hour >= 0 ? o.rtc_hour : o.hour);
   b[v + 8] = static_cast<unsigned char>(o.minute);
   b[v + 9] = static_cast<unsigned char>(o.second);
   b[v + 10] = static_cast<unsigned char>(o.hundredths);
@@ -735,4 +737,70 @@ TEST(Pd0Reader, SyntheticEnsembleFieldsClockAndShortLeaders) {
   const LadcpCast cast = pd0ToLadcpCast(f);
   EXPECT_TRUE(std::isnan(cast.u[1]));
   EXPECT_FALSE(cast.looks_down);
+}
+
+namespace {
+std::vector<unsigned char> synthEnsembles(const std::vector<SynthOptions>& each) {
+  std::vector<unsigned char> all;
+  for (const SynthOptions& o : each) {
+    const std::vector<unsigned char> b = synthEnsemble(o);
+    all.insert(all.end(), b.begin(), b.end());
+  }
+  return all;
+}
+}  // namespace
+
+// Both clocks recorded, the pre-Y2K one an hour later in ensembles 2 and 3
+// (as a tool that edits only those bytes leaves them): the Y2K clock is
+// used, and one warning gives the count, the first ensemble and both times.
+TEST(Pd0Reader, DisagreeingRtcAndY2kClocksAreSaidOnce) {
+  SynthOptions same, later;
+  later.rtc_hour = later.hour + 1;
+  const std::vector<unsigned char> b = synthEnsembles({same, later, later});
+  const Pd0File f = decodePd0(b.data(), b.size(), "clocks.000");
+  ASSERT_EQ(f.ensembles.size(), 3u);
+  for (const Pd0Ensemble& e : f.ensembles)
+    EXPECT_NEAR(e.time, utcSeconds(2015, 1, 13, 6, 7, 35.95), 1e-6);  // the Y2K clock
+  ASSERT_EQ(f.report.warnings.size(), 1u);
+  const std::string& w = f.report.warnings[0];
+  EXPECT_NE(w.find("clocks.000: 2 ensembles whose Y2K clock and pre-Y2K real-time clock disagree"),
+            std::string::npos) << w;
+  EXPECT_NE(w.find("first #2: Y2K 2015-01-13 06:07:35.95, RTC 2015-01-13 07:07:35.95)"), std::string::npos) << w;
+  EXPECT_NE(w.find("the Y2K clock is used"), std::string::npos) << w;
+  EXPECT_EQ(warningKind(w), "clock_disagreement");
+  // clocks within the hundredths: nothing said
+  const std::vector<unsigned char> agree = synthEnsembles({same, same});
+  EXPECT_TRUE(decodePd0(agree.data(), agree.size(), "same.000").report.warnings.empty());
+}
+
+// 29 February is a date only in a leap year (2016, 2000; not 2015, 1900):
+// otherwise the invalid-clock path (time NaN, a warning as recorded).
+TEST(Pd0Reader, TwentyNinthFebruaryOnlyInLeapYears) {
+  struct Case {
+    int century, yy;
+    bool valid;
+  };
+  for (const Case c : {Case{20, 16, true}, Case{20, 0, true}, Case{20, 15, false},
+                       Case{19, 0, false}}) {
+    SynthOptions o;
+    o.century = c.century;
+    o.yy = c.yy;
+    o.month = 2;
+    o.day = 29;
+    const std::vector<unsigned char> b = synthEnsemble(o);
+    const Pd0File f = decodePd0(b.data(), b.size(), "feb29.000");
+    ASSERT_EQ(f.ensembles.size(), 1u);
+    const int year = c.century * 100 + c.yy;
+    if (c.valid) {
+      EXPECT_NEAR(f.ensembles[0].time, utcSeconds(year, 2, 29, 6, 7, 35.95), 1e-6) << year;
+      EXPECT_TRUE(f.report.warnings.empty()) << year;
+    } else {
+      EXPECT_TRUE(std::isnan(f.ensembles[0].time)) << year;
+      ASSERT_EQ(f.report.warnings.size(), 1u) << year;
+      EXPECT_NE(f.report.warnings[0].find("real-time clock " + std::to_string(year) +
+                                          "-02-29 06:07:35.95 is not a valid date"),
+                std::string::npos) << f.report.warnings[0];
+      EXPECT_EQ(warningKind(f.report.warnings[0]), "invalid_clock");
+    }
+  }
 }

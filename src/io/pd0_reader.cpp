@@ -22,6 +22,9 @@ constexpr std::size_t kNpos = std::numeric_limits<std::size_t>::max();
 constexpr std::size_t kMaxWarnings = 200;
 constexpr std::size_t kMaxDistinctConfigChanges = 20;  ///< said one by one; the rest together
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// The Y2K and pre-Y2K clocks of an ensemble agree within this (s): both
+/// are written from one clock, so more is an edited or a faulty clock.
+constexpr double kClockAgreementS = 1.0;
 
 using pd0::s16;
 using pd0::u16;
@@ -73,6 +76,8 @@ class Decoder {
   void sayConfigChanges();
   // Seconds since 1970 UTC of the leader's clock, NaN (and a warning) if invalid.
   double decodeClock(const std::uint8_t* v, std::size_t vlen, std::size_t p);
+  // The disagreeing clocks, said once per file (nothing if none).
+  void sayClockDisagreement();
   bool decodeVariable(const Block& var, std::size_t p, Pd0Ensemble* e);
   void decodeProfiles(const BlockList& list, std::size_t p, Pd0Ensemble* e);
   void decodeBottomTrack(const Block& b, std::size_t p, Pd0Ensemble* e);
@@ -95,6 +100,11 @@ class Decoder {
     std::size_t count = 0, first = 0, last = 0, first_offset = 0, last_offset = 0;
   };
   std::vector<ConfigChange> config_changes_;
+  /// Ensembles whose two clocks (Y2K and pre-Y2K RTC, both valid dates)
+  /// differ by more than kClockAgreementS (the Y2K one is used), the first's
+  /// position and its two clocks as recorded.
+  std::size_t clock_disagreements_ = 0, first_disagreement_ = 0;
+  std::string first_clocks_;
   std::vector<std::uint16_t> prefix_;  // running byte sums, built on first resync
 };
 
@@ -232,6 +242,7 @@ void Decoder::run() {
     p = q;
   }
   sayConfigChanges();
+  sayClockDisagreement();
   if (suppressed_ > 0) {
     std::ostringstream s;
     s << src_ << ": " << suppressed_ << " further warnings suppressed";
@@ -439,35 +450,65 @@ void Decoder::sayConfigChanges() {
   }
 }
 
+namespace {
+/// One recorded clock's fields (year in full).
+struct ClockFields {
+  int year, month, day, hour, minute, sec, hund;
+};
+
+bool leapYear(int year) { return (year % 4 == 0 && year % 100 != 0) || year % 400 == 0; }
+
+/// A date and time that exists: 29 February only in a leap year.
+bool validClock(const ClockFields& c) {
+  static const int kDays[12] = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+  if (c.year > 2200 || c.month < 1 || c.month > 12 || c.day < 1) return false;
+  const int days = kDays[c.month - 1] + (c.month == 2 && leapYear(c.year) ? 1 : 0);
+  return c.day <= days && c.hour <= 23 && c.minute <= 59 && c.sec <= 59 && c.hund <= 99;
+}
+
+double clockSeconds(const ClockFields& c) {
+  return utcSeconds(c.year, c.month, c.day, c.hour, c.minute, c.sec + c.hund * 0.01);
+}
+
+/// As recorded, zero-padded: 2015-13-12 09:07:51.01
+std::string clockText(const ClockFields& c) {
+  char clock[64];
+  std::snprintf(clock, sizeof clock, "%04d-%02d-%02d %02d:%02d:%02d.%02d", c.year, c.month, c.day,
+                c.hour, c.minute, c.sec, c.hund);
+  return clock;
+}
+}  // namespace
+
 double Decoder::decodeClock(const std::uint8_t* v, std::size_t vlen, std::size_t p) {
   using V = pd0::VariableLeader;
   const std::uint8_t* rtc = v + V::kRtc;
-  int year = -1;
-  int month = rtc[1], day = rtc[2], hour = rtc[3], minute = rtc[4], sec = rtc[5],
-      hund = rtc[6];
+  const ClockFields pre{rtc[0] < 80 ? 2000 + rtc[0] : 1900 + rtc[0],  // RDI 2-digit year, pivot 1980
+                        rtc[1], rtc[2], rtc[3], rtc[4], rtc[5], rtc[6]};
+  ClockFields c = pre;
   const std::uint8_t* y2k = v + V::kRtcY2k;
-  if (vlen >= V::kBytes && y2k[0] >= 19 && y2k[0] <= 21) {
-    year = y2k[0] * 100 + y2k[1];
-    month = y2k[2];
-    day = y2k[3];
-    hour = y2k[4];
-    minute = y2k[5];
-    sec = y2k[6];
-    hund = y2k[7];
-  } else {
-    const int yy = rtc[0];
-    year = yy < 80 ? 2000 + yy : 1900 + yy;  // RDI 2-digit year, pivot 1980
-  }
-  static const int kDays[12] = {31, 29, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
-  if (year > 2200 || month < 1 || month > 12 || day < 1 || day > kDays[month - 1] ||
-      hour > 23 || minute > 59 || sec > 59 || hund > 99) {
-    char clock[64];  // as recorded, zero-padded: 2015-13-12 09:07:51.01
-    std::snprintf(clock, sizeof clock, "%04d-%02d-%02d %02d:%02d:%02d.%02d", year, month, day,
-                  hour, minute, sec, hund);
-    warn(at(p) + "real-time clock " + clock + " is not a valid date; time set to NaN");
+  const bool has_y2k = vlen >= V::kBytes && y2k[0] >= 19 && y2k[0] <= 21;
+  if (has_y2k) c = {y2k[0] * 100 + y2k[1], y2k[2], y2k[3], y2k[4], y2k[5], y2k[6], y2k[7]};
+  if (!validClock(c)) {
+    warn(at(p) + "real-time clock " + clockText(c) + " is not a valid date; time set to NaN");
     return kNaN;
   }
-  return utcSeconds(year, month, day, hour, minute, sec + hund * 0.01);
+  const double t = clockSeconds(c);
+  if (has_y2k && validClock(pre) && std::fabs(t - clockSeconds(pre)) > kClockAgreementS &&
+      clock_disagreements_++ == 0) {
+    first_disagreement_ = position_;
+    first_clocks_ = "Y2K " + clockText(c) + ", RTC " + clockText(pre);
+  }
+  return t;
+}
+
+void Decoder::sayClockDisagreement() {
+  if (clock_disagreements_ == 0) return;
+  std::ostringstream s;
+  s << src_ << ": " << clock_disagreements_
+    << " ensembles whose Y2K clock and pre-Y2K real-time clock disagree by more than "
+    << kClockAgreementS << " s (first #" << first_disagreement_ << ": " << first_clocks_
+    << "); the Y2K clock is used";
+  rep_.warnings.push_back(s.str());
 }
 
 bool Decoder::decodeVariable(const Block& var, std::size_t p, Pd0Ensemble* e) {
