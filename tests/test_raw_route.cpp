@@ -750,3 +750,88 @@ TEST(RawRoute, CtdPressureInTheWrongUnitIsSeenInTheDepthRate) {
       EXPECT_EQ(warningKind(w), "depth_rate_scale");
     }
 }
+
+namespace {
+/// Move every ensemble's clocks (pre-Y2K and Y2K) of the PD0 file at path
+/// by shift_s, as a clock set to another time records them.
+void shiftPd0Clocks(const std::string& path, double shift_s) {
+  editPd0(path, [&](std::vector<std::uint8_t>& b, const Pd0File& f) {
+    for (const Pd0Ensemble& e : f.ensembles)
+      pd0test::editDataType(&b, e.byte_offset, pd0::kVariableLeaderId, [&](std::uint8_t* v) {
+        int y, mo, d, h, mi;
+        double sec;
+        utcCivil(e.time + shift_s, &y, &mo, &d, &h, &mi, &sec);
+        const int whole = static_cast<int>(sec), hund = static_cast<int>(std::lround((sec - whole) * 100));
+        const int f7[7] = {y % 100, mo, d, h, mi, whole, std::min(hund, 99)};
+        for (int k = 0; k < 7; ++k) {
+          v[pd0::VariableLeader::kRtc + k] = static_cast<std::uint8_t>(f7[k]);
+          v[pd0::VariableLeader::kRtcY2k + 1 + k] = static_cast<std::uint8_t>(f7[k]);
+        }
+        v[pd0::VariableLeader::kRtcY2k] = static_cast<std::uint8_t>(y / 100);
+      });
+  });
+}
+
+CruiseResult runWithCtdTime(const std::string& path, CnvTimeReference ctd_time) {
+  CruiseConfig c = readCruiseConfig(path);
+  compasscal_test::withoutModelChoice(&c);
+  c.raw.head = LadcpHead::kBoth;
+  c.raw.ctd_time = ctd_time;
+  c.raw.max_lag_s = 3600;
+  return runCruise(c, RunOptions{});
+}
+}  // namespace
+
+// Both heads' clocks 30 min ahead of UTC (set to another time zone), the
+// CTD's right.  With the CTD's times NMEA UTC (time_reference nmea_utc) the
+// lag found is the clock's, the station says its LADCP clock is off UTC,
+// and its windows meet the SADCP and the navigation of their true (UTC)
+// times: the cast start, the SADCP velocity and the ship's drift of every
+// virtual cast are the unshifted run's.  Before, they were matched 30 min
+// late without a word.  With the PC's clock (System UTC) which clock is off
+// is unknown: said, nothing moved (the cast starts 30 min late).
+TEST(RawRoute, LadcpClockOffUtcIsMatchedOnTheCtdsNmeaClock) {
+  REQUIRE_SHARED();
+  const double ahead_s = 1800;
+  const SmallRawCruise clean("clock_utc_0");
+  const SmallRawCruise local("clock_utc_local");
+  int shifted = 0;
+  for (const auto& f : std::filesystem::directory_iterator(local.dir + "/raw"))
+    if (f.path().extension() == ".000") {
+      shiftPd0Clocks(f.path().string(), ahead_s);
+      ++shifted;
+    }
+  ASSERT_EQ(shifted, 6);  // three stations, two heads
+  const CruiseResult A = runWithCtdTime(clean.dir + "/cruise.yaml", CnvTimeReference::kNmeaUtc);
+  const CruiseResult B = runWithCtdTime(local.dir + "/cruise.yaml", CnvTimeReference::kNmeaUtc);
+  ASSERT_EQ(A.stations.size(), B.stations.size());
+  for (std::size_t i = 0; i < A.stations.size(); ++i) {
+    const StationResult& a = A.stations[i];
+    const StationResult& b = B.stations[i];
+    ASSERT_FALSE(a.skipped || b.skipped) << a.skip_reason << b.skip_reason;
+    EXPECT_EQ(warningsWith(a, "off UTC"), 0);
+    EXPECT_NEAR(b.lag_s, a.lag_s - ahead_s, 0.5);
+    ASSERT_EQ(warningsWith(b, "while the CTD's times are NMEA UTC (timeS from '* NMEA UTC (Time)'): "
+                              "the LADCP's clock is off UTC by " + numberText(-b.lag_s) + " s (ahead"),
+              1) << b.number;
+    EXPECT_NEAR(b.reduction.t_start, a.reduction.t_start + a.lag_s, 0.5) << b.number;  // (the CTD clock)
+    for (int w = 0; w < 3; ++w) {
+      const VirtualCast& va = a.reduction.cast[w];
+      const VirtualCast& vb = b.reduction.cast[w];
+      EXPECT_NEAR(std::abs(vb.sadcp - va.sadcp), 0.0, 0.005) << b.number << " window " << w;
+      EXPECT_NEAR(std::abs(vb.drift - va.drift), 0.0, 0.005) << b.number << " window " << w;
+    }
+  }
+  for (const StationResult& st : B.stations)
+    for (const std::string& w : st.warnings)
+      if (w.find("off UTC") != std::string::npos) {
+        EXPECT_EQ(warningKind(w), "clock_off_utc");
+      }
+  const CruiseResult C = runWithCtdTime(local.dir + "/cruise.yaml", CnvTimeReference::kSystemUtc);
+  ASSERT_EQ(C.stations.size(), A.stations.size());
+  for (std::size_t i = 0; i < C.stations.size(); ++i) {
+    if (C.stations[i].skipped) continue;
+    EXPECT_EQ(warningsWith(C.stations[i], "one of the two clocks is off UTC by about "), 1);
+    EXPECT_NEAR(C.stations[i].reduction.t_start, A.stations[i].reduction.t_start + ahead_s, 1.0);
+  }
+}

@@ -671,6 +671,50 @@ void packageDepths(const RawStationSpec& spec, const RawStationOptions& opt,
                           " s (bad_flag or missing scans): no depth");
 }
 
+/// Where the CTD's scan times come from the ship's GPS, what says so (the
+/// timeQ column, the "* NMEA UTC (Time)" reference, a "# start_time" noted
+/// "[NMEA time, ...]"); "" where they do not (a PC's or the instrument's
+/// clock, no better known than the LADCP's).
+std::string ctdNmeaUtcBasis(const CtdCast& c) {
+  if (c.scan_time_column == "timeQ") return "the timeQ column (NMEA seconds)";
+  if (c.scan_time_column != "timeS" && c.scan_time_column != "timeJ") return "";
+  if (c.start_time_source == "NMEA UTC") return c.scan_time_column + " from '* NMEA UTC (Time)'";
+  if (c.start_time_source == "start_time" && c.start_time_note.find("NMEA") != std::string::npos)
+    return c.scan_time_column + " from '# start_time' [" + c.start_time_note + "]";
+  return "";
+}
+
+/// A LADCP-CTD lag beyond kMaxUtcLagS is no drift of two clocks set alike
+/// but one clock set to another time (local time, a wrong time zone).  Where
+/// the CTD's times are NMEA UTC, the LADCP's is the one off: its ensembles
+/// (both heads) move onto the CTD's clock, the SADCP's and the
+/// navigation's, after the depths are taken at the lag (docs/design.md §13).
+/// Otherwise which clock is off is unknown: said, nothing moved.
+void noteClockOffUtc(const std::string& main_file, RawStation* R) {
+  if (!(std::fabs(R->lag_s) > kMaxUtcLagS)) return;
+  const std::string basis = ctdNmeaUtcBasis(R->ctd);
+  const std::string lag = "LADCP-CTD lag " + numberText(R->lag_s) + " s (t_ctd = t_ladcp + lag) "
+                          "beyond +-" + numberText(kMaxUtcLagS) + " s";
+  if (basis.empty()) {
+    R->warnings.push_back(main_file + ": " + lag + ", and the CTD's times are not NMEA UTC (" +
+                          (R->ctd.start_time_source.empty() ? std::string("no reference time")
+                                                            : R->ctd.start_time_source) +
+                          "): one of the two clocks is off UTC by about " +
+                          numberText(std::fabs(R->lag_s)) +
+                          " s, which one is not known; the SADCP and navigation are matched on "
+                          "the LADCP's clock (check both)");
+    return;
+  }
+  for (double& t : R->cast.time) t += R->lag_s;
+  if (R->has_second)
+    for (double& t : R->second.time) t += R->lag_s;
+  R->warnings.push_back(main_file + ": " + lag + " while the CTD's times are NMEA UTC (" + basis +
+                        "): the LADCP's clock is off UTC by " + numberText(std::fabs(R->lag_s)) +
+                        " s (" + (R->lag_s < 0 ? "ahead" : "behind") +
+                        ": set to local time?); its ensembles are matched to the SADCP and "
+                        "navigation on the CTD's clock (moved by " + numberText(R->lag_s) + " s)");
+}
+
 /// Every file of the station that is given but absent, named at once (a
 /// pattern's station whose PD0 and CNV are both missing said only the CNV);
 /// a path that cannot be resolved (a symbolic link loop, a folder without
@@ -731,6 +775,7 @@ void loadRawStation(const RawStationSpec& spec, const RawStationOptions& opt, Ra
   loadOtherHead(spec, opt, lat, main_serial, &R);
   alignClocks(spec, opt, main_file, ctd, &R);
   packageDepths(spec, opt, main_file, ctd.depth, &R);
+  noteClockOffUtc(main_file, &R);
 }
 
 }  // namespace compasscal

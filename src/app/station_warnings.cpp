@@ -38,6 +38,7 @@ const Kind kKinds[] = {
     {"is not a valid date; time set to NaN", "invalid_clock"},
     {"ensembles without a valid clock", "invalid_clock"},
     {"pre-Y2K real-time clock disagree", "clock_disagreement"},
+    {"off UTC by", "clock_off_utc"},
     {"in gaps of the CTD record's depths", "ctd_depth_gaps"},
     {"with a pressure spike", "ctd_pressure_spikes"},
     {"pressure constant at", "ctd_pressure_stuck", true},

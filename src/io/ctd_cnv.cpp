@@ -247,7 +247,11 @@ void parseHeaderLine(const std::string& line, CnvReadState* st, CtdCast* cast) {
   } else if (startsWith(line, "* System UTC")) {
     cast->system_utc = parseSeabirdTime(valueAfterEquals(line));
   } else if (startsWith(line, "# start_time")) {
-    cast->header_start_time = parseSeabirdTime(valueAfterEquals(line));
+    const std::string value = valueAfterEquals(line);
+    cast->header_start_time = parseSeabirdTime(value);
+    const std::size_t open = value.find('['), close = value.rfind(']');
+    if (open != std::string::npos && close != std::string::npos && close > open)
+      cast->start_time_note = trim(value.substr(open + 1, close - open - 1));
   } else if (startsWith(line, "# nquan")) {
     st->nquan = headerCount(line, *st, "# nquan", 10000);
   } else if (startsWith(line, "# nvalues")) {
@@ -409,9 +413,11 @@ void scanTimes(const CnvColumns& col, CtdCast* cast) {
   const std::size_t nc = cast->column_names.size(), ns = cast->values.size() / nc;
   cast->time.assign(ns, kNaN);
   if (col.time_q >= 0) {
+    cast->scan_time_column = "timeQ";
     for (std::size_t i = 0; i < ns; ++i)
       cast->time[i] = kEpoch2000 + cast->values[i * nc + static_cast<std::size_t>(col.time_q)];
   } else if (col.time_j >= 0 && std::isfinite(cast->start_time)) {
+    cast->scan_time_column = "timeJ";
     // timeJ is the 1-based day of the year (Jan 1 00:00 = 1.0) of the
     // reference time's year; a value far below the reference's day means the
     // cast crossed into the next year.
@@ -425,6 +431,7 @@ void scanTimes(const CnvColumns& col, CtdCast* cast) {
       cast->time[i] = (j < ref_day - 300.0 ? next_jan1 : jan1) + (j - 1.0) * kSecondsPerDay;
     }
   } else if (col.time_s >= 0 && std::isfinite(cast->start_time)) {
+    cast->scan_time_column = "timeS";
     for (std::size_t i = 0; i < ns; ++i) cast->time[i] = cast->start_time + cast->elapsed_s[i];
   }
 }

@@ -37,6 +37,12 @@ const std::vector<EnumName<LadcpHead>>& enumNames(LadcpHead);
 enum class UpCompass { kOwn, kDown };
 const std::vector<EnumName<UpCompass>>& enumNames(UpCompass);
 
+/// A LADCP-CTD lag beyond this (s, 10 min) is a clock set to another time,
+/// not the drift of two clocks set alike: where the CTD's times are NMEA
+/// UTC, the LADCP's ensembles are matched to the SADCP and navigation on
+/// the CTD's clock (station warning clock_off_utc).
+constexpr double kMaxUtcLagS = 600;
+
 struct RawStationOptions {
   LadcpHead head = LadcpHead::kDown;
   UpCompass up_compass = UpCompass::kOwn;  ///< head both only

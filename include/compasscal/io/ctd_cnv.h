@@ -49,6 +49,13 @@ struct CtdCast {
   /// Which header line start_time came from: "start_time", "System UTC",
   /// "NMEA UTC" or "" when none.
   std::string start_time_source;
+  /// The note in brackets after "# start_time" as written ("NMEA time,
+  /// header", "System UTC, header", "Instrument's time stamp, header"; ""
+  /// if none): which clock Sea-Bird's Data Conversion took it from.
+  std::string start_time_note;
+  /// The column the scans' times came from: "timeQ" (NMEA seconds since
+  /// 2000), "timeJ", "timeS", or "" when none.
+  std::string scan_time_column;
   double header_start_time = kNaN;  ///< "# start_time", UTC s (NaN if absent)
   double system_utc = kNaN;         ///< "* System UTC", UTC s (NaN if absent)
   double nmea_utc = kNaN;           ///< "* NMEA UTC (Time)", UTC s (NaN if absent)
