@@ -611,3 +611,14 @@ TEST(HostileCli, AFullDiskAtTheNetcdfOutputsIsAnErrorNotACrash) {
         << kb << " kB: " << text;
   }
 }
+
+// --jobs -1 printed a 300-digit upper bound: the range is 0 to 1024.
+TEST(HostileCli, JobsOutOfRangeGivesTheRange) {
+  for (const char* v : {"-1", "1025"}) {
+    const CliResult r = cli(std::string("run nothing.yaml --jobs ") + v);
+    EXPECT_EQ(r.rc, 2) << r.out;
+    EXPECT_NE(r.out.find(std::string("--jobs: Value ") + v + " not in range 0 to 1024"),
+              std::string::npos) << r.out;
+    EXPECT_LT(r.out.size(), 200u) << r.out;
+  }
+}

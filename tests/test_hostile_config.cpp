@@ -344,3 +344,41 @@ TEST(HostileConfig, OscillationHarmonicsIsFirstSecondOrAuto) {
   EXPECT_FALSE(s.IsValid(&why));
   EXPECT_HAS(why, "oscillation_harmonics must be first, second or auto");
 }
+
+// head: both without up files was caught per station only (every station
+// skipped, exit 4): a config error naming the pattern or the station
+// entries.  head: down with up files is a cruise note (they give the
+// compass comparison only); head: both with both files says nothing.
+TEST(HostileConfig, HeadBothWithoutUpFilesNamesTheEntries) {
+  EXPECT_HAS(errorOf(rawInputs("head: both, pattern: {down: \"{station}m.000\", "
+                               "ctd: \"{station}.cnv\", stations: [1, 3]}")),
+             "key 'inputs.ladcp.pattern.up': inputs.ladcp.head is both: give the up-looking "
+             "head's file pattern");
+  EXPECT_HAS(errorOf(rawInputs("head: both, stations: [{station: 4, down: a.000, ctd: c.cnv}, "
+                               "{station: 5, down: a.000, up: b.000, ctd: c.cnv}, "
+                               "{station: 6, down: b.000, ctd: c.cnv}]")),
+             "key 'inputs.ladcp.stations': inputs.ladcp.head is both but these entries lack a "
+             "file for it: stations[0] (station 4: no up), stations[2] (station 6: no up)");
+  const CruiseConfig down = cruiseConfigFromText(
+      rawInputs("head: down, stations: [{station: 4, down: a.000, up: b.000, ctd: c.cnv}]"),
+      "test.yaml", folder());
+  ASSERT_EQ(down.notes.size(), 1u);
+  EXPECT_HAS(down.notes[0], "inputs.ladcp.head is down: the up files given (1 stations) serve the "
+                            "compass comparison and the heads' statistics only, not the shear");
+  const CruiseConfig both = cruiseConfigFromText(
+      rawInputs("head: both, stations: [{station: 4, down: a.000, up: b.000, ctd: c.cnv}]"),
+      "test.yaml", folder());
+  EXPECT_TRUE(both.notes.empty());
+}
+
+// down_minutes: ~ took the default silently: a key given a YAML null is
+// refused, naming it, whatever its type; an empty section stays allowed.
+TEST(HostileConfig, KeyWithANullValueIsRefusedNamingIt) {
+  for (const char* v : {"~", "null", ""})
+    EXPECT_HAS(errorOf(kInputs + "virtual_casts: {down_minutes: " + v + "}\n"),
+               "test.yaml: key 'virtual_casts.down_minutes': has no value (a YAML null");
+  EXPECT_HAS(errorOf(kInputs + "model: {joint: {enabled: ~}}\n"), "key 'model.joint.enabled': has no value");
+  EXPECT_HAS(errorOf(rawInputs("head: ~, stations: [{station: 4, down: a.000, ctd: c.cnv}]")),
+             "key 'inputs.ladcp.head': has no value");
+  EXPECT_EQ(errorOf(kInputs + "virtual_casts:\nreduction: {}\n"), "(accepted)");
+}

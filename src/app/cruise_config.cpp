@@ -231,6 +231,22 @@ void readCardSettings(const YamlMap& m, CruiseConfig* c) {
   q.finish();
 }
 
+/// head down (up) with up (down) files given: those files give the compass
+/// comparison and the heads' statistics only, not shear (a note, since a
+/// down-only run of a dual-head cruise is a fair choice).
+void noteUnprocessedHead(CruiseConfig* c) {
+  if (c->raw.head == LadcpHead::kBoth) return;
+  const bool down = c->raw.head == LadcpHead::kDown;
+  int n = 0;
+  for (const RawStationSpec& r : c->raw_stations) n += !(down ? r.up : r.down).empty();
+  if (n == 0) return;
+  const std::string other = down ? "up" : "down";
+  c->notes.push_back("inputs.ladcp.head is " + std::string(enumName(c->raw.head)) + ": the " +
+                     other + " files given (" + std::to_string(n) + " stations) serve the " +
+                     "compass comparison and the heads' statistics only, not the shear; head: "
+                     "both uses both heads");
+}
+
 /// inputs.ladcp with format pd0: the head and the files of each station.
 void parseRawStations(const YamlMap& l, const std::string& file, const std::string& folder,
                       CruiseConfig* out) {
@@ -260,6 +276,12 @@ void parseRawStations(const YamlMap& l, const std::string& file, const std::stri
           pm.fail(key, "'" + pat + "' has no {station}, {station:02d} or {station:03d}: "
                        "every station would read the same file");
     if (!pd.empty() && pd == pu) pm.fail("up", "the same file pattern as down");
+    if (c.raw.head != LadcpHead::kUp && pd.empty())
+      pm.fail("down", std::string("inputs.ladcp.head is ") + enumName(c.raw.head) +
+                          ": give the down-looking head's file pattern");
+    if (c.raw.head != LadcpHead::kDown && pu.empty())
+      pm.fail("up", std::string("inputs.ladcp.head is ") + enumName(c.raw.head) +
+                        ": give the up-looking head's file pattern (or head: down)");
     pm.finish();
     auto fill = [](const std::string& pat, int n) {
       std::string out = pat;
@@ -284,6 +306,7 @@ void parseRawStations(const YamlMap& l, const std::string& file, const std::stri
     }
   } else {
     int k = 0;
+    std::string lacking;  // the entries without a file of a processed head
     for (const YAML::Node* sn : l.list("stations")) {
       YamlMap sm(*sn, file, "inputs.ladcp.stations[" + std::to_string(k++) + "]");
       RawStationSpec r;
@@ -298,11 +321,11 @@ void parseRawStations(const YamlMap& l, const std::string& file, const std::stri
       if (sm.has("up")) r.up = resolvePath(folder, sm.text("up", ""));
       r.ctd = resolvePath(folder, sm.requiredText("ctd"));
       if (r.down.empty() && r.up.empty()) sm.fail("down", "give the down and/or up PD0 file");
-      if ((c.raw.head != LadcpHead::kUp && r.down.empty()) ||
-          (c.raw.head != LadcpHead::kDown && r.up.empty()))
-        sm.fail(c.raw.head == LadcpHead::kUp ? "up" : "down",
-                std::string("inputs.ladcp.head is ") + enumName(c.raw.head) +
-                    " but this station lacks a file for it");
+      const bool lacks_down = c.raw.head != LadcpHead::kUp && r.down.empty();
+      if (lacks_down || (c.raw.head != LadcpHead::kDown && r.up.empty()))
+        lacking += (lacking.empty() ? "" : ", ") + std::string("stations[") +
+                   std::to_string(k - 1) + "] (station " + std::to_string(r.station) + ": no " +
+                   (lacks_down ? "down" : "up") + ")";
       sm.finish();
       if (!r.down.empty() && (r.down == r.up || sameFile(r.down, r.up)))
         sm.fail("up", "the same file as down (" + r.down + ")");
@@ -311,8 +334,12 @@ void parseRawStations(const YamlMap& l, const std::string& file, const std::stri
       checkFile("stations", r.ctd);
       c.raw_stations.push_back(r);
     }
+    if (!lacking.empty())
+      l.fail("stations", std::string("inputs.ladcp.head is ") + enumName(c.raw.head) +
+                             " but these entries lack a file for it: " + lacking);
   }
   if (c.raw_stations.empty()) l.fail("stations", "no stations listed (stations or pattern)");
+  noteUnprocessedHead(&c);
   c.ladcp_pattern = l.has("pattern") ? "pattern" : "stations";
 }
 

@@ -792,6 +792,7 @@ void putInStationOrder(CruiseResult* R, const std::vector<std::size_t>& order) {
 CruiseResult runCruise(const CruiseConfig& config, const RunOptions& options) {
   CruiseResult R;
   R.config = config;
+  R.warnings = config.notes;
   Navigation navigation;
   std::vector<TruthRow> simulated_truth;
   std::vector<StationInput> inputs = loadAndReduce(&R, options, &navigation, &simulated_truth);

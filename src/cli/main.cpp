@@ -51,6 +51,9 @@ constexpr int kExitDataError = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitNotConverged = 3;
 constexpr int kExitNothingUsable = 4;
+/// --jobs above this is no machine's core count (a typo, a negative number
+/// read as unsigned): refused with the range.
+constexpr int kMaxJobs = 1024;
 
 /// A problem with the command's arguments (exit 2).
 class UsageError : public std::runtime_error {
@@ -393,7 +396,7 @@ int main(int argc, char** argv) {
                   "threads over stations (one config) or cruises at once (several), and "
                   "processes drawing the figures (up to 2) or the cruises' reports; "
                   "0 = the machine's cores")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, kMaxJobs));
   run->add_flag("--quiet", quiet, "no progress line");
   auto* sim = app.add_subcommand("simulate", "simulate a cruise into files");
   sim->add_option("scenario", scenario, "scenario YAML")->required();

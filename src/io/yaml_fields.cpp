@@ -56,8 +56,13 @@ void YamlMap::fail(const std::string& key, const std::string& msg) const {
 
 bool YamlMap::has(const std::string& key) const {
   impl_->read.insert(key);
-  return impl_->node && impl_->node.IsMap() && impl_->node[key] &&
-         !impl_->node[key].IsNull();
+  if (!impl_->node || !impl_->node.IsMap() || !impl_->node[key]) return false;
+  // a key written without its value (~, null, nothing after the colon) is
+  // no request for the default: refused, naming it
+  if (impl_->node[key].IsNull())
+    fail(key, "has no value (a YAML null: ~, null or nothing after the colon); give a value or "
+              "leave the key out for the default");
+  return true;
 }
 
 const YAML::Node& YamlMap::node(const std::string& key) const {

@@ -55,6 +55,9 @@ const std::vector<EnumName<NavigationSource>>& enumNames(NavigationSource);
 /// Everything one run needs, validated before any work starts.
 struct CruiseConfig {
   std::string file;                 ///< the YAML file ("" for in-memory)
+  /// What reading the config noticed that is no error (files of a head
+  /// not processed): the run carries them as cruise warnings.
+  std::vector<std::string> notes;
   std::string folder;               ///< relative paths are resolved from here
   std::string cruise = "cruise";
   // inputs: files, or a scenario simulated in memory

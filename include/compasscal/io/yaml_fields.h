@@ -32,6 +32,8 @@ class YamlMap {
   YamlMap(const YamlMap&) = delete;
   YamlMap& operator=(const YamlMap&) = delete;
 
+  /// Whether key is given; a key given a YAML null (~, null, nothing after
+  /// the colon) is refused (ConfigError naming it), not taken as absent.
   bool has(const std::string& key) const;
   double number(const std::string& key, double fallback) const;
   double requiredNumber(const std::string& key) const;
