@@ -16,7 +16,10 @@
 #include <regex>
 #include <sstream>
 
+#include "compasscal/app/cruise_config.h"
+#include "compasscal/app/cruise_run.h"
 #include "compasscal/io/codas_netcdf.h"
+#include "compasscal/io/folder_lock.h"
 #include "compasscal/io/pd0_reader.h"
 #include "fixtures.h"
 
@@ -621,4 +624,40 @@ TEST(HostileCli, JobsOutOfRangeGivesTheRange) {
               std::string::npos) << r.out;
     EXPECT_LT(r.out.size(), 200u) << r.out;
   }
+}
+
+// Two runs into one --out at once left a mix of both cruises' files.  A
+// folder locked by a run (here, this test holding the lock) refuses a
+// second run, a batch and an apply into it at once, exit 2, naming the
+// folder, nothing written; a run's own lock survives its folder's swap
+// (the new outputs keep the held lock file), and it leaves no folder where
+// it failed before writing.
+TEST(HostileCli, ARunIntoALockedFolderIsRefusedAtOnce) {
+  using namespace compasscal;
+  const std::string raw = simulatedRaw("locked", 3, 5, "{forward: [2000, 2000], starboard: [0, 0]}");
+  const std::string out = raw + "/../out", cfg = raw + "/cruise.yaml";
+  {
+    const FolderLock held(out);
+    for (const std::string& args :
+         {"run " + cfg + " --quiet --out " + out, "run " + cfg + " " + cfg + " --quiet --out " + out,
+          "apply " + cfg + " --from " + raw + " --out " + out}) {
+      const CliResult r = cli(args);
+      EXPECT_EQ(r.rc, 2) << args << "\n" << r.out;
+      EXPECT_HAS(r.out, out + ": another compasscal run is writing into this folder");
+    }
+    std::vector<std::string> names;
+    for (const auto& e : std::filesystem::directory_iterator(out))
+      names.push_back(e.path().filename().string());
+    EXPECT_EQ(names, std::vector<std::string>{std::string(kFolderLockName)});  // nothing written
+  }
+  ASSERT_EQ(cli("run " + cfg + " --quiet --out " + out).rc, 0);
+  // the lock file of the swapped-in folder is the one a run holds throughout
+  CruiseConfig c = readCruiseConfig(cfg);
+  const FolderLock mine(out);
+  writeRunOutputs(runCruise(c, RunOptions{}), out);
+  EXPECT_THROW(FolderLock again(out), FolderBusyError);
+  // a lock on a folder it made, released with nothing written: no folder left
+  const std::string fresh = out + "_fresh";
+  { const FolderLock l(fresh); }
+  EXPECT_FALSE(std::filesystem::exists(fresh));
 }

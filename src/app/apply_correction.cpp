@@ -9,6 +9,7 @@
 #include <map>
 #include <set>
 
+#include "compasscal/io/folder_lock.h"
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/core/conventions.h"
 #include "compasscal/core/enum_names.h"
@@ -135,6 +136,7 @@ AppliedFile patchFile(int station, const std::string& head, const std::string& i
 
 /// The folder must be none of the inputs' folders (nor the config's).
 void checkOutFolder(const CruiseConfig& c, const std::string& out) {
+  if (out.empty()) throw ConfigError("apply: --out is required");
   fs::path o = fs::weakly_canonical(fs::absolute(out));
   if (o.filename().empty()) o = o.parent_path();  // "DIR/"
   std::set<fs::path> inputs;
@@ -270,8 +272,8 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
   if (c.ladcp_format != LadcpFormat::kPd0 || c.raw_stations.empty())
     throw ConfigError("apply: " + (c.file.empty() ? std::string("the config") : c.file) +
                       " has no raw PD0 inputs (inputs.ladcp.format pd0): nothing to correct");
-  if (opt.out_folder.empty()) throw ConfigError("apply: --out is required");
-  checkOutFolder(c, opt.out_folder);
+  checkOutFolder(c, opt.out_folder);  // (--out given, not an input's folder)
+  const FolderLock lock(opt.out_folder);  // one apply (or run) writing there at a time
   const RunOutputFolder run = readRunOutputFolder(opt.from_folder);
   ApplyReport rep;
   const CorrectionModel cruise_model = opt.model_given ? opt.model : recommendedModel(run);

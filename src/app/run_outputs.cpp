@@ -13,6 +13,7 @@
 #include "compasscal/app/station_warnings.h"
 #include "compasscal/core/printable_text.h"
 #include "compasscal/io/atomic_file.h"
+#include "compasscal/io/folder_lock.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/report/tool_exports.h"
 
@@ -835,7 +836,7 @@ std::vector<std::string> foreignEntries(const std::string& folder) {
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator(folder, ec)) {
     const std::string name = e.path().filename().string();
-    bool ours = false;
+    bool ours = name == kFolderLockName;  // (carried by carryFolderLock, kept in place)
     for (const char* o : kOutputNames) ours |= name == o;
     if (!ours) out.push_back(name);
   }
@@ -867,6 +868,7 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
     std::filesystem::remove_all(staging, ec);
     throw;
   }
+  carryFolderLock(folder, staging);
   const std::vector<std::string> foreign = foreignEntries(folder);
   if (!moveEntries(foreign, folder, staging)) {
     std::filesystem::remove_all(staging, ec);

@@ -24,6 +24,7 @@
 #include <iostream>
 #include <set>
 
+#include "compasscal/io/folder_lock.h"
 #include "compasscal/app/apply_correction.h"
 #include "compasscal/app/cruise_batch.h"
 #include "compasscal/app/cruise_config.h"
@@ -195,6 +196,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   CruiseConfig config = readCruiseConfig(config_path);
   if (!out.empty()) config.output_folder = out;
   checkOutputFolder(config, config.output_folder);
+  const FolderLock lock(config.output_folder);  // held through the report: no second run mixes in
   RunOptions opt;
   opt.truth_file = truth;
   opt.threads = jobs;
@@ -258,6 +260,7 @@ int cmdApply(const std::string& config_path, const std::string& from, const std:
 
 int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bool quiet,
              int jobs) {
+  const FolderLock lock(out);  // the batch's index and cruise folders: one batch at a time
   BatchOptions opt;
   opt.output_root = out;
   opt.jobs = jobs;
@@ -465,6 +468,9 @@ int main(int argc, char** argv) {
     }
   } catch (const ConfigError& e) {
     std::cerr << "compasscal: config error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const FolderBusyError& e) {
+    std::cerr << "compasscal: " << e.what() << "\n";
     return kExitUsage;
   } catch (const UsageError& e) {
     std::cerr << "compasscal: " << e.what() << "\n";
