@@ -1509,3 +1509,61 @@ TEST(CompassComparisonCurve, EachSegmentsHarmonicsFromItsBins) {
   EXPECT_NEAR(c[3].constant_deg, 3.0, 1e-9);
   EXPECT_EQ(c[3].at(200), c[3].constant_deg);
 }
+
+namespace {
+/// A text attribute of a netCDF variable ("" for the file's own with var
+/// null, "(none)" where absent).
+std::string ncText(const netCDF::NcFile& f, const std::string& var, const std::string& att) {
+  std::string v = "(none)";
+  if (var.empty()) {
+    if (f.getAtts().count(att)) f.getAtt(att).getValues(v);
+    return v;
+  }
+  const netCDF::NcVar x = f.getVar(var);
+  if (x.isNull()) return "(no variable)";
+  if (x.getAtts().count(att)) x.getAtt(att).getValues(v);
+  return v;
+}
+}  // namespace
+
+// The oceanographer's ncdump -h: corrected.nc had no featureType and no
+// standard names, stations.nc said featureType point beside a time-series
+// cf_role.  corrected.nc is CF profiles (orthogonal multidimensional: the
+// station its profile_id, time/lat/lon/depth its coordinates); stations.nc
+// stays points, which have no instance variable; a station number has no
+// unit in either.  The variables keep their names.
+TEST(CfMetadata, CorrectedNcIsProfilesAndStationsNcIsPoints) {
+  const std::string dir = compasscal_test::tempFolder("cfmeta");
+  compasscal_test::writeSmallSimulatedConfig(dir + "/c.yaml", "cf", 3);
+  CruiseConfig c = readCruiseConfig(dir + "/c.yaml");
+  compasscal_test::withoutModelChoice(&c);
+  RunOptions opt;
+  opt.profiles = true;
+  writeRunOutputs(runCruise(c, opt), dir + "/out");
+  netCDF::NcFile nc(dir + "/out/corrected.nc", netCDF::NcFile::read);
+  EXPECT_EQ(ncText(nc, "", "featureType"), "profile");
+  EXPECT_EQ(ncText(nc, "station", "cf_role"), "profile_id");
+  EXPECT_EQ(ncText(nc, "station", "units"), "(none)");
+  EXPECT_EQ(ncText(nc, "time", "standard_name"), "time");
+  EXPECT_EQ(ncText(nc, "time", "axis"), "T");
+  EXPECT_EQ(ncText(nc, "time", "calendar"), "standard");
+  EXPECT_EQ(ncText(nc, "lat", "standard_name"), "latitude");
+  EXPECT_EQ(ncText(nc, "lon", "standard_name"), "longitude");
+  EXPECT_EQ(ncText(nc, "depth", "standard_name"), "depth");
+  EXPECT_EQ(ncText(nc, "depth", "positive"), "down");
+  EXPECT_EQ(ncText(nc, "depth", "axis"), "Z");
+  for (const char* u : {"u", "u_orig", "ladcp_u", "ladcp_u_orig", "sadcp_u"})
+    EXPECT_EQ(ncText(nc, u, "standard_name"), "eastward_sea_water_velocity") << u;
+  for (const char* v : {"v", "v_orig", "ladcp_v", "ladcp_v_orig", "sadcp_v"})
+    EXPECT_EQ(ncText(nc, v, "standard_name"), "northward_sea_water_velocity") << v;
+  EXPECT_EQ(ncText(nc, "u", "coordinates"), "time lat lon depth");
+  EXPECT_EQ(ncText(nc, "ladcp_v", "coordinates"), "time lat lon");
+  writeStationsNetcdf(readCsvTable(dir + "/out/stations.csv"), stationColumnAttributes(), "cf",
+                      dir + "/stations.nc");
+  netCDF::NcFile sn(dir + "/stations.nc", netCDF::NcFile::read);
+  EXPECT_EQ(ncText(sn, "", "featureType"), "point");
+  EXPECT_EQ(ncText(sn, "station", "cf_role"), "(none)");
+  EXPECT_EQ(ncText(sn, "station", "units"), "(none)");
+  EXPECT_EQ(ncText(sn, "time", "standard_name"), "time");
+  EXPECT_EQ(ncText(sn, "lat", "standard_name"), "latitude");
+}

@@ -16,6 +16,13 @@ using namespace netCDF;
 
 namespace {
 
+/// CF's standard name of a velocity variable: eastward for the u ones
+/// (u, u_orig, ladcp_u_hard_iron, sadcp_u, ...), northward for the v ones.
+const char* velocityStandardName(const std::string& name) {
+  const bool east = name[0] == 'u' || name.find("_u") != std::string::npos;
+  return east ? "eastward_sea_water_velocity" : "northward_sea_water_velocity";
+}
+
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// The file being written: its dimensions and the stations it holds (those
@@ -43,6 +50,9 @@ struct CorrectedFile {
 
   void putGlobalAttributes() {
     f.putAtt("Conventions", "CF-1.8");
+    // one profile per station (CF 9: the orthogonal multidimensional
+    // representation, the station variable its profile_id)
+    f.putAtt("featureType", "profile");
     f.putAtt("title", "LADCP velocities corrected by the compasscal joint fit (u, v, ladcp_u, "
                       "ladcp_v), the hard-iron fit (*_hard_iron) and the recommended model "
                       "(*_recommended, named per station in recommended_model)");
@@ -57,26 +67,32 @@ struct CorrectedFile {
     f.putAtt("cast_names", "down up mean");
   }
 
-  /// One value per station.
-  void putStation(const char* name, NcType t, const std::function<double(const StationResult&)>& g,
-                  const char* units, const char* ln) {
+  /// One value per station; units nullptr for none (a station number),
+  /// standard_name nullptr where CF has none.
+  NcVar putStation(const char* name, NcType t, const std::function<double(const StationResult&)>& g,
+                   const char* units, const char* ln, const char* standard_name = nullptr) {
     NcVar x = f.addVar(name, t, ds);
-    x.putAtt("units", units);
+    if (standard_name) x.putAtt("standard_name", standard_name);
+    if (units) x.putAtt("units", units);
     x.putAtt("long_name", ln);
     std::vector<double> v;
     for (const auto* s : st) v.push_back(g(*s));
     if (!st.empty()) x.putVar(v.data());
+    return x;
   }
 
   void putStationVariables() {
     using S = const StationResult&;
-    putStation("station", ncInt, [](S s) { return s.number; }, "1", "station number");
-    putStation("time", ncDouble, [](S s) { return s.reduction.t_start; },
-               "seconds since 1970-01-01 00:00:00 UTC", "cast start");
+    putStation("station", ncInt, [](S s) { return s.number; }, nullptr, "station number")
+        .putAtt("cf_role", "profile_id");
+    NcVar t = putStation("time", ncDouble, [](S s) { return s.reduction.t_start; },
+                         "seconds since 1970-01-01 00:00:00 UTC", "cast start", "time");
+    t.putAtt("calendar", "standard");
+    t.putAtt("axis", "T");
     putStation("lat", ncDouble, [](S s) { return s.reduction.lat; }, "degrees_north",
-               "latitude at cast start");
+               "latitude at cast start", "latitude");
     putStation("lon", ncDouble, [](S s) { return s.reduction.lon; }, "degrees_east",
-               "longitude at cast start");
+               "longitude at cast start", "longitude");
     putStation("declination", ncDouble, [](S s) { return s.declination_deg; }, "degree",
                "declination applied (east positive)");
     putStation("a", ncDouble, [](S s) { return s.joint.a_deg; }, "degree",
@@ -93,8 +109,10 @@ struct CorrectedFile {
   void putPerCast(const std::string& name, const std::function<double(const StationResult&, int)>& g,
                   const std::string& ln) {
     NcVar x = f.addVar(name, ncDouble, {ds, dc});
+    x.putAtt("standard_name", velocityStandardName(name));
     x.putAtt("units", "m s-1");
     x.putAtt("long_name", ln);
+    x.putAtt("coordinates", "time lat lon");
     x.setFill(true, kNaN);
     std::vector<double> v;
     for (const auto* s : st)
@@ -156,8 +174,10 @@ struct CorrectedFile {
   void putProfile(const char* name, std::vector<Complex> StationResult::*profile, bool east,
                   const char* ln) {
     NcVar x = f.addVar(name, ncDouble, {ds, dd});
+    x.putAtt("standard_name", velocityStandardName(name));
     x.putAtt("units", "m s-1");
     x.putAtt("long_name", ln);
+    x.putAtt("coordinates", "time lat lon depth");
     x.setFill(true, kNaN);
     const std::size_t n = st.size();
     std::vector<double> v(n * K, kNaN);
@@ -171,8 +191,10 @@ struct CorrectedFile {
 
   void putProfiles() {
     NcVar dv = f.addVar("depth", ncDouble, dd);
+    dv.putAtt("standard_name", "depth");
     dv.putAtt("units", "m");
     dv.putAtt("positive", "down");
+    dv.putAtt("axis", "Z");
     std::vector<double> depth(K);
     for (std::size_t k = 0; k < K; ++k) depth[k] = k * dz;
     if (K) dv.putVar(depth.data());

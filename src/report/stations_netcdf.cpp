@@ -85,8 +85,7 @@ void writeStationsNetcdf(const CsvTable& t, const std::vector<ColumnAttributes>&
         std::vector<int> k(n);
         for (std::size_t i = 0; i < n; ++i) k[i] = static_cast<int>(std::lround(v[i]));
         NcVar x = f.addVar(name, ncInt, ds);
-        x.putAtt("long_name", at.long_name);
-        x.putAtt("cf_role", "timeseries_id");
+        x.putAtt("long_name", at.long_name);  // (no cf_role: CF's point data have no instance id)
         if (n) x.putVar(k.data());
         continue;
       }
