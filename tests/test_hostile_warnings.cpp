@@ -55,12 +55,17 @@ TEST(HostileWarnings, EachProducersMessageHasItsKind) {
                         "30-300 m layer (together 30-200 m): LADCP and SADCP compared over the "
                         "SADCP's depths only"),
             "sadcp_partial_layer");  // (new 2026-12-25)
-  EXPECT_EQ(warningKind("x.000: ensemble #701 at byte offset 392811: checksum mismatch (stored "
-                        "0x8DEC, computed 0x8DEB over 559 bytes); ensemble skipped"),
-            "checksum");  // (was "other" until 2026-12-25)
-  EXPECT_EQ(warningKind("x.000: byte offset 9000: no valid ensemble follows the bad one; 561 "
-                        "bytes to the end of the file skipped"),
-            "resync");  // (was "other" until 2026-12-25)
+  // (each was "other" until 2026-12-25)
+  for (const auto& [message, kind] : {std::pair<const char*, const char*>{
+           "x.000: ensemble #701 at byte offset 392811: checksum mismatch (stored 0x8DEC, "
+           "computed 0x8DEB over 559 bytes); ensemble skipped", "checksum"}, {
+           "x.000: byte offset 9000: no valid ensemble follows the bad one; 561 bytes to the end "
+           "of the file skipped", "resync"}, {
+           "x.000: 12 ensembles whose Y2K clock and pre-Y2K real-time clock disagree by more "
+           "than 1 s (first #3: ...); the Y2K clock is used", "clock_disagreement"}, {
+           "x.000: LADCP-CTD lag -7200 s (t_ctd = t_ladcp + lag) beyond +-600 s while the CTD's "
+           "times are NMEA UTC (...): the LADCP's clock is off UTC by 7200 s", "clock_off_utc"}})
+    EXPECT_EQ(warningKind(message), kind) << message;
   EXPECT_EQ(warningKind("something new"), "other");
 }
 

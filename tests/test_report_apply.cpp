@@ -1540,30 +1540,32 @@ TEST(CfMetadata, CorrectedNcIsProfilesAndStationsNcIsPoints) {
   RunOptions opt;
   opt.profiles = true;
   writeRunOutputs(runCruise(c, opt), dir + "/out");
-  netCDF::NcFile nc(dir + "/out/corrected.nc", netCDF::NcFile::read);
-  EXPECT_EQ(ncText(nc, "", "featureType"), "profile");
-  EXPECT_EQ(ncText(nc, "station", "cf_role"), "profile_id");
-  EXPECT_EQ(ncText(nc, "station", "units"), "(none)");
-  EXPECT_EQ(ncText(nc, "time", "standard_name"), "time");
-  EXPECT_EQ(ncText(nc, "time", "axis"), "T");
-  EXPECT_EQ(ncText(nc, "time", "calendar"), "standard");
-  EXPECT_EQ(ncText(nc, "lat", "standard_name"), "latitude");
-  EXPECT_EQ(ncText(nc, "lon", "standard_name"), "longitude");
-  EXPECT_EQ(ncText(nc, "depth", "standard_name"), "depth");
-  EXPECT_EQ(ncText(nc, "depth", "positive"), "down");
-  EXPECT_EQ(ncText(nc, "depth", "axis"), "Z");
-  for (const char* u : {"u", "u_orig", "ladcp_u", "ladcp_u_orig", "sadcp_u"})
-    EXPECT_EQ(ncText(nc, u, "standard_name"), "eastward_sea_water_velocity") << u;
-  for (const char* v : {"v", "v_orig", "ladcp_v", "ladcp_v_orig", "sadcp_v"})
-    EXPECT_EQ(ncText(nc, v, "standard_name"), "northward_sea_water_velocity") << v;
-  EXPECT_EQ(ncText(nc, "u", "coordinates"), "time lat lon depth");
-  EXPECT_EQ(ncText(nc, "ladcp_v", "coordinates"), "time lat lon");
   writeStationsNetcdf(readCsvTable(dir + "/out/stations.csv"), stationColumnAttributes(), "cf",
                       dir + "/stations.nc");
-  netCDF::NcFile sn(dir + "/stations.nc", netCDF::NcFile::read);
-  EXPECT_EQ(ncText(sn, "", "featureType"), "point");
-  EXPECT_EQ(ncText(sn, "station", "cf_role"), "(none)");
-  EXPECT_EQ(ncText(sn, "station", "units"), "(none)");
-  EXPECT_EQ(ncText(sn, "time", "standard_name"), "time");
-  EXPECT_EQ(ncText(sn, "lat", "standard_name"), "latitude");
+  const netCDF::NcFile nc(dir + "/out/corrected.nc", netCDF::NcFile::read);
+  const netCDF::NcFile sn(dir + "/stations.nc", netCDF::NcFile::read);
+  struct Want {
+    const netCDF::NcFile& file;
+    const char *var, *att, *value;
+  };
+  const char* kEast = "eastward_sea_water_velocity";
+  const char* kNorth = "northward_sea_water_velocity";
+  const Want wants[] = {
+      {nc, "", "featureType", "profile"}, {nc, "station", "cf_role", "profile_id"},
+      {nc, "station", "units", "(none)"}, {nc, "time", "standard_name", "time"},
+      {nc, "time", "axis", "T"}, {nc, "time", "calendar", "standard"},
+      {nc, "lat", "standard_name", "latitude"}, {nc, "lon", "standard_name", "longitude"},
+      {nc, "depth", "standard_name", "depth"}, {nc, "depth", "positive", "down"},
+      {nc, "depth", "axis", "Z"}, {nc, "u", "standard_name", kEast},
+      {nc, "u_orig", "standard_name", kEast}, {nc, "ladcp_u", "standard_name", kEast},
+      {nc, "ladcp_u_orig", "standard_name", kEast}, {nc, "sadcp_u", "standard_name", kEast},
+      {nc, "v", "standard_name", kNorth}, {nc, "v_orig", "standard_name", kNorth},
+      {nc, "ladcp_v", "standard_name", kNorth}, {nc, "sadcp_v", "standard_name", kNorth},
+      {nc, "u", "coordinates", "time lat lon depth"},
+      {nc, "ladcp_v", "coordinates", "time lat lon"},
+      {sn, "", "featureType", "point"}, {sn, "station", "cf_role", "(none)"},
+      {sn, "station", "units", "(none)"}, {sn, "time", "standard_name", "time"},
+      {sn, "lat", "standard_name", "latitude"}};
+  for (const Want& w : wants)
+    EXPECT_EQ(ncText(w.file, w.var, w.att), w.value) << w.var << ":" << w.att;
 }
