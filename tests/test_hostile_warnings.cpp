@@ -61,6 +61,17 @@ TEST(HostileWarnings, EachProducersMessageHasItsKind) {
   EXPECT_EQ(warningKind("x.cnv: header position 26.9945 N -79.6160 E is 13269 km from the "
                         "navigation's -79.6160 N 26.9945 E (a.mat) at the cast start"),
             "ctd_position_apart");  // (new 2026-12-25)
+  // (each was "other" until 2026-12-25)
+  for (const auto& [message, kind] : {std::pair<const char*, const char*>{
+           "x.000: ensemble #701 at byte offset 392811: checksum mismatch (stored 0x8DEC, "
+           "computed 0x8DEB over 559 bytes); ensemble skipped", "checksum"}, {
+           "x.000: byte offset 9000: no valid ensemble follows the bad one; 561 bytes to the end "
+           "of the file skipped", "resync"}, {
+           "x.000: 12 ensembles whose Y2K clock and pre-Y2K real-time clock disagree by more "
+           "than 1 s (first #3: ...); the Y2K clock is used", "clock_disagreement"}, {
+           "x.000: LADCP-CTD lag -7200 s (t_ctd = t_ladcp + lag) beyond +-600 s while the CTD's "
+           "times are NMEA UTC (...): the LADCP's clock is off UTC by 7200 s", "clock_off_utc"}})
+    EXPECT_EQ(warningKind(message), kind) << message;
   EXPECT_EQ(warningKind("something new"), "other");
 }
 

@@ -1776,3 +1776,63 @@ TEST(ToolExports, ImplausibleConstantHasNoOffsetsAndBeamFilesSayLadcpprocDoesNot
     EXPECT_NE(m.find(decl), std::string::npos) << m;
   }
 }
+
+namespace {
+/// A text attribute of a netCDF variable ("" for the file's own with var
+/// null, "(none)" where absent).
+std::string ncText(const netCDF::NcFile& f, const std::string& var, const std::string& att) {
+  std::string v = "(none)";
+  if (var.empty()) {
+    if (f.getAtts().count(att)) f.getAtt(att).getValues(v);
+    return v;
+  }
+  const netCDF::NcVar x = f.getVar(var);
+  if (x.isNull()) return "(no variable)";
+  if (x.getAtts().count(att)) x.getAtt(att).getValues(v);
+  return v;
+}
+}  // namespace
+
+// The oceanographer's ncdump -h: corrected.nc had no featureType and no
+// standard names, stations.nc said featureType point beside a time-series
+// cf_role.  corrected.nc is CF profiles (orthogonal multidimensional: the
+// station its profile_id, time/lat/lon/depth its coordinates); stations.nc
+// stays points, which have no instance variable; a station number has no
+// unit in either.  The variables keep their names.
+TEST(CfMetadata, CorrectedNcIsProfilesAndStationsNcIsPoints) {
+  const std::string dir = compasscal_test::tempFolder("cfmeta");
+  compasscal_test::writeSmallSimulatedConfig(dir + "/c.yaml", "cf", 3);
+  CruiseConfig c = readCruiseConfig(dir + "/c.yaml");
+  compasscal_test::withoutModelChoice(&c);
+  RunOptions opt;
+  opt.profiles = true;
+  writeRunOutputs(runCruise(c, opt), dir + "/out");
+  writeStationsNetcdf(readCsvTable(dir + "/out/stations.csv"), stationColumnAttributes(), "cf",
+                      dir + "/stations.nc");
+  const netCDF::NcFile nc(dir + "/out/corrected.nc", netCDF::NcFile::read);
+  const netCDF::NcFile sn(dir + "/stations.nc", netCDF::NcFile::read);
+  struct Want {
+    const netCDF::NcFile& file;
+    const char *var, *att, *value;
+  };
+  const char* kEast = "eastward_sea_water_velocity";
+  const char* kNorth = "northward_sea_water_velocity";
+  const Want wants[] = {
+      {nc, "", "featureType", "profile"}, {nc, "station", "cf_role", "profile_id"},
+      {nc, "station", "units", "(none)"}, {nc, "time", "standard_name", "time"},
+      {nc, "time", "axis", "T"}, {nc, "time", "calendar", "standard"},
+      {nc, "lat", "standard_name", "latitude"}, {nc, "lon", "standard_name", "longitude"},
+      {nc, "depth", "standard_name", "depth"}, {nc, "depth", "positive", "down"},
+      {nc, "depth", "axis", "Z"}, {nc, "u", "standard_name", kEast},
+      {nc, "u_orig", "standard_name", kEast}, {nc, "ladcp_u", "standard_name", kEast},
+      {nc, "ladcp_u_orig", "standard_name", kEast}, {nc, "sadcp_u", "standard_name", kEast},
+      {nc, "v", "standard_name", kNorth}, {nc, "v_orig", "standard_name", kNorth},
+      {nc, "ladcp_v", "standard_name", kNorth}, {nc, "sadcp_v", "standard_name", kNorth},
+      {nc, "u", "coordinates", "time lat lon depth"},
+      {nc, "ladcp_v", "coordinates", "time lat lon"},
+      {sn, "", "featureType", "point"}, {sn, "station", "cf_role", "(none)"},
+      {sn, "station", "units", "(none)"}, {sn, "time", "standard_name", "time"},
+      {sn, "lat", "standard_name", "latitude"}};
+  for (const Want& w : wants)
+    EXPECT_EQ(ncText(w.file, w.var, w.att), w.value) << w.var << ":" << w.att;
+}

@@ -13,6 +13,7 @@
 #include <map>
 #include <set>
 
+#include "compasscal/io/folder_lock.h"
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/core/conventions.h"
 #include "compasscal/core/enum_names.h"
@@ -147,6 +148,7 @@ AppliedFile patchFile(int station, const std::string& head, const std::string& i
 
 /// The folder must be none of the inputs' folders (nor the config's).
 void checkOutFolder(const CruiseConfig& c, const std::string& out) {
+  if (out.empty()) throw ConfigError("apply: --out is required");
   fs::path o = fs::weakly_canonical(fs::absolute(out));
   if (o.filename().empty()) o = o.parent_path();  // "DIR/"
   std::set<fs::path> inputs;
@@ -611,8 +613,9 @@ ApplyReport applyCorrection(const CruiseConfig& c, const ApplyOptions& opt) {
     throw ConfigError("apply: " + (c.file.empty() ? std::string("the config") : c.file) +
                       " has no raw PD0 inputs (inputs.ladcp.format pd0): nothing to correct");
   if (opt.out_folder.empty()) throw ConfigError("apply: --out is required");
-  checkOutFolder(c, opt.out_folder);
+  checkOutFolder(c, opt.out_folder);  // (not an input's folder)
   refuseCorrectedInput(c);
+  const FolderLock lock(opt.out_folder);  // one apply (or run) writing there at a time
   const RunOutputFolder run = readRunOutputFolder(opt.from_folder);
   ApplyReport rep;
   checkRunCruise(c, run, &rep.warnings);

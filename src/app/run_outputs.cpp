@@ -15,6 +15,7 @@
 #include "compasscal/core/geodesy.h"
 #include "compasscal/core/printable_text.h"
 #include "compasscal/io/atomic_file.h"
+#include "compasscal/io/folder_lock.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/report/tool_exports.h"
 
@@ -875,7 +876,7 @@ std::vector<std::string> foreignEntries(const std::string& folder) {
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator(folder, ec)) {
     const std::string name = e.path().filename().string();
-    bool ours = false;
+    bool ours = name == kFolderLockName;  // (carried by carryFolderLock, kept in place)
     for (const char* o : kOutputNames) ours |= name == o;
     if (!ours) out.push_back(name);
   }
@@ -907,6 +908,7 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
     std::filesystem::remove_all(staging, ec);
     throw;
   }
+  carryFolderLock(folder, staging);
   const std::vector<std::string> foreign = foreignEntries(folder);
   if (!moveEntries(foreign, folder, staging)) {
     std::filesystem::remove_all(staging, ec);

@@ -24,6 +24,7 @@
 #include <iostream>
 #include <set>
 
+#include "compasscal/io/folder_lock.h"
 #include "compasscal/app/apply_correction.h"
 #include "compasscal/app/cruise_batch.h"
 #include "compasscal/app/cruise_config.h"
@@ -51,6 +52,9 @@ constexpr int kExitDataError = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitNotConverged = 3;
 constexpr int kExitNothingUsable = 4;
+/// --jobs above this is no machine's core count (a typo, a negative number
+/// read as unsigned): refused with the range.
+constexpr int kMaxJobs = 1024;
 
 /// A problem with the command's arguments (exit 2).
 class UsageError : public std::runtime_error {
@@ -193,6 +197,7 @@ int cmdRun(const std::string& config_path, const std::string& out, const std::st
   CruiseConfig config = readCruiseConfig(config_path);
   if (!out.empty()) config.output_folder = out;
   checkOutputFolder(config, config.output_folder);
+  const FolderLock lock(config.output_folder);  // held through the report: no second run mixes in
   RunOptions opt;
   opt.truth_file = truth;
   opt.threads = jobs;
@@ -257,6 +262,7 @@ int cmdApply(const std::string& config_path, const std::string& from, const std:
 
 int cmdBatch(const std::vector<std::string>& configs, const std::string& out, bool quiet,
              int jobs) {
+  const FolderLock lock(out);  // the batch's index and cruise folders: one batch at a time
   BatchOptions opt;
   opt.output_root = out;
   opt.jobs = jobs;
@@ -395,7 +401,7 @@ int main(int argc, char** argv) {
                   "threads over stations (one config) or cruises at once (several), and "
                   "processes drawing the figures (up to 2) or the cruises' reports; "
                   "0 = the machine's cores")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, kMaxJobs));
   run->add_flag("--quiet", quiet, "no progress line");
   auto* sim = app.add_subcommand("simulate", "simulate a cruise into files");
   sim->add_option("scenario", scenario, "scenario YAML")->required();
@@ -464,6 +470,9 @@ int main(int argc, char** argv) {
     }
   } catch (const ConfigError& e) {
     std::cerr << "compasscal: config error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const FolderBusyError& e) {
+    std::cerr << "compasscal: " << e.what() << "\n";
     return kExitUsage;
   } catch (const UsageError& e) {
     std::cerr << "compasscal: " << e.what() << "\n";
