@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <vector>
 #include <map>
+#include <set>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -21,6 +22,7 @@
 #include "compasscal/io/codas_netcdf.h"
 #include "compasscal/io/folder_lock.h"
 #include "compasscal/io/pd0_reader.h"
+#include "compasscal/report/output_tables.h"
 #include "fixtures.h"
 
 namespace {
@@ -626,12 +628,29 @@ TEST(HostileCli, JobsOutOfRangeGivesTheRange) {
   }
 }
 
+// A re-run into the same folder writes every output anew: headings.csv was
+// not among the run's outputs (kOutputNames) and the first run's was kept
+// as if it were the user's file, under the new stations.csv.
+TEST(HostileCli, ARerunReplacesTheHeadingHistogram) {
+  using namespace compasscal;
+  const std::string a = simulatedRaw("rerun_a", 3, 5, "{forward: [2000, 2000], starboard: [0, 0]}");
+  const std::string b = simulatedRaw("rerun_b", 5, 6, "{forward: [2000, 2000], starboard: [0, 0]}");
+  const std::string out = a + "/../rerun_out";
+  ASSERT_EQ(cli("run " + a + "/cruise.yaml --quiet --out " + out).rc, 0);
+  ASSERT_EQ(cli("run " + b + "/cruise.yaml --quiet --out " + out).rc, 0);
+  const CsvTable h = readCsvTable(out + "/headings.csv");
+  std::set<double> stations;
+  for (std::size_t i = 0; i < h.rows.size(); ++i) stations.insert(h.number(i, "station"));
+  EXPECT_EQ(stations.size(), 5u);
+  EXPECT_EQ(readCsvTable(out + "/stations.csv").rows.size(), 5u);
+}
+
 // Two runs into one --out at once left a mix of both cruises' files.  A
 // folder locked by a run (here, this test holding the lock) refuses a
 // second run, a batch and an apply into it at once, exit 2, naming the
-// folder, nothing written; a run's own lock survives its folder's swap
-// (the new outputs keep the held lock file), and it leaves no folder where
-// it failed before writing.
+// folder, nothing written; the lock file lies beside the folder (a lock
+// inside went away with the folder for the moment of the swap, 2026-12-25),
+// a run's lock holds through its folder's swap, and a lock makes no folder.
 TEST(HostileCli, ARunIntoALockedFolderIsRefusedAtOnce) {
   using namespace compasscal;
   const std::string raw = simulatedRaw("locked", 3, 5, "{forward: [2000, 2000], starboard: [0, 0]}");
@@ -645,10 +664,9 @@ TEST(HostileCli, ARunIntoALockedFolderIsRefusedAtOnce) {
       EXPECT_EQ(r.rc, 2) << args << "\n" << r.out;
       EXPECT_HAS(r.out, out + ": another compasscal run is writing into this folder");
     }
-    std::vector<std::string> names;
-    for (const auto& e : std::filesystem::directory_iterator(out))
-      names.push_back(e.path().filename().string());
-    EXPECT_EQ(names, std::vector<std::string>{std::string(kFolderLockName)});  // nothing written
+    EXPECT_FALSE(std::filesystem::exists(out));  // nothing written
+    EXPECT_TRUE(std::filesystem::exists(raw + "/../.out.compasscal.lock"));
+    EXPECT_EQ(std::filesystem::path(folderLockPath(out + "/")).filename(), ".out.compasscal.lock");
   }
   ASSERT_EQ(cli("run " + cfg + " --quiet --out " + out).rc, 0);
   // the lock file of the swapped-in folder is the one a run holds throughout
@@ -656,7 +674,7 @@ TEST(HostileCli, ARunIntoALockedFolderIsRefusedAtOnce) {
   const FolderLock mine(out);
   writeRunOutputs(runCruise(c, RunOptions{}), out);
   EXPECT_THROW(FolderLock again(out), FolderBusyError);
-  // a lock on a folder it made, released with nothing written: no folder left
+  // a lock makes no folder
   const std::string fresh = out + "_fresh";
   { const FolderLock l(fresh); }
   EXPECT_FALSE(std::filesystem::exists(fresh));

@@ -10,6 +10,7 @@
 #include "compasscal/app/cruise_run.h"
 #include "compasscal/core/parallel_for.h"
 #include "compasscal/io/atomic_file.h"
+#include "compasscal/io/folder_lock.h"
 #include "compasscal/report/column_table.h"
 #include "compasscal/report/process_split.h"
 
@@ -50,6 +51,9 @@ void runOne(const CruiseConfig& config, BatchCruise* b) {
     o.threads = 1;  // the batch runs cruises in parallel
     CruiseConfig one = config;
     one.compare.threads = 1;  // the model choice's fold refits too
+    // (a single run into this cruise's folder meanwhile fails this cruise
+    // with the lock's message, or is refused)
+    const FolderLock lock(config.output_folder);
     const CruiseResult R = runCruise(one, o);
     writeRunOutputs(R, config.output_folder);
     b->ok = true;

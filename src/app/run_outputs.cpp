@@ -15,7 +15,6 @@
 #include "compasscal/core/geodesy.h"
 #include "compasscal/core/printable_text.h"
 #include "compasscal/io/atomic_file.h"
-#include "compasscal/io/folder_lock.h"
 #include "compasscal/io/yaml_fields.h"
 #include "compasscal/report/tool_exports.h"
 
@@ -815,7 +814,7 @@ namespace {
 
 /// Every file a run may write into its output folder.
 const char* const kOutputNames[] = {"stations.csv", "table1.csv", "summary.json",
-                                    "heads.csv", "compass_comparison.csv", "exports.csv",
+                                    "headings.csv", "heads.csv", "compass_comparison.csv", "exports.csv",
                                     "deviation_table.csv", "ldeo_deviation_table.m", "corrected.nc",
                                     // written after the run by the report (app/cruise_report.h)
                                     "stations.nc", "report.html", "figures"};
@@ -876,7 +875,7 @@ std::vector<std::string> foreignEntries(const std::string& folder) {
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator(folder, ec)) {
     const std::string name = e.path().filename().string();
-    bool ours = name == kFolderLockName;  // (carried by carryFolderLock, kept in place)
+    bool ours = false;
     for (const char* o : kOutputNames) ours |= name == o;
     if (!ours) out.push_back(name);
   }
@@ -908,7 +907,6 @@ void writeRunOutputs(const CruiseResult& R, const std::string& folder) {
     std::filesystem::remove_all(staging, ec);
     throw;
   }
-  carryFolderLock(folder, staging);
   const std::vector<std::string> foreign = foreignEntries(folder);
   if (!moveEntries(foreign, folder, staging)) {
     std::filesystem::remove_all(staging, ec);

@@ -12,11 +12,15 @@
 
 namespace compasscal {
 
-FolderLock::FolderLock(const std::string& folder) : folder_(folder) {
-  std::error_code ec;
-  created_ = !std::filesystem::exists(folder, ec);
-  if (created_) makeFolders(folder);
-  const std::string path = folder + "/" + kFolderLockName;
+std::string folderLockPath(const std::string& folder) {
+  std::filesystem::path p = std::filesystem::absolute(folder).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();  // (a trailing separator)
+  return (p.parent_path() / ("." + p.filename().string() + kFolderLockSuffix)).string();
+}
+
+FolderLock::FolderLock(const std::string& folder) {
+  const std::string path = folderLockPath(folder);
+  makeFolders(std::filesystem::path(path).parent_path().string());
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0)
     throw std::runtime_error(folder + ": cannot create the lock file " + path + ": " +
@@ -33,24 +37,7 @@ FolderLock::FolderLock(const std::string& folder) : folder_(folder) {
 }
 
 FolderLock::~FolderLock() {
-  if (fd_ < 0) return;
-  if (created_) {  // nothing but the lock file: the run wrote nothing, leave no folder
-    std::error_code ec;
-    std::size_t entries = 0;
-    for (auto it = std::filesystem::directory_iterator(folder_, ec);
-         !ec && it != std::filesystem::directory_iterator(); it.increment(ec))
-      ++entries;
-    if (!ec && entries == 1) {
-      std::filesystem::remove(folder_ + "/" + kFolderLockName, ec);
-      std::filesystem::remove(folder_, ec);
-    }
-  }
-  ::close(fd_);  // releases the lock
-}
-
-void carryFolderLock(const std::string& from, const std::string& to) {
-  const std::string lock = from + "/" + kFolderLockName;
-  if (::access(lock.c_str(), F_OK) == 0) ::link(lock.c_str(), (to + "/" + kFolderLockName).c_str());
+  if (fd_ >= 0) ::close(fd_);  // releases the lock; the file stays (see folder_lock.h)
 }
 
 }  // namespace compasscal

@@ -8,8 +8,13 @@
 
 namespace compasscal {
 
-/// The lock file's name inside a locked folder.
-inline constexpr const char* kFolderLockName = ".compasscal.lock";
+/// The lock file of folder DIR/NAME is DIR/.NAME.compasscal.lock, beside
+/// the folder, not in it: a run swaps its finished outputs in for the
+/// folder (rename), and a lock inside would be away for that moment.  It is
+/// never removed (a removed lock file lets a later run lock a new one while
+/// another still holds the old).
+inline constexpr const char* kFolderLockSuffix = ".compasscal.lock";
+std::string folderLockPath(const std::string& folder);
 
 /// Thrown when another process holds the folder's lock.
 class FolderBusyError : public std::runtime_error {
@@ -17,12 +22,10 @@ class FolderBusyError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// flock(LOCK_EX | LOCK_NB) on <folder>/.compasscal.lock (the folder and
-/// its parents created if absent), held until destruction.  Throws
+/// flock(LOCK_EX | LOCK_NB) on folderLockPath(folder) (its parents created
+/// if absent; the folder itself is not), held until destruction.  Throws
 /// FolderBusyError naming the folder when another run holds it, and
-/// std::runtime_error when the file cannot be created.  A folder it
-/// created that holds nothing but the lock file at destruction (a run that
-/// failed before writing) is removed again.
+/// std::runtime_error when the file cannot be created.
 class FolderLock {
  public:
   explicit FolderLock(const std::string& folder);
@@ -31,15 +34,7 @@ class FolderLock {
   FolderLock& operator=(const FolderLock&) = delete;
 
  private:
-  std::string folder_;
   int fd_ = -1;
-  bool created_ = false;
 };
-
-/// Hard-link <from>/.compasscal.lock (where present) to <to>/, so that a
-/// folder swapped in for `from` keeps the held lock's file: a run starting
-/// during or after the swap meets the same lock.  Failure is ignored (the
-/// lock is then only as good as before the swap).
-void carryFolderLock(const std::string& from, const std::string& to);
 
 }  // namespace compasscal
