@@ -338,7 +338,7 @@ TEST(HostileNavigation, CtdHeaderPositionFarFromTheNavigationIsSaid) {
     EXPECT_HAS(said, "swapped.csv) at the cast start");
     EXPECT_HAS(said, "lat/lon swapped");
     double km = NAN;
-    ASSERT_EQ(std::sscanf(said.substr(said.find(" E is ") + 6).c_str(), "%lf km", &km), 1) << said;
+    ASSERT_EQ(std::sscanf(said.substr(said.find(" is ", said.find("header position")) + 4).c_str(), "%lf km", &km), 1) << said;
     const double expected = std::abs(geodesicDisplacement(t.lat, t.lon, t.lon, t.lat)) / 1000;
     EXPECT_NEAR(km, expected, 5.0) << said;  // the ship's drift and the NMEA rounding
   }

@@ -58,8 +58,8 @@ TEST(HostileWarnings, EachProducersMessageHasItsKind) {
   EXPECT_EQ(warningKind("x.cnv: 120 of 2026 navigation fixes left out (120 at 0 N 0 E; first: "
                         "2015-01-13T06:09:02Z (scan 0: lat 0, lon 0) at exactly 0 N 0 E)"),
             "navigation_fixes_left_out");  // (new 2026-12-25)
-  EXPECT_EQ(warningKind("x.cnv: header position 26.9945 N -79.6160 E is 13269 km from the "
-                        "navigation's -79.6160 N 26.9945 E (a.mat) at the cast start"),
+  EXPECT_EQ(warningKind("x.cnv: header position 26.99450 N 79.61600 W is 13269 km from the "
+                        "navigation's 79.61600 S 26.99450 E (a.mat) at the cast start"),
             "ctd_position_apart");  // (new 2026-12-25)
   // (each was "other" until 2026-12-25)
   for (const auto& [message, kind] : {std::pair<const char*, const char*>{

@@ -1623,6 +1623,26 @@ TEST(ApplyCorrection, RefusesItsOwnOutputAnotherCastsFitAndEditedCells) {
   editCsvColumn(dir + "/edited_model/stations.csv", "best_model", [](const std::string&) { return "magic"; });
   e = applyError(raw, dir + "/edited_model", dir + "/edited_model_applied");
   EXPECT_NE(e.find("column best_model: 'magic' is no model"), std::string::npos) << e;
+
+  // a closed-form constant beyond +-90 deg (implausible_constant) is no
+  // heading offset: apply --model heading_independent copies that
+  // station's files unchanged, says why, and corrections.csv leaves it out
+  copyRun(out1, dir + "/edited_const");
+  editCsvColumn(dir + "/edited_const/stations.csv", "const_deg", [](const std::string&) { return "150"; });
+  ApplyOptions copt;
+  copt.from_folder = dir + "/edited_const";
+  copt.out_folder = dir + "/edited_const_applied";
+  copt.setModel("heading_independent");
+  const ApplyReport cr = applyCorrection(raw, copt);
+  for (const AppliedFile& f : cr.files) EXPECT_EQ(f.model, "none") << f.input;
+  ASSERT_FALSE(cr.warnings.empty());
+  EXPECT_NE(cr.warnings[0].find("constant 150 deg lies beyond +-90 deg (implausible_constant)"),
+            std::string::npos)
+      << cr.warnings[0];
+  std::ifstream corr(cr.corrections_csv);
+  int rows = -1;  // (the header; its comment lines start with #)
+  for (std::string l; std::getline(corr, l);) rows += !l.empty() && l[0] != '#';
+  EXPECT_EQ(rows, 0);
 }
 
 namespace {

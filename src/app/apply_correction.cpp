@@ -13,6 +13,7 @@
 #include <map>
 #include <set>
 
+#include "compasscal/app/station_warnings.h"
 #include "compasscal/io/folder_lock.h"
 #include "compasscal/io/atomic_file.h"
 #include "compasscal/core/conventions.h"
@@ -238,6 +239,15 @@ std::vector<Column<CorrectionRow>> correctionColumns() {
   };
 }
 
+/// A station's closed-form constant beyond +-kMaxPlausibleConstantDeg under
+/// the heading-independent model: no heading offset to apply (the run's
+/// implausible_constant warning; exports.csv leaves it out too).
+bool implausibleConstant(const CsvTable& t, std::size_t row, CorrectionModel m) {
+  return m == CorrectionModel::kConstant &&
+         std::fabs(t.number(row, "const_deg")) > kMaxPlausibleConstantDeg;
+}
+
+
 void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<CorrectionModel>& models,
                          const std::string& path) {
   AtomicTextFile f(path);
@@ -257,7 +267,7 @@ void writeCorrectionsCsv(const RunOutputFolder& run, const std::vector<Correctio
   std::vector<CorrectionRow> rows;
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     HeadingModel h;
-    if (!stationCorrection(t, i, models[i], &h)) continue;
+    if (implausibleConstant(t, i, models[i]) || !stationCorrection(t, i, models[i], &h)) continue;
     const FourierTerms k = fourierTerms(h);
     rows.push_back({t.text(i, "station"), t.text(i, "segment"), correctionModelName(models[i]),
                     h.kind == HeadingModelKind::kConstant, k,
@@ -325,7 +335,7 @@ constexpr double kMaxCastTimeOffsetS = 86400;
 
 /// Refuse station `row` where the run's cast start (stations.csv time) and
 /// the PD0 file's first ensemble time lie more than kMaxCastTimeOffsetS
-/// apart.  A station without a time (skipped before its reduction) or a file
+/// (plus the station's |ctd_lag_s|) apart.  A station without a time (skipped before its reduction) or a file
 /// without a valid ensemble time is not checked.
 void checkCastTime(const CsvTable& t, std::size_t row, const Pd0File& f, const std::string& path) {
   const std::string& cell = t.text(row, "time");
@@ -344,7 +354,11 @@ void checkCastTime(const CsvTable& t, std::size_t row, const Pd0File& f, const s
                              std::to_string(row + 2) + "), column time: '" +
                              printableExcerpt(cell, 40) + "' is not a time (hand-edited?). Nothing written");
   }
-  if (std::fabs(cast - first) <= kMaxCastTimeOffsetS) return;
+  // a run that moved the LADCP onto the CTD's UTC clock (clock_off_utc)
+  // gives the cast start on that clock: the lag is allowed for
+  double lag = t.has("ctd_lag_s") ? t.number(row, "ctd_lag_s") : 0.0;
+  if (!std::isfinite(lag)) lag = 0;
+  if (std::fabs(cast - first) <= kMaxCastTimeOffsetS + std::fabs(lag)) return;
   throw std::runtime_error("apply: station " + t.text(row, "station") + ": the cast in " +
                            t.source + " starts at " + isoTime(cast) + " but " + path +
                            " begins at " + isoTime(first) + " (" +
@@ -529,8 +543,9 @@ void applyStation(const ApplyContext& x, const RawStationSpec& s, const RawStati
   const bool has_row = row != x.rows.row_of.end();
   bool outside_domain = false;
   const CorrectionModel m = has_row ? x.rows.models[row->second] : CorrectionModel::kConstant;
-  const bool fitted =
-      has_row && stationCorrection(x.run.stations, row->second, m, &model, &outside_domain);
+  const bool implausible = has_row && implausibleConstant(x.run.stations, row->second, m);
+  const bool fitted = has_row && !implausible &&
+                      stationCorrection(x.run.stations, row->second, m, &model, &outside_domain);
   std::vector<std::uint8_t> main_bytes = readPd0Bytes(main_in);
   const Pd0File main_f = decodePd0(main_bytes.data(), main_bytes.size(), main_in);
   std::vector<double> main_new(main_f.ensembles.size(), NAN);
@@ -542,6 +557,11 @@ void applyStation(const ApplyContext& x, const RawStationSpec& s, const RawStati
   } else if (!has_row) {
     rep->warnings.push_back("station " + std::to_string(s.station) + ": not in " + from +
                             "/stations.csv (skipped or absent): files copied unchanged");
+  } else if (implausible) {
+    rep->warnings.push_back("station " + std::to_string(s.station) + ": its closed-form "
+                            "constant " + x.run.stations.text(row->second, "const_deg") +
+                            " deg lies beyond +-90 deg (implausible_constant): not a heading "
+                            "offset to apply; files copied unchanged");
   } else {  // the model gave this station no correction
     rep->warnings.push_back("station " + std::to_string(s.station) + ": no " +
                             correctionModelName(m) + " correction there in " + from +

@@ -644,6 +644,12 @@ std::vector<Complex> absoluteProfile(const ShearProfile& prof, Complex U0) {
   return out;
 }
 
+/// The upper median of v (v not empty; reordered).
+double upperMedian(std::vector<double>& v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 /// A cruise whose stations' package offsets (the LADCP's estimate at the
 /// recommended correction) put the windows' own barotropic reference off by
 /// more than kPackageOffsetWarnMs at the median station, where that
@@ -651,12 +657,6 @@ std::vector<Complex> absoluteProfile(const ShearProfile& prof, Complex U0) {
 /// virtual_casts.barotropic: cast (docs/design.md §3).  The median, since
 /// one station's estimate carries its profile's error (tens of metres on
 /// the deepest simulated casts).
-/// The upper median of v (v not empty; reordered).
-double upperMedian(std::vector<double>& v) {
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
 void warnPackageOffset(CruiseResult* R) {
   constexpr double kPackageOffsetWarnMs = 0.04;
   if (R->config.reduction.barotropic != BarotropicReference::kWindow) return;
@@ -670,14 +670,15 @@ void warnPackageOffset(CruiseResult* R) {
   if (bias.empty()) return;
   const double median_bias = upperMedian(bias), median_offset = upperMedian(offset);
   if (!(median_bias > kPackageOffsetWarnMs)) return;
-  char text[500];
+  char text[800];
   std::snprintf(text, sizeof text,
                 "the package trails the ship: at the median of %zu station(s) by %.0f m at the "
                 "down window's end or the up window's start (stations.csv package_offset_down_m, "
-                "package_offset_up_m; the LADCP's estimate at the recommended correction), which "
-                "puts the windows' own barotropic reference off by %.1f cm/s along the ship's "
-                "drift, of opposite sign in the down and up casts; virtual_casts.barotropic: cast "
-                "avoids it",
+                "package_offset_up_m; the LADCP's estimate at the recommended correction, which "
+                "takes the depth-mean flow as steady over the cast: a tide that turns reads as "
+                "an offset too), which puts the windows' own barotropic reference off by %.1f "
+                "cm/s along the ship's drift, of opposite sign in the down and up casts; "
+                "virtual_casts.barotropic: cast avoids it where the flow was steady",
                 bias.size(), median_offset, 100 * median_bias);
   R->warnings.push_back(text);
 }

@@ -233,11 +233,12 @@ class FileSource : public StationSource {
     }
     char text[400];
     std::snprintf(text, sizeof text,
-                  "%s: header position %.4f N %.4f E is %.0f km from the navigation's %.4f N "
-                  "%.4f E (%s) at the cast start %s%s: lat/lon swapped, another cruise's file "
-                  "or a clock error? The navigation's is used",
-                  in.ctd_file.c_str(), in.ctd_header_lat, in.ctd_header_lon, km, lat, lon,
-                  nav.source.c_str(), isoTime(t_start).c_str(), decl.c_str());
+                  "%s: header position %s is %.0f km from the navigation's %s (%s) at the "
+                  "cast start %s%s: lat/lon swapped, another cruise's file or a clock error? "
+                  "The navigation's is used",
+                  in.ctd_file.c_str(), positionText(in.ctd_header_lat, in.ctd_header_lon).c_str(),
+                  km, positionText(lat, lon).c_str(), nav.source.c_str(),
+                  isoTime(t_start).c_str(), decl.c_str());
     s->result.warnings.push_back(text);
   }
 
