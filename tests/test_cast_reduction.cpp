@@ -307,6 +307,15 @@ TEST(CastReduction, SadcpWindowMeanAndError) {
   EXPECT_EQ(sadcpWindowMean(s, 150, 160, 0, 200, 0.01, &m, &sigma, SadcpMatch{60, 0, NAN, NAN}), 2);
   EXPECT_EQ(sadcpWindowMean(s, 0, 300, 0, 200, 0.01, &m, &sigma, SadcpMatch{0, 1000, 0.0, 0.0}), 4);
   EXPECT_EQ(sadcpWindowMean(s, 0, 300, 0, 200, 0.01, &m, &sigma, SadcpMatch{0, 1000, 1.0, 0.0}), 0);
+  // a profile without a position (a fill read as NaN, in lat or lon alone)
+  // is left out where others have one; with none positioned, time decides
+  SadcpProfiles one_lost = s;
+  one_lost.lon[1] = NAN;
+  EXPECT_EQ(sadcpWindowMean(one_lost, 0, 300, 0, 200, 0.01, &m, &sigma, SadcpMatch{0, 1000, 0.0, 0.0}), 3);
+  EXPECT_NEAR(m.real(), 0.2 / 3, 1e-12);  // u = 0, 0, 0.2 of profiles 0, 2, 3
+  SadcpProfiles none = s;
+  for (std::size_t k = 0; k < 4; ++k) none.lat[k] = NAN;
+  EXPECT_EQ(sadcpWindowMean(none, 0, 300, 0, 200, 0.01, &m, &sigma, SadcpMatch{0, 1000, 0.0, 0.0}), 4);
 }
 
 namespace {

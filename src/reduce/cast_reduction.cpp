@@ -866,9 +866,18 @@ int sadcpWindowMean(const SadcpProfiles& sadcp, double t_lo, double t_hi,
                     double top, double bottom, double floor, Complex* mean, double* sigma,
                     const SadcpMatch& match, SadcpCoverage* coverage) {
   if (coverage) *coverage = SadcpCoverage();
+  // a profile without a position (NaN or a reader's fill, lat or lon) is
+  // left out where other profiles have one: CODAS's absolute velocity needs
+  // the ship's navigation, which that profile lacks; an SADCP without any
+  // position is matched on time alone, as before
+  auto positioned = [&](std::size_t k) {
+    return std::isfinite(sadcp.lat[k]) && std::isfinite(sadcp.lon[k]);
+  };
+  bool any_position = false;
+  for (std::size_t k = 0; k < sadcp.profiles() && !any_position; ++k) any_position = positioned(k);
   auto nearEnough = [&](std::size_t k) {
-    if (!(match.max_distance_m > 0) || !std::isfinite(match.lat) || !std::isfinite(sadcp.lat[k]))
-      return true;
+    if (!(match.max_distance_m > 0) || !std::isfinite(match.lat)) return true;
+    if (!positioned(k)) return !any_position;
     return std::abs(geodesicDisplacement(match.lat, match.lon, sadcp.lat[k], sadcp.lon[k])) <=
            match.max_distance_m;
   };
