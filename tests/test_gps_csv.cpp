@@ -123,8 +123,14 @@ TEST(GpsCsvBadInput, RowsOfAnotherFieldCountThanTheHeaderAreRefused) {
               {"comma.csv:2:", "5 comma-separated fields, but the header has 3 (decimal commas?)"});
   expectError(writeCsv("extra.csv", "time,lat,lon,quality\n10,1,2,1\n11,1,2\n"),
               {"extra.csv:3:", "3 comma-separated fields, but the header has 4"});
-  expectError(writeCsv("more.csv", "time,lat,lon\n10,1,2\n11,1,2,\n"),
+  expectError(writeCsv("more.csv", "time,lat,lon\n10,1,2\n11,1,2,7\n"),
               {"more.csv:3:", "4 comma-separated fields, but the header has 3"});
+  // a trailing comma (an empty last field, as spreadsheets export) shifts nothing
+  const Navigation nav = readGpsCsv(writeCsv("trailing.csv", "time,lat,lon\n2001-01-01T00:00:00Z,1,2,\n"
+                                                                "2001-01-01T00:01:00Z,1.5,2.5,\n"));
+  ASSERT_EQ(nav.fixes.size(), 2u);
+  EXPECT_DOUBLE_EQ(nav.fixes[1].lat, 1.5);
+  EXPECT_DOUBLE_EQ(nav.fixes[1].lon, 2.5);
 }
 
 }  // namespace

@@ -126,7 +126,9 @@ Navigation readGpsCsv(const std::string& path) {
       have_header = true;
       continue;
     }
-    if (f.size() != needed)  // a decimal comma ("38,5") or a lost field shifts the columns
+    // a trailing comma (an empty last field) shifts nothing
+    const bool trailing_empty = f.size() == needed + 1 && trim(f.back()).empty();
+    if (f.size() != needed && !trailing_empty)  // a decimal comma ("38,5") or a lost field shifts the columns
       fail(path, line_no, std::to_string(f.size()) + " comma-separated fields, but the header has " +
                               std::to_string(needed) + (f.size() > needed ? " (decimal commas?)" : ""));
     std::string why;
