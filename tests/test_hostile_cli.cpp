@@ -647,7 +647,7 @@ TEST(HostileCli, ARerunReplacesTheHeadingHistogram) {
 
 // Two runs into one --out at once left a mix of both cruises' files.  A
 // folder locked by a run (here, this test holding the lock) refuses a
-// second run, a batch and an apply into it at once, exit 2, naming the
+// second run, a batch, an apply and a report into it at once, exit 2, naming the
 // folder, nothing written; the lock file lies beside the folder (a lock
 // inside went away with the folder for the moment of the swap, 2026-12-25),
 // a run's lock holds through its folder's swap, and a lock makes no folder.
@@ -659,7 +659,7 @@ TEST(HostileCli, ARunIntoALockedFolderIsRefusedAtOnce) {
     const FolderLock held(out);
     for (const std::string& args :
          {"run " + cfg + " --quiet --out " + out, "run " + cfg + " " + cfg + " --quiet --out " + out,
-          "apply " + cfg + " --from " + raw + " --out " + out}) {
+          "apply " + cfg + " --from " + raw + " --out " + out, "report " + out}) {
       const CliResult r = cli(args);
       EXPECT_EQ(r.rc, 2) << args << "\n" << r.out;
       EXPECT_HAS(r.out, out + ": another compasscal run is writing into this folder");

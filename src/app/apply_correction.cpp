@@ -447,7 +447,10 @@ Mounting mountingOf(const RunOutputFolder& run, std::size_t row) {
   const double fit = t.number(row, "mounting_deg"), sd = t.number(row, "mounting_sd_deg");
   char b[96];
   if (std::isfinite(fit)) {
-    std::snprintf(b, sizeof b, "mounting %.2f +- %.2f deg, the dual-head fit's", fit, sd);
+    if (std::isfinite(sd))
+      std::snprintf(b, sizeof b, "mounting %.2f +- %.2f deg, the dual-head fit's", fit, sd);
+    else
+      std::snprintf(b, sizeof b, "mounting %.2f deg, the dual-head fit's (no sigma)", fit);
     return {fit, b};
   }
   const double pairs = t.number(row, "up_minus_down_heading_deg");

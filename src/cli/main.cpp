@@ -465,6 +465,7 @@ int main(int argc, char** argv) {
     if (*pd0) return cmdPd0(pd0_file, out);
     if (*apply) return cmdApply(apply_config, from, out, model);
     if (*report) {
+      const FolderLock lock(report_folder);  // not while a run writes or swaps that folder
       printReport(report_folder);
       return 0;
     }
