@@ -1612,7 +1612,8 @@ TEST(ApplyCorrection, RefusesItsOwnOutputAnotherCastsFitAndEditedCells) {
   for (const auto& [value, problem] : edits) {
     const std::string ed = dir + "/edited_" + std::to_string(&value - &edits[0].first);
     copyRun(out1, ed);
-    editCsvColumn(ed + "/stations.csv", "joint_a_deg", [&](const std::string&) { return value; });
+    const std::string cell = value;  // (a structured binding cannot be captured in C++17)
+    editCsvColumn(ed + "/stations.csv", "joint_a_deg", [&](const std::string&) { return cell; });
     e = applyError(raw, ed, ed + "_applied", "heading_dependent_joint");
     EXPECT_NE(e.find(ed + "/stations.csv: station " + first_station + " (line 2), column joint_a_deg: '" +
                      value + "' " + problem),
